@@ -1,0 +1,38 @@
+// Subcommand registry of the `armlab` executable. Each app/cmd_*.cpp adds its subcommand with
+// a static Registrar; main() builds the CLI from every registrar.
+//
+// Exit codes: 0 success, 1 a run or a check failed, 2 bad usage or bad input. Throw InputError
+// (or armlab::ModelError) for bad input, RunFailure for a failed run; messages go to stderr.
+#pragma once
+
+#include <CLI/CLI.hpp>
+#include <functional>
+#include <stdexcept>
+#include <string>
+
+namespace armlab::app {
+
+class InputError : public std::runtime_error {  // exit code 2
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+class RunFailure : public std::runtime_error {  // exit code 1
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+using AddCommand = std::function<void(CLI::App& root)>;
+
+struct Registrar {
+  explicit Registrar(AddCommand add);
+};
+
+// Subcommand callbacks set the process exit code through this (default 0).
+void SetExitCode(int code);
+int ExitCode();
+
+// Absolute path of a file in the source tree's assets/ (for defaults such as the arm URDF).
+std::string AssetPath(const std::string& relative);
+
+}  // namespace armlab::app

@@ -1,0 +1,17 @@
+# armlab_model: the arm as data, kinematics and dynamics (Eigen + urdfdom; no Bullet).
+add_library(armlab_model
+  model.cpp
+  urdf_loader.cpp
+  dynamics.cpp
+  r7_mapping.cpp
+)
+target_include_directories(armlab_model PUBLIC ${ARMLAB_SOURCE_DIR})
+target_link_libraries(armlab_model PUBLIC Eigen3::Eigen PRIVATE PkgConfig::URDFDOM PkgConfig::TINYXML)
+armlab_warnings(armlab_model)
+
+# Sub-areas, each with its own CMakeLists: plant (Bullet), link (serial robot link), sim.
+foreach(sub plant link sim)
+  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${sub}/CMakeLists.txt)
+    add_subdirectory(${sub})
+  endif()
+endforeach()

@@ -1,0 +1,77 @@
+// Kinematics and rigid-body dynamics of an ArmModel on a preallocated workspace (Pinocchio
+// style: constant model, separate data, free functions). No allocation after ArmData is built.
+//
+// Conventions: spatial vectors are [angular; linear] internally. Jacobians returned to users
+// are the geometric Jacobian of the tip (or any frame) in the base frame with rows
+// [linear velocity of the frame origin (3); angular velocity (3)], as KDL's Twist is ordered.
+// Dynamics: M(q) qdd + C(q, qd) qd + G(q) = tau, with gravity model.gravity (base frame).
+#pragma once
+
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+#include <vector>
+
+#include "engine/model.h"
+
+namespace armlab {
+
+using Vector6d = Eigen::Matrix<double, 6, 1>;
+using Matrix6d = Eigen::Matrix<double, 6, 6>;
+using Matrix6Xd = Eigen::Matrix<double, 6, Eigen::Dynamic>;
+
+struct ArmData {
+  explicit ArmData(const ArmModel& model);
+
+  std::vector<Eigen::Isometry3d> oMb;  // body frames in the base frame (after ForwardKinematics)
+  std::vector<Eigen::Isometry3d> oMf;  // model.frames in the base frame
+  Eigen::Isometry3d oMtip = Eigen::Isometry3d::Identity();
+
+  Matrix6Xd S;                  // joint motion axes, base frame at the base origin
+  std::vector<Matrix6d> I;      // spatial inertias, base frame at the base origin
+  std::vector<Matrix6d> Ic;     // composite inertias
+  std::vector<Vector6d> v, a, f;
+  Matrix6Xd J;                  // frame Jacobian result ([linear; angular])
+  Matrix6Xd Sdot, tmp6n;
+  Eigen::MatrixXd M, C;
+  Eigen::VectorXd G, tau;
+};
+
+// Poses of every body and frame; fills data.oMb, data.oMf, data.oMtip and data.S.
+void ForwardKinematics(const ArmModel& model, ArmData& data, const Eigen::VectorXd& q);
+
+// Pose of the tip frame (calls ForwardKinematics).
+const Eigen::Isometry3d& TipPose(const ArmModel& model, ArmData& data, const Eigen::VectorXd& q);
+
+// Geometric Jacobian of frame `frame` (model.frames index; -1 = tip) in the base frame,
+// rows [linear; angular]. Calls ForwardKinematics.
+const Matrix6Xd& FrameJacobian(const ArmModel& model, ArmData& data, const Eigen::VectorXd& q,
+                               int frame = -1);
+
+// Recursive Newton-Euler: tau = M qdd + C qd + G.
+const Eigen::VectorXd& InverseDynamics(const ArmModel& model, ArmData& data,
+                                       const Eigen::VectorXd& q, const Eigen::VectorXd& qd,
+                                       const Eigen::VectorXd& qdd);
+
+// Joint-space inertia matrix (composite rigid body algorithm), symmetric.
+const Eigen::MatrixXd& MassMatrix(const ArmModel& model, ArmData& data, const Eigen::VectorXd& q);
+
+// Coriolis/centrifugal matrix with Mdot - 2C skew-symmetric (Christoffel-consistent, computed
+// from the bodies' spatial quantities: C = sum_i J_i^T (I_i Jdot_i + B_i J_i)).
+const Eigen::MatrixXd& CoriolisMatrix(const ArmModel& model, ArmData& data,
+                                      const Eigen::VectorXd& q, const Eigen::VectorXd& qd);
+
+// Gravity torques G(q).
+const Eigen::VectorXd& GravityTorques(const ArmModel& model, ArmData& data,
+                                      const Eigen::VectorXd& q);
+
+// Forward dynamics qdd = M^-1 (tau - C qd - G) (for tests and reference integration).
+Eigen::VectorXd ForwardDynamics(const ArmModel& model, ArmData& data, const Eigen::VectorXd& q,
+                                const Eigen::VectorXd& qd, const Eigen::VectorXd& tau);
+
+// Pose error for IK and tracking: [p_target - p; log(R_target R^T)] in the base frame.
+Vector6d PoseError(const Eigen::Isometry3d& target, const Eigen::Isometry3d& current);
+
+// Rotation vector (axis * angle) of a rotation matrix, robust near 0 and pi.
+Eigen::Vector3d LogSO3(const Eigen::Matrix3d& R);
+
+}  // namespace armlab

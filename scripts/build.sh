@@ -1,0 +1,16 @@
+#!/usr/bin/env bash
+# Configure and build. Usage: scripts/build.sh [release|asan]  (default release)
+set -euo pipefail
+cd "$(dirname "$0")/.."
+kind=${1:-release}
+case "$kind" in
+  release) dir=build/release; args=(-DCMAKE_BUILD_TYPE=Release) ;;
+  asan) dir=build/asan; args=(-DCMAKE_BUILD_TYPE=RelWithDebInfo -DARMLAB_SANITIZE=ON) ;;
+  *) echo "usage: scripts/build.sh [release|asan]" >&2; exit 2 ;;
+esac
+gen=()
+command -v ninja >/dev/null 2>&1 && gen=(-G Ninja)
+if [ ! -f "$dir/CMakeCache.txt" ]; then
+  cmake -S . -B "$dir" "${gen[@]}" "${args[@]}" >/dev/null
+fi
+cmake --build "$dir" -j "$(nproc)"

@@ -1,0 +1,37 @@
+#!/usr/bin/env bash
+# Installs the Debian packages armlab needs (build, tests, GUI under Xvfb). Idempotent:
+# only missing packages are installed. Needs root (or sudo) when something is missing.
+set -euo pipefail
+PKGS=(
+  build-essential cmake ninja-build pkg-config git
+  libeigen3-dev liburdfdom-dev liburdfdom-headers-dev libtinyxml-dev
+  libbullet-dev
+  libimgui-dev libglfw3-dev libgl-dev libstb-dev
+  nlohmann-json3-dev libcli11-dev
+  libgtest-dev libgmock-dev libbenchmark-dev
+  liborocos-kdl-dev
+  clang libclang-rt-14-dev clang-format
+  xvfb xauth xdotool x11-utils imagemagick mesa-utils libgl1-mesa-dri
+)
+missing=()
+for p in "${PKGS[@]}"; do
+  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
+done
+if [ ${#missing[@]} -eq 0 ]; then
+  exit 0
+fi
+echo "armlab: installing missing Debian packages: ${missing[*]}" >&2
+SUDO=""
+if [ "$(id -u)" -ne 0 ]; then
+  if command -v sudo >/dev/null 2>&1; then
+    SUDO="sudo"
+  else
+    echo "armlab: these packages are missing and I am not root (no sudo either):" >&2
+    echo "  apt-get install ${missing[*]}" >&2
+    exit 2
+  fi
+fi
+export DEBIAN_FRONTEND=noninteractive
+$SUDO apt-get update -qq || { echo "armlab: apt-get update failed" >&2; exit 2; }
+$SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}" >/dev/null ||
+  { echo "armlab: apt-get install failed for: ${missing[*]}" >&2; exit 2; }
