@@ -10,7 +10,7 @@ target_link_libraries(armlab_model PUBLIC Eigen3::Eigen PRIVATE PkgConfig::URDFD
 armlab_warnings(armlab_model)
 
 # Sub-areas, each with its own CMakeLists: plant (Bullet), link (serial robot link), sim.
-foreach(sub plant link sim)
+foreach(sub plant link)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${sub}/CMakeLists.txt)
     add_subdirectory(${sub})
   endif()

@@ -1,0 +1,67 @@
+// The controller contract (ros2_control style): Reset() and Update(); Update() allocates
+// nothing, throws nothing, locks nothing and does no I/O. Every controller sees only the
+// measured state and the reference; its model is the *nominal* ArmModel it was built with
+// (Drake's separate controller plant), never the simulated plant.
+//
+// Owner: control/ (this header is the contract the headless runner and the GUI build on;
+// extend it, keep it Eigen-only).
+#pragma once
+
+#include <Eigen/Core>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "engine/model.h"
+
+namespace armlab::control {
+
+struct Measured {
+  double t = 0.0;
+  Eigen::VectorXd q, qd;
+};
+
+struct JointReference {
+  Eigen::VectorXd q, qd, qdd;
+};
+
+// What plots and logs show. Vectors have the arm's dof; unused ones stay zero.
+struct Diagnostics {
+  Eigen::VectorXd r;        // sliding variable e_dot + Lambda e (e = q_d - q)
+  Eigen::VectorXd rho_hat;  // NDO estimate of the lumped disturbance
+  Eigen::VectorXd f_hat;    // RBF estimate of f(x)
+  Eigen::VectorXd f_true_nominal;  // f(x) from the nominal model, for comparison
+  double w_norm_M = 0, w_norm_C = 0, w_norm_G = 0, w_norm_F = 0;
+};
+
+// One tunable: the GUI draws a slider for it, `--set name=value` sets it, gain files store it.
+struct ParamInfo {
+  std::string name;  // e.g. "lambda", "kv", "eps_n", "ndo_c"
+  double* value;
+  double min, max;
+  std::string help;
+  bool log_scale = false;
+  bool needs_reset = false;  // e.g. node count: takes effect at the next Reset()
+};
+
+class Controller {
+ public:
+  virtual ~Controller() = default;
+  virtual std::string Name() const = 0;
+  virtual void Reset(const Eigen::VectorXd& q0, const Eigen::VectorXd& qd0) = 0;
+  // Returns the joint torque command (size dof), valid until the next call.
+  virtual const Eigen::VectorXd& Update(const Measured& x, const JointReference& ref,
+                                        double dt) = 0;
+  virtual const Diagnostics& diagnostics() const = 0;
+  // Every tunable of this controller, pointing into its live gains (edit between Updates).
+  virtual std::vector<ParamInfo> Params() = 0;
+};
+
+// Names: "rbf_ndo" (the paper's), "smc_ndo", "smc_sign", "pd_ndo", "fa_smc", "ctc" (computed
+// torque on the exact model). gain_set: "default" (the project's) or "paper" (literal values).
+// Throws std::invalid_argument on an unknown name.
+std::unique_ptr<Controller> MakeController(const std::string& name, const ArmModel& nominal,
+                                           const std::string& gain_set = "default");
+std::vector<std::string> ControllerNames();
+
+}  // namespace armlab::control
