@@ -1,0 +1,220 @@
+#include "control/ik.h"
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+
+namespace armlab::control {
+
+IkSolverType ParseIkSolver(const std::string& name) {
+  if (name == "dls") return IkSolverType::kDls;
+  if (name == "igdik") return IkSolverType::kIgdik;
+  if (name == "gradnorm") return IkSolverType::kGradNorm;
+  throw std::invalid_argument("unknown IK solver '" + name + "' (expected dls, igdik, gradnorm)");
+}
+
+const char* ToString(IkSolverType type) {
+  switch (type) {
+    case IkSolverType::kDls: return "dls";
+    case IkSolverType::kIgdik: return "igdik";
+    case IkSolverType::kGradNorm: return "gradnorm";
+  }
+  return "?";
+}
+
+const char* ToString(IkStatus status) {
+  switch (status) {
+    case IkStatus::kConverged: return "converged";
+    case IkStatus::kIterationCap: return "iteration_cap";
+    case IkStatus::kSingular: return "singular";
+  }
+  return "?";
+}
+
+IkSolver::IkSolver(const ArmModel& model)
+    : model_(model),
+      data_(model),
+      n_(model.dof()),
+      lower_(model.LowerLimits()),
+      upper_(model.UpperLimits()),
+      q_(n_),
+      q_try_(n_),
+      dq_(n_),
+      g_(n_),
+      v_(n_),
+      r_(n_),
+      best_q_(n_),
+      J_(6, n_),
+      A_(n_, n_),
+      ldlt_(n_) {
+  has_limits_ = (lower_.array().isFinite() || upper_.array().isFinite()).any();
+  result_.q.setZero(n_);
+}
+
+void IkSolver::Project(Eigen::VectorXd& q, const IkOptions& o) const {
+  if (o.respect_limits && has_limits_) q = q.cwiseMax(lower_).cwiseMin(upper_);
+}
+
+double IkSolver::Evaluate(const Eigen::Isometry3d& target, const Eigen::VectorXd& q, double w) {
+  dx_ = PoseError(target, TipPose(model_, data_, q));
+  pos_err_ = dx_.head<3>().norm();
+  rot_err_ = dx_.tail<3>().norm();
+  dx_.tail<3>() *= w;
+  return 0.5 * dx_.squaredNorm();
+}
+
+bool IkSolver::Done(const IkOptions& o) const {
+  return pos_err_ <= o.tol_position && rot_err_ <= o.tol_rotation;
+}
+
+// Levenberg-Marquardt: a step is kept only if it lowers the cost; the damping falls on success
+// (towards Gauss-Newton, quadratic convergence) and rises on failure (towards a short gradient
+// step).
+void IkSolver::Dls(const Eigen::Isometry3d& target, const IkOptions& o, int budget) {
+  const double w = o.rotation_weight;
+  double cost = Evaluate(target, q_, w);
+  Vector6d dx = dx_;
+  double pos = pos_err_, rot = rot_err_;
+  double lambda = o.dls_lambda0;
+  status_ = IkStatus::kIterationCap;
+  for (int it = 0; it < budget; ++it) {
+    if (pos <= o.tol_position && rot <= o.tol_rotation) {
+      status_ = IkStatus::kConverged;
+      break;
+    }
+    ++iters_;
+    J_ = FrameJacobian(model_, data_, q_);
+    J_.bottomRows<3>() *= w;
+    g_.noalias() = J_.transpose() * dx;
+    bool accepted = false;
+    while (!accepted) {
+      A_.noalias() = J_.transpose() * J_;
+      A_.diagonal().array() += lambda;
+      ldlt_.compute(A_);
+      dq_ = ldlt_.solve(g_);
+      const double step = dq_.norm();
+      if (step > o.dls_max_step) dq_ *= o.dls_max_step / step;
+      q_try_ = q_ + dq_;
+      Project(q_try_, o);
+      const double c = Evaluate(target, q_try_, w);
+      if (c < cost) {
+        q_ = q_try_;
+        cost = c;
+        dx = dx_;
+        pos = pos_err_;
+        rot = rot_err_;
+        lambda = std::max(lambda / o.dls_down, o.dls_lambda_min);
+        accepted = true;
+      } else {
+        lambda *= o.dls_up;
+        if (lambda > o.dls_lambda_max) break;
+      }
+    }
+    if (!accepted) {
+      status_ = IkStatus::kSingular;
+      break;
+    }
+  }
+  pos_err_ = pos;
+  rot_err_ = rot;
+  if (pos <= o.tol_position && rot <= o.tol_rotation) status_ = IkStatus::kConverged;
+}
+
+// IGDIK (Eqs. 11-13) and gradient normalization. The best iterate is kept (momentum
+// overshoots).
+void IkSolver::Gradient(const Eigen::Isometry3d& target, const IkOptions& o, int budget) {
+  const double w = o.rotation_weight;
+  double cost = Evaluate(target, q_, w);
+  double best = cost, best_pos = pos_err_, best_rot = rot_err_;
+  best_q_ = q_;
+  v_.setZero();
+  r_.setZero();
+  status_ = IkStatus::kIterationCap;
+  for (int it = 0; it < budget; ++it) {
+    if (Done(o)) {
+      status_ = IkStatus::kConverged;
+      break;
+    }
+    ++iters_;
+    J_ = FrameJacobian(model_, data_, q_);
+    J_.bottomRows<3>() *= w;
+    g_.noalias() = J_.transpose() * dx_;  // descent direction of 1/2 |dX|^2 (Eq. 10)
+    const double gn = g_.norm();
+    if (!(gn > 1e-300)) {
+      status_ = IkStatus::kSingular;
+      break;
+    }
+    if (o.solver == IkSolverType::kIgdik) {
+      if (o.igdik_ema) {
+        r_ = o.igdik_beta * r_ + (1.0 - o.igdik_beta) * g_.cwiseAbs2();
+      } else {
+        r_ += g_.cwiseAbs2();  // Eq. 12
+      }
+      v_ = o.igdik_p * v_ + o.igdik_a * g_.cwiseQuotient((r_.array() + o.igdik_sigma).sqrt().matrix());
+      q_ += v_;  // Eq. 13
+    } else {
+      q_ += (o.gradnorm_a / gn) * g_;
+    }
+    Project(q_, o);
+    cost = Evaluate(target, q_, w);
+    if (cost < best) {
+      best = cost;
+      best_q_ = q_;
+      best_pos = pos_err_;
+      best_rot = rot_err_;
+    }
+  }
+  q_ = best_q_;
+  pos_err_ = best_pos;
+  rot_err_ = best_rot;
+  if (Done(o)) status_ = IkStatus::kConverged;
+}
+
+void IkSolver::Attempt(const Eigen::Isometry3d& target, const IkOptions& o, int budget) {
+  Project(q_, o);
+  if (o.solver == IkSolverType::kDls) {
+    Dls(target, o, budget);
+  } else {
+    Gradient(target, o, budget);
+  }
+}
+
+const IkResult& IkSolver::Solve(const Eigen::Isometry3d& target, const Eigen::VectorXd& seed,
+                                const IkOptions& options) {
+  iters_ = 0;
+  q_ = seed;
+  Attempt(target, options, options.max_iterations);
+  result_.q = q_;
+  result_.status = status_;
+  result_.position_error = pos_err_;
+  result_.rotation_error = rot_err_;
+  result_.attempts = 1;
+  auto score = [&](double p, double r) { return p + options.rotation_weight * r; };
+  double best = score(pos_err_, rot_err_);
+  if (status_ != IkStatus::kConverged && options.restarts > 0) {
+    rng_.seed(options.seed);
+    std::uniform_real_distribution<double> u(0.0, 1.0);
+    for (int k = 0; k < options.restarts; ++k) {
+      for (int i = 0; i < n_; ++i) {
+        const double lo = std::isfinite(lower_[i]) ? lower_[i] : -M_PI;
+        const double hi = std::isfinite(upper_[i]) ? upper_[i] : M_PI;
+        q_[i] = lo + (hi - lo) * u(rng_);
+      }
+      Attempt(target, options, options.max_iterations);
+      ++result_.attempts;
+      const double s = score(pos_err_, rot_err_);
+      if (status_ == IkStatus::kConverged || s < best) {
+        best = s;
+        result_.q = q_;
+        result_.status = status_;
+        result_.position_error = pos_err_;
+        result_.rotation_error = rot_err_;
+      }
+      if (status_ == IkStatus::kConverged) break;
+    }
+  }
+  result_.iterations = iters_;
+  return result_;
+}
+
+}  // namespace armlab::control
