@@ -4,6 +4,7 @@ add_library(armlab_model
   urdf_loader.cpp
   dynamics.cpp
   r7_mapping.cpp
+  r7_fit.cpp
 )
 target_include_directories(armlab_model PUBLIC ${ARMLAB_SOURCE_DIR})
 target_link_libraries(armlab_model PUBLIC Eigen3::Eigen PRIVATE PkgConfig::URDFDOM PkgConfig::TINYXML)

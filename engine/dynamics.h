@@ -26,11 +26,11 @@ struct ArmData {
   std::vector<Eigen::Isometry3d> oMf;  // model.frames in the base frame
   Eigen::Isometry3d oMtip = Eigen::Isometry3d::Identity();
 
-  Matrix6Xd S;                  // joint motion axes, base frame at the base origin
-  std::vector<Matrix6d> I;      // spatial inertias, base frame at the base origin
-  std::vector<Matrix6d> Ic;     // composite inertias
+  Matrix6Xd S;               // joint motion axes, base frame at the base origin
+  std::vector<Matrix6d> I;   // spatial inertias, base frame at the base origin
+  std::vector<Matrix6d> Ic;  // composite inertias
   std::vector<Vector6d> v, a, f;
-  Matrix6Xd J;                  // frame Jacobian result ([linear; angular])
+  Matrix6Xd J;  // frame Jacobian result ([linear; angular])
   Matrix6Xd Sdot, tmp6n;
   Eigen::MatrixXd M, C;
   Eigen::VectorXd G, tau;

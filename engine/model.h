@@ -59,7 +59,7 @@ struct Joint {
 // Extra named frame rigidly attached to a body (tool frames, fixed links of the URDF).
 struct Frame {
   std::string name;
-  int body = -1;  // -1: the base
+  int body = -1;                                                // -1: the base
   Eigen::Isometry3d placement = Eigen::Isometry3d::Identity();  // in that body's frame
 };
 

@@ -3,6 +3,8 @@
 // `armlab fit-r7 --urdf noid.urdf` (see r7_mapping.cpp for the numbers and the residual).
 //
 //   q_real[j] = sign[j] * q_dh[j] + offset[j]            (j = 0..5; r_wrist_r is held)
+// offset[0] = offset[5] = 0 by convention (a base rotation about z0 is indistinguishable from
+// an offset of joint 1, a tool rotation about z6 from one of joint 6).
 //   T_body_link->r_wrist_center(q_real) ~= base * T_dh(q_dh) * tool
 #pragma once
 
@@ -17,12 +19,12 @@ struct R7Mapping {
   static constexpr int kJoints = 6;
   // Real joint names in the order of the paper's joints 1..6.
   static const std::array<const char*, kJoints>& RealJointNames();
-  std::array<double, kJoints> sign{};    // +1 or -1
-  std::array<double, kJoints> offset{};  // rad
+  std::array<double, kJoints> sign{};                      // +1 or -1
+  std::array<double, kJoints> offset{};                    // rad
   Eigen::Isometry3d base = Eigen::Isometry3d::Identity();  // D-H frame 0 in body_link
   Eigen::Isometry3d tool = Eigen::Isometry3d::Identity();  // r_wrist_center in D-H frame 6
-  double residual_m = 0.0;      // RMS position residual of the fit (m)
-  double residual_rad = 0.0;    // RMS rotation residual of the fit (rad)
+  double residual_m = 0.0;                                 // RMS position residual of the fit (m)
+  double residual_rad = 0.0;                               // RMS rotation residual of the fit (rad)
 
   // The fitted mapping (constants in r7_mapping.cpp).
   static const R7Mapping& Fitted();

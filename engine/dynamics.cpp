@@ -1,0 +1,252 @@
+// Spatial-vector algorithms (Featherstone), every quantity in the base frame at the base
+// origin, motion vectors [omega; v_O], force vectors [n_O; f].
+#include "engine/dynamics.h"
+
+#include <Eigen/Cholesky>
+#include <cmath>
+
+namespace armlab {
+namespace {
+
+inline Eigen::Matrix3d Skew(const Eigen::Vector3d& w) {
+  Eigen::Matrix3d S;
+  S << 0, -w.z(), w.y(), w.z(), 0, -w.x(), -w.y(), w.x(), 0;
+  return S;
+}
+
+// v x m for motion vectors.
+inline Vector6d CrossMotion(const Vector6d& v, const Vector6d& m) {
+  Vector6d out;
+  out.head<3>() = v.head<3>().cross(m.head<3>());
+  out.tail<3>() = v.tail<3>().cross(m.head<3>()) + v.head<3>().cross(m.tail<3>());
+  return out;
+}
+
+// v x* f for force vectors.
+inline Vector6d CrossForce(const Vector6d& v, const Vector6d& f) {
+  Vector6d out;
+  out.head<3>() = v.head<3>().cross(f.head<3>()) + v.tail<3>().cross(f.tail<3>());
+  out.tail<3>() = v.head<3>().cross(f.tail<3>());
+  return out;
+}
+
+// crm(v): m -> v x m.
+inline Matrix6d CrmMatrix(const Vector6d& v) {
+  Matrix6d X = Matrix6d::Zero();
+  X.topLeftCorner<3, 3>() = Skew(v.head<3>());
+  X.bottomLeftCorner<3, 3>() = Skew(v.tail<3>());
+  X.bottomRightCorner<3, 3>() = Skew(v.head<3>());
+  return X;
+}
+
+// The matrix of v -> v x* h (h fixed).
+inline Matrix6d CrossForceBar(const Vector6d& h) {
+  Matrix6d X = Matrix6d::Zero();
+  X.topLeftCorner<3, 3>() = -Skew(h.head<3>());
+  X.topRightCorner<3, 3>() = -Skew(h.tail<3>());
+  X.bottomLeftCorner<3, 3>() = -Skew(h.tail<3>());
+  return X;
+}
+
+}  // namespace
+
+ArmData::ArmData(const ArmModel& model) {
+  const int n = model.dof();
+  const size_t un = static_cast<size_t>(n);
+  oMb.assign(un, Eigen::Isometry3d::Identity());
+  oMf.assign(model.frames.size(), Eigen::Isometry3d::Identity());
+  S = Matrix6Xd::Zero(6, n);
+  I.assign(un, Matrix6d::Zero());
+  Ic.assign(un, Matrix6d::Zero());
+  v.assign(un, Vector6d::Zero());
+  a.assign(un, Vector6d::Zero());
+  f.assign(un, Vector6d::Zero());
+  J = Matrix6Xd::Zero(6, n);
+  Sdot = Matrix6Xd::Zero(6, n);
+  tmp6n = Matrix6Xd::Zero(6, n);
+  M = Eigen::MatrixXd::Zero(n, n);
+  C = Eigen::MatrixXd::Zero(n, n);
+  G = Eigen::VectorXd::Zero(n);
+  tau = Eigen::VectorXd::Zero(n);
+}
+
+void ForwardKinematics(const ArmModel& model, ArmData& data, const Eigen::VectorXd& q) {
+  const int n = model.dof();
+  for (int i = 0; i < n; ++i) {
+    const Joint& j = model.joints[static_cast<size_t>(i)];
+    const Eigen::Isometry3d parent =
+        i == 0 ? Eigen::Isometry3d::Identity() : data.oMb[static_cast<size_t>(i - 1)];
+    Eigen::Isometry3d& T = data.oMb[static_cast<size_t>(i)];
+    T = parent * j.origin;
+    const Eigen::Vector3d axis_w = T.linear() * j.axis;
+    if (j.type == JointType::kPrismatic) {
+      T.translation() += axis_w * q[i];
+      data.S.col(i) << Eigen::Vector3d::Zero(), axis_w;
+    } else {
+      T.linear() = T.linear() * Eigen::AngleAxisd(q[i], j.axis).toRotationMatrix();
+      data.S.col(i) << axis_w, T.translation().cross(axis_w);
+    }
+  }
+  for (size_t k = 0; k < model.frames.size(); ++k) {
+    const Frame& fr = model.frames[k];
+    data.oMf[k] =
+        fr.body < 0 ? fr.placement : data.oMb[static_cast<size_t>(fr.body)] * fr.placement;
+  }
+  if (model.tip_frame >= 0) data.oMtip = data.oMf[static_cast<size_t>(model.tip_frame)];
+}
+
+const Eigen::Isometry3d& TipPose(const ArmModel& model, ArmData& data, const Eigen::VectorXd& q) {
+  ForwardKinematics(model, data, q);
+  return data.oMtip;
+}
+
+const Matrix6Xd& FrameJacobian(const ArmModel& model, ArmData& data, const Eigen::VectorXd& q,
+                               int frame) {
+  ForwardKinematics(model, data, q);
+  const int fi = frame < 0 ? model.tip_frame : frame;
+  const Frame& fr = model.frames.at(static_cast<size_t>(fi));
+  const Eigen::Vector3d p = data.oMf[static_cast<size_t>(fi)].translation();
+  data.J.setZero();
+  for (int i = 0; i <= fr.body; ++i) {
+    const Eigen::Vector3d w = data.S.col(i).head<3>();
+    data.J.col(i) << data.S.col(i).tail<3>() + w.cross(p), w;
+  }
+  return data.J;
+}
+
+namespace {
+// Spatial inertias of the bodies in the base frame (needs ForwardKinematics).
+void BodyInertias(const ArmModel& model, ArmData& data) {
+  for (int i = 0; i < model.dof(); ++i) {
+    const Body& b = model.bodies[static_cast<size_t>(i)];
+    const Eigen::Isometry3d& T = data.oMb[static_cast<size_t>(i)];
+    const Eigen::Vector3d c = T * b.com;
+    const Eigen::Matrix3d Icw = T.linear() * b.inertia * T.linear().transpose();
+    const Eigen::Matrix3d cx = Skew(c);
+    Matrix6d& Ii = data.I[static_cast<size_t>(i)];
+    Ii.topLeftCorner<3, 3>() = Icw + b.mass * cx * cx.transpose();
+    Ii.topRightCorner<3, 3>() = b.mass * cx;
+    Ii.bottomLeftCorner<3, 3>() = b.mass * cx.transpose();
+    Ii.bottomRightCorner<3, 3>() = b.mass * Eigen::Matrix3d::Identity();
+  }
+}
+
+// RNEA on the current kinematics and inertias, with gravity scaled by g_scale (0 or 1).
+void RneaPass(const ArmModel& model, ArmData& data, const Eigen::VectorXd& qd,
+              const Eigen::VectorXd* qdd, double g_scale) {
+  const int n = model.dof();
+  Vector6d v_prev = Vector6d::Zero();
+  Vector6d a_prev;
+  a_prev << Eigen::Vector3d::Zero(), -g_scale * model.gravity;  // base accelerates against g
+  for (int i = 0; i < n; ++i) {
+    const size_t ui = static_cast<size_t>(i);
+    const Vector6d vJ = data.S.col(i) * qd[i];
+    data.v[ui] = v_prev + vJ;
+    data.a[ui] = a_prev + CrossMotion(data.v[ui], vJ);
+    if (qdd) data.a[ui] += data.S.col(i) * (*qdd)[i];
+    const Vector6d h = data.I[ui] * data.v[ui];
+    data.f[ui] = data.I[ui] * data.a[ui] + CrossForce(data.v[ui], h);
+    v_prev = data.v[ui];
+    a_prev = data.a[ui];
+  }
+  for (int i = n - 1; i >= 0; --i) {
+    const size_t ui = static_cast<size_t>(i);
+    data.tau[i] = data.S.col(i).dot(data.f[ui]);
+    if (i > 0) data.f[ui - 1] += data.f[ui];
+  }
+}
+}  // namespace
+
+const Eigen::VectorXd& InverseDynamics(const ArmModel& model, ArmData& data,
+                                       const Eigen::VectorXd& q, const Eigen::VectorXd& qd,
+                                       const Eigen::VectorXd& qdd) {
+  ForwardKinematics(model, data, q);
+  BodyInertias(model, data);
+  RneaPass(model, data, qd, &qdd, 1.0);
+  return data.tau;
+}
+
+const Eigen::VectorXd& GravityTorques(const ArmModel& model, ArmData& data,
+                                      const Eigen::VectorXd& q) {
+  ForwardKinematics(model, data, q);
+  BodyInertias(model, data);
+  data.G.setZero();  // serves as qd = 0
+  RneaPass(model, data, data.G, nullptr, 1.0);
+  data.G = data.tau;
+  return data.G;
+}
+
+const Eigen::MatrixXd& MassMatrix(const ArmModel& model, ArmData& data, const Eigen::VectorXd& q) {
+  ForwardKinematics(model, data, q);
+  BodyInertias(model, data);
+  const int n = model.dof();
+  for (int i = n - 1; i >= 0; --i) {
+    const size_t ui = static_cast<size_t>(i);
+    data.Ic[ui] = data.I[ui];
+    if (i + 1 < n) data.Ic[ui] += data.Ic[ui + 1];
+  }
+  for (int i = 0; i < n; ++i) {
+    const Vector6d F = data.Ic[static_cast<size_t>(i)] * data.S.col(i);
+    for (int j = 0; j <= i; ++j) {
+      data.M(i, j) = data.M(j, i) = data.S.col(j).dot(F);
+    }
+  }
+  return data.M;
+}
+
+const Eigen::MatrixXd& CoriolisMatrix(const ArmModel& model, ArmData& data,
+                                      const Eigen::VectorXd& q, const Eigen::VectorXd& qd) {
+  ForwardKinematics(model, data, q);
+  BodyInertias(model, data);
+  const int n = model.dof();
+  // Body velocities and Sdot_j = v_j x S_j.
+  Vector6d v = Vector6d::Zero();
+  for (int i = 0; i < n; ++i) {
+    v += data.S.col(i) * qd[i];
+    data.v[static_cast<size_t>(i)] = v;
+    data.Sdot.col(i) = CrossMotion(v, data.S.col(i));
+  }
+  // C = sum_k J_k^T (I_k Jdot_k + B_k J_k), B = (crf(v) I - I crm(v) + crfbar(I v)) / 2; with
+  // this B, Mdot - 2C is skew-symmetric and C qd equals the Coriolis/centrifugal force.
+  data.C.setZero();
+  for (int k = 0; k < n; ++k) {
+    const size_t uk = static_cast<size_t>(k);
+    const Matrix6d& Ik = data.I[uk];
+    const Vector6d& vk = data.v[uk];
+    const Matrix6d crm = CrmMatrix(vk);
+    const Matrix6d B = 0.5 * (-crm.transpose() * Ik - Ik * crm + CrossForceBar(Ik * vk));
+    const int cols = k + 1;
+    data.tmp6n.leftCols(cols).noalias() = Ik * data.Sdot.leftCols(cols);
+    data.tmp6n.leftCols(cols).noalias() += B * data.S.leftCols(cols);
+    data.C.topLeftCorner(cols, cols).noalias() +=
+        data.S.leftCols(cols).transpose() * data.tmp6n.leftCols(cols);
+  }
+  return data.C;
+}
+
+Eigen::VectorXd ForwardDynamics(const ArmModel& model, ArmData& data, const Eigen::VectorXd& q,
+                                const Eigen::VectorXd& qd, const Eigen::VectorXd& tau) {
+  const Eigen::VectorXd zero = Eigen::VectorXd::Zero(model.dof());
+  const Eigen::VectorXd bias = InverseDynamics(model, data, q, qd, zero);
+  const Eigen::MatrixXd& M = MassMatrix(model, data, q);
+  return M.llt().solve(tau - bias);
+}
+
+Eigen::Vector3d LogSO3(const Eigen::Matrix3d& R) {
+  Eigen::Quaterniond quat(R);
+  if (quat.w() < 0) quat.coeffs() = -quat.coeffs();
+  const Eigen::Vector3d u = quat.vec();
+  const double s = u.norm();
+  if (s < 1e-12) return (2.0 / quat.w()) * u;  // first order: angle ~ 2 s
+  const double angle = 2.0 * std::atan2(s, quat.w());
+  return (angle / s) * u;
+}
+
+Vector6d PoseError(const Eigen::Isometry3d& target, const Eigen::Isometry3d& current) {
+  Vector6d e;
+  e.head<3>() = target.translation() - current.translation();
+  e.tail<3>() = LogSO3(target.linear() * current.linear().transpose());
+  return e;
+}
+
+}  // namespace armlab

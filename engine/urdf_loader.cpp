@@ -1,0 +1,294 @@
+// URDF -> ArmModel through urdfdom. TinyXML is used first only to report XML errors with
+// their line and column (urdfdom reports them without a position).
+#include <console_bridge/console.h>
+#include <tinyxml.h>
+#include <urdf_model/model.h>
+#include <urdf_parser/urdf_parser.h>
+
+#include <Eigen/Eigenvalues>
+#include <algorithm>
+#include <fstream>
+#include <functional>
+#include <mutex>
+#include <sstream>
+
+#include "engine/model.h"
+
+namespace armlab {
+namespace {
+
+// Collects urdfdom's console_bridge messages while parsing, so errors reach the exception.
+class CaptureHandler : public console_bridge::OutputHandler {
+ public:
+  void log(const std::string& text, console_bridge::LogLevel level, const char*, int) override {
+    if (level >= console_bridge::CONSOLE_BRIDGE_LOG_WARN) {
+      if (!messages.empty()) messages += "; ";
+      messages += text;
+    }
+  }
+  std::string messages;
+};
+
+std::mutex g_parse_mutex;  // console_bridge's output handler is process-global
+
+Eigen::Isometry3d ToIsometry(const urdf::Pose& p) {
+  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+  T.linear() = Eigen::Quaterniond(p.rotation.w, p.rotation.x, p.rotation.y, p.rotation.z)
+                   .normalized()
+                   .toRotationMatrix();
+  T.translation() << p.position.x, p.position.y, p.position.z;
+  return T;
+}
+
+struct Loader {
+  std::string file;
+  ArmModel model;
+
+  [[noreturn]] void Fail(const std::string& what) const { throw ModelError(file + ": " + what); }
+
+  // Adds link's inertial (placed at T in body frame) to `body`, after validating it.
+  void AddInertial(Body& body, const urdf::Link& link, const Eigen::Isometry3d& T) const {
+    if (!link.inertial) return;
+    const urdf::Inertial& in = *link.inertial;
+    if (!(in.mass > 0.0)) {
+      Fail("link '" + link.name + "': <inertial><mass value=\"" + std::to_string(in.mass) +
+           "\"> is not positive");
+    }
+    Eigen::Matrix3d I;
+    I << in.ixx, in.ixy, in.ixz, in.ixy, in.iyy, in.iyz, in.ixz, in.iyz, in.izz;
+    Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(I);
+    if (!I.allFinite() || eig.eigenvalues().minCoeff() <= 0.0) {
+      std::ostringstream os;
+      os << "link '" << link.name << "': <inertial><inertia> is not positive definite "
+         << "(eigenvalues " << eig.eigenvalues().transpose() << ")";
+      Fail(os.str());
+    }
+    const Eigen::Isometry3d Tc = T * ToIsometry(in.origin);
+    const Eigen::Matrix3d Ib = Tc.linear() * I * Tc.linear().transpose();
+    const Eigen::Vector3d c = Tc.translation();
+    // Combine two rigid bodies about their common centre of mass (parallel axis theorem).
+    const double m_new = body.mass + in.mass;
+    const Eigen::Vector3d com_new = (body.mass * body.com + in.mass * c) / m_new;
+    auto shift = [](double m, const Eigen::Vector3d& d) {
+      return m * (d.squaredNorm() * Eigen::Matrix3d::Identity() - d * d.transpose());
+    };
+    body.inertia =
+        body.inertia + shift(body.mass, body.com - com_new) + Ib + shift(in.mass, c - com_new);
+    body.com = com_new;
+    body.mass = m_new;
+  }
+
+  void AddVisuals(Body& body, const urdf::Link& link, const Eigen::Isometry3d& T) const {
+    for (const auto& vis : link.visual_array) {
+      if (!vis || !vis->geometry) continue;
+      Geometry g;
+      g.origin = T * ToIsometry(vis->origin);
+      g.source_link = link.name;
+      switch (vis->geometry->type) {
+        case urdf::Geometry::BOX: {
+          const auto& b = static_cast<const urdf::Box&>(*vis->geometry);
+          g.kind = Geometry::Kind::kBox;
+          g.size << b.dim.x, b.dim.y, b.dim.z;
+          break;
+        }
+        case urdf::Geometry::CYLINDER: {
+          const auto& c = static_cast<const urdf::Cylinder&>(*vis->geometry);
+          g.kind = Geometry::Kind::kCylinder;
+          g.size << c.radius, c.length, 0.0;
+          break;
+        }
+        case urdf::Geometry::SPHERE: {
+          const auto& s = static_cast<const urdf::Sphere&>(*vis->geometry);
+          g.kind = Geometry::Kind::kSphere;
+          g.size << s.radius, 0.0, 0.0;
+          break;
+        }
+        case urdf::Geometry::MESH: {
+          const auto& m = static_cast<const urdf::Mesh&>(*vis->geometry);
+          g.kind = Geometry::Kind::kMesh;
+          g.mesh = m.filename;
+          g.size << m.scale.x, m.scale.y, m.scale.z;
+          break;
+        }
+      }
+      if (vis->material) {
+        const auto& c = vis->material->color;
+        g.rgba << c.r, c.g, c.b, c.a;
+      }
+      body.visuals.push_back(g);
+    }
+  }
+
+  // Adds a link rigidly to body index k (-1: base) at placement T, with everything below it
+  // except the child `skip` (the next link on the chain).
+  void AddRigid(int k, const urdf::Link& link, const Eigen::Isometry3d& T, const urdf::Link* skip) {
+    Body& body = k < 0 ? model.base : model.bodies[static_cast<size_t>(k)];
+    if (k >= 0) AddInertial(body, link, T);
+    AddVisuals(body, link, T);
+    model.frames.push_back(Frame{link.name, k, T});
+    for (const auto& child : link.child_links) {
+      if (!child || child.get() == skip) continue;
+      const urdf::Joint& j = *child->parent_joint;
+      // Off-chain subtrees are lumped rigidly at their zero pose.
+      AddRigid(k, *child, T * ToIsometry(j.parent_to_joint_origin_transform), nullptr);
+    }
+  }
+
+  static int MovableDepth(const urdf::Link& link, std::string& leaf) {
+    int best = -1;
+    for (const auto& child : link.child_links) {
+      std::string child_leaf;
+      const int d = MovableDepth(*child, child_leaf) +
+                    (child->parent_joint->type == urdf::Joint::FIXED ? 0 : 1);
+      if (d > best || (d == best && child_leaf < leaf)) {
+        best = d;
+        leaf = child_leaf;
+      }
+    }
+    if (best < 0) {
+      leaf = link.name;
+      return 0;
+    }
+    return best;
+  }
+
+  void Build(const urdf::ModelInterface& urdf, const LoadOptions& opt) {
+    model.source = file;
+    urdf::LinkConstSharedPtr root = urdf.getRoot();
+    if (!root) Fail("the URDF has no root link");
+    auto find = [&](const std::string& name, const char* role) {
+      urdf::LinkConstSharedPtr l = urdf.getLink(name);
+      if (!l) {
+        std::vector<std::string> names;
+        for (const auto& kv : urdf.links_) names.push_back(kv.first);
+        std::string some;
+        for (size_t i = 0; i < names.size() && i < 12; ++i) some += (i ? ", " : "") + names[i];
+        if (names.size() > 12) some += ", ...";
+        Fail(std::string("unknown ") + role + " link '" + name + "' (links: " + some + ")");
+      }
+      return l;
+    };
+    const urdf::LinkConstSharedPtr base =
+        opt.base_link.empty() ? root : find(opt.base_link, "base");
+    std::string tip_name = opt.tip_link;
+    if (tip_name.empty()) MovableDepth(*base, tip_name);
+    const urdf::LinkConstSharedPtr tip = find(tip_name, "tip");
+
+    std::vector<urdf::LinkConstSharedPtr> path;  // tip .. base
+    for (urdf::LinkConstSharedPtr l = tip; l; l = l->getParent()) {
+      path.push_back(l);
+      if (l == base) break;
+    }
+    if (path.back() != base) {
+      Fail("no chain from base link '" + base->name + "' to tip link '" + tip->name +
+           "': the tip is not below the base");
+    }
+    std::reverse(path.begin(), path.end());
+    model.base_link = base->name;
+    model.tip_link = tip->name;
+    model.base.name = base->name;
+
+    int k = -1;
+    Eigen::Isometry3d T = Eigen::Isometry3d::Identity();  // link frame in body k's frame
+    for (size_t i = 0; i < path.size(); ++i) {
+      if (i > 0) {
+        const urdf::Joint& j = *path[i]->parent_joint;
+        const Eigen::Isometry3d origin = ToIsometry(j.parent_to_joint_origin_transform);
+        if (j.type == urdf::Joint::FIXED) {
+          T = T * origin;
+        } else {
+          if (j.mimic) {
+            Fail("joint '" + j.name + "' inside the chain is a <mimic> joint of '" +
+                 j.mimic->joint_name + "' (not supported in a serial chain)");
+          }
+          Joint joint;
+          joint.name = j.name;
+          switch (j.type) {
+            case urdf::Joint::REVOLUTE:
+              joint.type = JointType::kRevolute;
+              break;
+            case urdf::Joint::CONTINUOUS:
+              joint.type = JointType::kContinuous;
+              break;
+            case urdf::Joint::PRISMATIC:
+              joint.type = JointType::kPrismatic;
+              break;
+            default:
+              Fail("joint '" + j.name + "' has an unsupported type (floating or planar)");
+          }
+          joint.origin = T * origin;
+          Eigen::Vector3d axis(j.axis.x, j.axis.y, j.axis.z);
+          if (!(axis.norm() > 1e-12)) Fail("joint '" + j.name + "': <axis> is zero");
+          joint.axis = axis.normalized();
+          if (j.limits) {
+            joint.limits.velocity =
+                j.limits->velocity > 0 ? j.limits->velocity : joint.limits.velocity;
+            joint.limits.effort = j.limits->effort > 0 ? j.limits->effort : joint.limits.effort;
+            if (joint.type != JointType::kContinuous) {
+              joint.limits.has_position = true;
+              joint.limits.lower = j.limits->lower;
+              joint.limits.upper = j.limits->upper;
+              if (joint.limits.lower > joint.limits.upper) {
+                Fail("joint '" + j.name + "': <limit> lower > upper");
+              }
+            }
+          }
+          model.joints.push_back(joint);
+          Body body;
+          body.name = path[i]->name;
+          model.bodies.push_back(body);
+          ++k;
+          T = Eigen::Isometry3d::Identity();
+        }
+      }
+      const urdf::Link* next = i + 1 < path.size() ? path[i + 1].get() : nullptr;
+      AddRigid(k, *path[i], T, next);
+    }
+    if (model.joints.empty()) {
+      Fail("no movable joint between base link '" + base->name + "' and tip link '" + tip->name +
+           "'");
+    }
+    model.tip_frame = model.FrameIndex(tip->name);
+  }
+};
+
+std::string ReadFile(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw ModelError(path + ": cannot open file");
+  std::ostringstream os;
+  os << in.rdbuf();
+  return os.str();
+}
+
+}  // namespace
+
+ArmModel LoadUrdfString(const std::string& xml, const std::string& name, const LoadOptions& opt) {
+  TiXmlDocument doc;
+  doc.Parse(xml.c_str());
+  if (doc.Error()) {
+    throw ModelError(name + ":" + std::to_string(doc.ErrorRow()) + ":" +
+                     std::to_string(doc.ErrorCol()) + ": XML error: " + doc.ErrorDesc());
+  }
+  urdf::ModelInterfaceSharedPtr urdf;
+  std::string messages;
+  {
+    std::lock_guard<std::mutex> lock(g_parse_mutex);
+    CaptureHandler capture;
+    console_bridge::useOutputHandler(&capture);
+    urdf = urdf::parseURDF(xml);
+    console_bridge::restorePreviousOutputHandler();
+    messages = capture.messages;
+  }
+  if (!urdf) {
+    throw ModelError(name + ": not a valid URDF" + (messages.empty() ? "" : ": " + messages));
+  }
+  Loader loader{name, {}};
+  loader.Build(*urdf, opt);
+  return loader.model;
+}
+
+ArmModel LoadUrdf(const std::string& path, const LoadOptions& options) {
+  return LoadUrdfString(ReadFile(path), path, options);
+}
+
+}  // namespace armlab
