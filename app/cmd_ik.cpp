@@ -116,7 +116,7 @@ void RunIk(const IkArgs& a) {
   opt.seed = a.seed;
   const bool gradient = opt.solver != control::IkSolverType::kDls;
   opt.max_iterations = a.max_iterations > 0 ? a.max_iterations : (gradient ? 5000 : 100);
-  opt.restarts = a.restarts >= 0 ? a.restarts : (a.warm ? 0 : 8);
+  opt.restarts = a.restarts >= 0 ? a.restarts : (a.warm ? 0 : 30);
 
   std::vector<Eigen::Isometry3d> targets;
   if (a.random > 0) {
@@ -212,7 +212,7 @@ const Registrar kRegistrar([](CLI::App& root) {
   c->add_flag("--warm", args->warm, "seed each row from the previous solution (paths)");
   c->add_option("--max-iterations", args->max_iterations,
                 "per attempt (default 100 for dls, 5000 for the gradient solvers)");
-  c->add_option("--restarts", args->restarts, "random restarts (default 8 cold, 0 warm)");
+  c->add_option("--restarts", args->restarts, "random restarts after a failed attempt (default 30 cold, 0 warm)");
   c->add_option("--tol-pos", args->tol_pos, "success: position error (m)")->capture_default_str();
   c->add_option("--tol-rot", args->tol_rot, "success: rotation error (rad)")
       ->capture_default_str();

@@ -45,6 +45,7 @@ IkSolver::IkSolver(const ArmModel& model)
       r_(n_),
       best_q_(n_),
       J_(6, n_),
+      Jf_(6, n_),
       A_(n_, n_),
       ldlt_(n_) {
   has_limits_ = (lower_.array().isFinite() || upper_.array().isFinite()).any();
@@ -85,13 +86,29 @@ void IkSolver::Dls(const Eigen::Isometry3d& target, const IkOptions& o, int budg
     ++iters_;
     J_ = FrameJacobian(model_, data_, q_);
     J_.bottomRows<3>() *= w;
-    g_.noalias() = J_.transpose() * dx;
     bool accepted = false;
     while (!accepted) {
-      A_.noalias() = J_.transpose() * J_;
-      A_.diagonal().array() += lambda;
-      ldlt_.compute(A_);
-      dq_ = ldlt_.solve(g_);
+      // Bounded step: joints at a limit whose step points outwards are frozen and the step
+      // re-solved without them (active set), the rest is projected afterwards.
+      Jf_ = J_;
+      for (int pass = 0; pass <= n_; ++pass) {
+        A_.noalias() = Jf_.transpose() * Jf_;
+        A_.diagonal().array() += lambda;
+        g_.noalias() = Jf_.transpose() * dx;
+        ldlt_.compute(A_);
+        dq_ = ldlt_.solve(g_);
+        bool changed = false;
+        if (o.respect_limits && has_limits_) {
+          for (int i = 0; i < n_; ++i) {
+            if (Jf_.col(i).isZero(0.0)) continue;
+            if ((q_[i] <= lower_[i] && dq_[i] < 0) || (q_[i] >= upper_[i] && dq_[i] > 0)) {
+              Jf_.col(i).setZero();
+              changed = true;
+            }
+          }
+        }
+        if (!changed) break;
+      }
       const double step = dq_.norm();
       if (step > o.dls_max_step) dq_ *= o.dls_max_step / step;
       q_try_ = q_ + dq_;

@@ -94,7 +94,7 @@ class IkSolver {
   bool has_limits_ = false;
   Eigen::VectorXd q_, q_try_, dq_, g_, v_, r_, best_q_;
   Vector6d dx_;
-  Matrix6Xd J_;
+  Matrix6Xd J_, Jf_;
   Eigen::MatrixXd A_;
   Eigen::LDLT<Eigen::MatrixXd> ldlt_;
   double pos_err_ = 0, rot_err_ = 0;

@@ -1,0 +1,122 @@
+// Gain design and measurement tool for control/ (not a test): the paper scenario on the
+// pure-Eigen plant of arm_sim.h, every controller, both gain sets; and Table 1 (IK along the
+// spiral). Usage: control_design [table1|table4|all] [controller] [key=value ...]
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <string>
+#include <vector>
+
+#include "arm_sim.h"
+#include "control/controllers.h"
+#include "control/ik.h"
+#include "control/trajectory.h"
+#include "engine/r7_mapping.h"
+
+using namespace armlab;
+using namespace armlab::control;
+
+static ArmModel Truth() {
+  ArmModel m = LoadUrdf(std::string(ARMLAB_SOURCE_DIR) + "/assets/r7f_arm.urdf");
+  m.gravity = R7Mapping::Fitted().Gravity();
+  return m;
+}
+
+static void Table1(const ArmModel& m) {
+  SpiralPath path;
+  for (auto [name, type] : {std::pair{"dls", IkSolverType::kDls},
+                            std::pair{"igdik", IkSolverType::kIgdik},
+                            std::pair{"gradnorm", IkSolverType::kGradNorm}}) {
+    IkOptions o;
+    o.solver = type;
+    o.respect_limits = false;  // the spiral lies outside the asset's (real robot's) limits
+    o.max_iterations = type == IkSolverType::kDls ? 100 : 20000;
+    IkSolver cold(m);
+    CartesianState x;
+    path.Evaluate(0, &x);
+    IkOptions oc;
+    oc.restarts = 30;
+    oc.respect_limits = false;
+    Eigen::VectorXd seed = cold.Solve(x.pose, (m.LowerLimits() + m.UpperLimits()) / 2, oc).q;
+    IkSolver s(m);
+    Eigen::Vector3d sq = Eigen::Vector3d::Zero();
+    double rot = 0, iters = 0;
+    const int N = 8001;
+    const auto t0 = std::chrono::steady_clock::now();
+    ArmData d(m);
+    int fails = 0;
+    for (int k = 0; k < N; ++k) {
+      path.Evaluate(k * 1e-3, &x);
+      const IkResult& r = s.Solve(x.pose, seed, o);
+      seed = r.q;
+      const Eigen::Vector3d e = x.pose.translation() - TipPose(m, d, r.q).translation();
+      sq += e.cwiseAbs2();
+      rot += r.rotation_error * r.rotation_error;
+      iters += r.iterations;
+      fails += !r.converged();
+    }
+    const double us =
+        std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - t0).count() / N;
+    sq = (sq / N).cwiseSqrt();
+    std::printf("%-9s rms x %.3e y %.3e z %.3e m, rot rms %.2e rad, iters %.1f, %.1f us/sample, "
+                "%d not converged\n",
+                name, sq.x(), sq.y(), sq.z(), std::sqrt(rot / N), iters / N, us, fails);
+  }
+}
+
+static void Table4(const ArmModel& truth, const std::vector<std::string>& ctrls,
+                   const std::string& gain_set, const std::vector<std::string>& sets) {
+  SpiralPath path;
+  CartesianState x0;
+  path.Evaluate(0, &x0);
+  IkSolver cold(truth);
+  IkOptions oc;
+  oc.restarts = 30;
+  oc.respect_limits = false;
+  const Eigen::VectorXd seed =
+      cold.Solve(x0.pose, (truth.LowerLimits() + truth.UpperLimits()) / 2, oc).q;
+  const JointTrajectory traj = SampleIk(truth, path, 1e-3, seed, oc);
+  const ArmModel nominal = ScaleInertia(truth, 1.5);
+  const ArmModel* model = &nominal;
+  testing::SimOptions so;
+  so.duration = path.Duration();
+  for (const auto& name : ctrls) {
+    auto c = MakeController(name, name == "ctc" ? truth : *model, gain_set);
+    for (const auto& kv : sets) {
+      const auto eq = kv.find('=');
+      for (auto& p : c->Params())
+        if (p.name == kv.substr(0, eq)) *p.value = std::atof(kv.c_str() + eq + 1);
+    }
+    testing::ArmSim sim(truth, so);
+    const auto t0 = std::chrono::steady_clock::now();
+    const auto r = sim.Run(*c, [&](double t, JointReference* ref) { traj.At(t, ref); });
+    const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    std::printf("%-9s %-7s %s mse %.3e %.3e %.3e m^2 | rms %.3e %.3e %.3e m | max %.2e | "
+                "peak tau %.2f | joint rms %.1e..%.1e | %.1fs\n",
+                name.c_str(), gain_set.c_str(), r.diverged ? "DIVERGED" : "ok      ", r.mse.x(),
+                r.mse.y(), r.mse.z(), r.rms.x(), r.rms.y(), r.rms.z(), r.max.maxCoeff(), r.peak_tau,
+                r.joint_rms.minCoeff(), r.joint_rms.maxCoeff(), wall);
+    if (r.diverged) std::printf("          diverged at t = %.3f s\n", r.t_end);
+  }
+}
+
+int main(int argc, char** argv) {
+  const ArmModel truth = Truth();
+  const std::string what = argc > 1 ? argv[1] : "all";
+  std::vector<std::string> ctrls = ControllerNames();
+  std::string gain_set = "default";
+  std::vector<std::string> sets;
+  for (int i = 2; i < argc; ++i) {
+    const std::string a = argv[i];
+    if (a.find('=') != std::string::npos) {
+      if (a.rfind("set=", 0) == 0) gain_set = a.substr(4);
+      else sets.push_back(a);
+    } else {
+      ctrls = {a};
+    }
+  }
+  if (what == "table1" || what == "all") Table1(truth);
+  if (what == "table4" || what == "all") Table4(truth, ctrls, gain_set, sets);
+  return 0;
+}
