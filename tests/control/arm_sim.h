@@ -22,7 +22,9 @@ struct SimOptions {
   double dist_amp = 0.8;
   double force = 10.0, force_t = 2.0;
   Eigen::Vector3d force_dir{0, 0, -1};
-  int substeps = 1;  // RK4 steps per control period
+  // RK4 steps per control period. One RK4 step of 1 ms is unstable on this plant: the viscous
+  // friction 0.8 q_dot on the 1e-4 kg m^2 wrist is a pole at -8000 1/s (RK4 needs h < 0.35 ms).
+  int substeps = 10;
   double tau_runaway = 1e4;
 };
 

@@ -97,6 +97,11 @@ static void Table4(const ArmModel& truth, const std::vector<std::string>& ctrls,
                 name.c_str(), gain_set.c_str(), r.diverged ? "DIVERGED" : "ok      ", r.mse.x(),
                 r.mse.y(), r.mse.z(), r.rms.x(), r.rms.y(), r.rms.z(), r.max.maxCoeff(), r.peak_tau,
                 r.joint_rms.minCoeff(), r.joint_rms.maxCoeff(), wall);
+    std::printf("          joint rms");
+    for (int i = 0; i < r.joint_rms.size(); ++i) std::printf(" %.1e", r.joint_rms[i]);
+    std::printf(" | max");
+    for (int i = 0; i < r.joint_max.size(); ++i) std::printf(" %.1e", r.joint_max[i]);
+    std::printf(" rad\n");
     if (r.diverged) std::printf("          diverged at t = %.3f s\n", r.t_end);
   }
 }
