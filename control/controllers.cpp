@@ -26,17 +26,17 @@ ControllerBase::ControllerBase(std::string name, const ArmModel& nominal,
   } else {
     // The project's defaults (designed in tests/control/sim on the paper scenario, see
     // docs in controllers.h): inertia-scaled gains, a boundary layer, exact NDO.
-    g_.lambda = 40;
-    g_.kv = 60;
+    g_.lambda = 100;
+    g_.kv = 200;
     g_.eps_n = 2;
     g_.b_d = 0.1;
-    g_.phi = 0.05;
+    g_.phi = 0.02;
     g_.inertia_scale = 1;
-    g_.ndo_c = 60;
+    g_.ndo_c = 150;
   }
   const int n = n_;
   for (Eigen::VectorXd* v : {&e_, &ed_, &r_, &xi1_, &xi2_, &s_, &robust_, &tau_, &tau_prev_, &h_,
-                             &tmp_, &G_})
+                             &tmp_, &G_, &kr_})
     v->setZero(n);
   M_.setZero(n, n);
   C_.setZero(n, n);
@@ -76,8 +76,15 @@ const Eigen::VectorXd& ControllerBase::Update(const Measured& x, const JointRefe
   }
   const double k_rob = g_.eps_n + g_.b_d;  // v = -(eps_N + b_d) sw(r), Eq. 24
   for (int i = 0; i < n_; ++i) {
-    const double sw = g_.phi > 0 ? std::clamp(r_[i] / g_.phi, -1.0, 1.0) : Sign(r_[i]);
-    robust_[i] = k_rob * s_[i] * sw;
+    tmp_[i] = k_rob * (g_.phi > 0 ? std::clamp(r_[i] / g_.phi, -1.0, 1.0) : Sign(r_[i]));
+  }
+  if (g_.inertia_scale != 0) {  // in acceleration units: K_v M r, M v
+    kr_.noalias() = M_ * r_;
+    kr_ *= g_.kv;
+    robust_.noalias() = M_ * tmp_;
+  } else {
+    kr_ = g_.kv * r_;
+    robust_ = tmp_;
   }
   const bool ndo = UsesNdo();
   if (ndo) {
@@ -123,10 +130,6 @@ std::vector<ParamInfo> ControllerBase::Params() {
 ComputedTorque::ComputedTorque(const ArmModel& m, const std::string& gs)
     : ControllerBase("ctc", m, gs) {
   g_.ndo_on = 0;
-  if (!IsPaper(gs)) {
-    g_.lambda = 40;
-    g_.kv = 40;
-  }
 }
 
 void ComputedTorque::Law(const Measured& x, const JointReference&, double) {
@@ -149,14 +152,14 @@ void SlidingMode::Law(const Measured&, const JointReference&, double) {
   tau_.noalias() += C_ * xi2_;
   tau_ += G_;
   diag_.f_hat = tau_;
-  tau_ += g_.kv * s_.cwiseProduct(r_) + robust_;
+  tau_ += kr_ + robust_;
 }
 
 // ----------------------------------------------------------------------------------------------
 PdNdo::PdNdo(const ArmModel& m, const std::string& gs) : ControllerBase("pd_ndo", m, gs) {}
 
 void PdNdo::Law(const Measured&, const JointReference&, double) {
-  tau_ = g_.kv * s_.cwiseProduct(r_) + G_;
+  tau_ = kr_ + G_;
 }
 
 // ----------------------------------------------------------------------------------------------
@@ -187,7 +190,7 @@ void FuzzySlidingMode::Law(const Measured& x, const JointReference&, double dt) 
     xi_ /= std::max(sum, 1e-300);
     const double f_hat = theta_.col(i).dot(xi_);
     diag_.f_hat[i] = f_hat;
-    tau_[i] = f_hat + g_.kv * s_[i] * r_[i] + robust_[i];
+    tau_[i] = f_hat + kr_[i] + robust_[i];
     theta_.col(i) += (dt * gamma_ * s_[i] * r_[i]) * xi_;
     theta_.col(i) /= 1.0 + dt * k_emod_ * gamma_ * std::abs(r_[i]);
   }
@@ -253,7 +256,7 @@ void RbfNdo::Law(const Measured& x, const JointReference&, double dt) {
   f_hat_.noalias() += Chat_ * xi2_;
   f_hat_ += Ghat_ + Fhat_;
   if (prior_ != 0) f_hat_ += diag_.f_true_nominal;
-  tau_ = f_hat_ + g_.kv * s_.cwiseProduct(r_) + robust_;  // Eq. 24
+  tau_ = f_hat_ + kr_ + robust_;  // Eq. 24
   diag_.f_hat = f_hat_;
   // Eq. 36 with e-modification; the gradient term explicit, the decay implicit.
   rs_ = s_.cwiseProduct(r_);

@@ -3,11 +3,12 @@
 // (paper-notes sign convention), the robust term v = (eps_N + b_d) sw(r) with sw = sign, or
 // sat(r / phi) when phi > 0, and the NDO of disturbance_observer.h on the nominal model.
 //
-// Per-joint scaling (the project's "default" gains; off in the "paper" set): with
-// inertia_scale = 1 every joint-space gain (K_v, the robust gain, learning rates) is
-// multiplied by s_i = M_nominal,ii(q), so the gains are in acceleration units and the
-// 1e-4 kg m^2 wrist gets the same closed-loop bandwidth as the shoulder instead of
-// being kicked by ~14 rad/s per period (paper-notes).
+// Inertia scaling (the project's "default" gains; off in the "paper" set): with
+// inertia_scale = 1 the feedback is K_v M_n(q) r and the robust term M_n(q) v (gains in
+// acceleration units, so M_n r_dot = -K_v M_n r gives every mode the bandwidth K_v), and the
+// learning rates of row i are multiplied by s_i = M_n,ii(q). The 1e-4 kg m^2 wrist then gets
+// the same closed-loop bandwidth as the shoulder instead of being kicked by ~14 rad/s per
+// period (paper-notes).
 #pragma once
 
 #include <Eigen/Dense>
@@ -46,8 +47,8 @@ class ControllerBase : public Controller {
   CommonGains& gains() { return g_; }
 
  protected:
-  // Fills tau_ from the quantities computed by Update (e_, ed_, r_, xi1_, xi2_, M_, Cq_, G_,
-  // s_, robust_, rho_hat). Allocation-free.
+  // Fills tau_ from the quantities computed by Update (e_, ed_, r_, xi1_, xi2_, M_, C_, G_,
+  // s_, kr_ = K_v r, robust_ = v, rho_hat). Allocation-free.
   virtual void Law(const Measured& x, const JointReference& ref, double dt) = 0;
   virtual void ResetLaw() {}
   virtual bool UsesNdo() const { return true; }
@@ -58,7 +59,7 @@ class ControllerBase : public Controller {
   ArmData data_;
   int n_;
   CommonGains g_;
-  Eigen::VectorXd e_, ed_, r_, xi1_, xi2_, s_, robust_, tau_, tau_prev_, h_, tmp_;
+  Eigen::VectorXd e_, ed_, r_, xi1_, xi2_, s_, robust_, kr_, tau_, tau_prev_, h_, tmp_;
   Eigen::MatrixXd M_, C_;
   Eigen::VectorXd G_;
   DisturbanceObserver ndo_;
