@@ -1,5 +1,7 @@
 #include "control/disturbance_observer.h"
 
+#include <Eigen/Jacobi>
+#include <algorithm>
 #include <cmath>
 
 namespace armlab::control {
@@ -11,9 +13,34 @@ void DisturbanceObserver::Resize(int n) {
   tmp_.setZero(n);
   z_.setZero(n);
   E_.setZero(n, n);
-  eig_ = Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd>(n);
+  A_.setZero(n, n);
+  V_.setZero(n, n);
   ldlt_ = Eigen::LDLT<Eigen::MatrixXd>(n);
   first_ = true;
+}
+
+// Cyclic Jacobi: M = V diag(A) V^T in place (allocation-free, unlike Eigen's
+// SelfAdjointEigenSolver, and accurate for the small eigenvalues of the wrist).
+void DisturbanceObserver::SymmetricEigen(const Eigen::MatrixXd& M) {
+  const int n = static_cast<int>(M.rows());
+  A_ = M;
+  V_.setIdentity();
+  const double scale = A_.diagonal().cwiseAbs().maxCoeff();
+  for (int sweep = 0; sweep < 50; ++sweep) {
+    double off = 0;
+    for (int p = 0; p < n; ++p)
+      for (int q = p + 1; q < n; ++q) off = std::max(off, std::abs(A_(p, q)));
+    if (off <= 1e-18 * scale) break;
+    for (int p = 0; p < n; ++p) {
+      for (int q = p + 1; q < n; ++q) {
+        Eigen::JacobiRotation<double> J;
+        if (!J.makeJacobi(A_, p, q)) continue;
+        A_.applyOnTheLeft(p, q, J.adjoint());
+        A_.applyOnTheRight(p, q, J);
+        V_.applyOnTheRight(p, q, J);
+      }
+    }
+  }
 }
 
 void DisturbanceObserver::Reset(const Eigen::VectorXd& qd0) {
@@ -47,9 +74,10 @@ const Eigen::VectorXd& DisturbanceObserver::Update(const Eigen::MatrixXd& M,
     rho_bar_.noalias() = M * tmp_;
     rho_bar_ /= dt;
     rho_bar_ += h - tau_prev;
-    eig_.compute(M);
-    tmp_ = (-c * dt * eig_.eigenvalues().array().inverse()).exp().matrix();
-    E_.noalias() = eig_.eigenvectors() * tmp_.asDiagonal() * eig_.eigenvectors().transpose();
+    SymmetricEigen(M);
+    tmp_ = (-c * dt * A_.diagonal().array().inverse()).exp().matrix();
+    A_.noalias() = V_ * tmp_.asDiagonal();
+    E_.noalias() = A_ * V_.transpose();
     tmp_ = rho_hat_ - rho_bar_;
     rho_hat_ = rho_bar_;
     rho_hat_.noalias() += E_ * tmp_;

@@ -10,7 +10,7 @@
 //              (the period's mean of M q_dd + C q_dot + G - tau: the increment of p = c q_dot
 //               over the period is what Eq. 50 uses instead of q_dd)
 //   rho_hat_k = rho_bar + E (rho_hat_{k-1} - rho_bar),  E = exp(-c M^-1 dt)
-//              = V diag(exp(-c dt / d_i)) V^T with M = V diag(d) V^T
+//              = V diag(exp(-c dt / d_i)) V^T with M = V diag(d) V^T (Jacobi)
 // Every mode is stable for any c > 0 and dt (|E| < 1), and c only sets each mode's time
 // constant d_i / c. kEuler is Eq. 50 by forward Euler, kept to show the divergence.
 #pragma once
@@ -32,9 +32,10 @@ class DisturbanceObserver {
   const Eigen::VectorXd& rho_hat() const { return rho_hat_; }
 
  private:
+  void SymmetricEigen(const Eigen::MatrixXd& M);
   Eigen::VectorXd rho_hat_, qd_prev_, rho_bar_, tmp_, z_;
   Eigen::MatrixXd E_;
-  Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig_;
+  Eigen::MatrixXd A_, V_;
   Eigen::LDLT<Eigen::MatrixXd> ldlt_;
   bool first_ = true;
 };

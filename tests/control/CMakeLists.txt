@@ -18,3 +18,13 @@ set_tests_properties(control_cmd_ik_random PROPERTIES LABELS control)
 add_executable(control_design design.cpp)
 target_link_libraries(control_design PRIVATE armlab_control)
 armlab_warnings(control_design)
+
+# No allocation in the real-time paths: the control sources again, with Eigen's runtime
+# allocation check and assertions enabled.
+file(GLOB ARMLAB_CONTROL_NOMALLOC_SOURCES CONFIGURE_DEPENDS ${ARMLAB_SOURCE_DIR}/control/*.cpp)
+add_executable(control_no_alloc_tests test_no_alloc.cpp ${ARMLAB_CONTROL_NOMALLOC_SOURCES})
+target_compile_definitions(control_no_alloc_tests PRIVATE EIGEN_RUNTIME_NO_MALLOC)
+target_compile_options(control_no_alloc_tests PRIVATE -UNDEBUG)
+target_link_libraries(control_no_alloc_tests PRIVATE armlab_model GTest::gtest_main)
+armlab_warnings(control_no_alloc_tests)
+gtest_discover_tests(control_no_alloc_tests PROPERTIES LABELS control DISCOVERY_TIMEOUT 60)

@@ -20,6 +20,7 @@ struct SimOptions {
   double duration = 8.0;
   double coulomb = 2.0, viscous = 0.8;
   double dist_amp = 0.8;
+  Eigen::VectorXd dist_const;  // optional constant joint disturbance (size dof)
   double force = 10.0, force_t = 2.0;
   Eigen::Vector3d force_dir{0, 0, -1};
   // RK4 steps per control period. One RK4 step of 1 ms is unstable on this plant: the viscous
@@ -49,6 +50,7 @@ class ArmSim {
   }
   Eigen::VectorXd External(double t, const Eigen::VectorXd& q) {
     Eigen::VectorXd d = Eigen::VectorXd::Constant(m_.dof(), o_.dist_amp * std::sin(t));
+    if (o_.dist_const.size() == m_.dof()) d += o_.dist_const;
     if (o_.force != 0 && t >= o_.force_t) {
       const Matrix6Xd& J = FrameJacobian(m_, d_, q);
       d += J.topRows<3>().transpose() * (o_.force * o_.force_dir);

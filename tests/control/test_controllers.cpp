@@ -1,1 +1,125 @@
 #include <gtest/gtest.h>
+
+#include <map>
+
+#include "arm_sim.h"
+#include "control/controllers.h"
+#include "test_util.h"
+
+namespace armlab::control {
+namespace {
+
+using testing::Arm;
+
+std::unique_ptr<Controller> Make(const std::string& name, const ArmModel& nominal,
+                                 const std::string& set = "default") {
+  return MakeController(name, name == "ctc" ? Arm() : nominal, set);
+}
+
+// Smooth joint trajectory around the spiral's start pose: q_i = q0_i + 0.2 sin(w_i t).
+testing::RefFn Sines() {
+  const Eigen::VectorXd q0 = testing::SpiralSeed(Arm());
+  const Eigen::VectorXd w = Eigen::VectorXd::LinSpaced(Arm().dof(), 1.0, 2.0);
+  return [q0, w](double t, JointReference* r) {
+    r->q = q0 + 0.2 * (w * t).array().sin().matrix();
+    r->qd = 0.2 * w.cwiseProduct((w * t).array().cos().matrix());
+    r->qdd = -0.2 * w.cwiseAbs2().cwiseProduct((w * t).array().sin().matrix());
+  };
+}
+
+// Each controller on the Eigen plant: friction 2 sign(qd) + 0.8 qd, tau_d = 0.8 sin t, the
+// nominal model +50 % (ctc: the exact model), 3 s of the sines. Bounds: the measured RMS
+// error of joints 1-4 (the ones that move the tip) with ~50 % margin: measured 9.3e-5 (rbf_ndo),
+// 9.4e-5 (smc_ndo), 1.2e-4 (pd_ndo), 2.2e-2 (smc_sign), 2.1e-2 (fa_smc), 3.2e-2 rad (ctc:
+// exact M, C, G but no friction knowledge and no observer).
+TEST(Controllers, TrackSmoothJointTrajectoryOnTheEigenPlant) {
+  const ArmModel nominal = ScaleInertia(Arm(), 1.5);
+  testing::SimOptions so;
+  so.duration = 3.0;
+  so.force = 0;
+  const std::map<std::string, double> bound = {
+      {"rbf_ndo", 1.4e-4}, {"smc_ndo", 1.4e-4}, {"pd_ndo", 1.8e-4},
+      {"smc_sign", 3.3e-2}, {"fa_smc", 3.3e-2}, {"ctc", 4.8e-2}};
+  for (const auto& name : ControllerNames()) {
+    auto c = Make(name, nominal);
+    testing::ArmSim sim(Arm(), so);
+    const auto r = sim.Run(*c, Sines());
+    ASSERT_FALSE(r.diverged) << name << " at t = " << r.t_end;
+    const double rms = r.joint_rms.head(4).maxCoeff();
+    std::printf("%-9s joint rms (1-4) %.3e rad, joints 5-6 %.3e rad\n", name.c_str(), rms,
+                r.joint_rms.tail(2).maxCoeff());
+    EXPECT_LT(rms, bound.at(name)) << name;
+  }
+}
+
+// The paper scenario on the Eigen plant with the default gains: Table 4's numbers read as
+// m^2 (Eq. 54) and, the strict reading, as metres of RMS; the proposed controller at least as
+// accurate as the best baseline.
+TEST(Controllers, PaperSpiralMeetsTable4WithDefaultGains) {
+  const ArmModel nominal = ScaleInertia(Arm(), 1.5);
+  IkOptions o = testing::SpiralIk();
+  o.restarts = 0;
+  const JointTrajectory tr = SampleIk(Arm(), SpiralPath(), 1e-3, testing::SpiralSeed(Arm()), o);
+  testing::SimOptions so;  // 8 s, 10 N step at 2 s along -z of the base
+  std::map<std::string, testing::SimResult> res;
+  for (const std::string name : {"rbf_ndo", "smc_ndo"}) {
+    auto c = Make(name, nominal);
+    testing::ArmSim sim(Arm(), so);
+    res[name] = sim.Run(*c, [&](double t, JointReference* r) { tr.At(t, r); });
+    ASSERT_FALSE(res[name].diverged) << name;
+  }
+  const Eigen::Vector3d table4(5.01e-5, 4.45e-5, 1.39e-5);
+  const auto& p = res["rbf_ndo"];
+  std::printf("rbf_ndo mse %.3e %.3e %.3e m^2, rms %.3e %.3e %.3e m\n", p.mse.x(), p.mse.y(),
+              p.mse.z(), p.rms.x(), p.rms.y(), p.rms.z());
+  for (int a = 0; a < 3; ++a) {
+    EXPECT_LE(p.mse[a], table4[a]) << "axis " << a;
+    EXPECT_LE(p.rms[a], table4[a]) << "axis " << a;
+    EXPECT_LE(p.rms[a], 1.02 * res["smc_ndo"].rms[a]) << "axis " << a;
+  }
+}
+
+// The paper's literal gains (F = 100, sign(r), unscaled) at 1 kHz: pinned as measured.
+TEST(Controllers, PaperGainSetDivergesAt1kHz) {
+  const ArmModel nominal = ScaleInertia(Arm(), 1.5);
+  testing::SimOptions so;
+  so.duration = 0.5;
+  auto c = Make("rbf_ndo", nominal, "paper");
+  testing::ArmSim sim(Arm(), so);
+  const auto r = sim.Run(*c, Sines());
+  EXPECT_TRUE(r.diverged);
+  EXPECT_LT(r.t_end, 0.1);
+}
+
+TEST(Controllers, FactoryNamesAndErrors) {
+  for (const auto& name : ControllerNames()) {
+    auto c = MakeController(name, Arm());
+    EXPECT_EQ(c->Name(), name);
+    EXPECT_FALSE(c->Params().empty());
+  }
+  EXPECT_THROW(MakeController("pid", Arm()), std::invalid_argument);
+  EXPECT_THROW(MakeController("rbf_ndo", Arm(), "fast"), std::invalid_argument);
+}
+
+// Params() points into the live gains: a change between Updates takes effect.
+TEST(Controllers, ParamsEditLiveGains) {
+  auto c = MakeController("smc_ndo", Arm());
+  const int n = Arm().dof();
+  const Eigen::VectorXd q0 = testing::SpiralSeed(Arm());
+  c->Reset(q0, Eigen::VectorXd::Zero(n));
+  Measured x{0, q0, Eigen::VectorXd::Zero(n)};
+  JointReference ref{q0 + Eigen::VectorXd::Constant(n, 0.01), Eigen::VectorXd::Zero(n),
+                     Eigen::VectorXd::Zero(n)};
+  const Eigen::VectorXd t1 = c->Update(x, ref, 1e-3);
+  for (auto& p : c->Params()) {
+    EXPECT_GE(*p.value, p.min) << p.name;
+    EXPECT_LE(*p.value, p.max) << p.name;
+    if (p.name == "kv") *p.value *= 2;
+  }
+  c->Reset(q0, Eigen::VectorXd::Zero(n));
+  const Eigen::VectorXd t2 = c->Update(x, ref, 1e-3);
+  EXPECT_GT((t2 - t1).norm(), 1e-6);
+}
+
+}  // namespace
+}  // namespace armlab::control

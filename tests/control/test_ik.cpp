@@ -1,1 +1,172 @@
 #include <gtest/gtest.h>
+
+#include <random>
+
+#include "control/ik.h"
+#include "control/trajectory.h"
+#include "test_util.h"
+
+namespace armlab::control {
+namespace {
+
+using testing::Arm;
+
+struct PathRms {
+  Eigen::Vector3d rms = Eigen::Vector3d::Zero();
+  double mean_iterations = 0;
+  int not_converged = 0;
+};
+
+// Solves the spiral warm-started, sample every `dt`, scores the true position error per axis.
+PathRms SolveSpiral(IkOptions o, double dt, double duration) {
+  const ArmModel& m = Arm();
+  IkSolver s(m);
+  ArmData d(m);
+  SpiralParams sp;
+  sp.duration = duration;
+  SpiralPath path(sp);
+  Eigen::VectorXd q = testing::SpiralSeed(m);
+  CartesianState x;
+  PathRms out;
+  const int n = static_cast<int>(duration / dt) + 1;
+  for (int k = 0; k < n; ++k) {
+    path.Evaluate(k * dt, &x);
+    const IkResult& r = s.Solve(x.pose, q, o);
+    q = r.q;
+    out.rms += (x.pose.translation() - TipPose(m, d, q).translation()).cwiseAbs2();
+    out.mean_iterations += r.iterations;
+    out.not_converged += !r.converged();
+  }
+  out.rms = (out.rms / n).cwiseSqrt();
+  out.mean_iterations /= n;
+  return out;
+}
+
+TEST(Ik, IgdikAlongTheSpiralMeetsTable1) {
+  IkOptions o = testing::SpiralIk();
+  o.restarts = 0;
+  o.solver = IkSolverType::kIgdik;
+  o.max_iterations = 5000;
+  const PathRms r = SolveSpiral(o, 0.01, 8.0);
+  // Table 1: 5.18e-10 / 2.54e-10 / 3.38e-10 m; the bar is 5e-10 m per axis.
+  EXPECT_LE(r.rms.maxCoeff(), 5e-10) << r.rms.transpose();
+  EXPECT_EQ(r.not_converged, 0);
+  EXPECT_GT(r.mean_iterations, 50);  // measured ~320: the method's cost, not a bound to keep
+}
+
+TEST(Ik, IgdikExponentialAverageOption) {
+  IkOptions o = testing::SpiralIk();
+  o.restarts = 0;
+  o.solver = IkSolverType::kIgdik;
+  o.igdik_ema = true;
+  o.max_iterations = 5000;
+  const PathRms r = SolveSpiral(o, 0.05, 2.0);
+  EXPECT_LE(r.rms.maxCoeff(), 5e-10) << r.rms.transpose();
+}
+
+TEST(Ik, GradientNormalizationStallsAboveIgdik) {
+  IkOptions o = testing::SpiralIk();
+  o.restarts = 0;
+  o.solver = IkSolverType::kGradNorm;
+  o.max_iterations = 2000;
+  const PathRms r = SolveSpiral(o, 0.01, 0.5);
+  // Fixed normalized step a = 1e-5 rad: it stops improving near the step size.
+  EXPECT_LT(r.rms.maxCoeff(), 1e-4);
+  EXPECT_GT(r.rms.maxCoeff(), 1e-8);
+}
+
+TEST(Ik, DlsAlongTheSpiralInFewIterations) {
+  IkOptions o = testing::SpiralIk();
+  o.restarts = 0;
+  const PathRms r = SolveSpiral(o, 0.01, 8.0);
+  EXPECT_LE(r.rms.maxCoeff(), 1e-10) << r.rms.transpose();
+  EXPECT_LE(r.mean_iterations, 5);  // measured ~3 at 1 kHz
+  EXPECT_EQ(r.not_converged, 0);
+}
+
+TEST(Ik, SpiralReachableTo9p5SecondsNotAt10) {
+  IkSolver s(Arm());
+  IkOptions o = testing::SpiralIk();
+  o.restarts = 60;
+  SpiralParams sp;
+  sp.duration = 10.0;
+  SpiralPath path(sp);
+  CartesianState x;
+  path.Evaluate(9.5, &x);
+  EXPECT_TRUE(s.Solve(x.pose, testing::SpiralSeed(Arm()), o).converged());
+  path.Evaluate(10.0, &x);
+  const IkResult& r = s.Solve(x.pose, testing::SpiralSeed(Arm()), o);
+  EXPECT_FALSE(r.converged());
+  EXPECT_GT(r.position_error, 1e-4);
+}
+
+// Random reachable poses (FK of uniform joint vectors within the limits), solved cold from
+// q = 0 with restarts; every one to 1e-9 m and 1e-8 rad, the solution within the limits.
+TEST(Ik, RandomReachablePosesColdWithinLimits) {
+  const ArmModel& m = Arm();
+  IkSolver s(m);
+  ArmData d(m);
+  std::mt19937 rng(42);
+  std::uniform_real_distribution<double> u(0, 1);
+  IkOptions o;
+  o.tol_position = 1e-9;
+  o.tol_rotation = 1e-8;
+  o.restarts = 30;
+  const Eigen::VectorXd lo = m.LowerLimits(), hi = m.UpperLimits();
+  int solved = 0;
+  const int N = 200;
+  for (int k = 0; k < N; ++k) {
+    Eigen::VectorXd q(m.dof());
+    for (int i = 0; i < m.dof(); ++i) q[i] = lo[i] + (hi[i] - lo[i]) * u(rng);
+    const Eigen::Isometry3d target = TipPose(m, d, q);
+    const IkResult& r = s.Solve(target, Eigen::VectorXd::Zero(m.dof()), o);
+    // Scored by the true pose error, not the solver's word.
+    const Vector6d err = PoseError(target, TipPose(m, d, r.q));
+    const bool ok = err.head<3>().norm() <= 1e-9 && err.tail<3>().norm() <= 1e-8;
+    solved += ok;
+    EXPECT_EQ(ok, r.converged());
+    EXPECT_TRUE((r.q.array() >= lo.array()).all() && (r.q.array() <= hi.array()).all());
+  }
+  EXPECT_EQ(solved, N);
+}
+
+TEST(Ik, LimitsAreRespectedWhenTheTargetNeedsToLeaveThem) {
+  const ArmModel& m = Arm();
+  IkSolver s(m);
+  ArmData d(m);
+  Eigen::VectorXd q = (m.LowerLimits() + m.UpperLimits()) / 2;
+  q[0] = m.UpperLimits()[0] + 0.3;  // target only reachable beyond joint 1's upper limit
+  const Eigen::Isometry3d target = TipPose(m, d, q);
+  IkOptions o;
+  const IkResult& r = s.Solve(target, (m.LowerLimits() + m.UpperLimits()) / 2, o);
+  EXPECT_FALSE(r.converged());
+  EXPECT_LE(r.q[0], m.UpperLimits()[0]);
+  IkOptions free = o;
+  free.respect_limits = false;
+  EXPECT_TRUE(s.Solve(target, (m.LowerLimits() + m.UpperLimits()) / 2, free).converged());
+}
+
+TEST(Ik, UnreachableTargetReportsFailureAndResiduals) {
+  IkSolver s(Arm());
+  Eigen::Isometry3d far = Eigen::Isometry3d::Identity();
+  far.translation() << 2.0, 0, 0;
+  for (auto solver : {IkSolverType::kDls, IkSolverType::kIgdik, IkSolverType::kGradNorm}) {
+    IkOptions o;
+    o.solver = solver;
+    o.max_iterations = 300;
+    const IkResult& r = s.Solve(far, Eigen::VectorXd::Zero(Arm().dof()), o);
+    EXPECT_FALSE(r.converged()) << ToString(solver);
+    EXPECT_GT(r.position_error, 1.0) << ToString(solver);
+    EXPECT_GT(r.iterations, 0);
+  }
+}
+
+TEST(Ik, ParseSolverNames) {
+  EXPECT_EQ(ParseIkSolver("igdik"), IkSolverType::kIgdik);
+  EXPECT_EQ(ParseIkSolver("gradnorm"), IkSolverType::kGradNorm);
+  EXPECT_EQ(ParseIkSolver("dls"), IkSolverType::kDls);
+  EXPECT_THROW(ParseIkSolver("newton"), std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace armlab::control
