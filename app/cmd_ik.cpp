@@ -63,8 +63,8 @@ std::vector<Eigen::Isometry3d> ReadTargets(const std::string& path) {
           break;
         }
         throw InputError(path + ": line " + std::to_string(line_no) + ", column " +
-                         std::to_string(c + 1) + " (" + kFields[c] + "): expected a number, found '" +
-                         cells[c] + "'");
+                         std::to_string(c + 1) + " (" + kFields[c] +
+                         "): expected a number, found '" + cells[c] + "'");
       }
     }
     first_data = false;
@@ -183,8 +183,8 @@ void RunIk(const IkArgs& a) {
             << " targets, tolerance " << a.tol_pos << " m / " << a.tol_rot << " rad\n"
             << "  success    " << ok << "/" << targets.size() << " (" << std::fixed
             << std::setprecision(2) << rate << " %)\n"
-            << std::defaultfloat << std::setprecision(6) << "  iterations median " << Percentile(iters, 0.5)
-            << ", p99 " << Percentile(iters, 0.99) << "\n"
+            << std::defaultfloat << std::setprecision(6) << "  iterations median "
+            << Percentile(iters, 0.5) << ", p99 " << Percentile(iters, 0.99) << "\n"
             << "  time (us)  median " << Percentile(micros, 0.5) << ", p99 "
             << Percentile(micros, 0.99) << "\n";
   for (size_t i = 0; i < failed.size() && i < 20; ++i)
@@ -197,13 +197,15 @@ const Registrar kRegistrar([](CLI::App& root) {
   auto args = std::make_shared<IkArgs>();
   args->urdf = AssetPath("r7f_arm.urdf");
   CLI::App* c = root.add_subcommand(
-      "ik", "Inverse kinematics of target poses (rows x,y,z,qw,qx,qy,qz in the chain's base frame)");
+      "ik",
+      "Inverse kinematics of target poses (rows x,y,z,qw,qx,qy,qz in the chain's base frame)");
   c->add_option("--urdf", args->urdf, "arm URDF")->capture_default_str();
   c->add_option("--base", args->base, "base link (default: the URDF root)");
   c->add_option("--tip", args->tip, "tip link (default: the chain's leaf)");
   c->add_option("--targets", args->targets, "target poses CSV");
-  c->add_option("--random", args->random, "instead of --targets: N random reachable poses (FK of "
-                                          "uniform joint vectors within the limits)");
+  c->add_option("--random", args->random,
+                "instead of --targets: N random reachable poses (FK of "
+                "uniform joint vectors within the limits)");
   c->add_option("--seed", args->seed, "RNG seed of --random and of the restarts")
       ->capture_default_str();
   c->add_option("--write-targets", args->write_targets, "write the targets used to this CSV");
@@ -212,10 +214,10 @@ const Registrar kRegistrar([](CLI::App& root) {
   c->add_flag("--warm", args->warm, "seed each row from the previous solution (paths)");
   c->add_option("--max-iterations", args->max_iterations,
                 "per attempt (default 100 for dls, 5000 for the gradient solvers)");
-  c->add_option("--restarts", args->restarts, "random restarts after a failed attempt (default 30 cold, 0 warm)");
+  c->add_option("--restarts", args->restarts,
+                "random restarts after a failed attempt (default 30 cold, 0 warm)");
   c->add_option("--tol-pos", args->tol_pos, "success: position error (m)")->capture_default_str();
-  c->add_option("--tol-rot", args->tol_rot, "success: rotation error (rad)")
-      ->capture_default_str();
+  c->add_option("--tol-rot", args->tol_rot, "success: rotation error (rad)")->capture_default_str();
   c->callback([args] { RunIk(*args); });
 });
 

@@ -39,14 +39,13 @@ constexpr double kTolPos = 1e-9, kTolRot = 1e-8;
 constexpr int kRestarts = 30;
 
 const ArmModel& Arm() {
-  static const ArmModel m = armlab::LoadUrdf(std::string(ARMLAB_SOURCE_DIR) +
-                                             "/assets/r7f_arm.urdf");
+  static const ArmModel m =
+      armlab::LoadUrdf(std::string(ARMLAB_SOURCE_DIR) + "/assets/r7f_arm.urdf");
   return m;
 }
 
 KDL::Frame ToKdl(const Eigen::Isometry3d& T) {
-  KDL::Rotation R(T(0, 0), T(0, 1), T(0, 2), T(1, 0), T(1, 1), T(1, 2), T(2, 0), T(2, 1),
-                  T(2, 2));
+  KDL::Rotation R(T(0, 0), T(0, 1), T(0, 2), T(1, 0), T(1, 1), T(1, 2), T(2, 0), T(2, 1), T(2, 2));
   return KDL::Frame(R, KDL::Vector(T(0, 3), T(1, 3), T(2, 3)));
 }
 

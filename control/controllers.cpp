@@ -35,8 +35,8 @@ ControllerBase::ControllerBase(std::string name, const ArmModel& nominal,
     g_.ndo_c = 150;
   }
   const int n = n_;
-  for (Eigen::VectorXd* v : {&e_, &ed_, &r_, &xi1_, &xi2_, &s_, &robust_, &tau_, &tau_prev_, &h_,
-                             &tmp_, &G_, &kr_})
+  for (Eigen::VectorXd* v :
+       {&e_, &ed_, &r_, &xi1_, &xi2_, &s_, &robust_, &tau_, &tau_prev_, &h_, &tmp_, &G_, &kr_})
     v->setZero(n);
   M_.setZero(n, n);
   C_.setZero(n, n);
@@ -63,7 +63,7 @@ const Eigen::VectorXd& ControllerBase::Update(const Measured& x, const JointRefe
   const double lambda = g_.lambda;
   e_ = ref.q - x.q;  // e = q_d - q (paper-notes)
   ed_ = ref.qd - x.qd;
-  r_ = ed_ + lambda * e_;  // Eq. 14
+  r_ = ed_ + lambda * e_;         // Eq. 14
   xi1_ = ref.qdd + lambda * ed_;  // Eq. 33
   xi2_ = ref.qd + lambda * e_;
   M_ = MassMatrix(model_, data_, x.q);
@@ -158,9 +158,7 @@ void SlidingMode::Law(const Measured&, const JointReference&, double) {
 // ----------------------------------------------------------------------------------------------
 PdNdo::PdNdo(const ArmModel& m, const std::string& gs) : ControllerBase("pd_ndo", m, gs) {}
 
-void PdNdo::Law(const Measured&, const JointReference&, double) {
-  tau_ = kr_ + G_;
-}
+void PdNdo::Law(const Measured&, const JointReference&, double) { tau_ = kr_ + G_; }
 
 // ----------------------------------------------------------------------------------------------
 FuzzySlidingMode::FuzzySlidingMode(const ArmModel& m, const std::string& gs)

@@ -23,15 +23,15 @@
 namespace armlab::control {
 
 struct CommonGains {
-  double lambda = 15;         // Lambda (1/s), Eq. 14
-  double kv = 10;             // K_v (N m s/rad, or 1/s when inertia-scaled)
+  double lambda = 15;           // Lambda (1/s), Eq. 14
+  double kv = 10;               // K_v (N m s/rad, or 1/s when inertia-scaled)
   double eps_n = 2, b_d = 0.1;  // robust term (N m, or rad/s^2 when inertia-scaled)
-  double phi = 0;             // boundary layer (rad/s); 0 = sign(r)
-  double inertia_scale = 0;   // 1: gains multiplied by M_nominal,ii
-  double ndo_on = 1;          // 1: subtract the NDO estimate
-  double ndo_c = 60;          // NDO gain c (L = c M^-1, p = c q_dot)
-  double ndo_method = 0;      // 0 exact per period, 1 forward Euler on Eq. 50
-  double tau_limit = 0;       // |tau_i| clamp (N m); 0 = none
+  double phi = 0;               // boundary layer (rad/s); 0 = sign(r)
+  double inertia_scale = 0;     // 1: gains multiplied by M_nominal,ii
+  double ndo_on = 1;            // 1: subtract the NDO estimate
+  double ndo_c = 60;            // NDO gain c (L = c M^-1, p = c q_dot)
+  double ndo_method = 0;        // 0 exact per period, 1 forward Euler on Eq. 50
+  double tau_limit = 0;         // |tau_i| clamp (N m); 0 = none
 };
 
 // Shared state and the common parts of Update().
@@ -40,8 +40,7 @@ class ControllerBase : public Controller {
   ControllerBase(std::string name, const ArmModel& nominal, const std::string& gain_set);
   std::string Name() const override { return name_; }
   void Reset(const Eigen::VectorXd& q0, const Eigen::VectorXd& qd0) override;
-  const Eigen::VectorXd& Update(const Measured& x, const JointReference& ref,
-                                double dt) override;
+  const Eigen::VectorXd& Update(const Measured& x, const JointReference& ref, double dt) override;
   const Diagnostics& diagnostics() const override { return diag_; }
   std::vector<ParamInfo> Params() override;
   CommonGains& gains() { return g_; }

@@ -55,7 +55,8 @@ const Eigen::VectorXd& DisturbanceObserver::Update(const Eigen::MatrixXd& M,
                                                    const Eigen::VectorXd& qd,
                                                    const Eigen::VectorXd& tau_prev, double c,
                                                    double dt, Method method) {
-  if (first_) {  // no period has elapsed yet: start from rho_hat = 0 (z = -p)
+  if (!(dt > 0)) return rho_hat_;  // no time elapsed: nothing to integrate
+  if (first_) {                    // no period has elapsed yet: start from rho_hat = 0 (z = -p)
     first_ = false;
     qd_prev_ = qd;
     z_ = -c * qd;

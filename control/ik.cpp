@@ -15,18 +15,24 @@ IkSolverType ParseIkSolver(const std::string& name) {
 
 const char* ToString(IkSolverType type) {
   switch (type) {
-    case IkSolverType::kDls: return "dls";
-    case IkSolverType::kIgdik: return "igdik";
-    case IkSolverType::kGradNorm: return "gradnorm";
+    case IkSolverType::kDls:
+      return "dls";
+    case IkSolverType::kIgdik:
+      return "igdik";
+    case IkSolverType::kGradNorm:
+      return "gradnorm";
   }
   return "?";
 }
 
 const char* ToString(IkStatus status) {
   switch (status) {
-    case IkStatus::kConverged: return "converged";
-    case IkStatus::kIterationCap: return "iteration_cap";
-    case IkStatus::kSingular: return "singular";
+    case IkStatus::kConverged:
+      return "converged";
+    case IkStatus::kIterationCap:
+      return "iteration_cap";
+    case IkStatus::kSingular:
+      return "singular";
   }
   return "?";
 }
@@ -167,7 +173,8 @@ void IkSolver::Gradient(const Eigen::Isometry3d& target, const IkOptions& o, int
       } else {
         r_ += g_.cwiseAbs2();  // Eq. 12
       }
-      v_ = o.igdik_p * v_ + o.igdik_a * g_.cwiseQuotient((r_.array() + o.igdik_sigma).sqrt().matrix());
+      v_ = o.igdik_p * v_ +
+           o.igdik_a * g_.cwiseQuotient((r_.array() + o.igdik_sigma).sqrt().matrix());
       q_ += v_;  // Eq. 13
     } else {
       q_ += (o.gradnorm_a / gn) * g_;

@@ -48,10 +48,10 @@ struct IkOptions {
 
   // IGDIK, Eq. 13: v = p v + a / sqrt(r + sigma) g, theta += v, g = J^T dX.
   double igdik_a = 0.02;
-  double igdik_p = 0.9;        // momentum ("attenuation factor")
-  double igdik_sigma = 1e-4;   // the small constant of Eq. 13
-  bool igdik_ema = false;      // false: r as Eq. 12 (running sum); true: exponential average
-  double igdik_beta = 0.999;   // EMA factor: r = beta r + (1 - beta) g^2
+  double igdik_p = 0.9;       // momentum ("attenuation factor")
+  double igdik_sigma = 1e-4;  // the small constant of Eq. 13
+  bool igdik_ema = false;     // false: r as Eq. 12 (running sum); true: exponential average
+  double igdik_beta = 0.999;  // EMA factor: r = beta r + (1 - beta) g^2
 
   // Gradient normalization: theta += a g / ||g|| with a fixed step a (so it stalls near a).
   double gradnorm_a = 1e-5;

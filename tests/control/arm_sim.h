@@ -108,8 +108,7 @@ class ArmSim {
       const Eigen::VectorXd& tau = c.Update(x, ref, o_.dt);
       if (k > 0) rho_sq += (c.diagnostics().rho_hat - Rho(t - o_.dt, x.q, x.qd)).squaredNorm();
       res.peak_tau = std::max(res.peak_tau, tau.cwiseAbs().maxCoeff());
-      if (!tau.allFinite() || tau.cwiseAbs().maxCoeff() > o_.tau_runaway ||
-          !x.q.allFinite()) {
+      if (!tau.allFinite() || tau.cwiseAbs().maxCoeff() > o_.tau_runaway || !x.q.allFinite()) {
         res.diverged = true;
         res.t_end = t;
         break;

@@ -25,9 +25,9 @@ static ArmModel Truth() {
 
 static void Table1(const ArmModel& m) {
   SpiralPath path;
-  for (auto [name, type] : {std::pair{"dls", IkSolverType::kDls},
-                            std::pair{"igdik", IkSolverType::kIgdik},
-                            std::pair{"gradnorm", IkSolverType::kGradNorm}}) {
+  for (auto [name, type] :
+       {std::pair{"dls", IkSolverType::kDls}, std::pair{"igdik", IkSolverType::kIgdik},
+        std::pair{"gradnorm", IkSolverType::kGradNorm}}) {
     IkOptions o;
     o.solver = type;
     o.respect_limits = false;  // the spiral lies outside the asset's (real robot's) limits
@@ -57,11 +57,13 @@ static void Table1(const ArmModel& m) {
       fails += !r.converged();
     }
     const double us =
-        std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - t0).count() / N;
+        std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - t0).count() /
+        N;
     sq = (sq / N).cwiseSqrt();
-    std::printf("%-9s rms x %.3e y %.3e z %.3e m, rot rms %.2e rad, iters %.1f, %.1f us/sample, "
-                "%d not converged\n",
-                name, sq.x(), sq.y(), sq.z(), std::sqrt(rot / N), iters / N, us, fails);
+    std::printf(
+        "%-9s rms x %.3e y %.3e z %.3e m, rot rms %.2e rad, iters %.1f, %.1f us/sample, "
+        "%d not converged\n",
+        name, sq.x(), sq.y(), sq.z(), std::sqrt(rot / N), iters / N, us, fails);
   }
 }
 
@@ -91,12 +93,14 @@ static void Table4(const ArmModel& truth, const std::vector<std::string>& ctrls,
     testing::ArmSim sim(truth, so);
     const auto t0 = std::chrono::steady_clock::now();
     const auto r = sim.Run(*c, [&](double t, JointReference* ref) { traj.At(t, ref); });
-    const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    std::printf("%-9s %-7s %s mse %.3e %.3e %.3e m^2 | rms %.3e %.3e %.3e m | max %.2e | "
-                "peak tau %.2f | joint rms %.1e..%.1e | %.1fs\n",
-                name.c_str(), gain_set.c_str(), r.diverged ? "DIVERGED" : "ok      ", r.mse.x(),
-                r.mse.y(), r.mse.z(), r.rms.x(), r.rms.y(), r.rms.z(), r.max.maxCoeff(), r.peak_tau,
-                r.joint_rms.minCoeff(), r.joint_rms.maxCoeff(), wall);
+    const double wall =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    std::printf(
+        "%-9s %-7s %s mse %.3e %.3e %.3e m^2 | rms %.3e %.3e %.3e m | max %.2e | "
+        "peak tau %.2f | joint rms %.1e..%.1e | %.1fs\n",
+        name.c_str(), gain_set.c_str(), r.diverged ? "DIVERGED" : "ok      ", r.mse.x(), r.mse.y(),
+        r.mse.z(), r.rms.x(), r.rms.y(), r.rms.z(), r.max.maxCoeff(), r.peak_tau,
+        r.joint_rms.minCoeff(), r.joint_rms.maxCoeff(), wall);
     std::printf("          joint rms");
     for (int i = 0; i < r.joint_rms.size(); ++i) std::printf(" %.1e", r.joint_rms[i]);
     std::printf(" | max");
@@ -115,8 +119,10 @@ int main(int argc, char** argv) {
   for (int i = 2; i < argc; ++i) {
     const std::string a = argv[i];
     if (a.find('=') != std::string::npos) {
-      if (a.rfind("set=", 0) == 0) gain_set = a.substr(4);
-      else sets.push_back(a);
+      if (a.rfind("set=", 0) == 0)
+        gain_set = a.substr(4);
+      else
+        sets.push_back(a);
     } else {
       ctrls = {a};
     }

@@ -37,9 +37,9 @@ TEST(Controllers, TrackSmoothJointTrajectoryOnTheEigenPlant) {
   testing::SimOptions so;
   so.duration = 3.0;
   so.force = 0;
-  const std::map<std::string, double> bound = {
-      {"rbf_ndo", 1.4e-4}, {"smc_ndo", 1.4e-4}, {"pd_ndo", 1.8e-4},
-      {"smc_sign", 3.3e-2}, {"fa_smc", 3.3e-2}, {"ctc", 4.8e-2}};
+  const std::map<std::string, double> bound = {{"rbf_ndo", 1.4e-4}, {"smc_ndo", 1.4e-4},
+                                               {"pd_ndo", 1.8e-4},  {"smc_sign", 3.3e-2},
+                                               {"fa_smc", 3.3e-2},  {"ctc", 4.8e-2}};
   for (const auto& name : ControllerNames()) {
     auto c = Make(name, nominal);
     testing::ArmSim sim(Arm(), so);
