@@ -25,12 +25,12 @@ const char* TypeName(JointType t) {
 struct InfoOptions {
   std::string urdf;
   std::string base, tip;
-  std::string gravity = "model";
+  std::string gravity = "file";
 };
 
 int RunInfo(const InfoOptions& o) {
   ArmModel model = LoadUrdf(o.urdf, LoadOptions{o.base, o.tip});
-  if (o.gravity == "r7") model.gravity = R7Mapping::Fitted().Gravity();
+  if (o.gravity == "-z0") model.gravity = R7Mapping::NaiveGravity();
   std::cout << "model " << model.source << "\n"
             << "chain " << model.base_link << " -> " << model.tip_link << " (" << model.dof()
             << " joints)\n";
@@ -79,9 +79,9 @@ Registrar reg([](CLI::App& root) {
   sub->add_option("--base", o->base, "base link (default: the URDF's root)");
   sub->add_option("--tip", o->tip, "tip link (default: the leaf over the most movable joints)");
   sub->add_option("--gravity", o->gravity,
-                  "model: (0,0,-9.81) in the base frame; r7: the paper's D-H base frame "
-                  "gravity derived from the real robot")
-      ->check(CLI::IsMember({"model", "r7"}));
+                  "file: the URDF's <gravity> (the asset's is derived from the real robot), "
+                  "else (0,0,-9.81); -z0: the naive reading (0,0,-9.81)")
+      ->check(CLI::IsMember({"file", "-z0"}));
   sub->callback([o] { SetExitCode(RunInfo(*o)); });
 });
 

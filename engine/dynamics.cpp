@@ -30,15 +30,6 @@ inline Vector6d CrossForce(const Vector6d& v, const Vector6d& f) {
   return out;
 }
 
-// crm(v): m -> v x m.
-inline Matrix6d CrmMatrix(const Vector6d& v) {
-  Matrix6d X = Matrix6d::Zero();
-  X.topLeftCorner<3, 3>() = Skew(v.head<3>());
-  X.bottomLeftCorner<3, 3>() = Skew(v.tail<3>());
-  X.bottomRightCorner<3, 3>() = Skew(v.head<3>());
-  return X;
-}
-
 // The matrix of v -> v x* h (h fixed).
 inline Matrix6d CrossForceBar(const Vector6d& h) {
   Matrix6d X = Matrix6d::Zero();
@@ -56,8 +47,11 @@ ArmData::ArmData(const ArmModel& model) {
   oMb.assign(un, Eigen::Isometry3d::Identity());
   oMf.assign(model.frames.size(), Eigen::Isometry3d::Identity());
   S = Matrix6Xd::Zero(6, n);
+  com.assign(un, Eigen::Vector3d::Zero());
+  Icom.assign(un, Eigen::Matrix3d::Zero());
   I.assign(un, Matrix6d::Zero());
   Ic.assign(un, Matrix6d::Zero());
+  Bc.assign(un, Matrix6d::Zero());
   v.assign(un, Vector6d::Zero());
   a.assign(un, Vector6d::Zero());
   f.assign(un, Vector6d::Zero());
@@ -70,7 +64,9 @@ ArmData::ArmData(const ArmModel& model) {
   tau = Eigen::VectorXd::Zero(n);
 }
 
-void ForwardKinematics(const ArmModel& model, ArmData& data, const Eigen::VectorXd& q) {
+namespace {
+// Body poses and joint axes only (what the dynamics need), without the extra frames.
+void BodyKinematics(const ArmModel& model, ArmData& data, const Eigen::VectorXd& q) {
   const int n = model.dof();
   for (int i = 0; i < n; ++i) {
     const Joint& j = model.joints[static_cast<size_t>(i)];
@@ -83,10 +79,22 @@ void ForwardKinematics(const ArmModel& model, ArmData& data, const Eigen::Vector
       T.translation() += axis_w * q[i];
       data.S.col(i) << Eigen::Vector3d::Zero(), axis_w;
     } else {
-      T.linear() = T.linear() * Eigen::AngleAxisd(q[i], j.axis).toRotationMatrix();
+      if (j.axis == Eigen::Vector3d::UnitZ()) {  // the D-H case: R Rz(q), column-wise
+        const double c = std::cos(q[i]), s = std::sin(q[i]);
+        const Eigen::Vector3d x = T.linear().col(0), y = T.linear().col(1);
+        T.linear().col(0) = c * x + s * y;
+        T.linear().col(1) = c * y - s * x;
+      } else {
+        T.linear() = T.linear() * Eigen::AngleAxisd(q[i], j.axis).toRotationMatrix();
+      }
       data.S.col(i) << axis_w, T.translation().cross(axis_w);
     }
   }
+}
+}  // namespace
+
+void ForwardKinematics(const ArmModel& model, ArmData& data, const Eigen::VectorXd& q) {
+  BodyKinematics(model, data, q);
   for (size_t k = 0; k < model.frames.size(); ++k) {
     const Frame& fr = model.frames[k];
     data.oMf[k] =
@@ -115,23 +123,45 @@ const Matrix6Xd& FrameJacobian(const ArmModel& model, ArmData& data, const Eigen
 }
 
 namespace {
-// Spatial inertias of the bodies in the base frame (needs ForwardKinematics).
-void BodyInertias(const ArmModel& model, ArmData& data) {
+// CoMs and rotational inertias of the bodies in the base frame (needs ForwardKinematics).
+void BodyInertials(const ArmModel& model, ArmData& data) {
   for (int i = 0; i < model.dof(); ++i) {
-    const Body& b = model.bodies[static_cast<size_t>(i)];
-    const Eigen::Isometry3d& T = data.oMb[static_cast<size_t>(i)];
-    const Eigen::Vector3d c = T * b.com;
-    const Eigen::Matrix3d Icw = T.linear() * b.inertia * T.linear().transpose();
-    const Eigen::Matrix3d cx = Skew(c);
-    Matrix6d& Ii = data.I[static_cast<size_t>(i)];
-    Ii.topLeftCorner<3, 3>() = Icw + b.mass * cx * cx.transpose();
-    Ii.topRightCorner<3, 3>() = b.mass * cx;
-    Ii.bottomLeftCorner<3, 3>() = b.mass * cx.transpose();
-    Ii.bottomRightCorner<3, 3>() = b.mass * Eigen::Matrix3d::Identity();
+    const size_t ui = static_cast<size_t>(i);
+    const Body& b = model.bodies[ui];
+    const Eigen::Isometry3d& T = data.oMb[ui];
+    data.com[ui] = T * b.com;
+    data.Icom[ui].noalias() = T.linear() * b.inertia * T.linear().transpose();
   }
 }
 
-// RNEA on the current kinematics and inertias, with gravity scaled by g_scale (0 or 1).
+// Full 6x6 spatial inertias from BodyInertials (for the matrix algorithms).
+void BodyInertias(const ArmModel& model, ArmData& data) {
+  BodyInertials(model, data);
+  for (int i = 0; i < model.dof(); ++i) {
+    const size_t ui = static_cast<size_t>(i);
+    const double m = model.bodies[ui].mass;
+    const Eigen::Matrix3d cx = Skew(data.com[ui]);
+    Matrix6d& Ii = data.I[ui];
+    Ii.topLeftCorner<3, 3>() = data.Icom[ui] + m * cx * cx.transpose();
+    Ii.topRightCorner<3, 3>() = m * cx;
+    Ii.bottomLeftCorner<3, 3>() = m * cx.transpose();
+    Ii.bottomRightCorner<3, 3>() = m * Eigen::Matrix3d::Identity();
+  }
+}
+
+// I v for a body of mass m, CoM c and rotational inertia Ic about it (base frame):
+// [Ic w + c x h; h] with h = m (v_O + w x c), the momentum.
+inline Vector6d ApplyInertia(double m, const Eigen::Vector3d& c, const Eigen::Matrix3d& Ic,
+                             const Vector6d& v) {
+  const Eigen::Vector3d w = v.head<3>();
+  const Eigen::Vector3d h = m * (v.tail<3>() + w.cross(c));
+  Vector6d out;
+  out.head<3>() = Ic * w + c.cross(h);
+  out.tail<3>() = h;
+  return out;
+}
+
+// RNEA on the current kinematics and inertials, with gravity scaled by g_scale (0 or 1).
 void RneaPass(const ArmModel& model, ArmData& data, const Eigen::VectorXd& qd,
               const Eigen::VectorXd* qdd, double g_scale) {
   const int n = model.dof();
@@ -140,12 +170,14 @@ void RneaPass(const ArmModel& model, ArmData& data, const Eigen::VectorXd& qd,
   a_prev << Eigen::Vector3d::Zero(), -g_scale * model.gravity;  // base accelerates against g
   for (int i = 0; i < n; ++i) {
     const size_t ui = static_cast<size_t>(i);
+    const double m = model.bodies[ui].mass;
     const Vector6d vJ = data.S.col(i) * qd[i];
     data.v[ui] = v_prev + vJ;
     data.a[ui] = a_prev + CrossMotion(data.v[ui], vJ);
     if (qdd) data.a[ui] += data.S.col(i) * (*qdd)[i];
-    const Vector6d h = data.I[ui] * data.v[ui];
-    data.f[ui] = data.I[ui] * data.a[ui] + CrossForce(data.v[ui], h);
+    const Vector6d h = ApplyInertia(m, data.com[ui], data.Icom[ui], data.v[ui]);
+    data.f[ui] =
+        ApplyInertia(m, data.com[ui], data.Icom[ui], data.a[ui]) + CrossForce(data.v[ui], h);
     v_prev = data.v[ui];
     a_prev = data.a[ui];
   }
@@ -160,16 +192,16 @@ void RneaPass(const ArmModel& model, ArmData& data, const Eigen::VectorXd& qd,
 const Eigen::VectorXd& InverseDynamics(const ArmModel& model, ArmData& data,
                                        const Eigen::VectorXd& q, const Eigen::VectorXd& qd,
                                        const Eigen::VectorXd& qdd) {
-  ForwardKinematics(model, data, q);
-  BodyInertias(model, data);
+  BodyKinematics(model, data, q);
+  BodyInertials(model, data);
   RneaPass(model, data, qd, &qdd, 1.0);
   return data.tau;
 }
 
 const Eigen::VectorXd& GravityTorques(const ArmModel& model, ArmData& data,
                                       const Eigen::VectorXd& q) {
-  ForwardKinematics(model, data, q);
-  BodyInertias(model, data);
+  BodyKinematics(model, data, q);
+  BodyInertials(model, data);
   data.G.setZero();  // serves as qd = 0
   RneaPass(model, data, data.G, nullptr, 1.0);
   data.G = data.tau;
@@ -177,7 +209,7 @@ const Eigen::VectorXd& GravityTorques(const ArmModel& model, ArmData& data,
 }
 
 const Eigen::MatrixXd& MassMatrix(const ArmModel& model, ArmData& data, const Eigen::VectorXd& q) {
-  ForwardKinematics(model, data, q);
+  BodyKinematics(model, data, q);
   BodyInertias(model, data);
   const int n = model.dof();
   for (int i = n - 1; i >= 0; --i) {
@@ -196,7 +228,7 @@ const Eigen::MatrixXd& MassMatrix(const ArmModel& model, ArmData& data, const Ei
 
 const Eigen::MatrixXd& CoriolisMatrix(const ArmModel& model, ArmData& data,
                                       const Eigen::VectorXd& q, const Eigen::VectorXd& qd) {
-  ForwardKinematics(model, data, q);
+  BodyKinematics(model, data, q);
   BodyInertias(model, data);
   const int n = model.dof();
   // Body velocities and Sdot_j = v_j x S_j.
@@ -207,19 +239,40 @@ const Eigen::MatrixXd& CoriolisMatrix(const ArmModel& model, ArmData& data,
     data.Sdot.col(i) = CrossMotion(v, data.S.col(i));
   }
   // C = sum_k J_k^T (I_k Jdot_k + B_k J_k), B = (crf(v) I - I crm(v) + crfbar(I v)) / 2; with
-  // this B, Mdot - 2C is skew-symmetric and C qd equals the Coriolis/centrifugal force.
-  data.C.setZero();
-  for (int k = 0; k < n; ++k) {
+  // this B, Mdot - 2C is skew-symmetric and C qd equals the Coriolis/centrifugal force. The
+  // columns of J_k are S_j (j <= k), so with composites Ic_m = sum_{k>=m} I_k, Bc_m likewise:
+  // C_ij = S_i^T (Ic_m Sdot_j + Bc_m S_j), m = max(i, j).
+  for (int k = n - 1; k >= 0; --k) {
     const size_t uk = static_cast<size_t>(k);
     const Matrix6d& Ik = data.I[uk];
-    const Vector6d& vk = data.v[uk];
-    const Matrix6d crm = CrmMatrix(vk);
-    const Matrix6d B = 0.5 * (-crm.transpose() * Ik - Ik * crm + CrossForceBar(Ik * vk));
-    const int cols = k + 1;
-    data.tmp6n.leftCols(cols).noalias() = Ik * data.Sdot.leftCols(cols);
-    data.tmp6n.leftCols(cols).noalias() += B * data.S.leftCols(cols);
-    data.C.topLeftCorner(cols, cols).noalias() +=
-        data.S.leftCols(cols).transpose() * data.tmp6n.leftCols(cols);
+    // P = I_k crm(v_k) by 3x3 blocks: I = [A, m cx; m cx^T, m 1], crm = [W, 0; U, W].
+    const double mk = model.bodies[uk].mass;
+    const Eigen::Matrix3d W = Skew(data.v[uk].head<3>()), U = Skew(data.v[uk].tail<3>());
+    const Eigen::Matrix3d cx = Skew(data.com[uk]);
+    const Eigen::Matrix3d cW = mk * cx * W;
+    Matrix6d P;
+    P.topLeftCorner<3, 3>().noalias() = Ik.topLeftCorner<3, 3>() * W + mk * cx * U;
+    P.topRightCorner<3, 3>() = cW;
+    P.bottomLeftCorner<3, 3>() = mk * U - cW;
+    P.bottomRightCorner<3, 3>() = mk * W;
+    Matrix6d& B = data.Bc[uk];
+    B = -0.5 * (P + P.transpose());
+    B += 0.5 * CrossForceBar(Ik * data.v[uk]);
+    data.Ic[uk] = Ik;
+    if (k + 1 < n) {
+      data.Ic[uk] += data.Ic[uk + 1];
+      B += data.Bc[uk + 1];
+    }
+  }
+  for (int i = 0; i < n; ++i) {
+    const size_t ui = static_cast<size_t>(i);
+    // Row i for j <= i uses the composites of body i.
+    const Eigen::Matrix<double, 1, 6> w = data.S.col(i).transpose() * data.Ic[ui];
+    const Eigen::Matrix<double, 1, 6> b = data.S.col(i).transpose() * data.Bc[ui];
+    for (int j = 0; j <= i; ++j) data.C(i, j) = w.dot(data.Sdot.col(j)) + b.dot(data.S.col(j));
+    // Column i for rows above i uses the composites of body i too.
+    const Vector6d y = data.Ic[ui] * data.Sdot.col(i) + data.Bc[ui] * data.S.col(i);
+    for (int r = 0; r < i; ++r) data.C(r, i) = data.S.col(r).dot(y);
   }
   return data.C;
 }

@@ -26,9 +26,12 @@ struct ArmData {
   std::vector<Eigen::Isometry3d> oMf;  // model.frames in the base frame
   Eigen::Isometry3d oMtip = Eigen::Isometry3d::Identity();
 
-  Matrix6Xd S;               // joint motion axes, base frame at the base origin
-  std::vector<Matrix6d> I;   // spatial inertias, base frame at the base origin
-  std::vector<Matrix6d> Ic;  // composite inertias
+  Matrix6Xd S;                        // joint motion axes, base frame at the base origin
+  std::vector<Eigen::Vector3d> com;   // body CoMs in the base frame
+  std::vector<Eigen::Matrix3d> Icom;  // rotational inertias about the CoMs, base axes
+  std::vector<Matrix6d> I;            // spatial inertias, base frame at the base origin
+  std::vector<Matrix6d> Bc;           // composite Coriolis factors (CoriolisMatrix)
+  std::vector<Matrix6d> Ic;           // composite inertias
   std::vector<Vector6d> v, a, f;
   Matrix6Xd J;  // frame Jacobian result ([linear; angular])
   Matrix6Xd Sdot, tmp6n;
@@ -56,7 +59,8 @@ const Eigen::VectorXd& InverseDynamics(const ArmModel& model, ArmData& data,
 const Eigen::MatrixXd& MassMatrix(const ArmModel& model, ArmData& data, const Eigen::VectorXd& q);
 
 // Coriolis/centrifugal matrix with Mdot - 2C skew-symmetric (Christoffel-consistent, computed
-// from the bodies' spatial quantities: C = sum_i J_i^T (I_i Jdot_i + B_i J_i)).
+// from the bodies' spatial quantities: C = sum_k J_k^T (I_k Jdot_k + B_k J_k), evaluated with
+// composite sums so that C_ij = S_i^T (Ic_m Sdot_j + Bc_m S_j), m = max(i, j)).
 const Eigen::MatrixXd& CoriolisMatrix(const ArmModel& model, ArmData& data,
                                       const Eigen::VectorXd& q, const Eigen::VectorXd& qd);
 

@@ -72,8 +72,9 @@ struct ArmModel {
   Body base;                  // the fixed base (drawn only; inertia unused)
   std::vector<Frame> frames;  // every fixed link merged into a body, the tip among them
   int tip_frame = -1;         // index into frames of the tip link
-  // Gravitational acceleration in the base frame (m/s^2). The loader sets (0, 0, -9.81);
-  // callers override it (see r7_mapping.h for the paper's D-H base frame).
+  // Gravitational acceleration in the base frame (m/s^2): (0, 0, -9.81) unless the URDF has
+  // armlab's <gravity xyz="..."/> element under <robot> (the paper asset carries the gravity
+  // derived from the fit to the real robot, see r7_mapping.h).
   Eigen::Vector3d gravity{0.0, 0.0, -9.81};
 
   int dof() const { return static_cast<int>(joints.size()); }

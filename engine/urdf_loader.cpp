@@ -284,6 +284,17 @@ ArmModel LoadUrdfString(const std::string& xml, const std::string& name, const L
   }
   Loader loader{name, {}};
   loader.Build(*urdf, opt);
+  // armlab's own <gravity xyz="..."/> under <robot> (ignored by other URDF tools).
+  if (const TiXmlElement* g = doc.RootElement()->FirstChildElement("gravity")) {
+    const char* xyz = g->Attribute("xyz");
+    std::istringstream is(xyz ? xyz : "");
+    Eigen::Vector3d v;
+    if (!(is >> v.x() >> v.y() >> v.z()) || !v.allFinite()) {
+      throw ModelError(name + ":" + std::to_string(g->Row()) +
+                       ": <gravity xyz=\"...\"> needs three numbers");
+    }
+    loader.model.gravity = v;
+  }
   return loader.model;
 }
 

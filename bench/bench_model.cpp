@@ -1,0 +1,195 @@
+// The analytic model next to KDL on the paper's arm (same URDF, our own URDF -> KDL chain).
+#include <benchmark/benchmark.h>
+
+#include <kdl/chaindynparam.hpp>
+#include <kdl/chainfksolverpos_recursive.hpp>
+#include <kdl/chainidsolver_recursive_newton_euler.hpp>
+#include <kdl/chainjnttojacsolver.hpp>
+#include <kdl/tree.hpp>
+#include <random>
+
+#include "engine/dynamics.h"
+
+namespace {
+
+// A minimal KDL chain of the loaded model (one segment per body; the tip as a fixed segment).
+KDL::Chain ToKdl(const armlab::ArmModel& m) {
+  KDL::Chain chain;
+  auto frame = [](const Eigen::Isometry3d& T) {
+    KDL::Frame f;
+    for (int r = 0; r < 3; ++r) {
+      f.p[r] = T.translation()[r];
+      for (int c = 0; c < 3; ++c) f.M(r, c) = T.linear()(r, c);
+    }
+    return f;
+  };
+  for (int i = 0; i < m.dof(); ++i) {
+    const armlab::Joint& j = m.joints[static_cast<size_t>(i)];
+    const armlab::Body& b = m.bodies[static_cast<size_t>(i)];
+    const KDL::Frame o = frame(j.origin);
+    const Eigen::Vector3d a = j.origin.linear() * j.axis;
+    const KDL::Joint kj(j.name, o.p, KDL::Vector(a.x(), a.y(), a.z()), KDL::Joint::RotAxis);
+    const KDL::RotationalInertia I(b.inertia(0, 0), b.inertia(1, 1), b.inertia(2, 2),
+                                   b.inertia(0, 1), b.inertia(0, 2), b.inertia(1, 2));
+    chain.addSegment(KDL::Segment(
+        b.name, kj, o,
+        KDL::RigidBodyInertia(b.mass, KDL::Vector(b.com.x(), b.com.y(), b.com.z()), I)));
+  }
+  chain.addSegment(KDL::Segment("tip", KDL::Joint(KDL::Joint::Fixed), frame(m.tip().placement)));
+  return chain;
+}
+
+struct Fixture {
+  armlab::ArmModel model;
+  armlab::ArmData data;
+  KDL::Chain chain;
+  KDL::Vector g;
+  std::vector<Eigen::VectorXd> qs, qds, qdds;
+  Fixture()
+      : model(armlab::LoadUrdf(std::string(ARMLAB_SOURCE_DIR) + "/assets/r7f_arm.urdf")),
+        data(model),
+        chain(ToKdl(model)),
+        g(model.gravity.x(), model.gravity.y(), model.gravity.z()) {
+    std::mt19937 rng(1);
+    std::uniform_real_distribution<double> u(-2, 2);
+    for (int k = 0; k < 64; ++k) {
+      Eigen::VectorXd a(6), b(6), c(6);
+      for (int i = 0; i < 6; ++i) a[i] = u(rng), b[i] = u(rng), c[i] = u(rng);
+      qs.push_back(a), qds.push_back(b), qdds.push_back(c);
+    }
+  }
+  static Fixture& Get() {
+    static Fixture f;
+    return f;
+  }
+};
+
+KDL::JntArray J(const Eigen::VectorXd& v) {
+  KDL::JntArray a(6);
+  a.data = v;
+  return a;
+}
+
+void FK_ours(benchmark::State& s) {
+  auto& f = Fixture::Get();
+  size_t k = 0;
+  for (auto _ : s) benchmark::DoNotOptimize(armlab::TipPose(f.model, f.data, f.qs[k++ & 63]));
+}
+void FK_peer(benchmark::State& s) {
+  auto& f = Fixture::Get();
+  KDL::ChainFkSolverPos_recursive fk(f.chain);
+  KDL::Frame out;
+  std::vector<KDL::JntArray> qs;
+  for (auto& q : f.qs) qs.push_back(J(q));
+  size_t k = 0;
+  for (auto _ : s) benchmark::DoNotOptimize(fk.JntToCart(qs[k++ & 63], out));
+}
+void Jacobian_ours(benchmark::State& s) {
+  auto& f = Fixture::Get();
+  size_t k = 0;
+  for (auto _ : s) benchmark::DoNotOptimize(armlab::FrameJacobian(f.model, f.data, f.qs[k++ & 63]));
+}
+void Jacobian_peer(benchmark::State& s) {
+  auto& f = Fixture::Get();
+  KDL::ChainJntToJacSolver solver(f.chain);
+  KDL::Jacobian jac(6);
+  std::vector<KDL::JntArray> qs;
+  for (auto& q : f.qs) qs.push_back(J(q));
+  size_t k = 0;
+  for (auto _ : s) benchmark::DoNotOptimize(solver.JntToJac(qs[k++ & 63], jac));
+}
+void RNEA_ours(benchmark::State& s) {
+  auto& f = Fixture::Get();
+  size_t k = 0;
+  for (auto _ : s) {
+    const size_t i = k++ & 63;
+    benchmark::DoNotOptimize(
+        armlab::InverseDynamics(f.model, f.data, f.qs[i], f.qds[i], f.qdds[i]));
+  }
+}
+void RNEA_peer(benchmark::State& s) {
+  auto& f = Fixture::Get();
+  KDL::ChainIdSolver_RNE rne(f.chain, f.g);
+  KDL::JntArray tau(6);
+  KDL::Wrenches fext(f.chain.getNrOfSegments(), KDL::Wrench::Zero());
+  std::vector<KDL::JntArray> qs, qds, qdds;
+  for (int i = 0; i < 64; ++i) {
+    qs.push_back(J(f.qs[static_cast<size_t>(i)]));
+    qds.push_back(J(f.qds[static_cast<size_t>(i)]));
+    qdds.push_back(J(f.qdds[static_cast<size_t>(i)]));
+  }
+  size_t k = 0;
+  for (auto _ : s) {
+    const size_t i = k++ & 63;
+    benchmark::DoNotOptimize(rne.CartToJnt(qs[i], qds[i], qdds[i], fext, tau));
+  }
+}
+void MassMatrix_ours(benchmark::State& s) {
+  auto& f = Fixture::Get();
+  size_t k = 0;
+  for (auto _ : s) benchmark::DoNotOptimize(armlab::MassMatrix(f.model, f.data, f.qs[k++ & 63]));
+}
+void MassMatrix_peer(benchmark::State& s) {
+  auto& f = Fixture::Get();
+  KDL::ChainDynParam dyn(f.chain, f.g);
+  KDL::JntSpaceInertiaMatrix M(6);
+  std::vector<KDL::JntArray> qs;
+  for (auto& q : f.qs) qs.push_back(J(q));
+  size_t k = 0;
+  for (auto _ : s) benchmark::DoNotOptimize(dyn.JntToMass(qs[k++ & 63], M));
+}
+// KDL only gives the vector C(q, qd) qd; ours computes the whole matrix C (and it is compared
+// as it is: the matrix costs more than the vector).
+void Coriolis_ours(benchmark::State& s) {
+  auto& f = Fixture::Get();
+  size_t k = 0;
+  for (auto _ : s) {
+    const size_t i = k++ & 63;
+    benchmark::DoNotOptimize(armlab::CoriolisMatrix(f.model, f.data, f.qs[i], f.qds[i]));
+  }
+}
+void Coriolis_peer(benchmark::State& s) {
+  auto& f = Fixture::Get();
+  KDL::ChainDynParam dyn(f.chain, f.g);
+  KDL::JntArray c(6);
+  std::vector<KDL::JntArray> qs, qds;
+  for (int i = 0; i < 64; ++i) {
+    qs.push_back(J(f.qs[static_cast<size_t>(i)]));
+    qds.push_back(J(f.qds[static_cast<size_t>(i)]));
+  }
+  size_t k = 0;
+  for (auto _ : s) {
+    const size_t i = k++ & 63;
+    benchmark::DoNotOptimize(dyn.JntToCoriolis(qs[i], qds[i], c));
+  }
+}
+void Gravity_ours(benchmark::State& s) {
+  auto& f = Fixture::Get();
+  size_t k = 0;
+  for (auto _ : s)
+    benchmark::DoNotOptimize(armlab::GravityTorques(f.model, f.data, f.qs[k++ & 63]));
+}
+void Gravity_peer(benchmark::State& s) {
+  auto& f = Fixture::Get();
+  KDL::ChainDynParam dyn(f.chain, f.g);
+  KDL::JntArray g(6);
+  std::vector<KDL::JntArray> qs;
+  for (auto& q : f.qs) qs.push_back(J(q));
+  size_t k = 0;
+  for (auto _ : s) benchmark::DoNotOptimize(dyn.JntToGravity(qs[k++ & 63], g));
+}
+
+BENCHMARK(FK_ours)->Name("FK/ours");
+BENCHMARK(FK_peer)->Name("FK/peer");
+BENCHMARK(Jacobian_ours)->Name("Jacobian/ours");
+BENCHMARK(Jacobian_peer)->Name("Jacobian/peer");
+BENCHMARK(RNEA_ours)->Name("RNEA/ours");
+BENCHMARK(RNEA_peer)->Name("RNEA/peer");
+BENCHMARK(MassMatrix_ours)->Name("MassMatrix/ours");
+BENCHMARK(MassMatrix_peer)->Name("MassMatrix/peer");
+BENCHMARK(Coriolis_ours)->Name("Coriolis/ours");
+BENCHMARK(Coriolis_peer)->Name("Coriolis/peer");
+BENCHMARK(Gravity_ours)->Name("Gravity/ours");
+BENCHMARK(Gravity_peer)->Name("Gravity/peer");
+
+}  // namespace
