@@ -5,7 +5,7 @@ cd "$(dirname "$0")/.."
 kind=${1:-release}
 case "$kind" in
   release) dir=build/release; args=(-DCMAKE_BUILD_TYPE=Release) ;;
-  asan) dir=build/asan; args=(-DCMAKE_BUILD_TYPE=RelWithDebInfo -DARMLAB_SANITIZE=ON) ;;
+  asan) dir=build/asan; args=(-DCMAKE_BUILD_TYPE=RelWithDebInfo -DARMLAB_SANITIZE=ON -DARMLAB_BUILD_BENCH=OFF) ;;
   *) echo "usage: scripts/build.sh [release|asan]" >&2; exit 2 ;;
 esac
 gen=()
