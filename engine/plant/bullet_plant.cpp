@@ -1,0 +1,661 @@
+// Bullet plant: btMultiBody built from an ArmModel, stepped directly (no btMultiBodyDynamicsWorld:
+// the arm has no contacts, so the world would only add collision detection and, for Bullet's
+// RK4 flag, per-step allocations).
+//
+// Frames. A Bullet link frame sits at the body's centre of mass with its axes along the principal
+// axes of the CoM inertia (Bullet stores a diagonal inertia). For body i with CoM c and CoM
+// inertia I = R diag(I1, I2, I3) R^T (body-frame axes, det R = +1) the link frame in the body
+// frame is L = [R, c]. The joint pivot is the body frame's origin, so in Bullet's terms
+//   thisPivotToThisComOffset   = R^T c                  (link frame)
+//   jointAxis                  = R^T axis               (link frame)
+//   parentComToThisPivotOffset = L_parent^-1 * origin.t  (parent link frame; base: origin.t)
+//   rotParentToThis            = (R_parent^T origin.R R)^T
+#include "engine/plant/bullet_plant.h"
+
+#include <BulletDynamics/Featherstone/btMultiBody.h>
+#include <BulletDynamics/Featherstone/btMultiBodyLink.h>
+
+#include <Eigen/Cholesky>
+#include <Eigen/Eigenvalues>
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <stdexcept>
+#include <vector>
+
+namespace armlab {
+namespace {
+
+constexpr double kInf = std::numeric_limits<double>::infinity();
+
+btVector3 ToBt(const Eigen::Vector3d& v) { return btVector3(v.x(), v.y(), v.z()); }
+
+Eigen::Vector3d FromBt(const btVector3& v) { return Eigen::Vector3d(v.x(), v.y(), v.z()); }
+
+Eigen::Isometry3d FromBt(const btTransform& T) {
+  Eigen::Isometry3d out = Eigen::Isometry3d::Identity();
+  const btMatrix3x3& B = T.getBasis();
+  for (int r = 0; r < 3; ++r) {
+    for (int c = 0; c < 3; ++c) out.linear()(r, c) = B[r][c];
+  }
+  out.translation() = FromBt(T.getOrigin());
+  return out;
+}
+
+// Principal axes of a symmetric CoM inertia: I = R diag(d) R^T with det R = +1.
+void PrincipalAxes(const Eigen::Matrix3d& I, Eigen::Matrix3d& R, Eigen::Vector3d& d) {
+  Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(0.5 * (I + I.transpose()));
+  R = es.eigenvectors();
+  d = es.eigenvalues();
+  if (R.determinant() < 0.0) R.col(2) = -R.col(2);
+}
+
+struct Wrench {
+  bool active = false;
+  Eigen::Vector3d force = Eigen::Vector3d::Zero();   // base frame
+  Eigen::Vector3d torque = Eigen::Vector3d::Zero();  // base frame
+  Eigen::Vector3d point = Eigen::Vector3d::Zero();   // body frame
+};
+
+double Sign(double x) { return x > 0.0 ? 1.0 : (x < 0.0 ? -1.0 : 0.0); }
+
+}  // namespace
+
+const char* IntegratorName(Integrator integrator) {
+  switch (integrator) {
+    case Integrator::kSemiImplicitEuler:
+      return "euler";
+    case Integrator::kRK4:
+      return "rk4";
+  }
+  return "?";
+}
+
+bool ParseIntegrator(const std::string& name, Integrator* integrator) {
+  if (name == "rk4") {
+    *integrator = Integrator::kRK4;
+  } else if (name == "euler") {
+    *integrator = Integrator::kSemiImplicitEuler;
+  } else {
+    return false;
+  }
+  return true;
+}
+
+struct BulletPlant::Impl {
+  ArmModel model;
+  PlantOptions opt;
+  int n = 0;
+
+  std::unique_ptr<btMultiBody> mb;
+  btVector3 gravity;
+  btAlignedObjectArray<btScalar> scratch_r, scratch_r2, unit_force, delta_out;
+  btAlignedObjectArray<btVector3> scratch_v, scratch_v2, local_origin;
+  btAlignedObjectArray<btMatrix3x3> scratch_m;
+  btAlignedObjectArray<btQuaternion> world_to_local;
+
+  std::vector<Eigen::Isometry3d> link_in_body;  // Bullet link frame in the body frame
+  std::vector<btVector3> pivot_in_link;         // body-frame origin in the link frame
+  std::vector<btVector3> axis_in_link;
+  std::vector<bool> prismatic;
+  std::vector<Wrench> wrenches;
+  bool any_wrench = false;
+
+  PlantState s;
+  Eigen::VectorXd fc, fv, torque_limit, lower, upper, tau_d_held;
+
+  // Step work space (sized once).
+  Eigen::VectorXd q0, v0, u, q, v, qs, vs, acc, kq1, kq2, kq3, kq4, kv1, kv2, kv3, kv4;
+  Eigen::VectorXd ext_sub, fric_sub, fric_imp, lim_sub, sum_ext, sum_fric, sum_lim;
+  Eigen::VectorXd w, P, lo, hi, vtmp, rhs, x, fv_implicit;
+  Eigen::VectorXi interior;
+  Eigen::MatrixXd A, M, W, Wm, eye;
+  Eigen::LDLT<Eigen::MatrixXd> ldlt_a, ldlt_p, ldlt_s;
+
+  Impl(const ArmModel& m, const PlantOptions& o) : model(m), opt(o), n(m.dof()) {
+    if (n == 0) throw ModelError(model.source + ": the chain has no movable joint to simulate");
+    if (static_cast<int>(model.bodies.size()) != n) {
+      throw ModelError(model.source + ": bodies and joints differ in number");
+    }
+    CheckOptions(opt);
+    Build();
+    Allocate();
+    Reset(Eigen::VectorXd::Zero(n), Eigen::VectorXd::Zero(n));
+  }
+
+  static void CheckOptions(const PlantOptions& o) {
+    if (!(o.dt > 0.0) || !std::isfinite(o.dt)) {
+      throw std::invalid_argument("plant: dt must be a positive number of seconds");
+    }
+    if (o.substeps < 1) throw std::invalid_argument("plant: substeps must be at least 1");
+    if (!(o.max_speed > 0.0)) throw std::invalid_argument("plant: max_speed must be positive");
+  }
+
+  void Build() {
+    const double base_mass = model.base.mass > 0.0 ? model.base.mass : 1.0;
+    mb = std::make_unique<btMultiBody>(n, base_mass, btVector3(1, 1, 1), /*fixedBase=*/true,
+                                       /*canSleep=*/false);
+    mb->setBasePos(btVector3(0, 0, 0));
+    mb->setWorldToBaseRot(btQuaternion(0, 0, 0, 1));
+    link_in_body.assign(n, Eigen::Isometry3d::Identity());
+    pivot_in_link.resize(n);
+    axis_in_link.resize(n);
+    prismatic.assign(n, false);
+    for (int i = 0; i < n; ++i) {
+      const Body& body = model.bodies[i];
+      const Joint& joint = model.joints[i];
+      Eigen::Matrix3d R;
+      Eigen::Vector3d d;
+      PrincipalAxes(body.inertia, R, d);
+      link_in_body[i].linear() = R;
+      link_in_body[i].translation() = body.com;
+      const Eigen::Isometry3d parent_link =
+          i == 0 ? Eigen::Isometry3d::Identity() : link_in_body[i - 1];
+      // Joint frame (= body frame at q = 0) in the parent's link frame.
+      const Eigen::Isometry3d joint_in_parent = parent_link.inverse() * joint.origin;
+      const Eigen::Matrix3d R_parent_this = joint_in_parent.linear() * R;
+      const Eigen::Quaterniond rot_parent_to_this(R_parent_this.transpose());
+      const btQuaternion rot(rot_parent_to_this.x(), rot_parent_to_this.y(),
+                             rot_parent_to_this.z(), rot_parent_to_this.w());
+      const btVector3 e = ToBt(joint_in_parent.translation());
+      const btVector3 com_from_pivot = ToBt(R.transpose() * body.com);
+      const btVector3 axis = ToBt(R.transpose() * joint.axis.normalized());
+      pivot_in_link[i] = -com_from_pivot;
+      axis_in_link[i] = axis;
+      if (joint.type == JointType::kPrismatic) {
+        prismatic[i] = true;
+        mb->setupPrismatic(i, body.mass, ToBt(d), i - 1, rot, axis, e, com_from_pivot, true);
+      } else {
+        mb->setupRevolute(i, body.mass, ToBt(d), i - 1, rot, axis, e, com_from_pivot, true);
+      }
+      mb->getLink(i).m_jointDamping = 0;
+      mb->getLink(i).m_jointFriction = 0;
+    }
+    mb->finalizeMultiDof();
+    mb->setCanSleep(false);
+    mb->setHasSelfCollision(false);
+    mb->setLinearDamping(0);
+    mb->setAngularDamping(0);
+    mb->setUseGyroTerm(true);
+    // Bullet clamps every coordinate velocity to this; our own divergence check is max_speed.
+    mb->setMaxCoordinateVelocity(1e30);
+    mb->setMaxAppliedImpulse(1e30);
+    gravity = ToBt(model.gravity);
+  }
+
+  void Allocate() {
+    const Eigen::VectorXd zero = Eigen::VectorXd::Zero(n);
+    for (Eigen::VectorXd* vec :
+         {&q0, &v0, &u, &q, &v, &qs, &vs, &acc, &kq1, &kq2, &kq3, &kq4, &kv1, &kv2, &kv3, &kv4,
+          &ext_sub, &fric_sub, &fric_imp, &lim_sub, &sum_ext, &sum_fric, &sum_lim, &w, &P, &lo, &hi, &vtmp,
+          &rhs, &x, &fv_implicit, &fc, &fv, &tau_d_held}) {
+      *vec = zero;
+    }
+    interior = Eigen::VectorXi::Zero(n);
+    A = M = W = Wm = Eigen::MatrixXd::Zero(n, n);
+    eye = Eigen::MatrixXd::Identity(n, n);
+    ldlt_a.compute(eye);
+    ldlt_p.compute(eye);
+    ldlt_s.compute(eye);
+    torque_limit = model.EffortLimits();
+    lower = model.LowerLimits();
+    upper = model.UpperLimits();
+    wrenches.assign(n, Wrench{});
+    unit_force.resize(6 + n);
+    delta_out.resize(6 + n);
+    world_to_local.resize(n + 1);
+    local_origin.resize(n + 1);
+
+    s.q = s.qd = s.tau_cmd = s.tau = s.friction = s.tau_d = s.tau_ext = s.rho = s.tau_limit = zero;
+    s.saturated = s.at_limit = Eigen::VectorXi::Zero(n);
+    // Warm the scratch arrays so that the first Step does not grow them.
+    Accel(q0, v0, u, acc);
+    ComputeInverseInertia(q0);
+    mb->forwardKinematics(world_to_local, local_origin);
+  }
+
+  void Reset(const Eigen::VectorXd& q_init, const Eigen::VectorXd& qd_init) {
+    if (q_init.size() != n || qd_init.size() != n) {
+      throw std::invalid_argument("plant: Reset expects q0 and qd0 of size " + std::to_string(n));
+    }
+    s.t = 0.0;
+    s.steps = 0;
+    s.q = q_init;
+    s.qd = qd_init;
+    for (Eigen::VectorXd* vec : {&s.tau_cmd, &s.tau, &s.friction, &s.tau_ext, &s.rho, &s.tau_limit}) {
+      vec->setZero();
+    }
+    s.tau_d = tau_d_held;
+    s.rho = tau_d_held;
+    s.saturated.setZero();
+    s.at_limit.setZero();
+    s.any_saturated = s.any_at_limit = false;
+    s.diverged = false;
+    s.divergence_reason = "";
+    P.setZero();
+  }
+
+  void SetBulletState(const Eigen::VectorXd& qq, const Eigen::VectorXd& vv) {
+    for (int i = 0; i < n; ++i) {
+      mb->setJointPos(i, qq[i]);
+      mb->setJointVel(i, vv[i]);
+    }
+  }
+
+  void ApplyForces(const Eigen::VectorXd& tau) {
+    mb->clearForcesAndTorques();
+    for (int i = 0; i < n; ++i) {
+      mb->addLinkForce(i, gravity * mb->getLinkMass(i));
+      mb->addJointTorque(i, tau[i]);
+    }
+  }
+
+  // Bullet's articulated-body forward dynamics: out = M^-1 (tau - C qd - G).
+  void Accel(const Eigen::VectorXd& qq, const Eigen::VectorXd& vv, const Eigen::VectorXd& tau,
+             Eigen::VectorXd& out) {
+    SetBulletState(qq, vv);
+    ApplyForces(tau);
+    mb->computeAccelerationsArticulatedBodyAlgorithmMultiDof(0, scratch_r, scratch_v, scratch_m,
+                                                             false, false, false);
+    const btScalar* qdd = &scratch_r[n] + 6;
+    for (int i = 0; i < n; ++i) out[i] = qdd[i];
+  }
+
+  // A = M(q)^-1 from Bullet's unit-impulse responses (calcAccelerationDeltasMultiDof).
+  void ComputeInverseInertia(const Eigen::VectorXd& qq) {
+    vtmp.setZero();
+    SetBulletState(qq, vtmp);
+    mb->clearForcesAndTorques();
+    mb->computeAccelerationsArticulatedBodyAlgorithmMultiDof(0, scratch_r, scratch_v, scratch_m,
+                                                             false, false, false);
+    for (int k = 0; k < 6 + n; ++k) unit_force[k] = 0;
+    for (int j = 0; j < n; ++j) {
+      unit_force[6 + j] = 1;
+      mb->calcAccelerationDeltasMultiDof(&unit_force[0], &delta_out[0], scratch_r2, scratch_v2);
+      unit_force[6 + j] = 0;
+      for (int i = 0; i < n; ++i) A(i, j) = delta_out[6 + i];
+    }
+    for (int i = 0; i < n; ++i) {
+      for (int j = 0; j < i; ++j) A(i, j) = A(j, i) = 0.5 * (A(i, j) + A(j, i));
+    }
+  }
+
+  // J(q)^T F of every active wrench, from Bullet's link poses.
+  void WrenchTorques(const Eigen::VectorXd& qq, Eigen::VectorXd& out) {
+    out.setZero();
+    if (!any_wrench) return;
+    vtmp.setZero();
+    SetBulletState(qq, vtmp);
+    mb->forwardKinematics(world_to_local, local_origin);
+    for (int b = 0; b < n; ++b) {
+      const Wrench& wr = wrenches[b];
+      if (!wr.active) continue;
+      const btTransform& Tb = mb->getLink(b).m_cachedWorldTransform;
+      const btVector3 p =
+          Tb * ToBt(link_in_body[b].inverse() * wr.point);  // application point, base frame
+      const btVector3 f = ToBt(wr.force);
+      const btVector3 m = ToBt(wr.torque);
+      for (int j = 0; j <= b; ++j) {
+        const btTransform& Tj = mb->getLink(j).m_cachedWorldTransform;
+        const btVector3 axis = Tj.getBasis() * axis_in_link[j];
+        if (prismatic[j]) {
+          out[j] += axis.dot(f);
+        } else {
+          const btVector3 o = Tj * pivot_in_link[j];
+          out[j] += axis.dot(m + (p - o).cross(f));
+        }
+      }
+    }
+  }
+
+  void EulerSubstep(double h) {
+    SetBulletState(q, v);
+    ApplyForces(u);
+    mb->computeAccelerationsArticulatedBodyAlgorithmMultiDof(h, scratch_r, scratch_v, scratch_m,
+                                                             false, false, false);
+    mb->stepPositionsMultiDof(h);
+    for (int i = 0; i < n; ++i) {
+      q[i] = mb->getJointPos(i);
+      v[i] = mb->getJointVel(i);
+    }
+  }
+
+  void Rk4Substep(double h) {
+    q0 = q;
+    v0 = v;
+    kq1 = v0;
+    Accel(q0, v0, u, kv1);
+    qs = q0 + 0.5 * h * kq1;
+    vs = v0 + 0.5 * h * kv1;
+    kq2 = vs;
+    Accel(qs, vs, u, kv2);
+    qs = q0 + 0.5 * h * kq2;
+    vs = v0 + 0.5 * h * kv2;
+    kq3 = vs;
+    Accel(qs, vs, u, kv3);
+    qs = q0 + h * kq3;
+    vs = v0 + h * kv3;
+    kq4 = vs;
+    Accel(qs, vs, u, kv4);
+    q = q0 + (h / 6.0) * (kq1 + 2.0 * kq2 + 2.0 * kq3 + kq4);
+    v = v0 + (h / 6.0) * (kv1 + 2.0 * kv2 + 2.0 * kv3 + kv4);
+  }
+
+  // End-of-substep impulses: backward-Euler viscous friction, set-valued Coulomb friction and
+  // inelastic joint stops, all coupled through M(q)^-1:
+  //   (M + h Fv) v+ = M v_free + P,  P_j in [lo_j, hi_j], complementarity on v+_j.
+  // Writes the friction torque (acting as -F) and the stop torque of the substep.
+  void Project(double h, Eigen::VectorXd& fric_implicit, Eigen::VectorXd& limit_torque) {
+    fric_implicit.setZero();
+    limit_torque.setZero();
+    bool any_bound = false;
+    bool any_viscous = false;
+    for (int j = 0; j < n; ++j) {
+      const bool stick_slip = opt.coulomb == CoulombModel::kStickSlip;
+      fv_implicit[j] = stick_slip ? fv[j] : 0.0;
+      any_viscous = any_viscous || fv_implicit[j] > 0.0;
+      const double c = stick_slip ? fc[j] * h : 0.0;
+      lo[j] = -c;
+      hi[j] = c;
+      s.at_limit[j] = 0;
+      if (opt.joint_limits) {
+        if (q[j] >= upper[j]) {
+          q[j] = upper[j];
+          lo[j] = -kInf;  // the stop pushes back (P <= friction bound)
+          s.at_limit[j] = 1;
+        } else if (q[j] <= lower[j]) {
+          q[j] = lower[j];
+          hi[j] = kInf;
+          s.at_limit[j] = 1;
+        }
+      }
+      any_bound = any_bound || lo[j] < hi[j];
+    }
+    if (!any_bound && !any_viscous) return;
+
+    ComputeInverseInertia(q);
+    if (any_viscous) {
+      ldlt_a.compute(A);
+      M = ldlt_a.solve(eye);
+      W = M;
+      for (int j = 0; j < n; ++j) W(j, j) += h * fv_implicit[j];
+      vtmp.noalias() = M * v;
+      ldlt_p.compute(W);
+      W = ldlt_p.solve(eye);
+      w.noalias() = W * vtmp;
+    } else {
+      W = A;
+      w = v;
+    }
+    if (any_bound) {
+      SolveBoxLcp();
+    } else {
+      P.setZero();
+    }
+    v = w;
+    v.noalias() += W * P;
+    for (int j = 0; j < n; ++j) {
+      const double c = opt.coulomb == CoulombModel::kStickSlip ? fc[j] * h : 0.0;
+      const double p_friction = std::clamp(P[j], -c, c);
+      fric_implicit[j] = fv_implicit[j] * v[j] - p_friction / h;
+      limit_torque[j] = (P[j] - p_friction) / h;
+    }
+  }
+
+  // Projected Gauss-Seidel (warm-started) on v+ = w + W P, then an exact solve on the joints
+  // that ended strictly inside their bounds (sticking joints get v+ = 0 to round-off).
+  void SolveBoxLcp() {
+    for (int j = 0; j < n; ++j) P[j] = lo[j] < hi[j] ? std::clamp(P[j], lo[j], hi[j]) : 0.0;
+    double scale = 1e-300;
+    for (int j = 0; j < n; ++j) scale = std::max(scale, std::abs(w[j]));
+    const double tol = 1e-15 * (1.0 + scale);
+    for (int iter = 0; iter < 500; ++iter) {
+      double max_change = 0.0;
+      for (int j = 0; j < n; ++j) {
+        if (!(lo[j] < hi[j])) continue;
+        const double vj = w[j] + W.row(j).dot(P);
+        const double pj = std::clamp(P[j] - vj / W(j, j), lo[j], hi[j]);
+        max_change = std::max(max_change, std::abs(pj - P[j]) * W(j, j));
+        P[j] = pj;
+      }
+      if (max_change < tol) break;
+    }
+    int k = 0;
+    for (int j = 0; j < n; ++j) {
+      interior[j] = (lo[j] < hi[j] && P[j] > lo[j] && P[j] < hi[j]) ? 1 : 0;
+      k += interior[j];
+    }
+    if (k == 0) return;
+    Wm = eye;
+    for (int a = 0; a < n; ++a) {
+      rhs[a] = 0.0;
+      if (!interior[a]) continue;
+      double r = -w[a];
+      for (int b = 0; b < n; ++b) {
+        if (interior[b]) {
+          Wm(a, b) = W(a, b);
+        } else {
+          r -= W(a, b) * P[b];
+        }
+      }
+      rhs[a] = r;
+    }
+    ldlt_s.compute(Wm);
+    x = ldlt_s.solve(rhs);
+    for (int j = 0; j < n; ++j) {
+      if (interior[j] && (x[j] < lo[j] || x[j] > hi[j] || !std::isfinite(x[j]))) return;
+    }
+    for (int j = 0; j < n; ++j) {
+      if (interior[j]) P[j] = x[j];
+    }
+  }
+
+  bool Fail(const char* reason) {
+    s.diverged = true;
+    s.divergence_reason = reason;
+    return false;
+  }
+
+  bool Step(const Eigen::VectorXd& tau_cmd) {
+    if (s.diverged) return false;
+    if (tau_cmd.size() != n) return Fail("torque command has the wrong size");
+    if (!tau_cmd.allFinite()) return Fail("non-finite torque command");
+    const double h = opt.dt / opt.substeps;
+    s.any_saturated = false;
+    for (int j = 0; j < n; ++j) {
+      double tj = tau_cmd[j];
+      s.saturated[j] = 0;
+      if (opt.torque_limits && std::abs(tj) > torque_limit[j]) {
+        tj = std::clamp(tj, -torque_limit[j], torque_limit[j]);
+        s.saturated[j] = 1;
+        s.any_saturated = true;
+      }
+      s.tau[j] = tj;
+    }
+    s.tau_cmd = tau_cmd;
+    q = s.q;
+    v = s.qd;
+    sum_ext.setZero();
+    sum_fric.setZero();
+    sum_lim.setZero();
+    for (int k = 0; k < opt.substeps; ++k) {
+      WrenchTorques(q, ext_sub);
+      u = s.tau + tau_d_held + ext_sub;
+      fric_sub.setZero();
+      if (opt.coulomb == CoulombModel::kExplicit) {
+        for (int j = 0; j < n; ++j) fric_sub[j] = fc[j] * Sign(v[j]) + fv[j] * v[j];
+        u -= fric_sub;
+      }
+      if (opt.integrator == Integrator::kRK4) {
+        Rk4Substep(h);
+      } else {
+        EulerSubstep(h);
+      }
+      Project(h, fric_imp, lim_sub);
+      fric_sub += fric_imp;
+      if (!q.allFinite() || !v.allFinite()) return Fail("non-finite joint state");
+      if (v.cwiseAbs().maxCoeff() > opt.max_speed) return Fail("joint speed above max_speed");
+      sum_ext += ext_sub;
+      sum_fric += fric_sub;
+      sum_lim += lim_sub;
+    }
+    const double inv = 1.0 / opt.substeps;
+    s.q = q;
+    s.qd = v;
+    s.tau_ext = sum_ext * inv;
+    s.friction = sum_fric * inv;
+    s.tau_limit = sum_lim * inv;
+    s.tau_d = tau_d_held;
+    s.rho = s.tau_d + s.tau_ext - s.friction;
+    s.any_at_limit = s.at_limit.any();
+    s.t += opt.dt;
+    ++s.steps;
+    return true;
+  }
+
+  Eigen::Isometry3d BodyPose(int body) {
+    vtmp.setZero();
+    SetBulletState(s.q, vtmp);
+    mb->forwardKinematics(world_to_local, local_origin);
+    return FromBt(mb->getLink(body).m_cachedWorldTransform) * link_in_body[body].inverse();
+  }
+};
+
+BulletPlant::BulletPlant(const ArmModel& model, const PlantOptions& options)
+    : impl_(std::make_unique<Impl>(model, options)) {}
+
+BulletPlant::~BulletPlant() = default;
+
+int BulletPlant::dof() const { return impl_->n; }
+const ArmModel& BulletPlant::model() const { return impl_->model; }
+const PlantOptions& BulletPlant::options() const { return impl_->opt; }
+
+void BulletPlant::Reset(const Eigen::VectorXd& q0, const Eigen::VectorXd& qd0) {
+  impl_->Reset(q0, qd0);
+}
+
+void BulletPlant::Reset(const Eigen::VectorXd& q0) {
+  impl_->Reset(q0, Eigen::VectorXd::Zero(impl_->n));
+}
+
+bool BulletPlant::Step(const Eigen::VectorXd& tau) { return impl_->Step(tau); }
+
+const PlantState& BulletPlant::state() const { return impl_->s; }
+bool BulletPlant::diverged() const { return impl_->s.diverged; }
+
+void BulletPlant::SetFriction(const Eigen::VectorXd& coulomb, const Eigen::VectorXd& viscous) {
+  const int n = impl_->n;
+  if (coulomb.size() != n || viscous.size() != n) {
+    throw std::invalid_argument("plant: friction vectors must have size " + std::to_string(n));
+  }
+  if ((coulomb.array() < 0.0).any() || (viscous.array() < 0.0).any() || !coulomb.allFinite() ||
+      !viscous.allFinite()) {
+    throw std::invalid_argument("plant: friction coefficients must be finite and >= 0");
+  }
+  impl_->fc = coulomb;
+  impl_->fv = viscous;
+}
+
+void BulletPlant::SetCoulombModel(CoulombModel model) { impl_->opt.coulomb = model; }
+
+void BulletPlant::SetTimeStep(double dt) {
+  PlantOptions o = impl_->opt;
+  o.dt = dt;
+  Impl::CheckOptions(o);
+  impl_->opt = o;
+}
+
+void BulletPlant::SetSubsteps(int substeps) {
+  PlantOptions o = impl_->opt;
+  o.substeps = substeps;
+  Impl::CheckOptions(o);
+  impl_->opt = o;
+}
+
+void BulletPlant::SetIntegrator(Integrator integrator) { impl_->opt.integrator = integrator; }
+void BulletPlant::SetJointLimitsEnabled(bool enabled) { impl_->opt.joint_limits = enabled; }
+void BulletPlant::SetTorqueLimitsEnabled(bool enabled) { impl_->opt.torque_limits = enabled; }
+
+void BulletPlant::SetTorqueLimits(const Eigen::VectorXd& limits) {
+  if (limits.size() != impl_->n || (limits.array() < 0.0).any()) {
+    throw std::invalid_argument("plant: torque limits must be >= 0, one per joint");
+  }
+  impl_->torque_limit = limits;
+}
+
+void BulletPlant::SetGravity(const Eigen::Vector3d& gravity) {
+  if (!gravity.allFinite()) throw std::invalid_argument("plant: gravity must be finite");
+  impl_->model.gravity = gravity;
+  impl_->gravity = ToBt(gravity);
+}
+
+bool BulletPlant::SetJointDisturbance(const Eigen::VectorXd& tau_d) {
+  if (tau_d.size() != impl_->n || !tau_d.allFinite()) return false;
+  impl_->tau_d_held = tau_d;
+  return true;
+}
+
+bool BulletPlant::SetExternalWrench(int body, const Eigen::Vector3d& force,
+                                    const Eigen::Vector3d& torque, const Eigen::Vector3d& point) {
+  if (body < 0 || body >= impl_->n || !force.allFinite() || !torque.allFinite() ||
+      !point.allFinite()) {
+    return false;
+  }
+  Wrench& w = impl_->wrenches[body];
+  w.active = true;
+  w.force = force;
+  w.torque = torque;
+  w.point = point;
+  impl_->any_wrench = true;
+  return true;
+}
+
+bool BulletPlant::SetFrameWrench(int frame, const Eigen::Vector3d& force,
+                                 const Eigen::Vector3d& torque) {
+  const ArmModel& m = impl_->model;
+  if (frame == -1) frame = m.tip_frame;
+  if (frame < 0 || frame >= static_cast<int>(m.frames.size())) return false;
+  const Frame& f = m.frames[frame];
+  if (f.body < 0) return true;  // fixed to the base: moves nothing
+  return SetExternalWrench(f.body, force, torque, f.placement.translation());
+}
+
+void BulletPlant::ClearExternalWrenches() {
+  for (Wrench& w : impl_->wrenches) w = Wrench{};
+  impl_->any_wrench = false;
+}
+
+Eigen::Isometry3d BulletPlant::BodyPose(int body) const {
+  if (body < 0 || body >= impl_->n) return Eigen::Isometry3d::Identity();
+  return impl_->BodyPose(body);
+}
+
+Eigen::Isometry3d BulletPlant::FramePose(int frame) const {
+  const ArmModel& m = impl_->model;
+  if (frame == -1) frame = m.tip_frame;
+  if (frame < 0 || frame >= static_cast<int>(m.frames.size())) {
+    return Eigen::Isometry3d::Identity();
+  }
+  const Frame& f = m.frames[frame];
+  const Eigen::Isometry3d parent = f.body < 0 ? Eigen::Isometry3d::Identity() : BodyPose(f.body);
+  return parent * f.placement;
+}
+
+void BulletPlant::ForwardDynamics(const Eigen::VectorXd& q, const Eigen::VectorXd& qd,
+                                  const Eigen::VectorXd& tau, Eigen::VectorXd& qdd) const {
+  const int n = impl_->n;
+  if (q.size() != n || qd.size() != n || tau.size() != n) {
+    throw std::invalid_argument("plant: ForwardDynamics expects vectors of size " +
+                                std::to_string(n));
+  }
+  qdd.resize(n);
+  impl_->Accel(q, qd, tau, qdd);
+}
+
+void BulletPlant::MassMatrix(const Eigen::VectorXd& q, Eigen::MatrixXd& M) const {
+  if (q.size() != impl_->n) throw std::invalid_argument("plant: MassMatrix: wrong q size");
+  impl_->ComputeInverseInertia(q);
+  M = impl_->A.inverse();
+}
+
+}  // namespace armlab
