@@ -105,7 +105,7 @@ struct BulletPlant::Impl {
   Eigen::VectorXd fc, fv, torque_limit, lower, upper, tau_d_held;
 
   // Step work space (sized once).
-  Eigen::VectorXd q0, v0, u, q, v, qs, vs, acc, kq1, kq2, kq3, kq4, kv1, kv2, kv3, kv4;
+  Eigen::VectorXd q0, v0, u, u_free, a0, v_free, v_plus, q, v, qs, vs, acc, kq1, kq2, kq3, kq4, kv1, kv2, kv3, kv4;
   Eigen::VectorXd ext_sub, fric_sub, fric_imp, lim_sub, sum_ext, sum_fric, sum_lim;
   Eigen::VectorXd w, P, lo, hi, vtmp, rhs, x, fv_implicit;
   Eigen::VectorXi interior;
@@ -186,7 +186,7 @@ struct BulletPlant::Impl {
   void Allocate() {
     const Eigen::VectorXd zero = Eigen::VectorXd::Zero(n);
     for (Eigen::VectorXd* vec :
-         {&q0, &v0, &u, &q, &v, &qs, &vs, &acc, &kq1, &kq2, &kq3, &kq4, &kv1, &kv2, &kv3, &kv4,
+         {&q0, &v0, &u, &u_free, &a0, &v_free, &v_plus, &q, &v, &qs, &vs, &acc, &kq1, &kq2, &kq3, &kq4, &kv1, &kv2, &kv3, &kv4,
           &ext_sub, &fric_sub, &fric_imp, &lim_sub, &sum_ext, &sum_fric, &sum_lim, &w, &P, &lo, &hi, &vtmp,
           &rhs, &x, &fv_implicit, &fc, &fv, &tau_d_held}) {
       *vec = zero;
@@ -320,11 +320,18 @@ struct BulletPlant::Impl {
     }
   }
 
-  void Rk4Substep(double h) {
+  // have_a0: a0 = qdd(q, v, u_free) is known; qdd is affine in the torque (slope A = M^-1).
+  void Rk4Substep(double h, bool have_a0) {
     q0 = q;
     v0 = v;
     kq1 = v0;
-    Accel(q0, v0, u, kv1);
+    if (have_a0) {
+      vtmp = u - u_free;
+      kv1.noalias() = A * vtmp;
+      kv1 += a0;
+    } else {
+      Accel(q0, v0, u, kv1);
+    }
     qs = q0 + 0.5 * h * kq1;
     vs = v0 + 0.5 * h * kv1;
     kq2 = vs;
@@ -341,64 +348,85 @@ struct BulletPlant::Impl {
     v = v0 + (h / 6.0) * (kv1 + 2.0 * kv2 + 2.0 * kv3 + kv4);
   }
 
-  // End-of-substep impulses: backward-Euler viscous friction, set-valued Coulomb friction and
-  // inelastic joint stops, all coupled through M(q)^-1:
-  //   (M + h Fv) v+ = M v_free + P,  P_j in [lo_j, hi_j], complementarity on v+_j.
-  // Writes the friction torque (acting as -F) and the stop torque of the substep.
-  void Project(double h, Eigen::VectorXd& fric_implicit, Eigen::VectorXd& limit_torque) {
+  // Friction and stop torques of one substep, held constant over it. At the substep start
+  // (q0, v0) the free velocity v_free = v0 + h M^-1 (u - C v0 - G) is predicted, then
+  //   (M + h Fv) v+ = M v_free + P,  P_j in [lo_j, hi_j] with complementarity on v+_j
+  // (backward-Euler viscous friction, set-valued Coulomb friction, inelastic stops on joints that
+  // start the substep on a stop) is solved, and F = Fv v+ - P_friction / h,
+  // tau_limit = P_stop / h. With Euler this is exactly the velocity-level scheme of Bullet's
+  // constraint solver; with RK4 a sticking joint gets exactly zero net load.
+  // Returns false when nothing is active (F = tau_limit = 0, a0 not computed).
+  bool Impulses(double h, const Eigen::VectorXd& u_nofric, Eigen::VectorXd& fric_implicit,
+                Eigen::VectorXd& limit_torque) {
     fric_implicit.setZero();
     limit_torque.setZero();
+    const bool stick_slip = opt.coulomb == CoulombModel::kStickSlip;
     bool any_bound = false;
     bool any_viscous = false;
     for (int j = 0; j < n; ++j) {
-      const bool stick_slip = opt.coulomb == CoulombModel::kStickSlip;
       fv_implicit[j] = stick_slip ? fv[j] : 0.0;
       any_viscous = any_viscous || fv_implicit[j] > 0.0;
       const double c = stick_slip ? fc[j] * h : 0.0;
       lo[j] = -c;
       hi[j] = c;
-      s.at_limit[j] = 0;
       if (opt.joint_limits) {
         if (q[j] >= upper[j]) {
-          q[j] = upper[j];
-          lo[j] = -kInf;  // the stop pushes back (P <= friction bound)
-          s.at_limit[j] = 1;
+          lo[j] = -kInf;  // the stop pushes back
         } else if (q[j] <= lower[j]) {
-          q[j] = lower[j];
           hi[j] = kInf;
-          s.at_limit[j] = 1;
         }
       }
       any_bound = any_bound || lo[j] < hi[j];
     }
-    if (!any_bound && !any_viscous) return;
+    if (!any_bound && !any_viscous) return false;
 
     ComputeInverseInertia(q);
+    Accel(q, v, u_nofric, a0);
+    v_free = v + h * a0;
     if (any_viscous) {
       ldlt_a.compute(A);
       M = ldlt_a.solve(eye);
       W = M;
       for (int j = 0; j < n; ++j) W(j, j) += h * fv_implicit[j];
-      vtmp.noalias() = M * v;
+      vtmp.noalias() = M * v_free;
       ldlt_p.compute(W);
       W = ldlt_p.solve(eye);
       w.noalias() = W * vtmp;
     } else {
       W = A;
-      w = v;
+      w = v_free;
     }
     if (any_bound) {
       SolveBoxLcp();
     } else {
       P.setZero();
     }
-    v = w;
-    v.noalias() += W * P;
+    v_plus = w;
+    v_plus.noalias() += W * P;
     for (int j = 0; j < n; ++j) {
-      const double c = opt.coulomb == CoulombModel::kStickSlip ? fc[j] * h : 0.0;
+      const double c = stick_slip ? fc[j] * h : 0.0;
       const double p_friction = std::clamp(P[j], -c, c);
-      fric_implicit[j] = fv_implicit[j] * v[j] - p_friction / h;
+      fric_implicit[j] = fv_implicit[j] * v_plus[j] - p_friction / h;
       limit_torque[j] = (P[j] - p_friction) / h;
+    }
+    return true;
+  }
+
+  // After the substep: a joint that crossed a stop is put on it and its outward speed removed
+  // (the impact); from the next substep on the stop acts through Impulses().
+  void ClampToStops() {
+    for (int j = 0; j < n; ++j) {
+      s.at_limit[j] = 0;
+      if (!opt.joint_limits) continue;
+      if (q[j] >= upper[j]) {
+        q[j] = upper[j];
+        v[j] = std::min(v[j], 0.0);
+        s.at_limit[j] = 1;
+      } else if (q[j] <= lower[j]) {
+        q[j] = lower[j];
+        v[j] = std::max(v[j], 0.0);
+        s.at_limit[j] = 1;
+      }
     }
   }
 
@@ -480,19 +508,21 @@ struct BulletPlant::Impl {
     sum_lim.setZero();
     for (int k = 0; k < opt.substeps; ++k) {
       WrenchTorques(q, ext_sub);
-      u = s.tau + tau_d_held + ext_sub;
+      u_free = s.tau + tau_d_held + ext_sub;
       fric_sub.setZero();
       if (opt.coulomb == CoulombModel::kExplicit) {
         for (int j = 0; j < n; ++j) fric_sub[j] = fc[j] * Sign(v[j]) + fv[j] * v[j];
-        u -= fric_sub;
+        u_free -= fric_sub;
       }
+      const bool have_a0 = Impulses(h, u_free, fric_imp, lim_sub);
+      fric_sub += fric_imp;
+      u = u_free - fric_imp + lim_sub;
       if (opt.integrator == Integrator::kRK4) {
-        Rk4Substep(h);
+        Rk4Substep(h, have_a0);
       } else {
         EulerSubstep(h);
       }
-      Project(h, fric_imp, lim_sub);
-      fric_sub += fric_imp;
+      ClampToStops();
       if (!q.allFinite() || !v.allFinite()) return Fail("non-finite joint state");
       if (v.cwiseAbs().maxCoeff() > opt.max_speed) return Fail("joint speed above max_speed");
       sum_ext += ext_sub;
