@@ -17,6 +17,7 @@
 
 #include <Eigen/Cholesky>
 #include <Eigen/Eigenvalues>
+#include <Eigen/LU>
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -109,8 +110,9 @@ struct BulletPlant::Impl {
   Eigen::VectorXd ext_sub, fric_sub, fric_imp, lim_sub, sum_ext, sum_fric, sum_lim;
   Eigen::VectorXd w, P, lo, hi, vtmp, rhs, x, fv_implicit;
   Eigen::VectorXi interior;
-  Eigen::MatrixXd A, M, W, Wm, eye;
-  Eigen::LDLT<Eigen::MatrixXd> ldlt_a, ldlt_p, ldlt_s;
+  Eigen::MatrixXd A, B, W, Wm, eye;
+  Eigen::PartialPivLU<Eigen::MatrixXd> lu;
+  Eigen::LDLT<Eigen::MatrixXd> ldlt_s;
 
   Impl(const ArmModel& m, const PlantOptions& o) : model(m), opt(o), n(m.dof()) {
     if (n == 0) throw ModelError(model.source + ": the chain has no movable joint to simulate");
@@ -192,10 +194,9 @@ struct BulletPlant::Impl {
       *vec = zero;
     }
     interior = Eigen::VectorXi::Zero(n);
-    A = M = W = Wm = Eigen::MatrixXd::Zero(n, n);
+    A = B = W = Wm = Eigen::MatrixXd::Zero(n, n);
     eye = Eigen::MatrixXd::Identity(n, n);
-    ldlt_a.compute(eye);
-    ldlt_p.compute(eye);
+    lu.compute(eye);
     ldlt_s.compute(eye);
     torque_limit = model.EffortLimits();
     lower = model.LowerLimits();
@@ -261,13 +262,9 @@ struct BulletPlant::Impl {
     for (int i = 0; i < n; ++i) out[i] = qdd[i];
   }
 
-  // A = M(q)^-1 from Bullet's unit-impulse responses (calcAccelerationDeltasMultiDof).
-  void ComputeInverseInertia(const Eigen::VectorXd& qq) {
-    vtmp.setZero();
-    SetBulletState(qq, vtmp);
-    mb->clearForcesAndTorques();
-    mb->computeAccelerationsArticulatedBodyAlgorithmMultiDof(0, scratch_r, scratch_v, scratch_m,
-                                                             false, false, false);
+  // A = M(q)^-1 from Bullet's unit-impulse responses (calcAccelerationDeltasMultiDof), using the
+  // articulated inertias cached by the last computeAccelerations call at this q.
+  void InverseInertiaFromCache() {
     for (int k = 0; k < 6 + n; ++k) unit_force[k] = 0;
     for (int j = 0; j < n; ++j) {
       unit_force[6 + j] = 1;
@@ -278,6 +275,15 @@ struct BulletPlant::Impl {
     for (int i = 0; i < n; ++i) {
       for (int j = 0; j < i; ++j) A(i, j) = A(j, i) = 0.5 * (A(i, j) + A(j, i));
     }
+  }
+
+  void ComputeInverseInertia(const Eigen::VectorXd& qq) {
+    vtmp.setZero();
+    SetBulletState(qq, vtmp);
+    mb->clearForcesAndTorques();
+    mb->computeAccelerationsArticulatedBodyAlgorithmMultiDof(0, scratch_r, scratch_v, scratch_m,
+                                                             false, false, false);
+    InverseInertiaFromCache();
   }
 
   // J(q)^T F of every active wrench, from Bullet's link poses.
@@ -308,11 +314,17 @@ struct BulletPlant::Impl {
     }
   }
 
-  void EulerSubstep(double h) {
-    SetBulletState(q, v);
-    ApplyForces(u);
-    mb->computeAccelerationsArticulatedBodyAlgorithmMultiDof(h, scratch_r, scratch_v, scratch_m,
-                                                             false, false, false);
+  // Bullet's step: v += h qdd(q, v, u), then q += h v. When Impulses() ran, its v+ is that
+  // velocity already (qdd is affine in the torque), so only the positions are stepped.
+  void EulerSubstep(double h, bool have_v_plus) {
+    if (have_v_plus) {
+      SetBulletState(q, v_plus);
+    } else {
+      SetBulletState(q, v);
+      ApplyForces(u);
+      mb->computeAccelerationsArticulatedBodyAlgorithmMultiDof(h, scratch_r, scratch_v, scratch_m,
+                                                               false, false, false);
+    }
     mb->stepPositionsMultiDof(h);
     for (int i = 0; i < n; ++i) {
       q[i] = mb->getJointPos(i);
@@ -380,18 +392,21 @@ struct BulletPlant::Impl {
     }
     if (!any_bound && !any_viscous) return false;
 
-    ComputeInverseInertia(q);
     Accel(q, v, u_nofric, a0);
+    InverseInertiaFromCache();
     v_free = v + h * a0;
     if (any_viscous) {
-      ldlt_a.compute(A);
-      M = ldlt_a.solve(eye);
-      W = M;
-      for (int j = 0; j < n; ++j) W(j, j) += h * fv_implicit[j];
-      vtmp.noalias() = M * v_free;
-      ldlt_p.compute(W);
-      W = ldlt_p.solve(eye);
-      w.noalias() = W * vtmp;
+      // W = (M + h Fv)^-1 = (I + h A Fv)^-1 A, w = W M v_free = (I + h A Fv)^-1 v_free.
+      B = eye;
+      for (int i = 0; i < n; ++i) {
+        for (int j = 0; j < n; ++j) B(i, j) += h * A(i, j) * fv_implicit[j];
+      }
+      lu.compute(B);
+      W = lu.solve(A);
+      w = lu.solve(v_free);
+      for (int i = 0; i < n; ++i) {
+        for (int j = 0; j < i; ++j) W(i, j) = W(j, i) = 0.5 * (W(i, j) + W(j, i));
+      }
     } else {
       W = A;
       w = v_free;
@@ -520,7 +535,7 @@ struct BulletPlant::Impl {
       if (opt.integrator == Integrator::kRK4) {
         Rk4Substep(h, have_a0);
       } else {
-        EulerSubstep(h);
+        EulerSubstep(h, have_a0);
       }
       ClampToStops();
       if (!q.allFinite() || !v.allFinite()) return Fail("non-finite joint state");
