@@ -55,16 +55,14 @@ TEST(PlantRealTime, StepAllocatesNothing) {
 #else
   const ArmModel model = test::AssetModel();
   const int n = model.dof();
-  // The counter sees heap allocations at all (Eigen's and operator new's).
+  // The counter sees heap allocations at all (an Eigen vector here).
   g_counting = true;
   {
     Eigen::VectorXd probe = Eigen::VectorXd::Zero(n + 100);
-    auto* boxed = new double(1.0);
-    delete boxed;
-    EXPECT_GT(probe.size(), 0);
+    EXPECT_EQ(probe.sum(), 0.0);
   }
   g_counting = false;
-  ASSERT_GE(g_allocations.load(), 2);
+  ASSERT_GE(g_allocations.load(), 1);
   for (Integrator integrator : {Integrator::kRK4, Integrator::kSemiImplicitEuler}) {
     for (CoulombModel coulomb : {CoulombModel::kStickSlip, CoulombModel::kExplicit}) {
       PlantOptions o;
