@@ -235,10 +235,9 @@ void WriteHeader(std::ostream& csv, const ArmModel& model) {
   auto unit = [&](int j, const char* rot, const char* lin) {
     return model.joints[j].type == JointType::kPrismatic ? lin : rot;
   };
-  const char* groups[][3] = {{"q", "rad", "m"},           {"qd", "rad_s", "m_s"},
-                             {"tau", "Nm", "N"},          {"friction", "Nm", "N"},
-                             {"tau_d", "Nm", "N"},        {"tau_ext", "Nm", "N"},
-                             {"rho", "Nm", "N"},          {"tau_limit", "Nm", "N"}};
+  const char* groups[][3] = {
+      {"q", "rad", "m"},    {"qd", "rad_s", "m_s"}, {"tau", "Nm", "N"}, {"friction", "Nm", "N"},
+      {"tau_d", "Nm", "N"}, {"tau_ext", "Nm", "N"}, {"rho", "Nm", "N"}, {"tau_limit", "Nm", "N"}};
   for (const auto& g : groups) {
     for (int j = 0; j < n; ++j) csv << "," << g[0] << "_" << j + 1 << "_" << unit(j, g[1], g[2]);
   }
@@ -253,9 +252,8 @@ void WriteRow(std::ostream& csv, const BulletPlant& plant, const ArmModel& model
     for (int j = 0; j < v->size(); ++j) csv << "," << (*v)[j];
   }
   const Eigen::Vector3d tip = plant.FramePose(-1).translation();
-  csv << "," << tip.x() << "," << tip.y() << "," << tip.z() << ","
-      << Energy(model, data, s.q, s.qd) << "," << s.saturated.sum() << "," << s.at_limit.sum()
-      << "\n";
+  csv << "," << tip.x() << "," << tip.y() << "," << tip.z() << "," << Energy(model, data, s.q, s.qd)
+      << "," << s.saturated.sum() << "," << s.at_limit.sum() << "\n";
 }
 
 int RunSim(const SimOptions& o) {
@@ -278,10 +276,10 @@ int RunSim(const SimOptions& o) {
   po.joint_limits = o.joint_limits;
   po.torque_limits = o.torque_limits;
   BulletPlant plant(model, po);
-  const Eigen::VectorXd fc = o.coulomb.empty() ? Eigen::VectorXd::Zero(n)
-                                               : JointVector(o.coulomb, n, "--coulomb");
-  const Eigen::VectorXd fv = o.viscous.empty() ? Eigen::VectorXd::Zero(n)
-                                               : JointVector(o.viscous, n, "--viscous");
+  const Eigen::VectorXd fc =
+      o.coulomb.empty() ? Eigen::VectorXd::Zero(n) : JointVector(o.coulomb, n, "--coulomb");
+  const Eigen::VectorXd fv =
+      o.viscous.empty() ? Eigen::VectorXd::Zero(n) : JointVector(o.viscous, n, "--viscous");
   if ((fc.array() < 0).any() || (fv.array() < 0).any()) {
     throw InputError("--coulomb/--viscous: friction coefficients must be >= 0");
   }
@@ -306,23 +304,24 @@ int RunSim(const SimOptions& o) {
   if (!csv) throw InputError("--out: cannot write " + csv_path);
   csv << std::setprecision(12);
   {
-    nlohmann::json meta = {{"urdf", o.urdf},
-                           {"base_link", model.base_link},
-                           {"tip_link", model.tip_link},
-                           {"gravity_m_s2", {model.gravity.x(), model.gravity.y(), model.gravity.z()}},
-                           {"duration_s", o.duration},
-                           {"dt_s", o.dt},
-                           {"integrator", IntegratorName(po.integrator)},
-                           {"substeps", o.substeps},
-                           {"torque_profile", o.torque_profile},
-                           {"tau_d", o.tau_d},
-                           {"coulomb_Nm", std::vector<double>(fc.data(), fc.data() + n)},
-                           {"viscous_Nms", std::vector<double>(fv.data(), fv.data() + n)},
-                           {"coulomb_model", o.coulomb_model},
-                           {"tip_force_N", {tip_force.x(), tip_force.y(), tip_force.z()}},
-                           {"tip_force_at_s", o.tip_force_at},
-                           {"joint_limits", o.joint_limits},
-                           {"torque_limits", o.torque_limits}};
+    nlohmann::json meta = {
+        {"urdf", o.urdf},
+        {"base_link", model.base_link},
+        {"tip_link", model.tip_link},
+        {"gravity_m_s2", {model.gravity.x(), model.gravity.y(), model.gravity.z()}},
+        {"duration_s", o.duration},
+        {"dt_s", o.dt},
+        {"integrator", IntegratorName(po.integrator)},
+        {"substeps", o.substeps},
+        {"torque_profile", o.torque_profile},
+        {"tau_d", o.tau_d},
+        {"coulomb_Nm", std::vector<double>(fc.data(), fc.data() + n)},
+        {"viscous_Nms", std::vector<double>(fv.data(), fv.data() + n)},
+        {"coulomb_model", o.coulomb_model},
+        {"tip_force_N", {tip_force.x(), tip_force.y(), tip_force.z()}},
+        {"tip_force_at_s", o.tip_force_at},
+        {"joint_limits", o.joint_limits},
+        {"torque_limits", o.torque_limits}};
     std::ofstream(std::filesystem::path(o.out) / "sim.json") << meta.dump(2) << "\n";
   }
   WriteHeader(csv, model);
@@ -352,9 +351,9 @@ int RunSim(const SimOptions& o) {
       std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
   csv.close();
   if (!csv) throw RunFailure("could not finish writing " + csv_path);
-  std::cout << "sim: " << model.source << " (" << n << " joints), " << steps << " steps of "
-            << o.dt << " s with " << IntegratorName(po.integrator) << " x" << o.substeps
-            << ", gravity (" << model.gravity.transpose() << ") m/s^2\n"
+  std::cout << "sim: " << model.source << " (" << n << " joints), " << steps << " steps of " << o.dt
+            << " s with " << IntegratorName(po.integrator) << " x" << o.substeps << ", gravity ("
+            << model.gravity.transpose() << ") m/s^2\n"
             << "sim: final q = (" << plant.state().q.transpose() << ")\n"
             << "sim: wrote " << csv_path << "; " << wall << " s wall ("
             << (wall > 0 ? o.duration / wall : 0.0) << "x real time)\n";

@@ -106,7 +106,8 @@ struct BulletPlant::Impl {
   Eigen::VectorXd fc, fv, torque_limit, lower, upper, tau_d_held;
 
   // Step work space (sized once).
-  Eigen::VectorXd q0, v0, u, u_free, a0, v_free, v_plus, q, v, qs, vs, acc, kq1, kq2, kq3, kq4, kv1, kv2, kv3, kv4;
+  Eigen::VectorXd q0, v0, u, u_free, a0, v_free, v_plus, q, v, qs, vs, acc, kq1, kq2, kq3, kq4, kv1,
+      kv2, kv3, kv4;
   Eigen::VectorXd ext_sub, fric_sub, fric_imp, lim_sub, sum_ext, sum_fric, sum_lim;
   Eigen::VectorXd w, P, lo, hi, vtmp, rhs, x, fv_implicit;
   Eigen::VectorXi interior;
@@ -157,8 +158,8 @@ struct BulletPlant::Impl {
       const Eigen::Isometry3d joint_in_parent = parent_link.inverse() * joint.origin;
       const Eigen::Matrix3d R_parent_this = joint_in_parent.linear() * R;
       const Eigen::Quaterniond rot_parent_to_this(R_parent_this.transpose());
-      const btQuaternion rot(rot_parent_to_this.x(), rot_parent_to_this.y(),
-                             rot_parent_to_this.z(), rot_parent_to_this.w());
+      const btQuaternion rot(rot_parent_to_this.x(), rot_parent_to_this.y(), rot_parent_to_this.z(),
+                             rot_parent_to_this.w());
       const btVector3 e = ToBt(joint_in_parent.translation());
       const btVector3 com_from_pivot = ToBt(R.transpose() * body.com);
       const btVector3 axis = ToBt(R.transpose() * joint.axis.normalized());
@@ -188,9 +189,11 @@ struct BulletPlant::Impl {
   void Allocate() {
     const Eigen::VectorXd zero = Eigen::VectorXd::Zero(n);
     for (Eigen::VectorXd* vec :
-         {&q0, &v0, &u, &u_free, &a0, &v_free, &v_plus, &q, &v, &qs, &vs, &acc, &kq1, &kq2, &kq3, &kq4, &kv1, &kv2, &kv3, &kv4,
-          &ext_sub, &fric_sub, &fric_imp, &lim_sub, &sum_ext, &sum_fric, &sum_lim, &w, &P, &lo, &hi, &vtmp,
-          &rhs, &x, &fv_implicit, &fc, &fv, &tau_d_held}) {
+         {&q0,      &v0,       &u,           &u_free, &a0,      &v_free,    &v_plus,   &q,
+          &v,       &qs,       &vs,          &acc,    &kq1,     &kq2,       &kq3,      &kq4,
+          &kv1,     &kv2,      &kv3,         &kv4,    &ext_sub, &fric_sub,  &fric_imp, &lim_sub,
+          &sum_ext, &sum_fric, &sum_lim,     &w,      &P,       &lo,        &hi,       &vtmp,
+          &rhs,     &x,        &fv_implicit, &fc,     &fv,      &tau_d_held}) {
       *vec = zero;
     }
     interior = Eigen::VectorXi::Zero(n);
@@ -223,7 +226,8 @@ struct BulletPlant::Impl {
     s.steps = 0;
     s.q = q_init;
     s.qd = qd_init;
-    for (Eigen::VectorXd* vec : {&s.tau_cmd, &s.tau, &s.friction, &s.tau_ext, &s.rho, &s.tau_limit}) {
+    for (Eigen::VectorXd* vec :
+         {&s.tau_cmd, &s.tau, &s.friction, &s.tau_ext, &s.rho, &s.tau_limit}) {
       vec->setZero();
     }
     s.tau_d = tau_d_held;

@@ -30,7 +30,9 @@ class BothModels : public ::testing::TestWithParam<int> {
 };
 
 INSTANTIATE_TEST_SUITE_P(Plant, BothModels, ::testing::Values(0, 1),
-                         [](const ::testing::TestParamInfo<int>& p) { return p.param == 0 ? "R7f" : "Small"; });
+                         [](const ::testing::TestParamInfo<int>& p) {
+                           return p.param == 0 ? "R7f" : "Small";
+                         });
 
 TEST_P(BothModels, BodyPosesMatchForwardKinematics) {
   const ArmModel model = Model();
@@ -46,8 +48,8 @@ TEST_P(BothModels, BodyPosesMatchForwardKinematics) {
       const Eigen::Isometry3d T = plant.BodyPose(b);
       worst = std::max(worst, (T.matrix() - data.oMb[b].matrix()).cwiseAbs().maxCoeff());
     }
-    worst = std::max(
-        worst, (plant.FramePose(-1).matrix() - data.oMtip.matrix()).cwiseAbs().maxCoeff());
+    worst =
+        std::max(worst, (plant.FramePose(-1).matrix() - data.oMtip.matrix()).cwiseAbs().maxCoeff());
   }
   std::printf("[measured] %s: max |T_bullet - T_fk| = %.2e\n", Name(), worst);
   EXPECT_LT(worst, 1e-12);
@@ -278,8 +280,9 @@ TEST(PlantDisturbance, RhoIsTheAppliedLumpedDisturbance) {
     ASSERT_TRUE(rk4.Step(tau));
     clean.SetJointDisturbance(rk4.state().rho);
     ASSERT_TRUE(clean.Step(tau));
-    worst_track = std::max(worst_track, (clean.state().q - rk4.state().q).cwiseAbs().maxCoeff() +
-                                            (clean.state().qd - rk4.state().qd).cwiseAbs().maxCoeff());
+    worst_track =
+        std::max(worst_track, (clean.state().q - rk4.state().q).cwiseAbs().maxCoeff() +
+                                  (clean.state().qd - rk4.state().qd).cwiseAbs().maxCoeff());
   }
   std::printf(
       "[measured] rho identity %.2e, sliding friction vs Fc sign(qd) + Fv qd %.2e, one-step "

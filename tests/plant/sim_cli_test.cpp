@@ -1,5 +1,7 @@
 // `armlab sim` as a user runs it: the real executable, its exit codes, messages and CSV.
 #include <gtest/gtest.h>
+#include <sys/wait.h>
+#include <unistd.h>
 
 #include <cmath>
 #include <cstdio>
@@ -9,9 +11,6 @@
 #include <sstream>
 #include <string>
 #include <vector>
-
-#include <sys/wait.h>
-#include <unistd.h>
 
 namespace {
 
@@ -87,7 +86,8 @@ TEST(SimCommand, PaperDisturbancesAppearInTheLog) {
   const std::string out = TempDir("paper");
   const Result r = RunArmlab(
       "sim --duration 0.3 --torque-profile gravity --coulomb 2 --viscous 0.8 --tau-d sin:0.8:1 "
-      "--tip-force 0,0,-10 --tip-force-at 0.1 --q0 0.5,2.5,-1.5,-1.5,0,0 --out " + out);
+      "--tip-force 0,0,-10 --tip-force-at 0.1 --q0 0.5,2.5,-1.5,-1.5,0,0 --out " +
+      out);
   ASSERT_EQ(r.code, 0) << r.output;
   const auto rows = ReadCsv(out + "/sim.csv");
   const auto& h = rows[0];
@@ -115,7 +115,7 @@ TEST(SimCommand, TorqueProfileFile) {
          "0.05,0.1,0,0,0,0,0\n";
   }
   const Result r = RunArmlab("sim --duration 0.1 --gravity 0,0,0 --torque-profile file:" + out +
-                       "/tau.csv --out " + out);
+                             "/tau.csv --out " + out);
   ASSERT_EQ(r.code, 0) << r.output;
   const auto rows = ReadCsv(out + "/sim.csv");
   const int tau1 = Column(rows[0], "tau_1_Nm");
