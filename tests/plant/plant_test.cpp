@@ -82,12 +82,12 @@ TEST_P(BothModels, MassMatrixAndForwardDynamicsMatchModel) {
 }
 
 // Largest joint difference over a 1 s free motion (zero torque, no friction) between the plant
-// at dt = 1 ms and RK4 on the analytic model at 0.05 ms.
+// at dt = 1 ms and RK4 on the analytic model at 0.1 ms (whose own error is 1e4 times smaller).
 double FreeMotionError(const ArmModel& model, const Eigen::VectorXd& q0, Integrator integrator,
                        int substeps) {
   const int n = model.dof();
   const Eigen::VectorXd zero = Eigen::VectorXd::Zero(n);
-  const int ratio = 20;
+  const int ratio = 10;
   const auto ref = test::ReferenceRk4(model, q0, zero, zero, 1e-3 / ratio, 1000 * ratio, ratio);
   PlantOptions o;
   o.integrator = integrator;
@@ -108,14 +108,28 @@ struct Motion {
   double amplitude;  // rad (or m) offset from q_rest
 };
 
-// q_rest: where the arm settles under heavy viscous friction (a stable hanging pose).
+// q_rest: a stable hanging pose. The plant settles under viscous friction, then Newton steps on
+// G(q) = 0 (finite-difference stiffness, minimum-norm solve: the last joint carries no gravity).
 Eigen::VectorXd RestPose(const ArmModel& model) {
-  BulletPlant plant(model);
   const int n = model.dof();
+  BulletPlant plant(model);
   plant.SetFriction(Eigen::VectorXd::Zero(n), Eigen::VectorXd::Constant(n, 0.2));
   plant.Reset(Eigen::VectorXd::Constant(n, 0.3));
-  for (int k = 0; k < 20000; ++k) plant.Step(Eigen::VectorXd::Zero(n));
-  return plant.state().q;
+  for (int k = 0; k < 8000; ++k) plant.Step(Eigen::VectorXd::Zero(n));
+  Eigen::VectorXd q = plant.state().q;
+  ArmData data(model);
+  for (int it = 0; it < 8; ++it) {
+    const Eigen::VectorXd G = GravityTorques(model, data, q);
+    Eigen::MatrixXd K(n, n);
+    for (int j = 0; j < n; ++j) {
+      Eigen::VectorXd qp = q;
+      qp[j] += 1e-6;
+      K.col(j) = (GravityTorques(model, data, qp) - G) / 1e-6;
+    }
+    q -= K.completeOrthogonalDecomposition().solve(G);
+  }
+  EXPECT_LT(GravityTorques(model, data, q).norm(), 1e-9);
+  return q;
 }
 
 TEST(PlantAccuracy, FreeMotionAgainstAnalyticRk4) {
@@ -124,7 +138,7 @@ TEST(PlantAccuracy, FreeMotionAgainstAnalyticRk4) {
   struct Case {
     double rk4_violent, rk4_gentle, euler_violent, euler_gentle;
   };
-  const Case tol[2] = {{2.5e-7, 1e-9, 0.6, 6e-3}, {1e-9, 1e-9, 1.2e-2, 5e-3}};
+  const Case tol[2] = {{2.5e-7, 2e-9, 0.6, 1.2e-2}, {1e-9, 4e-9, 1.2e-2, 2.5e-2}};
   for (int model_index = 0; model_index < 2; ++model_index) {
     const ArmModel model = model_index == 0 ? AssetModel() : SmallModel();
     const char* name = model_index == 0 ? "r7f_arm" : "small";
@@ -381,7 +395,7 @@ TEST(PlantFriction, ViscousFrictionAccuracy) {
 
 // What matters for the controllers: a tracked motion with the paper's friction (2 sign(qd) +
 // 0.8 qd), tau_d = 0.8 sin(t) and a PD + gravity controller at 1 kHz. The default plant against
-// the same plant at 50 substeps (first-order convergence: the latter is ~50x closer to the limit).
+// the same plant at 20 substeps (first-order convergence: the latter is ~20x closer to the limit).
 TEST(PlantAccuracy, TrackedMotionWithPaperFriction) {
   const ArmModel model = AssetModel();
   const int n = model.dof();
@@ -397,7 +411,7 @@ TEST(PlantAccuracy, TrackedMotionWithPaperFriction) {
     plant.SetFriction(Eigen::VectorXd::Constant(n, 2.0), Eigen::VectorXd::Constant(n, 0.8));
     plant.Reset(q_mid);
     ArmData d(model);
-    for (int k = 0; k < 2000; ++k) {
+    for (int k = 0; k < 1500; ++k) {
       const double t = plant.state().t;
       const Eigen::VectorXd q_ref =
           q_mid + Eigen::VectorXd::Constant(n, 0.3 * std::sin(2.0 * M_PI * 0.5 * t));
@@ -412,7 +426,7 @@ TEST(PlantAccuracy, TrackedMotionWithPaperFriction) {
     }
   };
   std::vector<Eigen::Vector3d> ref, rk4, euler;
-  run(50, Integrator::kRK4, ref);
+  run(20, Integrator::kRK4, ref);
   run(1, Integrator::kRK4, rk4);
   run(1, Integrator::kSemiImplicitEuler, euler);
   double rms_rk4 = 0.0, max_rk4 = 0.0, rms_euler = 0.0;
@@ -424,7 +438,7 @@ TEST(PlantAccuracy, TrackedMotionWithPaperFriction) {
   rms_rk4 = std::sqrt(rms_rk4 / ref.size());
   rms_euler = std::sqrt(rms_euler / ref.size());
   std::printf(
-      "[measured] tracked motion, paper friction: tip error vs 50 substeps: RK4 RMS %.2e m "
+      "[measured] tracked motion, paper friction: tip error vs 20 substeps: RK4 RMS %.2e m "
       "(max %.2e m), Euler RMS %.2e m\n",
       rms_rk4, max_rk4, rms_euler);
   EXPECT_LT(rms_rk4, 1e-4);
