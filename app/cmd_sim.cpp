@@ -270,7 +270,7 @@ int RunSim(const SimOptions& o) {
   po.dt = o.dt;
   po.substeps = o.substeps;
   if (!ParseIntegrator(o.integrator, &po.integrator)) {
-    throw InputError("--integrator: '" + o.integrator + "' (expected rk4 or euler)");
+    throw InputError("--integrator: '" + o.integrator + "' (expected rk4, euler or bullet-rk4)");
   }
   po.coulomb = o.coulomb_model == "explicit" ? CoulombModel::kExplicit : CoulombModel::kStickSlip;
   po.joint_limits = o.joint_limits;
@@ -375,7 +375,9 @@ Registrar reg([](CLI::App& root) {
       ->default_val("auto");
   sub->add_option("--duration", o->duration, "simulated time, s")->default_val(2.0);
   sub->add_option("--dt", o->dt, "plant step, s")->default_val(1e-3);
-  sub->add_option("--integrator", o->integrator, "rk4 or euler (Bullet's semi-implicit)")
+  sub->add_option("--integrator", o->integrator,
+                  "rk4 (default), euler (Bullet's semi-implicit step) or bullet-rk4 (Bullet's "
+                  "own RK4 in btMultiBodyDynamicsWorld)")
       ->default_val("rk4");
   sub->add_option("--substeps", o->substeps, "physics substeps per step")->default_val(1);
   sub->add_option("--torque-profile", o->torque_profile,

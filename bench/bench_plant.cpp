@@ -1,6 +1,7 @@
 // The bare Bullet plant step (one Step() of 1 ms) on the paper's arm. "ours" is the default
 // (RK4 over Bullet's articulated-body dynamics); "baseline" is Bullet's own semi-implicit Euler
-// step on the same btMultiBody. PlantStep: free motion; PlantStepPaper: the paper's friction
+// step on the same btMultiBody; PlantRK4 "peer" is Bullet's own RK4 (btMultiBodyDynamicsWorld
+// with useRK4Integration). PlantStep: free motion; PlantStepPaper: the paper's friction
 // (2 sign(qd) + 0.8 qd, stick-slip), tau_d = 0.8 sin(t) and a 10 N tip force.
 #include <benchmark/benchmark.h>
 
@@ -58,7 +59,13 @@ void BM_PlantStepPaperBaseline(benchmark::State& s) {
   RunPlant(s, armlab::Integrator::kSemiImplicitEuler, true);
 }
 
+void BM_PlantRk4Peer(benchmark::State& s) {
+  RunPlant(s, armlab::Integrator::kBulletWorldRK4, false);
+}
+
 BENCHMARK(BM_PlantStepOurs)->Name("PlantStep/ours");
+BENCHMARK(BM_PlantStepOurs)->Name("PlantRK4/ours");
+BENCHMARK(BM_PlantRk4Peer)->Name("PlantRK4/peer");
 BENCHMARK(BM_PlantStepBaseline)->Name("PlantStep/baseline");
 BENCHMARK(BM_PlantStepPaperOurs)->Name("PlantStepPaper/ours");
 BENCHMARK(BM_PlantStepPaperBaseline)->Name("PlantStepPaper/baseline");

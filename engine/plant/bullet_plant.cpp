@@ -12,7 +12,12 @@
 //   rotParentToThis            = (R_parent^T origin.R R)^T
 #include "engine/plant/bullet_plant.h"
 
+#include <BulletCollision/BroadphaseCollision/btDbvtBroadphase.h>
+#include <BulletCollision/CollisionDispatch/btCollisionDispatcher.h>
+#include <BulletCollision/CollisionDispatch/btDefaultCollisionConfiguration.h>
 #include <BulletDynamics/Featherstone/btMultiBody.h>
+#include <BulletDynamics/Featherstone/btMultiBodyConstraintSolver.h>
+#include <BulletDynamics/Featherstone/btMultiBodyDynamicsWorld.h>
 #include <BulletDynamics/Featherstone/btMultiBodyLink.h>
 
 #include <Eigen/Cholesky>
@@ -68,6 +73,8 @@ const char* IntegratorName(Integrator integrator) {
       return "euler";
     case Integrator::kRK4:
       return "rk4";
+    case Integrator::kBulletWorldRK4:
+      return "bullet-rk4";
   }
   return "?";
 }
@@ -77,6 +84,8 @@ bool ParseIntegrator(const std::string& name, Integrator* integrator) {
     *integrator = Integrator::kRK4;
   } else if (name == "euler") {
     *integrator = Integrator::kSemiImplicitEuler;
+  } else if (name == "bullet-rk4") {
+    *integrator = Integrator::kBulletWorldRK4;
   } else {
     return false;
   }
@@ -89,6 +98,12 @@ struct BulletPlant::Impl {
   int n = 0;
 
   std::unique_ptr<btMultiBody> mb;
+  // Only for Integrator::kBulletWorldRK4 (declared after mb: destroyed before it).
+  std::unique_ptr<btDefaultCollisionConfiguration> collision_config;
+  std::unique_ptr<btCollisionDispatcher> dispatcher;
+  std::unique_ptr<btDbvtBroadphase> broadphase;
+  std::unique_ptr<btMultiBodyConstraintSolver> solver;
+  std::unique_ptr<btMultiBodyDynamicsWorld> world;
   btVector3 gravity;
   btAlignedObjectArray<btScalar> scratch_r, scratch_r2, unit_force, delta_out;
   btAlignedObjectArray<btVector3> scratch_v, scratch_v2, local_origin;
@@ -336,6 +351,30 @@ struct BulletPlant::Impl {
     }
   }
 
+  // Bullet's own RK4 (btMultiBody::useRK4Integration) inside btMultiBodyDynamicsWorld's step.
+  // Bullet allocates inside this path on every step.
+  void BulletWorldSubstep(double h) {
+    if (!world) {
+      collision_config = std::make_unique<btDefaultCollisionConfiguration>();
+      dispatcher = std::make_unique<btCollisionDispatcher>(collision_config.get());
+      broadphase = std::make_unique<btDbvtBroadphase>();
+      solver = std::make_unique<btMultiBodyConstraintSolver>();
+      world = std::make_unique<btMultiBodyDynamicsWorld>(dispatcher.get(), broadphase.get(),
+                                                         solver.get(), collision_config.get());
+      world->addMultiBody(mb.get());
+      mb->useRK4Integration(true);
+    }
+    world->setGravity(gravity);
+    SetBulletState(q, v);
+    mb->clearForcesAndTorques();
+    for (int i = 0; i < n; ++i) mb->addJointTorque(i, u[i]);
+    world->stepSimulation(h, 0, h);
+    for (int i = 0; i < n; ++i) {
+      q[i] = mb->getJointPos(i);
+      v[i] = mb->getJointVel(i);
+    }
+  }
+
   // have_a0: a0 = qdd(q, v, u_free) is known; qdd is affine in the torque (slope A = M^-1).
   void Rk4Substep(double h, bool have_a0) {
     q0 = q;
@@ -538,6 +577,8 @@ struct BulletPlant::Impl {
       u = u_free - fric_imp + lim_sub;
       if (opt.integrator == Integrator::kRK4) {
         Rk4Substep(h, have_a0);
+      } else if (opt.integrator == Integrator::kBulletWorldRK4) {
+        BulletWorldSubstep(h);
       } else {
         EulerSubstep(h, have_a0);
       }

@@ -35,6 +35,7 @@ namespace armlab {
 enum class Integrator {
   kSemiImplicitEuler,  // Bullet's own multibody step: velocities, then positions (1st order)
   kRK4,                // classic RK4 over Bullet's articulated-body forward dynamics
+  kBulletWorldRK4,     // Bullet's own RK4 flag in btMultiBodyDynamicsWorld (allocates per step)
 };
 
 enum class CoulombModel {
@@ -42,8 +43,8 @@ enum class CoulombModel {
   kExplicit,   // Fc sign(qd) with sign(0) = 0 at the start of each substep
 };
 
-const char* IntegratorName(Integrator integrator);  // "rk4", "euler"
-// Parses "rk4" or "euler"; returns false on anything else.
+const char* IntegratorName(Integrator integrator);  // "rk4", "euler", "bullet-rk4"
+// Parses "rk4", "euler" or "bullet-rk4"; returns false on anything else.
 bool ParseIntegrator(const std::string& name, Integrator* integrator);
 
 struct PlantOptions {

@@ -166,10 +166,36 @@ TEST(PlantAccuracy, SubstepsConvergeToReference) {
   const double euler1 = FreeMotionError(model, q0, Integrator::kSemiImplicitEuler, 1);
   const double euler10 = FreeMotionError(model, q0, Integrator::kSemiImplicitEuler, 10);
   const double rk4_2 = FreeMotionError(model, q0, Integrator::kRK4, 2);
+
   std::printf("[measured] r7f_arm violent: Euler x1 %.2e, Euler x10 substeps %.2e, RK4 x2 %.2e\n",
               euler1, euler10, rk4_2);
   EXPECT_LT(euler10, 0.2 * euler1);  // first order: ~10x smaller
   EXPECT_LT(rk4_2, 2e-8);            // fourth order: ~16x smaller than RK4 x1
+}
+
+// Bullet's own RK4 (btMultiBodyDynamicsWorld with useRK4Integration) and ours over Bullet's ABA
+// are the same scheme: same trajectory to round-off, with friction and a tip force too.
+TEST(PlantAccuracy, BulletWorldRk4AgreesWithOurs) {
+  const ArmModel model = AssetModel();
+  const int n = model.dof();
+  PlantOptions o;
+  BulletPlant ours(model, o);
+  o.integrator = Integrator::kBulletWorldRK4;
+  BulletPlant theirs(model, o);
+  for (BulletPlant* p : {&ours, &theirs}) {
+    p->SetFriction(Eigen::VectorXd::Constant(n, 0.05), Eigen::VectorXd::Constant(n, 0.01));
+    p->SetFrameWrench(-1, Eigen::Vector3d(1.0, 0.0, -2.0));
+    p->Reset(Eigen::VectorXd::Constant(n, 0.3));
+  }
+  double worst = 0.0;
+  for (int k = 0; k < 1000; ++k) {
+    const Eigen::VectorXd tau = Eigen::VectorXd::Constant(n, 0.02 * std::sin(0.01 * k));
+    ASSERT_TRUE(ours.Step(tau));
+    ASSERT_TRUE(theirs.Step(tau));
+    worst = std::max(worst, (ours.state().q - theirs.state().q).cwiseAbs().maxCoeff());
+  }
+  std::printf("[measured] Bullet's RK4 vs ours over 1 s: max |dq| = %.2e\n", worst);
+  EXPECT_LT(worst, 1e-10);
 }
 
 // Gravity compensation from the analytic model, G(q) at the current q every step: the arm
