@@ -49,8 +49,9 @@ bool ParseIntegrator(const std::string& name, Integrator* integrator);
 
 struct PlantOptions {
   double dt = 1e-3;  // s, one Step()
-  // Substeps per Step(). Default RK4 x 1 at 1 ms: measured against RK4 at 0.1 ms (see
-  // engine/plant/README.md) it stays below 1e-6 rad on the paper's motions.
+  // Substeps per Step(). Default RK4 x 1 at 1 ms, measured (engine/plant/README.md): 1.2e-7 rad
+  // after a violent 1 s swing against RK4 at 0.1 ms; 2.7e-5 m RMS at the tip on a tracked motion
+  // with the paper's friction (against 20 substeps).
   int substeps = 1;
   Integrator integrator = Integrator::kRK4;
   CoulombModel coulomb = CoulombModel::kStickSlip;
