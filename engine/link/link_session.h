@@ -1,0 +1,169 @@
+// LinkSession: the armlab side of the serial link to the Seed Noid R7F upper controller board
+// (or to its in-process emulator). Owns the port and a link thread that runs at the link rate
+// (50 Hz default, 10..100 Hz): each tick it sends one 0x14 "move all slots within a time"
+// frame (or a 0x41 read when not streaming) and reads the measured positions and status back.
+//
+// Safety rules, enforced inside the link thread, whatever the caller does:
+//   - no motion command before Enable(); the first command starts from the measured pose;
+//   - every command is clamped to the real joint limits and rate limited to the velocity
+//     limits (real_limits.h); a command with NaN or Inf is never sent (the target is ignored);
+//   - watchdog: no valid reply within 2 link periods stops streaming, holds the position and
+//     raises an alarm naming the reason; so do the status bits (e-stop, protective stop,
+//     step-out, temperature, power, ...);
+//   - a hang-up of the port (EIO, POLLHUP, device gone) ends the session (state kHungUp);
+//     Connect() again to reconnect;
+//   - servo off on Disable(), Disconnect(), alarm and destruction, best effort.
+//
+// Thread safety: every public method may be called from any thread (the GUI's loop, the
+// command line); Snapshot() and DrainSamples() are cheap copies under a short lock and never
+// block on I/O. Joint vectors at this API are the paper's six D-H joints (rad); the mapping
+// to r_shoulder_p .. r_wrist_p is R7Mapping::Fitted() (engine/r7_mapping.h); r_wrist_r is held.
+#pragma once
+
+#include <Eigen/Core>
+#include <array>
+#include <cstdint>
+#include <functional>
+#include <memory>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "engine/link/real_limits.h"
+
+namespace armlab::link {
+
+class BoardEmulator;
+
+using DhJoints = Eigen::Matrix<double, 6, 1>;
+
+class LinkError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+enum class LinkMode {
+  kMonitor,  // read only: measured joints drive a ghost arm; never sends motion
+  kMirror,   // follows the latest SetDesired() target at the link rate
+  kExecute,  // streams the q_d(t) given to SetTrajectory(), after an approach to q_d(0)
+};
+
+enum class LinkState {
+  kDisconnected,
+  kConnected,  // port open, reading measured joints, servo off, no motion
+  kEnabled,    // servo on; streams motion in Mirror / Execute
+  kAlarm,      // stopped after a fault (see alarm_reason); servo off sent; ClearAlarm()
+  kHungUp,     // the port went away; the session is over; Connect() again
+};
+
+const char* ToString(LinkMode mode);
+const char* ToString(LinkState state);
+
+struct LinkConfig {
+  std::string device = "emu";  // serial device path, or "emu" for the in-process emulator
+  std::string tables_dir;      // stroke-table CSV directory; empty: built-in linear model
+  double rate_hz = 50.0;       // link rate, 10..100 Hz
+  std::string emu_faults;      // fault spec for the in-process emulator (emulator.h)
+  double connect_timeout_s = 1.0;  // first valid reply at Connect()
+};
+
+// Desired D-H joints at time t (s, from the start of execution). Returns false when the
+// trajectory is over (the session then holds the last target and reports execute_done).
+using DesiredTrajectory = std::function<bool(double t, DhJoints* q_d)>;
+
+struct LinkStats {
+  std::uint64_t ticks = 0;         // link periods run since Connect()
+  std::uint64_t replies = 0;       // valid replies
+  std::uint64_t misses = 0;        // ticks without a valid reply
+  std::uint64_t bad_frames = 0;    // replies rejected (checksum, length, command, garbage)
+  double rtt_last_s = 0.0;         // round trip of the last valid reply
+  double rtt_median_s = 0.0;       // over the last 4096 valid replies
+  double rtt_p99_s = 0.0;
+  double rtt_max_s = 0.0;
+};
+
+enum class ExecutePhase { kIdle, kApproach, kRunning, kDone };
+
+struct LinkSnapshot {
+  LinkState state = LinkState::kDisconnected;
+  LinkMode mode = LinkMode::kMonitor;
+  ExecutePhase execute_phase = ExecutePhase::kIdle;
+  double time_s = 0.0;          // since Connect()
+  double execute_time_s = 0.0;  // t of q_d(t) while running
+  bool servo_on = false;
+  bool measured_valid = false;
+  DhJoints q_measured = DhJoints::Zero();   // D-H joints decoded from the last reply
+  DhJoints q_commanded = DhJoints::Zero();  // last target sent (after clamp and rate limit)
+  DhJoints q_desired = DhJoints::Zero();    // last desired target given by the caller
+  RealJoints q_measured_real{};             // r_shoulder_p .. r_wrist_r
+  std::uint16_t status_word = 0;            // of the last reply
+  LinkStats stats;
+  bool alarm = false;
+  std::string alarm_reason;  // e.g. "watchdog: no valid reply for 2 link periods (checksum)"
+  std::string device;        // the port path (the emulator's pty for "emu")
+};
+
+// One record per link tick, for plots and CSV logs.
+struct LinkSample {
+  double time_s = 0.0;          // since Connect()
+  double execute_time_s = -1.0; // t of q_d(t) while running, else -1
+  DhJoints q_desired = DhJoints::Zero();
+  DhJoints q_commanded = DhJoints::Zero();
+  DhJoints q_measured = DhJoints::Zero();
+  bool measured_valid = false;
+  bool sent_motion = false;     // a 0x14 with new targets went out in this tick
+  double rtt_s = -1.0;          // round trip of this tick's reply, -1 when none
+  std::uint16_t status_word = 0;
+};
+
+struct LinkEvent {
+  double time_s = 0.0;
+  std::string text;
+};
+
+class LinkSession {
+ public:
+  LinkSession();
+  ~LinkSession();  // Disconnect(): servo off, best effort
+  LinkSession(const LinkSession&) = delete;
+  LinkSession& operator=(const LinkSession&) = delete;
+
+  // Opens the port (or starts the in-process emulator on a pseudo-terminal), waits for the
+  // first valid reply, starts the link thread in kConnected (read only). Throws LinkError
+  // with a message naming the device / file on failure (bad tables, no port, no reply).
+  void Connect(const LinkConfig& config);
+  // Servo off (best effort), stops the thread, closes the port. Safe to call at any time.
+  void Disconnect();
+
+  // Servo on; motion starts from the measured pose. Returns false (reason in *why) when not
+  // connected, alarmed or without a measured pose.
+  bool Enable(std::string* why = nullptr);
+  // Stops streaming, holds the position, servo off. Stays connected.
+  void Disable();
+  // Clears the alarm (sends 0x52 NUM 0xFF to clear the board's flags) and returns to
+  // kConnected; Enable() is needed again.
+  bool ClearAlarm(std::string* why = nullptr);
+
+  void SetMode(LinkMode mode);
+  // Mirror target, typically from the GUI's loop each tick (the last one wins).
+  void SetDesired(const DhJoints& q_d);
+  // Execute trajectory; takes effect at the next StartExecute().
+  void SetTrajectory(DesiredTrajectory q_d);
+  // Approach q_d(0) under the velocity limits, then stream q_d(t). Needs kEnabled + kExecute.
+  bool StartExecute(std::string* why = nullptr);
+
+  LinkSnapshot Snapshot() const;
+  // Moves the samples / events recorded since the last call into *out (appends). The buffer
+  // holds the last 65536 samples; older ones are dropped when nobody drains.
+  void DrainSamples(std::vector<LinkSample>* out);
+  void DrainEvents(std::vector<LinkEvent>* out);
+
+  // The in-process emulator when device == "emu", else nullptr (tests read its log).
+  BoardEmulator* Emulator();
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace armlab::link
