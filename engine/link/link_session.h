@@ -9,10 +9,11 @@
 //     limits (real_limits.h); a command with NaN or Inf is never sent (the target is ignored);
 //   - watchdog: no valid reply within 2 link periods stops streaming, holds the position and
 //     raises an alarm naming the reason; so do the status bits (e-stop, protective stop,
-//     step-out, temperature, power, ...);
+//     step-out, temperature, power, ...). The servo stays on while alarmed (servo off would
+//     drop the arm under gravity); the board holds the last target;
 //   - a hang-up of the port (EIO, POLLHUP, device gone) ends the session (state kHungUp);
 //     Connect() again to reconnect;
-//   - servo off on Disable(), Disconnect(), alarm and destruction, best effort.
+//   - servo off on Disable(), Disconnect() and destruction, best effort.
 //
 // Thread safety: every public method may be called from any thread (the GUI's loop, the
 // command line); Snapshot() and DrainSamples() are cheap copies under a short lock and never
@@ -25,10 +26,10 @@
 #include <cstdint>
 #include <functional>
 #include <memory>
-#include <stdexcept>
 #include <string>
 #include <vector>
 
+#include "engine/link/link_error.h"
 #include "engine/link/real_limits.h"
 
 namespace armlab::link {
@@ -36,11 +37,6 @@ namespace armlab::link {
 class BoardEmulator;
 
 using DhJoints = Eigen::Matrix<double, 6, 1>;
-
-class LinkError : public std::runtime_error {
- public:
-  using std::runtime_error::runtime_error;
-};
 
 enum class LinkMode {
   kMonitor,  // read only: measured joints drive a ghost arm; never sends motion
@@ -52,7 +48,7 @@ enum class LinkState {
   kDisconnected,
   kConnected,  // port open, reading measured joints, servo off, no motion
   kEnabled,    // servo on; streams motion in Mirror / Execute
-  kAlarm,      // stopped after a fault (see alarm_reason); servo off sent; ClearAlarm()
+  kAlarm,      // streaming stopped after a fault (see alarm_reason), holding; ClearAlarm()
   kHungUp,     // the port went away; the session is over; Connect() again
 };
 
@@ -80,6 +76,9 @@ struct LinkStats {
   double rtt_median_s = 0.0;       // over the last 4096 valid replies
   double rtt_p99_s = 0.0;
   double rtt_max_s = 0.0;
+  std::int64_t last_reply_tick = -1;  // tick index of the last valid reply
+  std::int64_t alarm_tick = -1;       // tick index at which the alarm was raised
+  std::uint64_t overruns = 0;         // ticks that started more than a period late
 };
 
 enum class ExecutePhase { kIdle, kApproach, kRunning, kDone };
@@ -101,10 +100,14 @@ struct LinkSnapshot {
   bool alarm = false;
   std::string alarm_reason;  // e.g. "watchdog: no valid reply for 2 link periods (checksum)"
   std::string device;        // the port path (the emulator's pty for "emu")
+  std::string board_version; // from 0x51 at Connect()
+  std::string tables;        // which stroke conversion is in use
+  double rate_hz = 0.0;
 };
 
 // One record per link tick, for plots and CSV logs.
 struct LinkSample {
+  std::int64_t tick = 0;
   double time_s = 0.0;          // since Connect()
   double execute_time_s = -1.0; // t of q_d(t) while running, else -1
   DhJoints q_desired = DhJoints::Zero();

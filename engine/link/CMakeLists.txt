@@ -1,0 +1,12 @@
+# armlab_link: the serial link to the Seed Noid R7F upper controller board, its emulator on a
+# pseudo-terminal, and the LinkSession with the safety rules (see link_session.h).
+add_library(armlab_link
+  frame.cpp
+  serial_port.cpp
+  stroke.cpp
+  emulator.cpp
+  link_session.cpp
+)
+target_include_directories(armlab_link PUBLIC ${ARMLAB_SOURCE_DIR})
+target_link_libraries(armlab_link PUBLIC armlab_model Eigen3::Eigen Threads::Threads)
+armlab_warnings(armlab_link)

@@ -1,0 +1,490 @@
+#include "engine/link/emulator.h"
+
+#include <fcntl.h>
+#include <poll.h>
+#include <stdlib.h>
+#include <sys/ioctl.h>
+#include <termios.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <fstream>
+#include <sstream>
+
+#include "engine/link/link_error.h"
+
+namespace armlab::link {
+namespace {
+
+constexpr const char* kFaultNames[kFaultKinds] = {
+    "no_reply", "late_reply", "bad_checksum",    "truncated", "garbage", "estop",
+    "step_out", "temperature", "protective_stop", "power",     "hangup"};
+
+double Now() {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch())
+      .count();
+}
+
+std::uint64_t SplitMix(std::uint64_t* s) {
+  std::uint64_t z = (*s += 0x9E3779B97F4A7C15ull);
+  z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
+  z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
+  return z ^ (z >> 31);
+}
+
+bool ParseNumber(const std::string& text, double* v) {
+  if (text.empty()) return false;
+  char* end = nullptr;
+  *v = std::strtod(text.c_str(), &end);
+  return end == text.c_str() + text.size() && std::isfinite(*v);
+}
+
+}  // namespace
+
+const char* ToString(FaultKind kind) {
+  const int i = static_cast<int>(kind);
+  return i >= 0 && i < kFaultKinds ? kFaultNames[i] : "?";
+}
+
+std::vector<Fault> ParseFaultSpec(const std::string& spec) {
+  std::vector<Fault> out;
+  std::stringstream ss(spec);
+  std::string token;
+  while (std::getline(ss, token, ',')) {
+    token.erase(std::remove_if(token.begin(), token.end(), ::isspace), token.end());
+    if (token.empty()) continue;
+    const auto bad = [&](const std::string& why) {
+      return LinkError("fault spec: `" + token + "`: " + why +
+                       " (expected KIND@START[+DURATION][:PARAM], KIND one of no_reply, "
+                       "late_reply, bad_checksum, truncated, garbage, estop, step_out, "
+                       "temperature, protective_stop, power, hangup)");
+    };
+    const std::size_t at = token.find('@');
+    if (at == std::string::npos) throw bad("missing @START");
+    const std::string name = token.substr(0, at);
+    Fault f;
+    int kind = -1;
+    for (int i = 0; i < kFaultKinds; ++i)
+      if (name == kFaultNames[i]) kind = i;
+    if (kind < 0) throw bad("unknown fault kind `" + name + "`");
+    f.kind = static_cast<FaultKind>(kind);
+    std::string rest = token.substr(at + 1);
+    std::string param_text, dur_text;
+    if (const std::size_t c = rest.find(':'); c != std::string::npos) {
+      param_text = rest.substr(c + 1);
+      rest = rest.substr(0, c);
+    }
+    if (const std::size_t p = rest.find('+'); p != std::string::npos) {
+      dur_text = rest.substr(p + 1);
+      rest = rest.substr(0, p);
+    }
+    if (!ParseNumber(rest, &f.at_s) || f.at_s < 0.0) throw bad("bad START time `" + rest + "`");
+    if (!dur_text.empty() && (!ParseNumber(dur_text, &f.duration_s) || f.duration_s <= 0.0))
+      throw bad("bad DURATION `" + dur_text + "`");
+    f.param = f.kind == FaultKind::kLateReply ? 0.1 : f.kind == FaultKind::kTemperature ? 80.0
+                                                                                          : 0.0;
+    if (!param_text.empty()) {
+      if (f.kind != FaultKind::kLateReply && f.kind != FaultKind::kTemperature)
+        throw bad("this kind takes no :PARAM");
+      if (!ParseNumber(param_text, &f.param) || f.param <= 0.0)
+        throw bad("bad PARAM `" + param_text + "`");
+    }
+    out.push_back(f);
+  }
+  return out;
+}
+
+BoardEmulator::BoardEmulator(EmulatorConfig config)
+    : config_(std::move(config)),
+      faults_(ParseFaultSpec(config_.faults)),
+      model_(config_.tables_dir.empty() ? StrokeModel::BuiltinLinear()
+                                        : StrokeModel::FromDirectory(config_.tables_dir)),
+      rng_(config_.seed) {
+  for (int j = 0; j < kRealJoints; ++j)
+    pose_[j] = std::clamp(config_.initial_pose[j], kRealLower[j], kRealUpper[j]);
+  target_ = pose_;
+  model_.ToSlots(pose_, &slots_);
+  onset_.fill(-1.0);
+  log_.reserve(1 << 14);
+  pending_.reserve(64);
+}
+
+BoardEmulator::~BoardEmulator() { Stop(); }
+
+void BoardEmulator::Start() {
+  if (thread_.joinable()) return;
+  const int m = ::posix_openpt(O_RDWR | O_NOCTTY | O_CLOEXEC);
+  if (m < 0) throw LinkError(std::string("emulator: posix_openpt: ") + std::strerror(errno));
+  char name[128] = {0};
+  if (::grantpt(m) != 0 || ::unlockpt(m) != 0 || ::ptsname_r(m, name, sizeof(name)) != 0) {
+    const int e = errno;
+    ::close(m);
+    throw LinkError(std::string("emulator: cannot set up the pseudo-terminal: ") +
+                    std::strerror(e));
+  }
+  const int s = ::open(name, O_RDWR | O_NOCTTY | O_CLOEXEC);
+  if (s < 0) {
+    const int e = errno;
+    ::close(m);
+    throw LinkError(std::string("emulator: cannot open ") + name + ": " + std::strerror(e));
+  }
+  termios tio{};
+  if (::tcgetattr(s, &tio) == 0) {
+    ::cfmakeraw(&tio);
+    ::tcsetattr(s, TCSANOW, &tio);
+  }
+  ::fcntl(m, F_SETFL, ::fcntl(m, F_GETFL) | O_NONBLOCK);
+  master_fd_ = m;
+  slave_keep_fd_ = s;
+  slave_path_ = name;
+  stop_ = false;
+  hung_up_ = false;
+  thread_ = std::thread([this] { Run(); });
+}
+
+void BoardEmulator::Stop() {
+  stop_ = true;
+  if (thread_.joinable()) thread_.join();
+  if (master_fd_ >= 0) ::close(master_fd_);
+  if (slave_keep_fd_ >= 0) ::close(slave_keep_fd_);
+  master_fd_ = slave_keep_fd_ = -1;
+}
+
+void BoardEmulator::HangUp() {
+  // Closing the master hangs the slave up: the link sees POLLHUP / EIO as with a pulled cable.
+  if (slave_keep_fd_ >= 0) ::close(slave_keep_fd_);
+  if (master_fd_ >= 0) ::close(master_fd_);
+  master_fd_ = slave_keep_fd_ = -1;
+  hung_up_ = true;
+}
+
+bool BoardEmulator::Active(FaultKind k, double t) const {
+  for (const Fault& f : faults_)
+    if (f.kind == k && t >= f.at_s && t < f.at_s + f.duration_s) return true;
+  return false;
+}
+
+void BoardEmulator::Advance(double t) {
+  const double dt = t - last_advance_;
+  last_advance_ = t;
+  if (dt <= 0.0) return;
+  for (int j = 0; j < kRealJoints; ++j) {
+    const double d = target_[j] - pose_[j];
+    const double step = speed_[j] * dt;
+    pose_[j] = std::abs(d) <= step ? target_[j] : pose_[j] + std::copysign(step, d);
+    pose_[j] = std::clamp(pose_[j], kRealLower[j], kRealUpper[j]);  // mechanical stops
+  }
+}
+
+std::uint16_t BoardEmulator::StatusWord() const {
+  const double t = last_advance_;
+  std::uint16_t can1 = 0, can2 = 0;
+  if (Active(FaultKind::kEstop, t)) {
+    can1 |= kStatusConnection | kStatusCalibration;
+    can2 |= kStatusConnection | kStatusCalibration;
+  }
+  if (step_out_latched_) can1 |= kStatusStepOut;
+  if (Active(FaultKind::kTemperature, t)) can1 |= kStatusTemperature;
+  if (Active(FaultKind::kProtectiveStop, t)) can1 |= kStatusProtectiveStop;
+  if (Active(FaultKind::kPower, t)) can1 |= kStatusPower;
+  return static_cast<std::uint16_t>((can1 << 8) | can2);
+}
+
+std::size_t BoardEmulator::BuildReply(const Frame& f, std::uint8_t* out,
+                                      std::size_t cap) const {
+  std::array<std::uint16_t, kSlots + 1> w{};
+  switch (f.cmd) {
+    case kCmdMoveAll:
+    case kCmdServo:
+    case kCmdReadPositions: {
+      SlotValues pos = slots_;
+      model_.ToSlots(pose_, &pos);
+      for (int i = 0; i < kSlots; ++i) w[i] = static_cast<std::uint16_t>(pos[i]);
+      w[kSlots] = StatusWord();
+      return EncodeWords(f.cmd, 0, w.data(), kSlots + 1, out, cap);
+    }
+    case kCmdReadCurrents: {
+      // A simple load model: 0.1 A per rad/s of commanded speed plus 0.2 A holding, in mA.
+      for (int j = 0; j < kRealJoints; ++j)
+        w[kSlotShoulderP + j] = static_cast<std::uint16_t>(
+            servo_on_ ? 200.0 + 100.0 * speed_[j] : 0.0);
+      w[kSlots] = StatusWord();
+      return EncodeWords(f.cmd, 0, w.data(), kSlots + 1, out, cap);
+    }
+    case kCmdReadTempVolt: {
+      double temp = 35.0;
+      for (const Fault& ft : faults_)
+        if (ft.kind == FaultKind::kTemperature && Active(ft.kind, last_advance_)) temp = ft.param;
+      for (int i = 0; i < kSlots; ++i) w[i] = static_cast<std::uint16_t>(std::lround(temp));
+      w[kSlots] = 2400;  // 24.00 V supply
+      return EncodeWords(f.cmd, 0, w.data(), kSlots + 1, out, cap);
+    }
+    case kCmdStatus: {
+      const std::uint16_t st = StatusWord();
+      for (int i = kSlotShoulderP; i <= kSlotWrist2; ++i) w[i] = st;
+      w[kSlots] = st;
+      return EncodeWords(f.cmd, f.num, w.data(), kSlots + 1, out, cap);
+    }
+    case kCmdVersion: {
+      const std::uint8_t v[5] = {'E', 'M', 'U', 1, 0};  // "EMU" 1.0
+      return EncodeFrame(kCmdVersion, 0, v, 5, out, cap);
+    }
+    default:
+      return 0;
+  }
+}
+
+void BoardEmulator::Handle(const Frame& f, double t) {
+  EmulatorFrame rec;
+  rec.t_s = t;
+  rec.cmd = f.cmd;
+  rec.num = f.num;
+  rec.servo_on = servo_on_;
+  rec.measured = pose_;
+  if (f.cmd == kCmdMoveAll && f.WordCount() == kSlots + 1) {
+    SlotValues wanted = slots_;
+    model_.ToSlots(target_, &wanted);
+    bool arm = false;
+    for (int i = 0; i < kSlots; ++i) {
+      const auto v = static_cast<std::int16_t>(f.Word(i));
+      if (v == kSlotKeep) continue;
+      wanted[i] = v;
+      if (i >= kSlotShoulderP && i <= kSlotWrist2) {
+        arm = true;
+      } else {
+        slots_[i] = v;  // other slots jump (nothing of ours drives them)
+      }
+    }
+    rec.time_10ms = f.Word(kSlots);
+    if (arm) {
+      rec.motion = true;
+      rec.target = model_.FromSlots(wanted);
+      rec.first_motion = servo_on_ && !armed_since_servo_on_;
+      if (servo_on_) {
+        armed_since_servo_on_ = true;
+        const double tau = 0.01 * std::max<int>(1, rec.time_10ms);
+        for (int j = 0; j < kRealJoints; ++j) {
+          target_[j] = rec.target[j];
+          speed_[j] = std::min(std::abs(target_[j] - pose_[j]) / tau, kRealVelocity[j]);
+        }
+      }
+    }
+  } else if (f.cmd == kCmdServo && f.WordCount() >= kSlots) {
+    const std::uint16_t v = f.Word(kSlotShoulderP);
+    if (v != static_cast<std::uint16_t>(kSlotKeep)) {
+      const bool on = v != 0;
+      if (on && !servo_on_) armed_since_servo_on_ = false;
+      servo_on_ = on;
+      if (!on) {
+        target_ = pose_;
+        speed_.fill(0.0);
+      }
+    }
+  } else if (f.cmd == kCmdStatus && f.num == 0xFF) {
+    step_out_latched_ = Active(FaultKind::kStepOut, t);
+  }
+
+  if (Active(FaultKind::kStepOut, t)) step_out_latched_ = true;
+  std::uint32_t mask = 0;
+  for (int k = 0; k < kFaultKinds; ++k)
+    if (Active(static_cast<FaultKind>(k), t)) mask |= 1u << k;
+  rec.faults = mask;
+  log_.push_back(rec);
+
+  if (mask & (1u << static_cast<int>(FaultKind::kHangUp))) {
+    onset_[static_cast<int>(FaultKind::kHangUp)] = t;
+    HangUp();
+    return;
+  }
+  for (int k = 0; k < kFaultKinds; ++k)
+    if ((mask & (1u << k)) && onset_[k] < 0.0) onset_[k] = t;
+  if (mask & (1u << static_cast<int>(FaultKind::kNoReply))) return;
+
+  Pending p;
+  p.due_s = t;
+  std::size_t at = 0;
+  if (mask & (1u << static_cast<int>(FaultKind::kGarbage))) {
+    const std::size_t n = 1 + SplitMix(&rng_) % 40;
+    for (std::size_t i = 0; i < n; ++i) p.bytes[at++] = static_cast<std::uint8_t>(SplitMix(&rng_));
+  }
+  std::size_t n = BuildReply(f, p.bytes.data() + at, p.bytes.size() - at);
+  if (n == 0) {
+    log_.back().faults = mask;
+    return;  // a command the board does not answer
+  }
+  if (mask & (1u << static_cast<int>(FaultKind::kBadChecksum))) p.bytes[at + n - 1] ^= 0x5A;
+  if (mask & (1u << static_cast<int>(FaultKind::kTruncated))) n /= 2;
+  p.size = at + n;
+  if (mask & (1u << static_cast<int>(FaultKind::kLateReply))) {
+    for (const Fault& ft : faults_)
+      if (ft.kind == FaultKind::kLateReply && Active(ft.kind, t)) p.due_s = t + ft.param;
+    pending_.push_back(p);
+    return;
+  }
+  Transmit(p.bytes.data(), p.size);
+}
+
+void BoardEmulator::Transmit(const std::uint8_t* data, std::size_t n) {
+  std::size_t done = 0;
+  int spins = 0;
+  while (done < n && master_fd_ >= 0) {
+    const ssize_t w = ::write(master_fd_, data + done, n - done);
+    if (w > 0) {
+      done += static_cast<std::size_t>(w);
+    } else if (w < 0 && (errno == EAGAIN || errno == EINTR) && ++spins < 1000) {
+      pollfd p{master_fd_, POLLOUT, 0};
+      ::poll(&p, 1, 1);
+    } else {
+      return;  // nobody reads: drop the answer, as a board would
+    }
+  }
+}
+
+void BoardEmulator::Run() {
+  const double start = Now();
+  FrameParser parser(FrameParser::Side::kCommands);
+  std::array<std::uint8_t, 1024> buf{};
+  Frame f;
+  while (!stop_.load() && master_fd_ >= 0) {
+    double next_due = -1.0;
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      const double t = started_clock_ ? Now() - start - t0_ : 0.0;
+      if (started_clock_) Advance(t);
+      for (std::size_t i = 0; i < pending_.size();) {
+        if (pending_[i].due_s <= t) {
+          Transmit(pending_[i].bytes.data(), pending_[i].size);
+          pending_.erase(pending_.begin() + static_cast<long>(i));
+        } else {
+          next_due = next_due < 0.0 ? pending_[i].due_s : std::min(next_due, pending_[i].due_s);
+          ++i;
+        }
+      }
+      // A hang-up scheduled while nothing is received still happens on time.
+      if (started_clock_ && Active(FaultKind::kHangUp, t)) {
+        onset_[static_cast<int>(FaultKind::kHangUp)] = t;
+        HangUp();
+        break;
+      }
+    }
+    pollfd p{master_fd_, POLLIN, 0};
+    ::poll(&p, 1, 1);
+    if (!(p.revents & POLLIN)) continue;
+    const ssize_t n = ::read(master_fd_, buf.data(), buf.size());
+    if (n <= 0) continue;
+    std::lock_guard<std::mutex> lock(mutex_);
+    if (!started_clock_) {
+      started_clock_ = true;
+      t0_ = Now() - start;
+      last_advance_ = 0.0;
+    }
+    const double t = Now() - start - t0_;
+    Advance(t);
+    parser.Push(buf.data(), static_cast<std::size_t>(n));
+    while (master_fd_ >= 0 && parser.Next(&f)) Handle(f, t);
+  }
+}
+
+std::vector<EmulatorFrame> BoardEmulator::Log() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return log_;
+}
+
+RealJoints BoardEmulator::Pose() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return pose_;
+}
+
+bool BoardEmulator::ServoOn() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return servo_on_;
+}
+
+double BoardEmulator::FaultOnset(FaultKind kind) const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return onset_[static_cast<int>(kind)];
+}
+
+EmulatorAudit BoardEmulator::Audit(double tol) const {
+  const std::vector<EmulatorFrame> log = Log();
+  EmulatorAudit a;
+  a.frames = log.size();
+  const EmulatorFrame* prev = nullptr;
+  char text[256];
+  const auto violate = [&](const EmulatorFrame& r, int j, const char* what, double value,
+                           double bound) {
+    if (!a.first_violation.empty()) return;
+    std::snprintf(text, sizeof(text), "t=%.3f s %s: %s %.5f rad, bound %.5f rad", r.t_s,
+                  kRealJointNames[j], what, value, bound);
+    a.first_violation = text;
+  };
+  for (const EmulatorFrame& r : log) {
+    if (r.cmd == kCmdServo) prev = nullptr;
+    if (!r.motion) continue;
+    ++a.motion_commands;
+    if (!r.servo_on) {
+      ++a.while_servo_off;
+      if (a.first_violation.empty()) a.first_violation = "motion command with the servo off";
+      continue;
+    }
+    const double tau = 0.01 * std::max<int>(1, r.time_10ms);
+    bool outside = false, fast = false, jump = false;
+    for (int j = 0; j < kRealJoints; ++j) {
+      if (r.target[j] < kRealLower[j] - tol || r.target[j] > kRealUpper[j] + tol) {
+        outside = true;
+        violate(r, j, "target outside the limits:", r.target[j], kRealUpper[j]);
+      }
+      const double bound = kRealVelocity[j] * tau;
+      const double ref = (r.first_motion || prev == nullptr) ? r.measured[j] : prev->target[j];
+      const double step = std::abs(r.target[j] - ref);
+      a.max_speed_ratio = std::max(a.max_speed_ratio, step / bound);
+      if (step > bound + tol) {
+        if (r.first_motion || prev == nullptr) {
+          jump = true;
+          violate(r, j, "first target jumps from the measured pose by", step, bound);
+        } else {
+          fast = true;
+          violate(r, j, "step faster than the velocity limit:", step, bound);
+        }
+      }
+    }
+    a.outside_limits += outside;
+    a.too_fast += fast;
+    a.jumps += jump;
+    prev = &r;
+  }
+  return a;
+}
+
+bool BoardEmulator::WriteLogCsv(const std::string& path) const {
+  const std::vector<EmulatorFrame> log = Log();
+  std::ofstream out(path);
+  if (!out) return false;
+  out << "time,cmd,num,servo_on,motion,first_motion,move_time_s";
+  for (const char* n : kRealJointNames) out << ",target_" << n << "_rad";
+  for (const char* n : kRealJointNames) out << ",measured_" << n << "_rad";
+  out << ",faults\n";
+  char buf[64];
+  for (const EmulatorFrame& r : log) {
+    std::snprintf(buf, sizeof(buf), "%.6f,0x%02X,%u", r.t_s, r.cmd, r.num);
+    out << buf << ',' << r.servo_on << ',' << r.motion << ',' << r.first_motion << ','
+        << 0.01 * r.time_10ms;
+    for (double v : r.target) out << ',' << v;
+    for (double v : r.measured) out << ',' << v;
+    out << ',';
+    bool first = true;
+    for (int k = 0; k < kFaultKinds; ++k)
+      if (r.faults & (1u << k)) {
+        out << (first ? "" : "|") << kFaultNames[k];
+        first = false;
+      }
+    out << '\n';
+  }
+  return static_cast<bool>(out);
+}
+
+}  // namespace armlab::link
