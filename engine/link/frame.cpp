@@ -120,11 +120,12 @@ void FrameParser::Push(const std::uint8_t* data, std::size_t n) {
 
 void FrameParser::Skip(std::size_t n, ParseError why) {
   begin_ += n;
-  last_error_ = why;
   if (why == ParseError::kGarbage) {
     garbage_ += n;
   } else {
+    last_error_ = why;
     ++rejected_;
+    ++errors_[static_cast<int>(why) - 1];
   }
 }
 

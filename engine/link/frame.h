@@ -106,6 +106,10 @@ class FrameParser {
   std::uint64_t frames() const { return frames_; }
   std::uint64_t rejected() const { return rejected_; }        // bad length/command/checksum
   std::uint64_t garbage_bytes() const { return garbage_; }
+  std::uint64_t checksum_errors() const { return errors_[3]; }
+  std::uint64_t length_errors() const { return errors_[1]; }
+  std::uint64_t unknown_commands() const { return errors_[2]; }
+  // The last rejected header (garbage bytes do not change it).
   ParseError last_error() const { return last_error_; }
 
  private:
@@ -119,6 +123,7 @@ class FrameParser {
   std::uint64_t frames_ = 0;
   std::uint64_t rejected_ = 0;
   std::uint64_t garbage_ = 0;
+  std::array<std::uint64_t, 4> errors_{};  // by ParseError - 1
   ParseError last_error_ = ParseError::kNone;
 };
 

@@ -182,6 +182,8 @@ bool LinkSession::Impl::Exchange(std::size_t n, std::uint8_t cmd, double window_
   port.FlushInput();
   parser.Clear();
   const std::uint64_t rejected0 = parser.rejected();
+  const std::uint64_t checksum0 = parser.checksum_errors();
+  const std::uint64_t length0 = parser.length_errors();
   const auto t_send = Clock::now();
   const IoStatus ws = port.Write(tx.data(), n, window_s);
   if (ws == IoStatus::kHangUp || ws == IoStatus::kError) {
@@ -219,11 +221,12 @@ bool LinkSession::Impl::Exchange(std::size_t n, std::uint8_t cmd, double window_
   stats.bad_frames += parser.rejected() - rejected0;
   if (stale) {
     *detail = "late reply (a reply to an earlier command arrived)";
-  } else if (parser.rejected() > rejected0 && parser.last_error() == ParseError::kBadChecksum) {
+  } else if (parser.checksum_errors() > checksum0) {
     *detail = "corrupt reply (checksum mismatch)";
+  } else if (parser.length_errors() > length0) {
+    *detail = "corrupt reply (wrong length)";
   } else if (parser.rejected() > rejected0) {
-    *detail = parser.last_error() == ParseError::kBadLength ? "corrupt reply (wrong length)"
-                                                             : "corrupt reply (unknown command)";
+    *detail = "corrupt reply (unknown command)";
   } else if (parser.Buffered() > 0) {
     *detail = "truncated reply (incomplete frame)";
   } else if (parser.garbage_bytes() > 0) {
@@ -389,11 +392,13 @@ void LinkSession::Impl::Tick() {
     port.Close();
     state = LinkState::kHungUp;
     servo_on = false;
+    if (phase != ExecutePhase::kIdle) phase = ExecutePhase::kDone;
     std::lock_guard<std::mutex> lock(mutex);
     stats.alarm_tick = tick;
     snap.alarm = true;
     snap.alarm_reason = text;
     snap.state = state;
+    snap.execute_phase = phase;
     snap.servo_on = false;
     snap.stats = stats;
     Event(text);
