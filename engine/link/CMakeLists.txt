@@ -4,6 +4,7 @@ add_library(armlab_link
   frame.cpp
   serial_port.cpp
   stroke.cpp
+  joint_trajectory.cpp
   emulator.cpp
   link_session.cpp
 )

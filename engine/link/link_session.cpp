@@ -24,6 +24,12 @@ constexpr std::size_t kRttWindow = 4096;
 constexpr double kRateMargin = 0.98;       // command steps at 98% of the velocity limits
 constexpr double kReplyWindow = 0.9;       // of the period: time to wait for a reply
 
+std::string RateText(double hz) {
+  char b[32];
+  std::snprintf(b, sizeof(b), "%g Hz", hz);
+  return b;
+}
+
 double Seconds(Clock::duration d) { return std::chrono::duration<double>(d).count(); }
 
 bool AllFinite(const DhJoints& q) { return q.allFinite(); }
@@ -636,7 +642,7 @@ void LinkSession::Connect(const LinkConfig& config) {
     m.snap.q_measured_real = m.q_meas;
     m.snap.q_measured = m.ToDh(m.q_meas);
     m.Event("connected to " + path + " (board " + version + ", " + m.model.description() +
-            ", " + std::to_string(config.rate_hz) + " Hz)");
+            ", " + RateText(config.rate_hz) + ")");
   }
   m.thread = std::thread([&m] { m.Run(); });
 }

@@ -8,3 +8,9 @@ add_executable(armlab_link_tests
 target_link_libraries(armlab_link_tests PRIVATE armlab_link GTest::gtest GTest::gtest_main)
 armlab_warnings(armlab_link_tests)
 gtest_discover_tests(armlab_link_tests PROPERTIES LABELS link DISCOVERY_TIMEOUT 30)
+
+# The command line, as a user runs it (needs the armlab executable).
+if(TARGET armlab)
+  add_test(NAME link_cli COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_test.sh $<TARGET_FILE:armlab>)
+  set_tests_properties(link_cli PROPERTIES LABELS link TIMEOUT 120)
+endif()

@@ -1,0 +1,299 @@
+// `armlab link`: drives the robot link from the command line (the GUI's Connect button does
+// the same through LinkSession). Writes the desired/commanded/measured joints, round-trip
+// times and events to CSV and prints a summary; exits 1 naming the fault when the link stops.
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <csignal>
+#include <cstdio>
+#include <fstream>
+#include <iostream>
+#include <memory>
+#include <sys/stat.h>
+#include <thread>
+#include <vector>
+
+#include "app/command.h"
+#include "engine/link/emulator.h"
+#include "engine/link/joint_trajectory.h"
+#include "engine/link/link_session.h"
+
+namespace armlab::app {
+namespace {
+
+using link::DhJoints;
+using link::LinkMode;
+using link::LinkSession;
+using link::LinkState;
+
+std::atomic<bool> g_interrupted{false};
+extern "C" void OnSignal(int) { g_interrupted = true; }
+
+struct LinkOptions {
+  std::string device = "emu";
+  std::string mode = "execute";
+  std::string scenario;
+  std::string trajectory;
+  std::string out;
+  std::string faults;
+  std::string tables;
+  double rate = 50.0;
+  double duration = -1.0;
+};
+
+double Percentile(std::vector<double> v, double p) {
+  if (v.empty()) return 0.0;
+  const std::size_t k =
+      std::min(v.size() - 1, static_cast<std::size_t>(std::ceil(p * v.size())) - 1);
+  std::nth_element(v.begin(), v.begin() + static_cast<long>(k), v.end());
+  return v[k];
+}
+
+void MakeDir(const std::string& dir) {
+  if (::mkdir(dir.c_str(), 0755) != 0 && errno != EEXIST)
+    throw InputError("--out " + dir + ": cannot create the directory");
+}
+
+void WriteSamples(const std::string& path, const std::vector<link::LinkSample>& samples) {
+  std::ofstream f(path);
+  if (!f) throw RunFailure("cannot write " + path);
+  f << "time,tick,execute_time";
+  for (const char* what : {"q_d", "q_cmd", "q_meas"})
+    for (int j = 1; j <= 6; ++j) f << ',' << what << '_' << j << "_rad";
+  f << ",measured_valid,sent_motion,rtt_s,status_word\n";
+  f.precision(9);
+  for (const auto& s : samples) {
+    f << s.time_s << ',' << s.tick << ',' << s.execute_time_s;
+    for (const DhJoints* q : {&s.q_desired, &s.q_commanded, &s.q_measured})
+      for (int j = 0; j < 6; ++j) f << ',' << (*q)[j];
+    char st[16];
+    std::snprintf(st, sizeof(st), "0x%04X", s.status_word);
+    f << ',' << s.measured_valid << ',' << s.sent_motion << ',' << s.rtt_s << ',' << st << '\n';
+  }
+}
+
+void WriteEvents(const std::string& path, const std::vector<link::LinkEvent>& events) {
+  std::ofstream f(path);
+  if (!f) throw RunFailure("cannot write " + path);
+  f << "time,event\n";
+  for (const auto& e : events) {
+    std::string text = e.text;
+    std::replace(text.begin(), text.end(), '"', '\'');
+    f << e.time_s << ",\"" << text << "\"\n";
+  }
+}
+
+int RunLink(const LinkOptions& o) {
+  LinkMode mode = LinkMode::kExecute;
+  if (o.mode == "mirror") mode = LinkMode::kMirror;
+  if (o.mode == "monitor") mode = LinkMode::kMonitor;
+  if (!o.faults.empty() && o.device != "emu")
+    throw InputError("--faults needs --device emu (faults are injected by the emulator)");
+  if (!o.scenario.empty()) {
+    throw InputError("--scenario " + o.scenario +
+                     ": the scenario loader (app/sim) is not in this build yet; give the "
+                     "desired joints with --trajectory FILE.csv or --trajectory spiral");
+  }
+  if (mode != LinkMode::kMonitor && o.trajectory.empty())
+    throw InputError("--mode " + o.mode + " needs --trajectory FILE.csv|spiral (or --scenario)");
+
+  link::LinkConfig config;
+  config.device = o.device;
+  config.tables_dir = o.tables;
+  config.rate_hz = o.rate;
+  config.emu_faults = o.faults;
+  if (!o.faults.empty()) link::ParseFaultSpec(o.faults);  // bad spec: exit 2 below
+  std::unique_ptr<link::JointTrajectory> trajectory;
+  if (!o.trajectory.empty() && o.trajectory != "spiral")
+    trajectory = std::make_unique<link::JointTrajectory>(link::JointTrajectory::LoadCsv(o.trajectory));
+  if (!o.out.empty()) MakeDir(o.out);
+
+  LinkSession session;
+  session.Connect(config);
+  std::signal(SIGINT, OnSignal);
+  std::signal(SIGTERM, OnSignal);
+  link::LinkSnapshot snap = session.Snapshot();
+  std::cout << "link: connected to " << snap.device << " (board " << snap.board_version << ", "
+            << snap.tables << ", " << o.rate << " Hz)\n";
+  if (o.trajectory == "spiral") {
+    const double d = o.duration > 0.0 ? o.duration : 10.0;
+    trajectory = std::make_unique<link::JointTrajectory>(
+        link::JointTrajectory::Spiral(snap.q_measured, d));
+  }
+  session.SetMode(mode);
+  std::string why;
+  const auto start = std::chrono::steady_clock::now();
+  const auto elapsed = [&] {
+    return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  };
+  if (mode != LinkMode::kMonitor) {
+    if (!session.Enable(&why)) {
+      session.Disconnect();
+      throw RunFailure("link: cannot enable: " + why);
+    }
+  }
+  double run_until = o.duration > 0.0 ? o.duration : 2.0;
+  if (mode == LinkMode::kExecute) {
+    session.SetTrajectory(trajectory->AsFunction());
+    if (!session.StartExecute(&why)) {
+      session.Disconnect();
+      throw RunFailure("link: cannot start execute: " + why);
+    }
+  } else if (mode == LinkMode::kMirror) {
+    // The trajectory plays the simulated arm at wall-clock time; the link mirrors it.
+    run_until = o.duration > 0.0 ? o.duration : trajectory->duration();
+  }
+  std::cout << "link: " << o.mode << (o.faults.empty() ? "" : " with faults " + o.faults)
+            << "\n";
+  std::vector<link::LinkSample> samples;
+  double approach_s = -1.0;
+  while (!g_interrupted) {
+    snap = session.Snapshot();
+    if (snap.alarm || snap.state == LinkState::kHungUp) break;
+    if (mode == LinkMode::kExecute) {
+      if (approach_s < 0.0 && snap.execute_phase != link::ExecutePhase::kApproach)
+        approach_s = elapsed();
+      if (snap.execute_phase == link::ExecutePhase::kDone) break;
+    } else {
+      const double t = elapsed();
+      if (t > run_until) break;
+      if (mode == LinkMode::kMirror) {
+        DhJoints q;
+        if (trajectory->Sample(t, &q)) session.SetDesired(q);
+      }
+    }
+    session.DrainSamples(&samples);
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  }
+  session.DrainSamples(&samples);
+  snap = session.Snapshot();
+  session.Disconnect();
+  std::vector<link::LinkEvent> events;
+  session.DrainEvents(&events);
+
+  // Summary.
+  std::vector<double> rtt;
+  for (const auto& s : samples)
+    if (s.rtt_s >= 0.0) rtt.push_back(s.rtt_s);
+  std::printf("link: %llu ticks, %llu valid replies, %llu missed, %llu bad frames\n",
+              static_cast<unsigned long long>(snap.stats.ticks),
+              static_cast<unsigned long long>(snap.stats.replies),
+              static_cast<unsigned long long>(snap.stats.misses),
+              static_cast<unsigned long long>(snap.stats.bad_frames));
+  if (!rtt.empty())
+    std::printf("round trip: median %.3f ms, p99 %.3f ms, max %.3f ms (%zu replies)\n",
+                1e3 * Percentile(rtt, 0.5), 1e3 * Percentile(rtt, 0.99),
+                1e3 * *std::max_element(rtt.begin(), rtt.end()), rtt.size());
+  if (mode == LinkMode::kExecute && approach_s >= 0.0)
+    std::printf("approach to q_d(0): %.2f s\n", approach_s);
+  // Tracking error of the measured joints against q_d(t) while running (execute) or against
+  // the mirrored target (mirror). A reply reports the pose reached under the previous command,
+  // so the error against q_d one tick earlier is printed too.
+  if (mode != LinkMode::kMonitor) {
+    double sq[6] = {0}, mx[6] = {0}, sq_lag[6] = {0};
+    int n = 0;
+    for (std::size_t k = 1; k < samples.size(); ++k) {
+      const auto& s = samples[k];
+      const auto& p = samples[k - 1];
+      const bool use = mode == LinkMode::kExecute
+                           ? (s.execute_time_s >= 0.0 && p.execute_time_s >= 0.0)
+                           : (s.sent_motion && p.sent_motion);
+      if (!use || !s.measured_valid) continue;
+      ++n;
+      for (int j = 0; j < 6; ++j) {
+        const double e = s.q_desired[j] - s.q_measured[j];
+        const double e_lag = p.q_desired[j] - s.q_measured[j];
+        sq[j] += e * e;
+        sq_lag[j] += e_lag * e_lag;
+        mx[j] = std::max(mx[j], std::abs(e));
+      }
+    }
+    if (n > 0) {
+      std::printf("tracking error over %d ticks (rad)   joint:", n);
+      for (int j = 1; j <= 6; ++j) std::printf("  %9d", j);
+      std::printf("\n  RMS q_d(t_k) - q_meas(k)           ");
+      for (int j = 0; j < 6; ++j) std::printf("  %9.2e", std::sqrt(sq[j] / n));
+      std::printf("\n  max |q_d(t_k) - q_meas(k)|         ");
+      for (int j = 0; j < 6; ++j) std::printf("  %9.2e", mx[j]);
+      std::printf("\n  RMS q_d(t_k-1) - q_meas(k) (lag)   ");
+      for (int j = 0; j < 6; ++j) std::printf("  %9.2e", std::sqrt(sq_lag[j] / n));
+      std::printf("\n");
+    }
+  }
+  bool audit_ok = true;
+  if (link::BoardEmulator* emu = session.Emulator()) {
+    const link::EmulatorAudit a = emu->Audit();
+    audit_ok = a.ok();
+    std::printf(
+        "emulator audit: %zu frames, %zu motion commands, %zu outside limits, %zu faster than "
+        "the velocity limits, %zu jumps from the measured pose, %zu with servo off; max step "
+        "%.3f of the velocity limit\n",
+        a.frames, a.motion_commands, a.outside_limits, a.too_fast, a.jumps, a.while_servo_off,
+        a.max_speed_ratio);
+    if (!a.ok()) std::printf("emulator audit FAILED: %s\n", a.first_violation.c_str());
+    if (!o.out.empty() && !emu->WriteLogCsv(o.out + "/emulator_frames.csv"))
+      throw RunFailure("cannot write " + o.out + "/emulator_frames.csv");
+  }
+  if (!o.out.empty()) {
+    WriteSamples(o.out + "/link_samples.csv", samples);
+    WriteEvents(o.out + "/link_events.csv", events);
+    std::cout << "link: wrote " << o.out << "/link_samples.csv, link_events.csv"
+              << (session.Emulator() ? ", emulator_frames.csv" : "") << "\n";
+  }
+  for (const auto& e : events) std::printf("  [%8.3f s] %s\n", e.time_s, e.text.c_str());
+  if (g_interrupted) {
+    std::cerr << "armlab link: interrupted; servo off sent\n";
+    return 1;
+  }
+  if (snap.alarm || snap.state == LinkState::kHungUp)
+    throw RunFailure("link stopped safely: " + snap.alarm_reason);
+  if (!audit_ok) throw RunFailure("the emulator's audit found an unsafe command");
+  return 0;
+}
+
+Registrar reg([](CLI::App& root) {
+  auto o = std::make_shared<LinkOptions>();
+  auto* sub = root.add_subcommand(
+      "link",
+      "Drive the Seed Noid R7F arm (or its emulator) over the serial link: execute a desired "
+      "joint trajectory, mirror it, or monitor the measured joints");
+  sub->add_option("--device", o->device, "serial device of the upper board, or `emu` for the "
+                                         "in-process emulator")
+      ->default_val("emu");
+  sub->add_option("--mode", o->mode, "execute: stream q_d(t) after a rate-limited approach to "
+                                     "q_d(0); mirror: follow the trajectory played at wall "
+                                     "time; monitor: read only")
+      ->check(CLI::IsMember({"execute", "mirror", "monitor"}))
+      ->default_val("execute");
+  sub->add_option("--scenario", o->scenario, "scenario JSON giving q_d(t) (needs app/sim)");
+  sub->add_option("--trajectory", o->trajectory,
+                  "CSV time_s,q1_rad..q6_rad of the paper's D-H joints, or `spiral` (a joint "
+                  "spiral around the measured pose, --duration s long, default 10)");
+  sub->add_option("--out", o->out, "directory for link_samples.csv, link_events.csv and "
+                                   "emulator_frames.csv");
+  sub->add_option("--faults", o->faults,
+                  "emulator faults KIND@START[+DURATION][:PARAM],... (s since connect): "
+                  "no_reply, late_reply[:s], bad_checksum, truncated, garbage, estop, "
+                  "step_out, temperature[:C], protective_stop, power, hangup");
+  sub->add_option("--tables", o->tables, "stroke-table directory (seed_r7_description/csv); "
+                                         "default: the built-in linear model");
+  sub->add_option("--rate", o->rate, "link rate (Hz)")->check(CLI::Range(10.0, 100.0));
+  sub->add_option("--duration", o->duration, "run time for monitor/mirror, spiral length (s)");
+  sub->callback([o] {
+    try {
+      SetExitCode(RunLink(*o));
+    } catch (const link::LinkError& e) {
+      const std::string what = e.what();
+      // Configuration problems (files, fault spec, device) are bad input.
+      if (what.rfind("fault spec", 0) == 0 || what.rfind("stroke table", 0) == 0 ||
+          what.rfind("trajectory", 0) == 0 || what.rfind("link rate", 0) == 0 ||
+          what.rfind("serial port", 0) == 0)
+        throw InputError(what);
+      throw RunFailure(what);
+    }
+  });
+});
+
+}  // namespace
+}  // namespace armlab::app

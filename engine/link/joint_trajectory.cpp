@@ -1,0 +1,106 @@
+#include "engine/link/joint_trajectory.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdlib>
+#include <fstream>
+#include <sstream>
+
+#include "engine/link/real_limits.h"
+
+namespace armlab::link {
+namespace {
+constexpr double kPi = 3.14159265358979323846;
+}
+
+JointTrajectory JointTrajectory::LoadCsv(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) throw LinkError("trajectory " + path + ": cannot open the file");
+  JointTrajectory tr;
+  std::string line;
+  int line_no = 0;
+  while (std::getline(in, line)) {
+    ++line_no;
+    if (!line.empty() && line.back() == '\r') line.pop_back();
+    if (line.find_first_not_of(" \t") == std::string::npos || line[0] == '#') continue;
+    std::stringstream ss(line);
+    std::string field;
+    double v[7];
+    int n = 0;
+    bool numeric = true;
+    while (std::getline(ss, field, ',')) {
+      if (n >= 7) {
+        n = 8;
+        break;
+      }
+      char* end = nullptr;
+      const char* b = field.c_str();
+      v[n] = std::strtod(b, &end);
+      while (end && (*end == ' ' || *end == '\t')) ++end;
+      if (end == b || *end != '\0' || !std::isfinite(v[n])) {
+        numeric = false;
+        if (!tr.t_.empty() || line_no > 1) {
+          throw LinkError("trajectory " + path + ":" + std::to_string(line_no) + ": column " +
+                          std::to_string(n + 1) + " `" + field + "` is not a finite number");
+        }
+      }
+      ++n;
+    }
+    if (!numeric) continue;  // the header row
+    if (n != 7)
+      throw LinkError("trajectory " + path + ":" + std::to_string(line_no) + ": expected 7 columns " +
+                      "(time_s and 6 D-H joint angles in rad), found " + std::to_string(n));
+    if (tr.t_.empty() && std::abs(v[0]) > 1e-12)
+      throw LinkError("trajectory " + path + ":" + std::to_string(line_no) +
+                      ": the first time must be 0");
+    if (!tr.t_.empty() && !(v[0] > tr.t_.back()))
+      throw LinkError("trajectory " + path + ":" + std::to_string(line_no) +
+                      ": times must increase");
+    tr.t_.push_back(v[0]);
+    DhJoints q;
+    for (int j = 0; j < 6; ++j) q[j] = v[j + 1];
+    tr.q_.push_back(q);
+  }
+  if (tr.t_.size() < 2)
+    throw LinkError("trajectory " + path + ": needs at least 2 rows of time_s,q1..q6");
+  return tr;
+}
+
+JointTrajectory JointTrajectory::Spiral(const DhJoints& center, double duration_s,
+                                        double rate_hz) {
+  JointTrajectory tr;
+  const double w = kPi;  // 0.5 Hz
+  const int n = std::max(2, static_cast<int>(std::ceil(duration_s * rate_hz)) + 1);
+  for (int k = 0; k < n; ++k) {
+    const double t = duration_s * k / (n - 1);
+    const double grow = duration_s > 0.0 ? t / duration_s : 0.0;
+    DhJoints q = center;
+    for (int j = 0; j < 6; ++j) {
+      const double a = std::min(0.5 * kRealVelocity[j] / w, 0.05) * grow;
+      q[j] += (j % 2 == 0) ? a * std::sin(w * t) : a * (std::cos(w * t) - 1.0);
+    }
+    tr.t_.push_back(t);
+    tr.q_.push_back(q);
+  }
+  return tr;
+}
+
+bool JointTrajectory::Sample(double t, DhJoints* q_d) const {
+  if (t_.empty() || t > t_.back() || !(t >= 0.0)) return false;
+  const auto it = std::upper_bound(t_.begin(), t_.end(), t);
+  if (it == t_.end()) {
+    *q_d = q_.back();
+    return true;
+  }
+  const std::size_t i = static_cast<std::size_t>(it - t_.begin());
+  const double a = (t - t_[i - 1]) / (t_[i] - t_[i - 1]);
+  *q_d = (1.0 - a) * q_[i - 1] + a * q_[i];
+  return true;
+}
+
+DesiredTrajectory JointTrajectory::AsFunction() const {
+  const auto self = std::make_shared<const JointTrajectory>(*this);
+  return [self](double t, DhJoints* q_d) { return self->Sample(t, q_d); };
+}
+
+}  // namespace armlab::link

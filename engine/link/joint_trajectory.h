@@ -1,0 +1,34 @@
+// Desired joint trajectories for Execute mode that need no scenario: a CSV file of D-H joint
+// angles over time, and a joint-space spiral for trying the link.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "engine/link/link_session.h"
+
+namespace armlab::link {
+
+// A sampled D-H joint trajectory, linearly interpolated, over [0, duration].
+class JointTrajectory {
+ public:
+  // CSV rows `time_s,q1_rad,...,q6_rad` (paper's D-H joints), an optional header row, times
+  // strictly increasing from 0. Throws LinkError naming the file, line and field.
+  static JointTrajectory LoadCsv(const std::string& path);
+  // Joint pairs (1,2), (3,4), (5,6) trace circles around center at 0.5 Hz whose radius grows
+  // linearly from 0 to its maximum over `duration` s: at most 0.05 rad and half of each real
+  // joint's velocity limit. Starts exactly at center (no approach needed from there).
+  static JointTrajectory Spiral(const DhJoints& center, double duration_s, double rate_hz = 200);
+
+  double duration() const { return t_.empty() ? 0.0 : t_.back(); }
+  std::size_t size() const { return t_.size(); }
+  // q_d(t); false after the end. Allocation free.
+  bool Sample(double t, DhJoints* q_d) const;
+  DesiredTrajectory AsFunction() const;
+
+ private:
+  std::vector<double> t_;
+  std::vector<DhJoints> q_;
+};
+
+}  // namespace armlab::link
