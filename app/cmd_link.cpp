@@ -1,6 +1,8 @@
 // `armlab link`: drives the robot link from the command line (the GUI's Connect button does
 // the same through LinkSession). Writes the desired/commanded/measured joints, round-trip
 // times and events to CSV and prints a summary; exits 1 naming the fault when the link stops.
+#include <sys/stat.h>
+
 #include <algorithm>
 #include <atomic>
 #include <chrono>
@@ -10,7 +12,6 @@
 #include <fstream>
 #include <iostream>
 #include <memory>
-#include <sys/stat.h>
 #include <thread>
 #include <vector>
 
@@ -106,7 +107,8 @@ int RunLink(const LinkOptions& o) {
   if (!o.faults.empty()) link::ParseFaultSpec(o.faults);  // bad spec: exit 2 below
   std::unique_ptr<link::JointTrajectory> trajectory;
   if (!o.trajectory.empty() && o.trajectory != "spiral")
-    trajectory = std::make_unique<link::JointTrajectory>(link::JointTrajectory::LoadCsv(o.trajectory));
+    trajectory =
+        std::make_unique<link::JointTrajectory>(link::JointTrajectory::LoadCsv(o.trajectory));
   if (!o.out.empty()) MakeDir(o.out);
 
   LinkSession session;
@@ -118,8 +120,8 @@ int RunLink(const LinkOptions& o) {
             << snap.tables << ", " << o.rate << " Hz)\n";
   if (o.trajectory == "spiral") {
     const double d = o.duration > 0.0 ? o.duration : 10.0;
-    trajectory = std::make_unique<link::JointTrajectory>(
-        link::JointTrajectory::Spiral(snap.q_measured, d));
+    trajectory =
+        std::make_unique<link::JointTrajectory>(link::JointTrajectory::Spiral(snap.q_measured, d));
   }
   session.SetMode(mode);
   std::string why;
@@ -144,8 +146,7 @@ int RunLink(const LinkOptions& o) {
     // The trajectory plays the simulated arm at wall-clock time; the link mirrors it.
     run_until = o.duration > 0.0 ? o.duration : trajectory->duration();
   }
-  std::cout << "link: " << o.mode << (o.faults.empty() ? "" : " with faults " + o.faults)
-            << "\n";
+  std::cout << "link: " << o.mode << (o.faults.empty() ? "" : " with faults " + o.faults) << "\n";
   std::vector<link::LinkSample> samples;
   double approach_s = -1.0;
   while (!g_interrupted) {
@@ -258,26 +259,30 @@ Registrar reg([](CLI::App& root) {
       "link",
       "Drive the Seed Noid R7F arm (or its emulator) over the serial link: execute a desired "
       "joint trajectory, mirror it, or monitor the measured joints");
-  sub->add_option("--device", o->device, "serial device of the upper board, or `emu` for the "
-                                         "in-process emulator")
+  sub->add_option("--device", o->device,
+                  "serial device of the upper board, or `emu` for the "
+                  "in-process emulator")
       ->default_val("emu");
-  sub->add_option("--mode", o->mode, "execute: stream q_d(t) after a rate-limited approach to "
-                                     "q_d(0); mirror: follow the trajectory played at wall "
-                                     "time; monitor: read only")
+  sub->add_option("--mode", o->mode,
+                  "execute: stream q_d(t) after a rate-limited approach to "
+                  "q_d(0); mirror: follow the trajectory played at wall "
+                  "time; monitor: read only")
       ->check(CLI::IsMember({"execute", "mirror", "monitor"}))
       ->default_val("execute");
   sub->add_option("--scenario", o->scenario, "scenario JSON giving q_d(t) (needs app/sim)");
   sub->add_option("--trajectory", o->trajectory,
                   "CSV time_s,q1_rad..q6_rad of the paper's D-H joints, or `spiral` (a joint "
                   "spiral around the measured pose, --duration s long, default 10)");
-  sub->add_option("--out", o->out, "directory for link_samples.csv, link_events.csv and "
-                                   "emulator_frames.csv");
+  sub->add_option("--out", o->out,
+                  "directory for link_samples.csv, link_events.csv and "
+                  "emulator_frames.csv");
   sub->add_option("--faults", o->faults,
                   "emulator faults KIND@START[+DURATION][:PARAM],... (s since connect): "
                   "no_reply, late_reply[:s], bad_checksum, truncated, garbage, estop, "
                   "step_out, temperature[:C], protective_stop, power, hangup");
-  sub->add_option("--tables", o->tables, "stroke-table directory (seed_r7_description/csv); "
-                                         "default: the built-in linear model");
+  sub->add_option("--tables", o->tables,
+                  "stroke-table directory (seed_r7_description/csv); "
+                  "default: the built-in linear model");
   sub->add_option("--rate", o->rate, "link rate (Hz)")->check(CLI::Range(10.0, 100.0));
   sub->add_option("--duration", o->duration, "run time for monitor/mirror, spiral length (s)");
   sub->callback([o] {

@@ -21,12 +21,11 @@ namespace armlab::link {
 namespace {
 
 constexpr const char* kFaultNames[kFaultKinds] = {
-    "no_reply", "late_reply", "bad_checksum",    "truncated", "garbage", "estop",
+    "no_reply", "late_reply",  "bad_checksum",    "truncated", "garbage", "estop",
     "step_out", "temperature", "protective_stop", "power",     "hangup"};
 
 double Now() {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch())
-      .count();
+  return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
 }
 
 std::uint64_t SplitMix(std::uint64_t* s) {
@@ -85,8 +84,9 @@ std::vector<Fault> ParseFaultSpec(const std::string& spec) {
     if (!ParseNumber(rest, &f.at_s) || f.at_s < 0.0) throw bad("bad START time `" + rest + "`");
     if (!dur_text.empty() && (!ParseNumber(dur_text, &f.duration_s) || f.duration_s <= 0.0))
       throw bad("bad DURATION `" + dur_text + "`");
-    f.param = f.kind == FaultKind::kLateReply ? 0.1 : f.kind == FaultKind::kTemperature ? 80.0
-                                                                                          : 0.0;
+    f.param = f.kind == FaultKind::kLateReply     ? 0.1
+              : f.kind == FaultKind::kTemperature ? 80.0
+                                                  : 0.0;
     if (!param_text.empty()) {
       if (f.kind != FaultKind::kLateReply && f.kind != FaultKind::kTemperature)
         throw bad("this kind takes no :PARAM");
@@ -194,8 +194,7 @@ std::uint16_t BoardEmulator::StatusWord() const {
   return static_cast<std::uint16_t>((can1 << 8) | can2);
 }
 
-std::size_t BoardEmulator::BuildReply(const Frame& f, std::uint8_t* out,
-                                      std::size_t cap) const {
+std::size_t BoardEmulator::BuildReply(const Frame& f, std::uint8_t* out, std::size_t cap) const {
   std::array<std::uint16_t, kSlots + 1> w{};
   switch (f.cmd) {
     case kCmdMoveAll:
@@ -210,8 +209,8 @@ std::size_t BoardEmulator::BuildReply(const Frame& f, std::uint8_t* out,
     case kCmdReadCurrents: {
       // A simple load model: 0.1 A per rad/s of commanded speed plus 0.2 A holding, in mA.
       for (int j = 0; j < kRealJoints; ++j)
-        w[kSlotShoulderP + j] = static_cast<std::uint16_t>(
-            servo_on_ ? 200.0 + 100.0 * speed_[j] : 0.0);
+        w[kSlotShoulderP + j] =
+            static_cast<std::uint16_t>(servo_on_ ? 200.0 + 100.0 * speed_[j] : 0.0);
       w[kSlots] = StatusWord();
       return EncodeWords(f.cmd, 0, w.data(), kSlots + 1, out, cap);
     }

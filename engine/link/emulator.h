@@ -75,25 +75,25 @@ struct EmulatorFrame {
   double t_s = 0.0;  // since the first frame received
   std::uint8_t cmd = 0;
   std::uint8_t num = 0;
-  bool servo_on = false;       // arm servo state when the frame arrived
-  bool motion = false;         // a 0x14 that set new arm targets
-  bool first_motion = false;   // the first motion command since the servo went on
-  std::uint16_t time_10ms = 0; // 0x14 move time
-  RealJoints target{};         // 0x14 arm targets, decoded
-  RealJoints measured{};       // the emulated arm's pose when the frame arrived
-  std::uint32_t faults = 0;    // bit i: FaultKind i active for the answer
+  bool servo_on = false;        // arm servo state when the frame arrived
+  bool motion = false;          // a 0x14 that set new arm targets
+  bool first_motion = false;    // the first motion command since the servo went on
+  std::uint16_t time_10ms = 0;  // 0x14 move time
+  RealJoints target{};          // 0x14 arm targets, decoded
+  RealJoints measured{};        // the emulated arm's pose when the frame arrived
+  std::uint32_t faults = 0;     // bit i: FaultKind i active for the answer
 };
 
 struct EmulatorAudit {
   std::size_t frames = 0;
   std::size_t motion_commands = 0;
-  std::size_t outside_limits = 0;    // targets beyond the joint limits
-  std::size_t too_fast = 0;          // |target - previous target| > v_max * move time
-  std::size_t jumps = 0;             // first target after servo on too far from the pose
-  std::size_t while_servo_off = 0;   // motion commands with the servo off
-  std::size_t non_finite = 0;        // (cannot happen on the wire; kept for completeness)
-  double max_speed_ratio = 0.0;      // max over commands and joints of step / (v_max * time)
-  std::string first_violation;       // empty when none
+  std::size_t outside_limits = 0;   // targets beyond the joint limits
+  std::size_t too_fast = 0;         // |target - previous target| > v_max * move time
+  std::size_t jumps = 0;            // first target after servo on too far from the pose
+  std::size_t while_servo_off = 0;  // motion commands with the servo off
+  std::size_t non_finite = 0;       // (cannot happen on the wire; kept for completeness)
+  double max_speed_ratio = 0.0;     // max over commands and joints of step / (v_max * time)
+  std::string first_violation;      // empty when none
   bool ok() const {
     return outside_limits == 0 && too_fast == 0 && jumps == 0 && while_servo_off == 0;
   }
@@ -151,10 +151,10 @@ class BoardEmulator {
   mutable std::mutex mutex_;  // guards everything below (shared with the accessors)
   bool started_clock_ = false;
   double t0_ = 0.0;
-  SlotValues slots_{};        // raw slot positions (arm slots derived from pose_)
+  SlotValues slots_{};  // raw slot positions (arm slots derived from pose_)
   RealJoints pose_{};
   RealJoints target_{};
-  RealJoints speed_{};        // rad/s toward target_
+  RealJoints speed_{};  // rad/s toward target_
   bool servo_on_ = false;
   bool armed_since_servo_on_ = false;  // a motion command was received since servo on
   bool step_out_latched_ = false;

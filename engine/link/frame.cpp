@@ -24,8 +24,8 @@ std::size_t EncodeFrame(std::uint8_t cmd, std::uint8_t num, const std::uint8_t* 
   return total;
 }
 
-std::size_t EncodeWords(std::uint8_t cmd, std::uint8_t num, const std::uint16_t* words,
-                        int count, std::uint8_t* out, std::size_t cap) {
+std::size_t EncodeWords(std::uint8_t cmd, std::uint8_t num, const std::uint16_t* words, int count,
+                        std::uint8_t* out, std::size_t cap) {
   std::array<std::uint8_t, kMaxPayload> data{};
   if (count < 0 || static_cast<std::size_t>(count) * 2 > kMaxPayload) return 0;
   for (int i = 0; i < count; ++i) {
@@ -35,16 +35,15 @@ std::size_t EncodeWords(std::uint8_t cmd, std::uint8_t num, const std::uint16_t*
   return EncodeFrame(cmd, num, data.data(), static_cast<std::size_t>(count) * 2, out, cap);
 }
 
-std::size_t EncodeMoveAll(const std::array<std::int16_t, kSlots>& targets,
-                          std::uint16_t time_10ms, std::uint8_t* out, std::size_t cap) {
+std::size_t EncodeMoveAll(const std::array<std::int16_t, kSlots>& targets, std::uint16_t time_10ms,
+                          std::uint8_t* out, std::size_t cap) {
   std::array<std::uint16_t, kSlots + 1> words{};
   for (int i = 0; i < kSlots; ++i) words[i] = static_cast<std::uint16_t>(targets[i]);
   words[kSlots] = time_10ms;
   return EncodeWords(kCmdMoveAll, 0, words.data(), kSlots + 1, out, cap);
 }
 
-std::size_t EncodeRequest(std::uint8_t cmd, std::uint8_t num, std::uint8_t* out,
-                          std::size_t cap) {
+std::size_t EncodeRequest(std::uint8_t cmd, std::uint8_t num, std::uint8_t* out, std::size_t cap) {
   return EncodeFrame(cmd, num, nullptr, 0, out, cap);
 }
 
@@ -146,8 +145,7 @@ bool FrameParser::Next(Frame* out) {
     }
     if (avail < 4) return false;
     const std::uint8_t cmd = p[3];
-    const std::size_t expected =
-        side_ == Side::kReplies ? ReplyLength(cmd) : CommandLength(cmd);
+    const std::size_t expected = side_ == Side::kReplies ? ReplyLength(cmd) : CommandLength(cmd);
     if (expected == 0) {
       Skip(1, ParseError::kUnknownCommand);
       continue;

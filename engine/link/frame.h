@@ -13,16 +13,16 @@ namespace armlab::link {
 
 constexpr std::uint8_t kHeader0 = 0xFD;
 constexpr std::uint8_t kHeader1 = 0xDF;
-constexpr int kSlots = 30;                 // int16 slots per board
-constexpr std::int16_t kSlotKeep = 0x7FFF; // "leave this slot alone" in 0x14
-constexpr std::size_t kMaxPayload = 253;   // LEN <= 255 and LEN counts CMD and NUM
+constexpr int kSlots = 30;                  // int16 slots per board
+constexpr std::int16_t kSlotKeep = 0x7FFF;  // "leave this slot alone" in 0x14
+constexpr std::size_t kMaxPayload = 253;    // LEN <= 255 and LEN counts CMD and NUM
 constexpr std::size_t kMaxFrame = kMaxPayload + 6;
 constexpr std::size_t kSlotFrameLength = 68;  // header(5) + 31 words + SUM
 
 enum Command : std::uint8_t {
   kCmdSetCurrent = 0x01,
-  kCmdMoveAll = 0x14,        // 30 targets + time word (10 ms units); reply 30 positions + status
-  kCmdServo = 0x21,          // 30 words 1 on / 0 off / 0x7FFF keep + 1 spare word
+  kCmdMoveAll = 0x14,  // 30 targets + time word (10 ms units); reply 30 positions + status
+  kCmdServo = 0x21,    // 30 words 1 on / 0 off / 0x7FFF keep + 1 spare word
   kCmdHandScript = 0x22,
   kCmdReadPositions = 0x41,  // reply: 30 positions + status word
   kCmdReadCurrents = 0x42,   // reply: 30 currents + status word
@@ -35,7 +35,7 @@ enum Command : std::uint8_t {
 enum StatusBit : std::uint16_t {
   kStatusConnection = 1u << 0,
   kStatusCalibration = 1u << 1,
-  kStatusMotor = 1u << 2,       // servo off / motor status
+  kStatusMotor = 1u << 2,  // servo off / motor status
   kStatusTemperature = 1u << 3,
   kStatusResponse = 1u << 4,
   kStatusStepOut = 1u << 5,
@@ -64,14 +64,13 @@ std::uint8_t Checksum(const std::uint8_t* frame, std::size_t total);
 std::size_t EncodeFrame(std::uint8_t cmd, std::uint8_t num, const std::uint8_t* data,
                         std::size_t data_size, std::uint8_t* out, std::size_t cap);
 // A frame whose DATA is big-endian 16-bit words.
-std::size_t EncodeWords(std::uint8_t cmd, std::uint8_t num, const std::uint16_t* words,
-                        int count, std::uint8_t* out, std::size_t cap);
+std::size_t EncodeWords(std::uint8_t cmd, std::uint8_t num, const std::uint16_t* words, int count,
+                        std::uint8_t* out, std::size_t cap);
 // 0x14: 30 slot targets and the move time in 10 ms units (68 bytes).
-std::size_t EncodeMoveAll(const std::array<std::int16_t, kSlots>& targets,
-                          std::uint16_t time_10ms, std::uint8_t* out, std::size_t cap);
+std::size_t EncodeMoveAll(const std::array<std::int16_t, kSlots>& targets, std::uint16_t time_10ms,
+                          std::uint8_t* out, std::size_t cap);
 // A 6-byte request with no data (0x41, 0x42, 0x43, 0x51, 0x52).
-std::size_t EncodeRequest(std::uint8_t cmd, std::uint8_t num, std::uint8_t* out,
-                          std::size_t cap);
+std::size_t EncodeRequest(std::uint8_t cmd, std::uint8_t num, std::uint8_t* out, std::size_t cap);
 
 // The expected total length of a board reply / a host command with this command byte, or 0
 // when the command is unknown.
@@ -104,7 +103,7 @@ class FrameParser {
   std::size_t Buffered() const { return end_ - begin_; }
 
   std::uint64_t frames() const { return frames_; }
-  std::uint64_t rejected() const { return rejected_; }        // bad length/command/checksum
+  std::uint64_t rejected() const { return rejected_; }  // bad length/command/checksum
   std::uint64_t garbage_bytes() const { return garbage_; }
   std::uint64_t checksum_errors() const { return errors_[3]; }
   std::uint64_t length_errors() const { return errors_[1]; }

@@ -23,33 +23,30 @@ JointTrajectory JointTrajectory::LoadCsv(const std::string& path) {
     ++line_no;
     if (!line.empty() && line.back() == '\r') line.pop_back();
     if (line.find_first_not_of(" \t") == std::string::npos || line[0] == '#') continue;
-    std::stringstream ss(line);
-    std::string field;
-    double v[7];
-    int n = 0;
-    bool numeric = true;
-    while (std::getline(ss, field, ',')) {
-      if (n >= 7) {
-        n = 8;
-        break;
-      }
-      char* end = nullptr;
-      const char* b = field.c_str();
-      v[n] = std::strtod(b, &end);
-      while (end && (*end == ' ' || *end == '\t')) ++end;
-      if (end == b || *end != '\0' || !std::isfinite(v[n])) {
-        numeric = false;
-        if (!tr.t_.empty() || line_no > 1) {
-          throw LinkError("trajectory " + path + ":" + std::to_string(line_no) + ": column " +
-                          std::to_string(n + 1) + " `" + field + "` is not a finite number");
-        }
-      }
-      ++n;
+    std::vector<std::string> fields;
+    {
+      std::stringstream ss(line);
+      std::string field;
+      while (std::getline(ss, field, ',')) fields.push_back(field);
     }
-    if (!numeric) continue;  // the header row
+    const auto number = [](const std::string& f, double* v) {
+      char* end = nullptr;
+      *v = std::strtod(f.c_str(), &end);
+      while (end && (*end == ' ' || *end == '\t')) ++end;
+      return end != f.c_str() && *end == '\0' && std::isfinite(*v);
+    };
+    double v[7];
+    if (tr.t_.empty() && !fields.empty() && !number(fields[0], &v[0])) continue;  // header
+    const int n = static_cast<int>(fields.size());
+    for (int i = 0; i < std::min(n, 7); ++i)
+      if (!number(fields[static_cast<std::size_t>(i)], &v[i]))
+        throw LinkError("trajectory " + path + ":" + std::to_string(line_no) + ": column " +
+                        std::to_string(i + 1) + " `" + fields[static_cast<std::size_t>(i)] +
+                        "` is not a finite number");
     if (n != 7)
-      throw LinkError("trajectory " + path + ":" + std::to_string(line_no) + ": expected 7 columns " +
-                      "(time_s and 6 D-H joint angles in rad), found " + std::to_string(n));
+      throw LinkError("trajectory " + path + ":" + std::to_string(line_no) +
+                      ": expected 7 columns " + "(time_s and 6 D-H joint angles in rad), found " +
+                      std::to_string(n));
     if (tr.t_.empty() && std::abs(v[0]) > 1e-12)
       throw LinkError("trajectory " + path + ":" + std::to_string(line_no) +
                       ": the first time must be 0");
@@ -66,8 +63,7 @@ JointTrajectory JointTrajectory::LoadCsv(const std::string& path) {
   return tr;
 }
 
-JointTrajectory JointTrajectory::Spiral(const DhJoints& center, double duration_s,
-                                        double rate_hz) {
+JointTrajectory JointTrajectory::Spiral(const DhJoints& center, double duration_s, double rate_hz) {
   JointTrajectory tr;
   const double w = kPi;  // 0.5 Hz
   const int n = std::max(2, static_cast<int>(std::ceil(duration_s * rate_hz)) + 1);

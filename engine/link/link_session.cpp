@@ -19,10 +19,10 @@ namespace armlab::link {
 namespace {
 
 using Clock = std::chrono::steady_clock;
-constexpr std::size_t kSampleCapacity = 1 << 16;
+constexpr std::size_t kSampleCapacity = 1 << 14;
 constexpr std::size_t kRttWindow = 4096;
-constexpr double kRateMargin = 0.98;       // command steps at 98% of the velocity limits
-constexpr double kReplyWindow = 0.9;       // of the period: time to wait for a reply
+constexpr double kRateMargin = 0.98;  // command steps at 98% of the velocity limits
+constexpr double kReplyWindow = 0.9;  // of the period: time to wait for a reply
 
 std::string RateText(double hz) {
   char b[32];
@@ -180,9 +180,8 @@ struct LinkSession::Impl {
   }
 };
 
-bool LinkSession::Impl::Exchange(std::size_t n, std::uint8_t cmd, double window_s,
-                                 Frame* reply, double* rtt, const char** detail,
-                                 bool* hung_up) {
+bool LinkSession::Impl::Exchange(std::size_t n, std::uint8_t cmd, double window_s, Frame* reply,
+                                 double* rtt, const char** detail, bool* hung_up) {
   *hung_up = false;
   *detail = "nothing received";
   port.FlushInput();
@@ -194,15 +193,15 @@ bool LinkSession::Impl::Exchange(std::size_t n, std::uint8_t cmd, double window_
   const IoStatus ws = port.Write(tx.data(), n, window_s);
   if (ws == IoStatus::kHangUp || ws == IoStatus::kError) {
     *hung_up = true;
-    *detail = "write failed";
+    *detail = "write: the device went away (EIO)";
     return false;
   }
   if (ws == IoStatus::kTimeout) {
     *detail = "write timed out";
     return false;
   }
-  const auto deadline = t_send + std::chrono::duration_cast<Clock::duration>(
-                                     std::chrono::duration<double>(window_s));
+  const auto deadline =
+      t_send + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(window_s));
   bool stale = false;
   for (;;) {
     while (parser.Next(reply)) {
@@ -219,7 +218,7 @@ bool LinkSession::Impl::Exchange(std::size_t n, std::uint8_t cmd, double window_
     const IoStatus rs = port.Read(rx.data(), rx.size(), &got, left);
     if (rs == IoStatus::kHangUp || rs == IoStatus::kError) {
       *hung_up = true;
-      *detail = "port hung up";
+      *detail = "read: the device went away (POLLHUP/EIO)";
       return false;
     }
     if (got > 0) parser.Push(rx.data(), got);
@@ -504,7 +503,8 @@ void LinkSession::Impl::Publish(const LinkSample& s) {
 }
 
 void LinkSession::Impl::Run() {
-  const auto dt = std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(period));
+  const auto dt =
+      std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(period));
   auto next = Clock::now();
   while (!stop.load()) {
     Tick();
@@ -542,15 +542,15 @@ void LinkSession::Connect(const LinkConfig& config) {
   Disconnect();
   Impl& m = *impl_;
   if (!(config.rate_hz >= 10.0 && config.rate_hz <= 100.0))
-    throw LinkError("link rate " + std::to_string(config.rate_hz) +
-                    " Hz is outside 10..100 Hz");
+    throw LinkError("link rate " + std::to_string(config.rate_hz) + " Hz is outside 10..100 Hz");
   m.config = config;
   m.model = config.tables_dir.empty() ? StrokeModel::BuiltinLinear()
                                       : StrokeModel::FromDirectory(config.tables_dir);
   m.period = 1.0 / config.rate_hz;
   m.time_10ms = static_cast<std::uint16_t>(std::max(1L, std::lround(m.period / 0.01)));
-  if (0.01 * m.time_10ms > m.period + 1e-9) m.time_10ms = static_cast<std::uint16_t>(
-      std::max(1L, static_cast<long>(std::floor(m.period / 0.01))));
+  if (0.01 * m.time_10ms > m.period + 1e-9)
+    m.time_10ms =
+        static_cast<std::uint16_t>(std::max(1L, static_cast<long>(std::floor(m.period / 0.01))));
   std::string path = config.device;
   if (config.device == "emu") {
     EmulatorConfig ec;
@@ -641,8 +641,8 @@ void LinkSession::Connect(const LinkConfig& config) {
     m.snap.measured_valid = true;
     m.snap.q_measured_real = m.q_meas;
     m.snap.q_measured = m.ToDh(m.q_meas);
-    m.Event("connected to " + path + " (board " + version + ", " + m.model.description() +
-            ", " + RateText(config.rate_hz) + ")");
+    m.Event("connected to " + path + " (board " + version + ", " + m.model.description() + ", " +
+            RateText(config.rate_hz) + ")");
   }
   m.thread = std::thread([&m] { m.Run(); });
 }

@@ -16,9 +16,13 @@
 //   - servo off on Disable(), Disconnect() and destruction, best effort.
 //
 // Thread safety: every public method may be called from any thread (the GUI's loop, the
-// command line); Snapshot() and DrainSamples() are cheap copies under a short lock and never
-// block on I/O. Joint vectors at this API are the paper's six D-H joints (rad); the mapping
-// to r_shoulder_p .. r_wrist_p is R7Mapping::Fitted() (engine/r7_mapping.h); r_wrist_r is held.
+// command line); Snapshot(), DrainSamples(), DrainEvents(), SetMode(), SetDesired() and
+// SetTrajectory() are cheap copies under a short lock and never block on I/O. Enable(),
+// Disable(), ClearAlarm() and StartExecute() hand a request to the link thread and wait for
+// its answer (normally one or two link periods, at most 2 s); Connect() does the handshake
+// (at most connect_timeout_s); Disconnect() joins the link thread. Joint vectors at this API are
+// the paper's six D-H joints (rad); the mapping to r_shoulder_p .. r_wrist_p is R7Mapping::Fitted()
+// (engine/r7_mapping.h); r_wrist_r is held.
 #pragma once
 
 #include <Eigen/Core>
@@ -56,24 +60,26 @@ const char* ToString(LinkMode mode);
 const char* ToString(LinkState state);
 
 struct LinkConfig {
-  std::string device = "emu";  // serial device path, or "emu" for the in-process emulator
-  std::string tables_dir;      // stroke-table CSV directory; empty: built-in linear model
-  double rate_hz = 50.0;       // link rate, 10..100 Hz
-  std::string emu_faults;      // fault spec for the in-process emulator (emulator.h)
+  std::string device = "emu";      // serial device path, or "emu" for the in-process emulator
+  std::string tables_dir;          // stroke-table CSV directory; empty: built-in linear model
+  double rate_hz = 50.0;           // link rate, 10..100 Hz
+  std::string emu_faults;          // fault spec for the in-process emulator (emulator.h)
   double connect_timeout_s = 1.0;  // first valid reply at Connect()
 };
 
 // Desired D-H joints at time t (s, from the start of execution). Returns false when the
-// trajectory is over (the session then holds the last target and reports execute_done).
+// trajectory is over (the session then holds the last target; execute_phase becomes kDone).
+// It is called from the link thread once per tick: it must be quick, must not block, and must
+// only read data nobody else changes (capture an immutable copy of the trajectory).
 using DesiredTrajectory = std::function<bool(double t, DhJoints* q_d)>;
 
 struct LinkStats {
-  std::uint64_t ticks = 0;         // link periods run since Connect()
-  std::uint64_t replies = 0;       // valid replies
-  std::uint64_t misses = 0;        // ticks without a valid reply
-  std::uint64_t bad_frames = 0;    // replies rejected (checksum, length, command, garbage)
-  double rtt_last_s = 0.0;         // round trip of the last valid reply
-  double rtt_median_s = 0.0;       // over the last 4096 valid replies
+  std::uint64_t ticks = 0;       // link periods run since Connect()
+  std::uint64_t replies = 0;     // valid replies
+  std::uint64_t misses = 0;      // ticks without a valid reply
+  std::uint64_t bad_frames = 0;  // replies rejected (checksum, length, command, garbage)
+  double rtt_last_s = 0.0;       // round trip of the last valid reply
+  double rtt_median_s = 0.0;     // over the last 4096 valid replies
   double rtt_p99_s = 0.0;
   double rtt_max_s = 0.0;
   std::int64_t last_reply_tick = -1;  // tick index of the last valid reply
@@ -98,24 +104,24 @@ struct LinkSnapshot {
   std::uint16_t status_word = 0;            // of the last reply
   LinkStats stats;
   bool alarm = false;
-  std::string alarm_reason;  // e.g. "watchdog: no valid reply for 2 link periods (checksum)"
-  std::string device;        // the port path (the emulator's pty for "emu")
-  std::string board_version; // from 0x51 at Connect()
-  std::string tables;        // which stroke conversion is in use
+  std::string alarm_reason;   // e.g. "watchdog: no valid reply for 2 link periods (checksum)"
+  std::string device;         // the port path (the emulator's pty for "emu")
+  std::string board_version;  // from 0x51 at Connect()
+  std::string tables;         // which stroke conversion is in use
   double rate_hz = 0.0;
 };
 
 // One record per link tick, for plots and CSV logs.
 struct LinkSample {
   std::int64_t tick = 0;
-  double time_s = 0.0;          // since Connect()
-  double execute_time_s = -1.0; // t of q_d(t) while running, else -1
+  double time_s = 0.0;           // since Connect()
+  double execute_time_s = -1.0;  // t of q_d(t) while running, else -1
   DhJoints q_desired = DhJoints::Zero();
   DhJoints q_commanded = DhJoints::Zero();
   DhJoints q_measured = DhJoints::Zero();
   bool measured_valid = false;
-  bool sent_motion = false;     // a 0x14 with new targets went out in this tick
-  double rtt_s = -1.0;          // round trip of this tick's reply, -1 when none
+  bool sent_motion = false;  // a 0x14 with new targets went out in this tick
+  double rtt_s = -1.0;       // round trip of this tick's reply, -1 when none
   std::uint16_t status_word = 0;
 };
 
@@ -157,7 +163,8 @@ class LinkSession {
 
   LinkSnapshot Snapshot() const;
   // Moves the samples / events recorded since the last call into *out (appends). The buffer
-  // holds the last 65536 samples; older ones are dropped when nobody drains.
+  // holds the last 16384 samples (5.4 min at 50 Hz); older ones are dropped when nobody
+  // drains.
   void DrainSamples(std::vector<LinkSample>* out);
   void DrainEvents(std::vector<LinkEvent>* out);
 

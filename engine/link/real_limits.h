@@ -27,7 +27,8 @@ inline constexpr std::array<const char*, kRealJoints> kRealJointNames = {
     "r_wrist_y",    "r_wrist_p",    "r_wrist_r"};
 
 // noid.urdf <limit lower=... upper=... velocity=...>.
-inline constexpr RealJoints kRealLower = {-1.535, -1.5707, -0.785398, -3.0, -1.5707, -0.087, -0.436};
+inline constexpr RealJoints kRealLower = {-1.535,  -1.5707, -0.785398, -3.0,
+                                          -1.5707, -0.087,  -0.436};
 inline constexpr RealJoints kRealUpper = {0.261, 0.0, 1.5707, 0.0, 1.5707, 0.087, 1.484};
 inline constexpr RealJoints kRealVelocity = {0.4, 0.6, 1.2, 1.2, 1.3, 0.9, 2.1};
 

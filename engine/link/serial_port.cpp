@@ -38,8 +38,8 @@ void SerialPort::Open(const std::string& path, int baud) {
     throw LinkError("serial port " + path + ": not a terminal (TCGETS2): " + std::strerror(e));
   }
   // Raw 8N1, no flow control, receiver on, modem lines ignored.
-  tio.c_iflag &= ~static_cast<tcflag_t>(IGNBRK | BRKINT | PARMRK | ISTRIP | INLCR | IGNCR |
-                                        ICRNL | IXON | IXOFF | IXANY | INPCK);
+  tio.c_iflag &= ~static_cast<tcflag_t>(IGNBRK | BRKINT | PARMRK | ISTRIP | INLCR | IGNCR | ICRNL |
+                                        IXON | IXOFF | IXANY | INPCK);
   tio.c_oflag &= ~static_cast<tcflag_t>(OPOST);
   tio.c_lflag &= ~static_cast<tcflag_t>(ECHO | ECHONL | ICANON | ISIG | IEXTEN);
   tio.c_cflag &= ~static_cast<tcflag_t>(CSIZE | PARENB | CSTOPB | CRTSCTS | CBAUD);
@@ -90,8 +90,7 @@ IoStatus SerialPort::Write(const std::uint8_t* data, std::size_t n, double timeo
   return IoStatus::kOk;
 }
 
-IoStatus SerialPort::Read(std::uint8_t* buf, std::size_t cap, std::size_t* got,
-                          double timeout_s) {
+IoStatus SerialPort::Read(std::uint8_t* buf, std::size_t cap, std::size_t* got, double timeout_s) {
   *got = 0;
   if (fd_ < 0) return IoStatus::kHangUp;
   pollfd p{fd_, POLLIN, 0};

@@ -97,8 +97,7 @@ StrokeTable StrokeTable::FromPoints(std::vector<double> angle_deg, std::vector<d
 
 StrokeTable StrokeTable::Linear(double lo_deg, double hi_deg, double slope_mm_per_deg,
                                 const std::string& name) {
-  return FromPoints({lo_deg, hi_deg}, {slope_mm_per_deg * lo_deg, slope_mm_per_deg * hi_deg},
-                    name);
+  return FromPoints({lo_deg, hi_deg}, {slope_mm_per_deg * lo_deg, slope_mm_per_deg * hi_deg}, name);
 }
 
 void StrokeTable::Validate() {

@@ -47,8 +47,8 @@ class StrokeTable {
   static StrokeTable Linear(double lo_deg, double hi_deg, double slope_mm_per_deg,
                             const std::string& name);
 
-  double Stroke(double deg) const;   // clamped to [min_deg, max_deg]
-  double Angle(double stroke) const; // inverse, clamped to the stroke range
+  double Stroke(double deg) const;    // clamped to [min_deg, max_deg]
+  double Angle(double stroke) const;  // inverse, clamped to the stroke range
   double min_deg() const { return angle_.front(); }
   double max_deg() const { return angle_.back(); }
   const std::string& name() const { return name_; }

@@ -4,6 +4,7 @@ add_executable(armlab_link_tests
   test_frame.cpp
   test_stroke.cpp
   test_session.cpp
+  test_trajectory.cpp
 )
 target_link_libraries(armlab_link_tests PRIVATE armlab_link GTest::gtest GTest::gtest_main)
 armlab_warnings(armlab_link_tests)

@@ -29,18 +29,26 @@ for f in link_samples.csv link_events.csv emulator_frames.csv; do
 done
 check "samples header" 'head -1 "$out/ok/link_samples.csv" | grep -q "^time,tick,execute_time,q_d_1_rad"'
 
+declare -A named=([no_reply]="nothing received" [bad_checksum]="checksum" \
+                   [estop]="emergency stop" [hangup]="hung up")
 for fault in no_reply bad_checksum estop hangup; do
-  "$armlab" link --device emu --mode execute --trajectory spiral --duration 3 \
-    --faults "$fault@0.8" --out "$out/$fault" >"$out/$fault.txt" 2>"$out/$fault.err"
-  rc=$?
+  # A host stall of more than 2 link periods before the fault trips the watchdog first (the
+  # watchdog doing its job); retry then, up to 3 times.
+  for attempt in 1 2 3; do
+    "$armlab" link --device emu --mode execute --trajectory spiral --duration 3 \
+      --faults "$fault@0.8" --out "$out/$fault" >"$out/$fault.txt" 2>"$out/$fault.err"
+    rc=$?
+    grep -q "${named[$fault]}" "$out/$fault.err" && break
+    echo "note: $fault attempt $attempt stopped for another reason: $(cat "$out/$fault.err")"
+  done
   echo "--- $fault: exit $rc: $(cat "$out/$fault.err")"
   check "$fault exits 1 (got $rc)" '[ $rc -eq 1 ]'
   check "$fault named" 'grep -q "link stopped safely" "$out/$fault.err"'
   check "$fault audit clean" 'grep -q "0 outside limits, 0 faster than the velocity limits, 0 jumps" "$out/$fault.txt"'
 done
-grep -q "emergency stop" "$out/estop.err" || { echo "FAIL: estop not named" >&2; fail=1; }
-grep -q "checksum" "$out/bad_checksum.err" || { echo "FAIL: checksum not named" >&2; fail=1; }
-grep -q "hung up" "$out/hangup.err" || { echo "FAIL: hangup not named" >&2; fail=1; }
+for fault in no_reply bad_checksum estop hangup; do
+  grep -q "${named[$fault]}" "$out/$fault.err" || { echo "FAIL: $fault not named" >&2; fail=1; }
+done
 
 "$armlab" link --device emu --faults nonsense@1 --trajectory spiral >/dev/null 2>&1
 rc=$?

@@ -52,8 +52,8 @@ TEST(Frame, ParserResynchronisesOnGarbageAndTruncation) {
   std::array<std::uint8_t, kMaxFrame> good{};
   std::array<std::uint16_t, kSlots + 1> w{};
   for (int i = 0; i <= kSlots; ++i) w[i] = static_cast<std::uint16_t>(0xFD00 + i);  // FD bytes
-  const std::size_t n = EncodeWords(kCmdReadPositions, 0, w.data(), kSlots + 1, good.data(),
-                                    good.size());
+  const std::size_t n =
+      EncodeWords(kCmdReadPositions, 0, w.data(), kSlots + 1, good.data(), good.size());
   ASSERT_EQ(n, 68u);
   std::vector<std::uint8_t> stream = Bytes({0x00, 0xFD, 0x13, 0xFD, 0xDF, 0x02});  // garbage
   stream.insert(stream.end(), good.begin(), good.begin() + 30);  // truncated frame
@@ -107,9 +107,15 @@ TEST(FrameFuzz, TenMillionRandomAndBitFlippedFrames) {
     s ^= s >> 27;
     return s * 2685821657736338717ull;
   };
-  const std::uint8_t cmds[] = {kCmdMoveAll,      kCmdServo,        kCmdReadPositions,
-                               kCmdReadCurrents, kCmdReadTempVolt, kCmdVersion,
-                               kCmdStatus,       0x01,             0x99};
+  const std::uint8_t cmds[] = {kCmdMoveAll,
+                               kCmdServo,
+                               kCmdReadPositions,
+                               kCmdReadCurrents,
+                               kCmdReadTempVolt,
+                               kCmdVersion,
+                               kCmdStatus,
+                               0x01,
+                               0x99};
   constexpr std::size_t kFrames = 10'000'000;
   constexpr std::size_t kBatch = 4096;
   FrameParser replies(FrameParser::Side::kReplies);

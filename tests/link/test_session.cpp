@@ -1,15 +1,15 @@
 // LinkSession against the board emulator over real pseudo-terminals.
+#include <fcntl.h>
 #include <gtest/gtest.h>
+#include <stdlib.h>
+#include <unistd.h>
 
 #include <cctype>
 #include <chrono>
 #include <cmath>
-#include <fcntl.h>
 #include <iostream>
-#include <stdlib.h>
 #include <string>
 #include <thread>
-#include <unistd.h>
 #include <vector>
 
 #include "engine/link/emulator.h"
@@ -84,67 +84,67 @@ LinkConfig EmuConfig(const std::string& faults = "") {
 }
 
 TEST(LinkSession, EndToEndSpiralOverAPty) {
- for (int attempt = 1; attempt <= kStallRetries; ++attempt) {
-  LinkSession s;
-  s.Connect(EmuConfig());
-  LinkSnapshot snap = s.Snapshot();
-  EXPECT_EQ(snap.state, LinkState::kConnected);
-  EXPECT_EQ(snap.board_version, "EMU 1.0");
-  EXPECT_EQ(snap.device.rfind("/dev/pts/", 0), 0u) << snap.device;
-  for (int j = 0; j < 6; ++j) EXPECT_NEAR(snap.q_measured_real[j], kHome[j], 2e-3);
+  for (int attempt = 1; attempt <= kStallRetries; ++attempt) {
+    LinkSession s;
+    s.Connect(EmuConfig());
+    LinkSnapshot snap = s.Snapshot();
+    EXPECT_EQ(snap.state, LinkState::kConnected);
+    EXPECT_EQ(snap.board_version, "EMU 1.0");
+    EXPECT_EQ(snap.device.rfind("/dev/pts/", 0), 0u) << snap.device;
+    for (int j = 0; j < 6; ++j) EXPECT_NEAR(snap.q_measured_real[j], kHome[j], 2e-3);
 
-  s.SetMode(LinkMode::kExecute);
-  s.SetTrajectory(SpiralTrajectory(2.0));
-  std::string why;
-  EXPECT_FALSE(s.StartExecute(&why));  // not enabled yet
-  ASSERT_TRUE(s.Enable(&why)) << why;
-  ASSERT_TRUE(s.StartExecute(&why)) << why;
-  ASSERT_TRUE(WaitFor(s, [](const LinkSnapshot& x) {
-    return x.execute_phase == ExecutePhase::kDone || x.alarm;
-  }, 10.0));
-  snap = s.Snapshot();
-  if (snap.alarm && snap.alarm_reason.find("watchdog") != std::string::npos &&
-      attempt < kStallRetries) {
-    std::cerr << "note: spurious watchdog alarm (host stall), retrying: " << snap.alarm_reason
-              << "\n";
-    continue;
-  }
-  ASSERT_FALSE(snap.alarm) << snap.alarm_reason;
-  std::vector<LinkSample> samples;
-  s.DrainSamples(&samples);
-  s.Disconnect();
-  EXPECT_FALSE(s.Emulator()->ServoOn());  // servo off on disconnect
-
-  // Measured (decoded from the emulator's replies) against desired. A 0x14 reply carries the
-  // pose reached under the previous command, so the measured sample k follows q_d(t_{k-1}).
-  int running = 0;
-  double sq = 0.0, worst = 0.0, worst_raw = 0.0;
-  for (std::size_t k = 1; k < samples.size(); ++k) {
-    if (samples[k].execute_time_s < 0.0 || samples[k - 1].execute_time_s < 0.0) continue;
-    ++running;
-    const RealJoints meas = ToReal(samples[k].q_measured);
-    const RealJoints prev = Spiral(samples[k - 1].execute_time_s, 2.0);
-    const RealJoints now = Spiral(samples[k].execute_time_s, 2.0);
-    for (int j = 0; j < 6; ++j) {
-      const double e = meas[j] - prev[j];
-      sq += e * e;
-      worst = std::max(worst, std::abs(e));
-      worst_raw = std::max(worst_raw, std::abs(meas[j] - now[j]));
+    s.SetMode(LinkMode::kExecute);
+    s.SetTrajectory(SpiralTrajectory(2.0));
+    std::string why;
+    EXPECT_FALSE(s.StartExecute(&why));  // not enabled yet
+    ASSERT_TRUE(s.Enable(&why)) << why;
+    ASSERT_TRUE(s.StartExecute(&why)) << why;
+    ASSERT_TRUE(WaitFor(
+        s, [](const LinkSnapshot& x) { return x.execute_phase == ExecutePhase::kDone || x.alarm; },
+        10.0));
+    snap = s.Snapshot();
+    if (snap.alarm && snap.alarm_reason.find("watchdog") != std::string::npos &&
+        attempt < kStallRetries) {
+      std::cerr << "note: spurious watchdog alarm (host stall), retrying: " << snap.alarm_reason
+                << "\n";
+      continue;
     }
-  }
-  ASSERT_GT(running, 90);  // 2 s at 50 Hz
-  const double rms = std::sqrt(sq / (6.0 * running));
-  EXPECT_LT(rms, 2e-3) << "one-tick-lag RMS error";
-  EXPECT_LT(worst, 1e-2);
-  // Unshifted: bounded by one period of motion at half the velocity limits (+ quantisation).
-  EXPECT_LT(worst_raw, 0.5 * 1.3 / kRate + 1e-2);
+    ASSERT_FALSE(snap.alarm) << snap.alarm_reason;
+    std::vector<LinkSample> samples;
+    s.DrainSamples(&samples);
+    s.Disconnect();
+    EXPECT_FALSE(s.Emulator()->ServoOn());  // servo off on disconnect
 
-  const EmulatorAudit audit = s.Emulator()->Audit();
-  EXPECT_TRUE(audit.ok()) << audit.first_violation;
-  EXPECT_GT(audit.motion_commands, 90u);
-  EXPECT_LE(audit.max_speed_ratio, 1.0 + 1e-9 + 2e-3 / (0.4 * 0.01));
-  return;
- }
+    // Measured (decoded from the emulator's replies) against desired. A 0x14 reply carries the
+    // pose reached under the previous command, so the measured sample k follows q_d(t_{k-1}).
+    int running = 0;
+    double sq = 0.0, worst = 0.0, worst_raw = 0.0;
+    for (std::size_t k = 1; k < samples.size(); ++k) {
+      if (samples[k].execute_time_s < 0.0 || samples[k - 1].execute_time_s < 0.0) continue;
+      ++running;
+      const RealJoints meas = ToReal(samples[k].q_measured);
+      const RealJoints prev = Spiral(samples[k - 1].execute_time_s, 2.0);
+      const RealJoints now = Spiral(samples[k].execute_time_s, 2.0);
+      for (int j = 0; j < 6; ++j) {
+        const double e = meas[j] - prev[j];
+        sq += e * e;
+        worst = std::max(worst, std::abs(e));
+        worst_raw = std::max(worst_raw, std::abs(meas[j] - now[j]));
+      }
+    }
+    ASSERT_GT(running, 90);  // 2 s at 50 Hz
+    const double rms = std::sqrt(sq / (6.0 * running));
+    EXPECT_LT(rms, 2e-3) << "one-tick-lag RMS error";
+    EXPECT_LT(worst, 1e-2);
+    // Unshifted: bounded by one period of motion at half the velocity limits (+ quantisation).
+    EXPECT_LT(worst_raw, 0.5 * 1.3 / kRate + 1e-2);
+
+    const EmulatorAudit audit = s.Emulator()->Audit();
+    EXPECT_TRUE(audit.ok()) << audit.first_violation;
+    EXPECT_GT(audit.motion_commands, 90u);
+    EXPECT_LE(audit.max_speed_ratio, 1.0 + 1e-9 + 2e-3 / (0.4 * 0.01));
+    return;
+  }
 }
 
 TEST(LinkSession, NoMotionBeforeEnableThenClampedRateLimitedAndFinite) {
@@ -158,15 +158,20 @@ TEST(LinkSession, NoMotionBeforeEnableThenClampedRateLimitedAndFinite) {
   far[kWristP] = -0.6;
   s.SetDesired(ToDh(far));
   const std::uint64_t t0 = s.Snapshot().stats.ticks;
-  ASSERT_TRUE(WaitFor(s, [t0](const LinkSnapshot& x) { return x.stats.ticks > t0 + 10; }, 2.0));
+  ASSERT_TRUE(WaitFor(
+      s, [t0](const LinkSnapshot& x) { return x.stats.ticks > t0 + 10; }, 2.0));
   EXPECT_EQ(s.Emulator()->Audit().motion_commands, 0u);
   std::string why;
   ASSERT_TRUE(s.Enable(&why)) << why;
   // Wait until the arm sits on the (clamped) limits.
-  ASSERT_TRUE(WaitFor(s, [](const LinkSnapshot& x) {
-    return std::abs(x.q_measured_real[kShoulderP] - kRealUpper[kShoulderP]) < 3e-3 &&
-           std::abs(x.q_measured_real[kElbow] - kRealUpper[kElbow]) < 3e-3;
-  }, 5.0)) << s.Snapshot().q_measured_real[kShoulderP];
+  ASSERT_TRUE(WaitFor(
+      s,
+      [](const LinkSnapshot& x) {
+        return std::abs(x.q_measured_real[kShoulderP] - kRealUpper[kShoulderP]) < 3e-3 &&
+               std::abs(x.q_measured_real[kElbow] - kRealUpper[kElbow]) < 3e-3;
+      },
+      5.0))
+      << s.Snapshot().q_measured_real[kShoulderP];
   // NaN and Inf targets are ignored (the arm holds).
   DhJoints bad = ToDh(kHome);
   bad[2] = std::nan("");
@@ -174,17 +179,22 @@ TEST(LinkSession, NoMotionBeforeEnableThenClampedRateLimitedAndFinite) {
   bad[2] = INFINITY;
   s.SetDesired(bad);
   const std::uint64_t t1 = s.Snapshot().stats.ticks;
-  ASSERT_TRUE(WaitFor(s, [t1](const LinkSnapshot& x) { return x.stats.ticks > t1 + 5; }, 2.0));
+  ASSERT_TRUE(WaitFor(
+      s, [t1](const LinkSnapshot& x) { return x.stats.ticks > t1 + 5; }, 2.0));
   EXPECT_FALSE(s.Snapshot().alarm);
   // Then back home: a 1+ rad move, rate limited.
   s.SetDesired(ToDh(kHome));
-  ASSERT_TRUE(WaitFor(s, [](const LinkSnapshot& x) {
-    return std::abs(x.q_measured_real[kShoulderP] - kHome[kShoulderP]) < 3e-3;
-  }, 5.0));
+  ASSERT_TRUE(WaitFor(
+      s,
+      [](const LinkSnapshot& x) {
+        return std::abs(x.q_measured_real[kShoulderP] - kHome[kShoulderP]) < 3e-3;
+      },
+      5.0));
   std::vector<LinkEvent> events;
   s.DrainEvents(&events);
   bool saw_non_finite = false;
-  for (const LinkEvent& e : events) saw_non_finite |= e.text.find("non-finite") != std::string::npos;
+  for (const LinkEvent& e : events)
+    saw_non_finite |= e.text.find("non-finite") != std::string::npos;
   EXPECT_TRUE(saw_non_finite);
   s.Disable();
   EXPECT_FALSE(s.Emulator()->ServoOn());
@@ -202,65 +212,68 @@ struct FaultCase {
   int hangup = 0;
 };
 
+void PrintTo(const FaultCase& c, std::ostream* os) { *os << c.spec; }
+
 class LinkFaults : public ::testing::TestWithParam<FaultCase> {};
 
 TEST_P(LinkFaults, DetectedWithinTwoPeriodsStreamingStoppedClearMessage) {
   const FaultCase& fc = GetParam();
   const FaultKind kind = ParseFaultSpec(fc.spec).at(0).kind;
- for (int attempt = 1; attempt <= kStallRetries; ++attempt) {
-  LinkSession s;
-  s.Connect(EmuConfig(fc.spec));
-  s.SetMode(LinkMode::kExecute);
-  s.SetTrajectory(SpiralTrajectory(3.0));
-  std::string why;
-  ASSERT_TRUE(s.Enable(&why)) << why;
-  ASSERT_TRUE(s.StartExecute(&why)) << why;
-  ASSERT_TRUE(WaitFor(s, [](const LinkSnapshot& x) { return x.alarm; }, 5.0))
-      << "fault " << fc.spec << " not detected";
-  const LinkSnapshot snap = s.Snapshot();
-  if (s.Emulator()->FaultOnset(kind) < 0.0 && attempt < kStallRetries) {
-    std::cerr << "note: alarm before the fault (host stall), retrying: " << snap.alarm_reason
-              << "\n";
-    continue;
-  }
-  EXPECT_NE(snap.alarm_reason.find(fc.expect), std::string::npos)
-      << fc.spec << ": " << snap.alarm_reason;
-  EXPECT_NE(snap.execute_phase, ExecutePhase::kRunning);
-  // Within 2 link periods, counted in link ticks.
-  ASSERT_GE(snap.stats.last_reply_tick, 0);
-  // Watchdog: the tick after the first miss reads (0x41) to resynchronise, then alarms. Status
-  // bits: the reply that carries them. Hang-up: the next read or write after it.
-  EXPECT_LE(snap.stats.alarm_tick - snap.stats.last_reply_tick, fc.watchdog ? 2 : 2 * fc.hangup)
-      << snap.alarm_reason;
-  std::this_thread::sleep_for(std::chrono::milliseconds(100));  // let more ticks pass
-  s.Disconnect();
+  for (int attempt = 1; attempt <= kStallRetries; ++attempt) {
+    LinkSession s;
+    s.Connect(EmuConfig(fc.spec));
+    s.SetMode(LinkMode::kExecute);
+    s.SetTrajectory(SpiralTrajectory(3.0));
+    std::string why;
+    ASSERT_TRUE(s.Enable(&why)) << why;
+    ASSERT_TRUE(s.StartExecute(&why)) << why;
+    ASSERT_TRUE(WaitFor(
+        s, [](const LinkSnapshot& x) { return x.alarm; }, 5.0))
+        << "fault " << fc.spec << " not detected";
+    const LinkSnapshot snap = s.Snapshot();
+    if (s.Emulator()->FaultOnset(kind) < 0.0 && attempt < kStallRetries) {
+      std::cerr << "note: alarm before the fault (host stall), retrying: " << snap.alarm_reason
+                << "\n";
+      continue;
+    }
+    EXPECT_NE(snap.alarm_reason.find(fc.expect), std::string::npos)
+        << fc.spec << ": " << snap.alarm_reason;
+    EXPECT_NE(snap.execute_phase, ExecutePhase::kRunning);
+    // Within 2 link periods, counted in link ticks.
+    ASSERT_GE(snap.stats.last_reply_tick, 0);
+    // Watchdog: the tick after the first miss reads (0x41) to resynchronise, then alarms. Status
+    // bits: the reply that carries them. Hang-up: the next read or write after it.
+    EXPECT_LE(snap.stats.alarm_tick - snap.stats.last_reply_tick, fc.watchdog ? 2 : 2 * fc.hangup)
+        << snap.alarm_reason;
+    std::this_thread::sleep_for(std::chrono::milliseconds(100));  // let more ticks pass
+    s.Disconnect();
 
-  BoardEmulator& emu = *s.Emulator();
-  const std::vector<EmulatorFrame> log = emu.Log();
-  if (fc.hangup) {  // the port is gone: nothing can arrive after the onset
-    EXPECT_TRUE(emu.hung_up());
-    EXPECT_GE(emu.FaultOnset(FaultKind::kHangUp), 0.4);
-    EXPECT_EQ(snap.state, LinkState::kHungUp);
-    EXPECT_GT(log.size(), 10u);
-    EXPECT_TRUE(emu.Audit().ok()) << emu.Audit().first_violation;
+    BoardEmulator& emu = *s.Emulator();
+    const std::vector<EmulatorFrame> log = emu.Log();
+    if (fc.hangup) {  // the port is gone: nothing can arrive after the onset
+      EXPECT_TRUE(emu.hung_up());
+      EXPECT_GE(emu.FaultOnset(FaultKind::kHangUp), 0.4);
+      EXPECT_EQ(snap.state, LinkState::kHungUp);
+      EXPECT_GT(log.size(), 10u);
+      EXPECT_TRUE(emu.Audit().ok()) << emu.Audit().first_violation;
+      return;
+    }
+    // The first frame the fault affected, then: no motion command after it.
+    std::size_t onset = log.size();
+    for (std::size_t i = 0; i < log.size(); ++i)
+      if (log[i].faults != 0) {
+        onset = i;
+        break;
+      }
+    ASSERT_LT(onset, log.size());
+    std::size_t motion_after = 0;
+    for (std::size_t i = onset + 1; i < log.size(); ++i) motion_after += log[i].motion;
+    EXPECT_EQ(motion_after, 0u) << "streaming did not stop";
+    EXPECT_GT(onset, 10u);  // the fault came while streaming
+    const EmulatorAudit audit = emu.Audit();
+    EXPECT_TRUE(audit.ok()) << audit.first_violation;
     return;
   }
-  // The first frame the fault affected, then: no motion command after it.
-  std::size_t onset = log.size();
-  for (std::size_t i = 0; i < log.size(); ++i)
-    if (log[i].faults != 0) {
-      onset = i;
-      break;
-    }
-  ASSERT_LT(onset, log.size());
-  std::size_t motion_after = 0;
-  for (std::size_t i = onset + 1; i < log.size(); ++i) motion_after += log[i].motion;
-  EXPECT_EQ(motion_after, 0u) << "streaming did not stop";
-  EXPECT_GT(onset, 10u);  // the fault came while streaming
-  const EmulatorAudit audit = emu.Audit();
-  EXPECT_TRUE(audit.ok()) << audit.first_violation;
-  return;
- }
 }
 
 INSTANTIATE_TEST_SUITE_P(
@@ -286,8 +299,8 @@ INSTANTIATE_TEST_SUITE_P(
 TEST(LinkSession, HangUpEndsTheSessionAndReconnectWorks) {
   LinkSession s;
   s.Connect(EmuConfig("hangup@0.2"));
-  ASSERT_TRUE(WaitFor(s, [](const LinkSnapshot& x) { return x.state == LinkState::kHungUp; },
-                      3.0));
+  ASSERT_TRUE(WaitFor(
+      s, [](const LinkSnapshot& x) { return x.state == LinkState::kHungUp; }, 3.0));
   EXPECT_NE(s.Snapshot().alarm_reason.find("hung up"), std::string::npos);
   std::string why;
   EXPECT_FALSE(s.Enable(&why));
@@ -305,7 +318,8 @@ TEST(LinkSession, GarbageIsResynchronisedWithoutAlarm) {
   std::string why;
   ASSERT_TRUE(s.Enable(&why)) << why;
   const std::uint64_t t0 = s.Snapshot().stats.ticks;
-  ASSERT_TRUE(WaitFor(s, [t0](const LinkSnapshot& x) { return x.stats.ticks > t0 + 30; }, 3.0));
+  ASSERT_TRUE(WaitFor(
+      s, [t0](const LinkSnapshot& x) { return x.stats.ticks > t0 + 30; }, 3.0));
   const LinkSnapshot snap = s.Snapshot();
   EXPECT_FALSE(snap.alarm) << snap.alarm_reason;
   EXPECT_GE(snap.stats.replies, 30u);
@@ -315,7 +329,8 @@ TEST(LinkSession, GarbageIsResynchronisedWithoutAlarm) {
 TEST(LinkSession, AlarmClearedWhenTheFaultIsGone) {
   LinkSession s;
   s.Connect(EmuConfig("estop@0+0.3"));
-  ASSERT_TRUE(WaitFor(s, [](const LinkSnapshot& x) { return x.alarm; }, 2.0));
+  ASSERT_TRUE(WaitFor(
+      s, [](const LinkSnapshot& x) { return x.alarm; }, 2.0));
   std::string why;
   EXPECT_FALSE(s.Enable(&why));
   EXPECT_NE(why.find("emergency stop"), std::string::npos) << why;

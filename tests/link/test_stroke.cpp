@@ -1,4 +1,5 @@
 #include <gtest/gtest.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include <cmath>
@@ -6,7 +7,6 @@
 #include <fstream>
 #include <random>
 #include <string>
-#include <sys/stat.h>
 
 #include "engine/link/link_error.h"
 #include "engine/link/stroke.h"
@@ -24,12 +24,16 @@ class SyntheticTables : public ::testing::Test {
     char tmpl[] = "/tmp/armlab_stroke_XXXXXX";
     ASSERT_NE(::mkdtemp(tmpl), nullptr);
     dir_ = tmpl;
-    Write("shoulder_p.csv", -20, 89, [](double a) { return -0.5 * a - 0.001 * a * a / 2; }, false);
-    Write("shoulder_r.csv", 0, 90, [](double a) { return 0.55 * a - 0.0005 * a * a; }, true);
-    Write("elbow_p.csv", 0, 180, [](double a) { return -0.1 * a - 0.0007 * a * a; }, true);
-    Write("wrist_p.csv", -20, 20, [](double a) { return 0.37 * a + 0.002 * a * std::abs(a); },
-          false);
-    Write("wrist_r.csv", -30, 90, [](double a) { return -0.13 * a - 0.0002 * a * a; }, false);
+    Write(
+        "shoulder_p.csv", -20, 89, [](double a) { return -0.5 * a - 0.001 * a * a / 2; }, false);
+    Write(
+        "shoulder_r.csv", 0, 90, [](double a) { return 0.55 * a - 0.0005 * a * a; }, true);
+    Write(
+        "elbow_p.csv", 0, 180, [](double a) { return -0.1 * a - 0.0007 * a * a; }, true);
+    Write(
+        "wrist_p.csv", -20, 20, [](double a) { return 0.37 * a + 0.002 * a * std::abs(a); }, false);
+    Write(
+        "wrist_r.csv", -30, 90, [](double a) { return -0.13 * a - 0.0002 * a * a; }, false);
   }
   void TearDown() override {
     for (const char* f : {"shoulder_p.csv", "shoulder_r.csv", "elbow_p.csv", "wrist_p.csv",
