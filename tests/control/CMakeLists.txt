@@ -17,6 +17,10 @@ set_tests_properties(control_cmd_ik_random PROPERTIES LABELS control)
 
 add_executable(control_design design.cpp)
 target_link_libraries(control_design PRIVATE armlab_control)
+if(TARGET armlab_plant)  # optional: the same scenario on the Bullet plant
+  target_link_libraries(control_design PRIVATE armlab_plant)
+  target_compile_definitions(control_design PRIVATE ARMLAB_HAVE_PLANT=1)
+endif()
 armlab_warnings(control_design)
 
 # No allocation in the real-time paths: the control sources again, with Eigen's runtime

@@ -13,6 +13,9 @@
 #include "control/ik.h"
 #include "control/trajectory.h"
 #include "engine/r7_mapping.h"
+#ifdef ARMLAB_HAVE_PLANT
+#include "engine/plant/bullet_plant.h"
+#endif
 
 using namespace armlab;
 using namespace armlab::control;
@@ -110,6 +113,67 @@ static void Table4(const ArmModel& truth, const std::vector<std::string>& ctrls,
   }
 }
 
+#ifdef ARMLAB_HAVE_PLANT
+// The paper scenario on the Bullet plant (engine/plant defaults: RK4 x 1 at 1 ms, stick-slip
+// Coulomb), the 10 N tip force along -z of the base from t = 2 s.
+static void Bullet(const ArmModel& truth, const std::vector<std::string>& ctrls,
+                   const std::string& gain_set, const std::vector<std::string>& sets) {
+  SpiralPath path;
+  IkOptions oc;
+  oc.restarts = 30;
+  oc.respect_limits = false;
+  CartesianState x0;
+  path.Evaluate(0, &x0);
+  IkSolver cold(truth);
+  const Eigen::VectorXd seed =
+      cold.Solve(x0.pose, (truth.LowerLimits() + truth.UpperLimits()) / 2, oc).q;
+  const JointTrajectory traj = SampleIk(truth, path, 1e-3, seed, oc);
+  const ArmModel nominal = ScaleInertia(truth, 1.5);
+  const int n = truth.dof();
+  for (const auto& name : ctrls) {
+    auto c = MakeController(name, name == "ctc" ? truth : nominal, gain_set);
+    for (const auto& kv : sets) {
+      const auto eq = kv.find('=');
+      for (auto& p : c->Params())
+        if (p.name == kv.substr(0, eq)) *p.value = std::atof(kv.c_str() + eq + 1);
+    }
+    BulletPlant plant(truth);
+    plant.SetFriction(Eigen::VectorXd::Constant(n, 2.0), Eigen::VectorXd::Constant(n, 0.8));
+    plant.Reset(traj.q[0], traj.qd[0]);
+    c->Reset(traj.q[0], traj.qd[0]);
+    ArmData d(truth);
+    JointReference ref{Eigen::VectorXd(n), Eigen::VectorXd(n), Eigen::VectorXd(n)};
+    Eigen::Vector3d sq = Eigen::Vector3d::Zero();
+    long count = 0;
+    bool diverged = false;
+    double t_end = 0;
+    for (size_t k = 0; k < traj.t.size(); ++k) {
+      const double t = traj.t[k];
+      const PlantState& s = plant.state();
+      traj.At(t, &ref);
+      const Eigen::Vector3d p_d = TipPose(truth, d, ref.q).translation();
+      const Eigen::Vector3d p = TipPose(truth, d, s.q).translation();
+      sq += (p_d - p).cwiseAbs2();
+      ++count;
+      Measured m{t, s.q, s.qd};
+      const Eigen::VectorXd& tau = c->Update(m, ref, 1e-3);
+      plant.SetJointDisturbance(Eigen::VectorXd::Constant(n, 0.8 * std::sin(t)));
+      if (t >= 2.0) plant.SetFrameWrench(-1, Eigen::Vector3d(0, 0, -10));
+      if (!plant.Step(tau)) {
+        diverged = true;
+        t_end = t;
+        break;
+      }
+    }
+    const Eigen::Vector3d mse = sq / count;
+    std::printf("bullet %-9s %-7s %s mse %.3e %.3e %.3e m^2 | rms %.3e %.3e %.3e m\n",
+                name.c_str(), gain_set.c_str(), diverged ? "DIVERGED" : "ok      ", mse.x(),
+                mse.y(), mse.z(), std::sqrt(mse.x()), std::sqrt(mse.y()), std::sqrt(mse.z()));
+    if (diverged) std::printf("          diverged at t = %.3f s\n", t_end);
+  }
+}
+#endif
+
 int main(int argc, char** argv) {
   const ArmModel truth = Truth();
   const std::string what = argc > 1 ? argv[1] : "all";
@@ -129,5 +193,8 @@ int main(int argc, char** argv) {
   }
   if (what == "table1" || what == "all") Table1(truth);
   if (what == "table4" || what == "all") Table4(truth, ctrls, gain_set, sets);
+#ifdef ARMLAB_HAVE_PLANT
+  if (what == "bullet" || what == "all") Bullet(truth, ctrls, gain_set, sets);
+#endif
   return 0;
 }
