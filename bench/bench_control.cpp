@@ -200,10 +200,10 @@ void BM_IkOurs(benchmark::State& s) { RandomOurs(s, kRestarts); }
 void BM_IkPeer(benchmark::State& s) { RandomPeer(s, kRestarts); }
 void BM_IkSingleOurs(benchmark::State& s) { RandomOurs(s, 0); }
 void BM_IkSinglePeer(benchmark::State& s) { RandomPeer(s, 0); }
-BENCHMARK(BM_IkOurs)->Name("IK/ours")->Iterations(2000);
-BENCHMARK(BM_IkPeer)->Name("IK/peer")->Iterations(2000);
-BENCHMARK(BM_IkSingleOurs)->Name("IKsingle/ours")->Iterations(2000);
-BENCHMARK(BM_IkSinglePeer)->Name("IKsingle/peer")->Iterations(2000);
+BENCHMARK(BM_IkOurs)->Name("IK/ours");
+BENCHMARK(BM_IkPeer)->Name("IK/peer");
+BENCHMARK(BM_IkSingleOurs)->Name("IKsingle/ours");
+BENCHMARK(BM_IkSinglePeer)->Name("IKsingle/peer");
 
 // Warm start along the spiral at 1 kHz: one solve per benchmark iteration, cycling the path.
 const std::vector<Eigen::Isometry3d>& SpiralPoses() {
@@ -284,8 +284,8 @@ void BM_PathPeer(benchmark::State& s) {
   }
   st.Report(s);
 }
-BENCHMARK(BM_PathOurs)->Name("IKpath/ours")->Iterations(8001);
-BENCHMARK(BM_PathPeer)->Name("IKpath/peer")->Iterations(8001);
-BENCHMARK(BM_PathIgdik)->Name("IKpath/baseline")->Iterations(2000);
+BENCHMARK(BM_PathOurs)->Name("IKpath/ours");
+BENCHMARK(BM_PathPeer)->Name("IKpath/peer");
+BENCHMARK(BM_PathIgdik)->Name("IKpath/baseline");
 
 }  // namespace

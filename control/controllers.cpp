@@ -197,7 +197,7 @@ void FuzzySlidingMode::Law(const Measured& x, const JointReference&, double dt) 
 
 std::vector<ParamInfo> FuzzySlidingMode::Params() {
   auto p = ControllerBase::Params();
-  p.push_back({"fz_gamma", &gamma_, 0, 1e5, "fuzzy adaptation rate gamma", true});
+  p.push_back({"fz_gamma", &gamma_, 0, 1e5, "fuzzy adaptation rate gamma"});
   p.push_back({"fz_k", &k_emod_, 0, 10, "e-modification of the fuzzy weights"});
   p.push_back({"fz_q_range", &q_range_, 0.01, 10, "membership spacing on q_i (rad)"});
   p.push_back({"fz_qd_range", &qd_range_, 0.01, 10, "membership spacing on q_dot_i (rad/s)"});
@@ -282,10 +282,10 @@ std::vector<ParamInfo> RbfNdo::Params() {
   p.push_back({"c_max", &c_max_, 0, 10, "last node centre", false, true});
   p.push_back({"width", &width_, 0.01, 100, "Gaussian width b, Eq. 17", true, true});
   p.push_back({"in_scale", &in_scale_, 0.01, 100, "network input scaling", true, true});
-  p.push_back({"F_M", &F_M_, 0, 1e4, "learning rate of the M network, Eq. 36", true});
-  p.push_back({"F_C", &F_C_, 0, 1e4, "learning rate of the C network", true});
-  p.push_back({"F_G", &F_G_, 0, 1e4, "learning rate of the G network", true});
-  p.push_back({"F_F", &F_F_, 0, 1e4, "learning rate of the F network", true});
+  p.push_back({"F_M", &F_M_, 0, 1e4, "learning rate of the M network, Eq. 36"});
+  p.push_back({"F_C", &F_C_, 0, 1e4, "learning rate of the C network"});
+  p.push_back({"F_G", &F_G_, 0, 1e4, "learning rate of the G network"});
+  p.push_back({"F_F", &F_F_, 0, 1e4, "learning rate of the F network"});
   p.push_back({"k_M", &k_M_, 0, 10, "e-modification k_M", false});
   p.push_back({"k_C", &k_C_, 0, 10, "e-modification k_C", false});
   p.push_back({"k_G", &k_G_, 0, 10, "e-modification k_G", false});

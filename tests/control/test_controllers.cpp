@@ -92,10 +92,17 @@ TEST(Controllers, PaperGainSetDivergesAt1kHz) {
 }
 
 TEST(Controllers, FactoryNamesAndErrors) {
-  for (const auto& name : ControllerNames()) {
-    auto c = MakeController(name, Arm());
-    EXPECT_EQ(c->Name(), name);
-    EXPECT_FALSE(c->Params().empty());
+  for (const std::string set : {"default", "paper"}) {
+    for (const auto& name : ControllerNames()) {
+      auto c = MakeController(name, Arm(), set);
+      EXPECT_EQ(c->Name(), name);
+      EXPECT_FALSE(c->Params().empty());
+      for (auto& p : c->Params()) {  // every default lies on its slider
+        EXPECT_GE(*p.value, p.min) << name << " " << set << " " << p.name;
+        EXPECT_LE(*p.value, p.max) << name << " " << set << " " << p.name;
+        EXPECT_FALSE(p.log_scale && p.min <= 0) << p.name;
+      }
+    }
   }
   EXPECT_THROW(MakeController("pid", Arm()), std::invalid_argument);
   EXPECT_THROW(MakeController("rbf_ndo", Arm(), "fast"), std::invalid_argument);
