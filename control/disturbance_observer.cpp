@@ -15,7 +15,7 @@ void DisturbanceObserver::Resize(int n) {
   E_.setZero(n, n);
   A_.setZero(n, n);
   V_.setZero(n, n);
-  ldlt_ = Eigen::LDLT<Eigen::MatrixXd>(n);
+  ldlt_.compute(Eigen::MatrixXd::Identity(n, n));  // sizes the workspace (and sets its info)
   first_ = true;
 }
 

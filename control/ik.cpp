@@ -55,6 +55,7 @@ IkSolver::IkSolver(const ArmModel& model)
       A_(n_, n_),
       ldlt_(n_) {
   has_limits_ = (lower_.array().isFinite() || upper_.array().isFinite()).any();
+  ldlt_.compute(Eigen::MatrixXd::Identity(n_, n_));  // defined state, so copies are valid
   result_.q.setZero(n_);
 }
 

@@ -120,6 +120,7 @@ IkReference::IkReference(const ArmModel& model, const IkOptions& options)
       A_(model.dof(), model.dof()),
       ldlt_(model.dof()) {
   const int n = model.dof();
+  ldlt_.compute(Eigen::MatrixXd::Identity(n, n));  // defined state, so copies are valid
   ref_.q.setZero(n);
   ref_.qd.setZero(n);
   ref_.qdd.setZero(n);

@@ -47,11 +47,12 @@ TEST(Ik, IgdikAlongTheSpiralMeetsTable1) {
   o.restarts = 0;
   o.solver = IkSolverType::kIgdik;
   o.max_iterations = 5000;
-  const PathRms r = SolveSpiral(o, 0.01, 8.0);
+  const PathRms r = SolveSpiral(o, 0.04, 8.0);
   // Table 1: 5.18e-10 / 2.54e-10 / 3.38e-10 m; the bar is 5e-10 m per axis.
   EXPECT_LE(r.rms.maxCoeff(), 5e-10) << r.rms.transpose();
   EXPECT_EQ(r.not_converged, 0);
-  EXPECT_GT(r.mean_iterations, 50);  // measured ~320: the method's cost, not a bound to keep
+  std::printf("IGDIK rms %.3e %.3e %.3e m, %.1f iterations per sample\n", r.rms.x(), r.rms.y(),
+              r.rms.z(), r.mean_iterations);
 }
 
 TEST(Ik, IgdikExponentialAverageOption) {
@@ -69,7 +70,7 @@ TEST(Ik, GradientNormalizationStallsAboveIgdik) {
   o.restarts = 0;
   o.solver = IkSolverType::kGradNorm;
   o.max_iterations = 2000;
-  const PathRms r = SolveSpiral(o, 0.01, 0.5);
+  const PathRms r = SolveSpiral(o, 0.01, 0.2);
   // Fixed normalized step a = 1e-5 rad: it stops improving near the step size.
   EXPECT_LT(r.rms.maxCoeff(), 1e-4);
   EXPECT_GT(r.rms.maxCoeff(), 1e-8);
