@@ -166,9 +166,9 @@ static void Bullet(const ArmModel& truth, const std::vector<std::string>& ctrls,
       }
     }
     const Eigen::Vector3d mse = sq / count;
-    std::printf("bullet %-9s %-7s %s mse %.3e %.3e %.3e m^2 | rms %.3e %.3e %.3e m\n",
-                name.c_str(), gain_set.c_str(), diverged ? "DIVERGED" : "ok      ", mse.x(),
-                mse.y(), mse.z(), std::sqrt(mse.x()), std::sqrt(mse.y()), std::sqrt(mse.z()));
+    std::printf("bullet %-9s %-7s %s mse %.3e %.3e %.3e m^2 | rms %.3e %.3e %.3e m\n", name.c_str(),
+                gain_set.c_str(), diverged ? "DIVERGED" : "ok      ", mse.x(), mse.y(), mse.z(),
+                std::sqrt(mse.x()), std::sqrt(mse.y()), std::sqrt(mse.z()));
     if (diverged) std::printf("          diverged at t = %.3f s\n", t_end);
   }
 }

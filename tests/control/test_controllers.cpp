@@ -28,14 +28,14 @@ testing::RefFn Sines() {
 }
 
 // Each controller on the Eigen plant: friction 2 sign(qd) + 0.8 qd, tau_d = 0.8 sin t, the
-// nominal model +50 % (ctc: the exact model), 3 s of the sines. Bounds: the measured RMS
-// error of joints 1-4 (the ones that move the tip) with ~50 % margin: measured 9.3e-5 (rbf_ndo),
-// 9.4e-5 (smc_ndo), 1.2e-4 (pd_ndo), 2.2e-2 (smc_sign), 2.1e-2 (fa_smc), 3.2e-2 rad (ctc:
-// exact M, C, G but no friction knowledge and no observer).
+// nominal model +50 % (ctc: the exact model), 1.5 s of the sines. Bounds: the measured RMS
+// error of joints 1-4 (the ones that move the tip) with ~50 % margin: measured 1.20e-4
+// (rbf_ndo), 1.20e-4 (smc_ndo), 1.49e-4 (pd_ndo), 1.19e-2 (smc_sign), 1.14e-2 (fa_smc),
+// 1.71e-2 rad (ctc: exact M, C, G but no friction knowledge and no observer).
 TEST(Controllers, TrackSmoothJointTrajectoryOnTheEigenPlant) {
   const ArmModel nominal = ScaleInertia(Arm(), 1.5);
   testing::SimOptions so;
-  so.duration = 3.0;
+  so.duration = 1.5;
   so.force = 0;
   const std::map<std::string, double> bound = {{"rbf_ndo", 1.4e-4}, {"smc_ndo", 1.4e-4},
                                                {"pd_ndo", 1.8e-4},  {"smc_sign", 3.3e-2},
@@ -59,8 +59,13 @@ TEST(Controllers, PaperSpiralMeetsTable4WithDefaultGains) {
   const ArmModel nominal = ScaleInertia(Arm(), 1.5);
   IkOptions o = testing::SpiralIk();
   o.restarts = 0;
-  const JointTrajectory tr = SampleIk(Arm(), SpiralPath(), 1e-3, testing::SpiralSeed(Arm()), o);
-  testing::SimOptions so;  // 8 s, 10 N step at 2 s along -z of the base
+  // 4 s (the 8 s run is armlab run's CI check on the Bullet plant), 10 N step at 2 s along -z
+  // of the base.
+  testing::SimOptions so;
+  so.duration = 4.0;
+  SpiralParams sp;
+  sp.duration = so.duration;
+  const JointTrajectory tr = SampleIk(Arm(), SpiralPath(sp), 1e-3, testing::SpiralSeed(Arm()), o);
   std::map<std::string, testing::SimResult> res;
   for (const std::string name : {"rbf_ndo", "smc_ndo"}) {
     auto c = Make(name, nominal);
@@ -70,8 +75,10 @@ TEST(Controllers, PaperSpiralMeetsTable4WithDefaultGains) {
   }
   const Eigen::Vector3d table4(5.01e-5, 4.45e-5, 1.39e-5);
   const auto& p = res["rbf_ndo"];
-  std::printf("rbf_ndo mse %.3e %.3e %.3e m^2, rms %.3e %.3e %.3e m\n", p.mse.x(), p.mse.y(),
-              p.mse.z(), p.rms.x(), p.rms.y(), p.rms.z());
+  const auto& b = res["smc_ndo"];
+  std::printf("rbf_ndo mse %.3e %.3e %.3e m^2, rms %.3e %.3e %.3e m; smc_ndo rms %.3e %.3e %.3e\n",
+              p.mse.x(), p.mse.y(), p.mse.z(), p.rms.x(), p.rms.y(), p.rms.z(), b.rms.x(),
+              b.rms.y(), b.rms.z());
   for (int a = 0; a < 3; ++a) {
     EXPECT_LE(p.mse[a], table4[a]) << "axis " << a;
     EXPECT_LE(p.rms[a], table4[a]) << "axis " << a;

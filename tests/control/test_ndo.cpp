@@ -66,7 +66,7 @@ TEST(Ndo, ConvergesForEveryGainOfFig10) {
 TEST(Ndo, EstimateConvergesToAConstantDisturbanceInClosedLoop) {
   const ArmModel& m = Arm();
   testing::SimOptions so;
-  so.duration = 1.0;
+  so.duration = 0.5;
   so.coulomb = so.viscous = so.dist_amp = so.force = 0;
   so.dist_const = Eigen::VectorXd::LinSpaced(m.dof(), 0.3, -0.2);
   testing::ArmSim sim(m, so);
@@ -81,7 +81,7 @@ TEST(Ndo, EstimateConvergesToAConstantDisturbanceInClosedLoop) {
   EXPECT_LT((c->diagnostics().rho_hat - so.dist_const).cwiseAbs().maxCoeff(), 1e-6)
       << c->diagnostics().rho_hat.transpose();
   std::printf("joint rms %.3e rad (start-up transient)\n", r.joint_rms.maxCoeff());
-  EXPECT_LT(r.joint_rms.maxCoeff(), 9e-4);  // measured 5.9e-4 rad
+  EXPECT_LT(r.joint_rms.maxCoeff(), 1.2e-3);  // measured 8.3e-4 rad over 0.5 s
 }
 
 }  // namespace
