@@ -1,0 +1,195 @@
+// One simulated experiment: a Scenario turned into a precomputed joint reference (IK), a
+// controller on the nominal model, the Bullet plant on the true model, a disturbance schedule,
+// running metrics and a preallocated log. Used by the headless commands (armlab run, compare,
+// sweep, reproduce) and by the GUI's 1 kHz loop thread.
+//
+// Threading: a Session is not thread-safe. Call everything from one thread (the loop thread);
+// the setters are meant to be called between two Step() calls (the loop's sync point).
+// Step() allocates nothing and throws nothing; the constructor, SetController(),
+// SetUncertainty() and Reset() allocate and may throw ScenarioError / ModelError.
+#pragma once
+
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+#include <memory>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "app/sim/scenario.h"
+#include "control/controller.h"
+#include "engine/model.h"
+
+namespace armlab::sim {
+
+// The desired joint trajectory at every control tick, computed once before running
+// (warm-started IK along the Cartesian path; see session.cpp for the differentiation).
+struct Reference {
+  double dt = 0.001;
+  std::vector<double> t;                         // tick times, t[k] = k dt
+  std::vector<Eigen::VectorXd> q, qd, qdd;       // q_d(t_k) and its derivatives
+  std::vector<Eigen::Vector3d> p;                // desired tip position (FK of q_d), base frame
+  std::vector<Eigen::Quaterniond> R;             // desired tip orientation
+  // IK along the path (Cartesian trajectories): worst residuals, total iterations, time.
+  double ik_max_position_error_m = 0.0;
+  double ik_max_rotation_error_rad = 0.0;
+  long ik_iterations = 0;
+  double ik_time_s = 0.0;
+  size_t size() const { return t.size(); }
+  // Index of the tick at time t (clamped; wraps when the trajectory loops).
+  size_t Index(double time, bool loop) const;
+};
+Reference BuildReference(const Scenario& scenario, const ArmModel& model);
+
+// Running figures since the last Reset(). Eq. 54: mse_a = sum_k e_a(k)^2 / n, e = p_d - p.
+struct Metrics {
+  long ticks = 0;
+  double sim_time_s = 0.0;
+  Eigen::Vector3d mse_m2 = Eigen::Vector3d::Zero();   // mse_x, mse_y, mse_z (m^2)
+  Eigen::Vector3d rms_m = Eigen::Vector3d::Zero();    // rms_x, rms_y, rms_z (m)
+  Eigen::Vector3d max_abs_m = Eigen::Vector3d::Zero();  // max |e| per axis (m)
+  double max_error_m = 0.0;                            // max ||e|| (m)
+  double rms_rotation_rad = 0.0;                       // RMS of ||log(R_d R^T)||
+  Eigen::VectorXd joint_rms_rad;                       // per joint, e = q_d - q
+  Eigen::VectorXd peak_torque_Nm;                      // per joint, max |tau|
+  double peak_torque_max_Nm = 0.0;
+  // Chattering index: mean over ticks of (1/n) sum_j |tau_j(k) - tau_j(k-1)| (N m per tick).
+  double chatter_Nm = 0.0;
+  double wall_time_s = 0.0;        // time spent in Step()
+  double real_time_factor = 0.0;   // sim_time_s / wall_time_s
+  bool diverged = false;
+  std::string message;             // "diverged at t = ... (reason)" or empty
+  // Every scalar figure under its metrics.json name (mse_x, rms_x, max_error, ...).
+  std::vector<std::pair<std::string, double>> Named() const;
+};
+
+// Column layout of the log: one row per control tick, SI units in the names.
+struct LogLayout {
+  std::vector<std::string> names;
+  int time = 0;
+  int q_d = -1, q = -1, qd_d = -1, qd = -1, e = -1;  // first column of each joint block
+  int p_d = -1, p = -1, quat_d = -1, quat = -1, e_p = -1, e_rot = -1;  // Cartesian
+  int tau = -1, rho_hat = -1, rho = -1, f_hat = -1, f = -1, r = -1;    // joint blocks
+  int w_norm = -1;    // 4 columns: M, C, G, F
+  int f_ext = -1;     // 3 columns: applied tip force (N), base frame
+  int Column(const std::string& name) const;  // -1 when absent
+};
+
+// A preallocated table of rows (row-major doubles). Ring buffer when `ring` (the GUI):
+// the oldest rows are overwritten; otherwise full means further rows are dropped.
+class Log {
+ public:
+  void Configure(int columns, size_t capacity, bool ring);
+  void Clear();
+  double* NewRow();  // nullptr when full and not a ring
+  size_t rows() const { return count_; }
+  int columns() const { return columns_; }
+  const double* Row(size_t i) const;  // 0 = oldest kept row
+  void WriteCsv(const std::string& path, const std::vector<std::string>& names) const;
+
+ private:
+  std::vector<double> data_;
+  int columns_ = 0;
+  size_t capacity_ = 0, count_ = 0, head_ = 0;
+  bool ring_ = false;
+};
+
+struct SessionOptions {
+  size_t log_capacity = 0;  // rows; 0 = one per tick of the scenario's duration
+  bool log_ring = false;    // overwrite the oldest rows when full (long GUI sessions)
+};
+
+// What the latest tick did (the GUI's snapshot source). Vectors sized at construction.
+struct Sample {
+  double t = 0.0;
+  Eigen::VectorXd q_d, qd_d, q, qd, tau;
+  Eigen::Vector3d p_d = Eigen::Vector3d::Zero(), p = Eigen::Vector3d::Zero();
+  Eigen::Quaterniond R_d = Eigen::Quaterniond::Identity(), R = Eigen::Quaterniond::Identity();
+  Eigen::Vector3d f_ext_N = Eigen::Vector3d::Zero();  // tip force applied this tick
+};
+
+class Session {
+ public:
+  enum class Status { kRunning, kFinished, kDiverged };
+
+  explicit Session(const Scenario& scenario, const SessionOptions& options = {});
+  ~Session();
+  Session(const Session&) = delete;
+  Session& operator=(const Session&) = delete;
+
+  // One control tick: reference, measurement (+noise), controller Update, plant substeps,
+  // metrics, one log row. Returns false (and does nothing) once finished or diverged.
+  bool Step();
+  // Steps until finished or diverged; measures wall time. Returns the final status.
+  Status RunToEnd();
+
+  Status status() const { return status_; }
+  const std::string& message() const { return metrics_.message; }
+  double time() const { return t_; }
+  long tick() const { return tick_; }
+  int dof() const;
+
+  const Scenario& scenario() const { return scenario_; }
+  const ArmModel& true_model() const { return *true_model_; }
+  const ArmModel& nominal_model() const { return *nominal_model_; }
+  const Reference& reference() const { return reference_; }
+  const Metrics& metrics() const { return metrics_; }  // up to date after every Step()
+  const Sample& last() const { return sample_; }
+  const Log& log() const { return log_; }
+  const LogLayout& layout() const { return layout_; }
+  void WriteCsv(const std::string& path) const { log_.WriteCsv(path, layout_.names); }
+
+  // --- live settings (between Steps) ---
+  control::Controller& controller() { return *controller_; }
+  const std::string& controller_name() const { return controller_name_; }
+  // Every gain of the current controller (pointers into its live gains).
+  std::vector<control::ParamInfo> Params() { return controller_->Params(); }
+  // Sets one gain by name; throws ScenarioError on an unknown name or out-of-range value.
+  void SetParam(const std::string& name, double value);
+  // Switches the controller. Kept: time, plant state, reference, metrics, log, disturbances.
+  // New: the controller's own state (weights, observer), Reset() on the current measured state;
+  // its gains are its gain set's plus the scenario's overrides that name one of its gains.
+  void SetController(const std::string& name, const std::string& gain_set = "default");
+  // Rebuilds the nominal model as ScaleInertia(true, 1 + uncertainty) and the controller on it;
+  // the current gains are carried over, the controller state is reset as in SetController.
+  void SetUncertainty(double uncertainty);
+  double uncertainty() const { return uncertainty_; }
+  // Disturbance parameters, edited in place (vectors keep the dof size); read every tick.
+  Disturbances& disturbances() { return disturbances_; }
+  // One-shot injections, relative to the current time.
+  void InjectImpulse(const Eigen::Vector3d& impulse_Ns);  // over the next control period
+  void InjectForceStep(const Eigen::Vector3d& force_N, double duration_s);
+  // Back to t = 0: plant at q_d(0) + initial offset, controller Reset, metrics and log cleared,
+  // noise reseeded, one-shot injections cleared. Gains and disturbance settings are kept.
+  void Reset();
+
+ private:
+  struct Impl;
+  void BuildController(const std::string& name, const std::string& gain_set,
+                       const std::vector<std::pair<std::string, double>>* carry);
+  void Diverge(const char* reason, int joint);
+
+  Scenario scenario_;
+  SessionOptions options_;
+  std::unique_ptr<ArmModel> true_model_, nominal_model_;
+  Reference reference_;
+  std::unique_ptr<control::Controller> controller_;
+  std::string controller_name_, gain_set_;
+  double uncertainty_ = 0.0;
+  Disturbances disturbances_;
+  Metrics metrics_;
+  Sample sample_;
+  LogLayout layout_;
+  Log log_;
+  Status status_ = Status::kRunning;
+  double t_ = 0.0;
+  long tick_ = 0;
+  std::unique_ptr<Impl> impl_;  // plant, workspaces, RNG, accumulators
+};
+
+// metrics.json text for one run (metrics + scenario name + controller).
+std::string MetricsJson(const Session& session);
+// Checks the scenario's expect block; returns the violated ones ("mse_x = 6e-5 > 5.01e-5").
+std::vector<std::string> CheckExpectations(const Scenario& scenario, const Metrics& metrics);
+
+}  // namespace armlab::sim
