@@ -1,0 +1,335 @@
+#include "app/gui/gui_app.h"
+
+#include <GLFW/glfw3.h>
+#include <imgui.h>
+#include <backends/imgui_impl_glfw.h>
+#include <backends/imgui_impl_opengl3.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <memory>
+#include <nlohmann/json.hpp>
+#include <thread>
+#include <vector>
+
+#include "app/command.h"
+#include "app/gui/sim_loop.h"
+#include "ui/gl.h"
+#include "ui/lab_ui.h"
+#include "ui/viewport.h"
+
+#define STB_IMAGE_WRITE_IMPLEMENTATION
+#include <stb_image_write.h>
+
+namespace armlab::gui {
+namespace {
+
+namespace fs = std::filesystem;
+using Clock = std::chrono::steady_clock;
+
+std::string g_glfw_error;
+
+void GlfwError(int code, const char* text) {
+  g_glfw_error = std::string(text) + " (GLFW error " + std::to_string(code) + ")";
+}
+
+std::string ConfigDir(const std::string& given) {
+  if (!given.empty()) return given;
+  if (const char* x = std::getenv("XDG_CONFIG_HOME"); x && *x) return std::string(x) + "/armlab";
+  if (const char* h = std::getenv("HOME"); h && *h) return std::string(h) + "/.config/armlab";
+  return ".armlab";
+}
+
+bool WritePng(const std::string& path, int w, int h) {
+  std::vector<unsigned char> px(static_cast<size_t>(w) * static_cast<size_t>(h) * 3);
+  glPixelStorei(GL_PACK_ALIGNMENT, 1);
+  glReadBuffer(GL_BACK);
+  glReadPixels(0, 0, w, h, GL_RGB, GL_UNSIGNED_BYTE, px.data());
+  const size_t stride = static_cast<size_t>(w) * 3;
+  std::vector<unsigned char> row(stride);
+  for (int y = 0; y < h / 2; ++y) {  // GL's origin is bottom-left
+    unsigned char* a = px.data() + static_cast<size_t>(y) * stride;
+    unsigned char* b = px.data() + static_cast<size_t>(h - 1 - y) * stride;
+    std::copy(a, a + stride, row.data());
+    std::copy(b, b + stride, a);
+    std::copy(row.data(), row.data() + stride, b);
+  }
+  return stbi_write_png(path.c_str(), w, h, 3, px.data(), static_cast<int>(stride)) != 0;
+}
+
+void Style(float scale) {
+  ImGui::StyleColorsDark();
+  ImGuiStyle& s = ImGui::GetStyle();
+  s.WindowRounding = 0.f;
+  s.FrameRounding = 3.f;
+  s.GrabRounding = 3.f;
+  s.WindowBorderSize = 0.f;
+  s.FramePadding = ImVec2(6, 3);
+  s.ItemSpacing = ImVec2(6, 4);
+  s.WindowPadding = ImVec2(8, 6);
+  ImVec4* c = s.Colors;
+  c[ImGuiCol_WindowBg] = ImVec4(0.105f, 0.11f, 0.125f, 0.97f);
+  c[ImGuiCol_MenuBarBg] = ImVec4(0.08f, 0.085f, 0.095f, 1.f);
+  c[ImGuiCol_Header] = ImVec4(0.20f, 0.25f, 0.32f, 1.f);
+  c[ImGuiCol_HeaderHovered] = ImVec4(0.26f, 0.34f, 0.44f, 1.f);
+  c[ImGuiCol_HeaderActive] = ImVec4(0.30f, 0.40f, 0.52f, 1.f);
+  c[ImGuiCol_FrameBg] = ImVec4(0.17f, 0.18f, 0.21f, 1.f);
+  c[ImGuiCol_FrameBgHovered] = ImVec4(0.22f, 0.24f, 0.28f, 1.f);
+  c[ImGuiCol_FrameBgActive] = ImVec4(0.26f, 0.29f, 0.34f, 1.f);
+  c[ImGuiCol_SliderGrab] = ImVec4(0.36f, 0.62f, 0.90f, 1.f);
+  c[ImGuiCol_SliderGrabActive] = ImVec4(0.50f, 0.74f, 1.00f, 1.f);
+  c[ImGuiCol_Button] = ImVec4(0.22f, 0.30f, 0.40f, 1.f);
+  c[ImGuiCol_ButtonHovered] = ImVec4(0.28f, 0.40f, 0.55f, 1.f);
+  c[ImGuiCol_ButtonActive] = ImVec4(0.34f, 0.50f, 0.70f, 1.f);
+  c[ImGuiCol_PlotHistogram] = ImVec4(0.30f, 0.55f, 0.85f, 1.f);
+  s.ScaleAllSizes(scale);
+}
+
+void MeanP99(std::vector<double> v, double* mean, double* p99) {
+  if (v.empty()) {
+    *mean = *p99 = 0;
+    return;
+  }
+  double s = 0;
+  for (double x : v) s += x;
+  *mean = s / static_cast<double>(v.size());
+  std::sort(v.begin(), v.end());
+  *p99 = v[std::min(v.size() - 1, static_cast<size_t>(0.99 * static_cast<double>(v.size())))];
+}
+
+}  // namespace
+
+int RunGui(const GuiOptions& opt) {
+  const char* display = std::getenv("DISPLAY");
+  const char* wayland = std::getenv("WAYLAND_DISPLAY");
+  const std::string headless_hint =
+      "run headless instead: armlab run --scenario assets/scenarios/paper_spiral.json "
+      "(or start a virtual display: xvfb-run -s '-screen 0 1280x800x24' armlab gui ...)";
+  if ((!display || !*display) && (!wayland || !*wayland)) {
+    throw app::InputError("gui: no display (DISPLAY is not set); " + headless_hint);
+  }
+  glfwSetErrorCallback(GlfwError);
+  if (!glfwInit()) throw app::InputError("gui: cannot open the display: " + g_glfw_error + "; " + headless_hint);
+  struct GlfwGuard {
+    ~GlfwGuard() { glfwTerminate(); }
+  } glfw_guard;
+
+  const std::string config_dir = ConfigDir(opt.config_dir);
+  std::error_code ec;
+  fs::create_directories(config_dir, ec);
+
+  ui::HotKeys keys;
+  keys.space = GLFW_KEY_SPACE;
+  keys.backspace = GLFW_KEY_BACKSPACE;
+  keys.right = GLFW_KEY_RIGHT;
+  keys.f12 = GLFW_KEY_F12;
+  keys.f1 = GLFW_KEY_F1;
+  keys.kp_add = GLFW_KEY_KP_ADD;
+  keys.kp_sub = GLFW_KEY_KP_SUBTRACT;
+  ui::LabUi lab(keys, config_dir, app::AssetPath("scenarios"));
+  lab.LoadConfig();
+  std::string scenario = opt.scenario;
+  if (scenario.empty()) scenario = lab.last_scenario();
+  if (scenario.empty() || !fs::exists(scenario)) scenario = app::AssetPath("scenarios/paper_spiral.json");
+  if (!fs::exists(scenario)) throw app::InputError("gui: scenario file not found: " + scenario);
+
+  glfwWindowHint(GLFW_CONTEXT_VERSION_MAJOR, 3);
+  glfwWindowHint(GLFW_CONTEXT_VERSION_MINOR, 3);
+  glfwWindowHint(GLFW_OPENGL_PROFILE, GLFW_OPENGL_CORE_PROFILE);
+  glfwWindowHint(GLFW_SCALE_TO_MONITOR, GLFW_TRUE);  // HiDPI: the window scales with the monitor
+  GLFWwindow* win = glfwCreateWindow(opt.width, opt.height, "armlab - R7F arm lab", nullptr, nullptr);
+  if (!win) throw app::InputError("gui: cannot create an OpenGL 3.3 core window: " + g_glfw_error);
+  glfwMakeContextCurrent(win);
+  bool vsync = lab.vsync();
+  glfwSwapInterval(vsync ? 1 : 0);
+
+  float xscale = 1.f, yscale = 1.f;
+  glfwGetWindowContentScale(win, &xscale, &yscale);
+  const float scale = std::max(1.f, std::max(xscale, yscale));
+
+  IMGUI_CHECKVERSION();
+  ImGui::CreateContext();
+  ImGuiIO& io = ImGui::GetIO();
+  const std::string ini = config_dir + "/imgui.ini";
+  io.IniFilename = ini.c_str();
+  const char* font = "/usr/share/fonts/truetype/dejavu/DejaVuSans.ttf";
+  if (fs::exists(font)) {
+    io.Fonts->AddFontFromFileTTF(font, 14.f * scale);
+  } else {
+    ImFontConfig cfg;
+    cfg.SizePixels = 13.f * scale;
+    io.Fonts->AddFontDefault(&cfg);
+  }
+  Style(scale);
+  ImGui_ImplGlfw_InitForOpenGL(win, true);
+  ImGui_ImplOpenGL3_Init("#version 330 core");
+
+  auto renderer_ptr = std::make_unique<ui::ViewportRenderer>();
+  ui::ViewportRenderer& renderer = *renderer_ptr;
+  if (!renderer.Init()) throw app::RunFailure(std::string("gui: shader error: ") + renderer.error());
+
+  SimLoop loop;
+  loop.Start(scenario, opt.paused, opt.realtime);
+
+  ui::Snapshot snap;
+  ui::SceneInfo scene;
+  uint64_t scene_version = 0;
+  ui::PlotSample sample;
+  std::vector<double> frame_ms;
+  frame_ms.reserve(1 << 16);
+  const Clock::time_point t_start = Clock::now();
+  Clock::time_point last = t_start, next_frame = t_start;
+  int64_t frames = 0;
+  double fps = 0, fps_acc = 0;
+  int fps_n = 0;
+  bool quit = false, screenshot_written = false;
+  std::string pending_shot;
+  Clock::time_point last_map = t_start;
+
+  while (!quit && !glfwWindowShouldClose(win)) {
+    glfwPollEvents();
+    if (loop.CopyScene(&scene_version, &scene)) {
+      lab.OnScene(scene);
+      if (scene.model) renderer.SetWorld(scene.model->gravity, -0.55f);
+    }
+    while (loop.PopSample(&sample)) lab.PushSample(sample);
+    loop.CopySnapshot(&snap);
+
+    int fbw = 0, fbh = 0;
+    glfwGetFramebufferSize(win, &fbw, &fbh);
+    ui::FrameInfo fi;
+    fi.fps = fps;
+    fi.frame_ms = fps > 0 ? 1000.0 / fps : 0.0;
+    fi.fb_width = fbw;
+    fi.fb_height = fbh;
+    fi.content_scale = scale;
+
+    ImGui_ImplOpenGL3_NewFrame();
+    ImGui_ImplGlfw_NewFrame();
+    ImGui::NewFrame();
+    lab.Draw(snap, fi);
+    if (io.KeyCtrl && ImGui::IsKeyPressed(GLFW_KEY_Q, false)) lab.requests().quit = true;
+    ImGui::Render();
+
+    if (lab.TakeSettingsChanged()) loop.SetSettings(lab.settings());
+    for (const auto& c : lab.commands()) loop.Post(c);
+    if (lab.vsync() != vsync) {
+      vsync = lab.vsync();
+      glfwSwapInterval(vsync ? 1 : 0);
+    }
+
+    glViewport(0, 0, fbw, fbh);
+    glClearColor(0.075f, 0.08f, 0.09f, 1.f);
+    glClear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT);
+    int vx, vy, vw, vh;
+    lab.ViewRegion(fbw, fbh, &vx, &vy, &vw, &vh);
+    renderer.Render(lab.scene(), lab.camera(), vx, vy, vw, vh);
+    glViewport(0, 0, fbw, fbh);
+    ImGui_ImplOpenGL3_RenderDrawData(ImGui::GetDrawData());
+
+    const double elapsed = std::chrono::duration<double>(Clock::now() - t_start).count();
+    const bool time_up = opt.quit_after_s > 0 && elapsed >= opt.quit_after_s;
+    if (lab.requests().screenshot) pending_shot = lab.requests().screenshot_path;
+    if (!pending_shot.empty()) {
+      if (!WritePng(pending_shot, fbw, fbh)) std::fprintf(stderr, "armlab: cannot write %s\n", pending_shot.c_str());
+      pending_shot.clear();
+    }
+    if (time_up && !opt.screenshot.empty()) {
+      screenshot_written = WritePng(opt.screenshot, fbw, fbh);
+      if (!screenshot_written) std::fprintf(stderr, "armlab: cannot write %s\n", opt.screenshot.c_str());
+    }
+    glfwSwapBuffers(win);
+
+    if (!opt.ui_map.empty() && frames > 5 && Clock::now() - last_map > std::chrono::milliseconds(250)) {
+      last_map = Clock::now();
+      nlohmann::json m;
+      int wx = 0, wy = 0;
+      glfwGetWindowPos(win, &wx, &wy);
+      m["window_pos"] = {wx, wy};
+      m["frames"] = frames;
+      m["paused"] = snap.paused;
+      m["t"] = snap.t;
+      for (const auto& [name, r] : lab.widget_rects()) m["widgets"][name] = {r.x, r.y, r.z, r.w};
+      const std::string tmp = opt.ui_map + ".tmp";
+      {
+        std::ofstream f(tmp);
+        f << m.dump() << "\n";
+      }
+      fs::rename(tmp, opt.ui_map, ec);
+    }
+
+    // Frame pacing: a cap leaves the loop thread its core (llvmpipe renders on the CPU).
+    const Clock::time_point now = Clock::now();
+    const double dt_ms = std::chrono::duration<double, std::milli>(now - last).count();
+    last = now;
+    if (frames > 0) frame_ms.push_back(dt_ms);
+    ++frames;
+    fps_acc += dt_ms;
+    if (++fps_n >= 20) {
+      fps = 1000.0 * fps_n / fps_acc;
+      fps_acc = 0;
+      fps_n = 0;
+    }
+    if (lab.fps_cap() < 240) {
+      next_frame += std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(1.0 / lab.fps_cap()));
+      if (next_frame < now - std::chrono::milliseconds(50)) next_frame = now;  // fell behind: resync
+      std::this_thread::sleep_until(next_frame);
+    }
+    if (time_up || lab.requests().quit) quit = true;
+  }
+  const double wall = std::chrono::duration<double>(Clock::now() - t_start).count();
+  loop.Stop();
+  lab.SaveConfig();
+
+  if (!opt.stats.empty()) {
+    const LoopStats st = loop.Stats();
+    double mean = 0, p99 = 0;
+    MeanP99(frame_ms, &mean, &p99);
+    nlohmann::json j;
+    j["frames"] = frames;
+    j["wall_time_s"] = wall;
+    j["fps"] = wall > 0 ? static_cast<double>(frames) / wall : 0.0;
+    j["frame_time_mean_ms"] = mean;
+    j["frame_time_p99_ms"] = p99;
+    j["rtf_desired"] = st.rtf_desired;
+    j["rtf_measured"] = st.rtf_measured;
+    j["ticks"] = st.ticks;
+    j["late_ticks"] = st.late_ticks;
+    j["resyncs"] = st.resyncs;
+    j["tick_lateness_p50_ms"] = st.lateness_p50_ms;
+    j["tick_lateness_p99_ms"] = st.lateness_p99_ms;
+    j["tick_lateness_max_ms"] = st.lateness_max_ms;
+    j["tick_compute_mean_ms"] = st.compute_mean_ms;
+    j["tick_compute_p99_ms"] = st.compute_p99_ms;
+    j["sim_time_paced_s"] = st.sim_time_run_s;
+    j["loop_scheduler"] = st.scheduler;
+    j["plot_samples_dropped"] = st.plot_samples_dropped;
+    j["vsync"] = vsync;
+    j["frame_cap_fps"] = lab.fps_cap();
+    j["gl_renderer"] = reinterpret_cast<const char*>(glGetString(GL_RENDERER));
+    j["framebuffer"] = {io.DisplaySize.x * io.DisplayFramebufferScale.x, io.DisplaySize.y * io.DisplayFramebufferScale.y};
+    j["content_scale"] = scale;
+    std::ofstream f(opt.stats);
+    if (!f) throw app::RunFailure("gui: cannot write " + opt.stats);
+    f << j.dump(2) << "\n";
+  }
+  if (!opt.dump_state.empty()) {
+    std::ofstream f(opt.dump_state);
+    if (!f) throw app::RunFailure("gui: cannot write " + opt.dump_state);
+    f << loop.StateJson() << "\n";
+  }
+
+  renderer_ptr.reset();  // GL objects go while the context is current
+  ImGui_ImplOpenGL3_Shutdown();
+  ImGui_ImplGlfw_Shutdown();
+  ImGui::DestroyContext();
+  glfwDestroyWindow(win);
+  if (!opt.screenshot.empty() && opt.quit_after_s > 0 && !screenshot_written) return 1;
+  return 0;
+}
+
+}  // namespace armlab::gui

@@ -1,0 +1,597 @@
+#include "app/gui/sim_loop.h"
+
+#include <pthread.h>
+#include <sched.h>
+#include <sys/prctl.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <nlohmann/json.hpp>
+
+#include "app/sim/scenario.h"
+#include "app/sim/session.h"
+#include "control/controller.h"
+
+namespace armlab::gui {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+double Ms(Clock::duration d) { return std::chrono::duration<double, std::milli>(d).count(); }
+
+void CopyText(std::array<char, 160>& dst, const std::string& src) {
+  dst.fill('\0');
+  std::snprintf(dst.data(), dst.size(), "%s", src.c_str());
+}
+
+bool TrySetFifo(bool on) {
+  sched_param sp{};
+  sp.sched_priority = on ? 20 : 0;
+  return pthread_setschedparam(pthread_self(), on ? SCHED_FIFO : SCHED_OTHER, &sp) == 0;
+}
+
+}  // namespace
+
+// CSV rows of the session's log, written by their own thread so that the loop never waits on
+// the disk. Same header as the headless logs (the session's LogLayout).
+struct SimLoop::Recorder {
+  static constexpr int kMaxColumns = 192;
+  struct Row {
+    int n = 0;
+    std::array<double, kMaxColumns> v;
+  };
+  ui::SpscRing<Row, 4096> rows;
+  std::thread writer;
+  std::atomic<bool> done{false};
+  std::atomic<int64_t> written{0};
+  FILE* file = nullptr;
+
+  bool Open(const std::string& path, const std::vector<std::string>& names) {
+    if (static_cast<int>(names.size()) > kMaxColumns) return false;
+    file = std::fopen(path.c_str(), "w");
+    if (!file) return false;
+    for (size_t i = 0; i < names.size(); ++i) {
+      std::fprintf(file, "%s%s", i ? "," : "", names[i].c_str());
+    }
+    std::fputc('\n', file);
+    writer = std::thread([this] {
+      Row r;
+      for (;;) {
+        bool any = false;
+        while (rows.Pop(r)) {
+          any = true;
+          for (int i = 0; i < r.n; ++i) std::fprintf(file, i ? ",%.9g" : "%.9g", r.v[i]);
+          std::fputc('\n', file);
+          written.fetch_add(1, std::memory_order_relaxed);
+        }
+        if (!any) {
+          if (done.load()) break;
+          std::this_thread::sleep_for(std::chrono::milliseconds(5));
+        }
+      }
+      std::fclose(file);
+    });
+    return true;
+  }
+  ~Recorder() {
+    done = true;
+    if (writer.joinable()) writer.join();
+  }
+};
+
+void SimLoop::Histogram::Add(double ms) {
+  const int bin = std::clamp(static_cast<int>(ms * 1000.0), 0, kBins);
+  ++n[static_cast<size_t>(bin)];
+  ++count;
+  sum_ms += ms;
+  max_ms = std::max(max_ms, ms);
+}
+
+double SimLoop::Histogram::Percentile(double p) const {
+  if (count == 0) return 0.0;
+  const int64_t want = static_cast<int64_t>(std::ceil(p * static_cast<double>(count)));
+  int64_t acc = 0;
+  for (int i = 0; i <= kBins; ++i) {
+    acc += n[static_cast<size_t>(i)];
+    if (acc >= want) return i == kBins ? max_ms : (i + 1) / 1000.0;  // upper edge of the bin
+  }
+  return max_ms;
+}
+
+SimLoop::SimLoop() = default;
+SimLoop::~SimLoop() { Stop(); }
+
+void SimLoop::Start(const std::string& scenario_path, bool start_paused, bool realtime) {
+  quit_ = false;
+  thread_ = std::thread(&SimLoop::Run, this, scenario_path, start_paused, realtime);
+}
+
+void SimLoop::Stop() {
+  quit_ = true;
+  if (thread_.joinable()) thread_.join();
+  recorder_.reset();
+}
+
+void SimLoop::SetSettings(const ui::Settings& s) {
+  std::lock_guard<std::mutex> lock(settings_mu_);
+  settings_shared_ = s;
+}
+
+bool SimLoop::Post(const ui::Command& c) { return commands_.Push(c); }
+
+void SimLoop::CopySnapshot(ui::Snapshot* out) {
+  std::lock_guard<std::mutex> lock(snapshot_mu_);
+  *out = snapshot_shared_;
+}
+
+bool SimLoop::CopyScene(uint64_t* version, ui::SceneInfo* out) {
+  std::lock_guard<std::mutex> lock(scene_mu_);
+  if (scene_shared_.version == *version) return false;
+  *out = scene_shared_;
+  *version = scene_shared_.version;
+  return true;
+}
+
+LoopStats SimLoop::Stats() {
+  std::lock_guard<std::mutex> lock(stats_mu_);
+  return stats_shared_;
+}
+
+std::string SimLoop::StateJson() {
+  std::lock_guard<std::mutex> lock(state_mu_);
+  return state_json_;
+}
+
+void SimLoop::Load(const std::string& path) {
+  snap_.loading = true;
+  Publish();
+  std::string error;
+  try {
+    sim::Scenario sc = sim::LoadScenario(path);
+    sim::SessionOptions opt;
+    opt.log_capacity = 4096;  // the GUI needs only the latest rows; recording streams them
+    opt.log_ring = true;
+    auto s = std::make_unique<sim::Session>(sc, opt);
+    if (s->dof() != ui::kDof) {
+      throw sim::ScenarioError(path + ": the GUI draws 6-DOF arms, this one has " +
+                               std::to_string(s->dof()));
+    }
+    session_ = std::move(s);
+  } catch (const std::exception& e) {
+    error = e.what();
+  }
+  snap_.loading = false;
+  if (!session_) {
+    CopyText(snap_.status, error);
+    std::lock_guard<std::mutex> lock(scene_mu_);
+    scene_shared_.error = error;
+    scene_shared_.version = ++scene_version_;
+    return;
+  }
+  if (!error.empty()) {  // a failed reload keeps the previous session
+    std::lock_guard<std::mutex> lock(scene_mu_);
+    scene_shared_.error = error;
+    scene_shared_.version = ++scene_version_;
+    return;
+  }
+  recorder_.reset();
+  const sim::Disturbances& d = session_->disturbances();
+  ui::Settings init = applied_;
+  auto first = [](const Eigen::VectorXd& v, double def) { return v.size() ? v[0] : def; };
+  init.coulomb = first(d.coulomb_Nm, 0.0);
+  init.viscous = first(d.viscous_Nms, 0.0);
+  init.sine_amplitude = first(d.tau_amp_Nm, 0.0);
+  init.sine_frequency = first(d.tau_freq_rad_s, 1.0);
+  init.torque_noise = d.torque_noise_Nm;
+  init.q_noise = d.q_noise_rad;
+  init.uncertainty = session_->uncertainty();
+  if (d.force_step.magnitude_N > 0) init.force_magnitude = d.force_step.magnitude_N;
+  init.force_along_gravity = d.force_step.along_gravity;
+  const Eigen::Vector3d g = session_->true_model().gravity;
+  init.force_direction = d.force_step.along_gravity || d.force_step.direction.norm() < 1e-9
+                             ? Eigen::Vector3d(g.normalized())
+                             : Eigen::Vector3d(d.force_step.direction.normalized());
+  if (std::isfinite(d.force_step.duration_s) && d.force_step.duration_s > 0) {
+    init.force_duration = d.force_step.duration_s;
+  }
+  init.loop_trajectory = applied_.loop_trajectory || session_->scenario().trajectory.loop;
+  init.force_held = false;
+  applied_ = init;
+  snap_ = ui::Snapshot{};
+  snap_.duration = session_->scenario().duration_s;
+  std::fill(std::begin(prev_tau_), std::end(prev_tau_), 0.0);
+  ++params_version_;
+  PublishScene();
+  std::lock_guard<std::mutex> lock(scene_mu_);
+  scene_shared_.initial = init;
+  scene_shared_.scenario_path = path;
+  scene_shared_.error.clear();
+}
+
+void SimLoop::PublishScene() {
+  ui::SceneInfo info;
+  info.controller_names = control::ControllerNames();
+  for (const auto& p : session_->Params()) {
+    ui::ParamView v;
+    v.name = p.name;
+    v.help = p.help;
+    v.value = *p.value;
+    v.min = p.min;
+    v.max = p.max;
+    v.log_scale = p.log_scale;
+    v.needs_reset = p.needs_reset;
+    info.params.push_back(v);
+  }
+  const sim::Reference& ref = session_->reference();
+  info.dt = ref.dt;
+  const size_t stride = std::max<size_t>(1, ref.size() / 4000);
+  for (size_t k = 0; k < ref.size(); k += stride) info.path_d.push_back(ref.p[k]);
+  info.q_d.reserve(ref.size());
+  for (size_t k = 0; k < ref.size(); ++k) info.q_d.push_back(ref.q[k].head<ui::kDof>());
+  std::lock_guard<std::mutex> lock(scene_mu_);
+  info.initial = scene_shared_.initial;
+  info.scenario_path = scene_shared_.scenario_path;
+  info.version = ++scene_version_;
+  scene_shared_ = std::move(info);
+}
+
+void SimLoop::ApplySettings(const ui::Settings& s, bool force) {
+  if (!session_) return;
+  sim::Disturbances& d = session_->disturbances();
+  const ui::Settings& a = applied_;
+  if (force || s.coulomb != a.coulomb) d.coulomb_Nm.setConstant(s.coulomb);
+  if (force || s.viscous != a.viscous) d.viscous_Nms.setConstant(s.viscous);
+  if (force || s.sine_amplitude != a.sine_amplitude) d.tau_amp_Nm.setConstant(s.sine_amplitude);
+  if (force || s.sine_frequency != a.sine_frequency) d.tau_freq_rad_s.setConstant(s.sine_frequency);
+  d.torque_noise_Nm = s.torque_noise;
+  d.q_noise_rad = s.q_noise;
+  const Eigen::Vector3d g = session_->true_model().gravity;
+  const Eigen::Vector3d dir = s.force_along_gravity || s.force_direction.norm() < 1e-9
+                                  ? Eigen::Vector3d(g.normalized())
+                                  : Eigen::Vector3d(s.force_direction.normalized());
+  d.held_force_N = s.force_held ? Eigen::Vector3d(dir * s.force_magnitude) : Eigen::Vector3d::Zero();
+  if (s.uncertainty != session_->uncertainty()) pending_uncertainty_ = s.uncertainty;
+  if (s.rtf != a.rtf || s.as_fast_as_possible != a.as_fast_as_possible) {
+    rtf_ = std::clamp(s.rtf, 0.05, 1.0);
+    fast_ = s.as_fast_as_possible;
+  }
+  applied_ = s;
+}
+
+void SimLoop::HandleCommand(const ui::Command& c) {
+  using T = ui::CommandType;
+  if (c.type == T::kLoadScenario) {
+    Load(c.path.data());
+    return;
+  }
+  if (!session_) return;
+  const ui::Settings& s = applied_;
+  const Eigen::Vector3d g = session_->true_model().gravity;
+  const Eigen::Vector3d dir = s.force_along_gravity || s.force_direction.norm() < 1e-9
+                                  ? Eigen::Vector3d(g.normalized())
+                                  : Eigen::Vector3d(s.force_direction.normalized());
+  try {
+    switch (c.type) {
+      case T::kPause:
+        paused_ = true;
+        break;
+      case T::kRun:
+        if (session_->status() == sim::Session::Status::kRunning) paused_ = false;
+        break;
+      case T::kStep:
+        paused_ = true;
+        step_once_ = session_->status() == sim::Session::Status::kRunning;
+        break;
+      case T::kReset:
+        session_->Reset();
+        if (snap_.diverged || snap_.finished) paused_ = false;
+        snap_.diverged = snap_.finished = false;
+        snap_.status.fill('\0');
+        std::fill(std::begin(prev_tau_), std::end(prev_tau_), 0.0);
+        break;
+      case T::kSetParam: {
+        auto params = session_->Params();
+        if (c.index >= 0 && c.index < static_cast<int>(params.size())) {
+          const auto& p = params[static_cast<size_t>(c.index)];
+          session_->SetParam(p.name, std::clamp(c.value, p.min, p.max));
+        }
+        break;
+      }
+      case T::kSwitchController: {
+        const auto names = control::ControllerNames();
+        if (c.index >= 0 && c.index < static_cast<int>(names.size())) {
+          session_->SetController(names[static_cast<size_t>(c.index)]);
+          ++params_version_;
+          PublishScene();
+        }
+        break;
+      }
+      case T::kResetWeights:
+        session_->controller().Reset(session_->last().q, session_->last().qd);
+        break;
+      case T::kForceStep:
+        session_->InjectForceStep(dir * s.force_magnitude, s.force_duration);
+        ++snap_.force_steps;
+        break;
+      case T::kImpulse:
+        session_->InjectImpulse(dir * s.impulse);
+        ++snap_.impulses;
+        break;
+      case T::kStartRecording: {
+        recorder_.reset();
+        auto r = std::make_unique<Recorder>();
+        if (r->Open(c.path.data(), session_->layout().names)) {
+          recorder_ = std::move(r);
+        } else {
+          CopyText(snap_.status, std::string("cannot record to ") + c.path.data());
+        }
+        break;
+      }
+      case T::kStopRecording:
+        recorder_.reset();
+        break;
+      case T::kLoadScenario:
+        break;
+    }
+  } catch (const std::exception& e) {
+    CopyText(snap_.status, e.what());
+  }
+}
+
+void SimLoop::AfterStep() {
+  const sim::Session& s = *session_;
+  const sim::Sample& x = s.last();
+  const sim::LogLayout& L = s.layout();
+  const sim::Log& log = s.log();
+  const double* row = log.rows() ? log.Row(log.rows() - 1) : nullptr;
+  ui::PlotSample ps;
+  ps.t = x.t;
+  for (int j = 0; j < ui::kDof; ++j) {
+    const size_t u = static_cast<size_t>(j);
+    ps.e[u] = static_cast<float>(x.q_d[j] - x.q[j]);
+    ps.tau[u] = static_cast<float>(x.tau[j]);
+    if (row) {
+      auto col = [&](int first) { return first >= 0 ? static_cast<float>(row[first + j]) : 0.f; };
+      ps.rho_hat[u] = col(L.rho_hat);
+      ps.rho_true[u] = col(L.rho);
+      ps.f_hat[u] = col(L.f_hat);
+      ps.f_true[u] = col(L.f);
+      ps.r[u] = col(L.r);
+    }
+  }
+  const Eigen::Vector3d ep = x.p_d - x.p;
+  for (int a = 0; a < 3; ++a) ps.e_cart[static_cast<size_t>(a)] = static_cast<float>(ep[a]);
+  samples_.Push(ps);
+  if (recorder_ && row) {
+    Recorder::Row r;
+    r.n = log.columns();
+    std::copy(row, row + r.n, r.v.begin());
+    recorder_->rows.Push(r);
+  }
+
+  snap_.tick = static_cast<uint64_t>(s.tick());
+  snap_.t = x.t;
+  snap_.q = x.q.head<ui::kDof>();
+  snap_.q_d = x.q_d.head<ui::kDof>();
+  snap_.tau = x.tau.head<ui::kDof>();
+  snap_.p = x.p;
+  snap_.p_d = x.p_d;
+  snap_.R = x.R.toRotationMatrix();
+  snap_.R_d = x.R_d.toRotationMatrix();
+  snap_.f_ext = x.f_ext_N;
+  snap_.max_force_N = std::max(snap_.max_force_N, x.f_ext_N.norm());
+  const sim::Metrics& m = s.metrics();
+  for (int a = 0; a < 3; ++a) {
+    const size_t u = static_cast<size_t>(a);
+    snap_.metrics.rms[u] = m.rms_m[a];
+    snap_.metrics.max[u] = m.max_abs_m[a];
+    snap_.metrics.mse[u] = m.mse_m2[a];
+  }
+  for (int j = 0; j < ui::kDof && j < m.joint_rms_rad.size(); ++j) {
+    snap_.metrics.joint_rms[static_cast<size_t>(j)] = m.joint_rms_rad[j];
+  }
+  snap_.metrics.peak_torque = m.peak_torque_max_Nm;
+  snap_.metrics.chattering = m.chatter_Nm;
+  snap_.metrics.samples = m.ticks;
+}
+
+void SimLoop::Publish() {
+  snap_.paused = paused_;
+  snap_.rtf_desired = fast_ ? 0.0 : rtf_;
+  snap_.params_version = params_version_;
+  snap_.recording = recorder_ != nullptr;
+  snap_.recorded_rows = recorder_ ? recorder_->written.load(std::memory_order_relaxed) : 0;
+  if (session_) {
+    const auto names = session_->controller_name();
+    const auto all = control::ControllerNames();
+    snap_.controller = static_cast<int>(std::find(all.begin(), all.end(), names) - all.begin());
+  }
+  std::unique_lock<std::mutex> lock(snapshot_mu_, std::try_to_lock);
+  if (lock.owns_lock()) snapshot_shared_ = snap_;
+}
+
+void SimLoop::Run(std::string scenario_path, bool start_paused, bool realtime) {
+  prctl(PR_SET_TIMERSLACK, 1UL, 0, 0, 0);  // wake within microseconds of the deadline
+  const bool fifo = realtime && TrySetFifo(true);
+  scheduler_ = fifo ? "SCHED_FIFO" : "SCHED_OTHER";
+  paused_ = start_paused;
+  Load(scenario_path);
+  ApplySettings(applied_, true);
+
+  Clock::time_point anchor = Clock::now(), last_end = anchor, window_start = anchor;
+  int64_t n = 0;  // ticks since the anchor
+  double window_sim = 0.0, window_wall = 0.0;
+  double dt = 0.001, rtf_anchor = rtf_;
+  bool fast_anchor = fast_, running_prev = false, fifo_now = fifo;
+  LoopStats st;
+  st.scheduler = scheduler_;
+
+  while (!quit_) {
+    // --- sync point: settings and commands ---
+    {
+      std::unique_lock<std::mutex> lock(settings_mu_, std::try_to_lock);
+      if (lock.owns_lock() && settings_shared_.version != applied_version_) {
+        const ui::Settings s = settings_shared_;
+        lock.unlock();
+        applied_version_ = s.version;
+        ApplySettings(s, false);
+      }
+    }
+    ui::Command c;
+    int handled = 0;
+    while (handled < 32 && commands_.Pop(c)) {
+      HandleCommand(c);
+      ++handled;
+    }
+    if (session_ && pending_uncertainty_ >= 0.0) {  // rebuilds the nominal model: debounce
+      const double now_s = std::chrono::duration<double>(Clock::now().time_since_epoch()).count();
+      if (last_uncertainty_change_ < 0) last_uncertainty_change_ = now_s;
+      if (now_s - last_uncertainty_change_ > 0.15) {
+        try {
+          session_->SetUncertainty(pending_uncertainty_);
+          ++params_version_;
+          PublishScene();
+        } catch (const std::exception& e) {
+          CopyText(snap_.status, e.what());
+        }
+        pending_uncertainty_ = -1.0;
+        last_uncertainty_change_ = -1.0;
+      }
+    }
+
+    const bool can_step = session_ && session_->status() == sim::Session::Status::kRunning;
+    const bool run = can_step && (!paused_ || step_once_);
+    if (!run) {
+      Publish();
+      std::this_thread::sleep_for(std::chrono::milliseconds(2));
+      running_prev = false;
+      continue;
+    }
+    dt = session_->reference().dt;
+    if (fifo && fast_ == fifo_now) fifo_now = TrySetFifo(!fast_) ? !fast_ : fifo_now;
+    const double period_ms = 1000.0 * dt / rtf_;
+    if (!running_prev || rtf_ != rtf_anchor || fast_ != fast_anchor) {
+      anchor = Clock::now();
+      last_end = anchor;
+      n = 0;
+      rtf_anchor = rtf_;
+      fast_anchor = fast_;
+    }
+    const bool paced = !fast_ && !step_once_;
+    Clock::time_point start;
+    if (paced) {
+      const Clock::time_point target =
+          anchor + std::chrono::duration_cast<Clock::duration>(
+                       std::chrono::duration<double, std::milli>(period_ms * static_cast<double>(n)));
+      std::this_thread::sleep_until(target);
+      start = Clock::now();
+      const double late_ms = Ms(start - target);
+      lateness_.Add(late_ms);
+      if (late_ms > period_ms) ++st.late_ticks;
+      if (late_ms > 50.0) {  // a stall: re-anchor instead of racing to catch up
+        anchor = start;
+        n = 0;
+        ++st.resyncs;
+      }
+    } else {
+      start = Clock::now();
+    }
+    session_->Step();
+    const Clock::time_point end = Clock::now();
+    compute_.Add(Ms(end - start));
+    ++n;
+    ++st.ticks;
+    if (paced && running_prev) {
+      st.sim_time_run_s += dt;
+      st.wall_time_run_s += std::chrono::duration<double>(end - last_end).count();
+    }
+    window_sim += dt;
+    window_wall += std::chrono::duration<double>(end - last_end).count();
+    last_end = end;
+    running_prev = !step_once_;
+    step_once_ = false;
+    AfterStep();
+
+    const auto status = session_->status();
+    if (status == sim::Session::Status::kDiverged) {
+      paused_ = true;
+      snap_.diverged = true;
+      CopyText(snap_.status, session_->message().empty() ? "diverged" : session_->message());
+    } else if (status == sim::Session::Status::kFinished) {
+      if (applied_.loop_trajectory) {
+        session_->Reset();
+      } else {
+        paused_ = true;
+        snap_.finished = true;
+        CopyText(snap_.status, "trajectory finished: Backspace resets");
+      }
+    }
+    if (Ms(end - window_start) > 500.0) {
+      snap_.rtf_measured = window_wall > 0 ? window_sim / window_wall : 0.0;
+      window_sim = window_wall = 0.0;
+      window_start = end;
+      snap_.lateness_p99_ms = lateness_.Percentile(0.99);
+      snap_.tick_compute_ms = compute_.count ? compute_.sum_ms / compute_.count : 0.0;
+      st.lateness_p50_ms = lateness_.Percentile(0.5);
+      st.lateness_p99_ms = snap_.lateness_p99_ms;
+      st.lateness_max_ms = lateness_.max_ms;
+      st.compute_mean_ms = snap_.tick_compute_ms;
+      st.compute_p99_ms = compute_.Percentile(0.99);
+      st.rtf_desired = fast_ ? 0.0 : rtf_;
+      st.rtf_measured = st.wall_time_run_s > 0 ? st.sim_time_run_s / st.wall_time_run_s : 0.0;
+      st.plot_samples_dropped = samples_.dropped();
+      st.record_rows_dropped = recorder_ ? recorder_->rows.dropped() : 0;
+      std::lock_guard<std::mutex> lock(stats_mu_);
+      stats_shared_ = st;
+    }
+    snap_.late_ticks = st.late_ticks;
+    Publish();
+  }
+
+  // Final figures and the state dump (off the hot path, the loop is over).
+  st.lateness_p50_ms = lateness_.Percentile(0.5);
+  st.lateness_p99_ms = lateness_.Percentile(0.99);
+  st.lateness_max_ms = lateness_.max_ms;
+  st.compute_mean_ms = compute_.count ? compute_.sum_ms / compute_.count : 0.0;
+  st.compute_p99_ms = compute_.Percentile(0.99);
+  st.rtf_desired = fast_ ? 0.0 : rtf_;
+  st.rtf_measured = st.wall_time_run_s > 0 ? st.sim_time_run_s / st.wall_time_run_s : 0.0;
+  st.plot_samples_dropped = samples_.dropped();
+  {
+    std::lock_guard<std::mutex> lock(stats_mu_);
+    stats_shared_ = st;
+  }
+  nlohmann::json j;
+  if (session_) {
+    j["scenario"] = session_->scenario().path;
+    j["controller"] = session_->controller_name();
+    j["time_s"] = session_->time();
+    j["tick"] = session_->tick();
+    j["paused"] = paused_;
+    j["diverged"] = session_->status() == sim::Session::Status::kDiverged;
+    j["message"] = session_->message();
+    j["uncertainty"] = session_->uncertainty();
+    j["force_steps"] = snap_.force_steps;
+    j["impulses"] = snap_.impulses;
+    j["max_force_N"] = snap_.max_force_N;
+    nlohmann::json gains;
+    for (const auto& p : session_->Params()) gains[p.name] = *p.value;
+    j["gains"] = gains;
+    const sim::Disturbances& d = session_->disturbances();
+    j["disturbances"] = {{"coulomb_Nm", d.coulomb_Nm.size() ? d.coulomb_Nm[0] : 0.0},
+                         {"viscous_Nms", d.viscous_Nms.size() ? d.viscous_Nms[0] : 0.0},
+                         {"tau_amp_Nm", d.tau_amp_Nm.size() ? d.tau_amp_Nm[0] : 0.0},
+                         {"tau_freq_rad_s", d.tau_freq_rad_s.size() ? d.tau_freq_rad_s[0] : 0.0},
+                         {"torque_noise_Nm", d.torque_noise_Nm},
+                         {"q_noise_rad", d.q_noise_rad}};
+    nlohmann::json metrics;
+    for (const auto& [k, v] : session_->metrics().Named()) metrics[k] = v;
+    j["metrics"] = metrics;
+  }
+  std::lock_guard<std::mutex> lock(state_mu_);
+  state_json_ = j.dump(2);
+}
+
+}  // namespace armlab::gui

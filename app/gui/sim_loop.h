@@ -1,0 +1,121 @@
+// The GUI's control and physics loop: one thread that owns a sim::Session and runs Step() at a
+// fixed rate (the scenario's control rate, 1 kHz by default) paced to wall clock x real-time
+// factor, or as fast as possible. The UI never blocks it:
+//   - settings: the UI writes them under a mutex; the loop picks them up with try_lock at its
+//     sync point (once per tick) when their version changed;
+//   - commands: a lock-free SPSC ring, drained at the sync point;
+//   - snapshot: published with try_lock (skipped for one tick if the UI holds the lock);
+//   - plot samples: a lock-free SPSC ring, one sample per tick;
+//   - CSV recording: rows go through another SPSC ring to a writer thread.
+// No lock is ever held across Step().
+#pragma once
+
+#include <array>
+#include <atomic>
+#include <cstdint>
+#include <memory>
+#include <mutex>
+#include <string>
+#include <thread>
+
+#include "ui/snapshot.h"
+
+namespace armlab::sim {
+class Session;
+}
+
+namespace armlab::gui {
+
+// Whole-run pacing figures (written to --stats).
+struct LoopStats {
+  int64_t ticks = 0;            // ticks stepped while running
+  int64_t late_ticks = 0;       // started more than one period after schedule
+  int64_t resyncs = 0;          // schedule re-anchored after a stall > 50 ms
+  double lateness_p50_ms = 0, lateness_p99_ms = 0, lateness_max_ms = 0;
+  double compute_mean_ms = 0, compute_p99_ms = 0;  // Step() wall time
+  double sim_time_run_s = 0;    // sim seconds stepped while running and paced
+  double wall_time_run_s = 0;   // wall seconds spent running
+  double rtf_desired = 1.0;
+  double rtf_measured = 0;      // sim_time_run_s / wall_time_run_s
+  std::string scheduler;        // "SCHED_FIFO" or "SCHED_OTHER"
+  uint64_t plot_samples_dropped = 0;
+  uint64_t record_rows_dropped = 0;
+};
+
+class SimLoop {
+ public:
+  SimLoop();
+  ~SimLoop();
+  SimLoop(const SimLoop&) = delete;
+  SimLoop& operator=(const SimLoop&) = delete;
+
+  // Starts the loop thread, which loads `scenario_path` first. `realtime`: try SCHED_FIFO.
+  void Start(const std::string& scenario_path, bool start_paused, bool realtime);
+  void Stop();  // joins the thread, finishes any recording
+
+  // --- UI side ---
+  void SetSettings(const ui::Settings& s);
+  bool Post(const ui::Command& c);  // false when the queue is full
+  void CopySnapshot(ui::Snapshot* out);
+  // Copies the scene description when its version differs from *version (updates it).
+  bool CopyScene(uint64_t* version, ui::SceneInfo* out);
+  bool PopSample(ui::PlotSample* out) { return samples_.Pop(*out); }
+  LoopStats Stats();
+  // Gains of the active controller by name, for the state dump (copied at the sync point).
+  std::string StateJson();
+
+ private:
+  struct Histogram {
+    static constexpr int kBins = 20000;  // 1 us bins up to 20 ms, then overflow
+    std::array<int64_t, kBins + 1> n{};
+    int64_t count = 0;
+    double sum_ms = 0, max_ms = 0;
+    void Add(double ms);
+    double Percentile(double p) const;
+  };
+  struct Recorder;
+
+  void Run(std::string scenario_path, bool start_paused, bool realtime);
+  void Load(const std::string& path);
+  void ApplySettings(const ui::Settings& s, bool force);
+  void HandleCommand(const ui::Command& c);
+  void AfterStep();
+  void Publish();
+  void PublishScene();
+
+  std::thread thread_;
+  std::atomic<bool> quit_{false};
+
+  // UI -> loop
+  std::mutex settings_mu_;
+  ui::Settings settings_shared_;
+  ui::SpscRing<ui::Command, 256> commands_;
+  // loop -> UI
+  std::mutex snapshot_mu_;
+  ui::Snapshot snapshot_shared_;
+  std::mutex scene_mu_;
+  ui::SceneInfo scene_shared_;
+  ui::SpscRing<ui::PlotSample, 8192> samples_;
+  std::mutex stats_mu_;
+  LoopStats stats_shared_;
+  std::mutex state_mu_;
+  std::string state_json_;
+
+  // Loop-thread state.
+  std::unique_ptr<sim::Session> session_;
+  ui::Settings applied_;
+  uint64_t applied_version_ = ~uint64_t{0};
+  ui::Snapshot snap_;
+  bool paused_ = false, step_once_ = false;
+  uint64_t scene_version_ = 0, params_version_ = 0;
+  std::unique_ptr<Recorder> recorder_;
+  Histogram lateness_, compute_;
+  std::string scheduler_ = "SCHED_OTHER";
+  double rtf_ = 1.0;
+  bool fast_ = false;
+  double last_uncertainty_change_ = -1.0;
+  double pending_uncertainty_ = -1.0;
+  double prev_tau_[ui::kDof] = {};
+};
+
+}  // namespace armlab::gui

@@ -1,0 +1,152 @@
+// The lab's panels (Simulation, Controller, Disturbances, Plots, Metrics, Robot link, Help), the
+// scopes and the 3D view's scene. Reads Snapshots and SceneInfo, writes Settings and queues
+// Commands; the app forwards both to its loop thread. Never opens a window.
+#pragma once
+
+#include <imgui.h>
+
+#include <Eigen/Geometry>
+#include <map>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "engine/dynamics.h"
+#include "engine/model.h"
+#include "ui/scope.h"
+#include "ui/snapshot.h"
+#include "ui/viewport.h"
+
+namespace armlab::ui {
+
+class LinkPanel;
+
+// Key codes of the window system (the app passes GLFW's), for the lab's shortcuts.
+struct HotKeys {
+  int space = -1, backspace = -1, right = -1, f12 = -1, f1 = -1, kp_add = -1, kp_sub = -1;
+};
+
+// Figures of the render loop the UI shows.
+struct FrameInfo {
+  double fps = 0.0, frame_ms = 0.0;
+  int fb_width = 0, fb_height = 0;  // framebuffer pixels
+  float content_scale = 1.f;
+};
+
+// What the UI asks of the app this frame.
+struct AppRequests {
+  bool screenshot = false;
+  std::string screenshot_path;
+  bool quit = false;
+};
+
+class LabUi {
+ public:
+  // config_dir: where gui.json (and imgui.ini) live; scenario_dir: the chooser's folder.
+  LabUi(const HotKeys& keys, const std::string& config_dir, const std::string& scenario_dir);
+  ~LabUi();
+
+  void OnScene(const SceneInfo& scene);
+  void PushSample(const PlotSample& s);
+  // Builds every window for this frame. Call between ImGui::NewFrame() and ImGui::Render().
+  void Draw(const Snapshot& snap, const FrameInfo& frame);
+
+  // Outputs of the frame.
+  std::vector<Command>& commands() { return commands_; }
+  const Settings& settings() const { return settings_; }
+  bool TakeSettingsChanged();
+  AppRequests& requests() { return requests_; }
+
+  // 3D view: the region (framebuffer pixels, origin bottom-left) and the scene to draw.
+  void ViewRegion(int fb_w, int fb_h, int* x, int* y, int* w, int* h) const;
+  const Scene& scene() const { return scene_; }
+  // The model drawn (the session's true model), nullptr before the first scene.
+  const ArmModel* model() const { return model_.get(); }
+  const OrbitCamera& camera() const { return camera_; }
+  bool vsync() const { return vsync_; }
+  int fps_cap() const { return fps_cap_; }
+
+  // Persistence (gui.json beside imgui.ini): plots, view, pacing, gains per controller.
+  void LoadConfig();
+  void SaveConfig() const;
+  const std::string& last_scenario() const { return last_scenario_; }
+  // Screen rectangles of named widgets (for scripted tests driving the real input path).
+  const std::map<std::string, ImVec4>& widget_rects() const { return rects_; }
+
+ private:
+  void Remember(const char* name);
+  void DrawMenu(const Snapshot& snap, const FrameInfo& frame);
+  void DrawControls(const Snapshot& snap);
+  void DrawSimulation(const Snapshot& snap);
+  void DrawController(const Snapshot& snap);
+  void DrawDisturbances(const Snapshot& snap);
+  void DrawMetrics(const Snapshot& snap);
+  void DrawPlots(const Snapshot& snap);
+  void DrawOverlay(const Snapshot& snap, const FrameInfo& frame);
+  void DrawHelp();
+  void HandleKeys(const Snapshot& snap);
+  void HandleMouse();
+  void UpdateScene(const Snapshot& snap);
+  void DrawLink(const Snapshot& snap);
+  void Post(CommandType t, int index = 0, double value = 0.0, const std::string& path = "");
+  void Changed() { ++settings_.version; settings_dirty_ = true; }
+  void ApplySavedGains(const std::string& controller);
+  bool SaveGainSet(const std::string& path, std::string* error) const;
+  bool LoadGainSet(const std::string& path, std::string* error);
+
+  std::shared_ptr<const ArmModel> model_;
+  std::unique_ptr<ArmData> data_;
+  Eigen::Matrix3f W_ = Eigen::Matrix3f::Identity();  // world from base
+  HotKeys keys_;
+  std::string config_dir_, scenario_dir_;
+  Settings settings_;
+  bool settings_dirty_ = true;
+  std::vector<Command> commands_;
+  AppRequests requests_;
+  std::map<std::string, ImVec4> rects_;
+
+  SceneInfo scene_info_;
+  bool have_scene_ = false;
+  std::vector<ParamView> params_;
+  std::map<std::string, std::map<std::string, double>> saved_gains_;     // per controller
+  std::map<std::string, std::map<std::string, double>> scenario_gains_;  // as first seen
+  std::string restored_note_;
+  bool restore_gains_ = true;
+  bool scene_params_restored_ = false;
+  std::string pending_gains_;  // controller whose saved gains apply once it is active
+  uint64_t pending_scene_version_ = 0;
+  bool key_repeat_ok_ = true;
+  int controller_ = 0;
+
+  // Plots.
+  SignalHistory history_;
+  std::vector<ScopeConfig> scopes_;
+  ScopeView view_;
+  double window_s_ = 10.0;
+  bool freeze_ = false;
+  double last_t_ = -1.0;
+  int scope_joint_ = 1;  // 0-based joint for the NDO and RBF scopes
+  int plot_columns_ = 3;
+
+  // 3D view.
+  OrbitCamera camera_;
+  Scene scene_;
+  std::vector<Eigen::Isometry3d> poses_, ghost_;
+  std::vector<Eigen::Vector3d> trace_;
+  size_t trace_head_ = 0;
+  std::vector<Eigen::Vector3d> trace_ordered_;
+  bool show_trace_ = true, show_path_ = true, show_frames_ = false;
+  float left_w_ = 360.f, plots_h_ = 360.f, menu_h_ = 20.f;
+
+  // Misc state.
+  bool vsync_ = true;
+  int fps_cap_ = 75;
+  bool show_help_ = false;
+  std::string last_scenario_;
+  std::string scenario_input_, record_path_, gains_path_, screenshot_path_;
+  std::vector<std::string> scenario_files_;
+  std::string gains_message_;
+  std::unique_ptr<LinkPanel> link_;
+};
+
+}  // namespace armlab::ui

@@ -1,0 +1,293 @@
+#include "ui/scope.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <limits>
+
+namespace armlab::ui {
+
+SignalHistory::SignalHistory(int channels, size_t capacity_pow2)
+    : channels_(channels), capacity_(capacity_pow2), mask_(capacity_pow2 - 1) {
+  const size_t c = static_cast<size_t>(channels);
+  t_.assign(capacity_, 0.0);
+  v_.assign(c * capacity_, 0.f);
+  b1min_.assign(c * (capacity_ / kBlock1), 0.f);
+  b1max_ = b1min_;
+  b2min_.assign(c * (capacity_ / kBlock2), 0.f);
+  b2max_ = b2min_;
+}
+
+void SignalHistory::Clear() { end_ = 0; }
+
+void SignalHistory::Push(double t, const float* values) {
+  const size_t n = end_;
+  t_[n & mask_] = t;
+  const size_t n1 = capacity_ / kBlock1, n2 = capacity_ / kBlock2;
+  const size_t b1 = (n / kBlock1) & (n1 - 1), b2 = (n / kBlock2) & (n2 - 1);
+  const bool first1 = n % kBlock1 == 0, first2 = n % kBlock2 == 0;
+  for (int ch = 0; ch < channels_; ++ch) {
+    const size_t c = static_cast<size_t>(ch);
+    const float x = values[ch];
+    v_[c * capacity_ + (n & mask_)] = x;
+    float& mn1 = b1min_[c * n1 + b1];
+    float& mx1 = b1max_[c * n1 + b1];
+    if (first1) {
+      mn1 = mx1 = x;
+    } else {
+      mn1 = std::min(mn1, x);
+      mx1 = std::max(mx1, x);
+    }
+    float& mn2 = b2min_[c * n2 + b2];
+    float& mx2 = b2max_[c * n2 + b2];
+    if (first2) {
+      mn2 = mx2 = x;
+    } else {
+      mn2 = std::min(mn2, x);
+      mx2 = std::max(mx2, x);
+    }
+  }
+  end_ = n + 1;
+}
+
+size_t SignalHistory::LowerBound(double t) const {
+  size_t lo = begin(), hi = end_;
+  while (lo < hi) {
+    const size_t mid = lo + (hi - lo) / 2;
+    if (Time(mid) < t) {
+      lo = mid + 1;
+    } else {
+      hi = mid;
+    }
+  }
+  return lo;
+}
+
+void SignalHistory::MinMax(int ch, size_t i0, size_t i1, float& mn, float& mx) const {
+  const size_t c = static_cast<size_t>(ch);
+  const size_t n1 = capacity_ / kBlock1, n2 = capacity_ / kBlock2;
+  const float* v = &v_[c * capacity_];
+  mn = std::numeric_limits<float>::infinity();
+  mx = -mn;
+  size_t i = i0;
+  while (i < i1) {
+    if (i % kBlock2 == 0 && i + kBlock2 <= i1) {
+      const size_t b = (i / kBlock2) & (n2 - 1);
+      mn = std::min(mn, b2min_[c * n2 + b]);
+      mx = std::max(mx, b2max_[c * n2 + b]);
+      i += kBlock2;
+    } else if (i % kBlock1 == 0 && i + kBlock1 <= i1) {
+      const size_t b = (i / kBlock1) & (n1 - 1);
+      mn = std::min(mn, b1min_[c * n1 + b]);
+      mx = std::max(mx, b1max_[c * n1 + b]);
+      i += kBlock1;
+    } else {
+      const float x = v[i & mask_];
+      mn = std::min(mn, x);
+      mx = std::max(mx, x);
+      ++i;
+    }
+  }
+}
+
+double NiceStep(double range, int target) {
+  if (!(range > 0.0) || !std::isfinite(range)) return 1.0;
+  const double raw = range / std::max(target, 1);
+  const double p = std::pow(10.0, std::floor(std::log10(raw)));
+  const double m = raw / p;
+  return (m < 1.5 ? 1.0 : m < 3.5 ? 2.0 : m < 7.5 ? 5.0 : 10.0) * p;
+}
+
+namespace {
+
+void FormatValue(char* buf, size_t n, double v, double step) {
+  const double a = std::fabs(v);
+  if (a != 0.0 && (a < 1e-3 || a >= 1e5)) {
+    std::snprintf(buf, n, "%.1e", v);
+  } else {
+    const int decimals = std::clamp(static_cast<int>(-std::floor(std::log10(step))), 0, 6);
+    std::snprintf(buf, n, "%.*f", decimals, v);
+  }
+}
+
+}  // namespace
+
+bool DrawScope(const char* id, ScopeConfig& cfg, const SignalHistory& h, const ScopeView& view,
+               ImVec2 size) {
+  ImGui::PushID(id);
+  const ImVec2 avail = ImGui::GetContentRegionAvail();
+  if (size.x <= 0) size.x = avail.x;
+  if (size.y <= 0) size.y = avail.y;
+  size.x = std::max(size.x, 120.f);
+  size.y = std::max(size.y, 60.f);
+  const ImVec2 p0 = ImGui::GetCursorScreenPos();
+  ImDrawList* dl = ImGui::GetWindowDrawList();
+  const float fh = ImGui::GetFontSize();
+  const float left = fh * 3.6f, bottom = fh * 1.2f, top = fh * 1.35f, right = 6.f;
+  const ImVec2 a(p0.x + left, p0.y + top), b(p0.x + size.x - right, p0.y + size.y - bottom);
+  const float W = std::max(b.x - a.x, 1.f), H = std::max(b.y - a.y, 1.f);
+
+  ImGui::InvisibleButton("##plot", size);
+  const bool hovered = ImGui::IsItemHovered();
+  if (ImGui::BeginPopupContextItem("##opts")) {
+    ImGui::Checkbox("Autoscale", &cfg.autoscale);
+    ImGui::BeginDisabled(cfg.autoscale);
+    ImGui::SetNextItemWidth(fh * 8);
+    ImGui::InputFloat("min", &cfg.fixed_min, 0, 0, "%.4g");
+    ImGui::SetNextItemWidth(fh * 8);
+    ImGui::InputFloat("max", &cfg.fixed_max, 0, 0, "%.4g");
+    ImGui::EndDisabled();
+    for (auto& s : cfg.series) ImGui::Checkbox(s.label.c_str(), &s.visible);
+    ImGui::EndPopup();
+  }
+
+  dl->AddRectFilled(a, b, IM_COL32(20, 22, 27, 255));
+  const double t1 = view.t_end, t0 = t1 - view.window;
+  const size_t beg = h.begin(), end = h.end();
+  const size_t k0 = beg < end ? h.LowerBound(t0) : end;
+  const float scale = cfg.scale;
+
+  // Column boundaries (shared by every series) and the y range.
+  const int cols = static_cast<int>(W);
+  static thread_local std::vector<size_t> idx;
+  idx.resize(static_cast<size_t>(cols) + 1);
+  for (int c = 0; c <= cols; ++c) {  // O(cols log n), independent of the samples in view
+    idx[static_cast<size_t>(c)] = c == 0 ? k0 : h.LowerBound(t0 + view.window * c / cols);
+  }
+
+  float ymin = cfg.fixed_min, ymax = cfg.fixed_max;
+  if (cfg.autoscale) {
+    ymin = std::numeric_limits<float>::infinity();
+    ymax = -ymin;
+    const size_t i0 = idx.front(), i1 = idx.back();
+    if (i1 > i0) {
+      for (const auto& s : cfg.series) {
+        if (!s.visible) continue;
+        float mn, mx;
+        h.MinMax(s.channel, i0, i1, mn, mx);
+        ymin = std::min(ymin, mn * scale);
+        ymax = std::max(ymax, mx * scale);
+      }
+    }
+    if (!std::isfinite(ymin) || !std::isfinite(ymax)) {
+      ymin = -1.f;
+      ymax = 1.f;
+    }
+    const float pad = std::max((ymax - ymin) * 0.08f, 1e-9f + 1e-6f * std::fabs(ymax));
+    ymin -= pad;
+    ymax += pad;
+  }
+  if (!(ymax > ymin)) ymax = ymin + 1.f;
+  auto Y = [&](float v) { return b.y - (v - ymin) / (ymax - ymin) * H; };
+  auto X = [&](double t) { return a.x + static_cast<float>((t - t0) / view.window) * W; };
+
+  // Grid and tick labels.
+  const ImU32 grid = IM_COL32(255, 255, 255, 22), label_col = IM_COL32(170, 175, 185, 255);
+  char buf[64];
+  const double ys = NiceStep(ymax - ymin, std::max(2, static_cast<int>(H / (fh * 2.2f))));
+  for (double y = std::ceil(ymin / ys) * ys; y <= ymax; y += ys) {
+    const float py = Y(static_cast<float>(y));
+    dl->AddLine(ImVec2(a.x, py), ImVec2(b.x, py), grid);
+    FormatValue(buf, sizeof buf, std::fabs(y) < ys * 1e-6 ? 0.0 : y, ys);
+    const ImVec2 ts = ImGui::CalcTextSize(buf);
+    dl->AddText(ImVec2(a.x - ts.x - 4, py - ts.y * 0.5f), label_col, buf);
+  }
+  const double xs = NiceStep(view.window, std::max(2, static_cast<int>(W / (fh * 5))));
+  for (double t = std::ceil(t0 / xs) * xs; t <= t1; t += xs) {
+    if (t < 0) continue;
+    const float px = X(t);
+    dl->AddLine(ImVec2(px, a.y), ImVec2(px, b.y), grid);
+    FormatValue(buf, sizeof buf, t, xs);
+    dl->AddText(ImVec2(px - ImGui::CalcTextSize(buf).x * 0.5f, b.y + 1), label_col, buf);
+  }
+  if (ymin < 0 && ymax > 0) dl->AddLine(ImVec2(a.x, Y(0)), ImVec2(b.x, Y(0)), IM_COL32(255, 255, 255, 50));
+
+  // Series: raw polyline when sparse, a min/max envelope per pixel column when dense.
+  dl->PushClipRect(a, b, true);
+  static thread_local std::vector<ImVec2> pts;
+  const bool dense = idx.back() - idx.front() > static_cast<size_t>(cols) * 2;
+  for (const auto& s : cfg.series) {
+    if (!s.visible) continue;
+    pts.clear();
+    if (!dense) {
+      const size_t i0 = idx.front() > beg ? idx.front() - 1 : idx.front();
+      for (size_t i = i0; i < end && i <= idx.back(); ++i) {
+        pts.emplace_back(X(h.Time(i)), Y(h.Value(s.channel, i) * scale));
+      }
+    } else {
+      float last_y = 0.f;
+      for (int c = 0; c < cols; ++c) {
+        const size_t i0 = idx[static_cast<size_t>(c)], i1 = idx[static_cast<size_t>(c) + 1];
+        if (i1 <= i0) continue;
+        float mn, mx;
+        h.MinMax(s.channel, i0, i1, mn, mx);
+        const float x = a.x + c + 0.5f, ya = Y(mx * scale), yb = Y(mn * scale);
+        if (!pts.empty() && std::fabs(last_y - ya) > std::fabs(last_y - yb)) {
+          pts.emplace_back(x, yb);
+          if (ya != yb) pts.emplace_back(x, ya);
+          last_y = ya;
+        } else {
+          pts.emplace_back(x, ya);
+          if (ya != yb) pts.emplace_back(x, yb);
+          last_y = yb;
+        }
+      }
+    }
+    if (pts.size() >= 2) {
+      dl->AddPolyline(pts.data(), static_cast<int>(pts.size()), s.color, ImDrawFlags_None, 1.2f);
+    }
+  }
+  dl->PopClipRect();
+  dl->AddRect(a, b, IM_COL32(255, 255, 255, 40));
+
+  // Title and unit, then the legend (click toggles a series).
+  std::snprintf(buf, sizeof buf, "%s", cfg.title.c_str());
+  dl->AddText(ImVec2(p0.x + 2, p0.y + 1), IM_COL32(230, 232, 238, 255), buf);
+  float lx = p0.x + left + ImGui::CalcTextSize(buf).x + fh * 0.5f;
+  if (!cfg.unit.empty()) {
+    std::snprintf(buf, sizeof buf, "[%s]", cfg.unit.c_str());
+    lx = std::max(lx, p0.x + 2 + ImGui::CalcTextSize(cfg.title.c_str()).x + fh * 0.4f);
+    dl->AddText(ImVec2(lx, p0.y + 1), label_col, buf);
+    lx += ImGui::CalcTextSize(buf).x + fh;
+  }
+  const ImVec2 saved = ImGui::GetCursorScreenPos();
+  for (size_t i = 0; i < cfg.series.size(); ++i) {
+    auto& s = cfg.series[i];
+    const ImVec2 ts = ImGui::CalcTextSize(s.label.c_str());
+    const float w = fh * 0.9f + ts.x + fh * 0.7f;
+    if (lx + w > p0.x + size.x) break;
+    ImGui::SetCursorScreenPos(ImVec2(lx, p0.y));
+    ImGui::PushID(static_cast<int>(i));
+    if (ImGui::InvisibleButton("##leg", ImVec2(w, fh * 1.2f))) s.visible = !s.visible;
+    if (ImGui::IsItemHovered()) ImGui::SetTooltip("click: show/hide %s", s.label.c_str());
+    ImGui::PopID();
+    const ImU32 col = s.visible ? s.color : IM_COL32(90, 90, 90, 255);
+    dl->AddRectFilled(ImVec2(lx, p0.y + fh * 0.3f), ImVec2(lx + fh * 0.65f, p0.y + fh * 0.95f), col);
+    dl->AddText(ImVec2(lx + fh * 0.9f, p0.y + 1), s.visible ? label_col : IM_COL32(100, 100, 100, 255),
+                s.label.c_str());
+    lx += w;
+  }
+  ImGui::SetCursorScreenPos(saved);
+
+  // Hover read-out: a cursor line and the value of every visible series at that time.
+  const ImVec2 m = ImGui::GetIO().MousePos;
+  if (hovered && m.x >= a.x && m.x <= b.x && m.y >= a.y && m.y <= b.y && end > beg) {
+    const double tm = t0 + (m.x - a.x) / W * view.window;
+    size_t i = h.LowerBound(tm);
+    if (i >= end) i = end - 1;
+    if (i > beg && std::fabs(h.Time(i - 1) - tm) < std::fabs(h.Time(i) - tm)) --i;
+    dl->AddLine(ImVec2(m.x, a.y), ImVec2(m.x, b.y), IM_COL32(255, 255, 255, 90));
+    ImGui::BeginTooltip();
+    ImGui::Text("t = %.3f s", h.Time(i));
+    for (const auto& s : cfg.series) {
+      if (!s.visible) continue;
+      ImGui::TextColored(ImGui::ColorConvertU32ToFloat4(s.color), "%-8s % .5g %s", s.label.c_str(),
+                         static_cast<double>(h.Value(s.channel, i) * scale), cfg.unit.c_str());
+    }
+    ImGui::EndTooltip();
+  }
+  ImGui::PopID();
+  return hovered;
+}
+
+}  // namespace armlab::ui

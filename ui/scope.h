@@ -1,0 +1,70 @@
+// The project's own scope widget (ImPlot is not packaged in Debian): several time series drawn
+// with ImDrawList, a legend whose entries toggle series, autoscale or a fixed range, a sliding
+// window of 1..60 s, freeze, a hover read-out, and min/max decimation over a two-level block
+// pyramid so that 60 s of 1 kHz data in many series costs O(pixels) per frame, not O(samples).
+#pragma once
+
+#include <imgui.h>
+
+#include <cstddef>
+#include <string>
+#include <vector>
+
+namespace armlab::ui {
+
+// A ring of samples (time + `channels` float values) with min/max over blocks of 16 and 256
+// samples. Sample indices are global and monotonic: [begin(), end()) are available.
+class SignalHistory {
+ public:
+  static constexpr size_t kBlock1 = 16, kBlock2 = 256;
+  explicit SignalHistory(int channels, size_t capacity_pow2 = size_t{1} << 16);
+
+  void Clear();
+  void Push(double t, const float* values);  // values[channels()]; t must not decrease
+  int channels() const { return channels_; }
+  size_t begin() const { return end_ > capacity_ ? end_ - capacity_ : 0; }
+  size_t end() const { return end_; }
+  size_t capacity() const { return capacity_; }
+  double Time(size_t i) const { return t_[i & mask_]; }
+  float Value(int ch, size_t i) const { return v_[static_cast<size_t>(ch) * capacity_ + (i & mask_)]; }
+  size_t LowerBound(double t) const;  // first index in [begin, end) with Time >= t, or end
+  // Min and max of channel ch over [i0, i1) (i0 < i1, both inside [begin, end)).
+  void MinMax(int ch, size_t i0, size_t i1, float& mn, float& mx) const;
+
+ private:
+  int channels_;
+  size_t capacity_, mask_, end_ = 0;
+  std::vector<double> t_;
+  std::vector<float> v_;           // channel-major rings
+  std::vector<float> b1min_, b1max_, b2min_, b2max_;  // per channel, capacity/kBlock rings
+};
+
+struct ScopeSeries {
+  std::string label;
+  int channel = 0;
+  ImU32 color = 0xffffffff;
+  bool visible = true;
+};
+
+struct ScopeConfig {
+  std::string title, unit;
+  std::vector<ScopeSeries> series;
+  bool autoscale = true;
+  float fixed_min = -1.f, fixed_max = 1.f;
+  float scale = 1.f;  // display multiplier (e.g. 1000 for mm)
+};
+
+struct ScopeView {
+  double t_end = 0.0;   // right edge (s)
+  double window = 10.0; // width (s)
+};
+
+// Draws one scope filling `size` (negative or zero components take the available region).
+// Returns true while hovered. Right-click opens its options (autoscale, fixed range).
+bool DrawScope(const char* id, ScopeConfig& cfg, const SignalHistory& h, const ScopeView& view,
+               ImVec2 size);
+
+// Nice tick step (1, 2, 5 x 10^k) for a range that should show about `target` ticks.
+double NiceStep(double range, int target);
+
+}  // namespace armlab::ui

@@ -1,0 +1,182 @@
+// What the loop thread and the UI exchange (MuJoCo simulate / Tracy style): the UI edits a plain
+// Settings struct and queues one-shot Commands; the loop thread applies both at one sync point per
+// tick and publishes a Snapshot plus one PlotSample per tick. Everything here is fixed-size (no
+// allocation on the loop thread); Eigen only.
+#pragma once
+
+#include <Eigen/Core>
+#include <array>
+#include <atomic>
+#include <cstddef>
+#include <cstdint>
+#include <cstring>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "engine/model.h"
+
+namespace armlab::ui {
+
+constexpr int kDof = 6;  // the R7F arm of the paper
+using Vec6 = Eigen::Matrix<double, kDof, 1>;
+
+// Live settings the UI owns; the loop copies them at its sync point when `version` changed.
+// Disturbance values apply to every joint (the scenario's per-joint values are shown as the
+// first joint's until a slider is moved).
+struct Settings {
+  uint64_t version = 0;
+  double rtf = 1.0;                 // desired real-time factor (0.1 .. 1)
+  bool as_fast_as_possible = false;
+  bool loop_trajectory = true;      // restart (reset) at the end of the trajectory
+  // Disturbances (plant side; the controller's model never sees them).
+  double coulomb = 2.0;             // N m: F = coulomb sign(qd) + viscous qd
+  double viscous = 0.8;             // N m s / rad
+  double sine_amplitude = 0.8;      // N m: tau_d = A sin(w t)
+  double sine_frequency = 1.0;      // rad/s (the paper's sin(t))
+  double torque_noise = 0.0;        // N m, standard deviation
+  double q_noise = 0.0;             // rad, standard deviation on measured q
+  double uncertainty = 0.5;         // nominal model = ScaleInertia(true, 1 + this)
+  // Cartesian force at the end effector (base frame).
+  double force_magnitude = 10.0;              // N
+  Eigen::Vector3d force_direction{0, 0, -1};  // normalized by the loop
+  bool force_along_gravity = true;            // direction = gravity
+  double force_duration = 0.5;                // s, of a step
+  bool force_held = false;                    // true while the hold button is pressed
+  double impulse = 0.5;                       // N s, along the force direction
+};
+
+enum class CommandType : uint8_t {
+  kPause,
+  kRun,
+  kStep,            // one tick while paused
+  kReset,
+  kSetParam,        // index, value
+  kSwitchController,// index into Snapshot controller names
+  kResetWeights,
+  kForceStep,       // magnitude/direction/duration from Settings
+  kImpulse,
+  kLoadScenario,    // path
+  kStartRecording,  // path
+  kStopRecording,
+};
+
+struct Command {
+  CommandType type = CommandType::kPause;
+  int index = 0;
+  double value = 0.0;
+  std::array<char, 512> path{};  // for kLoadScenario / kStartRecording
+
+  void SetPath(const std::string& p) {
+    path.fill('\0');
+    std::strncpy(path.data(), p.c_str(), path.size() - 1);
+  }
+};
+
+// One tick's plot data (the UI's scopes drain these).
+struct PlotSample {
+  double t = 0.0;
+  std::array<float, kDof> e{};         // joint error q_d - q (rad)
+  std::array<float, 3> e_cart{};       // Cartesian error p_d - p (m)
+  std::array<float, kDof> tau{};       // commanded torque (N m)
+  std::array<float, kDof> rho_hat{};   // NDO estimate
+  std::array<float, kDof> rho_true{};  // true lumped disturbance
+  std::array<float, kDof> f_hat{};     // RBF estimate of f(x)
+  std::array<float, kDof> f_true{};    // f(x) of the true plant model
+  std::array<float, kDof> r{};         // sliding variable
+};
+
+// Metrics since the last reset (Eq. 54 and friends).
+struct Metrics {
+  std::array<double, 3> rms{};  // Cartesian RMS error (m)
+  std::array<double, 3> max{};  // Cartesian max |error| (m)
+  std::array<double, 3> mse{};  // Eq. 54: sum(e^2) / n (m^2)
+  std::array<double, kDof> joint_rms{};  // rad
+  double peak_torque = 0.0;              // N m, max |tau_i|
+  double chattering = 0.0;               // mean |tau(k) - tau(k-1)| per joint and tick (N m)
+  int64_t samples = 0;
+};
+
+// Latest state of the loop, copied out whole.
+struct Snapshot {
+  uint64_t tick = 0;
+  double t = 0.0;  // sim time (s)
+  double duration = 0.0;  // of the scenario's trajectory (s)
+  bool paused = false;
+  bool diverged = false;
+  std::array<char, 160> status{};  // why it paused (divergence), or empty
+  Vec6 q = Vec6::Zero(), q_d = Vec6::Zero(), tau = Vec6::Zero();
+  Eigen::Vector3d p = Eigen::Vector3d::Zero(), p_d = Eigen::Vector3d::Zero();
+  Eigen::Matrix3d R = Eigen::Matrix3d::Identity(), R_d = Eigen::Matrix3d::Identity();
+  Eigen::Vector3d f_ext = Eigen::Vector3d::Zero();  // applied EE force, base frame (N)
+  int controller = 0;
+  Metrics metrics;
+  bool finished = false;  // trajectory over (not looping)
+  bool loading = false;   // building a session (IK of the reference)
+  // Pacing.
+  double rtf_desired = 1.0;
+  double rtf_measured = 0.0;  // over the last second of running
+  int64_t late_ticks = 0;     // ticks that started > 1 period after their schedule
+  double lateness_p99_ms = 0.0;
+  double tick_compute_ms = 0.0;  // mean physics+control time of one tick
+  int64_t force_steps = 0, impulses = 0;  // one-shot injections since start
+  double max_force_N = 0.0;               // largest |f_ext| applied since start
+  bool recording = false;
+  int64_t recorded_rows = 0;
+  uint64_t params_version = 0;  // bumps when the parameter table changes (switch, load)
+};
+
+// Single-producer single-consumer lock-free ring (the loop pushes, the UI pops).
+template <typename T, size_t N>
+class SpscRing {
+  static_assert((N & (N - 1)) == 0, "N must be a power of two");
+
+ public:
+  bool Push(const T& v) {  // producer; false when full (the item is dropped)
+    const size_t head = head_.load(std::memory_order_relaxed);
+    if (head - tail_.load(std::memory_order_acquire) >= N) {
+      dropped_.fetch_add(1, std::memory_order_relaxed);
+      return false;
+    }
+    buf_[head & (N - 1)] = v;
+    head_.store(head + 1, std::memory_order_release);
+    return true;
+  }
+  bool Pop(T& v) {  // consumer
+    const size_t tail = tail_.load(std::memory_order_relaxed);
+    if (tail == head_.load(std::memory_order_acquire)) return false;
+    v = buf_[tail & (N - 1)];
+    tail_.store(tail + 1, std::memory_order_release);
+    return true;
+  }
+  uint64_t dropped() const { return dropped_.load(std::memory_order_relaxed); }
+
+ private:
+  std::array<T, N> buf_{};
+  alignas(64) std::atomic<size_t> head_{0};
+  alignas(64) std::atomic<size_t> tail_{0};
+  std::atomic<uint64_t> dropped_{0};
+};
+
+// A controller tunable as the UI sees it (a copy of control::ParamInfo without the pointer).
+struct ParamView {
+  std::string name, help;
+  double value = 0.0, min = 0.0, max = 1.0;
+  bool log_scale = false, needs_reset = false;
+};
+
+// Slow-changing description the loop publishes when it changes (under a mutex, off the hot path).
+struct SceneInfo {
+  uint64_t version = 0;
+  std::string scenario_path;
+  std::shared_ptr<const ArmModel> model;  // the simulated (true) model, gravity set
+  std::vector<std::string> controller_names;
+  std::vector<ParamView> params;        // of the active controller
+  std::vector<Eigen::Vector3d> path_d;  // desired Cartesian path, base frame
+  std::vector<Vec6> q_d;                // desired joints per tick (for the robot link)
+  double dt = 0.001;
+  Settings initial;                     // the scenario's disturbance values
+  std::string error;                    // last load error (the previous session keeps running)
+};
+
+}  // namespace armlab::ui
