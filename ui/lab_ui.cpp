@@ -696,7 +696,7 @@ void LabUi::DrawPlots(const Snapshot& snap) {
   const float h = (avail.y - ImGui::GetStyle().ItemSpacing.y * (rows - 1)) / rows;
   for (size_t i = 0; i < scopes_.size(); ++i) {
     if (i % static_cast<size_t>(cols) != 0) ImGui::SameLine();
-    char id[16];
+    char id[32];
     std::snprintf(id, sizeof id, "scope%zu", i);
     DrawScope(id, scopes_[i], history_, v, ImVec2(w, h));
     Remember(id);

@@ -72,6 +72,7 @@ class LabUi {
   const std::string& last_scenario() const { return last_scenario_; }
   // Screen rectangles of named widgets (for scripted tests driving the real input path).
   const std::map<std::string, ImVec4>& widget_rects() const { return rects_; }
+  const std::vector<ParamView>& params() const { return params_; }
 
  private:
   void Remember(const char* name);

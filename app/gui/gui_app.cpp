@@ -253,6 +253,8 @@ int RunGui(const GuiOptions& opt) {
       m["frames"] = frames;
       m["paused"] = snap.paused;
       m["t"] = snap.t;
+      m["tick"] = snap.tick;
+      for (const auto& p : lab.params()) m["params"][p.name] = {p.value, p.min, p.max};
       for (const auto& [name, r] : lab.widget_rects()) m["widgets"][name] = {r.x, r.y, r.z, r.w};
       const std::string tmp = opt.ui_map + ".tmp";
       {
