@@ -117,6 +117,9 @@ Scenario ParseScenario(const std::string& json_text, const std::string& name_for
                        const std::string& base_dir,
                        const std::vector<std::string>& overrides = {});
 
+// Names of the scalar figures of a run (metrics.json keys; expect uses <name>_max / _min).
+const std::vector<std::string>& MetricNames();
+
 // The default arm (assets/r7f_arm.urdf of the source tree).
 std::string DefaultUrdf();
 

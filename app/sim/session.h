@@ -23,7 +23,7 @@
 namespace armlab::sim {
 
 // The desired joint trajectory at every control tick, computed once before running
-// (warm-started IK along the Cartesian path; see session.cpp for the differentiation).
+// (warm-started IK along the Cartesian path; see reference.cpp).
 struct Reference {
   double dt = 0.001;
   std::vector<double> t;                         // tick times, t[k] = k dt
@@ -35,6 +35,7 @@ struct Reference {
   double ik_max_rotation_error_rad = 0.0;
   long ik_iterations = 0;
   double ik_time_s = 0.0;
+  double outside_limits_rad = 0.0;  // how far q_d leaves the model's joint limits (0: inside)
   size_t size() const { return t.size(); }
   // Index of the tick at time t (clamped; wraps when the trajectory loops).
   size_t Index(double time, bool loop) const;

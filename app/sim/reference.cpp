@@ -1,0 +1,148 @@
+// The desired joint trajectory of a scenario, computed once before running with control/'s
+// trajectories and IK: Cartesian paths (the spiral, Cartesian waypoints with minimum-jerk timing)
+// through control::SampleIk (DLS warm-started from the previous sample, qd_d and qdd_d from the
+// Jacobian, see control/trajectory.h); joint waypoints through control::JointWaypointPath.
+// The path IK ignores the joint limits (the paper ran without them); metrics.json reports how
+// far the reference leaves them.
+#include <chrono>
+#include <cmath>
+
+#include "app/sim/session.h"
+#include "control/ik.h"
+#include "control/trajectory.h"
+#include "engine/dynamics.h"
+
+namespace armlab::sim {
+namespace {
+
+Eigen::Matrix3d FromRpyDeg(const Eigen::Vector3d& rpy_deg) {
+  const Eigen::Vector3d a = rpy_deg * (M_PI / 180.0);
+  return control::EulerZYX(a.x(), a.y(), a.z());
+}
+
+}  // namespace
+
+size_t Reference::Index(double time, bool loop) const {
+  if (t.empty()) return 0;
+  long k = std::lround(time / dt);
+  const long n = static_cast<long>(t.size());
+  if (loop) return static_cast<size_t>(((k % n) + n) % n);
+  return static_cast<size_t>(std::clamp(k, 0L, n - 1));
+}
+
+Reference BuildReference(const Scenario& scenario, const ArmModel& model) {
+  const auto start = std::chrono::steady_clock::now();
+  const TrajectorySpec& tr = scenario.trajectory;
+  const int n = model.dof();
+  Reference ref;
+  ref.dt = 1.0 / scenario.rates.control_hz;
+  const size_t N = static_cast<size_t>(std::llround(scenario.duration_s / ref.dt));
+  ref.t.resize(N);
+  for (size_t k = 0; k < N; ++k) ref.t[k] = static_cast<double>(k) * ref.dt;
+  ref.q.assign(N, Eigen::VectorXd::Zero(n));
+  ref.qd = ref.qdd = ref.q;
+  ref.p.resize(N);
+  ref.R.resize(N);
+
+  if (tr.kind == TrajectorySpec::Kind::kJoint) {
+    std::vector<Eigen::VectorXd> wp;
+    std::vector<double> durations;
+    for (size_t i = 0; i < tr.waypoints.size(); ++i) {
+      wp.push_back(tr.waypoints[i].q_rad);
+      if (i > 0) durations.push_back(tr.waypoints[i].time_s - tr.waypoints[i - 1].time_s);
+    }
+    const control::JointWaypointPath path(wp, durations);
+    control::JointReference r;
+    r.q = r.qd = r.qdd = Eigen::VectorXd::Zero(n);
+    for (size_t k = 0; k < N; ++k) {
+      path.Evaluate(ref.t[k], &r);
+      ref.q[k] = r.q;
+      ref.qd[k] = r.qd;
+      ref.qdd[k] = r.qdd;
+    }
+  } else {
+    std::unique_ptr<control::CartesianPath> path;
+    if (tr.kind == TrajectorySpec::Kind::kSpiral) {
+      control::SpiralParams sp;
+      sp.radius = tr.radius_m;
+      sp.omega = tr.omega_rad_s;
+      sp.cx = tr.center_m.x();
+      sp.cy = tr.center_m.y();
+      sp.z0 = tr.center_m.z();
+      sp.vz = tr.rise_m_s;
+      const Eigen::Vector3d a = tr.rpy_deg * (M_PI / 180.0);
+      sp.roll = a.x();
+      sp.pitch = a.y();
+      sp.yaw = a.z();
+      sp.duration = static_cast<double>(N) * ref.dt;
+      path = std::make_unique<control::SpiralPath>(sp);
+    } else {
+      std::vector<Eigen::Isometry3d> wp;
+      std::vector<double> durations;
+      for (size_t i = 0; i < tr.waypoints.size(); ++i) {
+        Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+        T.linear() = FromRpyDeg(tr.waypoints[i].rpy_deg);
+        T.translation() = tr.waypoints[i].position_m;
+        wp.push_back(T);
+        if (i > 0) durations.push_back(tr.waypoints[i].time_s - tr.waypoints[i - 1].time_s);
+      }
+      path = std::make_unique<control::CartesianWaypointPath>(wp, durations);
+    }
+    // Cold start: q = 0 is singular on this arm; DLS with seeded random restarts.
+    control::IkOptions cold;
+    cold.restarts = 200;
+    cold.max_iterations = 200;
+    cold.respect_limits = true;  // first pose inside the limits when one exists
+    control::IkSolver solver(model);
+    control::CartesianState x0;
+    path->Evaluate(0.0, &x0);
+    const Eigen::VectorXd lo = model.LowerLimits(), hi = model.UpperLimits();
+    Eigen::VectorXd seed = Eigen::VectorXd::Zero(n);
+    for (int j = 0; j < n; ++j) {
+      if (std::isfinite(lo[j]) && std::isfinite(hi[j])) seed[j] = 0.5 * (lo[j] + hi[j]);
+    }
+    control::IkResult first = solver.Solve(x0.pose, seed, cold);
+    if (!first.converged()) {
+      cold.respect_limits = false;
+      first = solver.Solve(x0.pose, seed, cold);
+    }
+    control::IkOptions warm;
+    warm.respect_limits = false;
+    const control::JointTrajectory jt =
+        control::SampleIk(model, *path, ref.dt, first.q, warm);
+    for (size_t k = 0; k < N; ++k) {
+      const size_t i = std::min(k, jt.q.size() - 1);
+      const control::IkResult& r = jt.ik[i];
+      if (!r.converged()) {
+        char buf[200];
+        std::snprintf(buf, sizeof buf,
+                      ": the path is not reachable at t = %.4f s (IK %s, position error %.3g m, "
+                      "rotation error %.3g rad)",
+                      jt.t[i], control::ToString(r.status), r.position_error, r.rotation_error);
+        throw ScenarioError(scenario.path + buf);
+      }
+      ref.q[k] = jt.q[i];
+      ref.qd[k] = jt.qd[i];
+      ref.qdd[k] = jt.qdd[i];
+      ref.ik_iterations += r.iterations;
+      ref.ik_max_position_error_m = std::max(ref.ik_max_position_error_m, r.position_error);
+      ref.ik_max_rotation_error_rad = std::max(ref.ik_max_rotation_error_rad, r.rotation_error);
+    }
+  }
+  const Eigen::VectorXd lo = model.LowerLimits(), hi = model.UpperLimits();
+  ArmData data(model);
+  for (size_t k = 0; k < N; ++k) {
+    const Eigen::Isometry3d& T = TipPose(model, data, ref.q[k]);
+    ref.p[k] = T.translation();
+    ref.R[k] = Eigen::Quaterniond(T.linear());
+    for (int j = 0; j < n; ++j) {
+      const double out = std::max(lo[j] - ref.q[k][j], ref.q[k][j] - hi[j]);
+      if (std::isfinite(out)) ref.outside_limits_rad = std::max(ref.outside_limits_rad, out);
+    }
+  }
+  ref.ik_time_s =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  return ref;
+}
+
+}  // namespace armlab::sim
