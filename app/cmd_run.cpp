@@ -1,0 +1,66 @@
+// `armlab run`: one scenario, headless and unpaced. Writes DIR/log.csv, DIR/metrics.json and
+// SVG plots; exit 1 when the run diverges or a figure of the scenario's `expect` block fails.
+#include <iostream>
+#include <memory>
+
+#include "app/command.h"
+#include "app/sim/report.h"
+#include "app/sim/session.h"
+
+namespace armlab::app {
+namespace {
+
+struct RunOptions {
+  std::string scenario, controller, gain_set, out;
+  std::vector<std::string> sets;
+  bool no_csv = false, no_plots = false, quiet = false;
+};
+
+int Run(const RunOptions& o) {
+  std::vector<std::string> sets = o.sets;
+  if (!o.controller.empty()) sets.push_back("controller.name=\"" + o.controller + "\"");
+  if (!o.gain_set.empty()) sets.push_back("controller.gain_set=\"" + o.gain_set + "\"");
+  const sim::Scenario scenario = sim::LoadScenario(o.scenario, sets);
+  sim::Session session(scenario);
+  session.RunToEnd();
+  const auto files = sim::WriteRunOutputs(session, o.out, !o.no_csv, !o.no_plots);
+  if (!o.quiet) {
+    std::cout << sim::Summary(session) << "\n";
+    std::cout << "wrote";
+    for (const auto& f : files) std::cout << " " << f;
+    std::cout << "\n";
+  }
+  if (session.status() == sim::Session::Status::kDiverged) {
+    throw RunFailure(scenario.path + ": " + session.message());
+  }
+  const auto failed = sim::CheckExpectations(scenario, session.metrics());
+  for (const auto& f : failed) std::cerr << "armlab: expectation failed: " << f << "\n";
+  if (!failed.empty()) return 1;
+  if (!scenario.expect.empty() && !o.quiet) {
+    std::cout << "all " << scenario.expect.size() << " expectations hold\n";
+  }
+  return 0;
+}
+
+Registrar reg([](CLI::App& root) {
+  auto o = std::make_shared<RunOptions>();
+  auto* sub = root.add_subcommand("run", "Run one scenario headless: CSV log, metrics.json, plots");
+  sub->add_option("--scenario", o->scenario, "scenario JSON file")->required();
+  sub->add_option("--controller", o->controller,
+                  "controller (rbf_ndo, smc_ndo, smc_sign, pd_ndo, fa_smc, ctc); default: the "
+                  "scenario's");
+  sub->add_option("--gain-set", o->gain_set, "gain set: default or paper")
+      ->check(CLI::IsMember({"default", "paper"}));
+  sub->add_option("--set", o->sets,
+                  "override a scenario field, key.path=value (JSON value), e.g. "
+                  "--set gains.lambda=20 --set disturbances.friction.coulomb_Nm=0")
+      ->take_all();
+  sub->add_option("--out", o->out, "output directory")->required();
+  sub->add_flag("--no-csv", o->no_csv, "do not write log.csv");
+  sub->add_flag("--no-plots", o->no_plots, "do not write the SVG plots");
+  sub->add_flag("--quiet", o->quiet, "print nothing on success");
+  sub->callback([o] { SetExitCode(Run(*o)); });
+});
+
+}  // namespace
+}  // namespace armlab::app

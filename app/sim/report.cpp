@@ -1,0 +1,164 @@
+#include "app/sim/report.h"
+
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+
+namespace armlab::sim {
+
+std::string Fmt(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.3g", v);
+  return buf;
+}
+
+std::vector<double> LogColumn(const Session& s, const std::string& name) {
+  const int c = s.layout().Column(name);
+  std::vector<double> out;
+  if (c < 0) return out;
+  out.reserve(s.log().rows());
+  for (size_t i = 0; i < s.log().rows(); ++i) out.push_back(s.log().Row(i)[c]);
+  return out;
+}
+
+namespace {
+
+PlotSeries Series(const Session& s, const std::vector<double>& t, const std::string& column,
+                  const std::string& label, bool dashed = false, double scale = 1.0) {
+  PlotSeries p;
+  p.label = label;
+  p.x = t;
+  p.y = LogColumn(s, column);
+  for (double& v : p.y) v *= scale;
+  p.dashed = dashed;
+  return p;
+}
+
+}  // namespace
+
+std::vector<std::string> WriteRunOutputs(const Session& s, const std::string& dir, bool csv,
+                                         bool plots) {
+  namespace fs = std::filesystem;
+  fs::create_directories(dir);
+  std::vector<std::string> files;
+  if (csv) {
+    s.WriteCsv(dir + "/log.csv");
+    files.push_back(dir + "/log.csv");
+  }
+  {
+    std::ofstream f(dir + "/metrics.json");
+    f << MetricsJson(s);
+    if (!f) throw std::runtime_error("cannot write " + dir + "/metrics.json");
+    files.push_back(dir + "/metrics.json");
+  }
+  if (!plots) return files;
+  const int n = s.dof();
+  const std::vector<double> t = LogColumn(s, "time");
+  const std::string title = s.scenario().name + " - " + s.controller_name();
+  const char* axes[3] = {"x", "y", "z"};
+  {
+    std::vector<PlotPanel> panels;
+    for (int a = 0; a < 3; ++a) {
+      PlotPanel p;
+      p.title = std::string("Tip ") + axes[a] + ": desired and actual";
+      p.x_label = "time (s)";
+      p.y_label = std::string(axes[a]) + " (m)";
+      p.series.push_back(Series(s, t, std::string(axes[a]) + "_d_m", "desired", true));
+      p.series.push_back(Series(s, t, std::string(axes[a]) + "_m", "actual"));
+      panels.push_back(p);
+    }
+    PlotPanel pj;
+    pj.title = "Joints: desired (dashed) and actual";
+    pj.x_label = "time (s)";
+    pj.y_label = "q (rad)";
+    for (int j = 1; j <= n; ++j) {
+      pj.series.push_back(Series(s, t, "q_" + std::to_string(j) + "_rad", "q" + std::to_string(j)));
+    }
+    panels.push_back(pj);
+    WriteSvg(dir + "/tracking.svg", "Tracking: " + title, panels);
+    files.push_back(dir + "/tracking.svg");
+  }
+  {
+    PlotPanel pc;
+    pc.title = "Cartesian tip error e = p_d - p";
+    pc.x_label = "time (s)";
+    pc.y_label = "error (mm)";
+    for (int a = 0; a < 3; ++a) {
+      pc.series.push_back(Series(s, t, std::string("e_") + axes[a] + "_m",
+                                 std::string("e_") + axes[a], false, 1e3));
+    }
+    PlotPanel pj;
+    pj.title = "Joint error e = q_d - q";
+    pj.x_label = "time (s)";
+    pj.y_label = "error (mrad)";
+    for (int j = 1; j <= n; ++j) {
+      pj.series.push_back(
+          Series(s, t, "e_" + std::to_string(j) + "_rad", "e" + std::to_string(j), false, 1e3));
+    }
+    WriteSvg(dir + "/errors.svg", "Errors: " + title, {pc, pj});
+    files.push_back(dir + "/errors.svg");
+  }
+  {
+    PlotPanel p;
+    p.title = "Joint torque commands";
+    p.x_label = "time (s)";
+    p.y_label = "tau (N m)";
+    for (int j = 1; j <= n; ++j) {
+      p.series.push_back(Series(s, t, "tau_" + std::to_string(j) + "_Nm", "tau" + std::to_string(j)));
+    }
+    WriteSvg(dir + "/torques.svg", "Torques: " + title, {p});
+    files.push_back(dir + "/torques.svg");
+  }
+  {
+    std::vector<PlotPanel> panels;
+    for (int j = 1; j <= n; ++j) {
+      PlotPanel p;
+      const std::string js = std::to_string(j);
+      p.title = "Joint " + js + ": lumped disturbance rho and NDO estimate rho_hat; f(x) and f_hat";
+      p.x_label = "time (s)";
+      p.y_label = "N m";
+      p.series.push_back(Series(s, t, "rho_" + js + "_Nm", "rho (true)"));
+      p.series.push_back(Series(s, t, "rho_hat_" + js + "_Nm", "rho_hat", true));
+      p.series.push_back(Series(s, t, "f_" + js + "_Nm", "f (true)"));
+      p.series.push_back(Series(s, t, "f_hat_" + js + "_Nm", "f_hat", true));
+      panels.push_back(p);
+    }
+    WriteSvg(dir + "/disturbance.svg", "Disturbance estimate vs truth: " + title, panels, 960, 200);
+    files.push_back(dir + "/disturbance.svg");
+  }
+  {
+    PlotPanel pr;
+    pr.title = "Sliding variable r = e_dot + Lambda e";
+    pr.x_label = "time (s)";
+    pr.y_label = "r (rad/s)";
+    for (int j = 1; j <= n; ++j) {
+      pr.series.push_back(Series(s, t, "r_" + std::to_string(j) + "_rad_s", "r" + std::to_string(j)));
+    }
+    PlotPanel pw;
+    pw.title = "RBF weight norms";
+    pw.x_label = "time (s)";
+    pw.y_label = "||W||";
+    for (const char* w : {"M", "C", "G", "F"}) {
+      pw.series.push_back(Series(s, t, std::string("w_norm_") + w, std::string("W_") + w));
+    }
+    WriteSvg(dir + "/sliding.svg", "Sliding variable and weights: " + title, {pr, pw});
+    files.push_back(dir + "/sliding.svg");
+  }
+  return files;
+}
+
+std::string Summary(const Session& s) {
+  const Metrics& m = s.metrics();
+  char buf[512];
+  std::snprintf(buf, sizeof buf,
+                "%s / %s: %s after %.3f s; Eq. 54 MSE x/y/z = %.3g / %.3g / %.3g m^2, RMS = %.3g / "
+                "%.3g / %.3g m, max error %.3g m, peak torque %.3g N m, chatter %.3g N m/tick, "
+                "real-time factor %.0f",
+                s.scenario().name.c_str(), s.controller_name().c_str(),
+                m.diverged ? "diverged" : "finished", m.sim_time_s, m.mse_m2.x(), m.mse_m2.y(),
+                m.mse_m2.z(), m.rms_m.x(), m.rms_m.y(), m.rms_m.z(), m.max_error_m,
+                m.peak_torque_max_Nm, m.chatter_Nm, m.real_time_factor);
+  return buf;
+}
+
+}  // namespace armlab::sim
