@@ -185,7 +185,9 @@ void LabUi::OnScene(const SceneInfo& scene) {
         lo = lo.cwiseMin(p);
         hi = hi.cwiseMax(p);
       }
-      camera_.target = W_ * ((lo + hi) / 2).cast<float>();
+      // Between the base and the path's centre, so that both the arm and the path are framed.
+      camera_.target = W_ * (0.6 * (lo + hi) / 2).cast<float>();
+      camera_.distance = 0.95f;
     }
   }
 }
@@ -333,6 +335,7 @@ void LabUi::Draw(const Snapshot& snap, const FrameInfo& frame) {
   commands_.clear();
   requests_.screenshot = false;
   rects_.clear();
+  plot_bgs_.clear();
   link_->Update(snap);
   if (!snap.diverged && !scene_params_restored_ && have_scene_ && !params_.empty()) {
     // First scene: restore the gains saved by the previous run for this controller.
@@ -698,7 +701,9 @@ void LabUi::DrawPlots(const Snapshot& snap) {
     if (i % static_cast<size_t>(cols) != 0) ImGui::SameLine();
     char id[32];
     std::snprintf(id, sizeof id, "scope%zu", i);
-    DrawScope(id, scopes_[i], history_, v, ImVec2(w, h));
+    ImVec4 bg;
+    DrawScope(id, scopes_[i], history_, v, ImVec2(w, h), &bg);
+    plot_bgs_.push_back(bg);
     Remember(id);
   }
   (void)snap;

@@ -72,6 +72,9 @@ class LabUi {
   const std::string& last_scenario() const { return last_scenario_; }
   // Screen rectangles of named widgets (for scripted tests driving the real input path).
   const std::map<std::string, ImVec4>& widget_rects() const { return rects_; }
+  // Rectangles (window pixels x0 y0 x1 y1) the app fills with kScopeBackground before drawing
+  // the UI: the plot areas, filled by a scissored clear instead of blended triangles.
+  const std::vector<ImVec4>& plot_backgrounds() const { return plot_bgs_; }
   const std::vector<ParamView>& params() const { return params_; }
 
  private:
@@ -105,6 +108,7 @@ class LabUi {
   std::vector<Command> commands_;
   AppRequests requests_;
   std::map<std::string, ImVec4> rects_;
+  std::vector<ImVec4> plot_bgs_;
 
   SceneInfo scene_info_;
   bool have_scene_ = false;

@@ -113,7 +113,7 @@ void FormatValue(char* buf, size_t n, double v, double step) {
 }  // namespace
 
 bool DrawScope(const char* id, ScopeConfig& cfg, const SignalHistory& h, const ScopeView& view,
-               ImVec2 size) {
+               ImVec2 size, ImVec4* plot_bg) {
   ImGui::PushID(id);
   const ImVec2 avail = ImGui::GetContentRegionAvail();
   if (size.x <= 0) size.x = avail.x;
@@ -127,8 +127,38 @@ bool DrawScope(const char* id, ScopeConfig& cfg, const SignalHistory& h, const S
   const ImVec2 a(p0.x + left, p0.y + top), b(p0.x + size.x - right, p0.y + size.y - bottom);
   const float W = std::max(b.x - a.x, 1.f), H = std::max(b.y - a.y, 1.f);
 
+  // Legend entries first (click: hide/show a series), so that they win the mouse over the plot.
+  struct LegendEntry {
+    size_t index;
+    ImVec2 min, max;
+    bool hovered;
+  };
+  static thread_local std::vector<LegendEntry> legend;
+  legend.clear();
+  {
+    float lx = a.x + 4, ly = a.y + 3;
+    const float row_h = fh + 2;
+    for (size_t i = 0; i < cfg.series.size(); ++i) {
+      auto& s = cfg.series[i];
+      const float w = fh * 0.9f + ImGui::CalcTextSize(s.label.c_str()).x + fh * 0.5f;
+      if (lx + w > b.x - 4 && lx > a.x + 4) {
+        lx = a.x + 4;
+        ly += row_h;
+      }
+      if (ly + row_h > b.y) break;
+      ImGui::SetCursorScreenPos(ImVec2(lx - 2, ly));
+      ImGui::PushID(static_cast<int>(i));
+      if (ImGui::InvisibleButton("##leg", ImVec2(w - fh * 0.3f + 2, row_h))) s.visible = !s.visible;
+      const bool hov = ImGui::IsItemHovered();
+      if (hov) ImGui::SetTooltip("click: show/hide %s", s.label.c_str());
+      ImGui::PopID();
+      legend.push_back({i, ImVec2(lx - 2, ly), ImVec2(lx + w - fh * 0.3f, ly + row_h), hov});
+      lx += w;
+    }
+  }
+  ImGui::SetCursorScreenPos(p0);
   ImGui::InvisibleButton("##plot", size);
-  const bool hovered = ImGui::IsItemHovered();
+  const bool hovered = ImGui::IsItemHovered(ImGuiHoveredFlags_AllowWhenOverlapped);
   if (ImGui::BeginPopupContextItem("##opts")) {
     ImGui::Checkbox("Autoscale", &cfg.autoscale);
     ImGui::BeginDisabled(cfg.autoscale);
@@ -141,7 +171,11 @@ bool DrawScope(const char* id, ScopeConfig& cfg, const SignalHistory& h, const S
     ImGui::EndPopup();
   }
 
-  dl->AddRectFilled(a, b, IM_COL32(20, 22, 27, 255));
+  if (plot_bg) {
+    *plot_bg = ImVec4(a.x, a.y, b.x, b.y);
+  } else {
+    dl->AddRectFilled(a, b, kScopeBackground);
+  }
   const double t1 = view.t_end, t0 = t1 - view.window;
   const size_t beg = h.begin(), end = h.end();
   const size_t k0 = beg < end ? h.LowerBound(t0) : end;
@@ -240,38 +274,28 @@ bool DrawScope(const char* id, ScopeConfig& cfg, const SignalHistory& h, const S
   dl->PopClipRect();
   dl->AddRect(a, b, IM_COL32(255, 255, 255, 40));
 
-  // Title and unit, then the legend (click toggles a series).
+  // Title and unit on the top line; the legend inside the plot (drawn over the lines).
   std::snprintf(buf, sizeof buf, "%s", cfg.title.c_str());
-  dl->AddText(ImVec2(p0.x + 2, p0.y + 1), IM_COL32(230, 232, 238, 255), buf);
-  float lx = p0.x + left + ImGui::CalcTextSize(buf).x + fh * 0.5f;
+  dl->AddText(ImVec2(a.x, p0.y + 1), IM_COL32(230, 232, 238, 255), buf);
   if (!cfg.unit.empty()) {
     std::snprintf(buf, sizeof buf, "[%s]", cfg.unit.c_str());
-    lx = std::max(lx, p0.x + 2 + ImGui::CalcTextSize(cfg.title.c_str()).x + fh * 0.4f);
-    dl->AddText(ImVec2(lx, p0.y + 1), label_col, buf);
-    lx += ImGui::CalcTextSize(buf).x + fh;
+    const float ux = a.x + ImGui::CalcTextSize(cfg.title.c_str()).x + fh * 0.5f;
+    dl->AddText(ImVec2(ux, p0.y + 1), label_col, buf);
   }
-  const ImVec2 saved = ImGui::GetCursorScreenPos();
-  for (size_t i = 0; i < cfg.series.size(); ++i) {
-    auto& s = cfg.series[i];
-    const ImVec2 ts = ImGui::CalcTextSize(s.label.c_str());
-    const float w = fh * 0.9f + ts.x + fh * 0.7f;
-    if (lx + w > p0.x + size.x) break;
-    ImGui::SetCursorScreenPos(ImVec2(lx, p0.y));
-    ImGui::PushID(static_cast<int>(i));
-    if (ImGui::InvisibleButton("##leg", ImVec2(w, fh * 1.2f))) s.visible = !s.visible;
-    if (ImGui::IsItemHovered()) ImGui::SetTooltip("click: show/hide %s", s.label.c_str());
-    ImGui::PopID();
+  for (const auto& e : legend) {
+    const auto& s = cfg.series[e.index];
+    dl->AddRectFilled(e.min, e.max, e.hovered ? IM_COL32(60, 64, 74, 220) : IM_COL32(20, 22, 27, 190));
     const ImU32 col = s.visible ? s.color : IM_COL32(90, 90, 90, 255);
-    dl->AddRectFilled(ImVec2(lx, p0.y + fh * 0.3f), ImVec2(lx + fh * 0.65f, p0.y + fh * 0.95f), col);
-    dl->AddText(ImVec2(lx + fh * 0.9f, p0.y + 1), s.visible ? label_col : IM_COL32(100, 100, 100, 255),
+    dl->AddRectFilled(ImVec2(e.min.x + 2, e.min.y + fh * 0.3f), ImVec2(e.min.x + 2 + fh * 0.6f, e.min.y + fh * 0.9f), col);
+    dl->AddText(ImVec2(e.min.x + 2 + fh * 0.8f, e.min.y + 1), s.visible ? label_col : IM_COL32(100, 100, 100, 255),
                 s.label.c_str());
-    lx += w;
   }
-  ImGui::SetCursorScreenPos(saved);
 
   // Hover read-out: a cursor line and the value of every visible series at that time.
   const ImVec2 m = ImGui::GetIO().MousePos;
-  if (hovered && m.x >= a.x && m.x <= b.x && m.y >= a.y && m.y <= b.y && end > beg) {
+  bool legend_hovered = false;
+  for (const auto& e : legend) legend_hovered |= e.hovered;
+  if (hovered && !legend_hovered && m.x >= a.x && m.x <= b.x && m.y >= a.y && m.y <= b.y && end > beg) {
     const double tm = t0 + (m.x - a.x) / W * view.window;
     size_t i = h.LowerBound(tm);
     if (i >= end) i = end - 1;

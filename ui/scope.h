@@ -61,8 +61,13 @@ struct ScopeView {
 
 // Draws one scope filling `size` (negative or zero components take the available region).
 // Returns true while hovered. Right-click opens its options (autoscale, fixed range).
+// With plot_bg == nullptr the plot area's background is filled with ImDrawList; otherwise its
+// rectangle is returned there and the caller fills it (e.g. with a scissored glClear, which a
+// software rasterizer does far faster than blended triangles).
 bool DrawScope(const char* id, ScopeConfig& cfg, const SignalHistory& h, const ScopeView& view,
-               ImVec2 size);
+               ImVec2 size, ImVec4* plot_bg = nullptr);
+
+constexpr ImU32 kScopeBackground = IM_COL32(20, 22, 27, 255);
 
 // Nice tick step (1, 2, 5 x 10^k) for a range that should show about `target` ticks.
 double NiceStep(double range, int target);

@@ -429,7 +429,8 @@ void ViewportRenderer::Render(const Scene& scene, const OrbitCamera& cam, int x,
   glViewport(x, y, w, h);
   glEnable(GL_SCISSOR_TEST);
   glScissor(x, y, w, h);
-  glClear(GL_DEPTH_BUFFER_BIT);
+  glClearColor(0.155f, 0.165f, 0.185f, 1.f);
+  glClear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT);
   glDisable(GL_SCISSOR_TEST);
   glEnable(GL_DEPTH_TEST);
   glDepthFunc(GL_LEQUAL);
@@ -447,6 +448,14 @@ void ViewportRenderer::Render(const Scene& scene, const OrbitCamera& cam, int x,
     v.insert(v.end(), {p.x(), p.y(), p.z(), r, g, b, a});
   };
   if (scene.show_grid) {
+    // Floor plate: flat colour through the line shader (cheap fragments on a software GL).
+    v.clear();
+    const float hp = 1.5f, fz = floor_z_ - 0.002f;
+    for (const auto& c : {Eigen::Vector3f(-hp, -hp, fz), Eigen::Vector3f(hp, -hp, fz),
+                          Eigen::Vector3f(-hp, hp, fz), Eigen::Vector3f(hp, hp, fz)}) {
+      vert(c, 0.115f, 0.12f, 0.135f, 1.f);
+    }
+    DrawLines(v, GL_TRIANGLE_STRIP);
     v.clear();
     const float half = 1.5f, step = 0.1f;
     const int n = static_cast<int>(std::lround(half / step));
@@ -482,11 +491,6 @@ void ViewportRenderer::Render(const Scene& scene, const OrbitCamera& cam, int x,
   glUniform3fv(u_eye_, 1, eye_.data());
   const Eigen::Vector3f light(0.45f, 0.3f, 0.85f);
   glUniform3fv(u_light_, 1, light.data());
-  // Floor plate under the grid, a pedestal from the floor to the base.
-  if (scene.show_grid) {
-    DrawMesh(box_, Affine(Eigen::Matrix3f::Identity(), {0, 0, floor_z_ - 0.006f}, {3.f, 3.f, 0.01f}),
-             {0.16f, 0.17f, 0.19f, 1.f});
-  }
   if (scene.model) {
     const ArmModel& m = *scene.model;
     for (const auto& g : m.base.visuals) DrawGeometry(g, Eigen::Isometry3d::Identity(), 1.f);

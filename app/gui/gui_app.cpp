@@ -31,6 +31,17 @@ namespace {
 namespace fs = std::filesystem;
 using Clock = std::chrono::steady_clock;
 
+constexpr float kPanelBg[3] = {0.105f, 0.11f, 0.125f};
+
+void ClearRect(int fb_h, float sx, float sy, const ImVec4& r, const ImVec4& rgb) {
+  const int x0 = static_cast<int>(r.x * sx), x1 = static_cast<int>(r.z * sx);
+  const int y0 = static_cast<int>(r.y * sy), y1 = static_cast<int>(r.w * sy);
+  if (x1 <= x0 || y1 <= y0) return;
+  glScissor(x0, fb_h - y1, x1 - x0, y1 - y0);
+  glClearColor(rgb.x, rgb.y, rgb.z, 1.f);
+  glClear(GL_COLOR_BUFFER_BIT);
+}
+
 std::string g_glfw_error;
 
 void GlfwError(int code, const char* text) {
@@ -72,7 +83,11 @@ void Style(float scale) {
   s.ItemSpacing = ImVec2(6, 4);
   s.WindowPadding = ImVec2(8, 6);
   ImVec4* c = s.Colors;
-  c[ImGuiCol_WindowBg] = ImVec4(0.105f, 0.11f, 0.125f, 0.97f);
+  // The panels' background is the framebuffer's clear colour (kPanelBg), not ImGui triangles:
+  // llvmpipe clears memory far faster than it blends a million textured pixels per frame.
+  c[ImGuiCol_WindowBg] = ImVec4(0.f, 0.f, 0.f, 0.f);
+  c[ImGuiCol_ChildBg] = ImVec4(0.f, 0.f, 0.f, 0.f);
+  c[ImGuiCol_PopupBg] = ImVec4(0.09f, 0.095f, 0.11f, 0.98f);
   c[ImGuiCol_MenuBarBg] = ImVec4(0.08f, 0.085f, 0.095f, 1.f);
   c[ImGuiCol_Header] = ImVec4(0.20f, 0.25f, 0.32f, 1.f);
   c[ImGuiCol_HeaderHovered] = ImVec4(0.26f, 0.34f, 0.44f, 1.f);
@@ -141,6 +156,7 @@ int RunGui(const GuiOptions& opt) {
   glfwWindowHint(GLFW_CONTEXT_VERSION_MINOR, 3);
   glfwWindowHint(GLFW_OPENGL_PROFILE, GLFW_OPENGL_CORE_PROFILE);
   glfwWindowHint(GLFW_SCALE_TO_MONITOR, GLFW_TRUE);  // HiDPI: the window scales with the monitor
+  glfwWindowHint(GLFW_ALPHA_BITS, 0);  // match the usual depth-24 root visual: no conversion at swap
   GLFWwindow* win = glfwCreateWindow(opt.width, opt.height, "armlab - R7F arm lab", nullptr, nullptr);
   if (!win) throw app::InputError("gui: cannot create an OpenGL 3.3 core window: " + g_glfw_error);
   glfwMakeContextCurrent(win);
@@ -189,6 +205,7 @@ int RunGui(const GuiOptions& opt) {
   bool quit = false, screenshot_written = false;
   std::string pending_shot;
   Clock::time_point last_map = t_start;
+  double phase_ms[4] = {0, 0, 0, 0};  // build UI, draw 3D, draw UI, swap (+ screenshot)
 
   while (!quit && !glfwWindowShouldClose(win)) {
     glfwPollEvents();
@@ -208,6 +225,7 @@ int RunGui(const GuiOptions& opt) {
     fi.fb_height = fbh;
     fi.content_scale = scale;
 
+    const Clock::time_point t_ui0 = Clock::now();
     ImGui_ImplOpenGL3_NewFrame();
     ImGui_ImplGlfw_NewFrame();
     ImGui::NewFrame();
@@ -222,14 +240,24 @@ int RunGui(const GuiOptions& opt) {
       glfwSwapInterval(vsync ? 1 : 0);
     }
 
+    const Clock::time_point t_ui1 = Clock::now();
     glViewport(0, 0, fbw, fbh);
-    glClearColor(0.075f, 0.08f, 0.09f, 1.f);
+    glClearColor(kPanelBg[0], kPanelBg[1], kPanelBg[2], 1.f);
     glClear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT);
+    {
+      const float sx = io.DisplayFramebufferScale.x, sy = io.DisplayFramebufferScale.y;
+      const ImVec4 bg = ImGui::ColorConvertU32ToFloat4(ui::kScopeBackground);
+      glEnable(GL_SCISSOR_TEST);
+      for (const ImVec4& r : lab.plot_backgrounds()) ClearRect(fbh, sx, sy, r, bg);
+      glDisable(GL_SCISSOR_TEST);
+    }
     int vx, vy, vw, vh;
     lab.ViewRegion(fbw, fbh, &vx, &vy, &vw, &vh);
     renderer.Render(lab.scene(), lab.camera(), vx, vy, vw, vh);
+    const Clock::time_point t_3d = Clock::now();
     glViewport(0, 0, fbw, fbh);
     ImGui_ImplOpenGL3_RenderDrawData(ImGui::GetDrawData());
+    const Clock::time_point t_im = Clock::now();
 
     const double elapsed = std::chrono::duration<double>(Clock::now() - t_start).count();
     const bool time_up = opt.quit_after_s > 0 && elapsed >= opt.quit_after_s;
@@ -243,6 +271,11 @@ int RunGui(const GuiOptions& opt) {
       if (!screenshot_written) std::fprintf(stderr, "armlab: cannot write %s\n", opt.screenshot.c_str());
     }
     glfwSwapBuffers(win);
+    const Clock::time_point t_sw = Clock::now();
+    phase_ms[0] += std::chrono::duration<double, std::milli>(t_ui1 - t_ui0).count();
+    phase_ms[1] += std::chrono::duration<double, std::milli>(t_3d - t_ui1).count();
+    phase_ms[2] += std::chrono::duration<double, std::milli>(t_im - t_3d).count();
+    phase_ms[3] += std::chrono::duration<double, std::milli>(t_sw - t_im).count();
 
     if (!opt.ui_map.empty() && frames > 5 && Clock::now() - last_map > std::chrono::milliseconds(250)) {
       last_map = Clock::now();
@@ -310,6 +343,9 @@ int RunGui(const GuiOptions& opt) {
     j["sim_time_paced_s"] = st.sim_time_run_s;
     j["loop_scheduler"] = st.scheduler;
     j["plot_samples_dropped"] = st.plot_samples_dropped;
+    const double nf = std::max<double>(1.0, static_cast<double>(frames));
+    j["frame_phases_mean_ms"] = {{"build_ui", phase_ms[0] / nf}, {"draw_3d", phase_ms[1] / nf},
+                                 {"draw_ui", phase_ms[2] / nf}, {"swap", phase_ms[3] / nf}};
     j["vsync"] = vsync;
     j["frame_cap_fps"] = lab.fps_cap();
     j["gl_renderer"] = reinterpret_cast<const char*>(glGetString(GL_RENDERER));

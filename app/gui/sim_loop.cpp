@@ -159,6 +159,7 @@ void SimLoop::Load(const std::string& path) {
                                std::to_string(s->dof()));
     }
     session_ = std::move(s);
+    model_.reset();
   } catch (const std::exception& e) {
     error = e.what();
   }
@@ -212,6 +213,8 @@ void SimLoop::Load(const std::string& path) {
 
 void SimLoop::PublishScene() {
   ui::SceneInfo info;
+  if (!model_) model_ = std::make_shared<const ArmModel>(session_->true_model());
+  info.model = model_;
   info.controller_names = control::ControllerNames();
   for (const auto& p : session_->Params()) {
     ui::ParamView v;

@@ -103,6 +103,7 @@ class SimLoop {
 
   // Loop-thread state.
   std::unique_ptr<sim::Session> session_;
+  std::shared_ptr<const ArmModel> model_;  // copy of the session's true model for drawing
   ui::Settings applied_;
   uint64_t applied_version_ = ~uint64_t{0};
   ui::Snapshot snap_;
