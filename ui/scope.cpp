@@ -182,7 +182,10 @@ bool DrawScope(const char* id, ScopeConfig& cfg, const SignalHistory& h, const S
   const float scale = cfg.scale;
 
   // Column boundaries (shared by every series) and the y range.
-  const int cols = static_cast<int>(W);
+  // Two pixels per decimation column: half the line segments of one per pixel, which matters
+  // on a software rasterizer (each segment is two triangles), and still reads as a trace.
+  constexpr int kPxPerColumn = 2;
+  const int cols = std::max(1, static_cast<int>(W) / kPxPerColumn);
   static thread_local std::vector<size_t> idx;
   idx.resize(static_cast<size_t>(cols) + 1);
   for (int c = 0; c <= cols; ++c) {  // O(cols log n), independent of the samples in view
@@ -255,7 +258,7 @@ bool DrawScope(const char* id, ScopeConfig& cfg, const SignalHistory& h, const S
         if (i1 <= i0) continue;
         float mn, mx;
         h.MinMax(s.channel, i0, i1, mn, mx);
-        const float x = a.x + c + 0.5f, ya = Y(mx * scale), yb = Y(mn * scale);
+        const float x = a.x + (c + 0.5f) * W / cols, ya = Y(mx * scale), yb = Y(mn * scale);
         if (!pts.empty() && std::fabs(last_y - ya) > std::fabs(last_y - yb)) {
           pts.emplace_back(x, yb);
           if (ya != yb) pts.emplace_back(x, ya);
@@ -268,7 +271,8 @@ bool DrawScope(const char* id, ScopeConfig& cfg, const SignalHistory& h, const S
       }
     }
     if (pts.size() >= 2) {
-      dl->AddPolyline(pts.data(), static_cast<int>(pts.size()), s.color, ImDrawFlags_None, 1.2f);
+      // Thickness 1: ImGui draws it as textured anti-aliased quads (two triangles a segment).
+      dl->AddPolyline(pts.data(), static_cast<int>(pts.size()), s.color, ImDrawFlags_None, 1.0f);
     }
   }
   dl->PopClipRect();

@@ -258,7 +258,7 @@ void OrbitCamera::Zoom(float wheel) {
 
 ViewportRenderer::~ViewportRenderer() {
   if (!ok_) return;
-  for (Mesh* m : {&cylinder_, &sphere_, &box_, &cone_}) {
+  for (Mesh* m : {&cylinder_, &sphere_, &box_, &cone_, &shaft_}) {
     glDeleteVertexArrays(1, &m->vao);
     glDeleteBuffers(1, &m->vbo);
     glDeleteBuffers(1, &m->ebo);
@@ -304,11 +304,11 @@ bool ViewportRenderer::Init() {
   u_line_mvp_ = glGetUniformLocation(line_prog_, "u_mvp");
   std::vector<float> vn;
   std::vector<uint32_t> idx;
-  CylinderMesh(28, vn, idx);
+  CylinderMesh(20, vn, idx);
   cylinder_ = MakeMesh(vn, idx);
   vn.clear();
   idx.clear();
-  SphereMesh(24, 14, vn, idx);
+  SphereMesh(18, 10, vn, idx);
   sphere_ = MakeMesh(vn, idx);
   vn.clear();
   idx.clear();
@@ -316,8 +316,12 @@ bool ViewportRenderer::Init() {
   box_ = MakeMesh(vn, idx);
   vn.clear();
   idx.clear();
-  ConeMesh(20, vn, idx);
+  ConeMesh(12, vn, idx);
   cone_ = MakeMesh(vn, idx);
+  vn.clear();
+  idx.clear();
+  CylinderMesh(8, vn, idx);  // arrow shafts: thin, few facets suffice
+  shaft_ = MakeMesh(vn, idx);
   glGenVertexArrays(1, &line_vao_);
   glGenBuffers(1, &line_vbo_);
   glBindVertexArray(line_vao_);
@@ -398,7 +402,7 @@ void ViewportRenderer::DrawArrow(const Eigen::Vector3f& from, const Eigen::Vecto
   const Eigen::Matrix3f R = AlignZ(d);
   const float head = std::min(L * 0.35f, radius * 5.f);
   const float shaft = L - head;
-  DrawMesh(cylinder_, Affine(R, from + d * (shaft / 2), {radius, radius, shaft}), rgba);
+  DrawMesh(shaft_, Affine(R, from + d * (shaft / 2), {radius, radius, shaft}), rgba);
   DrawMesh(cone_, Affine(R, from + d * shaft, {radius * 2.2f, radius * 2.2f, head}), rgba);
 }
 
@@ -455,7 +459,9 @@ void ViewportRenderer::Render(const Scene& scene, const OrbitCamera& cam, int x,
                           Eigen::Vector3f(-hp, hp, fz), Eigen::Vector3f(hp, hp, fz)}) {
       vert(c, 0.115f, 0.12f, 0.135f, 1.f);
     }
+    glDisable(GL_BLEND);
     DrawLines(v, GL_TRIANGLE_STRIP);
+    glEnable(GL_BLEND);
     v.clear();
     const float half = 1.5f, step = 0.1f;
     const int n = static_cast<int>(std::lround(half / step));
@@ -487,6 +493,7 @@ void ViewportRenderer::Render(const Scene& scene, const OrbitCamera& cam, int x,
   }
   glLineWidth(1.0f);
 
+  glDisable(GL_BLEND);  // opaque pass: blending costs per pixel on a software rasterizer
   glUseProgram(mesh_prog_);
   glUniform3fv(u_eye_, 1, eye_.data());
   const Eigen::Vector3f light(0.45f, 0.3f, 0.85f);
@@ -510,6 +517,7 @@ void ViewportRenderer::Render(const Scene& scene, const OrbitCamera& cam, int x,
               a.rgba);
   }
   // Translucent last: the target triad and the ghost arm.
+  glEnable(GL_BLEND);
   glDepthMask(GL_FALSE);
   if (scene.show_target) {
     DrawTriad(scene.target, 0.09f, 0.0022f, 0.45f);

@@ -86,7 +86,7 @@ class ViewportRenderer {
   unsigned mesh_prog_ = 0, line_prog_ = 0;
   int u_mvp_ = -1, u_model_ = -1, u_color_ = -1, u_eye_ = -1, u_light_ = -1;
   int u_line_mvp_ = -1;
-  Mesh cylinder_, sphere_, box_, cone_;
+  Mesh cylinder_, sphere_, box_, cone_, shaft_;
   unsigned line_vao_ = 0, line_vbo_ = 0;
   size_t line_capacity_ = 0;
   Eigen::Matrix4f view_proj_ = Eigen::Matrix4f::Identity();

@@ -1,6 +1,7 @@
 #include "app/gui/gui_app.h"
 
 #include <GLFW/glfw3.h>
+#include <malloc.h>
 #include <imgui.h>
 #include <backends/imgui_impl_glfw.h>
 #include <backends/imgui_impl_opengl3.h>
@@ -75,9 +76,9 @@ bool WritePng(const std::string& path, int w, int h) {
 void Style(float scale) {
   ImGui::StyleColorsDark();
   ImGuiStyle& s = ImGui::GetStyle();
-  s.WindowRounding = 0.f;
-  s.FrameRounding = 3.f;
-  s.GrabRounding = 3.f;
+  // Square corners: rounded shapes cost dozens of anti-aliased triangles each on llvmpipe.
+  s.WindowRounding = s.ChildRounding = s.FrameRounding = s.GrabRounding = 0.f;
+  s.PopupRounding = s.ScrollbarRounding = s.TabRounding = 0.f;
   s.WindowBorderSize = 0.f;
   s.FramePadding = ImVec2(6, 3);
   s.ItemSpacing = ImVec2(6, 4);
@@ -119,6 +120,10 @@ void MeanP99(std::vector<double> v, double* mean, double* p99) {
 }  // namespace
 
 int RunGui(const GuiOptions& opt) {
+  // Keep freed memory in the heap: the GL driver reallocates its large streaming buffers every
+  // frame, and returning them to the kernel costs page faults at every frame.
+  mallopt(M_MMAP_THRESHOLD, 256 << 20);
+  mallopt(M_TRIM_THRESHOLD, 512 << 20);
   const char* display = std::getenv("DISPLAY");
   const char* wayland = std::getenv("WAYLAND_DISPLAY");
   const std::string headless_hint =
