@@ -278,11 +278,21 @@ void LabUi::UpdateScene(const Snapshot& snap) {
 
 void LabUi::HandleKeys(const Snapshot& snap) {
   ImGuiIO& io = ImGui::GetIO();
+  std::vector<int> keys;
+  keys.swap(key_queue_);
   if (io.WantTextInput) return;
-  auto pressed = [](int key) { return key >= 0 && ImGui::IsKeyPressed(key, false); };
-  if (pressed(keys_.space)) Post(snap.paused ? CommandType::kRun : CommandType::kPause);
+  auto pressed = [&keys](int key) {
+    return key >= 0 && std::find(keys.begin(), keys.end(), key) != keys.end();
+  };
+  bool paused = snap.paused;
+  for (int k : keys) {  // in order: Space twice in one frame pauses and runs again
+    if (k == keys_.space) {
+      Post(paused ? CommandType::kRun : CommandType::kPause);
+      paused = !paused;
+    }
+    if (k == keys_.right) Post(CommandType::kStep);
+  }
   if (pressed(keys_.backspace)) Post(CommandType::kReset);
-  if (key_repeat_ok_ && keys_.right >= 0 && ImGui::IsKeyPressed(keys_.right, true)) Post(CommandType::kStep);
   if (pressed(keys_.f12)) {
     requests_.screenshot = true;
     requests_.screenshot_path = "armlab-" + Timestamp() + ".png";
@@ -434,26 +444,44 @@ void LabUi::DrawMenu(const Snapshot& snap, const FrameInfo& frame) {
 
 void LabUi::DrawControls(const Snapshot& snap) {
   const ImGuiIO& io = ImGui::GetIO();
-  ImGui::SetNextWindowPos(ImVec2(0, menu_h_), ImGuiCond_FirstUseEver);
+  ImGui::SetNextWindowPos(ImVec2(0, menu_h_), ImGuiCond_Always);
   ImGui::SetNextWindowSize(ImVec2(left_w_, io.DisplaySize.y - menu_h_), ImGuiCond_FirstUseEver);
-  ImGui::SetNextWindowSizeConstraints(ImVec2(240, 200), ImVec2(900, 10000));
-  ImGui::Begin("Controls", nullptr, ImGuiWindowFlags_NoCollapse | ImGuiWindowFlags_NoMove);
+  ImGui::SetNextWindowSizeConstraints(ImVec2(260, io.DisplaySize.y - menu_h_),
+                                      ImVec2(900, io.DisplaySize.y - menu_h_));
+  ImGui::Begin("Controls", nullptr, ImGuiWindowFlags_NoCollapse | ImGuiWindowFlags_NoMove |
+                                        ImGuiWindowFlags_NoTitleBar | ImGuiWindowFlags_NoScrollbar);
   left_w_ = ImGui::GetWindowSize().x;
   ImGui::PushItemWidth(-ImGui::GetFontSize() * 7.5f);
-  ImGui::SetNextItemOpen(true, ImGuiCond_FirstUseEver);
-  if (ImGui::CollapsingHeader("Simulation")) DrawSimulation(snap);
-  ImGui::SetNextItemOpen(true, ImGuiCond_FirstUseEver);
-  if (ImGui::CollapsingHeader("Controller")) DrawController(snap);
-  ImGui::SetNextItemOpen(true, ImGuiCond_FirstUseEver);
-  if (ImGui::CollapsingHeader("Disturbances")) DrawDisturbances(snap);
-  ImGui::SetNextItemOpen(true, ImGuiCond_FirstUseEver);
-  if (ImGui::CollapsingHeader("Metrics since reset")) DrawMetrics(snap);
-  if (ImGui::CollapsingHeader("Robot link")) link_->Draw(snap, scene_info_);
+  DrawRunBar(snap);
+  // Metrics stay visible under the tabs; the tabs' contents scroll.
+  const float metrics_h = ImGui::GetTextLineHeightWithSpacing() * 8.6f;
+  const float tabs_h = ImGui::GetContentRegionAvail().y - metrics_h;
+  if (ImGui::BeginTabBar("panels")) {
+    auto tab = [&](const char* name, const char* key, auto body) {
+      const bool open = ImGui::BeginTabItem(name);
+      Remember(key);
+      if (open) {
+        ImGui::BeginChild(key, ImVec2(0, tabs_h - ImGui::GetFrameHeightWithSpacing()), false);
+        body();
+        ImGui::EndChild();
+        ImGui::EndTabItem();
+      }
+    };
+    tab("Controller", "tab:controller", [&] { DrawController(snap); });
+    tab("Disturbances", "tab:disturbances", [&] { DrawDisturbances(snap); });
+    tab("Scenario", "tab:scenario", [&] { DrawSimulation(snap); });
+    tab("Robot link", "tab:link", [&] { link_->Draw(snap, scene_info_); });
+    ImGui::EndTabBar();
+  }
+  ImGui::SetCursorPosY(ImGui::GetWindowHeight() - metrics_h);
+  ImGui::Separator();
+  ImGui::TextDisabled("METRICS SINCE RESET");
+  DrawMetrics(snap);
   ImGui::PopItemWidth();
   ImGui::End();
 }
 
-void LabUi::DrawSimulation(const Snapshot& snap) {
+void LabUi::DrawRunBar(const Snapshot& snap) {
   const float bw = ImGui::GetFontSize() * 4.6f;
   if (ImGui::Button(snap.paused ? "Run" : "Pause", ImVec2(bw, 0))) {
     Post(snap.paused ? CommandType::kRun : CommandType::kPause);
@@ -465,25 +493,42 @@ void LabUi::DrawSimulation(const Snapshot& snap) {
   ImGui::SameLine();
   if (ImGui::Button("Reset", ImVec2(bw, 0))) Post(CommandType::kReset);
   Remember("reset");
-  const float frac = snap.duration > 0 ? static_cast<float>(std::fmod(snap.t, snap.duration) / snap.duration) : 0.f;
+  ImGui::SameLine();
+  ImGui::TextColored(snap.paused ? ImVec4(1, 0.8f, 0.3f, 1) : ImVec4(0.4f, 0.85f, 0.5f, 1), "%s",
+                     snap.loading ? "loading" : snap.paused ? "paused" : "running");
+  const float frac =
+      snap.duration > 0 ? static_cast<float>(std::fmod(snap.t, snap.duration) / snap.duration) : 0.f;
   char buf[160];
   std::snprintf(buf, sizeof buf, "t = %.3f / %.1f s  (tick %llu)", snap.t, snap.duration,
                 static_cast<unsigned long long>(snap.tick));
   ImGui::ProgressBar(frac, ImVec2(-1, 0), buf);
-  if (snap.loading) ImGui::TextColored(ImVec4(1, 0.8f, 0.3f, 1), "loading scenario (IK of the path)...");
   if (SliderD("real-time factor", &settings_.rtf, 0.1, 1.0, "%.2fx")) Changed();
   Remember("rtf");
   if (ImGui::Checkbox("as fast as possible", &settings_.as_fast_as_possible)) Changed();
   ImGui::SameLine();
   if (ImGui::Checkbox("loop", &settings_.loop_trajectory)) Changed();
   HelpMarker("At the end of the trajectory: reset and run again (metrics restart).");
-  ImGui::Text("RTF desired %s  measured %.3f", snap.rtf_desired > 0 ? (std::to_string(snap.rtf_desired).substr(0, 4) + "x").c_str() : "max",
-              snap.rtf_measured);
-  ImGui::Text("late ticks %lld   p99 lateness %.3f ms", static_cast<long long>(snap.late_ticks),
+  if (snap.rtf_desired > 0) {
+    ImGui::Text("RTF %.2fx desired, %.3fx measured", snap.rtf_desired, snap.rtf_measured);
+  } else {
+    ImGui::Text("RTF as fast as possible: %.2fx measured", snap.rtf_measured);
+  }
+  ImGui::Text("late ticks %lld  p99 lateness %.3f ms", static_cast<long long>(snap.late_ticks),
               snap.lateness_p99_ms);
-  HelpMarker("A tick is late when it starts more than one control period after its schedule. "
-             "Lateness is measured by the loop thread against wall clock x RTF.");
-  ImGui::Text("tick compute %.3f ms (mean)", snap.tick_compute_ms);
+  HelpMarker("The loop thread steps at the scenario's control rate, paced to wall clock x RTF. "
+             "A tick is late when it starts more than one period after its schedule; lateness is "
+             "its start minus its schedule. Tick compute is the mean time of one Step().");
+  ImGui::TextDisabled("tick compute %.3f ms", snap.tick_compute_ms);
+  if (snap.diverged) {
+    ImGui::PushStyleColor(ImGuiCol_Text, ImVec4(1, 0.4f, 0.35f, 1));
+    ImGui::TextWrapped("DIVERGED: %s", snap.status.data());
+    ImGui::PopStyleColor();
+  }
+  ImGui::Spacing();
+}
+
+void LabUi::DrawSimulation(const Snapshot& snap) {
+  if (snap.loading) ImGui::TextColored(ImVec4(1, 0.8f, 0.3f, 1), "loading scenario (IK of the path)...");
   // Scenario chooser.
   const std::string current = scene_info_.scenario_path.empty() ? "(none)" : fs::path(scene_info_.scenario_path).filename().string();
   if (ImGui::BeginCombo("scenario", current.c_str())) {

@@ -47,6 +47,9 @@ class LabUi {
   ~LabUi();
 
   void OnScene(const SceneInfo& scene);
+  // A key press or repeat from the window system (queued: ImGui 1.86 polls key state once a
+  // frame and would miss a press and release that both fall between two frames).
+  void QueueKey(int key) { key_queue_.push_back(key); }
   void PushSample(const PlotSample& s);
   // Builds every window for this frame. Call between ImGui::NewFrame() and ImGui::Render().
   void Draw(const Snapshot& snap, const FrameInfo& frame);
@@ -82,6 +85,7 @@ class LabUi {
   void DrawMenu(const Snapshot& snap, const FrameInfo& frame);
   void DrawControls(const Snapshot& snap);
   void DrawSimulation(const Snapshot& snap);
+  void DrawRunBar(const Snapshot& snap);
   void DrawController(const Snapshot& snap);
   void DrawDisturbances(const Snapshot& snap);
   void DrawMetrics(const Snapshot& snap);
@@ -106,6 +110,7 @@ class LabUi {
   Settings settings_;
   bool settings_dirty_ = true;
   std::vector<Command> commands_;
+  std::vector<int> key_queue_;
   AppRequests requests_;
   std::map<std::string, ImVec4> rects_;
   std::vector<ImVec4> plot_bgs_;
@@ -120,7 +125,6 @@ class LabUi {
   bool scene_params_restored_ = false;
   std::string pending_gains_;  // controller whose saved gains apply once it is active
   uint64_t pending_scene_version_ = 0;
-  bool key_repeat_ok_ = true;
   int controller_ = 0;
 
   // Plots.

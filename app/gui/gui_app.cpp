@@ -44,6 +44,16 @@ void ClearRect(int fb_h, float sx, float sy, const ImVec4& r, const ImVec4& rgb)
 }
 
 std::string g_glfw_error;
+ui::LabUi* g_lab = nullptr;
+
+// Chained after ImGui's: hotkeys are queued per event, not polled per frame.
+void KeyCallback(GLFWwindow* w, int key, int scancode, int action, int mods) {
+  ImGui_ImplGlfw_KeyCallback(w, key, scancode, action, mods);
+  // Repeats only for the single step (held Right arrow steps on).
+  if (g_lab && (action == GLFW_PRESS || (action == GLFW_REPEAT && key == GLFW_KEY_RIGHT))) {
+    g_lab->QueueKey(key);
+  }
+}
 
 void GlfwError(int code, const char* text) {
   g_glfw_error = std::string(text) + " (GLFW error " + std::to_string(code) + ")";
@@ -187,6 +197,8 @@ int RunGui(const GuiOptions& opt) {
   }
   Style(scale);
   ImGui_ImplGlfw_InitForOpenGL(win, true);
+  g_lab = &lab;
+  glfwSetKeyCallback(win, KeyCallback);
   ImGui_ImplOpenGL3_Init("#version 330 core");
 
   auto renderer_ptr = std::make_unique<ui::ViewportRenderer>();
@@ -366,6 +378,7 @@ int RunGui(const GuiOptions& opt) {
     f << loop.StateJson() << "\n";
   }
 
+  g_lab = nullptr;
   renderer_ptr.reset();  // GL objects go while the context is current
   ImGui_ImplOpenGL3_Shutdown();
   ImGui_ImplGlfw_Shutdown();

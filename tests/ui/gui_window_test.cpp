@@ -2,6 +2,7 @@
 // with xdotool (mouse clicks, a slider drag, keys), checked in the state it writes at exit
 // (--dump-state), in its statistics (--stats) and in its screenshots (pixel statistics).
 #include <gtest/gtest.h>
+#include <fcntl.h>
 #include <signal.h>
 #include <spawn.h>
 #include <sys/wait.h>
@@ -234,7 +235,11 @@ TEST_F(GuiWindow, SpiralScreenshotAndStats) {
   const json d = ReadJson(P("d.json"));
   ASSERT_TRUE(d.is_object());
   EXPECT_FALSE(d["diverged"].get<bool>()) << d.dump();
-  EXPECT_GT(d["tick"].get<int>(), 500);
+  EXPECT_EQ(d["scenario"].get<std::string>(), kSpiral);
+  // The spiral is tracked: sub-centimetre RMS error since the last (loop) reset.
+  EXPECT_LT(d["metrics"]["rms_x"].get<double>(), 0.01);
+  EXPECT_LT(d["metrics"]["rms_y"].get<double>(), 0.01);
+  EXPECT_LT(d["metrics"]["rms_z"].get<double>(), 0.01);
 
   Image img;
   ASSERT_TRUE(img.Load(P("s.png")));
@@ -266,15 +271,23 @@ TEST_F(GuiWindow, InputDrivesTheSimulation) {
   ASSERT_FALSE(win.empty());
   x_->Sh("xdotool windowfocus " + win + " 2>/dev/null");
 
-  // 1. The step-force button.
-  ASSERT_TRUE(m["widgets"].contains("force_step"));
+  // 1. The Disturbances tab, then its step-force button.
+  ASSERT_TRUE(m["widgets"].contains("tab:disturbances"));
+  Click(m["widgets"]["tab:disturbances"]);
+  Sleep(0.6);
+  m = ReadJson(P("map.json"));
+  ASSERT_TRUE(m["widgets"].contains("force_step")) << m.dump();
   Click(m["widgets"]["force_step"]);
 
-  // 2. Drag the first gain's slider from its left end to 80 % of its width.
+  // 2. Back to the Controller tab: drag the lambda slider from its left end to 80 % of its
+  //    width.
+  Click(m["widgets"]["tab:controller"]);
+  Sleep(0.6);
+  m = ReadJson(P("map.json"));
   const auto& params = m["params"];
-  ASSERT_FALSE(params.empty());
-  const std::string gain = params.begin().key();
-  const double g0 = params.begin().value()[0], gmin = params.begin().value()[1], gmax = params.begin().value()[2];
+  const std::string gain = params.contains("lambda") ? "lambda" : params.begin().key();
+  const double g0 = params[gain][0], gmin = params[gain][1], gmax = params[gain][2];
+  ASSERT_TRUE(m["widgets"].contains("param:" + gain)) << m.dump();
   const json r = m["widgets"]["param:" + gain];
   const int y = static_cast<int>((r[1].get<double>() + r[3].get<double>()) / 2);
   const int xa = static_cast<int>(r[0].get<double>()) + 3;
