@@ -12,11 +12,17 @@
 //   rotParentToThis            = (R_parent^T origin.R R)^T
 #include "engine/plant/bullet_plant.h"
 
+#include <BulletCollision/BroadphaseCollision/btDbvtBroadphase.h>
+#include <BulletCollision/CollisionDispatch/btCollisionDispatcher.h>
+#include <BulletCollision/CollisionDispatch/btDefaultCollisionConfiguration.h>
 #include <BulletDynamics/Featherstone/btMultiBody.h>
+#include <BulletDynamics/Featherstone/btMultiBodyConstraintSolver.h>
+#include <BulletDynamics/Featherstone/btMultiBodyDynamicsWorld.h>
 #include <BulletDynamics/Featherstone/btMultiBodyLink.h>
 
 #include <Eigen/Cholesky>
 #include <Eigen/Eigenvalues>
+#include <Eigen/LU>
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -67,6 +73,8 @@ const char* IntegratorName(Integrator integrator) {
       return "euler";
     case Integrator::kRK4:
       return "rk4";
+    case Integrator::kBulletWorldRK4:
+      return "bullet-rk4";
   }
   return "?";
 }
@@ -76,6 +84,8 @@ bool ParseIntegrator(const std::string& name, Integrator* integrator) {
     *integrator = Integrator::kRK4;
   } else if (name == "euler") {
     *integrator = Integrator::kSemiImplicitEuler;
+  } else if (name == "bullet-rk4") {
+    *integrator = Integrator::kBulletWorldRK4;
   } else {
     return false;
   }
@@ -88,6 +98,12 @@ struct BulletPlant::Impl {
   int n = 0;
 
   std::unique_ptr<btMultiBody> mb;
+  // Only for Integrator::kBulletWorldRK4 (declared after mb: destroyed before it).
+  std::unique_ptr<btDefaultCollisionConfiguration> collision_config;
+  std::unique_ptr<btCollisionDispatcher> dispatcher;
+  std::unique_ptr<btDbvtBroadphase> broadphase;
+  std::unique_ptr<btMultiBodyConstraintSolver> solver;
+  std::unique_ptr<btMultiBodyDynamicsWorld> world;
   btVector3 gravity;
   btAlignedObjectArray<btScalar> scratch_r, scratch_r2, unit_force, delta_out;
   btAlignedObjectArray<btVector3> scratch_v, scratch_v2, local_origin;
@@ -105,12 +121,14 @@ struct BulletPlant::Impl {
   Eigen::VectorXd fc, fv, torque_limit, lower, upper, tau_d_held;
 
   // Step work space (sized once).
-  Eigen::VectorXd q0, v0, u, q, v, qs, vs, acc, kq1, kq2, kq3, kq4, kv1, kv2, kv3, kv4;
+  Eigen::VectorXd q0, v0, u, u_free, a0, v_free, v_plus, q, v, qs, vs, acc, kq1, kq2, kq3, kq4, kv1,
+      kv2, kv3, kv4;
   Eigen::VectorXd ext_sub, fric_sub, fric_imp, lim_sub, sum_ext, sum_fric, sum_lim;
   Eigen::VectorXd w, P, lo, hi, vtmp, rhs, x, fv_implicit;
   Eigen::VectorXi interior;
-  Eigen::MatrixXd A, M, W, Wm, eye;
-  Eigen::LDLT<Eigen::MatrixXd> ldlt_a, ldlt_p, ldlt_s;
+  Eigen::MatrixXd A, B, W, Wm, eye;
+  Eigen::PartialPivLU<Eigen::MatrixXd> lu;
+  Eigen::LDLT<Eigen::MatrixXd> ldlt_s;
 
   Impl(const ArmModel& m, const PlantOptions& o) : model(m), opt(o), n(m.dof()) {
     if (n == 0) throw ModelError(model.source + ": the chain has no movable joint to simulate");
@@ -155,8 +173,8 @@ struct BulletPlant::Impl {
       const Eigen::Isometry3d joint_in_parent = parent_link.inverse() * joint.origin;
       const Eigen::Matrix3d R_parent_this = joint_in_parent.linear() * R;
       const Eigen::Quaterniond rot_parent_to_this(R_parent_this.transpose());
-      const btQuaternion rot(rot_parent_to_this.x(), rot_parent_to_this.y(),
-                             rot_parent_to_this.z(), rot_parent_to_this.w());
+      const btQuaternion rot(rot_parent_to_this.x(), rot_parent_to_this.y(), rot_parent_to_this.z(),
+                             rot_parent_to_this.w());
       const btVector3 e = ToBt(joint_in_parent.translation());
       const btVector3 com_from_pivot = ToBt(R.transpose() * body.com);
       const btVector3 axis = ToBt(R.transpose() * joint.axis.normalized());
@@ -186,16 +204,17 @@ struct BulletPlant::Impl {
   void Allocate() {
     const Eigen::VectorXd zero = Eigen::VectorXd::Zero(n);
     for (Eigen::VectorXd* vec :
-         {&q0, &v0, &u, &q, &v, &qs, &vs, &acc, &kq1, &kq2, &kq3, &kq4, &kv1, &kv2, &kv3, &kv4,
-          &ext_sub, &fric_sub, &fric_imp, &lim_sub, &sum_ext, &sum_fric, &sum_lim, &w, &P, &lo, &hi, &vtmp,
-          &rhs, &x, &fv_implicit, &fc, &fv, &tau_d_held}) {
+         {&q0,      &v0,       &u,           &u_free, &a0,      &v_free,    &v_plus,   &q,
+          &v,       &qs,       &vs,          &acc,    &kq1,     &kq2,       &kq3,      &kq4,
+          &kv1,     &kv2,      &kv3,         &kv4,    &ext_sub, &fric_sub,  &fric_imp, &lim_sub,
+          &sum_ext, &sum_fric, &sum_lim,     &w,      &P,       &lo,        &hi,       &vtmp,
+          &rhs,     &x,        &fv_implicit, &fc,     &fv,      &tau_d_held}) {
       *vec = zero;
     }
     interior = Eigen::VectorXi::Zero(n);
-    A = M = W = Wm = Eigen::MatrixXd::Zero(n, n);
+    A = B = W = Wm = Eigen::MatrixXd::Zero(n, n);
     eye = Eigen::MatrixXd::Identity(n, n);
-    ldlt_a.compute(eye);
-    ldlt_p.compute(eye);
+    lu.compute(eye);
     ldlt_s.compute(eye);
     torque_limit = model.EffortLimits();
     lower = model.LowerLimits();
@@ -222,7 +241,8 @@ struct BulletPlant::Impl {
     s.steps = 0;
     s.q = q_init;
     s.qd = qd_init;
-    for (Eigen::VectorXd* vec : {&s.tau_cmd, &s.tau, &s.friction, &s.tau_ext, &s.rho, &s.tau_limit}) {
+    for (Eigen::VectorXd* vec :
+         {&s.tau_cmd, &s.tau, &s.friction, &s.tau_ext, &s.rho, &s.tau_limit}) {
       vec->setZero();
     }
     s.tau_d = tau_d_held;
@@ -261,13 +281,9 @@ struct BulletPlant::Impl {
     for (int i = 0; i < n; ++i) out[i] = qdd[i];
   }
 
-  // A = M(q)^-1 from Bullet's unit-impulse responses (calcAccelerationDeltasMultiDof).
-  void ComputeInverseInertia(const Eigen::VectorXd& qq) {
-    vtmp.setZero();
-    SetBulletState(qq, vtmp);
-    mb->clearForcesAndTorques();
-    mb->computeAccelerationsArticulatedBodyAlgorithmMultiDof(0, scratch_r, scratch_v, scratch_m,
-                                                             false, false, false);
+  // A = M(q)^-1 from Bullet's unit-impulse responses (calcAccelerationDeltasMultiDof), using the
+  // articulated inertias cached by the last computeAccelerations call at this q.
+  void InverseInertiaFromCache() {
     for (int k = 0; k < 6 + n; ++k) unit_force[k] = 0;
     for (int j = 0; j < n; ++j) {
       unit_force[6 + j] = 1;
@@ -278,6 +294,15 @@ struct BulletPlant::Impl {
     for (int i = 0; i < n; ++i) {
       for (int j = 0; j < i; ++j) A(i, j) = A(j, i) = 0.5 * (A(i, j) + A(j, i));
     }
+  }
+
+  void ComputeInverseInertia(const Eigen::VectorXd& qq) {
+    vtmp.setZero();
+    SetBulletState(qq, vtmp);
+    mb->clearForcesAndTorques();
+    mb->computeAccelerationsArticulatedBodyAlgorithmMultiDof(0, scratch_r, scratch_v, scratch_m,
+                                                             false, false, false);
+    InverseInertiaFromCache();
   }
 
   // J(q)^T F of every active wrench, from Bullet's link poses.
@@ -308,11 +333,17 @@ struct BulletPlant::Impl {
     }
   }
 
-  void EulerSubstep(double h) {
-    SetBulletState(q, v);
-    ApplyForces(u);
-    mb->computeAccelerationsArticulatedBodyAlgorithmMultiDof(h, scratch_r, scratch_v, scratch_m,
-                                                             false, false, false);
+  // Bullet's step: v += h qdd(q, v, u), then q += h v. When Impulses() ran, its v+ is that
+  // velocity already (qdd is affine in the torque), so only the positions are stepped.
+  void EulerSubstep(double h, bool have_v_plus) {
+    if (have_v_plus) {
+      SetBulletState(q, v_plus);
+    } else {
+      SetBulletState(q, v);
+      ApplyForces(u);
+      mb->computeAccelerationsArticulatedBodyAlgorithmMultiDof(h, scratch_r, scratch_v, scratch_m,
+                                                               false, false, false);
+    }
     mb->stepPositionsMultiDof(h);
     for (int i = 0; i < n; ++i) {
       q[i] = mb->getJointPos(i);
@@ -320,11 +351,42 @@ struct BulletPlant::Impl {
     }
   }
 
-  void Rk4Substep(double h) {
+  // Bullet's own RK4 (btMultiBody::useRK4Integration) inside btMultiBodyDynamicsWorld's step.
+  // Bullet allocates inside this path on every step.
+  void BulletWorldSubstep(double h) {
+    if (!world) {
+      collision_config = std::make_unique<btDefaultCollisionConfiguration>();
+      dispatcher = std::make_unique<btCollisionDispatcher>(collision_config.get());
+      broadphase = std::make_unique<btDbvtBroadphase>();
+      solver = std::make_unique<btMultiBodyConstraintSolver>();
+      world = std::make_unique<btMultiBodyDynamicsWorld>(dispatcher.get(), broadphase.get(),
+                                                         solver.get(), collision_config.get());
+      world->addMultiBody(mb.get());
+      mb->useRK4Integration(true);
+    }
+    world->setGravity(gravity);
+    SetBulletState(q, v);
+    mb->clearForcesAndTorques();
+    for (int i = 0; i < n; ++i) mb->addJointTorque(i, u[i]);
+    world->stepSimulation(h, 0, h);
+    for (int i = 0; i < n; ++i) {
+      q[i] = mb->getJointPos(i);
+      v[i] = mb->getJointVel(i);
+    }
+  }
+
+  // have_a0: a0 = qdd(q, v, u_free) is known; qdd is affine in the torque (slope A = M^-1).
+  void Rk4Substep(double h, bool have_a0) {
     q0 = q;
     v0 = v;
     kq1 = v0;
-    Accel(q0, v0, u, kv1);
+    if (have_a0) {
+      vtmp = u - u_free;
+      kv1.noalias() = A * vtmp;
+      kv1 += a0;
+    } else {
+      Accel(q0, v0, u, kv1);
+    }
     qs = q0 + 0.5 * h * kq1;
     vs = v0 + 0.5 * h * kv1;
     kq2 = vs;
@@ -341,64 +403,88 @@ struct BulletPlant::Impl {
     v = v0 + (h / 6.0) * (kv1 + 2.0 * kv2 + 2.0 * kv3 + kv4);
   }
 
-  // End-of-substep impulses: backward-Euler viscous friction, set-valued Coulomb friction and
-  // inelastic joint stops, all coupled through M(q)^-1:
-  //   (M + h Fv) v+ = M v_free + P,  P_j in [lo_j, hi_j], complementarity on v+_j.
-  // Writes the friction torque (acting as -F) and the stop torque of the substep.
-  void Project(double h, Eigen::VectorXd& fric_implicit, Eigen::VectorXd& limit_torque) {
+  // Friction and stop torques of one substep, held constant over it. At the substep start
+  // (q0, v0) the free velocity v_free = v0 + h M^-1 (u - C v0 - G) is predicted, then
+  //   (M + h Fv) v+ = M v_free + P,  P_j in [lo_j, hi_j] with complementarity on v+_j
+  // (backward-Euler viscous friction, set-valued Coulomb friction, inelastic stops on joints that
+  // start the substep on a stop) is solved, and F = Fv v+ - P_friction / h,
+  // tau_limit = P_stop / h. With Euler this is exactly the velocity-level scheme of Bullet's
+  // constraint solver; with RK4 a sticking joint gets exactly zero net load.
+  // Returns false when nothing is active (F = tau_limit = 0, a0 not computed).
+  bool Impulses(double h, const Eigen::VectorXd& u_nofric, Eigen::VectorXd& fric_implicit,
+                Eigen::VectorXd& limit_torque) {
     fric_implicit.setZero();
     limit_torque.setZero();
+    const bool stick_slip = opt.coulomb == CoulombModel::kStickSlip;
     bool any_bound = false;
     bool any_viscous = false;
     for (int j = 0; j < n; ++j) {
-      const bool stick_slip = opt.coulomb == CoulombModel::kStickSlip;
       fv_implicit[j] = stick_slip ? fv[j] : 0.0;
       any_viscous = any_viscous || fv_implicit[j] > 0.0;
       const double c = stick_slip ? fc[j] * h : 0.0;
       lo[j] = -c;
       hi[j] = c;
-      s.at_limit[j] = 0;
       if (opt.joint_limits) {
         if (q[j] >= upper[j]) {
-          q[j] = upper[j];
-          lo[j] = -kInf;  // the stop pushes back (P <= friction bound)
-          s.at_limit[j] = 1;
+          lo[j] = -kInf;  // the stop pushes back
         } else if (q[j] <= lower[j]) {
-          q[j] = lower[j];
           hi[j] = kInf;
-          s.at_limit[j] = 1;
         }
       }
       any_bound = any_bound || lo[j] < hi[j];
     }
-    if (!any_bound && !any_viscous) return;
+    if (!any_bound && !any_viscous) return false;
 
-    ComputeInverseInertia(q);
+    Accel(q, v, u_nofric, a0);
+    InverseInertiaFromCache();
+    v_free = v + h * a0;
     if (any_viscous) {
-      ldlt_a.compute(A);
-      M = ldlt_a.solve(eye);
-      W = M;
-      for (int j = 0; j < n; ++j) W(j, j) += h * fv_implicit[j];
-      vtmp.noalias() = M * v;
-      ldlt_p.compute(W);
-      W = ldlt_p.solve(eye);
-      w.noalias() = W * vtmp;
+      // W = (M + h Fv)^-1 = (I + h A Fv)^-1 A, w = W M v_free = (I + h A Fv)^-1 v_free.
+      B = eye;
+      for (int i = 0; i < n; ++i) {
+        for (int j = 0; j < n; ++j) B(i, j) += h * A(i, j) * fv_implicit[j];
+      }
+      lu.compute(B);
+      W = lu.solve(A);
+      w = lu.solve(v_free);
+      for (int i = 0; i < n; ++i) {
+        for (int j = 0; j < i; ++j) W(i, j) = W(j, i) = 0.5 * (W(i, j) + W(j, i));
+      }
     } else {
       W = A;
-      w = v;
+      w = v_free;
     }
     if (any_bound) {
       SolveBoxLcp();
     } else {
       P.setZero();
     }
-    v = w;
-    v.noalias() += W * P;
+    v_plus = w;
+    v_plus.noalias() += W * P;
     for (int j = 0; j < n; ++j) {
-      const double c = opt.coulomb == CoulombModel::kStickSlip ? fc[j] * h : 0.0;
+      const double c = stick_slip ? fc[j] * h : 0.0;
       const double p_friction = std::clamp(P[j], -c, c);
-      fric_implicit[j] = fv_implicit[j] * v[j] - p_friction / h;
+      fric_implicit[j] = fv_implicit[j] * v_plus[j] - p_friction / h;
       limit_torque[j] = (P[j] - p_friction) / h;
+    }
+    return true;
+  }
+
+  // After the substep: a joint that crossed a stop is put on it and its outward speed removed
+  // (the impact); from the next substep on the stop acts through Impulses().
+  void ClampToStops() {
+    for (int j = 0; j < n; ++j) {
+      s.at_limit[j] = 0;
+      if (!opt.joint_limits) continue;
+      if (q[j] >= upper[j]) {
+        q[j] = upper[j];
+        v[j] = std::min(v[j], 0.0);
+        s.at_limit[j] = 1;
+      } else if (q[j] <= lower[j]) {
+        q[j] = lower[j];
+        v[j] = std::max(v[j], 0.0);
+        s.at_limit[j] = 1;
+      }
     }
   }
 
@@ -480,19 +566,23 @@ struct BulletPlant::Impl {
     sum_lim.setZero();
     for (int k = 0; k < opt.substeps; ++k) {
       WrenchTorques(q, ext_sub);
-      u = s.tau + tau_d_held + ext_sub;
+      u_free = s.tau + tau_d_held + ext_sub;
       fric_sub.setZero();
       if (opt.coulomb == CoulombModel::kExplicit) {
         for (int j = 0; j < n; ++j) fric_sub[j] = fc[j] * Sign(v[j]) + fv[j] * v[j];
-        u -= fric_sub;
+        u_free -= fric_sub;
       }
-      if (opt.integrator == Integrator::kRK4) {
-        Rk4Substep(h);
-      } else {
-        EulerSubstep(h);
-      }
-      Project(h, fric_imp, lim_sub);
+      const bool have_a0 = Impulses(h, u_free, fric_imp, lim_sub);
       fric_sub += fric_imp;
+      u = u_free - fric_imp + lim_sub;
+      if (opt.integrator == Integrator::kRK4) {
+        Rk4Substep(h, have_a0);
+      } else if (opt.integrator == Integrator::kBulletWorldRK4) {
+        BulletWorldSubstep(h);
+      } else {
+        EulerSubstep(h, have_a0);
+      }
+      ClampToStops();
       if (!q.allFinite() || !v.allFinite()) return Fail("non-finite joint state");
       if (v.cwiseAbs().maxCoeff() > opt.max_speed) return Fail("joint speed above max_speed");
       sum_ext += ext_sub;

@@ -35,6 +35,7 @@ namespace armlab {
 enum class Integrator {
   kSemiImplicitEuler,  // Bullet's own multibody step: velocities, then positions (1st order)
   kRK4,                // classic RK4 over Bullet's articulated-body forward dynamics
+  kBulletWorldRK4,     // Bullet's own RK4 flag in btMultiBodyDynamicsWorld (allocates per step)
 };
 
 enum class CoulombModel {
@@ -42,14 +43,15 @@ enum class CoulombModel {
   kExplicit,   // Fc sign(qd) with sign(0) = 0 at the start of each substep
 };
 
-const char* IntegratorName(Integrator integrator);  // "rk4", "euler"
-// Parses "rk4" or "euler"; returns false on anything else.
+const char* IntegratorName(Integrator integrator);  // "rk4", "euler", "bullet-rk4"
+// Parses "rk4", "euler" or "bullet-rk4"; returns false on anything else.
 bool ParseIntegrator(const std::string& name, Integrator* integrator);
 
 struct PlantOptions {
   double dt = 1e-3;  // s, one Step()
-  // Substeps per Step(). Default RK4 x 1 at 1 ms: measured against RK4 at 0.1 ms (see
-  // engine/plant/README.md) it stays below 1e-6 rad on the paper's motions.
+  // Substeps per Step(). Default RK4 x 1 at 1 ms, measured (engine/plant/README.md): 1.2e-7 rad
+  // after a violent 1 s swing against RK4 at 0.1 ms; 2.7e-5 m RMS at the tip on a tracked motion
+  // with the paper's friction (against 20 substeps).
   int substeps = 1;
   Integrator integrator = Integrator::kRK4;
   CoulombModel coulomb = CoulombModel::kStickSlip;
