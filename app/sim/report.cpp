@@ -153,11 +153,11 @@ std::string Summary(const Session& s) {
   std::snprintf(buf, sizeof buf,
                 "%s / %s: %s after %.3f s; Eq. 54 MSE x/y/z = %.3g / %.3g / %.3g m^2, RMS = %.3g / "
                 "%.3g / %.3g m, max error %.3g m, peak torque %.3g N m, chatter %.3g N m/tick, "
-                "real-time factor %.0f",
+                "real-time factor %.0f (wall), %.0f (CPU)",
                 s.scenario().name.c_str(), s.controller_name().c_str(),
                 m.diverged ? "diverged" : "finished", m.sim_time_s, m.mse_m2.x(), m.mse_m2.y(),
                 m.mse_m2.z(), m.rms_m.x(), m.rms_m.y(), m.rms_m.z(), m.max_error_m,
-                m.peak_torque_max_Nm, m.chatter_Nm, m.real_time_factor);
+                m.peak_torque_max_Nm, m.chatter_Nm, m.real_time_factor, m.real_time_factor_cpu);
   return buf;
 }
 

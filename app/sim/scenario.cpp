@@ -268,7 +268,7 @@ const std::vector<std::string>& MetricNames() {
   static const std::vector<std::string> names = {
       "mse_x", "mse_y", "mse_z", "rms_x", "rms_y", "rms_z", "max_abs_x", "max_abs_y",
       "max_abs_z", "max_error", "rms_rotation", "joint_rms_max", "peak_torque", "chatter",
-      "wall_time", "real_time_factor", "sim_time"};
+      "wall_time", "real_time_factor", "cpu_time", "real_time_factor_cpu", "sim_time"};
   return names;
 }
 

@@ -7,6 +7,7 @@
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <random>
+#include <ctime>
 
 #include "engine/plant/bullet_plant.h"
 #include "engine/dynamics.h"
@@ -83,6 +84,8 @@ std::vector<std::pair<std::string, double>> Metrics::Named() const {
           {"chatter", chatter_Nm},
           {"wall_time", wall_time_s},
           {"real_time_factor", real_time_factor},
+          {"cpu_time", cpu_time_s},
+          {"real_time_factor_cpu", real_time_factor_cpu},
           {"sim_time", sim_time_s}};
 }
 
@@ -260,7 +263,9 @@ void Session::BuildController(const std::string& name, const std::string& gain_s
                               const std::vector<std::pair<std::string, double>>* carry) {
   std::unique_ptr<control::Controller> c;
   try {
-    c = control::MakeController(name, *nominal_model_, gain_set);
+    // Computed torque is the ideal baseline: it gets the exact (true) model.
+    const ArmModel& model = name == "ctc" ? *true_model_ : *nominal_model_;
+    c = control::MakeController(name, model, gain_set);
   } catch (const std::invalid_argument& e) {
     std::string known;
     for (const auto& k : control::ControllerNames()) known += (known.empty() ? "" : ", ") + k;
@@ -541,10 +546,22 @@ bool Session::Step() {
   return true;
 }
 
+namespace {
+double ThreadCpuSeconds() {
+  timespec ts{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
+}
+}  // namespace
+
 Session::Status Session::RunToEnd() {
   const auto start = std::chrono::steady_clock::now();
+  const double cpu0 = ThreadCpuSeconds();
   while (Step()) {
   }
+  metrics_.cpu_time_s = ThreadCpuSeconds() - cpu0;
+  metrics_.real_time_factor_cpu =
+      metrics_.cpu_time_s > 0.0 ? metrics_.sim_time_s / metrics_.cpu_time_s : 0.0;
   metrics_.wall_time_s =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   metrics_.real_time_factor =
@@ -579,7 +596,9 @@ std::string MetricsJson(const Session& s) {
                 {"peak_torque", "N m"},
                 {"chatter", "N m per tick: mean over ticks of mean_j |tau_j(k) - tau_j(k-1)|"},
                 {"wall_time", "s (stepping only, the reference IK excluded)"},
-                {"real_time_factor", "sim time / wall time"}};
+                {"real_time_factor", "sim time / wall time"},
+                {"cpu_time", "s (thread CPU time in Step())"},
+                {"real_time_factor_cpu", "sim time / CPU time"}};
   return j.dump(2) + "\n";
 }
 

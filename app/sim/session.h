@@ -58,6 +58,8 @@ struct Metrics {
   double chatter_Nm = 0.0;
   double wall_time_s = 0.0;        // time spent in Step()
   double real_time_factor = 0.0;   // sim_time_s / wall_time_s
+  double cpu_time_s = 0.0;         // thread CPU time spent in Step() (robust on a busy machine)
+  double real_time_factor_cpu = 0.0;  // sim_time_s / cpu_time_s
   bool diverged = false;
   std::string message;             // "diverged at t = ... (reason)" or empty
   // Every scalar figure under its metrics.json name (mse_x, rms_x, max_error, ...).
@@ -147,7 +149,7 @@ class Session {
   std::vector<control::ParamInfo> Params() { return controller_->Params(); }
   // Sets one gain by name; throws ScenarioError on an unknown name or out-of-range value.
   void SetParam(const std::string& name, double value);
-  // Switches the controller. Kept: time, plant state, reference, metrics, log, disturbances.
+  // Switches the controller ("ctc", computed torque, always gets the true model). Kept: time, plant state, reference, metrics, log, disturbances.
   // New: the controller's own state (weights, observer), Reset() on the current measured state;
   // its gains are its gain set's plus the scenario's overrides that name one of its gains.
   void SetController(const std::string& name, const std::string& gain_set = "default");

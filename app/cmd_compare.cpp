@@ -1,0 +1,48 @@
+// `armlab compare`: several controllers on one scenario in the same run; a Table-4-style
+// table (markdown and CSV) and overlaid Cartesian error plots (the paper's Figs. 21-22).
+#include <iostream>
+#include <memory>
+#include <sstream>
+
+#include "app/command.h"
+#include "app/sim/compare.h"
+
+namespace armlab::app {
+namespace {
+
+struct CompareOptions {
+  std::string scenario, controllers, out;
+  std::vector<std::string> sets;
+  bool csv = false;
+};
+
+int Compare(const CompareOptions& o) {
+  std::vector<std::string> items;
+  std::stringstream ss(o.controllers);
+  for (std::string item; std::getline(ss, item, ',');) {
+    if (!item.empty()) items.push_back(item);
+  }
+  const auto rows = sim::RunCompare(o.scenario, o.sets, items, o.out, o.csv);
+  const sim::Scenario scenario = sim::LoadScenario(o.scenario, o.sets);
+  sim::WriteCompareOutputs(rows, "Controllers on " + scenario.name, o.out);
+  std::cout << "\n" << sim::CompareMarkdown(rows) << "\nwrote " << o.out << "/table.md, "
+            << o.out << "/table.csv, " << o.out << "/errors_overlay.svg\n";
+  return 0;
+}
+
+Registrar reg([](CLI::App& root) {
+  auto o = std::make_shared<CompareOptions>();
+  auto* sub = root.add_subcommand(
+      "compare", "Run several controllers on one scenario: Table-4-style table and error plots");
+  sub->add_option("--scenario", o->scenario, "scenario JSON file")->required();
+  sub->add_option("--controllers", o->controllers,
+                  "comma-separated list of name or name:gain_set (default: rbf_ndo, smc_ndo, "
+                  "smc_sign, pd_ndo, fa_smc, ctc and rbf_ndo:paper)");
+  sub->add_option("--set", o->sets, "override a scenario field, key.path=value")->take_all();
+  sub->add_option("--out", o->out, "output directory")->required();
+  sub->add_flag("--csv", o->csv, "also write each controller's log.csv");
+  sub->callback([o] { SetExitCode(Compare(*o)); });
+});
+
+}  // namespace
+}  // namespace armlab::app
