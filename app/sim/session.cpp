@@ -587,6 +587,7 @@ std::string MetricsJson(const Session& s) {
   j["ik_max_position_error_m"] = s.reference().ik_max_position_error_m;
   j["ik_max_rotation_error_rad"] = s.reference().ik_max_rotation_error_rad;
   j["ik_time_s"] = s.reference().ik_time_s;
+  j["reference_outside_limits_rad"] = s.reference().outside_limits_rad;
   j["units"] = {{"mse", "m^2 (Eq. 54: sum e^2 / n per Cartesian axis)"},
                 {"rms", "m"},
                 {"max_abs", "m"},
