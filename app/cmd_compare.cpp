@@ -25,8 +25,9 @@ int Compare(const CompareOptions& o) {
   const auto rows = sim::RunCompare(o.scenario, o.sets, items, o.out, o.csv);
   const sim::Scenario scenario = sim::LoadScenario(o.scenario, o.sets);
   sim::WriteCompareOutputs(rows, "Controllers on " + scenario.name, o.out);
-  std::cout << "\n" << sim::CompareMarkdown(rows) << "\nwrote " << o.out << "/table.md, "
-            << o.out << "/table.csv, " << o.out << "/errors_overlay.svg\n";
+  std::cout << "\n"
+            << sim::CompareMarkdown(rows) << "\nwrote " << o.out << "/table.md, " << o.out
+            << "/table.csv, " << o.out << "/errors_overlay.svg\n";
   return 0;
 }
 

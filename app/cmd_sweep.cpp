@@ -134,8 +134,8 @@ int Sweep(const SweepOptions& o) {
   }
   jobs.close();
 
-  const int jobs_n = o.jobs > 0 ? o.jobs
-                                : std::max(1, static_cast<int>(std::thread::hardware_concurrency()));
+  const int jobs_n =
+      o.jobs > 0 ? o.jobs : std::max(1, static_cast<int>(std::thread::hardware_concurrency()));
   std::map<pid_t, size_t> running;
   size_t next = 0;
   while (next < points.size() || !running.empty()) {
@@ -183,17 +183,17 @@ int Sweep(const SweepOptions& o) {
     }
     if (p.exit_code == 2 || m.is_null()) {
       ++failures;
-      std::cerr << "armlab: sweep point " << p.dir << " failed (exit " << p.exit_code
-                << "), see " << p.dir << "/run.log\n";
+      std::cerr << "armlab: sweep point " << p.dir << " failed (exit " << p.exit_code << "), see "
+                << p.dir << "/run.log\n";
     }
     auto num = [&](const char* k) { return m.contains(k) ? m[k].get<double>() : NAN; };
     std::string status = m.contains("status") ? m["status"].get<std::string>() : "failed";
     if (m.contains("message")) status = m["message"].get<std::string>();
     for (const auto& v : p.values) csv << v << ",";
     csv << p.exit_code << ",\"" << status << "\"," << num("mse_x") << "," << num("mse_y") << ","
-        << num("mse_z") << "," << num("rms_x") << "," << num("rms_y") << "," << num("rms_z")
-        << "," << num("max_error") << "," << num("peak_torque") << "," << num("chatter") << ","
-        << p.dir << "\n";
+        << num("mse_z") << "," << num("rms_x") << "," << num("rms_y") << "," << num("rms_z") << ","
+        << num("max_error") << "," << num("peak_torque") << "," << num("chatter") << "," << p.dir
+        << "\n";
     md << "| ";
     for (const auto& v : p.values) md << v << " | ";
     md << status << " | " << sim::Fmt(num("mse_x")) << " | " << sim::Fmt(num("mse_y")) << " | "

@@ -12,7 +12,9 @@
 
 namespace {
 
-std::string PaperScenario() { return std::string(ARMLAB_SOURCE_DIR) + "/assets/scenarios/paper_spiral.json"; }
+std::string PaperScenario() {
+  return std::string(ARMLAB_SOURCE_DIR) + "/assets/scenarios/paper_spiral.json";
+}
 
 void BM_StepOurs(benchmark::State& state) {
   const armlab::sim::Scenario scenario = armlab::sim::LoadScenario(PaperScenario());
@@ -25,8 +27,8 @@ void BM_StepOurs(benchmark::State& state) {
       session.Step();
     }
   }
-  state.counters["ticks/s"] = benchmark::Counter(static_cast<double>(state.iterations()),
-                                                 benchmark::Counter::kIsRate);
+  state.counters["ticks/s"] =
+      benchmark::Counter(static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
 }
 BENCHMARK(BM_StepOurs)->Name("Step/ours");
 
@@ -59,8 +61,8 @@ void BM_StepBaseline(benchmark::State& state) {
     }
     benchmark::DoNotOptimize(plant.Step(tau));
   }
-  state.counters["ticks/s"] = benchmark::Counter(static_cast<double>(state.iterations()),
-                                                 benchmark::Counter::kIsRate);
+  state.counters["ticks/s"] =
+      benchmark::Counter(static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
 }
 BENCHMARK(BM_StepBaseline)->Name("Step/baseline");
 
@@ -79,6 +81,9 @@ void BM_PaperScenario(benchmark::State& state) {
   state.counters["real_time_factor"] = rtf;
   state.counters["sim_s"] = session.metrics().sim_time_s;
 }
-BENCHMARK(BM_PaperScenario)->Name("PaperScenario8s/run")->Unit(benchmark::kMillisecond)->Iterations(3);
+BENCHMARK(BM_PaperScenario)
+    ->Name("PaperScenario8s/run")
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(3);
 
 }  // namespace

@@ -17,8 +17,8 @@ std::vector<std::string> DefaultCompareList() {
 
 std::vector<CompareRow> RunCompare(const std::string& scenario_path,
                                    const std::vector<std::string>& sets,
-                                   const std::vector<std::string>& items_in,
-                                   const std::string& dir, bool csv) {
+                                   const std::vector<std::string>& items_in, const std::string& dir,
+                                   bool csv) {
   const std::vector<std::string> items = items_in.empty() ? DefaultCompareList() : items_in;
   std::vector<CompareRow> rows;
   for (const std::string& item : items) {
@@ -73,7 +73,8 @@ void WriteCompareOutputs(const std::vector<CompareRow>& rows, const std::string&
   std::filesystem::create_directories(dir);
   {
     std::ofstream f(dir + "/table.md");
-    f << "# " << title << "\n\nEq. 54 per Cartesian axis: MSE = sum e^2 / n (m^2) and its square "
+    f << "# " << title
+      << "\n\nEq. 54 per Cartesian axis: MSE = sum e^2 / n (m^2) and its square "
          "root RMS (m); every row measured in the same run.\n\n"
       << CompareMarkdown(rows);
     if (!f) throw std::runtime_error("cannot write " + dir + "/table.md");
@@ -91,8 +92,8 @@ void WriteCompareOutputs(const std::vector<CompareRow>& rows, const std::string&
       }
       f << r.controller << "," << r.gain_set << ",\"" << status << "\"," << m.mse_m2.x() << ","
         << m.mse_m2.y() << "," << m.mse_m2.z() << "," << m.rms_m.x() << "," << m.rms_m.y() << ","
-        << m.rms_m.z() << "," << m.max_error_m << "," << m.peak_torque_max_Nm << ","
-        << m.chatter_Nm << "," << m.sim_time_s << "," << m.real_time_factor << "\n";
+        << m.rms_m.z() << "," << m.max_error_m << "," << m.peak_torque_max_Nm << "," << m.chatter_Nm
+        << "," << m.sim_time_s << "," << m.real_time_factor << "\n";
     }
     if (!f) throw std::runtime_error("cannot write " + dir + "/table.csv");
   }

@@ -9,10 +9,10 @@
 namespace armlab::sim {
 
 struct CompareRow {
-  std::string label;       // "rbf_ndo" or "rbf_ndo:paper"
+  std::string label;  // "rbf_ndo" or "rbf_ndo:paper"
   std::string controller, gain_set;
   Metrics metrics;
-  std::string status;      // "finished" or "diverged at t = ... (reason)"
+  std::string status;                    // "finished" or "diverged at t = ... (reason)"
   std::vector<double> t, e_x, e_y, e_z;  // Cartesian error series (m), for the overlays
 };
 

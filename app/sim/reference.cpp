@@ -108,8 +108,7 @@ Reference BuildReference(const Scenario& scenario, const ArmModel& model) {
     }
     control::IkOptions warm;
     warm.respect_limits = false;
-    const control::JointTrajectory jt =
-        control::SampleIk(model, *path, ref.dt, first.q, warm);
+    const control::JointTrajectory jt = control::SampleIk(model, *path, ref.dt, first.q, warm);
     for (size_t k = 0; k < N; ++k) {
       const size_t i = std::min(k, jt.q.size() - 1);
       const control::IkResult& r = jt.ik[i];
@@ -140,8 +139,7 @@ Reference BuildReference(const Scenario& scenario, const ArmModel& model) {
       if (std::isfinite(out)) ref.outside_limits_rad = std::max(ref.outside_limits_rad, out);
     }
   }
-  ref.ik_time_s =
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  ref.ik_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return ref;
 }
 

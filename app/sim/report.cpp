@@ -104,7 +104,8 @@ std::vector<std::string> WriteRunOutputs(const Session& s, const std::string& di
     p.x_label = "time (s)";
     p.y_label = "tau (N m)";
     for (int j = 1; j <= n; ++j) {
-      p.series.push_back(Series(s, t, "tau_" + std::to_string(j) + "_Nm", "tau" + std::to_string(j)));
+      p.series.push_back(
+          Series(s, t, "tau_" + std::to_string(j) + "_Nm", "tau" + std::to_string(j)));
     }
     WriteSvg(dir + "/torques.svg", "Torques: " + title, {p});
     files.push_back(dir + "/torques.svg");
@@ -132,7 +133,8 @@ std::vector<std::string> WriteRunOutputs(const Session& s, const std::string& di
     pr.x_label = "time (s)";
     pr.y_label = "r (rad/s)";
     for (int j = 1; j <= n; ++j) {
-      pr.series.push_back(Series(s, t, "r_" + std::to_string(j) + "_rad_s", "r" + std::to_string(j)));
+      pr.series.push_back(
+          Series(s, t, "r_" + std::to_string(j) + "_rad_s", "r" + std::to_string(j)));
     }
     PlotPanel pw;
     pw.title = "RBF weight norms";

@@ -36,7 +36,9 @@ class Reader {
   }
 
   void Object(const json& v, const std::string& path, const std::set<std::string>& known) const {
-    if (!v.is_object()) Fail(path.empty() ? "(top level)" : path, std::string("expected an object, found ") + TypeName(v));
+    if (!v.is_object())
+      Fail(path.empty() ? "(top level)" : path,
+           std::string("expected an object, found ") + TypeName(v));
     for (auto it = v.begin(); it != v.end(); ++it) {
       if (!known.count(it.key())) {
         std::string list;
@@ -174,10 +176,12 @@ Waypoint ReadWaypoint(const Reader& rd, const json& v, const std::string& path, 
 
 void ReadTrajectory(const Reader& rd, const json& v, TrajectorySpec& tr) {
   const std::string path = "trajectory";
-  rd.Object(v, path, {"type", "center_m", "radius_m", "omega_rad_s", "rise_m_s", "rpy_deg",
-                      "waypoints", "loop"});
+  rd.Object(
+      v, path,
+      {"type", "center_m", "radius_m", "omega_rad_s", "rise_m_s", "rpy_deg", "waypoints", "loop"});
   std::string type = "spiral";
-  if (v.contains("type")) type = rd.String(v["type"], path + ".type", {"spiral", "cartesian", "joint"});
+  if (v.contains("type"))
+    type = rd.String(v["type"], path + ".type", {"spiral", "cartesian", "joint"});
   tr.kind = type == "spiral"      ? TrajectorySpec::Kind::kSpiral
             : type == "cartesian" ? TrajectorySpec::Kind::kCartesian
                                   : TrajectorySpec::Kind::kJoint;
@@ -197,41 +201,49 @@ void ReadTrajectory(const Reader& rd, const json& v, TrajectorySpec& tr) {
       const std::string wp = path + ".waypoints[" + std::to_string(i) + "]";
       tr.waypoints.push_back(
           ReadWaypoint(rd, v["waypoints"][i], wp, tr.kind == TrajectorySpec::Kind::kJoint));
-      if (i == 0 && tr.waypoints[0].time_s != 0.0) rd.Fail(wp + ".time_s", "the first waypoint is at 0");
+      if (i == 0 && tr.waypoints[0].time_s != 0.0)
+        rd.Fail(wp + ".time_s", "the first waypoint is at 0");
       if (i > 0 && tr.waypoints[i].time_s <= tr.waypoints[i - 1].time_s) {
         rd.Fail(wp + ".time_s", "waypoint times must increase strictly");
       }
     }
   }
-  if (waypoints && tr.waypoints.size() < 2) rd.Fail(path + ".waypoints", "at least 2 waypoints needed");
+  if (waypoints && tr.waypoints.size() < 2)
+    rd.Fail(path + ".waypoints", "at least 2 waypoints needed");
 }
 
 void ReadDisturbances(const Reader& rd, const json& v, Disturbances& d) {
   const std::string path = "disturbances";
-  rd.Object(v, path, {"friction", "joint_torque", "ee_force_step", "impulse", "held_force_N",
-                      "torque_noise_Nm", "q_noise_rad", "seed"});
+  rd.Object(v, path,
+            {"friction", "joint_torque", "ee_force_step", "impulse", "held_force_N",
+             "torque_noise_Nm", "q_noise_rad", "seed"});
   if (v.contains("friction")) {
     const json& f = v["friction"];
     const std::string p = path + ".friction";
     rd.Object(f, p, {"coulomb_Nm", "viscous_Nms"});
-    if (f.contains("coulomb_Nm")) d.coulomb_Nm = rd.PerJoint(f["coulomb_Nm"], p + ".coulomb_Nm", 0, 1e3);
-    if (f.contains("viscous_Nms")) d.viscous_Nms = rd.PerJoint(f["viscous_Nms"], p + ".viscous_Nms", 0, 1e3);
+    if (f.contains("coulomb_Nm"))
+      d.coulomb_Nm = rd.PerJoint(f["coulomb_Nm"], p + ".coulomb_Nm", 0, 1e3);
+    if (f.contains("viscous_Nms"))
+      d.viscous_Nms = rd.PerJoint(f["viscous_Nms"], p + ".viscous_Nms", 0, 1e3);
   }
   if (v.contains("joint_torque")) {
     const json& f = v["joint_torque"];
     const std::string p = path + ".joint_torque";
     rd.Object(f, p, {"amplitude_Nm", "frequency_rad_s", "phase_rad"});
-    if (f.contains("amplitude_Nm")) d.tau_amp_Nm = rd.PerJoint(f["amplitude_Nm"], p + ".amplitude_Nm", -1e3, 1e3);
+    if (f.contains("amplitude_Nm"))
+      d.tau_amp_Nm = rd.PerJoint(f["amplitude_Nm"], p + ".amplitude_Nm", -1e3, 1e3);
     if (f.contains("frequency_rad_s")) {
       d.tau_freq_rad_s = rd.PerJoint(f["frequency_rad_s"], p + ".frequency_rad_s", 0, 1e4);
     }
-    if (f.contains("phase_rad")) d.tau_phase_rad = rd.PerJoint(f["phase_rad"], p + ".phase_rad", -100, 100);
+    if (f.contains("phase_rad"))
+      d.tau_phase_rad = rd.PerJoint(f["phase_rad"], p + ".phase_rad", -100, 100);
   }
   if (v.contains("ee_force_step")) {
     const json& f = v["ee_force_step"];
     const std::string p = path + ".ee_force_step";
     rd.Object(f, p, {"magnitude_N", "direction", "start_s", "duration_s"});
-    if (f.contains("magnitude_N")) d.force_step.magnitude_N = rd.Number(f["magnitude_N"], p + ".magnitude_N", 0, 1e4);
+    if (f.contains("magnitude_N"))
+      d.force_step.magnitude_N = rd.Number(f["magnitude_N"], p + ".magnitude_N", 0, 1e4);
     if (f.contains("direction")) {
       if (f["direction"].is_string()) {
         rd.String(f["direction"], p + ".direction", {"gravity"});
@@ -243,9 +255,11 @@ void ReadDisturbances(const Reader& rd, const json& v, Disturbances& d) {
         d.force_step.along_gravity = false;
       }
     }
-    if (f.contains("start_s")) d.force_step.start_s = rd.Number(f["start_s"], p + ".start_s", 0, 1e6);
+    if (f.contains("start_s"))
+      d.force_step.start_s = rd.Number(f["start_s"], p + ".start_s", 0, 1e6);
     if (f.contains("duration_s")) {
-      d.force_step.duration_s = f["duration_s"].is_null() ? kInf : rd.Number(f["duration_s"], p + ".duration_s", 0, 1e6);
+      d.force_step.duration_s =
+          f["duration_s"].is_null() ? kInf : rd.Number(f["duration_s"], p + ".duration_s", 0, 1e6);
     }
   }
   if (v.contains("impulse")) {
@@ -253,22 +267,33 @@ void ReadDisturbances(const Reader& rd, const json& v, Disturbances& d) {
     const std::string p = path + ".impulse";
     rd.Object(f, p, {"time_s", "impulse_Ns"});
     if (f.contains("time_s")) d.impulse.time_s = rd.Number(f["time_s"], p + ".time_s", 0, 1e6);
-    if (f.contains("impulse_Ns")) d.impulse.impulse_Ns = rd.Vec3(f["impulse_Ns"], p + ".impulse_Ns", -1e3, 1e3);
+    if (f.contains("impulse_Ns"))
+      d.impulse.impulse_Ns = rd.Vec3(f["impulse_Ns"], p + ".impulse_Ns", -1e3, 1e3);
     if (d.impulse.time_s < 0) rd.Fail(p + ".time_s", "missing (when is the impulse applied?)");
   }
-  if (v.contains("held_force_N")) d.held_force_N = rd.Vec3(v["held_force_N"], path + ".held_force_N", -1e4, 1e4);
-  if (v.contains("torque_noise_Nm")) d.torque_noise_Nm = rd.Number(v["torque_noise_Nm"], path + ".torque_noise_Nm", 0, 1e3);
-  if (v.contains("q_noise_rad")) d.q_noise_rad = rd.Number(v["q_noise_rad"], path + ".q_noise_rad", 0, 10);
-  if (v.contains("seed")) d.seed = static_cast<unsigned>(rd.Integer(v["seed"], path + ".seed", 0, 2147483647));
+  if (v.contains("held_force_N"))
+    d.held_force_N = rd.Vec3(v["held_force_N"], path + ".held_force_N", -1e4, 1e4);
+  if (v.contains("torque_noise_Nm"))
+    d.torque_noise_Nm = rd.Number(v["torque_noise_Nm"], path + ".torque_noise_Nm", 0, 1e3);
+  if (v.contains("q_noise_rad"))
+    d.q_noise_rad = rd.Number(v["q_noise_rad"], path + ".q_noise_rad", 0, 10);
+  if (v.contains("seed"))
+    d.seed = static_cast<unsigned>(rd.Integer(v["seed"], path + ".seed", 0, 2147483647));
 }
 
 }  // namespace
 
 const std::vector<std::string>& MetricNames() {
-  static const std::vector<std::string> names = {
-      "mse_x", "mse_y", "mse_z", "rms_x", "rms_y", "rms_z", "max_abs_x", "max_abs_y",
-      "max_abs_z", "max_error", "rms_rotation", "joint_rms_max", "peak_torque", "chatter",
-      "wall_time", "real_time_factor", "cpu_time", "real_time_factor_cpu", "sim_time"};
+  static const std::vector<std::string> names = {"mse_x",        "mse_y",
+                                                 "mse_z",        "rms_x",
+                                                 "rms_y",        "rms_z",
+                                                 "max_abs_x",    "max_abs_y",
+                                                 "max_abs_z",    "max_error",
+                                                 "rms_rotation", "joint_rms_max",
+                                                 "peak_torque",  "chatter",
+                                                 "wall_time",    "real_time_factor",
+                                                 "cpu_time",     "real_time_factor_cpu",
+                                                 "sim_time"};
   return names;
 }
 
@@ -287,9 +312,10 @@ Scenario ParseScenario(const std::string& json_text, const std::string& file,
   Scenario s;
   s.path = file;
   Reader top(file, 0);
-  top.Object(doc, "", {"name", "description", "urdf", "gravity", "duration_s", "trajectory",
-                       "rates", "disturbances", "model_uncertainty", "initial_offset_rad",
-                       "controller", "divergence", "expect"});
+  top.Object(doc, "",
+             {"name", "description", "urdf", "gravity", "duration_s", "trajectory", "rates",
+              "disturbances", "model_uncertainty", "initial_offset_rad", "controller", "divergence",
+              "expect"});
   s.name = fs::path(file).stem().string();
   if (doc.contains("name")) s.name = top.String(doc["name"], "name");
   if (doc.contains("description")) s.description = top.String(doc["description"], "description");
@@ -305,14 +331,18 @@ Scenario ParseScenario(const std::string& json_text, const std::string& file,
   Reader rd(file, dof);
 
   if (doc.contains("gravity")) s.gravity = rd.String(doc["gravity"], "gravity", {"derived", "-z0"});
-  if (doc.contains("duration_s")) s.duration_s = rd.Number(doc["duration_s"], "duration_s", 0.0, 3600.0, true);
+  if (doc.contains("duration_s"))
+    s.duration_s = rd.Number(doc["duration_s"], "duration_s", 0.0, 3600.0, true);
   if (doc.contains("trajectory")) ReadTrajectory(rd, doc["trajectory"], s.trajectory);
   if (doc.contains("rates")) {
     const json& r = doc["rates"];
     rd.Object(r, "rates", {"control_hz", "substeps", "integrator"});
-    if (r.contains("control_hz")) s.rates.control_hz = rd.Number(r["control_hz"], "rates.control_hz", 10.0, 100000.0);
-    if (r.contains("substeps")) s.rates.substeps = rd.Integer(r["substeps"], "rates.substeps", 1, 1000);
-    if (r.contains("integrator")) s.rates.integrator = rd.String(r["integrator"], "rates.integrator");
+    if (r.contains("control_hz"))
+      s.rates.control_hz = rd.Number(r["control_hz"], "rates.control_hz", 10.0, 100000.0);
+    if (r.contains("substeps"))
+      s.rates.substeps = rd.Integer(r["substeps"], "rates.substeps", 1, 1000);
+    if (r.contains("integrator"))
+      s.rates.integrator = rd.String(r["integrator"], "rates.integrator");
   }
   Disturbances& d = s.disturbances;
   d.coulomb_Nm = d.viscous_Nms = d.tau_amp_Nm = d.tau_phase_rad = Eigen::VectorXd::Zero(dof);
@@ -329,7 +359,8 @@ Scenario ParseScenario(const std::string& json_text, const std::string& file,
     const json& c = doc["controller"];
     rd.Object(c, "controller", {"name", "gain_set", "gains"});
     if (c.contains("name")) s.controller.name = rd.String(c["name"], "controller.name");
-    if (c.contains("gain_set")) s.controller.gain_set = rd.String(c["gain_set"], "controller.gain_set", {"default", "paper"});
+    if (c.contains("gain_set"))
+      s.controller.gain_set = rd.String(c["gain_set"], "controller.gain_set", {"default", "paper"});
     if (c.contains("gains")) {
       const json& g = c["gains"];
       if (!g.is_object()) rd.Fail("controller.gains", "expected an object of name: value");
@@ -342,8 +373,11 @@ Scenario ParseScenario(const std::string& json_text, const std::string& file,
   if (doc.contains("divergence")) {
     const json& c = doc["divergence"];
     rd.Object(c, "divergence", {"max_torque_Nm", "max_speed_rad_s"});
-    if (c.contains("max_torque_Nm")) s.max_torque_Nm = rd.Number(c["max_torque_Nm"], "divergence.max_torque_Nm", 0, 1e12, true);
-    if (c.contains("max_speed_rad_s")) s.max_speed_rad_s = rd.Number(c["max_speed_rad_s"], "divergence.max_speed_rad_s", 0, 1e12, true);
+    if (c.contains("max_torque_Nm"))
+      s.max_torque_Nm = rd.Number(c["max_torque_Nm"], "divergence.max_torque_Nm", 0, 1e12, true);
+    if (c.contains("max_speed_rad_s"))
+      s.max_speed_rad_s =
+          rd.Number(c["max_speed_rad_s"], "divergence.max_speed_rad_s", 0, 1e12, true);
   }
   if (doc.contains("expect")) {
     const json& e = doc["expect"];
@@ -361,7 +395,8 @@ Scenario ParseScenario(const std::string& json_text, const std::string& file,
       if (!known || !metric_known) {
         std::string list;
         for (const auto& m : MetricNames()) list += (list.empty() ? "" : ", ") + m;
-        rd.Fail("expect." + key, "unknown figure: expected <metric>_max or <metric>_min with metric one of " + list);
+        rd.Fail("expect." + key,
+                "unknown figure: expected <metric>_max or <metric>_min with metric one of " + list);
       }
       x.bound = rd.Number(it.value(), "expect." + key, -1e300, 1e300);
       s.expect.push_back(x);

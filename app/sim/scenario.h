@@ -46,8 +46,8 @@ struct TrajectorySpec {
 
 struct Rates {
   double control_hz = 1000.0;
-  int substeps = 1;              // physics steps per control period
-  std::string integrator = "";   // "" = the plant's default; otherwise passed to the plant
+  int substeps = 1;             // physics steps per control period
+  std::string integrator = "";  // "" = the plant's default; otherwise passed to the plant
 };
 
 struct ForceStep {
@@ -59,21 +59,21 @@ struct ForceStep {
 };
 
 struct Impulse {
-  double time_s = -1.0;                                // < 0: none
+  double time_s = -1.0;                                  // < 0: none
   Eigen::Vector3d impulse_Ns = Eigen::Vector3d::Zero();  // at the tip, base frame
 };
 
 struct Disturbances {
-  Eigen::VectorXd coulomb_Nm;      // Fc per joint: F = Fc sign(qd) + Fv qd (plant side)
-  Eigen::VectorXd viscous_Nms;     // Fv per joint
-  Eigen::VectorXd tau_amp_Nm;      // tau_d = amp sin(freq t + phase), per joint
+  Eigen::VectorXd coulomb_Nm;   // Fc per joint: F = Fc sign(qd) + Fv qd (plant side)
+  Eigen::VectorXd viscous_Nms;  // Fv per joint
+  Eigen::VectorXd tau_amp_Nm;   // tau_d = amp sin(freq t + phase), per joint
   Eigen::VectorXd tau_freq_rad_s;
   Eigen::VectorXd tau_phase_rad;
   ForceStep force_step;
   Impulse impulse;
   Eigen::Vector3d held_force_N = Eigen::Vector3d::Zero();  // constant tip force (GUI button)
-  double torque_noise_Nm = 0.0;    // std of Gaussian noise added to the applied torque
-  double q_noise_rad = 0.0;        // std of Gaussian noise on the measured q
+  double torque_noise_Nm = 0.0;  // std of Gaussian noise added to the applied torque
+  double q_noise_rad = 0.0;      // std of Gaussian noise on the measured q
   unsigned seed = 1;
 };
 
@@ -94,17 +94,17 @@ struct Scenario {
   std::string path;  // file it was read from ("" when built in code)
   std::string name;
   std::string description;
-  std::string urdf;                  // absolute after loading
-  std::string gravity = "derived";   // "derived" (R7Mapping::Fitted().Gravity()) or "-z0"
+  std::string urdf;                 // absolute after loading
+  std::string gravity = "derived";  // "derived" (R7Mapping::Fitted().Gravity()) or "-z0"
   double duration_s = 8.0;
   TrajectorySpec trajectory;
   Rates rates;
-  Disturbances disturbances;         // vectors sized to the dof by Session (scalars broadcast)
-  double model_uncertainty = 0.5;    // nominal model = ScaleInertia(true, 1 + this)
+  Disturbances disturbances;           // vectors sized to the dof by Session (scalars broadcast)
+  double model_uncertainty = 0.5;      // nominal model = ScaleInertia(true, 1 + this)
   Eigen::VectorXd initial_offset_rad;  // q(0) = q_d(0) + this (empty: 0)
   ControllerSpec controller;
-  double max_torque_Nm = 1000.0;     // |tau_j| beyond this: diverged
-  double max_speed_rad_s = 1000.0;   // |qd_j| beyond this: diverged
+  double max_torque_Nm = 1000.0;    // |tau_j| beyond this: diverged
+  double max_speed_rad_s = 1000.0;  // |qd_j| beyond this: diverged
   std::vector<Expectation> expect;
 };
 
@@ -114,8 +114,7 @@ struct Scenario {
 Scenario LoadScenario(const std::string& path, const std::vector<std::string>& overrides = {});
 // Same from JSON text (name_for_errors stands for the file; base_dir resolves relative paths).
 Scenario ParseScenario(const std::string& json_text, const std::string& name_for_errors,
-                       const std::string& base_dir,
-                       const std::vector<std::string>& overrides = {});
+                       const std::string& base_dir, const std::vector<std::string>& overrides = {});
 
 // Names of the scalar figures of a run (metrics.json keys; expect uses <name>_max / _min).
 const std::vector<std::string>& MetricNames();

@@ -4,13 +4,13 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <ctime>
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <random>
-#include <ctime>
 
-#include "engine/plant/bullet_plant.h"
 #include "engine/dynamics.h"
+#include "engine/plant/bullet_plant.h"
 #include "engine/r7_mapping.h"
 
 namespace armlab::sim {
@@ -94,10 +94,11 @@ std::vector<std::pair<std::string, double>> Metrics::Named() const {
 struct Session::Impl {
   std::unique_ptr<BulletPlant> plant;
   Eigen::VectorXd friction_set_c, friction_set_v;  // what the plant has (set on change only)
-  std::unique_ptr<ArmData> data;  // true model workspace (FK of q, true f)
+  std::unique_ptr<ArmData> data;                   // true model workspace (FK of q, true f)
   control::Measured x;
   control::JointReference ref;
-  Eigen::VectorXd q_now, qd_now, tau_applied, tau_ext, tau_prev, e, e_dot, xi1, xi2, f_true, friction;
+  Eigen::VectorXd q_now, qd_now, tau_applied, tau_ext, tau_prev, e, e_dot, xi1, xi2, f_true,
+      friction;
   Eigen::VectorXd zero;
   const double* lambda = nullptr;  // the controller's Lambda (for the true f), if it has one
   std::mt19937_64 rng;
@@ -176,7 +177,8 @@ Session::Session(const Scenario& scenario, const SessionOptions& options)
   true_model_ = std::make_unique<ArmModel>(std::move(model));
   const int n = true_model_->dof();
   reference_ = BuildReference(scenario_, *true_model_);
-  if (reference_.size() == 0) throw ScenarioError(scenario_.path + ": duration_s shorter than one tick");
+  if (reference_.size() == 0)
+    throw ScenarioError(scenario_.path + ": duration_s shorter than one tick");
 
   Disturbances& d = disturbances_ = scenario_.disturbances;
   d.coulomb_Nm = Resized(d.coulomb_Nm, n, 0.0);
@@ -204,8 +206,8 @@ Session::Session(const Scenario& scenario, const SessionOptions& options)
   m.data = std::make_unique<ArmData>(*true_model_);
   m.x.q = m.x.qd = Eigen::VectorXd::Zero(n);
   m.ref.q = m.ref.qd = m.ref.qdd = Eigen::VectorXd::Zero(n);
-  m.q_now = m.qd_now = m.tau_applied = m.tau_ext = m.tau_prev = m.e = m.e_dot = m.xi1 = m.xi2 = m.f_true = m.friction =
-      m.zero = Eigen::VectorXd::Zero(n);
+  m.q_now = m.qd_now = m.tau_applied = m.tau_ext = m.tau_prev = m.e = m.e_dot = m.xi1 = m.xi2 =
+      m.f_true = m.friction = m.zero = Eigen::VectorXd::Zero(n);
   m.sum_joint_e2 = Eigen::VectorXd::Zero(n);
 
   sample_.q_d = sample_.qd_d = sample_.q = sample_.qd = sample_.tau = Eigen::VectorXd::Zero(n);
@@ -228,8 +230,8 @@ Session::Session(const Scenario& scenario, const SessionOptions& options)
     }
     if (!found) {
       throw ScenarioError(scenario_.path + ": field 'controller.gains." + name +
-                          "': not a gain of controller " + controller_name_ + " (its gains: " +
-                          known + ")");
+                          "': not a gain of controller " + controller_name_ +
+                          " (its gains: " + known + ")");
     }
     try {
       SetParam(name, value);
@@ -369,8 +371,8 @@ bool Session::Step() {
     status_ = Status::kFinished;
     return false;
   }
-  const size_t k = loop ? static_cast<size_t>(tick_) % reference_.size()
-                        : static_cast<size_t>(tick_);
+  const size_t k =
+      loop ? static_cast<size_t>(tick_) % reference_.size() : static_cast<size_t>(tick_);
   t_ = static_cast<double>(tick_) * m.dt;
   const Disturbances& d = disturbances_;
 
@@ -574,16 +576,16 @@ std::string MetricsJson(const Session& s) {
   const Metrics& m = s.metrics();
   j["scenario"] = s.scenario().name;
   j["controller"] = s.controller_name();
-  j["status"] = s.status() == Session::Status::kDiverged ? "diverged"
+  j["status"] = s.status() == Session::Status::kDiverged   ? "diverged"
                 : s.status() == Session::Status::kFinished ? "finished"
                                                            : "running";
   if (m.diverged) j["message"] = m.message;
   j["ticks"] = m.ticks;
   for (const auto& [name, value] : m.Named()) j[name] = value;
-  j["joint_rms_rad"] = std::vector<double>(m.joint_rms_rad.data(),
-                                           m.joint_rms_rad.data() + m.joint_rms_rad.size());
-  j["peak_torque_Nm"] = std::vector<double>(
-      m.peak_torque_Nm.data(), m.peak_torque_Nm.data() + m.peak_torque_Nm.size());
+  j["joint_rms_rad"] =
+      std::vector<double>(m.joint_rms_rad.data(), m.joint_rms_rad.data() + m.joint_rms_rad.size());
+  j["peak_torque_Nm"] = std::vector<double>(m.peak_torque_Nm.data(),
+                                            m.peak_torque_Nm.data() + m.peak_torque_Nm.size());
   j["ik_max_position_error_m"] = s.reference().ik_max_position_error_m;
   j["ik_max_rotation_error_rad"] = s.reference().ik_max_rotation_error_rad;
   j["ik_time_s"] = s.reference().ik_time_s;

@@ -26,10 +26,10 @@ namespace armlab::sim {
 // (warm-started IK along the Cartesian path; see reference.cpp).
 struct Reference {
   double dt = 0.001;
-  std::vector<double> t;                         // tick times, t[k] = k dt
-  std::vector<Eigen::VectorXd> q, qd, qdd;       // q_d(t_k) and its derivatives
-  std::vector<Eigen::Vector3d> p;                // desired tip position (FK of q_d), base frame
-  std::vector<Eigen::Quaterniond> R;             // desired tip orientation
+  std::vector<double> t;                    // tick times, t[k] = k dt
+  std::vector<Eigen::VectorXd> q, qd, qdd;  // q_d(t_k) and its derivatives
+  std::vector<Eigen::Vector3d> p;           // desired tip position (FK of q_d), base frame
+  std::vector<Eigen::Quaterniond> R;        // desired tip orientation
   // IK along the path (Cartesian trajectories): worst residuals, total iterations, time.
   double ik_max_position_error_m = 0.0;
   double ik_max_rotation_error_rad = 0.0;
@@ -46,22 +46,22 @@ Reference BuildReference(const Scenario& scenario, const ArmModel& model);
 struct Metrics {
   long ticks = 0;
   double sim_time_s = 0.0;
-  Eigen::Vector3d mse_m2 = Eigen::Vector3d::Zero();   // mse_x, mse_y, mse_z (m^2)
-  Eigen::Vector3d rms_m = Eigen::Vector3d::Zero();    // rms_x, rms_y, rms_z (m)
+  Eigen::Vector3d mse_m2 = Eigen::Vector3d::Zero();     // mse_x, mse_y, mse_z (m^2)
+  Eigen::Vector3d rms_m = Eigen::Vector3d::Zero();      // rms_x, rms_y, rms_z (m)
   Eigen::Vector3d max_abs_m = Eigen::Vector3d::Zero();  // max |e| per axis (m)
-  double max_error_m = 0.0;                            // max ||e|| (m)
-  double rms_rotation_rad = 0.0;                       // RMS of ||log(R_d R^T)||
-  Eigen::VectorXd joint_rms_rad;                       // per joint, e = q_d - q
-  Eigen::VectorXd peak_torque_Nm;                      // per joint, max |tau|
+  double max_error_m = 0.0;                             // max ||e|| (m)
+  double rms_rotation_rad = 0.0;                        // RMS of ||log(R_d R^T)||
+  Eigen::VectorXd joint_rms_rad;                        // per joint, e = q_d - q
+  Eigen::VectorXd peak_torque_Nm;                       // per joint, max |tau|
   double peak_torque_max_Nm = 0.0;
   // Chattering index: mean over ticks of (1/n) sum_j |tau_j(k) - tau_j(k-1)| (N m per tick).
   double chatter_Nm = 0.0;
-  double wall_time_s = 0.0;        // time spent in Step()
-  double real_time_factor = 0.0;   // sim_time_s / wall_time_s
-  double cpu_time_s = 0.0;         // thread CPU time spent in Step() (robust on a busy machine)
+  double wall_time_s = 0.0;           // time spent in Step()
+  double real_time_factor = 0.0;      // sim_time_s / wall_time_s
+  double cpu_time_s = 0.0;            // thread CPU time spent in Step() (robust on a busy machine)
   double real_time_factor_cpu = 0.0;  // sim_time_s / cpu_time_s
   bool diverged = false;
-  std::string message;             // "diverged at t = ... (reason)" or empty
+  std::string message;  // "diverged at t = ... (reason)" or empty
   // Every scalar figure under its metrics.json name (mse_x, rms_x, max_error, ...).
   std::vector<std::pair<std::string, double>> Named() const;
 };
@@ -73,8 +73,8 @@ struct LogLayout {
   int q_d = -1, q = -1, qd_d = -1, qd = -1, e = -1;  // first column of each joint block
   int p_d = -1, p = -1, quat_d = -1, quat = -1, e_p = -1, e_rot = -1;  // Cartesian
   int tau = -1, rho_hat = -1, rho = -1, f_hat = -1, f = -1, r = -1;    // joint blocks
-  int w_norm = -1;    // 4 columns: M, C, G, F
-  int f_ext = -1;     // 3 columns: applied tip force (N), base frame
+  int w_norm = -1;                                                     // 4 columns: M, C, G, F
+  int f_ext = -1;                             // 3 columns: applied tip force (N), base frame
   int Column(const std::string& name) const;  // -1 when absent
 };
 
@@ -149,9 +149,10 @@ class Session {
   std::vector<control::ParamInfo> Params() { return controller_->Params(); }
   // Sets one gain by name; throws ScenarioError on an unknown name or out-of-range value.
   void SetParam(const std::string& name, double value);
-  // Switches the controller ("ctc", computed torque, always gets the true model). Kept: time, plant state, reference, metrics, log, disturbances.
-  // New: the controller's own state (weights, observer), Reset() on the current measured state;
-  // its gains are its gain set's plus the scenario's overrides that name one of its gains.
+  // Switches the controller ("ctc", computed torque, always gets the true model). Kept: time, plant
+  // state, reference, metrics, log, disturbances. New: the controller's own state (weights,
+  // observer), Reset() on the current measured state; its gains are its gain set's plus the
+  // scenario's overrides that name one of its gains.
   void SetController(const std::string& name, const std::string& gain_set = "default");
   // Rebuilds the nominal model as ScaleInertia(true, 1 + uncertainty) and the controller on it;
   // the current gains are carried over, the controller state is reset as in SetController.

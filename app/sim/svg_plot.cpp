@@ -17,10 +17,14 @@ const char* kColors[] = {"#1f77b4", "#d62728", "#2ca02c", "#ff7f0e", "#9467bd",
 std::string Escape(const std::string& s) {
   std::string out;
   for (char c : s) {
-    if (c == '<') out += "&lt;";
-    else if (c == '>') out += "&gt;";
-    else if (c == '&') out += "&amp;";
-    else out += c;
+    if (c == '<')
+      out += "&lt;";
+    else if (c == '>')
+      out += "&gt;";
+    else if (c == '&')
+      out += "&amp;";
+    else
+      out += c;
   }
   return out;
 }
@@ -54,8 +58,8 @@ std::vector<double> Ticks(double lo, double hi, int target = 6) {
 }
 
 // Indices to draw: per pixel bucket the first, min, max and last point.
-std::vector<size_t> Decimate(const std::vector<double>& x, const std::vector<double>& y,
-                             double x0, double x1, int buckets) {
+std::vector<size_t> Decimate(const std::vector<double>& x, const std::vector<double>& y, double x0,
+                             double x1, int buckets) {
   std::vector<size_t> out;
   const size_t n = std::min(x.size(), y.size());
   if (n <= static_cast<size_t>(4 * buckets)) {
@@ -129,8 +133,8 @@ void WriteSvg(const std::string& path, const std::string& title,
     }
     auto X = [&](double v) { return left + (v - xmin) / (xmax - xmin) * pw; };
     auto Y = [&](double v) { return y0 + 20 + (1.0 - (v - ymin) / (ymax - ymin)) * ph; };
-    os << "<text x=\"" << left << "\" y=\"" << y0 + 14 << "\" font-size=\"13\" font-weight=\"bold\">"
-       << Escape(P.title) << "</text>\n";
+    os << "<text x=\"" << left << "\" y=\"" << y0 + 14
+       << "\" font-size=\"13\" font-weight=\"bold\">" << Escape(P.title) << "</text>\n";
     os << "<rect x=\"" << left << "\" y=\"" << y0 + 20 << "\" width=\"" << pw << "\" height=\""
        << ph << "\" fill=\"none\" stroke=\"#444\"/>\n";
     for (double t : Ticks(xmin, xmax)) {

@@ -6,7 +6,8 @@ if(TARGET armlab_sim)
   add_executable(armlab_headless_tests ${HEADLESS_TEST_SOURCES})
   target_link_libraries(armlab_headless_tests PRIVATE armlab_sim armlab_model
                                               nlohmann_json::nlohmann_json GTest::gtest_main)
-  target_compile_definitions(armlab_headless_tests PRIVATE ARMLAB_EXE="$<TARGET_FILE:armlab>")
+  target_compile_definitions(armlab_headless_tests PRIVATE ARMLAB_EXE="$<TARGET_FILE:armlab>"
+                             HEADLESS_TEST_TMP="${CMAKE_CURRENT_BINARY_DIR}/tmp")
   add_dependencies(armlab_headless_tests armlab)
   armlab_warnings(armlab_headless_tests)
   gtest_discover_tests(armlab_headless_tests PROPERTIES LABELS headless DISCOVERY_TIMEOUT 60)

@@ -1,0 +1,112 @@
+// The session API the GUI loop builds on: no allocation per tick, live settings, reset, the
+// ring log.
+#include "app/sim/session.h"
+
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <cstdlib>
+#include <new>
+
+namespace {
+std::atomic<long> g_allocations{0};
+std::atomic<bool> g_counting{false};
+}  // namespace
+
+// Counts every operator new while g_counting is set (replaces the global allocation functions of
+// this test program only).
+void* operator new(std::size_t size) {
+  if (g_counting.load(std::memory_order_relaxed)) g_allocations.fetch_add(1);
+  if (void* p = std::malloc(size ? size : 1)) return p;
+  throw std::bad_alloc();
+}
+void operator delete(void* p) noexcept { std::free(p); }
+void operator delete(void* p, std::size_t) noexcept { std::free(p); }
+
+namespace {
+
+using armlab::sim::Session;
+
+armlab::sim::Scenario Paper(std::vector<std::string> sets = {}) {
+  return armlab::sim::LoadScenario(
+      std::string(ARMLAB_SOURCE_DIR) + "/assets/scenarios/paper_spiral.json", sets);
+}
+
+long AllocationsDuring(Session& s, int ticks) {
+  g_allocations = 0;
+  g_counting = true;
+  for (int i = 0; i < ticks; ++i) s.Step();
+  g_counting = false;
+  return g_allocations.load();
+}
+
+TEST(Session, StepAllocatesNothing) {
+  Session s(Paper({"duration_s=3"}));
+  s.Step();  // first tick outside the count
+  EXPECT_EQ(AllocationsDuring(s, 500), 0);
+  s.InjectImpulse(Eigen::Vector3d(0.0, 0.0, 0.05));
+  s.InjectForceStep(Eigen::Vector3d(5.0, 0.0, 0.0), 0.1);
+  s.disturbances().tau_amp_Nm.setConstant(0.3);
+  s.disturbances().coulomb_Nm.setConstant(1.0);  // friction change reaches the plant, no alloc
+  EXPECT_EQ(AllocationsDuring(s, 1600), 0);      // across the scheduled 10 N step at t = 2 s
+  EXPECT_EQ(s.status(), Session::Status::kRunning) << s.message();
+  for (const char* name : {"smc_ndo", "pd_ndo", "fa_smc", "ctc", "smc_sign"}) {
+    s.SetController(name);
+    s.Step();
+    EXPECT_EQ(AllocationsDuring(s, 50), 0) << name;
+  }
+}
+
+TEST(Session, LiveSettingsKeepTimeAndState) {
+  Session s(Paper({"duration_s=1"}));
+  for (int i = 0; i < 200; ++i) ASSERT_TRUE(s.Step()) << s.message();
+  const long tick = s.tick();
+  const Eigen::VectorXd q = s.last().q;
+  s.SetController("smc_ndo");
+  EXPECT_EQ(s.controller_name(), "smc_ndo");
+  EXPECT_EQ(s.tick(), tick);
+  s.SetUncertainty(0.0);
+  EXPECT_DOUBLE_EQ(s.nominal_model().bodies[1].mass, s.true_model().bodies[1].mass);
+  EXPECT_EQ(s.controller_name(), "smc_ndo");
+  s.SetParam("lambda", 20.0);
+  bool found = false;
+  for (const auto& p : s.Params()) found = found || (p.name == "lambda" && *p.value == 20.0);
+  EXPECT_TRUE(found);
+  EXPECT_THROW(s.SetParam("no_such_gain", 1.0), armlab::sim::ScenarioError);
+  ASSERT_TRUE(s.Step());
+  EXPECT_LT((s.last().q - q).norm(), 0.05);  // the plant kept its state across the switch
+  EXPECT_EQ(s.metrics().ticks, tick + 1);    // metrics kept too
+
+  s.Reset();
+  EXPECT_EQ(s.tick(), 0);
+  EXPECT_EQ(s.metrics().ticks, 0);
+  EXPECT_EQ(s.log().rows(), 0u);
+  s.RunToEnd();
+  EXPECT_EQ(s.status(), Session::Status::kFinished);
+  EXPECT_EQ(s.log().rows(), 1000u);
+}
+
+TEST(Session, DisturbancesReachThePlantsLumpedDisturbance) {
+  Session s(Paper({"duration_s=1"}));
+  s.disturbances().coulomb_Nm.setZero();
+  s.disturbances().viscous_Nms.setZero();
+  s.disturbances().tau_amp_Nm.setConstant(0.5);
+  s.disturbances().tau_phase_rad.setConstant(M_PI / 2);  // tau_d = 0.5 cos(t)
+  for (int i = 0; i < 10; ++i) ASSERT_TRUE(s.Step());
+  const int rho = s.layout().rho;
+  const double* row = s.log().Row(s.log().rows() - 1);
+  for (int j = 0; j < s.dof(); ++j) EXPECT_NEAR(row[rho + j], 0.5 * std::cos(0.0095), 1e-9) << j;
+}
+
+TEST(Session, RingLogKeepsTheNewestRows) {
+  armlab::sim::SessionOptions o;
+  o.log_capacity = 100;
+  o.log_ring = true;
+  Session s(Paper({"duration_s=1"}), o);
+  for (int i = 0; i < 250; ++i) ASSERT_TRUE(s.Step());
+  ASSERT_EQ(s.log().rows(), 100u);
+  EXPECT_NEAR(s.log().Row(0)[0], 0.150, 1e-12);
+  EXPECT_NEAR(s.log().Row(99)[0], 0.249, 1e-12);
+}
+
+}  // namespace
