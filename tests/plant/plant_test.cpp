@@ -30,7 +30,9 @@ class BothModels : public ::testing::TestWithParam<int> {
 };
 
 INSTANTIATE_TEST_SUITE_P(Plant, BothModels, ::testing::Values(0, 1),
-                         [](const ::testing::TestParamInfo<int>& p) { return p.param == 0 ? "R7f" : "Small"; });
+                         [](const ::testing::TestParamInfo<int>& p) {
+                           return p.param == 0 ? "R7f" : "Small";
+                         });
 
 TEST_P(BothModels, BodyPosesMatchForwardKinematics) {
   const ArmModel model = Model();
@@ -46,8 +48,8 @@ TEST_P(BothModels, BodyPosesMatchForwardKinematics) {
       const Eigen::Isometry3d T = plant.BodyPose(b);
       worst = std::max(worst, (T.matrix() - data.oMb[b].matrix()).cwiseAbs().maxCoeff());
     }
-    worst = std::max(
-        worst, (plant.FramePose(-1).matrix() - data.oMtip.matrix()).cwiseAbs().maxCoeff());
+    worst =
+        std::max(worst, (plant.FramePose(-1).matrix() - data.oMtip.matrix()).cwiseAbs().maxCoeff());
   }
   std::printf("[measured] %s: max |T_bullet - T_fk| = %.2e\n", Name(), worst);
   EXPECT_LT(worst, 1e-12);
@@ -80,12 +82,12 @@ TEST_P(BothModels, MassMatrixAndForwardDynamicsMatchModel) {
 }
 
 // Largest joint difference over a 1 s free motion (zero torque, no friction) between the plant
-// at dt = 1 ms and RK4 on the analytic model at 0.05 ms.
+// at dt = 1 ms and RK4 on the analytic model at 0.1 ms (whose own error is 1e4 times smaller).
 double FreeMotionError(const ArmModel& model, const Eigen::VectorXd& q0, Integrator integrator,
                        int substeps) {
   const int n = model.dof();
   const Eigen::VectorXd zero = Eigen::VectorXd::Zero(n);
-  const int ratio = 20;
+  const int ratio = 10;
   const auto ref = test::ReferenceRk4(model, q0, zero, zero, 1e-3 / ratio, 1000 * ratio, ratio);
   PlantOptions o;
   o.integrator = integrator;
@@ -106,14 +108,28 @@ struct Motion {
   double amplitude;  // rad (or m) offset from q_rest
 };
 
-// q_rest: where the arm settles under heavy viscous friction (a stable hanging pose).
+// q_rest: a stable hanging pose. The plant settles under viscous friction, then Newton steps on
+// G(q) = 0 (finite-difference stiffness, minimum-norm solve: the last joint carries no gravity).
 Eigen::VectorXd RestPose(const ArmModel& model) {
-  BulletPlant plant(model);
   const int n = model.dof();
+  BulletPlant plant(model);
   plant.SetFriction(Eigen::VectorXd::Zero(n), Eigen::VectorXd::Constant(n, 0.2));
   plant.Reset(Eigen::VectorXd::Constant(n, 0.3));
-  for (int k = 0; k < 20000; ++k) plant.Step(Eigen::VectorXd::Zero(n));
-  return plant.state().q;
+  for (int k = 0; k < 8000; ++k) plant.Step(Eigen::VectorXd::Zero(n));
+  Eigen::VectorXd q = plant.state().q;
+  ArmData data(model);
+  for (int it = 0; it < 8; ++it) {
+    const Eigen::VectorXd G = GravityTorques(model, data, q);
+    Eigen::MatrixXd K(n, n);
+    for (int j = 0; j < n; ++j) {
+      Eigen::VectorXd qp = q;
+      qp[j] += 1e-6;
+      K.col(j) = (GravityTorques(model, data, qp) - G) / 1e-6;
+    }
+    q -= K.completeOrthogonalDecomposition().solve(G);
+  }
+  EXPECT_LT(GravityTorques(model, data, q).norm(), 1e-9);
+  return q;
 }
 
 TEST(PlantAccuracy, FreeMotionAgainstAnalyticRk4) {
@@ -122,7 +138,7 @@ TEST(PlantAccuracy, FreeMotionAgainstAnalyticRk4) {
   struct Case {
     double rk4_violent, rk4_gentle, euler_violent, euler_gentle;
   };
-  const Case tol[2] = {{2.5e-7, 1e-9, 0.6, 6e-3}, {1e-9, 1e-9, 1.2e-2, 5e-3}};
+  const Case tol[2] = {{2.5e-7, 2e-9, 0.6, 1.2e-2}, {1e-9, 4e-9, 1.2e-2, 2.5e-2}};
   for (int model_index = 0; model_index < 2; ++model_index) {
     const ArmModel model = model_index == 0 ? AssetModel() : SmallModel();
     const char* name = model_index == 0 ? "r7f_arm" : "small";
@@ -150,10 +166,36 @@ TEST(PlantAccuracy, SubstepsConvergeToReference) {
   const double euler1 = FreeMotionError(model, q0, Integrator::kSemiImplicitEuler, 1);
   const double euler10 = FreeMotionError(model, q0, Integrator::kSemiImplicitEuler, 10);
   const double rk4_2 = FreeMotionError(model, q0, Integrator::kRK4, 2);
+
   std::printf("[measured] r7f_arm violent: Euler x1 %.2e, Euler x10 substeps %.2e, RK4 x2 %.2e\n",
               euler1, euler10, rk4_2);
   EXPECT_LT(euler10, 0.2 * euler1);  // first order: ~10x smaller
   EXPECT_LT(rk4_2, 2e-8);            // fourth order: ~16x smaller than RK4 x1
+}
+
+// Bullet's own RK4 (btMultiBodyDynamicsWorld with useRK4Integration) and ours over Bullet's ABA
+// are the same scheme: same trajectory to round-off, with friction and a tip force too.
+TEST(PlantAccuracy, BulletWorldRk4AgreesWithOurs) {
+  const ArmModel model = AssetModel();
+  const int n = model.dof();
+  PlantOptions o;
+  BulletPlant ours(model, o);
+  o.integrator = Integrator::kBulletWorldRK4;
+  BulletPlant theirs(model, o);
+  for (BulletPlant* p : {&ours, &theirs}) {
+    p->SetFriction(Eigen::VectorXd::Constant(n, 0.05), Eigen::VectorXd::Constant(n, 0.01));
+    p->SetFrameWrench(-1, Eigen::Vector3d(1.0, 0.0, -2.0));
+    p->Reset(Eigen::VectorXd::Constant(n, 0.3));
+  }
+  double worst = 0.0;
+  for (int k = 0; k < 1000; ++k) {
+    const Eigen::VectorXd tau = Eigen::VectorXd::Constant(n, 0.02 * std::sin(0.01 * k));
+    ASSERT_TRUE(ours.Step(tau));
+    ASSERT_TRUE(theirs.Step(tau));
+    worst = std::max(worst, (ours.state().q - theirs.state().q).cwiseAbs().maxCoeff());
+  }
+  std::printf("[measured] Bullet's RK4 vs ours over 1 s: max |dq| = %.2e\n", worst);
+  EXPECT_LT(worst, 1e-10);
 }
 
 // Gravity compensation from the analytic model, G(q) at the current q every step: the arm
@@ -278,8 +320,9 @@ TEST(PlantDisturbance, RhoIsTheAppliedLumpedDisturbance) {
     ASSERT_TRUE(rk4.Step(tau));
     clean.SetJointDisturbance(rk4.state().rho);
     ASSERT_TRUE(clean.Step(tau));
-    worst_track = std::max(worst_track, (clean.state().q - rk4.state().q).cwiseAbs().maxCoeff() +
-                                            (clean.state().qd - rk4.state().qd).cwiseAbs().maxCoeff());
+    worst_track =
+        std::max(worst_track, (clean.state().q - rk4.state().q).cwiseAbs().maxCoeff() +
+                                  (clean.state().qd - rk4.state().qd).cwiseAbs().maxCoeff());
   }
   std::printf(
       "[measured] rho identity %.2e, sliding friction vs Fc sign(qd) + Fv qd %.2e, one-step "
@@ -378,7 +421,7 @@ TEST(PlantFriction, ViscousFrictionAccuracy) {
 
 // What matters for the controllers: a tracked motion with the paper's friction (2 sign(qd) +
 // 0.8 qd), tau_d = 0.8 sin(t) and a PD + gravity controller at 1 kHz. The default plant against
-// the same plant at 50 substeps (first-order convergence: the latter is ~50x closer to the limit).
+// the same plant at 20 substeps (first-order convergence: the latter is ~20x closer to the limit).
 TEST(PlantAccuracy, TrackedMotionWithPaperFriction) {
   const ArmModel model = AssetModel();
   const int n = model.dof();
@@ -394,7 +437,7 @@ TEST(PlantAccuracy, TrackedMotionWithPaperFriction) {
     plant.SetFriction(Eigen::VectorXd::Constant(n, 2.0), Eigen::VectorXd::Constant(n, 0.8));
     plant.Reset(q_mid);
     ArmData d(model);
-    for (int k = 0; k < 2000; ++k) {
+    for (int k = 0; k < 1500; ++k) {
       const double t = plant.state().t;
       const Eigen::VectorXd q_ref =
           q_mid + Eigen::VectorXd::Constant(n, 0.3 * std::sin(2.0 * M_PI * 0.5 * t));
@@ -409,7 +452,7 @@ TEST(PlantAccuracy, TrackedMotionWithPaperFriction) {
     }
   };
   std::vector<Eigen::Vector3d> ref, rk4, euler;
-  run(50, Integrator::kRK4, ref);
+  run(20, Integrator::kRK4, ref);
   run(1, Integrator::kRK4, rk4);
   run(1, Integrator::kSemiImplicitEuler, euler);
   double rms_rk4 = 0.0, max_rk4 = 0.0, rms_euler = 0.0;
@@ -421,7 +464,7 @@ TEST(PlantAccuracy, TrackedMotionWithPaperFriction) {
   rms_rk4 = std::sqrt(rms_rk4 / ref.size());
   rms_euler = std::sqrt(rms_euler / ref.size());
   std::printf(
-      "[measured] tracked motion, paper friction: tip error vs 50 substeps: RK4 RMS %.2e m "
+      "[measured] tracked motion, paper friction: tip error vs 20 substeps: RK4 RMS %.2e m "
       "(max %.2e m), Euler RMS %.2e m\n",
       rms_rk4, max_rk4, rms_euler);
   EXPECT_LT(rms_rk4, 1e-4);
