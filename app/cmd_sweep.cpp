@@ -35,6 +35,8 @@ struct SweepOptions {
   std::vector<std::string> params, sets;
   int jobs = 0;
   bool csv = false;
+  bool dry_run = false;  // write jobs.txt only (a cluster runs the points)
+  bool collect = false;  // run nothing; gather the points' metrics.json
 };
 
 struct Axis {
@@ -134,10 +136,19 @@ int Sweep(const SweepOptions& o) {
   }
   jobs.close();
 
+  if (o.dry_run) {
+    std::cout << "sweep: " << points.size() << " points; wrote " << o.out
+              << "/jobs.txt (run one line per job, then `armlab sweep ... --collect`)\n";
+    return 0;
+  }
   const int jobs_n =
       o.jobs > 0 ? o.jobs : std::max(1, static_cast<int>(std::thread::hardware_concurrency()));
   std::map<pid_t, size_t> running;
   size_t next = 0;
+  if (o.collect) next = points.size();
+  for (Point& p : points) {
+    if (o.collect) p.exit_code = fs::exists(p.dir + "/metrics.json") ? 0 : 2;
+  }
   while (next < points.size() || !running.empty()) {
     while (next < points.size() && static_cast<int>(running.size()) < jobs_n) {
       running[Spawn(points[next])] = next;
@@ -243,6 +254,10 @@ Registrar reg([](CLI::App& root) {
   sub->add_option("--jobs", o->jobs, "points run at once (default: all cores)");
   sub->add_option("--out", o->out, "output directory")->required();
   sub->add_flag("--csv", o->csv, "also write each point's log.csv");
+  sub->add_flag("--dry-run", o->dry_run,
+                "write DIR/jobs.txt (one `armlab run` per point) and run nothing");
+  sub->add_flag("--collect", o->collect,
+                "run nothing; gather the points' metrics.json (after a cluster ran jobs.txt)");
   sub->callback([o] { SetExitCode(Sweep(*o)); });
 });
 
