@@ -104,7 +104,8 @@ std::vector<std::string> WriteRunOutputs(const Session& s, const std::string& di
     p.x_label = "time (s)";
     p.y_label = "tau (N m)";
     for (int j = 1; j <= n; ++j) {
-      p.series.push_back(Series(s, t, "tau_" + std::to_string(j) + "_Nm", "tau" + std::to_string(j)));
+      p.series.push_back(
+          Series(s, t, "tau_" + std::to_string(j) + "_Nm", "tau" + std::to_string(j)));
     }
     WriteSvg(dir + "/torques.svg", "Torques: " + title, {p});
     files.push_back(dir + "/torques.svg");
@@ -132,7 +133,8 @@ std::vector<std::string> WriteRunOutputs(const Session& s, const std::string& di
     pr.x_label = "time (s)";
     pr.y_label = "r (rad/s)";
     for (int j = 1; j <= n; ++j) {
-      pr.series.push_back(Series(s, t, "r_" + std::to_string(j) + "_rad_s", "r" + std::to_string(j)));
+      pr.series.push_back(
+          Series(s, t, "r_" + std::to_string(j) + "_rad_s", "r" + std::to_string(j)));
     }
     PlotPanel pw;
     pw.title = "RBF weight norms";
@@ -153,11 +155,11 @@ std::string Summary(const Session& s) {
   std::snprintf(buf, sizeof buf,
                 "%s / %s: %s after %.3f s; Eq. 54 MSE x/y/z = %.3g / %.3g / %.3g m^2, RMS = %.3g / "
                 "%.3g / %.3g m, max error %.3g m, peak torque %.3g N m, chatter %.3g N m/tick, "
-                "real-time factor %.0f",
+                "real-time factor %.0f (wall), %.0f (CPU)",
                 s.scenario().name.c_str(), s.controller_name().c_str(),
                 m.diverged ? "diverged" : "finished", m.sim_time_s, m.mse_m2.x(), m.mse_m2.y(),
                 m.mse_m2.z(), m.rms_m.x(), m.rms_m.y(), m.rms_m.z(), m.max_error_m,
-                m.peak_torque_max_Nm, m.chatter_Nm, m.real_time_factor);
+                m.peak_torque_max_Nm, m.chatter_Nm, m.real_time_factor, m.real_time_factor_cpu);
   return buf;
 }
 
