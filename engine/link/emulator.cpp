@@ -108,6 +108,7 @@ BoardEmulator::BoardEmulator(EmulatorConfig config)
     pose_[j] = std::clamp(config_.initial_pose[j], kRealLower[j], kRealUpper[j]);
   target_ = pose_;
   model_.ToSlots(pose_, &slots_);
+  for (int i = 0; i < kSlots; ++i) slot_pos_[i] = slot_target_[i] = slots_[i];
   onset_.fill(-1.0);
   log_.reserve(1 << 14);
   pending_.reserve(64);
@@ -177,6 +178,13 @@ void BoardEmulator::Advance(double t) {
     const double step = speed_[j] * dt;
     pose_[j] = std::abs(d) <= step ? target_[j] : pose_[j] + std::copysign(step, d);
     pose_[j] = std::clamp(pose_[j], kRealLower[j], kRealUpper[j]);  // mechanical stops
+  }
+  for (int i = 0; i < kSlots; ++i) {
+    if (i >= kSlotShoulderP && i <= kSlotWrist2) continue;
+    const double d = slot_target_[i] - slot_pos_[i];
+    const double step = slot_speed_[i] * dt;
+    slot_pos_[i] = std::abs(d) <= step ? slot_target_[i] : slot_pos_[i] + std::copysign(step, d);
+    slots_[i] = static_cast<std::int16_t>(std::lround(slot_pos_[i]));
   }
 }
 
@@ -254,8 +262,9 @@ void BoardEmulator::Handle(const Frame& f, double t) {
       wanted[i] = v;
       if (i >= kSlotShoulderP && i <= kSlotWrist2) {
         arm = true;
-      } else {
-        slots_[i] = v;  // other slots jump (nothing of ours drives them)
+      } else if (servo_on_) {
+        slot_target_[i] = v;  // other slots: linear in wire units over the move time
+        slot_speed_[i] = std::abs(v - slot_pos_[i]) / (0.01 * std::max<int>(1, f.Word(kSlots)));
       }
     }
     rec.time_10ms = f.Word(kSlots);

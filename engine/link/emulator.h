@@ -1,13 +1,14 @@
 // BoardEmulator: the upper controller board of the Seed Noid R7F on a pseudo-terminal. A
 // thread owns the pty master and answers the frames of frame.h like the board: 30 int16
-// slots; the right arm's slots 3..9 move toward their 0x14 targets within the commanded time
-// under the real velocity limits (in joint space, through the same StrokeModel as the link,
-// so wire round trips are exact); status words; a log of every frame received, and an audit
-// of that log (no target outside the joint limits, none faster than the velocity limits, no
-// jump from the measured pose at the first command after servo on).
+// slots that move toward their 0x14 targets within the commanded time (the other slots
+// linearly in wire units; the right arm's slots 3..9 in joint space under the real velocity
+// limits, through the same StrokeModel as the link, so wire round trips are exact); status
+// words; a log of every frame received, and an audit of that log (no target outside the
+// joint limits, none faster than the velocity limits, no jump from the measured pose at the
+// first command after servo on).
 //
 // Faults, at given times (s since the first frame received), in a spec such as
-//   "no_reply@1.5,estop@3:0.5"     KIND@START[+DURATION][:PARAM], comma separated
+//   "no_reply@1.5,estop@3+0.5"     KIND@START[+DURATION][:PARAM], comma separated
 // Without +DURATION a fault lasts to the end. Kinds:
 //   no_reply          the board stops answering
 //   late_reply[:s]    answers PARAM s late (default 0.1)
@@ -152,6 +153,7 @@ class BoardEmulator {
   bool started_clock_ = false;
   double t0_ = 0.0;
   SlotValues slots_{};  // raw slot positions (arm slots derived from pose_)
+  std::array<double, kSlots> slot_pos_{}, slot_target_{}, slot_speed_{};  // non-arm slots
   RealJoints pose_{};
   RealJoints target_{};
   RealJoints speed_{};  // rad/s toward target_

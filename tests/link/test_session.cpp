@@ -430,6 +430,21 @@ TEST(Emulator, AnswersEveryCommandOverTheWire) {
   EXPECT_NEAR(emu.Pose()[kShoulderY], kHome[kShoulderY], 1e-9);
   EXPECT_EQ(emu.Audit().while_servo_off, 1u);
   EXPECT_FALSE(emu.Audit().ok());
+  // Servo on: the arm and a non-arm slot (0) move to their targets.
+  std::array<std::uint16_t, kSlots + 1> on{};
+  on.fill(1);
+  ASSERT_TRUE(ask(EncodeWords(kCmdServo, 0, on.data(), kSlots + 1, tx.data(), tx.size()), &f));
+  EXPECT_TRUE(emu.ServoOn());
+  slots[0] = 1000;
+  ASSERT_TRUE(ask(EncodeMoveAll(slots, 10, tx.data(), tx.size()), &f));
+  bool reached = false;
+  for (int i = 0; i < 200 && !reached; ++i) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    ASSERT_TRUE(ask(EncodeRequest(kCmdReadPositions, 0, tx.data(), tx.size()), &f));
+    reached = f.Word(0) == 1000 && std::abs(emu.Pose()[kShoulderY] - 0.3) < 2e-4;  // 0.01 deg LSB
+  }
+  EXPECT_TRUE(reached);
+  EXPECT_EQ(static_cast<std::int16_t>(f.Word(kSlotShoulderY)), slots[kSlotShoulderY]);
   emu.Stop();
 }
 
