@@ -645,7 +645,8 @@ void LabUi::DrawDisturbances(const Snapshot& snap) {
              "by (1 + this); 0.5 is the paper's M + 0.5 M. Rebuilds the controller (its state resets).");
   ImGui::Separator();
   ImGui::TextUnformatted("End-effector force");
-  c |= SliderD("magnitude", &settings_.force_magnitude, 0.0, 50.0, "%.1f N");
+  c |= SliderD("magnitude", &settings_.force_magnitude, 0.0, 200.0, "%.1f N");
+  Remember("force_magnitude");
   c |= ImGui::Checkbox("along gravity", &settings_.force_along_gravity);
   if (!settings_.force_along_gravity) {
     float d[3] = {static_cast<float>(settings_.force_direction.x()), static_cast<float>(settings_.force_direction.y()),

@@ -15,7 +15,21 @@ namespace armlab::ui {
 
 struct LinkPanel::Impl {
   link::LinkSession session;
-  std::future<std::string> connecting;  // "" on success, else the error
+  // Connect, Enable, Disable, ClearAlarm, StartExecute and Disconnect wait on the link thread
+  // (up to seconds): they run here, off the render thread, one at a time.
+  std::future<std::string> busy;  // "" on success, else the error
+  std::string busy_what;
+  template <typename F>
+  void Async(const char* what, F f) {
+    busy_what = what;
+    busy = std::async(std::launch::async, [f] {
+      try {
+        return f();
+      } catch (const std::exception& e) {
+        return std::string(e.what());
+      }
+    });
+  }
   char device[256] = "emu";
   char tables[512] = "";
   float rate = 50.f;
@@ -28,8 +42,6 @@ struct LinkPanel::Impl {
   SignalHistory history{12, size_t{1} << 14};  // q_desired[6], q_measured[6] at the link rate
   ScopeConfig scope;
   int joint = 0;
-  std::vector<Vec6> q_d;  // reference for Execute
-  double dt = 0.001;
 
   Impl() {
     scope.title = "link: joint";
@@ -38,7 +50,10 @@ struct LinkPanel::Impl {
 };
 
 LinkPanel::LinkPanel() : impl_(std::make_unique<Impl>()) {}
-LinkPanel::~LinkPanel() = default;
+LinkPanel::~LinkPanel() {
+  if (impl_->busy.valid()) impl_->busy.wait();
+  impl_->session.Disconnect();
+}
 bool LinkPanel::available() const { return true; }
 
 bool LinkPanel::Ghost(Vec6* q) const {
@@ -53,12 +68,10 @@ bool LinkPanel::Ghost(Vec6* q) const {
 
 void LinkPanel::Update(const Snapshot& snap) {
   Impl& m = *impl_;
-  if (m.connecting.valid() &&
-      m.connecting.wait_for(std::chrono::seconds(0)) == std::future_status::ready) {
-    const std::string err = m.connecting.get();
-    m.message = err.empty() ? "connected" : err;
+  if (m.busy.valid() && m.busy.wait_for(std::chrono::seconds(0)) == std::future_status::ready) {
+    const std::string err = m.busy.get();
+    m.message = err.empty() ? m.busy_what + ": done" : m.busy_what + ": " + err;
   }
-  if (m.connecting.valid()) return;
   m.snap = m.session.Snapshot();
   if (m.snap.state == link::LinkState::kEnabled && m.snap.mode == link::LinkMode::kMirror) {
     m.session.SetDesired(snap.q);
@@ -89,7 +102,7 @@ void LinkPanel::Update(const Snapshot& snap) {
 
 void LinkPanel::Draw(const Snapshot& snap, const SceneInfo& scene) {
   Impl& m = *impl_;
-  const bool busy = m.connecting.valid();
+  const bool busy = m.busy.valid();
   const bool connected = m.snap.state != link::LinkState::kDisconnected &&
                          m.snap.state != link::LinkState::kHungUp;
   ImGui::BeginDisabled(connected || busy);
@@ -106,30 +119,40 @@ void LinkPanel::Draw(const Snapshot& snap, const SceneInfo& scene) {
       cfg.device = m.device;
       cfg.tables_dir = m.tables;
       cfg.rate_hz = m.rate;
-      m.connecting = std::async(std::launch::async, [this, cfg] {
-        try {
-          impl_->session.Connect(cfg);
-          return std::string();
-        } catch (const std::exception& e) {
-          return std::string(e.what());
-        }
+      link::LinkSession* ls = &m.session;
+      m.Async("connect", [ls, cfg] {
+        ls->Connect(cfg);
+        return std::string();
       });
     }
     ImGui::EndDisabled();
     ImGui::SameLine();
     if (ImGui::Button("Emulated robot")) std::snprintf(m.device, sizeof m.device, "emu");
   } else {
-    if (ImGui::Button("Disconnect")) m.session.Disconnect();
+    link::LinkSession* ls = &m.session;
+    ImGui::BeginDisabled(busy);
+    if (ImGui::Button("Disconnect")) {
+      m.Async("disconnect", [ls] {
+        ls->Disconnect();
+        return std::string();
+      });
+    }
     ImGui::SameLine();
     const bool on = m.snap.servo_on;
     if (ImGui::Button(on ? "Servo off" : "Servo on")) {
       if (on) {
-        m.session.Disable();
+        m.Async("servo off", [ls] {
+          ls->Disable();
+          return std::string();
+        });
       } else {
-        std::string why;
-        if (!m.session.Enable(&why)) m.message = why;
+        m.Async("servo on", [ls] {
+          std::string why;
+          return ls->Enable(&why) ? std::string() : why;
+        });
       }
     }
+    ImGui::EndDisabled();
     const char* modes[] = {"Monitor", "Mirror", "Execute"};
     if (ImGui::Combo("mode", &m.mode, modes, 3)) {
       m.session.SetMode(m.mode == 0   ? link::LinkMode::kMonitor
@@ -138,25 +161,27 @@ void LinkPanel::Draw(const Snapshot& snap, const SceneInfo& scene) {
     }
     if (m.mode == 2) {
       if (ImGui::Button("Execute q_d(t)")) {
-        m.q_d = scene.q_d;
-        m.dt = scene.dt;
-        const std::vector<Vec6>* qd = &m.q_d;
-        const double dt = m.dt;
+        auto qd = std::make_shared<const std::vector<Vec6>>(scene.q_d);  // owned by the link
+        const double dt = scene.dt;
         m.session.SetTrajectory([qd, dt](double t, link::DhJoints* out) {
           const size_t k = static_cast<size_t>(t / dt);
           if (qd->empty() || k >= qd->size()) return false;
           *out = (*qd)[k];
           return true;
         });
-        std::string why;
-        if (!m.session.StartExecute(&why)) m.message = why;
+        m.Async("execute", [ls] {
+          std::string why;
+          return ls->StartExecute(&why) ? std::string() : why;
+        });
       }
     }
     if (m.snap.alarm) {
       ImGui::TextColored(ImVec4(1, 0.35f, 0.3f, 1), "ALARM: %s", m.snap.alarm_reason.c_str());
-      if (ImGui::Button("Clear alarm")) {
-        std::string why;
-        if (!m.session.ClearAlarm(&why)) m.message = why;
+      if (ImGui::Button("Clear alarm") && !busy) {
+        m.Async("clear alarm", [ls] {
+          std::string why;
+          return ls->ClearAlarm(&why) ? std::string() : why;
+        });
       }
     }
   }

@@ -18,6 +18,7 @@
 #include <vector>
 
 #include "app/command.h"
+#include "app/sim/scenario.h"
 #include "app/gui/sim_loop.h"
 #include "ui/gl.h"
 #include "ui/lab_ui.h"
@@ -166,6 +167,7 @@ int RunGui(const GuiOptions& opt) {
   if (scenario.empty()) scenario = lab.last_scenario();
   if (scenario.empty() || !fs::exists(scenario)) scenario = app::AssetPath("scenarios/paper_spiral.json");
   if (!fs::exists(scenario)) throw app::InputError("gui: scenario file not found: " + scenario);
+  sim::LoadScenario(scenario);  // bad input: ScenarioError names the file and field (exit 2)
 
   glfwWindowHint(GLFW_CONTEXT_VERSION_MAJOR, 3);
   glfwWindowHint(GLFW_CONTEXT_VERSION_MINOR, 3);
@@ -304,6 +306,9 @@ int RunGui(const GuiOptions& opt) {
       m["paused"] = snap.paused;
       m["t"] = snap.t;
       m["tick"] = snap.tick;
+      m["diverged"] = snap.diverged;
+      m["status"] = snap.status.data();
+      m["recording"] = snap.recording;
       for (const auto& p : lab.params()) m["params"][p.name] = {p.value, p.min, p.max};
       for (const auto& [name, r] : lab.widget_rects()) m["widgets"][name] = {r.x, r.y, r.z, r.w};
       const std::string tmp = opt.ui_map + ".tmp";

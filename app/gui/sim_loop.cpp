@@ -62,7 +62,7 @@ struct SimLoop::Recorder {
         bool any = false;
         while (rows.Pop(r)) {
           any = true;
-          for (int i = 0; i < r.n; ++i) std::fprintf(file, i ? ",%.9g" : "%.9g", r.v[i]);
+          for (int i = 0; i < r.n; ++i) std::fprintf(file, i ? ",%.10g" : "%.10g", r.v[i]);  // as Log::WriteCsv
           std::fputc('\n', file);
           written.fetch_add(1, std::memory_order_relaxed);
         }

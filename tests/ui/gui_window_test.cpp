@@ -14,6 +14,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <sstream>
 #include <nlohmann/json.hpp>
 #include <string>
 #include <thread>
@@ -34,7 +35,7 @@ bool OnPath(const std::string& exe) {
 }
 
 pid_t Spawn(const std::vector<std::string>& args, const std::vector<std::string>& env_extra,
-            const std::string& log) {
+            const std::string& log, const std::string& cwd = "") {
   std::vector<std::string> env;
   for (char** e = environ; *e; ++e) env.emplace_back(*e);
   for (const auto& e : env_extra) env.push_back(e);
@@ -47,6 +48,7 @@ pid_t Spawn(const std::vector<std::string>& args, const std::vector<std::string>
   posix_spawn_file_actions_init(&fa);
   posix_spawn_file_actions_addopen(&fa, 1, log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
   posix_spawn_file_actions_adddup2(&fa, 1, 2);
+  if (!cwd.empty()) posix_spawn_file_actions_addchdir_np(&fa, cwd.c_str());
   pid_t pid = -1;
   if (posix_spawnp(&pid, argv[0], &fa, nullptr, argv.data(), envp.data()) != 0) pid = -1;
   posix_spawn_file_actions_destroy(&fa);
@@ -175,7 +177,8 @@ class GuiWindow : public ::testing::Test {
   pid_t Launch(std::vector<std::string> extra) {
     std::vector<std::string> args = {ARMLAB_EXE, "gui", "--config-dir", (dir_ / "config").string()};
     args.insert(args.end(), extra.begin(), extra.end());
-    return Spawn(args, {x_->env(), "LIBGL_ALWAYS_SOFTWARE=1"}, (dir_ / "app.log").string());
+    return Spawn(args, {x_->env(), "LIBGL_ALWAYS_SOFTWARE=1"}, (dir_ / "app.log").string(),
+                 dir_.string());
   }
   std::string P(const char* name) const { return (dir_ / name).string(); }
   // Waits for the widget map the app writes (its first frames are drawn).
@@ -271,6 +274,15 @@ TEST_F(GuiWindow, InputDrivesTheSimulation) {
   ASSERT_FALSE(win.empty());
   x_->Sh("xdotool windowfocus " + win + " 2>/dev/null");
 
+  // 0. The Scenario tab: start recording the CSV log (written into the app's working folder).
+  ASSERT_TRUE(m["widgets"].contains("tab:scenario"));
+  Click(m["widgets"]["tab:scenario"]);
+  Sleep(0.6);
+  m = ReadJson(P("map.json"));
+  ASSERT_TRUE(m["widgets"].contains("record")) << m.dump();
+  Click(m["widgets"]["record"]);
+  Sleep(0.4);
+
   // 1. The Disturbances tab, then its step-force button.
   ASSERT_TRUE(m["widgets"].contains("tab:disturbances"));
   Click(m["widgets"]["tab:disturbances"]);
@@ -316,8 +328,9 @@ TEST_F(GuiWindow, InputDrivesTheSimulation) {
     x_->Sh("xdotool key Right");
     Sleep(0.25);
   }
-  // 5. F12 writes a screenshot into the working directory of the app (here: the test's cwd).
-  Sleep(0.5);
+  // 5. F12 writes a screenshot into the working directory of the app.
+  x_->Sh("xdotool key F12");
+  Sleep(0.8);
   const int code = Wait(pid, 40);
   ASSERT_EQ(code, 0);
   const json d = ReadJson(P("d.json"));
@@ -329,6 +342,126 @@ TEST_F(GuiWindow, InputDrivesTheSimulation) {
   EXPECT_EQ(d["tick"].get<int64_t>(), tick_paused + 3);
   const double g1 = d["gains"][gain].get<double>();
   EXPECT_GT(std::fabs(g1 - g0), 0.05 * (gmax - gmin)) << gain << " did not move: " << g0 << " -> " << g1;
+
+  // The recording: the headless log's columns (armlab run writes the same header), rows at
+  // the control rate, and the step force in the f_ext columns.
+  std::string csv, png;
+  for (const auto& e : fs::directory_iterator(dir_)) {
+    if (e.path().extension() == ".csv") csv = e.path().string();
+    if (e.path().extension() == ".png") png = e.path().string();
+  }
+  ASSERT_FALSE(csv.empty()) << "no CSV recorded";
+  const pid_t run = Spawn({ARMLAB_EXE, "run", "--scenario", kSpiral, "--out", P("run"), "--no-plots", "--quiet"},
+                          {}, P("run.log"));
+  ASSERT_EQ(Wait(run, 120), 0) << ReadFile(P("run.log"));
+  std::ifstream a(csv), b(P("run") + "/log.csv");
+  std::string ha, hb, line;
+  std::getline(a, ha);
+  std::getline(b, hb);
+  EXPECT_EQ(ha, hb);
+  EXPECT_EQ(ha.rfind("time", 0), 0u);
+  int rows = 0;
+  double fmax = 0, t_prev = -1, t_first = -1;
+  bool monotonic = true;
+  std::vector<std::string> names;
+  {
+    std::stringstream hs(ha);
+    for (std::string n; std::getline(hs, n, ',');) names.push_back(n);
+  }
+  const size_t fx = static_cast<size_t>(std::find(names.begin(), names.end(), "f_ext_x_N") - names.begin());
+  while (std::getline(a, line)) {
+    std::stringstream ls(line);
+    std::vector<double> v;
+    for (std::string c; std::getline(ls, c, ',');) v.push_back(std::atof(c.c_str()));
+    if (v.size() != names.size()) continue;
+    ++rows;
+    if (t_first < 0) t_first = v[0];
+    if (t_prev >= 0 && v[0] < t_prev && v[0] > 0.01) monotonic = false;  // loop resets go to 0
+    t_prev = v[0];
+    if (fx + 2 < v.size()) fmax = std::max(fmax, std::sqrt(v[fx] * v[fx] + v[fx + 1] * v[fx + 1] + v[fx + 2] * v[fx + 2]));
+  }
+  EXPECT_GT(rows, 1000);
+  EXPECT_TRUE(monotonic);
+  EXPECT_LT(fx, names.size()) << "no f_ext_x_N column";
+  EXPECT_GT(fmax, 1.0);
+
+  // The F12 screenshot.
+  ASSERT_FALSE(png.empty()) << "F12 wrote no screenshot";
+  Image shot;
+  ASSERT_TRUE(shot.Load(png));
+  double sd = 0;
+  int colourful = 0;
+  shot.Stats(0, 0, shot.w, shot.h, &sd, &colourful);
+  EXPECT_GT(sd, 10.0);
+}
+
+// A diverging run pauses and says why; Reset recovers. The force magnitude is typed with
+// Ctrl+click into its slider, the force is held with the mouse until the torque bound trips.
+TEST_F(GuiWindow, DivergencePausesAndResetRecovers) {
+  // The paper's spiral without its own force step and with a 15 N m torque bound.
+  json sc = json::parse(ReadFile(kSpiral));
+  sc["urdf"] = std::string(ARMLAB_SOURCE_DIR) + "/assets/r7f_arm.urdf";
+  sc["disturbances"].erase("ee_force_step");
+  sc["divergence"]["max_torque_Nm"] = 15.0;
+  sc.erase("expect");
+  {
+    std::ofstream f(P("bounded.json"));
+    f << sc.dump(2);
+  }
+  const pid_t pid = Launch({"--scenario", P("bounded.json"), "--quit-after", "14", "--ui-map", P("map.json"),
+                            "--dump-state", P("d.json")});
+  ASSERT_GT(pid, 0);
+  json m = WaitMap(40);
+  ASSERT_TRUE(m.is_object()) << "no widget map";
+  const std::string win = Win();
+  x_->Sh("xdotool windowfocus " + win + " 2>/dev/null");
+  Click(m["widgets"]["tab:disturbances"]);
+  Sleep(0.6);
+  m = ReadJson(P("map.json"));
+  ASSERT_TRUE(m["widgets"].contains("force_magnitude")) << m.dump();
+  // Ctrl+click the magnitude slider, type 200 N, Enter.
+  const json r = m["widgets"]["force_magnitude"];
+  const int mx = static_cast<int>((r[0].get<double>() + r[2].get<double>()) / 2);
+  const int my = static_cast<int>((r[1].get<double>() + r[3].get<double>()) / 2);
+  x_->Sh("xdotool mousemove " + std::to_string(mx) + " " + std::to_string(my));
+  Sleep(0.15);
+  x_->Sh("xdotool keydown ctrl click 1 keyup ctrl");
+  Sleep(0.3);
+  x_->Sh("xdotool key ctrl+a");
+  Sleep(0.1);
+  x_->Sh("xdotool type 200");
+  Sleep(0.1);
+  x_->Sh("xdotool key Return");
+  Sleep(0.3);
+  // Hold the force button down until the run diverges (or 3 s).
+  const json h = m["widgets"]["force_hold"];
+  x_->Sh("xdotool mousemove " + std::to_string(static_cast<int>((h[0].get<double>() + h[2].get<double>()) / 2)) +
+         " " + std::to_string(static_cast<int>((h[1].get<double>() + h[3].get<double>()) / 2)));
+  Sleep(0.15);
+  x_->Sh("xdotool mousedown 1");
+  json after;
+  for (int i = 0; i < 30; ++i) {
+    Sleep(0.1);
+    after = ReadJson(P("map.json"));
+    if (after.is_object() && after["diverged"].get<bool>()) break;
+  }
+  x_->Sh("xdotool mouseup 1");
+  ASSERT_TRUE(after["diverged"].get<bool>()) << after.dump();
+  EXPECT_TRUE(after["paused"].get<bool>());
+  EXPECT_NE(after["status"].get<std::string>(), "");
+  std::cout << "divergence message: " << after["status"].get<std::string>() << "\n";
+  // Backspace: reset; the run goes on without the force.
+  x_->Sh("xdotool mousemove 800 200");
+  Sleep(0.1);
+  x_->Sh("xdotool key BackSpace");
+  Sleep(1.5);
+  const json again = ReadJson(P("map.json"));
+  EXPECT_FALSE(again["diverged"].get<bool>()) << again.dump();
+  EXPECT_FALSE(again["paused"].get<bool>());
+  EXPECT_GT(again["t"].get<double>(), 0.3);
+  ASSERT_EQ(Wait(pid, 40), 0);
+  const json d = ReadJson(P("d.json"));
+  EXPECT_FALSE(d["diverged"].get<bool>()) << d.dump();
 }
 
 }  // namespace

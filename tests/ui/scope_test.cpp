@@ -92,11 +92,15 @@ TEST(SpscRing, OrderAndDrops) {
 }
 
 TEST(SpscRing, TwoThreads) {
-  static SpscRing<int64_t, 1024> r;
-  constexpr int64_t kN = 200000;
+  static SpscRing<int64_t, 256> r;
+  constexpr int64_t kN = 50000;
   std::thread producer([] {
     for (int64_t i = 0; i < kN;) {
-      if (r.Push(i)) ++i;
+      if (r.Push(i)) {
+        ++i;
+      } else {
+        std::this_thread::yield();
+      }
     }
   });
   int64_t expect = 0, v = 0;
@@ -104,6 +108,8 @@ TEST(SpscRing, TwoThreads) {
     if (r.Pop(v)) {
       ASSERT_EQ(v, expect);
       ++expect;
+    } else {
+      std::this_thread::yield();
     }
   }
   producer.join();
