@@ -115,6 +115,7 @@ LabUi::LabUi(const HotKeys& keys, const std::string& config_dir, const std::stri
   scene_.path_d = &scene_info_.path_d;
   scene_.trace = &trace_ordered_;
   link_ = std::make_unique<LinkPanel>();
+  link_->SetItemCallback([this](const char* name) { Remember(name); });
   record_path_ = "armlab-" + Timestamp() + ".csv";
   screenshot_path_ = "armlab-" + Timestamp() + ".png";
   gains_path_ = config_dir_.empty() ? "gains.json" : config_dir_ + "/gains.json";
@@ -127,6 +128,8 @@ LabUi::LabUi(const HotKeys& keys, const std::string& config_dir, const std::stri
 }
 
 LabUi::~LabUi() = default;
+
+std::string LabUi::link_state() const { return link_->state(); }
 
 bool LabUi::TakeSettingsChanged() {
   const bool c = settings_dirty_;
@@ -731,7 +734,7 @@ void LabUi::DrawPlots(const Snapshot& snap) {
   ImGui::SetNextItemWidth(fh * 5);
   ImGui::SliderInt("columns", &plot_columns_, 1, 6);
   ImGui::SameLine();
-  ImGui::TextDisabled("right-click a plot: range; click a legend entry: hide");
+  ImGui::TextDisabled("right-click: range | legend: toggle");
   if (!freeze_ && history_.end() > history_.begin()) view_.t_end = history_.Time(history_.end() - 1);
   view_.t_end = std::max(view_.t_end, window_s_ * 0.0);
   view_.window = window_s_;

@@ -79,6 +79,7 @@ class LabUi {
   // the UI: the plot areas, filled by a scissored clear instead of blended triangles.
   const std::vector<ImVec4>& plot_backgrounds() const { return plot_bgs_; }
   const std::vector<ParamView>& params() const { return params_; }
+  std::string link_state() const;
 
  private:
   void Remember(const char* name);
@@ -145,11 +146,11 @@ class LabUi {
   size_t trace_head_ = 0;
   std::vector<Eigen::Vector3d> trace_ordered_;
   bool show_trace_ = true, show_path_ = true, show_frames_ = false;
-  float left_w_ = 360.f, plots_h_ = 360.f, menu_h_ = 20.f;
+  float left_w_ = 360.f, plots_h_ = 380.f, menu_h_ = 20.f;
 
   // Misc state.
   bool vsync_ = true;
-  int fps_cap_ = 75;
+  int fps_cap_ = 70;  // >= 60 fps with margin, and a core left to the loop thread
   bool show_help_ = false;
   std::string last_scenario_;
   std::string scenario_input_, record_path_, gains_path_, screenshot_path_;

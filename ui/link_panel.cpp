@@ -55,6 +55,7 @@ LinkPanel::~LinkPanel() {
   impl_->session.Disconnect();
 }
 bool LinkPanel::available() const { return true; }
+std::string LinkPanel::state() const { return link::ToString(impl_->snap.state); }
 
 bool LinkPanel::Ghost(Vec6* q) const {
   const auto& s = impl_->snap;
@@ -114,7 +115,9 @@ void LinkPanel::Draw(const Snapshot& snap, const SceneInfo& scene) {
   ImGui::EndDisabled();
   if (!connected) {
     ImGui::BeginDisabled(busy);
-    if (ImGui::Button(busy ? "Connecting..." : "Connect")) {
+    const bool clicked = ImGui::Button(busy ? "Connecting..." : "Connect");
+    if (on_item_) on_item_("link_connect");
+    if (clicked) {
       link::LinkConfig cfg;
       cfg.device = m.device;
       cfg.tables_dir = m.tables;
@@ -153,6 +156,7 @@ void LinkPanel::Draw(const Snapshot& snap, const SceneInfo& scene) {
       }
     }
     ImGui::EndDisabled();
+    if (on_item_) on_item_("link_servo");
     const char* modes[] = {"Monitor", "Mirror", "Execute"};
     if (ImGui::Combo("mode", &m.mode, modes, 3)) {
       m.session.SetMode(m.mode == 0   ? link::LinkMode::kMonitor
@@ -215,6 +219,7 @@ struct LinkPanel::Impl {};
 LinkPanel::LinkPanel() = default;
 LinkPanel::~LinkPanel() = default;
 bool LinkPanel::available() const { return false; }
+std::string LinkPanel::state() const { return "none"; }
 bool LinkPanel::Ghost(Vec6*) const { return false; }
 void LinkPanel::Update(const Snapshot&) {}
 void LinkPanel::Draw(const Snapshot&, const SceneInfo&) {

@@ -4,6 +4,7 @@
 // says so and offers nothing.
 #pragma once
 
+#include <functional>
 #include <memory>
 #include <string>
 #include <vector>
@@ -24,8 +25,13 @@ class LinkPanel {
   // Measured joints for the ghost arm; false when none (not connected or not in Monitor).
   bool Ghost(Vec6* q) const;
   bool available() const;
+  // "disconnected", "connected", "enabled", "alarm", "hung-up" (link::ToString), or "none".
+  std::string state() const;
+  // Called with a name after drawing a widget worth locating (the lab's widget map).
+  void SetItemCallback(std::function<void(const char*)> f) { on_item_ = std::move(f); }
 
  private:
+  std::function<void(const char*)> on_item_;
   struct Impl;
   std::unique_ptr<Impl> impl_;
 };

@@ -309,6 +309,7 @@ int RunGui(const GuiOptions& opt) {
       m["diverged"] = snap.diverged;
       m["status"] = snap.status.data();
       m["recording"] = snap.recording;
+      m["link_state"] = lab.link_state();
       for (const auto& p : lab.params()) m["params"][p.name] = {p.value, p.min, p.max};
       for (const auto& [name, r] : lab.widget_rects()) m["widgets"][name] = {r.x, r.y, r.z, r.w};
       const std::string tmp = opt.ui_map + ".tmp";

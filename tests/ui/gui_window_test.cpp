@@ -385,6 +385,12 @@ TEST_F(GuiWindow, InputDrivesTheSimulation) {
   EXPECT_LT(fx, names.size()) << "no f_ext_x_N column";
   EXPECT_GT(fmax, 1.0);
 
+  // Gains persist: the new lambda is in gui.json for the next run.
+  const json cfg = ReadJson(P("config") + "/gui.json");
+  ASSERT_TRUE(cfg.is_object());
+  EXPECT_DOUBLE_EQ(cfg["gains"][d["controller"].get<std::string>()][gain].get<double>(), g1);
+  EXPECT_TRUE(fs::exists(P("config") + "/imgui.ini"));
+
   // The F12 screenshot.
   ASSERT_FALSE(png.empty()) << "F12 wrote no screenshot";
   Image shot;
@@ -459,6 +465,19 @@ TEST_F(GuiWindow, DivergencePausesAndResetRecovers) {
   EXPECT_FALSE(again["diverged"].get<bool>()) << again.dump();
   EXPECT_FALSE(again["paused"].get<bool>());
   EXPECT_GT(again["t"].get<double>(), 0.3);
+  // The robot link tab: connect to the emulated robot (device "emu" by default).
+  Click(m["widgets"]["tab:link"]);
+  Sleep(0.6);
+  m = ReadJson(P("map.json"));
+  ASSERT_TRUE(m["widgets"].contains("link_connect")) << m.dump();
+  Click(m["widgets"]["link_connect"]);
+  json linked;
+  for (int i = 0; i < 40; ++i) {
+    Sleep(0.1);
+    linked = ReadJson(P("map.json"));
+    if (linked.is_object() && linked["link_state"].get<std::string>() != "disconnected") break;
+  }
+  EXPECT_EQ(linked["link_state"].get<std::string>(), "connected") << linked.dump();
   ASSERT_EQ(Wait(pid, 40), 0);
   const json d = ReadJson(P("d.json"));
   EXPECT_FALSE(d["diverged"].get<bool>()) << d.dump();
