@@ -18,10 +18,12 @@ struct GuiArgs {
 
 Registrar reg([](CLI::App& root) {
   auto args = std::make_shared<GuiArgs>();
-  CLI::App* c = root.add_subcommand("gui", "Open the lab window (simulation, gains, disturbances, plots)");
-  c->add_option("--scenario", args->scenario, "Scenario JSON (default: the last one used, "
-                                              "else assets/scenarios/paper_spiral.json)");
-  c->add_option("--screenshot", args->screenshot, "Write a PNG of the window at exit");
+  CLI::App* c =
+      root.add_subcommand("gui", "Open the lab window (simulation, gains, disturbances, plots)");
+  c->add_option("--scenario", args->scenario,
+                "Scenario JSON (default: the last one used, "
+                "else assets/scenarios/paper_spiral.json)");
+  c->add_option("--screenshot", args->screenshot, "Write a PNG of the last frame (with --quit-after, or on File > Quit / Ctrl+Q)");
   c->add_option("--quit-after", args->quit_after, "Quit after S seconds of wall time")
       ->check(CLI::PositiveNumber);
   c->add_option("--stats", args->stats, "Write frame and pacing statistics (JSON) at exit");
@@ -29,7 +31,8 @@ Registrar reg([](CLI::App& root) {
   c->add_option("--ui-map", args->ui_map, "Write widget rectangles (JSON) for scripted tests");
   c->add_option("--config-dir", args->config_dir,
                 "Settings folder (default $XDG_CONFIG_HOME/armlab or ~/.config/armlab)");
-  c->add_option("--size", args->width, "Window width (height follows 16:10)")->check(CLI::Range(640, 7680));
+  c->add_option("--size", args->width, "Window width (height follows 16:10)")
+      ->check(CLI::Range(640, 7680));
   c->add_flag("--paused", args->paused, "Start paused");
   c->add_flag("--no-realtime", args->no_realtime, "Do not ask for SCHED_FIFO for the loop thread");
   c->callback([args] {
@@ -48,8 +51,9 @@ Registrar reg([](CLI::App& root) {
     o.height = args->width * 10 / 16;
     SetExitCode(gui::RunGui(o));
 #else
-    throw InputError("this armlab was built without the GUI (needs GLFW, OpenGL, Dear ImGui and the "
-                     "simulation library); run headless instead: armlab run --scenario FILE");
+    throw InputError(
+        "this armlab was built without the GUI (needs GLFW, OpenGL, Dear ImGui and the "
+        "simulation library); run headless instead: armlab run --scenario FILE");
 #endif
   });
 });

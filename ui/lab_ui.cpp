@@ -33,7 +33,8 @@ ScopeConfig JointScope(const char* title, const char* unit, const char* prefix, 
   c.unit = unit;
   c.scale = scale;
   for (int j = 0; j < 6; ++j) {
-    c.series.push_back({std::string(prefix) + std::to_string(j + 1), first + j, kJointColors[j], true});
+    c.series.push_back(
+        {std::string(prefix) + std::to_string(j + 1), first + j, kJointColors[j], true});
   }
   return c;
 }
@@ -53,9 +54,9 @@ void HelpMarker(const std::string& text) {
 
 bool SliderD(const char* label, double* v, double lo, double hi, const char* fmt,
              bool log_scale = false) {
-  return ImGui::SliderScalar(label, ImGuiDataType_Double, v, &lo, &hi, fmt,
-                             ImGuiSliderFlags_AlwaysClamp |
-                                 (log_scale ? ImGuiSliderFlags_Logarithmic : 0));
+  return ImGui::SliderScalar(
+      label, ImGuiDataType_Double, v, &lo, &hi, fmt,
+      ImGuiSliderFlags_AlwaysClamp | (log_scale ? ImGuiSliderFlags_Logarithmic : 0));
 }
 
 std::string Timestamp() {
@@ -79,7 +80,9 @@ bool InputString(const char* label, std::string* s) {
 
 void SetNdoRbfSeries(std::vector<ScopeConfig>& scopes, int j) {
   const std::string n = std::to_string(j + 1);
-  auto keep = [](const ScopeConfig& c, size_t i) { return i < c.series.size() ? c.series[i].visible : true; };
+  auto keep = [](const ScopeConfig& c, size_t i) {
+    return i < c.series.size() ? c.series[i].visible : true;
+  };
   ScopeConfig& ndo = scopes[kScopeNdo];
   ndo.series = {{"rho_hat" + n, kChRhoHat + j, IM_COL32(255, 170, 60, 255), keep(ndo, 0)},
                 {"rho" + n, kChRho + j, IM_COL32(120, 200, 255, 255), keep(ndo, 1)}};
@@ -267,7 +270,8 @@ void LabUi::UpdateScene(const Snapshot& snap) {
   }
   trace_ordered_.clear();
   const size_t n = std::min(trace_head_, trace_.size());
-  for (size_t i = trace_head_ - n; i < trace_head_; ++i) trace_ordered_.push_back(trace_[i % trace_.size()]);
+  for (size_t i = trace_head_ - n; i < trace_head_; ++i)
+    trace_ordered_.push_back(trace_[i % trace_.size()]);
   Vec6 qg;
   if (link_->Ghost(&qg)) {
     Eigen::VectorXd qv = qg;
@@ -329,7 +333,8 @@ void LabUi::HandleMouse() {
   ImGuiIO& io = ImGui::GetIO();
   static bool dragging[3] = {false, false, false};
   int rx, ry, rw, rh;
-  ViewRegion(static_cast<int>(io.DisplaySize.x), static_cast<int>(io.DisplaySize.y), &rx, &ry, &rw, &rh);
+  ViewRegion(static_cast<int>(io.DisplaySize.x), static_cast<int>(io.DisplaySize.y), &rx, &ry, &rw,
+             &rh);
   const bool in_view = io.MousePos.x >= left_w_ && io.MousePos.y >= menu_h_ &&
                        io.MousePos.y <= io.DisplaySize.y - plots_h_;
   for (int b = 0; b < 3; ++b) {
@@ -359,13 +364,14 @@ void LabUi::Draw(const Snapshot& snap, const FrameInfo& frame) {
     }
   }
   controller_ = snap.controller;
-  if (!pending_gains_.empty() && scene_info_.version != pending_scene_version_ && controller_ >= 0 &&
-      controller_ < static_cast<int>(scene_info_.controller_names.size()) &&
+  if (!pending_gains_.empty() && scene_info_.version != pending_scene_version_ &&
+      controller_ >= 0 && controller_ < static_cast<int>(scene_info_.controller_names.size()) &&
       scene_info_.controller_names[static_cast<size_t>(controller_)] == pending_gains_) {
     ApplySavedGains(pending_gains_);
     pending_gains_.clear();
   }
-  if (have_scene_ && controller_ >= 0 && controller_ < static_cast<int>(scene_info_.controller_names.size())) {
+  if (have_scene_ && controller_ >= 0 &&
+      controller_ < static_cast<int>(scene_info_.controller_names.size())) {
     auto& sg = scenario_gains_[scene_info_.controller_names[static_cast<size_t>(controller_)]];
     if (sg.empty()) {
       for (const auto& p : scene_info_.params) sg[p.name] = p.value;
@@ -432,9 +438,10 @@ void LabUi::DrawMenu(const Snapshot& snap, const FrameInfo& frame) {
   // Right side: pacing at a glance.
   char buf[256];
   if (snap.rtf_desired > 0) {
-    std::snprintf(buf, sizeof buf, "t %7.3f s | RTF %.2fx / %.3fx | late %lld | p99 %.2f ms | %4.0f fps",
-                  snap.t, snap.rtf_desired, snap.rtf_measured,
-                  static_cast<long long>(snap.late_ticks), snap.lateness_p99_ms, frame.fps);
+    std::snprintf(buf, sizeof buf,
+                  "t %7.3f s | RTF %.2fx / %.3fx | late %lld | p99 %.2f ms | %4.0f fps", snap.t,
+                  snap.rtf_desired, snap.rtf_measured, static_cast<long long>(snap.late_ticks),
+                  snap.lateness_p99_ms, frame.fps);
   } else {
     std::snprintf(buf, sizeof buf, "t %7.3f s | RTF max / %.2fx | %4.0f fps", snap.t,
                   snap.rtf_measured, frame.fps);
@@ -451,8 +458,9 @@ void LabUi::DrawControls(const Snapshot& snap) {
   ImGui::SetNextWindowSize(ImVec2(left_w_, io.DisplaySize.y - menu_h_), ImGuiCond_FirstUseEver);
   ImGui::SetNextWindowSizeConstraints(ImVec2(260, io.DisplaySize.y - menu_h_),
                                       ImVec2(900, io.DisplaySize.y - menu_h_));
-  ImGui::Begin("Controls", nullptr, ImGuiWindowFlags_NoCollapse | ImGuiWindowFlags_NoMove |
-                                        ImGuiWindowFlags_NoTitleBar | ImGuiWindowFlags_NoScrollbar);
+  ImGui::Begin("Controls", nullptr,
+               ImGuiWindowFlags_NoCollapse | ImGuiWindowFlags_NoMove | ImGuiWindowFlags_NoTitleBar |
+                   ImGuiWindowFlags_NoScrollbar);
   left_w_ = ImGui::GetWindowSize().x;
   ImGui::PushItemWidth(-ImGui::GetFontSize() * 7.5f);
   DrawRunBar(snap);
@@ -498,9 +506,12 @@ void LabUi::DrawRunBar(const Snapshot& snap) {
   Remember("reset");
   ImGui::SameLine();
   ImGui::TextColored(snap.paused ? ImVec4(1, 0.8f, 0.3f, 1) : ImVec4(0.4f, 0.85f, 0.5f, 1), "%s",
-                     snap.loading ? "loading" : snap.paused ? "paused" : "running");
-  const float frac =
-      snap.duration > 0 ? static_cast<float>(std::fmod(snap.t, snap.duration) / snap.duration) : 0.f;
+                     snap.loading  ? "loading"
+                     : snap.paused ? "paused"
+                                   : "running");
+  const float frac = snap.duration > 0
+                         ? static_cast<float>(std::fmod(snap.t, snap.duration) / snap.duration)
+                         : 0.f;
   char buf[160];
   std::snprintf(buf, sizeof buf, "t = %.3f / %.1f s  (tick %llu)", snap.t, snap.duration,
                 static_cast<unsigned long long>(snap.tick));
@@ -518,9 +529,10 @@ void LabUi::DrawRunBar(const Snapshot& snap) {
   }
   ImGui::Text("late ticks %lld  p99 lateness %.3f ms", static_cast<long long>(snap.late_ticks),
               snap.lateness_p99_ms);
-  HelpMarker("The loop thread steps at the scenario's control rate, paced to wall clock x RTF. "
-             "A tick is late when it starts more than one period after its schedule; lateness is "
-             "its start minus its schedule. Tick compute is the mean time of one Step().");
+  HelpMarker(
+      "The loop thread steps at the scenario's control rate, paced to wall clock x RTF. "
+      "A tick is late when it starts more than one period after its schedule; lateness is "
+      "its start minus its schedule. Tick compute is the mean time of one Step().");
   ImGui::TextDisabled("tick compute %.3f ms", snap.tick_compute_ms);
   if (snap.diverged) {
     ImGui::PushStyleColor(ImGuiCol_Text, ImVec4(1, 0.4f, 0.35f, 1));
@@ -531,9 +543,12 @@ void LabUi::DrawRunBar(const Snapshot& snap) {
 }
 
 void LabUi::DrawSimulation(const Snapshot& snap) {
-  if (snap.loading) ImGui::TextColored(ImVec4(1, 0.8f, 0.3f, 1), "loading scenario (IK of the path)...");
+  if (snap.loading)
+    ImGui::TextColored(ImVec4(1, 0.8f, 0.3f, 1), "loading scenario (IK of the path)...");
   // Scenario chooser.
-  const std::string current = scene_info_.scenario_path.empty() ? "(none)" : fs::path(scene_info_.scenario_path).filename().string();
+  const std::string current = scene_info_.scenario_path.empty()
+                                  ? "(none)"
+                                  : fs::path(scene_info_.scenario_path).filename().string();
   if (ImGui::BeginCombo("scenario", current.c_str())) {
     for (const auto& f : scenario_files_) {
       const std::string name = fs::path(f).filename().string();
@@ -546,7 +561,8 @@ void LabUi::DrawSimulation(const Snapshot& snap) {
   InputString("##scnpath", &scenario_input_);
   ImGui::SameLine();
   if (ImGui::Button("Load")) Post(CommandType::kLoadScenario, 0, 0, scenario_input_);
-  if (!scene_info_.error.empty()) ImGui::TextColored(ImVec4(1, 0.4f, 0.35f, 1), "%s", scene_info_.error.c_str());
+  if (!scene_info_.error.empty())
+    ImGui::TextColored(ImVec4(1, 0.4f, 0.35f, 1), "%s", scene_info_.error.c_str());
   // Recording and screenshots.
   InputString("##recpath", &record_path_);
   ImGui::SameLine();
@@ -559,7 +575,8 @@ void LabUi::DrawSimulation(const Snapshot& snap) {
   }
   Remember("record");
   if (snap.recording) {
-    ImGui::TextColored(ImVec4(1, 0.35f, 0.3f, 1), "REC %lld rows", static_cast<long long>(snap.recorded_rows));
+    ImGui::TextColored(ImVec4(1, 0.35f, 0.3f, 1), "REC %lld rows",
+                       static_cast<long long>(snap.recorded_rows));
   }
   InputString("##shotpath", &screenshot_path_);
   ImGui::SameLine();
@@ -590,9 +607,10 @@ void LabUi::DrawController(const Snapshot& snap) {
     ImGui::EndCombo();
   }
   Remember("controller");
-  HelpMarker("Switching while running keeps time, plant state, reference, metrics, log and "
-             "disturbances. The new controller starts fresh (RBF weights, observer state) from "
-             "the measured state, with its default gains plus the scenario's overrides.");
+  HelpMarker(
+      "Switching while running keeps time, plant state, reference, metrics, log and "
+      "disturbances. The new controller starts fresh (RBF weights, observer state) from "
+      "the measured state, with its default gains plus the scenario's overrides.");
   for (size_t i = 0; i < params_.size(); ++i) {
     ParamView& p = params_[i];
     ImGui::PushID(static_cast<int>(i));
@@ -604,13 +622,14 @@ void LabUi::DrawController(const Snapshot& snap) {
     rects_["param:" + p.name] = ImVec4(ImGui::GetItemRectMin().x, ImGui::GetItemRectMin().y,
                                        ImGui::GetItemRectMax().x, ImGui::GetItemRectMax().y);
     if (ImGui::IsItemHovered()) {
-      ImGui::SetTooltip("%s\nrange %.4g .. %.4g%s\nCtrl+click to type a value", p.help.c_str(), p.min,
-                        p.max, p.needs_reset ? "\n* takes effect at the next reset" : "");
+      ImGui::SetTooltip("%s\nrange %.4g .. %.4g%s\nCtrl+click to type a value", p.help.c_str(),
+                        p.min, p.max, p.needs_reset ? "\n* takes effect at the next reset" : "");
     }
     ImGui::PopID();
   }
   if (ImGui::Button("Reset weights")) Post(CommandType::kResetWeights);
-  HelpMarker("Resets the controller's internal state (RBF weights and observer) at the measured state.");
+  HelpMarker(
+      "Resets the controller's internal state (RBF weights and observer) at the measured state.");
   ImGui::SameLine();
   if (ImGui::Button("Scenario gains")) {
     auto it = scenario_gains_.find(cur);
@@ -644,15 +663,17 @@ void LabUi::DrawDisturbances(const Snapshot& snap) {
   c |= SliderD("q noise", &settings_.q_noise, 0.0, 0.01, "%.5f rad");
   HelpMarker("Standard deviation of Gaussian noise on the measured joint angles.");
   c |= SliderD("model uncertainty", &settings_.uncertainty, -0.5, 2.0, "%+.2f");
-  HelpMarker("The controller's nominal model is the true one with every mass and inertia scaled "
-             "by (1 + this); 0.5 is the paper's M + 0.5 M. Rebuilds the controller (its state resets).");
+  HelpMarker(
+      "The controller's nominal model is the true one with every mass and inertia scaled "
+      "by (1 + this); 0.5 is the paper's M + 0.5 M. Rebuilds the controller (its state resets).");
   ImGui::Separator();
   ImGui::TextUnformatted("End-effector force");
   c |= SliderD("magnitude", &settings_.force_magnitude, 0.0, 200.0, "%.1f N");
   Remember("force_magnitude");
   c |= ImGui::Checkbox("along gravity", &settings_.force_along_gravity);
   if (!settings_.force_along_gravity) {
-    float d[3] = {static_cast<float>(settings_.force_direction.x()), static_cast<float>(settings_.force_direction.y()),
+    float d[3] = {static_cast<float>(settings_.force_direction.x()),
+                  static_cast<float>(settings_.force_direction.y()),
                   static_cast<float>(settings_.force_direction.z())};
     if (ImGui::SliderFloat3("direction", d, -1.f, 1.f, "%.2f")) {
       settings_.force_direction = Eigen::Vector3d(d[0], d[1], d[2]);
@@ -674,13 +695,15 @@ void LabUi::DrawDisturbances(const Snapshot& snap) {
   if (ImGui::Button("Impulse")) Post(CommandType::kImpulse);
   Remember("impulse");
   c |= SliderD("impulse", &settings_.impulse, 0.0, 5.0, "%.2f N s");
-  if (snap.f_ext.norm() > 0) ImGui::TextColored(ImVec4(1, 0.55f, 0.2f, 1), "applied %.1f N", snap.f_ext.norm());
+  if (snap.f_ext.norm() > 0)
+    ImGui::TextColored(ImVec4(1, 0.55f, 0.2f, 1), "applied %.1f N", snap.f_ext.norm());
   if (c) Changed();
 }
 
 void LabUi::DrawMetrics(const Snapshot& snap) {
   const Metrics& m = snap.metrics;
-  if (ImGui::BeginTable("metrics", 4, ImGuiTableFlags_BordersInnerH | ImGuiTableFlags_SizingStretchSame)) {
+  if (ImGui::BeginTable("metrics", 4,
+                        ImGuiTableFlags_BordersInnerH | ImGuiTableFlags_SizingStretchSame)) {
     ImGui::TableSetupColumn("");
     ImGui::TableSetupColumn("x");
     ImGui::TableSetupColumn("y");
@@ -701,8 +724,9 @@ void LabUi::DrawMetrics(const Snapshot& snap) {
     ImGui::EndTable();
   }
   HelpMarker("MSE is Eq. 54: sum(e^2)/n per Cartesian axis (m^2); RMS is its square root.");
-  ImGui::Text("joint RMS mrad: %.2f %.2f %.2f %.2f %.2f %.2f", m.joint_rms[0] * 1e3, m.joint_rms[1] * 1e3,
-              m.joint_rms[2] * 1e3, m.joint_rms[3] * 1e3, m.joint_rms[4] * 1e3, m.joint_rms[5] * 1e3);
+  ImGui::Text("joint RMS mrad: %.2f %.2f %.2f %.2f %.2f %.2f", m.joint_rms[0] * 1e3,
+              m.joint_rms[1] * 1e3, m.joint_rms[2] * 1e3, m.joint_rms[3] * 1e3,
+              m.joint_rms[4] * 1e3, m.joint_rms[5] * 1e3);
   ImGui::Text("peak torque %.2f N m   chattering %.4f N m", m.peak_torque, m.chattering);
   HelpMarker("Chattering index: mean over ticks of (1/n) sum_j |tau_j(k) - tau_j(k-1)|.");
   ImGui::TextDisabled("%lld ticks", static_cast<long long>(m.samples));
@@ -712,10 +736,11 @@ void LabUi::DrawPlots(const Snapshot& snap) {
   const ImGuiIO& io = ImGui::GetIO();
   ImGui::SetNextWindowPos(ImVec2(left_w_, io.DisplaySize.y - plots_h_), ImGuiCond_Always);
   ImGui::SetNextWindowSize(ImVec2(io.DisplaySize.x - left_w_, plots_h_), ImGuiCond_FirstUseEver);
-  ImGui::SetNextWindowSizeConstraints(ImVec2(io.DisplaySize.x - left_w_, 150),
-                                      ImVec2(io.DisplaySize.x - left_w_, io.DisplaySize.y - menu_h_ - 100));
-  ImGui::Begin("Plots", nullptr, ImGuiWindowFlags_NoCollapse | ImGuiWindowFlags_NoMove |
-                                     ImGuiWindowFlags_NoTitleBar);
+  ImGui::SetNextWindowSizeConstraints(
+      ImVec2(io.DisplaySize.x - left_w_, 150),
+      ImVec2(io.DisplaySize.x - left_w_, io.DisplaySize.y - menu_h_ - 100));
+  ImGui::Begin("Plots", nullptr,
+               ImGuiWindowFlags_NoCollapse | ImGuiWindowFlags_NoMove | ImGuiWindowFlags_NoTitleBar);
   plots_h_ = ImGui::GetWindowSize().y;
   const float fh = ImGui::GetFontSize();
   ImGui::SetNextItemWidth(fh * 9);
@@ -725,7 +750,8 @@ void LabUi::DrawPlots(const Snapshot& snap) {
   Remember("freeze");
   ImGui::SameLine();
   ImGui::SetNextItemWidth(fh * 7);
-  if (ImGui::SliderInt("NDO/RBF joint", &scope_joint_, 0, 5, "joint %d")) SetNdoRbfSeries(scopes_, scope_joint_);
+  if (ImGui::SliderInt("NDO/RBF joint", &scope_joint_, 0, 5, "joint %d"))
+    SetNdoRbfSeries(scopes_, scope_joint_);
   ImGui::SameLine();
   if (ImGui::Button("autoscale all")) {
     for (auto& s : scopes_) s.autoscale = true;
@@ -735,7 +761,8 @@ void LabUi::DrawPlots(const Snapshot& snap) {
   ImGui::SliderInt("columns", &plot_columns_, 1, 6);
   ImGui::SameLine();
   ImGui::TextDisabled("right-click: range | legend: toggle");
-  if (!freeze_ && history_.end() > history_.begin()) view_.t_end = history_.Time(history_.end() - 1);
+  if (!freeze_ && history_.end() > history_.begin())
+    view_.t_end = history_.Time(history_.end() - 1);
   view_.t_end = std::max(view_.t_end, window_s_ * 0.0);
   view_.window = window_s_;
   ScopeView v = view_;
@@ -764,16 +791,21 @@ void LabUi::DrawOverlay(const Snapshot& snap, const FrameInfo& frame) {
   ImGui::SetNextWindowPos(ImVec2(left_w_ + pad, menu_h_ + pad));
   ImGui::SetNextWindowBgAlpha(0.45f);
   const ImGuiWindowFlags flags = ImGuiWindowFlags_NoDecoration | ImGuiWindowFlags_AlwaysAutoResize |
-                                 ImGuiWindowFlags_NoSavedSettings | ImGuiWindowFlags_NoFocusOnAppearing |
-                                 ImGuiWindowFlags_NoNav | ImGuiWindowFlags_NoMove;
+                                 ImGuiWindowFlags_NoSavedSettings |
+                                 ImGuiWindowFlags_NoFocusOnAppearing | ImGuiWindowFlags_NoNav |
+                                 ImGuiWindowFlags_NoMove;
   if (ImGui::Begin("##overlay", nullptr, flags)) {
-    const std::string name = scene_info_.scenario_path.empty() ? "" : fs::path(scene_info_.scenario_path).stem().string();
+    const std::string name = scene_info_.scenario_path.empty()
+                                 ? ""
+                                 : fs::path(scene_info_.scenario_path).stem().string();
     const auto& names = scene_info_.controller_names;
     const char* ctrl = snap.controller >= 0 && snap.controller < static_cast<int>(names.size())
-                           ? names[static_cast<size_t>(snap.controller)].c_str() : "";
+                           ? names[static_cast<size_t>(snap.controller)].c_str()
+                           : "";
     ImGui::Text("%s  |  %s", name.c_str(), ctrl);
     ImGui::Text("t %.3f s   %s", snap.t, snap.paused ? "PAUSED" : "running");
-    ImGui::Text("|e_p| %.3f mm   |tau|max %.1f N m", (snap.p_d - snap.p).norm() * 1e3, snap.tau.cwiseAbs().maxCoeff());
+    ImGui::Text("|e_p| %.3f mm   |tau|max %.1f N m", (snap.p_d - snap.p).norm() * 1e3,
+                snap.tau.cwiseAbs().maxCoeff());
     ImGui::TextDisabled("%.0f fps  %.2f ms/frame", frame.fps, frame.frame_ms);
   }
   ImGui::End();
@@ -794,8 +826,9 @@ void LabUi::DrawOverlay(const Snapshot& snap, const FrameInfo& frame) {
 
 void LabUi::DrawHelp() {
   ImGui::SetNextWindowSize(ImVec2(420, 0), ImGuiCond_FirstUseEver);
-  ImGui::SetNextWindowPos(ImVec2(ImGui::GetIO().DisplaySize.x * 0.5f, ImGui::GetIO().DisplaySize.y * 0.35f),
-                          ImGuiCond_FirstUseEver, ImVec2(0.5f, 0.5f));
+  ImGui::SetNextWindowPos(
+      ImVec2(ImGui::GetIO().DisplaySize.x * 0.5f, ImGui::GetIO().DisplaySize.y * 0.35f),
+      ImGuiCond_FirstUseEver, ImVec2(0.5f, 0.5f));
   if (ImGui::Begin("Help", &show_help_)) {
     const char* rows[][2] = {{"Space", "pause / run"},
                              {"Backspace", "reset to t = 0"},
@@ -947,7 +980,9 @@ void LabUi::SaveConfig() const {
     for (const auto& p : params_) g[p.name] = p.value;
   }
   j["gains"] = gains;
-  j["camera"] = {{"azimuth", camera_.azimuth}, {"elevation", camera_.elevation}, {"distance", camera_.distance}};
+  j["camera"] = {{"azimuth", camera_.azimuth},
+                 {"elevation", camera_.elevation},
+                 {"distance", camera_.distance}};
   std::error_code ec;
   fs::create_directories(config_dir_, ec);
   std::ofstream f(config_dir_ + "/gui.json");

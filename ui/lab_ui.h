@@ -98,7 +98,10 @@ class LabUi {
   void UpdateScene(const Snapshot& snap);
   void DrawLink(const Snapshot& snap);
   void Post(CommandType t, int index = 0, double value = 0.0, const std::string& path = "");
-  void Changed() { ++settings_.version; settings_dirty_ = true; }
+  void Changed() {
+    ++settings_.version;
+    settings_dirty_ = true;
+  }
   void ApplySavedGains(const std::string& controller);
   bool SaveGainSet(const std::string& path, std::string* error) const;
   bool LoadGainSet(const std::string& path, std::string* error);

@@ -85,8 +85,7 @@ void LinkPanel::Update(const Snapshot& snap) {
       v[j] = static_cast<float>(s.q_desired[j]);
       v[6 + j] = static_cast<float>(s.q_measured[j]);
     }
-    if (m.history.end() > m.history.begin() &&
-        s.time_s < m.history.Time(m.history.end() - 1)) {
+    if (m.history.end() > m.history.begin() && s.time_s < m.history.Time(m.history.end() - 1)) {
       m.history.Clear();
     }
     m.history.Push(s.time_s, v);
@@ -104,13 +103,15 @@ void LinkPanel::Update(const Snapshot& snap) {
 void LinkPanel::Draw(const Snapshot& snap, const SceneInfo& scene) {
   Impl& m = *impl_;
   const bool busy = m.busy.valid();
-  const bool connected = m.snap.state != link::LinkState::kDisconnected &&
-                         m.snap.state != link::LinkState::kHungUp;
+  const bool connected =
+      m.snap.state != link::LinkState::kDisconnected && m.snap.state != link::LinkState::kHungUp;
   ImGui::BeginDisabled(connected || busy);
   ImGui::InputText("device", m.device, sizeof m.device);
-  if (ImGui::IsItemHovered()) ImGui::SetTooltip("serial port (e.g. /dev/ttyUSB0) or \"emu\" for the emulated robot");
+  if (ImGui::IsItemHovered())
+    ImGui::SetTooltip("serial port (e.g. /dev/ttyUSB0) or \"emu\" for the emulated robot");
   ImGui::InputText("tables dir", m.tables, sizeof m.tables);
-  if (ImGui::IsItemHovered()) ImGui::SetTooltip("stroke-table CSV directory; empty: built-in linear model");
+  if (ImGui::IsItemHovered())
+    ImGui::SetTooltip("stroke-table CSV directory; empty: built-in linear model");
   ImGui::SliderFloat("link rate", &m.rate, 10.f, 100.f, "%.0f Hz");
   ImGui::EndDisabled();
   if (!connected) {
@@ -189,8 +190,8 @@ void LinkPanel::Draw(const Snapshot& snap, const SceneInfo& scene) {
       }
     }
   }
-  ImGui::Text("state %s  mode %s  servo %s", link::ToString(m.snap.state), link::ToString(m.snap.mode),
-              m.snap.servo_on ? "on" : "off");
+  ImGui::Text("state %s  mode %s  servo %s", link::ToString(m.snap.state),
+              link::ToString(m.snap.mode), m.snap.servo_on ? "on" : "off");
   if (connected) {
     ImGui::Text("port %s  replies %llu  misses %llu  rtt p99 %.1f ms", m.snap.device.c_str(),
                 static_cast<unsigned long long>(m.snap.stats.replies),
@@ -210,7 +211,6 @@ void LinkPanel::Draw(const Snapshot& snap, const SceneInfo& scene) {
     for (const auto& l : m.log) ImGui::TextUnformatted(l.c_str());
     ImGui::TreePop();
   }
-
 }
 
 #else  // built without engine/link

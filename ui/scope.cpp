@@ -237,7 +237,8 @@ bool DrawScope(const char* id, ScopeConfig& cfg, const SignalHistory& h, const S
     FormatValue(buf, sizeof buf, t, xs);
     dl->AddText(ImVec2(px - ImGui::CalcTextSize(buf).x * 0.5f, b.y + 1), label_col, buf);
   }
-  if (ymin < 0 && ymax > 0) dl->AddLine(ImVec2(a.x, Y(0)), ImVec2(b.x, Y(0)), IM_COL32(255, 255, 255, 50));
+  if (ymin < 0 && ymax > 0)
+    dl->AddLine(ImVec2(a.x, Y(0)), ImVec2(b.x, Y(0)), IM_COL32(255, 255, 255, 50));
 
   // Series: raw polyline when sparse, a min/max envelope per pixel column when dense.
   dl->PushClipRect(a, b, true);
@@ -288,18 +289,21 @@ bool DrawScope(const char* id, ScopeConfig& cfg, const SignalHistory& h, const S
   }
   for (const auto& e : legend) {
     const auto& s = cfg.series[e.index];
-    dl->AddRectFilled(e.min, e.max, e.hovered ? IM_COL32(60, 64, 74, 220) : IM_COL32(20, 22, 27, 190));
+    dl->AddRectFilled(e.min, e.max,
+                      e.hovered ? IM_COL32(60, 64, 74, 220) : IM_COL32(20, 22, 27, 190));
     const ImU32 col = s.visible ? s.color : IM_COL32(90, 90, 90, 255);
-    dl->AddRectFilled(ImVec2(e.min.x + 2, e.min.y + fh * 0.3f), ImVec2(e.min.x + 2 + fh * 0.6f, e.min.y + fh * 0.9f), col);
-    dl->AddText(ImVec2(e.min.x + 2 + fh * 0.8f, e.min.y + 1), s.visible ? label_col : IM_COL32(100, 100, 100, 255),
-                s.label.c_str());
+    dl->AddRectFilled(ImVec2(e.min.x + 2, e.min.y + fh * 0.3f),
+                      ImVec2(e.min.x + 2 + fh * 0.6f, e.min.y + fh * 0.9f), col);
+    dl->AddText(ImVec2(e.min.x + 2 + fh * 0.8f, e.min.y + 1),
+                s.visible ? label_col : IM_COL32(100, 100, 100, 255), s.label.c_str());
   }
 
   // Hover read-out: a cursor line and the value of every visible series at that time.
   const ImVec2 m = ImGui::GetIO().MousePos;
   bool legend_hovered = false;
   for (const auto& e : legend) legend_hovered |= e.hovered;
-  if (hovered && !legend_hovered && m.x >= a.x && m.x <= b.x && m.y >= a.y && m.y <= b.y && end > beg) {
+  if (hovered && !legend_hovered && m.x >= a.x && m.x <= b.x && m.y >= a.y && m.y <= b.y &&
+      end > beg) {
     const double tm = t0 + (m.x - a.x) / W * view.window;
     size_t i = h.LowerBound(tm);
     if (i >= end) i = end - 1;

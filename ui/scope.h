@@ -26,7 +26,9 @@ class SignalHistory {
   size_t end() const { return end_; }
   size_t capacity() const { return capacity_; }
   double Time(size_t i) const { return t_[i & mask_]; }
-  float Value(int ch, size_t i) const { return v_[static_cast<size_t>(ch) * capacity_ + (i & mask_)]; }
+  float Value(int ch, size_t i) const {
+    return v_[static_cast<size_t>(ch) * capacity_ + (i & mask_)];
+  }
   size_t LowerBound(double t) const;  // first index in [begin, end) with Time >= t, or end
   // Min and max of channel ch over [i0, i1) (i0 < i1, both inside [begin, end)).
   void MinMax(int ch, size_t i0, size_t i1, float& mn, float& mx) const;
@@ -35,7 +37,7 @@ class SignalHistory {
   int channels_;
   size_t capacity_, mask_, end_ = 0;
   std::vector<double> t_;
-  std::vector<float> v_;           // channel-major rings
+  std::vector<float> v_;                              // channel-major rings
   std::vector<float> b1min_, b1max_, b2min_, b2max_;  // per channel, capacity/kBlock rings
 };
 
@@ -55,8 +57,8 @@ struct ScopeConfig {
 };
 
 struct ScopeView {
-  double t_end = 0.0;   // right edge (s)
-  double window = 10.0; // width (s)
+  double t_end = 0.0;    // right edge (s)
+  double window = 10.0;  // width (s)
 };
 
 // Draws one scope filling `size` (negative or zero components take the available region).

@@ -26,17 +26,17 @@ using Vec6 = Eigen::Matrix<double, kDof, 1>;
 // first joint's until a slider is moved).
 struct Settings {
   uint64_t version = 0;
-  double rtf = 1.0;                 // desired real-time factor (0.1 .. 1)
+  double rtf = 1.0;  // desired real-time factor (0.1 .. 1)
   bool as_fast_as_possible = false;
-  bool loop_trajectory = true;      // restart (reset) at the end of the trajectory
+  bool loop_trajectory = true;  // restart (reset) at the end of the trajectory
   // Disturbances (plant side; the controller's model never sees them).
-  double coulomb = 2.0;             // N m: F = coulomb sign(qd) + viscous qd
-  double viscous = 0.8;             // N m s / rad
-  double sine_amplitude = 0.8;      // N m: tau_d = A sin(w t)
-  double sine_frequency = 1.0;      // rad/s (the paper's sin(t))
-  double torque_noise = 0.0;        // N m, standard deviation
-  double q_noise = 0.0;             // rad, standard deviation on measured q
-  double uncertainty = 0.5;         // nominal model = ScaleInertia(true, 1 + this)
+  double coulomb = 2.0;         // N m: F = coulomb sign(qd) + viscous qd
+  double viscous = 0.8;         // N m s / rad
+  double sine_amplitude = 0.8;  // N m: tau_d = A sin(w t)
+  double sine_frequency = 1.0;  // rad/s (the paper's sin(t))
+  double torque_noise = 0.0;    // N m, standard deviation
+  double q_noise = 0.0;         // rad, standard deviation on measured q
+  double uncertainty = 0.5;     // nominal model = ScaleInertia(true, 1 + this)
   // Cartesian force at the end effector (base frame).
   double force_magnitude = 10.0;              // N
   Eigen::Vector3d force_direction{0, 0, -1};  // normalized by the loop
@@ -49,12 +49,12 @@ struct Settings {
 enum class CommandType : uint8_t {
   kPause,
   kRun,
-  kStep,            // one tick while paused
+  kStep,  // one tick while paused
   kReset,
-  kSetParam,        // index, value
-  kSwitchController,// index into Snapshot controller names
+  kSetParam,          // index, value
+  kSwitchController,  // index into Snapshot controller names
   kResetWeights,
-  kForceStep,       // magnitude/direction/duration from Settings
+  kForceStep,  // magnitude/direction/duration from Settings
   kImpulse,
   kLoadScenario,    // path
   kStartRecording,  // path
@@ -88,9 +88,9 @@ struct PlotSample {
 
 // Metrics since the last reset (Eq. 54 and friends).
 struct Metrics {
-  std::array<double, 3> rms{};  // Cartesian RMS error (m)
-  std::array<double, 3> max{};  // Cartesian max |error| (m)
-  std::array<double, 3> mse{};  // Eq. 54: sum(e^2) / n (m^2)
+  std::array<double, 3> rms{};           // Cartesian RMS error (m)
+  std::array<double, 3> max{};           // Cartesian max |error| (m)
+  std::array<double, 3> mse{};           // Eq. 54: sum(e^2) / n (m^2)
   std::array<double, kDof> joint_rms{};  // rad
   double peak_torque = 0.0;              // N m, max |tau_i|
   double chattering = 0.0;               // mean |tau(k) - tau(k-1)| per joint and tick (N m)
@@ -100,7 +100,7 @@ struct Metrics {
 // Latest state of the loop, copied out whole.
 struct Snapshot {
   uint64_t tick = 0;
-  double t = 0.0;  // sim time (s)
+  double t = 0.0;         // sim time (s)
   double duration = 0.0;  // of the scenario's trajectory (s)
   bool paused = false;
   bool diverged = false;
@@ -118,7 +118,7 @@ struct Snapshot {
   double rtf_measured = 0.0;  // over the last second of running
   int64_t late_ticks = 0;     // ticks that started > 1 period after their schedule
   double lateness_p99_ms = 0.0;
-  double tick_compute_ms = 0.0;  // mean physics+control time of one tick
+  double tick_compute_ms = 0.0;           // mean physics+control time of one tick
   int64_t force_steps = 0, impulses = 0;  // one-shot injections since start
   double max_force_N = 0.0;               // largest |f_ext| applied since start
   bool recording = false;
@@ -175,8 +175,8 @@ struct SceneInfo {
   std::vector<Eigen::Vector3d> path_d;  // desired Cartesian path, base frame
   std::vector<Vec6> q_d;                // desired joints per tick (for the robot link)
   double dt = 0.001;
-  Settings initial;                     // the scenario's disturbance values
-  std::string error;                    // last load error (the previous session keeps running)
+  Settings initial;   // the scenario's disturbance values
+  std::string error;  // last load error (the previous session keeps running)
 };
 
 }  // namespace armlab::ui

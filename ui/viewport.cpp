@@ -137,7 +137,8 @@ void SphereMesh(int seg, int rings, std::vector<float>& vn, std::vector<uint32_t
     const float th = kPi * r / rings;
     for (int i = 0; i <= seg; ++i) {
       const float ph = 2 * kPi * i / seg;
-      const Eigen::Vector3f n(std::sin(th) * std::cos(ph), std::sin(th) * std::sin(ph), std::cos(th));
+      const Eigen::Vector3f n(std::sin(th) * std::cos(ph), std::sin(th) * std::sin(ph),
+                              std::cos(th));
       Push(vn, n, n);
     }
   }
@@ -199,7 +200,8 @@ Eigen::Matrix3f AlignZ(const Eigen::Vector3f& d) {
   return Eigen::Quaternionf::FromTwoVectors(Eigen::Vector3f::UnitZ(), d).toRotationMatrix();
 }
 
-Eigen::Matrix4f Affine(const Eigen::Matrix3f& R, const Eigen::Vector3f& p, const Eigen::Vector3f& s) {
+Eigen::Matrix4f Affine(const Eigen::Matrix3f& R, const Eigen::Vector3f& p,
+                       const Eigen::Vector3f& s) {
   Eigen::Matrix4f m = Eigen::Matrix4f::Identity();
   m.topLeftCorner<3, 3>() = R * s.asDiagonal();
   m.topRightCorner<3, 1>() = p;
@@ -394,8 +396,8 @@ void ViewportRenderer::DrawGeometry(const Geometry& g, const Eigen::Isometry3d& 
   }
 }
 
-void ViewportRenderer::DrawArrow(const Eigen::Vector3f& from, const Eigen::Vector3f& vec, float radius,
-                                 const Eigen::Vector4f& rgba) {
+void ViewportRenderer::DrawArrow(const Eigen::Vector3f& from, const Eigen::Vector3f& vec,
+                                 float radius, const Eigen::Vector4f& rgba) {
   const float L = vec.norm();
   if (L < 1e-6f) return;
   const Eigen::Vector3f d = vec / L;
@@ -410,8 +412,8 @@ void ViewportRenderer::DrawTriad(const Eigen::Isometry3d& pose, float length, fl
                                  float alpha) {
   const Eigen::Vector3f o = W_ * pose.translation().cast<float>();
   const Eigen::Matrix3f R = W_ * pose.linear().cast<float>();
-  const Eigen::Vector4f cols[3] = {{0.92f, 0.25f, 0.22f, alpha}, {0.3f, 0.82f, 0.3f, alpha},
-                                   {0.28f, 0.48f, 0.95f, alpha}};
+  const Eigen::Vector4f cols[3] = {
+      {0.92f, 0.25f, 0.22f, alpha}, {0.3f, 0.82f, 0.3f, alpha}, {0.28f, 0.48f, 0.95f, alpha}};
   for (int i = 0; i < 3; ++i) DrawArrow(o, R.col(i) * length, radius, cols[i]);
 }
 
@@ -428,7 +430,8 @@ void ViewportRenderer::DrawLines(const std::vector<float>& v, unsigned mode) {
   glDrawArrays(mode, 0, static_cast<GLsizei>(v.size() / 7));
 }
 
-void ViewportRenderer::Render(const Scene& scene, const OrbitCamera& cam, int x, int y, int w, int h) {
+void ViewportRenderer::Render(const Scene& scene, const OrbitCamera& cam, int x, int y, int w,
+                              int h) {
   if (!ok_ || w <= 0 || h <= 0) return;
   glViewport(x, y, w, h);
   glEnable(GL_SCISSOR_TEST);
@@ -513,16 +516,17 @@ void ViewportRenderer::Render(const Scene& scene, const OrbitCamera& cam, int x,
   if (scene.show_base) DrawTriad(Eigen::Isometry3d::Identity(), 0.12f, 0.004f, 1.f);
   if (scene.show_ee) DrawTriad(scene.ee, 0.07f, 0.003f, 1.f);
   for (const auto& a : scene.arrows) {
-    DrawArrow(W_ * a.origin.cast<float>(), W_ * (a.vector * scene.force_scale).cast<float>(), 0.005f,
-              a.rgba);
+    DrawArrow(W_ * a.origin.cast<float>(), W_ * (a.vector * scene.force_scale).cast<float>(),
+              0.005f, a.rgba);
   }
   // Translucent last: the target triad and the ghost arm.
   glEnable(GL_BLEND);
   glDepthMask(GL_FALSE);
   if (scene.show_target) {
     DrawTriad(scene.target, 0.09f, 0.0022f, 0.45f);
-    DrawMesh(sphere_, Affine(Eigen::Matrix3f::Identity(), W_ * scene.target.translation().cast<float>(),
-                             {0.008f, 0.008f, 0.008f}),
+    DrawMesh(sphere_,
+             Affine(Eigen::Matrix3f::Identity(), W_ * scene.target.translation().cast<float>(),
+                    {0.008f, 0.008f, 0.008f}),
              {0.35f, 0.75f, 1.0f, 0.6f});
   }
   if (scene.model && scene.ghost_poses) {

@@ -18,7 +18,7 @@ namespace armlab::ui {
 Eigen::Matrix3f WorldFromBase(const Eigen::Vector3d& gravity_base);
 
 struct OrbitCamera {
-  Eigen::Vector3f target{0.f, 0.f, 0.f};  // world frame (z up)
+  Eigen::Vector3f target{0.f, 0.f, 0.f};                     // world frame (z up)
   float azimuth = 0.9f, elevation = 0.35f, distance = 1.4f;  // rad, rad, m
   float fov_y = 0.75f;                                       // rad
 

@@ -1,10 +1,11 @@
 #include "app/gui/gui_app.h"
 
 #include <GLFW/glfw3.h>
-#include <malloc.h>
-#include <imgui.h>
 #include <backends/imgui_impl_glfw.h>
 #include <backends/imgui_impl_opengl3.h>
+#include <imgui.h>
+#include <malloc.h>
+#include <sys/resource.h>
 
 #include <algorithm>
 #include <chrono>
@@ -18,8 +19,8 @@
 #include <vector>
 
 #include "app/command.h"
-#include "app/sim/scenario.h"
 #include "app/gui/sim_loop.h"
+#include "app/sim/scenario.h"
 #include "ui/gl.h"
 #include "ui/lab_ui.h"
 #include "ui/viewport.h"
@@ -144,7 +145,8 @@ int RunGui(const GuiOptions& opt) {
     throw app::InputError("gui: no display (DISPLAY is not set); " + headless_hint);
   }
   glfwSetErrorCallback(GlfwError);
-  if (!glfwInit()) throw app::InputError("gui: cannot open the display: " + g_glfw_error + "; " + headless_hint);
+  if (!glfwInit())
+    throw app::InputError("gui: cannot open the display: " + g_glfw_error + "; " + headless_hint);
   struct GlfwGuard {
     ~GlfwGuard() { glfwTerminate(); }
   } glfw_guard;
@@ -165,7 +167,8 @@ int RunGui(const GuiOptions& opt) {
   lab.LoadConfig();
   std::string scenario = opt.scenario;
   if (scenario.empty()) scenario = lab.last_scenario();
-  if (scenario.empty() || !fs::exists(scenario)) scenario = app::AssetPath("scenarios/paper_spiral.json");
+  if (scenario.empty() || !fs::exists(scenario))
+    scenario = app::AssetPath("scenarios/paper_spiral.json");
   if (!fs::exists(scenario)) throw app::InputError("gui: scenario file not found: " + scenario);
   sim::LoadScenario(scenario);  // bad input: ScenarioError names the file and field (exit 2)
 
@@ -173,8 +176,10 @@ int RunGui(const GuiOptions& opt) {
   glfwWindowHint(GLFW_CONTEXT_VERSION_MINOR, 3);
   glfwWindowHint(GLFW_OPENGL_PROFILE, GLFW_OPENGL_CORE_PROFILE);
   glfwWindowHint(GLFW_SCALE_TO_MONITOR, GLFW_TRUE);  // HiDPI: the window scales with the monitor
-  glfwWindowHint(GLFW_ALPHA_BITS, 0);  // match the usual depth-24 root visual: no conversion at swap
-  GLFWwindow* win = glfwCreateWindow(opt.width, opt.height, "armlab - R7F arm lab", nullptr, nullptr);
+  glfwWindowHint(GLFW_ALPHA_BITS,
+                 0);  // match the usual depth-24 root visual: no conversion at swap
+  GLFWwindow* win =
+      glfwCreateWindow(opt.width, opt.height, "armlab - R7F arm lab", nullptr, nullptr);
   if (!win) throw app::InputError("gui: cannot create an OpenGL 3.3 core window: " + g_glfw_error);
   glfwMakeContextCurrent(win);
   bool vsync = lab.vsync();
@@ -205,10 +210,18 @@ int RunGui(const GuiOptions& opt) {
 
   auto renderer_ptr = std::make_unique<ui::ViewportRenderer>();
   ui::ViewportRenderer& renderer = *renderer_ptr;
-  if (!renderer.Init()) throw app::RunFailure(std::string("gui: shader error: ") + renderer.error());
+  if (!renderer.Init())
+    throw app::RunFailure(std::string("gui: shader error: ") + renderer.error());
 
   SimLoop loop;
   loop.Start(scenario, opt.paused, opt.realtime);
+  double startup_cpu_s = 0;  // process CPU before the first frame (window, fonts, shaders)
+  {
+    rusage ru{};
+    getrusage(RUSAGE_SELF, &ru);
+    startup_cpu_s = static_cast<double>(ru.ru_utime.tv_sec + ru.ru_stime.tv_sec) +
+                    1e-6 * static_cast<double>(ru.ru_utime.tv_usec + ru.ru_stime.tv_usec);
+  }
 
   ui::Snapshot snap;
   ui::SceneInfo scene;
@@ -282,12 +295,14 @@ int RunGui(const GuiOptions& opt) {
     const bool time_up = opt.quit_after_s > 0 && elapsed >= opt.quit_after_s;
     if (lab.requests().screenshot) pending_shot = lab.requests().screenshot_path;
     if (!pending_shot.empty()) {
-      if (!WritePng(pending_shot, fbw, fbh)) std::fprintf(stderr, "armlab: cannot write %s\n", pending_shot.c_str());
+      if (!WritePng(pending_shot, fbw, fbh))
+        std::fprintf(stderr, "armlab: cannot write %s\n", pending_shot.c_str());
       pending_shot.clear();
     }
-    if (time_up && !opt.screenshot.empty()) {
+    if ((time_up || lab.requests().quit) && !opt.screenshot.empty()) {
       screenshot_written = WritePng(opt.screenshot, fbw, fbh);
-      if (!screenshot_written) std::fprintf(stderr, "armlab: cannot write %s\n", opt.screenshot.c_str());
+      if (!screenshot_written)
+        std::fprintf(stderr, "armlab: cannot write %s\n", opt.screenshot.c_str());
     }
     glfwSwapBuffers(win);
     const Clock::time_point t_sw = Clock::now();
@@ -296,7 +311,8 @@ int RunGui(const GuiOptions& opt) {
     phase_ms[2] += std::chrono::duration<double, std::milli>(t_im - t_3d).count();
     phase_ms[3] += std::chrono::duration<double, std::milli>(t_sw - t_im).count();
 
-    if (!opt.ui_map.empty() && frames > 5 && Clock::now() - last_map > std::chrono::milliseconds(250)) {
+    if (!opt.ui_map.empty() && frames > 5 &&
+        Clock::now() - last_map > std::chrono::milliseconds(250)) {
       last_map = Clock::now();
       nlohmann::json m;
       int wx = 0, wy = 0;
@@ -333,8 +349,10 @@ int RunGui(const GuiOptions& opt) {
       fps_n = 0;
     }
     if (lab.fps_cap() < 240) {
-      next_frame += std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(1.0 / lab.fps_cap()));
-      if (next_frame < now - std::chrono::milliseconds(50)) next_frame = now;  // fell behind: resync
+      next_frame += std::chrono::duration_cast<Clock::duration>(
+          std::chrono::duration<double>(1.0 / lab.fps_cap()));
+      if (next_frame < now - std::chrono::milliseconds(50))
+        next_frame = now;  // fell behind: resync
       std::this_thread::sleep_until(next_frame);
     }
     if (time_up || lab.requests().quit) quit = true;
@@ -367,12 +385,26 @@ int RunGui(const GuiOptions& opt) {
     j["loop_scheduler"] = st.scheduler;
     j["plot_samples_dropped"] = st.plot_samples_dropped;
     const double nf = std::max<double>(1.0, static_cast<double>(frames));
-    j["frame_phases_mean_ms"] = {{"build_ui", phase_ms[0] / nf}, {"draw_3d", phase_ms[1] / nf},
-                                 {"draw_ui", phase_ms[2] / nf}, {"swap", phase_ms[3] / nf}};
+    j["frame_phases_mean_ms"] = {{"build_ui", phase_ms[0] / nf},
+                                 {"draw_3d", phase_ms[1] / nf},
+                                 {"draw_ui", phase_ms[2] / nf},
+                                 {"swap", phase_ms[3] / nf}};
+    // CPU per frame, whatever else runs on the machine: the process's CPU time (render
+    // thread, llvmpipe's threads, Xlib) less the loop thread's, over the frames drawn.
+    rusage ru{};
+    getrusage(RUSAGE_SELF, &ru);
+    const double cpu_all = static_cast<double>(ru.ru_utime.tv_sec + ru.ru_stime.tv_sec) +
+                           1e-6 * static_cast<double>(ru.ru_utime.tv_usec + ru.ru_stime.tv_usec);
+    j["cpu_process_s"] = cpu_all;
+    j["cpu_loop_thread_s"] = st.cpu_time_s;
+    j["render_cpu_ms_per_frame"] = 1000.0 * (cpu_all - st.cpu_time_s - startup_cpu_s) / nf;
+    double load[3] = {0, 0, 0};
+    if (getloadavg(load, 3) == 3) j["machine_load_1min"] = load[0];
     j["vsync"] = vsync;
     j["frame_cap_fps"] = lab.fps_cap();
     j["gl_renderer"] = reinterpret_cast<const char*>(glGetString(GL_RENDERER));
-    j["framebuffer"] = {io.DisplaySize.x * io.DisplayFramebufferScale.x, io.DisplaySize.y * io.DisplayFramebufferScale.y};
+    j["framebuffer"] = {io.DisplaySize.x * io.DisplayFramebufferScale.x,
+                        io.DisplaySize.y * io.DisplayFramebufferScale.y};
     j["content_scale"] = scale;
     std::ofstream f(opt.stats);
     if (!f) throw app::RunFailure("gui: cannot write " + opt.stats);
@@ -390,7 +422,10 @@ int RunGui(const GuiOptions& opt) {
   ImGui_ImplGlfw_Shutdown();
   ImGui::DestroyContext();
   glfwDestroyWindow(win);
-  if (!opt.screenshot.empty() && opt.quit_after_s > 0 && !screenshot_written) return 1;
+  if (!opt.screenshot.empty() && !screenshot_written) {
+    std::fprintf(stderr, "armlab: no screenshot written to %s\n", opt.screenshot.c_str());
+    return 1;
+  }
   return 0;
 }
 

@@ -6,15 +6,15 @@
 namespace armlab::gui {
 
 struct GuiOptions {
-  std::string scenario;     // empty: the last one used, else assets/scenarios/paper_spiral.json
-  std::string screenshot;   // PNG written at exit (with --quit-after) or at the first F12
-  double quit_after_s = -1; // wall seconds; < 0: run until the window closes
-  std::string stats;        // JSON written at exit: frames, frame times, RTF, late ticks
-  std::string dump_state;   // JSON written at exit: time, paused, controller, gains, ...
-  std::string ui_map;       // JSON of widget rectangles (window pixels), for scripted tests
-  std::string config_dir;   // empty: $XDG_CONFIG_HOME/armlab or ~/.config/armlab
-  bool paused = false;      // start paused
-  bool realtime = true;     // try SCHED_FIFO for the loop thread
+  std::string scenario;      // empty: the last one used, else assets/scenarios/paper_spiral.json
+  std::string screenshot;    // PNG written at exit (with --quit-after) or at the first F12
+  double quit_after_s = -1;  // wall seconds; < 0: run until the window closes
+  std::string stats;         // JSON written at exit: frames, frame times, RTF, late ticks
+  std::string dump_state;    // JSON written at exit: time, paused, controller, gains, ...
+  std::string ui_map;        // JSON of widget rectangles (window pixels), for scripted tests
+  std::string config_dir;    // empty: $XDG_CONFIG_HOME/armlab or ~/.config/armlab
+  bool paused = false;       // start paused
+  bool realtime = true;      // try SCHED_FIFO for the loop thread
   int width = 1280, height = 800;
 };
 

@@ -3,6 +3,7 @@
 #include <pthread.h>
 #include <sched.h>
 #include <sys/prctl.h>
+#include <time.h>
 
 #include <algorithm>
 #include <chrono>
@@ -62,7 +63,8 @@ struct SimLoop::Recorder {
         bool any = false;
         while (rows.Pop(r)) {
           any = true;
-          for (int i = 0; i < r.n; ++i) std::fprintf(file, i ? ",%.10g" : "%.10g", r.v[i]);  // as Log::WriteCsv
+          for (int i = 0; i < r.n; ++i)
+            std::fprintf(file, i ? ",%.10g" : "%.10g", r.v[i]);  // as Log::WriteCsv
           std::fputc('\n', file);
           written.fetch_add(1, std::memory_order_relaxed);
         }
@@ -254,7 +256,8 @@ void SimLoop::ApplySettings(const ui::Settings& s, bool force) {
   const Eigen::Vector3d dir = s.force_along_gravity || s.force_direction.norm() < 1e-9
                                   ? Eigen::Vector3d(g.normalized())
                                   : Eigen::Vector3d(s.force_direction.normalized());
-  d.held_force_N = s.force_held ? Eigen::Vector3d(dir * s.force_magnitude) : Eigen::Vector3d::Zero();
+  d.held_force_N =
+      s.force_held ? Eigen::Vector3d(dir * s.force_magnitude) : Eigen::Vector3d::Zero();
   if (s.uncertainty != session_->uncertainty()) pending_uncertainty_ = s.uncertainty;
   if (s.rtf != a.rtf || s.as_fast_as_possible != a.as_fast_as_possible) {
     rtf_ = std::clamp(s.rtf, 0.05, 1.0);
@@ -486,8 +489,9 @@ void SimLoop::Run(std::string scenario_path, bool start_paused, bool realtime) {
     Clock::time_point start;
     if (paced) {
       const Clock::time_point target =
-          anchor + std::chrono::duration_cast<Clock::duration>(
-                       std::chrono::duration<double, std::milli>(period_ms * static_cast<double>(n)));
+          anchor +
+          std::chrono::duration_cast<Clock::duration>(
+              std::chrono::duration<double, std::milli>(period_ms * static_cast<double>(n)));
       std::this_thread::sleep_until(target);
       start = Clock::now();
       const double late_ms = Ms(start - target);
@@ -554,6 +558,9 @@ void SimLoop::Run(std::string scenario_path, bool start_paused, bool realtime) {
   }
 
   // Final figures and the state dump (off the hot path, the loop is over).
+  timespec cpu{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &cpu);
+  st.cpu_time_s = static_cast<double>(cpu.tv_sec) + 1e-9 * static_cast<double>(cpu.tv_nsec);
   st.lateness_p50_ms = lateness_.Percentile(0.5);
   st.lateness_p99_ms = lateness_.Percentile(0.99);
   st.lateness_max_ms = lateness_.max_ms;

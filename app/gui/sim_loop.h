@@ -28,16 +28,17 @@ namespace armlab::gui {
 
 // Whole-run pacing figures (written to --stats).
 struct LoopStats {
-  int64_t ticks = 0;            // ticks stepped while running
-  int64_t late_ticks = 0;       // started more than one period after schedule
-  int64_t resyncs = 0;          // schedule re-anchored after a stall > 50 ms
+  int64_t ticks = 0;       // ticks stepped while running
+  int64_t late_ticks = 0;  // started more than one period after schedule
+  int64_t resyncs = 0;     // schedule re-anchored after a stall > 50 ms
   double lateness_p50_ms = 0, lateness_p99_ms = 0, lateness_max_ms = 0;
   double compute_mean_ms = 0, compute_p99_ms = 0;  // Step() wall time
-  double sim_time_run_s = 0;    // sim seconds stepped while running and paced
-  double wall_time_run_s = 0;   // wall seconds spent running
+  double sim_time_run_s = 0;                       // sim seconds stepped while running and paced
+  double wall_time_run_s = 0;                      // wall seconds spent running
   double rtf_desired = 1.0;
-  double rtf_measured = 0;      // sim_time_run_s / wall_time_run_s
-  std::string scheduler;        // "SCHED_FIFO" or "SCHED_OTHER"
+  double rtf_measured = 0;  // sim_time_run_s / wall_time_run_s
+  std::string scheduler;    // "SCHED_FIFO" or "SCHED_OTHER"
+  double cpu_time_s = 0;    // CPU time of the loop thread
   uint64_t plot_samples_dropped = 0;
   uint64_t record_rows_dropped = 0;
 };

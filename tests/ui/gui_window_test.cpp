@@ -1,8 +1,8 @@
 // The real `armlab gui` binary in a real window under Xvfb, driven through the X input path
 // with xdotool (mouse clicks, a slider drag, keys), checked in the state it writes at exit
 // (--dump-state), in its statistics (--stats) and in its screenshots (pixel statistics).
-#include <gtest/gtest.h>
 #include <fcntl.h>
+#include <gtest/gtest.h>
 #include <signal.h>
 #include <spawn.h>
 #include <sys/wait.h>
@@ -14,8 +14,8 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
-#include <sstream>
 #include <nlohmann/json.hpp>
+#include <sstream>
 #include <string>
 #include <thread>
 #include <vector>
@@ -142,7 +142,8 @@ struct Image {
     *colourful = 0;
     for (int y = y0; y < y1; ++y) {
       for (int x = x0; x < x1; ++x) {
-        const unsigned char* p = &rgb[(static_cast<size_t>(y) * static_cast<size_t>(w) + static_cast<size_t>(x)) * 3];
+        const unsigned char* p =
+            &rgb[(static_cast<size_t>(y) * static_cast<size_t>(w) + static_cast<size_t>(x)) * 3];
         const double l = 0.299 * p[0] + 0.587 * p[1] + 0.114 * p[2];
         s += l;
         s2 += l * l;
@@ -159,9 +160,11 @@ struct Image {
 class GuiWindow : public ::testing::Test {
  protected:
   void SetUp() override {
-    if (!OnPath("Xvfb") || !OnPath("xdotool")) GTEST_SKIP() << "needs Xvfb and xdotool (scripts/deps.sh)";
-    dir_ = fs::temp_directory_path() / ("armlab_ui_" + std::to_string(getpid()) + "_" +
-                                        ::testing::UnitTest::GetInstance()->current_test_info()->name());
+    if (!OnPath("Xvfb") || !OnPath("xdotool"))
+      GTEST_SKIP() << "needs Xvfb and xdotool (scripts/deps.sh)";
+    dir_ = fs::temp_directory_path() /
+           ("armlab_ui_" + std::to_string(getpid()) + "_" +
+            ::testing::UnitTest::GetInstance()->current_test_info()->name());
     fs::remove_all(dir_);
     fs::create_directories(dir_);
     x_ = std::make_unique<Xvfb>();
@@ -184,15 +187,20 @@ class GuiWindow : public ::testing::Test {
   // Waits for the widget map the app writes (its first frames are drawn).
   json WaitMap(double timeout_s) {
     const auto t0 = std::chrono::steady_clock::now();
-    while (std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() < timeout_s) {
+    while (std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() <
+           timeout_s) {
       json m = ReadJson(P("map.json"));
-      if (m.is_object() && m.contains("widgets") && m.contains("params") && m["t"].get<double>() > 0.05) return m;
+      if (m.is_object() && m.contains("widgets") && m.contains("params") &&
+          m["t"].get<double>() > 0.05)
+        return m;
       Sleep(0.1);
     }
     return json();
   }
   std::string Win() {
-    FILE* f = popen(("DISPLAY=" + x_->display() + " xdotool search --name 'armlab - R7F' 2>/dev/null").c_str(), "r");
+    FILE* f = popen(
+        ("DISPLAY=" + x_->display() + " xdotool search --name 'armlab - R7F' 2>/dev/null").c_str(),
+        "r");
     char buf[64] = {0};
     if (f) {
       if (!fgets(buf, sizeof buf, f)) buf[0] = 0;
@@ -303,7 +311,8 @@ TEST_F(GuiWindow, InputDrivesTheSimulation) {
   const json r = m["widgets"]["param:" + gain];
   const int y = static_cast<int>((r[1].get<double>() + r[3].get<double>()) / 2);
   const int xa = static_cast<int>(r[0].get<double>()) + 3;
-  const int xb = static_cast<int>(r[0].get<double>() + 0.8 * (r[2].get<double>() - r[0].get<double>()));
+  const int xb =
+      static_cast<int>(r[0].get<double>() + 0.8 * (r[2].get<double>() - r[0].get<double>()));
   x_->Sh("xdotool mousemove " + std::to_string(xa) + " " + std::to_string(y));
   Sleep(0.15);
   x_->Sh("xdotool mousedown 1");
@@ -341,7 +350,8 @@ TEST_F(GuiWindow, InputDrivesTheSimulation) {
   EXPECT_TRUE(d["paused"].get<bool>());
   EXPECT_EQ(d["tick"].get<int64_t>(), tick_paused + 3);
   const double g1 = d["gains"][gain].get<double>();
-  EXPECT_GT(std::fabs(g1 - g0), 0.05 * (gmax - gmin)) << gain << " did not move: " << g0 << " -> " << g1;
+  EXPECT_GT(std::fabs(g1 - g0), 0.05 * (gmax - gmin))
+      << gain << " did not move: " << g0 << " -> " << g1;
 
   // The recording: the headless log's columns (armlab run writes the same header), rows at
   // the control rate, and the step force in the f_ext columns.
@@ -351,8 +361,9 @@ TEST_F(GuiWindow, InputDrivesTheSimulation) {
     if (e.path().extension() == ".png") png = e.path().string();
   }
   ASSERT_FALSE(csv.empty()) << "no CSV recorded";
-  const pid_t run = Spawn({ARMLAB_EXE, "run", "--scenario", kSpiral, "--out", P("run"), "--no-plots", "--quiet"},
-                          {}, P("run.log"));
+  const pid_t run =
+      Spawn({ARMLAB_EXE, "run", "--scenario", kSpiral, "--out", P("run"), "--no-plots", "--quiet"},
+            {}, P("run.log"));
   ASSERT_EQ(Wait(run, 120), 0) << ReadFile(P("run.log"));
   std::ifstream a(csv), b(P("run") + "/log.csv");
   std::string ha, hb, line;
@@ -368,7 +379,8 @@ TEST_F(GuiWindow, InputDrivesTheSimulation) {
     std::stringstream hs(ha);
     for (std::string n; std::getline(hs, n, ',');) names.push_back(n);
   }
-  const size_t fx = static_cast<size_t>(std::find(names.begin(), names.end(), "f_ext_x_N") - names.begin());
+  const size_t fx =
+      static_cast<size_t>(std::find(names.begin(), names.end(), "f_ext_x_N") - names.begin());
   while (std::getline(a, line)) {
     std::stringstream ls(line);
     std::vector<double> v;
@@ -378,7 +390,9 @@ TEST_F(GuiWindow, InputDrivesTheSimulation) {
     if (t_first < 0) t_first = v[0];
     if (t_prev >= 0 && v[0] < t_prev && v[0] > 0.01) monotonic = false;  // loop resets go to 0
     t_prev = v[0];
-    if (fx + 2 < v.size()) fmax = std::max(fmax, std::sqrt(v[fx] * v[fx] + v[fx + 1] * v[fx + 1] + v[fx + 2] * v[fx + 2]));
+    if (fx + 2 < v.size())
+      fmax =
+          std::max(fmax, std::sqrt(v[fx] * v[fx] + v[fx + 1] * v[fx + 1] + v[fx + 2] * v[fx + 2]));
   }
   EXPECT_GT(rows, 1000);
   EXPECT_TRUE(monotonic);
@@ -414,8 +428,8 @@ TEST_F(GuiWindow, DivergencePausesAndResetRecovers) {
     std::ofstream f(P("bounded.json"));
     f << sc.dump(2);
   }
-  const pid_t pid = Launch({"--scenario", P("bounded.json"), "--quit-after", "14", "--ui-map", P("map.json"),
-                            "--dump-state", P("d.json")});
+  const pid_t pid = Launch({"--scenario", P("bounded.json"), "--quit-after", "14", "--ui-map",
+                            P("map.json"), "--dump-state", P("d.json")});
   ASSERT_GT(pid, 0);
   json m = WaitMap(40);
   ASSERT_TRUE(m.is_object()) << "no widget map";
@@ -441,8 +455,9 @@ TEST_F(GuiWindow, DivergencePausesAndResetRecovers) {
   Sleep(0.3);
   // Hold the force button down until the run diverges (or 3 s).
   const json h = m["widgets"]["force_hold"];
-  x_->Sh("xdotool mousemove " + std::to_string(static_cast<int>((h[0].get<double>() + h[2].get<double>()) / 2)) +
-         " " + std::to_string(static_cast<int>((h[1].get<double>() + h[3].get<double>()) / 2)));
+  x_->Sh("xdotool mousemove " +
+         std::to_string(static_cast<int>((h[0].get<double>() + h[2].get<double>()) / 2)) + " " +
+         std::to_string(static_cast<int>((h[1].get<double>() + h[3].get<double>()) / 2)));
   Sleep(0.15);
   x_->Sh("xdotool mousedown 1");
   json after;

@@ -1,12 +1,13 @@
 // The scope's data structures: min/max over the block pyramid equals a brute-force scan; the
 // ring keeps the newest samples; the SPSC ring hands items over in order and counts drops.
+#include "ui/scope.h"
+
 #include <gtest/gtest.h>
 
 #include <algorithm>
 #include <random>
 #include <thread>
 
-#include "ui/scope.h"
 #include "ui/snapshot.h"
 
 namespace armlab::ui {
