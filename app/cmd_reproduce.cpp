@@ -174,7 +174,9 @@ int Reproduce(const ReproduceOptions& o) {
      << "2 sign(qd) + 0.8 qd and tau_d = 0.8 sin(t) on every joint, a 10 N end-effector step "
      << "from t = 2 s along gravity (the paper gives no direction: a 1 kg payload), controllers "
      << "on the nominal model with every mass and inertia +50 %, gravity derived from the real "
-     << "robot (engine/r7_mapping.h).\n\n";
+     << "robot (engine/r7_mapping.h). Like the paper, the run ignores joint limits: the "
+     << "IK'd spiral leaves the real robot's limits (carried over to the asset) by up to "
+     << Fmt(ref.outside_limits_rad) << " rad; the plant's limits are off.\n\n";
 
   md << "## Table 1: inverse kinematics along the spiral\n\n"
      << "Every solver walks the " << ik[0].samples << " samples of the spiral at "

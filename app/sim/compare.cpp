@@ -1,5 +1,7 @@
 #include "app/sim/compare.h"
 
+#include <algorithm>
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
@@ -115,6 +117,24 @@ void WriteCompareOutputs(const std::vector<CompareRow>& rows, const std::string&
     }
     panels.push_back(std::move(p));
   }
+  PlotPanel norm;
+  norm.title = "Tip error norm |e| (log scale: the accurate controllers apart)";
+  norm.x_label = "time (s)";
+  norm.y_label = "|e| (m)";
+  norm.log_y = true;
+  for (const auto& r : rows) {
+    if (r.metrics.diverged) continue;
+    PlotSeries s;
+    s.label = r.label;
+    s.x = r.t;
+    s.y.resize(r.t.size());
+    for (size_t i = 0; i < s.y.size(); ++i) {
+      s.y[i] = std::max(std::sqrt(r.e_x[i] * r.e_x[i] + r.e_y[i] * r.e_y[i] + r.e_z[i] * r.e_z[i]),
+                        1e-12);
+    }
+    norm.series.push_back(std::move(s));
+  }
+  panels.push_back(std::move(norm));
   WriteSvg(dir + "/errors_overlay.svg", title + " (diverged runs left out)", panels);
 }
 
