@@ -70,15 +70,17 @@ BENCHMARK(BM_StepBaseline)->Name("Step/baseline");
 void BM_PaperScenario(benchmark::State& state) {
   const armlab::sim::Scenario scenario = armlab::sim::LoadScenario(PaperScenario());
   armlab::sim::Session session(scenario);
-  double rtf = 0.0;
+  double rtf = 0.0, rtf_cpu = 0.0;
   for (auto _ : state) {
     state.PauseTiming();
     session.Reset();
     state.ResumeTiming();
     session.RunToEnd();
     rtf = session.metrics().real_time_factor;
+    rtf_cpu = session.metrics().real_time_factor_cpu;
   }
-  state.counters["real_time_factor"] = rtf;
+  state.counters["real_time_factor"] = rtf;          // wall clock
+  state.counters["real_time_factor_cpu"] = rtf_cpu;  // thread CPU time (busy machines)
   state.counters["sim_s"] = session.metrics().sim_time_s;
 }
 BENCHMARK(BM_PaperScenario)
