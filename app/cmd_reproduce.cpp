@@ -149,13 +149,20 @@ int Reproduce(const ReproduceOptions& o) {
 
   // ---- Table 4.
   std::cout << "Table 4: every controller on " << scenario_path << " ..." << std::endl;
-  const auto rows = sim::RunCompare(scenario_path, {}, {}, figs + "/runs", false);
+  const auto rows = sim::RunCompare(scenario_path, {}, {}, figs + "/runs", false, false);
   sim::WriteCompareOutputs(rows, "Controllers on " + scenario.name, figs);
-  // The plots of the proposed controller's run, next to the report.
-  for (const char* f :
-       {"tracking.svg", "errors.svg", "disturbance.svg", "torques.svg", "sliding.svg"}) {
-    fs::copy_file(figs + "/runs/rbf_ndo/" + f, figs + "/rbf_ndo_" + f,
-                  fs::copy_options::overwrite_existing);
+  {
+    // The plots of the proposed controller's run, next to the report (the same deterministic
+    // run as its row of the table).
+    sim::Session session(scenario);
+    session.RunToEnd();
+    const std::string tmp = figs + "/rbf_ndo_run";
+    sim::WriteRunOutputs(session, tmp, false, true);
+    for (const char* f :
+         {"tracking.svg", "errors.svg", "disturbance.svg", "torques.svg", "sliding.svg"}) {
+      fs::rename(tmp + "/" + f, figs + "/rbf_ndo_" + f);
+    }
+    fs::remove_all(tmp);
   }
 
   // ---- The report.

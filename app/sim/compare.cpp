@@ -20,7 +20,7 @@ std::vector<std::string> DefaultCompareList() {
 std::vector<CompareRow> RunCompare(const std::string& scenario_path,
                                    const std::vector<std::string>& sets,
                                    const std::vector<std::string>& items_in, const std::string& dir,
-                                   bool csv) {
+                                   bool csv, bool plots) {
   const std::vector<std::string> items = items_in.empty() ? DefaultCompareList() : items_in;
   std::vector<CompareRow> rows;
   for (const std::string& item : items) {
@@ -42,7 +42,7 @@ std::vector<CompareRow> RunCompare(const std::string& scenario_path,
     for (char& c : sub) {
       if (c == ':') c = '_';
     }
-    WriteRunOutputs(session, dir + "/" + sub, csv, true);
+    WriteRunOutputs(session, dir + "/" + sub, csv, plots);
     row.metrics = session.metrics();
     row.status = row.metrics.diverged ? row.metrics.message : "finished";
     row.t = LogColumn(session, "time");

@@ -20,12 +20,12 @@ struct CompareRow {
 std::vector<std::string> DefaultCompareList();
 
 // Runs every item on the scenario (its --set overrides applied to each); writes each run's
-// metrics.json and plots under DIR/<label>/ (log.csv too when csv). Throws ScenarioError on a
-// bad item.
+// metrics.json under DIR/<label>/, its plots when plots, its log.csv when csv. Throws
+// ScenarioError on a bad item.
 std::vector<CompareRow> RunCompare(const std::string& scenario_path,
                                    const std::vector<std::string>& sets,
                                    const std::vector<std::string>& items, const std::string& dir,
-                                   bool csv);
+                                   bool csv, bool plots = true);
 
 // DIR/table.md, DIR/table.csv and DIR/errors_overlay.svg (e_x, e_y, e_z of every row).
 void WriteCompareOutputs(const std::vector<CompareRow>& rows, const std::string& title,

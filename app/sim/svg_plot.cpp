@@ -160,7 +160,7 @@ void WriteSvg(const std::string& path, const std::string& title,
       const char* color = kColors[si % (sizeof kColors / sizeof *kColors)];
       os << "<polyline fill=\"none\" stroke=\"" << color << "\" stroke-width=\"1.3\""
          << (s.dashed ? " stroke-dasharray=\"6,3\"" : "") << " points=\"";
-      for (size_t i : Decimate(s.x, s.y, xmin, xmax, pw)) {
+      for (size_t i : Decimate(s.x, s.y, xmin, xmax, pw / 2)) {  // 2 px buckets
         if (!std::isfinite(s.y[i]) || (P.log_y && !(s.y[i] > 0))) continue;
         char buf[48];
         std::snprintf(buf, sizeof buf, "%.1f,%.1f ", X(s.x[i]), Y(fy(s.y[i])));
