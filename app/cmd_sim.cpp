@@ -29,7 +29,7 @@ namespace {
 
 struct SimOptions {
   std::string urdf, base, tip;
-  std::string gravity = "auto";
+  std::string gravity = "model";
   double duration = 2.0;
   double dt = 1e-3;
   std::string integrator = "rk4";
@@ -204,15 +204,12 @@ class Profile {
 };
 
 Eigen::Vector3d ParseGravity(const SimOptions& o, const ArmModel& model) {
-  std::string g = o.gravity;
-  if (g == "auto") {
-    g = std::filesystem::path(o.urdf).filename() == "r7f_arm.urdf" ? "r7" : "model";
-  }
+  const std::string& g = o.gravity;
   if (g == "model") return model.gravity;
   if (g == "r7") return R7Mapping::Fitted().Gravity();
   if (g == "naive") return R7Mapping::NaiveGravity();
   const std::vector<double> v = ParseNumbers(g, "--gravity");
-  if (v.size() != 3) throw InputError("--gravity: expected auto, model, r7, naive or GX,GY,GZ");
+  if (v.size() != 3) throw InputError("--gravity: expected model, r7, naive or GX,GY,GZ");
   return Eigen::Vector3d(v[0], v[1], v[2]);
 }
 
@@ -370,9 +367,10 @@ Registrar reg([](CLI::App& root) {
   sub->add_option("--base", o->base, "base link (default: the URDF's root)");
   sub->add_option("--tip", o->tip, "tip link (default: the leaf over the most movable joints)");
   sub->add_option("--gravity", o->gravity,
-                  "auto (r7 for r7f_arm.urdf, else model), model (0,0,-9.81), r7 (the paper's "
-                  "D-H base frame, derived from the real robot), naive (-9.81 z0) or GX,GY,GZ")
-      ->default_val("auto");
+                  "model (the URDF's: (0,0,-9.81) unless it has <gravity>; the paper asset "
+                  "carries the one derived from the real robot), r7 (that derived gravity), "
+                  "naive (-9.81 z0) or GX,GY,GZ")
+      ->default_val("model");
   sub->add_option("--duration", o->duration, "simulated time, s")->default_val(2.0);
   sub->add_option("--dt", o->dt, "plant step, s")->default_val(1e-3);
   sub->add_option("--integrator", o->integrator,
