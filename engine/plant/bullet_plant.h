@@ -19,8 +19,11 @@
 // The reported friction, tau_ext and rho of a step are the means over its substeps of what was
 // applied, so rho is exactly the lumped disturbance the dynamics saw.
 //
-// Step() allocates nothing and throws nothing; a non-finite or runaway state sets diverged()
-// with a reason, leaves the state at the last good step and refuses to step until Reset().
+// Step() allocates nothing and throws nothing (except with kBulletWorldRK4, whose Bullet code
+// allocates); a non-finite or runaway state sets diverged() with a reason, leaves the state at
+// the last good step and refuses to step until Reset(). Not thread-safe: even the const queries
+// (BodyPose, ForwardDynamics) use the btMultiBody as scratch; call them from the thread that
+// steps, and publish snapshots to others.
 #pragma once
 
 #include <Eigen/Core>
