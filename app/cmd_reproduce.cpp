@@ -216,7 +216,8 @@ int Reproduce(const ReproduceOptions& o) {
      << Fmt(ig.rms.maxCoeff()) << " m) with " << Fmt(ig.mean_iter)
      << " iterations per sample on average. Gradient normalization ends at "
      << Fmt(gn.rms.maxCoeff()) << " m (worst axis) after " << Fmt(gn.mean_iter)
-     << " iterations per sample: its fixed step a = 1e-5 rad bounds how close it gets, "
+     << " iterations per sample: its fixed step a = " << Fmt(control::IkOptions().gradnorm_a)
+     << " rad bounds how close it gets, "
      << (gn.rms.maxCoeff() > 3.65e-8 ? "worse than" : "comparable to or better than")
      << " the paper's 2-4e-8 m. Damped least squares reaches " << Fmt(dls.rms.maxCoeff())
      << " m in " << Fmt(dls.mean_iter) << " iterations (" << Fmt(dls.us_per_sample)
@@ -272,6 +273,16 @@ int Reproduce(const ReproduceOptions& o) {
       if (&r == prop || r.metrics.diverged || r.gain_set != "default") continue;
       if (!best || r.metrics.mse_m2.sum() < best->metrics.mse_m2.sum()) best = &r;
     }
+    for (const auto& r : rows) {
+      if (r.controller != "smc_ndo" || r.gain_set != "default" || r.metrics.diverged) continue;
+      const double rel = std::abs(m.mse_m2.sum() - r.metrics.mse_m2.sum()) / r.metrics.mse_m2.sum();
+      if (rel < 0.01) {
+        md << "- RBF + NDO and SMC + NDO (the same sliding surface and observer on the nominal "
+           << "model, without the network) differ by " << Fmt(100.0 * rel)
+           << " % in summed MSE: on this scenario the observer and the robust term do the work "
+           << "and the network's correction is small.\n";
+      }
+    }
     if (best) {
       const double ratio = m.mse_m2.sum() / best->metrics.mse_m2.sum();
       md << "- The best baseline by the summed MSE is `" << best->controller << "` ("
@@ -302,8 +313,10 @@ int Reproduce(const ReproduceOptions& o) {
   md << "\n### Why our numbers differ from the paper's\n\n"
      << "- The paper's plant is a MATLAB/Simulink model (variable-step, continuous-time gains); "
         "ours is a Bullet btMultiBody at a fixed 1 ms step with controllers updated at 1 kHz. "
-        "The paper's literal gains (F = 100, sign(r) with eps_N + b_d = 2.1 N m on a wrist of "
-        "~1e-4 kg m^2) are not stable at a fixed 1 kHz rate here: see the `paper` row.\n"
+     << (paper_gains && paper_gains->metrics.diverged
+             ? "The paper's literal gains (F = 100, sign(r) with eps_N + b_d = 2.1 N m on a wrist "
+               "of ~1e-4 kg m^2) are not stable at a fixed 1 kHz rate here: see the `paper` row.\n"
+             : "The paper's literal gains are reported in the `paper` row as they are.\n")
      << "- Table 3 gives one mass, one scalar inertia and one length per link; the centres of "
         "mass and inertia tensors of assets/r7f_arm.urdf are the project's choice "
         "(scripts/gen_r7f_urdf.py), so the arm we simulate is not the paper's exact arm.\n"
