@@ -282,11 +282,7 @@ void Session::BuildController(const std::string& name, const std::string& gain_s
       }
     }
   };
-  if (carry) {
-    apply(*carry);
-  } else if (name != scenario_.controller.name || gain_set != scenario_.controller.gain_set) {
-    apply(scenario_.controller.gains);  // the overrides that name one of its gains
-  }
+  if (carry) apply(*carry);
   controller_ = std::move(c);
   controller_name_ = name;
   gain_set_ = gain_set;
@@ -298,7 +294,9 @@ void Session::BuildController(const std::string& name, const std::string& gain_s
 }
 
 void Session::SetController(const std::string& name, const std::string& gain_set) {
-  BuildController(name, gain_set, nullptr);
+  // Its gain set's values plus the scenario's overrides that name one of its gains.
+  std::vector<std::pair<std::string, double>> overrides = scenario_.controller.gains;
+  BuildController(name, gain_set, &overrides);
 }
 
 void Session::SetUncertainty(double uncertainty) {

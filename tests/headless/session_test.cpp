@@ -86,6 +86,26 @@ TEST(Session, LiveSettingsKeepTimeAndState) {
   EXPECT_EQ(s.log().rows(), 1000u);
 }
 
+double Gain(Session& s, const std::string& name) {
+  for (const auto& p : s.Params()) {
+    if (p.name == name) return *p.value;
+  }
+  return -1.0;
+}
+
+TEST(Session, ScenarioGainOverridesFollowControllerSwitches) {
+  Session s(Paper({"duration_s=1", "gains.ndo_c=77"}));
+  EXPECT_EQ(Gain(s, "ndo_c"), 77.0);
+  s.SetController("smc_ndo");
+  EXPECT_EQ(Gain(s, "ndo_c"), 77.0);
+  s.SetController("rbf_ndo");
+  EXPECT_EQ(Gain(s, "ndo_c"), 77.0);
+  s.SetParam("ndo_c", 30.0);
+  s.SetUncertainty(0.2);  // the live gains are carried over the rebuilt controller
+  EXPECT_EQ(Gain(s, "ndo_c"), 30.0);
+  EXPECT_DOUBLE_EQ(s.uncertainty(), 0.2);
+}
+
 TEST(Session, DisturbancesReachThePlantsLumpedDisturbance) {
   Session s(Paper({"duration_s=1"}));
   s.disturbances().coulomb_Nm.setZero();
