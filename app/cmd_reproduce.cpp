@@ -327,6 +327,46 @@ int Reproduce(const ReproduceOptions& o) {
      << "- The paper's own Table 4 has SMC(sign) beating the proposed method on x and y, and "
         "its conclusion quotes 1.71e-5 for 1.71e-4 (paper-notes.md).\n\n";
 
+  // ---- Figs. 8-10: the paper's sweeps, on the proposed controller with the project gains.
+  struct Sweep {
+    const char* figure;
+    const char* what;
+    const char* param;
+    std::vector<double> values;
+    double shift;  // value passed = listed value - shift
+  };
+  const Sweep sweeps[] = {{"Fig. 8",
+                           "robust gain eps_N + b_d (eps_N = value - b_d, b_d = 0.1)",
+                           "eps_n",
+                           {0.5, 1.5, 2.1, 3.0},
+                           0.1},
+                          {"Fig. 9", "hidden nodes per network", "nodes", {5, 8, 11, 14}, 0.0},
+                          {"Fig. 10", "NDO gain c", "ndo_c", {10, 20, 60, 100, 120}, 0.0}};
+  md << "## Figs. 8-10: the paper's sweeps\n\n"
+     << "The proposed controller with the project gains on the same scenario, one parameter "
+        "changed at a time (what `armlab sweep --param gains.NAME=...` runs). With the "
+        "project's inertia scaling (inertia_scale = 1) the robust gain is in rad/s^2 per unit "
+        "of the nominal diagonal inertia, not in N m as in the paper.\n\n";
+  for (const Sweep& sw : sweeps) {
+    std::cout << sw.figure << ": sweep of " << sw.param << " ..." << std::endl;
+    md << "**" << sw.figure << "**, " << sw.what << " (`" << sw.param << "`):\n\n"
+       << "| value | status | MSE x (m^2) | MSE y (m^2) | MSE z (m^2) | RMS x (m) | RMS y (m) | "
+          "RMS z (m) | peak torque (N m) | chatter (N m/tick) |\n"
+       << "|---|---|---|---|---|---|---|---|---|---|\n";
+    for (double v : sw.values) {
+      char set[64];
+      std::snprintf(set, sizeof set, "gains.%s=%.10g", sw.param, v - sw.shift);
+      sim::Session session(sim::LoadScenario(scenario_path, {set}));
+      session.RunToEnd();
+      const sim::Metrics& m = session.metrics();
+      md << "| " << Fmt(v) << " | " << (m.diverged ? m.message : "finished") << " | "
+         << Fmt(m.mse_m2.x()) << " | " << Fmt(m.mse_m2.y()) << " | " << Fmt(m.mse_m2.z()) << " | "
+         << Fmt(m.rms_m.x()) << " | " << Fmt(m.rms_m.y()) << " | " << Fmt(m.rms_m.z()) << " | "
+         << Fmt(m.peak_torque_max_Nm) << " | " << Fmt(m.chatter_Nm) << " |\n";
+    }
+    md << "\n";
+  }
+
   md << "### Gains used\n\n"
      << "- `rbf_ndo` default: " << GainList("rbf_ndo", "default") << "\n"
      << "- `rbf_ndo` paper: " << GainList("rbf_ndo", "paper") << "\n\n"
