@@ -149,13 +149,20 @@ int Reproduce(const ReproduceOptions& o) {
 
   // ---- Table 4.
   std::cout << "Table 4: every controller on " << scenario_path << " ..." << std::endl;
-  const auto rows = sim::RunCompare(scenario_path, {}, {}, figs + "/runs", false);
+  const auto rows = sim::RunCompare(scenario_path, {}, {}, figs + "/runs", false, false);
   sim::WriteCompareOutputs(rows, "Controllers on " + scenario.name, figs);
-  // The plots of the proposed controller's run, next to the report.
-  for (const char* f :
-       {"tracking.svg", "errors.svg", "disturbance.svg", "torques.svg", "sliding.svg"}) {
-    fs::copy_file(figs + "/runs/rbf_ndo/" + f, figs + "/rbf_ndo_" + f,
-                  fs::copy_options::overwrite_existing);
+  {
+    // The plots of the proposed controller's run, next to the report (the same deterministic
+    // run as its row of the table).
+    sim::Session session(scenario);
+    session.RunToEnd();
+    const std::string tmp = figs + "/rbf_ndo_run";
+    sim::WriteRunOutputs(session, tmp, false, true);
+    for (const char* f :
+         {"tracking.svg", "errors.svg", "disturbance.svg", "torques.svg", "sliding.svg"}) {
+      fs::rename(tmp + "/" + f, figs + "/rbf_ndo_" + f);
+    }
+    fs::remove_all(tmp);
   }
 
   // ---- The report.
@@ -174,7 +181,9 @@ int Reproduce(const ReproduceOptions& o) {
      << "2 sign(qd) + 0.8 qd and tau_d = 0.8 sin(t) on every joint, a 10 N end-effector step "
      << "from t = 2 s along gravity (the paper gives no direction: a 1 kg payload), controllers "
      << "on the nominal model with every mass and inertia +50 %, gravity derived from the real "
-     << "robot (engine/r7_mapping.h).\n\n";
+     << "robot (engine/r7_mapping.h). Like the paper, the run ignores joint limits: the "
+     << "IK'd spiral leaves the real robot's limits (carried over to the asset) by up to "
+     << Fmt(ref.outside_limits_rad) << " rad; the plant's limits are off.\n\n";
 
   md << "## Table 1: inverse kinematics along the spiral\n\n"
      << "Every solver walks the " << ik[0].samples << " samples of the spiral at "
@@ -207,7 +216,8 @@ int Reproduce(const ReproduceOptions& o) {
      << Fmt(ig.rms.maxCoeff()) << " m) with " << Fmt(ig.mean_iter)
      << " iterations per sample on average. Gradient normalization ends at "
      << Fmt(gn.rms.maxCoeff()) << " m (worst axis) after " << Fmt(gn.mean_iter)
-     << " iterations per sample: its fixed step a = 1e-5 rad bounds how close it gets, "
+     << " iterations per sample: its fixed step a = " << Fmt(control::IkOptions().gradnorm_a)
+     << " rad bounds how close it gets, "
      << (gn.rms.maxCoeff() > 3.65e-8 ? "worse than" : "comparable to or better than")
      << " the paper's 2-4e-8 m. Damped least squares reaches " << Fmt(dls.rms.maxCoeff())
      << " m in " << Fmt(dls.mean_iter) << " iterations (" << Fmt(dls.us_per_sample)
@@ -263,6 +273,16 @@ int Reproduce(const ReproduceOptions& o) {
       if (&r == prop || r.metrics.diverged || r.gain_set != "default") continue;
       if (!best || r.metrics.mse_m2.sum() < best->metrics.mse_m2.sum()) best = &r;
     }
+    for (const auto& r : rows) {
+      if (r.controller != "smc_ndo" || r.gain_set != "default" || r.metrics.diverged) continue;
+      const double rel = std::abs(m.mse_m2.sum() - r.metrics.mse_m2.sum()) / r.metrics.mse_m2.sum();
+      if (rel < 0.01) {
+        md << "- RBF + NDO and SMC + NDO (the same sliding surface and observer on the nominal "
+           << "model, without the network) differ by " << Fmt(100.0 * rel)
+           << " % in summed MSE: on this scenario the observer and the robust term do the work "
+           << "and the network's correction is small.\n";
+      }
+    }
     if (best) {
       const double ratio = m.mse_m2.sum() / best->metrics.mse_m2.sum();
       md << "- The best baseline by the summed MSE is `" << best->controller << "` ("
@@ -293,8 +313,10 @@ int Reproduce(const ReproduceOptions& o) {
   md << "\n### Why our numbers differ from the paper's\n\n"
      << "- The paper's plant is a MATLAB/Simulink model (variable-step, continuous-time gains); "
         "ours is a Bullet btMultiBody at a fixed 1 ms step with controllers updated at 1 kHz. "
-        "The paper's literal gains (F = 100, sign(r) with eps_N + b_d = 2.1 N m on a wrist of "
-        "~1e-4 kg m^2) are not stable at a fixed 1 kHz rate here: see the `paper` row.\n"
+     << (paper_gains && paper_gains->metrics.diverged
+             ? "The paper's literal gains (F = 100, sign(r) with eps_N + b_d = 2.1 N m on a wrist "
+               "of ~1e-4 kg m^2) are not stable at a fixed 1 kHz rate here: see the `paper` row.\n"
+             : "The paper's literal gains are reported in the `paper` row as they are.\n")
      << "- Table 3 gives one mass, one scalar inertia and one length per link; the centres of "
         "mass and inertia tensors of assets/r7f_arm.urdf are the project's choice "
         "(scripts/gen_r7f_urdf.py), so the arm we simulate is not the paper's exact arm.\n"
@@ -304,6 +326,46 @@ int Reproduce(const ReproduceOptions& o) {
         "paper does not give (K_v, the e-modification, the input scaling) are our choices.\n"
      << "- The paper's own Table 4 has SMC(sign) beating the proposed method on x and y, and "
         "its conclusion quotes 1.71e-5 for 1.71e-4 (paper-notes.md).\n\n";
+
+  // ---- Figs. 8-10: the paper's sweeps, on the proposed controller with the project gains.
+  struct Sweep {
+    const char* figure;
+    const char* what;
+    const char* param;
+    std::vector<double> values;
+    double shift;  // value passed = listed value - shift
+  };
+  const Sweep sweeps[] = {{"Fig. 8",
+                           "robust gain eps_N + b_d (eps_N = value - b_d, b_d = 0.1)",
+                           "eps_n",
+                           {0.5, 1.5, 2.1, 3.0},
+                           0.1},
+                          {"Fig. 9", "hidden nodes per network", "nodes", {5, 8, 11, 14}, 0.0},
+                          {"Fig. 10", "NDO gain c", "ndo_c", {10, 20, 60, 100, 120}, 0.0}};
+  md << "## Figs. 8-10: the paper's sweeps\n\n"
+     << "The proposed controller with the project gains on the same scenario, one parameter "
+        "changed at a time (what `armlab sweep --param gains.NAME=...` runs). With the "
+        "project's inertia scaling (inertia_scale = 1) the robust gain is in rad/s^2 per unit "
+        "of the nominal diagonal inertia, not in N m as in the paper.\n\n";
+  for (const Sweep& sw : sweeps) {
+    std::cout << sw.figure << ": sweep of " << sw.param << " ..." << std::endl;
+    md << "**" << sw.figure << "**, " << sw.what << " (`" << sw.param << "`):\n\n"
+       << "| value | status | MSE x (m^2) | MSE y (m^2) | MSE z (m^2) | RMS x (m) | RMS y (m) | "
+          "RMS z (m) | peak torque (N m) | chatter (N m/tick) |\n"
+       << "|---|---|---|---|---|---|---|---|---|---|\n";
+    for (double v : sw.values) {
+      char set[64];
+      std::snprintf(set, sizeof set, "gains.%s=%.10g", sw.param, v - sw.shift);
+      sim::Session session(sim::LoadScenario(scenario_path, {set}));
+      session.RunToEnd();
+      const sim::Metrics& m = session.metrics();
+      md << "| " << Fmt(v) << " | " << (m.diverged ? m.message : "finished") << " | "
+         << Fmt(m.mse_m2.x()) << " | " << Fmt(m.mse_m2.y()) << " | " << Fmt(m.mse_m2.z()) << " | "
+         << Fmt(m.rms_m.x()) << " | " << Fmt(m.rms_m.y()) << " | " << Fmt(m.rms_m.z()) << " | "
+         << Fmt(m.peak_torque_max_Nm) << " | " << Fmt(m.chatter_Nm) << " |\n";
+    }
+    md << "\n";
+  }
 
   md << "### Gains used\n\n"
      << "- `rbf_ndo` default: " << GainList("rbf_ndo", "default") << "\n"
