@@ -750,8 +750,9 @@ void LabUi::DrawPlots(const Snapshot& snap) {
   Remember("freeze");
   ImGui::SameLine();
   ImGui::SetNextItemWidth(fh * 7);
-  if (ImGui::SliderInt("NDO/RBF joint", &scope_joint_, 0, 5, "joint %d"))
-    SetNdoRbfSeries(scopes_, scope_joint_);
+  int joint1 = scope_joint_ + 1;  // shown 1-based like the series names
+  if (ImGui::SliderInt("NDO/RBF joint", &joint1, 1, 6, "joint %d")) scope_joint_ = joint1 - 1;
+  if (ImGui::IsItemEdited()) SetNdoRbfSeries(scopes_, scope_joint_);
   ImGui::SameLine();
   if (ImGui::Button("autoscale all")) {
     for (auto& s : scopes_) s.autoscale = true;

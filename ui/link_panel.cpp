@@ -199,7 +199,8 @@ void LinkPanel::Draw(const Snapshot& snap, const SceneInfo& scene) {
   }
   if (!m.message.empty()) ImGui::TextWrapped("%s", m.message.c_str());
   if (m.history.end() > m.history.begin()) {
-    ImGui::SliderInt("joint##link", &m.joint, 0, 5, "joint %d");
+    int joint1 = m.joint + 1;
+    if (ImGui::SliderInt("joint##link", &joint1, 1, 6, "joint %d")) m.joint = joint1 - 1;
     m.scope.series = {{"desired", m.joint, IM_COL32(90, 180, 255, 255), true},
                       {"measured", 6 + m.joint, IM_COL32(255, 170, 60, 255), true}};
     ScopeView v;

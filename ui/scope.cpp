@@ -210,7 +210,14 @@ bool DrawScope(const char* id, ScopeConfig& cfg, const SignalHistory& h, const S
       ymin = -1.f;
       ymax = 1.f;
     }
-    const float pad = std::max((ymax - ymin) * 0.08f, 1e-9f + 1e-6f * std::fabs(ymax));
+    // A flat trace gets a span of 10 % of its level (at least 1e-3 display units).
+    const float mid = 0.5f * (ymin + ymax);
+    const float min_half = std::max(1e-3f, 0.05f * std::fabs(mid));
+    if (ymax - ymin < 2 * min_half) {
+      ymin = mid - min_half;
+      ymax = mid + min_half;
+    }
+    const float pad = (ymax - ymin) * 0.08f;
     ymin -= pad;
     ymax += pad;
   }
