@@ -81,19 +81,22 @@ TEST_P(BothModels, MassMatrixAndForwardDynamicsMatchModel) {
   EXPECT_LT(worst_qdd, 1e-9);
 }
 
-// Largest joint difference over a 1 s free motion (zero torque, no friction) between the plant
-// at dt = 1 ms and RK4 on the analytic model at 0.1 ms (whose own error is 1e4 times smaller).
-double FreeMotionError(const ArmModel& model, const Eigen::VectorXd& q0, Integrator integrator,
-                       int substeps) {
-  const int n = model.dof();
-  const Eigen::VectorXd zero = Eigen::VectorXd::Zero(n);
-  const int ratio = 10;
-  const auto ref = test::ReferenceRk4(model, q0, zero, zero, 1e-3 / ratio, 1000 * ratio, ratio);
+// Reference for a 1 s free motion (zero torque, no friction): RK4 on the analytic model at
+// 0.1 ms (its own error is 1e4 times smaller than at 1 ms), sampled every 1 ms.
+std::vector<Eigen::VectorXd> FreeMotionReference(const ArmModel& model, const Eigen::VectorXd& q0) {
+  const Eigen::VectorXd zero = Eigen::VectorXd::Zero(model.dof());
+  return test::ReferenceRk4(model, q0, zero, zero, 1e-4, 10000, 10);
+}
+
+// Largest joint difference between the plant at dt = 1 ms and that reference.
+double FreeMotionError(const ArmModel& model, const std::vector<Eigen::VectorXd>& ref,
+                       Integrator integrator, int substeps) {
+  const Eigen::VectorXd zero = Eigen::VectorXd::Zero(model.dof());
   PlantOptions o;
   o.integrator = integrator;
   o.substeps = substeps;
   BulletPlant plant(model, o);
-  plant.Reset(q0);
+  plant.Reset(ref[0]);
   double worst = 0.0;
   for (int k = 1; k <= 1000; ++k) {
     EXPECT_TRUE(plant.Step(zero));
@@ -101,12 +104,6 @@ double FreeMotionError(const ArmModel& model, const Eigen::VectorXd& q0, Integra
   }
   return worst;
 }
-
-struct Motion {
-  const char* name;
-  bool small_model;
-  double amplitude;  // rad (or m) offset from q_rest
-};
 
 // q_rest: a stable hanging pose. The plant settles under viscous friction, then Newton steps on
 // G(q) = 0 (finite-difference stiffness, minimum-norm solve: the last joint carries no gravity).
@@ -138,17 +135,20 @@ TEST(PlantAccuracy, FreeMotionAgainstAnalyticRk4) {
   struct Case {
     double rk4_violent, rk4_gentle, euler_violent, euler_gentle;
   };
-  const Case tol[2] = {{2.5e-7, 2e-9, 0.6, 1.2e-2}, {1e-9, 4e-9, 1.2e-2, 2.5e-2}};
+  const Case tol[2] = {{2.5e-7, 2e-9, 0.6, 1.2e-2}, {1e-9, 2e-10, 1.2e-2, 5e-3}};
   for (int model_index = 0; model_index < 2; ++model_index) {
     const ArmModel model = model_index == 0 ? AssetModel() : SmallModel();
     const char* name = model_index == 0 ? "r7f_arm" : "small";
     const int n = model.dof();
     const Eigen::VectorXd q_violent = Eigen::VectorXd::Constant(n, 0.3);
     const Eigen::VectorXd q_gentle = RestPose(model) + Eigen::VectorXd::Constant(n, 0.1);
-    const double rk4_violent = FreeMotionError(model, q_violent, Integrator::kRK4, 1);
-    const double rk4_gentle = FreeMotionError(model, q_gentle, Integrator::kRK4, 1);
-    const double eul_violent = FreeMotionError(model, q_violent, Integrator::kSemiImplicitEuler, 1);
-    const double eul_gentle = FreeMotionError(model, q_gentle, Integrator::kSemiImplicitEuler, 1);
+    const auto ref_violent = FreeMotionReference(model, q_violent);
+    const auto ref_gentle = FreeMotionReference(model, q_gentle);
+    const double rk4_violent = FreeMotionError(model, ref_violent, Integrator::kRK4, 1);
+    const double rk4_gentle = FreeMotionError(model, ref_gentle, Integrator::kRK4, 1);
+    const double eul_violent =
+        FreeMotionError(model, ref_violent, Integrator::kSemiImplicitEuler, 1);
+    const double eul_gentle = FreeMotionError(model, ref_gentle, Integrator::kSemiImplicitEuler, 1);
     std::printf(
         "[measured] %s max|q - q_ref| over 1 s at dt 1 ms: RK4 violent %.2e gentle %.2e; "
         "Euler violent %.2e gentle %.2e\n",
@@ -163,9 +163,10 @@ TEST(PlantAccuracy, FreeMotionAgainstAnalyticRk4) {
 TEST(PlantAccuracy, SubstepsConvergeToReference) {
   const ArmModel model = AssetModel();
   const Eigen::VectorXd q0 = Eigen::VectorXd::Constant(model.dof(), 0.3);
-  const double euler1 = FreeMotionError(model, q0, Integrator::kSemiImplicitEuler, 1);
-  const double euler10 = FreeMotionError(model, q0, Integrator::kSemiImplicitEuler, 10);
-  const double rk4_2 = FreeMotionError(model, q0, Integrator::kRK4, 2);
+  const auto ref = FreeMotionReference(model, q0);
+  const double euler1 = FreeMotionError(model, ref, Integrator::kSemiImplicitEuler, 1);
+  const double euler10 = FreeMotionError(model, ref, Integrator::kSemiImplicitEuler, 10);
+  const double rk4_2 = FreeMotionError(model, ref, Integrator::kRK4, 2);
 
   std::printf("[measured] r7f_arm violent: Euler x1 %.2e, Euler x10 substeps %.2e, RK4 x2 %.2e\n",
               euler1, euler10, rk4_2);
