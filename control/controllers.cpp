@@ -35,8 +35,8 @@ ControllerBase::ControllerBase(std::string name, const ArmModel& nominal,
     g_.ndo_c = 150;
   }
   const int n = n_;
-  for (Eigen::VectorXd* v : {&e_, &ed_, &r_, &xi1_, &xi2_, &s_, &robust_, &tau_, &tau_prev_, &h_,
-                             &tmp_, &G_, &kr_})
+  for (Eigen::VectorXd* v :
+       {&e_, &ed_, &r_, &xi1_, &xi2_, &s_, &robust_, &tau_, &tau_prev_, &h_, &tmp_, &G_, &kr_})
     v->setZero(n);
   M_.setZero(n, n);
   C_.setZero(n, n);
@@ -63,7 +63,7 @@ const Eigen::VectorXd& ControllerBase::Update(const Measured& x, const JointRefe
   const double lambda = g_.lambda;
   e_ = ref.q - x.q;  // e = q_d - q (paper-notes)
   ed_ = ref.qd - x.qd;
-  r_ = ed_ + lambda * e_;  // Eq. 14
+  r_ = ed_ + lambda * e_;         // Eq. 14
   xi1_ = ref.qdd + lambda * ed_;  // Eq. 33
   xi2_ = ref.qd + lambda * e_;
   M_ = MassMatrix(model_, data_, x.q);
@@ -158,9 +158,7 @@ void SlidingMode::Law(const Measured&, const JointReference&, double) {
 // ----------------------------------------------------------------------------------------------
 PdNdo::PdNdo(const ArmModel& m, const std::string& gs) : ControllerBase("pd_ndo", m, gs) {}
 
-void PdNdo::Law(const Measured&, const JointReference&, double) {
-  tau_ = kr_ + G_;
-}
+void PdNdo::Law(const Measured&, const JointReference&, double) { tau_ = kr_ + G_; }
 
 // ----------------------------------------------------------------------------------------------
 FuzzySlidingMode::FuzzySlidingMode(const ArmModel& m, const std::string& gs)
@@ -199,7 +197,7 @@ void FuzzySlidingMode::Law(const Measured& x, const JointReference&, double dt) 
 
 std::vector<ParamInfo> FuzzySlidingMode::Params() {
   auto p = ControllerBase::Params();
-  p.push_back({"fz_gamma", &gamma_, 0, 1e5, "fuzzy adaptation rate gamma", true});
+  p.push_back({"fz_gamma", &gamma_, 0, 1e5, "fuzzy adaptation rate gamma"});
   p.push_back({"fz_k", &k_emod_, 0, 10, "e-modification of the fuzzy weights"});
   p.push_back({"fz_q_range", &q_range_, 0.01, 10, "membership spacing on q_i (rad)"});
   p.push_back({"fz_qd_range", &qd_range_, 0.01, 10, "membership spacing on q_dot_i (rad/s)"});
@@ -284,10 +282,10 @@ std::vector<ParamInfo> RbfNdo::Params() {
   p.push_back({"c_max", &c_max_, 0, 10, "last node centre", false, true});
   p.push_back({"width", &width_, 0.01, 100, "Gaussian width b, Eq. 17", true, true});
   p.push_back({"in_scale", &in_scale_, 0.01, 100, "network input scaling", true, true});
-  p.push_back({"F_M", &F_M_, 0, 1e4, "learning rate of the M network, Eq. 36", true});
-  p.push_back({"F_C", &F_C_, 0, 1e4, "learning rate of the C network", true});
-  p.push_back({"F_G", &F_G_, 0, 1e4, "learning rate of the G network", true});
-  p.push_back({"F_F", &F_F_, 0, 1e4, "learning rate of the F network", true});
+  p.push_back({"F_M", &F_M_, 0, 1e4, "learning rate of the M network, Eq. 36"});
+  p.push_back({"F_C", &F_C_, 0, 1e4, "learning rate of the C network"});
+  p.push_back({"F_G", &F_G_, 0, 1e4, "learning rate of the G network"});
+  p.push_back({"F_F", &F_F_, 0, 1e4, "learning rate of the F network"});
   p.push_back({"k_M", &k_M_, 0, 10, "e-modification k_M", false});
   p.push_back({"k_C", &k_C_, 0, 10, "e-modification k_C", false});
   p.push_back({"k_G", &k_G_, 0, 10, "e-modification k_G", false});
