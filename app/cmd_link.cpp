@@ -19,6 +19,15 @@
 #include "engine/link/emulator.h"
 #include "engine/link/joint_trajectory.h"
 #include "engine/link/link_session.h"
+#include "engine/model.h"
+
+// The scenario loader and its IK'd reference live in app/sim (armlab_sim); use them when this
+// tree has them.
+#if __has_include("app/sim/scenario.h") && __has_include("app/sim/session.h")
+#include "app/sim/scenario.h"
+#include "app/sim/session.h"
+#define ARMLAB_LINK_HAVE_SCENARIO 1
+#endif
 
 namespace armlab::app {
 namespace {
@@ -85,18 +94,42 @@ void WriteEvents(const std::string& path, const std::vector<link::LinkEvent>& ev
   }
 }
 
+// q_d(t) of a scenario: its trajectory through the IK of app/sim (the same reference the
+// headless run and the GUI use), sampled at the scenario's control rate.
+std::unique_ptr<link::JointTrajectory> ScenarioTrajectory(const std::string& path) {
+#ifdef ARMLAB_LINK_HAVE_SCENARIO
+  const sim::Scenario scenario = sim::LoadScenario(path);
+  const ArmModel model = LoadUrdf(scenario.urdf);
+  if (model.dof() != 6)
+    throw InputError(path + ": urdf " + scenario.urdf + " has " + std::to_string(model.dof()) +
+                     " joints; the robot link needs 6");
+  const sim::Reference ref = sim::BuildReference(scenario, model);
+  std::vector<double> t;
+  std::vector<DhJoints> q;
+  t.reserve(ref.size());
+  q.reserve(ref.size());
+  for (std::size_t k = 0; k < ref.size(); ++k) {
+    t.push_back(ref.t[k] - ref.t[0]);
+    q.push_back(ref.q[k].head<6>());
+  }
+  return std::make_unique<link::JointTrajectory>(
+      link::JointTrajectory::FromSamples(std::move(t), std::move(q), "scenario " + path));
+#else
+  throw InputError("--scenario " + path +
+                   ": this build has no scenario loader (app/sim); give the desired joints "
+                   "with --trajectory FILE.csv or --trajectory spiral");
+#endif
+}
+
 int RunLink(const LinkOptions& o) {
   LinkMode mode = LinkMode::kExecute;
   if (o.mode == "mirror") mode = LinkMode::kMirror;
   if (o.mode == "monitor") mode = LinkMode::kMonitor;
   if (!o.faults.empty() && o.device != "emu")
     throw InputError("--faults needs --device emu (faults are injected by the emulator)");
-  if (!o.scenario.empty()) {
-    throw InputError("--scenario " + o.scenario +
-                     ": the scenario loader (app/sim) is not in this build yet; give the "
-                     "desired joints with --trajectory FILE.csv or --trajectory spiral");
-  }
-  if (mode != LinkMode::kMonitor && o.trajectory.empty())
+  if (!o.scenario.empty() && !o.trajectory.empty())
+    throw InputError("give either --scenario or --trajectory, not both");
+  if (mode != LinkMode::kMonitor && o.trajectory.empty() && o.scenario.empty())
     throw InputError("--mode " + o.mode + " needs --trajectory FILE.csv|spiral (or --scenario)");
 
   link::LinkConfig config;
@@ -109,6 +142,17 @@ int RunLink(const LinkOptions& o) {
   if (!o.trajectory.empty() && o.trajectory != "spiral")
     trajectory =
         std::make_unique<link::JointTrajectory>(link::JointTrajectory::LoadCsv(o.trajectory));
+  if (!o.scenario.empty()) trajectory = ScenarioTrajectory(o.scenario);
+  if (trajectory) {
+    int j = 0;
+    double at = 0.0;
+    const double out = trajectory->OutsideRealLimits(&j, &at);
+    if (out > 0.0)
+      std::printf(
+          "link: note: q_d leaves the real joint limits by up to %.4f rad (%s at t = %.2f s); "
+          "the link clamps those targets\n",
+          out, link::kRealJointNames[j], at);
+  }
   if (!o.out.empty()) MakeDir(o.out);
 
   LinkSession session;

@@ -7,6 +7,7 @@
 #include <sstream>
 
 #include "engine/link/real_limits.h"
+#include "engine/r7_mapping.h"
 
 namespace armlab::link {
 namespace {
@@ -79,6 +80,39 @@ JointTrajectory JointTrajectory::Spiral(const DhJoints& center, double duration_
     tr.q_.push_back(q);
   }
   return tr;
+}
+
+JointTrajectory JointTrajectory::FromSamples(std::vector<double> t, std::vector<DhJoints> q,
+                                             const std::string& what) {
+  if (t.size() < 2 || t.size() != q.size())
+    throw LinkError(what + ": needs at least 2 samples of time and joints");
+  if (std::abs(t[0]) > 1e-12) throw LinkError(what + ": the first time must be 0");
+  for (std::size_t k = 0; k < t.size(); ++k) {
+    if (k > 0 && !(t[k] > t[k - 1]))
+      throw LinkError(what + ": times must increase (sample " + std::to_string(k) + ")");
+    if (!q[k].allFinite())
+      throw LinkError(what + ": non-finite joints at t = " + std::to_string(t[k]) + " s");
+  }
+  JointTrajectory tr;
+  tr.t_ = std::move(t);
+  tr.q_ = std::move(q);
+  return tr;
+}
+
+double JointTrajectory::OutsideRealLimits(int* joint, double* at_s) const {
+  double worst = 0.0;
+  for (std::size_t k = 0; k < t_.size(); ++k) {
+    const Eigen::Matrix<double, 6, 1> r = R7Mapping::Fitted().ToReal(q_[k]);
+    for (int j = 0; j < 6; ++j) {
+      const double out = std::max(kRealLower[j] - r[j], r[j] - kRealUpper[j]);
+      if (out > worst) {
+        worst = out;
+        if (joint) *joint = j;
+        if (at_s) *at_s = t_[k];
+      }
+    }
+  }
+  return worst;
 }
 
 bool JointTrajectory::Sample(double t, DhJoints* q_d) const {

@@ -19,12 +19,19 @@ class JointTrajectory {
   // linearly from 0 to its maximum over `duration` s: at most 0.05 rad and half of each real
   // joint's velocity limit. Starts exactly at center (no approach needed from there).
   static JointTrajectory Spiral(const DhJoints& center, double duration_s, double rate_hz = 200);
+  // From samples (times strictly increasing from 0, all finite). Throws LinkError naming
+  // `what` otherwise.
+  static JointTrajectory FromSamples(std::vector<double> t, std::vector<DhJoints> q,
+                                     const std::string& what);
 
   double duration() const { return t_.empty() ? 0.0 : t_.back(); }
   std::size_t size() const { return t_.size(); }
   // q_d(t); false after the end. Allocation free.
   bool Sample(double t, DhJoints* q_d) const;
   DesiredTrajectory AsFunction() const;
+  // How far the trajectory leaves the real joint limits (rad, through R7Mapping::Fitted()),
+  // the worst joint (0-based real joint index) and the time; 0 when it stays inside.
+  double OutsideRealLimits(int* joint = nullptr, double* at_s = nullptr) const;
 
  private:
   std::vector<double> t_;
