@@ -204,6 +204,7 @@ std::uint16_t BoardEmulator::StatusWord() const {
 
 std::size_t BoardEmulator::BuildReply(const Frame& f, std::uint8_t* out, std::size_t cap) const {
   std::array<std::uint16_t, kSlots + 1> w{};
+  if (f.cmd == kCmdServo && !config_.answers_servo) return 0;
   switch (f.cmd) {
     case kCmdMoveAll:
     case kCmdServo:
@@ -343,7 +344,7 @@ void BoardEmulator::Transmit(const std::uint8_t* data, std::size_t n) {
     const ssize_t w = ::write(master_fd_, data + done, n - done);
     if (w > 0) {
       done += static_cast<std::size_t>(w);
-    } else if (w < 0 && (errno == EAGAIN || errno == EINTR) && ++spins < 1000) {
+    } else if (w < 0 && (errno == EAGAIN || errno == EINTR) && ++spins < 20) {
       pollfd p{master_fd_, POLLOUT, 0};
       ::poll(&p, 1, 1);
     } else {

@@ -68,7 +68,8 @@ struct EmulatorConfig {
   std::string tables_dir;  // empty: StrokeModel::BuiltinLinear()
   // Power-on pose of the right arm (rad): arm slightly abducted, elbow bent.
   RealJoints initial_pose = {0.0, -0.2, 0.0, -0.8, 0.0, 0.0, 0.0};
-  std::uint64_t seed = 1;  // for the garbage fault
+  std::uint64_t seed = 1;     // for the garbage fault
+  bool answers_servo = true;  // false: a board that does not answer 0x21 (the link copes)
 };
 
 // One record per frame received.

@@ -128,7 +128,9 @@ struct LinkSession::Impl {
   std::array<std::uint8_t, 512> rx{};
   LinkState state = LinkState::kDisconnected;
   bool servo_on = false;
-  bool probe = false;  // after a missed reply: read (0x41) instead of moving
+  bool probe = false;             // after a missed reply: read (0x41) instead of moving
+  bool servo_request_on = false;  // the last 0x21 sent
+  bool servo_confirm = false;     // 0x21 unanswered: apply it on the next valid read
   int consecutive_misses = 0;
   RealJoints q_meas{}, q_cmd{};
   bool meas_valid = false;
@@ -333,16 +335,18 @@ void LinkSession::Impl::Tick() {
     for (int i = kSlotShoulderP; i <= kSlotWrist2; ++i) w[i] = 0;
     cmd = kCmdServo;
     n = EncodeWords(cmd, 0, w.data(), kSlots + 1, tx.data(), tx.size());
+    servo_request_on = false;
   } else if (want_enable && state == LinkState::kConnected && meas_valid) {
     std::array<std::uint16_t, kSlots + 1> w{};
     w.fill(static_cast<std::uint16_t>(kSlotKeep));
     for (int i = kSlotShoulderP; i <= kSlotWrist2; ++i) w[i] = 1;
     cmd = kCmdServo;
     n = EncodeWords(cmd, 0, w.data(), kSlots + 1, tx.data(), tx.size());
+    servo_request_on = true;
   } else if (want_clear) {
     cmd = kCmdStatus;
     n = EncodeRequest(cmd, 0xFF, tx.data(), tx.size());
-  } else if (state == LinkState::kEnabled && !probe) {
+  } else if (state == LinkState::kEnabled && !probe && !servo_confirm) {
     RealJoints q_target;
     if (ComputeTarget(&q_target)) {
       // Safety: clamp to the joint limits, then rate limit from the last command sent.
@@ -430,8 +434,11 @@ void LinkSession::Impl::Tick() {
       q_meas = model.FromSlots(slots);
       meas_valid = true;
     }
-    if (reply.cmd == kCmdServo) {
-      if (want_disable) {
+    // Servo on/off takes effect on the 0x21 answer, or, for a board that does not answer
+    // 0x21, on the next valid read.
+    if (reply.cmd == kCmdServo || (servo_confirm && reply.cmd == kCmdReadPositions)) {
+      servo_confirm = false;
+      if (!servo_request_on) {
         servo_on = false;
         if (state == LinkState::kEnabled) state = LinkState::kConnected;
         phase = ExecutePhase::kIdle;
@@ -461,6 +468,10 @@ void LinkSession::Impl::Tick() {
     ++stats.misses;
     ++consecutive_misses;
     if (motion) probe = true;
+    if (cmd == kCmdServo) {
+      servo_confirm = true;
+      EventLocked("no answer to servo on/off (0x21); confirming with the next read");
+    }
     if (consecutive_misses >= 2 && state != LinkState::kAlarm) {
       char text[256];
       std::snprintf(text, sizeof(text),
@@ -572,6 +583,7 @@ void LinkSession::Connect(const LinkConfig& config) {
   m.rtt_count = 0;
   m.state = LinkState::kConnected;
   m.servo_on = false;
+  m.servo_confirm = false;
   m.probe = false;
   m.consecutive_misses = 0;
   m.meas_valid = false;

@@ -339,6 +339,38 @@ TEST(LinkSession, AlarmClearedWhenTheFaultIsGone) {
   EXPECT_TRUE(s.Enable(&why)) << why;
 }
 
+TEST(LinkSession, BoardThatDoesNotAnswerServoCommands) {
+  EmulatorConfig ec;
+  ec.answers_servo = false;
+  BoardEmulator emu(ec);
+  emu.Start();
+  LinkSession s;
+  LinkConfig c;
+  c.device = emu.device();
+  c.rate_hz = kRate;
+  s.Connect(c);
+  std::string why;
+  ASSERT_TRUE(s.Enable(&why)) << why;
+  EXPECT_TRUE(emu.ServoOn());
+  s.SetMode(LinkMode::kMirror);
+  RealJoints target = kHome;
+  target[kShoulderY] += 0.05;
+  s.SetDesired(ToDh(target));
+  ASSERT_TRUE(WaitFor(
+      s,
+      [&](const LinkSnapshot& x) {
+        return std::abs(x.q_measured_real[kShoulderY] - target[kShoulderY]) < 1e-3;
+      },
+      3.0));
+  s.Disable();
+  EXPECT_FALSE(emu.ServoOn());
+  EXPECT_EQ(s.Snapshot().state, LinkState::kConnected);
+  EXPECT_FALSE(s.Snapshot().alarm) << s.Snapshot().alarm_reason;
+  s.Disconnect();
+  EXPECT_TRUE(emu.Audit().ok()) << emu.Audit().first_violation;
+  emu.Stop();
+}
+
 TEST(LinkSession, ConnectErrorsNameTheDevice) {
   LinkSession s;
   try {
