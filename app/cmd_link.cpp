@@ -16,6 +16,7 @@
 #include <vector>
 
 #include "app/command.h"
+#include "engine/dynamics.h"
 #include "engine/link/emulator.h"
 #include "engine/link/joint_trajectory.h"
 #include "engine/link/link_session.h"
@@ -65,18 +66,46 @@ void MakeDir(const std::string& dir) {
     throw InputError("--out " + dir + ": cannot create the directory");
 }
 
-void WriteSamples(const std::string& path, const std::vector<link::LinkSample>& samples) {
+// Tip positions of the paper's D-H arm (assets/r7f_arm.urdf, D-H base frame) for the
+// Cartesian view of the same samples.
+struct TipPositions {
+  std::vector<Eigen::Vector3d> desired, measured;
+};
+
+TipPositions ComputeTips(const std::vector<link::LinkSample>& samples) {
+  const ArmModel model = LoadUrdf(AssetPath("r7f_arm.urdf"));
+  ArmData data(model);
+  TipPositions tips;
+  tips.desired.reserve(samples.size());
+  tips.measured.reserve(samples.size());
+  Eigen::VectorXd q(6);
+  for (const auto& s : samples) {
+    q = s.q_desired;
+    tips.desired.push_back(TipPose(model, data, q).translation());
+    q = s.q_measured;
+    tips.measured.push_back(TipPose(model, data, q).translation());
+  }
+  return tips;
+}
+
+void WriteSamples(const std::string& path, const std::vector<link::LinkSample>& samples,
+                  const TipPositions& tips) {
   std::ofstream f(path);
   if (!f) throw RunFailure("cannot write " + path);
   f << "time,tick,execute_time";
   for (const char* what : {"q_d", "q_cmd", "q_meas"})
     for (int j = 1; j <= 6; ++j) f << ',' << what << '_' << j << "_rad";
+  for (const char* what : {"p_d", "p_meas"})
+    for (const char* axis : {"x", "y", "z"}) f << ',' << what << '_' << axis << "_m";
   f << ",measured_valid,sent_motion,rtt_s,status_word\n";
   f.precision(9);
-  for (const auto& s : samples) {
+  for (std::size_t k = 0; k < samples.size(); ++k) {
+    const auto& s = samples[k];
     f << s.time_s << ',' << s.tick << ',' << s.execute_time_s;
     for (const DhJoints* q : {&s.q_desired, &s.q_commanded, &s.q_measured})
       for (int j = 0; j < 6; ++j) f << ',' << (*q)[j];
+    for (const Eigen::Vector3d* p : {&tips.desired[k], &tips.measured[k]})
+      for (int a = 0; a < 3; ++a) f << ',' << (*p)[a];
     char st[16];
     std::snprintf(st, sizeof(st), "0x%04X", s.status_word);
     f << ',' << s.measured_valid << ',' << s.sent_motion << ',' << s.rtt_s << ',' << st << '\n';
@@ -143,16 +172,6 @@ int RunLink(const LinkOptions& o) {
     trajectory =
         std::make_unique<link::JointTrajectory>(link::JointTrajectory::LoadCsv(o.trajectory));
   if (!o.scenario.empty()) trajectory = ScenarioTrajectory(o.scenario);
-  if (trajectory) {
-    int j = 0;
-    double at = 0.0;
-    const double out = trajectory->OutsideRealLimits(&j, &at);
-    if (out > 0.0)
-      std::printf(
-          "link: note: q_d leaves the real joint limits by up to %.4f rad (%s at t = %.2f s); "
-          "the link clamps those targets\n",
-          out, link::kRealJointNames[j], at);
-  }
   if (!o.out.empty()) MakeDir(o.out);
 
   LinkSession session;
@@ -166,6 +185,16 @@ int RunLink(const LinkOptions& o) {
     const double d = o.duration > 0.0 ? o.duration : 10.0;
     trajectory =
         std::make_unique<link::JointTrajectory>(link::JointTrajectory::Spiral(snap.q_measured, d));
+  }
+  if (trajectory) {
+    int j = 0;
+    double at = 0.0;
+    const double out = trajectory->OutsideRealLimits(&j, &at);
+    if (out > 0.0)
+      std::printf(
+          "link: note: q_d leaves the real joint limits by up to %.4f rad (%s at t = %.2f s); "
+          "the link clamps those targets\n",
+          out, link::kRealJointNames[j], at);
   }
   session.SetMode(mode);
   std::string why;
@@ -235,8 +264,10 @@ int RunLink(const LinkOptions& o) {
   // Tracking error of the measured joints against q_d(t) while running (execute) or against
   // the mirrored target (mirror). A reply reports the pose reached under the previous command,
   // so the error against q_d one tick earlier is printed too.
+  const TipPositions tips = ComputeTips(samples);
   if (mode != LinkMode::kMonitor) {
     double sq[6] = {0}, mx[6] = {0}, sq_lag[6] = {0};
+    double sq_tip = 0.0, mx_tip = 0.0;
     int n = 0;
     for (std::size_t k = 1; k < samples.size(); ++k) {
       const auto& s = samples[k];
@@ -253,6 +284,9 @@ int RunLink(const LinkOptions& o) {
         sq_lag[j] += e_lag * e_lag;
         mx[j] = std::max(mx[j], std::abs(e));
       }
+      const double e_tip = (tips.desired[k] - tips.measured[k]).norm();
+      sq_tip += e_tip * e_tip;
+      mx_tip = std::max(mx_tip, e_tip);
     }
     if (n > 0) {
       std::printf("tracking error over %d ticks (rad)   joint:", n);
@@ -263,7 +297,8 @@ int RunLink(const LinkOptions& o) {
       for (int j = 0; j < 6; ++j) std::printf("  %9.2e", mx[j]);
       std::printf("\n  RMS q_d(t_k-1) - q_meas(k) (lag)   ");
       for (int j = 0; j < 6; ++j) std::printf("  %9.2e", std::sqrt(sq_lag[j] / n));
-      std::printf("\n");
+      std::printf("\n  tip position |p_d - p_meas| (D-H model): RMS %.3f mm, max %.3f mm\n",
+                  1e3 * std::sqrt(sq_tip / n), 1e3 * mx_tip);
     }
   }
   bool audit_ok = true;
@@ -281,7 +316,7 @@ int RunLink(const LinkOptions& o) {
       throw RunFailure("cannot write " + o.out + "/emulator_frames.csv");
   }
   if (!o.out.empty()) {
-    WriteSamples(o.out + "/link_samples.csv", samples);
+    WriteSamples(o.out + "/link_samples.csv", samples, tips);
     WriteEvents(o.out + "/link_events.csv", events);
     std::cout << "link: wrote " << o.out << "/link_samples.csv, link_events.csv"
               << (session.Emulator() ? ", emulator_frames.csv" : "") << "\n";

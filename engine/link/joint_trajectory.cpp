@@ -1,6 +1,7 @@
 #include "engine/link/joint_trajectory.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdlib>
 #include <fstream>
@@ -68,12 +69,20 @@ JointTrajectory JointTrajectory::Spiral(const DhJoints& center, double duration_
   JointTrajectory tr;
   const double w = kPi;  // 0.5 Hz
   const int n = std::max(2, static_cast<int>(std::ceil(duration_s * rate_hz)) + 1);
+  // Radius per joint: 0.05 rad, half the velocity limit at this frequency, and what fits in
+  // the real joint limits around the centre (a joint moves over [c - 2a, c + 2a] at most).
+  const Eigen::Matrix<double, 6, 1> c_real = R7Mapping::Fitted().ToReal(center);
+  std::array<double, 6> amp{};
+  for (int j = 0; j < 6; ++j) {
+    const double room = std::min(kRealUpper[j] - c_real[j], c_real[j] - kRealLower[j]);
+    amp[j] = std::max(0.0, std::min({0.05, 0.5 * kRealVelocity[j] / w, 0.5 * room}));
+  }
   for (int k = 0; k < n; ++k) {
     const double t = duration_s * k / (n - 1);
     const double grow = duration_s > 0.0 ? t / duration_s : 0.0;
     DhJoints q = center;
     for (int j = 0; j < 6; ++j) {
-      const double a = std::min(0.5 * kRealVelocity[j] / w, 0.05) * grow;
+      const double a = amp[j] * grow;
       q[j] += (j % 2 == 0) ? a * std::sin(w * t) : a * (std::cos(w * t) - 1.0);
     }
     tr.t_.push_back(t);

@@ -16,8 +16,9 @@ class JointTrajectory {
   // strictly increasing from 0. Throws LinkError naming the file, line and field.
   static JointTrajectory LoadCsv(const std::string& path);
   // Joint pairs (1,2), (3,4), (5,6) trace circles around center at 0.5 Hz whose radius grows
-  // linearly from 0 to its maximum over `duration` s: at most 0.05 rad and half of each real
-  // joint's velocity limit. Starts exactly at center (no approach needed from there).
+  // linearly from 0 to its maximum over `duration` s: at most 0.05 rad, half of each real
+  // joint's velocity limit, and inside the real joint limits around center (through
+  // R7Mapping::Fitted()). Starts exactly at center (no approach needed from there).
   static JointTrajectory Spiral(const DhJoints& center, double duration_s, double rate_hz = 200);
   // From samples (times strictly increasing from 0, all finite). Throws LinkError naming
   // `what` otherwise.

@@ -447,6 +447,7 @@ void LinkSession::Impl::Tick() {
         servo_on = true;
         state = LinkState::kEnabled;
         q_cmd = q_meas;  // the first command starts from the measured pose
+        q_des_dh = ToDh(q_meas);
         wrist_r_hold = q_meas[kWristR];
         sent_motion_since_enable = false;
         phase = ExecutePhase::kIdle;
@@ -630,6 +631,8 @@ void LinkSession::Connect(const LinkConfig& config) {
       for (int i = 0; i < kSlots; ++i) slots[i] = static_cast<std::int16_t>(reply.Word(i));
       m.q_meas = m.model.FromSlots(slots);
       m.meas_valid = true;
+      m.q_des_dh = m.ToDh(m.q_meas);
+      m.q_cmd = m.q_meas;
       have_pose = true;
       break;
     }

@@ -44,13 +44,15 @@ RealJoints ToReal(const DhJoints& q) {
 }
 
 // A spiral-like joint trajectory around the emulator's home pose: joint pairs trace circles of
-// growing radius at 0.5 Hz, at most half of each velocity limit, within the joint limits.
+// growing radius at 0.5 Hz, at most half of each velocity limit, within the joint limits
+// (a joint spans at most [home - 2a, home + 2a]).
 RealJoints Spiral(double t, double duration) {
   RealJoints q = kHome;
   const double w = kPi;  // rad/s
   const double grow = std::min(1.0, t / duration);
   for (int j = 0; j < 6; ++j) {
-    const double a = std::min(0.5 * kRealVelocity[j] / w, 0.05) * grow;
+    const double room = std::min(kRealUpper[j] - kHome[j], kHome[j] - kRealLower[j]);
+    const double a = std::min({0.5 * kRealVelocity[j] / w, 0.05, 0.5 * room}) * grow;
     q[j] += (j % 2 == 0) ? a * std::sin(w * t) : a * (std::cos(w * t) - 1.0);
   }
   return q;

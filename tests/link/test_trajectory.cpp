@@ -7,6 +7,7 @@
 
 #include "engine/link/joint_trajectory.h"
 #include "engine/link/real_limits.h"
+#include "engine/r7_mapping.h"
 
 namespace armlab::link {
 namespace {
@@ -80,6 +81,24 @@ TEST(JointTrajectory, SpiralStartsAtTheCenterAndRespectsHalfTheVelocityLimits) {
   }
   EXPECT_LT(worst, 0.55);  // 0.5 plus the growth term of the radius
   EXPECT_GT(worst, 0.2);   // it does move
+}
+
+TEST(JointTrajectory, SpiralStaysInsideTheRealJointLimits) {
+  // Around a real pose near the limits (r_shoulder_r and r_elbow at 0, their upper limits,
+  // r_wrist_p 0 inside +-0.087), the spiral shrinks the radius instead of leaving them.
+  Eigen::Matrix<double, 6, 1> real;
+  real << 0.0, -0.01, 0.0, -0.8, 0.0, 0.0;
+  const DhJoints c = R7Mapping::Fitted().ToDh(real);
+  const JointTrajectory tr = JointTrajectory::Spiral(c, 6.0);
+  EXPECT_EQ(tr.OutsideRealLimits(), 0.0);
+  // The vendor-limit-free version of the same path would leave them: check the check.
+  const JointTrajectory wide =
+      JointTrajectory::FromSamples({0.0, 1.0}, {c, c + DhJoints::Constant(0.2)}, "test");
+  int joint = -1;
+  double at = -1.0;
+  EXPECT_GT(wide.OutsideRealLimits(&joint, &at), 0.0);
+  EXPECT_GE(joint, 0);
+  EXPECT_DOUBLE_EQ(at, 1.0);
 }
 
 }  // namespace
