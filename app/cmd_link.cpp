@@ -362,7 +362,9 @@ Registrar reg([](CLI::App& root) {
   sub->add_option("--tables", o->tables,
                   "stroke-table directory (seed_r7_description/csv); "
                   "default: the built-in linear model");
-  sub->add_option("--rate", o->rate, "link rate (Hz)")->check(CLI::Range(10.0, 100.0));
+  sub->add_option("--rate", o->rate, "link rate (Hz)")
+      ->check(CLI::Range(10.0, 100.0))
+      ->capture_default_str();
   sub->add_option("--duration", o->duration, "run time for monitor/mirror, spiral length (s)");
   sub->callback([o] {
     try {

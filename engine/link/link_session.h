@@ -20,7 +20,9 @@
 // SetTrajectory() are cheap copies under a short lock and never block on I/O. Enable(),
 // Disable(), ClearAlarm() and StartExecute() hand a request to the link thread and wait for
 // its answer (normally one or two link periods, at most 2 s); Connect() does the handshake
-// (at most connect_timeout_s); Disconnect() joins the link thread. Joint vectors at this API are
+// (at most connect_timeout_s); Disconnect() joins the link thread. Connect() and Disconnect()
+// may run on a worker thread while another thread polls Snapshot(), but not concurrently with
+// each other; Emulator() stays valid until the next Connect(). Joint vectors at this API are
 // the paper's six D-H joints (rad); the mapping to r_shoulder_p .. r_wrist_p is R7Mapping::Fitted()
 // (engine/r7_mapping.h); r_wrist_r is held.
 #pragma once
