@@ -2,6 +2,8 @@
 
 #include <fcntl.h>
 #include <poll.h>
+#include <pthread.h>
+#include <sched.h>
 #include <stdlib.h>
 #include <sys/ioctl.h>
 #include <termios.h>
@@ -354,6 +356,11 @@ void BoardEmulator::Transmit(const std::uint8_t* data, std::size_t n) {
 }
 
 void BoardEmulator::Run() {
+  if (config_.realtime_priority > 0) {  // best effort, like the link thread
+    sched_param sp{};
+    sp.sched_priority = config_.realtime_priority;
+    pthread_setschedparam(pthread_self(), SCHED_FIFO, &sp);
+  }
   const double start = Now();
   FrameParser parser(FrameParser::Side::kCommands);
   std::array<std::uint8_t, 1024> buf{};

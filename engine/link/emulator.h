@@ -70,6 +70,7 @@ struct EmulatorConfig {
   RealJoints initial_pose = {0.0, -0.2, 0.0, -0.8, 0.0, 0.0, 0.0};
   std::uint64_t seed = 1;     // for the garbage fault
   bool answers_servo = true;  // false: a board that does not answer 0x21 (the link copes)
+  int realtime_priority = 0;  // SCHED_FIFO priority of the emulator thread when permitted
 };
 
 // One record per frame received.

@@ -1,11 +1,15 @@
 #include "engine/link/link_session.h"
 
+#include <pthread.h>
+#include <sched.h>
+
 #include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <cmath>
 #include <condition_variable>
 #include <cstdio>
+#include <cstring>
 #include <mutex>
 #include <thread>
 
@@ -191,6 +195,7 @@ bool LinkSession::Impl::Exchange(std::size_t n, std::uint8_t cmd, double window_
   const std::uint64_t rejected0 = parser.rejected();
   const std::uint64_t checksum0 = parser.checksum_errors();
   const std::uint64_t length0 = parser.length_errors();
+  const std::uint64_t garbage0 = parser.garbage_bytes();
   const auto t_send = Clock::now();
   const IoStatus ws = port.Write(tx.data(), n, window_s);
   if (ws == IoStatus::kHangUp || ws == IoStatus::kError) {
@@ -236,7 +241,7 @@ bool LinkSession::Impl::Exchange(std::size_t n, std::uint8_t cmd, double window_
     *detail = "corrupt reply (unknown command)";
   } else if (parser.Buffered() > 0) {
     *detail = "truncated reply (incomplete frame)";
-  } else if (parser.garbage_bytes() > 0) {
+  } else if (parser.garbage_bytes() > garbage0) {
     *detail = "garbage bytes without a frame";
   }
   return false;
@@ -467,11 +472,13 @@ void LinkSession::Impl::Tick() {
       RaiseAlarm(text);
   } else {
     ++stats.misses;
-    ++consecutive_misses;
     if (motion) probe = true;
     if (cmd == kCmdServo) {
+      // Not a watchdog miss: a board may not answer 0x21. The next read decides.
       servo_confirm = true;
       EventLocked("no answer to servo on/off (0x21); confirming with the next read");
+    } else {
+      ++consecutive_misses;
     }
     if (consecutive_misses >= 2 && state != LinkState::kAlarm) {
       char text[256];
@@ -515,6 +522,23 @@ void LinkSession::Impl::Publish(const LinkSample& s) {
 }
 
 void LinkSession::Impl::Run() {
+  if (config.realtime_priority > 0) {
+    // Like ros2_control's loops: real-time scheduling when permitted, so that a busy machine
+    // does not starve the link (a stall over 2 periods would trip the watchdog).
+    sched_param sp{};
+    sp.sched_priority = config.realtime_priority;
+    const int rc = pthread_setschedparam(pthread_self(), SCHED_FIFO, &sp);
+    char text[160];
+    if (rc == 0) {
+      std::snprintf(text, sizeof(text), "link thread: real-time priority (SCHED_FIFO %d)",
+                    sp.sched_priority);
+    } else {
+      std::snprintf(text, sizeof(text),
+                    "link thread: normal priority (SCHED_FIFO not permitted: %s)",
+                    std::strerror(rc));
+    }
+    EventLocked(text);
+  }
   const auto dt =
       std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(period));
   auto next = Clock::now();
@@ -568,6 +592,7 @@ void LinkSession::Connect(const LinkConfig& config) {
     EmulatorConfig ec;
     ec.faults = config.emu_faults;
     ec.tables_dir = config.tables_dir;
+    ec.realtime_priority = config.realtime_priority;
     m.emulator = std::make_unique<BoardEmulator>(ec);
     m.emulator->Start();
     path = m.emulator->device();

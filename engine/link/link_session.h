@@ -67,6 +67,10 @@ struct LinkConfig {
   double rate_hz = 50.0;           // link rate, 10..100 Hz
   std::string emu_faults;          // fault spec for the in-process emulator (emulator.h)
   double connect_timeout_s = 1.0;  // first valid reply at Connect()
+  // SCHED_FIFO priority of the link thread (and of the in-process emulator's) when the
+  // process may use it; 0: normal scheduling. Without it the link still works, but a host
+  // stall longer than 2 link periods trips the watchdog.
+  int realtime_priority = 40;
 };
 
 // Desired D-H joints at time t (s, from the start of execution). Returns false when the

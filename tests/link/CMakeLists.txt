@@ -1,17 +1,24 @@
-# Robot-link tests (label `link`): codec, fuzzing, stroke tables, emulator and LinkSession end
-# to end over real pseudo-terminals.
+# Robot-link tests (label `link`): codec, fuzzing, stroke tables and trajectories (unit), then
+# LinkSession and the emulator end to end over real pseudo-terminals (pty).
 add_executable(armlab_link_tests
   test_frame.cpp
   test_stroke.cpp
-  test_session.cpp
   test_trajectory.cpp
 )
 target_link_libraries(armlab_link_tests PRIVATE armlab_link GTest::gtest GTest::gtest_main)
 armlab_warnings(armlab_link_tests)
 gtest_discover_tests(armlab_link_tests PROPERTIES LABELS link DISCOVERY_TIMEOUT 30)
 
+# The pty tests run the link in real time (50 Hz, a 18 ms reply window): RUN_SERIAL keeps CPU-
+# heavy tests of other areas from starving the link and emulator threads.
+add_executable(armlab_link_pty_tests test_session.cpp)
+target_link_libraries(armlab_link_pty_tests PRIVATE armlab_link GTest::gtest GTest::gtest_main)
+armlab_warnings(armlab_link_pty_tests)
+gtest_discover_tests(armlab_link_pty_tests PROPERTIES LABELS link RUN_SERIAL TRUE
+                     DISCOVERY_TIMEOUT 30)
+
 # The command line, as a user runs it (needs the armlab executable).
 if(TARGET armlab)
   add_test(NAME link_cli COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_test.sh $<TARGET_FILE:armlab>)
-  set_tests_properties(link_cli PROPERTIES LABELS link TIMEOUT 120)
+  set_tests_properties(link_cli PROPERTIES LABELS link TIMEOUT 120 RUN_SERIAL TRUE)
 endif()
