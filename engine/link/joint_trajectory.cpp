@@ -1,12 +1,14 @@
 #include "engine/link/joint_trajectory.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdlib>
 #include <fstream>
 #include <sstream>
 
 #include "engine/link/real_limits.h"
+#include "engine/r7_mapping.h"
 
 namespace armlab::link {
 namespace {
@@ -67,18 +69,59 @@ JointTrajectory JointTrajectory::Spiral(const DhJoints& center, double duration_
   JointTrajectory tr;
   const double w = kPi;  // 0.5 Hz
   const int n = std::max(2, static_cast<int>(std::ceil(duration_s * rate_hz)) + 1);
+  // Radius per joint: 0.05 rad, half the velocity limit at this frequency, and what fits in
+  // the real joint limits around the centre (a joint moves over [c - 2a, c + 2a] at most).
+  const Eigen::Matrix<double, 6, 1> c_real = R7Mapping::Fitted().ToReal(center);
+  std::array<double, 6> amp{};
+  for (int j = 0; j < 6; ++j) {
+    const double room = std::min(kRealUpper[j] - c_real[j], c_real[j] - kRealLower[j]);
+    amp[j] = std::max(0.0, std::min({0.05, 0.5 * kRealVelocity[j] / w, 0.5 * room}));
+  }
   for (int k = 0; k < n; ++k) {
     const double t = duration_s * k / (n - 1);
     const double grow = duration_s > 0.0 ? t / duration_s : 0.0;
     DhJoints q = center;
     for (int j = 0; j < 6; ++j) {
-      const double a = std::min(0.5 * kRealVelocity[j] / w, 0.05) * grow;
+      const double a = amp[j] * grow;
       q[j] += (j % 2 == 0) ? a * std::sin(w * t) : a * (std::cos(w * t) - 1.0);
     }
     tr.t_.push_back(t);
     tr.q_.push_back(q);
   }
   return tr;
+}
+
+JointTrajectory JointTrajectory::FromSamples(std::vector<double> t, std::vector<DhJoints> q,
+                                             const std::string& what) {
+  if (t.size() < 2 || t.size() != q.size())
+    throw LinkError(what + ": needs at least 2 samples of time and joints");
+  if (std::abs(t[0]) > 1e-12) throw LinkError(what + ": the first time must be 0");
+  for (std::size_t k = 0; k < t.size(); ++k) {
+    if (k > 0 && !(t[k] > t[k - 1]))
+      throw LinkError(what + ": times must increase (sample " + std::to_string(k) + ")");
+    if (!q[k].allFinite())
+      throw LinkError(what + ": non-finite joints at t = " + std::to_string(t[k]) + " s");
+  }
+  JointTrajectory tr;
+  tr.t_ = std::move(t);
+  tr.q_ = std::move(q);
+  return tr;
+}
+
+double JointTrajectory::OutsideRealLimits(int* joint, double* at_s) const {
+  double worst = 0.0;
+  for (std::size_t k = 0; k < t_.size(); ++k) {
+    const Eigen::Matrix<double, 6, 1> r = R7Mapping::Fitted().ToReal(q_[k]);
+    for (int j = 0; j < 6; ++j) {
+      const double out = std::max(kRealLower[j] - r[j], r[j] - kRealUpper[j]);
+      if (out > worst) {
+        worst = out;
+        if (joint) *joint = j;
+        if (at_s) *at_s = t_[k];
+      }
+    }
+  }
+  return worst;
 }
 
 bool JointTrajectory::Sample(double t, DhJoints* q_d) const {
