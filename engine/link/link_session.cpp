@@ -1,11 +1,15 @@
 #include "engine/link/link_session.h"
 
+#include <pthread.h>
+#include <sched.h>
+
 #include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <cmath>
 #include <condition_variable>
 #include <cstdio>
+#include <cstring>
 #include <mutex>
 #include <thread>
 
@@ -128,7 +132,9 @@ struct LinkSession::Impl {
   std::array<std::uint8_t, 512> rx{};
   LinkState state = LinkState::kDisconnected;
   bool servo_on = false;
-  bool probe = false;  // after a missed reply: read (0x41) instead of moving
+  bool probe = false;             // after a missed reply: read (0x41) instead of moving
+  bool servo_request_on = false;  // the last 0x21 sent
+  bool servo_confirm = false;     // 0x21 unanswered: apply it on the next valid read
   int consecutive_misses = 0;
   RealJoints q_meas{}, q_cmd{};
   bool meas_valid = false;
@@ -189,6 +195,7 @@ bool LinkSession::Impl::Exchange(std::size_t n, std::uint8_t cmd, double window_
   const std::uint64_t rejected0 = parser.rejected();
   const std::uint64_t checksum0 = parser.checksum_errors();
   const std::uint64_t length0 = parser.length_errors();
+  const std::uint64_t garbage0 = parser.garbage_bytes();
   const auto t_send = Clock::now();
   const IoStatus ws = port.Write(tx.data(), n, window_s);
   if (ws == IoStatus::kHangUp || ws == IoStatus::kError) {
@@ -234,7 +241,7 @@ bool LinkSession::Impl::Exchange(std::size_t n, std::uint8_t cmd, double window_
     *detail = "corrupt reply (unknown command)";
   } else if (parser.Buffered() > 0) {
     *detail = "truncated reply (incomplete frame)";
-  } else if (parser.garbage_bytes() > 0) {
+  } else if (parser.garbage_bytes() > garbage0) {
     *detail = "garbage bytes without a frame";
   }
   return false;
@@ -333,16 +340,18 @@ void LinkSession::Impl::Tick() {
     for (int i = kSlotShoulderP; i <= kSlotWrist2; ++i) w[i] = 0;
     cmd = kCmdServo;
     n = EncodeWords(cmd, 0, w.data(), kSlots + 1, tx.data(), tx.size());
+    servo_request_on = false;
   } else if (want_enable && state == LinkState::kConnected && meas_valid) {
     std::array<std::uint16_t, kSlots + 1> w{};
     w.fill(static_cast<std::uint16_t>(kSlotKeep));
     for (int i = kSlotShoulderP; i <= kSlotWrist2; ++i) w[i] = 1;
     cmd = kCmdServo;
     n = EncodeWords(cmd, 0, w.data(), kSlots + 1, tx.data(), tx.size());
+    servo_request_on = true;
   } else if (want_clear) {
     cmd = kCmdStatus;
     n = EncodeRequest(cmd, 0xFF, tx.data(), tx.size());
-  } else if (state == LinkState::kEnabled && !probe) {
+  } else if (state == LinkState::kEnabled && !probe && !servo_confirm) {
     RealJoints q_target;
     if (ComputeTarget(&q_target)) {
       // Safety: clamp to the joint limits, then rate limit from the last command sent.
@@ -430,8 +439,11 @@ void LinkSession::Impl::Tick() {
       q_meas = model.FromSlots(slots);
       meas_valid = true;
     }
-    if (reply.cmd == kCmdServo) {
-      if (want_disable) {
+    // Servo on/off takes effect on the 0x21 answer, or, for a board that does not answer
+    // 0x21, on the next valid read.
+    if (reply.cmd == kCmdServo || (servo_confirm && reply.cmd == kCmdReadPositions)) {
+      servo_confirm = false;
+      if (!servo_request_on) {
         servo_on = false;
         if (state == LinkState::kEnabled) state = LinkState::kConnected;
         phase = ExecutePhase::kIdle;
@@ -440,6 +452,7 @@ void LinkSession::Impl::Tick() {
         servo_on = true;
         state = LinkState::kEnabled;
         q_cmd = q_meas;  // the first command starts from the measured pose
+        q_des_dh = ToDh(q_meas);
         wrist_r_hold = q_meas[kWristR];
         sent_motion_since_enable = false;
         phase = ExecutePhase::kIdle;
@@ -459,8 +472,14 @@ void LinkSession::Impl::Tick() {
       RaiseAlarm(text);
   } else {
     ++stats.misses;
-    ++consecutive_misses;
     if (motion) probe = true;
+    if (cmd == kCmdServo) {
+      // Not a watchdog miss: a board may not answer 0x21. The next read decides.
+      servo_confirm = true;
+      EventLocked("no answer to servo on/off (0x21); confirming with the next read");
+    } else {
+      ++consecutive_misses;
+    }
     if (consecutive_misses >= 2 && state != LinkState::kAlarm) {
       char text[256];
       std::snprintf(text, sizeof(text),
@@ -503,6 +522,23 @@ void LinkSession::Impl::Publish(const LinkSample& s) {
 }
 
 void LinkSession::Impl::Run() {
+  if (config.realtime_priority > 0) {
+    // Like ros2_control's loops: real-time scheduling when permitted, so that a busy machine
+    // does not starve the link (a stall over 2 periods would trip the watchdog).
+    sched_param sp{};
+    sp.sched_priority = config.realtime_priority;
+    const int rc = pthread_setschedparam(pthread_self(), SCHED_FIFO, &sp);
+    char text[160];
+    if (rc == 0) {
+      std::snprintf(text, sizeof(text), "link thread: real-time priority (SCHED_FIFO %d)",
+                    sp.sched_priority);
+    } else {
+      std::snprintf(text, sizeof(text),
+                    "link thread: normal priority (SCHED_FIFO not permitted: %s)",
+                    std::strerror(rc));
+    }
+    EventLocked(text);
+  }
   const auto dt =
       std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(period));
   auto next = Clock::now();
@@ -556,6 +592,7 @@ void LinkSession::Connect(const LinkConfig& config) {
     EmulatorConfig ec;
     ec.faults = config.emu_faults;
     ec.tables_dir = config.tables_dir;
+    ec.realtime_priority = config.realtime_priority;
     m.emulator = std::make_unique<BoardEmulator>(ec);
     m.emulator->Start();
     path = m.emulator->device();
@@ -572,6 +609,7 @@ void LinkSession::Connect(const LinkConfig& config) {
   m.rtt_count = 0;
   m.state = LinkState::kConnected;
   m.servo_on = false;
+  m.servo_confirm = false;
   m.probe = false;
   m.consecutive_misses = 0;
   m.meas_valid = false;
@@ -618,6 +656,8 @@ void LinkSession::Connect(const LinkConfig& config) {
       for (int i = 0; i < kSlots; ++i) slots[i] = static_cast<std::int16_t>(reply.Word(i));
       m.q_meas = m.model.FromSlots(slots);
       m.meas_valid = true;
+      m.q_des_dh = m.ToDh(m.q_meas);
+      m.q_cmd = m.q_meas;
       have_pose = true;
       break;
     }
