@@ -376,6 +376,7 @@ int RunGui(const GuiOptions& opt) {
     j["ticks"] = st.ticks;
     j["late_ticks"] = st.late_ticks;
     j["resyncs"] = st.resyncs;
+    j["loop_reset_max_ms"] = st.loop_reset_max_ms;
     j["tick_lateness_p50_ms"] = st.lateness_p50_ms;
     j["tick_lateness_p99_ms"] = st.lateness_p99_ms;
     j["tick_lateness_max_ms"] = st.lateness_max_ms;

@@ -528,7 +528,9 @@ void SimLoop::Run(std::string scenario_path, bool start_paused, bool realtime) {
       CopyText(snap_.status, session_->message().empty() ? "diverged" : session_->message());
     } else if (status == sim::Session::Status::kFinished) {
       if (applied_.loop_trajectory) {
+        const Clock::time_point r0 = Clock::now();
         session_->Reset();
+        st.loop_reset_max_ms = std::max(st.loop_reset_max_ms, Ms(Clock::now() - r0));
       } else {
         paused_ = true;
         snap_.finished = true;

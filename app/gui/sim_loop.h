@@ -36,9 +36,10 @@ struct LoopStats {
   double sim_time_run_s = 0;                       // sim seconds stepped while running and paced
   double wall_time_run_s = 0;                      // wall seconds spent running
   double rtf_desired = 1.0;
-  double rtf_measured = 0;  // sim_time_run_s / wall_time_run_s
-  std::string scheduler;    // "SCHED_FIFO" or "SCHED_OTHER"
-  double cpu_time_s = 0;    // CPU time of the loop thread
+  double rtf_measured = 0;       // sim_time_run_s / wall_time_run_s
+  std::string scheduler;         // "SCHED_FIFO" or "SCHED_OTHER"
+  double cpu_time_s = 0;         // CPU time of the loop thread
+  double loop_reset_max_ms = 0;  // longest Session::Reset() at the end of a looped trajectory
   uint64_t plot_samples_dropped = 0;
   uint64_t record_rows_dropped = 0;
 };
