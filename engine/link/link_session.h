@@ -20,7 +20,9 @@
 // SetTrajectory() are cheap copies under a short lock and never block on I/O. Enable(),
 // Disable(), ClearAlarm() and StartExecute() hand a request to the link thread and wait for
 // its answer (normally one or two link periods, at most 2 s); Connect() does the handshake
-// (at most connect_timeout_s); Disconnect() joins the link thread. Joint vectors at this API are
+// (at most connect_timeout_s); Disconnect() joins the link thread. Connect() and Disconnect()
+// may run on a worker thread while another thread polls Snapshot(), but not concurrently with
+// each other; Emulator() stays valid until the next Connect(). Joint vectors at this API are
 // the paper's six D-H joints (rad); the mapping to r_shoulder_p .. r_wrist_p is R7Mapping::Fitted()
 // (engine/r7_mapping.h); r_wrist_r is held.
 #pragma once
@@ -65,6 +67,10 @@ struct LinkConfig {
   double rate_hz = 50.0;           // link rate, 10..100 Hz
   std::string emu_faults;          // fault spec for the in-process emulator (emulator.h)
   double connect_timeout_s = 1.0;  // first valid reply at Connect()
+  // SCHED_FIFO priority of the link thread (and of the in-process emulator's) when the
+  // process may use it; 0: normal scheduling. Without it the link still works, but a host
+  // stall longer than 2 link periods trips the watchdog.
+  int realtime_priority = 40;
 };
 
 // Desired D-H joints at time t (s, from the start of execution). Returns false when the
