@@ -14,7 +14,11 @@ std::atomic<bool> g_counting{false};
 }  // namespace
 
 // Counts every operator new while g_counting is set (replaces the global allocation functions of
-// this test program only).
+// this test program only). GCC's -Wmismatched-new-delete misreads the malloc/free pair once
+// these are inlined into gtest's factories.
+#if defined(__GNUC__) && !defined(__clang__)
+#pragma GCC diagnostic ignored "-Wmismatched-new-delete"
+#endif
 void* operator new(std::size_t size) {
   if (g_counting.load(std::memory_order_relaxed)) g_allocations.fetch_add(1);
   if (void* p = std::malloc(size ? size : 1)) return p;
