@@ -2,6 +2,8 @@
 
 #include <fcntl.h>
 #include <poll.h>
+#include <pthread.h>
+#include <sched.h>
 #include <stdlib.h>
 #include <sys/ioctl.h>
 #include <termios.h>
@@ -108,6 +110,7 @@ BoardEmulator::BoardEmulator(EmulatorConfig config)
     pose_[j] = std::clamp(config_.initial_pose[j], kRealLower[j], kRealUpper[j]);
   target_ = pose_;
   model_.ToSlots(pose_, &slots_);
+  for (int i = 0; i < kSlots; ++i) slot_pos_[i] = slot_target_[i] = slots_[i];
   onset_.fill(-1.0);
   log_.reserve(1 << 14);
   pending_.reserve(64);
@@ -178,6 +181,13 @@ void BoardEmulator::Advance(double t) {
     pose_[j] = std::abs(d) <= step ? target_[j] : pose_[j] + std::copysign(step, d);
     pose_[j] = std::clamp(pose_[j], kRealLower[j], kRealUpper[j]);  // mechanical stops
   }
+  for (int i = 0; i < kSlots; ++i) {
+    if (i >= kSlotShoulderP && i <= kSlotWrist2) continue;
+    const double d = slot_target_[i] - slot_pos_[i];
+    const double step = slot_speed_[i] * dt;
+    slot_pos_[i] = std::abs(d) <= step ? slot_target_[i] : slot_pos_[i] + std::copysign(step, d);
+    slots_[i] = static_cast<std::int16_t>(std::lround(slot_pos_[i]));
+  }
 }
 
 std::uint16_t BoardEmulator::StatusWord() const {
@@ -196,6 +206,7 @@ std::uint16_t BoardEmulator::StatusWord() const {
 
 std::size_t BoardEmulator::BuildReply(const Frame& f, std::uint8_t* out, std::size_t cap) const {
   std::array<std::uint16_t, kSlots + 1> w{};
+  if (f.cmd == kCmdServo && !config_.answers_servo) return 0;
   switch (f.cmd) {
     case kCmdMoveAll:
     case kCmdServo:
@@ -254,8 +265,9 @@ void BoardEmulator::Handle(const Frame& f, double t) {
       wanted[i] = v;
       if (i >= kSlotShoulderP && i <= kSlotWrist2) {
         arm = true;
-      } else {
-        slots_[i] = v;  // other slots jump (nothing of ours drives them)
+      } else if (servo_on_) {
+        slot_target_[i] = v;  // other slots: linear in wire units over the move time
+        slot_speed_[i] = std::abs(v - slot_pos_[i]) / (0.01 * std::max<int>(1, f.Word(kSlots)));
       }
     }
     rec.time_10ms = f.Word(kSlots);
@@ -334,7 +346,7 @@ void BoardEmulator::Transmit(const std::uint8_t* data, std::size_t n) {
     const ssize_t w = ::write(master_fd_, data + done, n - done);
     if (w > 0) {
       done += static_cast<std::size_t>(w);
-    } else if (w < 0 && (errno == EAGAIN || errno == EINTR) && ++spins < 1000) {
+    } else if (w < 0 && (errno == EAGAIN || errno == EINTR) && ++spins < 20) {
       pollfd p{master_fd_, POLLOUT, 0};
       ::poll(&p, 1, 1);
     } else {
@@ -344,6 +356,11 @@ void BoardEmulator::Transmit(const std::uint8_t* data, std::size_t n) {
 }
 
 void BoardEmulator::Run() {
+  if (config_.realtime_priority > 0) {  // best effort, like the link thread
+    sched_param sp{};
+    sp.sched_priority = config_.realtime_priority;
+    pthread_setschedparam(pthread_self(), SCHED_FIFO, &sp);
+  }
   const double start = Now();
   FrameParser parser(FrameParser::Side::kCommands);
   std::array<std::uint8_t, 1024> buf{};
