@@ -23,7 +23,8 @@ Registrar reg([](CLI::App& root) {
   c->add_option("--scenario", args->scenario,
                 "Scenario JSON (default: the last one used, "
                 "else assets/scenarios/paper_spiral.json)");
-  c->add_option("--screenshot", args->screenshot, "Write a PNG of the last frame (with --quit-after, or on File > Quit / Ctrl+Q)");
+  c->add_option("--screenshot", args->screenshot,
+                "Write a PNG of the last frame (with --quit-after, or on File > Quit / Ctrl+Q)");
   c->add_option("--quit-after", args->quit_after, "Quit after S seconds of wall time")
       ->check(CLI::PositiveNumber);
   c->add_option("--stats", args->stats, "Write frame and pacing statistics (JSON) at exit");

@@ -27,9 +27,9 @@ struct JointReference {
 
 // What plots and logs show. Vectors have the arm's dof; unused ones stay zero.
 struct Diagnostics {
-  Eigen::VectorXd r;        // sliding variable e_dot + Lambda e (e = q_d - q)
-  Eigen::VectorXd rho_hat;  // NDO estimate of the lumped disturbance
-  Eigen::VectorXd f_hat;    // RBF estimate of f(x)
+  Eigen::VectorXd r;               // sliding variable e_dot + Lambda e (e = q_d - q)
+  Eigen::VectorXd rho_hat;         // NDO estimate of the lumped disturbance
+  Eigen::VectorXd f_hat;           // RBF estimate of f(x)
   Eigen::VectorXd f_true_nominal;  // f(x) from the nominal model, for comparison
   double w_norm_M = 0, w_norm_C = 0, w_norm_G = 0, w_norm_F = 0;
 };
