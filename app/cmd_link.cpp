@@ -348,7 +348,9 @@ Registrar reg([](CLI::App& root) {
                   "time; monitor: read only")
       ->check(CLI::IsMember({"execute", "mirror", "monitor"}))
       ->default_val("execute");
-  sub->add_option("--scenario", o->scenario, "scenario JSON giving q_d(t) (needs app/sim)");
+  sub->add_option("--scenario", o->scenario,
+                  "scenario JSON (assets/scenarios/*.json): q_d(t) is its IK'd reference, as "
+                  "in the headless run and the GUI");
   sub->add_option("--trajectory", o->trajectory,
                   "CSV time_s,q1_rad..q6_rad of the paper's D-H joints, or `spiral` (a joint "
                   "spiral around the measured pose, --duration s long, default 10)");

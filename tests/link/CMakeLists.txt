@@ -20,5 +20,5 @@ gtest_discover_tests(armlab_link_pty_tests PROPERTIES LABELS link RUN_SERIAL TRU
 # The command line, as a user runs it (needs the armlab executable).
 if(TARGET armlab)
   add_test(NAME link_cli COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_test.sh $<TARGET_FILE:armlab>)
-  set_tests_properties(link_cli PROPERTIES LABELS link TIMEOUT 120 RUN_SERIAL TRUE)
+  set_tests_properties(link_cli PROPERTIES LABELS link TIMEOUT 180 RUN_SERIAL TRUE)
 endif()

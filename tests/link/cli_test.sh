@@ -29,6 +29,20 @@ for f in link_samples.csv link_events.csv emulator_frames.csv; do
 done
 check "samples header" 'head -1 "$out/ok/link_samples.csv" | grep -q "^time,tick,execute_time,q_d_1_rad"'
 
+# The command: the paper's spiral scenario, executed on the emulated robot.
+scenario=$(dirname "$0")/../../assets/scenarios/paper_spiral.json
+for attempt in 1 2 3; do  # retried only when a host stall tripped the watchdog
+  "$armlab" link --device emu --mode execute --scenario "$scenario" --out "$out/scn" \
+    >"$out/scn.txt" 2>&1
+  rc=$?
+  grep -q "watchdog" "$out/scn.txt" || break
+  echo "note: scenario attempt $attempt: host stall, retrying"
+done
+cat "$out/scn.txt"
+check "scenario execute exits 0 (got $rc)" '[ $rc -eq 0 ]'
+check "scenario summary" 'grep -q "tracking error over" "$out/scn.txt" && grep -q "round trip: median" "$out/scn.txt"'
+check "scenario audit clean" 'grep -q "0 outside limits, 0 faster than the velocity limits, 0 jumps" "$out/scn.txt"'
+
 declare -A named=([no_reply]="nothing received" [bad_checksum]="checksum" \
                    [estop]="emergency stop" [hangup]="hung up")
 for fault in no_reply bad_checksum estop hangup; do
