@@ -10,8 +10,9 @@ PKGS=(
   nlohmann-json3-dev libcli11-dev
   libgtest-dev libgmock-dev libbenchmark-dev
   liborocos-kdl-dev
-  clang libclang-rt-14-dev clang-format
-  xvfb xauth xdotool x11-utils imagemagick mesa-utils libgl1-mesa-dri
+  clang-format
+  xvfb xauth xdotool x11-utils x11-xkb-utils xkb-data xfonts-base imagemagick mesa-utils
+  libgl1-mesa-dri fonts-dejavu-core
 )
 missing=()
 for p in "${PKGS[@]}"; do
@@ -33,5 +34,5 @@ if [ "$(id -u)" -ne 0 ]; then
 fi
 export DEBIAN_FRONTEND=noninteractive
 $SUDO apt-get update -qq || { echo "armlab: apt-get update failed" >&2; exit 2; }
-$SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}" >/dev/null ||
+$SUDO apt-get install -y -qq "${missing[@]}" >/dev/null ||
   { echo "armlab: apt-get install failed for: ${missing[*]}" >&2; exit 2; }
