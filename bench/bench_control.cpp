@@ -28,6 +28,7 @@
 #include "control/trajectory.h"
 #include "engine/dynamics.h"
 #include "engine/model.h"
+#include "kdl_chain.h"
 
 namespace {
 
@@ -44,32 +45,9 @@ const ArmModel& Arm() {
   return m;
 }
 
-KDL::Frame ToKdl(const Eigen::Isometry3d& T) {
-  KDL::Rotation R(T(0, 0), T(0, 1), T(0, 2), T(1, 0), T(1, 1), T(1, 2), T(2, 0), T(2, 1), T(2, 2));
-  return KDL::Frame(R, KDL::Vector(T(0, 3), T(1, 3), T(2, 3)));
-}
-
-Eigen::Isometry3d FromKdl(const KDL::Frame& F) {
-  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
-  for (int i = 0; i < 3; ++i) {
-    for (int j = 0; j < 3; ++j) T(i, j) = F.M(i, j);
-    T(i, 3) = F.p(i);
-  }
-  return T;
-}
-
-KDL::Chain KdlChain(const ArmModel& m) {
-  KDL::Chain c;
-  for (const auto& j : m.joints) {
-    c.addSegment(KDL::Segment(KDL::Joint(KDL::Joint::Fixed), ToKdl(j.origin)));
-    c.addSegment(KDL::Segment(
-        KDL::Joint(j.name, KDL::Vector::Zero(), KDL::Vector(j.axis.x(), j.axis.y(), j.axis.z()),
-                   KDL::Joint::RotAxis),
-        KDL::Frame::Identity()));
-  }
-  c.addSegment(KDL::Segment(KDL::Joint(KDL::Joint::Fixed), ToKdl(m.tip().placement)));
-  return c;
-}
+using armlab::bench::FromKdl;
+using armlab::bench::KdlChain;
+using armlab::bench::ToKdl;
 
 struct Targets {
   std::vector<Eigen::Isometry3d> poses;

@@ -5,39 +5,12 @@
 #include <kdl/chainfksolverpos_recursive.hpp>
 #include <kdl/chainidsolver_recursive_newton_euler.hpp>
 #include <kdl/chainjnttojacsolver.hpp>
-#include <kdl/tree.hpp>
 #include <random>
 
 #include "engine/dynamics.h"
+#include "kdl_chain.h"
 
 namespace {
-
-// A minimal KDL chain of the loaded model (one segment per body; the tip as a fixed segment).
-KDL::Chain ToKdl(const armlab::ArmModel& m) {
-  KDL::Chain chain;
-  auto frame = [](const Eigen::Isometry3d& T) {
-    KDL::Frame f;
-    for (int r = 0; r < 3; ++r) {
-      f.p[r] = T.translation()[r];
-      for (int c = 0; c < 3; ++c) f.M(r, c) = T.linear()(r, c);
-    }
-    return f;
-  };
-  for (int i = 0; i < m.dof(); ++i) {
-    const armlab::Joint& j = m.joints[static_cast<size_t>(i)];
-    const armlab::Body& b = m.bodies[static_cast<size_t>(i)];
-    const KDL::Frame o = frame(j.origin);
-    const Eigen::Vector3d a = j.origin.linear() * j.axis;
-    const KDL::Joint kj(j.name, o.p, KDL::Vector(a.x(), a.y(), a.z()), KDL::Joint::RotAxis);
-    const KDL::RotationalInertia I(b.inertia(0, 0), b.inertia(1, 1), b.inertia(2, 2),
-                                   b.inertia(0, 1), b.inertia(0, 2), b.inertia(1, 2));
-    chain.addSegment(KDL::Segment(
-        b.name, kj, o,
-        KDL::RigidBodyInertia(b.mass, KDL::Vector(b.com.x(), b.com.y(), b.com.z()), I)));
-  }
-  chain.addSegment(KDL::Segment("tip", KDL::Joint(KDL::Joint::Fixed), frame(m.tip().placement)));
-  return chain;
-}
 
 struct Fixture {
   armlab::ArmModel model;
@@ -48,7 +21,7 @@ struct Fixture {
   Fixture()
       : model(armlab::LoadUrdf(std::string(ARMLAB_SOURCE_DIR) + "/assets/r7f_arm.urdf")),
         data(model),
-        chain(ToKdl(model)),
+        chain(armlab::bench::KdlChain(model)),
         g(model.gravity.x(), model.gravity.y(), model.gravity.z()) {
     std::mt19937 rng(1);
     std::uniform_real_distribution<double> u(-2, 2);
