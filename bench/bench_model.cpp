@@ -18,6 +18,7 @@ struct Fixture {
   KDL::Chain chain;
   KDL::Vector g;
   std::vector<Eigen::VectorXd> qs, qds, qdds;
+  std::vector<KDL::JntArray> kqs, kqds, kqdds;  // the same samples for KDL
   Fixture()
       : model(armlab::LoadUrdf(std::string(ARMLAB_SOURCE_DIR) + "/assets/r7f_arm.urdf")),
         data(model),
@@ -30,18 +31,17 @@ struct Fixture {
       for (int i = 0; i < 6; ++i) a[i] = u(rng), b[i] = u(rng), c[i] = u(rng);
       qs.push_back(a), qds.push_back(b), qdds.push_back(c);
     }
+    for (int k = 0; k < 64; ++k) {
+      const size_t uk = static_cast<size_t>(k);
+      kqs.emplace_back(6), kqds.emplace_back(6), kqdds.emplace_back(6);
+      kqs[uk].data = qs[uk], kqds[uk].data = qds[uk], kqdds[uk].data = qdds[uk];
+    }
   }
   static Fixture& Get() {
     static Fixture f;
     return f;
   }
 };
-
-KDL::JntArray J(const Eigen::VectorXd& v) {
-  KDL::JntArray a(6);
-  a.data = v;
-  return a;
-}
 
 void FK_ours(benchmark::State& s) {
   auto& f = Fixture::Get();
@@ -52,10 +52,8 @@ void FK_peer(benchmark::State& s) {
   auto& f = Fixture::Get();
   KDL::ChainFkSolverPos_recursive fk(f.chain);
   KDL::Frame out;
-  std::vector<KDL::JntArray> qs;
-  for (auto& q : f.qs) qs.push_back(J(q));
   size_t k = 0;
-  for (auto _ : s) benchmark::DoNotOptimize(fk.JntToCart(qs[k++ & 63], out));
+  for (auto _ : s) benchmark::DoNotOptimize(fk.JntToCart(f.kqs[k++ & 63], out));
 }
 void Jacobian_ours(benchmark::State& s) {
   auto& f = Fixture::Get();
@@ -66,10 +64,8 @@ void Jacobian_peer(benchmark::State& s) {
   auto& f = Fixture::Get();
   KDL::ChainJntToJacSolver solver(f.chain);
   KDL::Jacobian jac(6);
-  std::vector<KDL::JntArray> qs;
-  for (auto& q : f.qs) qs.push_back(J(q));
   size_t k = 0;
-  for (auto _ : s) benchmark::DoNotOptimize(solver.JntToJac(qs[k++ & 63], jac));
+  for (auto _ : s) benchmark::DoNotOptimize(solver.JntToJac(f.kqs[k++ & 63], jac));
 }
 void RNEA_ours(benchmark::State& s) {
   auto& f = Fixture::Get();
@@ -85,16 +81,10 @@ void RNEA_peer(benchmark::State& s) {
   KDL::ChainIdSolver_RNE rne(f.chain, f.g);
   KDL::JntArray tau(6);
   KDL::Wrenches fext(f.chain.getNrOfSegments(), KDL::Wrench::Zero());
-  std::vector<KDL::JntArray> qs, qds, qdds;
-  for (int i = 0; i < 64; ++i) {
-    qs.push_back(J(f.qs[static_cast<size_t>(i)]));
-    qds.push_back(J(f.qds[static_cast<size_t>(i)]));
-    qdds.push_back(J(f.qdds[static_cast<size_t>(i)]));
-  }
   size_t k = 0;
   for (auto _ : s) {
     const size_t i = k++ & 63;
-    benchmark::DoNotOptimize(rne.CartToJnt(qs[i], qds[i], qdds[i], fext, tau));
+    benchmark::DoNotOptimize(rne.CartToJnt(f.kqs[i], f.kqds[i], f.kqdds[i], fext, tau));
   }
 }
 void MassMatrix_ours(benchmark::State& s) {
@@ -106,10 +96,8 @@ void MassMatrix_peer(benchmark::State& s) {
   auto& f = Fixture::Get();
   KDL::ChainDynParam dyn(f.chain, f.g);
   KDL::JntSpaceInertiaMatrix M(6);
-  std::vector<KDL::JntArray> qs;
-  for (auto& q : f.qs) qs.push_back(J(q));
   size_t k = 0;
-  for (auto _ : s) benchmark::DoNotOptimize(dyn.JntToMass(qs[k++ & 63], M));
+  for (auto _ : s) benchmark::DoNotOptimize(dyn.JntToMass(f.kqs[k++ & 63], M));
 }
 // KDL only gives the vector C(q, qd) qd; ours computes the whole matrix C (and it is compared
 // as it is: the matrix costs more than the vector).
@@ -125,15 +113,10 @@ void Coriolis_peer(benchmark::State& s) {
   auto& f = Fixture::Get();
   KDL::ChainDynParam dyn(f.chain, f.g);
   KDL::JntArray c(6);
-  std::vector<KDL::JntArray> qs, qds;
-  for (int i = 0; i < 64; ++i) {
-    qs.push_back(J(f.qs[static_cast<size_t>(i)]));
-    qds.push_back(J(f.qds[static_cast<size_t>(i)]));
-  }
   size_t k = 0;
   for (auto _ : s) {
     const size_t i = k++ & 63;
-    benchmark::DoNotOptimize(dyn.JntToCoriolis(qs[i], qds[i], c));
+    benchmark::DoNotOptimize(dyn.JntToCoriolis(f.kqs[i], f.kqds[i], c));
   }
 }
 void Gravity_ours(benchmark::State& s) {
@@ -146,10 +129,8 @@ void Gravity_peer(benchmark::State& s) {
   auto& f = Fixture::Get();
   KDL::ChainDynParam dyn(f.chain, f.g);
   KDL::JntArray g(6);
-  std::vector<KDL::JntArray> qs;
-  for (auto& q : f.qs) qs.push_back(J(q));
   size_t k = 0;
-  for (auto _ : s) benchmark::DoNotOptimize(dyn.JntToGravity(qs[k++ & 63], g));
+  for (auto _ : s) benchmark::DoNotOptimize(dyn.JntToGravity(f.kqs[k++ & 63], g));
 }
 
 BENCHMARK(FK_ours)->Name("FK/ours");
