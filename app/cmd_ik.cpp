@@ -199,9 +199,7 @@ const Registrar kRegistrar([](CLI::App& root) {
   CLI::App* c = root.add_subcommand(
       "ik",
       "Inverse kinematics of target poses (rows x,y,z,qw,qx,qy,qz in the chain's base frame)");
-  c->add_option("--urdf", args->urdf, "arm URDF")->capture_default_str();
-  c->add_option("--base", args->base, "base link (default: the URDF root)");
-  c->add_option("--tip", args->tip, "tip link (default: the chain's leaf)");
+  AddChainOptions(c, &args->urdf, &args->base, &args->tip);
   c->add_option("--targets", args->targets, "target poses CSV");
   c->add_option("--random", args->random,
                 "instead of --targets: N random reachable poses (FK of "

@@ -75,9 +75,7 @@ Registrar reg([](CLI::App& root) {
   auto* sub = root.add_subcommand("info",
                                   "Print a URDF chain (joints, axes, limits, masses) and "
                                   "M, G at q = 0");
-  sub->add_option("--urdf", o->urdf, "URDF file")->default_val(AssetPath("r7f_arm.urdf"));
-  sub->add_option("--base", o->base, "base link (default: the URDF's root)");
-  sub->add_option("--tip", o->tip, "tip link (default: the leaf over the most movable joints)");
+  AddChainOptions(sub, &o->urdf, &o->base, &o->tip);
   sub->add_option("--gravity", o->gravity,
                   "file: the URDF's <gravity> (the asset's is derived from the real robot), "
                   "else (0,0,-9.81); -z0: the naive reading (0,0,-9.81)")

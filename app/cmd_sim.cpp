@@ -363,9 +363,7 @@ Registrar reg([](CLI::App& root) {
       "sim",
       "Run the Bullet plant alone (free fall, torque profile, friction, disturbances) and write "
       "DIR/sim.csv");
-  sub->add_option("--urdf", o->urdf, "URDF file")->default_val(AssetPath("r7f_arm.urdf"));
-  sub->add_option("--base", o->base, "base link (default: the URDF's root)");
-  sub->add_option("--tip", o->tip, "tip link (default: the leaf over the most movable joints)");
+  AddChainOptions(sub, &o->urdf, &o->base, &o->tip);
   sub->add_option("--gravity", o->gravity,
                   "model (the URDF's: (0,0,-9.81) unless it has <gravity>; the paper asset "
                   "carries the one derived from the real robot), r7 (that derived gravity), "

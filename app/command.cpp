@@ -18,6 +18,12 @@ std::string AssetPath(const std::string& relative) {
   return std::string(ARMLAB_SOURCE_DIR) + "/assets/" + relative;
 }
 
+void AddChainOptions(CLI::App* sub, std::string* urdf, std::string* base, std::string* tip) {
+  sub->add_option("--urdf", *urdf, "URDF file")->default_val(AssetPath("r7f_arm.urdf"));
+  sub->add_option("--base", *base, "base link (default: the URDF's root)");
+  sub->add_option("--tip", *tip, "tip link (default: the leaf over the most movable joints)");
+}
+
 void AddAllCommands(CLI::App& root) {
   for (auto& add : Registry()) add(root);
 }

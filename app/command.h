@@ -32,6 +32,10 @@ struct Registrar {
 void SetExitCode(int code);
 int ExitCode();
 
+// The --urdf, --base and --tip options that pick a chain (defaults: the paper's arm, the URDF's
+// root, the leaf over the most movable joints), shared by every subcommand that loads a model.
+void AddChainOptions(CLI::App* sub, std::string* urdf, std::string* base, std::string* tip);
+
 // Absolute path of a file in the source tree's assets/ (for defaults such as the arm URDF).
 std::string AssetPath(const std::string& relative);
 
