@@ -28,6 +28,7 @@ set(ARMLAB_SHARED_DIR ${CMAKE_CURRENT_SOURCE_DIR}/../shared/reference)
 enable_testing()
 add_subdirectory(engine)
 add_subdirectory(control)
+add_subdirectory(engine/sim)  # needs armlab_control
 if(ARMLAB_BUILD_GUI)
   add_subdirectory(ui)
 endif()

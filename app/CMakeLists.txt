@@ -1,9 +1,3 @@
-# Shared headless session library (scenario -> IK -> controller -> plant), used by both the
-# headless subcommands and the GUI's loop thread.
-if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/sim/CMakeLists.txt)
-  add_subdirectory(sim)
-endif()
-
 # One executable, `armlab`, with subcommands. Each app/cmd_*.cpp registers its own subcommand
 # (see command.h), so adding a subcommand touches no shared file.
 file(GLOB ARMLAB_CMD_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cmd_*.cpp)

@@ -5,7 +5,7 @@
 #include <sstream>
 
 #include "app/command.h"
-#include "app/sim/compare.h"
+#include "engine/sim/compare.h"
 
 namespace armlab::app {
 namespace {

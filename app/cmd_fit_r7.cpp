@@ -6,8 +6,8 @@
 #include <random>
 
 #include "app/command.h"
-#include "engine/dynamics.h"
-#include "engine/r7_fit.h"
+#include "engine/model/dynamics.h"
+#include "engine/model/r7_fit.h"
 
 namespace armlab::app {
 namespace {

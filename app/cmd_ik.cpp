@@ -14,8 +14,8 @@
 
 #include "app/command.h"
 #include "control/ik.h"
-#include "engine/dynamics.h"
-#include "engine/model.h"
+#include "engine/model/dynamics.h"
+#include "engine/model/model.h"
 
 namespace armlab::app {
 namespace {

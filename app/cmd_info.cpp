@@ -3,9 +3,9 @@
 #include <iostream>
 
 #include "app/command.h"
-#include "engine/dynamics.h"
-#include "engine/model.h"
-#include "engine/r7_mapping.h"
+#include "engine/model/dynamics.h"
+#include "engine/model/model.h"
+#include "engine/model/r7_mapping.h"
 
 namespace armlab::app {
 namespace {

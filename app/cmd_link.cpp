@@ -16,17 +16,17 @@
 #include <vector>
 
 #include "app/command.h"
-#include "engine/dynamics.h"
+#include "engine/model/dynamics.h"
 #include "engine/link/emulator.h"
 #include "engine/link/joint_trajectory.h"
 #include "engine/link/link_session.h"
-#include "engine/model.h"
+#include "engine/model/model.h"
 
-// The scenario loader and its IK'd reference live in app/sim (armlab_sim); use them when this
+// The scenario loader and its IK'd reference live in engine/sim (armlab_sim); use them when this
 // tree has them.
-#if __has_include("app/sim/scenario.h") && __has_include("app/sim/session.h")
-#include "app/sim/scenario.h"
-#include "app/sim/session.h"
+#if __has_include("engine/sim/scenario.h") && __has_include("engine/sim/session.h")
+#include "engine/sim/scenario.h"
+#include "engine/sim/session.h"
 #define ARMLAB_LINK_HAVE_SCENARIO 1
 #endif
 
@@ -123,7 +123,7 @@ void WriteEvents(const std::string& path, const std::vector<link::LinkEvent>& ev
   }
 }
 
-// q_d(t) of a scenario: its trajectory through the IK of app/sim (the same reference the
+// q_d(t) of a scenario: its trajectory through the IK of engine/sim (the same reference the
 // headless run and the GUI use), sampled at the scenario's control rate.
 std::unique_ptr<link::JointTrajectory> ScenarioTrajectory(const std::string& path) {
 #ifdef ARMLAB_LINK_HAVE_SCENARIO
@@ -145,7 +145,7 @@ std::unique_ptr<link::JointTrajectory> ScenarioTrajectory(const std::string& pat
       link::JointTrajectory::FromSamples(std::move(t), std::move(q), "scenario " + path));
 #else
   throw InputError("--scenario " + path +
-                   ": this build has no scenario loader (app/sim); give the desired joints "
+                   ": this build has no scenario loader (engine/sim); give the desired joints "
                    "with --trajectory FILE.csv or --trajectory spiral");
 #endif
 }

@@ -12,13 +12,13 @@
 #include <sstream>
 
 #include "app/command.h"
-#include "app/sim/compare.h"
-#include "app/sim/report.h"
-#include "app/sim/svg_plot.h"
+#include "engine/sim/compare.h"
+#include "engine/sim/report.h"
+#include "engine/sim/svg_plot.h"
 #include "control/ik.h"
 #include "control/trajectory.h"
-#include "engine/dynamics.h"
-#include "engine/r7_mapping.h"
+#include "engine/model/dynamics.h"
+#include "engine/model/r7_mapping.h"
 
 namespace armlab::app {
 namespace {

@@ -4,8 +4,8 @@
 #include <memory>
 
 #include "app/command.h"
-#include "app/sim/report.h"
-#include "app/sim/session.h"
+#include "engine/sim/report.h"
+#include "engine/sim/session.h"
 
 namespace armlab::app {
 namespace {

@@ -19,9 +19,9 @@
 #include <thread>
 
 #include "app/command.h"
-#include "app/sim/report.h"
-#include "app/sim/scenario.h"
-#include "app/sim/svg_plot.h"
+#include "engine/sim/report.h"
+#include "engine/sim/scenario.h"
+#include "engine/sim/svg_plot.h"
 
 extern char** environ;
 

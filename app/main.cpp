@@ -3,7 +3,7 @@
 #include <iostream>
 
 #include "app/command.h"
-#include "engine/model.h"
+#include "engine/model/model.h"
 
 namespace armlab::app {
 void AddAllCommands(CLI::App& root);

@@ -26,8 +26,8 @@
 
 #include "control/ik.h"
 #include "control/trajectory.h"
-#include "engine/dynamics.h"
-#include "engine/model.h"
+#include "engine/model/dynamics.h"
+#include "engine/model/model.h"
 #include "kdl_chain.h"
 
 namespace {

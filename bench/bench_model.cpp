@@ -7,7 +7,7 @@
 #include <kdl/chainjnttojacsolver.hpp>
 #include <random>
 
-#include "engine/dynamics.h"
+#include "engine/model/dynamics.h"
 #include "kdl_chain.h"
 
 namespace {

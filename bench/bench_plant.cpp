@@ -8,10 +8,10 @@
 #include <cmath>
 #include <string>
 
-#include "engine/dynamics.h"
-#include "engine/model.h"
+#include "engine/model/dynamics.h"
+#include "engine/model/model.h"
 #include "engine/plant/bullet_plant.h"
-#include "engine/r7_mapping.h"
+#include "engine/model/r7_mapping.h"
 
 namespace {
 

@@ -5,7 +5,7 @@
 #include <Eigen/Geometry>
 #include <kdl/chain.hpp>
 
-#include "engine/model.h"
+#include "engine/model/model.h"
 
 namespace armlab::bench {
 

@@ -18,7 +18,7 @@
 #include "control/controller.h"
 #include "control/disturbance_observer.h"
 #include "control/rbf_network.h"
-#include "engine/dynamics.h"
+#include "engine/model/dynamics.h"
 
 namespace armlab::control {
 

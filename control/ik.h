@@ -5,7 +5,7 @@
 //   gradnorm Table 1's baseline, theta += a g / ||g||
 //
 // The pose error is PoseError(target, current) = [p_t - p; log(R_t R^T)] in the base frame
-// (log map, engine/dynamics.h); the gradient of 1/2 |dX|^2 is -J^T dX with the geometric
+// (log map, engine/model/dynamics.h); the gradient of 1/2 |dX|^2 is -J^T dX with the geometric
 // Jacobian. Joint limits are enforced by projection after every step when they are given.
 #pragma once
 
@@ -14,8 +14,8 @@
 #include <random>
 #include <string>
 
-#include "engine/dynamics.h"
-#include "engine/model.h"
+#include "engine/model/dynamics.h"
+#include "engine/model/model.h"
 
 namespace armlab::control {
 

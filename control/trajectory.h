@@ -16,7 +16,7 @@
 
 #include "control/controller.h"
 #include "control/ik.h"
-#include "engine/dynamics.h"
+#include "engine/model/dynamics.h"
 
 namespace armlab::control {
 

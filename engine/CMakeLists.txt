@@ -1,18 +1,9 @@
-# armlab_model: the arm as data, kinematics and dynamics (Eigen + urdfdom; no Bullet).
-add_library(armlab_model
-  model.cpp
-  urdf_loader.cpp
-  dynamics.cpp
-  r7_mapping.cpp
-  r7_fit.cpp
-)
-target_include_directories(armlab_model PUBLIC ${ARMLAB_SOURCE_DIR})
-target_link_libraries(armlab_model PUBLIC Eigen3::Eigen PRIVATE PkgConfig::URDFDOM PkgConfig::TINYXML)
-armlab_warnings(armlab_model)
-
-# Sub-areas, each with its own CMakeLists: plant (Bullet), link (serial robot link), sim.
+# engine/: the arm as data and physics, one library folder each:
+#   model/  armlab_model  the arm as data, kinematics and dynamics (Eigen + urdfdom; no Bullet)
+#   plant/  armlab_plant  the Bullet plant (Bullet PRIVATE)
+#   link/   armlab_link   the serial link to the real robot and its emulator
+#   sim/    armlab_sim    scenarios and the session (reference, controller, plant, metrics, log)
+add_subdirectory(model)
 foreach(sub plant link)
-  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${sub}/CMakeLists.txt)
-    add_subdirectory(${sub})
-  endif()
+  add_subdirectory(${sub})
 endforeach()

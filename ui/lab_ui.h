@@ -11,8 +11,8 @@
 #include <string>
 #include <vector>
 
-#include "engine/dynamics.h"
-#include "engine/model.h"
+#include "engine/model/dynamics.h"
+#include "engine/model/model.h"
 #include "ui/scope.h"
 #include "ui/snapshot.h"
 #include "ui/viewport.h"

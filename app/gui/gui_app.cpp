@@ -20,7 +20,7 @@
 
 #include "app/command.h"
 #include "app/gui/sim_loop.h"
-#include "app/sim/scenario.h"
+#include "engine/sim/scenario.h"
 #include "ui/gl.h"
 #include "ui/lab_ui.h"
 #include "ui/viewport.h"

@@ -11,8 +11,8 @@
 #include <cstdio>
 #include <nlohmann/json.hpp>
 
-#include "app/sim/scenario.h"
-#include "app/sim/session.h"
+#include "engine/sim/scenario.h"
+#include "engine/sim/session.h"
 #include "control/controller.h"
 
 namespace armlab::gui {

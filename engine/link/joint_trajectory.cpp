@@ -8,7 +8,7 @@
 #include <sstream>
 
 #include "engine/link/real_limits.h"
-#include "engine/r7_mapping.h"
+#include "engine/model/r7_mapping.h"
 
 namespace armlab::link {
 namespace {

@@ -17,7 +17,7 @@
 #include "engine/link/frame.h"
 #include "engine/link/serial_port.h"
 #include "engine/link/stroke.h"
-#include "engine/r7_mapping.h"
+#include "engine/model/r7_mapping.h"
 
 namespace armlab::link {
 namespace {

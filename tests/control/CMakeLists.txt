@@ -1,4 +1,4 @@
-# Control tests (label `control`) and the gain-design tool (not a test).
+# Control tests (label `control`). The gain-design tool lives in bench/tools/.
 add_executable(control_tests
   test_ik.cpp
   test_trajectory.cpp
@@ -15,13 +15,6 @@ add_test(NAME control_cmd_ik_random
           -P ${CMAKE_CURRENT_SOURCE_DIR}/cmd_ik_test.cmake)
 set_tests_properties(control_cmd_ik_random PROPERTIES LABELS control)
 
-add_executable(control_design design.cpp)
-target_link_libraries(control_design PRIVATE armlab_control)
-if(TARGET armlab_plant)  # optional: the same scenario on the Bullet plant
-  target_link_libraries(control_design PRIVATE armlab_plant)
-  target_compile_definitions(control_design PRIVATE ARMLAB_HAVE_PLANT=1)
-endif()
-armlab_warnings(control_design)
 
 # No allocation in the real-time paths: the control sources again, with Eigen's runtime
 # allocation check and assertions enabled.

@@ -10,8 +10,8 @@
 #include <limits>
 
 #include "control/controller.h"
-#include "engine/dynamics.h"
-#include "engine/model.h"
+#include "engine/model/dynamics.h"
+#include "engine/model/model.h"
 
 namespace armlab::control::testing {
 

@@ -5,8 +5,8 @@
 
 #include "control/ik.h"
 #include "control/trajectory.h"
-#include "engine/model.h"
-#include "engine/r7_mapping.h"
+#include "engine/model/model.h"
+#include "engine/model/r7_mapping.h"
 
 namespace armlab::control::testing {
 

@@ -15,7 +15,7 @@
 #include "engine/link/emulator.h"
 #include "engine/link/link_session.h"
 #include "engine/link/serial_port.h"
-#include "engine/r7_mapping.h"
+#include "engine/model/r7_mapping.h"
 
 namespace armlab::link {
 namespace {

@@ -7,7 +7,7 @@
 
 #include "engine/link/joint_trajectory.h"
 #include "engine/link/real_limits.h"
-#include "engine/r7_mapping.h"
+#include "engine/model/r7_mapping.h"
 
 namespace armlab::link {
 namespace {

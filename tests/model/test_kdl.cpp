@@ -9,7 +9,7 @@
 #include <random>
 #include <sstream>
 
-#include "engine/dynamics.h"
+#include "engine/model/dynamics.h"
 #include "kdl_from_urdf.h"
 #include "test_urdfs.h"
 

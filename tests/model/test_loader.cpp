@@ -3,9 +3,9 @@
 
 #include <fstream>
 
-#include "engine/dynamics.h"
-#include "engine/r7_fit.h"
-#include "engine/r7_mapping.h"
+#include "engine/model/dynamics.h"
+#include "engine/model/r7_fit.h"
+#include "engine/model/r7_mapping.h"
 #include "test_urdfs.h"
 
 namespace armlab {

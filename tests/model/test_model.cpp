@@ -5,7 +5,7 @@
 #include <cmath>
 #include <random>
 
-#include "engine/dynamics.h"
+#include "engine/model/dynamics.h"
 #include "test_urdfs.h"
 
 namespace armlab {

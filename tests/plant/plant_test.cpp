@@ -1,4 +1,4 @@
-// The Bullet plant against the analytic model (engine/dynamics.h): frames, inertia, forward
+// The Bullet plant against the analytic model (engine/model/dynamics.h): frames, inertia, forward
 // dynamics, free motion over 1 s, gravity hold, tip wrench, friction and disturbance bookkeeping.
 // Measured figures are printed ("[measured]") and the tolerances sit a little above them.
 #include <gtest/gtest.h>

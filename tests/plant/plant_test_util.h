@@ -1,15 +1,15 @@
 // Shared helpers of the plant tests: the arm asset, a small URDF that exercises frames the asset
 // does not (rpy origins, tilted axes, off-diagonal inertias, a prismatic joint), and a reference
-// RK4 integration of the analytic model (engine/dynamics.h).
+// RK4 integration of the analytic model (engine/model/dynamics.h).
 #pragma once
 
 #include <Eigen/Core>
 #include <string>
 #include <vector>
 
-#include "engine/dynamics.h"
-#include "engine/model.h"
-#include "engine/r7_mapping.h"
+#include "engine/model/dynamics.h"
+#include "engine/model/model.h"
+#include "engine/model/r7_mapping.h"
 
 namespace armlab::test {
 

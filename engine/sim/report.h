@@ -4,8 +4,8 @@
 #include <string>
 #include <vector>
 
-#include "app/sim/session.h"
-#include "app/sim/svg_plot.h"
+#include "engine/sim/session.h"
+#include "engine/sim/svg_plot.h"
 
 namespace armlab::sim {
 

@@ -1,4 +1,4 @@
-#include "app/sim/session.h"
+#include "engine/sim/session.h"
 
 #include <algorithm>
 #include <chrono>
@@ -9,9 +9,9 @@
 #include <nlohmann/json.hpp>
 #include <random>
 
-#include "engine/dynamics.h"
+#include "engine/model/dynamics.h"
 #include "engine/plant/bullet_plant.h"
-#include "engine/r7_mapping.h"
+#include "engine/model/r7_mapping.h"
 
 namespace armlab::sim {
 

@@ -1,4 +1,4 @@
-#include "app/sim/scenario.h"
+#include "engine/sim/scenario.h"
 
 #include <cmath>
 #include <filesystem>

@@ -12,7 +12,7 @@
 #include <mutex>
 #include <sstream>
 
-#include "engine/model.h"
+#include "engine/model/model.h"
 
 namespace armlab {
 namespace {

@@ -1,4 +1,4 @@
-#include "engine/r7_mapping.h"
+#include "engine/model/r7_mapping.h"
 
 #include <cmath>
 

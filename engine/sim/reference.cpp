@@ -7,10 +7,10 @@
 #include <chrono>
 #include <cmath>
 
-#include "app/sim/session.h"
+#include "engine/sim/session.h"
 #include "control/ik.h"
 #include "control/trajectory.h"
-#include "engine/dynamics.h"
+#include "engine/model/dynamics.h"
 
 namespace armlab::sim {
 namespace {

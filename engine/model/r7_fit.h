@@ -1,8 +1,8 @@
 // Fitting the paper's D-H chain to the real robot's URDF chain (see r7_mapping.h).
 #pragma once
 
-#include "engine/model.h"
-#include "engine/r7_mapping.h"
+#include "engine/model/model.h"
+#include "engine/model/r7_mapping.h"
 
 namespace armlab {
 

@@ -1,4 +1,4 @@
-#include "app/sim/compare.h"
+#include "engine/sim/compare.h"
 
 #include <algorithm>
 #include <cmath>
@@ -6,8 +6,8 @@
 #include <fstream>
 #include <iostream>
 
-#include "app/sim/report.h"
-#include "app/sim/svg_plot.h"
+#include "engine/sim/report.h"
+#include "engine/sim/svg_plot.h"
 
 namespace armlab::sim {
 

@@ -4,7 +4,7 @@
 #include <string>
 #include <vector>
 
-#include "app/sim/session.h"
+#include "engine/sim/session.h"
 
 namespace armlab::sim {
 

@@ -1,4 +1,4 @@
-#include "app/sim/svg_plot.h"
+#include "engine/sim/svg_plot.h"
 
 #include <algorithm>
 #include <cmath>

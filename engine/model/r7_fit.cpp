@@ -1,10 +1,10 @@
-#include "engine/r7_fit.h"
+#include "engine/model/r7_fit.h"
 
 #include <Eigen/Cholesky>
 #include <cmath>
 #include <random>
 
-#include "engine/dynamics.h"
+#include "engine/model/dynamics.h"
 
 namespace armlab {
 namespace {

@@ -1,4 +1,4 @@
-#include "app/sim/report.h"
+#include "engine/sim/report.h"
 
 #include <cstdio>
 #include <filesystem>

@@ -1,6 +1,6 @@
 // Spatial-vector algorithms (Featherstone), every quantity in the base frame at the base
 // origin, motion vectors [omega; v_O], force vectors [n_O; f].
-#include "engine/dynamics.h"
+#include "engine/model/dynamics.h"
 
 #include <Eigen/Cholesky>
 #include <cmath>

@@ -16,9 +16,9 @@
 #include <utility>
 #include <vector>
 
-#include "app/sim/scenario.h"
+#include "engine/sim/scenario.h"
 #include "control/controller.h"
-#include "engine/model.h"
+#include "engine/model/model.h"
 
 namespace armlab::sim {
 

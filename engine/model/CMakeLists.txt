@@ -1,0 +1,12 @@
+# armlab_model: the arm as data, kinematics and dynamics (Eigen + urdfdom; no Bullet).
+add_library(armlab_model
+  model.cpp
+  urdf_loader.cpp
+  dynamics.cpp
+  r7_mapping.cpp
+  r7_fit.cpp
+)
+target_include_directories(armlab_model PUBLIC ${ARMLAB_SOURCE_DIR})
+target_link_libraries(armlab_model PUBLIC Eigen3::Eigen PRIVATE PkgConfig::URDFDOM PkgConfig::TINYXML)
+armlab_warnings(armlab_model)
+
