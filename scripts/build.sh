@@ -9,11 +9,11 @@ case "$kind" in
   *) echo "usage: scripts/build.sh [release|asan]" >&2; exit 2 ;;
 esac
 gen=()
-# ccache (installed by deps.sh) keyed on paths relative to the checkout, so that worktrees
-# and fresh clones share one cache.
+# ccache (installed by deps.sh), keyed on paths relative to the checkout (CCACHE_BASEDIR), so
+# that worktrees and fresh clones of the repo share one cache.
 if command -v ccache >/dev/null 2>&1; then
   args+=(-DCMAKE_C_COMPILER_LAUNCHER=ccache -DCMAKE_CXX_COMPILER_LAUNCHER=ccache)
-  export CCACHE_BASEDIR="${CCACHE_BASEDIR:-$(cd .. && pwd)}" CCACHE_NOHASHDIR=1
+  export CCACHE_BASEDIR="${CCACHE_BASEDIR:-$(pwd)}" CCACHE_NOHASHDIR=1
   export CCACHE_MAXSIZE="${CCACHE_MAXSIZE:-5G}"
 fi
 command -v ninja >/dev/null 2>&1 && gen=(-G Ninja)
