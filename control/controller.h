@@ -32,6 +32,9 @@ struct Diagnostics {
   Eigen::VectorXd f_hat;           // RBF estimate of f(x)
   Eigen::VectorXd f_true_nominal;  // f(x) from the nominal model, for comparison
   double w_norm_M = 0, w_norm_C = 0, w_norm_G = 0, w_norm_F = 0;
+  // The networks' M, C, G (with the prior when there is one) against the nominal model's:
+  // ||M_hat - M_n||_F, ||C_hat - C_n||_F, ||G_hat - G_n|| (0 for controllers without networks).
+  double err_M = 0, err_C = 0, err_G = 0;
 };
 
 // One tunable: the GUI draws a slider for it, `--set name=value` sets it, gain files store it.
@@ -55,6 +58,13 @@ class Controller {
   virtual const Diagnostics& diagnostics() const = 0;
   // Every tunable of this controller, pointing into its live gains (edit between Updates).
   virtual std::vector<ParamInfo> Params() = 0;
+  // The joint states the task visits (columns: samples of the reference in time order), given
+  // before Reset() by whoever owns the task; controllers whose design depends on the operating
+  // region (the RBF centres and input scaling) use it at their next Reset(). Not real-time.
+  virtual void SetOperatingRegion(const Eigen::MatrixXd& q, const Eigen::MatrixXd& qd) {
+    (void)q;
+    (void)qd;
+  }
 };
 
 // Names: "rbf_ndo" (the paper's), "smc_ndo", "smc_sign", "pd_ndo", "fa_smc", "ctc" (computed

@@ -207,11 +207,18 @@ std::vector<ParamInfo> FuzzySlidingMode::Params() {
 // ----------------------------------------------------------------------------------------------
 RbfNdo::RbfNdo(const ArmModel& m, const std::string& gs) : ControllerBase("rbf_ndo", m, gs) {
   if (!IsPaper(gs)) {
-    width_ = 1.0;
-    in_scale_ = 1.0;
-    F_M_ = F_C_ = F_G_ = F_F_ = 5;
-    k_M_ = k_C_ = k_G_ = k_F_ = 0.01;
-    prior_ = 1;
+    // The project's network design (control/README.md): inputs scaled to the visited range,
+    // centres along the reference, widths matched to their spacing, learning rates per network.
+    scaling_ = 1;
+    centres_ = 1;
+    width_spacing_ = 2;
+    width_ = 1;
+    F_M_ = 5;     // regressor xi_1 (rad/s^2, with Lambda e_dot): diverges from F_M ~ 15
+    F_C_ = 200;   // regressor xi_2 ~ q_dot_d (<= 0.75 rad/s)
+    F_G_ = 3000;  // regressor 1; the largest term (gravity, several N m)
+    F_F_ = 300;   // regressor 1; the friction the observer leaves
+    k_M_ = k_C_ = k_G_ = k_F_ = 0.001;
+    prior_ = 0;
   }
   const int n = n_;
   Mhat_.setZero(n, n);
@@ -225,17 +232,103 @@ RbfNdo::RbfNdo(const ArmModel& m, const std::string& gs) : ControllerBase("rbf_n
   ResetLaw();
 }
 
+void RbfNdo::SetOperatingRegion(const Eigen::MatrixXd& q, const Eigen::MatrixXd& qd) {
+  if (q.rows() != n_ || qd.rows() != n_ || q.cols() != qd.cols()) {
+    throw std::invalid_argument("SetOperatingRegion: q and qd must be dof x N");
+  }
+  region_q_ = q;
+  region_qd_ = qd;
+  layout_.resize(0);  // rebuild the layers at the next Reset
+}
+
+void RbfNdo::ConfigureLayers() {
+  const int n = n_;
+  const int k = std::max(1, static_cast<int>(std::lround(nodes_)));
+  const long N = region_q_.cols();
+  const bool region = N > 0;
+  // Per input: u = (x - offset) * gain, [-1, 1] over the visited range when scaling = 1.
+  Eigen::VectorXd off = Eigen::VectorXd::Zero(2 * n),
+                  gain = Eigen::VectorXd::Constant(2 * n, in_scale_);
+  if (scaling_ != 0 && region) {
+    constexpr double kMinHalfRange = 0.05;  // rad or rad/s: a joint that barely moves
+    for (int i = 0; i < 2 * n; ++i) {
+      const auto row = i < n ? region_q_.row(i) : region_qd_.row(i - n);
+      const double lo = row.minCoeff(), hi = row.maxCoeff();
+      off[i] = 0.5 * (lo + hi);
+      gain[i] = in_scale_ / std::max(0.5 * (hi - lo), kMinHalfRange);
+    }
+  }
+  auto centres_for = [&](int first, int count) {
+    if (centres_ == 0 || !region) return RbfLayer::DiagonalCentres(count, k, c_min_, c_max_);
+    Eigen::MatrixXd c(count, k);  // k samples of the reference, evenly spaced in time
+    for (int j = 0; j < k; ++j) {
+      const long s = k > 1 ? std::lround(static_cast<double>(j) * (N - 1) / (k - 1)) : N / 2;
+      for (int i = 0; i < count; ++i) {
+        const int d = first + i;
+        const double x = d < n ? region_q_(d, s) : region_qd_(d - n, s);
+        c(i, j) = (x - off[d]) * gain[d];
+      }
+    }
+    return c;
+  };
+  auto configure = [&](RbfLayer* layer, int first, int count) {
+    const Eigen::MatrixXd c = centres_for(first, count);
+    const double spacing = RbfLayer::MeanSpacing(c);
+    const double b = width_spacing_ > 0 && spacing > 0 ? width_spacing_ * spacing : width_;
+    layer->Configure(off.segment(first, count), gain.segment(first, count), c, std::max(b, 1e-6));
+  };
+  configure(&lm_, 0, n);      // M(q)
+  configure(&lc_, 0, 2 * n);  // C(q, q_dot)
+  configure(&lg_, 0, n);      // G(q)
+  configure(&lf_, n, n);      // F(q_dot)
+}
+
+void RbfNdo::FitToNominal() {
+  // Least squares over the region's samples: Phi W = target, ridge 1e-9 tr(Phi^T Phi) / k.
+  const int n = n_;
+  const long N = region_q_.cols();
+  if (N == 0 || prior_ != 0) return;  // with the prior the residual target is 0: zero weights
+  const int k = lm_.nodes();
+  Eigen::MatrixXd Pm(N, k), Pc(N, k), Pg(N, k), Tm(N, n * n), Tc(N, n * n), Tg(N, n);
+  Eigen::VectorXd qqd(2 * n);
+  for (long s = 0; s < N; ++s) {
+    const Eigen::VectorXd q = region_q_.col(s), qd = region_qd_.col(s);
+    qqd << q, qd;
+    Pm.row(s) = lm_.Evaluate(q).transpose();
+    Pc.row(s) = lc_.Evaluate(qqd).transpose();
+    Pg.row(s) = lg_.Evaluate(q).transpose();
+    const Eigen::MatrixXd M = MassMatrix(model_, data_, q);
+    const Eigen::MatrixXd C = CoriolisMatrix(model_, data_, q, qd);
+    Tm.row(s) = Eigen::Map<const Eigen::RowVectorXd>(M.data(), n * n);
+    Tc.row(s) = Eigen::Map<const Eigen::RowVectorXd>(C.data(), n * n);
+    Tg.row(s) = GravityTorques(model_, data_, q).transpose();
+  }
+  auto solve = [k](const Eigen::MatrixXd& P, const Eigen::MatrixXd& T) {
+    Eigen::MatrixXd A = P.transpose() * P;
+    A.diagonal().array() += 1e-9 * A.trace() / k + 1e-300;
+    return Eigen::MatrixXd(A.ldlt().solve(P.transpose() * T));
+  };
+  W_M_ = solve(Pm, Tm);
+  W_C_ = solve(Pc, Tc);
+  W_G_ = solve(Pg, Tg);
+  W_F_.setZero();
+}
+
 void RbfNdo::ResetLaw() {
   const int n = n_;
   const int k = std::max(1, static_cast<int>(std::lround(nodes_)));
-  lm_.Configure(n, k, c_min_, c_max_, width_, in_scale_);
-  lc_.Configure(2 * n, k, c_min_, c_max_, width_, in_scale_);
-  lg_.Configure(n, k, c_min_, c_max_, width_, in_scale_);
-  lf_.Configure(n, k, c_min_, c_max_, width_, in_scale_);
+  Eigen::VectorXd layout(12);
+  layout << k, c_min_, c_max_, width_, in_scale_, width_spacing_, scaling_, centres_, prior_, init_,
+      static_cast<double>(region_q_.cols()), region_q_.cols() ? region_q_.sum() : 0.0;
+  const bool same = layout_.size() == layout.size() && layout_ == layout;
+  if (carry_ != 0 && same && W_M_.rows() == k) return;  // a second pass keeps what it learned
+  if (!same) ConfigureLayers();
+  layout_ = layout;
   W_M_.setZero(k, n * n);
   W_C_.setZero(k, n * n);
   W_G_.setZero(k, n);
   W_F_.setZero(k, n);
+  if (init_ != 0) FitToNominal();
 }
 
 void RbfNdo::Law(const Measured& x, const JointReference&, double dt) {
@@ -253,22 +346,33 @@ void RbfNdo::Law(const Measured& x, const JointReference&, double dt) {
   f_hat_.noalias() = Mhat_ * xi1_;  // Eq. 35
   f_hat_.noalias() += Chat_ * xi2_;
   f_hat_ += Ghat_ + Fhat_;
-  if (prior_ != 0) f_hat_ += diag_.f_true_nominal;
+  if (prior_ != 0) {
+    f_hat_ += diag_.f_true_nominal;
+    diag_.err_M = Mhat_.norm();  // the networks hold the residual
+    diag_.err_C = Chat_.norm();
+    diag_.err_G = Ghat_.norm();
+  } else {
+    diag_.err_M = (Mhat_ - M_).norm();
+    diag_.err_C = (Chat_ - C_).norm();
+    diag_.err_G = (Ghat_ - G_).norm();
+  }
   tau_ = f_hat_ + kr_ + robust_;  // Eq. 24
   diag_.f_hat = f_hat_;
-  // Eq. 36 with e-modification; the gradient term explicit, the decay implicit.
-  rs_ = s_.cwiseProduct(r_);
-  const double nr = r_.norm();
-  R_.noalias() = rs_ * xi1_.transpose();
-  W_M_.noalias() += (dt * F_M_) * pM * Eigen::Map<const Eigen::RowVectorXd>(R_.data(), n * n);
-  W_M_ /= 1.0 + dt * k_M_ * F_M_ * nr;
-  R_.noalias() = rs_ * xi2_.transpose();
-  W_C_.noalias() += (dt * F_C_) * pC * Eigen::Map<const Eigen::RowVectorXd>(R_.data(), n * n);
-  W_C_ /= 1.0 + dt * k_C_ * F_C_ * nr;
-  W_G_.noalias() += (dt * F_G_) * pG * rs_.transpose();
-  W_G_ /= 1.0 + dt * k_G_ * F_G_ * nr;
-  W_F_.noalias() += (dt * F_F_) * pF * rs_.transpose();
-  W_F_ /= 1.0 + dt * k_F_ * F_F_ * nr;
+  if (learn_ != 0) {
+    // Eq. 36 with e-modification; the gradient term explicit, the decay implicit.
+    rs_ = s_.cwiseProduct(r_);
+    const double nr = r_.norm();
+    R_.noalias() = rs_ * xi1_.transpose();
+    W_M_.noalias() += (dt * F_M_) * pM * Eigen::Map<const Eigen::RowVectorXd>(R_.data(), n * n);
+    W_M_ /= 1.0 + dt * k_M_ * F_M_ * nr;
+    R_.noalias() = rs_ * xi2_.transpose();
+    W_C_.noalias() += (dt * F_C_) * pC * Eigen::Map<const Eigen::RowVectorXd>(R_.data(), n * n);
+    W_C_ /= 1.0 + dt * k_C_ * F_C_ * nr;
+    W_G_.noalias() += (dt * F_G_) * pG * rs_.transpose();
+    W_G_ /= 1.0 + dt * k_G_ * F_G_ * nr;
+    W_F_.noalias() += (dt * F_F_) * pF * rs_.transpose();
+    W_F_ /= 1.0 + dt * k_F_ * F_F_ * nr;
+  }
   diag_.w_norm_M = W_M_.norm();
   diag_.w_norm_C = W_C_.norm();
   diag_.w_norm_G = W_G_.norm();
@@ -278,19 +382,39 @@ void RbfNdo::Law(const Measured& x, const JointReference&, double dt) {
 std::vector<ParamInfo> RbfNdo::Params() {
   auto p = ControllerBase::Params();
   p.push_back({"nodes", &nodes_, 1, 50, "hidden nodes per network", false, true});
-  p.push_back({"c_min", &c_min_, -10, 0, "first node centre", false, true});
-  p.push_back({"c_max", &c_max_, 0, 10, "last node centre", false, true});
-  p.push_back({"width", &width_, 0.01, 100, "Gaussian width b, Eq. 17", true, true});
-  p.push_back({"in_scale", &in_scale_, 0.01, 100, "network input scaling", true, true});
-  p.push_back({"F_M", &F_M_, 0, 1e4, "learning rate of the M network, Eq. 36"});
-  p.push_back({"F_C", &F_C_, 0, 1e4, "learning rate of the C network"});
-  p.push_back({"F_G", &F_G_, 0, 1e4, "learning rate of the G network"});
-  p.push_back({"F_F", &F_F_, 0, 1e4, "learning rate of the F network"});
+  p.push_back(
+      {"c_min", &c_min_, -10, 0, "first node centre (centres = 0, scaled units)", false, true});
+  p.push_back(
+      {"c_max", &c_max_, 0, 10, "last node centre (centres = 0, scaled units)", false, true});
+  p.push_back({"width", &width_, 0.01, 100, "Gaussian width b, Eq. 17 (when width_spacing = 0)",
+               true, true});
+  p.push_back({"width_spacing", &width_spacing_, 0, 10,
+               "b = this times the mean spacing of neighbouring centres; 0: b = width", false,
+               true});
+  p.push_back(
+      {"in_scale", &in_scale_, 0.01, 100, "network input scaling (times the range's)", true, true});
+  p.push_back({"scaling", &scaling_, 0, 1,
+               "1: each input scaled to [-1, 1] over the range the task visits; 0: raw", false,
+               true});
+  p.push_back({"centres", &centres_, 0, 1,
+               "0: c_j 1 on linspace(c_min, c_max) (the paper's); 1: along the reference", false,
+               true});
+  p.push_back({"F_M", &F_M_, 0, 1e5, "learning rate of the M network, Eq. 36", true});
+  p.push_back({"F_C", &F_C_, 0, 1e5, "learning rate of the C network", true});
+  p.push_back({"F_G", &F_G_, 0, 1e5, "learning rate of the G network", true});
+  p.push_back({"F_F", &F_F_, 0, 1e5, "learning rate of the F network", true});
   p.push_back({"k_M", &k_M_, 0, 10, "e-modification k_M", false});
   p.push_back({"k_C", &k_C_, 0, 10, "e-modification k_C", false});
   p.push_back({"k_G", &k_G_, 0, 10, "e-modification k_G", false});
   p.push_back({"k_F", &k_F_, 0, 10, "e-modification k_F", false});
-  p.push_back({"prior", &prior_, 0, 1, "1: nominal model added to f_hat (residual learning)"});
+  p.push_back({"prior", &prior_, 0, 1,
+               "0: model-free f_hat (the paper's); 1: nominal model + networks (project variant)",
+               false, true});
+  p.push_back({"init", &init_, 0, 1,
+               "initial weights: 0 zero (cold), 1 least-squares fit to the nominal model", false,
+               true});
+  p.push_back({"learn", &learn_, 0, 1, "0: weights frozen at their initial values (Eq. 36 off)"});
+  p.push_back({"carry", &carry_, 0, 1, "1: Reset keeps the learned weights (a second pass)"});
   return p;
 }
 

@@ -127,20 +127,35 @@ class FuzzySlidingMode : public ControllerBase {
 //   M_hat_ij = W_M,ij^T phi_M(q), C_hat_ij = W_C,ij^T phi_C(q, q_dot), G_hat_i = W_G,i^T
 //   phi_G(q), F_hat_i = W_F,i^T phi_F(q_dot); weight law Eq. 36 with e-modification:
 //   W_dot = F phi (s . r) xi^T - k F |r| W, integrated by implicit Euler in the decay.
+// Network design (the paper gives only 11 nodes, c = -1:0.2:1 and b = 20): `scaling = 1`
+// maps each input to [-1, 1] over the range the task visits (SetOperatingRegion), `centres`
+// 0 puts node j at c_j 1 (the paper's diagonal), 1 at k samples of the reference spaced evenly
+// in time; `width_spacing` > 0 sets b to that multiple of the mean distance between
+// neighbouring centres. `init = 1` starts from the least-squares fit of the networks to the
+// nominal M, C, G on the region (F: 0); `learn = 0` freezes the weights; `carry = 1` keeps the
+// learned weights across Reset() (a second pass of the task) while the layout is unchanged.
 class RbfNdo : public ControllerBase {
  public:
   RbfNdo(const ArmModel& m, const std::string& gs);
   std::vector<ParamInfo> Params() override;
+  void SetOperatingRegion(const Eigen::MatrixXd& q, const Eigen::MatrixXd& qd) override;
 
  protected:
   void Law(const Measured& x, const JointReference& ref, double dt) override;
   void ResetLaw() override;
 
  private:
+  void ConfigureLayers();
+  void FitToNominal();
+
   double nodes_ = 11, c_min_ = -1, c_max_ = 1, width_ = 20, in_scale_ = 1;
+  double width_spacing_ = 0, scaling_ = 0, centres_ = 0;
   double F_M_ = 100, F_C_ = 100, F_G_ = 100, F_F_ = 100;
   double k_M_ = 0.01, k_C_ = 0.01, k_G_ = 0.01, k_F_ = 0.01;
   double prior_ = 0;  // 1: f_hat adds the nominal model's f (the networks learn the residual)
+  double init_ = 0, learn_ = 1, carry_ = 0;
+  Eigen::MatrixXd region_q_, region_qd_;  // n x N samples of the task
+  Eigen::VectorXd layout_;                // what the layers were built from (for carry)
   RbfLayer lm_, lc_, lg_, lf_;
   Eigen::MatrixXd W_M_, W_C_, W_G_, W_F_;  // k x n^2, k x n^2, k x n, k x n
   Eigen::MatrixXd Mhat_, Chat_, R_;

@@ -10,8 +10,8 @@
 #include <random>
 
 #include "engine/model/dynamics.h"
-#include "engine/plant/bullet_plant.h"
 #include "engine/model/r7_mapping.h"
+#include "engine/plant/bullet_plant.h"
 
 namespace armlab::sim {
 
@@ -273,6 +273,16 @@ void Session::BuildController(const std::string& name, const std::string& gain_s
     for (const auto& k : control::ControllerNames()) known += (known.empty() ? "" : ", ") + k;
     throw ScenarioError(scenario_.path + ": field 'controller.name': unknown controller '" + name +
                         "' (known: " + known + ")");
+  }
+  {
+    // The joint states the task visits (every 10th tick), for designs that depend on them.
+    const size_t stride = 10, count = (reference_.size() + stride - 1) / stride;
+    Eigen::MatrixXd q(dof(), count), qd(dof(), count);
+    for (size_t s = 0; s < count; ++s) {
+      q.col(static_cast<Eigen::Index>(s)) = reference_.q[s * stride];
+      qd.col(static_cast<Eigen::Index>(s)) = reference_.qd[s * stride];
+    }
+    if (count > 0) c->SetOperatingRegion(q, qd);
   }
   auto params = c->Params();
   auto apply = [&](const std::vector<std::pair<std::string, double>>& values) {
