@@ -213,7 +213,7 @@ RbfNdo::RbfNdo(const ArmModel& m, const std::string& gs) : ControllerBase("rbf_n
     centres_ = 1;
     width_spacing_ = 2;
     width_ = 1;
-    F_M_ = 5;     // regressor xi_1 (rad/s^2, with Lambda e_dot): diverges from F_M ~ 15
+    F_M_ = 20;    // regressor xi_1 (with Lambda e_dot); diverges from ~50 on the Eigen plant
     F_C_ = 200;   // regressor xi_2 ~ q_dot_d (<= 0.75 rad/s)
     F_G_ = 3000;  // regressor 1; the largest term (gravity, several N m)
     F_F_ = 300;   // regressor 1; the friction the observer leaves
@@ -229,6 +229,7 @@ RbfNdo::RbfNdo(const ArmModel& m, const std::string& gs) : ControllerBase("rbf_n
   f_hat_.setZero(n);
   qqd_.setZero(2 * n);
   rs_.setZero(n);
+  cw_.setZero(n);
   ResetLaw();
 }
 
@@ -362,10 +363,16 @@ void RbfNdo::Law(const Measured& x, const JointReference&, double dt) {
     // Eq. 36 with e-modification; the gradient term explicit, the decay implicit.
     rs_ = s_.cwiseProduct(r_);
     const double nr = r_.norm();
-    R_.noalias() = rs_ * xi1_.transpose();
+    // Columns of M_hat and C_hat weighted by s_j / max s: entry ij learns at a rate scaled to
+    // its size (the wrist's xi_j, large and noisy with Lambda e_dot, moves its 1e-4 kg m^2
+    // entries, not the shoulder's row).
+    cw_ = s_ / std::max(s_.maxCoeff(), 1e-300);
+    tmp_ = cw_.cwiseProduct(xi1_);
+    R_.noalias() = rs_ * tmp_.transpose();
     W_M_.noalias() += (dt * F_M_) * pM * Eigen::Map<const Eigen::RowVectorXd>(R_.data(), n * n);
     W_M_ /= 1.0 + dt * k_M_ * F_M_ * nr;
-    R_.noalias() = rs_ * xi2_.transpose();
+    tmp_ = cw_.cwiseProduct(xi2_);
+    R_.noalias() = rs_ * tmp_.transpose();
     W_C_.noalias() += (dt * F_C_) * pC * Eigen::Map<const Eigen::RowVectorXd>(R_.data(), n * n);
     W_C_ /= 1.0 + dt * k_C_ * F_C_ * nr;
     W_G_.noalias() += (dt * F_G_) * pG * rs_.transpose();
@@ -399,10 +406,10 @@ std::vector<ParamInfo> RbfNdo::Params() {
   p.push_back({"centres", &centres_, 0, 1,
                "0: c_j 1 on linspace(c_min, c_max) (the paper's); 1: along the reference", false,
                true});
-  p.push_back({"F_M", &F_M_, 0, 1e5, "learning rate of the M network, Eq. 36", true});
-  p.push_back({"F_C", &F_C_, 0, 1e5, "learning rate of the C network", true});
-  p.push_back({"F_G", &F_G_, 0, 1e5, "learning rate of the G network", true});
-  p.push_back({"F_F", &F_F_, 0, 1e5, "learning rate of the F network", true});
+  p.push_back({"F_M", &F_M_, 0, 1e5, "learning rate of the M network, Eq. 36"});
+  p.push_back({"F_C", &F_C_, 0, 1e5, "learning rate of the C network"});
+  p.push_back({"F_G", &F_G_, 0, 1e5, "learning rate of the G network"});
+  p.push_back({"F_F", &F_F_, 0, 1e5, "learning rate of the F network"});
   p.push_back({"k_M", &k_M_, 0, 10, "e-modification k_M", false});
   p.push_back({"k_C", &k_C_, 0, 10, "e-modification k_C", false});
   p.push_back({"k_G", &k_G_, 0, 10, "e-modification k_G", false});

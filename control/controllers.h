@@ -159,7 +159,7 @@ class RbfNdo : public ControllerBase {
   RbfLayer lm_, lc_, lg_, lf_;
   Eigen::MatrixXd W_M_, W_C_, W_G_, W_F_;  // k x n^2, k x n^2, k x n, k x n
   Eigen::MatrixXd Mhat_, Chat_, R_;
-  Eigen::VectorXd Ghat_, Fhat_, f_hat_, qqd_, rs_;
+  Eigen::VectorXd Ghat_, Fhat_, f_hat_, qqd_, rs_, cw_;
 };
 
 }  // namespace armlab::control
