@@ -208,7 +208,13 @@ const Registrar kRegistrar([](CLI::App& root) {
       ->capture_default_str();
   c->add_option("--write-targets", args->write_targets, "write the targets used to this CSV");
   c->add_option("--out", args->out, "solutions CSV: q1..qN, status, iterations, errors, time");
-  c->add_option("--solver", args->solver, "igdik | gradnorm | dls")->capture_default_str();
+  c->add_option("--solver", args->solver,
+                "igdik | gradnorm | dls. igdik is the paper's IGDIK (Eqs. 11-13), a path "
+                "tracker: warm along a path (--warm, each row seeded with the previous "
+                "solution) it converges, as the paper uses it; cold on random poses it "
+                "converges on few targets and stops at the iteration cap on the others "
+                "(docs/paper-reproduction.md, Table 1). dls is the cold solver")
+      ->capture_default_str();
   c->add_flag("--warm", args->warm, "seed each row from the previous solution (paths)");
   c->add_option("--max-iterations", args->max_iterations,
                 "per attempt (default 100 for dls, 5000 for the gradient solvers)");

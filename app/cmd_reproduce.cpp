@@ -2,6 +2,7 @@
 // (with its figures under DIR/reproduction/): Table 1 (IK along the spiral: IGDIK, gradient
 // normalization, DLS) and Table 4 (Eq. 54 per axis for every controller, both readings of the
 // unit) beside the paper's numbers. `armlab reproduce --out docs` rewrites the committed report.
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <filesystem>
@@ -9,16 +10,17 @@
 #include <iostream>
 #include <map>
 #include <memory>
+#include <random>
 #include <sstream>
 
 #include "app/command.h"
-#include "engine/sim/compare.h"
-#include "engine/sim/report.h"
-#include "engine/sim/svg_plot.h"
 #include "control/ik.h"
 #include "control/trajectory.h"
 #include "engine/model/dynamics.h"
 #include "engine/model/r7_mapping.h"
+#include "engine/sim/compare.h"
+#include "engine/sim/report.h"
+#include "engine/sim/svg_plot.h"
 
 namespace armlab::app {
 namespace {
@@ -85,6 +87,46 @@ IkRow IkAlongSpiral(const ArmModel& model, const control::SpiralPath& path, doub
   return row;
 }
 
+// IK of random reachable poses (FK of uniform joint vectors within the limits, [-pi, pi] where
+// none; std::mt19937(seed)), each solved cold from q = 0 without restarts: how many converge.
+struct ColdRow {
+  std::string solver;
+  int solved = 0, total = 0;
+  double median_pos = 0;
+};
+ColdRow IkCold(const ArmModel& model, control::IkSolverType type, int count, unsigned seed) {
+  control::IkOptions o;
+  o.solver = type;
+  o.restarts = 0;
+  o.max_iterations = type == control::IkSolverType::kDls ? 100 : 5000;
+  control::IkSolver solver(model);
+  ArmData data(model);
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  const Eigen::VectorXd lo = model.LowerLimits(), hi = model.UpperLimits();
+  const int n = model.dof();
+  Eigen::VectorXd q(n);
+  ColdRow row;
+  row.solver = control::ToString(type);
+  row.total = count;
+  std::vector<double> pos;
+  for (int k = 0; k < count; ++k) {
+    for (int i = 0; i < n; ++i) {
+      const double l = std::isfinite(lo[i]) ? lo[i] : -M_PI;
+      const double h = std::isfinite(hi[i]) ? hi[i] : M_PI;
+      q[i] = l + (h - l) * u(rng);
+    }
+    const Eigen::Isometry3d target = TipPose(model, data, q);
+    const control::IkResult& r = solver.Solve(target, Eigen::VectorXd::Zero(n), o);
+    row.solved += r.converged() ? 1 : 0;
+    const Eigen::Isometry3d& T = TipPose(model, data, r.q);
+    pos.push_back((target.translation() - T.translation()).norm());
+  }
+  std::sort(pos.begin(), pos.end());
+  row.median_pos = pos.empty() ? 0 : pos[pos.size() / 2];
+  return row;
+}
+
 struct PaperRow {
   const char* controller;
   double x, y, z;
@@ -133,6 +175,11 @@ int Reproduce(const ReproduceOptions& o) {
     std::cout << "Table 1: " << control::ToString(type) << " along the spiral ..." << std::endl;
     ik.push_back(IkAlongSpiral(model, path, dt, ref.q[0], type, o.ik_iterations));
   }
+  std::vector<ColdRow> cold;
+  for (auto type : {control::IkSolverType::kIgdik, control::IkSolverType::kDls}) {
+    std::cout << "IK cold: " << control::ToString(type) << " on 300 random poses ..." << std::endl;
+    cold.push_back(IkCold(model, type, 300, 7));
+  }
   {
     sim::PlotPanel p;
     p.title = "IK position error |p_target - FK(q)| along the spiral (warm-started)";
@@ -150,6 +197,57 @@ int Reproduce(const ReproduceOptions& o) {
   // ---- Table 4.
   std::cout << "Table 4: every controller on " << scenario_path << " ..." << std::endl;
   const auto rows = sim::RunCompare(scenario_path, {}, {}, figs + "/runs", false, false);
+  // The two structures of rbf_ndo and its learning switches, each its own run.
+  struct Variant {
+    const char* label;
+    const char* what;
+    std::vector<std::string> sets;
+  };
+  const std::vector<Variant> variants = {
+      {"prior 0, cold", "the paper's model-free networks, zero initial weights (the default)", {}},
+      {"prior 0, frozen",
+       "the same with learning switched off (learn = 0: weights stay 0)",
+       {"gains.learn=0"}},
+      {"prior 0, init = fit",
+       "warm start: weights fitted offline to the nominal M, C, G, then learning online",
+       {"gains.init=1"}},
+      {"prior 0, init = fit, frozen", "the offline fit alone", {"gains.init=1", "gains.learn=0"}},
+      {"prior 1",
+       "the project's variant: nominal model + networks learning the residual",
+       {"gains.prior=1"}},
+      {"smc_ndo", "no networks: the nominal model's f", {"controller.name=\"smc_ndo\""}}};
+  std::vector<sim::CompareRow> vrows;
+  for (const Variant& v : variants) {
+    std::cout << "Table 4 variant: " << v.label << " ..." << std::endl;
+    sim::Session session(sim::LoadScenario(scenario_path, v.sets));
+    session.RunToEnd();
+    sim::CompareRow r;
+    r.label = v.label;
+    r.controller = v.what;
+    r.metrics = session.metrics();
+    r.status = r.metrics.diverged ? r.metrics.message : "finished";
+    vrows.push_back(std::move(r));
+  }
+  // Learning over time and over a second pass, on the default (prior 0, cold).
+  sim::Learning pass1, pass2;
+  sim::Metrics pass1_m, pass2_m;
+  {
+    sim::Session session(scenario);
+    session.RunToEnd();
+    pass1 = session.learning();
+    pass1_m = session.metrics();
+    const std::string tmp = figs + "/learning_run";
+    sim::WriteRunOutputs(session, tmp, false, true);
+    fs::rename(tmp + "/learning.svg", figs + "/rbf_ndo_learning.svg");
+    fs::remove_all(tmp);
+    session.StartNextPass();
+    session.RunToEnd();
+    pass2 = session.learning();
+    pass2_m = session.metrics();
+    sim::WriteRunOutputs(session, tmp, false, true);
+    fs::rename(tmp + "/learning.svg", figs + "/rbf_ndo_learning_pass2.svg");
+    fs::remove_all(tmp);
+  }
   sim::WriteCompareOutputs(rows, "Controllers on " + scenario.name, figs);
   {
     // The plots of the proposed controller's run, next to the report (the same deterministic
@@ -221,7 +319,17 @@ int Reproduce(const ReproduceOptions& o) {
      << (gn.rms.maxCoeff() > 3.65e-8 ? "worse than" : "comparable to or better than")
      << " the paper's 2-4e-8 m. Damped least squares reaches " << Fmt(dls.rms.maxCoeff())
      << " m in " << Fmt(dls.mean_iter) << " iterations (" << Fmt(dls.us_per_sample)
-     << " us) per sample, which is why the runner uses it to build q_d(t).\n\n";
+     << " us) per sample, which is why the runner uses it to build q_d(t).\n\n"
+     << "IGDIK is the paper's method *warm, along a path* (each sample seeded with the previous "
+        "solution), where it converges on every sample above. Cold, it is not a general "
+        "solver: on 300 random reachable poses (FK of uniform joint vectors within the limits, "
+        "seed 7), each from q = 0 without restarts, to 1e-10 m / 1e-9 rad,";
+  for (const auto& c : cold) {
+    md << " " << c.solver << " converges on " << c.solved << " of " << c.total
+       << " (median final position error " << Fmt(c.median_pos) << " m);";
+  }
+  md << " `armlab ik --solver igdik` reports this status as it is (no hidden fallback; "
+        "`--solver dls` with its restarts is the cold solver).\n\n";
 
   md << "## Table 4: Eq. 54 per axis, every controller in the same run\n\n"
      << "Eq. 54 defines E = sum(e_i^2) / n, a mean square (m^2), while Table 4 labels its "
@@ -255,6 +363,106 @@ int Reproduce(const ReproduceOptions& o) {
     if (r.controller == "rbf_ndo" && r.gain_set == "default") prop = &r;
     if (r.controller == "rbf_ndo" && r.gain_set == "paper") paper_gains = &r;
   }
+  md << "### The two structures of rbf_ndo\n\n"
+     << "`prior = 0` (the default) is the paper's structure: f_hat comes from the networks "
+        "alone (Eqs. 33-36), learning online from zero weights. `prior = 1` is the project's "
+        "variant: f_hat = the nominal model's f + networks that learn the residual. `learn = 0` "
+        "freezes the weights at their initial values; `init = 1` fits them offline (least "
+        "squares over the reference's samples) to the nominal M, C, G before the run. Each row "
+        "is its own run of `armlab run --scenario assets/scenarios/paper_spiral.json` with the "
+        "`--set` shown.\n\n"
+     << "| variant | what | --set | status | MSE x (m^2) | MSE y (m^2) | MSE z (m^2) | RMS x (m) "
+        "| RMS y (m) | RMS z (m) | summed MSE (m^2) | chatter (N m/tick) |\n"
+     << "|---|---|---|---|---|---|---|---|---|---|---|---|\n";
+  for (size_t i = 0; i < vrows.size(); ++i) {
+    const sim::Metrics& m = vrows[i].metrics;
+    std::string set;
+    for (const auto& x : variants[i].sets) set += (set.empty() ? "" : " ") + x;
+    for (char& c : set) {
+      if (c == '"') c = '\'';
+    }
+    md << "| " << vrows[i].label << " | " << vrows[i].controller << " | "
+       << (set.empty() ? "-" : "`" + set + "`") << " | " << vrows[i].status << " | "
+       << Fmt(m.mse_m2.x()) << " | " << Fmt(m.mse_m2.y()) << " | " << Fmt(m.mse_m2.z()) << " | "
+       << Fmt(m.rms_m.x()) << " | " << Fmt(m.rms_m.y()) << " | " << Fmt(m.rms_m.z()) << " | "
+       << Fmt(m.mse_m2.sum()) << " | " << Fmt(m.chatter_Nm) << " |\n";
+  }
+  {
+    const sim::Metrics& cold_m = vrows[0].metrics;
+    const sim::Metrics& frozen_m = vrows[1].metrics;
+    const Eigen::Vector3d paper(5.01e-5, 4.45e-5, 1.39e-5);
+    md << "\n- The model-free controller (prior 0, cold) "
+       << ((cold_m.rms_m.array() <= paper.array()).all() ? "meets" : "does not meet")
+       << " Table 4 in the strict reading (RMS in m), and learning is what does it: with the "
+          "weights frozen the summed MSE is "
+       << Fmt(frozen_m.mse_m2.sum() / cold_m.mse_m2.sum()) << " times larger.\n"
+       << "- The warm start (init = fit) tracks "
+       << Fmt(cold_m.mse_m2.sum() / vrows[2].metrics.mse_m2.sum())
+       << " times better than the cold start in summed MSE, but its networks hold the model "
+          "before the run starts, so it does not show online learning; it is a variant, not the "
+          "default.\n"
+       << "- The project's variant (prior 1) and SMC + NDO both start from the nominal model; "
+          "prior 1 / smc_ndo summed MSE = "
+       << Fmt(vrows[4].metrics.mse_m2.sum() / vrows[5].metrics.mse_m2.sum()) << ".\n\n";
+  }
+  auto learning_row = [&](const char* name, const sim::Learning& l, const sim::Metrics& m) {
+    md << "| " << name;
+    for (double t : {1.0, 2.0, 4.0, 8.0}) {
+      const sim::LearningWindow* w = l.At(t);
+      md << " | " << (w ? Fmt(w->f_err_nominal) : "-");
+    }
+    for (double t : {1.0, 8.0}) {
+      const sim::LearningWindow* w = l.At(t);
+      md << " | " << (w ? Fmt(w->f_err) : "-");
+    }
+    const sim::LearningWindow* w8 = l.At(8.0);
+    md << " | " << (w8 ? Fmt(w8->m_err) + " / " + Fmt(w8->c_err) + " / " + Fmt(w8->g_err) : "-")
+       << " | "
+       << (w8 ? Fmt(w8->w_M) + " / " + Fmt(w8->w_C) + " / " + Fmt(w8->w_G) + " / " + Fmt(w8->w_F)
+              : "-")
+       << " | " << Fmt(m.rms_m.x()) << " / " << Fmt(m.rms_m.y()) << " / " << Fmt(m.rms_m.z())
+       << " |\n";
+  };
+  md << "### What the networks learn (prior 0, cold)\n\n"
+     << "metrics.json of every rbf_ndo run has a `learning` block: per 1 s window the RMS of "
+        "||f_hat - f_nominal|| (f_nominal = M_n xi_1 + C_n xi_2 + G_n of the controller's nominal "
+        "model), of ||f_hat - f|| (f of the true model with the plant's friction), of "
+        "||M_hat - M_n||_F, ||C_hat - C_n||_F, ||G_hat - G_n||, and the weight norms; "
+        "`armlab run --passes 2` runs the task a second time with the learned weights (gain "
+        "carry = 1). Below: the window ending at 1, 2, 4 and 8 s.\n\n"
+     << "| pass | f_hat - f_nominal, 1 s (N m) | 2 s | 4 s | 8 s | f_hat - f (true), 1 s | 8 s | "
+        "M / C / G error at 8 s | ||W|| M / C / G / F at 8 s | RMS x / y / z (m) |\n"
+     << "|---|---|---|---|---|---|---|---|---|---|\n";
+  learning_row("first (cold)", pass1, pass1_m);
+  learning_row("second (carried over)", pass2, pass2_m);
+  {
+    const sim::LearningWindow *a = pass1.At(1.0), *b = pass1.At(4.0), *c = pass1.At(8.0);
+    if (a && b && c) {
+      md << "\nReading: the error of f_hat against the nominal model's f falls from "
+         << Fmt(a->f_err_nominal) << " N m in the first second to " << Fmt(b->f_err_nominal)
+         << " N m at 4 s; at 8 s it is " << Fmt(c->f_err_nominal) << " N m"
+         << (c->f_err_nominal > b->f_err_nominal
+                 ? " (it rises again over the last seconds, where the spiral nears the end of "
+                   "the arm's reach and the joint speeds grow: not monotone)"
+                 : "")
+         << ". The target is the *nominal* model's f because the observer runs on that model: "
+            "it takes the difference between the nominal and the true plant and the friction, "
+            "so against the true f (with friction) the error stays near the friction's size "
+            "("
+         << Fmt(a->f_err) << " -> " << Fmt(c->f_err)
+         << " N m). M_hat, C_hat and G_hat "
+            "separately do not converge to M_n, C_n, G_n (errors at 8 s above): one trajectory "
+            "does not excite every entry, so only their combination f_hat is learned (the usual "
+            "result of adaptive control without persistent excitation). In the second pass "
+            "the weights carry over: RMS x "
+         << Fmt(pass1_m.rms_m.x()) << " -> " << Fmt(pass2_m.rms_m.x()) << " m, y "
+         << Fmt(pass1_m.rms_m.y()) << " -> " << Fmt(pass2_m.rms_m.y()) << ", z "
+         << Fmt(pass1_m.rms_m.z()) << " -> " << Fmt(pass2_m.rms_m.z()) << ".\n\n";
+    }
+  }
+  md << "![learning, first pass](reproduction/rbf_ndo_learning.svg)\n\n"
+     << "![learning, second pass](reproduction/rbf_ndo_learning_pass2.svg)\n\n";
+
   md << "### What the numbers say\n\n";
   if (prop && !prop->metrics.diverged) {
     const sim::Metrics& m = prop->metrics;
@@ -340,19 +548,22 @@ int Reproduce(const ReproduceOptions& o) {
                            "eps_n",
                            {0.5, 1.5, 2.1, 3.0},
                            0.1},
-                          {"Fig. 9", "hidden nodes per network", "nodes", {5, 8, 11, 14}, 0.0},
+                          {"Fig. 9", "hidden nodes per network", "nodes", {3, 5, 8, 11, 14}, 0.0},
                           {"Fig. 10", "NDO gain c", "ndo_c", {10, 20, 60, 100, 120}, 0.0}};
   md << "## Figs. 8-10: the paper's sweeps\n\n"
-     << "The proposed controller with the project gains on the same scenario, one parameter "
-        "changed at a time (what `armlab sweep --param gains.NAME=...` runs). With the "
-        "project's inertia scaling (inertia_scale = 1) the robust gain is in rad/s^2 per unit "
-        "of the nominal diagonal inertia, not in N m as in the paper.\n\n";
+     << "rbf_ndo with its default gains (prior 0: the paper's model-free structure, learning "
+        "from zero weights) on the same scenario, one parameter changed at a time (what "
+        "`armlab sweep --param gains.NAME=...` runs). With the project's inertia scaling "
+        "(inertia_scale = 1) the robust gain is in rad/s^2 per unit of the nominal diagonal "
+        "inertia, not in N m as in the paper. The paper's claims: a larger robust gain cuts the "
+        "error (and raises chattering), more nodes track better, a larger c observes faster.\n\n";
   for (const Sweep& sw : sweeps) {
     std::cout << sw.figure << ": sweep of " << sw.param << " ..." << std::endl;
     md << "**" << sw.figure << "**, " << sw.what << " (`" << sw.param << "`):\n\n"
        << "| value | status | MSE x (m^2) | MSE y (m^2) | MSE z (m^2) | RMS x (m) | RMS y (m) | "
           "RMS z (m) | peak torque (N m) | chatter (N m/tick) |\n"
        << "|---|---|---|---|---|---|---|---|---|---|\n";
+    std::vector<double> sums, chatter;
     for (double v : sw.values) {
       char set[64];
       std::snprintf(set, sizeof set, "gains.%s=%.10g", sw.param, v - sw.shift);
@@ -363,13 +574,63 @@ int Reproduce(const ReproduceOptions& o) {
          << Fmt(m.mse_m2.x()) << " | " << Fmt(m.mse_m2.y()) << " | " << Fmt(m.mse_m2.z()) << " | "
          << Fmt(m.rms_m.x()) << " | " << Fmt(m.rms_m.y()) << " | " << Fmt(m.rms_m.z()) << " | "
          << Fmt(m.peak_torque_max_Nm) << " | " << Fmt(m.chatter_Nm) << " |\n";
+      sums.push_back(m.diverged ? INFINITY : m.mse_m2.sum());
+      chatter.push_back(m.chatter_Nm);
     }
-    md << "\n";
+    const auto best = std::min_element(sums.begin(), sums.end()) - sums.begin();
+    const auto worst = std::max_element(sums.begin(), sums.end()) - sums.begin();
+    bool falling = true, rising = true;
+    for (size_t i = 1; i < sums.size(); ++i) {
+      falling = falling && sums[i] <= sums[i - 1];
+      rising = rising && sums[i] >= sums[i - 1];
+    }
+    md << "\nMeasured trend: summed MSE "
+       << (falling  ? "falls with every step up"
+           : rising ? "rises with every step up"
+                    : "is not monotone")
+       << "; best " << Fmt(sw.values[best]) << " (" << Fmt(sums[best]) << " m^2), worst "
+       << Fmt(sw.values[worst]) << " (" << Fmt(sums[worst])
+       << " m^2), worst / best = " << Fmt(sums[worst] / sums[best]) << "; chatter "
+       << Fmt(chatter.front()) << " -> " << Fmt(chatter.back())
+       << " N m/tick from the first value to the last.\n\n";
+    if (std::string(sw.param) == "nodes") {
+      md << "Why: the centres are k samples of the reference spaced evenly in time and the widths "
+            "follow their spacing, so k sets the resolution along the path of what the networks "
+            "can hold. Few nodes give wide Gaussians that average f over seconds of the spiral "
+            "(the online law then acts mostly like an integral of r); more nodes resolve the "
+            "gravity and inertia terms as the arm moves, so f_hat is closer to f at every "
+            "instant. "
+         << (sums[worst] >= 1.2 * sums[best] ? "The sweep is not flat (worst / best >= 1.2). "
+                                             : "The sweep is nearly flat. ")
+         << (falling ? "More nodes track better, as the paper's Fig. 9 claims.\n\n"
+                     : "The trend is not the paper's monotone one.\n\n");
+    } else if (std::string(sw.param) == "ndo_c") {
+      md << "Why: L = c M^-1 makes the observer's pole c / M_ii per joint; with the exact "
+            "discretization every c is stable, and a larger c observes faster. "
+         << (falling ? "The error falls with c, as the paper's Fig. 10 claims.\n\n"
+                     : "The error does not fall monotonically with c, unlike Fig. 10's claim.\n\n");
+    } else {
+      md << "Why: with the boundary layer sat(r / phi) the robust term is a gain (eps_N + b_d) / "
+            "phi on r inside the layer: a larger robust gain stiffens the loop. "
+         << (falling ? "The error falls with it, as Fig. 8 claims"
+                     : "The error does not fall monotonically with it, unlike Fig. 8's claim")
+         << (chatter.back() > chatter.front() ? ", and the chatter grows.\n\n"
+                                              : ", and the chatter does not grow.\n\n");
+    }
   }
 
   md << "### Gains used\n\n"
      << "- `rbf_ndo` default: " << GainList("rbf_ndo", "default") << "\n"
-     << "- `rbf_ndo` paper: " << GainList("rbf_ndo", "paper") << "\n\n"
+     << "- `rbf_ndo` paper: " << GainList("rbf_ndo", "paper") << "\n"
+     << "- The network design (the paper gives 11 nodes, c = -1:0.2:1 and b = 20 only): each "
+        "input scaled to [-1, 1] over the range the reference visits (scaling = 1), node j "
+        "centred at the reference's state at t_j = j T / (k - 1) (centres = 1; centres = 0 is "
+        "the paper's diagonal c_j 1), width 2x the mean spacing of neighbouring centres "
+        "(width_spacing = 2; wider Gaussians overlap more and raise the learning loop's "
+        "gain F ||phi||^2), learning rates per network: F_G = 3000 and F_F = 300 "
+        "(regressor 1; gravity is the largest term), F_C = 200 (regressor xi_2 ~ q_dot_d), F_M = "
+        "20 (regressor xi_1, which carries Lambda e_dot), the M and C "
+        "columns weighted by M_n,jj / max M_n,kk, e-modification k = 0.001.\n\n"
      << "### Plots of the proposed controller's run\n\n"
      << "![tracking](reproduction/rbf_ndo_tracking.svg)\n\n"
      << "![errors](reproduction/rbf_ndo_errors.svg)\n\n"

@@ -14,6 +14,7 @@ struct RunOptions {
   std::string scenario, controller, gain_set, out;
   std::vector<std::string> sets;
   bool no_csv = false, no_plots = false, quiet = false;
+  int passes = 1;
 };
 
 int Run(const RunOptions& o) {
@@ -23,6 +24,11 @@ int Run(const RunOptions& o) {
   const sim::Scenario scenario = sim::LoadScenario(o.scenario, sets);
   sim::Session session(scenario);
   session.RunToEnd();
+  for (int p = 1; p < o.passes && session.status() != sim::Session::Status::kDiverged; ++p) {
+    if (!o.quiet) std::cout << "pass " << p << ": " << sim::Summary(session) << "\n";
+    session.StartNextPass();  // the networks keep what they learned
+    session.RunToEnd();
+  }
   const auto files = sim::WriteRunOutputs(session, o.out, !o.no_csv, !o.no_plots);
   if (!o.quiet) {
     std::cout << sim::Summary(session) << "\n";
@@ -59,6 +65,11 @@ Registrar reg([](CLI::App& root) {
   sub->add_flag("--no-csv", o->no_csv, "do not write log.csv");
   sub->add_flag("--no-plots", o->no_plots, "do not write the SVG plots");
   sub->add_flag("--quiet", o->quiet, "print nothing on success");
+  sub->add_option("--passes", o->passes,
+                  "run the task N times, the networks keeping what they learned (gain carry = "
+                  "1); outputs are the last pass's, metrics.json lists every pass")
+      ->check(CLI::Range(1, 100))
+      ->capture_default_str();
   sub->callback([o] { SetExitCode(Run(*o)); });
 });
 

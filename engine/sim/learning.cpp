@@ -1,6 +1,8 @@
 #include "engine/sim/learning.h"
 
 #include <cmath>
+#include <cstdio>
+#include <nlohmann/json.hpp>
 
 namespace armlab::sim {
 
@@ -9,6 +11,59 @@ const LearningWindow* Learning::At(double time) const {
     if (std::abs(w.t_end - time) < 1e-6 + 1e-3 * window_s) return &w;
   }
   return nullptr;
+}
+
+std::string LearningJsonText(const Learning& l) {
+  nlohmann::ordered_json j;
+  j["window_s"] = l.window_s;
+  std::vector<double> t, f, fn, m, c, g, wm, wc, wg, wf;
+  for (const auto& w : l.windows) {
+    t.push_back(w.t_end);
+    f.push_back(w.f_err);
+    fn.push_back(w.f_err_nominal);
+    m.push_back(w.m_err);
+    c.push_back(w.c_err);
+    g.push_back(w.g_err);
+    wm.push_back(w.w_M);
+    wc.push_back(w.w_C);
+    wg.push_back(w.w_G);
+    wf.push_back(w.w_F);
+  }
+  j["t_end_s"] = t;
+  j["f_hat_error_Nm"] = f;
+  j["f_hat_error_nominal_Nm"] = fn;
+  j["M_error"] = m;
+  j["C_error"] = c;
+  j["G_error_Nm"] = g;
+  j["w_norm_M"] = wm;
+  j["w_norm_C"] = wc;
+  j["w_norm_G"] = wg;
+  j["w_norm_F"] = wf;
+  nlohmann::ordered_json at = nlohmann::ordered_json::object();
+  for (double s : {1.0, 2.0, 4.0, 8.0}) {
+    const LearningWindow* w = l.At(s);
+    if (!w) continue;
+    char key[16];
+    std::snprintf(key, sizeof key, "%g", s);
+    at[key] = {{"f_hat_error_Nm", w->f_err}, {"f_hat_error_nominal_Nm", w->f_err_nominal},
+               {"M_error", w->m_err},        {"C_error", w->c_err},
+               {"G_error_Nm", w->g_err},     {"w_norm_M", w->w_M},
+               {"w_norm_C", w->w_C},         {"w_norm_G", w->w_G},
+               {"w_norm_F", w->w_F}};
+  }
+  j["at_s"] = at;
+  j["units"] = {
+      {"f_hat_error_Nm",
+       "RMS over the window ending at t of ||f_hat - f||, f = M xi1 + C xi2 + G + F of the true "
+       "model with the plant's friction (the observer takes the friction and the model error)"},
+      {"f_hat_error_nominal_Nm",
+       "RMS over the window of ||f_hat - f_nominal|| (M_n xi1 + C_n xi2 + G_n of the controller's "
+       "nominal model: with the observer on that model, this is what the networks must learn)"},
+      {"M_error", "RMS over the window of ||M_hat - M_n||_F (kg m^2)"},
+      {"C_error", "RMS over the window of ||C_hat - C_n||_F (kg m^2/s)"},
+      {"G_error_Nm", "RMS over the window of ||G_hat - G_n||"},
+      {"w_norm", "Frobenius norm of the weights at the window's end"}};
+  return j.dump();
 }
 
 void LearningTracker::Reset(double dt, double window_s, size_t expected_ticks, int stride) {

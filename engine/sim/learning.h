@@ -5,6 +5,7 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <string>
 #include <vector>
 
 #include "control/controller.h"
@@ -28,6 +29,9 @@ struct Learning {
   // The window ending at time t (within half a tick), or nullptr.
   const LearningWindow* At(double time) const;
 };
+
+// The JSON object of metrics.json's "learning" block: per window and at 1, 2, 4, 8 s.
+std::string LearningJsonText(const Learning& learning);
 
 class LearningTracker {
  public:

@@ -1,5 +1,6 @@
 #include "engine/sim/report.h"
 
+#include <algorithm>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -145,6 +146,40 @@ std::vector<std::string> WriteRunOutputs(const Session& s, const std::string& di
     }
     WriteSvg(dir + "/sliding.svg", "Sliding variable and weights: " + title, {pr, pw});
     files.push_back(dir + "/sliding.svg");
+  }
+  if (!s.learning().t.empty() && s.controller_name() == "rbf_ndo") {
+    const Learning& l = s.learning();
+    auto series = [](const std::vector<double>& x, const std::vector<double>& y,
+                     const std::string& label, bool dashed = false) {
+      PlotSeries p{label, x, y, dashed};
+      for (double& v : p.y) v = std::max(v, 1e-12);
+      return p;
+    };
+    PlotPanel pf;
+    pf.title = "Approximation error of f_hat (instantaneous; metrics.json: RMS per second)";
+    pf.x_label = "time (s)";
+    pf.y_label = "N m";
+    pf.log_y = true;
+    pf.series.push_back(series(l.t, l.f_err_nominal, "|f_hat - f_nominal|"));
+    pf.series.push_back(series(l.t, l.f_err, "|f_hat - f| (true, with friction)", true));
+    PlotPanel pm;
+    pm.title = "Networks against the nominal model";
+    pm.x_label = "time (s)";
+    pm.y_label = "norm";
+    pm.log_y = true;
+    pm.series.push_back(series(l.t, l.m_err, "|M_hat - M_n|_F"));
+    pm.series.push_back(series(l.t, l.c_err, "|C_hat - C_n|_F"));
+    pm.series.push_back(series(l.t, l.g_err, "|G_hat - G_n|"));
+    PlotPanel pw;
+    pw.title = "Weight norms";
+    pw.x_label = "time (s)";
+    pw.y_label = "||W||";
+    pw.series.push_back(series(l.t, l.w_M, "W_M"));
+    pw.series.push_back(series(l.t, l.w_C, "W_C"));
+    pw.series.push_back(series(l.t, l.w_G, "W_G"));
+    pw.series.push_back(series(l.t, l.w_F, "W_F"));
+    WriteSvg(dir + "/learning.svg", "What the RBF networks learn: " + title, {pf, pm, pw});
+    files.push_back(dir + "/learning.svg");
   }
   return files;
 }

@@ -342,6 +342,7 @@ void Session::Reset() {
   m.x.q = q0;
   m.x.qd = reference_.qd[0];
   controller_->Reset(m.x.q, m.x.qd);
+  learning_.Reset(m.dt, 1.0, reference_.size());
   m.rng.seed(disturbances_.seed);
   m.normal.reset();
   m.sum_e2.setZero();
@@ -429,6 +430,7 @@ bool Session::Step() {
   m.f_true.noalias() += C * m.xi2;
   m.f_true += GravityTorques(*true_model_, *m.data, q);
   m.f_true += m.friction;
+  learning_.Add(t_, diag.f_hat, m.f_true, diag);
   const Eigen::Isometry3d& T = TipPose(*true_model_, *m.data, q);
 
   // Tip force this tick: scheduled step, held force, injected step, injected impulse.
@@ -579,6 +581,14 @@ Session::Status Session::RunToEnd() {
   return status_;
 }
 
+void Session::StartNextPass() {
+  passes_.push_back({metrics_, learning_.result()});
+  for (auto& p : controller_->Params()) {
+    if (p.name == "carry") *p.value = 1;
+  }
+  Reset();
+}
+
 std::string MetricsJson(const Session& s) {
   nlohmann::ordered_json j;
   const Metrics& m = s.metrics();
@@ -598,6 +608,21 @@ std::string MetricsJson(const Session& s) {
   j["ik_max_rotation_error_rad"] = s.reference().ik_max_rotation_error_rad;
   j["ik_time_s"] = s.reference().ik_time_s;
   j["reference_outside_limits_rad"] = s.reference().outside_limits_rad;
+  if (!s.learning().windows.empty() && s.controller_name() == "rbf_ndo") {
+    j["learning"] = nlohmann::ordered_json::parse(LearningJsonText(s.learning()));
+  }
+  if (!s.passes().empty()) {
+    // Earlier passes of the task (armlab run --passes N); the figures above are the last one.
+    auto& arr = j["passes"] = nlohmann::ordered_json::array();
+    auto add = [&](const Metrics& pm, const Learning& pl) {
+      nlohmann::ordered_json p;
+      for (const auto& [name, value] : pm.Named()) p[name] = value;
+      if (!pl.windows.empty()) p["learning"] = nlohmann::ordered_json::parse(LearningJsonText(pl));
+      arr.push_back(p);
+    };
+    for (const auto& p : s.passes()) add(p.metrics, p.learning);
+    add(s.metrics(), s.learning());
+  }
   j["units"] = {{"mse", "m^2 (Eq. 54: sum e^2 / n per Cartesian axis)"},
                 {"rms", "m"},
                 {"max_abs", "m"},

@@ -16,9 +16,10 @@
 #include <utility>
 #include <vector>
 
-#include "engine/sim/scenario.h"
 #include "control/controller.h"
 #include "engine/model/model.h"
+#include "engine/sim/learning.h"
+#include "engine/sim/scenario.h"
 
 namespace armlab::sim {
 
@@ -137,6 +138,16 @@ class Session {
   const ArmModel& nominal_model() const { return *nominal_model_; }
   const Reference& reference() const { return reference_; }
   const Metrics& metrics() const { return metrics_; }  // up to date after every Step()
+  // What the networks learned since the last Reset() (engine/sim/learning.h).
+  const Learning& learning() const { return learning_.result(); }
+  // A further pass of the task: the finished pass's metrics and learning are kept (passes()),
+  // the controller keeps what it learned (gain carry = 1 where it has one), then Reset().
+  struct Pass {
+    Metrics metrics;
+    Learning learning;
+  };
+  void StartNextPass();
+  const std::vector<Pass>& passes() const { return passes_; }
   const Sample& last() const { return sample_; }
   const Log& log() const { return log_; }
   const LogLayout& layout() const { return layout_; }
@@ -182,6 +193,8 @@ class Session {
   double uncertainty_ = 0.0;
   Disturbances disturbances_;
   Metrics metrics_;
+  LearningTracker learning_;
+  std::vector<Pass> passes_;
   Sample sample_;
   LogLayout layout_;
   Log log_;

@@ -1,0 +1,157 @@
+// Issue 10 through the real command line: the model-free RBF networks (prior 0, the paper's
+// structure) learn. Full-length (8 s) checks in Release; under the sanitizers (ASan stage) the
+// same commands on a 2 s task check only that they run and report.
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+
+#include <algorithm>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <sstream>
+#include <string>
+
+namespace {
+
+namespace fs = std::filesystem;
+
+#if defined(__SANITIZE_ADDRESS__)
+constexpr bool kSanitized = true;
+#elif defined(__has_feature)
+#if __has_feature(address_sanitizer)
+constexpr bool kSanitized = true;
+#else
+constexpr bool kSanitized = false;
+#endif
+#else
+constexpr bool kSanitized = false;
+#endif
+
+struct Result {
+  int exit_code = -1;
+  std::string output;
+};
+
+Result Armlab(const std::string& args) {
+  const std::string cmd = std::string("'") + ARMLAB_EXE + "' " + args + " 2>&1";
+  Result r;
+  FILE* p = popen(cmd.c_str(), "r");
+  if (!p) return r;
+  char buf[4096];
+  while (size_t n = fread(buf, 1, sizeof buf, p)) r.output.append(buf, n);
+  const int status = pclose(p);
+  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  return r;
+}
+
+std::string Spiral() {
+  return std::string(ARMLAB_SOURCE_DIR) + "/assets/scenarios/paper_spiral.json";
+}
+
+std::string TempDir(const std::string& name) {
+  const fs::path dir = fs::path(HEADLESS_TEST_TMP) / name;
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  return dir.string();
+}
+
+nlohmann::json ReadJson(const std::string& path) {
+  std::ifstream in(path);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return nlohmann::json::parse(ss.str());
+}
+
+// A shorter task under the sanitizers.
+std::string Duration() { return kSanitized ? " --set duration_s=2" : ""; }
+
+double SummedMse(const nlohmann::json& m) {
+  return m["mse_x"].get<double>() + m["mse_y"].get<double>() + m["mse_z"].get<double>();
+}
+
+// The acceptance command: Table 4 in the strict reading (RMS in m), at least 3x better in
+// summed MSE than the same controller with learning off, and f_hat's approximation error at
+// 1, 2, 4, 8 s in metrics.json, lower after the first second.
+TEST(LearningCli, ModelFreeNetworksMeetTable4AndLearningIsWhatDoesIt) {
+  const std::string out = TempDir("learning");
+  const Result r = Armlab("run --scenario " + Spiral() + " --set gains.prior=0" + Duration() +
+                          " --no-csv --out " + out + "/cold");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const Result f =
+      Armlab("run --scenario " + Spiral() + " --set gains.prior=0 --set gains.learn=0" +
+             Duration() + " --no-csv --no-plots --out " + out + "/frozen");
+  ASSERT_EQ(f.exit_code, 0) << f.output;
+  const auto cold = ReadJson(out + "/cold/metrics.json");
+  const auto frozen = ReadJson(out + "/frozen/metrics.json");
+  ASSERT_EQ(cold["status"], "finished");
+  EXPECT_TRUE(fs::exists(out + "/cold/learning.svg"));
+  ASSERT_TRUE(cold.contains("learning")) << cold.dump(1);
+  const auto& at = cold["learning"]["at_s"];
+  const double e1 = at["1"]["f_hat_error_nominal_Nm"].get<double>();
+  const double e2 = at["2"]["f_hat_error_nominal_Nm"].get<double>();
+  EXPECT_GT(e1, 0.0);
+  EXPECT_LT(e2, e1);
+  for (const char* k : {"f_hat_error_Nm", "M_error", "C_error", "G_error_Nm", "w_norm_G"}) {
+    EXPECT_TRUE(at["1"].contains(k)) << k;
+  }
+  // Learning switched off: the weights stay at zero.
+  EXPECT_EQ(frozen["learning"]["at_s"]["2"]["w_norm_G"].get<double>(), 0.0);
+  if (kSanitized) return;
+  const double e4 = at["4"]["f_hat_error_nominal_Nm"].get<double>();
+  const double e8 = at["8"]["f_hat_error_nominal_Nm"].get<double>();
+  std::printf("f_hat - f_nominal at 1 / 2 / 4 / 8 s: %.3g %.3g %.3g %.3g N m\n", e1, e2, e4, e8);
+  EXPECT_LT(e4, e2);
+  EXPECT_LT(e8, e1);
+  EXPECT_LE(cold["rms_x"].get<double>(), 5.01e-5);
+  EXPECT_LE(cold["rms_y"].get<double>(), 4.45e-5);
+  EXPECT_LE(cold["rms_z"].get<double>(), 1.39e-5);
+  const double ratio = SummedMse(frozen) / SummedMse(cold);
+  std::printf("summed MSE frozen / learning = %.3g\n", ratio);
+  EXPECT_GE(ratio, 3.0);
+}
+
+// A second pass keeps what the networks learned: metrics.json lists both passes, each with
+// its learning block, and the second's weights start where the first's ended (non-zero).
+TEST(LearningCli, SecondPassCarriesTheWeights) {
+  const std::string out = TempDir("passes");
+  const Result r = Armlab("run --scenario " + Spiral() + " --set duration_s=1 --passes 2" +
+                          " --no-csv --no-plots --out " + out);
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const auto m = ReadJson(out + "/metrics.json");
+  ASSERT_TRUE(m.contains("passes"));
+  ASSERT_EQ(m["passes"].size(), 2u);
+  const auto& l2 = m["passes"][1]["learning"];
+  const auto& l1 = m["passes"][0]["learning"];
+  // Weights at the end of pass 1 vs after pass 2's first second: carried, not restarted.
+  EXPECT_GT(l2["at_s"]["1"]["w_norm_G"].get<double>(), 0.0);
+  EXPECT_LT(l2["at_s"]["1"]["f_hat_error_nominal_Nm"].get<double>(),
+            l1["at_s"]["1"]["f_hat_error_nominal_Nm"].get<double>());
+}
+
+// The Fig. 9 sweep with prior 0 is not flat: best and worst node counts differ by >= 20 % in
+// summed MSE, and more nodes track better.
+TEST(LearningCli, NodeSweepWithPriorZeroIsNotFlat) {
+  const std::string out = TempDir("nodes");
+  const Result r =
+      Armlab("sweep --scenario " + Spiral() +
+             " --param gains.nodes=3,5,8,11,14 --set gains.prior=0" + Duration() + " --out " + out);
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  std::vector<double> sums;
+  for (int i = 0; i < 5; ++i) {
+    char dir[32];
+    std::snprintf(dir, sizeof dir, "/point_%03d", i);
+    const auto m = ReadJson(out + dir + "/metrics.json");
+    ASSERT_EQ(m["status"], "finished") << dir;
+    sums.push_back(SummedMse(m));
+  }
+  if (kSanitized) return;
+  const double best = *std::min_element(sums.begin(), sums.end());
+  const double worst = *std::max_element(sums.begin(), sums.end());
+  std::printf("nodes 3 5 8 11 14: summed MSE %.3g %.3g %.3g %.3g %.3g m^2\n", sums[0], sums[1],
+              sums[2], sums[3], sums[4]);
+  EXPECT_GE(worst, 1.2 * best);
+  EXPECT_LT(sums[4], sums[0]);  // 14 nodes better than 3
+}
+
+}  // namespace
