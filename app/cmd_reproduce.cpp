@@ -88,7 +88,8 @@ IkRow IkAlongSpiral(const ArmModel& model, const control::SpiralPath& path, doub
 }
 
 // IK of random reachable poses (FK of uniform joint vectors within the limits, [-pi, pi] where
-// none; std::mt19937(seed)), each solved cold from q = 0 without restarts: how many converge.
+// none; std::mt19937(seed)), each solved cold from q = 0 with 30 random restarts, as
+// `armlab ik --random N --seed S --solver X` does: how many converge.
 struct ColdRow {
   std::string solver;
   int solved = 0, total = 0;
@@ -97,7 +98,9 @@ struct ColdRow {
 ColdRow IkCold(const ArmModel& model, control::IkSolverType type, int count, unsigned seed) {
   control::IkOptions o;
   o.solver = type;
-  o.restarts = 0;
+  o.restarts = 30;  // what `armlab ik --random N` does cold
+  o.tol_position = 1e-9;
+  o.tol_rotation = 1e-8;
   o.max_iterations = type == control::IkSolverType::kDls ? 100 : 5000;
   control::IkSolver solver(model);
   ArmData data(model);
@@ -177,8 +180,8 @@ int Reproduce(const ReproduceOptions& o) {
   }
   std::vector<ColdRow> cold;
   for (auto type : {control::IkSolverType::kIgdik, control::IkSolverType::kDls}) {
-    std::cout << "IK cold: " << control::ToString(type) << " on 300 random poses ..." << std::endl;
-    cold.push_back(IkCold(model, type, 300, 7));
+    std::cout << "IK cold: " << control::ToString(type) << " on 100 random poses ..." << std::endl;
+    cold.push_back(IkCold(model, type, 100, 7));
   }
   {
     sim::PlotPanel p;
@@ -322,11 +325,17 @@ int Reproduce(const ReproduceOptions& o) {
      << " us) per sample, which is why the runner uses it to build q_d(t).\n\n"
      << "IGDIK is the paper's method *warm, along a path* (each sample seeded with the previous "
         "solution), where it converges on every sample above. Cold, it is not a general "
-        "solver: on 300 random reachable poses (FK of uniform joint vectors within the limits, "
-        "seed 7), each from q = 0 without restarts, to 1e-10 m / 1e-9 rad,";
+        "solver: on 100 random reachable poses (FK of uniform joint vectors within the limits, "
+        "seed 7; what `armlab ik --random 100 --seed 7 --solver S` runs), each from q = 0 with "
+        "30 random restarts, 5000 iterations per attempt (DLS 100), to 1e-9 m / 1e-8 rad,";
   for (const auto& c : cold) {
     md << " " << c.solver << " converges on " << c.solved << " of " << c.total
        << " (median final position error " << Fmt(c.median_pos) << " m);";
+  }
+  if (cold.size() == 2 && cold[0].solved < cold[1].solved) {
+    md << " A plausible reason: IGDIK's step a / sqrt(r) with the Eq. 12 running sum r (which only "
+          "grows, so the "
+          "step shrinks) suit small corrections from a nearby seed, not a long way from q = 0;";
   }
   md << " `armlab ik --solver igdik` reports this status as it is (no hidden fallback; "
         "`--solver dls` with its restarts is the cold solver).\n\n";
@@ -603,7 +612,15 @@ int Reproduce(const ReproduceOptions& o) {
          << (sums[worst] >= 1.2 * sums[best] ? "The sweep is not flat (worst / best >= 1.2). "
                                              : "The sweep is nearly flat. ")
          << (falling ? "More nodes track better, as the paper's Fig. 9 claims.\n\n"
-                     : "The trend is not the paper's monotone one.\n\n");
+                     : "The trend is not the paper's monotone one: ");
+      if (!falling) {
+        md << "the error falls from " << Fmt(sw.values.front()) << " nodes to the best ("
+           << Fmt(sw.values[best]) << "), and " << Fmt(sw.values.back()) << " nodes are "
+           << Fmt(100.0 * (sums.back() / sums[best] - 1.0))
+           << " % worse than the best. Likely cause: with the width tied to the spacing, more "
+              "nodes are also narrower, so each is active for a shorter part of the path and "
+              "learns from fewer ticks in one pass.\n\n";
+      }
     } else if (std::string(sw.param) == "ndo_c") {
       md << "Why: L = c M^-1 makes the observer's pole c / M_ii per joint; with the exact "
             "discretization every c is stable, and a larger c observes faster. "
