@@ -1,9 +1,10 @@
 # One executable, `armlab`, with subcommands. Each app/cmd_*.cpp registers its own subcommand
 # (see command.h), so adding a subcommand touches no shared file.
 file(GLOB ARMLAB_CMD_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cmd_*.cpp)
-add_executable(armlab main.cpp command.cpp ${ARMLAB_CMD_SOURCES})
+add_executable(armlab main.cpp command.cpp study_runner.cpp ${ARMLAB_CMD_SOURCES})
 target_link_libraries(armlab PRIVATE armlab_model CLI11::CLI11 nlohmann_json::nlohmann_json
                                      Threads::Threads)
+target_link_libraries(armlab PRIVATE PkgConfig::NLOPT)  # armlab tune
 foreach(lib armlab_plant armlab_control armlab_link armlab_sim armlab_ui)
   if(TARGET ${lib})
     target_link_libraries(armlab PRIVATE ${lib})

@@ -6,18 +6,21 @@
 #include "app/command.h"
 #include "engine/sim/report.h"
 #include "engine/sim/session.h"
+#include "engine/sim/study.h"
 
 namespace armlab::app {
 namespace {
 
 struct RunOptions {
-  std::string scenario, controller, gain_set, out;
+  std::string scenario, controller, gain_set, out, gains_file;
   std::vector<std::string> sets;
   bool no_csv = false, no_plots = false, quiet = false;
 };
 
 int Run(const RunOptions& o) {
-  std::vector<std::string> sets = o.sets;
+  std::vector<std::string> sets;
+  if (!o.gains_file.empty()) sets = sim::GainSetOverrides(sim::LoadGainSetFile(o.gains_file));
+  sets.insert(sets.end(), o.sets.begin(), o.sets.end());
   if (!o.controller.empty()) sets.push_back("controller.name=\"" + o.controller + "\"");
   if (!o.gain_set.empty()) sets.push_back("controller.gain_set=\"" + o.gain_set + "\"");
   const sim::Scenario scenario = sim::LoadScenario(o.scenario, sets);
@@ -55,6 +58,8 @@ Registrar reg([](CLI::App& root) {
                   "override a scenario field, key.path=value (JSON value), e.g. "
                   "--set gains.lambda=20 --set disturbances.friction.coulomb_Nm=0")
       ->take_all();
+  sub->add_option("--gains", o->gains_file,
+                  "gain-set file (the GUI's Save gains, armlab tune): its controller and gains");
   sub->add_option("--out", o->out, "output directory")->required();
   sub->add_flag("--no-csv", o->no_csv, "do not write log.csv");
   sub->add_flag("--no-plots", o->no_plots, "do not write the SVG plots");

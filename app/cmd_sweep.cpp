@@ -1,54 +1,50 @@
-// `armlab sweep`: a parameter sweep (the paper's Figs. 8-10 and any other field). Every point
-// is an independent, deterministic child process `armlab run --scenario FILE --set NAME=V ...
-// --out DIR/point_NNN`, run in parallel on all cores; DIR/jobs.txt lists those commands one a
-// line, so that a cluster scheduler can run one per job instead (see docs/headless.md).
-#include <fcntl.h>
-#include <spawn.h>
-#include <sys/wait.h>
+// `armlab sweep`: studies of many runs. A grid (several --param: their cartesian product) times
+// N random draws (--sample NAME=DIST --samples N --seed S); every point an independent,
+// deterministic child `armlab run` (see engine/sim/study.h), on every core (--backend local) or
+// as a Slurm job array (--backend slurm, then --collect). DIR/study.json defines the study,
+// DIR/jobs.txt lists every point's command, DIR/point_NNNN/metrics.json are the results, and
+// DIR/points.csv, summary.md and the plots merge them. docs/headless.md and docs/cluster.md.
 #include <unistd.h>
 
 #include <cerrno>
-#include <cstring>
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
-#include <map>
 #include <memory>
 #include <nlohmann/json.hpp>
+#include <set>
 #include <sstream>
 #include <thread>
 
 #include "app/command.h"
-#include "engine/sim/report.h"
+#include "app/study_runner.h"
 #include "engine/sim/scenario.h"
-#include "engine/sim/svg_plot.h"
-
-extern char** environ;
+#include "engine/sim/study.h"
 
 namespace armlab::app {
 namespace {
 
 namespace fs = std::filesystem;
+using json = nlohmann::json;
+
+constexpr size_t kHardCap = 10'000'000;  // points of one study, even with --yes
 
 struct SweepOptions {
-  std::string scenario, out;
-  std::vector<std::string> params, sets;
+  std::string scenario, out, gains_file;
+  std::vector<std::string> params, samples, sets, sbatch_args;
+  long n_samples = 0;
+  uint64_t seed = 1;
   int jobs = 0;
-  bool csv = false;
-  bool dry_run = false;  // write jobs.txt only (a cluster runs the points)
-  bool collect = false;  // run nothing; gather the points' metrics.json
-};
-
-struct Axis {
-  std::string name;
-  std::vector<std::string> values;
-};
-
-struct Point {
-  std::vector<std::string> values;  // one per axis
-  std::string dir;
-  std::vector<std::string> argv;
-  int exit_code = -1;
+  size_t max_points = 5000;
+  bool yes = false, csv = false, plots = false, dry_run = false, resume = false, wait = false;
+  std::string backend = "local";
+  std::string partition, time_limit;
+  int array_limit = 0, tasks = 0, cpus_per_task = 1;
+  std::string collect, run_slice;
+  int slice = -1;
 };
 
 std::string Quote(const std::string& s) {
@@ -57,207 +53,434 @@ std::string Quote(const std::string& s) {
   return out + "'";
 }
 
-std::string SelfExe() {
-  std::error_code ec;
-  const fs::path p = fs::read_symlink("/proc/self/exe", ec);
-  if (ec) throw std::runtime_error("cannot find the armlab executable (/proc/self/exe)");
-  return p.string();
+void WriteText(const std::string& path, const std::string& text) {
+  const std::string tmp = path + ".tmp";
+  {
+    std::ofstream f(tmp);
+    f << text;
+    if (!f) throw std::runtime_error("cannot write " + tmp);
+  }
+  fs::rename(tmp, path);
 }
 
-int Spawn(const Point& p) {
-  std::vector<char*> argv;
-  for (const auto& a : p.argv) argv.push_back(const_cast<char*>(a.c_str()));
-  argv.push_back(nullptr);
-  posix_spawn_file_actions_t actions;
-  posix_spawn_file_actions_init(&actions);
-  const std::string log = p.dir + "/run.log";
-  posix_spawn_file_actions_addopen(&actions, 1, log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-  posix_spawn_file_actions_adddup2(&actions, 1, 2);
-  pid_t pid = 0;
-  const int rc = posix_spawn(&pid, argv[0], &actions, nullptr, argv.data(), environ);
-  posix_spawn_file_actions_destroy(&actions);
-  if (rc != 0) throw std::runtime_error(std::string("cannot start armlab: ") + std::strerror(rc));
-  return pid;
+// A study folder: its definition (study.json) and how its points run.
+struct Study {
+  std::string dir;
+  sim::StudySpec spec;
+  std::vector<sim::StudyPoint> points;
+  std::string exe;
+  bool csv = false, plots = false;
+  int slices = 1;
+  json ToJson() const {
+    return {{"armlab_study", 1}, {"spec", spec.ToJson()}, {"points", points.size()}, {"exe", exe},
+            {"csv", csv},        {"plots", plots},        {"slices", slices}};
+  }
+  std::string MetricsPath(const sim::StudyPoint& p) const {
+    return dir + "/" + p.dir + "/metrics.json";
+  }
+  std::vector<std::string> Command(const sim::StudyPoint& p) const {
+    return PointCommand(exe, spec.scenario, dir, p, csv, plots);
+  }
+};
+
+Study ReadStudy(const std::string& dir) {
+  const std::string path = dir + "/study.json";
+  std::ifstream in(path);
+  if (!in) throw InputError(path + ": cannot open (is " + dir + " a study folder?)");
+  Study s;
+  s.dir = fs::absolute(dir).string();
+  try {
+    const json j = json::parse(in);
+    s.spec = sim::StudySpec::FromJson(j.at("spec"), path);
+    s.exe = j.at("exe").get<std::string>();
+    s.csv = j.at("csv").get<bool>();
+    s.plots = j.at("plots").get<bool>();
+    s.slices = j.at("slices").get<int>();
+    s.points = sim::MakePoints(s.spec);
+    if (s.points.size() != j.at("points").get<size_t>() || s.slices < 1) {
+      throw InputError(path + ": inconsistent study definition");
+    }
+  } catch (const json::exception& e) {
+    throw InputError(path + ": not a study definition (" + e.what() + ")");
+  }
+  return s;
 }
 
-int Sweep(const SweepOptions& o) {
-  std::vector<Axis> axes;
+// Gathers every point's metrics.json, writes the merged outputs; exit 1 when a point has no
+// complete result (malformed files are named).
+int Collect(const Study& s, bool quiet = false) {
+  std::vector<sim::PointResult> results;
+  std::vector<std::string> malformed;
+  size_t missing = 0;
+  for (const auto& p : s.points) {
+    results.push_back(sim::ReadPointResult(s.MetricsPath(p)));
+    if (results.back().state == sim::PointResult::State::kMalformed) {
+      malformed.push_back(s.MetricsPath(p) + " (" + results.back().error + ")");
+    } else if (results.back().state == sim::PointResult::State::kMissing) {
+      ++missing;
+    }
+  }
+  const auto files = sim::WriteStudyOutputs(s.spec, s.points, results, s.dir);
+  size_t diverged = 0;
+  for (const auto& r : results) {
+    if (r.state == sim::PointResult::State::kDone && r.status != "finished") ++diverged;
+  }
+  if (!quiet) {
+    std::cout << "sweep: " << s.points.size() << " points (" << diverged << " diverged";
+    if (missing + malformed.size() > 0) {
+      std::cout << ", " << missing + malformed.size() << " without a complete result";
+    }
+    std::cout << "); wrote " << s.dir << "/";
+    for (size_t i = 0; i < files.size(); ++i) std::cout << (i ? ", " : "") << files[i];
+    std::cout << "\n";
+  }
+  for (size_t i = 0; i < malformed.size() && i < 10; ++i) {
+    std::cerr << "armlab: malformed metrics.json: " << malformed[i] << "\n";
+  }
+  if (!malformed.empty()) {
+    throw RunFailure(std::to_string(malformed.size()) + " point(s) with a malformed metrics.json" +
+                     ", first " + malformed[0] +
+                     (missing ? "; " + std::to_string(missing) + " point(s) not run" : ""));
+  }
+  if (missing > 0) {
+    throw RunFailure(std::to_string(missing) + " of " + std::to_string(s.points.size()) +
+                     " point(s) have no metrics.json (see " + s.dir +
+                     "/logs; rerun with --resume)");
+  }
+  return 0;
+}
+
+// Runs the given points (indices into s.points) that are not complete yet.
+void RunPoints(const Study& s, const std::vector<size_t>& which, int parallel,
+               const std::string& what) {
+  std::vector<size_t> todo;
+  for (size_t i : which) {
+    if (sim::ReadPointResult(s.MetricsPath(s.points[i])).state != sim::PointResult::State::kDone) {
+      todo.push_back(i);
+    }
+  }
+  fs::create_directories(s.dir + "/logs");
+  std::vector<Job> jobs;
+  for (size_t i : todo) {
+    const auto& p = s.points[i];
+    fs::remove_all(s.dir + "/" + p.dir);  // a half-written point is redone from scratch
+    jobs.push_back({s.Command(p), s.dir + "/logs/" + p.dir + ".log"});
+  }
+  Progress progress(what, todo.size(), which.size() - todo.size());
+  RunJobs(jobs, parallel, [&](size_t k, int code) {
+    const auto& p = s.points[todo[k]];
+    const auto r = sim::ReadPointResult(s.MetricsPath(p));
+    const bool ok = r.state == sim::PointResult::State::kDone && r.status == "finished";
+    std::string note = r.state == sim::PointResult::State::kDone
+                           ? (r.message.empty() ? "" : r.message)
+                           : "exit " + std::to_string(code) + ", see logs/" + p.dir + ".log";
+    progress.Done(p.dir, ok, note);
+  });
+  progress.Finish();
+}
+
+std::string RunCapture(const std::string& cmd, int* status) {
+  std::string out;
+  FILE* f = popen(cmd.c_str(), "r");
+  if (!f) {
+    *status = -1;
+    return out;
+  }
+  char buf[4096];
+  while (size_t n = fread(buf, 1, sizeof buf, f)) out.append(buf, n);
+  const int st = pclose(f);
+  *status = WIFEXITED(st) ? WEXITSTATUS(st) : -1;
+  return out;
+}
+
+// Waits for a Slurm job to leave the queue, showing the points as they complete.
+void WaitForSlurm(const Study& s, const std::string& job) {
+  std::vector<bool> done(s.points.size(), false);
+  size_t already = 0;
+  for (size_t i = 0; i < s.points.size(); ++i) {
+    done[i] =
+        sim::ReadPointResult(s.MetricsPath(s.points[i])).state == sim::PointResult::State::kDone;
+    already += done[i];
+  }
+  Progress progress("sweep (slurm job " + job + ")", s.points.size() - already, already);
+  bool queued = true;
+  while (true) {
+    for (size_t i = 0; i < s.points.size(); ++i) {
+      if (done[i]) continue;
+      const auto r = sim::ReadPointResult(s.MetricsPath(s.points[i]));
+      if (r.state == sim::PointResult::State::kDone) {
+        done[i] = true;
+        progress.Done(s.points[i].dir, r.status == "finished", r.message);
+      }
+    }
+    if (!queued) break;
+    int status = 0;
+    const std::string q = RunCapture("squeue -h -j " + job + " -o %i 2>/dev/null", &status);
+    queued = status == 0 && q.find_first_not_of(" \n") != std::string::npos;
+    if (queued) std::this_thread::sleep_for(std::chrono::seconds(2));
+  }
+  progress.Finish();
+}
+
+int SubmitSlurm(const Study& s, const SweepOptions& o) {
+  std::ostringstream sh;
+  sh << "#!/bin/bash\n# armlab sweep: one array task per slice of the points of study.json\n"
+     << "#SBATCH --job-name=armlab-sweep\n"
+     << "#SBATCH --array=0-" << s.slices - 1;
+  if (o.array_limit > 0) sh << "%" << o.array_limit;
+  sh << "\n#SBATCH --output=" << s.dir << "/logs/slurm_%A_%a.out\n"
+     << "#SBATCH --cpus-per-task=" << o.cpus_per_task << "\n";
+  if (!o.partition.empty()) sh << "#SBATCH --partition=" << o.partition << "\n";
+  if (!o.time_limit.empty()) sh << "#SBATCH --time=" << o.time_limit << "\n";
+  for (const auto& a : o.sbatch_args) sh << "#SBATCH " << a << "\n";
+  sh << "exec " << Quote(s.exe) << " sweep --run-slice " << Quote(s.dir)
+     << " --slice \"$SLURM_ARRAY_TASK_ID\"\n";
+  const std::string script = s.dir + "/sweep.sbatch";
+  WriteText(script, sh.str());
+  fs::permissions(script, fs::perms::owner_exec, fs::perm_options::add);
+  fs::create_directories(s.dir + "/logs");
+  int status = 0;
+  const std::string out = RunCapture(
+      "sbatch --parsable --chdir=" + Quote(s.dir) + " " + Quote(script) + " 2>&1", &status);
+  if (status != 0) {
+    throw RunFailure("sbatch failed (exit " + std::to_string(status) + "): " + out +
+                     " (the batch script is " + script + ")");
+  }
+  const std::string job = out.substr(0, out.find_first_of(";\n"));
+  WriteText(s.dir + "/slurm_job.txt", job + "\n");
+  std::cout << "sweep: " << s.points.size() << " points in " << s.slices
+            << " array task(s); submitted Slurm job " << job << " (" << script << ")\n";
+  if (!o.wait) {
+    std::cout << "when it has ended: armlab sweep --collect " << s.dir << "\n";
+    return 0;
+  }
+  WaitForSlurm(s, job);
+  return Collect(s);
+}
+
+sim::StudySpec BuildSpec(const SweepOptions& o) {
+  sim::StudySpec spec;
+  if (!fs::is_regular_file(o.scenario)) {
+    throw InputError(o.scenario + ": cannot open the scenario file");
+  }
+  spec.scenario = fs::absolute(o.scenario).string();
+  if (!o.gains_file.empty()) {
+    spec.sets = sim::GainSetOverrides(sim::LoadGainSetFile(o.gains_file));
+  }
+  spec.sets.insert(spec.sets.end(), o.sets.begin(), o.sets.end());
+  std::set<std::string> names;
   for (const auto& item : o.params) {
     const auto eq = item.find('=');
     if (eq == std::string::npos || eq == 0 || eq + 1 == item.size()) {
       throw InputError("--param '" + item + "': expected NAME=V1,V2,...");
     }
-    Axis a;
+    sim::StudyAxis a;
     a.name = item.substr(0, eq);
     std::stringstream ss(item.substr(eq + 1));
     for (std::string v; std::getline(ss, v, ',');) {
       if (v.empty()) throw InputError("--param '" + item + "': empty value");
       a.values.push_back(v);
     }
-    axes.push_back(a);
-  }
-  if (axes.empty()) throw InputError("sweep: at least one --param NAME=V1,V2,... is needed");
-
-  // The grid of points (the product of the axes), each checked before anything runs.
-  std::vector<Point> points(1);
-  for (const Axis& a : axes) {
-    std::vector<Point> next;
-    for (const Point& p : points) {
-      for (const auto& v : a.values) {
-        Point q = p;
-        q.values.push_back(v);
-        next.push_back(q);
-      }
+    if (item.back() == ',') throw InputError("--param '" + item + "': empty value");
+    if (!names.insert(sim::StudyField(a.name)).second) {
+      throw InputError("--param '" + item + "': " + a.name + " is given twice");
     }
-    points = next;
+    spec.axes.push_back(a);
   }
-  const std::string exe = SelfExe();
-  const std::string scenario = fs::absolute(o.scenario).string();
-  fs::create_directories(o.out);
-  std::ofstream jobs(o.out + "/jobs.txt");
-  for (size_t i = 0; i < points.size(); ++i) {
-    Point& p = points[i];
-    char name[32];
-    std::snprintf(name, sizeof name, "point_%03zu", i);
-    p.dir = fs::absolute(fs::path(o.out) / name).string();
-    std::vector<std::string> sets = o.sets;
-    for (size_t a = 0; a < axes.size(); ++a) sets.push_back(axes[a].name + "=" + p.values[a]);
-    sim::LoadScenario(o.scenario, sets);  // bad names or values: exit 2 before running anything
-    p.argv = {exe, "run", "--scenario", scenario, "--out", p.dir, "--quiet"};
-    if (!o.csv) p.argv.push_back("--no-csv");
-    for (const auto& s : sets) {
-      p.argv.push_back("--set");
-      p.argv.push_back(s);
+  for (const auto& item : o.samples) {
+    const auto eq = item.find('=');
+    if (eq == std::string::npos || eq == 0 || eq + 1 == item.size()) {
+      throw InputError("--sample '" + item + "': expected NAME=DIST (uniform:A:B, ...)");
     }
-    std::string line;
-    for (const auto& a : p.argv) line += (line.empty() ? "" : " ") + Quote(a);
-    jobs << line << "\n";
-    fs::create_directories(p.dir);
+    sim::StudySample smp;
+    smp.name = item.substr(0, eq);
+    smp.dist = sim::ParseDistribution(item.substr(eq + 1), "--sample '" + item + "'");
+    const bool dir_field = sim::StudyField(smp.name) == "disturbances.ee_force_step.direction";
+    if (dir_field != (smp.dist.kind == sim::Distribution::Kind::kSphere)) {
+      throw InputError("--sample '" + item + "': " +
+                       (dir_field ? "the force direction takes the distribution 'sphere'"
+                                  : "'sphere' is for force_direction only"));
+    }
+    if (!names.insert(sim::StudyField(smp.name)).second) {
+      throw InputError("--sample '" + item + "': " + smp.name + " is given twice");
+    }
+    spec.samples.push_back(smp);
   }
-  jobs.close();
+  if (!spec.samples.empty() && o.n_samples <= 0) {
+    throw InputError("--sample needs --samples N (N >= 1 draws)");
+  }
+  if (o.n_samples < 0) throw InputError("--samples: expected N >= 0");
+  spec.n_samples = o.n_samples;
+  spec.seed = o.seed;
+  if (spec.axes.empty() && spec.n_samples == 0) {
+    throw InputError("sweep: give at least one --param NAME=V1,V2,... or --sample with --samples");
+  }
+  return spec;
+}
 
-  if (o.dry_run) {
-    std::cout << "sweep: " << points.size() << " points; wrote " << o.out
-              << "/jobs.txt (run one line per job, then `armlab sweep ... --collect`)\n";
+int Sweep(const SweepOptions& o) {
+  if (!o.collect.empty()) return Collect(ReadStudy(o.collect));
+  if (!o.run_slice.empty()) {  // one Slurm array task
+    const Study s = ReadStudy(o.run_slice);
+    int k = o.slice;
+    if (k < 0) {
+      const char* env = std::getenv("SLURM_ARRAY_TASK_ID");
+      k = env ? std::atoi(env) : -1;
+    }
+    if (k < 0 || k >= s.slices) {
+      throw InputError("--slice: expected 0.." + std::to_string(s.slices - 1) +
+                       " (or SLURM_ARRAY_TASK_ID)");
+    }
+    const size_t n = s.points.size(), S = static_cast<size_t>(s.slices);
+    std::vector<size_t> which;
+    for (size_t i = n * static_cast<size_t>(k) / S; i < n * (static_cast<size_t>(k) + 1) / S; ++i) {
+      which.push_back(i);
+    }
+    int parallel = o.jobs;
+    if (parallel <= 0) {
+      const char* cpus = std::getenv("SLURM_CPUS_PER_TASK");
+      parallel = cpus ? std::max(1, std::atoi(cpus)) : 1;
+    }
+    RunPoints(s, which, parallel, "slice " + std::to_string(k));
+    size_t incomplete = 0;
+    for (size_t i : which) {
+      incomplete +=
+          sim::ReadPointResult(s.MetricsPath(s.points[i])).state != sim::PointResult::State::kDone;
+    }
+    if (incomplete > 0) throw RunFailure(std::to_string(incomplete) + " point(s) did not finish");
     return 0;
   }
-  const int jobs_n =
-      o.jobs > 0 ? o.jobs : std::max(1, static_cast<int>(std::thread::hardware_concurrency()));
-  std::map<pid_t, size_t> running;
-  size_t next = 0;
-  if (o.collect) next = points.size();
-  for (Point& p : points) {
-    if (o.collect) p.exit_code = fs::exists(p.dir + "/metrics.json") ? 0 : 2;
+  if (o.scenario.empty() || o.out.empty()) {
+    throw InputError("sweep: --scenario and --out are needed (or --collect DIR)");
   }
-  while (next < points.size() || !running.empty()) {
-    while (next < points.size() && static_cast<int>(running.size()) < jobs_n) {
-      running[Spawn(points[next])] = next;
-      ++next;
-    }
-    int status = 0;
-    const pid_t pid = waitpid(-1, &status, 0);
-    if (pid < 0) {
-      if (errno == EINTR) continue;
-      throw std::runtime_error("waitpid failed");
-    }
-    auto it = running.find(pid);
-    if (it == running.end()) continue;
-    points[it->second].exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : 128;
-    running.erase(it);
+  if (o.backend != "local" && o.backend != "slurm") {
+    throw InputError("--backend: expected local or slurm");
   }
+  Study s;
+  s.spec = BuildSpec(o);
+  const size_t n = sim::StudySize(s.spec, kHardCap);
+  if (n > o.max_points && !o.yes) {
+    throw InputError("the study has " + std::to_string(n) + " points, more than --max-points " +
+                     std::to_string(o.max_points) +
+                     "; pass --yes to run it (or raise --max-points)");
+  }
+  s.points = sim::MakePoints(s.spec);
+  sim::ValidatePoints(s.spec, s.points);  // bad names or values: exit 2 before anything runs
+  s.exe = SelfExe();
+  s.csv = o.csv;
+  s.plots = o.plots;
+  s.dir = fs::absolute(o.out).string();
+  s.slices = static_cast<int>(std::min<size_t>(n, o.tasks > 0 ? o.tasks : 100));
 
-  // Gather.
-  std::ofstream csv(o.out + "/sweep.csv");
-  std::ofstream md(o.out + "/sweep.md");
-  for (const auto& a : axes) csv << a.name << ",";
-  csv << "exit_code,status,mse_x_m2,mse_y_m2,mse_z_m2,rms_x_m,rms_y_m,rms_z_m,max_error_m,"
-         "peak_torque_Nm,chatter_Nm,dir\n";
-  md << "| ";
-  for (const auto& a : axes) md << a.name << " | ";
-  md << "status | MSE x (m^2) | MSE y (m^2) | MSE z (m^2) | RMS x (m) | RMS y (m) | RMS z (m) | "
-        "peak torque (N m) | chatter (N m/tick) |\n|";
-  for (size_t i = 0; i < axes.size() + 9; ++i) md << "---|";
-  md << "\n";
-  csv.precision(10);
-  int failures = 0;
-  std::vector<double> xs, mse[3];
-  bool numeric = axes.size() == 1;
-  for (const Point& p : points) {
-    nlohmann::json m;
-    std::ifstream in(p.dir + "/metrics.json");
-    if (in) {
-      try {
-        in >> m;
-      } catch (const std::exception&) {
-        m = nlohmann::json();
-      }
+  const std::string def = s.dir + "/study.json";
+  if (fs::exists(def)) {
+    if (!o.resume) {
+      throw InputError(s.dir +
+                       " already holds a study (study.json); --resume finishes it, or "
+                       "choose another --out");
     }
-    if (p.exit_code == 2 || m.is_null()) {
-      ++failures;
-      std::cerr << "armlab: sweep point " << p.dir << " failed (exit " << p.exit_code << "), see "
-                << p.dir << "/run.log\n";
+    const Study old = ReadStudy(s.dir);
+    if (old.spec.ToJson() != s.spec.ToJson()) {
+      throw InputError(def +
+                       ": --resume with a different study (other scenario, --param, "
+                       "--sample, --samples, --seed, --set or --gains); choose another --out");
     }
-    auto num = [&](const char* k) { return m.contains(k) ? m[k].get<double>() : NAN; };
-    std::string status = m.contains("status") ? m["status"].get<std::string>() : "failed";
-    if (m.contains("message")) status = m["message"].get<std::string>();
-    for (const auto& v : p.values) csv << v << ",";
-    csv << p.exit_code << ",\"" << status << "\"," << num("mse_x") << "," << num("mse_y") << ","
-        << num("mse_z") << "," << num("rms_x") << "," << num("rms_y") << "," << num("rms_z") << ","
-        << num("max_error") << "," << num("peak_torque") << "," << num("chatter") << "," << p.dir
-        << "\n";
-    md << "| ";
-    for (const auto& v : p.values) md << v << " | ";
-    md << status << " | " << sim::Fmt(num("mse_x")) << " | " << sim::Fmt(num("mse_y")) << " | "
-       << sim::Fmt(num("mse_z")) << " | " << sim::Fmt(num("rms_x")) << " | "
-       << sim::Fmt(num("rms_y")) << " | " << sim::Fmt(num("rms_z")) << " | "
-       << sim::Fmt(num("peak_torque")) << " | " << sim::Fmt(num("chatter")) << " |\n";
-    if (numeric) {
-      char* end = nullptr;
-      const double x = std::strtod(p.values[0].c_str(), &end);
-      numeric = end && *end == '\0';
-      if (status == "finished") {
-        xs.push_back(x);
-        mse[0].push_back(num("mse_x"));
-        mse[1].push_back(num("mse_y"));
-        mse[2].push_back(num("mse_z"));
-      }
-    }
+    s.slices = old.slices;
+  } else if (fs::exists(s.dir) && !fs::is_directory(s.dir)) {
+    throw InputError("--out " + s.dir + ": exists and is not a folder");
   }
-  if (numeric && !xs.empty()) {
-    sim::PlotPanel panel;
-    panel.title = "Eq. 54 MSE per axis against " + axes[0].name + " (finished points)";
-    panel.x_label = axes[0].name;
-    panel.y_label = "MSE (m^2)";
-    panel.log_y = true;
-    const char* names[3] = {"mse_x", "mse_y", "mse_z"};
-    for (int a = 0; a < 3; ++a) panel.series.push_back({names[a], xs, mse[a], false});
-    sim::WriteSvg(o.out + "/sweep.svg", "Sweep of " + axes[0].name, {panel});
+  fs::create_directories(s.dir);
+  std::ostringstream jobs;
+  for (const auto& p : s.points) {
+    std::string line;
+    for (const auto& a : s.Command(p)) line += (line.empty() ? "" : " ") + Quote(a);
+    jobs << line << "\n";
   }
-  std::cout << "sweep: " << points.size() << " points, " << jobs_n << " in parallel; wrote "
-            << o.out << "/sweep.csv, sweep.md" << (numeric && !xs.empty() ? ", sweep.svg" : "")
-            << ", jobs.txt\n";
-  if (failures > 0) throw RunFailure(std::to_string(failures) + " sweep point(s) failed to run");
-  return 0;
+  WriteText(s.dir + "/jobs.txt", jobs.str());
+  WriteText(def, s.ToJson().dump(2) + "\n");
+
+  if (o.dry_run) {
+    std::cout << "sweep: " << n << " points; wrote " << s.dir
+              << "/study.json and jobs.txt (one `armlab run` per line; then `armlab sweep "
+                 "--collect "
+              << s.dir << "`)\n";
+    return 0;
+  }
+  if (o.backend == "slurm") return SubmitSlurm(s, o);
+  std::vector<size_t> all(s.points.size());
+  for (size_t i = 0; i < all.size(); ++i) all[i] = i;
+  const int parallel = o.jobs > 0 ? o.jobs : DefaultParallel();
+  try {
+    RunPoints(s, all, parallel, "sweep");
+  } catch (const RunFailure&) {
+    try {
+      Collect(s, true);  // what exists so far
+    } catch (const std::exception&) {
+    }
+    throw;
+  }
+  return Collect(s);
 }
 
 Registrar reg([](CLI::App& root) {
   auto o = std::make_shared<SweepOptions>();
   auto* sub = root.add_subcommand(
-      "sweep", "Sweep scenario fields; every point an independent `armlab run`, in parallel");
-  sub->add_option("--scenario", o->scenario, "scenario JSON file")->required();
+      "sweep",
+      "Studies of many runs: grids (--param) and Monte Carlo draws (--sample), each point an "
+      "independent `armlab run`, on every core or a Slurm cluster");
+  sub->add_option("--scenario", o->scenario, "scenario JSON file");
+  std::string names;
+  for (const auto& [alias, field] : sim::StudyAliases()) names += " " + alias + " (" + field + ")";
   sub->add_option("--param", o->params,
-                  "NAME=V1,V2,... (a scenario field path as in --set; several --param: the grid "
-                  "of all combinations)")
-      ->required()
+                  "NAME=V1,V2,... a grid axis; several --param: every combination. NAME: a "
+                  "scenario field path as in --set (gains.lambda, model_uncertainty, ...) or a "
+                  "short name:" +
+                      names)
       ->take_all();
+  sub->add_option("--sample", o->samples,
+                  "NAME=DIST random field for --samples draws: uniform:A:B, normal:MU:SIGMA, "
+                  "loguniform:A:B (0 < A), or sphere (force_direction)")
+      ->take_all();
+  sub->add_option("--samples", o->n_samples,
+                  "draws per grid cell (each its own run seed from --seed and the draw index)")
+      ->check(CLI::Range(0L, 10'000'000L));
+  sub->add_option("--seed", o->seed, "study seed (default 1)");
   sub->add_option("--set", o->sets, "fixed override for every point, key.path=value")->take_all();
-  sub->add_option("--jobs", o->jobs, "points run at once (default: all cores)");
-  sub->add_option("--out", o->out, "output directory")->required();
+  sub->add_option("--gains", o->gains_file,
+                  "gain-set file (the GUI's Save gains / armlab tune): its controller and gains "
+                  "for every point");
+  sub->add_option("--jobs", o->jobs, "points run at once (default: all cores)")
+      ->check(CLI::Range(1, 4096));
+  sub->add_option("--out", o->out, "study folder");
+  sub->add_option("--max-points", o->max_points,
+                  "refuse larger studies without --yes (default 5000; 10 million at most)");
+  sub->add_flag("--yes", o->yes, "run a study larger than --max-points");
+  sub->add_flag("--resume", o->resume,
+                "finish the study in --out: complete points are kept, the others (re)run");
   sub->add_flag("--csv", o->csv, "also write each point's log.csv");
+  sub->add_flag("--plots", o->plots, "also write each point's SVG plots");
   sub->add_flag("--dry-run", o->dry_run,
-                "write DIR/jobs.txt (one `armlab run` per point) and run nothing");
-  sub->add_flag("--collect", o->collect,
-                "run nothing; gather the points' metrics.json (after a cluster ran jobs.txt)");
+                "write DIR/study.json and DIR/jobs.txt (one `armlab run` per point), run nothing");
+  sub->add_option("--backend", o->backend,
+                  "local (default: child processes on every core) or slurm (sbatch job array)")
+      ->check(CLI::IsMember({"local", "slurm"}));
+  sub->add_option("--partition", o->partition, "slurm: partition");
+  sub->add_option("--time", o->time_limit, "slurm: time limit per array task (e.g. 00:30:00)");
+  sub->add_option("--array-limit", o->array_limit, "slurm: array tasks running at once (%N)")
+      ->check(CLI::Range(1, 1'000'000));
+  sub->add_option("--tasks", o->tasks, "slurm: array tasks (slices of the points; default 100)")
+      ->check(CLI::Range(1, 1'000'000));
+  sub->add_option("--cpus-per-task", o->cpus_per_task,
+                  "slurm: cores per array task (its points run that many at once)")
+      ->check(CLI::Range(1, 4096));
+  sub->add_option("--sbatch-arg", o->sbatch_args,
+                  "slurm: extra sbatch flag, e.g. --sbatch-arg=--mem=2G (repeatable)");
+  sub->add_flag("--wait", o->wait, "slurm: wait for the job array, then collect");
+  sub->add_option("--collect", o->collect,
+                  "DIR: run nothing; merge the points' metrics.json of the study in DIR");
+  sub->add_option("--run-slice", o->run_slice,
+                  "DIR: run one slice of the study in DIR (what a Slurm array task does)");
+  sub->add_option("--slice", o->slice, "slice index for --run-slice (default SLURM_ARRAY_TASK_ID)");
   sub->callback([o] { SetExitCode(Sweep(*o)); });
 });
 

@@ -10,6 +10,8 @@ PKGS=(
   nlohmann-json3-dev libcli11-dev
   libgtest-dev libgmock-dev libbenchmark-dev
   liborocos-kdl-dev
+  libnlopt-cxx-dev
+  slurm-wlm munge
   clang-format ccache
   xvfb xauth xdotool x11-utils x11-xkb-utils xkb-data xfonts-base imagemagick mesa-utils
   libgl1-mesa-dri fonts-dejavu-core

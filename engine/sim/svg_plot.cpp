@@ -182,3 +182,116 @@ void WriteSvg(const std::string& path, const std::string& title,
 }
 
 }  // namespace armlab::sim
+
+namespace armlab::sim {
+namespace {
+
+// Viridis-like ramp, t in [0, 1].
+std::string Ramp(double t) {
+  static const double k[5][3] = {
+      {68, 1, 84}, {59, 82, 139}, {33, 145, 140}, {94, 201, 98}, {253, 231, 37}};
+  t = std::clamp(t, 0.0, 1.0) * 4.0;
+  const int i = std::min(3, static_cast<int>(t));
+  const double f = t - i;
+  char buf[16];
+  std::snprintf(buf, sizeof buf, "#%02x%02x%02x",
+                static_cast<int>(k[i][0] + f * (k[i + 1][0] - k[i][0])),
+                static_cast<int>(k[i][1] + f * (k[i + 1][1] - k[i][1])),
+                static_cast<int>(k[i][2] + f * (k[i + 1][2] - k[i][2])));
+  return buf;
+}
+
+}  // namespace
+
+void WriteHeatMapSvg(const std::string& path, const HeatMap& h) {
+  const size_t nx = h.x_ticks.size(), ny = h.y_ticks.size();
+  if (nx == 0 || ny == 0 || h.values.size() != nx * ny) {
+    throw std::runtime_error("heat map " + path + ": values do not match the ticks");
+  }
+  const int left = 110, top = 56, cell_w = std::max(40, std::min(110, 640 / static_cast<int>(nx)));
+  const int cell_h = std::max(24, std::min(80, 480 / static_cast<int>(ny)));
+  const int pw = cell_w * static_cast<int>(nx), ph = cell_h * static_cast<int>(ny);
+  const int width = left + pw + 150, height = top + ph + 70;
+  bool log = h.log_scale;
+  double lo = INFINITY, hi = -INFINITY;
+  for (double v : h.values) {
+    if (!std::isfinite(v)) continue;
+    if (v <= 0) log = false;
+    lo = std::min(lo, v);
+    hi = std::max(hi, v);
+  }
+  auto f = [&](double v) { return log ? std::log10(v) : v; };
+  const double flo = std::isfinite(lo) ? f(lo) : 0.0, fhi = std::isfinite(hi) ? f(hi) : 1.0;
+  auto norm = [&](double v) { return fhi > flo ? (f(v) - flo) / (fhi - flo) : 0.5; };
+  std::ostringstream os;
+  os << "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"" << width << "\" height=\"" << height
+     << "\" viewBox=\"0 0 " << width << " " << height
+     << "\" font-family=\"sans-serif\" stroke=\"none\">\n"
+     << "<defs><pattern id=\"hatch\" width=\"8\" height=\"8\" patternUnits=\"userSpaceOnUse\">"
+     << "<path d=\"M0,8 L8,0\" stroke=\"#999\" stroke-width=\"1\"/></pattern></defs>\n"
+     << "<rect width=\"100%\" height=\"100%\" fill=\"white\"/>\n"
+     << "<text stroke=\"none\" x=\"" << width / 2
+     << "\" y=\"24\" text-anchor=\"middle\" font-size=\"14\">" << Escape(h.title) << "</text>\n";
+  for (size_t iy = 0; iy < ny; ++iy) {
+    for (size_t ix = 0; ix < nx; ++ix) {
+      const double v = h.values[iy * nx + ix];
+      const int x = left + static_cast<int>(ix) * cell_w, y = top + static_cast<int>(iy) * cell_h;
+      const bool ok = std::isfinite(v);
+      const double t = ok ? norm(v) : 0.0;
+      os << "<rect x=\"" << x << "\" y=\"" << y << "\" width=\"" << cell_w << "\" height=\""
+         << cell_h << "\" fill=\"" << (ok ? Ramp(t) : "url(#hatch)") << "\" stroke=\"white\"/>\n";
+      os << "<text stroke=\"none\" x=\"" << x + cell_w / 2 << "\" y=\"" << y + cell_h / 2 + 4
+         << "\" text-anchor=\"middle\" font-size=\"11\" fill=\""
+         << (ok && t < 0.6 ? "white" : "black") << "\">" << (ok ? Num(v) : "failed") << "</text>\n";
+    }
+  }
+  if (h.best < nx * ny) {
+    const int x = left + static_cast<int>(h.best % nx) * cell_w;
+    const int y = top + static_cast<int>(h.best / nx) * cell_h;
+    os << "<rect x=\"" << x + 2 << "\" y=\"" << y + 2 << "\" width=\"" << cell_w - 4
+       << "\" height=\"" << cell_h - 4
+       << "\" fill=\"none\" stroke=\"#d62728\" stroke-width=\"3\"/>\n";
+  }
+  for (size_t ix = 0; ix < nx; ++ix) {
+    os << "<text stroke=\"none\" x=\"" << left + static_cast<int>(ix) * cell_w + cell_w / 2
+       << "\" y=\"" << top + ph + 18 << "\" text-anchor=\"middle\" font-size=\"12\">"
+       << Escape(h.x_ticks[ix]) << "</text>\n";
+  }
+  for (size_t iy = 0; iy < ny; ++iy) {
+    os << "<text stroke=\"none\" x=\"" << left - 8 << "\" y=\""
+       << top + static_cast<int>(iy) * cell_h + cell_h / 2 + 4
+       << "\" text-anchor=\"end\" font-size=\"12\">" << Escape(h.y_ticks[iy]) << "</text>\n";
+  }
+  os << "<text stroke=\"none\" x=\"" << left + pw / 2 << "\" y=\"" << top + ph + 42
+     << "\" text-anchor=\"middle\" font-size=\"13\">" << Escape(h.x_label) << "</text>\n"
+     << "<text transform=\"translate(22," << top + ph / 2
+     << ") rotate(-90)\" text-anchor=\"middle\" font-size=\"13\">" << Escape(h.y_label)
+     << "</text>\n";
+  // Color bar.
+  const int bx = left + pw + 30, bw = 18;
+  for (int k = 0; k < 50; ++k) {
+    os << "<rect x=\"" << bx << "\" y=\"" << top + ph - (k + 1) * ph / 50 << "\" width=\"" << bw
+       << "\" height=\"" << ph / 50 + 1 << "\" fill=\"" << Ramp(k / 49.0) << "\"/>\n";
+  }
+  auto unf = [&](double t) {
+    const double x = flo + t * (fhi - flo);
+    return log ? std::pow(10.0, x) : x;
+  };
+  for (double t : {0.0, 0.5, 1.0}) {
+    os << "<text stroke=\"none\" x=\"" << bx + bw + 5 << "\" y=\"" << top + ph - t * ph + 4
+       << "\" font-size=\"11\">" << Num(unf(t)) << "</text>\n";
+  }
+  os << "<text stroke=\"none\" x=\"" << bx << "\" y=\"" << top - 8 << "\" font-size=\"11\">"
+     << Escape(h.value_label) << (log ? " (log)" : "") << "</text>\n";
+  if (h.best < nx * ny) {
+    os << "<text stroke=\"none\" x=\"" << left << "\" y=\"" << height - 8
+       << "\" font-size=\"11\" fill=\"#d62728\">red outline: the best point</text>\n";
+  }
+  os << "</svg>\n";
+  std::ofstream out(path);
+  if (!out) throw std::runtime_error("cannot write " + path);
+  out << os.str();
+  if (!out) throw std::runtime_error("cannot write " + path);
+}
+
+}  // namespace armlab::sim

@@ -2,6 +2,8 @@
 // axes with round tick values, a legend, min/max decimation so that long 1 kHz runs stay small.
 #pragma once
 
+#include <cstddef>
+#include <cstdint>
 #include <string>
 #include <vector>
 
@@ -23,5 +25,17 @@ struct PlotPanel {
 // Writes the panels stacked vertically into one SVG file. Throws std::runtime_error on I/O.
 void WriteSvg(const std::string& path, const std::string& title,
               const std::vector<PlotPanel>& panels, int width = 960, int panel_height = 250);
+
+// A grid of values as colored cells (studies over two parameters): rows are y_ticks (top row
+// the first), columns x_ticks; values row-major, NaN drawn as a hatched "failed" cell. The
+// color scale is log10 when log_scale and every value is positive; each cell shows its value.
+struct HeatMap {
+  std::string title, x_label, y_label, value_label;
+  std::vector<std::string> x_ticks, y_ticks;
+  std::vector<double> values;  // y_ticks.size() * x_ticks.size()
+  bool log_scale = true;
+  size_t best = SIZE_MAX;  // cell outlined as the best (SIZE_MAX: none)
+};
+void WriteHeatMapSvg(const std::string& path, const HeatMap& map);
 
 }  // namespace armlab::sim

@@ -1,0 +1,54 @@
+// Runs the points of a study (armlab sweep, armlab tune, a Slurm array task) as child
+// `armlab run` processes, a fixed number at once, with progress on stderr: a status line
+// redrawn in place on a terminal, one plain line per point otherwise.
+#pragma once
+
+#include <chrono>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "engine/sim/study.h"
+
+namespace armlab::app {
+
+// "points done / total, failures, ETA" on stderr.
+class Progress {
+ public:
+  // total: points to run now; skipped: already complete (resumed), shown in the count.
+  Progress(std::string what, size_t total, size_t skipped = 0);
+  void Done(const std::string& label, bool ok, const std::string& note = "");
+  void Finish();  // ends the status line on a terminal
+  size_t failures() const { return failures_; }
+
+ private:
+  void Draw(const std::string& line);
+  std::string what_;
+  size_t total_, skipped_, done_ = 0, failures_ = 0;
+  bool tty_;
+  std::chrono::steady_clock::time_point start_;
+};
+
+// The path of the running armlab executable.
+std::string SelfExe();
+
+// The child command of one point: `armlab run --scenario S --out OUT/DIR --quiet --no-csv
+// --no-plots --set ...` (csv / plots keep those files).
+std::vector<std::string> PointCommand(const std::string& exe, const std::string& scenario,
+                                      const std::string& out_dir, const sim::StudyPoint& p,
+                                      bool csv, bool plots);
+
+struct Job {
+  std::vector<std::string> argv;
+  std::string log;  // stdout and stderr of the child
+};
+
+// Runs the jobs, `parallel` at once (<= 0: every core). on_done(i, exit_code) is called in the
+// parent as each ends. SIGINT / SIGTERM: the children are stopped and RunFailure is thrown
+// ("interrupted"; what finished is kept for --resume).
+void RunJobs(const std::vector<Job>& jobs, int parallel,
+             const std::function<void(size_t, int)>& on_done);
+
+int DefaultParallel();
+
+}  // namespace armlab::app
