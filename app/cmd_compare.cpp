@@ -14,6 +14,7 @@ struct CompareOptions {
   std::string scenario, controllers, out;
   std::vector<std::string> sets;
   bool csv = false;
+  bool controllers_given = false;
 };
 
 int Compare(const CompareOptions& o) {
@@ -21,6 +22,9 @@ int Compare(const CompareOptions& o) {
   std::stringstream ss(o.controllers);
   for (std::string item; std::getline(ss, item, ',');) {
     if (!item.empty()) items.push_back(item);
+  }
+  if (o.controllers_given && items.empty()) {
+    throw InputError("--controllers: empty list (leave the option out for every controller)");
   }
   const auto rows = sim::RunCompare(o.scenario, o.sets, items, o.out, o.csv);
   const sim::Scenario scenario = sim::LoadScenario(o.scenario, o.sets);
@@ -36,13 +40,17 @@ Registrar reg([](CLI::App& root) {
   auto* sub = root.add_subcommand(
       "compare", "Run several controllers on one scenario: Table-4-style table and error plots");
   sub->add_option("--scenario", o->scenario, "scenario JSON file")->required();
-  sub->add_option("--controllers", o->controllers,
-                  "comma-separated list of name or name:gain_set (default: rbf_ndo, smc_ndo, "
-                  "smc_sign, pd_ndo, fa_smc, ctc and rbf_ndo:paper)");
+  auto* controllers =
+      sub->add_option("--controllers", o->controllers,
+                      "comma-separated list of name or name:gain_set (default: rbf_ndo, smc_ndo, "
+                      "smc_sign, pd_ndo, fa_smc, ctc and rbf_ndo:paper)");
   sub->add_option("--set", o->sets, "override a scenario field, key.path=value")->take_all();
   sub->add_option("--out", o->out, "output directory")->required();
   sub->add_flag("--csv", o->csv, "also write each controller's log.csv");
-  sub->callback([o] { SetExitCode(Compare(*o)); });
+  sub->callback([o, controllers] {
+    o->controllers_given = controllers->count() > 0;
+    SetExitCode(Compare(*o));
+  });
 });
 
 }  // namespace

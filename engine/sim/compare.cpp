@@ -22,6 +22,9 @@ std::vector<CompareRow> RunCompare(const std::string& scenario_path,
                                    const std::vector<std::string>& items_in, const std::string& dir,
                                    bool csv, bool plots) {
   const std::vector<std::string> items = items_in.empty() ? DefaultCompareList() : items_in;
+  // Every item checked before anything runs (no partial output folders).
+  const auto names = control::ControllerNames();
+  std::vector<Scenario> scenarios;
   std::vector<CompareRow> rows;
   for (const std::string& item : items) {
     CompareRow row;
@@ -29,14 +32,28 @@ std::vector<CompareRow> RunCompare(const std::string& scenario_path,
     const auto colon = item.find(':');
     row.controller = item.substr(0, colon);
     row.gain_set = colon == std::string::npos ? "default" : item.substr(colon + 1);
+    if (std::find(names.begin(), names.end(), row.controller) == names.end()) {
+      std::string list;
+      for (const auto& n : names) list += (list.empty() ? "" : ", ") + n;
+      throw ScenarioError("--controllers: item '" + item + "': unknown controller (known: " + list +
+                          ")");
+    }
     if (row.gain_set != "default" && row.gain_set != "paper") {
       throw ScenarioError("--controllers: item '" + item + "': gain set must be default or paper");
+    }
+    for (const auto& r : rows) {
+      if (r.label == item) throw ScenarioError("--controllers: item '" + item + "' given twice");
     }
     std::vector<std::string> s = sets;
     s.push_back("controller.name=\"" + row.controller + "\"");
     s.push_back("controller.gain_set=\"" + row.gain_set + "\"");
-    const Scenario scenario = LoadScenario(scenario_path, s);
-    Session session(scenario);
+    scenarios.push_back(LoadScenario(scenario_path, s));
+    rows.push_back(std::move(row));
+  }
+  for (size_t i = 0; i < rows.size(); ++i) {
+    CompareRow& row = rows[i];
+    const std::string& item = row.label;
+    Session session(scenarios[i]);
     session.RunToEnd();
     std::string sub = item;
     for (char& c : sub) {
@@ -50,7 +67,6 @@ std::vector<CompareRow> RunCompare(const std::string& scenario_path,
     row.e_y = LogColumn(session, "e_y_m");
     row.e_z = LogColumn(session, "e_z_m");
     std::cout << Summary(session) << "\n";
-    rows.push_back(std::move(row));
   }
   return rows;
 }

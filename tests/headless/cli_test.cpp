@@ -166,21 +166,23 @@ TEST(HeadlessCli, DivergenceStopsWithExitOneAndNoNan) {
   EXPECT_LT(rows, 8000);
 }
 
-// Every sweep point runs (as its own process) and lands in sweep.csv.
+// Every sweep point runs (as its own process) and lands in points.csv (tests/study has more).
 TEST(HeadlessCli, SweepProducesEveryPoint) {
   const std::string out = TempDir("sweep");
   const Result r = Armlab("sweep --scenario " + Scenario("paper_spiral.json") +
                           " --param gains.ndo_c=10,60,120 --set duration_s=0.3 --out " + out);
   ASSERT_EQ(r.exit_code, 0) << r.output;
-  const std::string csv = Read(out + "/sweep.csv");
+  const std::string csv = Read(out + "/points.csv");
   EXPECT_EQ(std::count(csv.begin(), csv.end(), '\n'), 4) << csv;
   for (int i = 0; i < 3; ++i) {
     char dir[32];
-    std::snprintf(dir, sizeof dir, "/point_%03d", i);
+    std::snprintf(dir, sizeof dir, "/point_%04d", i);
     const auto m = ReadJson(out + dir + "/metrics.json");
     EXPECT_EQ(m["status"], "finished") << dir;
   }
-  for (const char* v : {"\n10,", "\n60,", "\n120,"}) EXPECT_NE(csv.find(v), std::string::npos) << v;
+  for (const char* v : {"\n0,10,", "\n1,60,", "\n2,120,"}) {
+    EXPECT_NE(csv.find(v), std::string::npos) << v;
+  }
   // jobs.txt: one `armlab run` per point, for a cluster scheduler.
   const std::string jobs = Read(out + "/jobs.txt");
   EXPECT_EQ(std::count(jobs.begin(), jobs.end(), '\n'), 3);
@@ -191,7 +193,7 @@ TEST(HeadlessCli, SweepProducesEveryPoint) {
                               "--quiet --out " +
                               out + "/again");
   ASSERT_EQ(again.exit_code, 0) << again.output;
-  const auto m1 = ReadJson(out + "/point_001/metrics.json");
+  const auto m1 = ReadJson(out + "/point_0001/metrics.json");
   const auto m2 = ReadJson(out + "/again/metrics.json");
   for (const char* k : {"mse_x", "mse_y", "mse_z", "peak_torque", "chatter"}) {
     EXPECT_EQ(m1[k].get<double>(), m2[k].get<double>()) << k;
