@@ -180,6 +180,8 @@ class Tuner {
       const auto r = opt.optimize(u, f);
       stop = r == nlopt::MAXEVAL_REACHED ? "budget reached"
              : r == nlopt::XTOL_REACHED  ? "converged (step below 1e-5 of the range)"
+             : r == nlopt::SUCCESS       ? "converged (trust region shrunk to its end radius)"
+             : r == nlopt::FTOL_REACHED  ? "converged (objective change below tolerance)"
                                          : "stopped (nlopt code " + std::to_string(r) + ")";
     } catch (const nlopt::roundoff_limited&) {
       stop = "stopped: roundoff limited";
@@ -312,14 +314,22 @@ class Tuner {
     p.log_y = true;
     sim::PlotSeries each{"objective", {}, {}, true}, run_best{"best so far", {}, {}, false};
     double b = INFINITY;
+    size_t failed = 0;
     for (size_t k = 0; k < history_.size(); ++k) {
       b = std::min(b, history_[k].objective);
-      each.x.push_back(static_cast<double>(k));
-      each.y.push_back(history_[k].objective);
+      if (history_[k].failed == 0) {  // a failed run's penalty would flatten the curve
+        each.x.push_back(static_cast<double>(k));
+        each.y.push_back(history_[k].objective);
+      } else {
+        ++failed;
+      }
       run_best.x.push_back(static_cast<double>(k));
       run_best.y.push_back(b);
     }
     p.series = {each, run_best};
+    if (failed > 0) {
+      p.title += "; " + std::to_string(failed) + " evaluation(s) with a failed run left out";
+    }
     sim::WriteSvg(out_ + "/convergence.svg",
                   "armlab tune: " + std::string(nlopt::algorithm_name(alg)), {p});
     // tune.md and the side-by-side table on stdout.
