@@ -6,7 +6,6 @@
 #include <filesystem>
 #include <fstream>
 #include <random>
-#include <set>
 #include <sstream>
 
 #include "control/controller.h"
@@ -256,37 +255,52 @@ std::vector<StudyPoint> MakePoints(const StudySpec& spec) {
   return points;
 }
 
-std::vector<GainRange> ScenarioGains(const Scenario& scenario) {
-  const ArmModel model = LoadUrdf(scenario.urdf);
-  std::unique_ptr<control::Controller> c;
+namespace {
+
+// The gains of a controller before any override (its gain set's values and ranges).
+std::vector<GainRange> ControllerGains(const ArmModel& model, const Scenario& scenario,
+                                       std::unique_ptr<control::Controller>* keep) {
   try {
-    c = control::MakeController(scenario.controller.name, model, scenario.controller.gain_set);
+    *keep = control::MakeController(scenario.controller.name, model, scenario.controller.gain_set);
   } catch (const std::invalid_argument& e) {
     throw ScenarioError(scenario.path + ": field 'controller': " + e.what());
   }
-  auto params = c->Params();
+  std::vector<GainRange> out;
+  for (const auto& p : (*keep)->Params()) {
+    out.push_back({p.name, *p.value, p.min, p.max, p.log_scale, p.help});
+  }
+  return out;
+}
+
+// Applies the scenario's gain overrides to `gains`; ScenarioError on an unknown name or a
+// value out of range.
+void ApplyGains(const Scenario& scenario, std::vector<GainRange>* gains) {
   for (const auto& [name, value] : scenario.controller.gains) {
-    auto it = std::find_if(params.begin(), params.end(),
-                           [&](const control::ParamInfo& p) { return p.name == name; });
-    if (it == params.end()) {
+    auto it = std::find_if(gains->begin(), gains->end(),
+                           [&](const GainRange& g) { return g.name == name; });
+    if (it == gains->end()) {
       std::string list;
-      for (const auto& p : params) list += (list.empty() ? "" : ", ") + p.name;
+      for (const auto& g : *gains) list += (list.empty() ? "" : ", ") + g.name;
       throw ScenarioError(scenario.path + ": field 'controller.gains." + name + "': controller " +
-                          scenario.controller.name + " has no such gain (its " + "gains: " + list +
-                          ")");
+                          scenario.controller.name + " has no such gain (its gains: " + list + ")");
     }
     if (!(value >= it->min && value <= it->max)) {
       char buf[160];
       std::snprintf(buf, sizeof buf, "': %g out of range [%g, %g]", value, it->min, it->max);
       throw ScenarioError(scenario.path + ": field 'controller.gains." + name + buf);
     }
-    *it->value = value;
+    it->value = value;
   }
-  std::vector<GainRange> out;
-  for (const auto& p : params) {
-    out.push_back({p.name, *p.value, p.min, p.max, p.log_scale, p.help});
-  }
-  return out;
+}
+
+}  // namespace
+
+std::vector<GainRange> ScenarioGains(const Scenario& scenario) {
+  const ArmModel model = LoadUrdf(scenario.urdf);
+  std::unique_ptr<control::Controller> c;
+  std::vector<GainRange> gains = ControllerGains(model, scenario, &c);
+  ApplyGains(scenario, &gains);
+  return gains;
 }
 
 void ValidatePoints(const StudySpec& spec, const std::vector<StudyPoint>& points) {
@@ -295,15 +309,20 @@ void ValidatePoints(const StudySpec& spec, const std::vector<StudyPoint>& points
   std::stringstream text;
   text << in.rdbuf();
   const std::string dir = fs::path(spec.scenario).parent_path().string();
-  // One controller check per distinct (controller, gain set, gain overrides).
-  std::set<std::string> checked;
+  // Gain lists per (urdf, controller, gain set): the model is loaded once for each.
+  std::map<std::string, std::vector<GainRange>> lists;
   for (const StudyPoint& p : points) {
-    Scenario s;
     try {
-      s = ParseScenario(text.str(), spec.scenario, dir, p.sets);
-      std::string key = s.controller.name + "|" + s.controller.gain_set;
-      for (const auto& [k, v] : s.controller.gains) key += "|" + k + "=" + Exact(v);
-      if (checked.insert(key).second) ScenarioGains(s);
+      const Scenario s = ParseScenario(text.str(), spec.scenario, dir, p.sets);
+      const std::string key = s.urdf + "|" + s.controller.name + "|" + s.controller.gain_set;
+      auto it = lists.find(key);
+      if (it == lists.end()) {
+        const ArmModel model = LoadUrdf(s.urdf);
+        std::unique_ptr<control::Controller> c;
+        it = lists.emplace(key, ControllerGains(model, s, &c)).first;
+      }
+      std::vector<GainRange> gains = it->second;
+      ApplyGains(s, &gains);
     } catch (const ModelError& e) {
       throw ScenarioError("study point " + std::to_string(p.index) + " (" + p.dir +
                           "): " + e.what());
