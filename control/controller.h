@@ -8,6 +8,7 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <cstdint>
 #include <memory>
 #include <string>
 #include <vector>
@@ -32,9 +33,20 @@ struct Diagnostics {
   Eigen::VectorXd f_hat;           // RBF estimate of f(x)
   Eigen::VectorXd f_true_nominal;  // f(x) from the nominal model, for comparison
   double w_norm_M = 0, w_norm_C = 0, w_norm_G = 0, w_norm_F = 0;
+  bool saturated = false;  // the torque command was clamped this tick (tau_limit)
 };
 
-// One tunable: the GUI draws a slider for it, `--set name=value` sets it, gain files store it.
+// What a tunable is: a switch (checkbox), a count (int slider), one of named values (combo),
+// or a real number (slider; log scale where the range spans decades).
+enum class ParamKind : uint8_t { kReal, kBool, kInt, kEnum };
+// Where it belongs in the controller's design (the GUI's collapsible headers).
+enum class ParamGroup : uint8_t { kOther, kSurface, kRobust, kObserver, kNetworks, kLimits };
+const char* ToString(ParamKind kind);    // "real", "bool", "int", "enum"
+const char* ToString(ParamGroup group);  // "sliding surface", "robust term", ...
+
+// One tunable: the GUI draws a widget for it, `--set gains.name=value` sets it, gain files
+// store it. Fields after `help` have defaults so that {name, &v, min, max, help} keeps working;
+// DescribeParams fills kind and group of the known names left at their defaults.
 struct ParamInfo {
   std::string name;  // e.g. "lambda", "kv", "eps_n", "ndo_c"
   double* value;
@@ -42,7 +54,22 @@ struct ParamInfo {
   std::string help;
   bool log_scale = false;
   bool needs_reset = false;  // e.g. node count: takes effect at the next Reset()
+  ParamKind kind = ParamKind::kReal;
+  ParamGroup group = ParamGroup::kOther;
+  std::vector<std::string> choices = {};  // kEnum: the names of the values 0, 1, ...
 };
+
+// Completes a controller's table: kind, group and enum names of the known gains (ndo_on,
+// prior: bool; nodes: int; ndo_method: enum exact/euler; ...), log scale where the range spans
+// two decades or more. Entries that already say more than the defaults are kept.
+void DescribeParams(std::vector<ParamInfo>* params);
+
+// Reads a value for `p` from text: a bool takes 0/1/true/false, an int an integer, an enum a
+// name or an index, a real any finite number. Returns false with *why set when it does not fit
+// the kind or the range [min, max].
+bool ParseParamValue(const ParamInfo& p, const std::string& text, double* value, std::string* why);
+// Checks a numeric value against the kind and range (same messages as ParseParamValue).
+bool CheckParamValue(const ParamInfo& p, double value, std::string* why);
 
 class Controller {
  public:

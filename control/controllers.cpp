@@ -99,6 +99,7 @@ const Eigen::VectorXd& ControllerBase::Update(const Measured& x, const JointRefe
   diag_.f_true_nominal += G_;
   Law(x, ref, dt);
   if (ndo) tau_ -= ndo_.rho_hat();  // Eq. 51
+  diag_.saturated = g_.tau_limit > 0 && tau_.cwiseAbs().maxCoeff() > g_.tau_limit;
   if (g_.tau_limit > 0) tau_ = tau_.cwiseMax(-g_.tau_limit).cwiseMin(g_.tau_limit);
   tau_prev_ = tau_;
   diag_.r = r_;

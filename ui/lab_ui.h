@@ -98,6 +98,8 @@ class LabUi {
   void UpdateScene(const Snapshot& snap);
   void DrawLink(const Snapshot& snap);
   void Post(CommandType t, int index = 0, double value = 0.0, const std::string& path = "");
+  void PostParam(const ParamView& p);  // by name, for the table the UI drew
+  void SyncParams(const Snapshot& snap);
   void Changed() {
     ++settings_.version;
     settings_dirty_ = true;
@@ -122,6 +124,7 @@ class LabUi {
   SceneInfo scene_info_;
   bool have_scene_ = false;
   std::vector<ParamView> params_;
+  std::string active_param_;  // the gain widget being dragged (keeps its own value)
   std::map<std::string, std::map<std::string, double>> saved_gains_;     // per controller
   std::map<std::string, std::map<std::string, double>> scenario_gains_;  // as first seen
   std::string restored_note_;
@@ -132,7 +135,8 @@ class LabUi {
   int controller_ = 0;
 
   // Plots.
-  SignalHistory history_;
+  std::vector<ChannelInfo> channels_;       // the record's scope channels (SceneInfo)
+  std::unique_ptr<SignalHistory> history_;  // one channel each
   std::vector<ScopeConfig> scopes_;
   ScopeView view_;
   double window_s_ = 10.0;

@@ -57,7 +57,7 @@ LinkPanel::~LinkPanel() {
 bool LinkPanel::available() const { return true; }
 std::string LinkPanel::state() const { return link::ToString(impl_->snap.state); }
 
-bool LinkPanel::Ghost(Vec6* q) const {
+bool LinkPanel::Ghost(Eigen::VectorXd* q) const {
   const auto& s = impl_->snap;
   if (s.state == link::LinkState::kDisconnected || s.state == link::LinkState::kHungUp ||
       !s.measured_valid) {
@@ -75,7 +75,7 @@ void LinkPanel::Update(const Snapshot& snap) {
   }
   m.snap = m.session.Snapshot();
   if (m.snap.state == link::LinkState::kEnabled && m.snap.mode == link::LinkMode::kMirror) {
-    m.session.SetDesired(snap.q);
+    if (snap.q.size() == 6) m.session.SetDesired(snap.q.head<6>());
   }
   m.drained.clear();
   m.session.DrainSamples(&m.drained);
@@ -166,12 +166,12 @@ void LinkPanel::Draw(const Snapshot& snap, const SceneInfo& scene) {
     }
     if (m.mode == 2) {
       if (ImGui::Button("Execute q_d(t)")) {
-        auto qd = std::make_shared<const std::vector<Vec6>>(scene.q_d);  // owned by the link
+        auto qd = std::make_shared<const std::vector<Eigen::VectorXd>>(scene.q_d);  // link's
         const double dt = scene.dt;
         m.session.SetTrajectory([qd, dt](double t, link::DhJoints* out) {
           const size_t k = static_cast<size_t>(t / dt);
-          if (qd->empty() || k >= qd->size()) return false;
-          *out = (*qd)[k];
+          if (qd->empty() || k >= qd->size() || (*qd)[k].size() != 6) return false;
+          *out = (*qd)[k].head<6>();
           return true;
         });
         m.Async("execute", [ls] {
@@ -221,7 +221,7 @@ LinkPanel::LinkPanel() = default;
 LinkPanel::~LinkPanel() = default;
 bool LinkPanel::available() const { return false; }
 std::string LinkPanel::state() const { return "none"; }
-bool LinkPanel::Ghost(Vec6*) const { return false; }
+bool LinkPanel::Ghost(Eigen::VectorXd*) const { return false; }
 void LinkPanel::Update(const Snapshot&) {}
 void LinkPanel::Draw(const Snapshot&, const SceneInfo&) {
   ImGui::TextWrapped("This build has no robot link (engine/link was not built).");

@@ -23,7 +23,7 @@ class LinkPanel {
   // Called every frame: feeds Mirror with the simulated arm's joints, drains samples.
   void Update(const Snapshot& snap);
   // Measured joints for the ghost arm; false when none (not connected or not in Monitor).
-  bool Ghost(Vec6* q) const;
+  bool Ghost(Eigen::VectorXd* q) const;
   bool available() const;
   // "disconnected", "connected", "enabled", "alarm", "hung-up" (link::ToString), or "none".
   std::string state() const;

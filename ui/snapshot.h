@@ -1,7 +1,8 @@
 // What the loop thread and the UI exchange (MuJoCo simulate / Tracy style): the UI edits a plain
 // Settings struct and queues one-shot Commands; the loop thread applies both at one sync point per
-// tick and publishes a Snapshot plus one PlotSample per tick. Everything here is fixed-size (no
-// allocation on the loop thread); Eigen only.
+// tick and publishes a Snapshot plus one PlotSample per tick. Snapshot, Command and PlotSample are
+// fixed-size (no allocation on the loop thread) for any joint count up to kMaxJoints; SceneInfo
+// is published off the hot path. Eigen only.
 #pragma once
 
 #include <Eigen/Core>
@@ -18,8 +19,14 @@
 
 namespace armlab::ui {
 
-constexpr int kDof = 6;  // the R7F arm of the paper
-using Vec6 = Eigen::Matrix<double, kDof, 1>;
+// Joint vectors carried by value across threads: up to kMaxJoints joints with the count n
+// inside (Eigen's fixed-capacity dynamic vectors: resizing within the cap never allocates).
+constexpr int kMaxJoints = 16;
+using JointVec = Eigen::Matrix<double, Eigen::Dynamic, 1, Eigen::ColMajor, kMaxJoints, 1>;
+// Scope channels per PlotSample (the loop sends the record's scope channels, SceneInfo::channels).
+constexpr int kMaxChannels = 128;
+// Gains per controller the snapshot reports back.
+constexpr int kMaxParams = 64;
 
 // Live settings the UI owns; the loop copies them at its sync point when `version` changed.
 // Disturbance values apply to every joint (the scenario's per-joint values are shown as the
@@ -51,10 +58,10 @@ enum class CommandType : uint8_t {
   kRun,
   kStep,  // one tick while paused
   kReset,
-  kSetParam,          // index, value
-  kSwitchController,  // index into Snapshot controller names
-  kResetWeights,
-  kForceStep,  // magnitude/direction/duration from Settings
+  kSetParam,          // name, value, params_version (of the table the UI drew)
+  kSwitchController,  // index into SceneInfo::controller_names
+  kResetWeights,      // the controller's state, after the pending needs-reset gains
+  kForceStep,         // magnitude/direction/duration from Settings
   kImpulse,
   kLoadScenario,    // path
   kStartRecording,  // path
@@ -65,35 +72,44 @@ struct Command {
   CommandType type = CommandType::kPause;
   int index = 0;
   double value = 0.0;
+  std::array<char, 48> name{};   // kSetParam: the gain's name
+  uint64_t params_version = 0;   // kSetParam: applied only while this table is the active one
   std::array<char, 512> path{};  // for kLoadScenario / kStartRecording
 
   void SetPath(const std::string& p) {
     path.fill('\0');
     std::strncpy(path.data(), p.c_str(), path.size() - 1);
   }
+  void SetName(const std::string& n) {
+    name.fill('\0');
+    std::strncpy(name.data(), n.c_str(), name.size() - 1);
+  }
 };
 
-// One tick's plot data (the UI's scopes drain these).
+// One scope channel: a scalar of the tick record (engine/sim/record.h), as the UI sees it.
+struct ChannelInfo {
+  std::string name;  // "e_3_rad"
+  std::string key;   // "e", "tau", "rho_hat", "e_p", ...
+  std::string unit;  // "rad", "N m", ...
+  int joint = -1;    // 0-based, -1 when not per joint
+  int axis = -1;     // 0..2 for x, y, z, -1 otherwise
+};
+
+// One tick's scope values: v[i] is SceneInfo::channels[i] (the UI's scopes drain these).
 struct PlotSample {
   double t = 0.0;
-  std::array<float, kDof> e{};         // joint error q_d - q (rad)
-  std::array<float, 3> e_cart{};       // Cartesian error p_d - p (m)
-  std::array<float, kDof> tau{};       // commanded torque (N m)
-  std::array<float, kDof> rho_hat{};   // NDO estimate
-  std::array<float, kDof> rho_true{};  // true lumped disturbance
-  std::array<float, kDof> f_hat{};     // RBF estimate of f(x)
-  std::array<float, kDof> f_true{};    // f(x) of the true plant model
-  std::array<float, kDof> r{};         // sliding variable
+  int n = 0;  // channels used
+  std::array<float, kMaxChannels> v{};
 };
 
 // Metrics since the last reset (Eq. 54 and friends).
 struct Metrics {
-  std::array<double, 3> rms{};           // Cartesian RMS error (m)
-  std::array<double, 3> max{};           // Cartesian max |error| (m)
-  std::array<double, 3> mse{};           // Eq. 54: sum(e^2) / n (m^2)
-  std::array<double, kDof> joint_rms{};  // rad
-  double peak_torque = 0.0;              // N m, max |tau_i|
-  double chattering = 0.0;               // mean |tau(k) - tau(k-1)| per joint and tick (N m)
+  std::array<double, 3> rms{};             // Cartesian RMS error (m)
+  std::array<double, 3> max{};             // Cartesian max |error| (m)
+  std::array<double, 3> mse{};             // Eq. 54: sum(e^2) / n (m^2)
+  JointVec joint_rms = JointVec::Zero(0);  // rad, per joint
+  double peak_torque = 0.0;                // N m, max |tau_i|
+  double chattering = 0.0;                 // mean |tau(k) - tau(k-1)| per joint and tick (N m)
   int64_t samples = 0;
 };
 
@@ -105,7 +121,8 @@ struct Snapshot {
   bool paused = false;
   bool diverged = false;
   std::array<char, 160> status{};  // why it paused (divergence), or empty
-  Vec6 q = Vec6::Zero(), q_d = Vec6::Zero(), tau = Vec6::Zero();
+  int dof = 0;
+  JointVec q = JointVec::Zero(0), q_d = JointVec::Zero(0), tau = JointVec::Zero(0);
   Eigen::Vector3d p = Eigen::Vector3d::Zero(), p_d = Eigen::Vector3d::Zero();
   Eigen::Matrix3d R = Eigen::Matrix3d::Identity(), R_d = Eigen::Matrix3d::Identity();
   Eigen::Vector3d f_ext = Eigen::Vector3d::Zero();  // applied EE force, base frame (N)
@@ -123,7 +140,19 @@ struct Snapshot {
   double max_force_N = 0.0;               // largest |f_ext| applied since start
   bool recording = false;
   int64_t recorded_rows = 0;
-  uint64_t params_version = 0;  // bumps when the parameter table changes (switch, load)
+  uint64_t params_version = 0;  // the active parameter table (changes on a switch or load)
+  // The gains as the loop has them (SceneInfo::params order), and what a reset will apply.
+  int n_params = 0;
+  std::array<double, kMaxParams> param_value{};
+  std::array<double, kMaxParams> param_pending{};  // valid where param_is_pending
+  std::array<bool, kMaxParams> param_is_pending{};
+  // The acknowledgement of the latest SetParam: what was applied, clamped or rejected.
+  struct ParamAck {
+    uint64_t seq = 0;  // counts SetParam commands handled
+    std::array<char, 48> name{};
+    double requested = 0.0, value = 0.0;
+    std::array<char, 40> status{};  // "applied", "clamped", "at the next reset", "rejected: ..."
+  } ack;
 };
 
 // Single-producer single-consumer lock-free ring (the loop pushes, the UI pops).
@@ -159,10 +188,16 @@ class SpscRing {
 };
 
 // A controller tunable as the UI sees it (a copy of control::ParamInfo without the pointer).
+enum class ParamKind : uint8_t { kReal, kBool, kInt, kEnum };  // as control::ParamKind
 struct ParamView {
   std::string name, help;
   double value = 0.0, min = 0.0, max = 1.0;
   bool log_scale = false, needs_reset = false;
+  ParamKind kind = ParamKind::kReal;
+  std::string group;                 // "sliding surface", "robust term", "observer", ...
+  std::vector<std::string> choices;  // kEnum: names of 0, 1, ...
+  bool pending = false;              // needs-reset value waiting for Reset
+  double pending_value = 0.0;
 };
 
 // Slow-changing description the loop publishes when it changes (under a mutex, off the hot path).
@@ -171,9 +206,12 @@ struct SceneInfo {
   std::string scenario_path;
   std::shared_ptr<const ArmModel> model;  // the simulated (true) model, gravity set
   std::vector<std::string> controller_names;
+  int dof = 0;
   std::vector<ParamView> params;        // of the active controller
+  uint64_t params_version = 0;          // of that table (Command::params_version)
+  std::vector<ChannelInfo> channels;    // what PlotSample::v carries
   std::vector<Eigen::Vector3d> path_d;  // desired Cartesian path, base frame
-  std::vector<Vec6> q_d;                // desired joints per tick (for the robot link)
+  std::vector<Eigen::VectorXd> q_d;     // desired joints per tick (for the robot link)
   double dt = 0.001;
   Settings initial;   // the scenario's disturbance values
   std::string error;  // last load error (the previous session keeps running)

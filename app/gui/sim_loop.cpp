@@ -11,9 +11,9 @@
 #include <cstdio>
 #include <nlohmann/json.hpp>
 
+#include "control/controller.h"
 #include "engine/sim/scenario.h"
 #include "engine/sim/session.h"
-#include "control/controller.h"
 
 namespace armlab::gui {
 namespace {
@@ -35,41 +35,59 @@ bool TrySetFifo(bool on) {
 
 }  // namespace
 
-// CSV rows of the session's log, written by their own thread so that the loop never waits on
-// the disk. Same header as the headless logs (the session's LogLayout).
+// CSV rows of the tick record, written by their own thread so that the loop never waits on
+// the disk. Same header and number format as the headless logs (sim::WriteCsvRow). The ring of
+// rows is allocated when recording starts, sized for the session's columns.
 struct SimLoop::Recorder {
-  static constexpr int kMaxColumns = 192;
-  struct Row {
-    int n = 0;
-    std::array<double, kMaxColumns> v;
-  };
-  ui::SpscRing<Row, 4096> rows;
+  static constexpr size_t kRows = 4096;  // power of two
+  int columns = 0;
+  std::vector<double> slots;  // kRows x columns
+  alignas(64) std::atomic<size_t> head{0};
+  alignas(64) std::atomic<size_t> tail{0};
+  std::atomic<uint64_t> dropped{0};
   std::thread writer;
   std::atomic<bool> done{false};
   std::atomic<int64_t> written{0};
   FILE* file = nullptr;
 
+  // Loop side: a slot for the next row, or nullptr when the ring is full (the row is dropped).
+  double* Claim() {
+    const size_t h = head.load(std::memory_order_relaxed);
+    if (h - tail.load(std::memory_order_acquire) >= kRows) {
+      dropped.fetch_add(1, std::memory_order_relaxed);
+      return nullptr;
+    }
+    return slots.data() + (h & (kRows - 1)) * static_cast<size_t>(columns);
+  }
+  void Commit() { head.store(head.load(std::memory_order_relaxed) + 1, std::memory_order_release); }
+
+  // Writes every committed row; returns how many.
+  size_t Drain() {
+    size_t n = 0;
+    size_t t = tail.load(std::memory_order_relaxed);
+    while (t != head.load(std::memory_order_acquire)) {
+      sim::WriteCsvRow(file, slots.data() + (t & (kRows - 1)) * static_cast<size_t>(columns),
+                       columns);
+      tail.store(++t, std::memory_order_release);
+      written.fetch_add(1, std::memory_order_relaxed);
+      ++n;
+    }
+    return n;
+  }
+
   bool Open(const std::string& path, const std::vector<std::string>& names) {
-    if (static_cast<int>(names.size()) > kMaxColumns) return false;
     file = std::fopen(path.c_str(), "w");
     if (!file) return false;
-    for (size_t i = 0; i < names.size(); ++i) {
-      std::fprintf(file, "%s%s", i ? "," : "", names[i].c_str());
-    }
-    std::fputc('\n', file);
+    columns = static_cast<int>(names.size());
+    slots.assign(kRows * names.size(), 0.0);
+    sim::WriteCsvHeader(file, names);
     writer = std::thread([this] {
-      Row r;
       for (;;) {
-        bool any = false;
-        while (rows.Pop(r)) {
-          any = true;
-          for (int i = 0; i < r.n; ++i)
-            std::fprintf(file, i ? ",%.10g" : "%.10g", r.v[i]);  // as Log::WriteCsv
-          std::fputc('\n', file);
-          written.fetch_add(1, std::memory_order_relaxed);
-        }
-        if (!any) {
-          if (done.load()) break;
+        // Read `done` before draining: rows committed before it was set are all written by the
+        // drain that follows (no exit between a failed drain and the flag).
+        const bool last = done.load(std::memory_order_acquire);
+        if (Drain() == 0) {
+          if (last) break;
           std::this_thread::sleep_for(std::chrono::milliseconds(5));
         }
       }
@@ -78,7 +96,7 @@ struct SimLoop::Recorder {
     return true;
   }
   ~Recorder() {
-    done = true;
+    done.store(true, std::memory_order_release);
     if (writer.joinable()) writer.join();
   }
 };
@@ -102,7 +120,7 @@ double SimLoop::Histogram::Percentile(double p) const {
   return max_ms;
 }
 
-SimLoop::SimLoop() = default;
+SimLoop::SimLoop() : controller_names_(control::ControllerNames()) {}
 SimLoop::~SimLoop() { Stop(); }
 
 void SimLoop::Start(const std::string& scenario_path, bool start_paused, bool realtime) {
@@ -156,8 +174,9 @@ void SimLoop::Load(const std::string& path) {
     opt.log_capacity = 4096;  // the GUI needs only the latest rows; recording streams them
     opt.log_ring = true;
     auto s = std::make_unique<sim::Session>(sc, opt);
-    if (s->dof() != ui::kDof) {
-      throw sim::ScenarioError(path + ": the GUI draws 6-DOF arms, this one has " +
+    if (s->dof() > ui::kMaxJoints) {
+      throw sim::ScenarioError(path + ": the GUI draws arms of up to " +
+                               std::to_string(ui::kMaxJoints) + " joints, this one has " +
                                std::to_string(s->dof()));
     }
     session_ = std::move(s);
@@ -204,8 +223,14 @@ void SimLoop::Load(const std::string& path) {
   applied_ = init;
   snap_ = ui::Snapshot{};
   snap_.duration = session_->scenario().duration_s;
-  std::fill(std::begin(prev_tau_), std::end(prev_tau_), 0.0);
-  ++params_version_;
+  // The record's scope channels, in the order PlotSample::v carries them.
+  scope_channels_.clear();
+  const auto& channels = session_->layout().channels;
+  for (size_t i = 0; i < channels.size(); ++i) {
+    if (channels[i].scope && scope_channels_.size() < size_t{ui::kMaxChannels}) {
+      scope_channels_.push_back(static_cast<int>(i));
+    }
+  }
   PublishScene();
   std::lock_guard<std::mutex> lock(scene_mu_);
   scene_shared_.initial = init;
@@ -217,8 +242,14 @@ void SimLoop::PublishScene() {
   ui::SceneInfo info;
   if (!model_) model_ = std::make_shared<const ArmModel>(session_->true_model());
   info.model = model_;
-  info.controller_names = control::ControllerNames();
-  for (const auto& p : session_->Params()) {
+  info.controller_names = controller_names_;
+  const auto it =
+      std::find(controller_names_.begin(), controller_names_.end(), session_->controller_name());
+  controller_index_ = static_cast<int>(it - controller_names_.begin());
+  info.dof = session_->dof();
+  const auto& params = session_->Params();
+  for (size_t i = 0; i < params.size() && i < size_t{ui::kMaxParams}; ++i) {
+    const control::ParamInfo& p = params[i];
     ui::ParamView v;
     v.name = p.name;
     v.help = p.help;
@@ -227,14 +258,22 @@ void SimLoop::PublishScene() {
     v.max = p.max;
     v.log_scale = p.log_scale;
     v.needs_reset = p.needs_reset;
+    v.kind = static_cast<ui::ParamKind>(p.kind);
+    v.group = control::ToString(p.group);
+    v.choices = p.choices;
+    v.pending = session_->PendingParam(static_cast<int>(i), &v.pending_value);
     info.params.push_back(v);
+  }
+  info.params_version = session_->params_version();
+  for (int i : scope_channels_) {
+    const sim::Channel& c = session_->layout().channels[static_cast<size_t>(i)];
+    info.channels.push_back({c.name, c.key, c.unit, c.joint, c.axis});
   }
   const sim::Reference& ref = session_->reference();
   info.dt = ref.dt;
   const size_t stride = std::max<size_t>(1, ref.size() / 4000);
   for (size_t k = 0; k < ref.size(); k += stride) info.path_d.push_back(ref.p[k]);
-  info.q_d.reserve(ref.size());
-  for (size_t k = 0; k < ref.size(); ++k) info.q_d.push_back(ref.q[k].head<ui::kDof>());
+  info.q_d = ref.q;
   std::lock_guard<std::mutex> lock(scene_mu_);
   info.initial = scene_shared_.initial;
   info.scenario_path = scene_shared_.scenario_path;
@@ -295,27 +334,18 @@ void SimLoop::HandleCommand(const ui::Command& c) {
         if (snap_.diverged || snap_.finished) paused_ = false;
         snap_.diverged = snap_.finished = false;
         snap_.status.fill('\0');
-        std::fill(std::begin(prev_tau_), std::end(prev_tau_), 0.0);
         break;
-      case T::kSetParam: {
-        auto params = session_->Params();
-        if (c.index >= 0 && c.index < static_cast<int>(params.size())) {
-          const auto& p = params[static_cast<size_t>(c.index)];
-          session_->SetParam(p.name, std::clamp(c.value, p.min, p.max));
-        }
+      case T::kSetParam:
+        SetParam(c);
         break;
-      }
-      case T::kSwitchController: {
-        const auto names = control::ControllerNames();
-        if (c.index >= 0 && c.index < static_cast<int>(names.size())) {
-          session_->SetController(names[static_cast<size_t>(c.index)]);
-          ++params_version_;
+      case T::kSwitchController:
+        if (c.index >= 0 && c.index < static_cast<int>(controller_names_.size())) {
+          session_->SetController(controller_names_[static_cast<size_t>(c.index)]);
           PublishScene();
         }
         break;
-      }
       case T::kResetWeights:
-        session_->controller().Reset(session_->last().q, session_->last().qd);
+        session_->ResetController();
         break;
       case T::kForceStep:
         session_->InjectForceStep(dir * s.force_magnitude, s.force_duration);
@@ -346,42 +376,54 @@ void SimLoop::HandleCommand(const ui::Command& c) {
   }
 }
 
+// A gain by name, into the table the UI drew; acknowledged in the snapshot.
+void SimLoop::SetParam(const ui::Command& c) {
+  ui::Snapshot::ParamAck& ack = snap_.ack;
+  ++ack.seq;
+  ack.name = c.name;
+  ack.name.back() = '\0';
+  ack.requested = c.value;
+  const char* status = nullptr;
+  if (c.params_version != session_->params_version()) {
+    status = "rejected: the controller changed";
+    ack.value = 0.0;
+  } else {
+    const sim::ParamResult r = session_->ApplyParam(ack.name.data(), c.value);
+    ack.value = r.value;
+    status = r.status == sim::ParamStatus::kRejected
+                 ? (r.index < 0 ? "rejected: no such gain" : "rejected: not a number")
+                 : sim::ToString(r.status);
+  }
+  ack.status.fill('\0');
+  std::snprintf(ack.status.data(), ack.status.size(), "%s", status);
+}
+
+// Everything the UI sees of one tick comes from the session's tick record.
 void SimLoop::AfterStep() {
   const sim::Session& s = *session_;
   const sim::Sample& x = s.last();
-  const sim::LogLayout& L = s.layout();
-  const sim::Log& log = s.log();
-  const double* row = log.rows() ? log.Row(log.rows() - 1) : nullptr;
+  const auto& channels = s.layout().channels;
   ui::PlotSample ps;
   ps.t = x.t;
-  for (int j = 0; j < ui::kDof; ++j) {
-    const size_t u = static_cast<size_t>(j);
-    ps.e[u] = static_cast<float>(x.q_d[j] - x.q[j]);
-    ps.tau[u] = static_cast<float>(x.tau[j]);
-    if (row) {
-      auto col = [&](int first) { return first >= 0 ? static_cast<float>(row[first + j]) : 0.f; };
-      ps.rho_hat[u] = col(L.rho_hat);
-      ps.rho_true[u] = col(L.rho);
-      ps.f_hat[u] = col(L.f_hat);
-      ps.f_true[u] = col(L.f);
-      ps.r[u] = col(L.r);
-    }
+  ps.n = static_cast<int>(scope_channels_.size());
+  for (int i = 0; i < ps.n; ++i) {
+    const sim::Channel& c = channels[static_cast<size_t>(scope_channels_[static_cast<size_t>(i)])];
+    ps.v[static_cast<size_t>(i)] = static_cast<float>(c.Value(x));
   }
-  const Eigen::Vector3d ep = x.p_d - x.p;
-  for (int a = 0; a < 3; ++a) ps.e_cart[static_cast<size_t>(a)] = static_cast<float>(ep[a]);
   samples_.Push(ps);
-  if (recorder_ && row) {
-    Recorder::Row r;
-    r.n = log.columns();
-    std::copy(row, row + r.n, r.v.begin());
-    recorder_->rows.Push(r);
+  if (recorder_) {
+    if (double* row = recorder_->Claim()) {
+      sim::FillRow(channels, x, row);
+      recorder_->Commit();
+    }
   }
 
   snap_.tick = static_cast<uint64_t>(s.tick());
   snap_.t = x.t;
-  snap_.q = x.q.head<ui::kDof>();
-  snap_.q_d = x.q_d.head<ui::kDof>();
-  snap_.tau = x.tau.head<ui::kDof>();
+  snap_.dof = x.dof();
+  snap_.q = x.q;
+  snap_.q_d = x.q_d;
+  snap_.tau = x.tau;
   snap_.p = x.p;
   snap_.p_d = x.p_d;
   snap_.R = x.R.toRotationMatrix();
@@ -395,9 +437,7 @@ void SimLoop::AfterStep() {
     snap_.metrics.max[u] = m.max_abs_m[a];
     snap_.metrics.mse[u] = m.mse_m2[a];
   }
-  for (int j = 0; j < ui::kDof && j < m.joint_rms_rad.size(); ++j) {
-    snap_.metrics.joint_rms[static_cast<size_t>(j)] = m.joint_rms_rad[j];
-  }
+  snap_.metrics.joint_rms = m.joint_rms_rad;
   snap_.metrics.peak_torque = m.peak_torque_max_Nm;
   snap_.metrics.chattering = m.chatter_Nm;
   snap_.metrics.samples = m.ticks;
@@ -406,13 +446,18 @@ void SimLoop::AfterStep() {
 void SimLoop::Publish() {
   snap_.paused = paused_;
   snap_.rtf_desired = fast_ ? 0.0 : rtf_;
-  snap_.params_version = params_version_;
   snap_.recording = recorder_ != nullptr;
   snap_.recorded_rows = recorder_ ? recorder_->written.load(std::memory_order_relaxed) : 0;
-  if (session_) {
-    const auto names = session_->controller_name();
-    const auto all = control::ControllerNames();
-    snap_.controller = static_cast<int>(std::find(all.begin(), all.end(), names) - all.begin());
+  if (session_) {  // no allocation: the table and the controller index are cached
+    snap_.controller = controller_index_;
+    snap_.params_version = session_->params_version();
+    const auto& params = session_->Params();
+    snap_.n_params = static_cast<int>(std::min(params.size(), size_t{ui::kMaxParams}));
+    for (int i = 0; i < snap_.n_params; ++i) {
+      const size_t u = static_cast<size_t>(i);
+      snap_.param_value[u] = *params[u].value;
+      snap_.param_is_pending[u] = session_->PendingParam(i, &snap_.param_pending[u]);
+    }
   }
   std::unique_lock<std::mutex> lock(snapshot_mu_, std::try_to_lock);
   if (lock.owns_lock()) snapshot_shared_ = snap_;
@@ -457,7 +502,6 @@ void SimLoop::Run(std::string scenario_path, bool start_paused, bool realtime) {
       if (now_s - last_uncertainty_change_ > 0.15) {
         try {
           session_->SetUncertainty(pending_uncertainty_);
-          ++params_version_;
           PublishScene();
         } catch (const std::exception& e) {
           CopyText(snap_.status, e.what());
@@ -551,7 +595,7 @@ void SimLoop::Run(std::string scenario_path, bool start_paused, bool realtime) {
       st.rtf_desired = fast_ ? 0.0 : rtf_;
       st.rtf_measured = st.wall_time_run_s > 0 ? st.sim_time_run_s / st.wall_time_run_s : 0.0;
       st.plot_samples_dropped = samples_.dropped();
-      st.record_rows_dropped = recorder_ ? recorder_->rows.dropped() : 0;
+      st.record_rows_dropped = recorder_ ? recorder_->dropped.load() : 0;
       std::lock_guard<std::mutex> lock(stats_mu_);
       stats_shared_ = st;
     }
@@ -590,6 +634,12 @@ void SimLoop::Run(std::string scenario_path, bool start_paused, bool realtime) {
     j["max_force_N"] = snap_.max_force_N;
     nlohmann::json gains;
     for (const auto& p : session_->Params()) gains[p.name] = *p.value;
+    nlohmann::json pending;
+    for (size_t i = 0; i < session_->Params().size(); ++i) {
+      double v = 0.0;
+      if (session_->PendingParam(static_cast<int>(i), &v)) pending[session_->Params()[i].name] = v;
+    }
+    if (!pending.empty()) j["gains_pending_reset"] = pending;
     j["gains"] = gains;
     const sim::Disturbances& d = session_->disturbances();
     j["disturbances"] = {{"coulomb_Nm", d.coulomb_Nm.size() ? d.coulomb_Nm[0] : 0.0},

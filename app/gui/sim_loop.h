@@ -17,6 +17,7 @@
 #include <mutex>
 #include <string>
 #include <thread>
+#include <vector>
 
 #include "ui/snapshot.h"
 
@@ -81,6 +82,7 @@ class SimLoop {
   void Load(const std::string& path);
   void ApplySettings(const ui::Settings& s, bool force);
   void HandleCommand(const ui::Command& c);
+  void SetParam(const ui::Command& c);
   void AfterStep();
   void Publish();
   void PublishScene();
@@ -110,7 +112,10 @@ class SimLoop {
   uint64_t applied_version_ = ~uint64_t{0};
   ui::Snapshot snap_;
   bool paused_ = false, step_once_ = false;
-  uint64_t scene_version_ = 0, params_version_ = 0;
+  uint64_t scene_version_ = 0;
+  const std::vector<std::string> controller_names_;  // control::ControllerNames(), once
+  int controller_index_ = 0;                         // of the session's controller in it
+  std::vector<int> scope_channels_;                  // layout channel of each PlotSample value
   std::unique_ptr<Recorder> recorder_;
   Histogram lateness_, compute_;
   std::string scheduler_ = "SCHED_OTHER";
@@ -118,7 +123,6 @@ class SimLoop {
   bool fast_ = false;
   double last_uncertainty_change_ = -1.0;
   double pending_uncertainty_ = -1.0;
-  double prev_tau_[ui::kDof] = {};
 };
 
 }  // namespace armlab::gui

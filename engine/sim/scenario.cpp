@@ -365,6 +365,12 @@ Scenario ParseScenario(const std::string& json_text, const std::string& file,
       const json& g = c["gains"];
       if (!g.is_object()) rd.Fail("controller.gains", "expected an object of name: value");
       for (auto it = g.begin(); it != g.end(); ++it) {
+        if (it.value().is_boolean() || it.value().is_string()) {  // checked by the gain's kind
+          s.controller.gain_texts.emplace_back(
+              it.key(), it.value().is_boolean() ? (it.value().get<bool>() ? "true" : "false")
+                                                : it.value().get<std::string>());
+          continue;
+        }
         s.controller.gains.emplace_back(
             it.key(), rd.Number(it.value(), "controller.gains." + it.key(), -1e12, 1e12));
       }

@@ -81,6 +81,9 @@ struct ControllerSpec {
   std::string name = "rbf_ndo";
   std::string gain_set = "default";
   std::vector<std::pair<std::string, double>> gains;  // overrides, applied in order
+  // Overrides given as text (true/false, an enum's value name): the session reads them by the
+  // gain's kind, after `gains`.
+  std::vector<std::pair<std::string, std::string>> gain_texts;
 };
 
 // Thresholds: "<metric>_max" / "<metric>_min" over the names of Metrics::Named().

@@ -8,10 +8,11 @@
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <random>
+#include <type_traits>
 
 #include "engine/model/dynamics.h"
-#include "engine/plant/bullet_plant.h"
 #include "engine/model/r7_mapping.h"
+#include "engine/plant/bullet_plant.h"
 
 namespace armlab::sim {
 
@@ -48,14 +49,20 @@ const double* Log::Row(size_t i) const {
 void Log::WriteCsv(const std::string& path, const std::vector<std::string>& names) const {
   std::FILE* f = std::fopen(path.c_str(), "w");
   if (!f) throw std::runtime_error("cannot write " + path);
+  WriteCsvHeader(f, names);
+  for (size_t i = 0; i < count_; ++i) WriteCsvRow(f, Row(i), columns_);
+  const bool failed = std::ferror(f) != 0;
+  if (std::fclose(f) != 0 || failed) throw std::runtime_error("cannot write " + path);
+}
+
+void WriteCsvHeader(std::FILE* f, const std::vector<std::string>& names) {
   for (size_t c = 0; c < names.size(); ++c) std::fprintf(f, c ? ",%s" : "%s", names[c].c_str());
   std::fputc('\n', f);
-  for (size_t i = 0; i < count_; ++i) {
-    const double* row = Row(i);
-    for (int c = 0; c < columns_; ++c) std::fprintf(f, c ? ",%.10g" : "%.10g", row[c]);
-    std::fputc('\n', f);
-  }
-  if (std::fclose(f) != 0) throw std::runtime_error("cannot write " + path);
+}
+
+void WriteCsvRow(std::FILE* f, const double* row, int columns) {
+  for (int c = 0; c < columns; ++c) std::fprintf(f, c ? ",%.10g" : "%.10g", row[c]);
+  std::fputc('\n', f);
 }
 
 int LogLayout::Column(const std::string& name) const {
@@ -97,8 +104,7 @@ struct Session::Impl {
   std::unique_ptr<ArmData> data;                   // true model workspace (FK of q, true f)
   control::Measured x;
   control::JointReference ref;
-  Eigen::VectorXd q_now, qd_now, tau_applied, tau_ext, tau_prev, e, e_dot, xi1, xi2, f_true,
-      friction;
+  Eigen::VectorXd tau_applied, tau_ext, tau_prev, e_dot, xi1, xi2, friction;
   Eigen::VectorXd zero;
   const double* lambda = nullptr;  // the controller's Lambda (for the true f), if it has one
   std::mt19937_64 rng;
@@ -125,50 +131,44 @@ Eigen::VectorXd Resized(const Eigen::VectorXd& v, int n, double fill) {
   return Eigen::VectorXd::Constant(n, fill);
 }
 
-LogLayout MakeLayout(int n) {
-  LogLayout L;
-  auto& c = L.names;
-  c.push_back("time_s");
-  auto block = [&](int& first, const char* prefix, const char* unit) {
-    first = static_cast<int>(c.size());
-    for (int j = 1; j <= n; ++j) c.push_back(std::string(prefix) + std::to_string(j) + unit);
-  };
-  auto list = [&](int& first, std::initializer_list<const char*> names) {
-    first = static_cast<int>(c.size());
-    for (const char* s : names) c.push_back(s);
-  };
-  block(L.q_d, "q_d_", "_rad");
-  block(L.q, "q_", "_rad");
-  block(L.qd_d, "qd_d_", "_rad_s");
-  block(L.qd, "qd_", "_rad_s");
-  block(L.e, "e_", "_rad");
-  list(L.p_d, {"x_d_m", "y_d_m", "z_d_m"});
-  list(L.p, {"x_m", "y_m", "z_m"});
-  list(L.quat_d, {"qw_d", "qx_d", "qy_d", "qz_d"});
-  list(L.quat, {"qw", "qx", "qy", "qz"});
-  list(L.e_p, {"e_x_m", "e_y_m", "e_z_m"});
-  list(L.e_rot, {"e_rot_rad"});
-  block(L.tau, "tau_", "_Nm");
-  block(L.rho_hat, "rho_hat_", "_Nm");
-  block(L.rho, "rho_", "_Nm");
-  block(L.f_hat, "f_hat_", "_Nm");
-  block(L.f, "f_", "_Nm");
-  block(L.r, "r_", "_rad_s");
-  list(L.w_norm, {"w_norm_M", "w_norm_C", "w_norm_G", "w_norm_F"});
-  list(L.f_ext, {"f_ext_x_N", "f_ext_y_N", "f_ext_z_N"});
-  c[0] = "time";  // first column `time` (seconds), as PlotJuggler and pandas expect
-  return L;
-}
-
 Eigen::Vector3d GravityOf(const std::string& name) {
   return name == "-z0" ? R7Mapping::NaiveGravity() : R7Mapping::Fitted().Gravity();
 }
 
-void Put(double* row, int first, const Eigen::VectorXd& v, int n) {
-  for (int j = 0; j < n; ++j) row[first + j] = j < v.size() ? v[j] : 0.0;
+}  // namespace
+
+LogLayout MakeLayout(int n) {
+  LogLayout L;
+  L.channels = RecordChannels(n);
+  for (const Channel& c : L.channels) L.names.push_back(c.name);
+  auto first = [&](const char* key) {
+    for (size_t i = 0; i < L.channels.size(); ++i) {
+      if (L.channels[i].key == key) return static_cast<int>(i);
+    }
+    return -1;
+  };
+  L.time = first("t");
+  L.q_d = first("q_d"), L.q = first("q"), L.qd_d = first("qd_d"), L.qd = first("qd");
+  L.e = first("e"), L.p_d = first("p_d"), L.p = first("p"), L.quat_d = first("R_d");
+  L.quat = first("R"), L.e_p = first("e_p"), L.e_rot = first("e_rot"), L.tau = first("tau");
+  L.rho_hat = first("rho_hat"), L.rho = first("rho"), L.f_hat = first("f_hat");
+  L.f = first("f"), L.r = first("r"), L.w_norm = first("w_norm"), L.f_ext = first("f_ext");
+  return L;
 }
 
-}  // namespace
+const char* ToString(ParamStatus status) {
+  switch (status) {
+    case ParamStatus::kApplied:
+      return "applied";
+    case ParamStatus::kClamped:
+      return "clamped";
+    case ParamStatus::kDeferred:
+      return "at the next reset";
+    case ParamStatus::kRejected:
+      break;
+  }
+  return "rejected";
+}
 
 Session::Session(const Scenario& scenario, const SessionOptions& options)
     : scenario_(scenario), options_(options), impl_(std::make_unique<Impl>()) {
@@ -206,11 +206,11 @@ Session::Session(const Scenario& scenario, const SessionOptions& options)
   m.data = std::make_unique<ArmData>(*true_model_);
   m.x.q = m.x.qd = Eigen::VectorXd::Zero(n);
   m.ref.q = m.ref.qd = m.ref.qdd = Eigen::VectorXd::Zero(n);
-  m.q_now = m.qd_now = m.tau_applied = m.tau_ext = m.tau_prev = m.e = m.e_dot = m.xi1 = m.xi2 =
-      m.f_true = m.friction = m.zero = Eigen::VectorXd::Zero(n);
+  m.tau_applied = m.tau_ext = m.tau_prev = m.e_dot = m.xi1 = m.xi2 = m.friction = m.zero =
+      Eigen::VectorXd::Zero(n);
   m.sum_joint_e2 = Eigen::VectorXd::Zero(n);
 
-  sample_.q_d = sample_.qd_d = sample_.q = sample_.qd = sample_.tau = Eigen::VectorXd::Zero(n);
+  sample_.Resize(n);
   metrics_.joint_rms_rad = metrics_.peak_torque_Nm = Eigen::VectorXd::Zero(n);
 
   layout_ = MakeLayout(n);
@@ -220,25 +220,28 @@ Session::Session(const Scenario& scenario, const SessionOptions& options)
   uncertainty_ = scenario_.model_uncertainty;
   nominal_model_ = std::make_unique<ArmModel>(ScaleInertia(*true_model_, 1.0 + uncertainty_));
   BuildController(scenario_.controller.name, scenario_.controller.gain_set, nullptr);
-  // Every scenario override must name a gain of the scenario's controller.
-  for (const auto& [name, value] : scenario_.controller.gains) {
-    bool found = false;
-    std::string known;
-    for (const auto& p : controller_->Params()) {
-      found = found || p.name == name;
-      known += (known.empty() ? "" : ", ") + p.name;
-    }
-    if (!found) {
+  ++params_version_;
+  // Every scenario override must name a gain of the scenario's controller, of its kind.
+  auto apply = [&](const std::string& name, auto value) {
+    if (FindParam(name.c_str()) < 0) {
+      std::string known;
+      for (const auto& p : params_) known += (known.empty() ? "" : ", ") + p.name;
       throw ScenarioError(scenario_.path + ": field 'controller.gains." + name +
                           "': not a gain of controller " + controller_name_ +
                           " (its gains: " + known + ")");
     }
     try {
-      SetParam(name, value);
+      if constexpr (std::is_same_v<decltype(value), double>) {
+        SetParam(name, value);
+      } else {
+        SetParamText(name, value);
+      }
     } catch (const ScenarioError& e) {
       throw ScenarioError(scenario_.path + ": field 'controller.gains." + name + "': " + e.what());
     }
-  }
+  };
+  for (const auto& [name, value] : scenario_.controller.gains) apply(name, value);
+  for (const auto& [name, text] : scenario_.controller.gain_texts) apply(name, text);
   Reset();
 }
 
@@ -246,19 +249,76 @@ Session::~Session() = default;
 
 int Session::dof() const { return true_model_->dof(); }
 
-void Session::SetParam(const std::string& name, double value) {
-  for (auto& p : controller_->Params()) {
-    if (p.name != name) continue;
-    if (!(value >= p.min && value <= p.max)) {
-      char buf[200];
-      std::snprintf(buf, sizeof buf, "value %g out of range [%g, %g]", value, p.min, p.max);
-      throw ScenarioError(buf);
-    }
-    *p.value = value;
-    if (p.needs_reset) controller_->Reset(impl_->x.q, impl_->x.qd);
-    return;
+int Session::FindParam(const char* name) const {
+  for (size_t i = 0; i < params_.size(); ++i) {
+    if (params_[i].name == name) return static_cast<int>(i);
   }
-  throw ScenarioError("controller " + controller_name_ + " has no gain '" + name + "'");
+  return -1;
+}
+
+void Session::SetParam(const std::string& name, double value) {
+  const int i = FindParam(name.c_str());
+  if (i < 0) throw ScenarioError("controller " + controller_name_ + " has no gain '" + name + "'");
+  const control::ParamInfo& p = params_[static_cast<size_t>(i)];
+  std::string why;
+  if (!control::CheckParamValue(p, value, &why)) throw ScenarioError(why);
+  *p.value = value;
+  pending_[static_cast<size_t>(i)] = 0;
+  if (p.needs_reset) controller_->Reset(impl_->x.q, impl_->x.qd);
+}
+
+void Session::SetParamText(const std::string& name, const std::string& text) {
+  const int i = FindParam(name.c_str());
+  if (i < 0) throw ScenarioError("controller " + controller_name_ + " has no gain '" + name + "'");
+  double v = 0.0;
+  std::string why;
+  if (!control::ParseParamValue(params_[static_cast<size_t>(i)], text, &v, &why)) {
+    throw ScenarioError(why);
+  }
+  SetParam(name, v);
+}
+
+ParamResult Session::ApplyParam(const char* name, double value) {
+  ParamResult res;
+  res.index = FindParam(name);
+  if (res.index < 0 || !std::isfinite(value)) return res;  // kRejected
+  const size_t i = static_cast<size_t>(res.index);
+  const control::ParamInfo& p = params_[i];
+  double v = std::clamp(value, p.min, p.max);
+  if (p.kind != control::ParamKind::kReal) v = std::round(v);
+  if (p.kind == control::ParamKind::kBool) v = v != 0.0 ? 1.0 : 0.0;
+  v = std::clamp(v, p.min, p.max);
+  res.value = v;
+  res.status = v == value ? ParamStatus::kApplied : ParamStatus::kClamped;
+  if (p.needs_reset) {
+    pending_value_[i] = v;
+    pending_[i] = *p.value != v;
+    if (pending_[i]) res.status = ParamStatus::kDeferred;
+    return res;
+  }
+  *p.value = v;
+  return res;
+}
+
+bool Session::PendingParam(int index, double* value) const {
+  if (index < 0 || index >= static_cast<int>(pending_.size()) ||
+      !pending_[static_cast<size_t>(index)]) {
+    return false;
+  }
+  *value = pending_value_[static_cast<size_t>(index)];
+  return true;
+}
+
+void Session::ApplyPendingParams() {
+  for (size_t i = 0; i < params_.size(); ++i) {
+    if (pending_[i]) *params_[i].value = pending_value_[i];
+    pending_[i] = 0;
+  }
+}
+
+void Session::ResetController() {
+  ApplyPendingParams();
+  controller_->Reset(impl_->x.q, impl_->x.qd);
 }
 
 void Session::BuildController(const std::string& name, const std::string& gain_set,
@@ -274,20 +334,24 @@ void Session::BuildController(const std::string& name, const std::string& gain_s
     throw ScenarioError(scenario_.path + ": field 'controller.name': unknown controller '" + name +
                         "' (known: " + known + ")");
   }
-  auto params = c->Params();
-  auto apply = [&](const std::vector<std::pair<std::string, double>>& values) {
-    for (const auto& [k, v] : values) {
+  std::vector<control::ParamInfo> params = c->Params();
+  control::DescribeParams(&params);
+  if (carry) {
+    std::string why;
+    for (const auto& [k, v] : *carry) {
       for (auto& p : params) {
-        if (p.name == k && v >= p.min && v <= p.max) *p.value = v;
+        if (p.name == k && control::CheckParamValue(p, v, &why)) *p.value = v;
       }
     }
-  };
-  if (carry) apply(*carry);
+  }
   controller_ = std::move(c);
   controller_name_ = name;
   gain_set_ = gain_set;
+  params_ = std::move(params);
+  pending_value_.assign(params_.size(), 0.0);
+  pending_.assign(params_.size(), 0);
   impl_->lambda = nullptr;
-  for (const auto& p : controller_->Params()) {
+  for (const auto& p : params_) {
     if (p.name == "lambda") impl_->lambda = p.value;
   }
   controller_->Reset(impl_->x.q, impl_->x.qd);
@@ -296,13 +360,27 @@ void Session::BuildController(const std::string& name, const std::string& gain_s
 void Session::SetController(const std::string& name, const std::string& gain_set) {
   // Its gain set's values plus the scenario's overrides that name one of its gains.
   std::vector<std::pair<std::string, double>> overrides = scenario_.controller.gains;
+  for (const auto& [k, text] : scenario_.controller.gain_texts) {
+    // Text overrides (true, euler) by the new controller's kinds; others are skipped.
+    auto c = control::MakeController(name, *nominal_model_, gain_set);
+    std::vector<control::ParamInfo> table = c->Params();
+    control::DescribeParams(&table);
+    double v = 0.0;
+    std::string why;
+    for (const auto& p : table) {
+      if (p.name == k && control::ParseParamValue(p, text, &v, &why)) overrides.emplace_back(k, v);
+    }
+  }
   BuildController(name, gain_set, &overrides);
+  ++params_version_;  // a new table: gains in flight for the old one are rejected
 }
 
 void Session::SetUncertainty(double uncertainty) {
   if (!(uncertainty > -1.0)) throw ScenarioError("model uncertainty must be > -1");
   std::vector<std::pair<std::string, double>> gains;
-  for (const auto& p : controller_->Params()) gains.emplace_back(p.name, *p.value);
+  for (size_t i = 0; i < params_.size(); ++i) {
+    gains.emplace_back(params_[i].name, pending_[i] ? pending_value_[i] : *params_[i].value);
+  }
   auto nominal = std::make_unique<ArmModel>(ScaleInertia(*true_model_, 1.0 + uncertainty));
   std::unique_ptr<control::Controller> old = std::move(controller_);
   std::swap(nominal, nominal_model_);  // the old model outlives the old controller
@@ -331,6 +409,7 @@ void Session::Reset() {
   m.plant->Reset(q0, reference_.qd[0]);
   m.x.q = q0;
   m.x.qd = reference_.qd[0];
+  ApplyPendingParams();
   controller_->Reset(m.x.q, m.x.qd);
   m.rng.seed(disturbances_.seed);
   m.normal.reset();
@@ -360,38 +439,39 @@ void Session::Diverge(const char* reason, int joint) {
   status_ = Status::kDiverged;
 }
 
-bool Session::Step() {
-  if (status_ != Status::kRunning) return false;
+// ------------------------------------------------------------------------------- one tick
+
+size_t Session::ReferenceIndex() const {
+  return scenario_.trajectory.loop ? static_cast<size_t>(tick_) % reference_.size()
+                                   : static_cast<size_t>(tick_);
+}
+
+// Reference at tick k and the measured state (true state + noise on q) the controller sees.
+void Session::Measure(size_t k) {
   Impl& m = *impl_;
   const int n = dof();
-  const bool loop = scenario_.trajectory.loop;
-  if (!loop && static_cast<size_t>(tick_) >= reference_.size()) {
-    status_ = Status::kFinished;
-    return false;
-  }
-  const size_t k =
-      loop ? static_cast<size_t>(tick_) % reference_.size() : static_cast<size_t>(tick_);
-  t_ = static_cast<double>(tick_) * m.dt;
-  const Disturbances& d = disturbances_;
-
-  // Reference and measurement.
   m.ref.q = reference_.q[k];
   m.ref.qd = reference_.qd[k];
   m.ref.qdd = reference_.qdd[k];
-  m.q_now = m.plant->state().q;  // copies: the plant state moves on in Step()
-  m.qd_now = m.plant->state().qd;
-  const Eigen::VectorXd& q = m.q_now;
-  const Eigen::VectorXd& qd = m.qd_now;
+  sample_.t = t_;
+  sample_.q = m.plant->state().q;  // copies: the plant state moves on in Actuate()
+  sample_.qd = m.plant->state().qd;
+  sample_.q_d = m.ref.q;
+  sample_.qd_d = m.ref.qd;
   m.x.t = t_;
-  m.x.q = q;
-  m.x.qd = qd;
-  if (d.q_noise_rad > 0.0) {
-    for (int j = 0; j < n; ++j) m.x.q[j] += d.q_noise_rad * m.normal(m.rng);
+  m.x.q = sample_.q;
+  m.x.qd = sample_.qd;
+  const double sd = disturbances_.q_noise_rad;
+  if (sd > 0.0) {
+    for (int j = 0; j < n; ++j) m.x.q[j] += sd * m.normal(m.rng);
   }
+}
 
-  // Control.
+// Controller Update; false (diverged) on a non-finite or runaway command.
+bool Session::Control() {
+  Impl& m = *impl_;
   const Eigen::VectorXd& tau = controller_->Update(m.x, m.ref, m.dt);
-  for (int j = 0; j < n; ++j) {
+  for (int j = 0; j < dof(); ++j) {
     if (!std::isfinite(tau[j])) {
       Diverge("torque command not finite", j);
       return false;
@@ -402,26 +482,52 @@ bool Session::Step() {
     }
   }
   const control::Diagnostics& diag = controller_->diagnostics();
+  sample_.tau = tau;
+  sample_.r = diag.r;
+  sample_.rho_hat = diag.rho_hat;
+  sample_.f_hat = diag.f_hat;
+  sample_.w_norm_M = diag.w_norm_M;
+  sample_.w_norm_C = diag.w_norm_C;
+  sample_.w_norm_G = diag.w_norm_G;
+  sample_.w_norm_F = diag.w_norm_F;
+  sample_.saturated = diag.saturated;
+  return true;
+}
 
-  // Errors and the true f(x) = M xi1 + C xi2 + G + F (true model), for the logs.
-  m.e = m.ref.q - q;
+// Errors and the true f(x) = M xi1 + C xi2 + G + F (true model, the plant's friction).
+void Session::Truth(size_t k) {
+  Impl& m = *impl_;
+  const Disturbances& d = disturbances_;
+  const Eigen::VectorXd& q = sample_.q;
+  const Eigen::VectorXd& qd = sample_.qd;
+  sample_.e = m.ref.q - q;
   m.e_dot = m.ref.qd - qd;
   const double lambda = m.lambda ? *m.lambda : 0.0;
   m.xi1 = m.ref.qdd + lambda * m.e_dot;
-  m.xi2 = m.ref.qd + lambda * m.e;
-  for (int j = 0; j < n; ++j) {
+  m.xi2 = m.ref.qd + lambda * sample_.e;
+  for (int j = 0; j < dof(); ++j) {
     const double s = qd[j] > 0.0 ? 1.0 : (qd[j] < 0.0 ? -1.0 : 0.0);
     m.friction[j] = d.coulomb_Nm[j] * s + d.viscous_Nms[j] * qd[j];
   }
   const Eigen::MatrixXd& M = MassMatrix(*true_model_, *m.data, q);
-  m.f_true.noalias() = M * m.xi1;
+  sample_.f.noalias() = M * m.xi1;
   const Eigen::MatrixXd& C = CoriolisMatrix(*true_model_, *m.data, q, qd);
-  m.f_true.noalias() += C * m.xi2;
-  m.f_true += GravityTorques(*true_model_, *m.data, q);
-  m.f_true += m.friction;
+  sample_.f.noalias() += C * m.xi2;
+  sample_.f += GravityTorques(*true_model_, *m.data, q);
+  sample_.f += m.friction;
   const Eigen::Isometry3d& T = TipPose(*true_model_, *m.data, q);
+  sample_.p_d = reference_.p[k];
+  sample_.p = T.translation();
+  sample_.e_p = sample_.p_d - sample_.p;
+  sample_.R_d = reference_.R[k];
+  sample_.R = Eigen::Quaterniond(T.linear());
+  sample_.e_rot = LogSO3(reference_.R[k].toRotationMatrix() * T.linear().transpose()).norm();
+}
 
-  // Tip force this tick: scheduled step, held force, injected step, injected impulse.
+// Tip force this tick: scheduled step, held force, injected step, injected impulse.
+Eigen::Vector3d Session::TipWrench() const {
+  const Impl& m = *impl_;
+  const Disturbances& d = disturbances_;
   Eigen::Vector3d f_tip = d.held_force_N;
   const ForceStep& fs = d.force_step;
   if (fs.magnitude_N > 0.0 && t_ >= fs.start_s && t_ < fs.start_s + fs.duration_s) {
@@ -432,9 +538,15 @@ bool Session::Step() {
     f_tip += d.impulse.impulse_Ns / m.dt;
   }
   if (tick_ == m.impulse_tick) f_tip += m.impulse_force;
+  return f_tip;
+}
 
-  // Plant.
-  m.tau_applied = tau;
+// The plant over one control period: torque (+ noise), friction, tau_d, tip wrench.
+bool Session::Actuate(const Eigen::Vector3d& f_tip) {
+  Impl& m = *impl_;
+  const Disturbances& d = disturbances_;
+  const int n = dof();
+  m.tau_applied = sample_.tau;
   if (d.torque_noise_Nm > 0.0) {
     for (int j = 0; j < n; ++j) m.tau_applied[j] += d.torque_noise_Nm * m.normal(m.rng);
   }
@@ -449,90 +561,55 @@ bool Session::Step() {
     m.tau_ext[j] = d.tau_amp_Nm[j] * std::sin(d.tau_freq_rad_s[j] * t_mid + d.tau_phase_rad[j]);
   }
   m.plant->SetJointDisturbance(m.tau_ext);
-  m.plant->SetFrameWrench(-1, f_tip);
+  m.plant->SetFrameWrench(-1, f_tip, sample_.m_ext_Nm);
+  sample_.f_ext_N = f_tip;
   const bool stepped = m.plant->Step(m.tau_applied);
+  sample_.rho = m.plant->state().rho;
+  return stepped;
+}
 
-  // Metrics (scored at t_k on the true state, before this tick's action).
-  const Eigen::Vector3d e_p = reference_.p[k] - T.translation();
-  const Eigen::Quaterniond R_act(T.linear());
-  const double e_rot = LogSO3(reference_.R[k].toRotationMatrix() * T.linear().transpose()).norm();
+// Running metrics from the record (scored at t_k on the true state, before this tick's action).
+void Session::Score() {
+  Impl& m = *impl_;
+  const Sample& x = sample_;
   Metrics& mt = metrics_;
   mt.ticks = tick_ + 1;
   const double inv_n = 1.0 / static_cast<double>(mt.ticks);
-  m.sum_e2 += e_p.cwiseAbs2();
+  m.sum_e2 += x.e_p.cwiseAbs2();
   mt.mse_m2 = m.sum_e2 * inv_n;  // Eq. 54
   mt.rms_m = mt.mse_m2.cwiseSqrt();
-  mt.max_abs_m = mt.max_abs_m.cwiseMax(e_p.cwiseAbs());
-  mt.max_error_m = std::max(mt.max_error_m, e_p.norm());
-  m.sum_rot2 += e_rot * e_rot;
+  mt.max_abs_m = mt.max_abs_m.cwiseMax(x.e_p.cwiseAbs());
+  mt.max_error_m = std::max(mt.max_error_m, x.e_p.norm());
+  m.sum_rot2 += x.e_rot * x.e_rot;
   mt.rms_rotation_rad = std::sqrt(m.sum_rot2 * inv_n);
-  m.sum_joint_e2 += m.e.cwiseAbs2();
+  m.sum_joint_e2 += x.e.cwiseAbs2();
   mt.joint_rms_rad = (m.sum_joint_e2 * inv_n).cwiseSqrt();
-  mt.peak_torque_Nm = mt.peak_torque_Nm.cwiseMax(tau.cwiseAbs());
+  mt.peak_torque_Nm = mt.peak_torque_Nm.cwiseMax(x.tau.cwiseAbs());
   mt.peak_torque_max_Nm = mt.peak_torque_Nm.maxCoeff();
   if (tick_ > 0) {
-    m.sum_chatter += (tau - m.tau_prev).cwiseAbs().sum() / n;
+    m.sum_chatter += (x.tau - m.tau_prev).cwiseAbs().sum() / dof();
     ++m.chatter_count;
     mt.chatter_Nm = m.sum_chatter / static_cast<double>(m.chatter_count);
   }
-  m.tau_prev = tau;
+  m.tau_prev = x.tau;
   mt.sim_time_s = static_cast<double>(mt.ticks) * m.dt;
+}
 
-  // Sample and log row.
-  sample_.t = t_;
-  sample_.q_d = m.ref.q;
-  sample_.qd_d = m.ref.qd;
-  sample_.q = q;
-  sample_.qd = qd;
-  sample_.tau = tau;
-  sample_.p_d = reference_.p[k];
-  sample_.p = T.translation();
-  sample_.R_d = reference_.R[k];
-  sample_.R = R_act;
-  sample_.f_ext_N = f_tip;
-  if (double* row = log_.NewRow()) {
-    const LogLayout& L = layout_;
-    row[L.time] = t_;
-    Put(row, L.q_d, m.ref.q, n);
-    Put(row, L.q, q, n);
-    Put(row, L.qd_d, m.ref.qd, n);
-    Put(row, L.qd, qd, n);
-    Put(row, L.e, m.e, n);
-    for (int i = 0; i < 3; ++i) {
-      row[L.p_d + i] = reference_.p[k][i];
-      row[L.p + i] = T.translation()[i];
-      row[L.e_p + i] = e_p[i];
-      row[L.f_ext + i] = f_tip[i];
-    }
-    const Eigen::Quaterniond& Rd = reference_.R[k];
-    row[L.quat_d] = Rd.w(), row[L.quat_d + 1] = Rd.x(), row[L.quat_d + 2] = Rd.y(),
-    row[L.quat_d + 3] = Rd.z();
-    row[L.quat] = R_act.w(), row[L.quat + 1] = R_act.x(), row[L.quat + 2] = R_act.y(),
-    row[L.quat + 3] = R_act.z();
-    row[L.e_rot] = e_rot;
-    Put(row, L.tau, tau, n);
-    Put(row, L.rho_hat, diag.rho_hat, n);
-    Put(row, L.rho, m.plant->state().rho, n);
-    Put(row, L.f_hat, diag.f_hat, n);
-    Put(row, L.f, m.f_true, n);
-    Put(row, L.r, diag.r, n);
-    row[L.w_norm] = diag.w_norm_M;
-    row[L.w_norm + 1] = diag.w_norm_C;
-    row[L.w_norm + 2] = diag.w_norm_G;
-    row[L.w_norm + 3] = diag.w_norm_F;
-  }
-  ++tick_;
-  t_ = static_cast<double>(tick_) * m.dt;
+// One log row from the record.
+void Session::Record() {
+  if (double* row = log_.NewRow()) FillRow(layout_.channels, sample_, row);
+}
 
-  // The state the plant reached: a NaN or a runaway speed stops the run here.
+// The state the plant reached: a NaN or a runaway speed stops the run here.
+bool Session::CheckState(bool stepped) {
   if (!stepped) {
-    const char* why = m.plant->state().divergence_reason;
+    const char* why = impl_->plant->state().divergence_reason;
     Diverge(why && *why ? why : "the plant refused the step", -1);
     return false;
   }
-  const Eigen::VectorXd& q1 = m.plant->state().q;
-  const Eigen::VectorXd& qd1 = m.plant->state().qd;
-  for (int j = 0; j < n; ++j) {
+  const Eigen::VectorXd& q1 = impl_->plant->state().q;
+  const Eigen::VectorXd& qd1 = impl_->plant->state().qd;
+  for (int j = 0; j < dof(); ++j) {
     if (!std::isfinite(q1[j]) || !std::isfinite(qd1[j])) {
       Diverge("joint state not finite", j);
       return false;
@@ -542,6 +619,29 @@ bool Session::Step() {
       return false;
     }
   }
+  return true;
+}
+
+bool Session::Step() {
+  if (status_ != Status::kRunning) return false;
+  const bool loop = scenario_.trajectory.loop;
+  if (!loop && static_cast<size_t>(tick_) >= reference_.size()) {
+    status_ = Status::kFinished;
+    return false;
+  }
+  const size_t k = ReferenceIndex();
+  t_ = static_cast<double>(tick_) * impl_->dt;
+  sample_.diverged = false;
+  Measure(k);
+  if (!Control()) return false;
+  Truth(k);
+  const bool stepped = Actuate(TipWrench());
+  Score();
+  ++tick_;
+  t_ = static_cast<double>(tick_) * impl_->dt;
+  sample_.diverged = !CheckState(stepped);
+  Record();
+  if (sample_.diverged) return false;
   if (!loop && static_cast<size_t>(tick_) >= reference_.size()) status_ = Status::kFinished;
   return true;
 }

@@ -11,14 +11,17 @@
 
 #include <Eigen/Core>
 #include <Eigen/Geometry>
+#include <cstdint>
+#include <cstdio>
 #include <memory>
 #include <string>
 #include <utility>
 #include <vector>
 
-#include "engine/sim/scenario.h"
 #include "control/controller.h"
 #include "engine/model/model.h"
+#include "engine/sim/record.h"
+#include "engine/sim/scenario.h"
 
 namespace armlab::sim {
 
@@ -66,9 +69,11 @@ struct Metrics {
   std::vector<std::pair<std::string, double>> Named() const;
 };
 
-// Column layout of the log: one row per control tick, SI units in the names.
+// Column layout of the log: one column per Channel of the tick record (engine/sim/record.h),
+// SI units in the names. The ints are the first column of each block, for readers by index.
 struct LogLayout {
-  std::vector<std::string> names;
+  std::vector<Channel> channels;   // the record's scalars, in column order
+  std::vector<std::string> names;  // channels[i].name
   int time = 0;
   int q_d = -1, q = -1, qd_d = -1, qd = -1, e = -1;  // first column of each joint block
   int p_d = -1, p = -1, quat_d = -1, quat = -1, e_p = -1, e_rot = -1;  // Cartesian
@@ -77,6 +82,12 @@ struct LogLayout {
   int f_ext = -1;                             // 3 columns: applied tip force (N), base frame
   int Column(const std::string& name) const;  // -1 when absent
 };
+LogLayout MakeLayout(int dof);
+
+// Writes a header and rows of doubles as CSV (%.10g): the one CSV writer of the project
+// (Log::WriteCsv and the GUI's recorder use it). Throws std::runtime_error naming the path.
+void WriteCsvHeader(std::FILE* f, const std::vector<std::string>& names);
+void WriteCsvRow(std::FILE* f, const double* row, int columns);
 
 // A preallocated table of rows (row-major doubles). Ring buffer when `ring` (the GUI):
 // the oldest rows are overwritten; otherwise full means further rows are dropped.
@@ -102,13 +113,18 @@ struct SessionOptions {
   bool log_ring = false;    // overwrite the oldest rows when full (long GUI sessions)
 };
 
-// What the latest tick did (the GUI's snapshot source). Vectors sized at construction.
-struct Sample {
-  double t = 0.0;
-  Eigen::VectorXd q_d, qd_d, q, qd, tau;
-  Eigen::Vector3d p_d = Eigen::Vector3d::Zero(), p = Eigen::Vector3d::Zero();
-  Eigen::Quaterniond R_d = Eigen::Quaterniond::Identity(), R = Eigen::Quaterniond::Identity();
-  Eigen::Vector3d f_ext_N = Eigen::Vector3d::Zero();  // tip force applied this tick
+// What happened to one gain change (the GUI's acknowledgement).
+enum class ParamStatus : uint8_t {
+  kApplied,   // set as asked
+  kClamped,   // set to the nearest value the gain takes (range, integer, switch)
+  kDeferred,  // a gain that needs a reset: held until the next Reset()/ResetController()
+  kRejected,  // unknown name, or a value that is not a number
+};
+const char* ToString(ParamStatus status);
+struct ParamResult {
+  ParamStatus status = ParamStatus::kRejected;
+  double value = 0.0;  // the value the gain now has (or will have at the reset)
+  int index = -1;      // in Params(), -1 when rejected for an unknown name
 };
 
 class Session {
@@ -145,10 +161,24 @@ class Session {
   // --- live settings (between Steps) ---
   control::Controller& controller() { return *controller_; }
   const std::string& controller_name() const { return controller_name_; }
-  // Every gain of the current controller (pointers into its live gains).
-  std::vector<control::ParamInfo> Params() { return controller_->Params(); }
-  // Sets one gain by name; throws ScenarioError on an unknown name or out-of-range value.
+  // The current controller's parameter table (pointers into its live gains), with kinds and
+  // groups (control::DescribeParams). Rebuilt by SetController; params_version() then changes.
+  const std::vector<control::ParamInfo>& Params() const { return params_; }
+  uint64_t params_version() const { return params_version_; }
+  int FindParam(const char* name) const;  // index in Params(), -1 when absent; no allocation
+  // Sets one gain by name, strictly (headless --set): throws ScenarioError on an unknown name,
+  // a value of the wrong kind or out of range. A needs-reset gain resets the controller.
   void SetParam(const std::string& name, double value);
+  // The same from text: a bool takes 0/1/true/false, an int an integer, an enum a name or index.
+  void SetParamText(const std::string& name, const std::string& text);
+  // The GUI's path: never throws, allocates nothing. Clamps into the kind and range; a
+  // needs-reset gain is held (kDeferred) until Reset() or ResetController() applies it.
+  ParamResult ApplyParam(const char* name, double value);
+  // The value a needs-reset gain will take at the next reset; false when none is pending.
+  bool PendingParam(int index, double* value) const;
+  // Resets the controller's own state (weights, observer) at the last measured state, after
+  // applying the pending needs-reset gains.
+  void ResetController();
   // Switches the controller ("ctc", computed torque, always gets the true model). Kept: time, plant
   // state, reference, metrics, log, disturbances. New: the controller's own state (weights,
   // observer), Reset() on the current measured state; its gains are its gain set's plus the
@@ -172,6 +202,17 @@ class Session {
   void BuildController(const std::string& name, const std::string& gain_set,
                        const std::vector<std::pair<std::string, double>>* carry);
   void Diverge(const char* reason, int joint);
+  void ApplyPendingParams();
+  // The named steps of one tick (Step() calls them in this order).
+  size_t ReferenceIndex() const;
+  void Measure(size_t k);
+  bool Control();
+  void Truth(size_t k);
+  Eigen::Vector3d TipWrench() const;
+  bool Actuate(const Eigen::Vector3d& f_tip);
+  void Score();
+  void Record();
+  bool CheckState(bool stepped);
 
   Scenario scenario_;
   SessionOptions options_;
@@ -179,6 +220,10 @@ class Session {
   Reference reference_;
   std::unique_ptr<control::Controller> controller_;
   std::string controller_name_, gain_set_;
+  std::vector<control::ParamInfo> params_;
+  std::vector<double> pending_value_;  // per param (needs-reset gains held until a reset)
+  std::vector<char> pending_;
+  uint64_t params_version_ = 0;
   double uncertainty_ = 0.0;
   Disturbances disturbances_;
   Metrics metrics_;

@@ -1,0 +1,195 @@
+// Joint-count-generic data path: the session on a generated 7-joint chain. Its tick record, the
+// scope channels enumerated from it and the CSV row (API and `armlab run`) cover all 7 joints;
+// gains by name and kind.
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+
+#include <algorithm>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <set>
+#include <sstream>
+#include <string>
+
+#include "engine/sim/session.h"
+
+namespace {
+
+namespace fs = std::filesystem;
+using armlab::sim::Session;
+
+constexpr int kJoints = 7;
+
+// A 7-joint serial arm: alternating z / y axes, 0.12 m links, masses 1.2 .. 0.3 kg.
+std::string SevenJointUrdf() {
+  std::ostringstream os;
+  os << "<?xml version=\"1.0\"?>\n<robot name=\"seven\">\n<link name=\"base\"/>\n";
+  std::string parent = "base";
+  for (int i = 0; i < kJoints; ++i) {
+    const std::string child = "link" + std::to_string(i + 1);
+    const double m = 1.2 - 0.15 * i;
+    os << "<joint name=\"j" << i + 1 << "\" type=\"revolute\"><parent link=\"" << parent
+       << "\"/><child link=\"" << child << "\"/><origin xyz=\"0 0 " << (i ? 0.12 : 0.05)
+       << "\" rpy=\"0 0 0\"/><axis xyz=\"" << (i % 2 ? "0 1 0" : "0 0 1")
+       << "\"/><limit lower=\"-2.5\" upper=\"2.5\" effort=\"60\" velocity=\"3\"/></joint>\n"
+       << "<link name=\"" << child << "\"><inertial><origin xyz=\"0 0 0.06\"/><mass value=\"" << m
+       << "\"/><inertia ixx=\"" << 0.002 * m << "\" ixy=\"0\" ixz=\"0\" iyy=\"" << 0.002 * m
+       << "\" iyz=\"0\" izz=\"" << 0.001 * m << "\"/></inertial></link>\n";
+    parent = child;
+  }
+  os << "</robot>\n";
+  return os.str();
+}
+
+std::string TempDir(const std::string& name) {
+  const std::string dir = std::string(HEADLESS_TEST_TMP) + "/" + name;
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  return dir;
+}
+
+// A joint-space scenario on the chain: 1 s from q = 0 to a pose with every joint moved.
+std::string SevenJointScenario(const std::string& dir) {
+  { std::ofstream(dir + "/seven.urdf") << SevenJointUrdf(); }
+  const std::string path = dir + "/seven.json";
+  std::ofstream(path) << R"({
+  "name": "seven_joint",
+  "urdf": "seven.urdf",
+  "duration_s": 0.5,
+  "trajectory": {"type": "joint", "waypoints": [
+    {"time_s": 0.0, "q_rad": [0, 0.2, 0, -0.3, 0, 0.2, 0]},
+    {"time_s": 0.5, "q_rad": [0.3, 0.4, -0.2, -0.5, 0.2, 0.4, 0.1]}]},
+  "disturbances": {"friction": {"coulomb_Nm": 0.5, "viscous_Nms": 0.2},
+                   "joint_torque": {"amplitude_Nm": 0.3, "frequency_rad_s": 2.0}},
+  "model_uncertainty": 0.2,
+  "controller": {"name": "smc_ndo"}
+})";
+  return path;
+}
+
+TEST(SessionDof, SevenJointRecordChannelsAndLogRow) {
+  const std::string dir = TempDir("seven_api");
+  Session s(armlab::sim::LoadScenario(SevenJointScenario(dir)));
+  ASSERT_EQ(s.dof(), kJoints);
+  for (int i = 0; i < 100; ++i) ASSERT_TRUE(s.Step()) << s.message();
+  // The record: every joint vector sized 7 and the state moving.
+  const armlab::sim::Sample& x = s.last();
+  EXPECT_EQ(x.dof(), kJoints);
+  for (const Eigen::VectorXd* v : {&x.q_d, &x.q, &x.e, &x.tau, &x.rho, &x.rho_hat, &x.f, &x.r}) {
+    EXPECT_EQ(v->size(), kJoints);
+  }
+  EXPECT_GT(x.q_d.cwiseAbs().minCoeff(), 0.0);  // every joint's reference has moved
+  // Scope channels: each joint field has a channel per joint, named and united.
+  const auto& channels = s.layout().channels;
+  for (const char* key : {"e", "tau", "rho_hat", "rho", "f_hat", "f", "r"}) {
+    std::set<int> joints;
+    for (const auto& c : channels) {
+      if (c.scope && c.key == key) {
+        joints.insert(c.joint);
+        EXPECT_FALSE(c.unit.empty()) << c.name;
+      }
+    }
+    EXPECT_EQ(joints.size(), size_t{kJoints}) << key;
+    EXPECT_EQ(*joints.rbegin(), kJoints - 1) << key;
+  }
+  // The log row is the record: column c holds channels[c] of the last tick.
+  ASSERT_EQ(s.log().columns(), static_cast<int>(channels.size()));
+  const double* row = s.log().Row(s.log().rows() - 1);
+  for (size_t c = 0; c < channels.size(); ++c) {
+    EXPECT_EQ(row[c], channels[c].Value(x)) << channels[c].name;
+  }
+  EXPECT_EQ(row[s.layout().Column("tau_7_Nm")], x.tau[6]);
+  EXPECT_EQ(row[s.layout().Column("q_7_rad")], x.q[6]);
+}
+
+TEST(SessionDof, GainsByNameAndKind) {
+  const std::string dir = TempDir("seven_gains");
+  Session s(armlab::sim::LoadScenario(SevenJointScenario(dir)));
+  const uint64_t v0 = s.params_version();
+  // A switch takes 0/1/true/false; an enum a name or an index; out of range is refused.
+  s.SetParamText("ndo_on", "false");
+  EXPECT_EQ(*s.Params()[static_cast<size_t>(s.FindParam("ndo_on"))].value, 0.0);
+  EXPECT_THROW(s.SetParam("ndo_on", 0.5), armlab::sim::ScenarioError);
+  s.SetParamText("ndo_method", "euler");
+  EXPECT_EQ(*s.Params()[static_cast<size_t>(s.FindParam("ndo_method"))].value, 1.0);
+  EXPECT_THROW(s.SetParamText("ndo_method", "rk9"), armlab::sim::ScenarioError);
+  EXPECT_THROW(s.SetParamText("lambda", "fast"), armlab::sim::ScenarioError);
+  // The GUI's path: clamped, reported, never thrown.
+  const auto r = s.ApplyParam("lambda", 1e9);
+  EXPECT_EQ(r.status, armlab::sim::ParamStatus::kClamped);
+  EXPECT_EQ(r.value, s.Params()[static_cast<size_t>(r.index)].max);
+  EXPECT_EQ(s.ApplyParam("no_such_gain", 1.0).status, armlab::sim::ParamStatus::kRejected);
+  EXPECT_EQ(s.ApplyParam("ndo_on", 0.7).value, 1.0);
+  // A controller switch changes the table version (gains in flight for the old are refused).
+  s.SetController("rbf_ndo");
+  EXPECT_NE(s.params_version(), v0);
+  // A needs-reset gain waits for the reset.
+  const int nodes = s.FindParam("nodes");
+  ASSERT_GE(nodes, 0);
+  const double before = *s.Params()[static_cast<size_t>(nodes)].value;
+  EXPECT_EQ(s.ApplyParam("nodes", before + 2.4).status, armlab::sim::ParamStatus::kDeferred);
+  EXPECT_EQ(*s.Params()[static_cast<size_t>(nodes)].value, before);
+  double pending = 0.0;
+  EXPECT_TRUE(s.PendingParam(nodes, &pending));
+  EXPECT_EQ(pending, before + 2.0);  // an integer
+  s.Reset();
+  EXPECT_EQ(*s.Params()[static_cast<size_t>(nodes)].value, before + 2.0);
+  EXPECT_FALSE(s.PendingParam(nodes, &pending));
+}
+
+int Armlab(const std::string& args, std::string* out) {
+  const std::string cmd = std::string("'") + ARMLAB_EXE + "' " + args + " 2>&1";
+  FILE* p = popen(cmd.c_str(), "r");
+  if (!p) return -1;
+  char buf[4096];
+  while (size_t n = fread(buf, 1, sizeof buf, p)) out->append(buf, n);
+  const int status = pclose(p);
+  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+}
+
+TEST(SessionDof, SevenJointRunWritesEveryJointInTheCsv) {
+  const std::string dir = TempDir("seven_cli");
+  const std::string scenario = SevenJointScenario(dir);
+  std::string out;
+  ASSERT_EQ(Armlab("run --scenario '" + scenario + "' --out '" + dir +
+                       "/out' --set gains.ndo_method=exact",
+                   &out),
+            0)
+      << out;
+  std::ifstream f(dir + "/out/log.csv");
+  ASSERT_TRUE(f) << out;
+  std::string header, row, last;
+  std::getline(f, header);
+  size_t rows = 0;
+  while (std::getline(f, row)) {
+    if (!row.empty()) last = row, ++rows;
+  }
+  EXPECT_EQ(rows, 500u);
+  for (const char* prefix :
+       {"q_d_", "q_", "e_", "tau_", "rho_hat_", "rho_", "f_hat_", "f_", "r_"}) {
+    for (int j = 1; j <= kJoints; ++j) {
+      EXPECT_NE(header.find(std::string(",") + prefix + std::to_string(j) + "_"), std::string::npos)
+          << prefix << j;
+    }
+  }
+  EXPECT_EQ(std::count(header.begin(), header.end(), ','),
+            std::count(last.begin(), last.end(), ','));
+  // A kind mismatch on the command line: exit 2 naming the field.
+  out.clear();
+  EXPECT_EQ(
+      Armlab("run --scenario '" + scenario + "' --out '" + dir + "/bad' --set gains.ndo_on=0.5",
+             &out),
+      2)
+      << out;
+  EXPECT_NE(out.find("controller.gains.ndo_on"), std::string::npos) << out;
+  out.clear();
+  EXPECT_EQ(
+      Armlab("run --scenario '" + scenario + "' --out '" + dir + "/bad' --set gains.ndo_method=rk9",
+             &out),
+      2)
+      << out;
+  EXPECT_NE(out.find("exact, euler"), std::string::npos) << out;
+}
+
+}  // namespace

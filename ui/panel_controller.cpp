@@ -1,0 +1,167 @@
+// The Controller tab: controller chooser, gains by name (acknowledged by the loop), gain files.
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+
+#include "ui/lab_ui.h"
+#include "ui/panels.h"
+
+namespace armlab::ui {
+
+namespace fs = std::filesystem;
+
+void LabUi::ApplySavedGains(const std::string& controller) {
+  auto it = saved_gains_.find(controller);
+  if (it == saved_gains_.end()) return;
+  int n = 0;
+  for (size_t i = 0; i < params_.size(); ++i) {
+    auto g = it->second.find(params_[i].name);
+    if (g == it->second.end() || g->second == params_[i].value) continue;
+    params_[i].value = std::clamp(g->second, params_[i].min, params_[i].max);
+    PostParam(params_[i]);
+    ++n;
+  }
+  if (n) restored_note_ = std::to_string(n) + " gains of " + controller + " restored from gui.json";
+}
+
+void LabUi::PostParam(const ParamView& p) {
+  Command c;
+  c.type = CommandType::kSetParam;
+  c.SetName(p.name);
+  c.value = p.value;
+  c.params_version = scene_info_.params_version;
+  commands_.push_back(c);
+}
+
+void LabUi::SyncParams(const Snapshot& snap) {
+  // The applied values, as the loop reports them, except the widget being dragged.
+  if (snap.params_version != scene_info_.params_version) return;
+  for (size_t i = 0; i < params_.size() && i < static_cast<size_t>(snap.n_params); ++i) {
+    ParamView& p = params_[i];
+    p.pending = snap.param_is_pending[i];
+    p.pending_value = snap.param_pending[i];
+    if (p.name == active_param_) continue;
+    p.value = p.pending ? p.pending_value : snap.param_value[i];
+  }
+}
+
+void LabUi::DrawController(const Snapshot& snap) {
+  const auto& names = scene_info_.controller_names;
+  const char* cur = snap.controller >= 0 && snap.controller < static_cast<int>(names.size())
+                        ? names[static_cast<size_t>(snap.controller)].c_str()
+                        : "-";
+  static const std::map<std::string, std::string> kPretty = {
+      {"rbf_ndo", "RBF + NDO (paper)"}, {"smc_ndo", "SMC + NDO"}, {"smc_sign", "SMC (sign)"},
+      {"pd_ndo", "PD + NDO"},           {"fa_smc", "FA-SMC"},     {"ctc", "computed torque"}};
+  auto pretty = [&](const std::string& n) {
+    auto it = kPretty.find(n);
+    return it == kPretty.end() ? n : it->second + "  [" + n + "]";
+  };
+  if (ImGui::BeginCombo("controller", pretty(cur).c_str())) {
+    for (size_t i = 0; i < names.size(); ++i) {
+      if (ImGui::Selectable(pretty(names[i]).c_str(), static_cast<int>(i) == snap.controller)) {
+        Post(CommandType::kSwitchController, static_cast<int>(i));
+      }
+    }
+    ImGui::EndCombo();
+  }
+  Remember("controller");
+  HelpMarker(
+      "Switching while running keeps time, plant state, reference, metrics, log and "
+      "disturbances. The new controller starts fresh (RBF weights, observer state) from "
+      "the measured state, with its default gains plus the scenario's overrides.");
+  for (size_t i = 0; i < params_.size(); ++i) {
+    ParamView& p = params_[i];
+    ImGui::PushID(static_cast<int>(i));
+    const std::string label = p.name + (p.needs_reset ? " *" : "");
+    const bool log_scale = p.log_scale && p.min > 0;
+    if (SliderD(label.c_str(), &p.value, p.min, p.max, "%.4g", log_scale)) PostParam(p);
+    if (ImGui::IsItemActive())
+      active_param_ = p.name;
+    else if (active_param_ == p.name)
+      active_param_.clear();
+    rects_["param:" + p.name] = ImVec4(ImGui::GetItemRectMin().x, ImGui::GetItemRectMin().y,
+                                       ImGui::GetItemRectMax().x, ImGui::GetItemRectMax().y);
+    if (ImGui::IsItemHovered()) {
+      ImGui::SetTooltip("%s\nrange %.4g .. %.4g%s\nCtrl+click to type a value", p.help.c_str(),
+                        p.min, p.max, p.needs_reset ? "\n* takes effect at the next reset" : "");
+    }
+    ImGui::PopID();
+  }
+  if (ImGui::Button("Reset weights")) Post(CommandType::kResetWeights);
+  HelpMarker(
+      "Resets the controller's internal state (RBF weights and observer) at the measured state.");
+  ImGui::SameLine();
+  if (ImGui::Button("Scenario gains")) {
+    auto it = scenario_gains_.find(cur);
+    if (it != scenario_gains_.end()) {
+      for (size_t i = 0; i < params_.size(); ++i) {
+        auto g = it->second.find(params_[i].name);
+        if (g != it->second.end()) {
+          params_[i].value = g->second;
+          PostParam(params_[i]);
+        }
+      }
+    }
+  }
+  InputString("##gainpath", &gains_path_);
+  if (ImGui::Button("Save gains")) SaveGainSet(gains_path_, &gains_message_);
+  ImGui::SameLine();
+  if (ImGui::Button("Load gains")) LoadGainSet(gains_path_, &gains_message_);
+  if (!gains_message_.empty()) ImGui::TextWrapped("%s", gains_message_.c_str());
+  if (!restored_note_.empty()) ImGui::TextDisabled("%s", restored_note_.c_str());
+}
+
+bool LabUi::SaveGainSet(const std::string& path, std::string* msg) const {
+  const auto& names = scene_info_.controller_names;
+  if (controller_ < 0 || controller_ >= static_cast<int>(names.size())) return false;
+  nlohmann::json j;
+  j["controller"] = names[static_cast<size_t>(controller_)];
+  for (const auto& p : params_) j["gains"][p.name] = p.value;
+  std::ofstream f(path);
+  if (!f) {
+    *msg = "cannot write " + path;
+    return false;
+  }
+  f << j.dump(2) << "\n";
+  *msg = "saved " + std::to_string(params_.size()) + " gains to " + path;
+  return true;
+}
+
+bool LabUi::LoadGainSet(const std::string& path, std::string* msg) {
+  std::ifstream f(path);
+  if (!f) {
+    *msg = "cannot read " + path;
+    return false;
+  }
+  try {
+    const nlohmann::json j = nlohmann::json::parse(f);
+    const auto& names = scene_info_.controller_names;
+    const std::string want = j.at("controller").get<std::string>();
+    const auto it = std::find(names.begin(), names.end(), want);
+    if (it == names.end()) {
+      *msg = path + ": unknown controller \"" + want + "\"";
+      return false;
+    }
+    saved_gains_[want] = j.at("gains").get<std::map<std::string, double>>();
+    if (static_cast<int>(it - names.begin()) != controller_) {
+      Post(CommandType::kSwitchController, static_cast<int>(it - names.begin()));
+      pending_gains_ = want;  // applied when the switch is published
+      pending_scene_version_ = scene_info_.version;
+      *msg = "switching to " + want + ", then loading gains from " + path;
+    } else {
+      ApplySavedGains(want);
+      *msg = "loaded gains from " + path;
+    }
+    return true;
+  } catch (const std::exception& e) {
+    *msg = path + ": " + e.what();
+    return false;
+  }
+}
+
+}  // namespace armlab::ui

@@ -1,0 +1,52 @@
+// The metrics table under the tabs (Eq. 54 and friends).
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+
+#include "ui/lab_ui.h"
+#include "ui/panels.h"
+
+namespace armlab::ui {
+
+namespace fs = std::filesystem;
+
+void LabUi::DrawMetrics(const Snapshot& snap) {
+  const Metrics& m = snap.metrics;
+  if (ImGui::BeginTable("metrics", 4,
+                        ImGuiTableFlags_BordersInnerH | ImGuiTableFlags_SizingStretchSame)) {
+    ImGui::TableSetupColumn("");
+    ImGui::TableSetupColumn("x");
+    ImGui::TableSetupColumn("y");
+    ImGui::TableSetupColumn("z");
+    ImGui::TableHeadersRow();
+    auto row = [](const char* name, const std::array<double, 3>& v, double k, const char* fmt) {
+      ImGui::TableNextRow();
+      ImGui::TableNextColumn();
+      ImGui::TextUnformatted(name);
+      for (int a = 0; a < 3; ++a) {
+        ImGui::TableNextColumn();
+        ImGui::Text(fmt, v[static_cast<size_t>(a)] * k);
+      }
+    };
+    row("RMS mm", m.rms, 1e3, "%.4f");
+    row("max mm", m.max, 1e3, "%.4f");
+    row("MSE m^2", m.mse, 1.0, "%.3e");
+    ImGui::EndTable();
+  }
+  HelpMarker("MSE is Eq. 54: sum(e^2)/n per Cartesian axis (m^2); RMS is its square root.");
+  char buf[24 + 10 * kMaxJoints] = "joint RMS mrad:";
+  for (int j = 0; j < m.joint_rms.size(); ++j) {
+    const size_t len = std::strlen(buf);
+    std::snprintf(buf + len, sizeof buf - len, " %.2f", m.joint_rms[j] * 1e3);
+  }
+  ImGui::TextUnformatted(buf);
+  ImGui::Text("peak torque %.2f N m   chattering %.4f N m", m.peak_torque, m.chattering);
+  HelpMarker("Chattering index: mean over ticks of (1/n) sum_j |tau_j(k) - tau_j(k-1)|.");
+  ImGui::TextDisabled("%lld ticks", static_cast<long long>(m.samples));
+}
+
+}  // namespace armlab::ui

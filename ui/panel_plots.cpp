@@ -1,0 +1,175 @@
+// The scopes: channels of the tick record (SceneInfo::channels) into the history and the grid.
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+
+#include "ui/lab_ui.h"
+#include "ui/panels.h"
+
+namespace armlab::ui {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+constexpr int kScopeNdo = 3, kScopeRbf = 4;
+
+const ImU32 kJointColors[8] = {IM_COL32(86, 180, 233, 255),  IM_COL32(230, 159, 0, 255),
+                               IM_COL32(0, 200, 140, 255),   IM_COL32(240, 228, 66, 255),
+                               IM_COL32(213, 94, 0, 255),    IM_COL32(204, 121, 167, 255),
+                               IM_COL32(170, 170, 255, 255), IM_COL32(200, 200, 200, 255)};
+const ImU32 kAxisColors[3] = {IM_COL32(235, 80, 70, 255), IM_COL32(90, 200, 90, 255),
+                              IM_COL32(80, 140, 245, 255)};
+
+// The history channel of a record field (key, joint or axis), -1 when the record has none.
+int FindChannel(const std::vector<ChannelInfo>& channels, const char* key, int joint, int axis) {
+  for (size_t i = 0; i < channels.size(); ++i) {
+    const ChannelInfo& c = channels[i];
+    if (c.key == key && c.joint == joint && c.axis == axis) return static_cast<int>(i);
+  }
+  return -1;
+}
+
+// A scope with one series per joint of a record field.
+ScopeConfig JointScope(const std::vector<ChannelInfo>& channels, const char* title,
+                       const char* unit, const char* key, const char* prefix, float scale) {
+  ScopeConfig c;
+  c.title = title;
+  c.unit = unit;
+  c.scale = scale;
+  for (int j = 0; j < kMaxJoints; ++j) {
+    const int ch = FindChannel(channels, key, j, -1);
+    if (ch < 0) break;
+    c.series.push_back(
+        {std::string(prefix) + std::to_string(j + 1), ch, kJointColors[j % 8], true});
+  }
+  return c;
+}
+
+}  // namespace
+
+void SetNdoRbfSeries(const std::vector<ChannelInfo>& channels, std::vector<ScopeConfig>& scopes,
+                     int j) {
+  const std::string n = std::to_string(j + 1);
+  auto keep = [](const ScopeConfig& c, size_t i) {
+    return i < c.series.size() ? c.series[i].visible : true;
+  };
+  auto pair = [&](ScopeConfig& scope, const char* est, const char* truth) {
+    const int a = FindChannel(channels, est, j, -1), b = FindChannel(channels, truth, j, -1);
+    const bool va = keep(scope, 0), vb = keep(scope, 1);
+    scope.series.clear();
+    if (a >= 0) scope.series.push_back({est + n, a, IM_COL32(255, 170, 60, 255), va});
+    if (b >= 0) scope.series.push_back({truth + n, b, IM_COL32(120, 200, 255, 255), vb});
+  };
+  pair(scopes[kScopeNdo], "rho_hat", "rho");
+  pair(scopes[kScopeRbf], "f_hat", "f");
+}
+
+// The lab's scopes over the record's channels (any joint count). Ranges and visibility of
+// existing scopes are kept.
+void BuildScopes(const std::vector<ChannelInfo>& ch, std::vector<ScopeConfig>& scopes, int joint) {
+  std::vector<ScopeConfig> s;
+  s.push_back(JointScope(ch, "joint error q_d - q", "mrad", "e", "e", 1000.f));
+  ScopeConfig cart;
+  cart.title = "Cartesian error p_d - p";
+  cart.unit = "mm";
+  cart.scale = 1000.f;
+  const char* axes[3] = {"x", "y", "z"};
+  for (int a = 0; a < 3; ++a) {
+    const int c = FindChannel(ch, "e_p", -1, a);
+    if (c >= 0) cart.series.push_back({axes[a], c, kAxisColors[a], true});
+  }
+  s.push_back(cart);
+  s.push_back(JointScope(ch, "joint torque tau", "N m", "tau", "tau", 1.f));
+  ScopeConfig ndo, rbf;
+  ndo.title = "NDO: rho_hat vs true rho";
+  ndo.unit = "N m";
+  rbf.title = "RBF: f_hat vs true f";
+  rbf.unit = "N m";
+  s.push_back(ndo);
+  s.push_back(rbf);
+  s.push_back(JointScope(ch, "sliding variable r", "rad/s", "r", "r", 1.f));
+  for (size_t i = 0; i < s.size() && i < scopes.size(); ++i) {
+    s[i].autoscale = scopes[i].autoscale;
+    s[i].fixed_min = scopes[i].fixed_min;
+    s[i].fixed_max = scopes[i].fixed_max;
+    for (size_t k = 0; k < s[i].series.size() && k < scopes[i].series.size(); ++k) {
+      s[i].series[k].visible = scopes[i].series[k].visible;
+    }
+  }
+  scopes = std::move(s);
+  SetNdoRbfSeries(ch, scopes, joint);
+}
+
+void LabUi::PushSample(const PlotSample& s) {
+  if (s.n != history_->channels()) return;  // from a session whose scene has not arrived yet
+  if (history_->end() > history_->begin() && s.t < history_->Time(history_->end() - 1)) {
+    history_->Clear();  // reset: time went back
+    trace_head_ = 0;
+    trace_ordered_.clear();
+  }
+  history_->Push(s.t, s.v.data());
+}
+
+void LabUi::DrawPlots(const Snapshot& snap) {
+  const ImGuiIO& io = ImGui::GetIO();
+  ImGui::SetNextWindowPos(ImVec2(left_w_, io.DisplaySize.y - plots_h_), ImGuiCond_Always);
+  ImGui::SetNextWindowSize(ImVec2(io.DisplaySize.x - left_w_, plots_h_), ImGuiCond_FirstUseEver);
+  ImGui::SetNextWindowSizeConstraints(
+      ImVec2(io.DisplaySize.x - left_w_, 150),
+      ImVec2(io.DisplaySize.x - left_w_, io.DisplaySize.y - menu_h_ - 100));
+  ImGui::Begin("Plots", nullptr,
+               ImGuiWindowFlags_NoCollapse | ImGuiWindowFlags_NoMove | ImGuiWindowFlags_NoTitleBar);
+  plots_h_ = ImGui::GetWindowSize().y;
+  const float fh = ImGui::GetFontSize();
+  ImGui::SetNextItemWidth(fh * 9);
+  if (SliderD("window", &window_s_, 1.0, 60.0, "%.0f s", true)) window_s_ = std::round(window_s_);
+  ImGui::SameLine();
+  ImGui::Checkbox("freeze", &freeze_);
+  Remember("freeze");
+  ImGui::SameLine();
+  ImGui::SetNextItemWidth(fh * 7);
+  int joint1 = scope_joint_ + 1;  // shown 1-based like the series names
+  const int dof = std::max(1, scene_info_.dof);
+  if (ImGui::SliderInt("NDO/RBF joint", &joint1, 1, dof, "joint %d"))
+    scope_joint_ = std::clamp(joint1 - 1, 0, dof - 1);
+  if (ImGui::IsItemEdited()) SetNdoRbfSeries(channels_, scopes_, scope_joint_);
+  ImGui::SameLine();
+  if (ImGui::Button("autoscale all")) {
+    for (auto& s : scopes_) s.autoscale = true;
+  }
+  ImGui::SameLine();
+  ImGui::SetNextItemWidth(fh * 5);
+  ImGui::SliderInt("columns", &plot_columns_, 1, 6);
+  ImGui::SameLine();
+  ImGui::TextDisabled("right-click: range | legend: toggle");
+  if (!freeze_ && history_->end() > history_->begin())
+    view_.t_end = history_->Time(history_->end() - 1);
+  view_.t_end = std::max(view_.t_end, window_s_ * 0.0);
+  view_.window = window_s_;
+  ScopeView v = view_;
+  if (v.t_end < v.window) v.t_end = v.window;  // fill from the left at the start
+  const int cols = std::max(1, plot_columns_);
+  const int rows = (static_cast<int>(scopes_.size()) + cols - 1) / cols;
+  const ImVec2 avail = ImGui::GetContentRegionAvail();
+  const float sp = ImGui::GetStyle().ItemSpacing.x;
+  const float w = (avail.x - sp * (cols - 1)) / cols;
+  const float h = (avail.y - ImGui::GetStyle().ItemSpacing.y * (rows - 1)) / rows;
+  for (size_t i = 0; i < scopes_.size(); ++i) {
+    if (i % static_cast<size_t>(cols) != 0) ImGui::SameLine();
+    char id[32];
+    std::snprintf(id, sizeof id, "scope%zu", i);
+    ImVec4 bg;
+    DrawScope(id, scopes_[i], *history_, v, ImVec2(w, h), &bg);
+    plot_bgs_.push_back(bg);
+    Remember(id);
+  }
+  (void)snap;
+  ImGui::End();
+}
+
+}  // namespace armlab::ui

@@ -1,0 +1,111 @@
+// The run bar (run, pause, step, reset, pacing) and the Scenario tab (chooser, recording).
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+
+#include "ui/lab_ui.h"
+#include "ui/panels.h"
+
+namespace armlab::ui {
+
+namespace fs = std::filesystem;
+
+void LabUi::DrawRunBar(const Snapshot& snap) {
+  const float bw = ImGui::GetFontSize() * 4.6f;
+  if (ImGui::Button(snap.paused ? "Run" : "Pause", ImVec2(bw, 0))) {
+    Post(snap.paused ? CommandType::kRun : CommandType::kPause);
+  }
+  Remember(snap.paused ? "run" : "pause");
+  ImGui::SameLine();
+  if (ImGui::Button("Step", ImVec2(bw, 0))) Post(CommandType::kStep);
+  Remember("step");
+  ImGui::SameLine();
+  if (ImGui::Button("Reset", ImVec2(bw, 0))) Post(CommandType::kReset);
+  Remember("reset");
+  ImGui::SameLine();
+  ImGui::TextColored(snap.paused ? ImVec4(1, 0.8f, 0.3f, 1) : ImVec4(0.4f, 0.85f, 0.5f, 1), "%s",
+                     snap.loading  ? "loading"
+                     : snap.paused ? "paused"
+                                   : "running");
+  const float frac = snap.duration > 0
+                         ? static_cast<float>(std::fmod(snap.t, snap.duration) / snap.duration)
+                         : 0.f;
+  char buf[160];
+  std::snprintf(buf, sizeof buf, "t = %.3f / %.1f s  (tick %llu)", snap.t, snap.duration,
+                static_cast<unsigned long long>(snap.tick));
+  ImGui::ProgressBar(frac, ImVec2(-1, 0), buf);
+  if (SliderD("real-time factor", &settings_.rtf, 0.1, 1.0, "%.2fx")) Changed();
+  Remember("rtf");
+  if (ImGui::Checkbox("as fast as possible", &settings_.as_fast_as_possible)) Changed();
+  ImGui::SameLine();
+  if (ImGui::Checkbox("loop", &settings_.loop_trajectory)) Changed();
+  HelpMarker("At the end of the trajectory: reset and run again (metrics restart).");
+  if (snap.rtf_desired > 0) {
+    ImGui::Text("RTF %.2fx desired, %.3fx measured", snap.rtf_desired, snap.rtf_measured);
+  } else {
+    ImGui::Text("RTF as fast as possible: %.2fx measured", snap.rtf_measured);
+  }
+  ImGui::Text("late ticks %lld  p99 lateness %.3f ms", static_cast<long long>(snap.late_ticks),
+              snap.lateness_p99_ms);
+  HelpMarker(
+      "The loop thread steps at the scenario's control rate, paced to wall clock x RTF. "
+      "A tick is late when it starts more than one period after its schedule; lateness is "
+      "its start minus its schedule. Tick compute is the mean time of one Step().");
+  ImGui::TextDisabled("tick compute %.3f ms", snap.tick_compute_ms);
+  if (snap.diverged) {
+    ImGui::PushStyleColor(ImGuiCol_Text, ImVec4(1, 0.4f, 0.35f, 1));
+    ImGui::TextWrapped("DIVERGED: %s", snap.status.data());
+    ImGui::PopStyleColor();
+  }
+  ImGui::Spacing();
+}
+
+void LabUi::DrawSimulation(const Snapshot& snap) {
+  if (snap.loading)
+    ImGui::TextColored(ImVec4(1, 0.8f, 0.3f, 1), "loading scenario (IK of the path)...");
+  // Scenario chooser.
+  const std::string current = scene_info_.scenario_path.empty()
+                                  ? "(none)"
+                                  : fs::path(scene_info_.scenario_path).filename().string();
+  if (ImGui::BeginCombo("scenario", current.c_str())) {
+    for (const auto& f : scenario_files_) {
+      const std::string name = fs::path(f).filename().string();
+      if (ImGui::Selectable(name.c_str(), f == scene_info_.scenario_path)) {
+        Post(CommandType::kLoadScenario, 0, 0, f);
+      }
+    }
+    ImGui::EndCombo();
+  }
+  InputString("##scnpath", &scenario_input_);
+  ImGui::SameLine();
+  if (ImGui::Button("Load")) Post(CommandType::kLoadScenario, 0, 0, scenario_input_);
+  if (!scene_info_.error.empty())
+    ImGui::TextColored(ImVec4(1, 0.4f, 0.35f, 1), "%s", scene_info_.error.c_str());
+  // Recording and screenshots.
+  InputString("##recpath", &record_path_);
+  ImGui::SameLine();
+  if (ImGui::Button(snap.recording ? "Stop rec" : "Record")) {
+    if (snap.recording) {
+      Post(CommandType::kStopRecording);
+    } else {
+      Post(CommandType::kStartRecording, 0, 0, record_path_);
+    }
+  }
+  Remember("record");
+  if (snap.recording) {
+    ImGui::TextColored(ImVec4(1, 0.35f, 0.3f, 1), "REC %lld rows",
+                       static_cast<long long>(snap.recorded_rows));
+  }
+  InputString("##shotpath", &screenshot_path_);
+  ImGui::SameLine();
+  if (ImGui::Button("Screenshot")) {
+    requests_.screenshot = true;
+    requests_.screenshot_path = screenshot_path_;
+  }
+}
+
+}  // namespace armlab::ui

@@ -1,0 +1,47 @@
+// Small ImGui helpers shared by the panels.
+#include <cstdio>
+#include <ctime>
+
+#include "ui/panels.h"
+
+namespace armlab::ui {
+
+void HelpMarker(const std::string& text) {
+  if (text.empty()) return;
+  ImGui::SameLine();
+  ImGui::TextDisabled("(?)");
+  if (ImGui::IsItemHovered()) {
+    ImGui::BeginTooltip();
+    ImGui::PushTextWrapPos(ImGui::GetFontSize() * 30.f);
+    ImGui::TextUnformatted(text.c_str());
+    ImGui::PopTextWrapPos();
+    ImGui::EndTooltip();
+  }
+}
+
+bool SliderD(const char* label, double* v, double lo, double hi, const char* fmt, bool log_scale) {
+  return ImGui::SliderScalar(
+      label, ImGuiDataType_Double, v, &lo, &hi, fmt,
+      ImGuiSliderFlags_AlwaysClamp | (log_scale ? ImGuiSliderFlags_Logarithmic : 0));
+}
+
+std::string Timestamp() {
+  char buf[32];
+  const std::time_t t = std::time(nullptr);
+  std::tm tm{};
+  localtime_r(&t, &tm);
+  std::strftime(buf, sizeof buf, "%Y%m%d-%H%M%S", &tm);
+  return buf;
+}
+
+bool InputString(const char* label, std::string* s) {
+  char buf[1024];
+  std::snprintf(buf, sizeof buf, "%s", s->c_str());
+  if (ImGui::InputText(label, buf, sizeof buf)) {
+    *s = buf;
+    return true;
+  }
+  return false;
+}
+
+}  // namespace armlab::ui
