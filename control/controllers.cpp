@@ -99,6 +99,7 @@ const Eigen::VectorXd& ControllerBase::Update(const Measured& x, const JointRefe
   diag_.f_true_nominal += G_;
   Law(x, ref, dt);
   if (ndo) tau_ -= ndo_.rho_hat();  // Eq. 51
+  diag_.saturated = g_.tau_limit > 0 && tau_.cwiseAbs().maxCoeff() > g_.tau_limit;
   if (g_.tau_limit > 0) tau_ = tau_.cwiseMax(-g_.tau_limit).cwiseMin(g_.tau_limit);
   tau_prev_ = tau_;
   diag_.r = r_;
@@ -395,17 +396,38 @@ std::vector<ParamInfo> RbfNdo::Params() {
       {"c_max", &c_max_, 0, 10, "last node centre (centres = 0, scaled units)", false, true});
   p.push_back({"width", &width_, 0.01, 100, "Gaussian width b, Eq. 17 (when width_spacing = 0)",
                true, true});
-  p.push_back({"width_spacing", &width_spacing_, 0, 10,
-               "b = this times the mean spacing of neighbouring centres; 0: b = width", false,
-               true});
+  p.push_back({"width_spacing",
+               &width_spacing_,
+               0,
+               10,
+               "b = this times the mean spacing of neighbouring centres; 0: b = width",
+               false,
+               true,
+               ParamKind::kReal,
+               ParamGroup::kNetworks,
+               {}});
   p.push_back(
       {"in_scale", &in_scale_, 0.01, 100, "network input scaling (times the range's)", true, true});
-  p.push_back({"scaling", &scaling_, 0, 1,
-               "1: each input scaled to [-1, 1] over the range the task visits; 0: raw", false,
-               true});
-  p.push_back({"centres", &centres_, 0, 1,
-               "0: c_j 1 on linspace(c_min, c_max) (the paper's); 1: along the reference", false,
-               true});
+  p.push_back({"scaling",
+               &scaling_,
+               0,
+               1,
+               "1: each input scaled to [-1, 1] over the range the task visits; 0: raw",
+               false,
+               true,
+               ParamKind::kBool,
+               ParamGroup::kNetworks,
+               {}});
+  p.push_back({"centres",
+               &centres_,
+               0,
+               1,
+               "0: c_j 1 on linspace(c_min, c_max) (the paper's); 1: along the reference",
+               false,
+               true,
+               ParamKind::kEnum,
+               ParamGroup::kNetworks,
+               {"diagonal", "reference"}});
   p.push_back({"F_M", &F_M_, 0, 1e5, "learning rate of the M network, Eq. 36"});
   p.push_back({"F_C", &F_C_, 0, 1e5, "learning rate of the C network"});
   p.push_back({"F_G", &F_G_, 0, 1e5, "learning rate of the G network"});
@@ -417,11 +439,36 @@ std::vector<ParamInfo> RbfNdo::Params() {
   p.push_back({"prior", &prior_, 0, 1,
                "0: model-free f_hat (the paper's); 1: nominal model + networks (project variant)",
                false, true});
-  p.push_back({"init", &init_, 0, 1,
-               "initial weights: 0 zero (cold), 1 least-squares fit to the nominal model", false,
-               true});
-  p.push_back({"learn", &learn_, 0, 1, "0: weights frozen at their initial values (Eq. 36 off)"});
-  p.push_back({"carry", &carry_, 0, 1, "1: Reset keeps the learned weights (a second pass)"});
+  p.push_back({"init",
+               &init_,
+               0,
+               1,
+               "initial weights: 0 zero (cold), 1 least-squares fit to the nominal model",
+               false,
+               true,
+               ParamKind::kEnum,
+               ParamGroup::kNetworks,
+               {"zero", "fit"}});
+  p.push_back({"learn",
+               &learn_,
+               0,
+               1,
+               "0: weights frozen at their initial values (Eq. 36 off)",
+               false,
+               false,
+               ParamKind::kBool,
+               ParamGroup::kNetworks,
+               {}});
+  p.push_back({"carry",
+               &carry_,
+               0,
+               1,
+               "1: Reset keeps the learned weights (a second pass)",
+               false,
+               false,
+               ParamKind::kBool,
+               ParamGroup::kNetworks,
+               {}});
   return p;
 }
 

@@ -140,7 +140,7 @@ TEST(LearningCli, NodeSweepWithPriorZeroIsNotFlat) {
   std::vector<double> sums;
   for (int i = 0; i < 5; ++i) {
     char dir[32];
-    std::snprintf(dir, sizeof dir, "/point_%03d", i);
+    std::snprintf(dir, sizeof dir, "/point_%04d", i);
     const auto m = ReadJson(out + dir + "/metrics.json");
     ASSERT_EQ(m["status"], "finished") << dir;
     sums.push_back(SummedMse(m));
