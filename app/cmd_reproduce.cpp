@@ -98,7 +98,8 @@ struct ColdRow {
 ColdRow IkCold(const ArmModel& model, control::IkSolverType type, int count, unsigned seed) {
   control::IkOptions o;
   o.solver = type;
-  o.restarts = 30;  // what `armlab ik --random N` does cold
+  o.restarts = 30;  // what `armlab ik --random N --seed S` does cold
+  o.seed = seed;
   o.tol_position = 1e-9;
   o.tol_rotation = 1e-8;
   o.max_iterations = type == control::IkSolverType::kDls ? 100 : 5000;
