@@ -95,13 +95,10 @@ void LabUi::OnScene(const SceneInfo& scene) {
     scene_.model = model_.get();
   }
   if (new_scenario && !scene.scenario_path.empty()) {
-    const Settings keep = settings_;
-    settings_ = scene.initial;
-    settings_.rtf = keep.rtf;
-    settings_.as_fast_as_possible = keep.as_fast_as_possible;
-    settings_.loop_trajectory = keep.loop_trajectory || scene.initial.loop_trajectory;
-    settings_.version = keep.version;
-    Changed();
+    if (scene.loop_trajectory && !settings_.loop_trajectory) {
+      settings_.loop_trajectory = true;
+      Changed();
+    }
     last_scenario_ = scene.scenario_path;
     scenario_input_ = scene.scenario_path;
     history_->Clear();

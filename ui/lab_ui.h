@@ -6,6 +6,7 @@
 #include <imgui.h>
 
 #include <Eigen/Geometry>
+#include <array>
 #include <map>
 #include <memory>
 #include <string>
@@ -100,6 +101,8 @@ class LabUi {
   void Post(CommandType t, int index = 0, double value = 0.0, const std::string& path = "");
   void PostParam(const ParamView& p);  // by name, for the table the UI drew
   void SyncParams(const Snapshot& snap);
+  void DrawParam(ParamView& p);
+  void DrawGainSetChooser(const Snapshot& snap);
   void Changed() {
     ++settings_.version;
     settings_dirty_ = true;
@@ -125,6 +128,12 @@ class LabUi {
   bool have_scene_ = false;
   std::vector<ParamView> params_;
   std::string active_param_;  // the gain widget being dragged (keeps its own value)
+  // Disturbances as drawn: the snapshot's values, except the widget being dragged.
+  static constexpr int kUncertaintyWidget = 1000;
+  std::array<double, kDisturbances> dist_shown_{};
+  double uncertainty_shown_ = 0.0;
+  int dist_active_ = -1;
+  bool force_held_ = false;
   std::map<std::string, std::map<std::string, double>> saved_gains_;     // per controller
   std::map<std::string, std::map<std::string, double>> scenario_gains_;  // as first seen
   std::string restored_note_;

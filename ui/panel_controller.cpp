@@ -49,6 +49,106 @@ void LabUi::SyncParams(const Snapshot& snap) {
   }
 }
 
+// One gain by its kind: checkbox (bool), int slider, combo (enum), slider (real, log scale
+// where the range spans decades). A needs-reset gain shows the value it will take at Reset.
+void LabUi::DrawParam(ParamView& p) {
+  const std::string label = p.name + (p.needs_reset ? " *" : "");
+  bool changed = false;
+  switch (p.kind) {
+    case ParamKind::kBool: {
+      bool on = p.value != 0.0;
+      if (ImGui::Checkbox(label.c_str(), &on)) {
+        p.value = on ? 1.0 : 0.0;
+        changed = true;
+      }
+      break;
+    }
+    case ParamKind::kInt: {
+      int v = static_cast<int>(std::lround(p.value));
+      const int lo = static_cast<int>(std::ceil(p.min)), hi = static_cast<int>(std::floor(p.max));
+      if (ImGui::SliderInt(label.c_str(), &v, lo, hi, "%d", ImGuiSliderFlags_AlwaysClamp)) {
+        p.value = v;
+        changed = true;
+      }
+      break;
+    }
+    case ParamKind::kEnum: {
+      const int v = static_cast<int>(std::lround(p.value));
+      const char* cur = v >= 0 && v < static_cast<int>(p.choices.size())
+                            ? p.choices[static_cast<size_t>(v)].c_str()
+                            : "?";
+      if (ImGui::BeginCombo(label.c_str(), cur)) {
+        for (size_t k = 0; k < p.choices.size(); ++k) {
+          if (ImGui::Selectable(p.choices[k].c_str(), static_cast<int>(k) == v)) {
+            p.value = static_cast<double>(k);
+            changed = true;
+          }
+        }
+        ImGui::EndCombo();
+      }
+      break;
+    }
+    case ParamKind::kReal:
+      changed = SliderD(label.c_str(), &p.value, p.min, p.max, "%.4g", p.log_scale);
+      break;
+  }
+  if (changed) PostParam(p);
+  if (ImGui::IsItemActive()) {
+    active_param_ = p.name;
+  } else if (active_param_ == p.name) {
+    active_param_.clear();
+  }
+  rects_["param:" + p.name] = ImVec4(ImGui::GetItemRectMin().x, ImGui::GetItemRectMin().y,
+                                     ImGui::GetItemRectMax().x, ImGui::GetItemRectMax().y);
+  if (ImGui::IsItemHovered()) {
+    ImGui::SetTooltip("%s\n%s%s", p.help.c_str(),
+                      p.kind == ParamKind::kReal ? "Ctrl+click to type a value" : "",
+                      p.needs_reset ? "\n* applies at the next Reset (keeps the learned state "
+                                      "until then)"
+                                    : "");
+  }
+  if (p.pending) {
+    ImGui::SameLine();
+    ImGui::TextColored(ImVec4(1, 0.8f, 0.3f, 1), "-> %.4g", p.pending_value);
+  }
+}
+
+// The gain set of the active controller: its defaults, the paper's literal values, or a saved
+// gain file (gains*.json in the config folder, or the path below).
+void LabUi::DrawGainSetChooser(const Snapshot& snap) {
+  const std::string cur = scene_info_.gain_set.empty() ? "default" : scene_info_.gain_set;
+  if (ImGui::BeginCombo("gain set", cur.c_str())) {
+    for (const char* set : {"default", "paper"}) {
+      if (ImGui::Selectable(set, cur == set)) {
+        Command c;
+        c.type = CommandType::kSwitchController;
+        c.index = snap.controller;
+        c.SetName(set);
+        commands_.push_back(c);
+      }
+    }
+    std::error_code ec;
+    if (!config_dir_.empty() && fs::is_directory(config_dir_, ec)) {
+      std::vector<std::string> files;
+      for (const auto& e : fs::directory_iterator(config_dir_, ec)) {
+        const std::string name = e.path().filename().string();
+        if (name.rfind("gains", 0) == 0 && e.path().extension() == ".json") files.push_back(name);
+      }
+      std::sort(files.begin(), files.end());
+      for (const auto& f : files) {
+        if (ImGui::Selectable(f.c_str(), false)) {
+          LoadGainSet(config_dir_ + "/" + f, &gains_message_);
+        }
+      }
+    }
+    ImGui::EndCombo();
+  }
+  Remember("gain_set");
+  HelpMarker(
+      "default: the project's gains; paper: the paper's literal values (they may diverge); a "
+      "file: gains saved with Save gains (gains*.json in the settings folder).");
+}
+
 void LabUi::DrawController(const Snapshot& snap) {
   const auto& names = scene_info_.controller_names;
   const char* cur = snap.controller >= 0 && snap.controller < static_cast<int>(names.size())
@@ -74,23 +174,32 @@ void LabUi::DrawController(const Snapshot& snap) {
       "Switching while running keeps time, plant state, reference, metrics, log and "
       "disturbances. The new controller starts fresh (RBF weights, observer state) from "
       "the measured state, with its default gains plus the scenario's overrides.");
-  for (size_t i = 0; i < params_.size(); ++i) {
-    ParamView& p = params_[i];
-    ImGui::PushID(static_cast<int>(i));
-    const std::string label = p.name + (p.needs_reset ? " *" : "");
-    const bool log_scale = p.log_scale && p.min > 0;
-    if (SliderD(label.c_str(), &p.value, p.min, p.max, "%.4g", log_scale)) PostParam(p);
-    if (ImGui::IsItemActive())
-      active_param_ = p.name;
-    else if (active_param_ == p.name)
-      active_param_.clear();
-    rects_["param:" + p.name] = ImVec4(ImGui::GetItemRectMin().x, ImGui::GetItemRectMin().y,
-                                       ImGui::GetItemRectMax().x, ImGui::GetItemRectMax().y);
-    if (ImGui::IsItemHovered()) {
-      ImGui::SetTooltip("%s\nrange %.4g .. %.4g%s\nCtrl+click to type a value", p.help.c_str(),
-                        p.min, p.max, p.needs_reset ? "\n* takes effect at the next reset" : "");
+  DrawGainSetChooser(snap);
+  // The gains under one collapsible header per group, in the design's order.
+  static const char* const kGroups[] = {"sliding surface", "robust term", "observer",
+                                        "networks",        "limits",      "other"};
+  for (const char* group : kGroups) {
+    bool any = false;
+    for (const auto& p : params_) any = any || p.group == group;
+    if (!any) continue;
+    const bool open = ImGui::CollapsingHeader(group, ImGuiTreeNodeFlags_DefaultOpen);
+    Remember((std::string("group:") + group).c_str());
+    if (!open) continue;
+    for (size_t i = 0; i < params_.size(); ++i) {
+      ParamView& p = params_[i];
+      if (p.group != group) continue;
+      ImGui::PushID(static_cast<int>(i));
+      DrawParam(p);
+      ImGui::PopID();
     }
-    ImGui::PopID();
+  }
+  bool pending = false;
+  for (const auto& p : params_) pending = pending || p.pending;
+  if (pending) {
+    ImGui::TextColored(ImVec4(1, 0.8f, 0.3f, 1), "* gains marked -> apply at Reset");
+    ImGui::SameLine();
+    if (ImGui::SmallButton("Reset now")) Post(CommandType::kReset);
+    Remember("reset_pending");
   }
   if (ImGui::Button("Reset weights")) Post(CommandType::kResetWeights);
   HelpMarker(

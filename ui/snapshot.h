@@ -28,30 +28,35 @@ constexpr int kMaxChannels = 128;
 // Gains per controller the snapshot reports back.
 constexpr int kMaxParams = 64;
 
-// Live settings the UI owns; the loop copies them at its sync point when `version` changed.
-// Disturbance values apply to every joint (the scenario's per-joint values are shown as the
-// first joint's until a slider is moved).
+// The loop's pacing, which the UI owns; the loop copies it at its sync point when `version`
+// changed. Everything the simulation owns (disturbances, uncertainty, gains) is edited through
+// Commands and read back from the Snapshot.
 struct Settings {
   uint64_t version = 0;
   double rtf = 1.0;  // desired real-time factor (0.1 .. 1)
   bool as_fast_as_possible = false;
   bool loop_trajectory = true;  // restart (reset) at the end of the trajectory
-  // Disturbances (plant side; the controller's model never sees them).
-  double coulomb = 2.0;         // N m: F = coulomb sign(qd) + viscous qd
-  double viscous = 0.8;         // N m s / rad
-  double sine_amplitude = 0.8;  // N m: tau_d = A sin(w t)
-  double sine_frequency = 1.0;  // rad/s (the paper's sin(t))
-  double torque_noise = 0.0;    // N m, standard deviation
-  double q_noise = 0.0;         // rad, standard deviation on measured q
-  double uncertainty = 0.5;     // nominal model = ScaleInertia(true, 1 + this)
-  // Cartesian force at the end effector (base frame).
-  double force_magnitude = 10.0;              // N
-  Eigen::Vector3d force_direction{0, 0, -1};  // normalized by the loop
-  bool force_along_gravity = true;            // direction = gravity
-  double force_duration = 0.5;                // s, of a step
-  bool force_held = false;                    // true while the hold button is pressed
-  double impulse = 0.5;                       // N s, along the force direction
 };
+
+// The disturbance settings one widget edits (as sim::DisturbanceField, which the loop checks).
+enum class Disturbance : uint8_t {
+  kCoulomb,            // N m, every joint: F = Fc sign(qd) + Fv qd
+  kViscous,            // N m s/rad
+  kSineAmplitude,      // N m: tau_d = A sin(w t)
+  kSineFrequency,      // rad/s
+  kTorqueNoise,        // N m std
+  kQNoise,             // rad std on the measured q
+  kForceMagnitude,     // N, of the interactive tip force
+  kForceAlongGravity,  // 0/1
+  kForceDirX,
+  kForceDirY,
+  kForceDirZ,
+  kForceDuration,  // s, of a step
+  kImpulse,        // N s
+  kForceHeld,      // 0/1 while the hold button is pressed
+  kCount
+};
+constexpr int kDisturbances = static_cast<int>(Disturbance::kCount);
 
 enum class CommandType : uint8_t {
   kPause,
@@ -59,9 +64,11 @@ enum class CommandType : uint8_t {
   kStep,  // one tick while paused
   kReset,
   kSetParam,          // name, value, params_version (of the table the UI drew)
-  kSwitchController,  // index into SceneInfo::controller_names
+  kSwitchController,  // index into SceneInfo::controller_names; name: gain set (or default)
   kResetWeights,      // the controller's state, after the pending needs-reset gains
-  kForceStep,         // magnitude/direction/duration from Settings
+  kSetDisturbance,    // index: Disturbance, value
+  kSetUncertainty,    // value: nominal model = ScaleInertia(true, 1 + value), applied debounced
+  kForceStep,         // the session's interactive force (magnitude, direction, duration)
   kImpulse,
   kLoadScenario,    // path
   kStartRecording,  // path
@@ -140,6 +147,11 @@ struct Snapshot {
   double max_force_N = 0.0;               // largest |f_ext| applied since start
   bool recording = false;
   int64_t recorded_rows = 0;
+  // The disturbance state as the session has it (index: Disturbance).
+  std::array<double, kDisturbances> disturbance{};
+  double uncertainty = 0.0;          // of the controller's nominal model now
+  double uncertainty_pending = 0.0;  // asked for, applied after the slider rests
+  bool uncertainty_is_pending = false;
   uint64_t params_version = 0;  // the active parameter table (changes on a switch or load)
   // The gains as the loop has them (SceneInfo::params order), and what a reset will apply.
   int n_params = 0;
@@ -213,8 +225,9 @@ struct SceneInfo {
   std::vector<Eigen::Vector3d> path_d;  // desired Cartesian path, base frame
   std::vector<Eigen::VectorXd> q_d;     // desired joints per tick (for the robot link)
   double dt = 0.001;
-  Settings initial;   // the scenario's disturbance values
-  std::string error;  // last load error (the previous session keeps running)
+  std::string gain_set;          // of the active controller: "default", "paper"
+  bool loop_trajectory = false;  // the scenario asks for a looped trajectory
+  std::string error;             // last load error (the previous session keeps running)
 };
 
 }  // namespace armlab::ui

@@ -213,7 +213,8 @@ int RunGui(const GuiOptions& opt) {
   if (!renderer.Init())
     throw app::RunFailure(std::string("gui: shader error: ") + renderer.error());
 
-  SimLoop loop;
+  auto loop_owner = std::make_unique<SimLoop>();  // its rings are a few MB: not on the stack
+  SimLoop& loop = *loop_owner;
   loop.Start(scenario, opt.paused, opt.realtime);
   double startup_cpu_s = 0;  // process CPU before the first frame (window, fonts, shaders)
   {

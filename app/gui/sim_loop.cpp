@@ -199,28 +199,7 @@ void SimLoop::Load(const std::string& path) {
     return;
   }
   recorder_.reset();
-  const sim::Disturbances& d = session_->disturbances();
-  ui::Settings init = applied_;
-  auto first = [](const Eigen::VectorXd& v, double def) { return v.size() ? v[0] : def; };
-  init.coulomb = first(d.coulomb_Nm, 0.0);
-  init.viscous = first(d.viscous_Nms, 0.0);
-  init.sine_amplitude = first(d.tau_amp_Nm, 0.0);
-  init.sine_frequency = first(d.tau_freq_rad_s, 1.0);
-  init.torque_noise = d.torque_noise_Nm;
-  init.q_noise = d.q_noise_rad;
-  init.uncertainty = session_->uncertainty();
-  if (d.force_step.magnitude_N > 0) init.force_magnitude = d.force_step.magnitude_N;
-  init.force_along_gravity = d.force_step.along_gravity;
-  const Eigen::Vector3d g = session_->true_model().gravity;
-  init.force_direction = d.force_step.along_gravity || d.force_step.direction.norm() < 1e-9
-                             ? Eigen::Vector3d(g.normalized())
-                             : Eigen::Vector3d(d.force_step.direction.normalized());
-  if (std::isfinite(d.force_step.duration_s) && d.force_step.duration_s > 0) {
-    init.force_duration = d.force_step.duration_s;
-  }
-  init.loop_trajectory = applied_.loop_trajectory || session_->scenario().trajectory.loop;
-  init.force_held = false;
-  applied_ = init;
+  pending_uncertainty_ = false;
   snap_ = ui::Snapshot{};
   snap_.duration = session_->scenario().duration_s;
   // The record's scope channels, in the order PlotSample::v carries them.
@@ -231,11 +210,8 @@ void SimLoop::Load(const std::string& path) {
       scope_channels_.push_back(static_cast<int>(i));
     }
   }
+  scenario_path_ = path;
   PublishScene();
-  std::lock_guard<std::mutex> lock(scene_mu_);
-  scene_shared_.initial = init;
-  scene_shared_.scenario_path = path;
-  scene_shared_.error.clear();
 }
 
 void SimLoop::PublishScene() {
@@ -274,35 +250,19 @@ void SimLoop::PublishScene() {
   const size_t stride = std::max<size_t>(1, ref.size() / 4000);
   for (size_t k = 0; k < ref.size(); k += stride) info.path_d.push_back(ref.p[k]);
   info.q_d = ref.q;
+  info.gain_set = session_->gain_set();
+  info.loop_trajectory = session_->scenario().trajectory.loop;
+  info.scenario_path = scenario_path_;
   std::lock_guard<std::mutex> lock(scene_mu_);
-  info.initial = scene_shared_.initial;
-  info.scenario_path = scene_shared_.scenario_path;
   info.version = ++scene_version_;
   scene_shared_ = std::move(info);
 }
 
-void SimLoop::ApplySettings(const ui::Settings& s, bool force) {
-  if (!session_) return;
-  sim::Disturbances& d = session_->disturbances();
-  const ui::Settings& a = applied_;
-  if (force || s.coulomb != a.coulomb) d.coulomb_Nm.setConstant(s.coulomb);
-  if (force || s.viscous != a.viscous) d.viscous_Nms.setConstant(s.viscous);
-  if (force || s.sine_amplitude != a.sine_amplitude) d.tau_amp_Nm.setConstant(s.sine_amplitude);
-  if (force || s.sine_frequency != a.sine_frequency) d.tau_freq_rad_s.setConstant(s.sine_frequency);
-  d.torque_noise_Nm = s.torque_noise;
-  d.q_noise_rad = s.q_noise;
-  const Eigen::Vector3d g = session_->true_model().gravity;
-  const Eigen::Vector3d dir = s.force_along_gravity || s.force_direction.norm() < 1e-9
-                                  ? Eigen::Vector3d(g.normalized())
-                                  : Eigen::Vector3d(s.force_direction.normalized());
-  d.held_force_N =
-      s.force_held ? Eigen::Vector3d(dir * s.force_magnitude) : Eigen::Vector3d::Zero();
-  if (s.uncertainty != session_->uncertainty()) pending_uncertainty_ = s.uncertainty;
-  if (s.rtf != a.rtf || s.as_fast_as_possible != a.as_fast_as_possible) {
-    rtf_ = std::clamp(s.rtf, 0.05, 1.0);
-    fast_ = s.as_fast_as_possible;
-  }
-  applied_ = s;
+// The pacing the UI owns (everything else arrives as commands).
+void SimLoop::ApplySettings(const ui::Settings& s) {
+  rtf_ = std::clamp(s.rtf, 0.05, 1.0);
+  fast_ = s.as_fast_as_possible;
+  loop_trajectory_ = s.loop_trajectory;
 }
 
 void SimLoop::HandleCommand(const ui::Command& c) {
@@ -312,11 +272,7 @@ void SimLoop::HandleCommand(const ui::Command& c) {
     return;
   }
   if (!session_) return;
-  const ui::Settings& s = applied_;
-  const Eigen::Vector3d g = session_->true_model().gravity;
-  const Eigen::Vector3d dir = s.force_along_gravity || s.force_direction.norm() < 1e-9
-                                  ? Eigen::Vector3d(g.normalized())
-                                  : Eigen::Vector3d(s.force_direction.normalized());
+  static_assert(ui::kDisturbances == static_cast<int>(sim::DisturbanceField::kCount));
   try {
     switch (c.type) {
       case T::kPause:
@@ -340,19 +296,32 @@ void SimLoop::HandleCommand(const ui::Command& c) {
         break;
       case T::kSwitchController:
         if (c.index >= 0 && c.index < static_cast<int>(controller_names_.size())) {
-          session_->SetController(controller_names_[static_cast<size_t>(c.index)]);
+          const std::string gain_set = c.name[0] ? c.name.data() : "default";
+          session_->SetController(controller_names_[static_cast<size_t>(c.index)], gain_set);
           PublishScene();
+        }
+        break;
+      case T::kSetDisturbance:
+        if (c.index >= 0 && c.index < ui::kDisturbances) {
+          session_->SetDisturbance(static_cast<sim::DisturbanceField>(c.index), c.value);
+        }
+        break;
+      case T::kSetUncertainty:  // rebuilds the nominal model: applied once the slider rests
+        if (std::isfinite(c.value) && c.value > -1.0) {
+          pending_uncertainty_ = true;
+          uncertainty_value_ = c.value;
+          uncertainty_asked_ = Clock::now();
         }
         break;
       case T::kResetWeights:
         session_->ResetController();
         break;
       case T::kForceStep:
-        session_->InjectForceStep(dir * s.force_magnitude, s.force_duration);
+        session_->InjectForceStep();
         ++snap_.force_steps;
         break;
       case T::kImpulse:
-        session_->InjectImpulse(dir * s.impulse);
+        session_->InjectImpulse();
         ++snap_.impulses;
         break;
       case T::kStartRecording: {
@@ -458,9 +427,108 @@ void SimLoop::Publish() {
       snap_.param_value[u] = *params[u].value;
       snap_.param_is_pending[u] = session_->PendingParam(i, &snap_.param_pending[u]);
     }
+    for (int i = 0; i < ui::kDisturbances; ++i) {
+      snap_.disturbance[static_cast<size_t>(i)] =
+          session_->Disturbance(static_cast<sim::DisturbanceField>(i));
+    }
+    snap_.uncertainty = session_->uncertainty();
+    snap_.uncertainty_is_pending = pending_uncertainty_;
+    snap_.uncertainty_pending = uncertainty_value_;
   }
   std::unique_lock<std::mutex> lock(snapshot_mu_, std::try_to_lock);
   if (lock.owns_lock()) snapshot_shared_ = snap_;
+}
+
+// The sync point: pacing settings (try_lock, never waits) and up to 32 commands.
+void SimLoop::Sync() {
+  {
+    std::unique_lock<std::mutex> lock(settings_mu_, std::try_to_lock);
+    if (lock.owns_lock() && settings_shared_.version != applied_version_) {
+      const ui::Settings s = settings_shared_;
+      lock.unlock();
+      applied_version_ = s.version;
+      ApplySettings(s);
+    }
+  }
+  ui::Command c;
+  int handled = 0;
+  while (handled < 32 && commands_.Pop(c)) {
+    HandleCommand(c);
+    ++handled;
+  }
+  // The model uncertainty rebuilds the nominal model and the controller: once it rests 0.15 s.
+  if (session_ && pending_uncertainty_ && Clock::now() - uncertainty_asked_ > kUncertaintyRest) {
+    pending_uncertainty_ = false;
+    try {
+      session_->SetUncertainty(uncertainty_value_);
+      PublishScene();
+    } catch (const std::exception& e) {
+      CopyText(snap_.status, e.what());
+    }
+  }
+}
+
+// Sleeps until tick n of the paced schedule; returns the tick's start time.
+Clock::time_point SimLoop::Pace(Pacing& p, bool paced) {
+  const double period_ms = 1000.0 * p.dt / rtf_;
+  if (!paced) return Clock::now();
+  const Clock::time_point target =
+      p.anchor +
+      std::chrono::duration_cast<Clock::duration>(
+          std::chrono::duration<double, std::milli>(period_ms * static_cast<double>(p.n)));
+  std::this_thread::sleep_until(target);
+  const Clock::time_point start = Clock::now();
+  const double late_ms = Ms(start - target);
+  lateness_.Add(late_ms);
+  if (late_ms > period_ms) ++p.st.late_ticks;
+  if (late_ms > 50.0) {  // a stall: re-anchor instead of racing to catch up
+    p.anchor = start;
+    p.n = 0;
+    ++p.st.resyncs;
+  }
+  return start;
+}
+
+// After a tick: a divergence pauses and says why; the end of the trajectory loops or pauses.
+void SimLoop::AfterTick(Pacing& p) {
+  const auto status = session_->status();
+  if (status == sim::Session::Status::kDiverged) {
+    paused_ = true;
+    snap_.diverged = true;
+    CopyText(snap_.status, session_->message().empty() ? "diverged" : session_->message());
+  } else if (status == sim::Session::Status::kFinished) {
+    if (loop_trajectory_) {
+      const Clock::time_point r0 = Clock::now();
+      session_->Reset();
+      p.st.loop_reset_max_ms = std::max(p.st.loop_reset_max_ms, Ms(Clock::now() - r0));
+    } else {
+      paused_ = true;
+      snap_.finished = true;
+      CopyText(snap_.status, "trajectory finished: Backspace resets");
+    }
+  }
+}
+
+// Every 0.5 s: the measured real-time factor and the pacing figures.
+void SimLoop::UpdateFigures(Pacing& p, Clock::time_point end) {
+  if (Ms(end - p.window_start) <= 500.0) return;
+  LoopStats& st = p.st;
+  snap_.rtf_measured = p.window_wall > 0 ? p.window_sim / p.window_wall : 0.0;
+  p.window_sim = p.window_wall = 0.0;
+  p.window_start = end;
+  snap_.lateness_p99_ms = lateness_.Percentile(0.99);
+  snap_.tick_compute_ms = compute_.count ? compute_.sum_ms / compute_.count : 0.0;
+  st.lateness_p50_ms = lateness_.Percentile(0.5);
+  st.lateness_p99_ms = snap_.lateness_p99_ms;
+  st.lateness_max_ms = lateness_.max_ms;
+  st.compute_mean_ms = snap_.tick_compute_ms;
+  st.compute_p99_ms = compute_.Percentile(0.99);
+  st.rtf_desired = fast_ ? 0.0 : rtf_;
+  st.rtf_measured = st.wall_time_run_s > 0 ? st.sim_time_run_s / st.wall_time_run_s : 0.0;
+  st.plot_samples_dropped = samples_.dropped();
+  st.record_rows_dropped = recorder_ ? recorder_->dropped.load() : 0;
+  std::lock_guard<std::mutex> lock(stats_mu_);
+  stats_shared_ = st;
 }
 
 void SimLoop::Run(std::string scenario_path, bool start_paused, bool realtime) {
@@ -469,141 +537,57 @@ void SimLoop::Run(std::string scenario_path, bool start_paused, bool realtime) {
   scheduler_ = fifo ? "SCHED_FIFO" : "SCHED_OTHER";
   paused_ = start_paused;
   Load(scenario_path);
-  ApplySettings(applied_, true);
 
-  Clock::time_point anchor = Clock::now(), last_end = anchor, window_start = anchor;
-  int64_t n = 0;  // ticks since the anchor
-  double window_sim = 0.0, window_wall = 0.0;
-  double dt = 0.001, rtf_anchor = rtf_;
+  Pacing p;
+  p.anchor = p.last_end = p.window_start = Clock::now();
+  p.st.scheduler = scheduler_;
+  double rtf_anchor = rtf_;
   bool fast_anchor = fast_, running_prev = false, fifo_now = fifo;
-  LoopStats st;
-  st.scheduler = scheduler_;
 
   while (!quit_) {
-    // --- sync point: settings and commands ---
-    {
-      std::unique_lock<std::mutex> lock(settings_mu_, std::try_to_lock);
-      if (lock.owns_lock() && settings_shared_.version != applied_version_) {
-        const ui::Settings s = settings_shared_;
-        lock.unlock();
-        applied_version_ = s.version;
-        ApplySettings(s, false);
-      }
-    }
-    ui::Command c;
-    int handled = 0;
-    while (handled < 32 && commands_.Pop(c)) {
-      HandleCommand(c);
-      ++handled;
-    }
-    if (session_ && pending_uncertainty_ >= 0.0) {  // rebuilds the nominal model: debounce
-      const double now_s = std::chrono::duration<double>(Clock::now().time_since_epoch()).count();
-      if (last_uncertainty_change_ < 0) last_uncertainty_change_ = now_s;
-      if (now_s - last_uncertainty_change_ > 0.15) {
-        try {
-          session_->SetUncertainty(pending_uncertainty_);
-          PublishScene();
-        } catch (const std::exception& e) {
-          CopyText(snap_.status, e.what());
-        }
-        pending_uncertainty_ = -1.0;
-        last_uncertainty_change_ = -1.0;
-      }
-    }
-
+    Sync();
     const bool can_step = session_ && session_->status() == sim::Session::Status::kRunning;
-    const bool run = can_step && (!paused_ || step_once_);
-    if (!run) {
+    if (!(can_step && (!paused_ || step_once_))) {
       Publish();
       std::this_thread::sleep_for(std::chrono::milliseconds(2));
       running_prev = false;
       continue;
     }
-    dt = session_->reference().dt;
+    p.dt = session_->reference().dt;
     if (fifo && fast_ == fifo_now) fifo_now = TrySetFifo(!fast_) ? !fast_ : fifo_now;
-    const double period_ms = 1000.0 * dt / rtf_;
-    if (!running_prev || rtf_ != rtf_anchor || fast_ != fast_anchor) {
-      anchor = Clock::now();
-      last_end = anchor;
-      n = 0;
+    if (!running_prev || rtf_ != rtf_anchor || fast_ != fast_anchor) {  // a new schedule
+      p.anchor = p.last_end = Clock::now();
+      p.n = 0;
       rtf_anchor = rtf_;
       fast_anchor = fast_;
     }
     const bool paced = !fast_ && !step_once_;
-    Clock::time_point start;
-    if (paced) {
-      const Clock::time_point target =
-          anchor +
-          std::chrono::duration_cast<Clock::duration>(
-              std::chrono::duration<double, std::milli>(period_ms * static_cast<double>(n)));
-      std::this_thread::sleep_until(target);
-      start = Clock::now();
-      const double late_ms = Ms(start - target);
-      lateness_.Add(late_ms);
-      if (late_ms > period_ms) ++st.late_ticks;
-      if (late_ms > 50.0) {  // a stall: re-anchor instead of racing to catch up
-        anchor = start;
-        n = 0;
-        ++st.resyncs;
-      }
-    } else {
-      start = Clock::now();
-    }
+    const Clock::time_point start = Pace(p, paced);
     session_->Step();
     const Clock::time_point end = Clock::now();
     compute_.Add(Ms(end - start));
-    ++n;
-    ++st.ticks;
+    ++p.n;
+    ++p.st.ticks;
     if (paced && running_prev) {
-      st.sim_time_run_s += dt;
-      st.wall_time_run_s += std::chrono::duration<double>(end - last_end).count();
+      p.st.sim_time_run_s += p.dt;
+      p.st.wall_time_run_s += std::chrono::duration<double>(end - p.last_end).count();
     }
-    window_sim += dt;
-    window_wall += std::chrono::duration<double>(end - last_end).count();
-    last_end = end;
+    p.window_sim += p.dt;
+    p.window_wall += std::chrono::duration<double>(end - p.last_end).count();
+    p.last_end = end;
     running_prev = !step_once_;
     step_once_ = false;
     AfterStep();
-
-    const auto status = session_->status();
-    if (status == sim::Session::Status::kDiverged) {
-      paused_ = true;
-      snap_.diverged = true;
-      CopyText(snap_.status, session_->message().empty() ? "diverged" : session_->message());
-    } else if (status == sim::Session::Status::kFinished) {
-      if (applied_.loop_trajectory) {
-        const Clock::time_point r0 = Clock::now();
-        session_->Reset();
-        st.loop_reset_max_ms = std::max(st.loop_reset_max_ms, Ms(Clock::now() - r0));
-      } else {
-        paused_ = true;
-        snap_.finished = true;
-        CopyText(snap_.status, "trajectory finished: Backspace resets");
-      }
-    }
-    if (Ms(end - window_start) > 500.0) {
-      snap_.rtf_measured = window_wall > 0 ? window_sim / window_wall : 0.0;
-      window_sim = window_wall = 0.0;
-      window_start = end;
-      snap_.lateness_p99_ms = lateness_.Percentile(0.99);
-      snap_.tick_compute_ms = compute_.count ? compute_.sum_ms / compute_.count : 0.0;
-      st.lateness_p50_ms = lateness_.Percentile(0.5);
-      st.lateness_p99_ms = snap_.lateness_p99_ms;
-      st.lateness_max_ms = lateness_.max_ms;
-      st.compute_mean_ms = snap_.tick_compute_ms;
-      st.compute_p99_ms = compute_.Percentile(0.99);
-      st.rtf_desired = fast_ ? 0.0 : rtf_;
-      st.rtf_measured = st.wall_time_run_s > 0 ? st.sim_time_run_s / st.wall_time_run_s : 0.0;
-      st.plot_samples_dropped = samples_.dropped();
-      st.record_rows_dropped = recorder_ ? recorder_->dropped.load() : 0;
-      std::lock_guard<std::mutex> lock(stats_mu_);
-      stats_shared_ = st;
-    }
-    snap_.late_ticks = st.late_ticks;
+    AfterTick(p);
+    UpdateFigures(p, end);
+    snap_.late_ticks = p.st.late_ticks;
     Publish();
   }
+  Finish(p.st);
+}
 
-  // Final figures and the state dump (off the hot path, the loop is over).
+// Final figures and the state dump (off the hot path, the loop is over).
+void SimLoop::Finish(LoopStats st) {
   timespec cpu{};
   clock_gettime(CLOCK_THREAD_CPUTIME_ID, &cpu);
   st.cpu_time_s = static_cast<double>(cpu.tv_sec) + 1e-9 * static_cast<double>(cpu.tv_nsec);
@@ -641,13 +625,13 @@ void SimLoop::Run(std::string scenario_path, bool start_paused, bool realtime) {
     }
     if (!pending.empty()) j["gains_pending_reset"] = pending;
     j["gains"] = gains;
-    const sim::Disturbances& d = session_->disturbances();
-    j["disturbances"] = {{"coulomb_Nm", d.coulomb_Nm.size() ? d.coulomb_Nm[0] : 0.0},
-                         {"viscous_Nms", d.viscous_Nms.size() ? d.viscous_Nms[0] : 0.0},
-                         {"tau_amp_Nm", d.tau_amp_Nm.size() ? d.tau_amp_Nm[0] : 0.0},
-                         {"tau_freq_rad_s", d.tau_freq_rad_s.size() ? d.tau_freq_rad_s[0] : 0.0},
-                         {"torque_noise_Nm", d.torque_noise_Nm},
-                         {"q_noise_rad", d.q_noise_rad}};
+    nlohmann::json dist;
+    for (int i = 0; i < ui::kDisturbances; ++i) {
+      const auto f = static_cast<sim::DisturbanceField>(i);
+      dist[sim::ToString(f)] = session_->Disturbance(f);
+    }
+    j["disturbances"] = dist;
+    j["gain_set"] = session_->gain_set();
     nlohmann::json metrics;
     for (const auto& [k, v] : session_->metrics().Named()) metrics[k] = v;
     j["metrics"] = metrics;

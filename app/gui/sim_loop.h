@@ -12,6 +12,7 @@
 
 #include <array>
 #include <atomic>
+#include <chrono>
 #include <cstdint>
 #include <memory>
 #include <mutex>
@@ -80,7 +81,22 @@ class SimLoop {
 
   void Run(std::string scenario_path, bool start_paused, bool realtime);
   void Load(const std::string& path);
-  void ApplySettings(const ui::Settings& s, bool force);
+  using Clock = std::chrono::steady_clock;
+  // The paced schedule of the running loop.
+  struct Pacing {
+    Clock::time_point anchor, last_end, window_start;
+    int64_t n = 0;  // ticks since the anchor
+    double dt = 0.001, window_sim = 0.0, window_wall = 0.0;
+    LoopStats st;
+  };
+  static constexpr Clock::duration kUncertaintyRest = std::chrono::milliseconds(150);
+  // The named steps of Run().
+  void Sync();
+  Clock::time_point Pace(Pacing& p, bool paced);
+  void AfterTick(Pacing& p);
+  void UpdateFigures(Pacing& p, Clock::time_point end);
+  void Finish(LoopStats st);
+  void ApplySettings(const ui::Settings& s);
   void HandleCommand(const ui::Command& c);
   void SetParam(const ui::Command& c);
   void AfterStep();
@@ -99,7 +115,7 @@ class SimLoop {
   ui::Snapshot snapshot_shared_;
   std::mutex scene_mu_;
   ui::SceneInfo scene_shared_;
-  ui::SpscRing<ui::PlotSample, 8192> samples_;
+  ui::SpscRing<ui::PlotSample, 4096> samples_;  // 4 s at 1 kHz
   std::mutex stats_mu_;
   LoopStats stats_shared_;
   std::mutex state_mu_;
@@ -108,8 +124,8 @@ class SimLoop {
   // Loop-thread state.
   std::unique_ptr<sim::Session> session_;
   std::shared_ptr<const ArmModel> model_;  // copy of the session's true model for drawing
-  ui::Settings applied_;
   uint64_t applied_version_ = ~uint64_t{0};
+  std::string scenario_path_;
   ui::Snapshot snap_;
   bool paused_ = false, step_once_ = false;
   uint64_t scene_version_ = 0;
@@ -120,9 +136,10 @@ class SimLoop {
   Histogram lateness_, compute_;
   std::string scheduler_ = "SCHED_OTHER";
   double rtf_ = 1.0;
-  bool fast_ = false;
-  double last_uncertainty_change_ = -1.0;
-  double pending_uncertainty_ = -1.0;
+  bool fast_ = false, loop_trajectory_ = true;
+  bool pending_uncertainty_ = false;  // any value > -1, negative ones too (a lighter model)
+  double uncertainty_value_ = 0.0;
+  Clock::time_point uncertainty_asked_;
 };
 
 }  // namespace armlab::gui

@@ -74,34 +74,68 @@ int LogLayout::Column(const std::string& name) const {
 
 // ------------------------------------------------------------------------------------ Metrics
 
+namespace {
+
+// The one list of the scalar metrics: name (metrics.json, expect blocks), unit, value.
+struct MetricEntry {
+  const char* name;
+  const char* unit;  // nullptr: listed without a unit entry
+  double (*get)(const Metrics&);
+};
+constexpr MetricEntry kMetrics[] = {
+    {"mse_x", "m^2 (Eq. 54: sum e^2 / n per Cartesian axis)",
+     [](const Metrics& m) { return m.mse_m2.x(); }},
+    {"mse_y", nullptr, [](const Metrics& m) { return m.mse_m2.y(); }},
+    {"mse_z", nullptr, [](const Metrics& m) { return m.mse_m2.z(); }},
+    {"rms_x", "m", [](const Metrics& m) { return m.rms_m.x(); }},
+    {"rms_y", nullptr, [](const Metrics& m) { return m.rms_m.y(); }},
+    {"rms_z", nullptr, [](const Metrics& m) { return m.rms_m.z(); }},
+    {"max_abs_x", "m", [](const Metrics& m) { return m.max_abs_m.x(); }},
+    {"max_abs_y", nullptr, [](const Metrics& m) { return m.max_abs_m.y(); }},
+    {"max_abs_z", nullptr, [](const Metrics& m) { return m.max_abs_m.z(); }},
+    {"max_error", "m (max Euclidean tip position error)",
+     [](const Metrics& m) { return m.max_error_m; }},
+    {"rms_rotation", "rad", [](const Metrics& m) { return m.rms_rotation_rad; }},
+    {"joint_rms_max", "rad",
+     [](const Metrics& m) { return m.joint_rms_rad.size() ? m.joint_rms_rad.maxCoeff() : 0.0; }},
+    {"peak_torque", "N m", [](const Metrics& m) { return m.peak_torque_max_Nm; }},
+    {"chatter", "N m per tick: mean over ticks of mean_j |tau_j(k) - tau_j(k-1)|",
+     [](const Metrics& m) { return m.chatter_Nm; }},
+    {"wall_time", "s (stepping only, the reference IK excluded)",
+     [](const Metrics& m) { return m.wall_time_s; }},
+    {"real_time_factor", "sim time / wall time",
+     [](const Metrics& m) { return m.real_time_factor; }},
+    {"cpu_time", "s (thread CPU time in Step())", [](const Metrics& m) { return m.cpu_time_s; }},
+    {"real_time_factor_cpu", "sim time / CPU time",
+     [](const Metrics& m) { return m.real_time_factor_cpu; }},
+    {"sim_time", nullptr, [](const Metrics& m) { return m.sim_time_s; }},
+};
+
+}  // namespace
+
 std::vector<std::pair<std::string, double>> Metrics::Named() const {
-  return {{"mse_x", mse_m2.x()},
-          {"mse_y", mse_m2.y()},
-          {"mse_z", mse_m2.z()},
-          {"rms_x", rms_m.x()},
-          {"rms_y", rms_m.y()},
-          {"rms_z", rms_m.z()},
-          {"max_abs_x", max_abs_m.x()},
-          {"max_abs_y", max_abs_m.y()},
-          {"max_abs_z", max_abs_m.z()},
-          {"max_error", max_error_m},
-          {"rms_rotation", rms_rotation_rad},
-          {"joint_rms_max", joint_rms_rad.size() ? joint_rms_rad.maxCoeff() : 0.0},
-          {"peak_torque", peak_torque_max_Nm},
-          {"chatter", chatter_Nm},
-          {"wall_time", wall_time_s},
-          {"real_time_factor", real_time_factor},
-          {"cpu_time", cpu_time_s},
-          {"real_time_factor_cpu", real_time_factor_cpu},
-          {"sim_time", sim_time_s}};
+  std::vector<std::pair<std::string, double>> out;
+  for (const MetricEntry& e : kMetrics) out.emplace_back(e.name, e.get(*this));
+  return out;
+}
+
+std::vector<std::pair<std::string, std::string>> Metrics::Units() {
+  std::vector<std::pair<std::string, std::string>> out;
+  for (const MetricEntry& e : kMetrics) {
+    if (!e.unit) continue;
+    std::string name = e.name;  // "mse_x" -> "mse" (the unit of the three axes)
+    if (name.size() > 2 && name.compare(name.size() - 2, 2, "_x") == 0)
+      name.resize(name.size() - 2);
+    out.emplace_back(name, e.unit);
+  }
+  return out;
 }
 
 // -------------------------------------------------------------------------------------- Impl
 
 struct Session::Impl {
   std::unique_ptr<BulletPlant> plant;
-  Eigen::VectorXd friction_set_c, friction_set_v;  // what the plant has (set on change only)
-  std::unique_ptr<ArmData> data;                   // true model workspace (FK of q, true f)
+  std::unique_ptr<ArmData> data;  // true model workspace (FK of q, true f)
   control::Measured x;
   control::JointReference ref;
   Eigen::VectorXd tau_applied, tau_ext, tau_prev, e_dot, xi1, xi2, friction;
@@ -200,9 +234,15 @@ Session::Session(const Scenario& scenario, const SessionOptions& options)
                         scenario_.rates.integrator + "' (known: rk4, euler)");
   }
   m.plant = std::make_unique<BulletPlant>(*true_model_, po);
-  m.friction_set_c = d.coulomb_Nm;
-  m.friction_set_v = d.viscous_Nms;
   m.plant->SetFriction(d.coulomb_Nm, d.viscous_Nms);
+  // The interactive force starts as the scenario's step force.
+  if (d.force_step.magnitude_N > 0) tip_force_.magnitude_N = d.force_step.magnitude_N;
+  tip_force_.along_gravity = d.force_step.along_gravity;
+  if (d.force_step.direction.norm() > 1e-9) tip_force_.direction = d.force_step.direction;
+  if (std::isfinite(d.force_step.duration_s) && d.force_step.duration_s > 0) {
+    tip_force_.duration_s = d.force_step.duration_s;
+  }
+  UpdateTipForce();
   m.data = std::make_unique<ArmData>(*true_model_);
   m.x.q = m.x.qd = Eigen::VectorXd::Zero(n);
   m.ref.q = m.ref.qd = m.ref.qdd = Eigen::VectorXd::Zero(n);
@@ -389,6 +429,134 @@ void Session::SetUncertainty(double uncertainty) {
   uncertainty_ = uncertainty;
 }
 
+const char* ToString(DisturbanceField f) {
+  static const char* const kNames[] = {
+      "coulomb_Nm",  "viscous_Nms",      "tau_amp_Nm",          "tau_freq_rad_s", "torque_noise_Nm",
+      "q_noise_rad", "force_N",          "force_along_gravity", "force_dir_x",    "force_dir_y",
+      "force_dir_z", "force_duration_s", "impulse_Ns",          "force_held"};
+  static_assert(sizeof kNames / sizeof kNames[0] == static_cast<size_t>(DisturbanceField::kCount));
+  const size_t i = static_cast<size_t>(f);
+  return i < static_cast<size_t>(DisturbanceField::kCount) ? kNames[i] : "?";
+}
+
+void Session::SetDisturbances(const Disturbances& src) {
+  const int n = dof();
+  Disturbances d = src;
+  d.coulomb_Nm = Resized(d.coulomb_Nm, n, 0.0);
+  d.viscous_Nms = Resized(d.viscous_Nms, n, 0.0);
+  d.tau_amp_Nm = Resized(d.tau_amp_Nm, n, 0.0);
+  d.tau_freq_rad_s = Resized(d.tau_freq_rad_s, n, 1.0);
+  d.tau_phase_rad = Resized(d.tau_phase_rad, n, 0.0);
+  disturbances_ = std::move(d);
+  impl_->plant->SetFriction(disturbances_.coulomb_Nm, disturbances_.viscous_Nms);
+  UpdateTipForce();
+}
+
+void Session::SetDisturbance(DisturbanceField f, double v) {
+  using F = DisturbanceField;
+  if (!std::isfinite(v)) return;
+  Disturbances& d = disturbances_;
+  TipForce& tf = tip_force_;
+  switch (f) {
+    case F::kCoulomb:
+      d.coulomb_Nm.setConstant(v);
+      impl_->plant->SetFriction(d.coulomb_Nm, d.viscous_Nms);
+      break;
+    case F::kViscous:
+      d.viscous_Nms.setConstant(v);
+      impl_->plant->SetFriction(d.coulomb_Nm, d.viscous_Nms);
+      break;
+    case F::kSineAmplitude:
+      d.tau_amp_Nm.setConstant(v);
+      break;
+    case F::kSineFrequency:
+      d.tau_freq_rad_s.setConstant(v);
+      break;
+    case F::kTorqueNoise:
+      d.torque_noise_Nm = std::max(0.0, v);
+      break;
+    case F::kQNoise:
+      d.q_noise_rad = std::max(0.0, v);
+      break;
+    case F::kForceMagnitude:
+      tf.magnitude_N = v;
+      break;
+    case F::kForceAlongGravity:
+      tf.along_gravity = v != 0.0;
+      break;
+    case F::kForceDirX:
+    case F::kForceDirY:
+    case F::kForceDirZ:
+      tf.direction[static_cast<int>(f) - static_cast<int>(F::kForceDirX)] = v;
+      break;
+    case F::kForceDuration:
+      tf.duration_s = std::max(0.0, v);
+      break;
+    case F::kImpulse:
+      tf.impulse_Ns = v;
+      break;
+    case F::kForceHeld:
+      tf.held = v != 0.0;
+      break;
+    case F::kCount:
+      return;
+  }
+  UpdateTipForce();
+}
+
+double Session::Disturbance(DisturbanceField f) const {
+  using F = DisturbanceField;
+  const Disturbances& d = disturbances_;
+  auto first = [](const Eigen::VectorXd& x) { return x.size() ? x[0] : 0.0; };
+  switch (f) {
+    case F::kCoulomb:
+      return first(d.coulomb_Nm);
+    case F::kViscous:
+      return first(d.viscous_Nms);
+    case F::kSineAmplitude:
+      return first(d.tau_amp_Nm);
+    case F::kSineFrequency:
+      return first(d.tau_freq_rad_s);
+    case F::kTorqueNoise:
+      return d.torque_noise_Nm;
+    case F::kQNoise:
+      return d.q_noise_rad;
+    case F::kForceMagnitude:
+      return tip_force_.magnitude_N;
+    case F::kForceAlongGravity:
+      return tip_force_.along_gravity ? 1.0 : 0.0;
+    case F::kForceDirX:
+    case F::kForceDirY:
+    case F::kForceDirZ:
+      return tip_force_.direction[static_cast<int>(f) - static_cast<int>(F::kForceDirX)];
+    case F::kForceDuration:
+      return tip_force_.duration_s;
+    case F::kImpulse:
+      return tip_force_.impulse_Ns;
+    case F::kForceHeld:
+      return tip_force_.held ? 1.0 : 0.0;
+    case F::kCount:
+      break;
+  }
+  return 0.0;
+}
+
+// The one place the interactive force's direction is computed.
+void Session::UpdateTipForce() {
+  const TipForce& tf = tip_force_;
+  force_unit_ = tf.along_gravity || tf.direction.norm() < 1e-9
+                    ? Eigen::Vector3d(true_model_->gravity.normalized())
+                    : Eigen::Vector3d(tf.direction.normalized());
+  disturbances_.held_force_N =
+      tf.held ? Eigen::Vector3d(tf.magnitude_N * force_unit_) : Eigen::Vector3d::Zero();
+}
+
+void Session::InjectImpulse() { InjectImpulse(tip_force_.impulse_Ns * force_unit_); }
+
+void Session::InjectForceStep() {
+  InjectForceStep(tip_force_.magnitude_N * force_unit_, tip_force_.duration_s);
+}
+
 void Session::InjectImpulse(const Eigen::Vector3d& impulse_Ns) {
   impl_->impulse_tick = tick_;
   impl_->impulse_force = impulse_Ns / impl_->dt;
@@ -550,11 +718,6 @@ bool Session::Actuate(const Eigen::Vector3d& f_tip) {
   if (d.torque_noise_Nm > 0.0) {
     for (int j = 0; j < n; ++j) m.tau_applied[j] += d.torque_noise_Nm * m.normal(m.rng);
   }
-  if (d.coulomb_Nm != m.friction_set_c || d.viscous_Nms != m.friction_set_v) {
-    m.friction_set_c = d.coulomb_Nm;  // same size: no allocation
-    m.friction_set_v = d.viscous_Nms;
-    m.plant->SetFriction(d.coulomb_Nm, d.viscous_Nms);
-  }
   // tau_d is held over the control period at its midpoint value (second-order accurate).
   const double t_mid = t_ + 0.5 * m.dt;
   for (int j = 0; j < n; ++j) {
@@ -688,18 +851,7 @@ std::string MetricsJson(const Session& s) {
   j["ik_max_rotation_error_rad"] = s.reference().ik_max_rotation_error_rad;
   j["ik_time_s"] = s.reference().ik_time_s;
   j["reference_outside_limits_rad"] = s.reference().outside_limits_rad;
-  j["units"] = {{"mse", "m^2 (Eq. 54: sum e^2 / n per Cartesian axis)"},
-                {"rms", "m"},
-                {"max_abs", "m"},
-                {"max_error", "m (max Euclidean tip position error)"},
-                {"rms_rotation", "rad"},
-                {"joint_rms_max", "rad"},
-                {"peak_torque", "N m"},
-                {"chatter", "N m per tick: mean over ticks of mean_j |tau_j(k) - tau_j(k-1)|"},
-                {"wall_time", "s (stepping only, the reference IK excluded)"},
-                {"real_time_factor", "sim time / wall time"},
-                {"cpu_time", "s (thread CPU time in Step())"},
-                {"real_time_factor_cpu", "sim time / CPU time"}};
+  for (const auto& [name, unit] : Metrics::Units()) j["units"][name] = unit;
   return j.dump(2) + "\n";
 }
 

@@ -67,6 +67,8 @@ struct Metrics {
   std::string message;  // "diverged at t = ... (reason)" or empty
   // Every scalar figure under its metrics.json name (mse_x, rms_x, max_error, ...).
   std::vector<std::pair<std::string, double>> Named() const;
+  // Units of those figures (per-axis ones once, without the axis: "mse", "rms", "max_abs").
+  static std::vector<std::pair<std::string, std::string>> Units();
 };
 
 // Column layout of the log: one column per Channel of the tick record (engine/sim/record.h),
@@ -112,6 +114,28 @@ struct SessionOptions {
   size_t log_capacity = 0;  // rows; 0 = one per tick of the scenario's duration
   bool log_ring = false;    // overwrite the oldest rows when full (long GUI sessions)
 };
+
+// The settings of the disturbance state one GUI widget edits (Session::SetDisturbance). The
+// interactive tip force (magnitude, direction, step duration, impulse, held) is the session's
+// too: the GUI's buttons only say when.
+enum class DisturbanceField : uint8_t {
+  kCoulomb,            // N m, every joint
+  kViscous,            // N m s/rad
+  kSineAmplitude,      // N m: tau_d = A sin(w t + phase)
+  kSineFrequency,      // rad/s
+  kTorqueNoise,        // N m std
+  kQNoise,             // rad std
+  kForceMagnitude,     // N
+  kForceAlongGravity,  // 0/1
+  kForceDirX,
+  kForceDirY,
+  kForceDirZ,
+  kForceDuration,  // s, of a step
+  kImpulse,        // N s
+  kForceHeld,      // 0/1: the held force is on
+  kCount
+};
+const char* ToString(DisturbanceField field);  // "coulomb_Nm", ... (the state dump's names)
 
 // What happened to one gain change (the GUI's acknowledgement).
 enum class ParamStatus : uint8_t {
@@ -161,6 +185,7 @@ class Session {
   // --- live settings (between Steps) ---
   control::Controller& controller() { return *controller_; }
   const std::string& controller_name() const { return controller_name_; }
+  const std::string& gain_set() const { return gain_set_; }
   // The current controller's parameter table (pointers into its live gains), with kinds and
   // groups (control::DescribeParams). Rebuilt by SetController; params_version() then changes.
   const std::vector<control::ParamInfo>& Params() const { return params_; }
@@ -188,11 +213,23 @@ class Session {
   // the current gains are carried over, the controller state is reset as in SetController.
   void SetUncertainty(double uncertainty);
   double uncertainty() const { return uncertainty_; }
-  // Disturbance parameters, edited in place (vectors keep the dof size); read every tick.
-  Disturbances& disturbances() { return disturbances_; }
+  // The disturbance state: the one owner of friction, joint torque, noise and the interactive
+  // tip force (the GUI edits it through SetDisturbance and draws what Disturbance() reads).
+  const Disturbances& disturbances() const { return disturbances_; }
+  // Replaces every disturbance parameter (per-joint vectors resized to dof as in a scenario).
+  void SetDisturbances(const Disturbances& d);
+  // One value for every joint (the GUI's sliders); no allocation. Friction reaches the plant
+  // here, not by comparing copies every tick.
+  void SetDisturbance(DisturbanceField field, double value);
+  double Disturbance(DisturbanceField field) const;  // per-joint fields: the first joint's
+  // The interactive force's unit direction (gravity, or its direction), computed on change.
+  const Eigen::Vector3d& force_direction() const { return force_unit_; }
   // One-shot injections, relative to the current time.
   void InjectImpulse(const Eigen::Vector3d& impulse_Ns);  // over the next control period
   void InjectForceStep(const Eigen::Vector3d& force_N, double duration_s);
+  // The same along force_direction(), with the interactive force's magnitude, duration, impulse.
+  void InjectImpulse();
+  void InjectForceStep();
   // Back to t = 0: plant at q_d(0) + initial offset, controller Reset, metrics and log cleared,
   // noise reseeded, one-shot injections cleared. Gains and disturbance settings are kept.
   void Reset();
@@ -226,6 +263,13 @@ class Session {
   uint64_t params_version_ = 0;
   double uncertainty_ = 0.0;
   Disturbances disturbances_;
+  struct TipForce {
+    double magnitude_N = 10.0, duration_s = 0.5, impulse_Ns = 0.5;
+    bool along_gravity = true, held = false;
+    Eigen::Vector3d direction{0.0, 0.0, -1.0};
+  } tip_force_;
+  Eigen::Vector3d force_unit_ = Eigen::Vector3d(0.0, 0.0, -1.0);
+  void UpdateTipForce();
   Metrics metrics_;
   Sample sample_;
   LogLayout layout_;

@@ -13,59 +13,20 @@
 #include <string>
 
 #include "engine/sim/session.h"
+#include "tests/headless/seven_joint.h"
 
 namespace {
 
 namespace fs = std::filesystem;
 using armlab::sim::Session;
-
-constexpr int kJoints = 7;
-
-// A 7-joint serial arm: alternating z / y axes, 0.12 m links, masses 1.2 .. 0.3 kg.
-std::string SevenJointUrdf() {
-  std::ostringstream os;
-  os << "<?xml version=\"1.0\"?>\n<robot name=\"seven\">\n<link name=\"base\"/>\n";
-  std::string parent = "base";
-  for (int i = 0; i < kJoints; ++i) {
-    const std::string child = "link" + std::to_string(i + 1);
-    const double m = 1.2 - 0.15 * i;
-    os << "<joint name=\"j" << i + 1 << "\" type=\"revolute\"><parent link=\"" << parent
-       << "\"/><child link=\"" << child << "\"/><origin xyz=\"0 0 " << (i ? 0.12 : 0.05)
-       << "\" rpy=\"0 0 0\"/><axis xyz=\"" << (i % 2 ? "0 1 0" : "0 0 1")
-       << "\"/><limit lower=\"-2.5\" upper=\"2.5\" effort=\"60\" velocity=\"3\"/></joint>\n"
-       << "<link name=\"" << child << "\"><inertial><origin xyz=\"0 0 0.06\"/><mass value=\"" << m
-       << "\"/><inertia ixx=\"" << 0.002 * m << "\" ixy=\"0\" ixz=\"0\" iyy=\"" << 0.002 * m
-       << "\" iyz=\"0\" izz=\"" << 0.001 * m << "\"/></inertial></link>\n";
-    parent = child;
-  }
-  os << "</robot>\n";
-  return os.str();
-}
+using armlab::testing::kJoints;
+using armlab::testing::SevenJointScenario;
 
 std::string TempDir(const std::string& name) {
   const std::string dir = std::string(HEADLESS_TEST_TMP) + "/" + name;
   fs::remove_all(dir);
   fs::create_directories(dir);
   return dir;
-}
-
-// A joint-space scenario on the chain: 1 s from q = 0 to a pose with every joint moved.
-std::string SevenJointScenario(const std::string& dir) {
-  { std::ofstream(dir + "/seven.urdf") << SevenJointUrdf(); }
-  const std::string path = dir + "/seven.json";
-  std::ofstream(path) << R"({
-  "name": "seven_joint",
-  "urdf": "seven.urdf",
-  "duration_s": 0.5,
-  "trajectory": {"type": "joint", "waypoints": [
-    {"time_s": 0.0, "q_rad": [0, 0.2, 0, -0.3, 0, 0.2, 0]},
-    {"time_s": 0.5, "q_rad": [0.3, 0.4, -0.2, -0.5, 0.2, 0.4, 0.1]}]},
-  "disturbances": {"friction": {"coulomb_Nm": 0.5, "viscous_Nms": 0.2},
-                   "joint_torque": {"amplitude_Nm": 0.3, "frequency_rad_s": 2.0}},
-  "model_uncertainty": 0.2,
-  "controller": {"name": "smc_ndo"}
-})";
-  return path;
 }
 
 TEST(SessionDof, SevenJointRecordChannelsAndLogRow) {

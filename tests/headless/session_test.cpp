@@ -50,9 +50,16 @@ TEST(Session, StepAllocatesNothing) {
   EXPECT_EQ(AllocationsDuring(s, 500), 0);
   s.InjectImpulse(Eigen::Vector3d(0.0, 0.0, 0.05));
   s.InjectForceStep(Eigen::Vector3d(5.0, 0.0, 0.0), 0.1);
-  s.disturbances().tau_amp_Nm.setConstant(0.3);
-  s.disturbances().coulomb_Nm.setConstant(1.0);  // friction change reaches the plant, no alloc
-  EXPECT_EQ(AllocationsDuring(s, 1600), 0);      // across the scheduled 10 N step at t = 2 s
+  using F = armlab::sim::DisturbanceField;
+  g_allocations = 0;
+  g_counting = true;
+  s.SetDisturbance(F::kSineAmplitude, 0.3);
+  s.SetDisturbance(F::kCoulomb, 1.0);  // friction reaches the plant, no allocation
+  s.SetDisturbance(F::kForceHeld, 1.0);
+  s.SetDisturbance(F::kForceHeld, 0.0);
+  g_counting = false;
+  EXPECT_EQ(g_allocations.load(), 0);
+  EXPECT_EQ(AllocationsDuring(s, 1600), 0);  // across the scheduled 10 N step at t = 2 s
   EXPECT_EQ(s.status(), Session::Status::kRunning) << s.message();
   for (const char* name : {"smc_ndo", "pd_ndo", "fa_smc", "ctc", "smc_sign"}) {
     s.SetController(name);
@@ -112,10 +119,12 @@ TEST(Session, ScenarioGainOverridesFollowControllerSwitches) {
 
 TEST(Session, DisturbancesReachThePlantsLumpedDisturbance) {
   Session s(Paper({"duration_s=1"}));
-  s.disturbances().coulomb_Nm.setZero();
-  s.disturbances().viscous_Nms.setZero();
-  s.disturbances().tau_amp_Nm.setConstant(0.5);
-  s.disturbances().tau_phase_rad.setConstant(M_PI / 2);  // tau_d = 0.5 cos(t)
+  armlab::sim::Disturbances d = s.disturbances();
+  d.coulomb_Nm.setZero();
+  d.viscous_Nms.setZero();
+  d.tau_amp_Nm.setConstant(0.5);
+  d.tau_phase_rad.setConstant(M_PI / 2);  // tau_d = 0.5 cos(t)
+  s.SetDisturbances(d);
   for (int i = 0; i < 10; ++i) ASSERT_TRUE(s.Step());
   const int rho = s.layout().rho;
   const double* row = s.log().Row(s.log().rows() - 1);

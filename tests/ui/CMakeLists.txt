@@ -17,3 +17,12 @@ if(TARGET armlab_sim)
   armlab_warnings(ui_window_test)
   gtest_discover_tests(ui_window_test PROPERTIES LABELS ui TIMEOUT 180 RUN_SERIAL TRUE)
 endif()
+
+# The GUI's loop thread without a window: compiled from app/gui/sim_loop.cpp.
+if(TARGET armlab_sim)
+  add_executable(ui_sim_loop_test sim_loop_test.cpp ${ARMLAB_SOURCE_DIR}/app/gui/sim_loop.cpp)
+  target_link_libraries(ui_sim_loop_test PRIVATE armlab_sim nlohmann_json::nlohmann_json
+                                         GTest::gtest_main Threads::Threads)
+  armlab_warnings(ui_sim_loop_test)
+  gtest_discover_tests(ui_sim_loop_test PROPERTIES LABELS ui TIMEOUT 120)
+endif()

@@ -270,6 +270,36 @@ TEST_F(GuiWindow, SpiralScreenshotAndStats) {
   EXPECT_GT(col_plots, 800) << "no coloured plot traces";
 }
 
+// Gains by kind through real input: the observer switch is a checkbox; one click turns it off
+// and the loop applies exactly 0 (the map's params are the values the loop acknowledged).
+TEST_F(GuiWindow, NdoCheckboxAppliesTheSwitch) {
+  const pid_t pid = Launch({"--scenario", kSpiral, "--quit-after", "10", "--ui-map", P("map.json"),
+                            "--dump-state", P("d.json")});
+  ASSERT_GT(pid, 0);
+  json m = WaitMap(40);
+  ASSERT_TRUE(m.is_object()) << "no widget map";
+  x_->Sh("xdotool windowfocus " + Win() + " 2>/dev/null");
+  Click(m["widgets"]["tab:controller"]);
+  Sleep(0.6);
+  m = ReadJson(P("map.json"));
+  ASSERT_TRUE(m["widgets"].contains("param:ndo_on")) << m.dump();
+  ASSERT_TRUE(m["widgets"].contains("group:observer")) << m.dump();
+  ASSERT_EQ(m["params"]["ndo_on"][0].get<double>(), 1.0) << m.dump();
+  Click(m["widgets"]["param:ndo_on"]);
+  json after;
+  for (int i = 0; i < 30; ++i) {
+    Sleep(0.1);
+    after = ReadJson(P("map.json"));
+    if (after.is_object() && after["params"]["ndo_on"][0].get<double>() == 0.0) break;
+  }
+  EXPECT_EQ(after["params"]["ndo_on"][0].get<double>(), 0.0) << after.dump();
+  ASSERT_EQ(Wait(pid, 40), 0);
+  const json d = ReadJson(P("d.json"));
+  ASSERT_TRUE(d.is_object());
+  EXPECT_EQ(d["gains"]["ndo_on"].get<double>(), 0.0) << d.dump();
+  EXPECT_EQ(d["gain_set"].get<std::string>(), "default");
+}
+
 // Mouse and keyboard through X: step force button, a gain slider drag, Space (pause), Right
 // (single steps), F12 (screenshot); the effects are read back from the state dump.
 TEST_F(GuiWindow, InputDrivesTheSimulation) {
