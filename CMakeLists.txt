@@ -10,6 +10,7 @@ if(NOT CMAKE_BUILD_TYPE)
 endif()
 
 option(ARMLAB_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(ARMLAB_TSAN "Build with ThreadSanitizer" OFF)
 option(ARMLAB_BUILD_GUI "Build the GUI (needs GLFW, OpenGL, Dear ImGui)" ON)
 option(ARMLAB_BUILD_BENCH "Build the benchmarks" ON)
 
@@ -20,6 +21,10 @@ include(ArmlabDeps)
 if(ARMLAB_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=all)
   add_link_options(-fsanitize=address,undefined)
+endif()
+if(ARMLAB_TSAN)
+  add_compile_options(-fsanitize=thread -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=thread)
 endif()
 
 set(ARMLAB_SOURCE_DIR ${CMAKE_CURRENT_SOURCE_DIR})

@@ -4,7 +4,7 @@ file(GLOB ARMLAB_CMD_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cmd_*
 add_executable(armlab main.cpp command.cpp ${ARMLAB_CMD_SOURCES})
 target_link_libraries(armlab PRIVATE armlab_model CLI11::CLI11 nlohmann_json::nlohmann_json
                                      Threads::Threads)
-foreach(lib armlab_plant armlab_control armlab_link armlab_sim armlab_ui)
+foreach(lib armlab_rt armlab_plant armlab_control armlab_link armlab_sim armlab_ui)
   if(TARGET ${lib})
     target_link_libraries(armlab PRIVATE ${lib})
   endif()

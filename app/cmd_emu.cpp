@@ -73,7 +73,9 @@ Registrar reg([](CLI::App& root) {
                   "step_out, temperature[:C], protective_stop, power, hangup");
   sub->add_option("--tables", o->tables, "stroke-table directory; default: built-in linear");
   sub->add_option("--log", o->log, "write every frame received to this CSV at exit");
-  sub->add_option("--duration", o->duration, "stop after this many seconds");
+  sub->add_option("--duration", o->duration,
+                  "stop after this many seconds, 0 < s <= 86400 (default: at Ctrl-C)")
+      ->check(FiniteIn(0.0, 86400.0, true));
   sub->callback([o] { SetExitCode(RunEmu(*o)); });
 });
 

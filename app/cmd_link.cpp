@@ -9,6 +9,7 @@
 #include <cmath>
 #include <csignal>
 #include <cstdio>
+#include <cstring>
 #include <fstream>
 #include <iostream>
 #include <memory>
@@ -16,10 +17,10 @@
 #include <vector>
 
 #include "app/command.h"
-#include "engine/model/dynamics.h"
 #include "engine/link/emulator.h"
 #include "engine/link/joint_trajectory.h"
 #include "engine/link/link_session.h"
+#include "engine/model/dynamics.h"
 #include "engine/model/model.h"
 
 // The scenario loader and its IK'd reference live in engine/sim (armlab_sim); use them when this
@@ -39,6 +40,8 @@ using link::LinkSession;
 using link::LinkState;
 
 std::atomic<bool> g_interrupted{false};
+// Longest --duration (s): an hour of samples at 100 Hz is about 100 MB of logs in memory.
+constexpr double kMaxLinkDuration = 3600.0;
 extern "C" void OnSignal(int) { g_interrupted = true; }
 
 struct LinkOptions {
@@ -61,9 +64,19 @@ double Percentile(std::vector<double> v, double p) {
   return v[k];
 }
 
-void MakeDir(const std::string& dir) {
+// --out before any work: a directory we can write (created when missing), never a file.
+void PrepareOutDir(const std::string& dir) {
+  struct stat st {};
+  if (::stat(dir.c_str(), &st) == 0 && !S_ISDIR(st.st_mode))
+    throw InputError("--out " + dir + ": exists and is not a directory");
   if (::mkdir(dir.c_str(), 0755) != 0 && errno != EEXIST)
-    throw InputError("--out " + dir + ": cannot create the directory");
+    throw InputError("--out " + dir + ": cannot create the directory: " + std::strerror(errno));
+  const std::string probe = dir + "/.armlab_link_write_test";
+  std::FILE* f = std::fopen(probe.c_str(), "w");
+  if (f == nullptr)
+    throw InputError("--out " + dir + ": cannot write there: " + std::strerror(errno));
+  std::fclose(f);
+  std::remove(probe.c_str());
 }
 
 // Tip positions of the paper's D-H arm (assets/r7f_arm.urdf, D-H base frame) for the
@@ -151,6 +164,7 @@ std::unique_ptr<link::JointTrajectory> ScenarioTrajectory(const std::string& pat
 }
 
 int RunLink(const LinkOptions& o) {
+  if (!o.out.empty()) PrepareOutDir(o.out);
   LinkMode mode = LinkMode::kExecute;
   if (o.mode == "mirror") mode = LinkMode::kMirror;
   if (o.mode == "monitor") mode = LinkMode::kMonitor;
@@ -172,7 +186,6 @@ int RunLink(const LinkOptions& o) {
     trajectory =
         std::make_unique<link::JointTrajectory>(link::JointTrajectory::LoadCsv(o.trajectory));
   if (!o.scenario.empty()) trajectory = ScenarioTrajectory(o.scenario);
-  if (!o.out.empty()) MakeDir(o.out);
 
   LinkSession session;
   session.Connect(config);
@@ -364,10 +377,14 @@ Registrar reg([](CLI::App& root) {
   sub->add_option("--tables", o->tables,
                   "stroke-table directory (seed_r7_description/csv); "
                   "default: the built-in linear model");
-  sub->add_option("--rate", o->rate, "link rate (Hz)")
-      ->check(CLI::Range(10.0, 100.0))
+  sub->add_option("--rate", o->rate, "link rate (Hz), 10..100")
+      ->check(FiniteIn(10.0, 100.0, false))
       ->capture_default_str();
-  sub->add_option("--duration", o->duration, "run time for monitor/mirror, spiral length (s)");
+  sub->add_option("--duration", o->duration,
+                  "run time for monitor (default 2 s) and mirror (default: the trajectory's), "
+                  "spiral length (default 10 s); 0 < s <= " +
+                      std::to_string(static_cast<int>(kMaxLinkDuration)))
+      ->check(FiniteIn(0.0, kMaxLinkDuration, true));
   sub->callback([o] {
     try {
       SetExitCode(RunLink(*o));

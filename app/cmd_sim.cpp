@@ -21,8 +21,8 @@
 #include "app/command.h"
 #include "engine/model/dynamics.h"
 #include "engine/model/model.h"
-#include "engine/plant/bullet_plant.h"
 #include "engine/model/r7_mapping.h"
+#include "engine/plant/bullet_plant.h"
 
 namespace armlab::app {
 namespace {
@@ -328,14 +328,20 @@ int RunSim(const SimOptions& o) {
   const long steps = std::lround(o.duration / o.dt);
   const auto wall0 = std::chrono::steady_clock::now();
   bool force_on = false;
+  // The plant through the hardware seam (engine/model/robot_interface.h): read, then write.
+  RobotInterface& robot = plant;
+  std::string why;
+  if (!robot.Activate(&why)) throw RunFailure("sim: cannot start the plant: " + why);
+  JointState js;
   for (long k = 0; k < steps; ++k) {
-    const double t = plant.state().t;
+    robot.Read(&js);
+    const double t = js.t;
     if (!force_on && tip_force.norm() > 0.0 && t + 1e-12 >= o.tip_force_at) {
       plant.SetFrameWrench(-1, tip_force);
       force_on = true;
     }
-    plant.SetJointDisturbance(disturbance(t, plant.state().q));
-    if (!plant.Step(torque(t, plant.state().q))) {
+    plant.SetJointDisturbance(disturbance(t, js.q));
+    if (!robot.Write(torque(t, js.q))) {
       csv.flush();
       std::ostringstream msg;
       msg << "plant diverged at t = " << t << " s: " << plant.state().divergence_reason

@@ -1,5 +1,8 @@
 #include "app/command.h"
 
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
 #include <vector>
 
 namespace armlab::app {
@@ -22,6 +25,23 @@ void AddChainOptions(CLI::App* sub, std::string* urdf, std::string* base, std::s
   sub->add_option("--urdf", *urdf, "URDF file")->default_val(AssetPath("r7f_arm.urdf"));
   sub->add_option("--base", *base, "base link (default: the URDF's root)");
   sub->add_option("--tip", *tip, "tip link (default: the leaf over the most movable joints)");
+}
+
+CLI::Validator FiniteIn(double lo, double hi, bool lo_open) {
+  char range[96];
+  std::snprintf(range, sizeof(range), "%s%g, %g]", lo_open ? "(" : "[", lo, hi);
+  const std::string want = range;
+  return CLI::Validator(
+      [lo, hi, lo_open, want](std::string& text) -> std::string {
+        char* end = nullptr;
+        const double v = std::strtod(text.c_str(), &end);
+        const std::string shown = text.size() > 40 ? text.substr(0, 40) + "..." : text;
+        if (text.empty() || end != text.c_str() + text.size() || !std::isfinite(v))
+          return "`" + shown + "` is not a finite number (allowed: " + want + ")";
+        if (v < lo || v > hi || (lo_open && v == lo)) return "`" + shown + "` is outside " + want;
+        return std::string();
+      },
+      want);
 }
 
 void AddAllCommands(CLI::App& root) {

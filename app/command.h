@@ -36,6 +36,10 @@ int ExitCode();
 // root, the leaf over the most movable joints), shared by every subcommand that loads a model.
 void AddChainOptions(CLI::App* sub, std::string* urdf, std::string* base, std::string* tip);
 
+// A CLI11 check for a finite number in [lo, hi] ((lo, hi] when lo_open): rejects nan, inf and
+// absurd values with a message CLI11 prefixes with the option's name (exit 2).
+CLI::Validator FiniteIn(double lo, double hi, bool lo_open);
+
 // Absolute path of a file in the source tree's assets/ (for defaults such as the arm URDF).
 std::string AssetPath(const std::string& relative);
 

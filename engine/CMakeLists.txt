@@ -2,7 +2,9 @@
 #   model/  armlab_model  the arm as data, kinematics and dynamics (Eigen + urdfdom; no Bullet)
 #   plant/  armlab_plant  the Bullet plant (Bullet PRIVATE)
 #   link/   armlab_link   the serial link to the real robot and its emulator
+#   rt/     armlab_rt     real-time scheduling of periodic threads (header only)
 #   sim/    armlab_sim    scenarios and the session (reference, controller, plant, metrics, log)
+add_subdirectory(rt)
 add_subdirectory(model)
 foreach(sub plant link)
   add_subdirectory(${sub})

@@ -1,15 +1,27 @@
 #!/usr/bin/env bash
-# Quick start 2: install what is missing, build and run every test, first in Release, then
-# under AddressSanitizer + UndefinedBehaviorSanitizer. The GUI tests (label `ui`) start their
-# own Xvfb. Exit status is non-zero when anything fails.
+# Quick start 2: install what is missing, check the formatting, build and run every test in
+# Release, then the threaded tests under ThreadSanitizer, then every test but the GUI's under
+# AddressSanitizer + UndefinedBehaviorSanitizer. The GUI tests (label `ui`) start their own
+# Xvfb. Exit status is non-zero when anything fails.
+# A developer's fast loop instead: cmake --build build/release && ctest -L unit -j2 (< 30 s).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 scripts/deps.sh
 jobs=$(nproc)
 
+echo "== clang-format (.clang-format) over the sources"
+scripts/format.sh --check
+
 echo "== Release build and tests"
 scripts/build.sh release
 (cd build/release && ctest --output-on-failure -j "$jobs" --timeout 600)
+
+echo "== ThreadSanitizer: the link, its emulator, the GUI loops and the session (label tsan)"
+# Only the test executables this stage runs (no GUI, no benchmarks, not the armlab binary).
+mapfile -t tsan_targets < <(sed -n 's/^ *# tsan-target: *//p' tests/CMakeLists.txt tests/*/CMakeLists.txt)
+scripts/build.sh tsan "${tsan_targets[@]}"
+export TSAN_OPTIONS=${TSAN_OPTIONS:-halt_on_error=1:second_deadlock_stack=1:suppressions=$(pwd)/tests/tsan.supp}
+(cd build/tsan && ctest --output-on-failure -j "$jobs" --timeout 900 -L tsan)
 
 echo "== AddressSanitizer + UBSan build and tests"
 scripts/build.sh asan

@@ -133,6 +133,7 @@ LabUi::LabUi(const HotKeys& keys, const std::string& config_dir, const std::stri
 LabUi::~LabUi() = default;
 
 std::string LabUi::link_state() const { return link_->state(); }
+void LabUi::SetLinkChannel(LinkChannel* channel) { link_->SetChannel(channel); }
 
 bool LabUi::TakeSettingsChanged() {
   const bool c = settings_dirty_;
@@ -354,7 +355,7 @@ void LabUi::Draw(const Snapshot& snap, const FrameInfo& frame) {
   requests_.screenshot = false;
   rects_.clear();
   plot_bgs_.clear();
-  link_->Update(snap);
+  link_->Update();
   if (!snap.diverged && !scene_params_restored_ && have_scene_ && !params_.empty()) {
     // First scene: restore the gains saved by the previous run for this controller.
     scene_params_restored_ = true;
@@ -481,7 +482,7 @@ void LabUi::DrawControls(const Snapshot& snap) {
     tab("Controller", "tab:controller", [&] { DrawController(snap); });
     tab("Disturbances", "tab:disturbances", [&] { DrawDisturbances(snap); });
     tab("Scenario", "tab:scenario", [&] { DrawSimulation(snap); });
-    tab("Robot link", "tab:link", [&] { link_->Draw(snap, scene_info_); });
+    tab("Robot link", "tab:link", [&] { link_->Draw(scene_info_); });
     ImGui::EndTabBar();
   }
   ImGui::SetCursorPosY(ImGui::GetWindowHeight() - metrics_h);

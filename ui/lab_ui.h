@@ -20,6 +20,7 @@
 namespace armlab::ui {
 
 class LinkPanel;
+class LinkChannel;
 
 // Key codes of the window system (the app passes GLFW's), for the lab's shortcuts.
 struct HotKeys {
@@ -80,6 +81,8 @@ class LabUi {
   const std::vector<ImVec4>& plot_backgrounds() const { return plot_bgs_; }
   const std::vector<ParamView>& params() const { return params_; }
   std::string link_state() const;
+  // The robot link's loop (app/gui/link_loop.h); none: the link tab says it is not built.
+  void SetLinkChannel(LinkChannel* channel);
 
  private:
   void Remember(const char* name);

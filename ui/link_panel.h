@@ -1,14 +1,15 @@
-// The robot-link panel: connects to the real arm's controller board (or its in-process
-// emulator) through engine/link/link_session.h; Mirror / Execute / Monitor; measured vs desired
-// joints in a scope; a ghost arm of the measured joints. Built without the link library it
-// says so and offers nothing.
+// The robot-link panel: draws the link's state (a LinkView from app/gui's LinkLoop) and posts
+// LinkCommands (connect to the real arm's controller board or its emulator, servo, Mirror /
+// Execute / Monitor, clear alarm); measured vs desired joints in a scope; a ghost arm of the
+// measured joints. It owns no device and starts no thread: without a channel (a build without
+// the link) it says so and offers nothing.
 #pragma once
 
 #include <functional>
-#include <memory>
 #include <string>
 #include <vector>
 
+#include "ui/link_view.h"
 #include "ui/scope.h"
 #include "ui/snapshot.h"
 
@@ -17,23 +18,33 @@ namespace armlab::ui {
 class LinkPanel {
  public:
   LinkPanel();
-  ~LinkPanel();
-  // Draws the panel's contents (inside a collapsing header of the controls window).
-  void Draw(const Snapshot& snap, const SceneInfo& scene);
-  // Called every frame: feeds Mirror with the simulated arm's joints, drains samples.
-  void Update(const Snapshot& snap);
-  // Measured joints for the ghost arm; false when none (not connected or not in Monitor).
+  void SetChannel(LinkChannel* channel) { channel_ = channel; }
+  // Draws the panel's contents (inside a tab of the controls window).
+  void Draw(const SceneInfo& scene);
+  // Called every frame: copies the link's view, appends its samples to the scope history.
+  void Update();
+  // Measured joints for the ghost arm; false when none (not connected).
   bool Ghost(Vec6* q) const;
-  bool available() const;
-  // "disconnected", "connected", "enabled", "alarm", "hung-up" (link::ToString), or "none".
-  std::string state() const;
+  bool available() const { return channel_ != nullptr; }
+  // "disconnected", "connected", "enabled", "alarm", "hung up" (link::ToString), or "none".
+  std::string state() const { return channel_ ? view_.state : "none"; }
   // Called with a name after drawing a widget worth locating (the lab's widget map).
   void SetItemCallback(std::function<void(const char*)> f) { on_item_ = std::move(f); }
 
  private:
+  void Post(LinkCommandType type);
+
   std::function<void(const char*)> on_item_;
-  struct Impl;
-  std::unique_ptr<Impl> impl_;
+  LinkChannel* channel_ = nullptr;
+  LinkView view_;
+  char device_[256] = "emu";
+  char tables_[512] = "";
+  float rate_ = 50.f;
+  int mode_ = 0;  // Monitor, Mirror, Execute
+  std::vector<std::string> log_;
+  SignalHistory history_{12, size_t{1} << 14};  // q_desired[6], q_measured[6] at the link rate
+  ScopeConfig scope_;
+  int joint_ = 0;
 };
 
 }  // namespace armlab::ui

@@ -19,6 +19,7 @@
 #include <vector>
 
 #include "app/command.h"
+#include "app/gui/link_loop.h"
 #include "app/gui/sim_loop.h"
 #include "engine/sim/scenario.h"
 #include "ui/gl.h"
@@ -215,6 +216,15 @@ int RunGui(const GuiOptions& opt) {
 
   SimLoop loop;
   loop.Start(scenario, opt.paused, opt.realtime);
+  // The robot link's loop mirrors the simulated arm's joints (its own thread, at 100 Hz).
+  LinkLoop link_loop([&loop, snap = std::make_shared<ui::Snapshot>()](ui::Vec6* q) {
+    loop.CopySnapshot(snap.get());
+    if (snap->q.size() < 6) return false;  // the link drives the paper's six joints
+    *q = snap->q.head<6>();
+    return true;
+  });
+  link_loop.Start();
+  lab.SetLinkChannel(&link_loop);
   double startup_cpu_s = 0;  // process CPU before the first frame (window, fonts, shaders)
   {
     rusage ru{};
@@ -358,6 +368,8 @@ int RunGui(const GuiOptions& opt) {
     if (time_up || lab.requests().quit) quit = true;
   }
   const double wall = std::chrono::duration<double>(Clock::now() - t_start).count();
+  lab.SetLinkChannel(nullptr);
+  link_loop.Stop();
   loop.Stop();
   lab.SaveConfig();
 

@@ -1,7 +1,5 @@
 #include "app/gui/sim_loop.h"
 
-#include <pthread.h>
-#include <sched.h>
 #include <sys/prctl.h>
 #include <time.h>
 
@@ -14,6 +12,7 @@
 #include "engine/sim/scenario.h"
 #include "engine/sim/session.h"
 #include "control/controller.h"
+#include "engine/rt/realtime.h"
 
 namespace armlab::gui {
 namespace {
@@ -27,11 +26,7 @@ void CopyText(std::array<char, 160>& dst, const std::string& src) {
   std::snprintf(dst.data(), dst.size(), "%s", src.c_str());
 }
 
-bool TrySetFifo(bool on) {
-  sched_param sp{};
-  sp.sched_priority = on ? 20 : 0;
-  return pthread_setschedparam(pthread_self(), on ? SCHED_FIFO : SCHED_OTHER, &sp) == 0;
-}
+bool TrySetFifo(bool on) { return rt::SetThreadPriority(on ? 20 : 0) == 0; }
 
 }  // namespace
 

@@ -9,5 +9,5 @@ add_library(armlab_link
   link_session.cpp
 )
 target_include_directories(armlab_link PUBLIC ${ARMLAB_SOURCE_DIR})
-target_link_libraries(armlab_link PUBLIC armlab_model Eigen3::Eigen Threads::Threads)
+target_link_libraries(armlab_link PUBLIC armlab_model Eigen3::Eigen Threads::Threads PRIVATE armlab_rt)
 armlab_warnings(armlab_link)

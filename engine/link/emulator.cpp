@@ -2,14 +2,14 @@
 
 #include <fcntl.h>
 #include <poll.h>
-#include <pthread.h>
-#include <sched.h>
 #include <stdlib.h>
 #include <sys/ioctl.h>
 #include <termios.h>
 #include <unistd.h>
 
 #include <algorithm>
+#include <cctype>
+#include <cerrno>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -18,9 +18,12 @@
 #include <sstream>
 
 #include "engine/link/link_error.h"
+#include "engine/rt/realtime.h"
 
 namespace armlab::link {
 namespace {
+
+constexpr double kMaxFaultTime = 1e6;  // s: about 11.6 days
 
 constexpr const char* kFaultNames[kFaultKinds] = {
     "no_reply", "late_reply",  "bad_checksum",    "truncated", "garbage", "estop",
@@ -37,11 +40,17 @@ std::uint64_t SplitMix(std::uint64_t* s) {
   return z ^ (z >> 31);
 }
 
+// A plain decimal number ("1.5", "2e-3"): no hex, no inf/nan, no underflow or overflow.
 bool ParseNumber(const std::string& text, double* v) {
-  if (text.empty()) return false;
+  if (text.empty() || text.size() > 32) return false;
+  for (const char c : text)
+    if (!std::isdigit(static_cast<unsigned char>(c)) && c != '.' && c != 'e' && c != 'E' &&
+        c != '-' && c != '+')
+      return false;
   char* end = nullptr;
+  errno = 0;
   *v = std::strtod(text.c_str(), &end);
-  return end == text.c_str() + text.size() && std::isfinite(*v);
+  return end == text.c_str() + text.size() && errno == 0 && std::isfinite(*v);
 }
 
 }  // namespace
@@ -53,17 +62,24 @@ const char* ToString(FaultKind kind) {
 
 std::vector<Fault> ParseFaultSpec(const std::string& spec) {
   std::vector<Fault> out;
-  std::stringstream ss(spec);
+  std::string all = spec;
+  all.erase(std::remove_if(all.begin(), all.end(), ::isspace), all.end());
+  if (all.empty()) return out;  // no faults
+  std::stringstream ss(all);
   std::string token;
-  while (std::getline(ss, token, ',')) {
-    token.erase(std::remove_if(token.begin(), token.end(), ::isspace), token.end());
-    if (token.empty()) continue;
-    const auto bad = [&](const std::string& why) {
-      return LinkError("fault spec: `" + token + "`: " + why +
-                       " (expected KIND@START[+DURATION][:PARAM], KIND one of no_reply, "
-                       "late_reply, bad_checksum, truncated, garbage, estop, step_out, "
-                       "temperature, protective_stop, power, hangup)");
-    };
+  int item = 0;
+  const auto bad = [&](const std::string& why) {
+    const std::string shown = token.size() > 60 ? token.substr(0, 60) + "..." : token;
+    return LinkError("fault spec: item " + std::to_string(item) + " `" + shown + "`: " + why +
+                     " (expected KIND@START[+DURATION][:PARAM], comma separated, times in s, "
+                     "KIND one of no_reply, late_reply, bad_checksum, truncated, garbage, estop, "
+                     "step_out, temperature, protective_stop, power, hangup)");
+  };
+  // getline drops a trailing empty item: count the commas instead.
+  const long items = std::count(all.begin(), all.end(), ',') + 1;
+  for (item = 1; item <= items; ++item) {
+    if (!std::getline(ss, token, ',')) token.clear();
+    if (token.empty()) throw bad("empty item");
     const std::size_t at = token.find('@');
     if (at == std::string::npos) throw bad("missing @START");
     const std::string name = token.substr(0, at);
@@ -75,25 +91,37 @@ std::vector<Fault> ParseFaultSpec(const std::string& spec) {
     f.kind = static_cast<FaultKind>(kind);
     std::string rest = token.substr(at + 1);
     std::string param_text, dur_text;
+    bool has_param = false, has_dur = false;
     if (const std::size_t c = rest.find(':'); c != std::string::npos) {
       param_text = rest.substr(c + 1);
       rest = rest.substr(0, c);
+      has_param = true;
     }
-    if (const std::size_t p = rest.find('+'); p != std::string::npos) {
-      dur_text = rest.substr(p + 1);
-      rest = rest.substr(0, p);
+    // '+' after the first character: the sign of an exponent ("1e+2") is part of the number.
+    for (std::size_t p = 1; p < rest.size(); ++p) {
+      if (rest[p] == '+' && rest[p - 1] != 'e' && rest[p - 1] != 'E') {
+        dur_text = rest.substr(p + 1);
+        rest = rest.substr(0, p);
+        has_dur = true;
+        break;
+      }
     }
-    if (!ParseNumber(rest, &f.at_s) || f.at_s < 0.0) throw bad("bad START time `" + rest + "`");
-    if (!dur_text.empty() && (!ParseNumber(dur_text, &f.duration_s) || f.duration_s <= 0.0))
-      throw bad("bad DURATION `" + dur_text + "`");
+    if (!ParseNumber(rest, &f.at_s) || f.at_s < 0.0 || f.at_s > kMaxFaultTime)
+      throw bad("bad START `" + rest + "` (a decimal number of seconds, 0.." +
+                std::to_string(static_cast<int>(kMaxFaultTime)) + ")");
+    if (has_dur && (!ParseNumber(dur_text, &f.duration_s) || f.duration_s <= 0.0 ||
+                    f.duration_s > kMaxFaultTime))
+      throw bad("bad DURATION `" + dur_text + "` (a decimal number of seconds > 0)");
     f.param = f.kind == FaultKind::kLateReply     ? 0.1
               : f.kind == FaultKind::kTemperature ? 80.0
                                                   : 0.0;
-    if (!param_text.empty()) {
+    if (has_param) {
       if (f.kind != FaultKind::kLateReply && f.kind != FaultKind::kTemperature)
         throw bad("this kind takes no :PARAM");
-      if (!ParseNumber(param_text, &f.param) || f.param <= 0.0)
-        throw bad("bad PARAM `" + param_text + "`");
+      const double max_param = f.kind == FaultKind::kLateReply ? 10.0 : 1000.0;
+      if (!ParseNumber(param_text, &f.param) || f.param <= 0.0 || f.param > max_param)
+        throw bad("bad PARAM `" + param_text + "` (a decimal number > 0, at most " +
+                  std::to_string(static_cast<int>(max_param)) + ")");
     }
     out.push_back(f);
   }
@@ -356,11 +384,8 @@ void BoardEmulator::Transmit(const std::uint8_t* data, std::size_t n) {
 }
 
 void BoardEmulator::Run() {
-  if (config_.realtime_priority > 0) {  // best effort, like the link thread
-    sched_param sp{};
-    sp.sched_priority = config_.realtime_priority;
-    pthread_setschedparam(pthread_self(), SCHED_FIFO, &sp);
-  }
+  if (config_.realtime_priority > 0)
+    rt::SetThreadPriority(config_.realtime_priority);  // best effort
   const double start = Now();
   FrameParser parser(FrameParser::Side::kCommands);
   std::array<std::uint8_t, 1024> buf{};
@@ -425,7 +450,7 @@ double BoardEmulator::FaultOnset(FaultKind kind) const {
   return onset_[static_cast<int>(kind)];
 }
 
-EmulatorAudit BoardEmulator::Audit(double tol) const {
+EmulatorAudit BoardEmulator::Audit() const {
   const std::vector<EmulatorFrame> log = Log();
   EmulatorAudit a;
   a.frames = log.size();
@@ -434,7 +459,7 @@ EmulatorAudit BoardEmulator::Audit(double tol) const {
   const auto violate = [&](const EmulatorFrame& r, int j, const char* what, double value,
                            double bound) {
     if (!a.first_violation.empty()) return;
-    std::snprintf(text, sizeof(text), "t=%.3f s %s: %s %.5f rad, bound %.5f rad", r.t_s,
+    std::snprintf(text, sizeof(text), "t=%.3f s %s: %s %.6f rad, bound %.6f rad", r.t_s,
                   kRealJointNames[j], what, value, bound);
     a.first_violation = text;
   };
@@ -448,18 +473,24 @@ EmulatorAudit BoardEmulator::Audit(double tol) const {
       continue;
     }
     const double tau = 0.01 * std::max<int>(1, r.time_10ms);
+    const RealJoints lsb = model_.WireLsb(r.target);  // the rounding a wire value may carry
     bool outside = false, fast = false, jump = false;
     for (int j = 0; j < kRealJoints; ++j) {
-      if (r.target[j] < kRealLower[j] - tol || r.target[j] > kRealUpper[j] + tol) {
+      if (r.target[j] < kRealLower[j] - lsb[j]) {
         outside = true;
-        violate(r, j, "target outside the limits:", r.target[j], kRealUpper[j]);
+        violate(r, j, "target below the lower limit:", r.target[j], kRealLower[j]);
+      } else if (r.target[j] > kRealUpper[j] + lsb[j]) {
+        outside = true;
+        violate(r, j, "target above the upper limit:", r.target[j], kRealUpper[j]);
       }
       const double bound = kRealVelocity[j] * tau;
-      const double ref = (r.first_motion || prev == nullptr) ? r.measured[j] : prev->target[j];
+      const bool first = r.first_motion || prev == nullptr;
+      const double ref = first ? r.measured[j] : prev->target[j];
       const double step = std::abs(r.target[j] - ref);
-      a.max_speed_ratio = std::max(a.max_speed_ratio, step / bound);
-      if (step > bound + tol) {
-        if (r.first_motion || prev == nullptr) {
+      double& ratio = first ? a.max_jump_ratio : a.max_speed_ratio;
+      ratio = std::max(ratio, step / bound);
+      if (step > bound + lsb[j]) {
+        if (first) {
           jump = true;
           violate(r, j, "first target jumps from the measured pose by", step, bound);
         } else {

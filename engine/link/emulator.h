@@ -96,6 +96,8 @@ struct EmulatorAudit {
   std::size_t while_servo_off = 0;  // motion commands with the servo off
   std::size_t non_finite = 0;       // (cannot happen on the wire; kept for completeness)
   double max_speed_ratio = 0.0;     // max over commands and joints of step / (v_max * time)
+                                    // (rate-limited steps only: not the first after servo on)
+  double max_jump_ratio = 0.0;      // the same for the first step from the measured pose
   std::string first_violation;      // empty when none
   bool ok() const {
     return outside_limits == 0 && too_fast == 0 && jumps == 0 && while_servo_off == 0;
@@ -116,8 +118,9 @@ class BoardEmulator {
   bool hung_up() const { return hung_up_.load(); }
 
   std::vector<EmulatorFrame> Log() const;
-  // tolerance_rad: about one wire LSB (0.01 mm of stroke) where the tables are flattest.
-  EmulatorAudit Audit(double tolerance_rad = 2e-3) const;
+  // Every bound is exact up to one wire LSB of rounding (StrokeModel::WireLsb at the target):
+  // a step beyond v_max * move time + 1 LSB counts as too fast.
+  EmulatorAudit Audit() const;
   RealJoints Pose() const;
   bool ServoOn() const;
   // When the fault first affected an answer (s since the first frame), or -1.

@@ -1,8 +1,5 @@
 #include "engine/link/link_session.h"
 
-#include <pthread.h>
-#include <sched.h>
-
 #include <algorithm>
 #include <atomic>
 #include <chrono>
@@ -18,6 +15,7 @@
 #include "engine/link/serial_port.h"
 #include "engine/link/stroke.h"
 #include "engine/model/r7_mapping.h"
+#include "engine/rt/realtime.h"
 
 namespace armlab::link {
 namespace {
@@ -73,6 +71,13 @@ bool StatusAlarm(std::uint16_t word, bool servo_on, char* text, std::size_t cap)
 
 }  // namespace
 
+// "<what>: state hung up (port hung up: ...)": what happened, for people.
+std::string StateText(const LinkSnapshot& snap, const char* what) {
+  std::string text = std::string(what) + ": state " + ToString(snap.state);
+  if (snap.alarm && !snap.alarm_reason.empty()) text += " (" + snap.alarm_reason + ")";
+  return text;
+}
+
 const char* ToString(LinkMode mode) {
   switch (mode) {
     case LinkMode::kMonitor:
@@ -118,6 +123,12 @@ struct LinkSession::Impl {
   std::condition_variable changed;
   LinkSnapshot snap;
   bool req_enable = false, req_disable = false, req_clear = false, req_start = false;
+  // Enable() asks (enable_asked), the thread answers (enable_answered, enable_ok, enable_why);
+  // a caller that gives up sets enable_cancel so that a late confirmation cannot turn the
+  // servo on behind its back.
+  std::uint64_t enable_asked = 0, enable_answered = 0;
+  bool enable_ok = false, enable_cancel = false;
+  std::string enable_why;
   LinkMode mode = LinkMode::kMonitor;
   DhJoints mirror_target = DhJoints::Zero();
   bool have_mirror_target = false;
@@ -135,6 +146,8 @@ struct LinkSession::Impl {
   bool probe = false;             // after a missed reply: read (0x41) instead of moving
   bool servo_request_on = false;  // the last 0x21 sent
   bool servo_confirm = false;     // 0x21 unanswered: apply it on the next valid read
+  bool enable_pending = false;    // servo on sent for Enable(), not yet confirmed
+  bool send_servo_off = false;    // an abandoned enable: servo off at the next tick
   int consecutive_misses = 0;
   RealJoints q_meas{}, q_cmd{};
   bool meas_valid = false;
@@ -153,6 +166,15 @@ struct LinkSession::Impl {
   std::int64_t tick = 0;
   LinkStats stats;
 
+  struct Requests {
+    bool enable = false, disable = false, clear = false, start = false, cancel_enable = false;
+  };
+  struct Outgoing {  // this tick's frame, encoded in tx
+    std::uint8_t cmd = kCmdReadPositions;
+    std::size_t n = 0;
+    bool motion = false;
+  };
+
   double Now() const { return Seconds(Clock::now() - t_connect); }
   void Event(const std::string& text) {  // caller holds the mutex
     events.push_back({Now(), text});
@@ -167,11 +189,27 @@ struct LinkSession::Impl {
   bool Exchange(std::size_t n, std::uint8_t cmd, double window_s, Frame* reply, double* rtt,
                 const char** detail, bool* hung_up);
   void Run();
+  void SetUpScheduling();
+  void ServoOffOnExit();
+
+  // The steps of one tick, in order.
   void Tick();
+  Requests TakeRequests();
+  void StartExecuteIfAsked(const Requests& r);
+  Outgoing ChooseCommand(const Requests& r, LinkSample* s);
   bool ComputeTarget(RealJoints* q_target);
+  bool LimitCommand(RealJoints* q_target, double dt, SlotValues* slots);
+  void AdvanceExecutePhase(bool saturated, LinkSample* s);
+  void OnHangUp(const char* detail);
+  void OnReply(const Frame& reply, double rtt, const Requests& r, LinkSample* s);
+  bool ApplyServoAnswer();
+  void OnMiss(const Outgoing& out, const char* detail);
+  void Publish(LinkSample* s);
+
   void RaiseAlarm(const char* reason);
+  void AbandonEnable(const std::string& why);
+  void AnswerEnable(bool ok, const std::string& why);
   void UpdateRttStats();
-  void Publish(const LinkSample& s);
   DhJoints ToDh(const RealJoints& q) const {
     Eigen::Matrix<double, 6, 1> r;
     for (int j = 0; j < 6; ++j) r[j] = q[j];
@@ -247,9 +285,30 @@ bool LinkSession::Impl::Exchange(std::size_t n, std::uint8_t cmd, double window_
   return false;
 }
 
+void LinkSession::Impl::AnswerEnable(bool ok, const std::string& why) {
+  std::lock_guard<std::mutex> lock(mutex);
+  enable_answered = enable_asked;
+  enable_ok = ok;
+  enable_why = why;
+  changed.notify_all();
+}
+
+// An Enable() that cannot complete: forget the unconfirmed servo on (a later read must not
+// turn the servo on), send servo off at the next tick, and answer the caller.
+void LinkSession::Impl::AbandonEnable(const std::string& why) {
+  if (!enable_pending) return;
+  enable_pending = false;
+  if (servo_request_on) {
+    servo_confirm = false;
+    send_servo_off = true;
+  }
+  AnswerEnable(false, why);
+}
+
 void LinkSession::Impl::RaiseAlarm(const char* reason) {
   state = LinkState::kAlarm;
   phase = phase == ExecutePhase::kIdle ? phase : ExecutePhase::kDone;
+  AbandonEnable(std::string("alarm: ") + reason);
   std::lock_guard<std::mutex> lock(mutex);
   stats.alarm_tick = tick;
   snap.alarm = true;
@@ -309,236 +368,331 @@ bool LinkSession::Impl::ComputeTarget(RealJoints* q_target) {
   return true;
 }
 
-void LinkSession::Impl::Tick() {
-  LinkSample s;
-  s.tick = tick;
-  s.time_s = Now();
-  // Requests from the callers.
-  bool want_enable, want_disable, want_clear, want_start;
-  {
-    std::lock_guard<std::mutex> lock(mutex);
-    want_enable = req_enable;
-    want_disable = req_disable;
-    want_clear = req_clear;
-    want_start = req_start;
-    req_enable = req_disable = req_clear = req_start = false;
-    if (want_start) trajectory = pending_trajectory;
+// Safety: clamps to the joint limits and limits each joint's step from the last command to
+// kRateMargin v_max dt, checked on what the board will decode (after rounding to the wire), so
+// that rounding never adds speed: a joint whose decoded step is too long is pulled back toward
+// the last command and encoded again. Writes the slots; returns true when a joint was limited.
+bool LinkSession::Impl::LimitCommand(RealJoints* q_target, double dt, SlotValues* slots) {
+  RealJoints& q = *q_target;
+  RealJoints step_max{};
+  bool saturated = false;
+  for (int j = 0; j < kRealJoints; ++j) {
+    const double target = std::clamp(q[j], kRealLower[j], kRealUpper[j]);
+    step_max[j] = kRateMargin * kRealVelocity[j] * dt;
+    const double d = target - q_cmd[j];
+    if (std::abs(d) > step_max[j]) saturated = true;
+    q[j] = q_cmd[j] + std::clamp(d, -step_max[j], step_max[j]);
   }
-  if (want_start && state == LinkState::kEnabled && trajectory) {
+  for (int pass = 0; pass < 8; ++pass) {
+    slots->fill(kSlotKeep);
+    model.ToSlots(q, slots);
+    const RealJoints got = model.FromSlots(*slots);
+    bool fits = true;
+    for (int j = 0; j < kRealJoints; ++j) {
+      double excess = std::abs(got[j] - q_cmd[j]) - step_max[j];
+      if (q_cmd[j] >= kRealLower[j] && q_cmd[j] <= kRealUpper[j])  // pulling back helps
+        excess = std::max({excess, got[j] - kRealUpper[j], kRealLower[j] - got[j]});
+      if (excess <= 0.0) continue;
+      fits = false;
+      const double back = std::min(std::abs(q[j] - q_cmd[j]), excess * (1 << pass) + 1e-12);
+      q[j] -= std::copysign(back, q[j] - q_cmd[j]);
+    }
+    if (fits) return saturated;
+  }
+  // Rounding could not be tamed (cannot happen with monotonic tables): hold the last command.
+  q = q_cmd;
+  slots->fill(kSlotKeep);
+  model.ToSlots(q, slots);
+  return true;
+}
+
+void LinkSession::Impl::AdvanceExecutePhase(bool saturated, LinkSample* s) {
+  if (phase == ExecutePhase::kApproach) {
+    settled_ticks = saturated ? 0 : settled_ticks + 1;
+    if (settled_ticks >= 2) {
+      phase = ExecutePhase::kRunning;
+      run_ticks = 0;
+      EventLocked("execute: running q_d(t)");
+    }
+  } else if (phase == ExecutePhase::kRunning) {
+    s->execute_time_s = static_cast<double>(run_ticks) * period;
+    ++run_ticks;
+  }
+}
+
+LinkSession::Impl::Requests LinkSession::Impl::TakeRequests() {
+  Requests r;
+  std::lock_guard<std::mutex> lock(mutex);
+  r.enable = req_enable;
+  r.disable = req_disable;
+  r.clear = req_clear;
+  r.start = req_start;
+  r.cancel_enable = enable_cancel;
+  req_enable = req_disable = req_clear = req_start = enable_cancel = false;
+  if (r.start) trajectory = pending_trajectory;
+  return r;
+}
+
+void LinkSession::Impl::StartExecuteIfAsked(const Requests& r) {
+  if (r.start && state == LinkState::kEnabled && trajectory) {
     phase = ExecutePhase::kApproach;
     settled_ticks = 0;
     run_ticks = 0;
     EventLocked("execute: approaching q_d(0)");
   }
+}
 
-  std::uint8_t cmd = kCmdReadPositions;
-  std::size_t n = 0;
-  bool motion = false;
-  if (want_disable && servo_on) {
-    std::array<std::uint16_t, kSlots + 1> w{};
-    w.fill(static_cast<std::uint16_t>(kSlotKeep));
-    for (int i = kSlotShoulderP; i <= kSlotWrist2; ++i) w[i] = 0;
-    cmd = kCmdServo;
-    n = EncodeWords(cmd, 0, w.data(), kSlots + 1, tx.data(), tx.size());
+LinkSession::Impl::Outgoing LinkSession::Impl::ChooseCommand(const Requests& r, LinkSample* s) {
+  Outgoing out;
+  if (r.cancel_enable) {
+    // Enable() gave up waiting: whatever the board did, end with the servo off.
+    if (servo_on) send_servo_off = true;
+    AbandonEnable("cancelled: no confirmation in time");
+  }
+  if (r.disable && enable_pending) AbandonEnable("disabled before the servo came on");
+  if ((r.disable && servo_on) || send_servo_off) {
+    out.cmd = kCmdServo;
+    out.n = EncodeArmServo(false, tx.data(), tx.size());
     servo_request_on = false;
-  } else if (want_enable && state == LinkState::kConnected && meas_valid) {
-    std::array<std::uint16_t, kSlots + 1> w{};
-    w.fill(static_cast<std::uint16_t>(kSlotKeep));
-    for (int i = kSlotShoulderP; i <= kSlotWrist2; ++i) w[i] = 1;
-    cmd = kCmdServo;
-    n = EncodeWords(cmd, 0, w.data(), kSlots + 1, tx.data(), tx.size());
+    send_servo_off = false;
+  } else if (r.enable && state == LinkState::kConnected && meas_valid) {
+    out.cmd = kCmdServo;
+    out.n = EncodeArmServo(true, tx.data(), tx.size());
     servo_request_on = true;
-  } else if (want_clear) {
-    cmd = kCmdStatus;
-    n = EncodeRequest(cmd, 0xFF, tx.data(), tx.size());
+    enable_pending = true;
+  } else if (r.enable) {
+    if (state == LinkState::kEnabled) {
+      AnswerEnable(true, "");
+    } else {
+      std::string why = std::string("state ") + ToString(state);
+      if (state == LinkState::kAlarm) {
+        std::lock_guard<std::mutex> lock(mutex);
+        why += ": " + snap.alarm_reason;
+      } else if (!meas_valid) {
+        why += ": no measured pose";
+      }
+      AnswerEnable(false, why);
+    }
+  } else if (r.clear) {
+    out.cmd = kCmdStatus;
+    out.n = EncodeRequest(out.cmd, 0xFF, tx.data(), tx.size());
   } else if (state == LinkState::kEnabled && !probe && !servo_confirm) {
     RealJoints q_target;
     if (ComputeTarget(&q_target)) {
-      // Safety: clamp to the joint limits, then rate limit from the last command sent.
       const double tau = 0.01 * time_10ms;
       const double since =
           sent_motion_since_enable ? Seconds(Clock::now() - last_motion_send) : tau;
-      const double dt = std::max(0.0, std::min(tau, since));
-      bool saturated = false;
-      for (int j = 0; j < kRealJoints; ++j) {
-        const double q = std::clamp(q_target[j], kRealLower[j], kRealUpper[j]);
-        const double step_max = kRateMargin * kRealVelocity[j] * dt;
-        const double d = q - q_cmd[j];
-        if (std::abs(d) > step_max) saturated = true;
-        q_target[j] = q_cmd[j] + std::clamp(d, -step_max, step_max);
-      }
       SlotValues slots;
-      slots.fill(kSlotKeep);
-      model.ToSlots(q_target, &slots);
-      cmd = kCmdMoveAll;
-      n = EncodeMoveAll(slots, time_10ms, tx.data(), tx.size());
+      const bool saturated = LimitCommand(&q_target, std::max(0.0, std::min(tau, since)), &slots);
+      out.cmd = kCmdMoveAll;
+      out.n = EncodeMoveAll(slots, time_10ms, tx.data(), tx.size());
+      out.motion = true;
       q_cmd = model.FromSlots(slots);  // what the board will decode
-      motion = true;
-      if (phase == ExecutePhase::kApproach) {
-        settled_ticks = saturated ? 0 : settled_ticks + 1;
-        if (settled_ticks >= 2) {
-          phase = ExecutePhase::kRunning;
-          run_ticks = 0;
-          EventLocked("execute: running q_d(t)");
-        }
-      } else if (phase == ExecutePhase::kRunning) {
-        s.execute_time_s = static_cast<double>(run_ticks) * period;
-        ++run_ticks;
-      }
+      last_motion_send = Clock::now();
+      sent_motion_since_enable = true;
+      AdvanceExecutePhase(saturated, s);
     }
   }
-  if (n == 0) n = EncodeRequest(kCmdReadPositions, 0, tx.data(), tx.size());
-  if (motion) {
-    last_motion_send = Clock::now();
-    sent_motion_since_enable = true;
+  if (out.n == 0) {
+    out.cmd = kCmdReadPositions;
+    out.n = EncodeRequest(out.cmd, 0, tx.data(), tx.size());
   }
+  return out;
+}
 
+void LinkSession::Impl::OnHangUp(const char* detail) {
+  char text[256];
+  std::snprintf(text, sizeof(text), "port hung up: %s (%s); the session is over, reconnect",
+                port.path().c_str(), detail);
+  port.Close();
+  state = LinkState::kHungUp;
+  servo_on = false;
+  if (phase != ExecutePhase::kIdle) phase = ExecutePhase::kDone;
+  AbandonEnable(text);
+  send_servo_off = false;
+  std::lock_guard<std::mutex> lock(mutex);
+  stats.alarm_tick = tick;
+  snap.alarm = true;
+  snap.alarm_reason = text;
+  snap.state = state;
+  snap.execute_phase = phase;
+  snap.servo_on = false;
+  snap.stats = stats;
+  Event(text);
+  changed.notify_all();
+  stop = true;
+}
+
+// Servo on/off takes effect on the 0x21 answer, or, for a board that does not answer 0x21, on
+// the next valid read. Returns true when a servo on was confirmed.
+bool LinkSession::Impl::ApplyServoAnswer() {
+  servo_confirm = false;
+  if (!servo_request_on) {
+    servo_on = false;
+    if (state == LinkState::kEnabled) state = LinkState::kConnected;
+    phase = ExecutePhase::kIdle;
+    EventLocked("servo off");
+    return false;
+  }
+  servo_on = true;
+  state = LinkState::kEnabled;
+  q_cmd = q_meas;  // the first command starts from the measured pose
+  q_des_dh = ToDh(q_meas);
+  wrist_r_hold = q_meas[kWristR];
+  sent_motion_since_enable = false;
+  phase = ExecutePhase::kIdle;
+  EventLocked("servo on; streaming from the measured pose");
+  return true;
+}
+
+void LinkSession::Impl::OnReply(const Frame& reply, double rtt, const Requests& r, LinkSample* s) {
+  ++stats.replies;
+  stats.last_reply_tick = tick;
+  consecutive_misses = 0;
+  probe = false;
+  stats.rtt_last_s = rtt;
+  stats.rtt_max_s = std::max(stats.rtt_max_s, rtt);
+  rtt_ring[rtt_count % kRttWindow] = rtt;
+  ++rtt_count;
+  if (rtt_count % 16 == 1) UpdateRttStats();
+  s->rtt_s = rtt;
+  const std::uint16_t status = reply.Word(kSlots);
+  s->status_word = status;
+  if (reply.cmd == kCmdMoveAll || reply.cmd == kCmdReadPositions || reply.cmd == kCmdServo) {
+    SlotValues slots;
+    for (int i = 0; i < kSlots; ++i) slots[i] = static_cast<std::int16_t>(reply.Word(i));
+    q_meas = model.FromSlots(slots);
+    meas_valid = true;
+  }
+  bool servo_came_on = false;
+  if (reply.cmd == kCmdServo || (servo_confirm && reply.cmd == kCmdReadPositions))
+    servo_came_on = ApplyServoAnswer();
+  if (reply.cmd == kCmdStatus && r.clear) {
+    std::lock_guard<std::mutex> lock(mutex);
+    state = LinkState::kConnected;
+    snap.alarm = false;
+    snap.alarm_reason.clear();
+    stats.alarm_tick = -1;
+    Event("alarm cleared (board flags cleared with 0x52 NUM 0xFF); enable again to move");
+  }
+  char text[200];
+  if (state != LinkState::kAlarm && StatusAlarm(status, servo_on, text, sizeof(text)))
+    RaiseAlarm(text);
+  if (servo_came_on && enable_pending) {
+    enable_pending = false;
+    if (state == LinkState::kEnabled) {
+      AnswerEnable(true, "");
+    } else {
+      AnswerEnable(false, std::string("the servo came on with an alarm: ") + text);
+    }
+  }
+}
+
+void LinkSession::Impl::OnMiss(const Outgoing& out, const char* detail) {
+  ++stats.misses;
+  if (out.motion) probe = true;
+  if (out.cmd == kCmdServo) {
+    // Not a watchdog miss: a board may not answer 0x21. The next read decides.
+    servo_confirm = true;
+    EventLocked("no answer to servo on/off (0x21); confirming with the next read");
+  } else {
+    ++consecutive_misses;
+  }
+  if (consecutive_misses >= 2 && state != LinkState::kAlarm) {
+    char text[256];
+    std::snprintf(text, sizeof(text),
+                  "watchdog: no valid reply within 2 link periods (%.0f ms): %s", 2e3 * period,
+                  detail);
+    RaiseAlarm(text);
+  } else if (consecutive_misses == 1 && state != LinkState::kAlarm) {
+    char text[200];
+    std::snprintf(text, sizeof(text), "missed reply (%s)%s", detail,
+                  out.motion ? "; next tick reads positions to resynchronise" : "");
+    EventLocked(text);
+  }
+}
+
+void LinkSession::Impl::Tick() {
+  LinkSample s;
+  s.tick = tick;
+  s.time_s = Now();
+  const Requests r = TakeRequests();
+  StartExecuteIfAsked(r);
+  const Outgoing out = ChooseCommand(r, &s);
   Frame reply;
   double rtt = 0.0;
   const char* detail = "";
   bool hung_up = false;
-  const bool ok = Exchange(n, cmd, kReplyWindow * period, &reply, &rtt, &detail, &hung_up);
+  const bool ok = Exchange(out.n, out.cmd, kReplyWindow * period, &reply, &rtt, &detail, &hung_up);
   ++stats.ticks;
   if (hung_up) {
-    char text[256];
-    std::snprintf(text, sizeof(text), "port hung up: %s (%s); the session is over, reconnect",
-                  port.path().c_str(), detail);
-    port.Close();
-    state = LinkState::kHungUp;
-    servo_on = false;
-    if (phase != ExecutePhase::kIdle) phase = ExecutePhase::kDone;
-    std::lock_guard<std::mutex> lock(mutex);
-    stats.alarm_tick = tick;
-    snap.alarm = true;
-    snap.alarm_reason = text;
-    snap.state = state;
-    snap.execute_phase = phase;
-    snap.servo_on = false;
-    snap.stats = stats;
-    Event(text);
-    changed.notify_all();
-    stop = true;
+    OnHangUp(detail);
     return;
   }
   if (ok) {
-    ++stats.replies;
-    stats.last_reply_tick = tick;
-    consecutive_misses = 0;
-    probe = false;
-    stats.rtt_last_s = rtt;
-    stats.rtt_max_s = std::max(stats.rtt_max_s, rtt);
-    rtt_ring[rtt_count % kRttWindow] = rtt;
-    ++rtt_count;
-    if (rtt_count % 16 == 1) UpdateRttStats();
-    s.rtt_s = rtt;
-    const std::uint16_t status = reply.Word(kSlots);
-    s.status_word = status;
-    if (reply.cmd == kCmdMoveAll || reply.cmd == kCmdReadPositions || reply.cmd == kCmdServo) {
-      SlotValues slots;
-      for (int i = 0; i < kSlots; ++i) slots[i] = static_cast<std::int16_t>(reply.Word(i));
-      q_meas = model.FromSlots(slots);
-      meas_valid = true;
-    }
-    // Servo on/off takes effect on the 0x21 answer, or, for a board that does not answer
-    // 0x21, on the next valid read.
-    if (reply.cmd == kCmdServo || (servo_confirm && reply.cmd == kCmdReadPositions)) {
-      servo_confirm = false;
-      if (!servo_request_on) {
-        servo_on = false;
-        if (state == LinkState::kEnabled) state = LinkState::kConnected;
-        phase = ExecutePhase::kIdle;
-        EventLocked("servo off");
-      } else {
-        servo_on = true;
-        state = LinkState::kEnabled;
-        q_cmd = q_meas;  // the first command starts from the measured pose
-        q_des_dh = ToDh(q_meas);
-        wrist_r_hold = q_meas[kWristR];
-        sent_motion_since_enable = false;
-        phase = ExecutePhase::kIdle;
-        EventLocked("servo on; streaming from the measured pose");
-      }
-    }
-    if (reply.cmd == kCmdStatus && want_clear) {
-      std::lock_guard<std::mutex> lock(mutex);
-      state = LinkState::kConnected;
-      snap.alarm = false;
-      snap.alarm_reason.clear();
-      stats.alarm_tick = -1;
-      Event("alarm cleared (board flags cleared with 0x52 NUM 0xFF); enable again to move");
-    }
-    char text[200];
-    if (state != LinkState::kAlarm && StatusAlarm(status, servo_on, text, sizeof(text)))
-      RaiseAlarm(text);
+    OnReply(reply, rtt, r, &s);
   } else {
-    ++stats.misses;
-    if (motion) probe = true;
-    if (cmd == kCmdServo) {
-      // Not a watchdog miss: a board may not answer 0x21. The next read decides.
-      servo_confirm = true;
-      EventLocked("no answer to servo on/off (0x21); confirming with the next read");
-    } else {
-      ++consecutive_misses;
-    }
-    if (consecutive_misses >= 2 && state != LinkState::kAlarm) {
-      char text[256];
-      std::snprintf(text, sizeof(text),
-                    "watchdog: no valid reply within 2 link periods (%.0f ms): %s", 2e3 * period,
-                    detail);
-      RaiseAlarm(text);
-    } else if (consecutive_misses == 1 && state != LinkState::kAlarm) {
-      char text[200];
-      std::snprintf(text, sizeof(text), "missed reply (%s)%s", detail,
-                    motion ? "; next tick reads positions to resynchronise" : "");
-      EventLocked(text);
-    }
+    OnMiss(out, detail);
   }
-  s.sent_motion = motion;
-  s.q_desired = q_des_dh;
-  s.q_commanded = ToDh(q_cmd);
-  s.q_measured = ToDh(q_meas);
-  s.measured_valid = meas_valid;
-  Publish(s);
+  s.sent_motion = out.motion;
+  Publish(&s);
 }
 
-void LinkSession::Impl::Publish(const LinkSample& s) {
+void LinkSession::Impl::Publish(LinkSample* s) {
+  s->q_desired = q_des_dh;
+  s->q_commanded = ToDh(q_cmd);
+  s->q_measured = ToDh(q_meas);
+  s->measured_valid = meas_valid;
   std::lock_guard<std::mutex> lock(mutex);
-  samples[sample_head] = s;
+  samples[sample_head] = *s;
   sample_head = (sample_head + 1) % kSampleCapacity;
   sample_count = std::min(sample_count + 1, kSampleCapacity);
   snap.state = state;
   snap.execute_phase = phase;
-  snap.execute_time_s = s.execute_time_s >= 0.0 ? s.execute_time_s : snap.execute_time_s;
-  snap.time_s = s.time_s;
+  snap.execute_time_s = s->execute_time_s >= 0.0 ? s->execute_time_s : snap.execute_time_s;
+  snap.time_s = s->time_s;
   snap.servo_on = servo_on;
   snap.measured_valid = meas_valid;
-  snap.q_measured = s.q_measured;
-  snap.q_commanded = s.q_commanded;
-  snap.q_desired = s.q_desired;
+  snap.q_measured = s->q_measured;
+  snap.q_commanded = s->q_commanded;
+  snap.q_desired = s->q_desired;
   snap.q_measured_real = q_meas;
-  if (s.rtt_s >= 0.0) snap.status_word = s.status_word;
+  if (s->rtt_s >= 0.0) snap.status_word = s->status_word;
   snap.stats = stats;
   changed.notify_all();
 }
 
-void LinkSession::Impl::Run() {
-  if (config.realtime_priority > 0) {
-    // Like ros2_control's loops: real-time scheduling when permitted, so that a busy machine
-    // does not starve the link (a stall over 2 periods would trip the watchdog).
-    sched_param sp{};
-    sp.sched_priority = config.realtime_priority;
-    const int rc = pthread_setschedparam(pthread_self(), SCHED_FIFO, &sp);
-    char text[160];
-    if (rc == 0) {
-      std::snprintf(text, sizeof(text), "link thread: real-time priority (SCHED_FIFO %d)",
-                    sp.sched_priority);
-    } else {
-      std::snprintf(text, sizeof(text),
-                    "link thread: normal priority (SCHED_FIFO not permitted: %s)",
-                    std::strerror(rc));
-    }
-    EventLocked(text);
+void LinkSession::Impl::SetUpScheduling() {
+  if (config.realtime_priority <= 0) return;
+  // Real-time scheduling when permitted, so that a busy machine does not starve the link (a
+  // stall over 2 periods would trip the watchdog).
+  const int rc = rt::SetThreadPriority(config.realtime_priority);
+  char text[160];
+  if (rc == 0) {
+    std::snprintf(text, sizeof(text), "link thread: real-time priority (SCHED_FIFO %d)",
+                  config.realtime_priority);
+  } else {
+    std::snprintf(text, sizeof(text), "link thread: normal priority (SCHED_FIFO not permitted: %s)",
+                  std::strerror(rc));
   }
+  EventLocked(text);
+}
+
+void LinkSession::Impl::ServoOffOnExit() {
+  if (!(servo_on || send_servo_off) || !port.IsOpen()) return;
+  send_servo_off = false;
+  const std::size_t n = EncodeArmServo(false, tx.data(), tx.size());
+  Frame reply;
+  double rtt;
+  const char* detail;
+  bool hung;
+  const bool ok = Exchange(n, kCmdServo, std::max(0.05, period), &reply, &rtt, &detail, &hung);
+  servo_on = false;
+  EventLocked(ok ? "servo off (disconnect)" : "servo off sent at disconnect, no reply");
+}
+
+void LinkSession::Impl::Run() {
+  SetUpScheduling();
   const auto dt =
       std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(period));
   auto next = Clock::now();
@@ -554,28 +708,18 @@ void LinkSession::Impl::Run() {
     }
     std::this_thread::sleep_until(next);
   }
-  // Servo off on the way out, best effort.
-  if (servo_on && port.IsOpen()) {
-    std::array<std::uint16_t, kSlots + 1> w{};
-    w.fill(static_cast<std::uint16_t>(kSlotKeep));
-    for (int i = kSlotShoulderP; i <= kSlotWrist2; ++i) w[i] = 0;
-    const std::size_t n = EncodeWords(kCmdServo, 0, w.data(), kSlots + 1, tx.data(), tx.size());
-    Frame reply;
-    double rtt;
-    const char* detail;
-    bool hung;
-    const bool ok = Exchange(n, kCmdServo, std::max(0.05, period), &reply, &rtt, &detail, &hung);
-    servo_on = false;
-    std::lock_guard<std::mutex> lock(mutex);
-    Event(ok ? "servo off (disconnect)" : "servo off sent at disconnect, no reply");
-  }
+  AbandonEnable("disconnected");
+  ServoOffOnExit();  // best effort
 }
 
 LinkSession::LinkSession() : impl_(std::make_unique<Impl>()) {}
+LinkSession::LinkSession(const LinkConfig& config)
+    : config_(config), impl_(std::make_unique<Impl>()) {}
 LinkSession::~LinkSession() { Disconnect(); }
 
 void LinkSession::Connect(const LinkConfig& config) {
   Disconnect();
+  config_ = config;
   Impl& m = *impl_;
   if (!(config.rate_hz >= 10.0 && config.rate_hz <= 100.0))
     throw LinkError("link rate " + std::to_string(config.rate_hz) + " Hz is outside 10..100 Hz");
@@ -713,16 +857,24 @@ bool LinkSession::Enable(std::string* why) {
   };
   if (m.snap.state == LinkState::kEnabled) return true;
   if (m.snap.state == LinkState::kAlarm) return fail("alarm active: " + m.snap.alarm_reason);
-  if (m.snap.state != LinkState::kConnected) return fail("not connected");
+  if (m.snap.state != LinkState::kConnected) return fail(StateText(m.snap, "not connected"));
   if (!m.snap.measured_valid) return fail("no measured pose yet");
+  // The thread answers this very request (servo on confirmed, or why not); nothing else that
+  // happens meanwhile (an alarm raised and cleared) counts as an answer.
+  const std::uint64_t ask = ++m.enable_asked;
   m.req_enable = true;
-  const bool done = m.changed.wait_for(lock, std::chrono::seconds(2), [&] {
-    return m.snap.state != LinkState::kConnected || m.snap.servo_on;
+  const bool answered = m.changed.wait_for(lock, std::chrono::seconds(2), [&] {
+    return m.enable_answered >= ask || m.snap.state == LinkState::kDisconnected ||
+           m.snap.state == LinkState::kHungUp;
   });
-  if (m.snap.state == LinkState::kEnabled) return true;
-  if (!done) return fail("the board did not acknowledge servo on");
-  return fail(std::string("enable failed: state ") + ToString(m.snap.state) +
-              (m.snap.alarm ? " (" + m.snap.alarm_reason + ")" : std::string()));
+  if (m.enable_answered >= ask) {
+    if (m.enable_ok) return true;
+    return fail("enable failed: " + m.enable_why);
+  }
+  m.req_enable = false;
+  m.enable_cancel = true;  // a late confirmation must not turn the servo on
+  if (!answered) return fail("the board did not acknowledge servo on within 2 s (servo off sent)");
+  return fail("enable failed: " + StateText(m.snap, "the link went away"));
 }
 
 void LinkSession::Disable() {
@@ -776,11 +928,11 @@ void LinkSession::SetTrajectory(DesiredTrajectory q_d) {
 bool LinkSession::StartExecute(std::string* why) {
   Impl& m = *impl_;
   std::unique_lock<std::mutex> lock(m.mutex);
-  const auto fail = [&](const char* text) {
+  const auto fail = [&](const std::string& text) {
     if (why) *why = text;
     return false;
   };
-  if (m.snap.state != LinkState::kEnabled) return fail("not enabled");
+  if (m.snap.state != LinkState::kEnabled) return fail(StateText(m.snap, "not enabled"));
   if (m.mode != LinkMode::kExecute) return fail("mode is not execute");
   if (!m.pending_trajectory) return fail("no trajectory (SetTrajectory)");
   m.req_start = true;
@@ -788,7 +940,8 @@ bool LinkSession::StartExecute(std::string* why) {
     return m.snap.execute_phase == ExecutePhase::kApproach ||
            m.snap.execute_phase == ExecutePhase::kRunning || m.snap.state != LinkState::kEnabled;
   });
-  if (m.snap.state != LinkState::kEnabled) return fail("the link left the enabled state");
+  if (m.snap.state != LinkState::kEnabled)
+    return fail("execute did not start: " + StateText(m.snap, "the link left the enabled state"));
   return true;
 }
 
@@ -815,5 +968,57 @@ void LinkSession::DrainEvents(std::vector<LinkEvent>* out) {
 }
 
 BoardEmulator* LinkSession::Emulator() { return impl_->emulator.get(); }
+
+bool LinkSession::Configure(std::string* why) {
+  try {
+    Connect(config_);
+    return true;
+  } catch (const LinkError& e) {
+    if (why) *why = e.what();
+    return false;
+  }
+}
+
+bool LinkSession::Read(JointState* out) {
+  std::lock_guard<std::mutex> lock(impl_->mutex);
+  const LinkSnapshot& s = impl_->snap;
+  const bool open = s.state != LinkState::kDisconnected && s.state != LinkState::kHungUp;
+  if (!open || !s.measured_valid) return false;
+  out->t = s.time_s;
+  out->q = s.q_measured;
+  out->qd.resize(0);
+  out->valid = true;
+  return true;
+}
+
+bool LinkSession::Write(const Eigen::VectorXd& q_d) {
+  if (q_d.size() != 6 || !q_d.allFinite()) return false;
+  std::lock_guard<std::mutex> lock(impl_->mutex);
+  if (impl_->snap.state != LinkState::kEnabled || impl_->mode != LinkMode::kMirror) return false;
+  impl_->mirror_target = q_d;
+  impl_->have_mirror_target = true;
+  return true;
+}
+
+RobotLifecycle LinkSession::lifecycle() const {
+  std::lock_guard<std::mutex> lock(impl_->mutex);
+  switch (impl_->snap.state) {
+    case LinkState::kDisconnected:
+      return RobotLifecycle::kUnconfigured;
+    case LinkState::kConnected:
+      return RobotLifecycle::kInactive;
+    case LinkState::kEnabled:
+      return RobotLifecycle::kActive;
+    case LinkState::kAlarm:
+    case LinkState::kHungUp:
+      return RobotLifecycle::kFault;
+  }
+  return RobotLifecycle::kFault;
+}
+
+std::string LinkSession::StatusText() const {
+  std::lock_guard<std::mutex> lock(impl_->mutex);
+  return StateText(impl_->snap, ToString(impl_->mode));
+}
 
 }  // namespace armlab::link

@@ -37,6 +37,7 @@
 
 #include "engine/link/link_error.h"
 #include "engine/link/real_limits.h"
+#include "engine/model/robot_interface.h"
 
 namespace armlab::link {
 
@@ -136,10 +137,18 @@ struct LinkEvent {
   std::string text;
 };
 
-class LinkSession {
+// "<what>: state <state> (<alarm reason>)": what happened, for messages.
+std::string StateText(const LinkSnapshot& snap, const char* what);
+
+// The link is also a RobotInterface (engine/model/robot_interface.h) with position commands
+// (the paper's six D-H joints): Configure() = Connect(config()), Activate() = Enable(),
+// Deactivate() = Disable(), Read() = the measured joints (no velocity: qd is empty),
+// Write(q) = SetDesired(q) while enabled in Mirror mode; alarm and hang-up are kFault.
+class LinkSession final : public RobotInterface {
  public:
   LinkSession();
-  ~LinkSession();  // Disconnect(): servo off, best effort
+  explicit LinkSession(const LinkConfig& config);  // for Configure()
+  ~LinkSession() override;                         // Disconnect(): servo off, best effort
   LinkSession(const LinkSession&) = delete;
   LinkSession& operator=(const LinkSession&) = delete;
 
@@ -177,7 +186,23 @@ class LinkSession {
   // The in-process emulator when device == "emu", else nullptr (tests read its log).
   BoardEmulator* Emulator();
 
+  // The configuration Configure() connects with (the last one given to Connect()).
+  const LinkConfig& config() const { return config_; }
+  void SetConfig(const LinkConfig& config) { config_ = config; }
+
+  // RobotInterface.
+  int dof() const override { return 6; }
+  CommandKind command_kind() const override { return CommandKind::kPosition; }
+  bool Configure(std::string* why) override;
+  bool Activate(std::string* why) override { return Enable(why); }
+  void Deactivate() override { Disable(); }
+  bool Read(JointState* out) override;
+  bool Write(const Eigen::VectorXd& q_d) override;
+  RobotLifecycle lifecycle() const override;
+  std::string StatusText() const override;
+
  private:
+  LinkConfig config_;
   struct Impl;
   std::unique_ptr<Impl> impl_;
 };

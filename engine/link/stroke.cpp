@@ -186,4 +186,30 @@ RealJoints StrokeModel::FromSlots(const SlotValues& s) const {
   return q;
 }
 
+RealJoints StrokeModel::WireLsb(const RealJoints& q) const {
+  SlotValues base;
+  base.fill(0);
+  ToSlots(q, &base);
+  const RealJoints q0 = FromSlots(base);
+  RealJoints lsb{};
+  for (int i = kSlotShoulderP; i <= kSlotWrist2; ++i) {
+    for (const int d : {-1, 1}) {
+      SlotValues s = base;
+      const int v = s[i] + d;
+      if (v < -32768 || v > 32767 || v == kSlotKeep) continue;
+      s[i] = static_cast<std::int16_t>(v);
+      const RealJoints q1 = FromSlots(s);
+      for (int j = 0; j < kRealJoints; ++j) lsb[j] = std::max(lsb[j], std::abs(q1[j] - q0[j]));
+    }
+  }
+  return lsb;
+}
+
+std::size_t EncodeArmServo(bool on, std::uint8_t* out, std::size_t cap) {
+  std::array<std::uint16_t, kSlots + 1> w{};
+  w.fill(static_cast<std::uint16_t>(kSlotKeep));
+  for (int i = kSlotShoulderP; i <= kSlotWrist2; ++i) w[i] = on ? 1 : 0;
+  return EncodeWords(kCmdServo, 0, w.data(), kSlots + 1, out, cap);
+}
+
 }  // namespace armlab::link

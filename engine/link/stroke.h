@@ -78,6 +78,10 @@ class StrokeModel {
   // Writes slots 3..9 from the real joints (r_shoulder_p .. r_wrist_r); other slots as given.
   void ToSlots(const RealJoints& q, SlotValues* slots) const;
   RealJoints FromSlots(const SlotValues& slots) const;
+  // One wire LSB in joint terms at q: per joint, the largest angle change (rad) that one unit
+  // of any of its slots makes around ToSlots(q). The rounding of a command to the wire is at
+  // most this (the emulator's audit allows no more).
+  RealJoints WireLsb(const RealJoints& q) const;
 
   const std::string& description() const { return description_; }
 
@@ -86,5 +90,9 @@ class StrokeModel {
  private:
   std::string description_;
 };
+
+// 0x21 servo on (1) or off (0) for the right arm's slots 3..9, every other slot kept: the one
+// place the servo word is encoded (the link's enable, disable and exit paths).
+std::size_t EncodeArmServo(bool on, std::uint8_t* out, std::size_t cap);
 
 }  // namespace armlab::link

@@ -32,6 +32,7 @@
 #include <string>
 
 #include "engine/model/model.h"
+#include "engine/model/robot_interface.h"
 
 namespace armlab {
 
@@ -82,16 +83,19 @@ struct PlantState {
   const char* divergence_reason = "";  // static string, empty unless diverged
 };
 
-class BulletPlant {
+// The plant is also a RobotInterface (engine/model/robot_interface.h) with effort commands:
+// built kInactive (Configure() only checks it is not diverged), Write(tau) = Step(tau) while
+// active, Read() = (t, q, qd), kFault once diverged (Reset() clears it).
+class BulletPlant final : public RobotInterface {
  public:
   // Throws ModelError when the model cannot be simulated (no joints), std::invalid_argument
   // on bad options. The model is copied; its gravity is the plant's gravity.
   explicit BulletPlant(const ArmModel& model, const PlantOptions& options = {});
-  ~BulletPlant();
+  ~BulletPlant() override;
   BulletPlant(const BulletPlant&) = delete;
   BulletPlant& operator=(const BulletPlant&) = delete;
 
-  int dof() const;
+  int dof() const override;
   const ArmModel& model() const;
   const PlantOptions& options() const;
 
@@ -141,9 +145,20 @@ class BulletPlant {
                        const Eigen::VectorXd& tau, Eigen::VectorXd& qdd) const;
   void MassMatrix(const Eigen::VectorXd& q, Eigen::MatrixXd& M) const;
 
+  // RobotInterface (bullet_plant_robot.cpp).
+  CommandKind command_kind() const override { return CommandKind::kEffort; }
+  bool Configure(std::string* why) override;
+  bool Activate(std::string* why) override;
+  void Deactivate() override { active_ = false; }
+  bool Read(JointState* out) override;
+  bool Write(const Eigen::VectorXd& tau) override;
+  RobotLifecycle lifecycle() const override;
+  std::string StatusText() const override;
+
  private:
   struct Impl;
   std::unique_ptr<Impl> impl_;
+  bool active_ = false;
 };
 
 }  // namespace armlab

@@ -7,13 +7,19 @@ add_executable(control_tests
 )
 target_link_libraries(control_tests PRIVATE armlab_control GTest::gtest_main)
 armlab_warnings(control_tests)
-gtest_discover_tests(control_tests PROPERTIES LABELS control DISCOVERY_TIMEOUT 60)
+# `slow`: the two closed-loop runs over whole trajectories (about 4 s each on an idle machine).
+set(CONTROL_SLOW_TESTS
+    "Controllers.PaperSpiralMeetsTable4WithDefaultGains:Controllers.TrackSmoothJointTrajectoryOnTheEigenPlant")
+gtest_discover_tests(control_tests TEST_FILTER "-${CONTROL_SLOW_TESTS}"
+                     PROPERTIES LABELS "control;unit" DISCOVERY_TIMEOUT 60)
+gtest_discover_tests(control_tests TEST_FILTER "${CONTROL_SLOW_TESTS}"
+                     PROPERTIES LABELS "control;slow" DISCOVERY_TIMEOUT 60)
 
 # `armlab ik` as a user runs it.
 add_test(NAME control_cmd_ik_random
   COMMAND ${CMAKE_COMMAND} -DARMLAB=$<TARGET_FILE:armlab> -DOUT=${CMAKE_CURRENT_BINARY_DIR}
           -P ${CMAKE_CURRENT_SOURCE_DIR}/cmd_ik_test.cmake)
-set_tests_properties(control_cmd_ik_random PROPERTIES LABELS control)
+set_tests_properties(control_cmd_ik_random PROPERTIES LABELS "control;cli;slow")
 
 
 # No allocation in the real-time paths: the control sources again, with Eigen's runtime
@@ -24,4 +30,4 @@ target_compile_definitions(control_no_alloc_tests PRIVATE EIGEN_RUNTIME_NO_MALLO
 target_compile_options(control_no_alloc_tests PRIVATE -UNDEBUG)
 target_link_libraries(control_no_alloc_tests PRIVATE armlab_model GTest::gtest_main)
 armlab_warnings(control_no_alloc_tests)
-gtest_discover_tests(control_no_alloc_tests PROPERTIES LABELS control DISCOVERY_TIMEOUT 60)
+gtest_discover_tests(control_no_alloc_tests PROPERTIES LABELS "control;unit" DISCOVERY_TIMEOUT 60)

@@ -7,18 +7,19 @@ add_executable(armlab_link_tests
 )
 target_link_libraries(armlab_link_tests PRIVATE armlab_link GTest::gtest GTest::gtest_main)
 armlab_warnings(armlab_link_tests)
-gtest_discover_tests(armlab_link_tests PROPERTIES LABELS link DISCOVERY_TIMEOUT 30)
+gtest_discover_tests(armlab_link_tests PROPERTIES LABELS "link;unit" DISCOVERY_TIMEOUT 30)
 
 # The pty tests run the link in real time (50 Hz, a 18 ms reply window): RUN_SERIAL keeps CPU-
 # heavy tests of other areas from starving the link and emulator threads.
+# tsan-target: armlab_link_pty_tests
 add_executable(armlab_link_pty_tests test_session.cpp)
 target_link_libraries(armlab_link_pty_tests PRIVATE armlab_link GTest::gtest GTest::gtest_main)
 armlab_warnings(armlab_link_pty_tests)
-gtest_discover_tests(armlab_link_pty_tests PROPERTIES LABELS link RUN_SERIAL TRUE
+gtest_discover_tests(armlab_link_pty_tests PROPERTIES LABELS "link;tsan;slow" RUN_SERIAL TRUE
                      DISCOVERY_TIMEOUT 30)
 
 # The command line, as a user runs it (needs the armlab executable).
 if(TARGET armlab)
   add_test(NAME link_cli COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_test.sh $<TARGET_FILE:armlab>)
-  set_tests_properties(link_cli PROPERTIES LABELS link TIMEOUT 180 RUN_SERIAL TRUE)
+  set_tests_properties(link_cli PROPERTIES LABELS "link;cli;slow" TIMEOUT 300 RUN_SERIAL TRUE)
 endif()

@@ -16,6 +16,7 @@
 #include "engine/link/link_session.h"
 #include "engine/link/serial_port.h"
 #include "engine/model/r7_mapping.h"
+#include "tests/common/robot_contract.h"
 
 namespace armlab::link {
 namespace {
@@ -449,6 +450,96 @@ TEST(LinkSession, ConnectErrorsNameTheDevice) {
   EXPECT_THROW(s.Connect(r), LinkError);
 }
 
+// Issue 14: an alarm during Enable() (here the watchdog, while a board that does not answer
+// 0x21 is being confirmed with a read) fails that Enable() with the alarm named, and the
+// abandoned request must not turn the servo on later, once the alarm is cleared.
+TEST(LinkSession, EnableFailedByAnAlarmNeverTurnsTheServoOnLater) {
+  EmulatorConfig ec;
+  ec.answers_servo = false;
+  ec.faults = "no_reply@1+0.5";
+  BoardEmulator emu(ec);
+  emu.Start();
+  LinkSession s;
+  LinkConfig c;
+  c.device = emu.device();
+  c.rate_hz = kRate;
+  s.Connect(c);
+  // Ask just before the fault (by the emulator's clock): the 0x21 goes out unanswered, the
+  // reads that would confirm it are not answered either.
+  const auto emu_time = [&] {
+    const auto log = emu.Log();
+    return log.empty() ? 0.0 : log.back().t_s;
+  };
+  while (emu_time() < 0.975) std::this_thread::sleep_for(std::chrono::milliseconds(1));
+  std::string why;
+  EXPECT_FALSE(s.Enable(&why));
+  EXPECT_NE(why.find("watchdog"), std::string::npos) << why;
+  EXPECT_EQ(s.Snapshot().state, LinkState::kAlarm);
+  ASSERT_TRUE(WaitFor(
+      s, [&](const LinkSnapshot&) { return emu_time() > 1.55; }, 3.0));
+  ASSERT_TRUE(s.ClearAlarm(&why)) << why;
+  const std::uint64_t t0 = s.Snapshot().stats.ticks;
+  ASSERT_TRUE(WaitFor(
+      s, [t0](const LinkSnapshot& x) { return x.stats.ticks > t0 + 10; }, 3.0));
+  const LinkSnapshot snap = s.Snapshot();
+  EXPECT_EQ(snap.state, LinkState::kConnected);
+  EXPECT_FALSE(snap.servo_on);
+  EXPECT_FALSE(emu.ServoOn()) << "the abandoned enable must end with the servo off";
+  EXPECT_TRUE(s.Enable(&why)) << why;  // and a new request works
+  s.Disconnect();
+  EXPECT_TRUE(emu.Audit().ok()) << emu.Audit().first_violation;
+}
+
+// An early hang-up: the failure says what happened.
+TEST(LinkSession, HangUpDuringExecuteSaysSo) {
+  LinkSession s;
+  s.Connect(EmuConfig("hangup@0.3"));
+  s.SetMode(LinkMode::kExecute);
+  s.SetTrajectory(SpiralTrajectory(2.0));
+  std::string why;
+  ASSERT_TRUE(WaitFor(
+      s, [](const LinkSnapshot& x) { return x.state == LinkState::kHungUp; }, 3.0));
+  EXPECT_FALSE(s.StartExecute(&why));
+  EXPECT_NE(why.find("hung up"), std::string::npos) << why;
+  EXPECT_FALSE(s.Enable(&why));
+  EXPECT_NE(why.find("hung up"), std::string::npos) << why;
+}
+
+// The hardware seam: the link keeps the same lifecycle as the plant (tests/plant), and its
+// position commands reach the arm.
+TEST(LinkSession, IsARobotInterface) {
+  for (int attempt = 1; attempt <= kStallRetries; ++attempt) {
+    LinkSession s(EmuConfig());
+    RobotInterface& robot = s;
+    EXPECT_EQ(robot.lifecycle(), RobotLifecycle::kUnconfigured);
+    EXPECT_EQ(robot.command_kind(), CommandKind::kPosition);
+    s.SetMode(LinkMode::kMirror);
+    RealJoints target = kHome;
+    target[kShoulderY] += 0.04;
+    const DhJoints q_target = ToDh(target);
+    const Eigen::VectorXd command = q_target;
+    contract::ExpectLifecycleContract(robot, command);
+    if (Stalled(s, attempt)) continue;
+    std::string why;
+    ASSERT_TRUE(robot.Activate(&why)) << why;
+    ASSERT_TRUE(robot.Write(command));
+    JointState js;
+    const bool reached = WaitFor(
+        s,
+        [&](const LinkSnapshot&) {
+          return robot.Read(&js) && (js.q - command).cwiseAbs().maxCoeff() < 2e-3;
+        },
+        3.0);
+    if (!reached && Stalled(s, attempt)) continue;
+    EXPECT_TRUE(reached) << robot.StatusText();
+    robot.Deactivate();
+    s.Disconnect();
+    EXPECT_EQ(robot.lifecycle(), RobotLifecycle::kUnconfigured);
+    EXPECT_TRUE(s.Emulator()->Audit().ok()) << s.Emulator()->Audit().first_violation;
+    return;
+  }
+}
+
 TEST(Emulator, FaultSpecErrorsNameTheToken) {
   EXPECT_EQ(ParseFaultSpec("no_reply@1.5, estop@3+0.5,late_reply@2:0.2").size(), 3u);
   const auto f = ParseFaultSpec("late_reply@2+1:0.2");
@@ -456,6 +547,27 @@ TEST(Emulator, FaultSpecErrorsNameTheToken) {
   EXPECT_DOUBLE_EQ(f[0].at_s, 2.0);
   EXPECT_DOUBLE_EQ(f[0].duration_s, 1.0);
   EXPECT_DOUBLE_EQ(f[0].param, 0.2);
+  EXPECT_TRUE(ParseFaultSpec("").empty());
+  EXPECT_DOUBLE_EQ(ParseFaultSpec("estop@1e+1")[0].at_s, 10.0);
+  // Issue 14 D15: empty parts, hex, underflow and empty items are errors.
+  for (const char* bad : {"no_reply@1+", "late_reply@1:", "estop@0x10", "estop@1e-400", "estop@inf",
+                          "estop@-1", "late_reply@1:1e9"}) {
+    try {
+      ParseFaultSpec(bad);
+      ADD_FAILURE() << bad;
+    } catch (const LinkError& e) {
+      EXPECT_NE(std::string(e.what()).find(std::string("item 1 `") + bad + "`"), std::string::npos)
+          << e.what();
+    }
+  }
+  for (const char* bad : {",,,", "estop@1,", ",estop@1", "estop@1,,no_reply@2"}) {
+    try {
+      ParseFaultSpec(bad);
+      ADD_FAILURE() << bad;
+    } catch (const LinkError& e) {
+      EXPECT_NE(std::string(e.what()).find("empty item"), std::string::npos) << e.what();
+    }
+  }
   for (const char* bad : {"nope@1", "estop", "estop@x", "estop@1:3", "late_reply@1:-1"}) {
     try {
       ParseFaultSpec(bad);

@@ -2,7 +2,7 @@ add_executable(test_model test_model.cpp test_kdl.cpp test_loader.cpp kdl_from_u
 target_link_libraries(test_model PRIVATE armlab_model PkgConfig::KDL PkgConfig::URDFDOM
                                          GTest::gtest_main)
 armlab_warnings(test_model)
-gtest_discover_tests(test_model PROPERTIES LABELS model)
+gtest_discover_tests(test_model PROPERTIES LABELS "model;unit")
 
 # The command line: exit codes and messages of `armlab info` on good and bad input.
 add_test(NAME cli_info_asset COMMAND $<TARGET_FILE:armlab> info)
@@ -12,5 +12,5 @@ add_test(NAME cli_info_exit_codes
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli_info_test.sh $<TARGET_FILE:armlab>
                  ${ARMLAB_SHARED_DIR})
 set_tests_properties(cli_info_asset cli_info_missing_file cli_info_exit_codes
-                     PROPERTIES LABELS "model;cli")
+                     PROPERTIES LABELS "model;cli;slow")
 set_tests_properties(cli_info_exit_codes PROPERTIES SKIP_RETURN_CODE 77)

@@ -6,4 +6,11 @@ target_link_libraries(armlab_plant_tests PRIVATE armlab_plant armlab_model GTest
 target_compile_definitions(armlab_plant_tests PRIVATE ARMLAB_EXE="$<TARGET_FILE:armlab>")
 add_dependencies(armlab_plant_tests armlab)
 armlab_warnings(armlab_plant_tests)
-gtest_discover_tests(armlab_plant_tests PROPERTIES LABELS plant DISCOVERY_TIMEOUT 60)
+# `slow`: the `armlab sim` command line and the two long accuracy runs (seconds each); the
+# rest is `unit`.
+set(PLANT_SLOW_TESTS
+    "SimCommand.*:PlantAccuracy.FreeMotionAgainstAnalyticRk4:PlantAccuracy.TrackedMotionWithPaperFriction")
+gtest_discover_tests(armlab_plant_tests TEST_FILTER "-${PLANT_SLOW_TESTS}"
+                     PROPERTIES LABELS "plant;unit" DISCOVERY_TIMEOUT 60)
+gtest_discover_tests(armlab_plant_tests TEST_FILTER "${PLANT_SLOW_TESTS}"
+                     PROPERTIES LABELS "plant;slow" DISCOVERY_TIMEOUT 60)

@@ -3,10 +3,16 @@
 if(NOT TARGET armlab_ui)
   return()
 endif()
+# ui/ opens no device, starts no thread, links neither Bullet nor the robot link (issue 8).
+add_test(NAME ui_rules
+         COMMAND ${CMAKE_COMMAND} -DUI_DIR=${ARMLAB_SOURCE_DIR}/ui
+                 "-DUI_LIBS=$<JOIN:$<TARGET_PROPERTY:armlab_ui,LINK_LIBRARIES>,$<COMMA>>"
+                 -P ${CMAKE_CURRENT_SOURCE_DIR}/ui_rules.cmake)
+set_tests_properties(ui_rules PROPERTIES LABELS "ui;unit")
 add_executable(ui_scope_test scope_test.cpp)
 target_link_libraries(ui_scope_test PRIVATE armlab_ui GTest::gtest_main Threads::Threads)
 armlab_warnings(ui_scope_test)
-gtest_discover_tests(ui_scope_test PROPERTIES LABELS ui)
+gtest_discover_tests(ui_scope_test PROPERTIES LABELS "ui;unit")
 
 if(TARGET armlab_sim)
   add_executable(ui_window_test gui_window_test.cpp)
@@ -15,5 +21,5 @@ if(TARGET armlab_sim)
   target_compile_definitions(ui_window_test PRIVATE ARMLAB_EXE="$<TARGET_FILE:armlab>")
   add_dependencies(ui_window_test armlab)
   armlab_warnings(ui_window_test)
-  gtest_discover_tests(ui_window_test PROPERTIES LABELS ui TIMEOUT 180 RUN_SERIAL TRUE)
+  gtest_discover_tests(ui_window_test PROPERTIES LABELS "ui;slow" TIMEOUT 180 RUN_SERIAL TRUE)
 endif()

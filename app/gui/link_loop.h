@@ -1,0 +1,63 @@
+// The GUI's robot-link loop, beside the simulation loop (sim_loop.h): one thread that owns the
+// LinkSession (and through it the serial port, or the in-process emulator, and the link
+// thread). The panel (ui/link_panel.h) never blocks on the device:
+//   - commands: posted to a queue, carried out here one at a time (Connect, Enable, ... wait
+//     on the link for up to seconds; the view says "busy" meanwhile);
+//   - mirror: every loop period (10 ms) the simulated arm's joints, read from the mirror
+//     source, are written to the link through its RobotInterface while enabled in Mirror;
+//   - view: the link's snapshot, samples and events, published under a mutex for CopyView().
+#pragma once
+
+#include <atomic>
+#include <condition_variable>
+#include <deque>
+#include <functional>
+#include <mutex>
+#include <thread>
+
+#include "engine/link/link_session.h"
+#include "ui/link_view.h"
+
+namespace armlab::gui {
+
+class LinkLoop final : public ui::LinkChannel {
+ public:
+  // Where Mirror takes the desired joints from (the simulation loop's snapshot); called from
+  // the loop thread; false when there are none.
+  using MirrorSource = std::function<bool(ui::Vec6* q)>;
+  explicit LinkLoop(MirrorSource mirror);
+  ~LinkLoop() override;  // Stop()
+  LinkLoop(const LinkLoop&) = delete;
+  LinkLoop& operator=(const LinkLoop&) = delete;
+
+  void Start();
+  void Stop();  // disconnects (servo off, best effort) and joins
+
+  // ui::LinkChannel (any thread).
+  void Post(const ui::LinkCommand& command) override;
+  void CopyView(ui::LinkView* out) override;
+
+ private:
+  void Run();
+  std::string Handle(const ui::LinkCommand& c);  // "" or the error
+  void Mirror();
+  void PublishView();
+
+  MirrorSource mirror_;
+  link::LinkSession session_;
+  RobotInterface& robot_ = session_;  // the seam Mirror writes through
+  std::thread thread_;
+  std::atomic<bool> quit_{false};
+
+  std::mutex mu_;  // guards queue_ and view_
+  std::condition_variable wake_;
+  std::deque<ui::LinkCommand> queue_;
+  ui::LinkView view_;
+
+  // Loop thread only.
+  std::vector<link::LinkSample> drained_;
+  std::vector<link::LinkEvent> events_;
+  std::string message_;
+};
+
+}  // namespace armlab::gui

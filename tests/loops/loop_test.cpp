@@ -1,0 +1,174 @@
+// The GUI's loop threads without a window (app/gui): the robot link's loop (LinkLoop) against
+// the emulator on a pty, driven the way the panel drives it (commands in, a view out), fed by
+// the simulation loop (SimLoop) as in the GUI. These tests also run under ThreadSanitizer.
+#include <gtest/gtest.h>
+
+#include <chrono>
+#include <cstdio>
+#include <fstream>
+#include <functional>
+#include <mutex>
+#include <string>
+#include <thread>
+
+#include "app/gui/link_loop.h"
+#include "app/gui/sim_loop.h"
+#include "engine/link/emulator.h"
+#include "engine/model/r7_mapping.h"
+
+namespace armlab::gui {
+namespace {
+
+ui::Vec6 HomeDh(double shoulder_y_offset) {
+  const link::RealJoints home = link::EmulatorConfig{}.initial_pose;
+  Eigen::Matrix<double, 6, 1> r;
+  for (int j = 0; j < 6; ++j) r[j] = home[j];
+  r[link::kShoulderY] += shoulder_y_offset;
+  return R7Mapping::Fitted().ToDh(r);
+}
+
+// Polls the view like the panel does once a frame, until pred holds or timeout_s passes.
+bool WaitView(LinkLoop& loop, ui::LinkView* view,
+              const std::function<bool(const ui::LinkView&)>& pred, double timeout_s,
+              std::vector<std::string>* events = nullptr) {
+  const auto end = std::chrono::steady_clock::now() +
+                   std::chrono::milliseconds(static_cast<int>(timeout_s * 1000));
+  for (;;) {
+    loop.CopyView(view);
+    if (events) events->insert(events->end(), view->events.begin(), view->events.end());
+    if (pred(*view)) return true;
+    if (std::chrono::steady_clock::now() > end) return false;
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  }
+}
+
+ui::LinkCommand Cmd(ui::LinkCommandType type) {
+  ui::LinkCommand c;
+  c.type = type;
+  return c;
+}
+
+TEST(LinkLoop, PanelCommandsDriveTheEmulatedRobotAndMirrorFollowsTheSource) {
+  const ui::Vec6 target = HomeDh(0.04);
+  std::mutex mu;
+  int mirror_reads = 0;
+  LinkLoop loop([&](ui::Vec6* q) {
+    std::lock_guard<std::mutex> lock(mu);
+    ++mirror_reads;
+    *q = target;
+    return true;
+  });
+  loop.Start();
+  ui::LinkView view;
+  std::vector<std::string> events;
+  ui::LinkCommand connect = Cmd(ui::LinkCommandType::kConnect);
+  connect.device = "emu";
+  connect.rate_hz = 50.0;
+  loop.Post(connect);
+  ASSERT_TRUE(WaitView(
+      loop, &view, [](const ui::LinkView& v) { return v.state == "connected" && !v.busy; }, 10.0,
+      &events))
+      << view.state << " " << view.message;
+  EXPECT_EQ(view.message, "connect: done");
+  EXPECT_EQ(view.device.rfind("/dev/pts/", 0), 0u) << view.device;
+  EXPECT_TRUE(view.measured_valid);
+
+  ui::LinkCommand mirror = Cmd(ui::LinkCommandType::kSetMode);
+  mirror.mode = ui::LinkModeChoice::kMirror;
+  loop.Post(mirror);
+  loop.Post(Cmd(ui::LinkCommandType::kServoOn));
+  ASSERT_TRUE(WaitView(
+      loop, &view, [](const ui::LinkView& v) { return v.servo_on && !v.busy; }, 10.0, &events))
+      << view.state << " " << view.message;
+  EXPECT_EQ(view.mode, "mirror");
+  // The loop writes the source's joints to the link; the emulated arm gets there.
+  size_t samples = 0;
+  ASSERT_TRUE(WaitView(
+      loop, &view,
+      [&](const ui::LinkView& v) {
+        samples += v.samples.size();
+        return v.measured_valid && (v.q_measured - target).cwiseAbs().maxCoeff() < 2e-3;
+      },
+      10.0, &events))
+      << view.state << " " << view.alarm_reason;
+  EXPECT_GT(samples, 0u);
+  {
+    std::lock_guard<std::mutex> lock(mu);
+    EXPECT_GT(mirror_reads, 0);
+  }
+
+  loop.Post(Cmd(ui::LinkCommandType::kDisconnect));
+  ASSERT_TRUE(WaitView(
+      loop, &view, [](const ui::LinkView& v) { return v.state == "disconnected" && !v.busy; }, 10.0,
+      &events));
+  loop.Stop();
+  bool servo_on_event = false;
+  for (const auto& e : events) servo_on_event |= e.find("servo on") != std::string::npos;
+  EXPECT_TRUE(servo_on_event);
+}
+
+TEST(LinkLoop, ABadDeviceIsReportedAndNothingConnects) {
+  LinkLoop loop(nullptr);
+  loop.Start();
+  ui::LinkCommand connect = Cmd(ui::LinkCommandType::kConnect);
+  connect.device = "/dev/armlab_no_such_port";
+  loop.Post(connect);
+  ui::LinkView view;
+  ASSERT_TRUE(WaitView(
+      loop, &view, [](const ui::LinkView& v) { return !v.busy && !v.message.empty(); }, 10.0));
+  EXPECT_NE(view.message.find("/dev/armlab_no_such_port"), std::string::npos) << view.message;
+  EXPECT_EQ(view.state, "disconnected");
+  loop.Post(Cmd(ui::LinkCommandType::kServoOn));
+  ASSERT_TRUE(WaitView(
+      loop, &view, [](const ui::LinkView& v) { return !v.busy; }, 10.0));
+  EXPECT_NE(view.message.find("servo on: "), std::string::npos) << view.message;
+  EXPECT_FALSE(view.servo_on);
+}
+
+// As in the GUI: the link mirrors the simulation loop's arm, each in its own thread.
+TEST(Loops, LinkMirrorsTheSimulationLoop) {
+  const std::string path = std::string(LOOPS_TEST_TMP) + "/short_spiral.json";
+  {
+    std::ofstream f(path);
+    f << R"({"name": "short_spiral", "urdf": ")" << ARMLAB_SOURCE_DIR
+      << R"(/assets/r7f_arm.urdf", "duration_s": 1.0, "trajectory": {"type": "spiral"}})";
+  }
+  SimLoop sim;
+  sim.Start(path, /*start_paused=*/false, /*realtime=*/false);
+  LinkLoop link([&sim, snap = std::make_shared<ui::Snapshot>()](ui::Vec6* q) {
+    sim.CopySnapshot(snap.get());
+    *q = snap->q.head<6>();
+    return snap->tick > 0;
+  });
+  link.Start();
+  ui::LinkCommand connect = Cmd(ui::LinkCommandType::kConnect);
+  connect.device = "emu";
+  link.Post(connect);
+  ui::LinkCommand mirror = Cmd(ui::LinkCommandType::kSetMode);
+  mirror.mode = ui::LinkModeChoice::kMirror;
+  link.Post(mirror);
+  link.Post(Cmd(ui::LinkCommandType::kServoOn));
+  ui::LinkView view;
+  ASSERT_TRUE(WaitView(
+      link, &view, [](const ui::LinkView& v) { return v.servo_on && !v.busy; }, 20.0))
+      << view.state << " " << view.message;
+  // Mirror streams: the link's desired joints are the simulated arm's.
+  size_t moving = 0;
+  ASSERT_TRUE(WaitView(
+      link, &view,
+      [&](const ui::LinkView& v) {
+        for (const auto& s : v.samples) moving += s.q_desired != v.samples.front().q_desired;
+        return moving > 5 || v.alarm;
+      },
+      20.0))
+      << view.state;
+  EXPECT_FALSE(view.alarm) << view.alarm_reason;
+  ui::Snapshot snap;
+  sim.CopySnapshot(&snap);
+  EXPECT_GT(snap.tick, 0u);
+  link.Stop();
+  sim.Stop();
+}
+
+}  // namespace
+}  // namespace armlab::gui

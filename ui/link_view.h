@@ -1,0 +1,69 @@
+// What the robot-link panel exchanges with the link's loop (app/gui/link_loop.h), like
+// Snapshot / Command with the simulation loop: the panel reads a LinkView and posts
+// LinkCommands; the loop owns the port, the session and their threads. Plain data: no device,
+// no thread, no engine/link header here.
+#pragma once
+
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "ui/snapshot.h"
+
+namespace armlab::ui {
+
+enum class LinkCommandType : std::uint8_t {
+  kConnect,  // device, tables_dir, rate_hz
+  kDisconnect,
+  kServoOn,
+  kServoOff,
+  kSetMode,  // mode
+  kExecute,  // q_d, dt: stream the scenario's joint reference
+  kClearAlarm,
+};
+enum class LinkModeChoice : std::uint8_t { kMonitor, kMirror, kExecute };
+
+struct LinkCommand {
+  LinkCommandType type = LinkCommandType::kConnect;
+  std::string device = "emu", tables_dir;
+  double rate_hz = 50.0;
+  LinkModeChoice mode = LinkModeChoice::kMonitor;
+  std::shared_ptr<const std::vector<Vec6>> q_d;  // kExecute: one per dt (SceneInfo::q_d)
+  double dt = 0.001;
+};
+
+struct LinkJointSample {
+  double t = 0.0;  // s since connect
+  Vec6 q_desired = Vec6::Zero(), q_measured = Vec6::Zero();
+};
+
+struct LinkView {
+  bool connected = false;              // port open (connected, enabled or alarm)
+  std::string state = "disconnected";  // link::ToString(LinkState)
+  std::string mode = "monitor";
+  bool servo_on = false;
+  bool alarm = false;
+  std::string alarm_reason;
+  bool busy = false;    // a command is being carried out (connect, servo on, ...)
+  std::string message;  // outcome of the last command ("connect: done", or the error)
+  std::string device;   // the port (the emulator's pty for "emu")
+  std::uint64_t replies = 0, misses = 0;
+  double rtt_p99_s = 0.0;
+  bool measured_valid = false;
+  Vec6 q_measured = Vec6::Zero();  // D-H joints, for the ghost arm
+  // Since the last copy (moved out by LinkChannel::CopyView).
+  std::vector<LinkJointSample> samples;
+  std::vector<std::string> events;  // "  1.23 s  text"
+};
+
+// Implemented by the app's link loop; the panel holds a pointer (null: no link in this build).
+class LinkChannel {
+ public:
+  virtual ~LinkChannel() = default;
+  virtual void Post(const LinkCommand& command) = 0;  // never blocks on the device
+  // Copies the latest view into *out and moves the new samples and events into it.
+  virtual void CopyView(LinkView* out) = 0;
+};
+
+}  // namespace armlab::ui
