@@ -12,13 +12,13 @@
 #include <sstream>
 
 #include "app/command.h"
-#include "engine/sim/compare.h"
-#include "engine/sim/report.h"
-#include "engine/sim/svg_plot.h"
 #include "control/ik.h"
 #include "control/trajectory.h"
 #include "engine/model/dynamics.h"
 #include "engine/model/r7_mapping.h"
+#include "engine/sim/compare.h"
+#include "engine/sim/report.h"
+#include "engine/sim/svg_plot.h"
 
 namespace armlab::app {
 namespace {

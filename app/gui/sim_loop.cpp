@@ -9,10 +9,10 @@
 #include <cstdio>
 #include <nlohmann/json.hpp>
 
-#include "engine/sim/scenario.h"
-#include "engine/sim/session.h"
 #include "control/controller.h"
 #include "engine/rt/realtime.h"
+#include "engine/sim/scenario.h"
+#include "engine/sim/session.h"
 
 namespace armlab::gui {
 namespace {

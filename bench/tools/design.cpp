@@ -8,11 +8,11 @@
 #include <string>
 #include <vector>
 
-#include "tests/control/arm_sim.h"
 #include "control/controllers.h"
 #include "control/ik.h"
 #include "control/trajectory.h"
 #include "engine/model/r7_mapping.h"
+#include "tests/control/arm_sim.h"
 #ifdef ARMLAB_HAVE_PLANT
 #include "engine/plant/bullet_plant.h"
 #endif

@@ -770,7 +770,8 @@ void LinkSession::Connect(const LinkConfig& config) {
     m.snap.device = path;
     m.snap.tables = m.model.description();
     m.snap.rate_hz = config.rate_hz;
-    m.mode = LinkMode::kMonitor;
+    // The mode stays what the caller chose (SetMode before or after Connect); no motion
+    // without Enable() anyway.
     m.have_mirror_target = false;
     m.req_enable = m.req_disable = m.req_clear = m.req_start = false;
   }

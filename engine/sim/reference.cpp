@@ -7,10 +7,10 @@
 #include <chrono>
 #include <cmath>
 
-#include "engine/sim/session.h"
 #include "control/ik.h"
 #include "control/trajectory.h"
 #include "engine/model/dynamics.h"
+#include "engine/sim/session.h"
 
 namespace armlab::sim {
 namespace {

@@ -7,7 +7,11 @@ add_executable(armlab_link_tests
 )
 target_link_libraries(armlab_link_tests PRIVATE armlab_link GTest::gtest GTest::gtest_main)
 armlab_warnings(armlab_link_tests)
-gtest_discover_tests(armlab_link_tests PROPERTIES LABELS "link;unit" DISCOVERY_TIMEOUT 30)
+# The ten-million-frame fuzz run is `slow` (seconds); the rest is `unit`.
+gtest_discover_tests(armlab_link_tests TEST_FILTER "-FrameFuzz.*"
+                     PROPERTIES LABELS "link;unit" DISCOVERY_TIMEOUT 30)
+gtest_discover_tests(armlab_link_tests TEST_FILTER "FrameFuzz.*"
+                     PROPERTIES LABELS "link;slow" DISCOVERY_TIMEOUT 30)
 
 # The pty tests run the link in real time (50 Hz, a 18 ms reply window): RUN_SERIAL keeps CPU-
 # heavy tests of other areas from starving the link and emulator threads.

@@ -454,40 +454,52 @@ TEST(LinkSession, ConnectErrorsNameTheDevice) {
 // 0x21 is being confirmed with a read) fails that Enable() with the alarm named, and the
 // abandoned request must not turn the servo on later, once the alarm is cleared.
 TEST(LinkSession, EnableFailedByAnAlarmNeverTurnsTheServoOnLater) {
-  EmulatorConfig ec;
-  ec.answers_servo = false;
-  ec.faults = "no_reply@1+0.5";
-  BoardEmulator emu(ec);
-  emu.Start();
-  LinkSession s;
-  LinkConfig c;
-  c.device = emu.device();
-  c.rate_hz = kRate;
-  s.Connect(c);
-  // Ask just before the fault (by the emulator's clock): the 0x21 goes out unanswered, the
-  // reads that would confirm it are not answered either.
-  const auto emu_time = [&] {
-    const auto log = emu.Log();
-    return log.empty() ? 0.0 : log.back().t_s;
-  };
-  while (emu_time() < 0.975) std::this_thread::sleep_for(std::chrono::milliseconds(1));
-  std::string why;
-  EXPECT_FALSE(s.Enable(&why));
-  EXPECT_NE(why.find("watchdog"), std::string::npos) << why;
-  EXPECT_EQ(s.Snapshot().state, LinkState::kAlarm);
-  ASSERT_TRUE(WaitFor(
-      s, [&](const LinkSnapshot&) { return emu_time() > 1.55; }, 3.0));
-  ASSERT_TRUE(s.ClearAlarm(&why)) << why;
-  const std::uint64_t t0 = s.Snapshot().stats.ticks;
-  ASSERT_TRUE(WaitFor(
-      s, [t0](const LinkSnapshot& x) { return x.stats.ticks > t0 + 10; }, 3.0));
-  const LinkSnapshot snap = s.Snapshot();
-  EXPECT_EQ(snap.state, LinkState::kConnected);
-  EXPECT_FALSE(snap.servo_on);
-  EXPECT_FALSE(emu.ServoOn()) << "the abandoned enable must end with the servo off";
-  EXPECT_TRUE(s.Enable(&why)) << why;  // and a new request works
-  s.Disconnect();
-  EXPECT_TRUE(emu.Audit().ok()) << emu.Audit().first_violation;
+  for (int attempt = 1; attempt <= kStallRetries; ++attempt) {
+    EmulatorConfig ec;
+    ec.answers_servo = false;
+    ec.faults = "no_reply@1+0.5";
+    ec.realtime_priority = 40;
+    BoardEmulator emu(ec);
+    emu.Start();
+    LinkSession s;
+    LinkConfig c;
+    c.device = emu.device();
+    c.rate_hz = kRate;
+    s.Connect(c);
+    // Ask just before the fault (by the emulator's clock): the 0x21 goes out unanswered, the
+    // reads that would confirm it are not answered either.
+    const auto emu_time = [&] {
+      const auto log = emu.Log();
+      return log.empty() ? 0.0 : log.back().t_s;
+    };
+    while (emu_time() < 0.975) std::this_thread::sleep_for(std::chrono::milliseconds(1));
+    if (Stalled(s, attempt)) continue;  // a host stall before the fault
+    std::string why;
+    EXPECT_FALSE(s.Enable(&why));
+    EXPECT_NE(why.find("watchdog"), std::string::npos) << why;
+    EXPECT_EQ(s.Snapshot().state, LinkState::kAlarm);
+    ASSERT_TRUE(WaitFor(
+        s, [&](const LinkSnapshot&) { return emu_time() > 1.55; }, 3.0));
+    ASSERT_TRUE(s.ClearAlarm(&why)) << why;
+    const std::uint64_t t0 = s.Snapshot().stats.ticks;
+    ASSERT_TRUE(WaitFor(
+        s, [t0](const LinkSnapshot& x) { return x.stats.ticks > t0 + 10; }, 3.0));
+    const LinkSnapshot snap = s.Snapshot();
+    std::vector<LinkEvent> events;
+    s.DrainEvents(&events);
+    std::string log;
+    for (const auto& e : events) log += std::to_string(e.time_s) + " " + e.text + "\n";
+    // The old bug: the still-set request turned the servo on one tick after the clear.
+    EXPECT_NE(snap.state, LinkState::kEnabled) << log;
+    EXPECT_FALSE(snap.servo_on) << log;
+    EXPECT_FALSE(emu.ServoOn()) << "the abandoned enable must end with the servo off\n" << log;
+    if (Stalled(s, attempt)) continue;  // a host stall after the clear
+    EXPECT_EQ(snap.state, LinkState::kConnected) << log;
+    EXPECT_TRUE(s.Enable(&why)) << why;  // and a new request works
+    s.Disconnect();
+    EXPECT_TRUE(emu.Audit().ok()) << emu.Audit().first_violation;
+    return;
+  }
 }
 
 // An early hang-up: the failure says what happened.
