@@ -815,6 +815,9 @@ void LinkSession::Connect(const LinkConfig& config) {
       std::lock_guard<std::mutex> lock(m.mutex);
       m.snap.state = m.state;
     }
+    if (hung)
+      throw LinkError("robot link: the port " + path + " hung up during the connect handshake (" +
+                      detail + "); check the cable and the board, then connect again");
     throw LinkError("robot link: no valid reply from the board on " + path + " within " +
                     std::to_string(config.connect_timeout_s) + " s (" + detail +
                     "); is it the upper board, powered, at 1 Mbaud?");

@@ -24,7 +24,11 @@ bool BulletPlant::Read(JointState* out) {
   return true;
 }
 
-bool BulletPlant::Write(const Eigen::VectorXd& tau) { return active_ && Step(tau); }
+bool BulletPlant::Write(const Eigen::VectorXd& tau) {
+  // A bad command is refused, not a divergence of the plant (Step() would flag one).
+  if (!active_ || tau.size() != dof() || !tau.allFinite()) return false;
+  return Step(tau);
+}
 
 RobotLifecycle BulletPlant::lifecycle() const {
   if (diverged()) return RobotLifecycle::kFault;

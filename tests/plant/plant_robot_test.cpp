@@ -31,7 +31,7 @@ TEST(PlantAsRobot, KeepsTheLifecycleContract) {
 TEST(PlantAsRobot, WriteStepsLikeStepAndDivergenceIsAFault) {
   const ArmModel model = AssetModel();
   const Eigen::VectorXd q0 = Eigen::VectorXd::Constant(model.dof(), 0.1);
-  const Eigen::VectorXd tau = Eigen::VectorXd::Constant(model.dof(), 0.5);
+  const Eigen::VectorXd tau = Eigen::VectorXd::Constant(model.dof(), 0.01);
   BulletPlant direct(model), seam(model);
   direct.Reset(q0);
   seam.Reset(q0);
