@@ -12,7 +12,7 @@ LinkPanel::LinkPanel() {
   scope_.unit = "rad";
 }
 
-bool LinkPanel::Ghost(Vec6* q) const {
+bool LinkPanel::Ghost(Eigen::VectorXd* q) const {
   if (!channel_ || !view_.connected || !view_.measured_valid) return false;
   *q = view_.q_measured;
   return true;
@@ -94,7 +94,7 @@ void LinkPanel::Draw(const SceneInfo& scene) {
     if (mode_ == 2 && ImGui::Button("Execute q_d(t)")) {
       LinkCommand c;
       c.type = LinkCommandType::kExecute;
-      c.q_d = std::make_shared<const std::vector<Vec6>>(scene.q_d);
+      c.q_d = std::make_shared<const std::vector<Eigen::VectorXd>>(scene.q_d);
       c.dt = scene.dt;
       channel_->Post(c);
     }

@@ -24,7 +24,7 @@ class LinkPanel {
   // Called every frame: copies the link's view, appends its samples to the scope history.
   void Update();
   // Measured joints for the ghost arm; false when none (not connected).
-  bool Ghost(Vec6* q) const;
+  bool Ghost(Eigen::VectorXd* q) const;
   bool available() const { return channel_ != nullptr; }
   // "disconnected", "connected", "enabled", "alarm", "hung up" (link::ToString), or "none".
   std::string state() const { return channel_ ? view_.state : "none"; }

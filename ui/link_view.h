@@ -13,6 +13,8 @@
 
 namespace armlab::ui {
 
+using LinkJoints = Eigen::Matrix<double, 6, 1>;  // the paper's six D-H joints (rad)
+
 enum class LinkCommandType : std::uint8_t {
   kConnect,  // device, tables_dir, rate_hz
   kDisconnect,
@@ -29,13 +31,13 @@ struct LinkCommand {
   std::string device = "emu", tables_dir;
   double rate_hz = 50.0;
   LinkModeChoice mode = LinkModeChoice::kMonitor;
-  std::shared_ptr<const std::vector<Vec6>> q_d;  // kExecute: one per dt (SceneInfo::q_d)
+  std::shared_ptr<const std::vector<Eigen::VectorXd>> q_d;  // kExecute: SceneInfo::q_d, per dt
   double dt = 0.001;
 };
 
 struct LinkJointSample {
   double t = 0.0;  // s since connect
-  Vec6 q_desired = Vec6::Zero(), q_measured = Vec6::Zero();
+  LinkJoints q_desired = LinkJoints::Zero(), q_measured = LinkJoints::Zero();
 };
 
 struct LinkView {
@@ -51,7 +53,7 @@ struct LinkView {
   std::uint64_t replies = 0, misses = 0;
   double rtt_p99_s = 0.0;
   bool measured_valid = false;
-  Vec6 q_measured = Vec6::Zero();  // D-H joints, for the ghost arm
+  LinkJoints q_measured = LinkJoints::Zero();  // for the ghost arm
   // Since the last copy (moved out by LinkChannel::CopyView).
   std::vector<LinkJointSample> samples;
   std::vector<std::string> events;  // "  1.23 s  text"

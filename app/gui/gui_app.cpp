@@ -217,10 +217,10 @@ int RunGui(const GuiOptions& opt) {
   SimLoop loop;
   loop.Start(scenario, opt.paused, opt.realtime);
   // The robot link's loop mirrors the simulated arm's joints (its own thread, at 100 Hz).
-  LinkLoop link_loop([&loop, snap = std::make_shared<ui::Snapshot>()](ui::Vec6* q) {
+  LinkLoop link_loop([&loop, snap = std::make_shared<ui::Snapshot>()](ui::LinkJoints* q) {
     loop.CopySnapshot(snap.get());
-    if (snap->q.size() < 6) return false;  // the link drives the paper's six joints
-    *q = snap->q.head<6>();
+    if (snap->q.size() != 6) return false;  // the link drives the paper's six joints
+    *q = snap->q;
     return true;
   });
   link_loop.Start();

@@ -111,7 +111,7 @@ std::string LinkLoop::Handle(const ui::LinkCommand& c) {
       const double dt = c.dt;
       session_.SetTrajectory([q_d, dt](double t, link::DhJoints* out) {
         const std::size_t k = static_cast<std::size_t>(t / dt);
-        if (k >= q_d->size()) return false;
+        if (k >= q_d->size() || (*q_d)[k].size() != 6) return false;
         *out = (*q_d)[k];
         return true;
       });
@@ -124,7 +124,7 @@ std::string LinkLoop::Handle(const ui::LinkCommand& c) {
 }
 
 void LinkLoop::Mirror() {
-  ui::Vec6 q;
+  ui::LinkJoints q;
   if (robot_.lifecycle() != RobotLifecycle::kActive || !mirror_ || !mirror_(&q)) return;
   robot_.Write(q);  // refused (false) unless in Mirror mode: nothing to do then
 }

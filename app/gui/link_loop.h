@@ -24,7 +24,7 @@ class LinkLoop final : public ui::LinkChannel {
  public:
   // Where Mirror takes the desired joints from (the simulation loop's snapshot); called from
   // the loop thread; false when there are none.
-  using MirrorSource = std::function<bool(ui::Vec6* q)>;
+  using MirrorSource = std::function<bool(ui::LinkJoints* q)>;
   explicit LinkLoop(MirrorSource mirror);
   ~LinkLoop() override;  // Stop()
   LinkLoop(const LinkLoop&) = delete;

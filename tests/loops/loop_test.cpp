@@ -19,7 +19,7 @@
 namespace armlab::gui {
 namespace {
 
-ui::Vec6 HomeDh(double shoulder_y_offset) {
+ui::LinkJoints HomeDh(double shoulder_y_offset) {
   const link::RealJoints home = link::EmulatorConfig{}.initial_pose;
   Eigen::Matrix<double, 6, 1> r;
   for (int j = 0; j < 6; ++j) r[j] = home[j];
@@ -49,10 +49,10 @@ ui::LinkCommand Cmd(ui::LinkCommandType type) {
 }
 
 TEST(LinkLoop, PanelCommandsDriveTheEmulatedRobotAndMirrorFollowsTheSource) {
-  const ui::Vec6 target = HomeDh(0.04);
+  const ui::LinkJoints target = HomeDh(0.04);
   std::mutex mu;
   int mirror_reads = 0;
-  LinkLoop loop([&](ui::Vec6* q) {
+  LinkLoop loop([&](ui::LinkJoints* q) {
     std::lock_guard<std::mutex> lock(mu);
     ++mirror_reads;
     *q = target;
@@ -135,9 +135,10 @@ TEST(Loops, LinkMirrorsTheSimulationLoop) {
   }
   SimLoop sim;
   sim.Start(path, /*start_paused=*/false, /*realtime=*/false);
-  LinkLoop link([&sim, snap = std::make_shared<ui::Snapshot>()](ui::Vec6* q) {
+  LinkLoop link([&sim, snap = std::make_shared<ui::Snapshot>()](ui::LinkJoints* q) {
     sim.CopySnapshot(snap.get());
-    *q = snap->q.head<6>();
+    if (snap->q.size() != 6) return false;
+    *q = snap->q;
     return snap->tick > 0;
   });
   link.Start();
