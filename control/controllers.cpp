@@ -66,9 +66,10 @@ const Eigen::VectorXd& ControllerBase::Update(const Measured& x, const JointRefe
   r_ = ed_ + lambda * e_;         // Eq. 14
   xi1_ = ref.qdd + lambda * ed_;  // Eq. 33
   xi2_ = ref.qd + lambda * e_;
-  M_ = MassMatrix(model_, data_, x.q);
-  C_ = CoriolisMatrix(model_, data_, x.q, x.qd);
-  G_ = GravityTorques(model_, data_, x.q);
+  ComputeAllTerms(model_, data_, x.q, x.qd);  // one kinematics pass for M, C, G (and J, FK)
+  M_ = data_.M;
+  C_ = data_.C;
+  G_ = data_.G;
   if (g_.inertia_scale != 0) {
     s_ = M_.diagonal();
   } else {

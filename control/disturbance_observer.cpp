@@ -15,16 +15,28 @@ void DisturbanceObserver::Resize(int n) {
   E_.setZero(n, n);
   A_.setZero(n, n);
   V_.setZero(n, n);
+  T_.setZero(n, n);
+  have_v_ = false;
   ldlt_.compute(Eigen::MatrixXd::Identity(n, n));  // sizes the workspace (and sets its info)
   first_ = true;
 }
 
 // Cyclic Jacobi: M = V diag(A) V^T in place (allocation-free, unlike Eigen's
-// SelfAdjointEigenSolver, and accurate for the small eigenvalues of the wrist).
+// SelfAdjointEigenSolver, and accurate for the small eigenvalues of the wrist). Warm: starts
+// from A = V^T M V with the previous V.
 void DisturbanceObserver::SymmetricEigen(const Eigen::MatrixXd& M) {
   const int n = static_cast<int>(M.rows());
-  A_ = M;
-  V_.setIdentity();
+  if (warm_ && have_v_ && ++since_cold_ < kColdEvery) {
+    T_.noalias() = M * V_;
+    A_.noalias() = V_.transpose() * T_;
+    for (int p = 0; p < n; ++p)
+      for (int q = p + 1; q < n; ++q) A_(p, q) = A_(q, p) = 0.5 * (A_(p, q) + A_(q, p));
+  } else {
+    A_ = M;
+    V_.setIdentity();
+    since_cold_ = 0;
+  }
+  have_v_ = true;
   const double scale = A_.diagonal().cwiseAbs().maxCoeff();
   for (int sweep = 0; sweep < 50; ++sweep) {
     double off = 0;
@@ -48,6 +60,7 @@ void DisturbanceObserver::Reset(const Eigen::VectorXd& qd0) {
   z_.setZero();
   qd_prev_ = qd0;
   first_ = true;
+  have_v_ = false;
 }
 
 const Eigen::VectorXd& DisturbanceObserver::Update(const Eigen::MatrixXd& M,

@@ -11,6 +11,10 @@
 //               over the period is what Eq. 50 uses instead of q_dd)
 //   rho_hat_k = rho_bar + E (rho_hat_{k-1} - rho_bar),  E = exp(-c M^-1 dt)
 //              = V diag(exp(-c dt / d_i)) V^T with M = V diag(d) V^T (Jacobi)
+// The Jacobi iteration is warm-started from the previous tick's eigenvectors (M moves little in
+// one period: two or three sweeps instead of a cold start's six or more), with a cold start
+// every kColdEvery ticks so that V stays orthogonal to round-off; tests/control checks it
+// against the cold start to 1e-12.
 // Every mode is stable for any c > 0 and dt (|E| < 1), and c only sets each mode's time
 // constant d_i / c. kEuler is Eq. 50 by forward Euler, kept to show the divergence.
 #pragma once
@@ -30,9 +34,16 @@ class DisturbanceObserver {
                                 const Eigen::VectorXd& qd, const Eigen::VectorXd& tau_prev,
                                 double c, double dt, Method method);
   const Eigen::VectorXd& rho_hat() const { return rho_hat_; }
+  // false: a cold Jacobi start every tick (the reference the warm start is tested against).
+  void set_warm_start(bool warm) { warm_ = warm; }
+  static constexpr int kColdEvery = 1000;
 
  private:
   void SymmetricEigen(const Eigen::MatrixXd& M);
+  bool warm_ = true;
+  bool have_v_ = false;
+  int since_cold_ = 0;
+  Eigen::MatrixXd T_;
   Eigen::VectorXd rho_hat_, qd_prev_, rho_bar_, tmp_, z_;
   Eigen::MatrixXd E_;
   Eigen::MatrixXd A_, V_;

@@ -108,9 +108,9 @@ const Eigen::Isometry3d& TipPose(const ArmModel& model, ArmData& data, const Eig
   return data.oMtip;
 }
 
-const Matrix6Xd& FrameJacobian(const ArmModel& model, ArmData& data, const Eigen::VectorXd& q,
-                               int frame) {
-  ForwardKinematics(model, data, q);
+namespace {
+// Jacobian of a frame on the current kinematics.
+const Matrix6Xd& JacobianFromKinematics(const ArmModel& model, ArmData& data, int frame) {
   const int fi = frame < 0 ? model.tip_frame : frame;
   const Frame& fr = model.frames.at(static_cast<size_t>(fi));
   const Eigen::Vector3d p = data.oMf[static_cast<size_t>(fi)].translation();
@@ -120,6 +120,13 @@ const Matrix6Xd& FrameJacobian(const ArmModel& model, ArmData& data, const Eigen
     data.J.col(i) << data.S.col(i).tail<3>() + w.cross(p), w;
   }
   return data.J;
+}
+}  // namespace
+
+const Matrix6Xd& FrameJacobian(const ArmModel& model, ArmData& data, const Eigen::VectorXd& q,
+                               int frame) {
+  ForwardKinematics(model, data, q);
+  return JacobianFromKinematics(model, data, frame);
 }
 
 namespace {
@@ -208,15 +215,40 @@ const Eigen::VectorXd& GravityTorques(const ArmModel& model, ArmData& data,
   return data.G;
 }
 
-const Eigen::MatrixXd& MassMatrix(const ArmModel& model, ArmData& data, const Eigen::VectorXd& q) {
-  BodyKinematics(model, data, q);
-  BodyInertias(model, data);
+namespace {
+// M from the composite inertias data.Ic (CRBA's second half).
+void MassFromComposites(const ArmModel& model, ArmData& data) {
+  const int n = model.dof();
+  for (int i = 0; i < n; ++i) {
+    const Vector6d F = data.Ic[static_cast<size_t>(i)] * data.S.col(i);
+    for (int j = 0; j <= i; ++j) {
+      data.M(i, j) = data.M(j, i) = data.S.col(j).dot(F);
+    }
+  }
+}
+
+void CompositeInertias(const ArmModel& model, ArmData& data) {
   const int n = model.dof();
   for (int i = n - 1; i >= 0; --i) {
     const size_t ui = static_cast<size_t>(i);
     data.Ic[ui] = data.I[ui];
     if (i + 1 < n) data.Ic[ui] += data.Ic[ui + 1];
   }
+}
+}  // namespace
+
+const Eigen::MatrixXd& MassMatrixFromKinematics(const ArmModel& model, ArmData& data) {
+  BodyInertias(model, data);
+  CompositeInertias(model, data);
+  MassFromComposites(model, data);
+  return data.M;
+}
+
+const Eigen::MatrixXd& MassMatrix(const ArmModel& model, ArmData& data, const Eigen::VectorXd& q) {
+  BodyKinematics(model, data, q);
+  BodyInertias(model, data);
+  CompositeInertias(model, data);
+  const int n = model.dof();
   for (int i = 0; i < n; ++i) {
     const Vector6d F = data.Ic[static_cast<size_t>(i)] * data.S.col(i);
     for (int j = 0; j <= i; ++j) {
@@ -226,10 +258,9 @@ const Eigen::MatrixXd& MassMatrix(const ArmModel& model, ArmData& data, const Ei
   return data.M;
 }
 
-const Eigen::MatrixXd& CoriolisMatrix(const ArmModel& model, ArmData& data,
-                                      const Eigen::VectorXd& q, const Eigen::VectorXd& qd) {
-  BodyKinematics(model, data, q);
-  BodyInertias(model, data);
+namespace {
+// C on the current kinematics and inertias; leaves the composite inertias in data.Ic.
+void CoriolisFromInertias(const ArmModel& model, ArmData& data, const Eigen::VectorXd& qd) {
   const int n = model.dof();
   // Body velocities and Sdot_j = v_j x S_j.
   Vector6d v = Vector6d::Zero();
@@ -274,7 +305,38 @@ const Eigen::MatrixXd& CoriolisMatrix(const ArmModel& model, ArmData& data,
     const Vector6d y = data.Ic[ui] * data.Sdot.col(i) + data.Bc[ui] * data.S.col(i);
     for (int r = 0; r < i; ++r) data.C(r, i) = data.S.col(r).dot(y);
   }
+}
+
+// G from the composite mass moments: G_i = -S_i^T [sum m c x g; sum m g] over bodies >= i.
+void GravityFromKinematics(const ArmModel& model, ArmData& data) {
+  double m = 0.0;
+  Eigen::Vector3d mc = Eigen::Vector3d::Zero();
+  const Eigen::Vector3d& g = model.gravity;
+  for (int i = model.dof() - 1; i >= 0; --i) {
+    const size_t ui = static_cast<size_t>(i);
+    m += model.bodies[ui].mass;
+    mc += model.bodies[ui].mass * data.com[ui];
+    data.G[i] = -data.S.col(i).head<3>().dot(mc.cross(g)) - m * data.S.col(i).tail<3>().dot(g);
+  }
+}
+}  // namespace
+
+const Eigen::MatrixXd& CoriolisMatrix(const ArmModel& model, ArmData& data,
+                                      const Eigen::VectorXd& q, const Eigen::VectorXd& qd) {
+  BodyKinematics(model, data, q);
+  BodyInertias(model, data);
+  CoriolisFromInertias(model, data, qd);
   return data.C;
+}
+
+void ComputeAllTerms(const ArmModel& model, ArmData& data, const Eigen::VectorXd& q,
+                     const Eigen::VectorXd& qd) {
+  ForwardKinematics(model, data, q);
+  if (model.tip_frame >= 0) JacobianFromKinematics(model, data, -1);
+  BodyInertias(model, data);
+  CoriolisFromInertias(model, data, qd);  // composites Ic as a by-product
+  MassFromComposites(model, data);
+  GravityFromKinematics(model, data);
 }
 
 Eigen::VectorXd ForwardDynamics(const ArmModel& model, ArmData& data, const Eigen::VectorXd& q,

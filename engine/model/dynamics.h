@@ -68,6 +68,15 @@ const Eigen::MatrixXd& CoriolisMatrix(const ArmModel& model, ArmData& data,
 const Eigen::VectorXd& GravityTorques(const ArmModel& model, ArmData& data,
                                       const Eigen::VectorXd& q);
 
+// M(q) on the kinematics of the last ForwardKinematics(q) call (no second kinematics pass).
+const Eigen::MatrixXd& MassMatrixFromKinematics(const ArmModel& model, ArmData& data);
+
+// Everything a model-based controller needs at one state from one kinematics pass (Pinocchio's
+// computeAllTerms): data.oMb, oMf, oMtip (FK), data.J (tip Jacobian, as FrameJacobian(-1)),
+// data.M, data.C (as CoriolisMatrix) and data.G, equal to the separate functions to round-off.
+void ComputeAllTerms(const ArmModel& model, ArmData& data, const Eigen::VectorXd& q,
+                     const Eigen::VectorXd& qd);
+
 // Forward dynamics qdd = M^-1 (tau - C qd - G) (for tests and reference integration).
 Eigen::VectorXd ForwardDynamics(const ArmModel& model, ArmData& data, const Eigen::VectorXd& q,
                                 const Eigen::VectorXd& qd, const Eigen::VectorXd& tau);

@@ -19,6 +19,7 @@
 #include <BulletDynamics/Featherstone/btMultiBodyConstraintSolver.h>
 #include <BulletDynamics/Featherstone/btMultiBodyDynamicsWorld.h>
 #include <BulletDynamics/Featherstone/btMultiBodyLink.h>
+#include <BulletDynamics/MLCPSolvers/btDantzigLCP.h>
 
 #include <Eigen/Cholesky>
 #include <Eigen/Eigenvalues>
@@ -26,8 +27,11 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <mutex>
 #include <stdexcept>
 #include <vector>
+
+#include "engine/model/dynamics.h"
 
 namespace armlab {
 namespace {
@@ -64,6 +68,14 @@ struct Wrench {
 };
 
 double Sign(double x) { return x > 0.0 ? 1.0 : (x < 0.0 ? -1.0 : 0.0); }
+
+// A joint's state in the friction/stop impulse problem.
+enum : signed char {
+  kFixed,  // lo = hi: P = lo (no Coulomb friction, no stop)
+  kLow,    // P = lo, v+ >= 0 (sliding forward)
+  kHigh,   // P = hi, v+ <= 0 (sliding backward)
+  kStuck,  // v+ = 0, lo <= P <= hi
+};
 
 }  // namespace
 
@@ -124,11 +136,15 @@ struct BulletPlant::Impl {
   Eigen::VectorXd q0, v0, u, u_free, a0, v_free, v_plus, q, v, qs, vs, acc, kq1, kq2, kq3, kq4, kv1,
       kv2, kv3, kv4;
   Eigen::VectorXd ext_sub, fric_sub, fric_imp, lim_sub, sum_ext, sum_fric, sum_lim;
-  Eigen::VectorXd w, P, lo, hi, vtmp, rhs, x, fv_implicit;
-  Eigen::VectorXi interior;
-  Eigen::MatrixXd A, B, W, Wm, eye;
-  Eigen::PartialPivLU<Eigen::MatrixXd> lu;
-  Eigen::LDLT<Eigen::MatrixXd> ldlt_s;
+  Eigen::VectorXd w, P, lo, hi, vtmp, fv_implicit, b, rf;
+  Eigen::MatrixXd A, K, Kf, W, eye;
+  Eigen::LLT<Eigen::MatrixXd> llt;
+  std::vector<signed char> state;  // per joint, kept between substeps (warm start)
+  std::vector<int> idx, flip;
+  std::unique_ptr<ArmData> md;  // the model's kinematics and M at the substep start
+  // Bullet's Dantzig solver: row-major copies (it permutes them) and its scratch memory.
+  std::vector<btScalar> dz_A, dz_b, dz_x, dz_w, dz_lo, dz_hi;
+  btDantzigScratchMemory dz_scratch;
 
   Impl(const ArmModel& m, const PlantOptions& o) : model(m), opt(o), n(m.dof()) {
     if (n == 0) throw ModelError(model.source + ": the chain has no movable joint to simulate");
@@ -208,14 +224,19 @@ struct BulletPlant::Impl {
           &v,       &qs,       &vs,          &acc,    &kq1,     &kq2,       &kq3,      &kq4,
           &kv1,     &kv2,      &kv3,         &kv4,    &ext_sub, &fric_sub,  &fric_imp, &lim_sub,
           &sum_ext, &sum_fric, &sum_lim,     &w,      &P,       &lo,        &hi,       &vtmp,
-          &rhs,     &x,        &fv_implicit, &fc,     &fv,      &tau_d_held}) {
+          &b,       &rf,       &fv_implicit, &fc,     &fv,      &tau_d_held}) {
       *vec = zero;
     }
-    interior = Eigen::VectorXi::Zero(n);
-    A = B = W = Wm = Eigen::MatrixXd::Zero(n, n);
+    A = K = Kf = W = Eigen::MatrixXd::Zero(n, n);
     eye = Eigen::MatrixXd::Identity(n, n);
-    lu.compute(eye);
-    ldlt_s.compute(eye);
+    llt.compute(eye);
+    state.assign(n, kStuck);
+    idx.assign(n, 0);
+    flip.assign(n, 0);
+    md = std::make_unique<ArmData>(model);
+    const size_t un = static_cast<size_t>(n);
+    dz_A.assign(un * un, 0.0);
+    for (auto* vec : {&dz_b, &dz_x, &dz_w, &dz_lo, &dz_hi}) vec->assign(un, 0.0);
     torque_limit = model.EffortLimits();
     lower = model.LowerLimits();
     upper = model.UpperLimits();
@@ -253,6 +274,7 @@ struct BulletPlant::Impl {
     s.diverged = false;
     s.divergence_reason = "";
     P.setZero();
+    std::fill(state.begin(), state.end(), kStuck);
   }
 
   void SetBulletState(const Eigen::VectorXd& qq, const Eigen::VectorXd& vv) {
@@ -305,30 +327,18 @@ struct BulletPlant::Impl {
     InverseInertiaFromCache();
   }
 
-  // J(q)^T F of every active wrench, from Bullet's link poses.
-  void WrenchTorques(const Eigen::VectorXd& qq, Eigen::VectorXd& out) {
+  // J(q)^T F of every active wrench, on the model's kinematics at q (md, ForwardKinematics
+  // done by the caller; equal to Bullet's link poses to 1.3e-15, tests/plant).
+  void WrenchTorques(Eigen::VectorXd& out) {
     out.setZero();
     if (!any_wrench) return;
-    vtmp.setZero();
-    SetBulletState(qq, vtmp);
-    mb->forwardKinematics(world_to_local, local_origin);
-    for (int b = 0; b < n; ++b) {
-      const Wrench& wr = wrenches[b];
+    for (int bi = 0; bi < n; ++bi) {
+      const Wrench& wr = wrenches[bi];
       if (!wr.active) continue;
-      const btTransform& Tb = mb->getLink(b).m_cachedWorldTransform;
-      const btVector3 p =
-          Tb * ToBt(link_in_body[b].inverse() * wr.point);  // application point, base frame
-      const btVector3 f = ToBt(wr.force);
-      const btVector3 m = ToBt(wr.torque);
-      for (int j = 0; j <= b; ++j) {
-        const btTransform& Tj = mb->getLink(j).m_cachedWorldTransform;
-        const btVector3 axis = Tj.getBasis() * axis_in_link[j];
-        if (prismatic[j]) {
-          out[j] += axis.dot(f);
-        } else {
-          const btVector3 o = Tj * pivot_in_link[j];
-          out[j] += axis.dot(m + (p - o).cross(f));
-        }
+      const Eigen::Vector3d p = md->oMb[static_cast<size_t>(bi)] * wr.point;  // base frame
+      const Eigen::Vector3d m = wr.torque + p.cross(wr.force);  // moment about the base origin
+      for (int j = 0; j <= bi; ++j) {
+        out[j] += md->S.col(j).head<3>().dot(m) + md->S.col(j).tail<3>().dot(wr.force);
       }
     }
   }
@@ -375,15 +385,14 @@ struct BulletPlant::Impl {
     }
   }
 
-  // have_a0: a0 = qdd(q, v, u_free) is known; qdd is affine in the torque (slope A = M^-1).
-  void Rk4Substep(double h, bool have_a0) {
+  // have_v_plus: Impulses() solved (M + h Fv) v+ = M (v + h a0) + P, so the first stage's
+  // acceleration with the impulse torques in u is (v+ - v) / h (qdd is affine in the torque).
+  void Rk4Substep(double h, bool have_v_plus) {
     q0 = q;
     v0 = v;
     kq1 = v0;
-    if (have_a0) {
-      vtmp = u - u_free;
-      kv1.noalias() = A * vtmp;
-      kv1 += a0;
+    if (have_v_plus) {
+      kv1 = (v_plus - v0) / h;
     } else {
       Accel(q0, v0, u, kv1);
     }
@@ -410,9 +419,11 @@ struct BulletPlant::Impl {
   // start the substep on a stop) is solved, and F = Fv v+ - P_friction / h,
   // tau_limit = P_stop / h. With Euler this is exactly the velocity-level scheme of Bullet's
   // constraint solver; with RK4 a sticking joint gets exactly zero net load.
-  // Returns false when nothing is active (F = tau_limit = 0, a0 not computed).
+  // M is the CRBA of the model at q (Bullet's btMultiBody has no mass matrix; the two agree to
+  // 2e-15, tests/plant), on the kinematics md already holds for this q.
+  // Returns false when nothing is active (F = tau_limit = 0, v+ not computed).
   bool Impulses(double h, const Eigen::VectorXd& u_nofric, Eigen::VectorXd& fric_implicit,
-                Eigen::VectorXd& limit_torque) {
+                Eigen::VectorXd& limit_torque, bool have_kinematics) {
     fric_implicit.setZero();
     limit_torque.setZero();
     const bool stick_slip = opt.coulomb == CoulombModel::kStickSlip;
@@ -436,31 +447,19 @@ struct BulletPlant::Impl {
     if (!any_bound && !any_viscous) return false;
 
     Accel(q, v, u_nofric, a0);
-    InverseInertiaFromCache();
+    if (!have_kinematics) ForwardKinematics(model, *md, q);
+    K = MassMatrixFromKinematics(model, *md);
     v_free = v + h * a0;
-    if (any_viscous) {
-      // W = (M + h Fv)^-1 = (I + h A Fv)^-1 A, w = W M v_free = (I + h A Fv)^-1 v_free.
-      B = eye;
-      for (int i = 0; i < n; ++i) {
-        for (int j = 0; j < n; ++j) B(i, j) += h * A(i, j) * fv_implicit[j];
-      }
-      lu.compute(B);
-      W = lu.solve(A);
-      w = lu.solve(v_free);
-      for (int i = 0; i < n; ++i) {
-        for (int j = 0; j < i; ++j) W(i, j) = W(j, i) = 0.5 * (W(i, j) + W(j, i));
-      }
-    } else {
-      W = A;
-      w = v_free;
+    b.noalias() = K * v_free;  // M v_free
+    for (int j = 0; j < n; ++j) K(j, j) += h * fv_implicit[j];
+    bool solved = false;
+    if (!any_bound) {
+      for (int j = 0; j < n; ++j) state[j] = kFixed;
+      solved = SolveActiveSet(0);
+    } else if (opt.friction_solver == FrictionSolver::kActiveSet) {
+      solved = SolveActiveSet(3 * n + 10);
     }
-    if (any_bound) {
-      SolveBoxLcp();
-    } else {
-      P.setZero();
-    }
-    v_plus = w;
-    v_plus.noalias() += W * P;
+    if (!solved) SolveDantzig();
     for (int j = 0; j < n; ++j) {
       const double c = stick_slip ? fc[j] * h : 0.0;
       const double p_friction = std::clamp(P[j], -c, c);
@@ -488,51 +487,128 @@ struct BulletPlant::Impl {
     }
   }
 
-  // Projected Gauss-Seidel (warm-started) on v+ = w + W P, then an exact solve on the joints
-  // that ended strictly inside their bounds (sticking joints get v+ = 0 to round-off).
-  void SolveBoxLcp() {
-    for (int j = 0; j < n; ++j) P[j] = lo[j] < hi[j] ? std::clamp(P[j], lo[j], hi[j]) : 0.0;
-    double scale = 1e-300;
-    for (int j = 0; j < n; ++j) scale = std::max(scale, std::abs(w[j]));
-    const double tol = 1e-15 * (1.0 + scale);
-    for (int iter = 0; iter < 500; ++iter) {
-      double max_change = 0.0;
-      for (int j = 0; j < n; ++j) {
-        if (!(lo[j] < hi[j])) continue;
-        const double vj = w[j] + W.row(j).dot(P);
-        const double pj = std::clamp(P[j] - vj / W(j, j), lo[j], hi[j]);
-        max_change = std::max(max_change, std::abs(pj - P[j]) * W(j, j));
-        P[j] = pj;
-      }
-      if (max_change < tol) break;
-    }
-    int k = 0;
+  // K v+ = b + P with per-joint complementarity: v+_j > 0 -> P_j = lo_j, v+_j < 0 -> P_j = hi_j,
+  // v+_j = 0 -> P_j in [lo_j, hi_j]. Primal active-set (block principal pivoting) on the
+  // joints' states, warm-started from the previous substep: with the states known, the sliding
+  // and free joints F solve K_FF v_F = b_F + P_F (one Cholesky of K_FF), the stuck ones S have
+  // v_S = 0 and P_S = K_SF v_F - b_S; a state that violates its condition is switched and the
+  // solve repeated (all violators for the first passes, then the last one, Murty's rule, which
+  // terminates for the SPD K). Usually the warm start is right and this is one solve; all
+  // joints stuck costs no factorisation at all. Returns false when it did not settle within
+  // max_iter switches (the caller then uses Bullet's Dantzig solver).
+  bool SolveActiveSet(int max_iter) {
+    double scale_v = 1.0, scale_p = 0.0;
     for (int j = 0; j < n; ++j) {
-      interior[j] = (lo[j] < hi[j] && P[j] > lo[j] && P[j] < hi[j]) ? 1 : 0;
-      k += interior[j];
+      if (!(lo[j] < hi[j])) {
+        state[j] = kFixed;
+      } else if (state[j] == kFixed || (state[j] == kLow && lo[j] == -kInf) ||
+                 (state[j] == kHigh && hi[j] == kInf)) {
+        state[j] = kStuck;
+      }
+      scale_v = std::max(scale_v, std::abs(v_free[j]));
+      scale_p = std::max(scale_p, std::abs(b[j]));
+      if (std::isfinite(lo[j])) scale_p = std::max(scale_p, -lo[j]);
+      if (std::isfinite(hi[j])) scale_p = std::max(scale_p, hi[j]);
     }
-    if (k == 0) return;
-    Wm = eye;
-    for (int a = 0; a < n; ++a) {
-      rhs[a] = 0.0;
-      if (!interior[a]) continue;
-      double r = -w[a];
-      for (int b = 0; b < n; ++b) {
-        if (interior[b]) {
-          Wm(a, b) = W(a, b);
-        } else {
-          r -= W(a, b) * P[b];
+    const double tol_v = 1e-12 * scale_v, tol_p = 1e-12 * scale_p;
+    for (int iter = 0;; ++iter) {
+      int nf = 0;
+      for (int j = 0; j < n; ++j) {
+        if (state[j] == kStuck) continue;
+        P[j] = state[j] == kHigh ? hi[j] : lo[j];
+        idx[nf++] = j;
+      }
+      for (int a = 0; a < nf; ++a) {
+        for (int c = a; c < nf; ++c) Kf(c, a) = K(idx[c], idx[a]);
+        rf[a] = b[idx[a]] + P[idx[a]];
+      }
+      v_plus.setZero();
+      if (nf > 0) {
+        Eigen::Ref<Eigen::MatrixXd> block = Kf.topLeftCorner(nf, nf);
+        Eigen::LLT<Eigen::Ref<Eigen::MatrixXd>, Eigen::Lower> chol(block);
+        if (chol.info() != Eigen::Success) return false;
+        auto r = rf.head(nf);
+        chol.solveInPlace(r);
+        for (int a = 0; a < nf; ++a) v_plus[idx[a]] = r[a];
+      }
+      int violations = 0, last = -1;
+      for (int j = 0; j < n; ++j) {
+        bool bad = false;
+        if (state[j] == kStuck) {
+          P[j] = K.col(j).dot(v_plus) - b[j];
+          bad = P[j] < lo[j] - tol_p || P[j] > hi[j] + tol_p;
+        } else if (state[j] == kLow) {
+          bad = v_plus[j] < -tol_v;
+        } else if (state[j] == kHigh) {
+          bad = v_plus[j] > tol_v;
+        }
+        if (bad) {
+          flip[violations++] = j;
+          last = j;
         }
       }
-      rhs[a] = r;
+      if (violations == 0) {
+        for (int j = 0; j < n; ++j) {
+          if (state[j] == kStuck) P[j] = std::clamp(P[j], lo[j], hi[j]);
+        }
+        return true;
+      }
+      if (iter >= max_iter) return false;
+      if (iter >= 3) {  // Murty: only the last violator
+        flip[0] = last;
+        violations = 1;
+      }
+      for (int k = 0; k < violations; ++k) {
+        const int j = flip[k];
+        if (state[j] == kStuck) {
+          state[j] = P[j] < lo[j] ? kLow : kHigh;
+        } else {
+          state[j] = kStuck;
+        }
+      }
     }
-    ldlt_s.compute(Wm);
-    x = ldlt_s.solve(rhs);
-    for (int j = 0; j < n; ++j) {
-      if (interior[j] && (x[j] < lo[j] || x[j] > hi[j] || !std::isfinite(x[j]))) return;
+  }
+
+  // Bullet's Dantzig box-LCP solver (btSolveDantzigLCP, BulletDynamics/MLCPSolvers) on the
+  // Delassus form v+ = w + W P, W = K^-1 (one Cholesky of K), w = W b. Used with
+  // FrictionSolver::kDantzig, and as the fallback of the active-set solver.
+  void SolveDantzig() {
+    llt.compute(K);
+    W = llt.solve(eye);
+    w = llt.solve(b);
+    for (int i = 0; i < n; ++i) {
+      for (int j = 0; j < n; ++j) dz_A[static_cast<size_t>(i * n + j)] = 0.5 * (W(i, j) + W(j, i));
+      dz_b[i] = -w[i];
+      dz_x[i] = 0.0;
+      dz_w[i] = 0.0;
+      dz_lo[i] = lo[i];
+      dz_hi[i] = hi[i];
+    }
+    bool ok;
+    {
+      // btSolveDantzigLCP keeps its error flag in a global: one solve at a time.
+      static std::mutex dantzig_mutex;
+      std::lock_guard<std::mutex> lock(dantzig_mutex);
+      ok = btSolveDantzigLCP(n, &dz_A[0], &dz_x[0], &dz_b[0], &dz_w[0], 0, &dz_lo[0], &dz_hi[0],
+                             nullptr, dz_scratch);
     }
     for (int j = 0; j < n; ++j) {
-      if (interior[j]) P[j] = x[j];
+      const double pj = ok && std::isfinite(dz_x[j]) ? dz_x[j] : 0.0;
+      P[j] = lo[j] < hi[j] ? std::clamp(pj, lo[j], hi[j]) : lo[j];
+    }
+    v_plus = w;
+    v_plus.noalias() += W * P;
+    // The warm start of the next active-set solve.
+    for (int j = 0; j < n; ++j) {
+      if (!(lo[j] < hi[j])) {
+        state[j] = kFixed;
+      } else if (P[j] <= lo[j]) {
+        state[j] = kLow;
+      } else if (P[j] >= hi[j]) {
+        state[j] = kHigh;
+      } else {
+        state[j] = kStuck;
+      }
     }
   }
 
@@ -565,14 +641,16 @@ struct BulletPlant::Impl {
     sum_fric.setZero();
     sum_lim.setZero();
     for (int k = 0; k < opt.substeps; ++k) {
-      WrenchTorques(q, ext_sub);
+      const bool kinematics = any_wrench;
+      if (kinematics) ForwardKinematics(model, *md, q);
+      WrenchTorques(ext_sub);
       u_free = s.tau + tau_d_held + ext_sub;
       fric_sub.setZero();
       if (opt.coulomb == CoulombModel::kExplicit) {
         for (int j = 0; j < n; ++j) fric_sub[j] = fc[j] * Sign(v[j]) + fv[j] * v[j];
         u_free -= fric_sub;
       }
-      const bool have_a0 = Impulses(h, u_free, fric_imp, lim_sub);
+      const bool have_a0 = Impulses(h, u_free, fric_imp, lim_sub, kinematics);
       fric_sub += fric_imp;
       u = u_free - fric_imp + lim_sub;
       if (opt.integrator == Integrator::kRK4) {

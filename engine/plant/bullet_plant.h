@@ -46,6 +46,13 @@ enum class CoulombModel {
   kExplicit,   // Fc sign(qd) with sign(0) = 0 at the start of each substep
 };
 
+// How the stick-slip friction / joint-stop impulses (a box LCP) are solved; both give the
+// unique solution of the same problem (engine/plant/README.md).
+enum class FrictionSolver {
+  kActiveSet,  // warm-started active set on K = M + h Fv (default; Dantzig as its fallback)
+  kDantzig,    // Bullet's btSolveDantzigLCP on the Delassus matrix (M + h Fv)^-1, every substep
+};
+
 const char* IntegratorName(Integrator integrator);  // "rk4", "euler", "bullet-rk4"
 // Parses "rk4", "euler" or "bullet-rk4"; returns false on anything else.
 bool ParseIntegrator(const std::string& name, Integrator* integrator);
@@ -58,6 +65,7 @@ struct PlantOptions {
   int substeps = 1;
   Integrator integrator = Integrator::kRK4;
   CoulombModel coulomb = CoulombModel::kStickSlip;
+  FrictionSolver friction_solver = FrictionSolver::kActiveSet;
   bool joint_limits = false;   // inelastic stops at the model's position limits
   bool torque_limits = false;  // clamp |tau| to the model's effort limits
   double max_speed = 1e3;      // |qd| above this (rad/s, m/s) counts as divergence

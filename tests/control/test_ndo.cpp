@@ -1,5 +1,8 @@
 #include <gtest/gtest.h>
 
+#include <cmath>
+#include <cstdio>
+
 #include "arm_sim.h"
 #include "control/controllers.h"
 #include "control/disturbance_observer.h"
@@ -82,6 +85,47 @@ TEST(Ndo, EstimateConvergesToAConstantDisturbanceInClosedLoop) {
       << c->diagnostics().rho_hat.transpose();
   std::printf("joint rms %.3e rad (start-up transient)\n", r.joint_rms.maxCoeff());
   EXPECT_LT(r.joint_rms.maxCoeff(), 1.2e-3);  // measured 8.3e-4 rad over 0.5 s
+}
+
+// The warm-started Jacobi of the exact NDO against a cold start every tick, along a fast swing
+// of every joint (M changes every tick), past several periodic cold restarts.
+TEST(Ndo, WarmStartedEigenMatchesColdStartTo1e12) {
+  const ArmModel& m = Arm();
+  const int n = m.dof();
+  ArmData d(m);
+  DisturbanceObserver warm, cold;
+  for (DisturbanceObserver* o : {&warm, &cold}) {
+    o->Resize(n);
+    o->Reset(Eigen::VectorXd::Zero(n));
+  }
+  cold.set_warm_start(false);
+  const Eigen::VectorXd q0 = testing::SpiralSeed(m);
+  const double dt = 1e-3;
+  double worst = 0.0, scale = 0.0;
+  const int ticks = 3 * DisturbanceObserver::kColdEvery + 500;
+  for (int k = 0; k < ticks; ++k) {
+    const double t = k * dt;
+    Eigen::VectorXd q(n), qd(n), tau(n);
+    for (int j = 0; j < n; ++j) {
+      const double w = 2.0 + 0.7 * j;
+      q[j] = q0[j] + 0.8 * std::sin(w * t);
+      qd[j] = 0.8 * w * std::cos(w * t);
+      tau[j] = 3.0 * std::sin(1.3 * t + j);
+    }
+    const Eigen::MatrixXd M = MassMatrix(m, d, q);
+    Eigen::VectorXd h = CoriolisMatrix(m, d, q, qd) * qd;
+    h += GravityTorques(m, d, q);
+    const Eigen::VectorXd& a =
+        warm.Update(M, h, qd, tau, 60, dt, DisturbanceObserver::Method::kExact);
+    const Eigen::VectorXd& b =
+        cold.Update(M, h, qd, tau, 60, dt, DisturbanceObserver::Method::kExact);
+    worst = std::max(worst, (a - b).cwiseAbs().maxCoeff());
+    scale = std::max(scale, b.cwiseAbs().maxCoeff());
+  }
+  std::printf("warm vs cold Jacobi: max |rho_hat difference| %.2e N m (|rho_hat| up to %.2f)\n",
+              worst, scale);
+  EXPECT_GT(scale, 0.1);
+  EXPECT_LE(worst, 1e-12 * std::max(1.0, scale));
 }
 
 }  // namespace

@@ -112,6 +112,27 @@ TEST_P(Consistency, EquationOfMotionMatchesRnea) {
   }
 }
 
+// One kinematics pass for everything (the controller's tick) gives what the separate
+// functions give; G from the composite mass moments equals the RNEA's.
+TEST_P(Consistency, ComputeAllTermsEqualsTheSeparateFunctions) {
+  const ArmModel model = Model();
+  ArmData all(model), one(model);
+  const int n = model.dof();
+  std::mt19937 rng(4);
+  for (int t = 0; t < 30; ++t) {
+    const Eigen::VectorXd q = Random(rng, n, 2.0), qd = Random(rng, n, 3.0);
+    ComputeAllTerms(model, all, q, qd);
+    const double sM = std::max(1.0, all.M.cwiseAbs().maxCoeff());
+    EXPECT_LE((all.M - MassMatrix(model, one, q)).cwiseAbs().maxCoeff(), 1e-14 * sM);
+    const Eigen::MatrixXd C = CoriolisMatrix(model, one, q, qd);
+    EXPECT_LE((all.C - C).cwiseAbs().maxCoeff(), 1e-14 * std::max(1.0, C.cwiseAbs().maxCoeff()));
+    const Eigen::VectorXd G = GravityTorques(model, one, q);
+    EXPECT_LE((all.G - G).cwiseAbs().maxCoeff(), 1e-13 * std::max(1.0, G.cwiseAbs().maxCoeff()));
+    EXPECT_LE((all.J - FrameJacobian(model, one, q)).cwiseAbs().maxCoeff(), 1e-15);
+    EXPECT_LE((all.oMtip.matrix() - TipPose(model, one, q).matrix()).cwiseAbs().maxCoeff(), 1e-15);
+  }
+}
+
 TEST_P(Consistency, MdotMinus2CIsSkewSymmetric) {
   const ArmModel model = Model();
   ArmData data(model);
