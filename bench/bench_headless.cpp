@@ -1,6 +1,8 @@
-// The full headless control tick (reference lookup, measurement, controller, Bullet plant,
-// metrics, log row) against a bare Bullet plant step with the same options, in the same run:
-// Step/ours vs Step/baseline. Plus the whole 8 s paper scenario, with its real-time factor.
+// The full headless control tick of the paper scenario (reference lookup, measurement, rbf_ndo,
+// Bullet plant with the paper's friction, tau_d and tip force, metrics, log row) against a bare
+// RK4 plant step without friction, in the same run: Step/ours vs Step/baseline (Step/plant_paper:
+// the plant with the scenario's effects alone). Plus the whole 8 s paper scenario, with its
+// real-time factor.
 #include <benchmark/benchmark.h>
 
 #include <memory>
@@ -32,9 +34,11 @@ void BM_StepOurs(benchmark::State& state) {
 }
 BENCHMARK(BM_StepOurs)->Name("Step/ours");
 
-// The plant alone, configured as the scenario configures it (RK4, 1 ms, friction, tau_d, tip
-// force), stepped with the gravity torque of its initial pose.
-void BM_StepBaseline(benchmark::State& state) {
+// The plant alone, configured as the scenario configures it (RK4, 1 ms), stepped with the
+// gravity torque of its initial pose: "baseline" bare (no friction, no disturbance: the
+// issue's yardstick for the tick), "plant_paper" with the scenario's friction, tau_d and a
+// 10 N tip force (the plant's share of Step/ours).
+void RunPlantAlone(benchmark::State& state, bool paper_effects) {
   const armlab::sim::Scenario scenario = armlab::sim::LoadScenario(PaperScenario());
   armlab::ArmModel model = armlab::LoadUrdf(scenario.urdf);
   model.gravity = armlab::R7Mapping::Fitted().Gravity();
@@ -45,9 +49,11 @@ void BM_StepBaseline(benchmark::State& state) {
   armlab::BulletPlant plant(model, options);
   const int n = model.dof();
   const armlab::sim::Reference ref = armlab::sim::BuildReference(scenario, model);
-  plant.SetFriction(scenario.disturbances.coulomb_Nm, scenario.disturbances.viscous_Nms);
-  plant.SetJointDisturbance(Eigen::VectorXd::Constant(n, 0.4));
-  plant.SetFrameWrench(-1, Eigen::Vector3d(0, 0, -10));
+  if (paper_effects) {
+    plant.SetFriction(scenario.disturbances.coulomb_Nm, scenario.disturbances.viscous_Nms);
+    plant.SetJointDisturbance(Eigen::VectorXd::Constant(n, 0.4));
+    plant.SetFrameWrench(-1, Eigen::Vector3d(0, 0, -10));
+  }
   armlab::ArmData data(model);
   const Eigen::VectorXd tau = armlab::GravityTorques(model, data, ref.q[0]);
   plant.Reset(ref.q[0]);
@@ -64,6 +70,9 @@ void BM_StepBaseline(benchmark::State& state) {
   state.counters["ticks/s"] =
       benchmark::Counter(static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
 }
+void BM_StepBaseline(benchmark::State& state) { RunPlantAlone(state, false); }
+void BM_StepPlantPaper(benchmark::State& state) { RunPlantAlone(state, true); }
+BENCHMARK(BM_StepPlantPaper)->Name("Step/plant_paper");
 BENCHMARK(BM_StepBaseline)->Name("Step/baseline");
 
 // The 8 s paper scenario, stepping only (the reference IK is built once, before timing).

@@ -1,6 +1,7 @@
-// main() of armlab_bench: runs every registered benchmark, then prints, for each pair named
-// "<Group>/ours" and "<Group>/peer" (or "<Group>/baseline"), the ratio of their times measured
-// in this same run (ratios are what to compare across these noisy shared machines).
+// main() of armlab_bench: runs every registered benchmark, then prints, for every benchmark
+// "<Group>/<variant>" whose group also has "<Group>/peer" or "<Group>/baseline", the ratio of
+// their CPU times measured in this same run (ratios are what to compare across these noisy
+// shared machines).
 #include <benchmark/benchmark.h>
 
 #include <cstdio>
@@ -20,20 +21,21 @@ class RatioReporter : public benchmark::ConsoleReporter {
     ConsoleReporter::ReportRuns(runs);
   }
 
+  // Every "<group>/<variant>" against "<group>/peer" and "<group>/baseline" of the same group.
   void PrintRatios() const {
-    std::printf("\n%-34s %14s %14s %10s\n", "pair (ours vs peer)", "ours", "peer", "ratio");
+    std::printf("\n%-40s %14s %14s %10s\n", "pair (variant vs peer/baseline)", "variant", "peer",
+                "ratio");
     for (const auto& [name, t] : times_) {
-      const std::string suffix = "/ours";
-      if (name.size() < suffix.size() ||
-          name.compare(name.size() - suffix.size(), suffix.size(), suffix) != 0) {
-        continue;
-      }
-      const std::string group = name.substr(0, name.size() - suffix.size());
-      for (const char* peer : {"/peer", "/baseline"}) {
-        auto it = times_.find(group + peer);
+      const size_t slash = name.rfind('/');
+      if (slash == std::string::npos) continue;
+      const std::string group = name.substr(0, slash), variant = name.substr(slash + 1);
+      if (variant == "peer" || variant == "baseline") continue;
+      for (const char* peer : {"peer", "baseline"}) {
+        auto it = times_.find(group + "/" + peer);
         if (it == times_.end()) continue;
-        std::printf("%-34s %11.3f us %11.3f us %9.2fx  (%s%s)\n", group.c_str(), t / 1e3,
-                    it->second / 1e3, t / it->second, "ours / ", peer + 1);
+        const std::string label = variant == "ours" ? group : group + " (" + variant + ")";
+        std::printf("%-40s %11.3f us %11.3f us %9.2fx  (%s / %s)\n", label.c_str(), t / 1e3,
+                    it->second / 1e3, t / it->second, variant.c_str(), peer);
       }
     }
   }
