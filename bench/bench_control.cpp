@@ -1,12 +1,13 @@
-// IK benchmarks: ours (DLS, the default) against KDL's ChainIkSolverPos_LMA, both scored by the
-// true pose error of what they return (position <= 1e-9 m and rotation <= 1e-8 rad). KDL's
-// stopping test is on the weighted squared error E = |L dx|^2 with L = 1 here (its default
-// weighs rotation by 1e-2 and stops at E < 1e-5, which hides rotation errors): eps = 1e-20.
+// IK benchmarks: ours (DLS, the default) against KDL's ChainIkSolverPos_LMA, like with like:
+// KDL::epsilon = 1e-15 (its default 1e-6 stops LMA's rotation short of 1e-8 rad), unit weights
+// (L = 1; ours rotation_weight 1), the same stopping tolerance (ours: position and rotation
+// <= 1e-9; LMA: |L dx|^2 < 1e-18, i.e. |dx| < 1e-9), the same iteration cap per attempt (500),
+// no joint limits for either, the same targets, the same cold start q = 0 and the same seeded
+// restart sequence. Both are scored by the true pose error of what they return (position
+// <= 1e-9 m and rotation <= 1e-9 rad).
 //
 //   IK/ours, IK/peer           random reachable poses (FK of uniform joint vectors within the
-//                              limits), cold from q = 0, up to 30 random restarts (the same
-//                              seeded sequence for both) on failure; ours keeps the limits,
-//                              KDL ignores them
+//                              limits), cold from q = 0, up to 30 restarts on failure
 //   IKsingle/ours, /peer       the same poses, one attempt from q = 0
 //   IKpath/ours, /peer         warm-started along the paper's spiral at 1 kHz (8 s, 8001
 //                              samples, no limits: the spiral lies outside them);
@@ -36,8 +37,12 @@ using armlab::ArmData;
 using armlab::ArmModel;
 namespace ctl = armlab::control;
 
-constexpr double kTolPos = 1e-9, kTolRot = 1e-8;
-constexpr int kRestarts = 30;
+constexpr double kTolPos = 1e-9, kTolRot = 1e-9;
+constexpr double kLmaEps = 1e-18;  // |dx|^2: |dx| < 1e-9
+constexpr int kRestarts = 30, kMaxIterations = 500;
+
+// KDL's global tolerance (used by its LMA's convergence tests); set before every KDL solve.
+void KdlEpsilon() { KDL::epsilon = 1e-15; }
 
 const ArmModel& Arm() {
   static const ArmModel m =
@@ -122,6 +127,8 @@ void RandomOurs(benchmark::State& s, int restarts) {
   ctl::IkOptions o;
   o.tol_position = kTolPos;
   o.tol_rotation = kTolRot;
+  o.respect_limits = false;
+  o.max_iterations = kMaxIterations;
   const Eigen::VectorXd zero = Eigen::VectorXd::Zero(m.dof());
   Stats st;
   size_t k = 0;
@@ -147,7 +154,8 @@ void RandomPeer(benchmark::State& s, int restarts) {
   const KDL::Chain chain = KdlChain(m);
   Eigen::Matrix<double, 6, 1> L;
   L.setOnes();
-  KDL::ChainIkSolverPos_LMA lma(chain, L, 1e-20, 500, 1e-15);
+  KdlEpsilon();
+  KDL::ChainIkSolverPos_LMA lma(chain, L, kLmaEps, kMaxIterations, 1e-15);
   KDL::ChainFkSolverPos_recursive fk(chain);
   const int n = m.dof();
   KDL::JntArray seed(n), out(n);
@@ -217,7 +225,9 @@ void PathOurs(benchmark::State& s, ctl::IkSolverType type) {
   ctl::IkOptions o;
   o.solver = type;
   o.respect_limits = false;
-  o.max_iterations = type == ctl::IkSolverType::kDls ? 100 : 5000;
+  o.tol_position = kTolPos;
+  o.tol_rotation = kTolRot;
+  o.max_iterations = type == ctl::IkSolverType::kDls ? kMaxIterations : 5000;
   const Eigen::VectorXd start = SpiralStart();
   Eigen::VectorXd q = start;
   Stats st;
@@ -242,7 +252,8 @@ void BM_PathPeer(benchmark::State& s) {
   const KDL::Chain chain = KdlChain(m);
   Eigen::Matrix<double, 6, 1> L;
   L.setOnes();
-  KDL::ChainIkSolverPos_LMA lma(chain, L, 1e-20, 500, 1e-15);
+  KdlEpsilon();
+  KDL::ChainIkSolverPos_LMA lma(chain, L, kLmaEps, kMaxIterations, 1e-15);
   KDL::ChainFkSolverPos_recursive fk(chain);
   KDL::JntArray q(m.dof()), out(m.dof());
   const Eigen::VectorXd start = SpiralStart();

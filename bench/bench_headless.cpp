@@ -7,10 +7,10 @@
 
 #include <memory>
 
-#include "engine/sim/session.h"
 #include "engine/model/dynamics.h"
-#include "engine/plant/bullet_plant.h"
 #include "engine/model/r7_mapping.h"
+#include "engine/plant/bullet_plant.h"
+#include "engine/sim/session.h"
 
 namespace {
 

@@ -99,9 +99,18 @@ void MassMatrix_peer(benchmark::State& s) {
   size_t k = 0;
   for (auto _ : s) benchmark::DoNotOptimize(dyn.JntToMass(f.kqs[k++ & 63], M));
 }
-// KDL only gives the vector C(q, qd) qd; ours computes the whole matrix C (and it is compared
-// as it is: the matrix costs more than the vector).
+// Like with like: the vector C(q, qd) qd (Newton-Euler, qdd = 0, no gravity) against KDL's
+// JntToCoriolis. The whole matrix C (KDL has none) is its own row, CoriolisMatrix/ours, paired
+// with our vector as its baseline.
 void Coriolis_ours(benchmark::State& s) {
+  auto& f = Fixture::Get();
+  size_t k = 0;
+  for (auto _ : s) {
+    const size_t i = k++ & 63;
+    benchmark::DoNotOptimize(armlab::CoriolisTorques(f.model, f.data, f.qs[i], f.qds[i]));
+  }
+}
+void CoriolisMatrix_ours(benchmark::State& s) {
   auto& f = Fixture::Get();
   size_t k = 0;
   for (auto _ : s) {
@@ -143,6 +152,8 @@ BENCHMARK(MassMatrix_ours)->Name("MassMatrix/ours");
 BENCHMARK(MassMatrix_peer)->Name("MassMatrix/peer");
 BENCHMARK(Coriolis_ours)->Name("Coriolis/ours");
 BENCHMARK(Coriolis_peer)->Name("Coriolis/peer");
+BENCHMARK(CoriolisMatrix_ours)->Name("CoriolisMatrix/ours");
+BENCHMARK(Coriolis_ours)->Name("CoriolisMatrix/baseline");
 BENCHMARK(Gravity_ours)->Name("Gravity/ours");
 BENCHMARK(Gravity_peer)->Name("Gravity/peer");
 

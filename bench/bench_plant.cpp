@@ -12,8 +12,8 @@
 
 #include "engine/model/dynamics.h"
 #include "engine/model/model.h"
-#include "engine/plant/bullet_plant.h"
 #include "engine/model/r7_mapping.h"
+#include "engine/plant/bullet_plant.h"
 
 namespace {
 

@@ -61,9 +61,8 @@ Eigen::VectorXd Pose(int n, double phase) {
 }
 
 void PerJoint(benchmark::State& state, int n) {
-  state.counters["per_joint"] =
-      benchmark::Counter(n, benchmark::Counter::kIsIterationInvariantRate |
-                                benchmark::Counter::kInvert);
+  state.counters["per_joint"] = benchmark::Counter(
+      n, benchmark::Counter::kIsIterationInvariantRate | benchmark::Counter::kInvert);
 }
 
 enum class Algo { kFk, kJacobian, kRnea, kMass, kCoriolis, kGravity, kAllTerms };
@@ -108,7 +107,8 @@ void Plant(benchmark::State& state, int n, Friction friction) {
   const armlab::ArmModel& model = Chain(n);
   armlab::PlantOptions options;
   options.integrator = armlab::Integrator::kRK4;
-  if (friction == Friction::kStuckDantzig) options.friction_solver = armlab::FrictionSolver::kDantzig;
+  if (friction == Friction::kStuckDantzig)
+    options.friction_solver = armlab::FrictionSolver::kDantzig;
   armlab::BulletPlant plant(model, options);
   const Eigen::VectorXd q0 = Pose(n, 0.0);
   armlab::ArmData data(model);
@@ -147,11 +147,10 @@ BENCHMARK_CAPTURE(Model, all, Algo::kAllTerms)->Name("Scaling/AllTerms")->Apply(
 void RegisterPlants() {
   for (int n : {6, 12, 24, 48, 96}) {
     const std::string group = "PlantFriction/n:" + std::to_string(n) + "/";
-    for (const auto& [variant, f] :
-         {std::pair<const char*, Friction>{"baseline", Friction::kNone},
-          {"ours", Friction::kStuck},
-          {"slide", Friction::kSlide},
-          {"dantzig", Friction::kStuckDantzig}}) {
+    for (const auto& [variant, f] : {std::pair<const char*, Friction>{"baseline", Friction::kNone},
+                                     {"ours", Friction::kStuck},
+                                     {"slide", Friction::kSlide},
+                                     {"dantzig", Friction::kStuckDantzig}}) {
       const Friction fr = f;
       benchmark::RegisterBenchmark((group + variant).c_str(),
                                    [n, fr](benchmark::State& st) { Plant(st, n, fr); });

@@ -35,11 +35,10 @@ ControllerBase::ControllerBase(std::string name, const ArmModel& nominal,
     g_.ndo_c = 150;
   }
   const int n = n_;
-  for (Eigen::VectorXd* v :
-       {&e_, &ed_, &r_, &xi1_, &xi2_, &s_, &robust_, &tau_, &tau_prev_, &h_, &tmp_, &G_, &kr_})
+  for (Eigen::VectorXd* v : {&e_, &ed_, &r_, &xi1_, &xi2_, &s_, &robust_, &tau_, &tau_prev_, &h_,
+                             &tmp_, &G_, &kr_, &zero_})
     v->setZero(n);
   M_.setZero(n, n);
-  C_.setZero(n, n);
   ndo_.Resize(n);
   for (Eigen::VectorXd* v : {&diag_.r, &diag_.rho_hat, &diag_.f_hat, &diag_.f_true_nominal})
     v->setZero(n);
@@ -66,10 +65,13 @@ const Eigen::VectorXd& ControllerBase::Update(const Measured& x, const JointRefe
   r_ = ed_ + lambda * e_;         // Eq. 14
   xi1_ = ref.qdd + lambda * ed_;  // Eq. 33
   xi2_ = ref.qd + lambda * e_;
-  ComputeAllTerms(model_, data_, x.q, x.qd);  // one kinematics pass for M, C, G (and J, FK)
+  // One kinematics pass at q shared by M, G, J, FK and the two products with C (never formed).
+  ComputeKinematicTerms(model_, data_, x.q);
   M_ = data_.M;
-  C_ = data_.C;
   G_ = data_.G;
+  h_ = MCGProduct(model_, data_, x.qd, x.qd, zero_);  // C q_dot + G
+  // f(x) of Eq. 16 on the nominal model, no F: M xi1 + C xi2 + G.
+  diag_.f_true_nominal = MCGProduct(model_, data_, x.qd, xi2_, xi1_);
   if (g_.inertia_scale != 0) {
     s_ = M_.diagonal();
   } else {
@@ -89,15 +91,10 @@ const Eigen::VectorXd& ControllerBase::Update(const Measured& x, const JointRefe
   }
   const bool ndo = UsesNdo();
   if (ndo) {
-    h_.noalias() = C_ * x.qd;
-    h_ += G_;
     ndo_.Update(M_, h_, x.qd, tau_prev_, g_.ndo_c, dt,
                 g_.ndo_method != 0 ? DisturbanceObserver::Method::kEuler
                                    : DisturbanceObserver::Method::kExact);
   }
-  diag_.f_true_nominal.noalias() = M_ * xi1_;  // f(x) of Eq. 16 on the nominal model, no F
-  diag_.f_true_nominal.noalias() += C_ * xi2_;
-  diag_.f_true_nominal += G_;
   Law(x, ref, dt);
   if (ndo) tau_ -= ndo_.rho_hat();  // Eq. 51
   if (g_.tau_limit > 0) tau_ = tau_.cwiseMax(-g_.tau_limit).cwiseMin(g_.tau_limit);
@@ -136,8 +133,7 @@ ComputedTorque::ComputedTorque(const ArmModel& m, const std::string& gs)
 void ComputedTorque::Law(const Measured& x, const JointReference&, double) {
   tmp_ = xi1_ + g_.kv * r_;  // qdd_d + (Lambda + kv) e_dot + kv Lambda e
   tau_.noalias() = M_ * tmp_;
-  tau_.noalias() += C_ * x.qd;
-  tau_ += G_;
+  tau_ += h_;  // C q_dot + G
 }
 
 // ----------------------------------------------------------------------------------------------
@@ -149,9 +145,7 @@ SlidingMode::SlidingMode(const std::string& name, const ArmModel& m, const std::
 }
 
 void SlidingMode::Law(const Measured&, const JointReference&, double) {
-  tau_.noalias() = M_ * xi1_;  // nominal equivalent control: f_nominal(x)
-  tau_.noalias() += C_ * xi2_;
-  tau_ += G_;
+  tau_ = diag_.f_true_nominal;  // nominal equivalent control: M xi1 + C xi2 + G
   diag_.f_hat = tau_;
   tau_ += kr_ + robust_;
 }

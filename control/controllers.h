@@ -46,8 +46,9 @@ class ControllerBase : public Controller {
   CommonGains& gains() { return g_; }
 
  protected:
-  // Fills tau_ from the quantities computed by Update (e_, ed_, r_, xi1_, xi2_, M_, C_, G_,
-  // s_, kr_ = K_v r, robust_ = v, rho_hat). Allocation-free.
+  // Fills tau_ from the quantities computed by Update (e_, ed_, r_, xi1_, xi2_, M_, G_,
+  // h_ = C q_dot + G, diag_.f_true_nominal = M xi1 + C xi2 + G, s_, kr_ = K_v r,
+  // robust_ = v, rho_hat). Allocation-free.
   virtual void Law(const Measured& x, const JointReference& ref, double dt) = 0;
   virtual void ResetLaw() {}
   virtual bool UsesNdo() const { return true; }
@@ -58,8 +59,8 @@ class ControllerBase : public Controller {
   ArmData data_;
   int n_;
   CommonGains g_;
-  Eigen::VectorXd e_, ed_, r_, xi1_, xi2_, s_, robust_, kr_, tau_, tau_prev_, h_, tmp_;
-  Eigen::MatrixXd M_, C_;
+  Eigen::VectorXd e_, ed_, r_, xi1_, xi2_, s_, robust_, kr_, tau_, tau_prev_, h_, tmp_, zero_;
+  Eigen::MatrixXd M_;
   Eigen::VectorXd G_;
   DisturbanceObserver ndo_;
   Diagnostics diag_;

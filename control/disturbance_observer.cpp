@@ -1,6 +1,5 @@
 #include "control/disturbance_observer.h"
 
-#include <Eigen/Jacobi>
 #include <algorithm>
 #include <cmath>
 
@@ -37,19 +36,40 @@ void DisturbanceObserver::SymmetricEigen(const Eigen::MatrixXd& M) {
     since_cold_ = 0;
   }
   have_v_ = true;
+  // Rotations on the raw column-major arrays (A symmetric, both triangles kept): for this size
+  // Eigen's generic JacobiRotation application costs several times the arithmetic.
+  double* a = A_.data();
+  double* v = V_.data();
   const double scale = A_.diagonal().cwiseAbs().maxCoeff();
+  const double tol = 1e-18 * scale;
   for (int sweep = 0; sweep < 50; ++sweep) {
     double off = 0;
-    for (int p = 0; p < n; ++p)
-      for (int q = p + 1; q < n; ++q) off = std::max(off, std::abs(A_(p, q)));
-    if (off <= 1e-18 * scale) break;
+    for (int q = 1; q < n; ++q)
+      for (int p = 0; p < q; ++p) off = std::max(off, std::abs(a[p + q * n]));
+    if (off <= tol) break;
     for (int p = 0; p < n; ++p) {
       for (int q = p + 1; q < n; ++q) {
-        Eigen::JacobiRotation<double> J;
-        if (!J.makeJacobi(A_, p, q)) continue;
-        A_.applyOnTheLeft(p, q, J.adjoint());
-        A_.applyOnTheRight(p, q, J);
-        V_.applyOnTheRight(p, q, J);
+        const double apq = a[p + q * n];
+        if (std::abs(apq) <= tol) continue;
+        const double app = a[p + p * n], aqq = a[q + q * n];
+        const double theta = (aqq - app) / (2.0 * apq);
+        const double t =
+            (theta >= 0 ? 1.0 : -1.0) / (std::abs(theta) + std::sqrt(theta * theta + 1.0));
+        const double c = 1.0 / std::sqrt(t * t + 1.0), sn = t * c;
+        for (int k = 0; k < n; ++k) {
+          if (k == p || k == q) continue;
+          const double akp = a[k + p * n], akq = a[k + q * n];
+          a[k + p * n] = a[p + k * n] = c * akp - sn * akq;
+          a[k + q * n] = a[q + k * n] = sn * akp + c * akq;
+        }
+        a[p + p * n] = app - t * apq;
+        a[q + q * n] = aqq + t * apq;
+        a[p + q * n] = a[q + p * n] = 0.0;
+        for (int k = 0; k < n; ++k) {
+          const double vkp = v[k + p * n], vkq = v[k + q * n];
+          v[k + p * n] = c * vkp - sn * vkq;
+          v[k + q * n] = sn * vkp + c * vkq;
+        }
       }
     }
   }

@@ -205,6 +205,14 @@ const Eigen::VectorXd& InverseDynamics(const ArmModel& model, ArmData& data,
   return data.tau;
 }
 
+const Eigen::VectorXd& CoriolisTorques(const ArmModel& model, ArmData& data,
+                                       const Eigen::VectorXd& q, const Eigen::VectorXd& qd) {
+  BodyKinematics(model, data, q);
+  BodyInertials(model, data);
+  RneaPass(model, data, qd, nullptr, 0.0);
+  return data.tau;
+}
+
 const Eigen::VectorXd& GravityTorques(const ArmModel& model, ArmData& data,
                                       const Eigen::VectorXd& q) {
   BodyKinematics(model, data, q);
@@ -327,6 +335,50 @@ const Eigen::MatrixXd& CoriolisMatrix(const ArmModel& model, ArmData& data,
   BodyInertias(model, data);
   CoriolisFromInertias(model, data, qd);
   return data.C;
+}
+
+void ComputeKinematicTerms(const ArmModel& model, ArmData& data, const Eigen::VectorXd& q,
+                           bool mass) {
+  ForwardKinematics(model, data, q);
+  if (model.tip_frame >= 0) JacobianFromKinematics(model, data, -1);
+  if (mass) {
+    BodyInertias(model, data);
+    CompositeInertias(model, data);
+    MassFromComposites(model, data);
+  } else {
+    BodyInertials(model, data);
+  }
+  GravityFromKinematics(model, data);
+}
+
+const Eigen::VectorXd& MCGProduct(const ArmModel& model, ArmData& data, const Eigen::VectorXd& qd,
+                                  const Eigen::VectorXd& w, const Eigen::VectorXd& a) {
+  // Per body k: f_k = I_k (J_k a + Jdot_k w - g) + B_k (J_k w), B_k y = (v x* (I y) - I (v x y)
+  // + y x* (I v)) / 2 (the B of CoriolisMatrix), then tau_i = S_i^T sum_{k >= i} f_k.
+  const int n = model.dof();
+  Vector6d v = Vector6d::Zero(), vw = Vector6d::Zero(), aw;
+  aw << Eigen::Vector3d::Zero(), -model.gravity;
+  for (int i = 0; i < n; ++i) {
+    const size_t ui = static_cast<size_t>(i);
+    const double m = model.bodies[ui].mass;
+    const Eigen::Vector3d& c = data.com[ui];
+    const Eigen::Matrix3d& Ic = data.Icom[ui];
+    const auto S = data.S.col(i);
+    v += S * qd[i];
+    aw += S * a[i] + CrossMotion(v, S) * w[i];
+    vw += S * w[i];
+    const Vector6d Iv = ApplyInertia(m, c, Ic, v);
+    const Vector6d Ivw = ApplyInertia(m, c, Ic, vw);
+    const Vector6d Ivxvw = ApplyInertia(m, c, Ic, CrossMotion(v, vw));
+    data.f[ui] =
+        ApplyInertia(m, c, Ic, aw) + 0.5 * (CrossForce(v, Ivw) - Ivxvw + CrossForce(vw, Iv));
+  }
+  for (int i = n - 1; i >= 0; --i) {
+    const size_t ui = static_cast<size_t>(i);
+    data.tau[i] = data.S.col(i).dot(data.f[ui]);
+    if (i > 0) data.f[ui - 1] += data.f[ui];
+  }
+  return data.tau;
 }
 
 void ComputeAllTerms(const ArmModel& model, ArmData& data, const Eigen::VectorXd& q,

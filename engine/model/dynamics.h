@@ -64,6 +64,11 @@ const Eigen::MatrixXd& MassMatrix(const ArmModel& model, ArmData& data, const Ei
 const Eigen::MatrixXd& CoriolisMatrix(const ArmModel& model, ArmData& data,
                                       const Eigen::VectorXd& q, const Eigen::VectorXd& qd);
 
+// The Coriolis/centrifugal torque vector C(q, qd) qd (Newton-Euler with qdd = 0, no gravity;
+// what KDL's ChainDynParam::JntToCoriolis returns). Returns data.tau.
+const Eigen::VectorXd& CoriolisTorques(const ArmModel& model, ArmData& data,
+                                       const Eigen::VectorXd& q, const Eigen::VectorXd& qd);
+
 // Gravity torques G(q).
 const Eigen::VectorXd& GravityTorques(const ArmModel& model, ArmData& data,
                                       const Eigen::VectorXd& q);
@@ -76,6 +81,17 @@ const Eigen::MatrixXd& MassMatrixFromKinematics(const ArmModel& model, ArmData& 
 // data.M, data.C (as CoriolisMatrix) and data.G, equal to the separate functions to round-off.
 void ComputeAllTerms(const ArmModel& model, ArmData& data, const Eigen::VectorXd& q,
                      const Eigen::VectorXd& qd);
+
+// The same without C: FK, tip J, body inertias, G and (when mass) M at q.
+void ComputeKinematicTerms(const ArmModel& model, ArmData& data, const Eigen::VectorXd& q,
+                           bool mass = true);
+
+// tau = M(q) a + C(q, qd) w + G(q) in one O(n) pass (C as CoriolisMatrix, never formed: a
+// Slotine-Li style Newton-Euler recursion), on the kinematics of the last ComputeKinematicTerms
+// or ComputeAllTerms call at q. w = qd, a = 0 gives C qd + G; a = qdd the inverse dynamics.
+// Returns data.tau.
+const Eigen::VectorXd& MCGProduct(const ArmModel& model, ArmData& data, const Eigen::VectorXd& qd,
+                                  const Eigen::VectorXd& w, const Eigen::VectorXd& a);
 
 // Forward dynamics qdd = M^-1 (tau - C qd - G) (for tests and reference integration).
 Eigen::VectorXd ForwardDynamics(const ArmModel& model, ArmData& data, const Eigen::VectorXd& q,

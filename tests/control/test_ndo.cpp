@@ -1,5 +1,6 @@
 #include <gtest/gtest.h>
 
+#include <Eigen/Jacobi>
 #include <cmath>
 #include <cstdio>
 
@@ -87,9 +88,49 @@ TEST(Ndo, EstimateConvergesToAConstantDisturbanceInClosedLoop) {
   EXPECT_LT(r.joint_rms.maxCoeff(), 1.2e-3);  // measured 8.3e-4 rad over 0.5 s
 }
 
-// The warm-started Jacobi of the exact NDO against a cold start every tick, along a fast swing
-// of every joint (M changes every tick), past several periodic cold restarts.
-TEST(Ndo, WarmStartedEigenMatchesColdStartTo1e12) {
+// The exact NDO as it was before the warm start: a cold cyclic Jacobi with Eigen's rotations
+// every tick, E = V diag(exp(-c dt / d)) V^T (the reference of the test below).
+struct ColdEigenNdo {
+  Eigen::VectorXd rho_hat, qd_prev;
+  bool first = true;
+  void Update(const Eigen::MatrixXd& M, const Eigen::VectorXd& h, const Eigen::VectorXd& qd,
+              const Eigen::VectorXd& tau_prev, double c, double dt) {
+    if (first) {
+      first = false;
+      qd_prev = qd;
+      rho_hat = Eigen::VectorXd::Zero(qd.size());
+      return;
+    }
+    const int n = static_cast<int>(M.rows());
+    const Eigen::VectorXd rho_bar = M * (qd - qd_prev) / dt + h - tau_prev;
+    Eigen::MatrixXd A = M, V = Eigen::MatrixXd::Identity(n, n);
+    const double scale = A.diagonal().cwiseAbs().maxCoeff();
+    for (int sweep = 0; sweep < 50; ++sweep) {
+      double off = 0;
+      for (int p = 0; p < n; ++p)
+        for (int q = p + 1; q < n; ++q) off = std::max(off, std::abs(A(p, q)));
+      if (off <= 1e-18 * scale) break;
+      for (int p = 0; p < n; ++p) {
+        for (int q = p + 1; q < n; ++q) {
+          Eigen::JacobiRotation<double> J;
+          if (!J.makeJacobi(A, p, q)) continue;
+          A.applyOnTheLeft(p, q, J.adjoint());
+          A.applyOnTheRight(p, q, J);
+          V.applyOnTheRight(p, q, J);
+        }
+      }
+    }
+    const Eigen::VectorXd e = (-c * dt * A.diagonal().array().inverse()).exp().matrix();
+    const Eigen::MatrixXd E = V * e.asDiagonal() * V.transpose();
+    rho_hat = rho_bar + E * (rho_hat - rho_bar);
+    qd_prev = qd;
+  }
+};
+
+// The warm-started Jacobi of the exact NDO (and its own cold start) against the previous
+// implementation, along a fast swing of every joint (M changes every tick), past several
+// periodic cold restarts.
+TEST(Ndo, WarmStartedEigenMatchesThePreviousExactNdoTo1e12) {
   const ArmModel& m = Arm();
   const int n = m.dof();
   ArmData d(m);
@@ -99,9 +140,10 @@ TEST(Ndo, WarmStartedEigenMatchesColdStartTo1e12) {
     o->Reset(Eigen::VectorXd::Zero(n));
   }
   cold.set_warm_start(false);
+  ColdEigenNdo ref;
   const Eigen::VectorXd q0 = testing::SpiralSeed(m);
   const double dt = 1e-3;
-  double worst = 0.0, scale = 0.0;
+  double worst_warm = 0.0, worst_cold = 0.0, scale = 0.0;
   const int ticks = 3 * DisturbanceObserver::kColdEvery + 500;
   for (int k = 0; k < ticks; ++k) {
     const double t = k * dt;
@@ -115,17 +157,19 @@ TEST(Ndo, WarmStartedEigenMatchesColdStartTo1e12) {
     const Eigen::MatrixXd M = MassMatrix(m, d, q);
     Eigen::VectorXd h = CoriolisMatrix(m, d, q, qd) * qd;
     h += GravityTorques(m, d, q);
-    const Eigen::VectorXd& a =
-        warm.Update(M, h, qd, tau, 60, dt, DisturbanceObserver::Method::kExact);
-    const Eigen::VectorXd& b =
-        cold.Update(M, h, qd, tau, 60, dt, DisturbanceObserver::Method::kExact);
-    worst = std::max(worst, (a - b).cwiseAbs().maxCoeff());
-    scale = std::max(scale, b.cwiseAbs().maxCoeff());
+    const auto kExact = DisturbanceObserver::Method::kExact;
+    const Eigen::VectorXd& a = warm.Update(M, h, qd, tau, 60, dt, kExact);
+    const Eigen::VectorXd& b = cold.Update(M, h, qd, tau, 60, dt, kExact);
+    ref.Update(M, h, qd, tau, 60, dt);
+    worst_warm = std::max(worst_warm, (a - ref.rho_hat).cwiseAbs().maxCoeff());
+    worst_cold = std::max(worst_cold, (b - ref.rho_hat).cwiseAbs().maxCoeff());
+    scale = std::max(scale, ref.rho_hat.cwiseAbs().maxCoeff());
   }
-  std::printf("warm vs cold Jacobi: max |rho_hat difference| %.2e N m (|rho_hat| up to %.2f)\n",
-              worst, scale);
+  std::printf("against the previous exact NDO: warm %.2e, cold %.2e N m (|rho_hat| up to %.2f)\n",
+              worst_warm, worst_cold, scale);
   EXPECT_GT(scale, 0.1);
-  EXPECT_LE(worst, 1e-12 * std::max(1.0, scale));
+  EXPECT_LE(worst_warm, 1e-12 * std::max(1.0, scale));
+  EXPECT_LE(worst_cold, 1e-12 * std::max(1.0, scale));
 }
 
 }  // namespace

@@ -130,6 +130,17 @@ TEST_P(Consistency, ComputeAllTermsEqualsTheSeparateFunctions) {
     EXPECT_LE((all.G - G).cwiseAbs().maxCoeff(), 1e-13 * std::max(1.0, G.cwiseAbs().maxCoeff()));
     EXPECT_LE((all.J - FrameJacobian(model, one, q)).cwiseAbs().maxCoeff(), 1e-15);
     EXPECT_LE((all.oMtip.matrix() - TipPose(model, one, q).matrix()).cwiseAbs().maxCoeff(), 1e-15);
+    // M a + C w + G in one pass, on the kinematics of either entry point.
+    const Eigen::VectorXd w = Random(rng, n, 3.0), a = Random(rng, n, 5.0);
+    const Eigen::VectorXd want = all.M * a + all.C * w + all.G;
+    const double s = std::max(1.0, want.cwiseAbs().maxCoeff());
+    EXPECT_LE((MCGProduct(model, all, qd, w, a) - want).cwiseAbs().maxCoeff(), 1e-13 * s);
+    ComputeKinematicTerms(model, one, q, false);
+    EXPECT_LE((MCGProduct(model, one, qd, w, a) - want).cwiseAbs().maxCoeff(), 1e-13 * s);
+    EXPECT_LE((one.G - all.G).cwiseAbs().maxCoeff(), 1e-14 * std::max(1.0, all.G.norm()));
+    const Eigen::VectorXd cqd = all.C * qd;
+    EXPECT_LE((CoriolisTorques(model, one, q, qd) - cqd).cwiseAbs().maxCoeff(),
+              1e-13 * std::max(1.0, cqd.cwiseAbs().maxCoeff()));
   }
 }
 
