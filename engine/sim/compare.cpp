@@ -50,10 +50,13 @@ std::vector<CompareRow> RunCompare(const std::string& scenario_path,
     scenarios.push_back(LoadScenario(scenario_path, s));
     rows.push_back(std::move(row));
   }
+  // One reference IK for all controllers: the items differ only in controller and gains.
+  const std::shared_ptr<const Reference> reference =
+      scenarios.empty() ? nullptr : BuildSharedReference(scenarios[0]);
   for (size_t i = 0; i < rows.size(); ++i) {
     CompareRow& row = rows[i];
     const std::string& item = row.label;
-    Session session(scenarios[i]);
+    Session session(scenarios[i], reference);
     session.RunToEnd();
     std::string sub = item;
     for (char& c : sub) {

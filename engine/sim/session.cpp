@@ -1,6 +1,7 @@
 #include "engine/sim/session.h"
 
 #include <algorithm>
+#include <charconv>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -60,9 +61,22 @@ void WriteCsvHeader(std::FILE* f, const std::vector<std::string>& names) {
   std::fputc('\n', f);
 }
 
+// Shortest round-trip decimal of every value (std::to_chars): exact, and several times faster
+// than printf; one fwrite per row into the FILE's buffer.
 void WriteCsvRow(std::FILE* f, const double* row, int columns) {
-  for (int c = 0; c < columns; ++c) std::fprintf(f, c ? ",%.10g" : "%.10g", row[c]);
-  std::fputc('\n', f);
+  char buf[32 * 64];
+  char* p = buf;
+  char* const end = buf + sizeof buf;
+  for (int c = 0; c < columns; ++c) {
+    if (end - p < 32) {
+      std::fwrite(buf, 1, static_cast<size_t>(p - buf), f);
+      p = buf;
+    }
+    if (c) *p++ = ',';
+    p = std::to_chars(p, end, row[c]).ptr;
+  }
+  *p++ = '\n';
+  std::fwrite(buf, 1, static_cast<size_t>(p - buf), f);
 }
 
 int LogLayout::Column(const std::string& name) const {
@@ -170,14 +184,36 @@ const char* ToString(ParamStatus status) {
   return "rejected";
 }
 
+std::shared_ptr<const Reference> BuildSharedReference(const Scenario& scenario) {
+  ArmModel model = LoadUrdf(scenario.urdf);
+  model.gravity = GravityOf(scenario.gravity);
+  return std::make_shared<const Reference>(BuildReference(scenario, model));
+}
+
 Session::Session(const Scenario& scenario, const SessionOptions& options)
+    : Session(scenario, nullptr, options) {}
+
+Session::Session(const Scenario& scenario, std::shared_ptr<const Reference> reference,
+                 const SessionOptions& options)
     : scenario_(scenario), options_(options), impl_(std::make_unique<Impl>()) {
   ArmModel model = LoadUrdf(scenario_.urdf);
   model.gravity = GravityOf(scenario_.gravity);
   true_model_ = std::make_unique<ArmModel>(std::move(model));
   const int n = true_model_->dof();
-  reference_ = BuildReference(scenario_, *true_model_);
-  if (reference_.size() == 0)
+  if (reference) {
+    // A shared reference must be the one this scenario would build (same arm, rate, length).
+    const double dt = 1.0 / scenario_.rates.control_hz;
+    if (reference->size() == 0 || reference->q[0].size() != n ||
+        std::abs(reference->dt - dt) > 1e-12 * dt ||
+        reference->size() != static_cast<size_t>(std::llround(scenario_.duration_s / dt))) {
+      throw ScenarioError(scenario_.path +
+                          ": the shared reference was built for another arm, rate or duration");
+    }
+    reference_ = std::move(reference);
+  } else {
+    reference_ = std::make_shared<const Reference>(BuildReference(scenario_, *true_model_));
+  }
+  if (reference_->size() == 0)
     throw ScenarioError(scenario_.path + ": duration_s shorter than one tick");
 
   Disturbances& d = disturbances_ = scenario_.disturbances;
@@ -188,7 +224,7 @@ Session::Session(const Scenario& scenario, const SessionOptions& options)
   d.tau_phase_rad = Resized(d.tau_phase_rad, n, 0.0);
 
   Impl& m = *impl_;
-  m.dt = reference_.dt;
+  m.dt = reference_->dt;
   m.gravity_dir = true_model_->gravity.normalized();
   PlantOptions po;
   po.dt = m.dt;
@@ -214,7 +250,7 @@ Session::Session(const Scenario& scenario, const SessionOptions& options)
   metrics_.joint_rms_rad = metrics_.peak_torque_Nm = Eigen::VectorXd::Zero(n);
 
   layout_ = MakeLayout(n);
-  const size_t capacity = options_.log_capacity ? options_.log_capacity : reference_.size();
+  const size_t capacity = options_.log_capacity ? options_.log_capacity : reference_->size();
   log_.Configure(static_cast<int>(layout_.names.size()), capacity, options_.log_ring);
 
   uncertainty_ = scenario_.model_uncertainty;
@@ -405,10 +441,10 @@ void Session::Reset() {
   t_ = 0.0;
   tick_ = 0;
   status_ = Status::kRunning;
-  const Eigen::VectorXd q0 = reference_.q[0] + Resized(scenario_.initial_offset_rad, n, 0.0);
-  m.plant->Reset(q0, reference_.qd[0]);
+  const Eigen::VectorXd q0 = reference_->q[0] + Resized(scenario_.initial_offset_rad, n, 0.0);
+  m.plant->Reset(q0, reference_->qd[0]);
   m.x.q = q0;
-  m.x.qd = reference_.qd[0];
+  m.x.qd = reference_->qd[0];
   ApplyPendingParams();
   controller_->Reset(m.x.q, m.x.qd);
   m.rng.seed(disturbances_.seed);
@@ -442,7 +478,7 @@ void Session::Diverge(const char* reason, int joint) {
 // ------------------------------------------------------------------------------- one tick
 
 size_t Session::ReferenceIndex() const {
-  return scenario_.trajectory.loop ? static_cast<size_t>(tick_) % reference_.size()
+  return scenario_.trajectory.loop ? static_cast<size_t>(tick_) % reference_->size()
                                    : static_cast<size_t>(tick_);
 }
 
@@ -450,9 +486,9 @@ size_t Session::ReferenceIndex() const {
 void Session::Measure(size_t k) {
   Impl& m = *impl_;
   const int n = dof();
-  m.ref.q = reference_.q[k];
-  m.ref.qd = reference_.qd[k];
-  m.ref.qdd = reference_.qdd[k];
+  m.ref.q = reference_->q[k];
+  m.ref.qd = reference_->qd[k];
+  m.ref.qdd = reference_->qdd[k];
   sample_.t = t_;
   sample_.q = m.plant->state().q;  // copies: the plant state moves on in Actuate()
   sample_.qd = m.plant->state().qd;
@@ -509,19 +545,17 @@ void Session::Truth(size_t k) {
     const double s = qd[j] > 0.0 ? 1.0 : (qd[j] < 0.0 ? -1.0 : 0.0);
     m.friction[j] = d.coulomb_Nm[j] * s + d.viscous_Nms[j] * qd[j];
   }
-  const Eigen::MatrixXd& M = MassMatrix(*true_model_, *m.data, q);
-  sample_.f.noalias() = M * m.xi1;
-  const Eigen::MatrixXd& C = CoriolisMatrix(*true_model_, *m.data, q, qd);
-  sample_.f.noalias() += C * m.xi2;
-  sample_.f += GravityTorques(*true_model_, *m.data, q);
+  // One kinematics pass for the tip pose and f: M xi1 + C xi2 + G in O(n) (MCGProduct).
+  ComputeKinematicTerms(*true_model_, *m.data, q, /*mass=*/false);
+  sample_.f = MCGProduct(*true_model_, *m.data, qd, m.xi2, m.xi1);
   sample_.f += m.friction;
-  const Eigen::Isometry3d& T = TipPose(*true_model_, *m.data, q);
-  sample_.p_d = reference_.p[k];
+  const Eigen::Isometry3d& T = m.data->oMtip;
+  sample_.p_d = reference_->p[k];
   sample_.p = T.translation();
   sample_.e_p = sample_.p_d - sample_.p;
-  sample_.R_d = reference_.R[k];
+  sample_.R_d = reference_->R[k];
   sample_.R = Eigen::Quaterniond(T.linear());
-  sample_.e_rot = LogSO3(reference_.R[k].toRotationMatrix() * T.linear().transpose()).norm();
+  sample_.e_rot = LogSO3(reference_->R[k].toRotationMatrix() * T.linear().transpose()).norm();
 }
 
 // Tip force this tick: scheduled step, held force, injected step, injected impulse.
@@ -625,7 +659,7 @@ bool Session::CheckState(bool stepped) {
 bool Session::Step() {
   if (status_ != Status::kRunning) return false;
   const bool loop = scenario_.trajectory.loop;
-  if (!loop && static_cast<size_t>(tick_) >= reference_.size()) {
+  if (!loop && static_cast<size_t>(tick_) >= reference_->size()) {
     status_ = Status::kFinished;
     return false;
   }
@@ -642,7 +676,7 @@ bool Session::Step() {
   sample_.diverged = !CheckState(stepped);
   Record();
   if (sample_.diverged) return false;
-  if (!loop && static_cast<size_t>(tick_) >= reference_.size()) status_ = Status::kFinished;
+  if (!loop && static_cast<size_t>(tick_) >= reference_->size()) status_ = Status::kFinished;
   return true;
 }
 

@@ -44,6 +44,9 @@ struct Reference {
   size_t Index(double time, bool loop) const;
 };
 Reference BuildReference(const Scenario& scenario, const ArmModel& model);
+// The reference a Session of this scenario builds (its URDF and gravity), to share between
+// sessions that differ only in controller, gains, disturbances or model uncertainty.
+std::shared_ptr<const Reference> BuildSharedReference(const Scenario& scenario);
 
 // Running figures since the last Reset(). Eq. 54: mse_a = sum_k e_a(k)^2 / n, e = p_d - p.
 struct Metrics {
@@ -132,6 +135,11 @@ class Session {
   enum class Status { kRunning, kFinished, kDiverged };
 
   explicit Session(const Scenario& scenario, const SessionOptions& options = {});
+  // With a reference built once and shared (compare, sweep: one IK per trajectory for many
+  // runs); it must come from BuildSharedReference of a scenario with the same arm, trajectory,
+  // rate and duration (arm, rate and length are checked: ScenarioError otherwise).
+  Session(const Scenario& scenario, std::shared_ptr<const Reference> reference,
+          const SessionOptions& options = {});
   ~Session();
   Session(const Session&) = delete;
   Session& operator=(const Session&) = delete;
@@ -151,7 +159,7 @@ class Session {
   const Scenario& scenario() const { return scenario_; }
   const ArmModel& true_model() const { return *true_model_; }
   const ArmModel& nominal_model() const { return *nominal_model_; }
-  const Reference& reference() const { return reference_; }
+  const Reference& reference() const { return *reference_; }
   const Metrics& metrics() const { return metrics_; }  // up to date after every Step()
   const Sample& last() const { return sample_; }
   const Log& log() const { return log_; }
@@ -217,7 +225,7 @@ class Session {
   Scenario scenario_;
   SessionOptions options_;
   std::unique_ptr<ArmModel> true_model_, nominal_model_;
-  Reference reference_;
+  std::shared_ptr<const Reference> reference_;  // read-only, may be shared between sessions
   std::unique_ptr<control::Controller> controller_;
   std::string controller_name_, gain_set_;
   std::vector<control::ParamInfo> params_;
