@@ -4,6 +4,8 @@
 // as a Slurm job array (--backend slurm, then --collect). DIR/study.json defines the study,
 // DIR/jobs.txt lists every point's command, DIR/point_NNNN/metrics.json are the results, and
 // DIR/points.csv, summary.md and the plots merge them. docs/headless.md and docs/cluster.md.
+#include <fcntl.h>
+#include <sys/file.h>
 #include <unistd.h>
 
 #include <cerrno>
@@ -373,6 +375,17 @@ int Sweep(const SweepOptions& o) {
   s.slices = static_cast<int>(std::min<size_t>(n, o.tasks > 0 ? o.tasks : 100));
 
   const std::string def = s.dir + "/study.json";
+  if (fs::exists(s.dir) && !fs::is_directory(s.dir)) {
+    throw InputError("--out " + s.dir + ": exists and is not a folder");
+  }
+  fs::create_directories(s.dir);
+  // One sweep at a time in a folder (held until exit).
+  const std::string lock = s.dir + "/.sweep.lock";
+  const int fd = open(lock.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
+  if (fd < 0) throw InputError("--out " + s.dir + ": cannot create " + lock);
+  if (flock(fd, LOCK_EX | LOCK_NB) != 0) {
+    throw InputError("--out " + s.dir + ": another armlab sweep is running in this folder");
+  }
   if (fs::exists(def)) {
     if (!o.resume) {
       throw InputError(s.dir +
@@ -386,10 +399,7 @@ int Sweep(const SweepOptions& o) {
                        "--sample, --samples, --seed, --set or --gains); choose another --out");
     }
     s.slices = old.slices;
-  } else if (fs::exists(s.dir) && !fs::is_directory(s.dir)) {
-    throw InputError("--out " + s.dir + ": exists and is not a folder");
   }
-  fs::create_directories(s.dir);
   std::ostringstream jobs;
   for (const auto& p : s.points) {
     std::string line;
