@@ -99,6 +99,10 @@ class Tuner {
       for (const Dim& d : dims_) {
         if (d.gain.name == name) throw InputError("--params: " + name + " is given twice");
       }
+      if (it->kind != control::ParamKind::kReal) {
+        throw InputError("--params: " + name + " is a " + control::ToString(it->kind) +
+                         " setting, not a real-valued gain; tune real gains only");
+      }
       Dim d;
       d.gain = *it;
       if (!(d.gain.max > d.gain.min)) throw InputError("--params: " + name + " has no range");

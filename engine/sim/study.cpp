@@ -265,9 +265,11 @@ std::vector<GainRange> ControllerGains(const ArmModel& model, const Scenario& sc
   } catch (const std::invalid_argument& e) {
     throw ScenarioError(scenario.path + ": field 'controller': " + e.what());
   }
+  std::vector<control::ParamInfo> params = (*keep)->Params();
+  control::DescribeParams(&params);
   std::vector<GainRange> out;
-  for (const auto& p : (*keep)->Params()) {
-    out.push_back({p.name, *p.value, p.min, p.max, p.log_scale, p.help});
+  for (const auto& p : params) {
+    out.push_back({p.name, *p.value, p.min, p.max, p.log_scale, p.help, p.kind});
   }
   return out;
 }
@@ -284,10 +286,16 @@ void ApplyGains(const Scenario& scenario, std::vector<GainRange>* gains) {
       throw ScenarioError(scenario.path + ": field 'controller.gains." + name + "': controller " +
                           scenario.controller.name + " has no such gain (its gains: " + list + ")");
     }
-    if (!(value >= it->min && value <= it->max)) {
-      char buf[160];
-      std::snprintf(buf, sizeof buf, "': %g out of range [%g, %g]", value, it->min, it->max);
-      throw ScenarioError(scenario.path + ": field 'controller.gains." + name + buf);
+    control::ParamInfo info;
+    double v = value;
+    info.name = it->name;
+    info.value = &v;
+    info.min = it->min;
+    info.max = it->max;
+    info.kind = it->kind;
+    std::string why;
+    if (!control::CheckParamValue(info, value, &why)) {
+      throw ScenarioError(scenario.path + ": field 'controller.gains." + name + "': " + why);
     }
     it->value = value;
   }

@@ -12,6 +12,7 @@
 #include <utility>
 #include <vector>
 
+#include "control/controller.h"
 #include "engine/sim/scenario.h"
 
 namespace armlab::sim {
@@ -88,6 +89,7 @@ struct GainRange {
   double value = 0.0, min = 0.0, max = 0.0;
   bool log_scale = false;
   std::string help;
+  control::ParamKind kind = control::ParamKind::kReal;
 };
 // The controller of the scenario with its gain overrides applied; throws ScenarioError on an
 // unknown or out-of-range gain (naming the scenario and the field).
