@@ -410,6 +410,16 @@ void Session::BuildController(const std::string& name, const std::string& gain_s
     throw ScenarioError(scenario_.path + ": field 'controller.name': unknown controller '" + name +
                         "' (known: " + known + ")");
   }
+  {
+    // The joint states the task visits (every 10th tick), for designs that depend on them.
+    const size_t stride = 10, count = (reference_->size() + stride - 1) / stride;
+    Eigen::MatrixXd q(dof(), count), qd(dof(), count);
+    for (size_t s = 0; s < count; ++s) {
+      q.col(static_cast<Eigen::Index>(s)) = reference_->q[s * stride];
+      qd.col(static_cast<Eigen::Index>(s)) = reference_->qd[s * stride];
+    }
+    if (count > 0) c->SetOperatingRegion(q, qd);
+  }
   std::vector<control::ParamInfo> params = c->Params();
   control::DescribeParams(&params);
   if (carry) {
@@ -615,6 +625,7 @@ void Session::Reset() {
   m.x.qd = reference_->qd[0];
   ApplyPendingParams();
   controller_->Reset(m.x.q, m.x.qd);
+  learning_.Reset(m.dt, 1.0, reference_->size());
   m.rng.seed(disturbances_.seed);
   m.normal.reset();
   m.sum_e2.setZero();
@@ -717,6 +728,8 @@ void Session::Truth(size_t k) {
   ComputeKinematicTerms(*true_model_, *m.data, q, /*mass=*/false);
   sample_.f = MCGProduct(*true_model_, *m.data, qd, m.xi2, m.xi1);
   sample_.f += m.friction;
+  const control::Diagnostics& diag = controller_->diagnostics();
+  learning_.Add(sample_.t, diag.f_hat, sample_.f, diag);
   const Eigen::Isometry3d& T = m.data->oMtip;
   sample_.p_d = reference_->p[k];
   sample_.p = T.translation();
@@ -866,6 +879,14 @@ Session::Status Session::RunToEnd() {
   return status_;
 }
 
+void Session::StartNextPass() {
+  passes_.push_back({metrics_, learning_.result()});
+  for (auto& p : controller_->Params()) {
+    if (p.name == "carry") *p.value = 1;
+  }
+  Reset();
+}
+
 std::string MetricsJson(const Session& s) {
   nlohmann::ordered_json j;
   const Metrics& m = s.metrics();
@@ -885,6 +906,21 @@ std::string MetricsJson(const Session& s) {
   j["ik_max_rotation_error_rad"] = s.reference().ik_max_rotation_error_rad;
   j["ik_time_s"] = s.reference().ik_time_s;
   j["reference_outside_limits_rad"] = s.reference().outside_limits_rad;
+  if (!s.learning().windows.empty() && s.controller_name() == "rbf_ndo") {
+    j["learning"] = nlohmann::ordered_json::parse(LearningJsonText(s.learning()));
+  }
+  if (!s.passes().empty()) {
+    // Earlier passes of the task (armlab run --passes N); the figures above are the last one.
+    auto& arr = j["passes"] = nlohmann::ordered_json::array();
+    auto add = [&](const Metrics& pm, const Learning& pl) {
+      nlohmann::ordered_json p;
+      for (const auto& [name, value] : pm.Named()) p[name] = value;
+      if (!pl.windows.empty()) p["learning"] = nlohmann::ordered_json::parse(LearningJsonText(pl));
+      arr.push_back(p);
+    };
+    for (const auto& p : s.passes()) add(p.metrics, p.learning);
+    add(s.metrics(), s.learning());
+  }
   for (const auto& [name, unit] : Metrics::Units()) j["units"][name] = unit;
   return j.dump(2) + "\n";
 }
