@@ -7,10 +7,14 @@
 
 #include <Eigen/Eigenvalues>
 #include <algorithm>
+#include <cmath>
+#include <filesystem>
 #include <fstream>
 #include <functional>
 #include <mutex>
 #include <sstream>
+#include <unordered_map>
+#include <unordered_set>
 
 #include "engine/model/model.h"
 
@@ -120,42 +124,105 @@ struct Loader {
   }
 
   // Adds a link rigidly to body index k (-1: base) at placement T, with everything below it
-  // except the child `skip` (the next link on the chain).
-  void AddRigid(int k, const urdf::Link& link, const Eigen::Isometry3d& T, const urdf::Link* skip) {
+  // except the child `skip` (the next link on the chain). An explicit stack, not recursion: a
+  // deep URDF must not overflow the C++ stack.
+  void AddRigid(int k, const urdf::Link& top, const Eigen::Isometry3d& T_top,
+                const urdf::Link* skip) {
     Body& body = k < 0 ? model.base : model.bodies[static_cast<size_t>(k)];
-    if (k >= 0) AddInertial(body, link, T);
-    AddVisuals(body, link, T);
-    model.frames.push_back(Frame{link.name, k, T});
-    for (const auto& child : link.child_links) {
-      if (!child || child.get() == skip) continue;
-      const urdf::Joint& j = *child->parent_joint;
-      // Off-chain subtrees are lumped rigidly at their zero pose.
-      AddRigid(k, *child, T * ToIsometry(j.parent_to_joint_origin_transform), nullptr);
+    std::vector<std::pair<const urdf::Link*, Eigen::Isometry3d>> stack{{&top, T_top}};
+    while (!stack.empty()) {
+      const urdf::Link& link = *stack.back().first;
+      const Eigen::Isometry3d T = stack.back().second;
+      stack.pop_back();
+      if (k >= 0) AddInertial(body, link, T);
+      AddVisuals(body, link, T);
+      model.frames.push_back(Frame{link.name, k, T});
+      // Children in reverse so that they come off the stack in the URDF's order.
+      for (auto it = link.child_links.rbegin(); it != link.child_links.rend(); ++it) {
+        const auto& child = *it;
+        if (!child || child.get() == skip) continue;
+        const urdf::Joint& j = *child->parent_joint;
+        // Off-chain subtrees are lumped rigidly at their zero pose.
+        stack.emplace_back(child.get(), T * ToIsometry(j.parent_to_joint_origin_transform));
+      }
+      skip = nullptr;  // only among the children of `top`
     }
   }
 
-  static int MovableDepth(const urdf::Link& link, std::string& leaf) {
-    int best = -1;
-    for (const auto& child : link.child_links) {
-      std::string child_leaf;
-      const int d = MovableDepth(*child, child_leaf) +
-                    (child->parent_joint->type == urdf::Joint::FIXED ? 0 : 1);
-      if (d > best || (d == best && child_leaf < leaf)) {
-        best = d;
-        leaf = child_leaf;
+  // The leaf below `top` reached over the most movable joints (ties: the smallest name), by
+  // an iterative post-order walk.
+  static std::string DeepestLeaf(const urdf::Link& top) {
+    struct Best {
+      int depth = 0;
+      std::string leaf;
+    };
+    std::unordered_map<const urdf::Link*, Best> best;
+    std::vector<std::pair<const urdf::Link*, bool>> stack{{&top, false}};
+    while (!stack.empty()) {
+      auto [link, expanded] = stack.back();
+      stack.pop_back();
+      if (!expanded) {
+        stack.emplace_back(link, true);
+        for (const auto& child : link->child_links) stack.emplace_back(child.get(), false);
+        continue;
+      }
+      Best b{-1, {}};
+      for (const auto& child : link->child_links) {
+        Best& c = best[child.get()];
+        const int d = c.depth + (child->parent_joint->type == urdf::Joint::FIXED ? 0 : 1);
+        if (d > b.depth || (d == b.depth && c.leaf < b.leaf)) b = Best{d, std::move(c.leaf)};
+        best.erase(child.get());
+      }
+      if (b.depth < 0) b = Best{0, link->name};
+      best[link] = std::move(b);
+    }
+    return best[&top].leaf;
+  }
+
+  // The links must form a tree: every link the child of at most one joint, every link reached
+  // from the root. Otherwise a kinematic loop, named by its joints.
+  void CheckTree(const urdf::ModelInterface& urdf) const {
+    std::unordered_map<std::string, std::string> parent_joint;  // child link -> joint
+    for (const auto& [name, joint] : urdf.joints_) {
+      if (!joint) continue;
+      auto [it, fresh] = parent_joint.emplace(joint->child_link_name, name);
+      if (!fresh) {
+        Fail("link '" + joint->child_link_name + "' is the child of two joints, '" + it->second +
+             "' and '" + name + "' (a kinematic loop; armlab needs a tree)");
       }
     }
-    if (best < 0) {
-      leaf = link.name;
-      return 0;
+    std::unordered_set<const urdf::Link*> reached;
+    std::vector<const urdf::Link*> stack{urdf.getRoot().get()};
+    while (!stack.empty()) {
+      const urdf::Link* l = stack.back();
+      stack.pop_back();
+      if (!reached.insert(l).second) Fail("link '" + l->name + "' is reached twice (a loop)");
+      for (const auto& c : l->child_links) stack.push_back(c.get());
     }
-    return best;
+    for (const auto& [name, link] : urdf.links_) {
+      if (reached.count(link.get())) continue;
+      // Not below the root: follow the parents until a link repeats; that is the loop.
+      std::vector<std::string> joints;
+      std::unordered_set<std::string> seen;
+      std::string cur = name;
+      while (seen.insert(cur).second && parent_joint.count(cur)) {
+        const std::string& j = parent_joint[cur];
+        joints.push_back(j);
+        cur = urdf.joints_.at(j)->parent_link_name;
+      }
+      std::string list;
+      for (const auto& j : joints) list += (list.empty() ? "'" : ", '") + j + "'";
+      Fail("kinematic loop: link '" + name + "' is not below the root link '" +
+           urdf.getRoot()->name + "'" + (list.empty() ? "" : " (joints " + list + ")") +
+           "; armlab needs a tree");
+    }
   }
 
   void Build(const urdf::ModelInterface& urdf, const LoadOptions& opt) {
     model.source = file;
     urdf::LinkConstSharedPtr root = urdf.getRoot();
     if (!root) Fail("the URDF has no root link");
+    CheckTree(urdf);
     auto find = [&](const std::string& name, const char* role) {
       urdf::LinkConstSharedPtr l = urdf.getLink(name);
       if (!l) {
@@ -171,7 +238,7 @@ struct Loader {
     const urdf::LinkConstSharedPtr base =
         opt.base_link.empty() ? root : find(opt.base_link, "base");
     std::string tip_name = opt.tip_link;
-    if (tip_name.empty()) MovableDepth(*base, tip_name);
+    if (tip_name.empty()) tip_name = DeepestLeaf(*base);
     const urdf::LinkConstSharedPtr tip = find(tip_name, "tip");
 
     std::vector<urdf::LinkConstSharedPtr> path;  // tip .. base
@@ -218,8 +285,15 @@ struct Loader {
           }
           joint.origin = T * origin;
           Eigen::Vector3d axis(j.axis.x, j.axis.y, j.axis.z);
-          if (!(axis.norm() > 1e-12)) Fail("joint '" + j.name + "': <axis> is zero");
-          joint.axis = axis.normalized();
+          if (!axis.allFinite()) Fail("joint '" + j.name + "': <axis> is not finite");
+          // Scaled before normalising: the norm of (1e200, 1e200, 0) overflows.
+          const double big = axis.cwiseAbs().maxCoeff();
+          if (!(big > 1e-12)) Fail("joint '" + j.name + "': <axis> is zero");
+          if (big > 1e6) {
+            Fail("joint '" + j.name + "': <axis> has a component beyond 1e6 (give a unit " +
+                 "direction such as \"0 0 1\")");
+          }
+          joint.axis = (axis / big).normalized();
           if (j.limits) {
             joint.limits.velocity =
                 j.limits->velocity > 0 ? j.limits->velocity : joint.limits.velocity;
@@ -252,7 +326,40 @@ struct Loader {
   }
 };
 
+// Every number of a loaded model finite and physically plausible (lengths within 1 km, masses
+// within 1e6 kg), so that kinematics and dynamics cannot overflow: an origin of 1e308 m passes
+// urdfdom but gives M(q) = NaN.
+void CheckFinite(const ArmModel& m, const std::string& file) {
+  auto fail = [&](const std::string& what) { throw ModelError(file + ": " + what); };
+  auto check_pose = [&](const Eigen::Isometry3d& T, const std::string& what) {
+    if (!T.matrix().allFinite() || T.translation().cwiseAbs().maxCoeff() > 1e3)
+      fail(what + ": origin not finite or beyond 1000 m");
+  };
+  for (const Joint& j : m.joints) {
+    check_pose(j.origin, "joint '" + j.name + "'");
+    if (!j.axis.allFinite()) fail("joint '" + j.name + "': <axis> not finite");
+    const JointLimits& l = j.limits;
+    if (std::isnan(l.lower) || std::isnan(l.upper) || std::isnan(l.velocity) ||
+        std::isnan(l.effort) ||
+        (l.has_position && !(std::isfinite(l.lower) && std::isfinite(l.upper))))
+      fail("joint '" + j.name + "': <limit> not finite");
+  }
+  for (const Body& b : m.bodies) {
+    if (!std::isfinite(b.mass) || b.mass > 1e6 || !b.com.allFinite() ||
+        b.com.cwiseAbs().maxCoeff() > 1e3 || !b.inertia.allFinite() ||
+        b.inertia.cwiseAbs().maxCoeff() > 1e9)
+      fail("link '" + b.name +
+           "': mass, centre of mass or inertia not finite or beyond 1e6 kg, "
+           "1000 m, 1e9 kg m^2");
+  }
+  for (const Frame& f : m.frames) check_pose(f.placement, "link '" + f.name + "'");
+  if (!m.gravity.allFinite()) fail("<gravity> not finite");
+}
+
 std::string ReadFile(const std::string& path) {
+  std::error_code ec;
+  if (std::filesystem::is_directory(path, ec))
+    throw ModelError(path + ": is a directory, not a URDF file");
   std::ifstream in(path, std::ios::binary);
   if (!in) throw ModelError(path + ": cannot open file");
   std::ostringstream os;
@@ -282,6 +389,18 @@ ArmModel LoadUrdfString(const std::string& xml, const std::string& name, const L
   if (!urdf) {
     throw ModelError(name + ": not a valid URDF" + (messages.empty() ? "" : ": " + messages));
   }
+  // urdfdom's links own their children through shared_ptr: destroying a deep chain recurses
+  // once per link. Drop the child pointers first (the model's map still owns every link).
+  struct Unlink {
+    urdf::ModelInterface* m;
+    ~Unlink() {
+      for (auto& kv : m->links_) {
+        if (!kv.second) continue;
+        kv.second->child_links.clear();
+        kv.second->child_joints.clear();
+      }
+    }
+  } unlink{urdf.get()};
   Loader loader{name, {}};
   loader.Build(*urdf, opt);
   // armlab's own <gravity xyz="..."/> under <robot> (ignored by other URDF tools).
@@ -295,6 +414,7 @@ ArmModel LoadUrdfString(const std::string& xml, const std::string& name, const L
     }
     loader.model.gravity = v;
   }
+  CheckFinite(loader.model, name);
   return loader.model;
 }
 

@@ -1,6 +1,7 @@
 #include "engine/sim/scenario.h"
 
 #include <cmath>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
@@ -13,13 +14,105 @@ namespace {
 using nlohmann::json;
 namespace fs = std::filesystem;
 
+// At most `max` characters of a value echoed in a message (a 100 KB value stays readable).
+std::string Cut(const std::string& s, size_t max = 120) {
+  if (s.size() <= max) return s;
+  return s.substr(0, max) + "... (" + std::to_string(s.size()) + " characters)";
+}
+
+// Tracks the field path while nlohmann parses, to reject duplicate keys (the last one would
+// silently win) and to name the field of a value the parser itself rejects (1e309).
+class PathTracker {
+ public:
+  struct Level {
+    bool array = false;
+    size_t index = 0;
+    std::string key;
+    std::set<std::string> keys;
+  };
+
+  // The path of the current value; without_last: of the innermost object or array itself.
+  std::string Path(bool without_last = false) const {
+    std::string p;
+    const size_t n = levels_.size() - (without_last && !levels_.empty() ? 1 : 0);
+    for (size_t i = 0; i < n; ++i) {
+      const Level& l = levels_[i];
+      if (l.array)
+        p += "[" + std::to_string(l.index) + "]";
+      else if (!l.key.empty())
+        p += (p.empty() ? "" : ".") + l.key;
+    }
+    return p;
+  }
+
+  // Returns a message when the document must be rejected.
+  std::string Event(json::parse_event_t e, const json& parsed) {
+    using E = json::parse_event_t;
+    switch (e) {
+      case E::object_start:
+      case E::array_start:
+        levels_.push_back(Level{e == E::array_start, 0, {}, {}});
+        break;
+      case E::key: {
+        Level& top = levels_.back();
+        top.key = parsed.get<std::string>();
+        if (!top.keys.insert(top.key).second) {
+          const std::string where = Path(true);
+          return (where.empty() ? "" : "in '" + Cut(where, 200) + "': ") + "duplicate key '" +
+                 Cut(top.key) + "'";
+        }
+        break;
+      }
+      case E::object_end:
+      case E::array_end:
+        if (!levels_.empty()) levels_.pop_back();
+        Next();
+        break;
+      case E::value:
+        Next();
+        break;
+    }
+    return {};
+  }
+
+ private:
+  void Next() {
+    if (!levels_.empty() && levels_.back().array) ++levels_.back().index;
+  }
+  std::vector<Level> levels_;
+};
+
+// Parses JSON text; errors (syntax, numbers beyond double such as 1e309, duplicate keys) are
+// ScenarioError naming `what` (the file or the --set item) and the field.
+json ParseJson(const std::string& text, const std::string& what) {
+  PathTracker tracker;
+  std::string duplicate;
+  json doc;
+  try {
+    doc = json::parse(text, [&](int, json::parse_event_t e, json& parsed) {
+      if (duplicate.empty()) duplicate = tracker.Event(e, parsed);
+      return true;
+    });
+  } catch (const json::exception& e) {
+    const std::string path = tracker.Path();
+    std::string msg = e.what();
+    if (e.id == 406) msg = "number out of the range of a double (" + msg + ")";
+    throw ScenarioError(what + (path.empty() ? "" : ": field '" + Cut(path, 200) + "'") +
+                        ": not valid JSON: " + Cut(msg, 300));
+  }
+  if (!duplicate.empty()) {
+    throw ScenarioError(what + ": " + duplicate + " (each key at most once)");
+  }
+  return doc;
+}
+
 // Walks the JSON with the field path of every value, so that each error names file and field.
 class Reader {
  public:
   Reader(const std::string& file, int dof) : file_(file), dof_(dof) {}
 
   [[noreturn]] void Fail(const std::string& path, const std::string& what) const {
-    throw ScenarioError(file_ + ": field '" + path + "': " + what);
+    throw ScenarioError(Cut(file_, 300) + ": field '" + Cut(path, 200) + "': " + Cut(what, 600));
   }
 
   static std::string Join(const std::string& path, const std::string& key) {
@@ -43,7 +136,7 @@ class Reader {
       if (!known.count(it.key())) {
         std::string list;
         for (const auto& k : known) list += (list.empty() ? "" : ", ") + k;
-        Fail(Join(path, it.key()), "unknown field (known here: " + list + ")");
+        Fail(Join(path, Cut(it.key(), 60)), "unknown field (known here: " + list + ")");
       }
     }
   }
@@ -83,7 +176,7 @@ class Reader {
         ok = ok || a == s;
         list += (list.empty() ? "" : ", ") + ("\"" + a + "\"");
       }
-      if (!ok) Fail(path, "\"" + s + "\" is not one of " + list);
+      if (!ok) Fail(path, "\"" + Cut(s, 60) + "\" is not one of " + list);
     }
     return s;
   }
@@ -123,15 +216,23 @@ class Reader {
 void ApplyOverride(json& doc, const std::string& file, const std::string& item) {
   const auto eq = item.find('=');
   if (eq == std::string::npos || eq == 0) {
-    throw ScenarioError(file + ": --set '" + item + "': expected key.path=value");
+    throw ScenarioError(file + ": --set '" + Cut(item) + "': expected key.path=value");
   }
   std::string key = item.substr(0, eq);
   const std::string text = item.substr(eq + 1);
   if (key.rfind("gains.", 0) == 0) key = "controller." + key;
+  // A JSON value, or a string when the text is not JSON; numbers beyond a double (1e309) and
+  // duplicate keys are errors rather than strings.
   json value;
-  try {
-    value = json::parse(text);
-  } catch (const json::exception&) {
+  if (json::accept(text)) {
+    value = ParseJson(text, file + ": --set '" + Cut(item) + "'");
+  } else {
+    char* end = nullptr;
+    std::strtod(text.c_str(), &end);
+    if (!text.empty() && end && *end == '\0') {
+      throw ScenarioError(file + ": --set '" + Cut(item) + "': field '" + Cut(key) +
+                          "': number out of the range of a double");
+    }
     value = text;
   }
   json* node = &doc;
@@ -140,10 +241,10 @@ void ApplyOverride(json& doc, const std::string& file, const std::string& item) 
   while (true) {
     const auto dot = key.find('.', start);
     const std::string part = key.substr(start, dot == std::string::npos ? dot : dot - start);
-    if (part.empty()) throw ScenarioError(file + ": --set '" + item + "': empty key");
+    if (part.empty()) throw ScenarioError(file + ": --set '" + Cut(item) + "': empty key");
     path = Reader::Join(path, part);
     if (!node->is_object()) {
-      throw ScenarioError(file + ": --set '" + item + "': field '" + path +
+      throw ScenarioError(file + ": --set '" + Cut(item) + "': field '" + Cut(path) +
                           "' is inside a value that is not an object");
     }
     if (dot == std::string::npos) {
@@ -301,12 +402,7 @@ std::string DefaultUrdf() { return std::string(ARMLAB_SOURCE_DIR) + "/assets/r7f
 
 Scenario ParseScenario(const std::string& json_text, const std::string& file,
                        const std::string& base_dir, const std::vector<std::string>& overrides) {
-  json doc;
-  try {
-    doc = json::parse(json_text);
-  } catch (const json::parse_error& e) {
-    throw ScenarioError(file + ": not valid JSON: " + e.what());
-  }
+  json doc = ParseJson(json_text, Cut(file, 300));
   for (const auto& item : overrides) ApplyOverride(doc, file, item);
 
   Scenario s;
@@ -325,9 +421,21 @@ Scenario ParseScenario(const std::string& json_text, const std::string& file,
     if (u.is_relative()) u = fs::path(base_dir) / u;
     s.urdf = u.lexically_normal().string();
   }
-  if (!fs::exists(s.urdf)) top.Fail("urdf", "file not found: " + s.urdf);
-  // The dof decides the size of the per-joint fields.
-  const int dof = LoadUrdf(s.urdf).dof();
+  {
+    std::error_code ec;
+    const auto st = fs::status(s.urdf, ec);
+    if (ec && ec != std::errc::no_such_file_or_directory)
+      top.Fail("urdf", Cut(s.urdf) + ": " + ec.message());
+    if (!fs::exists(st)) top.Fail("urdf", "file not found: " + Cut(s.urdf));
+    if (fs::is_directory(st)) top.Fail("urdf", Cut(s.urdf) + " is a directory, not a URDF file");
+  }
+  // The dof decides the size of the per-joint fields. URDF errors name the scenario too.
+  int dof = 0;
+  try {
+    dof = LoadUrdf(s.urdf).dof();
+  } catch (const ModelError& e) {
+    top.Fail("urdf", e.what());
+  }
   Reader rd(file, dof);
 
   if (doc.contains("gravity")) s.gravity = rd.String(doc["gravity"], "gravity", {"derived", "-z0"});
@@ -343,6 +451,13 @@ Scenario ParseScenario(const std::string& json_text, const std::string& file,
       s.rates.substeps = rd.Integer(r["substeps"], "rates.substeps", 1, 1000);
     if (r.contains("integrator"))
       s.rates.integrator = rd.String(r["integrator"], "rates.integrator");
+  }
+  // At least one control period (the run has llround(duration_s * control_hz) ticks).
+  if (std::llround(s.duration_s * s.rates.control_hz) < 1) {
+    std::ostringstream os;
+    os << "value " << s.duration_s << " is shorter than one control period ("
+       << 1.0 / s.rates.control_hz << " s at rates.control_hz = " << s.rates.control_hz << ")";
+    rd.Fail("duration_s", os.str());
   }
   Disturbances& d = s.disturbances;
   d.coulomb_Nm = d.viscous_Nms = d.tau_amp_Nm = d.tau_phase_rad = Eigen::VectorXd::Zero(dof);
@@ -366,7 +481,7 @@ Scenario ParseScenario(const std::string& json_text, const std::string& file,
       if (!g.is_object()) rd.Fail("controller.gains", "expected an object of name: value");
       for (auto it = g.begin(); it != g.end(); ++it) {
         s.controller.gains.emplace_back(
-            it.key(), rd.Number(it.value(), "controller.gains." + it.key(), -1e12, 1e12));
+            it.key(), rd.Number(it.value(), "controller.gains." + Cut(it.key(), 60), -1e12, 1e12));
       }
     }
   }
@@ -407,7 +522,10 @@ Scenario ParseScenario(const std::string& json_text, const std::string& file,
 
 Scenario LoadScenario(const std::string& path, const std::vector<std::string>& overrides) {
   std::ifstream in(path);
-  if (!in) throw ScenarioError(path + ": cannot open the scenario file");
+  std::error_code ec;
+  if (fs::is_directory(path, ec))
+    throw ScenarioError(Cut(path, 300) + ": is a directory, not a scenario file");
+  if (!in) throw ScenarioError(Cut(path, 300) + ": cannot open the scenario file");
   std::stringstream text;
   text << in.rdbuf();
   const std::string dir = fs::absolute(fs::path(path)).parent_path().string();

@@ -51,7 +51,12 @@ std::vector<double> Ticks(double lo, double hi, int target = 6) {
     step = m * mag;
     if (step >= raw) break;
   }
-  for (double v = std::ceil(lo / step) * step; v <= hi + 1e-9 * span; v += step) {
+  // Integer tick indices: `v += step` stalls when step is below the spacing of doubles near lo
+  // (a nearly flat series far from 0), so count ticks instead and bound their number.
+  const double k0 = std::ceil(lo / step), k1 = std::floor((hi + 1e-9 * span) / step);
+  if (!std::isfinite(k0) || !std::isfinite(k1) || k1 - k0 > 4.0 * target) return {lo, hi};
+  for (double k = k0; k <= k1; k += 1.0) {
+    const double v = k * step;
     t.push_back(std::abs(v) < 1e-12 * span ? 0.0 : v);
   }
   return t;
@@ -123,7 +128,10 @@ void WriteSvg(const std::string& path, const std::string& title,
       }
     }
     if (!std::isfinite(xmin)) xmin = 0, xmax = 1, ymin = 0, ymax = 1;
-    if (xmax <= xmin) xmax = xmin + 1;
+    if (xmax - xmin <= 1e-9 * std::max(std::abs(xmin), std::abs(xmax)))
+      xmax = xmin + std::max(1.0, std::abs(xmin));
+    // A range below what doubles resolve at this magnitude is drawn as flat.
+    if (ymax - ymin <= 1e-9 * std::max(std::abs(ymin), std::abs(ymax))) ymax = ymin;
     if (ymax <= ymin) {
       const double pad = ymin == 0 ? 1 : std::abs(ymin) * 0.1;
       ymin -= pad, ymax += pad;
