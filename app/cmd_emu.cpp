@@ -2,9 +2,11 @@
 // `armlab link --device PATH`, the GUI or any other client. Prints the pty path, serves until
 // Ctrl-C (or a hangup fault), then prints the audit of every frame received.
 #include <atomic>
+#include <cerrno>
 #include <chrono>
 #include <csignal>
 #include <cstdio>
+#include <cstring>
 #include <iostream>
 #include <memory>
 #include <thread>
@@ -59,7 +61,11 @@ int RunEmu(const EmuOptions& o) {
                "%zu jumps, %zu with servo off%s%s\n",
                a.frames, a.motion_commands, a.outside_limits, a.too_fast, a.jumps,
                a.while_servo_off, a.ok() ? "" : "; first: ", a.first_violation.c_str());
-  if (!o.log.empty() && !emu->WriteLogCsv(o.log)) throw RunFailure("cannot write " + o.log);
+  errno = 0;
+  if (!o.log.empty() && !emu->WriteLogCsv(o.log)) {
+    throw RunFailure(o.log + ": cannot write the frame log" +
+                     (errno ? std::string(" (") + std::strerror(errno) + ")" : std::string()));
+  }
   return a.ok() ? 0 : 1;
 }
 
@@ -73,7 +79,8 @@ Registrar reg([](CLI::App& root) {
                   "step_out, temperature[:C], protective_stop, power, hangup");
   sub->add_option("--tables", o->tables, "stroke-table directory; default: built-in linear");
   sub->add_option("--log", o->log, "write every frame received to this CSV at exit");
-  sub->add_option("--duration", o->duration, "stop after this many seconds");
+  sub->add_option("--duration", o->duration, "stop after this many seconds (default: Ctrl-C)")
+      ->check(Finite(1e-3, 1e7));
   sub->callback([o] { SetExitCode(RunEmu(*o)); });
 });
 

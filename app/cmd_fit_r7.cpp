@@ -53,7 +53,9 @@ Registrar reg([](CLI::App& root) {
       "joint signs and offsets) and print the constants");
   sub->add_option("--urdf", o->urdf, "the real robot's noid.urdf")->required();
   sub->add_option("--dh-urdf", o->dh_urdf, "the D-H asset")->default_val(AssetPath("r7f_arm.urdf"));
-  sub->add_option("--restarts", o->restarts, "random restarts per sign pattern")->default_val(8);
+  sub->add_option("--restarts", o->restarts, "random restarts per sign pattern")
+      ->default_val(8)
+      ->check(CLI::Range(1, 10000));
   sub->add_option("--seed", o->seed, "random seed")->default_val(1);
   sub->callback([o] { SetExitCode(RunFit(*o)); });
 });

@@ -4,6 +4,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdlib>
+#include <filesystem>
 #include <fstream>
 #include <iomanip>
 #include <iostream>
@@ -16,6 +17,7 @@
 #include "control/ik.h"
 #include "engine/model/dynamics.h"
 #include "engine/model/model.h"
+#include "engine/model/pose_csv.h"
 
 namespace armlab::app {
 namespace {
@@ -30,64 +32,12 @@ struct IkArgs {
   double tol_pos = 1e-9, tol_rot = 1e-8;
 };
 
-const char* kFields[] = {"x", "y", "z", "qw", "qx", "qy", "qz"};
-
 std::vector<Eigen::Isometry3d> ReadTargets(const std::string& path) {
+  std::error_code ec;
+  if (std::filesystem::is_directory(path, ec)) throw InputError(path + ": is a directory");
   std::ifstream in(path);
   if (!in) throw InputError(path + ": cannot open the targets file");
-  std::vector<Eigen::Isometry3d> poses;
-  std::string line;
-  int line_no = 0;
-  bool first_data = true;
-  while (std::getline(in, line)) {
-    ++line_no;
-    if (!line.empty() && line.back() == '\r') line.pop_back();
-    const auto nb = line.find_first_not_of(" \t");
-    if (nb == std::string::npos || line[nb] == '#') continue;
-    std::vector<std::string> cells;
-    std::stringstream ss(line);
-    std::string cell;
-    while (std::getline(ss, cell, ',')) cells.push_back(cell);
-    if (!line.empty() && line.back() == ',') cells.emplace_back();
-    double v[7];
-    bool header = false;
-    for (size_t c = 0; c < cells.size() && c < 7; ++c) {
-      const char* s = cells[c].c_str();
-      char* end = nullptr;
-      v[c] = std::strtod(s, &end);
-      while (end && (*end == ' ' || *end == '\t')) ++end;
-      const bool ok = end != s && *end == '\0' && std::isfinite(v[c]);
-      if (!ok) {
-        if (first_data && c == 0) {  // a header row such as x,y,z,qw,qx,qy,qz
-          header = true;
-          break;
-        }
-        throw InputError(path + ": line " + std::to_string(line_no) + ", column " +
-                         std::to_string(c + 1) + " (" + kFields[c] +
-                         "): expected a number, found '" + cells[c] + "'");
-      }
-    }
-    first_data = false;
-    if (header) continue;
-    if (cells.size() != 7) {
-      throw InputError(path + ": line " + std::to_string(line_no) + ": expected 7 columns " +
-                       "(x,y,z,qw,qx,qy,qz), found " + std::to_string(cells.size()));
-    }
-    Eigen::Quaterniond quat(v[3], v[4], v[5], v[6]);
-    const double norm = quat.norm();
-    if (std::abs(norm - 1.0) > 1e-3) {
-      std::ostringstream msg;
-      msg << path << ": line " << line_no << ", columns 4-7 (qw,qx,qy,qz): not a unit "
-          << "quaternion (norm " << norm << ")";
-      throw InputError(msg.str());
-    }
-    Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
-    T.linear() = quat.normalized().toRotationMatrix();
-    T.translation() << v[0], v[1], v[2];
-    poses.push_back(T);
-  }
-  if (poses.empty()) throw InputError(path + ": no target poses");
-  return poses;
+  return ReadPoseCsv(in, path);
 }
 
 double Percentile(std::vector<double> v, double p) {
@@ -117,6 +67,10 @@ void RunIk(const IkArgs& a) {
   const bool gradient = opt.solver != control::IkSolverType::kDls;
   opt.max_iterations = a.max_iterations > 0 ? a.max_iterations : (gradient ? 5000 : 100);
   opt.restarts = a.restarts >= 0 ? a.restarts : (a.warm ? 0 : 30);
+  // --warm: the first row, and a row whose warm start failed, are solved cold (from q = 0 with
+  // the random restarts), so that one bad row does not poison the rest of the path.
+  control::IkOptions cold = opt;
+  cold.restarts = a.restarts >= 0 ? std::max(a.restarts, 1) : 30;
 
   std::vector<Eigen::Isometry3d> targets;
   if (a.random > 0) {
@@ -145,6 +99,7 @@ void RunIk(const IkArgs& a) {
       t << T.translation().x() << ',' << T.translation().y() << ',' << T.translation().z() << ','
         << qt.w() << ',' << qt.x() << ',' << qt.y() << ',' << qt.z() << '\n';
     }
+    CheckWritten(t, a.write_targets);
   }
 
   std::ofstream out;
@@ -156,27 +111,40 @@ void RunIk(const IkArgs& a) {
     out << std::setprecision(17);
   }
   control::IkSolver solver(model);
-  Eigen::VectorXd seed = Eigen::VectorXd::Zero(n);
+  const Eigen::VectorXd zero = Eigen::VectorXd::Zero(n);
+  Eigen::VectorXd seed = zero;
+  bool seed_good = false;  // --warm: the previous row was solved
   std::vector<double> iters, micros;
   int ok = 0;
   std::vector<size_t> failed;
   for (size_t k = 0; k < targets.size(); ++k) {
     const auto t0 = std::chrono::steady_clock::now();
-    const control::IkResult& r = solver.Solve(targets[k], seed, opt);
+    auto solved = [&](const control::IkResult& r) {
+      return r.position_error <= a.tol_pos && r.rotation_error <= a.tol_rot;
+    };
+    const control::IkResult* rp = nullptr;
+    if (a.warm && seed_good) {
+      rp = &solver.Solve(targets[k], seed, opt);
+      if (!solved(*rp)) rp = nullptr;  // fall back on the cold restarts
+    }
+    if (!rp) rp = &solver.Solve(targets[k], a.warm ? zero : seed, a.warm ? cold : opt);
+    const control::IkResult& r = *rp;
     const double us =
         std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - t0).count();
-    const bool good = r.position_error <= a.tol_pos && r.rotation_error <= a.tol_rot;
+    const bool good = solved(r);
     ok += good;
     if (!good) failed.push_back(k);
     iters.push_back(r.iterations);
     micros.push_back(us);
-    if (a.warm) seed = r.q;
+    if (a.warm && good) seed = r.q;
+    seed_good = good;
     if (out) {
       for (int i = 0; i < n; ++i) out << r.q[i] << ',';
       out << control::ToString(r.status) << ',' << r.iterations << ',' << r.position_error << ','
           << r.rotation_error << ',' << us << '\n';
     }
   }
+  if (!a.out.empty()) CheckWritten(out, a.out);
   const double rate = 100.0 * ok / static_cast<double>(targets.size());
   std::cout << "ik: solver " << a.solver << (a.warm ? " (warm)" : " (cold, restarts ")
             << (a.warm ? "" : std::to_string(opt.restarts) + ")") << ", " << targets.size()
@@ -203,7 +171,8 @@ const Registrar kRegistrar([](CLI::App& root) {
   c->add_option("--targets", args->targets, "target poses CSV");
   c->add_option("--random", args->random,
                 "instead of --targets: N random reachable poses (FK of "
-                "uniform joint vectors within the limits)");
+                "uniform joint vectors within the limits)")
+      ->check(CLI::Range(1, 1000000));
   c->add_option("--seed", args->seed, "RNG seed of --random and of the restarts")
       ->capture_default_str();
   c->add_option("--write-targets", args->write_targets, "write the targets used to this CSV");
@@ -211,11 +180,17 @@ const Registrar kRegistrar([](CLI::App& root) {
   c->add_option("--solver", args->solver, "igdik | gradnorm | dls")->capture_default_str();
   c->add_flag("--warm", args->warm, "seed each row from the previous solution (paths)");
   c->add_option("--max-iterations", args->max_iterations,
-                "per attempt (default 100 for dls, 5000 for the gradient solvers)");
+                "per attempt (default 100 for dls, 5000 for the gradient solvers)")
+      ->check(CLI::Range(1, 1000000));
   c->add_option("--restarts", args->restarts,
-                "random restarts after a failed attempt (default 30 cold, 0 warm)");
-  c->add_option("--tol-pos", args->tol_pos, "success: position error (m)")->capture_default_str();
-  c->add_option("--tol-rot", args->tol_rot, "success: rotation error (rad)")->capture_default_str();
+                "random restarts after a failed attempt (default 30 cold, 0 warm)")
+      ->check(CLI::Range(0, 10000));
+  c->add_option("--tol-pos", args->tol_pos, "success: position error (m)")
+      ->capture_default_str()
+      ->check(Finite(1e-15, 1.0));
+  c->add_option("--tol-rot", args->tol_rot, "success: rotation error (rad)")
+      ->capture_default_str()
+      ->check(Finite(1e-15, 3.2));
   c->callback([args] { RunIk(*args); });
 });
 

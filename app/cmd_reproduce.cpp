@@ -12,13 +12,13 @@
 #include <sstream>
 
 #include "app/command.h"
-#include "engine/sim/compare.h"
-#include "engine/sim/report.h"
-#include "engine/sim/svg_plot.h"
 #include "control/ik.h"
 #include "control/trajectory.h"
 #include "engine/model/dynamics.h"
 #include "engine/model/r7_mapping.h"
+#include "engine/sim/compare.h"
+#include "engine/sim/report.h"
+#include "engine/sim/svg_plot.h"
 
 namespace armlab::app {
 namespace {
@@ -395,7 +395,8 @@ Registrar reg([](CLI::App& root) {
                   "scenario (default assets/scenarios/paper_spiral.json)");
   sub->add_option("--ik-iterations", o->ik_iterations,
                   "iteration cap per sample of IGDIK and gradient normalization")
-      ->default_val(2000);
+      ->default_val(2000)
+      ->check(CLI::Range(1, 1000000));
   sub->callback([o] { SetExitCode(Reproduce(*o)); });
 });
 

@@ -1,9 +1,15 @@
 // `armlab run`: one scenario, headless and unpaced. Writes DIR/log.csv, DIR/metrics.json and
 // SVG plots; exit 1 when the run diverges or a figure of the scenario's `expect` block fails.
+// The outputs land atomically (engine/sim/output_dir.h); SIGINT / SIGTERM stop the run and
+// write what exists, metrics.json with "status": "interrupted" (exit 1).
+#include <atomic>
+#include <csignal>
+#include <cstdio>
 #include <iostream>
 #include <memory>
 
 #include "app/command.h"
+#include "engine/sim/output_dir.h"
 #include "engine/sim/report.h"
 #include "engine/sim/session.h"
 
@@ -16,14 +22,46 @@ struct RunOptions {
   bool no_csv = false, no_plots = false, quiet = false;
 };
 
+std::atomic<bool> g_stop{false};
+std::atomic<int> g_signal{0};
+extern "C" void OnRunSignal(int sig) {
+  g_signal = sig;
+  g_stop = true;
+}
+
+// SIGINT / SIGTERM stop the run at the next tick; a second one kills (SA_RESETHAND).
+void CatchStopSignals() {
+  struct sigaction sa {};
+  sa.sa_handler = OnRunSignal;
+  sa.sa_flags = SA_RESETHAND;
+  sigemptyset(&sa.sa_mask);
+  sigaction(SIGINT, &sa, nullptr);
+  sigaction(SIGTERM, &sa, nullptr);
+}
+
 int Run(const RunOptions& o) {
   std::vector<std::string> sets = o.sets;
   if (!o.controller.empty()) sets.push_back("controller.name=\"" + o.controller + "\"");
   if (!o.gain_set.empty()) sets.push_back("controller.gain_set=\"" + o.gain_set + "\"");
   const sim::Scenario scenario = sim::LoadScenario(o.scenario, sets);
+  // Before any work: --out writable and not in use by another run (exit 2 otherwise).
+  sim::OutputDir out(o.out);
+  CatchStopSignals();
   sim::Session session(scenario);
-  session.RunToEnd();
-  const auto files = sim::WriteRunOutputs(session, o.out, !o.no_csv, !o.no_plots);
+  session.RunToEnd(&g_stop);
+  const bool interrupted = g_stop.load();
+  std::string note;
+  if (interrupted) {
+    char buf[160];
+    std::snprintf(buf, sizeof buf, "interrupted by %s at t = %.4f s (%ld ticks)",
+                  g_signal == SIGTERM ? "SIGTERM" : "SIGINT", session.time(), session.tick());
+    note = buf;
+  }
+  sim::WriteRunOutputs(session, out.staging(), !o.no_csv, !o.no_plots,
+                       interrupted ? "interrupted" : "", note);
+  const auto files = out.Commit(sim::RunOutputNames());
+  if (interrupted)
+    throw RunFailure(scenario.path + ": " + note + "; wrote what exists in " + o.out);
   if (!o.quiet) {
     std::cout << sim::Summary(session) << "\n";
     std::cout << "wrote";
@@ -55,7 +93,10 @@ Registrar reg([](CLI::App& root) {
                   "override a scenario field, key.path=value (JSON value), e.g. "
                   "--set gains.lambda=20 --set disturbances.friction.coulomb_Nm=0")
       ->take_all();
-  sub->add_option("--out", o->out, "output directory")->required();
+  sub->add_option("--out", o->out,
+                  "output directory (created; locked while the run writes, so a second run "
+                  "into it exits 2; files land when the run ends)")
+      ->required();
   sub->add_flag("--no-csv", o->no_csv, "do not write log.csv");
   sub->add_flag("--no-plots", o->no_plots, "do not write the SVG plots");
   sub->add_flag("--quiet", o->quiet, "print nothing on success");

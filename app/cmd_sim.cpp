@@ -21,8 +21,8 @@
 #include "app/command.h"
 #include "engine/model/dynamics.h"
 #include "engine/model/model.h"
-#include "engine/plant/bullet_plant.h"
 #include "engine/model/r7_mapping.h"
+#include "engine/plant/bullet_plant.h"
 
 namespace armlab::app {
 namespace {
@@ -259,6 +259,13 @@ int RunSim(const SimOptions& o) {
   if (!(o.duration >= 0.0)) throw InputError("--duration: must be >= 0 s");
   if (o.substeps < 1) throw InputError("--substeps: must be >= 1");
   if (o.log_every < 1) throw InputError("--log-every: must be >= 1");
+  // Bounded work: at most 1e8 plant steps.
+  if (o.duration / o.dt > 1e8) {
+    std::ostringstream msg;
+    msg << "--duration / --dt: " << o.duration << " s / " << o.dt << " s is " << o.duration / o.dt
+        << " steps, more than the limit of 1e8";
+    throw InputError(msg.str());
+  }
   ArmModel model = LoadUrdf(o.urdf, LoadOptions{o.base, o.tip});
   model.gravity = ParseGravity(o, model);
   const int n = model.dof();
@@ -319,7 +326,10 @@ int RunSim(const SimOptions& o) {
         {"tip_force_at_s", o.tip_force_at},
         {"joint_limits", o.joint_limits},
         {"torque_limits", o.torque_limits}};
-    std::ofstream(std::filesystem::path(o.out) / "sim.json") << meta.dump(2) << "\n";
+    const std::string json_path = (std::filesystem::path(o.out) / "sim.json").string();
+    std::ofstream json(json_path);
+    json << meta.dump(2) << "\n";
+    CheckWritten(json, json_path);
   }
   WriteHeader(csv, model);
   ArmData data(model);
@@ -346,6 +356,7 @@ int RunSim(const SimOptions& o) {
   }
   const double wall =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
+  CheckWritten(csv, csv_path);
   csv.close();
   if (!csv) throw RunFailure("could not finish writing " + csv_path);
   std::cout << "sim: " << model.source << " (" << n << " joints), " << steps << " steps of " << o.dt
@@ -369,13 +380,17 @@ Registrar reg([](CLI::App& root) {
                   "carries the one derived from the real robot), r7 (that derived gravity), "
                   "naive (-9.81 z0) or GX,GY,GZ")
       ->default_val("model");
-  sub->add_option("--duration", o->duration, "simulated time, s")->default_val(2.0);
-  sub->add_option("--dt", o->dt, "plant step, s")->default_val(1e-3);
+  sub->add_option("--duration", o->duration, "simulated time, s (at most 1e8 steps)")
+      ->default_val(2.0)
+      ->check(Finite(0.0, 86400.0));
+  sub->add_option("--dt", o->dt, "plant step, s")->default_val(1e-3)->check(Finite(1e-6, 0.1));
   sub->add_option("--integrator", o->integrator,
                   "rk4 (default), euler (Bullet's semi-implicit step) or bullet-rk4 (Bullet's "
                   "own RK4 in btMultiBodyDynamicsWorld)")
       ->default_val("rk4");
-  sub->add_option("--substeps", o->substeps, "physics substeps per step")->default_val(1);
+  sub->add_option("--substeps", o->substeps, "physics substeps per step")
+      ->default_val(1)
+      ->check(CLI::Range(1, 1000));
   sub->add_option("--torque-profile", o->torque_profile,
                   "zero | gravity | const:V | sin:A:W | step:T:V | file:PATH, summed with '+'")
       ->default_val("zero");
@@ -392,10 +407,13 @@ Registrar reg([](CLI::App& root) {
       ->default_val("stick-slip");
   sub->add_option("--tip-force", o->tip_force, "force at the tip frame, FX,FY,FZ N (base frame)");
   sub->add_option("--tip-force-at", o->tip_force_at, "time the tip force steps on, s")
-      ->default_val(0.0);
+      ->default_val(0.0)
+      ->check(Finite(0.0, 86400.0));
   sub->add_flag("--joint-limits", o->joint_limits, "inelastic stops at the URDF limits");
   sub->add_flag("--torque-limits", o->torque_limits, "clamp torques to the URDF effort limits");
-  sub->add_option("--log-every", o->log_every, "write every N-th step")->default_val(1);
+  sub->add_option("--log-every", o->log_every, "write every N-th step")
+      ->default_val(1)
+      ->check(CLI::Range(1, 1000000000));
   sub->add_option("--out", o->out, "output directory (sim.csv, sim.json)")->required();
   sub->callback([o] { SetExitCode(RunSim(*o)); });
 });

@@ -36,6 +36,14 @@ int ExitCode();
 // root, the leaf over the most movable joints), shared by every subcommand that loads a model.
 void AddChainOptions(CLI::App* sub, std::string* urdf, std::string* base, std::string* tip);
 
+// A CLI11 check: a finite number within [lo, hi] (CLI11's Range lets nan and inf through).
+// The limits show in --help.
+CLI::Validator Finite(double lo, double hi);
+
+// Throws RunFailure (exit 1) naming `path` and the system error when the stream failed
+// (a full disk, an I/O error): call after the last write, before reporting success.
+void CheckWritten(std::ostream& out, const std::string& path);
+
 // Absolute path of a file in the source tree's assets/ (for defaults such as the arm URDF).
 std::string AssetPath(const std::string& relative);
 

@@ -59,7 +59,8 @@ class Controller {
 
 // Names: "rbf_ndo" (the paper's), "smc_ndo", "smc_sign", "pd_ndo", "fa_smc", "ctc" (computed
 // torque on the exact model). gain_set: "default" (the project's) or "paper" (literal values).
-// Throws std::invalid_argument on an unknown name.
+// Throws std::invalid_argument on an unknown name. The controller keeps its own copy of
+// `nominal` (a temporary such as ScaleInertia(arm, 1.5) is fine).
 std::unique_ptr<Controller> MakeController(const std::string& name, const ArmModel& nominal,
                                            const std::string& gain_set = "default");
 std::vector<std::string> ControllerNames();

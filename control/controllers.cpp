@@ -19,7 +19,11 @@ double Sign(double v) { return (v > 0) - (v < 0); }
 // ----------------------------------------------------------------------------------------------
 ControllerBase::ControllerBase(std::string name, const ArmModel& nominal,
                                const std::string& gain_set)
-    : name_(std::move(name)), model_(nominal), data_(nominal), n_(nominal.dof()) {
+    : name_(std::move(name)),
+      nominal_(std::make_shared<const ArmModel>(nominal)),
+      model_(*nominal_),
+      data_(*nominal_),
+      n_(nominal_->dof()) {
   if (IsPaper(gain_set)) {
     g_ = CommonGains{};  // Lambda 15, eps_N 2, b_d 0.1, c 60, sign(r), unscaled; K_v 10 (not
                          // given by the paper)

@@ -54,6 +54,9 @@ class ControllerBase : public Controller {
   virtual bool UsesCoriolis() const { return true; }
 
   std::string name_;
+  // The controller's own copy of its nominal model, so that a temporary argument
+  // (MakeController(name, ScaleInertia(arm, 1.5))) does not dangle.
+  std::shared_ptr<const ArmModel> nominal_;
   const ArmModel& model_;
   ArmData data_;
   int n_;

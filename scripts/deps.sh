@@ -11,6 +11,7 @@ PKGS=(
   libgtest-dev libgmock-dev libbenchmark-dev
   liborocos-kdl-dev
   clang-format ccache
+  clang libclang-rt-14-dev
   xvfb xauth xdotool x11-utils x11-xkb-utils xkb-data xfonts-base imagemagick mesa-utils
   libgl1-mesa-dri fonts-dejavu-core
 )

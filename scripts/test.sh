@@ -16,3 +16,9 @@ scripts/build.sh asan
 export ASAN_OPTIONS=${ASAN_OPTIONS:-detect_leaks=1:abort_on_error=0:halt_on_error=1}
 export UBSAN_OPTIONS=${UBSAN_OPTIONS:-print_stacktrace=1:halt_on_error=1}
 (cd build/asan && ctest --output-on-failure -j "$jobs" --timeout 900 -LE "ui|bench")
+
+# == Fuzzing (issue 14): libFuzzer targets of tests/fuzz (clang, ASan + UBSan) built into
+# build/fuzz, each run for FUZZ_SECONDS (default 60; 5 targets, about 5-6 min); fails on a
+# crash, leak, timeout (> 2 s per input) or out-of-memory, and prints executions per target.
+echo "== Fuzzing (scripts/fuzz.sh, ${FUZZ_SECONDS:-60} s per target)"
+scripts/fuzz.sh "${FUZZ_SECONDS:-60}"

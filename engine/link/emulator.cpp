@@ -500,6 +500,7 @@ bool BoardEmulator::WriteLogCsv(const std::string& path) const {
       }
     out << '\n';
   }
+  out.flush();  // a full disk shows only when the buffer goes out
   return static_cast<bool>(out);
 }
 

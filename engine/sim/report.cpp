@@ -3,6 +3,9 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <nlohmann/json.hpp>
+
+#include "engine/sim/output_dir.h"
 
 namespace armlab::sim {
 
@@ -36,8 +39,16 @@ PlotSeries Series(const Session& s, const std::vector<double>& t, const std::str
 
 }  // namespace
 
+const std::vector<std::string>& RunOutputNames() {
+  static const std::vector<std::string> names = {"log.csv",    "metrics.json", "tracking.svg",
+                                                 "errors.svg", "torques.svg",  "disturbance.svg",
+                                                 "sliding.svg"};
+  return names;
+}
+
 std::vector<std::string> WriteRunOutputs(const Session& s, const std::string& dir, bool csv,
-                                         bool plots) {
+                                         bool plots, const std::string& status,
+                                         const std::string& message) {
   namespace fs = std::filesystem;
   fs::create_directories(dir);
   std::vector<std::string> files;
@@ -46,9 +57,14 @@ std::vector<std::string> WriteRunOutputs(const Session& s, const std::string& di
     files.push_back(dir + "/log.csv");
   }
   {
-    std::ofstream f(dir + "/metrics.json");
-    f << MetricsJson(s);
-    if (!f) throw std::runtime_error("cannot write " + dir + "/metrics.json");
+    std::string text = MetricsJson(s);
+    if (!status.empty()) {
+      auto j = nlohmann::ordered_json::parse(text);
+      j["status"] = status;
+      if (!message.empty()) j["message"] = message;
+      text = j.dump(2) + "\n";
+    }
+    WriteTextFile(dir + "/metrics.json", text);
     files.push_back(dir + "/metrics.json");
   }
   if (!plots) return files;

@@ -14,8 +14,15 @@ std::vector<double> LogColumn(const Session& session, const std::string& name);
 
 // Writes DIR/log.csv (unless !csv), DIR/metrics.json and DIR/{tracking,errors,torques,
 // disturbance,sliding}.svg. Creates DIR. Returns the files written.
+// `status`, when not empty, replaces metrics.json's "status" (e.g. "interrupted", with
+// `message`). Write errors throw std::runtime_error naming the file.
 std::vector<std::string> WriteRunOutputs(const Session& session, const std::string& dir,
-                                         bool csv = true, bool plots = true);
+                                         bool csv = true, bool plots = true,
+                                         const std::string& status = "",
+                                         const std::string& message = "");
+
+// Every file name WriteRunOutputs may write (what a later run into the same folder replaces).
+const std::vector<std::string>& RunOutputNames();
 
 // A one-line summary: "mse x/y/z = ... m^2, rms ... m, peak torque ..., RTF ...".
 std::string Summary(const Session& session);

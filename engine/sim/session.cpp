@@ -1,17 +1,19 @@
 #include "engine/sim/session.h"
 
 #include <algorithm>
+#include <cerrno>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <ctime>
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <random>
 
 #include "engine/model/dynamics.h"
-#include "engine/plant/bullet_plant.h"
 #include "engine/model/r7_mapping.h"
+#include "engine/plant/bullet_plant.h"
 
 namespace armlab::sim {
 
@@ -55,7 +57,10 @@ void Log::WriteCsv(const std::string& path, const std::vector<std::string>& name
     for (int c = 0; c < columns_; ++c) std::fprintf(f, c ? ",%.10g" : "%.10g", row[c]);
     std::fputc('\n', f);
   }
-  if (std::fclose(f) != 0) throw std::runtime_error("cannot write " + path);
+  const int err = std::ferror(f) ? errno : 0;
+  if (std::fclose(f) != 0 || err) {
+    throw std::runtime_error("cannot write " + path + ": " + std::strerror(err ? err : errno));
+  }
 }
 
 int LogLayout::Column(const std::string& name) const {
@@ -271,7 +276,8 @@ void Session::BuildController(const std::string& name, const std::string& gain_s
   } catch (const std::invalid_argument& e) {
     std::string known;
     for (const auto& k : control::ControllerNames()) known += (known.empty() ? "" : ", ") + k;
-    throw ScenarioError(scenario_.path + ": field 'controller.name': unknown controller '" + name +
+    const std::string shown = name.size() > 60 ? name.substr(0, 60) + "..." : name;
+    throw ScenarioError(scenario_.path + ": field 'controller.name': unknown controller '" + shown +
                         "' (known: " + known + ")");
   }
   auto params = c->Params();
@@ -554,11 +560,14 @@ double ThreadCpuSeconds() {
 }
 }  // namespace
 
-Session::Status Session::RunToEnd() {
+Session::Status Session::RunToEnd(const std::atomic<bool>* stop) {
   const auto start = std::chrono::steady_clock::now();
   const double cpu0 = ThreadCpuSeconds();
-  while (Step()) {
+  // Headless: duration_s, also when the trajectory loops (the GUI's Step() loop wraps it).
+  while (static_cast<size_t>(tick_) < reference_.size() && !(stop && stop->load()) && Step()) {
   }
+  if (status_ == Status::kRunning && static_cast<size_t>(tick_) >= reference_.size())
+    status_ = Status::kFinished;
   metrics_.cpu_time_s = ThreadCpuSeconds() - cpu0;
   metrics_.real_time_factor_cpu =
       metrics_.cpu_time_s > 0.0 ? metrics_.sim_time_s / metrics_.cpu_time_s : 0.0;

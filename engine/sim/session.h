@@ -11,14 +11,15 @@
 
 #include <Eigen/Core>
 #include <Eigen/Geometry>
+#include <atomic>
 #include <memory>
 #include <string>
 #include <utility>
 #include <vector>
 
-#include "engine/sim/scenario.h"
 #include "control/controller.h"
 #include "engine/model/model.h"
+#include "engine/sim/scenario.h"
 
 namespace armlab::sim {
 
@@ -123,8 +124,10 @@ class Session {
   // One control tick: reference, measurement (+noise), controller Update, plant substeps,
   // metrics, one log row. Returns false (and does nothing) once finished or diverged.
   bool Step();
-  // Steps until finished or diverged; measures wall time. Returns the final status.
-  Status RunToEnd();
+  // Steps until finished or diverged, or until *stop becomes true (then the status stays
+  // kRunning); measures wall time. Returns the final status. Headless runs last duration_s,
+  // also when the trajectory loops.
+  Status RunToEnd(const std::atomic<bool>* stop = nullptr);
 
   Status status() const { return status_; }
   const std::string& message() const { return metrics_.message; }

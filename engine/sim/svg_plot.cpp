@@ -8,6 +8,8 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "engine/sim/output_dir.h"
+
 namespace armlab::sim {
 namespace {
 
@@ -183,10 +185,7 @@ void WriteSvg(const std::string& path, const std::string& title,
     }
   }
   os << "</svg>\n";
-  std::ofstream f(path);
-  if (!f) throw std::runtime_error("cannot write " + path);
-  f << os.str();
-  if (!f) throw std::runtime_error("cannot write " + path);
+  WriteTextFile(path, os.str());
 }
 
 }  // namespace armlab::sim

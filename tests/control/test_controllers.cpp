@@ -137,3 +137,30 @@ TEST(Controllers, ParamsEditLiveGains) {
 
 }  // namespace
 }  // namespace armlab::control
+
+namespace armlab::control {
+namespace {
+
+// control/README's idiom: the nominal model a temporary. The controller owns its copy, so
+// the first Update after the temporary is gone reads valid memory (ASan checks it) and
+// gives the same torque as a controller made from a model that lives on.
+TEST(Controllers, TemporaryNominalModelIsOwned) {
+  const ArmModel nominal = ScaleInertia(testing::Arm(), 1.5);
+  for (const std::string& name : ControllerNames()) {
+    auto from_temporary = MakeController(name, ScaleInertia(testing::Arm(), 1.5));
+    auto from_lvalue = MakeController(name, nominal);
+    const Eigen::VectorXd q0 = testing::SpiralSeed(testing::Arm());
+    const Eigen::VectorXd z = Eigen::VectorXd::Zero(q0.size());
+    from_temporary->Reset(q0, z);
+    from_lvalue->Reset(q0, z);
+    const JointReference ref{q0 + 0.01 * Eigen::VectorXd::Ones(q0.size()), z, z};
+    const Measured x{0.0, q0, z};
+    const Eigen::VectorXd a = from_temporary->Update(x, ref, 1e-3);
+    const Eigen::VectorXd b = from_lvalue->Update(x, ref, 1e-3);
+    EXPECT_TRUE(a.allFinite()) << name;
+    EXPECT_EQ(a, b) << name;
+  }
+}
+
+}  // namespace
+}  // namespace armlab::control

@@ -1,0 +1,47 @@
+# libFuzzer targets (clang, -fsanitize=fuzzer,address,undefined), a project of its own so that
+# scripts/fuzz.sh builds only these into build/fuzz:
+#   cmake -S tests/fuzz -B build/fuzz -DCMAKE_CXX_COMPILER=clang++
+# Each target compiles the sources it exercises directly (no Bullet, no GUI).
+cmake_minimum_required(VERSION 3.22)
+project(armlab_fuzz LANGUAGES CXX)
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+if(NOT CMAKE_BUILD_TYPE)
+  set(CMAKE_BUILD_TYPE RelWithDebInfo)
+endif()
+get_filename_component(ARMLAB_SOURCE_DIR ${CMAKE_CURRENT_SOURCE_DIR}/../.. ABSOLUTE)
+
+find_package(Eigen3 REQUIRED NO_MODULE)
+find_package(nlohmann_json REQUIRED)
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(URDFDOM REQUIRED IMPORTED_TARGET urdfdom)
+pkg_check_modules(TINYXML REQUIRED IMPORTED_TARGET tinyxml)
+
+set(FUZZ_FLAGS -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=all
+               -fno-omit-frame-pointer)
+add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=all
+                    -fno-omit-frame-pointer)
+add_link_options(-fsanitize=address,undefined)
+
+set(S ${ARMLAB_SOURCE_DIR})
+add_library(fuzz_model STATIC ${S}/engine/model/model.cpp ${S}/engine/model/urdf_loader.cpp
+                              ${S}/engine/model/dynamics.cpp ${S}/engine/model/pose_csv.cpp)
+target_include_directories(fuzz_model PUBLIC ${S})
+target_link_libraries(fuzz_model PUBLIC Eigen3::Eigen PkgConfig::URDFDOM PkgConfig::TINYXML)
+
+function(armlab_fuzzer name)
+  add_executable(${name} ${ARGN})
+  target_compile_definitions(${name} PRIVATE ARMLAB_SOURCE_DIR="${S}")
+  target_link_libraries(${name} PRIVATE fuzz_model)
+  target_link_options(${name} PRIVATE ${FUZZ_FLAGS})
+endfunction()
+
+armlab_fuzzer(fuzz_scenario fuzz_scenario.cpp ${S}/engine/sim/scenario.cpp)
+target_link_libraries(fuzz_scenario PRIVATE nlohmann_json::nlohmann_json)
+armlab_fuzzer(fuzz_urdf fuzz_urdf.cpp)
+armlab_fuzzer(fuzz_pose_csv fuzz_pose_csv.cpp)
+armlab_fuzzer(fuzz_frame fuzz_frame.cpp ${S}/engine/link/frame.cpp)
+armlab_fuzzer(fuzz_faults fuzz_faults.cpp ${S}/engine/link/emulator.cpp
+              ${S}/engine/link/stroke.cpp ${S}/engine/link/frame.cpp)
+find_package(Threads REQUIRED)
+target_link_libraries(fuzz_faults PRIVATE Threads::Threads)
