@@ -43,6 +43,9 @@ CLI::Validator Finite(double lo, double hi);
 // Throws RunFailure (exit 1) naming `path` and the system error when the stream failed
 // (a full disk, an I/O error): call after the last write, before reporting success.
 void CheckWritten(std::ostream& out, const std::string& path);
+// A CLI11 check for a finite number in [lo, hi] ((lo, hi] when lo_open): rejects nan, inf and
+// absurd values with a message CLI11 prefixes with the option's name (exit 2).
+CLI::Validator FiniteIn(double lo, double hi, bool lo_open);
 
 // Absolute path of a file in the source tree's assets/ (for defaults such as the arm URDF).
 std::string AssetPath(const std::string& relative);
