@@ -2,9 +2,11 @@
 // `armlab link --device PATH`, the GUI or any other client. Prints the pty path, serves until
 // Ctrl-C (or a hangup fault), then prints the audit of every frame received.
 #include <atomic>
+#include <cerrno>
 #include <chrono>
 #include <csignal>
 #include <cstdio>
+#include <cstring>
 #include <iostream>
 #include <memory>
 #include <thread>
@@ -59,7 +61,11 @@ int RunEmu(const EmuOptions& o) {
                "%zu jumps, %zu with servo off%s%s\n",
                a.frames, a.motion_commands, a.outside_limits, a.too_fast, a.jumps,
                a.while_servo_off, a.ok() ? "" : "; first: ", a.first_violation.c_str());
-  if (!o.log.empty() && !emu->WriteLogCsv(o.log)) throw RunFailure("cannot write " + o.log);
+  errno = 0;
+  if (!o.log.empty() && !emu->WriteLogCsv(o.log)) {
+    throw RunFailure(o.log + ": cannot write the frame log" +
+                     (errno ? std::string(" (") + std::strerror(errno) + ")" : std::string()));
+  }
   return a.ok() ? 0 : 1;
 }
 
