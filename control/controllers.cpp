@@ -50,6 +50,7 @@ void ControllerBase::Reset(const Eigen::VectorXd& q0, const Eigen::VectorXd& qd0
   tau_.setZero();
   tau_prev_.setZero();
   ndo_.Reset(qd0);
+  ndo_was_on_ = UsesNdo();
   diag_.r.setZero();
   diag_.rho_hat.setZero();
   diag_.f_hat.setZero();
@@ -87,6 +88,8 @@ const Eigen::VectorXd& ControllerBase::Update(const Measured& x, const JointRefe
     robust_ = tmp_;
   }
   const bool ndo = UsesNdo();
+  if (ndo && !ndo_was_on_) ndo_.Reset(x.qd);  // switched on: start afresh, not from stale state
+  ndo_was_on_ = ndo;
   if (ndo) {
     h_.noalias() = C_ * x.qd;
     h_ += G_;

@@ -50,7 +50,8 @@ class ControllerBase : public Controller {
   // s_, kr_ = K_v r, robust_ = v, rho_hat). Allocation-free.
   virtual void Law(const Measured& x, const JointReference& ref, double dt) = 0;
   virtual void ResetLaw() {}
-  virtual bool UsesNdo() const { return true; }
+  // Every controller has the observer; ndo_on switches it (off: rho_hat = 0, not subtracted).
+  bool UsesNdo() const { return g_.ndo_on != 0; }
   virtual bool UsesCoriolis() const { return true; }
 
   std::string name_;
@@ -62,6 +63,7 @@ class ControllerBase : public Controller {
   Eigen::MatrixXd M_, C_;
   Eigen::VectorXd G_;
   DisturbanceObserver ndo_;
+  bool ndo_was_on_ = false;
   Diagnostics diag_;
 };
 
@@ -73,7 +75,6 @@ class ComputedTorque : public ControllerBase {
 
  protected:
   void Law(const Measured& x, const JointReference& ref, double dt) override;
-  bool UsesNdo() const override { return g_.ndo_on != 0; }
 };
 
 // smc_ndo: nominal equivalent control + K_v r + robust - rho_hat;
@@ -84,7 +85,6 @@ class SlidingMode : public ControllerBase {
 
  protected:
   void Law(const Measured& x, const JointReference& ref, double dt) override;
-  bool UsesNdo() const override { return g_.ndo_on != 0; }
 };
 
 // pd_ndo: K_v r (a PD: K_p = K_v Lambda, K_d = K_v) + G_nominal - rho_hat.
@@ -103,6 +103,7 @@ class PdNdo : public ControllerBase {
 // inference, centre-average defuzzification: normalized basis xi_i, 25 rules) approximates
 // the joint's share of f(x): f_hat_i = theta_i^T xi_i(q_i, q_dot_i);
 //   tau_i = f_hat_i + K_v r_i + v_i,   theta_i_dot = gamma s_i r_i xi_i - k gamma |r_i| theta_i.
+// No NDO by default (ndo_on = 0); ndo_on = 1 subtracts rho_hat as in every other controller.
 class FuzzySlidingMode : public ControllerBase {
  public:
   FuzzySlidingMode(const ArmModel& m, const std::string& gs);
@@ -111,7 +112,6 @@ class FuzzySlidingMode : public ControllerBase {
  protected:
   void Law(const Measured& x, const JointReference& ref, double dt) override;
   void ResetLaw() override;
-  bool UsesNdo() const override { return false; }
   bool UsesCoriolis() const override { return false; }
 
  private:

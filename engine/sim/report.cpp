@@ -115,11 +115,13 @@ std::vector<std::string> WriteRunOutputs(const Session& s, const std::string& di
     for (int j = 1; j <= n; ++j) {
       PlotPanel p;
       const std::string js = std::to_string(j);
-      p.title = "Joint " + js + ": lumped disturbance rho and NDO estimate rho_hat; f(x) and f_hat";
+      p.title = "Joint " + js +
+                ": NDO estimate rho_hat on the lumped disturbance it estimates; f(x) and f_hat";
       p.x_label = "time (s)";
       p.y_label = "N m";
-      p.series.push_back(Series(s, t, "rho_" + js + "_Nm", "rho (true)"));
+      p.series.push_back(Series(s, t, "rho_lumped_" + js + "_Nm", "rho_lumped (true)"));
       p.series.push_back(Series(s, t, "rho_hat_" + js + "_Nm", "rho_hat", true));
+      p.series.push_back(Series(s, t, "rho_" + js + "_Nm", "rho (plant only)"));
       p.series.push_back(Series(s, t, "f_" + js + "_Nm", "f (true)"));
       p.series.push_back(Series(s, t, "f_hat_" + js + "_Nm", "f_hat", true));
       panels.push_back(p);

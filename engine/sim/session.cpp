@@ -10,8 +10,8 @@
 #include <random>
 
 #include "engine/model/dynamics.h"
-#include "engine/plant/bullet_plant.h"
 #include "engine/model/r7_mapping.h"
+#include "engine/plant/bullet_plant.h"
 
 namespace armlab::sim {
 
@@ -95,10 +95,12 @@ struct Session::Impl {
   std::unique_ptr<BulletPlant> plant;
   Eigen::VectorXd friction_set_c, friction_set_v;  // what the plant has (set on change only)
   std::unique_ptr<ArmData> data;                   // true model workspace (FK of q, true f)
+  const ArmModel* controller_model = nullptr;      // the model the controller was built on
+  std::unique_ptr<ArmData> controller_data;        // its workspace (for rho_lumped)
   control::Measured x;
   control::JointReference ref;
-  Eigen::VectorXd q_now, qd_now, tau_applied, tau_ext, tau_prev, e, e_dot, xi1, xi2, f_true,
-      friction;
+  Eigen::VectorXd q_now, qd_now, tau_applied, tau_ext, tau_prev, e, e_dot, xi1, xi2, f_true, qdd,
+      rho_lumped, q_mid, qd_mid;
   Eigen::VectorXd zero;
   const double* lambda = nullptr;  // the controller's Lambda (for the true f), if it has one
   std::mt19937_64 rng;
@@ -108,6 +110,8 @@ struct Session::Impl {
   Eigen::VectorXd sum_joint_e2;
   double sum_rot2 = 0.0, sum_chatter = 0.0;
   long chatter_count = 0;
+  Eigen::VectorXd sum_ndo_err2, sum_lumped2;  // after Metrics::kNdoSettle_s
+  long ndo_count = 0;
   // One-shot injections.
   double step_until = -1.0;
   Eigen::Vector3d step_force = Eigen::Vector3d::Zero();
@@ -150,6 +154,7 @@ LogLayout MakeLayout(int n) {
   list(L.e_rot, {"e_rot_rad"});
   block(L.tau, "tau_", "_Nm");
   block(L.rho_hat, "rho_hat_", "_Nm");
+  block(L.rho_lumped, "rho_lumped_", "_Nm");
   block(L.rho, "rho_", "_Nm");
   block(L.f_hat, "f_hat_", "_Nm");
   block(L.f, "f_", "_Nm");
@@ -207,11 +212,12 @@ Session::Session(const Scenario& scenario, const SessionOptions& options)
   m.x.q = m.x.qd = Eigen::VectorXd::Zero(n);
   m.ref.q = m.ref.qd = m.ref.qdd = Eigen::VectorXd::Zero(n);
   m.q_now = m.qd_now = m.tau_applied = m.tau_ext = m.tau_prev = m.e = m.e_dot = m.xi1 = m.xi2 =
-      m.f_true = m.friction = m.zero = Eigen::VectorXd::Zero(n);
-  m.sum_joint_e2 = Eigen::VectorXd::Zero(n);
+      m.f_true = m.qdd = m.rho_lumped = m.q_mid = m.qd_mid = m.zero = Eigen::VectorXd::Zero(n);
+  m.sum_joint_e2 = m.sum_ndo_err2 = m.sum_lumped2 = Eigen::VectorXd::Zero(n);
 
   sample_.q_d = sample_.qd_d = sample_.q = sample_.qd = sample_.tau = Eigen::VectorXd::Zero(n);
   metrics_.joint_rms_rad = metrics_.peak_torque_Nm = Eigen::VectorXd::Zero(n);
+  metrics_.ndo_error_rms_Nm = metrics_.rho_lumped_rms_Nm = Eigen::VectorXd::Zero(n);
 
   layout_ = MakeLayout(n);
   const size_t capacity = options_.log_capacity ? options_.log_capacity : reference_.size();
@@ -264,9 +270,9 @@ void Session::SetParam(const std::string& name, double value) {
 void Session::BuildController(const std::string& name, const std::string& gain_set,
                               const std::vector<std::pair<std::string, double>>* carry) {
   std::unique_ptr<control::Controller> c;
+  const ArmModel& model = name == "ctc" ? *true_model_ : *nominal_model_;
   try {
     // Computed torque is the ideal baseline: it gets the exact (true) model.
-    const ArmModel& model = name == "ctc" ? *true_model_ : *nominal_model_;
     c = control::MakeController(name, model, gain_set);
   } catch (const std::invalid_argument& e) {
     std::string known;
@@ -284,6 +290,8 @@ void Session::BuildController(const std::string& name, const std::string& gain_s
   };
   if (carry) apply(*carry);
   controller_ = std::move(c);
+  impl_->controller_data = std::make_unique<ArmData>(model);
+  impl_->controller_model = &model;
   controller_name_ = name;
   gain_set_ = gain_set;
   impl_->lambda = nullptr;
@@ -336,6 +344,9 @@ void Session::Reset() {
   m.normal.reset();
   m.sum_e2.setZero();
   m.sum_joint_e2.setZero();
+  m.sum_ndo_err2.setZero();
+  m.sum_lumped2.setZero();
+  m.ndo_count = 0;
   m.sum_rot2 = m.sum_chatter = 0.0;
   m.chatter_count = 0;
   m.step_until = -1.0;
@@ -345,6 +356,7 @@ void Session::Reset() {
   const Eigen::VectorXd joint_rms = Eigen::VectorXd::Zero(n);
   metrics_ = Metrics();
   metrics_.joint_rms_rad = metrics_.peak_torque_Nm = joint_rms;
+  metrics_.ndo_error_rms_Nm = metrics_.rho_lumped_rms_Nm = joint_rms;
 }
 
 void Session::Diverge(const char* reason, int joint) {
@@ -409,16 +421,11 @@ bool Session::Step() {
   const double lambda = m.lambda ? *m.lambda : 0.0;
   m.xi1 = m.ref.qdd + lambda * m.e_dot;
   m.xi2 = m.ref.qd + lambda * m.e;
-  for (int j = 0; j < n; ++j) {
-    const double s = qd[j] > 0.0 ? 1.0 : (qd[j] < 0.0 ? -1.0 : 0.0);
-    m.friction[j] = d.coulomb_Nm[j] * s + d.viscous_Nms[j] * qd[j];
-  }
   const Eigen::MatrixXd& M = MassMatrix(*true_model_, *m.data, q);
   m.f_true.noalias() = M * m.xi1;
   const Eigen::MatrixXd& C = CoriolisMatrix(*true_model_, *m.data, q, qd);
   m.f_true.noalias() += C * m.xi2;
-  m.f_true += GravityTorques(*true_model_, *m.data, q);
-  m.f_true += m.friction;
+  m.f_true += GravityTorques(*true_model_, *m.data, q);  // + the applied friction, below
   const Eigen::Isometry3d& T = TipPose(*true_model_, *m.data, q);
 
   // Tip force this tick: scheduled step, held force, injected step, injected impulse.
@@ -452,6 +459,19 @@ bool Session::Step() {
   m.plant->SetFrameWrench(-1, f_tip);
   const bool stepped = m.plant->Step(m.tau_applied);
 
+  // What the plant did over the tick: its friction (it sticks; not Fc sign(qd)) completes the
+  // true f, and its mean q_dd gives the lumped disturbance the observer sees (LogLayout).
+  const PlantState& ps = m.plant->state();
+  m.f_true += ps.friction;
+  // The model terms at the tick's midpoint state: second-order accurate for the tick's mean.
+  m.qdd = (ps.qd - qd) / m.dt;
+  m.q_mid = 0.5 * (q + ps.q);
+  m.qd_mid = 0.5 * (qd + ps.qd);
+  m.rho_lumped = ps.rho + ps.tau - tau + ps.tau_limit;
+  m.rho_lumped -= InverseDynamics(*true_model_, *m.data, m.q_mid, m.qd_mid, m.qdd);
+  m.rho_lumped +=
+      InverseDynamics(*m.controller_model, *m.controller_data, m.q_mid, m.qd_mid, m.qdd);
+
   // Metrics (scored at t_k on the true state, before this tick's action).
   const Eigen::Vector3d e_p = reference_.p[k] - T.translation();
   const Eigen::Quaterniond R_act(T.linear());
@@ -477,6 +497,14 @@ bool Session::Step() {
   }
   m.tau_prev = tau;
   mt.sim_time_s = static_cast<double>(mt.ticks) * m.dt;
+  if (t_ >= Metrics::kNdoSettle_s) {
+    ++m.ndo_count;
+    const double inv = 1.0 / static_cast<double>(m.ndo_count);
+    m.sum_ndo_err2 += (diag.rho_hat - m.rho_lumped).cwiseAbs2();
+    m.sum_lumped2 += m.rho_lumped.cwiseAbs2();
+    mt.ndo_error_rms_Nm = (m.sum_ndo_err2 * inv).cwiseSqrt();
+    mt.rho_lumped_rms_Nm = (m.sum_lumped2 * inv).cwiseSqrt();
+  }
 
   // Sample and log row.
   sample_.t = t_;
@@ -512,7 +540,8 @@ bool Session::Step() {
     row[L.e_rot] = e_rot;
     Put(row, L.tau, tau, n);
     Put(row, L.rho_hat, diag.rho_hat, n);
-    Put(row, L.rho, m.plant->state().rho, n);
+    Put(row, L.rho_lumped, m.rho_lumped, n);
+    Put(row, L.rho, ps.rho, n);
     Put(row, L.f_hat, diag.f_hat, n);
     Put(row, L.f, m.f_true, n);
     Put(row, L.r, diag.r, n);
@@ -584,6 +613,10 @@ std::string MetricsJson(const Session& s) {
       std::vector<double>(m.joint_rms_rad.data(), m.joint_rms_rad.data() + m.joint_rms_rad.size());
   j["peak_torque_Nm"] = std::vector<double>(m.peak_torque_Nm.data(),
                                             m.peak_torque_Nm.data() + m.peak_torque_Nm.size());
+  j["ndo_error_rms_Nm"] = std::vector<double>(
+      m.ndo_error_rms_Nm.data(), m.ndo_error_rms_Nm.data() + m.ndo_error_rms_Nm.size());
+  j["rho_lumped_rms_Nm"] = std::vector<double>(
+      m.rho_lumped_rms_Nm.data(), m.rho_lumped_rms_Nm.data() + m.rho_lumped_rms_Nm.size());
   j["ik_max_position_error_m"] = s.reference().ik_max_position_error_m;
   j["ik_max_rotation_error_rad"] = s.reference().ik_max_rotation_error_rad;
   j["ik_time_s"] = s.reference().ik_time_s;
@@ -596,6 +629,8 @@ std::string MetricsJson(const Session& s) {
                 {"joint_rms_max", "rad"},
                 {"peak_torque", "N m"},
                 {"chatter", "N m per tick: mean over ticks of mean_j |tau_j(k) - tau_j(k-1)|"},
+                {"ndo_error_rms_Nm", "N m per joint: RMS of rho_hat - rho_lumped after 0.5 s"},
+                {"rho_lumped_rms_Nm", "N m per joint: RMS of rho_lumped after 0.5 s"},
                 {"wall_time", "s (stepping only, the reference IK excluded)"},
                 {"real_time_factor", "sim time / wall time"},
                 {"cpu_time", "s (thread CPU time in Step())"},

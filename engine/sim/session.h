@@ -16,9 +16,9 @@
 #include <utility>
 #include <vector>
 
-#include "engine/sim/scenario.h"
 #include "control/controller.h"
 #include "engine/model/model.h"
+#include "engine/sim/scenario.h"
 
 namespace armlab::sim {
 
@@ -60,20 +60,31 @@ struct Metrics {
   double real_time_factor = 0.0;      // sim_time_s / wall_time_s
   double cpu_time_s = 0.0;            // thread CPU time spent in Step() (robust on a busy machine)
   double real_time_factor_cpu = 0.0;  // sim_time_s / cpu_time_s
+  // The observer against the lumped disturbance it estimates (rho_lumped, see LogLayout), per
+  // joint, over the ticks after the first kNdoSettle_s: RMS of rho_hat - rho_lumped and of
+  // rho_lumped itself (N m). rho_hat is 0 when the controller's observer is off.
+  static constexpr double kNdoSettle_s = 0.5;
+  Eigen::VectorXd ndo_error_rms_Nm, rho_lumped_rms_Nm;
   bool diverged = false;
   std::string message;  // "diverged at t = ... (reason)" or empty
   // Every scalar figure under its metrics.json name (mse_x, rms_x, max_error, ...).
   std::vector<std::pair<std::string, double>> Named() const;
 };
 
-// Column layout of the log: one row per control tick, SI units in the names.
+// Column layout of the log: one row per control tick, SI units in the names. Joint blocks:
+//   rho       the plant's disturbance over the tick, tau_d + J^T F_ext - friction (as applied)
+//   rho_lumped what the controller's observer estimates: from M q_dd + C q_dot + G = tau + rho
+//              (plant) and M_n q_dd + C_n q_dot + G_n = tau_cmd + d (the controller's model),
+//              d = rho + (tau - tau_cmd) + tau_stop + (M_n - M) q_dd + (C_n - C) q_dot + G_n - G
+//              with the plant's mean q_dd over the tick (tau - tau_cmd: torque noise, saturation)
+//   f         the true f(x) = M xi_1 + C xi_2 + G + F with the friction the plant applied
 struct LogLayout {
   std::vector<std::string> names;
   int time = 0;
   int q_d = -1, q = -1, qd_d = -1, qd = -1, e = -1;  // first column of each joint block
-  int p_d = -1, p = -1, quat_d = -1, quat = -1, e_p = -1, e_rot = -1;  // Cartesian
-  int tau = -1, rho_hat = -1, rho = -1, f_hat = -1, f = -1, r = -1;    // joint blocks
-  int w_norm = -1;                                                     // 4 columns: M, C, G, F
+  int p_d = -1, p = -1, quat_d = -1, quat = -1, e_p = -1, e_rot = -1;                 // Cartesian
+  int tau = -1, rho_hat = -1, rho_lumped = -1, rho = -1, f_hat = -1, f = -1, r = -1;  // joints
+  int w_norm = -1;                            // 4 columns: M, C, G, F
   int f_ext = -1;                             // 3 columns: applied tip force (N), base frame
   int Column(const std::string& name) const;  // -1 when absent
 };

@@ -86,6 +86,39 @@ TEST(Controllers, PaperSpiralMeetsTable4WithDefaultGains) {
   }
 }
 
+// Every controller has the observer and honours ndo_on: switching it changes the run. On the
+// three that use it by default the observer removes most of the error (friction, tau_d and the
+// +50 % model error are what it estimates). Measured joint RMS (1-4), 1 s of the sines, on /
+// off: rbf_ndo 1.3e-4 / 1.3e-2, smc_ndo 1.3e-4 / 1.4e-2, pd_ndo 1.6e-4 / 1.4e-2 rad; fa_smc and
+// ctc (off by default) gain x6 and x100 from it.
+TEST(Controllers, NdoOnSwitchesTheObserverOnEveryController) {
+  const ArmModel nominal = ScaleInertia(Arm(), 1.5);
+  testing::SimOptions so;
+  so.duration = 1.0;
+  so.force = 0;
+  for (const auto& name : ControllerNames()) {
+    double rms[2] = {0, 0};
+    for (int on = 0; on < 2; ++on) {
+      auto c = Make(name, nominal);
+      bool found = false;
+      for (auto& p : c->Params()) {
+        if (p.name == "ndo_on") *p.value = on, found = true;
+      }
+      ASSERT_TRUE(found) << name;
+      testing::ArmSim sim(Arm(), so);
+      const auto r = sim.Run(*c, Sines());
+      ASSERT_FALSE(r.diverged) << name << " ndo_on = " << on;
+      rms[on] = r.joint_rms.head(4).maxCoeff();
+    }
+    std::printf("%-9s joint rms (1-4) ndo_on = 1: %.3e rad, 0: %.3e rad (x%.1f)\n", name.c_str(),
+                rms[1], rms[0], rms[0] / rms[1]);
+    EXPECT_GT(std::abs(rms[0] - rms[1]), 0.01 * rms[1]) << name;
+    if (name == "rbf_ndo" || name == "smc_ndo" || name == "pd_ndo") {
+      EXPECT_GT(rms[0], 5 * rms[1]) << name;
+    }
+  }
+}
+
 // The paper's literal gains (F = 100, sign(r), unscaled) at 1 kHz: pinned as measured.
 TEST(Controllers, PaperGainSetDivergesAt1kHz) {
   const ArmModel nominal = ScaleInertia(Arm(), 1.5);
