@@ -1,0 +1,75 @@
+// `armlab lesson NAME --out DIR`: one guided experiment (engine/sim/lessons.h) headless: its A/B
+// pair run back to back, both runs as `armlab run` writes them, a comparison table and overlay
+// SVGs. `armlab lesson --list` names them. Exit 0 (a diverging arm is a lesson's result).
+#include <cmath>
+#include <cstdio>
+#include <iostream>
+#include <memory>
+
+#include "app/command.h"
+#include "engine/sim/lessons.h"
+#include "engine/sim/report.h"
+
+namespace armlab::app {
+namespace {
+
+struct LessonOptions {
+  std::string name, out, scenario;
+  std::vector<std::string> sets;
+  bool list = false;
+};
+
+std::string Known() {
+  std::string s;
+  for (const auto& l : sim::Lessons()) s += (s.empty() ? "" : ", ") + l.name;
+  return s;
+}
+
+int Lesson(const LessonOptions& o) {
+  if (o.list) {
+    for (const auto& l : sim::Lessons()) {
+      std::cout << l.name << "\t" << l.title << "\n";
+    }
+    return 0;
+  }
+  if (o.name.empty()) throw InputError("lesson: name a lesson (" + Known() + ") or --list");
+  const sim::Lesson* lesson = sim::FindLesson(o.name);
+  if (!lesson) throw InputError("lesson: unknown lesson '" + o.name + "' (known: " + Known() + ")");
+  if (o.out.empty()) throw InputError("lesson: --out DIR is required");
+  const std::string scenario = o.scenario.empty() ? AssetPath(lesson->scenario) : o.scenario;
+  const sim::LessonResult r = sim::RunLesson(*lesson, scenario, o.sets);
+  const auto files = sim::WriteLessonOutputs(*lesson, r, o.out);
+  std::cout << lesson->title << "\n" << lesson->caption << "\n\n";
+  for (const auto& m : sim::CompareMetrics(r.a->metrics(), r.b->metrics())) {
+    if (m.name == "rms_x" || m.name == "rms_y" || m.name == "rms_z" || m.name == "max_error" ||
+        m.name == "peak_torque" || m.name == "chatter" || m.name == "ndo_error_rms_max") {
+      std::printf("  %-18s A %-10.3g B %-10.3g B/A %s\n", m.name.c_str(), m.a, m.b,
+                  std::isfinite(m.ratio) ? sim::Fmt(m.ratio).c_str() : "-");
+    }
+  }
+  for (const auto* s : {r.a.get(), r.b.get()}) {
+    if (s->status() == sim::Session::Status::kDiverged) {
+      std::cout << "  " << (s == r.a.get() ? "A" : "B") << ": " << s->message() << "\n";
+    }
+  }
+  std::cout << "wrote " << o.out << "/A, " << o.out << "/B";
+  for (const auto& f : files) std::cout << ", " << f;
+  std::cout << "\n";
+  return 0;
+}
+
+Registrar reg([](CLI::App& root) {
+  auto o = std::make_shared<LessonOptions>();
+  auto* sub = root.add_subcommand(
+      "lesson", "Run a guided experiment: its A/B pair, both runs, a table and overlay plots");
+  sub->add_option("name", o->name, "lesson name (see --list)");
+  sub->add_flag("--list", o->list, "list the lessons");
+  sub->add_option("--out", o->out, "output directory");
+  sub->add_option("--scenario", o->scenario, "scenario JSON instead of the lesson's own");
+  sub->add_option("--set", o->sets, "override a scenario field for both runs, key.path=value")
+      ->take_all();
+  sub->callback([o] { SetExitCode(Lesson(*o)); });
+});
+
+}  // namespace
+}  // namespace armlab::app

@@ -1,0 +1,92 @@
+// `armlab lesson`: every guided experiment through the real command line writes both runs, the
+// comparison table and its overlays, exit 0, and shows what its caption promises.
+#include <gtest/gtest.h>
+
+#include <map>
+
+#include "cli_util.h"
+
+namespace {
+
+using namespace armlab::test;
+
+// metric -> {A, B, B/A} from DIR/table.csv.
+std::map<std::string, std::vector<double>> Table(const std::string& dir) {
+  std::map<std::string, std::vector<double>> t;
+  std::stringstream in(Read(dir + "/table.csv"));
+  std::string line;
+  std::getline(in, line);
+  while (std::getline(in, line)) {
+    std::stringstream ls(line);
+    std::string name, cell;
+    std::getline(ls, name, ',');
+    while (std::getline(ls, cell, ',')) t[name].push_back(std::strtod(cell.c_str(), nullptr));
+  }
+  return t;
+}
+
+TEST(LessonCli, ListNamesEveryLesson) {
+  const Result r = Armlab("lesson --list");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  for (const char* n : {"ndo", "networks", "chattering", "step", "paper_gains", "model_error"}) {
+    EXPECT_NE(r.output.find(std::string(n) + "\t"), std::string::npos) << n << "\n" << r.output;
+  }
+  const Result bad = Armlab("lesson no_such_lesson --out " + TempDir("lesson_bad"));
+  EXPECT_EQ(bad.exit_code, 2) << bad.output;
+  EXPECT_NE(bad.output.find("known: ndo"), std::string::npos) << bad.output;
+}
+
+// Each lesson: both runs in the headless log format, table.md / table.csv, overlays with curves
+// of both runs; then the figure its caption points at (measured: see the comments).
+TEST(LessonCli, EveryLessonWritesBothRunsAndATable) {
+  std::map<std::string, std::map<std::string, std::vector<double>>> tables;
+  for (const char* n : {"ndo", "networks", "chattering", "step", "paper_gains", "model_error"}) {
+    const std::string out = TempDir(std::string("lesson_") + n);
+    const Result r = Armlab(std::string("lesson ") + n + " --out " + out);
+    ASSERT_EQ(r.exit_code, 0) << n << ": " << r.output;
+    for (const char* arm : {"/A", "/B"}) {
+      const Csv csv = ReadCsv(out + arm + "/log.csv");
+      EXPECT_GT(csv.rows(), 0u) << n << arm;
+      EXPECT_GE(csv.Column("rho_lumped_1_Nm"), 0) << n << arm;
+      EXPECT_TRUE(ReadJson(out + arm + "/metrics.json").contains("mse_x")) << n << arm;
+    }
+    const std::string md = Read(out + "/table.md");
+    EXPECT_NE(md.find("| rms_x |"), std::string::npos) << n << "\n" << md;
+    const std::string readme = Read(out + "/README.md");
+    EXPECT_NE(readme.find("Watch"), std::string::npos) << n;  // the caption
+    int overlays = 0;
+    for (const auto& e : std::filesystem::directory_iterator(out)) {
+      const std::string f = e.path().filename().string();
+      if (f.rfind("overlay_", 0) != 0) continue;
+      ++overlays;
+      const std::string svg = Read(e.path().string());
+      EXPECT_NE(svg.find("stroke-dasharray"), std::string::npos) << n << " " << f << ": no B";
+      EXPECT_GE(std::count(svg.begin(), svg.end(), '\n'), 10) << n << " " << f;
+    }
+    EXPECT_GE(overlays, 1) << n;
+    tables[n] = Table(out);
+    if (std::string(n) == "networks") {  // (b) the weights grow in A only
+      const Csv a = ReadCsv(out + "/A/log.csv"), b = ReadCsv(out + "/B/log.csv");
+      for (const char* w : {"w_norm_M", "w_norm_C", "w_norm_G", "w_norm_F"}) {
+        ASSERT_FALSE(a[w].empty()) << w;
+        EXPECT_GT(a[w].back(), 0.0) << w;
+        EXPECT_EQ(b[w].back(), 0.0) << w;
+      }
+    }
+  }
+  // (a) observer off: ~130-230x the RMS (measured 182 / 128 / 231).
+  for (const char* k : {"rms_x", "rms_y", "rms_z"}) EXPECT_GT(tables["ndo"][k][2], 5) << k;
+  // (c) the boundary layer: chatter 0.448 -> 0.0065 N m/tick (x0.015) at the same error.
+  EXPECT_LT(tables["chattering"]["chatter"][2], 0.1);
+  EXPECT_LT(tables["chattering"]["rms_x"][2], 1.5);
+  // (d) the slower observer leaves more error after the step (x2.25 in rms_x).
+  EXPECT_GT(tables["step"]["rms_x"][2], 1.5);
+  // (e) the paper's gains stop the run within 3 ms (3 ticks); the default gains run 20.
+  EXPECT_LE(tables["paper_gains"]["ticks"][0], 5);
+  EXPECT_EQ(tables["paper_gains"]["ticks"][1], 20);
+  // (f) doubled inertia: the observer loop chatters (x1200 measured), rho_lumped larger.
+  EXPECT_GT(tables["model_error"]["chatter"][2], 10);
+  EXPECT_GT(tables["model_error"]["rho_lumped_rms_max"][2], 1.5);
+}
+
+}  // namespace
