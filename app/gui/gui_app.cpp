@@ -165,11 +165,14 @@ int RunGui(const GuiOptions& opt) {
   keys.kp_sub = GLFW_KEY_KP_SUBTRACT;
   ui::LabUi lab(keys, config_dir, app::AssetPath("scenarios"));
   lab.LoadConfig();
+  // A given --scenario is used or refused as `armlab run` would (exit 2, the same message);
+  // only without one does the window fall back from the last session's to the paper's.
   std::string scenario = opt.scenario;
-  if (scenario.empty()) scenario = lab.last_scenario();
-  if (scenario.empty() || !fs::exists(scenario))
-    scenario = app::AssetPath("scenarios/paper_spiral.json");
-  if (!fs::exists(scenario)) throw app::InputError("gui: scenario file not found: " + scenario);
+  if (scenario.empty()) {
+    scenario = lab.last_scenario();
+    if (scenario.empty() || !fs::exists(scenario))
+      scenario = app::AssetPath("scenarios/paper_spiral.json");
+  }
   sim::LoadScenario(scenario);  // bad input: ScenarioError names the file and field (exit 2)
 
   glfwWindowHint(GLFW_CONTEXT_VERSION_MAJOR, 3);
