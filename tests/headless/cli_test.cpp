@@ -1,6 +1,5 @@
 // The headless mode through the real command line: the built `armlab` binary (ARMLAB_EXE).
 #include <gtest/gtest.h>
-#include <sys/wait.h>
 
 #include <algorithm>
 #include <cmath>
@@ -11,53 +10,19 @@
 #include <sstream>
 #include <string>
 
+#include "cli_util.h"
+
 namespace {
 
 namespace fs = std::filesystem;
 
-struct Result {
-  int exit_code = -1;
-  std::string output;  // stdout and stderr
-};
-
-Result Armlab(const std::string& args) {
-  const std::string cmd = std::string("'") + ARMLAB_EXE + "' " + args + " 2>&1";
-  Result r;
-  FILE* p = popen(cmd.c_str(), "r");
-  if (!p) return r;
-  char buf[4096];
-  while (size_t n = fread(buf, 1, sizeof buf, p)) r.output.append(buf, n);
-  const int status = pclose(p);
-  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  return r;
-}
-
-std::string Scenario(const std::string& name) {
-  return std::string(ARMLAB_SOURCE_DIR) + "/assets/scenarios/" + name;
-}
-
-// A fresh directory per test under the build tree's temp folder.
-std::string TempDir(const std::string& name) {
-  const fs::path dir = fs::path(HEADLESS_TEST_TMP) / name;
-  fs::remove_all(dir);
-  fs::create_directories(dir);
-  return dir.string();
-}
+using namespace armlab::test;
 
 std::string Write(const std::string& dir, const std::string& name, const std::string& text) {
   const std::string path = dir + "/" + name;
   std::ofstream(path) << text;
   return path;
 }
-
-std::string Read(const std::string& path) {
-  std::ifstream in(path);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
-
-nlohmann::json ReadJson(const std::string& path) { return nlohmann::json::parse(Read(path)); }
 
 // The paper's scenario with its expect block (mse_x <= 5.01e-5, ...): exit 0, and the figures
 // of metrics.json named as issue 3 asks.
@@ -81,8 +46,8 @@ TEST(HeadlessCli, PaperSpiralMeetsItsExpectations) {
   std::string header;
   std::getline(csv, header);
   EXPECT_EQ(header.rfind("time,q_d_1_rad,", 0), 0u) << header;
-  for (const char* col : {"e_x_m", "tau_1_Nm", "rho_hat_1_Nm", "rho_1_Nm", "f_hat_1_Nm", "f_1_Nm",
-                          "r_1_rad_s", "w_norm_M", "qw_d"}) {
+  for (const char* col : {"e_x_m", "tau_1_Nm", "rho_hat_1_Nm", "rho_lumped_1_Nm", "rho_1_Nm",
+                          "f_hat_1_Nm", "f_1_Nm", "r_1_rad_s", "w_norm_M", "qw_d"}) {
     EXPECT_NE(header.find(col), std::string::npos) << col;
   }
   long rows = 0;
