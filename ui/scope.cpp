@@ -110,10 +110,28 @@ void FormatValue(char* buf, size_t n, double v, double step) {
   }
 }
 
+// Column boundaries of [t0, t0 + window) in `cols` columns: idx[c] is the first sample of
+// column c (O(cols log n), independent of the samples in view).
+void Columns(const SignalHistory& h, double t0, double window, int cols, std::vector<size_t>* idx) {
+  idx->resize(static_cast<size_t>(cols) + 1);
+  const size_t k0 = h.begin() < h.end() ? h.LowerBound(t0) : h.end();
+  for (int c = 0; c <= cols; ++c) {
+    (*idx)[static_cast<size_t>(c)] = c == 0 ? k0 : h.LowerBound(t0 + window * c / cols);
+  }
+}
+
 }  // namespace
 
+ImU32 GhostColor(ImU32 color) {
+  const ImU32 r = (color >> IM_COL32_R_SHIFT) & 0xff, g = (color >> IM_COL32_G_SHIFT) & 0xff,
+              b = (color >> IM_COL32_B_SHIFT) & 0xff;
+  // Half way to a mid grey, then half the brightness: a muted shade apart from the live one.
+  auto mix = [](ImU32 c) { return (c + 110) / 4; };
+  return IM_COL32(mix(r), mix(g), mix(b), 255);
+}
+
 bool DrawScope(const char* id, ScopeConfig& cfg, const SignalHistory& h, const ScopeView& view,
-               ImVec2 size, ImVec4* plot_bg) {
+               ImVec2 size, ImVec4* plot_bg, const SignalHistory* ghost) {
   ImGui::PushID(id);
   const ImVec2 avail = ImGui::GetContentRegionAvail();
   if (size.x <= 0) size.x = avail.x;
@@ -178,33 +196,35 @@ bool DrawScope(const char* id, ScopeConfig& cfg, const SignalHistory& h, const S
   }
   const double t1 = view.t_end, t0 = t1 - view.window;
   const size_t beg = h.begin(), end = h.end();
-  const size_t k0 = beg < end ? h.LowerBound(t0) : end;
   const float scale = cfg.scale;
+  const bool ms = view.window < kMillisecondWindow;
 
   // Column boundaries (shared by every series) and the y range.
   // Two pixels per decimation column: half the line segments of one per pixel, which matters
   // on a software rasterizer (each segment is two triangles), and still reads as a trace.
   constexpr int kPxPerColumn = 2;
   const int cols = std::max(1, static_cast<int>(W) / kPxPerColumn);
-  static thread_local std::vector<size_t> idx;
-  idx.resize(static_cast<size_t>(cols) + 1);
-  for (int c = 0; c <= cols; ++c) {  // O(cols log n), independent of the samples in view
-    idx[static_cast<size_t>(c)] = c == 0 ? k0 : h.LowerBound(t0 + view.window * c / cols);
-  }
+  static thread_local std::vector<size_t> idx, gidx;
+  Columns(h, t0, view.window, cols, &idx);
+  const bool have_ghost = ghost && ghost->end() > ghost->begin();
+  if (have_ghost) Columns(*ghost, t0, view.window, cols, &gidx);
 
   float ymin = cfg.fixed_min, ymax = cfg.fixed_max;
   if (cfg.autoscale) {
     ymin = std::numeric_limits<float>::infinity();
     ymax = -ymin;
-    const size_t i0 = idx.front(), i1 = idx.back();
-    if (i1 > i0) {
-      for (const auto& s : cfg.series) {
-        if (!s.visible) continue;
-        float mn, mx;
-        h.MinMax(s.channel, i0, i1, mn, mx);
-        ymin = std::min(ymin, mn * scale);
-        ymax = std::max(ymax, mx * scale);
-      }
+    auto extend = [&](const SignalHistory& src, const std::vector<size_t>& ix, int ch) {
+      const size_t i0 = ix.front(), i1 = ix.back();
+      if (ch < 0 || ch >= src.channels() || i1 <= i0) return;
+      float mn, mx;
+      src.MinMax(ch, i0, i1, mn, mx);
+      ymin = std::min(ymin, mn * scale);
+      ymax = std::max(ymax, mx * scale);
+    };
+    for (const auto& s : cfg.series) {
+      if (!s.visible) continue;
+      extend(h, idx, s.channel);
+      if (have_ghost) extend(*ghost, gidx, s.ghost_channel);
     }
     if (!std::isfinite(ymin) || !std::isfinite(ymax)) {
       ymin = -1.f;
@@ -241,31 +261,34 @@ bool DrawScope(const char* id, ScopeConfig& cfg, const SignalHistory& h, const S
     if (t < 0) continue;
     const float px = X(t);
     dl->AddLine(ImVec2(px, a.y), ImVec2(px, b.y), grid);
-    FormatValue(buf, sizeof buf, t, xs);
+    FormatValue(buf, sizeof buf, ms ? t * 1e3 : t, ms ? xs * 1e3 : xs);
     dl->AddText(ImVec2(px - ImGui::CalcTextSize(buf).x * 0.5f, b.y + 1), label_col, buf);
   }
+  dl->AddText(ImVec2(p0.x + 2, b.y + 1), label_col, ms ? "t [ms]" : "t [s]");
   if (ymin < 0 && ymax > 0)
     dl->AddLine(ImVec2(a.x, Y(0)), ImVec2(b.x, Y(0)), IM_COL32(255, 255, 255, 50));
 
-  // Series: raw polyline when sparse, a min/max envelope per pixel column when dense.
+  // Series: raw polyline when sparse, a min/max envelope per pixel column when dense. Ghosts
+  // (the reference run) first, under the live traces.
   dl->PushClipRect(a, b, true);
   static thread_local std::vector<ImVec2> pts;
-  const bool dense = idx.back() - idx.front() > static_cast<size_t>(cols) * 2;
-  for (const auto& s : cfg.series) {
-    if (!s.visible) continue;
+  auto trace = [&](const SignalHistory& src, const std::vector<size_t>& ix, int ch, ImU32 color) {
+    if (ch < 0 || ch >= src.channels()) return;
+    const size_t sbeg = src.begin(), send = src.end();
+    const bool dense = ix.back() - ix.front() > static_cast<size_t>(cols) * 2;
     pts.clear();
     if (!dense) {
-      const size_t i0 = idx.front() > beg ? idx.front() - 1 : idx.front();
-      for (size_t i = i0; i < end && i <= idx.back(); ++i) {
-        pts.emplace_back(X(h.Time(i)), Y(h.Value(s.channel, i) * scale));
+      const size_t i0 = ix.front() > sbeg ? ix.front() - 1 : ix.front();
+      for (size_t i = i0; i < send && i <= ix.back(); ++i) {
+        pts.emplace_back(X(src.Time(i)), Y(src.Value(ch, i) * scale));
       }
     } else {
       float last_y = 0.f;
       for (int c = 0; c < cols; ++c) {
-        const size_t i0 = idx[static_cast<size_t>(c)], i1 = idx[static_cast<size_t>(c) + 1];
+        const size_t i0 = ix[static_cast<size_t>(c)], i1 = ix[static_cast<size_t>(c) + 1];
         if (i1 <= i0) continue;
         float mn, mx;
-        h.MinMax(s.channel, i0, i1, mn, mx);
+        src.MinMax(ch, i0, i1, mn, mx);
         const float x = a.x + (c + 0.5f) * W / cols, ya = Y(mx * scale), yb = Y(mn * scale);
         if (!pts.empty() && std::fabs(last_y - ya) > std::fabs(last_y - yb)) {
           pts.emplace_back(x, yb);
@@ -280,8 +303,16 @@ bool DrawScope(const char* id, ScopeConfig& cfg, const SignalHistory& h, const S
     }
     if (pts.size() >= 2) {
       // Thickness 1: ImGui draws it as textured anti-aliased quads (two triangles a segment).
-      dl->AddPolyline(pts.data(), static_cast<int>(pts.size()), s.color, ImDrawFlags_None, 1.0f);
+      dl->AddPolyline(pts.data(), static_cast<int>(pts.size()), color, ImDrawFlags_None, 1.0f);
     }
+  };
+  if (have_ghost) {
+    for (const auto& s : cfg.series) {
+      if (s.visible) trace(*ghost, gidx, s.ghost_channel, GhostColor(s.color));
+    }
+  }
+  for (const auto& s : cfg.series) {
+    if (s.visible) trace(h, idx, s.channel, s.color);
   }
   dl->PopClipRect();
   dl->AddRect(a, b, IM_COL32(255, 255, 255, 40));
@@ -317,7 +348,11 @@ bool DrawScope(const char* id, ScopeConfig& cfg, const SignalHistory& h, const S
     if (i > beg && std::fabs(h.Time(i - 1) - tm) < std::fabs(h.Time(i) - tm)) --i;
     dl->AddLine(ImVec2(m.x, a.y), ImVec2(m.x, b.y), IM_COL32(255, 255, 255, 90));
     ImGui::BeginTooltip();
-    ImGui::Text("t = %.3f s", h.Time(i));
+    if (ms) {
+      ImGui::Text("t = %.2f ms", 1e3 * h.Time(i));
+    } else {
+      ImGui::Text("t = %.3f s", h.Time(i));
+    }
     for (const auto& s : cfg.series) {
       if (!s.visible) continue;
       ImGui::TextColored(ImGui::ColorConvertU32ToFloat4(s.color), "%-8s % .5g %s", s.label.c_str(),

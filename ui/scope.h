@@ -46,6 +46,7 @@ struct ScopeSeries {
   int channel = 0;
   ImU32 color = 0xffffffff;
   bool visible = true;
+  int ghost_channel = -1;  // the same signal in the reference run's history, -1: none
 };
 
 struct ScopeConfig {
@@ -58,16 +59,22 @@ struct ScopeConfig {
 
 struct ScopeView {
   double t_end = 0.0;    // right edge (s)
-  double window = 10.0;  // width (s)
+  double window = 10.0;  // width (s); under kMillisecondWindow the time axis reads in ms
 };
+constexpr double kMillisecondWindow = 0.1;
+
+// A ghost trace's colour: the series colour, dimmed (drawn under the live trace).
+ImU32 GhostColor(ImU32 color);
 
 // Draws one scope filling `size` (negative or zero components take the available region).
 // Returns true while hovered. Right-click opens its options (autoscale, fixed range).
 // With plot_bg == nullptr the plot area's background is filled with ImDrawList; otherwise its
 // rectangle is returned there and the caller fills it (e.g. with a scissored glClear, which a
-// software rasterizer does far faster than blended triangles).
+// software rasterizer does far faster than blended triangles). With a `ghost` (a pinned
+// reference run, its own time from 0), every series with a ghost_channel also draws that
+// channel of the ghost, dimmed, at the same times.
 bool DrawScope(const char* id, ScopeConfig& cfg, const SignalHistory& h, const ScopeView& view,
-               ImVec2 size, ImVec4* plot_bg = nullptr);
+               ImVec2 size, ImVec4* plot_bg = nullptr, const SignalHistory* ghost = nullptr);
 
 constexpr ImU32 kScopeBackground = IM_COL32(20, 22, 27, 255);
 

@@ -3,8 +3,9 @@
 if(NOT TARGET armlab_ui)
   return()
 endif()
-add_executable(ui_scope_test scope_test.cpp)
-target_link_libraries(ui_scope_test PRIVATE armlab_ui GTest::gtest_main Threads::Threads)
+add_executable(ui_scope_test scope_test.cpp run_history_test.cpp)
+target_link_libraries(ui_scope_test PRIVATE armlab_ui GTest::gtest_main Threads::Threads
+                                    nlohmann_json::nlohmann_json)
 armlab_warnings(ui_scope_test)
 gtest_discover_tests(ui_scope_test PROPERTIES LABELS ui)
 

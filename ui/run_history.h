@@ -1,0 +1,74 @@
+// The lab's run history (issue 9 item 2): every run that ends (reset, loop, scenario load,
+// controller switch, lesson) is kept with what it was run with, what changed against the run
+// before, its metrics and its scope traces. One kept run can be pinned as the reference: the
+// scopes draw it as ghosts and the metrics table shows both with the ratio. A kept run exports
+// as the headless log format (log.csv with the record's column names, metrics.json).
+#pragma once
+
+#include <deque>
+#include <memory>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "ui/scope.h"
+
+namespace armlab::ui {
+
+using Named = std::vector<std::pair<std::string, double>>;
+
+// What a run was run with, and what came of it.
+struct RunDescription {
+  std::string label;  // e.g. "lesson ndo: A observer on"; empty: the controller's name
+  std::string scenario, controller;
+  Named gains;         // every gain of the controller
+  Named settings;      // every disturbance and model setting, by name
+  Named metrics;       // the run's metrics at its end (as metrics.json names them)
+  std::string status;  // "finished", "diverged at t = ...", "reset at t = 3.2 s"
+  double duration_s = 0.0;
+};
+
+struct KeptRun {
+  int id = 0;  // 1, 2, ... in the order the runs ended
+  RunDescription d;
+  std::vector<std::string> changes;      // against the run kept before: "ndo_on 1 -> 0"
+  std::vector<std::string> channels;     // trace channel names (log.csv columns)
+  std::unique_ptr<SignalHistory> trace;  // the run's samples (its time from its reset, 0)
+};
+
+// One line per value that differs: "name a -> b"; names only in `after` as "name = b".
+std::vector<std::string> Changes(const RunDescription& before, const RunDescription& after);
+
+class RunHistory {
+ public:
+  explicit RunHistory(size_t keep = 10) : keep_(keep) {}
+
+  // Keeps samples [i0, i1) of `live` (channels named `channels`) as a new run; the oldest run
+  // beyond `keep` goes (never the pinned one). Returns the kept run, or nullptr for an empty
+  // range (nothing ran).
+  const KeptRun* Keep(const RunDescription& d, const std::vector<std::string>& channels,
+                      const SignalHistory& live, size_t i0, size_t i1);
+
+  const std::deque<KeptRun>& runs() const { return runs_; }
+  const KeptRun* Find(int id) const;
+  void Pin(int id) { pinned_ = Find(id) ? id : 0; }
+  void Unpin() { pinned_ = 0; }
+  const KeptRun* pinned() const { return Find(pinned_); }
+  int pinned_id() const { return pinned_; }
+  // Index of a channel in the pinned run's trace, -1 when it has none of that name.
+  int GhostChannel(const std::string& name) const;
+  // Writes DIR/log.csv (time and every trace channel at every kept tick, the headless log's
+  // column names) and DIR/metrics.json (metrics, gains, settings).
+  bool Export(int id, const std::string& dir, std::string* error) const;
+  void Clear() {
+    runs_.clear();
+    pinned_ = 0;
+  }
+
+ private:
+  size_t keep_;
+  int next_id_ = 1, pinned_ = 0;
+  std::deque<KeptRun> runs_;
+};
+
+}  // namespace armlab::ui
