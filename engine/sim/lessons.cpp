@@ -115,7 +115,7 @@ std::vector<Lesson> MakeLessons() {
     l.sets = {"duration_s=4"};
     l.a = {"sign(r)", {"gains.phi=0"}};
     l.b = {"boundary layer", {"gains.phi=0.02"}};
-    l.plots = {Torques({1, 2, 5, 6}, 3.0, 3.05), TipErrors()};
+    l.plots = {Torques({1, 2, 5, 6}, 2.2, 2.25), TipErrors()};
     L.push_back(l);
   }
   {
@@ -160,7 +160,7 @@ std::vector<Lesson> MakeLessons() {
     l.scenario = paper;
     l.a = {"model exact", {"model_uncertainty=0"}};
     l.b = {"model +100 %", {"model_uncertainty=1"}};
-    l.plots = {Observer(1, 4), TipErrors(), Torques({1, 2, 5, 6}, 3.0, 3.05)};
+    l.plots = {Observer(1, 4), TipErrors(), Torques({1, 2, 5, 6}, 2.2, 2.25)};
     L.push_back(l);
   }
   return L;

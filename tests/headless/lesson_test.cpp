@@ -42,7 +42,9 @@ TEST(LessonCli, EveryLessonWritesBothRunsAndATable) {
   std::map<std::string, std::map<std::string, std::vector<double>>> tables;
   for (const char* n : {"ndo", "networks", "chattering", "step", "paper_gains", "model_error"}) {
     const std::string out = TempDir(std::string("lesson_") + n);
-    const Result r = Armlab(std::string("lesson ") + n + " --out " + out);
+    // 2.5 s (the 10 N step at 2 s included) keeps the six pairs quick; paper_gains is 20 ms.
+    const std::string shorter = std::string(n) == "paper_gains" ? "" : " --set duration_s=2.5";
+    const Result r = Armlab(std::string("lesson ") + n + shorter + " --out " + out);
     ASSERT_EQ(r.exit_code, 0) << n << ": " << r.output;
     for (const char* arm : {"/A", "/B"}) {
       const Csv csv = ReadCsv(out + arm + "/log.csv");
@@ -73,6 +75,11 @@ TEST(LessonCli, EveryLessonWritesBothRunsAndATable) {
         EXPECT_EQ(b[w].back(), 0.0) << w;
       }
     }
+  }
+  for (const auto& [n, t] : tables) {
+    std::printf("%-12s B/A: rms_x %.3g chatter %.3g rho_lumped_rms_max %.3g; ticks %g / %g\n",
+                n.c_str(), t.at("rms_x")[2], t.at("chatter")[2], t.at("rho_lumped_rms_max")[2],
+                t.at("ticks")[0], t.at("ticks")[1]);
   }
   // (a) observer off: ~130-230x the RMS (measured 182 / 128 / 231).
   for (const char* k : {"rms_x", "rms_y", "rms_z"}) EXPECT_GT(tables["ndo"][k][2], 5) << k;
