@@ -32,6 +32,7 @@
 #include <string>
 
 #include "engine/model/model.h"
+#include "engine/model/robot_interface.h"
 
 namespace armlab {
 
@@ -46,6 +47,13 @@ enum class CoulombModel {
   kExplicit,   // Fc sign(qd) with sign(0) = 0 at the start of each substep
 };
 
+// How the stick-slip friction / joint-stop impulses (a box LCP) are solved; both give the
+// unique solution of the same problem (engine/plant/README.md).
+enum class FrictionSolver {
+  kActiveSet,  // warm-started active set on K = M + h Fv (default; Dantzig as its fallback)
+  kDantzig,    // Bullet's btSolveDantzigLCP on the Delassus matrix (M + h Fv)^-1, every substep
+};
+
 const char* IntegratorName(Integrator integrator);  // "rk4", "euler", "bullet-rk4"
 // Parses "rk4", "euler" or "bullet-rk4"; returns false on anything else.
 bool ParseIntegrator(const std::string& name, Integrator* integrator);
@@ -58,6 +66,7 @@ struct PlantOptions {
   int substeps = 1;
   Integrator integrator = Integrator::kRK4;
   CoulombModel coulomb = CoulombModel::kStickSlip;
+  FrictionSolver friction_solver = FrictionSolver::kActiveSet;
   bool joint_limits = false;   // inelastic stops at the model's position limits
   bool torque_limits = false;  // clamp |tau| to the model's effort limits
   double max_speed = 1e3;      // |qd| above this (rad/s, m/s) counts as divergence
@@ -82,16 +91,19 @@ struct PlantState {
   const char* divergence_reason = "";  // static string, empty unless diverged
 };
 
-class BulletPlant {
+// The plant is also a RobotInterface (engine/model/robot_interface.h) with effort commands:
+// built kInactive (Configure() only checks it is not diverged), Write(tau) = Step(tau) while
+// active, Read() = (t, q, qd), kFault once diverged (Reset() clears it).
+class BulletPlant final : public RobotInterface {
  public:
   // Throws ModelError when the model cannot be simulated (no joints), std::invalid_argument
   // on bad options. The model is copied; its gravity is the plant's gravity.
   explicit BulletPlant(const ArmModel& model, const PlantOptions& options = {});
-  ~BulletPlant();
+  ~BulletPlant() override;
   BulletPlant(const BulletPlant&) = delete;
   BulletPlant& operator=(const BulletPlant&) = delete;
 
-  int dof() const;
+  int dof() const override;
   const ArmModel& model() const;
   const PlantOptions& options() const;
 
@@ -141,9 +153,20 @@ class BulletPlant {
                        const Eigen::VectorXd& tau, Eigen::VectorXd& qdd) const;
   void MassMatrix(const Eigen::VectorXd& q, Eigen::MatrixXd& M) const;
 
+  // RobotInterface (bullet_plant_robot.cpp).
+  CommandKind command_kind() const override { return CommandKind::kEffort; }
+  bool Configure(std::string* why) override;
+  bool Activate(std::string* why) override;
+  void Deactivate() override { active_ = false; }
+  bool Read(JointState* out) override;
+  bool Write(const Eigen::VectorXd& tau) override;
+  RobotLifecycle lifecycle() const override;
+  std::string StatusText() const override;
+
  private:
   struct Impl;
   std::unique_ptr<Impl> impl_;
+  bool active_ = false;
 };
 
 }  // namespace armlab
