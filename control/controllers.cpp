@@ -53,6 +53,7 @@ void ControllerBase::Reset(const Eigen::VectorXd& q0, const Eigen::VectorXd& qd0
   tau_.setZero();
   tau_prev_.setZero();
   ndo_.Reset(qd0);
+  ndo_was_on_ = UsesNdo();
   diag_.r.setZero();
   diag_.rho_hat.setZero();
   diag_.f_hat.setZero();
@@ -94,6 +95,8 @@ const Eigen::VectorXd& ControllerBase::Update(const Measured& x, const JointRefe
     robust_ = tmp_;
   }
   const bool ndo = UsesNdo();
+  if (ndo && !ndo_was_on_) ndo_.Reset(x.qd);  // switched on: start afresh, not from stale state
+  ndo_was_on_ = ndo;
   if (ndo) {
     ndo_.Update(M_, h_, x.qd, tau_prev_, g_.ndo_c, dt,
                 g_.ndo_method != 0 ? DisturbanceObserver::Method::kEuler

@@ -18,8 +18,13 @@ struct Sample {
   Eigen::VectorXd r;        // sliding variable e_dot + Lambda e
   Eigen::VectorXd rho;      // the plant's lumped disturbance (friction + tau_d + wrench)
   Eigen::VectorXd rho_hat;  // the observer's estimate
-  Eigen::VectorXd f_hat;    // the networks' (or nominal) estimate of f(x)
-  Eigen::VectorXd f;        // f(x) of the true model with the plant's friction
+  // What the observer estimates: from M q_dd + C q_dot + G = tau + rho (plant) and
+  // M_n q_dd + C_n q_dot + G_n = tau_cmd + d (the controller's model),
+  // d = rho + (tau - tau_cmd) + tau_stop + (M_n - M) q_dd + (C_n - C) q_dot + G_n - G, with the
+  // plant's mean q_dd over the tick and the model terms at its midpoint state.
+  Eigen::VectorXd rho_lumped;
+  Eigen::VectorXd f_hat;  // the networks' (or nominal) estimate of f(x)
+  Eigen::VectorXd f;      // f(x) of the true model with the plant's friction
   // Tip (base frame).
   Eigen::Vector3d p_d = Eigen::Vector3d::Zero(), p = Eigen::Vector3d::Zero();
   Eigen::Vector3d e_p = Eigen::Vector3d::Zero();  // p_d - p

@@ -151,10 +151,12 @@ std::vector<std::pair<std::string, std::string>> Metrics::Units() {
 
 struct Session::Impl {
   std::unique_ptr<BulletPlant> plant;
-  std::unique_ptr<ArmData> data;  // true model workspace (FK of q, true f)
+  std::unique_ptr<ArmData> data;                   // true model workspace (FK of q, true f)
+  const ArmModel* controller_model = nullptr;      // the model the controller was built on
+  std::unique_ptr<ArmData> controller_data;        // its workspace (for rho_lumped)
   control::Measured x;
   control::JointReference ref;
-  Eigen::VectorXd tau_applied, tau_ext, tau_prev, e_dot, xi1, xi2, friction;
+  Eigen::VectorXd tau_applied, tau_ext, tau_prev, e_dot, xi1, xi2, qdd, q_mid, qd_mid;
   Eigen::VectorXd zero;
   const double* lambda = nullptr;  // the controller's Lambda (for the true f), if it has one
   std::mt19937_64 rng;
@@ -164,6 +166,8 @@ struct Session::Impl {
   Eigen::VectorXd sum_joint_e2;
   double sum_rot2 = 0.0, sum_chatter = 0.0;
   long chatter_count = 0;
+  Eigen::VectorXd sum_ndo_err2, sum_lumped2;  // after Metrics::kNdoSettle_s
+  long ndo_count = 0;
   // One-shot injections.
   double step_until = -1.0;
   Eigen::Vector3d step_force = Eigen::Vector3d::Zero();
@@ -201,7 +205,8 @@ LogLayout MakeLayout(int n) {
   L.q_d = first("q_d"), L.q = first("q"), L.qd_d = first("qd_d"), L.qd = first("qd");
   L.e = first("e"), L.p_d = first("p_d"), L.p = first("p"), L.quat_d = first("R_d");
   L.quat = first("R"), L.e_p = first("e_p"), L.e_rot = first("e_rot"), L.tau = first("tau");
-  L.rho_hat = first("rho_hat"), L.rho = first("rho"), L.f_hat = first("f_hat");
+  L.rho_hat = first("rho_hat"), L.rho_lumped = first("rho_lumped"), L.rho = first("rho"),
+  L.f_hat = first("f_hat");
   L.f = first("f"), L.r = first("r"), L.w_norm = first("w_norm"), L.f_ext = first("f_ext");
   return L;
 }
@@ -284,12 +289,13 @@ Session::Session(const Scenario& scenario, std::shared_ptr<const Reference> refe
   m.data = std::make_unique<ArmData>(*true_model_);
   m.x.q = m.x.qd = Eigen::VectorXd::Zero(n);
   m.ref.q = m.ref.qd = m.ref.qdd = Eigen::VectorXd::Zero(n);
-  m.tau_applied = m.tau_ext = m.tau_prev = m.e_dot = m.xi1 = m.xi2 = m.friction = m.zero =
-      Eigen::VectorXd::Zero(n);
-  m.sum_joint_e2 = Eigen::VectorXd::Zero(n);
+  m.tau_applied = m.tau_ext = m.tau_prev = m.e_dot = m.xi1 = m.xi2 = m.qdd = m.q_mid = m.qd_mid =
+      m.zero = Eigen::VectorXd::Zero(n);
+  m.sum_joint_e2 = m.sum_ndo_err2 = m.sum_lumped2 = Eigen::VectorXd::Zero(n);
 
   sample_.Resize(n);
   metrics_.joint_rms_rad = metrics_.peak_torque_Nm = Eigen::VectorXd::Zero(n);
+  metrics_.ndo_error_rms_Nm = metrics_.rho_lumped_rms_Nm = Eigen::VectorXd::Zero(n);
 
   layout_ = MakeLayout(n);
   const size_t capacity = options_.log_capacity ? options_.log_capacity : reference_->size();
@@ -402,9 +408,9 @@ void Session::ResetController() {
 void Session::BuildController(const std::string& name, const std::string& gain_set,
                               const std::vector<std::pair<std::string, double>>* carry) {
   std::unique_ptr<control::Controller> c;
+  // Computed torque is the ideal baseline: it gets the exact (true) model.
+  const ArmModel& model = name == "ctc" ? *true_model_ : *nominal_model_;
   try {
-    // Computed torque is the ideal baseline: it gets the exact (true) model.
-    const ArmModel& model = name == "ctc" ? *true_model_ : *nominal_model_;
     c = control::MakeController(name, model, gain_set);
   } catch (const std::invalid_argument& e) {
     std::string known;
@@ -434,6 +440,8 @@ void Session::BuildController(const std::string& name, const std::string& gain_s
     }
   }
   controller_ = std::move(c);
+  impl_->controller_data = std::make_unique<ArmData>(model);
+  impl_->controller_model = &model;
   controller_name_ = name;
   gain_set_ = gain_set;
   params_ = std::move(params);
@@ -633,6 +641,9 @@ void Session::Reset() {
   m.normal.reset();
   m.sum_e2.setZero();
   m.sum_joint_e2.setZero();
+  m.sum_ndo_err2.setZero();
+  m.sum_lumped2.setZero();
+  m.ndo_count = 0;
   m.sum_rot2 = m.sum_chatter = 0.0;
   m.chatter_count = 0;
   m.step_until = -1.0;
@@ -642,6 +653,7 @@ void Session::Reset() {
   const Eigen::VectorXd joint_rms = Eigen::VectorXd::Zero(n);
   metrics_ = Metrics();
   metrics_.joint_rms_rad = metrics_.peak_torque_Nm = joint_rms;
+  metrics_.ndo_error_rms_Nm = metrics_.rho_lumped_rms_Nm = joint_rms;
 }
 
 void Session::Diverge(const char* reason, int joint) {
@@ -712,10 +724,10 @@ bool Session::Control() {
   return true;
 }
 
-// Errors and the true f(x) = M xi1 + C xi2 + G + F (true model, the plant's friction).
+// Errors and the true f(x) = M xi1 + C xi2 + G (true model); Actuate() adds the friction the
+// plant applied over the tick (it sticks: not Fc sign(qd)).
 void Session::Truth(size_t k) {
   Impl& m = *impl_;
-  const Disturbances& d = disturbances_;
   const Eigen::VectorXd& q = sample_.q;
   const Eigen::VectorXd& qd = sample_.qd;
   sample_.e = m.ref.q - q;
@@ -723,16 +735,9 @@ void Session::Truth(size_t k) {
   const double lambda = m.lambda ? *m.lambda : 0.0;
   m.xi1 = m.ref.qdd + lambda * m.e_dot;
   m.xi2 = m.ref.qd + lambda * sample_.e;
-  for (int j = 0; j < dof(); ++j) {
-    const double s = qd[j] > 0.0 ? 1.0 : (qd[j] < 0.0 ? -1.0 : 0.0);
-    m.friction[j] = d.coulomb_Nm[j] * s + d.viscous_Nms[j] * qd[j];
-  }
   // One kinematics pass for the tip pose and f: M xi1 + C xi2 + G in O(n) (MCGProduct).
   ComputeKinematicTerms(*true_model_, *m.data, q, /*mass=*/false);
   sample_.f = MCGProduct(*true_model_, *m.data, qd, m.xi2, m.xi1);
-  sample_.f += m.friction;
-  const control::Diagnostics& diag = controller_->diagnostics();
-  learning_.Add(sample_.t, diag.f_hat, sample_.f, diag);
   const Eigen::Isometry3d& T = m.data->oMtip;
   sample_.p_d = reference_->p[k];
   sample_.p = T.translation();
@@ -777,7 +782,23 @@ bool Session::Actuate(const Eigen::Vector3d& f_tip) {
   m.plant->SetFrameWrench(-1, f_tip, sample_.m_ext_Nm);
   sample_.f_ext_N = f_tip;
   const bool stepped = m.plant->Step(m.tau_applied);
-  sample_.rho = m.plant->state().rho;
+  // What the plant did over the tick: its friction completes the true f, its mean q_dd gives
+  // the lumped disturbance the observer sees (the model terms at the tick's midpoint state:
+  // second-order accurate for the tick's mean).
+  const PlantState& ps = m.plant->state();
+  const Eigen::VectorXd& q = sample_.q;
+  const Eigen::VectorXd& qd = sample_.qd;
+  sample_.rho = ps.rho;
+  sample_.f += ps.friction;
+  const control::Diagnostics& diag = controller_->diagnostics();
+  learning_.Add(sample_.t, diag.f_hat, sample_.f, diag);
+  m.qdd = (ps.qd - qd) / m.dt;
+  m.q_mid = 0.5 * (q + ps.q);
+  m.qd_mid = 0.5 * (qd + ps.qd);
+  sample_.rho_lumped = ps.rho + ps.tau - sample_.tau + ps.tau_limit;
+  sample_.rho_lumped -= InverseDynamics(*true_model_, *m.data, m.q_mid, m.qd_mid, m.qdd);
+  sample_.rho_lumped +=
+      InverseDynamics(*m.controller_model, *m.controller_data, m.q_mid, m.qd_mid, m.qdd);
   return stepped;
 }
 
@@ -806,6 +827,14 @@ void Session::Score() {
   }
   m.tau_prev = x.tau;
   mt.sim_time_s = static_cast<double>(mt.ticks) * m.dt;
+  if (t_ >= Metrics::kNdoSettle_s) {
+    ++m.ndo_count;
+    const double inv = 1.0 / static_cast<double>(m.ndo_count);
+    m.sum_ndo_err2 += (x.rho_hat - x.rho_lumped).cwiseAbs2();
+    m.sum_lumped2 += x.rho_lumped.cwiseAbs2();
+    mt.ndo_error_rms_Nm = (m.sum_ndo_err2 * inv).cwiseSqrt();
+    mt.rho_lumped_rms_Nm = (m.sum_lumped2 * inv).cwiseSqrt();
+  }
 }
 
 // One log row from the record.
@@ -908,6 +937,10 @@ std::string MetricsJson(const Session& s) {
       std::vector<double>(m.joint_rms_rad.data(), m.joint_rms_rad.data() + m.joint_rms_rad.size());
   j["peak_torque_Nm"] = std::vector<double>(m.peak_torque_Nm.data(),
                                             m.peak_torque_Nm.data() + m.peak_torque_Nm.size());
+  j["ndo_error_rms_Nm"] = std::vector<double>(
+      m.ndo_error_rms_Nm.data(), m.ndo_error_rms_Nm.data() + m.ndo_error_rms_Nm.size());
+  j["rho_lumped_rms_Nm"] = std::vector<double>(
+      m.rho_lumped_rms_Nm.data(), m.rho_lumped_rms_Nm.data() + m.rho_lumped_rms_Nm.size());
   j["ik_max_position_error_m"] = s.reference().ik_max_position_error_m;
   j["ik_max_rotation_error_rad"] = s.reference().ik_max_rotation_error_rad;
   j["ik_time_s"] = s.reference().ik_time_s;

@@ -68,6 +68,11 @@ struct Metrics {
   double real_time_factor = 0.0;      // sim_time_s / wall_time_s
   double cpu_time_s = 0.0;            // thread CPU time spent in Step() (robust on a busy machine)
   double real_time_factor_cpu = 0.0;  // sim_time_s / cpu_time_s
+  // The observer against the lumped disturbance it estimates (rho_lumped, see LogLayout), per
+  // joint, over the ticks after the first kNdoSettle_s: RMS of rho_hat - rho_lumped and of
+  // rho_lumped itself (N m). rho_hat is 0 when the controller's observer is off.
+  static constexpr double kNdoSettle_s = 0.5;
+  Eigen::VectorXd ndo_error_rms_Nm, rho_lumped_rms_Nm;
   bool diverged = false;
   std::string message;  // "diverged at t = ... (reason)" or empty
   // Every scalar figure under its metrics.json name (mse_x, rms_x, max_error, ...).
@@ -78,14 +83,16 @@ struct Metrics {
 
 // Column layout of the log: one column per Channel of the tick record (engine/sim/record.h),
 // SI units in the names. The ints are the first column of each block, for readers by index.
+// Joint blocks (see Sample): rho the plant's own disturbance, rho_lumped what the observer
+// estimates, f the true f(x) with the friction the plant applied.
 struct LogLayout {
   std::vector<Channel> channels;   // the record's scalars, in column order
   std::vector<std::string> names;  // channels[i].name
   int time = 0;
   int q_d = -1, q = -1, qd_d = -1, qd = -1, e = -1;  // first column of each joint block
-  int p_d = -1, p = -1, quat_d = -1, quat = -1, e_p = -1, e_rot = -1;  // Cartesian
-  int tau = -1, rho_hat = -1, rho = -1, f_hat = -1, f = -1, r = -1;    // joint blocks
-  int w_norm = -1;                                                     // 4 columns: M, C, G, F
+  int p_d = -1, p = -1, quat_d = -1, quat = -1, e_p = -1, e_rot = -1;                 // Cartesian
+  int tau = -1, rho_hat = -1, rho_lumped = -1, rho = -1, f_hat = -1, f = -1, r = -1;  // joints
+  int w_norm = -1;                            // 4 columns: M, C, G, F
   int f_ext = -1;                             // 3 columns: applied tip force (N), base frame
   int Column(const std::string& name) const;  // -1 when absent
 };

@@ -9,8 +9,9 @@ add_test(NAME ui_rules
                  "-DUI_LIBS=$<JOIN:$<TARGET_PROPERTY:armlab_ui,LINK_LIBRARIES>,$<COMMA>>"
                  -P ${CMAKE_CURRENT_SOURCE_DIR}/ui_rules.cmake)
 set_tests_properties(ui_rules PROPERTIES LABELS "ui;unit")
-add_executable(ui_scope_test scope_test.cpp)
-target_link_libraries(ui_scope_test PRIVATE armlab_ui GTest::gtest_main Threads::Threads)
+add_executable(ui_scope_test scope_test.cpp run_history_test.cpp)
+target_link_libraries(ui_scope_test PRIVATE armlab_ui GTest::gtest_main Threads::Threads
+                                    nlohmann_json::nlohmann_json)
 armlab_warnings(ui_scope_test)
 gtest_discover_tests(ui_scope_test PROPERTIES LABELS "ui;unit")
 
