@@ -357,7 +357,7 @@ void RbfNdo::Law(const Measured& x, const JointReference&, double dt) {
     diag_.err_G = Ghat_.norm();
   } else {
     diag_.err_M = (Mhat_ - M_).norm();
-    diag_.err_C = (Chat_ - C_).norm();
+    diag_.err_C = (Chat_ - CoriolisMatrix(model_, data_, x.q, x.qd)).norm();
     diag_.err_G = (Ghat_ - G_).norm();
   }
   tau_ = f_hat_ + kr_ + robust_;  // Eq. 24
