@@ -12,11 +12,12 @@ namespace {
 
 struct CompareOptions {
   std::string scenario, controllers, out;
-  std::vector<std::string> sets;
+  std::vector<std::string> sets, chain;
   bool csv = false;
 };
 
-int Compare(const CompareOptions& o) {
+int Compare(CompareOptions o) {
+  o.sets.insert(o.sets.end(), o.chain.begin(), o.chain.end());
   std::vector<std::string> items;
   std::stringstream ss(o.controllers);
   for (std::string item; std::getline(ss, item, ',');) {
@@ -40,6 +41,7 @@ Registrar reg([](CLI::App& root) {
                   "comma-separated list of name or name:gain_set (default: rbf_ndo, smc_ndo, "
                   "smc_sign, pd_ndo, fa_smc, ctc and rbf_ndo:paper)");
   sub->add_option("--set", o->sets, "override a scenario field, key.path=value")->take_all();
+  AddScenarioChainOptions(sub, &o->chain);
   sub->add_option("--out", o->out, "output directory")->required();
   sub->add_flag("--csv", o->csv, "also write each controller's log.csv");
   sub->callback([o] { SetExitCode(Compare(*o)); });

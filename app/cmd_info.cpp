@@ -34,6 +34,7 @@ int RunInfo(const InfoOptions& o) {
   std::cout << "model " << model.source << "\n"
             << "chain " << model.base_link << " -> " << model.tip_link << " (" << model.dof()
             << " joints)\n";
+  for (const auto& note : model.notes) std::cout << "note: " << note << "\n";
   std::cout << std::left << std::setw(4) << "#" << std::setw(22) << "joint" << std::setw(11)
             << "type" << std::setw(28) << "axis (joint frame)" << std::setw(24)
             << "limits [rad or m]" << std::setw(10) << "vel" << std::setw(10) << "mass kg"

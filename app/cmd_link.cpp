@@ -16,15 +16,16 @@
 #include <vector>
 
 #include "app/command.h"
-#include "engine/model/dynamics.h"
 #include "engine/link/emulator.h"
 #include "engine/link/joint_trajectory.h"
 #include "engine/link/link_session.h"
+#include "engine/model/dynamics.h"
 #include "engine/model/model.h"
 
 // The scenario loader and its IK'd reference live in engine/sim (armlab_sim); use them when this
 // tree has them.
 #if __has_include("engine/sim/scenario.h") && __has_include("engine/sim/session.h")
+#include "engine/sim/report.h"
 #include "engine/sim/scenario.h"
 #include "engine/sim/session.h"
 #define ARMLAB_LINK_HAVE_SCENARIO 1
@@ -123,12 +124,98 @@ void WriteEvents(const std::string& path, const std::vector<link::LinkEvent>& ev
   }
 }
 
+// The real arm's own model (assets/r7f_right_arm.urdf, or noid.urdf with base body_link):
+// its seven joints are r_shoulder_p_joint .. r_wrist_r_joint in the link's order.
+bool IsRealArm(const ArmModel& model) {
+  if (model.dof() != link::kRealJoints) return false;
+  for (int j = 0; j < link::kRealJoints; ++j) {
+    if (model.joints[static_cast<size_t>(j)].name !=
+        std::string(link::kRealJointNames[j]) + "_joint")
+      return false;
+  }
+  return true;
+}
+
+// What the simulated real arm did in a scenario: q(t) of the plant at every control tick.
+struct RealPlan {
+  std::shared_ptr<const ArmModel> model;
+  double dt = 0.001;
+  std::shared_ptr<const std::vector<link::RealJoints>> q;
+  std::string summary;  // the simulation's one-line summary
+  bool Sample(double t, link::RealJoints* out) const {
+    const auto& v = *q;
+    if (v.empty() || t > dt * static_cast<double>(v.size() - 1) + 1e-12) return false;
+    const double x = std::max(0.0, t / dt);
+    const std::size_t i = std::min(static_cast<std::size_t>(x), v.size() - 1);
+    const std::size_t i1 = std::min(i + 1, v.size() - 1);
+    const double a = std::clamp(x - static_cast<double>(i), 0.0, 1.0);
+    for (int j = 0; j < link::kRealJoints; ++j) (*out)[j] = (1 - a) * v[i][j] + a * v[i1][j];
+    return true;
+  }
+};
+
+Eigen::Vector3d RealTip(const ArmModel& model, ArmData& data, const link::RealJoints& q) {
+  Eigen::VectorXd v(link::kRealJoints);
+  for (int j = 0; j < link::kRealJoints; ++j) v[j] = q[j];
+  return TipPose(model, data, v).translation();
+}
+
+void WriteRealSamples(const std::string& path, const std::vector<link::LinkSample>& samples,
+                      const RealPlan& plan) {
+  std::ofstream f(path);
+  if (!f) throw RunFailure("cannot write " + path);
+  f << "time,tick,execute_time";
+  for (const char* what : {"q_sim", "q_cmd", "q_meas"})
+    for (int j = 0; j < link::kRealJoints; ++j)
+      f << ',' << what << '_' << link::kRealJointNames[j] << "_rad";
+  for (const char* what : {"p_sim", "p_meas"})
+    for (const char* axis : {"x", "y", "z"}) f << ',' << what << '_' << axis << "_m";
+  f << ",measured_valid,sent_motion,rtt_s,status_word\n";
+  f.precision(9);
+  ArmData data(*plan.model);
+  for (const auto& s : samples) {
+    f << s.time_s << ',' << s.tick << ',' << s.execute_time_s;
+    for (const link::RealJoints* q : {&s.q_desired_real, &s.q_commanded_real, &s.q_measured_real})
+      for (int j = 0; j < link::kRealJoints; ++j) f << ',' << (*q)[j];
+    for (const link::RealJoints* q : {&s.q_desired_real, &s.q_measured_real}) {
+      const Eigen::Vector3d p = RealTip(*plan.model, data, *q);
+      for (int a = 0; a < 3; ++a) f << ',' << p[a];
+    }
+    char st[16];
+    std::snprintf(st, sizeof(st), "0x%04X", s.status_word);
+    f << ',' << s.measured_valid << ',' << s.sent_motion << ',' << s.rtt_s << ',' << st << '\n';
+  }
+}
+
+#ifdef ARMLAB_LINK_HAVE_SCENARIO
+// Simulates a scenario of the real arm (its controller, disturbances and the Bullet plant)
+// and returns the joints the simulated arm followed: what the robot is then sent, unmapped.
+std::unique_ptr<RealPlan> SimulateRealArm(const sim::Scenario& scenario) {
+  sim::Session session(scenario);
+  if (session.RunToEnd() == sim::Session::Status::kDiverged)
+    throw RunFailure(scenario.path + ": the simulation diverged: " + session.message());
+  const sim::Log& log = session.log();
+  const int q0 = session.layout().q;
+  auto q = std::make_shared<std::vector<link::RealJoints>>(log.rows());
+  for (std::size_t k = 0; k < log.rows(); ++k) {
+    const double* row = log.Row(k);
+    for (int j = 0; j < link::kRealJoints; ++j) (*q)[k][j] = row[q0 + j];
+  }
+  auto plan = std::make_unique<RealPlan>();
+  plan->model = std::make_shared<const ArmModel>(session.true_model());
+  plan->dt = session.reference().dt;
+  plan->q = q;
+  plan->summary = sim::Summary(session);
+  return plan;
+}
+#endif
+
 // q_d(t) of a scenario: its trajectory through the IK of engine/sim (the same reference the
 // headless run and the GUI use), sampled at the scenario's control rate.
 std::unique_ptr<link::JointTrajectory> ScenarioTrajectory(const std::string& path) {
 #ifdef ARMLAB_LINK_HAVE_SCENARIO
   const sim::Scenario scenario = sim::LoadScenario(path);
-  const ArmModel model = LoadUrdf(scenario.urdf);
+  const ArmModel model = sim::LoadScenarioModel(scenario);
   if (model.dof() != 6)
     throw InputError(path + ": urdf " + scenario.urdf + " has " + std::to_string(model.dof()) +
                      " joints; the robot link needs 6");
@@ -171,7 +258,21 @@ int RunLink(const LinkOptions& o) {
   if (!o.trajectory.empty() && o.trajectory != "spiral")
     trajectory =
         std::make_unique<link::JointTrajectory>(link::JointTrajectory::LoadCsv(o.trajectory));
-  if (!o.scenario.empty()) trajectory = ScenarioTrajectory(o.scenario);
+  std::unique_ptr<RealPlan> real;
+  if (!o.scenario.empty()) {
+#ifdef ARMLAB_LINK_HAVE_SCENARIO
+    const sim::Scenario scenario = sim::LoadScenario(o.scenario);
+    if (IsRealArm(sim::LoadScenarioModel(scenario))) {
+      if (mode != LinkMode::kExecute)
+        throw InputError("--scenario " + o.scenario +
+                         ": a real-arm scenario runs in --mode execute");
+      std::cout << "link: simulating " << o.scenario << " on the real arm's model ...\n";
+      real = SimulateRealArm(scenario);
+      std::cout << real->summary << "\n";
+    }
+#endif
+    if (!real) trajectory = ScenarioTrajectory(o.scenario);
+  }
   if (!o.out.empty()) MakeDir(o.out);
 
   LinkSession session;
@@ -186,7 +287,12 @@ int RunLink(const LinkOptions& o) {
     trajectory =
         std::make_unique<link::JointTrajectory>(link::JointTrajectory::Spiral(snap.q_measured, d));
   }
-  if (trajectory) {
+  if (real) {
+    std::printf(
+        "link: streaming the simulated arm's joints r_shoulder_p .. r_wrist_r (%zu samples, "
+        "%.2f s), no D-H mapping\n",
+        real->q->size(), real->dt * static_cast<double>(real->q->size() - 1));
+  } else if (trajectory) {
     int j = 0;
     double at = 0.0;
     const double out = trajectory->OutsideRealLimits(&j, &at);
@@ -210,7 +316,13 @@ int RunLink(const LinkOptions& o) {
   }
   double run_until = o.duration > 0.0 ? o.duration : 2.0;
   if (mode == LinkMode::kExecute) {
-    session.SetTrajectory(trajectory->AsFunction());
+    if (real) {
+      const RealPlan plan = *real;
+      session.SetRealTrajectory(
+          [plan](double t, link::RealJoints* q) { return plan.Sample(t, q); });
+    } else {
+      session.SetTrajectory(trajectory->AsFunction());
+    }
     if (!session.StartExecute(&why)) {
       session.Disconnect();
       throw RunFailure("link: cannot start execute: " + why);
@@ -264,8 +376,45 @@ int RunLink(const LinkOptions& o) {
   // Tracking error of the measured joints against q_d(t) while running (execute) or against
   // the mirrored target (mirror). A reply reports the pose reached under the previous command,
   // so the error against q_d one tick earlier is printed too.
-  const TipPositions tips = ComputeTips(samples);
-  if (mode != LinkMode::kMonitor) {
+  const TipPositions tips = real ? TipPositions{} : ComputeTips(samples);
+  if (real) {
+    // The gap between the simulated real arm and the measured one, on the real arm's model.
+    // A reply reports the pose reached under the previous command, so the gap is taken against
+    // the simulated joints one tick earlier (the same-tick figure is printed too).
+    ArmData data(*real->model);
+    double sq[link::kRealJoints] = {0}, mx[link::kRealJoints] = {0};
+    double sq_tip = 0, mx_tip = 0, sq_tip0 = 0;
+    int n = 0;
+    for (std::size_t k = 1; k < samples.size(); ++k) {
+      const auto& s = samples[k];
+      const auto& p = samples[k - 1];
+      if (s.execute_time_s < 0.0 || p.execute_time_s < 0.0 || !s.measured_valid) continue;
+      ++n;
+      for (int j = 0; j < link::kRealJoints; ++j) {
+        const double e = p.q_desired_real[j] - s.q_measured_real[j];
+        sq[j] += e * e;
+        mx[j] = std::max(mx[j], std::abs(e));
+      }
+      const Eigen::Vector3d pm = RealTip(*real->model, data, s.q_measured_real);
+      const double e_tip = (RealTip(*real->model, data, p.q_desired_real) - pm).norm();
+      const double e_tip0 = (RealTip(*real->model, data, s.q_desired_real) - pm).norm();
+      sq_tip += e_tip * e_tip;
+      sq_tip0 += e_tip0 * e_tip0;
+      mx_tip = std::max(mx_tip, e_tip);
+    }
+    if (n > 0) {
+      std::printf("gap simulated - measured over %d ticks (rad)  joint:", n);
+      for (int j = 0; j < link::kRealJoints; ++j) std::printf("  %12s", link::kRealJointNames[j]);
+      std::printf("\n  RMS q_sim(t_k-1) - q_meas(k)              ");
+      for (int j = 0; j < link::kRealJoints; ++j) std::printf("  %12.2e", std::sqrt(sq[j] / n));
+      std::printf("\n  max                                       ");
+      for (int j = 0; j < link::kRealJoints; ++j) std::printf("  %12.2e", mx[j]);
+      std::printf(
+          "\n  tip gap |p_sim - p_meas| (real arm model): RMS %.3f mm, max %.3f mm (same tick: "
+          "RMS %.3f mm)\n",
+          1e3 * std::sqrt(sq_tip / n), 1e3 * mx_tip, 1e3 * std::sqrt(sq_tip0 / n));
+    }
+  } else if (mode != LinkMode::kMonitor) {
     double sq[6] = {0}, mx[6] = {0}, sq_lag[6] = {0};
     double sq_tip = 0.0, mx_tip = 0.0;
     int n = 0;
@@ -316,7 +465,11 @@ int RunLink(const LinkOptions& o) {
       throw RunFailure("cannot write " + o.out + "/emulator_frames.csv");
   }
   if (!o.out.empty()) {
-    WriteSamples(o.out + "/link_samples.csv", samples, tips);
+    if (real) {
+      WriteRealSamples(o.out + "/link_samples.csv", samples, *real);
+    } else {
+      WriteSamples(o.out + "/link_samples.csv", samples, tips);
+    }
     WriteEvents(o.out + "/link_events.csv", events);
     std::cout << "link: wrote " << o.out << "/link_samples.csv, link_events.csv"
               << (session.Emulator() ? ", emulator_frames.csv" : "") << "\n";

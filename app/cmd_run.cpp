@@ -12,12 +12,13 @@ namespace {
 
 struct RunOptions {
   std::string scenario, controller, gain_set, out;
-  std::vector<std::string> sets;
+  std::vector<std::string> sets, chain;
   bool no_csv = false, no_plots = false, quiet = false;
 };
 
 int Run(const RunOptions& o) {
   std::vector<std::string> sets = o.sets;
+  sets.insert(sets.end(), o.chain.begin(), o.chain.end());
   if (!o.controller.empty()) sets.push_back("controller.name=\"" + o.controller + "\"");
   if (!o.gain_set.empty()) sets.push_back("controller.gain_set=\"" + o.gain_set + "\"");
   const sim::Scenario scenario = sim::LoadScenario(o.scenario, sets);
@@ -55,6 +56,7 @@ Registrar reg([](CLI::App& root) {
                   "override a scenario field, key.path=value (JSON value), e.g. "
                   "--set gains.lambda=20 --set disturbances.friction.coulomb_Nm=0")
       ->take_all();
+  AddScenarioChainOptions(sub, &o->chain);
   sub->add_option("--out", o->out, "output directory")->required();
   sub->add_flag("--no-csv", o->no_csv, "do not write log.csv");
   sub->add_flag("--no-plots", o->no_plots, "do not write the SVG plots");

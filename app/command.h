@@ -9,6 +9,7 @@
 #include <functional>
 #include <stdexcept>
 #include <string>
+#include <vector>
 
 namespace armlab::app {
 
@@ -35,6 +36,10 @@ int ExitCode();
 // The --urdf, --base and --tip options that pick a chain (defaults: the paper's arm, the URDF's
 // root, the leaf over the most movable joints), shared by every subcommand that loads a model.
 void AddChainOptions(CLI::App* sub, std::string* urdf, std::string* base, std::string* tip);
+
+// The same three options for subcommands that load a scenario: each given one overrides the
+// scenario's urdf / base / tip field (as --set urdf=... would; the path made absolute first).
+void AddScenarioChainOptions(CLI::App* sub, std::vector<std::string>* sets);
 
 // Absolute path of a file in the source tree's assets/ (for defaults such as the arm URDF).
 std::string AssetPath(const std::string& relative);

@@ -38,6 +38,7 @@ ControllerBase::ControllerBase(std::string name, const ArmModel& nominal,
   for (Eigen::VectorXd* v :
        {&e_, &ed_, &r_, &xi1_, &xi2_, &s_, &robust_, &tau_, &tau_prev_, &h_, &tmp_, &G_, &kr_})
     v->setZero(n);
+  effort_ = nominal.EffortLimits();
   M_.setZero(n, n);
   C_.setZero(n, n);
   ndo_.Resize(n);
@@ -100,6 +101,7 @@ const Eigen::VectorXd& ControllerBase::Update(const Measured& x, const JointRefe
   Law(x, ref, dt);
   if (ndo) tau_ -= ndo_.rho_hat();  // Eq. 51
   if (g_.tau_limit > 0) tau_ = tau_.cwiseMax(-g_.tau_limit).cwiseMin(g_.tau_limit);
+  if (g_.effort_limit != 0) tau_ = tau_.cwiseMax(-effort_).cwiseMin(effort_);
   tau_prev_ = tau_;
   diag_.r = r_;
   if (ndo) {
@@ -123,6 +125,7 @@ std::vector<ParamInfo> ControllerBase::Params() {
       {"ndo_c", &g_.ndo_c, 0.1, 1000, "NDO gain c (L = c M^-1, p = c q_dot), Eq. 50", true},
       {"ndo_method", &g_.ndo_method, 0, 1, "NDO discretization: 0 exact, 1 forward Euler"},
       {"tau_limit", &g_.tau_limit, 0, 200, "torque clamp |tau_i| (N m); 0 = none"},
+      {"effort_limit", &g_.effort_limit, 0, 1, "1: clamp |tau_i| at the URDF's effort limit"},
   };
 }
 

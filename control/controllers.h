@@ -32,6 +32,7 @@ struct CommonGains {
   double ndo_c = 60;            // NDO gain c (L = c M^-1, p = c q_dot)
   double ndo_method = 0;        // 0 exact per period, 1 forward Euler on Eq. 50
   double tau_limit = 0;         // |tau_i| clamp (N m); 0 = none
+  double effort_limit = 1;      // 1: |tau_i| clamped at the URDF's <limit effort> of joint i
 };
 
 // Shared state and the common parts of Update().
@@ -61,6 +62,7 @@ class ControllerBase : public Controller {
   Eigen::VectorXd e_, ed_, r_, xi1_, xi2_, s_, robust_, kr_, tau_, tau_prev_, h_, tmp_;
   Eigen::MatrixXd M_, C_;
   Eigen::VectorXd G_;
+  Eigen::VectorXd effort_;  // the model's effort limits (+inf where none)
   DisturbanceObserver ndo_;
   Diagnostics diag_;
 };

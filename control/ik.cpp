@@ -25,6 +25,26 @@ const char* ToString(IkSolverType type) {
   return "?";
 }
 
+NullSpaceTask ParseNullSpaceTask(const std::string& name) {
+  if (name == "none") return NullSpaceTask::kNone;
+  if (name == "limits") return NullSpaceTask::kLimits;
+  if (name == "rest") return NullSpaceTask::kRest;
+  throw std::invalid_argument("unknown null-space task '" + name +
+                              "' (expected none, limits, rest)");
+}
+
+const char* ToString(NullSpaceTask task) {
+  switch (task) {
+    case NullSpaceTask::kNone:
+      return "none";
+    case NullSpaceTask::kLimits:
+      return "limits";
+    case NullSpaceTask::kRest:
+      return "rest";
+  }
+  return "?";
+}
+
 const char* ToString(IkStatus status) {
   switch (status) {
     case IkStatus::kConverged:
@@ -50,13 +70,43 @@ IkSolver::IkSolver(const ArmModel& model)
       v_(n_),
       r_(n_),
       best_q_(n_),
+      z_(n_),
+      mid_(n_),
+      half_(n_),
       J_(6, n_),
       Jf_(6, n_),
       A_(n_, n_),
       ldlt_(n_) {
   has_limits_ = (lower_.array().isFinite() || upper_.array().isFinite()).any();
+  double sum_half = 0.0;
+  int finite = 0;
+  for (int i = 0; i < n_; ++i) {
+    const bool both = std::isfinite(lower_[i]) && std::isfinite(upper_[i]);
+    mid_[i] = both ? 0.5 * (lower_[i] + upper_[i]) : 0.0;
+    half_[i] = both ? std::max(0.5 * (upper_[i] - lower_[i]), 1e-6) : 0.0;  // 0: no limit
+    if (both) {
+      sum_half += half_[i];
+      ++finite;
+    }
+  }
+  hbar_ = finite ? sum_half / finite : 1.0;
   ldlt_.compute(Eigen::MatrixXd::Identity(n_, n_));  // defined state, so copies are valid
   result_.q.setZero(n_);
+}
+
+void IkSolver::NullSpaceGradient(const Eigen::VectorXd& q, const IkOptions& o,
+                                 Eigen::VectorXd* z) const {
+  z->setZero(n_);
+  const double k = o.null_space_weight;
+  if (k == 0.0 || o.null_space == NullSpaceTask::kNone) return;
+  for (int i = 0; i < n_; ++i) {
+    if (o.null_space == NullSpaceTask::kLimits) {
+      if (half_[i] > 0) (*z)[i] = -k * hbar_ * (q[i] - mid_[i]) / half_[i];
+    } else {
+      const double rest = o.rest_q.size() == n_ ? o.rest_q[i] : mid_[i];
+      (*z)[i] = -k * (q[i] - rest);
+    }
+  }
 }
 
 void IkSolver::Project(Eigen::VectorXd& q, const IkOptions& o) const {
@@ -195,6 +245,19 @@ void IkSolver::Gradient(const Eigen::Isometry3d& target, const IkOptions& o, int
   if (Done(o)) status_ = IkStatus::kConverged;
 }
 
+void IkSolver::NullStep(const IkOptions& o) {
+  NullSpaceGradient(q_, o, &z_);
+  J_ = FrameJacobian(model_, data_, q_);
+  J_.bottomRows<3>() *= o.rotation_weight;
+  A_.noalias() = J_.transpose() * J_;
+  A_.diagonal().array() += 1e-9;
+  ldlt_.compute(A_);
+  g_.noalias() = J_.transpose() * (J_ * z_);
+  dq_ = z_ - ldlt_.solve(g_);  // (I - J^+ J) z
+  q_ += dq_;
+  Project(q_, o);
+}
+
 void IkSolver::Attempt(const Eigen::Isometry3d& target, const IkOptions& o, int budget) {
   Project(q_, o);
   if (o.solver == IkSolverType::kDls) {
@@ -202,6 +265,27 @@ void IkSolver::Attempt(const Eigen::Isometry3d& target, const IkOptions& o, int 
   } else {
     Gradient(target, o, budget);
   }
+  // Secondary task once the pose is reached: null-space steps, each followed by re-converging
+  // the pose (the step leaves it to second order), while the posture still moves.
+  if (o.null_space == NullSpaceTask::kNone || o.null_space_weight == 0.0 ||
+      status_ != IkStatus::kConverged) {
+    return;
+  }
+  best_q_ = q_;
+  for (int k = 0; k < o.null_space_iterations; ++k) {
+    NullStep(o);
+    if (o.solver == IkSolverType::kDls) {
+      Dls(target, o, budget);
+    } else {
+      Gradient(target, o, budget);
+    }
+    if (status_ != IkStatus::kConverged) break;
+    best_q_ = q_;
+    if (dq_.norm() < 1e-9) break;
+  }
+  q_ = best_q_;
+  Evaluate(target, q_, o.rotation_weight);
+  status_ = Done(o) ? IkStatus::kConverged : status_;
 }
 
 const IkResult& IkSolver::Solve(const Eigen::Isometry3d& target, const Eigen::VectorXd& seed,

@@ -20,6 +20,18 @@
 namespace armlab::control {
 
 enum class IkSolverType { kDls, kIgdik, kGradNorm };
+
+// Secondary task of a redundant arm (n > 6), in the null space of the tip Jacobian:
+//   kLimits  away from the joint limits: z_j = -k hbar (q_j - mid_j) / half_j (mid, half: the
+//            centre and half width of joint j's range, hbar the mean half width)
+//   kRest    towards a rest posture: z = -k (q - q_rest)
+// Solve: once the pose has converged, up to null_space_iterations steps q += (I - J^+ J) z,
+// each followed by re-converging the pose. IkReference (paths) moves q along (I - J^+ J) z at
+// the rate k (1/s) between samples. On a 6-joint arm the null space is empty.
+enum class NullSpaceTask { kNone, kLimits, kRest };
+// "none", "limits", "rest"; throws std::invalid_argument on anything else.
+NullSpaceTask ParseNullSpaceTask(const std::string& name);
+const char* ToString(NullSpaceTask task);
 // "dls", "igdik", "gradnorm"; throws std::invalid_argument on anything else.
 IkSolverType ParseIkSolver(const std::string& name);
 const char* ToString(IkSolverType type);
@@ -38,6 +50,10 @@ struct IkOptions {
   int restarts = 0;              // extra attempts from random seeds after a failed one
   unsigned seed = 1;             // RNG seed of the restarts (deterministic)
   double rotation_weight = 1.0;  // weight of the rotation rows in the cost (m per rad)
+  NullSpaceTask null_space = NullSpaceTask::kNone;
+  double null_space_weight = 0.0;  // k above (0: off)
+  Eigen::VectorXd rest_q;          // kRest posture (empty: the middle of the limits, else 0)
+  int null_space_iterations = 50;  // Solve: null-space steps after convergence
 
   // DLS: solve (J^T J + lambda I) dq = J^T dX; lambda /= dls_down on an accepted step,
   // *= dls_up on a rejected one; stall (kSingular) above dls_lambda_max.
@@ -77,6 +93,9 @@ class IkSolver {
   const IkResult& Solve(const Eigen::Isometry3d& target, const Eigen::VectorXd& seed,
                         const IkOptions& options);
   const IkResult& result() const { return result_; }
+  // The secondary task's joint velocity z(q) (before projection), for `options`.
+  void NullSpaceGradient(const Eigen::VectorXd& q, const IkOptions& options,
+                         Eigen::VectorXd* z) const;
   const ArmModel& model() const { return model_; }
 
  private:
@@ -85,6 +104,7 @@ class IkSolver {
   void Gradient(const Eigen::Isometry3d& target, const IkOptions& o, int budget);
   double Evaluate(const Eigen::Isometry3d& target, const Eigen::VectorXd& q, double w);
   void Project(Eigen::VectorXd& q, const IkOptions& o) const;
+  void NullStep(const IkOptions& o);
   bool Done(const IkOptions& o) const;
 
   const ArmModel& model_;
@@ -92,7 +112,8 @@ class IkSolver {
   int n_;
   Eigen::VectorXd lower_, upper_;
   bool has_limits_ = false;
-  Eigen::VectorXd q_, q_try_, dq_, g_, v_, r_, best_q_;
+  double hbar_ = 1.0;
+  Eigen::VectorXd q_, q_try_, dq_, g_, v_, r_, best_q_, z_, mid_, half_;
   Vector6d dx_;
   Matrix6Xd J_, Jf_;
   Eigen::MatrixXd A_;

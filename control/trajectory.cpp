@@ -105,11 +105,13 @@ void JointWaypointPath::Evaluate(double t, JointReference* out) const {
   out->qdd = (m.dds / (T * T)) * dq;
 }
 
-IkReference::IkReference(const ArmModel& model, const IkOptions& options)
+IkReference::IkReference(const ArmModel& model, const IkOptions& options, double dt)
     : model_(model),
       options_(options),
       solver_(model),
       data_(model),
+      solve_options_(options),
+      dt_(dt),
       q_prev_(Eigen::VectorXd::Zero(model.dof())),
       q_plus_(model.dof()),
       q_minus_(model.dof()),
@@ -124,22 +126,51 @@ IkReference::IkReference(const ArmModel& model, const IkOptions& options)
   ref_.q.setZero(n);
   ref_.qd.setZero(n);
   ref_.qdd.setZero(n);
+  z_.setZero(n);
+  nz_.setZero(n);
+  nz_prev_.setZero(n);
+  Reset(q_prev_);
 }
 
-void IkReference::Reset(const Eigen::VectorXd& q_seed) { q_prev_ = q_seed; }
+void IkReference::Reset(const Eigen::VectorXd& q_seed) {
+  q_prev_ = q_seed;
+  solve_options_ = options_;
+  solve_options_.null_space = NullSpaceTask::kNone;
+  null_ = dt_ > 0 && options_.null_space != NullSpaceTask::kNone &&
+          options_.null_space_weight != 0.0 && model_.dof() > 6;
+  have_prev_ = false;
+}
+
+void IkReference::NullVelocity(const Eigen::VectorXd& q) {
+  solver_.NullSpaceGradient(q, options_, &z_);
+  jdot_qd_.noalias() = J_.transpose() * (J_ * z_);
+  nz_ = z_ - ldlt_.solve(jdot_qd_);
+}
 
 const JointReference& IkReference::Update(const CartesianState& x) {
-  const IkResult& res = solver_.Solve(x.pose, q_prev_, options_);
-  q_prev_ = res.q;
-  ref_.q = res.q;
   // Damped normal equations: exact (to 1e-12 relative) away from singularities, bounded near.
   constexpr double kDamping = 1e-12;
-  J_ = FrameJacobian(model_, data_, ref_.q);
-  A_.noalias() = J_.transpose() * J_;
-  A_.diagonal().array() += kDamping;
-  ldlt_.compute(A_);
+  auto factor = [&](const Eigen::VectorXd& q) {
+    J_ = FrameJacobian(model_, data_, q);
+    A_.noalias() = J_.transpose() * J_;
+    A_.diagonal().array() += kDamping;
+    ldlt_.compute(A_);
+  };
+  if (null_) {  // seed moved along the self-motion of the arm
+    factor(q_prev_);
+    NullVelocity(q_prev_);
+    q_prev_ += dt_ * nz_;
+  }
+  const IkResult& res = solver_.Solve(x.pose, q_prev_, solve_options_);
+  q_prev_ = res.q;
+  ref_.q = res.q;
+  factor(ref_.q);
   jdot_qd_.noalias() = J_.transpose() * x.velocity;
   ref_.qd = ldlt_.solve(jdot_qd_);
+  if (null_) {
+    NullVelocity(ref_.q);
+    ref_.qd += nz_;
+  }
   // Jdot qd = d/dh J(q + h qd) qd at h = 0, by a central difference.
   constexpr double h = 1e-6;
   q_plus_ = ref_.q + h * ref_.qd;
@@ -149,6 +180,11 @@ const JointReference& IkReference::Update(const CartesianState& x) {
   Vector6d a = x.acceleration - ((Jp_ - Jm_) * ref_.qd) / (2 * h);
   jdot_qd_.noalias() = J_.transpose() * a;
   ref_.qdd = ldlt_.solve(jdot_qd_);
+  if (null_) {
+    if (have_prev_) ref_.qdd += (nz_ - nz_prev_) / dt_;
+    nz_prev_ = nz_;
+    have_prev_ = true;
+  }
   return ref_;
 }
 
@@ -176,7 +212,7 @@ void JointTrajectory::At(double time, JointReference* out) const {
 JointTrajectory SampleIk(const ArmModel& model, const CartesianPath& path, double dt,
                          const Eigen::VectorXd& q_seed, const IkOptions& options) {
   if (!(dt > 0)) throw std::invalid_argument("SampleIk: dt must be > 0");
-  IkReference gen(model, options);
+  IkReference gen(model, options, dt);
   gen.Reset(q_seed);
   JointTrajectory out;
   out.dt = dt;

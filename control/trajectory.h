@@ -98,9 +98,12 @@ class JointWaypointPath {
 
 // Online Cartesian -> joint reference: IK warm-started from the previous solution, then the
 // Jacobian-based qd_d, qdd_d above. Allocation-free after construction.
+// Redundant arms: with options.null_space set and a sample period dt, the seed of each sample
+// moves along the null space, q_seed = q_prev + dt (I - J^+ J) z (ik.h), and
+// qd_d = J^+ xdot + (I - J^+ J) z, qdd_d adds its difference quotient.
 class IkReference {
  public:
-  IkReference(const ArmModel& model, const IkOptions& options = {});
+  IkReference(const ArmModel& model, const IkOptions& options = {}, double dt = 0.0);
   void Reset(const Eigen::VectorXd& q_seed);
   // Returns the reference for `x`; ik_result() tells how well the IK did.
   const JointReference& Update(const CartesianState& x);
@@ -112,7 +115,11 @@ class IkReference {
   IkOptions options_;
   IkSolver solver_;
   ArmData data_;
-  Eigen::VectorXd q_prev_, q_plus_, q_minus_, jdot_qd_;
+  void NullVelocity(const Eigen::VectorXd& q);  // nz_ = (I - J^+ J) z at q (J_, ldlt_ updated)
+  IkOptions solve_options_;                     // options_ without the null-space task
+  double dt_ = 0.0;
+  bool null_ = false, have_prev_ = false;
+  Eigen::VectorXd q_prev_, q_plus_, q_minus_, jdot_qd_, z_, nz_, nz_prev_;
   Matrix6Xd J_, Jp_, Jm_;
   Eigen::MatrixXd A_;
   Eigen::LDLT<Eigen::MatrixXd> ldlt_;

@@ -352,6 +352,88 @@ Eigen::Matrix3f WorldFromBase(const Eigen::Vector3d& gravity_base) {
   return W;
 }
 
+namespace {
+
+bool HasMesh(const std::vector<Geometry>& visuals) {
+  for (const auto& g : visuals)
+    if (g.kind == Geometry::Kind::kMesh) return true;
+  return false;
+}
+
+// A capsule of radius r from a to b (body frame); a sphere when they coincide.
+Geometry Capsule(const Eigen::Vector3d& a, const Eigen::Vector3d& b, double r,
+                 const Eigen::Vector4d& rgba) {
+  Geometry g;
+  g.rgba = rgba;
+  const Eigen::Vector3d d = b - a;
+  const double len = d.norm();
+  g.origin.translation() = 0.5 * (a + b);
+  if (len < 1e-6) {
+    g.kind = Geometry::Kind::kSphere;
+    g.size << 1.15 * r, 0.0, 0.0;
+    return g;
+  }
+  g.kind = Geometry::Kind::kCapsule;
+  g.origin.linear() =
+      Eigen::Quaterniond::FromTwoVectors(Eigen::Vector3d::UnitZ(), d / len).toRotationMatrix();
+  g.size << r, len, 0.0;
+  return g;
+}
+
+// Radius of a link of mass m, inertia I (about its CoM) and length L along the unit axis a:
+// the smaller of the solid cylinder's radius with that inertia about the axis,
+// sqrt(2 a^T I a / m), and the radius of a cylinder of that mass at 1000 kg/m^3 (a hollow
+// aluminium link), sqrt(m / (rho pi L)); kept within 12 .. 60 mm so that every link shows.
+double LinkRadius(double m, const Eigen::Matrix3d& I, const Eigen::Vector3d& a, double L) {
+  if (!(m > 0)) return 0.02;
+  const double r_inertia = std::sqrt(std::max(0.0, 2.0 * a.dot(I * a) / m));
+  const double r_mass = L > 1e-6 ? std::sqrt(m / (1000.0 * M_PI * L)) : r_inertia;
+  return std::clamp(std::min(r_inertia, r_mass), 0.012, 0.06);
+}
+
+}  // namespace
+
+MeshStandIns MakeMeshStandIns(const ArmModel& model) {
+  MeshStandIns out;
+  const int n = model.dof();
+  out.bodies.resize(static_cast<size_t>(n));
+  const Eigen::Vector4d link_rgba(0.78, 0.80, 0.84, 1.0), joint_rgba(0.25, 0.45, 0.75, 1.0);
+  for (int i = 0; i < n; ++i) {
+    const Body& b = model.bodies[static_cast<size_t>(i)];
+    if (!HasMesh(b.visuals)) continue;
+    Eigen::Vector3d next = Eigen::Vector3d::Zero();
+    if (i + 1 < n) {
+      next = model.joints[static_cast<size_t>(i) + 1].origin.translation();
+    } else if (model.tip_frame >= 0 && model.tip().body == i) {
+      next = model.tip().placement.translation();
+    }
+    const double L = next.norm();
+    const Eigen::Vector3d axis = L > 1e-6 ? Eigen::Vector3d(next / L) : Eigen::Vector3d::UnitZ();
+    const double r = LinkRadius(b.mass, b.inertia, axis, L);
+    auto& list = out.bodies[static_cast<size_t>(i)];
+    list.push_back(Capsule(Eigen::Vector3d::Zero(), next, r, link_rgba));
+    // The joint: a short blue cylinder along its axis.
+    Geometry j;
+    j.kind = Geometry::Kind::kCylinder;
+    j.rgba = joint_rgba;
+    j.origin.linear() = Eigen::Quaterniond::FromTwoVectors(
+                            Eigen::Vector3d::UnitZ(), model.joints[static_cast<size_t>(i)].axis)
+                            .toRotationMatrix();
+    j.size << 1.25 * r, 2.6 * r, 0.0;
+    list.push_back(j);
+    ++out.links;
+  }
+  if (HasMesh(model.base.visuals) && n > 0) {
+    const Eigen::Vector3d p1 = model.joints[0].origin.translation();
+    const Eigen::Vector3d top(0.0, 0.0, p1.z());
+    const Eigen::Vector4d base_rgba(0.40, 0.42, 0.48, 1.0);
+    out.base.push_back(Capsule(Eigen::Vector3d::Zero(), top, 0.07, base_rgba));
+    out.base.push_back(Capsule(top, p1, 0.03, base_rgba));
+    ++out.links;
+  }
+  return out;
+}
+
 void ViewportRenderer::SetWorld(const Eigen::Vector3d& gravity_base, float floor_z) {
   W_ = WorldFromBase(gravity_base);
   floor_z_ = floor_z;
@@ -503,10 +585,18 @@ void ViewportRenderer::Render(const Scene& scene, const OrbitCamera& cam, int x,
   glUniform3fv(u_light_, 1, light.data());
   if (scene.model) {
     const ArmModel& m = *scene.model;
+    if (stand_in_model_ != &m || stand_in_source_ != m.source ||
+        stand_ins_.bodies.size() != m.bodies.size()) {
+      stand_ins_ = MakeMeshStandIns(m);
+      stand_in_model_ = &m;
+      stand_in_source_ = m.source;
+    }
     for (const auto& g : m.base.visuals) DrawGeometry(g, Eigen::Isometry3d::Identity(), 1.f);
+    for (const auto& g : stand_ins_.base) DrawGeometry(g, Eigen::Isometry3d::Identity(), 1.f);
     if (scene.body_poses) {
       for (size_t i = 0; i < m.bodies.size() && i < scene.body_poses->size(); ++i) {
         for (const auto& g : m.bodies[i].visuals) DrawGeometry(g, (*scene.body_poses)[i], 1.f);
+        for (const auto& g : stand_ins_.bodies[i]) DrawGeometry(g, (*scene.body_poses)[i], 1.f);
       }
       if (scene.show_body_frames) {
         for (const auto& T : *scene.body_poses) DrawTriad(T, 0.05f, 0.0025f, 0.8f);
@@ -533,6 +623,9 @@ void ViewportRenderer::Render(const Scene& scene, const OrbitCamera& cam, int x,
     const ArmModel& m = *scene.model;
     for (size_t i = 0; i < m.bodies.size() && i < scene.ghost_poses->size(); ++i) {
       for (const auto& g : m.bodies[i].visuals) DrawGeometry(g, (*scene.ghost_poses)[i], 0.3f);
+      if (i < stand_ins_.bodies.size()) {
+        for (const auto& g : stand_ins_.bodies[i]) DrawGeometry(g, (*scene.ghost_poses)[i], 0.3f);
+      }
     }
   }
   glDepthMask(GL_TRUE);

@@ -7,6 +7,7 @@
 
 #include <Eigen/Geometry>
 #include <cstdint>
+#include <string>
 #include <vector>
 
 #include "engine/model/model.h"
@@ -16,6 +17,18 @@ namespace armlab::ui {
 // Rotation from the arm's base frame to the drawn world (z up = -gravity, x as close to the
 // base x as possible).
 Eigen::Matrix3f WorldFromBase(const Eigen::Vector3d& gravity_base);
+
+// The lab draws no mesh files (noid.urdf's visuals are meshes it does not have). Stand-ins for
+// bodies whose visuals include a mesh: one capsule from the body's joint origin to the next
+// joint's origin (the tip frame for the last body; a sphere when they coincide), its radius
+// from the body's mass and inertia (viewport.cpp); the base, when it has a mesh, a torso up to
+// the first joint's height and a bar across to the first joint.
+struct MeshStandIns {
+  std::vector<Geometry> base;
+  std::vector<std::vector<Geometry>> bodies;  // one list per body (empty: none needed)
+  int links = 0;                              // bodies and base given stand-ins
+};
+MeshStandIns MakeMeshStandIns(const ArmModel& model);
 
 struct OrbitCamera {
   Eigen::Vector3f target{0.f, 0.f, 0.f};                     // world frame (z up)
@@ -64,6 +77,8 @@ class ViewportRenderer {
   // Base frame -> world (z up = -gravity). Floor at world z = floor_z.
   void SetWorld(const Eigen::Vector3d& gravity_base, float floor_z);
   const Eigen::Matrix3f& world_from_base() const { return W_; }
+  // Links of the last drawn model drawn as capsules because their visuals are meshes (0: none).
+  int capsule_links() const { return stand_ins_.links; }
 
   // Draws into the framebuffer rectangle (pixels, origin bottom-left).
   void Render(const Scene& scene, const OrbitCamera& cam, int x, int y, int w, int h);
@@ -94,6 +109,9 @@ class ViewportRenderer {
   Eigen::Matrix3f W_ = Eigen::Matrix3f::Identity();
   float floor_z_ = -0.5f;
   std::vector<float> scratch_;
+  const ArmModel* stand_in_model_ = nullptr;  // the model stand_ins_ were made for
+  std::string stand_in_source_;
+  MeshStandIns stand_ins_;
 };
 
 }  // namespace armlab::ui

@@ -122,6 +122,7 @@ struct LinkSession::Impl {
   DhJoints mirror_target = DhJoints::Zero();
   bool have_mirror_target = false;
   DesiredTrajectory pending_trajectory;
+  RealTrajectory pending_real;
   std::vector<LinkSample> samples;  // ring
   std::size_t sample_head = 0, sample_count = 0;
   std::vector<LinkEvent> events;
@@ -140,6 +141,8 @@ struct LinkSession::Impl {
   bool meas_valid = false;
   double wrist_r_hold = 0.0;
   DesiredTrajectory trajectory;
+  RealTrajectory real_trajectory;
+  RealJoints q_des_real{};
   ExecutePhase phase = ExecutePhase::kIdle;
   std::int64_t run_ticks = 0;
   int settled_ticks = 0;
@@ -285,6 +288,32 @@ bool LinkSession::Impl::ComputeTarget(RealJoints* q_target) {
       have = true;
     }
   }
+  if (m == LinkMode::kExecute && real_trajectory) {
+    RealJoints q_r = q_des_real;
+    bool have_r = false;
+    if (phase == ExecutePhase::kApproach) {
+      have_r = real_trajectory(0.0, &q_r);
+    } else if (phase == ExecutePhase::kRunning) {
+      have_r = real_trajectory(static_cast<double>(run_ticks) * period, &q_r);
+      if (!have_r) {
+        phase = ExecutePhase::kDone;
+        EventLocked("execute: trajectory finished; holding");
+      }
+    }
+    if (!have_r) return false;
+    for (double v : q_r) {
+      if (!std::isfinite(v)) {
+        if (!warned_non_finite) EventLocked("non-finite desired joints ignored; holding");
+        warned_non_finite = true;
+        return false;
+      }
+    }
+    warned_non_finite = false;
+    q_des_real = q_r;
+    q_des_dh = ToDh(q_r);
+    *q_target = q_r;
+    return true;
+  }
   if (m == LinkMode::kExecute && trajectory) {
     if (phase == ExecutePhase::kApproach) {
       have = trajectory(0.0, &q_d);
@@ -306,6 +335,7 @@ bool LinkSession::Impl::ComputeTarget(RealJoints* q_target) {
   warned_non_finite = false;
   q_des_dh = q_d;
   *q_target = ToReal(q_d);
+  q_des_real = *q_target;
   return true;
 }
 
@@ -322,9 +352,12 @@ void LinkSession::Impl::Tick() {
     want_clear = req_clear;
     want_start = req_start;
     req_enable = req_disable = req_clear = req_start = false;
-    if (want_start) trajectory = pending_trajectory;
+    if (want_start) {
+      trajectory = pending_trajectory;
+      real_trajectory = pending_real;
+    }
   }
-  if (want_start && state == LinkState::kEnabled && trajectory) {
+  if (want_start && state == LinkState::kEnabled && (trajectory || real_trajectory)) {
     phase = ExecutePhase::kApproach;
     settled_ticks = 0;
     run_ticks = 0;
@@ -453,6 +486,7 @@ void LinkSession::Impl::Tick() {
         state = LinkState::kEnabled;
         q_cmd = q_meas;  // the first command starts from the measured pose
         q_des_dh = ToDh(q_meas);
+        q_des_real = q_meas;
         wrist_r_hold = q_meas[kWristR];
         sent_motion_since_enable = false;
         phase = ExecutePhase::kIdle;
@@ -497,6 +531,9 @@ void LinkSession::Impl::Tick() {
   s.q_desired = q_des_dh;
   s.q_commanded = ToDh(q_cmd);
   s.q_measured = ToDh(q_meas);
+  s.q_desired_real = q_des_real;
+  s.q_commanded_real = q_cmd;
+  s.q_measured_real = q_meas;
   s.measured_valid = meas_valid;
   Publish(s);
 }
@@ -657,6 +694,7 @@ void LinkSession::Connect(const LinkConfig& config) {
       m.q_meas = m.model.FromSlots(slots);
       m.meas_valid = true;
       m.q_des_dh = m.ToDh(m.q_meas);
+      m.q_des_real = m.q_meas;
       m.q_cmd = m.q_meas;
       have_pose = true;
       break;
@@ -771,6 +809,13 @@ void LinkSession::SetDesired(const DhJoints& q_d) {
 void LinkSession::SetTrajectory(DesiredTrajectory q_d) {
   std::lock_guard<std::mutex> lock(impl_->mutex);
   impl_->pending_trajectory = std::move(q_d);
+  impl_->pending_real = nullptr;
+}
+
+void LinkSession::SetRealTrajectory(RealTrajectory q_d) {
+  std::lock_guard<std::mutex> lock(impl_->mutex);
+  impl_->pending_real = std::move(q_d);
+  impl_->pending_trajectory = nullptr;
 }
 
 bool LinkSession::StartExecute(std::string* why) {
@@ -782,7 +827,7 @@ bool LinkSession::StartExecute(std::string* why) {
   };
   if (m.snap.state != LinkState::kEnabled) return fail("not enabled");
   if (m.mode != LinkMode::kExecute) return fail("mode is not execute");
-  if (!m.pending_trajectory) return fail("no trajectory (SetTrajectory)");
+  if (!m.pending_trajectory && !m.pending_real) return fail("no trajectory (SetTrajectory)");
   m.req_start = true;
   m.changed.wait_for(lock, std::chrono::seconds(1), [&] {
     return m.snap.execute_phase == ExecutePhase::kApproach ||

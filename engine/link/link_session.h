@@ -78,6 +78,9 @@ struct LinkConfig {
 // It is called from the link thread once per tick: it must be quick, must not block, and must
 // only read data nobody else changes (capture an immutable copy of the trajectory).
 using DesiredTrajectory = std::function<bool(double t, DhJoints* q_d)>;
+// The same in the real joints r_shoulder_p .. r_wrist_r (rad), streamed without the D-H
+// mapping (r_wrist_r included): for trajectories of the real arm's own model.
+using RealTrajectory = std::function<bool(double t, RealJoints* q_d)>;
 
 struct LinkStats {
   std::uint64_t ticks = 0;       // link periods run since Connect()
@@ -129,6 +132,9 @@ struct LinkSample {
   bool sent_motion = false;  // a 0x14 with new targets went out in this tick
   double rtt_s = -1.0;       // round trip of this tick's reply, -1 when none
   std::uint16_t status_word = 0;
+  RealJoints q_desired_real{};  // the same three in the real joints r_shoulder_p .. r_wrist_r
+  RealJoints q_commanded_real{};
+  RealJoints q_measured_real{};
 };
 
 struct LinkEvent {
@@ -164,6 +170,8 @@ class LinkSession {
   void SetDesired(const DhJoints& q_d);
   // Execute trajectory; takes effect at the next StartExecute().
   void SetTrajectory(DesiredTrajectory q_d);
+  // Execute trajectory in the real joints (no D-H mapping); replaces SetTrajectory's.
+  void SetRealTrajectory(RealTrajectory q_d);
   // Approach q_d(0) under the velocity limits, then stream q_d(t). Needs kEnabled + kExecute.
   bool StartExecute(std::string* why = nullptr);
 

@@ -76,6 +76,8 @@ struct ArmModel {
   // armlab's <gravity xyz="..."/> element under <robot> (the paper asset carries the gravity
   // derived from the fit to the real robot, see r7_mapping.h).
   Eigen::Vector3d gravity{0.0, 0.0, -9.81};
+  // What the loader ignored or assumed, for the user (e.g. mimic joints outside the chain).
+  std::vector<std::string> notes;
 
   int dof() const { return static_cast<int>(joints.size()); }
   // Tip frame placement in the last body's frame.
@@ -97,7 +99,8 @@ struct LoadOptions {
 // merged into the body before them (inertia, visuals, frames). Links hanging off the chain that
 // are not on it are lumped rigidly (at their zero pose) into the chain body they hang from.
 // Throws ModelError naming the file and element on: missing file, XML error, unknown link,
-// no chain between the links, mimic joint inside the chain, non-positive mass, inertia that is
+// no chain between the links, mimic joint inside the chain (mimic joints elsewhere are
+// ignored and listed in notes), non-positive mass, inertia that is
 // not positive definite, zero joint axis.
 ArmModel LoadUrdf(const std::string& path, const LoadOptions& options = {});
 ArmModel LoadUrdfString(const std::string& xml, const std::string& name_for_errors,

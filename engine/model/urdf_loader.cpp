@@ -198,8 +198,9 @@ struct Loader {
           T = T * origin;
         } else {
           if (j.mimic) {
-            Fail("joint '" + j.name + "' inside the chain is a <mimic> joint of '" +
-                 j.mimic->joint_name + "' (not supported in a serial chain)");
+            Fail("joint '" + j.name + "' inside the chain " + base->name + " -> " + tip->name +
+                 " is a <mimic> joint of '" + j.mimic->joint_name +
+                 "' (not supported in a serial chain; choose the chain with base and tip)");
           }
           Joint joint;
           joint.name = j.name;
@@ -249,6 +250,17 @@ struct Loader {
            "'");
     }
     model.tip_frame = model.FrameIndex(tip->name);
+    // Mimic joints elsewhere in the file do not move this chain: ignored, with one note.
+    std::string mimics;
+    for (const auto& [name, joint] : urdf.joints_) {
+      if (joint && joint->mimic && model.JointIndex(name) < 0) {
+        mimics += (mimics.empty() ? "" : ", ") + name;
+      }
+    }
+    if (!mimics.empty()) {
+      model.notes.push_back("<mimic> joints outside the chain " + model.base_link + " -> " +
+                            model.tip_link + " ignored: " + mimics);
+    }
   }
 };
 

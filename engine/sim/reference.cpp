@@ -2,15 +2,17 @@
 // trajectories and IK: Cartesian paths (the spiral, Cartesian waypoints with minimum-jerk timing)
 // through control::SampleIk (DLS warm-started from the previous sample, qd_d and qdd_d from the
 // Jacobian, see control/trajectory.h); joint waypoints through control::JointWaypointPath.
-// The path IK ignores the joint limits (the paper ran without them); metrics.json reports how
-// far the reference leaves them.
+// With ik.respect_limits (the default, except on the paper's D-H asset, which ran without
+// limits) the path IK keeps to the joint limits, redundant arms use the null-space task, and the
+// reference is checked before running: joint limits, velocity limits, reachability; the error
+// says where (time, joint). Otherwise metrics.json only reports how far it leaves the limits.
 #include <chrono>
 #include <cmath>
 
-#include "engine/sim/session.h"
 #include "control/ik.h"
 #include "control/trajectory.h"
 #include "engine/model/dynamics.h"
+#include "engine/sim/session.h"
 
 namespace armlab::sim {
 namespace {
@@ -18,6 +20,42 @@ namespace {
 Eigen::Matrix3d FromRpyDeg(const Eigen::Vector3d& rpy_deg) {
   const Eigen::Vector3d a = rpy_deg * (M_PI / 180.0);
   return control::EulerZYX(a.x(), a.y(), a.z());
+}
+
+void ApplyIkSpec(const IkSpec& spec, control::IkOptions* o) {
+  o->respect_limits = spec.respect_limits;
+  o->null_space = control::ParseNullSpaceTask(spec.null_space);
+  o->null_space_weight = spec.null_space_weight;
+  o->rest_q = spec.rest_q_rad;
+}
+
+// Joint and velocity limits along the reference (only when they are to be respected).
+void CheckFeasible(const Scenario& scenario, const ArmModel& model, const Reference& ref) {
+  const Eigen::VectorXd lo = model.LowerLimits(), hi = model.UpperLimits();
+  const Eigen::VectorXd vmax = model.VelocityLimits();
+  constexpr double kTol = 1e-9;
+  for (size_t k = 0; k < ref.size(); ++k) {
+    for (int j = 0; j < model.dof(); ++j) {
+      const std::string& name = model.joints[static_cast<size_t>(j)].name;
+      char buf[400];
+      const double q = ref.q[k][j], qd = ref.qd[k][j];
+      if (q < lo[j] - kTol || q > hi[j] + kTol) {
+        std::snprintf(buf, sizeof buf,
+                      ": infeasible trajectory: at t = %.3f s joint %d (%s) needs q = %.4f rad, "
+                      "outside its limits [%.4f, %.4f] rad",
+                      ref.t[k], j + 1, name.c_str(), q, lo[j], hi[j]);
+        throw ScenarioError(scenario.path + buf);
+      }
+      if (std::abs(qd) > vmax[j] * (1 + 1e-9)) {
+        std::snprintf(buf, sizeof buf,
+                      ": infeasible trajectory: at t = %.3f s joint %d (%s) needs %.4f rad/s, "
+                      "above its velocity limit %.4g rad/s (slow the path down: duration, "
+                      "omega_rad_s, waypoint times)",
+                      ref.t[k], j + 1, name.c_str(), std::abs(qd), vmax[j]);
+        throw ScenarioError(scenario.path + buf);
+      }
+    }
+  }
 }
 
 }  // namespace
@@ -90,6 +128,8 @@ Reference BuildReference(const Scenario& scenario, const ArmModel& model) {
     }
     // Cold start: q = 0 is singular on this arm; DLS with seeded random restarts.
     control::IkOptions cold;
+    ApplyIkSpec(scenario.ik, &cold);
+    cold.null_space_weight = std::min(cold.null_space_weight, 0.5);  // per iteration here
     cold.restarts = 200;
     cold.max_iterations = 200;
     cold.respect_limits = true;  // first pose inside the limits when one exists
@@ -102,23 +142,32 @@ Reference BuildReference(const Scenario& scenario, const ArmModel& model) {
       if (std::isfinite(lo[j]) && std::isfinite(hi[j])) seed[j] = 0.5 * (lo[j] + hi[j]);
     }
     control::IkResult first = solver.Solve(x0.pose, seed, cold);
-    if (!first.converged()) {
+    if (!first.converged() && !scenario.ik.respect_limits) {
       cold.respect_limits = false;
       first = solver.Solve(x0.pose, seed, cold);
     }
     control::IkOptions warm;
-    warm.respect_limits = false;
+    ApplyIkSpec(scenario.ik, &warm);
     const control::JointTrajectory jt = control::SampleIk(model, *path, ref.dt, first.q, warm);
     for (size_t k = 0; k < N; ++k) {
       const size_t i = std::min(k, jt.q.size() - 1);
       const control::IkResult& r = jt.ik[i];
       if (!r.converged()) {
         char buf[200];
+        std::string at_limits;
+        for (int j = 0; j < n && scenario.ik.respect_limits; ++j) {
+          if (jt.q[i][j] <= lo[j] + 1e-9 || jt.q[i][j] >= hi[j] - 1e-9) {
+            at_limits += (at_limits.empty() ? "" : ", ") + std::to_string(j + 1) + " (" +
+                         model.joints[static_cast<size_t>(j)].name + ")";
+          }
+        }
         std::snprintf(buf, sizeof buf,
-                      ": the path is not reachable at t = %.4f s (IK %s, position error %.3g m, "
+                      ": the path is not reachable%s at t = %.4f s (IK %s, position error %.3g m, "
                       "rotation error %.3g rad)",
-                      jt.t[i], control::ToString(r.status), r.position_error, r.rotation_error);
-        throw ScenarioError(scenario.path + buf);
+                      scenario.ik.respect_limits ? " within the joint limits" : "", jt.t[i],
+                      control::ToString(r.status), r.position_error, r.rotation_error);
+        throw ScenarioError(scenario.path + buf +
+                            (at_limits.empty() ? "" : "; joints at a limit: " + at_limits));
       }
       ref.q[k] = jt.q[i];
       ref.qd[k] = jt.qd[i];
@@ -139,6 +188,7 @@ Reference BuildReference(const Scenario& scenario, const ArmModel& model) {
       if (std::isfinite(out)) ref.outside_limits_rad = std::max(ref.outside_limits_rad, out);
     }
   }
+  if (scenario.ik.respect_limits) CheckFeasible(scenario, model, ref);
   ref.ik_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return ref;
 }

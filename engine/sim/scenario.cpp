@@ -7,6 +7,8 @@
 #include <set>
 #include <sstream>
 
+#include "engine/model/r7_mapping.h"
+
 namespace armlab::sim {
 namespace {
 
@@ -299,6 +301,16 @@ const std::vector<std::string>& MetricNames() {
 
 std::string DefaultUrdf() { return std::string(ARMLAB_SOURCE_DIR) + "/assets/r7f_arm.urdf"; }
 
+ArmModel LoadScenarioModel(const Scenario& scenario) {
+  ArmModel model = LoadUrdf(scenario.urdf, LoadOptions{scenario.base, scenario.tip});
+  if (scenario.gravity == "-z0") {
+    model.gravity = R7Mapping::NaiveGravity();
+  } else if (scenario.gravity == "derived") {
+    model.gravity = R7Mapping::Fitted().Gravity();
+  }
+  return model;
+}
+
 Scenario ParseScenario(const std::string& json_text, const std::string& file,
                        const std::string& base_dir, const std::vector<std::string>& overrides) {
   json doc;
@@ -313,9 +325,9 @@ Scenario ParseScenario(const std::string& json_text, const std::string& file,
   s.path = file;
   Reader top(file, 0);
   top.Object(doc, "",
-             {"name", "description", "urdf", "gravity", "duration_s", "trajectory", "rates",
-              "disturbances", "model_uncertainty", "initial_offset_rad", "controller", "divergence",
-              "expect"});
+             {"name", "description", "urdf", "base", "tip", "gravity", "duration_s", "trajectory",
+              "rates", "disturbances", "model_uncertainty", "initial_offset_rad", "controller",
+              "ik", "divergence", "expect"});
   s.name = fs::path(file).stem().string();
   if (doc.contains("name")) s.name = top.String(doc["name"], "name");
   if (doc.contains("description")) s.description = top.String(doc["description"], "description");
@@ -326,11 +338,24 @@ Scenario ParseScenario(const std::string& json_text, const std::string& file,
     s.urdf = u.lexically_normal().string();
   }
   if (!fs::exists(s.urdf)) top.Fail("urdf", "file not found: " + s.urdf);
+  if (doc.contains("base")) s.base = top.String(doc["base"], "base");
+  if (doc.contains("tip")) s.tip = top.String(doc["tip"], "tip");
   // The dof decides the size of the per-joint fields.
-  const int dof = LoadUrdf(s.urdf).dof();
+  int dof = 0;
+  try {
+    dof = LoadUrdf(s.urdf, LoadOptions{s.base, s.tip}).dof();
+  } catch (const ModelError& e) {
+    const char* field = !s.tip.empty() && std::string(e.what()).find("tip") != std::string::npos
+                            ? "tip"
+                        : !s.base.empty() ? "base"
+                                          : "urdf";
+    top.Fail(field, e.what());
+  }
   Reader rd(file, dof);
+  s.ik.respect_limits = fs::path(s.urdf) != fs::path(DefaultUrdf()).lexically_normal();
 
-  if (doc.contains("gravity")) s.gravity = rd.String(doc["gravity"], "gravity", {"derived", "-z0"});
+  if (doc.contains("gravity"))
+    s.gravity = rd.String(doc["gravity"], "gravity", {"urdf", "derived", "-z0"});
   if (doc.contains("duration_s"))
     s.duration_s = rd.Number(doc["duration_s"], "duration_s", 0.0, 3600.0, true);
   if (doc.contains("trajectory")) ReadTrajectory(rd, doc["trajectory"], s.trajectory);
@@ -369,6 +394,18 @@ Scenario ParseScenario(const std::string& json_text, const std::string& file,
             it.key(), rd.Number(it.value(), "controller.gains." + it.key(), -1e12, 1e12));
       }
     }
+  }
+  if (doc.contains("ik")) {
+    const json& c = doc["ik"];
+    rd.Object(c, "ik", {"respect_limits", "null_space", "null_space_weight", "rest_q_rad"});
+    if (c.contains("respect_limits"))
+      s.ik.respect_limits = rd.Bool(c["respect_limits"], "ik.respect_limits");
+    if (c.contains("null_space"))
+      s.ik.null_space = rd.String(c["null_space"], "ik.null_space", {"none", "limits", "rest"});
+    if (c.contains("null_space_weight"))
+      s.ik.null_space_weight = rd.Number(c["null_space_weight"], "ik.null_space_weight", 0, 100);
+    if (c.contains("rest_q_rad"))
+      s.ik.rest_q_rad = rd.PerJoint(c["rest_q_rad"], "ik.rest_q_rad", -100, 100);
   }
   if (doc.contains("divergence")) {
     const json& c = doc["divergence"];

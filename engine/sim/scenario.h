@@ -90,12 +90,28 @@ struct Expectation {
   double bound = 0.0;
 };
 
+// How the reference is made from a Cartesian path, and what is checked before running.
+struct IkSpec {
+  // Joint limits respected by the path IK, and the reference checked before running (joint
+  // limits, velocity limits, reachability; a ScenarioError says where it fails). Default true,
+  // except on the paper's D-H asset (assets/r7f_arm.urdf): the paper ran without limits, its
+  // reference is only reported (reference_outside_limits_rad).
+  bool respect_limits = true;
+  std::string null_space = "limits";  // "none", "limits", "rest" (control/ik.h)
+  double null_space_weight = 0.5;     // k (1/s along the path)
+  Eigen::VectorXd rest_q_rad;         // "rest" posture (empty: the middle of the limits)
+};
+
 struct Scenario {
   std::string path;  // file it was read from ("" when built in code)
   std::string name;
   std::string description;
-  std::string urdf;                 // absolute after loading
-  std::string gravity = "derived";  // "derived" (R7Mapping::Fitted().Gravity()) or "-z0"
+  std::string urdf;  // absolute after loading
+  std::string base;  // chain base link ("" = the URDF's root)
+  std::string tip;   // chain tip link ("" = the leaf over the most movable joints)
+  // "urdf" (the file's <gravity>, else (0, 0, -9.81); the D-H asset carries the derived one),
+  // "derived" (R7Mapping::Fitted().Gravity(), the D-H arm) or "-z0" (0, 0, -9.81).
+  std::string gravity = "urdf";
   double duration_s = 8.0;
   TrajectorySpec trajectory;
   Rates rates;
@@ -103,6 +119,7 @@ struct Scenario {
   double model_uncertainty = 0.5;      // nominal model = ScaleInertia(true, 1 + this)
   Eigen::VectorXd initial_offset_rad;  // q(0) = q_d(0) + this (empty: 0)
   ControllerSpec controller;
+  IkSpec ik;
   double max_torque_Nm = 1000.0;    // |tau_j| beyond this: diverged
   double max_speed_rad_s = 1000.0;  // |qd_j| beyond this: diverged
   std::vector<Expectation> expect;
@@ -121,5 +138,7 @@ const std::vector<std::string>& MetricNames();
 
 // The default arm (assets/r7f_arm.urdf of the source tree).
 std::string DefaultUrdf();
+// The scenario's chain: LoadUrdf(urdf, {base, tip}) with the scenario's gravity.
+ArmModel LoadScenarioModel(const Scenario& scenario);
 
 }  // namespace armlab::sim

@@ -10,8 +10,8 @@
 #include <random>
 
 #include "engine/model/dynamics.h"
-#include "engine/plant/bullet_plant.h"
 #include "engine/model/r7_mapping.h"
+#include "engine/plant/bullet_plant.h"
 
 namespace armlab::sim {
 
@@ -160,10 +160,6 @@ LogLayout MakeLayout(int n) {
   return L;
 }
 
-Eigen::Vector3d GravityOf(const std::string& name) {
-  return name == "-z0" ? R7Mapping::NaiveGravity() : R7Mapping::Fitted().Gravity();
-}
-
 void Put(double* row, int first, const Eigen::VectorXd& v, int n) {
   for (int j = 0; j < n; ++j) row[first + j] = j < v.size() ? v[j] : 0.0;
 }
@@ -172,8 +168,7 @@ void Put(double* row, int first, const Eigen::VectorXd& v, int n) {
 
 Session::Session(const Scenario& scenario, const SessionOptions& options)
     : scenario_(scenario), options_(options), impl_(std::make_unique<Impl>()) {
-  ArmModel model = LoadUrdf(scenario_.urdf);
-  model.gravity = GravityOf(scenario_.gravity);
+  ArmModel model = LoadScenarioModel(scenario_);
   true_model_ = std::make_unique<ArmModel>(std::move(model));
   const int n = true_model_->dof();
   reference_ = BuildReference(scenario_, *true_model_);

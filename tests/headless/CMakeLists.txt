@@ -12,3 +12,11 @@ if(TARGET armlab_sim)
   armlab_warnings(armlab_headless_tests)
   gtest_discover_tests(armlab_headless_tests PROPERTIES LABELS headless DISCOVERY_TIMEOUT 60)
 endif()
+
+# The real 7-joint arm end to end (assets/r7f_right_arm.urdf, the real_arm_* scenarios, the
+# link on the emulator).
+if(TARGET armlab)
+  add_test(NAME real_arm_cli COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/real_arm_test.sh
+                                     $<TARGET_FILE:armlab> ${CMAKE_SOURCE_DIR})
+  set_tests_properties(real_arm_cli PROPERTIES LABELS "headless;link" TIMEOUT 600 RUN_SERIAL TRUE)
+endif()

@@ -2,6 +2,7 @@
 #include <gtest/gtest.h>
 
 #include <fstream>
+#include <random>
 
 #include "engine/model/dynamics.h"
 #include "engine/model/r7_fit.h"
@@ -82,8 +83,13 @@ TEST(Loader, MimicJointInChainIsRefused) {
     <limit lower="-1" upper="1" effort="1" velocity="1"/></joint>
   <joint name="j2" type="revolute"><parent link="b"/><child link="c"/><axis xyz="0 0 1"/>
     <limit lower="-1" upper="1" effort="1" velocity="1"/><mimic joint="j1"/></joint></robot>)";
-  EXPECT_NE(ErrorOf(xml).find("joint 'j2' inside the chain is a <mimic> joint of 'j1'"),
+  EXPECT_NE(ErrorOf(xml).find("joint 'j2' inside the chain a -> c is a <mimic> joint of 'j1'"),
             std::string::npos);
+  // Off the chain (tip b), the same mimic joint is ignored with a note.
+  const ArmModel m = LoadUrdfString(xml, "test.urdf", {"a", "b"});
+  EXPECT_EQ(m.dof(), 1);
+  ASSERT_EQ(m.notes.size(), 1u);
+  EXPECT_NE(m.notes[0].find("outside the chain a -> b ignored: j2"), std::string::npos);
 }
 
 TEST(Loader, FixedJointsMergeAndDefaultsComeFromTheFile) {
@@ -105,6 +111,22 @@ TEST(Loader, AssetCarriesTheDerivedGravity) {
   const ArmModel m = LoadUrdf(std::string(ARMLAB_SOURCE_DIR) + "/assets/r7f_arm.urdf");
   EXPECT_LT((m.gravity - R7Mapping::Fitted().Gravity()).norm(), 1e-12);
   EXPECT_NEAR(m.gravity.norm(), 9.81, 1e-12);
+}
+
+// The shipped real arm (scripts/gen_r7f_right_arm.py), without ../shared.
+TEST(Loader, RealArmAsset) {
+  const ArmModel m = LoadUrdf(std::string(ARMLAB_SOURCE_DIR) + "/assets/r7f_right_arm.urdf");
+  ASSERT_EQ(m.dof(), 7);
+  EXPECT_EQ(m.joints.front().name, "r_shoulder_p_joint");
+  EXPECT_EQ(m.joints.back().name, "r_wrist_r_joint");
+  EXPECT_EQ(m.base_link, "body_link");
+  EXPECT_EQ(m.tip_link, "r_eef_grasp_link");
+  for (const Joint& j : m.joints) {
+    EXPECT_EQ(j.type, JointType::kRevolute);
+    EXPECT_TRUE(j.limits.has_position);
+    EXPECT_DOUBLE_EQ(j.limits.effort, 10.0);
+  }
+  EXPECT_NEAR(m.gravity.z(), -9.81, 1e-12);
 }
 
 class RealRobot : public ::testing::Test {
@@ -131,6 +153,39 @@ TEST_F(RealRobot, RightArmChains) {
   }
   EXPECT_NEAR(grasp.joints[0].limits.lower, -1.535, 1e-12);
   EXPECT_NEAR(grasp.joints[0].limits.velocity, 0.4, 1e-12);
+}
+
+// The asset is noid.urdf's right arm: same joints, limits, masses, inertias and FK.
+TEST_F(RealRobot, AssetAgreesWithNoid) {
+  const ArmModel noid = LoadUrdf(path_, {"body_link", "r_eef_grasp_link"});
+  const ArmModel asset = LoadUrdf(std::string(ARMLAB_SOURCE_DIR) + "/assets/r7f_right_arm.urdf");
+  ASSERT_EQ(asset.dof(), noid.dof());
+  for (size_t i = 0; i < noid.joints.size(); ++i) {
+    EXPECT_EQ(asset.joints[i].name, noid.joints[i].name);
+    EXPECT_EQ(asset.joints[i].limits.lower, noid.joints[i].limits.lower);
+    EXPECT_EQ(asset.joints[i].limits.upper, noid.joints[i].limits.upper);
+    EXPECT_EQ(asset.joints[i].limits.velocity, noid.joints[i].limits.velocity);
+    EXPECT_EQ(asset.joints[i].limits.effort, noid.joints[i].limits.effort);
+    EXPECT_NEAR(asset.bodies[i].mass, noid.bodies[i].mass, 1e-12);
+    EXPECT_LT((asset.bodies[i].com - noid.bodies[i].com).norm(), 1e-12);
+    EXPECT_LT((asset.bodies[i].inertia - noid.bodies[i].inertia).norm(), 1e-12);
+  }
+  // noid.urdf's other mimic joints (legs, left hand) are outside this chain: one note.
+  ASSERT_EQ(noid.notes.size(), 1u);
+  EXPECT_NE(noid.notes[0].find("ankle_joint_mimic"), std::string::npos);
+  ArmData da(noid), db(asset);
+  std::mt19937 rng(11);
+  const Eigen::VectorXd lo = noid.LowerLimits(), hi = noid.UpperLimits();
+  for (int k = 0; k < 200; ++k) {
+    Eigen::VectorXd q(7);
+    for (int j = 0; j < 7; ++j) {
+      q[j] = std::uniform_real_distribution<double>(lo[j] - 0.5, hi[j] + 0.5)(rng);
+    }
+    const Eigen::Isometry3d a = TipPose(noid, da, q);
+    const Eigen::Isometry3d b = TipPose(asset, db, q);
+    EXPECT_LT((a.matrix() - b.matrix()).cwiseAbs().maxCoeff(), 1e-9) << "q " << q.transpose();
+    EXPECT_LT((MassMatrix(noid, da, q) - MassMatrix(asset, db, q)).norm(), 1e-9);
+  }
 }
 
 TEST_F(RealRobot, FittedMappingHoldsItsResidual) {

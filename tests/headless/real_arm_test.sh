@@ -1,0 +1,58 @@
+#!/usr/bin/env bash
+# The real 7-joint arm through the real command line (issue 11): the asset, the real-arm
+# scenarios (inside the limits, every controller runs), bad input naming file and field, an
+# infeasible trajectory saying where, and the link executing the simulated arm's joints on the
+# emulator with a clean audit.
+set -u
+armlab=$1
+src=$2
+tmp=$(mktemp -d)
+trap 'rm -rf "$tmp"' EXIT
+fail=0
+expect() {  # expect CODE PATTERN -- command...
+  local code=$1 pattern=$2
+  shift 3
+  "$@" >"$tmp/out" 2>"$tmp/err"
+  local rc=$?
+  if [ "$rc" -ne "$code" ] || ! grep -q -- "$pattern" "$tmp/out" "$tmp/err"; then
+    echo "FAIL: $* -> rc $rc (want $code), output lacks '$pattern'"
+    tail -20 "$tmp/out" "$tmp/err"
+    fail=1
+  fi
+}
+json() {  # json FILE KEY: a number from metrics.json
+  python3 -c "import json,sys; print(json.load(open(sys.argv[1]))[sys.argv[2]])" "$1" "$2"
+}
+sc=$src/assets/scenarios
+expect 0 "chain body_link -> r_eef_grasp_link (7 joints)" -- "$armlab" info --urdf "$src/assets/r7f_right_arm.urdf"
+expect 0 "1   r_shoulder_p_joint" -- "$armlab" info --urdf "$src/assets/r7f_right_arm.urdf"
+for s in real_arm_spiral real_arm_pick_place real_arm_wave; do
+  expect 0 "" -- "$armlab" run --scenario "$sc/$s.json" --out "$tmp/$s" --no-plots --no-csv
+  out=$(json "$tmp/$s/metrics.json" reference_outside_limits_rad)
+  if [ "$out" != "0.0" ]; then echo "FAIL: $s leaves the joint limits by $out rad"; fail=1; fi
+done
+# Every controller on the 7-joint arm (shorter run).
+for c in smc_ndo smc_sign pd_ndo fa_smc ctc; do
+  expect 0 "" -- "$armlab" run --scenario "$sc/real_arm_spiral.json" --controller $c \
+    --set duration_s=3 --out "$tmp/c_$c" --no-plots --no-csv
+done
+# Bad input names the scenario file and the field.
+expect 2 "real_arm_spiral.json: field 'tip'.*unknown tip link 'no_such_link'" -- \
+  "$armlab" run --scenario "$sc/real_arm_spiral.json" --tip no_such_link --out "$tmp/bad"
+# Infeasible: the spiral 4x faster says where and which joint.
+expect 2 "infeasible trajectory: at t = .* s joint .* rad/s, above its velocity limit" -- \
+  "$armlab" run --scenario "$sc/real_arm_spiral.json" --set trajectory.omega_rad_s=12.6 \
+  --set trajectory.radius_m=0.05 --out "$tmp/fast"
+# Sim, then the robot: the simulated joints streamed to the emulator, unmapped.
+expect 0 "no D-H mapping" -- "$armlab" link --device emu --mode execute \
+  --scenario "$sc/real_arm_spiral.json" --out "$tmp/link"
+grep -q "0 outside limits, 0 faster than the velocity limits, 0 jumps" "$tmp/out" ||
+  { echo "FAIL: link audit"; grep audit "$tmp/out"; fail=1; }
+gap=$(sed -n 's/.*tip gap .*: RMS \([0-9.]*\) mm.*/\1/p' "$tmp/out")
+if [ -z "$gap" ] || ! python3 -c "import sys; sys.exit(0 if float('$gap') < 1.0 else 1)"; then
+  echo "FAIL: tip gap simulated - measured '$gap' mm (want < 1 mm)"
+  grep -i gap "$tmp/out"
+  fail=1
+fi
+[ $fail -eq 0 ] && echo "all real-arm checks passed (tip gap $gap mm)"
+exit $fail
