@@ -380,7 +380,8 @@ int RunLink(const LinkOptions& o) {
   if (real) {
     // The gap between the simulated real arm and the measured one, on the real arm's model.
     // A reply reports the pose reached under the previous command, so the gap is taken against
-    // the simulated joints one tick earlier (the same-tick figure is printed too).
+    // the simulated joints one tick earlier (the same-tick figure is printed too), over the
+    // ticks that got a reply.
     ArmData data(*real->model);
     double sq[link::kRealJoints] = {0}, mx[link::kRealJoints] = {0};
     double sq_tip = 0, mx_tip = 0, sq_tip0 = 0;
@@ -388,7 +389,10 @@ int RunLink(const LinkOptions& o) {
     for (std::size_t k = 1; k < samples.size(); ++k) {
       const auto& s = samples[k];
       const auto& p = samples[k - 1];
-      if (s.execute_time_s < 0.0 || p.execute_time_s < 0.0 || !s.measured_valid) continue;
+      // Ticks with a fresh reply to a motion command only (a missed reply leaves a stale pose).
+      if (s.execute_time_s < 0.0 || p.execute_time_s < 0.0 || !s.measured_valid || s.rtt_s < 0.0 ||
+          !p.sent_motion)
+        continue;
       ++n;
       for (int j = 0; j < link::kRealJoints; ++j) {
         const double e = p.q_desired_real[j] - s.q_measured_real[j];

@@ -215,6 +215,14 @@ RbfNdo::RbfNdo(const ArmModel& m, const std::string& gs) : ControllerBase("rbf_n
     F_M_ = F_C_ = F_G_ = F_F_ = 5;
     k_M_ = k_C_ = k_G_ = k_F_ = 0.01;
     prior_ = 1;
+    if (m.dof() > 6) {
+      // The real 7-joint arm (assets/r7f_right_arm.urdf): its 10 N m effort limits saturate
+      // under the paper's disturbances, and the weights wind up on the saturated error (F 5,
+      // k 0.01 drift to 0.2 m RMS on real_arm_spiral). Slower learning and a strong
+      // e-modification keep them bounded: F 3, k 5 measured 0.04 mm RMS there (docs/real-arm.md).
+      F_M_ = F_C_ = F_G_ = F_F_ = 3;
+      k_M_ = k_C_ = k_G_ = k_F_ = 5;
+    }
   }
   const int n = n_;
   Mhat_.setZero(n, n);

@@ -167,6 +167,10 @@ void LabUi::OnScene(const SceneInfo& scene) {
   if (scene.model != model_) {
     model_ = scene.model;
     data_ = std::make_unique<ArmData>(*model_);
+    const int capsules = MakeMeshStandIns(*model_).links;
+    model_note_ = capsules > 0 ? "no meshes: " + std::to_string(capsules) +
+                                     " links drawn as capsules (sized from mass and inertia)"
+                               : "";
     W_ = WorldFromBase(model_->gravity);
     scene_.model = model_.get();
   }
@@ -808,6 +812,7 @@ void LabUi::DrawOverlay(const Snapshot& snap, const FrameInfo& frame) {
     ImGui::Text("|e_p| %.3f mm   |tau|max %.1f N m", (snap.p_d - snap.p).norm() * 1e3,
                 snap.tau.cwiseAbs().maxCoeff());
     ImGui::TextDisabled("%.0f fps  %.2f ms/frame", frame.fps, frame.frame_ms);
+    if (!model_note_.empty()) ImGui::TextDisabled("%s", model_note_.c_str());
   }
   ImGui::End();
   if (snap.diverged || snap.finished || snap.status[0]) {

@@ -82,6 +82,7 @@ class LabUi {
   std::string link_state() const;
 
  private:
+  std::string model_note_;  // e.g. "no meshes: 8 links drawn as capsules"
   void Remember(const char* name);
   void DrawMenu(const Snapshot& snap, const FrameInfo& frame);
   void DrawControls(const Snapshot& snap);
