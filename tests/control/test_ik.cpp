@@ -147,6 +147,36 @@ TEST(Ik, LimitsAreRespectedWhenTheTargetNeedsToLeaveThem) {
   EXPECT_TRUE(s.Solve(target, (m.LowerLimits() + m.UpperLimits()) / 2, free).converged());
 }
 
+// The real 7-joint arm: the null-space task keeps the pose exact and moves the posture towards
+// the middle of the joint ranges; along a path the reference velocity includes that motion.
+TEST(Ik, NullSpaceTaskOnTheRedundantArm) {
+  const ArmModel m = LoadUrdf(std::string(ARMLAB_SOURCE_DIR) + "/assets/r7f_right_arm.urdf");
+  ASSERT_EQ(m.dof(), 7);
+  IkSolver s(m);
+  ArmData d(m);
+  const Eigen::VectorXd mid = (m.LowerLimits() + m.UpperLimits()) / 2;
+  const Eigen::VectorXd half = (m.UpperLimits() - m.LowerLimits()) / 2;
+  Eigen::VectorXd q(7);
+  q << -0.5, -0.35, 0.3, -1.3, 0.0, 0.0, 0.4;
+  const Eigen::Isometry3d target = TipPose(m, d, q);
+  Eigen::VectorXd seed = q;
+  seed[2] += 0.4;  // off the solution: DLS lands somewhere on the self-motion manifold
+  IkOptions plain;
+  const IkResult a = s.Solve(target, seed, plain);
+  IkOptions ns = plain;
+  ns.null_space = NullSpaceTask::kLimits;
+  ns.null_space_weight = 0.3;
+  const IkResult b = s.Solve(target, seed, ns);
+  ASSERT_TRUE(a.converged());
+  ASSERT_TRUE(b.converged());
+  const double da = ((a.q - mid).cwiseQuotient(half)).norm();
+  const double db = ((b.q - mid).cwiseQuotient(half)).norm();
+  EXPECT_LT(db, da - 0.01) << "normalised distance from the middle: " << da << " -> " << db;
+  EXPECT_LT((TipPose(m, d, b.q).translation() - target.translation()).norm(), 1e-9);
+  EXPECT_THROW(ParseNullSpaceTask("sideways"), std::invalid_argument);
+  EXPECT_EQ(ParseNullSpaceTask("rest"), NullSpaceTask::kRest);
+}
+
 TEST(Ik, UnreachableTargetReportsFailureAndResiduals) {
   IkSolver s(Arm());
   Eigen::Isometry3d far = Eigen::Isometry3d::Identity();
