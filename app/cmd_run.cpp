@@ -19,7 +19,7 @@ namespace {
 
 struct RunOptions {
   std::string scenario, controller, gain_set, out, gains_file;
-  std::vector<std::string> sets;
+  std::vector<std::string> sets, chain;
   bool no_csv = false, no_plots = false, quiet = false;
   int passes = 1;
 };
@@ -45,6 +45,7 @@ int Run(const RunOptions& o) {
   std::vector<std::string> sets;
   if (!o.gains_file.empty()) sets = sim::GainSetOverrides(sim::LoadGainSetFile(o.gains_file));
   sets.insert(sets.end(), o.sets.begin(), o.sets.end());
+  sets.insert(sets.end(), o.chain.begin(), o.chain.end());
   if (!o.controller.empty()) sets.push_back("controller.name=\"" + o.controller + "\"");
   if (!o.gain_set.empty()) sets.push_back("controller.gain_set=\"" + o.gain_set + "\"");
   const sim::Scenario scenario = sim::LoadScenario(o.scenario, sets);
@@ -104,6 +105,7 @@ Registrar reg([](CLI::App& root) {
                   "override a scenario field, key.path=value (JSON value), e.g. "
                   "--set gains.lambda=20 --set disturbances.friction.coulomb_Nm=0")
       ->take_all();
+  AddScenarioChainOptions(sub, &o->chain);
   sub->add_option("--gains", o->gains_file,
                   "gain-set file (the GUI's Save gains, armlab tune): its controller and gains");
   sub->add_option("--out", o->out,

@@ -7,6 +7,7 @@
 #include <ostream>
 #include <sstream>
 #include <cstdio>
+#include <filesystem>
 #include <vector>
 
 namespace armlab::app {
@@ -72,6 +73,19 @@ CLI::Validator FiniteIn(double lo, double hi, bool lo_open) {
         return std::string();
       },
       want);
+void AddScenarioChainOptions(CLI::App* sub, std::vector<std::string>* sets) {
+  sub->add_option_function<std::string>(
+      "--urdf",
+      [sets](const std::string& v) {
+        sets->push_back("urdf=" + std::filesystem::absolute(v).lexically_normal().string());
+      },
+      "URDF file (overrides the scenario's urdf)");
+  sub->add_option_function<std::string>(
+      "--base", [sets](const std::string& v) { sets->push_back("base=" + v); },
+      "base link (overrides the scenario's base)");
+  sub->add_option_function<std::string>(
+      "--tip", [sets](const std::string& v) { sets->push_back("tip=" + v); },
+      "tip link (overrides the scenario's tip)");
 }
 
 void AddAllCommands(CLI::App& root) {

@@ -9,6 +9,7 @@
 #include <functional>
 #include <stdexcept>
 #include <string>
+#include <vector>
 
 namespace armlab::app {
 
@@ -46,6 +47,9 @@ void CheckWritten(std::ostream& out, const std::string& path);
 // A CLI11 check for a finite number in [lo, hi] ((lo, hi] when lo_open): rejects nan, inf and
 // absurd values with a message CLI11 prefixes with the option's name (exit 2).
 CLI::Validator FiniteIn(double lo, double hi, bool lo_open);
+// The same three options for subcommands that load a scenario: each given one overrides the
+// scenario's urdf / base / tip field (as --set urdf=... would; the path made absolute first).
+void AddScenarioChainOptions(CLI::App* sub, std::vector<std::string>* sets);
 
 // Absolute path of a file in the source tree's assets/ (for defaults such as the arm URDF).
 std::string AssetPath(const std::string& relative);

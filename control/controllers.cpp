@@ -42,6 +42,7 @@ ControllerBase::ControllerBase(std::string name, const ArmModel& nominal,
   for (Eigen::VectorXd* v : {&e_, &ed_, &r_, &xi1_, &xi2_, &s_, &robust_, &tau_, &tau_prev_, &h_,
                              &tmp_, &G_, &kr_, &zero_})
     v->setZero(n);
+  effort_ = nominal.EffortLimits();
   M_.setZero(n, n);
   ndo_.Resize(n);
   for (Eigen::VectorXd* v : {&diag_.r, &diag_.rho_hat, &diag_.f_hat, &diag_.f_true_nominal})
@@ -106,6 +107,7 @@ const Eigen::VectorXd& ControllerBase::Update(const Measured& x, const JointRefe
   if (ndo) tau_ -= ndo_.rho_hat();  // Eq. 51
   diag_.saturated = g_.tau_limit > 0 && tau_.cwiseAbs().maxCoeff() > g_.tau_limit;
   if (g_.tau_limit > 0) tau_ = tau_.cwiseMax(-g_.tau_limit).cwiseMin(g_.tau_limit);
+  if (g_.effort_limit != 0) tau_ = tau_.cwiseMax(-effort_).cwiseMin(effort_);
   tau_prev_ = tau_;
   diag_.r = r_;
   if (ndo) {
@@ -129,6 +131,7 @@ std::vector<ParamInfo> ControllerBase::Params() {
       {"ndo_c", &g_.ndo_c, 0.1, 1000, "NDO gain c (L = c M^-1, p = c q_dot), Eq. 50", true},
       {"ndo_method", &g_.ndo_method, 0, 1, "NDO discretization: 0 exact, 1 forward Euler"},
       {"tau_limit", &g_.tau_limit, 0, 200, "torque clamp |tau_i| (N m); 0 = none"},
+      {"effort_limit", &g_.effort_limit, 0, 1, "1: clamp |tau_i| at the URDF's effort limit"},
   };
 }
 
@@ -222,6 +225,17 @@ RbfNdo::RbfNdo(const ArmModel& m, const std::string& gs) : ControllerBase("rbf_n
     F_F_ = 300;   // regressor 1; the friction the observer leaves
     k_M_ = k_C_ = k_G_ = k_F_ = 0.001;
     prior_ = 0;
+    if (m.dof() > 6) {
+      // The model-free design above was tuned on the paper's 6-DOF arm; on the real 7-joint
+      // arm the project's variant (prior 1, the nominal model in f_hat) is the measured default.
+      prior_ = 1;
+      // The real 7-joint arm (assets/r7f_right_arm.urdf): its 10 N m effort limits saturate
+      // under the paper's disturbances, and the weights wind up on the saturated error (F 5,
+      // k 0.01 drift to 0.2 m RMS on real_arm_spiral). Slower learning and a strong
+      // e-modification keep them bounded: F 3, k 5 measured 0.04 mm RMS there (docs/real-arm.md).
+      F_M_ = F_C_ = F_G_ = F_F_ = 3;
+      k_M_ = k_C_ = k_G_ = k_F_ = 5;
+    }
   }
   const int n = n_;
   Mhat_.setZero(n, n);

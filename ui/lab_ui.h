@@ -86,6 +86,7 @@ class LabUi {
   void SetLinkChannel(LinkChannel* channel);
 
  private:
+  std::string model_note_;  // e.g. "no meshes: 8 links drawn as capsules"
   void Remember(const char* name);
   void DrawMenu(const Snapshot& snap, const FrameInfo& frame);
   void DrawControls(const Snapshot& snap);

@@ -185,10 +185,6 @@ Eigen::VectorXd Resized(const Eigen::VectorXd& v, int n, double fill) {
   return Eigen::VectorXd::Constant(n, fill);
 }
 
-Eigen::Vector3d GravityOf(const std::string& name) {
-  return name == "-z0" ? R7Mapping::NaiveGravity() : R7Mapping::Fitted().Gravity();
-}
-
 }  // namespace
 
 LogLayout MakeLayout(int n) {
@@ -237,8 +233,7 @@ Session::Session(const Scenario& scenario, const SessionOptions& options)
 Session::Session(const Scenario& scenario, std::shared_ptr<const Reference> reference,
                  const SessionOptions& options)
     : scenario_(scenario), options_(options), impl_(std::make_unique<Impl>()) {
-  ArmModel model = LoadUrdf(scenario_.urdf);
-  model.gravity = GravityOf(scenario_.gravity);
+  ArmModel model = LoadScenarioModel(scenario_);
   true_model_ = std::make_unique<ArmModel>(std::move(model));
   const int n = true_model_->dof();
   if (reference) {
