@@ -16,7 +16,7 @@ expect() {  # expect CODE PATTERN -- command...
   local rc=$?
   if [ "$rc" -ne "$code" ] || ! grep -q -- "$pattern" "$tmp/out" "$tmp/err"; then
     echo "FAIL: $* -> rc $rc (want $code), output lacks '$pattern'"
-    tail -20 "$tmp/out" "$tmp/err"
+    tail -n 20 "$tmp/out" "$tmp/err"
     fail=1
   fi
 }
@@ -39,16 +39,28 @@ done
 # Bad input names the scenario file and the field.
 expect 2 "real_arm_spiral.json: field 'tip'.*unknown tip link 'no_such_link'" -- \
   "$armlab" run --scenario "$sc/real_arm_spiral.json" --tip no_such_link --out "$tmp/bad"
-# Infeasible: the spiral 4x faster says where and which joint.
-expect 2 "infeasible trajectory: at t = .* s joint .* rad/s, above its velocity limit" -- \
+# Infeasible: the spiral 4x faster and wider says where (time, joints at a limit).
+expect 2 "real_arm_spiral.json: the path is not reachable within the joint limits at t = .* s" -- \
   "$armlab" run --scenario "$sc/real_arm_spiral.json" --set trajectory.omega_rad_s=12.6 \
   --set trajectory.radius_m=0.05 --out "$tmp/fast"
+# Too fast for a velocity limit: the wave in a tenth of its time.
+python3 - "$sc/real_arm_wave.json" "$tmp/wave_fast.json" <<'PY'
+import json, sys
+s = json.load(open(sys.argv[1]))
+s["urdf"] = sys.argv[1].rsplit("/", 2)[0] + "/r7f_right_arm.urdf"
+for w in s["trajectory"]["waypoints"]:
+    w["time_s"] = w["time_s"] / 10
+s["duration_s"] = s["duration_s"] / 10
+json.dump(s, open(sys.argv[2], "w"))
+PY
+expect 2 "infeasible trajectory: at t = .* s joint .* rad/s, above its velocity limit" -- \
+  "$armlab" run --scenario "$tmp/wave_fast.json" --out "$tmp/fast2"
 # Sim, then the robot: the simulated joints streamed to the emulator, unmapped.
 expect 0 "no D-H mapping" -- "$armlab" link --device emu --mode execute \
   --scenario "$sc/real_arm_spiral.json" --out "$tmp/link"
 grep -q "0 outside limits, 0 faster than the velocity limits, 0 jumps" "$tmp/out" ||
   { echo "FAIL: link audit"; grep audit "$tmp/out"; fail=1; }
-gap=$(sed -n 's/.*tip gap .*: RMS \([0-9.]*\) mm.*/\1/p' "$tmp/out")
+gap=$(sed -n 's/.*tip gap [^:]*: RMS \([0-9.]*\) mm.*/\1/p' "$tmp/out")
 if [ -z "$gap" ] || ! python3 -c "import sys; sys.exit(0 if float('$gap') < 1.0 else 1)"; then
   echo "FAIL: tip gap simulated - measured '$gap' mm (want < 1 mm)"
   grep -i gap "$tmp/out"
