@@ -674,7 +674,8 @@ Registrar reg([](CLI::App& root) {
                   "scenario (default assets/scenarios/paper_spiral.json)");
   sub->add_option("--ik-iterations", o->ik_iterations,
                   "iteration cap per sample of IGDIK and gradient normalization")
-      ->default_val(2000);
+      ->default_val(2000)
+      ->check(CLI::Range(1, 1000000));
   sub->callback([o] { SetExitCode(Reproduce(*o)); });
 });
 

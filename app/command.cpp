@@ -1,5 +1,13 @@
 #include "app/command.h"
 
+#include <cerrno>
+#include <cmath>
+#include <cstdlib>
+#include <cstring>
+#include <ostream>
+#include <sstream>
+#include <cstdio>
+#include <filesystem>
 #include <vector>
 
 namespace armlab::app {
@@ -18,10 +26,66 @@ std::string AssetPath(const std::string& relative) {
   return std::string(ARMLAB_SOURCE_DIR) + "/assets/" + relative;
 }
 
+CLI::Validator Finite(double lo, double hi) {
+  std::ostringstream desc;
+  desc << "finite in [" << lo << ", " << hi << "]";
+  return CLI::Validator(
+      [lo, hi, d = desc.str()](std::string& text) -> std::string {
+        char* end = nullptr;
+        const double v = std::strtod(text.c_str(), &end);
+        if (end == text.c_str() || *end != '\0' || !std::isfinite(v) || v < lo || v > hi) {
+          const std::string shown = text.size() > 40 ? text.substr(0, 40) + "..." : text;
+          return "value '" + shown + "' is not a " + d;
+        }
+        return std::string();
+      },
+      desc.str());
+}
+
+void CheckWritten(std::ostream& out, const std::string& path) {
+  errno = 0;
+  out.flush();
+  if (!out) {
+    const int err = errno;
+    throw RunFailure(path + ": write failed" +
+                     (err ? std::string(" (") + std::strerror(err) + ")" : std::string()));
+  }
+}
+
 void AddChainOptions(CLI::App* sub, std::string* urdf, std::string* base, std::string* tip) {
   sub->add_option("--urdf", *urdf, "URDF file")->default_val(AssetPath("r7f_arm.urdf"));
   sub->add_option("--base", *base, "base link (default: the URDF's root)");
   sub->add_option("--tip", *tip, "tip link (default: the leaf over the most movable joints)");
+}
+
+CLI::Validator FiniteIn(double lo, double hi, bool lo_open) {
+  char range[96];
+  std::snprintf(range, sizeof(range), "%s%g, %g]", lo_open ? "(" : "[", lo, hi);
+  const std::string want = range;
+  return CLI::Validator(
+      [lo, hi, lo_open, want](std::string& text) -> std::string {
+        char* end = nullptr;
+        const double v = std::strtod(text.c_str(), &end);
+        const std::string shown = text.size() > 40 ? text.substr(0, 40) + "..." : text;
+        if (text.empty() || end != text.c_str() + text.size() || !std::isfinite(v))
+          return "`" + shown + "` is not a finite number (allowed: " + want + ")";
+        if (v < lo || v > hi || (lo_open && v == lo)) return "`" + shown + "` is outside " + want;
+        return std::string();
+      },
+      want);
+void AddScenarioChainOptions(CLI::App* sub, std::vector<std::string>* sets) {
+  sub->add_option_function<std::string>(
+      "--urdf",
+      [sets](const std::string& v) {
+        sets->push_back("urdf=" + std::filesystem::absolute(v).lexically_normal().string());
+      },
+      "URDF file (overrides the scenario's urdf)");
+  sub->add_option_function<std::string>(
+      "--base", [sets](const std::string& v) { sets->push_back("base=" + v); },
+      "base link (overrides the scenario's base)");
+  sub->add_option_function<std::string>(
+      "--tip", [sets](const std::string& v) { sets->push_back("tip=" + v); },
+      "tip link (overrides the scenario's tip)");
 }
 
 void AddAllCommands(CLI::App& root) {

@@ -9,6 +9,7 @@
 #include <functional>
 #include <stdexcept>
 #include <string>
+#include <vector>
 
 namespace armlab::app {
 
@@ -35,6 +36,20 @@ int ExitCode();
 // The --urdf, --base and --tip options that pick a chain (defaults: the paper's arm, the URDF's
 // root, the leaf over the most movable joints), shared by every subcommand that loads a model.
 void AddChainOptions(CLI::App* sub, std::string* urdf, std::string* base, std::string* tip);
+
+// A CLI11 check: a finite number within [lo, hi] (CLI11's Range lets nan and inf through).
+// The limits show in --help.
+CLI::Validator Finite(double lo, double hi);
+
+// Throws RunFailure (exit 1) naming `path` and the system error when the stream failed
+// (a full disk, an I/O error): call after the last write, before reporting success.
+void CheckWritten(std::ostream& out, const std::string& path);
+// A CLI11 check for a finite number in [lo, hi] ((lo, hi] when lo_open): rejects nan, inf and
+// absurd values with a message CLI11 prefixes with the option's name (exit 2).
+CLI::Validator FiniteIn(double lo, double hi, bool lo_open);
+// The same three options for subcommands that load a scenario: each given one overrides the
+// scenario's urdf / base / tip field (as --set urdf=... would; the path made absolute first).
+void AddScenarioChainOptions(CLI::App* sub, std::vector<std::string>* sets);
 
 // Absolute path of a file in the source tree's assets/ (for defaults such as the arm URDF).
 std::string AssetPath(const std::string& relative);

@@ -19,7 +19,11 @@ double Sign(double v) { return (v > 0) - (v < 0); }
 // ----------------------------------------------------------------------------------------------
 ControllerBase::ControllerBase(std::string name, const ArmModel& nominal,
                                const std::string& gain_set)
-    : name_(std::move(name)), model_(nominal), data_(nominal), n_(nominal.dof()) {
+    : name_(std::move(name)),
+      nominal_(std::make_shared<const ArmModel>(nominal)),
+      model_(*nominal_),
+      data_(*nominal_),
+      n_(nominal_->dof()) {
   if (IsPaper(gain_set)) {
     g_ = CommonGains{};  // Lambda 15, eps_N 2, b_d 0.1, c 60, sign(r), unscaled; K_v 10 (not
                          // given by the paper)
@@ -35,11 +39,11 @@ ControllerBase::ControllerBase(std::string name, const ArmModel& nominal,
     g_.ndo_c = 150;
   }
   const int n = n_;
-  for (Eigen::VectorXd* v :
-       {&e_, &ed_, &r_, &xi1_, &xi2_, &s_, &robust_, &tau_, &tau_prev_, &h_, &tmp_, &G_, &kr_})
+  for (Eigen::VectorXd* v : {&e_, &ed_, &r_, &xi1_, &xi2_, &s_, &robust_, &tau_, &tau_prev_, &h_,
+                             &tmp_, &G_, &kr_, &zero_})
     v->setZero(n);
+  effort_ = nominal.EffortLimits();
   M_.setZero(n, n);
-  C_.setZero(n, n);
   ndo_.Resize(n);
   for (Eigen::VectorXd* v : {&diag_.r, &diag_.rho_hat, &diag_.f_hat, &diag_.f_true_nominal})
     v->setZero(n);
@@ -50,6 +54,7 @@ void ControllerBase::Reset(const Eigen::VectorXd& q0, const Eigen::VectorXd& qd0
   tau_.setZero();
   tau_prev_.setZero();
   ndo_.Reset(qd0);
+  ndo_was_on_ = UsesNdo();
   diag_.r.setZero();
   diag_.rho_hat.setZero();
   diag_.f_hat.setZero();
@@ -66,9 +71,13 @@ const Eigen::VectorXd& ControllerBase::Update(const Measured& x, const JointRefe
   r_ = ed_ + lambda * e_;         // Eq. 14
   xi1_ = ref.qdd + lambda * ed_;  // Eq. 33
   xi2_ = ref.qd + lambda * e_;
-  M_ = MassMatrix(model_, data_, x.q);
-  C_ = CoriolisMatrix(model_, data_, x.q, x.qd);
-  G_ = GravityTorques(model_, data_, x.q);
+  // One kinematics pass at q shared by M, G, J, FK and the two products with C (never formed).
+  ComputeKinematicTerms(model_, data_, x.q);
+  M_ = data_.M;
+  G_ = data_.G;
+  h_ = MCGProduct(model_, data_, x.qd, x.qd, zero_);  // C q_dot + G
+  // f(x) of Eq. 16 on the nominal model, no F: M xi1 + C xi2 + G.
+  diag_.f_true_nominal = MCGProduct(model_, data_, x.qd, xi2_, xi1_);
   if (g_.inertia_scale != 0) {
     s_ = M_.diagonal();
   } else {
@@ -87,20 +96,18 @@ const Eigen::VectorXd& ControllerBase::Update(const Measured& x, const JointRefe
     robust_ = tmp_;
   }
   const bool ndo = UsesNdo();
+  if (ndo && !ndo_was_on_) ndo_.Reset(x.qd);  // switched on: start afresh, not from stale state
+  ndo_was_on_ = ndo;
   if (ndo) {
-    h_.noalias() = C_ * x.qd;
-    h_ += G_;
     ndo_.Update(M_, h_, x.qd, tau_prev_, g_.ndo_c, dt,
                 g_.ndo_method != 0 ? DisturbanceObserver::Method::kEuler
                                    : DisturbanceObserver::Method::kExact);
   }
-  diag_.f_true_nominal.noalias() = M_ * xi1_;  // f(x) of Eq. 16 on the nominal model, no F
-  diag_.f_true_nominal.noalias() += C_ * xi2_;
-  diag_.f_true_nominal += G_;
   Law(x, ref, dt);
   if (ndo) tau_ -= ndo_.rho_hat();  // Eq. 51
   diag_.saturated = g_.tau_limit > 0 && tau_.cwiseAbs().maxCoeff() > g_.tau_limit;
   if (g_.tau_limit > 0) tau_ = tau_.cwiseMax(-g_.tau_limit).cwiseMin(g_.tau_limit);
+  if (g_.effort_limit != 0) tau_ = tau_.cwiseMax(-effort_).cwiseMin(effort_);
   tau_prev_ = tau_;
   diag_.r = r_;
   if (ndo) {
@@ -124,6 +131,7 @@ std::vector<ParamInfo> ControllerBase::Params() {
       {"ndo_c", &g_.ndo_c, 0.1, 1000, "NDO gain c (L = c M^-1, p = c q_dot), Eq. 50", true},
       {"ndo_method", &g_.ndo_method, 0, 1, "NDO discretization: 0 exact, 1 forward Euler"},
       {"tau_limit", &g_.tau_limit, 0, 200, "torque clamp |tau_i| (N m); 0 = none"},
+      {"effort_limit", &g_.effort_limit, 0, 1, "1: clamp |tau_i| at the URDF's effort limit"},
   };
 }
 
@@ -136,8 +144,7 @@ ComputedTorque::ComputedTorque(const ArmModel& m, const std::string& gs)
 void ComputedTorque::Law(const Measured& x, const JointReference&, double) {
   tmp_ = xi1_ + g_.kv * r_;  // qdd_d + (Lambda + kv) e_dot + kv Lambda e
   tau_.noalias() = M_ * tmp_;
-  tau_.noalias() += C_ * x.qd;
-  tau_ += G_;
+  tau_ += h_;  // C q_dot + G
 }
 
 // ----------------------------------------------------------------------------------------------
@@ -149,9 +156,7 @@ SlidingMode::SlidingMode(const std::string& name, const ArmModel& m, const std::
 }
 
 void SlidingMode::Law(const Measured&, const JointReference&, double) {
-  tau_.noalias() = M_ * xi1_;  // nominal equivalent control: f_nominal(x)
-  tau_.noalias() += C_ * xi2_;
-  tau_ += G_;
+  tau_ = diag_.f_true_nominal;  // nominal equivalent control: M xi1 + C xi2 + G
   diag_.f_hat = tau_;
   tau_ += kr_ + robust_;
 }
@@ -220,6 +225,17 @@ RbfNdo::RbfNdo(const ArmModel& m, const std::string& gs) : ControllerBase("rbf_n
     F_F_ = 300;   // regressor 1; the friction the observer leaves
     k_M_ = k_C_ = k_G_ = k_F_ = 0.001;
     prior_ = 0;
+    if (m.dof() > 6) {
+      // The model-free design above was tuned on the paper's 6-DOF arm; on the real 7-joint
+      // arm the project's variant (prior 1, the nominal model in f_hat) is the measured default.
+      prior_ = 1;
+      // The real 7-joint arm (assets/r7f_right_arm.urdf): its 10 N m effort limits saturate
+      // under the paper's disturbances, and the weights wind up on the saturated error (F 5,
+      // k 0.01 drift to 0.2 m RMS on real_arm_spiral). Slower learning and a strong
+      // e-modification keep them bounded: F 3, k 5 measured 0.04 mm RMS there (docs/real-arm.md).
+      F_M_ = F_C_ = F_G_ = F_F_ = 3;
+      k_M_ = k_C_ = k_G_ = k_F_ = 5;
+    }
   }
   const int n = n_;
   Mhat_.setZero(n, n);
@@ -355,7 +371,7 @@ void RbfNdo::Law(const Measured& x, const JointReference&, double dt) {
     diag_.err_G = Ghat_.norm();
   } else {
     diag_.err_M = (Mhat_ - M_).norm();
-    diag_.err_C = (Chat_ - C_).norm();
+    diag_.err_C = (Chat_ - CoriolisMatrix(model_, data_, x.q, x.qd)).norm();
     diag_.err_G = (Ghat_ - G_).norm();
   }
   tau_ = f_hat_ + kr_ + robust_;  // Eq. 24

@@ -32,6 +32,7 @@ struct CommonGains {
   double ndo_c = 60;            // NDO gain c (L = c M^-1, p = c q_dot)
   double ndo_method = 0;        // 0 exact per period, 1 forward Euler on Eq. 50
   double tau_limit = 0;         // |tau_i| clamp (N m); 0 = none
+  double effort_limit = 1;      // 1: |tau_i| clamped at the URDF's <limit effort> of joint i
 };
 
 // Shared state and the common parts of Update().
@@ -46,22 +47,29 @@ class ControllerBase : public Controller {
   CommonGains& gains() { return g_; }
 
  protected:
-  // Fills tau_ from the quantities computed by Update (e_, ed_, r_, xi1_, xi2_, M_, C_, G_,
-  // s_, kr_ = K_v r, robust_ = v, rho_hat). Allocation-free.
+  // Fills tau_ from the quantities computed by Update (e_, ed_, r_, xi1_, xi2_, M_, G_,
+  // h_ = C q_dot + G, diag_.f_true_nominal = M xi1 + C xi2 + G, s_, kr_ = K_v r,
+  // robust_ = v, rho_hat). Allocation-free.
   virtual void Law(const Measured& x, const JointReference& ref, double dt) = 0;
   virtual void ResetLaw() {}
-  virtual bool UsesNdo() const { return true; }
+  // Every controller has the observer; ndo_on switches it (off: rho_hat = 0, not subtracted).
+  bool UsesNdo() const { return g_.ndo_on != 0; }
   virtual bool UsesCoriolis() const { return true; }
 
   std::string name_;
+  // The controller's own copy of its nominal model, so that a temporary argument
+  // (MakeController(name, ScaleInertia(arm, 1.5))) does not dangle.
+  std::shared_ptr<const ArmModel> nominal_;
   const ArmModel& model_;
   ArmData data_;
   int n_;
   CommonGains g_;
-  Eigen::VectorXd e_, ed_, r_, xi1_, xi2_, s_, robust_, kr_, tau_, tau_prev_, h_, tmp_;
-  Eigen::MatrixXd M_, C_;
+  Eigen::VectorXd e_, ed_, r_, xi1_, xi2_, s_, robust_, kr_, tau_, tau_prev_, h_, tmp_, zero_;
+  Eigen::MatrixXd M_;
   Eigen::VectorXd G_;
+  Eigen::VectorXd effort_;  // the model's effort limits (+inf where none)
   DisturbanceObserver ndo_;
+  bool ndo_was_on_ = false;
   Diagnostics diag_;
 };
 
@@ -73,7 +81,6 @@ class ComputedTorque : public ControllerBase {
 
  protected:
   void Law(const Measured& x, const JointReference& ref, double dt) override;
-  bool UsesNdo() const override { return g_.ndo_on != 0; }
 };
 
 // smc_ndo: nominal equivalent control + K_v r + robust - rho_hat;
@@ -84,7 +91,6 @@ class SlidingMode : public ControllerBase {
 
  protected:
   void Law(const Measured& x, const JointReference& ref, double dt) override;
-  bool UsesNdo() const override { return g_.ndo_on != 0; }
 };
 
 // pd_ndo: K_v r (a PD: K_p = K_v Lambda, K_d = K_v) + G_nominal - rho_hat.
@@ -103,6 +109,7 @@ class PdNdo : public ControllerBase {
 // inference, centre-average defuzzification: normalized basis xi_i, 25 rules) approximates
 // the joint's share of f(x): f_hat_i = theta_i^T xi_i(q_i, q_dot_i);
 //   tau_i = f_hat_i + K_v r_i + v_i,   theta_i_dot = gamma s_i r_i xi_i - k gamma |r_i| theta_i.
+// No NDO by default (ndo_on = 0); ndo_on = 1 subtracts rho_hat as in every other controller.
 class FuzzySlidingMode : public ControllerBase {
  public:
   FuzzySlidingMode(const ArmModel& m, const std::string& gs);
@@ -111,7 +118,6 @@ class FuzzySlidingMode : public ControllerBase {
  protected:
   void Law(const Measured& x, const JointReference& ref, double dt) override;
   void ResetLaw() override;
-  bool UsesNdo() const override { return false; }
   bool UsesCoriolis() const override { return false; }
 
  private:

@@ -13,6 +13,7 @@ PKGS=(
   libnlopt-cxx-dev
   slurm-wlm munge
   clang-format ccache
+  clang libclang-rt-14-dev
   xvfb xauth xdotool x11-utils x11-xkb-utils xkb-data xfonts-base imagemagick mesa-utils
   libgl1-mesa-dri fonts-dejavu-core
 )

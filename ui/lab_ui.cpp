@@ -43,6 +43,7 @@ LabUi::LabUi(const HotKeys& keys, const std::string& config_dir, const std::stri
 LabUi::~LabUi() = default;
 
 std::string LabUi::link_state() const { return link_->state(); }
+void LabUi::SetLinkChannel(LinkChannel* channel) { link_->SetChannel(channel); }
 
 bool LabUi::TakeSettingsChanged() {
   const bool c = settings_dirty_;
@@ -91,17 +92,18 @@ void LabUi::OnScene(const SceneInfo& scene) {
   if (scene.model != model_) {
     model_ = scene.model;
     data_ = std::make_unique<ArmData>(*model_);
+    const int capsules = MakeMeshStandIns(*model_).links;
+    model_note_ = capsules > 0 ? "no meshes: " + std::to_string(capsules) +
+                                     " links drawn as capsules (sized from mass and inertia)"
+                               : "";
     W_ = WorldFromBase(model_->gravity);
     scene_.model = model_.get();
   }
   if (new_scenario && !scene.scenario_path.empty()) {
-    const Settings keep = settings_;
-    settings_ = scene.initial;
-    settings_.rtf = keep.rtf;
-    settings_.as_fast_as_possible = keep.as_fast_as_possible;
-    settings_.loop_trajectory = keep.loop_trajectory || scene.initial.loop_trajectory;
-    settings_.version = keep.version;
-    Changed();
+    if (scene.loop_trajectory && !settings_.loop_trajectory) {
+      settings_.loop_trajectory = true;
+      Changed();
+    }
     last_scenario_ = scene.scenario_path;
     scenario_input_ = scene.scenario_path;
     history_->Clear();
@@ -177,7 +179,7 @@ void LabUi::Draw(const Snapshot& snap, const FrameInfo& frame) {
   requests_.screenshot = false;
   rects_.clear();
   plot_bgs_.clear();
-  link_->Update(snap);
+  link_->Update();
   if (!snap.diverged && !scene_params_restored_ && have_scene_ && !params_.empty()) {
     // First scene: restore the gains saved by the previous run for this controller.
     scene_params_restored_ = true;
@@ -240,7 +242,7 @@ void LabUi::DrawControls(const Snapshot& snap) {
     tab("Controller", "tab:controller", [&] { DrawController(snap); });
     tab("Disturbances", "tab:disturbances", [&] { DrawDisturbances(snap); });
     tab("Scenario", "tab:scenario", [&] { DrawSimulation(snap); });
-    tab("Robot link", "tab:link", [&] { link_->Draw(snap, scene_info_); });
+    tab("Robot link", "tab:link", [&] { link_->Draw(scene_info_); });
     ImGui::EndTabBar();
   }
   ImGui::SetCursorPosY(ImGui::GetWindowHeight() - metrics_h);
@@ -337,6 +339,7 @@ void LabUi::DrawOverlay(const Snapshot& snap, const FrameInfo& frame) {
     ImGui::Text("|e_p| %.3f mm   |tau|max %.1f N m", (snap.p_d - snap.p).norm() * 1e3,
                 snap.tau.size() ? snap.tau.cwiseAbs().maxCoeff() : 0.0);
     ImGui::TextDisabled("%.0f fps  %.2f ms/frame", frame.fps, frame.frame_ms);
+    if (!model_note_.empty()) ImGui::TextDisabled("%s", model_note_.c_str());
   }
   ImGui::End();
   if (snap.diverged || snap.finished || snap.status[0]) {

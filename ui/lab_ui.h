@@ -6,6 +6,7 @@
 #include <imgui.h>
 
 #include <Eigen/Geometry>
+#include <array>
 #include <map>
 #include <memory>
 #include <string>
@@ -20,6 +21,7 @@
 namespace armlab::ui {
 
 class LinkPanel;
+class LinkChannel;
 
 // Key codes of the window system (the app passes GLFW's), for the lab's shortcuts.
 struct HotKeys {
@@ -80,8 +82,11 @@ class LabUi {
   const std::vector<ImVec4>& plot_backgrounds() const { return plot_bgs_; }
   const std::vector<ParamView>& params() const { return params_; }
   std::string link_state() const;
+  // The robot link's loop (app/gui/link_loop.h); none: the link tab says it is not built.
+  void SetLinkChannel(LinkChannel* channel);
 
  private:
+  std::string model_note_;  // e.g. "no meshes: 8 links drawn as capsules"
   void Remember(const char* name);
   void DrawMenu(const Snapshot& snap, const FrameInfo& frame);
   void DrawControls(const Snapshot& snap);
@@ -100,6 +105,8 @@ class LabUi {
   void Post(CommandType t, int index = 0, double value = 0.0, const std::string& path = "");
   void PostParam(const ParamView& p);  // by name, for the table the UI drew
   void SyncParams(const Snapshot& snap);
+  void DrawParam(ParamView& p);
+  void DrawGainSetChooser(const Snapshot& snap);
   void Changed() {
     ++settings_.version;
     settings_dirty_ = true;
@@ -125,6 +132,12 @@ class LabUi {
   bool have_scene_ = false;
   std::vector<ParamView> params_;
   std::string active_param_;  // the gain widget being dragged (keeps its own value)
+  // Disturbances as drawn: the snapshot's values, except the widget being dragged.
+  static constexpr int kUncertaintyWidget = 1000;
+  std::array<double, kDisturbances> dist_shown_{};
+  double uncertainty_shown_ = 0.0;
+  int dist_active_ = -1;
+  bool force_held_ = false;
   std::map<std::string, std::map<std::string, double>> saved_gains_;     // per controller
   std::map<std::string, std::map<std::string, double>> scenario_gains_;  // as first seen
   std::string restored_note_;

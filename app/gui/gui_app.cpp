@@ -19,6 +19,7 @@
 #include <vector>
 
 #include "app/command.h"
+#include "app/gui/link_loop.h"
 #include "app/gui/sim_loop.h"
 #include "engine/sim/scenario.h"
 #include "ui/gl.h"
@@ -165,11 +166,14 @@ int RunGui(const GuiOptions& opt) {
   keys.kp_sub = GLFW_KEY_KP_SUBTRACT;
   ui::LabUi lab(keys, config_dir, app::AssetPath("scenarios"));
   lab.LoadConfig();
+  // A given --scenario is used or refused as `armlab run` would (exit 2, the same message);
+  // only without one does the window fall back from the last session's to the paper's.
   std::string scenario = opt.scenario;
-  if (scenario.empty()) scenario = lab.last_scenario();
-  if (scenario.empty() || !fs::exists(scenario))
-    scenario = app::AssetPath("scenarios/paper_spiral.json");
-  if (!fs::exists(scenario)) throw app::InputError("gui: scenario file not found: " + scenario);
+  if (scenario.empty()) {
+    scenario = lab.last_scenario();
+    if (scenario.empty() || !fs::exists(scenario))
+      scenario = app::AssetPath("scenarios/paper_spiral.json");
+  }
   sim::LoadScenario(scenario);  // bad input: ScenarioError names the file and field (exit 2)
 
   glfwWindowHint(GLFW_CONTEXT_VERSION_MAJOR, 3);
@@ -213,8 +217,18 @@ int RunGui(const GuiOptions& opt) {
   if (!renderer.Init())
     throw app::RunFailure(std::string("gui: shader error: ") + renderer.error());
 
-  SimLoop loop;
+  auto loop_owner = std::make_unique<SimLoop>();  // its rings are a few MB: not on the stack
+  SimLoop& loop = *loop_owner;
   loop.Start(scenario, opt.paused, opt.realtime);
+  // The robot link's loop mirrors the simulated arm's joints (its own thread, at 100 Hz).
+  LinkLoop link_loop([&loop, snap = std::make_shared<ui::Snapshot>()](ui::LinkJoints* q) {
+    loop.CopySnapshot(snap.get());
+    if (snap->q.size() != 6) return false;  // the link drives the paper's six joints
+    *q = snap->q;
+    return true;
+  });
+  link_loop.Start();
+  lab.SetLinkChannel(&link_loop);
   double startup_cpu_s = 0;  // process CPU before the first frame (window, fonts, shaders)
   {
     rusage ru{};
@@ -358,6 +372,8 @@ int RunGui(const GuiOptions& opt) {
     if (time_up || lab.requests().quit) quit = true;
   }
   const double wall = std::chrono::duration<double>(Clock::now() - t_start).count();
+  lab.SetLinkChannel(nullptr);
+  link_loop.Stop();
   loop.Stop();
   lab.SaveConfig();
 

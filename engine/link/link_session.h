@@ -37,6 +37,7 @@
 
 #include "engine/link/link_error.h"
 #include "engine/link/real_limits.h"
+#include "engine/model/robot_interface.h"
 
 namespace armlab::link {
 
@@ -78,6 +79,9 @@ struct LinkConfig {
 // It is called from the link thread once per tick: it must be quick, must not block, and must
 // only read data nobody else changes (capture an immutable copy of the trajectory).
 using DesiredTrajectory = std::function<bool(double t, DhJoints* q_d)>;
+// The same in the real joints r_shoulder_p .. r_wrist_r (rad), streamed without the D-H
+// mapping (r_wrist_r included): for trajectories of the real arm's own model.
+using RealTrajectory = std::function<bool(double t, RealJoints* q_d)>;
 
 struct LinkStats {
   std::uint64_t ticks = 0;       // link periods run since Connect()
@@ -129,6 +133,9 @@ struct LinkSample {
   bool sent_motion = false;  // a 0x14 with new targets went out in this tick
   double rtt_s = -1.0;       // round trip of this tick's reply, -1 when none
   std::uint16_t status_word = 0;
+  RealJoints q_desired_real{};  // the same three in the real joints r_shoulder_p .. r_wrist_r
+  RealJoints q_commanded_real{};
+  RealJoints q_measured_real{};
 };
 
 struct LinkEvent {
@@ -136,10 +143,18 @@ struct LinkEvent {
   std::string text;
 };
 
-class LinkSession {
+// "<what>: state <state> (<alarm reason>)": what happened, for messages.
+std::string StateText(const LinkSnapshot& snap, const char* what);
+
+// The link is also a RobotInterface (engine/model/robot_interface.h) with position commands
+// (the paper's six D-H joints): Configure() = Connect(config()), Activate() = Enable(),
+// Deactivate() = Disable(), Read() = the measured joints (no velocity: qd is empty),
+// Write(q) = SetDesired(q) while enabled in Mirror mode; alarm and hang-up are kFault.
+class LinkSession final : public RobotInterface {
  public:
   LinkSession();
-  ~LinkSession();  // Disconnect(): servo off, best effort
+  explicit LinkSession(const LinkConfig& config);  // for Configure()
+  ~LinkSession() override;                         // Disconnect(): servo off, best effort
   LinkSession(const LinkSession&) = delete;
   LinkSession& operator=(const LinkSession&) = delete;
 
@@ -164,6 +179,8 @@ class LinkSession {
   void SetDesired(const DhJoints& q_d);
   // Execute trajectory; takes effect at the next StartExecute().
   void SetTrajectory(DesiredTrajectory q_d);
+  // Execute trajectory in the real joints (no D-H mapping); replaces SetTrajectory's.
+  void SetRealTrajectory(RealTrajectory q_d);
   // Approach q_d(0) under the velocity limits, then stream q_d(t). Needs kEnabled + kExecute.
   bool StartExecute(std::string* why = nullptr);
 
@@ -177,7 +194,23 @@ class LinkSession {
   // The in-process emulator when device == "emu", else nullptr (tests read its log).
   BoardEmulator* Emulator();
 
+  // The configuration Configure() connects with (the last one given to Connect()).
+  const LinkConfig& config() const { return config_; }
+  void SetConfig(const LinkConfig& config) { config_ = config; }
+
+  // RobotInterface.
+  int dof() const override { return 6; }
+  CommandKind command_kind() const override { return CommandKind::kPosition; }
+  bool Configure(std::string* why) override;
+  bool Activate(std::string* why) override { return Enable(why); }
+  void Deactivate() override { Disable(); }
+  bool Read(JointState* out) override;
+  bool Write(const Eigen::VectorXd& q_d) override;
+  RobotLifecycle lifecycle() const override;
+  std::string StatusText() const override;
+
  private:
+  LinkConfig config_;
   struct Impl;
   std::unique_ptr<Impl> impl_;
 };

@@ -3,7 +3,8 @@
 namespace armlab::sim {
 
 void Sample::Resize(int n) {
-  for (Eigen::VectorXd* v : {&q_d, &qd_d, &q, &qd, &e, &tau, &r, &rho, &rho_hat, &f_hat, &f}) {
+  for (Eigen::VectorXd* v :
+       {&q_d, &qd_d, &q, &qd, &e, &tau, &r, &rho, &rho_hat, &rho_lumped, &f_hat, &f}) {
     v->setZero(n);
   }
 }
@@ -97,6 +98,7 @@ std::vector<Channel> RecordChannels(int n) {
   scalar("e_rot_rad", "e_rot", "rad", &Sample::e_rot, true);
   block("tau", "_Nm", "N m", &Sample::tau, true);
   block("rho_hat", "_Nm", "N m", &Sample::rho_hat, true);
+  block("rho_lumped", "_Nm", "N m", &Sample::rho_lumped, true);
   block("rho", "_Nm", "N m", &Sample::rho, true);
   block("f_hat", "_Nm", "N m", &Sample::f_hat, true);
   block("f", "_Nm", "N m", &Sample::f, true);

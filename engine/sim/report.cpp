@@ -4,6 +4,9 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <nlohmann/json.hpp>
+
+#include "engine/sim/output_dir.h"
 
 namespace armlab::sim {
 
@@ -37,8 +40,16 @@ PlotSeries Series(const Session& s, const std::vector<double>& t, const std::str
 
 }  // namespace
 
+const std::vector<std::string>& RunOutputNames() {
+  static const std::vector<std::string> names = {"log.csv",    "metrics.json", "tracking.svg",
+                                                 "errors.svg", "torques.svg",  "disturbance.svg",
+                                                 "sliding.svg"};
+  return names;
+}
+
 std::vector<std::string> WriteRunOutputs(const Session& s, const std::string& dir, bool csv,
-                                         bool plots) {
+                                         bool plots, const std::string& status,
+                                         const std::string& message) {
   namespace fs = std::filesystem;
   fs::create_directories(dir);
   std::vector<std::string> files;
@@ -47,9 +58,14 @@ std::vector<std::string> WriteRunOutputs(const Session& s, const std::string& di
     files.push_back(dir + "/log.csv");
   }
   {
-    std::ofstream f(dir + "/metrics.json");
-    f << MetricsJson(s);
-    if (!f) throw std::runtime_error("cannot write " + dir + "/metrics.json");
+    std::string text = MetricsJson(s);
+    if (!status.empty()) {
+      auto j = nlohmann::ordered_json::parse(text);
+      j["status"] = status;
+      if (!message.empty()) j["message"] = message;
+      text = j.dump(2) + "\n";
+    }
+    WriteTextFile(dir + "/metrics.json", text);
     files.push_back(dir + "/metrics.json");
   }
   if (!plots) return files;
@@ -116,11 +132,13 @@ std::vector<std::string> WriteRunOutputs(const Session& s, const std::string& di
     for (int j = 1; j <= n; ++j) {
       PlotPanel p;
       const std::string js = std::to_string(j);
-      p.title = "Joint " + js + ": lumped disturbance rho and NDO estimate rho_hat; f(x) and f_hat";
+      p.title = "Joint " + js +
+                ": NDO estimate rho_hat on the lumped disturbance it estimates; f(x) and f_hat";
       p.x_label = "time (s)";
       p.y_label = "N m";
-      p.series.push_back(Series(s, t, "rho_" + js + "_Nm", "rho (true)"));
+      p.series.push_back(Series(s, t, "rho_lumped_" + js + "_Nm", "rho_lumped (true)"));
       p.series.push_back(Series(s, t, "rho_hat_" + js + "_Nm", "rho_hat", true));
+      p.series.push_back(Series(s, t, "rho_" + js + "_Nm", "rho (plant only)"));
       p.series.push_back(Series(s, t, "f_" + js + "_Nm", "f (true)"));
       p.series.push_back(Series(s, t, "f_hat_" + js + "_Nm", "f_hat", true));
       panels.push_back(p);

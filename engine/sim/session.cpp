@@ -1,9 +1,12 @@
 #include "engine/sim/session.h"
 
 #include <algorithm>
+#include <cerrno>
+#include <charconv>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <ctime>
 #include <fstream>
 #include <nlohmann/json.hpp>
@@ -60,9 +63,22 @@ void WriteCsvHeader(std::FILE* f, const std::vector<std::string>& names) {
   std::fputc('\n', f);
 }
 
+// Shortest round-trip decimal of every value (std::to_chars): exact, and several times faster
+// than printf; one fwrite per row into the FILE's buffer.
 void WriteCsvRow(std::FILE* f, const double* row, int columns) {
-  for (int c = 0; c < columns; ++c) std::fprintf(f, c ? ",%.10g" : "%.10g", row[c]);
-  std::fputc('\n', f);
+  char buf[32 * 64];
+  char* p = buf;
+  char* const end = buf + sizeof buf;
+  for (int c = 0; c < columns; ++c) {
+    if (end - p < 32) {
+      std::fwrite(buf, 1, static_cast<size_t>(p - buf), f);
+      p = buf;
+    }
+    if (c) *p++ = ',';
+    p = std::to_chars(p, end, row[c]).ptr;
+  }
+  *p++ = '\n';
+  std::fwrite(buf, 1, static_cast<size_t>(p - buf), f);
 }
 
 int LogLayout::Column(const std::string& name) const {
@@ -74,37 +90,73 @@ int LogLayout::Column(const std::string& name) const {
 
 // ------------------------------------------------------------------------------------ Metrics
 
+namespace {
+
+// The one list of the scalar metrics: name (metrics.json, expect blocks), unit, value.
+struct MetricEntry {
+  const char* name;
+  const char* unit;  // nullptr: listed without a unit entry
+  double (*get)(const Metrics&);
+};
+constexpr MetricEntry kMetrics[] = {
+    {"mse_x", "m^2 (Eq. 54: sum e^2 / n per Cartesian axis)",
+     [](const Metrics& m) { return m.mse_m2.x(); }},
+    {"mse_y", nullptr, [](const Metrics& m) { return m.mse_m2.y(); }},
+    {"mse_z", nullptr, [](const Metrics& m) { return m.mse_m2.z(); }},
+    {"rms_x", "m", [](const Metrics& m) { return m.rms_m.x(); }},
+    {"rms_y", nullptr, [](const Metrics& m) { return m.rms_m.y(); }},
+    {"rms_z", nullptr, [](const Metrics& m) { return m.rms_m.z(); }},
+    {"max_abs_x", "m", [](const Metrics& m) { return m.max_abs_m.x(); }},
+    {"max_abs_y", nullptr, [](const Metrics& m) { return m.max_abs_m.y(); }},
+    {"max_abs_z", nullptr, [](const Metrics& m) { return m.max_abs_m.z(); }},
+    {"max_error", "m (max Euclidean tip position error)",
+     [](const Metrics& m) { return m.max_error_m; }},
+    {"rms_rotation", "rad", [](const Metrics& m) { return m.rms_rotation_rad; }},
+    {"joint_rms_max", "rad",
+     [](const Metrics& m) { return m.joint_rms_rad.size() ? m.joint_rms_rad.maxCoeff() : 0.0; }},
+    {"peak_torque", "N m", [](const Metrics& m) { return m.peak_torque_max_Nm; }},
+    {"chatter", "N m per tick: mean over ticks of mean_j |tau_j(k) - tau_j(k-1)|",
+     [](const Metrics& m) { return m.chatter_Nm; }},
+    {"wall_time", "s (stepping only, the reference IK excluded)",
+     [](const Metrics& m) { return m.wall_time_s; }},
+    {"real_time_factor", "sim time / wall time",
+     [](const Metrics& m) { return m.real_time_factor; }},
+    {"cpu_time", "s (thread CPU time in Step())", [](const Metrics& m) { return m.cpu_time_s; }},
+    {"real_time_factor_cpu", "sim time / CPU time",
+     [](const Metrics& m) { return m.real_time_factor_cpu; }},
+    {"sim_time", nullptr, [](const Metrics& m) { return m.sim_time_s; }},
+};
+
+}  // namespace
+
 std::vector<std::pair<std::string, double>> Metrics::Named() const {
-  return {{"mse_x", mse_m2.x()},
-          {"mse_y", mse_m2.y()},
-          {"mse_z", mse_m2.z()},
-          {"rms_x", rms_m.x()},
-          {"rms_y", rms_m.y()},
-          {"rms_z", rms_m.z()},
-          {"max_abs_x", max_abs_m.x()},
-          {"max_abs_y", max_abs_m.y()},
-          {"max_abs_z", max_abs_m.z()},
-          {"max_error", max_error_m},
-          {"rms_rotation", rms_rotation_rad},
-          {"joint_rms_max", joint_rms_rad.size() ? joint_rms_rad.maxCoeff() : 0.0},
-          {"peak_torque", peak_torque_max_Nm},
-          {"chatter", chatter_Nm},
-          {"wall_time", wall_time_s},
-          {"real_time_factor", real_time_factor},
-          {"cpu_time", cpu_time_s},
-          {"real_time_factor_cpu", real_time_factor_cpu},
-          {"sim_time", sim_time_s}};
+  std::vector<std::pair<std::string, double>> out;
+  for (const MetricEntry& e : kMetrics) out.emplace_back(e.name, e.get(*this));
+  return out;
+}
+
+std::vector<std::pair<std::string, std::string>> Metrics::Units() {
+  std::vector<std::pair<std::string, std::string>> out;
+  for (const MetricEntry& e : kMetrics) {
+    if (!e.unit) continue;
+    std::string name = e.name;  // "mse_x" -> "mse" (the unit of the three axes)
+    if (name.size() > 2 && name.compare(name.size() - 2, 2, "_x") == 0)
+      name.resize(name.size() - 2);
+    out.emplace_back(name, e.unit);
+  }
+  return out;
 }
 
 // -------------------------------------------------------------------------------------- Impl
 
 struct Session::Impl {
   std::unique_ptr<BulletPlant> plant;
-  Eigen::VectorXd friction_set_c, friction_set_v;  // what the plant has (set on change only)
   std::unique_ptr<ArmData> data;                   // true model workspace (FK of q, true f)
+  const ArmModel* controller_model = nullptr;      // the model the controller was built on
+  std::unique_ptr<ArmData> controller_data;        // its workspace (for rho_lumped)
   control::Measured x;
   control::JointReference ref;
-  Eigen::VectorXd tau_applied, tau_ext, tau_prev, e_dot, xi1, xi2, friction;
+  Eigen::VectorXd tau_applied, tau_ext, tau_prev, e_dot, xi1, xi2, qdd, q_mid, qd_mid;
   Eigen::VectorXd zero;
   const double* lambda = nullptr;  // the controller's Lambda (for the true f), if it has one
   std::mt19937_64 rng;
@@ -114,6 +166,8 @@ struct Session::Impl {
   Eigen::VectorXd sum_joint_e2;
   double sum_rot2 = 0.0, sum_chatter = 0.0;
   long chatter_count = 0;
+  Eigen::VectorXd sum_ndo_err2, sum_lumped2;  // after Metrics::kNdoSettle_s
+  long ndo_count = 0;
   // One-shot injections.
   double step_until = -1.0;
   Eigen::Vector3d step_force = Eigen::Vector3d::Zero();
@@ -129,10 +183,6 @@ Eigen::VectorXd Resized(const Eigen::VectorXd& v, int n, double fill) {
   if (v.size() == n) return v;
   if (v.size() == 1) return Eigen::VectorXd::Constant(n, v[0]);
   return Eigen::VectorXd::Constant(n, fill);
-}
-
-Eigen::Vector3d GravityOf(const std::string& name) {
-  return name == "-z0" ? R7Mapping::NaiveGravity() : R7Mapping::Fitted().Gravity();
 }
 
 }  // namespace
@@ -151,7 +201,8 @@ LogLayout MakeLayout(int n) {
   L.q_d = first("q_d"), L.q = first("q"), L.qd_d = first("qd_d"), L.qd = first("qd");
   L.e = first("e"), L.p_d = first("p_d"), L.p = first("p"), L.quat_d = first("R_d");
   L.quat = first("R"), L.e_p = first("e_p"), L.e_rot = first("e_rot"), L.tau = first("tau");
-  L.rho_hat = first("rho_hat"), L.rho = first("rho"), L.f_hat = first("f_hat");
+  L.rho_hat = first("rho_hat"), L.rho_lumped = first("rho_lumped"), L.rho = first("rho"),
+  L.f_hat = first("f_hat");
   L.f = first("f"), L.r = first("r"), L.w_norm = first("w_norm"), L.f_ext = first("f_ext");
   return L;
 }
@@ -170,14 +221,35 @@ const char* ToString(ParamStatus status) {
   return "rejected";
 }
 
+std::shared_ptr<const Reference> BuildSharedReference(const Scenario& scenario) {
+  ArmModel model = LoadUrdf(scenario.urdf);
+  model.gravity = GravityOf(scenario.gravity);
+  return std::make_shared<const Reference>(BuildReference(scenario, model));
+}
+
 Session::Session(const Scenario& scenario, const SessionOptions& options)
+    : Session(scenario, nullptr, options) {}
+
+Session::Session(const Scenario& scenario, std::shared_ptr<const Reference> reference,
+                 const SessionOptions& options)
     : scenario_(scenario), options_(options), impl_(std::make_unique<Impl>()) {
-  ArmModel model = LoadUrdf(scenario_.urdf);
-  model.gravity = GravityOf(scenario_.gravity);
+  ArmModel model = LoadScenarioModel(scenario_);
   true_model_ = std::make_unique<ArmModel>(std::move(model));
   const int n = true_model_->dof();
-  reference_ = BuildReference(scenario_, *true_model_);
-  if (reference_.size() == 0)
+  if (reference) {
+    // A shared reference must be the one this scenario would build (same arm, rate, length).
+    const double dt = 1.0 / scenario_.rates.control_hz;
+    if (reference->size() == 0 || reference->q[0].size() != n ||
+        std::abs(reference->dt - dt) > 1e-12 * dt ||
+        reference->size() != static_cast<size_t>(std::llround(scenario_.duration_s / dt))) {
+      throw ScenarioError(scenario_.path +
+                          ": the shared reference was built for another arm, rate or duration");
+    }
+    reference_ = std::move(reference);
+  } else {
+    reference_ = std::make_shared<const Reference>(BuildReference(scenario_, *true_model_));
+  }
+  if (reference_->size() == 0)
     throw ScenarioError(scenario_.path + ": duration_s shorter than one tick");
 
   Disturbances& d = disturbances_ = scenario_.disturbances;
@@ -188,7 +260,7 @@ Session::Session(const Scenario& scenario, const SessionOptions& options)
   d.tau_phase_rad = Resized(d.tau_phase_rad, n, 0.0);
 
   Impl& m = *impl_;
-  m.dt = reference_.dt;
+  m.dt = reference_->dt;
   m.gravity_dir = true_model_->gravity.normalized();
   PlantOptions po;
   po.dt = m.dt;
@@ -200,21 +272,28 @@ Session::Session(const Scenario& scenario, const SessionOptions& options)
                         scenario_.rates.integrator + "' (known: rk4, euler)");
   }
   m.plant = std::make_unique<BulletPlant>(*true_model_, po);
-  m.friction_set_c = d.coulomb_Nm;
-  m.friction_set_v = d.viscous_Nms;
   m.plant->SetFriction(d.coulomb_Nm, d.viscous_Nms);
+  // The interactive force starts as the scenario's step force.
+  if (d.force_step.magnitude_N > 0) tip_force_.magnitude_N = d.force_step.magnitude_N;
+  tip_force_.along_gravity = d.force_step.along_gravity;
+  if (d.force_step.direction.norm() > 1e-9) tip_force_.direction = d.force_step.direction;
+  if (std::isfinite(d.force_step.duration_s) && d.force_step.duration_s > 0) {
+    tip_force_.duration_s = d.force_step.duration_s;
+  }
+  UpdateTipForce();
   m.data = std::make_unique<ArmData>(*true_model_);
   m.x.q = m.x.qd = Eigen::VectorXd::Zero(n);
   m.ref.q = m.ref.qd = m.ref.qdd = Eigen::VectorXd::Zero(n);
-  m.tau_applied = m.tau_ext = m.tau_prev = m.e_dot = m.xi1 = m.xi2 = m.friction = m.zero =
-      Eigen::VectorXd::Zero(n);
-  m.sum_joint_e2 = Eigen::VectorXd::Zero(n);
+  m.tau_applied = m.tau_ext = m.tau_prev = m.e_dot = m.xi1 = m.xi2 = m.qdd = m.q_mid = m.qd_mid =
+      m.zero = Eigen::VectorXd::Zero(n);
+  m.sum_joint_e2 = m.sum_ndo_err2 = m.sum_lumped2 = Eigen::VectorXd::Zero(n);
 
   sample_.Resize(n);
   metrics_.joint_rms_rad = metrics_.peak_torque_Nm = Eigen::VectorXd::Zero(n);
+  metrics_.ndo_error_rms_Nm = metrics_.rho_lumped_rms_Nm = Eigen::VectorXd::Zero(n);
 
   layout_ = MakeLayout(n);
-  const size_t capacity = options_.log_capacity ? options_.log_capacity : reference_.size();
+  const size_t capacity = options_.log_capacity ? options_.log_capacity : reference_->size();
   log_.Configure(static_cast<int>(layout_.names.size()), capacity, options_.log_ring);
 
   uncertainty_ = scenario_.model_uncertainty;
@@ -324,23 +403,24 @@ void Session::ResetController() {
 void Session::BuildController(const std::string& name, const std::string& gain_set,
                               const std::vector<std::pair<std::string, double>>* carry) {
   std::unique_ptr<control::Controller> c;
+  // Computed torque is the ideal baseline: it gets the exact (true) model.
+  const ArmModel& model = name == "ctc" ? *true_model_ : *nominal_model_;
   try {
-    // Computed torque is the ideal baseline: it gets the exact (true) model.
-    const ArmModel& model = name == "ctc" ? *true_model_ : *nominal_model_;
     c = control::MakeController(name, model, gain_set);
   } catch (const std::invalid_argument& e) {
     std::string known;
     for (const auto& k : control::ControllerNames()) known += (known.empty() ? "" : ", ") + k;
-    throw ScenarioError(scenario_.path + ": field 'controller.name': unknown controller '" + name +
+    const std::string shown = name.size() > 60 ? name.substr(0, 60) + "..." : name;
+    throw ScenarioError(scenario_.path + ": field 'controller.name': unknown controller '" + shown +
                         "' (known: " + known + ")");
   }
   {
     // The joint states the task visits (every 10th tick), for designs that depend on them.
-    const size_t stride = 10, count = (reference_.size() + stride - 1) / stride;
+    const size_t stride = 10, count = (reference_->size() + stride - 1) / stride;
     Eigen::MatrixXd q(dof(), count), qd(dof(), count);
     for (size_t s = 0; s < count; ++s) {
-      q.col(static_cast<Eigen::Index>(s)) = reference_.q[s * stride];
-      qd.col(static_cast<Eigen::Index>(s)) = reference_.qd[s * stride];
+      q.col(static_cast<Eigen::Index>(s)) = reference_->q[s * stride];
+      qd.col(static_cast<Eigen::Index>(s)) = reference_->qd[s * stride];
     }
     if (count > 0) c->SetOperatingRegion(q, qd);
   }
@@ -355,6 +435,8 @@ void Session::BuildController(const std::string& name, const std::string& gain_s
     }
   }
   controller_ = std::move(c);
+  impl_->controller_data = std::make_unique<ArmData>(model);
+  impl_->controller_model = &model;
   controller_name_ = name;
   gain_set_ = gain_set;
   params_ = std::move(params);
@@ -399,6 +481,134 @@ void Session::SetUncertainty(double uncertainty) {
   uncertainty_ = uncertainty;
 }
 
+const char* ToString(DisturbanceField f) {
+  static const char* const kNames[] = {
+      "coulomb_Nm",  "viscous_Nms",      "tau_amp_Nm",          "tau_freq_rad_s", "torque_noise_Nm",
+      "q_noise_rad", "force_N",          "force_along_gravity", "force_dir_x",    "force_dir_y",
+      "force_dir_z", "force_duration_s", "impulse_Ns",          "force_held"};
+  static_assert(sizeof kNames / sizeof kNames[0] == static_cast<size_t>(DisturbanceField::kCount));
+  const size_t i = static_cast<size_t>(f);
+  return i < static_cast<size_t>(DisturbanceField::kCount) ? kNames[i] : "?";
+}
+
+void Session::SetDisturbances(const Disturbances& src) {
+  const int n = dof();
+  Disturbances d = src;
+  d.coulomb_Nm = Resized(d.coulomb_Nm, n, 0.0);
+  d.viscous_Nms = Resized(d.viscous_Nms, n, 0.0);
+  d.tau_amp_Nm = Resized(d.tau_amp_Nm, n, 0.0);
+  d.tau_freq_rad_s = Resized(d.tau_freq_rad_s, n, 1.0);
+  d.tau_phase_rad = Resized(d.tau_phase_rad, n, 0.0);
+  disturbances_ = std::move(d);
+  impl_->plant->SetFriction(disturbances_.coulomb_Nm, disturbances_.viscous_Nms);
+  UpdateTipForce();
+}
+
+void Session::SetDisturbance(DisturbanceField f, double v) {
+  using F = DisturbanceField;
+  if (!std::isfinite(v)) return;
+  Disturbances& d = disturbances_;
+  TipForce& tf = tip_force_;
+  switch (f) {
+    case F::kCoulomb:
+      d.coulomb_Nm.setConstant(v);
+      impl_->plant->SetFriction(d.coulomb_Nm, d.viscous_Nms);
+      break;
+    case F::kViscous:
+      d.viscous_Nms.setConstant(v);
+      impl_->plant->SetFriction(d.coulomb_Nm, d.viscous_Nms);
+      break;
+    case F::kSineAmplitude:
+      d.tau_amp_Nm.setConstant(v);
+      break;
+    case F::kSineFrequency:
+      d.tau_freq_rad_s.setConstant(v);
+      break;
+    case F::kTorqueNoise:
+      d.torque_noise_Nm = std::max(0.0, v);
+      break;
+    case F::kQNoise:
+      d.q_noise_rad = std::max(0.0, v);
+      break;
+    case F::kForceMagnitude:
+      tf.magnitude_N = v;
+      break;
+    case F::kForceAlongGravity:
+      tf.along_gravity = v != 0.0;
+      break;
+    case F::kForceDirX:
+    case F::kForceDirY:
+    case F::kForceDirZ:
+      tf.direction[static_cast<int>(f) - static_cast<int>(F::kForceDirX)] = v;
+      break;
+    case F::kForceDuration:
+      tf.duration_s = std::max(0.0, v);
+      break;
+    case F::kImpulse:
+      tf.impulse_Ns = v;
+      break;
+    case F::kForceHeld:
+      tf.held = v != 0.0;
+      break;
+    case F::kCount:
+      return;
+  }
+  UpdateTipForce();
+}
+
+double Session::Disturbance(DisturbanceField f) const {
+  using F = DisturbanceField;
+  const Disturbances& d = disturbances_;
+  auto first = [](const Eigen::VectorXd& x) { return x.size() ? x[0] : 0.0; };
+  switch (f) {
+    case F::kCoulomb:
+      return first(d.coulomb_Nm);
+    case F::kViscous:
+      return first(d.viscous_Nms);
+    case F::kSineAmplitude:
+      return first(d.tau_amp_Nm);
+    case F::kSineFrequency:
+      return first(d.tau_freq_rad_s);
+    case F::kTorqueNoise:
+      return d.torque_noise_Nm;
+    case F::kQNoise:
+      return d.q_noise_rad;
+    case F::kForceMagnitude:
+      return tip_force_.magnitude_N;
+    case F::kForceAlongGravity:
+      return tip_force_.along_gravity ? 1.0 : 0.0;
+    case F::kForceDirX:
+    case F::kForceDirY:
+    case F::kForceDirZ:
+      return tip_force_.direction[static_cast<int>(f) - static_cast<int>(F::kForceDirX)];
+    case F::kForceDuration:
+      return tip_force_.duration_s;
+    case F::kImpulse:
+      return tip_force_.impulse_Ns;
+    case F::kForceHeld:
+      return tip_force_.held ? 1.0 : 0.0;
+    case F::kCount:
+      break;
+  }
+  return 0.0;
+}
+
+// The one place the interactive force's direction is computed.
+void Session::UpdateTipForce() {
+  const TipForce& tf = tip_force_;
+  force_unit_ = tf.along_gravity || tf.direction.norm() < 1e-9
+                    ? Eigen::Vector3d(true_model_->gravity.normalized())
+                    : Eigen::Vector3d(tf.direction.normalized());
+  disturbances_.held_force_N =
+      tf.held ? Eigen::Vector3d(tf.magnitude_N * force_unit_) : Eigen::Vector3d::Zero();
+}
+
+void Session::InjectImpulse() { InjectImpulse(tip_force_.impulse_Ns * force_unit_); }
+
+void Session::InjectForceStep() {
+  InjectForceStep(tip_force_.magnitude_N * force_unit_, tip_force_.duration_s);
+}
+
 void Session::InjectImpulse(const Eigen::Vector3d& impulse_Ns) {
   impl_->impulse_tick = tick_;
   impl_->impulse_force = impulse_Ns / impl_->dt;
@@ -415,17 +625,20 @@ void Session::Reset() {
   t_ = 0.0;
   tick_ = 0;
   status_ = Status::kRunning;
-  const Eigen::VectorXd q0 = reference_.q[0] + Resized(scenario_.initial_offset_rad, n, 0.0);
-  m.plant->Reset(q0, reference_.qd[0]);
+  const Eigen::VectorXd q0 = reference_->q[0] + Resized(scenario_.initial_offset_rad, n, 0.0);
+  m.plant->Reset(q0, reference_->qd[0]);
   m.x.q = q0;
-  m.x.qd = reference_.qd[0];
+  m.x.qd = reference_->qd[0];
   ApplyPendingParams();
   controller_->Reset(m.x.q, m.x.qd);
-  learning_.Reset(m.dt, 1.0, reference_.size());
+  learning_.Reset(m.dt, 1.0, reference_->size());
   m.rng.seed(disturbances_.seed);
   m.normal.reset();
   m.sum_e2.setZero();
   m.sum_joint_e2.setZero();
+  m.sum_ndo_err2.setZero();
+  m.sum_lumped2.setZero();
+  m.ndo_count = 0;
   m.sum_rot2 = m.sum_chatter = 0.0;
   m.chatter_count = 0;
   m.step_until = -1.0;
@@ -435,6 +648,7 @@ void Session::Reset() {
   const Eigen::VectorXd joint_rms = Eigen::VectorXd::Zero(n);
   metrics_ = Metrics();
   metrics_.joint_rms_rad = metrics_.peak_torque_Nm = joint_rms;
+  metrics_.ndo_error_rms_Nm = metrics_.rho_lumped_rms_Nm = joint_rms;
 }
 
 void Session::Diverge(const char* reason, int joint) {
@@ -453,7 +667,7 @@ void Session::Diverge(const char* reason, int joint) {
 // ------------------------------------------------------------------------------- one tick
 
 size_t Session::ReferenceIndex() const {
-  return scenario_.trajectory.loop ? static_cast<size_t>(tick_) % reference_.size()
+  return scenario_.trajectory.loop ? static_cast<size_t>(tick_) % reference_->size()
                                    : static_cast<size_t>(tick_);
 }
 
@@ -461,9 +675,9 @@ size_t Session::ReferenceIndex() const {
 void Session::Measure(size_t k) {
   Impl& m = *impl_;
   const int n = dof();
-  m.ref.q = reference_.q[k];
-  m.ref.qd = reference_.qd[k];
-  m.ref.qdd = reference_.qdd[k];
+  m.ref.q = reference_->q[k];
+  m.ref.qd = reference_->qd[k];
+  m.ref.qdd = reference_->qdd[k];
   sample_.t = t_;
   sample_.q = m.plant->state().q;  // copies: the plant state moves on in Actuate()
   sample_.qd = m.plant->state().qd;
@@ -505,10 +719,10 @@ bool Session::Control() {
   return true;
 }
 
-// Errors and the true f(x) = M xi1 + C xi2 + G + F (true model, the plant's friction).
+// Errors and the true f(x) = M xi1 + C xi2 + G (true model); Actuate() adds the friction the
+// plant applied over the tick (it sticks: not Fc sign(qd)).
 void Session::Truth(size_t k) {
   Impl& m = *impl_;
-  const Disturbances& d = disturbances_;
   const Eigen::VectorXd& q = sample_.q;
   const Eigen::VectorXd& qd = sample_.qd;
   sample_.e = m.ref.q - q;
@@ -516,25 +730,16 @@ void Session::Truth(size_t k) {
   const double lambda = m.lambda ? *m.lambda : 0.0;
   m.xi1 = m.ref.qdd + lambda * m.e_dot;
   m.xi2 = m.ref.qd + lambda * sample_.e;
-  for (int j = 0; j < dof(); ++j) {
-    const double s = qd[j] > 0.0 ? 1.0 : (qd[j] < 0.0 ? -1.0 : 0.0);
-    m.friction[j] = d.coulomb_Nm[j] * s + d.viscous_Nms[j] * qd[j];
-  }
-  const Eigen::MatrixXd& M = MassMatrix(*true_model_, *m.data, q);
-  sample_.f.noalias() = M * m.xi1;
-  const Eigen::MatrixXd& C = CoriolisMatrix(*true_model_, *m.data, q, qd);
-  sample_.f.noalias() += C * m.xi2;
-  sample_.f += GravityTorques(*true_model_, *m.data, q);
-  sample_.f += m.friction;
-  const control::Diagnostics& diag = controller_->diagnostics();
-  learning_.Add(sample_.t, diag.f_hat, sample_.f, diag);
-  const Eigen::Isometry3d& T = TipPose(*true_model_, *m.data, q);
-  sample_.p_d = reference_.p[k];
+  // One kinematics pass for the tip pose and f: M xi1 + C xi2 + G in O(n) (MCGProduct).
+  ComputeKinematicTerms(*true_model_, *m.data, q, /*mass=*/false);
+  sample_.f = MCGProduct(*true_model_, *m.data, qd, m.xi2, m.xi1);
+  const Eigen::Isometry3d& T = m.data->oMtip;
+  sample_.p_d = reference_->p[k];
   sample_.p = T.translation();
   sample_.e_p = sample_.p_d - sample_.p;
-  sample_.R_d = reference_.R[k];
+  sample_.R_d = reference_->R[k];
   sample_.R = Eigen::Quaterniond(T.linear());
-  sample_.e_rot = LogSO3(reference_.R[k].toRotationMatrix() * T.linear().transpose()).norm();
+  sample_.e_rot = LogSO3(reference_->R[k].toRotationMatrix() * T.linear().transpose()).norm();
 }
 
 // Tip force this tick: scheduled step, held force, injected step, injected impulse.
@@ -563,11 +768,6 @@ bool Session::Actuate(const Eigen::Vector3d& f_tip) {
   if (d.torque_noise_Nm > 0.0) {
     for (int j = 0; j < n; ++j) m.tau_applied[j] += d.torque_noise_Nm * m.normal(m.rng);
   }
-  if (d.coulomb_Nm != m.friction_set_c || d.viscous_Nms != m.friction_set_v) {
-    m.friction_set_c = d.coulomb_Nm;  // same size: no allocation
-    m.friction_set_v = d.viscous_Nms;
-    m.plant->SetFriction(d.coulomb_Nm, d.viscous_Nms);
-  }
   // tau_d is held over the control period at its midpoint value (second-order accurate).
   const double t_mid = t_ + 0.5 * m.dt;
   for (int j = 0; j < n; ++j) {
@@ -577,7 +777,23 @@ bool Session::Actuate(const Eigen::Vector3d& f_tip) {
   m.plant->SetFrameWrench(-1, f_tip, sample_.m_ext_Nm);
   sample_.f_ext_N = f_tip;
   const bool stepped = m.plant->Step(m.tau_applied);
-  sample_.rho = m.plant->state().rho;
+  // What the plant did over the tick: its friction completes the true f, its mean q_dd gives
+  // the lumped disturbance the observer sees (the model terms at the tick's midpoint state:
+  // second-order accurate for the tick's mean).
+  const PlantState& ps = m.plant->state();
+  const Eigen::VectorXd& q = sample_.q;
+  const Eigen::VectorXd& qd = sample_.qd;
+  sample_.rho = ps.rho;
+  sample_.f += ps.friction;
+  const control::Diagnostics& diag = controller_->diagnostics();
+  learning_.Add(sample_.t, diag.f_hat, sample_.f, diag);
+  m.qdd = (ps.qd - qd) / m.dt;
+  m.q_mid = 0.5 * (q + ps.q);
+  m.qd_mid = 0.5 * (qd + ps.qd);
+  sample_.rho_lumped = ps.rho + ps.tau - sample_.tau + ps.tau_limit;
+  sample_.rho_lumped -= InverseDynamics(*true_model_, *m.data, m.q_mid, m.qd_mid, m.qdd);
+  sample_.rho_lumped +=
+      InverseDynamics(*m.controller_model, *m.controller_data, m.q_mid, m.qd_mid, m.qdd);
   return stepped;
 }
 
@@ -606,6 +822,14 @@ void Session::Score() {
   }
   m.tau_prev = x.tau;
   mt.sim_time_s = static_cast<double>(mt.ticks) * m.dt;
+  if (t_ >= Metrics::kNdoSettle_s) {
+    ++m.ndo_count;
+    const double inv = 1.0 / static_cast<double>(m.ndo_count);
+    m.sum_ndo_err2 += (x.rho_hat - x.rho_lumped).cwiseAbs2();
+    m.sum_lumped2 += x.rho_lumped.cwiseAbs2();
+    mt.ndo_error_rms_Nm = (m.sum_ndo_err2 * inv).cwiseSqrt();
+    mt.rho_lumped_rms_Nm = (m.sum_lumped2 * inv).cwiseSqrt();
+  }
 }
 
 // One log row from the record.
@@ -638,7 +862,7 @@ bool Session::CheckState(bool stepped) {
 bool Session::Step() {
   if (status_ != Status::kRunning) return false;
   const bool loop = scenario_.trajectory.loop;
-  if (!loop && static_cast<size_t>(tick_) >= reference_.size()) {
+  if (!loop && static_cast<size_t>(tick_) >= reference_->size()) {
     status_ = Status::kFinished;
     return false;
   }
@@ -655,7 +879,7 @@ bool Session::Step() {
   sample_.diverged = !CheckState(stepped);
   Record();
   if (sample_.diverged) return false;
-  if (!loop && static_cast<size_t>(tick_) >= reference_.size()) status_ = Status::kFinished;
+  if (!loop && static_cast<size_t>(tick_) >= reference_->size()) status_ = Status::kFinished;
   return true;
 }
 
@@ -667,11 +891,14 @@ double ThreadCpuSeconds() {
 }
 }  // namespace
 
-Session::Status Session::RunToEnd() {
+Session::Status Session::RunToEnd(const std::atomic<bool>* stop) {
   const auto start = std::chrono::steady_clock::now();
   const double cpu0 = ThreadCpuSeconds();
-  while (Step()) {
+  // Headless: duration_s, also when the trajectory loops (the GUI's Step() loop wraps it).
+  while (static_cast<size_t>(tick_) < reference_.size() && !(stop && stop->load()) && Step()) {
   }
+  if (status_ == Status::kRunning && static_cast<size_t>(tick_) >= reference_.size())
+    status_ = Status::kFinished;
   metrics_.cpu_time_s = ThreadCpuSeconds() - cpu0;
   metrics_.real_time_factor_cpu =
       metrics_.cpu_time_s > 0.0 ? metrics_.sim_time_s / metrics_.cpu_time_s : 0.0;
@@ -705,6 +932,10 @@ std::string MetricsJson(const Session& s) {
       std::vector<double>(m.joint_rms_rad.data(), m.joint_rms_rad.data() + m.joint_rms_rad.size());
   j["peak_torque_Nm"] = std::vector<double>(m.peak_torque_Nm.data(),
                                             m.peak_torque_Nm.data() + m.peak_torque_Nm.size());
+  j["ndo_error_rms_Nm"] = std::vector<double>(
+      m.ndo_error_rms_Nm.data(), m.ndo_error_rms_Nm.data() + m.ndo_error_rms_Nm.size());
+  j["rho_lumped_rms_Nm"] = std::vector<double>(
+      m.rho_lumped_rms_Nm.data(), m.rho_lumped_rms_Nm.data() + m.rho_lumped_rms_Nm.size());
   j["ik_max_position_error_m"] = s.reference().ik_max_position_error_m;
   j["ik_max_rotation_error_rad"] = s.reference().ik_max_rotation_error_rad;
   j["ik_time_s"] = s.reference().ik_time_s;
@@ -724,18 +955,7 @@ std::string MetricsJson(const Session& s) {
     for (const auto& p : s.passes()) add(p.metrics, p.learning);
     add(s.metrics(), s.learning());
   }
-  j["units"] = {{"mse", "m^2 (Eq. 54: sum e^2 / n per Cartesian axis)"},
-                {"rms", "m"},
-                {"max_abs", "m"},
-                {"max_error", "m (max Euclidean tip position error)"},
-                {"rms_rotation", "rad"},
-                {"joint_rms_max", "rad"},
-                {"peak_torque", "N m"},
-                {"chatter", "N m per tick: mean over ticks of mean_j |tau_j(k) - tau_j(k-1)|"},
-                {"wall_time", "s (stepping only, the reference IK excluded)"},
-                {"real_time_factor", "sim time / wall time"},
-                {"cpu_time", "s (thread CPU time in Step())"},
-                {"real_time_factor_cpu", "sim time / CPU time"}};
+  for (const auto& [name, unit] : Metrics::Units()) j["units"][name] = unit;
   return j.dump(2) + "\n";
 }
 

@@ -11,6 +11,7 @@
 
 #include <Eigen/Core>
 #include <Eigen/Geometry>
+#include <atomic>
 #include <cstdint>
 #include <cstdio>
 #include <memory>
@@ -45,6 +46,9 @@ struct Reference {
   size_t Index(double time, bool loop) const;
 };
 Reference BuildReference(const Scenario& scenario, const ArmModel& model);
+// The reference a Session of this scenario builds (its URDF and gravity), to share between
+// sessions that differ only in controller, gains, disturbances or model uncertainty.
+std::shared_ptr<const Reference> BuildSharedReference(const Scenario& scenario);
 
 // Running figures since the last Reset(). Eq. 54: mse_a = sum_k e_a(k)^2 / n, e = p_d - p.
 struct Metrics {
@@ -64,22 +68,31 @@ struct Metrics {
   double real_time_factor = 0.0;      // sim_time_s / wall_time_s
   double cpu_time_s = 0.0;            // thread CPU time spent in Step() (robust on a busy machine)
   double real_time_factor_cpu = 0.0;  // sim_time_s / cpu_time_s
+  // The observer against the lumped disturbance it estimates (rho_lumped, see LogLayout), per
+  // joint, over the ticks after the first kNdoSettle_s: RMS of rho_hat - rho_lumped and of
+  // rho_lumped itself (N m). rho_hat is 0 when the controller's observer is off.
+  static constexpr double kNdoSettle_s = 0.5;
+  Eigen::VectorXd ndo_error_rms_Nm, rho_lumped_rms_Nm;
   bool diverged = false;
   std::string message;  // "diverged at t = ... (reason)" or empty
   // Every scalar figure under its metrics.json name (mse_x, rms_x, max_error, ...).
   std::vector<std::pair<std::string, double>> Named() const;
+  // Units of those figures (per-axis ones once, without the axis: "mse", "rms", "max_abs").
+  static std::vector<std::pair<std::string, std::string>> Units();
 };
 
 // Column layout of the log: one column per Channel of the tick record (engine/sim/record.h),
 // SI units in the names. The ints are the first column of each block, for readers by index.
+// Joint blocks (see Sample): rho the plant's own disturbance, rho_lumped what the observer
+// estimates, f the true f(x) with the friction the plant applied.
 struct LogLayout {
   std::vector<Channel> channels;   // the record's scalars, in column order
   std::vector<std::string> names;  // channels[i].name
   int time = 0;
   int q_d = -1, q = -1, qd_d = -1, qd = -1, e = -1;  // first column of each joint block
-  int p_d = -1, p = -1, quat_d = -1, quat = -1, e_p = -1, e_rot = -1;  // Cartesian
-  int tau = -1, rho_hat = -1, rho = -1, f_hat = -1, f = -1, r = -1;    // joint blocks
-  int w_norm = -1;                                                     // 4 columns: M, C, G, F
+  int p_d = -1, p = -1, quat_d = -1, quat = -1, e_p = -1, e_rot = -1;                 // Cartesian
+  int tau = -1, rho_hat = -1, rho_lumped = -1, rho = -1, f_hat = -1, f = -1, r = -1;  // joints
+  int w_norm = -1;                            // 4 columns: M, C, G, F
   int f_ext = -1;                             // 3 columns: applied tip force (N), base frame
   int Column(const std::string& name) const;  // -1 when absent
 };
@@ -114,6 +127,28 @@ struct SessionOptions {
   bool log_ring = false;    // overwrite the oldest rows when full (long GUI sessions)
 };
 
+// The settings of the disturbance state one GUI widget edits (Session::SetDisturbance). The
+// interactive tip force (magnitude, direction, step duration, impulse, held) is the session's
+// too: the GUI's buttons only say when.
+enum class DisturbanceField : uint8_t {
+  kCoulomb,            // N m, every joint
+  kViscous,            // N m s/rad
+  kSineAmplitude,      // N m: tau_d = A sin(w t + phase)
+  kSineFrequency,      // rad/s
+  kTorqueNoise,        // N m std
+  kQNoise,             // rad std
+  kForceMagnitude,     // N
+  kForceAlongGravity,  // 0/1
+  kForceDirX,
+  kForceDirY,
+  kForceDirZ,
+  kForceDuration,  // s, of a step
+  kImpulse,        // N s
+  kForceHeld,      // 0/1: the held force is on
+  kCount
+};
+const char* ToString(DisturbanceField field);  // "coulomb_Nm", ... (the state dump's names)
+
 // What happened to one gain change (the GUI's acknowledgement).
 enum class ParamStatus : uint8_t {
   kApplied,   // set as asked
@@ -133,6 +168,11 @@ class Session {
   enum class Status { kRunning, kFinished, kDiverged };
 
   explicit Session(const Scenario& scenario, const SessionOptions& options = {});
+  // With a reference built once and shared (compare, sweep: one IK per trajectory for many
+  // runs); it must come from BuildSharedReference of a scenario with the same arm, trajectory,
+  // rate and duration (arm, rate and length are checked: ScenarioError otherwise).
+  Session(const Scenario& scenario, std::shared_ptr<const Reference> reference,
+          const SessionOptions& options = {});
   ~Session();
   Session(const Session&) = delete;
   Session& operator=(const Session&) = delete;
@@ -140,8 +180,10 @@ class Session {
   // One control tick: reference, measurement (+noise), controller Update, plant substeps,
   // metrics, one log row. Returns false (and does nothing) once finished or diverged.
   bool Step();
-  // Steps until finished or diverged; measures wall time. Returns the final status.
-  Status RunToEnd();
+  // Steps until finished or diverged, or until *stop becomes true (then the status stays
+  // kRunning); measures wall time. Returns the final status. Headless runs last duration_s,
+  // also when the trajectory loops.
+  Status RunToEnd(const std::atomic<bool>* stop = nullptr);
 
   Status status() const { return status_; }
   const std::string& message() const { return metrics_.message; }
@@ -152,7 +194,7 @@ class Session {
   const Scenario& scenario() const { return scenario_; }
   const ArmModel& true_model() const { return *true_model_; }
   const ArmModel& nominal_model() const { return *nominal_model_; }
-  const Reference& reference() const { return reference_; }
+  const Reference& reference() const { return *reference_; }
   const Metrics& metrics() const { return metrics_; }  // up to date after every Step()
   // What the networks learned since the last Reset() (engine/sim/learning.h).
   const Learning& learning() const { return learning_.result(); }
@@ -172,6 +214,7 @@ class Session {
   // --- live settings (between Steps) ---
   control::Controller& controller() { return *controller_; }
   const std::string& controller_name() const { return controller_name_; }
+  const std::string& gain_set() const { return gain_set_; }
   // The current controller's parameter table (pointers into its live gains), with kinds and
   // groups (control::DescribeParams). Rebuilt by SetController; params_version() then changes.
   const std::vector<control::ParamInfo>& Params() const { return params_; }
@@ -199,11 +242,23 @@ class Session {
   // the current gains are carried over, the controller state is reset as in SetController.
   void SetUncertainty(double uncertainty);
   double uncertainty() const { return uncertainty_; }
-  // Disturbance parameters, edited in place (vectors keep the dof size); read every tick.
-  Disturbances& disturbances() { return disturbances_; }
+  // The disturbance state: the one owner of friction, joint torque, noise and the interactive
+  // tip force (the GUI edits it through SetDisturbance and draws what Disturbance() reads).
+  const Disturbances& disturbances() const { return disturbances_; }
+  // Replaces every disturbance parameter (per-joint vectors resized to dof as in a scenario).
+  void SetDisturbances(const Disturbances& d);
+  // One value for every joint (the GUI's sliders); no allocation. Friction reaches the plant
+  // here, not by comparing copies every tick.
+  void SetDisturbance(DisturbanceField field, double value);
+  double Disturbance(DisturbanceField field) const;  // per-joint fields: the first joint's
+  // The interactive force's unit direction (gravity, or its direction), computed on change.
+  const Eigen::Vector3d& force_direction() const { return force_unit_; }
   // One-shot injections, relative to the current time.
   void InjectImpulse(const Eigen::Vector3d& impulse_Ns);  // over the next control period
   void InjectForceStep(const Eigen::Vector3d& force_N, double duration_s);
+  // The same along force_direction(), with the interactive force's magnitude, duration, impulse.
+  void InjectImpulse();
+  void InjectForceStep();
   // Back to t = 0: plant at q_d(0) + initial offset, controller Reset, metrics and log cleared,
   // noise reseeded, one-shot injections cleared. Gains and disturbance settings are kept.
   void Reset();
@@ -228,7 +283,7 @@ class Session {
   Scenario scenario_;
   SessionOptions options_;
   std::unique_ptr<ArmModel> true_model_, nominal_model_;
-  Reference reference_;
+  std::shared_ptr<const Reference> reference_;  // read-only, may be shared between sessions
   std::unique_ptr<control::Controller> controller_;
   std::string controller_name_, gain_set_;
   std::vector<control::ParamInfo> params_;
@@ -237,6 +292,13 @@ class Session {
   uint64_t params_version_ = 0;
   double uncertainty_ = 0.0;
   Disturbances disturbances_;
+  struct TipForce {
+    double magnitude_N = 10.0, duration_s = 0.5, impulse_Ns = 0.5;
+    bool along_gravity = true, held = false;
+    Eigen::Vector3d direction{0.0, 0.0, -1.0};
+  } tip_force_;
+  Eigen::Vector3d force_unit_ = Eigen::Vector3d(0.0, 0.0, -1.0);
+  void UpdateTipForce();
   Metrics metrics_;
   LearningTracker learning_;
   std::vector<Pass> passes_;
