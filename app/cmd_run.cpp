@@ -54,9 +54,8 @@ int Run(const RunOptions& o) {
   CatchStopSignals();
   sim::Session session(scenario);
   session.RunToEnd(&g_stop);
-  for (int p = 1; p < o.passes && !g_stop.load() &&
-                  session.status() != sim::Session::Status::kDiverged;
-       ++p) {
+  for (int p = 1;
+       p < o.passes && !g_stop.load() && session.status() != sim::Session::Status::kDiverged; ++p) {
     if (!o.quiet) std::cout << "pass " << p << ": " << sim::Summary(session) << "\n";
     session.StartNextPass();  // the networks keep what they learned
     session.RunToEnd(&g_stop);

@@ -2,12 +2,12 @@
 
 #include <cerrno>
 #include <cmath>
+#include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <filesystem>
 #include <ostream>
 #include <sstream>
-#include <cstdio>
-#include <filesystem>
 #include <vector>
 
 namespace armlab::app {
@@ -73,6 +73,8 @@ CLI::Validator FiniteIn(double lo, double hi, bool lo_open) {
         return std::string();
       },
       want);
+}
+
 void AddScenarioChainOptions(CLI::App* sub, std::vector<std::string>* sets) {
   sub->add_option_function<std::string>(
       "--urdf",

@@ -151,9 +151,9 @@ std::vector<std::pair<std::string, std::string>> Metrics::Units() {
 
 struct Session::Impl {
   std::unique_ptr<BulletPlant> plant;
-  std::unique_ptr<ArmData> data;                   // true model workspace (FK of q, true f)
-  const ArmModel* controller_model = nullptr;      // the model the controller was built on
-  std::unique_ptr<ArmData> controller_data;        // its workspace (for rho_lumped)
+  std::unique_ptr<ArmData> data;               // true model workspace (FK of q, true f)
+  const ArmModel* controller_model = nullptr;  // the model the controller was built on
+  std::unique_ptr<ArmData> controller_data;    // its workspace (for rho_lumped)
   control::Measured x;
   control::JointReference ref;
   Eigen::VectorXd tau_applied, tau_ext, tau_prev, e_dot, xi1, xi2, qdd, q_mid, qd_mid;
@@ -222,8 +222,7 @@ const char* ToString(ParamStatus status) {
 }
 
 std::shared_ptr<const Reference> BuildSharedReference(const Scenario& scenario) {
-  ArmModel model = LoadUrdf(scenario.urdf);
-  model.gravity = GravityOf(scenario.gravity);
+  const ArmModel model = LoadScenarioModel(scenario);
   return std::make_shared<const Reference>(BuildReference(scenario, model));
 }
 
@@ -895,9 +894,9 @@ Session::Status Session::RunToEnd(const std::atomic<bool>* stop) {
   const auto start = std::chrono::steady_clock::now();
   const double cpu0 = ThreadCpuSeconds();
   // Headless: duration_s, also when the trajectory loops (the GUI's Step() loop wraps it).
-  while (static_cast<size_t>(tick_) < reference_.size() && !(stop && stop->load()) && Step()) {
+  while (static_cast<size_t>(tick_) < reference_->size() && !(stop && stop->load()) && Step()) {
   }
-  if (status_ == Status::kRunning && static_cast<size_t>(tick_) >= reference_.size())
+  if (status_ == Status::kRunning && static_cast<size_t>(tick_) >= reference_->size())
     status_ = Status::kFinished;
   metrics_.cpu_time_s = ThreadCpuSeconds() - cpu0;
   metrics_.real_time_factor_cpu =
