@@ -291,8 +291,8 @@ TEST(RobustCli, D8FullDiskExitsOne) {
 // D9: a malformed first data row is an error, not a header; a byte-order mark is skipped.
 TEST(RobustCli, D9MalformedFirstRowIsAnError) {
   const std::string dir = TempDir("d9");
-  for (const std::string& row : {"nan,0.1,0.1,1,0,0,0", "1e309,0.1,0.1,1,0,0,0"}) {
-    const std::string path = Write(dir, "t.csv", row + "\n0.1,0.1,0.1,1,0,0,0\n");
+  for (const char* row : {"nan,0.1,0.1,1,0,0,0", "1e309,0.1,0.1,1,0,0,0"}) {
+    const std::string path = Write(dir, "t.csv", std::string(row) + "\n0.1,0.1,0.1,1,0,0,0\n");
     const Result r = Armlab("ik --targets " + path);
     EXPECT_EQ(r.exit_code, 2) << row << ": " << r.output;
     EXPECT_TRUE(Has(r, path + ": line 1: column 1 (x)")) << r.output;
