@@ -26,7 +26,7 @@ endif()
 file(WRITE ${OUT}/ik_bad.csv "x,y,z,qw,qx,qy,qz\n0.1,0.1,0.1,1,0,0,0\n0.1,0.1,abc,1,0,0,0\n")
 execute_process(COMMAND ${ARMLAB} ik --targets ${OUT}/ik_bad.csv --out ${OUT}/ik_bad_q.csv
                 RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_VARIABLE err)
-if(NOT rc EQUAL 2 OR NOT err MATCHES "ik_bad.csv: line 3, column 3 \\(z\\)")
+if(NOT rc EQUAL 2 OR NOT err MATCHES "ik_bad.csv: line 3: column 3 \\(z\\)")
   message(FATAL_ERROR "bad CSV: expected exit 2 naming line 3 column 3, got ${rc}: ${err}")
 endif()
 file(WRITE ${OUT}/ik_bad2.csv "0.1,0.1,0.1,2,0,0,0\n")
