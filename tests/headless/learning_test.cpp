@@ -12,6 +12,8 @@
 #include <sstream>
 #include <string>
 
+#include "cli_util.h"
+
 namespace {
 
 namespace fs = std::filesystem;
@@ -28,39 +30,13 @@ constexpr bool kSanitized = false;
 constexpr bool kSanitized = false;
 #endif
 
-struct Result {
-  int exit_code = -1;
-  std::string output;
-};
-
-Result Armlab(const std::string& args) {
-  const std::string cmd = std::string("'") + ARMLAB_EXE + "' " + args + " 2>&1";
-  Result r;
-  FILE* p = popen(cmd.c_str(), "r");
-  if (!p) return r;
-  char buf[4096];
-  while (size_t n = fread(buf, 1, sizeof buf, p)) r.output.append(buf, n);
-  const int status = pclose(p);
-  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  return r;
-}
+using armlab::test::Armlab;
+using armlab::test::ReadJson;
+using armlab::test::Result;
+using armlab::test::TempDir;
 
 std::string Spiral() {
   return std::string(ARMLAB_SOURCE_DIR) + "/assets/scenarios/paper_spiral.json";
-}
-
-std::string TempDir(const std::string& name) {
-  const fs::path dir = fs::path(HEADLESS_TEST_TMP) / name;
-  fs::remove_all(dir);
-  fs::create_directories(dir);
-  return dir.string();
-}
-
-nlohmann::json ReadJson(const std::string& path) {
-  std::ifstream in(path);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return nlohmann::json::parse(ss.str());
 }
 
 // A shorter task under the sanitizers.
