@@ -1,4 +1,4 @@
-include(GoogleTest)
+include(ArmlabTesting)
 # Reference data outside the repo; tests that use it skip when it is absent.
 add_compile_definitions(ARMLAB_SHARED_DIR="${ARMLAB_SHARED_DIR}"
                         ARMLAB_SOURCE_DIR="${ARMLAB_SOURCE_DIR}")

@@ -10,10 +10,8 @@ armlab_warnings(control_tests)
 # `slow`: the two closed-loop runs over whole trajectories (about 4 s each on an idle machine).
 set(CONTROL_SLOW_TESTS
     "Controllers.PaperSpiralMeetsTable4WithDefaultGains:Controllers.TrackSmoothJointTrajectoryOnTheEigenPlant")
-gtest_discover_tests(control_tests TEST_FILTER "-${CONTROL_SLOW_TESTS}"
-                     PROPERTIES LABELS "control;unit" DISCOVERY_TIMEOUT 60)
-gtest_discover_tests(control_tests TEST_FILTER "${CONTROL_SLOW_TESTS}"
-                     PROPERTIES LABELS "control;slow" DISCOVERY_TIMEOUT 60)
+armlab_discover_tests(control_tests TEST_FILTER "-${CONTROL_SLOW_TESTS}" LABELS control unit DISCOVERY_TIMEOUT 60)
+armlab_discover_tests(control_tests TEST_FILTER "${CONTROL_SLOW_TESTS}" LABELS control slow DISCOVERY_TIMEOUT 60)
 
 # `armlab ik` as a user runs it.
 add_test(NAME control_cmd_ik_random
@@ -30,4 +28,4 @@ target_compile_definitions(control_no_alloc_tests PRIVATE EIGEN_RUNTIME_NO_MALLO
 target_compile_options(control_no_alloc_tests PRIVATE -UNDEBUG)
 target_link_libraries(control_no_alloc_tests PRIVATE armlab_model GTest::gtest_main)
 armlab_warnings(control_no_alloc_tests)
-gtest_discover_tests(control_no_alloc_tests PROPERTIES LABELS "control;unit" DISCOVERY_TIMEOUT 60)
+armlab_discover_tests(control_no_alloc_tests LABELS control unit DISCOVERY_TIMEOUT 60)

@@ -13,7 +13,7 @@ if(TARGET armlab_sim)
   target_compile_definitions(armlab_session_tests PRIVATE
                              HEADLESS_TEST_TMP="${CMAKE_CURRENT_BINARY_DIR}/tmp")
   armlab_warnings(armlab_session_tests)
-  gtest_discover_tests(armlab_session_tests PROPERTIES LABELS "headless;tsan;unit"
+  armlab_discover_tests(armlab_session_tests LABELS headless tsan unit
                        DISCOVERY_TIMEOUT 60)
 
   add_executable(armlab_headless_tests ${HEADLESS_TEST_SOURCES})
@@ -23,7 +23,7 @@ if(TARGET armlab_sim)
                              HEADLESS_TEST_TMP="${CMAKE_CURRENT_BINARY_DIR}/tmp")
   add_dependencies(armlab_headless_tests armlab)
   armlab_warnings(armlab_headless_tests)
-  gtest_discover_tests(armlab_headless_tests PROPERTIES LABELS "headless;cli;slow"
+  armlab_discover_tests(armlab_headless_tests LABELS headless cli slow
                        DISCOVERY_TIMEOUT 60)
 endif()
 
@@ -32,5 +32,5 @@ endif()
 if(TARGET armlab)
   add_test(NAME real_arm_cli COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/real_arm_test.sh
                                      $<TARGET_FILE:armlab> ${CMAKE_SOURCE_DIR})
-  set_tests_properties(real_arm_cli PROPERTIES LABELS "headless;link" TIMEOUT 600 RUN_SERIAL TRUE)
+  set_tests_properties(real_arm_cli PROPERTIES LABELS "headless;link;slow" TIMEOUT 600 RUN_SERIAL TRUE)
 endif()

@@ -8,10 +8,8 @@ add_executable(armlab_link_tests
 target_link_libraries(armlab_link_tests PRIVATE armlab_link GTest::gtest GTest::gtest_main)
 armlab_warnings(armlab_link_tests)
 # The ten-million-frame fuzz run is `slow` (seconds); the rest is `unit`.
-gtest_discover_tests(armlab_link_tests TEST_FILTER "-FrameFuzz.*"
-                     PROPERTIES LABELS "link;unit" DISCOVERY_TIMEOUT 30)
-gtest_discover_tests(armlab_link_tests TEST_FILTER "FrameFuzz.*"
-                     PROPERTIES LABELS "link;slow" DISCOVERY_TIMEOUT 30)
+armlab_discover_tests(armlab_link_tests TEST_FILTER "-FrameFuzz.*" LABELS link unit DISCOVERY_TIMEOUT 30)
+armlab_discover_tests(armlab_link_tests TEST_FILTER "FrameFuzz.*" LABELS link slow DISCOVERY_TIMEOUT 30)
 
 # The pty tests run the link in real time (50 Hz, a 18 ms reply window): RUN_SERIAL keeps CPU-
 # heavy tests of other areas from starving the link and emulator threads.
@@ -19,8 +17,8 @@ gtest_discover_tests(armlab_link_tests TEST_FILTER "FrameFuzz.*"
 add_executable(armlab_link_pty_tests test_session.cpp)
 target_link_libraries(armlab_link_pty_tests PRIVATE armlab_link GTest::gtest GTest::gtest_main)
 armlab_warnings(armlab_link_pty_tests)
-gtest_discover_tests(armlab_link_pty_tests PROPERTIES LABELS "link;tsan;slow" RUN_SERIAL TRUE
-                     DISCOVERY_TIMEOUT 30)
+armlab_discover_tests(armlab_link_pty_tests LABELS link tsan slow DISCOVERY_TIMEOUT 30
+                     PROPERTIES RUN_SERIAL TRUE)
 
 # The command line, as a user runs it (needs the armlab executable).
 if(TARGET armlab)

@@ -9,5 +9,5 @@ target_link_libraries(armlab_loop_tests PRIVATE armlab_loops armlab_link GTest::
 target_compile_definitions(armlab_loop_tests PRIVATE
                            LOOPS_TEST_TMP="${CMAKE_CURRENT_BINARY_DIR}")
 armlab_warnings(armlab_loop_tests)
-gtest_discover_tests(armlab_loop_tests PROPERTIES LABELS "loops;tsan;slow" RUN_SERIAL TRUE
-                     DISCOVERY_TIMEOUT 30)
+armlab_discover_tests(armlab_loop_tests LABELS loops tsan slow DISCOVERY_TIMEOUT 30
+                     PROPERTIES RUN_SERIAL TRUE)

@@ -2,7 +2,7 @@ add_executable(test_model test_model.cpp test_kdl.cpp test_loader.cpp kdl_from_u
 target_link_libraries(test_model PRIVATE armlab_model PkgConfig::KDL PkgConfig::URDFDOM
                                          GTest::gtest_main)
 armlab_warnings(test_model)
-gtest_discover_tests(test_model PROPERTIES LABELS "model;unit")
+armlab_discover_tests(test_model LABELS model unit)
 
 # The command line: exit codes and messages of `armlab info` on good and bad input.
 add_test(NAME cli_info_asset COMMAND $<TARGET_FILE:armlab> info)

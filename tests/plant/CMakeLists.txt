@@ -10,7 +10,5 @@ armlab_warnings(armlab_plant_tests)
 # rest is `unit`.
 set(PLANT_SLOW_TESTS
     "SimCommand.*:PlantAccuracy.FreeMotionAgainstAnalyticRk4:PlantAccuracy.TrackedMotionWithPaperFriction")
-gtest_discover_tests(armlab_plant_tests TEST_FILTER "-${PLANT_SLOW_TESTS}"
-                     PROPERTIES LABELS "plant;unit" DISCOVERY_TIMEOUT 60)
-gtest_discover_tests(armlab_plant_tests TEST_FILTER "${PLANT_SLOW_TESTS}"
-                     PROPERTIES LABELS "plant;slow" DISCOVERY_TIMEOUT 60)
+armlab_discover_tests(armlab_plant_tests TEST_FILTER "-${PLANT_SLOW_TESTS}" LABELS plant unit DISCOVERY_TIMEOUT 60)
+armlab_discover_tests(armlab_plant_tests TEST_FILTER "${PLANT_SLOW_TESTS}" LABELS plant slow DISCOVERY_TIMEOUT 60)

@@ -9,7 +9,7 @@ if(TARGET armlab_sim)
                              STUDY_TEST_TMP="${CMAKE_CURRENT_BINARY_DIR}/tmp")
   add_dependencies(armlab_study_tests armlab)
   armlab_warnings(armlab_study_tests)
-  gtest_discover_tests(armlab_study_tests PROPERTIES LABELS "headless;cli;slow"
+  armlab_discover_tests(armlab_study_tests LABELS headless cli slow
                        DISCOVERY_TIMEOUT 60)
   add_test(NAME slurm_job_array_matches_local
            COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/slurm_test.sh $<TARGET_FILE:armlab>

@@ -13,7 +13,7 @@ add_executable(ui_scope_test scope_test.cpp run_history_test.cpp)
 target_link_libraries(ui_scope_test PRIVATE armlab_ui GTest::gtest_main Threads::Threads
                                     nlohmann_json::nlohmann_json)
 armlab_warnings(ui_scope_test)
-gtest_discover_tests(ui_scope_test PROPERTIES LABELS "ui;unit")
+armlab_discover_tests(ui_scope_test LABELS ui unit)
 
 if(TARGET armlab_sim)
   add_executable(ui_window_test gui_window_test.cpp)
@@ -22,7 +22,7 @@ if(TARGET armlab_sim)
   target_compile_definitions(ui_window_test PRIVATE ARMLAB_EXE="$<TARGET_FILE:armlab>")
   add_dependencies(ui_window_test armlab)
   armlab_warnings(ui_window_test)
-  gtest_discover_tests(ui_window_test PROPERTIES LABELS "ui;slow" TIMEOUT 180 RUN_SERIAL TRUE)
+  armlab_discover_tests(ui_window_test LABELS ui slow PROPERTIES TIMEOUT 180 RUN_SERIAL TRUE)
 endif()
 
 # The GUI's loop thread without a window: compiled from app/gui/sim_loop.cpp.
@@ -31,5 +31,5 @@ if(TARGET armlab_sim)
   target_link_libraries(ui_sim_loop_test PRIVATE armlab_sim nlohmann_json::nlohmann_json
                                          GTest::gtest_main Threads::Threads)
   armlab_warnings(ui_sim_loop_test)
-  gtest_discover_tests(ui_sim_loop_test PROPERTIES LABELS ui TIMEOUT 120)
+  armlab_discover_tests(ui_sim_loop_test LABELS ui slow PROPERTIES TIMEOUT 120)
 endif()
