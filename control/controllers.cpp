@@ -27,6 +27,7 @@ ControllerBase::ControllerBase(std::string name, const ArmModel& nominal,
   if (IsPaper(gain_set)) {
     g_ = CommonGains{};  // Lambda 15, eps_N 2, b_d 0.1, c 60, sign(r), unscaled; K_v 10 (not
                          // given by the paper)
+    g_.effort_limit = 0;  // the paper's law has no torque clamp
   } else {
     // The project's defaults (designed in tests/control/sim on the paper scenario, see
     // docs in controllers.h): inertia-scaled gains, a boundary layer, exact NDO.

@@ -101,7 +101,7 @@ void IkSolver::NullSpaceGradient(const Eigen::VectorXd& q, const IkOptions& o,
   if (k == 0.0 || o.null_space == NullSpaceTask::kNone) return;
   for (int i = 0; i < n_; ++i) {
     if (o.null_space == NullSpaceTask::kLimits) {
-      if (half_[i] > 0) (*z)[i] = -k * hbar_ * (q[i] - mid_[i]) / half_[i];
+      if (half_[i] > 0) (*z)[i] = -k * hbar_ * hbar_ * (q[i] - mid_[i]) / (half_[i] * half_[i]);
     } else {
       const double rest = o.rest_q.size() == n_ ? o.rest_q[i] : mid_[i];
       (*z)[i] = -k * (q[i] - rest);
@@ -274,6 +274,7 @@ void IkSolver::Attempt(const Eigen::Isometry3d& target, const IkOptions& o, int 
   best_q_ = q_;
   for (int k = 0; k < o.null_space_iterations; ++k) {
     NullStep(o);
+    const double null_step = dq_.norm();  // before the re-convergence reuses dq_
     if (o.solver == IkSolverType::kDls) {
       Dls(target, o, budget);
     } else {
@@ -281,7 +282,7 @@ void IkSolver::Attempt(const Eigen::Isometry3d& target, const IkOptions& o, int 
     }
     if (status_ != IkStatus::kConverged) break;
     best_q_ = q_;
-    if (dq_.norm() < 1e-9) break;
+    if (null_step < 1e-9) break;
   }
   q_ = best_q_;
   Evaluate(target, q_, o.rotation_weight);

@@ -22,8 +22,10 @@ namespace armlab::control {
 enum class IkSolverType { kDls, kIgdik, kGradNorm };
 
 // Secondary task of a redundant arm (n > 6), in the null space of the tip Jacobian:
-//   kLimits  away from the joint limits: z_j = -k hbar (q_j - mid_j) / half_j (mid, half: the
-//            centre and half width of joint j's range, hbar the mean half width)
+//   kLimits  away from the joint limits: z_j = -k hbar^2 (q_j - mid_j) / half_j^2 (mid, half:
+//            the centre and half width of joint j's range, hbar the mean half width), the
+//            descent direction of the normalised distance |(q - mid) / half|^2, so that its
+//            projection (I - J^+ J) z never increases that distance to first order
 //   kRest    towards a rest posture: z = -k (q - q_rest)
 // Solve: once the pose has converged, up to null_space_iterations steps q += (I - J^+ J) z,
 // each followed by re-converging the pose. IkReference (paths) moves q along (I - J^+ J) z at

@@ -1,5 +1,6 @@
 #include <gtest/gtest.h>
 
+#include <cstdio>
 #include <random>
 
 #include "control/ik.h"
@@ -157,10 +158,12 @@ TEST(Ik, NullSpaceTaskOnTheRedundantArm) {
   const Eigen::VectorXd mid = (m.LowerLimits() + m.UpperLimits()) / 2;
   const Eigen::VectorXd half = (m.UpperLimits() - m.LowerLimits()) / 2;
   Eigen::VectorXd q(7);
-  q << -0.5, -0.35, 0.3, -1.3, 0.0, 0.0, 0.4;
+  // A solution with the upper-arm yaw near its upper limit (1.3 of 1.57 rad, the middle is
+  // 0.39): plain DLS seeded there stays there; the null-space task slides along the self-motion
+  // manifold towards the middle of the ranges.
+  q << -0.5, -0.35, 1.3, -1.3, 0.0, 0.0, 0.4;
   const Eigen::Isometry3d target = TipPose(m, d, q);
-  Eigen::VectorXd seed = q;
-  seed[2] += 0.4;  // off the solution: DLS lands somewhere on the self-motion manifold
+  const Eigen::VectorXd seed = q;
   IkOptions plain;
   const IkResult a = s.Solve(target, seed, plain);
   IkOptions ns = plain;
@@ -171,7 +174,9 @@ TEST(Ik, NullSpaceTaskOnTheRedundantArm) {
   ASSERT_TRUE(b.converged());
   const double da = ((a.q - mid).cwiseQuotient(half)).norm();
   const double db = ((b.q - mid).cwiseQuotient(half)).norm();
-  EXPECT_LT(db, da - 0.01) << "normalised distance from the middle: " << da << " -> " << db;
+  std::printf("normalised distance from the middle of the ranges: plain %.4f, null space %.4f\n",
+              da, db);
+  EXPECT_LT(db, da - 0.03);  // measured 0.979 -> 0.915 (one-dimensional self-motion)
   EXPECT_LT((TipPose(m, d, b.q).translation() - target.translation()).norm(), 1e-9);
   EXPECT_THROW(ParseNullSpaceTask("sideways"), std::invalid_argument);
   EXPECT_EQ(ParseNullSpaceTask("rest"), NullSpaceTask::kRest);
