@@ -105,15 +105,22 @@ double FreeMotionError(const ArmModel& model, const std::vector<Eigen::VectorXd>
   return worst;
 }
 
-// q_rest: a stable hanging pose. The plant settles under viscous friction, then Newton steps on
-// G(q) = 0 (finite-difference stiffness, minimum-norm solve: the last joint carries no gravity).
+// q_rest: an equilibrium G(q) = 0. The plant settles under viscous friction (the hanging pose
+// of the R7F arm), then Newton steps on G(q) = 0 (finite-difference stiffness, minimum-norm
+// solve: the last joint carries no gravity). The small model has no stable rest: the potential
+// is linear in its prismatic joint's position, so every equilibrium is a saddle and the settle
+// slides away (85 m in 8 s). On a chain with a prismatic joint Newton starts from the release
+// pose instead and finds the equilibrium near it, from which the motion drifts slowly.
 Eigen::VectorXd RestPose(const ArmModel& model) {
   const int n = model.dof();
   BulletPlant plant(model);
   plant.SetFriction(Eigen::VectorXd::Zero(n), Eigen::VectorXd::Constant(n, 0.2));
-  plant.Reset(Eigen::VectorXd::Constant(n, 0.3));
+  const Eigen::VectorXd release = Eigen::VectorXd::Constant(n, 0.3);
+  plant.Reset(release);
   for (int k = 0; k < 8000; ++k) plant.Step(Eigen::VectorXd::Zero(n));
-  Eigen::VectorXd q = plant.state().q;
+  bool prismatic = false;
+  for (const auto& j : model.joints) prismatic |= j.type == JointType::kPrismatic;
+  Eigen::VectorXd q = prismatic ? release : plant.state().q;
   ArmData data(model);
   for (int it = 0; it < 8; ++it) {
     const Eigen::VectorXd G = GravityTorques(model, data, q);
