@@ -40,9 +40,10 @@ int Lesson(const LessonOptions& o) {
   const sim::LessonResult r = sim::RunLesson(*lesson, scenario, o.sets);
   const auto files = sim::WriteLessonOutputs(*lesson, r, o.out);
   std::cout << lesson->title << "\n" << lesson->caption << "\n\n";
-  for (const auto& m : sim::CompareMetrics(r.a->metrics(), r.b->metrics())) {
+  for (const auto& m : sim::LessonTable(*lesson, r)) {
     if (m.name == "rms_x" || m.name == "rms_y" || m.name == "rms_z" || m.name == "max_error" ||
-        m.name == "peak_torque" || m.name == "chatter" || m.name == "ndo_error_rms_max") {
+        m.name == "peak_torque" || m.name == "chatter" || m.name == "ndo_error_rms_max" ||
+        m.name.rfind("window_", 0) == 0) {
       std::printf("  %-18s A %-10.3g B %-10.3g B/A %s\n", m.name.c_str(), m.a, m.b,
                   std::isfinite(m.ratio) ? sim::Fmt(m.ratio).c_str() : "-");
     }

@@ -64,8 +64,8 @@ std::vector<Lesson> MakeLessons() {
     l.title = "(a) The disturbance observer on and off";
     l.caption =
         "A: the paper's rbf_ndo with its disturbance observer; B: the same with ndo_on = 0.\n"
-        "Watch the tip error grow ~100x without it, and A's rho_hat lie on rho_lumped, the "
-        "disturbance it estimates.";
+        "Watch the tip error grow several times without it (the networks learn part of what the "
+        "observer takes), and A's rho_hat lie on rho_lumped, the disturbance it estimates.";
     l.scenario = paper;
     l.a = {"observer on", {"gains.ndo_on=1"}};
     l.b = {"observer off", {"gains.ndo_on=0"}};
@@ -124,13 +124,15 @@ std::vector<Lesson> MakeLessons() {
     l.title = "(d) Rejecting the 10 N step";
     l.caption =
         "A 10 N payload lands on the tip at t = 2 s. A: observer gain c = 150; B: c = 15.\n"
-        "Watch rho_hat rise onto the step in rho_lumped and the tip error it leaves: the faster "
-        "observer rejects it sooner.";
+        "Watch rho_hat rise onto the step in rho_lumped: the slower observer lags it and leaves "
+        "more tip error after the step (window_rms_* in the table: t = 2 to 2.6 s).";
     l.scenario = paper;
     l.sets = {"duration_s=4"};
     l.a = {"c = 150", {"gains.ndo_c=150"}};
     l.b = {"c = 15", {"gains.ndo_c=15"}};
     l.plots = {TipErrors(1.9, 2.6), Observer(2, 4, 1.9, 2.6)};
+    l.window_t0_s = 2.0;  // the step and its rejection
+    l.window_t1_s = 2.6;
     L.push_back(l);
   }
   {
@@ -226,6 +228,38 @@ std::vector<MetricPair> CompareMetrics(const Metrics& a, const Metrics& b) {
 
 namespace {
 
+// RMS of one log column over [t0, t1] s (NaN when the window holds no sample).
+double WindowRms(const Session& s, const std::string& column, double t0, double t1) {
+  const std::vector<double> t = LogColumn(s, "time");
+  const std::vector<double> y = LogColumn(s, column);
+  double sum = 0.0;
+  long count = 0;
+  for (size_t i = 0; i < t.size() && i < y.size(); ++i) {
+    if (t[i] < t0 || t[i] > t1) continue;
+    sum += y[i] * y[i];
+    ++count;
+  }
+  return count ? std::sqrt(sum / count) : std::numeric_limits<double>::quiet_NaN();
+}
+
+}  // namespace
+
+std::vector<MetricPair> LessonTable(const Lesson& lesson, const LessonResult& r) {
+  std::vector<MetricPair> rows = CompareMetrics(r.a->metrics(), r.b->metrics());
+  if (lesson.window_t1_s > lesson.window_t0_s) {
+    for (const char* axis : {"x", "y", "z"}) {
+      const std::string column = std::string("e_") + axis + "_m";
+      const double a = WindowRms(*r.a, column, lesson.window_t0_s, lesson.window_t1_s);
+      const double b = WindowRms(*r.b, column, lesson.window_t0_s, lesson.window_t1_s);
+      const double ratio = a != 0.0 ? b / a : std::numeric_limits<double>::quiet_NaN();
+      rows.push_back({std::string("window_rms_") + axis, a, b, ratio});
+    }
+  }
+  return rows;
+}
+
+namespace {
+
 std::string Status(const Session& s) {
   return s.status() == Session::Status::kDiverged ? s.message() : "finished";
 }
@@ -257,7 +291,7 @@ std::vector<std::string> WriteLessonOutputs(const Lesson& lesson, const LessonRe
   WriteRunOutputs(*r.a, dir + "/A");
   WriteRunOutputs(*r.b, dir + "/B");
   std::vector<std::string> files;
-  const auto rows = CompareMetrics(r.a->metrics(), r.b->metrics());
+  const auto rows = LessonTable(lesson, r);
   std::string md = "| metric | A: " + lesson.a.label + " | B: " + lesson.b.label + " | B / A |\n";
   md += "| --- | ---: | ---: | ---: |\n";
   md += "| status | " + Status(*r.a) + " | " + Status(*r.b) + " | |\n";
@@ -308,7 +342,12 @@ std::vector<std::string> WriteLessonOutputs(const Lesson& lesson, const LessonRe
     for (const auto& s : lesson.a.sets) f << " `" << s << "`";
     f << " (A/)\n- B, " << lesson.b.label << ":";
     for (const auto& s : lesson.b.sets) f << " `" << s << "`";
-    f << " (B/)\n\n" << md << "\nOverlays:";
+    f << " (B/)\n\n" << md;
+    if (lesson.window_t1_s > lesson.window_t0_s) {
+      f << "\nwindow_rms_*: the tip error's RMS over t = " << Fmt(lesson.window_t0_s) << " to "
+        << Fmt(lesson.window_t1_s) << " s.\n";
+    }
+    f << "\nOverlays:";
     for (const LessonPlot& plot : lesson.plots) f << " overlay_" << plot.file << ".svg";
     f << "\n";
     if (!f) throw std::runtime_error("cannot write " + dir + "/README.md");

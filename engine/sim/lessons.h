@@ -41,6 +41,9 @@ struct Lesson {
   std::vector<std::string> sets;  // overrides both arms share
   LessonArm a, b;
   std::vector<LessonPlot> plots;  // the first one is the one the GUI overlays first
+  // When t1 > t0: the table also has the tip error's RMS over [t0, t1] s (rows
+  // window_rms_x/y/z), for an effect the whole-run figures dilute (a step late in the run).
+  double window_t0_s = 0.0, window_t1_s = -1.0;
 };
 
 // Every lesson, in menu order.
@@ -67,6 +70,8 @@ struct MetricPair {
 };
 // The comparable figures of two runs (timing figures left out: they measure the machine).
 std::vector<MetricPair> CompareMetrics(const Metrics& a, const Metrics& b);
+// The lesson's table: CompareMetrics of both runs, then its window's rows (if it has one).
+std::vector<MetricPair> LessonTable(const Lesson& lesson, const LessonResult& result);
 
 // DIR/A and DIR/B (each as `armlab run` writes it: log.csv, metrics.json, plots),
 // DIR/table.md and DIR/table.csv (metric, A, B, B/A), DIR/overlay_<plot>.svg, DIR/README.md

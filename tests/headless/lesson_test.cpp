@@ -43,8 +43,7 @@ TEST(LessonCli, EveryLessonWritesBothRunsAndATable) {
   for (const char* n : {"ndo", "networks", "chattering", "step", "paper_gains", "model_error"}) {
     const std::string out = TempDir(std::string("lesson_") + n);
     // 2.5 s (the 10 N step at 2 s included) keeps the six pairs quick; paper_gains is 20 ms.
-    const std::string shorter = std::string(n) == "paper_gains" ? "" : " --set duration_s=2.5";
-    const Result r = Armlab(std::string("lesson ") + n + shorter + " --out " + out);
+    const Result r = Armlab(std::string("lesson ") + n + " --out " + out);
     ASSERT_EQ(r.exit_code, 0) << n << ": " << r.output;
     for (const char* arm : {"/A", "/B"}) {
       const Csv csv = ReadCsv(out + arm + "/log.csv");
@@ -81,13 +80,17 @@ TEST(LessonCli, EveryLessonWritesBothRunsAndATable) {
                 n.c_str(), t.at("rms_x")[2], t.at("chatter")[2], t.at("rho_lumped_rms_max")[2],
                 t.at("ticks")[0], t.at("ticks")[1]);
   }
-  // (a) observer off: ~130-230x the RMS (measured 182 / 128 / 231).
-  for (const char* k : {"rms_x", "rms_y", "rms_z"}) EXPECT_GT(tables["ndo"][k][2], 5) << k;
+  // (a) observer off: the model-free rbf_ndo's RMS x6.2 / x14.7 / x6.5 (measured).
+  for (const char* k : {"rms_x", "rms_y", "rms_z"}) EXPECT_GT(tables["ndo"][k][2], 4) << k;
   // (c) the boundary layer: chatter 0.448 -> 0.0065 N m/tick (x0.015) at the same error.
   EXPECT_LT(tables["chattering"]["chatter"][2], 0.1);
   EXPECT_LT(tables["chattering"]["rms_x"][2], 1.5);
-  // (d) the slower observer leaves more error after the step (x2.25 in rms_x).
-  EXPECT_GT(tables["step"]["rms_x"][2], 1.5);
+  // (d) the slower observer lags the step (estimation error x3.15 measured) and leaves more tip
+  // error in the 0.6 s after it (x1.23 / x1.41 / x1.21 measured).
+  EXPECT_GT(tables["step"]["ndo_error_rms_max"][2], 2);
+  for (const char* k : {"window_rms_x", "window_rms_y", "window_rms_z"}) {
+    EXPECT_GT(tables["step"][k][2], 1.1) << k;
+  }
   // (e) the paper's gains stop the run within 3 ms (3 ticks); the default gains run 20.
   EXPECT_LE(tables["paper_gains"]["ticks"][0], 5);
   EXPECT_EQ(tables["paper_gains"]["ticks"][1], 20);
