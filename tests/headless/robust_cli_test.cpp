@@ -1,7 +1,10 @@
 // Issue 14's reproducers through the real command line (ARMLAB_EXE): bad input exits 2 naming
 // the file and the field, in bounded time; outputs are atomic and locked; write errors exit 1.
 #include <gtest/gtest.h>
+#include <fcntl.h>
+#include <sys/file.h>
 #include <sys/wait.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <cmath>
@@ -200,28 +203,47 @@ TEST(RobustCli, LongValuesAreCutInMessages) {
   EXPECT_LT(r.output.size(), 2000u) << r.output.substr(0, 500);
 }
 
-// D6: four runs into one --out: one succeeds, the others exit 2 at once, the log is whole.
+// D6: runs into one --out exclude each other. While the folder's lock is held (here by the
+// test, as by a run in progress), three runs started at once all exit 2 naming it. Then four at
+// once, unheld: each either wins or exits 2 the same way (which ones overlap depends on the
+// machine's timing), at least one wins, and the log is whole.
 TEST(RobustCli, D6ConcurrentRunsIntoOneFolder) {
   const std::string dir = TempDir("d6");
   const std::string out = dir + "/out";
-  std::string cmd = "sh -c '";
-  for (int i = 0; i < 4; ++i) {
-    cmd += Exe() + " run --scenario " + Asset("scenarios/paper_spiral.json") +
-           " --set duration_s=3 --set expect={} --no-plots --quiet --out " + out + " > " + dir +
-           "/log" + std::to_string(i) + " 2>&1; echo $? > " + dir + "/rc" + std::to_string(i) +
-           " & ";
+  fs::create_directories(out);
+  auto launch = [&](int count, const std::string& tag) {
+    std::string cmd = "sh -c '";
+    for (int i = 0; i < count; ++i) {
+      const std::string id = tag + std::to_string(i);
+      cmd += Exe() + " run --scenario " + Asset("scenarios/paper_spiral.json") +
+             " --set duration_s=3 --set expect={} --no-plots --quiet --out " + out + " > " + dir +
+             "/log" + id + " 2>&1; echo $? > " + dir + "/rc" + id + " & ";
+    }
+    Shell(cmd + "wait'");
+    int ok = 0, busy = 0;
+    for (int i = 0; i < count; ++i) {
+      const std::string id = tag + std::to_string(i);
+      const std::string rc = Read(dir + "/rc" + id);
+      const std::string log = Read(dir + "/log" + id);
+      if (rc == "0\n") ++ok;
+      if (rc == "2\n" && log.find("another armlab run") != std::string::npos) ++busy;
+      EXPECT_TRUE(rc == "0\n" || rc == "2\n") << "run " << id << " exit " << rc << log;
+    }
+    return std::make_pair(ok, busy);
+  };
+  {
+    const int fd = ::open((out + "/.armlab.lock").c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
+    ASSERT_GE(fd, 0);
+    ASSERT_EQ(::flock(fd, LOCK_EX | LOCK_NB), 0);
+    const auto [ok, busy] = launch(3, "held");
+    ::close(fd);
+    EXPECT_EQ(ok, 0);
+    EXPECT_EQ(busy, 3);
+    EXPECT_FALSE(fs::exists(out + "/log.csv"));
   }
-  cmd += "wait'";
-  Shell(cmd);
-  int ok = 0, busy = 0;
-  for (int i = 0; i < 4; ++i) {
-    const std::string rc = Read(dir + "/rc" + std::to_string(i));
-    const std::string log = Read(dir + "/log" + std::to_string(i));
-    if (rc == "0\n") ++ok;
-    if (rc == "2\n" && log.find("another armlab run") != std::string::npos) ++busy;
-  }
-  EXPECT_EQ(ok, 1);
-  EXPECT_EQ(busy, 3);
+  const auto [ok, busy] = launch(4, "race");
+  EXPECT_GE(ok, 1);
+  EXPECT_EQ(ok + busy, 4);
   std::ifstream csv(out + "/log.csv");
   std::string header, line;
   std::getline(csv, header);
