@@ -413,7 +413,10 @@ bool LinkSession::Impl::LimitCommand(RealJoints* q_target, double dt, SlotValues
     if (std::abs(d) > step_max[j]) saturated = true;
     q[j] = q_cmd[j] + std::clamp(d, -step_max[j], step_max[j]);
   }
-  for (int pass = 0; pass < 8; ++pass) {
+  // A pull-back shorter than the wire's quantum changes nothing, so it grows from 1 % of the
+  // step bound (plus the excess) to the whole step; the last pass only checks.
+  constexpr int kPasses = 10;
+  for (int pass = 0; pass <= kPasses; ++pass) {
     slots->fill(kSlotKeep);
     model.ToSlots(q, slots);
     const RealJoints got = model.FromSlots(*slots);
@@ -424,7 +427,9 @@ bool LinkSession::Impl::LimitCommand(RealJoints* q_target, double dt, SlotValues
         excess = std::max({excess, got[j] - kRealUpper[j], kRealLower[j] - got[j]});
       if (excess <= 0.0) continue;
       fits = false;
-      const double back = std::min(std::abs(q[j] - q_cmd[j]), excess * (1 << pass) + 1e-12);
+      if (pass == kPasses) break;
+      const double back = std::min(std::abs(q[j] - q_cmd[j]),
+                                   excess + 0.01 * step_max[j] * (1 << pass) + 1e-12);
       q[j] -= std::copysign(back, q[j] - q_cmd[j]);
     }
     if (fits) return saturated;

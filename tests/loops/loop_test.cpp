@@ -7,6 +7,7 @@
 #include <cstdio>
 #include <fstream>
 #include <functional>
+#include <optional>
 #include <mutex>
 #include <string>
 #include <thread>
@@ -131,10 +132,12 @@ TEST(Loops, LinkMirrorsTheSimulationLoop) {
   {
     std::ofstream f(path);
     f << R"({"name": "short_spiral", "urdf": ")" << ARMLAB_SOURCE_DIR
-      << R"(/assets/r7f_arm.urdf", "duration_s": 1.0, "trajectory": {"type": "spiral"}})";
+      << R"(/assets/r7f_arm.urdf", "duration_s": 8.0, "trajectory": {"type": "spiral"}})";
   }
   SimLoop sim;
-  sim.Start(path, /*start_paused=*/false, /*realtime=*/false);
+  // Real time, as in the GUI: faster, the run would end before the link is up, and the mirror
+  // would stream a still arm.
+  sim.Start(path, /*start_paused=*/false, /*realtime=*/true);
   LinkLoop link([&sim, snap = std::make_shared<ui::Snapshot>()](ui::LinkJoints* q) {
     sim.CopySnapshot(snap.get());
     if (snap->q.size() != 6) return false;
@@ -154,11 +157,16 @@ TEST(Loops, LinkMirrorsTheSimulationLoop) {
       link, &view, [](const ui::LinkView& v) { return v.servo_on && !v.busy; }, 20.0))
       << view.state << " " << view.message;
   // Mirror streams: the link's desired joints are the simulated arm's.
+  // Each view holds the samples since the last copy: compare with the first one seen.
   size_t moving = 0;
+  std::optional<ui::LinkJoints> first;
   ASSERT_TRUE(WaitView(
       link, &view,
       [&](const ui::LinkView& v) {
-        for (const auto& s : v.samples) moving += s.q_desired != v.samples.front().q_desired;
+        for (const auto& s : v.samples) {
+          if (!first) first = s.q_desired;
+          moving += s.q_desired != *first;
+        }
         return moving > 5 || v.alarm;
       },
       20.0))
