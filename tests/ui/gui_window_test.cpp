@@ -448,11 +448,13 @@ TEST_F(GuiWindow, InputDrivesTheSimulation) {
 // A diverging run pauses and says why; Reset recovers. The force magnitude is typed with
 // Ctrl+click into its slider, the force is held with the mouse until the torque bound trips.
 TEST_F(GuiWindow, DivergencePausesAndResetRecovers) {
-  // The paper's spiral without its own force step and with a 15 N m torque bound.
+  // The paper's spiral without its own force step and with a 15 N m torque bound; the
+  // controller's clamp at the URDF's 10 N m effort off, or no command could ever pass 15.
   json sc = json::parse(ReadFile(kSpiral));
   sc["urdf"] = std::string(ARMLAB_SOURCE_DIR) + "/assets/r7f_arm.urdf";
   sc["disturbances"].erase("ee_force_step");
   sc["divergence"]["max_torque_Nm"] = 15.0;
+  sc["controller"]["gains"]["effort_limit"] = 0;
   sc.erase("expect");
   {
     std::ofstream f(P("bounded.json"));
