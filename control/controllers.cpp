@@ -25,8 +25,8 @@ ControllerBase::ControllerBase(std::string name, const ArmModel& nominal,
       data_(*nominal_),
       n_(nominal_->dof()) {
   if (IsPaper(gain_set)) {
-    g_ = CommonGains{};  // Lambda 15, eps_N 2, b_d 0.1, c 60, sign(r), unscaled; K_v 10 (not
-                         // given by the paper)
+    g_ = CommonGains{};   // Lambda 15, eps_N 2, b_d 0.1, c 60, sign(r), unscaled; K_v 10 (not
+                          // given by the paper)
     g_.effort_limit = 0;  // the paper's law has no torque clamp
   } else {
     // The project's defaults (designed in tests/control/sim on the paper scenario, see

@@ -428,8 +428,8 @@ bool LinkSession::Impl::LimitCommand(RealJoints* q_target, double dt, SlotValues
       if (excess <= 0.0) continue;
       fits = false;
       if (pass == kPasses) break;
-      const double back = std::min(std::abs(q[j] - q_cmd[j]),
-                                   excess + 0.01 * step_max[j] * (1 << pass) + 1e-12);
+      const double back =
+          std::min(std::abs(q[j] - q_cmd[j]), excess + 0.01 * step_max[j] * (1 << pass) + 1e-12);
       q[j] -= std::copysign(back, q[j] - q_cmd[j]);
     }
     if (fits) return saturated;

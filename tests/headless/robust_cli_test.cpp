@@ -1,7 +1,7 @@
 // Issue 14's reproducers through the real command line (ARMLAB_EXE): bad input exits 2 naming
 // the file and the field, in bounded time; outputs are atomic and locked; write errors exit 1.
-#include <gtest/gtest.h>
 #include <fcntl.h>
+#include <gtest/gtest.h>
 #include <sys/file.h>
 #include <sys/wait.h>
 #include <unistd.h>
