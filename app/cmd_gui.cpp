@@ -26,7 +26,7 @@ Registrar reg([](CLI::App& root) {
   c->add_option("--screenshot", args->screenshot,
                 "Write a PNG of the last frame (with --quit-after, or on File > Quit / Ctrl+Q)");
   c->add_option("--quit-after", args->quit_after, "Quit after S seconds of wall time")
-      ->check(Finite(1e-3, 86400.0));
+      ->check(FiniteIn(1e-3, 86400.0, false));
   c->add_option("--stats", args->stats, "Write frame and pacing statistics (JSON) at exit");
   c->add_option("--dump-state", args->dump_state, "Write the simulation state (JSON) at exit");
   c->add_option("--ui-map", args->ui_map, "Write widget rectangles (JSON) for scripted tests");

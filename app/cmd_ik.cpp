@@ -193,10 +193,10 @@ const Registrar kRegistrar([](CLI::App& root) {
       ->check(CLI::Range(0, 10000));
   c->add_option("--tol-pos", args->tol_pos, "success: position error (m)")
       ->capture_default_str()
-      ->check(Finite(1e-15, 1.0));
+      ->check(FiniteIn(1e-15, 1.0, false));
   c->add_option("--tol-rot", args->tol_rot, "success: rotation error (rad)")
       ->capture_default_str()
-      ->check(Finite(1e-15, 3.2));
+      ->check(FiniteIn(1e-15, 3.2, false));
   c->callback([args] { RunIk(*args); });
 });
 

@@ -388,8 +388,10 @@ Registrar reg([](CLI::App& root) {
       ->default_val("model");
   sub->add_option("--duration", o->duration, "simulated time, s (at most 1e8 steps)")
       ->default_val(2.0)
-      ->check(Finite(0.0, 86400.0));
-  sub->add_option("--dt", o->dt, "plant step, s")->default_val(1e-3)->check(Finite(1e-6, 0.1));
+      ->check(FiniteIn(0.0, 86400.0, false));
+  sub->add_option("--dt", o->dt, "plant step, s")
+      ->default_val(1e-3)
+      ->check(FiniteIn(1e-6, 0.1, false));
   sub->add_option("--integrator", o->integrator,
                   "rk4 (default), euler (Bullet's semi-implicit step) or bullet-rk4 (Bullet's "
                   "own RK4 in btMultiBodyDynamicsWorld)")
@@ -414,7 +416,7 @@ Registrar reg([](CLI::App& root) {
   sub->add_option("--tip-force", o->tip_force, "force at the tip frame, FX,FY,FZ N (base frame)");
   sub->add_option("--tip-force-at", o->tip_force_at, "time the tip force steps on, s")
       ->default_val(0.0)
-      ->check(Finite(0.0, 86400.0));
+      ->check(FiniteIn(0.0, 86400.0, false));
   sub->add_flag("--joint-limits", o->joint_limits, "inelastic stops at the URDF limits");
   sub->add_flag("--torque-limits", o->torque_limits, "clamp torques to the URDF effort limits");
   sub->add_option("--log-every", o->log_every, "write every N-th step")

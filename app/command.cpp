@@ -26,22 +26,6 @@ std::string AssetPath(const std::string& relative) {
   return std::string(ARMLAB_SOURCE_DIR) + "/assets/" + relative;
 }
 
-CLI::Validator Finite(double lo, double hi) {
-  std::ostringstream desc;
-  desc << "finite in [" << lo << ", " << hi << "]";
-  return CLI::Validator(
-      [lo, hi, d = desc.str()](std::string& text) -> std::string {
-        char* end = nullptr;
-        const double v = std::strtod(text.c_str(), &end);
-        if (end == text.c_str() || *end != '\0' || !std::isfinite(v) || v < lo || v > hi) {
-          const std::string shown = text.size() > 40 ? text.substr(0, 40) + "..." : text;
-          return "value '" + shown + "' is not a " + d;
-        }
-        return std::string();
-      },
-      desc.str());
-}
-
 void CheckWritten(std::ostream& out, const std::string& path) {
   errno = 0;
   out.flush();

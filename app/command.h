@@ -37,15 +37,12 @@ int ExitCode();
 // root, the leaf over the most movable joints), shared by every subcommand that loads a model.
 void AddChainOptions(CLI::App* sub, std::string* urdf, std::string* base, std::string* tip);
 
-// A CLI11 check: a finite number within [lo, hi] (CLI11's Range lets nan and inf through).
-// The limits show in --help.
-CLI::Validator Finite(double lo, double hi);
-
 // Throws RunFailure (exit 1) naming `path` and the system error when the stream failed
 // (a full disk, an I/O error): call after the last write, before reporting success.
 void CheckWritten(std::ostream& out, const std::string& path);
 // A CLI11 check for a finite number in [lo, hi] ((lo, hi] when lo_open): rejects nan, inf and
-// absurd values with a message CLI11 prefixes with the option's name (exit 2).
+// absurd values (CLI11's Range lets nan and inf through) with a message CLI11 prefixes with the
+// option's name (exit 2). The range shows in --help.
 CLI::Validator FiniteIn(double lo, double hi, bool lo_open);
 // The same three options for subcommands that load a scenario: each given one overrides the
 // scenario's urdf / base / tip field (as --set urdf=... would; the path made absolute first).

@@ -1,6 +1,8 @@
 #!/usr/bin/env bash
 # Quick start 2: install what is missing, check the formatting, build and run every test in
-# Release, then every test but the GUI's under AddressSanitizer + UndefinedBehaviorSanitizer.
+# Release, then every test but the GUI's under AddressSanitizer + UndefinedBehaviorSanitizer,
+# the threaded tests (label tsan) under ThreadSanitizer, and each libFuzzer target for
+# FUZZ_SECONDS (default 20) seconds.
 # The GUI tests (label `ui`) start their own Xvfb. Exit status is non-zero when anything fails.
 # A developer's fast loop instead: cmake --build build/release && ctest -L unit -j2 (< 30 s).
 set -euo pipefail
@@ -21,6 +23,8 @@ export ASAN_OPTIONS=${ASAN_OPTIONS:-detect_leaks=1:abort_on_error=0:halt_on_erro
 export UBSAN_OPTIONS=${UBSAN_OPTIONS:-print_stacktrace=1:halt_on_error=1}
 (cd build/asan && ctest --output-on-failure -j "$jobs" --timeout 900 -LE "ui|bench")
 
-# Not yet in the test command: the ThreadSanitizer stage (scripts/tsan.sh) and the fuzzing stage
-# (scripts/fuzz.sh). Both exist, but neither has yet been built and run to the end on the merged
-# tree; each joins this command once it has passed here.
+echo "== ThreadSanitizer: the link, its emulator, the GUI loops and the session (label tsan)"
+scripts/tsan.sh
+
+echo "== libFuzzer: scenario, URDF, pose CSV, link frame and fault-spec parsers"
+scripts/fuzz.sh "${FUZZ_SECONDS:-20}"

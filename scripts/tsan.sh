@@ -4,7 +4,7 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 jobs=$(nproc)
-echo "== ThreadSanitizer: the link, its emulator, the GUI loops and the session (label tsan)"
+
 # Only the test executables this stage runs (no GUI, no benchmarks, not the armlab binary).
 mapfile -t tsan_targets < <(sed -n 's/^ *# tsan-target: *//p' tests/CMakeLists.txt tests/*/CMakeLists.txt)
 scripts/build.sh tsan "${tsan_targets[@]}"

@@ -201,6 +201,7 @@ struct LinkSession::Impl {
   void StartExecuteIfAsked(const Requests& r);
   Outgoing ChooseCommand(const Requests& r, LinkSample* s);
   bool ComputeTarget(RealJoints* q_target);
+  bool ExecuteTarget(RealJoints* q_real, DhJoints* q_dh);
   bool LimitCommand(RealJoints* q_target, double dt, SlotValues* slots);
   void AdvanceExecutePhase(bool saturated, LinkSample* s);
   void OnHangUp(const char* detail);
@@ -334,9 +335,31 @@ void LinkSession::Impl::UpdateRttStats() {
   stats.rtt_p99_s = b[k99];
 }
 
+// The execute phase's desired joints at this tick, from the real-joint trajectory (the
+// simulated real arm) or the D-H one (mapped to the real joints); false: nothing to move. The
+// running phase ends, holding, when the trajectory does.
+bool LinkSession::Impl::ExecuteTarget(RealJoints* q_real, DhJoints* q_dh) {
+  if (phase != ExecutePhase::kApproach && phase != ExecutePhase::kRunning) return false;
+  const double t = phase == ExecutePhase::kApproach ? 0.0 : static_cast<double>(run_ticks) * period;
+  bool have = false;
+  if (real_trajectory) {
+    have = real_trajectory(t, q_real);
+    if (have) *q_dh = ToDh(*q_real);
+  } else {
+    have = trajectory(t, q_dh);
+    if (have) *q_real = ToReal(*q_dh);
+  }
+  if (!have && phase == ExecutePhase::kRunning) {
+    phase = ExecutePhase::kDone;
+    EventLocked("execute: trajectory finished; holding");
+  }
+  return have;
+}
+
 bool LinkSession::Impl::ComputeTarget(RealJoints* q_target) {
-  // Desired D-H joints for this tick; false: nothing to move (hold).
+  // Desired joints for this tick (mirror target or execute trajectory); false: hold.
   DhJoints q_d = q_des_dh;
+  RealJoints q_r = q_des_real;
   bool have = false;
   LinkMode m;
   {
@@ -347,54 +370,20 @@ bool LinkSession::Impl::ComputeTarget(RealJoints* q_target) {
       have = true;
     }
   }
-  if (m == LinkMode::kExecute && real_trajectory) {
-    RealJoints q_r = q_des_real;
-    bool have_r = false;
-    if (phase == ExecutePhase::kApproach) {
-      have_r = real_trajectory(0.0, &q_r);
-    } else if (phase == ExecutePhase::kRunning) {
-      have_r = real_trajectory(static_cast<double>(run_ticks) * period, &q_r);
-      if (!have_r) {
-        phase = ExecutePhase::kDone;
-        EventLocked("execute: trajectory finished; holding");
-      }
-    }
-    if (!have_r) return false;
-    for (double v : q_r) {
-      if (!std::isfinite(v)) {
-        if (!warned_non_finite) EventLocked("non-finite desired joints ignored; holding");
-        warned_non_finite = true;
-        return false;
-      }
-    }
-    warned_non_finite = false;
-    q_des_real = q_r;
-    q_des_dh = ToDh(q_r);
-    *q_target = q_r;
-    return true;
-  }
-  if (m == LinkMode::kExecute && trajectory) {
-    if (phase == ExecutePhase::kApproach) {
-      have = trajectory(0.0, &q_d);
-    } else if (phase == ExecutePhase::kRunning) {
-      if (trajectory(static_cast<double>(run_ticks) * period, &q_d)) {
-        have = true;
-      } else {
-        phase = ExecutePhase::kDone;
-        EventLocked("execute: trajectory finished; holding");
-      }
-    }
-  }
+  if (have) q_r = ToReal(q_d);
+  if (m == LinkMode::kExecute && (real_trajectory || trajectory)) have = ExecuteTarget(&q_r, &q_d);
   if (!have || m == LinkMode::kMonitor) return false;
-  if (!AllFinite(q_d)) {
+  bool finite = AllFinite(q_d);
+  for (double v : q_r) finite = finite && std::isfinite(v);
+  if (!finite) {
     if (!warned_non_finite) EventLocked("non-finite desired joints ignored; holding");
     warned_non_finite = true;
     return false;
   }
   warned_non_finite = false;
   q_des_dh = q_d;
-  *q_target = ToReal(q_d);
-  q_des_real = *q_target;
+  q_des_real = q_r;
+  *q_target = q_r;
   return true;
 }
 

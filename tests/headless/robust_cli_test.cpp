@@ -205,19 +205,21 @@ TEST(RobustCli, LongValuesAreCutInMessages) {
 
 // D6: runs into one --out exclude each other. While the folder's lock is held (here by the
 // test, as by a run in progress), three runs started at once all exit 2 naming it. Then four at
-// once, unheld: each either wins or exits 2 the same way (which ones overlap depends on the
-// machine's timing), at least one wins, and the log is whole.
+// once, unheld: one wins, the other three exit 2 at once, and the log is whole. The racing
+// runs do three passes of 9 s (0.7 s of work in Release, seconds under ASan), so that all four
+// overlap: a run over before the next one starts (3 s take ~50 ms) would let two win.
 TEST(RobustCli, D6ConcurrentRunsIntoOneFolder) {
   const std::string dir = TempDir("d6");
   const std::string out = dir + "/out";
   fs::create_directories(out);
-  auto launch = [&](int count, const std::string& tag) {
+  auto launch = [&](int count, const std::string& tag, const std::string& run_args) {
     std::string cmd = "sh -c '";
     for (int i = 0; i < count; ++i) {
       const std::string id = tag + std::to_string(i);
-      cmd += Exe() + " run --scenario " + Asset("scenarios/paper_spiral.json") +
-             " --set duration_s=3 --set expect={} --no-plots --quiet --out " + out + " > " + dir +
-             "/log" + id + " 2>&1; echo $? > " + dir + "/rc" + id + " & ";
+      // ( run; echo $? ) & : the pair in the background (`run; echo &` ran them in turn).
+      cmd += "(" + Exe() + " run --scenario " + Asset("scenarios/paper_spiral.json") + " " +
+             run_args + " --set expect={} --no-plots --quiet --out " + out + " > " + dir + "/log" +
+             id + " 2>&1; echo $? > " + dir + "/rc" + id + ") & ";
     }
     Shell(cmd + "wait'");
     int ok = 0, busy = 0;
@@ -235,15 +237,15 @@ TEST(RobustCli, D6ConcurrentRunsIntoOneFolder) {
     const int fd = ::open((out + "/.armlab.lock").c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
     ASSERT_GE(fd, 0);
     ASSERT_EQ(::flock(fd, LOCK_EX | LOCK_NB), 0);
-    const auto [ok, busy] = launch(3, "held");
+    const auto [ok, busy] = launch(3, "held", "--set duration_s=3");
     ::close(fd);
     EXPECT_EQ(ok, 0);
     EXPECT_EQ(busy, 3);
     EXPECT_FALSE(fs::exists(out + "/log.csv"));
   }
-  const auto [ok, busy] = launch(4, "race");
-  EXPECT_GE(ok, 1);
-  EXPECT_EQ(ok + busy, 4);
+  const auto [ok, busy] = launch(4, "race", "--set duration_s=9 --passes 3");
+  EXPECT_EQ(ok, 1);
+  EXPECT_EQ(busy, 3);
   std::ifstream csv(out + "/log.csv");
   std::string header, line;
   std::getline(csv, header);
@@ -253,8 +255,8 @@ TEST(RobustCli, D6ConcurrentRunsIntoOneFolder) {
     ++rows;
     ASSERT_EQ(std::count(line.begin(), line.end(), ','), columns) << "row " << rows;
   }
-  EXPECT_EQ(rows, 3000);
-  EXPECT_EQ(nlohmann::json::parse(Read(out + "/metrics.json"))["ticks"], 3000);
+  EXPECT_EQ(rows, 9000);  // the last pass's
+  EXPECT_EQ(nlohmann::json::parse(Read(out + "/metrics.json"))["ticks"], 9000);
   // A second run with fewer outputs leaves none of the first run's files behind.
   const Result r = Armlab("run --scenario " + Asset("scenarios/paper_spiral.json") +
                           " --set duration_s=0.05 --set expect={} --no-csv --no-plots --quiet "
