@@ -24,8 +24,10 @@ add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-re
 add_link_options(-fsanitize=address,undefined)
 
 set(S ${ARMLAB_SOURCE_DIR})
+# The sources of armlab_model (engine/model/CMakeLists.txt), here with the fuzzer's flags.
 add_library(fuzz_model STATIC ${S}/engine/model/model.cpp ${S}/engine/model/urdf_loader.cpp
-                              ${S}/engine/model/dynamics.cpp ${S}/engine/model/pose_csv.cpp)
+                              ${S}/engine/model/dynamics.cpp ${S}/engine/model/pose_csv.cpp
+                              ${S}/engine/model/r7_mapping.cpp ${S}/engine/model/r7_fit.cpp)
 target_include_directories(fuzz_model PUBLIC ${S})
 target_link_libraries(fuzz_model PUBLIC Eigen3::Eigen PkgConfig::URDFDOM PkgConfig::TINYXML)
 
