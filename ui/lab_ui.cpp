@@ -76,6 +76,7 @@ void LabUi::OnScene(const SceneInfo& scene) {
   params_ = scene.params;
   if (static_cast<int>(scene.channels.size()) != history_->channels() ||
       channels_.size() != scene.channels.size()) {
+    EndRun();  // the run so far is kept before its channels go
     history_ =
         std::make_unique<SignalHistory>(std::max<int>(1, static_cast<int>(scene.channels.size())));
   }
@@ -104,7 +105,7 @@ void LabUi::OnScene(const SceneInfo& scene) {
     Changed();
     last_scenario_ = scene.scenario_path;
     scenario_input_ = scene.scenario_path;
-    history_->Clear();
+    EndRun();
     trace_head_ = 0;
     trace_ordered_.clear();
     last_t_ = -1.0;
@@ -188,6 +189,53 @@ void LabUi::Draw(const Snapshot& snap, const FrameInfo& frame) {
   }
   controller_ = snap.controller;
   SyncParams(snap);
+  // A new run (reset, load, loop, lesson arm): the one before goes into the history. Samples
+  // that already went back in time ended it in PushSample.
+  if (snap.run_id != run_id_) {
+    if (run_id_ != 0 && !run_ended_in_push_) EndRun();
+    run_id_ = snap.run_id;
+    if (snap.lesson >= 0 && snap.lesson_arm == 1 && lesson_arm_seen_ == 0 &&
+        !runs_.runs().empty()) {
+      runs_.Pin(runs_.runs().back().id);  // the lesson's A run is B's reference
+    }
+    lesson_arm_seen_ = snap.lesson >= 0 ? snap.lesson_arm : 0;
+  }
+  run_ended_in_push_ = false;
+  {  // what the current run is run with, for the history
+    RunDescription& d = current_run_;
+    const auto& names = scene_info_.controller_names;
+    d.controller = controller_ >= 0 && controller_ < static_cast<int>(names.size())
+                       ? names[static_cast<size_t>(controller_)]
+                       : "";
+    d.scenario = fs::path(scene_info_.scenario_path).stem().string();
+    d.label = d.controller;
+    if (snap.lesson >= 0 && snap.lesson < static_cast<int>(scene_info_.lessons.size())) {
+      const LessonInfo& l = scene_info_.lessons[static_cast<size_t>(snap.lesson)];
+      d.label = "lesson " + l.name + (snap.lesson_arm ? " B: " + l.label_b : " A: " + l.label_a);
+    }
+    d.gains.clear();
+    for (const auto& p : params_) d.gains.emplace_back(p.name, p.value);
+    const Settings& st = settings_;
+    d.settings = {{"coulomb_Nm", st.coulomb},
+                  {"viscous_Nms", st.viscous},
+                  {"tau_d_amplitude_Nm", st.sine_amplitude},
+                  {"tau_d_frequency_rad_s", st.sine_frequency},
+                  {"torque_noise_Nm", st.torque_noise},
+                  {"q_noise_rad", st.q_noise},
+                  {"model_uncertainty", st.uncertainty}};
+    const Metrics& m = snap.metrics;
+    d.metrics = {{"rms_x", m.rms[0]},
+                 {"rms_y", m.rms[1]},
+                 {"rms_z", m.rms[2]},
+                 {"max_abs_x", m.max[0]},
+                 {"max_abs_y", m.max[1]},
+                 {"max_abs_z", m.max[2]},
+                 {"peak_torque", m.peak_torque},
+                 {"chatter", m.chattering}};
+    d.status = snap.diverged ? std::string(snap.status.data()) : snap.finished ? "finished" : "";
+    d.duration_s = snap.t;
+  }
+  UpdateGhosts();
   if (!pending_gains_.empty() && scene_info_.version != pending_scene_version_ &&
       controller_ >= 0 && controller_ < static_cast<int>(scene_info_.controller_names.size()) &&
       scene_info_.controller_names[static_cast<size_t>(controller_)] == pending_gains_) {
@@ -240,6 +288,7 @@ void LabUi::DrawControls(const Snapshot& snap) {
     tab("Controller", "tab:controller", [&] { DrawController(snap); });
     tab("Disturbances", "tab:disturbances", [&] { DrawDisturbances(snap); });
     tab("Scenario", "tab:scenario", [&] { DrawSimulation(snap); });
+    tab("Runs", "tab:runs", [&] { DrawRuns(snap); });
     tab("Robot link", "tab:link", [&] { link_->Draw(snap, scene_info_); });
     ImGui::EndTabBar();
   }
@@ -295,6 +344,28 @@ void LabUi::DrawMenu(const Snapshot& snap, const FrameInfo& frame) {
     ImGui::SliderInt("frame cap", &fps_cap_, 30, 240, fps_cap_ >= 240 ? "off" : "%d fps");
     ImGui::EndMenu();
   }
+  const bool lessons_open = ImGui::BeginMenu("Lessons");
+  Remember("menu:lessons");
+  if (lessons_open) {
+    for (size_t i = 0; i < scene_info_.lessons.size(); ++i) {
+      const LessonInfo& l = scene_info_.lessons[i];
+      if (ImGui::MenuItem(l.title.c_str())) {
+        Post(CommandType::kRunLesson, static_cast<int>(i));
+        lesson_shown_ = static_cast<int>(i);
+        if (l.window_s > 0) {  // a millisecond lesson: its window, held still
+          window_s_ = l.window_s;
+          view_.t_end = l.t_end_s;
+          freeze_ = true;
+        } else {
+          window_s_ = std::max(window_s_, 10.0);
+          freeze_ = false;
+        }
+      }
+      Remember(("lesson:" + l.name).c_str());
+      if (ImGui::IsItemHovered()) ImGui::SetTooltip("%s", l.caption.c_str());
+    }
+    ImGui::EndMenu();
+  }
   if (ImGui::BeginMenu("Help")) {
     ImGui::MenuItem("Keys and mouse", "F1", &show_help_);
     ImGui::EndMenu();
@@ -339,6 +410,25 @@ void LabUi::DrawOverlay(const Snapshot& snap, const FrameInfo& frame) {
     ImGui::TextDisabled("%.0f fps  %.2f ms/frame", frame.fps, frame.frame_ms);
   }
   ImGui::End();
+  if (lesson_shown_ >= 0 && lesson_shown_ < static_cast<int>(scene_info_.lessons.size())) {
+    const LessonInfo& l = scene_info_.lessons[static_cast<size_t>(lesson_shown_)];
+    const ImGuiIO& io = ImGui::GetIO();
+    ImGui::SetNextWindowPos(ImVec2(left_w_ + pad, io.DisplaySize.y - plots_h_ - pad),
+                            ImGuiCond_Always, ImVec2(0.f, 1.f));
+    ImGui::SetNextWindowBgAlpha(0.75f);
+    ImGui::SetNextWindowSizeConstraints(
+        ImVec2(0, 0), ImVec2(io.DisplaySize.x - left_w_ - 2 * pad, io.DisplaySize.y));
+    if (ImGui::Begin("##caption", nullptr, flags)) {
+      ImGui::TextColored(ImVec4(1, 0.85f, 0.4f, 1), "%s", l.title.c_str());
+      ImGui::PushTextWrapPos(io.DisplaySize.x - 3 * pad);
+      ImGui::TextUnformatted(l.caption.c_str());
+      ImGui::PopTextWrapPos();
+      ImGui::TextDisabled(
+          "A (ghost): %s    B (live): %s%s", l.label_a.c_str(), l.label_b.c_str(),
+          snap.lesson >= 0 ? (snap.lesson_arm ? "   - running B" : "   - running A") : "");
+    }
+    ImGui::End();
+  }
   if (snap.diverged || snap.finished || snap.status[0]) {
     const float vx = left_w_ + (ImGui::GetIO().DisplaySize.x - left_w_) * 0.5f;
     const float vy = menu_h_ + (ImGui::GetIO().DisplaySize.y - plots_h_ - menu_h_) * 0.5f;

@@ -13,6 +13,7 @@
 
 #include "engine/model/dynamics.h"
 #include "engine/model/model.h"
+#include "ui/run_history.h"
 #include "ui/scope.h"
 #include "ui/snapshot.h"
 #include "ui/viewport.h"
@@ -79,6 +80,7 @@ class LabUi {
   // the UI: the plot areas, filled by a scissored clear instead of blended triangles.
   const std::vector<ImVec4>& plot_backgrounds() const { return plot_bgs_; }
   const std::vector<ParamView>& params() const { return params_; }
+  const RunHistory& run_history() const { return runs_; }
   std::string link_state() const;
 
  private:
@@ -97,6 +99,10 @@ class LabUi {
   void HandleMouse();
   void UpdateScene(const Snapshot& snap);
   void DrawLink(const Snapshot& snap);
+  void DrawRuns(const Snapshot& snap);
+  // The run in the live history so far goes into the run history (reset, loop, load, lesson).
+  void EndRun();
+  void UpdateGhosts();  // points every scope series at its channel in the pinned run
   void Post(CommandType t, int index = 0, double value = 0.0, const std::string& path = "");
   void PostParam(const ParamView& p);  // by name, for the table the UI drew
   void SyncParams(const Snapshot& snap);
@@ -144,6 +150,17 @@ class LabUi {
   double last_t_ = -1.0;
   int scope_joint_ = 1;  // 0-based joint for the NDO and RBF scopes
   int plot_columns_ = 3;
+
+  // Run history (reset and loop start a new run; the pinned one is drawn as ghosts).
+  RunHistory runs_{10};
+  size_t run_begin_ = 0;        // first sample of the current run in history_
+  RunDescription current_run_;  // what the current run is run with (updated every frame)
+  uint64_t run_id_ = 0;
+  bool run_ended_in_push_ = false;
+  int lesson_shown_ = -1;  // the lesson whose caption is on screen
+  int lesson_arm_seen_ = 0;
+  std::string export_dir_ = "armlab-run";
+  std::string runs_message_;
 
   // 3D view.
   OrbitCamera camera_;

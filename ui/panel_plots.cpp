@@ -58,15 +58,19 @@ void SetNdoRbfSeries(const std::vector<ChannelInfo>& channels, std::vector<Scope
   auto keep = [](const ScopeConfig& c, size_t i) {
     return i < c.series.size() ? c.series[i].visible : true;
   };
-  auto pair = [&](ScopeConfig& scope, const char* est, const char* truth) {
+  auto pair = [&](ScopeConfig& scope, const char* est, const char* truth, const char* extra) {
     const int a = FindChannel(channels, est, j, -1), b = FindChannel(channels, truth, j, -1);
+    const int c = extra ? FindChannel(channels, extra, j, -1) : -1;
     const bool va = keep(scope, 0), vb = keep(scope, 1);
+    const bool vc = scope.series.size() > 2 ? scope.series[2].visible : false;
     scope.series.clear();
     if (a >= 0) scope.series.push_back({est + n, a, IM_COL32(255, 170, 60, 255), va});
     if (b >= 0) scope.series.push_back({truth + n, b, IM_COL32(120, 200, 255, 255), vb});
+    // The plant-only rho, off by default (the observer estimates rho_lumped, not rho).
+    if (c >= 0) scope.series.push_back({extra + n, c, IM_COL32(200, 120, 255, 255), vc});
   };
-  pair(scopes[kScopeNdo], "rho_hat", "rho");
-  pair(scopes[kScopeRbf], "f_hat", "f");
+  pair(scopes[kScopeNdo], "rho_hat", "rho_lumped", "rho");
+  pair(scopes[kScopeRbf], "f_hat", "f", nullptr);
 }
 
 // The lab's scopes over the record's channels (any joint count). Ranges and visibility of
@@ -86,7 +90,7 @@ void BuildScopes(const std::vector<ChannelInfo>& ch, std::vector<ScopeConfig>& s
   s.push_back(cart);
   s.push_back(JointScope(ch, "joint torque tau", "N m", "tau", "tau", 1.f));
   ScopeConfig ndo, rbf;
-  ndo.title = "NDO: rho_hat vs true rho";
+  ndo.title = "NDO: rho_hat vs rho_lumped (what it estimates)";
   ndo.unit = "N m";
   rbf.title = "RBF: f_hat vs true f";
   rbf.unit = "N m";
@@ -108,9 +112,8 @@ void BuildScopes(const std::vector<ChannelInfo>& ch, std::vector<ScopeConfig>& s
 void LabUi::PushSample(const PlotSample& s) {
   if (s.n != history_->channels()) return;  // from a session whose scene has not arrived yet
   if (history_->end() > history_->begin() && s.t < history_->Time(history_->end() - 1)) {
-    history_->Clear();  // reset: time went back
-    trace_head_ = 0;
-    trace_ordered_.clear();
+    EndRun();  // reset or loop: time went back; the run goes into the history
+    run_ended_in_push_ = true;
   }
   history_->Push(s.t, s.v.data());
 }
@@ -127,7 +130,10 @@ void LabUi::DrawPlots(const Snapshot& snap) {
   plots_h_ = ImGui::GetWindowSize().y;
   const float fh = ImGui::GetFontSize();
   ImGui::SetNextItemWidth(fh * 9);
-  if (SliderD("window", &window_s_, 1.0, 60.0, "%.0f s", true)) window_s_ = std::round(window_s_);
+  if (SliderD("window", &window_s_, 0.005, 60.0, window_s_ < 1.0 ? "%.3f s" : "%.0f s", true) &&
+      window_s_ >= 1.0) {
+    window_s_ = std::round(window_s_);
+  }
   ImGui::SameLine();
   ImGui::Checkbox("freeze", &freeze_);
   Remember("freeze");
@@ -164,7 +170,8 @@ void LabUi::DrawPlots(const Snapshot& snap) {
     char id[32];
     std::snprintf(id, sizeof id, "scope%zu", i);
     ImVec4 bg;
-    DrawScope(id, scopes_[i], *history_, v, ImVec2(w, h), &bg);
+    const KeptRun* ref = runs_.pinned();
+    DrawScope(id, scopes_[i], *history_, v, ImVec2(w, h), &bg, ref ? ref->trace.get() : nullptr);
     plot_bgs_.push_back(bg);
     Remember(id);
   }

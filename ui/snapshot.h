@@ -66,6 +66,7 @@ enum class CommandType : uint8_t {
   kLoadScenario,    // path
   kStartRecording,  // path
   kStopRecording,
+  kRunLesson,  // index into SceneInfo::lessons: its A run, then its B run, back to back
 };
 
 struct Command {
@@ -141,6 +142,9 @@ struct Snapshot {
   bool recording = false;
   int64_t recorded_rows = 0;
   uint64_t params_version = 0;  // the active parameter table (changes on a switch or load)
+  int lesson = -1;              // index into SceneInfo::lessons while one runs, else -1
+  int lesson_arm = 0;           // 0: its A run, 1: its B run
+  uint64_t run_id = 0;          // changes whenever a new run starts (reset, load, loop, lesson arm)
   // The gains as the loop has them (SceneInfo::params order), and what a reset will apply.
   int n_params = 0;
   std::array<double, kMaxParams> param_value{};
@@ -200,6 +204,13 @@ struct ParamView {
   double pending_value = 0.0;
 };
 
+// A guided experiment as the UI shows it (engine/sim/lessons.h).
+struct LessonInfo {
+  std::string name, title, caption;  // caption: two lines
+  std::string label_a, label_b;
+  double window_s = 0.0, t_end_s = 0.0;  // a millisecond view to show (0: the usual window)
+};
+
 // Slow-changing description the loop publishes when it changes (under a mutex, off the hot path).
 struct SceneInfo {
   uint64_t version = 0;
@@ -210,6 +221,7 @@ struct SceneInfo {
   std::vector<ParamView> params;        // of the active controller
   uint64_t params_version = 0;          // of that table (Command::params_version)
   std::vector<ChannelInfo> channels;    // what PlotSample::v carries
+  std::vector<LessonInfo> lessons;      // the Lessons menu
   std::vector<Eigen::Vector3d> path_d;  // desired Cartesian path, base frame
   std::vector<Eigen::VectorXd> q_d;     // desired joints per tick (for the robot link)
   double dt = 0.001;

@@ -11,7 +11,9 @@
 #include <cstdio>
 #include <nlohmann/json.hpp>
 
+#include "app/command.h"
 #include "control/controller.h"
+#include "engine/sim/lessons.h"
 #include "engine/sim/scenario.h"
 #include "engine/sim/session.h"
 
@@ -164,12 +166,12 @@ std::string SimLoop::StateJson() {
   return state_json_;
 }
 
-void SimLoop::Load(const std::string& path) {
+void SimLoop::Load(const std::string& path, const sim::Scenario* given) {
   snap_.loading = true;
   Publish();
   std::string error;
   try {
-    sim::Scenario sc = sim::LoadScenario(path);
+    sim::Scenario sc = given ? *given : sim::LoadScenario(path);
     sim::SessionOptions opt;
     opt.log_capacity = 4096;  // the GUI needs only the latest rows; recording streams them
     opt.log_ring = true;
@@ -221,7 +223,9 @@ void SimLoop::Load(const std::string& path) {
   init.loop_trajectory = applied_.loop_trajectory || session_->scenario().trajectory.loop;
   init.force_held = false;
   applied_ = init;
+  const uint64_t run_id = snap_.run_id;
   snap_ = ui::Snapshot{};
+  snap_.run_id = run_id;
   snap_.duration = session_->scenario().duration_s;
   // The record's scope channels, in the order PlotSample::v carries them.
   scope_channels_.clear();
@@ -232,10 +236,50 @@ void SimLoop::Load(const std::string& path) {
     }
   }
   PublishScene();
+  ShowInitialState();
   std::lock_guard<std::mutex> lock(scene_mu_);
   scene_shared_.initial = init;
   scene_shared_.scenario_path = path;
   scene_shared_.error.clear();
+}
+
+// After a reset or a load: the snapshot shows the new initial state at once (t = 0, the arm at
+// q0 on the path, metrics empty), paused or not, and the UI starts a new run.
+void SimLoop::ShowInitialState() {
+  const sim::Sample& x = session_->last();
+  ++snap_.run_id;
+  snap_.tick = 0;
+  snap_.t = 0.0;
+  snap_.dof = x.dof();
+  snap_.q = x.q;
+  snap_.q_d = x.q_d;
+  snap_.tau = x.tau;
+  snap_.p = x.p;
+  snap_.p_d = x.p_d;
+  snap_.R = x.R.toRotationMatrix();
+  snap_.R_d = x.R_d.toRotationMatrix();
+  snap_.f_ext.setZero();
+  snap_.metrics = ui::Metrics{};
+  snap_.metrics.joint_rms = ui::JointVec::Zero(x.dof());
+  snap_.lesson = lesson_;
+  snap_.lesson_arm = lesson_arm_;
+  Publish();
+}
+
+// One arm of the running lesson: its scenario (the lesson's file, shared and arm overrides),
+// not looped, running.
+void SimLoop::LoadLessonArm() {
+  const sim::Lesson& l = sim::Lessons()[static_cast<size_t>(lesson_)];
+  const std::string path = app::AssetPath(l.scenario);
+  try {
+    sim::Scenario sc = sim::LessonScenario(l, path, lesson_arm_ == 1);
+    sc.trajectory.loop = false;
+    Load(path, &sc);
+    paused_ = false;
+  } catch (const std::exception& e) {
+    CopyText(snap_.status, e.what());
+    lesson_ = -1;
+  }
 }
 
 void SimLoop::PublishScene() {
@@ -268,6 +312,16 @@ void SimLoop::PublishScene() {
   for (int i : scope_channels_) {
     const sim::Channel& c = session_->layout().channels[static_cast<size_t>(i)];
     info.channels.push_back({c.name, c.key, c.unit, c.joint, c.axis});
+  }
+  for (const sim::Lesson& l : sim::Lessons()) {
+    ui::LessonInfo li{l.name, l.title, l.caption, l.a.label, l.b.label, 0.0, 0.0};
+    for (const sim::LessonPlot& p : l.plots) {
+      if (p.milliseconds()) {
+        li.window_s = p.t1_s - p.t0_s;
+        li.t_end_s = p.t1_s;
+      }
+    }
+    info.lessons.push_back(li);
   }
   const sim::Reference& ref = session_->reference();
   info.dt = ref.dt;
@@ -334,6 +388,15 @@ void SimLoop::HandleCommand(const ui::Command& c) {
         if (snap_.diverged || snap_.finished) paused_ = false;
         snap_.diverged = snap_.finished = false;
         snap_.status.fill('\0');
+        lesson_ = -1;
+        ShowInitialState();
+        break;
+      case T::kRunLesson:
+        if (c.index >= 0 && c.index < static_cast<int>(sim::Lessons().size())) {
+          lesson_ = c.index;
+          lesson_arm_ = 0;
+          LoadLessonArm();
+        }
         break;
       case T::kSetParam:
         SetParam(c);
@@ -371,6 +434,7 @@ void SimLoop::HandleCommand(const ui::Command& c) {
       case T::kLoadScenario:
         break;
     }
+    if (c.type == T::kLoadScenario) lesson_ = -1;
   } catch (const std::exception& e) {
     CopyText(snap_.status, e.what());
   }
@@ -558,8 +622,10 @@ void SimLoop::Run(std::string scenario_path, bool start_paused, bool realtime) {
       st.sim_time_run_s += dt;
       st.wall_time_run_s += std::chrono::duration<double>(end - last_end).count();
     }
-    window_sim += dt;
-    window_wall += std::chrono::duration<double>(end - last_end).count();
+    if (paced && running_prev) {  // single steps and restarts do not count: frozen while paused
+      window_sim += dt;
+      window_wall += std::chrono::duration<double>(end - last_end).count();
+    }
     last_end = end;
     running_prev = !step_once_;
     step_once_ = false;
@@ -570,10 +636,28 @@ void SimLoop::Run(std::string scenario_path, bool start_paused, bool realtime) {
       paused_ = true;
       snap_.diverged = true;
       CopyText(snap_.status, session_->message().empty() ? "diverged" : session_->message());
+    }
+    if (lesson_ >= 0 && status != sim::Session::Status::kRunning) {
+      // A lesson's arm ended (a divergence is a result): B follows A, back to back.
+      if (lesson_arm_ == 0) {
+        snap_.diverged = false;
+        snap_.status.fill('\0');
+        lesson_arm_ = 1;
+        LoadLessonArm();
+      } else {
+        lesson_ = -1;
+        paused_ = true;
+        snap_.lesson = -1;
+        if (status == sim::Session::Status::kFinished) {
+          snap_.finished = true;
+          CopyText(snap_.status, "lesson finished: A is pinned as the reference");
+        }
+      }
     } else if (status == sim::Session::Status::kFinished) {
       if (applied_.loop_trajectory) {
         const Clock::time_point r0 = Clock::now();
         session_->Reset();
+        ShowInitialState();
         st.loop_reset_max_ms = std::max(st.loop_reset_max_ms, Ms(Clock::now() - r0));
       } else {
         paused_ = true;

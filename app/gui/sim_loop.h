@@ -23,7 +23,8 @@
 
 namespace armlab::sim {
 class Session;
-}
+struct Scenario;
+}  // namespace armlab::sim
 
 namespace armlab::gui {
 
@@ -79,7 +80,9 @@ class SimLoop {
   struct Recorder;
 
   void Run(std::string scenario_path, bool start_paused, bool realtime);
-  void Load(const std::string& path);
+  void Load(const std::string& path, const sim::Scenario* given = nullptr);
+  void ShowInitialState();
+  void LoadLessonArm();
   void ApplySettings(const ui::Settings& s, bool force);
   void HandleCommand(const ui::Command& c);
   void SetParam(const ui::Command& c);
@@ -112,6 +115,7 @@ class SimLoop {
   uint64_t applied_version_ = ~uint64_t{0};
   ui::Snapshot snap_;
   bool paused_ = false, step_once_ = false;
+  int lesson_ = -1, lesson_arm_ = 0;  // the lesson running (SceneInfo::lessons), its arm
   uint64_t scene_version_ = 0;
   const std::vector<std::string> controller_names_;  // control::ControllerNames(), once
   int controller_index_ = 0;                         // of the session's controller in it

@@ -419,6 +419,14 @@ void Session::Reset() {
   m.x.qd = reference_.qd[0];
   ApplyPendingParams();
   controller_->Reset(m.x.q, m.x.qd);
+  // The record shows the initial state at once (t = 0, the arm at q0 on the path, nothing
+  // applied yet), before any Step(): a paused GUI draws it.
+  sample_.Resize(n);
+  sample_.w_norm_M = sample_.w_norm_C = sample_.w_norm_G = sample_.w_norm_F = 0.0;
+  sample_.f_ext_N.setZero();
+  sample_.diverged = sample_.saturated = false;
+  Measure(0);
+  Truth(0);
   m.rng.seed(disturbances_.seed);
   m.normal.reset();
   m.sum_e2.setZero();
