@@ -77,6 +77,7 @@ void LabUi::OnScene(const SceneInfo& scene) {
   params_ = scene.params;
   if (static_cast<int>(scene.channels.size()) != history_->channels() ||
       channels_.size() != scene.channels.size()) {
+    EndRun();  // the run so far is kept before its channels go
     history_ =
         std::make_unique<SignalHistory>(std::max<int>(1, static_cast<int>(scene.channels.size())));
   }
@@ -106,7 +107,6 @@ void LabUi::OnScene(const SceneInfo& scene) {
     }
     last_scenario_ = scene.scenario_path;
     scenario_input_ = scene.scenario_path;
-    history_->Clear();
     trace_head_ = 0;
     trace_ordered_.clear();
     last_t_ = -1.0;
@@ -190,6 +190,11 @@ void LabUi::Draw(const Snapshot& snap, const FrameInfo& frame) {
   }
   controller_ = snap.controller;
   SyncParams(snap);
+  // A new run (reset, load, loop, lesson arm) without samples yet, e.g. a reset while paused:
+  // the one before goes into the history now, the scopes are empty at once.
+  if (snap.run_id > live_run_) StartRun(snap.run_id);
+  DescribeRun(snap);
+  UpdateGhosts();
   if (!pending_gains_.empty() && scene_info_.version != pending_scene_version_ &&
       controller_ >= 0 && controller_ < static_cast<int>(scene_info_.controller_names.size()) &&
       scene_info_.controller_names[static_cast<size_t>(controller_)] == pending_gains_) {
@@ -242,6 +247,7 @@ void LabUi::DrawControls(const Snapshot& snap) {
     tab("Controller", "tab:controller", [&] { DrawController(snap); });
     tab("Disturbances", "tab:disturbances", [&] { DrawDisturbances(snap); });
     tab("Scenario", "tab:scenario", [&] { DrawSimulation(snap); });
+    tab("Runs", "tab:runs", [&] { DrawRuns(snap); });
     tab("Robot link", "tab:link", [&] { link_->Draw(scene_info_); });
     ImGui::EndTabBar();
   }
@@ -297,6 +303,29 @@ void LabUi::DrawMenu(const Snapshot& snap, const FrameInfo& frame) {
     ImGui::SliderInt("frame cap", &fps_cap_, 30, 240, fps_cap_ >= 240 ? "off" : "%d fps");
     ImGui::EndMenu();
   }
+  const bool lessons_open = ImGui::BeginMenu("Lessons");
+  Remember("menu:lessons");
+  if (lessons_open) {
+    for (size_t i = 0; i < scene_info_.lessons.size(); ++i) {
+      const LessonInfo& l = scene_info_.lessons[i];
+      if (ImGui::MenuItem(l.title.c_str())) {
+        Post(CommandType::kRunLesson, static_cast<int>(i), 0.0,
+             (fs::path(scenario_dir_).parent_path() / l.scenario).string());
+        lesson_shown_ = static_cast<int>(i);
+        if (l.window_s > 0) {  // a millisecond lesson: its window, held still
+          window_s_ = l.window_s;
+          view_.t_end = l.t_end_s;
+          freeze_ = true;
+        } else {
+          window_s_ = std::max(window_s_, 10.0);
+          freeze_ = false;
+        }
+      }
+      Remember(("lesson:" + l.name).c_str());
+      if (ImGui::IsItemHovered()) ImGui::SetTooltip("%s", l.caption.c_str());
+    }
+    ImGui::EndMenu();
+  }
   if (ImGui::BeginMenu("Help")) {
     ImGui::MenuItem("Keys and mouse", "F1", &show_help_);
     ImGui::EndMenu();
@@ -342,6 +371,29 @@ void LabUi::DrawOverlay(const Snapshot& snap, const FrameInfo& frame) {
     if (!model_note_.empty()) ImGui::TextDisabled("%s", model_note_.c_str());
   }
   ImGui::End();
+  if (lesson_shown_ >= 0 && lesson_shown_ < static_cast<int>(scene_info_.lessons.size())) {
+    const LessonInfo& l = scene_info_.lessons[static_cast<size_t>(lesson_shown_)];
+    const ImGuiIO& io = ImGui::GetIO();
+    ImGui::SetNextWindowPos(ImVec2(left_w_ + pad, io.DisplaySize.y - plots_h_ - pad),
+                            ImGuiCond_Always, ImVec2(0.f, 1.f));
+    ImGui::SetNextWindowBgAlpha(0.75f);
+    ImGui::SetNextWindowSizeConstraints(
+        ImVec2(0, 0), ImVec2(io.DisplaySize.x - left_w_ - 2 * pad, io.DisplaySize.y));
+    if (ImGui::Begin("##caption", nullptr, flags)) {
+      ImGui::TextColored(ImVec4(1, 0.85f, 0.4f, 1), "%s", l.title.c_str());
+      ImGui::PushTextWrapPos(io.DisplaySize.x - 3 * pad);
+      ImGui::TextUnformatted(l.caption.c_str());
+      ImGui::PopTextWrapPos();
+      ImGui::TextDisabled(
+          "A (dim ghost): %s    B (bright, live): %s%s", l.label_a.c_str(), l.label_b.c_str(),
+          snap.lesson >= 0 ? (snap.lesson_arm ? "   - running B" : "   - running A") : "");
+      if (ImGui::SmallButton("close")) lesson_shown_ = -1;
+      Remember("caption_close");
+      const ImVec2 a = ImGui::GetWindowPos(), sz = ImGui::GetWindowSize();
+      rects_["caption"] = ImVec4(a.x, a.y, a.x + sz.x, a.y + sz.y);
+    }
+    ImGui::End();
+  }
   if (snap.diverged || snap.finished || snap.status[0]) {
     const float vx = left_w_ + (ImGui::GetIO().DisplaySize.x - left_w_) * 0.5f;
     const float vy = menu_h_ + (ImGui::GetIO().DisplaySize.y - plots_h_ - menu_h_) * 0.5f;

@@ -14,6 +14,7 @@
 
 #include "engine/model/dynamics.h"
 #include "engine/model/model.h"
+#include "ui/run_history.h"
 #include "ui/scope.h"
 #include "ui/snapshot.h"
 #include "ui/viewport.h"
@@ -81,6 +82,10 @@ class LabUi {
   // the UI: the plot areas, filled by a scissored clear instead of blended triangles.
   const std::vector<ImVec4>& plot_backgrounds() const { return plot_bgs_; }
   const std::vector<ParamView>& params() const { return params_; }
+  const RunHistory& run_history() const { return runs_; }
+  size_t live_samples() const { return history_->end() - history_->begin(); }  // of this run
+  // The lesson whose caption is on screen (its title), empty when none.
+  std::string lesson_shown() const;
   std::string link_state() const;
   // The robot link's loop (app/gui/link_loop.h); none: the link tab says it is not built.
   void SetLinkChannel(LinkChannel* channel);
@@ -102,6 +107,13 @@ class LabUi {
   void HandleMouse();
   void UpdateScene(const Snapshot& snap);
   void DrawLink(const Snapshot& snap);
+  void DrawRuns(const Snapshot& snap);
+  // The run in the live history so far goes into the run history (reset, loop, load, lesson);
+  // the scopes then show run `id` (Snapshot::run_id) from its start.
+  void StartRun(uint64_t id);
+  void EndRun();
+  void DescribeRun(const Snapshot& snap);  // what the live run is run with, for the history
+  void UpdateGhosts();  // points every scope series at its channel in the pinned run
   void Post(CommandType t, int index = 0, double value = 0.0, const std::string& path = "");
   void PostParam(const ParamView& p);  // by name, for the table the UI drew
   void SyncParams(const Snapshot& snap);
@@ -157,6 +169,17 @@ class LabUi {
   double last_t_ = -1.0;
   int scope_joint_ = 1;  // 0-based joint for the NDO and RBF scopes
   int plot_columns_ = 3;
+
+  // Run history (reset and loop start a new run; the pinned one is drawn as ghosts).
+  RunHistory runs_{10};
+  size_t run_begin_ = 0;        // first sample of the current run in history_
+  RunDescription current_run_;  // what the current run is run with (updated every frame)
+  uint64_t live_run_ = 0;       // the run the live history holds (Snapshot::run_id)
+  int live_lesson_ = -1;        // the lesson that run belongs to (-1: none), and its arm
+  int live_lesson_arm_ = 0;
+  int lesson_shown_ = -1;  // the lesson whose caption is on screen
+  std::string export_dir_ = "armlab-run";
+  std::string runs_message_;
 
   // 3D view.
   OrbitCamera camera_;

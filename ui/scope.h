@@ -63,7 +63,7 @@ struct ScopeView {
 };
 constexpr double kMillisecondWindow = 0.1;
 
-// A ghost trace's colour: the series colour, dimmed (drawn under the live trace).
+// A ghost trace's colour: a pale shade of the series colour (drawn under the live trace).
 ImU32 GhostColor(ImU32 color);
 
 // Draws one scope filling `size` (negative or zero components take the available region).

@@ -73,6 +73,7 @@ enum class CommandType : uint8_t {
   kLoadScenario,    // path
   kStartRecording,  // path
   kStopRecording,
+  kRunLesson,  // index into SceneInfo::lessons, path: its scenario; its A run, then its B run
 };
 
 struct Command {
@@ -104,6 +105,7 @@ struct ChannelInfo {
 
 // One tick's scope values: v[i] is SceneInfo::channels[i] (the UI's scopes drain these).
 struct PlotSample {
+  uint64_t run = 0;  // Snapshot::run_id of the run it belongs to
   double t = 0.0;
   int n = 0;  // channels used
   std::array<float, kMaxChannels> v{};
@@ -153,6 +155,9 @@ struct Snapshot {
   double uncertainty_pending = 0.0;  // asked for, applied after the slider rests
   bool uncertainty_is_pending = false;
   uint64_t params_version = 0;  // the active parameter table (changes on a switch or load)
+  int lesson = -1;              // index into SceneInfo::lessons while one runs, else -1
+  int lesson_arm = 0;           // 0: its A run, 1: its B run
+  uint64_t run_id = 0;          // changes whenever a new run starts (reset, load, loop, lesson arm)
   // The gains as the loop has them (SceneInfo::params order), and what a reset will apply.
   int n_params = 0;
   std::array<double, kMaxParams> param_value{};
@@ -212,6 +217,14 @@ struct ParamView {
   double pending_value = 0.0;
 };
 
+// A guided experiment as the UI shows it (engine/sim/lessons.h).
+struct LessonInfo {
+  std::string name, title, caption;  // caption: two lines
+  std::string scenario;              // below assets/ (Command::path carries the full path)
+  std::string label_a, label_b;
+  double window_s = 0.0, t_end_s = 0.0;  // a millisecond view to show (0: the usual window)
+};
+
 // Slow-changing description the loop publishes when it changes (under a mutex, off the hot path).
 struct SceneInfo {
   uint64_t version = 0;
@@ -219,11 +232,13 @@ struct SceneInfo {
   std::shared_ptr<const ArmModel> model;  // the simulated (true) model, gravity set
   std::vector<std::string> controller_names;
   int dof = 0;
-  std::vector<ParamView> params;        // of the active controller
-  uint64_t params_version = 0;          // of that table (Command::params_version)
-  std::vector<ChannelInfo> channels;    // what PlotSample::v carries
-  std::vector<Eigen::Vector3d> path_d;  // desired Cartesian path, base frame
-  std::vector<Eigen::VectorXd> q_d;     // desired joints per tick (for the robot link)
+  std::vector<ParamView> params;               // of the active controller
+  uint64_t params_version = 0;                 // of that table (Command::params_version)
+  std::vector<ChannelInfo> channels;           // what PlotSample::v carries
+  std::vector<LessonInfo> lessons;             // the Lessons menu
+  std::vector<std::string> disturbance_names;  // Snapshot::disturbance's, as the state dump's
+  std::vector<Eigen::Vector3d> path_d;         // desired Cartesian path, base frame
+  std::vector<Eigen::VectorXd> q_d;            // desired joints per tick (for the robot link)
   double dt = 0.001;
   std::string gain_set;          // of the active controller: "default", "paper"
   bool loop_trajectory = false;  // the scenario asks for a looped trajectory

@@ -56,6 +56,11 @@ void KeyCallback(GLFWwindow* w, int key, int scancode, int action, int mods) {
   if (g_lab && (action == GLFW_PRESS || (action == GLFW_REPEAT && key == GLFW_KEY_RIGHT))) {
     g_lab->QueueKey(key);
   }
+  // Ctrl+Q per event too: ImGui 1.86 polls keys once a frame and misses a press and release
+  // that fall between two frames.
+  if (g_lab && action == GLFW_PRESS && key == GLFW_KEY_Q && (mods & GLFW_MOD_CONTROL)) {
+    g_lab->requests().quit = true;
+  }
 }
 
 void GlfwError(int code, const char* text) {
@@ -128,6 +133,33 @@ void MeanP99(std::vector<double> v, double* mean, double* p99) {
   *mean = s / static_cast<double>(v.size());
   std::sort(v.begin(), v.end());
   *p99 = v[std::min(v.size() - 1, static_cast<size_t>(0.99 * static_cast<double>(v.size())))];
+}
+
+// What the window shows (the last snapshot it drew and the UI's own state): for the widget
+// map and the state dump, so that tests check the display, not only the simulation.
+nlohmann::json DisplayJson(const ui::LabUi& lab, const ui::Snapshot& snap) {
+  nlohmann::json d;
+  d["t"] = snap.t;
+  d["tick"] = snap.tick;
+  d["paused"] = snap.paused;
+  d["run_id"] = snap.run_id;
+  d["tip_error_mm"] = 1e3 * (snap.p_d - snap.p).norm();
+  d["rtf_measured"] = snap.rtf_measured;
+  d["scope_samples"] = lab.live_samples();
+  d["lesson_running"] = snap.lesson;
+  d["lesson_arm"] = snap.lesson_arm;
+  d["caption"] = lab.lesson_shown();
+  const ui::RunHistory& h = lab.run_history();
+  d["pinned"] = h.pinned_id();
+  nlohmann::json runs = nlohmann::json::array();
+  for (const auto& r : h.runs()) {
+    runs.push_back({{"id", r.id},
+                    {"label", r.d.label},
+                    {"duration_s", r.d.duration_s},
+                    {"samples", r.trace ? r.trace->end() - r.trace->begin() : 0}});
+  }
+  d["runs"] = runs;
+  return d;
 }
 
 }  // namespace
@@ -340,6 +372,7 @@ int RunGui(const GuiOptions& opt) {
       m["status"] = snap.status.data();
       m["recording"] = snap.recording;
       m["link_state"] = lab.link_state();
+      m["display"] = DisplayJson(lab, snap);
       for (const auto& p : lab.params()) m["params"][p.name] = {p.value, p.min, p.max};
       for (const auto& [name, r] : lab.widget_rects()) m["widgets"][name] = {r.x, r.y, r.z, r.w};
       const std::string tmp = opt.ui_map + ".tmp";
@@ -430,7 +463,10 @@ int RunGui(const GuiOptions& opt) {
   if (!opt.dump_state.empty()) {
     std::ofstream f(opt.dump_state);
     if (!f) throw app::RunFailure("gui: cannot write " + opt.dump_state);
-    f << loop.StateJson() << "\n";
+    nlohmann::json j = nlohmann::json::parse(loop.StateJson(), nullptr, false);
+    if (!j.is_object()) j = nlohmann::json::object();
+    j["display"] = DisplayJson(lab, snap);
+    f << j.dump(2) << "\n";
   }
 
   g_lab = nullptr;

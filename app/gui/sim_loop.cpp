@@ -11,6 +11,7 @@
 
 #include "control/controller.h"
 #include "engine/rt/realtime.h"
+#include "engine/sim/lessons.h"
 #include "engine/sim/scenario.h"
 #include "engine/sim/session.h"
 
@@ -159,12 +160,13 @@ std::string SimLoop::StateJson() {
   return state_json_;
 }
 
-void SimLoop::Load(const std::string& path) {
+bool SimLoop::Load(const std::string& path, const sim::Scenario* given) {
   snap_.loading = true;
   Publish();
   std::string error;
+  std::unique_ptr<sim::Session> previous = std::move(session_);
   try {
-    sim::Scenario sc = sim::LoadScenario(path);
+    sim::Scenario sc = given ? *given : sim::LoadScenario(path);
     sim::SessionOptions opt;
     opt.log_capacity = 4096;  // the GUI needs only the latest rows; recording streams them
     opt.log_ring = true;
@@ -178,24 +180,22 @@ void SimLoop::Load(const std::string& path) {
     model_.reset();
   } catch (const std::exception& e) {
     error = e.what();
+    session_ = std::move(previous);  // a failed reload keeps the previous session
   }
   snap_.loading = false;
-  if (!session_) {
+  if (!error.empty()) {
     CopyText(snap_.status, error);
     std::lock_guard<std::mutex> lock(scene_mu_);
     scene_shared_.error = error;
     scene_shared_.version = ++scene_version_;
-    return;
+    return false;
   }
-  if (!error.empty()) {  // a failed reload keeps the previous session
-    std::lock_guard<std::mutex> lock(scene_mu_);
-    scene_shared_.error = error;
-    scene_shared_.version = ++scene_version_;
-    return;
-  }
+  previous.reset();
   recorder_.reset();
   pending_uncertainty_ = false;
+  const uint64_t run_id = snap_.run_id;
   snap_ = ui::Snapshot{};
+  snap_.run_id = run_id;
   snap_.duration = session_->scenario().duration_s;
   // The record's scope channels, in the order PlotSample::v carries them.
   scope_channels_.clear();
@@ -207,6 +207,51 @@ void SimLoop::Load(const std::string& path) {
   }
   scenario_path_ = path;
   PublishScene();
+  ShowInitialState();
+  return true;
+}
+
+// After a reset or a load: the snapshot shows the new initial state at once (t = 0, the arm at
+// q0 on the path, metrics empty), paused or not, and the UI starts a new run.
+void SimLoop::ShowInitialState() {
+  const sim::Sample& x = session_->last();
+  ++snap_.run_id;
+  snap_.tick = 0;
+  snap_.t = 0.0;
+  snap_.dof = x.dof();
+  snap_.q = x.q;
+  snap_.q_d = x.q_d;
+  snap_.tau = x.tau;
+  snap_.p = x.p;
+  snap_.p_d = x.p_d;
+  snap_.R = x.R.toRotationMatrix();
+  snap_.R_d = x.R_d.toRotationMatrix();
+  snap_.f_ext.setZero();
+  snap_.max_force_N = 0.0;
+  snap_.metrics = ui::Metrics{};
+  snap_.metrics.joint_rms = ui::JointVec::Zero(x.dof());
+  snap_.lesson = lesson_;
+  snap_.lesson_arm = lesson_arm_;
+  Publish();
+}
+
+// One arm of the running lesson: the lesson's scenario with its shared and arm overrides, not
+// looped, running. A scenario that does not load ends the lesson (the status says why).
+void SimLoop::LoadLessonArm() {
+  const sim::Lesson& l = sim::Lessons()[static_cast<size_t>(lesson_)];
+  try {
+    sim::Scenario sc = sim::LessonScenario(l, lesson_path_, lesson_arm_ == 1);
+    sc.trajectory.loop = false;
+    if (!Load(lesson_path_, &sc)) {
+      lesson_ = -1;
+      return;
+    }
+    paused_ = false;
+  } catch (const std::exception& e) {
+    CopyText(snap_.status, e.what());
+    lesson_ = -1;
+    snap_.lesson = -1;
+  }
 }
 
 void SimLoop::PublishScene() {
@@ -240,6 +285,19 @@ void SimLoop::PublishScene() {
     const sim::Channel& c = session_->layout().channels[static_cast<size_t>(i)];
     info.channels.push_back({c.name, c.key, c.unit, c.joint, c.axis});
   }
+  for (const sim::Lesson& l : sim::Lessons()) {
+    ui::LessonInfo li{l.name, l.title, l.caption, l.scenario, l.a.label, l.b.label, 0.0, 0.0};
+    for (const sim::LessonPlot& p : l.plots) {
+      if (p.milliseconds() && li.window_s == 0.0) {  // a millisecond view to show
+        li.window_s = p.t1_s - p.t0_s;
+        li.t_end_s = p.t1_s;
+      }
+    }
+    info.lessons.push_back(li);
+  }
+  for (int i = 0; i < ui::kDisturbances; ++i) {
+    info.disturbance_names.emplace_back(sim::ToString(static_cast<sim::DisturbanceField>(i)));
+  }
   const sim::Reference& ref = session_->reference();
   info.dt = ref.dt;
   const size_t stride = std::max<size_t>(1, ref.size() / 4000);
@@ -263,7 +321,17 @@ void SimLoop::ApplySettings(const ui::Settings& s) {
 void SimLoop::HandleCommand(const ui::Command& c) {
   using T = ui::CommandType;
   if (c.type == T::kLoadScenario) {
+    lesson_ = -1;
     Load(c.path.data());
+    return;
+  }
+  if (c.type == T::kRunLesson) {  // its A run now, its B run when A ends (AfterTick)
+    if (c.index >= 0 && c.index < static_cast<int>(sim::Lessons().size())) {
+      lesson_ = c.index;
+      lesson_arm_ = 0;
+      lesson_path_ = c.path.data();
+      LoadLessonArm();
+    }
     return;
   }
   if (!session_) return;
@@ -285,6 +353,8 @@ void SimLoop::HandleCommand(const ui::Command& c) {
         if (snap_.diverged || snap_.finished) paused_ = false;
         snap_.diverged = snap_.finished = false;
         snap_.status.fill('\0');
+        lesson_ = -1;  // a reset ends a running lesson: the run is the user's from here
+        ShowInitialState();
         break;
       case T::kSetParam:
         SetParam(c);
@@ -333,6 +403,7 @@ void SimLoop::HandleCommand(const ui::Command& c) {
         recorder_.reset();
         break;
       case T::kLoadScenario:
+      case T::kRunLesson:
         break;
     }
   } catch (const std::exception& e) {
@@ -368,6 +439,7 @@ void SimLoop::AfterStep() {
   const sim::Sample& x = s.last();
   const auto& channels = s.layout().channels;
   ui::PlotSample ps;
+  ps.run = snap_.run_id;
   ps.t = x.t;
   ps.n = static_cast<int>(scope_channels_.size());
   for (int i = 0; i < ps.n; ++i) {
@@ -485,16 +557,34 @@ Clock::time_point SimLoop::Pace(Pacing& p, bool paced) {
 }
 
 // After a tick: a divergence pauses and says why; the end of the trajectory loops or pauses.
+// In a lesson, the end of its A run (finished or diverged: a divergence is a result) starts B.
 void SimLoop::AfterTick(Pacing& p) {
   const auto status = session_->status();
   if (status == sim::Session::Status::kDiverged) {
     paused_ = true;
     snap_.diverged = true;
     CopyText(snap_.status, session_->message().empty() ? "diverged" : session_->message());
+  }
+  if (lesson_ >= 0 && status != sim::Session::Status::kRunning) {
+    if (lesson_arm_ == 0) {
+      snap_.diverged = false;
+      snap_.status.fill('\0');
+      lesson_arm_ = 1;
+      LoadLessonArm();
+    } else {
+      lesson_ = -1;
+      paused_ = true;
+      snap_.lesson = -1;
+      if (status == sim::Session::Status::kFinished) {
+        snap_.finished = true;
+        CopyText(snap_.status, "lesson finished: A is pinned as the reference (Runs tab)");
+      }
+    }
   } else if (status == sim::Session::Status::kFinished) {
     if (loop_trajectory_) {
       const Clock::time_point r0 = Clock::now();
       session_->Reset();
+      ShowInitialState();
       p.st.loop_reset_max_ms = std::max(p.st.loop_reset_max_ms, Ms(Clock::now() - r0));
     } else {
       paused_ = true;
@@ -508,7 +598,7 @@ void SimLoop::AfterTick(Pacing& p) {
 void SimLoop::UpdateFigures(Pacing& p, Clock::time_point end) {
   if (Ms(end - p.window_start) <= 500.0) return;
   LoopStats& st = p.st;
-  snap_.rtf_measured = p.window_wall > 0 ? p.window_sim / p.window_wall : 0.0;
+  if (p.window_wall > 0) snap_.rtf_measured = p.window_sim / p.window_wall;
   p.window_sim = p.window_wall = 0.0;
   p.window_start = end;
   snap_.lateness_p99_ms = lateness_.Percentile(0.99);
@@ -553,6 +643,10 @@ void SimLoop::Run(std::string scenario_path, bool start_paused, bool realtime) {
     if (!running_prev || rtf_ != rtf_anchor || fast_ != fast_anchor) {  // a new schedule
       p.anchor = p.last_end = Clock::now();
       p.n = 0;
+      if (!running_prev) {  // after a pause: the next figure measures running time only
+        p.window_start = p.anchor;
+        p.window_sim = p.window_wall = 0.0;
+      }
       rtf_anchor = rtf_;
       fast_anchor = fast_;
     }
@@ -567,8 +661,10 @@ void SimLoop::Run(std::string scenario_path, bool start_paused, bool realtime) {
       p.st.sim_time_run_s += p.dt;
       p.st.wall_time_run_s += std::chrono::duration<double>(end - p.last_end).count();
     }
-    p.window_sim += p.dt;
-    p.window_wall += std::chrono::duration<double>(end - p.last_end).count();
+    if (running_prev) {  // single steps do not count: the measured RTF is frozen while paused
+      p.window_sim += p.dt;
+      p.window_wall += std::chrono::duration<double>(end - p.last_end).count();
+    }
     p.last_end = end;
     running_prev = !step_once_;
     step_once_ = false;
