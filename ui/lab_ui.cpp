@@ -192,7 +192,7 @@ void LabUi::Draw(const Snapshot& snap, const FrameInfo& frame) {
   SyncParams(snap);
   // A new run (reset, load, loop, lesson arm) without samples yet, e.g. a reset while paused:
   // the one before goes into the history now, the scopes are empty at once.
-  if (snap.run_id > live_run_) StartRun(snap.run_id);
+  if (snap.run_id > live_run_) StartRun(snap.run_id, snap.lesson, snap.lesson_arm);
   DescribeRun(snap);
   UpdateGhosts();
   if (!pending_gains_.empty() && scene_info_.version != pending_scene_version_ &&
@@ -381,11 +381,11 @@ void LabUi::DrawOverlay(const Snapshot& snap, const FrameInfo& frame) {
         ImVec2(0, 0), ImVec2(io.DisplaySize.x - left_w_ - 2 * pad, io.DisplaySize.y));
     if (ImGui::Begin("##caption", nullptr, flags)) {
       ImGui::TextColored(ImVec4(1, 0.85f, 0.4f, 1), "%s", l.title.c_str());
-      ImGui::PushTextWrapPos(io.DisplaySize.x - 3 * pad);
+      ImGui::PushTextWrapPos(io.DisplaySize.x - left_w_ - 3 * pad);  // window-local
       ImGui::TextUnformatted(l.caption.c_str());
       ImGui::PopTextWrapPos();
       ImGui::TextDisabled(
-          "A (dim ghost): %s    B (bright, live): %s%s", l.label_a.c_str(), l.label_b.c_str(),
+          "A (pale, pinned): %s    B (live): %s%s", l.label_a.c_str(), l.label_b.c_str(),
           snap.lesson >= 0 ? (snap.lesson_arm ? "   - running B" : "   - running A") : "");
       if (ImGui::SmallButton("close")) lesson_shown_ = -1;
       Remember("caption_close");

@@ -110,9 +110,10 @@ class LabUi {
   void DrawRuns(const Snapshot& snap);
   // The run in the live history so far goes into the run history (reset, loop, load, lesson);
   // the scopes then show run `id` (Snapshot::run_id) from its start.
-  void StartRun(uint64_t id);
+  void StartRun(uint64_t id, int lesson, int lesson_arm);
   void EndRun();
   void DescribeRun(const Snapshot& snap);  // what the live run is run with, for the history
+  std::string RunLabel() const;            // "lesson ndo A: observer on", or the controller
   void UpdateGhosts();  // points every scope series at its channel in the pinned run
   void Post(CommandType t, int index = 0, double value = 0.0, const std::string& path = "");
   void PostParam(const ParamView& p);  // by name, for the table the UI drew
@@ -177,7 +178,8 @@ class LabUi {
   uint64_t live_run_ = 0;       // the run the live history holds (Snapshot::run_id)
   int live_lesson_ = -1;        // the lesson that run belongs to (-1: none), and its arm
   int live_lesson_arm_ = 0;
-  int lesson_shown_ = -1;  // the lesson whose caption is on screen
+  bool live_described_ = false;  // a snapshot of the live run was seen (its metrics are known)
+  int lesson_shown_ = -1;        // the lesson whose caption is on screen
   std::string export_dir_ = "armlab-run";
   std::string runs_message_;
 

@@ -112,7 +112,7 @@ void BuildScopes(const std::vector<ChannelInfo>& ch, std::vector<ScopeConfig>& s
 void LabUi::PushSample(const PlotSample& s) {
   if (s.n != history_->channels()) return;  // from a session whose scene has not arrived yet
   if (s.run < live_run_) return;            // the end of a run that is already kept
-  if (s.run > live_run_) StartRun(s.run);   // reset, loop, load, lesson arm: a new run
+  if (s.run > live_run_) StartRun(s.run, s.lesson, s.lesson_arm);  // reset, loop, load, lesson
   history_->Push(s.t, s.v.data());
 }
 

@@ -34,14 +34,32 @@ std::string LabUi::lesson_shown() const {
              : std::string();
 }
 
-void LabUi::StartRun(uint64_t id) {
+// A run can end before the window drew one snapshot of it (the paper's gains diverge in 3 ms):
+// it is kept with its label and trace, and says that its metrics were not seen.
+void LabUi::StartRun(uint64_t id, int lesson, int lesson_arm) {
   EndRun();
   live_run_ = id;
+  live_lesson_ = lesson;
+  live_lesson_arm_ = lesson_arm;
+  live_described_ = false;
+  current_run_.label = RunLabel();
+  current_run_.metrics.clear();
+  current_run_.status = "ended before the window drew it: no metrics seen";
+  current_run_.duration_s = 0.0;
+}
+
+std::string LabUi::RunLabel() const {
+  if (live_lesson_ >= 0 && live_lesson_ < static_cast<int>(scene_info_.lessons.size())) {
+    const LessonInfo& l = scene_info_.lessons[static_cast<size_t>(live_lesson_)];
+    return "lesson " + l.name + (live_lesson_arm_ ? " B: " + l.label_b : " A: " + l.label_a);
+  }
+  return current_run_.controller;
 }
 
 void LabUi::EndRun() {
   const size_t end = history_->end();
   if (end > run_begin_) {
+    if (!live_described_) current_run_.duration_s = history_->Time(end - 1);
     std::vector<std::string> names;
     for (const auto& c : channels_) names.push_back(c.name);
     const KeptRun* kept = runs_.Keep(current_run_, names, *history_, run_begin_, end);
@@ -60,17 +78,14 @@ void LabUi::DescribeRun(const Snapshot& snap) {
   if (snap.run_id != live_run_) return;  // a snapshot of a run whose samples went before
   live_lesson_ = snap.lesson;
   live_lesson_arm_ = snap.lesson_arm;
+  live_described_ = true;
   RunDescription& d = current_run_;
   const auto& names = scene_info_.controller_names;
   d.controller = controller_ >= 0 && controller_ < static_cast<int>(names.size())
                      ? names[static_cast<size_t>(controller_)]
                      : "";
   d.scenario = fs::path(scene_info_.scenario_path).stem().string();
-  d.label = d.controller;
-  if (snap.lesson >= 0 && snap.lesson < static_cast<int>(scene_info_.lessons.size())) {
-    const LessonInfo& l = scene_info_.lessons[static_cast<size_t>(snap.lesson)];
-    d.label = "lesson " + l.name + (snap.lesson_arm ? " B: " + l.label_b : " A: " + l.label_a);
-  }
+  d.label = RunLabel();
   d.gains.clear();
   for (const auto& p : params_) d.gains.emplace_back(p.name, p.value);
   d.settings.clear();
@@ -148,8 +163,13 @@ void LabUi::DrawRuns(const Snapshot& snap) {
     ImGui::PushID(r.id);
     ImGui::Separator();
     const bool pinned = runs_.pinned_id() == r.id;
-    ImGui::Text("#%d %s  %.2f s  rms_x %.3g mm", r.id, r.d.label.c_str(), r.d.duration_s,
-                Metric(r.d.metrics, "rms_x") * 1e3);
+    const double rms_x = Metric(r.d.metrics, "rms_x");
+    if (std::isfinite(rms_x)) {
+      ImGui::Text("#%d %s  %.3g s  rms_x %.3g mm", r.id, r.d.label.c_str(), r.d.duration_s,
+                  rms_x * 1e3);
+    } else {
+      ImGui::Text("#%d %s  %.3g s", r.id, r.d.label.c_str(), r.d.duration_s);
+    }
     if (!r.d.status.empty()) ImGui::TextDisabled("%s", r.d.status.c_str());
     for (const auto& c : r.changes) ImGui::BulletText("%s", c.c_str());
     if (ImGui::SmallButton(pinned ? "pinned" : "pin")) runs_.Pin(r.id);

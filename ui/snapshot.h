@@ -105,7 +105,8 @@ struct ChannelInfo {
 
 // One tick's scope values: v[i] is SceneInfo::channels[i] (the UI's scopes drain these).
 struct PlotSample {
-  uint64_t run = 0;  // Snapshot::run_id of the run it belongs to
+  uint64_t run = 0;                     // Snapshot::run_id of the run it belongs to
+  int16_t lesson = -1, lesson_arm = 0;  // Snapshot::lesson, lesson_arm of that run
   double t = 0.0;
   int n = 0;  // channels used
   std::array<float, kMaxChannels> v{};

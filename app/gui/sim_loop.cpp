@@ -440,6 +440,8 @@ void SimLoop::AfterStep() {
   const auto& channels = s.layout().channels;
   ui::PlotSample ps;
   ps.run = snap_.run_id;
+  ps.lesson = static_cast<int16_t>(snap_.lesson);
+  ps.lesson_arm = static_cast<int16_t>(snap_.lesson_arm);
   ps.t = x.t;
   ps.n = static_cast<int>(scope_channels_.size());
   for (int i = 0; i < ps.n; ++i) {
@@ -567,10 +569,13 @@ void SimLoop::AfterTick(Pacing& p) {
   }
   if (lesson_ >= 0 && status != sim::Session::Status::kRunning) {
     if (lesson_arm_ == 0) {
+      const std::string a_end = status == sim::Session::Status::kDiverged
+                                    ? "A " + session_->message() + "; B running"
+                                    : std::string();
       snap_.diverged = false;
-      snap_.status.fill('\0');
       lesson_arm_ = 1;
       LoadLessonArm();
+      if (lesson_ >= 0) CopyText(snap_.status, a_end);  // B's snapshot says how A ended
     } else {
       lesson_ = -1;
       paused_ = true;

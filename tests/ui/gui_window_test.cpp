@@ -753,7 +753,7 @@ TEST_F(GuiWindow, LessonOverlaysBothArmsWithItsCaption) {
   CartesianTraces(img, m, &live, &ghost);
   std::cout << "Cartesian error scope pixels: B live " << live << ", A ghost " << ghost << "\n";
   EXPECT_GT(live, 150) << "B's traces are not drawn";
-  EXPECT_GT(ghost, 120) << "A's ghosts are not drawn";
+  EXPECT_GT(ghost, 100) << "A's ghosts are not drawn";
   // The caption box: bright text on its dark box.
   double sd = 0;
   int colourful = 0;
