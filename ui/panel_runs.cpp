@@ -59,7 +59,7 @@ std::string LabUi::RunLabel() const {
 void LabUi::EndRun() {
   const size_t end = history_->end();
   if (end > run_begin_) {
-    if (!live_described_) current_run_.duration_s = history_->Time(end - 1);
+    current_run_.duration_s = history_->Time(end - 1);  // its last tick, not the last frame
     std::vector<std::string> names;
     for (const auto& c : channels_) names.push_back(c.name);
     const KeptRun* kept = runs_.Keep(current_run_, names, *history_, run_begin_, end);
