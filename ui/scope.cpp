@@ -125,8 +125,9 @@ void Columns(const SignalHistory& h, double t0, double window, int cols, std::ve
 ImU32 GhostColor(ImU32 color) {
   const ImU32 r = (color >> IM_COL32_R_SHIFT) & 0xff, g = (color >> IM_COL32_G_SHIFT) & 0xff,
               b = (color >> IM_COL32_B_SHIFT) & 0xff;
-  // Half way to a mid grey, then half the brightness: a muted shade apart from the live one.
-  auto mix = [](ImU32 c) { return (c + 110) / 4; };
+  // A third of the colour, two thirds a mid grey: a pale shade of the same hue, which no blend
+  // of the live colour with the dark background can give (those only darken it).
+  auto mix = [](ImU32 c) { return (c + 300) / 3; };
   return IM_COL32(mix(r), mix(g), mix(b), 255);
 }
 

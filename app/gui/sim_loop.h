@@ -24,7 +24,8 @@
 
 namespace armlab::sim {
 class Session;
-}
+struct Scenario;
+}  // namespace armlab::sim
 
 namespace armlab::gui {
 
@@ -80,7 +81,11 @@ class SimLoop {
   struct Recorder;
 
   void Run(std::string scenario_path, bool start_paused, bool realtime);
-  void Load(const std::string& path);
+  // Loads `path` (or `given`, a scenario already built from it) as a new session.
+  // false when it does not load (the status says why; the previous session stays).
+  bool Load(const std::string& path, const sim::Scenario* given = nullptr);
+  void ShowInitialState();
+  void LoadLessonArm();
   using Clock = std::chrono::steady_clock;
   // The paced schedule of the running loop.
   struct Pacing {
@@ -128,6 +133,8 @@ class SimLoop {
   std::string scenario_path_;
   ui::Snapshot snap_;
   bool paused_ = false, step_once_ = false;
+  int lesson_ = -1, lesson_arm_ = 0;  // the lesson running (sim::Lessons()), its arm (0: A)
+  std::string lesson_path_;           // its scenario file
   uint64_t scene_version_ = 0;
   const std::vector<std::string> controller_names_;  // control::ControllerNames(), once
   int controller_index_ = 0;                         // of the session's controller in it

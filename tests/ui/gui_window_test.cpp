@@ -8,6 +8,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -155,7 +156,56 @@ struct Image {
     const double m = s / std::max(n, 1);
     *stddev = std::sqrt(std::max(0.0, s2 / std::max(n, 1) - m * m));
   }
+  // Pixels of a rectangle drawn in `colour` over the background `bg`: on the segment from bg
+  // to colour (an anti-aliased line blends the two) at more than 40 % of the colour, within
+  // 8 levels of the segment.
+  int Trace(const json& rect, const std::array<int, 3>& bg,
+            const std::array<int, 3>& colour) const {
+    const int x0 = std::max(0, static_cast<int>(rect[0].get<double>()));
+    const int y0 = std::max(0, static_cast<int>(rect[1].get<double>()));
+    const int x1 = std::min(w, static_cast<int>(rect[2].get<double>()));
+    const int y1 = std::min(h, static_cast<int>(rect[3].get<double>()));
+    double d[3], dd = 0;
+    for (int c = 0; c < 3; ++c) {
+      d[c] = colour[static_cast<size_t>(c)] - bg[static_cast<size_t>(c)];
+      dd += d[c] * d[c];
+    }
+    int n = 0;
+    for (int y = y0; y < y1; ++y) {
+      for (int x = x0; x < x1; ++x) {
+        const unsigned char* p =
+            &rgb[(static_cast<size_t>(y) * static_cast<size_t>(w) + static_cast<size_t>(x)) * 3];
+        double v[3], a = 0;
+        for (int c = 0; c < 3; ++c) {
+          v[c] = p[c] - bg[static_cast<size_t>(c)];
+          a += v[c] * d[c];
+        }
+        a /= dd;
+        if (a < 0.4 || a > 1.1) continue;
+        double r2 = 0;
+        for (int c = 0; c < 3; ++c) r2 += (v[c] - a * d[c]) * (v[c] - a * d[c]);
+        if (r2 < 8.0 * 8.0) ++n;
+      }
+    }
+    return n;
+  }
 };
+
+// The scopes' background, their Cartesian error colours x, y, z (ui/panel_plots.cpp) and the
+// pale shade a pinned run's ghost is drawn in (ui/scope.cpp GhostColor: (c + 300) / 3).
+const std::array<int, 3> kScopeBg = {20, 22, 27};
+const std::array<std::array<int, 3>, 3> kAxis = {{{235, 80, 70}, {90, 200, 90}, {80, 140, 245}}};
+std::array<int, 3> Ghost(const std::array<int, 3>& c) {
+  return {(c[0] + 300) / 3, (c[1] + 300) / 3, (c[2] + 300) / 3};
+}
+// Pixels of the live traces and of the ghosts in the Cartesian error scope (scope1).
+void CartesianTraces(const Image& img, const json& map, int* live, int* ghost) {
+  *live = *ghost = 0;
+  for (const auto& c : kAxis) {
+    *live += img.Trace(map["widgets"]["scope1"], kScopeBg, c);
+    *ghost += img.Trace(map["widgets"]["scope1"], kScopeBg, Ghost(c));
+  }
+}
 
 class GuiWindow : public ::testing::Test {
  protected:
@@ -217,6 +267,25 @@ class GuiWindow : public ::testing::Test {
     Sleep(0.15);
     ASSERT_EQ(x_->Sh("xdotool click 1"), 0);
     Sleep(0.2);
+  }
+  // Polls the widget map until `ok` holds for it (or the timeout); returns the last map read.
+  template <typename F>
+  json WaitFor(double timeout_s, F ok) {
+    const auto t0 = std::chrono::steady_clock::now();
+    json m;
+    while (std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() <
+           timeout_s) {
+      m = ReadJson(P("map.json"));
+      if (m.is_object() && m.contains("display") && ok(m)) return m;
+      Sleep(0.1);
+    }
+    return m;
+  }
+  // A key with the pointer over the 3D view, where no widget takes it.
+  void Key(const std::string& key) {
+    x_->Sh("xdotool mousemove 800 200");
+    Sleep(0.1);
+    ASSERT_EQ(x_->Sh("xdotool key " + key), 0);
   }
   fs::path dir_;
   std::unique_ptr<Xvfb> x_;
@@ -528,6 +597,171 @@ TEST_F(GuiWindow, DivergencePausesAndResetRecovers) {
   ASSERT_EQ(Wait(pid, 40), 0);
   const json d = ReadJson(P("d.json"));
   EXPECT_FALSE(d["diverged"].get<bool>()) << d.dump();
+}
+
+// Issue 9 item 5 through real keys: Space pauses (the measured RTF then stays as it was),
+// Backspace while paused shows the initial state at once: t = 0, the arm on the path (tip error
+// of the spiral's start, 0), empty scopes, and the run before is kept in the history.
+TEST_F(GuiWindow, ResetWhilePausedShowsTheInitialState) {
+  const pid_t pid = Launch({"--scenario", kSpiral, "--quit-after", "30", "--ui-map", P("map.json"),
+                            "--dump-state", P("d.json")});
+  ASSERT_GT(pid, 0);
+  ASSERT_TRUE(WaitMap(40).is_object()) << "no widget map";
+  x_->Sh("xdotool windowfocus " + Win() + " 2>/dev/null");
+  json m = WaitFor(20, [](const json& j) { return j["display"]["t"].get<double>() > 1.5; });
+  ASSERT_GT(m["display"]["t"].get<double>(), 1.5) << m.dump();
+  Key("space");
+  m = WaitFor(5, [](const json& j) { return j["display"]["paused"].get<bool>(); });
+  ASSERT_TRUE(m["display"]["paused"].get<bool>()) << m.dump();
+  Sleep(0.6);  // a map written after the pause took effect
+  const json paused = ReadJson(P("map.json"));
+  const double t_paused = paused["display"]["t"].get<double>();
+  const double rtf_paused = paused["display"]["rtf_measured"].get<double>();
+  EXPECT_GT(t_paused, 1.5);
+  EXPECT_GT(paused["display"]["scope_samples"].get<int>(), 1000) << paused.dump();
+  EXPECT_GT(rtf_paused, 0.0);
+  Sleep(1.2);
+  const json later = ReadJson(P("map.json"));
+  EXPECT_EQ(later["display"]["t"].get<double>(), t_paused);
+  EXPECT_EQ(later["display"]["rtf_measured"].get<double>(), rtf_paused) << "RTF moves while paused";
+
+  Key("BackSpace");
+  m = WaitFor(3, [](const json& j) { return j["display"]["t"].get<double>() == 0.0; });
+  const json& d0 = m["display"];
+  std::cout << "after the reset: " << d0.dump() << "\n";
+  EXPECT_EQ(d0["t"].get<double>(), 0.0) << m.dump();
+  EXPECT_EQ(d0["tick"].get<int>(), 0);
+  EXPECT_TRUE(d0["paused"].get<bool>());
+  EXPECT_EQ(d0["scope_samples"].get<int>(), 0);
+  EXPECT_LT(d0["tip_error_mm"].get<double>(), 0.01);  // drawn at q0 on the path, not at q = 0
+  ASSERT_EQ(d0["runs"].size(), 1u);
+  EXPECT_NEAR(d0["runs"][0]["duration_s"].get<double>(), t_paused, 0.05);
+  EXPECT_GT(d0["runs"][0]["samples"].get<int>(), 1000);
+
+  x_->Sh("xdotool key ctrl+q");
+  ASSERT_EQ(Wait(pid, 40), 0);
+  const json d = ReadJson(P("d.json"));
+  ASSERT_TRUE(d.is_object());
+  EXPECT_EQ(d["time_s"].get<double>(), 0.0);
+  EXPECT_EQ(d["tick"].get<int>(), 0);
+  EXPECT_TRUE(d["paused"].get<bool>());
+  EXPECT_EQ(d["display"]["t"].get<double>(), 0.0) << d.dump();
+  EXPECT_EQ(d["display"]["scope_samples"].get<int>(), 0);
+  EXPECT_EQ(d["display"]["runs"].size(), 1u);
+}
+
+// Issue 9 item 2: a reset keeps the run in the Runs tab; pinning it (a click on its "pin")
+// draws its traces as pale ghosts under the live ones. Two screenshots: F12 before the pin,
+// the exit screenshot after the pin and one more reset (the live run short, the ghost longer).
+TEST_F(GuiWindow, RunHistoryKeepsARunAndPinDrawsGhosts) {
+  const pid_t pid = Launch({"--scenario", kSpiral, "--quit-after", "45", "--ui-map", P("map.json"),
+                            "--screenshot", P("s.png"), "--dump-state", P("d.json")});
+  ASSERT_GT(pid, 0);
+  ASSERT_TRUE(WaitMap(40).is_object()) << "no widget map";
+  x_->Sh("xdotool windowfocus " + Win() + " 2>/dev/null");
+  json m = WaitFor(20, [](const json& j) { return j["display"]["t"].get<double>() > 3.0; });
+  ASSERT_GT(m["display"]["t"].get<double>(), 3.0) << m.dump();
+  Key("BackSpace");  // while running: a new run, the old one kept
+  m = WaitFor(5, [](const json& j) { return j["display"]["runs"].size() == 1; });
+  ASSERT_EQ(m["display"]["runs"].size(), 1u) << m.dump();
+  EXPECT_GT(m["display"]["runs"][0]["duration_s"].get<double>(), 3.0);
+  EXPECT_FALSE(m["display"]["paused"].get<bool>());
+  Click(m["widgets"]["tab:runs"]);
+  m = WaitFor(5, [](const json& j) {
+    return j["widgets"].contains("pin:1") && j["display"]["t"].get<double>() > 2.0;
+  });
+  ASSERT_TRUE(m["widgets"].contains("pin:1")) << m.dump();
+  Key("F12");  // the scopes before the pin
+  Sleep(1.0);
+  Click(m["widgets"]["pin:1"]);
+  m = WaitFor(5, [](const json& j) { return j["display"]["pinned"].get<int>() == 1; });
+  ASSERT_EQ(m["display"]["pinned"].get<int>(), 1) << m.dump();
+  EXPECT_TRUE(m["widgets"].contains("unpin"));
+  // A new run: the live traces start again at t = 0, run 1's ghosts show past them.
+  Key("BackSpace");
+  m = WaitFor(5, [](const json& j) {
+    return j["display"]["runs"].size() == 2 && j["display"]["t"].get<double>() > 1.0;
+  });
+  ASSERT_EQ(m["display"]["runs"].size(), 2u) << m.dump();
+  EXPECT_EQ(m["display"]["pinned"].get<int>(), 1) << "the pin stays across a reset";
+  x_->Sh("xdotool key ctrl+q");
+  ASSERT_EQ(Wait(pid, 40), 0);
+  const json d = ReadJson(P("d.json"));
+  ASSERT_TRUE(d.is_object());
+  EXPECT_EQ(d["display"]["pinned"].get<int>(), 1) << d.dump();
+
+  std::string before;
+  for (const auto& e : fs::directory_iterator(dir_)) {
+    if (e.path().extension() == ".png" && e.path().filename() != "s.png") before = e.path();
+  }
+  ASSERT_FALSE(before.empty()) << "F12 wrote no screenshot";
+  Image a, b;
+  ASSERT_TRUE(a.Load(before));
+  ASSERT_TRUE(b.Load(P("s.png")));
+  int live_a = 0, ghost_a = 0, live_b = 0, ghost_b = 0;
+  CartesianTraces(a, m, &live_a, &ghost_a);
+  CartesianTraces(b, m, &live_b, &ghost_b);
+  std::cout << "Cartesian error scope pixels: before the pin live " << live_a << " ghost "
+            << ghost_a << "; pinned live " << live_b << " ghost " << ghost_b << "\n";
+  EXPECT_GT(live_a, 150);
+  EXPECT_GT(live_b, 150);
+  EXPECT_LT(ghost_a, 40) << "ghost-coloured pixels before any pin";
+  EXPECT_GT(ghost_b, 120) << "the pinned run's ghosts are not drawn";
+}
+
+// Issue 9 item 3: Lessons > (a) runs the observer-on arm, then the observer-off arm; A is
+// pinned when B starts, so the Cartesian error scope shows A's ghosts and B's live traces, and
+// the caption names the lesson.
+TEST_F(GuiWindow, LessonOverlaysBothArmsWithItsCaption) {
+  const pid_t pid = Launch({"--scenario", kSpiral, "--quit-after", "80", "--ui-map", P("map.json"),
+                            "--screenshot", P("s.png"), "--dump-state", P("d.json")});
+  ASSERT_GT(pid, 0);
+  json m = WaitMap(40);
+  ASSERT_TRUE(m.is_object()) << "no widget map";
+  x_->Sh("xdotool windowfocus " + Win() + " 2>/dev/null");
+  Click(m["widgets"]["menu:lessons"]);
+  m = WaitFor(5, [](const json& j) { return j["widgets"].contains("lesson:ndo"); });
+  ASSERT_TRUE(m["widgets"].contains("lesson:ndo")) << m.dump();
+  Click(m["widgets"]["lesson:ndo"]);
+  m = WaitFor(5, [](const json& j) { return j["display"]["lesson_running"].get<int>() == 0; });
+  ASSERT_EQ(m["display"]["lesson_running"].get<int>(), 0) << m.dump();
+  EXPECT_EQ(m["display"]["caption"].get<std::string>(), "(a) The disturbance observer on and off");
+  EXPECT_TRUE(m["widgets"].contains("caption"));
+  // B half way (A takes the scenario's 8 s; the loop may run slower than real time here).
+  m = WaitFor(60, [](const json& j) {
+    return j["display"]["lesson_arm"].get<int>() == 1 && j["display"]["t"].get<double>() > 5.0;
+  });
+  const json& disp = m["display"];
+  ASSERT_EQ(disp["lesson_arm"].get<int>(), 1) << m.dump();
+  ASSERT_GE(disp["runs"].size(), 2u);
+  const json& a = disp["runs"][disp["runs"].size() - 1];
+  EXPECT_EQ(a["label"].get<std::string>(), "lesson ndo A: observer on");
+  EXPECT_NEAR(a["duration_s"].get<double>(), 8.0, 0.01);
+  EXPECT_EQ(disp["pinned"].get<int>(), a["id"].get<int>());
+  x_->Sh("xdotool mousemove 800 200");
+  Sleep(0.3);
+  x_->Sh("xdotool key ctrl+q");
+  ASSERT_EQ(Wait(pid, 40), 0);
+  const json d = ReadJson(P("d.json"));
+  ASSERT_TRUE(d.is_object());
+  EXPECT_EQ(d["gains"]["ndo_on"].get<double>(), 0.0) << "B runs without the observer";
+  EXPECT_EQ(d["display"]["caption"].get<std::string>(), "(a) The disturbance observer on and off");
+
+  Image img;
+  ASSERT_TRUE(img.Load(P("s.png")));
+  int live = 0, ghost = 0;
+  CartesianTraces(img, m, &live, &ghost);
+  std::cout << "Cartesian error scope pixels: B live " << live << ", A ghost " << ghost << "\n";
+  EXPECT_GT(live, 150) << "B's traces are not drawn";
+  EXPECT_GT(ghost, 100) << "A's ghosts are not drawn";
+  // The caption box: bright text on its dark box.
+  double sd = 0;
+  int colourful = 0;
+  const json& c = m["widgets"]["caption"];
+  img.Stats(static_cast<int>(c[0].get<double>()), static_cast<int>(c[1].get<double>()),
+            static_cast<int>(c[2].get<double>()), static_cast<int>(c[3].get<double>()), &sd,
+            &colourful);
+  EXPECT_GT(sd, 20.0) << "no caption text";
 }
 
 }  // namespace

@@ -1,0 +1,187 @@
+// The run history: every run that ended, what changed against the one before, pin one as the
+// reference (ghost traces in the scopes, its metrics beside the live ones), export one.
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+
+#include "ui/lab_ui.h"
+#include "ui/panels.h"
+
+namespace armlab::ui {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+std::string Num(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.3g", v);
+  return buf;
+}
+
+double Metric(const Named& m, const std::string& name) {
+  for (const auto& [k, v] : m) {
+    if (k == name) return v;
+  }
+  return std::nan("");
+}
+
+}  // namespace
+
+std::string LabUi::lesson_shown() const {
+  return lesson_shown_ >= 0 && lesson_shown_ < static_cast<int>(scene_info_.lessons.size())
+             ? scene_info_.lessons[static_cast<size_t>(lesson_shown_)].title
+             : std::string();
+}
+
+// A run can end before the window drew one snapshot of it (the paper's gains diverge in 3 ms):
+// it is kept with its label and trace, and says that its metrics were not seen.
+void LabUi::StartRun(uint64_t id, int lesson, int lesson_arm) {
+  EndRun();
+  live_run_ = id;
+  live_lesson_ = lesson;
+  live_lesson_arm_ = lesson_arm;
+  live_described_ = false;
+  current_run_.label = RunLabel();
+  current_run_.metrics.clear();
+  current_run_.status = "ended before the window drew it: no metrics seen";
+  current_run_.duration_s = 0.0;
+}
+
+std::string LabUi::RunLabel() const {
+  if (live_lesson_ >= 0 && live_lesson_ < static_cast<int>(scene_info_.lessons.size())) {
+    const LessonInfo& l = scene_info_.lessons[static_cast<size_t>(live_lesson_)];
+    return "lesson " + l.name + (live_lesson_arm_ ? " B: " + l.label_b : " A: " + l.label_a);
+  }
+  return current_run_.controller;
+}
+
+void LabUi::EndRun() {
+  const size_t end = history_->end();
+  if (end > run_begin_) {
+    current_run_.duration_s = history_->Time(end - 1);  // its last tick, not the last frame
+    std::vector<std::string> names;
+    for (const auto& c : channels_) names.push_back(c.name);
+    const KeptRun* kept = runs_.Keep(current_run_, names, *history_, run_begin_, end);
+    // A lesson's A run is the reference its B run is drawn against.
+    if (kept && live_lesson_ >= 0 && live_lesson_arm_ == 0) runs_.Pin(kept->id);
+  }
+  live_lesson_ = -1;
+  live_lesson_arm_ = 0;
+  history_->Clear();
+  run_begin_ = 0;
+  trace_head_ = 0;
+  trace_ordered_.clear();
+}
+
+void LabUi::DescribeRun(const Snapshot& snap) {
+  if (snap.run_id != live_run_) return;  // a snapshot of a run whose samples went before
+  live_lesson_ = snap.lesson;
+  live_lesson_arm_ = snap.lesson_arm;
+  live_described_ = true;
+  RunDescription& d = current_run_;
+  const auto& names = scene_info_.controller_names;
+  d.controller = controller_ >= 0 && controller_ < static_cast<int>(names.size())
+                     ? names[static_cast<size_t>(controller_)]
+                     : "";
+  d.scenario = fs::path(scene_info_.scenario_path).stem().string();
+  d.label = RunLabel();
+  d.gains.clear();
+  for (const auto& p : params_) d.gains.emplace_back(p.name, p.value);
+  d.settings.clear();
+  for (size_t i = 0; i < scene_info_.disturbance_names.size() && i < snap.disturbance.size(); ++i) {
+    if (i == static_cast<size_t>(Disturbance::kForceHeld)) continue;  // a button held down
+    d.settings.emplace_back(scene_info_.disturbance_names[i], snap.disturbance[i]);
+  }
+  d.settings.emplace_back("model_uncertainty", snap.uncertainty);
+  const Metrics& m = snap.metrics;
+  d.metrics = {{"rms_x", m.rms[0]},
+               {"rms_y", m.rms[1]},
+               {"rms_z", m.rms[2]},
+               {"max_abs_x", m.max[0]},
+               {"max_abs_y", m.max[1]},
+               {"max_abs_z", m.max[2]},
+               {"peak_torque", m.peak_torque},
+               {"chatter", m.chattering}};
+  d.status = snap.diverged   ? std::string(snap.status.data())
+             : snap.finished ? "finished"
+                             : "ended at t = " + Num(snap.t) + " s";
+  d.duration_s = snap.t;
+}
+
+void LabUi::UpdateGhosts() {
+  for (auto& scope : scopes_) {
+    for (auto& s : scope.series) {
+      s.ghost_channel = s.channel >= 0 && s.channel < static_cast<int>(channels_.size())
+                            ? runs_.GhostChannel(channels_[static_cast<size_t>(s.channel)].name)
+                            : -1;
+    }
+  }
+}
+
+void LabUi::DrawRuns(const Snapshot& snap) {
+  (void)snap;
+  const KeptRun* pin = runs_.pinned();
+  if (pin) {
+    ImGui::TextColored(ImVec4(0.75f, 0.8f, 0.9f, 1), "reference: #%d %s", pin->id,
+                       pin->d.label.c_str());
+    if (ImGui::BeginTable("ab", 4, ImGuiTableFlags_BordersInnerH)) {
+      ImGui::TableSetupColumn("metric");
+      ImGui::TableSetupColumn("now");
+      ImGui::TableSetupColumn("ref");
+      ImGui::TableSetupColumn("now/ref");
+      ImGui::TableHeadersRow();
+      for (const auto& [name, v] : current_run_.metrics) {
+        const double r = Metric(pin->d.metrics, name);
+        ImGui::TableNextRow();
+        ImGui::TableNextColumn();
+        ImGui::TextUnformatted(name.c_str());
+        ImGui::TableNextColumn();
+        ImGui::Text("%.3g", v);
+        ImGui::TableNextColumn();
+        ImGui::Text("%.3g", r);
+        ImGui::TableNextColumn();
+        if (r != 0 && std::isfinite(r)) {
+          ImGui::Text("%.3g", v / r);
+        } else {
+          ImGui::TextDisabled("-");
+        }
+      }
+      ImGui::EndTable();
+    }
+    if (ImGui::Button("Unpin")) runs_.Unpin();
+    Remember("unpin");
+    ImGui::Separator();
+  }
+  InputString("export to", &export_dir_);
+  if (!runs_message_.empty()) ImGui::TextWrapped("%s", runs_message_.c_str());
+  if (runs_.runs().empty())
+    ImGui::TextDisabled("No run has ended yet: Reset (Backspace) keeps one.");
+  const auto& runs = runs_.runs();
+  for (auto it = runs.rbegin(); it != runs.rend(); ++it) {
+    const KeptRun& r = *it;
+    ImGui::PushID(r.id);
+    ImGui::Separator();
+    const bool pinned = runs_.pinned_id() == r.id;
+    const double rms_x = Metric(r.d.metrics, "rms_x");
+    if (std::isfinite(rms_x)) {
+      ImGui::Text("#%d %s  %.3g s  rms_x %.3g mm", r.id, r.d.label.c_str(), r.d.duration_s,
+                  rms_x * 1e3);
+    } else {
+      ImGui::Text("#%d %s  %.3g s", r.id, r.d.label.c_str(), r.d.duration_s);
+    }
+    if (!r.d.status.empty()) ImGui::TextDisabled("%s", r.d.status.c_str());
+    for (const auto& c : r.changes) ImGui::BulletText("%s", c.c_str());
+    if (ImGui::SmallButton(pinned ? "pinned" : "pin")) runs_.Pin(r.id);
+    Remember(("pin:" + std::to_string(r.id)).c_str());
+    ImGui::SameLine();
+    if (ImGui::SmallButton("export")) {
+      const std::string dir = export_dir_ + "-" + std::to_string(r.id);
+      std::string error;
+      runs_message_ = runs_.Export(r.id, dir, &error) ? "wrote " + dir + "/log.csv" : error;
+    }
+    ImGui::PopID();
+  }
+}
+
+}  // namespace armlab::ui
