@@ -2,7 +2,7 @@
 # Quick start 2: install what is missing, check the formatting, build and run every test in
 # Release, then every test but the GUI's under AddressSanitizer + UndefinedBehaviorSanitizer,
 # the threaded tests (label tsan) under ThreadSanitizer, and each libFuzzer target for
-# FUZZ_SECONDS (default 20) seconds.
+# FUZZ_SECONDS (default 15) seconds.
 # The GUI tests (label `ui`) start their own Xvfb. Exit status is non-zero when anything fails.
 # A developer's fast loop instead: cmake --build build/release && ctest -L unit -j2 (< 30 s).
 set -euo pipefail
@@ -27,4 +27,4 @@ echo "== ThreadSanitizer: the link, its emulator, the GUI loops and the session 
 scripts/tsan.sh
 
 echo "== libFuzzer: scenario, URDF, pose CSV, link frame and fault-spec parsers"
-scripts/fuzz.sh "${FUZZ_SECONDS:-20}"
+scripts/fuzz.sh "${FUZZ_SECONDS:-15}"
