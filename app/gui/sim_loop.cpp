@@ -29,6 +29,17 @@ void CopyText(std::array<char, 160>& dst, const std::string& src) {
 
 bool TrySetFifo(bool on) { return rt::SetThreadPriority(on ? 20 : 0) == 0; }
 
+// The arm's pose and command of one record into the snapshot the UI draws.
+void CopyArm(const sim::Sample& x, ui::Snapshot* s) {
+  s->dof = x.dof();
+  s->q = x.q;
+  s->q_d = x.q_d;
+  s->tau = x.tau;
+  s->p = x.p;
+  s->p_d = x.p_d;
+  s->R = x.R.toRotationMatrix();
+  s->R_d = x.R_d.toRotationMatrix();
+}
 }  // namespace
 
 // CSV rows of the tick record, written by their own thread so that the loop never waits on
@@ -218,14 +229,7 @@ void SimLoop::ShowInitialState() {
   ++snap_.run_id;
   snap_.tick = 0;
   snap_.t = 0.0;
-  snap_.dof = x.dof();
-  snap_.q = x.q;
-  snap_.q_d = x.q_d;
-  snap_.tau = x.tau;
-  snap_.p = x.p;
-  snap_.p_d = x.p_d;
-  snap_.R = x.R.toRotationMatrix();
-  snap_.R_d = x.R_d.toRotationMatrix();
+  CopyArm(x, &snap_);
   snap_.f_ext.setZero();
   snap_.max_force_N = 0.0;
   snap_.metrics = ui::Metrics{};
@@ -458,14 +462,7 @@ void SimLoop::AfterStep() {
 
   snap_.tick = static_cast<uint64_t>(s.tick());
   snap_.t = x.t;
-  snap_.dof = x.dof();
-  snap_.q = x.q;
-  snap_.q_d = x.q_d;
-  snap_.tau = x.tau;
-  snap_.p = x.p;
-  snap_.p_d = x.p_d;
-  snap_.R = x.R.toRotationMatrix();
-  snap_.R_d = x.R_d.toRotationMatrix();
+  CopyArm(x, &snap_);
   snap_.f_ext = x.f_ext_N;
   snap_.max_force_N = std::max(snap_.max_force_N, x.f_ext_N.norm());
   const sim::Metrics& m = s.metrics();

@@ -55,9 +55,21 @@ json.dump(s, open(sys.argv[2], "w"))
 PY
 expect 2 "infeasible trajectory: at t = .* s joint .* rad/s, above its velocity limit" -- \
   "$armlab" run --scenario "$tmp/wave_fast.json" --out "$tmp/fast2"
-# Sim, then the robot: the simulated joints streamed to the emulator, unmapped.
-expect 0 "no D-H mapping" -- "$armlab" link --device emu --mode execute \
-  --scenario "$sc/real_arm_spiral.json" --out "$tmp/link"
+# Sim, then the robot: the simulated joints streamed to the emulator, unmapped. Retried (up to
+# 3 attempts) only when a host stall tripped the link's watchdog, as tests/link/cli_test.sh
+# does: the watchdog doing its job on a loaded machine, not a failure of what is tested here.
+for attempt in 1 2 3; do
+  "$armlab" link --device emu --mode execute --scenario "$sc/real_arm_spiral.json" \
+    --out "$tmp/link" >"$tmp/out" 2>"$tmp/err"
+  rc=$?
+  grep -q "watchdog" "$tmp/out" "$tmp/err" || break
+  echo "note: link attempt $attempt: host stall (watchdog), retrying"
+done
+if [ "$rc" -ne 0 ] || ! grep -q "no D-H mapping" "$tmp/out" "$tmp/err"; then
+  echo "FAIL: armlab link --mode execute real_arm_spiral -> rc $rc (want 0, 'no D-H mapping')"
+  tail -n 20 "$tmp/out" "$tmp/err"
+  fail=1
+fi
 grep -q "0 outside limits, 0 faster than the velocity limits, 0 jumps" "$tmp/out" ||
   { echo "FAIL: link audit"; grep audit "$tmp/out"; fail=1; }
 gap=$(sed -n 's/.*tip gap [^:]*: RMS \([0-9.]*\) mm.*/\1/p' "$tmp/out")
