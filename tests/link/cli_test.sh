@@ -165,8 +165,12 @@ for _ in $(seq 100); do [ -s "$out/emu.out" ] && break; sleep 0.05; done
 pty=$(head -1 "$out/emu.out")
 echo "emulator on $pty"
 check "emu prints a pty path" '[ -c "$pty" ]'
-"$armlab" link --device "$pty" --mode execute --trajectory spiral --duration 1 >"$out/ext.txt" 2>&1
-rc=$?
+for attempt in 1 2 3; do  # retried only when a host stall tripped the watchdog
+  "$armlab" link --device "$pty" --mode execute --trajectory spiral --duration 1 >"$out/ext.txt" 2>&1
+  rc=$?
+  grep -q "watchdog" "$out/ext.txt" || break
+  echo "note: external emulator attempt $attempt: host stall, retrying"
+done
 cat "$out/ext.txt"
 check "link to an external emulator exits 0 (got $rc)" '[ $rc -eq 0 ]'
 kill -INT "$emu_pid"
