@@ -20,6 +20,7 @@
 #include "engine/link/emulator.h"
 #include "engine/link/joint_trajectory.h"
 #include "engine/link/link_session.h"
+#include "engine/link/real_arm.h"
 #include "engine/model/dynamics.h"
 #include "engine/model/model.h"
 
@@ -137,41 +138,12 @@ void WriteEvents(const std::string& path, const std::vector<link::LinkEvent>& ev
   }
 }
 
-// The real arm's own model (assets/r7f_right_arm.urdf, or noid.urdf with base body_link):
-// its seven joints are r_shoulder_p_joint .. r_wrist_r_joint in the link's order.
-bool IsRealArm(const ArmModel& model) {
-  if (model.dof() != link::kRealJoints) return false;
-  for (int j = 0; j < link::kRealJoints; ++j) {
-    if (model.joints[static_cast<size_t>(j)].name !=
-        std::string(link::kRealJointNames[j]) + "_joint")
-      return false;
-  }
-  return true;
-}
-
 // What the simulated real arm did in a scenario: q(t) of the plant at every control tick.
 struct RealPlan {
   std::shared_ptr<const ArmModel> model;
-  double dt = 0.001;
-  std::shared_ptr<const std::vector<link::RealJoints>> q;
+  link::RealJointPath path;
   std::string summary;  // the simulation's one-line summary
-  bool Sample(double t, link::RealJoints* out) const {
-    const auto& v = *q;
-    if (v.empty() || t > dt * static_cast<double>(v.size() - 1) + 1e-12) return false;
-    const double x = std::max(0.0, t / dt);
-    const std::size_t i = std::min(static_cast<std::size_t>(x), v.size() - 1);
-    const std::size_t i1 = std::min(i + 1, v.size() - 1);
-    const double a = std::clamp(x - static_cast<double>(i), 0.0, 1.0);
-    for (int j = 0; j < link::kRealJoints; ++j) (*out)[j] = (1 - a) * v[i][j] + a * v[i1][j];
-    return true;
-  }
 };
-
-Eigen::Vector3d RealTip(const ArmModel& model, ArmData& data, const link::RealJoints& q) {
-  Eigen::VectorXd v(link::kRealJoints);
-  for (int j = 0; j < link::kRealJoints; ++j) v[j] = q[j];
-  return TipPose(model, data, v).translation();
-}
 
 void WriteRealSamples(const std::string& path, const std::vector<link::LinkSample>& samples,
                       const RealPlan& plan) {
@@ -191,7 +163,7 @@ void WriteRealSamples(const std::string& path, const std::vector<link::LinkSampl
     for (const link::RealJoints* q : {&s.q_desired_real, &s.q_commanded_real, &s.q_measured_real})
       for (int j = 0; j < link::kRealJoints; ++j) f << ',' << (*q)[j];
     for (const link::RealJoints* q : {&s.q_desired_real, &s.q_measured_real}) {
-      const Eigen::Vector3d p = RealTip(*plan.model, data, *q);
+      const Eigen::Vector3d p = link::RealTip(*plan.model, data, *q);
       for (int a = 0; a < 3; ++a) f << ',' << p[a];
     }
     char st[16];
@@ -216,8 +188,8 @@ std::unique_ptr<RealPlan> SimulateRealArm(const sim::Scenario& scenario) {
   }
   auto plan = std::make_unique<RealPlan>();
   plan->model = std::make_shared<const ArmModel>(session.true_model());
-  plan->dt = session.reference().dt;
-  plan->q = q;
+  plan->path.dt = session.reference().dt;
+  plan->path.q = q;
   plan->summary = sim::Summary(session);
   return plan;
 }
@@ -276,7 +248,7 @@ int RunLink(const LinkOptions& o) {
   if (!o.scenario.empty()) {
 #ifdef ARMLAB_LINK_HAVE_SCENARIO
     const sim::Scenario scenario = sim::LoadScenario(o.scenario);
-    if (IsRealArm(sim::LoadScenarioModel(scenario))) {
+    if (link::IsRealArm(sim::LoadScenarioModel(scenario))) {
       if (mode != LinkMode::kExecute)
         throw InputError("--scenario " + o.scenario +
                          ": a real-arm scenario runs in --mode execute");
@@ -304,7 +276,7 @@ int RunLink(const LinkOptions& o) {
     std::printf(
         "link: streaming the simulated arm's joints r_shoulder_p .. r_wrist_r (%zu samples, "
         "%.2f s), no D-H mapping\n",
-        real->q->size(), real->dt * static_cast<double>(real->q->size() - 1));
+        real->path.q->size(), real->path.duration());
   } else if (trajectory) {
     int j = 0;
     double at = 0.0;
@@ -330,9 +302,7 @@ int RunLink(const LinkOptions& o) {
   double run_until = o.duration > 0.0 ? o.duration : 2.0;
   if (mode == LinkMode::kExecute) {
     if (real) {
-      const RealPlan plan = *real;
-      session.SetRealTrajectory(
-          [plan](double t, link::RealJoints* q) { return plan.Sample(t, q); });
+      session.SetRealTrajectory(real->path.AsFunction());
     } else {
       session.SetTrajectory(trajectory->AsFunction());
     }
@@ -395,41 +365,19 @@ int RunLink(const LinkOptions& o) {
     // A reply reports the pose reached under the previous command, so the gap is taken against
     // the simulated joints one tick earlier (the same-tick figure is printed too), over the
     // ticks that got a reply.
-    ArmData data(*real->model);
-    double sq[link::kRealJoints] = {0}, mx[link::kRealJoints] = {0};
-    double sq_tip = 0, mx_tip = 0, sq_tip0 = 0;
-    int n = 0;
-    for (std::size_t k = 1; k < samples.size(); ++k) {
-      const auto& s = samples[k];
-      const auto& p = samples[k - 1];
-      // Ticks with a fresh reply to a motion command only (a missed reply leaves a stale pose).
-      if (s.execute_time_s < 0.0 || p.execute_time_s < 0.0 || !s.measured_valid || s.rtt_s < 0.0 ||
-          !p.sent_motion)
-        continue;
-      ++n;
-      for (int j = 0; j < link::kRealJoints; ++j) {
-        const double e = p.q_desired_real[j] - s.q_measured_real[j];
-        sq[j] += e * e;
-        mx[j] = std::max(mx[j], std::abs(e));
-      }
-      const Eigen::Vector3d pm = RealTip(*real->model, data, s.q_measured_real);
-      const double e_tip = (RealTip(*real->model, data, p.q_desired_real) - pm).norm();
-      const double e_tip0 = (RealTip(*real->model, data, s.q_desired_real) - pm).norm();
-      sq_tip += e_tip * e_tip;
-      sq_tip0 += e_tip0 * e_tip0;
-      mx_tip = std::max(mx_tip, e_tip);
-    }
+    const link::RealGap g = link::ComputeRealGap(real->model, samples);
+    const int n = g.ticks;
     if (n > 0) {
       std::printf("gap simulated - measured over %d ticks (rad)  joint:", n);
       for (int j = 0; j < link::kRealJoints; ++j) std::printf("  %12s", link::kRealJointNames[j]);
       std::printf("\n  RMS q_sim(t_k-1) - q_meas(k)              ");
-      for (int j = 0; j < link::kRealJoints; ++j) std::printf("  %12.2e", std::sqrt(sq[j] / n));
+      for (int j = 0; j < link::kRealJoints; ++j) std::printf("  %12.2e", g.rms[j]);
       std::printf("\n  max                                       ");
-      for (int j = 0; j < link::kRealJoints; ++j) std::printf("  %12.2e", mx[j]);
+      for (int j = 0; j < link::kRealJoints; ++j) std::printf("  %12.2e", g.max[j]);
       std::printf(
           "\n  tip gap |p_sim - p_meas| (real arm model): RMS %.3f mm, max %.3f mm (same tick: "
           "RMS %.3f mm)\n",
-          1e3 * std::sqrt(sq_tip / n), 1e3 * mx_tip, 1e3 * std::sqrt(sq_tip0 / n));
+          1e3 * g.tip_rms_m, 1e3 * g.tip_max_m, 1e3 * g.tip_rms_same_tick_m);
     }
   } else if (mode != LinkMode::kMonitor) {
     double sq[6] = {0}, mx[6] = {0}, sq_lag[6] = {0};

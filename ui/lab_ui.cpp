@@ -43,6 +43,7 @@ LabUi::LabUi(const HotKeys& keys, const std::string& config_dir, const std::stri
 LabUi::~LabUi() = default;
 
 std::string LabUi::link_state() const { return link_->state(); }
+const LinkView& LabUi::link_view() const { return link_->view(); }
 void LabUi::SetLinkChannel(LinkChannel* channel) { link_->SetChannel(channel); }
 
 bool LabUi::TakeSettingsChanged() {
@@ -165,7 +166,7 @@ void LabUi::UpdateScene(const Snapshot& snap) {
   for (size_t i = trace_head_ - n; i < trace_head_; ++i)
     trace_ordered_.push_back(trace_[i % trace_.size()]);
   Eigen::VectorXd qv;
-  if (link_->Ghost(&qv) && qv.size() == model_->dof()) {
+  if (link_->Ghost(model_->dof(), &qv) && qv.size() == model_->dof()) {
     ForwardKinematics(*model_, *data_, qv);
     ghost_ = data_->oMb;
     scene_.ghost_poses = &ghost_;

@@ -23,6 +23,7 @@ namespace armlab::ui {
 
 class LinkPanel;
 class LinkChannel;
+struct LinkView;
 
 // Key codes of the window system (the app passes GLFW's), for the lab's shortcuts.
 struct HotKeys {
@@ -87,6 +88,7 @@ class LabUi {
   // The lesson whose caption is on screen (its title), empty when none.
   std::string lesson_shown() const;
   std::string link_state() const;
+  const LinkView& link_view() const;  // what the Robot link tab draws
   // The robot link's loop (app/gui/link_loop.h); none: the link tab says it is not built.
   void SetLinkChannel(LinkChannel* channel);
 

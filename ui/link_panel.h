@@ -23,8 +23,10 @@ class LinkPanel {
   void Draw(const SceneInfo& scene);
   // Called every frame: copies the link's view, appends its samples to the scope history.
   void Update();
-  // Measured joints for the ghost arm; false when none (not connected).
-  bool Ghost(Eigen::VectorXd* q) const;
+  // Measured joints for the ghost arm of a model with dof joints (6: the D-H joints, 7: the
+  // real arm's); false when none (not connected).
+  bool Ghost(int dof, Eigen::VectorXd* q) const;
+  const LinkView& view() const { return view_; }
   bool available() const { return channel_ != nullptr; }
   // "disconnected", "connected", "enabled", "alarm", "hung up" (link::ToString), or "none".
   std::string state() const { return channel_ ? view_.state : "none"; }
@@ -33,6 +35,7 @@ class LinkPanel {
 
  private:
   void Post(LinkCommandType type);
+  void DrawReal(const SceneInfo& scene);  // the simulated real arm against the measured one
 
   std::function<void(const char*)> on_item_;
   LinkChannel* channel_ = nullptr;
@@ -43,8 +46,10 @@ class LinkPanel {
   int mode_ = 0;  // Monitor, Mirror, Execute
   std::vector<std::string> log_;
   SignalHistory history_{12, size_t{1} << 14};  // q_desired[6], q_measured[6] at the link rate
-  ScopeConfig scope_;
-  int joint_ = 0;
+  // A real-arm execute: q_sim[7], q_meas[7], p_sim[3], p_meas[3] (mm) at the link rate.
+  SignalHistory real_{20, size_t{1} << 14};
+  ScopeConfig scope_, real_scope_, tip_scope_;
+  int joint_ = 0, real_joint_ = 0;
 };
 
 }  // namespace armlab::ui

@@ -14,6 +14,7 @@
 namespace armlab::ui {
 
 using LinkJoints = Eigen::Matrix<double, 6, 1>;  // the paper's six D-H joints (rad)
+using RealLinkJoints = Eigen::Matrix<double, 7, 1>;  // the real r_shoulder_p .. r_wrist_r (rad)
 
 enum class LinkCommandType : std::uint8_t {
   kConnect,  // device, tables_dir, rate_hz
@@ -21,7 +22,7 @@ enum class LinkCommandType : std::uint8_t {
   kServoOn,
   kServoOff,
   kSetMode,  // mode
-  kExecute,  // q_d, dt: stream the scenario's joint reference
+  kExecute,  // model, q_d, dt: the real arm: its last completed simulated run; else q_d
   kClearAlarm,
 };
 enum class LinkModeChoice : std::uint8_t { kMonitor, kMirror, kExecute };
@@ -31,6 +32,7 @@ struct LinkCommand {
   std::string device = "emu", tables_dir;
   double rate_hz = 50.0;
   LinkModeChoice mode = LinkModeChoice::kMonitor;
+  std::shared_ptr<const ArmModel> model;                     // kExecute: SceneInfo::model
   std::shared_ptr<const std::vector<Eigen::VectorXd>> q_d;  // kExecute: SceneInfo::q_d, per dt
   double dt = 0.001;
 };
@@ -38,6 +40,19 @@ struct LinkCommand {
 struct LinkJointSample {
   double t = 0.0;  // s since connect
   LinkJoints q_desired = LinkJoints::Zero(), q_measured = LinkJoints::Zero();
+  // While executing a simulated real arm (LinkView::real_arm): its joints sent this tick and
+  // the measured real joints, and their tips (FK of the real model, m).
+  bool real = false;
+  RealLinkJoints q_sim = RealLinkJoints::Zero(), q_meas = RealLinkJoints::Zero();
+  Eigen::Vector3d p_sim = Eigen::Vector3d::Zero(), p_meas = Eigen::Vector3d::Zero();
+};
+
+// The gap simulated - measured of a real-arm execute (engine/link/real_arm.h, RealGap): over
+// the ticks with a fresh reply, against the simulated joints one tick earlier.
+struct LinkGap {
+  int ticks = 0;
+  RealLinkJoints rms = RealLinkJoints::Zero(), max = RealLinkJoints::Zero();  // rad
+  double tip_rms_m = 0.0, tip_max_m = 0.0, tip_rms_same_tick_m = 0.0;
 };
 
 struct LinkView {
@@ -54,6 +69,13 @@ struct LinkView {
   double rtt_p99_s = 0.0;
   bool measured_valid = false;
   LinkJoints q_measured = LinkJoints::Zero();  // for the ghost arm
+  RealLinkJoints q_measured_real = RealLinkJoints::Zero();
+  // The Execute source: the real arm's last completed simulated run ("" when there is none).
+  std::string sim_run;
+  std::string execute_source;  // what the last Execute streams
+  bool real_arm = false;  // the last Execute streams a simulated real arm (no D-H mapping)
+  std::string execute_phase = "idle";  // "idle", "approach", "running", "done"
+  LinkGap gap;  // of that execute, so far
   // Since the last copy (moved out by LinkChannel::CopyView).
   std::vector<LinkJointSample> samples;
   std::vector<std::string> events;  // "  1.23 s  text"

@@ -231,6 +231,7 @@ struct SceneInfo {
   uint64_t version = 0;
   std::string scenario_path;
   std::shared_ptr<const ArmModel> model;  // the simulated (true) model, gravity set
+  bool real_arm = false;  // the real 7-joint right arm (link::IsRealArm): Execute streams its run
   std::vector<std::string> controller_names;
   int dof = 0;
   std::vector<ParamView> params;               // of the active controller

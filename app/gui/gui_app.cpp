@@ -159,6 +159,24 @@ nlohmann::json DisplayJson(const ui::LabUi& lab, const ui::Snapshot& snap) {
                     {"samples", r.trace ? r.trace->end() - r.trace->begin() : 0}});
   }
   d["runs"] = runs;
+  // The robot link tab: what a real-arm execute shows (the gap simulated - measured).
+  const ui::LinkView& l = lab.link_view();
+  nlohmann::json link;
+  link["state"] = l.state;
+  link["execute_phase"] = l.execute_phase;
+  link["execute_source"] = l.execute_source;
+  link["sim_run"] = l.sim_run;
+  link["real_arm"] = l.real_arm;
+  link["message"] = l.message;
+  link["gap_ticks"] = l.gap.ticks;
+  link["gap_tip_rms_mm"] = 1e3 * l.gap.tip_rms_m;
+  link["gap_tip_max_mm"] = 1e3 * l.gap.tip_max_m;
+  link["gap_tip_rms_same_tick_mm"] = 1e3 * l.gap.tip_rms_same_tick_m;
+  for (int j = 0; j < l.gap.rms.size(); ++j) {
+    link["gap_joint_rms_rad"].push_back(l.gap.rms[j]);
+    link["gap_joint_max_rad"].push_back(l.gap.max[j]);
+  }
+  d["link"] = link;
   return d;
 }
 
@@ -253,12 +271,15 @@ int RunGui(const GuiOptions& opt) {
   SimLoop& loop = *loop_owner;
   loop.Start(scenario, opt.paused, opt.realtime);
   // The robot link's loop mirrors the simulated arm's joints (its own thread, at 100 Hz).
-  LinkLoop link_loop([&loop, snap = std::make_shared<ui::Snapshot>()](ui::LinkJoints* q) {
-    loop.CopySnapshot(snap.get());
-    if (snap->q.size() != 6) return false;  // the link drives the paper's six joints
-    *q = snap->q;
-    return true;
-  });
+  // Execute on the real arm streams the simulation loop's last completed run.
+  LinkLoop link_loop(
+      [&loop, snap = std::make_shared<ui::Snapshot>()](ui::LinkJoints* q) {
+        loop.CopySnapshot(snap.get());
+        if (snap->q.size() != 6) return false;  // the link drives the paper's six joints
+        *q = snap->q;
+        return true;
+      },
+      [&loop] { return loop.LastCompletedRun(); });
   link_loop.Start();
   lab.SetLinkChannel(&link_loop);
   double startup_cpu_s = 0;  // process CPU before the first frame (window, fonts, shaders)

@@ -42,9 +42,33 @@ link::LinkMode ToLinkMode(ui::LinkModeChoice m) {
   return link::LinkMode::kMonitor;
 }
 
+const char* Name(link::ExecutePhase p) {
+  switch (p) {
+    case link::ExecutePhase::kApproach:
+      return "approach";
+    case link::ExecutePhase::kRunning:
+      return "running";
+    case link::ExecutePhase::kDone:
+      return "done";
+    case link::ExecutePhase::kIdle:
+      break;
+  }
+  return "idle";
+}
+
+std::string RunLabel(const CompletedRun& r) {
+  char text[256];
+  std::snprintf(text, sizeof text, "run %llu, %s, %.2f s",
+                static_cast<unsigned long long>(r.run_id), r.controller.c_str(),
+                r.dt * static_cast<double>(r.ticks() > 0 ? r.ticks() - 1 : 0));
+  return text;
+}
+
 }  // namespace
 
-LinkLoop::LinkLoop(MirrorSource mirror) : mirror_(std::move(mirror)) {}
+LinkLoop::LinkLoop(MirrorSource mirror, RunSource runs)
+    : mirror_(std::move(mirror)), runs_(std::move(runs)) {}
+
 LinkLoop::~LinkLoop() { Stop(); }
 
 void LinkLoop::Start() {
@@ -105,21 +129,49 @@ std::string LinkLoop::Handle(const ui::LinkCommand& c) {
     case ui::LinkCommandType::kSetMode:
       session_.SetMode(ToLinkMode(c.mode));
       return "";
-    case ui::LinkCommandType::kExecute: {
-      if (!c.q_d || c.q_d->empty()) return "no joint reference (load a scenario)";
-      const auto q_d = c.q_d;  // immutable, owned by the trajectory
-      const double dt = c.dt;
-      session_.SetTrajectory([q_d, dt](double t, link::DhJoints* out) {
-        const std::size_t k = static_cast<std::size_t>(t / dt);
-        if (k >= q_d->size() || (*q_d)[k].size() != 6) return false;
-        *out = (*q_d)[k];
-        return true;
-      });
-      return session_.StartExecute(&why) ? std::string() : why;
-    }
+    case ui::LinkCommandType::kExecute:
+      return Execute(c);
     case ui::LinkCommandType::kClearAlarm:
       return session_.ClearAlarm(&why) ? std::string() : why;
   }
+  return "";
+}
+
+// The real arm (its own model): the joints its simulated run followed, unmapped; any other
+// model: the scenario's D-H joint reference q_d.
+std::string LinkLoop::Execute(const ui::LinkCommand& c) {
+  std::string why;
+  if (c.model && link::IsRealArm(*c.model)) {
+    const std::shared_ptr<const CompletedRun> run = runs_ ? runs_() : nullptr;
+    if (!run || run->dof != link::kRealJoints || !run->model || !link::IsRealArm(*run->model) ||
+        run->ticks() < 2)
+      return "no completed simulated run of this arm yet: let the simulation reach the end of "
+             "its trajectory, then Execute";
+    auto q = std::make_shared<std::vector<link::RealJoints>>(run->ticks());
+    for (size_t k = 0; k < q->size(); ++k)
+      for (int j = 0; j < link::kRealJoints; ++j)
+        (*q)[k][j] = run->q[k * link::kRealJoints + static_cast<size_t>(j)];
+    link::RealJointPath path;
+    path.dt = run->dt;
+    path.q = q;
+    session_.SetRealTrajectory(path.AsFunction());
+    if (!session_.StartExecute(&why)) return why;
+    gap_ = std::make_unique<link::RealGapAccumulator>(run->model);
+    execute_source_ = "the simulated " + RunLabel(*run) + ", no D-H mapping";
+    return "";
+  }
+  if (!c.q_d || c.q_d->empty()) return "no joint reference (load a scenario)";
+  const auto q_d = c.q_d;  // immutable, owned by the trajectory
+  const double dt = c.dt;
+  session_.SetTrajectory([q_d, dt](double t, link::DhJoints* out) {
+    const std::size_t k = static_cast<std::size_t>(t / dt);
+    if (k >= q_d->size() || (*q_d)[k].size() != 6) return false;
+    *out = (*q_d)[k];
+    return true;
+  });
+  if (!session_.StartExecute(&why)) return why;
+  gap_.reset();
+  execute_source_ = "the scenario's q_d(t), through the D-H mapping";
   return "";
 }
 
@@ -135,8 +187,15 @@ void LinkLoop::PublishView() {
   events_.clear();
   session_.DrainSamples(&drained_);
   session_.DrainEvents(&events_);
+  const std::shared_ptr<const CompletedRun> run = runs_ ? runs_() : nullptr;
+  const bool run_ready = run && run->model && link::IsRealArm(*run->model);
   std::lock_guard<std::mutex> lock(mu_);
   ui::LinkView& v = view_;
+  v.sim_run = run_ready ? RunLabel(*run) : std::string();
+  v.real_arm = gap_ != nullptr;
+  v.execute_source = execute_source_;
+  v.execute_phase = Name(snap.execute_phase);
+  for (int j = 0; j < link::kRealJoints; ++j) v.q_measured_real[j] = snap.q_measured_real[j];
   v.state = link::ToString(snap.state);
   v.mode = link::ToString(snap.mode);
   v.connected =
@@ -154,7 +213,34 @@ void LinkLoop::PublishView() {
   v.busy = !queue_.empty();
   for (const link::LinkSample& s : drained_) {
     if (v.samples.size() >= kMaxPendingSamples) v.samples.erase(v.samples.begin());
-    v.samples.push_back({s.time_s, s.q_desired, s.q_measured});
+    ui::LinkJointSample u;
+    u.t = s.time_s;
+    u.q_desired = s.q_desired;
+    u.q_measured = s.q_measured;
+    if (gap_) {
+      gap_->Add(s);
+      u.real = true;
+      for (int j = 0; j < link::kRealJoints; ++j) {
+        u.q_sim[j] = s.q_desired_real[j];
+        u.q_meas[j] = s.q_measured_real[j];
+      }
+      u.p_sim = gap_->Tip(s.q_desired_real);
+      u.p_meas = gap_->Tip(s.q_measured_real);
+    }
+    v.samples.push_back(u);
+  }
+  if (gap_) {
+    const link::RealGap g = gap_->gap();
+    v.gap.ticks = g.ticks;
+    for (int j = 0; j < link::kRealJoints; ++j) {
+      v.gap.rms[j] = g.rms[j];
+      v.gap.max[j] = g.max[j];
+    }
+    v.gap.tip_rms_m = g.tip_rms_m;
+    v.gap.tip_max_m = g.tip_max_m;
+    v.gap.tip_rms_same_tick_m = g.tip_rms_same_tick_m;
+  } else {
+    v.gap = ui::LinkGap{};
   }
   for (const link::LinkEvent& e : events_) {
     if (v.events.size() >= kMaxPendingEvents) v.events.erase(v.events.begin());

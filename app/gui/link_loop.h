@@ -15,7 +15,9 @@
 #include <mutex>
 #include <thread>
 
+#include "app/gui/sim_loop.h"
 #include "engine/link/link_session.h"
+#include "engine/link/real_arm.h"
 #include "ui/link_view.h"
 
 namespace armlab::gui {
@@ -25,7 +27,10 @@ class LinkLoop final : public ui::LinkChannel {
   // Where Mirror takes the desired joints from (the simulation loop's snapshot); called from
   // the loop thread; false when there are none.
   using MirrorSource = std::function<bool(ui::LinkJoints* q)>;
-  explicit LinkLoop(MirrorSource mirror);
+  // Where Execute takes the simulated real arm's joints from (SimLoop::LastCompletedRun);
+  // called from the loop thread; null: none.
+  using RunSource = std::function<std::shared_ptr<const CompletedRun>()>;
+  explicit LinkLoop(MirrorSource mirror, RunSource runs = nullptr);
   ~LinkLoop() override;  // Stop()
   LinkLoop(const LinkLoop&) = delete;
   LinkLoop& operator=(const LinkLoop&) = delete;
@@ -40,10 +45,12 @@ class LinkLoop final : public ui::LinkChannel {
  private:
   void Run();
   std::string Handle(const ui::LinkCommand& c);  // "" or the error
+  std::string Execute(const ui::LinkCommand& c);
   void Mirror();
   void PublishView();
 
   MirrorSource mirror_;
+  RunSource runs_;
   link::LinkSession session_;
   RobotInterface& robot_ = session_;  // the seam Mirror writes through
   std::thread thread_;
@@ -58,6 +65,9 @@ class LinkLoop final : public ui::LinkChannel {
   std::vector<link::LinkSample> drained_;
   std::vector<link::LinkEvent> events_;
   std::string message_;
+  std::string execute_source_;  // what the last Execute streams
+  // The real-arm execute: its model's gap accumulator (null: the last execute was D-H).
+  std::unique_ptr<link::RealGapAccumulator> gap_;
 };
 
 }  // namespace armlab::gui

@@ -10,6 +10,7 @@
 #include <nlohmann/json.hpp>
 
 #include "control/controller.h"
+#include "engine/link/real_arm.h"
 #include "engine/rt/realtime.h"
 #include "engine/sim/lessons.h"
 #include "engine/sim/scenario.h"
@@ -160,6 +161,11 @@ std::string SimLoop::StateJson() {
   return state_json_;
 }
 
+std::shared_ptr<const CompletedRun> SimLoop::LastCompletedRun() {
+  std::lock_guard<std::mutex> lock(run_mu_);
+  return completed_run_;
+}
+
 bool SimLoop::Load(const std::string& path, const sim::Scenario* given) {
   snap_.loading = true;
   Publish();
@@ -206,6 +212,11 @@ bool SimLoop::Load(const std::string& path, const sim::Scenario* given) {
     }
   }
   scenario_path_ = path;
+  run_q_.assign(session_->reference().size() * static_cast<size_t>(session_->dof()), 0.0);
+  {
+    std::lock_guard<std::mutex> lock(run_mu_);
+    completed_run_.reset();  // a run of the previous scenario is not this one's
+  }
   PublishScene();
   ShowInitialState();
   return true;
@@ -216,6 +227,7 @@ bool SimLoop::Load(const std::string& path, const sim::Scenario* given) {
 void SimLoop::ShowInitialState() {
   const sim::Sample& x = session_->last();
   ++snap_.run_id;
+  run_ticks_ = 0;
   snap_.tick = 0;
   snap_.t = 0.0;
   snap_.dof = x.dof();
@@ -258,6 +270,7 @@ void SimLoop::PublishScene() {
   ui::SceneInfo info;
   if (!model_) model_ = std::make_shared<const ArmModel>(session_->true_model());
   info.model = model_;
+  info.real_arm = link::IsRealArm(*model_);
   info.controller_names = controller_names_;
   const auto it =
       std::find(controller_names_.begin(), controller_names_.end(), session_->controller_name());
@@ -433,6 +446,25 @@ void SimLoop::SetParam(const ui::Command& c) {
   std::snprintf(ack.status.data(), ack.status.size(), "%s", status);
 }
 
+// q of the run's tick into the preallocated table; the whole trajectory done: published as
+// the last completed run (one copy, at the end of a run only).
+void SimLoop::RecordRunJoints(const sim::Sample& x) {
+  const size_t dof = static_cast<size_t>(x.dof());
+  if (dof == 0 || (run_ticks_ + 1) * dof > run_q_.size()) return;
+  for (size_t j = 0; j < dof; ++j) run_q_[run_ticks_ * dof + j] = x.q[static_cast<Eigen::Index>(j)];
+  if (++run_ticks_ * dof < run_q_.size()) return;
+  auto run = std::make_shared<CompletedRun>();
+  run->run_id = snap_.run_id;
+  run->scenario = scenario_path_;
+  run->controller = session_->controller_name();
+  run->model = model_ ? model_ : std::make_shared<const ArmModel>(session_->true_model());
+  run->dt = session_->reference().dt;
+  run->dof = static_cast<int>(dof);
+  run->q = run_q_;
+  std::lock_guard<std::mutex> lock(run_mu_);
+  completed_run_ = std::move(run);
+}
+
 // Everything the UI sees of one tick comes from the session's tick record.
 void SimLoop::AfterStep() {
   const sim::Session& s = *session_;
@@ -449,6 +481,7 @@ void SimLoop::AfterStep() {
     ps.v[static_cast<size_t>(i)] = static_cast<float>(c.Value(x));
   }
   samples_.Push(ps);
+  RecordRunJoints(x);
   if (recorder_) {
     if (double* row = recorder_->Claim()) {
       sim::FillRow(channels, x, row);

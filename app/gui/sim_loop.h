@@ -25,6 +25,7 @@
 namespace armlab::sim {
 class Session;
 struct Scenario;
+struct Sample;
 }  // namespace armlab::sim
 
 namespace armlab::gui {
@@ -45,6 +46,19 @@ struct LoopStats {
   double loop_reset_max_ms = 0;  // longest Session::Reset() at the end of a looped trajectory
   uint64_t plot_samples_dropped = 0;
   uint64_t record_rows_dropped = 0;
+};
+
+// The joints the simulated arm followed over one whole run, q(t_k) at t_k = k dt from the
+// start of the run: what the robot link executes for the real arm (published by the loop when
+// a run reaches the end of its trajectory; immutable once published).
+struct CompletedRun {
+  uint64_t run_id = 0;  // Snapshot::run_id of that run
+  std::string scenario, controller;
+  std::shared_ptr<const ArmModel> model;  // the simulated (true) model
+  double dt = 0.001;
+  int dof = 0;
+  std::vector<double> q;  // ticks() x dof, row by row
+  size_t ticks() const { return dof > 0 ? q.size() / static_cast<size_t>(dof) : 0; }
 };
 
 class SimLoop {
@@ -68,6 +82,9 @@ class SimLoop {
   LoopStats Stats();
   // Gains of the active controller by name, for the state dump (copied at the sync point).
   std::string StateJson();
+  // The last run of the loaded scenario that reached the end of its trajectory (any thread);
+  // null before one has.
+  std::shared_ptr<const CompletedRun> LastCompletedRun();
 
  private:
   struct Histogram {
@@ -105,6 +122,7 @@ class SimLoop {
   void HandleCommand(const ui::Command& c);
   void SetParam(const ui::Command& c);
   void AfterStep();
+  void RecordRunJoints(const sim::Sample& x);
   void Publish();
   void PublishScene();
 
@@ -125,6 +143,8 @@ class SimLoop {
   LoopStats stats_shared_;
   std::mutex state_mu_;
   std::string state_json_;
+  std::mutex run_mu_;
+  std::shared_ptr<const CompletedRun> completed_run_;
 
   // Loop-thread state.
   std::unique_ptr<sim::Session> session_;
@@ -139,6 +159,8 @@ class SimLoop {
   const std::vector<std::string> controller_names_;  // control::ControllerNames(), once
   int controller_index_ = 0;                         // of the session's controller in it
   std::vector<int> scope_channels_;                  // layout channel of each PlotSample value
+  std::vector<double> run_q_;  // q of the current run, preallocated for the whole trajectory
+  size_t run_ticks_ = 0;       // rows of run_q_ filled
   std::unique_ptr<Recorder> recorder_;
   Histogram lateness_, compute_;
   std::string scheduler_ = "SCHED_OTHER";

@@ -7,6 +7,7 @@ add_library(armlab_link
   joint_trajectory.cpp
   emulator.cpp
   link_session.cpp
+  real_arm.cpp
 )
 target_include_directories(armlab_link PUBLIC ${ARMLAB_SOURCE_DIR})
 target_link_libraries(armlab_link PUBLIC armlab_model Eigen3::Eigen Threads::Threads PRIVATE armlab_rt)

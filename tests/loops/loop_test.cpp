@@ -3,6 +3,7 @@
 // the simulation loop (SimLoop) as in the GUI. These tests also run under ThreadSanitizer.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <fstream>
@@ -177,6 +178,115 @@ TEST(Loops, LinkMirrorsTheSimulationLoop) {
   EXPECT_GT(snap.tick, 0u);
   link.Stop();
   sim.Stop();
+}
+
+// Sim, then the robot (issue 11), as the GUI does it: the simulation loop runs the real arm's
+// spiral to its end, the link loop executes the joints that run followed (no D-H mapping) on
+// the emulated robot, and the view reports the gap simulated - measured.
+TEST(Loops, ExecuteStreamsTheSimulatedRealArmAndReportsTheGap) {
+  SimLoop sim;
+  ui::Settings fast;
+  fast.version = 1;
+  fast.as_fast_as_possible = true;
+  fast.loop_trajectory = false;
+  sim.SetSettings(fast);
+  sim.Start(std::string(ARMLAB_SOURCE_DIR) + "/assets/scenarios/real_arm_spiral.json",
+            /*start_paused=*/false, /*realtime=*/false);
+  LinkLoop link(nullptr, [&sim] { return sim.LastCompletedRun(); });
+  link.Start();
+  ui::SceneInfo scene;
+  uint64_t version = 0;
+  std::shared_ptr<const CompletedRun> run;
+  const auto t0 = std::chrono::steady_clock::now();
+  while (!run && std::chrono::steady_clock::now() - t0 < std::chrono::seconds(240)) {
+    sim.CopyScene(&version, &scene);
+    run = sim.LastCompletedRun();
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  ASSERT_TRUE(run) << "the simulated run did not reach its end";
+  sim.CopyScene(&version, &scene);
+  ASSERT_TRUE(scene.model);
+  EXPECT_TRUE(scene.real_arm);
+  EXPECT_EQ(run->dof, 7);
+  EXPECT_EQ(run->ticks(), scene.q_d.size());
+
+  ui::LinkCommand connect = Cmd(ui::LinkCommandType::kConnect);
+  connect.device = "emu";
+  link.Post(connect);
+  ui::LinkCommand mode = Cmd(ui::LinkCommandType::kSetMode);
+  mode.mode = ui::LinkModeChoice::kExecute;
+  link.Post(mode);
+  link.Post(Cmd(ui::LinkCommandType::kServoOn));
+  ui::LinkView view;
+  ASSERT_TRUE(WaitView(
+      link, &view, [](const ui::LinkView& v) { return v.servo_on && !v.busy; }, 20.0))
+      << view.state << " " << view.message;
+  EXPECT_NE(view.sim_run.find("rbf_ndo"), std::string::npos) << view.sim_run;
+  ui::LinkCommand execute = Cmd(ui::LinkCommandType::kExecute);
+  execute.model = scene.model;
+  execute.q_d = std::make_shared<const std::vector<Eigen::VectorXd>>(scene.q_d);
+  execute.dt = scene.dt;
+  link.Post(execute);
+  size_t real_samples = 0;
+  double max_sim_step = 0.0;  // the streamed joints move: rad between link ticks
+  std::optional<ui::RealLinkJoints> last;
+  ASSERT_TRUE(WaitView(
+      link, &view,
+      [&](const ui::LinkView& v) {
+        for (const auto& s : v.samples) {
+          if (!s.real) continue;
+          ++real_samples;
+          if (last) max_sim_step = std::max(max_sim_step, (s.q_sim - *last).cwiseAbs().maxCoeff());
+          last = s.q_sim;
+        }
+        return (v.execute_phase == "done" && !v.busy) || v.alarm;
+      },
+      60.0))
+      << view.state << " " << view.execute_phase << " " << view.message;
+  EXPECT_FALSE(view.alarm) << view.alarm_reason;
+  EXPECT_EQ(view.message, "execute: done");
+  EXPECT_TRUE(view.real_arm);
+  EXPECT_NE(view.execute_source.find("no D-H mapping"), std::string::npos) << view.execute_source;
+  // 8 s at 50 Hz: about 400 replies while running.
+  EXPECT_GT(view.gap.ticks, 300);
+  EXPECT_GT(real_samples, static_cast<size_t>(view.gap.ticks));
+  EXPECT_GT(max_sim_step, 1e-4);
+  EXPECT_LT(view.gap.tip_rms_m, 1e-3);
+  EXPECT_LE(view.gap.tip_rms_m, view.gap.tip_max_m);
+  EXPECT_LT(view.gap.rms.maxCoeff(), 5e-3);
+  std::printf("gap over %d replies: tip RMS %.3f mm, max %.3f mm (same tick %.3f mm)\n",
+              view.gap.ticks, 1e3 * view.gap.tip_rms_m, 1e3 * view.gap.tip_max_m,
+              1e3 * view.gap.tip_rms_same_tick_m);
+  link.Stop();
+  sim.Stop();
+}
+
+// Without a completed simulated run, Execute on the real arm refuses and says why.
+TEST(LinkLoop, ExecuteOnTheRealArmNeedsACompletedSimulatedRun) {
+  LinkLoop link(nullptr, [] { return std::shared_ptr<const CompletedRun>(); });
+  link.Start();
+  ui::LinkCommand connect = Cmd(ui::LinkCommandType::kConnect);
+  connect.device = "emu";
+  link.Post(connect);
+  ui::LinkCommand mode = Cmd(ui::LinkCommandType::kSetMode);
+  mode.mode = ui::LinkModeChoice::kExecute;
+  link.Post(mode);
+  link.Post(Cmd(ui::LinkCommandType::kServoOn));
+  ui::LinkView view;
+  ASSERT_TRUE(WaitView(
+      link, &view, [](const ui::LinkView& v) { return v.servo_on && !v.busy; }, 20.0))
+      << view.state << " " << view.message;
+  ui::LinkCommand execute = Cmd(ui::LinkCommandType::kExecute);
+  execute.model =
+      std::make_shared<const ArmModel>(LoadUrdf(std::string(ARMLAB_SOURCE_DIR) +
+                                                "/assets/r7f_right_arm.urdf"));
+  link.Post(execute);
+  ASSERT_TRUE(WaitView(
+      link, &view, [](const ui::LinkView& v) { return !v.busy; }, 10.0));
+  EXPECT_NE(view.message.find("no completed simulated run"), std::string::npos) << view.message;
+  EXPECT_EQ(view.execute_phase, "idle");
+  EXPECT_FALSE(view.real_arm);
+  link.Stop();
 }
 
 }  // namespace

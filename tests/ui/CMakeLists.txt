@@ -26,9 +26,9 @@ if(TARGET armlab_sim)
 endif()
 
 # The GUI's loop thread without a window: compiled from app/gui/sim_loop.cpp.
-if(TARGET armlab_sim)
+if(TARGET armlab_sim AND TARGET armlab_link)
   add_executable(ui_sim_loop_test sim_loop_test.cpp ${ARMLAB_SOURCE_DIR}/app/gui/sim_loop.cpp)
-  target_link_libraries(ui_sim_loop_test PRIVATE armlab_sim nlohmann_json::nlohmann_json
+  target_link_libraries(ui_sim_loop_test PRIVATE armlab_sim armlab_link nlohmann_json::nlohmann_json
                                          GTest::gtest_main Threads::Threads)
   armlab_warnings(ui_sim_loop_test)
   armlab_discover_tests(ui_sim_loop_test LABELS ui slow PROPERTIES TIMEOUT 120)

@@ -764,4 +764,71 @@ TEST_F(GuiWindow, LessonOverlaysBothArmsWithItsCaption) {
   EXPECT_GT(sd, 20.0) << "no caption text";
 }
 
+
+// Issue 11, sim then the robot, in the window: the real arm's spiral runs to its end, the Robot
+// link tab connects to the emulated robot, Execute streams the joints that run followed (no D-H
+// mapping), and the tab overlays simulated and measured joints and tip and shows the gap.
+TEST_F(GuiWindow, RealArmExecuteShowsTheGapSimulatedMeasured) {
+  const std::string scenario =
+      std::string(ARMLAB_SOURCE_DIR) + "/assets/scenarios/real_arm_spiral.json";
+  const pid_t pid = Launch({"--scenario", scenario, "--quit-after", "120", "--ui-map",
+                            P("map.json"), "--screenshot", P("s.png"), "--dump-state",
+                            P("d.json")});
+  ASSERT_GT(pid, 0);
+  json m = WaitMap(40);
+  ASSERT_TRUE(m.is_object()) << "no widget map";
+  x_->Sh("xdotool windowfocus " + Win() + " 2>/dev/null");
+  Click(m["widgets"]["tab:link"]);
+  m = WaitFor(5, [](const json& j) { return j["widgets"].contains("link_connect"); });
+  ASSERT_TRUE(m["widgets"].contains("link_connect")) << m.dump();
+  Click(m["widgets"]["link_connect"]);
+  m = WaitFor(20, [](const json& j) {
+    return j["link_state"] == "connected" && j["widgets"].contains("link_mode:execute");
+  });
+  ASSERT_EQ(m["link_state"], "connected") << m.dump();
+  Click(m["widgets"]["link_mode:execute"]);
+  Click(m["widgets"]["link_servo"]);
+  // The simulated run (8 s at real time) reaches its end: the tab names it as the source.
+  m = WaitFor(60, [](const json& j) {
+    return j["link_state"] == "enabled" && j["display"]["link"]["sim_run"] != "" &&
+           j["widgets"].contains("link_execute");
+  });
+  ASSERT_EQ(m["link_state"], "enabled") << m.dump();
+  ASSERT_NE(m["display"]["link"]["sim_run"], "") << m.dump();
+  Click(m["widgets"]["link_execute"]);
+  m = WaitFor(60, [](const json& j) {
+    return j["display"]["link"]["execute_phase"] == "done" || j["link_state"] == "alarm";
+  });
+  const json& l = m["display"]["link"];
+  ASSERT_EQ(l["execute_phase"], "done") << m.dump();
+  std::cout << "link tab: " << l.dump() << "\n";
+  EXPECT_TRUE(l["real_arm"].get<bool>());
+  EXPECT_NE(l["execute_source"].get<std::string>().find("no D-H mapping"), std::string::npos);
+  EXPECT_GT(l["gap_ticks"].get<int>(), 300);
+  EXPECT_GT(l["gap_tip_rms_mm"].get<double>(), 0.0);
+  EXPECT_LT(l["gap_tip_rms_mm"].get<double>(), 1.0);
+  EXPECT_GE(l["gap_tip_max_mm"].get<double>(), l["gap_tip_rms_mm"].get<double>());
+  ASSERT_EQ(l["gap_joint_rms_rad"].size(), 7u);
+  ASSERT_TRUE(m["widgets"].contains("link_gap")) << m.dump();
+  ASSERT_TRUE(m["widgets"].contains("link_scope_joint")) << m.dump();
+  ASSERT_TRUE(m["widgets"].contains("link_scope_tip")) << m.dump();
+  const json shown = m;
+  Sleep(0.5);
+  x_->Sh("xdotool key ctrl+q");
+  ASSERT_EQ(Wait(pid, 40), 0);
+  const json d = ReadJson(P("d.json"));
+  ASSERT_TRUE(d.is_object());
+  EXPECT_EQ(d["display"]["link"]["gap_ticks"], l["gap_ticks"]) << d.dump();
+  // The screenshot: both scopes draw the simulated (blue / pale) and measured (orange) traces.
+  Image img;
+  ASSERT_TRUE(img.Load(P("s.png")));
+  const std::array<int, 3> measured = {255, 170, 60}, simulated = {90, 180, 255};
+  const json& joint_rect = shown["widgets"]["link_scope_joint"];
+  EXPECT_GT(img.Trace(joint_rect, kScopeBg, measured), 50);
+  EXPECT_GT(img.Trace(joint_rect, kScopeBg, simulated), 20);
+  int tip = 0;
+  for (const auto& c : kAxis) tip += img.Trace(shown["widgets"]["link_scope_tip"], kScopeBg, c);
+  EXPECT_GT(tip, 100);
+}
+
 }  // namespace
