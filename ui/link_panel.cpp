@@ -19,7 +19,8 @@ LinkPanel::LinkPanel() {
                          IM_COL32(80, 140, 245, 255)};
   const char* names[3] = {"x", "y", "z"};
   for (int a = 0; a < 3; ++a) {
-    tip_scope_.series.push_back({std::string(names[a]) + " sim", 14 + a, GhostColor(axis[a]), true});
+    tip_scope_.series.push_back(
+        {std::string(names[a]) + " sim", 14 + a, GhostColor(axis[a]), true});
     tip_scope_.series.push_back({std::string(names[a]) + " meas", 17 + a, axis[a], true});
   }
 }
@@ -184,7 +185,8 @@ void LinkPanel::Draw(const SceneInfo& scene) {
 }
 
 void LinkPanel::DrawReal(const SceneInfo& scene) {
-  ImGui::TextWrapped("execute %s: %s", view_.execute_phase.c_str(), view_.execute_source.c_str());
+  ImGui::Text("execute %s: simulated joints, unmapped", view_.execute_phase.c_str());
+  if (ImGui::IsItemHovered()) ImGui::SetTooltip("streams %s", view_.execute_source.c_str());
   const LinkGap& g = view_.gap;
   if (g.ticks > 0) {
     ImGui::Text("gap simulated - measured (%d replies)", g.ticks);
@@ -232,7 +234,7 @@ void LinkPanel::DrawReal(const SceneInfo& scene) {
   ScopeView v;
   v.t_end = real_.Time(real_.end() - 1);
   v.window = 10.0;
-  const float h = ImGui::GetFontSize() * 5.5f;
+  const float h = ImGui::GetFontSize() * 6;
   DrawScope("realscope", real_scope_, real_, v, ImVec2(-1, h));
   if (on_item_) on_item_("link_scope_joint");
   DrawScope("tipscope", tip_scope_, real_, v, ImVec2(-1, h));

@@ -13,7 +13,7 @@
 
 namespace armlab::ui {
 
-using LinkJoints = Eigen::Matrix<double, 6, 1>;  // the paper's six D-H joints (rad)
+using LinkJoints = Eigen::Matrix<double, 6, 1>;      // the paper's six D-H joints (rad)
 using RealLinkJoints = Eigen::Matrix<double, 7, 1>;  // the real r_shoulder_p .. r_wrist_r (rad)
 
 enum class LinkCommandType : std::uint8_t {
@@ -32,7 +32,7 @@ struct LinkCommand {
   std::string device = "emu", tables_dir;
   double rate_hz = 50.0;
   LinkModeChoice mode = LinkModeChoice::kMonitor;
-  std::shared_ptr<const ArmModel> model;                     // kExecute: SceneInfo::model
+  std::shared_ptr<const ArmModel> model;                    // kExecute: SceneInfo::model
   std::shared_ptr<const std::vector<Eigen::VectorXd>> q_d;  // kExecute: SceneInfo::q_d, per dt
   double dt = 0.001;
 };
@@ -73,9 +73,9 @@ struct LinkView {
   // The Execute source: the real arm's last completed simulated run ("" when there is none).
   std::string sim_run;
   std::string execute_source;  // what the last Execute streams
-  bool real_arm = false;  // the last Execute streams a simulated real arm (no D-H mapping)
+  bool real_arm = false;       // the last Execute streams a simulated real arm (no D-H mapping)
   std::string execute_phase = "idle";  // "idle", "approach", "running", "done"
-  LinkGap gap;  // of that execute, so far
+  LinkGap gap;                         // of that execute, so far
   // Since the last copy (moved out by LinkChannel::CopyView).
   std::vector<LinkJointSample> samples;
   std::vector<std::string> events;  // "  1.23 s  text"

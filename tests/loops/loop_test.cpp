@@ -277,9 +277,8 @@ TEST(LinkLoop, ExecuteOnTheRealArmNeedsACompletedSimulatedRun) {
       link, &view, [](const ui::LinkView& v) { return v.servo_on && !v.busy; }, 20.0))
       << view.state << " " << view.message;
   ui::LinkCommand execute = Cmd(ui::LinkCommandType::kExecute);
-  execute.model =
-      std::make_shared<const ArmModel>(LoadUrdf(std::string(ARMLAB_SOURCE_DIR) +
-                                                "/assets/r7f_right_arm.urdf"));
+  execute.model = std::make_shared<const ArmModel>(
+      LoadUrdf(std::string(ARMLAB_SOURCE_DIR) + "/assets/r7f_right_arm.urdf"));
   link.Post(execute);
   ASSERT_TRUE(WaitView(
       link, &view, [](const ui::LinkView& v) { return !v.busy; }, 10.0));

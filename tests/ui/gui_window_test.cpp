@@ -223,7 +223,7 @@ class GuiWindow : public ::testing::Test {
   void TearDown() override {
     if (::testing::Test::HasFailure()) {
       std::cerr << "app log:\n" << ReadFile((dir_ / "app.log").string()) << "\n";
-    } else if (!dir_.empty()) {
+    } else if (!dir_.empty() && !std::getenv("ARMLAB_UI_KEEP")) {  // set: keep the screenshots
       fs::remove_all(dir_);
     }
   }
@@ -764,16 +764,15 @@ TEST_F(GuiWindow, LessonOverlaysBothArmsWithItsCaption) {
   EXPECT_GT(sd, 20.0) << "no caption text";
 }
 
-
 // Issue 11, sim then the robot, in the window: the real arm's spiral runs to its end, the Robot
 // link tab connects to the emulated robot, Execute streams the joints that run followed (no D-H
 // mapping), and the tab overlays simulated and measured joints and tip and shows the gap.
 TEST_F(GuiWindow, RealArmExecuteShowsTheGapSimulatedMeasured) {
   const std::string scenario =
       std::string(ARMLAB_SOURCE_DIR) + "/assets/scenarios/real_arm_spiral.json";
-  const pid_t pid = Launch({"--scenario", scenario, "--quit-after", "120", "--ui-map",
-                            P("map.json"), "--screenshot", P("s.png"), "--dump-state",
-                            P("d.json")});
+  const pid_t pid =
+      Launch({"--scenario", scenario, "--quit-after", "120", "--ui-map", P("map.json"),
+              "--screenshot", P("s.png"), "--dump-state", P("d.json")});
   ASSERT_GT(pid, 0);
   json m = WaitMap(40);
   ASSERT_TRUE(m.is_object()) << "no widget map";
