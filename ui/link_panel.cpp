@@ -155,7 +155,9 @@ void LinkPanel::Draw(const SceneInfo& scene) {
     }
     if (view_.alarm) {
       ImGui::TextColored(ImVec4(1, 0.35f, 0.3f, 1), "ALARM: %s", view_.alarm_reason.c_str());
-      if (ImGui::Button("Clear alarm") && !busy) Post(LinkCommandType::kClearAlarm);
+      const bool clear = ImGui::Button("Clear alarm");
+      if (on_item_) on_item_("link_clear_alarm");
+      if (clear && !busy) Post(LinkCommandType::kClearAlarm);
     }
   }
   ImGui::Text("state %s  mode %s  servo %s", view_.state.c_str(), view_.mode.c_str(),

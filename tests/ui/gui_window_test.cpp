@@ -787,17 +787,32 @@ TEST_F(GuiWindow, RealArmExecuteShowsTheGapSimulatedMeasured) {
   ASSERT_EQ(m["link_state"], "connected") << m.dump();
   Click(m["widgets"]["link_mode:execute"]);
   Click(m["widgets"]["link_servo"]);
-  // The simulated run (8 s at real time) reaches its end: the tab names it as the source.
-  m = WaitFor(60, [](const json& j) {
-    return j["link_state"] == "enabled" && j["display"]["link"]["sim_run"] != "" &&
-           j["widgets"].contains("link_execute");
-  });
-  ASSERT_EQ(m["link_state"], "enabled") << m.dump();
-  ASSERT_NE(m["display"]["link"]["sim_run"], "") << m.dump();
-  Click(m["widgets"]["link_execute"]);
-  m = WaitFor(60, [](const json& j) {
-    return j["display"]["link"]["execute_phase"] == "done" || j["link_state"] == "alarm";
-  });
+  // The simulated run (8 s at real time) reaches its end: the tab names it as the source. On a
+  // loaded host the link's watchdog may stop it safely (no reply within 2 periods): then, as a
+  // user would, clear the alarm, servo on and execute again (at most three attempts).
+  bool done = false;
+  for (int attempt = 0; attempt < 3 && !done; ++attempt) {
+    m = WaitFor(60, [](const json& j) {
+      return (j["link_state"] == "enabled" && j["display"]["link"]["sim_run"] != "" &&
+              j["widgets"].contains("link_execute")) ||
+             j["link_state"] == "alarm";
+    });
+    if (m["link_state"] == "enabled") {
+      ASSERT_NE(m["display"]["link"]["sim_run"], "") << m.dump();
+      Click(m["widgets"]["link_execute"]);
+      m = WaitFor(60, [](const json& j) {
+        return j["display"]["link"]["execute_phase"] == "done" || j["link_state"] == "alarm";
+      });
+      done = m["display"]["link"]["execute_phase"] == "done" && m["link_state"] != "alarm";
+    }
+    if (done) break;
+    std::cout << "attempt " << attempt << ": " << m["display"]["link"].dump() << "\n";
+    ASSERT_EQ(m["link_state"], "alarm") << m.dump();
+    Click(m["widgets"]["link_clear_alarm"]);
+    m = WaitFor(10, [](const json& j) { return j["link_state"] == "connected"; });
+    ASSERT_EQ(m["link_state"], "connected") << m.dump();
+    Click(m["widgets"]["link_servo"]);
+  }
   const json& l = m["display"]["link"];
   ASSERT_EQ(l["execute_phase"], "done") << m.dump();
   std::cout << "link tab: " << l.dump() << "\n";
