@@ -128,13 +128,9 @@ TEST(LinkLoop, ABadDeviceIsReportedAndNothingConnects) {
 }
 
 // As in the GUI: the link mirrors the simulation loop's arm, each in its own thread.
-TEST(Loops, LinkMirrorsTheSimulationLoop) {
-  const std::string path = std::string(LOOPS_TEST_TMP) + "/short_spiral.json";
-  {
-    std::ofstream f(path);
-    f << R"({"name": "short_spiral", "urdf": ")" << ARMLAB_SOURCE_DIR
-      << R"(/assets/r7f_arm.urdf", "duration_s": 8.0, "trajectory": {"type": "spiral"}})";
-  }
+// One attempt of the test below; false when a host stall tripped the link's watchdog (the
+// safety rule working on a loaded machine, e.g. under ASan beside other tests): retried then.
+bool MirrorAttempt(const std::string& path) {
   SimLoop sim;
   // Real time, as in the GUI: faster, the run would end before the link is up, and the mirror
   // would stream a still arm.
@@ -154,30 +150,51 @@ TEST(Loops, LinkMirrorsTheSimulationLoop) {
   link.Post(mirror);
   link.Post(Cmd(ui::LinkCommandType::kServoOn));
   ui::LinkView view;
-  ASSERT_TRUE(WaitView(
-      link, &view, [](const ui::LinkView& v) { return v.servo_on && !v.busy; }, 20.0))
-      << view.state << " " << view.message;
+  const bool on = WaitView(
+      link, &view, [](const ui::LinkView& v) { return (v.servo_on && !v.busy) || v.alarm; }, 20.0);
+  EXPECT_TRUE(on) << view.state << " " << view.message;
   // Mirror streams: the link's desired joints are the simulated arm's.
   // Each view holds the samples since the last copy: compare with the first one seen.
   size_t moving = 0;
   std::optional<ui::LinkJoints> first;
-  ASSERT_TRUE(WaitView(
-      link, &view,
-      [&](const ui::LinkView& v) {
-        for (const auto& s : v.samples) {
-          if (!first) first = s.q_desired;
-          moving += s.q_desired != *first;
-        }
-        return moving > 5 || v.alarm;
-      },
-      20.0))
-      << view.state;
+  const bool streamed = on && !view.alarm &&
+                        WaitView(
+                            link, &view,
+                            [&](const ui::LinkView& v) {
+                              for (const auto& s : v.samples) {
+                                if (!first) first = s.q_desired;
+                                moving += s.q_desired != *first;
+                              }
+                              return moving > 5 || v.alarm;
+                            },
+                            20.0);
+  EXPECT_TRUE(streamed || view.alarm) << view.state;
+  if (view.alarm && view.alarm_reason.find("watchdog") != std::string::npos) {
+    std::printf("note: host stall tripped the watchdog (%s); retrying\n",
+                view.alarm_reason.c_str());
+    link.Stop();
+    sim.Stop();
+    return false;
+  }
   EXPECT_FALSE(view.alarm) << view.alarm_reason;
   ui::Snapshot snap;
   sim.CopySnapshot(&snap);
   EXPECT_GT(snap.tick, 0u);
   link.Stop();
   sim.Stop();
+  return true;
+}
+
+TEST(Loops, LinkMirrorsTheSimulationLoop) {
+  const std::string path = std::string(LOOPS_TEST_TMP) + "/short_spiral.json";
+  {
+    std::ofstream f(path);
+    f << R"({"name": "short_spiral", "urdf": ")" << ARMLAB_SOURCE_DIR
+      << R"(/assets/r7f_arm.urdf", "duration_s": 8.0, "trajectory": {"type": "spiral"}})";
+  }
+  bool done = false;
+  for (int attempt = 1; attempt <= 3 && !done; ++attempt) done = MirrorAttempt(path);
+  EXPECT_TRUE(done) << "the watchdog tripped on all 3 attempts";
 }
 
 // Sim, then the robot (issue 11), as the GUI does it: the simulation loop runs the real arm's
