@@ -132,9 +132,9 @@ TEST(LinkLoop, ABadDeviceIsReportedAndNothingConnects) {
 // safety rule working on a loaded machine, e.g. under ASan beside other tests): retried then.
 bool MirrorAttempt(const std::string& path) {
   SimLoop sim;
-  // Real time, as in the GUI: faster, the run would end before the link is up, and the mirror
-  // would stream a still arm.
-  sim.Start(path, /*start_paused=*/false, /*realtime=*/true);
+  // Paced at the real-time factor 1, as the GUI's loop, without SCHED_FIFO (`realtime`): a
+  // FIFO loop thread under TSan starved the emulator on 2 cores and tripped the watchdog.
+  sim.Start(path, /*start_paused=*/false, /*realtime=*/false);
   LinkLoop link([&sim, snap = std::make_shared<ui::Snapshot>()](ui::LinkJoints* q) {
     sim.CopySnapshot(snap.get());
     if (snap->q.size() != 6) return false;
