@@ -50,6 +50,17 @@ ui::LinkCommand Cmd(ui::LinkCommandType type) {
   return c;
 }
 
+// Connect to the emulator, choose `mode`, servo on: posted in that order, as the panel does.
+void PostConnectModeServoOn(LinkLoop& link, ui::LinkModeChoice mode) {
+  ui::LinkCommand connect = Cmd(ui::LinkCommandType::kConnect);
+  connect.device = "emu";
+  link.Post(connect);
+  ui::LinkCommand set_mode = Cmd(ui::LinkCommandType::kSetMode);
+  set_mode.mode = mode;
+  link.Post(set_mode);
+  link.Post(Cmd(ui::LinkCommandType::kServoOn));
+}
+
 TEST(LinkLoop, PanelCommandsDriveTheEmulatedRobotAndMirrorFollowsTheSource) {
   const ui::LinkJoints target = HomeDh(0.04);
   std::mutex mu;
@@ -142,13 +153,7 @@ bool MirrorAttempt(const std::string& path) {
     return snap->tick > 0;
   });
   link.Start();
-  ui::LinkCommand connect = Cmd(ui::LinkCommandType::kConnect);
-  connect.device = "emu";
-  link.Post(connect);
-  ui::LinkCommand mirror = Cmd(ui::LinkCommandType::kSetMode);
-  mirror.mode = ui::LinkModeChoice::kMirror;
-  link.Post(mirror);
-  link.Post(Cmd(ui::LinkCommandType::kServoOn));
+  PostConnectModeServoOn(link, ui::LinkModeChoice::kMirror);
   ui::LinkView view;
   const bool on = WaitView(
       link, &view, [](const ui::LinkView& v) { return (v.servo_on && !v.busy) || v.alarm; }, 20.0);
@@ -227,13 +232,7 @@ TEST(Loops, ExecuteStreamsTheSimulatedRealArmAndReportsTheGap) {
   EXPECT_EQ(run->dof, 7);
   EXPECT_EQ(run->ticks(), scene.q_d.size());
 
-  ui::LinkCommand connect = Cmd(ui::LinkCommandType::kConnect);
-  connect.device = "emu";
-  link.Post(connect);
-  ui::LinkCommand mode = Cmd(ui::LinkCommandType::kSetMode);
-  mode.mode = ui::LinkModeChoice::kExecute;
-  link.Post(mode);
-  link.Post(Cmd(ui::LinkCommandType::kServoOn));
+  PostConnectModeServoOn(link, ui::LinkModeChoice::kExecute);
   ui::LinkView view;
   ASSERT_TRUE(WaitView(
       link, &view, [](const ui::LinkView& v) { return v.servo_on && !v.busy; }, 20.0))
@@ -282,13 +281,7 @@ TEST(Loops, ExecuteStreamsTheSimulatedRealArmAndReportsTheGap) {
 TEST(LinkLoop, ExecuteOnTheRealArmNeedsACompletedSimulatedRun) {
   LinkLoop link(nullptr, [] { return std::shared_ptr<const CompletedRun>(); });
   link.Start();
-  ui::LinkCommand connect = Cmd(ui::LinkCommandType::kConnect);
-  connect.device = "emu";
-  link.Post(connect);
-  ui::LinkCommand mode = Cmd(ui::LinkCommandType::kSetMode);
-  mode.mode = ui::LinkModeChoice::kExecute;
-  link.Post(mode);
-  link.Post(Cmd(ui::LinkCommandType::kServoOn));
+  PostConnectModeServoOn(link, ui::LinkModeChoice::kExecute);
   ui::LinkView view;
   ASSERT_TRUE(WaitView(
       link, &view, [](const ui::LinkView& v) { return v.servo_on && !v.busy; }, 20.0))
