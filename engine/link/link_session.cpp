@@ -291,6 +291,10 @@ bool LinkSession::Impl::Exchange(std::size_t n, std::uint8_t cmd, double window_
 
 void LinkSession::Impl::AnswerEnable(bool ok, const std::string& why) {
   std::lock_guard<std::mutex> lock(mutex);
+  // The caller woken by this answer reads the snapshot next: it must show the state the
+  // answer is about (enabled, or the alarm that failed it), not last tick's.
+  snap.state = state;
+  snap.servo_on = servo_on;
   enable_answered = enable_asked;
   enable_ok = ok;
   enable_why = why;
@@ -312,15 +316,19 @@ void LinkSession::Impl::AbandonEnable(const std::string& why) {
 void LinkSession::Impl::RaiseAlarm(const char* reason) {
   state = LinkState::kAlarm;
   phase = phase == ExecutePhase::kIdle ? phase : ExecutePhase::kDone;
+  {
+    // The snapshot shows the alarm before a waiting Enable() is answered: a caller woken by
+    // the answer must see the state that failed it.
+    std::lock_guard<std::mutex> lock(mutex);
+    stats.alarm_tick = tick;
+    snap.alarm = true;
+    snap.alarm_reason = reason;
+    snap.state = state;
+    snap.execute_phase = phase;
+    Event(std::string("alarm: ") + reason + "; streaming stopped, holding the last target");
+    changed.notify_all();
+  }
   AbandonEnable(std::string("alarm: ") + reason);
-  std::lock_guard<std::mutex> lock(mutex);
-  stats.alarm_tick = tick;
-  snap.alarm = true;
-  snap.alarm_reason = reason;
-  snap.state = state;
-  snap.execute_phase = phase;
-  Event(std::string("alarm: ") + reason + "; streaming stopped, holding the last target");
-  changed.notify_all();
 }
 
 void LinkSession::Impl::UpdateRttStats() {
