@@ -425,6 +425,12 @@ int Reproduce(const ReproduceOptions& o) {
       const sim::LearningWindow* w = l.At(t);
       md << " | " << (w ? Fmt(w->f_err) : "-");
     }
+    md << " |";
+    for (double t : {1.0, 2.0, 4.0, 8.0}) {
+      const sim::LearningWindow* w = l.At(t);
+      md << (t > 1.0 ? " / " : " ")
+         << (w && w->path_err_nominal >= 0 ? Fmt(w->path_err_nominal) : "-");
+    }
     const sim::LearningWindow* w8 = l.At(8.0);
     md << " | " << (w8 ? Fmt(w8->m_err) + " / " + Fmt(w8->c_err) + " / " + Fmt(w8->g_err) : "-")
        << " | "
@@ -439,10 +445,14 @@ int Reproduce(const ReproduceOptions& o) {
         "model), of ||f_hat - f|| (f of the true model with the plant's friction), of "
         "||M_hat - M_n||_F, ||C_hat - C_n||_F, ||G_hat - G_n||, and the weight norms; "
         "`armlab run --passes 2` runs the task a second time with the learned weights (gain "
-        "carry = 1). Below: the window ending at 1, 2, 4 and 8 s.\n\n"
+        "carry = 1). Below: the window ending at 1, 2, 4 and 8 s. The path-wide column "
+        "evaluates the networks as they are at 1, 2, 4 and 8 s on 100 samples of the whole "
+        "reference path (`path_f_hat_error_nominal_Nm`): what they hold everywhere, not only "
+        "where the arm is.\n\n"
      << "| pass | f_hat - f_nominal, 1 s (N m) | 2 s | 4 s | 8 s | f_hat - f (true), 1 s | 8 s | "
+        "path-wide f_hat - f_nominal at 1 / 2 / 4 / 8 s | "
         "M / C / G error at 8 s | ||W|| M / C / G / F at 8 s | RMS x / y / z (m) |\n"
-     << "|---|---|---|---|---|---|---|---|---|---|\n";
+     << "|---|---|---|---|---|---|---|---|---|---|---|\n";
   learning_row("first (cold)", pass1, pass1_m);
   learning_row("second (carried over)", pass2, pass2_m);
   {
@@ -468,6 +478,27 @@ int Reproduce(const ReproduceOptions& o) {
          << Fmt(pass1_m.rms_m.x()) << " -> " << Fmt(pass2_m.rms_m.x()) << " m, y "
          << Fmt(pass1_m.rms_m.y()) << " -> " << Fmt(pass2_m.rms_m.y()) << ", z "
          << Fmt(pass1_m.rms_m.z()) << " -> " << Fmt(pass2_m.rms_m.z()) << ".\n\n";
+      if (a->path_err_nominal >= 0 && b->path_err_nominal >= 0 && c->path_err_nominal >= 0) {
+        md << "Path-wide, the networks' error falls from " << Fmt(a->path_err_nominal)
+           << " N m at 1 s to " << Fmt(b->path_err_nominal) << " N m at 4 s and is "
+           << Fmt(c->path_err_nominal) << " N m at 8 s, against the " << Fmt(a->f_err_nominal)
+           << " .. " << Fmt(b->f_err_nominal)
+           << " N m where the arm is. The networks learn a model that follows the arm: accurate "
+              "at the state being visited, less so away from it. The centres are spaced evenly "
+              "in time along the reference and the widths are 2 spacings, but the spiral's "
+              "four turns revisit the same joint region, so neighbouring Gaussians overlap "
+              "heavily and an update where the arm is "
+              "moves the estimate everywhere. Narrower Gaussians (width_spacing 0.5 to 1) with "
+              "20 to 50 nodes (`--set gains.width_spacing=1 --set gains.nodes=30`) made the "
+              "path-wide error fall more steadily but tracked worse in x on the first pass (each "
+              "node is active for a shorter time); the "
+              "default keeps the tracking."
+           << (c->path_err_nominal > b->path_err_nominal
+                   ? " So the path-wide error does not fall over the whole run: it falls up to "
+                     "4 s and rises again by 8 s."
+                   : "")
+           << "\n\n";
+      }
     }
   }
   md << "![learning, first pass](reproduction/rbf_ndo_learning.svg)\n\n"

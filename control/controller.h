@@ -92,6 +92,17 @@ class Controller {
     (void)q;
     (void)qd;
   }
+  // The learnt model term f_hat = M_hat xi1 + C_hat xi2 + G_hat + F_hat at any state, with the
+  // controller's present weights (with the nominal prior when it has one), into *f (size dof,
+  // allocated by the caller). Lets whoever owns the task measure what has been learnt along
+  // the whole path, not just at the state being visited. Between Updates only; allocation-free.
+  // Returns false for controllers without a learnt model.
+  virtual bool LearntModelTerm(const Eigen::VectorXd& q, const Eigen::VectorXd& qd,
+                               const Eigen::VectorXd& xi1, const Eigen::VectorXd& xi2,
+                               Eigen::VectorXd* f) {
+    (void)q, (void)qd, (void)xi1, (void)xi2, (void)f;
+    return false;
+  }
 };
 
 // Names: "rbf_ndo" (the paper's), "smc_ndo", "smc_sign", "pd_ndo", "fa_smc", "ctc" (computed

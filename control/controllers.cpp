@@ -224,7 +224,13 @@ RbfNdo::RbfNdo(const ArmModel& m, const std::string& gs) : ControllerBase("rbf_n
     F_C_ = 200;   // regressor xi_2 ~ q_dot_d (<= 0.75 rad/s)
     F_G_ = 3000;  // regressor 1; the largest term (gravity, several N m)
     F_F_ = 300;   // regressor 1; the friction the observer leaves
-    k_M_ = k_C_ = k_G_ = k_F_ = 0.001;
+    k_C_ = k_G_ = k_F_ = 0.001;
+    // With k_M 0.001, ||W_M|| grew pass by pass under carry = 1 (0.03, 0.11, 0.17 at the ends
+    // of passes 1-3) and the third pass diverged (0.064 m RMS x): each pass starts where the
+    // weights fit the path's end. k_M 0.01 settles ||W_M|| at 0.109 by the 6th pass and the
+    // error at a fixed point (`armlab run --scenario paper_spiral.json --passes 20`: RMS x
+    // 2.69e-5 m on pass 1, 1.07e-5 from pass 8 on; F_M 5 with k_M 0.001 diverged at pass 7).
+    k_M_ = 0.01;
     prior_ = 0;
     if (m.dof() > 6) {
       // The model-free design above was tuned on the paper's 6-DOF arm; on the real 7-joint
@@ -355,21 +361,48 @@ void RbfNdo::ResetLaw() {
   if (init_ != 0) FitToNominal();
 }
 
-void RbfNdo::Law(const Measured& x, const JointReference&, double dt) {
+void RbfNdo::NetworkTerm(const Eigen::VectorXd& q, const Eigen::VectorXd& qd,
+                         const Eigen::VectorXd& xi1, const Eigen::VectorXd& xi2,
+                         Eigen::VectorXd* f_out) {
   const int n = n_;
-  qqd_.head(n) = x.q;
-  qqd_.tail(n) = x.qd;
-  const Eigen::VectorXd& pM = lm_.Evaluate(x.q);
+  qqd_.head(n) = q;
+  qqd_.tail(n) = qd;
+  const Eigen::VectorXd& pM = lm_.Evaluate(q);
   const Eigen::VectorXd& pC = lc_.Evaluate(qqd_);
-  const Eigen::VectorXd& pG = lg_.Evaluate(x.q);
-  const Eigen::VectorXd& pF = lf_.Evaluate(x.qd);
+  const Eigen::VectorXd& pG = lg_.Evaluate(q);
+  const Eigen::VectorXd& pF = lf_.Evaluate(qd);
   Eigen::Map<Eigen::VectorXd>(Mhat_.data(), n * n).noalias() = W_M_.transpose() * pM;  // Eq. 34
   Eigen::Map<Eigen::VectorXd>(Chat_.data(), n * n).noalias() = W_C_.transpose() * pC;
   Ghat_.noalias() = W_G_.transpose() * pG;
   Fhat_.noalias() = W_F_.transpose() * pF;
-  f_hat_.noalias() = Mhat_ * xi1_;  // Eq. 35
-  f_hat_.noalias() += Chat_ * xi2_;
-  f_hat_ += Ghat_ + Fhat_;
+  Eigen::VectorXd& f = *f_out;
+  f.noalias() = Mhat_ * xi1;  // Eq. 35
+  f.noalias() += Chat_ * xi2;
+  f += Ghat_ + Fhat_;
+}
+
+bool RbfNdo::LearntModelTerm(const Eigen::VectorXd& q, const Eigen::VectorXd& qd,
+                             const Eigen::VectorXd& xi1, const Eigen::VectorXd& xi2,
+                             Eigen::VectorXd* f) {
+  if (q.size() != n_ || qd.size() != n_ || xi1.size() != n_ || xi2.size() != n_ ||
+      f->size() != n_) {
+    return false;
+  }
+  NetworkTerm(q, qd, xi1, xi2, f);
+  if (prior_ != 0) {
+    ComputeKinematicTerms(model_, data_, q, false);
+    *f += MCGProduct(model_, data_, qd, xi2, xi1);
+  }
+  return true;
+}
+
+void RbfNdo::Law(const Measured& x, const JointReference&, double dt) {
+  const int n = n_;
+  NetworkTerm(x.q, x.qd, xi1_, xi2_, &f_hat_);
+  const Eigen::VectorXd& pM = lm_.phi();
+  const Eigen::VectorXd& pC = lc_.phi();
+  const Eigen::VectorXd& pG = lg_.phi();
+  const Eigen::VectorXd& pF = lf_.phi();
   if (prior_ != 0) {
     f_hat_ += diag_.f_true_nominal;
     diag_.err_M = Mhat_.norm();  // the networks hold the residual

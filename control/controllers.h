@@ -145,12 +145,18 @@ class RbfNdo : public ControllerBase {
   RbfNdo(const ArmModel& m, const std::string& gs);
   std::vector<ParamInfo> Params() override;
   void SetOperatingRegion(const Eigen::MatrixXd& q, const Eigen::MatrixXd& qd) override;
+  bool LearntModelTerm(const Eigen::VectorXd& q, const Eigen::VectorXd& qd,
+                       const Eigen::VectorXd& xi1, const Eigen::VectorXd& xi2,
+                       Eigen::VectorXd* f) override;
 
  protected:
   void Law(const Measured& x, const JointReference& ref, double dt) override;
   void ResetLaw() override;
 
  private:
+  // f_hat of Eqs. 34-35 at (q, qd) into f_out; fills Mhat_, Chat_, Ghat_, Fhat_, qqd_.
+  void NetworkTerm(const Eigen::VectorXd& q, const Eigen::VectorXd& qd, const Eigen::VectorXd& xi1,
+                   const Eigen::VectorXd& xi2, Eigen::VectorXd* f_out);
   void ConfigureLayers();
   void FitToNominal();
 

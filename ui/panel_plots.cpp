@@ -58,19 +58,22 @@ void SetNdoRbfSeries(const std::vector<ChannelInfo>& channels, std::vector<Scope
   auto keep = [](const ScopeConfig& c, size_t i) {
     return i < c.series.size() ? c.series[i].visible : true;
   };
-  auto pair = [&](ScopeConfig& scope, const char* est, const char* truth, const char* extra) {
+  auto pair = [&](ScopeConfig& scope, const char* est, const char* truth, const char* extra,
+                  bool extra_shown) {
     const int a = FindChannel(channels, est, j, -1), b = FindChannel(channels, truth, j, -1);
     const int c = extra ? FindChannel(channels, extra, j, -1) : -1;
     const bool va = keep(scope, 0), vb = keep(scope, 1);
-    const bool vc = scope.series.size() > 2 ? scope.series[2].visible : false;
+    const bool vc = scope.series.size() > 2 ? scope.series[2].visible : extra_shown;
     scope.series.clear();
     if (a >= 0) scope.series.push_back({est + n, a, IM_COL32(255, 170, 60, 255), va});
     if (b >= 0) scope.series.push_back({truth + n, b, IM_COL32(120, 200, 255, 255), vb});
-    // The plant-only rho, off by default (the observer estimates rho_lumped, not rho).
     if (c >= 0) scope.series.push_back({extra + n, c, IM_COL32(200, 120, 255, 255), vc});
   };
-  pair(scopes[kScopeNdo], "rho_hat", "rho_lumped", "rho");
-  pair(scopes[kScopeRbf], "f_hat", "f", nullptr);
+  // The observer estimates rho_lumped; the plant-only rho is off by default.
+  pair(scopes[kScopeNdo], "rho_hat", "rho_lumped", "rho", false);
+  // With the observer on (its model is the nominal one) the networks learn f_nominal, and the
+  // observer carries f - f_nominal; with it off they learn the true f, shown beside it.
+  pair(scopes[kScopeRbf], "f_hat", "f_nominal", "f", true);
 }
 
 // The lab's scopes over the record's channels (any joint count). Ranges and visibility of
@@ -92,7 +95,7 @@ void BuildScopes(const std::vector<ChannelInfo>& ch, std::vector<ScopeConfig>& s
   ScopeConfig ndo, rbf;
   ndo.title = "NDO: rho_hat vs rho_lumped";
   ndo.unit = "N m";
-  rbf.title = "RBF: f_hat vs true f";
+  rbf.title = "RBF: f_hat vs f_nominal and true f";
   rbf.unit = "N m";
   s.push_back(ndo);
   s.push_back(rbf);

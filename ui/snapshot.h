@@ -24,7 +24,7 @@ namespace armlab::ui {
 constexpr int kMaxJoints = 16;
 using JointVec = Eigen::Matrix<double, Eigen::Dynamic, 1, Eigen::ColMajor, kMaxJoints, 1>;
 // Scope channels per PlotSample (the loop sends the record's scope channels, SceneInfo::channels).
-constexpr int kMaxChannels = 128;
+constexpr int kMaxChannels = 256;  // >= the record's scope channels at kMaxJoints
 // Gains per controller the snapshot reports back.
 constexpr int kMaxParams = 64;
 

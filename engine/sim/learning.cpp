@@ -3,6 +3,7 @@
 #include <cmath>
 #include <cstdio>
 #include <nlohmann/json.hpp>
+#include <utility>
 
 namespace armlab::sim {
 
@@ -16,7 +17,8 @@ const LearningWindow* Learning::At(double time) const {
 std::string LearningJsonText(const Learning& l) {
   nlohmann::ordered_json j;
   j["window_s"] = l.window_s;
-  std::vector<double> t, f, fn, m, c, g, wm, wc, wg, wf;
+  std::vector<double> t, f, fn, m, c, g, wm, wc, wg, wf, pn, pt;
+  bool path = false;
   for (const auto& w : l.windows) {
     t.push_back(w.t_end);
     f.push_back(w.f_err);
@@ -28,6 +30,9 @@ std::string LearningJsonText(const Learning& l) {
     wc.push_back(w.w_C);
     wg.push_back(w.w_G);
     wf.push_back(w.w_F);
+    pn.push_back(w.path_err_nominal);
+    pt.push_back(w.path_err);
+    path = path || w.path_err_nominal >= 0;
   }
   j["t_end_s"] = t;
   j["f_hat_error_Nm"] = f;
@@ -39,6 +44,10 @@ std::string LearningJsonText(const Learning& l) {
   j["w_norm_C"] = wc;
   j["w_norm_G"] = wg;
   j["w_norm_F"] = wf;
+  if (path) {
+    j["path_f_hat_error_nominal_Nm"] = pn;
+    j["path_f_hat_error_Nm"] = pt;
+  }
   nlohmann::ordered_json at = nlohmann::ordered_json::object();
   for (double s : {1.0, 2.0, 4.0, 8.0}) {
     const LearningWindow* w = l.At(s);
@@ -50,6 +59,10 @@ std::string LearningJsonText(const Learning& l) {
                {"G_error_Nm", w->g_err},     {"w_norm_M", w->w_M},
                {"w_norm_C", w->w_C},         {"w_norm_G", w->w_G},
                {"w_norm_F", w->w_F}};
+    if (w->path_err_nominal >= 0) {
+      at[key]["path_f_hat_error_nominal_Nm"] = w->path_err_nominal;
+      at[key]["path_f_hat_error_Nm"] = w->path_err;
+    }
   }
   j["at_s"] = at;
   j["units"] = {
@@ -62,11 +75,20 @@ std::string LearningJsonText(const Learning& l) {
       {"M_error", "RMS over the window of ||M_hat - M_n||_F (kg m^2)"},
       {"C_error", "RMS over the window of ||C_hat - C_n||_F (kg m^2/s)"},
       {"G_error_Nm", "RMS over the window of ||G_hat - G_n||"},
-      {"w_norm", "Frobenius norm of the weights at the window's end"}};
+      {"w_norm", "Frobenius norm of the weights at the window's end"},
+      {"path_f_hat_error_nominal_Nm",
+       "the networks as they are at t, evaluated along the whole reference path (its samples, "
+       "e = 0): RMS of ||f_hat - f_nominal||. Does not depend on where the arm is at t"},
+      {"path_f_hat_error_Nm",
+       "the same against the true f with the friction Fc sign(qd_d) + Fv qd_d: with the observer "
+       "on, the observer carries the model error f - f_nominal, so this stays near it"}};
   return j.dump();
 }
 
-void LearningTracker::Reset(double dt, double window_s, size_t expected_ticks, int stride) {
+void LearningTracker::Reset(double dt, double window_s, size_t expected_ticks, int stride,
+                            LearningPath path) {
+  path_ = std::move(path);
+  f_probe_.setZero(path_.q.empty() ? 0 : path_.q.front().size());
   dt_ = dt;
   stride_ = stride;
   out_ = Learning{};
@@ -83,7 +105,7 @@ void LearningTracker::Reset(double dt, double window_s, size_t expected_ticks, i
 }
 
 void LearningTracker::Add(double t, const Eigen::VectorXd& f_hat, const Eigen::VectorXd& f,
-                          const control::Diagnostics& d) {
+                          const control::Diagnostics& d, control::Controller* controller) {
   const double ef = f_hat.size() == f.size() ? (f_hat - f).norm() : 0.0;
   const double en =
       f_hat.size() == d.f_true_nominal.size() ? (f_hat - d.f_true_nominal).norm() : 0.0;
@@ -118,10 +140,27 @@ void LearningTracker::Add(double t, const Eigen::VectorXd& f_hat, const Eigen::V
     w.w_C = d.w_norm_C;
     w.w_G = d.w_norm_G;
     w.w_F = d.w_norm_F;
+    PathErrors(controller, &w);
     out_.windows.push_back(w);
     in_window_ = 0;
     s_f_ = s_fn_ = s_m_ = s_c_ = s_g_ = 0;
   }
+}
+
+void LearningTracker::PathErrors(control::Controller* controller, LearningWindow* w) {
+  if (!controller || path_.q.empty()) return;
+  double s_n = 0, s_t = 0;
+  for (size_t i = 0; i < path_.q.size(); ++i) {
+    if (!controller->LearntModelTerm(path_.q[i], path_.qd[i], path_.xi1[i], path_.xi2[i],
+                                     &f_probe_)) {
+      return;
+    }
+    s_n += (f_probe_ - path_.f_nominal[i]).squaredNorm();
+    s_t += (f_probe_ - path_.f[i]).squaredNorm();
+  }
+  const double k = 1.0 / static_cast<double>(path_.q.size());
+  w->path_err_nominal = std::sqrt(s_n * k);
+  w->path_err = std::sqrt(s_t * k);
 }
 
 }  // namespace armlab::sim

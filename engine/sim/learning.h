@@ -19,6 +19,17 @@ struct LearningWindow {
   double m_err = 0, c_err = 0,
          g_err = 0;  // RMS ||M_hat - M_n||_F, ||C_hat - C_n||_F, ||G_hat - G_n||
   double w_M = 0, w_C = 0, w_G = 0, w_F = 0;  // weight norms at t_end
+  // The networks as they are at t_end, evaluated along the whole path (LearningPath): RMS over
+  // its samples of ||f_hat - f_nominal|| and ||f_hat - f|| (-1 where not measured). Unlike the
+  // window RMS above, this does not depend on which part of the path the arm is on at t_end.
+  double path_err_nominal = -1, path_err = -1;
+};
+
+// The task's path sampled for LearningWindow's path errors: per sample the state and the
+// regressors on the reference (e = 0: xi1 = qdd_d, xi2 = qd_d) and the two targets
+// f_nominal = M_n qdd_d + C_n qd_d + G_n and f = M qdd_d + C qd_d + G + Fc sign(qd_d) + Fv qd_d.
+struct LearningPath {
+  std::vector<Eigen::VectorXd> q, qd, xi1, xi2, f_nominal, f;
 };
 
 struct Learning {
@@ -36,13 +47,21 @@ std::string LearningJsonText(const Learning& learning);
 class LearningTracker {
  public:
   // expected_ticks sizes the buffers (no allocation per tick within it).
-  void Reset(double dt, double window_s, size_t expected_ticks, int stride = 10);
+  // path: empty for no path errors.
+  void Reset(double dt, double window_s, size_t expected_ticks, int stride = 10,
+             LearningPath path = {});
+  // One tick. At the end of each window the controller's learnt model (LearntModelTerm) is
+  // evaluated along the path; allocation-free.
   void Add(double t, const Eigen::VectorXd& f_hat, const Eigen::VectorXd& f,
-           const control::Diagnostics& d);
+           const control::Diagnostics& d, control::Controller* controller = nullptr);
   const Learning& result() const { return out_; }
 
  private:
+  void PathErrors(control::Controller* controller, LearningWindow* w);
+
   Learning out_;
+  LearningPath path_;
+  Eigen::VectorXd f_probe_;
   double dt_ = 1e-3;
   long ticks_ = 0, in_window_ = 0, per_window_ = 1000;
   int stride_ = 10;

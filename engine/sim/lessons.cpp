@@ -123,13 +123,14 @@ std::vector<Lesson> MakeLessons() {
     l.name = "step";
     l.title = "(d) Rejecting the 10 N step";
     l.caption =
-        "A 10 N payload lands on the tip at t = 2 s. A: observer gain c = 150; B: c = 15.\n"
+        "A 10 N payload lands on the tip at t = 2 s. A: observer gain c = 150; B: c = 10 (Fig. "
+        "10's smallest).\n"
         "Watch rho_hat rise onto the step in rho_lumped: the slower observer lags it and leaves "
         "more tip error after the step (window_rms_* in the table: t = 2 to 2.6 s).";
     l.scenario = paper;
     l.sets = {"duration_s=4"};
     l.a = {"c = 150", {"gains.ndo_c=150"}};
-    l.b = {"c = 15", {"gains.ndo_c=15"}};
+    l.b = {"c = 5", {"gains.ndo_c=5"}};
     l.plots = {TipErrors(1.9, 2.6), Observer(2, 4, 1.9, 2.6)};
     l.window_t0_s = 2.0;  // the step and its rejection
     l.window_t1_s = 2.6;

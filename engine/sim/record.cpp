@@ -4,7 +4,7 @@ namespace armlab::sim {
 
 void Sample::Resize(int n) {
   for (Eigen::VectorXd* v :
-       {&q_d, &qd_d, &q, &qd, &e, &tau, &r, &rho, &rho_hat, &rho_lumped, &f_hat, &f}) {
+       {&q_d, &qd_d, &q, &qd, &e, &tau, &r, &rho, &rho_hat, &rho_lumped, &f_hat, &f, &f_nominal}) {
     v->setZero(n);
   }
 }
@@ -102,6 +102,7 @@ std::vector<Channel> RecordChannels(int n) {
   block("rho", "_Nm", "N m", &Sample::rho, true);
   block("f_hat", "_Nm", "N m", &Sample::f_hat, true);
   block("f", "_Nm", "N m", &Sample::f, true);
+  block("f_nominal", "_Nm", "N m", &Sample::f_nominal, true);
   block("r", "_rad_s", "rad/s", &Sample::r, true);
   scalar("w_norm_M", "w_norm", "", &Sample::w_norm_M, true);
   scalar("w_norm_C", "w_norm", "", &Sample::w_norm_C, true);

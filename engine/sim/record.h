@@ -25,6 +25,9 @@ struct Sample {
   Eigen::VectorXd rho_lumped;
   Eigen::VectorXd f_hat;  // the networks' (or nominal) estimate of f(x)
   Eigen::VectorXd f;      // f(x) of the true model with the plant's friction
+  // f(x) = M_n xi1 + C_n xi2 + G_n of the controller's nominal model: what the networks learn
+  // while the observer (on that model) carries the rest (f - f_nominal).
+  Eigen::VectorXd f_nominal;
   // Tip (base frame).
   Eigen::Vector3d p_d = Eigen::Vector3d::Zero(), p = Eigen::Vector3d::Zero();
   Eigen::Vector3d e_p = Eigen::Vector3d::Zero();  // p_d - p

@@ -618,6 +618,43 @@ void Session::InjectForceStep(const Eigen::Vector3d& force_N, double duration_s)
   impl_->step_until = t_ + duration_s;
 }
 
+// `count` samples of the reference evenly spaced in time, with the targets of the learnt model
+// (learning.h). Not real-time (Reset only).
+LearningPath Session::LearningPathOf(int count) const {
+  const Impl& m = *impl_;
+  LearningPath p;
+  const size_t N = reference_->size();
+  if (N == 0 || count <= 0 || !m.controller_model) return p;
+  const Disturbances& d = disturbances_;
+  const int n = dof();
+  ArmData nominal(*m.controller_model), truth(*true_model_);
+  for (int i = 0; i < count; ++i) {
+    const size_t k = count > 1
+                         ? static_cast<size_t>(std::lround(
+                               static_cast<double>(i) * static_cast<double>(N - 1) / (count - 1)))
+                         : N / 2;
+    const Eigen::VectorXd& q = reference_->q[k];
+    const Eigen::VectorXd& qd = reference_->qd[k];
+    const Eigen::VectorXd& qdd = reference_->qdd[k];
+    ComputeKinematicTerms(*m.controller_model, nominal, q, false);
+    Eigen::VectorXd fn = MCGProduct(*m.controller_model, nominal, qd, qd, qdd);
+    ComputeKinematicTerms(*true_model_, truth, q, false);
+    Eigen::VectorXd f = MCGProduct(*true_model_, truth, qd, qd, qdd);
+    for (int j = 0; j < n; ++j) {
+      const double c = j < d.coulomb_Nm.size() ? d.coulomb_Nm[j] : 0.0;
+      const double v = j < d.viscous_Nms.size() ? d.viscous_Nms[j] : 0.0;
+      f[j] += c * (qd[j] > 0 ? 1.0 : qd[j] < 0 ? -1.0 : 0.0) + v * qd[j];
+    }
+    p.q.push_back(q);
+    p.qd.push_back(qd);
+    p.xi1.push_back(qdd);
+    p.xi2.push_back(qd);
+    p.f_nominal.push_back(std::move(fn));
+    p.f.push_back(std::move(f));
+  }
+  return p;
+}
+
 void Session::Reset() {
   Impl& m = *impl_;
   const int n = dof();
@@ -630,7 +667,7 @@ void Session::Reset() {
   m.x.qd = reference_->qd[0];
   ApplyPendingParams();
   controller_->Reset(m.x.q, m.x.qd);
-  learning_.Reset(m.dt, 1.0, reference_->size());
+  learning_.Reset(m.dt, 1.0, reference_->size(), 10, LearningPathOf(kLearningPathSamples));
   // The record shows the initial state at once (t = 0, the arm at q0 on the path, nothing
   // applied yet), before any Step(): a paused GUI draws it. Before the seed: the run's noise
   // sequence is the same as without it.
@@ -719,6 +756,7 @@ bool Session::Control() {
   sample_.r = diag.r;
   sample_.rho_hat = diag.rho_hat;
   sample_.f_hat = diag.f_hat;
+  sample_.f_nominal = diag.f_true_nominal;
   sample_.w_norm_M = diag.w_norm_M;
   sample_.w_norm_C = diag.w_norm_C;
   sample_.w_norm_G = diag.w_norm_G;
@@ -794,7 +832,7 @@ bool Session::Actuate(const Eigen::Vector3d& f_tip) {
   sample_.rho = ps.rho;
   sample_.f += ps.friction;
   const control::Diagnostics& diag = controller_->diagnostics();
-  learning_.Add(sample_.t, diag.f_hat, sample_.f, diag);
+  learning_.Add(sample_.t, diag.f_hat, sample_.f, diag, controller_.get());
   m.qdd = (ps.qd - qd) / m.dt;
   m.q_mid = 0.5 * (q + ps.q);
   m.qd_mid = 0.5 * (qd + ps.qd);

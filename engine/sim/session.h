@@ -300,6 +300,9 @@ class Session {
   Eigen::Vector3d force_unit_ = Eigen::Vector3d(0.0, 0.0, -1.0);
   void UpdateTipForce();
   Metrics metrics_;
+  // Samples of the path for the learning block's path errors (learning.h).
+  static constexpr int kLearningPathSamples = 100;
+  LearningPath LearningPathOf(int count) const;
   LearningTracker learning_;
   std::vector<Pass> passes_;
   Sample sample_;

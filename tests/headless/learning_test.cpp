@@ -5,6 +5,7 @@
 #include <sys/wait.h>
 
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -103,6 +104,40 @@ TEST(LearningCli, SecondPassCarriesTheWeights) {
   EXPECT_GT(l2["at_s"]["1"]["w_norm_G"].get<double>(), 0.0);
   EXPECT_LT(l2["at_s"]["1"]["f_hat_error_nominal_Nm"].get<double>(),
             l1["at_s"]["1"]["f_hat_error_nominal_Nm"].get<double>());
+}
+
+// Many passes: the learning settles instead of drifting. With k_M 0.001, ||W_M|| grew pass by
+// pass and the third pass diverged (0.064 m RMS x); every pass must now meet Table 4, every
+// later pass track better in x than the first, and ||W_M|| settle (the last two passes within
+// 2 %). The path-wide approximation errors are in every pass's learning block.
+TEST(LearningCli, ManyPassesSettleWithinTable4) {
+  if (kSanitized) GTEST_SKIP() << "full-length passes: Release only";
+  const std::string out = TempDir("many_passes");
+  const Result r =
+      Armlab("run --scenario " + Spiral() + " --passes 10 --no-csv --no-plots --out " + out);
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const auto m = ReadJson(out + "/metrics.json");
+  ASSERT_EQ(m["status"], "finished");
+  ASSERT_EQ(m["passes"].size(), 10u);  // a diverged pass ends the run
+  const auto& passes = m["passes"];
+  const double x1 = passes[0]["rms_x"].get<double>();
+  std::vector<double> w_M;
+  for (size_t i = 0; i < passes.size(); ++i) {
+    const auto& p = passes[i];
+    EXPECT_LE(p["rms_x"].get<double>(), 5.01e-5) << "pass " << i + 1;
+    EXPECT_LE(p["rms_y"].get<double>(), 4.45e-5) << "pass " << i + 1;
+    EXPECT_LE(p["rms_z"].get<double>(), 1.39e-5) << "pass " << i + 1;
+    if (i > 0) {
+      EXPECT_LT(p["rms_x"].get<double>(), x1) << "pass " << i + 1;
+    }
+    const auto& l = p["learning"];
+    ASSERT_TRUE(l.contains("path_f_hat_error_nominal_Nm")) << l.dump(1);
+    w_M.push_back(l["w_norm_M"].back().get<double>());
+  }
+  std::printf("||W_M|| at the end of each pass:");
+  for (double w : w_M) std::printf(" %.3g", w);
+  std::printf("\n");
+  EXPECT_LT(std::abs(w_M[9] - w_M[8]), 0.02 * w_M[9]);
 }
 
 // The Fig. 9 sweep with prior 0 is not flat: best and worst node counts differ by >= 20 % in

@@ -85,8 +85,8 @@ TEST(LessonCli, EveryLessonWritesBothRunsAndATable) {
   // (c) the boundary layer: chatter 0.448 -> 0.0065 N m/tick (x0.015) at the same error.
   EXPECT_LT(tables["chattering"]["chatter"][2], 0.1);
   EXPECT_LT(tables["chattering"]["rms_x"][2], 1.5);
-  // (d) the slower observer lags the step (estimation error x3.15 measured) and leaves more tip
-  // error in the 0.6 s after it (x1.23 / x1.41 / x1.21 measured).
+  // (d) the slower observer (c = 10) lags the step (estimation error x4.01 measured) and leaves
+  // more tip error in the 0.6 s after it (x1.25 / x1.59 / x1.20 measured).
   EXPECT_GT(tables["step"]["ndo_error_rms_max"][2], 2);
   for (const char* k : {"window_rms_x", "window_rms_y", "window_rms_z"}) {
     EXPECT_GT(tables["step"][k][2], 1.1) << k;
