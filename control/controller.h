@@ -34,7 +34,8 @@ struct Diagnostics {
   Eigen::VectorXd f_true_nominal;  // f(x) from the nominal model, for comparison
   double w_norm_M = 0, w_norm_C = 0, w_norm_G = 0, w_norm_F = 0;
   // The networks' M, C, G (with the prior when there is one) against the nominal model's:
-  // ||M_hat - M_n||_F, ||C_hat - C_n||_F, ||G_hat - G_n|| (0 for controllers without networks).
+  // ||M_hat - M_n||_F, ||C_hat - C_n||_F, ||G_hat - G_n|| (0 for controllers without networks;
+  // rbf_ndo samples them every 10 ticks and holds them between).
   double err_M = 0, err_C = 0, err_G = 0;
   bool saturated = false;  // the torque command was clamped this tick (tau_limit)
 };

@@ -311,6 +311,7 @@ void RbfNdo::ConfigureLayers() {
   configure(&lc_, 0, 2 * n);  // C(q, q_dot)
   configure(&lg_, 0, n);      // G(q)
   configure(&lf_, n, n);      // F(q_dot)
+  same_mg_ = lm_.SameLayout(lg_);
 }
 
 void RbfNdo::FitToNominal() {
@@ -345,6 +346,7 @@ void RbfNdo::FitToNominal() {
 }
 
 void RbfNdo::ResetLaw() {
+  diag_tick_ = 0;
   const int n = n_;
   const int k = std::max(1, static_cast<int>(std::lround(nodes_)));
   Eigen::VectorXd layout(12);
@@ -369,7 +371,8 @@ void RbfNdo::NetworkTerm(const Eigen::VectorXd& q, const Eigen::VectorXd& qd,
   qqd_.tail(n) = qd;
   const Eigen::VectorXd& pM = lm_.Evaluate(q);
   const Eigen::VectorXd& pC = lc_.Evaluate(qqd_);
-  const Eigen::VectorXd& pG = lg_.Evaluate(q);
+  // M(q) and G(q) share their layout unless configured apart: one evaluation then serves both.
+  const Eigen::VectorXd& pG = same_mg_ ? pM : lg_.Evaluate(q);
   const Eigen::VectorXd& pF = lf_.Evaluate(qd);
   Eigen::Map<Eigen::VectorXd>(Mhat_.data(), n * n).noalias() = W_M_.transpose() * pM;  // Eq. 34
   Eigen::Map<Eigen::VectorXd>(Chat_.data(), n * n).noalias() = W_C_.transpose() * pC;
@@ -401,14 +404,16 @@ void RbfNdo::Law(const Measured& x, const JointReference&, double dt) {
   NetworkTerm(x.q, x.qd, xi1_, xi2_, &f_hat_);
   const Eigen::VectorXd& pM = lm_.phi();
   const Eigen::VectorXd& pC = lc_.phi();
-  const Eigen::VectorXd& pG = lg_.phi();
+  const Eigen::VectorXd& pG = same_mg_ ? lm_.phi() : lg_.phi();
   const Eigen::VectorXd& pF = lf_.phi();
   if (prior_ != 0) {
     f_hat_ += diag_.f_true_nominal;
     diag_.err_M = Mhat_.norm();  // the networks hold the residual
     diag_.err_C = Chat_.norm();
     diag_.err_G = Ghat_.norm();
-  } else {
+  } else if (diag_tick_++ % kDiagStride == 0) {
+    // Diagnostics only (the law does not use C): the nominal C matrix costs as much as the
+    // networks, so these are sampled every kDiagStride ticks and held between.
     diag_.err_M = (Mhat_ - M_).norm();
     diag_.err_C = (Chat_ - CoriolisMatrix(model_, data_, x.q, x.qd)).norm();
     diag_.err_G = (Ghat_ - G_).norm();
@@ -426,15 +431,15 @@ void RbfNdo::Law(const Measured& x, const JointReference&, double dt) {
     tmp_ = cw_.cwiseProduct(xi1_);
     R_.noalias() = rs_ * tmp_.transpose();
     W_M_.noalias() += (dt * F_M_) * pM * Eigen::Map<const Eigen::RowVectorXd>(R_.data(), n * n);
-    W_M_ /= 1.0 + dt * k_M_ * F_M_ * nr;
+    W_M_ *= 1.0 / (1.0 + dt * k_M_ * F_M_ * nr);
     tmp_ = cw_.cwiseProduct(xi2_);
     R_.noalias() = rs_ * tmp_.transpose();
     W_C_.noalias() += (dt * F_C_) * pC * Eigen::Map<const Eigen::RowVectorXd>(R_.data(), n * n);
-    W_C_ /= 1.0 + dt * k_C_ * F_C_ * nr;
+    W_C_ *= 1.0 / (1.0 + dt * k_C_ * F_C_ * nr);
     W_G_.noalias() += (dt * F_G_) * pG * rs_.transpose();
-    W_G_ /= 1.0 + dt * k_G_ * F_G_ * nr;
+    W_G_ *= 1.0 / (1.0 + dt * k_G_ * F_G_ * nr);
     W_F_.noalias() += (dt * F_F_) * pF * rs_.transpose();
-    W_F_ /= 1.0 + dt * k_F_ * F_F_ * nr;
+    W_F_ *= 1.0 / (1.0 + dt * k_F_ * F_F_ * nr);
   }
   diag_.w_norm_M = W_M_.norm();
   diag_.w_norm_C = W_C_.norm();

@@ -166,6 +166,9 @@ class RbfNdo : public ControllerBase {
   double k_M_ = 0.01, k_C_ = 0.01, k_G_ = 0.01, k_F_ = 0.01;
   double prior_ = 0;  // 1: f_hat adds the nominal model's f (the networks learn the residual)
   double init_ = 0, learn_ = 1, carry_ = 0;
+  static constexpr long kDiagStride = 10;  // err_M, err_C, err_G sampled every 10 ticks
+  long diag_tick_ = 0;
+  bool same_mg_ = false;  // lm_ and lg_ have the same offsets, gains, centres and width
   Eigen::MatrixXd region_q_, region_qd_;  // n x N samples of the task
   Eigen::VectorXd layout_;                // what the layers were built from (for carry)
   RbfLayer lm_, lc_, lg_, lf_;

@@ -42,6 +42,13 @@ class RbfLayer {
     return phi_;
   }
   const Eigen::VectorXd& phi() const { return phi_; }
+  // Same input map, centres and width (then Evaluate gives the same phi for the same x).
+  bool SameLayout(const RbfLayer& o) const {
+    return width_ == o.width_ && offset_.size() == o.offset_.size() &&
+           gain_.size() == o.gain_.size() && centres_.rows() == o.centres_.rows() &&
+           centres_.cols() == o.centres_.cols() && offset_ == o.offset_ && gain_ == o.gain_ &&
+           centres_ == o.centres_;
+  }
 
  private:
   double width_ = 1;

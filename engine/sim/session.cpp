@@ -154,6 +154,10 @@ struct Session::Impl {
   std::unique_ptr<ArmData> data;               // true model workspace (FK of q, true f)
   const ArmModel* controller_model = nullptr;  // the model the controller was built on
   std::unique_ptr<ArmData> controller_data;    // its workspace (for rho_lumped)
+  // s > 0 when controller_model is the true model with every mass and inertia times s
+  // (ScaleInertia): then its M, C, G and inverse dynamics are s times the true ones, and
+  // rho_lumped and the true f need no second model pass. 0: any other model.
+  double controller_scale = 0.0;
   control::Measured x;
   control::JointReference ref;
   Eigen::VectorXd tau_applied, tau_ext, tau_prev, e_dot, xi1, xi2, qdd, q_mid, qd_mid;
@@ -178,6 +182,26 @@ struct Session::Impl {
 };
 
 namespace {
+
+// s when `scaled` is `base` with every body's mass and inertia times s > 0 (ScaleInertia) and
+// nothing else changed; 0 otherwise (or for a massless arm).
+double InertiaScaleOf(const ArmModel& scaled, const ArmModel& base) {
+  if (scaled.bodies.size() != base.bodies.size() || scaled.dof() != base.dof()) return 0.0;
+  double s = 0.0;
+  for (const Body& b : base.bodies) {
+    if (b.mass > 0.0) {
+      s = scaled.bodies[&b - base.bodies.data()].mass / b.mass;
+      break;
+    }
+  }
+  if (!(s > 0.0)) return 0.0;
+  const ArmModel expected = ScaleInertia(base, s);
+  for (size_t i = 0; i < base.bodies.size(); ++i) {
+    const Body &a = scaled.bodies[i], &e = expected.bodies[i];
+    if (a.mass != e.mass || a.inertia != e.inertia || a.com != e.com) return 0.0;
+  }
+  return s;
+}
 
 Eigen::VectorXd Resized(const Eigen::VectorXd& v, int n, double fill) {
   if (v.size() == n) return v;
@@ -436,6 +460,7 @@ void Session::BuildController(const std::string& name, const std::string& gain_s
   controller_ = std::move(c);
   impl_->controller_data = std::make_unique<ArmData>(model);
   impl_->controller_model = &model;
+  impl_->controller_scale = InertiaScaleOf(model, *true_model_);
   controller_name_ = name;
   gain_set_ = gain_set;
   params_ = std::move(params);
@@ -676,7 +701,7 @@ void Session::Reset() {
   sample_.f_ext_N.setZero();
   sample_.diverged = sample_.saturated = false;
   Measure(0);
-  Truth(0);
+  Truth(0, false);
   m.rng.seed(disturbances_.seed);
   m.normal.reset();
   m.sum_e2.setZero();
@@ -767,7 +792,7 @@ bool Session::Control() {
 
 // Errors and the true f(x) = M xi1 + C xi2 + G (true model); Actuate() adds the friction the
 // plant applied over the tick (it sticks: not Fc sign(qd)).
-void Session::Truth(size_t k) {
+void Session::Truth(size_t k, bool after_control) {
   Impl& m = *impl_;
   const Eigen::VectorXd& q = sample_.q;
   const Eigen::VectorXd& qd = sample_.qd;
@@ -776,9 +801,20 @@ void Session::Truth(size_t k) {
   const double lambda = m.lambda ? *m.lambda : 0.0;
   m.xi1 = m.ref.qdd + lambda * m.e_dot;
   m.xi2 = m.ref.qd + lambda * sample_.e;
-  // One kinematics pass for the tip pose and f: M xi1 + C xi2 + G in O(n) (MCGProduct).
-  ComputeKinematicTerms(*true_model_, *m.data, q, /*mass=*/false);
-  sample_.f = MCGProduct(*true_model_, *m.data, qd, m.xi2, m.xi1);
+  // f = M xi1 + C xi2 + G of the true model. The controller has just computed the same
+  // product on its model at the same state (no q noise: it measured the true q): when that
+  // model is the true one scaled by s, f is its value / s and only the tip pose is left.
+  const control::Diagnostics& diag = controller_->diagnostics();
+  const bool reuse = after_control && m.controller_scale > 0.0 && m.lambda &&
+                     disturbances_.q_noise_rad <= 0.0 && diag.f_true_nominal.size() == q.size();
+  if (reuse) {
+    sample_.f = diag.f_true_nominal / m.controller_scale;
+    TipPose(*true_model_, *m.data, q);
+  } else {
+    // One kinematics pass for the tip pose and f: M xi1 + C xi2 + G in O(n) (MCGProduct).
+    ComputeKinematicTerms(*true_model_, *m.data, q, /*mass=*/false);
+    sample_.f = MCGProduct(*true_model_, *m.data, qd, m.xi2, m.xi1);
+  }
   const Eigen::Isometry3d& T = m.data->oMtip;
   sample_.p_d = reference_->p[k];
   sample_.p = T.translation();
@@ -837,9 +873,17 @@ bool Session::Actuate(const Eigen::Vector3d& f_tip) {
   m.q_mid = 0.5 * (q + ps.q);
   m.qd_mid = 0.5 * (qd + ps.qd);
   sample_.rho_lumped = ps.rho + ps.tau - sample_.tau + ps.tau_limit;
-  sample_.rho_lumped -= InverseDynamics(*true_model_, *m.data, m.q_mid, m.qd_mid, m.qdd);
-  sample_.rho_lumped +=
-      InverseDynamics(*m.controller_model, *m.controller_data, m.q_mid, m.qd_mid, m.qdd);
+  if (m.controller_scale > 0.0) {
+    // The controller's model is the true one scaled by s: ID_n - ID = (s - 1) ID.
+    if (m.controller_scale != 1.0) {
+      sample_.rho_lumped += (m.controller_scale - 1.0) *
+                            InverseDynamics(*true_model_, *m.data, m.q_mid, m.qd_mid, m.qdd);
+    }
+  } else {
+    sample_.rho_lumped -= InverseDynamics(*true_model_, *m.data, m.q_mid, m.qd_mid, m.qdd);
+    sample_.rho_lumped +=
+        InverseDynamics(*m.controller_model, *m.controller_data, m.q_mid, m.qd_mid, m.qdd);
+  }
   return stepped;
 }
 
@@ -917,7 +961,7 @@ bool Session::Step() {
   sample_.diverged = false;
   Measure(k);
   if (!Control()) return false;
-  Truth(k);
+  Truth(k, true);
   const bool stepped = Actuate(TipWrench());
   Score();
   ++tick_;

@@ -273,7 +273,8 @@ class Session {
   size_t ReferenceIndex() const;
   void Measure(size_t k);
   bool Control();
-  void Truth(size_t k);
+  // after_control: the controller's diagnostics are this tick's (Step), not last run's (Reset).
+  void Truth(size_t k, bool after_control);
   Eigen::Vector3d TipWrench() const;
   bool Actuate(const Eigen::Vector3d& f_tip);
   void Score();
