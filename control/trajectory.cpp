@@ -139,6 +139,7 @@ void IkReference::Reset(const Eigen::VectorXd& q_seed) {
   null_ = dt_ > 0 && options_.null_space != NullSpaceTask::kNone &&
           options_.null_space_weight != 0.0 && model_.dof() > 6;
   have_prev_ = false;
+  have_ref_ = false;
 }
 
 void IkReference::NullVelocity(const Eigen::VectorXd& q) {
@@ -160,7 +161,12 @@ const JointReference& IkReference::Update(const CartesianState& x) {
     factor(q_prev_);
     NullVelocity(q_prev_);
     q_prev_ += dt_ * nz_;
+  } else if (have_ref_ && dt_ > 0) {
+    // Seed predicted from the last sample (q + qd dt + qdd dt^2 / 2): the solver starts within
+    // O(dt^3) of the answer and needs one or two steps instead of about eight.
+    q_prev_ += dt_ * ref_.qd + (0.5 * dt_ * dt_) * ref_.qdd;
   }
+  have_ref_ = true;
   const IkResult& res = solver_.Solve(x.pose, q_prev_, solve_options_);
   q_prev_ = res.q;
   ref_.q = res.q;

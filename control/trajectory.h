@@ -118,7 +118,7 @@ class IkReference {
   void NullVelocity(const Eigen::VectorXd& q);  // nz_ = (I - J^+ J) z at q (J_, ldlt_ updated)
   IkOptions solve_options_;                     // options_ without the null-space task
   double dt_ = 0.0;
-  bool null_ = false, have_prev_ = false;
+  bool null_ = false, have_prev_ = false, have_ref_ = false;
   Eigen::VectorXd q_prev_, q_plus_, q_minus_, jdot_qd_, z_, nz_, nz_prev_;
   Matrix6Xd J_, Jp_, Jm_;
   Eigen::MatrixXd A_;
