@@ -674,7 +674,10 @@ TEST_F(GuiWindow, RunHistoryKeepsARunAndPinDrawsGhosts) {
   Key("F12");  // the scopes before the pin
   Sleep(1.0);
   Click(m["widgets"]["pin:1"]);
-  m = WaitFor(5, [](const json& j) { return j["display"]["pinned"].get<int>() == 1; });
+  // The pin is applied in one frame, its Unpin button drawn (and mapped) from the next.
+  m = WaitFor(5, [](const json& j) {
+    return j["display"]["pinned"].get<int>() == 1 && j["widgets"].contains("unpin");
+  });
   ASSERT_EQ(m["display"]["pinned"].get<int>(), 1) << m.dump();
   EXPECT_TRUE(m["widgets"].contains("unpin"));
   // A new run: the live traces start again at t = 0, run 1's ghosts show past them.
