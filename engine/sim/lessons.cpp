@@ -130,7 +130,7 @@ std::vector<Lesson> MakeLessons() {
     l.scenario = paper;
     l.sets = {"duration_s=4"};
     l.a = {"c = 150", {"gains.ndo_c=150"}};
-    l.b = {"c = 5", {"gains.ndo_c=5"}};
+    l.b = {"c = 10", {"gains.ndo_c=10"}};
     l.plots = {TipErrors(1.9, 2.6), Observer(2, 4, 1.9, 2.6)};
     l.window_t0_s = 2.0;  // the step and its rejection
     l.window_t1_s = 2.6;
@@ -158,8 +158,8 @@ std::vector<Lesson> MakeLessons() {
     l.caption =
         "The nominal model's inertia exact (A) and doubled (B): rho_lumped now carries "
         "(M_n - M) q_dd, which the torque itself drives.\nWatch B's torque chatter and rho_hat "
-        "miss rho_lumped: the observer loop loses its margin past ~+70 %, though the tip error "
-        "stays small.";
+        "miss rho_lumped: the observer loop loses its margin past ~+70 %, and the tip error "
+        "grows from hundredths of a mm to tens of mm.";
     l.scenario = paper;
     l.a = {"model exact", {"model_uncertainty=0"}};
     l.b = {"model +100 %", {"model_uncertainty=1"}};
