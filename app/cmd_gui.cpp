@@ -1,5 +1,7 @@
 // `armlab gui [--scenario FILE] [--screenshot PNG] [--quit-after S] [--stats JSON] ...`
+#include <cstdio>
 #include <memory>
+#include <string>
 
 #include "app/command.h"
 #ifdef ARMLAB_GUI_APP
@@ -13,8 +15,23 @@ struct GuiArgs {
   std::string scenario, screenshot, stats, dump_state, ui_map, config_dir;
   double quit_after = -1;
   bool paused = false, no_realtime = false;
-  int width = 1280, height = 800;
+  std::string size;
 };
+
+// "W" (the height follows 16:10) or "WxH", 640x400 .. 7680x4320.
+void ParseSize(const std::string& text, int* w, int* h) {
+  int a = 0, b = 0;
+  char x = 0, extra = 0;
+  const int n = std::sscanf(text.c_str(), "%d%c%d%c", &a, &x, &b, &extra);
+  if (n == 1) b = a * 10 / 16;
+  if ((n != 1 && !(n == 3 && (x == 'x' || x == 'X'))) || a < 640 || a > 7680 || b < 400 ||
+      b > 4320) {
+    throw InputError("gui: --size '" + text +
+                     "': expected W or WxH, 640x400 to 7680x4320 (e.g. 1024x600)");
+  }
+  *w = a;
+  *h = b;
+}
 
 Registrar reg([](CLI::App& root) {
   auto args = std::make_shared<GuiArgs>();
@@ -32,11 +49,13 @@ Registrar reg([](CLI::App& root) {
   c->add_option("--ui-map", args->ui_map, "Write widget rectangles (JSON) for scripted tests");
   c->add_option("--config-dir", args->config_dir,
                 "Settings folder (default $XDG_CONFIG_HOME/armlab or ~/.config/armlab)");
-  c->add_option("--size", args->width, "Window width (height follows 16:10)")
-      ->check(CLI::Range(640, 7680));
+  c->add_option("--size", args->size,
+                "Window size, W or WxH (default: the last session's, else 1280x800)");
   c->add_flag("--paused", args->paused, "Start paused");
   c->add_flag("--no-realtime", args->no_realtime, "Do not ask for SCHED_FIFO for the loop thread");
   c->callback([args] {
+    int width = 1280, height = 800;
+    if (!args->size.empty()) ParseSize(args->size, &width, &height);
 #ifdef ARMLAB_GUI_APP
     gui::GuiOptions o;
     o.scenario = args->scenario;
@@ -48,8 +67,9 @@ Registrar reg([](CLI::App& root) {
     o.config_dir = args->config_dir;
     o.paused = args->paused;
     o.realtime = !args->no_realtime;
-    o.width = args->width;
-    o.height = args->width * 10 / 16;
+    o.width = width;
+    o.height = height;
+    o.size_given = !args->size.empty();
     SetExitCode(gui::RunGui(o));
 #else
     throw InputError(

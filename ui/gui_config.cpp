@@ -46,6 +46,17 @@ void LabUi::LoadConfig() {
     show_frames_ = j.value("show_body_frames", show_frames_);
     scene_.show_grid = j.value("show_grid", scene_.show_grid);
     last_scenario_ = j.value("last_scenario", std::string());
+    ui_scale_ = std::clamp(j.value("ui_scale", ui_scale_), kMinUiScale, kMaxUiScale);
+    plots_share_ = std::clamp(j.value("plots_share", plots_share_), 0.15f, 0.8f);
+    left_w_ = std::max(0.f, j.value("controls_width", left_w_));
+    if (j.contains("window") && j["window"].is_array() && j["window"].size() == 4) {
+      const auto& w = j["window"];
+      win_x_ = w[0].get<int>();
+      win_y_ = w[1].get<int>();
+      win_w_ = std::clamp(w[2].get<int>(), 0, 16384);
+      win_h_ = std::clamp(w[3].get<int>(), 0, 16384);
+      win_pos_known_ = true;
+    }
     if (j.contains("gains")) saved_gains_ = j["gains"].get<decltype(saved_gains_)>();
     if (j.contains("camera")) {
       const auto& c = j["camera"];
@@ -83,6 +94,10 @@ void LabUi::SaveConfig() const {
   j["show_body_frames"] = show_frames_;
   j["show_grid"] = scene_.show_grid;
   j["last_scenario"] = last_scenario_;
+  j["ui_scale"] = ui_scale_;
+  j["plots_share"] = plots_share_;
+  j["controls_width"] = left_w_;
+  if (win_w_ > 0 && win_h_ > 0) j["window"] = {win_x_, win_y_, win_w_, win_h_};
   auto gains = saved_gains_;
   const auto& names = scene_info_.controller_names;
   if (controller_ >= 0 && controller_ < static_cast<int>(names.size())) {

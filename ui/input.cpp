@@ -36,6 +36,7 @@ void LabUi::HandleKeys(const Snapshot& snap) {
     requests_.screenshot_path = "armlab-" + Timestamp() + ".png";
   }
   if (pressed(keys_.f1)) show_help_ = !show_help_;
+  if (pressed(keys_.tab)) panels_hidden_ = !panels_hidden_;
   int rtf_dir = 0;
   if (pressed(keys_.kp_add)) rtf_dir = 1;
   if (pressed(keys_.kp_sub)) rtf_dir = -1;
@@ -60,22 +61,75 @@ void LabUi::HandleKeys(const Snapshot& snap) {
   }
 }
 
+// The 3D view's rectangle (display pixels): right of the controls, between the menu bar and
+// the plots; the whole window while the panels are hidden.
+void LabUi::UpdateViewRect() {
+  const ImGuiIO& io = ImGui::GetIO();
+  view_x0_ = panels_hidden_ ? 0.f : left_w_;
+  view_y0_ = panels_hidden_ ? 0.f : menu_h_;
+  view_x1_ = io.DisplaySize.x;
+  view_y1_ = panels_hidden_ ? io.DisplaySize.y : io.DisplaySize.y - plots_h_;
+}
+
+// The ray under the mouse, in the arm's base frame.
+bool LabUi::CursorRayBase(Eigen::Vector3d* origin, Eigen::Vector3d* dir) const {
+  const ImGuiIO& io = ImGui::GetIO();
+  const float w = view_x1_ - view_x0_, h = view_y1_ - view_y0_;
+  if (w < 1.f || h < 1.f) return false;
+  const float nx = 2.f * (io.MousePos.x - view_x0_) / w - 1.f;
+  const float ny = 1.f - 2.f * (io.MousePos.y - view_y0_) / h;
+  Eigen::Vector3f o, d;
+  CursorRay(camera_, w / h, nx, ny, &o, &d);
+  *origin = (W_.transpose() * o).cast<double>();
+  *dir = (W_.transpose() * d).cast<double>().normalized();
+  return origin->allFinite() && dir->allFinite();
+}
+
 void LabUi::HandleMouse() {
   ImGuiIO& io = ImGui::GetIO();
   static bool dragging[3] = {false, false, false};
-  int rx, ry, rw, rh;
-  ViewRegion(static_cast<int>(io.DisplaySize.x), static_cast<int>(io.DisplaySize.y), &rx, &ry, &rw,
-             &rh);
-  const bool in_view = io.MousePos.x >= left_w_ && io.MousePos.y >= menu_h_ &&
-                       io.MousePos.y <= io.DisplaySize.y - plots_h_;
+  const bool in_view = io.MousePos.x >= view_x0_ && io.MousePos.y >= view_y0_ &&
+                       io.MousePos.x <= view_x1_ && io.MousePos.y <= view_y1_;
+  // Ctrl + right-drag on a link: a spring from the grabbed point to the cursor ray (the loop
+  // applies it every tick), released with the button.
+  if (ImGui::IsMouseClicked(1) && io.KeyCtrl && !io.WantCaptureMouse && in_view && model_ &&
+      poses_.size() == model_->bodies.size()) {
+    Eigen::Vector3d o, d;
+    if (CursorRayBase(&o, &d)) {
+      const PickHit hit = PickBody(*model_, MakeMeshStandIns(*model_), poses_, o, d);
+      if (hit.body >= 0) {
+        grab_.active = true;
+        grab_.body = hit.body;
+        grab_.point = poses_[static_cast<size_t>(hit.body)].inverse() * hit.point;
+      }
+    }
+  }
+  if (grab_.active) {
+    Command c;
+    c.type = CommandType::kGrab;
+    if (!io.MouseDown[1]) {
+      grab_.active = false;
+      c.index = -1;
+    } else {
+      CursorRayBase(&grab_.origin, &grab_.dir);
+      c.index = grab_.body;
+      for (int i = 0; i < 3; ++i) {
+        c.vec[static_cast<size_t>(i)] = grab_.point[i];
+        c.vec[static_cast<size_t>(3 + i)] = grab_.origin[i];
+        c.vec[static_cast<size_t>(6 + i)] = grab_.dir[i];
+      }
+    }
+    commands_.push_back(c);
+  }
   for (int b = 0; b < 3; ++b) {
-    if (ImGui::IsMouseClicked(b) && !io.WantCaptureMouse && in_view) dragging[b] = true;
+    if (ImGui::IsMouseClicked(b) && !io.WantCaptureMouse && in_view && !grab_.active)
+      dragging[b] = true;
     if (!io.MouseDown[b]) dragging[b] = false;
   }
   const ImVec2 d = io.MouseDelta;
   if (dragging[0] && !io.KeyShift) camera_.Orbit(d.x, d.y);
   if (dragging[1] || dragging[2] || (dragging[0] && io.KeyShift)) {
-    camera_.Pan(d.x, d.y, static_cast<float>(rh));
+    camera_.Pan(d.x, d.y, view_y1_ - view_y0_);
   }
   if (!io.WantCaptureMouse && in_view && io.MouseWheel != 0.f) camera_.Zoom(io.MouseWheel);
 }

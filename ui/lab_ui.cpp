@@ -64,6 +64,13 @@ void LabUi::Post(CommandType t, int index, double value, const std::string& path
 void LabUi::Remember(const char* name) {
   const ImVec2 a = ImGui::GetItemRectMin(), b = ImGui::GetItemRectMax();
   rects_[name] = ImVec4(a.x, a.y, b.x, b.y);
+  // The content region of the window it is drawn in (a scrolling child, a popup, a panel;
+  // without its scrollbar): what may clip it.
+  const ImVec2 p = ImGui::GetWindowPos(), lo = ImGui::GetWindowContentRegionMin(),
+               hi = ImGui::GetWindowContentRegionMax(), pad = ImGui::GetStyle().WindowPadding;
+  clips_[name] = {
+      ImVec4(p.x + lo.x - pad.x, p.y + lo.y - pad.y, p.x + hi.x + 1, p.y + hi.y + pad.y),
+      ImGui::GetScrollMaxY() > 0.f};
 }
 
 void LabUi::OnScene(const SceneInfo& scene) {
@@ -129,11 +136,57 @@ void LabUi::ViewRegion(int fb_w, int fb_h, int* x, int* y, int* w, int* h) const
   const ImGuiIO& io = ImGui::GetIO();
   const float sx = io.DisplaySize.x > 0 ? fb_w / io.DisplaySize.x : 1.f;
   const float sy = io.DisplaySize.y > 0 ? fb_h / io.DisplaySize.y : 1.f;
-  const float top = menu_h_, bottom = io.DisplaySize.y - plots_h_;
-  *x = static_cast<int>(left_w_ * sx);
+  *x = static_cast<int>(view_x0_ * sx);
   *w = std::max(1, fb_w - *x);
-  *y = static_cast<int>((io.DisplaySize.y - bottom) * sy);
-  *h = std::max(1, static_cast<int>((bottom - top) * sy));
+  *y = static_cast<int>((io.DisplaySize.y - view_y1_) * sy);
+  *h = std::max(1, static_cast<int>((view_y1_ - view_y0_) * sy));
+}
+
+void LabUi::SavedWindow(int* x, int* y, int* w, int* h) const {
+  *x = win_pos_known_ ? win_x_ : 0;
+  *y = win_pos_known_ ? win_y_ : 0;
+  *w = win_w_;
+  *h = win_h_;
+}
+
+void LabUi::SetWindow(int x, int y, int w, int h) {
+  win_x_ = x;
+  win_y_ = y;
+  win_w_ = w;
+  win_h_ = h;
+  win_pos_known_ = true;
+}
+
+std::vector<LabUi::BodyOnScreen> LabUi::BodiesOnScreen() const {
+  std::vector<BodyOnScreen> out;
+  if (!model_ || poses_.size() != model_->bodies.size()) return out;
+  const float w = view_x1_ - view_x0_, h = view_y1_ - view_y0_;
+  if (w < 1.f || h < 1.f) return out;
+  const Eigen::Matrix4f pv = camera_.Projection(w / h) * camera_.View();
+  const MeshStandIns stand_ins = MakeMeshStandIns(*model_);
+  for (size_t i = 0; i < model_->bodies.size(); ++i) {
+    std::vector<Geometry> all = model_->bodies[i].visuals;
+    if (i < stand_ins.bodies.size())
+      all.insert(all.end(), stand_ins.bodies[i].begin(), stand_ins.bodies[i].end());
+    const Geometry* best = nullptr;
+    for (const Geometry& g : all) {
+      if (g.kind != Geometry::Kind::kMesh && (!best || g.size.norm() > best->size.norm()))
+        best = &g;
+    }
+    if (!best) continue;
+    const Eigen::Vector3f p = W_ * (poses_[i] * best->origin.translation()).cast<float>();
+    const Eigen::Vector4f c = pv * Eigen::Vector4f(p.x(), p.y(), p.z(), 1.f);
+    if (c.w() <= 1e-6f) continue;  // behind the camera
+    out.push_back({model_->bodies[i].name, static_cast<int>(i),
+                   view_x0_ + 0.5f * (c.x() / c.w() + 1.f) * w,
+                   view_y0_ + 0.5f * (1.f - c.y() / c.w()) * h});
+  }
+  return out;
+}
+
+void LabUi::PanelRect(const char* name) {
+  const ImVec2 a = ImGui::GetWindowPos(), sz = ImGui::GetWindowSize();
+  panel_rects_[name] = ImVec4(a.x, a.y, a.x + sz.x, a.y + sz.y);
 }
 
 void LabUi::UpdateScene(const Snapshot& snap) {
@@ -153,6 +206,17 @@ void LabUi::UpdateScene(const Snapshot& snap) {
     Arrow a;
     a.vector = snap.f_ext;
     a.origin = snap.p - snap.f_ext * scene_.force_scale;
+    scene_.arrows.push_back(a);
+  }
+  // The grab spring: from the grabbed point to the cursor ray (its extension; the force is
+  // stiffness times it), while Ctrl + right-drag holds a link.
+  if (grab_.active && grab_.body >= 0 && static_cast<size_t>(grab_.body) < poses_.size()) {
+    const Eigen::Vector3d p = poses_[static_cast<size_t>(grab_.body)] * grab_.point;
+    const Eigen::Vector3d on_ray = grab_.origin + grab_.dir * grab_.dir.dot(p - grab_.origin);
+    Arrow a;
+    a.origin = p;
+    a.vector = (on_ray - p) / scene_.force_scale;  // drawn at its length
+    a.rgba = Eigen::Vector4f(0.95f, 0.3f, 0.85f, 1.f);
     scene_.arrows.push_back(a);
   }
   // EE trace: a ring sampled once per frame while the time advances.
@@ -179,6 +243,8 @@ void LabUi::Draw(const Snapshot& snap, const FrameInfo& frame) {
   commands_.clear();
   requests_.screenshot = false;
   rects_.clear();
+  clips_.clear();
+  panel_rects_.clear();
   plot_bgs_.clear();
   link_->Update();
   if (!snap.diverged && !scene_params_restored_ && have_scene_ && !params_.empty()) {
@@ -210,10 +276,15 @@ void LabUi::Draw(const Snapshot& snap, const FrameInfo& frame) {
     }
   }
   HandleKeys(snap);
+  if (panels_hidden_) {
+    menu_h_ = 0.f;
+  } else {
+    DrawMenu(snap, frame);
+    DrawControls(snap);
+    DrawPlots(snap);
+  }
+  UpdateViewRect();
   HandleMouse();
-  DrawMenu(snap, frame);
-  DrawControls(snap);
-  DrawPlots(snap);
   DrawOverlay(snap, frame);
   if (show_help_) DrawHelp();
   UpdateScene(snap);
@@ -221,18 +292,27 @@ void LabUi::Draw(const Snapshot& snap, const FrameInfo& frame) {
 
 void LabUi::DrawControls(const Snapshot& snap) {
   const ImGuiIO& io = ImGui::GetIO();
+  const float fs = ImGui::GetFontSize(), H = io.DisplaySize.y - menu_h_;
+  // Width: 26 font heights by default, the user's drag kept, between 18 font heights (or 60 %
+  // of a narrow window) and 60 % of the window.
+  const float max_w = 0.6f * io.DisplaySize.x, min_w = std::min(18.f * fs, max_w);
+  if (left_w_ <= 0.f) left_w_ = std::min(26.f * fs, 0.45f * io.DisplaySize.x);
+  left_w_ = std::clamp(left_w_, min_w, max_w);
+  // A short window (a projector at 1024x600, a large UI scale): the metrics go into a tab and
+  // the pacing figures stay in the menu bar only.
+  compact_ = H < 44.f * fs;
   ImGui::SetNextWindowPos(ImVec2(0, menu_h_), ImGuiCond_Always);
-  ImGui::SetNextWindowSize(ImVec2(left_w_, io.DisplaySize.y - menu_h_), ImGuiCond_FirstUseEver);
-  ImGui::SetNextWindowSizeConstraints(ImVec2(260, io.DisplaySize.y - menu_h_),
-                                      ImVec2(900, io.DisplaySize.y - menu_h_));
+  ImGui::SetNextWindowSize(ImVec2(left_w_, H), ImGuiCond_Always);
+  ImGui::SetNextWindowSizeConstraints(ImVec2(min_w, H), ImVec2(max_w, H));
   ImGui::Begin("Controls", nullptr,
                ImGuiWindowFlags_NoCollapse | ImGuiWindowFlags_NoMove | ImGuiWindowFlags_NoTitleBar |
-                   ImGuiWindowFlags_NoScrollbar);
+                   ImGuiWindowFlags_NoScrollbar | ImGuiWindowFlags_NoSavedSettings);
   left_w_ = ImGui::GetWindowSize().x;
-  ImGui::PushItemWidth(-ImGui::GetFontSize() * 7.5f);
+  PanelRect("controls");
+  ImGui::PushItemWidth(-fs * 8.5f);
   DrawRunBar(snap);
   // Metrics stay visible under the tabs; the tabs' contents scroll.
-  const float metrics_h = ImGui::GetTextLineHeightWithSpacing() * 8.6f;
+  const float metrics_h = compact_ ? 0.f : ImGui::GetTextLineHeightWithSpacing() * 8.6f;
   const float tabs_h = ImGui::GetContentRegionAvail().y - metrics_h;
   if (ImGui::BeginTabBar("panels")) {
     auto tab = [&](const char* name, const char* key, auto body) {
@@ -250,12 +330,15 @@ void LabUi::DrawControls(const Snapshot& snap) {
     tab("Scenario", "tab:scenario", [&] { DrawSimulation(snap); });
     tab("Runs", "tab:runs", [&] { DrawRuns(snap); });
     tab("Robot link", "tab:link", [&] { link_->Draw(scene_info_); });
+    if (compact_) tab("Metrics", "tab:metrics", [&] { DrawMetrics(snap); });
     ImGui::EndTabBar();
   }
-  ImGui::SetCursorPosY(ImGui::GetWindowHeight() - metrics_h);
-  ImGui::Separator();
-  ImGui::TextDisabled("METRICS SINCE RESET");
-  DrawMetrics(snap);
+  if (!compact_) {
+    ImGui::SetCursorPosY(ImGui::GetWindowHeight() - metrics_h);
+    ImGui::Separator();
+    ImGui::TextDisabled("METRICS SINCE RESET");
+    DrawMetrics(snap);
+  }
   ImGui::PopItemWidth();
   ImGui::End();
 }
@@ -263,6 +346,7 @@ void LabUi::DrawControls(const Snapshot& snap) {
 void LabUi::DrawMenu(const Snapshot& snap, const FrameInfo& frame) {
   if (!ImGui::BeginMainMenuBar()) return;
   menu_h_ = ImGui::GetWindowSize().y;
+  PanelRect("menu");
   if (ImGui::BeginMenu("File")) {
     if (ImGui::MenuItem("Screenshot", "F12")) {
       requests_.screenshot = true;
@@ -285,7 +369,9 @@ void LabUi::DrawMenu(const Snapshot& snap, const FrameInfo& frame) {
     if (ImGui::MenuItem("Quit", "Ctrl+Q")) requests_.quit = true;
     ImGui::EndMenu();
   }
-  if (ImGui::BeginMenu("View")) {
+  const bool view_open = ImGui::BeginMenu("View");
+  Remember("menu:view");
+  if (view_open) {
     ImGui::MenuItem("Desired path", nullptr, &show_path_);
     ImGui::MenuItem("End-effector trace", nullptr, &show_trace_);
     ImGui::MenuItem("Target frame", nullptr, &scene_.show_target);
@@ -302,6 +388,19 @@ void LabUi::DrawMenu(const Snapshot& snap, const FrameInfo& frame) {
     ImGui::MenuItem("Vsync", nullptr, &vsync_);
     ImGui::SetNextItemWidth(ImGui::GetFontSize() * 7);
     ImGui::SliderInt("frame cap", &fps_cap_, 30, 240, fps_cap_ >= 240 ? "off" : "%d fps");
+    ImGui::Separator();
+    // Applied when the slider is let go: the app re-rasterises the font at the new size.
+    if (!scale_editing_) scale_edit_ = ui_scale_;
+    ImGui::SetNextItemWidth(ImGui::GetFontSize() * 7);
+    ImGui::SliderFloat("UI scale", &scale_edit_, kMinUiScale, kMaxUiScale, "%.2fx",
+                       ImGuiSliderFlags_AlwaysClamp);
+    Remember("ui_scale");
+    scale_editing_ = ImGui::IsItemActive();
+    if (ImGui::IsItemDeactivatedAfterEdit())
+      ui_scale_ = std::clamp(scale_edit_, kMinUiScale, kMaxUiScale);
+    ImGui::SameLine();
+    HelpMarker("For a projector or a HiDPI screen: the font is rasterised at the new size.");
+    ImGui::MenuItem("Hide panels", "Tab", &panels_hidden_);
     ImGui::EndMenu();
   }
   const bool lessons_open = ImGui::BeginMenu("Lessons");
@@ -331,26 +430,37 @@ void LabUi::DrawMenu(const Snapshot& snap, const FrameInfo& frame) {
     ImGui::MenuItem("Keys and mouse", "F1", &show_help_);
     ImGui::EndMenu();
   }
-  // Right side: pacing at a glance.
-  char buf[256];
+  // Right side: pacing at a glance, as much of it as fits.
+  char full[256], shorter[96], least[32];
+  std::snprintf(least, sizeof least, "t %.3f s", snap.t);
   if (snap.rtf_desired > 0) {
-    std::snprintf(buf, sizeof buf,
+    std::snprintf(full, sizeof full,
                   "t %7.3f s | RTF %.2fx / %.3fx | late %lld | p99 %.2f ms | %4.0f fps", snap.t,
                   snap.rtf_desired, snap.rtf_measured, static_cast<long long>(snap.late_ticks),
                   snap.lateness_p99_ms, frame.fps);
+    std::snprintf(shorter, sizeof shorter, "t %.3f s | RTF %.2fx / %.3fx", snap.t, snap.rtf_desired,
+                  snap.rtf_measured);
   } else {
-    std::snprintf(buf, sizeof buf, "t %7.3f s | RTF max / %.2fx | %4.0f fps", snap.t,
+    std::snprintf(full, sizeof full, "t %7.3f s | RTF max / %.2fx | %4.0f fps", snap.t,
                   snap.rtf_measured, frame.fps);
+    std::snprintf(shorter, sizeof shorter, "t %.3f s | RTF max / %.2fx", snap.t, snap.rtf_measured);
   }
-  const float w = ImGui::CalcTextSize(buf).x;
-  ImGui::SetCursorPosX(ImGui::GetWindowWidth() - w - ImGui::GetStyle().ItemSpacing.x * 2);
-  ImGui::TextUnformatted(buf);
+  const float pad = ImGui::GetStyle().ItemSpacing.x * 2;
+  const float room = ImGui::GetWindowWidth() - ImGui::GetCursorPosX() - pad;
+  for (const char* text : {full, shorter, least}) {
+    const float w = ImGui::CalcTextSize(text).x;
+    if (w > room) continue;
+    ImGui::SetCursorPosX(ImGui::GetWindowWidth() - w - pad);
+    ImGui::TextUnformatted(text);
+    Remember("menu:status");
+    break;
+  }
   ImGui::EndMainMenuBar();
 }
 
 void LabUi::DrawOverlay(const Snapshot& snap, const FrameInfo& frame) {
   const float pad = 8.f;
-  ImGui::SetNextWindowPos(ImVec2(left_w_ + pad, menu_h_ + pad));
+  ImGui::SetNextWindowPos(ImVec2(view_x0_ + pad, view_y0_ + pad));
   ImGui::SetNextWindowBgAlpha(0.45f);
   const ImGuiWindowFlags flags = ImGuiWindowFlags_NoDecoration | ImGuiWindowFlags_AlwaysAutoResize |
                                  ImGuiWindowFlags_NoSavedSettings |
@@ -366,23 +476,33 @@ void LabUi::DrawOverlay(const Snapshot& snap, const FrameInfo& frame) {
                            : "";
     ImGui::Text("%s  |  %s", name.c_str(), ctrl);
     ImGui::Text("t %.3f s   %s", snap.t, snap.paused ? "PAUSED" : "running");
-    ImGui::Text("|e_p| %.3f mm   |tau|max %.1f N m", (snap.p_d - snap.p).norm() * 1e3,
-                snap.tau.size() ? snap.tau.cwiseAbs().maxCoeff() : 0.0);
-    ImGui::TextDisabled("%.0f fps  %.2f ms/frame", frame.fps, frame.frame_ms);
-    if (!model_note_.empty()) ImGui::TextDisabled("%s", model_note_.c_str());
+    if (!compact_) {
+      ImGui::Text("|e_p| %.3f mm   |tau|max %.1f N m", (snap.p_d - snap.p).norm() * 1e3,
+                  snap.tau.size() ? snap.tau.cwiseAbs().maxCoeff() : 0.0);
+    }
+    if (!compact_) ImGui::TextDisabled("%.0f fps  %.2f ms/frame", frame.fps, frame.frame_ms);
+    if (grab_.active && model_ && grab_.body >= 0 &&
+        static_cast<size_t>(grab_.body) < model_->bodies.size()) {
+      ImGui::TextColored(ImVec4(0.95f, 0.45f, 0.9f, 1), "pulling %s: %.1f N (%.0f N/m)",
+                         model_->bodies[static_cast<size_t>(grab_.body)].name.c_str(),
+                         snap.link_body == grab_.body ? snap.f_link.norm() : 0.0,
+                         snap.disturbance[static_cast<size_t>(Disturbance::kGrabStiffness)]);
+    }
+    if (panels_hidden_) ImGui::TextDisabled("Tab: show the panels");
+    if (!model_note_.empty() && !compact_) ImGui::TextDisabled("%s", model_note_.c_str());
   }
   ImGui::End();
   if (lesson_shown_ >= 0 && lesson_shown_ < static_cast<int>(scene_info_.lessons.size())) {
     const LessonInfo& l = scene_info_.lessons[static_cast<size_t>(lesson_shown_)];
     const ImGuiIO& io = ImGui::GetIO();
-    ImGui::SetNextWindowPos(ImVec2(left_w_ + pad, io.DisplaySize.y - plots_h_ - pad),
-                            ImGuiCond_Always, ImVec2(0.f, 1.f));
+    ImGui::SetNextWindowPos(ImVec2(view_x0_ + pad, view_y1_ - pad), ImGuiCond_Always,
+                            ImVec2(0.f, 1.f));
     ImGui::SetNextWindowBgAlpha(0.75f);
-    ImGui::SetNextWindowSizeConstraints(
-        ImVec2(0, 0), ImVec2(io.DisplaySize.x - left_w_ - 2 * pad, io.DisplaySize.y));
+    ImGui::SetNextWindowSizeConstraints(ImVec2(0, 0),
+                                        ImVec2(view_x1_ - view_x0_ - 2 * pad, io.DisplaySize.y));
     if (ImGui::Begin("##caption", nullptr, flags)) {
       ImGui::TextColored(ImVec4(1, 0.85f, 0.4f, 1), "%s", l.title.c_str());
-      ImGui::PushTextWrapPos(io.DisplaySize.x - left_w_ - 3 * pad);  // window-local
+      ImGui::PushTextWrapPos(view_x1_ - view_x0_ - 3 * pad);  // window-local
       ImGui::TextUnformatted(l.caption.c_str());
       ImGui::PopTextWrapPos();
       ImGui::TextDisabled(
@@ -396,8 +516,7 @@ void LabUi::DrawOverlay(const Snapshot& snap, const FrameInfo& frame) {
     ImGui::End();
   }
   if (snap.diverged || snap.finished || snap.status[0]) {
-    const float vx = left_w_ + (ImGui::GetIO().DisplaySize.x - left_w_) * 0.5f;
-    const float vy = menu_h_ + (ImGui::GetIO().DisplaySize.y - plots_h_ - menu_h_) * 0.5f;
+    const float vx = 0.5f * (view_x0_ + view_x1_), vy = 0.5f * (view_y0_ + view_y1_);
     ImGui::SetNextWindowPos(ImVec2(vx, vy), ImGuiCond_Always, ImVec2(0.5f, 0.5f));
     ImGui::SetNextWindowBgAlpha(0.85f);
     if (ImGui::Begin("##status", nullptr, flags)) {

@@ -28,6 +28,7 @@ struct LinkView;
 // Key codes of the window system (the app passes GLFW's), for the lab's shortcuts.
 struct HotKeys {
   int space = -1, backspace = -1, right = -1, f12 = -1, f1 = -1, kp_add = -1, kp_sub = -1;
+  int tab = -1;
 };
 
 // Figures of the render loop the UI shows.
@@ -72,6 +73,27 @@ class LabUi {
   const OrbitCamera& camera() const { return camera_; }
   bool vsync() const { return vsync_; }
   int fps_cap() const { return fps_cap_; }
+  // View > UI scale (0.75 .. 2.5, gui.json): the app re-rasterises the font at this size and
+  // scales the style's sizes; the layout follows the font size.
+  float ui_scale() const { return ui_scale_; }
+  static constexpr float kMinUiScale = 0.75f, kMaxUiScale = 2.5f;
+  // Tab: the panels hidden, the 3D view fills the window.
+  bool panels_hidden() const { return panels_hidden_; }
+  // The window's size and position as gui.json had them (0: none saved), and as they are now.
+  void SavedWindow(int* x, int* y, int* w, int* h) const;
+  void SetWindow(int x, int y, int w, int h);
+  // The 3D view (display pixels x0 y0 x1 y1) and the panels (for the widget map).
+  ImVec4 view_rect() const { return ImVec4(view_x0_, view_y0_, view_x1_, view_y1_); }
+  const std::map<std::string, ImVec4>& panel_rects() const { return panel_rects_; }
+  bool grabbing() const { return grab_.active; }
+  // Where each drawn body shows in the window (display pixels): the centre of its largest
+  // geometry, projected; for scripted tests that grab a link. Empty before the first frame.
+  struct BodyOnScreen {
+    std::string name;
+    int index = -1;
+    float x = 0.f, y = 0.f;
+  };
+  std::vector<BodyOnScreen> BodiesOnScreen() const;
 
   // Persistence (gui.json beside imgui.ini): plots, view, pacing, gains per controller.
   void LoadConfig();
@@ -79,6 +101,12 @@ class LabUi {
   const std::string& last_scenario() const { return last_scenario_; }
   // Screen rectangles of named widgets (for scripted tests driving the real input path).
   const std::map<std::string, ImVec4>& widget_rects() const { return rects_; }
+  // The window rectangle each widget is drawn in, and whether that window scrolls.
+  ImVec4 widget_clip(const std::string& name, bool* scrolls) const {
+    const auto it = clips_.find(name);
+    *scrolls = it != clips_.end() && it->second.scrolls;
+    return it != clips_.end() ? it->second.rect : ImVec4(0, 0, 0, 0);
+  }
   // Rectangles (window pixels x0 y0 x1 y1) the app fills with kScopeBackground before drawing
   // the UI: the plot areas, filled by a scissored clear instead of blended triangles.
   const std::vector<ImVec4>& plot_backgrounds() const { return plot_bgs_; }
@@ -107,6 +135,9 @@ class LabUi {
   void DrawHelp();
   void HandleKeys(const Snapshot& snap);
   void HandleMouse();
+  void UpdateViewRect();
+  bool CursorRayBase(Eigen::Vector3d* origin, Eigen::Vector3d* dir) const;
+  void PanelRect(const char* name);  // the current window's rectangle into panel_rects_
   void UpdateScene(const Snapshot& snap);
   void DrawLink(const Snapshot& snap);
   void DrawRuns(const Snapshot& snap);
@@ -141,6 +172,12 @@ class LabUi {
   std::vector<int> key_queue_;
   AppRequests requests_;
   std::map<std::string, ImVec4> rects_;
+  std::map<std::string, ImVec4> panel_rects_;
+  struct Clip {
+    ImVec4 rect;           // the window the widget is drawn in
+    bool scrolls = false;  // it scrolls vertically (a widget may be scrolled out of it)
+  };
+  std::map<std::string, Clip> clips_;
   std::vector<ImVec4> plot_bgs_;
 
   SceneInfo scene_info_;
@@ -193,7 +230,22 @@ class LabUi {
   size_t trace_head_ = 0;
   std::vector<Eigen::Vector3d> trace_ordered_;
   bool show_trace_ = true, show_path_ = true, show_frames_ = false;
-  float left_w_ = 360.f, plots_h_ = 380.f, menu_h_ = 20.f;
+  float left_w_ = 0.f, plots_h_ = 380.f, menu_h_ = 20.f;  // left_w_ 0: 26 font heights
+  float plots_share_ = 0.42f;                             // of the window below the menu bar
+  float view_x0_ = 0.f, view_y0_ = 0.f, view_x1_ = 1.f, view_y1_ = 1.f;
+  bool compact_ = false;  // a short window: the metrics in a tab, pacing in the menu bar
+  bool panels_hidden_ = false;
+  float ui_scale_ = 1.f, scale_edit_ = 1.f;
+  bool scale_editing_ = false;
+  int win_x_ = 0, win_y_ = 0, win_w_ = 0, win_h_ = 0;
+  bool win_pos_known_ = false;
+  // Ctrl + right-drag: the body grabbed, the point (body frame), the cursor ray (base frame).
+  struct Grab {
+    bool active = false;
+    int body = -1;
+    Eigen::Vector3d point = Eigen::Vector3d::Zero();
+    Eigen::Vector3d origin = Eigen::Vector3d::Zero(), dir = Eigen::Vector3d::UnitX();
+  } grab_;
 
   // Misc state.
   bool vsync_ = true;

@@ -90,6 +90,16 @@ void LabUi::DrawDisturbances(const Snapshot& snap) {
   slider("impulse", D::kImpulse, 0.0, 5.0, "%.2f N s");
   if (snap.f_ext.norm() > 0)
     ImGui::TextColored(ImVec4(1, 0.55f, 0.2f, 1), "applied %.1f N", snap.f_ext.norm());
+  ImGui::Separator();
+  ImGui::TextUnformatted("Mouse perturbation");
+  slider("grab stiffness", D::kGrabStiffness, 1.0, 5000.0, "%.0f N/m", true);
+  Remember("grab_stiffness");
+  HelpMarker(
+      "Ctrl + right-drag a link in the 3D view: a spring of this stiffness pulls the grabbed "
+      "point towards the cursor's ray until the button is released. Logged as f_ext_link "
+      "(N, base frame) at p_ext_link; it is part of the plant's rho and of rho_lumped.");
+  if (snap.link_body >= 0)
+    ImGui::TextColored(ImVec4(0.95f, 0.45f, 0.9f, 1), "pulling %.1f N", snap.f_link.norm());
   dist_active_ = active;
 }
 

@@ -118,51 +118,95 @@ void LabUi::PushSample(const PlotSample& s) {
 
 void LabUi::DrawPlots(const Snapshot& snap) {
   const ImGuiIO& io = ImGui::GetIO();
-  ImGui::SetNextWindowPos(ImVec2(left_w_, io.DisplaySize.y - plots_h_), ImGuiCond_Always);
-  ImGui::SetNextWindowSize(ImVec2(io.DisplaySize.x - left_w_, plots_h_), ImGuiCond_FirstUseEver);
-  ImGui::SetNextWindowSizeConstraints(
-      ImVec2(io.DisplaySize.x - left_w_, 150),
-      ImVec2(io.DisplaySize.x - left_w_, io.DisplaySize.y - menu_h_ - 100));
+  // A share of the window below the menu bar (never a fixed height), kept when the user drags
+  // its top edge; the 3D view keeps at least a fifth.
+  const float H = io.DisplaySize.y - menu_h_, W = io.DisplaySize.x - left_w_;
+  plots_share_ = std::clamp(plots_share_, 0.15f, 0.8f);
+  ImGui::SetNextWindowPos(ImVec2(left_w_, io.DisplaySize.y - plots_share_ * H), ImGuiCond_Always);
+  ImGui::SetNextWindowSize(ImVec2(W, plots_share_ * H), ImGuiCond_Always);
+  ImGui::SetNextWindowSizeConstraints(ImVec2(W, 0.15f * H), ImVec2(W, 0.8f * H));
   ImGui::Begin("Plots", nullptr,
-               ImGuiWindowFlags_NoCollapse | ImGuiWindowFlags_NoMove | ImGuiWindowFlags_NoTitleBar);
+               ImGuiWindowFlags_NoCollapse | ImGuiWindowFlags_NoMove | ImGuiWindowFlags_NoTitleBar |
+                   ImGuiWindowFlags_NoSavedSettings);
   plots_h_ = ImGui::GetWindowSize().y;
+  if (H > 0) plots_share_ = std::clamp(plots_h_ / H, 0.15f, 0.8f);
+  PanelRect("plots");
   const float fh = ImGui::GetFontSize();
+  // The tool row: the window and freeze, then the rest on the same row when it fits, else in a
+  // popup ("plot options"), so that the scopes keep the height.
   ImGui::SetNextItemWidth(fh * 9);
   if (SliderD("window", &window_s_, 0.005, 60.0, window_s_ < 1.0 ? "%.3f s" : "%.0f s", true) &&
       window_s_ >= 1.0) {
     window_s_ = std::round(window_s_);
   }
-  ImGui::SameLine();
+  Remember("plot_window");
+  SameLineIfFits(LabelledWidth("freeze", ImGui::GetFrameHeight()));
   ImGui::Checkbox("freeze", &freeze_);
   Remember("freeze");
-  ImGui::SameLine();
-  ImGui::SetNextItemWidth(fh * 7);
-  int joint1 = scope_joint_ + 1;  // shown 1-based like the series names
-  const int dof = std::max(1, scene_info_.dof);
-  if (ImGui::SliderInt("NDO/RBF joint", &joint1, 1, dof, "joint %d"))
-    scope_joint_ = std::clamp(joint1 - 1, 0, dof - 1);
-  if (ImGui::IsItemEdited()) SetNdoRbfSeries(channels_, scopes_, scope_joint_);
-  ImGui::SameLine();
-  if (ImGui::Button("autoscale all")) {
-    for (auto& s : scopes_) s.autoscale = true;
+  const ImGuiStyle& st = ImGui::GetStyle();
+  const char* hint = "right-click: range | legend: toggle";
+  const float rest = LabelledWidth("NDO/RBF joint", fh * 7) +
+                     ImGui::CalcTextSize("autoscale all").x + 2 * st.FramePadding.x +
+                     LabelledWidth("columns", fh * 5) + ImGui::CalcTextSize(hint).x +
+                     4 * st.ItemSpacing.x;
+  const float right = ImGui::GetWindowPos().x + ImGui::GetWindowContentRegionMax().x;
+  const bool one_row = ImGui::GetItemRectMax().x + st.ItemSpacing.x + rest <= right;
+  auto options = [&] {
+    ImGui::SetNextItemWidth(fh * 7);
+    int joint1 = scope_joint_ + 1;  // shown 1-based like the series names
+    const int dof = std::max(1, scene_info_.dof);
+    if (ImGui::SliderInt("NDO/RBF joint", &joint1, 1, dof, "joint %d"))
+      scope_joint_ = std::clamp(joint1 - 1, 0, dof - 1);
+    if (ImGui::IsItemEdited()) SetNdoRbfSeries(channels_, scopes_, scope_joint_);
+    Remember("plot_joint");
+    if (one_row) ImGui::SameLine();
+    if (ImGui::Button("autoscale all")) {
+      for (auto& s : scopes_) s.autoscale = true;
+    }
+    Remember("autoscale_all");
+    if (one_row) ImGui::SameLine();
+    ImGui::SetNextItemWidth(fh * 5);
+    ImGui::SliderInt("columns", &plot_columns_, 1, 6);
+    Remember("plot_columns");
+    if (one_row) ImGui::SameLine();
+    ImGui::TextDisabled("%s", hint);
+  };
+  if (one_row) {
+    ImGui::SameLine();
+    options();
+  } else {
+    SameLineIfFits(ImGui::CalcTextSize("plot options").x + 2 * st.FramePadding.x);
+    if (ImGui::Button("plot options")) ImGui::OpenPopup("plot_options");
+    Remember("plot_options");
+    if (ImGui::BeginPopup("plot_options")) {
+      options();
+      ImGui::EndPopup();
+    }
   }
-  ImGui::SameLine();
-  ImGui::SetNextItemWidth(fh * 5);
-  ImGui::SliderInt("columns", &plot_columns_, 1, 6);
-  ImGui::SameLine();
-  ImGui::TextDisabled("right-click: range | legend: toggle");
   if (!freeze_ && history_->end() > history_->begin())
     view_.t_end = history_->Time(history_->end() - 1);
   view_.t_end = std::max(view_.t_end, window_s_ * 0.0);
   view_.window = window_s_;
   ScopeView v = view_;
   if (v.t_end < v.window) v.t_end = v.window;  // fill from the left at the start
-  const int cols = std::max(1, plot_columns_);
-  const int rows = (static_cast<int>(scopes_.size()) + cols - 1) / cols;
+  // Columns as chosen, as many as fit the scope's least width (9 font heights, 120 px at
+  // least), more when the rows would get flatter than four lines of text; below that the plot
+  // area scrolls.
   const ImVec2 avail = ImGui::GetContentRegionAvail();
+  const int n_scopes = std::max(1, static_cast<int>(scopes_.size()));
   const float sp = ImGui::GetStyle().ItemSpacing.x;
+  const float min_w = std::max(kScopeMinWidth, 9.f * fh);
+  const float min_h = std::max(kScopeMinHeight, 4.5f * fh);
+  const int fit = std::clamp(static_cast<int>((avail.x + sp) / (min_w + sp)), 1, n_scopes);
+  int cols = std::clamp(plot_columns_, 1, fit);
+  auto row_h = [&](int c) {
+    const int r = (n_scopes + c - 1) / c;
+    return (avail.y - ImGui::GetStyle().ItemSpacing.y * (r - 1)) / r;
+  };
+  while (cols < fit && row_h(cols) < 4.f * ImGui::GetTextLineHeightWithSpacing()) ++cols;
+  const int rows = (static_cast<int>(scopes_.size()) + cols - 1) / cols;
   const float w = (avail.x - sp * (cols - 1)) / cols;
-  const float h = (avail.y - ImGui::GetStyle().ItemSpacing.y * (rows - 1)) / rows;
+  const float h = std::max(min_h, (avail.y - ImGui::GetStyle().ItemSpacing.y * (rows - 1)) / rows);
   for (size_t i = 0; i < scopes_.size(); ++i) {
     if (i % static_cast<size_t>(cols) != 0) ImGui::SameLine();
     char id[32];

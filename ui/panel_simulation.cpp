@@ -20,17 +20,17 @@ void LabUi::DrawRunBar(const Snapshot& snap) {
     Post(snap.paused ? CommandType::kRun : CommandType::kPause);
   }
   Remember(snap.paused ? "run" : "pause");
-  ImGui::SameLine();
+  SameLineIfFits(bw);
   if (ImGui::Button("Step", ImVec2(bw, 0))) Post(CommandType::kStep);
   Remember("step");
-  ImGui::SameLine();
+  SameLineIfFits(bw);
   if (ImGui::Button("Reset", ImVec2(bw, 0))) Post(CommandType::kReset);
   Remember("reset");
-  ImGui::SameLine();
+  const char* state = snap.loading ? "loading" : snap.paused ? "paused" : "running";
+  SameLineIfFits(ImGui::CalcTextSize(state).x);
   ImGui::TextColored(snap.paused ? ImVec4(1, 0.8f, 0.3f, 1) : ImVec4(0.4f, 0.85f, 0.5f, 1), "%s",
-                     snap.loading  ? "loading"
-                     : snap.paused ? "paused"
-                                   : "running");
+                     state);
+  Remember("run_state");
   const float frac = snap.duration > 0
                          ? static_cast<float>(std::fmod(snap.t, snap.duration) / snap.duration)
                          : 0.f;
@@ -41,9 +41,15 @@ void LabUi::DrawRunBar(const Snapshot& snap) {
   if (SliderD("real-time factor", &settings_.rtf, 0.1, 1.0, "%.2fx")) Changed();
   Remember("rtf");
   if (ImGui::Checkbox("as fast as possible", &settings_.as_fast_as_possible)) Changed();
-  ImGui::SameLine();
+  Remember("fast");
+  SameLineIfFits(LabelledWidth("loop", ImGui::GetFrameHeight()) + ImGui::GetFontSize() * 2);
   if (ImGui::Checkbox("loop", &settings_.loop_trajectory)) Changed();
+  Remember("loop");
   HelpMarker("At the end of the trajectory: reset and run again (metrics restart).");
+  if (compact_) {  // a short window: the pacing figures are in the menu bar
+    ImGui::Spacing();
+    return;
+  }
   if (snap.rtf_desired > 0) {
     ImGui::Text("RTF %.2fx desired, %.3fx measured", snap.rtf_desired, snap.rtf_measured);
   } else {

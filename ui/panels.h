@@ -16,6 +16,10 @@ void HelpMarker(const std::string& text);
 // A double slider, clamped, logarithmic on request.
 bool SliderD(const char* label, double* v, double lo, double hi, const char* fmt,
              bool log_scale = false);
+// SameLine() when an item `w` pixels wide still fits on the line, else the item goes below.
+void SameLineIfFits(float w);
+// Width of a labelled item whose frame is `frame_w` wide.
+float LabelledWidth(const char* label, float frame_w);
 std::string Timestamp();  // 20261216-031500
 bool InputString(const char* label, std::string* s);
 

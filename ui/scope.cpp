@@ -137,8 +137,8 @@ bool DrawScope(const char* id, ScopeConfig& cfg, const SignalHistory& h, const S
   const ImVec2 avail = ImGui::GetContentRegionAvail();
   if (size.x <= 0) size.x = avail.x;
   if (size.y <= 0) size.y = avail.y;
-  size.x = std::max(size.x, 120.f);
-  size.y = std::max(size.y, 60.f);
+  size.x = std::max(size.x, kScopeMinWidth);
+  size.y = std::max(size.y, kScopeMinHeight);
   const ImVec2 p0 = ImGui::GetCursorScreenPos();
   ImDrawList* dl = ImGui::GetWindowDrawList();
   const float fh = ImGui::GetFontSize();

@@ -66,6 +66,9 @@ constexpr double kMillisecondWindow = 0.1;
 // A ghost trace's colour: a pale shade of the series colour (drawn under the live trace).
 ImU32 GhostColor(ImU32 color);
 
+// The least size a scope is drawn at (pixels).
+constexpr float kScopeMinWidth = 120.f, kScopeMinHeight = 60.f;
+
 // Draws one scope filling `size` (negative or zero components take the available region).
 // Returns true while hovered. Right-click opens its options (autoscale, fixed range).
 // With plot_bg == nullptr the plot area's background is filled with ImDrawList; otherwise its

@@ -54,6 +54,7 @@ enum class Disturbance : uint8_t {
   kForceDuration,  // s, of a step
   kImpulse,        // N s
   kForceHeld,      // 0/1 while the hold button is pressed
+  kGrabStiffness,  // N/m, of the Ctrl + right-drag spring
   kCount
 };
 constexpr int kDisturbances = static_cast<int>(Disturbance::kCount);
@@ -74,6 +75,9 @@ enum class CommandType : uint8_t {
   kStartRecording,  // path
   kStopRecording,
   kRunLesson,  // index into SceneInfo::lessons, path: its scenario; its A run, then its B run
+  // Ctrl + right-drag: index = body (model.bodies), vec = the grabbed point (body frame), the
+  // cursor ray's origin and direction (base frame); index -1 releases.
+  kGrab,
 };
 
 struct Command {
@@ -83,6 +87,7 @@ struct Command {
   std::array<char, 48> name{};   // kSetParam: the gain's name
   uint64_t params_version = 0;   // kSetParam: applied only while this table is the active one
   std::array<char, 512> path{};  // for kLoadScenario / kStartRecording
+  std::array<double, 9> vec{};   // kGrab: point (body frame), ray origin, ray direction
 
   void SetPath(const std::string& p) {
     path.fill('\0');
@@ -136,6 +141,10 @@ struct Snapshot {
   Eigen::Vector3d p = Eigen::Vector3d::Zero(), p_d = Eigen::Vector3d::Zero();
   Eigen::Matrix3d R = Eigen::Matrix3d::Identity(), R_d = Eigen::Matrix3d::Identity();
   Eigen::Vector3d f_ext = Eigen::Vector3d::Zero();  // applied EE force, base frame (N)
+  // The grab spring of the last tick (the record's f_ext_link): force (N), its point (base
+  // frame), the body it pulls (-1: none).
+  Eigen::Vector3d f_link = Eigen::Vector3d::Zero(), p_link = Eigen::Vector3d::Zero();
+  int link_body = -1;
   int controller = 0;
   Metrics metrics;
   bool finished = false;  // trajectory over (not looping)

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 #include "ui/gl.h"
 
@@ -256,6 +257,120 @@ void OrbitCamera::Pan(float dx, float dy, float viewport_h) {
 
 void OrbitCamera::Zoom(float wheel) {
   distance = std::clamp(distance * std::pow(0.88f, wheel), 0.05f, 20.f);
+}
+
+void CursorRay(const OrbitCamera& cam, float aspect, float ndc_x, float ndc_y,
+               Eigen::Vector3f* origin, Eigen::Vector3f* dir) {
+  const Eigen::Matrix4f inv = (cam.Projection(aspect) * cam.View()).inverse();
+  const Eigen::Vector4f a = inv * Eigen::Vector4f(ndc_x, ndc_y, -1.f, 1.f);
+  const Eigen::Vector4f b = inv * Eigen::Vector4f(ndc_x, ndc_y, 1.f, 1.f);
+  *origin = cam.Eye();
+  *dir = (b.head<3>() / b.w() - a.head<3>() / a.w()).normalized();
+}
+
+namespace {
+
+// Nearest t > 0 where o + t d (local frame of the shape, d unit) enters the shape; inf: none.
+constexpr double kMiss = std::numeric_limits<double>::infinity();
+
+double HitSphere(const Eigen::Vector3d& o, const Eigen::Vector3d& d, const Eigen::Vector3d& c,
+                 double r) {
+  const Eigen::Vector3d oc = o - c;
+  const double b = oc.dot(d), cc = oc.squaredNorm() - r * r, disc = b * b - cc;
+  if (disc < 0) return kMiss;
+  const double s = std::sqrt(disc);
+  if (-b - s > 0) return -b - s;
+  return -b + s > 0 ? -b + s : kMiss;  // from inside: the exit
+}
+
+// Side of a z-axis cylinder of radius r, |z| <= h (no caps).
+double HitTube(const Eigen::Vector3d& o, const Eigen::Vector3d& d, double r, double h) {
+  const double a = d.x() * d.x() + d.y() * d.y();
+  if (a < 1e-18) return kMiss;
+  const double b = o.x() * d.x() + o.y() * d.y();
+  const double c = o.x() * o.x() + o.y() * o.y() - r * r;
+  const double disc = b * b - a * c;
+  if (disc < 0) return kMiss;
+  const double s = std::sqrt(disc);
+  for (double t : {(-b - s) / a, (-b + s) / a}) {
+    if (t > 0 && std::abs(o.z() + t * d.z()) <= h) return t;
+  }
+  return kMiss;
+}
+
+double HitCaps(const Eigen::Vector3d& o, const Eigen::Vector3d& d, double r, double h) {
+  if (std::abs(d.z()) < 1e-12) return kMiss;
+  double best = kMiss;
+  for (double z : {-h, h}) {
+    const double t = (z - o.z()) / d.z();
+    const Eigen::Vector3d p = o + t * d;
+    if (t > 0 && p.x() * p.x() + p.y() * p.y() <= r * r) best = std::min(best, t);
+  }
+  return best;
+}
+
+double HitBox(const Eigen::Vector3d& o, const Eigen::Vector3d& d, const Eigen::Vector3d& half) {
+  double t0 = -kMiss, t1 = kMiss;
+  for (int i = 0; i < 3; ++i) {
+    if (std::abs(d[i]) < 1e-12) {
+      if (std::abs(o[i]) > half[i]) return kMiss;
+      continue;
+    }
+    double a = (-half[i] - o[i]) / d[i], b = (half[i] - o[i]) / d[i];
+    if (a > b) std::swap(a, b);
+    t0 = std::max(t0, a);
+    t1 = std::min(t1, b);
+  }
+  if (t0 > t1 || t1 <= 0) return kMiss;
+  return t0 > 0 ? t0 : t1;
+}
+
+double HitGeometry(const Geometry& g, const Eigen::Isometry3d& body, const Eigen::Vector3d& o_base,
+                   const Eigen::Vector3d& d_base) {
+  const Eigen::Isometry3d T = (body * g.origin).inverse();
+  const Eigen::Vector3d o = T * o_base, d = T.linear() * d_base;
+  const double r = g.size.x(), h = g.size.y() / 2;
+  switch (g.kind) {
+    case Geometry::Kind::kBox:
+      return HitBox(o, d, g.size / 2);
+    case Geometry::Kind::kCylinder:
+      return std::min(HitTube(o, d, r, h), HitCaps(o, d, r, h));
+    case Geometry::Kind::kSphere:
+      return HitSphere(o, d, Eigen::Vector3d::Zero(), r);
+    case Geometry::Kind::kCapsule:
+      return std::min({HitTube(o, d, r, h), HitSphere(o, d, Eigen::Vector3d(0, 0, h), r),
+                       HitSphere(o, d, Eigen::Vector3d(0, 0, -h), r)});
+    case Geometry::Kind::kMesh:
+      break;
+  }
+  return kMiss;
+}
+
+}  // namespace
+
+PickHit PickBody(const ArmModel& model, const MeshStandIns& stand_ins,
+                 const std::vector<Eigen::Isometry3d>& poses, const Eigen::Vector3d& origin,
+                 const Eigen::Vector3d& dir) {
+  PickHit hit;
+  double best = kMiss;
+  for (size_t i = 0; i < model.bodies.size() && i < poses.size(); ++i) {
+    auto test = [&](const std::vector<Geometry>& list) {
+      for (const Geometry& g : list) {
+        const double t = HitGeometry(g, poses[i], origin, dir);
+        if (t < best) {
+          best = t;
+          hit.body = static_cast<int>(i);
+        }
+      }
+    };
+    test(model.bodies[i].visuals);
+    if (i < stand_ins.bodies.size()) test(stand_ins.bodies[i]);
+  }
+  if (hit.body >= 0) {
+    hit.distance = best;
+    hit.point = origin + best * dir;
+  }
+  return hit;
 }
 
 ViewportRenderer::~ViewportRenderer() {

@@ -43,6 +43,22 @@ struct OrbitCamera {
   void Zoom(float wheel);
 };
 
+// The ray through a point of the view (ndc_x, ndc_y in [-1, 1], y up) for a viewport of this
+// aspect (w / h): its origin (the eye) and unit direction, world frame.
+void CursorRay(const OrbitCamera& cam, float aspect, float ndc_x, float ndc_y,
+               Eigen::Vector3f* origin, Eigen::Vector3f* dir);
+
+// The first drawn body a ray hits (base frame, unit direction): the model's visuals (boxes,
+// cylinders, spheres, capsules) and its stand-ins, at the poses drawn. body -1: none.
+struct PickHit {
+  int body = -1;
+  double distance = 0.0;                            // along the ray (m)
+  Eigen::Vector3d point = Eigen::Vector3d::Zero();  // base frame
+};
+PickHit PickBody(const ArmModel& model, const MeshStandIns& stand_ins,
+                 const std::vector<Eigen::Isometry3d>& body_poses, const Eigen::Vector3d& origin,
+                 const Eigen::Vector3d& dir);
+
 struct Arrow {
   Eigen::Vector3d origin = Eigen::Vector3d::Zero(), vector = Eigen::Vector3d::Zero();  // base frame
   Eigen::Vector4f rgba{1.f, 0.35f, 0.1f, 1.f};

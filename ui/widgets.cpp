@@ -25,6 +25,16 @@ bool SliderD(const char* label, double* v, double lo, double hi, const char* fmt
       ImGuiSliderFlags_AlwaysClamp | (log_scale ? ImGuiSliderFlags_Logarithmic : 0));
 }
 
+void SameLineIfFits(float w) {
+  const float right = ImGui::GetWindowPos().x + ImGui::GetWindowContentRegionMax().x;
+  if (ImGui::GetItemRectMax().x + ImGui::GetStyle().ItemSpacing.x + w <= right) ImGui::SameLine();
+}
+
+float LabelledWidth(const char* label, float frame_w) {
+  const float text = ImGui::CalcTextSize(label, nullptr, true).x;
+  return text > 0 ? frame_w + ImGui::GetStyle().ItemInnerSpacing.x + text : frame_w;
+}
+
 std::string Timestamp() {
   char buf[32];
   const std::time_t t = std::time(nullptr);

@@ -9,6 +9,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
@@ -51,6 +52,12 @@ ui::LabUi* g_lab = nullptr;
 
 // Chained after ImGui's: hotkeys are queued per event, not polled per frame.
 void KeyCallback(GLFWwindow* w, int key, int scancode, int action, int mods) {
+  // Tab is the lab's (hide the panels) unless a text field has the keyboard: ImGui would move
+  // the focus to the next field. Its release always reaches ImGui (no key left down).
+  if (key == GLFW_KEY_TAB && action != GLFW_RELEASE && !ImGui::GetIO().WantTextInput) {
+    if (g_lab && action == GLFW_PRESS) g_lab->QueueKey(key);
+    return;
+  }
   ImGui_ImplGlfw_KeyCallback(w, key, scancode, action, mods);
   // Repeats only for the single step (held Right arrow steps on).
   if (g_lab && (action == GLFW_PRESS || (action == GLFW_REPEAT && key == GLFW_KEY_RIGHT))) {
@@ -101,7 +108,7 @@ void Style(float scale) {
   s.FramePadding = ImVec2(6, 3);
   s.ItemSpacing = ImVec2(6, 4);
   s.WindowPadding = ImVec2(8, 6);
-  ImVec4* c = s.Colors;
+  ImVec4* c = s.Colors;  // (the sizes above are at scale 1; ScaleAllSizes below)
   // The panels' background is the framebuffer's clear colour (kPanelBg), not ImGui triangles:
   // llvmpipe clears memory far faster than it blends a million textured pixels per frame.
   c[ImGuiCol_WindowBg] = ImVec4(0.f, 0.f, 0.f, 0.f);
@@ -121,6 +128,27 @@ void Style(float scale) {
   c[ImGuiCol_ButtonActive] = ImVec4(0.34f, 0.50f, 0.70f, 1.f);
   c[ImGuiCol_PlotHistogram] = ImVec4(0.30f, 0.55f, 0.85f, 1.f);
   s.ScaleAllSizes(scale);
+}
+
+// The font rasterised at `px` pixels (DejaVu Sans, else ImGui's own) and the style's sizes
+// scaled: a new atlas and a new GL texture, never a stretched one. Between frames only.
+void SetUiScale(float px_base, float scale, bool rebuild_texture) {
+  ImGuiIO& io = ImGui::GetIO();
+  io.Fonts->Clear();
+  const char* font = "/usr/share/fonts/truetype/dejavu/DejaVuSans.ttf";
+  if (fs::exists(font)) {
+    io.Fonts->AddFontFromFileTTF(font, std::round(14.f * px_base * scale));
+  } else {
+    ImFontConfig cfg;
+    cfg.SizePixels = std::round(13.f * px_base * scale);
+    io.Fonts->AddFontDefault(&cfg);
+  }
+  io.Fonts->Build();
+  if (rebuild_texture) {
+    ImGui_ImplOpenGL3_DestroyFontsTexture();
+    ImGui_ImplOpenGL3_CreateFontsTexture();
+  }
+  Style(px_base * scale);
 }
 
 void MeanP99(std::vector<double> v, double* mean, double* p99) {
@@ -214,6 +242,7 @@ int RunGui(const GuiOptions& opt) {
   keys.f1 = GLFW_KEY_F1;
   keys.kp_add = GLFW_KEY_KP_ADD;
   keys.kp_sub = GLFW_KEY_KP_SUBTRACT;
+  keys.tab = GLFW_KEY_TAB;
   ui::LabUi lab(keys, config_dir, app::AssetPath("scenarios"));
   lab.LoadConfig();
   // A given --scenario is used or refused as `armlab run` would (exit 2, the same message);
@@ -232,9 +261,15 @@ int RunGui(const GuiOptions& opt) {
   glfwWindowHint(GLFW_SCALE_TO_MONITOR, GLFW_TRUE);  // HiDPI: the window scales with the monitor
   glfwWindowHint(GLFW_ALPHA_BITS,
                  0);  // match the usual depth-24 root visual: no conversion at swap
+  // The window as the last session left it (gui.json), unless --size says otherwise.
+  int saved_x = 0, saved_y = 0, saved_w = 0, saved_h = 0;
+  lab.SavedWindow(&saved_x, &saved_y, &saved_w, &saved_h);
+  const bool use_saved = !opt.size_given && saved_w >= 320 && saved_h >= 200;
   GLFWwindow* win =
-      glfwCreateWindow(opt.width, opt.height, "armlab - R7F arm lab", nullptr, nullptr);
+      glfwCreateWindow(use_saved ? saved_w : opt.width, use_saved ? saved_h : opt.height,
+                       "armlab - R7F arm lab", nullptr, nullptr);
   if (!win) throw app::InputError("gui: cannot create an OpenGL 3.3 core window: " + g_glfw_error);
+  if (use_saved) glfwSetWindowPos(win, saved_x, saved_y);
   glfwMakeContextCurrent(win);
   bool vsync = lab.vsync();
   glfwSwapInterval(vsync ? 1 : 0);
@@ -248,15 +283,8 @@ int RunGui(const GuiOptions& opt) {
   ImGuiIO& io = ImGui::GetIO();
   const std::string ini = config_dir + "/imgui.ini";
   io.IniFilename = ini.c_str();
-  const char* font = "/usr/share/fonts/truetype/dejavu/DejaVuSans.ttf";
-  if (fs::exists(font)) {
-    io.Fonts->AddFontFromFileTTF(font, 14.f * scale);
-  } else {
-    ImFontConfig cfg;
-    cfg.SizePixels = 13.f * scale;
-    io.Fonts->AddFontDefault(&cfg);
-  }
-  Style(scale);
+  float ui_scale = lab.ui_scale();
+  SetUiScale(scale, ui_scale, false);  // the backend makes the texture at its first frame
   ImGui_ImplGlfw_InitForOpenGL(win, true);
   g_lab = &lab;
   glfwSetKeyCallback(win, KeyCallback);
@@ -308,6 +336,10 @@ int RunGui(const GuiOptions& opt) {
 
   while (!quit && !glfwWindowShouldClose(win)) {
     glfwPollEvents();
+    if (lab.ui_scale() != ui_scale) {  // View > UI scale: a new font atlas, between frames
+      ui_scale = lab.ui_scale();
+      SetUiScale(scale, ui_scale, true);
+    }
     if (loop.CopyScene(&scene_version, &scene)) {
       lab.OnScene(scene);
       if (scene.model) renderer.SetWorld(scene.model->gravity, -0.55f);
@@ -395,7 +427,29 @@ int RunGui(const GuiOptions& opt) {
       m["link_state"] = lab.link_state();
       m["display"] = DisplayJson(lab, snap);
       for (const auto& p : lab.params()) m["params"][p.name] = {p.value, p.min, p.max};
-      for (const auto& [name, r] : lab.widget_rects()) m["widgets"][name] = {r.x, r.y, r.z, r.w};
+      m["widgets"] = nlohmann::json::object();
+      // Each widget: its rectangle, then the window it is drawn in and whether that scrolls.
+      for (const auto& [name, r] : lab.widget_rects()) {
+        bool scrolls = false;
+        const ImVec4 c = lab.widget_clip(name, &scrolls);
+        m["widgets"][name] = {r.x, r.y, r.z, r.w, c.x, c.y, c.z, c.w, scrolls};
+      }
+      for (const auto& [name, r] : lab.panel_rects()) m["panels"][name] = {r.x, r.y, r.z, r.w};
+      const ImVec4 v = lab.view_rect();
+      m["view"] = {v.x, v.y, v.z, v.w};
+      m["display_size"] = {io.DisplaySize.x, io.DisplaySize.y};
+      m["ui_scale"] = lab.ui_scale();
+      m["font_px"] = ImGui::GetFontSize();
+      m["panels_hidden"] = lab.panels_hidden();
+      m["grabbing"] = lab.grabbing();
+      for (const auto& b : lab.BodiesOnScreen())
+        m["bodies"].push_back({{"name", b.name}, {"index", b.index}, {"x", b.x}, {"y", b.y}});
+      m["link_force_N"] = snap.f_link.norm();
+      m["link_body"] = snap.link_body;
+      m["tip"] = {snap.p.x(), snap.p.y(), snap.p.z()};
+      int ww = 0, wh = 0;
+      glfwGetWindowSize(win, &ww, &wh);
+      m["window_size"] = {ww, wh};
       const std::string tmp = opt.ui_map + ".tmp";
       {
         std::ofstream f(tmp);
@@ -426,6 +480,12 @@ int RunGui(const GuiOptions& opt) {
     if (time_up || lab.requests().quit) quit = true;
   }
   const double wall = std::chrono::duration<double>(Clock::now() - t_start).count();
+  {
+    int wx = 0, wy = 0, ww = 0, wh = 0;
+    glfwGetWindowPos(win, &wx, &wy);
+    glfwGetWindowSize(win, &ww, &wh);
+    lab.SetWindow(wx, wy, ww, wh);
+  }
   lab.SetLinkChannel(nullptr);
   link_loop.Stop();
   loop.Stop();

@@ -16,6 +16,7 @@ struct GuiOptions {
   bool paused = false;       // start paused
   bool realtime = true;      // try SCHED_FIFO for the loop thread
   int width = 1280, height = 800;
+  bool size_given = false;  // --size: else the last session's size (gui.json)
 };
 
 // Runs the GUI; returns the process exit code. Throws app::InputError (exit 2) when no display

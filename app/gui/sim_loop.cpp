@@ -243,6 +243,8 @@ void SimLoop::ShowInitialState() {
   snap_.t = 0.0;
   CopyArm(x, &snap_);
   snap_.f_ext.setZero();
+  snap_.f_link.setZero();
+  snap_.link_body = -1;
   snap_.max_force_N = 0.0;
   snap_.metrics = ui::Metrics{};
   snap_.metrics.joint_rms = ui::JointVec::Zero(x.dof());
@@ -398,6 +400,15 @@ void SimLoop::HandleCommand(const ui::Command& c) {
       case T::kResetWeights:
         session_->ResetController();
         break;
+      case T::kGrab: {
+        const auto& v = c.vec;
+        if (c.index < 0 || !session_->SetGrab(c.index, Eigen::Vector3d(v[0], v[1], v[2]),
+                                              Eigen::Vector3d(v[3], v[4], v[5]),
+                                              Eigen::Vector3d(v[6], v[7], v[8]))) {
+          session_->ReleaseGrab();
+        }
+        break;
+      }
       case T::kForceStep:
         session_->InjectForceStep();
         ++snap_.force_steps;
@@ -497,6 +508,9 @@ void SimLoop::AfterStep() {
   snap_.t = x.t;
   CopyArm(x, &snap_);
   snap_.f_ext = x.f_ext_N;
+  snap_.f_link = x.f_link_N;
+  snap_.p_link = x.p_link_m;
+  snap_.link_body = static_cast<int>(x.link_body);
   snap_.max_force_N = std::max(snap_.max_force_N, x.f_ext_N.norm());
   const sim::Metrics& m = s.metrics();
   for (int a = 0; a < 3; ++a) {

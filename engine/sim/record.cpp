@@ -81,6 +81,8 @@ std::vector<Channel> RecordChannels(int n) {
   static const char* const kEp[3] = {"e_x_m", "e_y_m", "e_z_m"};
   static const char* const kF[3] = {"f_ext_x_N", "f_ext_y_N", "f_ext_z_N"};
   static const char* const kM[3] = {"m_ext_x_Nm", "m_ext_y_Nm", "m_ext_z_Nm"};
+  static const char* const kFl[3] = {"f_ext_link_x_N", "f_ext_link_y_N", "f_ext_link_z_N"};
+  static const char* const kPl[3] = {"p_ext_link_x_m", "p_ext_link_y_m", "p_ext_link_z_m"};
   static const char* const kQd[4] = {"qw_d", "qx_d", "qy_d", "qz_d"};
   static const char* const kQ[4] = {"qw", "qx", "qy", "qz"};
   // `time` first (seconds), as PlotJuggler and pandas expect.
@@ -109,6 +111,9 @@ std::vector<Channel> RecordChannels(int n) {
   scalar("w_norm_F", "w_norm", "", &Sample::w_norm_F, true);
   xyz("f_ext", kF, "N", &Sample::f_ext_N, true);
   xyz("m_ext", kM, "N m", &Sample::m_ext_Nm, false);
+  xyz("f_ext_link", kFl, "N", &Sample::f_link_N, false);
+  xyz("p_ext_link", kPl, "m", &Sample::p_link_m, false);
+  scalar("ext_link_body", "ext_link_body", "", &Sample::link_body, false);
   for (const char* name : {"saturated", "diverged"}) {
     Channel c;
     c.name = name;

@@ -35,6 +35,11 @@ struct Sample {
   // External wrench applied at the tip this tick (base frame).
   Eigen::Vector3d f_ext_N = Eigen::Vector3d::Zero();
   Eigen::Vector3d m_ext_Nm = Eigen::Vector3d::Zero();
+  // The mouse perturbation (Session::SetGrab): the spring force on a point of a link, that
+  // point (base frame) and the link's body index (-1: none). Part of the plant's rho.
+  Eigen::Vector3d f_link_N = Eigen::Vector3d::Zero();
+  Eigen::Vector3d p_link_m = Eigen::Vector3d::Zero();
+  double link_body = -1.0;
   // Flags.
   bool saturated = false;  // the controller clamped its torque (tau_limit)
   bool diverged = false;   // this tick ended the run

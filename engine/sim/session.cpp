@@ -174,6 +174,7 @@ struct Session::Impl {
   long impulse_tick = -1;
   Eigen::Vector3d impulse_force = Eigen::Vector3d::Zero();
   Eigen::Vector3d gravity_dir = Eigen::Vector3d::Zero();
+  int grab_wrench_body = -1;  // the body the grab spring's wrench was set on last (not the tip's)
   double dt = 0.001;
 };
 
@@ -482,9 +483,10 @@ void Session::SetUncertainty(double uncertainty) {
 
 const char* ToString(DisturbanceField f) {
   static const char* const kNames[] = {
-      "coulomb_Nm",  "viscous_Nms",      "tau_amp_Nm",          "tau_freq_rad_s", "torque_noise_Nm",
-      "q_noise_rad", "force_N",          "force_along_gravity", "force_dir_x",    "force_dir_y",
-      "force_dir_z", "force_duration_s", "impulse_Ns",          "force_held"};
+      "coulomb_Nm",      "viscous_Nms", "tau_amp_Nm",        "tau_freq_rad_s",
+      "torque_noise_Nm", "q_noise_rad", "force_N",           "force_along_gravity",
+      "force_dir_x",     "force_dir_y", "force_dir_z",       "force_duration_s",
+      "impulse_Ns",      "force_held",  "grab_stiffness_N_m"};
   static_assert(sizeof kNames / sizeof kNames[0] == static_cast<size_t>(DisturbanceField::kCount));
   const size_t i = static_cast<size_t>(f);
   return i < static_cast<size_t>(DisturbanceField::kCount) ? kNames[i] : "?";
@@ -549,6 +551,9 @@ void Session::SetDisturbance(DisturbanceField f, double v) {
     case F::kForceHeld:
       tf.held = v != 0.0;
       break;
+    case F::kGrabStiffness:
+      grab_.stiffness_N_m = std::max(0.0, v);
+      return;
     case F::kCount:
       return;
   }
@@ -586,6 +591,8 @@ double Session::Disturbance(DisturbanceField f) const {
       return tip_force_.impulse_Ns;
     case F::kForceHeld:
       return tip_force_.held ? 1.0 : 0.0;
+    case F::kGrabStiffness:
+      return grab_.stiffness_N_m;
     case F::kCount:
       break;
   }
@@ -637,6 +644,9 @@ void Session::Reset() {
   sample_.Resize(n);
   sample_.w_norm_M = sample_.w_norm_C = sample_.w_norm_G = sample_.w_norm_F = 0.0;
   sample_.f_ext_N.setZero();
+  sample_.f_link_N.setZero();
+  sample_.p_link_m.setZero();
+  sample_.link_body = -1.0;
   sample_.diverged = sample_.saturated = false;
   Measure(0);
   Truth(0);
@@ -767,7 +777,54 @@ Eigen::Vector3d Session::TipWrench() const {
   return f_tip;
 }
 
-// The plant over one control period: torque (+ noise), friction, tau_d, tip wrench.
+bool Session::SetGrab(int body, const Eigen::Vector3d& point, const Eigen::Vector3d& origin,
+                      const Eigen::Vector3d& dir) {
+  const double len = dir.norm();
+  if (body < 0 || body >= static_cast<int>(true_model_->bodies.size()) || !point.allFinite() ||
+      !origin.allFinite() || !dir.allFinite() || !(len > 1e-12)) {
+    return false;
+  }
+  grab_.body = body;
+  grab_.point = point;
+  grab_.origin = origin;
+  grab_.dir = dir / len;
+  return true;
+}
+
+// The tip force and the grab spring into the plant. One wrench per body: on the tip's body the
+// spring joins the tip force as one wrench at the tip (its moment (p - p_tip) x f added).
+void Session::ApplyWrenches(const Eigen::Vector3d& f_tip) {
+  Impl& m = *impl_;
+  BulletPlant& plant = *m.plant;
+  const Eigen::Vector3d zero = Eigen::Vector3d::Zero();
+  if (m.grab_wrench_body >= 0) plant.SetExternalWrench(m.grab_wrench_body, zero, zero, zero);
+  m.grab_wrench_body = -1;
+  sample_.f_ext_N = f_tip;
+  sample_.f_link_N.setZero();
+  sample_.p_link_m.setZero();
+  sample_.link_body = -1.0;
+  const int tip_body = true_model_->tip_frame >= 0 ? true_model_->tip().body : -2;
+  if (grab_.body >= 0) {
+    // The spring on this tick's state (Truth() ran the kinematics of q).
+    const Eigen::Vector3d p = m.data->oMb[static_cast<size_t>(grab_.body)] * grab_.point;
+    const Eigen::Vector3d on_ray = grab_.origin + grab_.dir * grab_.dir.dot(p - grab_.origin);
+    const Eigen::Vector3d f = grab_.stiffness_N_m * (on_ray - p);
+    sample_.f_link_N = f;
+    sample_.p_link_m = p;
+    sample_.link_body = grab_.body;
+    if (grab_.body == tip_body) {
+      const Eigen::Vector3d p_tip = m.data->oMtip.translation();
+      plant.SetExternalWrench(tip_body, f_tip + f, sample_.m_ext_Nm + (p - p_tip).cross(f),
+                              true_model_->tip().placement.translation());
+      return;
+    }
+    plant.SetExternalWrench(grab_.body, f, zero, grab_.point);
+    m.grab_wrench_body = grab_.body;
+  }
+  plant.SetFrameWrench(-1, f_tip, sample_.m_ext_Nm);
+}
+
+// The plant over one control period: torque (+ noise), friction, tau_d, tip wrench, grab.
 bool Session::Actuate(const Eigen::Vector3d& f_tip) {
   Impl& m = *impl_;
   const Disturbances& d = disturbances_;
@@ -782,8 +839,7 @@ bool Session::Actuate(const Eigen::Vector3d& f_tip) {
     m.tau_ext[j] = d.tau_amp_Nm[j] * std::sin(d.tau_freq_rad_s[j] * t_mid + d.tau_phase_rad[j]);
   }
   m.plant->SetJointDisturbance(m.tau_ext);
-  m.plant->SetFrameWrench(-1, f_tip, sample_.m_ext_Nm);
-  sample_.f_ext_N = f_tip;
+  ApplyWrenches(f_tip);
   const bool stepped = m.plant->Step(m.tau_applied);
   // What the plant did over the tick: its friction completes the true f, its mean q_dd gives
   // the lumped disturbance the observer sees (the model terms at the tick's midpoint state:

@@ -145,6 +145,7 @@ enum class DisturbanceField : uint8_t {
   kForceDuration,  // s, of a step
   kImpulse,        // N s
   kForceHeld,      // 0/1: the held force is on
+  kGrabStiffness,  // N/m, of the mouse perturbation's spring (SetGrab)
   kCount
 };
 const char* ToString(DisturbanceField field);  // "coulomb_Nm", ... (the state dump's names)
@@ -259,6 +260,16 @@ class Session {
   // The same along force_direction(), with the interactive force's magnitude, duration, impulse.
   void InjectImpulse();
   void InjectForceStep();
+  // The mouse perturbation (MuJoCo's Ctrl + right-drag): a spring of stiffness kGrabStiffness
+  // (N/m) from the point `point` of body `body` (model.bodies index, body frame) to the nearest
+  // point of the ray origin + s dir (base frame), applied every tick through the plant's
+  // external wrench (so the plant's rho and rho_lumped include it) and logged in the record's
+  // f_ext_link columns, until ReleaseGrab(). No allocation; false (nothing changes) on a body
+  // out of range or a non-finite point or ray.
+  bool SetGrab(int body, const Eigen::Vector3d& point, const Eigen::Vector3d& origin,
+               const Eigen::Vector3d& dir);
+  void ReleaseGrab() { grab_.body = -1; }
+  int grab_body() const { return grab_.body; }
   // Back to t = 0: plant at q_d(0) + initial offset, controller Reset, metrics and log cleared,
   // noise reseeded, one-shot injections cleared. Gains and disturbance settings are kept.
   void Reset();
@@ -275,6 +286,7 @@ class Session {
   bool Control();
   void Truth(size_t k);
   Eigen::Vector3d TipWrench() const;
+  void ApplyWrenches(const Eigen::Vector3d& f_tip);
   bool Actuate(const Eigen::Vector3d& f_tip);
   void Score();
   void Record();
@@ -298,6 +310,12 @@ class Session {
     Eigen::Vector3d direction{0.0, 0.0, -1.0};
   } tip_force_;
   Eigen::Vector3d force_unit_ = Eigen::Vector3d(0.0, 0.0, -1.0);
+  struct GrabSpring {
+    int body = -1;  // -1: released
+    double stiffness_N_m = 200.0;
+    Eigen::Vector3d point = Eigen::Vector3d::Zero();                                   // body frame
+    Eigen::Vector3d origin = Eigen::Vector3d::Zero(), dir = Eigen::Vector3d::UnitX();  // base
+  } grab_;
   void UpdateTipForce();
   Metrics metrics_;
   LearningTracker learning_;
