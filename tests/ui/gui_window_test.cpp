@@ -8,6 +8,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <array>
 #include <chrono>
 #include <cmath>
@@ -205,6 +206,49 @@ void CartesianTraces(const Image& img, const json& map, int* live, int* ghost) {
     *live += img.Trace(map["widgets"]["scope1"], kScopeBg, c);
     *ghost += img.Trace(map["widgets"]["scope1"], kScopeBg, Ghost(c));
   }
+}
+
+// A CSV of the recorder (header and rows of numbers).
+struct Csv {
+  std::vector<std::string> names;
+  std::vector<std::vector<double>> rows;
+  bool Load(const std::string& path) {
+    std::ifstream f(path);
+    std::string line;
+    if (!std::getline(f, line)) return false;
+    std::stringstream hs(line);
+    for (std::string n; std::getline(hs, n, ',');) names.push_back(n);
+    while (std::getline(f, line)) {
+      std::stringstream ls(line);
+      std::vector<double> v;
+      for (std::string c; std::getline(ls, c, ',');) v.push_back(std::atof(c.c_str()));
+      if (v.size() == names.size()) rows.push_back(std::move(v));
+    }
+    return true;
+  }
+  int Col(const std::string& name) const {
+    const auto it = std::find(names.begin(), names.end(), name);
+    return it == names.end() ? -1 : static_cast<int>(it - names.begin());
+  }
+};
+
+// Widgets of the map that are cut off: visible in their window but not wholly inside its
+// content region (vertically only when that window does not scroll) or not inside the window.
+std::vector<std::string> ClippedWidgets(const json& m) {
+  std::vector<std::string> bad;
+  const double W = m["display_size"][0].get<double>(), H = m["display_size"][1].get<double>();
+  for (const auto& [name, r] : m["widgets"].items()) {
+    if (r.size() < 9) continue;  // drawn without a window (none today)
+    const double x0 = r[0], y0 = r[1], x1 = r[2], y1 = r[3];
+    const double cx0 = r[4], cy0 = r[5], cx1 = r[6], cy1 = r[7];
+    const bool scrolls = r[8].get<bool>();
+    if (y1 < cy0 || y0 > cy1) continue;  // scrolled out of sight: reachable, not cut
+    const bool in_x = x0 >= cx0 - 0.5 && x1 <= cx1 + 0.5 && x0 >= -0.5 && x1 <= W + 0.5;
+    const bool in_y =
+        scrolls || (y0 >= cy0 - 0.5 && y1 <= cy1 + 0.5 && y0 >= -0.5 && y1 <= H + 0.5);
+    if (!in_x || !in_y) bad.push_back(name + " " + r.dump());
+  }
+  return bad;
 }
 
 class GuiWindow : public ::testing::Test {
@@ -843,6 +887,279 @@ TEST_F(GuiWindow, RealArmExecuteShowsTheGapSimulatedMeasured) {
   int tip = 0;
   for (const auto& c : kAxis) tip += img.Trace(shown["widgets"]["link_scope_tip"], kScopeBg, c);
   EXPECT_GT(tip, 100);
+}
+
+// Issue 9 item 6, through real input: Ctrl + right-drag on the forearm pulls it with a spring
+// towards the cursor ray. While held the tip leaves the path, the recorded CSV has the pull in
+// its f_ext_link columns on the forearm's body, a magenta arrow is drawn; the release ends it.
+TEST_F(GuiWindow, CtrlRightDragPullsTheForearm) {
+  const pid_t pid = Launch({"--scenario", kSpiral, "--quit-after", "40", "--ui-map", P("map.json"),
+                            "--dump-state", P("d.json")});
+  ASSERT_GT(pid, 0);
+  json m = WaitMap(40);
+  ASSERT_TRUE(m.is_object()) << "no widget map";
+  x_->Sh("xdotool windowfocus " + Win() + " 2>/dev/null");
+  Click(m["widgets"]["tab:scenario"]);
+  m = WaitFor(5, [](const json& j) { return j["widgets"].contains("record"); });
+  Click(m["widgets"]["record"]);
+  m = WaitFor(5, [](const json& j) { return j["recording"].get<bool>(); });
+  ASSERT_TRUE(m["recording"].get<bool>()) << m.dump();
+  Sleep(1.0);  // a second of the undisturbed run in the log
+  Key("F12");  // the view before the pull
+  Sleep(0.8);
+  // The forearm where it is drawn now (the arm moves: a map of the last 250 ms).
+  m = ReadJson(P("map.json"));
+  int forearm = -1, x = 0, y = 0;
+  for (const auto& b : m["bodies"]) {
+    if (b["name"] == "link4") {  // r7f_arm.urdf: link4 is the forearm (elbow to wrist)
+      forearm = b["index"].get<int>();
+      x = static_cast<int>(b["x"].get<double>());
+      y = static_cast<int>(b["y"].get<double>());
+    }
+  }
+  ASSERT_GE(forearm, 0) << m.dump();
+  x_->Sh("xdotool mousemove " + std::to_string(x) + " " + std::to_string(y) + " sleep 0.05");
+  x_->Sh("xdotool keydown ctrl mousedown 3");
+  Sleep(0.3);
+  for (int k = 1; k <= 8; ++k) {  // 120 px down and to the left, the forearm held
+    x_->Sh("xdotool mousemove " + std::to_string(x - 5 * k) + " " + std::to_string(y + 15 * k));
+    Sleep(0.08);
+  }
+  const json held =
+      WaitFor(5, [](const json& j) { return j["link_body"].get<int>() >= 0 && j["grabbing"]; });
+  x_->Sh("xdotool keyup ctrl");
+  Sleep(0.8);
+  x_->Sh("xdotool key F12");  // the arrow (the button is still down)
+  Sleep(0.8);
+  x_->Sh("xdotool mouseup 3");
+  const json released = WaitFor(5, [](const json& j) { return j["link_body"].get<int>() < 0; });
+  std::cout << "while held: link_body " << held["link_body"] << " force " << held["link_force_N"]
+            << " N; after the release: " << released["link_body"] << "\n";
+  ASSERT_EQ(held["link_body"].get<int>(), forearm) << held.dump();
+  EXPECT_GT(held["link_force_N"].get<double>(), 1.0);
+  EXPECT_FALSE(released["grabbing"].get<bool>());
+  EXPECT_EQ(released["link_body"].get<int>(), -1);
+  Sleep(0.5);
+  x_->Sh("xdotool mousemove 800 200 key ctrl+q");
+  ASSERT_EQ(Wait(pid, 40), 0);
+
+  std::string csv;
+  std::vector<std::string> pngs;
+  for (const auto& e : fs::directory_iterator(dir_)) {
+    if (e.path().extension() == ".csv") csv = e.path().string();
+    if (e.path().extension() == ".png") pngs.push_back(e.path().string());
+  }
+  ASSERT_FALSE(csv.empty()) << "no CSV recorded";
+  Csv log;
+  ASSERT_TRUE(log.Load(csv));
+  const int fx = log.Col("f_ext_link_x_N"), body = log.Col("ext_link_body"), ex = log.Col("e_x_m");
+  const int rho = log.Col("rho_4_Nm"), lumped = log.Col("rho_lumped_4_Nm");
+  ASSERT_GE(fx, 0) << "no f_ext_link columns";
+  ASSERT_GE(body, 0);
+  ASSERT_GE(ex, 0);
+  ASSERT_GE(rho, 0);
+  ASSERT_GE(lumped, 0);
+  int pulled = 0, first = -1, last = -1;
+  double f_max = 0, e_before = 0, e_pull = 0;
+  for (size_t i = 0; i < log.rows.size(); ++i) {
+    const auto& r = log.rows[i];
+    const double f = std::sqrt(r[fx] * r[fx] + r[fx + 1] * r[fx + 1] + r[fx + 2] * r[fx + 2]);
+    const double e = std::sqrt(r[ex] * r[ex] + r[ex + 1] * r[ex + 1] + r[ex + 2] * r[ex + 2]);
+    if (f > 0) {
+      ++pulled;
+      if (first < 0) first = static_cast<int>(i);
+      last = static_cast<int>(i);
+      f_max = std::max(f_max, f);
+      e_pull = std::max(e_pull, e);
+      EXPECT_EQ(r[body], forearm) << "row " << i;
+    } else if (first < 0 && r[0] > 0.5) {
+      e_before = std::max(e_before, e);  // after the start transient, before the pull
+    }
+  }
+  std::cout << "pull: " << pulled << " ticks, max " << f_max << " N; tip error max "
+            << 1e3 * e_before << " mm before, " << 1e3 * e_pull << " mm while pulled\n";
+  EXPECT_GT(pulled, 300) << "the pull is not in the log";
+  EXPECT_GT(f_max, 1.0);
+  EXPECT_GT(e_pull, 1e-3) << "the tip did not move";
+  EXPECT_GT(e_pull, 5 * e_before);
+  ASSERT_GT(last + 10, 0);
+  ASSERT_LT(static_cast<size_t>(last) + 10, log.rows.size()) << "released before the end";
+  EXPECT_EQ(log.rows[static_cast<size_t>(last) + 10][body], -1.0) << "not released";
+  EXPECT_EQ(log.rows[static_cast<size_t>(last) + 10][fx], 0.0);
+
+  // The arrow: magenta pixels in the 3D view only while the link is held.
+  ASSERT_EQ(pngs.size(), 2u);
+  std::sort(pngs.begin(), pngs.end());
+  auto magenta = [&](const std::string& path) {
+    Image img;
+    EXPECT_TRUE(img.Load(path));
+    const json& v = held["view"];
+    int n = 0;
+    for (int yy = static_cast<int>(v[1].get<double>()); yy < static_cast<int>(v[3].get<double>());
+         ++yy) {
+      for (int xx = static_cast<int>(v[0].get<double>()); xx < img.w; ++xx) {
+        const unsigned char* p = &img.rgb[(static_cast<size_t>(yy) * static_cast<size_t>(img.w) +
+                                           static_cast<size_t>(xx)) *
+                                          3];
+        if (p[0] > 110 && p[2] > 100 && p[0] > 1.6 * p[1] && p[2] > 1.5 * p[1]) ++n;
+      }
+    }
+    return n;
+  };
+  const int before = magenta(pngs[0]), during = magenta(pngs[1]);
+  std::cout << "magenta arrow pixels: before " << before << ", while pulled " << during << "\n";
+  EXPECT_LT(before, 20);
+  EXPECT_GT(during, 60) << "no arrow drawn";
+}
+
+// Tab hides the panels (the 3D view fills the window) and shows them again.
+TEST_F(GuiWindow, TabHidesAndShowsThePanels) {
+  const pid_t pid = Launch({"--scenario", kSpiral, "--quit-after", "30", "--ui-map", P("map.json"),
+                            "--screenshot", P("s.png")});
+  ASSERT_GT(pid, 0);
+  json m = WaitMap(40);
+  ASSERT_TRUE(m.is_object()) << "no widget map";
+  x_->Sh("xdotool windowfocus " + Win() + " 2>/dev/null");
+  EXPECT_GT(m["view"][0].get<double>(), 100.0) << "the controls are left of the view";
+  Key("Tab");
+  m = WaitFor(5, [](const json& j) { return j["panels_hidden"].get<bool>(); });
+  ASSERT_TRUE(m["panels_hidden"].get<bool>()) << m.dump();
+  EXPECT_EQ(m["view"], json({0.0, 0.0, 1280.0, 800.0}));
+  EXPECT_TRUE(m["widgets"].empty()) << m["widgets"].dump();
+  EXPECT_FALSE(m.contains("panels")) << m["panels"].dump();
+  Key("F12");
+  Sleep(0.8);
+  Key("Tab");
+  m = WaitFor(5, [](const json& j) { return !j["panels_hidden"].get<bool>(); });
+  ASSERT_FALSE(m["panels_hidden"].get<bool>());
+  EXPECT_TRUE(m["widgets"].contains("tab:controller"));
+  EXPECT_GT(m["view"][0].get<double>(), 100.0);
+  Sleep(0.5);
+  x_->Sh("xdotool key ctrl+q");
+  ASSERT_EQ(Wait(pid, 40), 0);
+  // Hidden: where the controls were, the 3D view's background (40, 42, 47) and the floor,
+  // not the panels' (27, 28, 32); shown again (the exit screenshot): the panels.
+  std::string hidden;
+  for (const auto& e : fs::directory_iterator(dir_)) {
+    if (e.path().extension() == ".png" && e.path().filename() != "s.png") hidden = e.path();
+  }
+  ASSERT_FALSE(hidden.empty());
+  Image a, b;
+  ASSERT_TRUE(a.Load(hidden));
+  ASSERT_TRUE(b.Load(P("s.png")));
+  auto panel_bg = [](const Image& img) {
+    int n = 0;
+    for (int y = 300; y < 700; ++y) {
+      for (int x = 0; x < 250; ++x) {
+        const unsigned char* p = &img.rgb[(static_cast<size_t>(y) * static_cast<size_t>(img.w) +
+                                           static_cast<size_t>(x)) *
+                                          3];
+        if (std::abs(p[0] - 27) <= 2 && std::abs(p[1] - 28) <= 2 && std::abs(p[2] - 32) <= 2) ++n;
+      }
+    }
+    return n;
+  };
+  const int n_hidden = panel_bg(a), n_shown = panel_bg(b);
+  std::cout << "panel-background pixels left: hidden " << n_hidden << ", shown " << n_shown << "\n";
+  EXPECT_LT(n_hidden, 2000);
+  EXPECT_GT(n_shown, 20000);
+}
+
+// View > UI scale 2.0 (typed into its slider) at 1024x600: the font is rasterised at twice its
+// size (28 px), every widget of every tab stays inside the window and its panel, the 3D view
+// keeps a share of the window, and the scale is kept in gui.json.
+TEST_F(GuiWindow, UiScaleTwoAt1024x600ClipsNoWidget) {
+  const pid_t pid = Launch({"--scenario", kSpiral, "--size", "1024x600", "--quit-after", "60",
+                            "--ui-map", P("map.json"), "--screenshot", P("s.png")});
+  ASSERT_GT(pid, 0);
+  json m = WaitMap(40);
+  ASSERT_TRUE(m.is_object()) << "no widget map";
+  ASSERT_EQ(m["window_size"], json({1024, 600}));
+  EXPECT_EQ(m["font_px"].get<double>(), 14.0);
+  x_->Sh("xdotool windowfocus " + Win() + " 2>/dev/null");
+  Click(m["widgets"]["menu:view"]);
+  m = WaitFor(5, [](const json& j) { return j["widgets"].contains("ui_scale"); });
+  ASSERT_TRUE(m["widgets"].contains("ui_scale")) << m.dump();
+  const json r = m["widgets"]["ui_scale"];
+  x_->Sh("xdotool mousemove " +
+         std::to_string(static_cast<int>((r[0].get<double>() + r[2].get<double>()) / 2)) + " " +
+         std::to_string(static_cast<int>((r[1].get<double>() + r[3].get<double>()) / 2)));
+  Sleep(0.2);
+  x_->Sh("xdotool keydown ctrl click 1 keyup ctrl");
+  Sleep(0.3);
+  x_->Sh("xdotool key ctrl+a");
+  Sleep(0.1);
+  x_->Sh("xdotool type 2");
+  Sleep(0.1);
+  // Held over a frame or two: ImGui 1.86 polls key state once a frame.
+  x_->Sh("xdotool keydown Return sleep 0.15 keyup Return");
+  m = WaitFor(5, [](const json& j) { return j["ui_scale"].get<double>() == 2.0; });
+  ASSERT_EQ(m["ui_scale"].get<double>(), 2.0) << m.dump();
+  x_->Sh("xdotool keydown Escape sleep 0.15 keyup Escape");
+  m = WaitFor(5, [](const json& j) {
+    return j["font_px"].get<double>() == 28.0 && !j["widgets"].contains("ui_scale");
+  });
+  EXPECT_EQ(m["font_px"].get<double>(), 28.0) << "the font is not rasterised at 2x";
+  // Every tab, and the parts around them.
+  for (const char* tab : {"tab:controller", "tab:disturbances", "tab:scenario", "tab:runs",
+                          "tab:link", "tab:metrics"}) {
+    ASSERT_TRUE(m["widgets"].contains(tab)) << tab << " " << m.dump();
+    Click(m["widgets"][tab]);
+    Sleep(0.8);
+    m = ReadJson(P("map.json"));
+    const std::vector<std::string> bad = ClippedWidgets(m);
+    std::string list;
+    for (const auto& b : bad) list += "\n  " + b;
+    EXPECT_TRUE(bad.empty()) << tab << ": cut off:" << list;
+    std::cout << tab << ": " << m["widgets"].size() << " widgets inside their panels\n";
+  }
+  EXPECT_TRUE(m["widgets"].contains("menu:status"));
+  const json& v = m["view"];
+  const double view_h = v[3].get<double>() - v[1].get<double>();
+  const double view_w = v[2].get<double>() - v[0].get<double>();
+  std::cout << "3D view at 2x: " << view_w << " x " << view_h << " px\n";
+  EXPECT_GT(view_h, 0.2 * 600);
+  EXPECT_GT(view_w, 0.3 * 1024);
+  x_->Sh("xdotool mousemove 800 200 key ctrl+q");
+  ASSERT_EQ(Wait(pid, 40), 0);
+  const json cfg = ReadJson(P("config") + "/gui.json");
+  EXPECT_EQ(cfg["ui_scale"].get<double>(), 2.0) << cfg.dump();
+  Image img;
+  ASSERT_TRUE(img.Load(P("s.png")));
+  EXPECT_EQ(img.w, 1024);
+  EXPECT_EQ(img.h, 600);
+}
+
+// The window's size and position persist: moved and resized in one session (1100x700 at
+// 40, 30), the next one opens the same.
+TEST_F(GuiWindow, WindowSizeAndPositionPersistAcrossARestart) {
+  pid_t pid = Launch({"--scenario", kSpiral, "--size", "1100x700", "--quit-after", "20", "--ui-map",
+                      P("map.json")});
+  ASSERT_GT(pid, 0);
+  json m = WaitMap(40);
+  ASSERT_TRUE(m.is_object()) << "no widget map";
+  EXPECT_EQ(m["window_size"], json({1100, 700}));
+  ASSERT_EQ(x_->Sh("xdotool windowmove " + Win() + " 40 30"), 0);
+  m = WaitFor(5, [](const json& j) { return j["window_pos"] == json({40, 30}); });
+  EXPECT_EQ(m["window_pos"], json({40, 30})) << m.dump();
+  x_->Sh("xdotool windowfocus " + Win() + " 2>/dev/null");
+  Key("ctrl+q");
+  ASSERT_EQ(Wait(pid, 40), 0);
+  const json cfg = ReadJson(P("config") + "/gui.json");
+  ASSERT_TRUE(cfg.is_object());
+  EXPECT_EQ(cfg["window"], json({40, 30, 1100, 700})) << cfg.dump();
+  fs::remove(P("map.json"));
+  pid = Launch({"--scenario", kSpiral, "--quit-after", "20", "--ui-map", P("map.json")});
+  ASSERT_GT(pid, 0);
+  m = WaitMap(40);
+  ASSERT_TRUE(m.is_object()) << "no widget map";
+  std::cout << "restarted: size " << m["window_size"] << " at " << m["window_pos"] << "\n";
+  EXPECT_EQ(m["window_size"], json({1100, 700}));
+  EXPECT_EQ(m["window_pos"], json({40, 30}));
+  EXPECT_EQ(m["display_size"], json({1100.0, 700.0}));
+  x_->Sh("xdotool windowfocus " + Win() + " 2>/dev/null");
+  Key("ctrl+q");
+  ASSERT_EQ(Wait(pid, 40), 0);
 }
 
 }  // namespace
