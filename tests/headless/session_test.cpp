@@ -5,8 +5,12 @@
 #include <gtest/gtest.h>
 
 #include <atomic>
+#include <cmath>
 #include <cstdlib>
+#include <iostream>
 #include <new>
+
+#include "engine/model/dynamics.h"
 
 namespace {
 std::atomic<long> g_allocations{0};
@@ -140,6 +144,62 @@ TEST(Session, RingLogKeepsTheNewestRows) {
   ASSERT_EQ(s.log().rows(), 100u);
   EXPECT_NEAR(s.log().Row(0)[0], 0.150, 1e-12);
   EXPECT_NEAR(s.log().Row(99)[0], 0.249, 1e-12);
+}
+
+}  // namespace
+
+namespace {
+
+// The Ctrl + right-drag spring (issue 9 item 6): a force on a point of the forearm towards a
+// ray, through the plant's external wrench. It is stiffness x the distance to the ray, it is the
+// plant's rho (here without friction and tau_d) on the joints up to the forearm only (J^T F:
+// the wrist joints carry none of it), logged in the record, gone after the release; stepping
+// with it allocates nothing; bad input changes nothing.
+TEST(Session, GrabSpringPullsALinkThroughThePlant) {
+  Session a(Paper({"duration_s=1"}));
+  armlab::sim::Disturbances d = a.disturbances();
+  d.coulomb_Nm.setZero();
+  d.viscous_Nms.setZero();
+  d.tau_amp_Nm.setZero();
+  a.SetDisturbances(d);
+  for (int i = 0; i < 100; ++i) ASSERT_TRUE(a.Step());
+  const int forearm = 3;  // link4 of r7f_arm.urdf: elbow (joint 4) to wrist
+  ASSERT_LT(forearm + 1, a.dof());
+  EXPECT_EQ(a.last().link_body, -1.0);
+  EXPECT_EQ(a.last().rho.cwiseAbs().maxCoeff(), 0.0);
+  const Eigen::Vector3d point(0.0175, -0.13275, 0.0);  // the middle of its link (URDF visual)
+  EXPECT_FALSE(a.SetGrab(a.dof() + 5, point, Eigen::Vector3d::Zero(), Eigen::Vector3d::UnitZ()));
+  EXPECT_FALSE(a.SetGrab(forearm, point, Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero()));
+  EXPECT_FALSE(a.SetGrab(forearm, point, Eigen::Vector3d(NAN, 0, 0), Eigen::Vector3d::UnitZ()));
+  EXPECT_EQ(a.grab_body(), -1);
+  a.SetDisturbance(armlab::sim::DisturbanceField::kGrabStiffness, 400.0);
+  EXPECT_EQ(a.Disturbance(armlab::sim::DisturbanceField::kGrabStiffness), 400.0);
+  // A vertical ray 5 cm beside the forearm's middle (base frame).
+  armlab::ArmData data(a.true_model());
+  armlab::ForwardKinematics(a.true_model(), data, a.last().q);
+  const Eigen::Vector3d origin = data.oMb[forearm] * point + Eigen::Vector3d(0.05, 0.0, 0.0);
+  ASSERT_TRUE(a.SetGrab(forearm, point, origin, Eigen::Vector3d(0, 0, -3)));  // any length
+  EXPECT_EQ(AllocationsDuring(a, 3), 0);
+  const armlab::sim::Sample& x = a.last();
+  EXPECT_EQ(x.link_body, forearm);
+  Eigen::Vector3d to_ray = origin - x.p_link_m;
+  to_ray.z() = 0.0;  // the nearest point of a vertical ray
+  EXPECT_LT((x.f_link_N - 400.0 * to_ray).norm(), 1e-9) << x.f_link_N.transpose();
+  EXPECT_GT(x.f_link_N.norm(), 15.0);
+  std::cout << "rho of the pull: " << x.rho.transpose() << "\n";
+  EXPECT_GT(x.rho.head(forearm + 1).cwiseAbs().maxCoeff(), 0.5);
+  EXPECT_LT(x.rho.tail(a.dof() - forearm - 1).cwiseAbs().maxCoeff(), 1e-12);
+  // The log row has it in the f_ext_link columns.
+  const double* row = a.log().Row(a.log().rows() - 1);
+  ASSERT_GE(a.layout().Column("f_ext_link_x_N"), 0);
+  EXPECT_EQ(row[a.layout().Column("f_ext_link_x_N")], x.f_link_N.x());
+  EXPECT_EQ(row[a.layout().Column("ext_link_body")], forearm);
+  a.ReleaseGrab();
+  ASSERT_TRUE(a.Step());
+  EXPECT_EQ(a.last().link_body, -1.0);
+  EXPECT_EQ(a.last().f_link_N, Eigen::Vector3d::Zero());
+  ASSERT_TRUE(a.Step());
+  EXPECT_EQ(a.last().rho.cwiseAbs().maxCoeff(), 0.0);
 }
 
 }  // namespace
