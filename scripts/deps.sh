@@ -15,7 +15,7 @@ PKGS=(
   clang-format ccache
   clang libclang-rt-14-dev
   xvfb xauth xdotool x11-utils x11-xkb-utils xkb-data xfonts-base imagemagick mesa-utils
-  libgl1-mesa-dri fonts-dejavu-core
+  libgl1-mesa-dri fonts-dejavu-core optipng
 )
 missing=()
 for p in "${PKGS[@]}"; do
