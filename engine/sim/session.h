@@ -318,6 +318,9 @@ class Session {
   } grab_;
   void UpdateTipForce();
   Metrics metrics_;
+  // Samples of the path for the learning block's path errors (learning.h).
+  static constexpr int kLearningPathSamples = 100;
+  LearningPath LearningPathOf(int count) const;
   LearningTracker learning_;
   std::vector<Pass> passes_;
   Sample sample_;
