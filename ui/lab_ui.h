@@ -17,6 +17,7 @@
 #include "ui/run_history.h"
 #include "ui/scope.h"
 #include "ui/snapshot.h"
+#include "ui/tune_view.h"
 #include "ui/viewport.h"
 
 namespace armlab::ui {
@@ -91,6 +92,9 @@ class LabUi {
   const LinkView& link_view() const;  // what the Robot link tab draws
   // The robot link's loop (app/gui/link_loop.h); none: the link tab says it is not built.
   void SetLinkChannel(LinkChannel* channel);
+  // The background gain tuning (app/gui/tune_worker.h); none: the Tune section says so.
+  void SetTuneChannel(TuneChannel* channel) { tune_ = channel; }
+  const TuneView& tune_view() const { return tune_view_; }  // as the Tune section last drew it
 
  private:
   std::string model_note_;  // e.g. "no meshes: 8 links drawn as capsules"
@@ -129,6 +133,7 @@ class LabUi {
   void ApplySavedGains(const std::string& controller);
   bool SaveGainSet(const std::string& path, std::string* error) const;
   bool LoadGainSet(const std::string& path, std::string* error);
+  void DrawTune();  // the Controller tab's Tune section
 
   std::shared_ptr<const ArmModel> model_;
   std::unique_ptr<ArmData> data_;
@@ -204,6 +209,14 @@ class LabUi {
   std::vector<std::string> scenario_files_;
   std::string gains_message_;
   std::unique_ptr<LinkPanel> link_;
+
+  // Tune section: the worker's view, the gains ticked per controller, budget, run length.
+  TuneChannel* tune_ = nullptr;
+  TuneView tune_view_;
+  std::map<std::string, std::map<std::string, bool>> tune_pick_;
+  int tune_budget_ = 30;
+  double tune_duration_s_ = 0.0;  // 0: the scenario's
+  std::string tune_message_;
 };
 
 }  // namespace armlab::ui

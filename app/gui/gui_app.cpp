@@ -9,6 +9,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
@@ -21,6 +22,7 @@
 #include "app/command.h"
 #include "app/gui/link_loop.h"
 #include "app/gui/sim_loop.h"
+#include "app/gui/tune_worker.h"
 #include "engine/sim/scenario.h"
 #include "ui/gl.h"
 #include "ui/lab_ui.h"
@@ -177,6 +179,20 @@ nlohmann::json DisplayJson(const ui::LabUi& lab, const ui::Snapshot& snap) {
     link["gap_joint_max_rad"].push_back(l.gap.max[j]);
   }
   d["link"] = link;
+  // The Controller tab's Tune section: the background tuning's progress as drawn.
+  const ui::TuneView& tv = lab.tune_view();
+  auto finite = [](double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(); };
+  d["tune"] = {{"run", tv.run},
+               {"running", tv.running},
+               {"done", tv.done},
+               {"evaluations", tv.evaluations},
+               {"budget", tv.budget},
+               {"names", tv.names},
+               {"best_objective", finite(tv.best_objective)},
+               {"default_objective", finite(tv.default_objective)},
+               {"elapsed_s", tv.elapsed_s},
+               {"gains_file", tv.gains_file},
+               {"message", tv.message}};
   return d;
 }
 
@@ -282,6 +298,10 @@ int RunGui(const GuiOptions& opt) {
       [&loop] { return loop.LastCompletedRun(); });
   link_loop.Start();
   lab.SetLinkChannel(&link_loop);
+  // Background gain tuning (the Controller tab's Tune section), on its own copy of the scenario.
+  TuneWorker tune_worker;
+  tune_worker.Start();
+  lab.SetTuneChannel(&tune_worker);
   double startup_cpu_s = 0;  // process CPU before the first frame (window, fonts, shaders)
   {
     rusage ru{};
@@ -427,6 +447,8 @@ int RunGui(const GuiOptions& opt) {
   }
   const double wall = std::chrono::duration<double>(Clock::now() - t_start).count();
   lab.SetLinkChannel(nullptr);
+  lab.SetTuneChannel(nullptr);
+  tune_worker.Stop();
   link_loop.Stop();
   loop.Stop();
   lab.SaveConfig();

@@ -4,7 +4,8 @@ file(GLOB ARMLAB_SIM_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp
 if(ARMLAB_SIM_SOURCES AND TARGET armlab_plant AND TARGET armlab_control)
   add_library(armlab_sim ${ARMLAB_SIM_SOURCES})
   target_link_libraries(armlab_sim PUBLIC armlab_model armlab_control
-                                   PRIVATE armlab_plant nlohmann_json::nlohmann_json)
+                                   PRIVATE armlab_plant nlohmann_json::nlohmann_json
+                                           PkgConfig::NLOPT)  # tune.cpp
   target_compile_definitions(armlab_sim PRIVATE ARMLAB_SOURCE_DIR="${ARMLAB_SOURCE_DIR}")
   armlab_warnings(armlab_sim)
 endif()

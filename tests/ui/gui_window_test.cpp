@@ -8,6 +8,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <array>
 #include <chrono>
 #include <cmath>
@@ -843,6 +844,202 @@ TEST_F(GuiWindow, RealArmExecuteShowsTheGapSimulatedMeasured) {
   int tip = 0;
   for (const auto& c : kAxis) tip += img.Trace(shown["widgets"]["link_scope_tip"], kScopeBg, c);
   EXPECT_GT(tip, 100);
+}
+
+// Issue 13: `armlab tune` headless on a short run with a tiny budget, then its gains.json loaded
+// through the Controller tab (its path typed, Load gains clicked): every gain the controller
+// runs (the map's acknowledged values, the state dump's) is the file's value.
+TEST_F(GuiWindow, TuneOutputLoadsIntoTheController) {
+  const pid_t tune = Spawn({ARMLAB_EXE, "tune", "--scenario", kSpiral, "--set", "duration_s=0.5",
+                            "--params", "lambda,kv,ndo_c", "--budget", "4", "--out", P("tune")},
+                           {}, P("tune.log"));
+  ASSERT_GT(tune, 0);
+  ASSERT_EQ(Wait(tune, 120), 0) << ReadFile(P("tune.log"));
+  const std::string file = P("tune") + "/gains.json";
+  const json tuned = ReadJson(file);
+  ASSERT_TRUE(tuned.is_object() && tuned.contains("gains")) << ReadFile(file);
+
+  const pid_t pid = Launch({"--scenario", kSpiral, "--quit-after", "60", "--ui-map", P("map.json"),
+                            "--dump-state", P("d.json")});
+  ASSERT_GT(pid, 0);
+  json m = WaitMap(40);
+  ASSERT_TRUE(m.is_object()) << "no widget map";
+  x_->Sh("xdotool windowfocus " + Win() + " 2>/dev/null");
+  Click(m["widgets"]["tab:controller"]);
+  m = WaitFor(5, [](const json& j) { return j["widgets"].contains("load_gains"); });
+  ASSERT_TRUE(m["widgets"].contains("gains_path")) << m.dump();
+  // The tuned file differs from what the controller runs before the load (else nothing shows).
+  int differ = 0;
+  for (const auto& [name, value] : tuned["gains"].items()) {
+    ASSERT_TRUE(m["params"].contains(name)) << name;
+    differ += m["params"][name][0].get<double>() != value.get<double>();
+  }
+  ASSERT_GT(differ, 0) << "the tuned gains equal the defaults: " << tuned.dump();
+  Click(m["widgets"]["gains_path"]);
+  // Ctrl+A held over a few frames (ImGui polls the keys once a frame), then the path.
+  x_->Sh("xdotool keydown ctrl keydown a sleep 0.15 keyup a keyup ctrl");
+  Sleep(0.1);
+  x_->Sh("xdotool type --delay 20 '" + file + "'");
+  Sleep(0.3);
+  Click(m["widgets"]["load_gains"]);
+  auto all_loaded = [&tuned](const json& j) {
+    for (const auto& [name, value] : tuned["gains"].items()) {
+      if (!j["params"].contains(name) || j["params"][name][0].get<double>() != value.get<double>())
+        return false;
+    }
+    return true;
+  };
+  m = WaitFor(10, all_loaded);
+  EXPECT_TRUE(all_loaded(m)) << "shown: " << m["params"].dump() << "\nfile: " << tuned.dump();
+  x_->Sh("xdotool mousemove 800 200");
+  Sleep(0.3);
+  x_->Sh("xdotool key ctrl+q");
+  ASSERT_EQ(Wait(pid, 40), 0);
+  const json d = ReadJson(P("d.json"));
+  ASSERT_TRUE(d.is_object());
+  EXPECT_EQ(d["controller"], tuned["controller"]);
+  for (const auto& [name, value] : tuned["gains"].items()) {
+    EXPECT_EQ(d["gains"][name].get<double>(), value.get<double>()) << name;
+  }
+  std::cout << "loaded " << tuned["gains"].size() << " gains of " << file << " (lambda "
+            << tuned["gains"]["lambda"] << ", kv " << tuned["gains"]["kv"] << ", ndo_c "
+            << tuned["gains"]["ndo_c"] << ")\n";
+}
+
+// Issue 13: the Controller tab's Tune section runs a small tuning in the background: progress
+// (evaluations done / budget) advances while the frames and the simulation go on, the best gains
+// land in the settings folder as a gain set the chooser lists, and Apply loads them.
+TEST_F(GuiWindow, BackgroundTuningKeepsTheLoopRunning) {
+  const pid_t pid = Launch({"--scenario", kSpiral, "--quit-after", "150", "--ui-map", P("map.json"),
+                            "--dump-state", P("d.json")});
+  ASSERT_GT(pid, 0);
+  json m = WaitMap(40);
+  ASSERT_TRUE(m.is_object()) << "no widget map";
+  x_->Sh("xdotool windowfocus " + Win() + " 2>/dev/null");
+  Click(m["widgets"]["tab:controller"]);
+  m = WaitFor(5, [](const json& j) { return j["widgets"].contains("tune_header"); });
+  ASSERT_TRUE(m["widgets"].contains("tune_header")) << m.dump();
+  Click(m["widgets"]["tune_header"]);
+  m = WaitFor(5, [](const json& j) { return j["widgets"].contains("tune_start"); });
+  ASSERT_TRUE(m["widgets"].contains("tune_budget")) << m.dump();
+  // The gains to tune: open their list, untick kv (lambda, kv and ndo_c are ticked at first),
+  // close it again.
+  Click(m["widgets"]["tune_gains"]);
+  m = WaitFor(5, [](const json& j) { return j["widgets"].contains("tune_gain:kv"); });
+  ASSERT_TRUE(m["widgets"].contains("tune_gain:kv")) << m.dump();
+  Sleep(0.5);  // a map of a later frame: a table lays its columns out on its first frame
+  m = ReadJson(P("map.json"));
+  EXPECT_TRUE(m["widgets"].contains("tune_gain:eps_n")) << m.dump();
+  EXPECT_FALSE(m["widgets"].contains("tune_gain:ndo_on")) << "a switch is not a tunable gain";
+  Click(m["widgets"]["tune_gain:kv"]);
+  Click(m["widgets"]["tune_gains"]);
+  m = WaitFor(5, [](const json& j) { return !j["widgets"].contains("tune_gain:kv"); });
+  // The budget: a few evaluations (typed into the field at its left end).
+  const json& b = m["widgets"]["tune_budget"];
+  const int budget = 6;
+  x_->Sh("xdotool mousemove " + std::to_string(static_cast<int>(b[0].get<double>()) + 12) + " " +
+         std::to_string(static_cast<int>((b[1].get<double>() + b[3].get<double>()) / 2)));
+  Sleep(0.15);
+  x_->Sh("xdotool click 1");  // the number field selects all on a click
+  Sleep(0.2);
+  x_->Sh("xdotool type " + std::to_string(budget));
+  x_->Sh("xdotool key Return");
+  Sleep(0.3);
+  Click(m["widgets"]["tune_start"]);
+  m = WaitFor(10, [](const json& j) { return j["display"]["tune"]["running"].get<bool>(); });
+  ASSERT_TRUE(m["display"]["tune"]["running"].get<bool>()) << m.dump();
+  EXPECT_EQ(m["display"]["tune"]["budget"].get<int>(), budget) << m["display"]["tune"].dump();
+  EXPECT_EQ(m["display"]["tune"]["names"], json({"lambda", "ndo_c"}));
+  const json start_gains = m["params"];  // what the controller runs: the tuning starts there
+  // While it runs: the progress, the frames and the simulation time, every map (~4 per second).
+  std::vector<json> seen;
+  const auto t0 = std::chrono::steady_clock::now();
+  for (;;) {
+    const json j = ReadJson(P("map.json"));
+    if (j.is_object() && j.contains("display")) {
+      if (!j["display"]["tune"]["running"].get<bool>()) {
+        m = j;
+        break;
+      }
+      if (seen.empty() || j["frames"] != seen.back()["frames"]) seen.push_back(j);
+    }
+    ASSERT_LT(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(), 120)
+        << "the tuning did not end: " << j.dump();
+    Sleep(0.1);
+  }
+  ASSERT_GE(seen.size(), 2u) << "the tuning ended before two maps were written while it ran";
+  std::vector<int> evals;
+  double sim_s = 0;  // simulated seconds while tuning (the spiral loops: a new run restarts t)
+  for (size_t i = 0; i < seen.size(); ++i) {
+    const json& d = seen[i]["display"];
+    evals.push_back(d["tune"]["evaluations"].get<int>());
+    if (i == 0) continue;
+    const json& p = seen[i - 1]["display"];
+    sim_s += d["run_id"] == p["run_id"] ? d["t"].get<double>() - p["t"].get<double>()
+                                        : d["t"].get<double>();
+  }
+  const double wall = seen.back()["display"]["tune"]["elapsed_s"].get<double>() -
+                      seen.front()["display"]["tune"]["elapsed_s"].get<double>();
+  const int frames = seen.back()["frames"].get<int>() - seen.front()["frames"].get<int>();
+  std::cout << "while tuning: " << seen.size() << " maps over " << wall << " s, " << frames
+            << " frames (" << frames / std::max(wall, 1e-9) << " fps), " << sim_s
+            << " s simulated (" << sim_s / std::max(wall, 1e-9) << " x real time); evaluations";
+  for (int e : evals) std::cout << " " << e;
+  std::cout << "\n";
+  EXPECT_TRUE(std::is_sorted(evals.begin(), evals.end()));
+  EXPECT_LT(evals.front(), evals.back()) << "no progress shown while tuning";
+  EXPECT_GT(frames, 0);
+  EXPECT_GT(wall, 0.0);
+  EXPECT_GT(sim_s, 0.0) << "the simulation stood still while tuning";
+  // Done: the gain set in the settings folder, the best gains the panel showed.
+  const json& tv = m["display"]["tune"];
+  ASSERT_TRUE(tv["done"].get<bool>()) << tv.dump();
+  EXPECT_LE(tv["evaluations"].get<int>(), budget);
+  EXPECT_LE(tv["best_objective"].get<double>(), tv["default_objective"].get<double>());
+  const std::string file = P("config") + "/gains_tuned_rbf_ndo.json";
+  EXPECT_EQ(tv["gains_file"].get<std::string>(), file);
+  const json tuned = ReadJson(file);
+  ASSERT_TRUE(tuned.is_object() && tuned.contains("gains")) << ReadFile(file);
+  EXPECT_EQ(tuned["tuned"]["objective"].get<double>(), tv["best_objective"].get<double>());
+  EXPECT_EQ(tuned["tuned"]["default_objective"].get<double>(),
+            tv["default_objective"].get<double>());
+  EXPECT_EQ(tuned["tuned"]["params"], "lambda,ndo_c");
+  for (const auto& [name, value] : tuned["gains"].items()) {  // untuned: as they were
+    if (name != "lambda" && name != "ndo_c") {
+      EXPECT_EQ(value.get<double>(), start_gains[name][0].get<double>()) << name;
+    }
+  }
+  m = WaitFor(5, [](const json& j) { return j["widgets"].contains("tune_apply"); });
+  ASSERT_TRUE(m["widgets"].contains("tune_apply")) << m.dump();
+  // The chooser lists it beside the default and paper sets.
+  Click(m["widgets"]["gain_set"]);
+  m = WaitFor(5, [](const json& j) {
+    return j["widgets"].contains("gain_set_file:gains_tuned_rbf_ndo.json");
+  });
+  EXPECT_TRUE(m["widgets"].contains("gain_set_file:gains_tuned_rbf_ndo.json")) << m.dump();
+  Click(m["widgets"]["gain_set"]);  // closes the list
+  m = WaitFor(5, [](const json& j) {
+    return !j["widgets"].contains("gain_set_file:gains_tuned_rbf_ndo.json");
+  });
+  Click(m["widgets"]["tune_apply"]);
+  auto all_applied = [&tuned](const json& j) {
+    for (const auto& [name, value] : tuned["gains"].items()) {
+      if (!j["params"].contains(name) || j["params"][name][0].get<double>() != value.get<double>())
+        return false;
+    }
+    return true;
+  };
+  m = WaitFor(10, all_applied);
+  EXPECT_TRUE(all_applied(m)) << "shown: " << m["params"].dump() << "\nfile: " << tuned.dump();
+  x_->Sh("xdotool mousemove 800 200");
+  Sleep(0.3);
+  x_->Sh("xdotool key ctrl+q");
+  ASSERT_EQ(Wait(pid, 40), 0);
+  const json d = ReadJson(P("d.json"));
+  ASSERT_TRUE(d.is_object());
+  for (const auto& [name, value] : tuned["gains"].items()) {
+    EXPECT_EQ(d["gains"][name].get<double>(), value.get<double>()) << name;
+  }
 }
 
 }  // namespace
