@@ -18,10 +18,13 @@ struct Result {
   std::string output;  // stdout and stderr
 };
 
-inline Result Armlab(const std::string& args) {
-  const std::string cmd = std::string("'") + ARMLAB_EXE + "' " + args + " 2>&1";
+// Runs a shell command line, stdout and stderr captured; timeout_s > 0 bounds it with
+// `timeout` (exit code 124 on a hang).
+inline Result Shell(const std::string& cmd, int timeout_s = 0) {
+  const std::string bounded =
+      (timeout_s > 0 ? "timeout " + std::to_string(timeout_s) + " " : std::string()) + cmd;
   Result r;
-  FILE* p = popen(cmd.c_str(), "r");
+  FILE* p = popen((bounded + " 2>&1").c_str(), "r");
   if (!p) return r;
   char buf[4096];
   while (size_t n = fread(buf, 1, sizeof buf, p)) r.output.append(buf, n);
@@ -30,14 +33,27 @@ inline Result Armlab(const std::string& args) {
   return r;
 }
 
-inline std::string Scenario(const std::string& name) {
-  return std::string(ARMLAB_SOURCE_DIR) + "/assets/scenarios/" + name;
+inline std::string Exe() { return std::string("'") + ARMLAB_EXE + "'"; }
+
+inline Result Armlab(const std::string& args, int timeout_s = 0) {
+  return Shell(Exe() + " " + args, timeout_s);
 }
+
+inline std::string Asset(const std::string& name) {
+  return std::string(ARMLAB_SOURCE_DIR) + "/assets/" + name;
+}
+
+inline std::string Scenario(const std::string& name) { return Asset("scenarios/" + name); }
+
+// The test binary's temp folder: CLI_TEST_TMP, or the headless tests' HEADLESS_TEST_TMP.
+#ifndef CLI_TEST_TMP
+#define CLI_TEST_TMP HEADLESS_TEST_TMP
+#endif
 
 // A fresh directory per test under the build tree's temp folder.
 inline std::string TempDir(const std::string& name) {
   namespace fs = std::filesystem;
-  const fs::path dir = fs::path(HEADLESS_TEST_TMP) / name;
+  const fs::path dir = fs::path(CLI_TEST_TMP) / name;
   fs::remove_all(dir);
   fs::create_directories(dir);
   return dir.string();
@@ -48,6 +64,13 @@ inline std::string Read(const std::string& path) {
   std::stringstream ss;
   ss << in.rdbuf();
   return ss.str();
+}
+
+// Writes `text` to DIR/NAME; returns the path.
+inline std::string Write(const std::string& dir, const std::string& name, const std::string& text) {
+  const std::string path = dir + "/" + name;
+  std::ofstream(path, std::ios::binary) << text;
+  return path;
 }
 
 inline nlohmann::json ReadJson(const std::string& path) {

@@ -15,56 +15,25 @@
 #include <sstream>
 #include <string>
 
+#include "cli_util.h"
 #include "engine/model/dynamics.h"
 #include "engine/model/model.h"
 
 namespace {
 
 namespace fs = std::filesystem;
+using armlab::test::Asset;
+using armlab::test::Exe;
+using armlab::test::Read;
+using armlab::test::Result;
+using armlab::test::Write;
 
-struct Result {
-  int exit_code = -1;
-  std::string output;  // stdout and stderr
-};
+// `timeout 120` bounds every reproducer (exit 124 on a hang).
+constexpr int kBound = 120;
+Result Shell(const std::string& cmd) { return armlab::test::Shell(cmd, kBound); }
+Result Armlab(const std::string& args) { return armlab::test::Armlab(args, kBound); }
 
-// Runs a shell command line; `timeout 120` bounds every reproducer (exit 124 on a hang).
-Result Shell(const std::string& cmd) {
-  Result r;
-  FILE* p = popen(("timeout 120 " + cmd + " 2>&1").c_str(), "r");
-  if (!p) return r;
-  char buf[4096];
-  while (size_t n = fread(buf, 1, sizeof buf, p)) r.output.append(buf, n);
-  const int status = pclose(p);
-  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  return r;
-}
-
-std::string Exe() { return std::string("'") + ARMLAB_EXE + "'"; }
-Result Armlab(const std::string& args) { return Shell(Exe() + " " + args); }
-
-std::string Asset(const std::string& name) {
-  return std::string(ARMLAB_SOURCE_DIR) + "/assets/" + name;
-}
-
-std::string TempDir(const std::string& name) {
-  const fs::path dir = fs::path(HEADLESS_TEST_TMP) / ("robust_" + name);
-  fs::remove_all(dir);
-  fs::create_directories(dir);
-  return dir.string();
-}
-
-std::string Write(const std::string& dir, const std::string& name, const std::string& text) {
-  const std::string path = dir + "/" + name;
-  std::ofstream(path, std::ios::binary) << text;
-  return path;
-}
-
-std::string Read(const std::string& path) {
-  std::ifstream in(path);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
+std::string TempDir(const std::string& name) { return armlab::test::TempDir("robust_" + name); }
 
 bool Has(const Result& r, const std::string& s) { return r.output.find(s) != std::string::npos; }
 

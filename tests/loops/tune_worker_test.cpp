@@ -1,10 +1,12 @@
-// The GUI's background gain tuning without a window (app/gui/tune_worker.h), driven as the Tune
-// section drives it: a TuneCommand in, the TuneView polled as once a frame. Also runs under
-// ThreadSanitizer (the worker thread against the polling one).
+// The optimiser core (engine/sim/tune.h) on a known objective, and the GUI's background gain
+// tuning without a window (app/gui/tune_worker.h), driven as the Tune section drives it: a
+// TuneCommand in, the TuneView polled as once a frame. Also runs under ThreadSanitizer (the
+// worker thread against the polling one).
 #include "app/gui/tune_worker.h"
 
 #include <gtest/gtest.h>
 
+#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <filesystem>
@@ -15,6 +17,7 @@
 #include "engine/sim/scenario.h"
 #include "engine/sim/session.h"
 #include "engine/sim/study.h"
+#include "engine/sim/tune.h"
 
 namespace armlab::gui {
 namespace {
@@ -58,6 +61,97 @@ std::string Out(const std::string& name) {
   return (dir / name).string();
 }
 
+// The optimiser core (engine/sim/tune.h) on a known bowl: J = (log10 a - 0.5)^2 + (b - 0.3)^2
+// + 1e-4, a on a log scale over [0.1, 10], b linear over [-1, 1].
+sim::TuneSpec Bowl(int budget) {
+  sim::GainRange a{"a", 1.0, 0.1, 10.0, true, "", control::ParamKind::kReal};
+  sim::GainRange b{"b", 0.0, -1.0, 1.0, false, "", control::ParamKind::kReal};
+  sim::TuneSpec spec;
+  spec.dims = sim::TuneDims({a, b}, {"a", "b"}, "bowl");
+  spec.budget = budget;
+  return spec;
+}
+sim::TuneEval BowlEval(const std::vector<double>& x) {
+  sim::TuneEval e;
+  e.objective = std::pow(std::log10(x[0]) - 0.5, 2) + std::pow(x[1] - 0.3, 2) + 1e-4;
+  return e;
+}
+
+TEST(Tune, FindsTheBottomOfABowlAndReportsEachEvaluation) {
+  const sim::TuneSpec spec = Bowl(60);
+  EXPECT_TRUE(spec.dims[0].log);
+  EXPECT_FALSE(spec.dims[1].log);
+  int reports = 0;
+  const sim::TuneResult r = sim::Tune(
+      spec, [](const std::vector<double>& x, size_t) { return BowlEval(x); },
+      [&](const sim::TuneProgress& p) {
+        ++reports;
+        EXPECT_LE(p.best_objective, p.default_objective);
+        EXPECT_EQ(p.budget, 60);
+      });
+  ASSERT_FALSE(r.history.empty());
+  EXPECT_FALSE(r.cancelled);
+  EXPECT_TRUE(r.error.empty()) << r.error;
+  EXPECT_EQ(r.Default().gains, (std::vector<double>{1.0, 0.0}));
+  EXPECT_GE(reports, static_cast<int>(r.history.size()));
+  // From J = 0.25 + 0.09 at (1, 0) to within 1e-6 of the floor.
+  EXPECT_LT(r.Best().objective, 1e-4 + 1e-6) << r.stop;
+  EXPECT_NEAR(std::log10(r.Best().gains[0]), 0.5, 1e-3);
+  EXPECT_NEAR(r.Best().gains[1], 0.3, 1e-3);
+  const sim::GainSet gs =
+      sim::TunedGainSet("bowl", {spec.dims[0].gain, spec.dims[1].gain}, spec.dims, r.Best());
+  ASSERT_EQ(gs.gains.size(), 2u);
+  EXPECT_EQ(gs.gains[0].second, r.Best().gains[0]);
+}
+
+TEST(Tune, CancelStopsBeforeTheNextEvaluation) {
+  std::atomic<bool> cancel{false};
+  size_t calls = 0, after_cancel = 0;
+  const sim::TuneResult r = sim::Tune(
+      Bowl(60),
+      [&](const std::vector<double>& x, size_t) {
+        ++calls;
+        after_cancel += cancel ? 1 : 0;
+        return BowlEval(x);
+      },
+      [&](const sim::TuneProgress& p) {
+        if (p.evaluations >= 3) cancel = true;
+      },
+      &cancel);
+  EXPECT_TRUE(r.cancelled);
+  EXPECT_EQ(r.stop, "cancelled");
+  EXPECT_EQ(after_cancel, 0u);
+  EXPECT_LE(calls, 4u);
+  EXPECT_EQ(r.history.size(), calls);
+}
+
+TEST(Tune, AnEvaluatorErrorStopsTheRunAndIsReported) {
+  const sim::TuneResult r = sim::Tune(Bowl(60), [](const std::vector<double>& x, size_t k) {
+    if (k == 2) throw std::runtime_error("interrupted");
+    return BowlEval(x);
+  });
+  EXPECT_EQ(r.error, "interrupted");
+  EXPECT_EQ(r.stop, "stopped: interrupted");
+  EXPECT_EQ(r.history.size(), 2u);
+}
+
+TEST(Tune, BadGainListsAreRefusedByName) {
+  sim::GainRange on{"on", 1.0, 0.0, 1.0, false, "", control::ParamKind::kBool};
+  sim::GainRange a{"a", 1.0, 0.1, 10.0, true, "", control::ParamKind::kReal};
+  auto message = [&](const std::vector<std::string>& names) {
+    try {
+      sim::TuneDims({on, a}, names, "c");
+    } catch (const sim::ScenarioError& e) {
+      return std::string(e.what());
+    }
+    return std::string();
+  };
+  EXPECT_NE(message({"zeta"}).find("has no gain 'zeta' (its gains: on, a)"), std::string::npos);
+  EXPECT_NE(message({"a", "a"}).find("a is given twice"), std::string::npos);
+  EXPECT_NE(message({"on"}).find("not a real-valued gain"), std::string::npos);
+  EXPECT_NE(message({}).find("expected a comma-separated list"), std::string::npos);
+}
+
 // The run ends within its budget, the progress only grows, and the gain-set file it writes
 // holds the best gains: a fresh headless run with that file scores the reported best J exactly.
 TEST(TuneWorker, RunsInTheBackgroundAndWritesTheBestGains) {
@@ -65,12 +159,13 @@ TEST(TuneWorker, RunsInTheBackgroundAndWritesTheBestGains) {
   w.Start();
   const std::string out = Out("gains_tuned.json");
   const int budget = 4;
+  const ui::TuneCommand second = StartCommand(Out("gains_second.json"), budget);
   w.Post(StartCommand(out, budget));
   ui::TuneView v;
   w.CopyView(&v);
   EXPECT_TRUE(v.running);
   // A second start while it runs is refused, not queued.
-  w.Post(StartCommand(Out("gains_second.json"), budget));
+  w.Post(second);
   std::vector<int> seen;
   ASSERT_TRUE(WaitView(
       w, &v, [](const ui::TuneView& x) { return !x.running; }, 300, &seen))
@@ -84,7 +179,8 @@ TEST(TuneWorker, RunsInTheBackgroundAndWritesTheBestGains) {
   EXPECT_LE(v.best_objective, v.default_objective);
   EXPECT_GT(v.elapsed_s, 0.0);
   EXPECT_EQ(v.message.rfind("done: ", 0), 0u) << v.message;
-  EXPECT_FALSE(fs::exists(Out("gains_second.json")));
+  EXPECT_EQ(v.run, 1u) << "the second start was taken";
+  EXPECT_FALSE(fs::exists(second.out));
   ASSERT_EQ(v.names.size(), 2u);
   ASSERT_EQ(v.best_gains.size(), 2u);
 

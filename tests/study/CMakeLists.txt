@@ -6,7 +6,7 @@ if(TARGET armlab_sim)
   target_link_libraries(armlab_study_tests PRIVATE armlab_sim nlohmann_json::nlohmann_json
                                            GTest::gtest_main)
   target_compile_definitions(armlab_study_tests PRIVATE ARMLAB_EXE="$<TARGET_FILE:armlab>"
-                             STUDY_TEST_TMP="${CMAKE_CURRENT_BINARY_DIR}/tmp")
+                             CLI_TEST_TMP="${CMAKE_CURRENT_BINARY_DIR}/tmp")
   add_dependencies(armlab_study_tests armlab)
   armlab_warnings(armlab_study_tests)
   armlab_discover_tests(armlab_study_tests LABELS headless cli slow

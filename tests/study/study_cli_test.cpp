@@ -21,46 +21,16 @@
 #include <thread>
 #include <vector>
 
+#include "tests/headless/cli_util.h"
+
 extern char** environ;
 
 namespace {
 
 namespace fs = std::filesystem;
+using namespace armlab::test;
 
-struct Result {
-  int exit_code = -1;
-  std::string output;  // stdout and stderr
-};
-
-Result Armlab(const std::string& args) {
-  const std::string cmd = std::string("'") + ARMLAB_EXE + "' " + args + " 2>&1";
-  Result r;
-  FILE* p = popen(cmd.c_str(), "r");
-  if (!p) return r;
-  char buf[4096];
-  while (size_t n = fread(buf, 1, sizeof buf, p)) r.output.append(buf, n);
-  const int status = pclose(p);
-  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  return r;
-}
-
-std::string Spiral() {
-  return std::string(ARMLAB_SOURCE_DIR) + "/assets/scenarios/paper_spiral.json";
-}
-
-std::string TempDir(const std::string& name) {
-  const fs::path dir = fs::path(STUDY_TEST_TMP) / name;
-  fs::remove_all(dir);
-  fs::create_directories(dir);
-  return dir.string();
-}
-
-std::string Read(const std::string& path) {
-  std::ifstream in(path);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
+std::string Spiral() { return Scenario("paper_spiral.json"); }
 
 std::vector<std::string> Lines(const std::string& text) {
   std::vector<std::string> out;
@@ -90,8 +60,6 @@ std::vector<std::map<std::string, std::string>> ReadPoints(const std::string& pa
   }
   return rows;
 }
-
-nlohmann::json ReadJson(const std::string& path) { return nlohmann::json::parse(Read(path)); }
 
 // A 2 x 2 grid: 4 points, points.csv with the metrics of each point's metrics.json (exact),
 // summary.md with percentiles and the best point, and a heat map of 4 cells.

@@ -288,6 +288,30 @@ class GuiWindow : public ::testing::Test {
     Sleep(0.1);
     ASSERT_EQ(x_->Sh("xdotool key " + key), 0);
   }
+  // Every gain of a gain-set file (its JSON) is what the controller runs: the map's acknowledged
+  // values (polled), then after Ctrl+Q the state dump's (--dump-state d.json).
+  void ExpectControllerRuns(const json& set, pid_t pid) {
+    auto all = [&set](const json& j) {
+      for (const auto& [name, value] : set["gains"].items()) {
+        if (!j["params"].contains(name) ||
+            j["params"][name][0].get<double>() != value.get<double>())
+          return false;
+      }
+      return true;
+    };
+    const json m = WaitFor(10, all);
+    EXPECT_TRUE(all(m)) << "shown: " << m["params"].dump() << "\nfile: " << set.dump();
+    x_->Sh("xdotool mousemove 800 200");
+    Sleep(0.3);
+    x_->Sh("xdotool key ctrl+q");
+    ASSERT_EQ(Wait(pid, 40), 0);
+    const json d = ReadJson(P("d.json"));
+    ASSERT_TRUE(d.is_object());
+    EXPECT_EQ(d["controller"], set["controller"]);
+    for (const auto& [name, value] : set["gains"].items()) {
+      EXPECT_EQ(d["gains"][name].get<double>(), value.get<double>()) << name;
+    }
+  }
   fs::path dir_;
   std::unique_ptr<Xvfb> x_;
 };
@@ -882,25 +906,7 @@ TEST_F(GuiWindow, TuneOutputLoadsIntoTheController) {
   x_->Sh("xdotool type --delay 20 '" + file + "'");
   Sleep(0.3);
   Click(m["widgets"]["load_gains"]);
-  auto all_loaded = [&tuned](const json& j) {
-    for (const auto& [name, value] : tuned["gains"].items()) {
-      if (!j["params"].contains(name) || j["params"][name][0].get<double>() != value.get<double>())
-        return false;
-    }
-    return true;
-  };
-  m = WaitFor(10, all_loaded);
-  EXPECT_TRUE(all_loaded(m)) << "shown: " << m["params"].dump() << "\nfile: " << tuned.dump();
-  x_->Sh("xdotool mousemove 800 200");
-  Sleep(0.3);
-  x_->Sh("xdotool key ctrl+q");
-  ASSERT_EQ(Wait(pid, 40), 0);
-  const json d = ReadJson(P("d.json"));
-  ASSERT_TRUE(d.is_object());
-  EXPECT_EQ(d["controller"], tuned["controller"]);
-  for (const auto& [name, value] : tuned["gains"].items()) {
-    EXPECT_EQ(d["gains"][name].get<double>(), value.get<double>()) << name;
-  }
+  ExpectControllerRuns(tuned, pid);
   std::cout << "loaded " << tuned["gains"].size() << " gains of " << file << " (lambda "
             << tuned["gains"]["lambda"] << ", kv " << tuned["gains"]["kv"] << ", ndo_c "
             << tuned["gains"]["ndo_c"] << ")\n";
@@ -1022,24 +1028,7 @@ TEST_F(GuiWindow, BackgroundTuningKeepsTheLoopRunning) {
     return !j["widgets"].contains("gain_set_file:gains_tuned_rbf_ndo.json");
   });
   Click(m["widgets"]["tune_apply"]);
-  auto all_applied = [&tuned](const json& j) {
-    for (const auto& [name, value] : tuned["gains"].items()) {
-      if (!j["params"].contains(name) || j["params"][name][0].get<double>() != value.get<double>())
-        return false;
-    }
-    return true;
-  };
-  m = WaitFor(10, all_applied);
-  EXPECT_TRUE(all_applied(m)) << "shown: " << m["params"].dump() << "\nfile: " << tuned.dump();
-  x_->Sh("xdotool mousemove 800 200");
-  Sleep(0.3);
-  x_->Sh("xdotool key ctrl+q");
-  ASSERT_EQ(Wait(pid, 40), 0);
-  const json d = ReadJson(P("d.json"));
-  ASSERT_TRUE(d.is_object());
-  for (const auto& [name, value] : tuned["gains"].items()) {
-    EXPECT_EQ(d["gains"][name].get<double>(), value.get<double>()) << name;
-  }
+  ExpectControllerRuns(tuned, pid);
 }
 
 }  // namespace
