@@ -951,6 +951,20 @@ TEST_F(GuiWindow, BackgroundTuningKeepsTheLoopRunning) {
   x_->Sh("xdotool type " + std::to_string(budget));
   x_->Sh("xdotool key Return");
   Sleep(0.3);
+  // For comparison (printed): frames and simulated time over 3 s before the tuning starts.
+  const json before0 = ReadJson(P("map.json"));
+  const auto tb0 = std::chrono::steady_clock::now();
+  Sleep(3.0);
+  const json before1 = ReadJson(P("map.json"));
+  const double tb = std::chrono::duration<double>(std::chrono::steady_clock::now() - tb0).count();
+  if (before0.is_object() && before1.is_object()) {
+    const double sim_b = before1["display"]["run_id"] == before0["display"]["run_id"]
+                             ? before1["t"].get<double>() - before0["t"].get<double>()
+                             : NAN;
+    std::cout << "before tuning: "
+              << (before1["frames"].get<int>() - before0["frames"].get<int>()) / tb << " fps, "
+              << sim_b / tb << " x real time\n";
+  }
   Click(m["widgets"]["tune_start"]);
   m = WaitFor(10, [](const json& j) { return j["display"]["tune"]["running"].get<bool>(); });
   ASSERT_TRUE(m["display"]["tune"]["running"].get<bool>()) << m.dump();
