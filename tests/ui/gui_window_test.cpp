@@ -354,1022 +354,1014 @@ class GuiWindow : public ::testing::Test {
     for (const auto& [name, value] : set["gains"].items()) {
       EXPECT_EQ(d["gains"][name].get<double>(), value.get<double>()) << name;
     }
-    fs::path dir_;
-    std::unique_ptr<Xvfb> x_;
-  };
-
-  const std::string kSpiral =
-      std::string(ARMLAB_SOURCE_DIR) + "/assets/scenarios/paper_spiral.json";
-
-  // The scripted run of the issue: the arm tracks the spiral, the plots are live, the stats and
-  // the screenshot are written. Thresholds on speed are checked only when ARMLAB_UI_PERF=1 (the
-  // CI machine is shared); the figures are printed either way.
-  TEST_F(GuiWindow, SpiralScreenshotAndStats) {
-    const pid_t pid = Launch({"--scenario", kSpiral, "--quit-after", "8", "--stats", P("s.json"),
-                              "--screenshot", P("s.png"), "--dump-state", P("d.json")});
-    ASSERT_GT(pid, 0);
-    ASSERT_EQ(Wait(pid, 90), 0);
-    const json st = ReadJson(P("s.json"));
-    ASSERT_TRUE(st.is_object());
-    std::cout << "stats: " << st.dump() << "\n";
-    EXPECT_GT(st["frames"].get<int>(), 30);
-    EXPECT_GT(st["ticks"].get<int>(), 1000);
-    EXPECT_GT(st["rtf_measured"].get<double>(), 0.0);
-    if (const char* perf = std::getenv("ARMLAB_UI_PERF"); perf && std::string(perf) == "1") {
-      EXPECT_GE(st["fps"].get<double>(), 60.0);
-      EXPECT_GE(st["rtf_measured"].get<double>(), 0.99);
-      EXPECT_LE(st["tick_lateness_p99_ms"].get<double>(), 1.0);
-    }
-    const json d = ReadJson(P("d.json"));
-    ASSERT_TRUE(d.is_object());
-    EXPECT_FALSE(d["diverged"].get<bool>()) << d.dump();
-    EXPECT_EQ(d["scenario"].get<std::string>(), kSpiral);
-    // The spiral is tracked: sub-centimetre RMS error since the last (loop) reset.
-    EXPECT_LT(d["metrics"]["rms_x"].get<double>(), 0.01);
-    EXPECT_LT(d["metrics"]["rms_y"].get<double>(), 0.01);
-    EXPECT_LT(d["metrics"]["rms_z"].get<double>(), 0.01);
-
-    Image img;
-    ASSERT_TRUE(img.Load(P("s.png")));
-    EXPECT_EQ(img.w, 1280);
-    EXPECT_EQ(img.h, 800);
-    double sd = 0;
-    int colourful = 0;
-    img.Stats(0, 0, img.w, img.h, &sd, &colourful);
-    EXPECT_GT(sd, 10.0) << "the screenshot looks blank";
-    // The 3D view (right of the controls, above the plots): the arm is drawn (its shaded links
-    // vary in brightness), and the plots (bottom right) carry coloured traces.
-    double sd_view = 0, sd_plots = 0;
-    int col_view = 0, col_plots = 0;
-    img.Stats(420, 60, 1260, 420, &sd_view, &col_view);
-    img.Stats(420, 470, 1270, 790, &sd_plots, &col_plots);
-    EXPECT_GT(sd_view, 8.0) << "3D view looks empty";
-    EXPECT_GT(col_plots, 800) << "no coloured plot traces";
   }
+  fs::path dir_;
+  std::unique_ptr<Xvfb> x_;
+};
 
-  // Gains by kind through real input: the observer switch is a checkbox; one click turns it off
-  // and the loop applies exactly 0 (the map's params are the values the loop acknowledged).
-  TEST_F(GuiWindow, NdoCheckboxAppliesTheSwitch) {
-    const pid_t pid = Launch({"--scenario", kSpiral, "--quit-after", "10", "--ui-map",
-                              P("map.json"), "--dump-state", P("d.json")});
-    ASSERT_GT(pid, 0);
-    json m = WaitMap(40);
-    ASSERT_TRUE(m.is_object()) << "no widget map";
-    x_->Sh("xdotool windowfocus " + Win() + " 2>/dev/null");
-    Click(m["widgets"]["tab:controller"]);
-    Sleep(0.6);
-    m = ReadJson(P("map.json"));
-    ASSERT_TRUE(m["widgets"].contains("param:ndo_on")) << m.dump();
-    ASSERT_TRUE(m["widgets"].contains("group:observer")) << m.dump();
-    ASSERT_EQ(m["params"]["ndo_on"][0].get<double>(), 1.0) << m.dump();
-    Click(m["widgets"]["param:ndo_on"]);
-    json after;
-    for (int i = 0; i < 30; ++i) {
-      Sleep(0.1);
-      after = ReadJson(P("map.json"));
-      if (after.is_object() && after["params"]["ndo_on"][0].get<double>() == 0.0) break;
-    }
-    EXPECT_EQ(after["params"]["ndo_on"][0].get<double>(), 0.0) << after.dump();
-    ASSERT_EQ(Wait(pid, 40), 0);
-    const json d = ReadJson(P("d.json"));
-    ASSERT_TRUE(d.is_object());
-    EXPECT_EQ(d["gains"]["ndo_on"].get<double>(), 0.0) << d.dump();
-    EXPECT_EQ(d["gain_set"].get<std::string>(), "default");
+const std::string kSpiral = std::string(ARMLAB_SOURCE_DIR) + "/assets/scenarios/paper_spiral.json";
+
+// The scripted run of the issue: the arm tracks the spiral, the plots are live, the stats and
+// the screenshot are written. Thresholds on speed are checked only when ARMLAB_UI_PERF=1 (the
+// CI machine is shared); the figures are printed either way.
+TEST_F(GuiWindow, SpiralScreenshotAndStats) {
+  const pid_t pid = Launch({"--scenario", kSpiral, "--quit-after", "8", "--stats", P("s.json"),
+                            "--screenshot", P("s.png"), "--dump-state", P("d.json")});
+  ASSERT_GT(pid, 0);
+  ASSERT_EQ(Wait(pid, 90), 0);
+  const json st = ReadJson(P("s.json"));
+  ASSERT_TRUE(st.is_object());
+  std::cout << "stats: " << st.dump() << "\n";
+  EXPECT_GT(st["frames"].get<int>(), 30);
+  EXPECT_GT(st["ticks"].get<int>(), 1000);
+  EXPECT_GT(st["rtf_measured"].get<double>(), 0.0);
+  if (const char* perf = std::getenv("ARMLAB_UI_PERF"); perf && std::string(perf) == "1") {
+    EXPECT_GE(st["fps"].get<double>(), 60.0);
+    EXPECT_GE(st["rtf_measured"].get<double>(), 0.99);
+    EXPECT_LE(st["tick_lateness_p99_ms"].get<double>(), 1.0);
   }
+  const json d = ReadJson(P("d.json"));
+  ASSERT_TRUE(d.is_object());
+  EXPECT_FALSE(d["diverged"].get<bool>()) << d.dump();
+  EXPECT_EQ(d["scenario"].get<std::string>(), kSpiral);
+  // The spiral is tracked: sub-centimetre RMS error since the last (loop) reset.
+  EXPECT_LT(d["metrics"]["rms_x"].get<double>(), 0.01);
+  EXPECT_LT(d["metrics"]["rms_y"].get<double>(), 0.01);
+  EXPECT_LT(d["metrics"]["rms_z"].get<double>(), 0.01);
 
-  // Mouse and keyboard through X: step force button, a gain slider drag, Space (pause), Right
-  // (single steps), F12 (screenshot); the effects are read back from the state dump.
-  TEST_F(GuiWindow, InputDrivesTheSimulation) {
-    const pid_t pid = Launch({"--scenario", kSpiral, "--quit-after", "16", "--ui-map",
-                              P("map.json"), "--dump-state", P("d.json")});
-    ASSERT_GT(pid, 0);
-    json m = WaitMap(40);
-    ASSERT_TRUE(m.is_object()) << "no widget map";
-    const std::string win = Win();
-    ASSERT_FALSE(win.empty());
-    x_->Sh("xdotool windowfocus " + win + " 2>/dev/null");
+  Image img;
+  ASSERT_TRUE(img.Load(P("s.png")));
+  EXPECT_EQ(img.w, 1280);
+  EXPECT_EQ(img.h, 800);
+  double sd = 0;
+  int colourful = 0;
+  img.Stats(0, 0, img.w, img.h, &sd, &colourful);
+  EXPECT_GT(sd, 10.0) << "the screenshot looks blank";
+  // The 3D view (right of the controls, above the plots): the arm is drawn (its shaded links
+  // vary in brightness), and the plots (bottom right) carry coloured traces.
+  double sd_view = 0, sd_plots = 0;
+  int col_view = 0, col_plots = 0;
+  img.Stats(420, 60, 1260, 420, &sd_view, &col_view);
+  img.Stats(420, 470, 1270, 790, &sd_plots, &col_plots);
+  EXPECT_GT(sd_view, 8.0) << "3D view looks empty";
+  EXPECT_GT(col_plots, 800) << "no coloured plot traces";
+}
 
-    // 0. The Scenario tab: start recording the CSV log (written into the app's working folder).
-    ASSERT_TRUE(m["widgets"].contains("tab:scenario"));
-    Click(m["widgets"]["tab:scenario"]);
-    Sleep(0.6);
-    m = ReadJson(P("map.json"));
-    ASSERT_TRUE(m["widgets"].contains("record")) << m.dump();
-    Click(m["widgets"]["record"]);
-    Sleep(0.4);
-
-    // 1. The Disturbances tab, then its step-force button.
-    ASSERT_TRUE(m["widgets"].contains("tab:disturbances"));
-    Click(m["widgets"]["tab:disturbances"]);
-    Sleep(0.6);
-    m = ReadJson(P("map.json"));
-    ASSERT_TRUE(m["widgets"].contains("force_step")) << m.dump();
-    Click(m["widgets"]["force_step"]);
-
-    // 2. Back to the Controller tab: drag the lambda slider from its left end to 80 % of its
-    //    width.
-    Click(m["widgets"]["tab:controller"]);
-    Sleep(0.6);
-    m = ReadJson(P("map.json"));
-    const auto& params = m["params"];
-    const std::string gain = params.contains("lambda") ? "lambda" : params.begin().key();
-    const double g0 = params[gain][0], gmin = params[gain][1], gmax = params[gain][2];
-    ASSERT_TRUE(m["widgets"].contains("param:" + gain)) << m.dump();
-    const json r = m["widgets"]["param:" + gain];
-    const int y = static_cast<int>((r[1].get<double>() + r[3].get<double>()) / 2);
-    const int xa = static_cast<int>(r[0].get<double>()) + 3;
-    const int xb =
-        static_cast<int>(r[0].get<double>() + 0.8 * (r[2].get<double>() - r[0].get<double>()));
-    x_->Sh("xdotool mousemove " + std::to_string(xa) + " " + std::to_string(y));
-    Sleep(0.15);
-    x_->Sh("xdotool mousedown 1");
-    Sleep(0.15);
-    for (int k = 1; k <= 5; ++k) {
-      x_->Sh("xdotool mousemove " + std::to_string(xa + (xb - xa) * k / 5) + " " +
-             std::to_string(y));
-      Sleep(0.08);
-    }
-    x_->Sh("xdotool mouseup 1");
-    Sleep(0.3);
-
-    // 3. Space pauses (the pointer rests over the 3D view so no widget takes the key).
-    x_->Sh("xdotool mousemove 800 200");
+// Gains by kind through real input: the observer switch is a checkbox; one click turns it off
+// and the loop applies exactly 0 (the map's params are the values the loop acknowledged).
+TEST_F(GuiWindow, NdoCheckboxAppliesTheSwitch) {
+  const pid_t pid = Launch({"--scenario", kSpiral, "--quit-after", "10", "--ui-map", P("map.json"),
+                            "--dump-state", P("d.json")});
+  ASSERT_GT(pid, 0);
+  json m = WaitMap(40);
+  ASSERT_TRUE(m.is_object()) << "no widget map";
+  x_->Sh("xdotool windowfocus " + Win() + " 2>/dev/null");
+  Click(m["widgets"]["tab:controller"]);
+  Sleep(0.6);
+  m = ReadJson(P("map.json"));
+  ASSERT_TRUE(m["widgets"].contains("param:ndo_on")) << m.dump();
+  ASSERT_TRUE(m["widgets"].contains("group:observer")) << m.dump();
+  ASSERT_EQ(m["params"]["ndo_on"][0].get<double>(), 1.0) << m.dump();
+  Click(m["widgets"]["param:ndo_on"]);
+  json after;
+  for (int i = 0; i < 30; ++i) {
     Sleep(0.1);
-    ASSERT_EQ(x_->Sh("xdotool key space"), 0);
-    Sleep(0.8);
-    const json paused = ReadJson(P("map.json"));
-    ASSERT_TRUE(paused["paused"].get<bool>()) << paused.dump();
-    const int64_t tick_paused = paused["tick"].get<int64_t>();
-    // 4. Three single steps.
-    for (int k = 0; k < 3; ++k) {
-      x_->Sh("xdotool key Right");
-      Sleep(0.25);
-    }
-    // 5. F12 writes a screenshot into the working directory of the app.
-    x_->Sh("xdotool key F12");
-    Sleep(0.8);
-    const int code = Wait(pid, 40);
-    ASSERT_EQ(code, 0);
-    const json d = ReadJson(P("d.json"));
-    ASSERT_TRUE(d.is_object());
-    std::cout << "state: " << d.dump() << "\n";
-    EXPECT_EQ(d["force_steps"].get<int>(), 1);
-    EXPECT_GT(d["max_force_N"].get<double>(), 1.0);
-    EXPECT_TRUE(d["paused"].get<bool>());
-    EXPECT_EQ(d["tick"].get<int64_t>(), tick_paused + 3);
-    const double g1 = d["gains"][gain].get<double>();
-    EXPECT_GT(std::fabs(g1 - g0), 0.05 * (gmax - gmin))
-        << gain << " did not move: " << g0 << " -> " << g1;
-
-    // The recording: the headless log's columns (armlab run writes the same header), rows at
-    // the control rate, and the step force in the f_ext columns.
-    std::string csv, png;
-    for (const auto& e : fs::directory_iterator(dir_)) {
-      if (e.path().extension() == ".csv") csv = e.path().string();
-      if (e.path().extension() == ".png") png = e.path().string();
-    }
-    ASSERT_FALSE(csv.empty()) << "no CSV recorded";
-    const pid_t run = Spawn(
-        {ARMLAB_EXE, "run", "--scenario", kSpiral, "--out", P("run"), "--no-plots", "--quiet"}, {},
-        P("run.log"));
-    ASSERT_EQ(Wait(run, 120), 0) << ReadFile(P("run.log"));
-    std::ifstream a(csv), b(P("run") + "/log.csv");
-    std::string ha, hb, line;
-    std::getline(a, ha);
-    std::getline(b, hb);
-    EXPECT_EQ(ha, hb);
-    EXPECT_EQ(ha.rfind("time", 0), 0u);
-    int rows = 0;
-    double fmax = 0, t_prev = -1, t_first = -1;
-    bool monotonic = true;
-    std::vector<std::string> names;
-    {
-      std::stringstream hs(ha);
-      for (std::string n; std::getline(hs, n, ',');) names.push_back(n);
-    }
-    const size_t fx =
-        static_cast<size_t>(std::find(names.begin(), names.end(), "f_ext_x_N") - names.begin());
-    while (std::getline(a, line)) {
-      std::stringstream ls(line);
-      std::vector<double> v;
-      for (std::string c; std::getline(ls, c, ',');) v.push_back(std::atof(c.c_str()));
-      if (v.size() != names.size()) continue;
-      ++rows;
-      if (t_first < 0) t_first = v[0];
-      if (t_prev >= 0 && v[0] < t_prev && v[0] > 0.01) monotonic = false;  // loop resets go to 0
-      t_prev = v[0];
-      if (fx + 2 < v.size())
-        fmax = std::max(fmax,
-                        std::sqrt(v[fx] * v[fx] + v[fx + 1] * v[fx + 1] + v[fx + 2] * v[fx + 2]));
-    }
-    EXPECT_GT(rows, 1000);
-    EXPECT_TRUE(monotonic);
-    EXPECT_LT(fx, names.size()) << "no f_ext_x_N column";
-    EXPECT_GT(fmax, 1.0);
-
-    // Gains persist: the new lambda is in gui.json for the next run.
-    const json cfg = ReadJson(P("config") + "/gui.json");
-    ASSERT_TRUE(cfg.is_object());
-    EXPECT_DOUBLE_EQ(cfg["gains"][d["controller"].get<std::string>()][gain].get<double>(), g1);
-    EXPECT_TRUE(fs::exists(P("config") + "/imgui.ini"));
-
-    // The F12 screenshot.
-    ASSERT_FALSE(png.empty()) << "F12 wrote no screenshot";
-    Image shot;
-    ASSERT_TRUE(shot.Load(png));
-    double sd = 0;
-    int colourful = 0;
-    shot.Stats(0, 0, shot.w, shot.h, &sd, &colourful);
-    EXPECT_GT(sd, 10.0);
+    after = ReadJson(P("map.json"));
+    if (after.is_object() && after["params"]["ndo_on"][0].get<double>() == 0.0) break;
   }
+  EXPECT_EQ(after["params"]["ndo_on"][0].get<double>(), 0.0) << after.dump();
+  ASSERT_EQ(Wait(pid, 40), 0);
+  const json d = ReadJson(P("d.json"));
+  ASSERT_TRUE(d.is_object());
+  EXPECT_EQ(d["gains"]["ndo_on"].get<double>(), 0.0) << d.dump();
+  EXPECT_EQ(d["gain_set"].get<std::string>(), "default");
+}
 
-  // A diverging run pauses and says why; Reset recovers. The force magnitude is typed with
-  // Ctrl+click into its slider, the force is held with the mouse until the torque bound trips.
-  TEST_F(GuiWindow, DivergencePausesAndResetRecovers) {
-    // The paper's spiral without its own force step and with a 15 N m torque bound; the
-    // controller's clamp at the URDF's 10 N m effort off, or no command could ever pass 15.
-    json sc = json::parse(ReadFile(kSpiral));
-    sc["urdf"] = std::string(ARMLAB_SOURCE_DIR) + "/assets/r7f_arm.urdf";
-    sc["disturbances"].erase("ee_force_step");
-    sc["divergence"]["max_torque_Nm"] = 15.0;
-    sc["controller"]["gains"]["effort_limit"] = 0;
-    sc.erase("expect");
-    {
-      std::ofstream f(P("bounded.json"));
-      f << sc.dump(2);
-    }
-    const pid_t pid = Launch({"--scenario", P("bounded.json"), "--quit-after", "14", "--ui-map",
-                              P("map.json"), "--dump-state", P("d.json")});
-    ASSERT_GT(pid, 0);
-    json m = WaitMap(40);
-    ASSERT_TRUE(m.is_object()) << "no widget map";
-    const std::string win = Win();
-    x_->Sh("xdotool windowfocus " + win + " 2>/dev/null");
-    Click(m["widgets"]["tab:disturbances"]);
-    Sleep(0.6);
-    m = ReadJson(P("map.json"));
-    ASSERT_TRUE(m["widgets"].contains("force_magnitude")) << m.dump();
-    // Ctrl+click the magnitude slider, type 200 N, Enter.
-    const json r = m["widgets"]["force_magnitude"];
-    const int mx = static_cast<int>((r[0].get<double>() + r[2].get<double>()) / 2);
-    const int my = static_cast<int>((r[1].get<double>() + r[3].get<double>()) / 2);
-    x_->Sh("xdotool mousemove " + std::to_string(mx) + " " + std::to_string(my));
-    Sleep(0.15);
-    x_->Sh("xdotool keydown ctrl click 1 keyup ctrl");
-    Sleep(0.3);
-    x_->Sh("xdotool key ctrl+a");
+// Mouse and keyboard through X: step force button, a gain slider drag, Space (pause), Right
+// (single steps), F12 (screenshot); the effects are read back from the state dump.
+TEST_F(GuiWindow, InputDrivesTheSimulation) {
+  const pid_t pid = Launch({"--scenario", kSpiral, "--quit-after", "16", "--ui-map", P("map.json"),
+                            "--dump-state", P("d.json")});
+  ASSERT_GT(pid, 0);
+  json m = WaitMap(40);
+  ASSERT_TRUE(m.is_object()) << "no widget map";
+  const std::string win = Win();
+  ASSERT_FALSE(win.empty());
+  x_->Sh("xdotool windowfocus " + win + " 2>/dev/null");
+
+  // 0. The Scenario tab: start recording the CSV log (written into the app's working folder).
+  ASSERT_TRUE(m["widgets"].contains("tab:scenario"));
+  Click(m["widgets"]["tab:scenario"]);
+  Sleep(0.6);
+  m = ReadJson(P("map.json"));
+  ASSERT_TRUE(m["widgets"].contains("record")) << m.dump();
+  Click(m["widgets"]["record"]);
+  Sleep(0.4);
+
+  // 1. The Disturbances tab, then its step-force button.
+  ASSERT_TRUE(m["widgets"].contains("tab:disturbances"));
+  Click(m["widgets"]["tab:disturbances"]);
+  Sleep(0.6);
+  m = ReadJson(P("map.json"));
+  ASSERT_TRUE(m["widgets"].contains("force_step")) << m.dump();
+  Click(m["widgets"]["force_step"]);
+
+  // 2. Back to the Controller tab: drag the lambda slider from its left end to 80 % of its
+  //    width.
+  Click(m["widgets"]["tab:controller"]);
+  Sleep(0.6);
+  m = ReadJson(P("map.json"));
+  const auto& params = m["params"];
+  const std::string gain = params.contains("lambda") ? "lambda" : params.begin().key();
+  const double g0 = params[gain][0], gmin = params[gain][1], gmax = params[gain][2];
+  ASSERT_TRUE(m["widgets"].contains("param:" + gain)) << m.dump();
+  const json r = m["widgets"]["param:" + gain];
+  const int y = static_cast<int>((r[1].get<double>() + r[3].get<double>()) / 2);
+  const int xa = static_cast<int>(r[0].get<double>()) + 3;
+  const int xb =
+      static_cast<int>(r[0].get<double>() + 0.8 * (r[2].get<double>() - r[0].get<double>()));
+  x_->Sh("xdotool mousemove " + std::to_string(xa) + " " + std::to_string(y));
+  Sleep(0.15);
+  x_->Sh("xdotool mousedown 1");
+  Sleep(0.15);
+  for (int k = 1; k <= 5; ++k) {
+    x_->Sh("xdotool mousemove " + std::to_string(xa + (xb - xa) * k / 5) + " " + std::to_string(y));
+    Sleep(0.08);
+  }
+  x_->Sh("xdotool mouseup 1");
+  Sleep(0.3);
+
+  // 3. Space pauses (the pointer rests over the 3D view so no widget takes the key).
+  x_->Sh("xdotool mousemove 800 200");
+  Sleep(0.1);
+  ASSERT_EQ(x_->Sh("xdotool key space"), 0);
+  Sleep(0.8);
+  const json paused = ReadJson(P("map.json"));
+  ASSERT_TRUE(paused["paused"].get<bool>()) << paused.dump();
+  const int64_t tick_paused = paused["tick"].get<int64_t>();
+  // 4. Three single steps.
+  for (int k = 0; k < 3; ++k) {
+    x_->Sh("xdotool key Right");
+    Sleep(0.25);
+  }
+  // 5. F12 writes a screenshot into the working directory of the app.
+  x_->Sh("xdotool key F12");
+  Sleep(0.8);
+  const int code = Wait(pid, 40);
+  ASSERT_EQ(code, 0);
+  const json d = ReadJson(P("d.json"));
+  ASSERT_TRUE(d.is_object());
+  std::cout << "state: " << d.dump() << "\n";
+  EXPECT_EQ(d["force_steps"].get<int>(), 1);
+  EXPECT_GT(d["max_force_N"].get<double>(), 1.0);
+  EXPECT_TRUE(d["paused"].get<bool>());
+  EXPECT_EQ(d["tick"].get<int64_t>(), tick_paused + 3);
+  const double g1 = d["gains"][gain].get<double>();
+  EXPECT_GT(std::fabs(g1 - g0), 0.05 * (gmax - gmin))
+      << gain << " did not move: " << g0 << " -> " << g1;
+
+  // The recording: the headless log's columns (armlab run writes the same header), rows at
+  // the control rate, and the step force in the f_ext columns.
+  std::string csv, png;
+  for (const auto& e : fs::directory_iterator(dir_)) {
+    if (e.path().extension() == ".csv") csv = e.path().string();
+    if (e.path().extension() == ".png") png = e.path().string();
+  }
+  ASSERT_FALSE(csv.empty()) << "no CSV recorded";
+  const pid_t run =
+      Spawn({ARMLAB_EXE, "run", "--scenario", kSpiral, "--out", P("run"), "--no-plots", "--quiet"},
+            {}, P("run.log"));
+  ASSERT_EQ(Wait(run, 120), 0) << ReadFile(P("run.log"));
+  std::ifstream a(csv), b(P("run") + "/log.csv");
+  std::string ha, hb, line;
+  std::getline(a, ha);
+  std::getline(b, hb);
+  EXPECT_EQ(ha, hb);
+  EXPECT_EQ(ha.rfind("time", 0), 0u);
+  int rows = 0;
+  double fmax = 0, t_prev = -1, t_first = -1;
+  bool monotonic = true;
+  std::vector<std::string> names;
+  {
+    std::stringstream hs(ha);
+    for (std::string n; std::getline(hs, n, ',');) names.push_back(n);
+  }
+  const size_t fx =
+      static_cast<size_t>(std::find(names.begin(), names.end(), "f_ext_x_N") - names.begin());
+  while (std::getline(a, line)) {
+    std::stringstream ls(line);
+    std::vector<double> v;
+    for (std::string c; std::getline(ls, c, ',');) v.push_back(std::atof(c.c_str()));
+    if (v.size() != names.size()) continue;
+    ++rows;
+    if (t_first < 0) t_first = v[0];
+    if (t_prev >= 0 && v[0] < t_prev && v[0] > 0.01) monotonic = false;  // loop resets go to 0
+    t_prev = v[0];
+    if (fx + 2 < v.size())
+      fmax =
+          std::max(fmax, std::sqrt(v[fx] * v[fx] + v[fx + 1] * v[fx + 1] + v[fx + 2] * v[fx + 2]));
+  }
+  EXPECT_GT(rows, 1000);
+  EXPECT_TRUE(monotonic);
+  EXPECT_LT(fx, names.size()) << "no f_ext_x_N column";
+  EXPECT_GT(fmax, 1.0);
+
+  // Gains persist: the new lambda is in gui.json for the next run.
+  const json cfg = ReadJson(P("config") + "/gui.json");
+  ASSERT_TRUE(cfg.is_object());
+  EXPECT_DOUBLE_EQ(cfg["gains"][d["controller"].get<std::string>()][gain].get<double>(), g1);
+  EXPECT_TRUE(fs::exists(P("config") + "/imgui.ini"));
+
+  // The F12 screenshot.
+  ASSERT_FALSE(png.empty()) << "F12 wrote no screenshot";
+  Image shot;
+  ASSERT_TRUE(shot.Load(png));
+  double sd = 0;
+  int colourful = 0;
+  shot.Stats(0, 0, shot.w, shot.h, &sd, &colourful);
+  EXPECT_GT(sd, 10.0);
+}
+
+// A diverging run pauses and says why; Reset recovers. The force magnitude is typed with
+// Ctrl+click into its slider, the force is held with the mouse until the torque bound trips.
+TEST_F(GuiWindow, DivergencePausesAndResetRecovers) {
+  // The paper's spiral without its own force step and with a 15 N m torque bound; the
+  // controller's clamp at the URDF's 10 N m effort off, or no command could ever pass 15.
+  json sc = json::parse(ReadFile(kSpiral));
+  sc["urdf"] = std::string(ARMLAB_SOURCE_DIR) + "/assets/r7f_arm.urdf";
+  sc["disturbances"].erase("ee_force_step");
+  sc["divergence"]["max_torque_Nm"] = 15.0;
+  sc["controller"]["gains"]["effort_limit"] = 0;
+  sc.erase("expect");
+  {
+    std::ofstream f(P("bounded.json"));
+    f << sc.dump(2);
+  }
+  const pid_t pid = Launch({"--scenario", P("bounded.json"), "--quit-after", "14", "--ui-map",
+                            P("map.json"), "--dump-state", P("d.json")});
+  ASSERT_GT(pid, 0);
+  json m = WaitMap(40);
+  ASSERT_TRUE(m.is_object()) << "no widget map";
+  const std::string win = Win();
+  x_->Sh("xdotool windowfocus " + win + " 2>/dev/null");
+  Click(m["widgets"]["tab:disturbances"]);
+  Sleep(0.6);
+  m = ReadJson(P("map.json"));
+  ASSERT_TRUE(m["widgets"].contains("force_magnitude")) << m.dump();
+  // Ctrl+click the magnitude slider, type 200 N, Enter.
+  const json r = m["widgets"]["force_magnitude"];
+  const int mx = static_cast<int>((r[0].get<double>() + r[2].get<double>()) / 2);
+  const int my = static_cast<int>((r[1].get<double>() + r[3].get<double>()) / 2);
+  x_->Sh("xdotool mousemove " + std::to_string(mx) + " " + std::to_string(my));
+  Sleep(0.15);
+  x_->Sh("xdotool keydown ctrl click 1 keyup ctrl");
+  Sleep(0.3);
+  x_->Sh("xdotool key ctrl+a");
+  Sleep(0.1);
+  x_->Sh("xdotool type 200");
+  Sleep(0.1);
+  x_->Sh("xdotool key Return");
+  Sleep(0.3);
+  // Hold the force button down until the run diverges (or 3 s).
+  const json h = m["widgets"]["force_hold"];
+  x_->Sh("xdotool mousemove " +
+         std::to_string(static_cast<int>((h[0].get<double>() + h[2].get<double>()) / 2)) + " " +
+         std::to_string(static_cast<int>((h[1].get<double>() + h[3].get<double>()) / 2)));
+  Sleep(0.15);
+  x_->Sh("xdotool mousedown 1");
+  json after;
+  for (int i = 0; i < 30; ++i) {
     Sleep(0.1);
-    x_->Sh("xdotool type 200");
+    after = ReadJson(P("map.json"));
+    if (after.is_object() && after["diverged"].get<bool>()) break;
+  }
+  x_->Sh("xdotool mouseup 1");
+  ASSERT_TRUE(after["diverged"].get<bool>()) << after.dump();
+  EXPECT_TRUE(after["paused"].get<bool>());
+  EXPECT_NE(after["status"].get<std::string>(), "");
+  std::cout << "divergence message: " << after["status"].get<std::string>() << "\n";
+  // Backspace: reset; the run goes on without the force.
+  x_->Sh("xdotool mousemove 800 200");
+  Sleep(0.1);
+  x_->Sh("xdotool key BackSpace");
+  Sleep(1.5);
+  const json again = ReadJson(P("map.json"));
+  EXPECT_FALSE(again["diverged"].get<bool>()) << again.dump();
+  EXPECT_FALSE(again["paused"].get<bool>());
+  EXPECT_GT(again["t"].get<double>(), 0.3);
+  // The robot link tab: connect to the emulated robot (device "emu" by default).
+  Click(m["widgets"]["tab:link"]);
+  Sleep(0.6);
+  m = ReadJson(P("map.json"));
+  ASSERT_TRUE(m["widgets"].contains("link_connect")) << m.dump();
+  Click(m["widgets"]["link_connect"]);
+  json linked;
+  for (int i = 0; i < 40; ++i) {
     Sleep(0.1);
-    x_->Sh("xdotool key Return");
-    Sleep(0.3);
-    // Hold the force button down until the run diverges (or 3 s).
-    const json h = m["widgets"]["force_hold"];
-    x_->Sh("xdotool mousemove " +
-           std::to_string(static_cast<int>((h[0].get<double>() + h[2].get<double>()) / 2)) + " " +
-           std::to_string(static_cast<int>((h[1].get<double>() + h[3].get<double>()) / 2)));
-    Sleep(0.15);
-    x_->Sh("xdotool mousedown 1");
-    json after;
-    for (int i = 0; i < 30; ++i) {
-      Sleep(0.1);
-      after = ReadJson(P("map.json"));
-      if (after.is_object() && after["diverged"].get<bool>()) break;
-    }
-    x_->Sh("xdotool mouseup 1");
-    ASSERT_TRUE(after["diverged"].get<bool>()) << after.dump();
-    EXPECT_TRUE(after["paused"].get<bool>());
-    EXPECT_NE(after["status"].get<std::string>(), "");
-    std::cout << "divergence message: " << after["status"].get<std::string>() << "\n";
-    // Backspace: reset; the run goes on without the force.
-    x_->Sh("xdotool mousemove 800 200");
-    Sleep(0.1);
-    x_->Sh("xdotool key BackSpace");
-    Sleep(1.5);
-    const json again = ReadJson(P("map.json"));
-    EXPECT_FALSE(again["diverged"].get<bool>()) << again.dump();
-    EXPECT_FALSE(again["paused"].get<bool>());
-    EXPECT_GT(again["t"].get<double>(), 0.3);
-    // The robot link tab: connect to the emulated robot (device "emu" by default).
-    Click(m["widgets"]["tab:link"]);
-    Sleep(0.6);
-    m = ReadJson(P("map.json"));
-    ASSERT_TRUE(m["widgets"].contains("link_connect")) << m.dump();
-    Click(m["widgets"]["link_connect"]);
-    json linked;
-    for (int i = 0; i < 40; ++i) {
-      Sleep(0.1);
-      linked = ReadJson(P("map.json"));
-      if (linked.is_object() && linked["link_state"].get<std::string>() != "disconnected") break;
-    }
-    EXPECT_EQ(linked["link_state"].get<std::string>(), "connected") << linked.dump();
-    ASSERT_EQ(Wait(pid, 40), 0);
-    const json d = ReadJson(P("d.json"));
-    EXPECT_FALSE(d["diverged"].get<bool>()) << d.dump();
+    linked = ReadJson(P("map.json"));
+    if (linked.is_object() && linked["link_state"].get<std::string>() != "disconnected") break;
   }
+  EXPECT_EQ(linked["link_state"].get<std::string>(), "connected") << linked.dump();
+  ASSERT_EQ(Wait(pid, 40), 0);
+  const json d = ReadJson(P("d.json"));
+  EXPECT_FALSE(d["diverged"].get<bool>()) << d.dump();
+}
 
-  // Issue 9 item 5 through real keys: Space pauses (the measured RTF then stays as it was),
-  // Backspace while paused shows the initial state at once: t = 0, the arm on the path (tip error
-  // of the spiral's start, 0), empty scopes, and the run before is kept in the history.
-  TEST_F(GuiWindow, ResetWhilePausedShowsTheInitialState) {
-    const pid_t pid = Launch({"--scenario", kSpiral, "--quit-after", "30", "--ui-map",
-                              P("map.json"), "--dump-state", P("d.json")});
-    ASSERT_GT(pid, 0);
-    ASSERT_TRUE(WaitMap(40).is_object()) << "no widget map";
-    x_->Sh("xdotool windowfocus " + Win() + " 2>/dev/null");
-    json m = WaitFor(20, [](const json& j) { return j["display"]["t"].get<double>() > 1.5; });
-    ASSERT_GT(m["display"]["t"].get<double>(), 1.5) << m.dump();
-    Key("space");
-    m = WaitFor(5, [](const json& j) { return j["display"]["paused"].get<bool>(); });
-    ASSERT_TRUE(m["display"]["paused"].get<bool>()) << m.dump();
-    Sleep(0.6);  // a map written after the pause took effect
-    const json paused = ReadJson(P("map.json"));
-    const double t_paused = paused["display"]["t"].get<double>();
-    const double rtf_paused = paused["display"]["rtf_measured"].get<double>();
-    EXPECT_GT(t_paused, 1.5);
-    EXPECT_GT(paused["display"]["scope_samples"].get<int>(), 1000) << paused.dump();
-    EXPECT_GT(rtf_paused, 0.0);
-    Sleep(1.2);
-    const json later = ReadJson(P("map.json"));
-    EXPECT_EQ(later["display"]["t"].get<double>(), t_paused);
-    EXPECT_EQ(later["display"]["rtf_measured"].get<double>(), rtf_paused)
-        << "RTF moves while paused";
+// Issue 9 item 5 through real keys: Space pauses (the measured RTF then stays as it was),
+// Backspace while paused shows the initial state at once: t = 0, the arm on the path (tip error
+// of the spiral's start, 0), empty scopes, and the run before is kept in the history.
+TEST_F(GuiWindow, ResetWhilePausedShowsTheInitialState) {
+  const pid_t pid = Launch({"--scenario", kSpiral, "--quit-after", "30", "--ui-map", P("map.json"),
+                            "--dump-state", P("d.json")});
+  ASSERT_GT(pid, 0);
+  ASSERT_TRUE(WaitMap(40).is_object()) << "no widget map";
+  x_->Sh("xdotool windowfocus " + Win() + " 2>/dev/null");
+  json m = WaitFor(20, [](const json& j) { return j["display"]["t"].get<double>() > 1.5; });
+  ASSERT_GT(m["display"]["t"].get<double>(), 1.5) << m.dump();
+  Key("space");
+  m = WaitFor(5, [](const json& j) { return j["display"]["paused"].get<bool>(); });
+  ASSERT_TRUE(m["display"]["paused"].get<bool>()) << m.dump();
+  Sleep(0.6);  // a map written after the pause took effect
+  const json paused = ReadJson(P("map.json"));
+  const double t_paused = paused["display"]["t"].get<double>();
+  const double rtf_paused = paused["display"]["rtf_measured"].get<double>();
+  EXPECT_GT(t_paused, 1.5);
+  EXPECT_GT(paused["display"]["scope_samples"].get<int>(), 1000) << paused.dump();
+  EXPECT_GT(rtf_paused, 0.0);
+  Sleep(1.2);
+  const json later = ReadJson(P("map.json"));
+  EXPECT_EQ(later["display"]["t"].get<double>(), t_paused);
+  EXPECT_EQ(later["display"]["rtf_measured"].get<double>(), rtf_paused) << "RTF moves while paused";
 
-    Key("BackSpace");
-    m = WaitFor(3, [](const json& j) { return j["display"]["t"].get<double>() == 0.0; });
-    const json& d0 = m["display"];
-    std::cout << "after the reset: " << d0.dump() << "\n";
-    EXPECT_EQ(d0["t"].get<double>(), 0.0) << m.dump();
-    EXPECT_EQ(d0["tick"].get<int>(), 0);
-    EXPECT_TRUE(d0["paused"].get<bool>());
-    EXPECT_EQ(d0["scope_samples"].get<int>(), 0);
-    EXPECT_LT(d0["tip_error_mm"].get<double>(), 0.01);  // drawn at q0 on the path, not at q = 0
-    ASSERT_EQ(d0["runs"].size(), 1u);
-    EXPECT_NEAR(d0["runs"][0]["duration_s"].get<double>(), t_paused, 0.05);
-    EXPECT_GT(d0["runs"][0]["samples"].get<int>(), 1000);
+  Key("BackSpace");
+  m = WaitFor(3, [](const json& j) { return j["display"]["t"].get<double>() == 0.0; });
+  const json& d0 = m["display"];
+  std::cout << "after the reset: " << d0.dump() << "\n";
+  EXPECT_EQ(d0["t"].get<double>(), 0.0) << m.dump();
+  EXPECT_EQ(d0["tick"].get<int>(), 0);
+  EXPECT_TRUE(d0["paused"].get<bool>());
+  EXPECT_EQ(d0["scope_samples"].get<int>(), 0);
+  EXPECT_LT(d0["tip_error_mm"].get<double>(), 0.01);  // drawn at q0 on the path, not at q = 0
+  ASSERT_EQ(d0["runs"].size(), 1u);
+  EXPECT_NEAR(d0["runs"][0]["duration_s"].get<double>(), t_paused, 0.05);
+  EXPECT_GT(d0["runs"][0]["samples"].get<int>(), 1000);
 
-    x_->Sh("xdotool key ctrl+q");
-    ASSERT_EQ(Wait(pid, 40), 0);
-    const json d = ReadJson(P("d.json"));
-    ASSERT_TRUE(d.is_object());
-    EXPECT_EQ(d["time_s"].get<double>(), 0.0);
-    EXPECT_EQ(d["tick"].get<int>(), 0);
-    EXPECT_TRUE(d["paused"].get<bool>());
-    EXPECT_EQ(d["display"]["t"].get<double>(), 0.0) << d.dump();
-    EXPECT_EQ(d["display"]["scope_samples"].get<int>(), 0);
-    EXPECT_EQ(d["display"]["runs"].size(), 1u);
+  x_->Sh("xdotool key ctrl+q");
+  ASSERT_EQ(Wait(pid, 40), 0);
+  const json d = ReadJson(P("d.json"));
+  ASSERT_TRUE(d.is_object());
+  EXPECT_EQ(d["time_s"].get<double>(), 0.0);
+  EXPECT_EQ(d["tick"].get<int>(), 0);
+  EXPECT_TRUE(d["paused"].get<bool>());
+  EXPECT_EQ(d["display"]["t"].get<double>(), 0.0) << d.dump();
+  EXPECT_EQ(d["display"]["scope_samples"].get<int>(), 0);
+  EXPECT_EQ(d["display"]["runs"].size(), 1u);
+}
+
+// Issue 9 item 2: a reset keeps the run in the Runs tab; pinning it (a click on its "pin")
+// draws its traces as pale ghosts under the live ones. Two screenshots: F12 before the pin,
+// the exit screenshot after the pin and one more reset (the live run short, the ghost longer).
+TEST_F(GuiWindow, RunHistoryKeepsARunAndPinDrawsGhosts) {
+  const pid_t pid = Launch({"--scenario", kSpiral, "--quit-after", "45", "--ui-map", P("map.json"),
+                            "--screenshot", P("s.png"), "--dump-state", P("d.json")});
+  ASSERT_GT(pid, 0);
+  ASSERT_TRUE(WaitMap(40).is_object()) << "no widget map";
+  x_->Sh("xdotool windowfocus " + Win() + " 2>/dev/null");
+  json m = WaitFor(20, [](const json& j) { return j["display"]["t"].get<double>() > 3.0; });
+  ASSERT_GT(m["display"]["t"].get<double>(), 3.0) << m.dump();
+  Key("BackSpace");  // while running: a new run, the old one kept
+  m = WaitFor(5, [](const json& j) { return j["display"]["runs"].size() == 1; });
+  ASSERT_EQ(m["display"]["runs"].size(), 1u) << m.dump();
+  EXPECT_GT(m["display"]["runs"][0]["duration_s"].get<double>(), 3.0);
+  EXPECT_FALSE(m["display"]["paused"].get<bool>());
+  Click(m["widgets"]["tab:runs"]);
+  m = WaitFor(5, [](const json& j) {
+    return j["widgets"].contains("pin:1") && j["display"]["t"].get<double>() > 2.0;
+  });
+  ASSERT_TRUE(m["widgets"].contains("pin:1")) << m.dump();
+  Key("F12");  // the scopes before the pin
+  Sleep(1.0);
+  Click(m["widgets"]["pin:1"]);
+  // The pin is applied in one frame, its Unpin button drawn (and mapped) from the next.
+  m = WaitFor(5, [](const json& j) {
+    return j["display"]["pinned"].get<int>() == 1 && j["widgets"].contains("unpin");
+  });
+  ASSERT_EQ(m["display"]["pinned"].get<int>(), 1) << m.dump();
+  EXPECT_TRUE(m["widgets"].contains("unpin"));
+  // A new run: the live traces start again at t = 0, run 1's ghosts show past them.
+  Key("BackSpace");
+  m = WaitFor(5, [](const json& j) {
+    return j["display"]["runs"].size() == 2 && j["display"]["t"].get<double>() > 1.0;
+  });
+  ASSERT_EQ(m["display"]["runs"].size(), 2u) << m.dump();
+  EXPECT_EQ(m["display"]["pinned"].get<int>(), 1) << "the pin stays across a reset";
+  x_->Sh("xdotool key ctrl+q");
+  ASSERT_EQ(Wait(pid, 40), 0);
+  const json d = ReadJson(P("d.json"));
+  ASSERT_TRUE(d.is_object());
+  EXPECT_EQ(d["display"]["pinned"].get<int>(), 1) << d.dump();
+
+  std::string before;
+  for (const auto& e : fs::directory_iterator(dir_)) {
+    if (e.path().extension() == ".png" && e.path().filename() != "s.png") before = e.path();
   }
+  ASSERT_FALSE(before.empty()) << "F12 wrote no screenshot";
+  Image a, b;
+  ASSERT_TRUE(a.Load(before));
+  ASSERT_TRUE(b.Load(P("s.png")));
+  int live_a = 0, ghost_a = 0, live_b = 0, ghost_b = 0;
+  CartesianTraces(a, m, &live_a, &ghost_a);
+  CartesianTraces(b, m, &live_b, &ghost_b);
+  std::cout << "Cartesian error scope pixels: before the pin live " << live_a << " ghost "
+            << ghost_a << "; pinned live " << live_b << " ghost " << ghost_b << "\n";
+  EXPECT_GT(live_a, 150);
+  EXPECT_GT(live_b, 150);
+  EXPECT_LT(ghost_a, 40) << "ghost-coloured pixels before any pin";
+  EXPECT_GT(ghost_b, 120) << "the pinned run's ghosts are not drawn";
+}
 
-  // Issue 9 item 2: a reset keeps the run in the Runs tab; pinning it (a click on its "pin")
-  // draws its traces as pale ghosts under the live ones. Two screenshots: F12 before the pin,
-  // the exit screenshot after the pin and one more reset (the live run short, the ghost longer).
-  TEST_F(GuiWindow, RunHistoryKeepsARunAndPinDrawsGhosts) {
-    const pid_t pid =
-        Launch({"--scenario", kSpiral, "--quit-after", "45", "--ui-map", P("map.json"),
-                "--screenshot", P("s.png"), "--dump-state", P("d.json")});
-    ASSERT_GT(pid, 0);
-    ASSERT_TRUE(WaitMap(40).is_object()) << "no widget map";
-    x_->Sh("xdotool windowfocus " + Win() + " 2>/dev/null");
-    json m = WaitFor(20, [](const json& j) { return j["display"]["t"].get<double>() > 3.0; });
-    ASSERT_GT(m["display"]["t"].get<double>(), 3.0) << m.dump();
-    Key("BackSpace");  // while running: a new run, the old one kept
-    m = WaitFor(5, [](const json& j) { return j["display"]["runs"].size() == 1; });
-    ASSERT_EQ(m["display"]["runs"].size(), 1u) << m.dump();
-    EXPECT_GT(m["display"]["runs"][0]["duration_s"].get<double>(), 3.0);
-    EXPECT_FALSE(m["display"]["paused"].get<bool>());
-    Click(m["widgets"]["tab:runs"]);
-    m = WaitFor(5, [](const json& j) {
-      return j["widgets"].contains("pin:1") && j["display"]["t"].get<double>() > 2.0;
-    });
-    ASSERT_TRUE(m["widgets"].contains("pin:1")) << m.dump();
-    Key("F12");  // the scopes before the pin
-    Sleep(1.0);
-    Click(m["widgets"]["pin:1"]);
-    // The pin is applied in one frame, its Unpin button drawn (and mapped) from the next.
-    m = WaitFor(5, [](const json& j) {
-      return j["display"]["pinned"].get<int>() == 1 && j["widgets"].contains("unpin");
-    });
-    ASSERT_EQ(m["display"]["pinned"].get<int>(), 1) << m.dump();
-    EXPECT_TRUE(m["widgets"].contains("unpin"));
-    // A new run: the live traces start again at t = 0, run 1's ghosts show past them.
-    Key("BackSpace");
-    m = WaitFor(5, [](const json& j) {
-      return j["display"]["runs"].size() == 2 && j["display"]["t"].get<double>() > 1.0;
-    });
-    ASSERT_EQ(m["display"]["runs"].size(), 2u) << m.dump();
-    EXPECT_EQ(m["display"]["pinned"].get<int>(), 1) << "the pin stays across a reset";
-    x_->Sh("xdotool key ctrl+q");
-    ASSERT_EQ(Wait(pid, 40), 0);
-    const json d = ReadJson(P("d.json"));
-    ASSERT_TRUE(d.is_object());
-    EXPECT_EQ(d["display"]["pinned"].get<int>(), 1) << d.dump();
+// Issue 9 item 3: Lessons > (a) runs the observer-on arm, then the observer-off arm; A is
+// pinned when B starts, so the Cartesian error scope shows A's ghosts and B's live traces, and
+// the caption names the lesson.
+TEST_F(GuiWindow, LessonOverlaysBothArmsWithItsCaption) {
+  const pid_t pid = Launch({"--scenario", kSpiral, "--quit-after", "80", "--ui-map", P("map.json"),
+                            "--screenshot", P("s.png"), "--dump-state", P("d.json")});
+  ASSERT_GT(pid, 0);
+  json m = WaitMap(40);
+  ASSERT_TRUE(m.is_object()) << "no widget map";
+  x_->Sh("xdotool windowfocus " + Win() + " 2>/dev/null");
+  Click(m["widgets"]["menu:lessons"]);
+  m = WaitFor(5, [](const json& j) { return j["widgets"].contains("lesson:ndo"); });
+  ASSERT_TRUE(m["widgets"].contains("lesson:ndo")) << m.dump();
+  Click(m["widgets"]["lesson:ndo"]);
+  m = WaitFor(5, [](const json& j) { return j["display"]["lesson_running"].get<int>() == 0; });
+  ASSERT_EQ(m["display"]["lesson_running"].get<int>(), 0) << m.dump();
+  EXPECT_EQ(m["display"]["caption"].get<std::string>(), "(a) The disturbance observer on and off");
+  EXPECT_TRUE(m["widgets"].contains("caption"));
+  // B half way (A takes the scenario's 8 s; the loop may run slower than real time here).
+  m = WaitFor(60, [](const json& j) {
+    return j["display"]["lesson_arm"].get<int>() == 1 && j["display"]["t"].get<double>() > 5.0;
+  });
+  const json& disp = m["display"];
+  ASSERT_EQ(disp["lesson_arm"].get<int>(), 1) << m.dump();
+  ASSERT_GE(disp["runs"].size(), 2u);
+  const json& a = disp["runs"][disp["runs"].size() - 1];
+  EXPECT_EQ(a["label"].get<std::string>(), "lesson ndo A: observer on");
+  EXPECT_NEAR(a["duration_s"].get<double>(), 8.0, 0.01);
+  EXPECT_EQ(disp["pinned"].get<int>(), a["id"].get<int>());
+  x_->Sh("xdotool mousemove 800 200");
+  Sleep(0.3);
+  x_->Sh("xdotool key ctrl+q");
+  ASSERT_EQ(Wait(pid, 40), 0);
+  const json d = ReadJson(P("d.json"));
+  ASSERT_TRUE(d.is_object());
+  EXPECT_EQ(d["gains"]["ndo_on"].get<double>(), 0.0) << "B runs without the observer";
+  EXPECT_EQ(d["display"]["caption"].get<std::string>(), "(a) The disturbance observer on and off");
 
-    std::string before;
-    for (const auto& e : fs::directory_iterator(dir_)) {
-      if (e.path().extension() == ".png" && e.path().filename() != "s.png") before = e.path();
-    }
-    ASSERT_FALSE(before.empty()) << "F12 wrote no screenshot";
-    Image a, b;
-    ASSERT_TRUE(a.Load(before));
-    ASSERT_TRUE(b.Load(P("s.png")));
-    int live_a = 0, ghost_a = 0, live_b = 0, ghost_b = 0;
-    CartesianTraces(a, m, &live_a, &ghost_a);
-    CartesianTraces(b, m, &live_b, &ghost_b);
-    std::cout << "Cartesian error scope pixels: before the pin live " << live_a << " ghost "
-              << ghost_a << "; pinned live " << live_b << " ghost " << ghost_b << "\n";
-    EXPECT_GT(live_a, 150);
-    EXPECT_GT(live_b, 150);
-    EXPECT_LT(ghost_a, 40) << "ghost-coloured pixels before any pin";
-    EXPECT_GT(ghost_b, 120) << "the pinned run's ghosts are not drawn";
-  }
+  Image img;
+  ASSERT_TRUE(img.Load(P("s.png")));
+  int live = 0, ghost = 0;
+  CartesianTraces(img, m, &live, &ghost);
+  std::cout << "Cartesian error scope pixels: B live " << live << ", A ghost " << ghost << "\n";
+  EXPECT_GT(live, 150) << "B's traces are not drawn";
+  EXPECT_GT(ghost, 100) << "A's ghosts are not drawn";
+  // The caption box: bright text on its dark box.
+  double sd = 0;
+  int colourful = 0;
+  const json& c = m["widgets"]["caption"];
+  img.Stats(static_cast<int>(c[0].get<double>()), static_cast<int>(c[1].get<double>()),
+            static_cast<int>(c[2].get<double>()), static_cast<int>(c[3].get<double>()), &sd,
+            &colourful);
+  EXPECT_GT(sd, 20.0) << "no caption text";
+}
 
-  // Issue 9 item 3: Lessons > (a) runs the observer-on arm, then the observer-off arm; A is
-  // pinned when B starts, so the Cartesian error scope shows A's ghosts and B's live traces, and
-  // the caption names the lesson.
-  TEST_F(GuiWindow, LessonOverlaysBothArmsWithItsCaption) {
-    const pid_t pid =
-        Launch({"--scenario", kSpiral, "--quit-after", "80", "--ui-map", P("map.json"),
-                "--screenshot", P("s.png"), "--dump-state", P("d.json")});
-    ASSERT_GT(pid, 0);
-    json m = WaitMap(40);
-    ASSERT_TRUE(m.is_object()) << "no widget map";
-    x_->Sh("xdotool windowfocus " + Win() + " 2>/dev/null");
-    Click(m["widgets"]["menu:lessons"]);
-    m = WaitFor(5, [](const json& j) { return j["widgets"].contains("lesson:ndo"); });
-    ASSERT_TRUE(m["widgets"].contains("lesson:ndo")) << m.dump();
-    Click(m["widgets"]["lesson:ndo"]);
-    m = WaitFor(5, [](const json& j) { return j["display"]["lesson_running"].get<int>() == 0; });
-    ASSERT_EQ(m["display"]["lesson_running"].get<int>(), 0) << m.dump();
-    EXPECT_EQ(m["display"]["caption"].get<std::string>(),
-              "(a) The disturbance observer on and off");
-    EXPECT_TRUE(m["widgets"].contains("caption"));
-    // B half way (A takes the scenario's 8 s; the loop may run slower than real time here).
+// Issue 11, sim then the robot, in the window: the real arm's spiral runs to its end, the Robot
+// link tab connects to the emulated robot, Execute streams the joints that run followed (no D-H
+// mapping), and the tab overlays simulated and measured joints and tip and shows the gap.
+TEST_F(GuiWindow, RealArmExecuteShowsTheGapSimulatedMeasured) {
+  const std::string scenario =
+      std::string(ARMLAB_SOURCE_DIR) + "/assets/scenarios/real_arm_spiral.json";
+  const pid_t pid =
+      Launch({"--scenario", scenario, "--quit-after", "120", "--ui-map", P("map.json"),
+              "--screenshot", P("s.png"), "--dump-state", P("d.json")});
+  ASSERT_GT(pid, 0);
+  json m = WaitMap(40);
+  ASSERT_TRUE(m.is_object()) << "no widget map";
+  x_->Sh("xdotool windowfocus " + Win() + " 2>/dev/null");
+  Click(m["widgets"]["tab:link"]);
+  m = WaitFor(5, [](const json& j) { return j["widgets"].contains("link_connect"); });
+  ASSERT_TRUE(m["widgets"].contains("link_connect")) << m.dump();
+  Click(m["widgets"]["link_connect"]);
+  m = WaitFor(20, [](const json& j) {
+    return j["link_state"] == "connected" && j["widgets"].contains("link_mode:execute");
+  });
+  ASSERT_EQ(m["link_state"], "connected") << m.dump();
+  Click(m["widgets"]["link_mode:execute"]);
+  Click(m["widgets"]["link_servo"]);
+  // The simulated run (8 s at real time) reaches its end: the tab names it as the source. On a
+  // loaded host the link's watchdog may stop it safely (no reply within 2 periods): then, as a
+  // user would, clear the alarm, servo on and execute again (at most three attempts).
+  bool done = false;
+  for (int attempt = 0; attempt < 3 && !done; ++attempt) {
     m = WaitFor(60, [](const json& j) {
-      return j["display"]["lesson_arm"].get<int>() == 1 && j["display"]["t"].get<double>() > 5.0;
+      return (j["link_state"] == "enabled" && j["display"]["link"]["sim_run"] != "" &&
+              j["widgets"].contains("link_execute")) ||
+             j["link_state"] == "alarm";
     });
-    const json& disp = m["display"];
-    ASSERT_EQ(disp["lesson_arm"].get<int>(), 1) << m.dump();
-    ASSERT_GE(disp["runs"].size(), 2u);
-    const json& a = disp["runs"][disp["runs"].size() - 1];
-    EXPECT_EQ(a["label"].get<std::string>(), "lesson ndo A: observer on");
-    EXPECT_NEAR(a["duration_s"].get<double>(), 8.0, 0.01);
-    EXPECT_EQ(disp["pinned"].get<int>(), a["id"].get<int>());
-    x_->Sh("xdotool mousemove 800 200");
-    Sleep(0.3);
-    x_->Sh("xdotool key ctrl+q");
-    ASSERT_EQ(Wait(pid, 40), 0);
-    const json d = ReadJson(P("d.json"));
-    ASSERT_TRUE(d.is_object());
-    EXPECT_EQ(d["gains"]["ndo_on"].get<double>(), 0.0) << "B runs without the observer";
-    EXPECT_EQ(d["display"]["caption"].get<std::string>(),
-              "(a) The disturbance observer on and off");
-
-    Image img;
-    ASSERT_TRUE(img.Load(P("s.png")));
-    int live = 0, ghost = 0;
-    CartesianTraces(img, m, &live, &ghost);
-    std::cout << "Cartesian error scope pixels: B live " << live << ", A ghost " << ghost << "\n";
-    EXPECT_GT(live, 150) << "B's traces are not drawn";
-    EXPECT_GT(ghost, 100) << "A's ghosts are not drawn";
-    // The caption box: bright text on its dark box.
-    double sd = 0;
-    int colourful = 0;
-    const json& c = m["widgets"]["caption"];
-    img.Stats(static_cast<int>(c[0].get<double>()), static_cast<int>(c[1].get<double>()),
-              static_cast<int>(c[2].get<double>()), static_cast<int>(c[3].get<double>()), &sd,
-              &colourful);
-    EXPECT_GT(sd, 20.0) << "no caption text";
-  }
-
-  // Issue 11, sim then the robot, in the window: the real arm's spiral runs to its end, the Robot
-  // link tab connects to the emulated robot, Execute streams the joints that run followed (no D-H
-  // mapping), and the tab overlays simulated and measured joints and tip and shows the gap.
-  TEST_F(GuiWindow, RealArmExecuteShowsTheGapSimulatedMeasured) {
-    const std::string scenario =
-        std::string(ARMLAB_SOURCE_DIR) + "/assets/scenarios/real_arm_spiral.json";
-    const pid_t pid =
-        Launch({"--scenario", scenario, "--quit-after", "120", "--ui-map", P("map.json"),
-                "--screenshot", P("s.png"), "--dump-state", P("d.json")});
-    ASSERT_GT(pid, 0);
-    json m = WaitMap(40);
-    ASSERT_TRUE(m.is_object()) << "no widget map";
-    x_->Sh("xdotool windowfocus " + Win() + " 2>/dev/null");
-    Click(m["widgets"]["tab:link"]);
-    m = WaitFor(5, [](const json& j) { return j["widgets"].contains("link_connect"); });
-    ASSERT_TRUE(m["widgets"].contains("link_connect")) << m.dump();
-    Click(m["widgets"]["link_connect"]);
-    m = WaitFor(20, [](const json& j) {
-      return j["link_state"] == "connected" && j["widgets"].contains("link_mode:execute");
-    });
-    ASSERT_EQ(m["link_state"], "connected") << m.dump();
-    Click(m["widgets"]["link_mode:execute"]);
-    Click(m["widgets"]["link_servo"]);
-    // The simulated run (8 s at real time) reaches its end: the tab names it as the source. On a
-    // loaded host the link's watchdog may stop it safely (no reply within 2 periods): then, as a
-    // user would, clear the alarm, servo on and execute again (at most three attempts).
-    bool done = false;
-    for (int attempt = 0; attempt < 3 && !done; ++attempt) {
+    if (m["link_state"] == "enabled") {
+      ASSERT_NE(m["display"]["link"]["sim_run"], "") << m.dump();
+      Click(m["widgets"]["link_execute"]);
       m = WaitFor(60, [](const json& j) {
-        return (j["link_state"] == "enabled" && j["display"]["link"]["sim_run"] != "" &&
-                j["widgets"].contains("link_execute")) ||
-               j["link_state"] == "alarm";
+        return j["display"]["link"]["execute_phase"] == "done" || j["link_state"] == "alarm";
       });
-      if (m["link_state"] == "enabled") {
-        ASSERT_NE(m["display"]["link"]["sim_run"], "") << m.dump();
-        Click(m["widgets"]["link_execute"]);
-        m = WaitFor(60, [](const json& j) {
-          return j["display"]["link"]["execute_phase"] == "done" || j["link_state"] == "alarm";
-        });
-        done = m["display"]["link"]["execute_phase"] == "done" && m["link_state"] != "alarm";
-      }
-      if (done) break;
-      std::cout << "attempt " << attempt << ": " << m["display"]["link"].dump() << "\n";
-      ASSERT_EQ(m["link_state"], "alarm") << m.dump();
-      Click(m["widgets"]["link_clear_alarm"]);
-      m = WaitFor(10, [](const json& j) { return j["link_state"] == "connected"; });
-      ASSERT_EQ(m["link_state"], "connected") << m.dump();
-      Click(m["widgets"]["link_servo"]);
+      done = m["display"]["link"]["execute_phase"] == "done" && m["link_state"] != "alarm";
     }
-    const json& l = m["display"]["link"];
-    ASSERT_EQ(l["execute_phase"], "done") << m.dump();
-    std::cout << "link tab: " << l.dump() << "\n";
-    EXPECT_TRUE(l["real_arm"].get<bool>());
-    EXPECT_NE(l["execute_source"].get<std::string>().find("no D-H mapping"), std::string::npos);
-    EXPECT_GT(l["gap_ticks"].get<int>(), 300);
-    EXPECT_GT(l["gap_tip_rms_mm"].get<double>(), 0.0);
-    EXPECT_LT(l["gap_tip_rms_mm"].get<double>(), 1.0);
-    EXPECT_GE(l["gap_tip_max_mm"].get<double>(), l["gap_tip_rms_mm"].get<double>());
-    ASSERT_EQ(l["gap_joint_rms_rad"].size(), 7u);
-    ASSERT_TRUE(m["widgets"].contains("link_gap")) << m.dump();
-    ASSERT_TRUE(m["widgets"].contains("link_scope_joint")) << m.dump();
-    ASSERT_TRUE(m["widgets"].contains("link_scope_tip")) << m.dump();
-    const json shown = m;
-    Sleep(0.5);
-    x_->Sh("xdotool key ctrl+q");
-    ASSERT_EQ(Wait(pid, 40), 0);
-    const json d = ReadJson(P("d.json"));
-    ASSERT_TRUE(d.is_object());
-    EXPECT_EQ(d["display"]["link"]["gap_ticks"], l["gap_ticks"]) << d.dump();
-    // The screenshot: both scopes draw the simulated (blue / pale) and measured (orange) traces.
+    if (done) break;
+    std::cout << "attempt " << attempt << ": " << m["display"]["link"].dump() << "\n";
+    ASSERT_EQ(m["link_state"], "alarm") << m.dump();
+    Click(m["widgets"]["link_clear_alarm"]);
+    m = WaitFor(10, [](const json& j) { return j["link_state"] == "connected"; });
+    ASSERT_EQ(m["link_state"], "connected") << m.dump();
+    Click(m["widgets"]["link_servo"]);
+  }
+  const json& l = m["display"]["link"];
+  ASSERT_EQ(l["execute_phase"], "done") << m.dump();
+  std::cout << "link tab: " << l.dump() << "\n";
+  EXPECT_TRUE(l["real_arm"].get<bool>());
+  EXPECT_NE(l["execute_source"].get<std::string>().find("no D-H mapping"), std::string::npos);
+  EXPECT_GT(l["gap_ticks"].get<int>(), 300);
+  EXPECT_GT(l["gap_tip_rms_mm"].get<double>(), 0.0);
+  EXPECT_LT(l["gap_tip_rms_mm"].get<double>(), 1.0);
+  EXPECT_GE(l["gap_tip_max_mm"].get<double>(), l["gap_tip_rms_mm"].get<double>());
+  ASSERT_EQ(l["gap_joint_rms_rad"].size(), 7u);
+  ASSERT_TRUE(m["widgets"].contains("link_gap")) << m.dump();
+  ASSERT_TRUE(m["widgets"].contains("link_scope_joint")) << m.dump();
+  ASSERT_TRUE(m["widgets"].contains("link_scope_tip")) << m.dump();
+  const json shown = m;
+  Sleep(0.5);
+  x_->Sh("xdotool key ctrl+q");
+  ASSERT_EQ(Wait(pid, 40), 0);
+  const json d = ReadJson(P("d.json"));
+  ASSERT_TRUE(d.is_object());
+  EXPECT_EQ(d["display"]["link"]["gap_ticks"], l["gap_ticks"]) << d.dump();
+  // The screenshot: both scopes draw the simulated (blue / pale) and measured (orange) traces.
+  Image img;
+  ASSERT_TRUE(img.Load(P("s.png")));
+  const std::array<int, 3> measured = {255, 170, 60}, simulated = {90, 180, 255};
+  const json& joint_rect = shown["widgets"]["link_scope_joint"];
+  EXPECT_GT(img.Trace(joint_rect, kScopeBg, measured), 50);
+  EXPECT_GT(img.Trace(joint_rect, kScopeBg, simulated), 20);
+  int tip = 0;
+  for (const auto& c : kAxis) tip += img.Trace(shown["widgets"]["link_scope_tip"], kScopeBg, c);
+  EXPECT_GT(tip, 100);
+}
+
+// Issue 9 item 6, through real input: Ctrl + right-drag on the forearm pulls it with a spring
+// towards the cursor ray. While held the tip leaves the path, the recorded CSV has the pull in
+// its f_ext_link columns on the forearm's body, a magenta arrow is drawn; the release ends it.
+TEST_F(GuiWindow, CtrlRightDragPullsTheForearm) {
+  const pid_t pid = Launch({"--scenario", kSpiral, "--quit-after", "40", "--ui-map", P("map.json"),
+                            "--dump-state", P("d.json")});
+  ASSERT_GT(pid, 0);
+  json m = WaitMap(40);
+  ASSERT_TRUE(m.is_object()) << "no widget map";
+  x_->Sh("xdotool windowfocus " + Win() + " 2>/dev/null");
+  Click(m["widgets"]["tab:scenario"]);
+  m = WaitFor(5, [](const json& j) { return j["widgets"].contains("record"); });
+  Click(m["widgets"]["record"]);
+  m = WaitFor(5, [](const json& j) { return j["recording"].get<bool>(); });
+  ASSERT_TRUE(m["recording"].get<bool>()) << m.dump();
+  Sleep(1.0);  // a second of the undisturbed run in the log
+  Key("F12");  // the view before the pull
+  Sleep(0.8);
+  // The forearm where it is drawn now (the arm moves: a map of the last 250 ms).
+  m = ReadJson(P("map.json"));
+  int forearm = -1, x = 0, y = 0;
+  for (const auto& b : m["bodies"]) {
+    if (b["name"] == "link4") {  // r7f_arm.urdf: link4 is the forearm (elbow to wrist)
+      forearm = b["index"].get<int>();
+      x = static_cast<int>(b["x"].get<double>());
+      y = static_cast<int>(b["y"].get<double>());
+    }
+  }
+  ASSERT_GE(forearm, 0) << m.dump();
+  x_->Sh("xdotool mousemove " + std::to_string(x) + " " + std::to_string(y) + " sleep 0.05");
+  x_->Sh("xdotool keydown ctrl mousedown 3");
+  Sleep(0.3);
+  for (int k = 1; k <= 8; ++k) {  // 120 px down and to the left, the forearm held
+    x_->Sh("xdotool mousemove " + std::to_string(x - 5 * k) + " " + std::to_string(y + 15 * k));
+    Sleep(0.08);
+  }
+  const json held =
+      WaitFor(5, [](const json& j) { return j["link_body"].get<int>() >= 0 && j["grabbing"]; });
+  x_->Sh("xdotool keyup ctrl");
+  Sleep(0.8);
+  x_->Sh("xdotool key F12");  // the arrow (the button is still down)
+  Sleep(0.8);
+  x_->Sh("xdotool mouseup 3");
+  const json released = WaitFor(5, [](const json& j) { return j["link_body"].get<int>() < 0; });
+  std::cout << "while held: link_body " << held["link_body"] << " force " << held["link_force_N"]
+            << " N; after the release: " << released["link_body"] << "\n";
+  ASSERT_EQ(held["link_body"].get<int>(), forearm) << held.dump();
+  EXPECT_GT(held["link_force_N"].get<double>(), 1.0);
+  EXPECT_FALSE(released["grabbing"].get<bool>());
+  EXPECT_EQ(released["link_body"].get<int>(), -1);
+  Sleep(0.5);
+  x_->Sh("xdotool mousemove 800 200 key ctrl+q");
+  ASSERT_EQ(Wait(pid, 40), 0);
+
+  std::string csv;
+  std::vector<std::string> pngs;
+  for (const auto& e : fs::directory_iterator(dir_)) {
+    if (e.path().extension() == ".csv") csv = e.path().string();
+    if (e.path().extension() == ".png") pngs.push_back(e.path().string());
+  }
+  ASSERT_FALSE(csv.empty()) << "no CSV recorded";
+  Csv log;
+  ASSERT_TRUE(log.Load(csv));
+  const int fx = log.Col("f_ext_link_x_N"), body = log.Col("ext_link_body"), ex = log.Col("e_x_m");
+  const int rho = log.Col("rho_4_Nm"), lumped = log.Col("rho_lumped_4_Nm");
+  ASSERT_GE(fx, 0) << "no f_ext_link columns";
+  ASSERT_GE(body, 0);
+  ASSERT_GE(ex, 0);
+  ASSERT_GE(rho, 0);
+  ASSERT_GE(lumped, 0);
+  int pulled = 0, first = -1, last = -1;
+  double f_max = 0, e_before = 0, e_pull = 0;
+  for (size_t i = 0; i < log.rows.size(); ++i) {
+    const auto& r = log.rows[i];
+    const double f = std::sqrt(r[fx] * r[fx] + r[fx + 1] * r[fx + 1] + r[fx + 2] * r[fx + 2]);
+    const double e = std::sqrt(r[ex] * r[ex] + r[ex + 1] * r[ex + 1] + r[ex + 2] * r[ex + 2]);
+    if (f > 0) {
+      ++pulled;
+      if (first < 0) first = static_cast<int>(i);
+      last = static_cast<int>(i);
+      f_max = std::max(f_max, f);
+      e_pull = std::max(e_pull, e);
+      EXPECT_EQ(r[body], forearm) << "row " << i;
+    } else if (first < 0 && r[0] > 0.5) {
+      e_before = std::max(e_before, e);  // after the start transient, before the pull
+    }
+  }
+  std::cout << "pull: " << pulled << " ticks, max " << f_max << " N; tip error max "
+            << 1e3 * e_before << " mm before, " << 1e3 * e_pull << " mm while pulled\n";
+  EXPECT_GT(pulled, 300) << "the pull is not in the log";
+  EXPECT_GT(f_max, 1.0);
+  EXPECT_GT(e_pull, 1e-3) << "the tip did not move";
+  EXPECT_GT(e_pull, 5 * e_before);
+  ASSERT_GT(last + 10, 0);
+  ASSERT_LT(static_cast<size_t>(last) + 10, log.rows.size()) << "released before the end";
+  EXPECT_EQ(log.rows[static_cast<size_t>(last) + 10][body], -1.0) << "not released";
+  EXPECT_EQ(log.rows[static_cast<size_t>(last) + 10][fx], 0.0);
+
+  // The arrow: magenta pixels in the 3D view only while the link is held.
+  ASSERT_EQ(pngs.size(), 2u);
+  std::sort(pngs.begin(), pngs.end());
+  auto magenta = [&](const std::string& path) {
     Image img;
-    ASSERT_TRUE(img.Load(P("s.png")));
-    const std::array<int, 3> measured = {255, 170, 60}, simulated = {90, 180, 255};
-    const json& joint_rect = shown["widgets"]["link_scope_joint"];
-    EXPECT_GT(img.Trace(joint_rect, kScopeBg, measured), 50);
-    EXPECT_GT(img.Trace(joint_rect, kScopeBg, simulated), 20);
-    int tip = 0;
-    for (const auto& c : kAxis) tip += img.Trace(shown["widgets"]["link_scope_tip"], kScopeBg, c);
-    EXPECT_GT(tip, 100);
-  }
+    EXPECT_TRUE(img.Load(path));
+    const json& v = held["view"];
+    int n = 0;
+    for (int yy = static_cast<int>(v[1].get<double>()); yy < static_cast<int>(v[3].get<double>());
+         ++yy) {
+      for (int xx = static_cast<int>(v[0].get<double>()); xx < img.w; ++xx) {
+        const unsigned char* p = &img.rgb[(static_cast<size_t>(yy) * static_cast<size_t>(img.w) +
+                                           static_cast<size_t>(xx)) *
+                                          3];
+        if (p[0] > 110 && p[2] > 100 && p[0] > 1.6 * p[1] && p[2] > 1.5 * p[1]) ++n;
+      }
+    }
+    return n;
+  };
+  const int before = magenta(pngs[0]), during = magenta(pngs[1]);
+  std::cout << "magenta arrow pixels: before " << before << ", while pulled " << during << "\n";
+  EXPECT_LT(before, 20);
+  EXPECT_GT(during, 60) << "no arrow drawn";
+}
 
-  // Issue 9 item 6, through real input: Ctrl + right-drag on the forearm pulls it with a spring
-  // towards the cursor ray. While held the tip leaves the path, the recorded CSV has the pull in
-  // its f_ext_link columns on the forearm's body, a magenta arrow is drawn; the release ends it.
-  TEST_F(GuiWindow, CtrlRightDragPullsTheForearm) {
-    const pid_t pid = Launch({"--scenario", kSpiral, "--quit-after", "40", "--ui-map",
-                              P("map.json"), "--dump-state", P("d.json")});
-    ASSERT_GT(pid, 0);
-    json m = WaitMap(40);
-    ASSERT_TRUE(m.is_object()) << "no widget map";
-    x_->Sh("xdotool windowfocus " + Win() + " 2>/dev/null");
-    Click(m["widgets"]["tab:scenario"]);
-    m = WaitFor(5, [](const json& j) { return j["widgets"].contains("record"); });
-    Click(m["widgets"]["record"]);
-    m = WaitFor(5, [](const json& j) { return j["recording"].get<bool>(); });
-    ASSERT_TRUE(m["recording"].get<bool>()) << m.dump();
-    Sleep(1.0);  // a second of the undisturbed run in the log
-    Key("F12");  // the view before the pull
+// Tab hides the panels (the 3D view fills the window) and shows them again.
+TEST_F(GuiWindow, TabHidesAndShowsThePanels) {
+  const pid_t pid = Launch({"--scenario", kSpiral, "--quit-after", "30", "--ui-map", P("map.json"),
+                            "--screenshot", P("s.png")});
+  ASSERT_GT(pid, 0);
+  json m = WaitMap(40);
+  ASSERT_TRUE(m.is_object()) << "no widget map";
+  x_->Sh("xdotool windowfocus " + Win() + " 2>/dev/null");
+  EXPECT_GT(m["view"][0].get<double>(), 100.0) << "the controls are left of the view";
+  Key("Tab");
+  m = WaitFor(5, [](const json& j) { return j["panels_hidden"].get<bool>(); });
+  ASSERT_TRUE(m["panels_hidden"].get<bool>()) << m.dump();
+  EXPECT_EQ(m["view"], json({0.0, 0.0, 1280.0, 800.0}));
+  EXPECT_TRUE(m["widgets"].empty()) << m["widgets"].dump();
+  EXPECT_FALSE(m.contains("panels")) << m["panels"].dump();
+  Key("F12");
+  Sleep(0.8);
+  Key("Tab");
+  m = WaitFor(5, [](const json& j) { return !j["panels_hidden"].get<bool>(); });
+  ASSERT_FALSE(m["panels_hidden"].get<bool>());
+  EXPECT_TRUE(m["widgets"].contains("tab:controller"));
+  EXPECT_GT(m["view"][0].get<double>(), 100.0);
+  Sleep(0.5);
+  x_->Sh("xdotool key ctrl+q");
+  ASSERT_EQ(Wait(pid, 40), 0);
+  // Hidden: where the controls were, the 3D view's background (40, 42, 47) and the floor,
+  // not the panels' (27, 28, 32); shown again (the exit screenshot): the panels.
+  std::string hidden;
+  for (const auto& e : fs::directory_iterator(dir_)) {
+    if (e.path().extension() == ".png" && e.path().filename() != "s.png") hidden = e.path();
+  }
+  ASSERT_FALSE(hidden.empty());
+  Image a, b;
+  ASSERT_TRUE(a.Load(hidden));
+  ASSERT_TRUE(b.Load(P("s.png")));
+  auto panel_bg = [](const Image& img) {
+    int n = 0;
+    for (int y = 300; y < 700; ++y) {
+      for (int x = 0; x < 250; ++x) {
+        const unsigned char* p = &img.rgb[(static_cast<size_t>(y) * static_cast<size_t>(img.w) +
+                                           static_cast<size_t>(x)) *
+                                          3];
+        if (std::abs(p[0] - 27) <= 2 && std::abs(p[1] - 28) <= 2 && std::abs(p[2] - 32) <= 2) ++n;
+      }
+    }
+    return n;
+  };
+  const int n_hidden = panel_bg(a), n_shown = panel_bg(b);
+  std::cout << "panel-background pixels left: hidden " << n_hidden << ", shown " << n_shown << "\n";
+  EXPECT_LT(n_hidden, 2000);
+  EXPECT_GT(n_shown, 20000);
+}
+
+// View > UI scale 2.0 (typed into its slider) at 1024x600: the font is rasterised at twice its
+// size (28 px), every widget of every tab stays inside the window and its panel, the 3D view
+// keeps a share of the window, and the scale is kept in gui.json.
+TEST_F(GuiWindow, UiScaleTwoAt1024x600ClipsNoWidget) {
+  const pid_t pid = Launch({"--scenario", kSpiral, "--size", "1024x600", "--quit-after", "60",
+                            "--ui-map", P("map.json"), "--screenshot", P("s.png")});
+  ASSERT_GT(pid, 0);
+  json m = WaitMap(40);
+  ASSERT_TRUE(m.is_object()) << "no widget map";
+  ASSERT_EQ(m["window_size"], json({1024, 600}));
+  EXPECT_EQ(m["font_px"].get<double>(), 14.0);
+  x_->Sh("xdotool windowfocus " + Win() + " 2>/dev/null");
+  Click(m["widgets"]["menu:view"]);
+  m = WaitFor(5, [](const json& j) { return j["widgets"].contains("ui_scale"); });
+  ASSERT_TRUE(m["widgets"].contains("ui_scale")) << m.dump();
+  const json r = m["widgets"]["ui_scale"];
+  x_->Sh("xdotool mousemove " +
+         std::to_string(static_cast<int>((r[0].get<double>() + r[2].get<double>()) / 2)) + " " +
+         std::to_string(static_cast<int>((r[1].get<double>() + r[3].get<double>()) / 2)));
+  Sleep(0.2);
+  x_->Sh("xdotool keydown ctrl click 1 keyup ctrl");
+  Sleep(0.3);
+  x_->Sh("xdotool key ctrl+a");
+  Sleep(0.1);
+  x_->Sh("xdotool type 2");
+  Sleep(0.1);
+  // Held over a frame or two: ImGui 1.86 polls key state once a frame.
+  x_->Sh("xdotool keydown Return sleep 0.15 keyup Return");
+  m = WaitFor(5, [](const json& j) { return j["ui_scale"].get<double>() == 2.0; });
+  ASSERT_EQ(m["ui_scale"].get<double>(), 2.0) << m.dump();
+  x_->Sh("xdotool keydown Escape sleep 0.15 keyup Escape");
+  m = WaitFor(5, [](const json& j) {
+    return j["font_px"].get<double>() == 28.0 && !j["widgets"].contains("ui_scale");
+  });
+  EXPECT_EQ(m["font_px"].get<double>(), 28.0) << "the font is not rasterised at 2x";
+  // Every tab, and the parts around them.
+  for (const char* tab : {"tab:controller", "tab:disturbances", "tab:scenario", "tab:runs",
+                          "tab:link", "tab:metrics"}) {
+    ASSERT_TRUE(m["widgets"].contains(tab)) << tab << " " << m.dump();
+    Click(m["widgets"][tab]);
     Sleep(0.8);
-    // The forearm where it is drawn now (the arm moves: a map of the last 250 ms).
     m = ReadJson(P("map.json"));
-    int forearm = -1, x = 0, y = 0;
-    for (const auto& b : m["bodies"]) {
-      if (b["name"] == "link4") {  // r7f_arm.urdf: link4 is the forearm (elbow to wrist)
-        forearm = b["index"].get<int>();
-        x = static_cast<int>(b["x"].get<double>());
-        y = static_cast<int>(b["y"].get<double>());
-      }
-    }
-    ASSERT_GE(forearm, 0) << m.dump();
-    x_->Sh("xdotool mousemove " + std::to_string(x) + " " + std::to_string(y) + " sleep 0.05");
-    x_->Sh("xdotool keydown ctrl mousedown 3");
-    Sleep(0.3);
-    for (int k = 1; k <= 8; ++k) {  // 120 px down and to the left, the forearm held
-      x_->Sh("xdotool mousemove " + std::to_string(x - 5 * k) + " " + std::to_string(y + 15 * k));
-      Sleep(0.08);
-    }
-    const json held =
-        WaitFor(5, [](const json& j) { return j["link_body"].get<int>() >= 0 && j["grabbing"]; });
-    x_->Sh("xdotool keyup ctrl");
-    Sleep(0.8);
-    x_->Sh("xdotool key F12");  // the arrow (the button is still down)
-    Sleep(0.8);
-    x_->Sh("xdotool mouseup 3");
-    const json released = WaitFor(5, [](const json& j) { return j["link_body"].get<int>() < 0; });
-    std::cout << "while held: link_body " << held["link_body"] << " force " << held["link_force_N"]
-              << " N; after the release: " << released["link_body"] << "\n";
-    ASSERT_EQ(held["link_body"].get<int>(), forearm) << held.dump();
-    EXPECT_GT(held["link_force_N"].get<double>(), 1.0);
-    EXPECT_FALSE(released["grabbing"].get<bool>());
-    EXPECT_EQ(released["link_body"].get<int>(), -1);
-    Sleep(0.5);
-    x_->Sh("xdotool mousemove 800 200 key ctrl+q");
-    ASSERT_EQ(Wait(pid, 40), 0);
-
-    std::string csv;
-    std::vector<std::string> pngs;
-    for (const auto& e : fs::directory_iterator(dir_)) {
-      if (e.path().extension() == ".csv") csv = e.path().string();
-      if (e.path().extension() == ".png") pngs.push_back(e.path().string());
-    }
-    ASSERT_FALSE(csv.empty()) << "no CSV recorded";
-    Csv log;
-    ASSERT_TRUE(log.Load(csv));
-    const int fx = log.Col("f_ext_link_x_N"), body = log.Col("ext_link_body"),
-              ex = log.Col("e_x_m");
-    const int rho = log.Col("rho_4_Nm"), lumped = log.Col("rho_lumped_4_Nm");
-    ASSERT_GE(fx, 0) << "no f_ext_link columns";
-    ASSERT_GE(body, 0);
-    ASSERT_GE(ex, 0);
-    ASSERT_GE(rho, 0);
-    ASSERT_GE(lumped, 0);
-    int pulled = 0, first = -1, last = -1;
-    double f_max = 0, e_before = 0, e_pull = 0;
-    for (size_t i = 0; i < log.rows.size(); ++i) {
-      const auto& r = log.rows[i];
-      const double f = std::sqrt(r[fx] * r[fx] + r[fx + 1] * r[fx + 1] + r[fx + 2] * r[fx + 2]);
-      const double e = std::sqrt(r[ex] * r[ex] + r[ex + 1] * r[ex + 1] + r[ex + 2] * r[ex + 2]);
-      if (f > 0) {
-        ++pulled;
-        if (first < 0) first = static_cast<int>(i);
-        last = static_cast<int>(i);
-        f_max = std::max(f_max, f);
-        e_pull = std::max(e_pull, e);
-        EXPECT_EQ(r[body], forearm) << "row " << i;
-      } else if (first < 0 && r[0] > 0.5) {
-        e_before = std::max(e_before, e);  // after the start transient, before the pull
-      }
-    }
-    std::cout << "pull: " << pulled << " ticks, max " << f_max << " N; tip error max "
-              << 1e3 * e_before << " mm before, " << 1e3 * e_pull << " mm while pulled\n";
-    EXPECT_GT(pulled, 300) << "the pull is not in the log";
-    EXPECT_GT(f_max, 1.0);
-    EXPECT_GT(e_pull, 1e-3) << "the tip did not move";
-    EXPECT_GT(e_pull, 5 * e_before);
-    ASSERT_GT(last + 10, 0);
-    ASSERT_LT(static_cast<size_t>(last) + 10, log.rows.size()) << "released before the end";
-    EXPECT_EQ(log.rows[static_cast<size_t>(last) + 10][body], -1.0) << "not released";
-    EXPECT_EQ(log.rows[static_cast<size_t>(last) + 10][fx], 0.0);
-
-    // The arrow: magenta pixels in the 3D view only while the link is held.
-    ASSERT_EQ(pngs.size(), 2u);
-    std::sort(pngs.begin(), pngs.end());
-    auto magenta = [&](const std::string& path) {
-      Image img;
-      EXPECT_TRUE(img.Load(path));
-      const json& v = held["view"];
-      int n = 0;
-      for (int yy = static_cast<int>(v[1].get<double>()); yy < static_cast<int>(v[3].get<double>());
-           ++yy) {
-        for (int xx = static_cast<int>(v[0].get<double>()); xx < img.w; ++xx) {
-          const unsigned char* p = &img.rgb[(static_cast<size_t>(yy) * static_cast<size_t>(img.w) +
-                                             static_cast<size_t>(xx)) *
-                                            3];
-          if (p[0] > 110 && p[2] > 100 && p[0] > 1.6 * p[1] && p[2] > 1.5 * p[1]) ++n;
-        }
-      }
-      return n;
-    };
-    const int before = magenta(pngs[0]), during = magenta(pngs[1]);
-    std::cout << "magenta arrow pixels: before " << before << ", while pulled " << during << "\n";
-    EXPECT_LT(before, 20);
-    EXPECT_GT(during, 60) << "no arrow drawn";
+    const std::vector<std::string> bad = ClippedWidgets(m);
+    std::string list;
+    for (const auto& b : bad) list += "\n  " + b;
+    EXPECT_TRUE(bad.empty()) << tab << ": cut off:" << list;
+    std::cout << tab << ": " << m["widgets"].size() << " widgets inside their panels\n";
   }
+  EXPECT_TRUE(m["widgets"].contains("menu:status"));
+  const json& v = m["view"];
+  const double view_h = v[3].get<double>() - v[1].get<double>();
+  const double view_w = v[2].get<double>() - v[0].get<double>();
+  std::cout << "3D view at 2x: " << view_w << " x " << view_h << " px\n";
+  EXPECT_GT(view_h, 0.2 * 600);
+  EXPECT_GT(view_w, 0.3 * 1024);
+  x_->Sh("xdotool mousemove 800 200 key ctrl+q");
+  ASSERT_EQ(Wait(pid, 40), 0);
+  const json cfg = ReadJson(P("config") + "/gui.json");
+  EXPECT_EQ(cfg["ui_scale"].get<double>(), 2.0) << cfg.dump();
+  Image img;
+  ASSERT_TRUE(img.Load(P("s.png")));
+  EXPECT_EQ(img.w, 1024);
+  EXPECT_EQ(img.h, 600);
+}
 
-  // Tab hides the panels (the 3D view fills the window) and shows them again.
-  TEST_F(GuiWindow, TabHidesAndShowsThePanels) {
-    const pid_t pid = Launch({"--scenario", kSpiral, "--quit-after", "30", "--ui-map",
-                              P("map.json"), "--screenshot", P("s.png")});
-    ASSERT_GT(pid, 0);
-    json m = WaitMap(40);
-    ASSERT_TRUE(m.is_object()) << "no widget map";
-    x_->Sh("xdotool windowfocus " + Win() + " 2>/dev/null");
-    EXPECT_GT(m["view"][0].get<double>(), 100.0) << "the controls are left of the view";
-    Key("Tab");
-    m = WaitFor(5, [](const json& j) { return j["panels_hidden"].get<bool>(); });
-    ASSERT_TRUE(m["panels_hidden"].get<bool>()) << m.dump();
-    EXPECT_EQ(m["view"], json({0.0, 0.0, 1280.0, 800.0}));
-    EXPECT_TRUE(m["widgets"].empty()) << m["widgets"].dump();
-    EXPECT_FALSE(m.contains("panels")) << m["panels"].dump();
-    Key("F12");
-    Sleep(0.8);
-    Key("Tab");
-    m = WaitFor(5, [](const json& j) { return !j["panels_hidden"].get<bool>(); });
-    ASSERT_FALSE(m["panels_hidden"].get<bool>());
-    EXPECT_TRUE(m["widgets"].contains("tab:controller"));
-    EXPECT_GT(m["view"][0].get<double>(), 100.0);
-    Sleep(0.5);
-    x_->Sh("xdotool key ctrl+q");
-    ASSERT_EQ(Wait(pid, 40), 0);
-    // Hidden: where the controls were, the 3D view's background (40, 42, 47) and the floor,
-    // not the panels' (27, 28, 32); shown again (the exit screenshot): the panels.
-    std::string hidden;
-    for (const auto& e : fs::directory_iterator(dir_)) {
-      if (e.path().extension() == ".png" && e.path().filename() != "s.png") hidden = e.path();
-    }
-    ASSERT_FALSE(hidden.empty());
-    Image a, b;
-    ASSERT_TRUE(a.Load(hidden));
-    ASSERT_TRUE(b.Load(P("s.png")));
-    auto panel_bg = [](const Image& img) {
-      int n = 0;
-      for (int y = 300; y < 700; ++y) {
-        for (int x = 0; x < 250; ++x) {
-          const unsigned char* p = &img.rgb[(static_cast<size_t>(y) * static_cast<size_t>(img.w) +
-                                             static_cast<size_t>(x)) *
-                                            3];
-          if (std::abs(p[0] - 27) <= 2 && std::abs(p[1] - 28) <= 2 && std::abs(p[2] - 32) <= 2) ++n;
-        }
-      }
-      return n;
-    };
-    const int n_hidden = panel_bg(a), n_shown = panel_bg(b);
-    std::cout << "panel-background pixels left: hidden " << n_hidden << ", shown " << n_shown
-              << "\n";
-    EXPECT_LT(n_hidden, 2000);
-    EXPECT_GT(n_shown, 20000);
+// The window's size and position persist: moved and resized in one session (1100x700 at
+// 40, 30), the next one opens the same.
+TEST_F(GuiWindow, WindowSizeAndPositionPersistAcrossARestart) {
+  pid_t pid = Launch({"--scenario", kSpiral, "--size", "1100x700", "--quit-after", "20", "--ui-map",
+                      P("map.json")});
+  ASSERT_GT(pid, 0);
+  json m = WaitMap(40);
+  ASSERT_TRUE(m.is_object()) << "no widget map";
+  EXPECT_EQ(m["window_size"], json({1100, 700}));
+  ASSERT_EQ(x_->Sh("xdotool windowmove " + Win() + " 40 30"), 0);
+  m = WaitFor(5, [](const json& j) { return j["window_pos"] == json({40, 30}); });
+  EXPECT_EQ(m["window_pos"], json({40, 30})) << m.dump();
+  x_->Sh("xdotool windowfocus " + Win() + " 2>/dev/null");
+  Key("ctrl+q");
+  ASSERT_EQ(Wait(pid, 40), 0);
+  const json cfg = ReadJson(P("config") + "/gui.json");
+  ASSERT_TRUE(cfg.is_object());
+  EXPECT_EQ(cfg["window"], json({40, 30, 1100, 700})) << cfg.dump();
+  fs::remove(P("map.json"));
+  pid = Launch({"--scenario", kSpiral, "--quit-after", "20", "--ui-map", P("map.json")});
+  ASSERT_GT(pid, 0);
+  m = WaitMap(40);
+  ASSERT_TRUE(m.is_object()) << "no widget map";
+  std::cout << "restarted: size " << m["window_size"] << " at " << m["window_pos"] << "\n";
+  EXPECT_EQ(m["window_size"], json({1100, 700}));
+  EXPECT_EQ(m["window_pos"], json({40, 30}));
+  EXPECT_EQ(m["display_size"], json({1100.0, 700.0}));
+  x_->Sh("xdotool windowfocus " + Win() + " 2>/dev/null");
+  Key("ctrl+q");
+  ASSERT_EQ(Wait(pid, 40), 0);
+}
+
+// Issue 13: `armlab tune` headless on a short run with a tiny budget, then its gains.json loaded
+// through the Controller tab (its path typed, Load gains clicked): every gain the controller
+// runs (the map's acknowledged values, the state dump's) is the file's value.
+TEST_F(GuiWindow, TuneOutputLoadsIntoTheController) {
+  const pid_t tune = Spawn({ARMLAB_EXE, "tune", "--scenario", kSpiral, "--set", "duration_s=0.5",
+                            "--params", "lambda,kv,ndo_c", "--budget", "4", "--out", P("tune")},
+                           {}, P("tune.log"));
+  ASSERT_GT(tune, 0);
+  ASSERT_EQ(Wait(tune, 120), 0) << ReadFile(P("tune.log"));
+  const std::string file = P("tune") + "/gains.json";
+  const json tuned = ReadJson(file);
+  ASSERT_TRUE(tuned.is_object() && tuned.contains("gains")) << ReadFile(file);
+
+  const pid_t pid = Launch({"--scenario", kSpiral, "--quit-after", "60", "--ui-map", P("map.json"),
+                            "--dump-state", P("d.json")});
+  ASSERT_GT(pid, 0);
+  json m = WaitMap(40);
+  ASSERT_TRUE(m.is_object()) << "no widget map";
+  x_->Sh("xdotool windowfocus " + Win() + " 2>/dev/null");
+  Click(m["widgets"]["tab:controller"]);
+  m = WaitFor(5, [](const json& j) { return j["widgets"].contains("load_gains"); });
+  ASSERT_TRUE(m["widgets"].contains("gains_path")) << m.dump();
+  // The tuned file differs from what the controller runs before the load (else nothing shows).
+  int differ = 0;
+  for (const auto& [name, value] : tuned["gains"].items()) {
+    ASSERT_TRUE(m["params"].contains(name)) << name;
+    differ += m["params"][name][0].get<double>() != value.get<double>();
   }
+  ASSERT_GT(differ, 0) << "the tuned gains equal the defaults: " << tuned.dump();
+  Click(m["widgets"]["gains_path"]);
+  // Ctrl+A held over a few frames (ImGui polls the keys once a frame), then the path.
+  x_->Sh("xdotool keydown ctrl keydown a sleep 0.15 keyup a keyup ctrl");
+  Sleep(0.1);
+  x_->Sh("xdotool type --delay 20 '" + file + "'");
+  Sleep(0.3);
+  Click(m["widgets"]["load_gains"]);
+  ExpectControllerRuns(tuned, pid);
+  std::cout << "loaded " << tuned["gains"].size() << " gains of " << file << " (lambda "
+            << tuned["gains"]["lambda"] << ", kv " << tuned["gains"]["kv"] << ", ndo_c "
+            << tuned["gains"]["ndo_c"] << ")\n";
+}
 
-  // View > UI scale 2.0 (typed into its slider) at 1024x600: the font is rasterised at twice its
-  // size (28 px), every widget of every tab stays inside the window and its panel, the 3D view
-  // keeps a share of the window, and the scale is kept in gui.json.
-  TEST_F(GuiWindow, UiScaleTwoAt1024x600ClipsNoWidget) {
-    const pid_t pid = Launch({"--scenario", kSpiral, "--size", "1024x600", "--quit-after", "60",
-                              "--ui-map", P("map.json"), "--screenshot", P("s.png")});
-    ASSERT_GT(pid, 0);
-    json m = WaitMap(40);
-    ASSERT_TRUE(m.is_object()) << "no widget map";
-    ASSERT_EQ(m["window_size"], json({1024, 600}));
-    EXPECT_EQ(m["font_px"].get<double>(), 14.0);
-    x_->Sh("xdotool windowfocus " + Win() + " 2>/dev/null");
-    Click(m["widgets"]["menu:view"]);
-    m = WaitFor(5, [](const json& j) { return j["widgets"].contains("ui_scale"); });
-    ASSERT_TRUE(m["widgets"].contains("ui_scale")) << m.dump();
-    const json r = m["widgets"]["ui_scale"];
-    x_->Sh("xdotool mousemove " +
-           std::to_string(static_cast<int>((r[0].get<double>() + r[2].get<double>()) / 2)) + " " +
-           std::to_string(static_cast<int>((r[1].get<double>() + r[3].get<double>()) / 2)));
-    Sleep(0.2);
-    x_->Sh("xdotool keydown ctrl click 1 keyup ctrl");
-    Sleep(0.3);
-    x_->Sh("xdotool key ctrl+a");
+// Issue 13: the Controller tab's Tune section runs a small tuning in the background: progress
+// (evaluations done / budget) advances while the frames and the simulation go on, the best gains
+// land in the settings folder as a gain set the chooser lists, and Apply loads them.
+TEST_F(GuiWindow, BackgroundTuningKeepsTheLoopRunning) {
+  const pid_t pid = Launch({"--scenario", kSpiral, "--quit-after", "150", "--ui-map", P("map.json"),
+                            "--dump-state", P("d.json")});
+  ASSERT_GT(pid, 0);
+  json m = WaitMap(40);
+  ASSERT_TRUE(m.is_object()) << "no widget map";
+  x_->Sh("xdotool windowfocus " + Win() + " 2>/dev/null");
+  Click(m["widgets"]["tab:controller"]);
+  m = WaitFor(5, [](const json& j) { return j["widgets"].contains("tune_header"); });
+  ASSERT_TRUE(m["widgets"].contains("tune_header")) << m.dump();
+  Click(m["widgets"]["tune_header"]);
+  m = WaitFor(5, [](const json& j) { return j["widgets"].contains("tune_start"); });
+  ASSERT_TRUE(m["widgets"].contains("tune_budget")) << m.dump();
+  // The gains to tune: open their list, untick kv (lambda, kv and ndo_c are ticked at first),
+  // close it again.
+  Click(m["widgets"]["tune_gains"]);
+  m = WaitFor(5, [](const json& j) { return j["widgets"].contains("tune_gain:kv"); });
+  ASSERT_TRUE(m["widgets"].contains("tune_gain:kv")) << m.dump();
+  Sleep(0.5);  // a map of a later frame: a table lays its columns out on its first frame
+  m = ReadJson(P("map.json"));
+  EXPECT_TRUE(m["widgets"].contains("tune_gain:eps_n")) << m.dump();
+  EXPECT_FALSE(m["widgets"].contains("tune_gain:ndo_on")) << "a switch is not a tunable gain";
+  Click(m["widgets"]["tune_gain:kv"]);
+  Click(m["widgets"]["tune_gains"]);
+  m = WaitFor(5, [](const json& j) { return !j["widgets"].contains("tune_gain:kv"); });
+  // The budget: a few evaluations (typed into the field at its left end).
+  const json& b = m["widgets"]["tune_budget"];
+  const int budget = 6;
+  x_->Sh("xdotool mousemove " + std::to_string(static_cast<int>(b[0].get<double>()) + 12) + " " +
+         std::to_string(static_cast<int>((b[1].get<double>() + b[3].get<double>()) / 2)));
+  Sleep(0.15);
+  x_->Sh("xdotool click 1");  // the number field selects all on a click
+  Sleep(0.2);
+  x_->Sh("xdotool type " + std::to_string(budget));
+  x_->Sh("xdotool key Return");
+  Sleep(0.3);
+  // For comparison (printed): frames and simulated time over 3 s before the tuning starts.
+  const json before0 = ReadJson(P("map.json"));
+  const auto tb0 = std::chrono::steady_clock::now();
+  Sleep(3.0);
+  const json before1 = ReadJson(P("map.json"));
+  const double tb = std::chrono::duration<double>(std::chrono::steady_clock::now() - tb0).count();
+  if (before0.is_object() && before1.is_object()) {
+    const double sim_b = before1["display"]["run_id"] == before0["display"]["run_id"]
+                             ? before1["t"].get<double>() - before0["t"].get<double>()
+                             : NAN;
+    std::cout << "before tuning: "
+              << (before1["frames"].get<int>() - before0["frames"].get<int>()) / tb << " fps, "
+              << sim_b / tb << " x real time\n";
+  }
+  Click(m["widgets"]["tune_start"]);
+  m = WaitFor(10, [](const json& j) { return j["display"]["tune"]["running"].get<bool>(); });
+  ASSERT_TRUE(m["display"]["tune"]["running"].get<bool>()) << m.dump();
+  EXPECT_EQ(m["display"]["tune"]["budget"].get<int>(), budget) << m["display"]["tune"].dump();
+  EXPECT_EQ(m["display"]["tune"]["names"], json({"lambda", "ndo_c"}));
+  const json start_gains = m["params"];  // what the controller runs: the tuning starts there
+  // While it runs: the progress, the frames and the simulation time, every map (~4 per second).
+  std::vector<json> seen;
+  const auto t0 = std::chrono::steady_clock::now();
+  for (;;) {
+    const json j = ReadJson(P("map.json"));
+    if (j.is_object() && j.contains("display")) {
+      if (!j["display"]["tune"]["running"].get<bool>()) {
+        m = j;
+        break;
+      }
+      if (seen.empty() || j["frames"] != seen.back()["frames"]) seen.push_back(j);
+    }
+    ASSERT_LT(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(), 120)
+        << "the tuning did not end: " << j.dump();
     Sleep(0.1);
-    x_->Sh("xdotool type 2");
-    Sleep(0.1);
-    // Held over a frame or two: ImGui 1.86 polls key state once a frame.
-    x_->Sh("xdotool keydown Return sleep 0.15 keyup Return");
-    m = WaitFor(5, [](const json& j) { return j["ui_scale"].get<double>() == 2.0; });
-    ASSERT_EQ(m["ui_scale"].get<double>(), 2.0) << m.dump();
-    x_->Sh("xdotool keydown Escape sleep 0.15 keyup Escape");
-    m = WaitFor(5, [](const json& j) {
-      return j["font_px"].get<double>() == 28.0 && !j["widgets"].contains("ui_scale");
-    });
-    EXPECT_EQ(m["font_px"].get<double>(), 28.0) << "the font is not rasterised at 2x";
-    // Every tab, and the parts around them.
-    for (const char* tab : {"tab:controller", "tab:disturbances", "tab:scenario", "tab:runs",
-                            "tab:link", "tab:metrics"}) {
-      ASSERT_TRUE(m["widgets"].contains(tab)) << tab << " " << m.dump();
-      Click(m["widgets"][tab]);
-      Sleep(0.8);
-      m = ReadJson(P("map.json"));
-      const std::vector<std::string> bad = ClippedWidgets(m);
-      std::string list;
-      for (const auto& b : bad) list += "\n  " + b;
-      EXPECT_TRUE(bad.empty()) << tab << ": cut off:" << list;
-      std::cout << tab << ": " << m["widgets"].size() << " widgets inside their panels\n";
-    }
-    EXPECT_TRUE(m["widgets"].contains("menu:status"));
-    const json& v = m["view"];
-    const double view_h = v[3].get<double>() - v[1].get<double>();
-    const double view_w = v[2].get<double>() - v[0].get<double>();
-    std::cout << "3D view at 2x: " << view_w << " x " << view_h << " px\n";
-    EXPECT_GT(view_h, 0.2 * 600);
-    EXPECT_GT(view_w, 0.3 * 1024);
-    x_->Sh("xdotool mousemove 800 200 key ctrl+q");
-    ASSERT_EQ(Wait(pid, 40), 0);
-    const json cfg = ReadJson(P("config") + "/gui.json");
-    EXPECT_EQ(cfg["ui_scale"].get<double>(), 2.0) << cfg.dump();
-    Image img;
-    ASSERT_TRUE(img.Load(P("s.png")));
-    EXPECT_EQ(img.w, 1024);
-    EXPECT_EQ(img.h, 600);
   }
-
-  // The window's size and position persist: moved and resized in one session (1100x700 at
-  // 40, 30), the next one opens the same.
-  TEST_F(GuiWindow, WindowSizeAndPositionPersistAcrossARestart) {
-    pid_t pid = Launch({"--scenario", kSpiral, "--size", "1100x700", "--quit-after", "20",
-                        "--ui-map", P("map.json")});
-    ASSERT_GT(pid, 0);
-    json m = WaitMap(40);
-    ASSERT_TRUE(m.is_object()) << "no widget map";
-    EXPECT_EQ(m["window_size"], json({1100, 700}));
-    ASSERT_EQ(x_->Sh("xdotool windowmove " + Win() + " 40 30"), 0);
-    m = WaitFor(5, [](const json& j) { return j["window_pos"] == json({40, 30}); });
-    EXPECT_EQ(m["window_pos"], json({40, 30})) << m.dump();
-    x_->Sh("xdotool windowfocus " + Win() + " 2>/dev/null");
-    Key("ctrl+q");
-    ASSERT_EQ(Wait(pid, 40), 0);
-    const json cfg = ReadJson(P("config") + "/gui.json");
-    ASSERT_TRUE(cfg.is_object());
-    EXPECT_EQ(cfg["window"], json({40, 30, 1100, 700})) << cfg.dump();
-    fs::remove(P("map.json"));
-    pid = Launch({"--scenario", kSpiral, "--quit-after", "20", "--ui-map", P("map.json")});
-    ASSERT_GT(pid, 0);
-    m = WaitMap(40);
-    ASSERT_TRUE(m.is_object()) << "no widget map";
-    std::cout << "restarted: size " << m["window_size"] << " at " << m["window_pos"] << "\n";
-    EXPECT_EQ(m["window_size"], json({1100, 700}));
-    EXPECT_EQ(m["window_pos"], json({40, 30}));
-    EXPECT_EQ(m["display_size"], json({1100.0, 700.0}));
-    x_->Sh("xdotool windowfocus " + Win() + " 2>/dev/null");
-    Key("ctrl+q");
-    ASSERT_EQ(Wait(pid, 40), 0);
+  ASSERT_GE(seen.size(), 2u) << "the tuning ended before two maps were written while it ran";
+  std::vector<int> evals;
+  double sim_s = 0;  // simulated seconds while tuning (the spiral loops: a new run restarts t)
+  for (size_t i = 0; i < seen.size(); ++i) {
+    const json& d = seen[i]["display"];
+    evals.push_back(d["tune"]["evaluations"].get<int>());
+    if (i == 0) continue;
+    const json& p = seen[i - 1]["display"];
+    sim_s += d["run_id"] == p["run_id"] ? d["t"].get<double>() - p["t"].get<double>()
+                                        : d["t"].get<double>();
   }
-
-  // Issue 13: `armlab tune` headless on a short run with a tiny budget, then its gains.json loaded
-  // through the Controller tab (its path typed, Load gains clicked): every gain the controller
-  // runs (the map's acknowledged values, the state dump's) is the file's value.
-  TEST_F(GuiWindow, TuneOutputLoadsIntoTheController) {
-    const pid_t tune = Spawn({ARMLAB_EXE, "tune", "--scenario", kSpiral, "--set", "duration_s=0.5",
-                              "--params", "lambda,kv,ndo_c", "--budget", "4", "--out", P("tune")},
-                             {}, P("tune.log"));
-    ASSERT_GT(tune, 0);
-    ASSERT_EQ(Wait(tune, 120), 0) << ReadFile(P("tune.log"));
-    const std::string file = P("tune") + "/gains.json";
-    const json tuned = ReadJson(file);
-    ASSERT_TRUE(tuned.is_object() && tuned.contains("gains")) << ReadFile(file);
-
-    const pid_t pid = Launch({"--scenario", kSpiral, "--quit-after", "60", "--ui-map",
-                              P("map.json"), "--dump-state", P("d.json")});
-    ASSERT_GT(pid, 0);
-    json m = WaitMap(40);
-    ASSERT_TRUE(m.is_object()) << "no widget map";
-    x_->Sh("xdotool windowfocus " + Win() + " 2>/dev/null");
-    Click(m["widgets"]["tab:controller"]);
-    m = WaitFor(5, [](const json& j) { return j["widgets"].contains("load_gains"); });
-    ASSERT_TRUE(m["widgets"].contains("gains_path")) << m.dump();
-    // The tuned file differs from what the controller runs before the load (else nothing shows).
-    int differ = 0;
-    for (const auto& [name, value] : tuned["gains"].items()) {
-      ASSERT_TRUE(m["params"].contains(name)) << name;
-      differ += m["params"][name][0].get<double>() != value.get<double>();
+  const double wall = seen.back()["display"]["tune"]["elapsed_s"].get<double>() -
+                      seen.front()["display"]["tune"]["elapsed_s"].get<double>();
+  const int frames = seen.back()["frames"].get<int>() - seen.front()["frames"].get<int>();
+  std::cout << "while tuning: " << seen.size() << " maps over " << wall << " s, " << frames
+            << " frames (" << frames / std::max(wall, 1e-9) << " fps), " << sim_s
+            << " s simulated (" << sim_s / std::max(wall, 1e-9) << " x real time); evaluations";
+  for (int e : evals) std::cout << " " << e;
+  std::cout << "\n";
+  EXPECT_TRUE(std::is_sorted(evals.begin(), evals.end()));
+  EXPECT_LT(evals.front(), evals.back()) << "no progress shown while tuning";
+  EXPECT_GT(frames, 0);
+  EXPECT_GT(wall, 0.0);
+  EXPECT_GT(sim_s, 0.0) << "the simulation stood still while tuning";
+  // Done: the gain set in the settings folder, the best gains the panel showed.
+  const json& tv = m["display"]["tune"];
+  ASSERT_TRUE(tv["done"].get<bool>()) << tv.dump();
+  EXPECT_LE(tv["evaluations"].get<int>(), budget);
+  EXPECT_LE(tv["best_objective"].get<double>(), tv["default_objective"].get<double>());
+  const std::string file = P("config") + "/gains_tuned_rbf_ndo.json";
+  EXPECT_EQ(tv["gains_file"].get<std::string>(), file);
+  const json tuned = ReadJson(file);
+  ASSERT_TRUE(tuned.is_object() && tuned.contains("gains")) << ReadFile(file);
+  EXPECT_EQ(tuned["tuned"]["objective"].get<double>(), tv["best_objective"].get<double>());
+  EXPECT_EQ(tuned["tuned"]["default_objective"].get<double>(),
+            tv["default_objective"].get<double>());
+  EXPECT_EQ(tuned["tuned"]["params"], "lambda,ndo_c");
+  for (const auto& [name, value] : tuned["gains"].items()) {  // untuned: as they were
+    if (name != "lambda" && name != "ndo_c") {
+      EXPECT_EQ(value.get<double>(), start_gains[name][0].get<double>()) << name;
     }
-    ASSERT_GT(differ, 0) << "the tuned gains equal the defaults: " << tuned.dump();
-    Click(m["widgets"]["gains_path"]);
-    // Ctrl+A held over a few frames (ImGui polls the keys once a frame), then the path.
-    x_->Sh("xdotool keydown ctrl keydown a sleep 0.15 keyup a keyup ctrl");
-    Sleep(0.1);
-    x_->Sh("xdotool type --delay 20 '" + file + "'");
-    Sleep(0.3);
-    Click(m["widgets"]["load_gains"]);
-    ExpectControllerRuns(tuned, pid);
-    std::cout << "loaded " << tuned["gains"].size() << " gains of " << file << " (lambda "
-              << tuned["gains"]["lambda"] << ", kv " << tuned["gains"]["kv"] << ", ndo_c "
-              << tuned["gains"]["ndo_c"] << ")\n";
   }
-
-  // Issue 13: the Controller tab's Tune section runs a small tuning in the background: progress
-  // (evaluations done / budget) advances while the frames and the simulation go on, the best gains
-  // land in the settings folder as a gain set the chooser lists, and Apply loads them.
-  TEST_F(GuiWindow, BackgroundTuningKeepsTheLoopRunning) {
-    const pid_t pid = Launch({"--scenario", kSpiral, "--quit-after", "150", "--ui-map",
-                              P("map.json"), "--dump-state", P("d.json")});
-    ASSERT_GT(pid, 0);
-    json m = WaitMap(40);
-    ASSERT_TRUE(m.is_object()) << "no widget map";
-    x_->Sh("xdotool windowfocus " + Win() + " 2>/dev/null");
-    Click(m["widgets"]["tab:controller"]);
-    m = WaitFor(5, [](const json& j) { return j["widgets"].contains("tune_header"); });
-    ASSERT_TRUE(m["widgets"].contains("tune_header")) << m.dump();
-    Click(m["widgets"]["tune_header"]);
-    m = WaitFor(5, [](const json& j) { return j["widgets"].contains("tune_start"); });
-    ASSERT_TRUE(m["widgets"].contains("tune_budget")) << m.dump();
-    // The gains to tune: open their list, untick kv (lambda, kv and ndo_c are ticked at first),
-    // close it again.
-    Click(m["widgets"]["tune_gains"]);
-    m = WaitFor(5, [](const json& j) { return j["widgets"].contains("tune_gain:kv"); });
-    ASSERT_TRUE(m["widgets"].contains("tune_gain:kv")) << m.dump();
-    Sleep(0.5);  // a map of a later frame: a table lays its columns out on its first frame
-    m = ReadJson(P("map.json"));
-    EXPECT_TRUE(m["widgets"].contains("tune_gain:eps_n")) << m.dump();
-    EXPECT_FALSE(m["widgets"].contains("tune_gain:ndo_on")) << "a switch is not a tunable gain";
-    Click(m["widgets"]["tune_gain:kv"]);
-    Click(m["widgets"]["tune_gains"]);
-    m = WaitFor(5, [](const json& j) { return !j["widgets"].contains("tune_gain:kv"); });
-    // The budget: a few evaluations (typed into the field at its left end).
-    const json& b = m["widgets"]["tune_budget"];
-    const int budget = 6;
-    x_->Sh("xdotool mousemove " + std::to_string(static_cast<int>(b[0].get<double>()) + 12) + " " +
-           std::to_string(static_cast<int>((b[1].get<double>() + b[3].get<double>()) / 2)));
-    Sleep(0.15);
-    x_->Sh("xdotool click 1");  // the number field selects all on a click
-    Sleep(0.2);
-    x_->Sh("xdotool type " + std::to_string(budget));
-    x_->Sh("xdotool key Return");
-    Sleep(0.3);
-    // For comparison (printed): frames and simulated time over 3 s before the tuning starts.
-    const json before0 = ReadJson(P("map.json"));
-    const auto tb0 = std::chrono::steady_clock::now();
-    Sleep(3.0);
-    const json before1 = ReadJson(P("map.json"));
-    const double tb = std::chrono::duration<double>(std::chrono::steady_clock::now() - tb0).count();
-    if (before0.is_object() && before1.is_object()) {
-      const double sim_b = before1["display"]["run_id"] == before0["display"]["run_id"]
-                               ? before1["t"].get<double>() - before0["t"].get<double>()
-                               : NAN;
-      std::cout << "before tuning: "
-                << (before1["frames"].get<int>() - before0["frames"].get<int>()) / tb << " fps, "
-                << sim_b / tb << " x real time\n";
-    }
-    Click(m["widgets"]["tune_start"]);
-    m = WaitFor(10, [](const json& j) { return j["display"]["tune"]["running"].get<bool>(); });
-    ASSERT_TRUE(m["display"]["tune"]["running"].get<bool>()) << m.dump();
-    EXPECT_EQ(m["display"]["tune"]["budget"].get<int>(), budget) << m["display"]["tune"].dump();
-    EXPECT_EQ(m["display"]["tune"]["names"], json({"lambda", "ndo_c"}));
-    const json start_gains = m["params"];  // what the controller runs: the tuning starts there
-    // While it runs: the progress, the frames and the simulation time, every map (~4 per second).
-    std::vector<json> seen;
-    const auto t0 = std::chrono::steady_clock::now();
-    for (;;) {
-      const json j = ReadJson(P("map.json"));
-      if (j.is_object() && j.contains("display")) {
-        if (!j["display"]["tune"]["running"].get<bool>()) {
-          m = j;
-          break;
-        }
-        if (seen.empty() || j["frames"] != seen.back()["frames"]) seen.push_back(j);
-      }
-      ASSERT_LT(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(), 120)
-          << "the tuning did not end: " << j.dump();
-      Sleep(0.1);
-    }
-    ASSERT_GE(seen.size(), 2u) << "the tuning ended before two maps were written while it ran";
-    std::vector<int> evals;
-    double sim_s = 0;  // simulated seconds while tuning (the spiral loops: a new run restarts t)
-    for (size_t i = 0; i < seen.size(); ++i) {
-      const json& d = seen[i]["display"];
-      evals.push_back(d["tune"]["evaluations"].get<int>());
-      if (i == 0) continue;
-      const json& p = seen[i - 1]["display"];
-      sim_s += d["run_id"] == p["run_id"] ? d["t"].get<double>() - p["t"].get<double>()
-                                          : d["t"].get<double>();
-    }
-    const double wall = seen.back()["display"]["tune"]["elapsed_s"].get<double>() -
-                        seen.front()["display"]["tune"]["elapsed_s"].get<double>();
-    const int frames = seen.back()["frames"].get<int>() - seen.front()["frames"].get<int>();
-    std::cout << "while tuning: " << seen.size() << " maps over " << wall << " s, " << frames
-              << " frames (" << frames / std::max(wall, 1e-9) << " fps), " << sim_s
-              << " s simulated (" << sim_s / std::max(wall, 1e-9) << " x real time); evaluations";
-    for (int e : evals) std::cout << " " << e;
-    std::cout << "\n";
-    EXPECT_TRUE(std::is_sorted(evals.begin(), evals.end()));
-    EXPECT_LT(evals.front(), evals.back()) << "no progress shown while tuning";
-    EXPECT_GT(frames, 0);
-    EXPECT_GT(wall, 0.0);
-    EXPECT_GT(sim_s, 0.0) << "the simulation stood still while tuning";
-    // Done: the gain set in the settings folder, the best gains the panel showed.
-    const json& tv = m["display"]["tune"];
-    ASSERT_TRUE(tv["done"].get<bool>()) << tv.dump();
-    EXPECT_LE(tv["evaluations"].get<int>(), budget);
-    EXPECT_LE(tv["best_objective"].get<double>(), tv["default_objective"].get<double>());
-    const std::string file = P("config") + "/gains_tuned_rbf_ndo.json";
-    EXPECT_EQ(tv["gains_file"].get<std::string>(), file);
-    const json tuned = ReadJson(file);
-    ASSERT_TRUE(tuned.is_object() && tuned.contains("gains")) << ReadFile(file);
-    EXPECT_EQ(tuned["tuned"]["objective"].get<double>(), tv["best_objective"].get<double>());
-    EXPECT_EQ(tuned["tuned"]["default_objective"].get<double>(),
-              tv["default_objective"].get<double>());
-    EXPECT_EQ(tuned["tuned"]["params"], "lambda,ndo_c");
-    for (const auto& [name, value] : tuned["gains"].items()) {  // untuned: as they were
-      if (name != "lambda" && name != "ndo_c") {
-        EXPECT_EQ(value.get<double>(), start_gains[name][0].get<double>()) << name;
-      }
-    }
-    m = WaitFor(5, [](const json& j) { return j["widgets"].contains("tune_apply"); });
-    ASSERT_TRUE(m["widgets"].contains("tune_apply")) << m.dump();
-    // The chooser lists it beside the default and paper sets.
-    Click(m["widgets"]["gain_set"]);
-    m = WaitFor(5, [](const json& j) {
-      return j["widgets"].contains("gain_set_file:gains_tuned_rbf_ndo.json");
-    });
-    EXPECT_TRUE(m["widgets"].contains("gain_set_file:gains_tuned_rbf_ndo.json")) << m.dump();
-    Click(m["widgets"]["gain_set"]);  // closes the list
-    m = WaitFor(5, [](const json& j) {
-      return !j["widgets"].contains("gain_set_file:gains_tuned_rbf_ndo.json");
-    });
-    Click(m["widgets"]["tune_apply"]);
-    ExpectControllerRuns(tuned, pid);
-  }
+  m = WaitFor(5, [](const json& j) { return j["widgets"].contains("tune_apply"); });
+  ASSERT_TRUE(m["widgets"].contains("tune_apply")) << m.dump();
+  // The chooser lists it beside the default and paper sets.
+  Click(m["widgets"]["gain_set"]);
+  m = WaitFor(5, [](const json& j) {
+    return j["widgets"].contains("gain_set_file:gains_tuned_rbf_ndo.json");
+  });
+  EXPECT_TRUE(m["widgets"].contains("gain_set_file:gains_tuned_rbf_ndo.json")) << m.dump();
+  Click(m["widgets"]["gain_set"]);  // closes the list
+  m = WaitFor(5, [](const json& j) {
+    return !j["widgets"].contains("gain_set_file:gains_tuned_rbf_ndo.json");
+  });
+  Click(m["widgets"]["tune_apply"]);
+  ExpectControllerRuns(tuned, pid);
+}
 
 }  // namespace
