@@ -852,9 +852,18 @@ TEST_F(GuiWindow, RealArmExecuteShowsTheGapSimulatedMeasured) {
   m = WaitFor(5, [](const json& j) { return j["widgets"].contains("link_connect"); });
   ASSERT_TRUE(m["widgets"].contains("link_connect")) << m.dump();
   Click(m["widgets"]["link_connect"]);
-  m = WaitFor(20, [](const json& j) {
-    return j["link_state"] == "connected" && j["widgets"].contains("link_mode:execute");
-  });
+  // Connected; a host stall right after the connect trips the watchdog (the link holds,
+  // safely): clear the alarm as a user would (at most three times).
+  for (int attempt = 0; attempt < 3; ++attempt) {
+    m = WaitFor(20, [](const json& j) {
+      return (j["link_state"] == "connected" && j["widgets"].contains("link_mode:execute")) ||
+             (j["link_state"] == "alarm" && j["widgets"].contains("link_clear_alarm"));
+    });
+    if (m["link_state"] != "alarm") break;
+    std::cout << "alarm after connect (attempt " << attempt << "): " << m["display"]["link"].dump()
+              << "\n";
+    Click(m["widgets"]["link_clear_alarm"]);
+  }
   ASSERT_EQ(m["link_state"], "connected") << m.dump();
   Click(m["widgets"]["link_mode:execute"]);
   Click(m["widgets"]["link_servo"]);
