@@ -8,7 +8,9 @@ namespace armlab::ui {
 
 void HelpMarker(const std::string& text) {
   if (text.empty()) return;
-  ImGui::SameLine();
+  // Beside the item when it fits, else on the next line: never cut off at the panel's edge
+  // (a large UI scale in a narrow panel).
+  SameLineIfFits(ImGui::CalcTextSize("(?)").x);
   ImGui::TextDisabled("(?)");
   if (ImGui::IsItemHovered()) {
     ImGui::BeginTooltip();
