@@ -146,7 +146,7 @@ int Collect(const Study& s, bool quiet = false) {
   }
   if (missing > 0) {
     throw RunFailure(std::to_string(missing) + " of " + std::to_string(s.points.size()) +
-                     " point(s) have no metrics.json (see " + s.dir +
+                     " point(s) have no complete result (not run or interrupted; see " + s.dir +
                      "/logs; rerun with --resume)");
   }
   return 0;

@@ -407,7 +407,12 @@ PointResult ReadPointResult(const std::string& path) {
     return r;
   }
   r.status = j["status"].get<std::string>();
-  if (r.status != "finished" && r.status != "diverged") {  // e.g. "interrupted": redo
+  if (r.status == "interrupted") {  // stopped by a signal: not a result, run it again
+    r.state = PointResult::State::kMissing;
+    r.error = "interrupted";
+    return r;
+  }
+  if (r.status != "finished" && r.status != "diverged") {
     r.state = PointResult::State::kMalformed;
     r.error = "status \"" + r.status + "\"";
     return r;
