@@ -229,7 +229,7 @@ RbfNdo::RbfNdo(const ArmModel& m, const std::string& gs) : ControllerBase("rbf_n
     // of passes 1-3) and the third pass diverged (0.064 m RMS x): each pass starts where the
     // weights fit the path's end. k_M 0.01 settles ||W_M|| at 0.109 by the 6th pass and the
     // error at a fixed point (`armlab run --scenario paper_spiral.json --passes 20`: RMS x
-    // 2.69e-5 m on pass 1, 1.07e-5 from pass 8 on; F_M 5 with k_M 0.001 diverged at pass 7).
+    // 2.69e-5 m on pass 1, 1.07e-5 from pass 8 on; F_M 8 with k_M 0.001 diverged at pass 7).
     k_M_ = 0.01;
     prior_ = 0;
     if (m.dof() > 6) {

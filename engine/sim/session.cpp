@@ -189,17 +189,14 @@ namespace {
 double InertiaScaleOf(const ArmModel& scaled, const ArmModel& base) {
   if (scaled.bodies.size() != base.bodies.size() || scaled.dof() != base.dof()) return 0.0;
   double s = 0.0;
-  for (const Body& b : base.bodies) {
-    if (b.mass > 0.0) {
-      s = scaled.bodies[&b - base.bodies.data()].mass / b.mass;
-      break;
-    }
+  for (size_t i = 0; i < base.bodies.size() && s == 0.0; ++i) {
+    if (base.bodies[i].mass > 0.0) s = scaled.bodies[i].mass / base.bodies[i].mass;
   }
   if (!(s > 0.0)) return 0.0;
-  const ArmModel expected = ScaleInertia(base, s);
+  // The products ScaleInertia(base, s) forms, compared exactly.
   for (size_t i = 0; i < base.bodies.size(); ++i) {
-    const Body &a = scaled.bodies[i], &e = expected.bodies[i];
-    if (a.mass != e.mass || a.inertia != e.inertia || a.com != e.com) return 0.0;
+    const Body &a = scaled.bodies[i], &b = base.bodies[i];
+    if (a.mass != b.mass * s || a.inertia != b.inertia * s || a.com != b.com) return 0.0;
   }
   return s;
 }
