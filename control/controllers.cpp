@@ -225,12 +225,13 @@ RbfNdo::RbfNdo(const ArmModel& m, const std::string& gs) : ControllerBase("rbf_n
     F_G_ = 3000;  // regressor 1; the largest term (gravity, several N m)
     F_F_ = 300;   // regressor 1; the friction the observer leaves
     k_C_ = k_G_ = k_F_ = 0.001;
-    // With k_M 0.001, ||W_M|| grew pass by pass under carry = 1 (0.03, 0.11, 0.17 at the ends
-    // of passes 1-3) and the third pass diverged (0.064 m RMS x): each pass starts where the
-    // weights fit the path's end. k_M 0.01 settles ||W_M|| at 0.109 by the 6th pass and the
-    // error at a fixed point (`armlab run --scenario paper_spiral.json --passes 20`: RMS x
-    // 2.69e-5 m on pass 1, 1.07e-5 from pass 8 on; F_M 8 with k_M 0.001 diverged at pass 7).
-    k_M_ = 0.01;
+    // The e-modification's |r| is the inertia-weighted r that drives the gradient (Law). With
+    // it, k_M 1 let ||W_M|| run away in the 5th carried pass (2.9, 2.7e-3 m RMS x); k_M 2 to 5
+    // kept all 10 passes within Table 4 and k_M 3 settles ||W_M|| at 0.030
+    // (`armlab run --scenario paper_spiral.json --passes 10`: RMS x 2.0e-5 m on pass 1,
+    // 5e-6 .. 8e-6 on passes 3-10). (With the unweighted |r| of before, k_M 0.001 diverged in
+    // the 3rd pass and k_M 0.01 settled ||W_M|| at 0.109.)
+    k_M_ = 3;
     prior_ = 0;
     if (m.dof() > 6) {
       // The model-free design above was tuned on the paper's 6-DOF arm; on the real 7-joint
@@ -423,11 +424,16 @@ void RbfNdo::Law(const Measured& x, const JointReference&, double dt) {
   if (learn_ != 0) {
     // Eq. 36 with e-modification; the gradient term explicit, the decay implicit.
     rs_ = s_.cwiseProduct(r_);
-    const double nr = r_.norm();
     // Columns of M_hat and C_hat weighted by s_j / max s: entry ij learns at a rate scaled to
     // its size (the wrist's xi_j, large and noisy with Lambda e_dot, moves its 1e-4 kg m^2
     // entries, not the shoulder's row).
     cw_ = s_ / std::max(s_.maxCoeff(), 1e-300);
+    // The decay's |r| weighted as the gradient's s . r is (by s_j / max s): unweighted, the
+    // wrist's friction limit cycle at its slow velocity reversals (r_6 ~ 1 rad/s, 300x the
+    // shoulder's, a joint whose s_6 the gradient all but ignores) set the leakage of every
+    // network, and the networks forgot what they had learned (window error 0.07 -> 0.31 N m
+    // over 5-8 s on paper_spiral; control/README.md).
+    const double nr = cw_.cwiseProduct(r_).norm();
     tmp_ = cw_.cwiseProduct(xi1_);
     R_.noalias() = rs_ * tmp_.transpose();
     W_M_.noalias() += (dt * F_M_) * pM * Eigen::Map<const Eigen::RowVectorXd>(R_.data(), n * n);

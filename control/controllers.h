@@ -132,7 +132,7 @@ class FuzzySlidingMode : public ControllerBase {
 //   f_hat = M_hat xi_1 + C_hat xi_2 + G_hat + F_hat  [+ the nominal model when prior = 1]
 //   M_hat_ij = W_M,ij^T phi_M(q), C_hat_ij = W_C,ij^T phi_C(q, q_dot), G_hat_i = W_G,i^T
 //   phi_G(q), F_hat_i = W_F,i^T phi_F(q_dot); weight law Eq. 36 with e-modification:
-//   W_dot = F phi (s . r) xi^T - k F |r| W, integrated by implicit Euler in the decay.
+//   W_dot = F phi (s . r) xi^T - k F |w . r| W (w = s / max s), implicit Euler in the decay.
 // Network design (the paper gives only 11 nodes, c = -1:0.2:1 and b = 20): `scaling = 1`
 // maps each input to [-1, 1] over the range the task visits (SetOperatingRegion), `centres`
 // 0 puts node j at c_j 1 (the paper's diagonal), 1 at k samples of the reference spaced evenly

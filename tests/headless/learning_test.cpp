@@ -88,6 +88,39 @@ TEST(LearningCli, ModelFreeNetworksMeetTable4AndLearningIsWhatDoesIt) {
   EXPECT_GE(ratio, 3.0);
 }
 
+// The e-modification does not undo the learning: its leakage is driven by the inertia-weighted
+// r that drives the gradient. With the unweighted |r|, the wrist's friction limit cycle at its
+// slow velocity reversals (r_6 ~ 1 rad/s over 1.3-2.5 and 6.3-7.5 s) made every network leak:
+// the window error at 2 / 8 s was 2.2x / 2.25x that of the same run without the
+// e-modification (0.184 / 0.306 against 0.084 / 0.136 N m). Now 1.29x at 2 s (the M network's
+// leakage k_M 3, which the carried passes need) and 1.01x at 8 s (0.138 against 0.136).
+TEST(LearningCli, EModificationDoesNotUndoTheLearning) {
+  if (kSanitized) GTEST_SKIP() << "full-length runs: Release only";
+  const std::string out = TempDir("emod");
+  const Result r =
+      Armlab("run --scenario " + Spiral() + " --no-csv --no-plots --out " + out + "/shipped");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const Result z = Armlab("run --scenario " + Spiral() +
+                          " --set gains.k_M=0 --set gains.k_C=0 --set gains.k_G=0"
+                          " --set gains.k_F=0 --no-csv --no-plots --out " +
+                          out + "/no_emod");
+  ASSERT_EQ(z.exit_code, 0) << z.output;
+  const auto shipped = ReadJson(out + "/shipped/metrics.json")["learning"]["at_s"];
+  const auto no_emod = ReadJson(out + "/no_emod/metrics.json")["learning"]["at_s"];
+  for (const char* t : {"1", "2", "4", "8"}) {
+    const double a = shipped[t]["f_hat_error_nominal_Nm"].get<double>();
+    const double b = no_emod[t]["f_hat_error_nominal_Nm"].get<double>();
+    std::printf("f_hat - f_nominal at %s s: %.3g N m, without the e-modification %.3g\n", t, a, b);
+    EXPECT_LT(a, 1.5 * b) << "window ending at " << t << " s";
+  }
+  // After the cold start every checked window is at most a third of the first second's (before
+  // the fix the 8 s window was 0.306 against 0.706 at 1 s).
+  const double e1 = shipped["1"]["f_hat_error_nominal_Nm"].get<double>();
+  for (const char* t : {"2", "4", "8"}) {
+    EXPECT_LT(shipped[t]["f_hat_error_nominal_Nm"].get<double>(), e1 / 3) << t << " s";
+  }
+}
+
 // A second pass keeps what the networks learned: metrics.json lists both passes, each with
 // its learning block, and the second's weights start where the first's ended (non-zero).
 TEST(LearningCli, SecondPassCarriesTheWeights) {
