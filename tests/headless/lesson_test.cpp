@@ -80,8 +80,9 @@ TEST(LessonCli, EveryLessonWritesBothRunsAndATable) {
                 n.c_str(), t.at("rms_x")[2], t.at("chatter")[2], t.at("rho_lumped_rms_max")[2],
                 t.at("ticks")[0], t.at("ticks")[1]);
   }
-  // (a) observer off: the model-free rbf_ndo's RMS x6.2 / x14.7 / x6.5 (measured).
-  for (const char* k : {"rms_x", "rms_y", "rms_z"}) EXPECT_GT(tables["ndo"][k][2], 4) << k;
+  // (a) observer off: the model-free rbf_ndo's RMS x2.8 / x5.6 / x3.3 (measured; x6.2 / x14.7 /
+  // x6.5 while the wrist's limit cycle drove every network's e-modification leakage).
+  for (const char* k : {"rms_x", "rms_y", "rms_z"}) EXPECT_GT(tables["ndo"][k][2], 2) << k;
   // (c) the boundary layer: chatter 0.448 -> 0.0065 N m/tick (x0.015) at the same error.
   EXPECT_LT(tables["chattering"]["chatter"][2], 0.1);
   EXPECT_LT(tables["chattering"]["rms_x"][2], 1.5);

@@ -14,7 +14,10 @@ using namespace armlab::test;
 
 // `armlab run ... --set gains.ndo_on=0` against the observer on, for the three controllers
 // that use it. Measured RMS ratios off / on (x, y, z): rbf_ndo 182 / 128 / 231, smc_ndo 189 /
-// 132 / 242, pd_ndo 91 / 61 / 168.
+// 132 / 242, pd_ndo 91 / 61 / 168. rbf_ndo since its model-free networks learn (prior 0) and
+// their e-modification is no longer driven by the wrist's limit cycle: 2.8 / 5.6 / 3.3 (off
+// 5.5e-5 / 4.5e-5 / 2.3e-5 m, the networks take much of the friction and disturbance the
+// observer would), so at least 2x for it.
 TEST(NdoCli, ObserverOffIsAtLeastFiveTimesWorse) {
   for (const std::string c : {"rbf_ndo", "smc_ndo", "pd_ndo"}) {
     double rms[2][3];
@@ -29,7 +32,8 @@ TEST(NdoCli, ObserverOffIsAtLeastFiveTimesWorse) {
     }
     std::printf("%-8s RMS ratio off/on x %.0f, y %.0f, z %.0f\n", c.c_str(), rms[0][0] / rms[1][0],
                 rms[0][1] / rms[1][1], rms[0][2] / rms[1][2]);
-    for (int a = 0; a < 3; ++a) EXPECT_GE(rms[0][a], 5 * rms[1][a]) << c << " axis " << a;
+    const double factor = c == "rbf_ndo" ? 2 : 5;
+    for (int a = 0; a < 3; ++a) EXPECT_GE(rms[0][a], factor * rms[1][a]) << c << " axis " << a;
   }
 }
 
