@@ -462,11 +462,11 @@ int Reproduce(const ReproduceOptions& o) {
          << Fmt(a->f_err_nominal) << " N m in the first second to " << Fmt(b->f_err_nominal)
          << " N m at 4 s; at 8 s it is " << Fmt(c->f_err_nominal) << " N m"
          << (c->f_err_nominal > b->f_err_nominal
-                 ? " (not monotone: the last second is the first visit of the path's end, where "
-                   "the arm stretches out fastest and the shoulder's gravity torque is largest "
-                   "and changes fastest; the networks learn it as they go, and in a single pass "
-                   "no earlier visit has taught them that region. control/README.md gives the "
-                   "measurements)"
+                 ? " (not monotone: after the first seconds the window error follows how fast "
+                   "f_nominal changes in the window, and in the last second the arm stretches "
+                   "out fastest and the shoulder's gravity torque grows fastest; a carried second "
+                   "pass, which has seen the end before, measures the same at 8 s. "
+                   "control/README.md gives the measurements)"
                  : "")
          << ". The target is the *nominal* model's f because the observer runs on that model: "
             "it takes the difference between the nominal and the true plant and the friction, "
