@@ -8,6 +8,20 @@
 namespace armlab::control {
 
 namespace {
+
+// One step of Eq. 36 on a weight matrix W (outputs x nodes, one column per node):
+// W <- decay (W + gain out phi^T), the gradient explicit and the e-modification decay implicit,
+// in one pass over W; returns ||W|| (the diagnostics' weight norm). out holds W.rows() entries.
+double Learn(Eigen::MatrixXd& W, const Eigen::VectorXd& phi, const double* out, double gain,
+             double decay) {
+  const Eigen::Index rows = W.rows();
+  for (Eigen::Index j = 0; j < W.cols(); ++j) {
+    const double a = gain * phi[j];
+    double* w = W.col(j).data();
+    for (Eigen::Index i = 0; i < rows; ++i) w[i] = decay * (w[i] + a * out[i]);
+  }
+  return W.norm();
+}
 bool IsPaper(const std::string& gain_set) {
   if (gain_set == "paper") return true;
   if (gain_set == "default") return false;
@@ -40,8 +54,8 @@ ControllerBase::ControllerBase(std::string name, const ArmModel& nominal,
     g_.ndo_c = 150;
   }
   const int n = n_;
-  for (Eigen::VectorXd* v : {&e_, &ed_, &r_, &xi1_, &xi2_, &s_, &robust_, &tau_, &tau_prev_, &h_,
-                             &tmp_, &G_, &kr_, &zero_})
+  for (Eigen::VectorXd* v :
+       {&e_, &ed_, &r_, &xi1_, &xi2_, &s_, &robust_, &tau_, &tau_prev_, &h_, &tmp_, &G_, &kr_})
     v->setZero(n);
   effort_ = nominal.EffortLimits();
   M_.setZero(n, n);
@@ -76,7 +90,7 @@ const Eigen::VectorXd& ControllerBase::Update(const Measured& x, const JointRefe
   ComputeKinematicTerms(model_, data_, x.q);
   M_ = data_.M;
   G_ = data_.G;
-  h_ = MCGProduct(model_, data_, x.qd, x.qd, zero_);  // C q_dot + G
+  h_ = BiasFromKinematics(model_, data_, x.qd);  // C q_dot + G
   // f(x) of Eq. 16 on the nominal model, no F: M xi1 + C xi2 + G.
   diag_.f_true_nominal = MCGProduct(model_, data_, x.qd, xi2_, xi1_);
   if (g_.inertia_scale != 0) {
@@ -337,7 +351,7 @@ void RbfNdo::FitToNominal() {
   auto solve = [k](const Eigen::MatrixXd& P, const Eigen::MatrixXd& T) {
     Eigen::MatrixXd A = P.transpose() * P;
     A.diagonal().array() += 1e-9 * A.trace() / k + 1e-300;
-    return Eigen::MatrixXd(A.ldlt().solve(P.transpose() * T));
+    return Eigen::MatrixXd(A.ldlt().solve(P.transpose() * T).transpose());  // outputs x k
   };
   W_M_ = solve(Pm, Tm);
   W_C_ = solve(Pc, Tc);
@@ -353,13 +367,13 @@ void RbfNdo::ResetLaw() {
   layout << k, c_min_, c_max_, width_, in_scale_, width_spacing_, scaling_, centres_, prior_, init_,
       static_cast<double>(region_q_.cols()), region_q_.cols() ? region_q_.sum() : 0.0;
   const bool same = layout_.size() == layout.size() && layout_ == layout;
-  if (carry_ != 0 && same && W_M_.rows() == k) return;  // a second pass keeps what it learned
+  if (carry_ != 0 && same && W_M_.cols() == k) return;  // a second pass keeps what it learned
   if (!same) ConfigureLayers();
   layout_ = layout;
-  W_M_.setZero(k, n * n);
-  W_C_.setZero(k, n * n);
-  W_G_.setZero(k, n);
-  W_F_.setZero(k, n);
+  W_M_.setZero(n * n, k);
+  W_C_.setZero(n * n, k);
+  W_G_.setZero(n, k);
+  W_F_.setZero(n, k);
   if (init_ != 0) FitToNominal();
 }
 
@@ -374,10 +388,10 @@ void RbfNdo::NetworkTerm(const Eigen::VectorXd& q, const Eigen::VectorXd& qd,
   // M(q) and G(q) share their layout unless configured apart: one evaluation then serves both.
   const Eigen::VectorXd& pG = same_mg_ ? pM : lg_.Evaluate(q);
   const Eigen::VectorXd& pF = lf_.Evaluate(qd);
-  Eigen::Map<Eigen::VectorXd>(Mhat_.data(), n * n).noalias() = W_M_.transpose() * pM;  // Eq. 34
-  Eigen::Map<Eigen::VectorXd>(Chat_.data(), n * n).noalias() = W_C_.transpose() * pC;
-  Ghat_.noalias() = W_G_.transpose() * pG;
-  Fhat_.noalias() = W_F_.transpose() * pF;
+  Eigen::Map<Eigen::VectorXd>(Mhat_.data(), n * n).noalias() = W_M_ * pM;  // Eq. 34
+  Eigen::Map<Eigen::VectorXd>(Chat_.data(), n * n).noalias() = W_C_ * pC;
+  Ghat_.noalias() = W_G_ * pG;
+  Fhat_.noalias() = W_F_ * pF;
   Eigen::VectorXd& f = *f_out;
   f.noalias() = Mhat_ * xi1;  // Eq. 35
   f.noalias() += Chat_ * xi2;
@@ -400,7 +414,6 @@ bool RbfNdo::LearntModelTerm(const Eigen::VectorXd& q, const Eigen::VectorXd& qd
 }
 
 void RbfNdo::Law(const Measured& x, const JointReference&, double dt) {
-  const int n = n_;
   NetworkTerm(x.q, x.qd, xi1_, xi2_, &f_hat_);
   const Eigen::VectorXd& pM = lm_.phi();
   const Eigen::VectorXd& pC = lc_.phi();
@@ -430,21 +443,18 @@ void RbfNdo::Law(const Measured& x, const JointReference&, double dt) {
     cw_ = s_ / std::max(s_.maxCoeff(), 1e-300);
     tmp_ = cw_.cwiseProduct(xi1_);
     R_.noalias() = rs_ * tmp_.transpose();
-    W_M_.noalias() += (dt * F_M_) * pM * Eigen::Map<const Eigen::RowVectorXd>(R_.data(), n * n);
-    W_M_ *= 1.0 / (1.0 + dt * k_M_ * F_M_ * nr);
+    diag_.w_norm_M = Learn(W_M_, pM, R_.data(), dt * F_M_, 1.0 / (1.0 + dt * k_M_ * F_M_ * nr));
     tmp_ = cw_.cwiseProduct(xi2_);
     R_.noalias() = rs_ * tmp_.transpose();
-    W_C_.noalias() += (dt * F_C_) * pC * Eigen::Map<const Eigen::RowVectorXd>(R_.data(), n * n);
-    W_C_ *= 1.0 / (1.0 + dt * k_C_ * F_C_ * nr);
-    W_G_.noalias() += (dt * F_G_) * pG * rs_.transpose();
-    W_G_ *= 1.0 / (1.0 + dt * k_G_ * F_G_ * nr);
-    W_F_.noalias() += (dt * F_F_) * pF * rs_.transpose();
-    W_F_ *= 1.0 / (1.0 + dt * k_F_ * F_F_ * nr);
+    diag_.w_norm_C = Learn(W_C_, pC, R_.data(), dt * F_C_, 1.0 / (1.0 + dt * k_C_ * F_C_ * nr));
+    diag_.w_norm_G = Learn(W_G_, pG, rs_.data(), dt * F_G_, 1.0 / (1.0 + dt * k_G_ * F_G_ * nr));
+    diag_.w_norm_F = Learn(W_F_, pF, rs_.data(), dt * F_F_, 1.0 / (1.0 + dt * k_F_ * F_F_ * nr));
+  } else {
+    diag_.w_norm_M = W_M_.norm();
+    diag_.w_norm_C = W_C_.norm();
+    diag_.w_norm_G = W_G_.norm();
+    diag_.w_norm_F = W_F_.norm();
   }
-  diag_.w_norm_M = W_M_.norm();
-  diag_.w_norm_C = W_C_.norm();
-  diag_.w_norm_G = W_G_.norm();
-  diag_.w_norm_F = W_F_.norm();
 }
 
 std::vector<ParamInfo> RbfNdo::Params() {

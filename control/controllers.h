@@ -64,7 +64,7 @@ class ControllerBase : public Controller {
   ArmData data_;
   int n_;
   CommonGains g_;
-  Eigen::VectorXd e_, ed_, r_, xi1_, xi2_, s_, robust_, kr_, tau_, tau_prev_, h_, tmp_, zero_;
+  Eigen::VectorXd e_, ed_, r_, xi1_, xi2_, s_, robust_, kr_, tau_, tau_prev_, h_, tmp_;
   Eigen::MatrixXd M_;
   Eigen::VectorXd G_;
   Eigen::VectorXd effort_;  // the model's effort limits (+inf where none)
@@ -172,7 +172,7 @@ class RbfNdo : public ControllerBase {
   Eigen::MatrixXd region_q_, region_qd_;  // n x N samples of the task
   Eigen::VectorXd layout_;                // what the layers were built from (for carry)
   RbfLayer lm_, lc_, lg_, lf_;
-  Eigen::MatrixXd W_M_, W_C_, W_G_, W_F_;  // k x n^2, k x n^2, k x n, k x n
+  Eigen::MatrixXd W_M_, W_C_, W_G_, W_F_;  // n^2 x k, n^2 x k, n x k, n x k (column per node)
   Eigen::MatrixXd Mhat_, Chat_, R_;
   Eigen::VectorXd Ghat_, Fhat_, f_hat_, qqd_, rs_, cw_;
 };

@@ -11,7 +11,6 @@ void DisturbanceObserver::Resize(int n) {
   rho_bar_.setZero(n);
   tmp_.setZero(n);
   z_.setZero(n);
-  E_.setZero(n, n);
   A_.setZero(n, n);
   V_.setZero(n, n);
   T_.setZero(n, n);
@@ -109,12 +108,13 @@ const Eigen::VectorXd& DisturbanceObserver::Update(const Eigen::MatrixXd& M,
     rho_bar_ /= dt;
     rho_bar_ += h - tau_prev;
     SymmetricEigen(M);
-    tmp_ = (-c * dt * A_.diagonal().array().inverse()).exp().matrix();
-    A_.noalias() = V_ * tmp_.asDiagonal();
-    E_.noalias() = A_ * V_.transpose();
+    // E (rho_hat - rho_bar) as V (exp(-c dt / d) .* (V^T (rho_hat - rho_bar))): two
+    // matrix-vector products, E itself is never formed.
     tmp_ = rho_hat_ - rho_bar_;
+    z_.noalias() = V_.transpose() * tmp_;
+    z_.array() *= (-c * dt * A_.diagonal().array().inverse()).exp();
     rho_hat_ = rho_bar_;
-    rho_hat_.noalias() += E_ * tmp_;
+    rho_hat_.noalias() += V_ * z_;
     z_ = rho_hat_ - c * qd;
   }
   qd_prev_ = qd;

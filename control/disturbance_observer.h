@@ -45,7 +45,6 @@ class DisturbanceObserver {
   int since_cold_ = 0;
   Eigen::MatrixXd T_;
   Eigen::VectorXd rho_hat_, qd_prev_, rho_bar_, tmp_, z_;
-  Eigen::MatrixXd E_;
   Eigen::MatrixXd A_, V_;
   Eigen::LDLT<Eigen::MatrixXd> ldlt_;
   bool first_ = true;

@@ -351,6 +351,12 @@ void ComputeKinematicTerms(const ArmModel& model, ArmData& data, const Eigen::Ve
   GravityFromKinematics(model, data);
 }
 
+const Eigen::VectorXd& BiasFromKinematics(const ArmModel& model, ArmData& data,
+                                          const Eigen::VectorXd& qd) {
+  RneaPass(model, data, qd, nullptr, 1.0);
+  return data.tau;
+}
+
 const Eigen::VectorXd& MCGProduct(const ArmModel& model, ArmData& data, const Eigen::VectorXd& qd,
                                   const Eigen::VectorXd& w, const Eigen::VectorXd& a) {
   // Per body k: f_k = I_k (J_k a + Jdot_k w - g) + B_k (J_k w), B_k y = (v x* (I y) - I (v x y)

@@ -93,6 +93,12 @@ void ComputeKinematicTerms(const ArmModel& model, ArmData& data, const Eigen::Ve
 const Eigen::VectorXd& MCGProduct(const ArmModel& model, ArmData& data, const Eigen::VectorXd& qd,
                                   const Eigen::VectorXd& w, const Eigen::VectorXd& a);
 
+// The bias C(q, qd) qd + G(q) (Newton-Euler with qdd = 0) on the kinematics of the last
+// ComputeKinematicTerms or ComputeAllTerms call at q: MCGProduct(qd, qd, 0) at about half its
+// cost. Returns data.tau.
+const Eigen::VectorXd& BiasFromKinematics(const ArmModel& model, ArmData& data,
+                                          const Eigen::VectorXd& qd);
+
 // Forward dynamics qdd = M^-1 (tau - C qd - G) (for tests and reference integration).
 Eigen::VectorXd ForwardDynamics(const ArmModel& model, ArmData& data, const Eigen::VectorXd& q,
                                 const Eigen::VectorXd& qd, const Eigen::VectorXd& tau);

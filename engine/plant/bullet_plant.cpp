@@ -142,6 +142,7 @@ struct BulletPlant::Impl {
   std::vector<signed char> state;  // per joint, kept between substeps (warm start)
   std::vector<int> idx, flip;
   std::unique_ptr<ArmData> md;  // the model's kinematics and M at the substep start
+  bool md_at_state = false;     // md holds ForwardKinematics at s.q (Kinematics(), shared)
   // Bullet's Dantzig solver: row-major copies (it permutes them) and its scratch memory.
   std::vector<btScalar> dz_A, dz_b, dz_x, dz_w, dz_lo, dz_hi;
   btDantzigScratchMemory dz_scratch;
@@ -273,6 +274,7 @@ struct BulletPlant::Impl {
     s.any_saturated = s.any_at_limit = false;
     s.diverged = false;
     s.divergence_reason = "";
+    md_at_state = false;
     P.setZero();
     std::fill(state.begin(), state.end(), kStuck);
   }
@@ -640,9 +642,14 @@ struct BulletPlant::Impl {
     sum_ext.setZero();
     sum_fric.setZero();
     sum_lim.setZero();
+    // The first substep starts at s.q: kinematics a caller already had computed there through
+    // Kinematics() are used as they are (one pass per tick for the plant and its user).
+    bool shared = md_at_state;
+    md_at_state = false;
     for (int k = 0; k < opt.substeps; ++k) {
-      const bool kinematics = any_wrench;
-      if (kinematics) ForwardKinematics(model, *md, q);
+      const bool kinematics = any_wrench || shared;
+      if (kinematics && !shared) ForwardKinematics(model, *md, q);
+      shared = false;
       WrenchTorques(ext_sub);
       u_free = s.tau + tau_d_held + ext_sub;
       fric_sub.setZero();
@@ -681,6 +688,14 @@ struct BulletPlant::Impl {
     return true;
   }
 
+  const ArmData& Kinematics() {
+    if (!md_at_state) {
+      ForwardKinematics(model, *md, s.q);
+      md_at_state = true;
+    }
+    return *md;
+  }
+
   Eigen::Isometry3d BodyPose(int body) {
     vtmp.setZero();
     SetBulletState(s.q, vtmp);
@@ -709,6 +724,7 @@ void BulletPlant::Reset(const Eigen::VectorXd& q0) {
 bool BulletPlant::Step(const Eigen::VectorXd& tau) { return impl_->Step(tau); }
 
 const PlantState& BulletPlant::state() const { return impl_->s; }
+const ArmData& BulletPlant::Kinematics() const { return impl_->Kinematics(); }
 bool BulletPlant::diverged() const { return impl_->s.diverged; }
 
 void BulletPlant::SetFriction(const Eigen::VectorXd& coulomb, const Eigen::VectorXd& viscous) {

@@ -36,6 +36,8 @@
 
 namespace armlab {
 
+struct ArmData;
+
 enum class Integrator {
   kSemiImplicitEuler,  // Bullet's own multibody step: velocities, then positions (1st order)
   kRK4,                // classic RK4 over Bullet's articulated-body forward dynamics
@@ -118,6 +120,11 @@ class BulletPlant final : public RobotInterface {
 
   const PlantState& state() const;
   bool diverged() const;
+  // The model's kinematics (ForwardKinematics: oMb, oMtip, S) at the current state q, computed
+  // on first use after a Step() or Reset() and shared with the next Step(), which needs the same
+  // pass for its wrenches and friction: a caller reading the true tip pose costs nothing extra.
+  // Valid until the next Step(), Reset() or Kinematics() of another state (there is none).
+  const ArmData& Kinematics() const;
 
   // Configuration (between steps; throw std::invalid_argument on bad values).
   void SetFriction(const Eigen::VectorXd& coulomb, const Eigen::VectorXd& viscous);

@@ -152,6 +152,7 @@ std::vector<std::pair<std::string, std::string>> Metrics::Units() {
 struct Session::Impl {
   std::unique_ptr<BulletPlant> plant;
   std::unique_ptr<ArmData> data;               // true model workspace (FK of q, true f)
+  const ArmData* kin = nullptr;                // kinematics of q this tick (Truth())
   const ArmModel* controller_model = nullptr;  // the model the controller was built on
   std::unique_ptr<ArmData> controller_data;    // its workspace (for rho_lumped)
   // s > 0 when controller_model is the true model with every mass and inertia times s
@@ -815,14 +816,16 @@ void Session::Truth(size_t k, bool after_control) {
   const bool reuse = after_control && m.controller_scale > 0.0 && m.lambda &&
                      disturbances_.q_noise_rad <= 0.0 && diag.f_true_nominal.size() == q.size();
   if (reuse) {
+    // The tip pose from the plant's kinematics at q, which its Step() then reuses.
     sample_.f = diag.f_true_nominal / m.controller_scale;
-    TipPose(*true_model_, *m.data, q);
+    m.kin = &m.plant->Kinematics();
   } else {
     // One kinematics pass for the tip pose and f: M xi1 + C xi2 + G in O(n) (MCGProduct).
     ComputeKinematicTerms(*true_model_, *m.data, q, /*mass=*/false);
     sample_.f = MCGProduct(*true_model_, *m.data, qd, m.xi2, m.xi1);
+    m.kin = m.data.get();
   }
-  const Eigen::Isometry3d& T = m.data->oMtip;
+  const Eigen::Isometry3d& T = m.kin->oMtip;
   sample_.p_d = reference_->p[k];
   sample_.p = T.translation();
   sample_.e_p = sample_.p_d - sample_.p;
@@ -876,15 +879,15 @@ void Session::ApplyWrenches(const Eigen::Vector3d& f_tip) {
   sample_.link_body = -1.0;
   const int tip_body = true_model_->tip_frame >= 0 ? true_model_->tip().body : -2;
   if (grab_.body >= 0) {
-    // The spring on this tick's state (Truth() ran the kinematics of q).
-    const Eigen::Vector3d p = m.data->oMb[static_cast<size_t>(grab_.body)] * grab_.point;
+    // The spring on this tick's state (Truth() left the kinematics of q in m.kin).
+    const Eigen::Vector3d p = m.kin->oMb[static_cast<size_t>(grab_.body)] * grab_.point;
     const Eigen::Vector3d on_ray = grab_.origin + grab_.dir * grab_.dir.dot(p - grab_.origin);
     const Eigen::Vector3d f = grab_.stiffness_N_m * (on_ray - p);
     sample_.f_link_N = f;
     sample_.p_link_m = p;
     sample_.link_body = grab_.body;
     if (grab_.body == tip_body) {
-      const Eigen::Vector3d p_tip = m.data->oMtip.translation();
+      const Eigen::Vector3d p_tip = m.kin->oMtip.translation();
       plant.SetExternalWrench(tip_body, f_tip + f, sample_.m_ext_Nm + (p - p_tip).cross(f),
                               true_model_->tip().placement.translation());
       return;
@@ -912,27 +915,28 @@ bool Session::Actuate(const Eigen::Vector3d& f_tip) {
   m.plant->SetJointDisturbance(m.tau_ext);
   ApplyWrenches(f_tip);
   const bool stepped = m.plant->Step(m.tau_applied);
-  // What the plant did over the tick: its friction completes the true f, its mean q_dd gives
-  // the lumped disturbance the observer sees (the model terms at the tick's midpoint state:
-  // second-order accurate for the tick's mean).
+  // What the plant did over the tick: its friction completes the true f; the lumped
+  // disturbance the observer sees is rho_lumped = ID_n - tau over the tick (Eq. 45 on the
+  // controller's model along the true motion).
   const PlantState& ps = m.plant->state();
-  const Eigen::VectorXd& q = sample_.q;
-  const Eigen::VectorXd& qd = sample_.qd;
   sample_.rho = ps.rho;
   sample_.f += ps.friction;
   const control::Diagnostics& diag = controller_->diagnostics();
   learning_.Add(sample_.t, diag.f_hat, sample_.f, diag, controller_.get());
-  m.qdd = (ps.qd - qd) / m.dt;
-  m.q_mid = 0.5 * (q + ps.q);
-  m.qd_mid = 0.5 * (qd + ps.qd);
-  sample_.rho_lumped = ps.rho + ps.tau - sample_.tau + ps.tau_limit;
   if (m.controller_scale > 0.0) {
-    // The controller's model is the true one scaled by s: ID_n - ID = (s - 1) ID.
-    if (m.controller_scale != 1.0) {
-      sample_.rho_lumped += (m.controller_scale - 1.0) *
-                            InverseDynamics(*true_model_, *m.data, m.q_mid, m.qd_mid, m.qdd);
-    }
+    // The controller's model is the true one scaled by s, so ID_n = s ID, and along the true
+    // motion ID = tau + rho + tau_limit holds at every instant (the plant equation): the tick's
+    // mean is the plant's reported means, with no model pass.
+    sample_.rho_lumped = m.controller_scale * (ps.tau + ps.rho + ps.tau_limit) - sample_.tau;
   } else {
+    // Any other model: ID_n - ID at the tick's midpoint state and mean q_dd (second-order
+    // accurate for the tick's mean).
+    const Eigen::VectorXd& q = sample_.q;
+    const Eigen::VectorXd& qd = sample_.qd;
+    m.qdd = (ps.qd - qd) / m.dt;
+    m.q_mid = 0.5 * (q + ps.q);
+    m.qd_mid = 0.5 * (qd + ps.qd);
+    sample_.rho_lumped = ps.rho + ps.tau - sample_.tau + ps.tau_limit;
     sample_.rho_lumped -= InverseDynamics(*true_model_, *m.data, m.q_mid, m.qd_mid, m.qdd);
     sample_.rho_lumped +=
         InverseDynamics(*m.controller_model, *m.controller_data, m.q_mid, m.qd_mid, m.qdd);

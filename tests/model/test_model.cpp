@@ -137,6 +137,11 @@ TEST_P(Consistency, ComputeAllTermsEqualsTheSeparateFunctions) {
     EXPECT_LE((MCGProduct(model, all, qd, w, a) - want).cwiseAbs().maxCoeff(), 1e-13 * s);
     ComputeKinematicTerms(model, one, q, false);
     EXPECT_LE((MCGProduct(model, one, qd, w, a) - want).cwiseAbs().maxCoeff(), 1e-13 * s);
+    // The bias C qd + G on the same kinematics.
+    const Eigen::VectorXd bias = all.C * qd + all.G;
+    const double sb = std::max(1.0, bias.cwiseAbs().maxCoeff());
+    EXPECT_LE((BiasFromKinematics(model, one, qd) - bias).cwiseAbs().maxCoeff(), 1e-13 * sb);
+    EXPECT_LE((BiasFromKinematics(model, all, qd) - bias).cwiseAbs().maxCoeff(), 1e-13 * sb);
     EXPECT_LE((one.G - all.G).cwiseAbs().maxCoeff(), 1e-14 * std::max(1.0, all.G.norm()));
     const Eigen::VectorXd cqd = all.C * qd;
     EXPECT_LE((CoriolisTorques(model, one, q, qd) - cqd).cwiseAbs().maxCoeff(),

@@ -341,6 +341,44 @@ TEST(PlantDisturbance, RhoIsTheAppliedLumpedDisturbance) {
   EXPECT_LT(worst_track, 1e-12);
 }
 
+// Kinematics() is the model's FK at the plant's current state, and a Step() that reuses it
+// (friction, tip wrench and a second, unshared substep) lands bit for bit where one without it
+// does; across Reset() it never serves a stale state.
+TEST(PlantKinematics, SharedPassIsTheStateAndChangesNothing) {
+  const ArmModel model = AssetModel();
+  const int n = model.dof();
+  ArmData data(model);
+  PlantOptions two;
+  two.substeps = 2;
+  BulletPlant shared(model, two), alone(model, two);
+  const Eigen::VectorXd q0 = Eigen::VectorXd::Constant(n, 0.3);
+  for (BulletPlant* p : {&shared, &alone}) {
+    p->SetFriction(Eigen::VectorXd::Constant(n, 0.5), Eigen::VectorXd::Constant(n, 0.2));
+    p->SetFrameWrench(-1, Eigen::Vector3d(1.0, 0.0, -3.0));
+    p->Reset(q0);
+  }
+  double worst_fk = 0.0;
+  for (int k = 0; k < 300; ++k) {
+    if (k == 150) {  // a new state without a step: the next Kinematics() must follow it
+      shared.Reset(q0 * 0.5);
+      alone.Reset(q0 * 0.5);
+    }
+    const ArmData& kin = shared.Kinematics();
+    worst_fk =
+        std::max(worst_fk, (kin.oMtip.matrix() - TipPose(model, data, shared.state().q).matrix())
+                               .cwiseAbs()
+                               .maxCoeff());
+    const Eigen::VectorXd tau = GravityTorques(model, data, alone.state().q) +
+                                Eigen::VectorXd::Constant(n, std::sin(0.01 * k));
+    ASSERT_TRUE(shared.Step(tau));
+    ASSERT_TRUE(alone.Step(tau));
+    ASSERT_EQ((shared.state().q - alone.state().q).cwiseAbs().maxCoeff(), 0.0) << "tick " << k;
+    ASSERT_EQ((shared.state().qd - alone.state().qd).cwiseAbs().maxCoeff(), 0.0) << "tick " << k;
+    ASSERT_EQ((shared.state().tau_ext - alone.state().tau_ext).cwiseAbs().maxCoeff(), 0.0);
+  }
+  EXPECT_EQ(worst_fk, 0.0);
+}
+
 // Coulomb friction holds a joint whose net load stays below Fc: sign(0) is set-valued.
 TEST(PlantFriction, CoulombSticksBelowBreakaway) {
   const ArmModel model = AssetModel();
