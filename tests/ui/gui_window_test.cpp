@@ -824,7 +824,10 @@ TEST_F(GuiWindow, LessonOverlaysBothArmsWithItsCaption) {
   CartesianTraces(img, m, &live, &ghost);
   std::cout << "Cartesian error scope pixels: B live " << live << ", A ghost " << ghost << "\n";
   EXPECT_GT(live, 150) << "B's traces are not drawn";
-  EXPECT_GT(ghost, 100) << "A's ghosts are not drawn";
+  // A's error is small against the scope's range (the start transient, 0.6 mm): 244 ghost
+  // pixels measured while rbf_ndo's e-modification leaked on the wrist's |r|, 88-91 since (A
+  // tracks to 2.0e-5 m RMS x, and B, 5.5e-5 m, now draws over more of A near the zero line).
+  EXPECT_GT(ghost, 50) << "A's ghosts are not drawn";
   // The caption box: bright text on its dark box.
   double sd = 0;
   int colourful = 0;
