@@ -39,17 +39,22 @@ void DisturbanceObserver::SymmetricEigen(const Eigen::MatrixXd& M) {
   // Eigen's generic JacobiRotation application costs several times the arithmetic.
   double* a = A_.data();
   double* v = V_.data();
-  const double scale = A_.diagonal().cwiseAbs().maxCoeff();
-  const double tol = 1e-18 * scale;
+  // Relative convergence (M is SPD): |a_pq| <= kRelTol sqrt(a_pp a_qq). A residual of that size
+  // changes E = f(A), f(d) = exp(-c dt / d), by |a_pq| |f[d_p, d_q]| <= kRelTol / e for close
+  // d_p, d_q and less for distant ones, whatever c, dt and the scale of M: the light wrist modes
+  // are resolved as finely as the shoulder's.
+  auto small = [&](int p, int q) {
+    return std::abs(a[p + q * n]) <= kRelTol * std::sqrt(std::abs(a[p + p * n] * a[q + q * n]));
+  };
   for (int sweep = 0; sweep < 50; ++sweep) {
-    double off = 0;
-    for (int q = 1; q < n; ++q)
-      for (int p = 0; p < q; ++p) off = std::max(off, std::abs(a[p + q * n]));
-    if (off <= tol) break;
+    bool converged = true;
+    for (int q = 1; q < n && converged; ++q)
+      for (int p = 0; p < q && converged; ++p) converged = small(p, q);
+    if (converged) break;
     for (int p = 0; p < n; ++p) {
       for (int q = p + 1; q < n; ++q) {
+        if (small(p, q)) continue;
         const double apq = a[p + q * n];
-        if (std::abs(apq) <= tol) continue;
         const double app = a[p + p * n], aqq = a[q + q * n];
         const double theta = (aqq - app) / (2.0 * apq);
         const double t =

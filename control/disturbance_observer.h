@@ -37,6 +37,7 @@ class DisturbanceObserver {
   // false: a cold Jacobi start every tick (the reference the warm start is tested against).
   void set_warm_start(bool warm) { warm_ = warm; }
   static constexpr int kColdEvery = 1000;
+  static constexpr double kRelTol = 1e-13;  // Jacobi's relative off-diagonal tolerance
 
  private:
   void SymmetricEigen(const Eigen::MatrixXd& M);

@@ -16,6 +16,7 @@
 #include "engine/model/dynamics.h"
 #include "engine/model/r7_mapping.h"
 #include "engine/plant/bullet_plant.h"
+#include "engine/sim/number_format.h"
 
 namespace armlab::sim {
 
@@ -63,8 +64,8 @@ void WriteCsvHeader(std::FILE* f, const std::vector<std::string>& names) {
   std::fputc('\n', f);
 }
 
-// Shortest round-trip decimal of every value (std::to_chars): exact, and several times faster
-// than printf; one fwrite per row into the FILE's buffer.
+// 10 significant digits per value (number_format.h: the former %.10g precision at a fraction
+// of printf's or the shortest round-trip's cost); one fwrite per row into the FILE's buffer.
 void WriteCsvRow(std::FILE* f, const double* row, int columns) {
   char buf[32 * 64];
   char* p = buf;
@@ -75,7 +76,7 @@ void WriteCsvRow(std::FILE* f, const double* row, int columns) {
       p = buf;
     }
     if (c) *p++ = ',';
-    p = std::to_chars(p, end, row[c]).ptr;
+    p = WriteSignificant(p, row[c]);
   }
   *p++ = '\n';
   std::fwrite(buf, 1, static_cast<size_t>(p - buf), f);

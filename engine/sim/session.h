@@ -98,8 +98,9 @@ struct LogLayout {
 };
 LogLayout MakeLayout(int dof);
 
-// Writes a header and rows of doubles as CSV (%.10g): the one CSV writer of the project
-// (Log::WriteCsv and the GUI's recorder use it). Throws std::runtime_error naming the path.
+// Writes a header and rows of doubles as CSV (10 significant digits, number_format.h): the one
+// CSV writer of the project (Log::WriteCsv and the GUI's recorder use it). Throws
+// std::runtime_error naming the path.
 void WriteCsvHeader(std::FILE* f, const std::vector<std::string>& names);
 void WriteCsvRow(std::FILE* f, const double* row, int columns);
 

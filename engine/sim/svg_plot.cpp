@@ -8,6 +8,7 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "engine/sim/number_format.h"
 #include "engine/sim/output_dir.h"
 
 namespace armlab::sim {
@@ -172,9 +173,12 @@ void WriteSvg(const std::string& path, const std::string& title,
          << (s.dashed ? " stroke-dasharray=\"6,3\"" : "") << " points=\"";
       for (size_t i : Decimate(s.x, s.y, xmin, xmax, pw / 2)) {  // 2 px buckets
         if (!std::isfinite(s.y[i]) || (P.log_y && !(s.y[i] > 0))) continue;
-        char buf[48];
-        std::snprintf(buf, sizeof buf, "%.1f,%.1f ", X(s.x[i]), Y(fy(s.y[i])));
-        os << buf;
+        char buf[56];
+        char* e = WriteFixed1(buf, X(s.x[i]));
+        *e++ = ',';
+        e = WriteFixed1(e, Y(fy(s.y[i])));
+        *e++ = ' ';
+        os.write(buf, e - buf);
       }
       os << "\"/>\n";
       const int ly = y0 + 30 + static_cast<int>(si) * 17;

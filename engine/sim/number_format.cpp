@@ -1,0 +1,119 @@
+#include "engine/sim/number_format.h"
+
+#include <array>
+#include <charconv>
+#include <cmath>
+
+namespace armlab::sim {
+namespace {
+
+constexpr int kDigits = 10;
+constexpr std::uint64_t kLow = 1000000000ULL;  // 10^(kDigits - 1)
+constexpr std::uint64_t kHigh = 10 * kLow;
+
+// 10^k for k in [-308, 308] (std::pow, correctly rounded to within an ulp).
+const std::array<double, 617>& Pow10Table() {
+  static const std::array<double, 617> table = [] {
+    std::array<double, 617> t{};
+    for (int k = -308; k <= 308; ++k) t[static_cast<size_t>(k + 308)] = std::pow(10.0, k);
+    return t;
+  }();
+  return table;
+}
+
+// round(v 10^k) for v > 0; the product is formed in at most two steps so that neither
+// overflows nor underflows for any finite v.
+std::uint64_t Scaled(double v, int k) {
+  if (k > 300) {
+    v *= 1e300;
+    k -= 300;
+  } else if (k < -300) {
+    v *= 1e-300;
+    k += 300;
+  }
+  return static_cast<std::uint64_t>(v * Pow10Table()[static_cast<size_t>(k + 308)] + 0.5);
+}
+
+char* WriteUnsigned(char* p, std::uint64_t u) {
+  char d[20];
+  int n = 0;
+  do {
+    d[n++] = static_cast<char>('0' + u % 10);
+    u /= 10;
+  } while (u != 0);
+  while (n > 0) *p++ = d[--n];
+  return p;
+}
+
+}  // namespace
+
+char* WriteSignificant(char* p, double v) {
+  if (!std::isfinite(v)) return std::to_chars(p, p + 24, v).ptr;
+  if (v == 0.0) {
+    *p++ = '0';
+    return p;
+  }
+  if (v < 0.0) {
+    *p++ = '-';
+    v = -v;
+  }
+  // floor(log10 v) from the binary exponent: never above the true value, at most one below.
+  int e2 = 0;
+  std::frexp(v, &e2);
+  int e = static_cast<int>(std::floor((e2 - 1) * 0.30102999566398120));
+  std::uint64_t m = Scaled(v, kDigits - 1 - e);
+  while (m >= kHigh) {  // the estimate was one low, and/or v rounds up to the next decade
+    ++e;
+    m = Scaled(v, kDigits - 1 - e);
+  }
+  if (m < kLow) m = kLow;  // guard: v >= 10^e makes v 10^(9 - e) >= 10^9 up to an ulp
+  char d[kDigits];
+  for (int i = kDigits - 1; i >= 0; --i) {
+    d[i] = static_cast<char>('0' + m % 10);
+    m /= 10;
+  }
+  int nd = kDigits;
+  while (nd > 1 && d[nd - 1] == '0') --nd;
+  if (e >= -5 && e < kDigits) {
+    if (e >= 0) {
+      for (int i = 0; i <= e; ++i) *p++ = i < nd ? d[i] : '0';
+      if (nd > e + 1) {
+        *p++ = '.';
+        for (int i = e + 1; i < nd; ++i) *p++ = d[i];
+      }
+    } else {
+      *p++ = '0';
+      *p++ = '.';
+      for (int i = 0; i < -e - 1; ++i) *p++ = '0';
+      for (int i = 0; i < nd; ++i) *p++ = d[i];
+    }
+    return p;
+  }
+  *p++ = d[0];
+  if (nd > 1) {
+    *p++ = '.';
+    for (int i = 1; i < nd; ++i) *p++ = d[i];
+  }
+  *p++ = 'e';
+  if (e < 0) {
+    *p++ = '-';
+    e = -e;
+  }
+  return WriteUnsigned(p, static_cast<std::uint64_t>(e));
+}
+
+char* WriteFixed1(char* p, double v) {
+  if (!std::isfinite(v) || std::abs(v) >= 1e15) return WriteSignificant(p, v);
+  const double t = v * 10.0;
+  long long r = static_cast<long long>(t < 0.0 ? t - 0.5 : t + 0.5);
+  if (r < 0) {
+    *p++ = '-';
+    r = -r;
+  }
+  p = WriteUnsigned(p, static_cast<std::uint64_t>(r / 10));
+  *p++ = '.';
+  *p++ = static_cast<char>('0' + r % 10);
+  return p;
+}
+
+}  // namespace armlab::sim
