@@ -4,8 +4,16 @@
 // the plant with the scenario's effects alone). Plus the whole 8 s paper scenario, with its
 // real-time factor.
 #include <benchmark/benchmark.h>
+#include <fcntl.h>
+#include <sys/resource.h>
+#include <sys/wait.h>
+#include <unistd.h>
 
+#include <filesystem>
+#include <fstream>
 #include <memory>
+#include <nlohmann/json.hpp>
+#include <string>
 
 #include "engine/model/dynamics.h"
 #include "engine/model/r7_mapping.h"
@@ -96,5 +104,55 @@ BENCHMARK(BM_PaperScenario)
     ->Name("PaperScenario8s/run")
     ->Unit(benchmark::kMillisecond)
     ->Iterations(3);
+
+#ifdef ARMLAB_EXE
+// The whole `armlab run` process on the paper scenario with its CSV log and SVG plots (user +
+// system CPU of the child, from wait4) against the stepping CPU that same run reports
+// (metrics.json cpu_time: the session's thread CPU over RunToEnd). RunProcess/ours vs
+// RunProcess/baseline: each iteration is one child run.
+void RunArmlab(benchmark::State& state, bool stepping_only) {
+  const std::string out = "/tmp/armlab_bench_run_" + std::to_string(getpid());
+  const std::string scenario = PaperScenario();
+  for (auto _ : state) {
+    std::filesystem::remove_all(out);
+    const pid_t pid = fork();
+    if (pid == 0) {
+      const int null = open("/dev/null", O_WRONLY);
+      dup2(null, 1);
+      dup2(null, 2);
+      execl(ARMLAB_EXE, ARMLAB_EXE, "run", "--scenario", scenario.c_str(), "--out", out.c_str(),
+            static_cast<char*>(nullptr));
+      _exit(127);
+    }
+    int status = 0;
+    rusage ru{};
+    if (pid < 0 || wait4(pid, &status, 0, &ru) != pid || !WIFEXITED(status) ||
+        WEXITSTATUS(status) != 0) {
+      state.SkipWithError("armlab run failed");
+      break;
+    }
+    auto seconds = [](const timeval& tv) { return tv.tv_sec + 1e-6 * tv.tv_usec; };
+    const double process = seconds(ru.ru_utime) + seconds(ru.ru_stime);
+    std::ifstream in(out + "/metrics.json");
+    const double stepping = nlohmann::json::parse(in).at("cpu_time").get<double>();
+    state.SetIterationTime(stepping_only ? stepping : process);
+    state.counters["process_cpu_s"] = process;
+    state.counters["stepping_cpu_s"] = stepping;
+  }
+  std::filesystem::remove_all(out);
+}
+void BM_RunProcess(benchmark::State& state) { RunArmlab(state, false); }
+void BM_RunStepping(benchmark::State& state) { RunArmlab(state, true); }
+BENCHMARK(BM_RunProcess)
+    ->Name("RunProcess/ours")
+    ->UseManualTime()
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(5);
+BENCHMARK(BM_RunStepping)
+    ->Name("RunProcess/baseline")
+    ->UseManualTime()
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(5);
+#endif
 
 }  // namespace

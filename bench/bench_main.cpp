@@ -1,7 +1,7 @@
 // main() of armlab_bench: runs every registered benchmark, then prints, for every benchmark
 // "<Group>/<variant>" whose group also has "<Group>/peer" or "<Group>/baseline", the ratio of
 // their CPU times measured in this same run (ratios are what to compare across these noisy
-// shared machines).
+// shared machines; manual-time benchmarks count the CPU time they measure themselves).
 #include <benchmark/benchmark.h>
 
 #include <cstdio>
@@ -16,7 +16,17 @@ class RatioReporter : public benchmark::ConsoleReporter {
   void ReportRuns(const std::vector<Run>& runs) override {
     for (const Run& r : runs) {
       if (r.run_type != Run::RT_Iteration || r.iterations == 0) continue;
-      times_[r.benchmark_name()] = r.GetAdjustedCPUTime();
+      // Manual-time benchmarks (RunProcess: CPU seconds of a child process) report their own
+      // time as the real time, under "<name>/manual_time".
+      std::string name = r.benchmark_name();
+      const std::string manual = "/manual_time";
+      const bool is_manual = name.size() > manual.size() &&
+                             name.compare(name.size() - manual.size(), manual.size(), manual) == 0;
+      if (is_manual) name.resize(name.size() - manual.size());
+      const size_t fixed = name.rfind("/iterations:");  // ->Iterations(N) benchmarks
+      if (fixed != std::string::npos) name.resize(fixed);
+      const double to_ns = 1e9 / benchmark::GetTimeUnitMultiplier(r.time_unit);
+      times_[name] = (is_manual ? r.GetAdjustedRealTime() : r.GetAdjustedCPUTime()) * to_ns;
     }
     ConsoleReporter::ReportRuns(runs);
   }

@@ -91,6 +91,7 @@ IkSolver::IkSolver(const ArmModel& model)
   }
   hbar_ = finite ? sum_half / finite : 1.0;
   ldlt_.compute(Eigen::MatrixXd::Identity(n_, n_));  // defined state, so copies are valid
+  llt6_.compute(Matrix6d::Identity());
   result_.q.setZero(n_);
 }
 
@@ -149,11 +150,21 @@ void IkSolver::Dls(const Eigen::Isometry3d& target, const IkOptions& o, int budg
       // re-solved without them (active set), the rest is projected afterwards.
       Jf_ = J_;
       for (int pass = 0; pass <= n_; ++pass) {
-        A_.noalias() = Jf_.transpose() * Jf_;
-        A_.diagonal().array() += lambda;
-        g_.noalias() = Jf_.transpose() * dx;
-        ldlt_.compute(A_);
-        dq_ = ldlt_.solve(g_);
+        // dq = (Jf^T Jf + lambda I)^-1 Jf^T dx = Jf^T (Jf Jf^T + lambda I)^-1 dx: with n >= 6
+        // joints the same step from a fixed-size 6 x 6 factorisation (frozen joints have zero
+        // columns); shorter chains keep the n x n one, which is the better conditioned there.
+        if (n_ >= 6) {
+          A6_.noalias() = Jf_ * Jf_.transpose();
+          A6_.diagonal().array() += lambda;
+          llt6_.compute(A6_);
+          dq_.noalias() = Jf_.transpose() * llt6_.solve(dx);
+        } else {
+          A_.noalias() = Jf_.transpose() * Jf_;
+          A_.diagonal().array() += lambda;
+          g_.noalias() = Jf_.transpose() * dx;
+          ldlt_.compute(A_);
+          dq_ = ldlt_.solve(g_);
+        }
         bool changed = false;
         if (o.respect_limits && has_limits_) {
           for (int i = 0; i < n_; ++i) {

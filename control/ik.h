@@ -120,6 +120,8 @@ class IkSolver {
   Matrix6Xd J_, Jf_;
   Eigen::MatrixXd A_;
   Eigen::LDLT<Eigen::MatrixXd> ldlt_;
+  Matrix6d A6_;  // the DLS step's J J^T + lambda I (task space: 6 x 6 for any n)
+  Eigen::LLT<Matrix6d> llt6_;
   double pos_err_ = 0, rot_err_ = 0;
   int iters_ = 0;
   IkStatus status_ = IkStatus::kIterationCap;

@@ -130,9 +130,12 @@ Reference BuildReference(const Scenario& scenario, const ArmModel& model) {
     control::IkOptions cold;
     ApplyIkSpec(scenario.ik, &cold);
     cold.null_space_weight = std::min(cold.null_space_weight, 0.5);  // per iteration here
-    cold.restarts = 200;
+    // First pose inside the limits when one exists: required with ik.respect_limits (200 seeded
+    // restarts), a preference without it (30, then the unconstrained solve: on the paper's D-H
+    // asset no attempt of 200 finds one for its scenarios, and each costs a few ms).
+    cold.restarts = scenario.ik.respect_limits ? 200 : 30;
     cold.max_iterations = 200;
-    cold.respect_limits = true;  // first pose inside the limits when one exists
+    cold.respect_limits = true;
     control::IkSolver solver(model);
     control::CartesianState x0;
     path->Evaluate(0.0, &x0);
