@@ -15,11 +15,19 @@
 
 #include "engine/model/model.h"
 
+namespace armlab {
+struct ArmData;  // engine/model/dynamics.h
+}
+
 namespace armlab::control {
 
 struct Measured {
   double t = 0.0;
   Eigen::VectorXd q, qd;
+  // Optional: ForwardKinematics at q of a model with this controller's joints and frames (the
+  // session passes the plant's, when the controller's model is the true one with scaled
+  // inertias and q is measured without noise); the controller then skips its own FK pass.
+  const ArmData* kinematics = nullptr;
 };
 
 struct JointReference {

@@ -87,7 +87,12 @@ const Eigen::VectorXd& ControllerBase::Update(const Measured& x, const JointRefe
   xi1_ = ref.qdd + lambda * ed_;  // Eq. 33
   xi2_ = ref.qd + lambda * e_;
   // One kinematics pass at q shared by M, G, J, FK and the two products with C (never formed).
-  ComputeKinematicTerms(model_, data_, x.q);
+  if (x.kinematics) {
+    AdoptKinematics(data_, *x.kinematics);
+    TermsFromKinematics(model_, data_);
+  } else {
+    ComputeKinematicTerms(model_, data_, x.q);
+  }
   M_ = data_.M;
   G_ = data_.G;
   h_ = BiasFromKinematics(model_, data_, x.qd);  // C q_dot + G

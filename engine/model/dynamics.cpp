@@ -340,6 +340,17 @@ const Eigen::MatrixXd& CoriolisMatrix(const ArmModel& model, ArmData& data,
 void ComputeKinematicTerms(const ArmModel& model, ArmData& data, const Eigen::VectorXd& q,
                            bool mass) {
   ForwardKinematics(model, data, q);
+  TermsFromKinematics(model, data, mass);
+}
+
+void AdoptKinematics(ArmData& data, const ArmData& from) {
+  data.oMb = from.oMb;  // same sizes: no allocation
+  data.oMf = from.oMf;
+  data.oMtip = from.oMtip;
+  data.S = from.S;
+}
+
+void TermsFromKinematics(const ArmModel& model, ArmData& data, bool mass) {
   if (model.tip_frame >= 0) JacobianFromKinematics(model, data, -1);
   if (mass) {
     BodyInertias(model, data);

@@ -85,6 +85,13 @@ void ComputeAllTerms(const ArmModel& model, ArmData& data, const Eigen::VectorXd
 // The same without C: FK, tip J, body inertias, G and (when mass) M at q.
 void ComputeKinematicTerms(const ArmModel& model, ArmData& data, const Eigen::VectorXd& q,
                            bool mass = true);
+// Its second half, on the FK data already holds (ComputeKinematicTerms = ForwardKinematics +
+// TermsFromKinematics).
+void TermsFromKinematics(const ArmModel& model, ArmData& data, bool mass = true);
+// Copies the FK results (oMb, oMf, oMtip, S) of `from`, computed on a model with the same joints
+// and frames (inertias may differ), into data: sharing one FK pass between two models of one
+// arm. Allocation-free.
+void AdoptKinematics(ArmData& data, const ArmData& from);
 
 // tau = M(q) a + C(q, qd) w + G(q) in one O(n) pass (C as CoriolisMatrix, never formed: a
 // Slotine-Li style Newton-Euler recursion), on the kinematics of the last ComputeKinematicTerms

@@ -190,6 +190,20 @@ namespace {
 // nothing else changed; 0 otherwise (or for a massless arm).
 double InertiaScaleOf(const ArmModel& scaled, const ArmModel& base) {
   if (scaled.bodies.size() != base.bodies.size() || scaled.dof() != base.dof()) return 0.0;
+  // The same arm: joints, frames and gravity equal (so that kinematics are shared and f, G and
+  // the inverse dynamics scale by s).
+  if (scaled.gravity != base.gravity || scaled.tip_frame != base.tip_frame ||
+      scaled.frames.size() != base.frames.size()) {
+    return 0.0;
+  }
+  for (size_t i = 0; i < base.joints.size(); ++i) {
+    const Joint &a = scaled.joints[i], &b = base.joints[i];
+    if (a.type != b.type || a.axis != b.axis || !a.origin.isApprox(b.origin, 0.0)) return 0.0;
+  }
+  for (size_t i = 0; i < base.frames.size(); ++i) {
+    const Frame &a = scaled.frames[i], &b = base.frames[i];
+    if (a.body != b.body || !a.placement.isApprox(b.placement, 0.0)) return 0.0;
+  }
   double s = 0.0;
   for (size_t i = 0; i < base.bodies.size() && s == 0.0; ++i) {
     if (base.bodies[i].mass > 0.0) s = scaled.bodies[i].mass / base.bodies[i].mass;
@@ -769,6 +783,8 @@ void Session::Measure(size_t k) {
   if (sd > 0.0) {
     for (int j = 0; j < n; ++j) m.x.q[j] += sd * m.normal(m.rng);
   }
+  // The controller measures the true q on the same arm: it shares the plant's FK of this tick.
+  m.x.kinematics = sd <= 0.0 && m.controller_scale > 0.0 ? &m.plant->Kinematics() : nullptr;
 }
 
 // Controller Update; false (diverged) on a non-finite or runaway command.

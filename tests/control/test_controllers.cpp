@@ -4,6 +4,7 @@
 
 #include "arm_sim.h"
 #include "control/controllers.h"
+#include "engine/model/dynamics.h"
 #include "test_util.h"
 
 namespace armlab::control {
@@ -179,6 +180,39 @@ TEST(Controllers, FactoryNamesAndErrors) {
   }
   EXPECT_THROW(MakeController("pid", Arm()), std::invalid_argument);
   EXPECT_THROW(MakeController("rbf_ndo", Arm(), "fast"), std::invalid_argument);
+}
+
+// Measured::kinematics (the plant's FK at q, shared by the session) gives every controller the
+// same torques, bit for bit, as its own FK pass on its scaled nominal model.
+TEST(Controllers, SharedKinematicsGiveTheSameTorques) {
+  const ArmModel nominal = ScaleInertia(Arm(), 1.5);
+  const testing::RefFn ref = Sines();
+  ArmData fk(Arm());
+  for (const auto& name : ControllerNames()) {
+    auto own = Make(name, nominal), shared = Make(name, nominal);
+    const int n = Arm().dof();
+    Measured x;
+    JointReference r;
+    double worst = 0.0;
+    for (int k = 0; k < 300; ++k) {
+      const double t = 1e-3 * k;
+      ref(t, &r);
+      x.t = t;
+      x.q = r.q + Eigen::VectorXd::Constant(n, 1e-3 * std::sin(7.0 * t));
+      x.qd = r.qd;
+      if (k == 0) {
+        own->Reset(x.q, x.qd);
+        shared->Reset(x.q, x.qd);
+      }
+      x.kinematics = nullptr;
+      const Eigen::VectorXd a = own->Update(x, r, 1e-3);
+      ForwardKinematics(Arm(), fk, x.q);
+      x.kinematics = &fk;
+      const Eigen::VectorXd& b = shared->Update(x, r, 1e-3);
+      worst = std::max(worst, (a - b).cwiseAbs().maxCoeff());
+    }
+    EXPECT_EQ(worst, 0.0) << name;
+  }
 }
 
 // Params() points into the live gains: a change between Updates takes effect.
