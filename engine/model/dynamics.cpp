@@ -245,10 +245,39 @@ void CompositeInertias(const ArmModel& model, ArmData& data) {
 }
 }  // namespace
 
+namespace {
+// CRBA on the bodies' mass, CoM and rotational inertia (BodyInertials), without 6 x 6 matrices:
+// the composite of bodies i..n-1 is (m, h = m c, Ibar = sum Icom + m (|c|^2 - c c^T)), about the
+// base origin, and its spatial inertia times S_i = [w; v] is [Ibar w + h x v; m v - h x w].
+void MassFromInertials(const ArmModel& model, ArmData& data) {
+  const int n = model.dof();
+  double m = 0.0;
+  Eigen::Vector3d h = Eigen::Vector3d::Zero();
+  Eigen::Matrix3d Ibar = Eigen::Matrix3d::Zero();
+  for (int i = n - 1; i >= 0; --i) {
+    const size_t ui = static_cast<size_t>(i);
+    const double mi = model.bodies[ui].mass;
+    const Eigen::Vector3d& c = data.com[ui];
+    m += mi;
+    h += mi * c;
+    Ibar += data.Icom[ui];
+    Ibar.diagonal().array() += mi * c.squaredNorm();
+    Ibar.noalias() -= (mi * c) * c.transpose();
+    const auto w = data.S.col(i).head<3>();
+    const auto v = data.S.col(i).tail<3>();
+    const Eigen::Vector3d Fw = Ibar * w + h.cross(v);
+    const Eigen::Vector3d Fv = m * v - h.cross(w);
+    for (int j = 0; j <= i; ++j) {
+      data.M(i, j) = data.M(j, i) =
+          data.S.col(j).head<3>().dot(Fw) + data.S.col(j).tail<3>().dot(Fv);
+    }
+  }
+}
+}  // namespace
+
 const Eigen::MatrixXd& MassMatrixFromKinematics(const ArmModel& model, ArmData& data) {
-  BodyInertias(model, data);
-  CompositeInertias(model, data);
-  MassFromComposites(model, data);
+  BodyInertials(model, data);
+  MassFromInertials(model, data);
   return data.M;
 }
 
@@ -352,13 +381,8 @@ void AdoptKinematics(ArmData& data, const ArmData& from) {
 
 void TermsFromKinematics(const ArmModel& model, ArmData& data, bool mass) {
   if (model.tip_frame >= 0) JacobianFromKinematics(model, data, -1);
-  if (mass) {
-    BodyInertias(model, data);
-    CompositeInertias(model, data);
-    MassFromComposites(model, data);
-  } else {
-    BodyInertials(model, data);
-  }
+  BodyInertials(model, data);
+  if (mass) MassFromInertials(model, data);
   GravityFromKinematics(model, data);
 }
 

@@ -135,6 +135,10 @@ TEST_P(Consistency, ComputeAllTermsEqualsTheSeparateFunctions) {
     const Eigen::VectorXd want = all.M * a + all.C * w + all.G;
     const double s = std::max(1.0, want.cwiseAbs().maxCoeff());
     EXPECT_LE((MCGProduct(model, all, qd, w, a) - want).cwiseAbs().maxCoeff(), 1e-13 * s);
+    // The compact CRBA of ComputeKinematicTerms / MassMatrixFromKinematics against the 6 x 6 one.
+    ComputeKinematicTerms(model, one, q, true);
+    EXPECT_LE((one.M - all.M).cwiseAbs().maxCoeff(), 1e-14 * sM);
+    EXPECT_LE((MassMatrixFromKinematics(model, one) - all.M).cwiseAbs().maxCoeff(), 1e-14 * sM);
     ComputeKinematicTerms(model, one, q, false);
     EXPECT_LE((MCGProduct(model, one, qd, w, a) - want).cwiseAbs().maxCoeff(), 1e-13 * s);
     // The bias C qd + G on the same kinematics.
