@@ -235,14 +235,6 @@ void MassFromComposites(const ArmModel& model, ArmData& data) {
   }
 }
 
-void CompositeInertias(const ArmModel& model, ArmData& data) {
-  const int n = model.dof();
-  for (int i = n - 1; i >= 0; --i) {
-    const size_t ui = static_cast<size_t>(i);
-    data.Ic[ui] = data.I[ui];
-    if (i + 1 < n) data.Ic[ui] += data.Ic[ui + 1];
-  }
-}
 }  // namespace
 
 namespace {
@@ -283,15 +275,8 @@ const Eigen::MatrixXd& MassMatrixFromKinematics(const ArmModel& model, ArmData& 
 
 const Eigen::MatrixXd& MassMatrix(const ArmModel& model, ArmData& data, const Eigen::VectorXd& q) {
   BodyKinematics(model, data, q);
-  BodyInertias(model, data);
-  CompositeInertias(model, data);
-  const int n = model.dof();
-  for (int i = 0; i < n; ++i) {
-    const Vector6d F = data.Ic[static_cast<size_t>(i)] * data.S.col(i);
-    for (int j = 0; j <= i; ++j) {
-      data.M(i, j) = data.M(j, i) = data.S.col(j).dot(F);
-    }
-  }
+  BodyInertials(model, data);
+  MassFromInertials(model, data);
   return data.M;
 }
 
