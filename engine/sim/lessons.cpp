@@ -159,7 +159,7 @@ std::vector<Lesson> MakeLessons() {
         "The nominal model's inertia exact (A) and doubled (B): rho_lumped now carries "
         "(M_n - M) q_dd, which the torque itself drives.\nWatch B's torque chatter and rho_hat "
         "miss rho_lumped: the observer loop loses its margin past ~+70 %, and the tip error "
-        "grows from hundredths of a mm to tens of mm.";
+        "grows from hundredths of a mm to millimetres.";
     l.scenario = paper;
     l.a = {"model exact", {"model_uncertainty=0"}};
     l.b = {"model +100 %", {"model_uncertainty=1"}};
