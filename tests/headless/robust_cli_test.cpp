@@ -254,8 +254,10 @@ TEST(RobustCli, D7UnwritableOutFailsFirst) {
 
 TEST(RobustCli, D7SignalsWriteWhatExists) {
   const std::string dir = TempDir("d7sig");
-  const std::string sc = Write(dir, "long.json", R"({"duration_s": 120, "trajectory": {"type":
-      "joint", "waypoints": [{"time_s": 0, "q_rad": [0, 0, 0, 0, 0, 0]},
+  // 120 s at 20 plant substeps per tick: tens of seconds of work even in Release (at 1 substep
+  // the whole run took 1.5 s, under the 2 s before the signal).
+  const std::string sc = Write(dir, "long.json", R"({"duration_s": 120, "rates": {"substeps": 20},
+      "trajectory": {"type": "joint", "waypoints": [{"time_s": 0, "q_rad": [0, 0, 0, 0, 0, 0]},
       {"time_s": 120, "q_rad": [0.5, 0, 0, 0, 0, 0]}]}})");
   for (const char* sig : {"INT", "TERM"}) {
     const std::string out = dir + "/out_" + sig;
