@@ -153,7 +153,6 @@ std::vector<std::pair<std::string, std::string>> Metrics::Units() {
 struct Session::Impl {
   std::unique_ptr<BulletPlant> plant;
   std::unique_ptr<ArmData> data;               // true model workspace (FK of q, true f)
-  const ArmData* kin = nullptr;                // kinematics of q this tick (Truth())
   const ArmModel* controller_model = nullptr;  // the model the controller was built on
   std::unique_ptr<ArmData> controller_data;    // its workspace (for rho_lumped)
   // s > 0 when controller_model is the true model with every mass and inertia times s
@@ -832,17 +831,18 @@ void Session::Truth(size_t k, bool after_control) {
   const control::Diagnostics& diag = controller_->diagnostics();
   const bool reuse = after_control && m.controller_scale > 0.0 && m.lambda &&
                      disturbances_.q_noise_rad <= 0.0 && diag.f_true_nominal.size() == q.size();
+  // The tip pose from the plant's kinematics at q (the record's q is the plant's state), which
+  // its Step() then reuses: one FK of the true model per tick on either path.
+  const ArmData& kin = m.plant->Kinematics();
   if (reuse) {
-    // The tip pose from the plant's kinematics at q, which its Step() then reuses.
     sample_.f = diag.f_true_nominal / m.controller_scale;
-    m.kin = &m.plant->Kinematics();
   } else {
-    // One kinematics pass for the tip pose and f: M xi1 + C xi2 + G in O(n) (MCGProduct).
-    ComputeKinematicTerms(*true_model_, *m.data, q, /*mass=*/false);
+    // f = M xi1 + C xi2 + G in O(n) (MCGProduct) on that same kinematics pass.
+    AdoptKinematics(*m.data, kin);
+    TermsFromKinematics(*true_model_, *m.data, /*mass=*/false);
     sample_.f = MCGProduct(*true_model_, *m.data, qd, m.xi2, m.xi1);
-    m.kin = m.data.get();
   }
-  const Eigen::Isometry3d& T = m.kin->oMtip;
+  const Eigen::Isometry3d& T = kin.oMtip;
   sample_.p_d = reference_->p[k];
   sample_.p = T.translation();
   sample_.e_p = sample_.p_d - sample_.p;
@@ -896,15 +896,16 @@ void Session::ApplyWrenches(const Eigen::Vector3d& f_tip) {
   sample_.link_body = -1.0;
   const int tip_body = true_model_->tip_frame >= 0 ? true_model_->tip().body : -2;
   if (grab_.body >= 0) {
-    // The spring on this tick's state (Truth() left the kinematics of q in m.kin).
-    const Eigen::Vector3d p = m.kin->oMb[static_cast<size_t>(grab_.body)] * grab_.point;
+    // The spring on this tick's state (the plant's kinematics of q, computed by Truth()).
+    const ArmData& kin = plant.Kinematics();
+    const Eigen::Vector3d p = kin.oMb[static_cast<size_t>(grab_.body)] * grab_.point;
     const Eigen::Vector3d on_ray = grab_.origin + grab_.dir * grab_.dir.dot(p - grab_.origin);
     const Eigen::Vector3d f = grab_.stiffness_N_m * (on_ray - p);
     sample_.f_link_N = f;
     sample_.p_link_m = p;
     sample_.link_body = grab_.body;
     if (grab_.body == tip_body) {
-      const Eigen::Vector3d p_tip = m.kin->oMtip.translation();
+      const Eigen::Vector3d p_tip = kin.oMtip.translation();
       plant.SetExternalWrench(tip_body, f_tip + f, sample_.m_ext_Nm + (p - p_tip).cross(f),
                               true_model_->tip().placement.translation());
       return;
