@@ -57,6 +57,34 @@ const char* ToString(IkStatus status) {
   return "?";
 }
 
+DampedLeastSquares::DampedLeastSquares(int n) : A_(n, n), ldlt_(n), g_(n) {
+  ldlt_.compute(Eigen::MatrixXd::Identity(n, n));  // defined state, so copies are valid
+  llt6_.compute(Matrix6d::Identity());
+}
+
+void DampedLeastSquares::Factor(const Matrix6Xd& J, double damping) {
+  J_ = &J;
+  if (J.cols() >= 6) {
+    A6_.noalias() = J * J.transpose();
+    A6_.diagonal().array() += damping;
+    llt6_.compute(A6_);
+  } else {
+    A_.noalias() = J.transpose() * J;
+    A_.diagonal().array() += damping;
+    ldlt_.compute(A_);
+  }
+}
+
+void DampedLeastSquares::Solve(const Vector6d& y, Eigen::VectorXd* out) {
+  const Matrix6Xd& J = *J_;
+  if (J.cols() >= 6) {
+    out->noalias() = J.transpose() * llt6_.solve(y);
+  } else {
+    g_.noalias() = J.transpose() * y;
+    *out = ldlt_.solve(g_);
+  }
+}
+
 IkSolver::IkSolver(const ArmModel& model)
     : model_(model),
       data_(model),
@@ -76,7 +104,8 @@ IkSolver::IkSolver(const ArmModel& model)
       J_(6, n_),
       Jf_(6, n_),
       A_(n_, n_),
-      ldlt_(n_) {
+      ldlt_(n_),
+      dls_(n_) {
   has_limits_ = (lower_.array().isFinite() || upper_.array().isFinite()).any();
   double sum_half = 0.0;
   int finite = 0;
@@ -91,7 +120,6 @@ IkSolver::IkSolver(const ArmModel& model)
   }
   hbar_ = finite ? sum_half / finite : 1.0;
   ldlt_.compute(Eigen::MatrixXd::Identity(n_, n_));  // defined state, so copies are valid
-  llt6_.compute(Matrix6d::Identity());
   result_.q.setZero(n_);
 }
 
@@ -150,21 +178,9 @@ void IkSolver::Dls(const Eigen::Isometry3d& target, const IkOptions& o, int budg
       // re-solved without them (active set), the rest is projected afterwards.
       Jf_ = J_;
       for (int pass = 0; pass <= n_; ++pass) {
-        // dq = (Jf^T Jf + lambda I)^-1 Jf^T dx = Jf^T (Jf Jf^T + lambda I)^-1 dx: with n >= 6
-        // joints the same step from a fixed-size 6 x 6 factorisation (frozen joints have zero
-        // columns); shorter chains keep the n x n one, which is the better conditioned there.
-        if (n_ >= 6) {
-          A6_.noalias() = Jf_ * Jf_.transpose();
-          A6_.diagonal().array() += lambda;
-          llt6_.compute(A6_);
-          dq_.noalias() = Jf_.transpose() * llt6_.solve(dx);
-        } else {
-          A_.noalias() = Jf_.transpose() * Jf_;
-          A_.diagonal().array() += lambda;
-          g_.noalias() = Jf_.transpose() * dx;
-          ldlt_.compute(A_);
-          dq_ = ldlt_.solve(g_);
-        }
+        // dq = (Jf^T Jf + lambda I)^-1 Jf^T dx (frozen joints have zero columns).
+        dls_.Factor(Jf_, lambda);
+        dls_.Solve(dx, &dq_);
         bool changed = false;
         if (o.respect_limits && has_limits_) {
           for (int i = 0; i < n_; ++i) {

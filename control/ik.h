@@ -85,6 +85,25 @@ struct IkResult {
   bool converged() const { return status == IkStatus::kConverged; }
 };
 
+// The damped least-squares map out = (J^T J + d I)^-1 J^T y = J^T (J J^T + d I)^-1 y of one
+// factorisation per J: in task space (6 x 6, fixed size) for n >= 6 joints, where a redundant
+// arm's J^T J is singular; in joint space (n x n) for shorter chains, where it is the better
+// conditioned. Solve() uses the J given to Factor(), which must outlive it. Allocation-free.
+class DampedLeastSquares {
+ public:
+  explicit DampedLeastSquares(int n);
+  void Factor(const Matrix6Xd& J, double damping);
+  void Solve(const Vector6d& y, Eigen::VectorXd* out);
+
+ private:
+  const Matrix6Xd* J_ = nullptr;
+  Matrix6d A6_;
+  Eigen::LLT<Matrix6d> llt6_;
+  Eigen::MatrixXd A_;
+  Eigen::LDLT<Eigen::MatrixXd> ldlt_;
+  Eigen::VectorXd g_;
+};
+
 // Holds its workspace: after construction Solve() allocates nothing (the result's q is sized
 // once on the first call).
 class IkSolver {
@@ -119,9 +138,8 @@ class IkSolver {
   Vector6d dx_;
   Matrix6Xd J_, Jf_;
   Eigen::MatrixXd A_;
-  Eigen::LDLT<Eigen::MatrixXd> ldlt_;
-  Matrix6d A6_;  // the DLS step's J J^T + lambda I (task space: 6 x 6 for any n)
-  Eigen::LLT<Matrix6d> llt6_;
+  Eigen::LDLT<Eigen::MatrixXd> ldlt_;  // NullStep's (I - J^+ J) z
+  DampedLeastSquares dls_;             // the DLS step
   double pos_err_ = 0, rot_err_ = 0;
   int iters_ = 0;
   IkStatus status_ = IkStatus::kIterationCap;

@@ -116,15 +116,11 @@ IkReference::IkReference(const ArmModel& model, const IkOptions& options, double
       q_plus_(model.dof()),
       q_minus_(model.dof()),
       jdot_qd_(model.dof()),
-      g_(model.dof()),
       J_(6, model.dof()),
       Jp_(6, model.dof()),
       Jm_(6, model.dof()),
-      A_(model.dof(), model.dof()),
-      ldlt_(model.dof()) {
+      pinv_(model.dof()) {
   const int n = model.dof();
-  ldlt_.compute(Eigen::MatrixXd::Identity(n, n));  // defined state, so copies are valid
-  llt6_.compute(Matrix6d::Identity());
   ref_.q.setZero(n);
   ref_.qd.setZero(n);
   ref_.qdd.setZero(n);
@@ -147,19 +143,8 @@ void IkReference::Reset(const Eigen::VectorXd& q_seed) {
 void IkReference::NullVelocity(const Eigen::VectorXd& q) {
   solver_.NullSpaceGradient(q, options_, &z_);
   const Vector6d Jz = J_ * z_;
-  PseudoInverse(Jz, &jdot_qd_);
+  pinv_.Solve(Jz, &jdot_qd_);
   nz_ = z_ - jdot_qd_;
-}
-
-// out = (J^T J + d I)^-1 J^T y = J^T (J J^T + d I)^-1 y on the factorisation of factor(): the
-// 6 x 6 one for n >= 6 joints (a redundant arm's J^T J is singular), the n x n one below.
-void IkReference::PseudoInverse(const Vector6d& y, Eigen::VectorXd* out) {
-  if (J_.cols() >= 6) {
-    out->noalias() = J_.transpose() * llt6_.solve(y);
-  } else {
-    g_.noalias() = J_.transpose() * y;
-    *out = ldlt_.solve(g_);
-  }
 }
 
 const JointReference& IkReference::Update(const CartesianState& x) {
@@ -167,15 +152,7 @@ const JointReference& IkReference::Update(const CartesianState& x) {
   constexpr double kDamping = 1e-12;
   auto factor = [&](const Eigen::VectorXd& q) {
     J_ = FrameJacobian(model_, data_, q);
-    if (J_.cols() >= 6) {
-      A6_.noalias() = J_ * J_.transpose();
-      A6_.diagonal().array() += kDamping;
-      llt6_.compute(A6_);
-    } else {
-      A_.noalias() = J_.transpose() * J_;
-      A_.diagonal().array() += kDamping;
-      ldlt_.compute(A_);
-    }
+    pinv_.Factor(J_, kDamping);
   };
   if (null_) {  // seed moved along the self-motion of the arm
     factor(q_prev_);
@@ -191,7 +168,7 @@ const JointReference& IkReference::Update(const CartesianState& x) {
   q_prev_ = res.q;
   ref_.q = res.q;
   factor(ref_.q);
-  PseudoInverse(x.velocity, &ref_.qd);
+  pinv_.Solve(x.velocity, &ref_.qd);
   if (null_) {
     NullVelocity(ref_.q);
     ref_.qd += nz_;
@@ -203,7 +180,7 @@ const JointReference& IkReference::Update(const CartesianState& x) {
   Jp_ = FrameJacobian(model_, data_, q_plus_);
   Jm_ = FrameJacobian(model_, data_, q_minus_);
   Vector6d a = x.acceleration - ((Jp_ - Jm_) * ref_.qd) / (2 * h);
-  PseudoInverse(a, &ref_.qdd);
+  pinv_.Solve(a, &ref_.qdd);
   if (null_) {
     if (have_prev_) ref_.qdd += (nz_ - nz_prev_) / dt_;
     nz_prev_ = nz_;

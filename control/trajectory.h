@@ -116,16 +116,12 @@ class IkReference {
   IkSolver solver_;
   ArmData data_;
   void NullVelocity(const Eigen::VectorXd& q);  // nz_ = (I - J^+ J) z at q (after factor)
-  void PseudoInverse(const Vector6d& y, Eigen::VectorXd* out);  // J^+ y, damped
-  IkOptions solve_options_;  // options_ without the null-space task
+  IkOptions solve_options_;                     // options_ without the null-space task
   double dt_ = 0.0;
   bool null_ = false, have_prev_ = false, have_ref_ = false;
-  Eigen::VectorXd q_prev_, q_plus_, q_minus_, jdot_qd_, g_, z_, nz_, nz_prev_;
+  Eigen::VectorXd q_prev_, q_plus_, q_minus_, jdot_qd_, z_, nz_, nz_prev_;
   Matrix6Xd J_, Jp_, Jm_;
-  Eigen::MatrixXd A_;
-  Eigen::LDLT<Eigen::MatrixXd> ldlt_;
-  Matrix6d A6_;
-  Eigen::LLT<Matrix6d> llt6_;
+  DampedLeastSquares pinv_;  // J^+ of J_, damped (ik.h)
   JointReference ref_;
 };
 
