@@ -12,6 +12,8 @@
 #include <memory>
 #include <random>
 #include <sstream>
+#include <stdexcept>
+#include <string>
 
 #include "app/command.h"
 #include "control/ik.h"
@@ -155,6 +157,16 @@ std::string GainList(const std::string& name, const std::string& gain_set) {
     out += (out.empty() ? "" : ", ") + p.name + " = " + Fmt(*p.value);
   }
   return out;
+}
+
+// The value of one gain of a controller's gain set, by name.
+double GainValue(const std::string& name, const std::string& gain_set, const std::string& gain) {
+  const ArmModel model = ScaleInertia(LoadUrdf(sim::DefaultUrdf()), 1.5);
+  auto c = control::MakeController(name, model, gain_set);
+  for (const auto& p : c->Params()) {
+    if (p.name == gain) return *p.value;
+  }
+  throw std::runtime_error("rbf_ndo has no gain '" + gain + "'");
 }
 
 int Reproduce(const ReproduceOptions& o) {
@@ -456,18 +468,21 @@ int Reproduce(const ReproduceOptions& o) {
   learning_row("first (cold)", pass1, pass1_m);
   learning_row("second (carried over)", pass2, pass2_m);
   {
-    const sim::LearningWindow *a = pass1.At(1.0), *b = pass1.At(4.0), *c = pass1.At(8.0);
-    if (a && b && c) {
-      md << "\nReading: the error of f_hat against the nominal model's f falls from "
-         << Fmt(a->f_err_nominal) << " N m in the first second to " << Fmt(b->f_err_nominal)
-         << " N m at 4 s; at 8 s it is " << Fmt(c->f_err_nominal) << " N m"
-         << (c->f_err_nominal > b->f_err_nominal
-                 ? " (not monotone: after the first seconds the window error follows how fast "
-                   "f_nominal changes in the window, and in the last second the arm stretches "
-                   "out fastest and the shoulder's gravity torque grows fastest; a carried second "
-                   "pass, which has seen the end before, measures the same at 8 s. "
-                   "control/README.md gives the measurements)"
-                 : "")
+    const sim::LearningWindow *a = pass1.At(1.0), *a2 = pass1.At(2.0), *b = pass1.At(4.0),
+                              *c = pass1.At(8.0);
+    if (a && a2 && b && c) {
+      const bool monotone = a2->f_err_nominal < a->f_err_nominal &&
+                            b->f_err_nominal < a2->f_err_nominal &&
+                            c->f_err_nominal < b->f_err_nominal;
+      md << "\nReading: the error of f_hat against the nominal model's f is "
+         << Fmt(a->f_err_nominal) << " N m in the first second, " << Fmt(a2->f_err_nominal)
+         << " at 2 s, " << Fmt(b->f_err_nominal) << " at 4 s and " << Fmt(c->f_err_nominal)
+         << " at 8 s: "
+         << (monotone ? "it falls at every checked time"
+                      : "it does not fall at every checked time (the window error follows how "
+                        "fast f_nominal changes in the window, and in the last second the arm "
+                        "stretches out fastest and the shoulder's gravity torque grows fastest; "
+                        "control/README.md gives the measurements)")
          << ". The target is the *nominal* model's f because the observer runs on that model: "
             "it takes the difference between the nominal and the true plant and the friction, "
             "so against the true f (with friction) the error stays near the friction's size "
@@ -653,9 +668,41 @@ int Reproduce(const ReproduceOptions& o) {
         md << "the error falls from " << Fmt(sw.values.front()) << " nodes to the best ("
            << Fmt(sw.values[best]) << "), and " << Fmt(sw.values.back()) << " nodes are "
            << Fmt(100.0 * (sums.back() / sums[best] - 1.0))
-           << " % worse than the best. Likely cause: with the width tied to the spacing, more "
+           << " % worse than the best. The suspected cause: with the width tied to the spacing, "
+              "more "
               "nodes are also narrower, so each is active for a shorter part of the path and "
-              "learns from fewer ticks in one pass.\n\n";
+              "learns from fewer ticks in one pass. ";
+        // Test that cause: the same node counts with every Gaussian as wide as the default
+        // design's (width_spacing scaled by (k - 1) / (k_default - 1), so the absolute width
+        // in scaled input units stays that of k_default nodes).
+        const double k0 = GainValue("rbf_ndo", "default", "nodes");
+        const double ws0 = GainValue("rbf_ndo", "default", "width_spacing");
+        std::vector<double> fixed;
+        for (double v : sw.values) {
+          char set_k[64], set_w[64];
+          std::snprintf(set_k, sizeof set_k, "gains.nodes=%.10g", v);
+          std::snprintf(set_w, sizeof set_w, "gains.width_spacing=%.10g", ws0 * (v - 1) / (k0 - 1));
+          sim::Session session(sim::LoadScenario(scenario_path, {set_k, set_w}));
+          session.RunToEnd();
+          const sim::Metrics& m = session.metrics();
+          fixed.push_back(m.diverged ? INFINITY : m.mse_m2.sum());
+        }
+        bool fixed_falling = true;
+        for (size_t i = 1; i < fixed.size(); ++i) {
+          fixed_falling = fixed_falling && fixed[i] <= fixed[i - 1];
+        }
+        md << "Measured with the width held at that of " << Fmt(k0)
+           << " nodes (width_spacing = " << Fmt(ws0) << " (k - 1) / " << Fmt(k0 - 1)
+           << "), the summed MSE for";
+        for (double v : sw.values) md << " " << Fmt(v);
+        md << " nodes is";
+        for (double f : fixed) md << " " << Fmt(f);
+        md << " m^2: "
+           << (fixed_falling ? "it falls with every step up, so at a fixed width more nodes do "
+                               "track better, as the paper claims, and the rise at the end of "
+                               "the sweep above comes from the narrowing."
+                             : "not monotone either, so the narrowing is not the whole cause.")
+           << "\n\n";
       }
     } else if (std::string(sw.param) == "ndo_c") {
       md << "Why: L = c M^-1 makes the observer's pole c / M_ii per joint; with the exact "
@@ -680,7 +727,7 @@ int Reproduce(const ReproduceOptions& o) {
         "centred at the reference's state at t_j = j T / (k - 1) (centres = 1; centres = 0 is "
         "the paper's diagonal c_j 1), width 2x the mean spacing of neighbouring centres "
         "(width_spacing = 2; wider Gaussians overlap more and raise the learning loop's "
-        "gain F ||phi||^2), learning rates per network: F_G = 3000 and F_F = 300 "
+        "gain F ||phi||^2), learning rates per network: F_G = 20000 and F_F = 300 "
         "(regressor 1; gravity is the largest term), F_C = 200 (regressor xi_2 ~ q_dot_d), F_M = "
         "20 (regressor xi_1, which carries Lambda e_dot), the M and C "
         "columns weighted by M_n,jj / max M_n,kk, e-modification k_M = 3, k_C = k_G = k_F = "

@@ -239,10 +239,16 @@ RbfNdo::RbfNdo(const ArmModel& m, const std::string& gs) : ControllerBase("rbf_n
     centres_ = 1;
     width_spacing_ = 2;
     width_ = 1;
-    F_M_ = 20;    // regressor xi_1 (with Lambda e_dot); diverges from ~50 on the Eigen plant
-    F_C_ = 200;   // regressor xi_2 ~ q_dot_d (<= 0.75 rad/s)
-    F_G_ = 3000;  // regressor 1; the largest term (gravity, several N m)
-    F_F_ = 300;   // regressor 1; the friction the observer leaves
+    F_M_ = 20;   // regressor xi_1 (with Lambda e_dot); diverges from ~50 on the Eigen plant
+    F_C_ = 200;  // regressor xi_2 ~ q_dot_d (<= 0.75 rad/s)
+    // Regressor 1; the largest term (gravity, several N m), and the one that changes fastest
+    // where the arm stretches out at the end of the spiral (d f_nominal,2 / dt ~ 2.9 N m/s):
+    // with 3000 the G network lagged there and the window error of f_hat rose again at 8 s
+    // (0.574 / 0.109 / 0.077 / 0.138 N m at 1 / 2 / 4 / 8 s); 20000 gives 0.471 / 0.211 /
+    // 0.181 / 0.125 and 7.6e-6 m RMS x; 60000 is worse (1.04 / 0.91 / 1.03 / 0.23), 120000
+    // diverges (control/README.md).
+    F_G_ = 20000;
+    F_F_ = 300;  // regressor 1; the friction the observer leaves
     k_C_ = k_G_ = k_F_ = 0.001;
     // The e-modification's |r| is the inertia-weighted r that drives the gradient (Law). With
     // it, k_M 1 let ||W_M|| run away in the 5th carried pass (2.9, 2.7e-3 m RMS x); k_M 2 to 5

@@ -64,7 +64,7 @@ std::vector<Lesson> MakeLessons() {
     l.title = "(a) The disturbance observer on and off";
     l.caption =
         "A: the paper's rbf_ndo with its disturbance observer; B: the same with ndo_on = 0.\n"
-        "Watch the tip error grow several times without it (the networks learn part of what the "
+        "Watch the tip error grow about twice without it (the networks learn part of what the "
         "observer takes), and A's rho_hat lie on rho_lumped, the disturbance it estimates.";
     l.scenario = paper;
     l.a = {"observer on", {"gains.ndo_on=1"}};

@@ -113,10 +113,13 @@ TEST(HeadlessCli, BadScenarioFilesNameTheField) {
 // A runaway run stops with "diverged at t = ..." and exit 1; no NaN or Inf in the CSV.
 TEST(HeadlessCli, DivergenceStopsWithExitOneAndNoNan) {
   const std::string out = TempDir("diverge");
-  // The paper's scenario with a torque bound below its peak torque (7.4 N m after the 10 N
-  // step at t = 2 s): the runaway-torque rule fires mid-run.
+  // The paper's scenario under smc_ndo with a torque bound below its peak torque (7.4 N m
+  // after the 10 N step at t = 2 s, at most 6.1 N m before): the runaway-torque rule fires
+  // mid-run. (rbf_ndo's cold-start transient already peaks at 7.9 N m at t = 0.1 s.)
   const Result r = Armlab("run --scenario " + Scenario("paper_spiral.json") +
-                          " --set divergence.max_torque_Nm=7 --no-plots --out " + out);
+                          " --controller smc_ndo --set divergence.max_torque_Nm=7 --no-plots"
+                          " --out " +
+                          out);
   EXPECT_EQ(r.exit_code, 1) << r.output;
   EXPECT_NE(r.output.find("diverged at t = "), std::string::npos) << r.output;
   const auto m = ReadJson(out + "/metrics.json");
