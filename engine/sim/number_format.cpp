@@ -3,6 +3,7 @@
 #include <array>
 #include <charconv>
 #include <cmath>
+#include <cstring>
 
 namespace armlab::sim {
 namespace {
@@ -45,6 +46,36 @@ char* WriteUnsigned(char* p, std::uint64_t u) {
   return p;
 }
 
+// "00" .. "99".
+constexpr char kPairs[201] =
+    "00010203040506070809101112131415161718192021222324252627282930313233343536373839"
+    "40414243444546474849505152535455565758596061626364656667686970717273747576777879"
+    "8081828384858687888990919293949596979899";
+
+// x < 100000 as exactly 5 digits (32-bit arithmetic, two digits a step).
+inline void Five(char* d, std::uint32_t x) {
+  const std::uint32_t a = x / 10000, r = x % 10000;
+  d[0] = static_cast<char>('0' + a);
+  std::memcpy(d + 1, kPairs + 2 * (r / 100), 2);
+  std::memcpy(d + 3, kPairs + 2 * (r % 100), 2);
+}
+
+// floor(log10 v) for a positive v, from its binary exponent: never above the true value, at
+// most one below. floor(e2 log10 2) = (e2 78913) >> 18 exactly for |e2| <= 1650 (the
+// identity Ryu's log10Pow2 uses; the arithmetic shift floors negative products), and log10 v
+// lies in [e2 log10 2, (e2 + 1) log10 2).
+inline int DecimalExponentEstimate(double v) {
+  std::uint64_t bits;
+  std::memcpy(&bits, &v, sizeof bits);
+  const int biased = static_cast<int>((bits >> 52) & 0x7ff);
+  if (biased == 0) {  // subnormal
+    int e2 = 0;
+    std::frexp(v, &e2);
+    return static_cast<int>(std::floor((e2 - 1) * 0.30102999566398120));
+  }
+  return ((biased - 1023) * 78913) >> 18;
+}
+
 }  // namespace
 
 char* WriteSignificant(char* p, double v) {
@@ -57,10 +88,7 @@ char* WriteSignificant(char* p, double v) {
     *p++ = '-';
     v = -v;
   }
-  // floor(log10 v) from the binary exponent: never above the true value, at most one below.
-  int e2 = 0;
-  std::frexp(v, &e2);
-  int e = static_cast<int>(std::floor((e2 - 1) * 0.30102999566398120));
+  int e = DecimalExponentEstimate(v);
   std::uint64_t m = Scaled(v, kDigits - 1 - e);
   while (m >= kHigh) {  // the estimate was one low, and/or v rounds up to the next decade
     ++e;
@@ -68,10 +96,8 @@ char* WriteSignificant(char* p, double v) {
   }
   if (m < kLow) m = kLow;  // guard: v >= 10^e makes v 10^(9 - e) >= 10^9 up to an ulp
   char d[kDigits];
-  for (int i = kDigits - 1; i >= 0; --i) {
-    d[i] = static_cast<char>('0' + m % 10);
-    m /= 10;
-  }
+  Five(d, static_cast<std::uint32_t>(m / 100000));
+  Five(d + 5, static_cast<std::uint32_t>(m % 100000));
   int nd = kDigits;
   while (nd > 1 && d[nd - 1] == '0') --nd;
   if (e >= -5 && e < kDigits) {

@@ -31,9 +31,11 @@ PlotSeries Series(const Session& s, const std::vector<double>& t, const std::str
                   const std::string& label, bool dashed = false, double scale = 1.0) {
   PlotSeries p;
   p.label = label;
-  p.x = t;
-  p.y = LogColumn(s, column);
-  for (double& v : p.y) v *= scale;
+  std::vector<double> y = LogColumn(s, column);
+  for (double& v : y) v *= scale;
+  // Only the points the plot draws (a whole 1 kHz column copied per series, and the panels
+  // copied again, was most of the plots' cost: page faults of ~17 MB of short-lived vectors).
+  DecimateForPlot(t, y, p.x, p.y);
   p.dashed = dashed;
   return p;
 }
@@ -82,7 +84,7 @@ std::vector<std::string> WriteRunOutputs(const Session& s, const std::string& di
       p.y_label = std::string(axes[a]) + " (m)";
       p.series.push_back(Series(s, t, std::string(axes[a]) + "_d_m", "desired", true));
       p.series.push_back(Series(s, t, std::string(axes[a]) + "_m", "actual"));
-      panels.push_back(p);
+      panels.push_back(std::move(p));
     }
     PlotPanel pj;
     pj.title = "Joints: desired (dashed) and actual";
@@ -91,7 +93,7 @@ std::vector<std::string> WriteRunOutputs(const Session& s, const std::string& di
     for (int j = 1; j <= n; ++j) {
       pj.series.push_back(Series(s, t, "q_" + std::to_string(j) + "_rad", "q" + std::to_string(j)));
     }
-    panels.push_back(pj);
+    panels.push_back(std::move(pj));
     WriteSvg(dir + "/tracking.svg", "Tracking: " + title, panels);
     files.push_back(dir + "/tracking.svg");
   }
@@ -141,7 +143,7 @@ std::vector<std::string> WriteRunOutputs(const Session& s, const std::string& di
       p.series.push_back(Series(s, t, "rho_" + js + "_Nm", "rho (plant only)"));
       p.series.push_back(Series(s, t, "f_" + js + "_Nm", "f (true)"));
       p.series.push_back(Series(s, t, "f_hat_" + js + "_Nm", "f_hat", true));
-      panels.push_back(p);
+      panels.push_back(std::move(p));
     }
     WriteSvg(dir + "/disturbance.svg", "Disturbance estimate vs truth: " + title, panels, 960, 200);
     files.push_back(dir + "/disturbance.svg");

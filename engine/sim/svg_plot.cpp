@@ -103,9 +103,38 @@ std::vector<size_t> Decimate(const std::vector<double>& x, const std::vector<dou
 
 }  // namespace
 
+namespace {
+constexpr int kLeft = 86, kRight = 190;  // plot margins (px)
+}  // namespace
+
+void DecimateForPlot(const std::vector<double>& x, const std::vector<double>& y,
+                     std::vector<double>& x_out, std::vector<double>& y_out, int width) {
+  x_out.clear();
+  y_out.clear();
+  const size_t n = std::min(x.size(), y.size());
+  double x0 = std::numeric_limits<double>::infinity(), x1 = -x0;
+  for (size_t i = 0; i < n; ++i) {
+    if (!std::isfinite(y[i])) continue;
+    x0 = std::min(x0, x[i]);
+    x1 = std::max(x1, x[i]);
+  }
+  if (!(x1 > x0)) {  // fewer than two distinct x: nothing to thin
+    x_out.assign(x.begin(), x.begin() + static_cast<std::ptrdiff_t>(n));
+    y_out.assign(y.begin(), y.begin() + static_cast<std::ptrdiff_t>(n));
+    return;
+  }
+  const std::vector<size_t> keep = Decimate(x, y, x0, x1, (width - kLeft - kRight) / 2);
+  x_out.reserve(keep.size());
+  y_out.reserve(keep.size());
+  for (size_t i : keep) {
+    x_out.push_back(x[i]);
+    y_out.push_back(y[i]);
+  }
+}
+
 void WriteSvg(const std::string& path, const std::string& title,
               const std::vector<PlotPanel>& panels, int width, int panel_height) {
-  const int top = 36, left = 86, right = 190, bottom_gap = 46;
+  const int top = 36, left = kLeft, right = kRight, bottom_gap = 46;
   const int height = top + static_cast<int>(panels.size()) * (panel_height + bottom_gap) + 10;
   std::ostringstream os;
   os << "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"" << width << "\" height=\"" << height

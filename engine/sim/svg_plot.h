@@ -22,6 +22,14 @@ struct PlotPanel {
   bool log_y = false;  // log10 axis (non-positive values are skipped)
 };
 
+// The points of a series that WriteSvg (at this width) draws, in order: per 2-pixel bucket of
+// the series' own x range the first, min, max and last finite point. For a series built from
+// a long log column (8000 rows at 1 kHz) it keeps at most 4 points a bucket, so a panel holds
+// ~1,700 points a series instead of the whole column; WriteSvg draws the same polyline from
+// them when the panel's x range is the series' own (every series on one time axis).
+void DecimateForPlot(const std::vector<double>& x, const std::vector<double>& y,
+                     std::vector<double>& x_out, std::vector<double>& y_out, int width = 960);
+
 // Writes the panels stacked vertically into one SVG file. Throws std::runtime_error on I/O.
 void WriteSvg(const std::string& path, const std::string& title,
               const std::vector<PlotPanel>& panels, int width = 960, int panel_height = 250);
