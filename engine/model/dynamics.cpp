@@ -108,17 +108,22 @@ const Eigen::Isometry3d& TipPose(const ArmModel& model, ArmData& data, const Eig
   return data.oMtip;
 }
 
+void FrameJacobianFromKinematics(const ArmModel& model, const ArmData& kin, int frame,
+                                 Matrix6Xd* J) {
+  const int fi = frame < 0 ? model.tip_frame : frame;
+  const Frame& fr = model.frames.at(static_cast<size_t>(fi));
+  const Eigen::Vector3d p = kin.oMf[static_cast<size_t>(fi)].translation();
+  J->setZero();
+  for (int i = 0; i <= fr.body; ++i) {
+    const Eigen::Vector3d w = kin.S.col(i).head<3>();
+    J->col(i) << kin.S.col(i).tail<3>() + w.cross(p), w;
+  }
+}
+
 namespace {
 // Jacobian of a frame on the current kinematics.
 const Matrix6Xd& JacobianFromKinematics(const ArmModel& model, ArmData& data, int frame) {
-  const int fi = frame < 0 ? model.tip_frame : frame;
-  const Frame& fr = model.frames.at(static_cast<size_t>(fi));
-  const Eigen::Vector3d p = data.oMf[static_cast<size_t>(fi)].translation();
-  data.J.setZero();
-  for (int i = 0; i <= fr.body; ++i) {
-    const Eigen::Vector3d w = data.S.col(i).head<3>();
-    data.J.col(i) << data.S.col(i).tail<3>() + w.cross(p), w;
-  }
+  FrameJacobianFromKinematics(model, data, frame, &data.J);
   return data.J;
 }
 }  // namespace
@@ -127,6 +132,34 @@ const Matrix6Xd& FrameJacobian(const ArmModel& model, ArmData& data, const Eigen
                                int frame) {
   ForwardKinematics(model, data, q);
   return JacobianFromKinematics(model, data, frame);
+}
+
+Vector6d FrameJdotQdFromKinematics(const ArmModel& model, const ArmData& kin,
+                                   const Eigen::VectorXd& qd, int frame) {
+  const int fi = frame < 0 ? model.tip_frame : frame;
+  const Frame& fr = model.frames.at(static_cast<size_t>(fi));
+  // Spatial velocity v and bias acceleration a (qdd = 0) of the frame's body at the base
+  // origin: v_i = v_{i-1} + S_i qd_i, a_i = a_{i-1} + v_i x S_i qd_i (Sdot_i = v_i x S_i).
+  Vector6d v = Vector6d::Zero(), a = Vector6d::Zero();
+  for (int i = 0; i <= fr.body; ++i) {
+    const Vector6d vj = kin.S.col(i) * qd[i];
+    v += vj;
+    a += CrossMotion(v, vj);
+  }
+  // Classical acceleration of the body point p: a_O + alpha x p + w x (v_O + w x p).
+  const Eigen::Vector3d p = kin.oMf[static_cast<size_t>(fi)].translation();
+  const Eigen::Vector3d w = v.head<3>(), alpha = a.head<3>();
+  const Eigen::Vector3d vp = v.tail<3>() + w.cross(p);
+  Vector6d out;
+  out << a.tail<3>() + alpha.cross(p) + w.cross(vp), alpha;
+  return out;
+}
+
+Vector6d FrameJdotQd(const ArmModel& model, ArmData& data, const Eigen::VectorXd& q,
+                     const Eigen::VectorXd& qd, int frame) {
+  ForwardKinematics(model, data, q);
+  JacobianFromKinematics(model, data, frame);
+  return FrameJdotQdFromKinematics(model, data, qd, frame);
 }
 
 namespace {

@@ -50,6 +50,21 @@ const Eigen::Isometry3d& TipPose(const ArmModel& model, ArmData& data, const Eig
 const Matrix6Xd& FrameJacobian(const ArmModel& model, ArmData& data, const Eigen::VectorXd& q,
                                int frame = -1);
 
+// FrameJacobian's J on the kinematics `kin` holds (its last ForwardKinematics), into *J (6 x n):
+// no second kinematics pass.
+void FrameJacobianFromKinematics(const ArmModel& model, const ArmData& kin, int frame,
+                                 Matrix6Xd* J);
+
+// Jdot(q, qd) qd of FrameJacobian's J (same frame and reference point, rows [linear; angular]):
+// the frame origin's classical acceleration and the angular acceleration at qdd = 0, so that
+// d/dt (J qd) = J qdd + Jdot qd (Pinocchio's getFrameClassicalAcceleration, LOCAL_WORLD_ALIGNED;
+// KDL's ChainJntToJacDotSolver, HYBRID). O(n), on the kinematics `kin` holds.
+Vector6d FrameJdotQdFromKinematics(const ArmModel& model, const ArmData& kin,
+                                   const Eigen::VectorXd& qd, int frame = -1);
+// Both from one kinematics pass: J into data.J, Jdot qd returned.
+Vector6d FrameJdotQd(const ArmModel& model, ArmData& data, const Eigen::VectorXd& q,
+                     const Eigen::VectorXd& qd, int frame = -1);
+
 // Recursive Newton-Euler: tau = M qdd + C qd + G.
 const Eigen::VectorXd& InverseDynamics(const ArmModel& model, ArmData& data,
                                        const Eigen::VectorXd& q, const Eigen::VectorXd& qd,

@@ -1,10 +1,13 @@
 // The analytic model against KDL (Debian's liborocos-kdl), on the same URDF text.
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cstdio>
 #include <fstream>
 #include <kdl/chaindynparam.hpp>
 #include <kdl/chainfksolverpos_recursive.hpp>
 #include <kdl/chainidsolver_recursive_newton_euler.hpp>
+#include <kdl/chainjnttojacdotsolver.hpp>
 #include <kdl/chainjnttojacsolver.hpp>
 #include <random>
 #include <sstream>
@@ -27,6 +30,12 @@ KDL::JntArray ToKdl(const Eigen::VectorXd& v) {
   KDL::JntArray a(static_cast<unsigned>(v.size()));
   a.data = v;
   return a;
+}
+
+Vector6d ToEigen(const KDL::Twist& t) {
+  Vector6d v;
+  v << t.vel.x(), t.vel.y(), t.vel.z(), t.rot.x(), t.rot.y(), t.rot.z();
+  return v;
 }
 
 struct Case {
@@ -60,6 +69,7 @@ TEST_P(KdlCrossCheck, KinematicsAndDynamicsAgreeTo1e10) {
   KDL::ChainJntToJacSolver jac(chain);
   KDL::ChainDynParam dyn(chain, g);
   KDL::ChainIdSolver_RNE rne(chain, g);
+  KDL::ChainJntToJacDotSolver jacdot(chain);  // HYBRID: base axes, the tip as reference point
   const int n = model.dof();
   std::mt19937 rng(42);
   std::uniform_real_distribution<double> u(-2.0, 2.0);
@@ -84,6 +94,10 @@ TEST_P(KdlCrossCheck, KinematicsAndDynamicsAgreeTo1e10) {
     ASSERT_GE(jac.JntToJac(kq, kJ), 0);
     const Matrix6Xd& J = FrameJacobian(model, data, q);
     EXPECT_LT((J - kJ.data).cwiseAbs().maxCoeff(), 1e-10);
+
+    KDL::Twist kjdqd;
+    ASSERT_GE(jacdot.JntToJacDot(KDL::JntArrayVel(kq, kqd), kjdqd), 0);
+    EXPECT_LT((FrameJdotQd(model, data, q, qd) - ToEigen(kjdqd)).cwiseAbs().maxCoeff(), 1e-10);
 
     KDL::JntSpaceInertiaMatrix kM(static_cast<unsigned>(n));
     ASSERT_GE(dyn.JntToMass(kq, kM), 0);
@@ -129,6 +143,37 @@ TEST(KdlCrossCheck, RealRobotKinematics) {
     ASSERT_GE(jac.JntToJac(ToKdl(q), kJ), 0);
     EXPECT_LT((FrameJacobian(model, data, q) - kJ.data).cwiseAbs().maxCoeff(), 1e-10);
   }
+}
+
+// The shipped 7-joint arm: J and Jdot qd of the tip against KDL.
+TEST(KdlCrossCheck, RightArmAssetJacobianAndJdotQd) {
+  const std::string path = std::string(ARMLAB_SOURCE_DIR) + "/assets/r7f_right_arm.urdf";
+  const std::string xml = ReadAll(path);
+  const ArmModel model = LoadUrdfString(xml, path, LoadOptions{"body_link", "r_eef_grasp_link"});
+  ASSERT_EQ(model.dof(), 7);
+  ArmData data(model);
+  const KDL::Chain chain = testing::KdlChainFromUrdf(xml, "body_link", "r_eef_grasp_link");
+  KDL::ChainJntToJacSolver jac(chain);
+  KDL::ChainJntToJacDotSolver jacdot(chain);
+  std::mt19937 rng(8);
+  std::uniform_real_distribution<double> u(-1.5, 1.5);
+  double worst = 0.0;
+  for (int trial = 0; trial < 50; ++trial) {
+    Eigen::VectorXd q(7), qd(7);
+    for (int i = 0; i < 7; ++i) {
+      q[i] = u(rng);
+      qd[i] = 2 * u(rng);
+    }
+    KDL::Jacobian kJ(7);
+    ASSERT_GE(jac.JntToJac(ToKdl(q), kJ), 0);
+    KDL::Twist kjdqd;
+    ASSERT_GE(jacdot.JntToJacDot(KDL::JntArrayVel(ToKdl(q), ToKdl(qd)), kjdqd), 0);
+    const Vector6d a = FrameJdotQd(model, data, q, qd);
+    EXPECT_LT((data.J - kJ.data).cwiseAbs().maxCoeff(), 1e-10);
+    worst = std::max(worst, (a - ToEigen(kjdqd)).cwiseAbs().maxCoeff());
+  }
+  EXPECT_LT(worst, 1e-10);
+  std::printf("Jdot qd of the 7-joint arm against KDL: max difference %.2e\n", worst);
 }
 
 }  // namespace

@@ -3,7 +3,9 @@
 
 #include <Eigen/Eigenvalues>
 #include <cmath>
+#include <cstdio>
 #include <random>
+#include <vector>
 
 #include "engine/model/dynamics.h"
 #include "test_urdfs.h"
@@ -181,6 +183,40 @@ TEST_P(Consistency, MassMatrixSymmetricPositiveDefinite) {
 }
 
 INSTANTIATE_TEST_SUITE_P(Models, Consistency, ::testing::Values(0, 1));
+
+// The analytic Jdot(q, qd) qd against a central difference of FrameJacobian along qd, for every
+// frame of the paper's asset, a random chain (prismatic and continuous joints, a fixed link
+// inside) and the real 7-joint arm; J from the same pass equals FrameJacobian's.
+TEST(Model, JdotQdMatchesCentralDifferenceOfTheJacobian) {
+  std::vector<ArmModel> models = {
+      Asset(), LoadUrdfString(testing::RandomChainUrdf(3), "r3"),
+      LoadUrdfString(testing::RandomChainUrdf(9, 5), "r9"),
+      LoadUrdf(std::string(ARMLAB_SOURCE_DIR) + "/assets/r7f_right_arm.urdf",
+               LoadOptions{"body_link", "r_eef_grasp_link"})};
+  std::mt19937 rng(11);
+  double worst = 0.0;
+  for (const ArmModel& model : models) {
+    SCOPED_TRACE(model.source);
+    ArmData data(model), fd(model);
+    const int n = model.dof();
+    for (int t = 0; t < 20; ++t) {
+      const Eigen::VectorXd q = Random(rng, n, 2.0), qd = Random(rng, n, 3.0);
+      for (int frame = -1; frame < static_cast<int>(model.frames.size()); ++frame) {
+        const Vector6d a = FrameJdotQd(model, data, q, qd, frame);
+        EXPECT_EQ(data.J, FrameJacobian(model, fd, q, frame));
+        const double h = 1e-6;
+        const Matrix6Xd Jp = FrameJacobian(model, fd, q + h * qd, frame);
+        const Matrix6Xd Jm = FrameJacobian(model, fd, q - h * qd, frame);
+        const Vector6d want = (Jp - Jm) * qd / (2 * h);
+        const double scale = std::max(want.norm(), 1e-3 * qd.squaredNorm());
+        const double err = (a - want).norm() / scale;
+        worst = std::max(worst, err);
+        EXPECT_LT(err, 1e-7) << "frame " << frame;
+      }
+    }
+  }
+  std::printf("Jdot qd against the central difference: max relative error %.2e\n", worst);
+}
 
 TEST(Model, ScaledInertiaScalesMCGExactly) {
   ArmModel model = Asset();
