@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <stdexcept>
 
 namespace armlab::control {
@@ -101,6 +102,7 @@ IkSolver::IkSolver(const ArmModel& model)
       z_(n_),
       mid_(n_),
       half_(n_),
+      fk_q_(n_),
       J_(6, n_),
       Jf_(6, n_),
       A_(n_, n_),
@@ -142,8 +144,28 @@ void IkSolver::Project(Eigen::VectorXd& q, const IkOptions& o) const {
   if (o.respect_limits && has_limits_) q = q.cwiseMax(lower_).cwiseMin(upper_);
 }
 
+void IkSolver::Kinematics(const Eigen::VectorXd& q) {
+  ForwardKinematics(model_, data_, q);
+  fk_q_ = q;
+  fk_valid_ = true;
+}
+
+const ArmData* IkSolver::KinematicsAt(const Eigen::VectorXd& q) const {
+  // Bitwise: the same q gives the same pass (-0.0 and 0.0 need not).
+  const bool same =
+      fk_valid_ && q.size() == fk_q_.size() &&
+      std::memcmp(q.data(), fk_q_.data(), sizeof(double) * static_cast<size_t>(q.size())) == 0;
+  return same ? &data_ : nullptr;
+}
+
+void IkSolver::Jacobian() {
+  if (!KinematicsAt(q_)) Kinematics(q_);
+  FrameJacobianFromKinematics(model_, data_, -1, &J_);
+}
+
 double IkSolver::Evaluate(const Eigen::Isometry3d& target, const Eigen::VectorXd& q, double w) {
-  dx_ = PoseError(target, TipPose(model_, data_, q));
+  Kinematics(q);
+  dx_ = PoseError(target, data_.oMtip);
   pos_err_ = dx_.head<3>().norm();
   rot_err_ = dx_.tail<3>().norm();
   dx_.tail<3>() *= w;
@@ -170,7 +192,7 @@ void IkSolver::Dls(const Eigen::Isometry3d& target, const IkOptions& o, int budg
       break;
     }
     ++iters_;
-    J_ = FrameJacobian(model_, data_, q_);
+    Jacobian();  // at q_: on the pass of the last Evaluate
     J_.bottomRows<3>() *= w;
     bool accepted = false;
     while (!accepted) {
@@ -237,7 +259,7 @@ void IkSolver::Gradient(const Eigen::Isometry3d& target, const IkOptions& o, int
       break;
     }
     ++iters_;
-    J_ = FrameJacobian(model_, data_, q_);
+    Jacobian();  // at q_: on the pass of the last Evaluate
     J_.bottomRows<3>() *= w;
     g_.noalias() = J_.transpose() * dx_;  // descent direction of 1/2 |dX|^2 (Eq. 10)
     const double gn = g_.norm();
@@ -274,7 +296,7 @@ void IkSolver::Gradient(const Eigen::Isometry3d& target, const IkOptions& o, int
 
 void IkSolver::NullStep(const IkOptions& o) {
   NullSpaceGradient(q_, o, &z_);
-  J_ = FrameJacobian(model_, data_, q_);
+  Jacobian();
   J_.bottomRows<3>() *= o.rotation_weight;
   A_.noalias() = J_.transpose() * J_;
   A_.diagonal().array() += 1e-9;

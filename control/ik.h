@@ -118,8 +118,13 @@ class IkSolver {
   void NullSpaceGradient(const Eigen::VectorXd& q, const IkOptions& options,
                          Eigen::VectorXd* z) const;
   const ArmModel& model() const { return model_; }
+  // The solver's kinematics (ForwardKinematics) if its last pass was at exactly q, else nullptr:
+  // after Solve usually at result().q, so that a caller gets J and Jdot qd there without a pass.
+  const ArmData* KinematicsAt(const Eigen::VectorXd& q) const;
 
  private:
+  void Kinematics(const Eigen::VectorXd& q);  // ForwardKinematics into data_, remembering q
+  void Jacobian();                            // J_ at q_, on data_ when it holds q_'s pass
   void Attempt(const Eigen::Isometry3d& target, const IkOptions& o, int budget);
   void Dls(const Eigen::Isometry3d& target, const IkOptions& o, int budget);
   void Gradient(const Eigen::Isometry3d& target, const IkOptions& o, int budget);
@@ -135,6 +140,8 @@ class IkSolver {
   bool has_limits_ = false;
   double hbar_ = 1.0;
   Eigen::VectorXd q_, q_try_, dq_, g_, v_, r_, best_q_, z_, mid_, half_;
+  Eigen::VectorXd fk_q_;  // q of data_'s kinematics (valid when fk_valid_)
+  bool fk_valid_ = false;
   Vector6d dx_;
   Matrix6Xd J_, Jf_;
   Eigen::MatrixXd A_;

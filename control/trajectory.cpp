@@ -113,12 +113,8 @@ IkReference::IkReference(const ArmModel& model, const IkOptions& options, double
       solve_options_(options),
       dt_(dt),
       q_prev_(Eigen::VectorXd::Zero(model.dof())),
-      q_plus_(model.dof()),
-      q_minus_(model.dof()),
-      jdot_qd_(model.dof()),
+      pjz_(model.dof()),
       J_(6, model.dof()),
-      Jp_(6, model.dof()),
-      Jm_(6, model.dof()),
       pinv_(model.dof()) {
   const int n = model.dof();
   ref_.q.setZero(n);
@@ -143,19 +139,18 @@ void IkReference::Reset(const Eigen::VectorXd& q_seed) {
 void IkReference::NullVelocity(const Eigen::VectorXd& q) {
   solver_.NullSpaceGradient(q, options_, &z_);
   const Vector6d Jz = J_ * z_;
-  pinv_.Solve(Jz, &jdot_qd_);
-  nz_ = z_ - jdot_qd_;
+  pinv_.Solve(Jz, &pjz_);
+  nz_ = z_ - pjz_;
 }
 
 const JointReference& IkReference::Update(const CartesianState& x) {
   // Damped normal equations: exact (to 1e-12 relative) away from singularities, bounded near.
   constexpr double kDamping = 1e-12;
-  auto factor = [&](const Eigen::VectorXd& q) {
-    J_ = FrameJacobian(model_, data_, q);
-    pinv_.Factor(J_, kDamping);
-  };
-  if (null_) {  // seed moved along the self-motion of the arm
-    factor(q_prev_);
+  if (null_) {         // seed moved along the self-motion of the arm
+    if (!have_ref_) {  // else J_ and pinv_ are still those of the last sample's q_d = q_prev_
+      J_ = FrameJacobian(model_, data_, q_prev_);
+      pinv_.Factor(J_, kDamping);
+    }
     NullVelocity(q_prev_);
     q_prev_ += dt_ * nz_;
   } else if (have_ref_ && dt_ > 0) {
@@ -167,19 +162,21 @@ const JointReference& IkReference::Update(const CartesianState& x) {
   const IkResult& res = solver_.Solve(x.pose, q_prev_, solve_options_);
   q_prev_ = res.q;
   ref_.q = res.q;
-  factor(ref_.q);
+  // J and Jdot qd at q_d from one kinematics pass: the solver's last one, which is at q_d
+  // whenever its last evaluated step was the result (the warm path), else our own.
+  const ArmData* kin = solver_.KinematicsAt(ref_.q);
+  if (!kin) {
+    ForwardKinematics(model_, data_, ref_.q);
+    kin = &data_;
+  }
+  FrameJacobianFromKinematics(model_, *kin, -1, &J_);
+  pinv_.Factor(J_, kDamping);
   pinv_.Solve(x.velocity, &ref_.qd);
   if (null_) {
     NullVelocity(ref_.q);
     ref_.qd += nz_;
   }
-  // Jdot qd = d/dh J(q + h qd) qd at h = 0, by a central difference.
-  constexpr double h = 1e-6;
-  q_plus_ = ref_.q + h * ref_.qd;
-  q_minus_ = ref_.q - h * ref_.qd;
-  Jp_ = FrameJacobian(model_, data_, q_plus_);
-  Jm_ = FrameJacobian(model_, data_, q_minus_);
-  Vector6d a = x.acceleration - ((Jp_ - Jm_) * ref_.qd) / (2 * h);
+  const Vector6d a = x.acceleration - FrameJdotQdFromKinematics(model_, *kin, ref_.qd);
   pinv_.Solve(a, &ref_.qdd);
   if (null_) {
     if (have_prev_) ref_.qdd += (nz_ - nz_prev_) / dt_;

@@ -5,7 +5,8 @@
 // with pose X, twist V = [v; w] and acceleration A = [a; alpha] (base frame, [linear; angular]):
 //   q_d   = IK(X)                      warm-started from the previous sample
 //   qd_d  = J(q_d)^+ V                 J square (6x6) here: a damped solve near singularities
-//   qdd_d = J(q_d)^+ (A - Jdot qd_d)   Jdot qd_d by a central difference of J along qd_d
+//   qdd_d = J(q_d)^+ (A - Jdot qd_d)   Jdot qd_d analytic (FrameJdotQdFromKinematics), on the
+//                                      kinematics pass that gives J(q_d)
 // so qd_d and qdd_d are as smooth as the path itself (no noise from differencing IK output).
 #pragma once
 
@@ -119,8 +120,8 @@ class IkReference {
   IkOptions solve_options_;                     // options_ without the null-space task
   double dt_ = 0.0;
   bool null_ = false, have_prev_ = false, have_ref_ = false;
-  Eigen::VectorXd q_prev_, q_plus_, q_minus_, jdot_qd_, z_, nz_, nz_prev_;
-  Matrix6Xd J_, Jp_, Jm_;
+  Eigen::VectorXd q_prev_, pjz_, z_, nz_, nz_prev_;  // pjz_: J^+ J z
+  Matrix6Xd J_;
   DampedLeastSquares pinv_;  // J^+ of J_, damped (ik.h)
   JointReference ref_;
 };
