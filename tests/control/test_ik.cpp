@@ -1,5 +1,6 @@
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <cstdio>
 #include <random>
 
@@ -194,6 +195,34 @@ TEST(Ik, UnreachableTargetReportsFailureAndResiduals) {
     EXPECT_FALSE(r.converged()) << ToString(solver);
     EXPECT_GT(r.position_error, 1.0) << ToString(solver);
     EXPECT_GT(r.iterations, 0);
+  }
+}
+
+// After a solve the solver's last kinematics pass is at the result (what IkReference takes J
+// and Jdot qd from), and it says so only for exactly that q.
+TEST(Ik, KinematicsAtTheResult) {
+  const ArmModel& m = Arm();
+  IkSolver s(m);
+  ArmData d(m);
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  for (int t = 0; t < 20; ++t) {
+    Eigen::VectorXd q(m.dof());
+    for (int i = 0; i < m.dof(); ++i) q[i] = u(rng);
+    const Eigen::Isometry3d target = TipPose(m, d, q);
+    Eigen::VectorXd seed = q;
+    seed[0] += 0.05;
+    IkOptions o;
+    o.respect_limits = false;  // the random q may leave the asset's limits
+    const IkResult& r = s.Solve(target, seed, o);
+    ASSERT_TRUE(r.converged());
+    const ArmData* kin = s.KinematicsAt(r.q);
+    ASSERT_NE(kin, nullptr);
+    EXPECT_EQ(kin->oMtip.matrix(), TipPose(m, d, r.q).matrix());
+    EXPECT_EQ(kin->S, d.S);
+    Eigen::VectorXd other = r.q;
+    other[1] = std::nextafter(other[1], 10.0);
+    EXPECT_EQ(s.KinematicsAt(other), nullptr);
   }
 }
 

@@ -1,5 +1,8 @@
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cstdio>
+
 #include "control/trajectory.h"
 #include "test_util.h"
 
@@ -122,6 +125,34 @@ TEST(Trajectory, IkReferenceDerivativesAreConsistent) {
   EXPECT_LT((twist - x.velocity).norm(), 1e-9);
   EXPECT_LT(((ref[2].q - ref[0].q) / (2 * h) - ref[1].qd).norm(), 1e-6);
   EXPECT_LT(((ref[2].qd - ref[0].qd) / (2 * h) - ref[1].qdd).norm(), 1e-4);
+}
+
+// The sampled reference reproduces the path's twist and acceleration through the model:
+// J qd_d = V and J qdd_d + Jdot qd_d = A at every sample (qd_d, qdd_d from the solver's last
+// kinematics pass, checked here on fresh ones).
+TEST(Trajectory, SampledReferenceReproducesTheTaskAcceleration) {
+  const ArmModel& m = Arm();
+  IkOptions o = testing::SpiralIk();
+  o.restarts = 0;
+  SpiralParams sp;
+  sp.duration = 1.0;
+  const SpiralPath path(sp);
+  const JointTrajectory tr = SampleIk(m, path, 1e-3, testing::SpiralSeed(m), o);
+  ArmData d(m);
+  CartesianState x;
+  double worst_v = 0.0, worst_a = 0.0;
+  for (size_t k = 0; k < tr.t.size(); ++k) {
+    ASSERT_TRUE(tr.ik[k].converged());
+    path.Evaluate(tr.t[k], &x);
+    const Vector6d jdqd = FrameJdotQd(m, d, tr.q[k], tr.qd[k]);
+    worst_v = std::max(worst_v, (d.J * tr.qd[k] - x.velocity).norm() / x.velocity.norm());
+    worst_a =
+        std::max(worst_a, (d.J * tr.qdd[k] + jdqd - x.acceleration).norm() / x.acceleration.norm());
+  }
+  std::printf("J qd_d - V: %.2e, J qdd_d + Jdot qd_d - A: %.2e (relative, max)\n", worst_v,
+              worst_a);
+  EXPECT_LT(worst_v, 1e-9);
+  EXPECT_LT(worst_a, 1e-9);
 }
 
 TEST(Trajectory, SampledTrajectoryInterpolates) {
