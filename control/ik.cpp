@@ -145,7 +145,7 @@ void IkSolver::Project(Eigen::VectorXd& q, const IkOptions& o) const {
 }
 
 void IkSolver::Kinematics(const Eigen::VectorXd& q) {
-  ForwardKinematics(model_, data_, q);
+  FrameForwardKinematics(model_, data_, q);  // bodies and the tip: all the solver reads
   fk_q_ = q;
   fk_valid_ = true;
 }

@@ -118,12 +118,13 @@ class IkSolver {
   void NullSpaceGradient(const Eigen::VectorXd& q, const IkOptions& options,
                          Eigen::VectorXd* z) const;
   const ArmModel& model() const { return model_; }
-  // The solver's kinematics (ForwardKinematics) if its last pass was at exactly q, else nullptr:
-  // after Solve usually at result().q, so that a caller gets J and Jdot qd there without a pass.
+  // The solver's kinematics if its last pass was at exactly q, else nullptr: body poses, S and
+  // the tip frame (FrameForwardKinematics; the other frames are not kept). After Solve usually
+  // at result().q, so that a caller gets the tip's J and Jdot qd there without a pass.
   const ArmData* KinematicsAt(const Eigen::VectorXd& q) const;
 
  private:
-  void Kinematics(const Eigen::VectorXd& q);  // ForwardKinematics into data_, remembering q
+  void Kinematics(const Eigen::VectorXd& q);  // FK (bodies, tip) into data_, remembering q
   void Jacobian();                            // J_ at q_, on data_ when it holds q_'s pass
   void Attempt(const Eigen::Isometry3d& target, const IkOptions& o, int budget);
   void Dls(const Eigen::Isometry3d& target, const IkOptions& o, int budget);

@@ -166,7 +166,7 @@ const JointReference& IkReference::Update(const CartesianState& x) {
   // whenever its last evaluated step was the result (the warm path), else our own.
   const ArmData* kin = solver_.KinematicsAt(ref_.q);
   if (!kin) {
-    ForwardKinematics(model_, data_, ref_.q);
+    FrameForwardKinematics(model_, data_, ref_.q);
     kin = &data_;
   }
   FrameJacobianFromKinematics(model_, *kin, -1, &J_);
@@ -215,6 +215,12 @@ JointTrajectory SampleIk(const ArmModel& model, const CartesianPath& path, doubl
   JointTrajectory out;
   out.dt = dt;
   const long n = static_cast<long>(std::floor(path.Duration() / dt + 1e-9)) + 1;
+  const size_t un = static_cast<size_t>(n);
+  out.t.reserve(un);
+  out.q.reserve(un);
+  out.qd.reserve(un);
+  out.qdd.reserve(un);
+  out.ik.reserve(un);
   CartesianState x;
   for (long k = 0; k < n; ++k) {
     const double t = static_cast<double>(k) * dt;

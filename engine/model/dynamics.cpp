@@ -103,6 +103,17 @@ void ForwardKinematics(const ArmModel& model, ArmData& data, const Eigen::Vector
   if (model.tip_frame >= 0) data.oMtip = data.oMf[static_cast<size_t>(model.tip_frame)];
 }
 
+void FrameForwardKinematics(const ArmModel& model, ArmData& data, const Eigen::VectorXd& q,
+                            int frame) {
+  BodyKinematics(model, data, q);
+  const int fi = frame < 0 ? model.tip_frame : frame;
+  if (fi < 0) return;
+  const Frame& fr = model.frames.at(static_cast<size_t>(fi));
+  Eigen::Isometry3d& T = data.oMf[static_cast<size_t>(fi)];
+  T = fr.body < 0 ? fr.placement : data.oMb[static_cast<size_t>(fr.body)] * fr.placement;
+  if (fi == model.tip_frame) data.oMtip = T;
+}
+
 const Eigen::Isometry3d& TipPose(const ArmModel& model, ArmData& data, const Eigen::VectorXd& q) {
   ForwardKinematics(model, data, q);
   return data.oMtip;

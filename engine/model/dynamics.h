@@ -42,6 +42,12 @@ struct ArmData {
 // Poses of every body and frame; fills data.oMb, data.oMf, data.oMtip and data.S.
 void ForwardKinematics(const ArmModel& model, ArmData& data, const Eigen::VectorXd& q);
 
+// ForwardKinematics for the bodies and one frame (-1: the tip) only, the same numbers for those:
+// data.oMb, data.S, data.oMf[frame] (and data.oMtip when it is the tip). The other frames keep
+// their older values.
+void FrameForwardKinematics(const ArmModel& model, ArmData& data, const Eigen::VectorXd& q,
+                            int frame = -1);
+
 // Pose of the tip frame (calls ForwardKinematics).
 const Eigen::Isometry3d& TipPose(const ArmModel& model, ArmData& data, const Eigen::VectorXd& q);
 

@@ -218,6 +218,27 @@ TEST(Model, JdotQdMatchesCentralDifferenceOfTheJacobian) {
   std::printf("Jdot qd against the central difference: max relative error %.2e\n", worst);
 }
 
+// The one-frame FK gives ForwardKinematics' numbers, bit for bit, for the bodies and that frame.
+TEST(Model, FrameForwardKinematicsEqualsForwardKinematicsOnItsFrame) {
+  const ArmModel model = LoadUrdfString(testing::RandomChainUrdf(3), "r3");
+  ArmData full(model), one(model);
+  std::mt19937 rng(12);
+  for (int t = 0; t < 10; ++t) {
+    const Eigen::VectorXd q = Random(rng, model.dof(), 2.0);
+    ForwardKinematics(model, full, q);
+    for (int frame = -1; frame < static_cast<int>(model.frames.size()); ++frame) {
+      FrameForwardKinematics(model, one, q, frame);
+      const size_t fi = static_cast<size_t>(frame < 0 ? model.tip_frame : frame);
+      EXPECT_EQ(one.oMf[fi].matrix(), full.oMf[fi].matrix());
+      EXPECT_EQ(one.S, full.S);
+      for (size_t b = 0; b < one.oMb.size(); ++b) {
+        EXPECT_EQ(one.oMb[b].matrix(), full.oMb[b].matrix());
+      }
+    }
+    EXPECT_EQ(one.oMtip.matrix(), full.oMtip.matrix());
+  }
+}
+
 TEST(Model, ScaledInertiaScalesMCGExactly) {
   ArmModel model = Asset();
   model.gravity = Eigen::Vector3d(-9.69, 0.0, 1.51);
