@@ -15,12 +15,16 @@ namespace {
 double Learn(Eigen::MatrixXd& W, const Eigen::VectorXd& phi, const double* out, double gain,
              double decay) {
   const Eigen::Index rows = W.rows();
+  double sum2 = 0.0;  // ||W||^2 of the new weights, in the same pass
   for (Eigen::Index j = 0; j < W.cols(); ++j) {
     const double a = gain * phi[j];
     double* w = W.col(j).data();
-    for (Eigen::Index i = 0; i < rows; ++i) w[i] = decay * (w[i] + a * out[i]);
+    for (Eigen::Index i = 0; i < rows; ++i) {
+      w[i] = decay * (w[i] + a * out[i]);
+      sum2 += w[i] * w[i];
+    }
   }
-  return W.norm();
+  return std::sqrt(sum2);
 }
 bool IsPaper(const std::string& gain_set) {
   if (gain_set == "paper") return true;

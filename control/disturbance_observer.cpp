@@ -43,8 +43,11 @@ void DisturbanceObserver::SymmetricEigen(const Eigen::MatrixXd& M) {
   // changes E = f(A), f(d) = exp(-c dt / d), by |a_pq| |f[d_p, d_q]| <= kRelTol / e for close
   // d_p, d_q and less for distant ones, whatever c, dt and the scale of M: the light wrist modes
   // are resolved as finely as the shoulder's.
+  // Squared, so that the test costs no square root (it runs for every pair of every sweep).
+  constexpr double kTol2 = kRelTol * kRelTol;
   auto small = [&](int p, int q) {
-    return std::abs(a[p + q * n]) <= kRelTol * std::sqrt(std::abs(a[p + p * n] * a[q + q * n]));
+    const double apq = a[p + q * n];
+    return apq * apq <= kTol2 * std::abs(a[p + p * n] * a[q + q * n]);
   };
   for (int sweep = 0; sweep < 50; ++sweep) {
     bool converged = true;
@@ -57,9 +60,19 @@ void DisturbanceObserver::SymmetricEigen(const Eigen::MatrixXd& M) {
         const double apq = a[p + q * n];
         const double app = a[p + p * n], aqq = a[q + q * n];
         const double theta = (aqq - app) / (2.0 * apq);
-        const double t =
-            (theta >= 0 ? 1.0 : -1.0) / (std::abs(theta) + std::sqrt(theta * theta + 1.0));
-        const double c = 1.0 / std::sqrt(t * t + 1.0), sn = t * c;
+        // t = tan of the rotation angle, the smaller root of t^2 + 2 theta t - 1 = 0. The warm
+        // start leaves a_pq tiny against a_qq - a_pp: for |theta| > 1e8 (most rotations after
+        // the first sweep) t = 1 / (2 theta) and c = 1 - t^2 / 2 to within 1e-32 relative,
+        // without the two square roots (and theta^2 cannot overflow).
+        double t, c;
+        if (std::abs(theta) > 1e8) {
+          t = 0.5 / theta;
+          c = 1.0 - 0.5 * t * t;
+        } else {
+          t = (theta >= 0 ? 1.0 : -1.0) / (std::abs(theta) + std::sqrt(theta * theta + 1.0));
+          c = 1.0 / std::sqrt(t * t + 1.0);
+        }
+        const double sn = t * c;
         for (int k = 0; k < n; ++k) {
           if (k == p || k == q) continue;
           const double akp = a[k + p * n], akq = a[k + q * n];
