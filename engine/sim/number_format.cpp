@@ -95,25 +95,30 @@ char* WriteSignificant(char* p, double v) {
     m = Scaled(v, kDigits - 1 - e);
   }
   if (m < kLow) m = kLow;  // guard: v >= 10^e makes v 10^(9 - e) >= 10^9 up to an ulp
-  char d[kDigits];
+  // The digits, then '0' padding so that the fixed-size copies below never read past them.
+  char d[32];
+  std::memset(d + kDigits, '0', sizeof d - kDigits);
   Five(d, static_cast<std::uint32_t>(m / 100000));
   Five(d + 5, static_cast<std::uint32_t>(m % 100000));
   int nd = kDigits;
   while (nd > 1 && d[nd - 1] == '0') --nd;
   if (e >= -5 && e < kDigits) {
-    if (e >= 0) {
-      for (int i = 0; i <= e; ++i) *p++ = i < nd ? d[i] : '0';
-      if (nd > e + 1) {
-        *p++ = '.';
-        for (int i = e + 1; i < nd; ++i) *p++ = d[i];
-      }
-    } else {
-      *p++ = '0';
-      *p++ = '.';
-      for (int i = 0; i < -e - 1; ++i) *p++ = '0';
-      for (int i = 0; i < nd; ++i) *p++ = d[i];
+    // Fixed notation (at most 16 characters after the sign), composed with fixed-size copies
+    // in a local buffer and stored with one: no per-character loop.
+    char out[32];
+    int len;
+    if (e >= 0) {  // d[0..e] (zeros past nd are the trimmed ones), then '.' and d[e+1..nd)
+      std::memcpy(out, d, 16);
+      std::memcpy(out + e + 2, d + e + 1, 16);
+      out[e + 1] = '.';
+      len = nd > e + 1 ? nd + 1 : e + 1;
+    } else {  // "0." and -e-1 zeros, then d[0..nd)
+      std::memcpy(out, "0.000000", 8);
+      std::memcpy(out + 1 - e, d, 16);
+      len = 1 - e + nd;
     }
-    return p;
+    std::memcpy(p, out, 23);  // with the sign at most 24 bytes, as the header promises
+    return p + len;
   }
   *p++ = d[0];
   if (nd > 1) {
