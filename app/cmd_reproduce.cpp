@@ -149,9 +149,15 @@ const PaperRow* PaperFor(const std::string& controller) {
   return nullptr;
 }
 
-std::string GainList(const std::string& name, const std::string& gain_set) {
+// A controller with a gain set, on the asset's nominal model (+50 % inertia, as the scenarios).
+std::unique_ptr<control::Controller> GainSource(const std::string& name,
+                                                const std::string& gain_set) {
   const ArmModel model = ScaleInertia(LoadUrdf(sim::DefaultUrdf()), 1.5);
-  auto c = control::MakeController(name, model, gain_set);
+  return control::MakeController(name, model, gain_set);
+}
+
+std::string GainList(const std::string& name, const std::string& gain_set) {
+  auto c = GainSource(name, gain_set);
   std::string out;
   for (const auto& p : c->Params()) {
     out += (out.empty() ? "" : ", ") + p.name + " = " + Fmt(*p.value);
@@ -161,12 +167,11 @@ std::string GainList(const std::string& name, const std::string& gain_set) {
 
 // The value of one gain of a controller's gain set, by name.
 double GainValue(const std::string& name, const std::string& gain_set, const std::string& gain) {
-  const ArmModel model = ScaleInertia(LoadUrdf(sim::DefaultUrdf()), 1.5);
-  auto c = control::MakeController(name, model, gain_set);
+  auto c = GainSource(name, gain_set);
   for (const auto& p : c->Params()) {
     if (p.name == gain) return *p.value;
   }
-  throw std::runtime_error("rbf_ndo has no gain '" + gain + "'");
+  throw std::runtime_error(name + " has no gain '" + gain + "'");
 }
 
 int Reproduce(const ReproduceOptions& o) {
