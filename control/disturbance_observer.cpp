@@ -19,35 +19,24 @@ void DisturbanceObserver::Resize(int n) {
   first_ = true;
 }
 
-// Cyclic Jacobi: M = V diag(A) V^T in place (allocation-free, unlike Eigen's
-// SelfAdjointEigenSolver, and accurate for the small eigenvalues of the wrist). Warm: starts
-// from A = V^T M V with the previous V.
-void DisturbanceObserver::SymmetricEigen(const Eigen::MatrixXd& M) {
-  const int n = static_cast<int>(M.rows());
-  if (warm_ && have_v_ && ++since_cold_ < kColdEvery) {
-    T_.noalias() = M * V_;
-    A_.noalias() = V_.transpose() * T_;
-    for (int p = 0; p < n; ++p)
-      for (int q = p + 1; q < n; ++q) A_(p, q) = A_(q, p) = 0.5 * (A_(p, q) + A_(q, p));
-  } else {
-    A_ = M;
-    V_.setIdentity();
-    since_cold_ = 0;
-  }
-  have_v_ = true;
-  // Rotations on the raw column-major arrays (A symmetric, both triangles kept): for this size
-  // Eigen's generic JacobiRotation application costs several times the arithmetic.
-  double* a = A_.data();
-  double* v = V_.data();
-  // Relative convergence (M is SPD): |a_pq| <= kRelTol sqrt(a_pp a_qq). A residual of that size
-  // changes E = f(A), f(d) = exp(-c dt / d), by |a_pq| |f[d_p, d_q]| <= kRelTol / e for close
-  // d_p, d_q and less for distant ones, whatever c, dt and the scale of M: the light wrist modes
-  // are resolved as finely as the shoulder's.
-  // Squared, so that the test costs no square root (it runs for every pair of every sweep).
-  constexpr double kTol2 = kRelTol * kRelTol;
+namespace {
+
+// The Jacobi sweeps on raw column-major n x n arrays (A symmetric, both triangles kept), with n
+// a compile-time constant where N > 0 (the arms' 6 and 7 joints: the compiler unrolls the
+// rotations' loops and the indices are constants) and the runtime n otherwise. For this size
+// Eigen's generic JacobiRotation application costs several times the arithmetic.
+template <int N>
+void JacobiSweeps(double* a, double* v, int n_runtime, double rel_tol) {
+  const int n = N > 0 ? N : n_runtime;
+  // Relative convergence (M is SPD): |a_pq| <= rel_tol sqrt(a_pp a_qq). A residual of that
+  // size changes E = f(A), f(d) = exp(-c dt / d), by |a_pq| |f[d_p, d_q]| <= rel_tol / e for
+  // close d_p, d_q and less for distant ones, whatever c, dt and the scale of M: the light
+  // wrist modes are resolved as finely as the shoulder's. Squared, so that the test costs no
+  // square root (it runs for every pair of every sweep).
+  const double tol2 = rel_tol * rel_tol;
   auto small = [&](int p, int q) {
     const double apq = a[p + q * n];
-    return apq * apq <= kTol2 * std::abs(a[p + p * n] * a[q + q * n]);
+    return apq * apq <= tol2 * std::abs(a[p + p * n] * a[q + q * n]);
   };
   for (int sweep = 0; sweep < 50; ++sweep) {
     bool converged = true;
@@ -62,7 +51,7 @@ void DisturbanceObserver::SymmetricEigen(const Eigen::MatrixXd& M) {
         const double theta = (aqq - app) / (2.0 * apq);
         // t = tan of the rotation angle, the smaller root of t^2 + 2 theta t - 1 = 0. The warm
         // start leaves a_pq tiny against a_qq - a_pp: for |theta| > 1e8 (most rotations after
-        // the first sweep) t = 1 / (2 theta) and c = 1 - t^2 / 2 to within 1e-32 relative,
+        // the first sweep) t = 1 / (2 theta) and c = 1 - t^2 / 2 to within 1e-17 relative,
         // without the two square roots (and theta^2 cannot overflow).
         double t, c;
         if (std::abs(theta) > 1e8) {
@@ -89,6 +78,78 @@ void DisturbanceObserver::SymmetricEigen(const Eigen::MatrixXd& M) {
         }
       }
     }
+  }
+}
+
+// Warm start A = V^T M V, symmetrised; fixed-size products where N > 0.
+template <int N>
+void WarmStart(const Eigen::MatrixXd& M, const Eigen::MatrixXd& V, Eigen::MatrixXd& T,
+               Eigen::MatrixXd& A) {
+  if constexpr (N > 0) {
+    using Mat = Eigen::Matrix<double, N, N>;
+    const Eigen::Map<const Mat> m(M.data()), v(V.data());
+    Eigen::Map<Mat> t(T.data()), a(A.data());
+    t.noalias() = m * v;
+    a.noalias() = v.transpose() * t;
+  } else {
+    T.noalias() = M * V;
+    A.noalias() = V.transpose() * T;
+  }
+  const Eigen::Index n = M.rows();
+  for (Eigen::Index p = 0; p < n; ++p)
+    for (Eigen::Index q = p + 1; q < n; ++q) A(p, q) = A(q, p) = 0.5 * (A(p, q) + A(q, p));
+}
+
+// rho_hat = rho_bar + V (exp(-c dt / d) .* (V^T x)), x = rho_hat_prev - rho_bar, d = diag(A);
+// fixed-size products where N > 0. z is scratch.
+template <int N>
+void ApplyE(const Eigen::MatrixXd& V, const Eigen::MatrixXd& A, double c_dt,
+            const Eigen::VectorXd& x, Eigen::VectorXd& z, const Eigen::VectorXd& rho_bar,
+            Eigen::VectorXd& rho_hat) {
+  if constexpr (N > 0) {
+    using Mat = Eigen::Matrix<double, N, N>;
+    using Vec = Eigen::Matrix<double, N, 1>;
+    const Eigen::Map<const Mat> v(V.data());
+    Eigen::Map<Vec> zz(z.data());
+    zz.noalias() = v.transpose() * Eigen::Map<const Vec>(x.data());
+    zz.array() *= (-c_dt * A.diagonal().array().inverse()).exp();
+    Eigen::Map<Vec>(rho_hat.data()) = Eigen::Map<const Vec>(rho_bar.data()) + v * zz;
+  } else {
+    z.noalias() = V.transpose() * x;
+    z.array() *= (-c_dt * A.diagonal().array().inverse()).exp();
+    rho_hat = rho_bar;
+    rho_hat.noalias() += V * z;
+  }
+}
+
+}  // namespace
+
+// Cyclic Jacobi: M = V diag(A) V^T in place (allocation-free, unlike Eigen's
+// SelfAdjointEigenSolver, and accurate for the small eigenvalues of the wrist). Warm: starts
+// from A = V^T M V with the previous V.
+void DisturbanceObserver::SymmetricEigen(const Eigen::MatrixXd& M) {
+  const int n = static_cast<int>(M.rows());
+  const bool warm = warm_ && have_v_ && ++since_cold_ < kColdEvery;
+  if (warm) {
+    if (n == 6) {
+      WarmStart<6>(M, V_, T_, A_);
+    } else if (n == 7) {
+      WarmStart<7>(M, V_, T_, A_);
+    } else {
+      WarmStart<0>(M, V_, T_, A_);
+    }
+  } else {
+    A_ = M;
+    V_.setIdentity();
+    since_cold_ = 0;
+  }
+  have_v_ = true;
+  if (n == 6) {
+    JacobiSweeps<6>(A_.data(), V_.data(), n, kRelTol);
+  } else if (n == 7) {
+    JacobiSweeps<7>(A_.data(), V_.data(), n, kRelTol);
+  } else {
+    JacobiSweeps<0>(A_.data(), V_.data(), n, kRelTol);
   }
 }
 
@@ -129,10 +190,14 @@ const Eigen::VectorXd& DisturbanceObserver::Update(const Eigen::MatrixXd& M,
     // E (rho_hat - rho_bar) as V (exp(-c dt / d) .* (V^T (rho_hat - rho_bar))): two
     // matrix-vector products, E itself is never formed.
     tmp_ = rho_hat_ - rho_bar_;
-    z_.noalias() = V_.transpose() * tmp_;
-    z_.array() *= (-c * dt * A_.diagonal().array().inverse()).exp();
-    rho_hat_ = rho_bar_;
-    rho_hat_.noalias() += V_ * z_;
+    const int n = static_cast<int>(M.rows());
+    if (n == 6) {
+      ApplyE<6>(V_, A_, c * dt, tmp_, z_, rho_bar_, rho_hat_);
+    } else if (n == 7) {
+      ApplyE<7>(V_, A_, c * dt, tmp_, z_, rho_bar_, rho_hat_);
+    } else {
+      ApplyE<0>(V_, A_, c * dt, tmp_, z_, rho_bar_, rho_hat_);
+    }
     z_ = rho_hat_ - c * qd;
   }
   qd_prev_ = qd;
