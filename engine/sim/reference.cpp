@@ -77,8 +77,6 @@ Reference BuildReference(const Scenario& scenario, const ArmModel& model) {
   const size_t N = static_cast<size_t>(std::llround(scenario.duration_s / ref.dt));
   ref.t.resize(N);
   for (size_t k = 0; k < N; ++k) ref.t[k] = static_cast<double>(k) * ref.dt;
-  ref.q.assign(N, Eigen::VectorXd::Zero(n));
-  ref.qd = ref.qdd = ref.q;
   ref.p.resize(N);
   ref.R.resize(N);
 
@@ -90,6 +88,8 @@ Reference BuildReference(const Scenario& scenario, const ArmModel& model) {
       if (i > 0) durations.push_back(tr.waypoints[i].time_s - tr.waypoints[i - 1].time_s);
     }
     const control::JointWaypointPath path(wp, durations);
+    ref.q.assign(N, Eigen::VectorXd::Zero(n));
+    ref.qd = ref.qdd = ref.q;
     control::JointReference r;
     r.q = r.qd = r.qdd = Eigen::VectorXd::Zero(n);
     for (size_t k = 0; k < N; ++k) {
@@ -151,7 +151,9 @@ Reference BuildReference(const Scenario& scenario, const ArmModel& model) {
     }
     control::IkOptions warm;
     ApplyIkSpec(scenario.ik, &warm);
-    const control::JointTrajectory jt = control::SampleIk(model, *path, ref.dt, first.q, warm);
+    control::JointTrajectory jt = control::SampleIk(model, *path, ref.dt, first.q, warm);
+    // The samples' checks, then the samples themselves moved in (N of them: the path's last
+    // sample repeated if it ended early), not copied.
     for (size_t k = 0; k < N; ++k) {
       const size_t i = std::min(k, jt.q.size() - 1);
       const control::IkResult& r = jt.ik[i];
@@ -172,12 +174,16 @@ Reference BuildReference(const Scenario& scenario, const ArmModel& model) {
         throw ScenarioError(scenario.path + buf +
                             (at_limits.empty() ? "" : "; joints at a limit: " + at_limits));
       }
-      ref.q[k] = jt.q[i];
-      ref.qd[k] = jt.qd[i];
-      ref.qdd[k] = jt.qdd[i];
       ref.ik_iterations += r.iterations;
       ref.ik_max_position_error_m = std::max(ref.ik_max_position_error_m, r.position_error);
       ref.ik_max_rotation_error_rad = std::max(ref.ik_max_rotation_error_rad, r.rotation_error);
+    }
+    ref.q = std::move(jt.q);
+    ref.qd = std::move(jt.qd);
+    ref.qdd = std::move(jt.qdd);
+    for (auto* v : {&ref.q, &ref.qd, &ref.qdd}) {
+      const Eigen::VectorXd last = v->empty() ? Eigen::VectorXd::Zero(n) : v->back();
+      v->resize(N, last);
     }
   }
   const Eigen::VectorXd lo = model.LowerLimits(), hi = model.UpperLimits();
