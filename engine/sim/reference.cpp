@@ -189,7 +189,8 @@ Reference BuildReference(const Scenario& scenario, const ArmModel& model) {
   const Eigen::VectorXd lo = model.LowerLimits(), hi = model.UpperLimits();
   ArmData data(model);
   for (size_t k = 0; k < N; ++k) {
-    const Eigen::Isometry3d& T = TipPose(model, data, ref.q[k]);
+    FrameForwardKinematics(model, data, ref.q[k]);  // the bodies and the tip only
+    const Eigen::Isometry3d& T = data.oMtip;
     ref.p[k] = T.translation();
     ref.R[k] = Eigen::Quaterniond(T.linear());
     for (int j = 0; j < n; ++j) {
