@@ -9,11 +9,14 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
+#include <ctime>
 #include <filesystem>
 #include <fstream>
 #include <memory>
 #include <nlohmann/json.hpp>
 #include <string>
+#include <vector>
 
 #include "engine/model/dynamics.h"
 #include "engine/model/r7_mapping.h"
@@ -82,6 +85,78 @@ void BM_StepBaseline(benchmark::State& state) { RunPlantAlone(state, false); }
 void BM_StepPlantPaper(benchmark::State& state) { RunPlantAlone(state, true); }
 BENCHMARK(BM_StepPlantPaper)->Name("Step/plant_paper");
 BENCHMARK(BM_StepBaseline)->Name("Step/baseline");
+
+// The same pair measured interleaved, for machines whose speed drifts (shared hosts: the two
+// rows above, timed one after the other, moved by up to 30 % between runs here). Rounds of
+// kBlock ticks of the full tick and kBlock bare steps alternate; each side's time is the median
+// over the rounds of its CPU time per tick (CLOCK_THREAD_CPUTIME_ID), so a slow spell of the
+// host lands on both sides of the round it falls in. Reported as StepInterleaved/ours and
+// StepInterleaved/baseline (manual time: the median per tick).
+struct Interleaved {
+  double ours_s = 0.0, baseline_s = 0.0;
+};
+double ThreadCpuSeconds() {
+  timespec ts{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
+}
+const Interleaved& MeasureInterleaved() {
+  static const Interleaved result = [] {
+    constexpr int kRounds = 201, kBlock = 400;
+    const armlab::sim::Scenario scenario = armlab::sim::LoadScenario(PaperScenario());
+    armlab::sim::Session session(scenario);
+    armlab::ArmModel model = armlab::LoadUrdf(scenario.urdf);
+    model.gravity = armlab::R7Mapping::Fitted().Gravity();
+    armlab::PlantOptions options;
+    options.dt = 1.0 / scenario.rates.control_hz;
+    options.substeps = scenario.rates.substeps;
+    armlab::ParseIntegrator(scenario.rates.integrator, &options.integrator);
+    armlab::BulletPlant plant(model, options);
+    const armlab::sim::Reference ref = armlab::sim::BuildReference(scenario, model);
+    armlab::ArmData data(model);
+    const Eigen::VectorXd tau = armlab::GravityTorques(model, data, ref.q[0]);
+    plant.Reset(ref.q[0]);
+    std::vector<double> ours, base;
+    long plant_ticks = 0;
+    for (int round = 0; round < kRounds; ++round) {
+      double t0 = ThreadCpuSeconds();
+      for (int k = 0; k < kBlock; ++k) {
+        if (!session.Step()) {  // the run's end: restart untimed
+          const double paused = ThreadCpuSeconds();
+          session.Reset();
+          t0 += ThreadCpuSeconds() - paused;
+          session.Step();
+        }
+      }
+      ours.push_back((ThreadCpuSeconds() - t0) / kBlock);
+      if (plant_ticks + kBlock > 8000) {  // as Step/baseline: the bare arm restarts every 8 s
+        plant.Reset(ref.q[0]);
+        plant_ticks = 0;
+      }
+      t0 = ThreadCpuSeconds();
+      for (int k = 0; k < kBlock; ++k) benchmark::DoNotOptimize(plant.Step(tau));
+      base.push_back((ThreadCpuSeconds() - t0) / kBlock);
+      plant_ticks += kBlock;
+    }
+    auto median = [](std::vector<double> v) {
+      std::nth_element(v.begin(), v.begin() + static_cast<long>(v.size() / 2), v.end());
+      return v[v.size() / 2];
+    };
+    return Interleaved{median(ours), median(base)};
+  }();
+  return result;
+}
+void BM_StepInterleavedOurs(benchmark::State& state) {
+  for (auto _ : state) state.SetIterationTime(MeasureInterleaved().ours_s);
+}
+void BM_StepInterleavedBaseline(benchmark::State& state) {
+  for (auto _ : state) state.SetIterationTime(MeasureInterleaved().baseline_s);
+}
+BENCHMARK(BM_StepInterleavedOurs)->Name("StepInterleaved/ours")->UseManualTime()->Iterations(1);
+BENCHMARK(BM_StepInterleavedBaseline)
+    ->Name("StepInterleaved/baseline")
+    ->UseManualTime()
+    ->Iterations(1);
 
 // The 8 s paper scenario, stepping only (the reference IK is built once, before timing).
 void BM_PaperScenario(benchmark::State& state) {
