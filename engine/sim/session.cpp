@@ -1,7 +1,5 @@
 #include "engine/sim/session.h"
 
-#include <sys/mman.h>
-
 #include <algorithm>
 #include <cerrno>
 #include <charconv>
@@ -24,30 +22,11 @@ namespace armlab::sim {
 
 // ---------------------------------------------------------------------------------------- Log
 
-void Log::Unmap::operator()(double* p) const {
-  if (p) ::munmap(p, bytes);
-}
-
 void Log::Configure(int columns, size_t capacity, bool ring) {
   columns_ = columns;
   capacity_ = capacity;
   ring_ = ring;
-  const size_t bytes =
-      std::max<size_t>(1, static_cast<size_t>(columns) * capacity) * sizeof(double);
-  if (data_ && data_.get_deleter().bytes == bytes) {
-    std::memset(data_.get(), 0, bytes);  // reused (a reset): its pages are in memory already
-  } else {
-    data_.reset();
-    void* p = ::mmap(nullptr, bytes, PROT_READ | PROT_WRITE, MAP_PRIVATE | MAP_ANONYMOUS, -1, 0);
-    if (p == MAP_FAILED) throw std::bad_alloc();
-#ifdef MADV_HUGEPAGE
-    ::madvise(p, bytes, MADV_HUGEPAGE);  // a hint: without THP the pages are 4 KB as before
-#endif
-    data_ = std::unique_ptr<double, Unmap>(static_cast<double*>(p), Unmap{bytes});
-    // Zero already (a fresh mapping); fault it in now rather than during the run's ticks.
-    volatile char* c = static_cast<volatile char*>(p);
-    for (size_t i = 0; i < bytes; i += 4096) c[i] = 0;
-  }
+  data_.assign(static_cast<size_t>(columns) * capacity, 0.0);
   Clear();
 }
 
@@ -64,11 +43,11 @@ double* Log::NewRow() {
     slot = head_;
     head_ = (head_ + 1) % capacity_;
   }
-  return data_.get() + slot * static_cast<size_t>(columns_);
+  return data_.data() + slot * static_cast<size_t>(columns_);
 }
 
 const double* Log::Row(size_t i) const {
-  return data_.get() + ((head_ + i) % capacity_) * static_cast<size_t>(columns_);
+  return data_.data() + ((head_ + i) % capacity_) * static_cast<size_t>(columns_);
 }
 
 void Log::WriteCsv(const std::string& path, const std::vector<std::string>& names) const {

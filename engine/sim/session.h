@@ -117,16 +117,7 @@ class Log {
   void WriteCsv(const std::string& path, const std::vector<std::string>& names) const;
 
  private:
-  // The table's memory: its own anonymous mapping, advised for transparent huge pages, so
-  // that a run's 7 MB table costs a few faults instead of ~1,800 (each one expensive on a
-  // virtual machine); touched once in Configure, before the run.
-  struct Unmap {
-    Unmap() : bytes(0) {}
-    explicit Unmap(size_t b) : bytes(b) {}
-    size_t bytes;
-    void operator()(double* p) const;
-  };
-  std::unique_ptr<double, Unmap> data_;
+  std::vector<double> data_;
   int columns_ = 0;
   size_t capacity_ = 0, count_ = 0, head_ = 0;
   bool ring_ = false;
