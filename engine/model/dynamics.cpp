@@ -91,27 +91,24 @@ void BodyKinematics(const ArmModel& model, ArmData& data, const Eigen::VectorXd&
     }
   }
 }
+// Frame k's pose on the body poses of data (BodyKinematics).
+void PlaceFrame(const ArmModel& model, ArmData& data, size_t k) {
+  const Frame& fr = model.frames.at(k);
+  data.oMf[k] = fr.body < 0 ? fr.placement : data.oMb[static_cast<size_t>(fr.body)] * fr.placement;
+  if (static_cast<int>(k) == model.tip_frame) data.oMtip = data.oMf[k];
+}
 }  // namespace
 
 void ForwardKinematics(const ArmModel& model, ArmData& data, const Eigen::VectorXd& q) {
   BodyKinematics(model, data, q);
-  for (size_t k = 0; k < model.frames.size(); ++k) {
-    const Frame& fr = model.frames[k];
-    data.oMf[k] =
-        fr.body < 0 ? fr.placement : data.oMb[static_cast<size_t>(fr.body)] * fr.placement;
-  }
-  if (model.tip_frame >= 0) data.oMtip = data.oMf[static_cast<size_t>(model.tip_frame)];
+  for (size_t k = 0; k < model.frames.size(); ++k) PlaceFrame(model, data, k);
 }
 
 void FrameForwardKinematics(const ArmModel& model, ArmData& data, const Eigen::VectorXd& q,
                             int frame) {
   BodyKinematics(model, data, q);
   const int fi = frame < 0 ? model.tip_frame : frame;
-  if (fi < 0) return;
-  const Frame& fr = model.frames.at(static_cast<size_t>(fi));
-  Eigen::Isometry3d& T = data.oMf[static_cast<size_t>(fi)];
-  T = fr.body < 0 ? fr.placement : data.oMb[static_cast<size_t>(fr.body)] * fr.placement;
-  if (fi == model.tip_frame) data.oMtip = T;
+  if (fi >= 0) PlaceFrame(model, data, static_cast<size_t>(fi));
 }
 
 const Eigen::Isometry3d& TipPose(const ArmModel& model, ArmData& data, const Eigen::VectorXd& q) {
