@@ -45,38 +45,54 @@ void BM_StepOurs(benchmark::State& state) {
 }
 BENCHMARK(BM_StepOurs)->Name("Step/ours");
 
-// The plant alone, configured as the scenario configures it (RK4, 1 ms), stepped with the
-// gravity torque of its initial pose: "baseline" bare (no friction, no disturbance: the
-// issue's yardstick for the tick), "plant_paper" with the scenario's friction, tau_d and a
-// 10 N tip force (the plant's share of Step/ours).
+// The plant alone, configured as the scenario configures it (RK4, 1 ms), held with the
+// gravity torque of the reference's initial pose.
+struct PlantAlone {
+  explicit PlantAlone(const armlab::sim::Scenario& scenario)
+      : model(ArmFor(scenario)), plant(model, OptionsFor(scenario)) {
+    const armlab::sim::Reference ref = armlab::sim::BuildReference(scenario, model);
+    q0 = ref.q[0];
+    armlab::ArmData data(model);
+    tau = armlab::GravityTorques(model, data, q0);
+    plant.Reset(q0);
+  }
+  static armlab::ArmModel ArmFor(const armlab::sim::Scenario& scenario) {
+    armlab::ArmModel m = armlab::LoadUrdf(scenario.urdf);
+    m.gravity = armlab::R7Mapping::Fitted().Gravity();
+    return m;
+  }
+  static armlab::PlantOptions OptionsFor(const armlab::sim::Scenario& scenario) {
+    armlab::PlantOptions o;
+    o.dt = 1.0 / scenario.rates.control_hz;
+    o.substeps = scenario.rates.substeps;
+    armlab::ParseIntegrator(scenario.rates.integrator, &o.integrator);
+    return o;
+  }
+  armlab::ArmModel model;
+  armlab::BulletPlant plant;
+  Eigen::VectorXd q0, tau;
+};
+
+// "baseline" bare (no friction, no disturbance: the yardstick for the tick),
+// "plant_paper" with the scenario's friction, tau_d and a 10 N tip force (the plant's share of
+// Step/ours).
 void RunPlantAlone(benchmark::State& state, bool paper_effects) {
   const armlab::sim::Scenario scenario = armlab::sim::LoadScenario(PaperScenario());
-  armlab::ArmModel model = armlab::LoadUrdf(scenario.urdf);
-  model.gravity = armlab::R7Mapping::Fitted().Gravity();
-  armlab::PlantOptions options;
-  options.dt = 1.0 / scenario.rates.control_hz;
-  options.substeps = scenario.rates.substeps;
-  armlab::ParseIntegrator(scenario.rates.integrator, &options.integrator);
-  armlab::BulletPlant plant(model, options);
-  const int n = model.dof();
-  const armlab::sim::Reference ref = armlab::sim::BuildReference(scenario, model);
+  PlantAlone p(scenario);
   if (paper_effects) {
-    plant.SetFriction(scenario.disturbances.coulomb_Nm, scenario.disturbances.viscous_Nms);
-    plant.SetJointDisturbance(Eigen::VectorXd::Constant(n, 0.4));
-    plant.SetFrameWrench(-1, Eigen::Vector3d(0, 0, -10));
+    p.plant.SetFriction(scenario.disturbances.coulomb_Nm, scenario.disturbances.viscous_Nms);
+    p.plant.SetJointDisturbance(Eigen::VectorXd::Constant(p.model.dof(), 0.4));
+    p.plant.SetFrameWrench(-1, Eigen::Vector3d(0, 0, -10));
   }
-  armlab::ArmData data(model);
-  const Eigen::VectorXd tau = armlab::GravityTorques(model, data, ref.q[0]);
-  plant.Reset(ref.q[0]);
   long k = 0;
   for (auto _ : state) {
     if (++k == 8000) {
       state.PauseTiming();
-      plant.Reset(ref.q[0]);
+      p.plant.Reset(p.q0);
       k = 0;
       state.ResumeTiming();
     }
-    benchmark::DoNotOptimize(plant.Step(tau));
+    benchmark::DoNotOptimize(p.plant.Step(p.tau));
   }
   state.counters["ticks/s"] =
       benchmark::Counter(static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
@@ -105,17 +121,7 @@ const Interleaved& MeasureInterleaved() {
     constexpr int kRounds = 201, kBlock = 400;
     const armlab::sim::Scenario scenario = armlab::sim::LoadScenario(PaperScenario());
     armlab::sim::Session session(scenario);
-    armlab::ArmModel model = armlab::LoadUrdf(scenario.urdf);
-    model.gravity = armlab::R7Mapping::Fitted().Gravity();
-    armlab::PlantOptions options;
-    options.dt = 1.0 / scenario.rates.control_hz;
-    options.substeps = scenario.rates.substeps;
-    armlab::ParseIntegrator(scenario.rates.integrator, &options.integrator);
-    armlab::BulletPlant plant(model, options);
-    const armlab::sim::Reference ref = armlab::sim::BuildReference(scenario, model);
-    armlab::ArmData data(model);
-    const Eigen::VectorXd tau = armlab::GravityTorques(model, data, ref.q[0]);
-    plant.Reset(ref.q[0]);
+    PlantAlone p(scenario);
     std::vector<double> ours, base;
     long plant_ticks = 0;
     for (int round = 0; round < kRounds; ++round) {
@@ -130,11 +136,11 @@ const Interleaved& MeasureInterleaved() {
       }
       ours.push_back((ThreadCpuSeconds() - t0) / kBlock);
       if (plant_ticks + kBlock > 8000) {  // as Step/baseline: the bare arm restarts every 8 s
-        plant.Reset(ref.q[0]);
+        p.plant.Reset(p.q0);
         plant_ticks = 0;
       }
       t0 = ThreadCpuSeconds();
-      for (int k = 0; k < kBlock; ++k) benchmark::DoNotOptimize(plant.Step(tau));
+      for (int k = 0; k < kBlock; ++k) benchmark::DoNotOptimize(p.plant.Step(p.tau));
       base.push_back((ThreadCpuSeconds() - t0) / kBlock);
       plant_ticks += kBlock;
     }
