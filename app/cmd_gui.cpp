@@ -1,4 +1,6 @@
 // `armlab gui [--scenario FILE] [--screenshot PNG] [--quit-after S] [--stats JSON] ...`
+// Compiled into both executables: in `armlab-gui` (ARMLAB_GUI_APP) it opens the window; in
+// `armlab` it checks the options and replaces the process by `armlab-gui` (app/CMakeLists.txt).
 #include <cstdio>
 #include <memory>
 #include <string>
@@ -71,6 +73,8 @@ Registrar reg([](CLI::App& root) {
     o.height = height;
     o.size_given = !args->size.empty();
     SetExitCode(gui::RunGui(o));
+#elif defined(ARMLAB_GUI_EXECUTABLE)
+    ExecSibling(ARMLAB_GUI_EXECUTABLE);  // the options are checked here first, then again there
 #else
     throw InputError(
         "this armlab was built without the GUI (needs GLFW, OpenGL, Dear ImGui and the "

@@ -1,5 +1,7 @@
 #include "app/command.h"
 
+#include <unistd.h>
+
 #include <cerrno>
 #include <cmath>
 #include <cstdio>
@@ -17,7 +19,27 @@ std::vector<AddCommand>& Registry() {
   return registry;
 }
 int g_exit_code = 0;
+int g_argc = 0;
+char** g_argv = nullptr;
 }  // namespace
+
+void SetArguments(int argc, char** argv) {
+  g_argc = argc;
+  g_argv = argv;
+}
+
+void ExecSibling(const std::string& name) {
+  std::error_code ec;
+  const std::filesystem::path self = std::filesystem::read_symlink("/proc/self/exe", ec);
+  const std::string path = (ec ? std::filesystem::path(".") : self.parent_path()) / name;
+  std::vector<char*> args{const_cast<char*>(path.c_str())};
+  for (int i = 1; i < g_argc; ++i) args.push_back(g_argv[i]);
+  args.push_back(nullptr);
+  std::fflush(nullptr);
+  execv(path.c_str(), args.data());
+  throw RunFailure("cannot start " + path + " (" + std::strerror(errno) +
+                   "): build it with scripts/build.sh, it is the GUI's executable");
+}
 
 Registrar::Registrar(AddCommand add) { Registry().push_back(std::move(add)); }
 void SetExitCode(int code) { g_exit_code = code; }

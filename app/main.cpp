@@ -48,6 +48,7 @@ void PrepareHeap() {
 
 int main(int argc, char** argv) {
   PrepareHeap();
+  armlab::app::SetArguments(argc, argv);
   CLI::App root{"armlab: tracking-control lab for the Seed Noid R7F arm"};
   root.require_subcommand(1);
   armlab::app::AddAllCommands(root);

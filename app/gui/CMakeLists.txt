@@ -11,11 +11,23 @@ if(TARGET armlab_sim AND TARGET armlab_link)
   armlab_warnings(armlab_loops)
 endif()
 
-# The GUI entry point (`armlab gui`): window, ImGui backends and the render loop.
-# Added to the `armlab` executable when the UI library and the loops exist.
+# The GUI's executable, `armlab-gui` (what `armlab gui` runs): the same main and CLI as
+# `armlab` with the gui subcommand only, the window, the ImGui backends and the render loop.
+# Built with `armlab` (a dependency of it), next to it in the same directory.
 if(ARMLAB_BUILD_GUI AND TARGET armlab_ui AND TARGET armlab_loops)
-  target_sources(armlab PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/gui_app.cpp)
-  target_link_libraries(armlab PRIVATE armlab_loops)
-  target_include_directories(armlab SYSTEM PRIVATE /usr/include/stb)
-  target_compile_definitions(armlab PRIVATE ARMLAB_GUI_APP=1)
+  set(app ${CMAKE_CURRENT_SOURCE_DIR}/..)
+  add_executable(armlab-gui ${app}/main.cpp ${app}/command.cpp ${app}/cmd_gui.cpp
+                            ${CMAKE_CURRENT_SOURCE_DIR}/gui_app.cpp)
+  target_link_libraries(armlab-gui PRIVATE armlab_loops armlab_ui armlab_sim armlab_model
+                                           CLI11::CLI11 nlohmann_json::nlohmann_json
+                                           Threads::Threads PkgConfig::GLFW PkgConfig::IMGUI
+                                           OpenGL::GL)
+  target_include_directories(armlab-gui SYSTEM PRIVATE /usr/include/stb)
+  target_compile_definitions(armlab-gui PRIVATE ARMLAB_GUI_APP=1
+                                                ARMLAB_SOURCE_DIR="${ARMLAB_SOURCE_DIR}")
+  armlab_warnings(armlab-gui)
+  set_target_properties(armlab-gui PROPERTIES RUNTIME_OUTPUT_DIRECTORY
+                                              ${CMAKE_CURRENT_BINARY_DIR}/..)
+  target_compile_definitions(armlab PRIVATE ARMLAB_GUI_EXECUTABLE="armlab-gui")
+  add_dependencies(armlab armlab-gui)
 endif()
