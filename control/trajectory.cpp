@@ -120,6 +120,7 @@ IkReference::IkReference(const ArmModel& model, const IkOptions& options, double
   ref_.q.setZero(n);
   ref_.qd.setZero(n);
   ref_.qdd.setZero(n);
+  qdd_prev_.setZero(n);
   z_.setZero(n);
   nz_.setZero(n);
   nz_prev_.setZero(n);
@@ -134,6 +135,7 @@ void IkReference::Reset(const Eigen::VectorXd& q_seed) {
           options_.null_space_weight != 0.0 && model_.dof() > 6;
   have_prev_ = false;
   have_ref_ = false;
+  have_qdd_prev_ = false;
 }
 
 void IkReference::NullVelocity(const Eigen::VectorXd& q) {
@@ -154,9 +156,15 @@ const JointReference& IkReference::Update(const CartesianState& x) {
     NullVelocity(q_prev_);
     q_prev_ += dt_ * nz_;
   } else if (have_ref_ && dt_ > 0) {
-    // Seed predicted from the last sample (q + qd dt + qdd dt^2 / 2): the solver starts within
-    // O(dt^3) of the answer and needs one or two steps instead of about eight.
+    // Seed predicted from the last samples: q + qd dt + qdd dt^2 / 2, plus qddd dt^3 / 6 with
+    // qddd the difference quotient of the last two qdd once there are two. The seed is then
+    // within O(dt^4) of the answer (~1e-12 rad at 1 kHz on the paper's spiral), inside the
+    // tolerance at most samples, so the solver's first evaluation usually ends it: one
+    // kinematics pass a sample instead of two.
     q_prev_ += dt_ * ref_.qd + (0.5 * dt_ * dt_) * ref_.qdd;
+    if (have_qdd_prev_) q_prev_ += (dt_ * dt_ / 6.0) * (ref_.qdd - qdd_prev_);
+    qdd_prev_ = ref_.qdd;
+    have_qdd_prev_ = true;
   }
   have_ref_ = true;
   const IkResult& res = solver_.Solve(x.pose, q_prev_, solve_options_);
@@ -169,6 +177,7 @@ const JointReference& IkReference::Update(const CartesianState& x) {
     FrameForwardKinematics(model_, data_, ref_.q);
     kin = &data_;
   }
+  tip_ = kin->oMtip;
   FrameJacobianFromKinematics(model_, *kin, -1, &J_);
   pinv_.Factor(J_, kDamping);
   pinv_.Solve(x.velocity, &ref_.qd);
@@ -221,6 +230,7 @@ JointTrajectory SampleIk(const ArmModel& model, const CartesianPath& path, doubl
   out.qd.reserve(un);
   out.qdd.reserve(un);
   out.ik.reserve(un);
+  out.tip.reserve(un);
   CartesianState x;
   for (long k = 0; k < n; ++k) {
     const double t = static_cast<double>(k) * dt;
@@ -231,6 +241,7 @@ JointTrajectory SampleIk(const ArmModel& model, const CartesianPath& path, doubl
     out.qd.push_back(r.qd);
     out.qdd.push_back(r.qdd);
     out.ik.push_back(gen.ik_result());
+    out.tip.push_back(gen.tip());
   }
   return out;
 }

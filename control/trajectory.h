@@ -109,6 +109,8 @@ class IkReference {
   // Returns the reference for `x`; ik_result() tells how well the IK did.
   const JointReference& Update(const CartesianState& x);
   const IkResult& ik_result() const { return solver_.result(); }
+  // The tip pose at the last Update's q_d (from the kinematics pass that gave its Jacobian).
+  const Eigen::Isometry3d& tip() const { return tip_; }
   IkOptions& options() { return options_; }
 
  private:
@@ -119,11 +121,13 @@ class IkReference {
   void NullVelocity(const Eigen::VectorXd& q);  // nz_ = (I - J^+ J) z at q (after factor)
   IkOptions solve_options_;                     // options_ without the null-space task
   double dt_ = 0.0;
-  bool null_ = false, have_prev_ = false, have_ref_ = false;
+  bool null_ = false, have_prev_ = false, have_ref_ = false, have_qdd_prev_ = false;
   Eigen::VectorXd q_prev_, pjz_, z_, nz_, nz_prev_;  // pjz_: J^+ J z
+  Eigen::VectorXd qdd_prev_;                         // the sample before last's qdd_d
   Matrix6Xd J_;
   DampedLeastSquares pinv_;  // J^+ of J_, damped (ik.h)
   JointReference ref_;
+  Eigen::Isometry3d tip_ = Eigen::Isometry3d::Identity();
 };
 
 // A sampled joint trajectory (for the runner, plots and the IK tables).
@@ -131,7 +135,8 @@ struct JointTrajectory {
   double dt = 0;
   std::vector<double> t;
   std::vector<Eigen::VectorXd> q, qd, qdd;
-  std::vector<IkResult> ik;  // one per sample
+  std::vector<IkResult> ik;            // one per sample
+  std::vector<Eigen::Isometry3d> tip;  // the tip pose at q[k] (SampleIk: from the IK's own pass)
   // Linear interpolation between samples (clamped); allocation-free if out is sized.
   void At(double time, JointReference* out) const;
 };

@@ -178,6 +178,12 @@ Reference BuildReference(const Scenario& scenario, const ArmModel& model) {
       ref.ik_max_position_error_m = std::max(ref.ik_max_position_error_m, r.position_error);
       ref.ik_max_rotation_error_rad = std::max(ref.ik_max_rotation_error_rad, r.rotation_error);
     }
+    // The desired tip pose: FK of q_d, from the kinematics pass the IK ended on.
+    for (size_t k = 0; k < N; ++k) {
+      const Eigen::Isometry3d& T = jt.tip[std::min(k, jt.tip.size() - 1)];
+      ref.p[k] = T.translation();
+      ref.R[k] = Eigen::Quaterniond(T.linear());
+    }
     ref.q = std::move(jt.q);
     ref.qd = std::move(jt.qd);
     ref.qdd = std::move(jt.qdd);
@@ -189,10 +195,12 @@ Reference BuildReference(const Scenario& scenario, const ArmModel& model) {
   const Eigen::VectorXd lo = model.LowerLimits(), hi = model.UpperLimits();
   ArmData data(model);
   for (size_t k = 0; k < N; ++k) {
-    FrameForwardKinematics(model, data, ref.q[k]);  // the bodies and the tip only
-    const Eigen::Isometry3d& T = data.oMtip;
-    ref.p[k] = T.translation();
-    ref.R[k] = Eigen::Quaterniond(T.linear());
+    if (tr.kind == TrajectorySpec::Kind::kJoint) {    // (Cartesian paths: set from the IK above)
+      FrameForwardKinematics(model, data, ref.q[k]);  // the bodies and the tip only
+      const Eigen::Isometry3d& T = data.oMtip;
+      ref.p[k] = T.translation();
+      ref.R[k] = Eigen::Quaterniond(T.linear());
+    }
     for (int j = 0; j < n; ++j) {
       const double out = std::max(lo[j] - ref.q[k][j], ref.q[k][j] - hi[j]);
       if (std::isfinite(out)) ref.outside_limits_rad = std::max(ref.outside_limits_rad, out);
