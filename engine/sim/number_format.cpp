@@ -12,19 +12,17 @@ constexpr int kDigits = 10;
 constexpr std::uint64_t kLow = 1000000000ULL;  // 10^(kDigits - 1)
 constexpr std::uint64_t kHigh = 10 * kLow;
 
-// 10^k for k in [-308, 308] (std::pow, correctly rounded to within an ulp).
-const std::array<double, 617>& Pow10Table() {
-  static const std::array<double, 617> table = [] {
-    std::array<double, 617> t{};
-    for (int k = -308; k <= 308; ++k) t[static_cast<size_t>(k + 308)] = std::pow(10.0, k);
-    return t;
-  }();
-  return table;
-}
+// 10^k for k in [-308, 308] (std::pow, correctly rounded to within an ulp). Filled before main
+// (nothing formats numbers during static initialisation), so a lookup needs no guard check.
+const std::array<double, 617> kPow10 = [] {
+  std::array<double, 617> t{};
+  for (int k = -308; k <= 308; ++k) t[static_cast<size_t>(k + 308)] = std::pow(10.0, k);
+  return t;
+}();
 
 // round(v 10^k) for v > 0; the product is formed in at most two steps so that neither
 // overflows nor underflows for any finite v.
-std::uint64_t Scaled(double v, int k) {
+inline std::uint64_t Scaled(double v, int k) {
   if (k > 300) {
     v *= 1e300;
     k -= 300;
@@ -32,7 +30,7 @@ std::uint64_t Scaled(double v, int k) {
     v *= 1e-300;
     k += 300;
   }
-  return static_cast<std::uint64_t>(v * Pow10Table()[static_cast<size_t>(k + 308)] + 0.5);
+  return static_cast<std::uint64_t>(v * kPow10[static_cast<size_t>(k + 308)] + 0.5);
 }
 
 char* WriteUnsigned(char* p, std::uint64_t u) {
@@ -89,6 +87,10 @@ char* WriteSignificant(char* p, double v) {
     v = -v;
   }
   int e = DecimalExponentEstimate(v);
+  // The estimate is one low for about a third of the values: corrected here by one comparison
+  // with the table's 10^(e+1), so that one product usually suffices (the loop below still
+  // catches a v that rounds up into the next decade, and any estimate the comparison misses).
+  if (e < 308 && v >= kPow10[static_cast<size_t>(e + 1 + 308)]) ++e;
   std::uint64_t m = Scaled(v, kDigits - 1 - e);
   while (m >= kHigh) {  // the estimate was one low, and/or v rounds up to the next decade
     ++e;
