@@ -18,7 +18,7 @@ namespace armlab::app {
 namespace {
 
 struct RunOptions {
-  std::string scenario, controller, gain_set, out, gains_file;
+  std::string scenario, controller, gain_set, out, gains_file, reference;
   std::vector<std::string> sets, chain;
   bool no_csv = false, no_plots = false, quiet = false;
   int passes = 1;
@@ -52,7 +52,15 @@ int Run(const RunOptions& o) {
   // Before any work: --out writable and not in use by another run (exit 2 otherwise).
   sim::OutputDir out(o.out);
   CatchStopSignals();
-  sim::Session session(scenario);
+  std::shared_ptr<const sim::Reference> reference;
+  if (!o.reference.empty()) {
+    reference = sim::ReadReferenceFile(o.reference, sim::ReferenceKey(scenario));
+    if (!reference) {
+      std::cerr << "armlab: " << o.reference
+                << ": built for another arm or trajectory; this run builds its own reference\n";
+    }
+  }
+  sim::Session session(scenario, reference);
   session.RunToEnd(&g_stop);
   for (int p = 1;
        p < o.passes && !g_stop.load() && session.status() != sim::Session::Status::kDiverged; ++p) {
@@ -111,6 +119,10 @@ Registrar reg([](CLI::App& root) {
                   "output directory (created; locked while the run writes, so a second run "
                   "into it exits 2; files land when the run ends)")
       ->required();
+  sub->add_option("--reference", o->reference,
+                  "a reference file armlab sweep wrote (STUDY/references/*.bin): used when it "
+                  "was built for this run's arm and trajectory, else the run builds its own")
+      ->check(CLI::ExistingFile);
   sub->add_flag("--no-csv", o->no_csv, "do not write log.csv");
   sub->add_flag("--no-plots", o->no_plots, "do not write the SVG plots");
   sub->add_flag("--quiet", o->quiet, "print nothing on success");

@@ -73,15 +73,23 @@ struct Study {
   std::string exe;
   bool csv = false, plots = false;
   int slices = 1;
+  std::vector<std::string> references;  // per point: a shared reference file, or ""
   json ToJson() const {
-    return {{"armlab_study", 1}, {"spec", spec.ToJson()}, {"points", points.size()}, {"exe", exe},
-            {"csv", csv},        {"plots", plots},        {"slices", slices}};
+    return {{"armlab_study", 1},
+            {"spec", spec.ToJson()},
+            {"points", points.size()},
+            {"exe", exe},
+            {"csv", csv},
+            {"plots", plots},
+            {"slices", slices},
+            {"references", references}};
   }
   std::string MetricsPath(const sim::StudyPoint& p) const {
     return dir + "/" + p.dir + "/metrics.json";
   }
   std::vector<std::string> Command(const sim::StudyPoint& p) const {
-    return PointCommand(exe, spec.scenario, dir, p, csv, plots);
+    const std::string& ref = p.index < references.size() ? references[p.index] : "";
+    return PointCommand(exe, spec.scenario, dir, p, csv, plots, ref);
   }
 };
 
@@ -99,7 +107,9 @@ Study ReadStudy(const std::string& dir) {
     s.plots = j.at("plots").get<bool>();
     s.slices = j.at("slices").get<int>();
     s.points = sim::MakePoints(s.spec);
-    if (s.points.size() != j.at("points").get<size_t>() || s.slices < 1) {
+    if (j.contains("references")) s.references = j.at("references").get<std::vector<std::string>>();
+    if (s.points.size() != j.at("points").get<size_t>() || s.slices < 1 ||
+        (!s.references.empty() && s.references.size() != s.points.size())) {
       throw InputError(path + ": inconsistent study definition");
     }
   } catch (const json::exception& e) {
@@ -400,6 +410,9 @@ int Sweep(const SweepOptions& o) {
     }
     s.slices = old.slices;
   }
+  // The points that share a trajectory share its reference: built once here, read by each
+  // point's run (`armlab run --reference`), instead of once per point.
+  s.references = PrepareSharedReferences(s.spec.scenario, s.points, s.dir);
   std::ostringstream jobs;
   for (const auto& p : s.points) {
     std::string line;

@@ -103,6 +103,8 @@ class Tuner {
   int Run() {
     fs::create_directories(out_ + "/evals");
     const auto start = std::chrono::steady_clock::now();
+    // Every evaluation runs the same draws: their references built once, read by each run.
+    refs_ = PrepareSharedReferences(scenario_, draws_, out_, 1);
     progress_ = std::make_unique<Progress>("tune", static_cast<size_t>(o_.budget) + 1);
     sim::TuneSpec spec;
     spec.dims = dims_;
@@ -113,6 +115,7 @@ class Tuner {
         [this](const sim::TuneProgress& p) { progress_->Done(p.label, p.ok, p.note); });
     progress_->Finish();
     fs::remove_all(out_ + "/evals");
+    fs::remove_all(out_ + "/references");
     const double wall =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     const int code = Report(r, wall);
@@ -132,7 +135,7 @@ class Tuner {
       p.dir = name;
       for (size_t i = 0; i < x.size(); ++i)
         p.sets.push_back("gains." + dims_[i].gain.name + "=" + Exact(x[i]));
-      jobs.push_back({PointCommand(exe_, scenario_, out_ + "/evals", p, false, false),
+      jobs.push_back({PointCommand(exe_, scenario_, out_ + "/evals", p, false, false, refs_[d]),
                       out_ + "/evals/" + p.dir + ".log"});
       dirs.push_back(out_ + "/evals/" + p.dir);
     }
@@ -284,6 +287,7 @@ class Tuner {
   std::vector<sim::GainRange> all_gains_;
   std::vector<sim::TuneDim> dims_;
   std::vector<sim::StudyPoint> draws_;
+  std::vector<std::string> refs_;  // per draw: its reference file (PrepareSharedReferences)
   std::unique_ptr<Progress> progress_;
 };
 

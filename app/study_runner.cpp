@@ -16,6 +16,8 @@
 #include <thread>
 
 #include "app/command.h"
+#include "engine/sim/scenario.h"
+#include "engine/sim/session.h"
 
 extern char** environ;
 
@@ -90,16 +92,44 @@ std::string SelfExe() {
 
 std::vector<std::string> PointCommand(const std::string& exe, const std::string& scenario,
                                       const std::string& out_dir, const sim::StudyPoint& p,
-                                      bool csv, bool plots) {
+                                      bool csv, bool plots, const std::string& reference) {
   std::vector<std::string> argv = {
       exe, "run", "--scenario", scenario, "--out", out_dir + "/" + p.dir, "--quiet"};
   if (!csv) argv.push_back("--no-csv");
   if (!plots) argv.push_back("--no-plots");
+  if (!reference.empty()) {
+    argv.push_back("--reference");
+    argv.push_back(reference);
+  }
   for (const auto& s : p.sets) {
     argv.push_back("--set");
     argv.push_back(s);
   }
   return argv;
+}
+
+std::vector<std::string> PrepareSharedReferences(const std::string& scenario,
+                                                 const std::vector<sim::StudyPoint>& points,
+                                                 const std::string& dir, size_t min_points) {
+  std::map<std::string, std::vector<size_t>> by_key;  // ordered: the files in a fixed order
+  for (size_t i = 0; i < points.size(); ++i) {
+    by_key[sim::ReferenceKey(sim::LoadScenario(scenario, points[i].sets))].push_back(i);
+  }
+  std::vector<std::string> files(points.size());
+  for (const auto& [key, which] : by_key) {
+    if (which.size() < min_points) continue;
+    std::shared_ptr<const sim::Reference> ref;
+    try {
+      ref = sim::BuildSharedReference(sim::LoadScenario(scenario, points[which[0]].sets));
+    } catch (const ModelError&) {  // an unreachable path: each point reports it itself
+      continue;
+    }
+    fs::create_directories(dir + "/references");
+    const std::string path = dir + "/references/" + sim::ReferenceFileName(key);
+    sim::WriteReferenceFile(path, *ref, key);
+    for (size_t i : which) files[i] = path;
+  }
+  return files;
 }
 
 int DefaultParallel() { return std::max(1, static_cast<int>(std::thread::hardware_concurrency())); }

@@ -33,10 +33,19 @@ class Progress {
 std::string SelfExe();
 
 // The child command of one point: `armlab run --scenario S --out OUT/DIR --quiet --no-csv
-// --no-plots --set ...` (csv / plots keep those files).
+// --no-plots --set ...` (csv / plots keep those files; `--reference FILE` when reference is
+// not empty: a reference built once for the points that share its trajectory).
 std::vector<std::string> PointCommand(const std::string& exe, const std::string& scenario,
                                       const std::string& out_dir, const sim::StudyPoint& p,
-                                      bool csv, bool plots);
+                                      bool csv, bool plots, const std::string& reference = "");
+// The reference files of the points that share a trajectory (sim::ReferenceKey): each
+// reference of at least min_points points is built once here and written to dir/references/;
+// returns, per point, its file's path, or "" for a point whose trajectory fewer share (its run
+// builds its own) and for a reference that cannot be built (each of its points then fails on
+// its own, as it would). armlab tune passes 1: each point runs once per evaluation.
+std::vector<std::string> PrepareSharedReferences(const std::string& scenario,
+                                                 const std::vector<sim::StudyPoint>& points,
+                                                 const std::string& dir, size_t min_points = 2);
 
 struct Job {
   std::vector<std::string> argv;

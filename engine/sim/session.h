@@ -49,6 +49,18 @@ Reference BuildReference(const Scenario& scenario, const ArmModel& model);
 // The reference a Session of this scenario builds (its URDF and gravity), to share between
 // sessions that differ only in controller, gains, disturbances or model uncertainty.
 std::shared_ptr<const Reference> BuildSharedReference(const Scenario& scenario);
+// A reference on disk (engine/sim/reference_file.cpp), for runs in separate processes that
+// share a trajectory (armlab sweep's points; `armlab run --reference`). ReferenceKey: every
+// input BuildReference reads (the URDF's path and a digest of its contents, base, tip,
+// gravity, trajectory, IK settings, rate, duration) as canonical text; two scenarios with the
+// same key build bit-identical references. The file holds the key, then the arrays as this
+// machine's doubles (a study's nodes share the architecture). ReadReferenceFile returns
+// nullptr when the file was built for another key and throws ScenarioError naming the file
+// when it is not one WriteReferenceFile wrote (or is truncated). The write is atomic.
+std::string ReferenceKey(const Scenario& scenario);
+std::string ReferenceFileName(const std::string& key);  // "reference_<digest of key>.bin"
+void WriteReferenceFile(const std::string& path, const Reference& ref, const std::string& key);
+std::shared_ptr<const Reference> ReadReferenceFile(const std::string& path, const std::string& key);
 
 // Running figures since the last Reset(). Eq. 54: mse_a = sum_k e_a(k)^2 / n, e = p_d - p.
 struct Metrics {

@@ -283,6 +283,59 @@ TEST(StudyCli, BadStudiesExitTwoBeforeAnythingRuns) {
       << r.output;
 }
 
+// Issue 12: points that share a trajectory share one reference, built once by the sweep and
+// read by each point's run; a point's metrics are those of the same run building its own.
+TEST(StudyCli, PointsThatShareATrajectoryShareOneReference) {
+  const std::string out = TempDir("shared_reference");
+  const Result r = Armlab("sweep --scenario " + Spiral() +
+                          " --param gains.lambda=50,200 --param trajectory.radius_m=0.02,0.03"
+                          " --set duration_s=0.3 --out " +
+                          out);
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  // Two trajectories, each shared by two points: two files, each named by two points.
+  std::vector<std::string> files;
+  for (const auto& e : fs::directory_iterator(out + "/references")) files.push_back(e.path());
+  EXPECT_EQ(files.size(), 2u);
+  const auto study = nlohmann::json::parse(Read(out + "/study.json"));
+  const auto refs = study.at("references").get<std::vector<std::string>>();
+  ASSERT_EQ(refs.size(), 4u);
+  // Points 0..3: (50, 0.02), (50, 0.03), (200, 0.02), (200, 0.03).
+  EXPECT_EQ(refs[0], refs[2]);
+  EXPECT_EQ(refs[1], refs[3]);
+  EXPECT_NE(refs[0], refs[1]);
+  for (const auto& f : refs) EXPECT_TRUE(fs::exists(f)) << f;
+  // Point 3's own command line without --reference: the same metrics, to the last bit.
+  const auto jobs = Lines(Read(out + "/jobs.txt"));
+  ASSERT_EQ(jobs.size(), 4u);
+  std::string line = jobs[3];
+  const std::string flag = "'--reference' '" + refs[3] + "'";
+  ASSERT_NE(line.find(flag), std::string::npos) << line;
+  line.erase(line.find(flag), flag.size());
+  const std::string point_dir = "'" + out + "/point_0003'";
+  ASSERT_NE(line.find(point_dir), std::string::npos) << line;
+  line.replace(line.find(point_dir), point_dir.size(), "'" + out + "/own'");
+  const Result own = Shell(line);
+  ASSERT_EQ(own.exit_code, 0) << own.output;
+  const auto a = nlohmann::json::parse(Read(out + "/point_0003/metrics.json"));
+  const auto b = nlohmann::json::parse(Read(out + "/own/metrics.json"));
+  for (const char* k : {"mse_x", "mse_y", "mse_z", "max_error", "peak_torque", "chatter",
+                        "rms_rotation", "ik_max_position_error_m"}) {
+    EXPECT_EQ(a.at(k).get<double>(), b.at(k).get<double>()) << k;
+  }
+  // A reference of another trajectory is not used (the run says so and builds its own); a
+  // file that is not a reference is bad input naming the file.
+  Result other = Armlab("run --scenario " + Spiral() +
+                        " --set duration_s=0.3 --set trajectory.radius_m=0.025 --reference " +
+                        refs[0] + " --out " + out + "/other");
+  EXPECT_EQ(other.exit_code, 0) << other.output;
+  EXPECT_NE(other.output.find("builds its own reference"), std::string::npos) << other.output;
+  const std::string junk = Write(out, "junk.bin", "not a reference");
+  Result bad = Armlab("run --scenario " + Spiral() + " --set duration_s=0.3 --reference " + junk +
+                      " --out " + out + "/bad");
+  EXPECT_EQ(bad.exit_code, 2) << bad.output;
+  EXPECT_NE(bad.output.find(junk + ": not a reference file"), std::string::npos) << bad.output;
+}
+
 // Issue 14 D10 (compare): the controller list is checked before anything runs.
 TEST(StudyCli, CompareChecksItsListFirst) {
   const std::string out = TempDir("compare_bad");
