@@ -142,7 +142,10 @@ std::shared_ptr<const Reference> ReadReferenceFile(const std::string& path,
   take(&N, sizeof N, "the sample count");
   take(&n, sizeof n, "the joint count");
   take(&ref->dt, sizeof ref->dt, "dt");
-  if (n < 1 || n > 64 || N == 0 || !(ref->dt > 0)) throw bad("sizes out of range");
+  // (N at most the file's size: the length check below cannot overflow.)
+  if (n < 1 || n > 64 || N == 0 || N > bytes.size() || !(ref->dt > 0)) {
+    throw bad("sizes out of range");
+  }
   // Every array's size follows from N and n: check the whole length before reading any.
   const size_t doubles = 4 + 1 + static_cast<size_t>(N) * (1 + 3 * static_cast<size_t>(n) + 3 + 4);
   if ((bytes.size() - at) != doubles * sizeof(double)) throw bad("the length does not match");
