@@ -90,7 +90,9 @@ char* WriteSignificant(char* p, double v) {
   // The estimate is one low for about a third of the values: corrected here by one comparison
   // with the table's 10^(e+1), so that one product usually suffices (the loop below still
   // catches a v that rounds up into the next decade, and any estimate the comparison misses).
-  if (e < 308 && v >= kPow10[static_cast<size_t>(e + 1 + 308)]) ++e;
+  // (Subnormals, e below -309, have no table entry for 10^(e+1): the loop alone corrects
+  // them, as before.)
+  if (e >= -309 && e < 308 && v >= kPow10[static_cast<size_t>(e + 1 + 308)]) ++e;
   std::uint64_t m = Scaled(v, kDigits - 1 - e);
   while (m >= kHigh) {  // the estimate was one low, and/or v rounds up to the next decade
     ++e;
