@@ -28,10 +28,15 @@ void SetArguments(int argc, char** argv) {
   g_argv = argv;
 }
 
-void ExecSibling(const std::string& name) {
+std::string SelfExe() {
   std::error_code ec;
-  const std::filesystem::path self = std::filesystem::read_symlink("/proc/self/exe", ec);
-  const std::string path = (ec ? std::filesystem::path(".") : self.parent_path()) / name;
+  const std::filesystem::path p = std::filesystem::read_symlink("/proc/self/exe", ec);
+  if (ec) throw std::runtime_error("cannot find the armlab executable (/proc/self/exe)");
+  return p.string();
+}
+
+void ExecSibling(const std::string& name) {
+  const std::string path = std::filesystem::path(SelfExe()).parent_path() / name;
   std::vector<char*> args{const_cast<char*>(path.c_str())};
   for (int i = 1; i < g_argc; ++i) args.push_back(g_argv[i]);
   args.push_back(nullptr);

@@ -48,9 +48,11 @@ CLI::Validator FiniteIn(double lo, double hi, bool lo_open);
 // scenario's urdf / base / tip field (as --set urdf=... would; the path made absolute first).
 void AddScenarioChainOptions(CLI::App* sub, std::vector<std::string>* sets);
 
+// The path of the running executable (/proc/self/exe; throws when it cannot be read).
+std::string SelfExe();
 // main() keeps its arguments here; ExecSibling replaces the process by the executable `name`
-// in this executable's directory with the same arguments (argv[0] its path). It returns only
-// by throwing RunFailure (exit 1) naming the file and the system's reason.
+// in SelfExe()'s directory with the same arguments (argv[0] its path). It returns only by
+// throwing (RunFailure, exit 1) naming the file and the system's reason.
 void SetArguments(int argc, char** argv);
 [[noreturn]] void ExecSibling(const std::string& name);
 

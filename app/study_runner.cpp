@@ -83,13 +83,6 @@ void Progress::Finish() {
   if (tty_ && done_ > 0) std::cerr << "\n";
 }
 
-std::string SelfExe() {
-  std::error_code ec;
-  const fs::path p = fs::read_symlink("/proc/self/exe", ec);
-  if (ec) throw std::runtime_error("cannot find the armlab executable (/proc/self/exe)");
-  return p.string();
-}
-
 std::vector<std::string> PointCommand(const std::string& exe, const std::string& scenario,
                                       const std::string& out_dir, const sim::StudyPoint& p,
                                       bool csv, bool plots, const std::string& reference) {
@@ -111,16 +104,24 @@ std::vector<std::string> PointCommand(const std::string& exe, const std::string&
 std::vector<std::string> PrepareSharedReferences(const std::string& scenario,
                                                  const std::vector<sim::StudyPoint>& points,
                                                  const std::string& dir, size_t min_points) {
-  std::map<std::string, std::vector<size_t>> by_key;  // ordered: the files in a fixed order
+  struct Group {
+    sim::Scenario first;  // the scenario of the group's first point, to build from
+    std::vector<size_t> points;
+  };
+  std::map<std::string, Group> by_key;  // ordered: the files in a fixed order
   for (size_t i = 0; i < points.size(); ++i) {
-    by_key[sim::ReferenceKey(sim::LoadScenario(scenario, points[i].sets))].push_back(i);
+    sim::Scenario s = sim::LoadScenario(scenario, points[i].sets);
+    Group& g = by_key[sim::ReferenceKey(s)];
+    if (g.points.empty()) g.first = std::move(s);
+    g.points.push_back(i);
   }
   std::vector<std::string> files(points.size());
-  for (const auto& [key, which] : by_key) {
+  for (const auto& [key, group] : by_key) {
+    const std::vector<size_t>& which = group.points;
     if (which.size() < min_points) continue;
     std::shared_ptr<const sim::Reference> ref;
     try {
-      ref = sim::BuildSharedReference(sim::LoadScenario(scenario, points[which[0]].sets));
+      ref = sim::BuildSharedReference(group.first);
     } catch (const ModelError&) {  // an unreachable path: each point reports it itself
       continue;
     }

@@ -29,9 +29,6 @@ class Progress {
   std::chrono::steady_clock::time_point start_;
 };
 
-// The path of the running armlab executable.
-std::string SelfExe();
-
 // The child command of one point: `armlab run --scenario S --out OUT/DIR --quiet --no-csv
 // --no-plots --set ...` (csv / plots keep those files; `--reference FILE` when reference is
 // not empty: a reference built once for the points that share its trajectory).

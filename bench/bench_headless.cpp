@@ -19,7 +19,6 @@
 #include <vector>
 
 #include "engine/model/dynamics.h"
-#include "engine/model/r7_mapping.h"
 #include "engine/plant/bullet_plant.h"
 #include "engine/sim/session.h"
 
@@ -49,17 +48,12 @@ BENCHMARK(BM_StepOurs)->Name("Step/ours");
 // gravity torque of the reference's initial pose.
 struct PlantAlone {
   explicit PlantAlone(const armlab::sim::Scenario& scenario)
-      : model(ArmFor(scenario)), plant(model, OptionsFor(scenario)) {
+      : model(armlab::sim::LoadScenarioModel(scenario)), plant(model, OptionsFor(scenario)) {
     const armlab::sim::Reference ref = armlab::sim::BuildReference(scenario, model);
     q0 = ref.q[0];
     armlab::ArmData data(model);
     tau = armlab::GravityTorques(model, data, q0);
     plant.Reset(q0);
-  }
-  static armlab::ArmModel ArmFor(const armlab::sim::Scenario& scenario) {
-    armlab::ArmModel m = armlab::LoadUrdf(scenario.urdf);
-    m.gravity = armlab::R7Mapping::Fitted().Gravity();
-    return m;
   }
   static armlab::PlantOptions OptionsFor(const armlab::sim::Scenario& scenario) {
     armlab::PlantOptions o;

@@ -92,11 +92,15 @@ Reference BuildReference(const Scenario& scenario, const ArmModel& model) {
     ref.qd = ref.qdd = ref.q;
     control::JointReference r;
     r.q = r.qd = r.qdd = Eigen::VectorXd::Zero(n);
+    ArmData data(model);
     for (size_t k = 0; k < N; ++k) {
       path.Evaluate(ref.t[k], &r);
       ref.q[k] = r.q;
       ref.qd[k] = r.qd;
       ref.qdd[k] = r.qdd;
+      FrameForwardKinematics(model, data, ref.q[k]);  // the bodies and the tip only
+      ref.p[k] = data.oMtip.translation();
+      ref.R[k] = Eigen::Quaterniond(data.oMtip.linear());
     }
   } else {
     std::unique_ptr<control::CartesianPath> path;
@@ -193,14 +197,7 @@ Reference BuildReference(const Scenario& scenario, const ArmModel& model) {
     }
   }
   const Eigen::VectorXd lo = model.LowerLimits(), hi = model.UpperLimits();
-  ArmData data(model);
   for (size_t k = 0; k < N; ++k) {
-    if (tr.kind == TrajectorySpec::Kind::kJoint) {    // (Cartesian paths: set from the IK above)
-      FrameForwardKinematics(model, data, ref.q[k]);  // the bodies and the tip only
-      const Eigen::Isometry3d& T = data.oMtip;
-      ref.p[k] = T.translation();
-      ref.R[k] = Eigen::Quaterniond(T.linear());
-    }
     for (int j = 0; j < n; ++j) {
       const double out = std::max(lo[j] - ref.q[k][j], ref.q[k][j] - hi[j]);
       if (std::isfinite(out)) ref.outside_limits_rad = std::max(ref.outside_limits_rad, out);
