@@ -17,6 +17,7 @@ option(ARMLAB_BUILD_BENCH "Build the benchmarks" ON)
 list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
 include(ArmlabWarnings)
 include(ArmlabDeps)
+include(ArmlabLayers)
 
 if(ARMLAB_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=all)
@@ -31,9 +32,11 @@ set(ARMLAB_SOURCE_DIR ${CMAKE_CURRENT_SOURCE_DIR})
 set(ARMLAB_SHARED_DIR ${CMAKE_CURRENT_SOURCE_DIR}/../shared/reference)
 
 enable_testing()
+# The layers, bottom up (ARCHITECTURE.md): engine -> control -> app/lab -> app/loops, app;
+# ui/ beside the lab, sharing only ui/exchange with the loops.
 add_subdirectory(engine)
 add_subdirectory(control)
-add_subdirectory(engine/sim)  # needs armlab_control
+add_subdirectory(ui/exchange)
 if(ARMLAB_BUILD_GUI)
   add_subdirectory(ui)
 endif()

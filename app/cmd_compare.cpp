@@ -5,7 +5,7 @@
 #include <sstream>
 
 #include "app/command.h"
-#include "engine/sim/compare.h"
+#include "app/lab/compare.h"
 
 namespace armlab::app {
 namespace {

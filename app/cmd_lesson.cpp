@@ -1,4 +1,4 @@
-// `armlab lesson NAME --out DIR`: one guided experiment (engine/sim/lessons.h) headless: its A/B
+// `armlab lesson NAME --out DIR`: one guided experiment (app/lab/lessons.h) headless: its A/B
 // pair run back to back, both runs as `armlab run` writes them, a comparison table and overlay
 // SVGs. `armlab lesson --list` names them. Exit 0 (a diverging arm is a lesson's result).
 #include <cmath>
@@ -7,8 +7,8 @@
 #include <memory>
 
 #include "app/command.h"
-#include "engine/sim/lessons.h"
-#include "engine/sim/report.h"
+#include "app/lab/lessons.h"
+#include "app/lab/report.h"
 
 namespace armlab::app {
 namespace {

@@ -24,14 +24,10 @@
 #include "engine/model/dynamics.h"
 #include "engine/model/model.h"
 
-// The scenario loader and its IK'd reference live in engine/sim (armlab_sim); use them when this
-// tree has them.
-#if __has_include("engine/sim/scenario.h") && __has_include("engine/sim/session.h")
-#include "engine/sim/report.h"
-#include "engine/sim/scenario.h"
-#include "engine/sim/session.h"
-#define ARMLAB_LINK_HAVE_SCENARIO 1
-#endif
+// The scenario loader and its IK'd reference (app/lab).
+#include "app/lab/report.h"
+#include "app/lab/scenario.h"
+#include "app/lab/session.h"
 
 namespace armlab::app {
 namespace {
@@ -172,20 +168,19 @@ void WriteRealSamples(const std::string& path, const std::vector<link::LinkSampl
   }
 }
 
-#ifdef ARMLAB_LINK_HAVE_SCENARIO
 // Simulates a scenario of the real arm (its controller, disturbances and the Bullet plant)
 // and returns the joints the simulated arm followed: what the robot is then sent, unmapped.
 std::unique_ptr<RealPlan> SimulateRealArm(const sim::Scenario& scenario) {
   sim::Session session(scenario);
-  if (session.RunToEnd() == sim::Session::Status::kDiverged)
+  auto q = std::make_shared<std::vector<link::RealJoints>>();
+  q->reserve(session.reference().size());
+  const auto follow = [&q](const sim::Sample& tick) {
+    link::RealJoints joints;
+    for (int j = 0; j < link::kRealJoints; ++j) joints[j] = tick.q[j];
+    q->push_back(joints);
+  };
+  if (session.RunToEnd(nullptr, follow) == sim::Session::Status::kDiverged)
     throw RunFailure(scenario.path + ": the simulation diverged: " + session.message());
-  const sim::Log& log = session.log();
-  const int q0 = session.layout().q;
-  auto q = std::make_shared<std::vector<link::RealJoints>>(log.rows());
-  for (std::size_t k = 0; k < log.rows(); ++k) {
-    const double* row = log.Row(k);
-    for (int j = 0; j < link::kRealJoints; ++j) (*q)[k][j] = row[q0 + j];
-  }
   auto plan = std::make_unique<RealPlan>();
   plan->model = std::make_shared<const ArmModel>(session.true_model());
   plan->path.dt = session.reference().dt;
@@ -193,12 +188,10 @@ std::unique_ptr<RealPlan> SimulateRealArm(const sim::Scenario& scenario) {
   plan->summary = sim::Summary(session);
   return plan;
 }
-#endif
 
-// q_d(t) of a scenario: its trajectory through the IK of engine/sim (the same reference the
+// q_d(t) of a scenario: its trajectory through the IK of app/lab (the same reference the
 // headless run and the GUI use), sampled at the scenario's control rate.
 std::unique_ptr<link::JointTrajectory> ScenarioTrajectory(const std::string& path) {
-#ifdef ARMLAB_LINK_HAVE_SCENARIO
   const sim::Scenario scenario = sim::LoadScenario(path);
   const ArmModel model = sim::LoadScenarioModel(scenario);
   if (model.dof() != 6)
@@ -215,11 +208,6 @@ std::unique_ptr<link::JointTrajectory> ScenarioTrajectory(const std::string& pat
   }
   return std::make_unique<link::JointTrajectory>(
       link::JointTrajectory::FromSamples(std::move(t), std::move(q), "scenario " + path));
-#else
-  throw InputError("--scenario " + path +
-                   ": this build has no scenario loader (engine/sim); give the desired joints "
-                   "with --trajectory FILE.csv or --trajectory spiral");
-#endif
 }
 
 int RunLink(const LinkOptions& o) {
@@ -246,7 +234,6 @@ int RunLink(const LinkOptions& o) {
         std::make_unique<link::JointTrajectory>(link::JointTrajectory::LoadCsv(o.trajectory));
   std::unique_ptr<RealPlan> real;
   if (!o.scenario.empty()) {
-#ifdef ARMLAB_LINK_HAVE_SCENARIO
     const sim::Scenario scenario = sim::LoadScenario(o.scenario);
     if (link::IsRealArm(sim::LoadScenarioModel(scenario))) {
       if (mode != LinkMode::kExecute)
@@ -256,7 +243,6 @@ int RunLink(const LinkOptions& o) {
       real = SimulateRealArm(scenario);
       std::cout << real->summary << "\n";
     }
-#endif
     if (!real) trajectory = ScenarioTrajectory(o.scenario);
   }
 

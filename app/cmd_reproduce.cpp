@@ -16,13 +16,13 @@
 #include <string>
 
 #include "app/command.h"
+#include "app/lab/compare.h"
+#include "app/lab/report.h"
+#include "app/lab/svg_plot.h"
 #include "control/ik.h"
 #include "control/trajectory.h"
 #include "engine/model/dynamics.h"
 #include "engine/model/r7_mapping.h"
-#include "engine/sim/compare.h"
-#include "engine/sim/report.h"
-#include "engine/sim/svg_plot.h"
 
 namespace armlab::app {
 namespace {

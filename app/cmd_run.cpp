@@ -1,6 +1,6 @@
 // `armlab run`: one scenario, headless and unpaced. Writes DIR/log.csv, DIR/metrics.json and
 // SVG plots; exit 1 when the run diverges or a figure of the scenario's `expect` block fails.
-// The outputs land atomically (engine/sim/output_dir.h); SIGINT / SIGTERM stop the run and
+// The outputs land atomically (app/lab/output_dir.h); SIGINT / SIGTERM stop the run and
 // write what exists, metrics.json with "status": "interrupted" (exit 1).
 #include <atomic>
 #include <csignal>
@@ -9,10 +9,10 @@
 #include <memory>
 
 #include "app/command.h"
-#include "engine/sim/output_dir.h"
-#include "engine/sim/report.h"
-#include "engine/sim/session.h"
-#include "engine/sim/study.h"
+#include "app/lab/output_dir.h"
+#include "app/lab/report.h"
+#include "app/lab/session.h"
+#include "app/lab/study.h"
 
 namespace armlab::app {
 namespace {

@@ -1,6 +1,6 @@
 // `armlab sweep`: studies of many runs. A grid (several --param: their cartesian product) times
 // N random draws (--sample NAME=DIST --samples N --seed S); every point an independent,
-// deterministic child `armlab run` (see engine/sim/study.h), on every core (--backend local) or
+// deterministic child `armlab run` (see app/lab/study.h), on every core (--backend local) or
 // as a Slurm job array (--backend slurm, then --collect). DIR/study.json defines the study,
 // DIR/jobs.txt lists every point's command, DIR/point_NNNN/metrics.json are the results, and
 // DIR/points.csv, summary.md and the plots merge them. docs/headless.md and docs/cluster.md.
@@ -22,9 +22,9 @@
 #include <thread>
 
 #include "app/command.h"
+#include "app/lab/scenario.h"
+#include "app/lab/study.h"
 #include "app/study_runner.h"
-#include "engine/sim/scenario.h"
-#include "engine/sim/study.h"
 
 namespace armlab::app {
 namespace {

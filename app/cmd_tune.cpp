@@ -6,7 +6,7 @@
 // log10 where its range spans decades, from its controller's [min, max]. Writes DIR/gains.json
 // (a gain-set file: the GUI's "Load gains" and `--gains FILE` read it), history.csv,
 // convergence.svg and tune.md; prints the default gains' objective beside the tuned one. The
-// optimiser itself is engine/sim/tune.h (shared with the GUI's Tune section).
+// optimiser itself is app/lab/tune.h (shared with the GUI's Tune section).
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -18,12 +18,12 @@
 #include <sstream>
 
 #include "app/command.h"
+#include "app/lab/report.h"
+#include "app/lab/scenario.h"
+#include "app/lab/study.h"
+#include "app/lab/svg_plot.h"
+#include "app/lab/tune.h"
 #include "app/study_runner.h"
-#include "engine/sim/report.h"
-#include "engine/sim/scenario.h"
-#include "engine/sim/study.h"
-#include "engine/sim/svg_plot.h"
-#include "engine/sim/tune.h"
 
 namespace armlab::app {
 namespace {

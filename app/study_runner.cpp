@@ -16,8 +16,8 @@
 #include <thread>
 
 #include "app/command.h"
-#include "engine/sim/scenario.h"
-#include "engine/sim/session.h"
+#include "app/lab/scenario.h"
+#include "app/lab/session.h"
 
 extern char** environ;
 

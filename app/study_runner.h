@@ -8,7 +8,7 @@
 #include <string>
 #include <vector>
 
-#include "engine/sim/study.h"
+#include "app/lab/study.h"
 
 namespace armlab::app {
 

@@ -1,18 +1,11 @@
-file(GLOB ARMLAB_BENCH_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
-if(ARMLAB_BENCH_SOURCES)
-  add_executable(armlab_bench ${ARMLAB_BENCH_SOURCES})
-  target_link_libraries(armlab_bench PRIVATE armlab_model PkgConfig::KDL benchmark::benchmark)
-  foreach(lib armlab_plant armlab_control armlab_sim)
-    if(TARGET ${lib})
-      target_link_libraries(armlab_bench PRIVATE ${lib})
-    endif()
-  endforeach()
-  target_compile_definitions(armlab_bench PRIVATE ARMLAB_SOURCE_DIR="${ARMLAB_SOURCE_DIR}")
-  if(TARGET armlab)  # RunProcess: the whole `armlab run` process against its own stepping
-    target_compile_definitions(armlab_bench PRIVATE ARMLAB_EXE="$<TARGET_FILE:armlab>")
-    target_link_libraries(armlab_bench PRIVATE nlohmann_json::nlohmann_json)
-    add_dependencies(armlab_bench armlab)
-  endif()
-  armlab_warnings(armlab_bench)
-endif()
+add_executable(armlab_bench bench_main.cpp bench_model.cpp bench_control.cpp bench_plant.cpp
+                            bench_scaling.cpp bench_headless.cpp)
+target_link_libraries(armlab_bench PRIVATE armlab_lab armlab_plant armlab_control armlab_model
+                                           PkgConfig::KDL benchmark::benchmark
+                                           nlohmann_json::nlohmann_json)
+target_compile_definitions(armlab_bench PRIVATE ARMLAB_SOURCE_DIR="${ARMLAB_SOURCE_DIR}")
+# RunProcess: the whole `armlab run` process against its own stepping.
+target_compile_definitions(armlab_bench PRIVATE ARMLAB_EXE="$<TARGET_FILE:armlab>")
+add_dependencies(armlab_bench armlab)
+armlab_warnings(armlab_bench)
 add_subdirectory(tools)

@@ -18,9 +18,9 @@
 #include <string>
 #include <vector>
 
+#include "app/lab/session.h"
 #include "engine/model/dynamics.h"
 #include "engine/plant/bullet_plant.h"
-#include "engine/sim/session.h"
 
 namespace {
 

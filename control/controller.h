@@ -13,6 +13,7 @@
 #include <string>
 #include <vector>
 
+#include "control/param.h"
 #include "engine/model/model.h"
 
 namespace armlab {
@@ -48,41 +49,6 @@ struct Diagnostics {
   bool saturated = false;  // the torque command was clamped this tick (tau_limit)
 };
 
-// What a tunable is: a switch (checkbox), a count (int slider), one of named values (combo),
-// or a real number (slider; log scale where the range spans decades).
-enum class ParamKind : uint8_t { kReal, kBool, kInt, kEnum };
-// Where it belongs in the controller's design (the GUI's collapsible headers).
-enum class ParamGroup : uint8_t { kOther, kSurface, kRobust, kObserver, kNetworks, kLimits };
-const char* ToString(ParamKind kind);    // "real", "bool", "int", "enum"
-const char* ToString(ParamGroup group);  // "sliding surface", "robust term", ...
-
-// One tunable: the GUI draws a widget for it, `--set gains.name=value` sets it, gain files
-// store it. Fields after `help` have defaults so that {name, &v, min, max, help} keeps working;
-// DescribeParams fills kind and group of the known names left at their defaults.
-struct ParamInfo {
-  std::string name;  // e.g. "lambda", "kv", "eps_n", "ndo_c"
-  double* value;
-  double min, max;
-  std::string help;
-  bool log_scale = false;
-  bool needs_reset = false;  // e.g. node count: takes effect at the next Reset()
-  ParamKind kind = ParamKind::kReal;
-  ParamGroup group = ParamGroup::kOther;
-  std::vector<std::string> choices = {};  // kEnum: the names of the values 0, 1, ...
-};
-
-// Completes a controller's table: kind, group and enum names of the known gains (ndo_on,
-// prior: bool; nodes: int; ndo_method: enum exact/euler; ...), log scale where the range spans
-// two decades or more. Entries that already say more than the defaults are kept.
-void DescribeParams(std::vector<ParamInfo>* params);
-
-// Reads a value for `p` from text: a bool takes 0/1/true/false, an int an integer, an enum a
-// name or an index, a real any finite number. Returns false with *why set when it does not fit
-// the kind or the range [min, max].
-bool ParseParamValue(const ParamInfo& p, const std::string& text, double* value, std::string* why);
-// Checks a numeric value against the kind and range (same messages as ParseParamValue).
-bool CheckParamValue(const ParamInfo& p, double value, std::string* why);
-
 class Controller {
  public:
   virtual ~Controller() = default;
@@ -92,8 +58,16 @@ class Controller {
   virtual const Eigen::VectorXd& Update(const Measured& x, const JointReference& ref,
                                         double dt) = 0;
   virtual const Diagnostics& diagnostics() const = 0;
-  // Every tunable of this controller, pointing into its live gains (edit between Updates).
+  // Every tunable of this controller, pointing into its live gains (edit between Updates):
+  // the one declaration of its gains (control/param.h).
   virtual std::vector<ParamInfo> Params() = 0;
+  // What the session needs of a controller, said by the contract, never looked up by name:
+  // the slope Lambda of its sliding surface r = e_dot + Lambda e (the session's true f(x) =
+  // M xi1 + C xi2 + G is formed with it), nullptr for a controller without one;
+  virtual const double* SurfaceSlope() const { return nullptr; }
+  // and, for a further pass of the task, that the next Reset() keeps what it has learnt
+  // (no-op for controllers that learn nothing).
+  virtual void KeepLearningAtReset() {}
   // The joint states the task visits (columns: samples of the reference in time order), given
   // before Reset() by whoever owns the task; controllers whose design depends on the operating
   // region (the RBF centres and input scaling) use it at their next Reset(). Not real-time.
@@ -121,5 +95,8 @@ class Controller {
 std::unique_ptr<Controller> MakeController(const std::string& name, const ArmModel& nominal,
                                            const std::string& gain_set = "default");
 std::vector<std::string> ControllerNames();
+// True for the controllers built on the exact model of the arm, whatever the model uncertainty
+// ("ctc", computed torque: the baseline of what a perfect model buys).
+bool UsesExactModel(const std::string& name);
 
 }  // namespace armlab::control

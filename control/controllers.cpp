@@ -143,19 +143,28 @@ const Eigen::VectorXd& ControllerBase::Update(const Measured& x, const JointRefe
 }
 
 std::vector<ParamInfo> ControllerBase::Params() {
+  using G = ParamGroup;
   return {
-      {"lambda", &g_.lambda, 0.1, 500, "sliding surface slope Lambda (1/s), Eq. 14", true},
-      {"kv", &g_.kv, 0, 2000, "K_v: gain on r (N m s/rad; 1/s when inertia-scaled)"},
-      {"eps_n", &g_.eps_n, 0, 20, "eps_N: bound of the approximation error (robust term)"},
-      {"b_d", &g_.b_d, 0, 5, "b_d: disturbance bound in the robust term"},
-      {"phi", &g_.phi, 0, 10, "boundary layer of sat(r/phi) (rad/s); 0 = sign(r)"},
-      {"inertia_scale", &g_.inertia_scale, 0, 1,
-       "1: K_v, robust gain, learning rates multiplied by M_nominal,ii"},
-      {"ndo_on", &g_.ndo_on, 0, 1, "1: subtract the disturbance observer's estimate"},
-      {"ndo_c", &g_.ndo_c, 0.1, 1000, "NDO gain c (L = c M^-1, p = c q_dot), Eq. 50", true},
-      {"ndo_method", &g_.ndo_method, 0, 1, "NDO discretization: 0 exact, 1 forward Euler"},
-      {"tau_limit", &g_.tau_limit, 0, 200, "torque clamp |tau_i| (N m); 0 = none"},
-      {"effort_limit", &g_.effort_limit, 0, 1, "1: clamp |tau_i| at the URDF's effort limit"},
+      Real("lambda", &g_.lambda, 0.1, 500, G::kSurface, "1/s",
+           "sliding surface slope Lambda (1/s), Eq. 14"),
+      Real("kv", &g_.kv, 0, 2000, G::kSurface, "N m s/rad",
+           "K_v: gain on r (N m s/rad; 1/s when inertia-scaled)"),
+      Real("eps_n", &g_.eps_n, 0, 20, G::kRobust, "N m",
+           "eps_N: bound of the approximation error (robust term)"),
+      Real("b_d", &g_.b_d, 0, 5, G::kRobust, "N m", "b_d: disturbance bound in the robust term"),
+      Real("phi", &g_.phi, 0, 10, G::kRobust, "rad/s",
+           "boundary layer of sat(r/phi) (rad/s); 0 = sign(r)"),
+      Switch("inertia_scale", &g_.inertia_scale, G::kSurface,
+             "1: K_v, robust gain, learning rates multiplied by M_nominal,ii"),
+      Switch("ndo_on", &g_.ndo_on, G::kObserver, "1: subtract the disturbance observer's estimate"),
+      Real("ndo_c", &g_.ndo_c, 0.1, 1000, G::kObserver, "1/s",
+           "NDO gain c (L = c M^-1, p = c q_dot), Eq. 50"),
+      Choice("ndo_method", &g_.ndo_method, G::kObserver, {"exact", "euler"},
+             "NDO discretization: 0 exact, 1 forward Euler"),
+      Real("tau_limit", &g_.tau_limit, 0, 200, G::kLimits, "N m",
+           "torque clamp |tau_i| (N m); 0 = none"),
+      Switch("effort_limit", &g_.effort_limit, G::kLimits,
+             "1: clamp |tau_i| at the URDF's effort limit"),
   };
 }
 
@@ -227,10 +236,14 @@ void FuzzySlidingMode::Law(const Measured& x, const JointReference&, double dt) 
 
 std::vector<ParamInfo> FuzzySlidingMode::Params() {
   auto p = ControllerBase::Params();
-  p.push_back({"fz_gamma", &gamma_, 0, 1e5, "fuzzy adaptation rate gamma"});
-  p.push_back({"fz_k", &k_emod_, 0, 10, "e-modification of the fuzzy weights"});
-  p.push_back({"fz_q_range", &q_range_, 0.01, 10, "membership spacing on q_i (rad)"});
-  p.push_back({"fz_qd_range", &qd_range_, 0.01, 10, "membership spacing on q_dot_i (rad/s)"});
+  using G = ParamGroup;
+  p.push_back(Real("fz_gamma", &gamma_, 0, 1e5, G::kNetworks, "", "fuzzy adaptation rate gamma"));
+  p.push_back(
+      Real("fz_k", &k_emod_, 0, 10, G::kNetworks, "", "e-modification of the fuzzy weights"));
+  p.push_back(Real("fz_q_range", &q_range_, 0.01, 10, G::kNetworks, "rad",
+                   "membership spacing on q_i (rad)"));
+  p.push_back(Real("fz_qd_range", &qd_range_, 0.01, 10, G::kNetworks, "rad/s",
+                   "membership spacing on q_dot_i (rad/s)"));
   return p;
 }
 
@@ -479,87 +492,47 @@ void RbfNdo::Law(const Measured& x, const JointReference&, double dt) {
 }
 
 std::vector<ParamInfo> RbfNdo::Params() {
+  using G = ParamGroup;
+  constexpr bool kReset = true;  // takes effect at the next Reset()
   auto p = ControllerBase::Params();
-  p.push_back({"nodes", &nodes_, 1, 50, "hidden nodes per network", false, true});
+  p.push_back(Count("nodes", &nodes_, 1, 50, G::kNetworks, "hidden nodes per network", kReset));
+  p.push_back(Real("c_min", &c_min_, -10, 0, G::kNetworks, "",
+                   "first node centre (centres = 0, scaled units)", kReset));
+  p.push_back(Real("c_max", &c_max_, 0, 10, G::kNetworks, "",
+                   "last node centre (centres = 0, scaled units)", kReset));
+  p.push_back(Real("width", &width_, 0.01, 100, G::kNetworks, "",
+                   "Gaussian width b, Eq. 17 (when width_spacing = 0)", kReset));
+  p.push_back(Real("width_spacing", &width_spacing_, 0, 10, G::kNetworks, "",
+                   "b = this times the mean spacing of neighbouring centres; 0: b = width",
+                   kReset));
+  p.push_back(Real("in_scale", &in_scale_, 0.01, 100, G::kNetworks, "",
+                   "network input scaling (times the range's)", kReset));
+  p.push_back(Switch("scaling", &scaling_, G::kNetworks,
+                     "1: each input scaled to [-1, 1] over the range the task visits; 0: raw",
+                     kReset));
+  p.push_back(Choice("centres", &centres_, G::kNetworks, {"diagonal", "reference"},
+                     "0: c_j 1 on linspace(c_min, c_max) (the paper's); 1: along the reference",
+                     kReset));
   p.push_back(
-      {"c_min", &c_min_, -10, 0, "first node centre (centres = 0, scaled units)", false, true});
+      Real("F_M", &F_M_, 0, 1e5, G::kNetworks, "", "learning rate of the M network, Eq. 36"));
+  p.push_back(Real("F_C", &F_C_, 0, 1e5, G::kNetworks, "", "learning rate of the C network"));
+  p.push_back(Real("F_G", &F_G_, 0, 1e5, G::kNetworks, "", "learning rate of the G network"));
+  p.push_back(Real("F_F", &F_F_, 0, 1e5, G::kNetworks, "", "learning rate of the F network"));
+  p.push_back(Real("k_M", &k_M_, 0, 10, G::kNetworks, "", "e-modification k_M"));
+  p.push_back(Real("k_C", &k_C_, 0, 10, G::kNetworks, "", "e-modification k_C"));
+  p.push_back(Real("k_G", &k_G_, 0, 10, G::kNetworks, "", "e-modification k_G"));
+  p.push_back(Real("k_F", &k_F_, 0, 10, G::kNetworks, "", "e-modification k_F"));
+  p.push_back(Switch("prior", &prior_, G::kNetworks,
+                     "0: model-free f_hat (the paper's); 1: nominal model + networks (project "
+                     "variant)",
+                     kReset));
+  p.push_back(Choice("init", &init_, G::kNetworks, {"zero", "fit"},
+                     "initial weights: 0 zero (cold), 1 least-squares fit to the nominal model",
+                     kReset));
+  p.push_back(Switch("learn", &learn_, G::kNetworks,
+                     "0: weights frozen at their initial values (Eq. 36 off)"));
   p.push_back(
-      {"c_max", &c_max_, 0, 10, "last node centre (centres = 0, scaled units)", false, true});
-  p.push_back({"width", &width_, 0.01, 100, "Gaussian width b, Eq. 17 (when width_spacing = 0)",
-               true, true});
-  p.push_back({"width_spacing",
-               &width_spacing_,
-               0,
-               10,
-               "b = this times the mean spacing of neighbouring centres; 0: b = width",
-               false,
-               true,
-               ParamKind::kReal,
-               ParamGroup::kNetworks,
-               {}});
-  p.push_back(
-      {"in_scale", &in_scale_, 0.01, 100, "network input scaling (times the range's)", true, true});
-  p.push_back({"scaling",
-               &scaling_,
-               0,
-               1,
-               "1: each input scaled to [-1, 1] over the range the task visits; 0: raw",
-               false,
-               true,
-               ParamKind::kBool,
-               ParamGroup::kNetworks,
-               {}});
-  p.push_back({"centres",
-               &centres_,
-               0,
-               1,
-               "0: c_j 1 on linspace(c_min, c_max) (the paper's); 1: along the reference",
-               false,
-               true,
-               ParamKind::kEnum,
-               ParamGroup::kNetworks,
-               {"diagonal", "reference"}});
-  p.push_back({"F_M", &F_M_, 0, 1e5, "learning rate of the M network, Eq. 36"});
-  p.push_back({"F_C", &F_C_, 0, 1e5, "learning rate of the C network"});
-  p.push_back({"F_G", &F_G_, 0, 1e5, "learning rate of the G network"});
-  p.push_back({"F_F", &F_F_, 0, 1e5, "learning rate of the F network"});
-  p.push_back({"k_M", &k_M_, 0, 10, "e-modification k_M", false});
-  p.push_back({"k_C", &k_C_, 0, 10, "e-modification k_C", false});
-  p.push_back({"k_G", &k_G_, 0, 10, "e-modification k_G", false});
-  p.push_back({"k_F", &k_F_, 0, 10, "e-modification k_F", false});
-  p.push_back({"prior", &prior_, 0, 1,
-               "0: model-free f_hat (the paper's); 1: nominal model + networks (project variant)",
-               false, true});
-  p.push_back({"init",
-               &init_,
-               0,
-               1,
-               "initial weights: 0 zero (cold), 1 least-squares fit to the nominal model",
-               false,
-               true,
-               ParamKind::kEnum,
-               ParamGroup::kNetworks,
-               {"zero", "fit"}});
-  p.push_back({"learn",
-               &learn_,
-               0,
-               1,
-               "0: weights frozen at their initial values (Eq. 36 off)",
-               false,
-               false,
-               ParamKind::kBool,
-               ParamGroup::kNetworks,
-               {}});
-  p.push_back({"carry",
-               &carry_,
-               0,
-               1,
-               "1: Reset keeps the learned weights (a second pass)",
-               false,
-               false,
-               ParamKind::kBool,
-               ParamGroup::kNetworks,
-               {}});
+      Switch("carry", &carry_, G::kNetworks, "1: Reset keeps the learned weights (a second pass)"));
   return p;
 }
 
@@ -567,6 +540,8 @@ std::vector<ParamInfo> RbfNdo::Params() {
 std::vector<std::string> ControllerNames() {
   return {"rbf_ndo", "smc_ndo", "smc_sign", "pd_ndo", "fa_smc", "ctc"};
 }
+
+bool UsesExactModel(const std::string& name) { return name == "ctc"; }
 
 std::unique_ptr<Controller> MakeController(const std::string& name, const ArmModel& nominal,
                                            const std::string& gain_set) {

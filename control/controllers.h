@@ -44,6 +44,7 @@ class ControllerBase : public Controller {
   const Eigen::VectorXd& Update(const Measured& x, const JointReference& ref, double dt) override;
   const Diagnostics& diagnostics() const override { return diag_; }
   std::vector<ParamInfo> Params() override;
+  const double* SurfaceSlope() const override { return &g_.lambda; }
   CommonGains& gains() { return g_; }
 
  protected:
@@ -144,6 +145,7 @@ class RbfNdo : public ControllerBase {
  public:
   RbfNdo(const ArmModel& m, const std::string& gs);
   std::vector<ParamInfo> Params() override;
+  void KeepLearningAtReset() override { carry_ = 1; }
   void SetOperatingRegion(const Eigen::MatrixXd& q, const Eigen::MatrixXd& qd) override;
   bool LearntModelTerm(const Eigen::VectorXd& q, const Eigen::VectorXd& qd,
                        const Eigen::VectorXd& xi1, const Eigen::VectorXd& xi2,

@@ -1,4 +1,4 @@
-// The kinds and groups of the controllers' gains (control/controller.h: DescribeParams).
+// The gain declarations (control/param.h) and the checks of a value against one.
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -42,43 +42,6 @@ const char* ToString(ParamGroup group) {
 
 namespace {
 
-struct Known {
-  const char* name;
-  ParamKind kind;
-  ParamGroup group;
-};
-
-// Prefixes end in '*'.
-constexpr Known kKnown[] = {
-    {"lambda", ParamKind::kReal, ParamGroup::kSurface},
-    {"kv", ParamKind::kReal, ParamGroup::kSurface},
-    {"inertia_scale", ParamKind::kBool, ParamGroup::kSurface},
-    {"eps_n", ParamKind::kReal, ParamGroup::kRobust},
-    {"b_d", ParamKind::kReal, ParamGroup::kRobust},
-    {"phi", ParamKind::kReal, ParamGroup::kRobust},
-    {"ndo_on", ParamKind::kBool, ParamGroup::kObserver},
-    {"ndo_c", ParamKind::kReal, ParamGroup::kObserver},
-    {"ndo_method", ParamKind::kEnum, ParamGroup::kObserver},
-    {"ndo_*", ParamKind::kReal, ParamGroup::kObserver},
-    {"tau_limit", ParamKind::kReal, ParamGroup::kLimits},
-    {"nodes", ParamKind::kInt, ParamGroup::kNetworks},
-    {"prior", ParamKind::kBool, ParamGroup::kNetworks},
-    {"c_min", ParamKind::kReal, ParamGroup::kNetworks},
-    {"c_max", ParamKind::kReal, ParamGroup::kNetworks},
-    {"width", ParamKind::kReal, ParamGroup::kNetworks},
-    {"in_scale", ParamKind::kReal, ParamGroup::kNetworks},
-    {"F_*", ParamKind::kReal, ParamGroup::kNetworks},
-    {"k_*", ParamKind::kReal, ParamGroup::kNetworks},
-    {"fz_*", ParamKind::kReal, ParamGroup::kNetworks},
-    {"rbf_*", ParamKind::kReal, ParamGroup::kNetworks},
-};
-
-bool Matches(const char* pattern, const std::string& name) {
-  const size_t n = std::strlen(pattern);
-  if (n > 0 && pattern[n - 1] == '*') return name.compare(0, n - 1, pattern, n - 1) == 0;
-  return name == pattern;
-}
-
 std::string Format(const char* fmt, double a, double b = 0, double c = 0) {
   char buf[160];
   std::snprintf(buf, sizeof buf, fmt, a, b, c);
@@ -87,22 +50,45 @@ std::string Format(const char* fmt, double a, double b = 0, double c = 0) {
 
 }  // namespace
 
-void DescribeParams(std::vector<ParamInfo>* params) {
-  for (ParamInfo& p : *params) {
-    for (const Known& k : kKnown) {
-      if (!Matches(k.name, p.name)) continue;
-      if (p.kind == ParamKind::kReal) p.kind = k.kind;
-      if (p.group == ParamGroup::kOther) p.group = k.group;
-      break;
-    }
-    if (p.name == "ndo_method" && p.choices.empty()) p.choices = {"exact", "euler"};
-    if (p.kind == ParamKind::kEnum && p.choices.empty()) p.kind = ParamKind::kInt;
-    if (p.kind == ParamKind::kReal && !p.log_scale) {
-      // Two decades or more: a log slider (ImGui's handles a zero minimum).
-      p.log_scale = p.min > 0 ? p.max / p.min >= 100.0 : (p.min == 0 && p.max >= 100.0);
-    }
-    if (p.kind != ParamKind::kReal) p.log_scale = false;
-  }
+ParamInfo Real(std::string name, double* value, double min, double max, ParamGroup group,
+               std::string unit, std::string help, bool needs_reset) {
+  ParamInfo p{std::move(name), value, min, max, std::move(help)};
+  p.kind = ParamKind::kReal;
+  p.group = group;
+  p.unit = std::move(unit);
+  p.needs_reset = needs_reset;
+  // Two decades or more: a log slider (ImGui's handles a zero minimum).
+  p.log_scale = min > 0 ? max / min >= 100.0 : (min == 0 && max >= 100.0);
+  return p;
+}
+
+ParamInfo Switch(std::string name, double* value, ParamGroup group, std::string help,
+                 bool needs_reset) {
+  ParamInfo p{std::move(name), value, 0.0, 1.0, std::move(help)};
+  p.kind = ParamKind::kBool;
+  p.group = group;
+  p.needs_reset = needs_reset;
+  return p;
+}
+
+ParamInfo Count(std::string name, double* value, double min, double max, ParamGroup group,
+                std::string help, bool needs_reset) {
+  ParamInfo p{std::move(name), value, min, max, std::move(help)};
+  p.kind = ParamKind::kInt;
+  p.group = group;
+  p.needs_reset = needs_reset;
+  return p;
+}
+
+ParamInfo Choice(std::string name, double* value, ParamGroup group,
+                 std::vector<std::string> choices, std::string help, bool needs_reset) {
+  const double last = choices.empty() ? 0.0 : static_cast<double>(choices.size() - 1);
+  ParamInfo p{std::move(name), value, 0.0, last, std::move(help)};
+  p.kind = ParamKind::kEnum;
+  p.group = group;
+  p.choices = std::move(choices);
+  p.needs_reset = needs_reset;
+  return p;
 }
 
 bool CheckParamValue(const ParamInfo& p, double v, std::string* why) {

@@ -3,7 +3,7 @@
 #   plant/  armlab_plant  the Bullet plant (Bullet PRIVATE)
 #   link/   armlab_link   the serial link to the real robot and its emulator
 #   rt/     armlab_rt     real-time scheduling of periodic threads (header only)
-#   sim/    armlab_sim    scenarios and the session (reference, controller, plant, metrics, log)
+# The composition layer above control/ (scenarios, the session, studies) is app/lab.
 add_subdirectory(rt)
 add_subdirectory(model)
 foreach(sub plant link)

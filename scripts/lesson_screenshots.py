@@ -19,7 +19,7 @@ import sys
 import tempfile
 import time
 
-# name, B's length in seconds (engine/sim/lessons.cpp)
+# name, B's length in seconds (app/lab/lessons.cpp)
 LESSONS = [("ndo", 8.0), ("networks", 8.0), ("chattering", 4.0), ("step", 4.0),
            ("paper_gains", 0.02), ("model_error", 8.0)]
 

@@ -14,10 +14,10 @@
 
 #include "engine/model/dynamics.h"
 #include "engine/model/model.h"
+#include "ui/exchange/snapshot.h"
+#include "ui/exchange/tune_view.h"
 #include "ui/run_history.h"
 #include "ui/scope.h"
-#include "ui/snapshot.h"
-#include "ui/tune_view.h"
 #include "ui/viewport.h"
 
 namespace armlab::ui {
@@ -118,9 +118,9 @@ class LabUi {
   std::string lesson_shown() const;
   std::string link_state() const;
   const LinkView& link_view() const;  // what the Robot link tab draws
-  // The robot link's loop (app/gui/link_loop.h); none: the link tab says it is not built.
+  // The robot link's loop (app/loops/link_loop.h); none: the link tab says it is not built.
   void SetLinkChannel(LinkChannel* channel);
-  // The background gain tuning (app/gui/tune_worker.h); none: the Tune section says so.
+  // The background gain tuning (app/loops/tune_worker.h); none: the Tune section says so.
   void SetTuneChannel(TuneChannel* channel) { tune_ = channel; }
   const TuneView& tune_view() const { return tune_view_; }  // as the Tune section last drew it
 

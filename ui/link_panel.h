@@ -9,9 +9,9 @@
 #include <string>
 #include <vector>
 
-#include "ui/link_view.h"
+#include "ui/exchange/link_view.h"
+#include "ui/exchange/snapshot.h"
 #include "ui/scope.h"
-#include "ui/snapshot.h"
 
 namespace armlab::ui {
 

@@ -6,8 +6,8 @@
 #include <string>
 #include <vector>
 
+#include "ui/exchange/snapshot.h"
 #include "ui/scope.h"
-#include "ui/snapshot.h"
 
 namespace armlab::ui {
 

@@ -20,10 +20,10 @@
 #include <vector>
 
 #include "app/command.h"
-#include "app/gui/link_loop.h"
-#include "app/gui/sim_loop.h"
-#include "app/gui/tune_worker.h"
-#include "engine/sim/scenario.h"
+#include "app/lab/scenario.h"
+#include "app/loops/link_loop.h"
+#include "app/loops/sim_loop.h"
+#include "app/loops/tune_worker.h"
 #include "ui/gl.h"
 #include "ui/lab_ui.h"
 #include "ui/viewport.h"

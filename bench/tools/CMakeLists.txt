@@ -1,10 +1,6 @@
 # Tools that measure and design (not tests): control_design, the gain-design tool for control/
 # on the pure-Eigen plant of tests/control/arm_sim.h (and the Bullet plant when built).
 add_executable(control_design design.cpp)
-target_link_libraries(control_design PRIVATE armlab_control)
-if(TARGET armlab_plant)  # optional: the same scenario on the Bullet plant
-  target_link_libraries(control_design PRIVATE armlab_plant)
-  target_compile_definitions(control_design PRIVATE ARMLAB_HAVE_PLANT=1)
-endif()
+target_link_libraries(control_design PRIVATE armlab_control armlab_plant armlab_test_common)
 target_compile_definitions(control_design PRIVATE ARMLAB_SOURCE_DIR="${ARMLAB_SOURCE_DIR}")
 armlab_warnings(control_design)

@@ -12,10 +12,8 @@
 #include "control/ik.h"
 #include "control/trajectory.h"
 #include "engine/model/r7_mapping.h"
-#include "tests/control/arm_sim.h"
-#ifdef ARMLAB_HAVE_PLANT
 #include "engine/plant/bullet_plant.h"
-#endif
+#include "tests/common/arm_sim.h"
 
 using namespace armlab;
 using namespace armlab::control;
@@ -113,7 +111,6 @@ static void Table4(const ArmModel& truth, const std::vector<std::string>& ctrls,
   }
 }
 
-#ifdef ARMLAB_HAVE_PLANT
 // The paper scenario on the Bullet plant (engine/plant defaults: RK4 x 1 at 1 ms, stick-slip
 // Coulomb), the 10 N tip force along -z of the base from t = 2 s.
 static void Bullet(const ArmModel& truth, const std::vector<std::string>& ctrls,
@@ -172,7 +169,6 @@ static void Bullet(const ArmModel& truth, const std::vector<std::string>& ctrls,
     if (diverged) std::printf("          diverged at t = %.3f s\n", t_end);
   }
 }
-#endif
 
 int main(int argc, char** argv) {
   const ArmModel truth = Truth();
@@ -193,8 +189,6 @@ int main(int argc, char** argv) {
   }
   if (what == "table1" || what == "all") Table1(truth);
   if (what == "table4" || what == "all") Table4(truth, ctrls, gain_set, sets);
-#ifdef ARMLAB_HAVE_PLANT
   if (what == "bullet" || what == "all") Bullet(truth, ctrls, gain_set, sets);
-#endif
   return 0;
 }

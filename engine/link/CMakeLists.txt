@@ -9,6 +9,6 @@ add_library(armlab_link
   link_session.cpp
   real_arm.cpp
 )
-target_include_directories(armlab_link PUBLIC ${ARMLAB_SOURCE_DIR})
+armlab_publish(armlab_link engine/link)
 target_link_libraries(armlab_link PUBLIC armlab_model Eigen3::Eigen Threads::Threads PRIVATE armlab_rt)
 armlab_warnings(armlab_link)

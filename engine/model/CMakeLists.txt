@@ -7,7 +7,7 @@ add_library(armlab_model
   r7_fit.cpp
   pose_csv.cpp
 )
-target_include_directories(armlab_model PUBLIC ${ARMLAB_SOURCE_DIR})
+armlab_publish(armlab_model engine/model)
 target_link_libraries(armlab_model PUBLIC Eigen3::Eigen PRIVATE PkgConfig::URDFDOM PkgConfig::TINYXML)
 armlab_warnings(armlab_model)
 

@@ -1,4 +1,4 @@
 # armlab_rt: header-only helpers for periodic threads (real-time scheduling).
 add_library(armlab_rt INTERFACE)
-target_include_directories(armlab_rt INTERFACE ${ARMLAB_SOURCE_DIR})
+armlab_publish(armlab_rt engine/rt)
 target_link_libraries(armlab_rt INTERFACE Threads::Threads)

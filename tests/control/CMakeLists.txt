@@ -1,11 +1,11 @@
 # Control tests (label `control`). The gain-design tool lives in bench/tools/.
 add_executable(control_tests
-  test_ik.cpp
-  test_trajectory.cpp
-  test_ndo.cpp
-  test_controllers.cpp
+  ik_test.cpp
+  trajectory_test.cpp
+  ndo_test.cpp
+  controllers_test.cpp
 )
-target_link_libraries(control_tests PRIVATE armlab_control GTest::gtest_main)
+target_link_libraries(control_tests PRIVATE armlab_control armlab_test_common GTest::gtest_main)
 armlab_warnings(control_tests)
 # `slow`: the two closed-loop runs over whole trajectories (about 4 s each on an idle machine).
 set(CONTROL_SLOW_TESTS
@@ -22,10 +22,10 @@ set_tests_properties(control_cmd_ik_random PROPERTIES LABELS "control;cli;slow")
 
 # No allocation in the real-time paths: the control sources again, with Eigen's runtime
 # allocation check and assertions enabled.
-file(GLOB ARMLAB_CONTROL_NOMALLOC_SOURCES CONFIGURE_DEPENDS ${ARMLAB_SOURCE_DIR}/control/*.cpp)
-add_executable(control_no_alloc_tests test_no_alloc.cpp ${ARMLAB_CONTROL_NOMALLOC_SOURCES})
+add_executable(control_no_alloc_tests no_alloc_test.cpp ${ARMLAB_CONTROL_SOURCES})
 target_compile_definitions(control_no_alloc_tests PRIVATE EIGEN_RUNTIME_NO_MALLOC)
 target_compile_options(control_no_alloc_tests PRIVATE -UNDEBUG)
 target_link_libraries(control_no_alloc_tests PRIVATE armlab_model GTest::gtest_main)
+target_include_directories(control_no_alloc_tests PRIVATE ${CMAKE_BINARY_DIR}/include/armlab_control)
 armlab_warnings(control_no_alloc_tests)
 armlab_discover_tests(control_no_alloc_tests LABELS control unit DISCOVERY_TIMEOUT 60)

@@ -38,7 +38,7 @@ function(armlab_fuzzer name)
   target_link_options(${name} PRIVATE ${FUZZ_FLAGS})
 endfunction()
 
-armlab_fuzzer(fuzz_scenario fuzz_scenario.cpp ${S}/engine/sim/scenario.cpp)
+armlab_fuzzer(fuzz_scenario fuzz_scenario.cpp ${S}/app/lab/scenario.cpp ${S}/app/lab/metrics.cpp)
 target_link_libraries(fuzz_scenario PRIVATE nlohmann_json::nlohmann_json)
 armlab_fuzzer(fuzz_urdf fuzz_urdf.cpp)
 armlab_fuzzer(fuzz_pose_csv fuzz_pose_csv.cpp)

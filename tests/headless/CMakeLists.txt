@@ -1,36 +1,32 @@
 # Headless tests (label `headless`): the real `armlab` command line (run with the paper
 # scenario's expect block, bad scenario files, divergence, sweep, compare; label `slow`) and
 # the session API (no allocation per tick, live settings; `unit`, also under ThreadSanitizer).
-if(TARGET armlab_sim)
-  file(GLOB HEADLESS_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
-  # session_test*.cpp: the session API, without the armlab binary.
-  file(GLOB SESSION_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/session_test*.cpp)
-  list(REMOVE_ITEM HEADLESS_TEST_SOURCES ${SESSION_TEST_SOURCES})
-  # tsan-target: armlab_session_tests
-  add_executable(armlab_session_tests ${SESSION_TEST_SOURCES})
-  target_link_libraries(armlab_session_tests PRIVATE armlab_sim armlab_model
+# The session API without the armlab binary (fast, also under ThreadSanitizer).
+# tsan-target: session_tests
+add_executable(session_tests session_test.cpp session_dof_test.cpp ndo_session_test.cpp
+                                    number_format_test.cpp reference_file_test.cpp)
+target_link_libraries(session_tests PRIVATE armlab_lab armlab_model armlab_test_common
                                              nlohmann_json::nlohmann_json GTest::gtest_main)
-  target_compile_definitions(armlab_session_tests PRIVATE
+target_compile_definitions(session_tests PRIVATE
                              HEADLESS_TEST_TMP="${CMAKE_CURRENT_BINARY_DIR}/tmp")
-  armlab_warnings(armlab_session_tests)
-  armlab_discover_tests(armlab_session_tests LABELS headless tsan unit
+armlab_warnings(session_tests)
+armlab_discover_tests(session_tests LABELS headless tsan unit
                        DISCOVERY_TIMEOUT 60)
 
-  add_executable(armlab_headless_tests ${HEADLESS_TEST_SOURCES})
-  target_link_libraries(armlab_headless_tests PRIVATE armlab_sim armlab_model
+# The real command line (slow).
+add_executable(headless_cli_tests cli_test.cpp learning_test.cpp lesson_test.cpp
+                                       ndo_test.cpp robust_cli_test.cpp seven_joint_cli_test.cpp)
+target_link_libraries(headless_cli_tests PRIVATE armlab_lab armlab_model armlab_test_common
                                               nlohmann_json::nlohmann_json GTest::gtest_main)
-  target_compile_definitions(armlab_headless_tests PRIVATE ARMLAB_EXE="$<TARGET_FILE:armlab>"
+target_compile_definitions(headless_cli_tests PRIVATE ARMLAB_EXE="$<TARGET_FILE:armlab>"
                              HEADLESS_TEST_TMP="${CMAKE_CURRENT_BINARY_DIR}/tmp")
-  add_dependencies(armlab_headless_tests armlab)
-  armlab_warnings(armlab_headless_tests)
-  armlab_discover_tests(armlab_headless_tests LABELS headless cli slow
+add_dependencies(headless_cli_tests armlab)
+armlab_warnings(headless_cli_tests)
+armlab_discover_tests(headless_cli_tests LABELS headless cli slow
                        DISCOVERY_TIMEOUT 60)
-endif()
 
 # The real 7-joint arm end to end (assets/r7f_right_arm.urdf, the real_arm_* scenarios, the
 # link on the emulator).
-if(TARGET armlab)
-  add_test(NAME real_arm_cli COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/real_arm_test.sh
-                                     $<TARGET_FILE:armlab> ${CMAKE_SOURCE_DIR})
-  set_tests_properties(real_arm_cli PROPERTIES LABELS "headless;link;slow" TIMEOUT 600 RUN_SERIAL TRUE)
-endif()
+add_test(NAME real_arm_cli COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/real_arm_test.sh
+                                   $<TARGET_FILE:armlab> ${CMAKE_SOURCE_DIR})
+set_tests_properties(real_arm_cli PROPERTIES LABELS "headless;link;slow" TIMEOUT 600 RUN_SERIAL TRUE)

@@ -4,7 +4,7 @@
 
 #include <map>
 
-#include "cli_util.h"
+#include "tests/common/cli_util.h"
 
 namespace {
 

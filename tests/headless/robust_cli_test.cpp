@@ -15,9 +15,9 @@
 #include <sstream>
 #include <string>
 
-#include "cli_util.h"
 #include "engine/model/dynamics.h"
 #include "engine/model/model.h"
+#include "tests/common/cli_util.h"
 
 namespace {
 
@@ -58,7 +58,7 @@ std::string Urdf(const std::vector<std::string>& links, const std::vector<J>& jo
 
 // D1: a nearly flat series (joint waypoints q = 0 at 0 s and 1 rad at 1e6 s, 1 s run) is
 // plotted in bounded time.
-TEST(RobustCli, D1NearlyFlatSeriesPlots) {
+TEST(RobustCli, NearlyFlatSeriesStillPlot) {
   const std::string dir = TempDir("d1");
   const std::string sc = Write(dir, "flat.json", R"({"duration_s": 1, "trajectory": {"type":
       "joint", "waypoints": [{"time_s": 0, "q_rad": [0, 0, 0, 0, 0, 0]},
@@ -70,7 +70,7 @@ TEST(RobustCli, D1NearlyFlatSeriesPlots) {
 }
 
 // D2: kinematic loops are errors naming the joints; depth does not recurse on the C++ stack.
-TEST(RobustCli, D2KinematicLoopsNameTheJoints) {
+TEST(RobustCli, KinematicLoopsNameTheJoints) {
   const std::string dir = TempDir("d2");
   const std::string two =
       Write(dir, "two_parents.urdf",
@@ -90,7 +90,7 @@ TEST(RobustCli, D2KinematicLoopsNameTheJoints) {
   EXPECT_TRUE(Has(r, sc + ": field 'urdf'") && Has(r, "'j3'")) << r.output;
 }
 
-TEST(RobustCli, D2DeepChainDoesNotOverflowTheStack) {
+TEST(RobustCli, DeepChainDoesNotOverflowTheStack) {
   const std::string dir = TempDir("d2deep");
   // 30,000 links under a 1 MB stack (the recursive loader needed more than 8 MB for 200,000).
   std::ostringstream u;
@@ -114,7 +114,7 @@ TEST(RobustCli, D2DeepChainDoesNotOverflowTheStack) {
 
 // D3: a looping trajectory in a headless run lasts duration_s, with no false divergence at
 // the wrap.
-TEST(RobustCli, D3LoopingTrajectoryEndsAtDuration) {
+TEST(RobustCli, LoopingTrajectoryEndsAtDuration) {
   const std::string dir = TempDir("d3");
   const Result r = Armlab("run --scenario " + Asset("scenarios/paper_spiral.json") +
                           " --set trajectory.loop=true --set duration_s=1 --set 'expect={}' "
@@ -129,7 +129,7 @@ TEST(RobustCli, D3LoopingTrajectoryEndsAtDuration) {
 
 // D4, D5, D16: numbers beyond a double, a duration below one tick, a long urdf path, a
 // directory as URDF, duplicate keys: exit 2 naming the file and the field.
-TEST(RobustCli, D4D5D16BadScenarioValuesNameFileAndField) {
+TEST(RobustCli, BadScenarioValuesNameFileAndField) {
   const std::string dir = TempDir("d4");
   fs::create_directories(dir + "/adir");
   struct Case {
@@ -177,7 +177,7 @@ TEST(RobustCli, LongValuesAreCutInMessages) {
 // once, unheld: one wins, the other three exit 2 at once, and the log is whole. The racing
 // runs do three passes of 9 s (0.7 s of work in Release, seconds under ASan), so that all four
 // overlap: a run over before the next one starts (3 s take ~50 ms) would let two win.
-TEST(RobustCli, D6ConcurrentRunsIntoOneFolder) {
+TEST(RobustCli, ConcurrentRunsIntoOneFolderAreRefused) {
   const std::string dir = TempDir("d6");
   const std::string out = dir + "/out";
   fs::create_directories(out);
@@ -241,7 +241,7 @@ TEST(RobustCli, D6ConcurrentRunsIntoOneFolder) {
 }
 
 // D7: an unusable --out is found before any work; SIGINT and SIGTERM write what exists.
-TEST(RobustCli, D7UnwritableOutFailsFirst) {
+TEST(RobustCli, UnwritableOutFailsBeforeWork) {
   const std::string dir = TempDir("d7");
   const std::string file = Write(dir, "a_file", "x");
   for (const std::string& out : {file, file + "/sub", std::string("/proc/armlab_out")}) {
@@ -252,7 +252,7 @@ TEST(RobustCli, D7UnwritableOutFailsFirst) {
   }
 }
 
-TEST(RobustCli, D7SignalsWriteWhatExists) {
+TEST(RobustCli, SignalsWriteWhatExists) {
   const std::string dir = TempDir("d7sig");
   // 120 s at 20 plant substeps per tick: tens of seconds of work even in Release (at 1 substep
   // the whole run took 1.5 s, under the 2 s before the signal).
@@ -274,7 +274,7 @@ TEST(RobustCli, D7SignalsWriteWhatExists) {
 }
 
 // D8: write errors exit 1 naming the file.
-TEST(RobustCli, D8FullDiskExitsOne) {
+TEST(RobustCli, FullDiskExitsOne) {
   Result r = Armlab("ik --random 3 --out /dev/full");
   EXPECT_EQ(r.exit_code, 1) << r.output;
   EXPECT_TRUE(Has(r, "/dev/full")) << r.output;
@@ -284,7 +284,7 @@ TEST(RobustCli, D8FullDiskExitsOne) {
 }
 
 // D9: a malformed first data row is an error, not a header; a byte-order mark is skipped.
-TEST(RobustCli, D9MalformedFirstRowIsAnError) {
+TEST(RobustCli, MalformedFirstRowIsAnError) {
   const std::string dir = TempDir("d9");
   for (const char* row : {"nan,0.1,0.1,1,0,0,0", "1e309,0.1,0.1,1,0,0,0"}) {
     const std::string path = Write(dir, "t.csv", std::string(row) + "\n0.1,0.1,0.1,1,0,0,0\n");
@@ -301,7 +301,7 @@ TEST(RobustCli, D9MalformedFirstRowIsAnError) {
 
 // D11 and bounded work: non-finite and absurd durations, steps and counts exit 2 naming the
 // option.
-TEST(RobustCli, D11BoundedWork) {
+TEST(RobustCli, HugeWorkIsRefusedOrBounded) {
   const std::string dir = TempDir("d11");
   const struct {
     std::string args, option;
@@ -321,7 +321,7 @@ TEST(RobustCli, D11BoundedWork) {
 }
 
 // D14: an overflowing axis and a huge origin are errors; a loaded model is finite.
-TEST(RobustCli, D14ModelsAreFinite) {
+TEST(RobustCli, NonFiniteModelsAreRefused) {
   const std::string dir = TempDir("d14");
   const std::string axis =
       Write(dir, "axis.urdf", Urdf({"base", "a"}, {{"j1", "base", "a", "1e200 1e200 0"}}));

@@ -1,6 +1,6 @@
 // The session API the GUI loop builds on: no allocation per tick, live settings, reset, the
 // ring log.
-#include "engine/sim/session.h"
+#include "app/lab/session.h"
 
 #include <gtest/gtest.h>
 

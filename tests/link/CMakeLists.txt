@@ -1,27 +1,25 @@
 # Robot-link tests (label `link`): codec, fuzzing, stroke tables and trajectories (unit), then
 # LinkSession and the emulator end to end over real pseudo-terminals (pty).
-add_executable(armlab_link_tests
-  test_frame.cpp
-  test_stroke.cpp
-  test_trajectory.cpp
+add_executable(link_tests
+  frame_test.cpp
+  stroke_test.cpp
+  trajectory_test.cpp
 )
-target_link_libraries(armlab_link_tests PRIVATE armlab_link GTest::gtest GTest::gtest_main)
-armlab_warnings(armlab_link_tests)
+target_link_libraries(link_tests PRIVATE armlab_link GTest::gtest GTest::gtest_main)
+armlab_warnings(link_tests)
 # The ten-million-frame fuzz run is `slow` (seconds); the rest is `unit`.
-armlab_discover_tests(armlab_link_tests TEST_FILTER "-FrameFuzz.*" LABELS link unit DISCOVERY_TIMEOUT 30)
-armlab_discover_tests(armlab_link_tests TEST_FILTER "FrameFuzz.*" LABELS link slow DISCOVERY_TIMEOUT 30)
+armlab_discover_tests(link_tests TEST_FILTER "-FrameFuzz.*" LABELS link unit DISCOVERY_TIMEOUT 30)
+armlab_discover_tests(link_tests TEST_FILTER "FrameFuzz.*" LABELS link slow DISCOVERY_TIMEOUT 30)
 
 # The pty tests run the link in real time (50 Hz, a 18 ms reply window): RUN_SERIAL keeps CPU-
 # heavy tests of other areas from starving the link and emulator threads.
-# tsan-target: armlab_link_pty_tests
-add_executable(armlab_link_pty_tests test_session.cpp)
-target_link_libraries(armlab_link_pty_tests PRIVATE armlab_link GTest::gtest GTest::gtest_main)
-armlab_warnings(armlab_link_pty_tests)
-armlab_discover_tests(armlab_link_pty_tests LABELS link tsan slow DISCOVERY_TIMEOUT 30
+# tsan-target: link_pty_tests
+add_executable(link_pty_tests link_session_test.cpp)
+target_link_libraries(link_pty_tests PRIVATE armlab_link GTest::gtest GTest::gtest_main)
+armlab_warnings(link_pty_tests)
+armlab_discover_tests(link_pty_tests LABELS link tsan slow DISCOVERY_TIMEOUT 30
                      PROPERTIES RUN_SERIAL TRUE)
 
 # The command line, as a user runs it (needs the armlab executable).
-if(TARGET armlab)
-  add_test(NAME link_cli COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_test.sh $<TARGET_FILE:armlab>)
-  set_tests_properties(link_cli PROPERTIES LABELS "link;cli;slow" TIMEOUT 300 RUN_SERIAL TRUE)
-endif()
+add_test(NAME link_cli COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_test.sh $<TARGET_FILE:armlab>)
+set_tests_properties(link_cli PROPERTIES LABELS "link;cli;slow" TIMEOUT 300 RUN_SERIAL TRUE)

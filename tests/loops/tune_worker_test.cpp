@@ -1,8 +1,8 @@
-// The optimiser core (engine/sim/tune.h) on a known objective, and the GUI's background gain
-// tuning without a window (app/gui/tune_worker.h), driven as the Tune section drives it: a
+// The optimiser core (app/lab/tune.h) on a known objective, and the GUI's background gain
+// tuning without a window (app/loops/tune_worker.h), driven as the Tune section drives it: a
 // TuneCommand in, the TuneView polled as once a frame. Also runs under ThreadSanitizer (the
 // worker thread against the polling one).
-#include "app/gui/tune_worker.h"
+#include "app/loops/tune_worker.h"
 
 #include <gtest/gtest.h>
 
@@ -14,10 +14,10 @@
 #include <string>
 #include <thread>
 
-#include "engine/sim/scenario.h"
-#include "engine/sim/session.h"
-#include "engine/sim/study.h"
-#include "engine/sim/tune.h"
+#include "app/lab/scenario.h"
+#include "app/lab/session.h"
+#include "app/lab/study.h"
+#include "app/lab/tune.h"
 
 namespace armlab::gui {
 namespace {
@@ -61,7 +61,7 @@ std::string Out(const std::string& name) {
   return (dir / name).string();
 }
 
-// The optimiser core (engine/sim/tune.h) on a known bowl: J = (log10 a - 0.5)^2 + (b - 0.3)^2
+// The optimiser core (app/lab/tune.h) on a known bowl: J = (log10 a - 0.5)^2 + (b - 0.3)^2
 // + 1e-4, a on a log scale over [0.1, 10], b linear over [-1, 1].
 sim::TuneSpec Bowl(int budget) {
   sim::GainRange a{"a", 1.0, 0.1, 10.0, true, "", control::ParamKind::kReal};

@@ -1,8 +1,8 @@
-add_executable(test_model test_model.cpp test_kdl.cpp test_loader.cpp kdl_from_urdf.cpp)
-target_link_libraries(test_model PRIVATE armlab_model PkgConfig::KDL PkgConfig::URDFDOM
+add_executable(model_tests model_test.cpp kdl_test.cpp urdf_loader_test.cpp kdl_from_urdf.cpp)
+target_link_libraries(model_tests PRIVATE armlab_model PkgConfig::KDL PkgConfig::URDFDOM
                                          GTest::gtest_main)
-armlab_warnings(test_model)
-armlab_discover_tests(test_model LABELS model unit)
+armlab_warnings(model_tests)
+armlab_discover_tests(model_tests LABELS model unit)
 
 # The command line: exit codes and messages of `armlab info` on good and bad input.
 add_test(NAME cli_info_asset COMMAND $<TARGET_FILE:armlab> info)

@@ -21,7 +21,7 @@
 #include <thread>
 #include <vector>
 
-#include "tests/headless/cli_util.h"
+#include "tests/common/cli_util.h"
 
 extern char** environ;
 

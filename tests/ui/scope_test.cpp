@@ -8,7 +8,7 @@
 #include <random>
 #include <thread>
 
-#include "ui/snapshot.h"
+#include "ui/exchange/snapshot.h"
 
 namespace armlab::ui {
 namespace {

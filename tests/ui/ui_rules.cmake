@@ -9,7 +9,7 @@ set(forbidden
   "#include <thread>" "#include <future>" "#include <pthread.h>" "#include <termios.h>"
   "#include <fcntl.h>" "#include <asm/termbits.h>" "#include <sys/ioctl.h>"
   "std::thread" "std::jthread" "std::async" "pthread_create" "posix_openpt" "::open(" "tcsetattr"
-  "#include \"engine/link/" "#include \"engine/plant/" "#include \"engine/sim/" "#include <Bullet"
+  "#include \"engine/link/" "#include \"engine/plant/" "#include \"app/lab/" "#include <Bullet"
   "#include <btBullet" "btMultiBody")
 set(failures "")
 foreach(f ${sources})
@@ -22,7 +22,7 @@ foreach(f ${sources})
   endforeach()
 endforeach()
 # armlab_ui's own link libraries: ImGui, GL, the model; never a device, Bullet or the session.
-foreach(lib armlab_link armlab_plant armlab_sim armlab_control armlab_rt BULLET Threads)
+foreach(lib armlab_link armlab_plant armlab_lab armlab_control armlab_rt BULLET Threads)
   string(FIND "${UI_LIBS}" "${lib}" at)
   if(at GREATER -1)
     list(APPEND failures "armlab_ui links ${lib} (${UI_LIBS})")

@@ -1,0 +1,31 @@
+# armlab_lab, the composition layer: scenarios, the IK'd reference, the session (controller,
+# Bullet plant, metrics, log), comparisons, studies, the gain tuner, lessons, SVG plots. Used
+# by the headless subcommands, the loop threads (app/loops) and the Python module.
+add_library(armlab_lab
+  compare.cpp
+  learning.cpp
+  lessons.cpp
+  log.cpp
+  metrics.cpp
+  metrics_json.cpp
+  number_format.cpp
+  output_dir.cpp
+  record.cpp
+  reference.cpp
+  reference_file.cpp
+  report.cpp
+  scenario.cpp
+  session.cpp
+  session_disturbances.cpp
+  session_gains.cpp
+  session_setup.cpp
+  study.cpp
+  svg_plot.cpp
+  tune.cpp
+)
+armlab_publish(armlab_lab app/lab)
+target_link_libraries(armlab_lab PUBLIC armlab_model armlab_control
+                                 PRIVATE armlab_plant nlohmann_json::nlohmann_json
+                                         PkgConfig::NLOPT)  # tune.cpp
+target_compile_definitions(armlab_lab PRIVATE ARMLAB_SOURCE_DIR="${ARMLAB_SOURCE_DIR}")
+armlab_warnings(armlab_lab)

@@ -1,0 +1,52 @@
+// metrics.json of a run: the session's figures, the reference's IK residuals, the learning
+// block and the earlier passes, with units.
+#include <nlohmann/json.hpp>
+
+#include "app/lab/metrics.h"
+#include "app/lab/session.h"
+
+namespace armlab::sim {
+
+std::string MetricsJson(const Session& s) {
+  nlohmann::ordered_json j;
+  const Metrics& m = s.metrics();
+  j["scenario"] = s.scenario().name;
+  j["controller"] = s.controller_name();
+  j["status"] = s.status() == Session::Status::kDiverged   ? "diverged"
+                : s.status() == Session::Status::kFinished ? "finished"
+                                                           : "running";
+  if (m.diverged) j["message"] = m.message;
+  j["ticks"] = m.ticks;
+  for (const auto& [name, value] : m.Named()) j[name] = value;
+  j["joint_rms_rad"] =
+      std::vector<double>(m.joint_rms_rad.data(), m.joint_rms_rad.data() + m.joint_rms_rad.size());
+  j["peak_torque_Nm"] = std::vector<double>(m.peak_torque_Nm.data(),
+                                            m.peak_torque_Nm.data() + m.peak_torque_Nm.size());
+  j["ndo_error_rms_Nm"] = std::vector<double>(
+      m.ndo_error_rms_Nm.data(), m.ndo_error_rms_Nm.data() + m.ndo_error_rms_Nm.size());
+  j["rho_lumped_rms_Nm"] = std::vector<double>(
+      m.rho_lumped_rms_Nm.data(), m.rho_lumped_rms_Nm.data() + m.rho_lumped_rms_Nm.size());
+  j["ik_max_position_error_m"] = s.reference().ik_max_position_error_m;
+  j["ik_max_rotation_error_rad"] = s.reference().ik_max_rotation_error_rad;
+  j["ik_time_s"] = s.reference().ik_time_s;
+  j["reference_outside_limits_rad"] = s.reference().outside_limits_rad;
+  if (!s.learning().windows.empty() && s.controller_name() == "rbf_ndo") {
+    j["learning"] = nlohmann::ordered_json::parse(LearningJsonText(s.learning()));
+  }
+  if (!s.passes().empty()) {
+    // Earlier passes of the task (armlab run --passes N); the figures above are the last one.
+    auto& arr = j["passes"] = nlohmann::ordered_json::array();
+    auto add = [&](const Metrics& pm, const Learning& pl) {
+      nlohmann::ordered_json p;
+      for (const auto& [name, value] : pm.Named()) p[name] = value;
+      if (!pl.windows.empty()) p["learning"] = nlohmann::ordered_json::parse(LearningJsonText(pl));
+      arr.push_back(p);
+    };
+    for (const auto& p : s.passes()) add(p.metrics, p.learning);
+    add(s.metrics(), s.learning());
+  }
+  for (const auto& [name, unit] : Metrics::Units()) j["units"][name] = unit;
+  return j.dump(2) + "\n";
+}
+
+}  // namespace armlab::sim

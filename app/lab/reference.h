@@ -1,0 +1,52 @@
+// The reference: the desired joint trajectory q_d, qd_d, qdd_d and tip poses at every control
+// tick, built once by IK before a run (reference.cpp) and shared read-only between the sessions
+// that run it; and its files (reference_file.cpp) for studies in other processes.
+#pragma once
+
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "app/lab/scenario.h"
+#include "engine/model/model.h"
+
+namespace armlab::sim {
+
+// The desired joint trajectory at every control tick, computed once before running
+// (warm-started IK along the Cartesian path; see reference.cpp).
+struct Reference {
+  double dt = 0.001;
+  std::vector<double> t;                    // tick times, t[k] = k dt
+  std::vector<Eigen::VectorXd> q, qd, qdd;  // q_d(t_k) and its derivatives
+  std::vector<Eigen::Vector3d> p;           // desired tip position (FK of q_d), base frame
+  std::vector<Eigen::Quaterniond> R;        // desired tip orientation
+  // IK along the path (Cartesian trajectories): worst residuals, total iterations, time.
+  double ik_max_position_error_m = 0.0;
+  double ik_max_rotation_error_rad = 0.0;
+  long ik_iterations = 0;
+  double ik_time_s = 0.0;
+  double outside_limits_rad = 0.0;  // how far q_d leaves the model's joint limits (0: inside)
+  size_t size() const { return t.size(); }
+  // Index of the tick at time t (clamped; wraps when the trajectory loops).
+  size_t Index(double time, bool loop) const;
+};
+Reference BuildReference(const Scenario& scenario, const ArmModel& model);
+// The reference a Session of this scenario builds (its URDF and gravity), to share between
+// sessions that differ only in controller, gains, disturbances or model uncertainty.
+std::shared_ptr<const Reference> BuildSharedReference(const Scenario& scenario);
+// A reference on disk (app/lab/reference_file.cpp), for runs in separate processes that
+// share a trajectory (armlab sweep's points; `armlab run --reference`). ReferenceKey: every
+// input BuildReference reads (the URDF's path and a digest of its contents, base, tip,
+// gravity, trajectory, IK settings, rate, duration) as canonical text; two scenarios with the
+// same key build bit-identical references. The file holds the key, then the arrays as this
+// machine's doubles (a study's nodes share the architecture). ReadReferenceFile returns
+// nullptr when the file was built for another key and throws ScenarioError naming the file
+// when it is not one WriteReferenceFile wrote (or is truncated). The write is atomic.
+std::string ReferenceKey(const Scenario& scenario);
+std::string ReferenceFileName(const std::string& key);  // "reference_<digest of key>.bin"
+void WriteReferenceFile(const std::string& path, const Reference& ref, const std::string& key);
+std::shared_ptr<const Reference> ReadReferenceFile(const std::string& path, const std::string& key);
+
+}  // namespace armlab::sim

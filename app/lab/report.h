@@ -1,0 +1,36 @@
+// Files a headless run leaves behind: log.csv, metrics.json and SVG plots a person reads.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "app/lab/session.h"
+#include "app/lab/svg_plot.h"
+
+namespace armlab::sim {
+
+// Every logged value of one channel of the record, oldest first (empty when the record has no
+// such channel). The plots, compare and the lessons address channels so, never by CSV name.
+std::vector<double> ChannelSeries(const Session& session, const ChannelRef& channel);
+// The time of every logged tick (the channel {"t"}).
+std::vector<double> LoggedTimes(const Session& session);
+
+// Writes DIR/log.csv (unless !csv), DIR/metrics.json and DIR/{tracking,errors,torques,
+// disturbance,sliding}.svg. Creates DIR. Returns the files written.
+// `status`, when not empty, replaces metrics.json's "status" (e.g. "interrupted", with
+// `message`). Write errors throw std::runtime_error naming the file.
+std::vector<std::string> WriteRunOutputs(const Session& session, const std::string& dir,
+                                         bool csv = true, bool plots = true,
+                                         const std::string& status = "",
+                                         const std::string& message = "");
+
+// Every file name WriteRunOutputs may write (what a later run into the same folder replaces).
+const std::vector<std::string>& RunOutputNames();
+
+// A one-line summary: "mse x/y/z = ... m^2, rms ... m, peak torque ..., RTF ...".
+std::string Summary(const Session& session);
+
+// Short "%.3g" formatting for tables.
+std::string Fmt(double v);
+
+}  // namespace armlab::sim

@@ -1,0 +1,804 @@
+#include "app/loops/sim_loop.h"
+
+#include <sys/prctl.h>
+#include <time.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <nlohmann/json.hpp>
+
+#include "app/lab/lessons.h"
+#include "app/lab/scenario.h"
+#include "app/lab/session.h"
+#include "control/controller.h"
+#include "engine/link/real_arm.h"
+#include "engine/rt/realtime.h"
+
+namespace armlab::gui {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+double Ms(Clock::duration d) { return std::chrono::duration<double, std::milli>(d).count(); }
+
+void CopyText(std::array<char, 160>& dst, const std::string& src) {
+  dst.fill('\0');
+  std::snprintf(dst.data(), dst.size(), "%s", src.c_str());
+}
+
+bool TrySetFifo(bool on) { return rt::SetThreadPriority(on ? 20 : 0) == 0; }
+
+// The arm's pose and command of one record into the snapshot the UI draws.
+void CopyArm(const sim::Sample& x, ui::Snapshot* s) {
+  s->dof = x.dof();
+  s->q = x.q;
+  s->q_d = x.q_d;
+  s->tau = x.tau;
+  s->p = x.p;
+  s->p_d = x.p_d;
+  s->R = x.R.toRotationMatrix();
+  s->R_d = x.R_d.toRotationMatrix();
+}
+}  // namespace
+
+// CSV rows of the tick record, written by their own thread so that the loop never waits on
+// the disk. Same header and number format as the headless logs (sim::WriteCsvRow). The ring of
+// rows is allocated when recording starts, sized for the session's columns.
+struct SimLoop::Recorder {
+  static constexpr size_t kRows = 4096;  // power of two
+  int columns = 0;
+  std::vector<double> slots;  // kRows x columns
+  alignas(64) std::atomic<size_t> head{0};
+  alignas(64) std::atomic<size_t> tail{0};
+  std::atomic<uint64_t> dropped{0};
+  std::thread writer;
+  std::atomic<bool> done{false};
+  std::atomic<int64_t> written{0};
+  FILE* file = nullptr;
+
+  // Loop side: a slot for the next row, or nullptr when the ring is full (the row is dropped).
+  double* Claim() {
+    const size_t h = head.load(std::memory_order_relaxed);
+    if (h - tail.load(std::memory_order_acquire) >= kRows) {
+      dropped.fetch_add(1, std::memory_order_relaxed);
+      return nullptr;
+    }
+    return slots.data() + (h & (kRows - 1)) * static_cast<size_t>(columns);
+  }
+  void Commit() { head.store(head.load(std::memory_order_relaxed) + 1, std::memory_order_release); }
+
+  // Writes every committed row; returns how many.
+  size_t Drain() {
+    size_t n = 0;
+    size_t t = tail.load(std::memory_order_relaxed);
+    while (t != head.load(std::memory_order_acquire)) {
+      sim::WriteCsvRow(file, slots.data() + (t & (kRows - 1)) * static_cast<size_t>(columns),
+                       columns);
+      tail.store(++t, std::memory_order_release);
+      written.fetch_add(1, std::memory_order_relaxed);
+      ++n;
+    }
+    return n;
+  }
+
+  bool Open(const std::string& path, const std::vector<std::string>& names) {
+    file = std::fopen(path.c_str(), "w");
+    if (!file) return false;
+    columns = static_cast<int>(names.size());
+    slots.assign(kRows * names.size(), 0.0);
+    sim::WriteCsvHeader(file, names);
+    writer = std::thread([this] {
+      for (;;) {
+        // Read `done` before draining: rows committed before it was set are all written by the
+        // drain that follows (no exit between a failed drain and the flag).
+        const bool last = done.load(std::memory_order_acquire);
+        if (Drain() == 0) {
+          if (last) break;
+          std::this_thread::sleep_for(std::chrono::milliseconds(5));
+        }
+      }
+      std::fclose(file);
+    });
+    return true;
+  }
+  ~Recorder() {
+    done.store(true, std::memory_order_release);
+    if (writer.joinable()) writer.join();
+  }
+};
+
+void SimLoop::Histogram::Add(double ms) {
+  const int bin = std::clamp(static_cast<int>(ms * 1000.0), 0, kBins);
+  ++n[static_cast<size_t>(bin)];
+  ++count;
+  sum_ms += ms;
+  max_ms = std::max(max_ms, ms);
+}
+
+double SimLoop::Histogram::Percentile(double p) const {
+  if (count == 0) return 0.0;
+  const int64_t want = static_cast<int64_t>(std::ceil(p * static_cast<double>(count)));
+  int64_t acc = 0;
+  for (int i = 0; i <= kBins; ++i) {
+    acc += n[static_cast<size_t>(i)];
+    if (acc >= want) return i == kBins ? max_ms : (i + 1) / 1000.0;  // upper edge of the bin
+  }
+  return max_ms;
+}
+
+SimLoop::SimLoop() : controller_names_(control::ControllerNames()) {}
+SimLoop::~SimLoop() { Stop(); }
+
+void SimLoop::Start(const std::string& scenario_path, bool start_paused, bool realtime) {
+  quit_ = false;
+  thread_ = std::thread(&SimLoop::Run, this, scenario_path, start_paused, realtime);
+}
+
+void SimLoop::Stop() {
+  quit_ = true;
+  if (thread_.joinable()) thread_.join();
+  recorder_.reset();
+}
+
+void SimLoop::SetSettings(const ui::Settings& s) {
+  std::lock_guard<std::mutex> lock(settings_mu_);
+  settings_shared_ = s;
+}
+
+bool SimLoop::Post(const ui::Command& c) { return commands_.Push(c); }
+
+void SimLoop::CopySnapshot(ui::Snapshot* out) {
+  std::lock_guard<std::mutex> lock(snapshot_mu_);
+  *out = snapshot_shared_;
+}
+
+bool SimLoop::CopyScene(uint64_t* version, ui::SceneInfo* out) {
+  std::lock_guard<std::mutex> lock(scene_mu_);
+  if (scene_shared_.version == *version) return false;
+  *out = scene_shared_;
+  *version = scene_shared_.version;
+  return true;
+}
+
+LoopStats SimLoop::Stats() {
+  std::lock_guard<std::mutex> lock(stats_mu_);
+  return stats_shared_;
+}
+
+std::string SimLoop::StateJson() {
+  std::lock_guard<std::mutex> lock(state_mu_);
+  return state_json_;
+}
+
+std::shared_ptr<const CompletedRun> SimLoop::LastCompletedRun() {
+  std::lock_guard<std::mutex> lock(run_mu_);
+  return completed_run_;
+}
+
+bool SimLoop::Load(const std::string& path, const sim::Scenario* given) {
+  snap_.loading = true;
+  Publish();
+  std::string error;
+  std::unique_ptr<sim::Session> previous = std::move(session_);
+  try {
+    sim::Scenario sc = given ? *given : sim::LoadScenario(path);
+    sim::SessionOptions opt;
+    opt.log_capacity = 4096;  // the GUI needs only the latest rows; recording streams them
+    opt.log_ring = true;
+    auto s = std::make_unique<sim::Session>(sc, opt);
+    if (s->dof() > ui::kMaxJoints) {
+      throw sim::ScenarioError(path + ": the GUI draws arms of up to " +
+                               std::to_string(ui::kMaxJoints) + " joints, this one has " +
+                               std::to_string(s->dof()));
+    }
+    session_ = std::move(s);
+    model_.reset();
+  } catch (const std::exception& e) {
+    error = e.what();
+    session_ = std::move(previous);  // a failed reload keeps the previous session
+  }
+  snap_.loading = false;
+  if (!error.empty()) {
+    CopyText(snap_.status, error);
+    std::lock_guard<std::mutex> lock(scene_mu_);
+    scene_shared_.error = error;
+    scene_shared_.version = ++scene_version_;
+    return false;
+  }
+  previous.reset();
+  recorder_.reset();
+  pending_uncertainty_ = false;
+  const uint64_t run_id = snap_.run_id;
+  snap_ = ui::Snapshot{};
+  snap_.run_id = run_id;
+  snap_.duration = session_->scenario().duration_s;
+  // The record's scope channels, in the order PlotSample::v carries them.
+  scope_channels_.clear();
+  const auto& channels = session_->layout().channels;
+  for (size_t i = 0; i < channels.size(); ++i) {
+    if (channels[i].scope && scope_channels_.size() < size_t{ui::kMaxChannels}) {
+      scope_channels_.push_back(static_cast<int>(i));
+    }
+  }
+  scenario_path_ = path;
+  run_q_.assign(session_->reference().size() * static_cast<size_t>(session_->dof()), 0.0);
+  {
+    std::lock_guard<std::mutex> lock(run_mu_);
+    completed_run_.reset();  // a run of the previous scenario is not this one's
+  }
+  PublishScene();
+  ShowInitialState();
+  return true;
+}
+
+// After a reset or a load: the snapshot shows the new initial state at once (t = 0, the arm at
+// q0 on the path, metrics empty), paused or not, and the UI starts a new run.
+void SimLoop::ShowInitialState() {
+  const sim::Sample& x = session_->last();
+  ++snap_.run_id;
+  run_ticks_ = 0;
+  snap_.tick = 0;
+  snap_.t = 0.0;
+  CopyArm(x, &snap_);
+  snap_.f_ext.setZero();
+  snap_.f_link.setZero();
+  snap_.link_body = -1;
+  snap_.max_force_N = 0.0;
+  snap_.metrics = ui::Metrics{};
+  snap_.metrics.joint_rms = ui::JointVec::Zero(x.dof());
+  snap_.lesson = lesson_;
+  snap_.lesson_arm = lesson_arm_;
+  Publish();
+}
+
+// One arm of the running lesson: the lesson's scenario with its shared and arm overrides, not
+// looped, running. A scenario that does not load ends the lesson (the status says why).
+void SimLoop::LoadLessonArm() {
+  const sim::Lesson& l = sim::Lessons()[static_cast<size_t>(lesson_)];
+  try {
+    sim::Scenario sc = sim::LessonScenario(l, lesson_path_, lesson_arm_ == 1);
+    sc.trajectory.loop = false;
+    if (!Load(lesson_path_, &sc)) {
+      lesson_ = -1;
+      return;
+    }
+    paused_ = false;
+  } catch (const std::exception& e) {
+    CopyText(snap_.status, e.what());
+    lesson_ = -1;
+    snap_.lesson = -1;
+  }
+}
+
+void SimLoop::PublishScene() {
+  ui::SceneInfo info;
+  if (!model_) model_ = std::make_shared<const ArmModel>(session_->true_model());
+  info.model = model_;
+  info.real_arm = link::IsRealArm(*model_);
+  info.controller_names = controller_names_;
+  const auto it =
+      std::find(controller_names_.begin(), controller_names_.end(), session_->controller_name());
+  controller_index_ = static_cast<int>(it - controller_names_.begin());
+  info.dof = session_->dof();
+  const auto& params = session_->Params();
+  for (size_t i = 0; i < params.size() && i < size_t{ui::kMaxParams}; ++i) {
+    const control::ParamInfo& p = params[i];
+    ui::ParamView v;
+    v.name = p.name;
+    v.help = p.help;
+    v.value = *p.value;
+    v.min = p.min;
+    v.max = p.max;
+    v.log_scale = p.log_scale;
+    v.needs_reset = p.needs_reset;
+    v.kind = p.kind;
+    v.unit = p.unit;
+    v.group = control::ToString(p.group);
+    v.choices = p.choices;
+    v.pending = session_->PendingParam(static_cast<int>(i), &v.pending_value);
+    info.params.push_back(v);
+  }
+  info.params_version = session_->params_version();
+  for (int i : scope_channels_) {
+    const sim::Channel& c = session_->layout().channels[static_cast<size_t>(i)];
+    info.channels.push_back({c.name, c.key, c.unit, c.joint, c.axis});
+  }
+  for (const sim::Lesson& l : sim::Lessons()) {
+    ui::LessonInfo li{l.name, l.title, l.caption, l.scenario, l.a.label, l.b.label, 0.0, 0.0};
+    for (const sim::LessonPlot& p : l.plots) {
+      if (p.milliseconds() && li.window_s == 0.0) {  // a millisecond view to show
+        li.window_s = p.t1_s - p.t0_s;
+        li.t_end_s = p.t1_s;
+      }
+    }
+    info.lessons.push_back(li);
+  }
+  for (int i = 0; i < ui::kDisturbances; ++i) {
+    info.disturbance_names.emplace_back(sim::ToString(static_cast<sim::DisturbanceField>(i)));
+  }
+  const sim::Reference& ref = session_->reference();
+  info.dt = ref.dt;
+  const size_t stride = std::max<size_t>(1, ref.size() / 4000);
+  for (size_t k = 0; k < ref.size(); k += stride) info.path_d.push_back(ref.p[k]);
+  info.q_d = ref.q;
+  info.gain_set = session_->gain_set();
+  info.loop_trajectory = session_->scenario().trajectory.loop;
+  info.scenario_path = scenario_path_;
+  std::lock_guard<std::mutex> lock(scene_mu_);
+  info.version = ++scene_version_;
+  scene_shared_ = std::move(info);
+}
+
+// The pacing the UI owns (everything else arrives as commands).
+void SimLoop::ApplySettings(const ui::Settings& s) {
+  rtf_ = std::clamp(s.rtf, 0.05, 1.0);
+  fast_ = s.as_fast_as_possible;
+  loop_trajectory_ = s.loop_trajectory;
+}
+
+void SimLoop::HandleCommand(const ui::Command& c) {
+  using T = ui::CommandType;
+  if (c.type == T::kLoadScenario) {
+    lesson_ = -1;
+    Load(c.path.data());
+    return;
+  }
+  if (c.type == T::kRunLesson) {  // its A run now, its B run when A ends (AfterTick)
+    if (c.index >= 0 && c.index < static_cast<int>(sim::Lessons().size())) {
+      lesson_ = c.index;
+      lesson_arm_ = 0;
+      lesson_path_ = c.path.data();
+      LoadLessonArm();
+    }
+    return;
+  }
+  if (!session_) return;
+    // ui::Disturbance (ui/exchange, what the panel edits) and sim::DisturbanceField (what the
+    // session owns) are cast into each other here: every value must be the same.
+#define ARMLAB_SAME_FIELD(f) \
+  static_assert(static_cast<int>(ui::Disturbance::f) == static_cast<int>(sim::DisturbanceField::f))
+  ARMLAB_SAME_FIELD(kCoulomb);
+  ARMLAB_SAME_FIELD(kViscous);
+  ARMLAB_SAME_FIELD(kSineAmplitude);
+  ARMLAB_SAME_FIELD(kSineFrequency);
+  ARMLAB_SAME_FIELD(kTorqueNoise);
+  ARMLAB_SAME_FIELD(kQNoise);
+  ARMLAB_SAME_FIELD(kForceMagnitude);
+  ARMLAB_SAME_FIELD(kForceAlongGravity);
+  ARMLAB_SAME_FIELD(kForceDirX);
+  ARMLAB_SAME_FIELD(kForceDirY);
+  ARMLAB_SAME_FIELD(kForceDirZ);
+  ARMLAB_SAME_FIELD(kForceDuration);
+  ARMLAB_SAME_FIELD(kImpulse);
+  ARMLAB_SAME_FIELD(kForceHeld);
+  ARMLAB_SAME_FIELD(kGrabStiffness);
+  ARMLAB_SAME_FIELD(kCount);
+#undef ARMLAB_SAME_FIELD
+  try {
+    switch (c.type) {
+      case T::kPause:
+        paused_ = true;
+        break;
+      case T::kRun:
+        if (session_->status() == sim::Session::Status::kRunning) paused_ = false;
+        break;
+      case T::kStep:
+        paused_ = true;
+        step_once_ = session_->status() == sim::Session::Status::kRunning;
+        break;
+      case T::kReset:
+        session_->Reset();
+        if (snap_.diverged || snap_.finished) paused_ = false;
+        snap_.diverged = snap_.finished = false;
+        snap_.status.fill('\0');
+        lesson_ = -1;  // a reset ends a running lesson: the run is the user's from here
+        ShowInitialState();
+        break;
+      case T::kSetParam:
+        SetParam(c);
+        break;
+      case T::kSwitchController:
+        if (c.index >= 0 && c.index < static_cast<int>(controller_names_.size())) {
+          const std::string gain_set = c.name[0] ? c.name.data() : "default";
+          session_->SetController(controller_names_[static_cast<size_t>(c.index)], gain_set);
+          PublishScene();
+        }
+        break;
+      case T::kSetDisturbance:
+        if (c.index >= 0 && c.index < ui::kDisturbances) {
+          session_->SetDisturbance(static_cast<sim::DisturbanceField>(c.index), c.value);
+        }
+        break;
+      case T::kSetUncertainty:  // rebuilds the nominal model: applied once the slider rests
+        if (std::isfinite(c.value) && c.value > -1.0) {
+          pending_uncertainty_ = true;
+          uncertainty_value_ = c.value;
+          uncertainty_asked_ = Clock::now();
+        }
+        break;
+      case T::kResetWeights:
+        session_->ResetController();
+        break;
+      case T::kGrab: {
+        const auto& v = c.vec;
+        if (c.index < 0 || !session_->SetGrab(c.index, Eigen::Vector3d(v[0], v[1], v[2]),
+                                              Eigen::Vector3d(v[3], v[4], v[5]),
+                                              Eigen::Vector3d(v[6], v[7], v[8]))) {
+          session_->ReleaseGrab();
+        }
+        break;
+      }
+      case T::kForceStep:
+        session_->InjectForceStep();
+        ++snap_.force_steps;
+        break;
+      case T::kImpulse:
+        session_->InjectImpulse();
+        ++snap_.impulses;
+        break;
+      case T::kStartRecording: {
+        recorder_.reset();
+        auto r = std::make_unique<Recorder>();
+        if (r->Open(c.path.data(), session_->layout().names)) {
+          recorder_ = std::move(r);
+        } else {
+          CopyText(snap_.status, std::string("cannot record to ") + c.path.data());
+        }
+        break;
+      }
+      case T::kStopRecording:
+        recorder_.reset();
+        break;
+      case T::kLoadScenario:
+      case T::kRunLesson:
+        break;
+    }
+  } catch (const std::exception& e) {
+    CopyText(snap_.status, e.what());
+  }
+}
+
+// A gain by name, into the table the UI drew; acknowledged in the snapshot.
+void SimLoop::SetParam(const ui::Command& c) {
+  ui::Snapshot::ParamAck& ack = snap_.ack;
+  ++ack.seq;
+  ack.name = c.name;
+  ack.name.back() = '\0';
+  ack.requested = c.value;
+  const char* status = nullptr;
+  if (c.params_version != session_->params_version()) {
+    status = "rejected: the controller changed";
+    ack.value = 0.0;
+  } else {
+    const sim::ParamResult r = session_->ApplyParam(ack.name.data(), c.value);
+    ack.value = r.value;
+    status = r.status == sim::ParamStatus::kRejected
+                 ? (r.index < 0 ? "rejected: no such gain" : "rejected: not a number")
+                 : sim::ToString(r.status);
+  }
+  ack.status.fill('\0');
+  std::snprintf(ack.status.data(), ack.status.size(), "%s", status);
+}
+
+// q of the run's tick into the preallocated table; the whole trajectory done: published as
+// the last completed run (one copy, at the end of a run only).
+void SimLoop::RecordRunJoints(const sim::Sample& x) {
+  const size_t dof = static_cast<size_t>(x.dof());
+  if (dof == 0 || (run_ticks_ + 1) * dof > run_q_.size()) return;
+  for (size_t j = 0; j < dof; ++j) run_q_[run_ticks_ * dof + j] = x.q[static_cast<Eigen::Index>(j)];
+  if (++run_ticks_ * dof < run_q_.size()) return;
+  auto run = std::make_shared<CompletedRun>();
+  run->run_id = snap_.run_id;
+  run->scenario = scenario_path_;
+  run->controller = session_->controller_name();
+  run->model = model_ ? model_ : std::make_shared<const ArmModel>(session_->true_model());
+  run->dt = session_->reference().dt;
+  run->dof = static_cast<int>(dof);
+  run->q = run_q_;
+  std::lock_guard<std::mutex> lock(run_mu_);
+  completed_run_ = std::move(run);
+}
+
+// Everything the UI sees of one tick comes from the session's tick record.
+void SimLoop::AfterStep() {
+  const sim::Session& s = *session_;
+  const sim::Sample& x = s.last();
+  const auto& channels = s.layout().channels;
+  ui::PlotSample ps;
+  ps.run = snap_.run_id;
+  ps.lesson = static_cast<int16_t>(snap_.lesson);
+  ps.lesson_arm = static_cast<int16_t>(snap_.lesson_arm);
+  ps.t = x.t;
+  ps.n = static_cast<int>(scope_channels_.size());
+  for (int i = 0; i < ps.n; ++i) {
+    const sim::Channel& c = channels[static_cast<size_t>(scope_channels_[static_cast<size_t>(i)])];
+    ps.v[static_cast<size_t>(i)] = static_cast<float>(c.Value(x));
+  }
+  samples_.Push(ps);
+  RecordRunJoints(x);
+  if (recorder_) {
+    if (double* row = recorder_->Claim()) {
+      sim::FillRow(channels, x, row);
+      recorder_->Commit();
+    }
+  }
+
+  snap_.tick = static_cast<uint64_t>(s.tick());
+  snap_.t = x.t;
+  CopyArm(x, &snap_);
+  snap_.f_ext = x.f_ext_N;
+  snap_.f_link = x.f_link_N;
+  snap_.p_link = x.p_link_m;
+  snap_.link_body = static_cast<int>(x.link_body);
+  snap_.max_force_N = std::max(snap_.max_force_N, x.f_ext_N.norm());
+  const sim::Metrics& m = s.metrics();
+  for (int a = 0; a < 3; ++a) {
+    const size_t u = static_cast<size_t>(a);
+    snap_.metrics.rms[u] = m.rms_m[a];
+    snap_.metrics.max[u] = m.max_abs_m[a];
+    snap_.metrics.mse[u] = m.mse_m2[a];
+  }
+  snap_.metrics.joint_rms = m.joint_rms_rad;
+  snap_.metrics.peak_torque = m.peak_torque_max_Nm;
+  snap_.metrics.chattering = m.chatter_Nm;
+  snap_.metrics.samples = m.ticks;
+}
+
+void SimLoop::Publish() {
+  snap_.paused = paused_;
+  snap_.rtf_desired = fast_ ? 0.0 : rtf_;
+  snap_.recording = recorder_ != nullptr;
+  snap_.recorded_rows = recorder_ ? recorder_->written.load(std::memory_order_relaxed) : 0;
+  if (session_) {  // no allocation: the table and the controller index are cached
+    snap_.controller = controller_index_;
+    snap_.params_version = session_->params_version();
+    const auto& params = session_->Params();
+    snap_.n_params = static_cast<int>(std::min(params.size(), size_t{ui::kMaxParams}));
+    for (int i = 0; i < snap_.n_params; ++i) {
+      const size_t u = static_cast<size_t>(i);
+      snap_.param_value[u] = *params[u].value;
+      snap_.param_is_pending[u] = session_->PendingParam(i, &snap_.param_pending[u]);
+    }
+    for (int i = 0; i < ui::kDisturbances; ++i) {
+      snap_.disturbance[static_cast<size_t>(i)] =
+          session_->Disturbance(static_cast<sim::DisturbanceField>(i));
+    }
+    snap_.uncertainty = session_->uncertainty();
+    snap_.uncertainty_is_pending = pending_uncertainty_;
+    snap_.uncertainty_pending = uncertainty_value_;
+  }
+  std::unique_lock<std::mutex> lock(snapshot_mu_, std::try_to_lock);
+  if (lock.owns_lock()) snapshot_shared_ = snap_;
+}
+
+// The sync point: pacing settings (try_lock, never waits) and up to 32 commands.
+void SimLoop::Sync() {
+  {
+    std::unique_lock<std::mutex> lock(settings_mu_, std::try_to_lock);
+    if (lock.owns_lock() && settings_shared_.version != applied_version_) {
+      const ui::Settings s = settings_shared_;
+      lock.unlock();
+      applied_version_ = s.version;
+      ApplySettings(s);
+    }
+  }
+  ui::Command c;
+  int handled = 0;
+  while (handled < 32 && commands_.Pop(c)) {
+    HandleCommand(c);
+    ++handled;
+  }
+  // The model uncertainty rebuilds the nominal model and the controller: once it rests 0.15 s.
+  if (session_ && pending_uncertainty_ && Clock::now() - uncertainty_asked_ > kUncertaintyRest) {
+    pending_uncertainty_ = false;
+    try {
+      session_->SetUncertainty(uncertainty_value_);
+      PublishScene();
+    } catch (const std::exception& e) {
+      CopyText(snap_.status, e.what());
+    }
+  }
+}
+
+// Sleeps until tick n of the paced schedule; returns the tick's start time.
+Clock::time_point SimLoop::Pace(Pacing& p, bool paced) {
+  const double period_ms = 1000.0 * p.dt / rtf_;
+  if (!paced) return Clock::now();
+  const Clock::time_point target =
+      p.anchor +
+      std::chrono::duration_cast<Clock::duration>(
+          std::chrono::duration<double, std::milli>(period_ms * static_cast<double>(p.n)));
+  std::this_thread::sleep_until(target);
+  const Clock::time_point start = Clock::now();
+  const double late_ms = Ms(start - target);
+  lateness_.Add(late_ms);
+  if (late_ms > period_ms) ++p.st.late_ticks;
+  if (late_ms > 50.0) {  // a stall: re-anchor instead of racing to catch up
+    p.anchor = start;
+    p.n = 0;
+    ++p.st.resyncs;
+  }
+  return start;
+}
+
+// After a tick: a divergence pauses and says why; the end of the trajectory loops or pauses.
+// In a lesson, the end of its A run (finished or diverged: a divergence is a result) starts B.
+void SimLoop::AfterTick(Pacing& p) {
+  const auto status = session_->status();
+  if (status == sim::Session::Status::kDiverged) {
+    paused_ = true;
+    snap_.diverged = true;
+    CopyText(snap_.status, session_->message().empty() ? "diverged" : session_->message());
+  }
+  if (lesson_ >= 0 && status != sim::Session::Status::kRunning) {
+    if (lesson_arm_ == 0) {
+      const std::string a_end = status == sim::Session::Status::kDiverged
+                                    ? "A " + session_->message() + "; B running"
+                                    : std::string();
+      snap_.diverged = false;
+      lesson_arm_ = 1;
+      LoadLessonArm();
+      if (lesson_ >= 0) CopyText(snap_.status, a_end);  // B's snapshot says how A ended
+    } else {
+      lesson_ = -1;
+      paused_ = true;
+      snap_.lesson = -1;
+      if (status == sim::Session::Status::kFinished) {
+        snap_.finished = true;
+        CopyText(snap_.status, "lesson finished: A is pinned as the reference (Runs tab)");
+      }
+    }
+  } else if (status == sim::Session::Status::kFinished) {
+    if (loop_trajectory_) {
+      const Clock::time_point r0 = Clock::now();
+      session_->Reset();
+      ShowInitialState();
+      p.st.loop_reset_max_ms = std::max(p.st.loop_reset_max_ms, Ms(Clock::now() - r0));
+    } else {
+      paused_ = true;
+      snap_.finished = true;
+      CopyText(snap_.status, "trajectory finished: Backspace resets");
+    }
+  }
+}
+
+// Every 0.5 s: the measured real-time factor and the pacing figures.
+void SimLoop::UpdateFigures(Pacing& p, Clock::time_point end) {
+  if (Ms(end - p.window_start) <= 500.0) return;
+  LoopStats& st = p.st;
+  if (p.window_wall > 0) snap_.rtf_measured = p.window_sim / p.window_wall;
+  p.window_sim = p.window_wall = 0.0;
+  p.window_start = end;
+  snap_.lateness_p99_ms = lateness_.Percentile(0.99);
+  snap_.tick_compute_ms = compute_.count ? compute_.sum_ms / compute_.count : 0.0;
+  st.lateness_p50_ms = lateness_.Percentile(0.5);
+  st.lateness_p99_ms = snap_.lateness_p99_ms;
+  st.lateness_max_ms = lateness_.max_ms;
+  st.compute_mean_ms = snap_.tick_compute_ms;
+  st.compute_p99_ms = compute_.Percentile(0.99);
+  st.rtf_desired = fast_ ? 0.0 : rtf_;
+  st.rtf_measured = st.wall_time_run_s > 0 ? st.sim_time_run_s / st.wall_time_run_s : 0.0;
+  st.plot_samples_dropped = samples_.dropped();
+  st.record_rows_dropped = recorder_ ? recorder_->dropped.load() : 0;
+  std::lock_guard<std::mutex> lock(stats_mu_);
+  stats_shared_ = st;
+}
+
+void SimLoop::Run(std::string scenario_path, bool start_paused, bool realtime) {
+  prctl(PR_SET_TIMERSLACK, 1UL, 0, 0, 0);  // wake within microseconds of the deadline
+  const bool fifo = realtime && TrySetFifo(true);
+  scheduler_ = fifo ? "SCHED_FIFO" : "SCHED_OTHER";
+  paused_ = start_paused;
+  Load(scenario_path);
+
+  Pacing p;
+  p.anchor = p.last_end = p.window_start = Clock::now();
+  p.st.scheduler = scheduler_;
+  double rtf_anchor = rtf_;
+  bool fast_anchor = fast_, running_prev = false, fifo_now = fifo;
+
+  while (!quit_) {
+    Sync();
+    const bool can_step = session_ && session_->status() == sim::Session::Status::kRunning;
+    if (!(can_step && (!paused_ || step_once_))) {
+      Publish();
+      std::this_thread::sleep_for(std::chrono::milliseconds(2));
+      running_prev = false;
+      continue;
+    }
+    p.dt = session_->reference().dt;
+    if (fifo && fast_ == fifo_now) fifo_now = TrySetFifo(!fast_) ? !fast_ : fifo_now;
+    if (!running_prev || rtf_ != rtf_anchor || fast_ != fast_anchor) {  // a new schedule
+      p.anchor = p.last_end = Clock::now();
+      p.n = 0;
+      if (!running_prev) {  // after a pause: the next figure measures running time only
+        p.window_start = p.anchor;
+        p.window_sim = p.window_wall = 0.0;
+      }
+      rtf_anchor = rtf_;
+      fast_anchor = fast_;
+    }
+    const bool paced = !fast_ && !step_once_;
+    const Clock::time_point start = Pace(p, paced);
+    session_->Step();
+    const Clock::time_point end = Clock::now();
+    compute_.Add(Ms(end - start));
+    ++p.n;
+    ++p.st.ticks;
+    if (paced && running_prev) {
+      p.st.sim_time_run_s += p.dt;
+      p.st.wall_time_run_s += std::chrono::duration<double>(end - p.last_end).count();
+    }
+    if (running_prev) {  // single steps do not count: the measured RTF is frozen while paused
+      p.window_sim += p.dt;
+      p.window_wall += std::chrono::duration<double>(end - p.last_end).count();
+    }
+    p.last_end = end;
+    running_prev = !step_once_;
+    step_once_ = false;
+    AfterStep();
+    AfterTick(p);
+    UpdateFigures(p, end);
+    snap_.late_ticks = p.st.late_ticks;
+    Publish();
+  }
+  Finish(p.st);
+}
+
+// Final figures and the state dump (off the hot path, the loop is over).
+void SimLoop::Finish(LoopStats st) {
+  timespec cpu{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &cpu);
+  st.cpu_time_s = static_cast<double>(cpu.tv_sec) + 1e-9 * static_cast<double>(cpu.tv_nsec);
+  st.lateness_p50_ms = lateness_.Percentile(0.5);
+  st.lateness_p99_ms = lateness_.Percentile(0.99);
+  st.lateness_max_ms = lateness_.max_ms;
+  st.compute_mean_ms = compute_.count ? compute_.sum_ms / compute_.count : 0.0;
+  st.compute_p99_ms = compute_.Percentile(0.99);
+  st.rtf_desired = fast_ ? 0.0 : rtf_;
+  st.rtf_measured = st.wall_time_run_s > 0 ? st.sim_time_run_s / st.wall_time_run_s : 0.0;
+  st.plot_samples_dropped = samples_.dropped();
+  {
+    std::lock_guard<std::mutex> lock(stats_mu_);
+    stats_shared_ = st;
+  }
+  nlohmann::json j;
+  if (session_) {
+    j["scenario"] = session_->scenario().path;
+    j["controller"] = session_->controller_name();
+    j["time_s"] = session_->time();
+    j["tick"] = session_->tick();
+    j["paused"] = paused_;
+    j["diverged"] = session_->status() == sim::Session::Status::kDiverged;
+    j["message"] = session_->message();
+    j["uncertainty"] = session_->uncertainty();
+    j["force_steps"] = snap_.force_steps;
+    j["impulses"] = snap_.impulses;
+    j["max_force_N"] = snap_.max_force_N;
+    nlohmann::json gains;
+    for (const auto& p : session_->Params()) gains[p.name] = *p.value;
+    nlohmann::json pending;
+    for (size_t i = 0; i < session_->Params().size(); ++i) {
+      double v = 0.0;
+      if (session_->PendingParam(static_cast<int>(i), &v)) pending[session_->Params()[i].name] = v;
+    }
+    if (!pending.empty()) j["gains_pending_reset"] = pending;
+    j["gains"] = gains;
+    nlohmann::json dist;
+    for (int i = 0; i < ui::kDisturbances; ++i) {
+      const auto f = static_cast<sim::DisturbanceField>(i);
+      dist[sim::ToString(f)] = session_->Disturbance(f);
+    }
+    j["disturbances"] = dist;
+    j["gain_set"] = session_->gain_set();
+    nlohmann::json metrics;
+    for (const auto& [k, v] : session_->metrics().Named()) metrics[k] = v;
+    j["metrics"] = metrics;
+  }
+  std::lock_guard<std::mutex> lock(state_mu_);
+  state_json_ = j.dump(2);
+}
+
+}  // namespace armlab::gui
