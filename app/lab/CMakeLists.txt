@@ -14,6 +14,8 @@ add_library(armlab_lab
   reference.cpp
   reference_file.cpp
   report.cpp
+  reproduction.cpp
+  reproduction_report.cpp
   scenario.cpp
   session.cpp
   session_disturbances.cpp
