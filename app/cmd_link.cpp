@@ -210,8 +210,8 @@ std::unique_ptr<link::JointTrajectory> ScenarioTrajectory(const std::string& pat
       link::JointTrajectory::FromSamples(std::move(t), std::move(q), "scenario " + path));
 }
 
-int RunLink(const LinkOptions& o) {
-  if (!o.out.empty()) PrepareOutDir(o.out);
+// The options' consistency (exit 2 on a contradiction) and the mode they ask for.
+LinkMode CheckLinkOptions(const LinkOptions& o) {
   LinkMode mode = LinkMode::kExecute;
   if (o.mode == "mirror") mode = LinkMode::kMirror;
   if (o.mode == "monitor") mode = LinkMode::kMonitor;
@@ -221,18 +221,27 @@ int RunLink(const LinkOptions& o) {
     throw InputError("give either --scenario or --trajectory, not both");
   if (mode != LinkMode::kMonitor && o.trajectory.empty() && o.scenario.empty())
     throw InputError("--mode " + o.mode + " needs --trajectory FILE.csv|spiral (or --scenario)");
+  return mode;
+}
 
+// What the link plays: a D-H joint trajectory (a CSV file, a scenario's reference, or the
+// spiral, made once connected) or a real-arm scenario simulated beforehand.
+struct LinkPlan {
   link::LinkConfig config;
-  config.device = o.device;
-  config.tables_dir = o.tables;
-  config.rate_hz = o.rate;
-  config.emu_faults = o.faults;
-  if (!o.faults.empty()) link::ParseFaultSpec(o.faults);  // bad spec: exit 2 below
   std::unique_ptr<link::JointTrajectory> trajectory;
-  if (!o.trajectory.empty() && o.trajectory != "spiral")
-    trajectory =
-        std::make_unique<link::JointTrajectory>(link::JointTrajectory::LoadCsv(o.trajectory));
   std::unique_ptr<RealPlan> real;
+};
+
+LinkPlan BuildLinkPlan(const LinkOptions& o, LinkMode mode) {
+  LinkPlan plan;
+  plan.config.device = o.device;
+  plan.config.tables_dir = o.tables;
+  plan.config.rate_hz = o.rate;
+  plan.config.emu_faults = o.faults;
+  if (!o.faults.empty()) link::ParseFaultSpec(o.faults);  // bad spec: exit 2 below
+  if (!o.trajectory.empty() && o.trajectory != "spiral")
+    plan.trajectory =
+        std::make_unique<link::JointTrajectory>(link::JointTrajectory::LoadCsv(o.trajectory));
   if (!o.scenario.empty()) {
     const sim::Scenario scenario = sim::LoadScenario(o.scenario);
     if (link::IsRealArm(sim::LoadScenarioModel(scenario))) {
@@ -240,71 +249,77 @@ int RunLink(const LinkOptions& o) {
         throw InputError("--scenario " + o.scenario +
                          ": a real-arm scenario runs in --mode execute");
       std::cout << "link: simulating " << o.scenario << " on the real arm's model ...\n";
-      real = SimulateRealArm(scenario);
-      std::cout << real->summary << "\n";
+      plan.real = SimulateRealArm(scenario);
+      std::cout << plan.real->summary << "\n";
     }
-    if (!real) trajectory = ScenarioTrajectory(o.scenario);
+    if (!plan.real) plan.trajectory = ScenarioTrajectory(o.scenario);
   }
+  return plan;
+}
 
-  LinkSession session;
-  session.Connect(config);
-  std::signal(SIGINT, OnSignal);
-  std::signal(SIGTERM, OnSignal);
-  link::LinkSnapshot snap = session.Snapshot();
-  std::cout << "link: connected to " << snap.device << " (board " << snap.board_version << ", "
-            << snap.tables << ", " << o.rate << " Hz)\n";
+// Once connected: the spiral from the measured pose, and what is about to be streamed.
+void CompletePlan(const LinkOptions& o, const link::LinkSnapshot& snap, LinkPlan* plan) {
   if (o.trajectory == "spiral") {
     const double d = o.duration > 0.0 ? o.duration : 10.0;
-    trajectory =
+    plan->trajectory =
         std::make_unique<link::JointTrajectory>(link::JointTrajectory::Spiral(snap.q_measured, d));
   }
-  if (real) {
+  if (plan->real) {
     std::printf(
         "link: streaming the simulated arm's joints r_shoulder_p .. r_wrist_r (%zu samples, "
         "%.2f s), no D-H mapping\n",
-        real->path.q->size(), real->path.duration());
-  } else if (trajectory) {
+        plan->real->path.q->size(), plan->real->path.duration());
+  } else if (plan->trajectory) {
     int j = 0;
     double at = 0.0;
-    const double out = trajectory->OutsideRealLimits(&j, &at);
+    const double out = plan->trajectory->OutsideRealLimits(&j, &at);
     if (out > 0.0)
       std::printf(
           "link: note: q_d leaves the real joint limits by up to %.4f rad (%s at t = %.2f s); "
           "the link clamps those targets\n",
           out, link::kRealJointNames[j], at);
   }
-  session.SetMode(mode);
+}
+
+// Enables the servos and starts the mode; returns how long a mirror or monitor run lasts (s).
+double StartLinkMode(const LinkOptions& o, LinkMode mode, const LinkPlan& plan,
+                     LinkSession* session) {
   std::string why;
-  const auto start = std::chrono::steady_clock::now();
-  const auto elapsed = [&] {
-    return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  };
   if (mode != LinkMode::kMonitor) {
-    if (!session.Enable(&why)) {
-      session.Disconnect();
+    if (!session->Enable(&why)) {
+      session->Disconnect();
       throw RunFailure("link: cannot enable: " + why);
     }
   }
   double run_until = o.duration > 0.0 ? o.duration : 2.0;
   if (mode == LinkMode::kExecute) {
-    if (real) {
-      session.SetRealTrajectory(real->path.AsFunction());
+    if (plan.real) {
+      session->SetRealTrajectory(plan.real->path.AsFunction());
     } else {
-      session.SetTrajectory(trajectory->AsFunction());
+      session->SetTrajectory(plan.trajectory->AsFunction());
     }
-    if (!session.StartExecute(&why)) {
-      session.Disconnect();
+    if (!session->StartExecute(&why)) {
+      session->Disconnect();
       throw RunFailure("link: cannot start execute: " + why);
     }
   } else if (mode == LinkMode::kMirror) {
     // The trajectory plays the simulated arm at wall-clock time; the link mirrors it.
-    run_until = o.duration > 0.0 ? o.duration : trajectory->duration();
+    run_until = o.duration > 0.0 ? o.duration : plan.trajectory->duration();
   }
-  std::cout << "link: " << o.mode << (o.faults.empty() ? "" : " with faults " + o.faults) << "\n";
-  std::vector<link::LinkSample> samples;
+  return run_until;
+}
+
+// The run: until done (execute), the time is up (mirror, monitor), an alarm or a signal.
+// Returns when the approach to q_d(0) ended (s since `start`; -1: it did not).
+double RunLinkLoop(LinkMode mode, const LinkPlan& plan, double run_until,
+                   std::chrono::steady_clock::time_point start, LinkSession* session,
+                   std::vector<link::LinkSample>* samples) {
+  const auto elapsed = [&] {
+    return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  };
   double approach_s = -1.0;
   while (!g_interrupted) {
-    snap = session.Snapshot();
+    const link::LinkSnapshot snap = session->Snapshot();
     if (snap.alarm || snap.state == LinkState::kHungUp) break;
     if (mode == LinkMode::kExecute) {
       if (approach_s < 0.0 && snap.execute_phase != link::ExecutePhase::kApproach)
@@ -315,19 +330,19 @@ int RunLink(const LinkOptions& o) {
       if (t > run_until) break;
       if (mode == LinkMode::kMirror) {
         DhJoints q;
-        if (trajectory->Sample(t, &q)) session.SetDesired(q);
+        if (plan.trajectory->Sample(t, &q)) session->SetDesired(q);
       }
     }
-    session.DrainSamples(&samples);
+    session->DrainSamples(samples);
     std::this_thread::sleep_for(std::chrono::milliseconds(5));
   }
-  session.DrainSamples(&samples);
-  snap = session.Snapshot();
-  session.Disconnect();
-  std::vector<link::LinkEvent> events;
-  session.DrainEvents(&events);
+  session->DrainSamples(samples);
+  return approach_s;
+}
 
-  // Summary.
+// The link's counters, the round trips and the approach time.
+void PrintLinkStats(const link::LinkSnapshot& snap, const std::vector<link::LinkSample>& samples,
+                    LinkMode mode, double approach_s) {
   std::vector<double> rtt;
   for (const auto& s : samples)
     if (s.rtt_s >= 0.0) rtt.push_back(s.rtt_s);
@@ -342,89 +357,132 @@ int RunLink(const LinkOptions& o) {
                 1e3 * *std::max_element(rtt.begin(), rtt.end()), rtt.size());
   if (mode == LinkMode::kExecute && approach_s >= 0.0)
     std::printf("approach to q_d(0): %.2f s\n", approach_s);
-  // Tracking error of the measured joints against q_d(t) while running (execute) or against
-  // the mirrored target (mirror). A reply reports the pose reached under the previous command,
-  // so the error against q_d one tick earlier is printed too.
-  const TipPositions tips = real ? TipPositions{} : ComputeTips(samples);
-  if (real) {
-    // The gap between the simulated real arm and the measured one, on the real arm's model.
-    // A reply reports the pose reached under the previous command, so the gap is taken against
-    // the simulated joints one tick earlier (the same-tick figure is printed too), over the
-    // ticks that got a reply.
-    const link::RealGap g = link::ComputeRealGap(real->model, samples);
-    const int n = g.ticks;
-    if (n > 0) {
-      std::printf("gap simulated - measured over %d ticks (rad)  joint:", n);
-      for (int j = 0; j < link::kRealJoints; ++j) std::printf("  %12s", link::kRealJointNames[j]);
-      std::printf("\n  RMS q_sim(t_k-1) - q_meas(k)              ");
-      for (int j = 0; j < link::kRealJoints; ++j) std::printf("  %12.2e", g.rms[j]);
-      std::printf("\n  max                                       ");
-      for (int j = 0; j < link::kRealJoints; ++j) std::printf("  %12.2e", g.max[j]);
-      std::printf(
-          "\n  tip gap |p_sim - p_meas| (real arm model): RMS %.3f mm, max %.3f mm (same tick: "
-          "RMS %.3f mm)\n",
-          1e3 * g.tip_rms_m, 1e3 * g.tip_max_m, 1e3 * g.tip_rms_same_tick_m);
+}
+
+// The gap between the simulated real arm and the measured one, on the real arm's model.
+// A reply reports the pose reached under the previous command, so the gap is taken against
+// the simulated joints one tick earlier (the same-tick figure is printed too), over the
+// ticks that got a reply.
+void PrintRealGap(const RealPlan& real, const std::vector<link::LinkSample>& samples) {
+  const link::RealGap g = link::ComputeRealGap(real.model, samples);
+  const int n = g.ticks;
+  if (n <= 0) return;
+  std::printf("gap simulated - measured over %d ticks (rad)  joint:", n);
+  for (int j = 0; j < link::kRealJoints; ++j) std::printf("  %12s", link::kRealJointNames[j]);
+  std::printf("\n  RMS q_sim(t_k-1) - q_meas(k)              ");
+  for (int j = 0; j < link::kRealJoints; ++j) std::printf("  %12.2e", g.rms[j]);
+  std::printf("\n  max                                       ");
+  for (int j = 0; j < link::kRealJoints; ++j) std::printf("  %12.2e", g.max[j]);
+  std::printf(
+      "\n  tip gap |p_sim - p_meas| (real arm model): RMS %.3f mm, max %.3f mm (same tick: "
+      "RMS %.3f mm)\n",
+      1e3 * g.tip_rms_m, 1e3 * g.tip_max_m, 1e3 * g.tip_rms_same_tick_m);
+}
+
+// Tracking error of the measured joints against q_d(t) while running (execute) or against
+// the mirrored target (mirror). A reply reports the pose reached under the previous command,
+// so the error against q_d one tick earlier is printed too.
+void PrintTrackingError(const std::vector<link::LinkSample>& samples, const TipPositions& tips,
+                        LinkMode mode) {
+  double sq[6] = {0}, mx[6] = {0}, sq_lag[6] = {0};
+  double sq_tip = 0.0, mx_tip = 0.0;
+  int n = 0;
+  for (std::size_t k = 1; k < samples.size(); ++k) {
+    const auto& s = samples[k];
+    const auto& p = samples[k - 1];
+    const bool use = mode == LinkMode::kExecute
+                         ? (s.execute_time_s >= 0.0 && p.execute_time_s >= 0.0)
+                         : (s.sent_motion && p.sent_motion);
+    if (!use || !s.measured_valid) continue;
+    ++n;
+    for (int j = 0; j < 6; ++j) {
+      const double e = s.q_desired[j] - s.q_measured[j];
+      const double e_lag = p.q_desired[j] - s.q_measured[j];
+      sq[j] += e * e;
+      sq_lag[j] += e_lag * e_lag;
+      mx[j] = std::max(mx[j], std::abs(e));
     }
+    const double e_tip = (tips.desired[k] - tips.measured[k]).norm();
+    sq_tip += e_tip * e_tip;
+    mx_tip = std::max(mx_tip, e_tip);
+  }
+  if (n <= 0) return;
+  std::printf("tracking error over %d ticks (rad)   joint:", n);
+  for (int j = 1; j <= 6; ++j) std::printf("  %9d", j);
+  std::printf("\n  RMS q_d(t_k) - q_meas(k)           ");
+  for (int j = 0; j < 6; ++j) std::printf("  %9.2e", std::sqrt(sq[j] / n));
+  std::printf("\n  max |q_d(t_k) - q_meas(k)|         ");
+  for (int j = 0; j < 6; ++j) std::printf("  %9.2e", mx[j]);
+  std::printf("\n  RMS q_d(t_k-1) - q_meas(k) (lag)   ");
+  for (int j = 0; j < 6; ++j) std::printf("  %9.2e", std::sqrt(sq_lag[j] / n));
+  std::printf("\n  tip position |p_d - p_meas| (D-H model): RMS %.3f mm, max %.3f mm\n",
+              1e3 * std::sqrt(sq_tip / n), 1e3 * mx_tip);
+}
+
+// The emulator's audit of every command it received (and its frame log under --out); true
+// when there is no emulator or the audit passed.
+bool AuditEmulator(const LinkOptions& o, LinkSession* session) {
+  link::BoardEmulator* emu = session->Emulator();
+  if (!emu) return true;
+  const link::EmulatorAudit a = emu->Audit();
+  std::printf(
+      "emulator audit: %zu frames, %zu motion commands, %zu outside limits, %zu faster than "
+      "the velocity limits, %zu jumps from the measured pose, %zu with servo off; max step "
+      "%.3f of the velocity limit\n",
+      a.frames, a.motion_commands, a.outside_limits, a.too_fast, a.jumps, a.while_servo_off,
+      a.max_speed_ratio);
+  if (!a.ok()) std::printf("emulator audit FAILED: %s\n", a.first_violation.c_str());
+  if (!o.out.empty() && !emu->WriteLogCsv(o.out + "/emulator_frames.csv"))
+    throw RunFailure("cannot write " + o.out + "/emulator_frames.csv");
+  return a.ok();
+}
+
+// link_samples.csv and link_events.csv under --out.
+void WriteLinkOutputs(const LinkOptions& o, const LinkPlan& plan, const TipPositions& tips,
+                      const std::vector<link::LinkSample>& samples,
+                      const std::vector<link::LinkEvent>& events, bool emulator) {
+  if (o.out.empty()) return;
+  if (plan.real) {
+    WriteRealSamples(o.out + "/link_samples.csv", samples, *plan.real);
+  } else {
+    WriteSamples(o.out + "/link_samples.csv", samples, tips);
+  }
+  WriteEvents(o.out + "/link_events.csv", events);
+  std::cout << "link: wrote " << o.out << "/link_samples.csv, link_events.csv"
+            << (emulator ? ", emulator_frames.csv" : "") << "\n";
+}
+
+int RunLink(const LinkOptions& o) {
+  if (!o.out.empty()) PrepareOutDir(o.out);
+  const LinkMode mode = CheckLinkOptions(o);
+  LinkPlan plan = BuildLinkPlan(o, mode);
+  LinkSession session;
+  session.Connect(plan.config);
+  std::signal(SIGINT, OnSignal);
+  std::signal(SIGTERM, OnSignal);
+  link::LinkSnapshot snap = session.Snapshot();
+  std::cout << "link: connected to " << snap.device << " (board " << snap.board_version << ", "
+            << snap.tables << ", " << o.rate << " Hz)\n";
+  CompletePlan(o, snap, &plan);
+  session.SetMode(mode);
+  const auto start = std::chrono::steady_clock::now();
+  const double run_until = StartLinkMode(o, mode, plan, &session);
+  std::cout << "link: " << o.mode << (o.faults.empty() ? "" : " with faults " + o.faults) << "\n";
+  std::vector<link::LinkSample> samples;
+  const double approach_s = RunLinkLoop(mode, plan, run_until, start, &session, &samples);
+  snap = session.Snapshot();
+  session.Disconnect();
+  std::vector<link::LinkEvent> events;
+  session.DrainEvents(&events);
+  PrintLinkStats(snap, samples, mode, approach_s);
+  const TipPositions tips = plan.real ? TipPositions{} : ComputeTips(samples);
+  if (plan.real) {
+    PrintRealGap(*plan.real, samples);
   } else if (mode != LinkMode::kMonitor) {
-    double sq[6] = {0}, mx[6] = {0}, sq_lag[6] = {0};
-    double sq_tip = 0.0, mx_tip = 0.0;
-    int n = 0;
-    for (std::size_t k = 1; k < samples.size(); ++k) {
-      const auto& s = samples[k];
-      const auto& p = samples[k - 1];
-      const bool use = mode == LinkMode::kExecute
-                           ? (s.execute_time_s >= 0.0 && p.execute_time_s >= 0.0)
-                           : (s.sent_motion && p.sent_motion);
-      if (!use || !s.measured_valid) continue;
-      ++n;
-      for (int j = 0; j < 6; ++j) {
-        const double e = s.q_desired[j] - s.q_measured[j];
-        const double e_lag = p.q_desired[j] - s.q_measured[j];
-        sq[j] += e * e;
-        sq_lag[j] += e_lag * e_lag;
-        mx[j] = std::max(mx[j], std::abs(e));
-      }
-      const double e_tip = (tips.desired[k] - tips.measured[k]).norm();
-      sq_tip += e_tip * e_tip;
-      mx_tip = std::max(mx_tip, e_tip);
-    }
-    if (n > 0) {
-      std::printf("tracking error over %d ticks (rad)   joint:", n);
-      for (int j = 1; j <= 6; ++j) std::printf("  %9d", j);
-      std::printf("\n  RMS q_d(t_k) - q_meas(k)           ");
-      for (int j = 0; j < 6; ++j) std::printf("  %9.2e", std::sqrt(sq[j] / n));
-      std::printf("\n  max |q_d(t_k) - q_meas(k)|         ");
-      for (int j = 0; j < 6; ++j) std::printf("  %9.2e", mx[j]);
-      std::printf("\n  RMS q_d(t_k-1) - q_meas(k) (lag)   ");
-      for (int j = 0; j < 6; ++j) std::printf("  %9.2e", std::sqrt(sq_lag[j] / n));
-      std::printf("\n  tip position |p_d - p_meas| (D-H model): RMS %.3f mm, max %.3f mm\n",
-                  1e3 * std::sqrt(sq_tip / n), 1e3 * mx_tip);
-    }
+    PrintTrackingError(samples, tips, mode);
   }
-  bool audit_ok = true;
-  if (link::BoardEmulator* emu = session.Emulator()) {
-    const link::EmulatorAudit a = emu->Audit();
-    audit_ok = a.ok();
-    std::printf(
-        "emulator audit: %zu frames, %zu motion commands, %zu outside limits, %zu faster than "
-        "the velocity limits, %zu jumps from the measured pose, %zu with servo off; max step "
-        "%.3f of the velocity limit\n",
-        a.frames, a.motion_commands, a.outside_limits, a.too_fast, a.jumps, a.while_servo_off,
-        a.max_speed_ratio);
-    if (!a.ok()) std::printf("emulator audit FAILED: %s\n", a.first_violation.c_str());
-    if (!o.out.empty() && !emu->WriteLogCsv(o.out + "/emulator_frames.csv"))
-      throw RunFailure("cannot write " + o.out + "/emulator_frames.csv");
-  }
-  if (!o.out.empty()) {
-    if (real) {
-      WriteRealSamples(o.out + "/link_samples.csv", samples, *real);
-    } else {
-      WriteSamples(o.out + "/link_samples.csv", samples, tips);
-    }
-    WriteEvents(o.out + "/link_events.csv", events);
-    std::cout << "link: wrote " << o.out << "/link_samples.csv, link_events.csv"
-              << (session.Emulator() ? ", emulator_frames.csv" : "") << "\n";
-  }
+  const bool audit_ok = AuditEmulator(o, &session);
+  WriteLinkOutputs(o, plan, tips, samples, events, session.Emulator() != nullptr);
   for (const auto& e : events) std::printf("  [%8.3f s] %s\n", e.time_s, e.text.c_str());
   if (g_interrupted) {
     std::cerr << "armlab link: interrupted; servo off sent\n";
