@@ -42,6 +42,167 @@ PlotSeries Series(const Session& s, const std::vector<double>& t, const ChannelR
   return p;
 }
 
+// metrics.json, with the run's status when it has one.
+std::string WriteMetricsJsonFile(const Session& s, const std::string& dir,
+                                 const std::string& status, const std::string& message) {
+  std::string text = MetricsJson(s);
+  if (!status.empty()) {
+    auto j = nlohmann::ordered_json::parse(text);
+    j["status"] = status;
+    if (!message.empty()) j["message"] = message;
+    text = j.dump(2) + "\n";
+  }
+  WriteTextFile(dir + "/metrics.json", text);
+  return dir + "/metrics.json";
+}
+
+// tracking.svg: the tip per axis and the joints, desired and actual.
+std::string WriteTrackingPlot(const Session& s, const std::vector<double>& t,
+                              const std::string& dir, const std::string& title) {
+  const int n = s.dof();
+  const char* axes[3] = {"x", "y", "z"};
+  std::vector<PlotPanel> panels;
+  for (int a = 0; a < 3; ++a) {
+    PlotPanel p;
+    p.title = std::string("Tip ") + axes[a] + ": desired and actual";
+    p.x_label = "time (s)";
+    p.y_label = std::string(axes[a]) + " (m)";
+    p.series.push_back(Series(s, t, {"p_d", a}, "desired", true));
+    p.series.push_back(Series(s, t, {"p", a}, "actual"));
+    panels.push_back(std::move(p));
+  }
+  PlotPanel pj;
+  pj.title = "Joints: desired (dashed) and actual";
+  pj.x_label = "time (s)";
+  pj.y_label = "q (rad)";
+  for (int j = 1; j <= n; ++j) {
+    pj.series.push_back(Series(s, t, {"q", j - 1}, "q" + std::to_string(j)));
+  }
+  panels.push_back(std::move(pj));
+  WriteSvg(dir + "/tracking.svg", "Tracking: " + title, panels);
+  return dir + "/tracking.svg";
+}
+
+// errors.svg: the Cartesian and the joint errors.
+std::string WriteErrorsPlot(const Session& s, const std::vector<double>& t, const std::string& dir,
+                            const std::string& title) {
+  const int n = s.dof();
+  const char* axes[3] = {"x", "y", "z"};
+  PlotPanel pc;
+  pc.title = "Cartesian tip error e = p_d - p";
+  pc.x_label = "time (s)";
+  pc.y_label = "error (mm)";
+  for (int a = 0; a < 3; ++a) {
+    pc.series.push_back(Series(s, t, {"e_p", a}, std::string("e_") + axes[a], false, 1e3));
+  }
+  PlotPanel pj;
+  pj.title = "Joint error e = q_d - q";
+  pj.x_label = "time (s)";
+  pj.y_label = "error (mrad)";
+  for (int j = 1; j <= n; ++j) {
+    pj.series.push_back(Series(s, t, {"e", j - 1}, "e" + std::to_string(j), false, 1e3));
+  }
+  WriteSvg(dir + "/errors.svg", "Errors: " + title, {pc, pj});
+  return dir + "/errors.svg";
+}
+
+// torques.svg: the joint torque commands.
+std::string WriteTorquesPlot(const Session& s, const std::vector<double>& t, const std::string& dir,
+                             const std::string& title) {
+  const int n = s.dof();
+  PlotPanel p;
+  p.title = "Joint torque commands";
+  p.x_label = "time (s)";
+  p.y_label = "tau (N m)";
+  for (int j = 1; j <= n; ++j) {
+    p.series.push_back(Series(s, t, {"tau", j - 1}, "tau" + std::to_string(j)));
+  }
+  WriteSvg(dir + "/torques.svg", "Torques: " + title, {p});
+  return dir + "/torques.svg";
+}
+
+// disturbance.svg: per joint the NDO estimate against the disturbance it estimates.
+std::string WriteDisturbancePlot(const Session& s, const std::vector<double>& t,
+                                 const std::string& dir, const std::string& title) {
+  const int n = s.dof();
+  std::vector<PlotPanel> panels;
+  for (int j = 1; j <= n; ++j) {
+    PlotPanel p;
+    const std::string js = std::to_string(j);
+    p.title = "Joint " + js +
+              ": NDO estimate rho_hat on the lumped disturbance it estimates; f(x) and f_hat";
+    p.x_label = "time (s)";
+    p.y_label = "N m";
+    p.series.push_back(Series(s, t, {"rho_lumped", j - 1}, "rho_lumped (true)"));
+    p.series.push_back(Series(s, t, {"rho_hat", j - 1}, "rho_hat", true));
+    p.series.push_back(Series(s, t, {"rho", j - 1}, "rho (plant only)"));
+    p.series.push_back(Series(s, t, {"f", j - 1}, "f (true)"));
+    p.series.push_back(Series(s, t, {"f_hat", j - 1}, "f_hat", true));
+    panels.push_back(std::move(p));
+  }
+  WriteSvg(dir + "/disturbance.svg", "Disturbance estimate vs truth: " + title, panels, 960, 200);
+  return dir + "/disturbance.svg";
+}
+
+// sliding.svg: the sliding variable and the RBF weight norms.
+std::string WriteSlidingPlot(const Session& s, const std::vector<double>& t, const std::string& dir,
+                             const std::string& title) {
+  const int n = s.dof();
+  PlotPanel pr;
+  pr.title = "Sliding variable r = e_dot + Lambda e";
+  pr.x_label = "time (s)";
+  pr.y_label = "r (rad/s)";
+  for (int j = 1; j <= n; ++j) {
+    pr.series.push_back(Series(s, t, {"r", j - 1}, "r" + std::to_string(j)));
+  }
+  PlotPanel pw;
+  pw.title = "RBF weight norms";
+  pw.x_label = "time (s)";
+  pw.y_label = "||W||";
+  const char* nets[4] = {"M", "C", "G", "F"};
+  for (int w = 0; w < 4; ++w) {
+    pw.series.push_back(Series(s, t, {"w_norm", w}, std::string("W_") + nets[w]));
+  }
+  WriteSvg(dir + "/sliding.svg", "Sliding variable and weights: " + title, {pr, pw});
+  return dir + "/sliding.svg";
+}
+
+// learning.svg: what the RBF networks learn (rbf_ndo only).
+std::string WriteLearningPlot(const Session& s, const std::string& dir, const std::string& title) {
+  const Learning& l = s.learning();
+  auto series = [](const std::vector<double>& x, const std::vector<double>& y,
+                   const std::string& label, bool dashed = false) {
+    PlotSeries p{label, x, y, dashed};
+    for (double& v : p.y) v = std::max(v, 1e-12);
+    return p;
+  };
+  PlotPanel pf;
+  pf.title = "Approximation error of f_hat (instantaneous; metrics.json: RMS per second)";
+  pf.x_label = "time (s)";
+  pf.y_label = "N m";
+  pf.log_y = true;
+  pf.series.push_back(series(l.t, l.f_err_nominal, "|f_hat - f_nominal|"));
+  pf.series.push_back(series(l.t, l.f_err, "|f_hat - f| (true, with friction)", true));
+  PlotPanel pm;
+  pm.title = "Networks against the nominal model";
+  pm.x_label = "time (s)";
+  pm.y_label = "norm";
+  pm.log_y = true;
+  pm.series.push_back(series(l.t, l.m_err, "|M_hat - M_n|_F"));
+  pm.series.push_back(series(l.t, l.c_err, "|C_hat - C_n|_F"));
+  pm.series.push_back(series(l.t, l.g_err, "|G_hat - G_n|"));
+  PlotPanel pw;
+  pw.title = "Weight norms";
+  pw.x_label = "time (s)";
+  pw.y_label = "||W||";
+  pw.series.push_back(series(l.t, l.w_M, "W_M"));
+  pw.series.push_back(series(l.t, l.w_C, "W_C"));
+  pw.series.push_back(series(l.t, l.w_G, "W_G"));
+  pw.series.push_back(series(l.t, l.w_F, "W_F"));
+  WriteSvg(dir + "/learning.svg", "What the RBF networks learn: " + title, {pf, pm, pw});
+  return dir + "/learning.svg";
+}
+
 }  // namespace
 
 const std::vector<std::string>& RunOutputNames() {
@@ -61,144 +222,17 @@ std::vector<std::string> WriteRunOutputs(const Session& s, const std::string& di
     s.WriteCsv(dir + "/log.csv");
     files.push_back(dir + "/log.csv");
   }
-  {
-    std::string text = MetricsJson(s);
-    if (!status.empty()) {
-      auto j = nlohmann::ordered_json::parse(text);
-      j["status"] = status;
-      if (!message.empty()) j["message"] = message;
-      text = j.dump(2) + "\n";
-    }
-    WriteTextFile(dir + "/metrics.json", text);
-    files.push_back(dir + "/metrics.json");
-  }
+  files.push_back(WriteMetricsJsonFile(s, dir, status, message));
   if (!plots) return files;
-  const int n = s.dof();
   const std::vector<double> t = LoggedTimes(s);
   const std::string title = s.scenario().name + " - " + s.controller_name();
-  const char* axes[3] = {"x", "y", "z"};
-  {
-    std::vector<PlotPanel> panels;
-    for (int a = 0; a < 3; ++a) {
-      PlotPanel p;
-      p.title = std::string("Tip ") + axes[a] + ": desired and actual";
-      p.x_label = "time (s)";
-      p.y_label = std::string(axes[a]) + " (m)";
-      p.series.push_back(Series(s, t, {"p_d", a}, "desired", true));
-      p.series.push_back(Series(s, t, {"p", a}, "actual"));
-      panels.push_back(std::move(p));
-    }
-    PlotPanel pj;
-    pj.title = "Joints: desired (dashed) and actual";
-    pj.x_label = "time (s)";
-    pj.y_label = "q (rad)";
-    for (int j = 1; j <= n; ++j) {
-      pj.series.push_back(Series(s, t, {"q", j - 1}, "q" + std::to_string(j)));
-    }
-    panels.push_back(std::move(pj));
-    WriteSvg(dir + "/tracking.svg", "Tracking: " + title, panels);
-    files.push_back(dir + "/tracking.svg");
-  }
-  {
-    PlotPanel pc;
-    pc.title = "Cartesian tip error e = p_d - p";
-    pc.x_label = "time (s)";
-    pc.y_label = "error (mm)";
-    for (int a = 0; a < 3; ++a) {
-      pc.series.push_back(Series(s, t, {"e_p", a}, std::string("e_") + axes[a], false, 1e3));
-    }
-    PlotPanel pj;
-    pj.title = "Joint error e = q_d - q";
-    pj.x_label = "time (s)";
-    pj.y_label = "error (mrad)";
-    for (int j = 1; j <= n; ++j) {
-      pj.series.push_back(Series(s, t, {"e", j - 1}, "e" + std::to_string(j), false, 1e3));
-    }
-    WriteSvg(dir + "/errors.svg", "Errors: " + title, {pc, pj});
-    files.push_back(dir + "/errors.svg");
-  }
-  {
-    PlotPanel p;
-    p.title = "Joint torque commands";
-    p.x_label = "time (s)";
-    p.y_label = "tau (N m)";
-    for (int j = 1; j <= n; ++j) {
-      p.series.push_back(Series(s, t, {"tau", j - 1}, "tau" + std::to_string(j)));
-    }
-    WriteSvg(dir + "/torques.svg", "Torques: " + title, {p});
-    files.push_back(dir + "/torques.svg");
-  }
-  {
-    std::vector<PlotPanel> panels;
-    for (int j = 1; j <= n; ++j) {
-      PlotPanel p;
-      const std::string js = std::to_string(j);
-      p.title = "Joint " + js +
-                ": NDO estimate rho_hat on the lumped disturbance it estimates; f(x) and f_hat";
-      p.x_label = "time (s)";
-      p.y_label = "N m";
-      p.series.push_back(Series(s, t, {"rho_lumped", j - 1}, "rho_lumped (true)"));
-      p.series.push_back(Series(s, t, {"rho_hat", j - 1}, "rho_hat", true));
-      p.series.push_back(Series(s, t, {"rho", j - 1}, "rho (plant only)"));
-      p.series.push_back(Series(s, t, {"f", j - 1}, "f (true)"));
-      p.series.push_back(Series(s, t, {"f_hat", j - 1}, "f_hat", true));
-      panels.push_back(std::move(p));
-    }
-    WriteSvg(dir + "/disturbance.svg", "Disturbance estimate vs truth: " + title, panels, 960, 200);
-    files.push_back(dir + "/disturbance.svg");
-  }
-  {
-    PlotPanel pr;
-    pr.title = "Sliding variable r = e_dot + Lambda e";
-    pr.x_label = "time (s)";
-    pr.y_label = "r (rad/s)";
-    for (int j = 1; j <= n; ++j) {
-      pr.series.push_back(Series(s, t, {"r", j - 1}, "r" + std::to_string(j)));
-    }
-    PlotPanel pw;
-    pw.title = "RBF weight norms";
-    pw.x_label = "time (s)";
-    pw.y_label = "||W||";
-    const char* nets[4] = {"M", "C", "G", "F"};
-    for (int w = 0; w < 4; ++w) {
-      pw.series.push_back(Series(s, t, {"w_norm", w}, std::string("W_") + nets[w]));
-    }
-    WriteSvg(dir + "/sliding.svg", "Sliding variable and weights: " + title, {pr, pw});
-    files.push_back(dir + "/sliding.svg");
-  }
+  files.push_back(WriteTrackingPlot(s, t, dir, title));
+  files.push_back(WriteErrorsPlot(s, t, dir, title));
+  files.push_back(WriteTorquesPlot(s, t, dir, title));
+  files.push_back(WriteDisturbancePlot(s, t, dir, title));
+  files.push_back(WriteSlidingPlot(s, t, dir, title));
   if (!s.learning().t.empty() && s.controller_name() == "rbf_ndo") {
-    const Learning& l = s.learning();
-    auto series = [](const std::vector<double>& x, const std::vector<double>& y,
-                     const std::string& label, bool dashed = false) {
-      PlotSeries p{label, x, y, dashed};
-      for (double& v : p.y) v = std::max(v, 1e-12);
-      return p;
-    };
-    PlotPanel pf;
-    pf.title = "Approximation error of f_hat (instantaneous; metrics.json: RMS per second)";
-    pf.x_label = "time (s)";
-    pf.y_label = "N m";
-    pf.log_y = true;
-    pf.series.push_back(series(l.t, l.f_err_nominal, "|f_hat - f_nominal|"));
-    pf.series.push_back(series(l.t, l.f_err, "|f_hat - f| (true, with friction)", true));
-    PlotPanel pm;
-    pm.title = "Networks against the nominal model";
-    pm.x_label = "time (s)";
-    pm.y_label = "norm";
-    pm.log_y = true;
-    pm.series.push_back(series(l.t, l.m_err, "|M_hat - M_n|_F"));
-    pm.series.push_back(series(l.t, l.c_err, "|C_hat - C_n|_F"));
-    pm.series.push_back(series(l.t, l.g_err, "|G_hat - G_n|"));
-    PlotPanel pw;
-    pw.title = "Weight norms";
-    pw.x_label = "time (s)";
-    pw.y_label = "||W||";
-    pw.series.push_back(series(l.t, l.w_M, "W_M"));
-    pw.series.push_back(series(l.t, l.w_C, "W_C"));
-    pw.series.push_back(series(l.t, l.w_G, "W_G"));
-    pw.series.push_back(series(l.t, l.w_F, "W_F"));
-    WriteSvg(dir + "/learning.svg", "What the RBF networks learn: " + title, {pf, pm, pw});
-    files.push_back(dir + "/learning.svg");
+    files.push_back(WriteLearningPlot(s, dir, title));
   }
   return files;
 }
