@@ -399,18 +399,12 @@ ArmModel LoadScenarioModel(const Scenario& scenario) {
   return model;
 }
 
-Scenario ParseScenario(const std::string& json_text, const std::string& file,
-                       const std::string& base_dir, const std::vector<std::string>& overrides) {
-  json doc = ParseJson(json_text, Cut(file, 300));
-  for (const auto& item : overrides) ApplyOverride(doc, file, item);
+namespace {
 
-  Scenario s;
-  s.path = file;
-  Reader top(file, 0);
-  top.Object(doc, "",
-             {"name", "description", "urdf", "base", "tip", "gravity", "duration_s", "trajectory",
-              "rates", "disturbances", "model_uncertainty", "initial_offset_rad", "controller",
-              "ik", "divergence", "expect"});
+// name, description, urdf (checked to exist), base, tip; returns the arm's dof, which decides
+// the size of the per-joint fields.
+int ReadArm(const Reader& top, const json& doc, const std::string& file,
+            const std::string& base_dir, Scenario& s) {
   s.name = fs::path(file).stem().string();
   if (doc.contains("name")) s.name = top.String(doc["name"], "name");
   if (doc.contains("description")) s.description = top.String(doc["description"], "description");
@@ -441,14 +435,11 @@ Scenario ParseScenario(const std::string& json_text, const std::string& file,
                                           : "urdf";
     top.Fail(field, e.what());
   }
-  Reader rd(file, dof);
-  s.ik.respect_limits = fs::path(s.urdf) != fs::path(DefaultUrdf()).lexically_normal();
+  return dof;
+}
 
-  if (doc.contains("gravity"))
-    s.gravity = rd.String(doc["gravity"], "gravity", {"urdf", "derived", "-z0"});
-  if (doc.contains("duration_s"))
-    s.duration_s = rd.Number(doc["duration_s"], "duration_s", 0.0, 3600.0, true);
-  if (doc.contains("trajectory")) ReadTrajectory(rd, doc["trajectory"], s.trajectory);
+// rates, then the check that duration_s holds at least one control period.
+void ReadRates(const Reader& rd, const json& doc, Scenario& s) {
   if (doc.contains("rates")) {
     const json& r = doc["rates"];
     rd.Object(r, "rates", {"control_hz", "substeps", "integrator"});
@@ -466,17 +457,9 @@ Scenario ParseScenario(const std::string& json_text, const std::string& file,
        << 1.0 / s.rates.control_hz << " s at rates.control_hz = " << s.rates.control_hz << ")";
     rd.Fail("duration_s", os.str());
   }
-  Disturbances& d = s.disturbances;
-  d.coulomb_Nm = d.viscous_Nms = d.tau_amp_Nm = d.tau_phase_rad = Eigen::VectorXd::Zero(dof);
-  d.tau_freq_rad_s = Eigen::VectorXd::Ones(dof);
-  if (doc.contains("disturbances")) ReadDisturbances(rd, doc["disturbances"], d);
-  if (doc.contains("model_uncertainty")) {
-    s.model_uncertainty = rd.Number(doc["model_uncertainty"], "model_uncertainty", -0.9, 10.0);
-  }
-  s.initial_offset_rad = Eigen::VectorXd::Zero(dof);
-  if (doc.contains("initial_offset_rad")) {
-    s.initial_offset_rad = rd.PerJoint(doc["initial_offset_rad"], "initial_offset_rad", -10, 10);
-  }
+}
+
+void ReadController(const Reader& rd, const json& doc, Scenario& s) {
   if (doc.contains("controller")) {
     const json& c = doc["controller"];
     rd.Object(c, "controller", {"name", "gain_set", "gains"});
@@ -498,6 +481,9 @@ Scenario ParseScenario(const std::string& json_text, const std::string& file,
       }
     }
   }
+}
+
+void ReadIk(const Reader& rd, const json& doc, Scenario& s) {
   if (doc.contains("ik")) {
     const json& c = doc["ik"];
     rd.Object(c, "ik", {"respect_limits", "null_space", "null_space_weight", "rest_q_rad"});
@@ -510,6 +496,9 @@ Scenario ParseScenario(const std::string& json_text, const std::string& file,
     if (c.contains("rest_q_rad"))
       s.ik.rest_q_rad = rd.PerJoint(c["rest_q_rad"], "ik.rest_q_rad", -100, 100);
   }
+}
+
+void ReadDivergence(const Reader& rd, const json& doc, Scenario& s) {
   if (doc.contains("divergence")) {
     const json& c = doc["divergence"];
     rd.Object(c, "divergence", {"max_torque_Nm", "max_speed_rad_s"});
@@ -519,6 +508,10 @@ Scenario ParseScenario(const std::string& json_text, const std::string& file,
       s.max_speed_rad_s =
           rd.Number(c["max_speed_rad_s"], "divergence.max_speed_rad_s", 0, 1e12, true);
   }
+}
+
+// expect: <metric>_max / <metric>_min bounds on the metrics.
+void ReadExpect(const Reader& rd, const json& doc, Scenario& s) {
   if (doc.contains("expect")) {
     const json& e = doc["expect"];
     if (!e.is_object()) rd.Fail("expect", "expected an object such as {\"mse_x_max\": 5e-5}");
@@ -542,6 +535,47 @@ Scenario ParseScenario(const std::string& json_text, const std::string& file,
       s.expect.push_back(x);
     }
   }
+}
+
+}  // namespace
+
+Scenario ParseScenario(const std::string& json_text, const std::string& file,
+                       const std::string& base_dir, const std::vector<std::string>& overrides) {
+  json doc = ParseJson(json_text, Cut(file, 300));
+  for (const auto& item : overrides) ApplyOverride(doc, file, item);
+
+  Scenario s;
+  s.path = file;
+  Reader top(file, 0);
+  top.Object(doc, "",
+             {"name", "description", "urdf", "base", "tip", "gravity", "duration_s", "trajectory",
+              "rates", "disturbances", "model_uncertainty", "initial_offset_rad", "controller",
+              "ik", "divergence", "expect"});
+  const int dof = ReadArm(top, doc, file, base_dir, s);
+  Reader rd(file, dof);
+  s.ik.respect_limits = fs::path(s.urdf) != fs::path(DefaultUrdf()).lexically_normal();
+
+  if (doc.contains("gravity"))
+    s.gravity = rd.String(doc["gravity"], "gravity", {"urdf", "derived", "-z0"});
+  if (doc.contains("duration_s"))
+    s.duration_s = rd.Number(doc["duration_s"], "duration_s", 0.0, 3600.0, true);
+  if (doc.contains("trajectory")) ReadTrajectory(rd, doc["trajectory"], s.trajectory);
+  ReadRates(rd, doc, s);
+  Disturbances& d = s.disturbances;
+  d.coulomb_Nm = d.viscous_Nms = d.tau_amp_Nm = d.tau_phase_rad = Eigen::VectorXd::Zero(dof);
+  d.tau_freq_rad_s = Eigen::VectorXd::Ones(dof);
+  if (doc.contains("disturbances")) ReadDisturbances(rd, doc["disturbances"], d);
+  if (doc.contains("model_uncertainty")) {
+    s.model_uncertainty = rd.Number(doc["model_uncertainty"], "model_uncertainty", -0.9, 10.0);
+  }
+  s.initial_offset_rad = Eigen::VectorXd::Zero(dof);
+  if (doc.contains("initial_offset_rad")) {
+    s.initial_offset_rad = rd.PerJoint(doc["initial_offset_rad"], "initial_offset_rad", -10, 10);
+  }
+  ReadController(rd, doc, s);
+  ReadIk(rd, doc, s);
+  ReadDivergence(rd, doc, s);
+  ReadExpect(rd, doc, s);
   return s;
 }
 
