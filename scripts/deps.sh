@@ -12,7 +12,7 @@ PKGS=(
   liborocos-kdl-dev
   libnlopt-cxx-dev
   slurm-wlm munge
-  clang-format ccache
+  clang-format ccache universal-ctags
   clang libclang-rt-14-dev
   xvfb xauth xdotool x11-utils x11-xkb-utils xkb-data xfonts-base imagemagick mesa-utils
   libgl1-mesa-dri fonts-dejavu-core optipng

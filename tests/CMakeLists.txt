@@ -22,6 +22,16 @@ add_test(NAME layer_rules_catches_a_forbidden_include
 set_tests_properties(layer_rules layer_rules_catches_a_forbidden_include PROPERTIES LABELS
                      "rules;unit")
 
+# No function over 120 lines (issue 23) outside the shrinking list tests/rules/long_functions.txt,
+# measured by universal-ctags, and the check itself shown failing on a long function.
+add_test(NAME function_length COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/rules/function_length.sh
+                                      ${ARMLAB_SOURCE_DIR})
+add_test(NAME function_length_catches_a_long_function
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/rules/function_length_test.sh
+                 ${ARMLAB_SOURCE_DIR})
+set_tests_properties(function_length function_length_catches_a_long_function PROPERTIES LABELS
+                     "rules;unit")
+
 # Every test carries `unit` or `slow` (check_labels.cmake); `ctest -L unit -j2` is the fast set.
 add_test(NAME ctest_labels COMMAND ${CMAKE_COMMAND} -DCTEST=${CMAKE_CTEST_COMMAND}
                                    -DDIR=${CMAKE_BINARY_DIR} -P
