@@ -46,6 +46,7 @@ Registrar reg([](CLI::App& root) {
                       "comma-separated list of name or name:gain_set (default: rbf_ndo, smc_ndo, "
                       "smc_sign, pd_ndo, fa_smc, ctc and rbf_ndo:paper)");
   sub->add_option("--set", o->sets, "override a scenario field, key.path=value")->take_all();
+  AddMaxWorkOption(sub, &o->sets);
   AddScenarioChainOptions(sub, &o->chain);
   sub->add_option("--out", o->out, "output directory")->required();
   sub->add_flag("--csv", o->csv, "also write each controller's log.csv");

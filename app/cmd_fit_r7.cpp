@@ -56,7 +56,9 @@ Registrar reg([](CLI::App& root) {
   sub->add_option("--restarts", o->restarts, "random restarts per sign pattern")
       ->default_val(8)
       ->check(CLI::Range(1, 10000));
-  sub->add_option("--seed", o->seed, "random seed")->default_val(1);
+  sub->add_option("--seed", o->seed, "random seed")
+      ->default_val(1)
+      ->check(WholeNumber(0, UINT32_MAX));
   sub->callback([o] { SetExitCode(RunFit(*o)); });
 });
 

@@ -16,6 +16,7 @@
 #include "app/command.h"
 #include "control/ik.h"
 #include "engine/model/dynamics.h"
+#include "engine/model/input_file.h"
 #include "engine/model/model.h"
 #include "engine/model/pose_csv.h"
 
@@ -30,13 +31,11 @@ struct IkArgs {
   int max_iterations = -1;
   int restarts = -1;
   double tol_pos = 1e-9, tol_rot = 1e-8;
+  double max_work = 1e9;  // joint-iterations (rows x attempts x iterations x joints)
 };
 
 std::vector<Eigen::Isometry3d> ReadTargets(const std::string& path) {
-  std::error_code ec;
-  if (std::filesystem::is_directory(path, ec)) throw InputError(path + ": is a directory");
-  std::ifstream in(path);
-  if (!in) throw InputError(path + ": cannot open the targets file");
+  std::istringstream in(ReadInputFile(path, kPoseCsvFile));
   return ReadPoseCsv(in, path);
 }
 
@@ -89,6 +88,21 @@ void RunIk(const IkArgs& a) {
     }
   } else {
     targets = ReadTargets(a.targets);
+  }
+  // The work bound, before any solve: the worst case, every row through every attempt.
+  {
+    const double attempts = 1.0 + std::max(opt.restarts, a.warm ? cold.restarts : opt.restarts);
+    const double work = static_cast<double>(targets.size()) * attempts * opt.max_iterations * n;
+    if (work > a.max_work) {
+      std::ostringstream os;
+      os << "ik: " << targets.size() << " target rows x " << attempts
+         << " attempts (1 + --restarts) x " << opt.max_iterations << " --max-iterations x " << n
+         << " joints = " << work << " joint-iterations at worst, more than --max-work "
+         << a.max_work
+         << " (about 60 ns each); give fewer rows, fewer restarts or iterations, or raise "
+            "--max-work";
+      throw InputError(os.str());
+    }
   }
   if (!a.write_targets.empty()) {
     std::ofstream t(a.write_targets);
@@ -174,7 +188,8 @@ const Registrar kRegistrar([](CLI::App& root) {
                 "uniform joint vectors within the limits)")
       ->check(CLI::Range(1, 1000000));
   c->add_option("--seed", args->seed, "RNG seed of --random and of the restarts")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(WholeNumber(0, UINT32_MAX));
   c->add_option("--write-targets", args->write_targets, "write the targets used to this CSV");
   c->add_option("--out", args->out, "solutions CSV: q1..qN, status, iterations, errors, time");
   c->add_option("--solver", args->solver,
@@ -191,6 +206,11 @@ const Registrar kRegistrar([](CLI::App& root) {
   c->add_option("--restarts", args->restarts,
                 "random restarts after a failed attempt (default 30 cold, 0 warm)")
       ->check(CLI::Range(0, 10000));
+  c->add_option("--max-work", args->max_work,
+                "work bound in joint-iterations: rows x (1 + restarts) x max-iterations x "
+                "joints at most this (checked before solving)")
+      ->capture_default_str()
+      ->check(FiniteIn(1.0, 1e15, false));
   c->add_option("--tol-pos", args->tol_pos, "success: position error (m)")
       ->capture_default_str()
       ->check(FiniteIn(1e-15, 1.0, false));

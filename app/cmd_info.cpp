@@ -66,7 +66,16 @@ int RunInfo(const InfoOptions& o) {
   Eigen::IOFormat fmt(6, 0, " ", "\n", "  ", "");
   std::cout << "tip at q = 0: position (" << tip.translation().transpose() << ") m\n";
   std::cout << std::scientific << std::setprecision(4);
-  std::cout << "M(0) [kg m^2]:\n" << MassMatrix(model, data, q).format(fmt) << "\n";
+  // The whole matrix up to 12 joints; a long chain's n x n numbers (25 M for 5000 joints) would
+  // be the command's whole time: its diagonal then.
+  const Eigen::MatrixXd M = MassMatrix(model, data, q);
+  if (model.dof() <= 12) {
+    std::cout << "M(0) [kg m^2]:\n" << M.format(fmt) << "\n";
+  } else {
+    std::cout << "M(0) [kg m^2], " << model.dof() << " x " << model.dof()
+              << ", its diagonal (the whole matrix is printed up to 12 joints):\n"
+              << M.diagonal().transpose().format(fmt) << "\n";
+  }
   std::cout << "G(0) [N m]:\n" << GravityTorques(model, data, q).transpose().format(fmt) << "\n";
   return 0;
 }

@@ -69,6 +69,7 @@ Registrar reg([](CLI::App& root) {
   sub->add_option("--scenario", o->scenario, "scenario JSON instead of the lesson's own");
   sub->add_option("--set", o->sets, "override a scenario field for both runs, key.path=value")
       ->take_all();
+  AddMaxWorkOption(sub, &o->sets);
   sub->callback([o] { SetExitCode(Lesson(*o)); });
 });
 

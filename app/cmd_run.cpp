@@ -113,6 +113,7 @@ Registrar reg([](CLI::App& root) {
                   "--set gains.lambda=20 --set disturbances.friction.coulomb_Nm=0")
       ->take_all();
   AddScenarioChainOptions(sub, &o->chain);
+  AddMaxWorkOption(sub, &o->chain);
   sub->add_option("--gains", o->gains_file,
                   "gain-set file (the GUI's Save gains, armlab tune): its controller and gains");
   sub->add_option("--out", o->out,

@@ -20,6 +20,7 @@
 
 #include "app/command.h"
 #include "engine/model/dynamics.h"
+#include "engine/model/input_file.h"
 #include "engine/model/model.h"
 #include "engine/model/r7_mapping.h"
 #include "engine/plant/bullet_plant.h"
@@ -171,8 +172,7 @@ class Profile {
   }
 
   void ReadFile(const std::string& path, const std::string& what, Term& t) {
-    std::ifstream in(path);
-    if (!in) throw InputError(what + ": cannot open " + path);
+    std::istringstream in(ReadInputFile(path, kTorqueCsvFile));
     std::string line;
     int line_no = 0;
     while (std::getline(in, line)) {

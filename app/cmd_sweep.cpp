@@ -17,12 +17,14 @@
 #include <iostream>
 #include <memory>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <set>
 #include <sstream>
 #include <thread>
 
 #include "app/command.h"
 #include "app/study_runner.h"
+#include "engine/model/input_file.h"
 #include "engine/sim/scenario.h"
 #include "engine/sim/study.h"
 
@@ -95,12 +97,12 @@ struct Study {
 
 Study ReadStudy(const std::string& dir) {
   const std::string path = dir + "/study.json";
-  std::ifstream in(path);
-  if (!in) throw InputError(path + ": cannot open (is " + dir + " a study folder?)");
+  std::optional<std::string> text = ReadInputFileIfExists(path, kStudyFile);
+  if (!text) throw InputError(path + ": cannot open (is " + dir + " a study folder?)");
   Study s;
   s.dir = fs::absolute(dir).string();
   try {
-    const json j = json::parse(in);
+    const json j = json::parse(*text);
     s.spec = sim::StudySpec::FromJson(j.at("spec"), path);
     s.exe = j.at("exe").get<std::string>();
     s.csv = j.at("csv").get<bool>();
@@ -467,8 +469,9 @@ Registrar reg([](CLI::App& root) {
   sub->add_option("--samples", o->n_samples,
                   "draws per grid cell (each its own run seed from --seed and the draw index)")
       ->check(CLI::Range(0L, 10'000'000L));
-  sub->add_option("--seed", o->seed, "study seed (default 1)");
+  sub->add_option("--seed", o->seed, "study seed (default 1)")->check(WholeNumber(0, UINT64_MAX));
   sub->add_option("--set", o->sets, "fixed override for every point, key.path=value")->take_all();
+  AddMaxWorkOption(sub, &o->sets);
   sub->add_option("--gains", o->gains_file,
                   "gain-set file (the GUI's Save gains / armlab tune): its controller and gains "
                   "for every point");
@@ -476,7 +479,8 @@ Registrar reg([](CLI::App& root) {
       ->check(CLI::Range(1, 4096));
   sub->add_option("--out", o->out, "study folder");
   sub->add_option("--max-points", o->max_points,
-                  "refuse larger studies without --yes (default 5000; 10 million at most)");
+                  "refuse larger studies without --yes (default 5000; 10 million at most)")
+      ->check(WholeNumber(1, 10'000'000));
   sub->add_flag("--yes", o->yes, "run a study larger than --max-points");
   sub->add_flag("--resume", o->resume,
                 "finish the study in --out: complete points are kept, the others (re)run");

@@ -302,6 +302,7 @@ Registrar reg([](CLI::App& root) {
   sub->add_option("--gains", o->gains_file,
                   "gain-set file to start from (its controller and gains)");
   sub->add_option("--set", o->sets, "override a scenario field, key.path=value")->take_all();
+  AddMaxWorkOption(sub, &o->sets);
   sub->add_option("--robust", o->robust,
                   "N: objective = 90th percentile over N sampled disturbances (0: the scenario "
                   "as it is)")
@@ -310,7 +311,8 @@ Registrar reg([](CLI::App& root) {
                   "NAME=DIST of the --robust draws, as in `sweep --sample` (default "
                   "model_uncertainty=uniform:0:1 and force=uniform:0:20)")
       ->take_all();
-  sub->add_option("--seed", o->seed, "seed of the --robust draws (default 1)");
+  sub->add_option("--seed", o->seed, "seed of the --robust draws (default 1)")
+      ->check(WholeNumber(0, UINT64_MAX));
   sub->add_option("--budget", o->budget, "objective evaluations (default 60)")
       ->check(CLI::Range(1, 100000));
   sub->add_option("--algo", o->algo,

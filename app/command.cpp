@@ -86,6 +86,30 @@ CLI::Validator FiniteIn(double lo, double hi, bool lo_open) {
       want);
 }
 
+CLI::Validator WholeNumber(std::uint64_t lo, std::uint64_t hi) {
+  const std::string want =
+      "a whole number from " + std::to_string(lo) + " to " + std::to_string(hi);
+  return CLI::Validator(
+      [lo, hi, want](std::string& text) -> std::string {
+        const std::string shown = text.size() > 40 ? text.substr(0, 40) + "..." : text;
+        if (text.empty() || text.find_first_not_of("0123456789") != std::string::npos)
+          return "`" + shown + "` is not " + want;
+        errno = 0;
+        const unsigned long long v = std::strtoull(text.c_str(), nullptr, 10);
+        if (errno == ERANGE || v < lo || v > hi) return "`" + shown + "` is not " + want;
+        return std::string();
+      },
+      want);
+}
+
+void AddMaxWorkOption(CLI::App* sub, std::vector<std::string>* sets) {
+  sub->add_option_function<std::string>(
+         "--max-work", [sets](const std::string& v) { sets->push_back("max_work=" + v); },
+         "work bound of a run in joint-steps (duration x control rate x substeps x joints; "
+         "default 1e8, about 200 s of CPU); a run beyond it is refused before it starts")
+      ->check(FiniteIn(1.0, 1e15, false));
+}
+
 void AddScenarioChainOptions(CLI::App* sub, std::vector<std::string>* sets) {
   sub->add_option_function<std::string>(
       "--urdf",

@@ -6,6 +6,7 @@
 #pragma once
 
 #include <CLI/CLI.hpp>
+#include <cstdint>
 #include <functional>
 #include <stdexcept>
 #include <string>
@@ -44,6 +45,13 @@ void CheckWritten(std::ostream& out, const std::string& path);
 // absurd values (CLI11's Range lets nan and inf through) with a message CLI11 prefixes with the
 // option's name (exit 2). The range shows in --help.
 CLI::Validator FiniteIn(double lo, double hi, bool lo_open);
+// A CLI11 check for a whole number in [lo, hi] written as decimal digits only: "-1" (which
+// CLI11 reads as 2^64 - 1 into an unsigned), "18446744073709551616" (beyond 64 bits), "1e3",
+// "+1" and "0x10" are refused, naming the range (exit 2).
+CLI::Validator WholeNumber(std::uint64_t lo, std::uint64_t hi);
+// --max-work N for subcommands that load a scenario: the work bound of each run (scenario.h
+// CheckWorkBound), pushed as --set max_work=N.
+void AddMaxWorkOption(CLI::App* sub, std::vector<std::string>* sets);
 // The same three options for subcommands that load a scenario: each given one overrides the
 // scenario's urdf / base / tip field (as --set urdf=... would; the path made absolute first).
 void AddScenarioChainOptions(CLI::App* sub, std::vector<std::string>* sets);

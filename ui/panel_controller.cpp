@@ -7,6 +7,7 @@
 #include <fstream>
 #include <nlohmann/json.hpp>
 
+#include "engine/model/input_file.h"
 #include "ui/lab_ui.h"
 #include "ui/panels.h"
 
@@ -372,13 +373,8 @@ bool LabUi::SaveGainSet(const std::string& path, std::string* msg) const {
 }
 
 bool LabUi::LoadGainSet(const std::string& path, std::string* msg) {
-  std::ifstream f(path);
-  if (!f) {
-    *msg = "cannot read " + path;
-    return false;
-  }
   try {
-    const nlohmann::json j = nlohmann::json::parse(f);
+    const nlohmann::json j = nlohmann::json::parse(ReadInputFile(path, kGainSetFile));
     const auto& names = scene_info_.controller_names;
     const std::string want = j.at("controller").get<std::string>();
     const auto it = std::find(names.begin(), names.end(), want);

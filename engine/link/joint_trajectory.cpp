@@ -8,6 +8,7 @@
 #include <sstream>
 
 #include "engine/link/real_limits.h"
+#include "engine/model/input_file.h"
 #include "engine/model/r7_mapping.h"
 
 namespace armlab::link {
@@ -16,8 +17,7 @@ constexpr double kPi = 3.14159265358979323846;
 }
 
 JointTrajectory JointTrajectory::LoadCsv(const std::string& path) {
-  std::ifstream in(path);
-  if (!in) throw LinkError("trajectory " + path + ": cannot open the file");
+  std::istringstream in(ReadInputFile(path, kTrajectoryCsvFile));
   JointTrajectory tr;
   std::string line;
   int line_no = 0;

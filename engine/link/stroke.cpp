@@ -7,6 +7,7 @@
 #include <sstream>
 
 #include "engine/link/link_error.h"
+#include "engine/model/input_file.h"
 
 namespace armlab::link {
 namespace {
@@ -51,8 +52,7 @@ double Interp(const std::vector<double>& xs, const std::vector<double>& ys, doub
 }  // namespace
 
 StrokeTable StrokeTable::Load(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw LinkError("stroke table " + path + ": cannot open the file");
+  std::istringstream in(ReadInputFile(path, InputKind{"stroke table", 16 * kMiB}));
   std::vector<double> a, s;
   std::string line;
   int line_no = 0;

@@ -6,6 +6,8 @@ add_library(armlab_model
   r7_mapping.cpp
   r7_fit.cpp
   pose_csv.cpp
+  input_file.cpp
+  urdf_checks.cpp
 )
 target_include_directories(armlab_model PUBLIC ${ARMLAB_SOURCE_DIR})
 target_link_libraries(armlab_model PUBLIC Eigen3::Eigen PRIVATE PkgConfig::URDFDOM PkgConfig::TINYXML)

@@ -36,6 +36,7 @@ std::vector<Eigen::Isometry3d> ReadPoseCsv(std::istream& in, const std::string& 
   std::string line;
   int line_no = 0;
   bool first_data = true;
+  int order[7] = {0, 1, 2, 3, 4, 5, 6};  // order[f]: the column of field f (by the header)
   auto fail = [&](const std::string& what) {
     throw ModelError(name + ": line " + std::to_string(line_no) + ": " + what);
   };
@@ -54,19 +55,43 @@ std::vector<Eigen::Isometry3d> ReadPoseCsv(std::istream& in, const std::string& 
       first_data = false;
       bool header = true;
       for (const auto& c : cells) header = header && IsWord(c);
-      if (header) continue;  // x,y,z,qw,qx,qy,qz
+      if (header) {  // the columns by name, in any order: every name once, no other
+        if (cells.size() != 7) {
+          fail("the header has " + std::to_string(cells.size()) +
+               " columns, expected the 7 names x,y,z,qw,qx,qy,qz (in any order)");
+        }
+        bool seen[7] = {};
+        for (size_t c = 0; c < 7; ++c) {
+          int f = 0;
+          while (f < 7 && cells[c] != kFields[f]) ++f;
+          if (f == 7) {
+            fail("column " + std::to_string(c + 1) + " of the header: '" + Cut(cells[c]) +
+                 "' is not one of x,y,z,qw,qx,qy,qz");
+          }
+          if (seen[f]) fail("the header names '" + cells[c] + "' twice");
+          seen[f] = true;
+          order[f] = static_cast<int>(c);
+        }
+        continue;
+      }
     }
     if (cells.size() != 7) {
       fail("expected 7 columns (x,y,z,qw,qx,qy,qz), found " + std::to_string(cells.size()));
     }
     double v[7];
-    for (size_t c = 0; c < 7; ++c) {
+    for (size_t f = 0; f < 7; ++f) {
+      const size_t c = static_cast<size_t>(order[f]);
       const char* s = cells[c].c_str();
       char* end = nullptr;
-      v[c] = std::strtod(s, &end);
-      if (end == s || *end != '\0' || !std::isfinite(v[c]) || std::abs(v[c]) > 1e6) {
-        fail("column " + std::to_string(c + 1) + " (" + kFields[c] +
-             "): expected a finite number within 1e6, found '" + Cut(cells[c]) + "'");
+      v[f] = std::strtod(s, &end);
+      // The whole cell (a NUL inside stops strtod, not the cell).
+      if (end == s || end != s + cells[c].size() || !std::isfinite(v[f]) || std::abs(v[f]) > 1e6) {
+        const bool nul = cells[c].find('\0') != std::string::npos;
+        std::string shown = Cut(cells[c]);
+        for (char& ch : shown) ch = ch == '\0' ? '?' : ch;
+        fail("column " + std::to_string(c + 1) + " (" + kFields[f] +
+             "): expected a finite number within 1e6, found '" + shown + "'" +
+             (nul ? " (with a NUL byte)" : ""));
       }
     }
     Eigen::Quaterniond quat(v[3], v[4], v[5], v[6]);

@@ -16,7 +16,9 @@
 #include <unordered_map>
 #include <unordered_set>
 
+#include "engine/model/input_file.h"
 #include "engine/model/model.h"
+#include "engine/model/urdf_checks.h"
 
 namespace armlab {
 namespace {
@@ -296,9 +298,20 @@ struct Loader {
           }
           joint.axis = (axis / big).normalized();
           if (j.limits) {
-            joint.limits.velocity =
-                j.limits->velocity > 0 ? j.limits->velocity : joint.limits.velocity;
-            joint.limits.effort = j.limits->effort > 0 ? j.limits->effort : joint.limits.effort;
+            // 0 or less is not "unlimited" (the simulation would take it so): refused.
+            for (const auto& [attr, v] :
+                 {std::pair<const char*, double>{"velocity", j.limits->velocity},
+                  {"effort", j.limits->effort}}) {
+              if (!(v > 0)) {
+                std::ostringstream os;
+                os << "joint '" << j.name << "': <limit " << attr << "=\"" << v
+                   << "\">: must be positive (a movable joint in the chain needs its real limit; "
+                   << "make it fixed if it does not move)";
+                Fail(os.str());
+              }
+            }
+            joint.limits.velocity = j.limits->velocity;
+            joint.limits.effort = j.limits->effort;
             if (joint.type != JointType::kContinuous) {
               joint.limits.has_position = true;
               joint.limits.lower = j.limits->lower;
@@ -368,26 +381,17 @@ void CheckFinite(const ArmModel& m, const std::string& file) {
   if (!m.gravity.allFinite()) fail("<gravity> not finite");
 }
 
-std::string ReadFile(const std::string& path) {
-  std::error_code ec;
-  if (std::filesystem::is_directory(path, ec))
-    throw ModelError(path + ": is a directory, not a URDF file");
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw ModelError(path + ": cannot open file");
-  std::ostringstream os;
-  os << in.rdbuf();
-  return os.str();
-}
-
 }  // namespace
 
 ArmModel LoadUrdfString(const std::string& xml, const std::string& name, const LoadOptions& opt) {
+  CheckXmlDepth(xml, name, kMaxUrdfXmlDepth);  // TinyXML recurses once per level
   TiXmlDocument doc;
   doc.Parse(xml.c_str());
   if (doc.Error()) {
     throw ModelError(name + ":" + std::to_string(doc.ErrorRow()) + ":" +
                      std::to_string(doc.ErrorCol()) + ": XML error: " + doc.ErrorDesc());
   }
+  CheckUrdfNumbers(doc, name);  // urdfdom reads "abc" as 0
   urdf::ModelInterfaceSharedPtr urdf;
   std::string messages;
   {
@@ -431,7 +435,7 @@ ArmModel LoadUrdfString(const std::string& xml, const std::string& name, const L
 }
 
 ArmModel LoadUrdf(const std::string& path, const LoadOptions& options) {
-  return LoadUrdfString(ReadFile(path), path, options);
+  return LoadUrdfString(ReadInputFile(path, kUrdfFile), path, options);
 }
 
 }  // namespace armlab

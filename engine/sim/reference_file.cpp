@@ -1,18 +1,23 @@
 // A reference on disk, so that the runs of a study that share a trajectory build it once
 // (armlab sweep writes them, `armlab run --reference` reads them; session.h).
 #include <algorithm>
+#include <cmath>
+#include <cstdio>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <iterator>
 #include <nlohmann/json.hpp>
+#include <sstream>
 
+#include "engine/model/input_file.h"
 #include "engine/sim/session.h"
 
 namespace armlab::sim {
 namespace {
 
-constexpr char kMagic[] = "armlab-reference 1\n";  // the layout's version: bump on any change
+// The layout's version: bump on any change. 2: a CRC-32 of everything before it at the end.
+constexpr char kMagic[] = "armlab-reference 2\n";
 constexpr size_t kMagicSize = sizeof kMagic - 1;
 
 nlohmann::json Vec(const Eigen::VectorXd& v) {
@@ -39,8 +44,7 @@ void PutDoubles(std::ostream& out, const double* p, size_t n) {
 std::string ReferenceKey(const Scenario& s) {
   // The arm as read from disk: its path, and a digest of its contents (an edited URDF is
   // another arm even at the same path).
-  std::ifstream urdf(s.urdf, std::ios::binary);
-  const std::string text((std::istreambuf_iterator<char>(urdf)), std::istreambuf_iterator<char>());
+  const std::string text = ReadInputFile(s.urdf, kUrdfFile);
   char digest[17];
   std::snprintf(digest, sizeof digest, "%016llx", static_cast<unsigned long long>(Fnv1a(text)));
   const TrajectorySpec& tr = s.trajectory;
@@ -83,8 +87,9 @@ std::string ReferenceFileName(const std::string& key) {
 void WriteReferenceFile(const std::string& path, const Reference& ref, const std::string& key) {
   const std::string tmp = path + ".tmp";
   {
-    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
-    if (!out) throw ScenarioError(tmp + ": cannot write the reference");
+    std::ofstream file(tmp, std::ios::binary | std::ios::trunc);
+    if (!file) throw ScenarioError(tmp + ": cannot write the reference");
+    std::ostringstream out;
     const std::uint64_t N = ref.size(), klen = key.size();
     const std::int32_t n = N ? static_cast<std::int32_t>(ref.q[0].size()) : 0;
     out.write(kMagic, kMagicSize);
@@ -103,7 +108,11 @@ void WriteReferenceFile(const std::string& path, const Reference& ref, const std
       for (const Eigen::VectorXd& x : *v) PutDoubles(out, x.data(), static_cast<size_t>(n));
     for (const Eigen::Vector3d& p : ref.p) PutDoubles(out, p.data(), 3);
     for (const Eigen::Quaterniond& R : ref.R) PutDoubles(out, R.coeffs().data(), 4);
-    if (!out.flush()) throw ScenarioError(tmp + ": cannot write the reference");
+    const std::string body = out.str();
+    const std::uint32_t crc = Crc32(body.data(), body.size());
+    file.write(body.data(), static_cast<std::streamsize>(body.size()));
+    Put(file, crc);
+    if (!file.flush()) throw ScenarioError(tmp + ": cannot write the reference");
   }
   std::error_code ec;
   std::filesystem::rename(tmp, path, ec);
@@ -112,27 +121,36 @@ void WriteReferenceFile(const std::string& path, const Reference& ref, const std
 
 std::shared_ptr<const Reference> ReadReferenceFile(const std::string& path,
                                                    const std::string& key) {
-  std::ifstream in(path, std::ios::binary | std::ios::ate);
-  if (!in) throw ScenarioError(path + ": cannot open the reference file");
-  std::string bytes(static_cast<size_t>(std::max<std::streamoff>(0, in.tellg())), '\0');
-  in.seekg(0);
-  if (!in.read(bytes.data(), static_cast<std::streamsize>(bytes.size()))) {
-    throw ScenarioError(path + ": cannot read the reference file");
-  }
+  return ParseReferenceFile(ReadInputFile(path, kReferenceFile), path, key);
+}
+
+std::shared_ptr<const Reference> ParseReferenceFile(const std::string& bytes,
+                                                    const std::string& path,
+                                                    const std::string& key) {
   size_t at = 0;
   auto bad = [&](const std::string& what) {
     return ScenarioError(path + ": not a reference file armlab wrote (" + what + ")");
   };
+  if (bytes.compare(0, kMagicSize, kMagic) != 0) throw bad("no armlab-reference 2 header");
+  // The checksum first: a damaged file is refused, never read as another key or as numbers.
+  std::uint32_t crc = 0;
+  if (bytes.size() < kMagicSize + sizeof crc) throw bad("truncated before its checksum");
+  const size_t body = bytes.size() - sizeof crc;
+  std::memcpy(&crc, bytes.data() + body, sizeof crc);
+  if (Crc32(bytes.data(), body) != crc) {
+    throw ScenarioError(path +
+                        ": the reference file is damaged or truncated (its CRC-32 does not "
+                        "match); delete it and rerun, or run without --reference");
+  }
   auto take = [&](void* dst, size_t size, const char* what) {
-    if (bytes.size() - at < size) throw bad(std::string("truncated in ") + what);
+    if (body - at < size) throw bad(std::string("truncated in ") + what);
     std::memcpy(dst, bytes.data() + at, size);
     at += size;
   };
-  if (bytes.compare(0, kMagicSize, kMagic) != 0) throw bad("no armlab-reference 1 header");
   at = kMagicSize;
   std::uint64_t klen = 0, N = 0;
   take(&klen, sizeof klen, "the key's length");
-  if (klen > bytes.size() - at) throw bad("truncated in the key");
+  if (klen > body - at) throw bad("truncated in the key");
   const bool same = bytes.compare(at, klen, key) == 0 && klen == key.size();
   at += klen;
   if (!same) return nullptr;  // built for another scenario
@@ -142,12 +160,27 @@ std::shared_ptr<const Reference> ReadReferenceFile(const std::string& path,
   take(&n, sizeof n, "the joint count");
   take(&ref->dt, sizeof ref->dt, "dt");
   // (N at most the file's size: the length check below cannot overflow.)
-  if (n < 1 || n > 64 || N == 0 || N > bytes.size() || !(ref->dt > 0)) {
+  if (n < 1 || n > 64 || N == 0 || N > bytes.size() || !(ref->dt > 0) || !std::isfinite(ref->dt)) {
     throw bad("sizes out of range");
   }
   // Every array's size follows from N and n: check the whole length before reading any.
   const size_t doubles = 4 + 1 + static_cast<size_t>(N) * (1 + 3 * static_cast<size_t>(n) + 3 + 4);
-  if ((bytes.size() - at) != doubles * sizeof(double)) throw bad("the length does not match");
+  if ((body - at) != doubles * sizeof(double)) throw bad("the length does not match");
+  // The rate and length the key was made for (a writer's error, not the scenario's).
+  const nlohmann::json kj = nlohmann::json::parse(key, nullptr, false);
+  if (kj.is_object() && kj.contains("control_hz") && kj["control_hz"].is_number() &&
+      kj.contains("duration_s") && kj["duration_s"].is_number()) {
+    const double hz = kj["control_hz"].get<double>(), dt = 1.0 / hz;
+    const double ticks = std::round(kj["duration_s"].get<double>() / dt);
+    if (std::abs(ref->dt - dt) > 1e-12 * dt || static_cast<double>(N) != ticks) {
+      char why[200];
+      std::snprintf(why, sizeof why,
+                    "dt %.17g s and %llu samples, but its key says rates.control_hz %.17g "
+                    "(dt %.17g s) and %.17g samples",
+                    ref->dt, static_cast<unsigned long long>(N), hz, dt, ticks);
+      throw ScenarioError(path + ": the reference file contradicts its own key: " + why);
+    }
+  }
   take(&ref->ik_max_position_error_m, sizeof(double), "the header");
   take(&ref->ik_max_rotation_error_rad, sizeof(double), "the header");
   take(&ref->ik_time_s, sizeof(double), "the header");
@@ -166,6 +199,32 @@ std::shared_ptr<const Reference> ReadReferenceFile(const std::string& path,
   for (Eigen::Vector3d& p : ref->p) take(p.data(), 3 * sizeof(double), "p");
   ref->R.resize(count);
   for (Eigen::Quaterniond& R : ref->R) take(R.coeffs().data(), 4 * sizeof(double), "R");
+  // No NaN or inf anywhere (a run would report null figures), unit quaternions.
+  auto finite = [&](const char* what, const double* p, size_t m, size_t k) {
+    for (size_t i = 0; i < m; ++i) {
+      if (!std::isfinite(p[i])) {
+        throw ScenarioError(path + ": the reference file holds a " +
+                            (std::isnan(p[i]) ? "NaN" : "non-finite number") + " in " + what +
+                            " at sample " + std::to_string(k));
+      }
+    }
+  };
+  const double header[] = {ref->ik_max_position_error_m, ref->ik_max_rotation_error_rad,
+                           ref->ik_time_s, ref->outside_limits_rad};
+  finite("the header", header, 4, 0);
+  if (iterations < 0) throw bad("a negative iteration count");
+  for (size_t k = 0; k < count; ++k) {
+    finite("t", &ref->t[k], 1, k);
+    finite("q", ref->q[k].data(), static_cast<size_t>(n), k);
+    finite("qd", ref->qd[k].data(), static_cast<size_t>(n), k);
+    finite("qdd", ref->qdd[k].data(), static_cast<size_t>(n), k);
+    finite("p", ref->p[k].data(), 3, k);
+    finite("R", ref->R[k].coeffs().data(), 4, k);
+    if (std::abs(ref->R[k].squaredNorm() - 1.0) > 1e-9) {
+      throw ScenarioError(path + ": the reference file holds a rotation R that is not a unit " +
+                          "quaternion at sample " + std::to_string(k));
+    }
+  }
   return ref;
 }
 

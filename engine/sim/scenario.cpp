@@ -1,6 +1,8 @@
 #include "engine/sim/scenario.h"
 
+#include <cerrno>
 #include <cmath>
+#include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -8,7 +10,9 @@
 #include <set>
 #include <sstream>
 
+#include "engine/model/input_file.h"
 #include "engine/model/r7_mapping.h"
+#include "engine/sim/strict_json.h"
 
 namespace armlab::sim {
 namespace {
@@ -87,6 +91,11 @@ class PathTracker {
 // Parses JSON text; errors (syntax, numbers beyond double such as 1e309, duplicate keys) are
 // ScenarioError naming `what` (the file or the --set item) and the field.
 json ParseJson(const std::string& text, const std::string& what) {
+  // nlohmann's parser stops at a NUL as at the end: what follows would be ignored.
+  if (const auto nul = text.find('\0'); nul != std::string::npos) {
+    throw ScenarioError(what + ": not valid JSON: a NUL byte at offset " + std::to_string(nul) +
+                        " (JSON text has none)");
+  }
   PathTracker tracker;
   std::string duplicate;
   json doc;
@@ -107,6 +116,14 @@ json ParseJson(const std::string& text, const std::string& what) {
   }
   return doc;
 }
+
+}  // namespace
+
+nlohmann::json ParseStrictJson(const std::string& text, const std::string& what) {
+  return ParseJson(text, what);
+}
+
+namespace {
 
 // Walks the JSON with the field path of every value, so that each error names file and field.
 class Reader {
@@ -229,11 +246,20 @@ void ApplyOverride(json& doc, const std::string& file, const std::string& item) 
   if (json::accept(text)) {
     value = ParseJson(text, file + ": --set '" + Cut(item) + "'");
   } else {
+    // Text strtod reads whole but JSON does not ("1.", "01", ".5", "+1", "0x10", "nan",
+    // "1e309"): a number meant, said how to write it.
     char* end = nullptr;
-    std::strtod(text.c_str(), &end);
-    if (!text.empty() && end && *end == '\0') {
-      throw ScenarioError(file + ": --set '" + Cut(item) + "': field '" + Cut(key) +
-                          "': number out of the range of a double");
+    errno = 0;
+    const double v = std::strtod(text.c_str(), &end);
+    if (!text.empty() && end == text.c_str() + text.size()) {
+      const std::string where = file + ": --set '" + Cut(item) + "': field '" + Cut(key) + "': ";
+      if (std::isinf(v) && errno == ERANGE)
+        throw ScenarioError(where + "number out of the range of a double");
+      if (!std::isfinite(v)) throw ScenarioError(where + "not a finite number");
+      char exact[40];
+      std::snprintf(exact, sizeof exact, "%.17g", v);
+      throw ScenarioError(where + "'" + Cut(text) + "' is not a JSON number (JSON has no '+', " +
+                          "leading zeros, '.5', '1.' or hex); write " + exact);
     }
     value = text;
   }
@@ -423,7 +449,7 @@ Scenario ParseScenario(const std::string& json_text, const std::string& file,
   top.Object(doc, "",
              {"name", "description", "urdf", "base", "tip", "gravity", "duration_s", "trajectory",
               "rates", "disturbances", "model_uncertainty", "initial_offset_rad", "controller",
-              "ik", "divergence", "expect"});
+              "ik", "divergence", "expect", "max_work"});
   s.name = fs::path(file).stem().string();
   if (doc.contains("name")) s.name = top.String(doc["name"], "name");
   if (doc.contains("description")) s.description = top.String(doc["description"], "description");
@@ -454,7 +480,9 @@ Scenario ParseScenario(const std::string& json_text, const std::string& file,
                                           : "urdf";
     top.Fail(field, e.what());
   }
+  if (dof > kMaxSessionJoints) CheckWorkBound(s, dof);  // before the per-joint fields
   Reader rd(file, dof);
+  if (doc.contains("max_work")) s.max_work = rd.Number(doc["max_work"], "max_work", 1.0, 1e15);
   s.ik.respect_limits = fs::path(s.urdf) != fs::path(DefaultUrdf()).lexically_normal();
 
   if (doc.contains("gravity"))
@@ -555,19 +583,14 @@ Scenario ParseScenario(const std::string& json_text, const std::string& file,
       s.expect.push_back(x);
     }
   }
+  CheckWorkBound(s, dof);
   return s;
 }
 
 Scenario LoadScenario(const std::string& path, const std::vector<std::string>& overrides) {
-  std::ifstream in(path);
-  std::error_code ec;
-  if (fs::is_directory(path, ec))
-    throw ScenarioError(Cut(path, 300) + ": is a directory, not a scenario file");
-  if (!in) throw ScenarioError(Cut(path, 300) + ": cannot open the scenario file");
-  std::stringstream text;
-  text << in.rdbuf();
+  const std::string text = ReadInputFile(path, kScenarioFile);
   const std::string dir = fs::absolute(fs::path(path)).parent_path().string();
-  return ParseScenario(text.str(), path, dir, overrides);
+  return ParseScenario(text, path, dir, overrides);
 }
 
 }  // namespace armlab::sim

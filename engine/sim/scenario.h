@@ -105,6 +105,9 @@ struct IkSpec {
   Eigen::VectorXd rest_q_rad;         // "rest" posture (empty: the middle of the limits)
 };
 
+constexpr double kDefaultMaxWork = 1e8;  // joint-steps (CheckWorkBound)
+constexpr int kMaxSessionJoints = 64;
+
 struct Scenario {
   std::string path;  // file it was read from ("" when built in code)
   std::string name;
@@ -126,7 +129,18 @@ struct Scenario {
   double max_torque_Nm = 1000.0;    // |tau_j| beyond this: diverged
   double max_speed_rad_s = 1000.0;  // |qd_j| beyond this: diverged
   std::vector<Expectation> expect;
+  // The work bound (CheckWorkBound): ticks x substeps x joints of the run at most this many
+  // joint-steps (`max_work`, the commands' --max-work).
+  double max_work = kDefaultMaxWork;
 };
+
+// Bounds on what one run may cost, checked by ParseScenario before any work (ScenarioError
+// naming the fields; docs/headless.md "Bounds"): the joint-steps duration_s x
+// rates.control_hz x rates.substeps x joints at most scenario.max_work (default
+// kDefaultMaxWork, about 200 s of CPU at ~2 us a joint-step), at most kMaxSessionJoints movable
+// joints (a controller's tick grows with the cube of the joints), and the log and reference of
+// every tick within half the memory this process may use.
+void CheckWorkBound(const Scenario& scenario, int dof);
 
 // Reads and validates a scenario file. Relative paths inside (urdf) are resolved against the
 // file's folder. `overrides` are "key.path=value" strings (the command line's --set) applied to

@@ -61,6 +61,13 @@ std::string ReferenceKey(const Scenario& scenario);
 std::string ReferenceFileName(const std::string& key);  // "reference_<digest of key>.bin"
 void WriteReferenceFile(const std::string& path, const Reference& ref, const std::string& key);
 std::shared_ptr<const Reference> ReadReferenceFile(const std::string& path, const std::string& key);
+// The same from the file's bytes (`path` names it in the messages). The file ends with a CRC-32
+// of everything before it: a damaged or truncated file is refused before anything is read
+// from it; so are NaN or inf in any array, a rotation that is not a unit quaternion, and a dt
+// or sample count that contradicts the key's rate and duration.
+std::shared_ptr<const Reference> ParseReferenceFile(const std::string& bytes,
+                                                    const std::string& path,
+                                                    const std::string& key);
 
 // Running figures since the last Reset(). Eq. 54: mse_a = sum_k e_a(k)^2 / n, e = p_d - p.
 struct Metrics {

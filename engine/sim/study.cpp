@@ -5,12 +5,17 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <memory>
+#include <optional>
 #include <random>
+#include <set>
 #include <sstream>
 
 #include "control/controller.h"
+#include "engine/model/input_file.h"
 #include "engine/model/model.h"
 #include "engine/sim/report.h"
+#include "engine/sim/strict_json.h"
 #include "engine/sim/svg_plot.h"
 
 namespace armlab::sim {
@@ -124,6 +129,17 @@ Distribution ParseDistribution(const std::string& spec, const std::string& what)
     if (!(d.a > 0 && d.a <= d.b)) throw ScenarioError(what + ": loguniform:A:B needs 0 < A <= B");
   } else {
     throw ScenarioError(what + ": unknown distribution '" + parts[0] + "'" + expect);
+  }
+  // Every draw a finite double: B - A (uniform) and |MU| + 9 SIGMA (normal; Box-Muller's
+  // largest |z| from 53-bit uniforms is 8.6) must not overflow.
+  const double reach = d.kind == Distribution::Kind::kUniform  ? std::abs(d.a) + (d.b - d.a)
+                       : d.kind == Distribution::Kind::kNormal ? std::abs(d.a) + 9.0 * d.b
+                                                               : d.b;
+  if (!std::isfinite(reach) ||
+      (d.kind == Distribution::Kind::kUniform && !std::isfinite(d.b - d.a))) {
+    throw ScenarioError(what + ": '" + spec + "': its draws would overflow a double (" +
+                        (d.kind == Distribution::Kind::kUniform ? "B - A" : "|MU| + 9 SIGMA") +
+                        " beyond 1.8e308)");
   }
   return d;
 }
@@ -276,14 +292,15 @@ std::vector<GainRange> ControllerGains(const ArmModel& model, const Scenario& sc
 
 // Applies the scenario's gain overrides to `gains`; ScenarioError on an unknown name or a
 // value out of range.
-void ApplyGains(const Scenario& scenario, std::vector<GainRange>* gains) {
+void ApplyGains(const Scenario& scenario, std::vector<GainRange>* gains,
+                const std::string& field = "controller.gains.") {
   for (const auto& [name, value] : scenario.controller.gains) {
     auto it = std::find_if(gains->begin(), gains->end(),
                            [&](const GainRange& g) { return g.name == name; });
     if (it == gains->end()) {
       std::string list;
       for (const auto& g : *gains) list += (list.empty() ? "" : ", ") + g.name;
-      throw ScenarioError(scenario.path + ": field 'controller.gains." + name + "': controller " +
+      throw ScenarioError(scenario.path + ": field '" + field + name + "': controller " +
                           scenario.controller.name + " has no such gain (its gains: " + list + ")");
     }
     control::ParamInfo info;
@@ -295,7 +312,7 @@ void ApplyGains(const Scenario& scenario, std::vector<GainRange>* gains) {
     info.kind = it->kind;
     std::string why;
     if (!control::CheckParamValue(info, value, &why)) {
-      throw ScenarioError(scenario.path + ": field 'controller.gains." + name + "': " + why);
+      throw ScenarioError(scenario.path + ": field '" + field + name + "': " + why);
     }
     it->value = value;
   }
@@ -312,16 +329,13 @@ std::vector<GainRange> ScenarioGains(const Scenario& scenario) {
 }
 
 void ValidatePoints(const StudySpec& spec, const std::vector<StudyPoint>& points) {
-  std::ifstream in(spec.scenario);
-  if (!in) throw ScenarioError(spec.scenario + ": cannot open the scenario file");
-  std::stringstream text;
-  text << in.rdbuf();
+  const std::string text = ReadInputFile(spec.scenario, kScenarioFile);
   const std::string dir = fs::path(spec.scenario).parent_path().string();
   // Gain lists per (urdf, controller, gain set): the model is loaded once for each.
   std::map<std::string, std::vector<GainRange>> lists;
   for (const StudyPoint& p : points) {
     try {
-      const Scenario s = ParseScenario(text.str(), spec.scenario, dir, p.sets);
+      const Scenario s = ParseScenario(text, spec.scenario, dir, p.sets);
       const std::string key = s.urdf + "|" + s.controller.name + "|" + s.controller.gain_set;
       auto it = lists.find(key);
       if (it == lists.end()) {
@@ -339,16 +353,23 @@ void ValidatePoints(const StudySpec& spec, const std::vector<StudyPoint>& points
 }
 
 GainSet LoadGainSetFile(const std::string& path) {
-  std::ifstream in(path);
-  if (!in) throw ScenarioError(path + ": cannot open the gain-set file");
-  json j;
-  try {
-    j = json::parse(in);
-  } catch (const json::exception& e) {
-    throw ScenarioError(path + ": not JSON (" + std::string(e.what()) + ")");
-  }
+  // Read like a scenario: a regular file of bounded size, strict JSON (no duplicate key), no
+  // unknown field, and every gain checked against its controller's table, naming this file.
+  const json j = ParseStrictJson(ReadInputFile(path, kGainSetFile), path);
   GainSet g;
-  if (!j.is_object() || !j.contains("controller") || !j["controller"].is_string()) {
+  if (!j.is_object()) {
+    throw ScenarioError(path +
+                        ": field '(top level)': expected an object "
+                        "{\"controller\": ..., \"gains\": {...}}");
+  }
+  const std::set<std::string> known = {"controller", "gains", "tuned"};
+  for (auto it = j.begin(); it != j.end(); ++it) {
+    if (!known.count(it.key())) {
+      throw ScenarioError(path + ": field '" + it.key().substr(0, 60) +
+                          "': unknown field (known here: controller, gains, tuned)");
+    }
+  }
+  if (!j.contains("controller") || !j["controller"].is_string()) {
     throw ScenarioError(path + ": field 'controller': expected the controller's name (a string)");
   }
   g.controller = j["controller"].get<std::string>();
@@ -365,6 +386,14 @@ GainSet LoadGainSetFile(const std::string& path) {
     }
     g.gains.emplace_back(it.key(), it.value().get<double>());
   }
+  // The controller's gains, names and ranges (the same for every arm), on the default arm.
+  Scenario s;
+  s.path = path;
+  s.controller.name = g.controller;
+  s.controller.gains = g.gains;
+  std::unique_ptr<control::Controller> c;
+  std::vector<GainRange> gains = ControllerGains(LoadUrdf(DefaultUrdf()), s, &c);
+  ApplyGains(s, &gains, "gains.");
   return g;
 }
 
@@ -391,11 +420,12 @@ std::vector<std::string> GainSetOverrides(const GainSet& g) {
 
 PointResult ReadPointResult(const std::string& path) {
   PointResult r;
-  std::ifstream in(path);
-  if (!in) return r;
+  // Missing: not run yet. A FIFO, a device or a directory: bad input (InputFileError).
+  const std::optional<std::string> text = ReadInputFileIfExists(path, kMetricsFile);
+  if (!text) return r;
   json j;
   try {
-    j = json::parse(in);
+    j = json::parse(*text);
   } catch (const json::exception& e) {
     r.state = PointResult::State::kMalformed;
     r.error = e.what();

@@ -27,7 +27,8 @@ set(S ${ARMLAB_SOURCE_DIR})
 # The sources of armlab_model (engine/model/CMakeLists.txt), here with the fuzzer's flags.
 add_library(fuzz_model STATIC ${S}/engine/model/model.cpp ${S}/engine/model/urdf_loader.cpp
                               ${S}/engine/model/dynamics.cpp ${S}/engine/model/pose_csv.cpp
-                              ${S}/engine/model/r7_mapping.cpp ${S}/engine/model/r7_fit.cpp)
+                              ${S}/engine/model/r7_mapping.cpp ${S}/engine/model/r7_fit.cpp
+                              ${S}/engine/model/input_file.cpp ${S}/engine/model/urdf_checks.cpp)
 target_include_directories(fuzz_model PUBLIC ${S})
 target_link_libraries(fuzz_model PUBLIC Eigen3::Eigen PkgConfig::URDFDOM PkgConfig::TINYXML)
 
@@ -41,6 +42,8 @@ endfunction()
 armlab_fuzzer(fuzz_scenario fuzz_scenario.cpp ${S}/engine/sim/scenario.cpp)
 target_link_libraries(fuzz_scenario PRIVATE nlohmann_json::nlohmann_json)
 armlab_fuzzer(fuzz_urdf fuzz_urdf.cpp)
+armlab_fuzzer(fuzz_reference fuzz_reference.cpp ${S}/engine/sim/reference_file.cpp)
+target_link_libraries(fuzz_reference PRIVATE nlohmann_json::nlohmann_json)
 armlab_fuzzer(fuzz_pose_csv fuzz_pose_csv.cpp)
 armlab_fuzzer(fuzz_frame fuzz_frame.cpp ${S}/engine/link/frame.cpp)
 armlab_fuzzer(fuzz_faults fuzz_faults.cpp ${S}/engine/link/emulator.cpp

@@ -1,4 +1,5 @@
-add_executable(test_model test_model.cpp test_kdl.cpp test_loader.cpp kdl_from_urdf.cpp)
+add_executable(test_model test_model.cpp test_kdl.cpp test_loader.cpp test_input_checks.cpp
+                          kdl_from_urdf.cpp)
 target_link_libraries(test_model PRIVATE armlab_model PkgConfig::KDL PkgConfig::URDFDOM
                                          GTest::gtest_main)
 armlab_warnings(test_model)

@@ -18,7 +18,7 @@ expect() {  # expect CODE PATTERN -- command...
   fi
 }
 expect 0 "chain link0 -> tool (6 joints)" -- "$armlab" info
-expect 2 "/nonexistent.urdf: cannot open file" -- "$armlab" info --urdf /nonexistent.urdf
+expect 2 "/nonexistent.urdf: cannot open the URDF file" -- "$armlab" info --urdf /nonexistent.urdf
 printf '<robot name="x">\n  <link name="a">\n</robot>\n' >"$tmp/broken.urdf"
 expect 2 "broken.urdf:3:.*XML error" -- "$armlab" info --urdf "$tmp/broken.urdf"
 expect 2 "unknown tip link 'no_such_link'" -- "$armlab" info --tip no_such_link

@@ -41,7 +41,8 @@ TEST(Loader, MissingFileNamesIt) {
     LoadUrdf("/nonexistent/arm.urdf");
     FAIL();
   } catch (const ModelError& e) {
-    EXPECT_STREQ(e.what(), "/nonexistent/arm.urdf: cannot open file");
+    EXPECT_STREQ(e.what(),
+                 "/nonexistent/arm.urdf: cannot open the URDF file (No such file or directory)");
   }
 }
 
