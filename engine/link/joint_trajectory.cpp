@@ -14,10 +14,16 @@
 namespace armlab::link {
 namespace {
 constexpr double kPi = 3.14159265358979323846;
-}
+constexpr double kMaxTrajectorySeconds = 3600.0;  // as armlab link's --duration
+}  // namespace
 
 JointTrajectory JointTrajectory::LoadCsv(const std::string& path) {
-  std::istringstream in(ReadInputFile(path, kTrajectoryCsvFile));
+  std::istringstream in;
+  try {
+    in.str(ReadInputFile(path, kTrajectoryCsvFile));
+  } catch (const InputFileError& e) {
+    throw LinkError(std::string("trajectory ") + e.what());  // the link's configuration errors
+  }
   JointTrajectory tr;
   std::string line;
   int line_no = 0;
@@ -55,6 +61,12 @@ JointTrajectory JointTrajectory::LoadCsv(const std::string& path) {
     if (!tr.t_.empty() && !(v[0] > tr.t_.back()))
       throw LinkError("trajectory " + path + ":" + std::to_string(line_no) +
                       ": times must increase");
+    if (v[0] > kMaxTrajectorySeconds) {  // the work bound of a link run (armlab link --duration)
+      std::ostringstream os;
+      os << "trajectory " << path << ":" << line_no << ": time " << v[0] << " s is beyond the "
+         << kMaxTrajectorySeconds << " s a link run may last";
+      throw LinkError(os.str());
+    }
     tr.t_.push_back(v[0]);
     DhJoints q;
     for (int j = 0; j < 6; ++j) q[j] = v[j + 1];

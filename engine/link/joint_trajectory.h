@@ -13,7 +13,8 @@ namespace armlab::link {
 class JointTrajectory {
  public:
   // CSV rows `time_s,q1_rad,...,q6_rad` (paper's D-H joints), an optional header row, times
-  // strictly increasing from 0. Throws LinkError naming the file, line and field.
+  // strictly increasing from 0, at most 3600 s (a link run's longest). Throws LinkError naming
+  // the file, line and field.
   static JointTrajectory LoadCsv(const std::string& path);
   // Joint pairs (1,2), (3,4), (5,6) trace circles around center at 0.5 Hz whose radius grows
   // linearly from 0 to its maximum over `duration` s: at most 0.05 rad, half of each real

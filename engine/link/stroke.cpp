@@ -52,7 +52,12 @@ double Interp(const std::vector<double>& xs, const std::vector<double>& ys, doub
 }  // namespace
 
 StrokeTable StrokeTable::Load(const std::string& path) {
-  std::istringstream in(ReadInputFile(path, InputKind{"stroke table", 16 * kMiB}));
+  std::istringstream in;
+  try {
+    in.str(ReadInputFile(path, InputKind{"stroke table", 16 * kMiB}));
+  } catch (const InputFileError& e) {
+    throw LinkError(std::string("stroke table ") + e.what());  // the link's configuration errors
+  }
   std::vector<double> a, s;
   std::string line;
   int line_no = 0;

@@ -51,6 +51,8 @@ TEST(JointTrajectory, CsvErrorsNameFileLineAndField) {
       {"0,0,0,0,0,0,0\n0,0,0,0,0,0,0\n", ":2: times must increase"},
       {"0.5,0,0,0,0,0,0\n1,0,0,0,0,0,0\n", ":1: the first time must be 0"},
       {"0,0,0,0,0,0,nan\n1,0,0,0,0,0,0\n", ":1: column 7 `nan` is not a finite number"},
+      // Before: a trajectory ending at t = 1e9 s was executed without limit.
+      {"0,0,0,0,0,0,0\n1e9,0,0,0,0,0,0\n", ":2: time 1e+09 s is beyond the 3600 s"},
   };
   for (const auto& c : cases) {
     const std::string path = WriteTemp(c.text);
