@@ -39,7 +39,8 @@ function(armlab_fuzzer name)
   target_link_options(${name} PRIVATE ${FUZZ_FLAGS})
 endfunction()
 
-armlab_fuzzer(fuzz_scenario fuzz_scenario.cpp ${S}/engine/sim/scenario.cpp)
+armlab_fuzzer(fuzz_scenario fuzz_scenario.cpp ${S}/engine/sim/scenario.cpp ${S}/engine/sim/work_bound.cpp
+              ${S}/engine/sim/record.cpp)
 target_link_libraries(fuzz_scenario PRIVATE nlohmann_json::nlohmann_json)
 armlab_fuzzer(fuzz_urdf fuzz_urdf.cpp)
 armlab_fuzzer(fuzz_reference fuzz_reference.cpp ${S}/engine/sim/reference_file.cpp)

@@ -15,6 +15,9 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     if (!(s.duration_s > 0 && s.duration_s <= 3600) || !std::isfinite(s.rates.control_hz) ||
         std::llround(s.duration_s * s.rates.control_hz) < 1 || s.rates.substeps < 1)
       std::abort();
+    // The work bound holds for the parsed scenario (the asset's 6 joints, or any other URDF's
+    // at most kMaxSessionJoints).
+    if (std::round(s.duration_s * s.rates.control_hz) * s.rates.substeps > s.max_work) std::abort();
   } catch (const armlab::ModelError&) {
   }
   return 0;
