@@ -41,7 +41,8 @@ JointTrajectory JointTrajectory::LoadCsv(const std::string& path) {
       char* end = nullptr;
       *v = std::strtod(f.c_str(), &end);
       while (end && (*end == ' ' || *end == '\t')) ++end;
-      return end != f.c_str() && *end == '\0' && std::isfinite(*v);
+      // The whole field: a NUL inside ends strtod, not the field.
+      return end != f.c_str() && end == f.c_str() + f.size() && std::isfinite(*v);
     };
     double v[7];
     if (tr.t_.empty() && !fields.empty() && !number(fields[0], &v[0])) continue;  // header

@@ -54,6 +54,20 @@ TEST(JointTrajectory, CsvErrorsNameFileLineAndField) {
       // Before: a trajectory ending at t = 1e9 s was executed without limit.
       {"0,0,0,0,0,0,0\n1e9,0,0,0,0,0,0\n", ":2: time 1e+09 s is beyond the 3600 s"},
   };
+  // A NUL inside a number (before: "1\0" "9" read as 1).
+  {
+    std::string text = "0,0,0,0,0,0,0\n1,0,0,0,0,0,0.5";
+    text += '\0';
+    text += "9\n";
+    const std::string path = WriteTemp(text);
+    try {
+      JointTrajectory::LoadCsv(path);
+      ADD_FAILURE() << "a NUL inside a number was read";
+    } catch (const LinkError& e) {
+      EXPECT_NE(std::string(e.what()).find(path + ":2: column 7"), std::string::npos) << e.what();
+    }
+    std::remove(path.c_str());
+  }
   for (const auto& c : cases) {
     const std::string path = WriteTemp(c.text);
     try {
