@@ -68,7 +68,7 @@ int RunInfo(const InfoOptions& o) {
   std::cout << std::scientific << std::setprecision(4);
   // The whole matrix up to 12 joints; a long chain's n x n numbers (25 M for 5000 joints) would
   // be the command's whole time: its diagonal then.
-  const Eigen::MatrixXd M = MassMatrix(model, data, q);
+  const Eigen::MatrixXd& M = MassMatrix(model, data, q);
   if (model.dof() <= 12) {
     std::cout << "M(0) [kg m^2]:\n" << M.format(fmt) << "\n";
   } else {
