@@ -274,9 +274,7 @@ int SubmitSlurm(const Study& s, const SweepOptions& o) {
 
 sim::StudySpec BuildSpec(const SweepOptions& o) {
   sim::StudySpec spec;
-  if (!fs::is_regular_file(o.scenario)) {
-    throw InputError(o.scenario + ": cannot open the scenario file");
-  }
+  CheckInputFile(o.scenario, kScenarioFile);  // a regular file (not a FIFO: no wait on it)
   spec.scenario = fs::absolute(o.scenario).string();
   if (!o.gains_file.empty()) {
     spec.sets = sim::GainSetOverrides(sim::LoadGainSetFile(o.gains_file));

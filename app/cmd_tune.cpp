@@ -19,6 +19,7 @@
 
 #include "app/command.h"
 #include "app/study_runner.h"
+#include "engine/model/input_file.h"
 #include "engine/sim/report.h"
 #include "engine/sim/scenario.h"
 #include "engine/sim/study.h"
@@ -56,9 +57,7 @@ class Tuner {
     if (o.algo != "bobyqa" && o.algo != "cobyla" && o.algo != "crs2") {
       throw InputError("--algo: expected bobyqa, cobyla or crs2");
     }
-    if (!fs::is_regular_file(o.scenario)) {
-      throw InputError(o.scenario + ": cannot open the scenario file");
-    }
+    CheckInputFile(o.scenario, kScenarioFile);  // a regular file (not a FIFO: no wait on it)
     scenario_ = fs::absolute(o.scenario).string();
     if (!o.gains_file.empty())
       base_sets_ = sim::GainSetOverrides(sim::LoadGainSetFile(o.gains_file));
