@@ -3,6 +3,7 @@
 // checksummed references without NaN, overflowing sampled draws, non-regular result files.
 #include <gtest/gtest.h>
 #include <sys/stat.h>
+#include <unistd.h>
 
 #include <cmath>
 #include <filesystem>
@@ -105,6 +106,9 @@ TEST(WorkBound, HugeRateIsRefusedBeforeRunningNamingTheFields) {
 }
 
 TEST(WorkBound, RunsBeyondTheMemoryAreRefusedBeforeAllocating) {
+  // 3.6e8 ticks of ~1.1 KB: about 409 GB, refused on any machine with less than 818 GB.
+  const double memory = static_cast<double>(sysconf(_SC_PHYS_PAGES)) * sysconf(_SC_PAGE_SIZE);
+  if (memory > 800e9) GTEST_SKIP() << "this machine has " << memory / 1e9 << " GB";
   const std::string e =
       ScenarioErrorOf({"duration_s=3600", "rates.control_hz=100000", "max_work=1e15"});
   EXPECT_TRUE(Has(e, "fields 'duration_s', 'rates.control_hz': the run's 3.6e+08 ticks")) << e;
