@@ -24,6 +24,12 @@
 #include "app/lab/svg_plot.h"
 #include "app/lab/tune.h"
 #include "app/study_runner.h"
+#include "engine/model/input_file.h"
+#include "app/lab/report.h"
+#include "app/lab/scenario.h"
+#include "app/lab/study.h"
+#include "app/lab/svg_plot.h"
+#include "app/lab/tune.h"
 
 namespace armlab::app {
 namespace {
@@ -56,9 +62,7 @@ class Tuner {
     if (o.algo != "bobyqa" && o.algo != "cobyla" && o.algo != "crs2") {
       throw InputError("--algo: expected bobyqa, cobyla or crs2");
     }
-    if (!fs::is_regular_file(o.scenario)) {
-      throw InputError(o.scenario + ": cannot open the scenario file");
-    }
+    CheckInputFile(o.scenario, kScenarioFile);  // a regular file (not a FIFO: no wait on it)
     scenario_ = fs::absolute(o.scenario).string();
     if (!o.gains_file.empty())
       base_sets_ = sim::GainSetOverrides(sim::LoadGainSetFile(o.gains_file));
@@ -302,6 +306,7 @@ Registrar reg([](CLI::App& root) {
   sub->add_option("--gains", o->gains_file,
                   "gain-set file to start from (its controller and gains)");
   sub->add_option("--set", o->sets, "override a scenario field, key.path=value")->take_all();
+  AddMaxWorkOption(sub, &o->sets);
   sub->add_option("--robust", o->robust,
                   "N: objective = 90th percentile over N sampled disturbances (0: the scenario "
                   "as it is)")
@@ -310,7 +315,8 @@ Registrar reg([](CLI::App& root) {
                   "NAME=DIST of the --robust draws, as in `sweep --sample` (default "
                   "model_uncertainty=uniform:0:1 and force=uniform:0:20)")
       ->take_all();
-  sub->add_option("--seed", o->seed, "seed of the --robust draws (default 1)");
+  sub->add_option("--seed", o->seed, "seed of the --robust draws (default 1)")
+      ->check(WholeNumber(0, UINT64_MAX));
   sub->add_option("--budget", o->budget, "objective evaluations (default 60)")
       ->check(CLI::Range(1, 100000));
   sub->add_option("--algo", o->algo,

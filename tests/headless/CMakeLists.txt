@@ -4,6 +4,7 @@
 # The session API without the armlab binary (fast, also under ThreadSanitizer).
 # tsan-target: session_tests
 add_executable(session_tests session_test.cpp session_dof_test.cpp ndo_session_test.cpp
+                             session_inputs_test.cpp
                                     number_format_test.cpp reference_file_test.cpp)
 target_link_libraries(session_tests PRIVATE armlab_lab armlab_model armlab_test_common
                                              nlohmann_json::nlohmann_json GTest::gtest_main)
@@ -15,7 +16,8 @@ armlab_discover_tests(session_tests LABELS headless tsan unit
 
 # The real command line (slow).
 add_executable(headless_cli_tests cli_test.cpp learning_test.cpp lesson_test.cpp
-                                       ndo_test.cpp robust_cli_test.cpp seven_joint_cli_test.cpp)
+                                       ndo_test.cpp robust_cli_test.cpp seven_joint_cli_test.cpp
+                                  input_cli_test.cpp)
 target_link_libraries(headless_cli_tests PRIVATE armlab_lab armlab_model armlab_test_common
                                               nlohmann_json::nlohmann_json GTest::gtest_main)
 target_compile_definitions(headless_cli_tests PRIVATE ARMLAB_EXE="$<TARGET_FILE:armlab>"

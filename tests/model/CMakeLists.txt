@@ -1,4 +1,5 @@
-add_executable(model_tests model_test.cpp kdl_test.cpp urdf_loader_test.cpp kdl_from_urdf.cpp)
+add_executable(model_tests model_test.cpp kdl_test.cpp urdf_loader_test.cpp input_checks_test.cpp
+                           kdl_from_urdf.cpp)
 target_link_libraries(model_tests PRIVATE armlab_model PkgConfig::KDL PkgConfig::URDFDOM
                                          GTest::gtest_main)
 armlab_warnings(model_tests)
