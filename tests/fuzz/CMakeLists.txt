@@ -27,7 +27,8 @@ set(S ${ARMLAB_SOURCE_DIR})
 # The sources of armlab_model (engine/model/CMakeLists.txt), here with the fuzzer's flags.
 add_library(fuzz_model STATIC ${S}/engine/model/model.cpp ${S}/engine/model/urdf_loader.cpp
                               ${S}/engine/model/dynamics.cpp ${S}/engine/model/pose_csv.cpp
-                              ${S}/engine/model/r7_mapping.cpp ${S}/engine/model/r7_fit.cpp)
+                              ${S}/engine/model/r7_mapping.cpp ${S}/engine/model/r7_fit.cpp
+                              ${S}/engine/model/input_file.cpp ${S}/engine/model/urdf_checks.cpp)
 target_include_directories(fuzz_model PUBLIC ${S})
 target_link_libraries(fuzz_model PUBLIC Eigen3::Eigen PkgConfig::URDFDOM PkgConfig::TINYXML)
 
@@ -38,9 +39,12 @@ function(armlab_fuzzer name)
   target_link_options(${name} PRIVATE ${FUZZ_FLAGS})
 endfunction()
 
-armlab_fuzzer(fuzz_scenario fuzz_scenario.cpp ${S}/app/lab/scenario.cpp ${S}/app/lab/metrics.cpp)
+armlab_fuzzer(fuzz_scenario fuzz_scenario.cpp ${S}/app/lab/scenario.cpp ${S}/app/lab/metrics.cpp
+              ${S}/app/lab/work_bound.cpp ${S}/app/lab/record.cpp)
 target_link_libraries(fuzz_scenario PRIVATE nlohmann_json::nlohmann_json)
 armlab_fuzzer(fuzz_urdf fuzz_urdf.cpp)
+armlab_fuzzer(fuzz_reference fuzz_reference.cpp ${S}/app/lab/reference_file.cpp)
+target_link_libraries(fuzz_reference PRIVATE nlohmann_json::nlohmann_json)
 armlab_fuzzer(fuzz_pose_csv fuzz_pose_csv.cpp)
 armlab_fuzzer(fuzz_frame fuzz_frame.cpp ${S}/engine/link/frame.cpp)
 armlab_fuzzer(fuzz_faults fuzz_faults.cpp ${S}/engine/link/emulator.cpp
