@@ -27,8 +27,6 @@
 #include "app/lab/study.h"
 #include "app/study_runner.h"
 #include "engine/model/input_file.h"
-#include "app/lab/scenario.h"
-#include "app/lab/study.h"
 
 namespace armlab::app {
 namespace {

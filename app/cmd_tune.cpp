@@ -25,11 +25,6 @@
 #include "app/lab/tune.h"
 #include "app/study_runner.h"
 #include "engine/model/input_file.h"
-#include "app/lab/report.h"
-#include "app/lab/scenario.h"
-#include "app/lab/study.h"
-#include "app/lab/svg_plot.h"
-#include "app/lab/tune.h"
 
 namespace armlab::app {
 namespace {

@@ -11,9 +11,9 @@
 #include <sstream>
 
 #include "app/lab/metrics.h"
+#include "app/lab/strict_json.h"
 #include "engine/model/input_file.h"
 #include "engine/model/r7_mapping.h"
-#include "app/lab/strict_json.h"
 
 namespace armlab::sim {
 namespace {

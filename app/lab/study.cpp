@@ -13,13 +13,11 @@
 
 #include "app/lab/metrics.h"
 #include "app/lab/report.h"
+#include "app/lab/strict_json.h"
 #include "app/lab/svg_plot.h"
 #include "control/controller.h"
 #include "engine/model/input_file.h"
 #include "engine/model/model.h"
-#include "app/lab/report.h"
-#include "app/lab/strict_json.h"
-#include "app/lab/svg_plot.h"
 
 namespace armlab::sim {
 namespace {

@@ -24,13 +24,20 @@ TEST(NoAlloc, ControllerUpdate) {
       for (auto& p : c->Params())
         if (p.name == "ndo_on") *p.value = 1;
       c->Reset(q0, x.qd);
+      // Eigen aborts on any allocation between the two calls (EIGEN_RUNTIME_NO_MALLOC); the
+      // commands must also be real ones: finite, and not all zero off the reference.
+      bool finite = true;
+      double norm = 0.0;
       Eigen::internal::set_is_malloc_allowed(false);
       for (int k = 0; k < 5; ++k) {
         x.t = k * 1e-3;
-        c->Update(x, ref, 1e-3);
+        const Eigen::VectorXd& tau = c->Update(x, ref, 1e-3);
+        finite = finite && tau.allFinite();
+        norm = tau.norm();
       }
       Eigen::internal::set_is_malloc_allowed(true);
-      SUCCEED() << name << " " << set;
+      EXPECT_TRUE(finite) << name << " " << set;
+      EXPECT_GT(norm, 0.0) << name << " " << set;
     }
   }
 }

@@ -9,8 +9,8 @@
 #include <cstring>
 #include <string>
 
-#include "engine/model/input_file.h"
 #include "app/lab/session.h"
+#include "engine/model/input_file.h"
 
 namespace {
 

@@ -10,7 +10,7 @@
 #include <sstream>
 #include <string>
 
-#include "cli_util.h"
+#include "tests/common/cli_util.h"
 
 namespace {
 

@@ -11,9 +11,9 @@
 #include <random>
 #include <string>
 
-#include "engine/model/input_file.h"
 #include "app/lab/session.h"
 #include "app/lab/study.h"
+#include "engine/model/input_file.h"
 
 namespace {
 
