@@ -12,7 +12,7 @@ cd "$(dirname "$0")/.."
 seconds=${1:-${FUZZ_SECONDS:-60}}
 shift || true
 targets=("$@")
-[ ${#targets[@]} -eq 0 ] && targets=(scenario urdf pose_csv frame faults)
+[ ${#targets[@]} -eq 0 ] && targets=(scenario urdf pose_csv frame faults gui_settings)
 case "$seconds" in '' | *[!0-9]*) echo "fuzz.sh: seconds must be a whole number" >&2; exit 2 ;; esac
 
 dir=build/fuzz
@@ -47,6 +47,7 @@ seed urdf tests/fuzz/corpus/urdf assets/r7f_arm.urdf
 seed pose_csv tests/fuzz/corpus/pose_csv
 seed frame tests/fuzz/corpus/frame
 seed faults tests/fuzz/corpus/faults
+seed gui_settings tests/fuzz/corpus/gui_settings
 mkdir -p "$dir/artifacts"
 
 export ASAN_OPTIONS="${ASAN_OPTIONS:-detect_leaks=1}:allocator_may_return_null=1"

@@ -1,5 +1,6 @@
 // gui.json beside imgui.ini: plots, view, pacing, gains per controller.
 #include <algorithm>
+#include <cerrno>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
@@ -7,6 +8,7 @@
 #include <fstream>
 #include <nlohmann/json.hpp>
 
+#include "ui/gui_settings.h"
 #include "ui/lab_ui.h"
 #include "ui/panels.h"
 
@@ -15,63 +17,88 @@ namespace armlab::ui {
 namespace fs = std::filesystem;
 
 void LabUi::LoadConfig() {
-  std::ifstream f(config_dir_ + "/gui.json");
-  if (!f) return;
-  try {
-    const nlohmann::json j = nlohmann::json::parse(f);
-    window_s_ = std::clamp(j.value("plot_window_s", window_s_), 1.0, 60.0);
-    plot_columns_ = std::clamp(j.value("plot_columns", plot_columns_), 1, 6);
-    scope_joint_ = std::clamp(j.value("scope_joint", scope_joint_), 0, kMaxJoints - 1);
-    SetNdoRbfSeries(channels_, scopes_, scope_joint_);
-    if (j.contains("scopes")) {
-      for (size_t i = 0; i < scopes_.size() && i < j["scopes"].size(); ++i) {
-        const auto& s = j["scopes"][i];
-        scopes_[i].autoscale = s.value("autoscale", true);
-        scopes_[i].fixed_min = s.value("min", -1.f);
-        scopes_[i].fixed_max = s.value("max", 1.f);
-        if (s.contains("visible")) {
-          for (size_t k = 0; k < scopes_[i].series.size() && k < s["visible"].size(); ++k) {
-            scopes_[i].series[k].visible = s["visible"][k].get<bool>();
-          }
-        }
-      }
+  config_messages_.clear();
+  const std::string path = config_dir_ + "/gui.json";
+  // The folder must take the file at exit: said now, not found out at the end of a session.
+  {
+    std::error_code ec;
+    fs::create_directories(config_dir_, ec);
+    const std::string probe = config_dir_ + "/.gui.json.probe";
+    std::FILE* f = std::fopen(probe.c_str(), "w");
+    config_writable_ = f != nullptr;
+    if (f) std::fclose(f);
+    fs::remove(probe, ec);
+    if (!config_writable_) {
+      config_messages_.push_back("settings folder " + config_dir_ + " is not writable (" +
+                                 std::strerror(errno) + "): settings will not be saved");
     }
-    vsync_ = j.value("vsync", vsync_);
-    fps_cap_ = std::clamp(j.value("fps_cap", fps_cap_), 30, 240);
-    settings_.rtf = std::clamp(j.value("rtf", settings_.rtf), 0.1, 1.0);
-    settings_.loop_trajectory = j.value("loop", settings_.loop_trajectory);
-    restore_gains_ = j.value("restore_gains", restore_gains_);
-    show_path_ = j.value("show_path", show_path_);
-    show_trace_ = j.value("show_trace", show_trace_);
-    show_frames_ = j.value("show_body_frames", show_frames_);
-    scene_.show_grid = j.value("show_grid", scene_.show_grid);
-    last_scenario_ = j.value("last_scenario", std::string());
-    ui_scale_ = std::clamp(j.value("ui_scale", ui_scale_), kMinUiScale, kMaxUiScale);
-    plots_share_ = std::clamp(j.value("plots_share", plots_share_), 0.15f, 0.8f);
-    left_w_ = std::max(0.f, j.value("controls_width", left_w_));
-    if (j.contains("window") && j["window"].is_array() && j["window"].size() == 4) {
-      const auto& w = j["window"];
-      win_x_ = w[0].get<int>();
-      win_y_ = w[1].get<int>();
-      win_w_ = std::clamp(w[2].get<int>(), 0, 16384);
-      win_h_ = std::clamp(w[3].get<int>(), 0, 16384);
-      win_pos_known_ = true;
-    }
-    if (j.contains("gains")) saved_gains_ = j["gains"].get<decltype(saved_gains_)>();
-    if (j.contains("camera")) {
-      const auto& c = j["camera"];
-      camera_.azimuth = c.value("azimuth", camera_.azimuth);
-      camera_.elevation = c.value("elevation", camera_.elevation);
-      camera_.distance = c.value("distance", camera_.distance);
-    }
-    Changed();
-  } catch (const std::exception&) {
-    // A broken gui.json is ignored (and rewritten at exit).
   }
+  bool problem = false;
+  const GuiSettings g = ReadGuiSettings(path, &config_messages_, &problem);
+  if (problem) {
+    // Kept for the user to look at; gui.json is written afresh at exit.
+    const std::string bad = path + ".bad";
+    std::error_code ec;
+    fs::remove(bad, ec);
+    fs::rename(path, bad, ec);
+    config_messages_.push_back(ec ? "could not keep the broken file as " + bad + ": " +
+                                        ec.message() + " (it is not overwritten at exit)"
+                                  : "the broken file is kept as " + bad);
+    if (ec) keep_broken_config_ = true;
+  }
+  config_existed_ = fs::exists(path) || problem;
+  if (g.plot_window_s) window_s_ = *g.plot_window_s;
+  if (g.plot_columns) plot_columns_ = *g.plot_columns;
+  if (g.scope_joint) scope_joint_ = *g.scope_joint;
+  SetNdoRbfSeries(channels_, scopes_, scope_joint_);
+  for (size_t i = 0; i < scopes_.size() && i < g.scopes.size(); ++i) {
+    const GuiScopeSettings& s = g.scopes[i];
+    if (s.min && s.max) {
+      scopes_[i].fixed_min = *s.min;
+      scopes_[i].fixed_max = *s.max;
+      scopes_[i].autoscale = s.autoscale.value_or(true);
+    } else if (s.autoscale) {
+      scopes_[i].autoscale = *s.autoscale;
+    }
+    for (size_t k = 0; k < scopes_[i].series.size() && k < s.visible.size(); ++k) {
+      if (s.visible[k]) scopes_[i].series[k].visible = *s.visible[k];
+    }
+  }
+  if (g.vsync) vsync_ = *g.vsync;
+  if (g.fps_cap) fps_cap_ = *g.fps_cap;
+  if (g.rtf) settings_.rtf = *g.rtf;
+  if (g.loop) settings_.loop_trajectory = *g.loop;
+  if (g.restore_gains) restore_gains_ = *g.restore_gains;
+  if (g.show_path) show_path_ = *g.show_path;
+  if (g.show_trace) show_trace_ = *g.show_trace;
+  if (g.show_body_frames) show_frames_ = *g.show_body_frames;
+  if (g.show_grid) scene_.show_grid = *g.show_grid;
+  if (g.welcome_seen) welcome_seen_ = *g.welcome_seen;
+  if (g.last_scenario) last_scenario_ = *g.last_scenario;
+  if (g.ui_scale) ui_scale_ = static_cast<float>(*g.ui_scale);
+  if (g.plots_share) plots_share_ = static_cast<float>(*g.plots_share);
+  if (g.controls_width) left_w_ = static_cast<float>(*g.controls_width);
+  if (g.window) {
+    win_x_ = (*g.window)[0];
+    win_y_ = (*g.window)[1];
+    win_w_ = (*g.window)[2];
+    win_h_ = (*g.window)[3];
+    win_pos_known_ = true;
+  }
+  saved_gains_ = g.gains;
+  if (g.camera_azimuth) camera_.azimuth = static_cast<float>(*g.camera_azimuth);
+  if (g.camera_elevation) camera_.elevation = static_cast<float>(*g.camera_elevation);
+  if (g.camera_distance) camera_.distance = static_cast<float>(*g.camera_distance);
+  Changed();
 }
 
-void LabUi::SaveConfig() const {
-  if (config_dir_.empty()) return;
+void LabUi::AddNotice(const std::string& text) {
+  config_messages_.push_back(text);
+  notices_dismissed_ = false;
+}
+
+bool LabUi::SaveConfig(std::string* error) const {
+  if (config_dir_.empty()) return true;
   nlohmann::json j;
   j["plot_window_s"] = window_s_;
   j["plot_columns"] = plot_columns_;
@@ -97,6 +124,7 @@ void LabUi::SaveConfig() const {
   j["ui_scale"] = ui_scale_;
   j["plots_share"] = plots_share_;
   j["controls_width"] = left_w_;
+  j["welcome_seen"] = true;  // the first start's pointer to Lessons and Help is shown once
   if (win_w_ > 0 && win_h_ > 0) j["window"] = {win_x_, win_y_, win_w_, win_h_};
   auto gains = saved_gains_;
   const auto& names = scene_info_.controller_names;
@@ -108,10 +136,39 @@ void LabUi::SaveConfig() const {
   j["camera"] = {{"azimuth", camera_.azimuth},
                  {"elevation", camera_.elevation},
                  {"distance", camera_.distance}};
+  const std::string path = config_dir_ + "/gui.json";
+  if (keep_broken_config_) {
+    if (error) *error = path + " is broken and could not be kept aside: not overwritten";
+    return false;
+  }
+  // A temporary file renamed over gui.json: a full disk or a killed process never leaves half a
+  // file. Bad UTF-8 (a scenario path) is replaced, not thrown.
   std::error_code ec;
   fs::create_directories(config_dir_, ec);
-  std::ofstream f(config_dir_ + "/gui.json");
-  if (f) f << j.dump(2) << "\n";
+  const std::string tmp = path + ".tmp";
+  const std::string text = j.dump(2, ' ', false, nlohmann::json::error_handler_t::replace) + "\n";
+  std::FILE* f = std::fopen(tmp.c_str(), "w");
+  if (!f) {
+    if (error) *error = "cannot save the settings to " + path + ": " + std::strerror(errno);
+    return false;
+  }
+  const bool wrote = std::fwrite(text.data(), 1, text.size(), f) == text.size();
+  const int saved_errno = errno;
+  const bool closed = std::fclose(f) == 0;
+  if (!wrote || !closed) {
+    if (error)
+      *error =
+          "cannot save the settings to " + tmp + ": " + std::strerror(wrote ? errno : saved_errno);
+    fs::remove(tmp, ec);
+    return false;
+  }
+  fs::rename(tmp, path, ec);
+  if (ec) {
+    if (error) *error = "cannot save the settings to " + path + ": " + ec.message();
+    fs::remove(tmp, ec);
+    return false;
+  }
+  return true;
 }
 
 }  // namespace armlab::ui

@@ -46,15 +46,17 @@ void LabUi::HandleKeys(const Snapshot& snap) {
     if (ch == '?' || ch == 'h') show_help_ = !show_help_;
   }
   if (rtf_dir != 0) {
-    static const double kSteps[] = {0.1, 0.2, 0.25, 0.5, 1.0};
+    // 0.1x .. 1x, then 2x, 5x, 10x, 20x, then as fast as possible (and back down the same way).
+    static const double kSteps[] = {0.1, 0.2, 0.25, 0.5, 1.0, 2.0, 5.0, 10.0, 20.0};
+    constexpr int kLast = static_cast<int>(sizeof kSteps / sizeof kSteps[0]) - 1;
     int k = 0;
-    while (k < 4 && kSteps[k] < settings_.rtf - 1e-9) ++k;
+    while (k < kLast && kSteps[k] < settings_.rtf - 1e-9) ++k;
     if (settings_.as_fast_as_possible && rtf_dir < 0) {
       settings_.as_fast_as_possible = false;
-    } else if (rtf_dir > 0 && k == 4 && settings_.rtf >= 1.0 - 1e-9) {
+    } else if (rtf_dir > 0 && k == kLast && settings_.rtf >= kSteps[kLast] - 1e-9) {
       settings_.as_fast_as_possible = true;
     } else {
-      k = std::clamp(k + rtf_dir, 0, 4);
+      k = std::clamp(k + rtf_dir, 0, kLast);
       settings_.rtf = kSteps[k];
     }
     Changed();

@@ -246,6 +246,8 @@ void LabUi::Draw(const Snapshot& snap, const FrameInfo& frame) {
   clips_.clear();
   panel_rects_.clear();
   plot_bgs_.clear();
+  scope_layouts_.clear();
+  help_rows_.clear();
   link_->Update();
   if (!snap.diverged && !scene_params_restored_ && have_scene_ && !params_.empty()) {
     // First scene: restore the gains saved by the previous run for this controller.
@@ -261,6 +263,7 @@ void LabUi::Draw(const Snapshot& snap, const FrameInfo& frame) {
   // the one before goes into the history now, the scopes are empty at once.
   if (snap.run_id > live_run_) StartRun(snap.run_id, snap.lesson, snap.lesson_arm);
   DescribeRun(snap);
+  ApplyEndedRun(snap);
   UpdateGhosts();
   if (!pending_gains_.empty() && scene_info_.version != pending_scene_version_ &&
       controller_ >= 0 && controller_ < static_cast<int>(scene_info_.controller_names.size()) &&
@@ -313,26 +316,70 @@ void LabUi::DrawControls(const Snapshot& snap) {
   DrawRunBar(snap);
   // Metrics stay visible under the tabs; the tabs' contents scroll.
   const float metrics_h = compact_ ? 0.f : ImGui::GetTextLineHeightWithSpacing() * 8.6f;
-  const float tabs_h = ImGui::GetContentRegionAvail().y - metrics_h;
-  if (ImGui::BeginTabBar("panels")) {
-    auto tab = [&](const char* name, const char* key, auto body) {
-      const bool open = ImGui::BeginTabItem(name);
-      Remember(key);
-      if (open) {
-        ImGui::BeginChild(key, ImVec2(0, tabs_h - ImGui::GetFrameHeightWithSpacing()), false);
-        body();
-        ImGui::EndChild();
-        ImGui::EndTabItem();
-      }
-    };
-    tab("Controller", "tab:controller", [&] { DrawController(snap); });
-    tab("Disturbances", "tab:disturbances", [&] { DrawDisturbances(snap); });
-    tab("Scenario", "tab:scenario", [&] { DrawSimulation(snap); });
-    tab("Runs", "tab:runs", [&] { DrawRuns(snap); });
-    tab("Robot link", "tab:link", [&] { link_->Draw(scene_info_); });
-    if (compact_) tab("Metrics", "tab:metrics", [&] { DrawMetrics(snap); });
-    ImGui::EndTabBar();
+  // The tabs: a strip of buttons whose labels are never cut (ImGui's tab bar shrinks and
+  // clips them): the full names on one row when they fit, else the short names, else the short
+  // names wrapped onto as many rows as they need.
+  struct TabDef {
+    const char* full;
+    const char* brief;
+    const char* key;
+  };
+  static const TabDef kTabs[] = {
+      {"Controller", "Control", "tab:controller"}, {"Disturbances", "Disturb", "tab:disturbances"},
+      {"Scenario", "Scenario", "tab:scenario"},    {"Runs", "Runs", "tab:runs"},
+      {"Robot link", "Robot", "tab:link"},         {"Metrics", "Metrics", "tab:metrics"}};
+  const int n_tabs = compact_ ? 6 : 5;
+  if (active_tab_ >= n_tabs) active_tab_ = 0;
+  const ImGuiStyle& st = ImGui::GetStyle();
+  auto need = [&](const char* label) {
+    return ImGui::CalcTextSize(label).x + 2 * st.FramePadding.x;
+  };
+  auto row_w = [&](bool full) {
+    float w = -st.ItemSpacing.x;
+    for (int i = 0; i < n_tabs; ++i)
+      w += need(full ? kTabs[i].full : kTabs[i].brief) + st.ItemSpacing.x;
+    return w;
+  };
+  const float avail_w = ImGui::GetContentRegionAvail().x;
+  const bool full_names = row_w(true) <= avail_w;
+  for (int i = 0; i < n_tabs; ++i) {
+    const char* label = full_names ? kTabs[i].full : kTabs[i].brief;
+    if (i > 0) SameLineIfFits(need(label));
+    const bool on = i == active_tab_;
+    ImGui::PushStyleColor(ImGuiCol_Button,
+                          ImGui::GetStyleColorVec4(on ? ImGuiCol_TabActive : ImGuiCol_Tab));
+    ImGui::PushStyleColor(ImGuiCol_ButtonHovered, ImGui::GetStyleColorVec4(ImGuiCol_TabHovered));
+    if (ImGui::Button(label)) active_tab_ = i;
+    ImGui::PopStyleColor(2);
+    Remember(kTabs[i].key);
+    if (!full_names && ImGui::IsItemHovered()) ImGui::SetTooltip("%s", kTabs[i].full);
+    tab_need_[kTabs[i].key] = need(label);
   }
+  ImGui::Separator();
+  const float tabs_h = ImGui::GetContentRegionAvail().y - metrics_h;
+  ImGui::BeginChild(kTabs[active_tab_].key,
+                    ImVec2(0, std::max(tabs_h, 2 * ImGui::GetFrameHeight())), false);
+  switch (active_tab_) {
+    case 0:
+      DrawController(snap);
+      break;
+    case 1:
+      DrawDisturbances(snap);
+      break;
+    case 2:
+      DrawSimulation(snap);
+      break;
+    case 3:
+      DrawRuns(snap);
+      break;
+    case 4:
+      link_->Draw(scene_info_);
+      break;
+    default:
+      DrawMetrics(snap);
+      break;
+  }
+  ImGui::EndChild();
   if (!compact_) {
     ImGui::SetCursorPosY(ImGui::GetWindowHeight() - metrics_h);
     ImGui::Separator();
@@ -489,6 +536,10 @@ void LabUi::DrawOverlay(const Snapshot& snap, const FrameInfo& frame) {
                          snap.disturbance[static_cast<size_t>(Disturbance::kGrabStiffness)]);
     }
     if (panels_hidden_) ImGui::TextDisabled("Tab: show the panels");
+    if (!shot_message_.empty() && ImGui::GetTime() - shot_time_ < 8.0) {
+      ImGui::TextColored(ImVec4(0.5f, 0.9f, 0.6f, 1), "%s", shot_message_.c_str());
+      Remember("screenshot_message");
+    }
     if (!model_note_.empty() && !compact_) ImGui::TextDisabled("%s", model_note_.c_str());
   }
   ImGui::End();
@@ -515,6 +566,7 @@ void LabUi::DrawOverlay(const Snapshot& snap, const FrameInfo& frame) {
     }
     ImGui::End();
   }
+  DrawNotices();
   if (snap.diverged || snap.finished || snap.status[0]) {
     const float vx = 0.5f * (view_x0_ + view_x1_), vy = 0.5f * (view_y0_ + view_y1_);
     ImGui::SetNextWindowPos(ImVec2(vx, vy), ImGuiCond_Always, ImVec2(0.5f, 0.5f));
@@ -527,6 +579,61 @@ void LabUi::DrawOverlay(const Snapshot& snap, const FrameInfo& frame) {
     }
     ImGui::End();
   }
+}
+
+// Bottom right of the 3D view: on a first start, where the lessons and the help are; then what the
+// settings file (or a path it named) made the window reset or refuse, until dismissed.
+void LabUi::DrawNotices() {
+  const bool welcome = !welcome_seen_ && !welcome_closed_;
+  const bool notes = !config_messages_.empty() && !notices_dismissed_;
+  if (!welcome && !notes) return;
+  const float pad = 8.f, fs = ImGui::GetFontSize();
+  // Bottom right of the view: clear of the overlay (top left), the lesson caption (bottom
+  // left) and the arm, which the camera frames in the middle.
+  const float max_w =
+      std::max(10.f * fs, std::min(26.f * fs, 0.55f * (view_x1_ - view_x0_) - 2 * pad));
+  ImGui::SetNextWindowPos(ImVec2(view_x1_ - pad, view_y1_ - pad), ImGuiCond_Always,
+                          ImVec2(1.f, 1.f));
+  ImGui::SetNextWindowBgAlpha(0.85f);
+  ImGui::SetNextWindowSizeConstraints(ImVec2(0, 0), ImVec2(max_w, view_y1_ - view_y0_ - 2 * pad));
+  const ImGuiWindowFlags flags = ImGuiWindowFlags_NoDecoration | ImGuiWindowFlags_AlwaysAutoResize |
+                                 ImGuiWindowFlags_NoSavedSettings |
+                                 ImGuiWindowFlags_NoFocusOnAppearing | ImGuiWindowFlags_NoNav |
+                                 ImGuiWindowFlags_NoMove;
+  if (ImGui::Begin("##notices", nullptr, flags)) {
+    ImGui::PushTextWrapPos(max_w - 2 * ImGui::GetStyle().WindowPadding.x);
+    if (welcome) {
+      ImGui::TextColored(ImVec4(1, 0.85f, 0.4f, 1), "New here?");
+      ImGui::TextUnformatted(
+          "Lessons (menu bar): six guided A/B experiments with captions. Help > Keys and mouse "
+          "(F1): every key, Tab hides the panels, Ctrl + right-drag pulls a link.");
+      if (ImGui::SmallButton("got it")) welcome_closed_ = true;
+      Remember("welcome_close");
+      const ImVec2 a = ImGui::GetItemRectMin();
+      rects_["welcome"] = ImVec4(ImGui::GetWindowPos().x, ImGui::GetWindowPos().y,
+                                 ImGui::GetWindowPos().x + ImGui::GetWindowSize().x, a.y);
+    }
+    if (notes) {
+      if (welcome) ImGui::Separator();
+      ImGui::TextColored(ImVec4(1, 0.6f, 0.35f, 1), "Settings (%zu):", config_messages_.size());
+      const size_t shown = std::min<size_t>(config_messages_.size(), 8);
+      for (size_t i = 0; i < shown; ++i) ImGui::BulletText("%s", config_messages_[i].c_str());
+      if (shown < config_messages_.size())
+        ImGui::TextDisabled("... and %zu more (all of them on stderr)",
+                            config_messages_.size() - shown);
+      if (ImGui::SmallButton("dismiss")) notices_dismissed_ = true;
+      Remember("notices_dismiss");
+    }
+    ImGui::PopTextWrapPos();
+    const ImVec2 a = ImGui::GetWindowPos(), sz = ImGui::GetWindowSize();
+    if (notes) rects_["notices"] = ImVec4(a.x, a.y, a.x + sz.x, a.y + sz.y);
+  }
+  ImGui::End();
+}
+
+void LabUi::ScreenshotDone(bool ok, const std::string& where) {
+  shot_message_ = ok ? "screenshot: " + where : where;
+  shot_time_ = ImGui::GetTime();
 }
 
 }  // namespace armlab::ui

@@ -97,8 +97,21 @@ class LabUi {
   std::vector<BodyOnScreen> BodiesOnScreen() const;
 
   // Persistence (gui.json beside imgui.ini): plots, view, pacing, gains per controller.
+  // LoadConfig checks every field (ui/gui_settings.h): a bad one keeps its default and is named
+  // in notices(); a broken file is moved to gui.json.bad. SaveConfig writes gui.json through a
+  // temporary file; false (and why) when it cannot.
   void LoadConfig();
-  void SaveConfig() const;
+  bool SaveConfig(std::string* error = nullptr) const;
+  // Messages for the user (a bad settings field, a refused last scenario, a file written or
+  // not): shown in the window until dismissed; the app also prints them on stderr.
+  const std::vector<std::string>& notices() const { return config_messages_; }
+  void AddNotice(const std::string& text);
+  bool config_writable() const { return config_writable_; }
+  bool welcome_shown() const { return !welcome_seen_ && !welcome_closed_; }
+  // A screenshot the UI asked for (F12, File > Screenshot) was written to `where` (an absolute
+  // path), or not (`where`: why): the window says so for a few seconds.
+  void ScreenshotDone(bool ok, const std::string& where);
+  const std::string& screenshot_message() const { return shot_message_; }
   const std::string& last_scenario() const { return last_scenario_; }
   // Screen rectangles of named widgets (for scripted tests driving the real input path).
   const std::map<std::string, ImVec4>& widget_rects() const { return rects_; }
@@ -112,7 +125,19 @@ class LabUi {
   // the UI: the plot areas, filled by a scissored clear instead of blended triangles.
   const std::vector<ImVec4>& plot_backgrounds() const { return plot_bgs_; }
   const std::vector<ParamView>& params() const { return params_; }
+  // The width each tab's label needs (pixels), by its widget name: a tab drawn narrower is cut.
+  const std::map<std::string, float>& tab_need() const { return tab_need_; }
+  const std::vector<ScopeLayout>& scope_layouts() const { return scope_layouts_; }
+  const std::vector<std::string>& help_rows() const { return help_rows_; }  // F1, as drawn
+  // The run bar's "cannot keep up": paced, running, measured under 99 % of the asked factor.
+  static bool CannotKeepUp(const Snapshot& snap);
   const RunHistory& run_history() const { return runs_; }
+  // The Runs tab as drawn: its rows' run ids (top to bottom), whether they are held under the
+  // pointer, and the reference table (metric, now, ref, now/ref).
+  const std::vector<int>& runs_shown() const { return runs_shown_; }
+  bool runs_held() const { return runs_held_; }
+  const std::string& run_bar_text() const { return run_bar_text_; }
+  const std::vector<std::array<std::string, 4>>& runs_table() const { return runs_table_; }
   size_t live_samples() const { return history_->end() - history_->begin(); }  // of this run
   // The lesson whose caption is on screen (its title), empty when none.
   std::string lesson_shown() const;
@@ -137,6 +162,7 @@ class LabUi {
   void DrawPlots(const Snapshot& snap);
   void DrawOverlay(const Snapshot& snap, const FrameInfo& frame);
   void DrawHelp();
+  void DrawNotices();  // the first start's pointer, the settings' messages
   void HandleKeys(const Snapshot& snap);
   void HandleMouse();
   void UpdateViewRect();
@@ -149,6 +175,8 @@ class LabUi {
   // the scopes then show run `id` (Snapshot::run_id) from its start.
   void StartRun(uint64_t id, int lesson, int lesson_arm);
   void EndRun();
+  void ApplyEndedRun(const Snapshot& snap);
+  static Named MetricsNamed(const Metrics& m);
   void DescribeRun(const Snapshot& snap);  // what the live run is run with, for the history
   std::string RunLabel() const;            // "lesson ndo A: observer on", or the controller
   void UpdateGhosts();  // points every scope series at its channel in the pinned run
@@ -226,6 +254,11 @@ class LabUi {
   int lesson_shown_ = -1;        // the lesson whose caption is on screen
   std::string export_dir_ = "armlab-run";
   std::string runs_message_;
+  uint64_t ended_applied_ = 0;   // Snapshot::ended_run_id whose metrics are in the history
+  std::vector<int> runs_shown_;  // the Runs tab's rows (held while the pointer is over them)
+  bool runs_held_ = false;
+  std::string run_bar_text_;
+  std::vector<std::array<std::string, 4>> runs_table_;  // the A/B table as drawn
 
   // 3D view.
   OrbitCamera camera_;
@@ -239,6 +272,10 @@ class LabUi {
   float plots_share_ = 0.42f;                             // of the window below the menu bar
   float view_x0_ = 0.f, view_y0_ = 0.f, view_x1_ = 1.f, view_y1_ = 1.f;
   bool compact_ = false;  // a short window: the metrics in a tab, pacing in the menu bar
+  int active_tab_ = 0;    // Controller, Disturbances, Scenario, Runs, Robot link, Metrics
+  std::map<std::string, float> tab_need_;
+  std::vector<ScopeLayout> scope_layouts_;  // as the scopes were drawn this frame
+  std::vector<std::string> help_rows_;
   bool panels_hidden_ = false;
   float ui_scale_ = 1.f, scale_edit_ = 1.f;
   bool scale_editing_ = false;
@@ -251,6 +288,17 @@ class LabUi {
     Eigen::Vector3d point = Eigen::Vector3d::Zero();
     Eigen::Vector3d origin = Eigen::Vector3d::Zero(), dir = Eigen::Vector3d::UnitX();
   } grab_;
+
+  // Settings file and notices.
+  std::vector<std::string> config_messages_;
+  bool notices_dismissed_ = false;
+  bool config_writable_ = true;
+  bool config_existed_ = false;      // gui.json was there at start (not a first start)
+  bool keep_broken_config_ = false;  // a broken gui.json could not be moved aside
+  bool welcome_seen_ = false;        // the first start's pointer to Lessons and Help
+  bool welcome_closed_ = false;      // "got it" this session
+  std::string shot_message_;         // "screenshot: /abs/path.png", or why it failed
+  double shot_time_ = -1e9;          // ImGui time it was set
 
   // Misc state.
   bool vsync_ = true;

@@ -15,29 +15,54 @@ namespace armlab::ui {
 namespace fs = std::filesystem;
 
 void LabUi::DrawHelp() {
-  ImGui::SetNextWindowSize(ImVec2(420, 0), ImGuiCond_FirstUseEver);
-  ImGui::SetNextWindowPos(
-      ImVec2(ImGui::GetIO().DisplaySize.x * 0.5f, ImGui::GetIO().DisplaySize.y * 0.35f),
-      ImGuiCond_FirstUseEver, ImVec2(0.5f, 0.5f));
-  if (ImGui::Begin("Help", &show_help_)) {
-    const char* rows[][2] = {{"Space", "pause / run"},
-                             {"Backspace", "reset to t = 0"},
-                             {"Right arrow", "one control tick (pauses)"},
-                             {"+ / -", "real-time factor up / down (past 1x: as fast as possible)"},
-                             {"F12", "screenshot (PNG in the working directory)"},
-                             {"F1, ?", "this window"},
-                             {"left drag", "orbit the 3D view"},
-                             {"right / middle drag, Shift+left", "pan"},
-                             {"wheel", "zoom"},
-                             {"Ctrl+click a slider", "type a value"},
-                             {"plots", "right-click: autoscale / fixed range; legend: toggle"}};
-    if (ImGui::BeginTable("keys", 2, ImGuiTableFlags_RowBg)) {
+  // Sized by the font (any UI scale), inside the window, resizable; the right column wraps, so
+  // that nothing is cut at any width.
+  const ImGuiIO& io = ImGui::GetIO();
+  const float fs = ImGui::GetFontSize();
+  const ImVec2 max_size(io.DisplaySize.x - 2 * fs, io.DisplaySize.y - menu_h_ - fs);
+  ImGui::SetNextWindowSize(ImVec2(std::min(36.f * fs, max_size.x), std::min(30.f * fs, max_size.y)),
+                           ImGuiCond_Appearing);
+  ImGui::SetNextWindowPos(ImVec2(io.DisplaySize.x * 0.5f, menu_h_ + 0.5f * max_size.y),
+                          ImGuiCond_Appearing, ImVec2(0.5f, 0.5f));
+  ImGui::SetNextWindowSizeConstraints(
+      ImVec2(std::min(16.f * fs, max_size.x), 6.f * fs),
+      ImVec2(std::max(16.f * fs, max_size.x), std::max(6.f * fs, max_size.y)));
+  if (ImGui::Begin("Help", &show_help_, ImGuiWindowFlags_NoSavedSettings)) {
+    PanelRect("help");
+    static const char* rows[][2] = {
+        {"Space", "pause / run"},
+        {"Backspace", "reset to t = 0 (the run so far goes to the Runs tab)"},
+        {"Right arrow", "one control tick (pauses; held: repeats)"},
+        {"+ / -", "real-time factor 0.1x .. 1x, 2x, 5x, 10x, 20x, then as fast as possible"},
+        {"Tab", "hide / show the panels (the 3D view fills the window)"},
+        {"F12", "screenshot: a PNG in the working directory; the 3D view says its path"},
+        {"F1, ?", "this window"},
+        {"Ctrl+Q", "quit (settings saved to gui.json)"},
+        {"left drag", "orbit the 3D view"},
+        {"right / middle drag, Shift+left", "pan"},
+        {"wheel", "zoom"},
+        {"Ctrl + right-drag on a link", "pull it with a spring (stiffness: Disturbances tab)"},
+        {"Ctrl+click a slider", "type a value"},
+        {"plots", "right-click: autoscale / fixed range; legend entries: show / hide"},
+        {"Lessons menu", "six guided A/B experiments: A runs, is pinned, B runs over it"},
+        {"Runs tab", "every run that ended; pin one to compare (ghost traces, ratios)"}};
+    if (ImGui::BeginTable(
+            "keys", 2,
+            ImGuiTableFlags_RowBg | ImGuiTableFlags_SizingStretchProp | ImGuiTableFlags_ScrollY,
+            ImVec2(0, -ImGui::GetTextLineHeightWithSpacing() * 1.3f))) {
+      ImGui::TableSetupColumn("key", ImGuiTableColumnFlags_WidthStretch, 0.38f);
+      ImGui::TableSetupColumn("what", ImGuiTableColumnFlags_WidthStretch, 0.62f);
+      int i = 0;
       for (auto& r : rows) {
         ImGui::TableNextRow();
         ImGui::TableNextColumn();
-        ImGui::TextUnformatted(r[0]);
+        ImGui::TextWrapped("%s", r[0]);
         ImGui::TableNextColumn();
-        ImGui::TextUnformatted(r[1]);
+        ImGui::TextWrapped("%s", r[1]);
+        help_rows_.push_back(std::string(r[0]) + ": " + r[1]);
+        char key[24];
+        std::snprintf(key, sizeof key, "help:%02d", i++);
+        Remember(key);
       }
       ImGui::EndTable();
     }

@@ -193,20 +193,32 @@ void LabUi::DrawPlots(const Snapshot& snap) {
   ScopeView v = view_;
   if (v.t_end < v.window) v.t_end = v.window;  // fill from the left at the start
   // Columns as chosen, as many as fit the scope's least width (9 font heights, 120 px at
-  // least), more when the rows would get flatter than four lines of text; below that the plot
-  // area scrolls.
+  // least), more when the rows would leave a plot area under 120 px; below that the plots
+  // scroll (a large UI scale: fewer columns, each plot keeps its 120 px).
   const ImVec2 avail = ImGui::GetContentRegionAvail();
   const int n_scopes = std::max(1, static_cast<int>(scopes_.size()));
   const float sp = ImGui::GetStyle().ItemSpacing.x;
   const float min_w = std::max(kScopeMinWidth, 9.f * fh);
-  const float min_h = std::max(kScopeMinHeight, 4.5f * fh);
   const int fit = std::clamp(static_cast<int>((avail.x + sp) / (min_w + sp)), 1, n_scopes);
-  int cols = std::clamp(plot_columns_, 1, fit);
   auto row_h = [&](int c) {
     const int r = (n_scopes + c - 1) / c;
     return (avail.y - ImGui::GetStyle().ItemSpacing.y * (r - 1)) / r;
   };
-  while (cols < fit && row_h(cols) < 4.f * ImGui::GetTextLineHeightWithSpacing()) ++cols;
+  // The least scope height at c columns: 120 px of plot area under the title and the legend.
+  auto least_h = [&](int c) {
+    const float wc = (avail.x - sp * (c - 1)) / c;
+    float m = kScopeMinHeight;
+    for (const auto& s : scopes_) m = std::max(m, ScopeMinHeight(s, wc));
+    return m;
+  };
+  int cols = std::clamp(plot_columns_, 1, fit);
+  for (int c = cols; c <= fit; ++c) {  // more columns only when that lets every row fit
+    if (row_h(c) >= least_h(c)) {
+      cols = c;
+      break;
+    }
+  }
+  const float min_h = least_h(cols);
   const int rows = (static_cast<int>(scopes_.size()) + cols - 1) / cols;
   const float w = (avail.x - sp * (cols - 1)) / cols;
   const float h = std::max(min_h, (avail.y - ImGui::GetStyle().ItemSpacing.y * (rows - 1)) / rows);
@@ -216,7 +228,10 @@ void LabUi::DrawPlots(const Snapshot& snap) {
     std::snprintf(id, sizeof id, "scope%zu", i);
     ImVec4 bg;
     const KeptRun* ref = runs_.pinned();
-    DrawScope(id, scopes_[i], *history_, v, ImVec2(w, h), &bg, ref ? ref->trace.get() : nullptr);
+    ScopeLayout layout;
+    DrawScope(id, scopes_[i], *history_, v, ImVec2(w, h), &bg, ref ? ref->trace.get() : nullptr,
+              &layout);
+    scope_layouts_.push_back(std::move(layout));
     plot_bgs_.push_back(bg);
     Remember(id);
   }

@@ -46,6 +46,30 @@ void LabUi::StartRun(uint64_t id, int lesson, int lesson_arm) {
   current_run_.metrics.clear();
   current_run_.status = "ended before the window drew it: no metrics seen";
   current_run_.duration_s = 0.0;
+  current_run_.loop_run = id;
+}
+
+// The loop's final metrics of the run that ended (Snapshot::ended_*) into its kept entry:
+// exact, and there even for a run shorter than a frame (lesson (e)'s 20 ms arms).
+void LabUi::ApplyEndedRun(const Snapshot& snap) {
+  if (snap.ended_run_id == 0 || snap.ended_run_id == ended_applied_) return;
+  KeptRun* r = runs_.FindLoopRun(snap.ended_run_id);
+  if (!r) return;  // not kept yet (its samples are on their way): the next frame
+  ended_applied_ = snap.ended_run_id;
+  r->d.metrics = MetricsNamed(snap.ended_metrics);
+  if (r->d.status.rfind("ended before the window", 0) == 0)
+    r->d.status = "ended at t = " + Num(snap.ended_t) + " s";
+}
+
+Named LabUi::MetricsNamed(const Metrics& m) {
+  return {{"rms_x", m.rms[0]},
+          {"rms_y", m.rms[1]},
+          {"rms_z", m.rms[2]},
+          {"max_abs_x", m.max[0]},
+          {"max_abs_y", m.max[1]},
+          {"max_abs_z", m.max[2]},
+          {"peak_torque", m.peak_torque},
+          {"chatter", m.chattering}};
 }
 
 std::string LabUi::RunLabel() const {
@@ -94,15 +118,7 @@ void LabUi::DescribeRun(const Snapshot& snap) {
     d.settings.emplace_back(scene_info_.disturbance_names[i], snap.disturbance[i]);
   }
   d.settings.emplace_back("model_uncertainty", snap.uncertainty);
-  const Metrics& m = snap.metrics;
-  d.metrics = {{"rms_x", m.rms[0]},
-               {"rms_y", m.rms[1]},
-               {"rms_z", m.rms[2]},
-               {"max_abs_x", m.max[0]},
-               {"max_abs_y", m.max[1]},
-               {"max_abs_z", m.max[2]},
-               {"peak_torque", m.peak_torque},
-               {"chatter", m.chattering}};
+  d.metrics = MetricsNamed(snap.metrics);
   d.status = snap.diverged   ? std::string(snap.status.data())
              : snap.finished ? "finished"
                              : "ended at t = " + Num(snap.t) + " s";
@@ -121,6 +137,7 @@ void LabUi::UpdateGhosts() {
 
 void LabUi::DrawRuns(const Snapshot& snap) {
   (void)snap;
+  runs_table_.clear();
   const KeptRun* pin = runs_.pinned();
   if (pin) {
     ImGui::TextColored(ImVec4(0.75f, 0.8f, 0.9f, 1), "reference: #%d %s", pin->id,
@@ -133,19 +150,26 @@ void LabUi::DrawRuns(const Snapshot& snap) {
       ImGui::TableHeadersRow();
       for (const auto& [name, v] : current_run_.metrics) {
         const double r = Metric(pin->d.metrics, name);
+        // Lengths in mm like the rest of the window (the history keeps metres, as metrics.json).
+        const bool length = name.rfind("rms_", 0) == 0 || name.rfind("max_abs_", 0) == 0;
+        const double k = length ? 1e3 : 1.0;
+        const std::string shown = name + (length                                       ? " [mm]"
+                                          : name == "peak_torque" || name == "chatter" ? " [N m]"
+                                                                                       : "");
+        const std::string now = Num(v * k), ref = std::isfinite(r) ? Num(r * k) : "-";
+        const std::string ratio = r != 0 && std::isfinite(r) ? Num(v / r) : "-";
         ImGui::TableNextRow();
         ImGui::TableNextColumn();
-        ImGui::TextUnformatted(name.c_str());
+        ImGui::TextUnformatted(shown.c_str());
         ImGui::TableNextColumn();
-        ImGui::Text("%.3g", v);
+        ImGui::TextUnformatted(now.c_str());
         ImGui::TableNextColumn();
-        ImGui::Text("%.3g", r);
+        ImGui::TextUnformatted(ref.c_str());
+        if (!std::isfinite(r) && ImGui::IsItemHovered())
+          ImGui::SetTooltip("the reference run has no such metric");
         ImGui::TableNextColumn();
-        if (r != 0 && std::isfinite(r)) {
-          ImGui::Text("%.3g", v / r);
-        } else {
-          ImGui::TextDisabled("-");
-        }
+        ImGui::TextUnformatted(ratio.c_str());
+        runs_table_.push_back({shown, now, ref, ratio});
       }
       ImGui::EndTable();
     }
@@ -157,9 +181,25 @@ void LabUi::DrawRuns(const Snapshot& snap) {
   if (!runs_message_.empty()) ImGui::TextWrapped("%s", runs_message_.c_str());
   if (runs_.runs().empty())
     ImGui::TextDisabled("No run has ended yet: Reset (Backspace) keeps one.");
+  // Oldest first, new runs appended below, and the rows held still while the pointer is over
+  // the tab: a looping run adds (and the history of 10 drops) rows many times a second, and a
+  // click must land on the row the user aimed at. A row dropped meanwhile says so.
   const auto& runs = runs_.runs();
-  for (auto it = runs.rbegin(); it != runs.rend(); ++it) {
-    const KeptRun& r = *it;
+  const bool hold = ImGui::IsWindowHovered(ImGuiHoveredFlags_AllowWhenBlockedByActiveItem |
+                                           ImGuiHoveredFlags_ChildWindows);
+  if (!hold || runs_shown_.empty()) {
+    runs_shown_.clear();
+    for (const KeptRun& r : runs) runs_shown_.push_back(r.id);
+  }
+  runs_held_ = hold;
+  for (const int id : runs_shown_) {
+    const KeptRun* kept = runs_.Find(id);
+    if (!kept) {
+      ImGui::Separator();
+      ImGui::TextDisabled("#%d (dropped: the history keeps %zu runs)", id, runs.size());
+      continue;
+    }
+    const KeptRun& r = *kept;
     ImGui::PushID(r.id);
     ImGui::Separator();
     const bool pinned = runs_.pinned_id() == r.id;

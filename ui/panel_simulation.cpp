@@ -35,10 +35,14 @@ void LabUi::DrawRunBar(const Snapshot& snap) {
                          ? static_cast<float>(std::fmod(snap.t, snap.duration) / snap.duration)
                          : 0.f;
   char buf[160];
-  std::snprintf(buf, sizeof buf, "t = %.3f / %.1f s  (tick %llu)", snap.t, snap.duration,
+  // The duration to three significant figures: a 20 ms lesson reads "/ 0.02 s", not "/ 0.0 s".
+  std::snprintf(buf, sizeof buf, "t = %.3f / %.3g s  (tick %llu)", snap.t, snap.duration,
                 static_cast<unsigned long long>(snap.tick));
+  run_bar_text_ = buf;
   ImGui::ProgressBar(frac, ImVec2(-1, 0), buf);
-  if (SliderD("real-time factor", &settings_.rtf, 0.1, 1.0, "%.2fx")) Changed();
+  if (SliderD("real-time factor", &settings_.rtf, 0.1, 20.0, settings_.rtf < 2 ? "%.2fx" : "%.0fx",
+              true))
+    Changed();
   Remember("rtf");
   if (ImGui::Checkbox("as fast as possible", &settings_.as_fast_as_possible)) Changed();
   Remember("fast");
@@ -46,6 +50,12 @@ void LabUi::DrawRunBar(const Snapshot& snap) {
   if (ImGui::Checkbox("loop", &settings_.loop_trajectory)) Changed();
   Remember("loop");
   HelpMarker("At the end of the trajectory: reset and run again (metrics restart).");
+  // Said whatever the layout: a paced run that the machine cannot step at the asked rate.
+  if (CannotKeepUp(snap)) {
+    ImGui::TextColored(ImVec4(1, 0.45f, 0.35f, 1), "cannot keep up: %.2fx of %.3gx",
+                       snap.rtf_measured, snap.rtf_desired);
+    Remember("cannot_keep_up");
+  }
   if (compact_) {  // a short window: the pacing figures are in the menu bar
     ImGui::Spacing();
     return;
@@ -68,6 +78,12 @@ void LabUi::DrawRunBar(const Snapshot& snap) {
     ImGui::PopStyleColor();
   }
   ImGui::Spacing();
+}
+
+bool LabUi::CannotKeepUp(const Snapshot& snap) {
+  // The loop's figure is over its last 0.5 s of running; 1 % is the promise of issue 21.
+  return snap.rtf_desired > 0 && !snap.paused && snap.rtf_measured > 0 &&
+         snap.rtf_measured < 0.99 * snap.rtf_desired;
 }
 
 void LabUi::DrawSimulation(const Snapshot& snap) {

@@ -87,6 +87,13 @@ const KeptRun* RunHistory::Find(int id) const {
   return nullptr;
 }
 
+KeptRun* RunHistory::FindLoopRun(uint64_t loop_run) {
+  for (auto& r : runs_) {
+    if (loop_run != 0 && r.d.loop_run == loop_run) return &r;
+  }
+  return nullptr;
+}
+
 int RunHistory::GhostChannel(const std::string& name) const {
   const KeptRun* p = pinned();
   if (!p) return -1;

@@ -5,6 +5,7 @@
 // as the headless log format (log.csv with the record's column names, metrics.json).
 #pragma once
 
+#include <cstdint>
 #include <deque>
 #include <memory>
 #include <string>
@@ -26,6 +27,7 @@ struct RunDescription {
   Named metrics;       // the run's metrics at its end (as metrics.json names them)
   std::string status;  // "finished", "diverged at t = ...", "reset at t = 3.2 s"
   double duration_s = 0.0;
+  uint64_t loop_run = 0;  // the loop's id of the run (Snapshot::run_id)
 };
 
 struct KeptRun {
@@ -51,6 +53,8 @@ class RunHistory {
 
   const std::deque<KeptRun>& runs() const { return runs_; }
   const KeptRun* Find(int id) const;
+  // The kept run of the loop's run `loop_run` (its final metrics arrive after it is kept).
+  KeptRun* FindLoopRun(uint64_t loop_run);
   void Pin(int id) { pinned_ = Find(id) ? id : 0; }
   void Unpin() { pinned_ = 0; }
   const KeptRun* pinned() const { return Find(pinned_); }

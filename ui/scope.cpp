@@ -131,8 +131,41 @@ ImU32 GhostColor(ImU32 color) {
   return IM_COL32(mix(r), mix(g), mix(b), 255);
 }
 
+namespace {
+
+float EntryWidth(const ScopeSeries& s, float fh) {
+  return fh * 0.9f + ImGui::CalcTextSize(s.label.c_str()).x + fh * 0.5f;
+}
+
+}  // namespace
+
+// Rows the legend takes below the title in a scope `width` wide: 0 when it fits on the title's
+// row (DrawScope's layout).
+int LegendRowsBelowTitle(const ScopeConfig& cfg, float width) {
+  const float fh = ImGui::GetFontSize();
+  const float left = fh * 3.6f, right = 6.f;
+  float legend_w = 0.f;
+  for (const auto& s : cfg.series) legend_w += EntryWidth(s, fh);
+  const std::string unit = cfg.unit.empty() ? "" : "[" + cfg.unit + "]";
+  const float title_w = ImGui::CalcTextSize(cfg.title.c_str()).x +
+                        (unit.empty() ? 0.f : fh * 0.5f + ImGui::CalcTextSize(unit.c_str()).x);
+  if (cfg.series.empty() || 2 + title_w + fh + legend_w <= width - right) return 0;
+  int rows = 0;
+  float lx = 0.f;
+  const float room = width - left - right - 8;
+  for (const auto& s : cfg.series) {
+    const float w = EntryWidth(s, fh);
+    if (rows == 0 || (lx + w > room && lx > 0)) {
+      ++rows;
+      lx = 0.f;
+    }
+    lx += w;
+  }
+  return rows;
+}
+
 bool DrawScope(const char* id, ScopeConfig& cfg, const SignalHistory& h, const ScopeView& view,
-               ImVec2 size, ImVec4* plot_bg, const SignalHistory* ghost) {
+               ImVec2 size, ImVec4* plot_bg, const SignalHistory* ghost, ScopeLayout* layout) {
   ImGui::PushID(id);
   const ImVec2 avail = ImGui::GetContentRegionAvail();
   if (size.x <= 0) size.x = avail.x;
@@ -142,9 +175,34 @@ bool DrawScope(const char* id, ScopeConfig& cfg, const SignalHistory& h, const S
   const ImVec2 p0 = ImGui::GetCursorScreenPos();
   ImDrawList* dl = ImGui::GetWindowDrawList();
   const float fh = ImGui::GetFontSize();
-  const float left = fh * 3.6f, bottom = fh * 1.2f, top = fh * 1.35f, right = 6.f;
+  const float left = fh * 3.6f, bottom = fh * 1.2f, right = 6.f, title_h = fh * 1.35f;
+  const float row_h = fh + 2;
+  // The header: the title, then the legend outside the plot area: on the title's row when both
+  // fit, else on rows of its own when the plot keeps kScopeMinPlotHeight, else collapsed into a
+  // "legend" button that opens it as a popup.
+  auto entry_w = [&](const ScopeSeries& s) { return EntryWidth(s, fh); };
+  float legend_w = 0.f;
+  for (const auto& s : cfg.series) legend_w += entry_w(s);
+  const std::string unit = cfg.unit.empty() ? "" : "[" + cfg.unit + "]";
+  const float x_hi = p0.x + size.x - right;
+  const int legend_rows = LegendRowsBelowTitle(cfg, size.x);
+  enum { kInline, kRows, kCollapsed } mode = kInline;
+  const char* toggle = "legend";
+  const float toggle_w = ImGui::CalcTextSize(toggle).x + fh * 0.6f;
+  if (legend_rows == 0) {
+    mode = kInline;
+  } else if (size.y - title_h - legend_rows * row_h - 2 - bottom >= kScopeMinPlotHeight - 0.5f) {
+    mode = kRows;
+  } else {
+    mode = kCollapsed;
+  }
+  const float top = title_h + (mode == kRows ? legend_rows * row_h + 2 : 0.f);
   const ImVec2 a(p0.x + left, p0.y + top), b(p0.x + size.x - right, p0.y + size.y - bottom);
   const float W = std::max(b.x - a.x, 1.f), H = std::max(b.y - a.y, 1.f);
+  ScopeLayout lay;
+  lay.scope = ImVec4(p0.x, p0.y, p0.x + size.x, p0.y + size.y);
+  lay.plot = ImVec4(a.x, a.y, b.x, b.y);
+  lay.legend_collapsed = mode == kCollapsed;
 
   // Legend entries first (click: hide/show a series), so that they win the mouse over the plot.
   struct LegendEntry {
@@ -154,26 +212,50 @@ bool DrawScope(const char* id, ScopeConfig& cfg, const SignalHistory& h, const S
   };
   static thread_local std::vector<LegendEntry> legend;
   legend.clear();
-  {
-    float lx = a.x + 4, ly = a.y + 3;
-    const float row_h = fh + 2;
+  float title_room = x_hi - (p0.x + 2);  // for the title (ellipsised to it)
+  if (mode == kCollapsed) {
+    const ImVec2 t0(x_hi - toggle_w, p0.y + 1), t1(x_hi, p0.y + 1 + row_h);
+    ImGui::SetCursorScreenPos(t0);
+    if (ImGui::InvisibleButton("##legend_toggle", ImVec2(toggle_w, row_h)))
+      ImGui::OpenPopup("##legend_popup");
+    const bool hov = ImGui::IsItemHovered();
+    dl->AddRectFilled(t0, t1, hov ? IM_COL32(60, 64, 74, 255) : IM_COL32(40, 44, 52, 255));
+    dl->AddText(ImVec2(t0.x + fh * 0.3f, t0.y + 1), IM_COL32(200, 204, 214, 255), toggle);
+    lay.legend = ImVec4(t0.x, t0.y, t1.x, t1.y);
+    title_room = t0.x - fh * 0.5f - (p0.x + 2);
+    if (ImGui::BeginPopup("##legend_popup")) {
+      for (auto& s : cfg.series) {
+        ImGui::PushStyleColor(ImGuiCol_CheckMark, ImGui::ColorConvertU32ToFloat4(s.color));
+        ImGui::Checkbox(s.label.c_str(), &s.visible);
+        ImGui::PopStyleColor();
+      }
+      ImGui::EndPopup();
+    }
+  } else if (!cfg.series.empty()) {
+    float lx = mode == kInline ? x_hi - legend_w : a.x;
+    float ly = mode == kInline ? p0.y + 1 : p0.y + title_h;
+    if (mode == kInline) title_room = lx - fh * 0.5f - (p0.x + 2);
+    float lx1 = lx, ly1 = ly;
     for (size_t i = 0; i < cfg.series.size(); ++i) {
       auto& s = cfg.series[i];
-      const float w = fh * 0.9f + ImGui::CalcTextSize(s.label.c_str()).x + fh * 0.5f;
-      if (lx + w > b.x - 4 && lx > a.x + 4) {
-        lx = a.x + 4;
+      const float w = entry_w(s);
+      if (mode == kRows && lx + w > b.x - 4 && lx > a.x) {
+        lx = a.x;
         ly += row_h;
       }
-      if (ly + row_h > b.y) break;
-      ImGui::SetCursorScreenPos(ImVec2(lx - 2, ly));
+      ImGui::SetCursorScreenPos(ImVec2(lx, ly));
       ImGui::PushID(static_cast<int>(i));
       if (ImGui::InvisibleButton("##leg", ImVec2(w - fh * 0.3f + 2, row_h))) s.visible = !s.visible;
       const bool hov = ImGui::IsItemHovered();
       if (hov) ImGui::SetTooltip("click: show/hide %s", s.label.c_str());
       ImGui::PopID();
-      legend.push_back({i, ImVec2(lx - 2, ly), ImVec2(lx + w - fh * 0.3f, ly + row_h), hov});
+      legend.push_back({i, ImVec2(lx, ly), ImVec2(lx + w - fh * 0.3f + 2, ly + row_h), hov});
+      lx1 = std::max(lx1, lx + w - fh * 0.3f + 2);
+      ly1 = std::max(ly1, ly + row_h);
       lx += w;
     }
+    lay.legend = ImVec4(mode == kInline ? x_hi - legend_w : a.x,
+                        mode == kInline ? p0.y + 1 : p0.y + title_h, lx1, ly1);
   }
   ImGui::SetCursorScreenPos(p0);
   ImGui::InvisibleButton("##plot", size);
@@ -195,10 +277,11 @@ bool DrawScope(const char* id, ScopeConfig& cfg, const SignalHistory& h, const S
   } else {
     dl->AddRectFilled(a, b, kScopeBackground);
   }
-  const double t1 = view.t_end, t0 = t1 - view.window;
+  const double window = std::isfinite(view.window) && view.window > 0 ? view.window : 1.0;
+  const double t1 = std::isfinite(view.t_end) ? view.t_end : window, t0 = t1 - window;
   const size_t beg = h.begin(), end = h.end();
   const float scale = cfg.scale;
-  const bool ms = view.window < kMillisecondWindow;
+  const bool ms = window < kMillisecondWindow;
 
   // Column boundaries (shared by every series) and the y range.
   // Two pixels per decimation column: half the line segments of one per pixel, which matters
@@ -206,9 +289,9 @@ bool DrawScope(const char* id, ScopeConfig& cfg, const SignalHistory& h, const S
   constexpr int kPxPerColumn = 2;
   const int cols = std::max(1, static_cast<int>(W) / kPxPerColumn);
   static thread_local std::vector<size_t> idx, gidx;
-  Columns(h, t0, view.window, cols, &idx);
+  Columns(h, t0, window, cols, &idx);
   const bool have_ghost = ghost && ghost->end() > ghost->begin();
-  if (have_ghost) Columns(*ghost, t0, view.window, cols, &gidx);
+  if (have_ghost) Columns(*ghost, t0, window, cols, &gidx);
 
   float ymin = cfg.fixed_min, ymax = cfg.fixed_max;
   if (cfg.autoscale) {
@@ -242,30 +325,58 @@ bool DrawScope(const char* id, ScopeConfig& cfg, const SignalHistory& h, const S
     ymin -= pad;
     ymax += pad;
   }
-  if (!(ymax > ymin)) ymax = ymin + 1.f;
-  auto Y = [&](float v) { return b.y - (v - ymin) / (ymax - ymin) * H; };
-  auto X = [&](double t) { return a.x + static_cast<float>((t - t0) / view.window) * W; };
+  // Any range (a typed one, a settings file's): finite, ordered, a span the float arithmetic
+  // resolves, or the default -1 .. 1; the grid below is bounded whatever the range.
+  {
+    const float level = std::max(std::fabs(ymin), std::fabs(ymax));
+    if (!std::isfinite(ymin) || !std::isfinite(ymax) || !(ymax > ymin) || level > 1e30f ||
+        !(ymax - ymin > 1e-5f * std::max(level, 1e-6f))) {
+      ymin = -1.f;
+      ymax = 1.f;
+    }
+  }
+  auto Y = [&](float v) {
+    return std::clamp(b.y - (v - ymin) / (ymax - ymin) * H, a.y - 1e4f, b.y + 1e4f);
+  };
+  auto X = [&](double t) { return a.x + static_cast<float>((t - t0) / window) * W; };
 
   // Grid and tick labels.
   const ImU32 grid = IM_COL32(255, 255, 255, 22), label_col = IM_COL32(170, 175, 185, 255);
   char buf[64];
   const double ys = NiceStep(ymax - ymin, std::max(2, static_cast<int>(H / (fh * 2.2f))));
-  for (double y = std::ceil(ymin / ys) * ys; y <= ymax; y += ys) {
+  // At most kMaxTicks lines per axis, counted, not stepped until a float comparison fails.
+  constexpr int kMaxTicks = 64;
+  const double y_first = std::ceil(ymin / ys) * ys;
+  const int y_ticks = static_cast<int>(
+      std::clamp(std::floor((ymax - y_first) / ys) + 1.0, 0.0, static_cast<double>(kMaxTicks)));
+  for (int k = 0; k < y_ticks; ++k) {
+    const double y = y_first + k * ys;
     const float py = Y(static_cast<float>(y));
     dl->AddLine(ImVec2(a.x, py), ImVec2(b.x, py), grid);
     FormatValue(buf, sizeof buf, std::fabs(y) < ys * 1e-6 ? 0.0 : y, ys);
     const ImVec2 ts = ImGui::CalcTextSize(buf);
     dl->AddText(ImVec2(a.x - ts.x - 4, py - ts.y * 0.5f), label_col, buf);
   }
-  const double xs = NiceStep(view.window, std::max(2, static_cast<int>(W / (fh * 5))));
-  for (double t = std::ceil(t0 / xs) * xs; t <= t1; t += xs) {
-    if (t < 0) continue;
+  const double xs = NiceStep(window, std::max(2, static_cast<int>(W / (fh * 5))));
+  const char* x_unit = ms ? "t [ms]" : "t [s]";
+  dl->AddText(ImVec2(p0.x + 2, b.y + 1), label_col, x_unit);
+  float label_right = p0.x + 2 + ImGui::CalcTextSize(x_unit).x;
+  lay.x_unit = ImVec4(p0.x + 2, b.y + 1, label_right, b.y + 1 + fh);
+  const double x_first = std::max(0.0, std::ceil(t0 / xs) * xs);
+  const int x_ticks = static_cast<int>(
+      std::clamp(std::floor((t1 - x_first) / xs) + 1.0, 0.0, static_cast<double>(kMaxTicks)));
+  for (int k = 0; k < x_ticks; ++k) {
+    const double t = x_first + k * xs;
     const float px = X(t);
     dl->AddLine(ImVec2(px, a.y), ImVec2(px, b.y), grid);
     FormatValue(buf, sizeof buf, ms ? t * 1e3 : t, ms ? xs * 1e3 : xs);
-    dl->AddText(ImVec2(px - ImGui::CalcTextSize(buf).x * 0.5f, b.y + 1), label_col, buf);
+    // A tick label never runs into the unit ("t [ms]"), the one before it or the scope's edge.
+    const float tw = ImGui::CalcTextSize(buf).x, lx = px - tw * 0.5f;
+    if (lx < label_right + fh * 0.4f || lx + tw > p0.x + size.x) continue;
+    dl->AddText(ImVec2(lx, b.y + 1), label_col, buf);
+    lay.x_labels.push_back(ImVec4(lx, b.y + 1, lx + tw, b.y + 1 + fh));
+    label_right = lx + tw;
   }
-  dl->AddText(ImVec2(p0.x + 2, b.y + 1), label_col, ms ? "t [ms]" : "t [s]");
   if (ymin < 0 && ymax > 0)
     dl->AddLine(ImVec2(a.x, Y(0)), ImVec2(b.x, Y(0)), IM_COL32(255, 255, 255, 50));
 
@@ -318,13 +429,21 @@ bool DrawScope(const char* id, ScopeConfig& cfg, const SignalHistory& h, const S
   dl->PopClipRect();
   dl->AddRect(a, b, IM_COL32(255, 255, 255, 40));
 
-  // Title and unit on the top line; the legend inside the plot (drawn over the lines).
-  std::snprintf(buf, sizeof buf, "%s", cfg.title.c_str());
-  dl->AddText(ImVec2(a.x, p0.y + 1), IM_COL32(230, 232, 238, 255), buf);
-  if (!cfg.unit.empty()) {
-    std::snprintf(buf, sizeof buf, "[%s]", cfg.unit.c_str());
-    const float ux = a.x + ImGui::CalcTextSize(cfg.title.c_str()).x + fh * 0.5f;
-    dl->AddText(ImVec2(ux, p0.y + 1), label_col, buf);
+  // Title and unit on the top line, cut with "..." to the room left of the legend.
+  {
+    std::string title = cfg.title + (unit.empty() ? "" : "  " + unit);
+    if (ImGui::CalcTextSize(title.c_str()).x > title_room) {
+      while (!title.empty() && ImGui::CalcTextSize((title + "...").c_str()).x > title_room)
+        title.pop_back();
+      title += "...";
+    }
+    const ImVec2 ts = ImGui::CalcTextSize(title.c_str());
+    const ImVec2 tp(p0.x + 2, p0.y + 1);
+    dl->AddText(tp, IM_COL32(230, 232, 238, 255), title.c_str());
+    lay.title = ImVec4(tp.x, tp.y, tp.x + ts.x, tp.y + ts.y);
+    if (ImGui::IsMouseHoveringRect(tp, ImVec2(tp.x + ts.x, tp.y + ts.y)) && title.size() >= 3 &&
+        title.compare(title.size() - 3, 3, "...") == 0)
+      ImGui::SetTooltip("%s %s", cfg.title.c_str(), unit.c_str());
   }
   for (const auto& e : legend) {
     const auto& s = cfg.series[e.index];
@@ -343,7 +462,7 @@ bool DrawScope(const char* id, ScopeConfig& cfg, const SignalHistory& h, const S
   for (const auto& e : legend) legend_hovered |= e.hovered;
   if (hovered && !legend_hovered && m.x >= a.x && m.x <= b.x && m.y >= a.y && m.y <= b.y &&
       end > beg) {
-    const double tm = t0 + (m.x - a.x) / W * view.window;
+    const double tm = t0 + (m.x - a.x) / W * window;
     size_t i = h.LowerBound(tm);
     if (i >= end) i = end - 1;
     if (i > beg && std::fabs(h.Time(i - 1) - tm) < std::fabs(h.Time(i) - tm)) --i;
@@ -362,7 +481,14 @@ bool DrawScope(const char* id, ScopeConfig& cfg, const SignalHistory& h, const S
     ImGui::EndTooltip();
   }
   ImGui::PopID();
+  if (layout) *layout = std::move(lay);
   return hovered;
+}
+
+float ScopeMinHeight(const ScopeConfig& cfg, float width) {
+  const float fh = ImGui::GetFontSize();
+  return fh * 1.35f + LegendRowsBelowTitle(cfg, width) * (fh + 2) + 2 + kScopeMinPlotHeight +
+         fh * 1.2f;
 }
 
 }  // namespace armlab::ui

@@ -76,8 +76,24 @@ constexpr float kScopeMinWidth = 120.f, kScopeMinHeight = 60.f;
 // software rasterizer does far faster than blended triangles). With a `ghost` (a pinned
 // reference run, its own time from 0), every series with a ghost_channel also draws that
 // channel of the ghost, dimmed, at the same times.
+// Where a scope drew its parts (screen pixels x0 y0 x1 y1), for the layout tests: the legend
+// is outside the plot area (on the title's row, on rows of its own, or collapsed into a toggle
+// that opens it); the tick labels never overlap each other or the unit.
+struct ScopeLayout {
+  ImVec4 scope, plot, title, legend, x_unit;
+  std::vector<ImVec4> x_labels;
+  bool legend_collapsed = false;
+};
+// The least plot-area height a scope keeps (the plots scroll below it), and the scope's least
+// height for it at the current font (title row and time axis included).
+constexpr float kScopeMinPlotHeight = 120.f;
+float ScopeMinHeight(const ScopeConfig& cfg, float width);
+// Rows the legend needs below the title at `width` (0: it fits on the title's row).
+int LegendRowsBelowTitle(const ScopeConfig& cfg, float width);
+
 bool DrawScope(const char* id, ScopeConfig& cfg, const SignalHistory& h, const ScopeView& view,
-               ImVec2 size, ImVec4* plot_bg = nullptr, const SignalHistory* ghost = nullptr);
+               ImVec2 size, ImVec4* plot_bg = nullptr, const SignalHistory* ghost = nullptr,
+               ScopeLayout* layout = nullptr);
 
 constexpr ImU32 kScopeBackground = IM_COL32(20, 22, 27, 255);
 

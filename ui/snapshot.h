@@ -33,7 +33,7 @@ constexpr int kMaxParams = 64;
 // Commands and read back from the Snapshot.
 struct Settings {
   uint64_t version = 0;
-  double rtf = 1.0;  // desired real-time factor (0.1 .. 1)
+  double rtf = 1.0;  // desired real-time factor (0.1 .. 20)
   bool as_fast_as_possible = false;
   bool loop_trajectory = true;  // restart (reset) at the end of the trajectory
 };
@@ -168,6 +168,10 @@ struct Snapshot {
   int lesson = -1;              // index into SceneInfo::lessons while one runs, else -1
   int lesson_arm = 0;           // 0: its A run, 1: its B run
   uint64_t run_id = 0;          // changes whenever a new run starts (reset, load, loop, lesson arm)
+  // The run that ended last (0: none yet), with its final metrics and time.
+  uint64_t ended_run_id = 0;
+  Metrics ended_metrics;
+  double ended_t = 0.0;
   // The gains as the loop has them (SceneInfo::params order), and what a reset will apply.
   int n_params = 0;
   std::array<double, kMaxParams> param_value{};

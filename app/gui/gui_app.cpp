@@ -3,15 +3,19 @@
 #include <GLFW/glfw3.h>
 #include <backends/imgui_impl_glfw.h>
 #include <backends/imgui_impl_opengl3.h>
+#include <fcntl.h>
 #include <imgui.h>
 #include <malloc.h>
 #include <sys/resource.h>
+#include <sys/stat.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <memory>
@@ -82,7 +86,49 @@ std::string ConfigDir(const std::string& given) {
   return ".armlab";
 }
 
-bool WritePng(const std::string& path, int w, int h) {
+// Writes `data` to `path` whole or says why not (a full disk, /dev/full, a missing folder): a
+// regular file through a temporary one renamed over it, a device or FIFO directly (never
+// replaced by a file; a FIFO without a reader is refused, not waited on).
+bool WriteFileChecked(const std::string& path, const std::string& data, std::string* error) {
+  auto fail = [&](const std::string& why) {
+    *error = "cannot write " + path + ": " + why;
+    return false;
+  };
+  struct stat st {};
+  const bool exists = stat(path.c_str(), &st) == 0;
+  if (exists && S_ISDIR(st.st_mode)) return fail("it is a directory");
+  const bool special = exists && !S_ISREG(st.st_mode);
+  const std::string target = special ? path : path + ".tmp" + std::to_string(getpid());
+  const int fd = special ? open(target.c_str(), O_WRONLY | O_NONBLOCK | O_CLOEXEC)
+                         : open(target.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
+  if (fd < 0) return fail(std::strerror(errno));
+  if (special) fcntl(fd, F_SETFL, fcntl(fd, F_GETFL) & ~O_NONBLOCK);
+  size_t done = 0;
+  while (done < data.size()) {
+    const ssize_t n = write(fd, data.data() + done, data.size() - done);
+    if (n < 0 && errno == EINTR) continue;
+    if (n <= 0) {
+      const std::string why = n < 0 ? std::strerror(errno) : "nothing written";
+      close(fd);
+      if (!special) unlink(target.c_str());
+      return fail(why);
+    }
+    done += static_cast<size_t>(n);
+  }
+  if ((!special && fsync(fd) != 0 && errno != EINVAL) || close(fd) != 0) {
+    const std::string why = std::strerror(errno);
+    if (!special) unlink(target.c_str());
+    return fail(why);
+  }
+  if (!special && rename(target.c_str(), path.c_str()) != 0) {
+    const std::string why = std::strerror(errno);
+    unlink(target.c_str());
+    return fail(why);
+  }
+  return true;
+}
+
+bool WritePng(const std::string& path, int w, int h, std::string* error) {
   std::vector<unsigned char> px(static_cast<size_t>(w) * static_cast<size_t>(h) * 3);
   glPixelStorei(GL_PACK_ALIGNMENT, 1);
   glReadBuffer(GL_BACK);
@@ -96,7 +142,18 @@ bool WritePng(const std::string& path, int w, int h) {
     std::copy(b, b + stride, a);
     std::copy(row.data(), row.data() + stride, b);
   }
-  return stbi_write_png(path.c_str(), w, h, 3, px.data(), static_cast<int>(stride)) != 0;
+  std::string png;
+  const int ok = stbi_write_png_to_func(
+      [](void* ctx, void* data, int size) {
+        static_cast<std::string*>(ctx)->append(static_cast<const char*>(data),
+                                               static_cast<size_t>(size));
+      },
+      &png, w, h, 3, px.data(), static_cast<int>(stride));
+  if (!ok || png.empty()) {
+    *error = "cannot write " + path + ": PNG encoding failed";
+    return false;
+  }
+  return WriteFileChecked(path, png, error);
 }
 
 void Style(float scale) {
@@ -174,10 +231,16 @@ nlohmann::json DisplayJson(const ui::LabUi& lab, const ui::Snapshot& snap) {
   d["run_id"] = snap.run_id;
   d["tip_error_mm"] = 1e3 * (snap.p_d - snap.p).norm();
   d["rtf_measured"] = snap.rtf_measured;
+  d["rtf_desired"] = snap.rtf_desired;
+  d["rtf_asked"] = lab.settings().as_fast_as_possible ? 0.0 : lab.settings().rtf;
+  d["cannot_keep_up"] = ui::LabUi::CannotKeepUp(snap);
   d["scope_samples"] = lab.live_samples();
   d["lesson_running"] = snap.lesson;
   d["lesson_arm"] = snap.lesson_arm;
   d["caption"] = lab.lesson_shown();
+  d["notices"] = lab.notices();
+  d["welcome"] = lab.welcome_shown();
+  d["screenshot_message"] = lab.screenshot_message();
   const ui::RunHistory& h = lab.run_history();
   d["pinned"] = h.pinned_id();
   nlohmann::json runs = nlohmann::json::array();
@@ -188,6 +251,19 @@ nlohmann::json DisplayJson(const ui::LabUi& lab, const ui::Snapshot& snap) {
                     {"samples", r.trace ? r.trace->end() - r.trace->begin() : 0}});
   }
   d["runs"] = runs;
+  d["runs_shown"] = lab.runs_shown();
+  d["runs_held"] = lab.runs_held();
+  d["runs_table"] = nlohmann::json::array();
+  for (const auto& row : lab.runs_table()) d["runs_table"].push_back(row);
+  for (const auto& r : h.runs()) {
+    nlohmann::json m = nlohmann::json::object();
+    for (const auto& [k, v] : r.d.metrics)
+      m[k] = std::isfinite(v) ? nlohmann::json(v) : nlohmann::json();
+    d["run_metrics"].push_back(m);
+  }
+  d["run_bar"] = lab.run_bar_text();
+  d["lateness_p99_ms"] = snap.lateness_p99_ms;
+  d["tick_compute_ms"] = snap.tick_compute_ms;
   // The robot link tab: what a real-arm execute shows (the gap simulated - measured).
   const ui::LinkView& l = lab.link_view();
   nlohmann::json link;
@@ -221,6 +297,23 @@ nlohmann::json DisplayJson(const ui::LabUi& lab, const ui::Snapshot& snap) {
                {"gains_file", tv.gains_file},
                {"message", tv.message}};
   return d;
+}
+
+// Why the last session's scenario (from gui.json) cannot be opened, empty when it can: checked
+// before anything opens it, so that a FIFO never blocks and a device is never read.
+std::string CheckLastScenario(const std::string& path) {
+  struct stat st {};
+  if (stat(path.c_str(), &st) != 0) return std::string("cannot be opened: ") + std::strerror(errno);
+  if (S_ISFIFO(st.st_mode)) return "a FIFO, not a regular file (not opened)";
+  if (S_ISDIR(st.st_mode)) return "a directory, not a scenario file";
+  if (!S_ISREG(st.st_mode)) return "not a regular file (a device?), not opened";
+  if (st.st_size > (16 << 20)) return "over 16 MB, not a scenario file";
+  try {
+    sim::LoadScenario(path);
+  } catch (const std::exception& e) {
+    return e.what();
+  }
+  return {};
 }
 
 }  // namespace
@@ -261,14 +354,25 @@ int RunGui(const GuiOptions& opt) {
   ui::LabUi lab(keys, config_dir, app::AssetPath("scenarios"));
   lab.LoadConfig();
   // A given --scenario is used or refused as `armlab run` would (exit 2, the same message);
-  // only without one does the window fall back from the last session's to the paper's.
+  // only without one does the window fall back from the last session's to the paper's. The
+  // last session's comes from gui.json: a path that is not a regular scenario file (a FIFO,
+  // /dev/zero, a broken or missing file) is refused at once, said so, and the window starts.
   std::string scenario = opt.scenario;
+  const std::string paper = app::AssetPath("scenarios/paper_spiral.json");
   if (scenario.empty()) {
     scenario = lab.last_scenario();
-    if (scenario.empty() || !fs::exists(scenario))
-      scenario = app::AssetPath("scenarios/paper_spiral.json");
+    if (!scenario.empty()) {
+      const std::string why = CheckLastScenario(scenario);
+      if (!why.empty()) {
+        lab.AddNotice("gui.json: last_scenario " + scenario + ": " + why + "; opened " +
+                      fs::path(paper).filename().string() + " instead");
+        scenario.clear();
+      }
+    }
+    if (scenario.empty()) scenario = paper;
   }
   sim::LoadScenario(scenario);  // bad input: ScenarioError names the file and field (exit 2)
+  for (const std::string& n : lab.notices()) std::fprintf(stderr, "armlab gui: %s\n", n.c_str());
 
   glfwWindowHint(GLFW_CONTEXT_VERSION_MAJOR, 3);
   glfwWindowHint(GLFW_CONTEXT_VERSION_MINOR, 3);
@@ -349,6 +453,7 @@ int RunGui(const GuiOptions& opt) {
   double fps = 0, fps_acc = 0;
   int fps_n = 0;
   bool quit = false, screenshot_written = false;
+  std::string output_error;  // the first output file (screenshot, stats, state dump) not written
   std::string pending_shot;
   Clock::time_point last_map = t_start;
   double phase_ms[4] = {0, 0, 0, 0};  // build UI, draw 3D, draw UI, swap (+ screenshot)
@@ -413,14 +518,16 @@ int RunGui(const GuiOptions& opt) {
     const bool time_up = opt.quit_after_s > 0 && elapsed >= opt.quit_after_s;
     if (lab.requests().screenshot) pending_shot = lab.requests().screenshot_path;
     if (!pending_shot.empty()) {
-      if (!WritePng(pending_shot, fbw, fbh))
-        std::fprintf(stderr, "armlab: cannot write %s\n", pending_shot.c_str());
+      std::string error;
+      const bool ok = WritePng(pending_shot, fbw, fbh, &error);
+      const std::string where = ok ? fs::absolute(pending_shot, ec).string() : error;
+      if (!ok) std::fprintf(stderr, "armlab: %s\n", error.c_str());
+      lab.ScreenshotDone(ok, where);  // the window says where it went
       pending_shot.clear();
     }
     if ((time_up || lab.requests().quit) && !opt.screenshot.empty()) {
-      screenshot_written = WritePng(opt.screenshot, fbw, fbh);
-      if (!screenshot_written)
-        std::fprintf(stderr, "armlab: cannot write %s\n", opt.screenshot.c_str());
+      screenshot_written = WritePng(opt.screenshot, fbw, fbh, &output_error);
+      if (!screenshot_written) std::fprintf(stderr, "armlab: %s\n", output_error.c_str());
     }
     glfwSwapBuffers(win);
     const Clock::time_point t_sw = Clock::now();
@@ -454,6 +561,17 @@ int RunGui(const GuiOptions& opt) {
         m["widgets"][name] = {r.x, r.y, r.z, r.w, c.x, c.y, c.z, c.w, scrolls};
       }
       for (const auto& [name, r] : lab.panel_rects()) m["panels"][name] = {r.x, r.y, r.z, r.w};
+      for (const auto& [name, w] : lab.tab_need()) m["tab_need"][name] = w;
+      m["help_rows"] = lab.help_rows();
+      m["scopes"] = nlohmann::json::array();
+      for (const auto& l : lab.scope_layouts()) {
+        auto r4 = [](const ImVec4& r) { return nlohmann::json({r.x, r.y, r.z, r.w}); };
+        nlohmann::json o = {{"scope", r4(l.scope)},   {"plot", r4(l.plot)},
+                            {"title", r4(l.title)},   {"legend", r4(l.legend)},
+                            {"x_unit", r4(l.x_unit)}, {"legend_collapsed", l.legend_collapsed}};
+        for (const auto& x : l.x_labels) o["x_labels"].push_back(r4(x));
+        m["scopes"].push_back(o);
+      }
       const ImVec4 v = lab.view_rect();
       m["view"] = {v.x, v.y, v.z, v.w};
       m["display_size"] = {io.DisplaySize.x, io.DisplaySize.y};
@@ -472,7 +590,7 @@ int RunGui(const GuiOptions& opt) {
       const std::string tmp = opt.ui_map + ".tmp";
       {
         std::ofstream f(tmp);
-        f << m.dump() << "\n";
+        f << m.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace) << "\n";
       }
       fs::rename(tmp, opt.ui_map, ec);
     }
@@ -510,7 +628,9 @@ int RunGui(const GuiOptions& opt) {
   tune_worker.Stop();
   link_loop.Stop();
   loop.Stop();
-  lab.SaveConfig();
+  std::string save_error;
+  const bool settings_saved = lab.SaveConfig(&save_error);
+  if (!settings_saved) std::fprintf(stderr, "armlab gui: %s\n", save_error.c_str());
 
   if (!opt.stats.empty()) {
     const LoopStats st = loop.Stats();
@@ -558,17 +678,23 @@ int RunGui(const GuiOptions& opt) {
     j["framebuffer"] = {io.DisplaySize.x * io.DisplayFramebufferScale.x,
                         io.DisplaySize.y * io.DisplayFramebufferScale.y};
     j["content_scale"] = scale;
-    std::ofstream f(opt.stats);
-    if (!f) throw app::RunFailure("gui: cannot write " + opt.stats);
-    f << j.dump(2) << "\n";
+    std::string error;
+    if (!WriteFileChecked(opt.stats, j.dump(2) + "\n", &error)) {
+      std::fprintf(stderr, "armlab: %s\n", error.c_str());
+      if (output_error.empty()) output_error = error;
+    }
   }
   if (!opt.dump_state.empty()) {
-    std::ofstream f(opt.dump_state);
-    if (!f) throw app::RunFailure("gui: cannot write " + opt.dump_state);
     nlohmann::json j = nlohmann::json::parse(loop.StateJson(), nullptr, false);
     if (!j.is_object()) j = nlohmann::json::object();
     j["display"] = DisplayJson(lab, snap);
-    f << j.dump(2) << "\n";
+    std::string error;
+    if (!WriteFileChecked(opt.dump_state,
+                          j.dump(2, ' ', false, nlohmann::json::error_handler_t::replace) + "\n",
+                          &error)) {
+      std::fprintf(stderr, "armlab: %s\n", error.c_str());
+      if (output_error.empty()) output_error = error;
+    }
   }
 
   g_lab = nullptr;
@@ -581,6 +707,8 @@ int RunGui(const GuiOptions& opt) {
     std::fprintf(stderr, "armlab: no screenshot written to %s\n", opt.screenshot.c_str());
     return 1;
   }
+  // Every file asked for was written, or the exit code says it was not (the message named it).
+  if (!output_error.empty() || !settings_saved) return 1;
   return 0;
 }
 

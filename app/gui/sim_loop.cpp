@@ -211,8 +211,10 @@ bool SimLoop::Load(const std::string& path, const sim::Scenario* given) {
   recorder_.reset();
   pending_uncertainty_ = false;
   const uint64_t run_id = snap_.run_id;
+  const ui::Snapshot before = snap_;
   snap_ = ui::Snapshot{};
   snap_.run_id = run_id;
+  KeepEndedRun(before);
   snap_.duration = session_->scenario().duration_s;
   // The record's scope channels, in the order PlotSample::v carries them.
   scope_channels_.clear();
@@ -237,6 +239,7 @@ bool SimLoop::Load(const std::string& path, const sim::Scenario* given) {
 // q0 on the path, metrics empty), paused or not, and the UI starts a new run.
 void SimLoop::ShowInitialState() {
   const sim::Sample& x = session_->last();
+  KeepEndedRun(snap_);
   ++snap_.run_id;
   run_ticks_ = 0;
   snap_.tick = 0;
@@ -251,6 +254,15 @@ void SimLoop::ShowInitialState() {
   snap_.lesson = lesson_;
   snap_.lesson_arm = lesson_arm_;
   Publish();
+}
+
+// The run that ends (a reset, a loop, a load, a lesson's arm) leaves its final metrics in the
+// snapshot: the window keeps them even when the run was too short for it to draw one snapshot.
+void SimLoop::KeepEndedRun(const ui::Snapshot& was) {
+  if (was.tick == 0) return;
+  snap_.ended_run_id = was.run_id;
+  snap_.ended_metrics = was.metrics;
+  snap_.ended_t = was.t;
 }
 
 // One arm of the running lesson: the lesson's scenario with its shared and arm overrides, not
@@ -332,7 +344,7 @@ void SimLoop::PublishScene() {
 
 // The pacing the UI owns (everything else arrives as commands).
 void SimLoop::ApplySettings(const ui::Settings& s) {
-  rtf_ = std::clamp(s.rtf, 0.05, 1.0);
+  rtf_ = std::clamp(s.rtf, 0.05, 20.0);  // 0.1x .. 20x (ui/gui_settings.h), then "as fast"
   fast_ = s.as_fast_as_possible;
   loop_trajectory_ = s.loop_trajectory;
 }
@@ -644,8 +656,8 @@ void SimLoop::AfterTick(Pacing& p) {
 }
 
 // Every 0.5 s: the measured real-time factor and the pacing figures.
-void SimLoop::UpdateFigures(Pacing& p, Clock::time_point end) {
-  if (Ms(end - p.window_start) <= 500.0) return;
+void SimLoop::UpdateFigures(Pacing& p, Clock::time_point end, bool now) {
+  if (!now && Ms(end - p.window_start) <= 500.0) return;
   LoopStats& st = p.st;
   if (p.window_wall > 0) snap_.rtf_measured = p.window_sim / p.window_wall;
   p.window_sim = p.window_wall = 0.0;
@@ -682,6 +694,9 @@ void SimLoop::Run(std::string scenario_path, bool start_paused, bool realtime) {
     Sync();
     const bool can_step = session_ && session_->status() == sim::Session::Status::kRunning;
     if (!(can_step && (!paused_ || step_once_))) {
+      // A run that stopped (paused, finished, a lesson's 20 ms arm) shows the figures of its
+      // last stretch, however short, instead of those of an earlier one (or zeros).
+      if (running_prev && p.window_wall > 0) UpdateFigures(p, Clock::now(), true);
       Publish();
       std::this_thread::sleep_for(std::chrono::milliseconds(2));
       running_prev = false;

@@ -102,6 +102,7 @@ class SimLoop {
   // false when it does not load (the status says why; the previous session stays).
   bool Load(const std::string& path, const sim::Scenario* given = nullptr);
   void ShowInitialState();
+  void KeepEndedRun(const ui::Snapshot& was);
   void LoadLessonArm();
   using Clock = std::chrono::steady_clock;
   // The paced schedule of the running loop.
@@ -116,7 +117,8 @@ class SimLoop {
   void Sync();
   Clock::time_point Pace(Pacing& p, bool paced);
   void AfterTick(Pacing& p);
-  void UpdateFigures(Pacing& p, Clock::time_point end);
+  void UpdateFigures(Pacing& p, Clock::time_point end,
+                     bool now = false);  // now: whatever the window
   void Finish(LoopStats st);
   void ApplySettings(const ui::Settings& s);
   void HandleCommand(const ui::Command& c);

@@ -45,5 +45,8 @@ armlab_fuzzer(fuzz_pose_csv fuzz_pose_csv.cpp)
 armlab_fuzzer(fuzz_frame fuzz_frame.cpp ${S}/engine/link/frame.cpp)
 armlab_fuzzer(fuzz_faults fuzz_faults.cpp ${S}/engine/link/emulator.cpp
               ${S}/engine/link/stroke.cpp ${S}/engine/link/frame.cpp)
+# The window's settings file (gui.json): the parser alone, no ImGui.
+armlab_fuzzer(fuzz_gui_settings fuzz_gui_settings.cpp ${S}/ui/gui_settings.cpp)
+target_link_libraries(fuzz_gui_settings PRIVATE nlohmann_json::nlohmann_json)
 find_package(Threads REQUIRED)
 target_link_libraries(fuzz_faults PRIVATE Threads::Threads)

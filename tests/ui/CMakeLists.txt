@@ -9,15 +9,18 @@ add_test(NAME ui_rules
                  "-DUI_LIBS=$<JOIN:$<TARGET_PROPERTY:armlab_ui,LINK_LIBRARIES>,$<COMMA>>"
                  -P ${CMAKE_CURRENT_SOURCE_DIR}/ui_rules.cmake)
 set_tests_properties(ui_rules PROPERTIES LABELS "ui;unit")
-add_executable(ui_scope_test scope_test.cpp run_history_test.cpp)
+add_executable(ui_scope_test scope_test.cpp run_history_test.cpp gui_settings_test.cpp)
 target_link_libraries(ui_scope_test PRIVATE armlab_ui GTest::gtest_main Threads::Threads
                                     nlohmann_json::nlohmann_json)
+target_compile_definitions(ui_scope_test PRIVATE ARMLAB_SOURCE_DIR="${ARMLAB_SOURCE_DIR}")
+target_include_directories(ui_scope_test PRIVATE ${ARMLAB_SOURCE_DIR})
 armlab_warnings(ui_scope_test)
 armlab_discover_tests(ui_scope_test LABELS ui unit)
 
 if(TARGET armlab_sim)
   add_executable(ui_window_test gui_window_test.cpp)
   target_include_directories(ui_window_test SYSTEM PRIVATE /usr/include/stb)
+  target_include_directories(ui_window_test PRIVATE ${ARMLAB_SOURCE_DIR})
   target_link_libraries(ui_window_test PRIVATE GTest::gtest_main nlohmann_json::nlohmann_json)
   target_compile_definitions(ui_window_test PRIVATE ARMLAB_EXE="$<TARGET_FILE:armlab>")
   add_dependencies(ui_window_test armlab)

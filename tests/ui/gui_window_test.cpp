@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 #include <signal.h>
 #include <spawn.h>
+#include <sys/stat.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -21,6 +22,8 @@
 #include <string>
 #include <thread>
 #include <vector>
+
+#include "tests/ui/broken_gui_settings.h"
 
 #define STB_IMAGE_IMPLEMENTATION
 #include <stb_image.h>
@@ -89,15 +92,14 @@ void Sleep(double s) { std::this_thread::sleep_for(std::chrono::duration<double>
 // A private X server for one test.
 class Xvfb {
  public:
-  Xvfb() {
+  explicit Xvfb(const std::string& screen = "1280x800x24") {
     for (int n = 90 + getpid() % 50; n < 200; ++n) {
       if (fs::exists("/tmp/.X11-unix/X" + std::to_string(n)) ||
           fs::exists("/tmp/.X" + std::to_string(n) + "-lock")) {
         continue;
       }
       display_ = ":" + std::to_string(n);
-      pid_ = Spawn({"Xvfb", display_, "-screen", "0", "1280x800x24", "-nolisten", "tcp"}, {},
-                   "/dev/null");
+      pid_ = Spawn({"Xvfb", display_, "-screen", "0", screen, "-nolisten", "tcp"}, {}, "/dev/null");
       for (int i = 0; i < 200 && pid_ > 0; ++i) {
         if (fs::exists("/tmp/.X11-unix/X" + std::to_string(n))) return;
         Sleep(0.025);
@@ -261,7 +263,7 @@ class GuiWindow : public ::testing::Test {
             ::testing::UnitTest::GetInstance()->current_test_info()->name());
     fs::remove_all(dir_);
     fs::create_directories(dir_);
-    x_ = std::make_unique<Xvfb>();
+    x_ = std::make_unique<Xvfb>(Screen());
     if (!x_->ok()) GTEST_SKIP() << "could not start Xvfb";
   }
   void TearDown() override {
@@ -271,6 +273,7 @@ class GuiWindow : public ::testing::Test {
       fs::remove_all(dir_);
     }
   }
+  virtual std::string Screen() const { return "1280x800x24"; }
   pid_t Launch(std::vector<std::string> extra) {
     std::vector<std::string> args = {ARMLAB_EXE, "gui", "--config-dir", (dir_ / "config").string()};
     args.insert(args.end(), extra.begin(), extra.end());
@@ -1374,6 +1377,492 @@ TEST_F(GuiWindow, BackgroundTuningKeepsTheLoopRunning) {
   });
   Click(m["widgets"]["tune_apply"]);
   ExpectControllerRuns(tuned, pid);
+}
+
+// Short window starts, up to three at a time on the test's display: each job's exit code (-1:
+// it hung and was killed).
+struct GuiJob {
+  std::vector<std::string> args;  // after `armlab gui`
+  std::string cwd, log;
+  int rc = -2;
+};
+void RunJobs(const Xvfb& x, std::vector<GuiJob>& jobs, int parallel = 3) {
+  size_t next = 0;
+  std::vector<std::pair<pid_t, size_t>> running;
+  while (next < jobs.size() || !running.empty()) {
+    while (next < jobs.size() && static_cast<int>(running.size()) < parallel) {
+      std::vector<std::string> a = {ARMLAB_EXE, "gui"};
+      a.insert(a.end(), jobs[next].args.begin(), jobs[next].args.end());
+      const pid_t pid =
+          Spawn(a, {x.env(), "LIBGL_ALWAYS_SOFTWARE=1"}, jobs[next].log, jobs[next].cwd);
+      running.emplace_back(pid, next++);
+    }
+    const auto [pid, i] = running.front();
+    running.erase(running.begin());
+    jobs[i].rc = pid > 0 ? Wait(pid, 60) : -3;
+  }
+}
+
+// Issue 25 item 1: the GUI with each broken gui.json (and each gui.json path that is no file,
+// and each last_scenario that is no scenario) starts, says on stderr and in the window what it
+// reset, keeps a broken file as gui.json.bad, and exits 0 at --quit-after. Before: 0 of 34
+// reported, the 1e308 range hung the first frame (unbounded grid lines) until killed.
+TEST_F(GuiWindow, EveryBrokenSettingsFileStartsAndSaysWhatItReset) {
+  struct Case {
+    std::string name, field;
+    std::string text;     // gui.json's text (regular-file cases)
+    std::string special;  // "fifo", "dir", "devzero": gui.json is that instead
+    bool kept_as_bad = true;
+  };
+  std::vector<Case> cases;
+  for (const auto& b : armlab::test::BrokenGuiSettings())
+    cases.push_back({b.name, b.field, b.text, "", true});
+  const fs::path scen_fifo = dir_ / "scenario.fifo", scen_bad = dir_ / "bad_scenario.json";
+  ASSERT_EQ(mkfifo(scen_fifo.c_str(), 0644), 0);
+  {
+    std::ofstream f(scen_bad);
+    f << R"({"duration_s": "long"})";
+  }
+  auto last = [](const fs::path& p) { return json({{"last_scenario", p.string()}}).dump(); };
+  cases.push_back({"gui_json_fifo", "a FIFO", "", "fifo"});
+  cases.push_back({"gui_json_directory", "a directory", "", "dir"});
+  cases.push_back({"gui_json_dev_zero", "a device", "", "devzero"});
+  cases.push_back({"last_scenario_fifo", "last_scenario " + scen_fifo.string() + ": a FIFO",
+                   last(scen_fifo), "", false});
+  cases.push_back({"last_scenario_dev_zero", "last_scenario /dev/zero: not a regular file",
+                   last("/dev/zero"), "", false});
+  cases.push_back({"last_scenario_bad_file", "last_scenario " + scen_bad.string() + ": ",
+                   last(scen_bad), "", false});
+  cases.push_back({"last_scenario_missing", "last_scenario " + (dir_ / "gone.json").string(),
+                   last(dir_ / "gone.json"), "", false});
+  std::vector<GuiJob> jobs;
+  for (const auto& c : cases) {
+    const fs::path d = dir_ / "cases" / c.name, cfg = d / "config";
+    fs::create_directories(cfg);
+    const fs::path g = cfg / "gui.json";
+    if (c.special == "fifo") {
+      ASSERT_EQ(mkfifo(g.c_str(), 0644), 0);
+    } else if (c.special == "dir") {
+      fs::create_directories(g / "sub");
+    } else if (c.special == "devzero") {
+      fs::create_symlink("/dev/zero", g);
+    } else {
+      std::ofstream f(g, std::ios::binary);
+      f << c.text;
+    }
+    jobs.push_back({{"--config-dir", cfg.string(), "--paused", "--quit-after", "1.5",
+                     "--dump-state", (d / "d.json").string()},
+                    d.string(),
+                    (d / "app.log").string()});
+  }
+  const auto t0 = std::chrono::steady_clock::now();
+  RunJobs(*x_, jobs);
+  const double took = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  std::cout << cases.size() << " starts with broken settings in " << took << " s\n";
+  const std::string paper = "paper_spiral.json";
+  int reported = 0;
+  for (size_t i = 0; i < cases.size(); ++i) {
+    const Case& c = cases[i];
+    const fs::path d = dir_ / "cases" / c.name, cfg = d / "config";
+    const std::string log = ReadFile(jobs[i].log);
+    EXPECT_EQ(jobs[i].rc, 0) << c.name << " (-1: hung)\n" << log;
+    EXPECT_NE(log.find(c.field), std::string::npos)
+        << c.name << ": stderr does not name '" << c.field << "':\n"
+        << log;
+    const json dump = ReadJson((d / "d.json").string());
+    ASSERT_TRUE(dump.is_object()) << c.name << "\n" << log;
+    bool in_window = false;
+    for (const auto& n : dump["display"]["notices"]) {
+      in_window |= n.get<std::string>().find(c.field) != std::string::npos;
+    }
+    EXPECT_TRUE(in_window) << c.name
+                           << ": the window does not say it: " << dump["display"]["notices"].dump();
+    reported += in_window;
+    const std::string scenario = dump["scenario"].get<std::string>();
+    EXPECT_EQ(scenario.substr(scenario.size() - paper.size()), paper) << c.name;
+    if (c.kept_as_bad) {
+      EXPECT_TRUE(fs::exists(cfg / "gui.json.bad") || fs::is_symlink(cfg / "gui.json.bad"))
+          << c.name << ": the broken file is not kept";
+      if (c.special.empty()) {
+        EXPECT_EQ(ReadFile((cfg / "gui.json.bad").string()), c.text) << c.name;
+      }
+    }
+    // The settings are saved afresh and read back without a message.
+    const json saved = ReadJson((cfg / "gui.json").string());
+    EXPECT_TRUE(saved.is_object()) << c.name << ": gui.json not rewritten";
+  }
+  std::cout << reported << " of " << cases.size() << " reported in the window\n";
+}
+
+// Issue 25 item 1: --screenshot, --stats and --dump-state that cannot be written (a full disk,
+// a missing folder) exit 1 naming the file (before: exit 0); a settings folder that cannot be
+// written is said at start and the exit is 1.
+TEST_F(GuiWindow, OutputsThatCannotBeWrittenExitOneNamingTheFile) {
+  const std::string missing = (dir_ / "no" / "such" / "folder").string();
+  std::vector<std::pair<std::string, std::string>> outputs;  // option, path
+  for (const char* opt : {"--screenshot", "--stats", "--dump-state"}) {
+    outputs.emplace_back(opt, "/dev/full");
+    outputs.emplace_back(opt, missing + "/out" + std::string(opt).substr(2));
+  }
+  std::vector<GuiJob> jobs;
+  for (size_t i = 0; i < outputs.size(); ++i) {
+    const fs::path d = dir_ / ("out" + std::to_string(i));
+    fs::create_directories(d);
+    jobs.push_back({{"--config-dir", (d / "config").string(), "--paused", "--quit-after", "1",
+                     outputs[i].first, outputs[i].second},
+                    d.string(),
+                    (d / "app.log").string()});
+  }
+  {  // a settings folder below a regular file: cannot be created or written, root or not
+    const fs::path d = dir_ / "ro";
+    fs::create_directories(d);
+    std::ofstream(d / "file") << "x";
+    jobs.push_back(
+        {{"--config-dir", (d / "file" / "armlab").string(), "--paused", "--quit-after", "1"},
+         d.string(),
+         (d / "app.log").string()});
+  }
+  RunJobs(*x_, jobs);
+  for (size_t i = 0; i < outputs.size(); ++i) {
+    const std::string log = ReadFile(jobs[i].log);
+    EXPECT_EQ(jobs[i].rc, 1) << outputs[i].first << " " << outputs[i].second << "\n" << log;
+    EXPECT_NE(log.find("cannot write " + outputs[i].second), std::string::npos)
+        << outputs[i].first << "\n"
+        << log;
+  }
+  const std::string log = ReadFile(jobs.back().log);
+  const std::string cfg = (dir_ / "ro" / "file" / "armlab").string();
+  EXPECT_EQ(jobs.back().rc, 1) << log;
+  EXPECT_NE(log.find("settings folder " + cfg + " is not writable"), std::string::npos) << log;
+  EXPECT_NE(log.find("cannot save the settings to " + cfg + "/gui.json"), std::string::npos) << log;
+}
+
+// A screen large enough for a 1920x1080 window.
+class GuiWindowLarge : public GuiWindow {
+ protected:
+  std::string Screen() const override { return "1920x1200x24"; }
+};
+
+bool Overlap(const json& a, const json& b) {
+  return a[0].get<double>() < b[2].get<double>() - 0.5 &&
+         b[0].get<double>() < a[2].get<double>() - 0.5 &&
+         a[1].get<double>() < b[3].get<double>() - 0.5 &&
+         b[1].get<double>() < a[3].get<double>() - 0.5;
+}
+
+// Issue 21 (layout): at 1024x600, 1280x800 and 1920x1080, and at UI scale 0.75 .. 2.5, no tab
+// label is cut (each tab as wide as its label needs, inside the panel), each scope keeps at
+// least 120 px of plot area, its legend is outside the plot area, its title inside its own
+// width (titles never overlap), and no time-axis label runs into another or into "t [s]".
+// Before: "Disturban..." at 1280x800, plot areas ~30 px under their legends at scale 2.0,
+// titles running into the next scope at 1024x600, "t [ms]2200". The screenshots at 1024x600,
+// 1920x1080 and scale 2.0 are those of ui/README.md (ARMLAB_UI_KEEP=1 keeps them).
+TEST_F(GuiWindowLarge, LayoutsFitAtEverySizeAndScale) {
+  const std::vector<std::string> sizes = {"1024x600", "1280x800", "1920x1080"};
+  const std::vector<double> scales = {0.75, 1.0, 1.5, 2.0, 2.5};
+  std::vector<GuiJob> jobs;
+  std::vector<std::string> names;
+  for (const auto& size : sizes) {
+    for (const double scale : scales) {
+      char name[64];
+      std::snprintf(name, sizeof name, "%s_%.2f", size.c_str(), scale);
+      const fs::path d = dir_ / name;
+      fs::create_directories(d / "config");
+      std::ofstream(d / "config" / "gui.json") << json({{"ui_scale", scale}}).dump();
+      jobs.push_back({{"--config-dir", (d / "config").string(), "--scenario", kSpiral, "--size",
+                       size, "--quit-after", "5", "--ui-map", (d / "map.json").string(),
+                       "--screenshot", (d / "s.png").string()},
+                      d.string(),
+                      (d / "app.log").string()});
+      names.push_back(name);
+    }
+  }
+  RunJobs(*x_, jobs);
+  for (size_t i = 0; i < jobs.size(); ++i) {
+    const std::string& name = names[i];
+    ASSERT_EQ(jobs[i].rc, 0) << name << "\n" << ReadFile(jobs[i].log);
+    const json m = ReadJson((dir_ / name / "map.json").string());
+    ASSERT_TRUE(m.is_object() && m.contains("tab_need")) << name;
+    const json& ctl = m["panels"]["controls"];
+    int tabs = 0;
+    for (const auto& [key, need] : m["tab_need"].items()) {
+      ASSERT_TRUE(m["widgets"].contains(key)) << name << " " << key;
+      const json& r = m["widgets"][key];
+      const double w = r[2].get<double>() - r[0].get<double>();
+      EXPECT_GE(w, need.get<double>() - 0.5)
+          << name << ": tab " << key << " cut (" << w << " px for a label of " << need << ")";
+      EXPECT_GE(r[0].get<double>(), ctl[0].get<double>() - 0.5) << name << " " << key;
+      EXPECT_LE(r[2].get<double>(), ctl[2].get<double>() + 0.5) << name << " " << key;
+      ++tabs;
+    }
+    EXPECT_GE(tabs, 5) << name;
+    const json& sc = m["scopes"];
+    ASSERT_EQ(sc.size(), 6u) << name;
+    double min_plot = 1e9;
+    for (size_t k = 0; k < sc.size(); ++k) {
+      const json& s = sc[k];
+      const double plot_h = s["plot"][3].get<double>() - s["plot"][1].get<double>();
+      min_plot = std::min(min_plot, plot_h);
+      EXPECT_GE(plot_h, 119.5) << name << " scope " << k;
+      EXPECT_FALSE(Overlap(s["legend"], s["plot"]))
+          << name << " scope " << k << ": legend " << s["legend"] << " on plot " << s["plot"];
+      EXPECT_LE(s["title"][2].get<double>(), s["scope"][2].get<double>() + 0.5)
+          << name << " scope " << k << ": title past its scope";
+      EXPECT_FALSE(Overlap(s["title"], s["legend"])) << name << " scope " << k;
+      for (size_t o = 0; o < k; ++o) {
+        EXPECT_FALSE(Overlap(s["title"], sc[o]["title"])) << name << ": titles " << o << ", " << k;
+      }
+      std::vector<json> labels = {s["x_unit"]};
+      for (const auto& l : s["x_labels"]) labels.push_back(l);
+      EXPECT_GE(labels.size(), 2u) << name << " scope " << k << ": no tick label";
+      for (size_t a = 0; a < labels.size(); ++a) {
+        for (size_t b = 0; b < a; ++b) {
+          EXPECT_FALSE(Overlap(labels[a], labels[b]))
+              << name << " scope " << k << ": axis labels " << labels[a] << " " << labels[b];
+        }
+      }
+    }
+    std::cout << name << ": " << tabs << " tabs, least plot height " << min_plot << " px, font "
+              << m["font_px"] << " px\n";
+  }
+}
+
+// Issue 21: F1's window lists Tab, Ctrl + right-drag, the Lessons menu and Ctrl+Q, nothing in it
+// is cut, and it resizes (a drag of its corner). Before: 420 px wide, its right column cut.
+TEST_F(GuiWindow, HelpWindowIsCompleteAndResizable) {
+  const pid_t pid =
+      Launch({"--scenario", kSpiral, "--quit-after", "40", "--ui-map", P("map.json")});
+  ASSERT_GT(pid, 0);
+  ASSERT_TRUE(WaitMap(40).is_object()) << "no widget map";
+  x_->Sh("xdotool windowfocus " + Win() + " 2>/dev/null");
+  Key("F1");
+  json m = WaitFor(
+      5, [](const json& j) { return j.contains("panels") && j["panels"].contains("help"); });
+  ASSERT_TRUE(m["panels"].contains("help")) << m.dump();
+  std::string all;
+  for (const auto& r : m["help_rows"]) all += r.get<std::string>() + "\n";
+  for (const char* want : {"Tab:", "Ctrl + right-drag", "Lessons menu", "Ctrl+Q", "20x", "F12"}) {
+    EXPECT_NE(all.find(want), std::string::npos) << want << " missing from the help:\n" << all;
+  }
+  json only_help = m;
+  only_help["widgets"] = json::object();
+  for (const auto& [k, v] : m["widgets"].items()) {
+    if (k.rfind("help:", 0) == 0) only_help["widgets"][k] = v;
+  }
+  EXPECT_GE(only_help["widgets"].size(), 14u);
+  const auto bad = ClippedWidgets(only_help);
+  EXPECT_TRUE(bad.empty()) << "cut: " << (bad.empty() ? "" : bad[0]);
+  const json h0 = m["panels"]["help"];
+  const int cx = static_cast<int>(h0[2].get<double>()) - 3,
+            cy = static_cast<int>(h0[3].get<double>()) - 3;
+  x_->Sh("xdotool mousemove " + std::to_string(cx) + " " + std::to_string(cy));
+  Sleep(0.3);
+  x_->Sh("xdotool mousedown 1");
+  Sleep(0.2);
+  for (int k = 1; k <= 5; ++k) {
+    x_->Sh("xdotool mousemove " + std::to_string(cx - 30 * k) + " " + std::to_string(cy - 20 * k));
+    Sleep(0.1);
+  }
+  x_->Sh("xdotool mouseup 1");
+  m = WaitFor(5, [&](const json& j) {
+    return j["panels"].contains("help") &&
+           j["panels"]["help"][2].get<double>() < h0[2].get<double>() - 60;
+  });
+  const json h1 = m["panels"]["help"];
+  std::cout << "help window " << h0 << " -> " << h1 << "\n";
+  EXPECT_LT(h1[2].get<double>() - h1[0].get<double>(),
+            h0[2].get<double>() - h0[0].get<double>() - 60);
+  EXPECT_LT(h1[3].get<double>() - h1[1].get<double>(),
+            h0[3].get<double>() - h0[1].get<double>() - 40);
+  x_->Sh("xdotool mousemove 800 200 key ctrl+q");
+  ASSERT_EQ(Wait(pid, 40), 0);
+}
+
+// Issue 21: the first start points to the Lessons menu and the help; "got it" closes it, and the
+// next start (gui.json saved) does not show it again. Before: nothing on first start.
+TEST_F(GuiWindow, FirstStartPointsToLessonsAndHelpOnce) {
+  pid_t pid = Launch({"--scenario", kSpiral, "--quit-after", "30", "--ui-map", P("map.json"),
+                      "--dump-state", P("d.json")});
+  ASSERT_GT(pid, 0);
+  json m = WaitMap(40);
+  ASSERT_TRUE(m.is_object()) << "no widget map";
+  EXPECT_TRUE(m["display"]["welcome"].get<bool>());
+  ASSERT_TRUE(m["widgets"].contains("welcome_close")) << m["widgets"].dump();
+  x_->Sh("xdotool windowfocus " + Win() + " 2>/dev/null");
+  Click(m["widgets"]["welcome_close"]);
+  m = WaitFor(5, [](const json& j) { return !j["display"]["welcome"].get<bool>(); });
+  EXPECT_FALSE(m["display"]["welcome"].get<bool>());
+  EXPECT_FALSE(m["widgets"].contains("welcome_close"));
+  Key("ctrl+q");
+  ASSERT_EQ(Wait(pid, 40), 0);
+  EXPECT_EQ(ReadJson(P("config") + "/gui.json")["welcome_seen"], true);
+  fs::remove(P("map.json"));
+  pid = Launch({"--scenario", kSpiral, "--quit-after", "3", "--dump-state", P("d.json")});
+  ASSERT_GT(pid, 0);
+  ASSERT_EQ(Wait(pid, 60), 0);
+  EXPECT_FALSE(ReadJson(P("d.json"))["display"]["welcome"].get<bool>());
+}
+
+// Issue 21: F12 says where it wrote the PNG (an absolute path, in the 3D view's overlay).
+TEST_F(GuiWindow, F12SaysWhereItWroteThePng) {
+  const pid_t pid =
+      Launch({"--scenario", kSpiral, "--quit-after", "30", "--ui-map", P("map.json")});
+  ASSERT_GT(pid, 0);
+  ASSERT_TRUE(WaitMap(40).is_object()) << "no widget map";
+  x_->Sh("xdotool windowfocus " + Win() + " 2>/dev/null");
+  Key("F12");
+  const json m = WaitFor(5, [](const json& j) {
+    return !j["display"]["screenshot_message"].get<std::string>().empty();
+  });
+  const std::string msg = m["display"]["screenshot_message"].get<std::string>();
+  const std::string prefix = "screenshot: " + dir_.string() + "/armlab-";
+  EXPECT_EQ(msg.substr(0, prefix.size()), prefix) << msg;
+  EXPECT_TRUE(fs::exists(msg.substr(12))) << msg;
+  EXPECT_TRUE(m["widgets"].contains("screenshot_message"));
+  Key("ctrl+q");
+  ASSERT_EQ(Wait(pid, 40), 0);
+}
+
+// Issue 21: + steps the real-time factor 1x -> 2x -> 5x -> 10x -> 20x -> as fast as possible;
+// at each paced step the bar says "cannot keep up" exactly when the measured factor is under
+// 99 % of the asked one. Before: 1x went straight to as fast as possible.
+TEST_F(GuiWindow, RealTimeFactorStepsBetweenOneAndAsFastAsPossible) {
+  const pid_t pid =
+      Launch({"--scenario", kSpiral, "--quit-after", "60", "--ui-map", P("map.json")});
+  ASSERT_GT(pid, 0);
+  ASSERT_TRUE(WaitMap(40).is_object()) << "no widget map";
+  x_->Sh("xdotool windowfocus " + Win() + " 2>/dev/null");
+  for (const double want : {2.0, 5.0, 10.0, 20.0, 0.0}) {
+    Key("plus");
+    json m =
+        WaitFor(5, [&](const json& j) { return j["display"]["rtf_asked"].get<double>() == want; });
+    ASSERT_EQ(m["display"]["rtf_asked"].get<double>(), want) << m["display"].dump();
+    Sleep(1.6);  // the loop's figure is over its last 0.5 s
+    m = WaitFor(3,
+                [&](const json& j) { return j["display"]["rtf_desired"].get<double>() == want; });
+    const json& d = m["display"];
+    const double measured = d["rtf_measured"].get<double>();
+    std::cout << "asked " << want << "x: measured " << measured << "x, cannot keep up "
+              << d["cannot_keep_up"] << "\n";
+    if (want > 0) {
+      EXPECT_EQ(d["cannot_keep_up"].get<bool>(),
+                !d["paused"].get<bool>() && measured > 0 && measured < 0.99 * want)
+          << d.dump();
+      EXPECT_EQ(m["widgets"].contains("cannot_keep_up"), d["cannot_keep_up"].get<bool>());
+    } else {
+      EXPECT_FALSE(d["cannot_keep_up"].get<bool>());
+      EXPECT_GT(measured, 1.0) << "as fast as possible runs faster than real time";
+    }
+  }
+  Key("minus");
+  const json m =
+      WaitFor(5, [](const json& j) { return j["display"]["rtf_asked"].get<double>() == 20.0; });
+  EXPECT_EQ(m["display"]["rtf_asked"].get<double>(), 20.0) << "- steps back down to 20x";
+  Key("ctrl+q");
+  ASSERT_EQ(Wait(pid, 40), 0);
+}
+
+// Issue 21: while a 50 ms scenario loops (a new run every 50 ms, the history of 10 full), the
+// Runs tab lists the runs oldest first and holds its rows still under the pointer, so "pin"
+// pins the row clicked; the reference table reads in mm. Before: newest first, shifting under
+// the pointer ("pin" on #7 pinned #8), metres.
+TEST_F(GuiWindow, RunsListHoldsStillAndPinPinsTheRowClicked) {
+  json scen = ReadJson(kSpiral);
+  ASSERT_TRUE(scen.is_object());
+  scen["duration_s"] = 0.05;
+  scen["name"] = "short_loop";
+  scen["urdf"] = std::string(ARMLAB_SOURCE_DIR) + "/assets/r7f_arm.urdf";  // was relative
+  scen.erase("expect");
+  std::ofstream(P("short.json")) << scen.dump();
+  const pid_t pid = Launch({"--scenario", P("short.json"), "--quit-after", "60", "--ui-map",
+                            P("map.json"), "--dump-state", P("d.json")});
+  ASSERT_GT(pid, 0);
+  json m = WaitFor(40, [](const json& j) { return j["display"]["runs"].size() >= 10; });
+  ASSERT_GE(m["display"]["runs"].size(), 10u) << ReadFile(P("app.log"));
+  x_->Sh("xdotool windowfocus " + Win() + " 2>/dev/null");
+  Click(m["widgets"]["tab:runs"]);
+  m = WaitFor(5, [](const json& j) { return j["display"]["runs_shown"].size() >= 10; });
+  const json shown = m["display"]["runs_shown"];
+  ASSERT_GE(shown.size(), 10u);
+  for (size_t k = 1; k < shown.size(); ++k) EXPECT_LT(shown[k - 1], shown[k]) << "oldest first";
+  const std::string key = "pin:" + std::to_string(shown[4].get<int>());
+  ASSERT_TRUE(m["widgets"].contains(key)) << m["widgets"].dump();
+  const json r = m["widgets"][key];
+  const int x = static_cast<int>((r[0].get<double>() + r[2].get<double>()) / 2);
+  const int y = static_cast<int>((r[1].get<double>() + r[3].get<double>()) / 2);
+  x_->Sh("xdotool mousemove " + std::to_string(x) + " " + std::to_string(y));
+  Sleep(0.6);
+  const json a = WaitFor(3, [](const json& j) { return j["display"]["runs_held"].get<bool>(); });
+  ASSERT_TRUE(a["display"]["runs_held"].get<bool>());
+  Sleep(0.6);
+  const json b = ReadJson(P("map.json"));
+  EXPECT_EQ(a["display"]["runs_shown"], b["display"]["runs_shown"]) << "the rows moved";
+  EXPECT_GT(b["display"]["run_id"].get<int>(), a["display"]["run_id"].get<int>())
+      << "the runs went on looping meanwhile";
+  // The row under the pointer, as the window last drew it.
+  int under = -1;
+  for (const auto& [k, w] : b["widgets"].items()) {
+    if (k.rfind("pin:", 0) == 0 && x >= w[0].get<double>() && x <= w[2].get<double>() &&
+        y >= w[1].get<double>() && y <= w[3].get<double>())
+      under = std::stoi(k.substr(4));
+  }
+  ASSERT_GT(under, 0) << "no pin under the pointer";
+  x_->Sh("xdotool click 1");
+  m = WaitFor(5, [&](const json& j) { return j["display"]["pinned"].get<int>() != 0; });
+  EXPECT_EQ(m["display"]["pinned"].get<int>(), under) << "pinned another row than the one clicked";
+  // The reference table in mm: rms_x [mm] is the pinned run's rms_x (m) x 1000.
+  x_->Sh("xdotool mousemove 800 150");
+  m = WaitFor(5, [](const json& j) { return !j["display"]["runs_table"].empty(); });
+  ASSERT_FALSE(m["display"]["runs_table"].empty());
+  const json& row = m["display"]["runs_table"][0];
+  EXPECT_EQ(row[0], "rms_x [mm]");
+  double ref_m = -1;
+  const json& d = m["display"];
+  for (size_t k = 0; k < d["runs"].size(); ++k) {
+    if (d["runs"][k]["id"] == d["pinned"] && d["run_metrics"][k]["rms_x"].is_number())
+      ref_m = d["run_metrics"][k]["rms_x"].get<double>();
+  }
+  ASSERT_GE(ref_m, 0) << d.dump();
+  EXPECT_NEAR(std::stod(row[2].get<std::string>()), ref_m * 1e3, 0.01 * ref_m * 1e3 + 1e-9);
+  Key("ctrl+q");
+  ASSERT_EQ(Wait(pid, 40), 0);
+}
+
+// Issue 21: Lessons > (e), two 20 ms runs: the bar reads "/ 0.02 s", the measured real-time
+// factor, lateness and tick compute are this lesson's (not 0), and both runs keep their metrics
+// (the reference column has numbers, no nan). Before: "t = 0.019 / 0.0 s", 0.000x, nan.
+TEST_F(GuiWindow, ShortLessonRunsShowTheirOwnFigures) {
+  const pid_t pid = Launch({"--scenario", kSpiral, "--quit-after", "60", "--ui-map", P("map.json"),
+                            "--dump-state", P("d.json")});
+  ASSERT_GT(pid, 0);
+  json m = WaitMap(40);
+  ASSERT_TRUE(m.is_object()) << "no widget map";
+  x_->Sh("xdotool windowfocus " + Win() + " 2>/dev/null");
+  Click(m["widgets"]["menu:lessons"]);
+  m = WaitFor(5, [](const json& j) { return j["widgets"].contains("lesson:paper_gains"); });
+  ASSERT_TRUE(m["widgets"].contains("lesson:paper_gains")) << m.dump();
+  Click(m["widgets"]["lesson:paper_gains"]);
+  m = WaitFor(30, [](const json& j) {
+    return j["display"]["lesson_running"].get<int>() == -1 && j["display"]["runs"].size() >= 2 &&
+           j["display"]["paused"].get<bool>() && j["display"]["t"].get<double>() > 0.015;
+  });
+  const json& d = m["display"];
+  ASSERT_EQ(d["lesson_running"].get<int>(), -1) << d.dump();
+  std::cout << "run bar: " << d["run_bar"] << ", rtf " << d["rtf_measured"] << ", p99 "
+            << d["lateness_p99_ms"] << " ms, compute " << d["tick_compute_ms"] << " ms\n";
+  EXPECT_NE(d["run_bar"].get<std::string>().find("/ 0.02 s"), std::string::npos) << d["run_bar"];
+  EXPECT_GT(d["rtf_measured"].get<double>(), 0.0);
+  EXPECT_GT(d["tick_compute_ms"].get<double>(), 0.0);
+  // A (the paper's gains, diverged) is pinned; the table compares B with it.
+  EXPECT_NE(d["pinned"].get<int>(), 0);
+  ASSERT_FALSE(d["runs_table"].empty()) << d.dump();
+  for (const auto& row : d["runs_table"]) {
+    for (const auto& cell : row)
+      EXPECT_EQ(cell.get<std::string>().find("nan"), std::string::npos) << row;
+    EXPECT_NE(row[2].get<std::string>(), "-") << "the reference run has no " << row[0];
+  }
+  Key("ctrl+q");
+  ASSERT_EQ(Wait(pid, 40), 0);
 }
 
 }  // namespace
