@@ -279,6 +279,8 @@ void LabUi::Draw(const Snapshot& snap, const FrameInfo& frame) {
     }
   }
   HandleKeys(snap);
+  runs_.Hold({});  // the Runs tab holds its rows again this frame if the pointer is over them
+  runs_held_ = false;
   if (panels_hidden_) {
     menu_h_ = 0.f;
   } else {
@@ -604,9 +606,12 @@ void LabUi::DrawNotices() {
     ImGui::PushTextWrapPos(max_w - 2 * ImGui::GetStyle().WindowPadding.x);
     if (welcome) {
       ImGui::TextColored(ImVec4(1, 0.85f, 0.4f, 1), "New here?");
+      // The short form where the view is short (a large UI scale in a small window).
       ImGui::TextUnformatted(
-          "Lessons (menu bar): six guided A/B experiments with captions. Help > Keys and mouse "
-          "(F1): every key, Tab hides the panels, Ctrl + right-drag pulls a link.");
+          view_y1_ - view_y0_ < 14.f * fs
+              ? "Lessons menu: guided experiments. F1: keys and mouse."
+              : "Lessons (menu bar): six guided A/B experiments with captions. Help > Keys and "
+                "mouse (F1): every key, Tab hides the panels, Ctrl + right-drag pulls a link.");
       if (ImGui::SmallButton("got it")) welcome_closed_ = true;
       Remember("welcome_close");
       const ImVec2 a = ImGui::GetItemRectMin();

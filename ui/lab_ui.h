@@ -257,6 +257,7 @@ class LabUi {
   uint64_t ended_applied_ = 0;   // Snapshot::ended_run_id whose metrics are in the history
   std::vector<int> runs_shown_;  // the Runs tab's rows (held while the pointer is over them)
   bool runs_held_ = false;
+  std::map<int, float> runs_row_h_;  // each row's height as last drawn
   std::string run_bar_text_;
   std::vector<std::array<std::string, 4>> runs_table_;  // the A/B table as drawn
 

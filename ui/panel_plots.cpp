@@ -137,7 +137,10 @@ void LabUi::DrawPlots(const Snapshot& snap) {
   const float fh = ImGui::GetFontSize();
   // The tool row: the window and freeze, then the rest on the same row when it fits, else in a
   // popup ("plot options"), so that the scopes keep the height.
-  ImGui::SetNextItemWidth(fh * 9);
+  // At most 9 font heights, less when the panel is narrow (its label stays inside).
+  ImGui::SetNextItemWidth(std::max(
+      3.f * fh, std::min(fh * 9, ImGui::GetContentRegionAvail().x - LabelledWidth("window", 0.f) -
+                                     ImGui::GetStyle().ItemInnerSpacing.x)));
   if (SliderD("window", &window_s_, 0.005, 60.0, window_s_ < 1.0 ? "%.3f s" : "%.0f s", true) &&
       window_s_ >= 1.0) {
     window_s_ = std::round(window_s_);

@@ -190,13 +190,21 @@ void LabUi::DrawRuns(const Snapshot& snap) {
   if (!hold || runs_shown_.empty()) {
     runs_shown_.clear();
     for (const KeptRun& r : runs) runs_shown_.push_back(r.id);
+    for (auto it = runs_row_h_.begin(); it != runs_row_h_.end();)  // only the rows listed
+      it = runs_.Find(it->first) ? std::next(it) : runs_row_h_.erase(it);
   }
   runs_held_ = hold;
+  runs_.Hold(hold ? runs_shown_ : std::vector<int>{});
   for (const int id : runs_shown_) {
     const KeptRun* kept = runs_.Find(id);
-    if (!kept) {
+    const float row_y0 = ImGui::GetCursorPosY();
+    if (!kept) {  // the same height as when it was drawn, so that the rows below stay put
       ImGui::Separator();
       ImGui::TextDisabled("#%d (dropped: the history keeps %zu runs)", id, runs.size());
+      const auto h = runs_row_h_.find(id);
+      const float used = ImGui::GetCursorPosY() - row_y0;
+      if (h != runs_row_h_.end() && h->second > used)
+        ImGui::Dummy(ImVec2(1.f, h->second - used - ImGui::GetStyle().ItemSpacing.y));
       continue;
     }
     const KeptRun& r = *kept;
@@ -221,6 +229,7 @@ void LabUi::DrawRuns(const Snapshot& snap) {
       runs_message_ = runs_.Export(r.id, dir, &error) ? "wrote " + dir + "/log.csv" : error;
     }
     ImGui::PopID();
+    runs_row_h_[r.id] = ImGui::GetCursorPosY() - row_y0;
   }
 }
 

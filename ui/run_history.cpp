@@ -1,5 +1,6 @@
 #include "ui/run_history.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -71,9 +72,12 @@ const KeptRun* RunHistory::Keep(const RunDescription& d, const std::vector<std::
     run.trace->Push(live.Time(i), v.data());
   }
   runs_.push_back(std::move(run));
-  while (runs_.size() > keep_) {
+  auto spared = [this](int id) {
+    return id == pinned_ || std::find(held_.begin(), held_.end(), id) != held_.end();
+  };
+  while (runs_.size() > keep_ + held_.size()) {
     auto victim = runs_.begin();
-    if (victim->id == pinned_) ++victim;
+    while (victim != runs_.end() && spared(victim->id)) ++victim;
     if (victim == runs_.end()) break;
     runs_.erase(victim);
   }

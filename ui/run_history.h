@@ -57,6 +57,9 @@ class RunHistory {
   KeptRun* FindLoopRun(uint64_t loop_run);
   void Pin(int id) { pinned_ = Find(id) ? id : 0; }
   void Unpin() { pinned_ = 0; }
+  // Runs the window shows under the pointer: not dropped while held (like the pinned one), so
+  // that the history may hold up to `keep` more runs meanwhile.
+  void Hold(std::vector<int> ids) { held_ = std::move(ids); }
   const KeptRun* pinned() const { return Find(pinned_); }
   int pinned_id() const { return pinned_; }
   // Index of a channel in the pinned run's trace, -1 when it has none of that name.
@@ -72,6 +75,7 @@ class RunHistory {
  private:
   size_t keep_;
   int next_id_ = 1, pinned_ = 0;
+  std::vector<int> held_;
   std::deque<KeptRun> runs_;
 };
 

@@ -1596,6 +1596,8 @@ TEST_F(GuiWindowLarge, LayoutsFitAtEverySizeAndScale) {
       ++tabs;
     }
     EXPECT_GE(tabs, 5) << name;
+    const std::vector<std::string> cut = ClippedWidgets(m);
+    EXPECT_TRUE(cut.empty()) << name << ": cut off: " << (cut.empty() ? "" : cut[0]);
     const json& sc = m["scopes"];
     ASSERT_EQ(sc.size(), 6u) << name;
     double min_plot = 1e9;
@@ -1712,7 +1714,8 @@ TEST_F(GuiWindow, F12SaysWhereItWroteThePng) {
   x_->Sh("xdotool windowfocus " + Win() + " 2>/dev/null");
   Key("F12");
   const json m = WaitFor(5, [](const json& j) {
-    return !j["display"]["screenshot_message"].get<std::string>().empty();
+    return !j["display"]["screenshot_message"].get<std::string>().empty() &&
+           j["widgets"].contains("screenshot_message");
   });
   const std::string msg = m["display"]["screenshot_message"].get<std::string>();
   const std::string prefix = "screenshot: " + dir_.string() + "/armlab-";
@@ -1785,8 +1788,16 @@ TEST_F(GuiWindow, RunsListHoldsStillAndPinPinsTheRowClicked) {
   const json shown = m["display"]["runs_shown"];
   ASSERT_GE(shown.size(), 10u);
   for (size_t k = 1; k < shown.size(); ++k) EXPECT_LT(shown[k - 1], shown[k]) << "oldest first";
-  const std::string key = "pin:" + std::to_string(shown[4].get<int>());
-  ASSERT_TRUE(m["widgets"].contains(key)) << m["widgets"].dump();
+  // A row in sight (the tab scrolls), not the first.
+  std::string key;
+  for (size_t k = 2; k < shown.size() && key.empty(); ++k) {
+    const std::string c = "pin:" + std::to_string(shown[k].get<int>());
+    if (m["widgets"].contains(c) &&
+        m["widgets"][c][1].get<double>() >= m["widgets"][c][5].get<double>() &&
+        m["widgets"][c][3].get<double>() <= m["widgets"][c][7].get<double>())
+      key = c;
+  }
+  ASSERT_FALSE(key.empty()) << m["widgets"].dump();
   const json r = m["widgets"][key];
   const int x = static_cast<int>((r[0].get<double>() + r[2].get<double>()) / 2);
   const int y = static_cast<int>((r[1].get<double>() + r[3].get<double>()) / 2);
@@ -1842,9 +1853,11 @@ TEST_F(GuiWindow, ShortLessonRunsShowTheirOwnFigures) {
   m = WaitFor(5, [](const json& j) { return j["widgets"].contains("lesson:paper_gains"); });
   ASSERT_TRUE(m["widgets"].contains("lesson:paper_gains")) << m.dump();
   Click(m["widgets"]["lesson:paper_gains"]);
+  Click(m["widgets"]["tab:runs"]);  // the reference table
   m = WaitFor(30, [](const json& j) {
     return j["display"]["lesson_running"].get<int>() == -1 && j["display"]["runs"].size() >= 2 &&
-           j["display"]["paused"].get<bool>() && j["display"]["t"].get<double>() > 0.015;
+           !j["display"]["runs_table"].empty() && j["display"]["paused"].get<bool>() &&
+           j["display"]["t"].get<double>() > 0.015;
   });
   const json& d = m["display"];
   ASSERT_EQ(d["lesson_running"].get<int>(), -1) << d.dump();
