@@ -46,7 +46,6 @@ void LabUi::LoadConfig() {
                                   : "the broken file is kept as " + bad);
     if (ec) keep_broken_config_ = true;
   }
-  config_existed_ = fs::exists(path) || problem;
   if (g.plot_window_s) window_s_ = *g.plot_window_s;
   if (g.plot_columns) plot_columns_ = *g.plot_columns;
   if (g.scope_joint) scope_joint_ = *g.scope_joint;

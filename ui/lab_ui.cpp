@@ -588,7 +588,7 @@ void LabUi::DrawOverlay(const Snapshot& snap, const FrameInfo& frame) {
 void LabUi::DrawNotices() {
   const bool welcome = !welcome_seen_ && !welcome_closed_;
   const bool notes = !config_messages_.empty() && !notices_dismissed_;
-  if (!welcome && !notes) return;
+  if ((!welcome && !notes) || panels_hidden_) return;  // Tab: the 3D view alone
   const float pad = 8.f, fs = ImGui::GetFontSize();
   // Bottom right of the view: clear of the overlay (top left), the lesson caption (bottom
   // left) and the arm, which the camera frames in the middle.

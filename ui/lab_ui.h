@@ -270,7 +270,8 @@ class LabUi {
   std::vector<Eigen::Vector3d> trace_ordered_;
   bool show_trace_ = true, show_path_ = true, show_frames_ = false;
   float left_w_ = 0.f, plots_h_ = 380.f, menu_h_ = 20.f;  // left_w_ 0: 26 font heights
-  float plots_share_ = 0.42f;                             // of the window below the menu bar
+  float plots_share_ =
+      0.5f;  // of the window below the menu bar (3 x 2 scopes of 120 px plots at 1280x800)
   float view_x0_ = 0.f, view_y0_ = 0.f, view_x1_ = 1.f, view_y1_ = 1.f;
   bool compact_ = false;  // a short window: the metrics in a tab, pacing in the menu bar
   int active_tab_ = 0;    // Controller, Disturbances, Scenario, Runs, Robot link, Metrics
@@ -294,7 +295,6 @@ class LabUi {
   std::vector<std::string> config_messages_;
   bool notices_dismissed_ = false;
   bool config_writable_ = true;
-  bool config_existed_ = false;      // gui.json was there at start (not a first start)
   bool keep_broken_config_ = false;  // a broken gui.json could not be moved aside
   bool welcome_seen_ = false;        // the first start's pointer to Lessons and Help
   bool welcome_closed_ = false;      // "got it" this session

@@ -38,8 +38,20 @@ void LabUi::DrawRunBar(const Snapshot& snap) {
   // The duration to three significant figures: a 20 ms lesson reads "/ 0.02 s", not "/ 0.0 s".
   std::snprintf(buf, sizeof buf, "t = %.3f / %.3g s  (tick %llu)", snap.t, snap.duration,
                 static_cast<unsigned long long>(snap.tick));
+  // A short window has no RTF line: "cannot keep up" goes into the time line, in red.
+  const bool behind_compact = compact_ && CannotKeepUp(snap);
+  if (behind_compact) {
+    const size_t n = std::strlen(buf);
+    std::snprintf(buf + n, sizeof buf - n, " - cannot keep up: %.2fx of %.3gx", snap.rtf_measured,
+                  snap.rtf_desired);
+    ImGui::PushStyleColor(ImGuiCol_Text, ImVec4(1, 0.45f, 0.35f, 1));
+  }
   run_bar_text_ = buf;
   ImGui::ProgressBar(frac, ImVec2(-1, 0), buf);
+  if (behind_compact) {
+    ImGui::PopStyleColor();
+    Remember("cannot_keep_up");
+  }
   if (SliderD("real-time factor", &settings_.rtf, 0.1, 20.0, settings_.rtf < 2 ? "%.2fx" : "%.0fx",
               true))
     Changed();
@@ -50,17 +62,18 @@ void LabUi::DrawRunBar(const Snapshot& snap) {
   if (ImGui::Checkbox("loop", &settings_.loop_trajectory)) Changed();
   Remember("loop");
   HelpMarker("At the end of the trajectory: reset and run again (metrics restart).");
-  // Said whatever the layout: a paced run that the machine cannot step at the asked rate.
-  if (CannotKeepUp(snap)) {
-    ImGui::TextColored(ImVec4(1, 0.45f, 0.35f, 1), "cannot keep up: %.2fx of %.3gx",
-                       snap.rtf_measured, snap.rtf_desired);
-    Remember("cannot_keep_up");
-  }
+  // A paced run the machine cannot step at the asked rate is said in red on a line that is
+  // there anyway (the RTF line; in a short window the time line), so nothing below moves.
+  const bool behind = CannotKeepUp(snap);
   if (compact_) {  // a short window: the pacing figures are in the menu bar
     ImGui::Spacing();
     return;
   }
-  if (snap.rtf_desired > 0) {
+  if (behind) {
+    ImGui::TextColored(ImVec4(1, 0.45f, 0.35f, 1), "cannot keep up: %.3fx measured of %.3gx",
+                       snap.rtf_measured, snap.rtf_desired);
+    Remember("cannot_keep_up");
+  } else if (snap.rtf_desired > 0) {
     ImGui::Text("RTF %.2fx desired, %.3fx measured", snap.rtf_desired, snap.rtf_measured);
   } else {
     ImGui::Text("RTF as fast as possible: %.2fx measured", snap.rtf_measured);
