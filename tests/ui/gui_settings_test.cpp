@@ -16,7 +16,7 @@
 #include <nlohmann/json.hpp>
 #include <sstream>
 
-#include "tests/ui/broken_gui_settings.h"
+#include "broken_gui_settings.h"
 #include "ui/lab_ui.h"
 #include "ui/scope.h"
 

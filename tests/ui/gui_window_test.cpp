@@ -23,7 +23,7 @@
 #include <thread>
 #include <vector>
 
-#include "tests/ui/broken_gui_settings.h"
+#include "broken_gui_settings.h"
 
 #define STB_IMAGE_IMPLEMENTATION
 #include <stb_image.h>
