@@ -3,6 +3,7 @@
 # (app/ does: the layer_rules test checks it).
 add_library(armlab_ui
   gui_config.cpp
+  gui_settings.cpp
   input.cpp
   lab_ui.cpp
   link_panel.cpp

@@ -5,6 +5,7 @@
 // as the headless log format (log.csv with the record's column names, metrics.json).
 #pragma once
 
+#include <cstdint>
 #include <deque>
 #include <memory>
 #include <string>
@@ -26,6 +27,7 @@ struct RunDescription {
   Named metrics;       // the run's metrics at its end (as metrics.json names them)
   std::string status;  // "finished", "diverged at t = ...", "reset at t = 3.2 s"
   double duration_s = 0.0;
+  uint64_t loop_run = 0;  // the loop's id of the run (Snapshot::run_id)
 };
 
 struct KeptRun {
@@ -51,8 +53,13 @@ class RunHistory {
 
   const std::deque<KeptRun>& runs() const { return runs_; }
   const KeptRun* Find(int id) const;
+  // The kept run of the loop's run `loop_run` (its final metrics arrive after it is kept).
+  KeptRun* FindLoopRun(uint64_t loop_run);
   void Pin(int id) { pinned_ = Find(id) ? id : 0; }
   void Unpin() { pinned_ = 0; }
+  // Runs the window shows under the pointer: not dropped while held (like the pinned one), so
+  // that the history may hold up to `keep` more runs meanwhile.
+  void Hold(std::vector<int> ids) { held_ = std::move(ids); }
   const KeptRun* pinned() const { return Find(pinned_); }
   int pinned_id() const { return pinned_; }
   // Index of a channel in the pinned run's trace, -1 when it has none of that name.
@@ -68,6 +75,7 @@ class RunHistory {
  private:
   size_t keep_;
   int next_id_ = 1, pinned_ = 0;
+  std::vector<int> held_;
   std::deque<KeptRun> runs_;
 };
 
