@@ -15,7 +15,7 @@ armlab_discover_tests(link_tests TEST_FILTER "FrameFuzz.*" LABELS link slow DISC
 # heavy tests of other areas from starving the link and emulator threads.
 # tsan-target: link_pty_tests
 add_executable(link_pty_tests link_session_test.cpp)
-target_link_libraries(link_pty_tests PRIVATE armlab_link GTest::gtest GTest::gtest_main)
+target_link_libraries(link_pty_tests PRIVATE armlab_link armlab_test_common GTest::gtest GTest::gtest_main)
 armlab_warnings(link_pty_tests)
 armlab_discover_tests(link_pty_tests LABELS link tsan slow DISCOVERY_TIMEOUT 30
                      PROPERTIES RUN_SERIAL TRUE)
