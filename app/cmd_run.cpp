@@ -90,7 +90,8 @@ int Run(const RunOptions& o) {
   if (session.status() == sim::Session::Status::kDiverged) {
     throw RunFailure(scenario.path + ": " + session.message());
   }
-  const auto failed = sim::CheckExpectations(scenario, session.metrics());
+  auto failed = sim::CheckExpectations(scenario, session.metrics());
+  for (auto& f : sim::CheckEventExpectations(scenario, session.events())) failed.push_back(f);
   for (const auto& f : failed) std::cerr << "armlab: expectation failed: " << f << "\n";
   if (!failed.empty()) return 1;
   if (!scenario.expect.empty() && !o.quiet) {

@@ -7,6 +7,7 @@
 // (a gain-set file: the GUI's "Load gains" and `--gains FILE` read it), history.csv,
 // convergence.svg and tune.md; prints the default gains' objective beside the tuned one. The
 // optimiser itself is engine/sim/tune.h (shared with the GUI's Tune section).
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -33,6 +34,7 @@ using json = nlohmann::json;
 
 struct TuneOptions {
   std::string scenario, out, gains_file, params = "lambda,kv,ndo_c", algo = "bobyqa";
+  std::string objective = "mse_sum";  // or a metric of metrics.json, or events.NAME
   std::vector<std::string> sets, samples;
   long robust = 0;
   uint64_t seed = 1;
@@ -55,6 +57,19 @@ class Tuner {
     }
     if (o.algo != "bobyqa" && o.algo != "cobyla" && o.algo != "crs2") {
       throw InputError("--algo: expected bobyqa, cobyla or crs2");
+    }
+    {
+      bool known = o.objective == "mse_sum";
+      std::string list = "mse_sum";
+      for (const auto& m : sim::MetricNames()) {
+        known = known || m == o.objective;
+        list += ", " + m;
+      }
+      for (const auto& m : sim::EventMetricNames()) {
+        known = known || "events." + m == o.objective;
+        list += ", events." + m;
+      }
+      if (!known) throw InputError("--objective '" + o.objective + "': expected one of " + list);
     }
     if (!fs::is_regular_file(o.scenario)) {
       throw InputError(o.scenario + ": cannot open the scenario file");
@@ -150,7 +165,15 @@ class Tuner {
         continue;
       }
       const double mse = r.metrics.at("mse_sum"), chat = r.metrics.at("chatter");
-      js.push_back(sim::TuneObjective(mse, chat, o_.chatter_weight));
+      const auto it = r.metrics.find(o_.objective);
+      if (it == r.metrics.end()) {  // events.NAME of a run without an event
+        ++e.failed;
+        js.push_back(sim::kTuneFailedJ);
+        continue;
+      }
+      // The optimiser minimises log10 J: a figure of 0 (an event that never left its band)
+      // is floored.
+      js.push_back(std::max(1e-30, sim::TuneObjective(it->second, chat, o_.chatter_weight)));
       mses.push_back(mse);
       chats.push_back(chat);
     }
@@ -278,7 +301,12 @@ class Tuner {
       over = "p90 over " + std::to_string(draws_.size()) + " draws (" + s + "; seed " +
              std::to_string(o_.seed) + ") of ";
     }
-    return sim::TuneDefinition(o_.chatter_weight, over);
+    if (o_.objective == "mse_sum") return sim::TuneDefinition(o_.chatter_weight, over);
+    std::string j = "J = " + o_.objective;
+    if (o_.objective.rfind("events.", 0) == 0)
+      j += " of the worst disturbance event (an unsettled event's settling time: its window)";
+    if (o_.chatter_weight > 0) j += " + " + Exact(o_.chatter_weight) + " * chatter (N m/tick)";
+    return over + j + "; a diverged run (or one without an event) counts as J = 1";
   }
 
   const TuneOptions& o_;
@@ -316,6 +344,10 @@ Registrar reg([](CLI::App& root) {
   sub->add_option("--algo", o->algo,
                   "bobyqa (default; local, box bounds), cobyla (local) or crs2 (global)")
       ->check(CLI::IsMember({"bobyqa", "cobyla", "crs2"}));
+  sub->add_option("--objective", o->objective,
+                  "what to minimise: mse_sum (default), a metrics.json figure (e.g. max_error) "
+                  "or events.NAME, the worst event's figure (e.g. events.settling_time_s, "
+                  "events.iae_m_s)");
   sub->add_option("--chatter-weight", o->chatter_weight,
                   "W: add W * chattering index (N m/tick) to the objective (default 0)");
   sub->add_option("--jobs", o->jobs, "runs at once (default: all cores)")

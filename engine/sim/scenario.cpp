@@ -423,7 +423,7 @@ Scenario ParseScenario(const std::string& json_text, const std::string& file,
   top.Object(doc, "",
              {"name", "description", "urdf", "base", "tip", "gravity", "duration_s", "trajectory",
               "rates", "disturbances", "model_uncertainty", "initial_offset_rad", "controller",
-              "ik", "divergence", "expect"});
+              "ik", "divergence", "expect", "events"});
   s.name = fs::path(file).stem().string();
   if (doc.contains("name")) s.name = top.String(doc["name"], "name");
   if (doc.contains("description")) s.description = top.String(doc["description"], "description");
@@ -532,6 +532,19 @@ Scenario ParseScenario(const std::string& json_text, const std::string& file,
       s.max_speed_rad_s =
           rd.Number(c["max_speed_rad_s"], "divergence.max_speed_rad_s", 0, 1e12, true);
   }
+  if (doc.contains("events")) {
+    const json& c = doc["events"];
+    rd.Object(c, "events", {"band_fraction", "band_floor_m", "window_s", "baseline_s"});
+    EventSettings& ev = s.events;
+    if (c.contains("band_fraction"))
+      ev.band_fraction = rd.Number(c["band_fraction"], "events.band_fraction", 0.0, 1.0);
+    if (c.contains("band_floor_m"))
+      ev.band_floor_m = rd.Number(c["band_floor_m"], "events.band_floor_m", 0.0, 10.0);
+    if (c.contains("window_s"))
+      ev.window_s = rd.Number(c["window_s"], "events.window_s", 0.0, 60.0, true);
+    if (c.contains("baseline_s"))
+      ev.baseline_s = rd.Number(c["baseline_s"], "events.baseline_s", 0.0, 10.0);
+  }
   if (doc.contains("expect")) {
     const json& e = doc["expect"];
     if (!e.is_object()) rd.Fail("expect", "expected an object such as {\"mse_x_max\": 5e-5}");
@@ -545,9 +558,12 @@ Scenario ParseScenario(const std::string& json_text, const std::string& file,
       bool known = suffix == "max" || suffix == "min";
       bool metric_known = false;
       for (const auto& m : MetricNames()) metric_known = metric_known || m == x.metric;
+      for (const auto& m : EventMetricNames())
+        metric_known = metric_known || "events." + m == x.metric;
       if (!known || !metric_known) {
         std::string list;
         for (const auto& m : MetricNames()) list += (list.empty() ? "" : ", ") + m;
+        for (const auto& m : EventMetricNames()) list += ", events." + m;
         rd.Fail("expect." + key,
                 "unknown figure: expected <metric>_max or <metric>_min with metric one of " + list);
       }

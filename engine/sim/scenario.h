@@ -93,6 +93,16 @@ struct Expectation {
   double bound = 0.0;
 };
 
+// How the per-event response metrics (engine/sim/events.h) are measured: the recovery band is
+// max(band_fraction * peak deviation, band_floor_m); an event is observed for at most window_s
+// (or until the next event); its baseline is the mean tip error over the baseline_s before it.
+struct EventSettings {
+  double band_fraction = 0.02;
+  double band_floor_m = 1e-4;
+  double window_s = 1.0;
+  double baseline_s = 0.01;
+};
+
 // How the reference is made from a Cartesian path, and what is checked before running.
 struct IkSpec {
   // Joint limits respected by the path IK, and the reference checked before running (joint
@@ -125,7 +135,8 @@ struct Scenario {
   IkSpec ik;
   double max_torque_Nm = 1000.0;    // |tau_j| beyond this: diverged
   double max_speed_rad_s = 1000.0;  // |qd_j| beyond this: diverged
-  std::vector<Expectation> expect;
+  std::vector<Expectation> expect;  // metric "events.NAME": every event's NAME (events.h)
+  EventSettings events;
 };
 
 // Reads and validates a scenario file. Relative paths inside (urdf) are resolved against the
@@ -138,6 +149,9 @@ Scenario ParseScenario(const std::string& json_text, const std::string& name_for
 
 // Names of the scalar figures of a run (metrics.json keys; expect uses <name>_max / _min).
 const std::vector<std::string>& MetricNames();
+// The figures of one disturbance event (metrics.json `events`; expect uses events.<name>_max /
+// _min, checked on every event; engine/sim/events.cpp).
+const std::vector<std::string>& EventMetricNames();
 
 // The default arm (assets/r7f_arm.urdf of the source tree).
 std::string DefaultUrdf();

@@ -166,6 +166,8 @@ struct Session::Impl {
   control::JointReference ref;
   Eigen::VectorXd tau_applied, tau_ext, tau_prev, e_dot, xi1, xi2, qdd, q_mid, qd_mid;
   Eigen::VectorXd zero;
+  Eigen::VectorXd inject_tau;  // SetInjectedTorque (empty: none)
+  Eigen::Vector3d inject_force = Eigen::Vector3d::Zero();
   const double* lambda = nullptr;  // the controller's Lambda (for the true f), if it has one
   std::mt19937_64 rng;
   std::normal_distribution<double> normal{0.0, 1.0};
@@ -332,6 +334,7 @@ Session::Session(const Scenario& scenario, std::shared_ptr<const Reference> refe
   metrics_.ndo_error_rms_Nm = metrics_.rho_lumped_rms_Nm = Eigen::VectorXd::Zero(n);
 
   layout_ = MakeLayout(n);
+  events_.Configure(scenario_.events, m.dt);
   const size_t capacity = options_.log_capacity ? options_.log_capacity : reference_->size();
   log_.Configure(static_cast<int>(layout_.names.size()), capacity, options_.log_ring);
 
@@ -649,6 +652,16 @@ void Session::UpdateTipForce() {
       tf.held ? Eigen::Vector3d(tf.magnitude_N * force_unit_) : Eigen::Vector3d::Zero();
 }
 
+void Session::SetInjectedTorque(const Eigen::VectorXd& tau_Nm) {
+  if (tau_Nm.size() == dof()) {
+    impl_->inject_tau = tau_Nm;
+  } else {
+    impl_->inject_tau.resize(0);
+  }
+}
+
+void Session::SetInjectedTipForce(const Eigen::Vector3d& f_N) { impl_->inject_force = f_N; }
+
 void Session::InjectImpulse() { InjectImpulse(tip_force_.impulse_Ns * force_unit_); }
 
 void Session::InjectForceStep() {
@@ -739,6 +752,7 @@ void Session::Reset() {
   m.step_until = -1.0;
   m.impulse_tick = -1;
   m.tau_prev.setZero();
+  events_.Reset();
   log_.Clear();
   const Eigen::VectorXd joint_rms = Eigen::VectorXd::Zero(n);
   metrics_ = Metrics();
@@ -868,6 +882,7 @@ Eigen::Vector3d Session::TipWrench() const {
     f_tip += d.impulse.impulse_Ns / m.dt;
   }
   if (tick_ == m.impulse_tick) f_tip += m.impulse_force;
+  f_tip += m.inject_force;
   return f_tip;
 }
 
@@ -933,6 +948,7 @@ bool Session::Actuate(const Eigen::Vector3d& f_tip) {
   for (int j = 0; j < n; ++j) {
     m.tau_ext[j] = d.tau_amp_Nm[j] * std::sin(d.tau_freq_rad_s[j] * t_mid + d.tau_phase_rad[j]);
   }
+  if (m.inject_tau.size() == n) m.tau_ext += m.inject_tau;
   m.plant->SetJointDisturbance(m.tau_ext);
   ApplyWrenches(f_tip);
   const bool stepped = m.plant->Step(m.tau_applied);
@@ -998,6 +1014,7 @@ void Session::Score() {
     mt.ndo_error_rms_Nm = (m.sum_ndo_err2 * inv).cwiseSqrt();
     mt.rho_lumped_rms_Nm = (m.sum_lumped2 * inv).cwiseSqrt();
   }
+  events_.Add(x, disturbances_.held_force_N);
 }
 
 // One log row from the record.
@@ -1122,6 +1139,18 @@ std::string MetricsJson(const Session& s) {
     };
     for (const auto& p : s.passes()) add(p.metrics, p.learning);
     add(s.metrics(), s.learning());
+  }
+  {
+    // Per disturbance event (events.h); the last one's figures as they stand at the end.
+    EventTracker tracker = s.event_tracker();
+    tracker.Refresh();
+    j["events"] = nlohmann::ordered_json::parse(EventsJson(tracker.events(), tracker.settings()));
+    const EventSettings& es = s.scenario().events;
+    j["events_settings"] = {{"band_fraction", es.band_fraction},
+                            {"band_floor_m", es.band_floor_m},
+                            {"window_s", es.window_s},
+                            {"baseline_s", es.baseline_s},
+                            {"deviation", "|| e_p - mean e_p over baseline_s before the event ||"}};
   }
   for (const auto& [name, unit] : Metrics::Units()) j["units"][name] = unit;
   return j.dump(2) + "\n";

@@ -21,6 +21,7 @@
 
 #include "control/controller.h"
 #include "engine/model/model.h"
+#include "engine/sim/events.h"
 #include "engine/sim/learning.h"
 #include "engine/sim/record.h"
 #include "engine/sim/scenario.h"
@@ -212,6 +213,18 @@ class Session {
   const Metrics& metrics() const { return metrics_; }  // up to date after every Step()
   // What the networks learned since the last Reset() (engine/sim/learning.h).
   const Learning& learning() const { return learning_.result(); }
+  // The response metrics of every disturbance event since the last Reset() (events.h); the last
+  // one is provisional while it is observed.
+  const std::vector<ResponseEvent>& events() const { return events_.events(); }
+  const EventTracker& event_tracker() const { return events_; }
+  // The next tick starts an event of this kind (a branch point).
+  void MarkEvent(EventKind kind) { events_.Mark(kind); }
+  // An extra joint torque on the plant from the next tick on (a measurement's excitation,
+  // armlab freqresp): added to tau_d, so part of the plant's rho; the controller does not see
+  // it. Size dof (another size: none). No allocation.
+  void SetInjectedTorque(const Eigen::VectorXd& tau_Nm);
+  // An extra tip force (base frame) from the next tick on, added to the tip wrench.
+  void SetInjectedTipForce(const Eigen::Vector3d& f_N);
   // A further pass of the task: the finished pass's metrics and learning are kept (passes()),
   // the controller keeps what it learned (gain carry = 1 where it has one), then Reset().
   struct Pass {
@@ -336,6 +349,7 @@ class Session {
   static constexpr int kLearningPathSamples = 100;
   LearningPath LearningPathOf(int count) const;
   LearningTracker learning_;
+  EventTracker events_;
   std::vector<Pass> passes_;
   Sample sample_;
   LogLayout layout_;

@@ -428,6 +428,25 @@ PointResult ReadPointResult(const std::string& path) {
   }
   r.metrics["mse_sum"] = r.metrics["mse_x"] + r.metrics["mse_y"] + r.metrics["mse_z"];
   r.metrics["rms_error"] = std::sqrt(r.metrics["mse_sum"]);
+  // The worst disturbance event's figures as "events.NAME" (events.h WorstEventValue: an
+  // unsettled event's settling time counts as the time it was observed); absent without events.
+  if (j.contains("events") && j["events"].is_array()) {
+    for (const auto& name : EventMetricNames()) {
+      double worst = NAN;
+      for (const auto& ev : j["events"]) {
+        if (!ev.is_object()) continue;
+        double v = NAN;
+        if (ev.contains(name) && ev[name].is_number()) {
+          v = ev[name].get<double>();
+        } else if (name == "settling_time_s" && ev.contains("observed_s") &&
+                   ev["observed_s"].is_number()) {
+          v = ev["observed_s"].get<double>();
+        }
+        if (std::isfinite(v) && !(v <= worst)) worst = v;
+      }
+      if (std::isfinite(worst)) r.metrics["events." + name] = worst;
+    }
+  }
   r.state = PointResult::State::kDone;
   return r;
 }
