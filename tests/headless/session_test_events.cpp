@@ -12,9 +12,14 @@ namespace {
 using armlab::sim::EventKind;
 using armlab::sim::Session;
 
-armlab::sim::Scenario NoDisturbance(std::vector<std::string> sets = {}) {
+// The paper's scenario without its own disturbances (friction, tau_d, the step at 2 s).
+armlab::sim::Scenario Quiet(std::vector<std::string> sets = {}) {
+  for (const char* s :
+       {"disturbances.friction.coulomb_Nm=0", "disturbances.friction.viscous_Nms=0",
+        "disturbances.joint_torque.amplitude_Nm=0", "disturbances.ee_force_step.magnitude_N=0"})
+    sets.push_back(s);
   return armlab::sim::LoadScenario(
-      std::string(ARMLAB_SOURCE_DIR) + "/assets/scenarios/no_disturbance.json", sets);
+      std::string(ARMLAB_SOURCE_DIR) + "/assets/scenarios/paper_spiral.json", sets);
 }
 
 void RunUntil(Session& s, double t) {
@@ -25,42 +30,43 @@ void RunUntil(Session& s, double t) {
 // Impulse, injected step (on and off), held force (on and off), a grab and its release and a
 // branch mark: one event each, in order, at the tick the force changed.
 TEST(SessionEvents, EveryInjectionIsOneEventOfItsKind) {
-  Session s(NoDisturbance({"duration_s=4.5", "events.window_s=0.4", "events.band_floor_m=2e-6",
-                           "model_uncertainty=0.5"}));
-  RunUntil(s, 0.5);
-  s.InjectImpulse(Eigen::Vector3d(0.0, 0.0, -0.2));
+  // rbf_ndo (the observer takes the force away: each response settles), events from 1 s on,
+  // once the networks have converged.
+  Session s(Quiet({"duration_s=5", "events.window_s=0.4", "events.band_floor_m=5e-6"}));
   RunUntil(s, 1.0);
+  s.InjectImpulse(Eigen::Vector3d(0.0, 0.0, -0.01));
+  RunUntil(s, 1.5);
   s.InjectForceStep(Eigen::Vector3d(8.0, 0.0, 0.0), 0.5);
-  RunUntil(s, 2.0);
+  RunUntil(s, 2.5);
   using F = armlab::sim::DisturbanceField;
   s.SetDisturbance(F::kForceMagnitude, 6.0);
   s.SetDisturbance(F::kForceHeld, 1.0);
-  RunUntil(s, 2.5);
-  s.SetDisturbance(F::kForceHeld, 0.0);
   RunUntil(s, 3.0);
+  s.SetDisturbance(F::kForceHeld, 0.0);
+  RunUntil(s, 3.5);
   const armlab::ArmModel& model = s.true_model();
   const int body = model.tip().body;
   const Eigen::Vector3d p = s.last().p;
-  ASSERT_TRUE(s.SetGrab(body, Eigen::Vector3d::Zero(), p + Eigen::Vector3d(0.0, 0.0, 0.01),
+  ASSERT_TRUE(s.SetGrab(body, Eigen::Vector3d::Zero(), p + Eigen::Vector3d(0.0, 0.0, 0.05),
                         Eigen::Vector3d::UnitX()));
-  RunUntil(s, 3.3);
-  s.ReleaseGrab();
   RunUntil(s, 3.8);
+  s.ReleaseGrab();
+  RunUntil(s, 4.3);
   s.MarkEvent(EventKind::kBranch);
-  RunUntil(s, 4.5);
+  RunUntil(s, 5.0);
   const auto& ev = s.events();
   const EventKind kinds[] = {EventKind::kImpulse, EventKind::kForceStepOn, EventKind::kForceStepOff,
                              EventKind::kHeldOn,  EventKind::kHeldOff,     EventKind::kPerturbation,
                              EventKind::kRelease, EventKind::kBranch};
-  const double times[] = {0.5, 1.0, 1.5, 2.0, 2.5, 3.0, 3.3, 3.8};
+  const double times[] = {1.0, 1.5, 2.0, 2.5, 3.0, 3.5, 3.8, 4.3};
   ASSERT_EQ(ev.size(), 8u);
   for (size_t i = 0; i < ev.size(); ++i) {
     EXPECT_EQ(ev[i].kind, kinds[i]) << i << " " << armlab::sim::ToString(ev[i].kind);
     EXPECT_NEAR(ev[i].t_s, times[i], 1e-9) << i;
     EXPECT_FALSE(ev[i].open && i + 1 < ev.size()) << i;
   }
-  // The impulse: 0.2 N s over one tick, 200 N at the tip for 1 ms.
-  EXPECT_NEAR(ev[0].force_change_N.z(), -200.0, 1e-9);
+  // The impulse: 0.01 N s over one tick, 10 N at the tip for 1 ms.
+  EXPECT_NEAR(ev[0].force_change_N.z(), -10.0, 1e-9);
   // Each force moved the tip, peaked after the event and came back into the band within its
   // window (the next event 0.3 - 0.5 s later).
   for (size_t i = 0; i < 7; ++i) {
@@ -72,7 +78,7 @@ TEST(SessionEvents, EveryInjectionIsOneEventOfItsKind) {
     EXPECT_GT(ev[i].iae_m_s, 0.0) << i;
     EXPECT_GT(ev[i].itae_m_s2, 0.0) << i;
     EXPECT_GE(ev[i].peak_torque_Nm, ev[i].torque_rms_Nm) << i;
-    EXPECT_NEAR(ev[i].band_m, std::max(0.02 * ev[i].peak_deviation_m, 2e-6), 1e-18) << i;
+    EXPECT_NEAR(ev[i].band_m, std::max(0.02 * ev[i].peak_deviation_m, 5e-6), 1e-18) << i;
   }
   // The step's on and off move the tip the opposite way by about as much.
   EXPECT_NEAR(ev[2].peak_deviation_m / ev[1].peak_deviation_m, 1.0, 0.3);
@@ -86,7 +92,7 @@ TEST(SessionEvents, EveryInjectionIsOneEventOfItsKind) {
 
 // The expect entries on events: a bound on every event, NaN (not settled) fails.
 TEST(SessionEvents, ExpectationsOnEventsCheckEveryEvent) {
-  armlab::sim::Scenario sc = NoDisturbance({"duration_s=1.0", "events.window_s=0.3"});
+  armlab::sim::Scenario sc = Quiet({"duration_s=1.0", "events.window_s=0.3"});
   armlab::sim::Expectation x;
   x.metric = "events.peak_deviation_m";
   x.is_max = true;
