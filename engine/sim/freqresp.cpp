@@ -322,6 +322,8 @@ std::vector<std::string> WriteFreqRespOutputs(const FreqRespResult& r, const Fre
   if (r.hold_q.size())
     j["hold_q_rad"] = std::vector<double>(r.hold_q.data(), r.hold_q.data() + r.hold_q.size());
   if (std::isfinite(r.minv_jj)) j["minv_jj"] = r.minv_jj;
+  if (std::isfinite(r.lambda)) j["gains"]["lambda"] = r.lambda;
+  if (std::isfinite(r.kv)) j["gains"]["kv"] = r.kv;
   j["cpu_s"] = r.cpu_s;
   if (!r.half.empty()) {
     j["linearity"] = {{"second_amplitude_rms", 0.5 * r.amplitude},
