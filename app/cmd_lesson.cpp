@@ -22,7 +22,7 @@ struct LessonOptions {
 std::string Known() {
   std::string s;
   for (const auto& l : sim::Lessons()) s += (s.empty() ? "" : ", ") + l.name;
-  return s;
+  return s + ", " + sim::kBandwidthLesson;
 }
 
 int Lesson(const LessonOptions& o) {
@@ -30,6 +30,17 @@ int Lesson(const LessonOptions& o) {
     for (const auto& l : sim::Lessons()) {
       std::cout << l.name << "\t" << l.title << "\n";
     }
+    std::cout << sim::kBandwidthLesson << "\t" << sim::kBandwidthLessonTitle << "\n";
+    return 0;
+  }
+  if (o.name == sim::kBandwidthLesson) {  // frequency domain: not an A/B pair of runs
+    if (o.out.empty()) throw InputError("lesson: --out DIR is required");
+    const std::string scenario =
+        o.scenario.empty() ? AssetPath("scenarios/paper_spiral.json") : o.scenario;
+    const sim::BandwidthLessonResult r = sim::RunBandwidthLesson(scenario, o.sets, o.out);
+    std::cout << sim::kBandwidthLessonTitle << "\n\n"
+              << r.table << "\nwrote " << o.out << "/on, " << o.out
+              << "/off, bode_overlay.svg, table.md, table.csv, README.md\n";
     return 0;
   }
   if (o.name.empty()) throw InputError("lesson: name a lesson (" + Known() + ") or --list");

@@ -4,6 +4,7 @@
 // SVGs) and the GUI's Lessons menu (both runs overlaid in the scopes).
 #pragma once
 
+#include <cmath>
 #include <memory>
 #include <string>
 #include <vector>
@@ -78,5 +79,23 @@ std::vector<MetricPair> LessonTable(const Lesson& lesson, const LessonResult& re
 // (title, caption, what each arm set, the table). Returns the files written at DIR's top.
 std::vector<std::string> WriteLessonOutputs(const Lesson& lesson, const LessonResult& result,
                                             const std::string& dir);
+
+// The frequency-domain lesson "bandwidth" (observer bandwidth; engine/sim/lesson_bandwidth.cpp):
+// rbf_ndo with its observer on and off, |S| = |e_2 / d_2| measured by `armlab freqresp` on a
+// held pose over 0.5-100 Hz, and the frequencies where the observer's benefit |S_on| / |S_off|
+// rises through -3 dB and through 0 dB (the crossover), read off the measured lines.
+constexpr const char* kBandwidthLesson = "bandwidth";
+constexpr const char* kBandwidthLessonTitle =
+    "(g) Observer bandwidth: |S| with the observer on and off";
+struct BandwidthLessonResult {
+  double f_minus3db_Hz = NAN, f_crossover_Hz = NAN;  // NaN: the ratio does not cross
+  double ndo_c = NAN;                                // the observer's gain c (rad/s)
+  std::string table;                                 // markdown
+};
+// Writes DIR/on, DIR/off (as armlab freqresp writes them), DIR/bode_overlay.svg, DIR/table.md,
+// DIR/table.csv, DIR/README.md. `extra`: the user's --set, after the lesson's.
+BandwidthLessonResult RunBandwidthLesson(const std::string& scenario_path,
+                                         const std::vector<std::string>& extra,
+                                         const std::string& dir);
 
 }  // namespace armlab::sim

@@ -6,6 +6,7 @@
 #include <Eigen/Dense>
 #include <cmath>
 #include <complex>
+#include <cstdio>
 #include <sstream>
 #include <string>
 
@@ -58,9 +59,10 @@ TEST(FreqrespCli, CtcHeldPoseMatchesTheClosedLoopWithin1dB) {
   const double minv22 = M.inverse()(1, 1);
   const double lambda = 80, kv = 150;  // not the defaults: the theory follows the gains
   const std::string out = TempDir("freqresp_ctc");
-  const Result r = Armlab("freqresp --scenario " + Scenario("paper_spiral.json") +
-                          " --controller ctc" + kQuiet + " --set gains.lambda=80 --set gains.kv=150" +
-                          " --joint 2 --band 0.5:100 --hold-q 0,0,0,0,0,0 --out " + out);
+  const Result r =
+      Armlab("freqresp --scenario " + Scenario("paper_spiral.json") + " --controller ctc" + kQuiet +
+             " --set gains.lambda=80 --set gains.kv=150" +
+             " --joint 2 --band 0.5:100 --hold-q 0,0,0,0,0,0 --out " + out);
   ASSERT_EQ(r.exit_code, 0) << r.output;
   std::string header;
   std::getline(std::stringstream(Read(out + "/freqresp.csv")), header);
@@ -106,10 +108,11 @@ TEST(FreqrespCli, CtcHeldPoseMatchesTheClosedLoopWithin1dB) {
 // A tip force along x: the Cartesian view, gain in m/N.
 TEST(FreqrespCli, TipForceInputWritesMetresPerNewton) {
   const std::string out = TempDir("freqresp_ee");
-  const Result r = Armlab("freqresp --scenario " + Scenario("paper_spiral.json") +
-                          " --controller ctc" + kQuiet +
-                          " --input ee_force --axis x --band 1:50 --periods 3 --no-linearity"
-                          " --out " + out);
+  const Result r =
+      Armlab("freqresp --scenario " + Scenario("paper_spiral.json") + " --controller ctc" + kQuiet +
+             " --input ee_force --axis x --band 1:50 --periods 3 --no-linearity"
+             " --out " +
+             out);
   ASSERT_EQ(r.exit_code, 0) << r.output;
   const Csv csv = ReadCsv(out + "/freqresp.csv");
   ASSERT_GT(csv.rows(), 10u);
@@ -133,6 +136,51 @@ TEST(FreqrespCli, BadBandJointOrPoseExitsTwo) {
   }
   const Result r = Armlab(base + " --band 10:600");
   EXPECT_NE(r.output.find("half the control rate"), std::string::npos) << r.output;
+}
+
+}  // namespace
+
+namespace {
+
+// The first frequency where 20 log10(on / off) rises through `level`, log-interpolated.
+double Crossing(const Csv& on, const Csv& off, double level) {
+  const auto& f = on["f_Hz"];
+  double prev = NAN;
+  for (size_t k = 0; k < on.rows(); ++k) {
+    const double db = 20 * std::log10(on["gain_rad_per_Nm"][k] / off["gain_rad_per_Nm"][k]);
+    if (k > 0 && prev < level && db >= level) {
+      const double a = (level - prev) / (db - prev);
+      return std::pow(10, std::log10(f[k - 1]) + a * (std::log10(f[k]) - std::log10(f[k - 1])));
+    }
+    prev = db;
+  }
+  return NAN;
+}
+
+// `armlab lesson bandwidth`: both responses, and the table states the crossover the two CSVs
+// give; the observer rejects at low frequency.
+TEST(FreqrespCli, BandwidthLessonStatesTheCrossoverOfItsTwoResponses) {
+  const std::string out = TempDir("lesson_bandwidth");
+  const Result r = armlab::test::Armlab("lesson bandwidth --out " + out);
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const Csv on = ReadCsv(out + "/on/freqresp.csv"), off = ReadCsv(out + "/off/freqresp.csv");
+  ASSERT_GT(on.rows(), 50u);
+  ASSERT_EQ(on.rows(), off.rows());
+  const double f0 = Crossing(on, off, 0.0), f3 = Crossing(on, off, -3.0);
+  ASSERT_TRUE(std::isfinite(f0)) << r.output;
+  ASSERT_TRUE(std::isfinite(f3)) << r.output;
+  const std::string table = Read(out + "/table.md");
+  char want[64];
+  std::snprintf(want, sizeof want, "| %.3g Hz |", f0);
+  EXPECT_NE(table.find(want), std::string::npos) << want << "\n" << table;
+  std::snprintf(want, sizeof want, "| %.3g Hz |", f3);
+  EXPECT_NE(table.find(want), std::string::npos) << want << "\n" << table;
+  // Below 5 Hz the observer takes the injected torque away: abs(S) at least 3x (10 dB) lower
+  // (measured 15 - 30 dB; near 0.5 Hz "on" is at its noise floor, coherence ~0.03).
+  for (size_t k = 0; k < on.rows() && on["f_Hz"][k] <= 5; ++k)
+    EXPECT_LT(on["gain_rad_per_Nm"][k], off["gain_rad_per_Nm"][k] / 3.0) << on["f_Hz"][k];
+  EXPECT_NE(Read(out + "/bode_overlay.svg").find("<polyline"), std::string::npos);
+  EXPECT_NE(Read(out + "/README.md").find("crossover (0 dB)"), std::string::npos);
 }
 
 }  // namespace
