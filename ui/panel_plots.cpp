@@ -78,11 +78,12 @@ void SetNdoRbfSeries(const std::vector<ChannelInfo>& channels, std::vector<Scope
 
 // The lab's scopes over the record's channels (any joint count). Ranges and visibility of
 // existing scopes are kept.
+constexpr const char* kCartesianErrorTitle = "Cartesian error p_d - p";
 void BuildScopes(const std::vector<ChannelInfo>& ch, std::vector<ScopeConfig>& scopes, int joint) {
   std::vector<ScopeConfig> s;
   s.push_back(JointScope(ch, "joint error q_d - q", "mrad", "e", "e", 1000.f));
   ScopeConfig cart;
-  cart.title = "Cartesian error p_d - p";
+  cart.title = kCartesianErrorTitle;
   cart.unit = "mm";
   cart.scale = 1000.f;
   const char* axes[3] = {"x", "y", "z"};
@@ -210,6 +211,17 @@ void LabUi::DrawPlots(const Snapshot& snap) {
   const int rows = (static_cast<int>(scopes_.size()) + cols - 1) / cols;
   const float w = (avail.x - sp * (cols - 1)) / cols;
   const float h = std::max(min_h, (avail.y - ImGui::GetStyle().ItemSpacing.y * (rows - 1)) / rows);
+  // The Cartesian error scope marks the last disturbance event's peak and settling time.
+  for (ScopeConfig& sc : scopes_) {
+    if (sc.title != kCartesianErrorTitle) continue;
+    sc.markers.clear();
+    const EventView& e = snap.last_event;
+    if (!e.valid) break;
+    sc.markers.push_back({e.t, IM_COL32(200, 200, 200, 140), ""});
+    sc.markers.push_back({e.t + e.time_to_peak_s, IM_COL32(255, 120, 90, 220), "peak"});
+    if (std::isfinite(e.settling_s))
+      sc.markers.push_back({e.t + e.settling_s, IM_COL32(110, 220, 130, 220), "settled"});
+  }
   for (size_t i = 0; i < scopes_.size(); ++i) {
     if (i % static_cast<size_t>(cols) != 0) ImGui::SameLine();
     char id[32];
@@ -220,7 +232,6 @@ void LabUi::DrawPlots(const Snapshot& snap) {
     plot_bgs_.push_back(bg);
     Remember(id);
   }
-  (void)snap;
   ImGui::End();
 }
 

@@ -272,6 +272,13 @@ bool DrawScope(const char* id, ScopeConfig& cfg, const SignalHistory& h, const S
   // Series: raw polyline when sparse, a min/max envelope per pixel column when dense. Ghosts
   // (the reference run) first, under the live traces.
   dl->PushClipRect(a, b, true);
+  for (size_t k = 0; k < cfg.markers.size(); ++k) {
+    const ScopeMarker& mk = cfg.markers[k];
+    if (mk.t < t0 || mk.t > t1) continue;
+    const float px = X(mk.t);
+    dl->AddLine(ImVec2(px, a.y), ImVec2(px, b.y), mk.color);
+    dl->AddText(ImVec2(px + 2, a.y + 1 + static_cast<float>(k) * fh), mk.color, mk.label);
+  }
   static thread_local std::vector<ImVec2> pts;
   auto trace = [&](const SignalHistory& src, const std::vector<size_t>& ix, int ch, ImU32 color) {
     if (ch < 0 || ch >= src.channels()) return;

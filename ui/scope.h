@@ -49,9 +49,17 @@ struct ScopeSeries {
   int ghost_channel = -1;  // the same signal in the reference run's history, -1: none
 };
 
+// A vertical line at a time of the run, with a short label (an event's peak, its settling).
+struct ScopeMarker {
+  double t = 0.0;
+  ImU32 color = 0xffffffff;
+  const char* label = "";  // a literal
+};
+
 struct ScopeConfig {
   std::string title, unit;
   std::vector<ScopeSeries> series;
+  std::vector<ScopeMarker> markers;  // drawn when inside the window
   bool autoscale = true;
   float fixed_min = -1.f, fixed_max = 1.f;
   float scale = 1.f;  // display multiplier (e.g. 1000 for mm)

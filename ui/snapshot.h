@@ -128,6 +128,19 @@ struct Metrics {
   int64_t samples = 0;
 };
 
+// The response metrics of the latest disturbance event (engine/sim/events.h), as the loop has
+// them: provisional (open) while the event is still observed.
+struct EventView {
+  bool valid = false;           // there was an event since the reset
+  std::array<char, 24> kind{};  // "force_step_on", "impulse", ...
+  double t = 0.0;               // when it happened (s)
+  double peak_m = 0.0, time_to_peak_s = 0.0, band_m = 0.0;
+  double settling_s = 0.0;  // NaN: not (yet) settled
+  double iae_m_s = 0.0, itae_m_s2 = 0.0, peak_torque_Nm = 0.0, torque_rms_Nm = 0.0;
+  bool open = false;
+  int64_t count = 0;  // events since the reset
+};
+
 // Latest state of the loop, copied out whole.
 struct Snapshot {
   uint64_t tick = 0;
@@ -147,6 +160,7 @@ struct Snapshot {
   int link_body = -1;
   int controller = 0;
   Metrics metrics;
+  EventView last_event;
   bool finished = false;  // trajectory over (not looping)
   bool loading = false;   // building a session (IK of the reference)
   // Pacing.

@@ -7,6 +7,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <nlohmann/json.hpp>
 
 #include "control/controller.h"
@@ -523,6 +524,25 @@ void SimLoop::AfterStep() {
   snap_.metrics.peak_torque = m.peak_torque_max_Nm;
   snap_.metrics.chattering = m.chatter_Nm;
   snap_.metrics.samples = m.ticks;
+  const auto& events = s.events();
+  ui::EventView& ev = snap_.last_event;
+  ev.valid = !events.empty();
+  ev.count = static_cast<int64_t>(events.size());
+  if (ev.valid) {
+    const sim::ResponseEvent& e = events.back();
+    ev.kind.fill('\0');
+    std::strncpy(ev.kind.data(), sim::ToString(e.kind), ev.kind.size() - 1);
+    ev.t = e.t_s;
+    ev.peak_m = e.peak_deviation_m;
+    ev.time_to_peak_s = e.time_to_peak_s;
+    ev.band_m = e.band_m;
+    ev.settling_s = e.settling_time_s;
+    ev.iae_m_s = e.iae_m_s;
+    ev.itae_m_s2 = e.itae_m_s2;
+    ev.peak_torque_Nm = e.peak_torque_Nm;
+    ev.torque_rms_Nm = e.torque_rms_Nm;
+    ev.open = e.open;
+  }
 }
 
 void SimLoop::Publish() {
