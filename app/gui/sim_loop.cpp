@@ -795,6 +795,8 @@ void SimLoop::Finish(LoopStats st) {
     nlohmann::json metrics;
     for (const auto& [k, v] : session_->metrics().Named()) metrics[k] = v;
     j["metrics"] = metrics;
+    j["events"] = nlohmann::json::parse(
+        sim::EventsJson(session_->events(), session_->event_tracker().settings()));
   }
   std::lock_guard<std::mutex> lock(state_mu_);
   state_json_ = j.dump(2);

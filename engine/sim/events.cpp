@@ -116,7 +116,7 @@ void EventTracker::Start(EventKind kind, const Sample& s) {
 
 void EventTracker::Add(const Sample& s, const Eigen::Vector3d& held_force_N) {
   const Eigen::Vector3d& f = s.f_ext_N;
-  if (ticks_ > 0) {
+  {  // before the first tick the force was none (an injection at t = 0 is an event)
     const bool force_changed = (f - prev_f_).norm() > kForceTolerance_N;
     // A one-tick spike: this tick's force is back to the one before the spike. The event the
     // spike started becomes an impulse, and its return is not an event of its own.
@@ -138,8 +138,6 @@ void EventTracker::Add(const Sample& s, const Eigen::Vector3d& held_force_N) {
     } else if (force_changed) {
       Start(f.norm() > prev_f_.norm() ? EventKind::kForceStepOn : EventKind::kForceStepOff, s);
     }
-  } else if (marked_) {
-    Start(mark_, s);
   }
   marked_ = false;
   if (open_) {

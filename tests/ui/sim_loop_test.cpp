@@ -194,4 +194,37 @@ TEST(SimLoop, GainsByNameAreAcknowledged) {
   EXPECT_NE(loop.StateJson().find("\"uncertainty\": -0.3"), std::string::npos) << loop.StateJson();
 }
 
+// A force step injected in the window is the snapshot's last event (the Metrics panel's line,
+// the error scope's marks), with figures, and the state dump lists it.
+TEST(SimLoop, InjectedForceStepIsTheSnapshotsLastEvent) {
+  const std::string dir = TempDir("event");
+  auto owner = std::make_unique<SimLoop>();
+  SimLoop& loop = *owner;
+  loop.Start(armlab::testing::SevenJointScenario(dir), /*start_paused=*/true, /*realtime=*/false);
+  ui::Settings st;
+  st.version = 1;
+  st.as_fast_as_possible = true;
+  st.loop_trajectory = false;
+  loop.SetSettings(st);
+  uint64_t version = 0;
+  ui::SceneInfo scene;
+  ASSERT_TRUE(WaitScene(loop, &version, &scene));
+  ui::Snapshot snap;
+  loop.CopySnapshot(&snap);
+  EXPECT_FALSE(snap.last_event.valid);
+  ASSERT_TRUE(loop.Post(Make(ui::CommandType::kForceStep)));
+  ASSERT_TRUE(loop.Post(Make(ui::CommandType::kRun)));
+  ASSERT_TRUE(WaitFor(loop, &snap, [](const ui::Snapshot& s) { return s.finished; }));
+  const ui::EventView& e = snap.last_event;
+  ASSERT_TRUE(e.valid);
+  EXPECT_GE(e.count, 1);
+  EXPECT_STREQ(e.kind.data(), e.count == 1 ? "force_step_on" : "force_step_off");
+  EXPECT_GE(e.t, 0.0);
+  EXPECT_GT(e.peak_m, 0.0);
+  EXPECT_GT(e.iae_m_s, 0.0);
+  EXPECT_GE(e.peak_torque_Nm, e.torque_rms_Nm);
+  loop.Stop();
+  EXPECT_NE(loop.StateJson().find("\"force_step_on\""), std::string::npos) << loop.StateJson();
+}
+
 }  // namespace
