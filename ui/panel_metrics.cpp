@@ -6,6 +6,7 @@
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
+#include <string>
 
 #include "ui/lab_ui.h"
 #include "ui/panels.h"
@@ -47,25 +48,25 @@ void LabUi::DrawMetrics(const Snapshot& snap) {
   ImGui::Text("peak torque %.2f N m   chattering %.4f N m", m.peak_torque, m.chattering);
   HelpMarker("Chattering index: mean over ticks of (1/n) sum_j |tau_j(k) - tau_j(k-1)|.");
   ImGui::TextDisabled("%lld ticks", static_cast<long long>(m.samples));
+  // The last disturbance event (three lines, reserved in the layout: lab_ui.cpp metrics_h).
   const EventView& e = snap.last_event;
-  if (e.valid) {
-    ImGui::Separator();
-    ImGui::Text("last event: %s at %.3f s%s (%lld)", e.kind.data(), e.t,
-                e.open ? ", observing" : "", static_cast<long long>(e.count));
-    ImGui::Text("peak %.4f mm after %.0f ms   settled: %s", e.peak_m * 1e3, e.time_to_peak_s * 1e3,
-                std::isfinite(e.settling_s) ? "" : "not yet");
-    if (std::isfinite(e.settling_s)) {
-      ImGui::SameLine(0, 0);
-      ImGui::Text("%.0f ms (band %.4f mm)", e.settling_s * 1e3, e.band_m * 1e3);
-    }
-    ImGui::Text("IAE %.3g m s   ITAE %.3g m s^2   torque peak %.2f rms %.2f N m", e.iae_m_s,
-                e.itae_m_s2, e.peak_torque_Nm, e.torque_rms_Nm);
-    HelpMarker(
-        "Per disturbance event (force step, impulse, held force, perturbation): the deviation "
-        "is |e_p - e_p before the event|; settled = stays within max(2 % of the peak, 0.1 mm) "
-        "(the scenario's events block) until the window (1 s) ends. The Cartesian error scope "
-        "marks the peak and the settling time.");
+  if (!e.valid) {
+    ImGui::TextDisabled("no disturbance event yet");
+    return;
   }
+  char settle[40] = "not settled";
+  if (std::isfinite(e.settling_s))
+    std::snprintf(settle, sizeof settle, "settled %.0f ms", e.settling_s * 1e3);
+  ImGui::Text("event %s @%.3f s%s", e.kind.data(), e.t, e.open ? " (observing)" : "");
+  ImGui::Text("  peak %.4f mm @%.0f ms, %s", e.peak_m * 1e3, e.time_to_peak_s * 1e3, settle);
+  ImGui::Text("  IAE %.2g  ITAE %.2g  tau %.2f / %.2f", e.iae_m_s, e.itae_m_s2, e.peak_torque_Nm,
+              e.torque_rms_Nm);
+  HelpMarker("The last disturbance event (force step, impulse, held force, perturbation; " +
+             std::to_string(e.count) +
+             " since the reset): deviation |e_p - e_p before the event|; settled = stays within "
+             "max(2 % of the peak, 0.1 mm) (the scenario's events block) until its 1 s window "
+             "ends. IAE (m s) and ITAE (m s^2) over the recovery; tau: peak / RMS torque in the "
+             "window (N m). The Cartesian error scope marks its peak and settling time.");
 }
 
 }  // namespace armlab::ui
