@@ -312,8 +312,8 @@ void LabUi::DrawControls(const Snapshot& snap) {
   ImGui::PushItemWidth(-fs * 8.5f);
   DrawRunBar(snap);
   // Metrics stay visible under the tabs; the tabs' contents scroll.
-  // 8.6 lines of figures, 4 of the last disturbance event's.
-  const float metrics_h = compact_ ? 0.f : ImGui::GetTextLineHeightWithSpacing() * 12.6f;
+  // 8.6 lines of figures, 2.9 of the last disturbance event's.
+  const float metrics_h = compact_ ? 0.f : ImGui::GetTextLineHeightWithSpacing() * 11.5f;
   const float tabs_h = ImGui::GetContentRegionAvail().y - metrics_h;
   if (ImGui::BeginTabBar("panels")) {
     auto tab = [&](const char* name, const char* key, auto body) {

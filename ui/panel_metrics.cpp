@@ -48,7 +48,7 @@ void LabUi::DrawMetrics(const Snapshot& snap) {
   ImGui::Text("peak torque %.2f N m   chattering %.4f N m", m.peak_torque, m.chattering);
   HelpMarker("Chattering index: mean over ticks of (1/n) sum_j |tau_j(k) - tau_j(k-1)|.");
   ImGui::TextDisabled("%lld ticks", static_cast<long long>(m.samples));
-  // The last disturbance event (three lines, reserved in the layout: lab_ui.cpp metrics_h).
+  // The last disturbance event (two lines, reserved in the layout: lab_ui.cpp metrics_h).
   const EventView& e = snap.last_event;
   if (!e.valid) {
     ImGui::TextDisabled("no disturbance event yet");
@@ -57,16 +57,19 @@ void LabUi::DrawMetrics(const Snapshot& snap) {
   char settle[40] = "not settled";
   if (std::isfinite(e.settling_s))
     std::snprintf(settle, sizeof settle, "settled %.0f ms", e.settling_s * 1e3);
-  ImGui::Text("event %s @%.3f s%s", e.kind.data(), e.t, e.open ? " (observing)" : "");
-  ImGui::Text("  peak %.4f mm @%.0f ms, %s", e.peak_m * 1e3, e.time_to_peak_s * 1e3, settle);
-  ImGui::Text("  IAE %.2g  ITAE %.2g  tau %.2f / %.2f", e.iae_m_s, e.itae_m_s2, e.peak_torque_Nm,
-              e.torque_rms_Nm);
-  HelpMarker("The last disturbance event (force step, impulse, held force, perturbation; " +
-             std::to_string(e.count) +
+  ImGui::Text("event %s @%.3f s, %s%s", e.kind.data(), e.t, settle, e.open ? " (open)" : "");
+  ImGui::Text("  peak %.4f mm @%.0f ms  IAE %.2g", e.peak_m * 1e3, e.time_to_peak_s * 1e3,
+              e.iae_m_s);
+  char more[160];
+  std::snprintf(more, sizeof more,
+                "ITAE %.3g m s^2, peak torque %.3g N m, torque RMS %.3g N m in the window. ",
+                e.itae_m_s2, e.peak_torque_Nm, e.torque_rms_Nm);
+  HelpMarker(std::string(more) + "The last disturbance event (force step, impulse, held force, " +
+             "perturbation; " + std::to_string(e.count) +
              " since the reset): deviation |e_p - e_p before the event|; settled = stays within "
              "max(2 % of the peak, 0.1 mm) (the scenario's events block) until its 1 s window "
-             "ends. IAE (m s) and ITAE (m s^2) over the recovery; tau: peak / RMS torque in the "
-             "window (N m). The Cartesian error scope marks its peak and settling time.");
+             "ends; IAE (m s) over the recovery. The Cartesian error scope marks its peak and "
+             "settling time.");
 }
 
 }  // namespace armlab::ui
