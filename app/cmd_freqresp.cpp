@@ -1,5 +1,5 @@
 // `armlab freqresp`: the measured disturbance-to-error frequency response of the closed loop
-// (engine/sim/freqresp.h): a periodic multisine injected as a joint torque (or a tip force) on
+// (app/lab/freqresp.h): a periodic multisine injected as a joint torque (or a tip force) on
 // a held pose or the scenario's reference, H1 over the averaged periods with coherence.
 // Writes DIR/freqresp.csv, DIR/bode.svg, DIR/freqresp.json. Exit 1 when the loop diverges.
 #include <cmath>
@@ -9,9 +9,9 @@
 #include <sstream>
 
 #include "app/command.h"
-#include "engine/sim/freqresp.h"
-#include "engine/sim/report.h"
-#include "engine/sim/scenario.h"
+#include "app/lab/freqresp.h"
+#include "app/lab/report.h"
+#include "app/lab/scenario.h"
 
 namespace armlab::app {
 namespace {

@@ -1,4 +1,4 @@
-// `armlab freqresp`'s measurement (engine/sim/freqresp.h) as the command runs it on the paper
+// `armlab freqresp`'s measurement (app/lab/freqresp.h) as the command runs it on the paper
 // scenario: ctc, a held pose, friction / tau_d / the step off, joint 2, 0.5-100 Hz, 2 + 8
 // windows of 2 s and the linearity check at half the amplitude (40 s of simulation). The
 // issue's target: under 60 s of CPU; the counter `of_target` is the CPU time / 60 s.
@@ -6,7 +6,7 @@
 
 #include <string>
 
-#include "engine/sim/freqresp.h"
+#include "app/lab/freqresp.h"
 
 namespace {
 

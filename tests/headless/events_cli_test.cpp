@@ -1,4 +1,4 @@
-// Response metrics per disturbance event (engine/sim/events.h) through the real command line:
+// Response metrics per disturbance event (app/lab/events.h) through the real command line:
 // metrics.json's `events` of the paper scenario against the same figures the test computes
 // from log.csv, `expect` on events, `armlab tune --objective events.NAME`.
 #include <gtest/gtest.h>
@@ -9,7 +9,7 @@
 #include <string>
 #include <vector>
 
-#include "cli_util.h"
+#include "tests/common/cli_util.h"
 
 namespace {
 

@@ -1,4 +1,4 @@
-// `armlab freqresp` (engine/sim/freqresp.h) through the real command line: ctc on the exact
+// `armlab freqresp` (app/lab/freqresp.h) through the real command line: ctc on the exact
 // model, friction off, a held pose, against the closed loop the test derives itself from the
 // ctc law and `armlab info`'s M; the CSV's columns; bad input.
 #include <gtest/gtest.h>
@@ -10,7 +10,7 @@
 #include <sstream>
 #include <string>
 
-#include "cli_util.h"
+#include "tests/common/cli_util.h"
 
 namespace {
 

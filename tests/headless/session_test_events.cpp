@@ -1,11 +1,11 @@
-// The event detector (engine/sim/events.h) on a live session: each kind of disturbance the
+// The event detector (app/lab/events.h) on a live session: each kind of disturbance the
 // GUI and the scenario inject is found at its tick, with figures that describe the response.
 #include <gtest/gtest.h>
 
 #include <cmath>
 
-#include "engine/sim/events.h"
-#include "engine/sim/session.h"
+#include "app/lab/events.h"
+#include "app/lab/session.h"
 
 namespace {
 
