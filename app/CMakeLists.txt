@@ -22,6 +22,7 @@ add_executable(armlab
   cmd_compare.cpp
   cmd_emu.cpp
   cmd_fit_r7.cpp
+  cmd_freqresp.cpp
   cmd_ik.cpp
   cmd_info.cpp
   cmd_lesson.cpp

@@ -317,7 +317,8 @@ void LabUi::DrawControls(const Snapshot& snap) {
   ImGui::PushItemWidth(-fs * 8.5f);
   DrawRunBar(snap);
   // Metrics stay visible under the tabs; the tabs' contents scroll.
-  const float metrics_h = compact_ ? 0.f : ImGui::GetTextLineHeightWithSpacing() * 8.6f;
+  // 8.6 lines of figures, 2.9 of the last disturbance event's.
+  const float metrics_h = compact_ ? 0.f : ImGui::GetTextLineHeightWithSpacing() * 11.5f;
   // The tabs: a strip of buttons whose labels are never cut (ImGui's tab bar shrinks and
   // clips them): the full names on one row when they fit, else the short names, else the short
   // names wrapped onto as many rows as they need.

@@ -3,7 +3,10 @@
 # by the headless subcommands, the loop threads (app/loops) and the Python module.
 add_library(armlab_lab
   compare.cpp
+  events.cpp
+  freqresp.cpp
   learning.cpp
+  lesson_bandwidth.cpp
   lessons.cpp
   log.cpp
   metrics.cpp

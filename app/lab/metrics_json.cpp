@@ -45,6 +45,18 @@ std::string MetricsJson(const Session& s) {
     for (const auto& p : s.passes()) add(p.metrics, p.learning);
     add(s.metrics(), s.learning());
   }
+  {
+    // Per disturbance event (events.h); the last one's figures as they stand at the end.
+    EventTracker tracker = s.event_tracker();
+    tracker.Refresh();
+    j["events"] = nlohmann::ordered_json::parse(EventsJson(tracker.events(), tracker.settings()));
+    const EventSettings& es = s.scenario().events;
+    j["events_settings"] = {{"band_fraction", es.band_fraction},
+                            {"band_floor_m", es.band_floor_m},
+                            {"window_s", es.window_s},
+                            {"baseline_s", es.baseline_s},
+                            {"deviation", "|| e_p - mean e_p over baseline_s before the event ||"}};
+  }
   for (const auto& [name, unit] : Metrics::Units()) j["units"][name] = unit;
   return j.dump(2) + "\n";
 }

@@ -536,6 +536,23 @@ void ReadDivergence(const Reader& rd, const json& doc, Scenario& s) {
   }
 }
 
+// events: the response metrics' band and windows (app/lab/events.h).
+void ReadEvents(const Reader& rd, const json& doc, Scenario& s) {
+  if (doc.contains("events")) {
+    const json& c = doc["events"];
+    rd.Object(c, "events", {"band_fraction", "band_floor_m", "window_s", "baseline_s"});
+    EventSettings& ev = s.events;
+    if (c.contains("band_fraction"))
+      ev.band_fraction = rd.Number(c["band_fraction"], "events.band_fraction", 0.0, 1.0);
+    if (c.contains("band_floor_m"))
+      ev.band_floor_m = rd.Number(c["band_floor_m"], "events.band_floor_m", 0.0, 10.0);
+    if (c.contains("window_s"))
+      ev.window_s = rd.Number(c["window_s"], "events.window_s", 0.0, 60.0, true);
+    if (c.contains("baseline_s"))
+      ev.baseline_s = rd.Number(c["baseline_s"], "events.baseline_s", 0.0, 10.0);
+  }
+}
+
 // expect: <metric>_max / <metric>_min bounds on the metrics.
 void ReadExpect(const Reader& rd, const json& doc, Scenario& s) {
   if (doc.contains("expect")) {
@@ -551,9 +568,12 @@ void ReadExpect(const Reader& rd, const json& doc, Scenario& s) {
       bool known = suffix == "max" || suffix == "min";
       bool metric_known = false;
       for (const auto& m : MetricNames()) metric_known = metric_known || m == x.metric;
+      for (const auto& m : EventMetricNames())
+        metric_known = metric_known || "events." + m == x.metric;
       if (!known || !metric_known) {
         std::string list;
         for (const auto& m : MetricNames()) list += (list.empty() ? "" : ", ") + m;
+        for (const auto& m : EventMetricNames()) list += ", events." + m;
         rd.Fail("expect." + key,
                 "unknown figure: expected <metric>_max or <metric>_min with metric one of " + list);
       }
@@ -576,7 +596,7 @@ Scenario ParseScenario(const std::string& json_text, const std::string& file,
   top.Object(doc, "",
              {"name", "description", "urdf", "base", "tip", "gravity", "duration_s", "trajectory",
               "rates", "disturbances", "model_uncertainty", "initial_offset_rad", "controller",
-              "ik", "divergence", "expect", "max_work"});
+              "ik", "divergence", "expect", "max_work", "events"});
   const int dof = ReadArm(top, doc, file, base_dir, s);
   if (dof > kMaxSessionJoints) CheckWorkBound(s, dof);  // before the per-joint fields
   Reader rd(file, dof);
@@ -603,6 +623,7 @@ Scenario ParseScenario(const std::string& json_text, const std::string& file,
   ReadController(rd, doc, s);
   ReadIk(rd, doc, s);
   ReadDivergence(rd, doc, s);
+  ReadEvents(rd, doc, s);
   ReadExpect(rd, doc, s);
   CheckWorkBound(s, dof);
   return s;

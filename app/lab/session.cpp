@@ -150,6 +150,7 @@ Eigen::Vector3d Session::TipWrench() const {
     f_tip += d.impulse.impulse_Ns / m.dt;
   }
   if (tick_ == m.impulse_tick) f_tip += m.impulse_force;
+  f_tip += m.inject_force;
   return f_tip;
 }
 
@@ -201,6 +202,7 @@ bool Session::Actuate(const Eigen::Vector3d& f_tip) {
   for (int j = 0; j < n; ++j) {
     m.tau_ext[j] = d.tau_amp_Nm[j] * std::sin(d.tau_freq_rad_s[j] * t_mid + d.tau_phase_rad[j]);
   }
+  if (m.inject_tau.size() == n) m.tau_ext += m.inject_tau;
   m.plant->SetJointDisturbance(m.tau_ext);
   ApplyWrenches(f_tip);
   const bool stepped = m.plant->Step(m.tau_applied);
@@ -234,7 +236,10 @@ bool Session::Actuate(const Eigen::Vector3d& f_tip) {
 }
 
 // Running metrics from the record (scored at t_k on the true state, before this tick's action).
-void Session::Score() { impl_->scores.Add(sample_, tick_, t_, impl_->dt, &metrics_); }
+void Session::Score() {
+  impl_->scores.Add(sample_, tick_, t_, impl_->dt, &metrics_);
+  events_.Add(sample_, disturbances_.held_force_N);
+}
 
 // One log row from the record.
 void Session::Record() {

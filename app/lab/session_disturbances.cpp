@@ -137,6 +137,16 @@ void Session::UpdateTipForce() {
       tf.held ? Eigen::Vector3d(tf.magnitude_N * force_unit_) : Eigen::Vector3d::Zero();
 }
 
+void Session::SetInjectedTorque(const Eigen::VectorXd& tau_Nm) {
+  if (tau_Nm.size() == dof()) {
+    impl_->inject_tau = tau_Nm;
+  } else {
+    impl_->inject_tau.resize(0);
+  }
+}
+
+void Session::SetInjectedTipForce(const Eigen::Vector3d& f_N) { impl_->inject_force = f_N; }
+
 void Session::InjectImpulse() { InjectImpulse(tip_force_.impulse_Ns * force_unit_); }
 
 void Session::InjectForceStep() {

@@ -27,6 +27,8 @@ struct Session::Impl {
   control::JointReference ref;
   Eigen::VectorXd tau_applied, tau_ext, e_dot, xi1, xi2, qdd, q_mid, qd_mid;
   Eigen::VectorXd zero;
+  Eigen::VectorXd inject_tau;  // SetInjectedTorque (empty: none)
+  Eigen::Vector3d inject_force = Eigen::Vector3d::Zero();
   const double* lambda = nullptr;  // the controller's Lambda (for the true f), if it has one
   std::mt19937_64 rng;
   std::normal_distribution<double> normal{0.0, 1.0};

@@ -122,6 +122,7 @@ Session::Session(const Scenario& scenario, std::shared_ptr<const Reference> refe
   metrics_.ndo_error_rms_Nm = metrics_.rho_lumped_rms_Nm = Eigen::VectorXd::Zero(n);
 
   layout_ = MakeLayout(n);
+  events_.Configure(scenario_.events, m.dt);
   const size_t capacity = options_.log_capacity ? options_.log_capacity : reference_->size();
   log_.Configure(static_cast<int>(layout_.names.size()), capacity, options_.log_ring);
 
@@ -221,6 +222,7 @@ void Session::Reset() {
   m.normal.reset();
   m.step_until = -1.0;
   m.impulse_tick = -1;
+  events_.Reset();
   log_.Clear();
   m.scores.Reset(n, &metrics_);
 }
