@@ -270,32 +270,37 @@ std::complex<double> DisturbanceSensitivityCtc(double f_Hz, double lambda, doubl
   return minv_jj * ((z - a11) * b0 + a01 * b1) / det;
 }
 
-std::vector<std::string> WriteFreqRespOutputs(const FreqRespResult& r, const FreqRespSpec& spec,
-                                              const std::string& dir, const std::string& title) {
-  const double ctc_lambda = r.controller == "ctc" ? r.lambda : NAN;
-  const double ctc_kv = r.controller == "ctc" ? r.kv : NAN;
-  const double dt = r.dt;
-  namespace fs = std::filesystem;
-  fs::create_directories(dir);
-  std::vector<std::string> files;
-  const bool joint = spec.input == FreqRespSpec::Input::kJointTorque;
+namespace {
+
+// Whether ctc's analytic response applies (a joint input, ctc's gains and M^-1_JJ known).
+bool HasCtcTheory(const FreqRespResult& r, const FreqRespSpec& spec) {
+  return spec.input == FreqRespSpec::Input::kJointTorque && r.controller == "ctc" &&
+         std::isfinite(r.lambda) && std::isfinite(r.kv) && std::isfinite(r.minv_jj);
+}
+
+double Db(double g) { return 20.0 * std::log10(g); }
+
+// freqresp.csv: f_Hz, gain, phase_deg, coherence, one row per line.
+std::string WriteFreqRespCsv(const FreqRespResult& r, const std::string& dir, bool joint) {
   const char* gain_col = joint ? "gain_rad_per_Nm" : "gain_m_per_N";
-  {
-    const std::string path = dir + "/freqresp.csv";
-    std::ofstream f(path);
-    f << "f_Hz," << gain_col << ",phase_deg,coherence\n";
-    char buf[160];
-    for (const auto& L : r.lines) {
-      std::snprintf(buf, sizeof buf, "%.10g,%.10g,%.10g,%.10g\n", L.f_Hz, L.gain, L.phase_deg,
-                    L.coherence);
-      f << buf;
-    }
-    if (!f) throw std::runtime_error("cannot write " + path);
-    files.push_back(path);
+  const std::string path = dir + "/freqresp.csv";
+  std::ofstream f(path);
+  f << "f_Hz," << gain_col << ",phase_deg,coherence\n";
+  char buf[160];
+  for (const auto& L : r.lines) {
+    std::snprintf(buf, sizeof buf, "%.10g,%.10g,%.10g,%.10g\n", L.f_Hz, L.gain, L.phase_deg,
+                  L.coherence);
+    f << buf;
   }
-  const bool theory =
-      joint && std::isfinite(ctc_lambda) && std::isfinite(ctc_kv) && std::isfinite(r.minv_jj);
-  auto db = [](double g) { return 20.0 * std::log10(g); };
+  if (!f) throw std::runtime_error("cannot write " + path);
+  return path;
+}
+
+// freqresp.json: the settings, the amplitude, the linearity check and ctc's theory.
+nlohmann::ordered_json FreqRespJson(const FreqRespResult& r, const FreqRespSpec& spec, bool joint,
+                                    bool theory) {
+  const double ctc_lambda = r.lambda, ctc_kv = r.kv, dt = r.dt;
+  auto db = Db;
   nlohmann::ordered_json j;
   j["controller"] = r.controller;
   j["status"] = r.status;
@@ -352,13 +357,14 @@ std::vector<std::string> WriteFreqRespOutputs(const FreqRespResult& r, const Fre
     j["theory"]["max_db_to_continuous"] = worst_c;
     j["theory"]["max_db_to_sampled"] = worst_s;
   }
-  {
-    const std::string path = dir + "/freqresp.json";
-    std::ofstream f(path);
-    f << j.dump(2) << "\n";
-    if (!f) throw std::runtime_error("cannot write " + path);
-    files.push_back(path);
-  }
+  return j;
+}
+
+// bode.svg: gain (dB), phase and coherence over log10 f, with ctc's theory when it applies.
+std::string WriteBodeSvg(const FreqRespResult& r, const FreqRespSpec& spec, const std::string& dir,
+                         const std::string& title, bool joint, bool theory) {
+  const double ctc_lambda = r.lambda, ctc_kv = r.kv, dt = r.dt;
+  auto db = Db;
   // The Bode plot: gain (dB), phase, coherence over log10 f.
   PlotPanel g, p, c;
   const std::string xl = "frequency: log10(f / 1 Hz) (0 = 1 Hz, 1 = 10 Hz, 2 = 100 Hz)";
@@ -406,7 +412,28 @@ std::vector<std::string> WriteFreqRespOutputs(const FreqRespResult& r, const Fre
   }
   const std::string svg = dir + "/bode.svg";
   WriteSvg(svg, title, {g, p, c});
-  files.push_back(svg);
+  return svg;
+}
+
+}  // namespace
+
+std::vector<std::string> WriteFreqRespOutputs(const FreqRespResult& r, const FreqRespSpec& spec,
+                                              const std::string& dir, const std::string& title) {
+  namespace fs = std::filesystem;
+  fs::create_directories(dir);
+  const bool joint = spec.input == FreqRespSpec::Input::kJointTorque;
+  const bool theory = HasCtcTheory(r, spec);
+  std::vector<std::string> files;
+  files.push_back(WriteFreqRespCsv(r, dir, joint));
+  const nlohmann::ordered_json j = FreqRespJson(r, spec, joint, theory);
+  {
+    const std::string path = dir + "/freqresp.json";
+    std::ofstream f(path);
+    f << j.dump(2) << "\n";
+    if (!f) throw std::runtime_error("cannot write " + path);
+    files.push_back(path);
+  }
+  files.push_back(WriteBodeSvg(r, spec, dir, title, joint, theory));
   return files;
 }
 
