@@ -13,6 +13,19 @@ option(ARMLAB_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitiz
 option(ARMLAB_TSAN "Build with ThreadSanitizer" OFF)
 option(ARMLAB_BUILD_GUI "Build the GUI (needs GLFW, OpenGL, Dear ImGui)" ON)
 option(ARMLAB_BUILD_BENCH "Build the benchmarks" ON)
+# The Python module `armlab` (python/, pybind11) on the same libraries as the command line. Its
+# static libraries are then position-independent (-fPIC, linkable into the module's shared
+# object) with -fno-semantic-interposition, so that GCC inlines and optimises across a file's
+# functions as it does for -fPIE (the tick's instruction count does not change). Off in the
+# sanitizer builds: their module would not load into an uninstrumented interpreter.
+option(ARMLAB_BUILD_PYTHON "Build the Python module armlab (pybind11)" ON)
+if(ARMLAB_SANITIZE OR ARMLAB_TSAN)
+  set(ARMLAB_BUILD_PYTHON OFF)
+endif()
+if(ARMLAB_BUILD_PYTHON)
+  set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+  add_compile_options(-fno-semantic-interposition)
+endif()
 
 list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
 include(ArmlabWarnings)
@@ -38,6 +51,9 @@ if(ARMLAB_BUILD_GUI)
   add_subdirectory(ui)
 endif()
 add_subdirectory(app)
+if(ARMLAB_BUILD_PYTHON)
+  add_subdirectory(python)
+endif()
 add_subdirectory(tests)
 if(ARMLAB_BUILD_BENCH)
   add_subdirectory(bench)

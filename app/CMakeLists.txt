@@ -16,8 +16,9 @@ foreach(lib armlab_rt armlab_plant armlab_control armlab_link armlab_sim)
 endforeach()
 target_compile_definitions(armlab PRIVATE ARMLAB_SOURCE_DIR="${ARMLAB_SOURCE_DIR}")
 armlab_warnings(armlab)
-# Subdirectories of app/ with their own CMakeLists (the GUI's executable and loops).
-foreach(sub gui)
+# Subdirectories of app/ with their own CMakeLists (the GUI's executable and loops, the
+# log-format plugin).
+foreach(sub gui log_formats)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${sub}/CMakeLists.txt)
     add_subdirectory(${sub})
   endif()

@@ -1,14 +1,17 @@
 // `armlab run`: one scenario, headless and unpaced. Writes DIR/log.csv, DIR/metrics.json and
 // SVG plots; exit 1 when the run diverges or a figure of the scenario's `expect` block fails.
 // The outputs land atomically (engine/sim/output_dir.h); SIGINT / SIGTERM stop the run and
-// write what exists, metrics.json with "status": "interrupted" (exit 1).
+// write what exists, metrics.json with "status": "interrupted" (exit 1). --log-format h5 | mat
+// writes log.h5 / log.mat instead of log.csv (engine/sim/log_sink.h).
 #include <atomic>
 #include <csignal>
 #include <cstdio>
 #include <iostream>
 #include <memory>
+#include <nlohmann/json.hpp>
 
 #include "app/command.h"
+#include "engine/sim/log_sink.h"
 #include "engine/sim/output_dir.h"
 #include "engine/sim/report.h"
 #include "engine/sim/session.h"
@@ -18,7 +21,7 @@ namespace armlab::app {
 namespace {
 
 struct RunOptions {
-  std::string scenario, controller, gain_set, out, gains_file, reference;
+  std::string scenario, controller, gain_set, out, gains_file, reference, log_format = "csv";
   std::vector<std::string> sets, chain;
   bool no_csv = false, no_plots = false, quiet = false;
   int passes = 1;
@@ -76,8 +79,14 @@ int Run(const RunOptions& o) {
                   g_signal == SIGTERM ? "SIGTERM" : "SIGINT", session.time(), session.tick());
     note = buf;
   }
-  sim::WriteRunOutputs(session, out.staging(), !o.no_csv, !o.no_plots,
-                       interrupted ? "interrupted" : "", note);
+  const bool csv = !o.no_csv && o.log_format == "csv";
+  sim::WriteRunOutputs(session, out.staging(), csv, !o.no_plots, interrupted ? "interrupted" : "",
+                       note);
+  if (!o.no_csv && !csv) {
+    nlohmann::json overrides = sets;
+    sim::WriteLog(session, out.staging() + "/" + sim::LogFileName(o.log_format), o.log_format,
+                  {{"overrides", overrides.dump()}});
+  }
   const auto files = out.Commit(sim::RunOutputNames());
   if (interrupted)
     throw RunFailure(scenario.path + ": " + note + "; wrote what exists in " + o.out);
@@ -123,7 +132,13 @@ Registrar reg([](CLI::App& root) {
                   "a reference file armlab sweep wrote (STUDY/references/*.bin): used when it "
                   "was built for this run's arm and trajectory, else the run builds its own")
       ->check(CLI::ExistingFile);
-  sub->add_flag("--no-csv", o->no_csv, "do not write log.csv");
+  sub->add_option("--log-format", o->log_format,
+                  "the log's file: csv (log.csv), h5 (log.h5, HDF5: a dataset per column group, "
+                  "units and the run as attributes) or mat (log.mat, MATLAB v5: the struct log, "
+                  "one field per column)")
+      ->check(CLI::IsMember(sim::LogFormats()))
+      ->capture_default_str();
+  sub->add_flag("--no-csv", o->no_csv, "write no log file (in any --log-format)");
   sub->add_flag("--no-plots", o->no_plots, "do not write the SVG plots");
   sub->add_flag("--quiet", o->quiet, "print nothing on success");
   sub->add_option("--passes", o->passes,

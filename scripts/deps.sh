@@ -16,6 +16,9 @@ PKGS=(
   clang libclang-rt-14-dev
   xvfb xauth xdotool x11-utils x11-xkb-utils xkb-data xfonts-base imagemagick mesa-utils
   libgl1-mesa-dri fonts-dejavu-core optipng
+  libhdf5-dev libmatio-dev
+  python3 python3-dev pybind11-dev python3-numpy
+  python3-h5py python3-scipy python3-matplotlib jupyter-nbconvert python3-ipykernel
 )
 missing=()
 for p in "${PKGS[@]}"; do

@@ -7,5 +7,9 @@ if(ARMLAB_SIM_SOURCES AND TARGET armlab_plant AND TARGET armlab_control)
                                    PRIVATE armlab_plant nlohmann_json::nlohmann_json
                                            PkgConfig::NLOPT)  # tune.cpp
   target_compile_definitions(armlab_sim PRIVATE ARMLAB_SOURCE_DIR="${ARMLAB_SOURCE_DIR}")
+  # log_sink.cpp loads the h5 / mat plugin (app/log_formats) beside the executable, else here.
+  target_compile_definitions(armlab_sim PRIVATE
+    ARMLAB_LOG_FORMATS_PLUGIN="${CMAKE_BINARY_DIR}/app/libarmlab_log_formats.so")
+  target_link_libraries(armlab_sim PRIVATE ${CMAKE_DL_LIBS})
   armlab_warnings(armlab_sim)
 endif()

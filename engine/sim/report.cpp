@@ -6,6 +6,7 @@
 #include <fstream>
 #include <nlohmann/json.hpp>
 
+#include "engine/sim/log_sink.h"
 #include "engine/sim/output_dir.h"
 
 namespace armlab::sim {
@@ -43,9 +44,9 @@ PlotSeries Series(const Session& s, const std::vector<double>& t, const std::str
 }  // namespace
 
 const std::vector<std::string>& RunOutputNames() {
-  static const std::vector<std::string> names = {"log.csv",    "metrics.json", "tracking.svg",
-                                                 "errors.svg", "torques.svg",  "disturbance.svg",
-                                                 "sliding.svg"};
+  static const std::vector<std::string> names = {"log.csv",     "metrics.json", "tracking.svg",
+                                                 "errors.svg",  "torques.svg",  "disturbance.svg",
+                                                 "sliding.svg", "log.h5",       "log.mat"};
   return names;
 }
 
@@ -56,7 +57,7 @@ std::vector<std::string> WriteRunOutputs(const Session& s, const std::string& di
   fs::create_directories(dir);
   std::vector<std::string> files;
   if (csv) {
-    s.WriteCsv(dir + "/log.csv");
+    WriteLog(s, dir + "/log.csv", "csv");  // the CSV sink: Session::WriteCsv's bytes
     files.push_back(dir + "/log.csv");
   }
   {

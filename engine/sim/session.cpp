@@ -1059,18 +1059,20 @@ double ThreadCpuSeconds() {
 }
 }  // namespace
 
-Session::Status Session::RunToEnd(const std::atomic<bool>* stop) {
+Session::Status Session::RunToEnd(const std::atomic<bool>* stop, long max_ticks) {
   const auto start = std::chrono::steady_clock::now();
   const double cpu0 = ThreadCpuSeconds();
+  const long end = max_ticks < 0 ? -1 : tick_ + max_ticks;
   // Headless: duration_s, also when the trajectory loops (the GUI's Step() loop wraps it).
-  while (static_cast<size_t>(tick_) < reference_->size() && !(stop && stop->load()) && Step()) {
+  while (static_cast<size_t>(tick_) < reference_->size() && !(stop && stop->load()) &&
+         tick_ != end && Step()) {
   }
   if (status_ == Status::kRunning && static_cast<size_t>(tick_) >= reference_->size())
     status_ = Status::kFinished;
-  metrics_.cpu_time_s = ThreadCpuSeconds() - cpu0;
+  metrics_.cpu_time_s += ThreadCpuSeconds() - cpu0;
   metrics_.real_time_factor_cpu =
       metrics_.cpu_time_s > 0.0 ? metrics_.sim_time_s / metrics_.cpu_time_s : 0.0;
-  metrics_.wall_time_s =
+  metrics_.wall_time_s +=
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   metrics_.real_time_factor =
       metrics_.wall_time_s > 0.0 ? metrics_.sim_time_s / metrics_.wall_time_s : 0.0;

@@ -196,8 +196,10 @@ class Session {
   bool Step();
   // Steps until finished or diverged, or until *stop becomes true (then the status stays
   // kRunning); measures wall time. Returns the final status. Headless runs last duration_s,
-  // also when the trajectory loops.
-  Status RunToEnd(const std::atomic<bool>* stop = nullptr);
+  // also when the trajectory loops. max_ticks >= 0: at most that many ticks (the Python
+  // module's batches, between which it checks for Ctrl+C); the wall and CPU times add up over
+  // the calls since the last Reset().
+  Status RunToEnd(const std::atomic<bool>* stop = nullptr, long max_ticks = -1);
 
   Status status() const { return status_; }
   const std::string& message() const { return metrics_.message; }

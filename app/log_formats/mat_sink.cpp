@@ -1,0 +1,152 @@
+// log.mat: MAT v5, zlib-compressed (MATLAB's -v7), written at Close (see engine/sim/log_sink.h).
+#include <matio.h>
+
+#include <cctype>
+#include <cstdint>
+#include <deque>
+#include <memory>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "app/log_formats/sinks.h"
+
+namespace armlab::log_formats {
+namespace {
+
+using sim::LogAttributes;
+using sim::SinkColumn;
+
+// A MAT v5 variable's size field is 32 bits and MATLAB reads v5/v7 variables up to 2 GiB.
+constexpr uint64_t kMaxVariableBytes = uint64_t{1} << 31;
+
+struct VarFree {
+  void operator()(matvar_t* v) const { Mat_VarFree(v); }
+};
+using Var = std::unique_ptr<matvar_t, VarFree>;
+
+bool IsIdentifier(const std::string& s) {
+  if (s.empty() || s.size() > 63 || !std::isalpha(static_cast<unsigned char>(s[0]))) return false;
+  for (char c : s) {
+    if (!std::isalnum(static_cast<unsigned char>(c)) && c != '_') return false;
+  }
+  return true;
+}
+
+class MatSink final : public sim::LogSink {
+ public:
+  void Open(const std::string& path, const std::vector<SinkColumn>& columns,
+            const LogAttributes& attributes) override {
+    path_ = path;
+    columns_ = columns;
+    attributes_ = attributes;
+    for (const auto& c : columns) {
+      if (!IsIdentifier(c.name)) Fail("column '" + c.name + "' is not a MATLAB field name");
+    }
+    for (const auto& [name, value] : attributes.gains) {
+      if (!IsIdentifier(name)) Fail("gain '" + name + "' is not a MATLAB field name");
+    }
+    data_.assign(columns.size(), {});
+    // Create the file now, so that a path that cannot be written fails before the run's rows.
+    mat_t* mat = Mat_CreateVer(path.c_str(), nullptr, MAT_FT_MAT5);
+    if (!mat) Fail("cannot create the file");
+    Mat_Close(mat);
+  }
+
+  void AppendRows(const double* rows, size_t count) override {
+    const size_t n = columns_.size();
+    for (size_t i = 0; i < count; ++i) {
+      for (size_t c = 0; c < n; ++c) data_[c].push_back(rows[i * n + c]);
+    }
+  }
+
+  void Close() override {
+    const uint64_t rows = data_.empty() ? 0 : data_[0].size();
+    if (rows * columns_.size() * sizeof(double) >= kMaxVariableBytes) {
+      Fail("the log (" + std::to_string(rows) + " rows of " + std::to_string(columns_.size()) +
+           " columns) is larger than a MAT v5 variable holds (2 GiB); use --log-format h5");
+    }
+    std::vector<std::string> names, units;
+    for (const auto& c : columns_) {
+      names.push_back(c.name);
+      units.push_back(c.unit);
+    }
+    Var log = Struct("log", names);
+    for (size_t c = 0; c < columns_.size(); ++c) {
+      size_t dims[2] = {static_cast<size_t>(rows), 1};
+      Set(log.get(), names[c],
+          Mat_VarCreate(nullptr, MAT_C_DOUBLE, MAT_T_DOUBLE, 2, dims, data_[c].data(),
+                        MAT_F_DONT_COPY_DATA));
+    }
+    Var unit = Struct("units", names);
+    for (size_t c = 0; c < columns_.size(); ++c) Set(unit.get(), names[c], Text(units[c]));
+    std::vector<std::string> info_names, gain_names;
+    for (const auto& [name, value] : attributes_.text) info_names.push_back(name);
+    Var info = Struct("info", info_names);
+    for (size_t i = 0; i < info_names.size(); ++i) {
+      Set(info.get(), info_names[i], Text(attributes_.text[i].second));
+    }
+    for (const auto& [name, value] : attributes_.gains) gain_names.push_back(name);
+    Var gains = Struct("gains", gain_names);
+    std::vector<double> gain_values;
+    for (const auto& [name, value] : attributes_.gains) gain_values.push_back(value);
+    for (size_t i = 0; i < gain_names.size(); ++i) {
+      size_t dims[2] = {1, 1};
+      Set(gains.get(), gain_names[i],
+          Mat_VarCreate(nullptr, MAT_C_DOUBLE, MAT_T_DOUBLE, 2, dims, &gain_values[i],
+                        MAT_F_DONT_COPY_DATA));
+    }
+    mat_t* mat = Mat_CreateVer(path_.c_str(), nullptr, MAT_FT_MAT5);
+    if (!mat) Fail("cannot create the file");
+    bool ok = true;
+    for (matvar_t* v : {log.get(), unit.get(), info.get(), gains.get()}) {
+      ok = ok && Mat_VarWrite(mat, v, MAT_COMPRESSION_ZLIB) == 0;
+    }
+    if (Mat_Close(mat) != 0 || !ok) Fail("cannot write the file");
+    data_.clear();
+  }
+
+ private:
+  [[noreturn]] void Fail(const std::string& what) const {
+    throw std::runtime_error(path_ + ": MAT: " + what);
+  }
+
+  Var Struct(const char* name, const std::vector<std::string>& fields) {
+    std::vector<const char*> f;
+    for (const auto& s : fields) f.push_back(s.c_str());
+    f.push_back(nullptr);
+    const size_t dims[2] = {1, 1};
+    Var v(Mat_VarCreateStruct2(name, 2, dims, f.data()));
+    if (!v) Fail(std::string("cannot create the struct ") + name);
+    return v;
+  }
+
+  void Set(matvar_t* st, const std::string& field, matvar_t* value) {
+    if (!value) Fail("cannot create the field " + field);
+    Mat_VarSetStructFieldByName(st, field.c_str(), 0, value);
+  }
+
+  // A 1 x n char array; ASCII (other bytes become '?': a v5 char array holds characters, not
+  // UTF-8 bytes, and the project's scenario files are ASCII).
+  matvar_t* Text(const std::string& s) {
+    texts_.emplace_back(s);
+    std::string& t = texts_.back();
+    for (char& c : t) {
+      if (static_cast<unsigned char>(c) >= 0x80) c = '?';
+    }
+    size_t dims[2] = {t.empty() ? size_t{0} : size_t{1}, t.size()};
+    return Mat_VarCreate(nullptr, MAT_C_CHAR, MAT_T_UINT8, 2, dims, t.data(), MAT_F_DONT_COPY_DATA);
+  }
+
+  std::string path_;
+  std::vector<SinkColumn> columns_;
+  LogAttributes attributes_;
+  std::vector<std::vector<double>> data_;  // per column
+  std::deque<std::string> texts_;          // the char arrays' bytes (matio keeps the pointers)
+};
+
+}  // namespace
+
+std::unique_ptr<sim::LogSink> MakeMatSink() { return std::make_unique<MatSink>(); }
+
+}  // namespace armlab::log_formats

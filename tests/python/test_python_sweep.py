@@ -1,0 +1,63 @@
+# ctest-labels: slow
+"""armlab.sweep is `armlab sweep`: the same points.csv, as arrays; bad input as ValueError."""
+import csv
+import math
+import os
+import unittest
+
+import numpy as np
+
+import armlab
+from armlab_test_util import PAPER, cli, tmpdir
+
+SET = {"duration_s": 0.3}
+PARAMS = {"gains.ndo_c": [20, 60]}
+
+
+class SweepTest(unittest.TestCase):
+    def test_sweep_returns_the_points_armlab_sweep_writes(self):
+        out = tmpdir("sweep_cli")
+        cli("sweep", "--scenario", PAPER, "--param", "gains.ndo_c=20,60", "--set", "duration_s=0.3",
+            "--jobs", "2", "--out", out + "/study")
+        with open(out + "/study/points.csv") as f:
+            rows = list(csv.DictReader(f))
+        kept = tmpdir("sweep_py")
+        points = armlab.sweep(armlab.Scenario.load(PAPER, set=SET), params=PARAMS, jobs=2,
+                              out=kept + "/study")
+        self.assertEqual(list(points), list(rows[0]))
+        np.testing.assert_array_equal(points["point"], [0, 1])
+        np.testing.assert_array_equal(points["gains.ndo_c"], [20.0, 60.0])
+        self.assertEqual(list(points["status"]), ["finished", "finished"])
+        for name in rows[0]:
+            if name in ("status", "gains.ndo_c", "point", "seed"):
+                continue
+            for i, row in enumerate(rows):
+                self.assertEqual(points[name][i], float(row[name]), name)
+        self.assertNotEqual(points["mse_x"][0], points["mse_x"][1])
+        # The study folder is kept (out=): resume=True finds every point complete.
+        self.assertTrue(os.path.exists(kept + "/study/point_0001/metrics.json"))
+        again = armlab.sweep(armlab.Scenario.load(PAPER, set=SET), params=PARAMS,
+                             out=kept + "/study", resume=True)
+        np.testing.assert_array_equal(again["mse_x"], points["mse_x"])
+
+    def test_sweep_with_samples_draws_the_same_points_as_the_command_line(self):
+        out = tmpdir("sweep_mc")
+        cli("sweep", "--scenario", PAPER, "--sample", "model_uncertainty=uniform:0:0.5",
+            "--samples", "2", "--seed", "3", "--set", "duration_s=0.2", "--out", out + "/s")
+        with open(out + "/s/points.csv") as f:
+            rows = list(csv.DictReader(f))
+        p = armlab.sweep(armlab.Scenario.load(PAPER, set={"duration_s": 0.2}),
+                         sample={"model_uncertainty": "uniform:0:0.5"}, samples=2, seed=3)
+        self.assertEqual([float(r["model_uncertainty"]) for r in rows],
+                         list(p["model_uncertainty"]))
+        self.assertEqual([float(r["rms_error"]) for r in rows], list(p["rms_error"]))
+        self.assertTrue(all(math.isfinite(x) for x in p["rms_error"]))
+
+    def test_sweep_bad_param_raises_value_error_with_armlab_message(self):
+        with self.assertRaises(ValueError) as e:
+            armlab.sweep(armlab.Scenario.load(PAPER, set=SET), params={"gains.no_such": [1, 2]})
+        self.assertIn("no_such", str(e.exception))
+
+
+if __name__ == "__main__":
+    unittest.main()

@@ -1,0 +1,88 @@
+# ctest-labels: slow
+"""The GIL is released while a session steps: two sessions in two Python threads take well
+under twice one session's wall time. That needs two free cores: each attempt also times two
+threads hashing (hashlib releases the GIL and touches no new memory) against one, and the
+test is skipped (exit 77, ctest "Skipped") when even those do not run side by side (a busy
+shared machine)."""
+import hashlib
+import os
+import threading
+import time
+import unittest
+
+import armlab
+from armlab_test_util import PAPER
+
+TICKS = 3000
+
+
+def timed(work):
+    t0 = time.perf_counter()
+    work()
+    return time.perf_counter() - t0
+
+
+def in_threads(sessions):
+    threads = [threading.Thread(target=s.step, args=(TICKS,)) for s in sessions]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join()
+
+
+DATA = bytes(range(256)) * (1 << 16)  # 16 MiB
+
+
+def hash_in_threads(n):
+    threads = [threading.Thread(target=lambda: hashlib.sha256(DATA).digest()) for _ in range(n)]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join()
+
+
+class ThreadsTest(unittest.TestCase):
+    def test_two_sessions_in_two_threads_take_well_under_twice_one(self):
+        if (os.cpu_count() or 1) < 2:
+            self.skipTest("one core")
+        scenario = armlab.Scenario.load(PAPER, set={"duration_s": TICKS / 1000})
+        sessions = lambda n: [armlab.Session(scenario) for _ in range(n)]
+        figures = []
+        for _ in range(5):
+            one = sessions(1)[0]
+            t_one = timed(lambda: one.step(TICKS))
+            two = sessions(2)
+            t_threads = timed(lambda: in_threads(two))
+            self.assertEqual([s.tick for s in two], [TICKS, TICKS])
+            t_hash = timed(lambda: hash_in_threads(2)) / timed(lambda: hash_in_threads(1))
+            figures.append((t_threads / t_one, t_hash))
+            print(f"one session {t_one:.3f} s; two in two threads {figures[-1][0]:.2f}x; "
+                  f"hashing in two threads {t_hash:.2f}x")
+            # Never worse than the hashing threads (give or take the noise).
+            self.assertLess(figures[-1][0], figures[-1][1] * 1.3 + 0.1)
+            if figures[-1][1] < 1.3:  # two cores free in this attempt: threads must scale
+                self.assertLess(figures[-1][0], 1.5)
+                return
+        self.skipTest("no two free cores in 5 attempts (hashing in two threads: " +
+                      ", ".join(f"{p:.2f}x" for _, p in figures) + ")")
+
+    def test_one_session_in_two_threads_is_refused_not_raced(self):
+        s = armlab.Session(armlab.Scenario.load(PAPER, set={"duration_s": 10,
+                                                            "trajectory.rise_m_s": 0}))
+        worker = threading.Thread(target=s.step, args=(10000,))
+        worker.start()
+        deadline = time.monotonic() + 30
+        while s.tick == 0 and time.monotonic() < deadline:
+            time.sleep(0.001)
+        busy = s.tick < 10000
+        if busy:
+            with self.assertRaises(RuntimeError) as e:
+                s.step(1)
+            self.assertIn("in use by another thread", str(e.exception))
+        worker.join()
+        self.assertTrue(busy, "the worker finished before the second call")
+        self.assertEqual(s.tick, 10000)
+
+
+if __name__ == "__main__":
+    unittest.main()
