@@ -2,6 +2,7 @@
 and the 10-significant-digit comparison of a log with log.csv."""
 import json
 import os
+import shutil
 import subprocess
 import tempfile
 
@@ -13,10 +14,18 @@ PAPER = os.path.join(SOURCE, "assets", "scenarios", "paper_spiral.json")
 TIMING = {"wall_time", "real_time_factor", "cpu_time", "real_time_factor_cpu", "ik_time_s"}
 
 
-def tmpdir(name):
+def tmpdir(owner, name):
+    """A fresh folder under ARMLAB_TEST_TMP, removed when the test (owner: the TestCase) or its
+    class (owner: the class, from setUpClass) ends; ARMLAB_KEEP_TMP=1 keeps it."""
     base = os.environ.get("ARMLAB_TEST_TMP", tempfile.gettempdir())
     os.makedirs(base, exist_ok=True)
-    return tempfile.mkdtemp(prefix=name + "_", dir=base)
+    d = tempfile.mkdtemp(prefix=name + "_", dir=base)
+    if not os.environ.get("ARMLAB_KEEP_TMP"):
+        if isinstance(owner, type):
+            owner.addClassCleanup(shutil.rmtree, d, True)
+        else:
+            owner.addCleanup(shutil.rmtree, d, True)
+    return d
 
 
 def cli(*args, check=True):

@@ -15,7 +15,7 @@ from armlab_test_util import PAPER, TIMING, assert_equal_to_10_digits, cli, cli_
 class LogFormatsTest(unittest.TestCase):
     @classmethod
     def setUpClass(cls):
-        d = tmpdir("log_formats")
+        d = tmpdir(cls, "log_formats")
         cls.dirs = {f: os.path.join(d, f) for f in ("csv", "h5", "mat")}
         cls.metrics = {f: cli_run(cls.dirs[f], "--log-format", f, "--set", "gains.lambda=30")
                        for f in cls.dirs}
@@ -77,7 +77,7 @@ class LogFormatsTest(unittest.TestCase):
                     self.assertEqual(self.metrics[f][k], v, k)
 
     def test_unknown_log_format_exits_2_naming_the_option(self):
-        p = cli("run", "--scenario", PAPER, "--out", tmpdir("log_bad"), "--log-format", "xlsx",
+        p = cli("run", "--scenario", PAPER, "--out", tmpdir(self, "log_bad"), "--log-format", "xlsx",
                 check=False)
         self.assertEqual(p.returncode, 2)
         self.assertIn("--log-format", p.stderr)

@@ -21,7 +21,7 @@ class RunTest(unittest.TestCase):
             self.assertEqual(repr(run.metrics[k]), repr(v), k)  # every digit print() shows
 
     def test_run_metrics_equal_armlab_run_metrics_json_to_every_digit(self):
-        out = tmpdir("run_paper")
+        out = tmpdir(self, "run_paper")
         cli_metrics = cli_run(out)
         r = armlab.run(armlab.Scenario.load(PAPER))
         self.check_metrics(r, cli_metrics)
@@ -37,7 +37,7 @@ class RunTest(unittest.TestCase):
             assert_equal_to_10_digits(self, r.log[name], rows[:, c], name)
 
     def test_run_controller_and_gains_equal_armlab_run_controller_and_set(self):
-        out = tmpdir("run_smc")
+        out = tmpdir(self, "run_smc")
         cli_metrics = cli_run(out, "--controller", "smc_ndo", "--set", "gains.lambda=25",
                               "--set", "duration_s=1")
         r = armlab.run(armlab.Scenario.load(PAPER, set={"duration_s": 1}), controller="smc_ndo",
@@ -49,7 +49,7 @@ class RunTest(unittest.TestCase):
         self.assertNotEqual(base.metrics["mse_x"], r.metrics["mse_x"])
 
     def test_run_bad_input_raises_value_error_with_the_command_line_message(self):
-        p = cli("run", "--scenario", PAPER, "--out", tmpdir("run_bad"), "--set",
+        p = cli("run", "--scenario", PAPER, "--out", tmpdir(self, "run_bad"), "--set",
                 "gains.lambda=-5", check=False)
         self.assertEqual(p.returncode, 2)
         with self.assertRaises(ValueError) as e:
@@ -58,7 +58,7 @@ class RunTest(unittest.TestCase):
         self.assertIn("gains.lambda", str(e.exception))
 
     def test_session_stepped_8000_ticks_equals_armlab_run_log_csv(self):
-        out = tmpdir("run_session")
+        out = tmpdir(self, "run_session")
         cli_run(out)
         s = armlab.Session(armlab.Scenario.load(PAPER))
         ticks = 0

@@ -31,7 +31,7 @@ class ScenarioTest(unittest.TestCase):
         self.assertEqual((t.duration_s, s.duration_s), (0.5, 0.25))
 
     def test_scenario_bad_field_raises_value_error_naming_file_and_field(self):
-        d = tmpdir("bad_scenario")
+        d = tmpdir(self, "bad_scenario")
         path = os.path.join(d, "bad.json")
         with open(path, "w") as f:
             json.dump({"duration_s": -1}, f)

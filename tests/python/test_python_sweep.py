@@ -16,12 +16,12 @@ PARAMS = {"gains.ndo_c": [20, 60]}
 
 class SweepTest(unittest.TestCase):
     def test_sweep_returns_the_points_armlab_sweep_writes(self):
-        out = tmpdir("sweep_cli")
+        out = tmpdir(self, "sweep_cli")
         cli("sweep", "--scenario", PAPER, "--param", "gains.ndo_c=20,60", "--set", "duration_s=0.3",
             "--jobs", "2", "--out", out + "/study")
         with open(out + "/study/points.csv") as f:
             rows = list(csv.DictReader(f))
-        kept = tmpdir("sweep_py")
+        kept = tmpdir(self, "sweep_py")
         points = armlab.sweep(armlab.Scenario.load(PAPER, set=SET), params=PARAMS, jobs=2,
                               out=kept + "/study")
         self.assertEqual(list(points), list(rows[0]))
@@ -41,7 +41,7 @@ class SweepTest(unittest.TestCase):
         np.testing.assert_array_equal(again["mse_x"], points["mse_x"])
 
     def test_sweep_with_samples_draws_the_same_points_as_the_command_line(self):
-        out = tmpdir("sweep_mc")
+        out = tmpdir(self, "sweep_mc")
         cli("sweep", "--scenario", PAPER, "--sample", "model_uncertainty=uniform:0:0.5",
             "--samples", "2", "--seed", "3", "--set", "duration_s=0.2", "--out", out + "/s")
         with open(out + "/s/points.csv") as f:

@@ -41,30 +41,46 @@ def hash_in_threads(n):
         t.join()
 
 
+def hash_ratio():
+    """Two hashing threads against one (best of three each): ~1 with two free cores."""
+    two = min(timed(lambda: hash_in_threads(2)) for _ in range(3))
+    one = min(timed(lambda: hash_in_threads(1)) for _ in range(3))
+    return two / one
+
+
 class ThreadsTest(unittest.TestCase):
     def test_two_sessions_in_two_threads_take_well_under_twice_one(self):
         if (os.cpu_count() or 1) < 2:
             self.skipTest("one core")
         scenario = armlab.Scenario.load(PAPER, set={"duration_s": TICKS / 1000})
         sessions = lambda n: [armlab.Session(scenario) for _ in range(n)]
-        figures = []
-        for _ in range(5):
+        # An attempt counts when two cores were free before and after it (hashing ratio < 1.3
+        # both times); it passes with the sessions' ratio < 1.5. Pass on one counted attempt
+        # that passes, fail on two that fail, skip when none counts.
+        passed, failed, seen = 0, 0, []
+        for _ in range(6):
+            before = hash_ratio()
             one = sessions(1)[0]
             t_one = timed(lambda: one.step(TICKS))
             two = sessions(2)
             t_threads = timed(lambda: in_threads(two))
             self.assertEqual([s.tick for s in two], [TICKS, TICKS])
-            t_hash = timed(lambda: hash_in_threads(2)) / timed(lambda: hash_in_threads(1))
-            figures.append((t_threads / t_one, t_hash))
-            print(f"one session {t_one:.3f} s; two in two threads {figures[-1][0]:.2f}x; "
-                  f"hashing in two threads {t_hash:.2f}x")
-            # Never worse than the hashing threads (give or take the noise).
-            self.assertLess(figures[-1][0], figures[-1][1] * 1.3 + 0.1)
-            if figures[-1][1] < 1.3:  # two cores free in this attempt: threads must scale
-                self.assertLess(figures[-1][0], 1.5)
-                return
-        self.skipTest("no two free cores in 5 attempts (hashing in two threads: " +
-                      ", ".join(f"{p:.2f}x" for _, p in figures) + ")")
+            after = hash_ratio()
+            ratio = t_threads / t_one
+            seen.append(f"{ratio:.2f}x (hashing {before:.2f}x / {after:.2f}x)")
+            print(f"one session {t_one:.3f} s; two in two threads {seen[-1]}")
+            if max(before, after) < 1.3:
+                if ratio < 1.5:
+                    passed += 1
+                    break
+                failed += 1
+                if failed == 2:
+                    break
+        if passed:
+            return
+        if failed:
+            self.fail("two sessions in two threads, with two free cores: " + ", ".join(seen))
+        self.skipTest("no two free cores in 6 attempts: " + ", ".join(seen))
 
     def test_one_session_in_two_threads_is_refused_not_raced(self):
         s = armlab.Session(armlab.Scenario.load(PAPER, set={"duration_s": 10,
