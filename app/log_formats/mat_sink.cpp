@@ -1,4 +1,5 @@
-// log.mat: MAT v5, zlib-compressed (MATLAB's -v7), written at Close (see engine/sim/log_sink.h).
+// log.mat: MAT v5 without compression (MATLAB's -v6), written at Close (see
+// engine/sim/log_sink.h).
 #include <matio.h>
 
 #include <cctype>
@@ -18,6 +19,9 @@ using sim::LogAttributes;
 using sim::SinkColumn;
 
 // A MAT v5 variable's size field is 32 bits and MATLAB reads v5/v7 variables up to 2 GiB.
+// Uncompressed: matio's zlib (MATLAB's -v7) made the paper run's log 5.53 MB instead of 7.45
+// MB for 0.27 s of CPU instead of 0.03 s (the whole run without a log: 0.12 s); h5 is the
+// compressed binary log (4.91 MB, 0.12 s).
 constexpr uint64_t kMaxVariableBytes = uint64_t{1} << 31;
 
 struct VarFree {
@@ -100,7 +104,7 @@ class MatSink final : public sim::LogSink {
     if (!mat) Fail("cannot create the file");
     bool ok = true;
     for (matvar_t* v : {log.get(), unit.get(), info.get(), gains.get()}) {
-      ok = ok && Mat_VarWrite(mat, v, MAT_COMPRESSION_ZLIB) == 0;
+      ok = ok && Mat_VarWrite(mat, v, MAT_COMPRESSION_NONE) == 0;
     }
     if (Mat_Close(mat) != 0 || !ok) Fail("cannot write the file");
     data_.clear();

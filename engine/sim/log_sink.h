@@ -12,14 +12,16 @@
 //        and `columns` (the CSV names of its columns) as attributes, the file the scenario,
 //        controller and overrides as attributes of `/` and the gains as numeric attributes of
 //        the group `/gains`.
-//   mat  log.mat (MATLAB, libmatio): MAT v5 with zlib compression (what MATLAB calls -v7): the
-//        struct `log` with one field per CSV column (a rows x 1 double), `units` (a struct of
-//        the same fields holding the unit strings), `info` (text attributes) and `gains`. v5
-//        and not v7.3 because scipy.io.loadmat reads v5 and not v7.3 (HDF5 inside: h5 covers
-//        that), and MATLAB and Octave read both; v5 holds at most 2 GiB per variable (the
-//        116-column paper log: 2.3 million rows, 38 min at 1 kHz; a longer log is refused at
-//        Close, naming the file: use h5). A MAT v5 variable is written whole, so this sink
-//        keeps the columns in memory until Close (8 bytes a value, as the session's own log).
+//   mat  log.mat (MATLAB, libmatio): MAT v5 without compression (MATLAB's -v6): the struct
+//        `log` with one field per CSV column (a rows x 1 double), `units` (a struct of the same
+//        fields holding the unit strings), `info` (text attributes) and `gains`. v5 and not
+//        v7.3 because scipy.io.loadmat reads v5 and not v7.3 (HDF5 inside: h5 covers that), and
+//        MATLAB and Octave read both; uncompressed because matio's zlib cost 9x the CPU for 26 %
+//        less (mat_sink.cpp; h5 is the compressed binary log). v5 holds at most 2 GiB per
+//        variable (the 116-column paper log: 2.3 million rows, 38 min at 1 kHz; a longer log is
+//        refused at Close, naming the file: use h5). A MAT v5 variable is written whole, so
+//        this sink keeps the columns in memory until Close (8 bytes a value, as the session's
+//        own log).
 //
 // h5 and mat live in a plugin, libarmlab_log_formats.so (app/log_formats), loaded only when one
 // of them is asked for: HDF5 and matio bring 36 shared libraries (curl, ssl, kerberos, ...)

@@ -76,9 +76,11 @@ class LogFormatsTest(unittest.TestCase):
                 if k not in TIMING:
                     self.assertEqual(self.metrics[f][k], v, k)
 
+
+class LogFormatOptionTest(unittest.TestCase):
     def test_unknown_log_format_exits_2_naming_the_option(self):
-        p = cli("run", "--scenario", PAPER, "--out", tmpdir(self, "log_bad"), "--log-format", "xlsx",
-                check=False)
+        p = cli("run", "--scenario", PAPER, "--out", tmpdir(self, "log_bad"), "--log-format",
+                "xlsx", check=False)
         self.assertEqual(p.returncode, 2)
         self.assertIn("--log-format", p.stderr)
 

@@ -3,6 +3,8 @@
 import csv
 import math
 import os
+import signal
+import threading
 import unittest
 
 import numpy as np
@@ -52,6 +54,24 @@ class SweepTest(unittest.TestCase):
                          list(p["model_uncertainty"]))
         self.assertEqual([float(r["rms_error"]) for r in rows], list(p["rms_error"]))
         self.assertTrue(all(math.isfinite(x) for x in p["rms_error"]))
+
+    def test_sigint_during_sweep_raises_keyboard_interrupt_and_resume_finishes_it(self):
+        out = tmpdir(self, "sweep_int") + "/study"
+        scenario = armlab.Scenario.load(PAPER)
+        params = {"gains.ndo_c": [10, 20, 30, 40, 50, 60, 70, 80]}  # 0.1-0.3 s a point
+        timer = threading.Timer(0.5, os.kill, (os.getpid(), signal.SIGINT))
+        timer.start()
+        try:
+            with self.assertRaises(KeyboardInterrupt):
+                armlab.sweep(scenario, params=params, jobs=1, out=out)
+        finally:
+            timer.cancel()
+        done = [p for p in sorted(os.listdir(out))
+                if os.path.exists(os.path.join(out, p, "metrics.json"))]
+        self.assertLess(len(done), 8)
+        points = armlab.sweep(scenario, params=params, jobs=2, out=out, resume=True)
+        self.assertEqual(list(points["status"]), ["finished"] * 8)
+        self.assertTrue(all(math.isfinite(x) for x in points["rms_error"]))
 
     def test_sweep_bad_param_raises_value_error_with_armlab_message(self):
         with self.assertRaises(ValueError) as e:
