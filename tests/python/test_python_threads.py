@@ -6,6 +6,7 @@ test is skipped (exit 77, ctest "Skipped") when even those do not run side by si
 shared machine)."""
 import hashlib
 import os
+import sys
 import threading
 import time
 import unittest
@@ -81,6 +82,32 @@ class ThreadsTest(unittest.TestCase):
         if failed:
             self.fail("two sessions in two threads, with two free cores: " + ", ".join(seen))
         self.skipTest("no two free cores in 6 attempts: " + ", ".join(seen))
+
+    def test_gil_is_released_while_a_session_steps(self):
+        # Deterministic, whatever the machine's load: with a switch interval of 1000 s a thread
+        # keeps the GIL until it releases it itself. The main thread starts a worker stepping
+        # 3000 ticks in one call, then spins in Python for 0.2 s: it can only run if the worker
+        # released the GIL inside step(), and the worker, done with its first batch, then waits
+        # for the GIL: it is parked between two batches (a multiple of 200 ticks), not done.
+        s = armlab.Session(armlab.Scenario.load(PAPER, set={"duration_s": TICKS / 1000}))
+        old = sys.getswitchinterval()
+        sys.setswitchinterval(1000.0)
+        try:
+            worker = threading.Thread(target=s.step, args=(TICKS,))
+            worker.start()
+            t0 = time.perf_counter()
+            spins = 0
+            while time.perf_counter() - t0 < 0.2:
+                spins += 1
+            parked = s.tick
+        finally:
+            sys.setswitchinterval(old)
+        worker.join()
+        self.assertGreater(spins, 0)
+        self.assertGreater(parked, 0)
+        self.assertLess(parked, TICKS)
+        self.assertEqual(parked % 200, 0)
+        self.assertEqual(s.tick, TICKS)
 
     def test_one_session_in_two_threads_is_refused_not_raced(self):
         s = armlab.Session(armlab.Scenario.load(PAPER, set={"duration_s": 10,
