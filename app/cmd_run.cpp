@@ -1,8 +1,8 @@
 // `armlab run`: one scenario, headless and unpaced. Writes DIR/log.csv, DIR/metrics.json and
 // SVG plots; exit 1 when the run diverges or a figure of the scenario's `expect` block fails.
-// The outputs land atomically (engine/sim/output_dir.h); SIGINT / SIGTERM stop the run and
+// The outputs land atomically (app/lab/output_dir.h); SIGINT / SIGTERM stop the run and
 // write what exists, metrics.json with "status": "interrupted" (exit 1). --log-format h5 | mat
-// writes log.h5 / log.mat instead of log.csv (engine/sim/log_sink.h).
+// writes log.h5 / log.mat instead of log.csv (app/lab/log_sink.h).
 #include <atomic>
 #include <csignal>
 #include <cstdio>
@@ -11,11 +11,11 @@
 #include <nlohmann/json.hpp>
 
 #include "app/command.h"
-#include "engine/sim/log_sink.h"
-#include "engine/sim/output_dir.h"
-#include "engine/sim/report.h"
-#include "engine/sim/session.h"
-#include "engine/sim/study.h"
+#include "app/lab/log_sink.h"
+#include "app/lab/output_dir.h"
+#include "app/lab/report.h"
+#include "app/lab/session.h"
+#include "app/lab/study.h"
 
 namespace armlab::app {
 namespace {

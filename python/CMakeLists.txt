@@ -21,8 +21,8 @@ endif()
 pybind11_add_module(armlab_python MODULE NO_EXTRAS module.cpp session.cpp sweep.cpp)
 set_target_properties(armlab_python PROPERTIES OUTPUT_NAME armlab
                                                LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/python)
-target_include_directories(armlab_python PRIVATE ${ARMLAB_SOURCE_DIR})
-target_link_libraries(armlab_python PRIVATE armlab_sim armlab_model nlohmann_json::nlohmann_json)
+armlab_publish(armlab_python python)
+target_link_libraries(armlab_python PRIVATE armlab_lab armlab_model nlohmann_json::nlohmann_json)
 # armlab.sweep runs `armlab sweep` (ARMLAB_EXE in the environment overrides this path).
 target_compile_definitions(armlab_python PRIVATE ARMLAB_EXE="$<TARGET_FILE:armlab>")
 add_dependencies(armlab_python armlab)

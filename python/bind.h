@@ -1,7 +1,7 @@
 // Shared pieces of the Python module `armlab` (python/README.md): the scenario handle, the
 // conversions of a log and of metrics.json into Python objects, and the stepping loop that
 // releases the GIL and checks for Ctrl+C between batches. The module is a front end: every
-// figure comes from the libraries `armlab` itself runs (engine/sim), nothing is computed here.
+// figure comes from the libraries `armlab` itself runs (app/lab), nothing is computed here.
 #pragma once
 
 #include <pybind11/numpy.h>
@@ -11,8 +11,8 @@
 #include <string>
 #include <vector>
 
-#include "engine/sim/scenario.h"
-#include "engine/sim/session.h"
+#include "app/lab/scenario.h"
+#include "app/lab/session.h"
 
 namespace armlab::python {
 

@@ -5,7 +5,7 @@
 #include <memory>
 #include <nlohmann/json.hpp>
 
-#include "engine/sim/report.h"
+#include "app/lab/report.h"
 #include "python/bind.h"
 
 namespace armlab::python {
@@ -79,12 +79,12 @@ long StepTicks(sim::Session& session, long ticks, bool timed) {
     {
       py::gil_scoped_release release;
       if (timed) {
-        session.RunToEnd(nullptr, batch);
+        session.RunToEnd(nullptr, {}, batch);
       } else {
         for (long k = 0; k < batch && session.tick() < end && session.Step(); ++k) {
         }
         // At duration_s: "finished" as RunToEnd says it (also when the trajectory loops).
-        if (session.tick() >= end) session.RunToEnd(nullptr, 0);
+        if (session.tick() >= end) session.RunToEnd(nullptr, {}, 0);
       }
     }
     const long stepped = session.tick() - before;

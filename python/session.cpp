@@ -55,7 +55,7 @@ sim::DisturbanceField FieldByName(const std::string& name) {
 void BindSession(py::module_& m) {
   py::class_<PySession>(m, "Session",
                         "One experiment stepped from Python: the session `armlab run` and the "
-                        "GUI's loop run (engine/sim/session.h). Not for two threads at once.")
+                        "GUI's loop run (app/lab/session.h). Not for two threads at once.")
       .def(py::init([](const Scenario& scenario, const py::object& controller,
                        const py::object& gains, const py::object& set) {
              auto s = std::make_unique<PySession>();

@@ -1,5 +1,5 @@
 // log.h5: one dataset per column group, extended chunk by chunk as rows arrive (see
-// engine/sim/log_sink.h for the layout).
+// app/lab/log_sink.h for the layout).
 #include <hdf5.h>
 
 #include <stdexcept>

@@ -1,5 +1,5 @@
 // log.mat: MAT v5 without compression (MATLAB's -v6), written at Close (see
-// engine/sim/log_sink.h).
+// app/lab/log_sink.h).
 #include <matio.h>
 
 #include <cctype>

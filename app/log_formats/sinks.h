@@ -1,10 +1,10 @@
 // The sinks of the log-format plugin (libarmlab_log_formats.so): HDF5 and MATLAB log files
-// (engine/sim/log_sink.h describes both; sim::MakeLogSink loads this plugin for them).
+// (app/lab/log_sink.h describes both; sim::MakeLogSink loads this plugin for them).
 #pragma once
 
 #include <memory>
 
-#include "engine/sim/log_sink.h"
+#include "app/lab/log_sink.h"
 
 namespace armlab::log_formats {
 
