@@ -23,6 +23,7 @@ add_library(armlab_lab
   study.cpp
   svg_plot.cpp
   tune.cpp
+  work_bound.cpp
 )
 armlab_publish(armlab_lab app/lab)
 target_link_libraries(armlab_lab PUBLIC armlab_model armlab_control
