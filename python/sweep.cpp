@@ -12,11 +12,11 @@
 #include <cstdlib>
 #include <cstring>
 #include <filesystem>
-#include <fstream>
 #include <nlohmann/json.hpp>
 #include <optional>
 #include <sstream>
 
+#include "engine/model/input_file.h"
 #include "python/bind.h"
 
 extern char** environ;
@@ -113,12 +113,9 @@ std::string ArmlabMessages(const std::string& output) {
 // numeric axes float64 (nan where a point has no result), other columns str (JSON strings
 // decoded: "smc_ndo", not "\"smc_ndo\"").
 py::dict ReadPoints(const std::string& path) {
-  std::ifstream in(path);
-  if (!in) throw std::runtime_error(path + ": missing after the sweep");
-  std::stringstream text;
-  text << in.rdbuf();
-  const py::list rows = py::module_::import("csv").attr("reader")(
-      py::module_::import("io").attr("StringIO")(text.str()));
+  const std::string text = ReadInputFile(path, kStudyFile);
+  const py::list rows =
+      py::module_::import("csv").attr("reader")(py::module_::import("io").attr("StringIO")(text));
   const py::module_ np = py::module_::import("numpy");
   py::dict out;
   if (rows.empty()) return out;

@@ -5,12 +5,11 @@
 #include <algorithm>
 #include <cstdio>
 #include <filesystem>
-#include <fstream>
 #include <nlohmann/json.hpp>
-#include <sstream>
 #include <stdexcept>
 
 #include "app/lab/session.h"
+#include "engine/model/input_file.h"
 
 namespace armlab::sim {
 namespace {
@@ -131,14 +130,8 @@ LogAttributes RunLogAttributes(const Session& s) {
   const Scenario& sc = s.scenario();
   a.text.emplace_back("scenario", sc.name);
   a.text.emplace_back("scenario_file", sc.path);
-  std::string text;
-  if (!sc.path.empty()) {
-    std::ifstream in(sc.path);
-    std::ostringstream ss;
-    ss << in.rdbuf();
-    text = ss.str();
-  }
-  a.text.emplace_back("scenario_json", text);
+  a.text.emplace_back("scenario_json",
+                      sc.path.empty() ? std::string() : ReadInputFile(sc.path, kScenarioFile));
   a.text.emplace_back("urdf", sc.urdf);
   a.text.emplace_back("controller", s.controller_name());
   a.text.emplace_back("gain_set", s.gain_set());
