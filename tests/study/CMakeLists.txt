@@ -2,7 +2,7 @@
 # gain-set files, through the real command line (label `headless`); the Slurm backend on a
 # single-node cluster started by the test itself (label `slurm`, tests/study/slurm_test.sh).
   add_executable(study_tests study_cli_test.cpp)
-  target_link_libraries(study_tests PRIVATE armlab_lab nlohmann_json::nlohmann_json
+  target_link_libraries(study_tests PRIVATE armlab_lab armlab_test_common nlohmann_json::nlohmann_json
                                            GTest::gtest_main)
   target_compile_definitions(study_tests PRIVATE ARMLAB_EXE="$<TARGET_FILE:armlab>"
                              CLI_TEST_TMP="${CMAKE_CURRENT_BINARY_DIR}/tmp")
