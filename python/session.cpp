@@ -50,60 +50,22 @@ sim::DisturbanceField FieldByName(const std::string& name) {
   throw py::value_error("unknown disturbance '" + name + "' (one of " + known + ")");
 }
 
-}  // namespace
-
-void BindSession(py::module_& m) {
-  py::class_<PySession>(m, "Session",
-                        "One experiment stepped from Python: the session `armlab run` and the "
-                        "GUI's loop run (app/lab/session.h). Not for two threads at once.")
-      .def(py::init([](const Scenario& scenario, const py::object& controller,
-                       const py::object& gains, const py::object& set) {
-             auto s = std::make_unique<PySession>();
-             s->scenario = LoadScenario(scenario.path, RunSets(scenario, controller, gains, set));
-             py::gil_scoped_release release;
-             s->session = std::make_unique<sim::Session>(s->scenario.scenario);
-             return s;
-           }),
-           py::arg("scenario"), py::arg("controller") = py::none(), py::arg("gains") = py::none(),
-           py::arg("set") = py::none(),
-           "Builds the reference (IK) and the controller; the arm at q_d(0). controller, gains "
-           "and set as for armlab.run.")
-      .def(
-          "step",
-          [](PySession& s, long n) {
-            if (n < 0) throw py::value_error("step: n must be >= 0");
-            Use use(s);
-            return StepTicks(*s.session, n, false);
-          },
-          py::arg("n") = 1,
-          "Steps n control ticks (the GIL released), fewer when the scenario ends (duration_s) "
-          "or diverges; returns the ticks stepped. Ctrl+C raises KeyboardInterrupt between two "
-          "ticks, the session usable.")
-      .def_property_readonly(
-          "t", [](PySession& s) { return s.session->time(); }, "simulated time (s)")
-      .def_property_readonly("tick", [](PySession& s) { return s.session->tick(); })
-      .def_property_readonly(
-          "status", [](PySession& s) { return StatusName(s.session->status()); },
-          "'running', 'finished' or 'diverged'")
-      .def_property_readonly("message", [](PySession& s) { return s.session->message(); })
-      .def_property_readonly("dof", [](PySession& s) { return s.session->dof(); })
-      .def_property_readonly("controller",
-                             [](PySession& s) { return s.session->controller_name(); })
-      .def_property_readonly("scenario", [](PySession& s) { return s.scenario; })
-      .def(
-          "set_gain",
-          [](PySession& s, const std::string& name, const py::object& value) {
-            Use use(s);
-            if (py::isinstance<py::str>(value)) {
-              s.session->SetParamText(name, value.cast<std::string>());
-            } else {
-              s.session->SetParam(name, value.cast<double>());
-            }
-          },
-          py::arg("name"), py::arg("value"),
-          "Sets one gain as --set gains.NAME=V does (kind and range checked: ValueError). A "
-          "bool takes True/False, an enum its name; a gain that needs a reset (nodes) resets "
-          "the controller.")
+// The gains and the disturbance settings: what the GUI's sliders set.
+void BindSettings(py::class_<PySession>& c) {
+  c.def(
+       "set_gain",
+       [](PySession& s, const std::string& name, const py::object& value) {
+         Use use(s);
+         if (py::isinstance<py::str>(value)) {
+           s.session->SetParamText(name, value.cast<std::string>());
+         } else {
+           s.session->SetParam(name, value.cast<double>());
+         }
+       },
+       py::arg("name"), py::arg("value"),
+       "Sets one gain as --set gains.NAME=V does (kind and range checked: ValueError). A "
+       "bool takes True/False, an enum its name; a gain that needs a reset (nodes) resets "
+       "the controller.")
       .def(
           "gains",
           [](PySession& s) {
@@ -136,7 +98,50 @@ void BindSession(py::module_& m) {
             }
             return d;
           },
-          "{setting: value} (per-joint settings: the first joint's)")
+          "{setting: value} (per-joint settings: the first joint's)");
+}
+
+}  // namespace
+
+void BindSession(py::module_& m) {
+  py::class_<PySession> c(m, "Session",
+                          "One experiment stepped from Python: the session `armlab run` and the "
+                          "GUI's loop run (app/lab/session.h). Not for two threads at once.");
+  BindSettings(c);
+  c.def(py::init([](const Scenario& scenario, const py::object& controller, const py::object& gains,
+                    const py::object& set) {
+          auto s = std::make_unique<PySession>();
+          s->scenario = LoadScenario(scenario.path, RunSets(scenario, controller, gains, set));
+          py::gil_scoped_release release;
+          s->session = std::make_unique<sim::Session>(s->scenario.scenario);
+          return s;
+        }),
+        py::arg("scenario"), py::arg("controller") = py::none(), py::arg("gains") = py::none(),
+        py::arg("set") = py::none(),
+        "Builds the reference (IK) and the controller; the arm at q_d(0). controller, gains "
+        "and set as for armlab.run.")
+      .def(
+          "step",
+          [](PySession& s, long n) {
+            if (n < 0) throw py::value_error("step: n must be >= 0");
+            Use use(s);
+            return StepTicks(*s.session, n, false);
+          },
+          py::arg("n") = 1,
+          "Steps n control ticks (the GIL released), fewer when the scenario ends (duration_s) "
+          "or diverges; returns the ticks stepped. Ctrl+C raises KeyboardInterrupt between two "
+          "ticks, the session usable.")
+      .def_property_readonly(
+          "t", [](PySession& s) { return s.session->time(); }, "simulated time (s)")
+      .def_property_readonly("tick", [](PySession& s) { return s.session->tick(); })
+      .def_property_readonly(
+          "status", [](PySession& s) { return StatusName(s.session->status()); },
+          "'running', 'finished' or 'diverged'")
+      .def_property_readonly("message", [](PySession& s) { return s.session->message(); })
+      .def_property_readonly("dof", [](PySession& s) { return s.session->dof(); })
+      .def_property_readonly("controller",
+                             [](PySession& s) { return s.session->controller_name(); })
+      .def_property_readonly("scenario", [](PySession& s) { return s.scenario; })
       .def(
           "record",
           [](PySession& s) {
