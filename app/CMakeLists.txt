@@ -43,3 +43,5 @@ armlab_warnings(armlab)
 if(ARMLAB_BUILD_GUI)
   add_subdirectory(gui)
 endif()
+# The h5 / mat log plugin (libarmlab_log_formats.so beside armlab, loaded only for them).
+add_subdirectory(log_formats)

@@ -12,6 +12,9 @@ endforeach()
 if(ARMLAB_BUILD_GUI)
   add_subdirectory(ui)
 endif()
+if(ARMLAB_BUILD_PYTHON)
+  add_subdirectory(python)  # the module armlab, the notebook, the h5 / mat logs
+endif()
 
 # The layers of ARCHITECTURE.md's rooms table, checked on every #include of the product's
 # folders, and the check itself shown failing on a deliberate violation.

@@ -9,6 +9,7 @@ add_library(armlab_lab
   lesson_bandwidth.cpp
   lessons.cpp
   log.cpp
+  log_sink.cpp
   metrics.cpp
   metrics_json.cpp
   number_format.cpp
@@ -34,4 +35,8 @@ target_link_libraries(armlab_lab PUBLIC armlab_model armlab_control
                                  PRIVATE armlab_plant nlohmann_json::nlohmann_json
                                          PkgConfig::NLOPT)  # tune.cpp
 target_compile_definitions(armlab_lab PRIVATE ARMLAB_SOURCE_DIR="${ARMLAB_SOURCE_DIR}")
+# log_sink.cpp loads the h5 / mat plugin (app/log_formats) beside the executable, else here.
+target_compile_definitions(armlab_lab PRIVATE
+  ARMLAB_LOG_FORMATS_PLUGIN="${CMAKE_BINARY_DIR}/app/libarmlab_log_formats.so")
+target_link_libraries(armlab_lab PRIVATE ${CMAKE_DL_LIBS})
 armlab_warnings(armlab_lab)

@@ -6,6 +6,7 @@
 #include <fstream>
 #include <nlohmann/json.hpp>
 
+#include "app/lab/log_sink.h"
 #include "app/lab/output_dir.h"
 
 namespace armlab::sim {
@@ -206,9 +207,9 @@ std::string WriteLearningPlot(const Session& s, const std::string& dir, const st
 }  // namespace
 
 const std::vector<std::string>& RunOutputNames() {
-  static const std::vector<std::string> names = {"log.csv",    "metrics.json", "tracking.svg",
-                                                 "errors.svg", "torques.svg",  "disturbance.svg",
-                                                 "sliding.svg"};
+  static const std::vector<std::string> names = {"log.csv",     "metrics.json", "tracking.svg",
+                                                 "errors.svg",  "torques.svg",  "disturbance.svg",
+                                                 "sliding.svg", "log.h5",       "log.mat"};
   return names;
 }
 
@@ -219,7 +220,7 @@ std::vector<std::string> WriteRunOutputs(const Session& s, const std::string& di
   fs::create_directories(dir);
   std::vector<std::string> files;
   if (csv) {
-    s.WriteCsv(dir + "/log.csv");
+    WriteLog(s, dir + "/log.csv", "csv");  // the CSV sink: Session::WriteCsv's bytes
     files.push_back(dir + "/log.csv");
   }
   files.push_back(WriteMetricsJsonFile(s, dir, status, message));

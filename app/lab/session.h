@@ -94,8 +94,10 @@ class Session {
   // Steps until finished or diverged, or until *stop becomes true (then the status stays
   // kRunning); measures wall time. Returns the final status. Headless runs last duration_s,
   // also when the trajectory loops. each_tick, when given, sees every tick's record.
+  // max_ticks >= 0: at most that many ticks (the Python module's batches, between which it
+  // checks for Ctrl+C); the wall and CPU times add up over the calls since the last Reset().
   Status RunToEnd(const std::atomic<bool>* stop = nullptr,
-                  const std::function<void(const Sample&)>& each_tick = {});
+                  const std::function<void(const Sample&)>& each_tick = {}, long max_ticks = -1);
 
   Status status() const { return status_; }
   const std::string& message() const { return metrics_.message; }
