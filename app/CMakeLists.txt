@@ -5,7 +5,7 @@
 # without loading and relocating the ten window-system libraries (exec, the dynamic loader and
 # their page faults: ~4 ms of every process on this machine, bench RunProcess).
 file(GLOB ARMLAB_CMD_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cmd_*.cpp)
-add_executable(armlab main.cpp command.cpp study_runner.cpp ${ARMLAB_CMD_SOURCES})
+add_executable(armlab main.cpp command.cpp stop_signal.cpp study_runner.cpp ${ARMLAB_CMD_SOURCES})
 target_link_libraries(armlab PRIVATE armlab_model CLI11::CLI11 nlohmann_json::nlohmann_json
                                      Threads::Threads)
 target_link_libraries(armlab PRIVATE PkgConfig::NLOPT)  # armlab tune

@@ -1,11 +1,15 @@
 // `armlab compare`: several controllers on one scenario in the same run; a Table-4-style
 // table (markdown and CSV) and overlaid Cartesian error plots (the paper's Figs. 21-22).
+// The outputs land atomically in a locked folder (engine/sim/output_dir.h); SIGINT / SIGTERM
+// stop the run under way and write what exists, its title and rows marked interrupted (exit 1).
 #include <iostream>
 #include <memory>
 #include <sstream>
 
 #include "app/command.h"
+#include "app/stop_signal.h"
 #include "engine/sim/compare.h"
+#include "engine/sim/output_dir.h"
 
 namespace armlab::app {
 namespace {
@@ -18,6 +22,7 @@ struct CompareOptions {
 };
 
 int Compare(CompareOptions o) {
+  CatchStopSignals();
   o.sets.insert(o.sets.end(), o.chain.begin(), o.chain.end());
   std::vector<std::string> items;
   std::stringstream ss(o.controllers);
@@ -27,9 +32,23 @@ int Compare(CompareOptions o) {
   if (o.controllers_given && items.empty()) {
     throw InputError("--controllers: empty list (leave the option out for every controller)");
   }
-  const auto rows = sim::RunCompare(o.scenario, o.sets, items, o.out, o.csv);
+  // Everything checked, then the folder locked, then the work (the output contract of
+  // engine/sim/output_dir.h: files land at the end, an earlier compare's folders replaced).
+  sim::PreparedCompare prepared = sim::PrepareCompare(o.scenario, o.sets, items);
   const sim::Scenario scenario = sim::LoadScenario(o.scenario, o.sets);
-  sim::WriteCompareOutputs(rows, "Controllers on " + scenario.name, o.out);
+  sim::OutputDir out(o.out);
+  bool interrupted = false;
+  const auto rows = sim::RunPreparedCompare(std::move(prepared), out.staging(), o.csv, true,
+                                            StopFlag(), &interrupted);
+  std::string title = "Controllers on " + scenario.name;
+  const std::string note =
+      "interrupted by " + StopSignalName() + " after " + std::to_string(rows.size()) + " of " +
+      std::to_string(items.empty() ? sim::DefaultCompareList().size() : items.size()) +
+      " controller run(s)";
+  if (interrupted) title += " (" + note + ")";
+  sim::WriteCompareOutputs(rows, title, out.staging());
+  out.Commit(sim::CompareOutputNames(), "table.md");
+  if (interrupted) throw RunFailure("compare: " + note + "; wrote what exists in " + o.out);
   std::cout << "\n"
             << sim::CompareMarkdown(rows) << "\nwrote " << o.out << "/table.md, " << o.out
             << "/table.csv, " << o.out << "/errors_overlay.svg\n";

@@ -1,6 +1,9 @@
 // `armlab emu`: the upper controller board of the Seed Noid R7F on a pseudo-terminal, for
 // `armlab link --device PATH`, the GUI or any other client. Prints the pty path, serves until
 // Ctrl-C (or a hangup fault), then prints the audit of every frame received.
+#include <fcntl.h>
+#include <unistd.h>
+
 #include <atomic>
 #include <cerrno>
 #include <chrono>
@@ -29,6 +32,16 @@ struct EmuOptions {
 };
 
 int RunEmu(const EmuOptions& o) {
+  // --log before serving: a path that cannot be written fails now (exit 2), not at exit
+  // after the whole session. /dev/full opens and fails at the write (exit 1, at exit).
+  if (!o.log.empty()) {
+    const int fd = ::open(o.log.c_str(), O_WRONLY | O_CREAT | O_APPEND | O_CLOEXEC, 0644);
+    if (fd < 0) {
+      throw InputError("--log " + o.log + ": cannot write the frame log (" + std::strerror(errno) +
+                       ")");
+    }
+    ::close(fd);
+  }
   link::EmulatorConfig config;
   config.faults = o.faults;
   config.tables_dir = o.tables;

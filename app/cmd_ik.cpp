@@ -8,16 +8,19 @@
 #include <fstream>
 #include <iomanip>
 #include <iostream>
+#include <memory>
 #include <random>
 #include <sstream>
 #include <string>
 #include <vector>
 
 #include "app/command.h"
+#include "app/stop_signal.h"
 #include "control/ik.h"
 #include "engine/model/dynamics.h"
 #include "engine/model/model.h"
 #include "engine/model/pose_csv.h"
+#include "engine/sim/output_dir.h"
 
 namespace armlab::app {
 namespace {
@@ -48,6 +51,7 @@ double Percentile(std::vector<double> v, double p) {
 }
 
 void RunIk(const IkArgs& a) {
+  CatchStopSignals();
   if (a.targets.empty() == (a.random == 0))
     throw InputError("ik: give exactly one of --targets FILE and --random N");
   LoadOptions lo;
@@ -90,8 +94,13 @@ void RunIk(const IkArgs& a) {
   } else {
     targets = ReadTargets(a.targets);
   }
-  if (!a.write_targets.empty()) {
-    std::ofstream t(a.write_targets);
+  // The output files before any work: locked, written beside, renamed at the end.
+  std::unique_ptr<sim::OutputFile> out_file, targets_file;
+  if (!a.out.empty()) out_file = std::make_unique<sim::OutputFile>(a.out, "--out");
+  if (!a.write_targets.empty())
+    targets_file = std::make_unique<sim::OutputFile>(a.write_targets, "--write-targets");
+  if (targets_file) {
+    std::ofstream t(targets_file->staging());
     if (!t) throw InputError(a.write_targets + ": cannot write");
     t << "x,y,z,qw,qx,qy,qz\n" << std::setprecision(17);
     for (const auto& T : targets) {
@@ -100,11 +109,13 @@ void RunIk(const IkArgs& a) {
         << qt.w() << ',' << qt.x() << ',' << qt.y() << ',' << qt.z() << '\n';
     }
     CheckWritten(t, a.write_targets);
+    t.close();
+    targets_file->Commit();
   }
 
   std::ofstream out;
-  if (!a.out.empty()) {
-    out.open(a.out);
+  if (out_file) {
+    out.open(out_file->staging());
     if (!out) throw InputError(a.out + ": cannot write");
     for (int i = 0; i < n; ++i) out << 'q' << i + 1 << "_rad,";
     out << "status,iterations,position_error_m,rotation_error_rad,time_us\n";
@@ -117,7 +128,8 @@ void RunIk(const IkArgs& a) {
   std::vector<double> iters, micros;
   int ok = 0;
   std::vector<size_t> failed;
-  for (size_t k = 0; k < targets.size(); ++k) {
+  size_t done = 0;  // rows solved (all of them unless a signal stopped the loop)
+  for (size_t k = 0; k < targets.size() && !StopRequested(); ++k, ++done) {
     const auto t0 = std::chrono::steady_clock::now();
     auto solved = [&](const control::IkResult& r) {
       return r.position_error <= a.tol_pos && r.rotation_error <= a.tol_rot;
@@ -144,13 +156,24 @@ void RunIk(const IkArgs& a) {
           << r.rotation_error << ',' << us << '\n';
     }
   }
-  if (!a.out.empty()) CheckWritten(out, a.out);
-  const double rate = 100.0 * ok / static_cast<double>(targets.size());
+  const bool interrupted = done < targets.size();
+  const std::string note = interrupted ? "interrupted by " + StopSignalName() + " after " +
+                                             std::to_string(done) + " of " +
+                                             std::to_string(targets.size()) + " targets"
+                                       : "";
+  if (out_file) {
+    // Whole rows only (the loop stops between rows), then the marker as a comment line.
+    if (interrupted) out << "# " << note << "\n";
+    CheckWritten(out, a.out);
+    out.close();
+    out_file->Commit();
+  }
+  const double rate = done ? 100.0 * ok / static_cast<double>(done) : 0.0;
   std::cout << "ik: solver " << a.solver << (a.warm ? " (warm)" : " (cold, restarts ")
             << (a.warm ? "" : std::to_string(opt.restarts) + ")") << ", " << targets.size()
             << " targets, tolerance " << a.tol_pos << " m / " << a.tol_rot << " rad\n"
-            << "  success    " << ok << "/" << targets.size() << " (" << std::fixed
-            << std::setprecision(2) << rate << " %)\n"
+            << "  success    " << ok << "/" << done << " (" << std::fixed << std::setprecision(2)
+            << rate << " %)\n"
             << std::defaultfloat << std::setprecision(6) << "  iterations median "
             << Percentile(iters, 0.5) << ", p99 " << Percentile(iters, 0.99) << "\n"
             << "  time (us)  median " << Percentile(micros, 0.5) << ", p99 "
@@ -158,6 +181,9 @@ void RunIk(const IkArgs& a) {
   for (size_t i = 0; i < failed.size() && i < 20; ++i)
     std::cerr << "ik: target " << failed[i] + 1 << " not solved\n";
   if (failed.size() > 20) std::cerr << "ik: ... and " << failed.size() - 20 << " more\n";
+  if (interrupted) {
+    throw RunFailure("ik: " + note + (out_file ? "; wrote those rows to " + a.out : ""));
+  }
   if (!failed.empty()) SetExitCode(1);
 }
 

@@ -1,13 +1,18 @@
 // `armlab lesson NAME --out DIR`: one guided experiment (engine/sim/lessons.h) headless: its A/B
 // pair run back to back, both runs as `armlab run` writes them, a comparison table and overlay
 // SVGs. `armlab lesson --list` names them. Exit 0 (a diverging arm is a lesson's result).
+// The files land atomically in a locked folder (engine/sim/output_dir.h); SIGINT / SIGTERM
+// write the runs that exist, marked interrupted (exit 1).
 #include <cmath>
 #include <cstdio>
+#include <filesystem>
 #include <iostream>
 #include <memory>
 
 #include "app/command.h"
+#include "app/stop_signal.h"
 #include "engine/sim/lessons.h"
+#include "engine/sim/output_dir.h"
 #include "engine/sim/report.h"
 
 namespace armlab::app {
@@ -26,6 +31,7 @@ std::string Known() {
 }
 
 int Lesson(const LessonOptions& o) {
+  CatchStopSignals();
   if (o.list) {
     for (const auto& l : sim::Lessons()) {
       std::cout << l.name << "\t" << l.title << "\n";
@@ -37,15 +43,30 @@ int Lesson(const LessonOptions& o) {
   if (!lesson) throw InputError("lesson: unknown lesson '" + o.name + "' (known: " + Known() + ")");
   if (o.out.empty()) throw InputError("lesson: --out DIR is required");
   const std::string scenario = o.scenario.empty() ? AssetPath(lesson->scenario) : o.scenario;
-  const sim::LessonResult r = sim::RunLesson(*lesson, scenario, o.sets);
-  const auto files = sim::WriteLessonOutputs(*lesson, r, o.out);
+  // Both arms' scenarios checked, then the folder locked, then the work; the files land at
+  // the end (engine/sim/output_dir.h), an earlier lesson's files in the folder replaced.
+  sim::LessonScenario(*lesson, scenario, false, o.sets);
+  sim::LessonScenario(*lesson, scenario, true, o.sets);
+  sim::OutputDir out(o.out);
+  const sim::LessonResult r = sim::RunLesson(*lesson, scenario, o.sets, StopFlag());
+  const auto name_of = [&](const std::string& path) {
+    return o.out + "/" + std::filesystem::path(path).filename().string();
+  };
+  if (StopRequested()) {
+    const std::string note = "interrupted by " + StopSignalName();
+    sim::WriteInterruptedLesson(*lesson, r, out.staging(), note);
+    out.Commit(sim::LessonOutputNames(), "README.md");
+    throw RunFailure("lesson " + lesson->name + ": " + note + "; wrote what exists in " + o.out);
+  }
+  const auto files = sim::WriteLessonOutputs(*lesson, r, out.staging());
+  out.Commit(sim::LessonOutputNames(), "README.md");
   std::cout << lesson->title << "\n" << lesson->caption << "\n\n";
   for (const auto& m : sim::LessonTable(*lesson, r)) {
     if (m.name == "rms_x" || m.name == "rms_y" || m.name == "rms_z" || m.name == "max_error" ||
         m.name == "peak_torque" || m.name == "chatter" || m.name == "ndo_error_rms_max" ||
         m.name.rfind("window_", 0) == 0) {
-      std::printf("  %-18s A %-10.3g B %-10.3g B/A %s\n", m.name.c_str(), m.a, m.b,
-                  std::isfinite(m.ratio) ? sim::Fmt(m.ratio).c_str() : "-");
+      std::printf("  %-18s A %-10s B %-10s B/A %s\n", m.name.c_str(), sim::Fmt(m.a).c_str(),
+                  sim::Fmt(m.b).c_str(), std::isfinite(m.ratio) ? sim::Fmt(m.ratio).c_str() : "-");
     }
   }
   for (const auto* s : {r.a.get(), r.b.get()}) {
@@ -54,7 +75,7 @@ int Lesson(const LessonOptions& o) {
     }
   }
   std::cout << "wrote " << o.out << "/A, " << o.out << "/B";
-  for (const auto& f : files) std::cout << ", " << f;
+  for (const auto& f : files) std::cout << ", " << name_of(f);
   std::cout << "\n";
   return 0;
 }

@@ -42,9 +42,14 @@ using link::LinkSession;
 using link::LinkState;
 
 std::atomic<bool> g_interrupted{false};
+std::atomic<int> g_signal{0};  // the first stop signal, for the events and the message
 // Longest --duration (s): an hour of samples at 100 Hz is about 100 MB of logs in memory.
 constexpr double kMaxLinkDuration = 3600.0;
-extern "C" void OnSignal(int) { g_interrupted = true; }
+extern "C" void OnSignal(int sig) {
+  int none = 0;
+  g_signal.compare_exchange_strong(none, sig);
+  g_interrupted = true;
+}
 
 struct LinkOptions {
   std::string device = "emu";
@@ -340,16 +345,25 @@ int RunLink(const LinkOptions& o) {
   session.Disconnect();
   std::vector<link::LinkEvent> events;
   session.DrainEvents(&events);
+  if (g_interrupted) {  // link_events.csv says why the run ended there
+    events.push_back({snap.time_s, std::string("interrupted by ") +
+                                       (g_signal == SIGTERM ? "SIGTERM" : "SIGINT") +
+                                       "; streaming stopped, servo off sent, disconnected"});
+  }
 
   // Summary.
   std::vector<double> rtt;
   for (const auto& s : samples)
     if (s.rtt_s >= 0.0) rtt.push_back(s.rtt_s);
-  std::printf("link: %llu ticks, %llu valid replies, %llu missed, %llu bad frames\n",
-              static_cast<unsigned long long>(snap.stats.ticks),
-              static_cast<unsigned long long>(snap.stats.replies),
-              static_cast<unsigned long long>(snap.stats.misses),
-              static_cast<unsigned long long>(snap.stats.bad_frames));
+  std::printf(
+      "link: %llu ticks, %llu valid replies, %llu missed, %llu bad frames, %llu stray bytes "
+      "skipped (%llu replies accepted after resynchronising)\n",
+      static_cast<unsigned long long>(snap.stats.ticks),
+      static_cast<unsigned long long>(snap.stats.replies),
+      static_cast<unsigned long long>(snap.stats.misses),
+      static_cast<unsigned long long>(snap.stats.bad_frames),
+      static_cast<unsigned long long>(snap.stats.stray_bytes),
+      static_cast<unsigned long long>(snap.stats.resynced_replies));
   if (!rtt.empty())
     std::printf("round trip: median %.3f ms, p99 %.3f ms, max %.3f ms (%zu replies)\n",
                 1e3 * Percentile(rtt, 0.5), 1e3 * Percentile(rtt, 0.99),
@@ -441,7 +455,8 @@ int RunLink(const LinkOptions& o) {
   }
   for (const auto& e : events) std::printf("  [%8.3f s] %s\n", e.time_s, e.text.c_str());
   if (g_interrupted) {
-    std::cerr << "armlab link: interrupted; servo off sent\n";
+    std::cerr << "armlab link: interrupted by " << (g_signal == SIGTERM ? "SIGTERM" : "SIGINT")
+              << "; servo off sent\n";
     return 1;
   }
   if (snap.alarm || snap.state == LinkState::kHungUp)

@@ -9,6 +9,7 @@
 #include <memory>
 
 #include "app/command.h"
+#include "app/stop_signal.h"
 #include "engine/sim/output_dir.h"
 #include "engine/sim/report.h"
 #include "engine/sim/session.h"
@@ -24,24 +25,8 @@ struct RunOptions {
   int passes = 1;
 };
 
-std::atomic<bool> g_stop{false};
-std::atomic<int> g_signal{0};
-extern "C" void OnRunSignal(int sig) {
-  g_signal = sig;
-  g_stop = true;
-}
-
-// SIGINT / SIGTERM stop the run at the next tick; a second one kills (SA_RESETHAND).
-void CatchStopSignals() {
-  struct sigaction sa {};
-  sa.sa_handler = OnRunSignal;
-  sa.sa_flags = SA_RESETHAND;
-  sigemptyset(&sa.sa_mask);
-  sigaction(SIGINT, &sa, nullptr);
-  sigaction(SIGTERM, &sa, nullptr);
-}
-
 int Run(const RunOptions& o) {
+  CatchStopSignals();  // from the start: a signal while loading is written as one too
   std::vector<std::string> sets;
   if (!o.gains_file.empty()) sets = sim::GainSetOverrides(sim::LoadGainSetFile(o.gains_file));
   sets.insert(sets.end(), o.sets.begin(), o.sets.end());
@@ -51,7 +36,16 @@ int Run(const RunOptions& o) {
   const sim::Scenario scenario = sim::LoadScenario(o.scenario, sets);
   // Before any work: --out writable and not in use by another run (exit 2 otherwise).
   sim::OutputDir out(o.out);
-  CatchStopSignals();
+  const std::atomic<bool>& stop = *StopFlag();
+  // Stopped before the first tick (loading, the reference's IK): metrics.json says where.
+  const auto stopped_early = [&](const std::string& where) {
+    const std::string note = "interrupted by " + StopSignalName() + " " + where;
+    sim::WriteTextFile(out.staging() + "/metrics.json",
+                       sim::InterruptedMetricsJson(scenario, note));
+    out.Commit(sim::RunOutputNames());
+    return RunFailure(scenario.path + ": " + note + "; wrote " + o.out + "/metrics.json");
+  };
+  if (stop) throw stopped_early("while loading");
   std::shared_ptr<const sim::Reference> reference;
   if (!o.reference.empty()) {
     reference = sim::ReadReferenceFile(o.reference, sim::ReferenceKey(scenario));
@@ -60,20 +54,28 @@ int Run(const RunOptions& o) {
                 << ": built for another arm or trajectory; this run builds its own reference\n";
     }
   }
-  sim::Session session(scenario, reference);
-  session.RunToEnd(&g_stop);
+  sim::SessionOptions options;
+  options.stop = &stop;
+  std::unique_ptr<sim::Session> built;
+  try {
+    built = std::make_unique<sim::Session>(scenario, reference, options);
+  } catch (const sim::Interrupted& e) {
+    throw stopped_early(e.what());
+  }
+  sim::Session& session = *built;
+  session.RunToEnd(&stop);
   for (int p = 1;
-       p < o.passes && !g_stop.load() && session.status() != sim::Session::Status::kDiverged; ++p) {
+       p < o.passes && !stop.load() && session.status() != sim::Session::Status::kDiverged; ++p) {
     if (!o.quiet) std::cout << "pass " << p << ": " << sim::Summary(session) << "\n";
     session.StartNextPass();  // the networks keep what they learned
-    session.RunToEnd(&g_stop);
+    session.RunToEnd(&stop);
   }
-  const bool interrupted = g_stop.load();
+  const bool interrupted = stop.load();
   std::string note;
   if (interrupted) {
     char buf[160];
     std::snprintf(buf, sizeof buf, "interrupted by %s at t = %.4f s (%ld ticks)",
-                  g_signal == SIGTERM ? "SIGTERM" : "SIGINT", session.time(), session.tick());
+                  StopSignalName().c_str(), session.time(), session.tick());
     note = buf;
   }
   sim::WriteRunOutputs(session, out.staging(), !o.no_csv, !o.no_plots,

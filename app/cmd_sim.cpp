@@ -1,6 +1,8 @@
 // `armlab sim`: runs the Bullet plant alone (no controller): a free fall, a torque profile, with
 // friction, joint disturbances and a tip force, and writes DIR/sim.csv (first column `time`, SI
-// units in the column names) plus DIR/sim.json (the settings of the run).
+// units in the column names) plus DIR/sim.json (the settings of the run, and its "status":
+// finished, diverged or interrupted). The files land atomically (engine/sim/output_dir.h);
+// SIGINT / SIGTERM stop the run between two steps and write what exists (exit 1).
 //
 // Profiles (--torque-profile, --tau-d), summed with '+':
 //   zero | gravity (G(q) of the analytic model, holds the arm) | const:V | sin:A:W (A sin(W t),
@@ -19,10 +21,12 @@
 #include <vector>
 
 #include "app/command.h"
+#include "app/stop_signal.h"
 #include "engine/model/dynamics.h"
 #include "engine/model/model.h"
 #include "engine/model/r7_mapping.h"
 #include "engine/plant/bullet_plant.h"
+#include "engine/sim/output_dir.h"
 
 namespace armlab::app {
 namespace {
@@ -254,6 +258,7 @@ void WriteRow(std::ostream& csv, const BulletPlant& plant, const ArmModel& model
 }
 
 int RunSim(const SimOptions& o) {
+  CatchStopSignals();
   if (o.out.empty()) throw InputError("--out: an output directory is required");
   if (!(o.dt > 0.0)) throw InputError("--dt: must be > 0 s");
   if (!(o.duration >= 0.0)) throw InputError("--duration: must be >= 0 s");
@@ -301,36 +306,45 @@ int RunSim(const SimOptions& o) {
     tip_force = Eigen::Vector3d(f[0], f[1], f[2]);
   }
 
-  std::error_code ec;
-  std::filesystem::create_directories(o.out, ec);
+  // The folder before any work: locked, files written into its temporary folder, renamed
+  // into place at the end (sim.json last: its "status" says how the run ended).
+  sim::OutputDir out(o.out);
   const std::string csv_path = (std::filesystem::path(o.out) / "sim.csv").string();
-  std::ofstream csv(csv_path);
-  if (!csv) throw InputError("--out: cannot write " + csv_path);
+  const std::string staged_csv = out.staging() + "/sim.csv";
+  std::ofstream csv(staged_csv);
+  if (!csv) throw InputError("--out: cannot write " + staged_csv);
   csv << std::setprecision(12);
-  {
-    nlohmann::json meta = {
-        {"urdf", o.urdf},
-        {"base_link", model.base_link},
-        {"tip_link", model.tip_link},
-        {"gravity_m_s2", {model.gravity.x(), model.gravity.y(), model.gravity.z()}},
-        {"duration_s", o.duration},
-        {"dt_s", o.dt},
-        {"integrator", IntegratorName(po.integrator)},
-        {"substeps", o.substeps},
-        {"torque_profile", o.torque_profile},
-        {"tau_d", o.tau_d},
-        {"coulomb_Nm", std::vector<double>(fc.data(), fc.data() + n)},
-        {"viscous_Nms", std::vector<double>(fv.data(), fv.data() + n)},
-        {"coulomb_model", o.coulomb_model},
-        {"tip_force_N", {tip_force.x(), tip_force.y(), tip_force.z()}},
-        {"tip_force_at_s", o.tip_force_at},
-        {"joint_limits", o.joint_limits},
-        {"torque_limits", o.torque_limits}};
-    const std::string json_path = (std::filesystem::path(o.out) / "sim.json").string();
-    std::ofstream json(json_path);
-    json << meta.dump(2) << "\n";
-    CheckWritten(json, json_path);
-  }
+  nlohmann::json meta = {
+      {"urdf", o.urdf},
+      {"base_link", model.base_link},
+      {"tip_link", model.tip_link},
+      {"gravity_m_s2", {model.gravity.x(), model.gravity.y(), model.gravity.z()}},
+      {"duration_s", o.duration},
+      {"dt_s", o.dt},
+      {"integrator", IntegratorName(po.integrator)},
+      {"substeps", o.substeps},
+      {"torque_profile", o.torque_profile},
+      {"tau_d", o.tau_d},
+      {"coulomb_Nm", std::vector<double>(fc.data(), fc.data() + n)},
+      {"viscous_Nms", std::vector<double>(fv.data(), fv.data() + n)},
+      {"coulomb_model", o.coulomb_model},
+      {"tip_force_N", {tip_force.x(), tip_force.y(), tip_force.z()}},
+      {"tip_force_at_s", o.tip_force_at},
+      {"joint_limits", o.joint_limits},
+      {"torque_limits", o.torque_limits}};
+  // sim.csv complete up to its last row, sim.json with how the run ended, both moved into
+  // place (a write error: exit 1 naming the file, the folder as it was).
+  const auto finish = [&](const std::string& status, const std::string& message, long steps_done) {
+    CheckWritten(csv, csv_path);
+    csv.close();
+    if (!csv) throw RunFailure("could not finish writing " + csv_path);
+    meta["status"] = status;
+    if (!message.empty()) meta["message"] = message;
+    meta["steps"] = steps_done;
+    sim::WriteTextFile(out.staging() + "/sim.json",
+                       meta.dump(2, ' ', false, nlohmann::json::error_handler_t::replace) + "\n");
+    out.Commit({"sim.csv", "sim.json"}, "sim.json");
+  };
   WriteHeader(csv, model);
   ArmData data(model);
   WriteRow(csv, plant, model, data);
@@ -343,7 +357,8 @@ int RunSim(const SimOptions& o) {
   std::string why;
   if (!robot.Activate(&why)) throw RunFailure("sim: cannot start the plant: " + why);
   JointState js;
-  for (long k = 0; k < steps; ++k) {
+  long k = 0;
+  for (; k < steps && !StopRequested(); ++k) {
     robot.Read(&js);
     const double t = js.t;
     if (!force_on && tip_force.norm() > 0.0 && t + 1e-12 >= o.tip_force_at) {
@@ -352,19 +367,23 @@ int RunSim(const SimOptions& o) {
     }
     plant.SetJointDisturbance(disturbance(t, js.q));
     if (!robot.Write(torque(t, js.q))) {
-      csv.flush();
       std::ostringstream msg;
-      msg << "plant diverged at t = " << t << " s: " << plant.state().divergence_reason
-          << " (log up to there in " << csv_path << ")";
-      throw RunFailure(msg.str());
+      msg << "plant diverged at t = " << t << " s: " << plant.state().divergence_reason;
+      finish("diverged", msg.str(), k);
+      throw RunFailure(msg.str() + " (log up to there in " + csv_path + ")");
     }
     if ((k + 1) % o.log_every == 0 || k + 1 == steps) WriteRow(csv, plant, model, data);
   }
   const double wall =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
-  CheckWritten(csv, csv_path);
-  csv.close();
-  if (!csv) throw RunFailure("could not finish writing " + csv_path);
+  if (k < steps) {
+    std::ostringstream msg;
+    msg << "interrupted by " << StopSignalName() << " at t = " << plant.state().t << " s (" << k
+        << " of " << steps << " steps)";
+    finish("interrupted", msg.str(), k);
+    throw RunFailure("sim: " + msg.str() + "; wrote what exists in " + o.out);
+  }
+  finish("finished", "", steps);
   std::cout << "sim: " << model.source << " (" << n << " joints), " << steps << " steps of " << o.dt
             << " s with " << IntegratorName(po.integrator) << " x" << o.substeps << ", gravity ("
             << model.gravity.transpose() << ") m/s^2\n"

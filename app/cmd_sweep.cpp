@@ -65,6 +65,31 @@ void WriteText(const std::string& path, const std::string& text) {
   fs::rename(tmp, path);
 }
 
+// The last non-empty line of a point's log (why its run failed), cut to 300 characters.
+std::string LastLine(const std::string& path) {
+  std::ifstream in(path);
+  std::string line, last;
+  while (std::getline(in, line)) {
+    if (line.find_first_not_of(" \t\r") != std::string::npos) last = line;
+  }
+  return last.size() > 300 ? last.substr(0, 300) + "..." : last;
+}
+
+// Fields that go into sweep.sbatch as #SBATCH lines: a control character (a newline) would
+// start a shell line of its own there.
+void CheckSbatchField(const std::string& option, const std::string& value) {
+  for (const char c : value) {
+    const auto u = static_cast<unsigned char>(c);
+    if (u < 0x20 || u == 0x7f) {
+      char hex[8];
+      std::snprintf(hex, sizeof hex, "0x%02X", u);
+      throw InputError(option + ": control character " + hex + " in '" +
+                       value.substr(0, std::min<size_t>(value.find(c), 60)) +
+                       "...': the value goes into the batch script's #SBATCH lines");
+    }
+  }
+}
+
 // A study folder: its definition (study.json) and how its points run.
 struct Study {
   std::string dir;
@@ -95,6 +120,11 @@ struct Study {
 
 Study ReadStudy(const std::string& dir) {
   const std::string path = dir + "/study.json";
+  std::error_code ec;
+  if (fs::is_directory(path, ec)) {
+    throw InputError(path + ": is a folder, not a study definition (is " + dir +
+                     " a study folder?)");
+  }
   std::ifstream in(path);
   if (!in) throw InputError(path + ": cannot open (is " + dir + " a study folder?)");
   Study s;
@@ -123,13 +153,22 @@ Study ReadStudy(const std::string& dir) {
 int Collect(const Study& s, bool quiet = false) {
   std::vector<sim::PointResult> results;
   std::vector<std::string> malformed;
-  size_t missing = 0;
+  size_t missing = 0, failed = 0;  // failed: its run ended without a result (its log says why)
+  std::string first_failed;
   for (const auto& p : s.points) {
     results.push_back(sim::ReadPointResult(s.MetricsPath(p)));
     if (results.back().state == sim::PointResult::State::kMalformed) {
       malformed.push_back(s.MetricsPath(p) + " (" + results.back().error + ")");
     } else if (results.back().state == sim::PointResult::State::kMissing) {
       ++missing;
+      // Not run, or interrupted (metrics.json says so): --resume finishes it. A run that
+      // exited on its own without a result (bad input, a crash) would fail the same again.
+      const std::string log = s.dir + "/logs/" + p.dir + ".log";
+      if (results.back().error != "interrupted" && fs::exists(log) &&
+          !fs::exists(s.MetricsPath(p))) {
+        ++failed;
+        if (first_failed.empty()) first_failed = p.dir + ": " + LastLine(log);
+      }
     }
   }
   const auto files = sim::WriteStudyOutputs(s.spec, s.points, results, s.dir);
@@ -153,6 +192,14 @@ int Collect(const Study& s, bool quiet = false) {
     throw RunFailure(std::to_string(malformed.size()) + " point(s) with a malformed metrics.json" +
                      ", first " + malformed[0] +
                      (missing ? "; " + std::to_string(missing) + " point(s) not run" : ""));
+  }
+  if (failed > 0) {
+    throw RunFailure(std::to_string(failed) + " of " + std::to_string(s.points.size()) +
+                     " point(s) failed without a result (first: " + first_failed + "; see " +
+                     s.dir + "/logs)" +
+                     (missing > failed ? "; " + std::to_string(missing - failed) +
+                                             " not run or interrupted (--resume runs those)"
+                                       : ""));
   }
   if (missing > 0) {
     throw RunFailure(std::to_string(missing) + " of " + std::to_string(s.points.size()) +
@@ -333,7 +380,10 @@ sim::StudySpec BuildSpec(const SweepOptions& o) {
 int Sweep(const SweepOptions& o) {
   if (!o.collect.empty()) return Collect(ReadStudy(o.collect));
   if (!o.run_slice.empty()) {  // one Slurm array task
-    const Study s = ReadStudy(o.run_slice);
+    Study s = ReadStudy(o.run_slice);
+    // The points run with this armlab (the one the batch script names), never a program a
+    // study.json names: the file is data.
+    s.exe = SelfExe();
     int k = o.slice;
     if (k < 0) {
       const char* env = std::getenv("SLURM_ARRAY_TASK_ID");
@@ -368,6 +418,10 @@ int Sweep(const SweepOptions& o) {
   if (o.backend != "local" && o.backend != "slurm") {
     throw InputError("--backend: expected local or slurm");
   }
+  CheckSbatchField("--partition", o.partition);
+  CheckSbatchField("--time", o.time_limit);
+  for (const auto& a : o.sbatch_args) CheckSbatchField("--sbatch-arg", a);
+  if (o.backend == "slurm") CheckSbatchField("--out", fs::absolute(o.out).string());
   Study s;
   s.spec = BuildSpec(o);
   const size_t n = sim::StudySize(s.spec, kHardCap);
@@ -435,12 +489,12 @@ int Sweep(const SweepOptions& o) {
   const int parallel = o.jobs > 0 ? o.jobs : DefaultParallel();
   try {
     RunPoints(s, all, parallel, "sweep");
-  } catch (const RunFailure&) {
+  } catch (const RunFailure& e) {
     try {
       Collect(s, true);  // what exists so far
     } catch (const std::exception&) {
     }
-    throw;
+    throw RunFailure(std::string(e.what()) + "; finished points are kept (rerun with --resume)");
   }
   return Collect(s);
 }

@@ -19,6 +19,7 @@
 
 #include "app/command.h"
 #include "app/study_runner.h"
+#include "engine/sim/output_dir.h"
 #include "engine/sim/report.h"
 #include "engine/sim/scenario.h"
 #include "engine/sim/study.h"
@@ -44,6 +45,19 @@ std::string Exact(double v) {
   char buf[40];
   std::snprintf(buf, sizeof buf, "%.17g", v);
   return buf;
+}
+
+// A CSV cell: the number, or empty where there is none (no finished run to measure).
+std::string Cell(double v) { return std::isfinite(v) ? Exact(v) : std::string(); }
+
+// The last non-empty line of a run's log (why it failed), cut to 300 characters.
+std::string LastLine(const std::string& path) {
+  std::ifstream in(path);
+  std::string line, last;
+  while (std::getline(in, line)) {
+    if (line.find_first_not_of(" \t\r") != std::string::npos) last = line;
+  }
+  return last.size() > 300 ? last.substr(0, 300) + "..." : last;
 }
 
 class Tuner {
@@ -118,6 +132,18 @@ class Tuner {
     fs::remove_all(out_ + "/references");
     const double wall =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    // Gains are tuned against measured runs: when no evaluation had one finished run there is
+    // nothing to choose from (no gains.json, exit 1, the first failure's reason).
+    bool measured = false;
+    for (const sim::TuneEval& e : r.history) measured = measured || std::isfinite(e.mse_sum);
+    if (!measured && !r.history.empty()) {
+      ReportAllFailed(r, wall);
+      throw RunFailure("tune: every run of all " + std::to_string(r.history.size()) +
+                       " evaluation(s) failed, no gains to choose from (no gains.json); first "
+                       "failure: " +
+                       (first_failure_.empty() ? std::string("unknown") : first_failure_) +
+                       "; wrote " + out_ + "/tune.md, history.csv");
+    }
     const int code = Report(r, wall);
     if (!r.error.empty()) throw RunFailure(r.error + " (the best gains so far are in gains.json)");
     return code;
@@ -145,6 +171,12 @@ class Tuner {
     for (const auto& dir : dirs) {
       const auto r = sim::ReadPointResult(dir + "/metrics.json");
       if (r.state != sim::PointResult::State::kDone || r.status != "finished") {
+        if (first_failure_.empty()) {
+          const std::string why = r.state == sim::PointResult::State::kDone
+                                      ? r.status + (r.message.empty() ? "" : ": " + r.message)
+                                      : LastLine(dir + ".log");
+          first_failure_ = fs::path(dir).filename().string() + ": " + why;
+        }
         ++e.failed;
         js.push_back(sim::kTuneFailedJ);
         continue;
@@ -165,6 +197,46 @@ class Tuner {
     return e;
   }
 
+  // history.csv: one row per evaluation; cells without a measured run are empty.
+  void WriteHistory(const std::vector<sim::TuneEval>& hist) const {
+    std::ostringstream f;
+    f << "eval";
+    for (const sim::TuneDim& d : dims_) f << "," << d.gain.name;
+    f << ",objective,best_so_far,mse_sum,chatter,failed_runs\n";
+    double b = INFINITY;
+    for (size_t k = 0; k < hist.size(); ++k) {
+      const sim::TuneEval& e = hist[k];
+      b = std::min(b, e.objective);
+      f << k;
+      for (double v : e.gains) f << "," << Exact(v);
+      f << "," << Cell(e.objective) << "," << Cell(b) << "," << Cell(e.mse_sum) << ","
+        << Cell(e.chatter) << "," << e.failed << "\n";
+    }
+    sim::WriteTextFile(out_ + "/history.csv", f.str());
+  }
+
+  // Every evaluation failed: tune.md says so and why, history.csv lists them; the gains.json
+  // and convergence.svg of an earlier tune in this folder are removed (they are not this run's).
+  void ReportAllFailed(const sim::TuneResult& r, double wall) const {
+    std::error_code ec;
+    fs::remove(out_ + "/gains.json", ec);
+    fs::remove(out_ + "/convergence.svg", ec);
+    WriteHistory(r.history);
+    std::ostringstream md;
+    md << "# armlab tune: " << fs::path(scenario_).filename().string() << "\n\n"
+       << "**No gains: every run of all " << r.history.size()
+       << " evaluation(s) failed**, so there is no measured objective to minimise and no "
+          "gains.json was written.\n\n"
+       << "- first failure: " << (first_failure_.empty() ? "unknown" : first_failure_) << "\n"
+       << "- controller: " << controller_ << "; gains tuned: " << o_.params << "\n"
+       << "- objective: " << Definition() << "\n"
+       << "- optimiser: NLopt " << r.algorithm << ", " << r.stop << ", " << sim::Fmt(wall)
+       << " s\n\n"
+       << "Check the scenario with `armlab run` first (a path the arm cannot reach, gains that "
+          "diverge at once); history.csv lists the evaluations.\n";
+    sim::WriteTextFile(out_ + "/tune.md", md.str());
+  }
+
   int Report(const sim::TuneResult& r, double wall) {
     const sim::TuneEval& best = r.Best();
     const sim::TuneEval& def = r.Default();
@@ -182,23 +254,7 @@ class Tuner {
                  {"evaluations", hist.size()},
                  {"algorithm", alg}};
     sim::WriteGainSetFile(out_ + "/gains.json", gs, {{"tuned", info}});
-    // history.csv
-    {
-      std::ofstream f(out_ + "/history.csv");
-      f << "eval";
-      for (const sim::TuneDim& d : dims_) f << "," << d.gain.name;
-      f << ",objective,best_so_far,mse_sum,chatter,failed_runs\n";
-      double b = INFINITY;
-      for (size_t k = 0; k < hist.size(); ++k) {
-        const sim::TuneEval& e = hist[k];
-        b = std::min(b, e.objective);
-        f << k;
-        for (double v : e.gains) f << "," << Exact(v);
-        f << "," << Exact(e.objective) << "," << Exact(b) << "," << Exact(e.mse_sum) << ","
-          << Exact(e.chatter) << "," << e.failed << "\n";
-      }
-      if (!f) throw std::runtime_error("cannot write " + out_ + "/history.csv");
-    }
+    WriteHistory(hist);
     // convergence.svg
     sim::PlotPanel p;
     p.title = "Objective per evaluation (eval 0: the default gains)";
@@ -237,11 +293,21 @@ class Tuner {
     std::snprintf(line, sizeof line, "| %-14s | %-14.4g | %-14.4g |\n", "objective", def.objective,
                   best.objective);
     t << line;
-    std::snprintf(line, sizeof line, "| %-14s | %-14.4g | %-14.4g |\n", "mse_sum (m^2)",
-                  def.mse_sum, best.mse_sum);
+    // A figure without a finished run (the default gains failed) is "n/a", never nan.
+    const auto cell = [](double v) {
+      char buf[32];
+      if (std::isfinite(v)) {
+        std::snprintf(buf, sizeof buf, "%.4g", v);
+      } else {
+        std::snprintf(buf, sizeof buf, "n/a (failed)");
+      }
+      return std::string(buf);
+    };
+    std::snprintf(line, sizeof line, "| %-14s | %-14s | %-14s |\n", "mse_sum (m^2)",
+                  cell(def.mse_sum).c_str(), cell(best.mse_sum).c_str());
     t << line;
-    std::snprintf(line, sizeof line, "| %-14s | %-14.4g | %-14.4g |\n", "chatter", def.chatter,
-                  best.chatter);
+    std::snprintf(line, sizeof line, "| %-14s | %-14s | %-14s |\n", "chatter",
+                  cell(def.chatter).c_str(), cell(best.chatter).c_str());
     t << line;
     std::ostringstream md;
     md << "# armlab tune: " << fs::path(scenario_).filename().string() << "\n\n"
@@ -255,17 +321,22 @@ class Tuner {
          << (d.log ? " (log scale)" : "") << "\n";
     }
     md << "\n" << t.str();
-    const double ratio = best.objective / def.objective;
-    md << "\nTuned objective = " << sim::Fmt(ratio) << " x the default gains'.\n"
+    // The ratio only where the default objective is a positive number (a 1-tick run scores
+    // J = 0 for every gain: nothing to divide by, nothing to improve).
+    const bool has_ratio = def.objective > 0 && std::isfinite(def.objective);
+    const double ratio = has_ratio ? best.objective / def.objective : NAN;
+    const std::string ratio_text = has_ratio
+                                       ? sim::Fmt(ratio)
+                                       : "n/a (the default gains' objective is " +
+                                             sim::Fmt(def.objective) + ": nothing to divide by)";
+    md << "\nTuned objective = " << ratio_text << (has_ratio ? " x the default gains'" : "")
+       << ".\n"
        << "\nFiles: gains.json (load with `--gains` or the GUI's Load gains), history.csv, "
           "convergence.svg.\n";
-    {
-      std::ofstream f(out_ + "/tune.md");
-      f << md.str();
-    }
+    sim::WriteTextFile(out_ + "/tune.md", md.str());
     std::cout << "tune: " << hist.size() << " evaluations with " << alg << " in " << sim::Fmt(wall)
               << " s; " << stop << "\nobjective: " << Definition() << "\n"
-              << t.str() << "tuned / default objective = " << sim::Fmt(ratio) << "\nwrote " << out_
+              << t.str() << "tuned / default objective = " << ratio_text << "\nwrote " << out_
               << "/gains.json, history.csv, convergence.svg, tune.md\n";
     return 0;
   }
@@ -289,6 +360,7 @@ class Tuner {
   std::vector<sim::StudyPoint> draws_;
   std::vector<std::string> refs_;  // per draw: its reference file (PrepareSharedReferences)
   std::unique_ptr<Progress> progress_;
+  std::string first_failure_;  // "e0000_d000: <why>", the first run that failed
 };
 
 Registrar reg([](CLI::App& root) {

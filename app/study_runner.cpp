@@ -190,8 +190,9 @@ void RunJobs(const std::vector<Job>& jobs, int parallel,
   }
   restore();
   if (g_stop) {
+    // What to do next is the caller's to say (sweep: --resume; tune has no such option).
     throw RunFailure(std::string("interrupted by ") + (g_stop == SIGINT ? "SIGINT" : "SIGTERM") +
-                     "; finished points are kept (rerun with --resume)");
+                     "; the runs under way were stopped");
   }
 }
 

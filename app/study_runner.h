@@ -51,7 +51,7 @@ struct Job {
 
 // Runs the jobs, `parallel` at once (<= 0: every core). on_done(i, exit_code) is called in the
 // parent as each ends. SIGINT / SIGTERM: the children are stopped and RunFailure is thrown
-// ("interrupted"; what finished is kept for --resume).
+// ("interrupted by SIGINT; ..."; the caller says what is kept and how to go on).
 void RunJobs(const std::vector<Job>& jobs, int parallel,
              const std::function<void(size_t, int)>& on_done);
 

@@ -217,7 +217,8 @@ void JointTrajectory::At(double time, JointReference* out) const {
 }
 
 JointTrajectory SampleIk(const ArmModel& model, const CartesianPath& path, double dt,
-                         const Eigen::VectorXd& q_seed, const IkOptions& options) {
+                         const Eigen::VectorXd& q_seed, const IkOptions& options,
+                         const std::function<bool(const IkResult&)>& stop_after) {
   if (!(dt > 0)) throw std::invalid_argument("SampleIk: dt must be > 0");
   IkReference gen(model, options, dt);
   gen.Reset(q_seed);
@@ -242,6 +243,7 @@ JointTrajectory SampleIk(const ArmModel& model, const CartesianPath& path, doubl
     out.qdd.push_back(r.qdd);
     out.ik.push_back(gen.ik_result());
     out.tip.push_back(gen.tip());
+    if (stop_after && stop_after(out.ik.back())) break;
   }
   return out;
 }

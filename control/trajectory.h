@@ -12,6 +12,7 @@
 
 #include <Eigen/Dense>
 #include <Eigen/Geometry>
+#include <functional>
 #include <memory>
 #include <vector>
 
@@ -141,8 +142,11 @@ struct JointTrajectory {
   void At(double time, JointReference* out) const;
 };
 
-// Samples `path` every dt from 0 to Duration() (inclusive) through IkReference.
+// Samples `path` every dt from 0 to Duration() (inclusive) through IkReference. When
+// `stop_after` is given and returns true for a sample's IK result, sampling ends after that
+// sample (the caller's stop request, or the first sample it would refuse anyway).
 JointTrajectory SampleIk(const ArmModel& model, const CartesianPath& path, double dt,
-                         const Eigen::VectorXd& q_seed, const IkOptions& options = {});
+                         const Eigen::VectorXd& q_seed, const IkOptions& options = {},
+                         const std::function<bool(const IkResult&)>& stop_after = nullptr);
 
 }  // namespace armlab::control

@@ -257,6 +257,15 @@ bool LinkSession::Impl::Exchange(std::size_t n, std::uint8_t cmd, double window_
       if (reply->cmd == cmd) {
         *rtt = Seconds(Clock::now() - t_send);
         stats.bad_frames += parser.rejected() - rejected0;
+        const std::uint64_t stray = parser.garbage_bytes() - garbage0;
+        if (stray > 0) {  // accepted after resynchronising: counted and said once
+          if (stats.resynced_replies == 0) {
+            EventLocked("stray bytes before a reply (" + std::to_string(stray) +
+                        "); the reader resynchronised and accepted it");
+          }
+          stats.stray_bytes += stray;
+          ++stats.resynced_replies;
+        }
         return true;
       }
       stale = true;  // a verified frame answering another command: a late answer
@@ -273,6 +282,7 @@ bool LinkSession::Impl::Exchange(std::size_t n, std::uint8_t cmd, double window_
     if (got > 0) parser.Push(rx.data(), got);
   }
   stats.bad_frames += parser.rejected() - rejected0;
+  stats.stray_bytes += parser.garbage_bytes() - garbage0;
   if (stale) {
     *detail = "late reply (a reply to an earlier command arrived)";
   } else if (parser.checksum_errors() > checksum0) {

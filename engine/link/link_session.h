@@ -88,8 +88,12 @@ struct LinkStats {
   std::uint64_t replies = 0;     // valid replies
   std::uint64_t misses = 0;      // ticks without a valid reply
   std::uint64_t bad_frames = 0;  // replies rejected (checksum, length, command, garbage)
-  double rtt_last_s = 0.0;       // round trip of the last valid reply
-  double rtt_median_s = 0.0;     // over the last 4096 valid replies
+  // Stray bytes the reader skipped to find a frame (line noise, the emulator's garbage
+  // fault), also before replies it then accepted, and how many replies came after some.
+  std::uint64_t stray_bytes = 0;
+  std::uint64_t resynced_replies = 0;
+  double rtt_last_s = 0.0;    // round trip of the last valid reply
+  double rtt_median_s = 0.0;  // over the last 4096 valid replies
   double rtt_p99_s = 0.0;
   double rtt_max_s = 0.0;
   std::int64_t last_reply_tick = -1;  // tick index of the last valid reply

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
@@ -17,10 +18,24 @@ std::vector<std::string> DefaultCompareList() {
   return items;
 }
 
+std::vector<std::string> CompareOutputNames() {
+  std::vector<std::string> names = {"table.md", "table.csv", "errors_overlay.svg"};
+  for (const auto& c : control::ControllerNames()) {
+    for (const char* suffix : {"", "_default", "_paper"}) names.push_back(c + suffix);
+  }
+  return names;
+}
+
 std::vector<CompareRow> RunCompare(const std::string& scenario_path,
                                    const std::vector<std::string>& sets,
-                                   const std::vector<std::string>& items_in, const std::string& dir,
+                                   const std::vector<std::string>& items, const std::string& dir,
                                    bool csv, bool plots) {
+  return RunPreparedCompare(PrepareCompare(scenario_path, sets, items), dir, csv, plots);
+}
+
+PreparedCompare PrepareCompare(const std::string& scenario_path,
+                               const std::vector<std::string>& sets,
+                               const std::vector<std::string>& items_in) {
   const std::vector<std::string> items = items_in.empty() ? DefaultCompareList() : items_in;
   // Every item checked before anything runs (no partial output folders).
   const auto names = control::ControllerNames();
@@ -50,27 +65,50 @@ std::vector<CompareRow> RunCompare(const std::string& scenario_path,
     scenarios.push_back(LoadScenario(scenario_path, s));
     rows.push_back(std::move(row));
   }
+  return {std::move(rows), std::move(scenarios)};
+}
+
+std::vector<CompareRow> RunPreparedCompare(PreparedCompare prepared, const std::string& dir,
+                                           bool csv, bool plots, const std::atomic<bool>* stop,
+                                           bool* interrupted) {
+  std::vector<CompareRow>& rows = prepared.rows;
+  const std::vector<Scenario>& scenarios = prepared.scenarios;
+  const auto stopped = [stop] { return stop && stop->load(); };
+  if (interrupted) *interrupted = false;
   // One reference IK for all controllers: the items differ only in controller and gains.
-  const std::shared_ptr<const Reference> reference =
-      scenarios.empty() ? nullptr : BuildSharedReference(scenarios[0]);
+  std::shared_ptr<const Reference> reference;
+  try {
+    reference = scenarios.empty() ? nullptr : BuildSharedReference(scenarios[0], stop);
+  } catch (const Interrupted&) {
+    if (interrupted) *interrupted = true;
+    return {};
+  }
   for (size_t i = 0; i < rows.size(); ++i) {
+    if (stopped()) {  // the items not started are left out
+      rows.resize(i);
+      break;
+    }
     CompareRow& row = rows[i];
     const std::string& item = row.label;
     Session session(scenarios[i], reference);
-    session.RunToEnd();
+    session.RunToEnd(stop);
     std::string sub = item;
     for (char& c : sub) {
       if (c == ':') c = '_';
     }
-    WriteRunOutputs(session, dir + "/" + sub, csv, plots);
+    const bool cut = session.status() == Session::Status::kRunning;  // stopped half way
+    char note[96] = "";
+    if (cut) std::snprintf(note, sizeof note, "interrupted at t = %.4f s", session.time());
+    WriteRunOutputs(session, dir + "/" + sub, csv, plots, cut ? "interrupted" : "", note);
     row.metrics = session.metrics();
-    row.status = row.metrics.diverged ? row.metrics.message : "finished";
+    row.status = cut ? note : row.metrics.diverged ? row.metrics.message : "finished";
     row.t = LogColumn(session, "time");
     row.e_x = LogColumn(session, "e_x_m");
     row.e_y = LogColumn(session, "e_y_m");
     row.e_z = LogColumn(session, "e_z_m");
     std::cout << Summary(session) << "\n";
   }
+  if (interrupted) *interrupted = stopped();
   return rows;
 }
 

@@ -1,10 +1,13 @@
 #include "engine/sim/lessons.h"
 
 #include <cmath>
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <limits>
+#include <tuple>
 
+#include "engine/sim/output_dir.h"
 #include "engine/sim/report.h"
 #include "engine/sim/svg_plot.h"
 
@@ -196,20 +199,62 @@ Scenario LessonScenario(const Lesson& lesson, const std::string& scenario_path, 
 }
 
 LessonResult RunLesson(const Lesson& lesson, const std::string& scenario_path,
-                       const std::vector<std::string>& extra) {
+                       const std::vector<std::string>& extra, const std::atomic<bool>* stop) {
   LessonResult r;
-  r.a = std::make_unique<Session>(LessonScenario(lesson, scenario_path, false, extra));
-  r.a->RunToEnd();
-  r.b = std::make_unique<Session>(LessonScenario(lesson, scenario_path, true, extra));
-  r.b->RunToEnd();
+  SessionOptions options;
+  options.stop = stop;
+  const Scenario a = LessonScenario(lesson, scenario_path, false, extra);
+  const Scenario b = LessonScenario(lesson, scenario_path, true, extra);  // both checked first
+  try {
+    r.a = std::make_unique<Session>(a, options);
+    r.a->RunToEnd(stop);
+    if (stop && stop->load()) return r;
+    r.b = std::make_unique<Session>(b, options);
+    r.b->RunToEnd(stop);
+  } catch (const Interrupted&) {  // during an arm's reference: that arm is left null
+  }
   return r;
+}
+
+std::vector<std::string> LessonOutputNames() {
+  std::vector<std::string> names = {"A", "B", "table.md", "table.csv", "README.md"};
+  for (const Lesson& l : Lessons()) {
+    for (const LessonPlot& p : l.plots) names.push_back("overlay_" + p.file + ".svg");
+  }
+  return names;
+}
+
+std::vector<std::string> WriteInterruptedLesson(const Lesson& lesson, const LessonResult& r,
+                                                const std::string& dir, const std::string& note) {
+  std::vector<std::string> files;
+  std::string md = "# " + lesson.title + " (" + note + ")\n\n" + lesson.caption + "\n\n";
+  for (const auto& [session, name, arm] :
+       {std::tuple{r.a.get(), "A", &lesson.a}, std::tuple{r.b.get(), "B", &lesson.b}}) {
+    if (!session) {
+      md += "- " + std::string(name) + ", " + arm->label + ": not run\n";
+      continue;
+    }
+    const bool cut = session->status() == Session::Status::kRunning;
+    char at[96];
+    std::snprintf(at, sizeof at, "interrupted at t = %.4f s", session->time());
+    WriteRunOutputs(*session, dir + "/" + name, true, true, cut ? "interrupted" : "",
+                    cut ? at : "");
+    md += "- " + std::string(name) + ", " + arm->label + ": " +
+          (cut ? std::string(at) : std::string("finished")) + " (" + name + "/)\n";
+  }
+  md += "\nNo table and no overlays: the lesson compares two complete runs.\n";
+  WriteTextFile(dir + "/README.md", md);
+  files.push_back(dir + "/README.md");
+  return files;
 }
 
 std::vector<MetricPair> CompareMetrics(const Metrics& a, const Metrics& b) {
   const auto na = a.Named(), nb = b.Named();
   std::vector<MetricPair> out;
   auto add = [&](const std::string& name, double va, double vb) {
-    const double ratio = va != 0.0 ? vb / va : std::numeric_limits<double>::quiet_NaN();
+    const double ratio = va != 0.0 && std::isfinite(va) && std::isfinite(vb)
+                             ? vb / va
+                             : std::numeric_limits<double>::quiet_NaN();
     out.push_back({name, va, vb, ratio});
   };
   add("ticks", static_cast<double>(a.ticks), static_cast<double>(b.ticks));
@@ -221,9 +266,15 @@ std::vector<MetricPair> CompareMetrics(const Metrics& a, const Metrics& b) {
     }
     add(name, na[i].second, nb[i].second);
   }
-  auto max_of = [](const Eigen::VectorXd& v) { return v.size() ? v.maxCoeff() : 0.0; };
-  add("ndo_error_rms_max", max_of(a.ndo_error_rms_Nm), max_of(b.ndo_error_rms_Nm));
-  add("rho_lumped_rms_max", max_of(a.rho_lumped_rms_Nm), max_of(b.rho_lumped_rms_Nm));
+  // Measured over the ticks after the first Metrics::kNdoSettle_s: not measured (NaN, "n/a"
+  // in the tables, an empty CSV cell) for a run that ended before.
+  auto max_of = [](const Metrics& m, const Eigen::VectorXd& v) {
+    return v.size() && m.sim_time_s > Metrics::kNdoSettle_s
+               ? v.maxCoeff()
+               : std::numeric_limits<double>::quiet_NaN();
+  };
+  add("ndo_error_rms_max", max_of(a, a.ndo_error_rms_Nm), max_of(b, b.ndo_error_rms_Nm));
+  add("rho_lumped_rms_max", max_of(a, a.rho_lumped_rms_Nm), max_of(b, b.rho_lumped_rms_Nm));
   return out;
 }
 
@@ -296,8 +347,19 @@ std::vector<std::string> WriteLessonOutputs(const Lesson& lesson, const LessonRe
   std::string md = "| metric | A: " + lesson.a.label + " | B: " + lesson.b.label + " | B / A |\n";
   md += "| --- | ---: | ---: | ---: |\n";
   md += "| status | " + Status(*r.a) + " | " + Status(*r.b) + " | |\n";
+  bool not_measured = false;
   for (const auto& m : rows) {
     md += "| " + m.name + " | " + Fmt(m.a) + " | " + Fmt(m.b) + " | " + RatioText(m.ratio) + " |\n";
+    not_measured = not_measured || std::isnan(m.a) || std::isnan(m.b);
+  }
+  if (not_measured) {
+    char buf[200];
+    std::snprintf(buf, sizeof buf,
+                  "\nn/a: not measured (the observer's figures are taken after the first %g s, "
+                  "and this run is shorter); table.csv leaves those cells empty, and B / A "
+                  "where A is 0.\n",
+                  Metrics::kNdoSettle_s);
+    md += buf;
   }
   {
     std::ofstream f(dir + "/table.md");
@@ -309,7 +371,11 @@ std::vector<std::string> WriteLessonOutputs(const Lesson& lesson, const LessonRe
     std::ofstream f(dir + "/table.csv");
     f.precision(10);
     f << "metric,A,B,B_over_A\n";
-    for (const auto& m : rows) f << m.name << "," << m.a << "," << m.b << "," << m.ratio << "\n";
+    // Not measured (n/a) and no ratio (A = 0): empty cells, never "nan".
+    for (const auto& m : rows) {
+      f << m.name << "," << CsvNumber(m.a) << "," << CsvNumber(m.b) << "," << CsvNumber(m.ratio)
+        << "\n";
+    }
     if (!f) throw std::runtime_error("cannot write " + dir + "/table.csv");
     files.push_back(dir + "/table.csv");
   }

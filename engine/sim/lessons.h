@@ -4,6 +4,7 @@
 // SVGs) and the GUI's Lessons menu (both runs overlaid in the scopes).
 #pragma once
 
+#include <atomic>
 #include <memory>
 #include <string>
 #include <vector>
@@ -57,11 +58,14 @@ Scenario LessonScenario(const Lesson& lesson, const std::string& scenario_path, 
                         const std::vector<std::string>& extra = {});
 
 // Both arms run to the end (a divergence is a result, not an error: lesson e is one).
+// With `stop`: when it becomes true (a signal) the arm under way ends there and the other is
+// not run (left null; also an arm stopped while its reference was built).
 struct LessonResult {
   std::unique_ptr<Session> a, b;
 };
 LessonResult RunLesson(const Lesson& lesson, const std::string& scenario_path,
-                       const std::vector<std::string>& extra = {});
+                       const std::vector<std::string>& extra = {},
+                       const std::atomic<bool>* stop = nullptr);
 
 // One line of an A/B metrics table: both values and b / a (NaN when a is 0).
 struct MetricPair {
@@ -78,5 +82,11 @@ std::vector<MetricPair> LessonTable(const Lesson& lesson, const LessonResult& re
 // (title, caption, what each arm set, the table). Returns the files written at DIR's top.
 std::vector<std::string> WriteLessonOutputs(const Lesson& lesson, const LessonResult& result,
                                             const std::string& dir);
+// A lesson stopped by a signal: the arms that ran (A/, B/ as `armlab run` writes them, the
+// one cut short with "status": "interrupted") and DIR/README.md saying where it stopped.
+std::vector<std::string> WriteInterruptedLesson(const Lesson& lesson, const LessonResult& result,
+                                                const std::string& dir, const std::string& note);
+// Every name `armlab lesson` may write in DIR (what a later lesson into it replaces).
+std::vector<std::string> LessonOutputNames();
 
 }  // namespace armlab::sim

@@ -80,13 +80,17 @@ std::vector<std::string> OutputDir::Commit(const std::vector<std::string>& known
   // Stale outputs first (so that the new metrics.json never sits beside an old log.csv).
   for (const auto& k : known) {
     if (std::find(names.begin(), names.end(), k) == names.end()) {
-      fs::remove(dir_ + "/" + k, ec);
+      fs::remove_all(dir_ + "/" + k, ec);
       if (ec) throw std::runtime_error(dir_ + "/" + k + ": cannot remove: " + ec.message());
     }
   }
   std::vector<std::string> out;
   for (const auto& n : names) {
     const std::string from = tmp_ + "/" + n, to = dir_ + "/" + n;
+    if (fs::is_directory(from, ec) && fs::exists(fs::symlink_status(to, ec))) {
+      fs::remove_all(to, ec);  // rename(2) does not replace a folder that holds files
+      if (ec) throw std::runtime_error(to + ": cannot replace: " + ec.message());
+    }
     if (std::rename(from.c_str(), to.c_str()) != 0)
       throw std::runtime_error(to + ": cannot move into place: " + SysError(errno));
     out.push_back(to);
@@ -94,6 +98,54 @@ std::vector<std::string> OutputDir::Commit(const std::vector<std::string>& known
   fs::remove_all(tmp_, ec);
   committed_ = true;
   return out;
+}
+
+OutputFile::OutputFile(const std::string& path, const std::string& option) : path_(path) {
+  if (path.empty()) throw OutputError(option + ": empty file name");
+  std::error_code ec;
+  const auto st = fs::status(path, ec);
+  if (fs::is_directory(st)) throw OutputError(option + " " + path + ": is a folder, not a file");
+  if (fs::exists(st) && !fs::is_regular_file(st)) {
+    tmp_ = path;  // a device or a FIFO: written in place
+    return;
+  }
+  const fs::path p(path);
+  const fs::path parent = p.has_parent_path() ? p.parent_path() : fs::path(".");
+  if (!fs::is_directory(parent, ec)) {
+    throw OutputError(option + " " + path + ": the folder " + parent.string() + " does not exist");
+  }
+  tmp_ = (parent / ("." + p.filename().string() + ".armlab-tmp")).string();
+  lock_fd_ = ::open(tmp_.c_str(), O_WRONLY | O_CREAT | O_CLOEXEC, 0644);
+  if (lock_fd_ < 0) {
+    throw OutputError(option + " " + path + ": cannot write in " + parent.string() + " (" +
+                      SysError(errno) + ")");
+  }
+  if (::flock(lock_fd_, LOCK_EX | LOCK_NB) != 0) {
+    const int err = errno;
+    ::close(lock_fd_);
+    lock_fd_ = -1;
+    const std::string tmp = tmp_;
+    tmp_.clear();  // not ours: the destructor leaves it
+    if (err == EWOULDBLOCK) {
+      throw OutputError(option + " " + path + ": another armlab command is writing this file (" +
+                        tmp + " locked); give another path or wait for it");
+    }
+    throw OutputError(option + " " + path + ": cannot lock " + tmp + ": " + SysError(err));
+  }
+  if (::ftruncate(lock_fd_, 0) != 0) {
+    throw OutputError(option + " " + path + ": cannot write " + tmp_ + ": " + SysError(errno));
+  }
+}
+
+OutputFile::~OutputFile() {
+  if (!committed_ && lock_fd_ >= 0) ::unlink(tmp_.c_str());
+  if (lock_fd_ >= 0) ::close(lock_fd_);
+}
+
+void OutputFile::Commit() {
+  if (lock_fd_ >= 0 && std::rename(tmp_.c_str(), path_.c_str()) != 0)
+    throw std::runtime_error(path_ + ": cannot move into place: " + SysError(errno));
+  committed_ = true;
 }
 
 void WriteTextFile(const std::string& path, const std::string& text) {

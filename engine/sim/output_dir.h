@@ -29,14 +29,38 @@ class OutputDir {
   const std::string& dir() const { return dir_; }
   // Where to write now (the temporary folder).
   const std::string& staging() const { return tmp_; }
-  // Renames every file of the temporary folder into DIR (`last` after the others), removes the
-  // names of `known` that this run did not write, then the temporary folder. Returns the
-  // final paths, in the order written.
+  // Renames every file and folder of the temporary folder into DIR (`last` after the others;
+  // a folder replaces the one of the same name), removes the names of `known` (files or
+  // folders) that this run did not write, then the temporary folder. Returns the final paths,
+  // in the order written.
   std::vector<std::string> Commit(const std::vector<std::string>& known,
                                   const std::string& last = "metrics.json");
 
  private:
   std::string dir_, tmp_;
+  int lock_fd_ = -1;
+  bool committed_ = false;
+};
+
+// One output file (armlab ik --out, --write-targets), the same contract for a single file:
+// written to a temporary file beside it (.NAME.armlab-tmp, locked with flock, so that a second
+// command writing the same file fails at once) and renamed over NAME at Commit; a command that
+// stops half way leaves NAME as it was. A path that exists and is not a regular file
+// (/dev/full, /dev/stdout, a FIFO) is written in place: nothing is renamed over a device.
+// Checked before any work: the folder exists and takes the file (OutputError, exit 2).
+class OutputFile {
+ public:
+  explicit OutputFile(const std::string& path, const std::string& option = "--out");
+  ~OutputFile();  // removes the temporary file unless committed
+  OutputFile(const OutputFile&) = delete;
+  OutputFile& operator=(const OutputFile&) = delete;
+
+  const std::string& path() const { return path_; }
+  const std::string& staging() const { return tmp_; }  // where to write now
+  void Commit();
+
+ private:
+  std::string path_, tmp_;
   int lock_fd_ = -1;
   bool committed_ = false;
 };

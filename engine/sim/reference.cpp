@@ -6,8 +6,10 @@
 // limits) the path IK keeps to the joint limits, redundant arms use the null-space task, and the
 // reference is checked before running: joint limits, velocity limits, reachability; the error
 // says where (time, joint). Otherwise metrics.json only reports how far it leaves the limits.
+#include <atomic>
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 
 #include "control/ik.h"
 #include "control/trajectory.h"
@@ -68,7 +70,14 @@ size_t Reference::Index(double time, bool loop) const {
   return static_cast<size_t>(std::clamp(k, 0L, n - 1));
 }
 
-Reference BuildReference(const Scenario& scenario, const ArmModel& model) {
+Reference BuildReference(const Scenario& scenario, const ArmModel& model,
+                         const std::atomic<bool>* stop) {
+  const auto stopped = [stop] { return stop && stop->load(std::memory_order_relaxed); };
+  const auto interrupted = [&](double t, double of) {
+    char buf[160];
+    std::snprintf(buf, sizeof buf, "while building the reference (at t = %.3f of %.3f s)", t, of);
+    return Interrupted(buf);
+  };
   const auto start = std::chrono::steady_clock::now();
   const TrajectorySpec& tr = scenario.trajectory;
   const int n = model.dof();
@@ -94,6 +103,7 @@ Reference BuildReference(const Scenario& scenario, const ArmModel& model) {
     r.q = r.qd = r.qdd = Eigen::VectorXd::Zero(n);
     ArmData data(model);
     for (size_t k = 0; k < N; ++k) {
+      if (k % 1024 == 0 && stopped()) throw interrupted(ref.t[k], scenario.duration_s);
       path.Evaluate(ref.t[k], &r);
       ref.q[k] = r.q;
       ref.qd[k] = r.qd;
@@ -149,13 +159,21 @@ Reference BuildReference(const Scenario& scenario, const ArmModel& model) {
       if (std::isfinite(lo[j]) && std::isfinite(hi[j])) seed[j] = 0.5 * (lo[j] + hi[j]);
     }
     control::IkResult first = solver.Solve(x0.pose, seed, cold);
-    if (!first.converged() && !scenario.ik.respect_limits) {
+    if (!first.converged() && !scenario.ik.respect_limits && !stopped()) {
       cold.respect_limits = false;
       first = solver.Solve(x0.pose, seed, cold);
     }
+    if (stopped()) throw interrupted(0.0, scenario.duration_s);
     control::IkOptions warm;
     ApplyIkSpec(scenario.ik, &warm);
-    control::JointTrajectory jt = control::SampleIk(model, *path, ref.dt, first.q, warm);
+    // Ends at a stop request, or at the first sample the checks below refuse (the rest of a
+    // long path would be solved for nothing).
+    control::JointTrajectory jt =
+        control::SampleIk(model, *path, ref.dt, first.q, warm,
+                          [&](const control::IkResult& r) { return !r.converged() || stopped(); });
+    if (stopped()) {
+      throw interrupted(jt.t.empty() ? 0.0 : jt.t.back(), scenario.duration_s);
+    }
     // The samples' checks, then the samples themselves moved in (N of them: the path's last
     // sample repeated if it ended early), not copied.
     for (size_t k = 0; k < N; ++k) {

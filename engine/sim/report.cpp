@@ -1,6 +1,7 @@
 #include "engine/sim/report.h"
 
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -11,8 +12,16 @@
 namespace armlab::sim {
 
 std::string Fmt(double v) {
+  if (std::isnan(v)) return "n/a";  // a figure that was not measured, never "nan"
   char buf[32];
   std::snprintf(buf, sizeof buf, "%.3g", v);
+  return buf;
+}
+
+std::string CsvNumber(double v) {
+  if (!std::isfinite(v)) return "";
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.10g", v);
   return buf;
 }
 
@@ -65,7 +74,7 @@ std::vector<std::string> WriteRunOutputs(const Session& s, const std::string& di
       auto j = nlohmann::ordered_json::parse(text);
       j["status"] = status;
       if (!message.empty()) j["message"] = message;
-      text = j.dump(2) + "\n";
+      text = j.dump(2, ' ', false, nlohmann::ordered_json::error_handler_t::replace) + "\n";
     }
     WriteTextFile(dir + "/metrics.json", text);
     files.push_back(dir + "/metrics.json");
@@ -204,6 +213,16 @@ std::vector<std::string> WriteRunOutputs(const Session& s, const std::string& di
   return files;
 }
 
+std::string InterruptedMetricsJson(const Scenario& scenario, const std::string& message) {
+  nlohmann::ordered_json j;
+  j["scenario"] = scenario.name;
+  j["controller"] = scenario.controller.name;
+  j["status"] = "interrupted";
+  j["message"] = message;
+  j["ticks"] = 0;
+  return j.dump(2, ' ', false, nlohmann::ordered_json::error_handler_t::replace) + "\n";
+}
+
 std::string Summary(const Session& s) {
   const Metrics& m = s.metrics();
   char buf[512];
@@ -212,9 +231,12 @@ std::string Summary(const Session& s) {
                 "%.3g / %.3g m, max error %.3g m, peak torque %.3g N m, chatter %.3g N m/tick, "
                 "real-time factor %.0f (wall), %.0f (CPU)",
                 s.scenario().name.c_str(), s.controller_name().c_str(),
-                m.diverged ? "diverged" : "finished", m.sim_time_s, m.mse_m2.x(), m.mse_m2.y(),
-                m.mse_m2.z(), m.rms_m.x(), m.rms_m.y(), m.rms_m.z(), m.max_error_m,
-                m.peak_torque_max_Nm, m.chatter_Nm, m.real_time_factor, m.real_time_factor_cpu);
+                m.diverged                                ? "diverged"
+                : s.status() == Session::Status::kRunning ? "stopped"
+                                                          : "finished",
+                m.sim_time_s, m.mse_m2.x(), m.mse_m2.y(), m.mse_m2.z(), m.rms_m.x(), m.rms_m.y(),
+                m.rms_m.z(), m.max_error_m, m.peak_torque_max_Nm, m.chatter_Nm, m.real_time_factor,
+                m.real_time_factor_cpu);
   return buf;
 }
 

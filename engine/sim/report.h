@@ -21,13 +21,19 @@ std::vector<std::string> WriteRunOutputs(const Session& session, const std::stri
                                          const std::string& status = "",
                                          const std::string& message = "");
 
+// metrics.json of a run stopped by a signal before its first tick (loading, the reference's
+// IK): the scenario, the controller, "status": "interrupted", `message`, 0 ticks.
+std::string InterruptedMetricsJson(const Scenario& scenario, const std::string& message);
+
 // Every file name WriteRunOutputs may write (what a later run into the same folder replaces).
 const std::vector<std::string>& RunOutputNames();
 
 // A one-line summary: "mse x/y/z = ... m^2, rms ... m, peak torque ..., RTF ...".
 std::string Summary(const Session& session);
 
-// Short "%.3g" formatting for tables.
+// Short "%.3g" formatting for tables; "n/a" for NaN (a figure that was not measured).
 std::string Fmt(double v);
+// A CSV cell: "%.10g", or empty for NaN and infinities (no "nan" in a shipped table).
+std::string CsvNumber(double v);
 
 }  // namespace armlab::sim

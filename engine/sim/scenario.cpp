@@ -1,6 +1,7 @@
 #include "engine/sim/scenario.h"
 
 #include <cmath>
+#include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -20,6 +21,43 @@ namespace fs = std::filesystem;
 std::string Cut(const std::string& s, size_t max = 120) {
   if (s.size() <= max) return s;
   return s.substr(0, max) + "... (" + std::to_string(s.size()) + " characters)";
+}
+
+// The offset of the first byte of `s` that is not part of well-formed UTF-8 (overlong forms,
+// surrogates and code points past U+10FFFF included), npos when it is all UTF-8. Names and
+// descriptions go into metrics.json, whose writer takes only UTF-8.
+size_t BadUtf8(const std::string& s) {
+  const auto* b = reinterpret_cast<const unsigned char*>(s.data());
+  const size_t n = s.size();
+  for (size_t i = 0; i < n;) {
+    const unsigned c = b[i];
+    size_t len = c < 0x80           ? 1
+                 : (c >> 5) == 0x6  ? 2
+                 : (c >> 4) == 0xE  ? 3
+                 : (c >> 3) == 0x1E ? 4
+                                    : 0;
+    if (len == 0 || i + len > n) return i;
+    unsigned cp = len == 1 ? c : len == 2 ? c & 0x1F : len == 3 ? c & 0x0F : c & 0x07;
+    for (size_t k = 1; k < len; ++k) {
+      if ((b[i + k] & 0xC0) != 0x80) return i;
+      cp = (cp << 6) | (b[i + k] & 0x3F);
+    }
+    const unsigned min = len == 1 ? 0 : len == 2 ? 0x80 : len == 3 ? 0x800 : 0x10000;
+    if (cp < min || cp > 0x10FFFF || (cp >= 0xD800 && cp <= 0xDFFF)) return i;
+    i += len;
+  }
+  return std::string::npos;
+}
+
+// `s` with every byte that is not UTF-8 replaced by U+FFFD (a name taken from a file name).
+std::string ToUtf8(const std::string& s) {
+  std::string out;
+  std::string rest = s;
+  for (size_t bad; (bad = BadUtf8(rest)) != std::string::npos;) {
+    out += rest.substr(0, bad) + "\xEF\xBF\xBD";
+    rest = rest.substr(bad + 1);
+  }
+  return out + rest;
 }
 
 // Tracks the field path while nlohmann parses, to reject duplicate keys (the last one would
@@ -424,9 +462,20 @@ Scenario ParseScenario(const std::string& json_text, const std::string& file,
              {"name", "description", "urdf", "base", "tip", "gravity", "duration_s", "trajectory",
               "rates", "disturbances", "model_uncertainty", "initial_offset_rad", "controller",
               "ik", "divergence", "expect"});
-  s.name = fs::path(file).stem().string();
-  if (doc.contains("name")) s.name = top.String(doc["name"], "name");
-  if (doc.contains("description")) s.description = top.String(doc["description"], "description");
+  // Names and descriptions are checked here, before any work: metrics.json carries them.
+  s.name = ToUtf8(fs::path(file).stem().string());  // a file name's bytes, made readable
+  for (const char* field : {"name", "description"}) {
+    if (!doc.contains(field)) continue;
+    const std::string text = top.String(doc[field], field);
+    const size_t bad = BadUtf8(text);
+    if (bad != std::string::npos) {
+      char why[96];
+      std::snprintf(why, sizeof why, "not UTF-8 text (byte 0x%02X at offset %zu)",
+                    static_cast<unsigned char>(text[bad]), bad);
+      top.Fail(field, why);
+    }
+    (std::string(field) == "name" ? s.name : s.description) = text;
+  }
   s.urdf = DefaultUrdf();
   if (doc.contains("urdf")) {
     fs::path u = top.String(doc["urdf"], "urdf");

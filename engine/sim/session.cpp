@@ -261,9 +261,10 @@ const char* ToString(ParamStatus status) {
   return "rejected";
 }
 
-std::shared_ptr<const Reference> BuildSharedReference(const Scenario& scenario) {
+std::shared_ptr<const Reference> BuildSharedReference(const Scenario& scenario,
+                                                      const std::atomic<bool>* stop) {
   const ArmModel model = LoadScenarioModel(scenario);
-  return std::make_shared<const Reference>(BuildReference(scenario, model));
+  return std::make_shared<const Reference>(BuildReference(scenario, model, stop));
 }
 
 Session::Session(const Scenario& scenario, const SessionOptions& options)
@@ -286,7 +287,8 @@ Session::Session(const Scenario& scenario, std::shared_ptr<const Reference> refe
     }
     reference_ = std::move(reference);
   } else {
-    reference_ = std::make_shared<const Reference>(BuildReference(scenario_, *true_model_));
+    reference_ =
+        std::make_shared<const Reference>(BuildReference(scenario_, *true_model_, options.stop));
   }
   if (reference_->size() == 0)
     throw ScenarioError(scenario_.path + ": duration_s shorter than one tick");
@@ -1124,7 +1126,9 @@ std::string MetricsJson(const Session& s) {
     add(s.metrics(), s.learning());
   }
   for (const auto& [name, unit] : Metrics::Units()) j["units"][name] = unit;
-  return j.dump(2) + "\n";
+  // A name or path that is not UTF-8 (a file name's bytes) is written with U+FFFD, never an
+  // exception that would lose the run at its last step.
+  return j.dump(2, ' ', false, nlohmann::ordered_json::error_handler_t::replace) + "\n";
 }
 
 std::vector<std::string> CheckExpectations(const Scenario& scenario, const Metrics& metrics) {

@@ -15,6 +15,7 @@
 #include <cstdint>
 #include <cstdio>
 #include <memory>
+#include <stdexcept>
 #include <string>
 #include <utility>
 #include <vector>
@@ -45,10 +46,20 @@ struct Reference {
   // Index of the tick at time t (clamped; wraps when the trajectory loops).
   size_t Index(double time, bool loop) const;
 };
-Reference BuildReference(const Scenario& scenario, const ArmModel& model);
+// The build stopped because *stop became true (a signal): not bad input, not a result; the
+// command writes what exists, marked interrupted. what(): where the build was.
+class Interrupted : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+// *stop (when given) is checked at every IK sample: Interrupted within one sample of it. A
+// path the IK cannot follow stops at its first unreachable sample (the error names it).
+Reference BuildReference(const Scenario& scenario, const ArmModel& model,
+                         const std::atomic<bool>* stop = nullptr);
 // The reference a Session of this scenario builds (its URDF and gravity), to share between
 // sessions that differ only in controller, gains, disturbances or model uncertainty.
-std::shared_ptr<const Reference> BuildSharedReference(const Scenario& scenario);
+std::shared_ptr<const Reference> BuildSharedReference(const Scenario& scenario,
+                                                      const std::atomic<bool>* stop = nullptr);
 // A reference on disk (engine/sim/reference_file.cpp), for runs in separate processes that
 // share a trajectory (armlab sweep's points; `armlab run --reference`). ReferenceKey: every
 // input BuildReference reads (the URDF's path and a digest of its contents, base, tip,
@@ -138,6 +149,8 @@ class Log {
 struct SessionOptions {
   size_t log_capacity = 0;  // rows; 0 = one per tick of the scenario's duration
   bool log_ring = false;    // overwrite the oldest rows when full (long GUI sessions)
+  // Checked while the constructor builds the reference: Interrupted when it becomes true.
+  const std::atomic<bool>* stop = nullptr;
 };
 
 // The settings of the disturbance state one GUI widget edits (Session::SetDisturbance). The

@@ -269,15 +269,16 @@ std::vector<GainRange> ControllerGains(const ArmModel& model, const Scenario& sc
   control::DescribeParams(&params);
   std::vector<GainRange> out;
   for (const auto& p : params) {
-    out.push_back({p.name, *p.value, p.min, p.max, p.log_scale, p.help, p.kind});
+    out.push_back({p.name, *p.value, p.min, p.max, p.log_scale, p.help, p.kind, p.choices});
   }
   return out;
 }
 
-// Applies the scenario's gain overrides to `gains`; ScenarioError on an unknown name or a
-// value out of range.
+// Applies the scenario's gain overrides to `gains`, the numbers and the texts (a bool's
+// true/false, an enum's name: read by the gain's kind, as the session reads them);
+// ScenarioError on an unknown name or a value that does not fit the gain's kind or range.
 void ApplyGains(const Scenario& scenario, std::vector<GainRange>* gains) {
-  for (const auto& [name, value] : scenario.controller.gains) {
+  auto apply = [&](const std::string& name, const double* number, const std::string* text) {
     auto it = std::find_if(gains->begin(), gains->end(),
                            [&](const GainRange& g) { return g.name == name; });
     if (it == gains->end()) {
@@ -287,18 +288,21 @@ void ApplyGains(const Scenario& scenario, std::vector<GainRange>* gains) {
                           scenario.controller.name + " has no such gain (its gains: " + list + ")");
     }
     control::ParamInfo info;
-    double v = value;
+    double v = number ? *number : 0.0;
     info.name = it->name;
     info.value = &v;
     info.min = it->min;
     info.max = it->max;
     info.kind = it->kind;
+    info.choices = it->choices;
     std::string why;
-    if (!control::CheckParamValue(info, value, &why)) {
-      throw ScenarioError(scenario.path + ": field 'controller.gains." + name + "': " + why);
-    }
-    it->value = value;
-  }
+    const bool ok = number ? control::CheckParamValue(info, *number, &why)
+                           : control::ParseParamValue(info, *text, &v, &why);
+    if (!ok) throw ScenarioError(scenario.path + ": field 'controller.gains." + name + "': " + why);
+    it->value = v;
+  };
+  for (const auto& [name, value] : scenario.controller.gains) apply(name, &value, nullptr);
+  for (const auto& [name, text] : scenario.controller.gain_texts) apply(name, nullptr, &text);
 }
 
 }  // namespace
@@ -332,7 +336,12 @@ void ValidatePoints(const StudySpec& spec, const std::vector<StudyPoint>& points
       std::vector<GainRange> gains = it->second;
       ApplyGains(s, &gains);
     } catch (const ModelError& e) {
-      throw ScenarioError("study point " + std::to_string(p.index) + " (" + p.dir +
+      // The point's own values (which --param value or draw is the bad one).
+      const std::vector<std::string> names = StudyColumns(spec);
+      std::string values;
+      for (size_t i = 0; i < names.size() && i < p.values.size(); ++i)
+        values += ", " + names[i] + "=" + p.values[i];
+      throw ScenarioError("study point " + std::to_string(p.index) + " (" + p.dir + values +
                           "): " + e.what());
     }
   }
@@ -391,6 +400,12 @@ std::vector<std::string> GainSetOverrides(const GainSet& g) {
 
 PointResult ReadPointResult(const std::string& path) {
   PointResult r;
+  std::error_code ec;
+  if (fs::is_directory(path, ec)) {  // reading it would throw basic_filebuf's own message
+    r.state = PointResult::State::kMalformed;
+    r.error = "is a folder, not a file";
+    return r;
+  }
   std::ifstream in(path);
   if (!in) return r;
   json j;

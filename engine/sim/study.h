@@ -90,6 +90,7 @@ struct GainRange {
   bool log_scale = false;
   std::string help;
   control::ParamKind kind = control::ParamKind::kReal;
+  std::vector<std::string> choices = {};  // kEnum: the names of its values
 };
 // The controller of the scenario with its gain overrides applied; throws ScenarioError on an
 // unknown or out-of-range gain (naming the scenario and the field).

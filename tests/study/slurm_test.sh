@@ -3,7 +3,9 @@
 # slurm.conf and munge key in a temporary folder; munged, slurmctld and slurmd as root), a
 # 20-point study submitted with `armlab sweep --backend slurm --wait` as a job array, and its
 # merged points.csv compared byte for byte with the local backend's. The daemons are stopped
-# at the end. Exit 77 (ctest: skipped) only when the daemons cannot start here.
+# at the end. No cgroup is needed (proctrack/linuxproc, task/none, and a cgroup.conf that keeps
+# slurmd from looking for a cgroup filesystem), so it runs in containers and chroots too.
+# Exit 77 (ctest: skipped) only when a daemon cannot start here, with the daemon's own reason.
 # Usage: slurm_test.sh ARMLAB_EXE SOURCE_DIR
 set -uo pipefail
 ARMLAB=$1
@@ -39,6 +41,8 @@ cleanup() {
 }
 trap cleanup EXIT
 show_logs() { for f in "$T"/log/*.log; do echo "--- $f"; tail -n 15 "$f"; done; }
+# The daemon's last error line, for the skip message ("slurmd cannot start: <why>").
+why() { grep -h -i "error\|fatal" "$T/log/$1.log" 2>/dev/null | tail -n 1 | sed 's/^\[[^]]*\] //'; }
 
 # Two free TCP ports (a connection that succeeds means the port is taken).
 free_port() {
@@ -57,7 +61,7 @@ head -c 1024 /dev/urandom >"$T/munge.key"
 chmod 400 "$T/munge.key"
 "$MUNGED" -f --key-file="$T/munge.key" --socket="$T/munge.socket" --log-file="$T/log/munged.log" \
   --pid-file="$T/munged.pid" --seed-file="$T/munged.seed" ||
-  { show_logs; skip "munged cannot start"; }
+  { show_logs; skip "munged cannot start here: $(why munged)"; }
 
 NODE=$(hostname -s)
 cat >"$T/slurm.conf" <<CONF
@@ -91,9 +95,22 @@ MinJobAge=60
 NodeName=$NODE NodeAddr=127.0.0.1 CPUs=$(nproc) State=UNKNOWN
 PartitionName=armlab Nodes=ALL Default=YES MaxTime=INFINITE State=UP
 CONF
+# slurmd initialises its cgroup plugin even with proctrack/linuxproc and task/none: without a
+# cgroup filesystem (a container, a chroot) 22.05's autodetect fails ("can't stat
+# /sys/fs/cgroup/systemd/"). From 23.02 on, CgroupPlugin=disabled turns it off; before that,
+# cgroup/v1 on an empty folder of our own satisfies its start-up checks, and nothing uses it.
+SLURM_VERSION=$("$SLURMD" -V 2>/dev/null | awk '{print $2}')
+if [ "$(printf '%s\n' "$SLURM_VERSION" 23.02 | sort -V | head -n 1)" = 23.02 ]; then
+  echo "CgroupPlugin=disabled" >"$T/cgroup.conf"
+else
+  mkdir -p "$T/cgroup/systemd"
+  printf 'CgroupPlugin=cgroup/v1\nCgroupMountpoint=%s\nCgroupAutomount=no\n' "$T/cgroup" \
+    >"$T/cgroup.conf"
+fi
 export SLURM_CONF=$T/slurm.conf
-"$SLURMCTLD" -f "$SLURM_CONF" -i || { show_logs; skip "slurmctld cannot start"; }
-"$SLURMD" -f "$SLURM_CONF" -N "$NODE" || { show_logs; skip "slurmd cannot start"; }
+"$SLURMCTLD" -f "$SLURM_CONF" -i ||
+  { show_logs; skip "slurmctld cannot start here: $(why slurmctld)"; }
+"$SLURMD" -f "$SLURM_CONF" -N "$NODE" || { show_logs; skip "slurmd cannot start here: $(why slurmd)"; }
 up=0
 for _ in $(seq 60); do
   if sinfo -h -N -o "%T" 2>/dev/null | grep -Eq "^(idle|mixed|allocated)"; then up=1; break; fi
