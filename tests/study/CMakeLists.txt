@@ -2,7 +2,7 @@
 # gain-set files, through the real command line (label `headless`); the Slurm backend on a
 # single-node cluster started by the test itself (label `slurm`, tests/study/slurm_test.sh).
 if(TARGET armlab_sim)
-  add_executable(armlab_study_tests study_cli_test.cpp)
+  add_executable(armlab_study_tests study_cli_test.cpp study_contract_test.cpp)
   target_link_libraries(armlab_study_tests PRIVATE armlab_sim nlohmann_json::nlohmann_json
                                            GTest::gtest_main)
   target_compile_definitions(armlab_study_tests PRIVATE ARMLAB_EXE="$<TARGET_FILE:armlab>"
