@@ -474,7 +474,7 @@ int Sweep(const SweepOptions& o) {
     jobs << line << "\n";
   }
   WriteText(s.dir + "/jobs.txt", jobs.str());
-  WriteText(def, s.ToJson().dump(2) + "\n");
+  WriteText(def, s.ToJson().dump(2, ' ', false, json::error_handler_t::replace) + "\n");
 
   if (o.dry_run) {
     std::cout << "sweep: " << n << " points; wrote " << s.dir

@@ -386,7 +386,8 @@ void WriteGainSetFile(const std::string& path, const GainSet& g, const json& ext
   const std::string tmp = path + ".tmp";
   {
     std::ofstream f(tmp);
-    f << j.dump(2) << "\n";
+    // A path that is not UTF-8 (the scenario's, in "tuned") with U+FFFD, never an exception.
+    f << j.dump(2, ' ', false, nlohmann::ordered_json::error_handler_t::replace) << "\n";
     if (!f) throw std::runtime_error("cannot write " + tmp);
   }
   fs::rename(tmp, path);
