@@ -1,15 +1,15 @@
 // `armlab compare`: several controllers on one scenario in the same run; a Table-4-style
 // table (markdown and CSV) and overlaid Cartesian error plots (the paper's Figs. 21-22).
-// The outputs land atomically in a locked folder (engine/sim/output_dir.h); SIGINT / SIGTERM
+// The outputs land atomically in a locked folder (app/lab/output_dir.h); SIGINT / SIGTERM
 // stop the run under way and write what exists, its title and rows marked interrupted (exit 1).
 #include <iostream>
 #include <memory>
 #include <sstream>
 
 #include "app/command.h"
+#include "app/lab/compare.h"
+#include "app/lab/output_dir.h"
 #include "app/stop_signal.h"
-#include "engine/sim/compare.h"
-#include "engine/sim/output_dir.h"
 
 namespace armlab::app {
 namespace {
@@ -33,7 +33,7 @@ int Compare(CompareOptions o) {
     throw InputError("--controllers: empty list (leave the option out for every controller)");
   }
   // Everything checked, then the folder locked, then the work (the output contract of
-  // engine/sim/output_dir.h: files land at the end, an earlier compare's folders replaced).
+  // app/lab/output_dir.h: files land at the end, an earlier compare's folders replaced).
   sim::PreparedCompare prepared = sim::PrepareCompare(o.scenario, o.sets, items);
   const sim::Scenario scenario = sim::LoadScenario(o.scenario, o.sets);
   sim::OutputDir out(o.out);

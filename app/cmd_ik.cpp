@@ -15,12 +15,12 @@
 #include <vector>
 
 #include "app/command.h"
+#include "app/lab/output_dir.h"
 #include "app/stop_signal.h"
 #include "control/ik.h"
 #include "engine/model/dynamics.h"
 #include "engine/model/model.h"
 #include "engine/model/pose_csv.h"
-#include "engine/sim/output_dir.h"
 
 namespace armlab::app {
 namespace {

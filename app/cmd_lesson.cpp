@@ -1,7 +1,7 @@
-// `armlab lesson NAME --out DIR`: one guided experiment (engine/sim/lessons.h) headless: its A/B
+// `armlab lesson NAME --out DIR`: one guided experiment (app/lab/lessons.h) headless: its A/B
 // pair run back to back, both runs as `armlab run` writes them, a comparison table and overlay
 // SVGs. `armlab lesson --list` names them. Exit 0 (a diverging arm is a lesson's result).
-// The files land atomically in a locked folder (engine/sim/output_dir.h); SIGINT / SIGTERM
+// The files land atomically in a locked folder (app/lab/output_dir.h); SIGINT / SIGTERM
 // write the runs that exist, marked interrupted (exit 1).
 #include <cmath>
 #include <cstdio>
@@ -10,10 +10,10 @@
 #include <memory>
 
 #include "app/command.h"
+#include "app/lab/lessons.h"
+#include "app/lab/output_dir.h"
+#include "app/lab/report.h"
 #include "app/stop_signal.h"
-#include "engine/sim/lessons.h"
-#include "engine/sim/output_dir.h"
-#include "engine/sim/report.h"
 
 namespace armlab::app {
 namespace {
@@ -44,7 +44,7 @@ int Lesson(const LessonOptions& o) {
   if (o.out.empty()) throw InputError("lesson: --out DIR is required");
   const std::string scenario = o.scenario.empty() ? AssetPath(lesson->scenario) : o.scenario;
   // Both arms' scenarios checked, then the folder locked, then the work; the files land at
-  // the end (engine/sim/output_dir.h), an earlier lesson's files in the folder replaced.
+  // the end (app/lab/output_dir.h), an earlier lesson's files in the folder replaced.
   sim::LessonScenario(*lesson, scenario, false, o.sets);
   sim::LessonScenario(*lesson, scenario, true, o.sets);
   sim::OutputDir out(o.out);

@@ -1,7 +1,7 @@
 // `armlab sim`: runs the Bullet plant alone (no controller): a free fall, a torque profile, with
 // friction, joint disturbances and a tip force, and writes DIR/sim.csv (first column `time`, SI
 // units in the column names) plus DIR/sim.json (the settings of the run, and its "status":
-// finished, diverged or interrupted). The files land atomically (engine/sim/output_dir.h);
+// finished, diverged or interrupted). The files land atomically (app/lab/output_dir.h);
 // SIGINT / SIGTERM stop the run between two steps and write what exists (exit 1).
 //
 // Profiles (--torque-profile, --tau-d), summed with '+':
@@ -21,12 +21,12 @@
 #include <vector>
 
 #include "app/command.h"
+#include "app/lab/output_dir.h"
 #include "app/stop_signal.h"
 #include "engine/model/dynamics.h"
 #include "engine/model/model.h"
 #include "engine/model/r7_mapping.h"
 #include "engine/plant/bullet_plant.h"
-#include "engine/sim/output_dir.h"
 
 namespace armlab::app {
 namespace {

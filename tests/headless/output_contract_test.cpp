@@ -16,7 +16,7 @@
 #include <string>
 #include <vector>
 
-#include "cli_util.h"
+#include "tests/common/cli_util.h"
 
 namespace {
 

@@ -9,7 +9,7 @@
 #include <nlohmann/json.hpp>
 #include <string>
 
-#include "tests/headless/cli_util.h"
+#include "tests/common/cli_util.h"
 
 namespace {
 
