@@ -1,5 +1,6 @@
 #include "app/lab/scenario.h"
 
+#include <cerrno>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -10,6 +11,8 @@
 #include <sstream>
 
 #include "app/lab/metrics.h"
+#include "app/lab/strict_json.h"
+#include "engine/model/input_file.h"
 #include "engine/model/r7_mapping.h"
 
 namespace armlab::sim {
@@ -126,6 +129,11 @@ class PathTracker {
 // Parses JSON text; errors (syntax, numbers beyond double such as 1e309, duplicate keys) are
 // ScenarioError naming `what` (the file or the --set item) and the field.
 json ParseJson(const std::string& text, const std::string& what) {
+  // nlohmann's parser stops at a NUL as at the end: what follows would be ignored.
+  if (const auto nul = text.find('\0'); nul != std::string::npos) {
+    throw ScenarioError(what + ": not valid JSON: a NUL byte at offset " + std::to_string(nul) +
+                        " (JSON text has none)");
+  }
   PathTracker tracker;
   std::string duplicate;
   json doc;
@@ -146,6 +154,14 @@ json ParseJson(const std::string& text, const std::string& what) {
   }
   return doc;
 }
+
+}  // namespace
+
+nlohmann::json ParseStrictJson(const std::string& text, const std::string& what) {
+  return ParseJson(text, what);
+}
+
+namespace {
 
 // Walks the JSON with the field path of every value, so that each error names file and field.
 class Reader {
@@ -268,11 +284,20 @@ void ApplyOverride(json& doc, const std::string& file, const std::string& item) 
   if (json::accept(text)) {
     value = ParseJson(text, file + ": --set '" + Cut(item) + "'");
   } else {
+    // Text strtod reads whole but JSON does not ("1.", "01", ".5", "+1", "0x10", "nan",
+    // "1e309"): a number meant, said how to write it.
     char* end = nullptr;
-    std::strtod(text.c_str(), &end);
-    if (!text.empty() && end && *end == '\0') {
-      throw ScenarioError(file + ": --set '" + Cut(item) + "': field '" + Cut(key) +
-                          "': number out of the range of a double");
+    errno = 0;
+    const double v = std::strtod(text.c_str(), &end);
+    if (!text.empty() && end == text.c_str() + text.size()) {
+      const std::string where = file + ": --set '" + Cut(item) + "': field '" + Cut(key) + "': ";
+      if (std::isinf(v) && errno == ERANGE)
+        throw ScenarioError(where + "number out of the range of a double");
+      if (!std::isfinite(v)) throw ScenarioError(where + "not a finite number");
+      char exact[40];
+      std::snprintf(exact, sizeof exact, "%.17g", v);
+      throw ScenarioError(where + "'" + Cut(text) + "' is not a JSON number (JSON has no '+', " +
+                          "leading zeros, '.5', '1.' or hex); write " + exact);
     }
     value = text;
   }
@@ -437,18 +462,12 @@ ArmModel LoadScenarioModel(const Scenario& scenario) {
   return model;
 }
 
-Scenario ParseScenario(const std::string& json_text, const std::string& file,
-                       const std::string& base_dir, const std::vector<std::string>& overrides) {
-  json doc = ParseJson(json_text, Cut(file, 300));
-  for (const auto& item : overrides) ApplyOverride(doc, file, item);
+namespace {
 
-  Scenario s;
-  s.path = file;
-  Reader top(file, 0);
-  top.Object(doc, "",
-             {"name", "description", "urdf", "base", "tip", "gravity", "duration_s", "trajectory",
-              "rates", "disturbances", "model_uncertainty", "initial_offset_rad", "controller",
-              "ik", "divergence", "expect"});
+// name, description, urdf (checked to exist), base, tip; returns the arm's dof, which decides
+// the size of the per-joint fields.
+int ReadArm(const Reader& top, const json& doc, const std::string& file,
+            const std::string& base_dir, Scenario& s) {
   // Names and descriptions are checked here, before any work: metrics.json carries them.
   s.name = ToUtf8(fs::path(file).stem().string());  // a file name's bytes, made readable
   for (const char* field : {"name", "description"}) {
@@ -490,14 +509,11 @@ Scenario ParseScenario(const std::string& json_text, const std::string& file,
                                           : "urdf";
     top.Fail(field, e.what());
   }
-  Reader rd(file, dof);
-  s.ik.respect_limits = fs::path(s.urdf) != fs::path(DefaultUrdf()).lexically_normal();
+  return dof;
+}
 
-  if (doc.contains("gravity"))
-    s.gravity = rd.String(doc["gravity"], "gravity", {"urdf", "derived", "-z0"});
-  if (doc.contains("duration_s"))
-    s.duration_s = rd.Number(doc["duration_s"], "duration_s", 0.0, 3600.0, true);
-  if (doc.contains("trajectory")) ReadTrajectory(rd, doc["trajectory"], s.trajectory);
+// rates, then the check that duration_s holds at least one control period.
+void ReadRates(const Reader& rd, const json& doc, Scenario& s) {
   if (doc.contains("rates")) {
     const json& r = doc["rates"];
     rd.Object(r, "rates", {"control_hz", "substeps", "integrator"});
@@ -515,17 +531,9 @@ Scenario ParseScenario(const std::string& json_text, const std::string& file,
        << 1.0 / s.rates.control_hz << " s at rates.control_hz = " << s.rates.control_hz << ")";
     rd.Fail("duration_s", os.str());
   }
-  Disturbances& d = s.disturbances;
-  d.coulomb_Nm = d.viscous_Nms = d.tau_amp_Nm = d.tau_phase_rad = Eigen::VectorXd::Zero(dof);
-  d.tau_freq_rad_s = Eigen::VectorXd::Ones(dof);
-  if (doc.contains("disturbances")) ReadDisturbances(rd, doc["disturbances"], d);
-  if (doc.contains("model_uncertainty")) {
-    s.model_uncertainty = rd.Number(doc["model_uncertainty"], "model_uncertainty", -0.9, 10.0);
-  }
-  s.initial_offset_rad = Eigen::VectorXd::Zero(dof);
-  if (doc.contains("initial_offset_rad")) {
-    s.initial_offset_rad = rd.PerJoint(doc["initial_offset_rad"], "initial_offset_rad", -10, 10);
-  }
+}
+
+void ReadController(const Reader& rd, const json& doc, Scenario& s) {
   if (doc.contains("controller")) {
     const json& c = doc["controller"];
     rd.Object(c, "controller", {"name", "gain_set", "gains"});
@@ -547,6 +555,9 @@ Scenario ParseScenario(const std::string& json_text, const std::string& file,
       }
     }
   }
+}
+
+void ReadIk(const Reader& rd, const json& doc, Scenario& s) {
   if (doc.contains("ik")) {
     const json& c = doc["ik"];
     rd.Object(c, "ik", {"respect_limits", "null_space", "null_space_weight", "rest_q_rad"});
@@ -559,6 +570,9 @@ Scenario ParseScenario(const std::string& json_text, const std::string& file,
     if (c.contains("rest_q_rad"))
       s.ik.rest_q_rad = rd.PerJoint(c["rest_q_rad"], "ik.rest_q_rad", -100, 100);
   }
+}
+
+void ReadDivergence(const Reader& rd, const json& doc, Scenario& s) {
   if (doc.contains("divergence")) {
     const json& c = doc["divergence"];
     rd.Object(c, "divergence", {"max_torque_Nm", "max_speed_rad_s"});
@@ -568,6 +582,10 @@ Scenario ParseScenario(const std::string& json_text, const std::string& file,
       s.max_speed_rad_s =
           rd.Number(c["max_speed_rad_s"], "divergence.max_speed_rad_s", 0, 1e12, true);
   }
+}
+
+// expect: <metric>_max / <metric>_min bounds on the metrics.
+void ReadExpect(const Reader& rd, const json& doc, Scenario& s) {
   if (doc.contains("expect")) {
     const json& e = doc["expect"];
     if (!e.is_object()) rd.Fail("expect", "expected an object such as {\"mse_x_max\": 5e-5}");
@@ -591,19 +609,57 @@ Scenario ParseScenario(const std::string& json_text, const std::string& file,
       s.expect.push_back(x);
     }
   }
+}
+
+}  // namespace
+
+Scenario ParseScenario(const std::string& json_text, const std::string& file,
+                       const std::string& base_dir, const std::vector<std::string>& overrides) {
+  json doc = ParseJson(json_text, Cut(file, 300));
+  for (const auto& item : overrides) ApplyOverride(doc, file, item);
+
+  Scenario s;
+  s.path = file;
+  Reader top(file, 0);
+  top.Object(doc, "",
+             {"name", "description", "urdf", "base", "tip", "gravity", "duration_s", "trajectory",
+              "rates", "disturbances", "model_uncertainty", "initial_offset_rad", "controller",
+              "ik", "divergence", "expect", "max_work"});
+  const int dof = ReadArm(top, doc, file, base_dir, s);
+  if (dof > kMaxSessionJoints) CheckWorkBound(s, dof);  // before the per-joint fields
+  Reader rd(file, dof);
+  if (doc.contains("max_work")) s.max_work = rd.Number(doc["max_work"], "max_work", 1.0, 1e15);
+  s.ik.respect_limits = fs::path(s.urdf) != fs::path(DefaultUrdf()).lexically_normal();
+
+  if (doc.contains("gravity"))
+    s.gravity = rd.String(doc["gravity"], "gravity", {"urdf", "derived", "-z0"});
+  if (doc.contains("duration_s"))
+    s.duration_s = rd.Number(doc["duration_s"], "duration_s", 0.0, 3600.0, true);
+  if (doc.contains("trajectory")) ReadTrajectory(rd, doc["trajectory"], s.trajectory);
+  ReadRates(rd, doc, s);
+  Disturbances& d = s.disturbances;
+  d.coulomb_Nm = d.viscous_Nms = d.tau_amp_Nm = d.tau_phase_rad = Eigen::VectorXd::Zero(dof);
+  d.tau_freq_rad_s = Eigen::VectorXd::Ones(dof);
+  if (doc.contains("disturbances")) ReadDisturbances(rd, doc["disturbances"], d);
+  if (doc.contains("model_uncertainty")) {
+    s.model_uncertainty = rd.Number(doc["model_uncertainty"], "model_uncertainty", -0.9, 10.0);
+  }
+  s.initial_offset_rad = Eigen::VectorXd::Zero(dof);
+  if (doc.contains("initial_offset_rad")) {
+    s.initial_offset_rad = rd.PerJoint(doc["initial_offset_rad"], "initial_offset_rad", -10, 10);
+  }
+  ReadController(rd, doc, s);
+  ReadIk(rd, doc, s);
+  ReadDivergence(rd, doc, s);
+  ReadExpect(rd, doc, s);
+  CheckWorkBound(s, dof);
   return s;
 }
 
 Scenario LoadScenario(const std::string& path, const std::vector<std::string>& overrides) {
-  std::ifstream in(path);
-  std::error_code ec;
-  if (fs::is_directory(path, ec))
-    throw ScenarioError(Cut(path, 300) + ": is a directory, not a scenario file");
-  if (!in) throw ScenarioError(Cut(path, 300) + ": cannot open the scenario file");
-  std::stringstream text;
-  text << in.rdbuf();
+  const std::string text = ReadInputFile(path, kScenarioFile);
   const std::string dir = fs::absolute(fs::path(path)).parent_path().string();
-  return ParseScenario(text.str(), path, dir, overrides);
+  return ParseScenario(text, path, dir, overrides);
 }
 
 }  // namespace armlab::sim

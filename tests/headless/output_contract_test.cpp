@@ -226,7 +226,8 @@ TEST(OutputContract, SignalsWriteWhatExistsForCompareLessonIkAndSim) {
     EXPECT_NE(readme.find("B, observer off: not run"), std::string::npos) << readme;
   }
   {  // ik: whole rows, then the marker line
-    const Result r = Interrupt("ik --random 100000 --out " + dir + "/q.csv", "TERM", 2.0);
+    const Result r =
+        Interrupt("ik --random 100000 --max-work 1e12 --out " + dir + "/q.csv", "TERM", 2.0);
     EXPECT_TRUE(Has(r, "rc=1 ")) << r.output;
     const std::string q = Read(dir + "/q.csv");
     const auto marker = q.rfind("# interrupted by SIGTERM after ");
