@@ -18,6 +18,7 @@ armlab_warnings(armlab_cli)
 
 add_executable(armlab
   main.cpp
+  stop_signal.cpp
   study_runner.cpp
   cmd_compare.cpp
   cmd_emu.cpp

@@ -58,7 +58,9 @@ std::string MetricsJson(const Session& s) {
                             {"deviation", "|| e_p - mean e_p over baseline_s before the event ||"}};
   }
   for (const auto& [name, unit] : Metrics::Units()) j["units"][name] = unit;
-  return j.dump(2) + "\n";
+  // A name or path that is not UTF-8 (a file name's bytes) is written with U+FFFD, never an
+  // exception that would lose the run at its last step.
+  return j.dump(2, ' ', false, nlohmann::ordered_json::error_handler_t::replace) + "\n";
 }
 
 }  // namespace armlab::sim

@@ -6,8 +6,10 @@
 // limits) the path IK keeps to the joint limits, redundant arms use the null-space task, and the
 // reference is checked before running: joint limits, velocity limits, reachability; the error
 // says where (time, joint). Otherwise metrics.json only reports how far it leaves the limits.
+#include <atomic>
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 
 #include "app/lab/session.h"
 #include "control/ik.h"
@@ -58,8 +60,19 @@ void CheckFeasible(const Scenario& scenario, const ArmModel& model, const Refere
   }
 }
 
+// A stop request (a signal) seen while building: Interrupted, saying where.
+bool Stopped(const std::atomic<bool>* stop) {
+  return stop && stop->load(std::memory_order_relaxed);
+}
+Interrupted InterruptedAt(double t, double of) {
+  char buf[160];
+  std::snprintf(buf, sizeof buf, "while building the reference (at t = %.3f of %.3f s)", t, of);
+  return Interrupted(buf);
+}
+
 // Joint waypoints: q_d, qd_d, qdd_d from the path, the tip pose by FK.
-void SampleJointPath(const TrajectorySpec& tr, const ArmModel& model, Reference* ref) {
+void SampleJointPath(const TrajectorySpec& tr, const ArmModel& model, Reference* ref,
+                     const std::atomic<bool>* stop) {
   const int n = model.dof();
   const size_t N = ref->t.size();
   std::vector<Eigen::VectorXd> wp;
@@ -75,6 +88,7 @@ void SampleJointPath(const TrajectorySpec& tr, const ArmModel& model, Reference*
   r.q = r.qd = r.qdd = Eigen::VectorXd::Zero(n);
   ArmData data(model);
   for (size_t k = 0; k < N; ++k) {
+    if (k % 1024 == 0 && Stopped(stop)) throw InterruptedAt(ref->t[k], ref->dt * N);
     path.Evaluate(ref->t[k], &r);
     ref->q[k] = r.q;
     ref->qd[k] = r.qd;
@@ -117,7 +131,8 @@ std::unique_ptr<control::CartesianPath> MakeCartesianPath(const TrajectorySpec& 
 
 // The first pose of the path, solved cold.
 control::IkResult SolveFirstPose(const Scenario& scenario, const ArmModel& model,
-                                 const control::CartesianPath& path) {
+                                 const control::CartesianPath& path,
+                                 const std::atomic<bool>* stop) {
   const int n = model.dof();
   // Cold start: q = 0 is singular on this arm; DLS with seeded random restarts.
   control::IkOptions cold;
@@ -138,10 +153,11 @@ control::IkResult SolveFirstPose(const Scenario& scenario, const ArmModel& model
     if (std::isfinite(lo[j]) && std::isfinite(hi[j])) seed[j] = 0.5 * (lo[j] + hi[j]);
   }
   control::IkResult first = solver.Solve(x0.pose, seed, cold);
-  if (!first.converged() && !scenario.ik.respect_limits) {
+  if (!first.converged() && !scenario.ik.respect_limits && !Stopped(stop)) {
     cold.respect_limits = false;
     first = solver.Solve(x0.pose, seed, cold);
   }
+  if (Stopped(stop)) throw InterruptedAt(0.0, scenario.duration_s);
   return first;
 }
 
@@ -180,15 +196,21 @@ void CheckIkSamples(const Scenario& scenario, const ArmModel& model,
 
 // A Cartesian path: IK'd sample by sample, checked, then the samples moved in (N of them:
 // the path's last sample repeated if it ended early), not copied.
-void SampleCartesianPath(const Scenario& scenario, const ArmModel& model, Reference* ref) {
+void SampleCartesianPath(const Scenario& scenario, const ArmModel& model, Reference* ref,
+                         const std::atomic<bool>* stop) {
   const int n = model.dof();
   const size_t N = ref->t.size();
   const std::unique_ptr<control::CartesianPath> path =
       MakeCartesianPath(scenario.trajectory, static_cast<double>(N) * ref->dt);
-  const control::IkResult first = SolveFirstPose(scenario, model, *path);
+  const control::IkResult first = SolveFirstPose(scenario, model, *path, stop);
   control::IkOptions warm;
   ApplyIkSpec(scenario.ik, &warm);
-  control::JointTrajectory jt = control::SampleIk(model, *path, ref->dt, first.q, warm);
+  // Ends at a stop request, or at the first sample CheckIkSamples refuses (the rest of a long
+  // path would be solved for nothing).
+  control::JointTrajectory jt = control::SampleIk(
+      model, *path, ref->dt, first.q, warm,
+      [stop](const control::IkResult& r) { return !r.converged() || Stopped(stop); });
+  if (Stopped(stop)) throw InterruptedAt(jt.t.empty() ? 0.0 : jt.t.back(), ref->dt * N);
   CheckIkSamples(scenario, model, jt, ref);
   // The desired tip pose: FK of q_d, from the kinematics pass the IK ended on.
   for (size_t k = 0; k < N; ++k) {
@@ -228,7 +250,8 @@ size_t Reference::Index(double time, bool loop) const {
   return static_cast<size_t>(std::clamp(k, 0L, n - 1));
 }
 
-Reference BuildReference(const Scenario& scenario, const ArmModel& model) {
+Reference BuildReference(const Scenario& scenario, const ArmModel& model,
+                         const std::atomic<bool>* stop) {
   const auto start = std::chrono::steady_clock::now();
   Reference ref;
   ref.dt = 1.0 / scenario.rates.control_hz;
@@ -238,9 +261,9 @@ Reference BuildReference(const Scenario& scenario, const ArmModel& model) {
   ref.p.resize(N);
   ref.R.resize(N);
   if (scenario.trajectory.kind == TrajectorySpec::Kind::kJoint) {
-    SampleJointPath(scenario.trajectory, model, &ref);
+    SampleJointPath(scenario.trajectory, model, &ref, stop);
   } else {
-    SampleCartesianPath(scenario, model, &ref);
+    SampleCartesianPath(scenario, model, &ref, stop);
   }
   ref.outside_limits_rad = OutsideLimits(model, ref);
   if (scenario.ik.respect_limits) CheckFeasible(scenario, model, ref);

@@ -5,7 +5,9 @@
 
 #include <Eigen/Core>
 #include <Eigen/Geometry>
+#include <atomic>
 #include <memory>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -32,10 +34,20 @@ struct Reference {
   // Index of the tick at time t (clamped; wraps when the trajectory loops).
   size_t Index(double time, bool loop) const;
 };
-Reference BuildReference(const Scenario& scenario, const ArmModel& model);
+// The build stopped because *stop became true (a signal): not bad input, not a result; the
+// command writes what exists, marked interrupted. what(): where the build was.
+class Interrupted : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+// *stop (when given) is checked at every IK sample: Interrupted within one sample of it. A
+// path the IK cannot follow stops at its first unreachable sample (the error names it).
+Reference BuildReference(const Scenario& scenario, const ArmModel& model,
+                         const std::atomic<bool>* stop = nullptr);
 // The reference a Session of this scenario builds (its URDF and gravity), to share between
 // sessions that differ only in controller, gains, disturbances or model uncertainty.
-std::shared_ptr<const Reference> BuildSharedReference(const Scenario& scenario);
+std::shared_ptr<const Reference> BuildSharedReference(const Scenario& scenario,
+                                                      const std::atomic<bool>* stop = nullptr);
 // A reference on disk (app/lab/reference_file.cpp), for runs in separate processes that
 // share a trajectory (armlab sweep's points; `armlab run --reference`). ReferenceKey: every
 // input BuildReference reads (the URDF's path and a digest of its contents, base, tip,

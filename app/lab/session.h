@@ -16,6 +16,7 @@
 #include <cstdio>
 #include <functional>
 #include <memory>
+#include <stdexcept>
 #include <string>
 #include <utility>
 #include <vector>
@@ -35,6 +36,8 @@ namespace armlab::sim {
 struct SessionOptions {
   size_t log_capacity = 0;  // rows; 0 = one per tick of the scenario's duration
   bool log_ring = false;    // overwrite the oldest rows when full (long GUI sessions)
+  // Checked while the constructor builds the reference: Interrupted when it becomes true.
+  const std::atomic<bool>* stop = nullptr;
 };
 
 // The settings of the disturbance state one GUI widget edits (Session::SetDisturbance). The

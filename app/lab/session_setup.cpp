@@ -52,9 +52,10 @@ Eigen::VectorXd Resized(const Eigen::VectorXd& v, int n, double fill) {
   return Eigen::VectorXd::Constant(n, fill);
 }
 
-std::shared_ptr<const Reference> BuildSharedReference(const Scenario& scenario) {
+std::shared_ptr<const Reference> BuildSharedReference(const Scenario& scenario,
+                                                      const std::atomic<bool>* stop) {
   const ArmModel model = LoadScenarioModel(scenario);
-  return std::make_shared<const Reference>(BuildReference(scenario, model));
+  return std::make_shared<const Reference>(BuildReference(scenario, model, stop));
 }
 
 Session::Session(const Scenario& scenario, const SessionOptions& options)
@@ -77,7 +78,8 @@ Session::Session(const Scenario& scenario, std::shared_ptr<const Reference> refe
     }
     reference_ = std::move(reference);
   } else {
-    reference_ = std::make_shared<const Reference>(BuildReference(scenario_, *true_model_));
+    reference_ =
+        std::make_shared<const Reference>(BuildReference(scenario_, *true_model_, options.stop));
   }
   if (reference_->size() == 0)
     throw ScenarioError(scenario_.path + ": duration_s shorter than one tick");
