@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <map>
 
 #include "engine/model/dynamics.h"
@@ -175,7 +176,21 @@ TEST(Controllers, FactoryNamesAndErrors) {
       for (auto& p : c->Params()) {  // every default lies on its slider
         EXPECT_GE(*p.value, p.min) << name << " " << set << " " << p.name;
         EXPECT_LE(*p.value, p.max) << name << " " << set << " " << p.name;
-        EXPECT_FALSE(p.log_scale && p.min <= 0) << p.name;
+        // A log slider never spans a negative minimum (ImGui's handles a zero one).
+        EXPECT_FALSE(p.log_scale && p.min < 0) << p.name;
+        // The declaration is complete (control/param.h): a choice names each of its values, a
+        // switch is 0/1, a count has whole bounds, every gain has a group and a help text.
+        if (p.kind == ParamKind::kEnum) {
+          EXPECT_EQ(p.choices.size(), static_cast<size_t>(p.max) + 1) << p.name;
+        }
+        if (p.kind == ParamKind::kBool) {
+          EXPECT_TRUE(p.min == 0 && p.max == 1) << p.name;
+        }
+        if (p.kind == ParamKind::kInt) {
+          EXPECT_EQ(p.min, std::round(p.min)) << p.name;
+        }
+        EXPECT_NE(p.group, ParamGroup::kOther) << p.name;
+        EXPECT_FALSE(p.help.empty()) << p.name;
       }
     }
   }
