@@ -31,10 +31,12 @@ for s in real_arm_spiral real_arm_pick_place real_arm_wave; do
   out=$(json "$tmp/$s/metrics.json" reference_outside_limits_rad)
   if [ "$out" != "0.0" ]; then echo "FAIL: $s leaves the joint limits by $out rad"; fail=1; fi
 done
-# Every controller on the 7-joint arm (shorter run).
+# Every controller on the 7-joint arm (shorter run). The scenario's expect block is its own
+# controller's (rbf_ndo, above); the baselines must track within 5 mm (smc_sign and fa_smc, the
+# weakest, reach ~1.1 mm here).
 for c in smc_ndo smc_sign pd_ndo fa_smc ctc; do
   expect 0 "" -- "$armlab" run --scenario "$sc/real_arm_spiral.json" --controller $c \
-    --set duration_s=3 --out "$tmp/c_$c" --no-plots --no-csv
+    --set duration_s=3 --set 'expect={"max_error_max": 5e-3}' --out "$tmp/c_$c" --no-plots --no-csv
 done
 # Bad input names the scenario file and the field.
 expect 2 "real_arm_spiral.json: field 'tip'.*unknown tip link 'no_such_link'" -- \

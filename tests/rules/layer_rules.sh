@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # The layers, checked from the map: every `#include "<folder>/..."` of a source file in app/,
-# engine/, control/ or ui/ must name its own room or a room that the rooms table of
+# engine/, control/, ui/ or python/ must name its own room or a room that the rooms table of
 # ARCHITECTURE.md lists under "May include" for it. Rooms are the table's folders; a file
 # belongs to the longest folder that contains it.
 #   tests/rules/layer_rules.sh ROOT           check (exit 1 and every violation on a breach)
@@ -12,7 +12,7 @@ map="$root/ARCHITECTURE.md"
 [ -f "$map" ] || { echo "layer_rules: $map not found" >&2; exit 2; }
 cd "$root"
 # Lines "FILE<TAB>INCLUDED-PATH" for every quoted include of the product's folders.
-find app engine control ui -type f \( -name '*.h' -o -name '*.cpp' \) 2>/dev/null | sort |
+find $(ls -d app engine control ui python 2>/dev/null) -type f \( -name '*.h' -o -name '*.cpp' \) 2>/dev/null | sort |
   xargs -r grep -HoE '^#include "[^"]+"' | sed -E 's/:#include "([^"]+)"$/\t\1/' |
   awk -F'\t' -v map="$map" -v mode="$mode" '
     BEGIN {
