@@ -31,6 +31,10 @@
 namespace armlab::app {
 namespace {
 
+// The optimiser minimises log10 J: a figure of 0 (a 1-tick run, an event that never left its
+// band) is floored here, and counts as 0 in the report.
+constexpr double kObjectiveFloor = 1e-30;
+
 namespace fs = std::filesystem;
 using json = nlohmann::json;
 
@@ -204,7 +208,8 @@ class Tuner {
       }
       // The optimiser minimises log10 J: a figure of 0 (an event that never left its band)
       // is floored.
-      js.push_back(std::max(1e-30, sim::TuneObjective(it->second, chat, o_.chatter_weight)));
+      js.push_back(
+          std::max(kObjectiveFloor, sim::TuneObjective(it->second, chat, o_.chatter_weight)));
       mses.push_back(mse);
       chats.push_back(chat);
     }
@@ -345,12 +350,13 @@ class Tuner {
     md << "\n" << t.str();
     // The ratio only where the default objective is a positive number (a 1-tick run scores
     // J = 0 for every gain: nothing to divide by, nothing to improve).
-    const bool has_ratio = def.objective > 0 && std::isfinite(def.objective);
+    const bool has_ratio = def.objective > kObjectiveFloor && std::isfinite(def.objective);
     const double ratio = has_ratio ? best.objective / def.objective : NAN;
-    const std::string ratio_text = has_ratio
-                                       ? sim::Fmt(ratio)
-                                       : "n/a (the default gains' objective is " +
-                                             sim::Fmt(def.objective) + ": nothing to divide by)";
+    const std::string ratio_text =
+        has_ratio ? sim::Fmt(ratio)
+                  : "n/a (the default gains' objective is " +
+                        sim::Fmt(def.objective > kObjectiveFloor ? def.objective : 0.0) +
+                        ": nothing to divide by)";
     md << "\nTuned objective = " << ratio_text << (has_ratio ? " x the default gains'" : "")
        << ".\n"
        << "\nFiles: gains.json (load with `--gains` or the GUI's Load gains), history.csv, "
