@@ -1641,6 +1641,12 @@ TEST_F(GuiWindow, HelpWindowIsCompleteAndResizable) {
   json m = WaitFor(
       5, [](const json& j) { return j.contains("panels") && j["panels"].contains("help"); });
   ASSERT_TRUE(m["panels"].contains("help")) << m.dump();
+  // ImGui sizes a new window over its first frames: read the map once it has settled (1 s is
+  // several frames even on a loaded host at 5 fps).
+  std::this_thread::sleep_for(std::chrono::seconds(1));
+  m = WaitFor(5,
+              [](const json& j) { return j.contains("panels") && j["panels"].contains("help"); });
+  ASSERT_TRUE(m["panels"].contains("help")) << m.dump();
   std::string all;
   for (const auto& r : m["help_rows"]) all += r.get<std::string>() + "\n";
   for (const char* want : {"Tab:", "Ctrl + right-drag", "Lessons menu", "Ctrl+Q", "20x", "F12"}) {
