@@ -620,9 +620,6 @@ void LinkSession::Impl::OnReply(const Frame& reply, double rtt, const Requests& 
     snap.alarm_reason.clear();
     stats.alarm_tick = -1;
     Event("alarm cleared (board flags cleared with 0x52 NUM 0xFF); enable again to move");
-    // Connected means servo off: an alarm held the last target with the servo on, so clearing
-    // it switches the servo off (the next command), and one press of Enable then enables.
-    if (servo_on) send_servo_off = true;
   }
   char text[200];
   if (state != LinkState::kAlarm && StatusAlarm(status, servo_on, text, sizeof(text)))
