@@ -110,9 +110,17 @@ void LinkPanel::Draw(const SceneInfo& scene) {
     ImGui::BeginDisabled(busy);
     if (ImGui::Button("Disconnect")) Post(LinkCommandType::kDisconnect);
     ImGui::SameLine();
-    const bool on = view_.servo_on;
-    if (ImGui::Button(on ? "Servo off" : "Servo on"))
-      Post(on ? LinkCommandType::kServoOff : LinkCommandType::kServoOn);
+    // The button follows the link's state, not the servo bit alone: after an alarm is cleared
+    // the board still holds the last target with the servo on (servo off would drop the arm)
+    // while the link is "connected" and must be enabled again. One press then enables.
+    const bool enabled = view_.state == "enabled";
+    const char* label =
+        enabled ? "Servo off" : (view_.servo_on ? "Servo on (holding)###servo" : "Servo on");
+    if (ImGui::Button(label))
+      Post(enabled ? LinkCommandType::kServoOff : LinkCommandType::kServoOn);
+    if (!enabled && view_.servo_on && ImGui::IsItemHovered()) {
+      ImGui::SetTooltip("the servo holds the last target since the alarm; enable to stream again");
+    }
     ImGui::EndDisabled();
     if (on_item_) on_item_("link_servo");
     const char* modes[] = {"Monitor", "Mirror", "Execute"};
