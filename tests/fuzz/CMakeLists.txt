@@ -40,6 +40,7 @@ function(armlab_fuzzer name)
 endfunction()
 
 armlab_fuzzer(fuzz_scenario fuzz_scenario.cpp ${S}/app/lab/scenario.cpp ${S}/app/lab/metrics.cpp
+              ${S}/app/lab/events.cpp
               ${S}/app/lab/work_bound.cpp ${S}/app/lab/record.cpp)
 target_link_libraries(fuzz_scenario PRIVATE nlohmann_json::nlohmann_json)
 armlab_fuzzer(fuzz_urdf fuzz_urdf.cpp)
