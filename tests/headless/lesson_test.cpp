@@ -2,6 +2,7 @@
 // comparison table and its overlays, exit 0, and shows what its caption promises.
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <map>
 
 #include "tests/common/cli_util.h"
@@ -17,10 +18,19 @@ std::map<std::string, std::vector<double>> Table(const std::string& dir) {
   std::string line;
   std::getline(in, line);
   while (std::getline(in, line)) {
-    std::stringstream ls(line);
-    std::string name, cell;
-    std::getline(ls, name, ',');
-    while (std::getline(ls, cell, ',')) t[name].push_back(std::strtod(cell.c_str(), nullptr));
+    // Every cell, trailing empty ones too (a figure not measured is an empty cell: NaN here).
+    std::vector<std::string> cells(1);
+    for (char c : line) {
+      if (c == ',') {
+        cells.emplace_back();
+      } else {
+        cells.back() += c;
+      }
+    }
+    std::vector<double>& row = t[cells[0]];
+    for (size_t i = 1; i < cells.size(); ++i) {
+      row.push_back(cells[i].empty() ? std::nan("") : std::strtod(cells[i].c_str(), nullptr));
+    }
   }
   return t;
 }
