@@ -3,7 +3,11 @@
 // The outputs land atomically (app/lab/output_dir.h); SIGINT / SIGTERM stop the run and
 // write what exists, metrics.json with "status": "interrupted" (exit 1). --log-format h5 | mat
 // writes log.h5 / log.mat instead of log.csv (app/lab/log_sink.h).
+// --save-state-at T --state-out FILE writes the session's full state at t = T (app/lab/
+// session_state.h; without --out the run stops there); --from-state FILE continues a run from
+// such a state (with --set: from the same moment with other gains or disturbances, a branch).
 #include <atomic>
+#include <cmath>
 #include <csignal>
 #include <cstdio>
 #include <iostream>
@@ -15,8 +19,10 @@
 #include "app/lab/output_dir.h"
 #include "app/lab/report.h"
 #include "app/lab/session.h"
+#include "app/lab/session_state.h"
 #include "app/lab/study.h"
 #include "app/stop_signal.h"
+#include "engine/model/input_file.h"
 
 namespace armlab::app {
 namespace {
@@ -26,7 +32,70 @@ struct RunOptions {
   std::vector<std::string> sets, chain;
   bool no_csv = false, no_plots = false, quiet = false;
   int passes = 1;
+  double save_state_at = -1.0;  // s; < 0: none
+  std::string state_out, from_state;
 };
+
+// The flags of the state file, checked before any work (exit 2).
+void CheckStateOptions(const RunOptions& o) {
+  if ((o.save_state_at >= 0) != !o.state_out.empty()) {
+    throw InputError("--save-state-at and --state-out go together");
+  }
+  if (o.out.empty() && o.state_out.empty()) throw InputError("--out is required");
+  if (o.out.empty() && !o.from_state.empty()) {
+    throw InputError("--from-state needs --out (the continued run's outputs)");
+  }
+  if (!o.from_state.empty()) CheckInputFile(o.from_state, sim::kStateFile);
+}
+
+// The tick of --save-state-at in this scenario (exit 2 when outside the run).
+long StateTick(const RunOptions& o, const sim::Scenario& scenario) {
+  const double dt = 1.0 / scenario.rates.control_hz;
+  const long tick = std::lround(o.save_state_at / dt);
+  if (static_cast<double>(tick) * dt > scenario.duration_s + 0.5 * dt) {
+    char buf[160];
+    std::snprintf(buf, sizeof buf, "--save-state-at %.17g s: after the run's end (duration_s %g s)",
+                  o.save_state_at, scenario.duration_s);
+    throw InputError(buf);
+  }
+  return tick;
+}
+
+// The session's state into the state file, when it reached the tick (RunFailure otherwise).
+void SaveStateFile(sim::Session& session, long tick, sim::OutputFile& file, bool quiet) {
+  if (session.tick() != tick) {
+    char buf[200];
+    std::snprintf(buf, sizeof buf,
+                  "the run stopped at t = %.4f s, before --save-state-at: no state",
+                  session.time());
+    throw RunFailure(session.scenario().path + ": " + buf);
+  }
+  sim::SessionState state;
+  session.SaveState(&state, /*with_history=*/true);
+  sim::WriteTextFile(file.staging(), sim::StateFileBytes(sim::IdentityOf(session, state), state));
+  file.Commit();
+  if (!quiet) std::cout << "wrote " << file.path() << " (t = " << session.time() << " s)\n";
+}
+
+// --state-out without --out: the run up to the state, nothing else written.
+int RunToState(const RunOptions& o, const sim::Scenario& scenario, long tick,
+               sim::OutputFile& file) {
+  sim::SessionOptions options;
+  options.stop = StopFlag();
+  options.log_capacity = 1;  // no log is written
+  std::unique_ptr<sim::Session> session;
+  try {
+    session = std::make_unique<sim::Session>(scenario, nullptr, options);
+  } catch (const sim::Interrupted& e) {
+    throw RunFailure(scenario.path + ": interrupted by " + StopSignalName() + " " + e.what());
+  }
+  session->RunToEnd(StopFlag(), {}, tick);
+  if (StopFlag()->load()) {
+    throw RunFailure(scenario.path + ": interrupted by " + StopSignalName() + "; no state written");
+  }
+  SaveStateFile(*session, tick, file, o.quiet);
+  return 0;
+}
 
 int Run(const RunOptions& o) {
   CatchStopSignals();  // from the start: a signal while loading is written as one too
@@ -36,9 +105,27 @@ int Run(const RunOptions& o) {
   sets.insert(sets.end(), o.chain.begin(), o.chain.end());
   if (!o.controller.empty()) sets.push_back("controller.name=\"" + o.controller + "\"");
   if (!o.gain_set.empty()) sets.push_back("controller.gain_set=\"" + o.gain_set + "\"");
+  CheckStateOptions(o);
   const sim::Scenario scenario = sim::LoadScenario(o.scenario, sets);
-  // Before any work: --out writable and not in use by another run (exit 2 otherwise).
-  sim::OutputDir out(o.out);
+  const long state_tick = o.state_out.empty() ? -1 : StateTick(o, scenario);
+  // A state file is read and checked against the scenario before the reference is built.
+  sim::StateIdentity from_id;
+  auto from = std::make_unique<sim::SessionState>();
+  if (!o.from_state.empty()) {
+    sim::ReadStateFile(o.from_state, &from_id, from.get());
+    sim::CheckStateIdentity(o.from_state, from_id, scenario);
+    if (state_tick >= 0 && state_tick < from_id.tick) {
+      throw InputError("--save-state-at is before the state of --from-state");
+    }
+  }
+  // Before any work: --out and --state-out writable and not in use by another run (exit 2).
+  std::unique_ptr<sim::OutputDir> out_dir;
+  if (!o.out.empty()) out_dir = std::make_unique<sim::OutputDir>(o.out);
+  std::unique_ptr<sim::OutputFile> state_file;
+  if (!o.state_out.empty())
+    state_file = std::make_unique<sim::OutputFile>(o.state_out, "--state-out");
+  if (!out_dir) return RunToState(o, scenario, state_tick, *state_file);
+  sim::OutputDir& out = *out_dir;
   const std::atomic<bool>& stop = *StopFlag();
   // Stopped before the first tick (loading, the reference's IK): metrics.json says where.
   const auto stopped_early = [&](const std::string& where) {
@@ -66,6 +153,15 @@ int Run(const RunOptions& o) {
     throw stopped_early(e.what());
   }
   sim::Session& session = *built;
+  if (!o.from_state.empty()) {
+    std::string why;
+    if (!session.RestoreState(*from, &why)) throw InputError(o.from_state + ": " + why);
+    if (!o.quiet) std::cout << "from " << o.from_state << " at t = " << session.time() << " s\n";
+  }
+  if (state_tick >= 0) {
+    session.RunToEnd(&stop, {}, state_tick - session.tick());
+    SaveStateFile(session, state_tick, *state_file, o.quiet);
+  }
   session.RunToEnd(&stop);
   for (int p = 1;
        p < o.passes && !stop.load() && session.status() != sim::Session::Status::kDiverged; ++p) {
@@ -130,8 +226,23 @@ Registrar reg([](CLI::App& root) {
                   "gain-set file (the GUI's Save gains, armlab tune): its controller and gains");
   sub->add_option("--out", o->out,
                   "output directory (created; locked while the run writes, so a second run "
-                  "into it exits 2; files land when the run ends)")
-      ->required();
+                  "into it exits 2; files land when the run ends); required unless "
+                  "--state-out is given, when the run stops at --save-state-at");
+  sub->add_option("--save-state-at", o->save_state_at,
+                  "with --state-out: save the session's full state at this time (s, rounded to "
+                  "a tick): the plant (q, qd, friction solver), the controller's state "
+                  "(observer, network weights, last command), the noise generator and "
+                  "injection timers, the metric sums and the event and learning trackers; "
+                  "not the gains and disturbance settings (docs/headless.md)")
+      ->check(CLI::Range(0.0, 1e9));
+  sub->add_option("--state-out", o->state_out,
+                  "the state file --save-state-at writes (versioned, CRC-32, for this arm, "
+                  "trajectory, rate, scenario and controller)");
+  sub->add_option("--from-state", o->from_state,
+                  "continue from a state file (--state-out of a run of this scenario and "
+                  "controller): log.csv's rows then start at its time and equal the saved "
+                  "run's byte for byte; with --set gains.X=V or disturbances the run branches "
+                  "from that moment");
   sub->add_option("--reference", o->reference,
                   "a reference file armlab sweep wrote (STUDY/references/*.bin): used when it "
                   "was built for this run's arm and trajectory, else the run builds its own")

@@ -8,6 +8,7 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <cstddef>
 #include <cstdint>
 #include <memory>
 #include <string>
@@ -86,6 +87,16 @@ class Controller {
     (void)q, (void)qd, (void)xi1, (void)xi2, (void)f;
     return false;
   }
+  // The controller's internal state as a flat array of doubles: everything its next Update()
+  // reads that is not a gain (the observer, the network weights, filters, integrators, the last
+  // command, the held diagnostics), so that RestoreState(SaveState()) followed by Update()
+  // gives bit-identical commands (app/lab/session_state.h). StateSize() depends on the gains
+  // that need a reset (e.g. nodes) and is constant between two Reset()s. SaveState writes
+  // StateSize() values; RestoreState returns false (and changes nothing) when `size` differs.
+  // Both allocation-free.
+  virtual size_t StateSize() const = 0;
+  virtual void SaveState(double* out) const = 0;
+  virtual bool RestoreState(const double* in, size_t size) = 0;
 };
 
 // Names: "rbf_ndo" (the paper's), "smc_ndo", "smc_sign", "pd_ndo", "fa_smc", "ctc" (computed

@@ -142,6 +142,89 @@ const Eigen::VectorXd& ControllerBase::Update(const Measured& x, const JointRefe
   return tau_;
 }
 
+// ---------------------------------------------------------------------------------- state
+namespace {
+constexpr size_t kBaseScalars = 9;  // ndo_was_on, w_norm x 4, err x 3, saturated
+double* Put(const Eigen::MatrixXd& m, double* out) {
+  return std::copy(m.data(), m.data() + m.size(), out);
+}
+double* Put(const Eigen::VectorXd& v, double* out) {
+  return std::copy(v.data(), v.data() + v.size(), out);
+}
+const double* Take(const double* in, Eigen::MatrixXd* m) {
+  std::copy(in, in + m->size(), m->data());
+  return in + m->size();
+}
+const double* Take(const double* in, Eigen::VectorXd* v) {
+  std::copy(in, in + v->size(), v->data());
+  return in + v->size();
+}
+}  // namespace
+
+size_t ControllerBase::StateSize() const {
+  return 6 * static_cast<size_t>(n_) + ndo_.StateSize() + kBaseScalars + LawStateSize();
+}
+
+void ControllerBase::SaveState(double* out) const {
+  for (const Eigen::VectorXd* v :
+       {&tau_, &tau_prev_, &diag_.r, &diag_.rho_hat, &diag_.f_hat, &diag_.f_true_nominal}) {
+    out = Put(*v, out);
+  }
+  ndo_.SaveState(out);
+  out += ndo_.StateSize();
+  const double scalars[kBaseScalars] = {ndo_was_on_ ? 1.0 : 0.0,
+                                        diag_.w_norm_M,
+                                        diag_.w_norm_C,
+                                        diag_.w_norm_G,
+                                        diag_.w_norm_F,
+                                        diag_.err_M,
+                                        diag_.err_C,
+                                        diag_.err_G,
+                                        diag_.saturated ? 1.0 : 0.0};
+  out = std::copy(scalars, scalars + kBaseScalars, out);
+  SaveLawState(out);
+}
+
+bool ControllerBase::RestoreState(const double* in, size_t size) {
+  if (size != StateSize()) return false;
+  for (Eigen::VectorXd* v :
+       {&tau_, &tau_prev_, &diag_.r, &diag_.rho_hat, &diag_.f_hat, &diag_.f_true_nominal}) {
+    in = Take(in, v);
+  }
+  ndo_.RestoreState(in);
+  in += ndo_.StateSize();
+  ndo_was_on_ = in[0] != 0.0;
+  diag_.w_norm_M = in[1];
+  diag_.w_norm_C = in[2];
+  diag_.w_norm_G = in[3];
+  diag_.w_norm_F = in[4];
+  diag_.err_M = in[5];
+  diag_.err_C = in[6];
+  diag_.err_G = in[7];
+  diag_.saturated = in[8] != 0.0;
+  RestoreLawState(in + kBaseScalars);
+  return true;
+}
+
+size_t FuzzySlidingMode::LawStateSize() const {
+  return static_cast<size_t>(theta_.size() + xi_.size());
+}
+void FuzzySlidingMode::SaveLawState(double* out) const { Put(xi_, Put(theta_, out)); }
+void FuzzySlidingMode::RestoreLawState(const double* in) { Take(Take(in, &theta_), &xi_); }
+
+// The weights and the diagnostics' tick (err_M, err_C, err_G are sampled on it).
+size_t RbfNdo::LawStateSize() const {
+  return static_cast<size_t>(W_M_.size() + W_C_.size() + W_G_.size() + W_F_.size()) + 1;
+}
+void RbfNdo::SaveLawState(double* out) const {
+  out = Put(W_F_, Put(W_G_, Put(W_C_, Put(W_M_, out))));
+  out[0] = static_cast<double>(diag_tick_);
+}
+void RbfNdo::RestoreLawState(const double* in) {
+  in = Take(Take(Take(Take(in, &W_M_), &W_C_), &W_G_), &W_F_);
+  diag_tick_ = static_cast<long>(in[0]);
+}
+
 std::vector<ParamInfo> ControllerBase::Params() {
   using G = ParamGroup;
   return {

@@ -46,8 +46,16 @@ class ControllerBase : public Controller {
   std::vector<ParamInfo> Params() override;
   const double* SurfaceSlope() const override { return &g_.lambda; }
   CommonGains& gains() { return g_; }
+  // The last command, the observer, the held diagnostics, then the law's own (LawState*).
+  size_t StateSize() const override;
+  void SaveState(double* out) const override;
+  bool RestoreState(const double* in, size_t size) override;
 
  protected:
+  // The derived law's own state (weights, adaptive parameters); none by default.
+  virtual size_t LawStateSize() const { return 0; }
+  virtual void SaveLawState(double* out) const { (void)out; }
+  virtual void RestoreLawState(const double* in) { (void)in; }
   // Fills tau_ from the quantities computed by Update (e_, ed_, r_, xi1_, xi2_, M_, G_,
   // h_ = C q_dot + G, diag_.f_true_nominal = M xi1 + C xi2 + G, s_, kr_ = K_v r,
   // robust_ = v, rho_hat). Allocation-free.
@@ -120,6 +128,9 @@ class FuzzySlidingMode : public ControllerBase {
   void Law(const Measured& x, const JointReference& ref, double dt) override;
   void ResetLaw() override;
   bool UsesCoriolis() const override { return false; }
+  size_t LawStateSize() const override;
+  void SaveLawState(double* out) const override;
+  void RestoreLawState(const double* in) override;
 
  private:
   static constexpr int kMf = 5;
@@ -154,6 +165,9 @@ class RbfNdo : public ControllerBase {
  protected:
   void Law(const Measured& x, const JointReference& ref, double dt) override;
   void ResetLaw() override;
+  size_t LawStateSize() const override;
+  void SaveLawState(double* out) const override;
+  void RestoreLawState(const double* in) override;
 
  private:
   // f_hat of Eqs. 34-35 at (q, qd) into f_out; fills Mhat_, Chat_, Ghat_, Fhat_, qqd_.

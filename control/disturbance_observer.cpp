@@ -204,4 +204,40 @@ const Eigen::VectorXd& DisturbanceObserver::Update(const Eigen::MatrixXd& M,
   return rho_hat_;
 }
 
+// State: rho_hat, z, qd_prev (n each), V and A (n x n), have_v, since_cold, first.
+size_t DisturbanceObserver::StateSize() const {
+  const size_t n = static_cast<size_t>(rho_hat_.size());
+  return 3 * n + 2 * n * n + 3;
+}
+
+void DisturbanceObserver::SaveState(double* out) const {
+  const Eigen::Index n = rho_hat_.size();
+  for (const Eigen::VectorXd* v : {&rho_hat_, &z_, &qd_prev_}) {
+    std::copy(v->data(), v->data() + n, out);
+    out += n;
+  }
+  for (const Eigen::MatrixXd* m : {&V_, &A_}) {
+    std::copy(m->data(), m->data() + n * n, out);
+    out += n * n;
+  }
+  out[0] = have_v_ ? 1.0 : 0.0;
+  out[1] = static_cast<double>(since_cold_);
+  out[2] = first_ ? 1.0 : 0.0;
+}
+
+void DisturbanceObserver::RestoreState(const double* in) {
+  const Eigen::Index n = rho_hat_.size();
+  for (Eigen::VectorXd* v : {&rho_hat_, &z_, &qd_prev_}) {
+    std::copy(in, in + n, v->data());
+    in += n;
+  }
+  for (Eigen::MatrixXd* m : {&V_, &A_}) {
+    std::copy(in, in + n * n, m->data());
+    in += n * n;
+  }
+  have_v_ = in[0] != 0.0;
+  since_cold_ = static_cast<int>(in[1]);
+  first_ = in[2] != 0.0;
+}
+
 }  // namespace armlab::control

@@ -38,6 +38,11 @@ class DisturbanceObserver {
   void set_warm_start(bool warm) { warm_ = warm; }
   static constexpr int kColdEvery = 1000;
   static constexpr double kRelTol = 1e-13;  // Jacobi's relative off-diagonal tolerance
+  // The observer's state (z, rho_hat, the previous q_dot, the warm start's eigenvectors, its
+  // counters) as StateSize() doubles; allocation-free (Controller::SaveState).
+  size_t StateSize() const;
+  void SaveState(double* out) const;
+  void RestoreState(const double* in);
 
  private:
   void SymmetricEigen(const Eigen::MatrixXd& M);

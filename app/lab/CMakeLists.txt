@@ -25,6 +25,9 @@ add_library(armlab_lab
   session_disturbances.cpp
   session_gains.cpp
   session_setup.cpp
+  session_state.cpp
+  session_state_file.cpp
+  state_history.cpp
   study.cpp
   svg_plot.cpp
   tune.cpp

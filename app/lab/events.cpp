@@ -170,6 +170,71 @@ void EventTracker::Add(const Sample& s, const Eigen::Vector3d& held_force_N) {
   ++ticks_;
 }
 
+void EventTracker::Save(Checkpoint* c) const {
+  c->events = events_.size();
+  if (!events_.empty()) c->last = events_.back();
+  c->samples = open_ ? count_ : 0;
+  c->open = open_;
+  c->history = history_;
+  c->history_count = history_count_;
+  c->history_head = history_head_;
+  c->prev_f = prev_f_;
+  c->prev2_f = prev2_f_;
+  c->prev_held = prev_held_;
+  c->prev_link = prev_link_;
+  c->ticks = ticks_;
+  c->marked = marked_;
+  c->mark = mark_;
+  c->dropped = dropped_;
+}
+
+void EventTracker::CopySamples(size_t from, size_t count, double* out) const {
+  for (size_t i = from; i < from + count && i < dev_.size(); ++i) {
+    *out++ = dev_[i];
+    *out++ = tau_abs_[i];
+    *out++ = tau_sq_[i];
+  }
+}
+
+bool EventTracker::Fits(const Checkpoint& c, const std::vector<ResponseEvent>* events,
+                        bool samples) const {
+  const size_t have = events ? events->size() : events_.size();
+  return c.history.size() == history_.size() && c.history_head < history_.size() &&
+         c.history_count <= history_.size() && c.samples <= dev_.size() && c.events <= kMaxEvents &&
+         (events ? have == c.events : have >= c.events) && !(c.open && c.events == 0) &&
+         !(c.samples > 0 && !samples);
+}
+
+bool EventTracker::Restore(const Checkpoint& c, const std::vector<ResponseEvent>* events,
+                           const double* samples) {
+  if (!Fits(c, events, samples != nullptr)) return false;
+  if (events) {
+    events_.assign(events->begin(), events->end());
+  } else {
+    events_.resize(c.events);
+  }
+  if (!events_.empty()) events_.back() = c.last;
+  count_ = c.samples;
+  for (size_t i = 0; i < count_; ++i) {
+    dev_[i] = samples[3 * i];
+    tau_abs_[i] = samples[3 * i + 1];
+    tau_sq_[i] = samples[3 * i + 2];
+  }
+  open_ = c.open;
+  history_ = c.history;
+  history_count_ = c.history_count;
+  history_head_ = c.history_head;
+  prev_f_ = c.prev_f;
+  prev2_f_ = c.prev2_f;
+  prev_held_ = c.prev_held;
+  prev_link_ = c.prev_link;
+  ticks_ = c.ticks;
+  marked_ = c.marked;
+  mark_ = c.mark;
+  dropped_ = c.dropped;
+  return true;
+}
+
 void EventTracker::Refresh() {
   if (open_) Evaluate(events_.back());
 }

@@ -90,6 +90,35 @@ class EventTracker {
   size_t dropped() const { return dropped_; }
   const EventSettings& settings() const { return settings_; }
 
+  // State checkpoints (app/lab/session_state.h): everything but the list of events and the
+  // open event's samples, of which a checkpoint keeps the lengths (and the last event, which
+  // is updated in place while open). Save and Restore allocate nothing once `history` is sized.
+  struct Checkpoint {
+    size_t events = 0;   // events().size()
+    ResponseEvent last;  // events().back() when events > 0
+    size_t samples = 0;  // of the open event
+    bool open = false;
+    std::vector<Eigen::Vector3d> history;
+    size_t history_count = 0, history_head = 0;
+    Eigen::Vector3d prev_f = Eigen::Vector3d::Zero(), prev2_f = Eigen::Vector3d::Zero();
+    Eigen::Vector3d prev_held = Eigen::Vector3d::Zero();
+    double prev_link = -1.0;
+    long ticks = 0;
+    bool marked = false;
+    EventKind mark = EventKind::kBranch;
+    size_t dropped = 0;
+  };
+  void Save(Checkpoint* c) const;
+  // The open event's samples [from, from + count) as triples (deviation, max |tau|, mean
+  // tau^2) into out (3 count doubles).
+  void CopySamples(size_t from, size_t count, double* out) const;
+  // Back to a checkpoint: `events` is the whole list (c.events entries) or nullptr to keep the
+  // first c.events of this tracker's own (a checkpoint of its own past); `samples` the open
+  // event's c.samples triples. False (nothing changed) when they do not fit this tracker.
+  bool Restore(const Checkpoint& c, const std::vector<ResponseEvent>* events,
+               const double* samples);
+  bool Fits(const Checkpoint& c, const std::vector<ResponseEvent>* events, bool samples) const;
+
  private:
   static constexpr int kLiveTicks = 20;
   void Start(EventKind kind, const Sample& s);

@@ -104,6 +104,55 @@ void LearningTracker::Reset(double dt, double window_s, size_t expected_ticks, i
   out_.windows.reserve(static_cast<size_t>(expected_ticks / per_window_) + 2);
 }
 
+void LearningTracker::Save(Checkpoint* c) const {
+  c->ticks = ticks_;
+  c->in_window = in_window_;
+  c->s_f = s_f_;
+  c->s_fn = s_fn_;
+  c->s_m = s_m_;
+  c->s_c = s_c_;
+  c->s_g = s_g_;
+  c->windows = out_.windows.size();
+  c->series = out_.t.size();
+}
+
+bool LearningTracker::Fits(const Checkpoint& c, const Learning* full) const {
+  const Learning& src = full ? *full : out_;
+  for (const std::vector<double>* v :
+       {&src.t, &src.f_err, &src.f_err_nominal, &src.m_err, &src.c_err, &src.g_err, &src.w_M,
+        &src.w_C, &src.w_G, &src.w_F}) {
+    if (full ? v->size() != c.series : v->size() < c.series) return false;
+  }
+  return (full ? src.windows.size() == c.windows : src.windows.size() >= c.windows) &&
+         c.ticks >= 0 && c.in_window >= 0 && c.in_window < per_window_;
+}
+
+bool LearningTracker::Restore(const Checkpoint& c, const Learning* full) {
+  if (!Fits(c, full)) return false;
+  const Learning& src = full ? *full : out_;
+  auto series = {&src.t,     &src.f_err, &src.f_err_nominal, &src.m_err, &src.c_err,
+                 &src.g_err, &src.w_M,   &src.w_C,           &src.w_G,   &src.w_F};
+  std::vector<double>* mine[] = {&out_.t,     &out_.f_err, &out_.f_err_nominal, &out_.m_err,
+                                 &out_.c_err, &out_.g_err, &out_.w_M,           &out_.w_C,
+                                 &out_.w_G,   &out_.w_F};
+  size_t i = 0;
+  for (const std::vector<double>* v : series) {
+    // assign keeps the capacity Reset() reserved (no allocation while it suffices).
+    if (full) mine[i]->assign(v->begin(), v->end());
+    mine[i++]->resize(c.series);
+  }
+  if (full) out_.windows.assign(full->windows.begin(), full->windows.end());
+  out_.windows.resize(c.windows);
+  ticks_ = c.ticks;
+  in_window_ = c.in_window;
+  s_f_ = c.s_f;
+  s_fn_ = c.s_fn;
+  s_m_ = c.s_m;
+  s_c_ = c.s_c;
+  s_g_ = c.s_g;
+  return true;
+}
+
 void LearningTracker::Add(double t, const Eigen::VectorXd& f_hat, const Eigen::VectorXd& f,
                           const control::Diagnostics& d, control::Controller* controller) {
   const double ef = f_hat.size() == f.size() ? (f_hat - f).norm() : 0.0;

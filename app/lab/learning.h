@@ -56,6 +56,19 @@ class LearningTracker {
            const control::Diagnostics& d, control::Controller* controller = nullptr);
   const Learning& result() const { return out_; }
 
+  // State checkpoints (app/lab/session_state.h): the running sums and the lengths of what
+  // only grows (windows, series). Restore with `full` (a whole Learning, e.g. from a state
+  // file; allocates) or nullptr to cut this tracker's own result back to the lengths (a
+  // checkpoint of its own past; no allocation). False (nothing changed) when they do not fit.
+  struct Checkpoint {
+    long ticks = 0, in_window = 0;
+    double s_f = 0, s_fn = 0, s_m = 0, s_c = 0, s_g = 0;
+    size_t windows = 0, series = 0;
+  };
+  void Save(Checkpoint* c) const;
+  bool Restore(const Checkpoint& c, const Learning* full);
+  bool Fits(const Checkpoint& c, const Learning* full) const;
+
  private:
   void PathErrors(control::Controller* controller, LearningWindow* w);
 

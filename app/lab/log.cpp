@@ -1,5 +1,6 @@
 #include "app/lab/log.h"
 
+#include <algorithm>
 #include <cstring>
 #include <stdexcept>
 
@@ -16,6 +17,8 @@ void Log::Configure(int columns, size_t capacity, bool ring) {
 }
 
 void Log::Clear() { count_ = head_ = 0; }
+
+void Log::DropNewest(size_t rows) { count_ -= std::min(rows, count_); }
 
 double* Log::NewRow() {
   if (capacity_ == 0) return nullptr;

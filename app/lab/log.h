@@ -40,7 +40,8 @@ class Log {
  public:
   void Configure(int columns, size_t capacity, bool ring);
   void Clear();
-  double* NewRow();  // nullptr when full and not a ring
+  double* NewRow();              // nullptr when full and not a ring
+  void DropNewest(size_t rows);  // forgets the newest rows (a state restore); no allocation
   size_t rows() const { return count_; }
   int columns() const { return columns_; }
   const double* Row(size_t i) const;  // 0 = oldest kept row

@@ -55,6 +55,12 @@ class MetricsAccumulator {
   void Reset(int n, Metrics* out);
   // Adds tick `tick` (time t, control period dt) of the record.
   void Add(const Sample& x, long tick, double t, double dt, Metrics* out);
+  // Every running sum by reference, in a fixed order (the state file, session_state.cpp).
+  template <typename F>
+  void ForEachSum(F&& f) {
+    f(sum_e2_), f(sum_joint_e2_), f(tau_prev_), f(sum_rot2_), f(sum_chatter_);
+    f(chatter_count_), f(sum_ndo_err2_), f(sum_lumped2_), f(ndo_count_);
+  }
 
  private:
   Eigen::Vector3d sum_e2_ = Eigen::Vector3d::Zero();

@@ -77,6 +77,8 @@ struct ParamResult {
   int index = -1;      // in Params(), -1 when rejected for an unknown name
 };
 
+struct SessionState;  // app/lab/session_state.h
+
 class Session {
  public:
   enum class Status { kRunning, kFinished, kDiverged };
@@ -201,7 +203,29 @@ class Session {
   int grab_body() const { return grab_.body; }
   // Back to t = 0: plant at q_d(0) + initial offset, controller Reset, metrics and log cleared,
   // noise reseeded, one-shot injections cleared. Gains and disturbance settings are kept.
+  // Starts a new timeline().
   void Reset();
+
+  // --- state snapshots (app/lab/session_state.h: what a SessionState holds) ---
+  // Saves everything the next Step() reads that is not a setting. with_history = false (the
+  // GUI's ring, every 10 ms): the event list and the learning series are kept as their
+  // lengths (they only grow), and the open event's samples are left out (the ring keeps them
+  // in pieces, SnapshotRing); then no allocation once `out` has been sized by a first save.
+  // with_history = true: a self-contained state (a state file, the Python module).
+  void SaveState(SessionState* out, bool with_history = false) const;
+  // Restores a saved state: the next Step() is bit-identical to the one the saved session
+  // would have taken, with this session's settings (gains, disturbance parameters, pacing).
+  // Not restored: settings, passes(), the pending needs-reset gains. The log: on the state's
+  // own timeline (a rewind of this session) it is cut back to the restored tick's rows;
+  // otherwise (a state from a file, another session) it is cleared, and its first row is the
+  // next tick's. False, with the reason in *why and nothing changed, for a state of another
+  // controller, joint count or rate, of a controller with another state size (a needs-reset
+  // gain changed), or without history and not of this timeline. Allocation-free for a state
+  // without history.
+  bool RestoreState(const SessionState& in, std::string* why = nullptr);
+  // Changes at every Reset(), and differs between sessions: snapshots of one timeline share
+  // their event and learning histories.
+  uint64_t timeline() const { return timeline_; }
 
  private:
   struct Impl;
@@ -262,6 +286,7 @@ class Session {
   Status status_ = Status::kRunning;
   double t_ = 0.0;
   long tick_ = 0;
+  uint64_t timeline_ = 0;
   std::unique_ptr<Impl> impl_;  // plant, workspaces, RNG, accumulators
 };
 

@@ -46,6 +46,9 @@ struct Session::Impl {
 // s when `scaled` is `base` with every body's mass and inertia times s > 0 (ScaleInertia) and
 // nothing else changed; 0 otherwise (or for a massless arm).
 double InertiaScaleOf(const ArmModel& scaled, const ArmModel& base);
+// A timeline id unique within the process and, with a random part, across processes
+// (session_state.cpp).
+uint64_t NewTimeline();
 // v for n joints: v itself, one value for every joint, or `fill`.
 Eigen::VectorXd Resized(const Eigen::VectorXd& v, int n, double fill);
 

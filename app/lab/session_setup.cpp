@@ -200,6 +200,7 @@ void Session::Reset() {
   const int n = dof();
   t_ = 0.0;
   tick_ = 0;
+  timeline_ = NewTimeline();
   status_ = Status::kRunning;
   const Eigen::VectorXd q0 = reference_->q[0] + Resized(scenario_.initial_offset_rad, n, 0.0);
   m.plant->Reset(q0, reference_->qd[0]);

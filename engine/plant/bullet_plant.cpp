@@ -727,6 +727,61 @@ const PlantState& BulletPlant::state() const { return impl_->s; }
 const ArmData& BulletPlant::Kinematics() const { return impl_->Kinematics(); }
 bool BulletPlant::diverged() const { return impl_->s.diverged; }
 
+void BulletPlant::SaveState(PlantSnapshot* out) const {
+  const Impl& m = *impl_;
+  out->state = m.s;
+  out->tau_d_held = m.tau_d_held;
+  out->impulse = m.P;
+  out->solver_state.assign(m.state.begin(), m.state.end());
+  out->wrenches.resize(static_cast<size_t>(m.n) * PlantSnapshot::kWrenchValues);
+  double* w = out->wrenches.data();
+  for (const Wrench& wr : m.wrenches) {
+    w[0] = wr.active ? 1.0 : 0.0;
+    for (int k = 0; k < 3; ++k) {
+      w[1 + k] = wr.force[k];
+      w[4 + k] = wr.torque[k];
+      w[7 + k] = wr.point[k];
+    }
+    w += PlantSnapshot::kWrenchValues;
+  }
+  out->any_wrench = m.any_wrench;
+}
+
+bool BulletPlant::RestoreState(const PlantSnapshot& in) {
+  Impl& m = *impl_;
+  const PlantState& s = in.state;
+  const size_t n = static_cast<size_t>(m.n);
+  if (s.q.size() != m.n || s.qd.size() != m.n || s.tau_cmd.size() != m.n || s.tau.size() != m.n ||
+      s.friction.size() != m.n || s.tau_d.size() != m.n || s.tau_ext.size() != m.n ||
+      s.rho.size() != m.n || s.tau_limit.size() != m.n || s.saturated.size() != m.n ||
+      s.at_limit.size() != m.n || in.tau_d_held.size() != m.n || in.impulse.size() != m.n ||
+      in.solver_state.size() != n || in.wrenches.size() != n * PlantSnapshot::kWrenchValues ||
+      !s.q.allFinite() || !s.qd.allFinite()) {
+    return false;
+  }
+  m.s = s;
+  if (!m.s.diverged) m.s.divergence_reason = "";
+  m.tau_d_held = in.tau_d_held;
+  m.P = in.impulse;
+  for (size_t j = 0; j < n; ++j) {
+    const signed char st = in.solver_state[j];
+    m.state[j] = st >= kFixed && st <= kStuck ? st : static_cast<signed char>(kStuck);
+  }
+  const double* w = in.wrenches.data();
+  for (Wrench& wr : m.wrenches) {
+    wr.active = w[0] != 0.0;
+    for (int k = 0; k < 3; ++k) {
+      wr.force[k] = w[1 + k];
+      wr.torque[k] = w[4 + k];
+      wr.point[k] = w[7 + k];
+    }
+    w += PlantSnapshot::kWrenchValues;
+  }
+  m.any_wrench = in.any_wrench;
+  m.md_at_state = false;  // the kinematics cache is of the state before
+  return true;
+}
+
 void BulletPlant::SetFriction(const Eigen::VectorXd& coulomb, const Eigen::VectorXd& viscous) {
   const int n = impl_->n;
   if (coulomb.size() != n || viscous.size() != n) {

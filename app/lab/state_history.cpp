@@ -1,0 +1,130 @@
+// The GUI loop's snapshot ring (state_history.h).
+#include "app/lab/state_history.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include "app/lab/session.h"
+
+namespace armlab::sim {
+
+void StateHistory::Configure(Session& session, double history_s) {
+  history_s_ = history_s;
+  const double dt = session.reference().dt;
+  ticks_per_snapshot_ = std::max(1L, std::lround(kPeriod_s / dt));
+  const double period = static_cast<double>(ticks_per_snapshot_) * dt;
+  window_ = static_cast<size_t>(
+      std::max(1LL, std::llround(session.event_tracker().settings().window_s / dt)));
+  const size_t slots = static_cast<size_t>(std::ceil(history_s / period)) +
+                       static_cast<size_t>(std::ceil(static_cast<double>(window_) * dt / period)) +
+                       1;
+  Entry proto;
+  session.SaveState(&proto.state, false);
+  proto.samples.assign(3 * static_cast<size_t>(ticks_per_snapshot_), 0.0);
+  slots_.clear();
+  slots_.shrink_to_fit();
+  slots_.assign(slots, proto);
+  scratch_ = proto.state;
+  scratch_.event_samples.reserve(3 * window_);
+  controller_ = session.controller_name();
+  controller_size_ = proto.state.controller_state.size();
+  timeline_ = session.timeline();
+  Clear();
+}
+
+void StateHistory::Clear() {
+  head_ = count_ = 0;
+  last_tick_ = -1;
+}
+
+bool StateHistory::Due(const Session& session) const {
+  return session.tick() % ticks_per_snapshot_ == 0 &&
+         (session.tick() != last_tick_ || session.timeline() != timeline_);
+}
+
+bool StateHistory::Fits(Session& session) const {
+  return !slots_.empty() && session.controller_name() == controller_ &&
+         session.controller().StateSize() == controller_size_;
+}
+
+void StateHistory::Push(Session& session) {
+  if (!Fits(session)) Configure(session, history_s_);  // allocates: a new controller layout
+  if (session.timeline() != timeline_) {
+    Clear();
+    timeline_ = session.timeline();
+  }
+  const size_t cap = slots_.size();
+  Entry* prev = count_ > 0 ? &Slot(count_ - 1) : nullptr;
+  const size_t prev_samples = prev ? prev->state.events.samples : 0;
+  const size_t prev_events = prev ? prev->state.events.events : 0;
+  const bool prev_open = prev && prev->state.events.open;
+  Entry* e;
+  if (count_ < cap) {
+    e = &Slot(count_++);
+  } else {
+    e = &slots_[head_];
+    head_ = (head_ + 1) % cap;
+  }
+  session.SaveState(&e->state, false);
+  // The open event's samples added since the previous snapshot (all of them when it is new).
+  const EventTracker::Checkpoint& c = e->state.events;
+  size_t from = 0;
+  if (prev_open && c.open && prev_events == c.events && prev_samples <= c.samples) {
+    from = prev_samples;
+  }
+  size_t n = c.open ? c.samples - from : 0;
+  const size_t room = e->samples.size() / 3;
+  if (n > room) {  // (only after a gap: the first snapshot of a ring)
+    from = c.samples - room;
+    n = room;
+  }
+  session.event_tracker().CopySamples(from, n, e->samples.data());
+  e->samples_from = from;
+  e->samples_count = n;
+  last_tick_ = session.tick();
+}
+
+// scratch_ (a copy of snapshot i) gets its open event's samples from the pieces of i and the
+// snapshots before it.
+bool StateHistory::JoinSamples(size_t i) {
+  const EventTracker::Checkpoint& c = scratch_.events;
+  scratch_.event_samples.resize(3 * c.samples);
+  if (c.samples == 0) return true;
+  size_t end = c.samples;  // samples [end, c.samples) are joined
+  for (size_t j = i + 1; j-- > 0;) {
+    const Entry& e = Slot(j);
+    const EventTracker::Checkpoint& cj = e.state.events;
+    if (!cj.open || cj.events != c.events || e.samples_from + e.samples_count != end) break;
+    std::copy(e.samples.begin(), e.samples.begin() + static_cast<long>(3 * e.samples_count),
+              scratch_.event_samples.begin() + static_cast<long>(3 * e.samples_from));
+    end = e.samples_from;
+    if (end == 0) return true;
+  }
+  return false;
+}
+
+bool StateHistory::Restore(size_t i, Session* session, std::string* why) {
+  auto fail = [&](const char* text) {
+    if (why) *why = text;
+    return false;
+  };
+  if (i >= count_) return fail("no such snapshot");
+  const Entry& e = Slot(i);
+  if (e.state.timeline != session->timeline()) return fail("a snapshot of another timeline");
+  scratch_ = e.state;  // no allocation: scratch_ has the slots' sizes (event samples reserved)
+  if (!JoinSamples(i)) return fail("its open event began before the oldest snapshot kept");
+  if (!session->RestoreState(scratch_, why)) return false;
+  count_ = i + 1;
+  last_tick_ = e.state.tick;
+  return true;
+}
+
+size_t StateHistory::Bytes() const {
+  size_t b = sizeof *this + scratch_.Bytes();
+  for (const Entry& e : slots_) {
+    b += e.state.Bytes() + e.samples.capacity() * sizeof(double) + sizeof e - sizeof e.state;
+  }
+  return b;
+}
+
+}  // namespace armlab::sim
