@@ -37,15 +37,8 @@ size_t CapBytes(const std::vector<T>& v) {
 }  // namespace
 
 size_t SessionState::Bytes() const {
-  size_t b = sizeof(SessionState);
-  const PlantState& ps = plant.state;
-  for (const Eigen::VectorXd* v :
-       {&ps.q, &ps.qd, &ps.tau_cmd, &ps.tau, &ps.friction, &ps.tau_d, &ps.tau_ext, &ps.rho,
-        &ps.tau_limit, &plant.tau_d_held, &plant.impulse, &inject_tau}) {
-    b += VecBytes(*v);
-  }
-  b += static_cast<size_t>(ps.saturated.size() + ps.at_limit.size()) * sizeof(int);
-  b += CapBytes(plant.solver_state) + CapBytes(plant.wrenches) + CapBytes(controller_state);
+  size_t b = sizeof(SessionState) + VecBytes(inject_tau);
+  b += CapBytes(plant) + CapBytes(controller_state);
   for (const Eigen::VectorXd* v :
        {&sample.q_d, &sample.qd_d, &sample.q, &sample.qd, &sample.e, &sample.tau, &sample.r,
         &sample.rho, &sample.rho_hat, &sample.rho_lumped, &sample.f_hat, &sample.f,
@@ -79,7 +72,8 @@ void Session::SaveState(SessionState* out, bool with_history) const {
   s.tick = tick_;
   s.t = t_;
   s.status = static_cast<int>(status_);
-  m.plant->SaveState(&s.plant);
+  s.plant.resize(m.plant->StateSize());
+  m.plant->SaveState(s.plant.data());
   s.controller_state.resize(controller_->StateSize());
   controller_->SaveState(s.controller_state.data());
   s.sample = sample_;
@@ -166,7 +160,7 @@ bool Session::RestoreState(const SessionState& s, std::string* why) {
   if (!learning_.Fits(s.learning, learning)) {
     return Fail(why, "the state's learning tracker does not fit this session's");
   }
-  if (!m.plant->RestoreState(s.plant)) {
+  if (!m.plant->RestoreState(s.plant.data(), s.plant.size())) {
     return Fail(why, "the state's plant does not fit this session's");
   }
   controller_->RestoreState(s.controller_state.data(), s.controller_state.size());

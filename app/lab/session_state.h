@@ -2,7 +2,7 @@
 // is not a setting, so that Session::RestoreState(s) followed by Step() gives bit-identical
 // ticks (tests/headless/session_state_test.cpp checks every controller). What it holds:
 //   - time: the tick, t, the run's status;
-//   - the plant (engine/plant PlantSnapshot): q, qd, the last step's reports, the held joint
+//   - the plant (BulletPlant::SaveState): q, qd, the last step's reports, the held joint
 //     disturbance and external wrenches, the stick-slip friction solver's warm start;
 //   - the controller's internal state (Controller::SaveState: the observer, the RBF or fuzzy
 //     weights, the last command, the held diagnostics);
@@ -40,7 +40,6 @@
 #include "app/lab/metrics.h"
 #include "app/lab/record.h"
 #include "engine/model/input_file.h"
-#include "engine/plant/bullet_plant.h"
 
 namespace armlab::sim {
 
@@ -60,8 +59,8 @@ struct SessionState {
   // Time.
   long tick = 0;
   double t = 0.0;
-  int status = 0;  // Session::Status
-  PlantSnapshot plant;
+  int status = 0;                        // Session::Status
+  std::vector<double> plant;             // BulletPlant::SaveState
   std::vector<double> controller_state;  // Controller::SaveState
   Sample sample;                         // the last tick record
   Metrics metrics;

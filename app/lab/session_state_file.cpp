@@ -165,36 +165,6 @@ class Reader {
 };
 
 template <typename IO>
-void VisitPlant(IO& io, PlantSnapshot& p, int n) {
-  PlantState& s = p.state;
-  io.F(s.t, "plant.t");
-  io.I(s.steps, "plant.steps");
-  for (Eigen::VectorXd* v : {&s.q, &s.qd, &s.tau_cmd, &s.tau, &s.friction, &s.tau_d, &s.tau_ext,
-                             &s.rho, &s.tau_limit, &p.tau_d_held, &p.impulse}) {
-    io.Vec(*v, n, "the plant's state");
-  }
-  for (Eigen::VectorXi* v : {&s.saturated, &s.at_limit}) {
-    if constexpr (IO::kReading) v->resize(n);
-    for (int j = 0; j < n; ++j) io.I((*v)[j], "the plant's flags");
-  }
-  io.B(s.any_saturated, "plant.any_saturated");
-  io.B(s.any_at_limit, "plant.any_at_limit");
-  io.B(s.diverged, "plant.diverged");
-  if constexpr (IO::kReading) {
-    s.divergence_reason = s.diverged ? "diverged before the state was saved" : "";
-    p.solver_state.resize(static_cast<size_t>(n));
-    p.wrenches.resize(static_cast<size_t>(n) * PlantSnapshot::kWrenchValues);
-  }
-  for (signed char& c : p.solver_state) {
-    int x = c;
-    io.I(x, "the friction solver's state");
-    c = static_cast<signed char>(x);
-  }
-  io.Doubles(p.wrenches.data(), p.wrenches.size(), "the plant's wrenches");
-  io.B(p.any_wrench, "plant.any_wrench");
-}
-
-template <typename IO>
 void VisitSample(IO& io, Sample& x, int n) {
   io.F(x.t, "record.t");
   for (Eigen::VectorXd* v : {&x.q_d, &x.qd_d, &x.q, &x.qd, &x.e, &x.tau, &x.r, &x.rho, &x.rho_hat,
@@ -323,7 +293,7 @@ void VisitState(IO& io, SessionState& s) {
   io.I(s.status, "the status");
   if (s.status < 0 || s.status > 2) throw ScenarioError("the run's status is out of range");
   io.U(s.timeline, "the timeline");
-  VisitPlant(io, s.plant, n);
+  io.Sized(s.plant, kMaxValues, "the plant's state");
   io.Sized(s.controller_state, kMaxValues, "the controller's state");
   VisitSample(io, s.sample, n);
   VisitMetrics(io, s.metrics, s.scores, n);

@@ -727,57 +727,97 @@ const PlantState& BulletPlant::state() const { return impl_->s; }
 const ArmData& BulletPlant::Kinematics() const { return impl_->Kinematics(); }
 bool BulletPlant::diverged() const { return impl_->s.diverged; }
 
-void BulletPlant::SaveState(PlantSnapshot* out) const {
-  const Impl& m = *impl_;
-  out->state = m.s;
-  out->tau_d_held = m.tau_d_held;
-  out->impulse = m.P;
-  out->solver_state.assign(m.state.begin(), m.state.end());
-  out->wrenches.resize(static_cast<size_t>(m.n) * PlantSnapshot::kWrenchValues);
-  double* w = out->wrenches.data();
-  for (const Wrench& wr : m.wrenches) {
-    w[0] = wr.active ? 1.0 : 0.0;
-    for (int k = 0; k < 3; ++k) {
-      w[1 + k] = wr.force[k];
-      w[4 + k] = wr.torque[k];
-      w[7 + k] = wr.point[k];
-    }
-    w += PlantSnapshot::kWrenchValues;
-  }
-  out->any_wrench = m.any_wrench;
+// The state's layout: t, steps, the nine vectors of PlantState, saturated, at_limit, three
+// flags, tau_d_held, the solver's impulses P and states, per body a wrench (active, force,
+// torque, point), any_wrench.
+namespace {
+constexpr int kWrenchValues = 10;
 }
 
-bool BulletPlant::RestoreState(const PlantSnapshot& in) {
+size_t BulletPlant::StateSize() const {
+  const size_t n = static_cast<size_t>(impl_->n);
+  return 2 + 9 * n + 2 * n + 3 + 3 * n + kWrenchValues * n + 1;
+}
+
+void BulletPlant::SaveState(double* out) const {
+  const Impl& m = *impl_;
+  const PlantState& s = m.s;
+  *out++ = s.t;
+  *out++ = static_cast<double>(s.steps);
+  for (const Eigen::VectorXd* v :
+       {&s.q, &s.qd, &s.tau_cmd, &s.tau, &s.friction, &s.tau_d, &s.tau_ext, &s.rho, &s.tau_limit}) {
+    out = std::copy(v->data(), v->data() + m.n, out);
+  }
+  for (const Eigen::VectorXi* v : {&s.saturated, &s.at_limit}) {
+    for (int j = 0; j < m.n; ++j) *out++ = (*v)[j];
+  }
+  *out++ = s.any_saturated ? 1.0 : 0.0;
+  *out++ = s.any_at_limit ? 1.0 : 0.0;
+  *out++ = s.diverged ? 1.0 : 0.0;
+  out = std::copy(m.tau_d_held.data(), m.tau_d_held.data() + m.n, out);
+  out = std::copy(m.P.data(), m.P.data() + m.n, out);
+  for (int j = 0; j < m.n; ++j) *out++ = m.state[static_cast<size_t>(j)];
+  for (const Wrench& wr : m.wrenches) {
+    *out++ = wr.active ? 1.0 : 0.0;
+    out = std::copy(wr.force.data(), wr.force.data() + 3, out);
+    out = std::copy(wr.torque.data(), wr.torque.data() + 3, out);
+    out = std::copy(wr.point.data(), wr.point.data() + 3, out);
+  }
+  *out = m.any_wrench ? 1.0 : 0.0;
+}
+
+bool BulletPlant::RestoreState(const double* in, size_t size) {
   Impl& m = *impl_;
-  const PlantState& s = in.state;
-  const size_t n = static_cast<size_t>(m.n);
-  if (s.q.size() != m.n || s.qd.size() != m.n || s.tau_cmd.size() != m.n || s.tau.size() != m.n ||
-      s.friction.size() != m.n || s.tau_d.size() != m.n || s.tau_ext.size() != m.n ||
-      s.rho.size() != m.n || s.tau_limit.size() != m.n || s.saturated.size() != m.n ||
-      s.at_limit.size() != m.n || in.tau_d_held.size() != m.n || in.impulse.size() != m.n ||
-      in.solver_state.size() != n || in.wrenches.size() != n * PlantSnapshot::kWrenchValues ||
-      !s.q.allFinite() || !s.qd.allFinite()) {
-    return false;
+  if (size != StateSize()) return false;
+  const int n = m.n;
+  // Flags 0/1, solver states in range, every number finite: checked before anything changes.
+  for (size_t i = 0; i < size; ++i) {
+    if (!std::isfinite(in[i])) return false;
   }
-  m.s = s;
-  if (!m.s.diverged) m.s.divergence_reason = "";
-  m.tau_d_held = in.tau_d_held;
-  m.P = in.impulse;
-  for (size_t j = 0; j < n; ++j) {
-    const signed char st = in.solver_state[j];
-    m.state[j] = st >= kFixed && st <= kStuck ? st : static_cast<signed char>(kStuck);
+  auto flag = [](double v) { return v == 0.0 || v == 1.0; };
+  const double* flags = in + 2 + 9 * n;
+  for (int i = 0; i < 2 * n + 3; ++i) {
+    if (!flag(flags[i])) return false;
   }
-  const double* w = in.wrenches.data();
-  for (Wrench& wr : m.wrenches) {
-    wr.active = w[0] != 0.0;
-    for (int k = 0; k < 3; ++k) {
-      wr.force[k] = w[1 + k];
-      wr.torque[k] = w[4 + k];
-      wr.point[k] = w[7 + k];
+  const double* states = flags + 2 * n + 3 + 2 * n;
+  for (int j = 0; j < n; ++j) {
+    if (states[j] != std::round(states[j]) || states[j] < kFixed || states[j] > kStuck) {
+      return false;
     }
-    w += PlantSnapshot::kWrenchValues;
   }
-  m.any_wrench = in.any_wrench;
+  const double* wr_in = states + n;
+  for (int b = 0; b <= n; ++b) {
+    if (!flag(wr_in[b * kWrenchValues])) return false;  // (b == n: any_wrench)
+  }
+  if (!(in[1] >= 0.0)) return false;
+  PlantState& s = m.s;
+  s.t = *in++;
+  s.steps = static_cast<long>(*in++);
+  for (Eigen::VectorXd* v :
+       {&s.q, &s.qd, &s.tau_cmd, &s.tau, &s.friction, &s.tau_d, &s.tau_ext, &s.rho, &s.tau_limit}) {
+    std::copy(in, in + n, v->data());
+    in += n;
+  }
+  for (Eigen::VectorXi* v : {&s.saturated, &s.at_limit}) {
+    for (int j = 0; j < n; ++j) (*v)[j] = *in++ != 0.0 ? 1 : 0;
+  }
+  s.any_saturated = *in++ != 0.0;
+  s.any_at_limit = *in++ != 0.0;
+  s.diverged = *in++ != 0.0;
+  s.divergence_reason = s.diverged ? "diverged before the state was saved" : "";
+  std::copy(in, in + n, m.tau_d_held.data());
+  in += n;
+  std::copy(in, in + n, m.P.data());
+  in += n;
+  for (int j = 0; j < n; ++j) m.state[static_cast<size_t>(j)] = static_cast<signed char>(*in++);
+  for (Wrench& wr : m.wrenches) {
+    wr.active = *in++ != 0.0;
+    std::copy(in, in + 3, wr.force.data());
+    std::copy(in + 3, in + 6, wr.torque.data());
+    std::copy(in + 6, in + 9, wr.point.data());
+    in += 9;
+  }
+  m.any_wrench = *in != 0.0;
   m.md_at_state = false;  // the kinematics cache is of the state before
   return true;
 }

@@ -30,7 +30,6 @@
 #include <Eigen/Geometry>
 #include <memory>
 #include <string>
-#include <vector>
 
 #include "engine/model/model.h"
 #include "engine/model/robot_interface.h"
@@ -94,21 +93,6 @@ struct PlantState {
   const char* divergence_reason = "";  // static string, empty unless diverged
 };
 
-// Everything a Step() reads that is not a setting (friction coefficients, options, gravity and
-// limits are the plant's configuration, not its state): the state and the last step's reports,
-// the held joint disturbance, the external wrenches and the stick-slip solver's warm start
-// (its per-joint active set), so that RestoreState(SaveState()) then Step() is bit-identical
-// to the Step() the saved plant would have taken. BulletPlant::SaveState allocates nothing
-// once the snapshot has been sized by a first save.
-struct PlantSnapshot {
-  PlantState state;
-  Eigen::VectorXd tau_d_held, impulse;  // impulse: the solver's last P (per joint)
-  std::vector<signed char> solver_state;
-  std::vector<double> wrenches;  // per body: active, force (3), torque (3), point (3)
-  bool any_wrench = false;
-  static constexpr int kWrenchValues = 10;
-};
-
 // The plant is also a RobotInterface (engine/model/robot_interface.h) with effort commands:
 // built kInactive (Configure() only checks it is not diverged), Write(tau) = Step(tau) while
 // active, Read() = (t, q, qd), kFault once diverged (Reset() clears it).
@@ -136,10 +120,16 @@ class BulletPlant final : public RobotInterface {
 
   const PlantState& state() const;
   bool diverged() const;
-  // State snapshots (PlantSnapshot above). RestoreState returns false (and changes nothing)
-  // for a snapshot of another joint count or with a non-finite q or qd; allocation-free.
-  void SaveState(PlantSnapshot* out) const;
-  bool RestoreState(const PlantSnapshot& in);
+  // State snapshots: everything a Step() reads that is not a setting (friction coefficients,
+  // options, gravity and limits are the plant's configuration, not its state): the state and
+  // the last step's reports, the held joint disturbance, the external wrenches and the
+  // stick-slip solver's warm start (its per-joint active set and impulses), as StateSize()
+  // doubles, so that RestoreState(SaveState()) then Step() is bit-identical to the Step() the
+  // saved plant would have taken. RestoreState returns false (and changes nothing) for another
+  // size, a non-finite value or a flag out of range. Both allocation-free.
+  size_t StateSize() const;
+  void SaveState(double* out) const;
+  bool RestoreState(const double* in, size_t size);
   // The model's kinematics (ForwardKinematics: oMb, oMtip, S) at the current state q, computed
   // on first use after a Step() or Reset() and shared with the next Step(), which needs the same
   // pass for its wrenches and friction: a caller reading the true tip pose costs nothing extra.

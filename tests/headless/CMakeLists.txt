@@ -14,6 +14,13 @@ armlab_warnings(session_tests)
 armlab_discover_tests(session_tests LABELS headless tsan unit
                        DISCOVERY_TIMEOUT 60)
 
+# Full-state snapshots, the GUI loop's ring of them and the state file (app/lab/session_state.h).
+add_executable(session_state_tests session_state_test.cpp)
+target_link_libraries(session_state_tests PRIVATE armlab_lab armlab_model armlab_test_common
+                                                   GTest::gtest_main)
+armlab_warnings(session_state_tests)
+armlab_discover_tests(session_state_tests LABELS headless unit DISCOVERY_TIMEOUT 60)
+
 # The real command line (slow).
 add_executable(headless_cli_tests cli_test.cpp learning_test.cpp lesson_test.cpp
                                        ndo_test.cpp robust_cli_test.cpp seven_joint_cli_test.cpp
