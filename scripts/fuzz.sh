@@ -12,7 +12,7 @@ cd "$(dirname "$0")/.."
 seconds=${1:-${FUZZ_SECONDS:-60}}
 shift || true
 targets=("$@")
-[ ${#targets[@]} -eq 0 ] && targets=(scenario urdf pose_csv frame faults reference gui_settings)
+[ ${#targets[@]} -eq 0 ] && targets=(scenario urdf pose_csv frame faults reference state gui_settings)
 case "$seconds" in '' | *[!0-9]*) echo "fuzz.sh: seconds must be a whole number" >&2; exit 2 ;; esac
 
 dir=build/fuzz
@@ -48,6 +48,7 @@ seed pose_csv tests/fuzz/corpus/pose_csv
 seed frame tests/fuzz/corpus/frame
 seed faults tests/fuzz/corpus/faults
 seed reference tests/fuzz/corpus/reference
+seed state tests/fuzz/corpus/state
 seed gui_settings tests/fuzz/corpus/gui_settings
 mkdir -p "$dir/artifacts"
 

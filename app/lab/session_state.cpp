@@ -6,6 +6,8 @@
 #include <chrono>
 #include <random>
 
+#include "app/lab/output_dir.h"
+#include "app/lab/reference.h"
 #include "app/lab/session.h"
 #include "app/lab/session_impl.h"
 #include "engine/plant/bullet_plant.h"
@@ -197,6 +199,46 @@ bool Session::RestoreState(const SessionState& s, std::string* why) {
   grab_.origin = s.grab_origin;
   grab_.dir = s.grab_dir;
   return true;
+}
+
+StateIdentity IdentityOf(const Session& session, const SessionState& state) {
+  StateIdentity id;
+  id.scenario = session.scenario().name;
+  id.reference_key = ReferenceKey(session.scenario());
+  id.controller = state.controller;
+  id.dof = state.dof;
+  id.dt = state.dt;
+  id.tick = state.tick;
+  id.t = state.t;
+  return id;
+}
+
+void WriteStateFile(const std::string& path, const StateIdentity& id, const SessionState& state) {
+  const std::string bytes = StateFileBytes(id, state);
+  OutputFile file(path, "--state-out");
+  WriteTextFile(file.staging(), bytes);
+  file.Commit();
+}
+
+void CheckStateIdentity(const std::string& path, const StateIdentity& id, const Session& session) {
+  std::string differs = StateIdentityDifferences(
+      id, session.scenario().name, ReferenceKey(session.scenario()), session.controller_name());
+  if (id.dof != session.dof()) {
+    differs += (differs.empty() ? "" : "; ") + std::to_string(id.dof) +
+               " joints (this run: " + std::to_string(session.dof()) + ")";
+  }
+  if (!differs.empty()) {
+    throw ScenarioError(path + ": the state file is for another run: " + differs);
+  }
+}
+
+void RestoreStateFile(const std::string& path, Session* session) {
+  StateIdentity id;
+  SessionState state;
+  ReadStateFile(path, &id, &state);
+  CheckStateIdentity(path, id, *session);
+  std::string why;
+  if (!session->RestoreState(state, &why)) throw ScenarioError(path + ": " + why);
 }
 
 }  // namespace armlab::sim

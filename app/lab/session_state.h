@@ -118,6 +118,11 @@ void ReadStateFile(const std::string& path, StateIdentity* id, SessionState* sta
 void CheckStateIdentity(const std::string& path, const StateIdentity& id, const Session& session);
 // The same before a session is built (the joint count is then checked by RestoreState).
 void CheckStateIdentity(const std::string& path, const StateIdentity& id, const Scenario& scenario);
+// What differs between `id` and a run of this scenario name, reference key and controller,
+// in words ("" when nothing does).
+std::string StateIdentityDifferences(const StateIdentity& id, const std::string& scenario,
+                                     const std::string& reference_key,
+                                     const std::string& controller);
 // ReadStateFile + CheckStateIdentity + Session::RestoreState (ScenarioError on any failure).
 void RestoreStateFile(const std::string& path, Session* session);
 

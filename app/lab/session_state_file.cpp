@@ -7,9 +7,8 @@
 #include <sstream>
 #include <type_traits>
 
-#include "app/lab/output_dir.h"
 #include "app/lab/reference.h"
-#include "app/lab/session.h"
+#include "app/lab/scenario.h"
 #include "app/lab/session_state.h"
 #include "engine/model/input_file.h"
 
@@ -38,7 +37,7 @@ class Writer {
   }
   void B(bool& v, const char*) { Raw(static_cast<uint8_t>(v ? 1 : 0)); }
   void Doubles(double* p, size_t n, const char*, bool = false) {
-    out.append(reinterpret_cast<const char*>(p), n * sizeof(double));
+    if (n > 0) out.append(reinterpret_cast<const char*>(p), n * sizeof(double));
   }
   void Vec(Eigen::VectorXd& v, int, const char* what) {
     Doubles(v.data(), static_cast<size_t>(v.size()), what);
@@ -80,6 +79,7 @@ class Reader {
     return ScenarioError(path_ + ": not a state file armlab wrote (" + what + ")");
   }
   void Take(void* dst, size_t size, const char* what) {
+    if (size == 0) return;  // (an empty array: dst may be null)
     if (end_ - at_ < size) throw Bad(std::string("truncated in ") + what);
     std::memcpy(dst, b_.data() + at_, size);
     at_ += size;
@@ -341,18 +341,6 @@ nlohmann::json IdentityJson(const StateIdentity& id) {
 
 }  // namespace
 
-StateIdentity IdentityOf(const Session& session, const SessionState& state) {
-  StateIdentity id;
-  id.scenario = session.scenario().name;
-  id.reference_key = ReferenceKey(session.scenario());
-  id.controller = state.controller;
-  id.dof = state.dof;
-  id.dt = state.dt;
-  id.tick = state.tick;
-  id.t = state.t;
-  return id;
-}
-
 std::string StateFileBytes(const StateIdentity& id, const SessionState& state) {
   if (!state.with_history) {
     throw std::logic_error("StateFileBytes: the state must be saved with its history");
@@ -366,13 +354,6 @@ std::string StateFileBytes(const StateIdentity& id, const SessionState& state) {
   const uint32_t crc = Crc32(w.out.data(), w.out.size());
   w.Raw(crc);
   return std::move(w.out);
-}
-
-void WriteStateFile(const std::string& path, const StateIdentity& id, const SessionState& state) {
-  const std::string bytes = StateFileBytes(id, state);
-  OutputFile file(path, "--state-out");
-  WriteTextFile(file.staging(), bytes);
-  file.Commit();
 }
 
 void ParseStateFile(const std::string& bytes, const std::string& path, StateIdentity* id,
@@ -431,9 +412,9 @@ void ReadStateFile(const std::string& path, StateIdentity* id, SessionState* sta
   ParseStateFile(ReadInputFile(path, kStateFile), path, id, state);
 }
 
-namespace {
-std::string Differences(const StateIdentity& id, const std::string& scenario,
-                        const std::string& reference_key, const std::string& controller) {
+std::string StateIdentityDifferences(const StateIdentity& id, const std::string& scenario,
+                                     const std::string& reference_key,
+                                     const std::string& controller) {
   std::string differs;
   auto add = [&](const std::string& what) { differs += (differs.empty() ? "" : "; ") + what; };
   if (id.scenario != scenario) add("scenario '" + id.scenario + "' (this run: '" + scenario + "')");
@@ -455,36 +436,14 @@ std::string Differences(const StateIdentity& id, const std::string& scenario,
   }
   return differs;
 }
-}  // namespace
 
 void CheckStateIdentity(const std::string& path, const StateIdentity& id,
                         const Scenario& scenario) {
   const std::string differs =
-      Differences(id, scenario.name, ReferenceKey(scenario), scenario.controller.name);
+      StateIdentityDifferences(id, scenario.name, ReferenceKey(scenario), scenario.controller.name);
   if (!differs.empty()) {
     throw ScenarioError(path + ": the state file is for another run: " + differs);
   }
-}
-
-void CheckStateIdentity(const std::string& path, const StateIdentity& id, const Session& session) {
-  std::string differs = Differences(id, session.scenario().name, ReferenceKey(session.scenario()),
-                                    session.controller_name());
-  if (id.dof != session.dof()) {
-    differs += (differs.empty() ? "" : "; ") + std::to_string(id.dof) +
-               " joints (this run: " + std::to_string(session.dof()) + ")";
-  }
-  if (!differs.empty()) {
-    throw ScenarioError(path + ": the state file is for another run: " + differs);
-  }
-}
-
-void RestoreStateFile(const std::string& path, Session* session) {
-  StateIdentity id;
-  SessionState state;
-  ReadStateFile(path, &id, &state);
-  CheckStateIdentity(path, id, *session);
-  std::string why;
-  if (!session->RestoreState(state, &why)) throw ScenarioError(path + ": " + why);
 }
 
 }  // namespace armlab::sim

@@ -46,6 +46,10 @@ target_link_libraries(fuzz_scenario PRIVATE nlohmann_json::nlohmann_json)
 armlab_fuzzer(fuzz_urdf fuzz_urdf.cpp)
 armlab_fuzzer(fuzz_reference fuzz_reference.cpp ${S}/app/lab/reference_file.cpp)
 target_link_libraries(fuzz_reference PRIVATE nlohmann_json::nlohmann_json)
+# State files (`armlab run --from-state`): the parser, with the reference key it compares.
+armlab_fuzzer(fuzz_state fuzz_state.cpp ${S}/app/lab/session_state_file.cpp
+              ${S}/app/lab/reference_file.cpp)
+target_link_libraries(fuzz_state PRIVATE nlohmann_json::nlohmann_json)
 armlab_fuzzer(fuzz_pose_csv fuzz_pose_csv.cpp)
 armlab_fuzzer(fuzz_frame fuzz_frame.cpp ${S}/engine/link/frame.cpp)
 armlab_fuzzer(fuzz_faults fuzz_faults.cpp ${S}/engine/link/emulator.cpp
