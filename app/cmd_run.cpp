@@ -38,13 +38,16 @@ struct RunOptions {
 
 // The flags of the state file, checked before any work (exit 2).
 void CheckStateOptions(const RunOptions& o) {
+  if (!std::isfinite(o.save_state_at)) {
+    throw InputError("--save-state-at: expected a time in seconds, found a non-finite number");
+  }
   if ((o.save_state_at >= 0) != !o.state_out.empty()) {
     throw InputError("--save-state-at and --state-out go together");
   }
-  if (o.out.empty() && o.state_out.empty()) throw InputError("--out is required");
   if (o.out.empty() && !o.from_state.empty()) {
     throw InputError("--from-state needs --out (the continued run's outputs)");
   }
+  if (o.out.empty() && o.state_out.empty()) throw InputError("--out is required");
   if (!o.from_state.empty()) CheckInputFile(o.from_state, sim::kStateFile);
 }
 
