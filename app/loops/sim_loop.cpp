@@ -13,6 +13,7 @@
 #include "app/lab/lessons.h"
 #include "app/lab/scenario.h"
 #include "app/lab/session.h"
+#include "app/lab/state_history.h"
 #include "control/controller.h"
 #include "engine/link/real_arm.h"
 #include "engine/rt/realtime.h"
@@ -209,6 +210,8 @@ bool SimLoop::Load(const std::string& path, const sim::Scenario* given) {
     return false;
   }
   previous.reset();
+  if (!history_) history_ = std::make_unique<sim::StateHistory>();
+  history_->Configure(*session_);  // allocates the ring (the previous one is freed first)
   recorder_.reset();
   pending_uncertainty_ = false;
   const uint64_t run_id = snap_.run_id;
@@ -774,6 +777,7 @@ void SimLoop::Run(std::string scenario_path, bool start_paused, bool realtime) {
     running_prev = !step_once_;
     step_once_ = false;
     AfterStep();
+    if (history_ && history_->Due(*session_)) history_->Push(*session_);
     AfterTick(p);
     UpdateFigures(p, end);
     snap_.late_ticks = p.st.late_ticks;

@@ -24,6 +24,7 @@
 
 namespace armlab::sim {
 class Session;
+class StateHistory;
 struct Scenario;
 struct Sample;
 }  // namespace armlab::sim
@@ -164,6 +165,9 @@ class SimLoop {
   std::vector<double> run_q_;  // q of the current run, preallocated for the whole trajectory
   size_t run_ticks_ = 0;       // rows of run_q_ filled
   std::unique_ptr<Recorder> recorder_;
+  // The last 60 s of session states, one every 10 ms of simulated time (app/lab/
+  // state_history.h), sized at each Load, pushed after a step: for a timeline (issue 20).
+  std::unique_ptr<sim::StateHistory> history_;
   Histogram lateness_, compute_;
   std::string scheduler_ = "SCHED_OTHER";
   double rtf_ = 1.0;
