@@ -2,6 +2,8 @@
 // any Eigen heap allocation inside the guarded calls aborts the test.
 #include <gtest/gtest.h>
 
+#include <vector>
+
 #include "control/controllers.h"
 #include "control/ik.h"
 #include "control/trajectory.h"
@@ -39,6 +41,39 @@ TEST(NoAlloc, ControllerUpdate) {
       EXPECT_TRUE(finite) << name << " " << set;
       EXPECT_GT(norm, 0.0) << name << " " << set;
     }
+  }
+}
+
+// Controller::SaveState / RestoreState (the session's snapshots, every 10 ms in the GUI loop):
+// no allocation, and a restored controller gives the command the saved one gave, bit for bit.
+TEST(NoAlloc, ControllerStateSaveAndRestore) {
+  const int n = Arm().dof();
+  const Eigen::VectorXd q0 = testing::SpiralSeed(Arm());
+  Measured x{0, q0, Eigen::VectorXd::Constant(n, 0.1)};
+  JointReference ref{q0 + Eigen::VectorXd::Constant(n, 0.01), Eigen::VectorXd::Constant(n, 0.2),
+                     Eigen::VectorXd::Constant(n, -0.3)};
+  for (const auto& name : ControllerNames()) {
+    auto c = MakeController(name, Arm(), "default");
+    for (auto& p : c->Params())
+      if (p.name == "ndo_on") *p.value = 1;
+    c->Reset(q0, x.qd);
+    for (int k = 0; k < 3; ++k) c->Update(x, ref, 1e-3);
+    std::vector<double> state(c->StateSize());
+    Eigen::internal::set_is_malloc_allowed(false);
+    c->SaveState(state.data());
+    Eigen::internal::set_is_malloc_allowed(true);
+    x.t = 3e-3;
+    const Eigen::VectorXd first = c->Update(x, ref, 1e-3);
+    c->Update(x, ref, 1e-3);  // moves the state on
+    Eigen::internal::set_is_malloc_allowed(false);
+    const bool restored = c->RestoreState(state.data(), state.size());
+    const bool wrong_size = c->RestoreState(state.data(), state.size() - 1);
+    Eigen::internal::set_is_malloc_allowed(true);
+    EXPECT_TRUE(restored) << name;
+    EXPECT_FALSE(wrong_size) << name;
+    const Eigen::VectorXd again = c->Update(x, ref, 1e-3);
+    EXPECT_EQ(again, first) << name;
+    EXPECT_GT(first.norm(), 0.0) << name;
   }
 }
 
