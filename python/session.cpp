@@ -3,6 +3,7 @@
 #include <memory>
 #include <mutex>
 
+#include "app/lab/session_state.h"
 #include "python/bind.h"
 
 namespace armlab::python {
@@ -172,6 +173,37 @@ void BindSession(py::module_& m) {
             s.session->Reset();
           },
           "Back to t = 0 (gains and disturbance settings kept)")
+      .def(
+          "state",
+          [](PySession& s) {
+            Use use(s);
+            sim::SessionState state;
+            s.session->SaveState(&state, /*with_history=*/true);
+            return py::bytes(sim::StateFileBytes(sim::IdentityOf(*s.session, state), state));
+          },
+          "The session's full state now (app/lab/session_state.h: plant, controller state, "
+          "noise generator, metric sums, event and learning trackers; not the gains or "
+          "disturbance settings), as the bytes of a state file (`armlab run --from-state`)")
+      .def(
+          "restore",
+          [](PySession& s, const py::bytes& bytes) {
+            Use use(s);
+            sim::StateIdentity id;
+            sim::SessionState state;
+            try {
+              sim::ParseStateFile(bytes, "state", &id, &state);
+              sim::CheckStateIdentity("state", id, *s.session);
+            } catch (const std::exception& e) {
+              throw py::value_error(e.what());
+            }
+            std::string why;
+            if (!s.session->RestoreState(state, &why)) throw py::value_error("state: " + why);
+          },
+          py::arg("state"),
+          "Back to a state() of this scenario and controller: the next steps are the ones that "
+          "followed it, bit for bit, with this session's gains (set_gain before stepping: a "
+          "branch). On this session the record is cut back to the state's tick; on another "
+          "it restarts there. ValueError for another scenario, controller or a damaged state")
       .def("__repr__", [](PySession& s) {
         return "<armlab.Session " + s.scenario.scenario.name + " " + s.session->controller_name() +
                " t=" + std::to_string(s.session->time()) + " " + StatusName(s.session->status()) +

@@ -89,5 +89,36 @@ class SessionTest(unittest.TestCase):
         self.assertTrue(all(v.shape == (10,) for v in rec.values()))
 
 
+    def test_session_restore_and_step_reproduces_the_same_record(self):
+        # state() at 1.9 s, 0.5 s across the 10 N step at 2 s, restore(), the same 0.5 s again:
+        # the record and the metrics are the same, bit for bit; a fresh session restored from
+        # the same bytes continues with the same rows.
+        s = armlab.Session(short(2.6, **{"disturbances.q_noise_rad": 1e-6}))
+        s.step(1900)
+        state = s.state()
+        self.assertIsInstance(state, bytes)
+        s.step(500)
+        first, metrics = s.record(), s.metrics
+        s.restore(state)
+        self.assertEqual((s.tick, len(s.record()["time"])), (1900, 1900))
+        s.step(500)
+        again = s.record()
+        self.assertEqual(list(again), list(first))
+        for name in first:
+            np.testing.assert_array_equal(again[name], first[name], err_msg=name)
+        for k, v in metrics.items():
+            if k not in TIMING:
+                self.assertEqual(s.metrics[k], v, k)
+        other = armlab.Session(short(2.6, **{"disturbances.q_noise_rad": 1e-6}))
+        other.restore(state)
+        other.step(500)
+        np.testing.assert_array_equal(other.record()["tau_2_Nm"], first["tau_2_Nm"][1900:])
+        with self.assertRaises(ValueError) as e:
+            armlab.Session(short(2.6), controller="ctc").restore(state)
+        self.assertIn("controller rbf_ndo", str(e.exception))
+        with self.assertRaises(ValueError):
+            s.restore(state[:-10])
+
+
 if __name__ == "__main__":
     unittest.main()
