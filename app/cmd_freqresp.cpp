@@ -2,16 +2,24 @@
 // (app/lab/freqresp.h): a periodic multisine injected as a joint torque (or a tip force) on
 // a held pose or the scenario's reference, H1 over the averaged periods with coherence.
 // Writes DIR/freqresp.csv, DIR/bode.svg, DIR/freqresp.json. Exit 1 when the loop diverges.
+// The output contract of every command (app/lab/output_dir.h): DIR locked before the work,
+// the files written into a temporary folder and renamed at the end (freqresp.json last);
+// SIGINT/SIGTERM stop it within a tick: DIR/freqresp.json says "interrupted" (a part of the
+// averaged periods is no estimate: no CSV, no plot), exit 1.
 #include <cmath>
 #include <cstdio>
 #include <iostream>
 #include <memory>
+#include <nlohmann/json.hpp>
 #include <sstream>
 
 #include "app/command.h"
 #include "app/lab/freqresp.h"
+#include "app/lab/output_dir.h"
+#include "app/lab/reference.h"
 #include "app/lab/report.h"
 #include "app/lab/scenario.h"
+#include "app/stop_signal.h"
 
 namespace armlab::app {
 namespace {
@@ -34,6 +42,7 @@ double ParseNumber(const std::string& text, const std::string& what) {
 }
 
 int Run(const FreqOptions& o) {
+  CatchStopSignals();
   std::vector<std::string> sets = o.sets;
   sets.insert(sets.end(), o.chain.begin(), o.chain.end());
   if (!o.controller.empty()) sets.push_back("controller.name=\"" + o.controller + "\"");
@@ -60,10 +69,24 @@ int Run(const FreqOptions& o) {
     for (std::string item; std::getline(ss, item, ',');) q.push_back(ParseNumber(item, "--hold-q"));
     spec.hold_q = Eigen::Map<Eigen::VectorXd>(q.data(), static_cast<Eigen::Index>(q.size()));
   }
-  const sim::FreqRespResult r = sim::MeasureFrequencyResponse(scenario, spec);
+  spec.stop = StopFlag();
+  const std::vector<std::string> known = {"freqresp.csv", "bode.svg", "freqresp.json"};
+  sim::OutputDir out(o.out);
+  sim::FreqRespResult r;
+  try {
+    r = sim::MeasureFrequencyResponse(scenario, spec);
+  } catch (const sim::Interrupted& e) {
+    const std::string note = "interrupted by " + StopSignalName() + " (" + e.what() + ")";
+    sim::WriteTextFile(out.staging() + "/freqresp.json",
+                       "{\n  \"status\": \"interrupted\",\n  \"message\": " +
+                           nlohmann::json(note).dump() + "\n}\n");
+    out.Commit(known, "freqresp.json");
+    throw RunFailure("freqresp: " + note + "; wrote " + o.out + "/freqresp.json");
+  }
   const std::string title = "armlab freqresp: " + scenario.name + " - " + r.controller + ", " +
                             (spec.hold ? "held pose" : "on the reference");
-  const auto files = sim::WriteFreqRespOutputs(r, spec, o.out, title);
+  sim::WriteFreqRespOutputs(r, spec, out.staging(), title);
+  const auto files = out.Commit(known, "freqresp.json");
   const bool joint = spec.input == sim::FreqRespSpec::Input::kJointTorque;
   std::printf(
       "freqresp: %s, %s %s, %zu lines %g..%g Hz, window %g s, settle %d + %d averaged, "

@@ -43,7 +43,15 @@ int Lesson(const LessonOptions& o) {
     if (o.out.empty()) throw InputError("lesson: --out DIR is required");
     const std::string scenario =
         o.scenario.empty() ? AssetPath("scenarios/paper_spiral.json") : o.scenario;
-    const sim::BandwidthLessonResult r = sim::RunBandwidthLesson(scenario, o.sets, o.out);
+    sim::OutputDir out(o.out);
+    sim::BandwidthLessonResult r;
+    try {
+      r = sim::RunBandwidthLesson(scenario, o.sets, out.staging(), StopFlag());
+    } catch (const sim::Interrupted& e) {  // two half measurements are no result: DIR kept
+      throw RunFailure("lesson " + std::string(sim::kBandwidthLesson) + ": interrupted by " +
+                       StopSignalName() + " (" + e.what() + "); " + o.out + " left as it was");
+    }
+    out.Commit(sim::LessonOutputNames(), "README.md");
     std::cout << sim::kBandwidthLessonTitle << "\n\n"
               << r.table << "\nwrote " << o.out << "/on, " << o.out
               << "/off, bode_overlay.svg, table.md, table.csv, README.md\n";

@@ -1,7 +1,6 @@
 // `armlab link`: drives the robot link from the command line (the GUI's Connect button does
 // the same through LinkSession). Writes the desired/commanded/measured joints, round-trip
 // times and events to CSV and prints a summary; exits 1 naming the fault when the link stops.
-#include <sys/stat.h>
 
 #include <algorithm>
 #include <atomic>
@@ -13,6 +12,7 @@
 #include <fstream>
 #include <iostream>
 #include <memory>
+#include <optional>
 #include <thread>
 #include <vector>
 
@@ -25,6 +25,7 @@
 #include "engine/model/model.h"
 
 // The scenario loader and its IK'd reference (app/lab).
+#include "app/lab/output_dir.h"
 #include "app/lab/report.h"
 #include "app/lab/scenario.h"
 #include "app/lab/session.h"
@@ -65,21 +66,6 @@ double Percentile(std::vector<double> v, double p) {
       std::min(v.size() - 1, static_cast<std::size_t>(std::ceil(p * v.size())) - 1);
   std::nth_element(v.begin(), v.begin() + static_cast<long>(k), v.end());
   return v[k];
-}
-
-// --out before any work: a directory we can write (created when missing), never a file.
-void PrepareOutDir(const std::string& dir) {
-  struct stat st {};
-  if (::stat(dir.c_str(), &st) == 0 && !S_ISDIR(st.st_mode))
-    throw InputError("--out " + dir + ": exists and is not a directory");
-  if (::mkdir(dir.c_str(), 0755) != 0 && errno != EEXIST)
-    throw InputError("--out " + dir + ": cannot create the directory: " + std::strerror(errno));
-  const std::string probe = dir + "/.armlab_link_write_test";
-  std::FILE* f = std::fopen(probe.c_str(), "w");
-  if (f == nullptr)
-    throw InputError("--out " + dir + ": cannot write there: " + std::strerror(errno));
-  std::fclose(f);
-  std::remove(probe.c_str());
 }
 
 // Tip positions of the paper's D-H arm (assets/r7f_arm.urdf, D-H base frame) for the
@@ -430,7 +416,7 @@ void PrintTrackingError(const std::vector<link::LinkSample>& samples, const TipP
 
 // The emulator's audit of every command it received (and its frame log under --out); true
 // when there is no emulator or the audit passed.
-bool AuditEmulator(const LinkOptions& o, LinkSession* session) {
+bool AuditEmulator(const std::string& dir, LinkSession* session) {
   link::BoardEmulator* emu = session->Emulator();
   if (!emu) return true;
   const link::EmulatorAudit a = emu->Audit();
@@ -441,28 +427,34 @@ bool AuditEmulator(const LinkOptions& o, LinkSession* session) {
       a.frames, a.motion_commands, a.outside_limits, a.too_fast, a.jumps, a.while_servo_off,
       a.max_speed_ratio);
   if (!a.ok()) std::printf("emulator audit FAILED: %s\n", a.first_violation.c_str());
-  if (!o.out.empty() && !emu->WriteLogCsv(o.out + "/emulator_frames.csv"))
-    throw RunFailure("cannot write " + o.out + "/emulator_frames.csv");
+  if (!dir.empty() && !emu->WriteLogCsv(dir + "/emulator_frames.csv"))
+    throw RunFailure("cannot write " + dir + "/emulator_frames.csv");
   return a.ok();
 }
 
 // link_samples.csv and link_events.csv under --out.
-void WriteLinkOutputs(const LinkOptions& o, const LinkPlan& plan, const TipPositions& tips,
-                      const std::vector<link::LinkSample>& samples,
+// Written into the output folder's temporary folder, renamed into place at the end (the
+// events last): app/lab/output_dir.h's contract.
+void WriteLinkOutputs(const LinkOptions& o, sim::OutputDir* out, const LinkPlan& plan,
+                      const TipPositions& tips, const std::vector<link::LinkSample>& samples,
                       const std::vector<link::LinkEvent>& events, bool emulator) {
-  if (o.out.empty()) return;
+  if (!out) return;
+  const std::string& dir = out->staging();
   if (plan.real) {
-    WriteRealSamples(o.out + "/link_samples.csv", samples, *plan.real);
+    WriteRealSamples(dir + "/link_samples.csv", samples, *plan.real);
   } else {
-    WriteSamples(o.out + "/link_samples.csv", samples, tips);
+    WriteSamples(dir + "/link_samples.csv", samples, tips);
   }
-  WriteEvents(o.out + "/link_events.csv", events);
+  WriteEvents(dir + "/link_events.csv", events);
+  out->Commit({"link_samples.csv", "link_events.csv", "emulator_frames.csv"}, "link_events.csv");
   std::cout << "link: wrote " << o.out << "/link_samples.csv, link_events.csv"
             << (emulator ? ", emulator_frames.csv" : "") << "\n";
 }
 
 int RunLink(const LinkOptions& o) {
-  if (!o.out.empty()) PrepareOutDir(o.out);
+  // --out locked and checked before any work (a second link into it fails at once).
+  std::optional<sim::OutputDir> out;
+  if (!o.out.empty()) out.emplace(o.out);
   const LinkMode mode = CheckLinkOptions(o);
   LinkPlan plan = BuildLinkPlan(o, mode);
   LinkSession session;
@@ -495,8 +487,9 @@ int RunLink(const LinkOptions& o) {
   } else if (mode != LinkMode::kMonitor) {
     PrintTrackingError(samples, tips, mode);
   }
-  const bool audit_ok = AuditEmulator(o, &session);
-  WriteLinkOutputs(o, plan, tips, samples, events, session.Emulator() != nullptr);
+  const bool audit_ok = AuditEmulator(out ? out->staging() : std::string(), &session);
+  WriteLinkOutputs(o, out ? &*out : nullptr, plan, tips, samples, events,
+                   session.Emulator() != nullptr);
   for (const auto& e : events) std::printf("  [%8.3f s] %s\n", e.time_s, e.text.c_str());
   if (g_interrupted) {
     std::cerr << "armlab link: interrupted by " << (g_signal == SIGTERM ? "SIGTERM" : "SIGINT")

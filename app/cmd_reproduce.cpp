@@ -3,28 +3,44 @@
 // normalization, DLS) and Table 4 (Eq. 54 per axis for every controller, both readings of the
 // unit) beside the paper's numbers. `armlab reproduce --out docs` rewrites the committed report.
 // The measurements and the report's text are app/lab/reproduction.h's; this file is the command.
-#include <fstream>
+// The output contract of every command (app/lab/output_dir.h): DIR locked first, the report
+// and its figures written into a temporary folder and renamed into place at the end (the
+// report last), an earlier reproduction's figures replaced. SIGINT/SIGTERM stop it within an
+// IK sample or a tick; the report is one document made of every part, so an interrupted
+// reproduction keeps nothing partial: DIR stays as it was, exit 1.
 #include <iostream>
 #include <memory>
 #include <stdexcept>
 #include <string>
 
 #include "app/command.h"
+#include "app/lab/output_dir.h"
+#include "app/lab/reference.h"
 #include "app/lab/reproduction.h"
+#include "app/lab/scenario.h"
+#include "app/stop_signal.h"
 
 namespace armlab::app {
 namespace {
 
 using ReproduceOptions = sim::ReproductionOptions;
 
-int Reproduce(const ReproduceOptions& o) {
-  const sim::Reproduction r = sim::ComputeReproduction(o);
-  const std::string figs = o.out + "/reproduction";
-  const std::string doc = o.out + "/paper-reproduction.md";
-  std::ofstream f(doc);
-  f << sim::ReproductionMarkdown(r);
-  if (!f) throw std::runtime_error("cannot write " + doc);
-  std::cout << "wrote " << doc << " and " << figs << "/*.svg\n";
+int Reproduce(ReproduceOptions o) {
+  CatchStopSignals();
+  o.stop = StopFlag();
+  if (!o.scenario.empty()) sim::LoadScenario(o.scenario);  // bad input before the folder
+  sim::OutputDir out(o.out);
+  sim::Reproduction r;
+  try {
+    r = sim::ComputeReproduction(o, out.staging());
+  } catch (const sim::Interrupted& e) {
+    throw RunFailure("reproduce: " + std::string(e.what()) + " (" + StopSignalName() + "); " +
+                     o.out + " left as it was");
+  }
+  sim::WriteTextFile(out.staging() + "/paper-reproduction.md", sim::ReproductionMarkdown(r));
+  out.Commit({"paper-reproduction.md", "reproduction"}, "paper-reproduction.md");
+  std::cout << "wrote " << o.out << "/paper-reproduction.md and " << o.out
+            << "/reproduction/*.svg\n";
   return 0;
 }
 

@@ -52,7 +52,9 @@ struct Measurement {
 Measurement Measure(const Scenario& run, const FreqRespSpec& spec, const std::vector<long>& h,
                     long N, double line_amp, int settle, int periods) {
   Measurement out;
-  Session session(run);
+  SessionOptions options;
+  options.stop = spec.stop;
+  Session session(run, options);
   const int n = session.dof();
   const size_t K = h.size();
   std::vector<double> phase(K);
@@ -87,6 +89,9 @@ Measurement Measure(const Scenario& run, const FreqRespSpec& spec, const std::ve
   const long total = static_cast<long>(settle + periods) * N;
   int averaged = 0;
   for (long t = 0; t < total; ++t) {
+    if (spec.stop && spec.stop->load(std::memory_order_relaxed)) {
+      throw Interrupted("interrupted at t = " + std::to_string(session.time()) + " s");
+    }
     const double v = u[static_cast<size_t>(t % N)];
     if (spec.input == FreqRespSpec::Input::kJointTorque) {
       inject[j] = v;
@@ -220,7 +225,9 @@ FreqRespResult MeasureFrequencyResponse(const Scenario& scenario, const FreqResp
                     : (spec.input == FreqRespSpec::Input::kJointTorque ? 0.2 : 1.0);
   r.line_amplitude = r.amplitude * std::sqrt(2.0 / static_cast<double>(h.size()));
   {
-    Session probe(run);
+    SessionOptions options;
+    options.stop = spec.stop;
+    Session probe(run, options);
     r.controller = probe.controller_name();
     r.dt = probe.reference().dt;
     for (const auto& p : probe.Params()) {

@@ -18,6 +18,7 @@
 // from the held input to the sampled error (DisturbanceSensitivityCtc below for its theory).
 #pragma once
 
+#include <atomic>
 #include <complex>
 #include <string>
 #include <vector>
@@ -39,6 +40,9 @@ struct FreqRespSpec {
   bool hold = true;        // hold a pose (q_d constant) instead of the reference
   Eigen::VectorXd hold_q;  // the held pose (empty: q_d(0) of the scenario's reference)
   bool linearity = true;   // a second measurement at half the amplitude
+  // Checked at every tick and while a reference is built (a signal's flag): the measurement
+  // throws Interrupted (reference.h) within one tick of it.
+  const std::atomic<bool>* stop = nullptr;
 };
 
 struct FreqRespLine {

@@ -50,7 +50,7 @@ std::string F(const char* fmt, double v) {
 
 BandwidthLessonResult RunBandwidthLesson(const std::string& scenario_path,
                                          const std::vector<std::string>& extra,
-                                         const std::string& dir) {
+                                         const std::string& dir, const std::atomic<bool>* stop) {
   namespace fs = std::filesystem;
   FreqRespSpec spec;
   spec.joint = 2;
@@ -60,6 +60,7 @@ BandwidthLessonResult RunBandwidthLesson(const std::string& scenario_path,
   spec.periods = 16;
   spec.lines_per_decade = 40;  // a finer read-off of the crossover
   spec.linearity = false;
+  spec.stop = stop;
   FreqRespResult res[2];
   const char* arm[2] = {"on", "off"};
   BandwidthLessonResult out;

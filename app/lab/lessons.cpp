@@ -217,7 +217,10 @@ LessonResult RunLesson(const Lesson& lesson, const std::string& scenario_path,
 }
 
 std::vector<std::string> LessonOutputNames() {
-  std::vector<std::string> names = {"A", "B", "table.md", "table.csv", "README.md"};
+  // A/B lessons' and the bandwidth lesson's (on/, off/, the Bode overlay): one folder used
+  // for another lesson keeps no file of the earlier one.
+  std::vector<std::string> names = {"A",         "B",  "table.md", "table.csv",
+                                    "README.md", "on", "off",      "bode_overlay.svg"};
   for (const Lesson& l : Lessons()) {
     for (const LessonPlot& p : l.plots) names.push_back("overlay_" + p.file + ".svg");
   }

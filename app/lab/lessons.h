@@ -104,8 +104,10 @@ struct BandwidthLessonResult {
 };
 // Writes DIR/on, DIR/off (as armlab freqresp writes them), DIR/bode_overlay.svg, DIR/table.md,
 // DIR/table.csv, DIR/README.md. `extra`: the user's --set, after the lesson's.
+// With `stop`: Interrupted (reference.h) within a tick of it becoming true.
 BandwidthLessonResult RunBandwidthLesson(const std::string& scenario_path,
                                          const std::vector<std::string>& extra,
-                                         const std::string& dir);
+                                         const std::string& dir,
+                                         const std::atomic<bool>* stop = nullptr);
 
 }  // namespace armlab::sim

@@ -22,6 +22,8 @@ std::string SysError(int err) { return std::strerror(err); }
 OutputDir::OutputDir(const std::string& dir) : dir_(dir) {
   std::error_code ec;
   if (dir.empty()) throw OutputError("--out: empty folder name");
+  if (fs::exists(fs::status(dir, ec)) && !fs::is_directory(dir, ec))
+    throw OutputError(dir + ": exists and is not a folder");
   fs::create_directories(dir, ec);
   if (ec) throw OutputError(dir + ": cannot create the output folder: " + ec.message());
   if (!fs::is_directory(dir, ec)) throw OutputError(dir + ": not a folder");

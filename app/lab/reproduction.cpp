@@ -27,10 +27,30 @@ namespace {
 
 namespace fs = std::filesystem;
 
+// A signal (the stop flag) ends the reproduction at once: the report is one document made of
+// every part, so nothing partial is kept (ComputeReproduction throws Interrupted).
+void CheckStop(const std::atomic<bool>* stop, const char* phase) {
+  if (stop && stop->load(std::memory_order_relaxed)) {
+    throw Interrupted(std::string("interrupted during ") + phase);
+  }
+}
+
+// One run of the report: its reference and its ticks stop at a signal.
+SessionOptions Stoppable(const std::atomic<bool>* stop) {
+  SessionOptions o;
+  o.stop = stop;
+  return o;
+}
+void RunAll(Session& session, const std::atomic<bool>* stop, const char* phase) {
+  session.RunToEnd(stop);
+  CheckStop(stop, phase);
+}
+
 // Table 1: the spiral sampled at the control rate, every sample seeded with the previous
 // solution (the first with a converged DLS solution, the same for every solver).
 IkRow IkAlongSpiral(const ArmModel& model, const control::SpiralPath& path, double dt,
-                    const Eigen::VectorXd& q0, control::IkSolverType type, int max_iterations) {
+                    const Eigen::VectorXd& q0, control::IkSolverType type, int max_iterations,
+                    const std::atomic<bool>* stop) {
   control::IkOptions o;
   o.solver = type;
   o.respect_limits = false;
@@ -46,6 +66,7 @@ IkRow IkAlongSpiral(const ArmModel& model, const control::SpiralPath& path, doub
   double sum_rot2 = 0, seconds = 0;
   long iterations = 0, converged = 0;
   for (long k = 0; k < n; ++k) {
+    CheckStop(stop, "Table 1");
     const double t = static_cast<double>(k) * dt;
     path.Evaluate(t, &x);
     const auto start = std::chrono::steady_clock::now();
@@ -76,7 +97,8 @@ IkRow IkAlongSpiral(const ArmModel& model, const control::SpiralPath& path, doub
 // IK of random reachable poses (FK of uniform joint vectors within the limits, [-pi, pi] where
 // none; std::mt19937(seed)), each solved cold from q = 0 with 30 random restarts, as
 // `armlab ik --random N --seed S --solver X` does: how many converge.
-ColdRow IkCold(const ArmModel& model, control::IkSolverType type, int count, unsigned seed) {
+ColdRow IkCold(const ArmModel& model, control::IkSolverType type, int count, unsigned seed,
+               const std::atomic<bool>* stop) {
   control::IkOptions o;
   o.solver = type;
   o.restarts = 30;  // what `armlab ik --random N --seed S` does cold
@@ -96,6 +118,7 @@ ColdRow IkCold(const ArmModel& model, control::IkSolverType type, int count, uns
   row.total = count;
   std::vector<double> pos;
   for (int k = 0; k < count; ++k) {
+    CheckStop(stop, "IK cold");
     for (int i = 0; i < n; ++i) {
       const double l = std::isfinite(lo[i]) ? lo[i] : -M_PI;
       const double h = std::isfinite(hi[i]) ? hi[i] : M_PI;
@@ -129,24 +152,25 @@ double GainValue(const std::string& name, const std::string& gain_set, const std
 }
 
 // Table 1: the three solvers along the spiral, the two cold, and the figure of the errors.
-Table1 ComputeTable1(const Scenario& scenario, int ik_iterations, const std::string& figs) {
+Table1 ComputeTable1(const Scenario& scenario, int ik_iterations, const std::string& figs,
+                     const std::atomic<bool>* stop) {
   ArmModel model = LoadUrdf(scenario.urdf);
   model.gravity = R7Mapping::Fitted().Gravity();
   control::SpiralParams sp;
   sp.duration = scenario.duration_s;
   const control::SpiralPath path(sp);
-  const Reference ref = BuildReference(scenario, model);
+  const Reference ref = BuildReference(scenario, model, stop);
   const double dt = 1.0 / scenario.rates.control_hz;
   Table1 t;
   t.outside_limits_rad = ref.outside_limits_rad;
   for (auto type : {control::IkSolverType::kIgdik, control::IkSolverType::kGradNorm,
                     control::IkSolverType::kDls}) {
     std::cout << "Table 1: " << control::ToString(type) << " along the spiral ..." << std::endl;
-    t.along.push_back(IkAlongSpiral(model, path, dt, ref.q[0], type, ik_iterations));
+    t.along.push_back(IkAlongSpiral(model, path, dt, ref.q[0], type, ik_iterations, stop));
   }
   for (auto type : {control::IkSolverType::kIgdik, control::IkSolverType::kDls}) {
     std::cout << "IK cold: " << control::ToString(type) << " on 100 random poses ..." << std::endl;
-    t.cold.push_back(IkCold(model, type, 100, 7));
+    t.cold.push_back(IkCold(model, type, 100, 7, stop));
   }
   PlotPanel p;
   p.title = "IK position error |p_target - FK(q)| along the spiral (warm-started)";
@@ -163,12 +187,13 @@ Table1 ComputeTable1(const Scenario& scenario, int ik_iterations, const std::str
 }
 
 // Each of rbf_ndo's variants, its own run.
-std::vector<CompareRow> RunVariants(const std::string& scenario_path) {
+std::vector<CompareRow> RunVariants(const std::string& scenario_path,
+                                    const std::atomic<bool>* stop) {
   std::vector<CompareRow> rows;
   for (const Variant& v : Table4Variants()) {
     std::cout << "Table 4 variant: " << v.label << " ..." << std::endl;
-    Session session(LoadScenario(scenario_path, v.sets));
-    session.RunToEnd();
+    Session session(LoadScenario(scenario_path, v.sets), Stoppable(stop));
+    RunAll(session, stop, "the Table 4 variants");
     CompareRow r;
     r.label = v.label;
     r.controller = v.what;
@@ -188,15 +213,16 @@ void KeepLearningPlot(const Session& session, const std::string& figs, const std
 }
 
 // Learning over time and over a second pass, on the default (prior 0, cold).
-LearningPasses RunLearningPasses(const Scenario& scenario, const std::string& figs) {
+LearningPasses RunLearningPasses(const Scenario& scenario, const std::string& figs,
+                                 const std::atomic<bool>* stop) {
   LearningPasses l;
-  Session session(scenario);
-  session.RunToEnd();
+  Session session(scenario, Stoppable(stop));
+  RunAll(session, stop, "the learning passes");
   l.pass1 = session.learning();
   l.pass1_m = session.metrics();
   KeepLearningPlot(session, figs, "rbf_ndo_learning.svg");
   session.StartNextPass();
-  session.RunToEnd();
+  RunAll(session, stop, "the learning passes");
   l.pass2 = session.learning();
   l.pass2_m = session.metrics();
   KeepLearningPlot(session, figs, "rbf_ndo_learning_pass2.svg");
@@ -205,9 +231,10 @@ LearningPasses RunLearningPasses(const Scenario& scenario, const std::string& fi
 
 // The plots of the proposed controller's run, next to the report (the same deterministic run
 // as its row of the table).
-void WriteProposedRunPlots(const Scenario& scenario, const std::string& figs) {
-  Session session(scenario);
-  session.RunToEnd();
+void WriteProposedRunPlots(const Scenario& scenario, const std::string& figs,
+                           const std::atomic<bool>* stop) {
+  Session session(scenario, Stoppable(stop));
+  RunAll(session, stop, "the run plots");
   const std::string tmp = figs + "/rbf_ndo_run";
   WriteRunOutputs(session, tmp, false, true);
   for (const char* f :
@@ -228,29 +255,31 @@ const Sweep kSweeps[] = {{"Fig. 8",
 // The nodes sweep again with every Gaussian as wide as the default design's (width_spacing
 // scaled by (k - 1) / (k_default - 1), so the absolute width in scaled input units stays that
 // of k_default nodes): tests whether the narrowing is why more nodes stop helping.
-void RunFixedWidthNodes(const std::string& scenario_path, SweepResult* r) {
+void RunFixedWidthNodes(const std::string& scenario_path, SweepResult* r,
+                        const std::atomic<bool>* stop) {
   r->k0 = GainValue("rbf_ndo", "default", "nodes");
   r->ws0 = GainValue("rbf_ndo", "default", "width_spacing");
   for (double v : r->sweep->values) {
     char set_k[64], set_w[64];
     std::snprintf(set_k, sizeof set_k, "gains.nodes=%.10g", v);
     std::snprintf(set_w, sizeof set_w, "gains.width_spacing=%.10g", r->ws0 * (v - 1) / (r->k0 - 1));
-    Session session(LoadScenario(scenario_path, {set_k, set_w}));
-    session.RunToEnd();
+    Session session(LoadScenario(scenario_path, {set_k, set_w}), Stoppable(stop));
+    RunAll(session, stop, "the nodes sweep");
     const Metrics& m = session.metrics();
     r->fixed_width.push_back(m.diverged ? INFINITY : m.mse_m2.sum());
   }
 }
 
-SweepResult RunSweep(const std::string& scenario_path, const Sweep& sw) {
+SweepResult RunSweep(const std::string& scenario_path, const Sweep& sw,
+                     const std::atomic<bool>* stop) {
   std::cout << sw.figure << ": sweep of " << sw.param << " ..." << std::endl;
   SweepResult r;
   r.sweep = &sw;
   for (double v : sw.values) {
     char set[64];
     std::snprintf(set, sizeof set, "gains.%s=%.10g", sw.param, v - sw.shift);
-    Session session(LoadScenario(scenario_path, {set}));
-    session.RunToEnd();
+    Session session(LoadScenario(scenario_path, {set}), Stoppable(stop));
+    RunAll(session, stop, sw.figure);
     const Metrics& m = session.metrics();
     r.runs.push_back(m);
     r.sums.push_back(m.diverged ? INFINITY : m.mse_m2.sum());
@@ -262,7 +291,7 @@ SweepResult RunSweep(const std::string& scenario_path, const Sweep& sw) {
     r.falling = r.falling && r.sums[i] <= r.sums[i - 1];
     r.rising = r.rising && r.sums[i] >= r.sums[i - 1];
   }
-  if (std::string(sw.param) == "nodes" && !r.falling) RunFixedWidthNodes(scenario_path, &r);
+  if (std::string(sw.param) == "nodes" && !r.falling) RunFixedWidthNodes(scenario_path, &r, stop);
   return r;
 }
 
@@ -294,8 +323,9 @@ const std::vector<Variant>& Table4Variants() {
   return variants;
 }
 
-Reproduction ComputeReproduction(const ReproductionOptions& o) {
-  const std::string figs = o.out + "/reproduction";
+Reproduction ComputeReproduction(const ReproductionOptions& o, const std::string& dir) {
+  const std::atomic<bool>* stop = o.stop;
+  const std::string figs = dir + "/reproduction";
   fs::create_directories(figs);
   Reproduction r;
   r.scenario_path = o.scenario.empty()
@@ -303,14 +333,17 @@ Reproduction ComputeReproduction(const ReproductionOptions& o) {
                         : o.scenario;
   r.scenario = LoadScenario(r.scenario_path);
   r.ik_iterations = o.ik_iterations;
-  r.table1 = ComputeTable1(r.scenario, o.ik_iterations, figs);
+  r.table1 = ComputeTable1(r.scenario, o.ik_iterations, figs, stop);
   std::cout << "Table 4: every controller on " << r.scenario_path << " ..." << std::endl;
-  r.table4 = RunCompare(r.scenario_path, {}, {}, figs + "/runs", false, false);
-  r.variants = RunVariants(r.scenario_path);
-  r.learning = RunLearningPasses(r.scenario, figs);
+  bool interrupted = false;
+  r.table4 = RunPreparedCompare(PrepareCompare(r.scenario_path, {}, {}), figs + "/runs", false,
+                                false, stop, &interrupted);
+  CheckStop(stop, "Table 4");
+  r.variants = RunVariants(r.scenario_path, stop);
+  r.learning = RunLearningPasses(r.scenario, figs, stop);
   WriteCompareOutputs(r.table4, "Controllers on " + r.scenario.name, figs);
-  WriteProposedRunPlots(r.scenario, figs);
-  for (const Sweep& sw : kSweeps) r.sweeps.push_back(RunSweep(r.scenario_path, sw));
+  WriteProposedRunPlots(r.scenario, figs, stop);
+  for (const Sweep& sw : kSweeps) r.sweeps.push_back(RunSweep(r.scenario_path, sw, stop));
   return r;
 }
 

@@ -4,6 +4,7 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <atomic>
 #include <string>
 #include <vector>
 
@@ -18,6 +19,9 @@ struct ReproductionOptions {
   std::string out;  // the report goes to out/paper-reproduction.md, figures to out/reproduction
   std::string scenario;  // path of the scenario (paper_spiral.json)
   int ik_iterations = 2000;
+  // Checked at every IK sample and tick (the signal handler's flag): ComputeReproduction
+  // throws Interrupted (reference.h) within one of them.
+  const std::atomic<bool>* stop = nullptr;
 };
 
 // Table 1: one IK solver along the spiral.
@@ -89,8 +93,9 @@ struct Reproduction {
 // The gains of a controller's gain set, "name = value, ...".
 std::string GainList(const std::string& name, const std::string& gain_set);
 
-// Runs everything, writing the figures under out/reproduction as it goes.
-Reproduction ComputeReproduction(const ReproductionOptions& o);
+// Runs everything, writing the figures under dir/reproduction as it goes (the command's
+// temporary folder: app/lab/output_dir.h). Throws Interrupted when *o.stop becomes true.
+Reproduction ComputeReproduction(const ReproductionOptions& o, const std::string& dir);
 
 // The report's Markdown text.
 std::string ReproductionMarkdown(const Reproduction& r);

@@ -291,4 +291,61 @@ TEST(OutputContract, EmuLogThatCannotBeWrittenFailsFirst) {
   EXPECT_FALSE(Has(r, "/dev/pts/")) << "served before the check: " << r.output;
 }
 
+TEST(OutputContract, ReproduceFreqrespBandwidthAndLinkRefuseABusyOutput) {
+  const std::string dir = TempDir("busy2");
+  fs::create_directories(dir + "/out");
+  const int fd = ::open((dir + "/out/.armlab.lock").c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
+  ASSERT_GE(fd, 0);
+  ASSERT_EQ(::flock(fd, LOCK_EX | LOCK_NB), 0);
+  for (const std::string& args :
+       {"reproduce --out " + dir + "/out",
+        "freqresp --scenario " + Spiral() + " --controller ctc --band 5:50 --out " + dir + "/out",
+        "lesson bandwidth --out " + dir + "/out",
+        "link --device emu --mode monitor --duration 5 --out " + dir + "/out"}) {
+    const Result r = Armlab(args);
+    EXPECT_EQ(r.exit_code, 2) << args << ": " << r.output;
+    EXPECT_TRUE(Has(r, "another armlab run is writing into this folder")) << r.output;
+    EXPECT_FALSE(Has(r, "connected to")) << args << ": the link started before its folder";
+  }
+  ::close(fd);
+  EXPECT_EQ(Names(dir + "/out"), std::vector<std::string>{});
+}
+
+TEST(OutputContract, SignalsStopReproduceFreqrespAndBandwidthAtOnce) {
+  const std::string dir = TempDir("signals2");
+  {  // reproduce: one document of every part, so nothing partial; the folder as it was
+    const std::string out = dir + "/reproduce";
+    fs::create_directories(out);
+    Write(out, "paper-reproduction.md", "the committed report\n");
+    const Result r = Interrupt("reproduce --out " + out, "INT", 2.0);
+    EXPECT_TRUE(Has(r, "rc=1 ")) << r.output;
+    EXPECT_TRUE(Has(r, "reproduce: interrupted during ")) << r.output;
+    EXPECT_LT(Millis(r), 3000) << r.output;  // within 1 s; 3 s for a loaded machine
+    EXPECT_EQ(Names(out), std::vector<std::string>{"paper-reproduction.md"});
+    EXPECT_EQ(Read(out + "/paper-reproduction.md"), "the committed report\n");
+    for (const auto& e : fs::directory_iterator(out))
+      EXPECT_NE(e.path().filename().string().rfind(".armlab-tmp-", 0), 0u) << e.path();
+  }
+  {  // freqresp: freqresp.json says interrupted, and no estimate from a part of the periods
+    const std::string out = dir + "/freqresp";
+    const Result r = Interrupt("freqresp --scenario " + Spiral() +
+                                   " --controller ctc --band 0.5:100 --periods 50 --out " + out,
+                               "TERM", 2.0);
+    EXPECT_TRUE(Has(r, "rc=1 ")) << r.output;
+    EXPECT_LT(Millis(r), 3000) << r.output;
+    EXPECT_EQ(Names(out), std::vector<std::string>{"freqresp.json"});
+    const auto m = nlohmann::json::parse(Read(out + "/freqresp.json"));
+    EXPECT_EQ(m["status"], "interrupted");
+    EXPECT_NE(m["message"].get<std::string>().find("interrupted by SIGTERM"), std::string::npos);
+  }
+  {  // lesson bandwidth: two half measurements are no lesson; the folder as it was
+    const std::string out = dir + "/bandwidth";
+    const Result r = Interrupt("lesson bandwidth --set rates.substeps=40 --out " + out, "INT", 1.0);
+    EXPECT_TRUE(Has(r, "rc=1 ")) << r.output;
+    EXPECT_LT(Millis(r), 3000) << r.output;
+    EXPECT_TRUE(Has(r, "left as it was")) << r.output;
+    EXPECT_EQ(Names(out), std::vector<std::string>{});
+  }
+}
+
 }  // namespace

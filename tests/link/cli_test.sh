@@ -99,7 +99,7 @@ rc=$?
 took=$(( $(date +%s) - start ))
 cat "$out/of.txt"
 check "--out on a file exits 2 (got $rc)" '[ $rc -eq 2 ]'
-check "--out on a file named" 'grep -q "not a directory" "$out/of.txt"'
+check "--out on a file named" 'grep -q "not a folder" "$out/of.txt"'
 check "--out on a file fails before the session (${took}s)" '[ $took -le 3 ] && ! grep -q "connected to" "$out/of.txt"'
 check "--out file untouched" '[ "$(cat "$out/a_file")" = "keep me" ]'
 

@@ -1423,6 +1423,13 @@ TEST_F(GuiWindow, EveryBrokenSettingsFileStartsAndSaysWhatItReset) {
     std::ofstream f(scen_bad);
     f << R"({"duration_s": "long"})";
   }
+  // A scenario whose URDF is a FIFO (the start hung in the URDF's read before).
+  const fs::path urdf_fifo = dir_ / "arm.fifo", scen_urdf_fifo = dir_ / "urdf_fifo.json";
+  ASSERT_EQ(mkfifo(urdf_fifo.c_str(), 0644), 0);
+  {
+    std::ofstream f(scen_urdf_fifo);
+    f << json({{"urdf", urdf_fifo.string()}}).dump();
+  }
   auto last = [](const fs::path& p) { return json({{"last_scenario", p.string()}}).dump(); };
   cases.push_back({"gui_json_fifo", "a FIFO", "", "fifo"});
   cases.push_back({"gui_json_directory", "a directory", "", "dir"});
@@ -1431,6 +1438,9 @@ TEST_F(GuiWindow, EveryBrokenSettingsFileStartsAndSaysWhatItReset) {
                    last(scen_fifo), "", false});
   cases.push_back({"last_scenario_dev_zero", "last_scenario /dev/zero: not a regular file",
                    last("/dev/zero"), "", false});
+  cases.push_back({"last_scenario_urdf_fifo",
+                   "field 'urdf': " + urdf_fifo.string() + ": the URDF file is a FIFO",
+                   last(scen_urdf_fifo), "", false});
   cases.push_back({"last_scenario_bad_file", "last_scenario " + scen_bad.string() + ": ",
                    last(scen_bad), "", false});
   cases.push_back({"last_scenario_missing", "last_scenario " + (dir_ / "gone.json").string(),
