@@ -27,6 +27,7 @@ add_executable(armlab
   cmd_ik.cpp
   cmd_info.cpp
   cmd_lesson.cpp
+  lesson_video.cpp
   cmd_link.cpp
   cmd_reproduce.cpp
   cmd_run.cpp

@@ -13,13 +13,14 @@
 #include "app/lab/lessons.h"
 #include "app/lab/output_dir.h"
 #include "app/lab/report.h"
+#include "app/lesson_video.h"
 #include "app/stop_signal.h"
 
 namespace armlab::app {
 namespace {
 
 struct LessonOptions {
-  std::string name, out, scenario;
+  std::string name, out, scenario, video;
   std::vector<std::string> sets;
   bool list = false;
 };
@@ -60,6 +61,13 @@ int Lesson(const LessonOptions& o) {
   if (o.name.empty()) throw InputError("lesson: name a lesson (" + Known() + ") or --list");
   const sim::Lesson* lesson = sim::FindLesson(o.name);
   if (!lesson) throw InputError("lesson: unknown lesson '" + o.name + "' (known: " + Known() + ")");
+  if (!o.video.empty()) {  // the window runs the lesson's own scenario, as its menu does
+    if (!o.scenario.empty() || !o.sets.empty())
+      throw InputError(
+          "lesson: --video records the lesson as the window runs it (its own "
+          "scenario): --scenario and --set do not apply to it");
+    if (o.out.empty()) return RecordLessonVideo(o.name, o.video);
+  }
   if (o.out.empty()) throw InputError("lesson: --out DIR is required");
   const std::string scenario = o.scenario.empty() ? AssetPath(lesson->scenario) : o.scenario;
   // Both arms' scenarios checked, then the folder locked, then the work; the files land at
@@ -96,6 +104,7 @@ int Lesson(const LessonOptions& o) {
   std::cout << "wrote " << o.out << "/A, " << o.out << "/B";
   for (const auto& f : files) std::cout << ", " << name_of(f);
   std::cout << "\n";
+  if (!o.video.empty()) return RecordLessonVideo(o.name, o.video);
   return 0;
 }
 
@@ -107,6 +116,9 @@ Registrar reg([](CLI::App& root) {
   sub->add_flag("--list", o->list, "list the lessons");
   sub->add_option("--out", o->out, "output directory");
   sub->add_option("--scenario", o->scenario, "scenario JSON instead of the lesson's own");
+  sub->add_option("--video", o->video,
+                  "record the lesson's two runs as the window shows them (caption included) to "
+                  "an MP4, under Xvfb where there is no display (--out optional then)");
   sub->add_option("--set", o->sets, "override a scenario field for both runs, key.path=value")
       ->take_all();
   AddMaxWorkOption(sub, &o->sets);

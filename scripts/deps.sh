@@ -19,6 +19,7 @@ PKGS=(
   libhdf5-dev libmatio-dev
   python3 python3-dev pybind11-dev python3-numpy
   python3-h5py python3-scipy python3-matplotlib jupyter-nbconvert python3-ipykernel
+  ffmpeg
 )
 missing=()
 for p in "${PKGS[@]}"; do

@@ -242,6 +242,7 @@ void LabUi::UpdateScene(const Snapshot& snap) {
 void LabUi::Draw(const Snapshot& snap, const FrameInfo& frame) {
   commands_.clear();
   requests_.screenshot = false;
+  requests_.video_toggle = false;
   rects_.clear();
   clips_.clear();
   panel_rects_.clear();
@@ -458,19 +459,7 @@ void LabUi::DrawMenu(const Snapshot& snap, const FrameInfo& frame) {
   if (lessons_open) {
     for (size_t i = 0; i < scene_info_.lessons.size(); ++i) {
       const LessonInfo& l = scene_info_.lessons[i];
-      if (ImGui::MenuItem(l.title.c_str())) {
-        Post(CommandType::kRunLesson, static_cast<int>(i), 0.0,
-             (fs::path(scenario_dir_).parent_path() / l.scenario).string());
-        lesson_shown_ = static_cast<int>(i);
-        if (l.window_s > 0) {  // a millisecond lesson: its window, held still
-          window_s_ = l.window_s;
-          view_.t_end = l.t_end_s;
-          freeze_ = true;
-        } else {
-          window_s_ = std::max(window_s_, 10.0);
-          freeze_ = false;
-        }
-      }
+      if (ImGui::MenuItem(l.title.c_str())) StartLesson(i);
       Remember(("lesson:" + l.name).c_str());
       if (ImGui::IsItemHovered()) ImGui::SetTooltip("%s", l.caption.c_str());
     }
@@ -635,6 +624,33 @@ void LabUi::DrawNotices() {
     if (notes) rects_["notices"] = ImVec4(a.x, a.y, a.x + sz.x, a.y + sz.y);
   }
   ImGui::End();
+}
+
+void LabUi::StartLesson(size_t i) {
+  const LessonInfo& l = scene_info_.lessons[i];
+  Post(CommandType::kRunLesson, static_cast<int>(i), 0.0,
+       (fs::path(scenario_dir_).parent_path() / l.scenario).string());
+  lesson_shown_ = static_cast<int>(i);
+  welcome_closed_ =
+      true;  // the pointer to the lessons has done its job (and would cover the caption)
+  if (l.window_s > 0) {  // a millisecond lesson: its window, held still
+    window_s_ = l.window_s;
+    view_.t_end = l.t_end_s;
+    freeze_ = true;
+  } else {
+    window_s_ = std::max(window_s_, 10.0);
+    freeze_ = false;
+  }
+}
+
+bool LabUi::StartLessonByName(const std::string& name) {
+  for (size_t i = 0; i < scene_info_.lessons.size(); ++i) {
+    if (scene_info_.lessons[i].name == name) {
+      StartLesson(i);
+      return true;
+    }
+  }
+  return false;
 }
 
 void LabUi::ScreenshotDone(bool ok, const std::string& where) {

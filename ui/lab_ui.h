@@ -44,6 +44,18 @@ struct AppRequests {
   bool screenshot = false;
   std::string screenshot_path;
   bool quit = false;
+  // Start or stop the window's video (an MP4 at a fixed rate in simulated time).
+  bool video_toggle = false;
+  std::string video_path;
+  bool video_view_only = false;  // the 3D view alone, else the whole window
+};
+
+// The window's video, as the app reports it every frame.
+struct VideoStatus {
+  bool recording = false;
+  int64_t frames = 0, repeated = 0, backlog = 0;
+  double seconds = 0.0;  // simulated time recorded
+  std::string message;   // what the last recording wrote, or why it failed
 };
 
 class LabUi {
@@ -111,6 +123,10 @@ class LabUi {
   // A screenshot the UI asked for (F12, File > Screenshot) was written to `where` (an absolute
   // path), or not (`where`: why): the window says so for a few seconds.
   void ScreenshotDone(bool ok, const std::string& where);
+  void SetVideoStatus(const VideoStatus& status) { video_ = status; }
+  // Runs a lesson as the Lessons menu does (`armlab gui --lesson NAME`); false when the scene
+  // has no lesson of that name (the scene must have arrived: OnScene).
+  bool StartLessonByName(const std::string& name);
   const std::string& screenshot_message() const { return shot_message_; }
   const std::string& last_scenario() const { return last_scenario_; }
   // Screen rectangles of named widgets (for scripted tests driving the real input path).
@@ -192,7 +208,9 @@ class LabUi {
   void ApplySavedGains(const std::string& controller);
   bool SaveGainSet(const std::string& path, std::string* error) const;
   bool LoadGainSet(const std::string& path, std::string* error);
-  void DrawTune();  // the Controller tab's Tune section
+  void DrawTune();      // the Controller tab's Tune section
+  void DrawVideoRow();  // the Scenario tab's video row (panel_simulation.cpp)
+  void StartLesson(size_t index);
 
   std::shared_ptr<const ArmModel> model_;
   std::unique_ptr<ArmData> data_;
@@ -307,6 +325,9 @@ class LabUi {
   bool show_help_ = false;
   std::string last_scenario_;
   std::string scenario_input_, record_path_, gains_path_, screenshot_path_;
+  std::string video_path_ = "armlab-video.mp4";
+  bool video_view_only_ = false;
+  VideoStatus video_;
   std::vector<std::string> scenario_files_;
   std::string gains_message_;
   std::unique_ptr<LinkPanel> link_;

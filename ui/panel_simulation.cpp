@@ -141,6 +141,31 @@ void LabUi::DrawSimulation(const Snapshot& snap) {
     requests_.screenshot = true;
     requests_.screenshot_path = screenshot_path_;
   }
+  DrawVideoRow();
+}
+
+// The window's video: an MP4 at 30 frames per simulated second (a recording at fast-forward
+// plays back at real speed), of the whole window or the 3D view alone.
+void LabUi::DrawVideoRow() {
+  InputString("##videopath", &video_path_);
+  ImGui::SameLine();
+  if (ImGui::Button(video_.recording ? "Stop video" : "Record video")) {
+    requests_.video_toggle = true;
+    requests_.video_path = video_path_;
+    requests_.video_view_only = video_view_only_;
+  }
+  Remember("record_video");
+  ImGui::SameLine();
+  ImGui::Checkbox("3D view only", &video_view_only_);
+  if (video_.recording) {
+    ImGui::TextColored(ImVec4(1, 0.35f, 0.3f, 1), "VIDEO %lld frames (%.1f s simulated)%s",
+                       static_cast<long long>(video_.frames), video_.seconds,
+                       video_.backlog > 30 ? ", encoder behind" : "");
+    if (video_.repeated > 0)
+      ImGui::TextDisabled("%lld repeated (fast-forward)", static_cast<long long>(video_.repeated));
+  } else if (!video_.message.empty()) {
+    ImGui::TextWrapped("%s", video_.message.c_str());
+  }
 }
 
 }  // namespace armlab::ui

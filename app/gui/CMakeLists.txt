@@ -1,7 +1,7 @@
 # The GUI's executable, `armlab-gui` (what `armlab gui` runs): the same main and CLI as
 # `armlab` with the gui subcommand only, the window, the ImGui backends and the render loop.
 # Built with `armlab` (a dependency of it), next to it in the same directory.
-add_executable(armlab-gui ../main.cpp cmd_gui.cpp gui_app.cpp)
+add_executable(armlab-gui ../main.cpp cmd_gui.cpp gui_app.cpp video_recorder.cpp)
 target_link_libraries(armlab-gui PRIVATE armlab_cli armlab_loops armlab_ui armlab_lab armlab_model
                                          nlohmann_json::nlohmann_json Threads::Threads
                                          PkgConfig::GLFW PkgConfig::IMGUI OpenGL::GL)

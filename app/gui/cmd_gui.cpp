@@ -2,10 +2,12 @@
 // Compiled into both executables: in `armlab-gui` (ARMLAB_GUI_APP) it opens the window; in
 // `armlab` it checks the options and replaces the process by `armlab-gui` (app/CMakeLists.txt).
 #include <cstdio>
+#include <filesystem>
 #include <memory>
 #include <string>
 
 #include "app/command.h"
+#include "app/lab/lessons.h"
 #ifdef ARMLAB_GUI_APP
 #include "app/gui/gui_app.h"
 #endif
@@ -14,7 +16,9 @@ namespace armlab::app {
 namespace {
 
 struct GuiArgs {
-  std::string scenario, screenshot, stats, dump_state, ui_map, config_dir;
+  std::string scenario, screenshot, stats, dump_state, ui_map, config_dir, record_video, lesson;
+  int video_fps = 30;
+  bool video_view_only = false;
   double quit_after = -1;
   bool paused = false, no_realtime = false;
   std::string size;
@@ -35,6 +39,18 @@ void ParseSize(const std::string& text, int* w, int* h) {
   *h = b;
 }
 
+// --record-video before the window: a file in a folder that exists, not a folder.
+void CheckVideoPath(const std::string& path) {
+  std::error_code ec;
+  const std::filesystem::path p(path);
+  const auto folder = p.has_parent_path() ? p.parent_path() : std::filesystem::path(".");
+  if (std::filesystem::is_directory(p, ec))
+    throw InputError("gui: --record-video " + path + ": is a folder, not a file");
+  if (!std::filesystem::is_directory(folder, ec))
+    throw InputError("gui: --record-video " + path + ": the folder " + folder.string() +
+                     " does not exist");
+}
+
 Registrar reg([](CLI::App& root) {
   auto args = std::make_shared<GuiArgs>();
   CLI::App* c =
@@ -53,11 +69,24 @@ Registrar reg([](CLI::App& root) {
                 "Settings folder (default $XDG_CONFIG_HOME/armlab or ~/.config/armlab)");
   c->add_option("--size", args->size,
                 "Window size, W or WxH (default: the last session's, else 1280x800)");
+  c->add_option("--record-video", args->record_video,
+                "Record an MP4 (H.264) of the window at a fixed rate in simulated time; with "
+                "--quit-after S, quit once it holds S s of simulated time (fps x S frames)");
+  c->add_option("--video-fps", args->video_fps, "Frames per simulated second (default 30)")
+      ->check(CLI::Range(1, 240));
+  c->add_flag("--video-view-only", args->video_view_only,
+              "Record the 3D view alone (default: the whole window)");
+  c->add_option("--lesson", args->lesson,
+                "Run a lesson (A, then B) from the start; with --record-video, quit at its end");
   c->add_flag("--paused", args->paused, "Start paused");
   c->add_flag("--no-realtime", args->no_realtime, "Do not ask for SCHED_FIFO for the loop thread");
   c->callback([args] {
     int width = 1280, height = 800;
     if (!args->size.empty()) ParseSize(args->size, &width, &height);
+    if (!args->record_video.empty()) CheckVideoPath(args->record_video);
+    if (!args->lesson.empty() && !sim::FindLesson(args->lesson))
+      throw InputError("gui: --lesson '" + args->lesson +
+                       "': no such lesson (armlab lesson --list)");
 #ifdef ARMLAB_GUI_APP
     gui::GuiOptions o;
     o.scenario = args->scenario;
@@ -72,6 +101,10 @@ Registrar reg([](CLI::App& root) {
     o.width = width;
     o.height = height;
     o.size_given = !args->size.empty();
+    o.record_video = args->record_video;
+    o.video_fps = args->video_fps;
+    o.video_view_only = args->video_view_only;
+    o.lesson = args->lesson;
     SetExitCode(gui::RunGui(o));
 #elif defined(ARMLAB_GUI_EXECUTABLE)
     ExecSibling(ARMLAB_GUI_EXECUTABLE);  // the options are checked here first, then again there

@@ -24,6 +24,7 @@
 #include <vector>
 
 #include "app/command.h"
+#include "app/gui/video_recorder.h"
 #include "app/lab/scenario.h"
 #include "app/loops/link_loop.h"
 #include "app/loops/sim_loop.h"
@@ -316,6 +317,85 @@ std::string CheckLastScenario(const std::string& path) {
   return {};
 }
 
+// The window's video (video_recorder.h): started from the command line or the UI's Record
+// video button, fed every drawn frame, its state shown in the Scenario tab.
+struct VideoControl {
+  app::VideoRecorder rec;
+  bool pending = false;  // start at the next frame (the 3D view's region is known then)
+  std::string path;
+  bool view_only = false;
+  int fps = 30;
+  int64_t max_frames = 0;       // > 0: the scripted recording's length (--quit-after)
+  bool from_run_start = false;  // a lesson's video: from its A run's t = 0
+  std::string error;            // the first failure (the exit code says it)
+  std::string written;          // what the last finished recording wrote
+};
+
+void Region(const VideoControl& v, ui::LabUi& lab, int fbw, int fbh, int* x, int* y, int* w,
+            int* h) {
+  *x = *y = 0;
+  *w = fbw;
+  *h = fbh;
+  if (v.view_only) lab.ViewRegion(fbw, fbh, x, y, w, h);
+}
+
+bool FinishVideo(VideoControl* v) {
+  std::string error;
+  const bool ok = v->rec.Finish(&error);
+  const app::VideoRecorder::Stats st = v->rec.stats();
+  if (!ok) {
+    std::fprintf(stderr, "armlab: %s\n", error.c_str());
+    if (v->error.empty()) v->error = error;
+    v->written = error;
+    return false;
+  }
+  char line[512];
+  std::snprintf(line, sizeof line,
+                "video %s: %lld frames at %d fps (%.2f s of simulated time), %lld repeated",
+                v->rec.path().c_str(), static_cast<long long>(st.frames), v->rec.fps(),
+                static_cast<double>(st.frames) / v->rec.fps(), static_cast<long long>(st.repeated));
+  v->written = line;
+  std::printf("armlab: %s\n", line);
+  return true;
+}
+
+// After the frame is drawn: the UI's start/stop, a pending start, this frame's image.
+void VideoFrame(VideoControl* v, ui::LabUi& lab, const ui::Snapshot& snap, int fbw, int fbh) {
+  if (lab.requests().video_toggle) {
+    if (v->rec.running()) {
+      FinishVideo(v);
+    } else {
+      v->pending = true;
+      v->path = lab.requests().video_path;
+      v->view_only = lab.requests().video_view_only;
+      v->max_frames = 0;
+    }
+  }
+  int x, y, w, h;
+  Region(*v, lab, fbw, fbh, &x, &y, &w, &h);
+  if (v->pending) {
+    v->pending = false;
+    std::string error;
+    if (!v->rec.Start(v->path, w, h, v->fps, v->from_run_start, &error)) {
+      std::fprintf(stderr, "armlab: %s\n", error.c_str());
+      if (v->error.empty()) v->error = error;
+      v->written = error;
+    }
+  }
+  if (v->rec.running())
+    v->rec.OnFrame({snap.t, snap.run_id, snap.ended_run_id, snap.ended_t}, x, y, w, h,
+                   v->max_frames);
+  ui::VideoStatus status;
+  status.recording = v->rec.running();
+  const app::VideoRecorder::Stats st = v->rec.stats();
+  status.frames = st.frames;
+  status.repeated = st.repeated;
+  status.backlog = v->rec.running() ? v->rec.backlog() : 0;
+  status.seconds = st.recorded_s;
+  status.message = v->written;
+  lab.SetVideoStatus(status);
+}
+
 }  // namespace
 
 int RunGui(const GuiOptions& opt) {
@@ -456,7 +536,18 @@ int RunGui(const GuiOptions& opt) {
   std::string output_error;  // the first output file (screenshot, stats, state dump) not written
   std::string pending_shot;
   Clock::time_point last_map = t_start;
-  double phase_ms[4] = {0, 0, 0, 0};  // build UI, draw 3D, draw UI, swap (+ screenshot)
+  double phase_ms[4] = {0, 0, 0, 0};  // build UI, draw 3D, draw UI, swap (+ screenshot, video)
+  // --lesson: 0 not started, 1 asked, 2 running, 3 ended (the scripted video quits then).
+  int lesson_state = 0;
+  VideoControl video;
+  video.fps = opt.video_fps;
+  if (!opt.record_video.empty()) {
+    video.pending = opt.lesson.empty();  // a lesson's video starts with the lesson's A run
+    video.path = opt.record_video;
+    video.view_only = opt.video_view_only;
+    if (opt.quit_after_s > 0)
+      video.max_frames = static_cast<int64_t>(std::llround(opt.quit_after_s * opt.video_fps));
+  }
 
   while (!quit && !glfwWindowShouldClose(win)) {
     glfwPollEvents();
@@ -485,6 +576,10 @@ int RunGui(const GuiOptions& opt) {
     ImGui_ImplGlfw_NewFrame();
     ImGui::NewFrame();
     lab.Draw(snap, fi);
+    if (!opt.lesson.empty() && lesson_state == 0 && scene_version > 0) {  // after Draw: posted
+      lesson_state = lab.StartLessonByName(opt.lesson) ? 1 : 3;
+      if (lesson_state == 3) output_error = "no lesson named " + opt.lesson;
+    }
     if (io.KeyCtrl && ImGui::IsKeyPressed(GLFW_KEY_Q, false)) lab.requests().quit = true;
     ImGui::Render();
 
@@ -514,8 +609,23 @@ int RunGui(const GuiOptions& opt) {
     ImGui_ImplOpenGL3_RenderDrawData(ImGui::GetDrawData());
     const Clock::time_point t_im = Clock::now();
 
+    if (lesson_state == 1 && snap.lesson >= 0) {
+      lesson_state = 2;
+      video.pending = !opt.record_video.empty();
+      video.from_run_start = true;
+    }
+    if (lesson_state == 2 && snap.lesson < 0) lesson_state = 3;
+    VideoFrame(&video, lab, snap, fbw, fbh);
     const double elapsed = std::chrono::duration<double>(Clock::now() - t_start).count();
-    const bool time_up = opt.quit_after_s > 0 && elapsed >= opt.quit_after_s;
+    // A scripted recording ends with its last frame (a safety bound in wall time: a paused or
+    // finished simulation never gets there).
+    const bool lesson_video_done =
+        !opt.lesson.empty() && !opt.record_video.empty() && (lesson_state == 3 || elapsed >= 600);
+    const bool time_up = lesson_video_done ? true
+                         : video.max_frames > 0
+                             ? (video.rec.frames_due() >= video.max_frames ||
+                                !video.rec.running() || elapsed >= 10 * opt.quit_after_s + 60)
+                             : opt.quit_after_s > 0 && elapsed >= opt.quit_after_s;
     if (lab.requests().screenshot) pending_shot = lab.requests().screenshot_path;
     if (!pending_shot.empty()) {
       std::string error;
@@ -617,6 +727,16 @@ int RunGui(const GuiOptions& opt) {
     if (time_up || lab.requests().quit) quit = true;
   }
   const double wall = std::chrono::duration<double>(Clock::now() - t_start).count();
+  if (video.rec.running()) {
+    const int64_t due = video.rec.frames_due();
+    FinishVideo(&video);
+    if (video.max_frames > 0 && due < video.max_frames && video.error.empty()) {
+      video.error = "video " + opt.record_video + ": the simulation stopped after " +
+                    std::to_string(due) + " of " + std::to_string(video.max_frames) + " frames";
+      std::fprintf(stderr, "armlab: %s\n", video.error.c_str());
+    }
+  }
+  if (!video.error.empty() && output_error.empty()) output_error = video.error;
   {
     int wx = 0, wy = 0, ww = 0, wh = 0;
     glfwGetWindowPos(win, &wx, &wy);
@@ -678,6 +798,13 @@ int RunGui(const GuiOptions& opt) {
     j["framebuffer"] = {io.DisplaySize.x * io.DisplayFramebufferScale.x,
                         io.DisplaySize.y * io.DisplayFramebufferScale.y};
     j["content_scale"] = scale;
+    if (!opt.record_video.empty()) {
+      const app::VideoRecorder::Stats vs = video.rec.stats();
+      j["video"] = {{"path", opt.record_video},    {"fps", opt.video_fps},
+                    {"frames", vs.frames},         {"repeated", vs.repeated},
+                    {"read_backs", vs.read_backs}, {"recorded_sim_s", vs.recorded_s},
+                    {"ok", video.error.empty()}};
+    }
     std::string error;
     if (!WriteFileChecked(opt.stats, j.dump(2) + "\n", &error)) {
       std::fprintf(stderr, "armlab: %s\n", error.c_str());

@@ -17,6 +17,15 @@ struct GuiOptions {
   bool realtime = true;      // try SCHED_FIFO for the loop thread
   int width = 1280, height = 800;
   bool size_given = false;  // --size: else the last session's size (gui.json)
+  // --record-video FILE: an MP4 of the window from the first frame (app/gui/video_recorder.h);
+  // with quit_after_s, the window quits once the video holds quit_after_s seconds of
+  // simulated time (video_fps x quit_after_s frames), not after that much wall time.
+  std::string record_video;
+  int video_fps = 30;
+  bool video_view_only = false;  // the 3D view alone, not the whole window
+  // --lesson NAME: run that lesson (A, then B) from the start, as the Lessons menu does; with
+  // --record-video the window quits when the lesson ends (armlab lesson NAME --video FILE).
+  std::string lesson;
 };
 
 // Runs the GUI; returns the process exit code. Throws app::InputError (exit 2) when no display

@@ -1894,4 +1894,118 @@ TEST_F(GuiWindow, ShortLessonRunsShowTheirOwnFigures) {
   ASSERT_EQ(Wait(pid, 40), 0);
 }
 
+// Issue 22 item 4: --record-video writes an MP4 (H.264) at 30 frames per simulated second;
+// with --quit-after S the window quits once it holds S s of simulated time. Read by the real
+// client (ffprobe, ffmpeg), not by a reader of the project's own: the frame count, the codec,
+// and the arm moves between the first and the last frame (pixel difference in the 3D view).
+std::string Capture(const std::string& cmd) {
+  std::string out;
+  FILE* f = popen(cmd.c_str(), "r");
+  if (!f) return out;
+  char buf[4096];
+  size_t n = 0;
+  while ((n = fread(buf, 1, sizeof buf, f)) > 0) out.append(buf, n);
+  pclose(f);
+  return out;
+}
+
+TEST_F(GuiWindow, RecordVideoHoldsTheSimulatedSecondsAtItsFrameRate) {
+  const pid_t pid = Launch({"--scenario", kSpiral, "--record-video", P("v.mp4"), "--quit-after",
+                            "5", "--stats", P("s.json")});
+  ASSERT_GT(pid, 0);
+  ASSERT_EQ(Wait(pid, 240), 0) << ReadFile(P("app.log"));
+  const json probe =
+      json::parse(Capture("ffprobe -v error -select_streams v:0 -count_frames -show_entries "
+                          "stream=codec_name,width,height,nb_read_frames,r_frame_rate -of json " +
+                          P("v.mp4")),
+                  nullptr, false);
+  ASSERT_TRUE(probe.is_object() && !probe["streams"].empty()) << probe.dump();
+  const json& s = probe["streams"][0];
+  std::cout << "ffprobe: " << s.dump() << "\n";
+  EXPECT_EQ(s["codec_name"], "h264");
+  EXPECT_EQ(s["r_frame_rate"], "30/1");
+  EXPECT_EQ(s["nb_read_frames"], "150");  // 5 s of simulated time at 30 fps
+  EXPECT_EQ(s["width"], 1280);
+  EXPECT_EQ(s["height"], 800);
+  const json st = ReadJson(P("s.json"));
+  EXPECT_EQ(st["video"]["frames"], 150) << st.dump();
+  EXPECT_TRUE(st["video"]["ok"].get<bool>());
+  // The window quit at the frame that completed the video: the simulated time it had seen
+  // is at least the video's (149 frame intervals), more by up to one window frame.
+  EXPECT_GE(st["video"]["recorded_sim_s"].get<double>(), 149.0 / 30.0) << st.dump();
+  EXPECT_FALSE(fs::exists(P("v.mp4.armlab-tmp.mp4")));
+  // The first and the last frame, as PNGs, by ffmpeg.
+  for (const auto& [n, png] : {std::pair<int, std::string>{0, "f0.png"}, {149, "f149.png"}}) {
+    Capture("ffmpeg -v error -y -i " + P("v.mp4") + " -vf 'select=eq(n\\," + std::to_string(n) +
+            ")' -vsync 0 -frames:v 1 " + P(png.c_str()));
+  }
+  Image a, b;
+  ASSERT_TRUE(a.Load(P("f0.png")));
+  ASSERT_TRUE(b.Load(P("f149.png")));
+  ASSERT_EQ(a.w, b.w);
+  ASSERT_EQ(a.h, b.h);
+  // The 3D view (right of the controls, above the plots): the arm moved along the spiral.
+  long changed = 0;
+  for (int y = 60; y < 420; ++y) {
+    for (int x = 420; x < 1260; ++x) {
+      const size_t i = (static_cast<size_t>(y) * static_cast<size_t>(a.w) + x) * 3;
+      int d = 0;
+      for (int c = 0; c < 3; ++c) d += std::abs(int(a.rgb[i + c]) - int(b.rgb[i + c]));
+      changed += d > 60;
+    }
+  }
+  std::cout << "pixels of the 3D view changed between frame 0 and 149: " << changed << "\n";
+  EXPECT_GT(changed, 500) << "the arm does not move between the first and the last frame";
+  double sd = 0;
+  int colourful = 0;
+  b.Stats(0, 0, b.w, b.h, &sd, &colourful);
+  EXPECT_GT(sd, 10.0) << "the last frame looks blank";
+}
+
+TEST_F(GuiWindow, RecordVideoOfThe3dViewAloneAndABadPath) {
+  const pid_t pid = Launch({"--scenario", kSpiral, "--record-video", P("view.mp4"),
+                            "--video-view-only", "--video-fps", "25", "--quit-after", "1"});
+  ASSERT_GT(pid, 0);
+  ASSERT_EQ(Wait(pid, 120), 0) << ReadFile(P("app.log"));
+  const json probe =
+      json::parse(Capture("ffprobe -v error -select_streams v:0 -count_frames -show_entries "
+                          "stream=codec_name,width,height,nb_read_frames -of json " +
+                          P("view.mp4")),
+                  nullptr, false);
+  ASSERT_TRUE(probe.is_object() && !probe["streams"].empty()) << probe.dump();
+  const json& s = probe["streams"][0];
+  EXPECT_EQ(s["nb_read_frames"], "25");
+  EXPECT_LT(s["width"].get<int>(), 1280);  // the 3D view, not the window
+  EXPECT_GT(s["width"].get<int>(), 400);
+  EXPECT_EQ(s["width"].get<int>() % 2, 0);
+  // A folder that does not exist: exit 2 before any window, naming the flag.
+  const pid_t bad = Launch({"--record-video", P("no_such_folder/v.mp4"), "--quit-after", "1"});
+  ASSERT_GT(bad, 0);
+  EXPECT_EQ(Wait(bad, 60), 2);
+  EXPECT_NE(ReadFile(P("app.log")).find("--record-video"), std::string::npos)
+      << ReadFile(P("app.log"));
+}
+
+// `armlab lesson NAME --video FILE` where there is no display: the window runs the lesson (A
+// then B, 8 s each on paper_spiral) under xvfb-run and records both runs.
+TEST_F(GuiWindow, LessonVideoRecordsBothRunsWithoutADisplay) {
+  const std::string cmd = "cd " + dir_.string() + " && env -u DISPLAY " + ARMLAB_EXE +
+                          " lesson ndo --video " + P("lesson.mp4") + " > " + P("lesson.log") +
+                          " 2>&1; echo rc=$?";
+  const std::string out = Capture(cmd);
+  const std::string log = ReadFile(P("lesson.log"));
+  ASSERT_NE(out.find("rc=0"), std::string::npos) << out << log;
+  const json probe =
+      json::parse(Capture("ffprobe -v error -select_streams v:0 -count_frames -show_entries "
+                          "stream=codec_name,nb_read_frames -of json " +
+                          P("lesson.mp4")),
+                  nullptr, false);
+  ASSERT_TRUE(probe.is_object() && !probe["streams"].empty()) << probe.dump() << log;
+  EXPECT_EQ(probe["streams"][0]["codec_name"], "h264");
+  const long frames = std::stol(probe["streams"][0]["nb_read_frames"].get<std::string>());
+  // A and B, 8 s each, at 30 fps (A's end after its last drawn frame counted too).
+  EXPECT_NEAR(frames, 16 * 30 + 1, 2) << log;
+  EXPECT_NE(log.find("frames at 30 fps"), std::string::npos) << log;
+}
+
 }  // namespace
