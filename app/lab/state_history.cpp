@@ -21,11 +21,26 @@ void StateHistory::Configure(Session& session, double history_s) {
   Entry proto;
   session.SaveState(&proto.state, false);
   proto.samples.assign(3 * static_cast<size_t>(ticks_per_snapshot_), 0.0);
-  slots_.clear();
-  slots_.shrink_to_fit();
-  slots_.assign(slots, proto);
+  // The same layout as the ring has (another scenario of the arm and controller, a lesson's
+  // next arm): the slots are kept, saving into them allocates nothing.
+  const bool same = slots_.size() == slots && !slots_.empty() && [&] {
+    const SessionState& a = slots_[0].state;
+    const SessionState& b = proto.state;
+    return a.dof == b.dof && a.plant.size() == b.plant.size() &&
+           a.controller_state.size() == b.controller_state.size() &&
+           a.events.history.size() == b.events.history.size() &&
+           a.inject_tau.size() == b.inject_tau.size() &&
+           a.metrics.message.capacity() >= b.metrics.message.size() &&
+           slots_[0].samples.size() == proto.samples.size();
+  }();
+  if (!same) {
+    slots_.clear();
+    slots_.shrink_to_fit();
+    slots_.assign(slots, proto);
+  }
   scratch_ = proto.state;
   scratch_.event_samples.reserve(3 * window_);
+  base_.assign(3 * window_, 0.0);
   controller_ = session.controller_name();
   controller_size_ = proto.state.controller_state.size();
   timeline_ = session.timeline();
@@ -35,6 +50,8 @@ void StateHistory::Configure(Session& session, double history_s) {
 void StateHistory::Clear() {
   head_ = count_ = 0;
   last_tick_ = -1;
+  base_events_ = 0;
+  base_count_ = 0;
 }
 
 bool StateHistory::Due(const Session& session) const {
@@ -42,16 +59,17 @@ bool StateHistory::Due(const Session& session) const {
          (session.tick() != last_tick_ || session.timeline() != timeline_);
 }
 
-bool StateHistory::Fits(Session& session) const {
-  return !slots_.empty() && session.controller_name() == controller_ &&
-         session.controller().StateSize() == controller_size_;
-}
-
 void StateHistory::Push(Session& session) {
-  if (!Fits(session)) Configure(session, history_s_);  // allocates: a new controller layout
-  if (session.timeline() != timeline_) {
+  if (slots_.empty()) Configure(session, history_s_);
+  // Another controller (or state size): its snapshots would not restore into it. The slots'
+  // arrays are resized in place: no allocation unless the new state is larger than any before.
+  const size_t size = session.controller().StateSize();
+  if (session.timeline() != timeline_ || session.controller_name() != controller_ ||
+      size != controller_size_) {
     Clear();
     timeline_ = session.timeline();
+    controller_ = session.controller_name();
+    controller_size_ = size;
   }
   const size_t cap = slots_.size();
   Entry* prev = count_ > 0 ? &Slot(count_ - 1) : nullptr;
@@ -81,6 +99,13 @@ void StateHistory::Push(Session& session) {
   session.event_tracker().CopySamples(from, n, e->samples.data());
   e->samples_from = from;
   e->samples_count = n;
+  if (!prev && c.open && c.samples <= base_.size() / 3) {
+    // The first snapshot after a start (a load, a Reset, another controller) inside an open
+    // event: its samples so far, for the snapshots that follow.
+    session.event_tracker().CopySamples(0, c.samples, base_.data());
+    base_events_ = c.events;
+    base_count_ = c.samples;
+  }
   last_tick_ = session.tick();
 }
 
@@ -99,6 +124,11 @@ bool StateHistory::JoinSamples(size_t i) {
               scratch_.event_samples.begin() + static_cast<long>(3 * e.samples_from));
     end = e.samples_from;
     if (end == 0) return true;
+  }
+  if (base_events_ == c.events && c.events > 0 && base_count_ >= end) {
+    std::copy(base_.begin(), base_.begin() + static_cast<long>(3 * end),
+              scratch_.event_samples.begin());
+    return true;
   }
   return false;
 }
@@ -120,7 +150,7 @@ bool StateHistory::Restore(size_t i, Session* session, std::string* why) {
 }
 
 size_t StateHistory::Bytes() const {
-  size_t b = sizeof *this + scratch_.Bytes();
+  size_t b = sizeof *this + scratch_.Bytes() + base_.capacity() * sizeof(double);
   for (const Entry& e : slots_) {
     b += e.state.Bytes() + e.samples.capacity() * sizeof(double) + sizeof e - sizeof e.state;
   }

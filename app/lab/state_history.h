@@ -4,16 +4,17 @@
 // the last history_s restores exactly: restoring snapshot i and stepping gives the ticks the
 // session took after it, bit for bit, and with changed gains or disturbances it is a branch.
 //
-// Memory: Configure() allocates all of it (Bytes(): about 12 KB a snapshot for rbf_ndo on the
-// paper's 6-DOF arm, 72 MB for 60 s; docs/headless.md has the measured figures); Push() then
-// allocates nothing, except when the session's controller state changed size or controller
-// (a switch, a needs-reset gain): then the ring is configured again and starts empty. A Reset()
-// of the session (a new timeline) empties it too.
+// Memory: Configure() allocates all of it (Bytes(): about 16 KB a snapshot for rbf_ndo on the
+// paper's 6-DOF arm, 92 MiB for 60 s; docs/headless.md has the measured figures); Push() then
+// allocates nothing. Another controller (a switch, a needs-reset gain that changes its state
+// size) or a Reset() of the session (a new timeline) empties the ring; after a switch to a
+// controller with a larger state, each slot's array grows once as the ring refills.
 //
 // The open disturbance event's samples are not copied into every snapshot (up to 3 x 1000
 // doubles each): each snapshot keeps the samples added since the one before, and Restore()
-// joins them back. A snapshot whose open event began before the oldest one kept (only in the
-// first event window of a full ring) does not restore (Restore returns false).
+// joins them back (the first snapshot after a start keeps its open event's samples so far
+// whole). A snapshot whose open event began before the oldest one kept (only in the first
+// event window of a full ring) does not restore (Restore returns false).
 //
 // For a GUI timeline (the loop thread owns the ring, as it owns the session; a UI reads it
 // through the loop): count(), time(i) / tick(i) / sample(i) of snapshot i (0 = oldest: the
@@ -66,7 +67,6 @@ class StateHistory {
   };
   const Entry& Slot(size_t i) const { return slots_[(head_ + i) % slots_.size()]; }
   Entry& Slot(size_t i) { return slots_[(head_ + i) % slots_.size()]; }
-  bool Fits(Session& session) const;
   bool JoinSamples(size_t i);
 
   std::vector<Entry> slots_;
@@ -78,6 +78,9 @@ class StateHistory {
   size_t controller_size_ = 0;
   long ticks_per_snapshot_ = 10, last_tick_ = -1;
   size_t window_ = 1;  // the event window in ticks
+  // The open event's samples at the first snapshot after a start (Clear), when it had one.
+  std::vector<double> base_;
+  size_t base_events_ = 0, base_count_ = 0;
 };
 
 }  // namespace armlab::sim

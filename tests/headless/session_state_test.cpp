@@ -7,6 +7,7 @@
 #include <gtest/gtest.h>
 
 #include <atomic>
+#include <chrono>
 #include <cmath>
 #include <cstdlib>
 #include <cstring>
@@ -249,6 +250,19 @@ TEST(StateHistory, PushAllocatesNothing) {
   g_counting = false;
   EXPECT_EQ(g_allocations.load(), 0);
   EXPECT_EQ(ring.count(), ring.capacity());
+  // Another controller (a smaller state): the ring starts again, still without allocating.
+  s.SetController("smc_ndo");
+  g_allocations = 0;
+  g_counting = true;
+  for (int k = 0; k < 20; ++k) {
+    s.Step();
+    if (ring.Due(s)) ring.Push(s);
+  }
+  g_counting = false;
+  EXPECT_EQ(g_allocations.load(), 0);
+  EXPECT_EQ(ring.count(), 2u);
+  std::string why;
+  EXPECT_TRUE(ring.Restore(0, &s, &why)) << why;
 }
 
 // The memory of 60 s of history (printed for docs/headless.md), bounded.
@@ -256,7 +270,11 @@ TEST(StateHistory, SixtySecondsOfSnapshotsHaveABoundedSize) {
   for (const char* file : {"paper_spiral.json", "real_arm_spiral.json"}) {
     Session s(Load(file, {"duration_s=0.1"}));
     StateHistory ring;
+    const auto first = std::chrono::steady_clock::now();
     ring.Configure(s, 60.0);
+    std::cout << "  configured (allocated) in "
+              << std::chrono::duration<double>(std::chrono::steady_clock::now() - first).count()
+              << " s\n";
     EXPECT_GE(ring.capacity(), 6000u);
     const double mb = static_cast<double>(ring.Bytes()) / (1 << 20);
     std::cout << file << " (" << s.dof() << " joints, " << s.controller_name()
@@ -266,6 +284,18 @@ TEST(StateHistory, SixtySecondsOfSnapshotsHaveABoundedSize) {
               << " bytes each\n";
     EXPECT_LT(mb, 160.0);
     EXPECT_GT(mb, 10.0);
+    // A session of the same layout (the GUI's next load of this arm): the slots are kept.
+    Session again(Load(file, {"duration_s=0.2"}));
+    const auto t0 = std::chrono::steady_clock::now();
+    g_allocations = 0;
+    g_counting = true;
+    ring.Configure(again, 60.0);
+    g_counting = false;
+    std::cout << "  configured again for the same layout in "
+              << std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count()
+              << " s\n";
+    EXPECT_LT(g_allocations.load(), 100) << "the slots are reused";
+    EXPECT_EQ(ring.count(), 0u);
   }
 }
 
