@@ -16,6 +16,11 @@
 // whole). A snapshot whose open event began before the oldest one kept (only in the first
 // event window of a full ring) does not restore (Restore returns false).
 //
+// The ring holds one timeline: the run since the session's last Reset(). A Reset() clears the
+// metrics, events and log the snapshots refer to, so it empties the ring; the GUI's looping
+// trajectory resets at the end of each pass (8 s on the paper's scenario), and its ring then
+// reaches back to the start of the pass, 60 s only on a longer trajectory.
+//
 // For a GUI timeline (the loop thread owns the ring, as it owns the session; a UI reads it
 // through the loop): count(), time(i) / tick(i) / sample(i) of snapshot i (0 = oldest: the
 // moment's record, for the 3D view and a cursor in the scopes without restoring), and
