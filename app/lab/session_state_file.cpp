@@ -406,6 +406,22 @@ void ParseStateFile(const std::string& bytes, const std::string& path, StateIden
   if (s.tick != id->tick || s.t != id->t) throw bad("the state's tick differs from its identity");
   if (s.inject_tau.size() != 0 && s.inject_tau.size() != s.dof) throw bad("the injected torque");
   if (s.event_samples.size() != 3 * s.events.samples) throw bad("the open event's samples");
+  // The lengths a checkpoint records against what the file holds.
+  const EventTracker::Checkpoint& c = s.events;
+  if (s.event_list.size() != c.events || (c.open && c.events == 0) ||
+      c.history_count > c.history.size() ||
+      (c.history_head >= c.history.size() && c.history_head)) {
+    throw bad("the event tracker's lengths");
+  }
+  const Learning& l = s.learning_result;
+  for (const std::vector<double>* v : {&l.t, &l.f_err, &l.f_err_nominal, &l.m_err, &l.c_err,
+                                       &l.g_err, &l.w_M, &l.w_C, &l.w_G, &l.w_F}) {
+    if (v->size() != s.learning.series) throw bad("the learning series' lengths");
+  }
+  if (l.windows.size() != s.learning.windows || s.learning.ticks < 0 || s.learning.in_window < 0) {
+    throw bad("the learning tracker's lengths");
+  }
+  if (s.sample.q.size() != s.dof) throw bad("the tick record");
 }
 
 void ReadStateFile(const std::string& path, StateIdentity* id, SessionState* state) {
