@@ -24,6 +24,10 @@ void LabUi::HandleKeys(const Snapshot& snap) {
   };
   bool paused = snap.paused;
   for (int k : keys) {  // in order: Space twice in one frame pauses and runs again
+    if (k == keys_.space && snap.lesson < 0 && snap.lesson_parked) {
+      CloseLesson();  // a finished lesson: Space brings the user's session back
+      continue;
+    }
     if (k == keys_.space) {
       Post(paused ? CommandType::kRun : CommandType::kPause);
       paused = !paused;

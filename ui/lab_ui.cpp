@@ -249,6 +249,8 @@ void LabUi::Draw(const Snapshot& snap, const FrameInfo& frame) {
   plot_bgs_.clear();
   scope_layouts_.clear();
   help_rows_.clear();
+  if (lesson_parked_ && !snap.lesson_parked && snap.lesson < 0) CloseLesson();  // Reset, a load
+  lesson_parked_ = snap.lesson_parked;
   link_->Update();
   if (!snap.diverged && !scene_params_restored_ && have_scene_ && !params_.empty()) {
     // First scene: restore the gains saved by the previous run for this controller.
@@ -551,7 +553,8 @@ void LabUi::DrawOverlay(const Snapshot& snap, const FrameInfo& frame) {
       ImGui::TextDisabled(
           "A (pale, pinned): %s    B (live): %s%s", l.label_a.c_str(), l.label_b.c_str(),
           snap.lesson >= 0 ? (snap.lesson_arm ? "   - running B" : "   - running A") : "");
-      if (ImGui::SmallButton("close")) lesson_shown_ = -1;
+      if (ImGui::SmallButton(lesson_parked_ ? "close (back to your session)" : "close"))
+        CloseLesson();
       Remember("caption_close");
       const ImVec2 a = ImGui::GetWindowPos(), sz = ImGui::GetWindowSize();
       rects_["caption"] = ImVec4(a.x, a.y, a.x + sz.x, a.y + sz.y);
@@ -628,6 +631,9 @@ void LabUi::DrawNotices() {
 
 void LabUi::StartLesson(size_t i) {
   const LessonInfo& l = scene_info_.lessons[i];
+  if (!before_lesson_.saved) {  // a second lesson keeps the view from before the first
+    before_lesson_ = {true, window_s_, view_.t_end, freeze_};
+  }
   Post(CommandType::kRunLesson, static_cast<int>(i), 0.0,
        (fs::path(scenario_dir_).parent_path() / l.scenario).string());
   lesson_shown_ = static_cast<int>(i);
@@ -640,6 +646,20 @@ void LabUi::StartLesson(size_t i) {
   } else {
     window_s_ = std::max(window_s_, 10.0);
     freeze_ = false;
+  }
+}
+
+// The caption's close, Space at a lesson's end: the loop brings the user's session back, the
+// plot window returns to what it was.
+void LabUi::CloseLesson() {
+  if (lesson_parked_) Post(CommandType::kCloseLesson);
+  lesson_parked_ = false;  // asked once
+  lesson_shown_ = -1;
+  if (before_lesson_.saved) {
+    window_s_ = before_lesson_.window_s;
+    view_.t_end = before_lesson_.t_end;
+    freeze_ = before_lesson_.freeze;
+    before_lesson_.saved = false;
   }
 }
 

@@ -270,6 +270,14 @@ class LabUi {
   int live_lesson_arm_ = 0;
   bool live_described_ = false;  // a snapshot of the live run was seen (its metrics are known)
   int lesson_shown_ = -1;        // the lesson whose caption is on screen
+  // The plot window before the lesson (it zooms to its own), put back when the lesson closes.
+  struct ViewBeforeLesson {
+    bool saved = false;
+    double window_s = 0.0, t_end = 0.0;
+    bool freeze = false;
+  } before_lesson_;
+  bool lesson_parked_ = false;  // Snapshot::lesson_parked of the last frame
+  void CloseLesson();
   std::string export_dir_ = "armlab-run";
   std::string runs_message_;
   uint64_t ended_applied_ = 0;   // Snapshot::ended_run_id whose metrics are in the history

@@ -215,6 +215,7 @@ bool SimLoop::Load(const std::string& path, const sim::Scenario* given) {
   const ui::Snapshot before = snap_;
   snap_ = ui::Snapshot{};
   snap_.run_id = run_id;
+  snap_.lesson_parked = parked_ != nullptr;
   KeepEndedRun(before);
   snap_.duration = session_->scenario().duration_s;
   // The record's scope channels, in the order PlotSample::v carries them.
@@ -275,6 +276,7 @@ void SimLoop::LoadLessonArm() {
     sc.trajectory.loop = false;
     if (!Load(lesson_path_, &sc)) {
       lesson_ = -1;
+      if (!session_) RestoreUserSession(snap_.status.data());  // the first arm did not load
       return;
     }
     paused_ = false;
@@ -282,7 +284,66 @@ void SimLoop::LoadLessonArm() {
     CopyText(snap_.status, e.what());
     lesson_ = -1;
     snap_.lesson = -1;
+    if (!session_) RestoreUserSession(e.what());
   }
+}
+
+// What the loop holds of the user's session while a lesson runs.
+struct SimLoop::Parked {
+  std::unique_ptr<sim::Session> session;
+  std::shared_ptr<const ArmModel> model;
+  std::string scenario_path;
+  ui::Snapshot snap;
+  std::vector<int> scope_channels;
+  std::vector<double> run_q;
+  size_t run_ticks = 0;
+  bool paused = false;
+  std::shared_ptr<const CompletedRun> completed;
+};
+
+void SimLoop::ParkUserSession() {
+  if (parked_ || !session_) return;  // a second lesson keeps the first one's parked session
+  parked_ = std::make_unique<Parked>();
+  Parked& p = *parked_;
+  p.session = std::move(session_);
+  p.model = model_;
+  p.scenario_path = scenario_path_;
+  p.snap = snap_;
+  p.scope_channels = scope_channels_;
+  p.run_q.swap(run_q_);
+  p.run_ticks = run_ticks_;
+  p.paused = paused_;
+  std::lock_guard<std::mutex> lock(run_mu_);
+  p.completed = completed_run_;
+}
+
+void SimLoop::RestoreUserSession(const std::string& status) {
+  if (!parked_) return;
+  Parked& p = *parked_;
+  recorder_.reset();  // a recording of the lesson ends with it
+  const ui::Snapshot was = snap_;
+  session_ = std::move(p.session);
+  model_ = p.model;
+  scenario_path_ = p.scenario_path;
+  snap_ = p.snap;
+  snap_.run_id = was.run_id + 1;  // the window starts a new run entry for it
+  KeepEndedRun(was);
+  scope_channels_ = p.scope_channels;
+  run_q_.swap(p.run_q);
+  run_ticks_ = p.run_ticks;
+  paused_ = p.paused;
+  {
+    std::lock_guard<std::mutex> lock(run_mu_);
+    completed_run_ = p.completed;
+  }
+  parked_.reset();
+  lesson_ = -1;
+  snap_.lesson = -1;
+  snap_.lesson_parked = false;
+  CopyText(snap_.status, status);
+  applied_version_ = ~uint64_t{0};  // the window's settings apply again
+  PublishScene();
+  Publish();
 }
 
 void SimLoop::PublishScene() {
@@ -354,12 +415,23 @@ void SimLoop::ApplySettings(const ui::Settings& s) {
 void SimLoop::HandleCommand(const ui::Command& c) {
   using T = ui::CommandType;
   if (c.type == T::kLoadScenario) {
-    lesson_ = -1;
-    Load(c.path.data());
+    if (parked_ && !session_) RestoreUserSession("");
+    if (Load(c.path.data())) {
+      lesson_ = -1;
+      parked_.reset();  // a scenario the user chose: the session before the lesson is let go
+      snap_.lesson_parked = false;
+      Publish();
+    }
+    return;
+  }
+  if (c.type == T::kCloseLesson) {
+    RestoreUserSession(parked_ ? "lesson closed: your session is back as it was" : "");
     return;
   }
   if (c.type == T::kRunLesson) {  // its A run now, its B run when A ends (AfterTick)
     if (c.index >= 0 && c.index < static_cast<int>(sim::Lessons().size())) {
+      ParkUserSession();
+      snap_.lesson_parked = parked_ != nullptr;
       lesson_ = c.index;
       lesson_arm_ = 0;
       lesson_path_ = c.path.data();
@@ -402,6 +474,10 @@ void SimLoop::HandleCommand(const ui::Command& c) {
         step_once_ = session_->status() == sim::Session::Status::kRunning;
         break;
       case T::kReset:
+        if (parked_) {  // a lesson holds the window: Reset (Backspace) closes it
+          RestoreUserSession("lesson closed: your session is back as it was");
+          break;
+        }
         session_->Reset();
         if (snap_.diverged || snap_.finished) paused_ = false;
         snap_.diverged = snap_.finished = false;
@@ -466,6 +542,7 @@ void SimLoop::HandleCommand(const ui::Command& c) {
         break;
       case T::kLoadScenario:
       case T::kRunLesson:
+      case T::kCloseLesson:
         break;
     }
   } catch (const std::exception& e) {
@@ -679,7 +756,9 @@ void SimLoop::AfterTick(Pacing& p) {
       snap_.lesson = -1;
       if (status == sim::Session::Status::kFinished) {
         snap_.finished = true;
-        CopyText(snap_.status, "lesson finished: A is pinned as the reference (Runs tab)");
+        CopyText(snap_.status,
+                 "lesson finished: A is pinned as the reference (Runs tab); Space, Backspace or "
+                 "the caption's close brings your session back");
       }
     }
   } else if (status == sim::Session::Status::kFinished) {

@@ -104,6 +104,10 @@ class SimLoop {
   void ShowInitialState();
   void KeepEndedRun(const ui::Snapshot& was);
   void LoadLessonArm();
+  // Lessons are transactions: the user's session is parked whole when a lesson starts and put
+  // back, untouched, when it is closed (kCloseLesson, Reset, Space at its end).
+  void ParkUserSession();
+  void RestoreUserSession(const std::string& status);
   using Clock = std::chrono::steady_clock;
   // The paced schedule of the running loop.
   struct Pacing {
@@ -164,6 +168,8 @@ class SimLoop {
   std::vector<double> run_q_;  // q of the current run, preallocated for the whole trajectory
   size_t run_ticks_ = 0;       // rows of run_q_ filled
   std::unique_ptr<Recorder> recorder_;
+  struct Parked;
+  std::unique_ptr<Parked> parked_;  // the user's session while a lesson holds the window
   Histogram lateness_, compute_;
   std::string scheduler_ = "SCHED_OTHER";
   double rtf_ = 1.0;

@@ -2008,4 +2008,74 @@ TEST_F(GuiWindow, LessonVideoRecordsBothRunsWithoutADisplay) {
   EXPECT_NE(log.find("frames at 30 fps"), std::string::npos) << log;
 }
 
+// Issue 21 item 2: lessons are transactions. The user's session (a scenario of their own:
+// smc_ndo with friction, three ticks stepped, paused) is parked whole while each of the six
+// lessons runs, and comes back as it was when the lesson is closed (Space at its end): the
+// state dump at exit equals that of the same session without lessons, except the run history.
+// Before: a lesson left B's settings in force (+100 % model error after (f), the 20 ms
+// scenario after (e), whose runs Backspace then looped).
+TEST_F(GuiWindow, LessonsLeaveTheUsersSessionAsItWas) {
+  {
+    std::ofstream f(P("mine.json"));
+    f << json({{"name", "mine"},
+               {"urdf", std::string(ARMLAB_SOURCE_DIR) + "/assets/r7f_arm.urdf"},
+               {"controller", {{"name", "smc_ndo"}, {"gains", {{"lambda", 30.0}}}}},
+               {"disturbances", {{"friction", {{"coulomb_Nm", 0.3}}}}}})
+             .dump();
+  }
+  fs::create_directories(dir_ / "config");
+  {
+    std::ofstream f(dir_ / "config" / "gui.json");
+    f << R"({"rtf": 20, "welcome_seen": true})";
+  }
+  auto session = [&](bool lessons, const std::string& dump) {
+    fs::remove(P("map.json"));  // not the first window's
+    const pid_t pid = Launch({"--scenario", P("mine.json"), "--paused", "--quit-after", "240",
+                              "--ui-map", P("map.json"), "--dump-state", dump});
+    EXPECT_GT(pid, 0);
+    json m = WaitFor(40, [](const json& j) { return j["widgets"].contains("menu:lessons"); });
+    EXPECT_TRUE(m.is_object() && m.contains("widgets")) << "no widget map";
+    x_->Sh("xdotool windowfocus " + Win() + " 2>/dev/null");
+    for (int i = 0; i < 3; ++i) Key("Right");
+    m = WaitFor(10, [](const json& j) { return j["tick"].get<long>() == 3; });
+    EXPECT_EQ(m["tick"].get<long>(), 3) << m.dump();
+    const double t0 = m["t"].get<double>();
+    for (const char* name :
+         {"ndo", "networks", "chattering", "step", "paper_gains", "model_error"}) {
+      if (!lessons) break;
+      Click(m["widgets"]["menu:lessons"]);
+      const std::string item = std::string("lesson:") + name;
+      m = WaitFor(5, [&](const json& j) { return j["widgets"].contains(item); });
+      EXPECT_TRUE(m["widgets"].contains(item)) << name;
+      Click(m["widgets"][item]);
+      m = WaitFor(120, [](const json& j) {  // B ended (finished or diverged), still shown
+        return j["display"]["lesson_parked"].get<bool>() &&
+               j["display"]["lesson_running"].get<int>() == -1;
+      });
+      EXPECT_TRUE(m["display"]["lesson_parked"].get<bool>()) << name << ": " << m["status"];
+      Key("space");  // at the lesson's end: back to the user's session
+      m = WaitFor(10, [](const json& j) { return !j["display"]["lesson_parked"].get<bool>(); });
+      EXPECT_FALSE(m["display"]["lesson_parked"].get<bool>()) << name;
+      EXPECT_EQ(m["display"]["caption"].get<std::string>(), "") << name;
+      EXPECT_EQ(m["tick"].get<long>(), 3) << name << ": the user's session is not back";
+      EXPECT_EQ(m["t"].get<double>(), t0) << name;
+      EXPECT_TRUE(m["paused"].get<bool>()) << name;
+    }
+    Key("ctrl+q");
+    EXPECT_EQ(Wait(pid, 60), 0);
+  };
+  session(false, P("plain.json"));
+  session(true, P("lessons.json"));
+  json a = ReadJson(P("plain.json")), b = ReadJson(P("lessons.json"));
+  ASSERT_TRUE(a.is_object() && b.is_object());
+  EXPECT_EQ(b["controller"], "smc_ndo");
+  EXPECT_EQ(b["gains"]["lambda"], 30.0);
+  EXPECT_EQ(b["disturbances"]["coulomb_Nm"], 0.3) << b["disturbances"].dump();
+  for (const char* k : {"display"}) {  // the run history and what the window drew of it
+    a.erase(k);
+    b.erase(k);
+  }
+  EXPECT_EQ(a.dump(2), b.dump(2));
+}
+
 }  // namespace

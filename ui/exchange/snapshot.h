@@ -76,6 +76,9 @@ enum class CommandType : uint8_t {
   kStartRecording,  // path
   kStopRecording,
   kRunLesson,  // index into SceneInfo::lessons, path: its scenario; its A run, then its B run
+  // The lesson shown ends (running or finished): the user's session, parked whole when the
+  // lesson started (scenario, controller, gains, disturbances, time), comes back as it was.
+  kCloseLesson,
   // Ctrl + right-drag: index = body (model.bodies), vec = the grabbed point (body frame), the
   // cursor ray's origin and direction (base frame); index -1 releases.
   kGrab,
@@ -181,6 +184,7 @@ struct Snapshot {
   bool uncertainty_is_pending = false;
   uint64_t params_version = 0;  // the active parameter table (changes on a switch or load)
   int lesson = -1;              // index into SceneInfo::lessons while one runs, else -1
+  bool lesson_parked = false;   // a lesson (running or finished) holds the user's session aside
   int lesson_arm = 0;           // 0: its A run, 1: its B run
   uint64_t run_id = 0;          // changes whenever a new run starts (reset, load, loop, lesson arm)
   // The run that ended last (0: none yet), with its final metrics and time.
