@@ -2,9 +2,14 @@
 // SVG plots; exit 1 when the run diverges or a figure of the scenario's `expect` block fails.
 // The outputs land atomically (app/lab/output_dir.h); SIGINT / SIGTERM stop the run and
 // write what exists, metrics.json with "status": "interrupted" (exit 1). --log-format h5 | mat
-// writes log.h5 / log.mat instead of log.csv (app/lab/log_sink.h).
+// writes log.h5 / log.mat instead of log.csv (app/lab/log_sink.h). The log is streamed to the
+// temporary folder as the run goes (app/lab/log_stream.h: memory independent of the run's
+// length; --log-rate and --log-columns for smaller logs); an interrupted run's log holds the
+// rows so far, whole, and metrics.json's "log" block says "complete": false.
+#include <algorithm>
 #include <atomic>
 #include <csignal>
+#include <cstdlib>
 #include <cstdio>
 #include <iostream>
 #include <memory>
@@ -12,6 +17,7 @@
 
 #include "app/command.h"
 #include "app/lab/log_sink.h"
+#include "app/lab/log_stream.h"
 #include "app/lab/output_dir.h"
 #include "app/lab/report.h"
 #include "app/lab/session.h"
@@ -23,6 +29,8 @@ namespace {
 
 struct RunOptions {
   std::string scenario, controller, gain_set, out, gains_file, reference, log_format = "csv";
+  std::string log_columns;  // empty: every group
+  std::string log_rate;     // Hz; empty: a row per tick
   std::vector<std::string> sets, chain;
   bool no_csv = false, no_plots = false, quiet = false;
   int passes = 1;
@@ -37,7 +45,18 @@ int Run(const RunOptions& o) {
   if (!o.controller.empty()) sets.push_back("controller.name=\"" + o.controller + "\"");
   if (!o.gain_set.empty()) sets.push_back("controller.gain_set=\"" + o.gain_set + "\"");
   const sim::Scenario scenario = sim::LoadScenario(o.scenario, sets);
-  // Before any work: --out writable and not in use by another run (exit 2 otherwise).
+  // Before any work: --log-rate and --log-columns (exit 2 naming the flag), --out writable
+  // and not in use by another run (exit 2 otherwise).
+  long log_every = 1;
+  if (!o.log_rate.empty()) {
+    char* end = nullptr;
+    const double hz = std::strtod(o.log_rate.c_str(), &end);
+    if (end == o.log_rate.c_str() || *end != '\0') {
+      throw InputError("--log-rate: '" + o.log_rate + "' is not a number (Hz)");
+    }
+    log_every = sim::LogRateStride(hz, scenario.rates.control_hz);
+  }
+  if (!o.log_columns.empty()) sim::ParseLogColumns(sim::MakeLayout(1), o.log_columns);
   sim::OutputDir out(o.out);
   const std::atomic<bool>& stop = *StopFlag();
   // Stopped before the first tick (loading, the reference's IK): metrics.json says where.
@@ -59,6 +78,10 @@ int Run(const RunOptions& o) {
   }
   sim::SessionOptions options;
   options.stop = &stop;
+  sim::LogStream log;  // rows to disk as they come; the session keeps only the last one
+  options.log_capacity = 1;
+  options.log_ring = true;
+  options.log_observer = &log;
   std::unique_ptr<sim::Session> built;
   try {
     built = std::make_unique<sim::Session>(scenario, reference, options);
@@ -66,6 +89,16 @@ int Run(const RunOptions& o) {
     throw stopped_early(e.what());
   }
   sim::Session& session = *built;
+  const bool write_log = !o.no_csv;
+  sim::LogStream::Options lo;
+  if (write_log) lo.path = out.staging() + "/" + sim::LogFileName(o.log_format);
+  lo.format = o.log_format;
+  if (!o.log_columns.empty()) lo.columns = sim::ParseLogColumns(session.layout(), o.log_columns);
+  lo.every = log_every;
+  lo.ticks = session.reference().size();
+  sim::LogAttributes attributes = sim::RunLogAttributes(session);
+  attributes.text.emplace_back("overrides", nlohmann::json(sets).dump());
+  log.Open(lo, session.layout(), attributes);
   session.RunToEnd(&stop);
   for (int p = 1;
        p < o.passes && !stop.load() && session.status() != sim::Session::Status::kDiverged; ++p) {
@@ -81,14 +114,33 @@ int Run(const RunOptions& o) {
                   StopSignalName().c_str(), session.time(), session.tick());
     note = buf;
   }
-  const bool csv = !o.no_csv && o.log_format == "csv";
-  sim::WriteRunOutputs(session, out.staging(), csv, !o.no_plots, interrupted ? "interrupted" : "",
-                       note);
-  if (!o.no_csv && !csv) {
-    nlohmann::json overrides = sets;
-    sim::WriteLog(session, out.staging() + "/" + sim::LogFileName(o.log_format), o.log_format,
-                  {{"overrides", overrides.dump()}});
+  std::vector<std::pair<std::string, std::string>> log_text;
+  if (interrupted) log_text = {{"status", "interrupted"}, {"message", note}};
+  log.Close(log_text);  // the rows so far, whole; a write error: exit 1 naming the file
+  sim::StreamedLog streamed;
+  streamed.history = &log.history();
+  if (write_log) {
+    nlohmann::ordered_json j;
+    j["file"] = sim::LogFileName(o.log_format);
+    j["rows"] = log.rows_written();
+    j["every_ticks"] = log_every;
+    j["rate_hz"] = scenario.rates.control_hz / static_cast<double>(log_every);
+    nlohmann::json groups = nlohmann::json::array();
+    for (const auto& g : sim::LogColumnGroups(session.layout())) {
+      if (o.log_columns.empty() || g == "time") {
+        groups.push_back(g);
+        continue;
+      }
+      const auto cols = sim::ParseLogColumns(session.layout(), o.log_columns);
+      const auto all = sim::ParseLogColumns(session.layout(), g);
+      if (std::find(cols.begin(), cols.end(), all.back()) != cols.end()) groups.push_back(g);
+    }
+    j["columns"] = groups;
+    j["complete"] = !interrupted;
+    streamed.log_json = j.dump();
   }
+  sim::WriteRunOutputs(session, out.staging(), !o.no_plots, interrupted ? "interrupted" : "",
+                       note, streamed);
   const auto files = out.Commit(sim::RunOutputNames());
   if (interrupted)
     throw RunFailure(scenario.path + ": " + note + "; wrote what exists in " + o.out);
@@ -142,6 +194,13 @@ Registrar reg([](CLI::App& root) {
                   "one field per column)")
       ->check(CLI::IsMember(sim::LogFormats()))
       ->capture_default_str();
+  sub->add_option("--log-rate", o->log_rate,
+                  "log a row every control_hz/HZ ticks (HZ must divide the control rate): the "
+                  "rows are ticks as they happened, sampled, not averaged (the plots still see "
+                  "every tick's extremes); default: every tick");
+  sub->add_option("--log-columns", o->log_columns,
+                  "log only these column groups, comma-separated (time is always logged): " +
+                      sim::LogColumnGroupList() + ", or all; default: all");
   sub->add_flag("--no-csv", o->no_csv, "write no log file (in any --log-format)");
   sub->add_flag("--no-plots", o->no_plots, "do not write the SVG plots");
   sub->add_flag("--quiet", o->quiet, "print nothing on success");

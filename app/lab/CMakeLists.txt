@@ -10,6 +10,7 @@ add_library(armlab_lab
   lessons.cpp
   log.cpp
   log_sink.cpp
+  log_stream.cpp
   metrics.cpp
   metrics_json.cpp
   number_format.cpp

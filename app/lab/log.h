@@ -34,6 +34,15 @@ LogLayout MakeLayout(int dof);
 void WriteCsvHeader(std::FILE* f, const std::vector<std::string>& names);
 void WriteCsvRow(std::FILE* f, const double* row, int columns);
 
+// What the session hands every log row to as it records it (SessionOptions::log_observer), on
+// the stepping thread: a log streamed to disk (log_stream.h). Must not throw.
+class LogObserver {
+ public:
+  virtual ~LogObserver() = default;
+  virtual void OnRow(const double* row) noexcept = 0;  // LogLayout's columns, one per tick
+  virtual void OnReset() noexcept = 0;                 // Session::Reset: the rows start again
+};
+
 // A preallocated table of rows (row-major doubles). Ring buffer when `ring` (the GUI):
 // the oldest rows are overwritten; otherwise full means further rows are dropped.
 class Log {

@@ -59,6 +59,11 @@ class LogSink {
                     const LogAttributes& attributes) = 0;
   // `count` rows, row-major, columns.size() doubles each.
   virtual void AppendRows(const double* rows, size_t count) = 0;
+  // One more text attribute of the file, before Close (a streamed log's "status" when the run
+  // was interrupted); a CSV has no attributes and ignores it.
+  virtual void AddText(const std::string& name, const std::string& value) {
+    (void)name, (void)value;
+  }
   // Writes what is buffered and closes; throws std::runtime_error naming the file.
   virtual void Close() = 0;
 };

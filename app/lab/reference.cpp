@@ -36,7 +36,7 @@ void CheckFeasible(const Scenario& scenario, const ArmModel& model, const Refere
   const Eigen::VectorXd lo = model.LowerLimits(), hi = model.UpperLimits();
   const Eigen::VectorXd vmax = model.VelocityLimits();
   constexpr double kTol = 1e-9;
-  for (size_t k = 0; k < ref.size(); ++k) {
+  for (size_t k = 0; k < ref.stored(); ++k) {
     for (int j = 0; j < model.dof(); ++j) {
       const std::string& name = model.joints[static_cast<size_t>(j)].name;
       char buf[400];
@@ -70,11 +70,13 @@ Interrupted InterruptedAt(double t, double of) {
   return Interrupted(buf);
 }
 
-// Joint waypoints: q_d, qd_d, qdd_d from the path, the tip pose by FK.
+// Joint waypoints: q_d, qd_d, qdd_d from the path, the tip pose by FK. The path holds its last
+// waypoint from its end on (Evaluate clamps the time), so the samples stop at the first tick at
+// or after the end: the later ticks are that sample (Reference::Sample).
 void SampleJointPath(const TrajectorySpec& tr, const ArmModel& model, Reference* ref,
                      const std::atomic<bool>* stop) {
   const int n = model.dof();
-  const size_t N = ref->t.size();
+  const size_t N = ref->ticks;
   std::vector<Eigen::VectorXd> wp;
   std::vector<double> durations;
   for (size_t i = 0; i < tr.waypoints.size(); ++i) {
@@ -82,12 +84,19 @@ void SampleJointPath(const TrajectorySpec& tr, const ArmModel& model, Reference*
     if (i > 0) durations.push_back(tr.waypoints[i].time_s - tr.waypoints[i - 1].time_s);
   }
   const control::JointWaypointPath path(wp, durations);
-  ref->q.assign(N, Eigen::VectorXd::Zero(n));
+  size_t S = 0;
+  while (S < N && static_cast<double>(S) * ref->dt < path.Duration()) ++S;
+  S = std::min(N, S + 1);  // the first tick at or after the end, the held one
+  ref->t.resize(S);
+  for (size_t k = 0; k < S; ++k) ref->t[k] = static_cast<double>(k) * ref->dt;
+  ref->p.resize(S);
+  ref->R.resize(S);
+  ref->q.assign(S, Eigen::VectorXd::Zero(n));
   ref->qd = ref->qdd = ref->q;
   control::JointReference r;
   r.q = r.qd = r.qdd = Eigen::VectorXd::Zero(n);
   ArmData data(model);
-  for (size_t k = 0; k < N; ++k) {
+  for (size_t k = 0; k < S; ++k) {
     if (k % 1024 == 0 && Stopped(stop)) throw InterruptedAt(ref->t[k], ref->dt * N);
     path.Evaluate(ref->t[k], &r);
     ref->q[k] = r.q;
@@ -168,7 +177,7 @@ void CheckIkSamples(const Scenario& scenario, const ArmModel& model,
                     const control::JointTrajectory& jt, Reference* ref) {
   const int n = model.dof();
   const Eigen::VectorXd lo = model.LowerLimits(), hi = model.UpperLimits();
-  for (size_t k = 0; k < ref->t.size(); ++k) {
+  for (size_t k = 0; k < ref->size(); ++k) {
     const size_t i = std::min(k, jt.q.size() - 1);
     const control::IkResult& r = jt.ik[i];
     if (!r.converged()) {
@@ -194,12 +203,12 @@ void CheckIkSamples(const Scenario& scenario, const ArmModel& model,
   }
 }
 
-// A Cartesian path: IK'd sample by sample, checked, then the samples moved in (N of them:
-// the path's last sample repeated if it ended early), not copied.
+// A Cartesian path: IK'd sample by sample, checked, then the samples moved in, not copied (a
+// path that ended early holds its last sample: Reference::Sample).
 void SampleCartesianPath(const Scenario& scenario, const ArmModel& model, Reference* ref,
                          const std::atomic<bool>* stop) {
   const int n = model.dof();
-  const size_t N = ref->t.size();
+  const size_t N = ref->ticks;
   const std::unique_ptr<control::CartesianPath> path =
       MakeCartesianPath(scenario.trajectory, static_cast<double>(N) * ref->dt);
   const control::IkResult first = SolveFirstPose(scenario, model, *path, stop);
@@ -213,7 +222,12 @@ void SampleCartesianPath(const Scenario& scenario, const ArmModel& model, Refere
   if (Stopped(stop)) throw InterruptedAt(jt.t.empty() ? 0.0 : jt.t.back(), ref->dt * N);
   CheckIkSamples(scenario, model, jt, ref);
   // The desired tip pose: FK of q_d, from the kinematics pass the IK ended on.
-  for (size_t k = 0; k < N; ++k) {
+  const size_t S = std::min(N, std::max<size_t>(1, jt.q.size()));
+  ref->t.resize(S);
+  for (size_t k = 0; k < S; ++k) ref->t[k] = static_cast<double>(k) * ref->dt;
+  ref->p.resize(S);
+  ref->R.resize(S);
+  for (size_t k = 0; k < S; ++k) {
     const Eigen::Isometry3d& T = jt.tip[std::min(k, jt.tip.size() - 1)];
     ref->p[k] = T.translation();
     ref->R[k] = Eigen::Quaterniond(T.linear());
@@ -223,7 +237,7 @@ void SampleCartesianPath(const Scenario& scenario, const ArmModel& model, Refere
   ref->qdd = std::move(jt.qdd);
   for (auto* v : {&ref->q, &ref->qd, &ref->qdd}) {
     const Eigen::VectorXd last = v->empty() ? Eigen::VectorXd::Zero(n) : v->back();
-    v->resize(N, last);
+    v->resize(S, last);
   }
 }
 
@@ -245,9 +259,9 @@ double OutsideLimits(const ArmModel& model, const Reference& ref) {
 size_t Reference::Index(double time, bool loop) const {
   if (t.empty()) return 0;
   long k = std::lround(time / dt);
-  const long n = static_cast<long>(t.size());
-  if (loop) return static_cast<size_t>(((k % n) + n) % n);
-  return static_cast<size_t>(std::clamp(k, 0L, n - 1));
+  const long n = static_cast<long>(size());
+  if (loop) return Sample(static_cast<size_t>(((k % n) + n) % n));
+  return Sample(static_cast<size_t>(std::clamp(k, 0L, n - 1)));
 }
 
 Reference BuildReference(const Scenario& scenario, const ArmModel& model,
@@ -255,11 +269,7 @@ Reference BuildReference(const Scenario& scenario, const ArmModel& model,
   const auto start = std::chrono::steady_clock::now();
   Reference ref;
   ref.dt = 1.0 / scenario.rates.control_hz;
-  const size_t N = static_cast<size_t>(std::llround(scenario.duration_s / ref.dt));
-  ref.t.resize(N);
-  for (size_t k = 0; k < N; ++k) ref.t[k] = static_cast<double>(k) * ref.dt;
-  ref.p.resize(N);
-  ref.R.resize(N);
+  ref.ticks = static_cast<size_t>(std::llround(scenario.duration_s / ref.dt));
   if (scenario.trajectory.kind == TrajectorySpec::Kind::kJoint) {
     SampleJointPath(scenario.trajectory, model, &ref, stop);
   } else {

@@ -5,6 +5,7 @@
 
 #include <Eigen/Core>
 #include <Eigen/Geometry>
+#include <algorithm>
 #include <atomic>
 #include <memory>
 #include <stdexcept>
@@ -30,7 +31,15 @@ struct Reference {
   long ik_iterations = 0;
   double ik_time_s = 0.0;
   double outside_limits_rad = 0.0;  // how far q_d leaves the model's joint limits (0: inside)
-  size_t size() const { return t.size(); }
+  // The run's length in ticks. The arrays may hold fewer samples (stored()): a path that ends
+  // before the run (joint waypoints after the last one, Cartesian waypoints, a path the IK
+  // ended early) holds its last sample, which is kept once instead of once per tick, so that a
+  // long run's reference does not grow with its duration (0: every tick is stored).
+  size_t ticks = 0;
+  size_t size() const { return ticks ? ticks : t.size(); }
+  size_t stored() const { return t.size(); }
+  // The array index of tick k (k clamped to the stored samples: the held tail).
+  size_t Sample(size_t k) const { return t.empty() ? 0 : std::min(k, t.size() - 1); }
   // Index of the tick at time t (clamped; wraps when the trajectory loops).
   size_t Index(double time, bool loop) const;
 };

@@ -103,11 +103,16 @@ void WriteReferenceFile(const std::string& path, const Reference& ref, const std
       Put(out, v);
     }
     Put(out, static_cast<std::int64_t>(ref.ik_iterations));
-    PutDoubles(out, ref.t.data(), N);
+    // Every tick (a held tail written out: the file's layout is one sample per tick).
+    for (std::uint64_t k = 0; k < N; ++k) {
+      const double t = k < ref.stored() ? ref.t[k] : static_cast<double>(k) * ref.dt;
+      PutDoubles(out, &t, 1);
+    }
     for (const auto* v : {&ref.q, &ref.qd, &ref.qdd})
-      for (const Eigen::VectorXd& x : *v) PutDoubles(out, x.data(), static_cast<size_t>(n));
-    for (const Eigen::Vector3d& p : ref.p) PutDoubles(out, p.data(), 3);
-    for (const Eigen::Quaterniond& R : ref.R) PutDoubles(out, R.coeffs().data(), 4);
+      for (std::uint64_t k = 0; k < N; ++k)
+        PutDoubles(out, (*v)[ref.Sample(k)].data(), static_cast<size_t>(n));
+    for (std::uint64_t k = 0; k < N; ++k) PutDoubles(out, ref.p[ref.Sample(k)].data(), 3);
+    for (std::uint64_t k = 0; k < N; ++k) PutDoubles(out, ref.R[ref.Sample(k)].coeffs().data(), 4);
     const std::string body = out.str();
     const std::uint32_t crc = Crc32(body.data(), body.size());
     file.write(body.data(), static_cast<std::streamsize>(body.size()));

@@ -39,27 +39,42 @@ std::vector<double> ChannelSeries(const Session& s, const ChannelRef& channel) {
 
 namespace {
 
-PlotSeries Series(const Session& s, const std::vector<double>& t, const ChannelRef& channel,
-                  const std::string& label, bool dashed = false, double scale = 1.0) {
+// Where the plots read their series: the session's log table (`t`: its times), or the
+// decimated copy of a streamed log (`history`, each column with its own times).
+struct PlotSource {
+  const Session& s;
+  std::vector<double> t;
+  const PlotHistory* history = nullptr;
+};
+
+PlotSeries Series(const PlotSource& src, const ChannelRef& channel, const std::string& label,
+                  bool dashed = false, double scale = 1.0) {
   PlotSeries p;
   p.label = label;
-  std::vector<double> y = ChannelSeries(s, channel);
+  std::vector<double> y, tx;
+  if (src.history) {
+    src.history->Series(FindChannel(src.s.layout().channels, channel), &tx, &y);
+  } else {
+    y = ChannelSeries(src.s, channel);
+  }
   for (double& v : y) v *= scale;
   // Only the points the plot draws (a whole 1 kHz column copied per series, and the panels
   // copied again, was most of the plots' cost: page faults of ~17 MB of short-lived vectors).
-  DecimateForPlot(t, y, p.x, p.y);
+  DecimateForPlot(src.history ? tx : src.t, y, p.x, p.y);
   p.dashed = dashed;
   return p;
 }
 
 // metrics.json, with the run's status when it has one.
 std::string WriteMetricsJsonFile(const Session& s, const std::string& dir,
-                                 const std::string& status, const std::string& message) {
+                                 const std::string& status, const std::string& message,
+                                 const std::string& log_json = "") {
   std::string text = MetricsJson(s);
-  if (!status.empty()) {
+  if (!status.empty() || !log_json.empty()) {
     auto j = nlohmann::ordered_json::parse(text);
-    j["status"] = status;
+    if (!status.empty()) j["status"] = status;
     if (!message.empty()) j["message"] = message;
+    if (!log_json.empty()) j["log"] = nlohmann::ordered_json::parse(log_json);
     text = j.dump(2, ' ', false, nlohmann::ordered_json::error_handler_t::replace) + "\n";
   }
   WriteTextFile(dir + "/metrics.json", text);
@@ -67,9 +82,9 @@ std::string WriteMetricsJsonFile(const Session& s, const std::string& dir,
 }
 
 // tracking.svg: the tip per axis and the joints, desired and actual.
-std::string WriteTrackingPlot(const Session& s, const std::vector<double>& t,
-                              const std::string& dir, const std::string& title) {
-  const int n = s.dof();
+std::string WriteTrackingPlot(const PlotSource& src, const std::string& dir,
+                              const std::string& title) {
+  const int n = src.s.dof();
   const char* axes[3] = {"x", "y", "z"};
   std::vector<PlotPanel> panels;
   for (int a = 0; a < 3; ++a) {
@@ -77,8 +92,8 @@ std::string WriteTrackingPlot(const Session& s, const std::vector<double>& t,
     p.title = std::string("Tip ") + axes[a] + ": desired and actual";
     p.x_label = "time (s)";
     p.y_label = std::string(axes[a]) + " (m)";
-    p.series.push_back(Series(s, t, {"p_d", a}, "desired", true));
-    p.series.push_back(Series(s, t, {"p", a}, "actual"));
+    p.series.push_back(Series(src, {"p_d", a}, "desired", true));
+    p.series.push_back(Series(src, {"p", a}, "actual"));
     panels.push_back(std::move(p));
   }
   PlotPanel pj;
@@ -86,7 +101,7 @@ std::string WriteTrackingPlot(const Session& s, const std::vector<double>& t,
   pj.x_label = "time (s)";
   pj.y_label = "q (rad)";
   for (int j = 1; j <= n; ++j) {
-    pj.series.push_back(Series(s, t, {"q", j - 1}, "q" + std::to_string(j)));
+    pj.series.push_back(Series(src, {"q", j - 1}, "q" + std::to_string(j)));
   }
   panels.push_back(std::move(pj));
   WriteSvg(dir + "/tracking.svg", "Tracking: " + title, panels);
@@ -94,47 +109,45 @@ std::string WriteTrackingPlot(const Session& s, const std::vector<double>& t,
 }
 
 // errors.svg: the Cartesian and the joint errors.
-std::string WriteErrorsPlot(const Session& s, const std::vector<double>& t, const std::string& dir,
-                            const std::string& title) {
-  const int n = s.dof();
+std::string WriteErrorsPlot(const PlotSource& src, const std::string& dir, const std::string& title) {
+  const int n = src.s.dof();
   const char* axes[3] = {"x", "y", "z"};
   PlotPanel pc;
   pc.title = "Cartesian tip error e = p_d - p";
   pc.x_label = "time (s)";
   pc.y_label = "error (mm)";
   for (int a = 0; a < 3; ++a) {
-    pc.series.push_back(Series(s, t, {"e_p", a}, std::string("e_") + axes[a], false, 1e3));
+    pc.series.push_back(Series(src, {"e_p", a}, std::string("e_") + axes[a], false, 1e3));
   }
   PlotPanel pj;
   pj.title = "Joint error e = q_d - q";
   pj.x_label = "time (s)";
   pj.y_label = "error (mrad)";
   for (int j = 1; j <= n; ++j) {
-    pj.series.push_back(Series(s, t, {"e", j - 1}, "e" + std::to_string(j), false, 1e3));
+    pj.series.push_back(Series(src, {"e", j - 1}, "e" + std::to_string(j), false, 1e3));
   }
   WriteSvg(dir + "/errors.svg", "Errors: " + title, {pc, pj});
   return dir + "/errors.svg";
 }
 
 // torques.svg: the joint torque commands.
-std::string WriteTorquesPlot(const Session& s, const std::vector<double>& t, const std::string& dir,
-                             const std::string& title) {
-  const int n = s.dof();
+std::string WriteTorquesPlot(const PlotSource& src, const std::string& dir, const std::string& title) {
+  const int n = src.s.dof();
   PlotPanel p;
   p.title = "Joint torque commands";
   p.x_label = "time (s)";
   p.y_label = "tau (N m)";
   for (int j = 1; j <= n; ++j) {
-    p.series.push_back(Series(s, t, {"tau", j - 1}, "tau" + std::to_string(j)));
+    p.series.push_back(Series(src, {"tau", j - 1}, "tau" + std::to_string(j)));
   }
   WriteSvg(dir + "/torques.svg", "Torques: " + title, {p});
   return dir + "/torques.svg";
 }
 
 // disturbance.svg: per joint the NDO estimate against the disturbance it estimates.
-std::string WriteDisturbancePlot(const Session& s, const std::vector<double>& t,
-                                 const std::string& dir, const std::string& title) {
-  const int n = s.dof();
+std::string WriteDisturbancePlot(const PlotSource& src, const std::string& dir,
+                                 const std::string& title) {
+  const int n = src.s.dof();
   std::vector<PlotPanel> panels;
   for (int j = 1; j <= n; ++j) {
     PlotPanel p;
@@ -143,11 +156,11 @@ std::string WriteDisturbancePlot(const Session& s, const std::vector<double>& t,
               ": NDO estimate rho_hat on the lumped disturbance it estimates; f(x) and f_hat";
     p.x_label = "time (s)";
     p.y_label = "N m";
-    p.series.push_back(Series(s, t, {"rho_lumped", j - 1}, "rho_lumped (true)"));
-    p.series.push_back(Series(s, t, {"rho_hat", j - 1}, "rho_hat", true));
-    p.series.push_back(Series(s, t, {"rho", j - 1}, "rho (plant only)"));
-    p.series.push_back(Series(s, t, {"f", j - 1}, "f (true)"));
-    p.series.push_back(Series(s, t, {"f_hat", j - 1}, "f_hat", true));
+    p.series.push_back(Series(src, {"rho_lumped", j - 1}, "rho_lumped (true)"));
+    p.series.push_back(Series(src, {"rho_hat", j - 1}, "rho_hat", true));
+    p.series.push_back(Series(src, {"rho", j - 1}, "rho (plant only)"));
+    p.series.push_back(Series(src, {"f", j - 1}, "f (true)"));
+    p.series.push_back(Series(src, {"f_hat", j - 1}, "f_hat", true));
     panels.push_back(std::move(p));
   }
   WriteSvg(dir + "/disturbance.svg", "Disturbance estimate vs truth: " + title, panels, 960, 200);
@@ -155,15 +168,14 @@ std::string WriteDisturbancePlot(const Session& s, const std::vector<double>& t,
 }
 
 // sliding.svg: the sliding variable and the RBF weight norms.
-std::string WriteSlidingPlot(const Session& s, const std::vector<double>& t, const std::string& dir,
-                             const std::string& title) {
-  const int n = s.dof();
+std::string WriteSlidingPlot(const PlotSource& src, const std::string& dir, const std::string& title) {
+  const int n = src.s.dof();
   PlotPanel pr;
   pr.title = "Sliding variable r = e_dot + Lambda e";
   pr.x_label = "time (s)";
   pr.y_label = "r (rad/s)";
   for (int j = 1; j <= n; ++j) {
-    pr.series.push_back(Series(s, t, {"r", j - 1}, "r" + std::to_string(j)));
+    pr.series.push_back(Series(src, {"r", j - 1}, "r" + std::to_string(j)));
   }
   PlotPanel pw;
   pw.title = "RBF weight norms";
@@ -171,7 +183,7 @@ std::string WriteSlidingPlot(const Session& s, const std::vector<double>& t, con
   pw.y_label = "||W||";
   const char* nets[4] = {"M", "C", "G", "F"};
   for (int w = 0; w < 4; ++w) {
-    pw.series.push_back(Series(s, t, {"w_norm", w}, std::string("W_") + nets[w]));
+    pw.series.push_back(Series(src, {"w_norm", w}, std::string("W_") + nets[w]));
   }
   WriteSvg(dir + "/sliding.svg", "Sliding variable and weights: " + title, {pr, pw});
   return dir + "/sliding.svg";
@@ -222,6 +234,25 @@ const std::vector<std::string>& RunOutputNames() {
   return names;
 }
 
+namespace {
+
+std::vector<std::string> WritePlots(const PlotSource& src, const std::string& dir) {
+  const Session& s = src.s;
+  std::vector<std::string> files;
+  const std::string title = s.scenario().name + " - " + s.controller_name();
+  files.push_back(WriteTrackingPlot(src, dir, title));
+  files.push_back(WriteErrorsPlot(src, dir, title));
+  files.push_back(WriteTorquesPlot(src, dir, title));
+  files.push_back(WriteDisturbancePlot(src, dir, title));
+  files.push_back(WriteSlidingPlot(src, dir, title));
+  if (!s.learning().t.empty() && s.controller_name() == "rbf_ndo") {
+    files.push_back(WriteLearningPlot(s, dir, title));
+  }
+  return files;
+}
+
+}  // namespace
+
 std::vector<std::string> WriteRunOutputs(const Session& s, const std::string& dir, bool csv,
                                          bool plots, const std::string& status,
                                          const std::string& message) {
@@ -234,16 +265,18 @@ std::vector<std::string> WriteRunOutputs(const Session& s, const std::string& di
   }
   files.push_back(WriteMetricsJsonFile(s, dir, status, message));
   if (!plots) return files;
-  const std::vector<double> t = LoggedTimes(s);
-  const std::string title = s.scenario().name + " - " + s.controller_name();
-  files.push_back(WriteTrackingPlot(s, t, dir, title));
-  files.push_back(WriteErrorsPlot(s, t, dir, title));
-  files.push_back(WriteTorquesPlot(s, t, dir, title));
-  files.push_back(WriteDisturbancePlot(s, t, dir, title));
-  files.push_back(WriteSlidingPlot(s, t, dir, title));
-  if (!s.learning().t.empty() && s.controller_name() == "rbf_ndo") {
-    files.push_back(WriteLearningPlot(s, dir, title));
-  }
+  for (auto& f : WritePlots(PlotSource{s, LoggedTimes(s), nullptr}, dir)) files.push_back(f);
+  return files;
+}
+
+std::vector<std::string> WriteRunOutputs(const Session& s, const std::string& dir, bool plots,
+                                         const std::string& status, const std::string& message,
+                                         const StreamedLog& log) {
+  std::filesystem::create_directories(dir);
+  std::vector<std::string> files;
+  files.push_back(WriteMetricsJsonFile(s, dir, status, message, log.log_json));
+  if (!plots) return files;
+  for (auto& f : WritePlots(PlotSource{s, {}, log.history}, dir)) files.push_back(f);
   return files;
 }
 

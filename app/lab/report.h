@@ -4,6 +4,7 @@
 #include <string>
 #include <vector>
 
+#include "app/lab/log_stream.h"
 #include "app/lab/session.h"
 #include "app/lab/svg_plot.h"
 
@@ -23,6 +24,17 @@ std::vector<std::string> WriteRunOutputs(const Session& session, const std::stri
                                          bool csv = true, bool plots = true,
                                          const std::string& status = "",
                                          const std::string& message = "");
+// A run whose log was streamed (log_stream.h, `armlab run`): the plots are drawn from its
+// decimated copy instead of the session's log table, and metrics.json gets the log's "log"
+// block (`log_json`, a JSON object: file, rows, rate, columns, complete). The log file itself
+// is the stream's (not written here).
+struct StreamedLog {
+  const PlotHistory* history = nullptr;
+  std::string log_json;
+};
+std::vector<std::string> WriteRunOutputs(const Session& session, const std::string& dir,
+                                         bool plots, const std::string& status,
+                                         const std::string& message, const StreamedLog& log);
 
 // metrics.json of a run stopped by a signal before its first tick (loading, the reference's
 // IK): the scenario, the controller, "status": "interrupted", `message`, 0 ticks.

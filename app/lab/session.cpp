@@ -43,9 +43,11 @@ bool Session::SharesPlantKinematics() const {
   return ControllerModelIsScaledTruth() && disturbances_.q_noise_rad <= 0.0;
 }
 
+// The array index of this tick's reference sample (a path that ended holds its last one).
 size_t Session::ReferenceIndex() const {
-  return scenario_.trajectory.loop ? static_cast<size_t>(tick_) % reference_->size()
-                                   : static_cast<size_t>(tick_);
+  return reference_->Sample(scenario_.trajectory.loop
+                                ? static_cast<size_t>(tick_) % reference_->size()
+                                : static_cast<size_t>(tick_));
 }
 
 // Reference at tick k and the measured state (true state + noise on q) the controller sees.
@@ -243,7 +245,10 @@ void Session::Score() {
 
 // One log row from the record.
 void Session::Record() {
-  if (double* row = log_.NewRow()) FillRow(layout_.channels, sample_, row);
+  if (double* row = log_.NewRow()) {
+    FillRow(layout_.channels, sample_, row);
+    if (options_.log_observer) options_.log_observer->OnRow(row);
+  }
 }
 
 // The state the plant reached: a NaN or a runaway speed stops the run here.

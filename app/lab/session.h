@@ -36,6 +36,9 @@ namespace armlab::sim {
 struct SessionOptions {
   size_t log_capacity = 0;  // rows; 0 = one per tick of the scenario's duration
   bool log_ring = false;    // overwrite the oldest rows when full (long GUI sessions)
+  // Sees every row as it is recorded, and each Reset (a log streamed to disk: log_stream.h);
+  // with it a log_capacity of a few rows keeps the session's memory independent of the run.
+  LogObserver* log_observer = nullptr;
   // Checked while the constructor builds the reference: Interrupted when it becomes true.
   const std::atomic<bool>* stop = nullptr;
 };

@@ -113,12 +113,17 @@ void Session::BuildController(const std::string& name, const std::string& gain_s
                         "' (known: " + known + ")");
   }
   {
-    // The joint states the task visits (every 10th tick), for designs that depend on them.
-    const size_t stride = 10, count = (reference_->size() + stride - 1) / stride;
+    // The joint states the task visits (every 10th tick, sparser past 6000 samples so that a
+    // long run's region does not grow with it: every 10th up to 60 s at 1 kHz), for designs
+    // that depend on them.
+    constexpr size_t kMaxRegionSamples = 6000;
+    const size_t N = reference_->size();
+    const size_t stride = std::max<size_t>(10, (N + kMaxRegionSamples - 1) / kMaxRegionSamples);
+    const size_t count = (N + stride - 1) / stride;
     Eigen::MatrixXd q(dof(), count), qd(dof(), count);
     for (size_t s = 0; s < count; ++s) {
-      q.col(static_cast<Eigen::Index>(s)) = reference_->q[s * stride];
-      qd.col(static_cast<Eigen::Index>(s)) = reference_->qd[s * stride];
+      q.col(static_cast<Eigen::Index>(s)) = reference_->q[reference_->Sample(s * stride)];
+      qd.col(static_cast<Eigen::Index>(s)) = reference_->qd[reference_->Sample(s * stride)];
     }
     if (count > 0) c->SetOperatingRegion(q, qd);
   }

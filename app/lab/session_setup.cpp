@@ -173,9 +173,9 @@ LearningPath Session::LearningPathOf(int count) const {
                          ? static_cast<size_t>(std::lround(
                                static_cast<double>(i) * static_cast<double>(N - 1) / (count - 1)))
                          : N / 2;
-    const Eigen::VectorXd& q = reference_->q[k];
-    const Eigen::VectorXd& qd = reference_->qd[k];
-    const Eigen::VectorXd& qdd = reference_->qdd[k];
+    const Eigen::VectorXd& q = reference_->q[reference_->Sample(k)];
+    const Eigen::VectorXd& qd = reference_->qd[reference_->Sample(k)];
+    const Eigen::VectorXd& qdd = reference_->qdd[reference_->Sample(k)];
     ComputeKinematicTerms(*m.controller_model, nominal, q, false);
     Eigen::VectorXd fn = MCGProduct(*m.controller_model, nominal, qd, qd, qdd);
     ComputeKinematicTerms(*true_model_, truth, q, false);
@@ -207,7 +207,11 @@ void Session::Reset() {
   m.x.qd = reference_->qd[0];
   ApplyPendingParams();
   controller_->Reset(m.x.q, m.x.qd);
-  learning_.Reset(m.dt, 1.0, reference_->size(), 10, LearningPathOf(kLearningPathSamples));
+  // learning.svg's series: every 10th tick, sparser past 6000 points (a long run's plot
+  // series do not grow with it; the per-window figures of metrics.json are unchanged).
+  const size_t ticks = reference_->size();
+  const int learning_stride = static_cast<int>(std::max<size_t>(10, (ticks + 5999) / 6000));
+  learning_.Reset(m.dt, 1.0, ticks, learning_stride, LearningPathOf(kLearningPathSamples));
   // The record shows the initial state at once (t = 0, the arm at q0 on the path, nothing
   // applied yet), before any Step(): a paused GUI draws it. Before the seed: the run's noise
   // sequence is the same as without it.
@@ -226,6 +230,7 @@ void Session::Reset() {
   m.impulse_tick = -1;
   events_.Reset();
   log_.Clear();
+  if (options_.log_observer) options_.log_observer->OnReset();
   m.scores.Reset(n, &metrics_);
 }
 
