@@ -116,7 +116,9 @@ int Run(const RunOptions& o) {
   }
   std::vector<std::pair<std::string, std::string>> log_text;
   if (interrupted) log_text = {{"status", "interrupted"}, {"message", note}};
-  log.Close(log_text);  // the rows so far, whole; a write error: exit 1 naming the file
+  // The rows so far, whole (a diverged run's last row too, at any --log-rate); a write error:
+  // exit 1 naming the file.
+  log.Close(log_text, session.status() == sim::Session::Status::kDiverged);
   sim::StreamedLog streamed;
   streamed.history = &log.history();
   if (write_log) {
@@ -126,14 +128,10 @@ int Run(const RunOptions& o) {
     j["every_ticks"] = log_every;
     j["rate_hz"] = scenario.rates.control_hz / static_cast<double>(log_every);
     nlohmann::json groups = nlohmann::json::array();
+    const std::vector<int>& kept = log.options().columns;
     for (const auto& g : sim::LogColumnGroups(session.layout())) {
-      if (o.log_columns.empty() || g == "time") {
-        groups.push_back(g);
-        continue;
-      }
-      const auto cols = sim::ParseLogColumns(session.layout(), o.log_columns);
-      const auto all = sim::ParseLogColumns(session.layout(), g);
-      if (std::find(cols.begin(), cols.end(), all.back()) != cols.end()) groups.push_back(g);
+      const int last = sim::ParseLogColumns(session.layout(), g).back();  // g's last column
+      if (std::find(kept.begin(), kept.end(), last) != kept.end()) groups.push_back(g);
     }
     j["columns"] = groups;
     j["complete"] = !interrupted;

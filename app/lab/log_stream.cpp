@@ -221,10 +221,11 @@ void LogStream::OnReset() noexcept {
   }
 }
 
-void LogStream::Close(const std::vector<std::pair<std::string, std::string>>& text) {
+void LogStream::Close(const std::vector<std::pair<std::string, std::string>>& text,
+                      bool last_row) {
   if (!open_) return;
   open_ = false;
-  if (!last_written_) Keep(last_.data());
+  if (last_row && !last_written_) Keep(last_.data());
   last_written_ = true;
   Flush();
   if (error_.empty() && sink_) {

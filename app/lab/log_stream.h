@@ -57,8 +57,9 @@ class PlotHistory {
 
 // The log of a run as it goes: a LogObserver (SessionOptions::log_observer) that writes the
 // selected columns of every `every`-th row (ticks 0, every, 2 every, ...: sampled, not averaged,
-// so that each row is a tick as it happened, flags and quaternions included; the run's last row
-// is written too when it is not one of them) through a buffer of `buffer_rows` rows to a sink,
+// so that each row is a tick as it happened, flags and quaternions included; Close can add the
+// run's last row, a divergence's, when it is not one of them) through a buffer of
+// `buffer_rows` rows to a sink,
 // and feeds every row to a PlotHistory. A write error while streaming is kept and thrown by
 // Close (the session's Step() never throws); a Reset (the next pass) starts the file again.
 class LogStream final : public LogObserver {
@@ -75,10 +76,12 @@ class LogStream final : public LogObserver {
   void Open(const Options& options, const LogLayout& layout, const LogAttributes& attributes);
   void OnRow(const double* row) noexcept override;
   void OnReset() noexcept override;
-  // Writes the buffered rows (and the last row when it was not written), adds `text` to the
-  // file's attributes (h5, mat; a CSV has none: metrics.json describes it), closes. Throws
-  // std::runtime_error naming the file, also for a write error seen while streaming.
-  void Close(const std::vector<std::pair<std::string, std::string>>& text = {});
+  // Writes the buffered rows (and, with `last_row`, the run's last row when it was not
+  // written), adds `text` to the file's attributes (h5, mat; a CSV has none: metrics.json
+  // describes it), closes. Throws std::runtime_error naming the file, also for a write error
+  // seen while streaming.
+  void Close(const std::vector<std::pair<std::string, std::string>>& text = {},
+             bool last_row = false);
   const PlotHistory& history() const { return history_; }
   long rows_written() const { return written_; }
   long ticks_seen() const { return seen_; }

@@ -70,12 +70,21 @@ std::string WriteMetricsJsonFile(const Session& s, const std::string& dir,
                                  const std::string& status, const std::string& message,
                                  const std::string& log_json = "") {
   std::string text = MetricsJson(s);
-  if (!status.empty() || !log_json.empty()) {
+  if (!status.empty()) {
     auto j = nlohmann::ordered_json::parse(text);
-    if (!status.empty()) j["status"] = status;
+    j["status"] = status;
     if (!message.empty()) j["message"] = message;
-    if (!log_json.empty()) j["log"] = nlohmann::ordered_json::parse(log_json);
     text = j.dump(2, ' ', false, nlohmann::ordered_json::error_handler_t::replace) + "\n";
+  }
+  if (!log_json.empty()) {
+    // The "log" block appended as text, as dump(2) would place it: a long run's metrics.json
+    // (an hour: 1.2 MB of learning windows) is not parsed again for it.
+    std::string block = nlohmann::ordered_json::parse(log_json).dump(2);
+    for (size_t i = 0; (i = block.find('\n', i)) != std::string::npos; i += 3) {
+      block.insert(i + 1, "  ");
+    }
+    const size_t end = text.rfind('}');
+    text.insert(end - 1, ",\n  \"log\": " + block);
   }
   WriteTextFile(dir + "/metrics.json", text);
   return dir + "/metrics.json";

@@ -11,6 +11,8 @@
 #include <nlohmann/json.hpp>
 
 #include "app/lab/lessons.h"
+#include "app/lab/log_sink.h"
+#include "app/lab/output_dir.h"
 #include "app/lab/scenario.h"
 #include "app/lab/session.h"
 #include "control/controller.h"
@@ -45,8 +47,11 @@ void CopyArm(const sim::Sample& x, ui::Snapshot* s) {
 }  // namespace
 
 // CSV rows of the tick record, written by their own thread so that the loop never waits on
-// the disk. Same header and number format as the headless logs (sim::WriteCsvRow). The ring of
-// rows is allocated when recording starts, sized for the session's columns.
+// the disk, through the headless log's CSV sink (sim::MakeLogSink("csv"): the same header,
+// rows and number format as `armlab run`'s log.csv). The ring of rows is allocated when
+// recording starts, sized for the session's columns. The file is written as a temporary file
+// beside it (sim::OutputFile: .NAME.armlab-tmp, locked) and renamed over NAME when the
+// recording stops, so that a recording cut short never leaves a half-written NAME.
 struct SimLoop::Recorder {
   static constexpr size_t kRows = 4096;  // power of two
   int columns = 0;
@@ -57,7 +62,10 @@ struct SimLoop::Recorder {
   std::thread writer;
   std::atomic<bool> done{false};
   std::atomic<int64_t> written{0};
-  FILE* file = nullptr;
+  std::unique_ptr<sim::OutputFile> out;
+  std::unique_ptr<sim::LogSink> sink;
+  std::string error;  // the writer's first error (read after the join)
+  bool finished = false;
 
   // Loop side: a slot for the next row, or nullptr when the ring is full (the row is dropped).
   double* Claim() {
@@ -75,8 +83,13 @@ struct SimLoop::Recorder {
     size_t n = 0;
     size_t t = tail.load(std::memory_order_relaxed);
     while (t != head.load(std::memory_order_acquire)) {
-      sim::WriteCsvRow(file, slots.data() + (t & (kRows - 1)) * static_cast<size_t>(columns),
-                       columns);
+      if (error.empty()) {
+        try {
+          sink->AppendRows(slots.data() + (t & (kRows - 1)) * static_cast<size_t>(columns), 1);
+        } catch (const std::exception& e) {
+          error = e.what();
+        }
+      }
       tail.store(++t, std::memory_order_release);
       written.fetch_add(1, std::memory_order_relaxed);
       ++n;
@@ -84,12 +97,13 @@ struct SimLoop::Recorder {
     return n;
   }
 
-  bool Open(const std::string& path, const std::vector<std::string>& names) {
-    file = std::fopen(path.c_str(), "w");
-    if (!file) return false;
-    columns = static_cast<int>(names.size());
-    slots.assign(kRows * names.size(), 0.0);
-    sim::WriteCsvHeader(file, names);
+  // Throws (sim::OutputError, std::runtime_error) naming the file when it cannot be written.
+  void Open(const std::string& path, const sim::LogLayout& layout) {
+    out = std::make_unique<sim::OutputFile>(path, "the recording");
+    sink = sim::MakeLogSink("csv");
+    sink->Open(out->staging(), sim::SinkColumns(layout), {});
+    columns = static_cast<int>(layout.names.size());
+    slots.assign(kRows * layout.names.size(), 0.0);
     writer = std::thread([this] {
       for (;;) {
         // Read `done` before draining: rows committed before it was set are all written by the
@@ -100,14 +114,30 @@ struct SimLoop::Recorder {
           std::this_thread::sleep_for(std::chrono::milliseconds(5));
         }
       }
-      std::fclose(file);
+      try {
+        sink->Close();
+      } catch (const std::exception& e) {
+        if (error.empty()) error = e.what();
+      }
     });
-    return true;
   }
-  ~Recorder() {
+  // Writes the rest, closes and renames the file into place; "" or the error (the temporary
+  // file is then removed and NAME left as it was).
+  std::string Finish() {
+    if (finished) return error;
+    finished = true;
     done.store(true, std::memory_order_release);
     if (writer.joinable()) writer.join();
+    if (error.empty() && out) {
+      try {
+        out->Commit();
+      } catch (const std::exception& e) {
+        error = e.what();
+      }
+    }
+    return error;
   }
+  ~Recorder() { Finish(); }
 };
 
 void SimLoop::Histogram::Add(double ms) {
@@ -140,6 +170,14 @@ void SimLoop::Start(const std::string& scenario_path, bool start_paused, bool re
 void SimLoop::Stop() {
   quit_ = true;
   if (thread_.joinable()) thread_.join();
+  recorder_.reset();
+}
+
+// Ends a recording: the rest written, the file renamed into place; a write error in the status.
+void SimLoop::StopRecording() {
+  if (!recorder_) return;
+  const std::string error = recorder_->Finish();
+  if (!error.empty()) CopyText(snap_.status, "recording failed: " + error);
   recorder_.reset();
 }
 
@@ -209,7 +247,7 @@ bool SimLoop::Load(const std::string& path, const sim::Scenario* given) {
     return false;
   }
   previous.reset();
-  recorder_.reset();
+  StopRecording();
   pending_uncertainty_ = false;
   const uint64_t run_id = snap_.run_id;
   const ui::Snapshot before = snap_;
@@ -452,17 +490,18 @@ void SimLoop::HandleCommand(const ui::Command& c) {
         ++snap_.impulses;
         break;
       case T::kStartRecording: {
-        recorder_.reset();
+        StopRecording();
         auto r = std::make_unique<Recorder>();
-        if (r->Open(c.path.data(), session_->layout().names)) {
+        try {
+          r->Open(c.path.data(), session_->layout());
           recorder_ = std::move(r);
-        } else {
-          CopyText(snap_.status, std::string("cannot record to ") + c.path.data());
+        } catch (const std::exception& e) {
+          CopyText(snap_.status, std::string("cannot record: ") + e.what());
         }
         break;
       }
       case T::kStopRecording:
-        recorder_.reset();
+        StopRecording();
         break;
       case T::kLoadScenario:
       case T::kRunLesson:

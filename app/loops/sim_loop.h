@@ -125,6 +125,7 @@ class SimLoop {
   void SetParam(const ui::Command& c);
   void AfterStep();
   void RecordRunJoints(const sim::Sample& x);
+  void StopRecording();
   void Publish();
   void PublishScene();
 

@@ -5,7 +5,8 @@
 # tsan-target: session_tests
 add_executable(session_tests session_test.cpp session_dof_test.cpp ndo_session_test.cpp
                              session_inputs_test.cpp session_test_events.cpp
-                                    number_format_test.cpp reference_file_test.cpp)
+                                    number_format_test.cpp reference_file_test.cpp
+                                    log_stream_test.cpp)
 target_link_libraries(session_tests PRIVATE armlab_lab armlab_model armlab_test_common
                                              nlohmann_json::nlohmann_json GTest::gtest_main)
 target_compile_definitions(session_tests PRIVATE
