@@ -19,7 +19,7 @@ armlab_discover_tests(session_tests LABELS headless tsan unit
 add_executable(headless_cli_tests cli_test.cpp learning_test.cpp lesson_test.cpp
                                        ndo_test.cpp robust_cli_test.cpp seven_joint_cli_test.cpp
                                   input_cli_test.cpp events_cli_test.cpp freqresp_cli_test.cpp
-                                  output_contract_test.cpp)
+                                  output_contract_test.cpp log_stream_cli_test.cpp)
 target_link_libraries(headless_cli_tests PRIVATE armlab_lab armlab_model armlab_test_common
                                               nlohmann_json::nlohmann_json GTest::gtest_main)
 target_compile_definitions(headless_cli_tests PRIVATE ARMLAB_EXE="$<TARGET_FILE:armlab>"

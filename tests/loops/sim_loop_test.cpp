@@ -107,6 +107,10 @@ TEST(SimLoop, SevenJointChannelsSnapshotAndEveryRecordedRow) {
     ASSERT_EQ(ps.n, static_cast<int>(scene.channels.size()));
   }
   EXPECT_GT(samples, 0u);
+  // While it records, the rows go to a temporary file beside the path; the path appears at
+  // the stop (renamed whole).
+  EXPECT_FALSE(std::filesystem::exists(csv));
+  EXPECT_TRUE(std::filesystem::exists(dir + "/.rec.csv.armlab-tmp"));
   ASSERT_TRUE(loop.Post(Make(ui::CommandType::kStopRecording)));
   ASSERT_TRUE(WaitFor(loop, &snap, [](const ui::Snapshot& s) { return !s.recording; }));
 

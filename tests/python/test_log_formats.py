@@ -3,13 +3,16 @@
 column equal to log.csv's to its 10 significant digits, with units and the run's attributes."""
 import json
 import os
+import signal
+import subprocess
+import time
 import unittest
 
 import h5py
 import numpy as np
 import scipy.io
 
-from armlab_test_util import PAPER, TIMING, assert_equal_to_10_digits, cli, cli_run, read_csv, tmpdir
+from armlab_test_util import EXE, PAPER, TIMING, assert_equal_to_10_digits, cli, cli_run, read_csv, tmpdir
 
 
 class LogFormatsTest(unittest.TestCase):
@@ -75,6 +78,49 @@ class LogFormatsTest(unittest.TestCase):
             for k, v in self.metrics["csv"].items():
                 if k not in TIMING:
                     self.assertEqual(self.metrics[f][k], v, k)
+
+
+class InterruptedLogFormatsTest(unittest.TestCase):
+    """A run stopped by SIGINT: its streamed log.h5 / log.mat hold the rows so far, as many as
+    metrics.json's "log" block says, whole, and say "interrupted" in their attributes."""
+
+    def interrupted(self, fmt):
+        out = os.path.join(tmpdir(self, "log_int_" + fmt), "run")
+        wave = os.path.join(os.path.dirname(PAPER), "real_arm_wave.json")
+        p = subprocess.Popen([EXE, "run", "--scenario", wave, "--set", "duration_s=120",
+                              "--log-format", fmt, "--no-plots", "--quiet", "--out", out],
+                             stderr=subprocess.PIPE, text=True)
+        time.sleep(1.5)
+        p.send_signal(signal.SIGINT)
+        _, err = p.communicate(timeout=60)
+        self.assertEqual(p.returncode, 1, err)
+        with open(os.path.join(out, "metrics.json")) as f:
+            m = json.load(f)
+        self.assertEqual(m["status"], "interrupted")
+        self.assertFalse(m["log"]["complete"])
+        self.assertEqual(m["log"]["file"], "log." + fmt)
+        rows = m["log"]["rows"]
+        self.assertGreater(rows, 0)
+        self.assertLess(rows, 120000)
+        return out, rows
+
+    def test_interrupted_h5_log_holds_the_rows_so_far_marked_interrupted(self):
+        out, rows = self.interrupted("h5")
+        with h5py.File(os.path.join(out, "log.h5"), "r") as f:
+            self.assertEqual(f.attrs["status"], "interrupted")
+            self.assertEqual(f["time"].shape, (rows,))
+            self.assertEqual(f["q"].shape, (rows, 7))
+            t = f["time"][()]
+            np.testing.assert_allclose(np.diff(t), 0.001, rtol=0, atol=1e-9)
+
+    def test_interrupted_mat_log_holds_the_rows_so_far_marked_interrupted(self):
+        out, rows = self.interrupted("mat")
+        self.assertEqual([n for n in os.listdir(out) if n.endswith(".tmp")], [])
+        m = scipy.io.loadmat(os.path.join(out, "log.mat"), squeeze_me=True, struct_as_record=False)
+        self.assertEqual(m["info"].status, "interrupted")
+        self.assertEqual(m["log"].time.shape, (rows,))
+        self.assertEqual(m["log"].q_7_rad.shape, (rows,))
+        np.testing.assert_allclose(np.diff(m["log"].time), 0.001, rtol=0, atol=1e-9)
 
 
 class LogFormatOptionTest(unittest.TestCase):
