@@ -83,8 +83,12 @@ std::string WriteMetricsJsonFile(const Session& s, const std::string& dir,
     for (size_t i = 0; (i = block.find('\n', i)) != std::string::npos; i += 3) {
       block.insert(i + 1, "  ");
     }
-    const size_t end = text.rfind('}');
-    text.insert(end - 1, ",\n  \"log\": " + block);
+    const size_t end = text.rfind('}') - 1;  // the newline before the last brace
+    const std::string tail = text.substr(end);
+    text.resize(end);
+    text += ",\n  \"log\": ";
+    text += block;
+    text += tail;
   }
   WriteTextFile(dir + "/metrics.json", text);
   return dir + "/metrics.json";

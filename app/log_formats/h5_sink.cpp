@@ -57,6 +57,10 @@ class H5Sink final : public sim::LogSink {
     }
   }
 
+  void AddText(const std::string& name, const std::string& value) override {
+    if (file_ >= 0) TextAttribute(file_, name, value);
+  }
+
   void Close() override {
     Flush();
     if (CloseHandles() < 0) Fail("cannot close the file");

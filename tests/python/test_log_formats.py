@@ -76,8 +76,10 @@ class LogFormatsTest(unittest.TestCase):
     def test_log_formats_do_not_change_the_run(self):
         for f in ("h5", "mat"):
             for k, v in self.metrics["csv"].items():
-                if k not in TIMING:
+                if k not in TIMING and k != "log":  # the log block names its file
                     self.assertEqual(self.metrics[f][k], v, k)
+            self.assertEqual(self.metrics[f]["log"]["file"], "log." + f)
+            self.assertEqual(self.metrics[f]["log"]["rows"], 8000)
 
 
 class InterruptedLogFormatsTest(unittest.TestCase):
