@@ -13,6 +13,8 @@ from armlab_test_util import PAPER, TIMING, assert_equal_to_10_digits, cli, cli_
 
 class RunTest(unittest.TestCase):
     def check_metrics(self, run, cli_metrics):
+        # metrics.json's "log" block describes armlab run's log file; Run.log is in memory.
+        self.assertEqual(cli_metrics.pop("log")["rows"], run.ticks)
         self.assertEqual(set(run.metrics), set(cli_metrics))
         for k, v in cli_metrics.items():
             if k in TIMING or k == "units":
