@@ -36,6 +36,36 @@ struct RunOptions {
   int passes = 1;
 };
 
+// --log-rate as a tick stride (1: every tick), checked before any work (exit 2 naming it).
+long LogEvery(const RunOptions& o, const sim::Scenario& scenario) {
+  if (o.log_rate.empty()) return 1;
+  char* end = nullptr;
+  const double hz = std::strtod(o.log_rate.c_str(), &end);
+  if (end == o.log_rate.c_str() || *end != '\0') {
+    throw InputError("--log-rate: '" + o.log_rate + "' is not a number (Hz)");
+  }
+  return sim::LogRateStride(hz, scenario.rates.control_hz);
+}
+
+// metrics.json's "log" block: the file, its rows, rate and column groups, whether complete.
+std::string LogBlock(const RunOptions& o, const sim::Session& session, const sim::LogStream& log,
+                     bool interrupted) {
+  nlohmann::ordered_json j;
+  j["file"] = sim::LogFileName(o.log_format);
+  j["rows"] = log.rows_written();
+  j["every_ticks"] = log.options().every;
+  j["rate_hz"] = session.scenario().rates.control_hz / static_cast<double>(log.options().every);
+  nlohmann::json groups = nlohmann::json::array();
+  const std::vector<int>& kept = log.options().columns;
+  for (const auto& g : sim::LogColumnGroups(session.layout())) {
+    const int last = sim::ParseLogColumns(session.layout(), g).back();  // g's last column
+    if (std::find(kept.begin(), kept.end(), last) != kept.end()) groups.push_back(g);
+  }
+  j["columns"] = groups;
+  j["complete"] = !interrupted;
+  return j.dump();
+}
+
 int Run(const RunOptions& o) {
   CatchStopSignals();  // from the start: a signal while loading is written as one too
   std::vector<std::string> sets;
@@ -47,15 +77,7 @@ int Run(const RunOptions& o) {
   const sim::Scenario scenario = sim::LoadScenario(o.scenario, sets);
   // Before any work: --log-rate and --log-columns (exit 2 naming the flag), --out writable
   // and not in use by another run (exit 2 otherwise).
-  long log_every = 1;
-  if (!o.log_rate.empty()) {
-    char* end = nullptr;
-    const double hz = std::strtod(o.log_rate.c_str(), &end);
-    if (end == o.log_rate.c_str() || *end != '\0') {
-      throw InputError("--log-rate: '" + o.log_rate + "' is not a number (Hz)");
-    }
-    log_every = sim::LogRateStride(hz, scenario.rates.control_hz);
-  }
+  const long log_every = LogEvery(o, scenario);
   if (!o.log_columns.empty()) sim::ParseLogColumns(sim::MakeLayout(1), o.log_columns);
   sim::OutputDir out(o.out);
   const std::atomic<bool>& stop = *StopFlag();
@@ -121,22 +143,7 @@ int Run(const RunOptions& o) {
   log.Close(log_text, session.status() == sim::Session::Status::kDiverged);
   sim::StreamedLog streamed;
   streamed.history = &log.history();
-  if (write_log) {
-    nlohmann::ordered_json j;
-    j["file"] = sim::LogFileName(o.log_format);
-    j["rows"] = log.rows_written();
-    j["every_ticks"] = log_every;
-    j["rate_hz"] = scenario.rates.control_hz / static_cast<double>(log_every);
-    nlohmann::json groups = nlohmann::json::array();
-    const std::vector<int>& kept = log.options().columns;
-    for (const auto& g : sim::LogColumnGroups(session.layout())) {
-      const int last = sim::ParseLogColumns(session.layout(), g).back();  // g's last column
-      if (std::find(kept.begin(), kept.end(), last) != kept.end()) groups.push_back(g);
-    }
-    j["columns"] = groups;
-    j["complete"] = !interrupted;
-    streamed.log_json = j.dump();
-  }
+  if (write_log) streamed.log_json = LogBlock(o, session, log, interrupted);
   sim::WriteRunOutputs(session, out.staging(), !o.no_plots, interrupted ? "interrupted" : "",
                        note, streamed);
   const auto files = out.Commit(sim::RunOutputNames());
