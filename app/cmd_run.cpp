@@ -9,8 +9,8 @@
 #include <algorithm>
 #include <atomic>
 #include <csignal>
-#include <cstdlib>
 #include <cstdio>
+#include <cstdlib>
 #include <iostream>
 #include <memory>
 #include <nlohmann/json.hpp>
@@ -144,8 +144,8 @@ int Run(const RunOptions& o) {
   sim::StreamedLog streamed;
   streamed.history = &log.history();
   if (write_log) streamed.log_json = LogBlock(o, session, log, interrupted);
-  sim::WriteRunOutputs(session, out.staging(), !o.no_plots, interrupted ? "interrupted" : "",
-                       note, streamed);
+  sim::WriteRunOutputs(session, out.staging(), !o.no_plots, interrupted ? "interrupted" : "", note,
+                       streamed);
   const auto files = out.Commit(sim::RunOutputNames());
   if (interrupted)
     throw RunFailure(scenario.path + ": " + note + "; wrote what exists in " + o.out);

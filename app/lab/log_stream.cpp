@@ -87,7 +87,8 @@ long LogRateStride(double rate_hz, double control_hz) {
     std::snprintf(buf, sizeof buf,
                   "--log-rate: %g Hz does not divide the control rate %g Hz (a row every whole "
                   "number of ticks: e.g. %g or %g Hz)",
-                  rate_hz, control_hz, control_hz / std::ceil(ratio), control_hz / std::floor(ratio));
+                  rate_hz, control_hz, control_hz / std::ceil(ratio),
+                  control_hz / std::floor(ratio));
     throw ScenarioError(buf);
   }
   return static_cast<long>(every);
@@ -221,8 +222,7 @@ void LogStream::OnReset() noexcept {
   }
 }
 
-void LogStream::Close(const std::vector<std::pair<std::string, std::string>>& text,
-                      bool last_row) {
+void LogStream::Close(const std::vector<std::pair<std::string, std::string>>& text, bool last_row) {
   if (!open_) return;
   open_ = false;
   if (last_row && !last_written_) Keep(last_.data());

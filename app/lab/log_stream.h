@@ -66,7 +66,7 @@ class LogStream final : public LogObserver {
  public:
   struct Options {
     std::string path, format = "csv";  // no path: no file, only the PlotHistory
-    std::vector<int> columns;  // empty: every column
+    std::vector<int> columns;          // empty: every column
     long every = 1;
     size_t buffer_rows = 256;
     size_t ticks = 0;  // the run's length, for the PlotHistory's buckets

@@ -122,7 +122,8 @@ std::string WriteTrackingPlot(const PlotSource& src, const std::string& dir,
 }
 
 // errors.svg: the Cartesian and the joint errors.
-std::string WriteErrorsPlot(const PlotSource& src, const std::string& dir, const std::string& title) {
+std::string WriteErrorsPlot(const PlotSource& src, const std::string& dir,
+                            const std::string& title) {
   const int n = src.s.dof();
   const char* axes[3] = {"x", "y", "z"};
   PlotPanel pc;
@@ -144,7 +145,8 @@ std::string WriteErrorsPlot(const PlotSource& src, const std::string& dir, const
 }
 
 // torques.svg: the joint torque commands.
-std::string WriteTorquesPlot(const PlotSource& src, const std::string& dir, const std::string& title) {
+std::string WriteTorquesPlot(const PlotSource& src, const std::string& dir,
+                             const std::string& title) {
   const int n = src.s.dof();
   PlotPanel p;
   p.title = "Joint torque commands";
@@ -181,7 +183,8 @@ std::string WriteDisturbancePlot(const PlotSource& src, const std::string& dir,
 }
 
 // sliding.svg: the sliding variable and the RBF weight norms.
-std::string WriteSlidingPlot(const PlotSource& src, const std::string& dir, const std::string& title) {
+std::string WriteSlidingPlot(const PlotSource& src, const std::string& dir,
+                             const std::string& title) {
   const int n = src.s.dof();
   PlotPanel pr;
   pr.title = "Sliding variable r = e_dot + Lambda e";

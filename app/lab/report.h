@@ -32,9 +32,9 @@ struct StreamedLog {
   const PlotHistory* history = nullptr;
   std::string log_json;
 };
-std::vector<std::string> WriteRunOutputs(const Session& session, const std::string& dir,
-                                         bool plots, const std::string& status,
-                                         const std::string& message, const StreamedLog& log);
+std::vector<std::string> WriteRunOutputs(const Session& session, const std::string& dir, bool plots,
+                                         const std::string& status, const std::string& message,
+                                         const StreamedLog& log);
 
 // metrics.json of a run stopped by a signal before its first tick (loading, the reference's
 // IK): the scenario, the controller, "status": "interrupted", `message`, 0 ticks.

@@ -6,12 +6,11 @@
 // matio, then appends the struct `log` itself (mat_log_element.cpp) column by column from the
 // blocks. Memory: one block (kBlockRows x columns doubles), whatever the run's length.
 #include <matio.h>
-
 #include <unistd.h>
 
 #include <cctype>
-#include <cstdio>
 #include <cstdint>
+#include <cstdio>
 #include <deque>
 #include <memory>
 #include <stdexcept>
@@ -100,9 +99,8 @@ class MatSink final : public sim::LogSink {
     if (!out) Fail("cannot append to the file");
     std::vector<std::string> names;
     for (const auto& c : columns_) names.push_back(c.name);
-    const bool ok = WriteLogStruct(out, "log", names, rows, [&](size_t c, std::FILE* f) {
-      return CopyColumn(c, f);
-    });
+    const bool ok = WriteLogStruct(out, "log", names, rows,
+                                   [&](size_t c, std::FILE* f) { return CopyColumn(c, f); });
     const bool closed = std::fclose(out) == 0;
     DropRows();
     if (!ok || !closed) Fail("cannot write the file");

@@ -60,9 +60,11 @@ TEST(LogStreamCli, RunLogCsvHasTheBytesOfTheInMemoryLogOfTheSameRun) {
 
 TEST(LogStreamCli, LogRateAndColumnsWriteEveryTenthTickOfTheNamedGroups) {
   const std::string full = TempDir("stream_full"), small = TempDir("stream_small");
-  ASSERT_EQ(Armlab("run --scenario " + Spiral() + " --quiet --no-plots --out " + full).exit_code, 0);
-  const Result r = Armlab("run --scenario " + Spiral() +
-                          " --quiet --no-plots --log-rate 100 --log-columns e_p,tau --out " + small);
+  ASSERT_EQ(Armlab("run --scenario " + Spiral() + " --quiet --no-plots --out " + full).exit_code,
+            0);
+  const Result r =
+      Armlab("run --scenario " + Spiral() +
+             " --quiet --no-plots --log-rate 100 --log-columns e_p,tau --out " + small);
   ASSERT_EQ(r.exit_code, 0) << r.output;
   const std::vector<std::string> a = Lines(Read(full + "/log.csv"));
   const std::vector<std::string> b = Lines(Read(small + "/log.csv"));
@@ -94,9 +96,12 @@ TEST(LogStreamCli, LogRateAndColumnsWriteEveryTenthTickOfTheNamedGroups) {
 TEST(LogStreamCli, BadLogRateOrColumnsExit2NamingTheFlagBeforeAnyWork) {
   const std::string base = TempDir("stream_bad");
   const std::vector<std::pair<std::string, std::string>> cases = {
-      {"--log-rate 0", "--log-rate"},         {"--log-rate 300", "--log-rate"},
-      {"--log-rate 5000", "--log-rate"},      {"--log-rate ten", "--log-rate"},
-      {"--log-columns q,nope", "--log-columns"}, {"--log-columns tau,tau", "--log-columns"}};
+      {"--log-rate 0", "--log-rate"},
+      {"--log-rate 300", "--log-rate"},
+      {"--log-rate 5000", "--log-rate"},
+      {"--log-rate ten", "--log-rate"},
+      {"--log-columns q,nope", "--log-columns"},
+      {"--log-columns tau,tau", "--log-columns"}};
   int i = 0;
   for (const auto& [flag, name] : cases) {
     const std::string out = base + "/o" + std::to_string(i++);
@@ -111,10 +116,10 @@ TEST(LogStreamCli, BadLogRateOrColumnsExit2NamingTheFlagBeforeAnyWork) {
 TEST(LogStreamCli, InterruptedRunLeavesWholeRowsMarkedPartial) {
   const std::string dir = TempDir("stream_int");
   const std::string wave = Asset("scenarios/real_arm_wave.json");
-  const Result r = Shell("sh -c '" + Exe() + " run --scenario " + wave +
-                             " --set duration_s=120 --quiet --out " + dir +
-                             " & pid=$!; sleep 1.5; kill -INT $pid; wait $pid; echo rc=$?'",
-                         120);
+  const Result r =
+      Shell("sh -c '" + Exe() + " run --scenario " + wave + " --set duration_s=120 --quiet --out " +
+                dir + " & pid=$!; sleep 1.5; kill -INT $pid; wait $pid; echo rc=$?'",
+            120);
   ASSERT_NE(r.output.find("rc=1"), std::string::npos) << r.output;
   const auto m = ReadJson(dir + "/metrics.json");
   EXPECT_EQ(m["status"], "interrupted");

@@ -1,6 +1,8 @@
 // The streamed log (app/lab/log_stream.h) in-process: the same bytes as the in-memory log, the
 // sampled rows and column groups, the decimated copy's extremes, the flags' validation; and the
 // reference that holds its last sample (a long run's reference stored once).
+#include "app/lab/log_stream.h"
+
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -11,7 +13,6 @@
 #include <string>
 #include <vector>
 
-#include "app/lab/log_stream.h"
 #include "app/lab/reference.h"
 #include "app/lab/session.h"
 
