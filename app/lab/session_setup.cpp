@@ -211,7 +211,10 @@ void Session::Reset() {
   // series do not grow with it; the per-window figures of metrics.json are unchanged).
   const size_t ticks = reference_->size();
   const int learning_stride = static_cast<int>(std::max<size_t>(10, (ticks + 5999) / 6000));
-  learning_.Reset(m.dt, 1.0, ticks, learning_stride, LearningPathOf(kLearningPathSamples));
+  // metrics.json's learning windows: 1 s each up to 600 s of run; a longer run widens them to
+  // a whole number of seconds, at most 600 windows (its metrics.json does not grow with it).
+  const double window_s = std::max(1.0, std::ceil(static_cast<double>(ticks) * m.dt / 600.0));
+  learning_.Reset(m.dt, window_s, ticks, learning_stride, LearningPathOf(kLearningPathSamples));
   // The record shows the initial state at once (t = 0, the arm at q0 on the path, nothing
   // applied yet), before any Step(): a paused GUI draws it. Before the seed: the run's noise
   // sequence is the same as without it.
