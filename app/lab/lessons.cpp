@@ -81,8 +81,8 @@ std::vector<Lesson> MakeLessons() {
     l.title = "(b) The RBF networks learning, model-free";
     l.caption =
         "rbf_ndo with prior = 0 (no model in f_hat) and the observer off: A learns (Eq. 36), B "
-        "has its learning rates at 0.\nWatch A's weight norms grow and its f_hat climb onto f, "
-        "the true f(x) with the plant's friction; B's f_hat stays 0.";
+        "has its learning rates at 0.\nWatch A's f_hat climb onto f, the true f(x) with the "
+        "plant's friction (the f_hat scope, joint 2); B's f_hat stays 0.";
     l.scenario = paper;
     l.sets = {"gains.prior=0", "gains.ndo_on=0"};
     l.a = {"learning", {}};
@@ -128,8 +128,8 @@ std::vector<Lesson> MakeLessons() {
     l.caption =
         "A 10 N payload lands on the tip at t = 2 s. A: observer gain c = 150; B: c = 10 (Fig. "
         "10's smallest).\n"
-        "Watch rho_hat rise onto the step in rho_lumped: the slower observer lags it and leaves "
-        "more tip error after the step (window_rms_* in the table: t = 2 to 2.6 s).";
+        "Watch rho_hat rise onto the step in rho_lumped (the observer scope, 1.9 to 2.6 s): the "
+        "slower observer lags it and leaves more tip error after the step.";
     l.scenario = paper;
     l.sets = {"duration_s=4"};
     l.a = {"c = 150", {"gains.ndo_c=150"}};

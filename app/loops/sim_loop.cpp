@@ -419,11 +419,11 @@ void SimLoop::PublishScene() {
   }
   for (const sim::Lesson& l : sim::Lessons()) {
     ui::LessonInfo li{l.name, l.title, l.caption, l.scenario, l.a.label, l.b.label, 0.0, 0.0};
-    for (const sim::LessonPlot& p : l.plots) {
-      if (p.milliseconds() && li.window_s == 0.0) {  // a millisecond view to show
-        li.window_s = p.t1_s - p.t0_s;
-        li.t_end_s = p.t1_s;
-      }
+    // The window the lesson's point is in (its first plot's: the step's 1.9-2.6 s for (d), a
+    // few milliseconds for (c) and (e)), held still in the scopes; none: the usual window.
+    if (!l.plots.empty() && l.plots.front().t1_s > l.plots.front().t0_s) {
+      li.window_s = l.plots.front().t1_s - l.plots.front().t0_s;
+      li.t_end_s = l.plots.front().t1_s;
     }
     info.lessons.push_back(li);
   }
