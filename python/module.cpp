@@ -100,6 +100,7 @@ namespace {
 // The outcome of run(): metrics.json's fields, the log, and what produced them.
 struct Run {
   py::object metrics;
+  py::list events;  // metrics.json's "events": the response metrics per disturbance event
   py::dict log;
   std::string controller, status, message;
   long ticks = 0;
@@ -116,6 +117,8 @@ Run RunScenario(const Scenario& scenario, const py::object& controller, const py
   StepTicks(*session, static_cast<long>(session->reference().size()), true);
   Run r;
   r.metrics = MetricsDict(*session);
+  const py::dict md = r.metrics.cast<py::dict>();
+  if (md.contains("events")) r.events = md["events"].cast<py::list>();
   r.log = LogDict(*session);
   r.controller = session->controller_name();
   r.status = session->status() == sim::Session::Status::kDiverged ? "diverged" : "finished";
@@ -186,6 +189,10 @@ PYBIND11_MODULE(armlab, m) {
   py::class_<Run>(m, "Run", "The outcome of armlab.run (the files `armlab run` writes).")
       .def_readonly("metrics", &Run::metrics,
                     "metrics.json's fields (dict): the same values, to every digit")
+      .def_readonly("events", &Run::events,
+                    "the response metrics of every disturbance event (metrics.json's "
+                    "\"events\": a dict each, with its time, kind, peak tip deviation, time to "
+                    "the peak, settling time, IAE, ITAE, peak and RMS torque)")
       .def_readonly("log", &Run::log,
                     "log.csv's columns: {column name: float64 numpy array}, in the CSV's "
                     "order (pandas.DataFrame(run.log) makes a table of it)")

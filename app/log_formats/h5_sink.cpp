@@ -31,7 +31,12 @@ class H5Sink final : public sim::LogSink {
     path_ = path;
     columns_ = columns.size();
     H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);  // errors are ours to report, naming the file
-    file_ = H5Fcreate(path.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
+    // HDF5's own file lock off: the caller holds the file's lock (app/lab/output_dir.h's
+    // OutputFile locks the temporary file itself, which HDF5's flock would then refuse).
+    const hid_t fapl = H5Pcreate(H5P_FILE_ACCESS);
+    if (fapl >= 0) H5Pset_file_locking(fapl, false, true);
+    file_ = H5Fcreate(path.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, fapl >= 0 ? fapl : H5P_DEFAULT);
+    if (fapl >= 0) H5Pclose(fapl);
     if (file_ < 0) Fail("cannot create the file");
     for (const auto& [name, value] : attributes.text) TextAttribute(file_, name, value);
     const hid_t gains = H5Gcreate2(file_, "gains", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);

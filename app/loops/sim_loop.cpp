@@ -8,6 +8,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstring>
+#include <filesystem>
 #include <nlohmann/json.hpp>
 
 #include "app/lab/lessons.h"
@@ -44,11 +45,21 @@ void CopyArm(const sim::Sample& x, ui::Snapshot* s) {
   s->R = x.R.toRotationMatrix();
   s->R_d = x.R_d.toRotationMatrix();
 }
+
+// The recording's format from its file name, as `armlab run --log-format`: NAME.h5 (or
+// .hdf5) HDF5, NAME.mat MATLAB, anything else CSV.
+std::string RecordingFormat(const std::string& path) {
+  const std::string ext = std::filesystem::path(path).extension().string();
+  if (ext == ".h5" || ext == ".hdf5") return "h5";
+  if (ext == ".mat") return "mat";
+  return "csv";
+}
 }  // namespace
 
-// CSV rows of the tick record, written by their own thread so that the loop never waits on
-// the disk, through the headless log's CSV sink (sim::MakeLogSink("csv"): the same header,
-// rows and number format as `armlab run`'s log.csv). The ring of rows is allocated when
+// Rows of the tick record, written by their own thread so that the loop never waits on the
+// disk, through the headless log's sinks (sim::MakeLogSink: CSV, or HDF5 / MATLAB by the
+// file's extension, with the same header, rows, units and number format as `armlab run`'s
+// log). The ring of rows is allocated when
 // recording starts, sized for the session's columns. The file is written as a temporary file
 // beside it (sim::OutputFile: .NAME.armlab-tmp, locked) and renamed over NAME when the
 // recording stops, so that a recording cut short never leaves a half-written NAME.
@@ -66,6 +77,7 @@ struct SimLoop::Recorder {
   std::unique_ptr<sim::LogSink> sink;
   std::string error;  // the writer's first error (read after the join)
   bool finished = false;
+  bool opened = false;  // the sink took the file
 
   // Loop side: a slot for the next row, or nullptr when the ring is full (the row is dropped).
   double* Claim() {
@@ -100,8 +112,9 @@ struct SimLoop::Recorder {
   // Throws (sim::OutputError, std::runtime_error) naming the file when it cannot be written.
   void Open(const std::string& path, const sim::LogLayout& layout) {
     out = std::make_unique<sim::OutputFile>(path, "the recording");
-    sink = sim::MakeLogSink("csv");
+    sink = sim::MakeLogSink(RecordingFormat(path));
     sink->Open(out->staging(), sim::SinkColumns(layout), {});
+    opened = true;  // else Finish() commits nothing: NAME stays as it was
     columns = static_cast<int>(layout.names.size());
     slots.assign(kRows * layout.names.size(), 0.0);
     writer = std::thread([this] {
@@ -128,7 +141,7 @@ struct SimLoop::Recorder {
     finished = true;
     done.store(true, std::memory_order_release);
     if (writer.joinable()) writer.join();
-    if (error.empty() && out) {
+    if (error.empty() && out && opened) {
       try {
         out->Commit();
       } catch (const std::exception& e) {

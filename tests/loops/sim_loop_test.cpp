@@ -16,6 +16,7 @@
 #include <string>
 #include <thread>
 
+#include "app/lab/log_sink.h"
 #include "tests/common/seven_joint.h"
 
 namespace {
@@ -229,6 +230,58 @@ TEST(SimLoop, InjectedForceStepIsTheSnapshotsLastEvent) {
   EXPECT_GE(e.peak_torque_Nm, e.torque_rms_Nm);
   loop.Stop();
   EXPECT_NE(loop.StateJson().find("\"force_step_on\""), std::string::npos) << loop.StateJson();
+}
+
+// Issue 22 item 3, the window's Record: NAME.h5 and NAME.mat are written by the headless log's
+// HDF5 and MATLAB sinks (renamed into place at the stop), read here by the real clients
+// (h5py, scipy.io.loadmat, under Debian's /usr/bin/python3): every tick of the 0.5 s run, the time
+// column ending at 0.499 s.
+TEST(SimLoop, RecordingToH5OrMatUsesTheHeadlessLogFormats) {
+  try {
+    armlab::sim::MakeLogSink("h5");
+  } catch (const std::exception& e) {
+    GTEST_SKIP() << "the h5/mat plugin is not built here: " << e.what();
+  }
+  const std::string dir = TempDir("formats");
+  for (const std::string name : {"rec.h5", "rec.mat"}) {
+    auto owner = std::make_unique<SimLoop>();
+    SimLoop& loop = *owner;
+    loop.Start(armlab::testing::SevenJointScenario(dir), /*start_paused=*/true, false);
+    ui::Settings st;
+    st.version = 1;
+    st.as_fast_as_possible = true;
+    st.loop_trajectory = false;
+    loop.SetSettings(st);
+    uint64_t version = 0;
+    ui::SceneInfo scene;
+    ASSERT_TRUE(WaitScene(loop, &version, &scene));
+    const std::string path = dir + "/" + name;
+    ui::Command rec = Make(ui::CommandType::kStartRecording);
+    rec.SetPath(path);
+    ASSERT_TRUE(loop.Post(rec));
+    ASSERT_TRUE(loop.Post(Make(ui::CommandType::kRun)));
+    ui::Snapshot snap;
+    ASSERT_TRUE(WaitFor(loop, &snap, [](const ui::Snapshot& s) { return s.finished; }));
+    ASSERT_TRUE(loop.Post(Make(ui::CommandType::kStopRecording)));
+    ASSERT_TRUE(WaitFor(loop, &snap, [](const ui::Snapshot& s) { return !s.recording; }));
+    loop.Stop();
+    ASSERT_TRUE(std::filesystem::exists(path)) << path;
+    const std::string py =
+        name == "rec.h5"
+            ? "import h5py,sys; t=h5py.File(sys.argv[1],'r')['time'][()]; "
+              "print(len(t), '%.6f' % t[-1])"
+            : "import scipy.io,sys; m=scipy.io.loadmat(sys.argv[1],squeeze_me=True,"
+              "struct_as_record=False); t=m['log'].time; print(len(t), '%.6f' % t[-1])";
+    std::string out;
+    {
+      FILE* p = popen(("/usr/bin/python3 -c \"" + py + "\" " + path + " 2>&1").c_str(), "r");
+      ASSERT_NE(p, nullptr);
+      char buf[512];
+      while (fgets(buf, sizeof buf, p)) out += buf;
+      pclose(p);
+    }
+    EXPECT_EQ(out, "500 0.499000\n") << name << ": " << out;
+  }
 }
 
 }  // namespace

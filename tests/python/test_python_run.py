@@ -22,6 +22,14 @@ class RunTest(unittest.TestCase):
             self.assertEqual(run.metrics[k], v, k)
             self.assertEqual(repr(run.metrics[k]), repr(v), k)  # every digit print() shows
 
+    def test_run_events_are_metrics_json_events_with_the_force_step(self):
+        r = armlab.run(armlab.Scenario.load(PAPER).with_set({"duration_s": 3}))
+        self.assertEqual(r.events, r.metrics["events"])
+        steps = [e for e in r.events if e["kind"] == "force_step_on"]
+        self.assertEqual(len(steps), 1, [(e["kind"], e["t_s"]) for e in r.events])
+        self.assertAlmostEqual(steps[0]["t_s"], 2.0, delta=2e-3)  # the scenario's 10 N step
+        self.assertGreater(steps[0]["peak_deviation_m"], 0.0)
+
     def test_run_metrics_equal_armlab_run_metrics_json_to_every_digit(self):
         out = tmpdir(self, "run_paper")
         cli_metrics = cli_run(out)
