@@ -239,6 +239,7 @@ nlohmann::json DisplayJson(const ui::LabUi& lab, const ui::Snapshot& snap) {
   d["lesson_running"] = snap.lesson;
   d["lesson_arm"] = snap.lesson_arm;
   d["lesson_parked"] = snap.lesson_parked;
+  d["runaway"] = snap.watch.data();
   d["caption"] = lab.lesson_shown();
   d["notices"] = lab.notices();
   d["welcome"] = lab.welcome_shown();

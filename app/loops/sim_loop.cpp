@@ -296,6 +296,7 @@ void SimLoop::ShowInitialState() {
   ++snap_.run_id;
   run_ticks_ = 0;
   snap_.tick = 0;
+  snap_.watch.fill('\0');  // the divergence watch warns once a run
   snap_.t = 0.0;
   CopyArm(x, &snap_);
   snap_.f_ext.setZero();
@@ -400,6 +401,12 @@ void SimLoop::RestoreUserSession(const std::string& status) {
 void SimLoop::PublishScene() {
   ui::SceneInfo info;
   if (!model_) model_ = std::make_shared<const ArmModel>(session_->true_model());
+  runaway_bound_ = model_->EffortLimits();
+  for (int j = 0; j < runaway_bound_.size(); ++j) {
+    runaway_bound_[j] = std::isfinite(runaway_bound_[j]) && runaway_bound_[j] > 0
+                            ? kRunawayFactor * runaway_bound_[j]
+                            : 100.0;
+  }
   info.model = model_;
   info.real_arm = link::IsRealArm(*model_);
   info.controller_names = controller_names_;
@@ -461,6 +468,7 @@ void SimLoop::ApplySettings(const ui::Settings& s) {
   rtf_ = std::clamp(s.rtf, 0.05, 20.0);  // 0.1x .. 20x (ui/gui_settings.h), then "as fast"
   fast_ = s.as_fast_as_possible;
   loop_trajectory_ = s.loop_trajectory;
+  pause_on_runaway_ = s.pause_on_runaway;
 }
 
 void SimLoop::HandleCommand(const ui::Command& c) {
@@ -786,7 +794,34 @@ Clock::time_point SimLoop::Pace(Pacing& p, bool paced) {
 
 // After a tick: a divergence pauses and says why; the end of the trajectory loops or pauses.
 // In a lesson, the end of its A run (finished or diverged: a divergence is a result) starts B.
+void SimLoop::WatchRunaway() {
+  if (snap_.watch[0] || runaway_bound_.size() != session_->dof()) return;  // once a run
+  const sim::Sample& x = session_->last();
+  char text[160] = {0};
+  for (int j = 0; j < x.f_hat.size() && j < runaway_bound_.size(); ++j) {
+    if (std::abs(x.f_hat[j]) > runaway_bound_[j]) {
+      std::snprintf(text, sizeof text,
+                    "runaway at t = %.3f s: |f_hat_%d| = %.3g N m, over %.0fx joint %d's effort "
+                    "limit",
+                    x.t, j + 1, std::abs(x.f_hat[j]), kRunawayFactor, j + 1);
+      break;
+    }
+  }
+  const double w = std::max({x.w_norm_M, x.w_norm_C, x.w_norm_G, x.w_norm_F});
+  if (!text[0] && w > kRunawayWeights) {
+    std::snprintf(text, sizeof text, "runaway at t = %.3f s: a weight norm ||W|| = %.3g (> %.0g)",
+                  x.t, w, kRunawayWeights);
+  }
+  if (!text[0]) return;
+  CopyText(snap_.watch, text);
+  if (pause_on_runaway_) {
+    paused_ = true;
+    CopyText(snap_.status, std::string(text) + " - paused (Disturb/Simulation: the watch)");
+  }
+}
+
 void SimLoop::AfterTick(Pacing& p) {
+  WatchRunaway();
   const auto status = session_->status();
   if (status == sim::Session::Status::kDiverged) {
     paused_ = true;

@@ -10,6 +10,7 @@
 // No lock is ever held across Step().
 #pragma once
 
+#include <Eigen/Core>
 #include <array>
 #include <atomic>
 #include <chrono>
@@ -175,6 +176,15 @@ class SimLoop {
   std::string scheduler_ = "SCHED_OTHER";
   double rtf_ = 1.0;
   bool fast_ = false, loop_trajectory_ = true;
+  // The divergence watch: |f_hat_j| above kRunawayFactor x joint j's effort limit (100 N m where
+  // it has none), or a weight norm ||W|| above kRunawayWeights, warns once a run in
+  // Snapshot::watch, and pauses the run when Settings::pause_on_runaway. The estimate of a
+  // healthy loop stays within the torques the arm can give; one of 5x its limits is the
+  // runaway that high gains (kv = 2000, lambda = 500: 4e5 N m) drive with no other sign.
+  static constexpr double kRunawayFactor = 5.0, kRunawayWeights = 1e4;
+  void WatchRunaway();
+  Eigen::VectorXd runaway_bound_;
+  bool pause_on_runaway_ = false;
   bool pending_uncertainty_ = false;  // any value > -1, negative ones too (a lighter model)
   double uncertainty_value_ = 0.0;
   Clock::time_point uncertainty_asked_;

@@ -2078,4 +2078,39 @@ TEST_F(GuiWindow, LessonsLeaveTheUsersSessionAsItWas) {
   EXPECT_EQ(a.dump(2), b.dump(2));
 }
 
+// Issue 21 item 3, the divergence watch: kv = 2000 and lambda = 500 drive f_hat to 2e5 N m on
+// paper_spiral with no other sign (the run does not diverge). The run bar says so in red, and
+// with "pause on runaway" ticked the run pauses there.
+TEST_F(GuiWindow, RunawayEstimateIsSaidAndPausesTheRun) {
+  {
+    std::ifstream in(kSpiral);
+    json sc = json::parse(in);
+    sc["controller"]["gains"]["kv"] = 2000;
+    sc["controller"]["gains"]["lambda"] = 500;
+    sc["urdf"] =
+        std::string(ARMLAB_SOURCE_DIR) + "/assets/scenarios/" + sc["urdf"].get<std::string>();
+    std::ofstream(P("runaway.json")) << sc.dump();
+  }
+  const pid_t pid = Launch({"--scenario", P("runaway.json"), "--paused", "--quit-after", "60",
+                            "--ui-map", P("map.json"), "--screenshot", P("s.png")});
+  ASSERT_GT(pid, 0);
+  json m = WaitFor(40, [](const json& j) { return j["widgets"].contains("pause_on_runaway"); });
+  ASSERT_TRUE(m["widgets"].contains("pause_on_runaway")) << m.dump();
+  x_->Sh("xdotool windowfocus " + Win() + " 2>/dev/null");
+  Click(m["widgets"]["pause_on_runaway"]);
+  Key("space");
+  m = WaitFor(30,
+              [](const json& j) { return !j["display"]["runaway"].get<std::string>().empty(); });
+  const std::string w = m["display"]["runaway"].get<std::string>();
+  std::cout << "watch: " << w << "\n";
+  ASSERT_NE(w.find("runaway at t = "), std::string::npos) << m.dump();
+  EXPECT_NE(w.find("|f_hat_"), std::string::npos) << w;
+  m = WaitFor(5, [](const json& j) { return j["paused"].get<bool>(); });
+  EXPECT_TRUE(m["paused"].get<bool>()) << "the watch did not pause the run";
+  EXPECT_LT(m["t"].get<double>(), 1.0) << "paused late";
+  EXPECT_TRUE(m["widgets"].contains("runaway_warning"));
+  Key("ctrl+q");
+  ASSERT_EQ(Wait(pid, 40), 0);
+}
+
 }  // namespace

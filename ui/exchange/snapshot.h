@@ -36,7 +36,8 @@ struct Settings {
   uint64_t version = 0;
   double rtf = 1.0;  // desired real-time factor (0.1 .. 20)
   bool as_fast_as_possible = false;
-  bool loop_trajectory = true;  // restart (reset) at the end of the trajectory
+  bool loop_trajectory = true;    // restart (reset) at the end of the trajectory
+  bool pause_on_runaway = false;  // the divergence watch pauses the run (Snapshot::watch)
 };
 
 // The disturbance settings one widget edits (as sim::DisturbanceField, which the loop checks).
@@ -153,6 +154,8 @@ struct Snapshot {
   bool paused = false;
   bool diverged = false;
   std::array<char, 160> status{};  // why it paused (divergence), or empty
+  // The divergence watch (app/loops/sim_loop.h): what ran away in this run and when, or empty.
+  std::array<char, 160> watch{};
   int dof = 0;
   JointVec q = JointVec::Zero(0), q_d = JointVec::Zero(0), tau = JointVec::Zero(0);
   Eigen::Vector3d p = Eigen::Vector3d::Zero(), p_d = Eigen::Vector3d::Zero();
