@@ -197,7 +197,8 @@ class LabUi {
   std::string RunLabel() const;            // "lesson ndo A: observer on", or the controller
   void UpdateGhosts();  // points every scope series at its channel in the pinned run
   void Post(CommandType t, int index = 0, double value = 0.0, const std::string& path = "");
-  void PostParam(const ParamView& p);  // by name, for the table the UI drew
+  // By name, for the table the UI drew; ramp_s > 0: ramped there (Command::ramp_s).
+  void PostParam(const ParamView& p, double ramp_s = 0.0);
   void SyncParams(const Snapshot& snap);
   void DrawParam(ParamView& p);
   void DrawGainSetChooser(const Snapshot& snap);
@@ -205,7 +206,12 @@ class LabUi {
     ++settings_.version;
     settings_dirty_ = true;
   }
-  void ApplySavedGains(const std::string& controller);
+  // The gains saved for `controller` (gui.json's, a loaded file's) into the live table;
+  // `source` names where they came from in the note; ramp_s > 0 ramps them.
+  void ApplySavedGains(const std::string& controller, const std::string& source = "gui.json",
+                       double ramp_s = 0.0);
+  double gain_ramp_s_ = 0.2;  // Load gains / Tune > Apply: the ramp's simulated time
+  bool ramp_reset_weights_ = false;
   bool SaveGainSet(const std::string& path, std::string* error) const;
   bool LoadGainSet(const std::string& path, std::string* error);
   void DrawTune();      // the Controller tab's Tune section

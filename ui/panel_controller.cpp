@@ -15,7 +15,8 @@ namespace armlab::ui {
 
 namespace fs = std::filesystem;
 
-void LabUi::ApplySavedGains(const std::string& controller) {
+void LabUi::ApplySavedGains(const std::string& controller, const std::string& source,
+                            double ramp_s) {
   auto it = saved_gains_.find(controller);
   if (it == saved_gains_.end()) return;
   int n = 0;
@@ -23,18 +24,23 @@ void LabUi::ApplySavedGains(const std::string& controller) {
     auto g = it->second.find(params_[i].name);
     if (g == it->second.end() || g->second == params_[i].value) continue;
     params_[i].value = std::clamp(g->second, params_[i].min, params_[i].max);
-    PostParam(params_[i]);
+    PostParam(params_[i], ramp_s);
     ++n;
   }
-  if (n) restored_note_ = std::to_string(n) + " gains of " + controller + " restored from gui.json";
+  if (n == 0 && source == "gui.json") return;  // nothing restored at start: no note
+  char ramp[48] = "";
+  if (ramp_s > 0) std::snprintf(ramp, sizeof ramp, ", ramped over %.2g s", ramp_s);
+  restored_note_ = std::to_string(n) + " gains of " + controller + " from " + source + ramp;
+  if (n && ramp_reset_weights_ && ramp_s > 0) Post(CommandType::kResetWeights);
 }
 
-void LabUi::PostParam(const ParamView& p) {
+void LabUi::PostParam(const ParamView& p, double ramp_s) {
   Command c;
   c.type = CommandType::kSetParam;
   c.SetName(p.name);
   c.value = p.value;
   c.params_version = scene_info_.params_version;
+  c.ramp_s = ramp_s;
   commands_.push_back(c);
 }
 
@@ -185,8 +191,18 @@ void LabUi::DrawController(const Snapshot& snap) {
   ImGui::SameLine();
   if (ImGui::Button("Load gains")) LoadGainSet(gains_path_, &gains_message_);
   Remember("load_gains");
+  // A gain set applied mid-run (Load gains, Tune > Apply) is ramped, not stepped.
+  if (SliderD("apply ramp", &gain_ramp_s_, 0.0, 2.0, "%.2f s", false))
+    gain_ramp_s_ = std::max(0.0, gain_ramp_s_);
+  Remember("gain_ramp");
+  HelpMarker(
+      "Load gains and Tune > Apply move each gain linearly from its value to the new one over "
+      "this much simulated time (0: at once). A step of several gains at once mid-run is a "
+      "jolt that the observer and the networks answer with a transient.");
+  ImGui::Checkbox("reset the weights with it", &ramp_reset_weights_);
+  Remember("ramp_reset_weights");
   if (!gains_message_.empty()) ImGui::TextWrapped("%s", gains_message_.c_str());
-  if (!restored_note_.empty()) ImGui::TextDisabled("%s", restored_note_.c_str());
+  if (!restored_note_.empty()) ImGui::TextWrapped("%s", restored_note_.c_str());
   DrawTune();
   // The gains under one collapsible header per group, in the design's order.
   static const char* const kGroups[] = {"sliding surface", "robust term", "observer",
@@ -389,7 +405,7 @@ bool LabUi::LoadGainSet(const std::string& path, std::string* msg) {
       pending_scene_version_ = scene_info_.version;
       *msg = "switching to " + want + ", then loading gains from " + path;
     } else {
-      ApplySavedGains(want);
+      ApplySavedGains(want, fs::path(path).filename().string(), gain_ramp_s_);
       *msg = "loaded gains from " + path;
     }
     return true;

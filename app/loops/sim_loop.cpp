@@ -611,6 +611,44 @@ void SimLoop::HandleCommand(const ui::Command& c) {
 }
 
 // A gain by name, into the table the UI drew; acknowledged in the snapshot.
+// A real gain applied live (not one that waits for a reset) with ramp_s > 0: ramped from its
+// value, one step a tick (StepRamps). False: set it at once.
+bool SimLoop::StartRamp(const ui::Command& c) {
+  if (c.ramp_s <= 0.0 || c.params_version != session_->params_version()) return false;
+  const int i = session_->FindParam(c.name.data());
+  if (i < 0) return false;
+  const control::ParamInfo& info = session_->Params()[static_cast<size_t>(i)];
+  if (info.kind != control::ParamKind::kReal || info.needs_reset || !std::isfinite(c.value))
+    return false;
+  if (ramps_version_ != session_->params_version()) {
+    for (auto& r : ramps_) r.index = -1;
+    ramps_version_ = session_->params_version();
+  }
+  GainRamp* slot = nullptr;
+  for (auto& r : ramps_) {
+    if (r.index == i || (!slot && r.index < 0)) slot = &r;
+    if (r.index == i) break;
+  }
+  if (!slot) return false;
+  const double dt = session_->reference().dt;
+  *slot = {i, *info.value, std::clamp(c.value, info.min, info.max), 0,
+           std::max(1L, std::lround(c.ramp_s / dt))};
+  return true;
+}
+
+void SimLoop::StepRamps() {
+  if (ramps_version_ != session_->params_version()) return;  // another controller: let go
+  for (auto& r : ramps_) {
+    if (r.index < 0) continue;
+    ++r.done;
+    const double v = r.done >= r.total ? r.to
+                                       : r.from + (r.to - r.from) * static_cast<double>(r.done) /
+                                                      static_cast<double>(r.total);
+    session_->ApplyParam(session_->Params()[static_cast<size_t>(r.index)].name.c_str(), v);
+    if (r.done >= r.total) r.index = -1;
+  }
+}
+
 void SimLoop::SetParam(const ui::Command& c) {
   ui::Snapshot::ParamAck& ack = snap_.ack;
   ++ack.seq;
@@ -621,6 +659,9 @@ void SimLoop::SetParam(const ui::Command& c) {
   if (c.params_version != session_->params_version()) {
     status = "rejected: the controller changed";
     ack.value = 0.0;
+  } else if (StartRamp(c)) {
+    ack.value = c.value;
+    status = "ramping";
   } else {
     const sim::ParamResult r = session_->ApplyParam(ack.name.data(), c.value);
     ack.value = r.value;
@@ -923,6 +964,7 @@ void SimLoop::Run(std::string scenario_path, bool start_paused, bool realtime) {
     }
     const bool paced = !fast_ && !step_once_;
     const Clock::time_point start = Pace(p, paced);
+    StepRamps();
     session_->Step();
     const Clock::time_point end = Clock::now();
     compute_.Add(Ms(end - start));

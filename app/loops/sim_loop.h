@@ -183,6 +183,16 @@ class SimLoop {
   // runaway that high gains (kv = 2000, lambda = 500: 4e5 N m) drive with no other sign.
   static constexpr double kRunawayFactor = 5.0, kRunawayWeights = 1e4;
   void WatchRunaway();
+  // Gains ramped to a new value (Command::ramp_s), one step a tick, allocation-free.
+  struct GainRamp {
+    int index = -1;  // in Session::Params(); -1: free
+    double from = 0.0, to = 0.0;
+    long done = 0, total = 0;
+  };
+  std::array<GainRamp, ui::kMaxParams> ramps_{};
+  uint64_t ramps_version_ = 0;  // the parameter table they belong to
+  bool StartRamp(const ui::Command& c);
+  void StepRamps();
   Eigen::VectorXd runaway_bound_;
   bool pause_on_runaway_ = false;
   bool pending_uncertainty_ = false;  // any value > -1, negative ones too (a lighter model)

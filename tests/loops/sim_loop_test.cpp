@@ -284,4 +284,48 @@ TEST(SimLoop, RecordingToH5OrMatUsesTheHeadlessLogFormats) {
   }
 }
 
+// Issue 21 item 3: a gain applied with ramp_s moves linearly from its value to the new one,
+// one step a tick: lambda 100 -> 200 over 0.01 s (10 ticks at 1 kHz) is 110 after one tick,
+// 150 after five, 200 from the tenth on.
+TEST(SimLoop, RampedGainMovesOneStepATick) {
+  const std::string dir = TempDir("ramp");
+  auto owner = std::make_unique<SimLoop>();
+  SimLoop& loop = *owner;
+  loop.Start(armlab::testing::SevenJointScenario(dir), /*start_paused=*/true, /*realtime=*/false);
+  uint64_t version = 0;
+  ui::SceneInfo scene;
+  ASSERT_TRUE(WaitScene(loop, &version, &scene));
+  const int lambda = ParamIndex(scene, "lambda");
+  ASSERT_GE(lambda, 0);
+  const size_t li = static_cast<size_t>(lambda);
+  auto set = [&](double v, double ramp_s) {
+    ui::Command c = Make(ui::CommandType::kSetParam, 0, v);
+    c.SetName("lambda");
+    c.params_version = scene.params_version;
+    c.ramp_s = ramp_s;
+    EXPECT_TRUE(loop.Post(c));
+  };
+  ui::Snapshot s;
+  set(100.0, 0.0);
+  ASSERT_TRUE(WaitFor(loop, &s, [&](const ui::Snapshot& x) { return x.param_value[li] == 100.0; }));
+  set(200.0, 0.01);
+  ASSERT_TRUE(WaitFor(loop, &s, [](const ui::Snapshot& x) {
+    return std::string(x.ack.status.data()) == "ramping";
+  }));
+  EXPECT_EQ(s.param_value[li], 100.0);  // nothing before a tick
+  const long t0 = static_cast<long>(s.tick);
+  auto step_to = [&](long n) {
+    ASSERT_TRUE(loop.Post(Make(ui::CommandType::kStep)));
+    ASSERT_TRUE(WaitFor(
+        loop, &s, [&](const ui::Snapshot& x) { return static_cast<long>(x.tick) == t0 + n; }));
+  };
+  step_to(1);
+  EXPECT_DOUBLE_EQ(s.param_value[li], 110.0);
+  for (long n = 2; n <= 5; ++n) step_to(n);
+  EXPECT_DOUBLE_EQ(s.param_value[li], 150.0);
+  for (long n = 6; n <= 12; ++n) step_to(n);
+  EXPECT_EQ(s.param_value[li], 200.0);
+  loop.Stop();
+}
+
 }  // namespace

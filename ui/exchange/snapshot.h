@@ -93,6 +93,9 @@ struct Command {
   uint64_t params_version = 0;   // kSetParam: applied only while this table is the active one
   std::array<char, 512> path{};  // for kLoadScenario / kStartRecording
   std::array<double, 9> vec{};   // kGrab: point (body frame), ray origin, ray direction
+  // kSetParam: > 0 ramps a real gain linearly from its value to `value` over that much
+  // simulated time (a gain set applied mid-run, not a step); 0 sets it at once.
+  double ramp_s = 0.0;
 
   void SetPath(const std::string& p) {
     path.fill('\0');
