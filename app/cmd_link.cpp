@@ -12,6 +12,7 @@
 #include <cstring>
 #include <fstream>
 #include <iostream>
+#include <limits>
 #include <memory>
 #include <thread>
 #include <vector>
@@ -243,6 +244,8 @@ LinkPlan BuildLinkPlan(const LinkOptions& o, LinkMode mode) {
   plan.config.tables_dir = o.tables;
   plan.config.rate_hz = o.rate;
   plan.config.emu_faults = o.faults;
+  // emulator_frames.csv holds every frame of the run (bounded by the run, like the samples).
+  plan.config.emu_log_frames = std::numeric_limits<std::size_t>::max();
   if (!o.faults.empty()) link::ParseFaultSpec(o.faults);  // bad spec: exit 2 below
   if (!o.trajectory.empty() && o.trajectory != "spiral")
     plan.trajectory =

@@ -17,11 +17,11 @@ echo "== Release build and tests"
 scripts/build.sh release
 (cd build/release && ctest --output-on-failure -j "$jobs" --timeout 600)
 
-echo "== AddressSanitizer + UBSan build and tests"
+echo "== AddressSanitizer + UBSan build and tests (not the GUI, the benchmarks, the soak)"
 scripts/build.sh asan
 export ASAN_OPTIONS=${ASAN_OPTIONS:-detect_leaks=1:abort_on_error=0:halt_on_error=1}
 export UBSAN_OPTIONS=${UBSAN_OPTIONS:-print_stacktrace=1:halt_on_error=1}
-(cd build/asan && ctest --output-on-failure -j "$jobs" --timeout 900 -LE "ui|bench")
+(cd build/asan && ctest --output-on-failure -j "$jobs" --timeout 900 -LE "ui|bench|soak")
 
 echo "== ThreadSanitizer: the link, its emulator, the GUI loops and the session (label tsan)"
 scripts/tsan.sh

@@ -140,7 +140,8 @@ BoardEmulator::BoardEmulator(EmulatorConfig config)
   model_.ToSlots(pose_, &slots_);
   for (int i = 0; i < kSlots; ++i) slot_pos_[i] = slot_target_[i] = slots_[i];
   onset_.fill(-1.0);
-  log_.reserve(1 << 14);
+  if (config_.log_capacity == 0) throw LinkError("emulator: log_capacity must be at least 1");
+  log_.reserve(std::min<std::size_t>(config_.log_capacity, 1 << 14));
   pending_.reserve(64);
 }
 
@@ -332,7 +333,7 @@ void BoardEmulator::Handle(const Frame& f, double t) {
   for (int k = 0; k < kFaultKinds; ++k)
     if (Active(static_cast<FaultKind>(k), t)) mask |= 1u << k;
   rec.faults = mask;
-  log_.push_back(rec);
+  Keep(rec);
 
   if (mask & (1u << static_cast<int>(FaultKind::kHangUp))) {
     onset_[static_cast<int>(FaultKind::kHangUp)] = t;
@@ -351,10 +352,7 @@ void BoardEmulator::Handle(const Frame& f, double t) {
     for (std::size_t i = 0; i < n; ++i) p.bytes[at++] = static_cast<std::uint8_t>(SplitMix(&rng_));
   }
   std::size_t n = BuildReply(f, p.bytes.data() + at, p.bytes.size() - at);
-  if (n == 0) {
-    log_.back().faults = mask;
-    return;  // a command the board does not answer
-  }
+  if (n == 0) return;  // a command the board does not answer
   if (mask & (1u << static_cast<int>(FaultKind::kBadChecksum))) p.bytes[at + n - 1] ^= 0x5A;
   if (mask & (1u << static_cast<int>(FaultKind::kTruncated))) n /= 2;
   p.size = at + n;
@@ -432,7 +430,11 @@ void BoardEmulator::Run() {
 
 std::vector<EmulatorFrame> BoardEmulator::Log() const {
   std::lock_guard<std::mutex> lock(mutex_);
-  return log_;
+  std::vector<EmulatorFrame> out;
+  out.reserve(log_.size());
+  out.insert(out.end(), log_.begin() + static_cast<long>(log_head_), log_.end());
+  out.insert(out.end(), log_.begin(), log_.begin() + static_cast<long>(log_head_));
+  return out;
 }
 
 RealJoints BoardEmulator::Pose() const {
@@ -450,61 +452,78 @@ double BoardEmulator::FaultOnset(FaultKind kind) const {
   return onset_[static_cast<int>(kind)];
 }
 
+void BoardEmulator::Keep(const EmulatorFrame& rec) {
+  ++frames_received_;
+  AuditFrame(rec);
+  if (log_.size() < config_.log_capacity) {
+    log_.push_back(rec);
+    return;
+  }
+  log_[log_head_] = rec;
+  log_head_ = (log_head_ + 1) % log_.size();
+}
+
+std::size_t BoardEmulator::FramesReceived() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return frames_received_;
+}
+
 EmulatorAudit BoardEmulator::Audit() const {
-  const std::vector<EmulatorFrame> log = Log();
-  EmulatorAudit a;
-  a.frames = log.size();
-  const EmulatorFrame* prev = nullptr;
+  std::lock_guard<std::mutex> lock(mutex_);
+  return audit_;
+}
+
+// One frame into the audit, in the order received (caller holds the mutex).
+void BoardEmulator::AuditFrame(const EmulatorFrame& r) {
+  EmulatorAudit& a = audit_;
+  ++a.frames;
   char text[256];
-  const auto violate = [&](const EmulatorFrame& r, int j, const char* what, double value,
-                           double bound) {
+  const auto violate = [&](int j, const char* what, double value, double bound) {
     if (!a.first_violation.empty()) return;
     std::snprintf(text, sizeof(text), "t=%.3f s %s: %s %.6f rad, bound %.6f rad", r.t_s,
                   kRealJointNames[j], what, value, bound);
     a.first_violation = text;
   };
-  for (const EmulatorFrame& r : log) {
-    if (r.cmd == kCmdServo) prev = nullptr;
-    if (!r.motion) continue;
-    ++a.motion_commands;
-    if (!r.servo_on) {
-      ++a.while_servo_off;
-      if (a.first_violation.empty()) a.first_violation = "motion command with the servo off";
-      continue;
-    }
-    const double tau = 0.01 * std::max<int>(1, r.time_10ms);
-    const RealJoints lsb = model_.WireLsb(r.target);  // the rounding a wire value may carry
-    bool outside = false, fast = false, jump = false;
-    for (int j = 0; j < kRealJoints; ++j) {
-      if (r.target[j] < kRealLower[j] - lsb[j]) {
-        outside = true;
-        violate(r, j, "target below the lower limit:", r.target[j], kRealLower[j]);
-      } else if (r.target[j] > kRealUpper[j] + lsb[j]) {
-        outside = true;
-        violate(r, j, "target above the upper limit:", r.target[j], kRealUpper[j]);
-      }
-      const double bound = kRealVelocity[j] * tau;
-      const bool first = r.first_motion || prev == nullptr;
-      const double ref = first ? r.measured[j] : prev->target[j];
-      const double step = std::abs(r.target[j] - ref);
-      double& ratio = first ? a.max_jump_ratio : a.max_speed_ratio;
-      ratio = std::max(ratio, step / bound);
-      if (step > bound + lsb[j]) {
-        if (first) {
-          jump = true;
-          violate(r, j, "first target jumps from the measured pose by", step, bound);
-        } else {
-          fast = true;
-          violate(r, j, "step faster than the velocity limit:", step, bound);
-        }
-      }
-    }
-    a.outside_limits += outside;
-    a.too_fast += fast;
-    a.jumps += jump;
-    prev = &r;
+  if (r.cmd == kCmdServo) audit_have_prev_ = false;
+  if (!r.motion) return;
+  ++a.motion_commands;
+  if (!r.servo_on) {
+    ++a.while_servo_off;
+    if (a.first_violation.empty()) a.first_violation = "motion command with the servo off";
+    return;
   }
-  return a;
+  const double tau = 0.01 * std::max<int>(1, r.time_10ms);
+  const RealJoints lsb = model_.WireLsb(r.target);  // the rounding a wire value may carry
+  bool outside = false, fast = false, jump = false;
+  for (int j = 0; j < kRealJoints; ++j) {
+    if (r.target[j] < kRealLower[j] - lsb[j]) {
+      outside = true;
+      violate(j, "target below the lower limit:", r.target[j], kRealLower[j]);
+    } else if (r.target[j] > kRealUpper[j] + lsb[j]) {
+      outside = true;
+      violate(j, "target above the upper limit:", r.target[j], kRealUpper[j]);
+    }
+    const double bound = kRealVelocity[j] * tau;
+    const bool first = r.first_motion || !audit_have_prev_;
+    const double ref = first ? r.measured[j] : audit_prev_target_[j];
+    const double step = std::abs(r.target[j] - ref);
+    double& ratio = first ? a.max_jump_ratio : a.max_speed_ratio;
+    ratio = std::max(ratio, step / bound);
+    if (step > bound + lsb[j]) {
+      if (first) {
+        jump = true;
+        violate(j, "first target jumps from the measured pose by", step, bound);
+      } else {
+        fast = true;
+        violate(j, "step faster than the velocity limit:", step, bound);
+      }
+    }
+  }
+  a.outside_limits += outside;
+  a.too_fast += fast;
+  a.jumps += jump;
+  audit_have_prev_ = true;
+  audit_prev_target_ = r.target;
 }
 
 bool BoardEmulator::WriteLogCsv(const std::string& path) const {

@@ -71,6 +71,10 @@ struct EmulatorConfig {
   std::uint64_t seed = 1;     // for the garbage fault
   bool answers_servo = true;  // false: a board that does not answer 0x21 (the link copes)
   int realtime_priority = 0;  // SCHED_FIFO priority of the emulator thread when permitted
+  // Frames the log keeps (the newest; older ones are dropped, a ring). The audit counts every
+  // frame received whatever this is, so a night-long session's memory stays flat. 65536
+  // frames: 22 min at 50 Hz, about 9 MB at most; memory grows only as frames arrive.
+  std::size_t log_capacity = 1 << 16;
 };
 
 // One record per frame received.
@@ -117,7 +121,11 @@ class BoardEmulator {
   const std::string& device() const { return slave_path_; }
   bool hung_up() const { return hung_up_.load(); }
 
+  // The frames kept (the last log_capacity received), oldest first.
   std::vector<EmulatorFrame> Log() const;
+  // Every frame received since Start (also those the log no longer keeps).
+  std::size_t FramesReceived() const;
+  // The audit covers every frame received (kept up as they arrive, not read from the log).
   // Every bound is exact up to one wire LSB of rounding (StrokeModel::WireLsb at the target):
   // a step beyond v_max * move time + 1 LSB counts as too fast.
   EmulatorAudit Audit() const;
@@ -125,7 +133,8 @@ class BoardEmulator {
   bool ServoOn() const;
   // When the fault first affected an answer (s since the first frame), or -1.
   double FaultOnset(FaultKind kind) const;
-  // Writes the log as CSV (time, cmd, targets, measured, faults). Returns false on I/O error.
+  // Writes the log (the frames kept) as CSV (time, cmd, targets, measured, faults). Returns
+  // false on I/O error.
   bool WriteLogCsv(const std::string& path) const;
   const StrokeModel& stroke_model() const { return model_; }
 
@@ -143,6 +152,8 @@ class BoardEmulator {
   bool Active(FaultKind k, double t) const;
   void Transmit(const std::uint8_t* data, std::size_t n);
   void HangUp();
+  void Keep(const EmulatorFrame& rec);  // into the log ring and the audit
+  void AuditFrame(const EmulatorFrame& r);
 
   EmulatorConfig config_;
   std::vector<Fault> faults_;
@@ -165,7 +176,12 @@ class BoardEmulator {
   bool servo_on_ = false;
   bool armed_since_servo_on_ = false;  // a motion command was received since servo on
   bool step_out_latched_ = false;
-  std::vector<EmulatorFrame> log_;
+  std::vector<EmulatorFrame> log_;  // a ring of at most log_capacity frames
+  std::size_t log_head_ = 0;         // the oldest frame once the ring is full
+  std::size_t frames_received_ = 0;
+  EmulatorAudit audit_;
+  bool audit_have_prev_ = false;  // a motion target since the last servo command
+  RealJoints audit_prev_target_{};
   std::vector<Pending> pending_;
   std::array<double, kFaultKinds> onset_{};
   std::uint64_t rng_;

@@ -23,6 +23,7 @@ namespace {
 using Clock = std::chrono::steady_clock;
 constexpr std::size_t kSampleCapacity = 1 << 14;
 constexpr std::size_t kRttWindow = 4096;
+constexpr std::size_t kEventCapacity = 1024;  // undrained events kept (the newest)
 constexpr double kRateMargin = 0.98;  // command steps at 98% of the velocity limits
 constexpr double kReplyWindow = 0.9;  // of the period: time to wait for a reply
 
@@ -136,7 +137,8 @@ struct LinkSession::Impl {
   RealTrajectory pending_real;
   std::vector<LinkSample> samples;  // ring
   std::size_t sample_head = 0, sample_count = 0;
-  std::vector<LinkEvent> events;
+  std::vector<LinkEvent> events;  // at most kEventCapacity, the newest
+  std::uint64_t events_dropped = 0;
 
   // --- link thread only ---
   FrameParser parser{FrameParser::Side::kReplies};
@@ -180,6 +182,10 @@ struct LinkSession::Impl {
 
   double Now() const { return Seconds(Clock::now() - t_connect); }
   void Event(const std::string& text) {  // caller holds the mutex
+    if (events.size() >= kEventCapacity) {  // nobody drains: drop the oldest, say how many
+      events.erase(events.begin());
+      ++events_dropped;
+    }
     events.push_back({Now(), text});
   }
   void EventLocked(const std::string& text) {
@@ -786,6 +792,7 @@ void LinkSession::Connect(const LinkConfig& config) {
     ec.faults = config.emu_faults;
     ec.tables_dir = config.tables_dir;
     ec.realtime_priority = config.realtime_priority;
+    ec.log_capacity = config.emu_log_frames;
     m.emulator = std::make_unique<BoardEmulator>(ec);
     m.emulator->Start();
     path = m.emulator->device();
@@ -815,6 +822,7 @@ void LinkSession::Connect(const LinkConfig& config) {
     m.sample_head = m.sample_count = 0;
     m.events.clear();
     m.events.reserve(256);
+    m.events_dropped = 0;
     m.snap = LinkSnapshot{};
     m.snap.device = path;
     m.snap.tables = m.model.description();
@@ -1023,9 +1031,15 @@ void LinkSession::DrainSamples(std::vector<LinkSample>* out) {
 }
 
 void LinkSession::DrainEvents(std::vector<LinkEvent>* out) {
-  std::lock_guard<std::mutex> lock(impl_->mutex);
-  out->insert(out->end(), impl_->events.begin(), impl_->events.end());
-  impl_->events.clear();
+  Impl& m = *impl_;
+  std::lock_guard<std::mutex> lock(m.mutex);
+  if (m.events_dropped > 0 && !m.events.empty()) {
+    out->push_back({m.events.front().time_s, std::to_string(m.events_dropped) +
+                                                 " older events dropped (not drained in time)"});
+    m.events_dropped = 0;
+  }
+  out->insert(out->end(), m.events.begin(), m.events.end());
+  m.events.clear();
 }
 
 BoardEmulator* LinkSession::Emulator() { return impl_->emulator.get(); }

@@ -29,6 +29,7 @@
 
 #include <Eigen/Core>
 #include <array>
+#include <cstddef>
 #include <cstdint>
 #include <functional>
 #include <memory>
@@ -67,6 +68,9 @@ struct LinkConfig {
   std::string tables_dir;          // stroke-table CSV directory; empty: built-in linear model
   double rate_hz = 50.0;           // link rate, 10..100 Hz
   std::string emu_faults;          // fault spec for the in-process emulator (emulator.h)
+  // Frames the in-process emulator's log keeps (EmulatorConfig::log_capacity; its audit counts
+  // every frame whatever this is).
+  std::size_t emu_log_frames = std::size_t{1} << 16;
   double connect_timeout_s = 1.0;  // first valid reply at Connect()
   // SCHED_FIFO priority of the link thread (and of the in-process emulator's) when the
   // process may use it; 0: normal scheduling. Without it the link still works, but a host
@@ -190,8 +194,8 @@ class LinkSession final : public RobotInterface {
 
   LinkSnapshot Snapshot() const;
   // Moves the samples / events recorded since the last call into *out (appends). The buffer
-  // holds the last 16384 samples (5.4 min at 50 Hz); older ones are dropped when nobody
-  // drains.
+  // holds the last 16384 samples (5.4 min at 50 Hz), the event list the last 1024 events;
+  // older ones are dropped when nobody drains (DrainEvents then says how many, first).
   void DrainSamples(std::vector<LinkSample>* out);
   void DrainEvents(std::vector<LinkEvent>* out);
 

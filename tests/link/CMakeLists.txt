@@ -23,3 +23,13 @@ armlab_discover_tests(link_pty_tests LABELS link tsan slow DISCOVERY_TIMEOUT 30
 # The command line, as a user runs it (needs the armlab executable).
 add_test(NAME link_cli COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_test.sh $<TARGET_FILE:armlab>)
 set_tests_properties(link_cli PROPERTIES LABELS "link;cli;slow" TIMEOUT 300 RUN_SERIAL TRUE)
+
+# The soak (label `soak`, Release only: scripts/test.sh leaves it out of the sanitizer stages):
+# the link on the emulator for ARMLAB_SOAK_SECONDS (default 60), execute then monitor; memory,
+# events and round trips flat. Not RUN_SERIAL (it would add its whole minute to the suite's
+# wall time); its threads use SCHED_FIFO when permitted, and it tolerates one miss in 1000.
+add_executable(link_soak_tests link_soak_test.cpp)
+target_link_libraries(link_soak_tests PRIVATE armlab_link GTest::gtest GTest::gtest_main)
+armlab_warnings(link_soak_tests)
+add_test(NAME link_soak COMMAND link_soak_tests)
+set_tests_properties(link_soak PROPERTIES LABELS "link;slow;soak" TIMEOUT 240)

@@ -652,5 +652,55 @@ TEST(Emulator, AnswersEveryCommandOverTheWire) {
   emu.Stop();
 }
 
+// The frame log is a ring of log_capacity frames (a night-long session keeps flat memory), and
+// the audit counts every frame received, also a violation whose frame the ring has dropped.
+TEST(BoardEmulatorLog, KeepsTheNewestFramesWhileTheAuditCountsEveryFrame) {
+  EmulatorConfig config;
+  config.log_capacity = 8;
+  BoardEmulator emu(config);
+  emu.Start();
+  SerialPort port;
+  port.Open(emu.device());
+  FrameParser parser(FrameParser::Side::kReplies);
+  std::array<std::uint8_t, kMaxFrame> tx{};
+  std::array<std::uint8_t, 256> rx{};
+  const auto ask = [&](std::size_t n) {
+    parser.Clear();
+    EXPECT_EQ(port.Write(tx.data(), n, 0.5), IoStatus::kOk);
+    Frame f;
+    const auto end = std::chrono::steady_clock::now() + std::chrono::milliseconds(500);
+    while (std::chrono::steady_clock::now() < end) {
+      std::size_t got = 0;
+      port.Read(rx.data(), rx.size(), &got, 0.05);
+      parser.Push(rx.data(), got);
+      if (parser.Next(&f)) return true;
+    }
+    return false;
+  };
+  // Frame 1: motion with the servo off (a violation); then 20 reads (0x41) and 3 versions.
+  SlotValues slots;
+  slots.fill(kSlotKeep);
+  RealJoints target = kHome;
+  target[kShoulderY] = 0.3;
+  emu.stroke_model().ToSlots(target, &slots);
+  ASSERT_TRUE(ask(EncodeMoveAll(slots, 1, tx.data(), tx.size())));
+  for (int i = 0; i < 20; ++i)
+    ASSERT_TRUE(ask(EncodeRequest(kCmdReadPositions, 0, tx.data(), tx.size())));
+  for (int i = 0; i < 3; ++i) ASSERT_TRUE(ask(EncodeRequest(kCmdVersion, 0, tx.data(), tx.size())));
+  emu.Stop();
+  EXPECT_EQ(emu.FramesReceived(), 24u);
+  const std::vector<EmulatorFrame> log = emu.Log();
+  ASSERT_EQ(log.size(), 8u);
+  for (std::size_t i = 0; i < 5; ++i) EXPECT_EQ(log[i].cmd, kCmdReadPositions) << i;
+  for (std::size_t i = 5; i < 8; ++i) EXPECT_EQ(log[i].cmd, kCmdVersion) << i;
+  for (std::size_t i = 1; i < 8; ++i) EXPECT_GE(log[i].t_s, log[i - 1].t_s) << i;  // oldest first
+  const EmulatorAudit audit = emu.Audit();
+  EXPECT_EQ(audit.frames, 24u);
+  EXPECT_EQ(audit.motion_commands, 1u);
+  EXPECT_EQ(audit.while_servo_off, 1u);
+  EXPECT_EQ(audit.first_violation, "motion command with the servo off");
+  EXPECT_THROW(BoardEmulator(EmulatorConfig{"", "", kHome, 1, true, 0, 0}), LinkError);
+}
+
 }  // namespace
 }  // namespace armlab::link
