@@ -63,6 +63,12 @@ class LabUi {
   // Outputs of the frame.
   std::vector<Command>& commands() { return commands_; }
   const Settings& settings() const { return settings_; }
+  // The pacing a script asks for (`armlab gui --speed X|max`), as if set in the panel.
+  void SetPacing(double rtf, bool as_fast_as_possible) {
+    settings_.rtf = rtf;
+    settings_.as_fast_as_possible = as_fast_as_possible;
+    Changed();
+  }
   bool TakeSettingsChanged();
   AppRequests& requests() { return requests_; }
 

@@ -2,6 +2,7 @@
 // Compiled into both executables: in `armlab-gui` (ARMLAB_GUI_APP) it opens the window; in
 // `armlab` it checks the options and replaces the process by `armlab-gui` (app/CMakeLists.txt).
 #include <cstdio>
+#include <cstdlib>
 #include <memory>
 #include <string>
 
@@ -17,8 +18,22 @@ struct GuiArgs {
   std::string scenario, screenshot, stats, dump_state, ui_map, config_dir;
   double quit_after = -1;
   bool paused = false, no_realtime = false;
-  std::string size;
+  std::string size, speed;
 };
+
+// "max" (as fast as possible) or a real-time factor 0.1 .. 20 (the panel's slider range).
+void ParseSpeed(const std::string& text, double* rtf, bool* max) {
+  *max = text == "max";
+  if (*max) return;
+  char* end = nullptr;
+  const double v = std::strtod(text.c_str(), &end);
+  if (text.empty() || end != text.c_str() + text.size() || !(v >= 0.1 && v <= 20.0)) {
+    throw InputError("gui: --speed '" + text +
+                     "': expected a real-time factor 0.1 to 20 (e.g. 2) or max (as fast as "
+                     "possible)");
+  }
+  *rtf = v;
+}
 
 // "W" (the height follows 16:10) or "WxH", 640x400 .. 7680x4320.
 void ParseSize(const std::string& text, int* w, int* h) {
@@ -53,11 +68,17 @@ Registrar reg([](CLI::App& root) {
                 "Settings folder (default $XDG_CONFIG_HOME/armlab or ~/.config/armlab)");
   c->add_option("--size", args->size,
                 "Window size, W or WxH (default: the last session's, else 1280x800)");
+  CLI::Option* speed = c->add_option("--speed", args->speed,
+                "Start at this real-time factor, 0.1 to 20, or max (as fast as possible; "
+                "--stats reports the factor measured)");
   c->add_flag("--paused", args->paused, "Start paused");
   c->add_flag("--no-realtime", args->no_realtime, "Do not ask for SCHED_FIFO for the loop thread");
-  c->callback([args] {
+  c->callback([args, speed] {
     int width = 1280, height = 800;
     if (!args->size.empty()) ParseSize(args->size, &width, &height);
+    double speed_rtf = -1;
+    bool speed_max = false;
+    if (speed->count() > 0) ParseSpeed(args->speed, &speed_rtf, &speed_max);
 #ifdef ARMLAB_GUI_APP
     gui::GuiOptions o;
     o.scenario = args->scenario;
@@ -68,6 +89,8 @@ Registrar reg([](CLI::App& root) {
     o.ui_map = args->ui_map;
     o.config_dir = args->config_dir;
     o.paused = args->paused;
+    o.speed_rtf = speed_rtf;
+    o.speed_max = speed_max;
     o.realtime = !args->no_realtime;
     o.width = width;
     o.height = height;

@@ -353,6 +353,8 @@ int RunGui(const GuiOptions& opt) {
   keys.tab = GLFW_KEY_TAB;
   ui::LabUi lab(keys, config_dir, app::AssetPath("scenarios"));
   lab.LoadConfig();
+  if (opt.speed_max || opt.speed_rtf > 0)
+    lab.SetPacing(opt.speed_rtf > 0 ? opt.speed_rtf : lab.settings().rtf, opt.speed_max);
   // A given --scenario is used or refused as `armlab run` would (exit 2, the same message);
   // only without one does the window fall back from the last session's to the paper's. The
   // last session's comes from gui.json: a path that is not a regular scenario file (a FIFO,

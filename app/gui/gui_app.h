@@ -14,6 +14,8 @@ struct GuiOptions {
   std::string ui_map;        // JSON of widget rectangles (window pixels), for scripted tests
   std::string config_dir;    // empty: $XDG_CONFIG_HOME/armlab or ~/.config/armlab
   bool paused = false;       // start paused
+  double speed_rtf = -1;     // --speed X: start at this real-time factor (< 0: gui.json's)
+  bool speed_max = false;    // --speed max: start as fast as possible
   bool realtime = true;      // try SCHED_FIFO for the loop thread
   int width = 1280, height = 800;
   bool size_given = false;  // --size: else the last session's size (gui.json)
