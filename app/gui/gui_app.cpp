@@ -646,6 +646,8 @@ int RunGui(const GuiOptions& opt) {
     j["frame_time_p99_ms"] = p99;
     j["rtf_desired"] = st.rtf_desired;
     j["rtf_measured"] = st.rtf_measured;
+    j["rtf_measured_paced"] = st.rtf_measured_paced;
+    j["rtf_measured_fast"] = st.rtf_measured_fast;
     j["ticks"] = st.ticks;
     j["late_ticks"] = st.late_ticks;
     j["resyncs"] = st.resyncs;
@@ -656,8 +658,10 @@ int RunGui(const GuiOptions& opt) {
     j["tick_compute_mean_ms"] = st.compute_mean_ms;
     j["tick_compute_p99_ms"] = st.compute_p99_ms;
     j["sim_time_paced_s"] = st.sim_time_run_s;
+    j["sim_time_fast_s"] = st.sim_time_fast_s;
     j["loop_scheduler"] = st.scheduler;
     j["plot_samples_dropped"] = st.plot_samples_dropped;
+    j["plot_ticks_per_bucket_max"] = st.plot_ticks_per_bucket_max;
     const double nf = std::max<double>(1.0, static_cast<double>(frames));
     j["frame_phases_mean_ms"] = {{"build_ui", phase_ms[0] / nf},
                                  {"draw_3d", phase_ms[1] / nf},

@@ -1,7 +1,9 @@
 #include "app/loops/sim_loop.h"
 
 #include <sys/prctl.h>
+#include <sys/resource.h>
 #include <time.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <chrono>
@@ -30,6 +32,18 @@ void CopyText(std::array<char, 160>& dst, const std::string& src) {
 }
 
 bool TrySetFifo(bool on) { return rt::SetThreadPriority(on ? 20 : 0) == 0; }
+
+// This thread's nice value (Linux: per thread); false when not permitted.
+bool TrySetNice(int nice) { return setpriority(PRIO_PROCESS, static_cast<id_t>(gettid()), nice) == 0; }
+
+// The measured real-time factors of a run: paced, as fast as possible, and over both.
+void FillRtf(LoopStats* st) {
+  const auto ratio = [](double sim, double wall) { return wall > 0 ? sim / wall : 0.0; };
+  st->rtf_measured_paced = ratio(st->sim_time_run_s, st->wall_time_run_s);
+  st->rtf_measured_fast = ratio(st->sim_time_fast_s, st->wall_time_fast_s);
+  st->rtf_measured = ratio(st->sim_time_run_s + st->sim_time_fast_s,
+                           st->wall_time_run_s + st->wall_time_fast_s);
+}
 
 // The arm's pose and command of one record into the snapshot the UI draws.
 void CopyArm(const sim::Sample& x, ui::Snapshot* s) {
@@ -514,8 +528,9 @@ void SimLoop::RecordRunJoints(const sim::Sample& x) {
   completed_run_ = std::move(run);
 }
 
-// Everything the UI sees of one tick comes from the session's tick record.
-void SimLoop::AfterStep() {
+// Everything the UI sees of one tick comes from the session's tick record: the scopes' sample,
+// the run's joints and the recorded row every tick; the snapshot's fields when `snapshot`.
+void SimLoop::AfterStep(bool snapshot) {
   const sim::Session& s = *session_;
   const sim::Sample& x = s.last();
   const auto& channels = s.layout().channels;
@@ -529,7 +544,9 @@ void SimLoop::AfterStep() {
     const sim::Channel& c = channels[static_cast<size_t>(scope_channels_[static_cast<size_t>(i)])];
     ps.v[static_cast<size_t>(i)] = static_cast<float>(c.Value(x));
   }
-  samples_.Push(ps);
+  const auto push = [this](const ui::PlotSample& v) { samples_.Push(v); };
+  plot_decimator_.Add(ps, push);
+  if (snapshot) plot_decimator_.Flush(push);  // a bucket never spans two batches
   RecordRunJoints(x);
   if (recorder_) {
     if (double* row = recorder_->Claim()) {
@@ -538,6 +555,8 @@ void SimLoop::AfterStep() {
     }
   }
 
+  snap_.max_force_N = std::max(snap_.max_force_N, x.f_ext_N.norm());
+  if (!snapshot) return;  // inside a batch: the UI sees the batch's last tick
   snap_.tick = static_cast<uint64_t>(s.tick());
   snap_.t = x.t;
   CopyArm(x, &snap_);
@@ -545,7 +564,6 @@ void SimLoop::AfterStep() {
   snap_.f_link = x.f_link_N;
   snap_.p_link = x.p_link_m;
   snap_.link_body = static_cast<int>(x.link_body);
-  snap_.max_force_N = std::max(snap_.max_force_N, x.f_ext_N.norm());
   const sim::Metrics& m = s.metrics();
   for (int a = 0; a < 3; ++a) {
     const size_t u = static_cast<size_t>(a);
@@ -711,7 +729,7 @@ void SimLoop::UpdateFigures(Pacing& p, Clock::time_point end, bool now) {
   st.compute_mean_ms = snap_.tick_compute_ms;
   st.compute_p99_ms = compute_.Percentile(0.99);
   st.rtf_desired = fast_ ? 0.0 : rtf_;
-  st.rtf_measured = st.wall_time_run_s > 0 ? st.sim_time_run_s / st.wall_time_run_s : 0.0;
+  FillRtf(&st);
   st.plot_samples_dropped = samples_.dropped();
   st.record_rows_dropped = recorder_ ? recorder_->dropped.load() : 0;
   std::lock_guard<std::mutex> lock(stats_mu_);
@@ -730,9 +748,12 @@ void SimLoop::Run(std::string scenario_path, bool start_paused, bool realtime) {
   p.st.scheduler = scheduler_;
   double rtf_anchor = rtf_;
   bool fast_anchor = fast_, running_prev = false, fifo_now = fifo;
+  bool in_batch = false;  // as fast as possible: inside a batch of ticks between two syncs
+  Clock::time_point batch_start, batch_end;
+  int64_t batch_ticks = 0;
 
   while (!quit_) {
-    Sync();
+    if (!in_batch) Sync();
     const bool can_step = session_ && session_->status() == sim::Session::Status::kRunning;
     if (!(can_step && (!paused_ || step_once_))) {
       // A run that stopped (paused, finished, a lesson's 20 ms arm) shows the figures of its
@@ -741,10 +762,17 @@ void SimLoop::Run(std::string scenario_path, bool start_paused, bool realtime) {
       Publish();
       std::this_thread::sleep_for(std::chrono::milliseconds(2));
       running_prev = false;
+      in_batch = false;
       continue;
     }
     p.dt = session_->reference().dt;
-    if (fifo && fast_ == fifo_now) fifo_now = TrySetFifo(!fast_) ? !fast_ : fifo_now;
+    // Paced: SCHED_FIFO (when allowed). As fast as possible: normal scheduling, so that the
+    // window keeps drawing, at a raised weight when allowed (nice kFastNice: about 3x the share
+    // of a nice-0 thread on a busy core; SCHED_FIFO starved the render and llvmpipe threads).
+    if (fifo && fast_ == fifo_now) {
+      fifo_now = TrySetFifo(!fast_) ? !fast_ : fifo_now;
+      if (!fifo_now) TrySetNice(fast_ ? kFastNice : 0);
+    }
     if (!running_prev || rtf_ != rtf_anchor || fast_ != fast_anchor) {  // a new schedule
       p.anchor = p.last_end = Clock::now();
       p.n = 0;
@@ -756,6 +784,14 @@ void SimLoop::Run(std::string scenario_path, bool start_paused, bool realtime) {
       fast_anchor = fast_;
     }
     const bool paced = !fast_ && !step_once_;
+    const bool batched = fast_ && !step_once_;
+    if (batched && !in_batch) {
+      batch_start = Clock::now();
+      // Until the buckets are sized (the first batch, or a slow arm), 1 ms batches.
+      batch_end = batch_start + (plot_decimator_.ticks_per_bucket() > 1 ? kFastBatch : kFastBatch / 8);
+      batch_ticks = 0;
+    }
+    if (!batched) plot_decimator_.SetTicksPerBucket(1);
     const Clock::time_point start = Pace(p, paced);
     session_->Step();
     const Clock::time_point end = Clock::now();
@@ -765,6 +801,9 @@ void SimLoop::Run(std::string scenario_path, bool start_paused, bool realtime) {
     if (paced && running_prev) {
       p.st.sim_time_run_s += p.dt;
       p.st.wall_time_run_s += std::chrono::duration<double>(end - p.last_end).count();
+    } else if (fast_ && running_prev && !step_once_) {
+      p.st.sim_time_fast_s += p.dt;
+      p.st.wall_time_fast_s += std::chrono::duration<double>(end - p.last_end).count();
     }
     if (running_prev) {  // single steps do not count: the measured RTF is frozen while paused
       p.window_sim += p.dt;
@@ -773,9 +812,19 @@ void SimLoop::Run(std::string scenario_path, bool start_paused, bool realtime) {
     p.last_end = end;
     running_prev = !step_once_;
     step_once_ = false;
-    AfterStep();
+    // A batch ends after kFastBatch of wall time, or with the run (finished, diverged).
+    in_batch = batched && end < batch_end && session_->status() == sim::Session::Status::kRunning;
+    batch_ticks += in_batch;
+    AfterStep(!in_batch);
     AfterTick(p);
     UpdateFigures(p, end);
+    if (in_batch) continue;
+    if (batched) {  // the scopes' buckets follow the stepping rate of the batch that ended
+      const double wall = std::chrono::duration<double>(end - batch_start).count();
+      const int k = PlotDecimator::TicksPerBucket(wall > 0 ? (batch_ticks + 1) / wall : 0.0);
+      plot_decimator_.SetTicksPerBucket(k);
+      p.st.plot_ticks_per_bucket_max = std::max(p.st.plot_ticks_per_bucket_max, k);
+    }
     snap_.late_ticks = p.st.late_ticks;
     Publish();
   }
@@ -793,7 +842,7 @@ void SimLoop::Finish(LoopStats st) {
   st.compute_mean_ms = compute_.count ? compute_.sum_ms / compute_.count : 0.0;
   st.compute_p99_ms = compute_.Percentile(0.99);
   st.rtf_desired = fast_ ? 0.0 : rtf_;
-  st.rtf_measured = st.wall_time_run_s > 0 ? st.sim_time_run_s / st.wall_time_run_s : 0.0;
+  FillRtf(&st);
   st.plot_samples_dropped = samples_.dropped();
   {
     std::lock_guard<std::mutex> lock(stats_mu_);

@@ -4,8 +4,9 @@
 //   - settings: the UI writes them under a mutex; the loop picks them up with try_lock at its
 //     sync point (once per tick) when their version changed;
 //   - commands: a lock-free SPSC ring, drained at the sync point;
-//   - snapshot: published with try_lock (skipped for one tick if the UI holds the lock);
-//   - plot samples: a lock-free SPSC ring, one sample per tick;
+//   - snapshot: published with try_lock (skipped for one tick if the UI holds the lock); as
+//     fast as possible, once per batch of ticks (kFastBatch), not per tick;
+//   - plot samples: a lock-free SPSC ring, one sample per tick (in batches too);
 //   - CSV recording: rows go through another SPSC ring to a writer thread.
 // No lock is ever held across Step().
 #pragma once
@@ -20,6 +21,7 @@
 #include <thread>
 #include <vector>
 
+#include "app/loops/plot_decimator.h"
 #include "ui/exchange/snapshot.h"
 
 namespace armlab::sim {
@@ -39,12 +41,17 @@ struct LoopStats {
   double compute_mean_ms = 0, compute_p99_ms = 0;  // Step() wall time
   double sim_time_run_s = 0;                       // sim seconds stepped while running and paced
   double wall_time_run_s = 0;                      // wall seconds spent running
+  double sim_time_fast_s = 0;   // the same as fast as possible
+  double wall_time_fast_s = 0;
   double rtf_desired = 1.0;
-  double rtf_measured = 0;       // sim_time_run_s / wall_time_run_s
+  double rtf_measured = 0;       // (sim_time_run_s + sim_time_fast_s) / (wall of both)
+  double rtf_measured_paced = 0;  // sim_time_run_s / wall_time_run_s
+  double rtf_measured_fast = 0;   // sim_time_fast_s / wall_time_fast_s
   std::string scheduler;         // "SCHED_FIFO" or "SCHED_OTHER"
   double cpu_time_s = 0;         // CPU time of the loop thread
   double loop_reset_max_ms = 0;  // longest Session::Reset() at the end of a looped trajectory
   uint64_t plot_samples_dropped = 0;
+  int plot_ticks_per_bucket_max = 1;  // as fast as possible: the scopes' min/max buckets
   uint64_t record_rows_dropped = 0;
 };
 
@@ -113,6 +120,11 @@ class SimLoop {
     LoopStats st;
   };
   static constexpr Clock::duration kUncertaintyRest = std::chrono::milliseconds(150);
+  // As fast as possible: ticks in batches of this much wall time, synced and published between
+  // batches (about twice the frame rate), not per tick; the loop thread at nice kFastNice
+  // (when permitted, like SCHED_FIFO for the paced loop).
+  static constexpr Clock::duration kFastBatch = std::chrono::microseconds(8000);
+  static constexpr int kFastNice = -5;
   // The named steps of Run().
   void Sync();
   Clock::time_point Pace(Pacing& p, bool paced);
@@ -123,7 +135,7 @@ class SimLoop {
   void ApplySettings(const ui::Settings& s);
   void HandleCommand(const ui::Command& c);
   void SetParam(const ui::Command& c);
-  void AfterStep();
+  void AfterStep(bool snapshot);
   void RecordRunJoints(const sim::Sample& x);
   void Publish();
   void PublishScene();
@@ -164,6 +176,7 @@ class SimLoop {
   std::vector<double> run_q_;  // q of the current run, preallocated for the whole trajectory
   size_t run_ticks_ = 0;       // rows of run_q_ filled
   std::unique_ptr<Recorder> recorder_;
+  PlotDecimator plot_decimator_;  // 1 tick per bucket but as fast as possible
   Histogram lateness_, compute_;
   std::string scheduler_ = "SCHED_OTHER";
   double rtf_ = 1.0;

@@ -26,3 +26,9 @@ target_link_libraries(sim_loop_tests PRIVATE armlab_loops armlab_lab armlab_test
                                             nlohmann_json::nlohmann_json GTest::gtest_main)
 armlab_warnings(sim_loop_tests)
 armlab_discover_tests(sim_loop_tests LABELS loops slow PROPERTIES TIMEOUT 120)
+
+# The scopes' min/max decimation of the fast-forward (header only, no thread).
+add_executable(loops_unit_tests plot_decimator_test.cpp)
+target_link_libraries(loops_unit_tests PRIVATE armlab_loops GTest::gtest_main)
+armlab_warnings(loops_unit_tests)
+armlab_discover_tests(loops_unit_tests LABELS loops unit DISCOVERY_TIMEOUT 30)

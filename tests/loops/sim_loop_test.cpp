@@ -6,7 +6,9 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -15,6 +17,7 @@
 #include <set>
 #include <string>
 #include <thread>
+#include <vector>
 
 #include "tests/common/seven_joint.h"
 
@@ -225,6 +228,98 @@ TEST(SimLoop, InjectedForceStepIsTheSnapshotsLastEvent) {
   EXPECT_GE(e.peak_torque_Nm, e.torque_rms_Nm);
   loop.Stop();
   EXPECT_NE(loop.StateJson().find("\"force_step_on\""), std::string::npos) << loop.StateJson();
+}
+
+// As fast as possible the loop steps in batches and sends the scopes a min/max decimation:
+// for every scope channel, the extremes over the samples are those of the recorded rows (every
+// tick), and the loop measured its factor.
+TEST(SimLoop, FastForwardScopesShowEveryExtremeOfTheRecordedRows) {
+  const std::string dir = TempDir("fast");
+  auto owner = std::make_unique<SimLoop>();  // rings of a few MB: not on the stack
+  SimLoop& loop = *owner;
+  loop.Start(armlab::testing::SevenJointScenario(dir), /*start_paused=*/true, /*realtime=*/false);
+  ui::Settings st;
+  st.version = 1;
+  st.as_fast_as_possible = true;
+  st.loop_trajectory = false;
+  loop.SetSettings(st);
+  uint64_t version = 0;
+  ui::SceneInfo scene;
+  ASSERT_TRUE(WaitScene(loop, &version, &scene));
+  const std::string csv = dir + "/rec.csv";
+  ui::Command rec = Make(ui::CommandType::kStartRecording);
+  rec.SetPath(csv);
+  ASSERT_TRUE(loop.Post(rec));
+  ASSERT_TRUE(loop.Post(Make(ui::CommandType::kRun)));
+  const size_t n = scene.channels.size();
+  std::vector<float> lo(n, 1e30f), hi(n, -1e30f);
+  size_t samples = 0;
+  ui::PlotSample ps;
+  ui::Snapshot snap;
+  const auto drain = [&] {
+    while (loop.PopSample(&ps)) {
+      if (ps.run != snap.run_id) continue;  // the initial state's run before Run
+      ++samples;
+      for (size_t i = 0; i < n; ++i) lo[i] = std::min(lo[i], ps.v[i]), hi[i] = std::max(hi[i], ps.v[i]);
+    }
+  };
+  ASSERT_TRUE(WaitFor(loop, &snap, [&](const ui::Snapshot& s) {
+    drain();
+    return s.finished;
+  }));
+  drain();
+  ASSERT_TRUE(loop.Post(Make(ui::CommandType::kStopRecording)));
+  ASSERT_TRUE(WaitFor(loop, &snap, [](const ui::Snapshot& s) { return !s.recording; }));
+  loop.Stop();
+  const armlab::gui::LoopStats stats = loop.Stats();
+  EXPECT_GT(stats.rtf_measured_fast, 1.0);
+  EXPECT_EQ(stats.rtf_measured, stats.rtf_measured_fast);  // nothing paced ran
+  EXPECT_GT(stats.plot_ticks_per_bucket_max, 1);
+  EXPECT_EQ(stats.plot_samples_dropped, 0u);
+
+  std::ifstream f(csv);
+  std::string header, line;
+  std::getline(f, header);
+  std::vector<std::string> names;
+  for (size_t a = 0, b; a <= header.size(); a = b + 1) {
+    b = header.find(',', a);
+    if (b == std::string::npos) b = header.size();
+    names.push_back(header.substr(a, b - a));
+  }
+  std::vector<double> row_lo(n, 1e300), row_hi(n, -1e300);
+  std::vector<int> column(n, -1);
+  for (size_t i = 0; i < n; ++i)
+    for (size_t c = 0; c < names.size(); ++c)
+      if (names[c] == scene.channels[i].name) column[i] = static_cast<int>(c);
+  size_t rows = 0;
+  while (std::getline(f, line)) {
+    if (line.empty()) continue;
+    ++rows;
+    std::vector<double> v;
+    for (size_t a = 0, b; a <= line.size(); a = b + 1) {
+      b = line.find(',', a);
+      if (b == std::string::npos) b = line.size();
+      v.push_back(std::stod(line.substr(a, b - a)));
+    }
+    for (size_t i = 0; i < n; ++i) {
+      if (column[i] < 0) continue;
+      row_lo[i] = std::min(row_lo[i], v[static_cast<size_t>(column[i])]);
+      row_hi[i] = std::max(row_hi[i], v[static_cast<size_t>(column[i])]);
+    }
+  }
+  ASSERT_EQ(rows, 500u);
+  EXPECT_LT(samples, rows);  // decimated
+  EXPECT_GT(samples, 0u);
+  size_t compared = 0;
+  for (size_t i = 0; i < n; ++i) {
+    if (column[i] < 0) continue;
+    ++compared;
+    const double tol_lo = 1e-6 * std::abs(row_lo[i]) + 1e-12;
+    const double tol_hi = 1e-6 * std::abs(row_hi[i]) + 1e-12;
+    EXPECT_NEAR(lo[i], row_lo[i], tol_lo) << scene.channels[i].name;
+    EXPECT_NEAR(hi[i], row_hi[i], tol_hi) << scene.channels[i].name;
+  }
+  EXPECT_EQ(compared, n);
 }
 
 }  // namespace

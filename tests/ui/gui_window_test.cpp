@@ -364,6 +364,33 @@ class GuiWindow : public ::testing::Test {
 
 const std::string kSpiral = std::string(ARMLAB_SOURCE_DIR) + "/assets/scenarios/paper_spiral.json";
 
+// `--speed max` starts as fast as possible: the loop runs faster than real time and --stats
+// reports the factor it measured (the comparison with the headless run's factor is a benchmark,
+// scripts/bench_fast_forward.sh); a bad --speed is refused (exit 2) naming the flag.
+TEST_F(GuiWindow, SpeedMaxRunsFasterThanRealTimeAndStatsReportTheFactor) {
+  const pid_t bad = Launch({"--scenario", kSpiral, "--speed", "fast", "--quit-after", "5"});
+  ASSERT_GT(bad, 0);
+  EXPECT_EQ(Wait(bad, 30), 2);
+  EXPECT_NE(ReadFile(P("app.log")).find("--speed 'fast'"), std::string::npos)
+      << ReadFile(P("app.log"));
+  const pid_t low = Launch({"--scenario", kSpiral, "--speed", "0.01", "--quit-after", "5"});
+  ASSERT_GT(low, 0);
+  EXPECT_EQ(Wait(low, 30), 2);
+
+  const pid_t pid =
+      Launch({"--scenario", kSpiral, "--speed", "max", "--quit-after", "6", "--stats", P("s.json")});
+  ASSERT_GT(pid, 0);
+  ASSERT_EQ(Wait(pid, 90), 0);
+  const json st = ReadJson(P("s.json"));
+  ASSERT_TRUE(st.is_object());
+  std::cout << "stats: " << st.dump() << "\n";
+  EXPECT_EQ(st["rtf_desired"].get<double>(), 0.0);  // as fast as possible
+  EXPECT_GT(st["rtf_measured"].get<double>(), 1.0);
+  EXPECT_EQ(st["rtf_measured"].get<double>(), st["rtf_measured_fast"].get<double>());
+  EXPECT_GT(st["sim_time_fast_s"].get<double>(), 1.0);
+  EXPECT_GE(st["plot_ticks_per_bucket_max"].get<int>(), 1);
+}
+
 // The scripted run of the issue: the arm tracks the spiral, the plots are live, the stats and
 // the screenshot are written. Thresholds on speed are checked only when ARMLAB_UI_PERF=1 (the
 // CI machine is shared); the figures are printed either way.
