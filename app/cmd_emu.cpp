@@ -70,9 +70,10 @@ int RunEmu(const EmuOptions& o) {
   emu->Stop();
   const link::EmulatorAudit a = emu->Audit();
   std::fprintf(stderr,
-               "armlab emu: %zu frames, %zu motion commands; %zu outside limits, %zu too fast, "
-               "%zu jumps, %zu with servo off%s%s\n",
-               a.frames, a.motion_commands, a.outside_limits, a.too_fast, a.jumps,
+               "armlab emu: %zu frames (the log keeps the last %zu), %zu motion commands; %zu "
+               "outside limits, %zu too fast, %zu jumps, %zu with servo off%s%s\n",
+               a.frames, config.log_capacity, a.motion_commands, a.outside_limits, a.too_fast,
+               a.jumps,
                a.while_servo_off, a.ok() ? "" : "; first: ", a.first_violation.c_str());
   errno = 0;
   if (!o.log.empty() && !emu->WriteLogCsv(o.log)) {
@@ -91,7 +92,9 @@ Registrar reg([](CLI::App& root) {
                   "no_reply, late_reply[:s], bad_checksum, truncated, garbage, estop, "
                   "step_out, temperature[:C], protective_stop, power, hangup");
   sub->add_option("--tables", o->tables, "stroke-table directory; default: built-in linear");
-  sub->add_option("--log", o->log, "write every frame received to this CSV at exit");
+  sub->add_option("--log", o->log,
+                  "write the frames received to this CSV at exit (the last 65536; the audit "
+                  "counts every frame)");
   sub->add_option("--duration", o->duration,
                   "stop after this many seconds, 0 < s <= 86400 (default: at Ctrl-C)")
       ->check(FiniteIn(0.0, 86400.0, true));

@@ -4,7 +4,8 @@
 // stays flat (RSS from /proc/self/statm after a warm-up and at the end), that the event list
 // does not grow (no event in a steady window but a missed reply, the emulator's frame log within
 // its bound while its audit counts every frame), that the ticks got their replies and that the
-// round-trip times stay put (the p99 of the last third against the first third's). It prints
+// round-trip times stay put (the p99 of the last third against the first third's). Its own
+// figures take fixed memory (histograms of the round trips), so its RSS is the link's. It prints
 // one line per window and a summary.
 //
 // A loaded host (the pty's data goes through a kernel worker at normal priority, whatever the
@@ -16,6 +17,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -74,19 +76,35 @@ RealTrajectory Circles() {
   };
 }
 
-double Percentile(std::vector<double> v, double p) {
-  if (v.empty()) return -1.0;
-  const std::size_t k =
-      std::min(v.size() - 1, static_cast<std::size_t>(std::ceil(p * static_cast<double>(v.size()))) -
-                                 (p > 0.0 ? 1 : 0));
-  std::nth_element(v.begin(), v.begin() + static_cast<long>(k), v.end());
-  return v[k];
-}
+// Round trips in 10 us bins up to 20 ms (fixed memory, whatever the run's length).
+struct RttHistogram {
+  static constexpr int kBins = 2000;
+  static constexpr double kBin = 1e-5;
+  std::array<std::uint64_t, kBins + 1> n{};
+  std::uint64_t count = 0;
+  double max = 0.0;
+  void Add(double s) {
+    ++n[static_cast<std::size_t>(std::clamp(static_cast<int>(s / kBin), 0, kBins))];
+    ++count;
+    max = std::max(max, s);
+  }
+  double Percentile(double p) const {  // the upper edge of the bin; -1 when empty
+    if (count == 0) return -1.0;
+    const auto want = static_cast<std::uint64_t>(std::ceil(p * static_cast<double>(count)));
+    std::uint64_t acc = 0;
+    for (int i = 0; i <= kBins; ++i) {
+      acc += n[static_cast<std::size_t>(i)];
+      if (acc >= want) return i == kBins ? max : std::min(max, (i + 1) * kBin);
+    }
+    return max;
+  }
+};
 
 struct Window {
   const char* mode = "";
   double t0 = 0.0, t1 = 0.0;
-  std::vector<double> rtt;
+  std::uint64_t replies = 0;
+  double p50 = 0.0, p99 = 0.0;
   std::uint64_t misses = 0;
   std::size_t events = 0;  // other than missed replies
   bool steady = true;      // no mode change, no recovery inside: no event expected
@@ -97,6 +115,7 @@ class Soak {
  public:
   explicit Soak(double seconds) : seconds_(seconds) {
     window_s_ = std::min(60.0, std::max(5.0, seconds / 6.0));
+    windows_.reserve(static_cast<std::size_t>(seconds / window_s_) + 8);
   }
 
   // Drains samples and events into the current window until `until` s since the start.
@@ -113,17 +132,23 @@ class Soak {
     return true;
   }
 
-  // A watchdog alarm (a host stall): clear it and carry on in the same mode.
+  // A watchdog alarm (a host stall): clear it and carry on in the same mode. A stall may
+  // last and raise it again while it is cleared: a few tries, 0.2 s apart.
   bool Recover(LinkSession& s, const LinkSnapshot& snap, const char* mode) {
     if (snap.alarm_reason.find("watchdog") == std::string::npos) return false;
     ++stall_alarms_;
     windows_.back().steady = false;
     unsteady_next_ = true;  // the alarm's and the recovery's events may come with the next drain
     std::string why;
-    if (!s.ClearAlarm(&why)) return false;
-    if (std::strcmp(mode, "execute") != 0) return true;
-    s.SetRealTrajectory(Circles());
-    return s.Enable(&why) && s.StartExecute(&why);
+    for (int attempt = 0; attempt < 10; ++attempt) {
+      if (attempt > 0) std::this_thread::sleep_for(std::chrono::milliseconds(200));
+      if (!s.ClearAlarm(&why)) continue;
+      if (std::strcmp(mode, "execute") != 0) return true;
+      s.SetRealTrajectory(Circles());
+      if (s.Enable(&why) && s.StartExecute(&why)) return true;
+    }
+    std::printf("soak: recovery from a watchdog alarm failed: %s\n", why.c_str());
+    return false;
   }
 
   void Collect(LinkSession& s, const char* mode) {
@@ -138,15 +163,25 @@ class Soak {
       w.mode = mode;
       w.t0 = t;
       w.steady = windows_.empty() || std::strcmp(windows_.back().mode, mode) == 0;
-      w.rtt.reserve(static_cast<std::size_t>(kRate * window_s_ * 1.2));
+      current_ = RttHistogram{};
       misses_at_open_ = s.Snapshot().stats.misses;
       windows_.push_back(std::move(w));
     }
     Window& w = windows_.back();
     if (unsteady_next_) w.steady = false;
     unsteady_next_ = false;
-    for (const LinkSample& x : samples_)
-      if (x.rtt_s >= 0.0) w.rtt.push_back(x.rtt_s);
+    // Which third of its mode (each mode runs half the time): the first, the last or neither.
+    const double mode_t0 = std::strcmp(mode, "execute") == 0 ? 0.0 : 0.5 * seconds_;
+    const double f = (w.t0 - mode_t0) / (0.5 * seconds_);
+    RttHistogram* third = f < 1.0 / 3.0 ? &thirds_[Mode(mode)][0]
+                          : f >= 2.0 / 3.0 ? &thirds_[Mode(mode)][1]
+                                           : nullptr;
+    for (const LinkSample& x : samples_) {
+      if (x.rtt_s < 0.0) continue;
+      current_.Add(x.rtt_s);
+      all_.Add(x.rtt_s);
+      if (third) third->Add(x.rtt_s);
+    }
     for (const LinkEvent& e : events_) {
       std::printf("soak: event [%9.3f s] %s\n", e.time_s, e.text.c_str());
       w.events += e.text.rfind("missed reply", 0) != 0;  // a miss is counted as a miss
@@ -158,11 +193,14 @@ class Soak {
     w.t1 = t;
     w.misses = s.Snapshot().stats.misses - misses_at_open_;
     w.rss_kib = RssKiB();
+    w.replies = current_.count;
+    w.p50 = current_.Percentile(0.5);
+    w.p99 = current_.Percentile(0.99);
     std::printf(
         "soak: %-7s %8.1f-%8.1f s: %6zu replies, %llu missed, rtt median %.3f ms p99 %.3f ms, "
         "%zu events, RSS %ld KiB\n",
-        w.mode, w.t0, w.t1, w.rtt.size(), static_cast<unsigned long long>(w.misses),
-        1e3 * Percentile(w.rtt, 0.5), 1e3 * Percentile(w.rtt, 0.99), w.events, w.rss_kib);
+        w.mode, w.t0, w.t1, static_cast<std::size_t>(w.replies),
+        static_cast<unsigned long long>(w.misses), 1e3 * w.p50, 1e3 * w.p99, w.events, w.rss_kib);
     std::fflush(stdout);
   }
 
@@ -179,20 +217,17 @@ class Soak {
   long rss_start_kib_ = 0;
   int stall_alarms_ = 0;
   bool unsteady_next_ = false;
+  RttHistogram current_, all_;
+  RttHistogram thirds_[2][2];  // [execute, monitor][first third, last third]
+  static int Mode(const char* mode) { return std::strcmp(mode, "execute") == 0 ? 0 : 1; }
 };
 
-// Stable round trips: the p99 of the last third of a mode's windows within twice that of the
-// first third plus 1 ms of scheduling noise (a trend, a queue that grows, shows there).
-void ExpectStableRoundTrips(const std::vector<Window>& windows, const char* mode) {
-  std::vector<double> first, last;
-  const std::size_t n = windows.size();
-  for (std::size_t i = 0; i < n; ++i) {
-    if (3 * i < n) first.insert(first.end(), windows[i].rtt.begin(), windows[i].rtt.end());
-    if (3 * i >= 2 * n) last.insert(last.end(), windows[i].rtt.begin(), windows[i].rtt.end());
-  }
-  ASSERT_GT(first.size(), 50u) << mode;
-  ASSERT_GT(last.size(), 50u) << mode;
-  const double p99_first = Percentile(first, 0.99), p99_last = Percentile(last, 0.99);
+// Stable round trips: the p99 of the last third of a mode within twice that of its first third
+// plus 1 ms of scheduling noise (a trend, a queue that grows, shows there).
+void ExpectStableRoundTrips(const RttHistogram& first, const RttHistogram& last, const char* mode) {
+  ASSERT_GT(first.count, 50u) << mode;
+  ASSERT_GT(last.count, 50u) << mode;
+  const double p99_first = first.Percentile(0.99), p99_last = last.Percentile(0.99);
   std::printf("soak: %s rtt p99 first third %.3f ms, last third %.3f ms\n", mode, 1e3 * p99_first,
               1e3 * p99_last);
   EXPECT_LE(p99_last, 2.0 * p99_first + 1e-3) << mode;
@@ -234,10 +269,8 @@ TEST(LinkSoak, ExecuteThenMonitorKeepsMemoryEventsAndRoundTripsFlat) {
   const std::size_t received = emu.FramesReceived();
   const EmulatorAudit audit = emu.Audit();
 
-  std::vector<double> all_rtt;
   std::size_t steady_events = 0;
   for (const Window& w : soak.windows_) {
-    all_rtt.insert(all_rtt.end(), w.rtt.begin(), w.rtt.end());
     if (w.steady && &w != &soak.windows_.front()) steady_events += w.events;
   }
   std::printf(
@@ -250,8 +283,8 @@ TEST(LinkSoak, ExecuteThenMonitorKeepsMemoryEventsAndRoundTripsFlat) {
       static_cast<unsigned long long>(snap.stats.replies),
       static_cast<unsigned long long>(snap.stats.misses),
       static_cast<unsigned long long>(snap.stats.overruns), soak.stall_alarms_,
-      1e3 * Percentile(all_rtt, 0.5),
-      1e3 * Percentile(all_rtt, 0.99), 1e3 * Percentile(all_rtt, 1.0), steady_events, received,
+      1e3 * soak.all_.Percentile(0.5), 1e3 * soak.all_.Percentile(0.99), 1e3 * soak.all_.max,
+      steady_events, received,
       kept, audit.ok() ? "ok" : audit.first_violation.c_str());
 
   EXPECT_TRUE(monitor_ok) << snap.alarm_reason;
@@ -270,11 +303,8 @@ TEST(LinkSoak, ExecuteThenMonitorKeepsMemoryEventsAndRoundTripsFlat) {
   EXPECT_GE(received, snap.stats.ticks);
   EXPECT_TRUE(audit.ok()) << audit.first_violation;
   EXPECT_GT(audit.motion_commands, static_cast<std::size_t>(0.4 * kRate * seconds));
-  std::vector<Window> execute, monitor;
-  for (const Window& w : soak.windows_)
-    (std::string(w.mode) == "execute" ? execute : monitor).push_back(w);
-  ExpectStableRoundTrips(execute, "execute");
-  ExpectStableRoundTrips(monitor, "monitor");
+  ExpectStableRoundTrips(soak.thirds_[0][0], soak.thirds_[0][1], "execute");
+  ExpectStableRoundTrips(soak.thirds_[1][0], soak.thirds_[1][1], "monitor");
   s.Disconnect();
 }
 
