@@ -73,8 +73,7 @@ int RunEmu(const EmuOptions& o) {
                "armlab emu: %zu frames (the log keeps the last %zu), %zu motion commands; %zu "
                "outside limits, %zu too fast, %zu jumps, %zu with servo off%s%s\n",
                a.frames, config.log_capacity, a.motion_commands, a.outside_limits, a.too_fast,
-               a.jumps,
-               a.while_servo_off, a.ok() ? "" : "; first: ", a.first_violation.c_str());
+               a.jumps, a.while_servo_off, a.ok() ? "" : "; first: ", a.first_violation.c_str());
   errno = 0;
   if (!o.log.empty() && !emu->WriteLogCsv(o.log)) {
     throw RunFailure(o.log + ": cannot write the frame log" +

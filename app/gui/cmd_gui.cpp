@@ -68,9 +68,10 @@ Registrar reg([](CLI::App& root) {
                 "Settings folder (default $XDG_CONFIG_HOME/armlab or ~/.config/armlab)");
   c->add_option("--size", args->size,
                 "Window size, W or WxH (default: the last session's, else 1280x800)");
-  CLI::Option* speed = c->add_option("--speed", args->speed,
-                "Start at this real-time factor, 0.1 to 20, or max (as fast as possible; "
-                "--stats reports the factor measured)");
+  CLI::Option* speed =
+      c->add_option("--speed", args->speed,
+                    "Start at this real-time factor, 0.1 to 20, or max (as fast as possible; "
+                    "--stats reports the factor measured)");
   c->add_flag("--paused", args->paused, "Start paused");
   c->add_flag("--no-realtime", args->no_realtime, "Do not ask for SCHED_FIFO for the loop thread");
   c->callback([args, speed] {

@@ -34,15 +34,17 @@ void CopyText(std::array<char, 160>& dst, const std::string& src) {
 bool TrySetFifo(bool on) { return rt::SetThreadPriority(on ? 20 : 0) == 0; }
 
 // This thread's nice value (Linux: per thread); false when not permitted.
-bool TrySetNice(int nice) { return setpriority(PRIO_PROCESS, static_cast<id_t>(gettid()), nice) == 0; }
+bool TrySetNice(int nice) {
+  return setpriority(PRIO_PROCESS, static_cast<id_t>(gettid()), nice) == 0;
+}
 
 // The measured real-time factors of a run: paced, as fast as possible, and over both.
 void FillRtf(LoopStats* st) {
   const auto ratio = [](double sim, double wall) { return wall > 0 ? sim / wall : 0.0; };
   st->rtf_measured_paced = ratio(st->sim_time_run_s, st->wall_time_run_s);
   st->rtf_measured_fast = ratio(st->sim_time_fast_s, st->wall_time_fast_s);
-  st->rtf_measured = ratio(st->sim_time_run_s + st->sim_time_fast_s,
-                           st->wall_time_run_s + st->wall_time_fast_s);
+  st->rtf_measured =
+      ratio(st->sim_time_run_s + st->sim_time_fast_s, st->wall_time_run_s + st->wall_time_fast_s);
 }
 
 // The arm's pose and command of one record into the snapshot the UI draws.
@@ -788,7 +790,8 @@ void SimLoop::Run(std::string scenario_path, bool start_paused, bool realtime) {
     if (batched && !in_batch) {
       batch_start = Clock::now();
       // Until the buckets are sized (the first batch, or a slow arm), 1 ms batches.
-      batch_end = batch_start + (plot_decimator_.ticks_per_bucket() > 1 ? kFastBatch : kFastBatch / 8);
+      batch_end =
+          batch_start + (plot_decimator_.ticks_per_bucket() > 1 ? kFastBatch : kFastBatch / 8);
       batch_ticks = 0;
     }
     if (!batched) plot_decimator_.SetTicksPerBucket(1);

@@ -41,15 +41,15 @@ struct LoopStats {
   double compute_mean_ms = 0, compute_p99_ms = 0;  // Step() wall time
   double sim_time_run_s = 0;                       // sim seconds stepped while running and paced
   double wall_time_run_s = 0;                      // wall seconds spent running
-  double sim_time_fast_s = 0;   // the same as fast as possible
+  double sim_time_fast_s = 0;                      // the same as fast as possible
   double wall_time_fast_s = 0;
   double rtf_desired = 1.0;
-  double rtf_measured = 0;       // (sim_time_run_s + sim_time_fast_s) / (wall of both)
+  double rtf_measured = 0;        // (sim_time_run_s + sim_time_fast_s) / (wall of both)
   double rtf_measured_paced = 0;  // sim_time_run_s / wall_time_run_s
   double rtf_measured_fast = 0;   // sim_time_fast_s / wall_time_fast_s
-  std::string scheduler;         // "SCHED_FIFO" or "SCHED_OTHER"
-  double cpu_time_s = 0;         // CPU time of the loop thread
-  double loop_reset_max_ms = 0;  // longest Session::Reset() at the end of a looped trajectory
+  std::string scheduler;          // "SCHED_FIFO" or "SCHED_OTHER"
+  double cpu_time_s = 0;          // CPU time of the loop thread
+  double loop_reset_max_ms = 0;   // longest Session::Reset() at the end of a looped trajectory
   uint64_t plot_samples_dropped = 0;
   int plot_ticks_per_bucket_max = 1;  // as fast as possible: the scopes' min/max buckets
   uint64_t record_rows_dropped = 0;

@@ -177,7 +177,7 @@ class BoardEmulator {
   bool armed_since_servo_on_ = false;  // a motion command was received since servo on
   bool step_out_latched_ = false;
   std::vector<EmulatorFrame> log_;  // a ring of at most log_capacity frames
-  std::size_t log_head_ = 0;         // the oldest frame once the ring is full
+  std::size_t log_head_ = 0;        // the oldest frame once the ring is full
   std::size_t frames_received_ = 0;
   EmulatorAudit audit_;
   bool audit_have_prev_ = false;  // a motion target since the last servo command

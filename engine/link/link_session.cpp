@@ -24,8 +24,8 @@ using Clock = std::chrono::steady_clock;
 constexpr std::size_t kSampleCapacity = 1 << 14;
 constexpr std::size_t kRttWindow = 4096;
 constexpr std::size_t kEventCapacity = 1024;  // undrained events kept (the newest)
-constexpr double kRateMargin = 0.98;  // command steps at 98% of the velocity limits
-constexpr double kReplyWindow = 0.9;  // of the period: time to wait for a reply
+constexpr double kRateMargin = 0.98;          // command steps at 98% of the velocity limits
+constexpr double kReplyWindow = 0.9;          // of the period: time to wait for a reply
 
 std::string RateText(double hz) {
   char b[32];
@@ -181,7 +181,7 @@ struct LinkSession::Impl {
   };
 
   double Now() const { return Seconds(Clock::now() - t_connect); }
-  void Event(const std::string& text) {  // caller holds the mutex
+  void Event(const std::string& text) {     // caller holds the mutex
     if (events.size() >= kEventCapacity) {  // nobody drains: drop the oldest, say how many
       events.erase(events.begin());
       ++events_dropped;

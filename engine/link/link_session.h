@@ -64,10 +64,10 @@ const char* ToString(LinkMode mode);
 const char* ToString(LinkState state);
 
 struct LinkConfig {
-  std::string device = "emu";      // serial device path, or "emu" for the in-process emulator
-  std::string tables_dir;          // stroke-table CSV directory; empty: built-in linear model
-  double rate_hz = 50.0;           // link rate, 10..100 Hz
-  std::string emu_faults;          // fault spec for the in-process emulator (emulator.h)
+  std::string device = "emu";  // serial device path, or "emu" for the in-process emulator
+  std::string tables_dir;      // stroke-table CSV directory; empty: built-in linear model
+  double rate_hz = 50.0;       // link rate, 10..100 Hz
+  std::string emu_faults;      // fault spec for the in-process emulator (emulator.h)
   // Frames the in-process emulator's log keeps (EmulatorConfig::log_capacity; its audit counts
   // every frame whatever this is).
   std::size_t emu_log_frames = std::size_t{1} << 16;

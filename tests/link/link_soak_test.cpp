@@ -12,7 +12,8 @@
 // link's and the emulator's SCHED_FIFO) can hold a reply past the 18 ms window: a missed reply,
 // and two in a row trip the watchdog, which is the watchdog doing its job. The soak counts
 // those, clears such an alarm and resumes (a window with a recovery is not steady), and fails
-// only past 0.5 % of ticks missed or on any other alarm. For a night: ARMLAB_SOAK_SECONDS=28800 nice build/release/tests/link/link_soak_tests
+// only past 0.5 % of ticks missed or on any other alarm. For a night: ARMLAB_SOAK_SECONDS=28800
+// nice build/release/tests/link/link_soak_tests
 #include <gtest/gtest.h>
 #include <unistd.h>
 
@@ -36,7 +37,7 @@ namespace {
 
 constexpr double kPi = 3.14159265358979323846;
 constexpr double kRate = 50.0;
-constexpr double kWarmUp = 6.0;            // s before the first RSS sample
+constexpr double kWarmUp = 6.0;             // s before the first RSS sample
 constexpr std::size_t kEmuLogFrames = 256;  // full within the warm-up (5.1 s at 50 Hz)
 constexpr long kRssSlackKiB = 256;          // a leak of 150 B per tick shows in 60 s
 const RealJoints kHome = EmulatorConfig{}.initial_pose;
@@ -47,8 +48,8 @@ double SoakSeconds() {
   char* end = nullptr;
   const double s = std::strtod(text, &end);
   if (end == text || *end != '\0' || !(s >= 4.0 * kWarmUp && s <= 1e6)) {
-    ADD_FAILURE() << "ARMLAB_SOAK_SECONDS=" << text << ": expected seconds in "
-                  << 4.0 * kWarmUp << "..1e6";
+    ADD_FAILURE() << "ARMLAB_SOAK_SECONDS=" << text << ": expected seconds in " << 4.0 * kWarmUp
+                  << "..1e6";
     return -1.0;
   }
   return s;
@@ -157,7 +158,8 @@ class Soak {
     s.DrainSamples(&samples_);
     s.DrainEvents(&events_);
     const double t = Elapsed();
-    if (windows_.empty() || t >= windows_.back().t0 + window_s_ || std::strcmp(windows_.back().mode, mode) != 0) {
+    if (windows_.empty() || t >= windows_.back().t0 + window_s_ ||
+        std::strcmp(windows_.back().mode, mode) != 0) {
       if (!windows_.empty()) Close(s, t);
       Window w;
       w.mode = mode;
@@ -173,7 +175,7 @@ class Soak {
     // Which third of its mode (each mode runs half the time): the first, the last or neither.
     const double mode_t0 = std::strcmp(mode, "execute") == 0 ? 0.0 : 0.5 * seconds_;
     const double f = (w.t0 - mode_t0) / (0.5 * seconds_);
-    RttHistogram* third = f < 1.0 / 3.0 ? &thirds_[Mode(mode)][0]
+    RttHistogram* third = f < 1.0 / 3.0    ? &thirds_[Mode(mode)][0]
                           : f >= 2.0 / 3.0 ? &thirds_[Mode(mode)][1]
                                            : nullptr;
     for (const LinkSample& x : samples_) {
@@ -248,8 +250,8 @@ TEST(LinkSoak, ExecuteThenMonitorKeepsMemoryEventsAndRoundTripsFlat) {
   std::string why;
   ASSERT_TRUE(s.Enable(&why)) << why;
   ASSERT_TRUE(s.StartExecute(&why)) << why;
-  std::printf("soak: %.0f s at %.0f Hz, faults off: execute %.0f s, then monitor\n", seconds,
-              kRate, 0.5 * seconds);
+  std::printf("soak: %.0f s at %.0f Hz, faults off: execute %.0f s, then monitor\n", seconds, kRate,
+              0.5 * seconds);
   const bool execute_ok = soak.RunUntil(s, 0.5 * seconds, "execute");
   LinkSnapshot snap = s.Snapshot();
   ASSERT_TRUE(execute_ok) << snap.alarm_reason;
@@ -284,8 +286,7 @@ TEST(LinkSoak, ExecuteThenMonitorKeepsMemoryEventsAndRoundTripsFlat) {
       static_cast<unsigned long long>(snap.stats.misses),
       static_cast<unsigned long long>(snap.stats.overruns), soak.stall_alarms_,
       1e3 * soak.all_.Percentile(0.5), 1e3 * soak.all_.Percentile(0.99), 1e3 * soak.all_.max,
-      steady_events, received,
-      kept, audit.ok() ? "ok" : audit.first_violation.c_str());
+      steady_events, received, kept, audit.ok() ? "ok" : audit.first_violation.c_str());
 
   EXPECT_TRUE(monitor_ok) << snap.alarm_reason;
   EXPECT_EQ(snap.state, LinkState::kConnected);

@@ -260,7 +260,8 @@ TEST(SimLoop, FastForwardScopesShowEveryExtremeOfTheRecordedRows) {
     while (loop.PopSample(&ps)) {
       if (ps.run != snap.run_id) continue;  // the initial state's run before Run
       ++samples;
-      for (size_t i = 0; i < n; ++i) lo[i] = std::min(lo[i], ps.v[i]), hi[i] = std::max(hi[i], ps.v[i]);
+      for (size_t i = 0; i < n; ++i)
+        lo[i] = std::min(lo[i], ps.v[i]), hi[i] = std::max(hi[i], ps.v[i]);
     }
   };
   ASSERT_TRUE(WaitFor(loop, &snap, [&](const ui::Snapshot& s) {

@@ -377,8 +377,8 @@ TEST_F(GuiWindow, SpeedMaxRunsFasterThanRealTimeAndStatsReportTheFactor) {
   ASSERT_GT(low, 0);
   EXPECT_EQ(Wait(low, 30), 2);
 
-  const pid_t pid =
-      Launch({"--scenario", kSpiral, "--speed", "max", "--quit-after", "6", "--stats", P("s.json")});
+  const pid_t pid = Launch(
+      {"--scenario", kSpiral, "--speed", "max", "--quit-after", "6", "--stats", P("s.json")});
   ASSERT_GT(pid, 0);
   ASSERT_EQ(Wait(pid, 90), 0);
   const json st = ReadJson(P("s.json"));
