@@ -224,15 +224,21 @@ class Soak {
   static int Mode(const char* mode) { return std::strcmp(mode, "execute") == 0 ? 0 : 1; }
 };
 
-// Stable round trips: the p99 of the last third of a mode within twice that of its first third
-// plus 1 ms of scheduling noise (a trend, a queue that grows, shows there).
+// Stable round trips, the last third of a mode against its first third: the median within
+// twice plus 0.2 ms (a trend, a queue or a list that grows, moves it), the p99 within twice plus
+// 1 ms or else under half the reply window (a loaded host's stalls move the p99 by milliseconds
+// from one minute to the next; a reply later than the window is a miss, counted apart).
 void ExpectStableRoundTrips(const RttHistogram& first, const RttHistogram& last, const char* mode) {
   ASSERT_GT(first.count, 50u) << mode;
   ASSERT_GT(last.count, 50u) << mode;
+  const double p50_first = first.Percentile(0.5), p50_last = last.Percentile(0.5);
   const double p99_first = first.Percentile(0.99), p99_last = last.Percentile(0.99);
-  std::printf("soak: %s rtt p99 first third %.3f ms, last third %.3f ms\n", mode, 1e3 * p99_first,
-              1e3 * p99_last);
-  EXPECT_LE(p99_last, 2.0 * p99_first + 1e-3) << mode;
+  std::printf(
+      "soak: %s rtt first third median %.3f ms p99 %.3f ms, last third median %.3f ms p99 "
+      "%.3f ms\n",
+      mode, 1e3 * p50_first, 1e3 * p99_first, 1e3 * p50_last, 1e3 * p99_last);
+  EXPECT_LE(p50_last, 2.0 * p50_first + 0.2e-3) << mode;
+  EXPECT_LE(p99_last, std::max(2.0 * p99_first + 1e-3, 0.5 * 0.9 / kRate)) << mode;
 }
 
 TEST(LinkSoak, ExecuteThenMonitorKeepsMemoryEventsAndRoundTripsFlat) {
