@@ -418,6 +418,7 @@ int RunGui(const GuiOptions& opt) {
 
   auto loop_owner = std::make_unique<SimLoop>();  // its rings are a few MB: not on the stack
   SimLoop& loop = *loop_owner;
+  loop.SetSettings(lab.settings());  // the pacing from the first tick (--speed, gui.json)
   loop.Start(scenario, opt.paused, opt.realtime);
   // The robot link's loop mirrors the simulated arm's joints (its own thread, at 100 Hz).
   // Execute on the real arm streams the simulation loop's last completed run.
