@@ -4,6 +4,8 @@
 // then took from the loop. Per bucket of k ticks the scopes get two samples: each channel's
 // minimum over the bucket at the bucket's first time, and its maximum at its last time, so every
 // extreme shows (the scope draws min/max per pixel column anyway). k = 1: every tick as is.
+// SimLoop sizes k from the rate of each batch of ticks, and doubles it while the ring to the
+// window is more than half full (the window's first frames, a stall), so as not to drop any.
 #pragma once
 
 #include <algorithm>

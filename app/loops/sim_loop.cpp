@@ -824,7 +824,10 @@ void SimLoop::Run(std::string scenario_path, bool start_paused, bool realtime) {
     if (in_batch) continue;
     if (batched) {  // the scopes' buckets follow the stepping rate of the batch that ended
       const double wall = std::chrono::duration<double>(end - batch_start).count();
-      const int k = PlotDecimator::TicksPerBucket(wall > 0 ? (batch_ticks + 1) / wall : 0.0);
+      int k = PlotDecimator::TicksPerBucket(wall > 0 ? (batch_ticks + 1) / wall : 0.0);
+      // The window not draining (its first frames, a stall): coarser buckets, not drops.
+      if (samples_.Size() > samples_.capacity() / 2)
+        k = std::min(1000, std::max(k, 2 * plot_decimator_.ticks_per_bucket()));
       plot_decimator_.SetTicksPerBucket(k);
       p.st.plot_ticks_per_bucket_max = std::max(p.st.plot_ticks_per_bucket_max, k);
     }

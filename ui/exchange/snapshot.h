@@ -225,6 +225,11 @@ class SpscRing {
     return true;
   }
   uint64_t dropped() const { return dropped_.load(std::memory_order_relaxed); }
+  // Items waiting (exact for the producer; the consumer may have taken some meanwhile).
+  size_t Size() const {
+    return head_.load(std::memory_order_relaxed) - tail_.load(std::memory_order_acquire);
+  }
+  static constexpr size_t capacity() { return N; }
 
  private:
   std::array<T, N> buf_{};
