@@ -242,12 +242,15 @@ void LabUi::UpdateScene(const Snapshot& snap) {
 void LabUi::Draw(const Snapshot& snap, const FrameInfo& frame) {
   commands_.clear();
   requests_.screenshot = false;
+  requests_.video_toggle = false;
   rects_.clear();
   clips_.clear();
   panel_rects_.clear();
   plot_bgs_.clear();
   scope_layouts_.clear();
   help_rows_.clear();
+  if (lesson_parked_ && !snap.lesson_parked && snap.lesson < 0) CloseLesson();  // Reset, a load
+  lesson_parked_ = snap.lesson_parked;
   link_->Update();
   if (!snap.diverged && !scene_params_restored_ && have_scene_ && !params_.empty()) {
     // First scene: restore the gains saved by the previous run for this controller.
@@ -458,19 +461,7 @@ void LabUi::DrawMenu(const Snapshot& snap, const FrameInfo& frame) {
   if (lessons_open) {
     for (size_t i = 0; i < scene_info_.lessons.size(); ++i) {
       const LessonInfo& l = scene_info_.lessons[i];
-      if (ImGui::MenuItem(l.title.c_str())) {
-        Post(CommandType::kRunLesson, static_cast<int>(i), 0.0,
-             (fs::path(scenario_dir_).parent_path() / l.scenario).string());
-        lesson_shown_ = static_cast<int>(i);
-        if (l.window_s > 0) {  // a millisecond lesson: its window, held still
-          window_s_ = l.window_s;
-          view_.t_end = l.t_end_s;
-          freeze_ = true;
-        } else {
-          window_s_ = std::max(window_s_, 10.0);
-          freeze_ = false;
-        }
-      }
+      if (ImGui::MenuItem(l.title.c_str())) StartLesson(i);
       Remember(("lesson:" + l.name).c_str());
       if (ImGui::IsItemHovered()) ImGui::SetTooltip("%s", l.caption.c_str());
     }
@@ -562,7 +553,8 @@ void LabUi::DrawOverlay(const Snapshot& snap, const FrameInfo& frame) {
       ImGui::TextDisabled(
           "A (pale, pinned): %s    B (live): %s%s", l.label_a.c_str(), l.label_b.c_str(),
           snap.lesson >= 0 ? (snap.lesson_arm ? "   - running B" : "   - running A") : "");
-      if (ImGui::SmallButton("close")) lesson_shown_ = -1;
+      if (ImGui::SmallButton(lesson_parked_ ? "close (back to your session)" : "close"))
+        CloseLesson();
       Remember("caption_close");
       const ImVec2 a = ImGui::GetWindowPos(), sz = ImGui::GetWindowSize();
       rects_["caption"] = ImVec4(a.x, a.y, a.x + sz.x, a.y + sz.y);
@@ -635,6 +627,50 @@ void LabUi::DrawNotices() {
     if (notes) rects_["notices"] = ImVec4(a.x, a.y, a.x + sz.x, a.y + sz.y);
   }
   ImGui::End();
+}
+
+void LabUi::StartLesson(size_t i) {
+  const LessonInfo& l = scene_info_.lessons[i];
+  if (!before_lesson_.saved) {  // a second lesson keeps the view from before the first
+    before_lesson_ = {true, window_s_, view_.t_end, freeze_};
+  }
+  Post(CommandType::kRunLesson, static_cast<int>(i), 0.0,
+       (fs::path(scenario_dir_).parent_path() / l.scenario).string());
+  lesson_shown_ = static_cast<int>(i);
+  welcome_closed_ =
+      true;  // the pointer to the lessons has done its job (and would cover the caption)
+  if (l.window_s > 0) {  // a millisecond lesson: its window, held still
+    window_s_ = l.window_s;
+    view_.t_end = l.t_end_s;
+    freeze_ = true;
+  } else {
+    window_s_ = std::max(window_s_, 10.0);
+    freeze_ = false;
+  }
+}
+
+// The caption's close, Space at a lesson's end: the loop brings the user's session back, the
+// plot window returns to what it was.
+void LabUi::CloseLesson() {
+  if (lesson_parked_) Post(CommandType::kCloseLesson);
+  lesson_parked_ = false;  // asked once
+  lesson_shown_ = -1;
+  if (before_lesson_.saved) {
+    window_s_ = before_lesson_.window_s;
+    view_.t_end = before_lesson_.t_end;
+    freeze_ = before_lesson_.freeze;
+    before_lesson_.saved = false;
+  }
+}
+
+bool LabUi::StartLessonByName(const std::string& name) {
+  for (size_t i = 0; i < scene_info_.lessons.size(); ++i) {
+    if (scene_info_.lessons[i].name == name) {
+      StartLesson(i);
+      return true;
+    }
+  }
+  return false;
 }
 
 void LabUi::ScreenshotDone(bool ok, const std::string& where) {

@@ -3,10 +3,12 @@
 // `armlab` it checks the options and replaces the process by `armlab-gui` (app/CMakeLists.txt).
 #include <cstdio>
 #include <cstdlib>
+#include <filesystem>
 #include <memory>
 #include <string>
 
 #include "app/command.h"
+#include "app/lab/lessons.h"
 #ifdef ARMLAB_GUI_APP
 #include "app/gui/gui_app.h"
 #endif
@@ -15,7 +17,9 @@ namespace armlab::app {
 namespace {
 
 struct GuiArgs {
-  std::string scenario, screenshot, stats, dump_state, ui_map, config_dir;
+  std::string scenario, screenshot, stats, dump_state, ui_map, config_dir, record_video, lesson;
+  int video_fps = 30;
+  bool video_view_only = false;
   double quit_after = -1;
   bool paused = false, no_realtime = false;
   std::string size, speed;
@@ -50,6 +54,18 @@ void ParseSize(const std::string& text, int* w, int* h) {
   *h = b;
 }
 
+// --record-video before the window: a file in a folder that exists, not a folder.
+void CheckVideoPath(const std::string& path) {
+  std::error_code ec;
+  const std::filesystem::path p(path);
+  const auto folder = p.has_parent_path() ? p.parent_path() : std::filesystem::path(".");
+  if (std::filesystem::is_directory(p, ec))
+    throw InputError("gui: --record-video " + path + ": is a folder, not a file");
+  if (!std::filesystem::is_directory(folder, ec))
+    throw InputError("gui: --record-video " + path + ": the folder " + folder.string() +
+                     " does not exist");
+}
+
 Registrar reg([](CLI::App& root) {
   auto args = std::make_shared<GuiArgs>();
   CLI::App* c =
@@ -72,6 +88,15 @@ Registrar reg([](CLI::App& root) {
       c->add_option("--speed", args->speed,
                     "Start at this real-time factor, 0.1 to 20, or max (as fast as possible; "
                     "--stats reports the factor measured)");
+  c->add_option("--record-video", args->record_video,
+                "Record an MP4 (H.264) of the window at a fixed rate in simulated time; with "
+                "--quit-after S, quit once it holds S s of simulated time (fps x S frames)");
+  c->add_option("--video-fps", args->video_fps, "Frames per simulated second (default 30)")
+      ->check(CLI::Range(1, 240));
+  c->add_flag("--video-view-only", args->video_view_only,
+              "Record the 3D view alone (default: the whole window)");
+  c->add_option("--lesson", args->lesson,
+                "Run a lesson (A, then B) from the start; with --record-video, quit at its end");
   c->add_flag("--paused", args->paused, "Start paused");
   c->add_flag("--no-realtime", args->no_realtime, "Do not ask for SCHED_FIFO for the loop thread");
   c->callback([args, speed] {
@@ -80,6 +105,10 @@ Registrar reg([](CLI::App& root) {
     double speed_rtf = -1;
     bool speed_max = false;
     if (speed->count() > 0) ParseSpeed(args->speed, &speed_rtf, &speed_max);
+    if (!args->record_video.empty()) CheckVideoPath(args->record_video);
+    if (!args->lesson.empty() && !sim::FindLesson(args->lesson))
+      throw InputError("gui: --lesson '" + args->lesson +
+                       "': no such lesson (armlab lesson --list)");
 #ifdef ARMLAB_GUI_APP
     gui::GuiOptions o;
     o.scenario = args->scenario;
@@ -96,6 +125,10 @@ Registrar reg([](CLI::App& root) {
     o.width = width;
     o.height = height;
     o.size_given = !args->size.empty();
+    o.record_video = args->record_video;
+    o.video_fps = args->video_fps;
+    o.video_view_only = args->video_view_only;
+    o.lesson = args->lesson;
     SetExitCode(gui::RunGui(o));
 #elif defined(ARMLAB_GUI_EXECUTABLE)
     ExecSibling(ARMLAB_GUI_EXECUTABLE);  // the options are checked here first, then again there

@@ -1921,4 +1921,188 @@ TEST_F(GuiWindow, ShortLessonRunsShowTheirOwnFigures) {
   ASSERT_EQ(Wait(pid, 40), 0);
 }
 
+// Issue 22 item 4: --record-video writes an MP4 (H.264) at 30 frames per simulated second;
+// with --quit-after S the window quits once it holds S s of simulated time. Read by the real
+// client (ffprobe, ffmpeg), not by a reader of the project's own: the frame count, the codec,
+// and the arm moves between the first and the last frame (pixel difference in the 3D view).
+std::string Capture(const std::string& cmd) {
+  std::string out;
+  FILE* f = popen(cmd.c_str(), "r");
+  if (!f) return out;
+  char buf[4096];
+  size_t n = 0;
+  while ((n = fread(buf, 1, sizeof buf, f)) > 0) out.append(buf, n);
+  pclose(f);
+  return out;
+}
+
+TEST_F(GuiWindow, RecordVideoHoldsTheSimulatedSecondsAtItsFrameRate) {
+  const pid_t pid = Launch({"--scenario", kSpiral, "--record-video", P("v.mp4"), "--quit-after",
+                            "5", "--stats", P("s.json")});
+  ASSERT_GT(pid, 0);
+  ASSERT_EQ(Wait(pid, 240), 0) << ReadFile(P("app.log"));
+  const json probe =
+      json::parse(Capture("ffprobe -v error -select_streams v:0 -count_frames -show_entries "
+                          "stream=codec_name,width,height,nb_read_frames,r_frame_rate -of json " +
+                          P("v.mp4")),
+                  nullptr, false);
+  ASSERT_TRUE(probe.is_object() && !probe["streams"].empty()) << probe.dump();
+  const json& s = probe["streams"][0];
+  std::cout << "ffprobe: " << s.dump() << "\n";
+  EXPECT_EQ(s["codec_name"], "h264");
+  EXPECT_EQ(s["r_frame_rate"], "30/1");
+  EXPECT_EQ(s["nb_read_frames"], "150");  // 5 s of simulated time at 30 fps
+  EXPECT_EQ(s["width"], 1280);
+  EXPECT_EQ(s["height"], 800);
+  const json st = ReadJson(P("s.json"));
+  EXPECT_EQ(st["video"]["frames"], 150) << st.dump();
+  EXPECT_TRUE(st["video"]["ok"].get<bool>());
+  // The window quit at the frame that completed the video: the simulated time it had seen
+  // is at least the video's (149 frame intervals), more by up to one window frame.
+  EXPECT_GE(st["video"]["recorded_sim_s"].get<double>(), 149.0 / 30.0) << st.dump();
+  EXPECT_FALSE(fs::exists(P("v.mp4.armlab-tmp.mp4")));
+  // The first and the last frame, as PNGs, by ffmpeg.
+  for (const auto& [n, png] : {std::pair<int, std::string>{0, "f0.png"}, {149, "f149.png"}}) {
+    Capture("ffmpeg -v error -y -i " + P("v.mp4") + " -vf 'select=eq(n\\," + std::to_string(n) +
+            ")' -vsync 0 -frames:v 1 " + P(png.c_str()));
+  }
+  Image a, b;
+  ASSERT_TRUE(a.Load(P("f0.png")));
+  ASSERT_TRUE(b.Load(P("f149.png")));
+  ASSERT_EQ(a.w, b.w);
+  ASSERT_EQ(a.h, b.h);
+  // The 3D view (right of the controls, above the plots): the arm moved along the spiral.
+  long changed = 0;
+  for (int y = 60; y < 420; ++y) {
+    for (int x = 420; x < 1260; ++x) {
+      const size_t i = (static_cast<size_t>(y) * static_cast<size_t>(a.w) + x) * 3;
+      int d = 0;
+      for (int c = 0; c < 3; ++c) d += std::abs(int(a.rgb[i + c]) - int(b.rgb[i + c]));
+      changed += d > 60;
+    }
+  }
+  std::cout << "pixels of the 3D view changed between frame 0 and 149: " << changed << "\n";
+  EXPECT_GT(changed, 500) << "the arm does not move between the first and the last frame";
+  double sd = 0;
+  int colourful = 0;
+  b.Stats(0, 0, b.w, b.h, &sd, &colourful);
+  EXPECT_GT(sd, 10.0) << "the last frame looks blank";
+}
+
+TEST_F(GuiWindow, RecordVideoOfThe3dViewAloneAndABadPath) {
+  const pid_t pid = Launch({"--scenario", kSpiral, "--record-video", P("view.mp4"),
+                            "--video-view-only", "--video-fps", "25", "--quit-after", "1"});
+  ASSERT_GT(pid, 0);
+  ASSERT_EQ(Wait(pid, 120), 0) << ReadFile(P("app.log"));
+  const json probe =
+      json::parse(Capture("ffprobe -v error -select_streams v:0 -count_frames -show_entries "
+                          "stream=codec_name,width,height,nb_read_frames -of json " +
+                          P("view.mp4")),
+                  nullptr, false);
+  ASSERT_TRUE(probe.is_object() && !probe["streams"].empty()) << probe.dump();
+  const json& s = probe["streams"][0];
+  EXPECT_EQ(s["nb_read_frames"], "25");
+  EXPECT_LT(s["width"].get<int>(), 1280);  // the 3D view, not the window
+  EXPECT_GT(s["width"].get<int>(), 400);
+  EXPECT_EQ(s["width"].get<int>() % 2, 0);
+  // A folder that does not exist: exit 2 before any window, naming the flag.
+  const pid_t bad = Launch({"--record-video", P("no_such_folder/v.mp4"), "--quit-after", "1"});
+  ASSERT_GT(bad, 0);
+  EXPECT_EQ(Wait(bad, 60), 2);
+  EXPECT_NE(ReadFile(P("app.log")).find("--record-video"), std::string::npos)
+      << ReadFile(P("app.log"));
+}
+
+// `armlab lesson NAME --video FILE` where there is no display: the window runs the lesson (A
+// then B, 8 s each on paper_spiral) under xvfb-run and records both runs.
+TEST_F(GuiWindow, LessonVideoRecordsBothRunsWithoutADisplay) {
+  const std::string cmd = "cd " + dir_.string() + " && env -u DISPLAY " + ARMLAB_EXE +
+                          " lesson ndo --video " + P("lesson.mp4") + " > " + P("lesson.log") +
+                          " 2>&1; echo rc=$?";
+  const std::string out = Capture(cmd);
+  const std::string log = ReadFile(P("lesson.log"));
+  ASSERT_NE(out.find("rc=0"), std::string::npos) << out << log;
+  const json probe =
+      json::parse(Capture("ffprobe -v error -select_streams v:0 -count_frames -show_entries "
+                          "stream=codec_name,nb_read_frames -of json " +
+                          P("lesson.mp4")),
+                  nullptr, false);
+  ASSERT_TRUE(probe.is_object() && !probe["streams"].empty()) << probe.dump() << log;
+  EXPECT_EQ(probe["streams"][0]["codec_name"], "h264");
+  const long frames = std::stol(probe["streams"][0]["nb_read_frames"].get<std::string>());
+  // A and B, 8 s each, at 30 fps (A's end after its last drawn frame counted too).
+  EXPECT_NEAR(frames, 16 * 30 + 1, 2) << log;
+  EXPECT_NE(log.find("frames at 30 fps"), std::string::npos) << log;
+}
+
+// Issue 21 item 2: lessons are transactions. The user's session (a scenario of their own:
+// smc_ndo with friction, three ticks stepped, paused) is parked whole while each of the six
+// lessons runs, and comes back as it was when the lesson is closed (Space at its end): the
+// state dump at exit equals that of the same session without lessons, except the run history.
+// Before: a lesson left B's settings in force (+100 % model error after (f), the 20 ms
+// scenario after (e), whose runs Backspace then looped).
+TEST_F(GuiWindow, LessonsLeaveTheUsersSessionAsItWas) {
+  {
+    std::ofstream f(P("mine.json"));
+    f << json({{"name", "mine"},
+               {"urdf", std::string(ARMLAB_SOURCE_DIR) + "/assets/r7f_arm.urdf"},
+               {"controller", {{"name", "smc_ndo"}, {"gains", {{"lambda", 30.0}}}}},
+               {"disturbances", {{"friction", {{"coulomb_Nm", 0.3}}}}}})
+             .dump();
+  }
+  fs::create_directories(dir_ / "config");
+  {
+    std::ofstream f(dir_ / "config" / "gui.json");
+    f << R"({"rtf": 20, "welcome_seen": true})";
+  }
+  auto session = [&](bool lessons, const std::string& dump) {
+    fs::remove(P("map.json"));  // not the first window's
+    const pid_t pid = Launch({"--scenario", P("mine.json"), "--paused", "--quit-after", "240",
+                              "--ui-map", P("map.json"), "--dump-state", dump});
+    EXPECT_GT(pid, 0);
+    json m = WaitFor(40, [](const json& j) { return j["widgets"].contains("menu:lessons"); });
+    EXPECT_TRUE(m.is_object() && m.contains("widgets")) << "no widget map";
+    x_->Sh("xdotool windowfocus " + Win() + " 2>/dev/null");
+    for (int i = 0; i < 3; ++i) Key("Right");
+    m = WaitFor(10, [](const json& j) { return j["tick"].get<long>() == 3; });
+    EXPECT_EQ(m["tick"].get<long>(), 3) << m.dump();
+    const double t0 = m["t"].get<double>();
+    for (const char* name :
+         {"ndo", "networks", "chattering", "step", "paper_gains", "model_error"}) {
+      if (!lessons) break;
+      Click(m["widgets"]["menu:lessons"]);
+      const std::string item = std::string("lesson:") + name;
+      m = WaitFor(5, [&](const json& j) { return j["widgets"].contains(item); });
+      EXPECT_TRUE(m["widgets"].contains(item)) << name;
+      Click(m["widgets"][item]);
+      m = WaitFor(120, [](const json& j) {  // B ended (finished or diverged), still shown
+        return j["display"]["lesson_parked"].get<bool>() &&
+               j["display"]["lesson_running"].get<int>() == -1;
+      });
+      EXPECT_TRUE(m["display"]["lesson_parked"].get<bool>()) << name << ": " << m["status"];
+      Key("space");  // at the lesson's end: back to the user's session
+      m = WaitFor(10, [](const json& j) { return !j["display"]["lesson_parked"].get<bool>(); });
+      EXPECT_FALSE(m["display"]["lesson_parked"].get<bool>()) << name;
+      EXPECT_EQ(m["display"]["caption"].get<std::string>(), "") << name;
+      EXPECT_EQ(m["tick"].get<long>(), 3) << name << ": the user's session is not back";
+      EXPECT_EQ(m["t"].get<double>(), t0) << name;
+      EXPECT_TRUE(m["paused"].get<bool>()) << name;
+    }
+    Key("ctrl+q");
+    EXPECT_EQ(Wait(pid, 60), 0);
+  };
+  session(false, P("plain.json"));
+  session(true, P("lessons.json"));
+  json a = ReadJson(P("plain.json")), b = ReadJson(P("lessons.json"));
+  ASSERT_TRUE(a.is_object() && b.is_object());
+  EXPECT_EQ(b["controller"], "smc_ndo");
+  EXPECT_EQ(b["gains"]["lambda"], 30.0);
+  EXPECT_EQ(b["disturbances"]["coulomb_Nm"], 0.3) << b["disturbances"].dump();
+  for (const char* k : {"display"}) {  // the run history and what the window drew of it
+    a.erase(k);
+    b.erase(k);
+  }
+  EXPECT_EQ(a.dump(2), b.dump(2));
+}
+
 }  // namespace
