@@ -2,26 +2,33 @@
 // SVG plots; exit 1 when the run diverges or a figure of the scenario's `expect` block fails.
 // The outputs land atomically (app/lab/output_dir.h); SIGINT / SIGTERM stop the run and
 // write what exists, metrics.json with "status": "interrupted" (exit 1). --log-format h5 | mat
-// writes log.h5 / log.mat instead of log.csv (app/lab/log_sink.h).
+// writes log.h5 / log.mat instead of log.csv (app/lab/log_sink.h). The log is streamed to the
+// temporary folder as the run goes (app/lab/log_stream.h: memory independent of the run's
+// length; --log-rate and --log-columns for smaller logs); an interrupted run's log holds the
+// rows so far, whole, and metrics.json's "log" block says "complete": false.
 // --save-state-at T --state-out FILE writes the session's full state at t = T (app/lab/
 // session_state.h; without --out the run stops there); --from-state FILE continues a run from
 // such a state (with --set: from the same moment with other gains or disturbances, a branch).
+#include <algorithm>
 #include <atomic>
 #include <cmath>
 #include <csignal>
 #include <cstdio>
+#include <cstdlib>
 #include <iostream>
 #include <memory>
 #include <nlohmann/json.hpp>
 
 #include "app/command.h"
 #include "app/lab/log_sink.h"
+#include "app/lab/log_stream.h"
 #include "app/lab/output_dir.h"
 #include "app/lab/report.h"
 #include "app/lab/session.h"
 #include "app/lab/session_state.h"
 #include "app/lab/study.h"
 #include "app/stop_signal.h"
+#include "app/study_runner.h"
 #include "engine/model/input_file.h"
 
 namespace armlab::app {
@@ -29,12 +36,44 @@ namespace {
 
 struct RunOptions {
   std::string scenario, controller, gain_set, out, gains_file, reference, log_format = "csv";
+  std::string log_columns;  // empty: every group
+  std::string log_rate;     // Hz; empty: a row per tick
   std::vector<std::string> sets, chain;
   bool no_csv = false, no_plots = false, quiet = false;
   int passes = 1;
   double save_state_at = -1.0;  // s; < 0: none
   std::string state_out, from_state;
 };
+
+// --log-rate as a tick stride (1: every tick), checked before any work (exit 2 naming it).
+long LogEvery(const RunOptions& o, const sim::Scenario& scenario) {
+  if (o.log_rate.empty()) return 1;
+  char* end = nullptr;
+  const double hz = std::strtod(o.log_rate.c_str(), &end);
+  if (end == o.log_rate.c_str() || *end != '\0') {
+    throw InputError("--log-rate: '" + o.log_rate + "' is not a number (Hz)");
+  }
+  return sim::LogRateStride(hz, scenario.rates.control_hz);
+}
+
+// metrics.json's "log" block: the file, its rows, rate and column groups, whether complete.
+std::string LogBlock(const RunOptions& o, const sim::Session& session, const sim::LogStream& log,
+                     bool interrupted) {
+  nlohmann::ordered_json j;
+  j["file"] = sim::LogFileName(o.log_format);
+  j["rows"] = log.rows_written();
+  j["every_ticks"] = log.options().every;
+  j["rate_hz"] = session.scenario().rates.control_hz / static_cast<double>(log.options().every);
+  nlohmann::json groups = nlohmann::json::array();
+  const std::vector<int>& kept = log.options().columns;
+  for (const auto& g : sim::LogColumnGroups(session.layout())) {
+    const int last = sim::ParseLogColumns(session.layout(), g).back();  // g's last column
+    if (std::find(kept.begin(), kept.end(), last) != kept.end()) groups.push_back(g);
+  }
+  j["columns"] = groups;
+  j["complete"] = !interrupted;
+  return j.dump();
+}
 
 // The flags of the state file, checked before any work (exit 2).
 void CheckStateOptions(const RunOptions& o) {
@@ -110,6 +149,10 @@ int Run(const RunOptions& o) {
   if (!o.gain_set.empty()) sets.push_back("controller.gain_set=\"" + o.gain_set + "\"");
   CheckStateOptions(o);
   const sim::Scenario scenario = sim::LoadScenario(o.scenario, sets);
+  // Before any work: --log-rate and --log-columns (exit 2 naming the flag), --out writable
+  // and not in use by another run (exit 2 otherwise).
+  const long log_every = LogEvery(o, scenario);
+  if (!o.log_columns.empty()) sim::ParseLogColumns(sim::MakeLayout(1), o.log_columns);
   const long state_tick = o.state_out.empty() ? -1 : StateTick(o, scenario);
   // A state file is read and checked against the scenario before the reference is built.
   sim::StateIdentity from_id;
@@ -121,12 +164,13 @@ int Run(const RunOptions& o) {
       throw InputError("--save-state-at is before the state of --from-state");
     }
   }
-  // Before any work: --out and --state-out writable and not in use by another run (exit 2).
+  // --out and --state-out writable and not in use by another run (exit 2).
   std::unique_ptr<sim::OutputDir> out_dir;
   if (!o.out.empty()) out_dir = std::make_unique<sim::OutputDir>(o.out);
   std::unique_ptr<sim::OutputFile> state_file;
-  if (!o.state_out.empty())
+  if (!o.state_out.empty()) {
     state_file = std::make_unique<sim::OutputFile>(o.state_out, "--state-out");
+  }
   if (!out_dir) return RunToState(o, scenario, state_tick, *state_file);
   sim::OutputDir& out = *out_dir;
   const std::atomic<bool>& stop = *StopFlag();
@@ -141,7 +185,9 @@ int Run(const RunOptions& o) {
   if (stop) throw stopped_early("while loading");
   std::shared_ptr<const sim::Reference> reference;
   if (!o.reference.empty()) {
-    reference = sim::ReadReferenceFile(o.reference, sim::ReferenceKey(scenario));
+    const std::string key = sim::ReferenceKey(scenario);
+    reference = StudyReference(o.reference, key);  // a study's worker: the study's, in memory
+    if (!reference) reference = sim::ReadReferenceFile(o.reference, key);
     if (!reference) {
       std::cerr << "armlab: " << o.reference
                 << ": built for another arm or trajectory; this run builds its own reference\n";
@@ -149,6 +195,10 @@ int Run(const RunOptions& o) {
   }
   sim::SessionOptions options;
   options.stop = &stop;
+  sim::LogStream log;  // rows to disk as they come; the session keeps only the last one
+  options.log_capacity = 1;
+  options.log_ring = true;
+  options.log_observer = &log;
   std::unique_ptr<sim::Session> built;
   try {
     built = std::make_unique<sim::Session>(scenario, reference, options);
@@ -156,6 +206,16 @@ int Run(const RunOptions& o) {
     throw stopped_early(e.what());
   }
   sim::Session& session = *built;
+  const bool write_log = !o.no_csv;
+  sim::LogStream::Options lo;
+  if (write_log) lo.path = out.staging() + "/" + sim::LogFileName(o.log_format);
+  lo.format = o.log_format;
+  if (!o.log_columns.empty()) lo.columns = sim::ParseLogColumns(session.layout(), o.log_columns);
+  lo.every = log_every;
+  lo.ticks = session.reference().size();
+  sim::LogAttributes attributes = sim::RunLogAttributes(session);
+  attributes.text.emplace_back("overrides", nlohmann::json(sets).dump());
+  log.Open(lo, session.layout(), attributes);
   if (!o.from_state.empty()) {
     std::string why;
     if (!session.RestoreState(*from, &why)) throw InputError(o.from_state + ": " + why);
@@ -180,14 +240,16 @@ int Run(const RunOptions& o) {
                   StopSignalName().c_str(), session.time(), session.tick());
     note = buf;
   }
-  const bool csv = !o.no_csv && o.log_format == "csv";
-  sim::WriteRunOutputs(session, out.staging(), csv, !o.no_plots, interrupted ? "interrupted" : "",
-                       note);
-  if (!o.no_csv && !csv) {
-    nlohmann::json overrides = sets;
-    sim::WriteLog(session, out.staging() + "/" + sim::LogFileName(o.log_format), o.log_format,
-                  {{"overrides", overrides.dump()}});
-  }
+  std::vector<std::pair<std::string, std::string>> log_text;
+  if (interrupted) log_text = {{"status", "interrupted"}, {"message", note}};
+  // The rows so far, whole (a diverged run's last row too, at any --log-rate); a write error:
+  // exit 1 naming the file.
+  log.Close(log_text, session.status() == sim::Session::Status::kDiverged);
+  sim::StreamedLog streamed;
+  streamed.history = &log.history();
+  if (write_log) streamed.log_json = LogBlock(o, session, log, interrupted);
+  sim::WriteRunOutputs(session, out.staging(), !o.no_plots, interrupted ? "interrupted" : "", note,
+                       streamed);
   const auto files = out.Commit(sim::RunOutputNames());
   if (interrupted)
     throw RunFailure(scenario.path + ": " + note + "; wrote what exists in " + o.out);
@@ -256,6 +318,13 @@ Registrar reg([](CLI::App& root) {
                   "one field per column)")
       ->check(CLI::IsMember(sim::LogFormats()))
       ->capture_default_str();
+  sub->add_option("--log-rate", o->log_rate,
+                  "log a row every control_hz/HZ ticks (HZ must divide the control rate): the "
+                  "rows are ticks as they happened, sampled, not averaged (the plots still see "
+                  "every tick's extremes); default: every tick");
+  sub->add_option("--log-columns", o->log_columns,
+                  "log only these column groups, comma-separated (time is always logged): " +
+                      sim::LogColumnGroupList() + ", or all; default: all");
   sub->add_flag("--no-csv", o->no_csv, "write no log file (in any --log-format)");
   sub->add_flag("--no-plots", o->no_plots, "do not write the SVG plots");
   sub->add_flag("--quiet", o->quiet, "print nothing on success");

@@ -75,6 +75,12 @@ class LabUi {
   // Outputs of the frame.
   std::vector<Command>& commands() { return commands_; }
   const Settings& settings() const { return settings_; }
+  // The pacing a script asks for (`armlab gui --speed X|max`), as if set in the panel.
+  void SetPacing(double rtf, bool as_fast_as_possible) {
+    settings_.rtf = rtf;
+    settings_.as_fast_as_possible = as_fast_as_possible;
+    Changed();
+  }
   bool TakeSettingsChanged();
   AppRequests& requests() { return requests_; }
 
@@ -197,7 +203,8 @@ class LabUi {
   std::string RunLabel() const;            // "lesson ndo A: observer on", or the controller
   void UpdateGhosts();  // points every scope series at its channel in the pinned run
   void Post(CommandType t, int index = 0, double value = 0.0, const std::string& path = "");
-  void PostParam(const ParamView& p);  // by name, for the table the UI drew
+  // By name, for the table the UI drew; ramp_s > 0: ramped there (Command::ramp_s).
+  void PostParam(const ParamView& p, double ramp_s = 0.0);
   void SyncParams(const Snapshot& snap);
   void DrawParam(ParamView& p);
   void DrawGainSetChooser(const Snapshot& snap);
@@ -205,7 +212,12 @@ class LabUi {
     ++settings_.version;
     settings_dirty_ = true;
   }
-  void ApplySavedGains(const std::string& controller);
+  // The gains saved for `controller` (gui.json's, a loaded file's) into the live table;
+  // `source` names where they came from in the note; ramp_s > 0 ramps them.
+  void ApplySavedGains(const std::string& controller, const std::string& source = "gui.json",
+                       double ramp_s = 0.0);
+  double gain_ramp_s_ = 0.2;  // Load gains / Tune > Apply: the ramp's simulated time
+  bool ramp_reset_weights_ = false;
   bool SaveGainSet(const std::string& path, std::string* error) const;
   bool LoadGainSet(const std::string& path, std::string* error);
   void DrawTune();      // the Controller tab's Tune section
@@ -270,6 +282,14 @@ class LabUi {
   int live_lesson_arm_ = 0;
   bool live_described_ = false;  // a snapshot of the live run was seen (its metrics are known)
   int lesson_shown_ = -1;        // the lesson whose caption is on screen
+  // The plot window before the lesson (it zooms to its own), put back when the lesson closes.
+  struct ViewBeforeLesson {
+    bool saved = false;
+    double window_s = 0.0, t_end = 0.0;
+    bool freeze = false;
+  } before_lesson_;
+  bool lesson_parked_ = false;  // Snapshot::lesson_parked of the last frame
+  void CloseLesson();
   std::string export_dir_ = "armlab-run";
   std::string runs_message_;
   uint64_t ended_applied_ = 0;   // Snapshot::ended_run_id whose metrics are in the history

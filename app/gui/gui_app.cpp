@@ -238,6 +238,8 @@ nlohmann::json DisplayJson(const ui::LabUi& lab, const ui::Snapshot& snap) {
   d["scope_samples"] = lab.live_samples();
   d["lesson_running"] = snap.lesson;
   d["lesson_arm"] = snap.lesson_arm;
+  d["lesson_parked"] = snap.lesson_parked;
+  d["runaway"] = snap.watch.data();
   d["caption"] = lab.lesson_shown();
   d["notices"] = lab.notices();
   d["welcome"] = lab.welcome_shown();
@@ -433,6 +435,8 @@ int RunGui(const GuiOptions& opt) {
   keys.tab = GLFW_KEY_TAB;
   ui::LabUi lab(keys, config_dir, app::AssetPath("scenarios"));
   lab.LoadConfig();
+  if (opt.speed_max || opt.speed_rtf > 0)
+    lab.SetPacing(opt.speed_rtf > 0 ? opt.speed_rtf : lab.settings().rtf, opt.speed_max);
   // A given --scenario is used or refused as `armlab run` would (exit 2, the same message);
   // only without one does the window fall back from the last session's to the paper's. The
   // last session's comes from gui.json: a path that is not a regular scenario file (a FIFO,
@@ -496,6 +500,7 @@ int RunGui(const GuiOptions& opt) {
 
   auto loop_owner = std::make_unique<SimLoop>();  // its rings are a few MB: not on the stack
   SimLoop& loop = *loop_owner;
+  loop.SetSettings(lab.settings());  // the pacing from the first tick (--speed, gui.json)
   loop.Start(scenario, opt.paused, opt.realtime);
   // The robot link's loop mirrors the simulated arm's joints (its own thread, at 100 Hz).
   // Execute on the real arm streams the simulation loop's last completed run.
@@ -764,6 +769,8 @@ int RunGui(const GuiOptions& opt) {
     j["frame_time_p99_ms"] = p99;
     j["rtf_desired"] = st.rtf_desired;
     j["rtf_measured"] = st.rtf_measured;
+    j["rtf_measured_paced"] = st.rtf_measured_paced;
+    j["rtf_measured_fast"] = st.rtf_measured_fast;
     j["ticks"] = st.ticks;
     j["late_ticks"] = st.late_ticks;
     j["resyncs"] = st.resyncs;
@@ -774,8 +781,10 @@ int RunGui(const GuiOptions& opt) {
     j["tick_compute_mean_ms"] = st.compute_mean_ms;
     j["tick_compute_p99_ms"] = st.compute_p99_ms;
     j["sim_time_paced_s"] = st.sim_time_run_s;
+    j["sim_time_fast_s"] = st.sim_time_fast_s;
     j["loop_scheduler"] = st.scheduler;
     j["plot_samples_dropped"] = st.plot_samples_dropped;
+    j["plot_ticks_per_bucket_max"] = st.plot_ticks_per_bucket_max;
     const double nf = std::max<double>(1.0, static_cast<double>(frames));
     j["frame_phases_mean_ms"] = {{"build_ui", phase_ms[0] / nf},
                                  {"draw_3d", phase_ms[1] / nf},

@@ -60,7 +60,8 @@ bool StateHistory::Due(const Session& session) const {
 }
 
 void StateHistory::Push(Session& session) {
-  if (slots_.empty()) Configure(session, history_s_);
+  // Another arm (a lesson's session, parked and back): the slots take its sizes (allocates).
+  if (slots_.empty() || slots_[0].state.dof != session.dof()) Configure(session, history_s_);
   // Another controller (or state size): its snapshots would not restore into it. The slots'
   // arrays are resized in place: no allocation unless the new state is larger than any before.
   const size_t size = session.controller().StateSize();

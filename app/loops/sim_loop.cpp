@@ -1,16 +1,21 @@
 #include "app/loops/sim_loop.h"
 
 #include <sys/prctl.h>
+#include <sys/resource.h>
 #include <time.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
+#include <filesystem>
 #include <nlohmann/json.hpp>
 
 #include "app/lab/lessons.h"
+#include "app/lab/log_sink.h"
+#include "app/lab/output_dir.h"
 #include "app/lab/scenario.h"
 #include "app/lab/session.h"
 #include "app/lab/state_history.h"
@@ -32,6 +37,20 @@ void CopyText(std::array<char, 160>& dst, const std::string& src) {
 
 bool TrySetFifo(bool on) { return rt::SetThreadPriority(on ? 20 : 0) == 0; }
 
+// This thread's nice value (Linux: per thread); false when not permitted.
+bool TrySetNice(int nice) {
+  return setpriority(PRIO_PROCESS, static_cast<id_t>(gettid()), nice) == 0;
+}
+
+// The measured real-time factors of a run: paced, as fast as possible, and over both.
+void FillRtf(LoopStats* st) {
+  const auto ratio = [](double sim, double wall) { return wall > 0 ? sim / wall : 0.0; };
+  st->rtf_measured_paced = ratio(st->sim_time_run_s, st->wall_time_run_s);
+  st->rtf_measured_fast = ratio(st->sim_time_fast_s, st->wall_time_fast_s);
+  st->rtf_measured =
+      ratio(st->sim_time_run_s + st->sim_time_fast_s, st->wall_time_run_s + st->wall_time_fast_s);
+}
+
 // The arm's pose and command of one record into the snapshot the UI draws.
 void CopyArm(const sim::Sample& x, ui::Snapshot* s) {
   s->dof = x.dof();
@@ -43,11 +62,24 @@ void CopyArm(const sim::Sample& x, ui::Snapshot* s) {
   s->R = x.R.toRotationMatrix();
   s->R_d = x.R_d.toRotationMatrix();
 }
+
+// The recording's format from its file name, as `armlab run --log-format`: NAME.h5 (or
+// .hdf5) HDF5, NAME.mat MATLAB, anything else CSV.
+std::string RecordingFormat(const std::string& path) {
+  const std::string ext = std::filesystem::path(path).extension().string();
+  if (ext == ".h5" || ext == ".hdf5") return "h5";
+  if (ext == ".mat") return "mat";
+  return "csv";
+}
 }  // namespace
 
-// CSV rows of the tick record, written by their own thread so that the loop never waits on
-// the disk. Same header and number format as the headless logs (sim::WriteCsvRow). The ring of
-// rows is allocated when recording starts, sized for the session's columns.
+// Rows of the tick record, written by their own thread so that the loop never waits on the
+// disk, through the headless log's sinks (sim::MakeLogSink: CSV, or HDF5 / MATLAB by the
+// file's extension, with the same header, rows, units and number format as `armlab run`'s
+// log). The ring of rows is allocated when
+// recording starts, sized for the session's columns. The file is written as a temporary file
+// beside it (sim::OutputFile: .NAME.armlab-tmp, locked) and renamed over NAME when the
+// recording stops, so that a recording cut short never leaves a half-written NAME.
 struct SimLoop::Recorder {
   static constexpr size_t kRows = 4096;  // power of two
   int columns = 0;
@@ -58,7 +90,11 @@ struct SimLoop::Recorder {
   std::thread writer;
   std::atomic<bool> done{false};
   std::atomic<int64_t> written{0};
-  FILE* file = nullptr;
+  std::unique_ptr<sim::OutputFile> out;
+  std::unique_ptr<sim::LogSink> sink;
+  std::string error;  // the writer's first error (read after the join)
+  bool finished = false;
+  bool opened = false;  // the sink took the file
 
   // Loop side: a slot for the next row, or nullptr when the ring is full (the row is dropped).
   double* Claim() {
@@ -76,8 +112,13 @@ struct SimLoop::Recorder {
     size_t n = 0;
     size_t t = tail.load(std::memory_order_relaxed);
     while (t != head.load(std::memory_order_acquire)) {
-      sim::WriteCsvRow(file, slots.data() + (t & (kRows - 1)) * static_cast<size_t>(columns),
-                       columns);
+      if (error.empty()) {
+        try {
+          sink->AppendRows(slots.data() + (t & (kRows - 1)) * static_cast<size_t>(columns), 1);
+        } catch (const std::exception& e) {
+          error = e.what();
+        }
+      }
       tail.store(++t, std::memory_order_release);
       written.fetch_add(1, std::memory_order_relaxed);
       ++n;
@@ -85,12 +126,14 @@ struct SimLoop::Recorder {
     return n;
   }
 
-  bool Open(const std::string& path, const std::vector<std::string>& names) {
-    file = std::fopen(path.c_str(), "w");
-    if (!file) return false;
-    columns = static_cast<int>(names.size());
-    slots.assign(kRows * names.size(), 0.0);
-    sim::WriteCsvHeader(file, names);
+  // Throws (sim::OutputError, std::runtime_error) naming the file when it cannot be written.
+  void Open(const std::string& path, const sim::LogLayout& layout) {
+    out = std::make_unique<sim::OutputFile>(path, "the recording");
+    sink = sim::MakeLogSink(RecordingFormat(path));
+    sink->Open(out->staging(), sim::SinkColumns(layout), {});
+    opened = true;  // else Finish() commits nothing: NAME stays as it was
+    columns = static_cast<int>(layout.names.size());
+    slots.assign(kRows * layout.names.size(), 0.0);
     writer = std::thread([this] {
       for (;;) {
         // Read `done` before draining: rows committed before it was set are all written by the
@@ -101,14 +144,30 @@ struct SimLoop::Recorder {
           std::this_thread::sleep_for(std::chrono::milliseconds(5));
         }
       }
-      std::fclose(file);
+      try {
+        sink->Close();
+      } catch (const std::exception& e) {
+        if (error.empty()) error = e.what();
+      }
     });
-    return true;
   }
-  ~Recorder() {
+  // Writes the rest, closes and renames the file into place; "" or the error (the temporary
+  // file is then removed and NAME left as it was).
+  std::string Finish() {
+    if (finished) return error;
+    finished = true;
     done.store(true, std::memory_order_release);
     if (writer.joinable()) writer.join();
+    if (error.empty() && out && opened) {
+      try {
+        out->Commit();
+      } catch (const std::exception& e) {
+        error = e.what();
+      }
+    }
+    return error;
   }
+  ~Recorder() { Finish(); }
 };
 
 void SimLoop::Histogram::Add(double ms) {
@@ -141,6 +200,14 @@ void SimLoop::Start(const std::string& scenario_path, bool start_paused, bool re
 void SimLoop::Stop() {
   quit_ = true;
   if (thread_.joinable()) thread_.join();
+  recorder_.reset();
+}
+
+// Ends a recording: the rest written, the file renamed into place; a write error in the status.
+void SimLoop::StopRecording() {
+  if (!recorder_) return;
+  const std::string error = recorder_->Finish();
+  if (!error.empty()) CopyText(snap_.status, "recording failed: " + error);
   recorder_.reset();
 }
 
@@ -212,12 +279,13 @@ bool SimLoop::Load(const std::string& path, const sim::Scenario* given) {
   previous.reset();
   if (!history_) history_ = std::make_unique<sim::StateHistory>();
   history_->Configure(*session_);  // allocates the ring (the previous one is freed first)
-  recorder_.reset();
+  StopRecording();
   pending_uncertainty_ = false;
   const uint64_t run_id = snap_.run_id;
   const ui::Snapshot before = snap_;
   snap_ = ui::Snapshot{};
   snap_.run_id = run_id;
+  snap_.lesson_parked = parked_ != nullptr;
   KeepEndedRun(before);
   snap_.duration = session_->scenario().duration_s;
   // The record's scope channels, in the order PlotSample::v carries them.
@@ -247,6 +315,7 @@ void SimLoop::ShowInitialState() {
   ++snap_.run_id;
   run_ticks_ = 0;
   snap_.tick = 0;
+  snap_.watch.fill('\0');  // the divergence watch warns once a run
   snap_.t = 0.0;
   CopyArm(x, &snap_);
   snap_.f_ext.setZero();
@@ -278,6 +347,7 @@ void SimLoop::LoadLessonArm() {
     sc.trajectory.loop = false;
     if (!Load(lesson_path_, &sc)) {
       lesson_ = -1;
+      if (!session_) RestoreUserSession(snap_.status.data());  // the first arm did not load
       return;
     }
     paused_ = false;
@@ -285,12 +355,77 @@ void SimLoop::LoadLessonArm() {
     CopyText(snap_.status, e.what());
     lesson_ = -1;
     snap_.lesson = -1;
+    if (!session_) RestoreUserSession(e.what());
   }
+}
+
+// What the loop holds of the user's session while a lesson runs.
+struct SimLoop::Parked {
+  std::unique_ptr<sim::Session> session;
+  std::shared_ptr<const ArmModel> model;
+  std::string scenario_path;
+  ui::Snapshot snap;
+  std::vector<int> scope_channels;
+  std::vector<double> run_q;
+  size_t run_ticks = 0;
+  bool paused = false;
+  std::shared_ptr<const CompletedRun> completed;
+};
+
+void SimLoop::ParkUserSession() {
+  if (parked_ || !session_) return;  // a second lesson keeps the first one's parked session
+  parked_ = std::make_unique<Parked>();
+  Parked& p = *parked_;
+  p.session = std::move(session_);
+  p.model = model_;
+  p.scenario_path = scenario_path_;
+  p.snap = snap_;
+  p.scope_channels = scope_channels_;
+  p.run_q.swap(run_q_);
+  p.run_ticks = run_ticks_;
+  p.paused = paused_;
+  std::lock_guard<std::mutex> lock(run_mu_);
+  p.completed = completed_run_;
+}
+
+void SimLoop::RestoreUserSession(const std::string& status) {
+  if (!parked_) return;
+  Parked& p = *parked_;
+  recorder_.reset();  // a recording of the lesson ends with it
+  const ui::Snapshot was = snap_;
+  session_ = std::move(p.session);
+  model_ = p.model;
+  scenario_path_ = p.scenario_path;
+  snap_ = p.snap;
+  snap_.run_id = was.run_id + 1;  // the window starts a new run entry for it
+  KeepEndedRun(was);
+  scope_channels_ = p.scope_channels;
+  run_q_.swap(p.run_q);
+  run_ticks_ = p.run_ticks;
+  paused_ = p.paused;
+  {
+    std::lock_guard<std::mutex> lock(run_mu_);
+    completed_run_ = p.completed;
+  }
+  parked_.reset();
+  lesson_ = -1;
+  snap_.lesson = -1;
+  snap_.lesson_parked = false;
+  CopyText(snap_.status, status);
+  applied_version_ = ~uint64_t{0};  // the window's settings apply again
+  PublishScene();
+  Publish();
 }
 
 void SimLoop::PublishScene() {
   ui::SceneInfo info;
   if (!model_) model_ = std::make_shared<const ArmModel>(session_->true_model());
+  runaway_bound_ = model_->EffortLimits();
+  for (int j = 0; j < runaway_bound_.size(); ++j) {
+    runaway_bound_[j] = std::isfinite(runaway_bound_[j]) && runaway_bound_[j] > 0
+                            ? kRunawayFactor * runaway_bound_[j]
+                            : 100.0;
+  }
   info.model = model_;
   info.real_arm = link::IsRealArm(*model_);
   info.controller_names = controller_names_;
@@ -323,11 +458,11 @@ void SimLoop::PublishScene() {
   }
   for (const sim::Lesson& l : sim::Lessons()) {
     ui::LessonInfo li{l.name, l.title, l.caption, l.scenario, l.a.label, l.b.label, 0.0, 0.0};
-    for (const sim::LessonPlot& p : l.plots) {
-      if (p.milliseconds() && li.window_s == 0.0) {  // a millisecond view to show
-        li.window_s = p.t1_s - p.t0_s;
-        li.t_end_s = p.t1_s;
-      }
+    // The window the lesson's point is in (its first plot's: the step's 1.9-2.6 s for (d), a
+    // few milliseconds for (c) and (e)), held still in the scopes; none: the usual window.
+    if (!l.plots.empty() && l.plots.front().t1_s > l.plots.front().t0_s) {
+      li.window_s = l.plots.front().t1_s - l.plots.front().t0_s;
+      li.t_end_s = l.plots.front().t1_s;
     }
     info.lessons.push_back(li);
   }
@@ -352,17 +487,29 @@ void SimLoop::ApplySettings(const ui::Settings& s) {
   rtf_ = std::clamp(s.rtf, 0.05, 20.0);  // 0.1x .. 20x (ui/gui_settings.h), then "as fast"
   fast_ = s.as_fast_as_possible;
   loop_trajectory_ = s.loop_trajectory;
+  pause_on_runaway_ = s.pause_on_runaway;
 }
 
 void SimLoop::HandleCommand(const ui::Command& c) {
   using T = ui::CommandType;
   if (c.type == T::kLoadScenario) {
-    lesson_ = -1;
-    Load(c.path.data());
+    if (parked_ && !session_) RestoreUserSession("");
+    if (Load(c.path.data())) {
+      lesson_ = -1;
+      parked_.reset();  // a scenario the user chose: the session before the lesson is let go
+      snap_.lesson_parked = false;
+      Publish();
+    }
+    return;
+  }
+  if (c.type == T::kCloseLesson) {
+    RestoreUserSession(parked_ ? "lesson closed: your session is back as it was" : "");
     return;
   }
   if (c.type == T::kRunLesson) {  // its A run now, its B run when A ends (AfterTick)
     if (c.index >= 0 && c.index < static_cast<int>(sim::Lessons().size())) {
+      ParkUserSession();
+      snap_.lesson_parked = parked_ != nullptr;
       lesson_ = c.index;
       lesson_arm_ = 0;
       lesson_path_ = c.path.data();
@@ -405,6 +552,10 @@ void SimLoop::HandleCommand(const ui::Command& c) {
         step_once_ = session_->status() == sim::Session::Status::kRunning;
         break;
       case T::kReset:
+        if (parked_) {  // a lesson holds the window: Reset (Backspace) closes it
+          RestoreUserSession("lesson closed: your session is back as it was");
+          break;
+        }
         session_->Reset();
         if (snap_.diverged || snap_.finished) paused_ = false;
         snap_.diverged = snap_.finished = false;
@@ -455,20 +606,22 @@ void SimLoop::HandleCommand(const ui::Command& c) {
         ++snap_.impulses;
         break;
       case T::kStartRecording: {
-        recorder_.reset();
+        StopRecording();
         auto r = std::make_unique<Recorder>();
-        if (r->Open(c.path.data(), session_->layout().names)) {
+        try {
+          r->Open(c.path.data(), session_->layout());
           recorder_ = std::move(r);
-        } else {
-          CopyText(snap_.status, std::string("cannot record to ") + c.path.data());
+        } catch (const std::exception& e) {
+          CopyText(snap_.status, std::string("cannot record: ") + e.what());
         }
         break;
       }
       case T::kStopRecording:
-        recorder_.reset();
+        StopRecording();
         break;
       case T::kLoadScenario:
       case T::kRunLesson:
+      case T::kCloseLesson:
         break;
     }
   } catch (const std::exception& e) {
@@ -477,6 +630,44 @@ void SimLoop::HandleCommand(const ui::Command& c) {
 }
 
 // A gain by name, into the table the UI drew; acknowledged in the snapshot.
+// A real gain applied live (not one that waits for a reset) with ramp_s > 0: ramped from its
+// value, one step a tick (StepRamps). False: set it at once.
+bool SimLoop::StartRamp(const ui::Command& c) {
+  if (c.ramp_s <= 0.0 || c.params_version != session_->params_version()) return false;
+  const int i = session_->FindParam(c.name.data());
+  if (i < 0) return false;
+  const control::ParamInfo& info = session_->Params()[static_cast<size_t>(i)];
+  if (info.kind != control::ParamKind::kReal || info.needs_reset || !std::isfinite(c.value))
+    return false;
+  if (ramps_version_ != session_->params_version()) {
+    for (auto& r : ramps_) r.index = -1;
+    ramps_version_ = session_->params_version();
+  }
+  GainRamp* slot = nullptr;
+  for (auto& r : ramps_) {
+    if (r.index == i || (!slot && r.index < 0)) slot = &r;
+    if (r.index == i) break;
+  }
+  if (!slot) return false;
+  const double dt = session_->reference().dt;
+  *slot = {i, *info.value, std::clamp(c.value, info.min, info.max), 0,
+           std::max(1L, std::lround(c.ramp_s / dt))};
+  return true;
+}
+
+void SimLoop::StepRamps() {
+  if (ramps_version_ != session_->params_version()) return;  // another controller: let go
+  for (auto& r : ramps_) {
+    if (r.index < 0) continue;
+    ++r.done;
+    const double v = r.done >= r.total ? r.to
+                                       : r.from + (r.to - r.from) * static_cast<double>(r.done) /
+                                                      static_cast<double>(r.total);
+    session_->ApplyParam(session_->Params()[static_cast<size_t>(r.index)].name.c_str(), v);
+    if (r.done >= r.total) r.index = -1;
+  }
+}
+
 void SimLoop::SetParam(const ui::Command& c) {
   ui::Snapshot::ParamAck& ack = snap_.ack;
   ++ack.seq;
@@ -487,6 +678,9 @@ void SimLoop::SetParam(const ui::Command& c) {
   if (c.params_version != session_->params_version()) {
     status = "rejected: the controller changed";
     ack.value = 0.0;
+  } else if (StartRamp(c)) {
+    ack.value = c.value;
+    status = "ramping";
   } else {
     const sim::ParamResult r = session_->ApplyParam(ack.name.data(), c.value);
     ack.value = r.value;
@@ -517,8 +711,9 @@ void SimLoop::RecordRunJoints(const sim::Sample& x) {
   completed_run_ = std::move(run);
 }
 
-// Everything the UI sees of one tick comes from the session's tick record.
-void SimLoop::AfterStep() {
+// Everything the UI sees of one tick comes from the session's tick record: the scopes' sample,
+// the run's joints and the recorded row every tick; the snapshot's fields when `snapshot`.
+void SimLoop::AfterStep(bool snapshot) {
   const sim::Session& s = *session_;
   const sim::Sample& x = s.last();
   const auto& channels = s.layout().channels;
@@ -532,7 +727,9 @@ void SimLoop::AfterStep() {
     const sim::Channel& c = channels[static_cast<size_t>(scope_channels_[static_cast<size_t>(i)])];
     ps.v[static_cast<size_t>(i)] = static_cast<float>(c.Value(x));
   }
-  samples_.Push(ps);
+  const auto push = [this](const ui::PlotSample& v) { samples_.Push(v); };
+  plot_decimator_.Add(ps, push);
+  if (snapshot) plot_decimator_.Flush(push);  // a bucket never spans two batches
   RecordRunJoints(x);
   if (recorder_) {
     if (double* row = recorder_->Claim()) {
@@ -541,6 +738,8 @@ void SimLoop::AfterStep() {
     }
   }
 
+  snap_.max_force_N = std::max(snap_.max_force_N, x.f_ext_N.norm());
+  if (!snapshot) return;  // inside a batch: the UI sees the batch's last tick
   snap_.tick = static_cast<uint64_t>(s.tick());
   snap_.t = x.t;
   CopyArm(x, &snap_);
@@ -548,7 +747,6 @@ void SimLoop::AfterStep() {
   snap_.f_link = x.f_link_N;
   snap_.p_link = x.p_link_m;
   snap_.link_body = static_cast<int>(x.link_body);
-  snap_.max_force_N = std::max(snap_.max_force_N, x.f_ext_N.norm());
   const sim::Metrics& m = s.metrics();
   for (int a = 0; a < 3; ++a) {
     const size_t u = static_cast<size_t>(a);
@@ -660,7 +858,34 @@ Clock::time_point SimLoop::Pace(Pacing& p, bool paced) {
 
 // After a tick: a divergence pauses and says why; the end of the trajectory loops or pauses.
 // In a lesson, the end of its A run (finished or diverged: a divergence is a result) starts B.
+void SimLoop::WatchRunaway() {
+  if (snap_.watch[0] || runaway_bound_.size() != session_->dof()) return;  // once a run
+  const sim::Sample& x = session_->last();
+  char text[160] = {0};
+  for (int j = 0; j < x.f_hat.size() && j < runaway_bound_.size(); ++j) {
+    if (std::abs(x.f_hat[j]) > runaway_bound_[j]) {
+      std::snprintf(text, sizeof text,
+                    "runaway at t = %.3f s: |f_hat_%d| = %.3g N m, over %.0fx joint %d's effort "
+                    "limit",
+                    x.t, j + 1, std::abs(x.f_hat[j]), kRunawayFactor, j + 1);
+      break;
+    }
+  }
+  const double w = std::max({x.w_norm_M, x.w_norm_C, x.w_norm_G, x.w_norm_F});
+  if (!text[0] && w > kRunawayWeights) {
+    std::snprintf(text, sizeof text, "runaway at t = %.3f s: a weight norm ||W|| = %.3g (> %.0g)",
+                  x.t, w, kRunawayWeights);
+  }
+  if (!text[0]) return;
+  CopyText(snap_.watch, text);
+  if (pause_on_runaway_) {
+    paused_ = true;
+    CopyText(snap_.status, std::string(text) + " - paused (Disturb/Simulation: the watch)");
+  }
+}
+
 void SimLoop::AfterTick(Pacing& p) {
+  WatchRunaway();
   const auto status = session_->status();
   if (status == sim::Session::Status::kDiverged) {
     paused_ = true;
@@ -682,7 +907,9 @@ void SimLoop::AfterTick(Pacing& p) {
       snap_.lesson = -1;
       if (status == sim::Session::Status::kFinished) {
         snap_.finished = true;
-        CopyText(snap_.status, "lesson finished: A is pinned as the reference (Runs tab)");
+        CopyText(snap_.status,
+                 "lesson finished: A is pinned as the reference (Runs tab); Space, Backspace or "
+                 "the caption's close brings your session back");
       }
     }
   } else if (status == sim::Session::Status::kFinished) {
@@ -714,7 +941,7 @@ void SimLoop::UpdateFigures(Pacing& p, Clock::time_point end, bool now) {
   st.compute_mean_ms = snap_.tick_compute_ms;
   st.compute_p99_ms = compute_.Percentile(0.99);
   st.rtf_desired = fast_ ? 0.0 : rtf_;
-  st.rtf_measured = st.wall_time_run_s > 0 ? st.sim_time_run_s / st.wall_time_run_s : 0.0;
+  FillRtf(&st);
   st.plot_samples_dropped = samples_.dropped();
   st.record_rows_dropped = recorder_ ? recorder_->dropped.load() : 0;
   std::lock_guard<std::mutex> lock(stats_mu_);
@@ -733,9 +960,12 @@ void SimLoop::Run(std::string scenario_path, bool start_paused, bool realtime) {
   p.st.scheduler = scheduler_;
   double rtf_anchor = rtf_;
   bool fast_anchor = fast_, running_prev = false, fifo_now = fifo;
+  bool in_batch = false;  // as fast as possible: inside a batch of ticks between two syncs
+  Clock::time_point batch_start, batch_end;
+  int64_t batch_ticks = 0;
 
   while (!quit_) {
-    Sync();
+    if (!in_batch) Sync();
     const bool can_step = session_ && session_->status() == sim::Session::Status::kRunning;
     if (!(can_step && (!paused_ || step_once_))) {
       // A run that stopped (paused, finished, a lesson's 20 ms arm) shows the figures of its
@@ -744,10 +974,17 @@ void SimLoop::Run(std::string scenario_path, bool start_paused, bool realtime) {
       Publish();
       std::this_thread::sleep_for(std::chrono::milliseconds(2));
       running_prev = false;
+      in_batch = false;
       continue;
     }
     p.dt = session_->reference().dt;
-    if (fifo && fast_ == fifo_now) fifo_now = TrySetFifo(!fast_) ? !fast_ : fifo_now;
+    // Paced: SCHED_FIFO (when allowed). As fast as possible: normal scheduling, so that the
+    // window keeps drawing, at a raised weight when allowed (nice kFastNice: about 3x the share
+    // of a nice-0 thread on a busy core; SCHED_FIFO starved the render and llvmpipe threads).
+    if (fifo && fast_ == fifo_now) {
+      fifo_now = TrySetFifo(!fast_) ? !fast_ : fifo_now;
+      if (!fifo_now) TrySetNice(fast_ ? kFastNice : 0);
+    }
     if (!running_prev || rtf_ != rtf_anchor || fast_ != fast_anchor) {  // a new schedule
       p.anchor = p.last_end = Clock::now();
       p.n = 0;
@@ -759,7 +996,17 @@ void SimLoop::Run(std::string scenario_path, bool start_paused, bool realtime) {
       fast_anchor = fast_;
     }
     const bool paced = !fast_ && !step_once_;
+    const bool batched = fast_ && !step_once_;
+    if (batched && !in_batch) {
+      batch_start = Clock::now();
+      // Until the buckets are sized (the first batch, or a slow arm), 1 ms batches.
+      batch_end =
+          batch_start + (plot_decimator_.ticks_per_bucket() > 1 ? kFastBatch : kFastBatch / 8);
+      batch_ticks = 0;
+    }
+    if (!batched) plot_decimator_.SetTicksPerBucket(1);
     const Clock::time_point start = Pace(p, paced);
+    StepRamps();
     session_->Step();
     const Clock::time_point end = Clock::now();
     compute_.Add(Ms(end - start));
@@ -768,6 +1015,9 @@ void SimLoop::Run(std::string scenario_path, bool start_paused, bool realtime) {
     if (paced && running_prev) {
       p.st.sim_time_run_s += p.dt;
       p.st.wall_time_run_s += std::chrono::duration<double>(end - p.last_end).count();
+    } else if (fast_ && running_prev && !step_once_) {
+      p.st.sim_time_fast_s += p.dt;
+      p.st.wall_time_fast_s += std::chrono::duration<double>(end - p.last_end).count();
     }
     if (running_prev) {  // single steps do not count: the measured RTF is frozen while paused
       p.window_sim += p.dt;
@@ -776,10 +1026,23 @@ void SimLoop::Run(std::string scenario_path, bool start_paused, bool realtime) {
     p.last_end = end;
     running_prev = !step_once_;
     step_once_ = false;
-    AfterStep();
+    // A batch ends after kFastBatch of wall time, or with the run (finished, diverged).
+    in_batch = batched && end < batch_end && session_->status() == sim::Session::Status::kRunning;
+    batch_ticks += in_batch;
+    AfterStep(!in_batch);
     if (history_ && history_->Due(*session_)) history_->Push(*session_);
     AfterTick(p);
     UpdateFigures(p, end);
+    if (in_batch) continue;
+    if (batched) {  // the scopes' buckets follow the stepping rate of the batch that ended
+      const double wall = std::chrono::duration<double>(end - batch_start).count();
+      int k = PlotDecimator::TicksPerBucket(wall > 0 ? (batch_ticks + 1) / wall : 0.0);
+      // The window not draining (its first frames, a stall): coarser buckets, not drops.
+      if (samples_.Size() > samples_.capacity() / 2)
+        k = std::min(1000, std::max(k, 2 * plot_decimator_.ticks_per_bucket()));
+      plot_decimator_.SetTicksPerBucket(k);
+      p.st.plot_ticks_per_bucket_max = std::max(p.st.plot_ticks_per_bucket_max, k);
+    }
     snap_.late_ticks = p.st.late_ticks;
     Publish();
   }
@@ -797,7 +1060,7 @@ void SimLoop::Finish(LoopStats st) {
   st.compute_mean_ms = compute_.count ? compute_.sum_ms / compute_.count : 0.0;
   st.compute_p99_ms = compute_.Percentile(0.99);
   st.rtf_desired = fast_ ? 0.0 : rtf_;
-  st.rtf_measured = st.wall_time_run_s > 0 ? st.sim_time_run_s / st.wall_time_run_s : 0.0;
+  FillRtf(&st);
   st.plot_samples_dropped = samples_.dropped();
   {
     std::lock_guard<std::mutex> lock(stats_mu_);

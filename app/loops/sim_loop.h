@@ -4,12 +4,14 @@
 //   - settings: the UI writes them under a mutex; the loop picks them up with try_lock at its
 //     sync point (once per tick) when their version changed;
 //   - commands: a lock-free SPSC ring, drained at the sync point;
-//   - snapshot: published with try_lock (skipped for one tick if the UI holds the lock);
-//   - plot samples: a lock-free SPSC ring, one sample per tick;
+//   - snapshot: published with try_lock (skipped for one tick if the UI holds the lock); as
+//     fast as possible, once per batch of ticks (kFastBatch), not per tick;
+//   - plot samples: a lock-free SPSC ring, one sample per tick (in batches too);
 //   - CSV recording: rows go through another SPSC ring to a writer thread.
 // No lock is ever held across Step().
 #pragma once
 
+#include <Eigen/Core>
 #include <array>
 #include <atomic>
 #include <chrono>
@@ -20,6 +22,7 @@
 #include <thread>
 #include <vector>
 
+#include "app/loops/plot_decimator.h"
 #include "ui/exchange/snapshot.h"
 
 namespace armlab::sim {
@@ -40,12 +43,17 @@ struct LoopStats {
   double compute_mean_ms = 0, compute_p99_ms = 0;  // Step() wall time
   double sim_time_run_s = 0;                       // sim seconds stepped while running and paced
   double wall_time_run_s = 0;                      // wall seconds spent running
+  double sim_time_fast_s = 0;                      // the same as fast as possible
+  double wall_time_fast_s = 0;
   double rtf_desired = 1.0;
-  double rtf_measured = 0;       // sim_time_run_s / wall_time_run_s
-  std::string scheduler;         // "SCHED_FIFO" or "SCHED_OTHER"
-  double cpu_time_s = 0;         // CPU time of the loop thread
-  double loop_reset_max_ms = 0;  // longest Session::Reset() at the end of a looped trajectory
+  double rtf_measured = 0;        // (sim_time_run_s + sim_time_fast_s) / (wall of both)
+  double rtf_measured_paced = 0;  // sim_time_run_s / wall_time_run_s
+  double rtf_measured_fast = 0;   // sim_time_fast_s / wall_time_fast_s
+  std::string scheduler;          // "SCHED_FIFO" or "SCHED_OTHER"
+  double cpu_time_s = 0;          // CPU time of the loop thread
+  double loop_reset_max_ms = 0;   // longest Session::Reset() at the end of a looped trajectory
   uint64_t plot_samples_dropped = 0;
+  int plot_ticks_per_bucket_max = 1;  // as fast as possible: the scopes' min/max buckets
   uint64_t record_rows_dropped = 0;
 };
 
@@ -105,6 +113,10 @@ class SimLoop {
   void ShowInitialState();
   void KeepEndedRun(const ui::Snapshot& was);
   void LoadLessonArm();
+  // Lessons are transactions: the user's session is parked whole when a lesson starts and put
+  // back, untouched, when it is closed (kCloseLesson, Reset, Space at its end).
+  void ParkUserSession();
+  void RestoreUserSession(const std::string& status);
   using Clock = std::chrono::steady_clock;
   // The paced schedule of the running loop.
   struct Pacing {
@@ -114,6 +126,11 @@ class SimLoop {
     LoopStats st;
   };
   static constexpr Clock::duration kUncertaintyRest = std::chrono::milliseconds(150);
+  // As fast as possible: ticks in batches of this much wall time, synced and published between
+  // batches (about twice the frame rate), not per tick; the loop thread at nice kFastNice
+  // (when permitted, like SCHED_FIFO for the paced loop).
+  static constexpr Clock::duration kFastBatch = std::chrono::microseconds(8000);
+  static constexpr int kFastNice = -5;
   // The named steps of Run().
   void Sync();
   Clock::time_point Pace(Pacing& p, bool paced);
@@ -124,8 +141,9 @@ class SimLoop {
   void ApplySettings(const ui::Settings& s);
   void HandleCommand(const ui::Command& c);
   void SetParam(const ui::Command& c);
-  void AfterStep();
+  void AfterStep(bool snapshot);
   void RecordRunJoints(const sim::Sample& x);
+  void StopRecording();
   void Publish();
   void PublishScene();
 
@@ -165,6 +183,9 @@ class SimLoop {
   std::vector<double> run_q_;  // q of the current run, preallocated for the whole trajectory
   size_t run_ticks_ = 0;       // rows of run_q_ filled
   std::unique_ptr<Recorder> recorder_;
+  PlotDecimator plot_decimator_;  // 1 tick per bucket but as fast as possible
+  struct Parked;
+  std::unique_ptr<Parked> parked_;  // the user's session while a lesson holds the window
   // The last 60 s of session states, one every 10 ms of simulated time (app/lab/
   // state_history.h), sized at each Load, pushed after a step: for a timeline (issue 20).
   std::unique_ptr<sim::StateHistory> history_;
@@ -172,6 +193,25 @@ class SimLoop {
   std::string scheduler_ = "SCHED_OTHER";
   double rtf_ = 1.0;
   bool fast_ = false, loop_trajectory_ = true;
+  // The divergence watch: |f_hat_j| above kRunawayFactor x joint j's effort limit (100 N m where
+  // it has none), or a weight norm ||W|| above kRunawayWeights, warns once a run in
+  // Snapshot::watch, and pauses the run when Settings::pause_on_runaway. The estimate of a
+  // healthy loop stays within the torques the arm can give; one of 5x its limits is the
+  // runaway that high gains (kv = 2000, lambda = 500: 4e5 N m) drive with no other sign.
+  static constexpr double kRunawayFactor = 5.0, kRunawayWeights = 1e4;
+  void WatchRunaway();
+  // Gains ramped to a new value (Command::ramp_s), one step a tick, allocation-free.
+  struct GainRamp {
+    int index = -1;  // in Session::Params(); -1: free
+    double from = 0.0, to = 0.0;
+    long done = 0, total = 0;
+  };
+  std::array<GainRamp, ui::kMaxParams> ramps_{};
+  uint64_t ramps_version_ = 0;  // the parameter table they belong to
+  bool StartRamp(const ui::Command& c);
+  void StepRamps();
+  Eigen::VectorXd runaway_bound_;
+  bool pause_on_runaway_ = false;
   bool pending_uncertainty_ = false;  // any value > -1, negative ones too (a lighter model)
   double uncertainty_value_ = 0.0;
   Clock::time_point uncertainty_asked_;

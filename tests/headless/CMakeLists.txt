@@ -5,7 +5,8 @@
 # tsan-target: session_tests
 add_executable(session_tests session_test.cpp session_dof_test.cpp ndo_session_test.cpp
                              session_inputs_test.cpp session_test_events.cpp
-                                    number_format_test.cpp reference_file_test.cpp)
+                                    number_format_test.cpp reference_file_test.cpp
+                                    log_stream_test.cpp)
 target_link_libraries(session_tests PRIVATE armlab_lab armlab_model armlab_test_common
                                              nlohmann_json::nlohmann_json GTest::gtest_main)
 target_compile_definitions(session_tests PRIVATE
@@ -25,7 +26,8 @@ armlab_discover_tests(session_state_tests LABELS headless unit DISCOVERY_TIMEOUT
 add_executable(headless_cli_tests cli_test.cpp learning_test.cpp lesson_test.cpp
                                        ndo_test.cpp robust_cli_test.cpp seven_joint_cli_test.cpp
                                   input_cli_test.cpp events_cli_test.cpp freqresp_cli_test.cpp
-                                  output_contract_test.cpp state_cli_test.cpp)
+                                  output_contract_test.cpp log_stream_cli_test.cpp
+                                  state_cli_test.cpp)
 target_link_libraries(headless_cli_tests PRIVATE armlab_lab armlab_model armlab_test_common
                                               nlohmann_json::nlohmann_json GTest::gtest_main)
 target_compile_definitions(headless_cli_tests PRIVATE ARMLAB_EXE="$<TARGET_FILE:armlab>"

@@ -6,7 +6,9 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -15,7 +17,9 @@
 #include <set>
 #include <string>
 #include <thread>
+#include <vector>
 
+#include "app/lab/log_sink.h"
 #include "tests/common/seven_joint.h"
 
 namespace {
@@ -107,6 +111,10 @@ TEST(SimLoop, SevenJointChannelsSnapshotAndEveryRecordedRow) {
     ASSERT_EQ(ps.n, static_cast<int>(scene.channels.size()));
   }
   EXPECT_GT(samples, 0u);
+  // While it records, the rows go to a temporary file beside the path; the path appears at
+  // the stop (renamed whole).
+  EXPECT_FALSE(std::filesystem::exists(csv));
+  EXPECT_TRUE(std::filesystem::exists(dir + "/.rec.csv.armlab-tmp"));
   ASSERT_TRUE(loop.Post(Make(ui::CommandType::kStopRecording)));
   ASSERT_TRUE(WaitFor(loop, &snap, [](const ui::Snapshot& s) { return !s.recording; }));
 
@@ -226,5 +234,193 @@ TEST(SimLoop, InjectedForceStepIsTheSnapshotsLastEvent) {
   loop.Stop();
   EXPECT_NE(loop.StateJson().find("\"force_step_on\""), std::string::npos) << loop.StateJson();
 }
+
+// Issue 22 item 3, the window's Record: NAME.h5 and NAME.mat are written by the headless log's
+// HDF5 and MATLAB sinks (renamed into place at the stop), read here by the real clients
+// (h5py, scipy.io.loadmat, under Debian's /usr/bin/python3): every tick of the 0.5 s run, the time
+// column ending at 0.499 s.
+TEST(SimLoop, RecordingToH5OrMatUsesTheHeadlessLogFormats) {
+  try {
+    armlab::sim::MakeLogSink("h5");
+  } catch (const std::exception& e) {
+    GTEST_SKIP() << "the h5/mat plugin is not built here: " << e.what();
+  }
+  const std::string dir = TempDir("formats");
+  for (const std::string name : {"rec.h5", "rec.mat"}) {
+    auto owner = std::make_unique<SimLoop>();
+    SimLoop& loop = *owner;
+    loop.Start(armlab::testing::SevenJointScenario(dir), /*start_paused=*/true, false);
+    ui::Settings st;
+    st.version = 1;
+    st.as_fast_as_possible = true;
+    st.loop_trajectory = false;
+    loop.SetSettings(st);
+    uint64_t version = 0;
+    ui::SceneInfo scene;
+    ASSERT_TRUE(WaitScene(loop, &version, &scene));
+    const std::string path = dir + "/" + name;
+    ui::Command rec = Make(ui::CommandType::kStartRecording);
+    rec.SetPath(path);
+    ASSERT_TRUE(loop.Post(rec));
+    ASSERT_TRUE(loop.Post(Make(ui::CommandType::kRun)));
+    ui::Snapshot snap;
+    ASSERT_TRUE(WaitFor(loop, &snap, [](const ui::Snapshot& s) { return s.finished; }));
+    ASSERT_TRUE(loop.Post(Make(ui::CommandType::kStopRecording)));
+    ASSERT_TRUE(WaitFor(loop, &snap, [](const ui::Snapshot& s) { return !s.recording; }));
+    loop.Stop();
+    ASSERT_TRUE(std::filesystem::exists(path)) << path;
+    const std::string py =
+        name == "rec.h5"
+            ? "import h5py,sys; t=h5py.File(sys.argv[1],'r')['time'][()]; "
+              "print(len(t), '%.6f' % t[-1])"
+            : "import scipy.io,sys; m=scipy.io.loadmat(sys.argv[1],squeeze_me=True,"
+              "struct_as_record=False); t=m['log'].time; print(len(t), '%.6f' % t[-1])";
+    std::string out;
+    {
+      FILE* p = popen(("/usr/bin/python3 -c \"" + py + "\" " + path + " 2>&1").c_str(), "r");
+      ASSERT_NE(p, nullptr);
+      char buf[512];
+      while (fgets(buf, sizeof buf, p)) out += buf;
+      pclose(p);
+    }
+    EXPECT_EQ(out, "500 0.499000\n") << name << ": " << out;
+  }
+}
+
+// Issue 21 item 3: a gain applied with ramp_s moves linearly from its value to the new one,
+// one step a tick: lambda 100 -> 200 over 0.01 s (10 ticks at 1 kHz) is 110 after one tick,
+// 150 after five, 200 from the tenth on.
+TEST(SimLoop, RampedGainMovesOneStepATick) {
+  const std::string dir = TempDir("ramp");
+  auto owner = std::make_unique<SimLoop>();
+  SimLoop& loop = *owner;
+  loop.Start(armlab::testing::SevenJointScenario(dir), /*start_paused=*/true, /*realtime=*/false);
+  uint64_t version = 0;
+  ui::SceneInfo scene;
+  ASSERT_TRUE(WaitScene(loop, &version, &scene));
+  const int lambda = ParamIndex(scene, "lambda");
+  ASSERT_GE(lambda, 0);
+  const size_t li = static_cast<size_t>(lambda);
+  auto set = [&](double v, double ramp_s) {
+    ui::Command c = Make(ui::CommandType::kSetParam, 0, v);
+    c.SetName("lambda");
+    c.params_version = scene.params_version;
+    c.ramp_s = ramp_s;
+    EXPECT_TRUE(loop.Post(c));
+  };
+  ui::Snapshot s;
+  set(100.0, 0.0);
+  ASSERT_TRUE(WaitFor(loop, &s, [&](const ui::Snapshot& x) { return x.param_value[li] == 100.0; }));
+  set(200.0, 0.01);
+  ASSERT_TRUE(WaitFor(loop, &s, [](const ui::Snapshot& x) {
+    return std::string(x.ack.status.data()) == "ramping";
+  }));
+  EXPECT_EQ(s.param_value[li], 100.0);  // nothing before a tick
+  const long t0 = static_cast<long>(s.tick);
+  auto step_to = [&](long n) {
+    ASSERT_TRUE(loop.Post(Make(ui::CommandType::kStep)));
+    ASSERT_TRUE(WaitFor(
+        loop, &s, [&](const ui::Snapshot& x) { return static_cast<long>(x.tick) == t0 + n; }));
+  };
+  step_to(1);
+  EXPECT_DOUBLE_EQ(s.param_value[li], 110.0);
+  for (long n = 2; n <= 5; ++n) step_to(n);
+  EXPECT_DOUBLE_EQ(s.param_value[li], 150.0);
+  for (long n = 6; n <= 12; ++n) step_to(n);
+  EXPECT_EQ(s.param_value[li], 200.0);
+  loop.Stop();
+
+  // As fast as possible the loop steps in batches and sends the scopes a min/max decimation:
+  // for every scope channel, the extremes over the samples are those of the recorded rows (every
+  // tick), and the loop measured its factor.
+  TEST(SimLoop, FastForwardScopesShowEveryExtremeOfTheRecordedRows) {
+    const std::string dir = TempDir("fast");
+    auto owner = std::make_unique<SimLoop>();  // rings of a few MB: not on the stack
+    SimLoop& loop = *owner;
+    loop.Start(armlab::testing::SevenJointScenario(dir), /*start_paused=*/true, /*realtime=*/false);
+    ui::Settings st;
+    st.version = 1;
+    st.as_fast_as_possible = true;
+    st.loop_trajectory = false;
+    loop.SetSettings(st);
+    uint64_t version = 0;
+    ui::SceneInfo scene;
+    ASSERT_TRUE(WaitScene(loop, &version, &scene));
+    const std::string csv = dir + "/rec.csv";
+    ui::Command rec = Make(ui::CommandType::kStartRecording);
+    rec.SetPath(csv);
+    ASSERT_TRUE(loop.Post(rec));
+    ASSERT_TRUE(loop.Post(Make(ui::CommandType::kRun)));
+    const size_t n = scene.channels.size();
+    std::vector<float> lo(n, 1e30f), hi(n, -1e30f);
+    size_t samples = 0;
+    ui::PlotSample ps;
+    ui::Snapshot snap;
+    const auto drain = [&] {
+      while (loop.PopSample(&ps)) {
+        if (ps.run != snap.run_id) continue;  // the initial state's run before Run
+        ++samples;
+        for (size_t i = 0; i < n; ++i)
+          lo[i] = std::min(lo[i], ps.v[i]), hi[i] = std::max(hi[i], ps.v[i]);
+      }
+    };
+    ASSERT_TRUE(WaitFor(loop, &snap, [&](const ui::Snapshot& s) {
+      drain();
+      return s.finished;
+    }));
+    drain();
+    ASSERT_TRUE(loop.Post(Make(ui::CommandType::kStopRecording)));
+    ASSERT_TRUE(WaitFor(loop, &snap, [](const ui::Snapshot& s) { return !s.recording; }));
+    loop.Stop();
+    const armlab::gui::LoopStats stats = loop.Stats();
+    EXPECT_GT(stats.rtf_measured_fast, 1.0);
+    EXPECT_EQ(stats.rtf_measured, stats.rtf_measured_fast);  // nothing paced ran
+    EXPECT_GT(stats.plot_ticks_per_bucket_max, 1);
+    EXPECT_EQ(stats.plot_samples_dropped, 0u);
+
+    std::ifstream f(csv);
+    std::string header, line;
+    std::getline(f, header);
+    std::vector<std::string> names;
+    for (size_t a = 0, b; a <= header.size(); a = b + 1) {
+      b = header.find(',', a);
+      if (b == std::string::npos) b = header.size();
+      names.push_back(header.substr(a, b - a));
+    }
+    std::vector<double> row_lo(n, 1e300), row_hi(n, -1e300);
+    std::vector<int> column(n, -1);
+    for (size_t i = 0; i < n; ++i)
+      for (size_t c = 0; c < names.size(); ++c)
+        if (names[c] == scene.channels[i].name) column[i] = static_cast<int>(c);
+    size_t rows = 0;
+    while (std::getline(f, line)) {
+      if (line.empty()) continue;
+      ++rows;
+      std::vector<double> v;
+      for (size_t a = 0, b; a <= line.size(); a = b + 1) {
+        b = line.find(',', a);
+        if (b == std::string::npos) b = line.size();
+        v.push_back(std::stod(line.substr(a, b - a)));
+      }
+      for (size_t i = 0; i < n; ++i) {
+        if (column[i] < 0) continue;
+        row_lo[i] = std::min(row_lo[i], v[static_cast<size_t>(column[i])]);
+        row_hi[i] = std::max(row_hi[i], v[static_cast<size_t>(column[i])]);
+      }
+    }
+    ASSERT_EQ(rows, 500u);
+    EXPECT_LT(samples, rows);  // decimated
+    EXPECT_GT(samples, 0u);
+    size_t compared = 0;
+    for (size_t i = 0; i < n; ++i) {
+      if (column[i] < 0) continue;
+      ++compared;
+      const double tol_lo = 1e-6 * std::abs(row_lo[i]) + 1e-12;
+      const double tol_hi = 1e-6 * std::abs(row_hi[i]) + 1e-12;
+      EXPECT_NEAR(lo[i], row_lo[i], tol_lo) << scene.channels[i].name;
+      EXPECT_NEAR(hi[i], row_hi[i], tol_hi) << scene.channels[i].name;
+    }
+    EXPECT_EQ(compared, n);
+  }
 
 }  // namespace

@@ -13,12 +13,22 @@ from armlab_test_util import PAPER, TIMING, assert_equal_to_10_digits, cli, cli_
 
 class RunTest(unittest.TestCase):
     def check_metrics(self, run, cli_metrics):
+        # metrics.json's "log" block describes armlab run's log file; Run.log is in memory.
+        self.assertEqual(cli_metrics.pop("log")["rows"], run.ticks)
         self.assertEqual(set(run.metrics), set(cli_metrics))
         for k, v in cli_metrics.items():
             if k in TIMING or k == "units":
                 continue
             self.assertEqual(run.metrics[k], v, k)
             self.assertEqual(repr(run.metrics[k]), repr(v), k)  # every digit print() shows
+
+    def test_run_events_are_metrics_json_events_with_the_force_step(self):
+        r = armlab.run(armlab.Scenario.load(PAPER).with_set({"duration_s": 3}))
+        self.assertEqual(r.events, r.metrics["events"])
+        steps = [e for e in r.events if e["kind"] == "force_step_on"]
+        self.assertEqual(len(steps), 1, [(e["kind"], e["t_s"]) for e in r.events])
+        self.assertAlmostEqual(steps[0]["t_s"], 2.0, delta=2e-3)  # the scenario's 10 N step
+        self.assertGreater(steps[0]["peak_deviation_m"], 0.0)
 
     def test_run_metrics_equal_armlab_run_metrics_json_to_every_digit(self):
         out = tmpdir(self, "run_paper")

@@ -364,6 +364,33 @@ class GuiWindow : public ::testing::Test {
 
 const std::string kSpiral = std::string(ARMLAB_SOURCE_DIR) + "/assets/scenarios/paper_spiral.json";
 
+// `--speed max` starts as fast as possible: the loop runs faster than real time and --stats
+// reports the factor it measured (the comparison with the headless run's factor is a benchmark,
+// scripts/bench_fast_forward.sh); a bad --speed is refused (exit 2) naming the flag.
+TEST_F(GuiWindow, SpeedMaxRunsFasterThanRealTimeAndStatsReportTheFactor) {
+  const pid_t bad = Launch({"--scenario", kSpiral, "--speed", "fast", "--quit-after", "5"});
+  ASSERT_GT(bad, 0);
+  EXPECT_EQ(Wait(bad, 30), 2);
+  EXPECT_NE(ReadFile(P("app.log")).find("--speed 'fast'"), std::string::npos)
+      << ReadFile(P("app.log"));
+  const pid_t low = Launch({"--scenario", kSpiral, "--speed", "0.01", "--quit-after", "5"});
+  ASSERT_GT(low, 0);
+  EXPECT_EQ(Wait(low, 30), 2);
+
+  const pid_t pid = Launch(
+      {"--scenario", kSpiral, "--speed", "max", "--quit-after", "6", "--stats", P("s.json")});
+  ASSERT_GT(pid, 0);
+  ASSERT_EQ(Wait(pid, 90), 0);
+  const json st = ReadJson(P("s.json"));
+  ASSERT_TRUE(st.is_object());
+  std::cout << "stats: " << st.dump() << "\n";
+  EXPECT_EQ(st["rtf_desired"].get<double>(), 0.0);  // as fast as possible
+  EXPECT_GT(st["rtf_measured"].get<double>(), 1.0);
+  EXPECT_EQ(st["rtf_measured"].get<double>(), st["rtf_measured_fast"].get<double>());
+  EXPECT_GT(st["sim_time_fast_s"].get<double>(), 1.0);
+  EXPECT_GE(st["plot_ticks_per_bucket_max"].get<int>(), 1);
+}
+
 // The scripted run of the issue: the arm tracks the spiral, the plots are live, the stats and
 // the screenshot are written. Thresholds on speed are checked only when ARMLAB_UI_PERF=1 (the
 // CI machine is shared); the figures are printed either way.
@@ -2006,6 +2033,111 @@ TEST_F(GuiWindow, LessonVideoRecordsBothRunsWithoutADisplay) {
   // A and B, 8 s each, at 30 fps (A's end after its last drawn frame counted too).
   EXPECT_NEAR(frames, 16 * 30 + 1, 2) << log;
   EXPECT_NE(log.find("frames at 30 fps"), std::string::npos) << log;
+}
+
+// Issue 21 item 2: lessons are transactions. The user's session (a scenario of their own:
+// smc_ndo with friction, three ticks stepped, paused) is parked whole while each of the six
+// lessons runs, and comes back as it was when the lesson is closed (Space at its end): the
+// state dump at exit equals that of the same session without lessons, except the run history.
+// Before: a lesson left B's settings in force (+100 % model error after (f), the 20 ms
+// scenario after (e), whose runs Backspace then looped).
+TEST_F(GuiWindow, LessonsLeaveTheUsersSessionAsItWas) {
+  {
+    std::ofstream f(P("mine.json"));
+    f << json({{"name", "mine"},
+               {"urdf", std::string(ARMLAB_SOURCE_DIR) + "/assets/r7f_arm.urdf"},
+               {"controller", {{"name", "smc_ndo"}, {"gains", {{"lambda", 30.0}}}}},
+               {"disturbances", {{"friction", {{"coulomb_Nm", 0.3}}}}}})
+             .dump();
+  }
+  fs::create_directories(dir_ / "config");
+  {
+    std::ofstream f(dir_ / "config" / "gui.json");
+    f << R"({"rtf": 20, "welcome_seen": true})";
+  }
+  auto session = [&](bool lessons, const std::string& dump) {
+    fs::remove(P("map.json"));  // not the first window's
+    const pid_t pid = Launch({"--scenario", P("mine.json"), "--paused", "--quit-after", "240",
+                              "--ui-map", P("map.json"), "--dump-state", dump});
+    EXPECT_GT(pid, 0);
+    json m = WaitFor(40, [](const json& j) { return j["widgets"].contains("menu:lessons"); });
+    EXPECT_TRUE(m.is_object() && m.contains("widgets")) << "no widget map";
+    x_->Sh("xdotool windowfocus " + Win() + " 2>/dev/null");
+    for (int i = 0; i < 3; ++i) Key("Right");
+    m = WaitFor(10, [](const json& j) { return j["tick"].get<long>() == 3; });
+    EXPECT_EQ(m["tick"].get<long>(), 3) << m.dump();
+    const double t0 = m["t"].get<double>();
+    for (const char* name :
+         {"ndo", "networks", "chattering", "step", "paper_gains", "model_error"}) {
+      if (!lessons) break;
+      Click(m["widgets"]["menu:lessons"]);
+      const std::string item = std::string("lesson:") + name;
+      m = WaitFor(5, [&](const json& j) { return j["widgets"].contains(item); });
+      EXPECT_TRUE(m["widgets"].contains(item)) << name;
+      Click(m["widgets"][item]);
+      m = WaitFor(120, [](const json& j) {  // B ended (finished or diverged), still shown
+        return j["display"]["lesson_parked"].get<bool>() &&
+               j["display"]["lesson_running"].get<int>() == -1;
+      });
+      EXPECT_TRUE(m["display"]["lesson_parked"].get<bool>()) << name << ": " << m["status"];
+      Key("space");  // at the lesson's end: back to the user's session
+      m = WaitFor(10, [](const json& j) { return !j["display"]["lesson_parked"].get<bool>(); });
+      EXPECT_FALSE(m["display"]["lesson_parked"].get<bool>()) << name;
+      EXPECT_EQ(m["display"]["caption"].get<std::string>(), "") << name;
+      EXPECT_EQ(m["tick"].get<long>(), 3) << name << ": the user's session is not back";
+      EXPECT_EQ(m["t"].get<double>(), t0) << name;
+      EXPECT_TRUE(m["paused"].get<bool>()) << name;
+    }
+    Key("ctrl+q");
+    EXPECT_EQ(Wait(pid, 60), 0);
+  };
+  session(false, P("plain.json"));
+  session(true, P("lessons.json"));
+  json a = ReadJson(P("plain.json")), b = ReadJson(P("lessons.json"));
+  ASSERT_TRUE(a.is_object() && b.is_object());
+  EXPECT_EQ(b["controller"], "smc_ndo");
+  EXPECT_EQ(b["gains"]["lambda"], 30.0);
+  EXPECT_EQ(b["disturbances"]["coulomb_Nm"], 0.3) << b["disturbances"].dump();
+  for (const char* k : {"display"}) {  // the run history and what the window drew of it
+    a.erase(k);
+    b.erase(k);
+  }
+  EXPECT_EQ(a.dump(2), b.dump(2));
+}
+
+// Issue 21 item 3, the divergence watch: kv = 2000 and lambda = 500 drive f_hat to 2e5 N m on
+// paper_spiral with no other sign (the run does not diverge). The run bar says so in red, and
+// with "pause on runaway" ticked the run pauses there.
+TEST_F(GuiWindow, RunawayEstimateIsSaidAndPausesTheRun) {
+  {
+    std::ifstream in(kSpiral);
+    json sc = json::parse(in);
+    sc["controller"]["gains"]["kv"] = 2000;
+    sc["controller"]["gains"]["lambda"] = 500;
+    sc["urdf"] =
+        std::string(ARMLAB_SOURCE_DIR) + "/assets/scenarios/" + sc["urdf"].get<std::string>();
+    std::ofstream(P("runaway.json")) << sc.dump();
+  }
+  const pid_t pid = Launch({"--scenario", P("runaway.json"), "--paused", "--quit-after", "60",
+                            "--ui-map", P("map.json"), "--screenshot", P("s.png")});
+  ASSERT_GT(pid, 0);
+  json m = WaitFor(40, [](const json& j) { return j["widgets"].contains("pause_on_runaway"); });
+  ASSERT_TRUE(m["widgets"].contains("pause_on_runaway")) << m.dump();
+  x_->Sh("xdotool windowfocus " + Win() + " 2>/dev/null");
+  Click(m["widgets"]["pause_on_runaway"]);
+  Key("space");
+  m = WaitFor(30,
+              [](const json& j) { return !j["display"]["runaway"].get<std::string>().empty(); });
+  const std::string w = m["display"]["runaway"].get<std::string>();
+  std::cout << "watch: " << w << "\n";
+  ASSERT_NE(w.find("runaway at t = "), std::string::npos) << m.dump();
+  EXPECT_NE(w.find("|f_hat_"), std::string::npos) << w;
+  m = WaitFor(5, [](const json& j) { return j["paused"].get<bool>(); });
+  EXPECT_TRUE(m["paused"].get<bool>()) << "the watch did not pause the run";
+  EXPECT_LT(m["t"].get<double>(), 1.0) << "paused late";
+  EXPECT_TRUE(m["widgets"].contains("runaway_warning"));
+  Key("ctrl+q");
+  ASSERT_EQ(Wait(pid, 40), 0);
 }
 
 }  // namespace

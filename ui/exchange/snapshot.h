@@ -36,7 +36,8 @@ struct Settings {
   uint64_t version = 0;
   double rtf = 1.0;  // desired real-time factor (0.1 .. 20)
   bool as_fast_as_possible = false;
-  bool loop_trajectory = true;  // restart (reset) at the end of the trajectory
+  bool loop_trajectory = true;    // restart (reset) at the end of the trajectory
+  bool pause_on_runaway = false;  // the divergence watch pauses the run (Snapshot::watch)
 };
 
 // The disturbance settings one widget edits (as sim::DisturbanceField, which the loop checks).
@@ -76,6 +77,9 @@ enum class CommandType : uint8_t {
   kStartRecording,  // path
   kStopRecording,
   kRunLesson,  // index into SceneInfo::lessons, path: its scenario; its A run, then its B run
+  // The lesson shown ends (running or finished): the user's session, parked whole when the
+  // lesson started (scenario, controller, gains, disturbances, time), comes back as it was.
+  kCloseLesson,
   // Ctrl + right-drag: index = body (model.bodies), vec = the grabbed point (body frame), the
   // cursor ray's origin and direction (base frame); index -1 releases.
   kGrab,
@@ -89,6 +93,9 @@ struct Command {
   uint64_t params_version = 0;   // kSetParam: applied only while this table is the active one
   std::array<char, 512> path{};  // for kLoadScenario / kStartRecording
   std::array<double, 9> vec{};   // kGrab: point (body frame), ray origin, ray direction
+  // kSetParam: > 0 ramps a real gain linearly from its value to `value` over that much
+  // simulated time (a gain set applied mid-run, not a step); 0 sets it at once.
+  double ramp_s = 0.0;
 
   void SetPath(const std::string& p) {
     path.fill('\0');
@@ -150,6 +157,8 @@ struct Snapshot {
   bool paused = false;
   bool diverged = false;
   std::array<char, 160> status{};  // why it paused (divergence), or empty
+  // The divergence watch (app/loops/sim_loop.h): what ran away in this run and when, or empty.
+  std::array<char, 160> watch{};
   int dof = 0;
   JointVec q = JointVec::Zero(0), q_d = JointVec::Zero(0), tau = JointVec::Zero(0);
   Eigen::Vector3d p = Eigen::Vector3d::Zero(), p_d = Eigen::Vector3d::Zero();
@@ -181,6 +190,7 @@ struct Snapshot {
   bool uncertainty_is_pending = false;
   uint64_t params_version = 0;  // the active parameter table (changes on a switch or load)
   int lesson = -1;              // index into SceneInfo::lessons while one runs, else -1
+  bool lesson_parked = false;   // a lesson (running or finished) holds the user's session aside
   int lesson_arm = 0;           // 0: its A run, 1: its B run
   uint64_t run_id = 0;          // changes whenever a new run starts (reset, load, loop, lesson arm)
   // The run that ended last (0: none yet), with its final metrics and time.
@@ -225,6 +235,11 @@ class SpscRing {
     return true;
   }
   uint64_t dropped() const { return dropped_.load(std::memory_order_relaxed); }
+  // Items waiting (exact for the producer; the consumer may have taken some meanwhile).
+  size_t Size() const {
+    return head_.load(std::memory_order_relaxed) - tail_.load(std::memory_order_acquire);
+  }
+  static constexpr size_t capacity() { return N; }
 
  private:
   std::array<T, N> buf_{};
