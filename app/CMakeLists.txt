@@ -20,6 +20,7 @@ add_executable(armlab
   main.cpp
   stop_signal.cpp
   study_runner.cpp
+  study_workers.cpp
   cmd_compare.cpp
   cmd_emu.cpp
   cmd_fit_r7.cpp

@@ -17,6 +17,7 @@
 #include "app/lab/session.h"
 #include "app/lab/study.h"
 #include "app/stop_signal.h"
+#include "app/study_runner.h"
 
 namespace armlab::app {
 namespace {
@@ -51,7 +52,9 @@ int Run(const RunOptions& o) {
   if (stop) throw stopped_early("while loading");
   std::shared_ptr<const sim::Reference> reference;
   if (!o.reference.empty()) {
-    reference = sim::ReadReferenceFile(o.reference, sim::ReferenceKey(scenario));
+    const std::string key = sim::ReferenceKey(scenario);
+    reference = StudyReference(o.reference, key);  // a study's worker: the study's, in memory
+    if (!reference) reference = sim::ReadReferenceFile(o.reference, key);
     if (!reference) {
       std::cerr << "armlab: " << o.reference
                 << ": built for another arm or trajectory; this run builds its own reference\n";

@@ -1,7 +1,8 @@
 // `armlab sweep`: studies of many runs. A grid (several --param: their cartesian product) times
 // N random draws (--sample NAME=DIST --samples N --seed S); every point an independent,
-// deterministic child `armlab run` (see app/lab/study.h), on every core (--backend local) or
-// as a Slurm job array (--backend slurm, then --collect). DIR/study.json defines the study,
+// deterministic `armlab run` (see app/lab/study.h), run in long-lived forked workers
+// (app/study_workers.h: no exec per point, a crashed point fails alone) on every core
+// (--backend local) or as a Slurm job array (--backend slurm, then --collect). DIR/study.json defines the study,
 // DIR/jobs.txt lists every point's command, DIR/point_NNNN/metrics.json are the results, and
 // DIR/points.csv, summary.md and the plots merge them. docs/headless.md and docs/cluster.md.
 #include <fcntl.h>
@@ -23,8 +24,10 @@
 #include <thread>
 
 #include "app/command.h"
+#include "app/lab/reference.h"
 #include "app/lab/scenario.h"
 #include "app/lab/study.h"
+#include "app/stop_signal.h"
 #include "app/study_runner.h"
 #include "engine/model/input_file.h"
 
@@ -101,15 +104,21 @@ struct Study {
   bool csv = false, plots = false;
   int slices = 1;
   std::vector<std::string> references;  // per point: a shared reference file, or ""
+  std::string interrupted;              // why the sweep stopped early (a signal), or ""
   json ToJson() const {
-    return {{"armlab_study", 1},
-            {"spec", spec.ToJson()},
-            {"points", points.size()},
-            {"exe", exe},
-            {"csv", csv},
-            {"plots", plots},
-            {"slices", slices},
-            {"references", references}};
+    json j = {{"armlab_study", 1},
+              {"spec", spec.ToJson()},
+              {"points", points.size()},
+              {"exe", exe},
+              {"csv", csv},
+              {"plots", plots},
+              {"slices", slices},
+              {"references", references}};
+    if (!interrupted.empty()) {  // read by people; --resume rewrites the file without it
+      j["status"] = "interrupted";
+      j["message"] = interrupted;
+    }
+    return j;
   }
   std::string MetricsPath(const sim::StudyPoint& p) const {
     return dir + "/" + p.dir + "/metrics.json";
@@ -372,8 +381,25 @@ sim::StudySpec BuildSpec(const SweepOptions& o) {
   return spec;
 }
 
+// A signal while the shared references were built (before any point ran): what exists is
+// written, marked interrupted (study.json with "status": "interrupted", points.csv and
+// summary.md with every point not run), and --resume starts the study from there.
+RunFailure InterruptedBeforePoints(Study& s, const std::string& where) {
+  s.references.assign(s.points.size(), "");  // --resume builds them again
+  s.interrupted = "interrupted by " + StopSignalName() + " " + where + "; no point ran";
+  WriteText(s.dir + "/study.json",
+            s.ToJson().dump(2, ' ', false, json::error_handler_t::replace) + "\n");
+  try {
+    Collect(s, true);
+  } catch (const std::exception&) {  // every point "not run": the message below says so
+  }
+  return RunFailure("sweep: " + s.interrupted + "; wrote " + s.dir +
+                    "/study.json, points.csv, summary.md (rerun with --resume)");
+}
+
 int Sweep(const SweepOptions& o) {
   if (!o.collect.empty()) return Collect(ReadStudy(o.collect));
+  CatchStopSignals();  // from the start: a signal while loading or building is written as one
   if (!o.run_slice.empty()) {  // one Slurm array task
     Study s = ReadStudy(o.run_slice);
     // The points run with this armlab (the one the batch script names), never a program a
@@ -398,6 +424,8 @@ int Sweep(const SweepOptions& o) {
       const char* cpus = std::getenv("SLURM_CPUS_PER_TASK");
       parallel = cpus ? std::max(1, std::atoi(cpus)) : 1;
     }
+    // The slice's references read once here, before the workers fork (not once per point).
+    PreloadSharedReferences(s.spec.scenario, s.points, s.references, which);
     RunPoints(s, which, parallel, "slice " + std::to_string(k));
     size_t incomplete = 0;
     for (size_t i : which) {
@@ -460,8 +488,12 @@ int Sweep(const SweepOptions& o) {
     s.slices = old.slices;
   }
   // The points that share a trajectory share its reference: built once here, read by each
-  // point's run (`armlab run --reference`), instead of once per point.
-  s.references = PrepareSharedReferences(s.spec.scenario, s.points, s.dir);
+  // point's run (`armlab run --reference`; in memory in the workers), instead of once per point.
+  try {
+    s.references = PrepareSharedReferences(s.spec.scenario, s.points, s.dir, 2, StopFlag());
+  } catch (const sim::Interrupted& e) {
+    throw InterruptedBeforePoints(s, e.what());
+  }
   std::ostringstream jobs;
   for (const auto& p : s.points) {
     std::string line;
@@ -485,6 +517,10 @@ int Sweep(const SweepOptions& o) {
   try {
     RunPoints(s, all, parallel, "sweep");
   } catch (const RunFailure& e) {
+    if (StopRequested()) {  // study.json says so too (a failure's own message stays as it is)
+      s.interrupted = e.what();
+      WriteText(def, s.ToJson().dump(2, ' ', false, json::error_handler_t::replace) + "\n");
+    }
     try {
       Collect(s, true);  // what exists so far
     } catch (const std::exception&) {
@@ -536,7 +572,7 @@ Registrar reg([](CLI::App& root) {
   sub->add_flag("--dry-run", o->dry_run,
                 "write DIR/study.json and DIR/jobs.txt (one `armlab run` per point), run nothing");
   sub->add_option("--backend", o->backend,
-                  "local (default: child processes on every core) or slurm (sbatch job array)")
+                  "local (default: forked workers on every core) or slurm (sbatch job array)")
       ->check(CLI::IsMember({"local", "slurm"}));
   sub->add_option("--partition", o->partition, "slurm: partition");
   sub->add_option("--time", o->time_limit, "slurm: time limit per array task (e.g. 00:30:00)");

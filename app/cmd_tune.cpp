@@ -1,8 +1,8 @@
 // `armlab tune`: automatic gain tuning with NLopt. The objective of a gain vector is the summed
 // Eq. 54 MSE, J = mse_x + mse_y + mse_z (m^2), plus --chatter-weight times the chattering index;
 // with --robust N, the 90th percentile of J over N sampled disturbances (the same N draws for
-// every evaluation). Each evaluation runs the scenario as child `armlab run` processes (the
-// draws in parallel). The optimiser works on the unit box: each gain mapped linearly, or in
+// every evaluation). Each evaluation runs the scenario as `armlab run` command lines in
+// long-lived forked workers (app/study_workers.h; the draws in parallel). The optimiser works on the unit box: each gain mapped linearly, or in
 // log10 where its range spans decades, from its controller's [min, max]. Writes DIR/gains.json
 // (a gain-set file: the GUI's "Load gains" and `--gains FILE` read it), history.csv,
 // convergence.svg and tune.md; prints the default gains' objective beside the tuned one. The
@@ -20,11 +20,13 @@
 
 #include "app/command.h"
 #include "app/lab/output_dir.h"
+#include "app/lab/reference.h"
 #include "app/lab/report.h"
 #include "app/lab/scenario.h"
 #include "app/lab/study.h"
 #include "app/lab/svg_plot.h"
 #include "app/lab/tune.h"
+#include "app/stop_signal.h"
 #include "app/study_runner.h"
 #include "engine/model/input_file.h"
 
@@ -133,18 +135,33 @@ class Tuner {
   }
 
   int Run() {
+    CatchStopSignals();  // from the start: a signal while building the references is one too
     fs::create_directories(out_ + "/evals");
     const auto start = std::chrono::steady_clock::now();
-    // Every evaluation runs the same draws: their references built once, read by each run.
-    refs_ = PrepareSharedReferences(scenario_, draws_, out_, 1);
+    // Every evaluation runs the same draws: their references built once, in memory in the
+    // workers (forked after this) and on disk for `armlab run --reference`.
+    try {
+      refs_ = PrepareSharedReferences(scenario_, draws_, out_, 1, StopFlag());
+    } catch (const sim::Interrupted& e) {
+      throw ReportInterrupted(e.what());
+    }
+    pool_ = std::make_unique<WorkerPool>(o_.jobs);  // the workers live for every evaluation
     progress_ = std::make_unique<Progress>("tune", static_cast<size_t>(o_.budget) + 1);
     sim::TuneSpec spec;
     spec.dims = dims_;
     spec.budget = o_.budget;
     spec.algo = o_.algo;
-    const sim::TuneResult r = sim::Tune(
-        spec, [this](const std::vector<double>& x, size_t k) { return Evaluate(x, k); },
-        [this](const sim::TuneProgress& p) { progress_->Done(p.label, p.ok, p.note); });
+    sim::TuneResult r;
+    try {
+      r = sim::Tune(
+          spec, [this](const std::vector<double>& x, size_t k) { return Evaluate(x, k); },
+          [this](const sim::TuneProgress& p) { progress_->Done(p.label, p.ok, p.note); });
+    } catch (const RunFailure& e) {  // the default gains' evaluation (before the optimiser)
+      if (!StopRequested()) throw;
+      progress_->Finish();
+      throw ReportInterrupted("while evaluating the default gains");
+    }
+    pool_.reset();
     progress_->Finish();
     fs::remove_all(out_ + "/evals");
     fs::remove_all(out_ + "/references");
@@ -168,7 +185,7 @@ class Tuner {
   }
 
  private:
-  // One evaluation: the scenario once per draw, as child `armlab run` processes.
+  // One evaluation: the scenario once per draw, as `armlab run` command lines in the workers.
   sim::TuneEval Evaluate(const std::vector<double>& x, size_t k) {
     std::vector<Job> jobs;
     std::vector<std::string> dirs;
@@ -183,7 +200,7 @@ class Tuner {
                       out_ + "/evals/" + p.dir + ".log"});
       dirs.push_back(out_ + "/evals/" + p.dir);
     }
-    RunJobs(jobs, o_.jobs > 0 ? o_.jobs : DefaultParallel(), [](size_t, int) {});
+    pool_->Run(jobs, [](size_t, int) {});
     sim::TuneEval e;
     std::vector<double> js, mses, chats;
     for (const auto& dir : dirs) {
@@ -262,6 +279,28 @@ class Tuner {
        << "Check the scenario with `armlab run` first (a path the arm cannot reach, gains that "
           "diverge at once); history.csv lists the evaluations.\n";
     sim::WriteTextFile(out_ + "/tune.md", md.str());
+  }
+
+  // A signal before any evaluation was measured: tune.md says so, history.csv has no row, and
+  // the gains.json and convergence.svg of an earlier tune in this folder are removed.
+  RunFailure ReportInterrupted(const std::string& where) {
+    pool_.reset();
+    std::error_code ec;
+    fs::remove_all(out_ + "/evals", ec);
+    fs::remove_all(out_ + "/references", ec);
+    fs::remove(out_ + "/gains.json", ec);
+    fs::remove(out_ + "/convergence.svg", ec);
+    WriteHistory({});
+    const std::string what = "interrupted by " + StopSignalName() + " " + where;
+    std::ostringstream md;
+    md << "# armlab tune: " << fs::path(scenario_).filename().string() << "\n\n"
+       << "**Interrupted** (" << what << "): no evaluation was measured, so no gains.json was "
+       << "written.\n\n"
+       << "- controller: " << controller_ << "; gains tuned: " << o_.params << "\n"
+       << "- objective: " << Definition() << "\n";
+    sim::WriteTextFile(out_ + "/tune.md", md.str());
+    return RunFailure("tune: " + what + "; no evaluation was measured (no gains.json); wrote " +
+                      out_ + "/tune.md, history.csv");
   }
 
   int Report(const sim::TuneResult& r, double wall) {
@@ -393,6 +432,7 @@ class Tuner {
   std::vector<sim::StudyPoint> draws_;
   std::vector<std::string> refs_;  // per draw: its reference file (PrepareSharedReferences)
   std::unique_ptr<Progress> progress_;
+  std::unique_ptr<WorkerPool> pool_;  // forked after the references were built
   std::string first_failure_;  // "e0000_d000: <why>", the first run that failed
 };
 

@@ -30,6 +30,10 @@ struct Registrar {
   explicit Registrar(AddCommand add);
 };
 
+// Parses and runs one command line (argv[0]: the program) as `armlab` does (main.cpp): the exit
+// code, the errors on stderr. The study workers (study_workers.h) run their points through it.
+int RunCommandLine(int argc, char** argv);
+
 // Subcommand callbacks set the process exit code through this (default 0).
 void SetExitCode(int code);
 int ExitCode();

@@ -46,12 +46,13 @@ void PrepareHeap() {
 
 }  // namespace
 
-int main(int argc, char** argv) {
-  PrepareHeap();
-  armlab::app::SetArguments(argc, argv);
+namespace armlab::app {
+
+int RunCommandLine(int argc, char** argv) {
   CLI::App root{"armlab: tracking-control lab for the Seed Noid R7F arm"};
   root.require_subcommand(1);
-  armlab::app::AddAllCommands(root);
+  AddAllCommands(root);
+  SetExitCode(0);
   try {
     root.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -60,15 +61,23 @@ int main(int argc, char** argv) {
   } catch (const armlab::ModelError& e) {
     std::cerr << "armlab: " << e.what() << "\n";
     return 2;
-  } catch (const armlab::app::InputError& e) {
+  } catch (const InputError& e) {
     std::cerr << "armlab: " << e.what() << "\n";
     return 2;
-  } catch (const armlab::app::RunFailure& e) {
+  } catch (const RunFailure& e) {
     std::cerr << "armlab: " << e.what() << "\n";
     return 1;
   } catch (const std::exception& e) {
     std::cerr << "armlab: error: " << e.what() << "\n";
     return 1;
   }
-  return armlab::app::ExitCode();
+  return ExitCode();
+}
+
+}  // namespace armlab::app
+
+int main(int argc, char** argv) {
+  PrepareHeap();
+  armlab::app::SetArguments(argc, argv);
+  return armlab::app::RunCommandLine(argc, argv);
 }

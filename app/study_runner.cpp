@@ -1,15 +1,9 @@
 #include "app/study_runner.h"
 
-#include <fcntl.h>
-#include <signal.h>
-#include <spawn.h>
-#include <sys/wait.h>
 #include <unistd.h>
 
-#include <atomic>
-#include <cerrno>
+#include <cmath>
 #include <cstdio>
-#include <cstring>
 #include <filesystem>
 #include <iostream>
 #include <map>
@@ -18,16 +12,12 @@
 #include "app/command.h"
 #include "app/lab/scenario.h"
 #include "app/lab/session.h"
-
-extern char** environ;
+#include "app/stop_signal.h"
 
 namespace armlab::app {
 namespace {
 
 namespace fs = std::filesystem;
-
-volatile sig_atomic_t g_stop = 0;
-void OnSignal(int sig) { g_stop = sig; }
 
 std::string Duration(double s) {
   char buf[32];
@@ -43,7 +33,34 @@ std::string Duration(double s) {
   return buf;
 }
 
+using Remembered = std::map<std::string, std::pair<std::string, std::shared_ptr<const sim::Reference>>>;
+Remembered& StudyReferences() {  // file -> (key, reference)
+  static Remembered files;
+  return files;
+}
+
 }  // namespace
+
+std::shared_ptr<const sim::Reference> StudyReference(const std::string& file,
+                                                     const std::string& key) {
+  const auto it = StudyReferences().find(file);
+  if (it == StudyReferences().end() || it->second.first != key) return nullptr;
+  return it->second.second;
+}
+
+void PreloadSharedReferences(const std::string& scenario,
+                             const std::vector<sim::StudyPoint>& points,
+                             const std::vector<std::string>& files,
+                             const std::vector<size_t>& which) {
+  for (size_t i : which) {
+    if (i >= files.size() || files[i].empty() || StudyReferences().count(files[i])) continue;
+    try {
+      const std::string key = sim::ReferenceKey(sim::LoadScenario(scenario, points[i].sets));
+      if (auto ref = sim::ReadReferenceFile(files[i], key)) StudyReferences()[files[i]] = {key, ref};
+    } catch (const std::exception&) {  // the point's run reads the file and says what is wrong
+    }
+  }
+}
 
 Progress::Progress(std::string what, size_t total, size_t skipped)
     : what_(std::move(what)),
@@ -103,7 +120,8 @@ std::vector<std::string> PointCommand(const std::string& exe, const std::string&
 
 std::vector<std::string> PrepareSharedReferences(const std::string& scenario,
                                                  const std::vector<sim::StudyPoint>& points,
-                                                 const std::string& dir, size_t min_points) {
+                                                 const std::string& dir, size_t min_points,
+                                                 const std::atomic<bool>* stop) {
   struct Group {
     sim::Scenario first;  // the scenario of the group's first point, to build from
     std::vector<size_t> points;
@@ -121,13 +139,14 @@ std::vector<std::string> PrepareSharedReferences(const std::string& scenario,
     if (which.size() < min_points) continue;
     std::shared_ptr<const sim::Reference> ref;
     try {
-      ref = sim::BuildSharedReference(group.first);
+      ref = sim::BuildSharedReference(group.first, stop);
     } catch (const ModelError&) {  // an unreachable path: each point reports it itself
       continue;
     }
     fs::create_directories(dir + "/references");
     const std::string path = dir + "/references/" + sim::ReferenceFileName(key);
     sim::WriteReferenceFile(path, *ref, key);
+    StudyReferences()[path] = {key, ref};
     for (size_t i : which) files[i] = path;
   }
   return files;
@@ -137,63 +156,9 @@ int DefaultParallel() { return std::max(1, static_cast<int>(std::thread::hardwar
 
 void RunJobs(const std::vector<Job>& jobs, int parallel,
              const std::function<void(size_t, int)>& on_done) {
-  if (parallel <= 0) parallel = DefaultParallel();
-  struct sigaction sa {
-  }, old_int{}, old_term{};
-  sa.sa_handler = OnSignal;
-  sigemptyset(&sa.sa_mask);
-  g_stop = 0;
-  sigaction(SIGINT, &sa, &old_int);
-  sigaction(SIGTERM, &sa, &old_term);
-  std::map<pid_t, size_t> running;
-  size_t next = 0;
-  auto restore = [&] {
-    sigaction(SIGINT, &old_int, nullptr);
-    sigaction(SIGTERM, &old_term, nullptr);
-  };
-  while (next < jobs.size() || !running.empty()) {
-    while (!g_stop && next < jobs.size() && static_cast<int>(running.size()) < parallel) {
-      const Job& j = jobs[next];
-      std::vector<char*> argv;
-      for (const auto& a : j.argv) argv.push_back(const_cast<char*>(a.c_str()));
-      argv.push_back(nullptr);
-      posix_spawn_file_actions_t actions;
-      posix_spawn_file_actions_init(&actions);
-      posix_spawn_file_actions_addopen(&actions, 1, j.log.c_str(), O_WRONLY | O_CREAT | O_TRUNC,
-                                       0644);
-      posix_spawn_file_actions_adddup2(&actions, 1, 2);
-      pid_t pid = 0;
-      const int rc = posix_spawn(&pid, argv[0], &actions, nullptr, argv.data(), environ);
-      posix_spawn_file_actions_destroy(&actions);
-      if (rc != 0) {
-        restore();
-        throw std::runtime_error(std::string("cannot start ") + argv[0] + ": " + std::strerror(rc));
-      }
-      running[pid] = next++;
-    }
-    if (g_stop) {
-      for (const auto& [pid, i] : running) kill(pid, SIGTERM);
-    }
-    if (running.empty()) break;
-    int status = 0;
-    const pid_t pid = waitpid(-1, &status, 0);
-    if (pid < 0) {
-      if (errno == EINTR) continue;
-      restore();
-      throw std::runtime_error(std::string("waitpid: ") + std::strerror(errno));
-    }
-    const auto it = running.find(pid);
-    if (it == running.end()) continue;
-    const size_t i = it->second;
-    running.erase(it);
-    if (!g_stop) on_done(i, WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status));
-  }
-  restore();
-  if (g_stop) {
-    // What to do next is the caller's to say (sweep: --resume; tune has no such option).
-    throw RunFailure(std::string("interrupted by ") + (g_stop == SIGINT ? "SIGINT" : "SIGTERM") +
-                     "; the runs under way were stopped");
-  }
+  CatchStopSignals();
+  WorkerPool pool(parallel);
+  pool.Run(jobs, on_done);
 }
 
 }  // namespace armlab::app

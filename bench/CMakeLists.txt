@@ -1,5 +1,5 @@
 add_executable(armlab_bench bench_main.cpp bench_model.cpp bench_control.cpp bench_plant.cpp
-                            bench_scaling.cpp bench_headless.cpp bench_freqresp.cpp)
+                            bench_scaling.cpp bench_headless.cpp bench_freqresp.cpp bench_study.cpp)
 target_link_libraries(armlab_bench PRIVATE armlab_lab armlab_plant armlab_control armlab_model
                                            PkgConfig::KDL benchmark::benchmark
                                            nlohmann_json::nlohmann_json)
