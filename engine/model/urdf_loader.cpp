@@ -435,7 +435,29 @@ ArmModel LoadUrdfString(const std::string& xml, const std::string& name, const L
 }
 
 ArmModel LoadUrdf(const std::string& path, const LoadOptions& options) {
-  return LoadUrdfString(ReadInputFile(path, kUrdfFile), path, options);
+  std::string xml = ReadInputFile(path, kUrdfFile);
+  // The last model loaded, by its file's bytes, path and options: one arm is loaded several
+  // times per run (the scenario's checks, the session's true model) and once more per point of
+  // a study in the same worker process, and parsing is most of it (~0.3 ms for the R7). Only a
+  // model that loaded is kept; the file is read every time, so a changed file is parsed again.
+  struct Last {
+    std::string xml, path, base, tip;
+    ArmModel model;
+    bool valid = false;
+  };
+  static std::mutex mutex;
+  static Last last;
+  {
+    std::lock_guard<std::mutex> lock(mutex);
+    if (last.valid && last.xml == xml && last.path == path && last.base == options.base_link &&
+        last.tip == options.tip_link) {
+      return last.model;
+    }
+  }
+  ArmModel model = LoadUrdfString(xml, path, options);
+  std::lock_guard<std::mutex> lock(mutex);
+  last = Last{std::move(xml), path, options.base_link, options.tip_link, model, true};
+  return model;
 }
 
 }  // namespace armlab

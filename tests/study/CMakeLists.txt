@@ -1,7 +1,7 @@
 # Study tests: `armlab sweep` (grids, Monte Carlo, resume, bad input), `armlab tune` and the
 # gain-set files, through the real command line (label `headless`); the Slurm backend on a
 # single-node cluster started by the test itself (label `slurm`, tests/study/slurm_test.sh).
-  add_executable(study_tests study_cli_test.cpp study_contract_test.cpp)
+  add_executable(study_tests study_cli_test.cpp study_contract_test.cpp study_workers_test.cpp)
   target_link_libraries(study_tests PRIVATE armlab_lab armlab_test_common nlohmann_json::nlohmann_json
                                            GTest::gtest_main)
   target_compile_definitions(study_tests PRIVATE ARMLAB_EXE="$<TARGET_FILE:armlab>"
