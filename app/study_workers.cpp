@@ -249,8 +249,11 @@ void WorkerPool::Run(const std::vector<Job>& jobs,
       w.job = static_cast<long>(next++);
     }
     if (stop && !forwarded) {  // e.g. `kill -INT` of the study alone: its points stop too
+      // The other signal: a worker that had the study's own signal too (sent to the group, as
+      // Ctrl+C is) would die of a second one (SA_RESETHAND) before writing what it has.
+      const int other = StopSignalName() == "SIGTERM" ? SIGINT : SIGTERM;
       for (const Worker& w : pool_) {
-        if (w.pid > 0 && w.job >= 0) kill(w.pid, SIGTERM);
+        if (w.pid > 0 && w.job >= 0) kill(w.pid, other);
       }
       forwarded = true;
     }
