@@ -2,9 +2,10 @@
 // N random draws (--sample NAME=DIST --samples N --seed S); every point an independent,
 // deterministic `armlab run` (see app/lab/study.h), run in long-lived forked workers
 // (app/study_workers.h: no exec per point, a crashed point fails alone) on every core
-// (--backend local) or as a Slurm job array (--backend slurm, then --collect). DIR/study.json defines the study,
-// DIR/jobs.txt lists every point's command, DIR/point_NNNN/metrics.json are the results, and
-// DIR/points.csv, summary.md and the plots merge them. docs/headless.md and docs/cluster.md.
+// (--backend local) or as a Slurm job array (--backend slurm, then --collect). DIR/study.json
+// defines the study, DIR/jobs.txt lists every point's command, DIR/point_NNNN/metrics.json are the
+// results, and DIR/points.csv, summary.md and the plots merge them. docs/headless.md and
+// docs/cluster.md.
 #include <fcntl.h>
 #include <sys/file.h>
 #include <unistd.h>

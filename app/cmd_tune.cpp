@@ -2,11 +2,12 @@
 // Eq. 54 MSE, J = mse_x + mse_y + mse_z (m^2), plus --chatter-weight times the chattering index;
 // with --robust N, the 90th percentile of J over N sampled disturbances (the same N draws for
 // every evaluation). Each evaluation runs the scenario as `armlab run` command lines in
-// long-lived forked workers (app/study_workers.h; the draws in parallel). The optimiser works on the unit box: each gain mapped linearly, or in
-// log10 where its range spans decades, from its controller's [min, max]. Writes DIR/gains.json
-// (a gain-set file: the GUI's "Load gains" and `--gains FILE` read it), history.csv,
-// convergence.svg and tune.md; prints the default gains' objective beside the tuned one. The
-// optimiser itself is app/lab/tune.h (shared with the GUI's Tune section).
+// long-lived forked workers (app/study_workers.h; the draws in parallel). The optimiser works on
+// the unit box: each gain mapped linearly, or in log10 where its range spans decades, from its
+// controller's [min, max]. Writes DIR/gains.json (a gain-set file: the GUI's "Load gains" and
+// `--gains FILE` read it), history.csv, convergence.svg and tune.md; prints the default gains'
+// objective beside the tuned one. The optimiser itself is app/lab/tune.h (shared with the GUI's
+// Tune section).
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -433,7 +434,7 @@ class Tuner {
   std::vector<std::string> refs_;  // per draw: its reference file (PrepareSharedReferences)
   std::unique_ptr<Progress> progress_;
   std::unique_ptr<WorkerPool> pool_;  // forked after the references were built
-  std::string first_failure_;  // "e0000_d000: <why>", the first run that failed
+  std::string first_failure_;         // "e0000_d000: <why>", the first run that failed
 };
 
 Registrar reg([](CLI::App& root) {

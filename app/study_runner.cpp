@@ -33,7 +33,8 @@ std::string Duration(double s) {
   return buf;
 }
 
-using Remembered = std::map<std::string, std::pair<std::string, std::shared_ptr<const sim::Reference>>>;
+using Remembered =
+    std::map<std::string, std::pair<std::string, std::shared_ptr<const sim::Reference>>>;
 Remembered& StudyReferences() {  // file -> (key, reference)
   static Remembered files;
   return files;
@@ -56,7 +57,8 @@ void PreloadSharedReferences(const std::string& scenario,
     if (i >= files.size() || files[i].empty() || StudyReferences().count(files[i])) continue;
     try {
       const std::string key = sim::ReferenceKey(sim::LoadScenario(scenario, points[i].sets));
-      if (auto ref = sim::ReadReferenceFile(files[i], key)) StudyReferences()[files[i]] = {key, ref};
+      if (auto ref = sim::ReadReferenceFile(files[i], key))
+        StudyReferences()[files[i]] = {key, ref};
     } catch (const std::exception&) {  // the point's run reads the file and says what is wrong
     }
   }

@@ -69,7 +69,8 @@ void PreloadSharedReferences(const std::string& scenario,
 // Runs the jobs in `parallel` workers (<= 0: every core) forked for them (WorkerPool::Run: a
 // crashed worker's job fails alone, with code 128 + its signal). on_done(i, exit_code) is
 // called in the parent as each ends. SIGINT / SIGTERM (CatchStopSignals, installed here too, as
-// early as possible by the caller): the points are stopped and RunFailure is thrown ("interrupted by SIGINT;
+// early as possible by the caller): the points are stopped and RunFailure is thrown ("interrupted
+// by SIGINT;
 // ..."; the caller says what is kept and how to go on).
 void RunJobs(const std::vector<Job>& jobs, int parallel,
              const std::function<void(size_t, int)>& on_done);

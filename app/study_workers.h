@@ -51,8 +51,8 @@ class WorkerPool {
  private:
   struct Worker {
     pid_t pid = -1;
-    int fd = -1;        // the study's end of the worker's socket
-    long job = -1;      // the job it runs, -1 when idle
+    int fd = -1;    // the study's end of the worker's socket
+    long job = -1;  // the job it runs, -1 when idle
   };
   void Fork(Worker& w);
   int Reap(Worker& w);  // waits for a dead worker (its wait status); the slot is free again

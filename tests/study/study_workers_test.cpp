@@ -168,7 +168,8 @@ TEST(StudyWorkers, PointMetricsAreByteIdenticalToArmlabRunOfThePoint) {
   const std::string out = TempDir("workers_identical");
   const Result r = Armlab("sweep --scenario " + Spiral() +
                               " --sample model_uncertainty=uniform:0:1 --sample force=uniform:0:20"
-                              " --samples 6 --set duration_s=2.5 --jobs 2 --out " + out + "/study",
+                              " --samples 6 --set duration_s=2.5 --jobs 2 --out " +
+                              out + "/study",
                           kBound);
   ASSERT_EQ(r.exit_code, 0) << r.output;
   const auto jobs = Lines(Read(out + "/study/jobs.txt"));
@@ -205,7 +206,8 @@ TEST(StudyWorkers, CrashedOrDivergedPointFailsAloneAndTheOthersComplete) {
   // Point 2 lasts 40 s of simulated time (a circle: rise 0), the others 0.5 s.
   const pid_t pid = Spawn("sweep --scenario " + Spiral() +
                               " --set trajectory.rise_m_s=0 --param duration_s=0.5,0.5,40,0.5,0.5,"
-                              "0.5 --jobs 1 --out " + out + "/crash",
+                              "0.5 --jobs 1 --out " +
+                              out + "/crash",
                           out + "/sweep.log");
   ASSERT_GT(pid, 0);
   const std::string victim_log = out + "/crash/logs/" + PointDir(2) + ".log";
@@ -337,8 +339,8 @@ TEST(StudyWorkers, SignalWhileBuildingTheSharedReferenceStopsSweepAndTune) {
     EXPECT_FALSE(fs::exists(out + "/sweep/" + PointDir(0)));
   }
   {
-    const Result r = Interrupt("tune --scenario " + Spiral() + circle + " --out " + out + "/tune",
-                               "TERM", 1.0);
+    const Result r =
+        Interrupt("tune --scenario " + Spiral() + circle + " --out " + out + "/tune", "TERM", 1.0);
     EXPECT_NE(r.output.find("rc=1 "), std::string::npos) << r.output;
     EXPECT_LT(Millis(r), 3000) << r.output;
     EXPECT_GE(Millis(r), 0) << r.output;
