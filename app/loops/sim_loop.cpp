@@ -11,6 +11,8 @@
 #include <nlohmann/json.hpp>
 
 #include "app/lab/lessons.h"
+#include "app/lab/log_sink.h"
+#include "app/lab/output_dir.h"
 #include "app/lab/scenario.h"
 #include "app/lab/session.h"
 #include "control/controller.h"
@@ -45,8 +47,11 @@ void CopyArm(const sim::Sample& x, ui::Snapshot* s) {
 }  // namespace
 
 // CSV rows of the tick record, written by their own thread so that the loop never waits on
-// the disk. Same header and number format as the headless logs (sim::WriteCsvRow). The ring of
-// rows is allocated when recording starts, sized for the session's columns.
+// the disk, through the headless log's CSV sink (sim::MakeLogSink("csv"): the same header,
+// rows and number format as `armlab run`'s log.csv). The ring of rows is allocated when
+// recording starts, sized for the session's columns. The file is written as a temporary file
+// beside it (sim::OutputFile: .NAME.armlab-tmp, locked) and renamed over NAME when the
+// recording stops, so that a recording cut short never leaves a half-written NAME.
 struct SimLoop::Recorder {
   static constexpr size_t kRows = 4096;  // power of two
   int columns = 0;
@@ -57,7 +62,10 @@ struct SimLoop::Recorder {
   std::thread writer;
   std::atomic<bool> done{false};
   std::atomic<int64_t> written{0};
-  FILE* file = nullptr;
+  std::unique_ptr<sim::OutputFile> out;
+  std::unique_ptr<sim::LogSink> sink;
+  std::string error;  // the writer's first error (read after the join)
+  bool finished = false;
 
   // Loop side: a slot for the next row, or nullptr when the ring is full (the row is dropped).
   double* Claim() {
@@ -75,8 +83,13 @@ struct SimLoop::Recorder {
     size_t n = 0;
     size_t t = tail.load(std::memory_order_relaxed);
     while (t != head.load(std::memory_order_acquire)) {
-      sim::WriteCsvRow(file, slots.data() + (t & (kRows - 1)) * static_cast<size_t>(columns),
-                       columns);
+      if (error.empty()) {
+        try {
+          sink->AppendRows(slots.data() + (t & (kRows - 1)) * static_cast<size_t>(columns), 1);
+        } catch (const std::exception& e) {
+          error = e.what();
+        }
+      }
       tail.store(++t, std::memory_order_release);
       written.fetch_add(1, std::memory_order_relaxed);
       ++n;
@@ -84,12 +97,13 @@ struct SimLoop::Recorder {
     return n;
   }
 
-  bool Open(const std::string& path, const std::vector<std::string>& names) {
-    file = std::fopen(path.c_str(), "w");
-    if (!file) return false;
-    columns = static_cast<int>(names.size());
-    slots.assign(kRows * names.size(), 0.0);
-    sim::WriteCsvHeader(file, names);
+  // Throws (sim::OutputError, std::runtime_error) naming the file when it cannot be written.
+  void Open(const std::string& path, const sim::LogLayout& layout) {
+    out = std::make_unique<sim::OutputFile>(path, "the recording");
+    sink = sim::MakeLogSink("csv");
+    sink->Open(out->staging(), sim::SinkColumns(layout), {});
+    columns = static_cast<int>(layout.names.size());
+    slots.assign(kRows * layout.names.size(), 0.0);
     writer = std::thread([this] {
       for (;;) {
         // Read `done` before draining: rows committed before it was set are all written by the
@@ -100,14 +114,30 @@ struct SimLoop::Recorder {
           std::this_thread::sleep_for(std::chrono::milliseconds(5));
         }
       }
-      std::fclose(file);
+      try {
+        sink->Close();
+      } catch (const std::exception& e) {
+        if (error.empty()) error = e.what();
+      }
     });
-    return true;
   }
-  ~Recorder() {
+  // Writes the rest, closes and renames the file into place; "" or the error (the temporary
+  // file is then removed and NAME left as it was).
+  std::string Finish() {
+    if (finished) return error;
+    finished = true;
     done.store(true, std::memory_order_release);
     if (writer.joinable()) writer.join();
+    if (error.empty() && out) {
+      try {
+        out->Commit();
+      } catch (const std::exception& e) {
+        error = e.what();
+      }
+    }
+    return error;
   }
+  ~Recorder() { Finish(); }
 };
 
 void SimLoop::Histogram::Add(double ms) {
@@ -140,6 +170,14 @@ void SimLoop::Start(const std::string& scenario_path, bool start_paused, bool re
 void SimLoop::Stop() {
   quit_ = true;
   if (thread_.joinable()) thread_.join();
+  recorder_.reset();
+}
+
+// Ends a recording: the rest written, the file renamed into place; a write error in the status.
+void SimLoop::StopRecording() {
+  if (!recorder_) return;
+  const std::string error = recorder_->Finish();
+  if (!error.empty()) CopyText(snap_.status, "recording failed: " + error);
   recorder_.reset();
 }
 
@@ -209,12 +247,13 @@ bool SimLoop::Load(const std::string& path, const sim::Scenario* given) {
     return false;
   }
   previous.reset();
-  recorder_.reset();
+  StopRecording();
   pending_uncertainty_ = false;
   const uint64_t run_id = snap_.run_id;
   const ui::Snapshot before = snap_;
   snap_ = ui::Snapshot{};
   snap_.run_id = run_id;
+  snap_.lesson_parked = parked_ != nullptr;
   KeepEndedRun(before);
   snap_.duration = session_->scenario().duration_s;
   // The record's scope channels, in the order PlotSample::v carries them.
@@ -275,6 +314,7 @@ void SimLoop::LoadLessonArm() {
     sc.trajectory.loop = false;
     if (!Load(lesson_path_, &sc)) {
       lesson_ = -1;
+      if (!session_) RestoreUserSession(snap_.status.data());  // the first arm did not load
       return;
     }
     paused_ = false;
@@ -282,7 +322,66 @@ void SimLoop::LoadLessonArm() {
     CopyText(snap_.status, e.what());
     lesson_ = -1;
     snap_.lesson = -1;
+    if (!session_) RestoreUserSession(e.what());
   }
+}
+
+// What the loop holds of the user's session while a lesson runs.
+struct SimLoop::Parked {
+  std::unique_ptr<sim::Session> session;
+  std::shared_ptr<const ArmModel> model;
+  std::string scenario_path;
+  ui::Snapshot snap;
+  std::vector<int> scope_channels;
+  std::vector<double> run_q;
+  size_t run_ticks = 0;
+  bool paused = false;
+  std::shared_ptr<const CompletedRun> completed;
+};
+
+void SimLoop::ParkUserSession() {
+  if (parked_ || !session_) return;  // a second lesson keeps the first one's parked session
+  parked_ = std::make_unique<Parked>();
+  Parked& p = *parked_;
+  p.session = std::move(session_);
+  p.model = model_;
+  p.scenario_path = scenario_path_;
+  p.snap = snap_;
+  p.scope_channels = scope_channels_;
+  p.run_q.swap(run_q_);
+  p.run_ticks = run_ticks_;
+  p.paused = paused_;
+  std::lock_guard<std::mutex> lock(run_mu_);
+  p.completed = completed_run_;
+}
+
+void SimLoop::RestoreUserSession(const std::string& status) {
+  if (!parked_) return;
+  Parked& p = *parked_;
+  recorder_.reset();  // a recording of the lesson ends with it
+  const ui::Snapshot was = snap_;
+  session_ = std::move(p.session);
+  model_ = p.model;
+  scenario_path_ = p.scenario_path;
+  snap_ = p.snap;
+  snap_.run_id = was.run_id + 1;  // the window starts a new run entry for it
+  KeepEndedRun(was);
+  scope_channels_ = p.scope_channels;
+  run_q_.swap(p.run_q);
+  run_ticks_ = p.run_ticks;
+  paused_ = p.paused;
+  {
+    std::lock_guard<std::mutex> lock(run_mu_);
+    completed_run_ = p.completed;
+  }
+  parked_.reset();
+  lesson_ = -1;
+  snap_.lesson = -1;
+  snap_.lesson_parked = false;
+  CopyText(snap_.status, status);
+  applied_version_ = ~uint64_t{0};  // the window's settings apply again
+  PublishScene();
+  Publish();
 }
 
 void SimLoop::PublishScene() {
@@ -320,11 +419,11 @@ void SimLoop::PublishScene() {
   }
   for (const sim::Lesson& l : sim::Lessons()) {
     ui::LessonInfo li{l.name, l.title, l.caption, l.scenario, l.a.label, l.b.label, 0.0, 0.0};
-    for (const sim::LessonPlot& p : l.plots) {
-      if (p.milliseconds() && li.window_s == 0.0) {  // a millisecond view to show
-        li.window_s = p.t1_s - p.t0_s;
-        li.t_end_s = p.t1_s;
-      }
+    // The window the lesson's point is in (its first plot's: the step's 1.9-2.6 s for (d), a
+    // few milliseconds for (c) and (e)), held still in the scopes; none: the usual window.
+    if (!l.plots.empty() && l.plots.front().t1_s > l.plots.front().t0_s) {
+      li.window_s = l.plots.front().t1_s - l.plots.front().t0_s;
+      li.t_end_s = l.plots.front().t1_s;
     }
     info.lessons.push_back(li);
   }
@@ -354,12 +453,23 @@ void SimLoop::ApplySettings(const ui::Settings& s) {
 void SimLoop::HandleCommand(const ui::Command& c) {
   using T = ui::CommandType;
   if (c.type == T::kLoadScenario) {
-    lesson_ = -1;
-    Load(c.path.data());
+    if (parked_ && !session_) RestoreUserSession("");
+    if (Load(c.path.data())) {
+      lesson_ = -1;
+      parked_.reset();  // a scenario the user chose: the session before the lesson is let go
+      snap_.lesson_parked = false;
+      Publish();
+    }
+    return;
+  }
+  if (c.type == T::kCloseLesson) {
+    RestoreUserSession(parked_ ? "lesson closed: your session is back as it was" : "");
     return;
   }
   if (c.type == T::kRunLesson) {  // its A run now, its B run when A ends (AfterTick)
     if (c.index >= 0 && c.index < static_cast<int>(sim::Lessons().size())) {
+      ParkUserSession();
+      snap_.lesson_parked = parked_ != nullptr;
       lesson_ = c.index;
       lesson_arm_ = 0;
       lesson_path_ = c.path.data();
@@ -402,6 +512,10 @@ void SimLoop::HandleCommand(const ui::Command& c) {
         step_once_ = session_->status() == sim::Session::Status::kRunning;
         break;
       case T::kReset:
+        if (parked_) {  // a lesson holds the window: Reset (Backspace) closes it
+          RestoreUserSession("lesson closed: your session is back as it was");
+          break;
+        }
         session_->Reset();
         if (snap_.diverged || snap_.finished) paused_ = false;
         snap_.diverged = snap_.finished = false;
@@ -452,20 +566,22 @@ void SimLoop::HandleCommand(const ui::Command& c) {
         ++snap_.impulses;
         break;
       case T::kStartRecording: {
-        recorder_.reset();
+        StopRecording();
         auto r = std::make_unique<Recorder>();
-        if (r->Open(c.path.data(), session_->layout().names)) {
+        try {
+          r->Open(c.path.data(), session_->layout());
           recorder_ = std::move(r);
-        } else {
-          CopyText(snap_.status, std::string("cannot record to ") + c.path.data());
+        } catch (const std::exception& e) {
+          CopyText(snap_.status, std::string("cannot record: ") + e.what());
         }
         break;
       }
       case T::kStopRecording:
-        recorder_.reset();
+        StopRecording();
         break;
       case T::kLoadScenario:
       case T::kRunLesson:
+      case T::kCloseLesson:
         break;
     }
   } catch (const std::exception& e) {
@@ -679,7 +795,9 @@ void SimLoop::AfterTick(Pacing& p) {
       snap_.lesson = -1;
       if (status == sim::Session::Status::kFinished) {
         snap_.finished = true;
-        CopyText(snap_.status, "lesson finished: A is pinned as the reference (Runs tab)");
+        CopyText(snap_.status,
+                 "lesson finished: A is pinned as the reference (Runs tab); Space, Backspace or "
+                 "the caption's close brings your session back");
       }
     }
   } else if (status == sim::Session::Status::kFinished) {
