@@ -329,6 +329,7 @@ TEST(SimLoop, RampedGainMovesOneStepATick) {
   for (long n = 6; n <= 12; ++n) step_to(n);
   EXPECT_EQ(s.param_value[li], 200.0);
   loop.Stop();
+}
 
 // As fast as possible the loop steps in batches and sends the scopes a min/max decimation:
 // for every scope channel, the extremes over the samples are those of the recorded rows (every
