@@ -139,6 +139,36 @@ int RunToState(const RunOptions& o, const sim::Scenario& scenario, long tick,
   return 0;
 }
 
+// --from-state: read and checked against the scenario before the reference is built (null
+// without it).
+std::unique_ptr<sim::SessionState> ReadFromState(const RunOptions& o, const sim::Scenario& scenario,
+                                                 long state_tick) {
+  if (o.from_state.empty()) return nullptr;
+  sim::StateIdentity id;
+  auto from = std::make_unique<sim::SessionState>();
+  sim::ReadStateFile(o.from_state, &id, from.get());
+  sim::CheckStateIdentity(o.from_state, id, scenario);
+  if (state_tick >= 0 && state_tick < id.tick) {
+    throw InputError("--save-state-at is before the state of --from-state");
+  }
+  return from;
+}
+
+// The state steps of a run: the session restored from --from-state, then stepped up to
+// --save-state-at and saved.
+void StateSteps(const RunOptions& o, const sim::SessionState* from, long state_tick,
+                sim::OutputFile* state_file, sim::Session* session) {
+  if (from) {
+    std::string why;
+    if (!session->RestoreState(*from, &why)) throw InputError(o.from_state + ": " + why);
+    if (!o.quiet) std::cout << "from " << o.from_state << " at t = " << session->time() << " s\n";
+  }
+  if (state_tick >= 0) {
+    session->RunToEnd(StopFlag(), {}, state_tick - session->tick());
+    SaveStateFile(*session, state_tick, *state_file, o.quiet);
+  }
+}
+
 int Run(const RunOptions& o) {
   CatchStopSignals();  // from the start: a signal while loading is written as one too
   std::vector<std::string> sets;
@@ -154,16 +184,7 @@ int Run(const RunOptions& o) {
   const long log_every = LogEvery(o, scenario);
   if (!o.log_columns.empty()) sim::ParseLogColumns(sim::MakeLayout(1), o.log_columns);
   const long state_tick = o.state_out.empty() ? -1 : StateTick(o, scenario);
-  // A state file is read and checked against the scenario before the reference is built.
-  sim::StateIdentity from_id;
-  auto from = std::make_unique<sim::SessionState>();
-  if (!o.from_state.empty()) {
-    sim::ReadStateFile(o.from_state, &from_id, from.get());
-    sim::CheckStateIdentity(o.from_state, from_id, scenario);
-    if (state_tick >= 0 && state_tick < from_id.tick) {
-      throw InputError("--save-state-at is before the state of --from-state");
-    }
-  }
+  const auto from = ReadFromState(o, scenario, state_tick);
   // --out and --state-out writable and not in use by another run (exit 2).
   std::unique_ptr<sim::OutputDir> out_dir;
   if (!o.out.empty()) out_dir = std::make_unique<sim::OutputDir>(o.out);
@@ -216,15 +237,7 @@ int Run(const RunOptions& o) {
   sim::LogAttributes attributes = sim::RunLogAttributes(session);
   attributes.text.emplace_back("overrides", nlohmann::json(sets).dump());
   log.Open(lo, session.layout(), attributes);
-  if (!o.from_state.empty()) {
-    std::string why;
-    if (!session.RestoreState(*from, &why)) throw InputError(o.from_state + ": " + why);
-    if (!o.quiet) std::cout << "from " << o.from_state << " at t = " << session.time() << " s\n";
-  }
-  if (state_tick >= 0) {
-    session.RunToEnd(&stop, {}, state_tick - session.tick());
-    SaveStateFile(session, state_tick, *state_file, o.quiet);
-  }
+  StateSteps(o, from.get(), state_tick, state_file.get(), &session);
   session.RunToEnd(&stop);
   for (int p = 1;
        p < o.passes && !stop.load() && session.status() != sim::Session::Status::kDiverged; ++p) {
