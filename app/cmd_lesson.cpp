@@ -48,9 +48,17 @@ int Lesson(const LessonOptions& o) {
     sim::BandwidthLessonResult r;
     try {
       r = sim::RunBandwidthLesson(scenario, o.sets, out.staging(), StopFlag());
-    } catch (const sim::Interrupted& e) {  // two half measurements are no result: DIR kept
-      throw RunFailure("lesson " + std::string(sim::kBandwidthLesson) + ": interrupted by " +
-                       StopSignalName() + " (" + e.what() + "); " + o.out + " left as it was");
+    } catch (const sim::Interrupted& e) {  // what exists (on/ when it finished), marked
+      const std::string note = "interrupted by " + StopSignalName() + " (" + e.what() + ")";
+      sim::WriteTextFile(out.staging() + "/README.md",
+                         "# " + std::string(sim::kBandwidthLessonTitle) + " (" + note +
+                             ")\n\nNo table: the lesson compares two whole measurements. " +
+                             (std::filesystem::exists(out.staging() + "/on")
+                                  ? "on/ holds the observer-on measurement, which finished.\n"
+                                  : "Neither measurement finished.\n"));
+      out.Commit(sim::LessonOutputNames(), "README.md");
+      throw RunFailure("lesson " + std::string(sim::kBandwidthLesson) + ": " + note +
+                       "; wrote what exists in " + o.out);
     }
     out.Commit(sim::LessonOutputNames(), "README.md");
     std::cout << sim::kBandwidthLessonTitle << "\n\n"

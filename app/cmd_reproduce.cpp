@@ -7,7 +7,9 @@
 // and its figures written into a temporary folder and renamed into place at the end (the
 // report last), an earlier reproduction's figures replaced. SIGINT/SIGTERM stop it within an
 // IK sample or a tick; the report is one document made of every part, so an interrupted
-// reproduction keeps nothing partial: DIR stays as it was, exit 1.
+// reproduction does not rewrite it: the finished parts' figures go to
+// DIR/reproduction-interrupted/ with a README saying where it stopped, exit 1.
+#include <filesystem>
 #include <iostream>
 #include <memory>
 #include <stdexcept>
@@ -34,11 +36,25 @@ int Reproduce(ReproduceOptions o) {
   try {
     r = sim::ComputeReproduction(o, out.staging());
   } catch (const sim::Interrupted& e) {
-    throw RunFailure("reproduce: " + std::string(e.what()) + " (" + StopSignalName() + "); " +
-                     o.out + " left as it was");
+    // What exists, marked: the finished parts' figures under DIR/reproduction-interrupted/
+    // with a README saying where it stopped; the report and DIR/reproduction/ are not touched.
+    const std::string note = std::string(e.what()) + " (" + StopSignalName() + ")";
+    const std::string kept = out.staging() + "/reproduction-interrupted";
+    std::error_code ec;
+    std::filesystem::rename(out.staging() + "/reproduction", kept, ec);
+    std::filesystem::create_directories(kept, ec);
+    sim::WriteTextFile(kept + "/README.md",
+                       "# armlab reproduce: " + note +
+                           "\n\nThe figures here are those of the parts that finished before the "
+                           "signal. The report (paper-reproduction.md) and reproduction/ were not "
+                           "rewritten.\n");
+    out.Commit({"reproduction-interrupted"}, "reproduction-interrupted");
+    throw RunFailure("reproduce: " + note + "; the report is left as it was, the finished " +
+                     "parts' figures are in " + o.out + "/reproduction-interrupted");
   }
   sim::WriteTextFile(out.staging() + "/paper-reproduction.md", sim::ReproductionMarkdown(r));
-  out.Commit({"paper-reproduction.md", "reproduction"}, "paper-reproduction.md");
+  out.Commit({"paper-reproduction.md", "reproduction", "reproduction-interrupted"},
+             "paper-reproduction.md");
   std::cout << "wrote " << o.out << "/paper-reproduction.md and " << o.out
             << "/reproduction/*.svg\n";
   return 0;

@@ -217,7 +217,6 @@ class LabUi {
   void ApplySavedGains(const std::string& controller, const std::string& source = "gui.json",
                        double ramp_s = 0.0);
   double gain_ramp_s_ = 0.2;  // Load gains / Tune > Apply: the ramp's simulated time
-  bool ramp_reset_weights_ = false;
   bool SaveGainSet(const std::string& path, std::string* error) const;
   bool LoadGainSet(const std::string& path, std::string* error);
   void DrawTune();      // the Controller tab's Tune section

@@ -31,7 +31,6 @@ void LabUi::ApplySavedGains(const std::string& controller, const std::string& so
   char ramp[48] = "";
   if (ramp_s > 0) std::snprintf(ramp, sizeof ramp, ", ramped over %.2g s", ramp_s);
   restored_note_ = std::to_string(n) + " gains of " + controller + " from " + source + ramp;
-  if (n && ramp_reset_weights_ && ramp_s > 0) Post(CommandType::kResetWeights);
 }
 
 void LabUi::PostParam(const ParamView& p, double ramp_s) {
@@ -191,16 +190,19 @@ void LabUi::DrawController(const Snapshot& snap) {
   ImGui::SameLine();
   if (ImGui::Button("Load gains")) LoadGainSet(gains_path_, &gains_message_);
   Remember("load_gains");
-  // A gain set applied mid-run (Load gains, Tune > Apply) is ramped, not stepped.
-  if (SliderD("apply ramp", &gain_ramp_s_, 0.0, 2.0, "%.2f s", false))
+  // A gain set applied mid-run (Load gains, Tune > Apply) is ramped, not stepped: on the same
+  // row, so that the gains below do not move.
+  SameLineIfFits(5.f * ImGui::GetFontSize());
+  ImGui::SetNextItemWidth(5.f * ImGui::GetFontSize());
+  if (SliderD("##gain_ramp", &gain_ramp_s_, 0.0, 2.0, "ramp %.2f s", false))
     gain_ramp_s_ = std::max(0.0, gain_ramp_s_);
   Remember("gain_ramp");
-  HelpMarker(
-      "Load gains and Tune > Apply move each gain linearly from its value to the new one over "
-      "this much simulated time (0: at once). A step of several gains at once mid-run is a "
-      "jolt that the observer and the networks answer with a transient.");
-  ImGui::Checkbox("reset the weights with it", &ramp_reset_weights_);
-  Remember("ramp_reset_weights");
+  if (ImGui::IsItemHovered())
+    ImGui::SetTooltip(
+        "Load gains and Tune > Apply move each gain linearly from its value to the new one over "
+        "this much simulated time (0: at once): a step of several gains mid-run is a jolt the "
+        "observer and the networks answer with a transient; Reset weights restarts "
+        "the networks with it.");
   if (!gains_message_.empty()) ImGui::TextWrapped("%s", gains_message_.c_str());
   if (!restored_note_.empty()) ImGui::TextWrapped("%s", restored_note_.c_str());
   DrawTune();

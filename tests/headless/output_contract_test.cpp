@@ -313,16 +313,19 @@ TEST(OutputContract, ReproduceFreqrespBandwidthAndLinkRefuseABusyOutput) {
 
 TEST(OutputContract, SignalsStopReproduceFreqrespAndBandwidthAtOnce) {
   const std::string dir = TempDir("signals2");
-  {  // reproduce: one document of every part, so nothing partial; the folder as it was
+  {  // reproduce: the report is not rewritten; the finished parts' figures, marked
     const std::string out = dir + "/reproduce";
     fs::create_directories(out);
     Write(out, "paper-reproduction.md", "the committed report\n");
     const Result r = Interrupt("reproduce --out " + out, "INT", 2.0);
     EXPECT_TRUE(Has(r, "rc=1 ")) << r.output;
-    EXPECT_TRUE(Has(r, "reproduce: interrupted during ")) << r.output;
+    EXPECT_TRUE(Has(r, "reproduce: interrupted")) << r.output;
     EXPECT_LT(Millis(r), 3000) << r.output;  // within 1 s; 3 s for a loaded machine
-    EXPECT_EQ(Names(out), std::vector<std::string>{"paper-reproduction.md"});
+    EXPECT_EQ(Names(out),
+              (std::vector<std::string>{"paper-reproduction.md", "reproduction-interrupted"}));
     EXPECT_EQ(Read(out + "/paper-reproduction.md"), "the committed report\n");
+    EXPECT_NE(Read(out + "/reproduction-interrupted/README.md").find("(SIGINT)"),
+              std::string::npos);
     for (const auto& e : fs::directory_iterator(out))
       EXPECT_NE(e.path().filename().string().rfind(".armlab-tmp-", 0), 0u) << e.path();
   }
@@ -338,13 +341,14 @@ TEST(OutputContract, SignalsStopReproduceFreqrespAndBandwidthAtOnce) {
     EXPECT_EQ(m["status"], "interrupted");
     EXPECT_NE(m["message"].get<std::string>().find("interrupted by SIGTERM"), std::string::npos);
   }
-  {  // lesson bandwidth: two half measurements are no lesson; the folder as it was
+  {  // lesson bandwidth: no table from half of it; README.md says where it stopped
     const std::string out = dir + "/bandwidth";
     const Result r = Interrupt("lesson bandwidth --set rates.substeps=40 --out " + out, "INT", 1.0);
     EXPECT_TRUE(Has(r, "rc=1 ")) << r.output;
     EXPECT_LT(Millis(r), 3000) << r.output;
-    EXPECT_TRUE(Has(r, "left as it was")) << r.output;
-    EXPECT_EQ(Names(out), std::vector<std::string>{});
+    EXPECT_TRUE(Has(r, "wrote what exists")) << r.output;
+    EXPECT_NE(Read(out + "/README.md").find("interrupted by SIGINT"), std::string::npos);
+    EXPECT_FALSE(fs::exists(out + "/table.md"));
   }
 }
 
