@@ -400,7 +400,9 @@ void LabUi::DrawMenu(const Snapshot& snap, const FrameInfo& frame) {
   if (!ImGui::BeginMainMenuBar()) return;
   menu_h_ = ImGui::GetWindowSize().y;
   PanelRect("menu");
-  if (ImGui::BeginMenu("File")) {
+  const bool file_open = ImGui::BeginMenu("File");
+  Remember("menu:file");
+  if (file_open) {
     if (ImGui::MenuItem("Screenshot", "F12")) {
       requests_.screenshot = true;
       requests_.screenshot_path = screenshot_path_;
@@ -418,6 +420,9 @@ void LabUi::DrawMenu(const Snapshot& snap, const FrameInfo& frame) {
     }
     if (ImGui::MenuItem("Load gains")) LoadGainSet(gains_path_, &gains_message_);
     ImGui::MenuItem("Restore last gains at start", nullptr, &restore_gains_);
+    // The divergence watch (app/loops/sim_loop.h) pauses the run where it warns.
+    if (ImGui::MenuItem("Pause on runaway", nullptr, &settings_.pause_on_runaway)) Changed();
+    Remember("pause_on_runaway");
     ImGui::Separator();
     if (ImGui::MenuItem("Quit", "Ctrl+Q")) requests_.quit = true;
     ImGui::EndMenu();

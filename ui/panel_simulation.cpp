@@ -56,6 +56,11 @@ void LabUi::DrawRunBar(const Snapshot& snap) {
   if (snap.watch[0]) {
     ImGui::PushTextWrapPos(0.f);
     ImGui::TextColored(ImVec4(1, 0.35f, 0.3f, 1), "%s", snap.watch.data());
+    if (ImGui::IsItemHovered())
+      ImGui::SetTooltip(
+          "The divergence watch: the model estimate |f_hat| of a joint passed 5x its effort "
+          "limit (100 N m where it has none), or a network's weight norm passed 1e4. File > "
+          "Pause on runaway pauses the run here.");
     ImGui::PopTextWrapPos();
     Remember("runaway_warning");
   }
@@ -69,12 +74,6 @@ void LabUi::DrawRunBar(const Snapshot& snap) {
   if (ImGui::Checkbox("loop", &settings_.loop_trajectory)) Changed();
   Remember("loop");
   HelpMarker("At the end of the trajectory: reset and run again (metrics restart).");
-  if (ImGui::Checkbox("pause on runaway", &settings_.pause_on_runaway)) Changed();
-  Remember("pause_on_runaway");
-  HelpMarker(
-      "The divergence watch: when the model estimate |f_hat| of a joint passes 5x its effort "
-      "limit (100 N m where it has none), or a network's weight norm passes 1e4, the run bar "
-      "says so in red; with this on, the run also pauses there.");
   // A paced run the machine cannot step at the asked rate is said in red on a line that is
   // there anyway (the RTF line; in a short window the time line), so nothing below moves.
   const bool behind = CannotKeepUp(snap);

@@ -880,7 +880,7 @@ void SimLoop::WatchRunaway() {
   CopyText(snap_.watch, text);
   if (pause_on_runaway_) {
     paused_ = true;
-    CopyText(snap_.status, std::string(text) + " - paused (Disturb/Simulation: the watch)");
+    CopyText(snap_.status, std::string(text) + " - paused (File > Pause on runaway)");
   }
 }
 

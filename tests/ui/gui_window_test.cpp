@@ -2121,9 +2121,12 @@ TEST_F(GuiWindow, RunawayEstimateIsSaidAndPausesTheRun) {
   const pid_t pid = Launch({"--scenario", P("runaway.json"), "--paused", "--quit-after", "60",
                             "--ui-map", P("map.json"), "--screenshot", P("s.png")});
   ASSERT_GT(pid, 0);
-  json m = WaitFor(40, [](const json& j) { return j["widgets"].contains("pause_on_runaway"); });
-  ASSERT_TRUE(m["widgets"].contains("pause_on_runaway")) << m.dump();
+  json m = WaitFor(40, [](const json& j) { return j["widgets"].contains("menu:file"); });
+  ASSERT_TRUE(m["widgets"].contains("menu:file")) << m.dump();
   x_->Sh("xdotool windowfocus " + Win() + " 2>/dev/null");
+  Click(m["widgets"]["menu:file"]);  // File > Pause on runaway
+  m = WaitFor(5, [](const json& j) { return j["widgets"].contains("pause_on_runaway"); });
+  ASSERT_TRUE(m["widgets"].contains("pause_on_runaway")) << m.dump();
   Click(m["widgets"]["pause_on_runaway"]);
   Key("space");
   m = WaitFor(30,
@@ -2135,7 +2138,7 @@ TEST_F(GuiWindow, RunawayEstimateIsSaidAndPausesTheRun) {
   m = WaitFor(5, [](const json& j) { return j["paused"].get<bool>(); });
   EXPECT_TRUE(m["paused"].get<bool>()) << "the watch did not pause the run";
   EXPECT_LT(m["t"].get<double>(), 1.0) << "paused late";
-  EXPECT_TRUE(m["widgets"].contains("runaway_warning"));
+  EXPECT_TRUE(m["widgets"].contains("runaway_warning"));  // under the run bar
   Key("ctrl+q");
   ASSERT_EQ(Wait(pid, 40), 0);
 }
