@@ -160,15 +160,17 @@ void LabUi::DrawSimulation(const Snapshot& snap) {
 // plays back at real speed), of the whole window or the 3D view alone.
 void LabUi::DrawVideoRow() {
   InputString("##videopath", &video_path_);
-  ImGui::SameLine();
-  if (ImGui::Button(video_.recording ? "Stop video" : "Record video")) {
+  const char* label = video_.recording ? "Stop video" : "Record video";
+  SameLineIfFits(ImGui::CalcTextSize(label).x + 2 * ImGui::GetStyle().FramePadding.x);
+  if (ImGui::Button(label)) {
     requests_.video_toggle = true;
     requests_.video_path = video_path_;
     requests_.video_view_only = video_view_only_;
   }
   Remember("record_video");
-  ImGui::SameLine();
+  SameLineIfFits(LabelledWidth("3D view only", ImGui::GetFrameHeight()));
   ImGui::Checkbox("3D view only", &video_view_only_);
+  Remember("video_view_only");
   if (video_.recording) {
     ImGui::TextColored(ImVec4(1, 0.35f, 0.3f, 1), "VIDEO %lld frames (%.1f s simulated)%s",
                        static_cast<long long>(video_.frames), video_.seconds,
