@@ -3,6 +3,7 @@
 // saved run's after T byte for byte; --set branches from the same moment; a damaged, truncated
 // or foreign state file is refused with exit 2 naming the file.
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <string>
 #include <vector>
@@ -39,7 +40,9 @@ struct Saved {
 const Saved& SavedRun() {
   static const Saved saved = [] {
     Saved s;
-    s.dir = TempDir("state_cli");
+    // One folder per test process: ctest runs these tests in parallel, each process makes its
+    // own saved run (a shared folder made the second wait on the first's lock).
+    s.dir = TempDir("state_cli_" + std::to_string(::getpid()));
     s.state = s.dir + "/s.bin";
     const Result r = Armlab("run" + kPaper + " --save-state-at 3 --state-out '" + s.state +
                             "' --out '" + s.dir + "/a' --no-plots");

@@ -197,10 +197,11 @@ TEST(StudyWorkers, PointMetricsAreByteIdenticalToArmlabRunOfThePoint) {
   }
 }
 
-// One worker (--jobs 1) runs six points; the third point's worker is killed with SIGSEGV (as a
-// crash would) while it runs: that point fails, reported with the signal in its log and in
-// the sweep's message, and the other five complete in a replacement worker. A diverging point
-// of another sweep is a result ("diverged"), the points beside it finish.
+// One worker (--jobs 1) runs six points; the third point's worker is killed with SIGKILL (as
+// the OOM killer or a crash would; SIGKILL because under AddressSanitizer a SIGSEGV is caught
+// and turned into exit 1) while it runs: that point fails, reported with the signal in its log and
+// in the sweep's message, and the other five complete in a replacement worker. A diverging point of
+// another sweep is a result ("diverged"), the points beside it finish.
 TEST(StudyWorkers, CrashedOrDivergedPointFailsAloneAndTheOthersComplete) {
   const std::string out = TempDir("workers_crash");
   // Point 2 lasts 40 s of simulated time (a circle: rise 0), the others 0.5 s.
@@ -222,16 +223,15 @@ TEST(StudyWorkers, CrashedOrDivergedPointFailsAloneAndTheOthersComplete) {
     if (victim < 0) std::this_thread::sleep_for(std::chrono::milliseconds(5));
   }
   ASSERT_GT(victim, 0) << "no worker ran point 2: " << Read(out + "/sweep.log");
-  ASSERT_EQ(kill(victim, SIGSEGV), 0);
+  ASSERT_EQ(kill(victim, SIGKILL), 0);
   const int code = WaitExit(pid);
   const std::string said = Read(out + "/sweep.log");
   EXPECT_EQ(code, 1) << said;
   EXPECT_NE(said.find("1 of 6 point(s) failed without a result (first: point_0002: "),
             std::string::npos)
       << said;
-  EXPECT_NE(said.find("signal 11"), std::string::npos) << said;
-  EXPECT_NE(Read(victim_log).find("was killed by signal 11"), std::string::npos)
-      << Read(victim_log);
+  EXPECT_NE(said.find("signal 9"), std::string::npos) << said;
+  EXPECT_NE(Read(victim_log).find("was killed by signal 9"), std::string::npos) << Read(victim_log);
   EXPECT_FALSE(fs::exists(out + "/crash/" + PointDir(2) + "/metrics.json"));
   for (int i : {0, 1, 3, 4, 5}) {
     EXPECT_TRUE(Complete(out + "/crash/" + PointDir(i) + "/metrics.json")) << "point " << i;
