@@ -17,6 +17,7 @@
 #include <vector>
 
 #include "app/command.h"
+#include "app/lab/output_dir.h"
 
 extern char** environ;
 
@@ -25,12 +26,7 @@ namespace fs = std::filesystem;
 
 int RecordLessonVideo(const std::string& lesson, const std::string& video) {
   std::error_code ec;
-  const fs::path p(video);
-  const fs::path folder = p.has_parent_path() ? p.parent_path() : fs::path(".");
-  if (fs::is_directory(p, ec)) throw InputError("lesson: --video " + video + ": is a folder");
-  if (!fs::is_directory(folder, ec))
-    throw InputError("lesson: --video " + video + ": the folder " + folder.string() +
-                     " does not exist");
+  sim::OutputFile(video, "lesson: --video");  // a file its folder takes, before the window
   const std::string gui = (fs::path(SelfExe()).parent_path() / "armlab-gui").string();
   if (::access(gui.c_str(), X_OK) != 0)
     throw RunFailure("lesson: --video needs the window (" + gui +

@@ -9,6 +9,7 @@
 
 #include "app/command.h"
 #include "app/lab/lessons.h"
+#include "app/lab/output_dir.h"
 #ifdef ARMLAB_GUI_APP
 #include "app/gui/gui_app.h"
 #endif
@@ -54,18 +55,6 @@ void ParseSize(const std::string& text, int* w, int* h) {
   *h = b;
 }
 
-// --record-video before the window: a file in a folder that exists, not a folder.
-void CheckVideoPath(const std::string& path) {
-  std::error_code ec;
-  const std::filesystem::path p(path);
-  const auto folder = p.has_parent_path() ? p.parent_path() : std::filesystem::path(".");
-  if (std::filesystem::is_directory(p, ec))
-    throw InputError("gui: --record-video " + path + ": is a folder, not a file");
-  if (!std::filesystem::is_directory(folder, ec))
-    throw InputError("gui: --record-video " + path + ": the folder " + folder.string() +
-                     " does not exist");
-}
-
 Registrar reg([](CLI::App& root) {
   auto args = std::make_shared<GuiArgs>();
   CLI::App* c =
@@ -105,7 +94,8 @@ Registrar reg([](CLI::App& root) {
     double speed_rtf = -1;
     bool speed_max = false;
     if (speed->count() > 0) ParseSpeed(args->speed, &speed_rtf, &speed_max);
-    if (!args->record_video.empty()) CheckVideoPath(args->record_video);
+    // --record-video before the window: a file its folder takes (output_dir.h's check).
+    if (!args->record_video.empty()) sim::OutputFile(args->record_video, "gui: --record-video");
     if (!args->lesson.empty() && !sim::FindLesson(args->lesson))
       throw InputError("gui: --lesson '" + args->lesson +
                        "': no such lesson (armlab lesson --list)");

@@ -11,14 +11,12 @@
 #include <cmath>
 #include <csignal>
 #include <cstring>
-#include <filesystem>
 
 #include "ui/gl.h"
 
 extern char** environ;
 
 namespace armlab::app {
-namespace fs = std::filesystem;
 
 VideoRecorder::~VideoRecorder() {
   if (!running()) return;
@@ -33,7 +31,7 @@ VideoRecorder::~VideoRecorder() {
   ::kill(pid_, SIGTERM);
   int status = 0;
   ::waitpid(pid_, &status, 0);
-  ::unlink(tmp_.c_str());
+  out_.reset();  // removes the temporary file
 }
 
 bool VideoRecorder::Start(const std::string& path, int width, int height, int fps,
@@ -50,27 +48,18 @@ bool VideoRecorder::Start(const std::string& path, int width, int height, int fp
              std::to_string(height) + " at " + std::to_string(fps) + " fps)";
     return false;
   }
-  std::error_code ec;
-  const fs::path p(path);
-  const fs::path folder = p.has_parent_path() ? p.parent_path() : fs::path(".");
-  if (!fs::is_directory(folder, ec)) {
-    *error = "video " + path + ": the folder " + folder.string() + " does not exist";
-    return false;
-  }
-  if (fs::is_directory(p, ec)) {
-    *error = "video " + path + ": is a folder, not a file";
+  try {  // the folder exists and takes the file; a temporary twin, locked (output_dir.h)
+    out_ = std::make_unique<sim::OutputFile>(path, "video");
+  } catch (const std::exception& e) {
+    *error = e.what();
     return false;
   }
   path_ = path;
-  tmp_ = path + ".armlab-tmp.mp4";
-  if (::access(folder.c_str(), W_OK) != 0) {
-    *error = "video " + path + ": cannot write in " + folder.string() + " (" +
-             std::strerror(errno) + ")";
-    return false;
-  }
+  tmp_ = out_->staging();
   int fds[2];
   if (::pipe2(fds, O_CLOEXEC) != 0) {
     *error = std::string("video: pipe: ") + std::strerror(errno);
+    out_.reset();
     return false;
   }
   const std::string size = std::to_string(w_) + "x" + std::to_string(h_);
@@ -94,6 +83,7 @@ bool VideoRecorder::Start(const std::string& path, int width, int height, int fp
     ::close(fds[1]);
     *error = std::string("video: cannot start ffmpeg (") + std::strerror(rc) +
              "); install Debian's ffmpeg (scripts/deps.sh)";
+    out_.reset();
     return false;
   }
   pid_ = pid;
@@ -229,14 +219,17 @@ bool VideoRecorder::Finish(std::string* error) {
         "video " + path_ + ": " +
         (write_failed_ ? write_error_ : "ffmpeg failed (status " + std::to_string(status) + ")") +
         "; the file is left as it was";
-    ::unlink(tmp_.c_str());
+    out_.reset();  // removes the temporary file
     return false;
   }
-  if (std::rename(tmp_.c_str(), path_.c_str()) != 0) {
-    *error = "video " + path_ + ": cannot move into place: " + std::strerror(errno);
-    ::unlink(tmp_.c_str());
+  try {
+    out_->Commit();
+  } catch (const std::exception& e) {
+    *error = "video " + std::string(e.what());
+    out_.reset();
     return false;
   }
+  out_.reset();
   return true;
 }
 

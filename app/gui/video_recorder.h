@@ -18,16 +18,20 @@
 // a frame whose buffer is not free reuses the last image (counted as `repeated`), and the
 // simulation loop, on its own thread, is never touched. Finish() waits for the writer.
 //
-// The file is written as FILE.armlab-tmp.mp4 beside FILE and renamed over FILE when the
-// recording finishes whole; a failed recording leaves FILE as it was.
+// The file is written through sim::OutputFile (app/lab/output_dir.h): its locked temporary
+// twin .FILE.armlab-tmp beside it, renamed over FILE when the recording finishes whole; a
+// failed recording leaves FILE as it was.
 #pragma once
 
 #include <condition_variable>
 #include <cstdint>
+#include <memory>
 #include <mutex>
 #include <string>
 #include <thread>
 #include <vector>
+
+#include "app/lab/output_dir.h"
 
 namespace armlab::app {
 
@@ -82,6 +86,7 @@ class VideoRecorder {
   void WriterLoop();
 
   std::string path_, tmp_;
+  std::unique_ptr<sim::OutputFile> out_;  // the file and its temporary twin
   int w_ = 0, h_ = 0, fps_ = 30;
   int pid_ = -1, pipe_fd_ = -1;
   double last_t_ = -1.0, recorded_s_ = 0.0;

@@ -1960,7 +1960,7 @@ TEST_F(GuiWindow, RecordVideoHoldsTheSimulatedSecondsAtItsFrameRate) {
   // The window quit at the frame that completed the video: the simulated time it had seen
   // is at least the video's (149 frame intervals), more by up to one window frame.
   EXPECT_GE(st["video"]["recorded_sim_s"].get<double>(), 149.0 / 30.0) << st.dump();
-  EXPECT_FALSE(fs::exists(P("v.mp4.armlab-tmp.mp4")));
+  EXPECT_FALSE(fs::exists(P(".v.mp4.armlab-tmp")));  // the temporary twin is renamed
   // The first and the last frame, as PNGs, by ffmpeg.
   for (const auto& [n, png] : {std::pair<int, std::string>{0, "f0.png"}, {149, "f149.png"}}) {
     Capture("ffmpeg -v error -y -i " + P("v.mp4") + " -vf 'select=eq(n\\," + std::to_string(n) +
