@@ -71,10 +71,9 @@ int ParamIndex(const ui::SceneInfo& scene, const std::string& name) {
   return -1;
 }
 
-TEST(SimLoop, SevenJointChannelsSnapshotAndEveryRecordedRow) {
-  const std::string dir = TempDir("seven");
-  auto owner = std::make_unique<SimLoop>();  // rings of a few MB: not on the stack
-  SimLoop& loop = *owner;
+// The seven-joint loop started paused, set to run as fast as possible without looping; false
+// when its scene does not arrive.
+bool StartFast(SimLoop& loop, const std::string& dir, ui::SceneInfo* scene) {
   loop.Start(armlab::testing::SevenJointScenario(dir), /*start_paused=*/true, /*realtime=*/false);
   ui::Settings st;
   st.version = 1;
@@ -82,8 +81,15 @@ TEST(SimLoop, SevenJointChannelsSnapshotAndEveryRecordedRow) {
   st.loop_trajectory = false;
   loop.SetSettings(st);
   uint64_t version = 0;
+  return WaitScene(loop, &version, scene);
+}
+
+TEST(SimLoop, SevenJointChannelsSnapshotAndEveryRecordedRow) {
+  const std::string dir = TempDir("seven");
+  auto owner = std::make_unique<SimLoop>();  // rings of a few MB: not on the stack
+  SimLoop& loop = *owner;
   ui::SceneInfo scene;
-  ASSERT_TRUE(WaitScene(loop, &version, &scene));
+  ASSERT_TRUE(StartFast(loop, dir, &scene));
   ASSERT_EQ(scene.dof, kJoints);
   for (const char* key : {"e", "tau", "rho_hat", "rho", "f_hat", "f", "r"}) {
     std::set<int> joints;
@@ -208,15 +214,8 @@ TEST(SimLoop, InjectedForceStepIsTheSnapshotsLastEvent) {
   const std::string dir = TempDir("event");
   auto owner = std::make_unique<SimLoop>();
   SimLoop& loop = *owner;
-  loop.Start(armlab::testing::SevenJointScenario(dir), /*start_paused=*/true, /*realtime=*/false);
-  ui::Settings st;
-  st.version = 1;
-  st.as_fast_as_possible = true;
-  st.loop_trajectory = false;
-  loop.SetSettings(st);
-  uint64_t version = 0;
   ui::SceneInfo scene;
-  ASSERT_TRUE(WaitScene(loop, &version, &scene));
+  ASSERT_TRUE(StartFast(loop, dir, &scene));
   ui::Snapshot snap;
   loop.CopySnapshot(&snap);
   EXPECT_FALSE(snap.last_event.valid);
@@ -249,15 +248,8 @@ TEST(SimLoop, RecordingToH5OrMatUsesTheHeadlessLogFormats) {
   for (const std::string name : {"rec.h5", "rec.mat"}) {
     auto owner = std::make_unique<SimLoop>();
     SimLoop& loop = *owner;
-    loop.Start(armlab::testing::SevenJointScenario(dir), /*start_paused=*/true, false);
-    ui::Settings st;
-    st.version = 1;
-    st.as_fast_as_possible = true;
-    st.loop_trajectory = false;
-    loop.SetSettings(st);
-    uint64_t version = 0;
     ui::SceneInfo scene;
-    ASSERT_TRUE(WaitScene(loop, &version, &scene));
+    ASSERT_TRUE(StartFast(loop, dir, &scene));
     const std::string path = dir + "/" + name;
     ui::Command rec = Make(ui::CommandType::kStartRecording);
     rec.SetPath(path);
@@ -338,15 +330,8 @@ TEST(SimLoop, FastForwardScopesShowEveryExtremeOfTheRecordedRows) {
   const std::string dir = TempDir("fast");
   auto owner = std::make_unique<SimLoop>();  // rings of a few MB: not on the stack
   SimLoop& loop = *owner;
-  loop.Start(armlab::testing::SevenJointScenario(dir), /*start_paused=*/true, /*realtime=*/false);
-  ui::Settings st;
-  st.version = 1;
-  st.as_fast_as_possible = true;
-  st.loop_trajectory = false;
-  loop.SetSettings(st);
-  uint64_t version = 0;
   ui::SceneInfo scene;
-  ASSERT_TRUE(WaitScene(loop, &version, &scene));
+  ASSERT_TRUE(StartFast(loop, dir, &scene));
   const std::string csv = dir + "/rec.csv";
   ui::Command rec = Make(ui::CommandType::kStartRecording);
   rec.SetPath(csv);
