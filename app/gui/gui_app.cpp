@@ -398,6 +398,65 @@ void VideoFrame(VideoControl* v, ui::LabUi& lab, const ui::Snapshot& snap, int f
   lab.SetVideoStatus(status);
 }
 
+// What --record-video, --quit-after and --lesson ask of the window: the lesson started once
+// the scene is there, the video started with it (or at once), and when the window quits.
+class Script {
+ public:
+  explicit Script(const GuiOptions& opt) : opt_(opt) {
+    video.fps = opt.video_fps;
+    if (opt.record_video.empty()) return;
+    video.pending = opt.lesson.empty();  // a lesson's video starts with the lesson's A run
+    video.path = opt.record_video;
+    video.view_only = opt.video_view_only;
+    if (opt.quit_after_s > 0)
+      video.max_frames = static_cast<int64_t>(std::llround(opt.quit_after_s * opt.video_fps));
+  }
+  // After a Draw with the scene known: asks for the lesson (once).
+  void StartLesson(ui::LabUi& lab, std::string* output_error) {
+    if (opt_.lesson.empty() || lesson_ != kNone) return;
+    lesson_ = lab.StartLessonByName(opt_.lesson) ? kAsked : kEnded;
+    if (lesson_ == kEnded) *output_error = "no lesson named " + opt_.lesson;
+  }
+  // Each frame's snapshot: the lesson running (its video starts), then ended.
+  void Follow(const ui::Snapshot& snap) {
+    if (lesson_ == kAsked && snap.lesson >= 0) {
+      lesson_ = kRunning;
+      video.pending = !opt_.record_video.empty();
+      video.from_run_start = true;
+    }
+    if (lesson_ == kRunning && snap.lesson < 0) lesson_ = kEnded;
+  }
+  // A scripted recording ends with its last frame or its lesson (a safety bound in wall time:
+  // a paused or finished simulation never gets there); else --quit-after is wall time.
+  bool Done(double elapsed) const {
+    if (!opt_.lesson.empty() && !opt_.record_video.empty())
+      return lesson_ == kEnded || elapsed >= 600;
+    if (video.max_frames > 0)
+      return video.rec.frames_due() >= video.max_frames || !video.rec.running() ||
+             elapsed >= 10 * opt_.quit_after_s + 60;
+    return opt_.quit_after_s > 0 && elapsed >= opt_.quit_after_s;
+  }
+  // At exit: the video finished, a scripted one short of its frames said; the first error.
+  void Finish(std::string* output_error) {
+    if (video.rec.running()) {
+      const int64_t due = video.rec.frames_due();
+      FinishVideo(&video);
+      if (video.max_frames > 0 && due < video.max_frames && video.error.empty()) {
+        video.error = "video " + opt_.record_video + ": the simulation stopped after " +
+                      std::to_string(due) + " of " + std::to_string(video.max_frames) + " frames";
+        std::fprintf(stderr, "armlab: %s\n", video.error.c_str());
+      }
+    }
+    if (!video.error.empty() && output_error->empty()) *output_error = video.error;
+  }
+
+  VideoControl video;
+
+ private:
+  enum { kNone, kAsked, kRunning, kEnded } lesson_ = kNone;
+  const GuiOptions& opt_;
+};
+
 }  // namespace
 
 int RunGui(const GuiOptions& opt) {
@@ -542,17 +601,8 @@ int RunGui(const GuiOptions& opt) {
   std::string pending_shot;
   Clock::time_point last_map = t_start;
   double phase_ms[4] = {0, 0, 0, 0};  // build UI, draw 3D, draw UI, swap (+ screenshot, video)
-  // --lesson: 0 not started, 1 asked, 2 running, 3 ended (the scripted video quits then).
-  int lesson_state = 0;
-  VideoControl video;
-  video.fps = opt.video_fps;
-  if (!opt.record_video.empty()) {
-    video.pending = opt.lesson.empty();  // a lesson's video starts with the lesson's A run
-    video.path = opt.record_video;
-    video.view_only = opt.video_view_only;
-    if (opt.quit_after_s > 0)
-      video.max_frames = static_cast<int64_t>(std::llround(opt.quit_after_s * opt.video_fps));
-  }
+  Script script(opt);
+  VideoControl& video = script.video;
 
   while (!quit && !glfwWindowShouldClose(win)) {
     glfwPollEvents();
@@ -581,10 +631,7 @@ int RunGui(const GuiOptions& opt) {
     ImGui_ImplGlfw_NewFrame();
     ImGui::NewFrame();
     lab.Draw(snap, fi);
-    if (!opt.lesson.empty() && lesson_state == 0 && scene_version > 0) {  // after Draw: posted
-      lesson_state = lab.StartLessonByName(opt.lesson) ? 1 : 3;
-      if (lesson_state == 3) output_error = "no lesson named " + opt.lesson;
-    }
+    if (scene_version > 0) script.StartLesson(lab, &output_error);  // after Draw: posted
     if (io.KeyCtrl && ImGui::IsKeyPressed(GLFW_KEY_Q, false)) lab.requests().quit = true;
     ImGui::Render();
 
@@ -614,23 +661,10 @@ int RunGui(const GuiOptions& opt) {
     ImGui_ImplOpenGL3_RenderDrawData(ImGui::GetDrawData());
     const Clock::time_point t_im = Clock::now();
 
-    if (lesson_state == 1 && snap.lesson >= 0) {
-      lesson_state = 2;
-      video.pending = !opt.record_video.empty();
-      video.from_run_start = true;
-    }
-    if (lesson_state == 2 && snap.lesson < 0) lesson_state = 3;
+    script.Follow(snap);
     VideoFrame(&video, lab, snap, fbw, fbh);
     const double elapsed = std::chrono::duration<double>(Clock::now() - t_start).count();
-    // A scripted recording ends with its last frame (a safety bound in wall time: a paused or
-    // finished simulation never gets there).
-    const bool lesson_video_done =
-        !opt.lesson.empty() && !opt.record_video.empty() && (lesson_state == 3 || elapsed >= 600);
-    const bool time_up = lesson_video_done ? true
-                         : video.max_frames > 0
-                             ? (video.rec.frames_due() >= video.max_frames ||
-                                !video.rec.running() || elapsed >= 10 * opt.quit_after_s + 60)
-                             : opt.quit_after_s > 0 && elapsed >= opt.quit_after_s;
+    const bool time_up = script.Done(elapsed);
     if (lab.requests().screenshot) pending_shot = lab.requests().screenshot_path;
     if (!pending_shot.empty()) {
       std::string error;
@@ -732,16 +766,7 @@ int RunGui(const GuiOptions& opt) {
     if (time_up || lab.requests().quit) quit = true;
   }
   const double wall = std::chrono::duration<double>(Clock::now() - t_start).count();
-  if (video.rec.running()) {
-    const int64_t due = video.rec.frames_due();
-    FinishVideo(&video);
-    if (video.max_frames > 0 && due < video.max_frames && video.error.empty()) {
-      video.error = "video " + opt.record_video + ": the simulation stopped after " +
-                    std::to_string(due) + " of " + std::to_string(video.max_frames) + " frames";
-      std::fprintf(stderr, "armlab: %s\n", video.error.c_str());
-    }
-  }
-  if (!video.error.empty() && output_error.empty()) output_error = video.error;
+  script.Finish(&output_error);
   {
     int wx = 0, wy = 0, ww = 0, wh = 0;
     glfwGetWindowPos(win, &wx, &wy);
