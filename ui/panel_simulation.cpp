@@ -118,12 +118,15 @@ void LabUi::DrawSimulation(const Snapshot& snap) {
   const std::string current = scene_info_.scenario_path.empty()
                                   ? "(none)"
                                   : fs::path(scene_info_.scenario_path).filename().string();
-  if (ImGui::BeginCombo("scenario", current.c_str())) {
+  const bool chooser_open = ImGui::BeginCombo("scenario", current.c_str());
+  if (!chooser_open) Remember("scenario_chooser");
+  if (chooser_open) {
     for (const auto& f : scenario_files_) {
       const std::string name = fs::path(f).filename().string();
       if (ImGui::Selectable(name.c_str(), f == scene_info_.scenario_path)) {
         Post(CommandType::kLoadScenario, 0, 0, f);
       }
+      Remember(("scenario_file:" + name).c_str());
     }
     ImGui::EndCombo();
   }

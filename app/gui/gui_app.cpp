@@ -276,6 +276,11 @@ nlohmann::json DisplayJson(const ui::LabUi& lab, const ui::Snapshot& snap) {
   link["sim_run"] = l.sim_run;
   link["real_arm"] = l.real_arm;
   link["message"] = l.message;
+  link["device"] = l.device;
+  link["replies"] = l.replies;
+  link["misses"] = l.misses;
+  link["alarm_reason"] = l.alarm_reason;
+  link["rtt_p99_ms"] = 1e3 * l.rtt_p99_s;
   link["gap_ticks"] = l.gap.ticks;
   link["gap_tip_rms_mm"] = 1e3 * l.gap.tip_rms_m;
   link["gap_tip_max_mm"] = 1e3 * l.gap.tip_max_m;

@@ -1,5 +1,7 @@
 #include "app/loops/link_loop.h"
 
+#include <pthread.h>
+
 #include <chrono>
 #include <cstdio>
 #include <exception>
@@ -115,6 +117,9 @@ std::string LinkLoop::Handle(const ui::LinkCommand& c) {
       config.device = c.device;
       config.tables_dir = c.tables_dir;
       config.rate_hz = c.rate_hz;
+      // The window's emulated robot on a socket pair: no pty kernel worker between the link's
+      // and the emulator's real-time threads (issue 21 item 4; engine/link/emulator.h).
+      config.emu_socket_pair = true;
       session_.SetConfig(config);
       return robot_.Configure(&why) ? std::string() : why;
     }
@@ -251,6 +256,7 @@ void LinkLoop::PublishView() {
 }
 
 void LinkLoop::Run() {
+  pthread_setname_np(pthread_self(), "armlab-linkloop");
   while (!quit_) {
     ui::LinkCommand c;
     bool have = false;

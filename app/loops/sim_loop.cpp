@@ -1,5 +1,6 @@
 #include "app/loops/sim_loop.h"
 
+#include <pthread.h>
 #include <sys/prctl.h>
 #include <sys/resource.h>
 #include <time.h>
@@ -949,7 +950,8 @@ void SimLoop::UpdateFigures(Pacing& p, Clock::time_point end, bool now) {
 }
 
 void SimLoop::Run(std::string scenario_path, bool start_paused, bool realtime) {
-  prctl(PR_SET_TIMERSLACK, 1UL, 0, 0, 0);  // wake within microseconds of the deadline
+  pthread_setname_np(pthread_self(), "armlab-sim");  // for top -H, perf, gdb
+  prctl(PR_SET_TIMERSLACK, 1UL, 0, 0, 0);            // wake within microseconds of the deadline
   const bool fifo = realtime && TrySetFifo(true);
   scheduler_ = fifo ? "SCHED_FIFO" : "SCHED_OTHER";
   paused_ = start_paused;

@@ -1,5 +1,6 @@
 #include "app/loops/tune_worker.h"
 
+#include <pthread.h>
 #include <sys/resource.h>
 #include <sys/syscall.h>
 #include <unistd.h>
@@ -86,6 +87,7 @@ void TuneWorker::CopyView(ui::TuneView* out) {
 }
 
 void TuneWorker::Run() {
+  pthread_setname_np(pthread_self(), "armlab-tune");
   // This thread only (Linux: a thread's nice value is its own).
   setpriority(PRIO_PROCESS, static_cast<id_t>(syscall(SYS_gettid)), kNice);
   for (;;) {

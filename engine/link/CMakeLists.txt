@@ -10,5 +10,5 @@ add_library(armlab_link
   real_arm.cpp
 )
 armlab_publish(armlab_link engine/link)
-target_link_libraries(armlab_link PUBLIC armlab_model Eigen3::Eigen Threads::Threads PRIVATE armlab_rt)
+target_link_libraries(armlab_link PUBLIC armlab_model armlab_rt Eigen3::Eigen Threads::Threads)
 armlab_warnings(armlab_link)

@@ -2,8 +2,10 @@
 
 #include <fcntl.h>
 #include <poll.h>
+#include <pthread.h>
 #include <stdlib.h>
 #include <sys/ioctl.h>
+#include <sys/socket.h>
 #include <termios.h>
 #include <unistd.h>
 
@@ -149,6 +151,19 @@ BoardEmulator::~BoardEmulator() { Stop(); }
 
 void BoardEmulator::Start() {
   if (thread_.joinable()) return;
+  if (config_.socket_pair) {
+    int sv[2] = {-1, -1};
+    if (::socketpair(AF_UNIX, SOCK_STREAM | SOCK_CLOEXEC, 0, sv) != 0)
+      throw LinkError(std::string("emulator: socketpair: ") + std::strerror(errno));
+    ::fcntl(sv[0], F_SETFL, ::fcntl(sv[0], F_GETFL) | O_NONBLOCK);
+    master_fd_ = sv[0];
+    client_fd_ = sv[1];
+    slave_path_ = "emu (socket pair)";
+    stop_ = false;
+    hung_up_ = false;
+    thread_ = std::thread([this] { Run(); });
+    return;
+  }
   const int m = ::posix_openpt(O_RDWR | O_NOCTTY | O_CLOEXEC);
   if (m < 0) throw LinkError(std::string("emulator: posix_openpt: ") + std::strerror(errno));
   char name[128] = {0};
@@ -183,11 +198,13 @@ void BoardEmulator::Stop() {
   if (thread_.joinable()) thread_.join();
   if (master_fd_ >= 0) ::close(master_fd_);
   if (slave_keep_fd_ >= 0) ::close(slave_keep_fd_);
-  master_fd_ = slave_keep_fd_ = -1;
+  if (client_fd_ >= 0) ::close(client_fd_);
+  master_fd_ = slave_keep_fd_ = client_fd_ = -1;
 }
 
 void BoardEmulator::HangUp() {
-  // Closing the master hangs the slave up: the link sees POLLHUP / EIO as with a pulled cable.
+  // Closing the master hangs the slave up: the link sees POLLHUP / EIO as with a pulled cable
+  // (on a socket pair: end of file and POLLHUP).
   if (slave_keep_fd_ >= 0) ::close(slave_keep_fd_);
   if (master_fd_ >= 0) ::close(master_fd_);
   master_fd_ = slave_keep_fd_ = -1;
@@ -369,7 +386,9 @@ void BoardEmulator::Transmit(const std::uint8_t* data, std::size_t n) {
   std::size_t done = 0;
   int spins = 0;
   while (done < n && master_fd_ >= 0) {
-    const ssize_t w = ::write(master_fd_, data + done, n - done);
+    // A socket pair's closed end fails the send (EPIPE) instead of raising SIGPIPE.
+    const ssize_t w = config_.socket_pair ? ::send(master_fd_, data + done, n - done, MSG_NOSIGNAL)
+                                          : ::write(master_fd_, data + done, n - done);
     if (w > 0) {
       done += static_cast<std::size_t>(w);
     } else if (w < 0 && (errno == EAGAIN || errno == EINTR) && ++spins < 20) {
@@ -382,6 +401,7 @@ void BoardEmulator::Transmit(const std::uint8_t* data, std::size_t n) {
 }
 
 void BoardEmulator::Run() {
+  pthread_setname_np(pthread_self(), "armlab-emu");
   if (config_.realtime_priority > 0)
     rt::SetThreadPriority(config_.realtime_priority);  // best effort
   const double start = Now();
@@ -391,7 +411,7 @@ void BoardEmulator::Run() {
   while (!stop_.load() && master_fd_ >= 0) {
     double next_due = -1.0;
     {
-      std::lock_guard<std::mutex> lock(mutex_);
+      std::lock_guard<rt::PiMutex> lock(mutex_);
       const double t = started_clock_ ? Now() - start - t0_ : 0.0;
       if (started_clock_) Advance(t);
       for (std::size_t i = 0; i < pending_.size();) {
@@ -414,8 +434,9 @@ void BoardEmulator::Run() {
     ::poll(&p, 1, 1);
     if (!(p.revents & POLLIN)) continue;
     const ssize_t n = ::read(master_fd_, buf.data(), buf.size());
+    if (n == 0 && config_.socket_pair) break;  // the link closed its end of the pair
     if (n <= 0) continue;
-    std::lock_guard<std::mutex> lock(mutex_);
+    std::lock_guard<rt::PiMutex> lock(mutex_);
     if (!started_clock_) {
       started_clock_ = true;
       t0_ = Now() - start;
@@ -429,7 +450,7 @@ void BoardEmulator::Run() {
 }
 
 std::vector<EmulatorFrame> BoardEmulator::Log() const {
-  std::lock_guard<std::mutex> lock(mutex_);
+  std::lock_guard<rt::PiMutex> lock(mutex_);
   std::vector<EmulatorFrame> out;
   out.reserve(log_.size());
   out.insert(out.end(), log_.begin() + static_cast<long>(log_head_), log_.end());
@@ -438,17 +459,17 @@ std::vector<EmulatorFrame> BoardEmulator::Log() const {
 }
 
 RealJoints BoardEmulator::Pose() const {
-  std::lock_guard<std::mutex> lock(mutex_);
+  std::lock_guard<rt::PiMutex> lock(mutex_);
   return pose_;
 }
 
 bool BoardEmulator::ServoOn() const {
-  std::lock_guard<std::mutex> lock(mutex_);
+  std::lock_guard<rt::PiMutex> lock(mutex_);
   return servo_on_;
 }
 
 double BoardEmulator::FaultOnset(FaultKind kind) const {
-  std::lock_guard<std::mutex> lock(mutex_);
+  std::lock_guard<rt::PiMutex> lock(mutex_);
   return onset_[static_cast<int>(kind)];
 }
 
@@ -464,12 +485,12 @@ void BoardEmulator::Keep(const EmulatorFrame& rec) {
 }
 
 std::size_t BoardEmulator::FramesReceived() const {
-  std::lock_guard<std::mutex> lock(mutex_);
+  std::lock_guard<rt::PiMutex> lock(mutex_);
   return frames_received_;
 }
 
 EmulatorAudit BoardEmulator::Audit() const {
-  std::lock_guard<std::mutex> lock(mutex_);
+  std::lock_guard<rt::PiMutex> lock(mutex_);
   return audit_;
 }
 

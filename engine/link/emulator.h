@@ -35,6 +35,7 @@
 #include "engine/link/frame.h"
 #include "engine/link/real_limits.h"
 #include "engine/link/stroke.h"
+#include "engine/rt/realtime.h"
 
 namespace armlab::link {
 
@@ -75,6 +76,12 @@ struct EmulatorConfig {
   // frame received whatever this is, so a night-long session's memory stays flat. 65536
   // frames: 22 min at 50 Hz, about 9 MB at most; memory grows only as frames arrive.
   std::size_t log_capacity = 1 << 16;
+  // The link's end: false, a pseudo-terminal (device() is its path, for any serial client);
+  // true, one end of a socket pair for a link in this process (TakeClientFd()). A pty's bytes
+  // go through a kernel worker thread at normal priority, whatever the two ends' SCHED_FIFO: on
+  // a host with both cores busy it held replies up to 78 ms (measured), past the link's 2-period
+  // watchdog. A socket pair's write reaches the reader directly, in the writer's context.
+  bool socket_pair = false;
 };
 
 // One record per frame received.
@@ -115,10 +122,18 @@ class BoardEmulator {
   BoardEmulator(const BoardEmulator&) = delete;
   BoardEmulator& operator=(const BoardEmulator&) = delete;
 
-  // Opens the pty and starts the thread. Throws LinkError.
+  // Opens the pty (or the socket pair) and starts the thread. Throws LinkError.
   void Start();
   void Stop();
+  // The pty's path, or "emu (socket pair)".
   const std::string& device() const { return slave_path_; }
+  // With EmulatorConfig::socket_pair: the link's end of the pair, once (the caller closes it);
+  // -1 otherwise.
+  int TakeClientFd() {
+    const int fd = client_fd_;
+    client_fd_ = -1;
+    return fd;
+  }
   bool hung_up() const { return hung_up_.load(); }
 
   // The frames kept (the last log_capacity received), oldest first.
@@ -160,12 +175,15 @@ class BoardEmulator {
   StrokeModel model_;
   int master_fd_ = -1;
   int slave_keep_fd_ = -1;  // keeps the slave side open so the master never sees EIO
+  int client_fd_ = -1;      // the socket pair's other end, until TakeClientFd()
   std::string slave_path_;
   std::thread thread_;
   std::atomic<bool> stop_{false};
   std::atomic<bool> hung_up_{false};
 
-  mutable std::mutex mutex_;  // guards everything below (shared with the accessors)
+  // Guards everything below (shared with the accessors); priority-inheriting, as the emulator
+  // thread runs SCHED_FIFO.
+  mutable rt::PiMutex mutex_;
   bool started_clock_ = false;
   double t0_ = 0.0;
   SlotValues slots_{};  // raw slot positions (arm slots derived from pose_)

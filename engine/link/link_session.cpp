@@ -1,5 +1,7 @@
 #include "engine/link/link_session.h"
 
+#include <pthread.h>
+
 #include <algorithm>
 #include <atomic>
 #include <chrono>
@@ -120,8 +122,9 @@ struct LinkSession::Impl {
   std::atomic<bool> stop{false};
 
   // --- shared with the callers, under mutex ---
-  mutable std::mutex mutex;
-  std::condition_variable changed;
+  // Priority-inheriting: the link thread (SCHED_FIFO) shares it with the callers' threads.
+  mutable rt::PiMutex mutex;
+  std::condition_variable_any changed;
   LinkSnapshot snap;
   bool req_enable = false, req_disable = false, req_clear = false, req_start = false;
   // Enable() asks (enable_asked), the thread answers (enable_answered, enable_ok, enable_why);
@@ -189,7 +192,7 @@ struct LinkSession::Impl {
     events.push_back({Now(), text});
   }
   void EventLocked(const std::string& text) {
-    std::lock_guard<std::mutex> lock(mutex);
+    std::lock_guard<rt::PiMutex> lock(mutex);
     Event(text);
   }
 
@@ -306,7 +309,7 @@ bool LinkSession::Impl::Exchange(std::size_t n, std::uint8_t cmd, double window_
 }
 
 void LinkSession::Impl::AnswerEnable(bool ok, const std::string& why) {
-  std::lock_guard<std::mutex> lock(mutex);
+  std::lock_guard<rt::PiMutex> lock(mutex);
   // The caller woken by this answer reads the snapshot next: it must show the state the
   // answer is about (enabled, or the alarm that failed it), not last tick's.
   snap.state = state;
@@ -335,7 +338,7 @@ void LinkSession::Impl::RaiseAlarm(const char* reason) {
   {
     // The snapshot shows the alarm before a waiting Enable() is answered: a caller woken by
     // the answer must see the state that failed it.
-    std::lock_guard<std::mutex> lock(mutex);
+    std::lock_guard<rt::PiMutex> lock(mutex);
     stats.alarm_tick = tick;
     snap.alarm = true;
     snap.alarm_reason = reason;
@@ -387,7 +390,7 @@ bool LinkSession::Impl::ComputeTarget(RealJoints* q_target) {
   bool have = false;
   LinkMode m;
   {
-    std::lock_guard<std::mutex> lock(mutex);
+    std::lock_guard<rt::PiMutex> lock(mutex);
     m = mode;
     if (m == LinkMode::kMirror && have_mirror_target) {
       q_d = mirror_target;
@@ -470,7 +473,7 @@ void LinkSession::Impl::AdvanceExecutePhase(bool saturated, LinkSample* s) {
 
 LinkSession::Impl::Requests LinkSession::Impl::TakeRequests() {
   Requests r;
-  std::lock_guard<std::mutex> lock(mutex);
+  std::lock_guard<rt::PiMutex> lock(mutex);
   r.enable = req_enable;
   r.disable = req_disable;
   r.clear = req_clear;
@@ -517,7 +520,7 @@ LinkSession::Impl::Outgoing LinkSession::Impl::ChooseCommand(const Requests& r, 
     } else {
       std::string why = std::string("state ") + ToString(state);
       if (state == LinkState::kAlarm) {
-        std::lock_guard<std::mutex> lock(mutex);
+        std::lock_guard<rt::PiMutex> lock(mutex);
         why += ": " + snap.alarm_reason;
       } else if (!meas_valid) {
         why += ": no measured pose";
@@ -561,7 +564,7 @@ void LinkSession::Impl::OnHangUp(const char* detail) {
   if (phase != ExecutePhase::kIdle) phase = ExecutePhase::kDone;
   AbandonEnable(text);
   send_servo_off = false;
-  std::lock_guard<std::mutex> lock(mutex);
+  std::lock_guard<rt::PiMutex> lock(mutex);
   stats.alarm_tick = tick;
   snap.alarm = true;
   snap.alarm_reason = text;
@@ -620,7 +623,7 @@ void LinkSession::Impl::OnReply(const Frame& reply, double rtt, const Requests& 
   if (reply.cmd == kCmdServo || (servo_confirm && reply.cmd == kCmdReadPositions))
     servo_came_on = ApplyServoAnswer();
   if (reply.cmd == kCmdStatus && r.clear) {
-    std::lock_guard<std::mutex> lock(mutex);
+    std::lock_guard<rt::PiMutex> lock(mutex);
     state = LinkState::kConnected;
     snap.alarm = false;
     snap.alarm_reason.clear();
@@ -698,7 +701,7 @@ void LinkSession::Impl::Publish(LinkSample* s) {
   s->q_commanded_real = q_cmd;
   s->q_measured_real = q_meas;
   s->measured_valid = meas_valid;
-  std::lock_guard<std::mutex> lock(mutex);
+  std::lock_guard<rt::PiMutex> lock(mutex);
   samples[sample_head] = *s;
   sample_head = (sample_head + 1) % kSampleCapacity;
   sample_count = std::min(sample_count + 1, kSampleCapacity);
@@ -718,6 +721,7 @@ void LinkSession::Impl::Publish(LinkSample* s) {
 }
 
 void LinkSession::Impl::SetUpScheduling() {
+  pthread_setname_np(pthread_self(), "armlab-link");  // for top -H, perf, gdb
   if (config.realtime_priority <= 0) return;
   // Real-time scheduling when permitted, so that a busy machine does not starve the link (a
   // stall over 2 periods would trip the watchdog).
@@ -793,12 +797,17 @@ void LinkSession::Connect(const LinkConfig& config) {
     ec.tables_dir = config.tables_dir;
     ec.realtime_priority = config.realtime_priority;
     ec.log_capacity = config.emu_log_frames;
+    ec.socket_pair = config.emu_socket_pair;
     m.emulator = std::make_unique<BoardEmulator>(ec);
     m.emulator->Start();
     path = m.emulator->device();
   }
   try {
-    m.port.Open(path);
+    if (m.emulator && config.emu_socket_pair) {
+      m.port.Adopt(m.emulator->TakeClientFd(), path);
+    } else {
+      m.port.Open(path);
+    }
   } catch (...) {
     m.emulator.reset();
     throw;
@@ -817,7 +826,7 @@ void LinkSession::Connect(const LinkConfig& config) {
   m.stop = false;
   m.parser = FrameParser(FrameParser::Side::kReplies);
   {
-    std::lock_guard<std::mutex> lock(m.mutex);
+    std::lock_guard<rt::PiMutex> lock(m.mutex);
     m.samples.assign(kSampleCapacity, LinkSample{});
     m.sample_head = m.sample_count = 0;
     m.events.clear();
@@ -870,7 +879,7 @@ void LinkSession::Connect(const LinkConfig& config) {
     m.emulator.reset();
     m.state = LinkState::kDisconnected;
     {
-      std::lock_guard<std::mutex> lock(m.mutex);
+      std::lock_guard<rt::PiMutex> lock(m.mutex);
       m.snap.state = m.state;
     }
     if (hung)
@@ -881,7 +890,7 @@ void LinkSession::Connect(const LinkConfig& config) {
                     "); is it the upper board, powered, at 1 Mbaud?");
   }
   {
-    std::lock_guard<std::mutex> lock(m.mutex);
+    std::lock_guard<rt::PiMutex> lock(m.mutex);
     m.snap.board_version = version;
     m.snap.state = m.state;
     m.snap.measured_valid = true;
@@ -899,7 +908,7 @@ void LinkSession::Disconnect() {
   if (m.thread.joinable()) m.thread.join();
   m.port.Close();
   if (m.emulator) m.emulator->Stop();
-  std::lock_guard<std::mutex> lock(m.mutex);
+  std::lock_guard<rt::PiMutex> lock(m.mutex);
   if (m.state != LinkState::kDisconnected && m.state != LinkState::kHungUp) {
     m.Event("disconnected");
   }
@@ -912,7 +921,7 @@ void LinkSession::Disconnect() {
 
 bool LinkSession::Enable(std::string* why) {
   Impl& m = *impl_;
-  std::unique_lock<std::mutex> lock(m.mutex);
+  std::unique_lock<rt::PiMutex> lock(m.mutex);
   const auto fail = [&](const std::string& text) {
     if (why) *why = text;
     return false;
@@ -941,7 +950,7 @@ bool LinkSession::Enable(std::string* why) {
 
 void LinkSession::Disable() {
   Impl& m = *impl_;
-  std::unique_lock<std::mutex> lock(m.mutex);
+  std::unique_lock<rt::PiMutex> lock(m.mutex);
   if (!m.snap.servo_on) return;
   m.req_disable = true;
   m.changed.wait_for(lock, std::chrono::seconds(1), [&] {
@@ -952,7 +961,7 @@ void LinkSession::Disable() {
 
 bool LinkSession::ClearAlarm(std::string* why) {
   Impl& m = *impl_;
-  std::unique_lock<std::mutex> lock(m.mutex);
+  std::unique_lock<rt::PiMutex> lock(m.mutex);
   if (m.snap.state == LinkState::kHungUp) {
     if (why) *why = "the port hung up: connect again";
     return false;
@@ -971,32 +980,32 @@ bool LinkSession::ClearAlarm(std::string* why) {
 }
 
 void LinkSession::SetMode(LinkMode mode) {
-  std::lock_guard<std::mutex> lock(impl_->mutex);
+  std::lock_guard<rt::PiMutex> lock(impl_->mutex);
   impl_->mode = mode;
   impl_->snap.mode = mode;
 }
 
 void LinkSession::SetDesired(const DhJoints& q_d) {
-  std::lock_guard<std::mutex> lock(impl_->mutex);
+  std::lock_guard<rt::PiMutex> lock(impl_->mutex);
   impl_->mirror_target = q_d;
   impl_->have_mirror_target = true;
 }
 
 void LinkSession::SetTrajectory(DesiredTrajectory q_d) {
-  std::lock_guard<std::mutex> lock(impl_->mutex);
+  std::lock_guard<rt::PiMutex> lock(impl_->mutex);
   impl_->pending_trajectory = std::move(q_d);
   impl_->pending_real = nullptr;
 }
 
 void LinkSession::SetRealTrajectory(RealTrajectory q_d) {
-  std::lock_guard<std::mutex> lock(impl_->mutex);
+  std::lock_guard<rt::PiMutex> lock(impl_->mutex);
   impl_->pending_real = std::move(q_d);
   impl_->pending_trajectory = nullptr;
 }
 
 bool LinkSession::StartExecute(std::string* why) {
   Impl& m = *impl_;
-  std::unique_lock<std::mutex> lock(m.mutex);
+  std::unique_lock<rt::PiMutex> lock(m.mutex);
   const auto fail = [&](const std::string& text) {
     if (why) *why = text;
     return false;
@@ -1015,7 +1024,7 @@ bool LinkSession::StartExecute(std::string* why) {
 }
 
 LinkSnapshot LinkSession::Snapshot() const {
-  std::lock_guard<std::mutex> lock(impl_->mutex);
+  std::lock_guard<rt::PiMutex> lock(impl_->mutex);
   LinkSnapshot s = impl_->snap;
   s.mode = impl_->mode;
   return s;
@@ -1023,7 +1032,7 @@ LinkSnapshot LinkSession::Snapshot() const {
 
 void LinkSession::DrainSamples(std::vector<LinkSample>* out) {
   Impl& m = *impl_;
-  std::lock_guard<std::mutex> lock(m.mutex);
+  std::lock_guard<rt::PiMutex> lock(m.mutex);
   const std::size_t start = (m.sample_head + kSampleCapacity - m.sample_count) % kSampleCapacity;
   for (std::size_t i = 0; i < m.sample_count; ++i)
     out->push_back(m.samples[(start + i) % kSampleCapacity]);
@@ -1032,7 +1041,7 @@ void LinkSession::DrainSamples(std::vector<LinkSample>* out) {
 
 void LinkSession::DrainEvents(std::vector<LinkEvent>* out) {
   Impl& m = *impl_;
-  std::lock_guard<std::mutex> lock(m.mutex);
+  std::lock_guard<rt::PiMutex> lock(m.mutex);
   if (m.events_dropped > 0 && !m.events.empty()) {
     out->push_back({m.events.front().time_s, std::to_string(m.events_dropped) +
                                                  " older events dropped (not drained in time)"});
@@ -1055,7 +1064,7 @@ bool LinkSession::Configure(std::string* why) {
 }
 
 bool LinkSession::Read(JointState* out) {
-  std::lock_guard<std::mutex> lock(impl_->mutex);
+  std::lock_guard<rt::PiMutex> lock(impl_->mutex);
   const LinkSnapshot& s = impl_->snap;
   const bool open = s.state != LinkState::kDisconnected && s.state != LinkState::kHungUp;
   if (!open || !s.measured_valid) return false;
@@ -1068,7 +1077,7 @@ bool LinkSession::Read(JointState* out) {
 
 bool LinkSession::Write(const Eigen::VectorXd& q_d) {
   if (q_d.size() != 6 || !q_d.allFinite()) return false;
-  std::lock_guard<std::mutex> lock(impl_->mutex);
+  std::lock_guard<rt::PiMutex> lock(impl_->mutex);
   if (impl_->snap.state != LinkState::kEnabled || impl_->mode != LinkMode::kMirror) return false;
   impl_->mirror_target = q_d;
   impl_->have_mirror_target = true;
@@ -1076,7 +1085,7 @@ bool LinkSession::Write(const Eigen::VectorXd& q_d) {
 }
 
 RobotLifecycle LinkSession::lifecycle() const {
-  std::lock_guard<std::mutex> lock(impl_->mutex);
+  std::lock_guard<rt::PiMutex> lock(impl_->mutex);
   switch (impl_->snap.state) {
     case LinkState::kDisconnected:
       return RobotLifecycle::kUnconfigured;
@@ -1092,7 +1101,7 @@ RobotLifecycle LinkSession::lifecycle() const {
 }
 
 std::string LinkSession::StatusText() const {
-  std::lock_guard<std::mutex> lock(impl_->mutex);
+  std::lock_guard<rt::PiMutex> lock(impl_->mutex);
   return StateText(impl_->snap, ToString(impl_->mode));
 }
 

@@ -71,6 +71,10 @@ struct LinkConfig {
   // Frames the in-process emulator's log keeps (EmulatorConfig::log_capacity; its audit counts
   // every frame whatever this is).
   std::size_t emu_log_frames = std::size_t{1} << 16;
+  // The in-process emulator on a socket pair instead of a pty (EmulatorConfig::socket_pair):
+  // the window's emulated robot, whose replies must not wait for the pty's kernel worker on a
+  // busy host. `armlab link --device emu` and the link tests keep the pty.
+  bool emu_socket_pair = false;
   double connect_timeout_s = 1.0;  // first valid reply at Connect()
   // SCHED_FIFO priority of the link thread (and of the in-process emulator's) when the
   // process may use it; 0: normal scheduling. Without it the link still works, but a host

@@ -5,6 +5,7 @@
 #include <fcntl.h>
 #include <poll.h>
 #include <sys/ioctl.h>
+#include <sys/socket.h>
 #include <unistd.h>
 
 #include <cerrno>
@@ -21,7 +22,9 @@ int TimeoutMs(double timeout_s) {
   return static_cast<int>(timeout_s * 1000.0 + 0.999);
 }
 
-bool IsHangUpErrno(int e) { return e == EIO || e == ENXIO || e == ENODEV || e == EBADF; }
+bool IsHangUpErrno(int e) {
+  return e == EIO || e == ENXIO || e == ENODEV || e == EBADF || e == EPIPE || e == ECONNRESET;
+}
 
 }  // namespace
 
@@ -57,6 +60,17 @@ void SerialPort::Open(const std::string& path, int baud) {
   ::ioctl(fd, TCFLSH, TCIOFLUSH);
   fd_ = fd;
   path_ = path;
+  terminal_ = true;
+  last_errno_ = 0;
+}
+
+void SerialPort::Adopt(int fd, const std::string& label) {
+  Close();
+  if (fd < 0) throw LinkError("serial port " + label + ": no stream to adopt");
+  ::fcntl(fd, F_SETFL, ::fcntl(fd, F_GETFL) | O_NONBLOCK);
+  fd_ = fd;
+  path_ = label;
+  terminal_ = false;
   last_errno_ = 0;
 }
 
@@ -71,7 +85,9 @@ IoStatus SerialPort::Write(const std::uint8_t* data, std::size_t n, double timeo
                         std::chrono::microseconds(static_cast<long>(timeout_s * 1e6));
   std::size_t done = 0;
   while (done < n) {
-    const ssize_t w = ::write(fd_, data + done, n - done);
+    // An adopted stream (a socket) whose other end closed fails with EPIPE, not SIGPIPE.
+    const ssize_t w = terminal_ ? ::write(fd_, data + done, n - done)
+                                : ::send(fd_, data + done, n - done, MSG_NOSIGNAL);
     if (w > 0) {
       done += static_cast<std::size_t>(w);
       continue;
@@ -120,7 +136,14 @@ IoStatus SerialPort::Read(std::uint8_t* buf, std::size_t cap, std::size_t* got, 
 }
 
 void SerialPort::FlushInput() {
-  if (fd_ >= 0) ::ioctl(fd_, TCFLSH, TCIFLUSH);
+  if (fd_ < 0) return;
+  if (terminal_) {
+    ::ioctl(fd_, TCFLSH, TCIFLUSH);
+    return;
+  }
+  std::uint8_t drop[256];
+  while (::read(fd_, drop, sizeof drop) > 0) {
+  }
 }
 
 }  // namespace armlab::link

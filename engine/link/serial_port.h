@@ -21,6 +21,9 @@ class SerialPort {
 
   // Opens and configures the port. Throws LinkError naming the device and the errno text.
   void Open(const std::string& path, int baud = kBaud);
+  // Takes over a connected stream that is not a terminal (the in-process emulator's socket
+  // pair, emulator.h): no line settings; `label` names it in messages.
+  void Adopt(int fd, const std::string& label);
   void Close();
   bool IsOpen() const { return fd_ >= 0; }
   const std::string& path() const { return path_; }
@@ -30,7 +33,8 @@ class SerialPort {
   // Waits up to timeout_s for bytes, then reads what is there (at most cap). *got = 0 on
   // timeout. kHangUp when the other end went away (POLLHUP, EIO, device removed).
   IoStatus Read(std::uint8_t* buf, std::size_t cap, std::size_t* got, double timeout_s);
-  // Drops unread input (tcflush TCIFLUSH), as the vendor driver does before each command.
+  // Drops unread input (tcflush TCIFLUSH; an adopted stream: reads what is there), as the
+  // vendor driver does before each command.
   void FlushInput();
   // errno of the last failed call (0 if none).
   int last_errno() const { return last_errno_; }
@@ -38,6 +42,7 @@ class SerialPort {
  private:
   int fd_ = -1;
   int last_errno_ = 0;
+  bool terminal_ = false;  // Open()ed; false: Adopt()ed
   std::string path_;
 };
 

@@ -79,22 +79,34 @@ bool WaitFor(LinkSession& s, Pred pred, double timeout_s) {
   return pred(s.Snapshot());
 }
 
-LinkConfig EmuConfig(const std::string& faults = "") {
+// socket_pair: the in-process emulator on a socket pair (the window's emulated robot), else
+// on a pty.
+LinkConfig EmuConfig(const std::string& faults = "", bool socket_pair = false) {
   LinkConfig c;
   c.device = "emu";
   c.rate_hz = kRate;
   c.emu_faults = faults;
+  c.emu_socket_pair = socket_pair;
   return c;
 }
 
-TEST(LinkSession, EndToEndSpiralOverAPty) {
+// The same session over the emulator's two transports: a pty (`armlab link --device emu`, any
+// serial client) and a socket pair (the window's emulated robot).
+class LinkTransport : public ::testing::TestWithParam<bool> {};
+
+TEST_P(LinkTransport, EndToEndSpiral) {
+  const bool socket_pair = GetParam();
   for (int attempt = 1; attempt <= kStallRetries; ++attempt) {
     LinkSession s;
-    s.Connect(EmuConfig());
+    s.Connect(EmuConfig("", socket_pair));
     LinkSnapshot snap = s.Snapshot();
     EXPECT_EQ(snap.state, LinkState::kConnected);
     EXPECT_EQ(snap.board_version, "EMU 1.0");
-    EXPECT_EQ(snap.device.rfind("/dev/pts/", 0), 0u) << snap.device;
+    if (socket_pair) {
+      EXPECT_EQ(snap.device, "emu (socket pair)");
+    } else {
+      EXPECT_EQ(snap.device.rfind("/dev/pts/", 0), 0u) << snap.device;
+    }
     for (int j = 0; j < 6; ++j) EXPECT_NEAR(snap.q_measured_real[j], kHome[j], 2e-3);
 
     s.SetMode(LinkMode::kExecute);
@@ -231,14 +243,22 @@ TEST(LinkSession, NoMotionBeforeEnableThenClampedRateLimitedAndFinite) {
   }
 }
 
+INSTANTIATE_TEST_SUITE_P(Emulator, LinkTransport, ::testing::Values(false, true),
+                         [](const ::testing::TestParamInfo<bool>& p) {
+                           return p.param ? std::string("SocketPair") : std::string("Pty");
+                         });
+
 struct FaultCase {
   const char* spec;
   const char* expect;  // in the alarm reason
   bool watchdog;       // detected by the watchdog (else by the status word / hang-up)
   int hangup = 0;
+  bool socket_pair = false;  // over the emulator's socket pair instead of its pty
 };
 
-void PrintTo(const FaultCase& c, std::ostream* os) { *os << c.spec; }
+void PrintTo(const FaultCase& c, std::ostream* os) {
+  *os << c.spec << (c.socket_pair ? " (socket pair)" : "");
+}
 
 class LinkFaults : public ::testing::TestWithParam<FaultCase> {};
 
@@ -247,7 +267,7 @@ TEST_P(LinkFaults, DetectedWithinTwoPeriodsStreamingStoppedClearMessage) {
   const FaultKind kind = ParseFaultSpec(fc.spec).at(0).kind;
   for (int attempt = 1; attempt <= kStallRetries; ++attempt) {
     LinkSession s;
-    s.Connect(EmuConfig(fc.spec));
+    s.Connect(EmuConfig(fc.spec, fc.socket_pair));
     s.SetMode(LinkMode::kExecute);
     s.SetTrajectory(SpiralTrajectory(3.0));
     std::string why;
@@ -302,6 +322,13 @@ TEST_P(LinkFaults, DetectedWithinTwoPeriodsStreamingStoppedClearMessage) {
   }
 }
 
+std::string FaultCaseName(const ::testing::TestParamInfo<FaultCase>& p) {
+  std::string n = p.param.spec;
+  for (char& c : n)
+    if (!std::isalnum(static_cast<unsigned char>(c))) c = '_';
+  return n;
+}
+
 INSTANTIATE_TEST_SUITE_P(
     Faults, LinkFaults,
     ::testing::Values(FaultCase{"no_reply@0.4", "no valid reply within 2 link periods", true},
@@ -315,12 +342,19 @@ INSTANTIATE_TEST_SUITE_P(
                       FaultCase{"protective_stop@0.4", "protective stop", false},
                       FaultCase{"power@0.4", "power failure", false},
                       FaultCase{"hangup@0.4", "port hung up", false, 1}),
-    [](const ::testing::TestParamInfo<FaultCase>& p) {
-      std::string n = p.param.spec;
-      for (char& c : n)
-        if (!std::isalnum(static_cast<unsigned char>(c))) c = '_';
-      return n;
-    });
+    FaultCaseName);
+// The socket pair carries the same faults to the same alarms (the wire-level ones: silence,
+// late, corrupt and cut replies, a status bit, the port going away).
+INSTANTIATE_TEST_SUITE_P(
+    FaultsOverASocketPair, LinkFaults,
+    ::testing::Values(FaultCase{"no_reply@0.4", "no valid reply within 2 link periods", true, 0,
+                                true},
+                      FaultCase{"late_reply@0.4:0.05", "no valid reply", true, 0, true},
+                      FaultCase{"bad_checksum@0.4", "checksum mismatch", true, 0, true},
+                      FaultCase{"truncated@0.4", "truncated reply", true, 0, true},
+                      FaultCase{"estop@0.4", "emergency stop pressed", false, 0, true},
+                      FaultCase{"hangup@0.4", "port hung up", false, 1, true}),
+    FaultCaseName);
 
 TEST(LinkSession, HangUpEndsTheSessionAndReconnectWorks) {
   LinkSession s;

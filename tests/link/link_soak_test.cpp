@@ -14,6 +14,7 @@
 // those, clears such an alarm and resumes (a window with a recovery is not steady), and fails
 // only past 2 % of ticks missed (0.5-0.7 % at a load of 10 on 2 cores) or on any other alarm. For a
 // night: ARMLAB_SOAK_SECONDS=28800 nice build/release/tests/link/link_soak_tests
+// (ARMLAB_SOAK_SOCKET_PAIR=1: over the emulator's socket pair, the window's transport)
 #include <gtest/gtest.h>
 #include <unistd.h>
 
@@ -253,6 +254,9 @@ TEST(LinkSoak, ExecuteThenMonitorKeepsMemoryEventsAndRoundTripsFlat) {
   config.device = "emu";
   config.rate_hz = kRate;
   config.emu_log_frames = kEmuLogFrames;
+  // ARMLAB_SOAK_SOCKET_PAIR=1: the emulator on its socket pair (the window's), else its pty.
+  const char* pair = std::getenv("ARMLAB_SOAK_SOCKET_PAIR");
+  config.emu_socket_pair = pair && std::string(pair) == "1";
   Soak soak(seconds);
   LinkSession s;
   s.Connect(config);

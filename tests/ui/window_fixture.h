@@ -2,7 +2,9 @@
 // through the X input path with xdotool (mouse clicks, a slider drag, keys), checked in the state
 // it writes at exit (--dump-state), in its statistics (--stats) and in its screenshots (pixel
 // statistics, stb_image; its implementation is in window_fixture.cpp). Each gui_window_*_test.cpp
-// includes it; everything here is in an unnamed namespace, one copy per test file.
+// includes it; everything here is in an unnamed namespace, one copy per test file, so each file
+// names its tests' suite after a fixture of its own (`class GuiWindowLink : public GuiWindow {};`):
+// gtest refuses one suite name over two fixture types.
 #pragma once
 #include <fcntl.h>
 #include <gtest/gtest.h>
