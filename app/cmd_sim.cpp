@@ -257,8 +257,8 @@ void WriteRow(std::ostream& csv, const BulletPlant& plant, const ArmModel& model
       << "," << s.saturated.sum() << "," << s.at_limit.sum() << "\n";
 }
 
-int RunSim(const SimOptions& o) {
-  CatchStopSignals();
+// The flags' bounds, before any work (bounded work: at most 1e8 plant steps).
+void CheckSimOptions(const SimOptions& o) {
   if (o.out.empty()) throw InputError("--out: an output directory is required");
   if (!(o.dt > 0.0)) throw InputError("--dt: must be > 0 s");
   if (!(o.duration >= 0.0)) throw InputError("--duration: must be >= 0 s");
@@ -271,10 +271,9 @@ int RunSim(const SimOptions& o) {
         << " steps, more than the limit of 1e8";
     throw InputError(msg.str());
   }
-  ArmModel model = LoadUrdf(o.urdf, LoadOptions{o.base, o.tip});
-  model.gravity = ParseGravity(o, model);
-  const int n = model.dof();
+}
 
+PlantOptions MakePlantOptions(const SimOptions& o) {
   PlantOptions po;
   po.dt = o.dt;
   po.substeps = o.substeps;
@@ -284,7 +283,15 @@ int RunSim(const SimOptions& o) {
   po.coulomb = o.coulomb_model == "explicit" ? CoulombModel::kExplicit : CoulombModel::kStickSlip;
   po.joint_limits = o.joint_limits;
   po.torque_limits = o.torque_limits;
-  BulletPlant plant(model, po);
+  return po;
+}
+
+// --coulomb and --viscous, one coefficient per joint (zero when not given).
+struct SimFriction {
+  Eigen::VectorXd fc, fv;
+};
+
+SimFriction ParseFriction(const SimOptions& o, int n) {
   const Eigen::VectorXd fc =
       o.coulomb.empty() ? Eigen::VectorXd::Zero(n) : JointVector(o.coulomb, n, "--coulomb");
   const Eigen::VectorXd fv =
@@ -292,19 +299,56 @@ int RunSim(const SimOptions& o) {
   if ((fc.array() < 0).any() || (fv.array() < 0).any()) {
     throw InputError("--coulomb/--viscous: friction coefficients must be >= 0");
   }
-  plant.SetFriction(fc, fv);
+  return {fc, fv};
+}
+
+Eigen::Vector3d ParseTipForce(const SimOptions& o) {
+  if (o.tip_force.empty()) return Eigen::Vector3d::Zero();
+  const std::vector<double> f = ParseNumbers(o.tip_force, "--tip-force");
+  if (f.size() != 3) throw InputError("--tip-force: expected FX,FY,FZ in N (base frame)");
+  return Eigen::Vector3d(f[0], f[1], f[2]);
+}
+
+// sim.json's settings of the run (the status is added when it ends).
+nlohmann::json SimMeta(const SimOptions& o, const ArmModel& model, const PlantOptions& po,
+                       const SimFriction& f, const Eigen::Vector3d& tip_force) {
+  const int n = model.dof();
+  return {{"urdf", o.urdf},
+          {"base_link", model.base_link},
+          {"tip_link", model.tip_link},
+          {"gravity_m_s2", {model.gravity.x(), model.gravity.y(), model.gravity.z()}},
+          {"duration_s", o.duration},
+          {"dt_s", o.dt},
+          {"integrator", IntegratorName(po.integrator)},
+          {"substeps", o.substeps},
+          {"torque_profile", o.torque_profile},
+          {"tau_d", o.tau_d},
+          {"coulomb_Nm", std::vector<double>(f.fc.data(), f.fc.data() + n)},
+          {"viscous_Nms", std::vector<double>(f.fv.data(), f.fv.data() + n)},
+          {"coulomb_model", o.coulomb_model},
+          {"tip_force_N", {tip_force.x(), tip_force.y(), tip_force.z()}},
+          {"tip_force_at_s", o.tip_force_at},
+          {"joint_limits", o.joint_limits},
+          {"torque_limits", o.torque_limits}};
+}
+
+int RunSim(const SimOptions& o) {
+  CatchStopSignals();
+  CheckSimOptions(o);
+  ArmModel model = LoadUrdf(o.urdf, LoadOptions{o.base, o.tip});
+  model.gravity = ParseGravity(o, model);
+  const int n = model.dof();
+  const PlantOptions po = MakePlantOptions(o);
+  BulletPlant plant(model, po);
+  const SimFriction friction = ParseFriction(o, n);
+  plant.SetFriction(friction.fc, friction.fv);
   const Eigen::VectorXd q0 = o.q0.empty() ? Eigen::VectorXd::Zero(n) : JointVector(o.q0, n, "--q0");
   const Eigen::VectorXd qd0 =
       o.qd0.empty() ? Eigen::VectorXd::Zero(n) : JointVector(o.qd0, n, "--qd0");
   plant.Reset(q0, qd0);
   Profile torque(o.torque_profile, model, "--torque-profile", true);
   Profile disturbance(o.tau_d, model, "--tau-d", false);
-  Eigen::Vector3d tip_force = Eigen::Vector3d::Zero();
-  if (!o.tip_force.empty()) {
-    const std::vector<double> f = ParseNumbers(o.tip_force, "--tip-force");
-    if (f.size() != 3) throw InputError("--tip-force: expected FX,FY,FZ in N (base frame)");
-    tip_force = Eigen::Vector3d(f[0], f[1], f[2]);
-  }
+  const Eigen::Vector3d tip_force = ParseTipForce(o);
 
   // The folder before any work: locked, files written into its temporary folder, renamed
   // into place at the end (sim.json last: its "status" says how the run ended).
@@ -314,24 +358,7 @@ int RunSim(const SimOptions& o) {
   std::ofstream csv(staged_csv);
   if (!csv) throw InputError("--out: cannot write " + staged_csv);
   csv << std::setprecision(12);
-  nlohmann::json meta = {
-      {"urdf", o.urdf},
-      {"base_link", model.base_link},
-      {"tip_link", model.tip_link},
-      {"gravity_m_s2", {model.gravity.x(), model.gravity.y(), model.gravity.z()}},
-      {"duration_s", o.duration},
-      {"dt_s", o.dt},
-      {"integrator", IntegratorName(po.integrator)},
-      {"substeps", o.substeps},
-      {"torque_profile", o.torque_profile},
-      {"tau_d", o.tau_d},
-      {"coulomb_Nm", std::vector<double>(fc.data(), fc.data() + n)},
-      {"viscous_Nms", std::vector<double>(fv.data(), fv.data() + n)},
-      {"coulomb_model", o.coulomb_model},
-      {"tip_force_N", {tip_force.x(), tip_force.y(), tip_force.z()}},
-      {"tip_force_at_s", o.tip_force_at},
-      {"joint_limits", o.joint_limits},
-      {"torque_limits", o.torque_limits}};
+  nlohmann::json meta = SimMeta(o, model, po, friction, tip_force);
   // sim.csv complete up to its last row, sim.json with how the run ended, both moved into
   // place (a write error: exit 1 naming the file, the folder as it was).
   const auto finish = [&](const std::string& status, const std::string& message, long steps_done) {

@@ -382,14 +382,18 @@ sim::StudySpec BuildSpec(const SweepOptions& o) {
   return spec;
 }
 
+void WriteStudyJson(const Study& s) {
+  WriteText(s.dir + "/study.json",
+            s.ToJson().dump(2, ' ', false, json::error_handler_t::replace) + "\n");
+}
+
 // A signal while the shared references were built (before any point ran): what exists is
 // written, marked interrupted (study.json with "status": "interrupted", points.csv and
 // summary.md with every point not run), and --resume starts the study from there.
 RunFailure InterruptedBeforePoints(Study& s, const std::string& where) {
   s.references.assign(s.points.size(), "");  // --resume builds them again
   s.interrupted = "interrupted by " + StopSignalName() + " " + where + "; no point ran";
-  WriteText(s.dir + "/study.json",
-            s.ToJson().dump(2, ' ', false, json::error_handler_t::replace) + "\n");
+  WriteStudyJson(s);
   try {
     Collect(s, true);
   } catch (const std::exception&) {  // every point "not run": the message below says so
@@ -398,44 +402,44 @@ RunFailure InterruptedBeforePoints(Study& s, const std::string& where) {
                     "/study.json, points.csv, summary.md (rerun with --resume)");
 }
 
-int Sweep(const SweepOptions& o) {
-  if (!o.collect.empty()) return Collect(ReadStudy(o.collect));
-  CatchStopSignals();  // from the start: a signal while loading or building is written as one
-  if (!o.run_slice.empty()) {  // one Slurm array task
-    Study s = ReadStudy(o.run_slice);
-    // The points run with this armlab (the one the batch script names), never a program a
-    // study.json names: the file is data.
-    s.exe = SelfExe();
-    int k = o.slice;
-    if (k < 0) {
-      const char* env = std::getenv("SLURM_ARRAY_TASK_ID");
-      k = env ? std::atoi(env) : -1;
-    }
-    if (k < 0 || k >= s.slices) {
-      throw InputError("--slice: expected 0.." + std::to_string(s.slices - 1) +
-                       " (or SLURM_ARRAY_TASK_ID)");
-    }
-    const size_t n = s.points.size(), S = static_cast<size_t>(s.slices);
-    std::vector<size_t> which;
-    for (size_t i = n * static_cast<size_t>(k) / S; i < n * (static_cast<size_t>(k) + 1) / S; ++i) {
-      which.push_back(i);
-    }
-    int parallel = o.jobs;
-    if (parallel <= 0) {
-      const char* cpus = std::getenv("SLURM_CPUS_PER_TASK");
-      parallel = cpus ? std::max(1, std::atoi(cpus)) : 1;
-    }
-    // The slice's references read once here, before the workers fork (not once per point).
-    PreloadSharedReferences(s.spec.scenario, s.points, s.references, which);
-    RunPoints(s, which, parallel, "slice " + std::to_string(k));
-    size_t incomplete = 0;
-    for (size_t i : which) {
-      incomplete +=
-          sim::ReadPointResult(s.MetricsPath(s.points[i])).state != sim::PointResult::State::kDone;
-    }
-    if (incomplete > 0) throw RunFailure(std::to_string(incomplete) + " point(s) did not finish");
-    return 0;
+// --run-slice DIR: one Slurm array task, the points of slice --slice (or SLURM_ARRAY_TASK_ID).
+int RunSlice(const SweepOptions& o) {
+  Study s = ReadStudy(o.run_slice);
+  // The points run with this armlab (the one the batch script names), never a program a
+  // study.json names: the file is data.
+  s.exe = SelfExe();
+  int k = o.slice;
+  if (k < 0) {
+    const char* env = std::getenv("SLURM_ARRAY_TASK_ID");
+    k = env ? std::atoi(env) : -1;
   }
+  if (k < 0 || k >= s.slices) {
+    throw InputError("--slice: expected 0.." + std::to_string(s.slices - 1) +
+                     " (or SLURM_ARRAY_TASK_ID)");
+  }
+  const size_t n = s.points.size(), S = static_cast<size_t>(s.slices);
+  std::vector<size_t> which;
+  for (size_t i = n * static_cast<size_t>(k) / S; i < n * (static_cast<size_t>(k) + 1) / S; ++i) {
+    which.push_back(i);
+  }
+  int parallel = o.jobs;
+  if (parallel <= 0) {
+    const char* cpus = std::getenv("SLURM_CPUS_PER_TASK");
+    parallel = cpus ? std::max(1, std::atoi(cpus)) : 1;
+  }
+  // The slice's references read once here, before the workers fork (not once per point).
+  PreloadSharedReferences(s.spec.scenario, s.points, s.references, which);
+  RunPoints(s, which, parallel, "slice " + std::to_string(k));
+  size_t incomplete = 0;
+  for (size_t i : which) {
+    incomplete +=
+        sim::ReadPointResult(s.MetricsPath(s.points[i])).state != sim::PointResult::State::kDone;
+  }
+  if (incomplete > 0) throw RunFailure(std::to_string(incomplete) + " point(s) did not finish");
+  return 0;
+}
+
+void CheckSweepOptions(const SweepOptions& o) {
   if (o.scenario.empty() || o.out.empty()) {
     throw InputError("sweep: --scenario and --out are needed (or --collect DIR)");
   }
@@ -446,6 +450,11 @@ int Sweep(const SweepOptions& o) {
   CheckSbatchField("--time", o.time_limit);
   for (const auto& a : o.sbatch_args) CheckSbatchField("--sbatch-arg", a);
   if (o.backend == "slurm") CheckSbatchField("--out", fs::absolute(o.out).string());
+}
+
+// The study the flags define: its points validated (bad names or values: exit 2 before anything
+// runs) and within --max-points.
+Study NewStudy(const SweepOptions& o) {
   Study s;
   s.spec = BuildSpec(o);
   const size_t n = sim::StudySize(s.spec, kHardCap);
@@ -455,46 +464,46 @@ int Sweep(const SweepOptions& o) {
                      "; pass --yes to run it (or raise --max-points)");
   }
   s.points = sim::MakePoints(s.spec);
-  sim::ValidatePoints(s.spec, s.points);  // bad names or values: exit 2 before anything runs
+  sim::ValidatePoints(s.spec, s.points);
   s.exe = SelfExe();
   s.csv = o.csv;
   s.plots = o.plots;
   s.dir = fs::absolute(o.out).string();
   s.slices = static_cast<int>(std::min<size_t>(n, o.tasks > 0 ? o.tasks : 100));
+  return s;
+}
 
+// The study's folder, locked for this sweep (held until exit); with --resume the study it holds
+// must be this one (its slices are kept).
+void OpenStudyFolder(Study& s, bool resume) {
   const std::string def = s.dir + "/study.json";
   if (fs::exists(s.dir) && !fs::is_directory(s.dir)) {
     throw InputError("--out " + s.dir + ": exists and is not a folder");
   }
   fs::create_directories(s.dir);
-  // One sweep at a time in a folder (held until exit).
   const std::string lock = s.dir + "/.sweep.lock";
   const int fd = open(lock.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
   if (fd < 0) throw InputError("--out " + s.dir + ": cannot create " + lock);
   if (flock(fd, LOCK_EX | LOCK_NB) != 0) {
     throw InputError("--out " + s.dir + ": another armlab sweep is running in this folder");
   }
-  if (fs::exists(def)) {
-    if (!o.resume) {
-      throw InputError(s.dir +
-                       " already holds a study (study.json); --resume finishes it, or "
-                       "choose another --out");
-    }
-    const Study old = ReadStudy(s.dir);
-    if (old.spec.ToJson() != s.spec.ToJson()) {
-      throw InputError(def +
-                       ": --resume with a different study (other scenario, --param, "
-                       "--sample, --samples, --seed, --set or --gains); choose another --out");
-    }
-    s.slices = old.slices;
+  if (!fs::exists(def)) return;
+  if (!resume) {
+    throw InputError(s.dir +
+                     " already holds a study (study.json); --resume finishes it, or "
+                     "choose another --out");
   }
-  // The points that share a trajectory share its reference: built once here, read by each
-  // point's run (`armlab run --reference`; in memory in the workers), instead of once per point.
-  try {
-    s.references = PrepareSharedReferences(s.spec.scenario, s.points, s.dir, 2, StopFlag());
-  } catch (const sim::Interrupted& e) {
-    throw InterruptedBeforePoints(s, e.what());
+  const Study old = ReadStudy(s.dir);
+  if (old.spec.ToJson() != s.spec.ToJson()) {
+    throw InputError(def +
+                     ": --resume with a different study (other scenario, --param, "
+                     "--sample, --samples, --seed, --set or --gains); choose another --out");
   }
+  s.slices = old.slices;
+}
+
+// jobs.txt (one `armlab run` per line) and study.json.
+void WriteStudyDefinition(const Study& s) {
   std::ostringstream jobs;
   for (const auto& p : s.points) {
     std::string line;
@@ -502,16 +511,11 @@ int Sweep(const SweepOptions& o) {
     jobs << line << "\n";
   }
   WriteText(s.dir + "/jobs.txt", jobs.str());
-  WriteText(def, s.ToJson().dump(2, ' ', false, json::error_handler_t::replace) + "\n");
+  WriteStudyJson(s);
+}
 
-  if (o.dry_run) {
-    std::cout << "sweep: " << n << " points; wrote " << s.dir
-              << "/study.json and jobs.txt (one `armlab run` per line; then `armlab sweep "
-                 "--collect "
-              << s.dir << "`)\n";
-    return 0;
-  }
-  if (o.backend == "slurm") return SubmitSlurm(s, o);
+// Every point on this machine, then the tables; on a failure (or a signal) what exists so far.
+int RunLocal(Study& s, const SweepOptions& o) {
   std::vector<size_t> all(s.points.size());
   for (size_t i = 0; i < all.size(); ++i) all[i] = i;
   const int parallel = o.jobs > 0 ? o.jobs : DefaultParallel();
@@ -520,7 +524,7 @@ int Sweep(const SweepOptions& o) {
   } catch (const RunFailure& e) {
     if (StopRequested()) {  // study.json says so too (a failure's own message stays as it is)
       s.interrupted = e.what();
-      WriteText(def, s.ToJson().dump(2, ' ', false, json::error_handler_t::replace) + "\n");
+      WriteStudyJson(s);
     }
     try {
       Collect(s, true);  // what exists so far
@@ -529,6 +533,32 @@ int Sweep(const SweepOptions& o) {
     throw RunFailure(std::string(e.what()) + "; finished points are kept (rerun with --resume)");
   }
   return Collect(s);
+}
+
+int Sweep(const SweepOptions& o) {
+  if (!o.collect.empty()) return Collect(ReadStudy(o.collect));
+  CatchStopSignals();  // from the start: a signal while loading or building is written as one
+  if (!o.run_slice.empty()) return RunSlice(o);
+  CheckSweepOptions(o);
+  Study s = NewStudy(o);
+  OpenStudyFolder(s, o.resume);
+  // The points that share a trajectory share its reference: built once here, read by each
+  // point's run (`armlab run --reference`; in memory in the workers), instead of once per point.
+  try {
+    s.references = PrepareSharedReferences(s.spec.scenario, s.points, s.dir, 2, StopFlag());
+  } catch (const sim::Interrupted& e) {
+    throw InterruptedBeforePoints(s, e.what());
+  }
+  WriteStudyDefinition(s);
+  if (o.dry_run) {
+    std::cout << "sweep: " << s.points.size() << " points; wrote " << s.dir
+              << "/study.json and jobs.txt (one `armlab run` per line; then `armlab sweep "
+                 "--collect "
+              << s.dir << "`)\n";
+    return 0;
+  }
+  if (o.backend == "slurm") return SubmitSlurm(s, o);
+  return RunLocal(s, o);
 }
 
 Registrar reg([](CLI::App& root) {

@@ -519,86 +519,37 @@ double Percentile(std::vector<double> v, double p) {
   return v[lo] + (pos - static_cast<double>(lo)) * (v[hi] - v[lo]);
 }
 
-std::vector<std::string> WriteStudyOutputs(const StudySpec& spec,
-                                           const std::vector<StudyPoint>& points,
-                                           const std::vector<PointResult>& results,
-                                           const std::string& dir) {
-  std::vector<std::string> written;
-  const auto cols = StudyColumns(spec);
-  const auto& metrics = StudyMetrics();
-  auto write = [&](const std::string& name, const std::string& text) {
-    const std::string path = dir + "/" + name, tmp = path + ".tmp";
-    {
-      std::ofstream f(tmp);
-      f << text;
-      if (!f) throw std::runtime_error("cannot write " + tmp);
-    }
-    fs::rename(tmp, path);
-    written.push_back(name);
-  };
-  auto status_of = [](const PointResult& r) {
-    switch (r.state) {
-      case PointResult::State::kMissing:
-        return std::string("not run");
-      case PointResult::State::kMalformed:
-        return "malformed metrics.json (" + r.error + ")";
-      case PointResult::State::kDone:
-        break;
-    }
-    return r.message.empty() ? r.status : r.message;
-  };
-  // points.csv: deterministic, exact values (two runs of the study give the same bytes).
-  {
-    std::ostringstream csv;
-    csv << "point";
-    for (const auto& c : cols) csv << "," << CsvField(c);
-    csv << ",seed,status";
-    for (const auto& m : metrics) csv << "," << m;
-    csv << "\n";
-    for (size_t i = 0; i < points.size(); ++i) {
-      const PointResult& r = results[i];
-      csv << points[i].index;
-      for (const auto& v : points[i].values) csv << "," << CsvField(v);
-      csv << "," << points[i].seed << "," << CsvField(status_of(r));
-      for (const auto& m : metrics) {
-        csv << ",";
-        if (r.state == PointResult::State::kDone) csv << Exact(r.metrics.at(m));
-      }
-      csv << "\n";
-    }
-    write("points.csv", csv.str());
-  }
-  {
-    std::ostringstream csv;
-    csv << "point";
-    for (const auto& m : TimingMetrics()) csv << "," << m;
-    csv << "\n";
-    for (size_t i = 0; i < points.size(); ++i) {
-      csv << points[i].index;
-      for (const auto& m : TimingMetrics()) {
-        csv << ",";
-        if (results[i].state == PointResult::State::kDone) csv << Exact(results[i].metrics.at(m));
-      }
-      csv << "\n";
-    }
-    write("timing.csv", csv.str());
-  }
+namespace {
 
-  // summary.md
-  size_t failed = 0, not_run = 0;
+// What the study's output files are computed from: the points, their results and the tallies
+// over them (the failed, the not run, the best point by mse_sum).
+struct StudyTable {
+  const StudySpec& spec;
+  const std::vector<StudyPoint>& points;
+  const std::vector<PointResult>& results;
+  std::vector<std::string> cols = StudyColumns(spec);
+  const std::vector<std::string>& metrics = StudyMetrics();
+  size_t failed = 0, not_run = 0, cells = 1;
   long best = -1;
-  for (size_t i = 0; i < results.size(); ++i) {
-    if (results[i].state != PointResult::State::kDone) ++not_run;
-    if (Failed(results[i])) {
-      ++failed;
-      continue;
-    }
-    if (best < 0 || results[i].metrics.at("mse_sum") <
-                        results[static_cast<size_t>(best)].metrics.at("mse_sum")) {
-      best = static_cast<long>(i);
+
+  StudyTable(const StudySpec& s, const std::vector<StudyPoint>& p,
+             const std::vector<PointResult>& r)
+      : spec(s), points(p), results(r) {
+    for (const auto& a : spec.axes) cells *= a.values.size();
+    for (size_t i = 0; i < results.size(); ++i) {
+      if (results[i].state != PointResult::State::kDone) ++not_run;
+      if (Failed(results[i])) {
+        ++failed;
+        continue;
+      }
+      if (best < 0 || results[i].metrics.at("mse_sum") <
+                          results[static_cast<size_t>(best)].metrics.at("mse_sum")) {
+        best = static_cast<long>(i);
+      }
     }
   }
-  auto column = [&](const std::string& m, size_t cell_filter = SIZE_MAX) {
+  // Metric m over the finished points (of grid cell `cell_filter` only, when given).
+  std::vector<double> Column(const std::string& m, size_t cell_filter = SIZE_MAX) const {
     std::vector<double> v;
     for (size_t i = 0; i < results.size(); ++i) {
       if (Failed(results[i])) continue;
@@ -606,8 +557,92 @@ std::vector<std::string> WriteStudyOutputs(const StudySpec& spec,
       v.push_back(results[i].metrics.at(m));
     }
     return v;
-  };
-  std::ostringstream md;
+  }
+};
+
+std::string StatusOf(const PointResult& r) {
+  switch (r.state) {
+    case PointResult::State::kMissing:
+      return std::string("not run");
+    case PointResult::State::kMalformed:
+      return "malformed metrics.json (" + r.error + ")";
+    case PointResult::State::kDone:
+      break;
+  }
+  return r.message.empty() ? r.status : r.message;
+}
+
+// points.csv: deterministic, exact values (two runs of the study give the same bytes).
+std::string PointsCsv(const StudyTable& t) {
+  std::ostringstream csv;
+  csv << "point";
+  for (const auto& c : t.cols) csv << "," << CsvField(c);
+  csv << ",seed,status";
+  for (const auto& m : t.metrics) csv << "," << m;
+  csv << "\n";
+  for (size_t i = 0; i < t.points.size(); ++i) {
+    const PointResult& r = t.results[i];
+    csv << t.points[i].index;
+    for (const auto& v : t.points[i].values) csv << "," << CsvField(v);
+    csv << "," << t.points[i].seed << "," << CsvField(StatusOf(r));
+    for (const auto& m : t.metrics) {
+      csv << ",";
+      if (r.state == PointResult::State::kDone) csv << Exact(r.metrics.at(m));
+    }
+    csv << "\n";
+  }
+  return csv.str();
+}
+
+// timing.csv: the timing metrics, kept out of points.csv (they differ from run to run).
+std::string TimingCsv(const StudyTable& t) {
+  std::ostringstream csv;
+  csv << "point";
+  for (const auto& m : TimingMetrics()) csv << "," << m;
+  csv << "\n";
+  for (size_t i = 0; i < t.points.size(); ++i) {
+    csv << t.points[i].index;
+    for (const auto& m : TimingMetrics()) {
+      csv << ",";
+      if (t.results[i].state == PointResult::State::kDone) csv << Exact(t.results[i].metrics.at(m));
+    }
+    csv << "\n";
+  }
+  return csv.str();
+}
+
+// summary.md's best point and failed points.
+void SummaryPoints(const StudyTable& t, std::ostream& md) {
+  if (t.best >= 0) {
+    const StudyPoint& p = t.points[static_cast<size_t>(t.best)];
+    const PointResult& r = t.results[static_cast<size_t>(t.best)];
+    md << "\n## Best point (least mse_sum)\n\npoint " << p.index << " (`" << p.dir << "`): ";
+    for (size_t k = 0; k < t.cols.size(); ++k) {
+      md << (k ? ", " : "") << "`" << t.cols[k] << "` = " << p.values[k];
+    }
+    md << "; mse_sum = " << Fmt(r.metrics.at("mse_sum")) << " m^2 (x/y/z "
+       << Fmt(r.metrics.at("mse_x")) << " / " << Fmt(r.metrics.at("mse_y")) << " / "
+       << Fmt(r.metrics.at("mse_z")) << "), max error " << Fmt(r.metrics.at("max_error"))
+       << " m, peak torque " << Fmt(r.metrics.at("peak_torque")) << " N m, chatter "
+       << Fmt(r.metrics.at("chatter")) << " N m/tick.\n";
+  }
+  if (t.failed > 0) {
+    md << "\n## Failed points\n\n";
+    size_t shown = 0;
+    for (size_t i = 0; i < t.results.size() && shown < 20; ++i) {
+      if (!Failed(t.results[i])) continue;
+      md << "- point " << t.points[i].index << " (`" << t.points[i].dir
+         << "`): " << StatusOf(t.results[i]) << "\n";
+      ++shown;
+    }
+    if (t.failed > shown) md << "- ... (" << t.failed - shown << " more in points.csv)\n";
+  }
+}
+
+// summary.md's head: what was studied, the failure rate, the figures table, the best point and
+// the failed points.
+void SummaryHead(const StudyTable& t, std::ostream& md) {
+  const StudySpec& spec = t.spec;
   md << "# Study of " << fs::path(spec.scenario).filename().string() << "\n\n";
   md << "- scenario: `" << spec.scenario << "`\n";
   for (const auto& s : spec.sets) md << "- fixed: `" << s << "`\n";
@@ -629,15 +664,15 @@ std::vector<std::string> WriteStudyOutputs(const StudySpec& spec,
   }
   char rate[64];
   std::snprintf(rate, sizeof rate, "%.1f %%",
-                points.empty() ? 0.0 : 100.0 * static_cast<double>(failed) / points.size());
-  md << "\n**" << points.size() << " points; " << failed << " failed (" << rate << ")**";
-  if (not_run > 0) md << ", of which " << not_run << " have no complete metrics.json";
+                t.points.empty() ? 0.0 : 100.0 * static_cast<double>(t.failed) / t.points.size());
+  md << "\n**" << t.points.size() << " points; " << t.failed << " failed (" << rate << ")**";
+  if (t.not_run > 0) md << ", of which " << t.not_run << " have no complete metrics.json";
   md << ". A failure is a run that diverged or did not finish.\n\n";
   md << "## Figures over the finished points\n\n"
      << "mse_sum = mse_x + mse_y + mse_z (Eq. 54, m^2); rms_error = sqrt(mse_sum) (m).\n\n"
      << "| metric | p50 | p95 | max | min | mean |\n|---|---|---|---|---|---|\n";
-  for (const auto& m : metrics) {
-    const auto v = column(m);
+  for (const auto& m : t.metrics) {
+    const auto v = t.Column(m);
     double mean = NAN;
     if (!v.empty()) {
       mean = 0;
@@ -647,127 +682,150 @@ std::vector<std::string> WriteStudyOutputs(const StudySpec& spec,
     md << "| " << m << " | " << Fmt(Percentile(v, 50)) << " | " << Fmt(Percentile(v, 95)) << " | "
        << Fmt(Percentile(v, 100)) << " | " << Fmt(Percentile(v, 0)) << " | " << Fmt(mean) << " |\n";
   }
-  if (best >= 0) {
-    const StudyPoint& p = points[static_cast<size_t>(best)];
-    const PointResult& r = results[static_cast<size_t>(best)];
-    md << "\n## Best point (least mse_sum)\n\npoint " << p.index << " (`" << p.dir << "`): ";
-    for (size_t k = 0; k < cols.size(); ++k) {
-      md << (k ? ", " : "") << "`" << cols[k] << "` = " << p.values[k];
-    }
-    md << "; mse_sum = " << Fmt(r.metrics.at("mse_sum")) << " m^2 (x/y/z "
-       << Fmt(r.metrics.at("mse_x")) << " / " << Fmt(r.metrics.at("mse_y")) << " / "
-       << Fmt(r.metrics.at("mse_z")) << "), max error " << Fmt(r.metrics.at("max_error"))
-       << " m, peak torque " << Fmt(r.metrics.at("peak_torque")) << " N m, chatter "
-       << Fmt(r.metrics.at("chatter")) << " N m/tick.\n";
-  }
-  if (failed > 0) {
-    md << "\n## Failed points\n\n";
-    size_t shown = 0;
-    for (size_t i = 0; i < results.size() && shown < 20; ++i) {
-      if (!Failed(results[i])) continue;
-      md << "- point " << points[i].index << " (`" << points[i].dir
-         << "`): " << status_of(results[i]) << "\n";
-      ++shown;
-    }
-    if (failed > shown) md << "- ... (" << failed - shown << " more in points.csv)\n";
-  }
+  SummaryPoints(t, md);
+}
 
-  // Plots.
-  std::vector<std::string> plots;
-  size_t cells = 1;
-  for (const auto& a : spec.axes) cells *= a.values.size();
-  if (spec.axes.size() == 2) {
-    HeatMap h;
-    const bool draws = spec.n_samples > 1;
-    h.title = std::string(draws ? "p95 over the draws of " : "") +
-              "Eq. 54 mse_sum = mse_x + mse_y + mse_z (m^2), log color scale";
-    h.x_label = spec.axes[1].name;
-    h.y_label = spec.axes[0].name;
-    h.x_ticks = spec.axes[1].values;
-    h.y_ticks = spec.axes[0].values;
-    h.value_label = "mse_sum (m^2)";
-    h.values.assign(cells, NAN);
-    for (size_t c = 0; c < cells; ++c) {
-      bool any_failed = false;
-      for (size_t i = 0; i < points.size(); ++i) {
-        if (points[i].cell == c && Failed(results[i])) any_failed = true;
-      }
-      if (!any_failed) h.values[c] = Percentile(column("mse_sum", c), draws ? 95 : 50);
+// heatmap.svg (two grid axes): mse_sum per cell (p95 over the draws), a cell with a failed
+// point left blank.
+void WriteHeatMap(const StudyTable& t, const std::string& path) {
+  const StudySpec& spec = t.spec;
+  HeatMap h;
+  const bool draws = spec.n_samples > 1;
+  h.title = std::string(draws ? "p95 over the draws of " : "") +
+            "Eq. 54 mse_sum = mse_x + mse_y + mse_z (m^2), log color scale";
+  h.x_label = spec.axes[1].name;
+  h.y_label = spec.axes[0].name;
+  h.x_ticks = spec.axes[1].values;
+  h.y_ticks = spec.axes[0].values;
+  h.value_label = "mse_sum (m^2)";
+  h.values.assign(t.cells, NAN);
+  for (size_t c = 0; c < t.cells; ++c) {
+    bool any_failed = false;
+    for (size_t i = 0; i < t.points.size(); ++i) {
+      if (t.points[i].cell == c && Failed(t.results[i])) any_failed = true;
     }
-    if (best >= 0) h.best = points[static_cast<size_t>(best)].cell;
-    WriteHeatMapSvg(dir + "/heatmap.svg", h);
+    if (!any_failed) h.values[c] = Percentile(t.Column("mse_sum", c), draws ? 95 : 50);
+  }
+  if (t.best >= 0) h.best = t.points[static_cast<size_t>(t.best)].cell;
+  WriteHeatMapSvg(path, h);
+}
+
+// sweep.svg (one numeric grid axis, no draws): the MSE per axis against the axis; false when
+// the axis is not numeric or no point finished.
+bool WriteSweepPlot(const StudyTable& t, const std::string& path) {
+  const StudySpec& spec = t.spec;
+  std::vector<double> xs, ys[3];
+  bool numeric = true;
+  for (size_t i = 0; i < t.points.size() && numeric; ++i) {
+    char* end = nullptr;
+    const double x = std::strtod(t.points[i].values[0].c_str(), &end);
+    numeric = end && *end == '\0' && !t.points[i].values[0].empty();
+    if (numeric && !Failed(t.results[i])) {
+      xs.push_back(x);
+      ys[0].push_back(t.results[i].metrics.at("mse_x"));
+      ys[1].push_back(t.results[i].metrics.at("mse_y"));
+      ys[2].push_back(t.results[i].metrics.at("mse_z"));
+    }
+  }
+  if (!numeric || xs.empty()) return false;
+  PlotPanel panel;
+  panel.title = "Eq. 54 MSE per axis against " + spec.axes[0].name + " (finished points)";
+  panel.x_label = spec.axes[0].name;
+  panel.y_label = "MSE (m^2)";
+  panel.log_y = true;
+  const char* names[3] = {"mse_x", "mse_y", "mse_z"};
+  for (int a = 0; a < 3; ++a) panel.series.push_back({names[a], xs, ys[a], false});
+  WriteSvg(path, "Sweep of " + spec.axes[0].name, {panel});
+  return true;
+}
+
+// The empirical CDF of grid cell c's RMS tip error over its draws (a failed draw is +inf: the
+// curve stops below 1).
+PlotSeries CdfSeries(const StudyTable& t, size_t c) {
+  const StudySpec& spec = t.spec;
+  std::vector<double> v;
+  for (size_t i = 0; i < t.points.size(); ++i) {
+    if (t.points[i].cell != c) continue;
+    v.push_back(Failed(t.results[i]) ? INFINITY : t.results[i].metrics.at("rms_error"));
+  }
+  std::sort(v.begin(), v.end());
+  PlotSeries s;
+  if (t.cells == 1) {
+    s.label = "all draws";
+  } else {
+    const auto idx = t.points[c * static_cast<size_t>(spec.n_samples)].values;
+    for (size_t a = 0; a < spec.axes.size(); ++a) {
+      s.label += (a ? ", " : "") + spec.axes[a].name + "=" + idx[a];
+    }
+  }
+  for (size_t k = 0; k < v.size(); ++k) {
+    if (!std::isfinite(v[k])) break;
+    const double f0 = static_cast<double>(k) / v.size(), f1 = (k + 1.0) / v.size();
+    s.x.push_back(v[k]);
+    s.y.push_back(f0);
+    s.x.push_back(v[k]);
+    s.y.push_back(f1);
+  }
+  return s;
+}
+
+// cdf.svg (draws): one curve per grid cell (at most 10), the p50 and p95 lines; summary.md's
+// Monte Carlo section.
+void WriteCdfPlot(const StudyTable& t, const std::string& path, std::ostream& md) {
+  PlotPanel panel;
+  panel.title = "Empirical CDF of the RMS tip error sqrt(mse_x + mse_y + mse_z) over " +
+                std::to_string(t.spec.n_samples) + " draws (failed draws count as +inf)";
+  panel.x_label = "RMS tip error (m)";
+  panel.y_label = "fraction of draws <= x";
+  for (size_t c = 0; c < std::min<size_t>(t.cells, 10); ++c) {
+    PlotSeries s = CdfSeries(t, c);
+    if (!s.x.empty()) panel.series.push_back(std::move(s));
+  }
+  const auto all = t.Column("rms_error");
+  const double p50 = Percentile(all, 50), p95 = Percentile(all, 95);
+  if (std::isfinite(p95)) {
+    panel.series.push_back({"p50 = " + Fmt(p50) + " m", {p50, p50}, {0.0, 1.0}, true});
+    panel.series.push_back({"p95 = " + Fmt(p95) + " m", {p95, p95}, {0.0, 1.0}, true});
+  }
+  WriteSvg(path, "Monte Carlo study", {panel});
+  md << "\n## Monte Carlo\n\nRMS tip error over the finished draws: p50 = " << Fmt(p50)
+     << " m, **p95 = " << Fmt(p95) << " m**, max = " << Fmt(Percentile(all, 100))
+     << " m (cdf.svg).\n";
+}
+
+}  // namespace
+
+std::vector<std::string> WriteStudyOutputs(const StudySpec& spec,
+                                           const std::vector<StudyPoint>& points,
+                                           const std::vector<PointResult>& results,
+                                           const std::string& dir) {
+  std::vector<std::string> written;
+  auto write = [&](const std::string& name, const std::string& text) {
+    const std::string path = dir + "/" + name, tmp = path + ".tmp";
+    {
+      std::ofstream f(tmp);
+      f << text;
+      if (!f) throw std::runtime_error("cannot write " + tmp);
+    }
+    fs::rename(tmp, path);
+    written.push_back(name);
+  };
+  const StudyTable t(spec, points, results);
+  write("points.csv", PointsCsv(t));
+  write("timing.csv", TimingCsv(t));
+  std::ostringstream md;
+  SummaryHead(t, md);
+  std::vector<std::string> plots;
+  if (spec.axes.size() == 2) {
+    WriteHeatMap(t, dir + "/heatmap.svg");
     plots.push_back("heatmap.svg");
   }
-  if (spec.axes.size() == 1 && spec.n_samples <= 1) {
-    std::vector<double> xs, ys[3];
-    bool numeric = true;
-    for (size_t i = 0; i < points.size() && numeric; ++i) {
-      char* end = nullptr;
-      const double x = std::strtod(points[i].values[0].c_str(), &end);
-      numeric = end && *end == '\0' && !points[i].values[0].empty();
-      if (numeric && !Failed(results[i])) {
-        xs.push_back(x);
-        ys[0].push_back(results[i].metrics.at("mse_x"));
-        ys[1].push_back(results[i].metrics.at("mse_y"));
-        ys[2].push_back(results[i].metrics.at("mse_z"));
-      }
-    }
-    if (numeric && !xs.empty()) {
-      PlotPanel panel;
-      panel.title = "Eq. 54 MSE per axis against " + spec.axes[0].name + " (finished points)";
-      panel.x_label = spec.axes[0].name;
-      panel.y_label = "MSE (m^2)";
-      panel.log_y = true;
-      const char* names[3] = {"mse_x", "mse_y", "mse_z"};
-      for (int a = 0; a < 3; ++a) panel.series.push_back({names[a], xs, ys[a], false});
-      WriteSvg(dir + "/sweep.svg", "Sweep of " + spec.axes[0].name, {panel});
-      plots.push_back("sweep.svg");
-    }
+  if (spec.axes.size() == 1 && spec.n_samples <= 1 && WriteSweepPlot(t, dir + "/sweep.svg")) {
+    plots.push_back("sweep.svg");
   }
   if (spec.n_samples > 1) {
-    // Empirical CDF of the RMS tip error, one curve per grid cell (at most 10).
-    PlotPanel panel;
-    panel.title = "Empirical CDF of the RMS tip error sqrt(mse_x + mse_y + mse_z) over " +
-                  std::to_string(spec.n_samples) + " draws (failed draws count as +inf)";
-    panel.x_label = "RMS tip error (m)";
-    panel.y_label = "fraction of draws <= x";
-    for (size_t c = 0; c < std::min<size_t>(cells, 10); ++c) {
-      std::vector<double> v;
-      for (size_t i = 0; i < points.size(); ++i) {
-        if (points[i].cell != c) continue;
-        v.push_back(Failed(results[i]) ? INFINITY : results[i].metrics.at("rms_error"));
-      }
-      std::sort(v.begin(), v.end());
-      PlotSeries s;
-      if (cells == 1) {
-        s.label = "all draws";
-      } else {
-        const auto idx = points[c * static_cast<size_t>(spec.n_samples)].values;
-        for (size_t a = 0; a < spec.axes.size(); ++a) {
-          s.label += (a ? ", " : "") + spec.axes[a].name + "=" + idx[a];
-        }
-      }
-      for (size_t k = 0; k < v.size(); ++k) {
-        if (!std::isfinite(v[k])) break;
-        const double f0 = static_cast<double>(k) / v.size(), f1 = (k + 1.0) / v.size();
-        s.x.push_back(v[k]);
-        s.y.push_back(f0);
-        s.x.push_back(v[k]);
-        s.y.push_back(f1);
-      }
-      if (!s.x.empty()) panel.series.push_back(std::move(s));
-    }
-    const auto all = column("rms_error");
-    const double p50 = Percentile(all, 50), p95 = Percentile(all, 95);
-    if (std::isfinite(p95)) {
-      panel.series.push_back({"p50 = " + Fmt(p50) + " m", {p50, p50}, {0.0, 1.0}, true});
-      panel.series.push_back({"p95 = " + Fmt(p95) + " m", {p95, p95}, {0.0, 1.0}, true});
-    }
-    WriteSvg(dir + "/cdf.svg", "Monte Carlo study", {panel});
+    WriteCdfPlot(t, dir + "/cdf.svg", md);
     plots.push_back("cdf.svg");
-    md << "\n## Monte Carlo\n\nRMS tip error over the finished draws: p50 = " << Fmt(p50)
-       << " m, **p95 = " << Fmt(p95) << " m**, max = " << Fmt(Percentile(all, 100))
-       << " m (cdf.svg).\n";
   }
   if (!plots.empty()) {
     md << "\nPlots:";

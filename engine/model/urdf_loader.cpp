@@ -220,29 +220,24 @@ struct Loader {
     }
   }
 
-  void Build(const urdf::ModelInterface& urdf, const LoadOptions& opt) {
-    model.source = file;
-    urdf::LinkConstSharedPtr root = urdf.getRoot();
-    if (!root) Fail("the URDF has no root link");
-    CheckTree(urdf);
-    auto find = [&](const std::string& name, const char* role) {
-      urdf::LinkConstSharedPtr l = urdf.getLink(name);
-      if (!l) {
-        std::vector<std::string> names;
-        for (const auto& kv : urdf.links_) names.push_back(kv.first);
-        std::string some;
-        for (size_t i = 0; i < names.size() && i < 12; ++i) some += (i ? ", " : "") + names[i];
-        if (names.size() > 12) some += ", ...";
-        Fail(std::string("unknown ") + role + " link '" + name + "' (links: " + some + ")");
-      }
-      return l;
-    };
-    const urdf::LinkConstSharedPtr base =
-        opt.base_link.empty() ? root : find(opt.base_link, "base");
-    std::string tip_name = opt.tip_link;
-    if (tip_name.empty()) tip_name = DeepestLeaf(*base);
-    const urdf::LinkConstSharedPtr tip = find(tip_name, "tip");
+  // A link of the file by name (the chain's base or tip), or a failure that names some links.
+  urdf::LinkConstSharedPtr FindLink(const urdf::ModelInterface& urdf, const std::string& name,
+                                    const char* role) const {
+    urdf::LinkConstSharedPtr l = urdf.getLink(name);
+    if (!l) {
+      std::vector<std::string> names;
+      for (const auto& kv : urdf.links_) names.push_back(kv.first);
+      std::string some;
+      for (size_t i = 0; i < names.size() && i < 12; ++i) some += (i ? ", " : "") + names[i];
+      if (names.size() > 12) some += ", ...";
+      Fail(std::string("unknown ") + role + " link '" + name + "' (links: " + some + ")");
+    }
+    return l;
+  }
 
+  // The links from base to tip (the tip must be below the base).
+  std::vector<urdf::LinkConstSharedPtr> ChainPath(const urdf::LinkConstSharedPtr& base,
+                                                  const urdf::LinkConstSharedPtr& tip) const {
     std::vector<urdf::LinkConstSharedPtr> path;  // tip .. base
     for (urdf::LinkConstSharedPtr l = tip; l; l = l->getParent()) {
       path.push_back(l);
@@ -253,6 +248,99 @@ struct Loader {
            "': the tip is not below the base");
     }
     std::reverse(path.begin(), path.end());
+    return path;
+  }
+
+  // <limit>: velocity and effort (0 or less is not "unlimited", as the simulation would take
+  // it: refused), the position range of a joint that is not continuous.
+  void ReadLimits(const urdf::Joint& j, Joint& joint) const {
+    if (!j.limits) return;
+    for (const auto& [attr, v] : {std::pair<const char*, double>{"velocity", j.limits->velocity},
+                                  {"effort", j.limits->effort}}) {
+      if (!(v > 0)) {
+        std::ostringstream os;
+        os << "joint '" << j.name << "': <limit " << attr << "=\"" << v
+           << "\">: must be positive (a movable joint in the chain needs its real limit; "
+           << "make it fixed if it does not move)";
+        Fail(os.str());
+      }
+    }
+    joint.limits.velocity = j.limits->velocity;
+    joint.limits.effort = j.limits->effort;
+    if (joint.type != JointType::kContinuous) {
+      joint.limits.has_position = true;
+      joint.limits.lower = j.limits->lower;
+      joint.limits.upper = j.limits->upper;
+      if (joint.limits.lower > joint.limits.upper) {
+        Fail("joint '" + j.name + "': <limit> lower > upper");
+      }
+    }
+  }
+
+  // A movable joint of the chain `chain` (base -> tip, for the messages), its origin in the
+  // previous body's frame.
+  Joint MakeJoint(const urdf::Joint& j, const Eigen::Isometry3d& origin,
+                  const std::string& chain) const {
+    if (j.mimic) {
+      Fail("joint '" + j.name + "' inside the chain " + chain + " is a <mimic> joint of '" +
+           j.mimic->joint_name +
+           "' (not supported in a serial chain; choose the chain with base and tip)");
+    }
+    Joint joint;
+    joint.name = j.name;
+    switch (j.type) {
+      case urdf::Joint::REVOLUTE:
+        joint.type = JointType::kRevolute;
+        break;
+      case urdf::Joint::CONTINUOUS:
+        joint.type = JointType::kContinuous;
+        break;
+      case urdf::Joint::PRISMATIC:
+        joint.type = JointType::kPrismatic;
+        break;
+      default:
+        Fail("joint '" + j.name + "' has an unsupported type (floating or planar)");
+    }
+    joint.origin = origin;
+    Eigen::Vector3d axis(j.axis.x, j.axis.y, j.axis.z);
+    if (!axis.allFinite()) Fail("joint '" + j.name + "': <axis> is not finite");
+    // Scaled before normalising: the norm of (1e200, 1e200, 0) overflows.
+    const double big = axis.cwiseAbs().maxCoeff();
+    if (!(big > 1e-12)) Fail("joint '" + j.name + "': <axis> is zero");
+    if (big > 1e6) {
+      Fail("joint '" + j.name + "': <axis> has a component beyond 1e6 (give a unit " +
+           "direction such as \"0 0 1\")");
+    }
+    joint.axis = (axis / big).normalized();
+    ReadLimits(j, joint);
+    return joint;
+  }
+
+  // Mimic joints elsewhere in the file do not move this chain: ignored, with one note.
+  void NoteMimicsOutside(const urdf::ModelInterface& urdf) {
+    std::string mimics;
+    for (const auto& [name, joint] : urdf.joints_) {
+      if (joint && joint->mimic && model.JointIndex(name) < 0) {
+        mimics += (mimics.empty() ? "" : ", ") + name;
+      }
+    }
+    if (!mimics.empty()) {
+      model.notes.push_back("<mimic> joints outside the chain " + model.base_link + " -> " +
+                            model.tip_link + " ignored: " + mimics);
+    }
+  }
+
+  void Build(const urdf::ModelInterface& urdf, const LoadOptions& opt) {
+    model.source = file;
+    urdf::LinkConstSharedPtr root = urdf.getRoot();
+    if (!root) Fail("the URDF has no root link");
+    CheckTree(urdf);
+    const urdf::LinkConstSharedPtr base =
+        opt.base_link.empty() ? root : FindLink(urdf, opt.base_link, "base");
+    std::string tip_name = opt.tip_link;
+    if (tip_name.empty()) tip_name = DeepestLeaf(*base);
+    const urdf::LinkConstSharedPtr tip = FindLink(urdf, tip_name, "tip");
+    const std::vector<urdf::LinkConstSharedPtr> path = ChainPath(base, tip);
     model.base_link = base->name;
     model.tip_link = tip->name;
     model.base.name = base->name;
@@ -266,62 +354,7 @@ struct Loader {
         if (j.type == urdf::Joint::FIXED) {
           T = T * origin;
         } else {
-          if (j.mimic) {
-            Fail("joint '" + j.name + "' inside the chain " + base->name + " -> " + tip->name +
-                 " is a <mimic> joint of '" + j.mimic->joint_name +
-                 "' (not supported in a serial chain; choose the chain with base and tip)");
-          }
-          Joint joint;
-          joint.name = j.name;
-          switch (j.type) {
-            case urdf::Joint::REVOLUTE:
-              joint.type = JointType::kRevolute;
-              break;
-            case urdf::Joint::CONTINUOUS:
-              joint.type = JointType::kContinuous;
-              break;
-            case urdf::Joint::PRISMATIC:
-              joint.type = JointType::kPrismatic;
-              break;
-            default:
-              Fail("joint '" + j.name + "' has an unsupported type (floating or planar)");
-          }
-          joint.origin = T * origin;
-          Eigen::Vector3d axis(j.axis.x, j.axis.y, j.axis.z);
-          if (!axis.allFinite()) Fail("joint '" + j.name + "': <axis> is not finite");
-          // Scaled before normalising: the norm of (1e200, 1e200, 0) overflows.
-          const double big = axis.cwiseAbs().maxCoeff();
-          if (!(big > 1e-12)) Fail("joint '" + j.name + "': <axis> is zero");
-          if (big > 1e6) {
-            Fail("joint '" + j.name + "': <axis> has a component beyond 1e6 (give a unit " +
-                 "direction such as \"0 0 1\")");
-          }
-          joint.axis = (axis / big).normalized();
-          if (j.limits) {
-            // 0 or less is not "unlimited" (the simulation would take it so): refused.
-            for (const auto& [attr, v] :
-                 {std::pair<const char*, double>{"velocity", j.limits->velocity},
-                  {"effort", j.limits->effort}}) {
-              if (!(v > 0)) {
-                std::ostringstream os;
-                os << "joint '" << j.name << "': <limit " << attr << "=\"" << v
-                   << "\">: must be positive (a movable joint in the chain needs its real limit; "
-                   << "make it fixed if it does not move)";
-                Fail(os.str());
-              }
-            }
-            joint.limits.velocity = j.limits->velocity;
-            joint.limits.effort = j.limits->effort;
-            if (joint.type != JointType::kContinuous) {
-              joint.limits.has_position = true;
-              joint.limits.lower = j.limits->lower;
-              joint.limits.upper = j.limits->upper;
-              if (joint.limits.lower > joint.limits.upper) {
-                Fail("joint '" + j.name + "': <limit> lower > upper");
-              }
-            }
-          }
-          model.joints.push_back(joint);
+          model.joints.push_back(MakeJoint(j, T * origin, base->name + " -> " + tip->name));
           Body body;
           body.name = path[i]->name;
           model.bodies.push_back(body);
@@ -337,17 +370,7 @@ struct Loader {
            "'");
     }
     model.tip_frame = model.FrameIndex(tip->name);
-    // Mimic joints elsewhere in the file do not move this chain: ignored, with one note.
-    std::string mimics;
-    for (const auto& [name, joint] : urdf.joints_) {
-      if (joint && joint->mimic && model.JointIndex(name) < 0) {
-        mimics += (mimics.empty() ? "" : ", ") + name;
-      }
-    }
-    if (!mimics.empty()) {
-      model.notes.push_back("<mimic> joints outside the chain " + model.base_link + " -> " +
-                            model.tip_link + " ignored: " + mimics);
-    }
+    NoteMimicsOutside(urdf);
   }
 };
 
