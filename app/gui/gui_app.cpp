@@ -457,49 +457,142 @@ class Script {
   const GuiOptions& opt_;
 };
 
-}  // namespace
+const std::string kHeadlessHint =
+    "run headless instead: armlab run --scenario assets/scenarios/paper_spiral.json "
+    "(or start a virtual display: xvfb-run -s '-screen 0 1280x800x24' armlab gui ...)";
 
-int RunGui(const GuiOptions& opt) {
-  // Keep freed memory in the heap: the GL driver reallocates its large streaming buffers every
-  // frame, and returning them to the kernel costs page faults at every frame.
-  mallopt(M_MMAP_THRESHOLD, 256 << 20);
-  mallopt(M_TRIM_THRESHOLD, 512 << 20);
-  const char* display = std::getenv("DISPLAY");
-  const char* wayland = std::getenv("WAYLAND_DISPLAY");
-  const std::string headless_hint =
-      "run headless instead: armlab run --scenario assets/scenarios/paper_spiral.json "
-      "(or start a virtual display: xvfb-run -s '-screen 0 1280x800x24' armlab gui ...)";
-  if ((!display || !*display) && (!wayland || !*wayland)) {
-    throw app::InputError("gui: no display (DISPLAY is not set); " + headless_hint);
+// The window adapter: GLFW (the display, the window and its GL 3.3 context, the key callback and
+// the keys the lab's hotkeys are), Dear ImGui's GLFW and OpenGL backends, the UI scale's font
+// atlas, and the framebuffer read back into a PNG. The frame loop below talks to the window only
+// through it. Constructed before the lab (a missing display is refused first); Close() at the
+// end, after the GL objects of the caller are gone.
+class GlfwWindow {
+ public:
+  GlfwWindow() {
+    const char* display = std::getenv("DISPLAY");
+    const char* wayland = std::getenv("WAYLAND_DISPLAY");
+    if ((!display || !*display) && (!wayland || !*wayland)) {
+      throw app::InputError("gui: no display (DISPLAY is not set); " + kHeadlessHint);
+    }
+    glfwSetErrorCallback(GlfwError);
+    if (!glfwInit())
+      throw app::InputError("gui: cannot open the display: " + g_glfw_error + "; " + kHeadlessHint);
   }
-  glfwSetErrorCallback(GlfwError);
-  if (!glfwInit())
-    throw app::InputError("gui: cannot open the display: " + g_glfw_error + "; " + headless_hint);
-  struct GlfwGuard {
-    ~GlfwGuard() { glfwTerminate(); }
-  } glfw_guard;
+  ~GlfwWindow() {
+    Close();
+    glfwTerminate();
+  }
+  GlfwWindow(const GlfwWindow&) = delete;
+  GlfwWindow& operator=(const GlfwWindow&) = delete;
 
-  const std::string config_dir = ConfigDir(opt.config_dir);
-  std::error_code ec;
-  fs::create_directories(config_dir, ec);
+  // The lab's hotkeys as GLFW's key codes (what KeyCallback queues).
+  static ui::HotKeys Keys() {
+    ui::HotKeys keys;
+    keys.space = GLFW_KEY_SPACE;
+    keys.backspace = GLFW_KEY_BACKSPACE;
+    keys.right = GLFW_KEY_RIGHT;
+    keys.f12 = GLFW_KEY_F12;
+    keys.f1 = GLFW_KEY_F1;
+    keys.kp_add = GLFW_KEY_KP_ADD;
+    keys.kp_sub = GLFW_KEY_KP_SUBTRACT;
+    keys.tab = GLFW_KEY_TAB;
+    return keys;
+  }
 
-  ui::HotKeys keys;
-  keys.space = GLFW_KEY_SPACE;
-  keys.backspace = GLFW_KEY_BACKSPACE;
-  keys.right = GLFW_KEY_RIGHT;
-  keys.f12 = GLFW_KEY_F12;
-  keys.f1 = GLFW_KEY_F1;
-  keys.kp_add = GLFW_KEY_KP_ADD;
-  keys.kp_sub = GLFW_KEY_KP_SUBTRACT;
-  keys.tab = GLFW_KEY_TAB;
-  ui::LabUi lab(keys, config_dir, app::AssetPath("scenarios"));
-  lab.LoadConfig();
-  if (opt.speed_max || opt.speed_rtf > 0)
-    lab.SetPacing(opt.speed_rtf > 0 ? opt.speed_rtf : lab.settings().rtf, opt.speed_max);
-  // A given --scenario is used or refused as `armlab run` would (exit 2, the same message);
-  // only without one does the window fall back from the last session's to the paper's. The
-  // last session's comes from gui.json: a path that is not a regular scenario file (a FIFO,
-  // /dev/zero, a broken or missing file) is refused at once, said so, and the window starts.
+  // The window as the last session left it (gui.json) unless --size says otherwise, its GL
+  // context current, vsync as the lab has it, ImGui on it (imgui.ini in config_dir) with the
+  // lab's UI scale, its keys sent to `lab`.
+  void Open(const GuiOptions& opt, ui::LabUi& lab, const std::string& config_dir) {
+    glfwWindowHint(GLFW_CONTEXT_VERSION_MAJOR, 3);
+    glfwWindowHint(GLFW_CONTEXT_VERSION_MINOR, 3);
+    glfwWindowHint(GLFW_OPENGL_PROFILE, GLFW_OPENGL_CORE_PROFILE);
+    glfwWindowHint(GLFW_SCALE_TO_MONITOR, GLFW_TRUE);  // HiDPI: the window scales with the monitor
+    glfwWindowHint(GLFW_ALPHA_BITS,
+                   0);  // match the usual depth-24 root visual: no conversion at swap
+    int saved_x = 0, saved_y = 0, saved_w = 0, saved_h = 0;
+    lab.SavedWindow(&saved_x, &saved_y, &saved_w, &saved_h);
+    const bool use_saved = !opt.size_given && saved_w >= 320 && saved_h >= 200;
+    win_ = glfwCreateWindow(use_saved ? saved_w : opt.width, use_saved ? saved_h : opt.height,
+                            "armlab - R7F arm lab", nullptr, nullptr);
+    if (!win_)
+      throw app::InputError("gui: cannot create an OpenGL 3.3 core window: " + g_glfw_error);
+    if (use_saved) glfwSetWindowPos(win_, saved_x, saved_y);
+    glfwMakeContextCurrent(win_);
+    vsync_ = lab.vsync();
+    glfwSwapInterval(vsync_ ? 1 : 0);
+
+    float xscale = 1.f, yscale = 1.f;
+    glfwGetWindowContentScale(win_, &xscale, &yscale);
+    content_scale_ = std::max(1.f, std::max(xscale, yscale));
+
+    IMGUI_CHECKVERSION();
+    ImGui::CreateContext();
+    ini_ = config_dir + "/imgui.ini";
+    ImGui::GetIO().IniFilename = ini_.c_str();
+    ui_scale_ = lab.ui_scale();
+    SetUiScale(content_scale_, ui_scale_,
+               false);  // the backend makes the texture at its first frame
+    ImGui_ImplGlfw_InitForOpenGL(win_, true);
+    g_lab = &lab;
+    glfwSetKeyCallback(win_, KeyCallback);
+    ImGui_ImplOpenGL3_Init("#version 330 core");
+    imgui_ = true;
+  }
+
+  // ImGui's backends and context, then the window (GL objects must be gone by then).
+  void Close() {
+    g_lab = nullptr;
+    if (imgui_) {
+      ImGui_ImplOpenGL3_Shutdown();
+      ImGui_ImplGlfw_Shutdown();
+      ImGui::DestroyContext();
+      imgui_ = false;
+    }
+    if (win_) glfwDestroyWindow(win_);
+    win_ = nullptr;
+  }
+
+  bool ShouldClose() const { return glfwWindowShouldClose(win_); }
+  // Events, then what the lab changed since the last frame: View > UI scale (a new font atlas,
+  // between frames), vsync.
+  void PollEvents(const ui::LabUi& lab) {
+    glfwPollEvents();
+    if (lab.ui_scale() != ui_scale_) {
+      ui_scale_ = lab.ui_scale();
+      SetUiScale(content_scale_, ui_scale_, true);
+    }
+  }
+  void SetVsync(bool on) {
+    if (on == vsync_) return;
+    vsync_ = on;
+    glfwSwapInterval(vsync_ ? 1 : 0);
+  }
+  bool vsync() const { return vsync_; }
+  float content_scale() const { return content_scale_; }
+  void FramebufferSize(int* w, int* h) const { glfwGetFramebufferSize(win_, w, h); }
+  void Position(int* x, int* y) const { glfwGetWindowPos(win_, x, y); }
+  void Size(int* w, int* h) const { glfwGetWindowSize(win_, w, h); }
+  void NewFrame() {
+    ImGui_ImplOpenGL3_NewFrame();
+    ImGui_ImplGlfw_NewFrame();
+    ImGui::NewFrame();
+  }
+  void RenderImGui() { ImGui_ImplOpenGL3_RenderDrawData(ImGui::GetDrawData()); }
+  void Swap() { glfwSwapBuffers(win_); }
+
+ private:
+  GLFWwindow* win_ = nullptr;
+  bool imgui_ = false, vsync_ = false;
+  float content_scale_ = 1.f, ui_scale_ = 1.f;
+  std::string ini_;  // ImGui keeps the pointer
+};
+
+// The scenario the window starts with. A given --scenario is used or refused as `armlab run`
+// would (exit 2, the same message); only without one does the window fall back from the last
+// session's to the paper's. The last session's comes from gui.json: a path that is not a
+// regular scenario file (a FIFO, /dev/zero, a broken or missing file) is refused at once, said
+// so, and the window starts.
+std::string ChooseScenario(const GuiOptions& opt, ui::LabUi& lab) {
   std::string scenario = opt.scenario;
   const std::string paper = app::AssetPath("scenarios/paper_spiral.json");
   if (scenario.empty()) {
@@ -515,236 +608,139 @@ int RunGui(const GuiOptions& opt) {
     if (scenario.empty()) scenario = paper;
   }
   sim::LoadScenario(scenario);  // bad input: ScenarioError names the file and field (exit 2)
-  for (const std::string& n : lab.notices()) std::fprintf(stderr, "armlab gui: %s\n", n.c_str());
+  return scenario;
+}
 
-  glfwWindowHint(GLFW_CONTEXT_VERSION_MAJOR, 3);
-  glfwWindowHint(GLFW_CONTEXT_VERSION_MINOR, 3);
-  glfwWindowHint(GLFW_OPENGL_PROFILE, GLFW_OPENGL_CORE_PROFILE);
-  glfwWindowHint(GLFW_SCALE_TO_MONITOR, GLFW_TRUE);  // HiDPI: the window scales with the monitor
-  glfwWindowHint(GLFW_ALPHA_BITS,
-                 0);  // match the usual depth-24 root visual: no conversion at swap
-  // The window as the last session left it (gui.json), unless --size says otherwise.
-  int saved_x = 0, saved_y = 0, saved_w = 0, saved_h = 0;
-  lab.SavedWindow(&saved_x, &saved_y, &saved_w, &saved_h);
-  const bool use_saved = !opt.size_given && saved_w >= 320 && saved_h >= 200;
-  GLFWwindow* win =
-      glfwCreateWindow(use_saved ? saved_w : opt.width, use_saved ? saved_h : opt.height,
-                       "armlab - R7F arm lab", nullptr, nullptr);
-  if (!win) throw app::InputError("gui: cannot create an OpenGL 3.3 core window: " + g_glfw_error);
-  if (use_saved) glfwSetWindowPos(win, saved_x, saved_y);
-  glfwMakeContextCurrent(win);
-  bool vsync = lab.vsync();
-  glfwSwapInterval(vsync ? 1 : 0);
+double ProcessCpuSeconds() {
+  rusage ru{};
+  getrusage(RUSAGE_SELF, &ru);
+  return static_cast<double>(ru.ru_utime.tv_sec + ru.ru_stime.tv_sec) +
+         1e-6 * static_cast<double>(ru.ru_utime.tv_usec + ru.ru_stime.tv_usec);
+}
 
-  float xscale = 1.f, yscale = 1.f;
-  glfwGetWindowContentScale(win, &xscale, &yscale);
-  const float scale = std::max(1.f, std::max(xscale, yscale));
-
-  IMGUI_CHECKVERSION();
-  ImGui::CreateContext();
-  ImGuiIO& io = ImGui::GetIO();
-  const std::string ini = config_dir + "/imgui.ini";
-  io.IniFilename = ini.c_str();
-  float ui_scale = lab.ui_scale();
-  SetUiScale(scale, ui_scale, false);  // the backend makes the texture at its first frame
-  ImGui_ImplGlfw_InitForOpenGL(win, true);
-  g_lab = &lab;
-  glfwSetKeyCallback(win, KeyCallback);
-  ImGui_ImplOpenGL3_Init("#version 330 core");
-
-  auto renderer_ptr = std::make_unique<ui::ViewportRenderer>();
-  ui::ViewportRenderer& renderer = *renderer_ptr;
-  if (!renderer.Init())
-    throw app::RunFailure(std::string("gui: shader error: ") + renderer.error());
-
-  auto loop_owner = std::make_unique<SimLoop>();  // its rings are a few MB: not on the stack
+// The window's threads beside the frame loop: the simulation loop, the robot link's loop (its
+// own thread at 100 Hz, mirroring the simulated arm's joints; Execute on the real arm streams
+// the simulation loop's last completed run) and the background gain tuning (the Controller
+// tab's Tune section, on its own copy of the scenario).
+struct Workers {
+  std::unique_ptr<SimLoop> loop_owner = std::make_unique<SimLoop>();  // rings of a few MB
   SimLoop& loop = *loop_owner;
-  loop.SetSettings(lab.settings());  // the pacing from the first tick (--speed, gui.json)
-  loop.Start(scenario, opt.paused, opt.realtime);
-  // The robot link's loop mirrors the simulated arm's joints (its own thread, at 100 Hz).
-  // Execute on the real arm streams the simulation loop's last completed run.
-  LinkLoop link_loop(
-      [&loop, snap = std::make_shared<ui::Snapshot>()](ui::LinkJoints* q) {
-        loop.CopySnapshot(snap.get());
-        if (snap->q.size() != 6) return false;  // the link drives the paper's six joints
-        *q = snap->q;
-        return true;
-      },
-      [&loop] { return loop.LastCompletedRun(); });
-  link_loop.Start();
-  lab.SetLinkChannel(&link_loop);
-  // Background gain tuning (the Controller tab's Tune section), on its own copy of the scenario.
-  TuneWorker tune_worker;
-  tune_worker.Start();
-  lab.SetTuneChannel(&tune_worker);
-  double startup_cpu_s = 0;  // process CPU before the first frame (window, fonts, shaders)
-  {
-    rusage ru{};
-    getrusage(RUSAGE_SELF, &ru);
-    startup_cpu_s = static_cast<double>(ru.ru_utime.tv_sec + ru.ru_stime.tv_sec) +
-                    1e-6 * static_cast<double>(ru.ru_utime.tv_usec + ru.ru_stime.tv_usec);
-  }
+  LinkLoop link{[this, snap = std::make_shared<ui::Snapshot>()](ui::LinkJoints* q) {
+                  loop.CopySnapshot(snap.get());
+                  if (snap->q.size() != 6) return false;  // the link drives the paper's six joints
+                  *q = snap->q;
+                  return true;
+                },
+                [this] { return loop.LastCompletedRun(); }};
+  TuneWorker tune;
 
-  ui::Snapshot snap;
-  ui::SceneInfo scene;
-  uint64_t scene_version = 0;
-  ui::PlotSample sample;
+  void Start(ui::LabUi& lab, const std::string& scenario, const GuiOptions& opt) {
+    loop.SetSettings(lab.settings());  // the pacing from the first tick (--speed, gui.json)
+    loop.Start(scenario, opt.paused, opt.realtime);
+    link.Start();
+    lab.SetLinkChannel(&link);
+    tune.Start();
+    lab.SetTuneChannel(&tune);
+  }
+  void Stop(ui::LabUi& lab) {
+    lab.SetLinkChannel(nullptr);
+    lab.SetTuneChannel(nullptr);
+    tune.Stop();
+    link.Stop();
+    loop.Stop();
+  }
+};
+
+// --ui-map: the widget rectangles and what the window shows, for scripted tests.
+nlohmann::json UiMapJson(const GlfwWindow& win, const ui::LabUi& lab, const ui::Snapshot& snap,
+                         int64_t frames) {
+  const ImGuiIO& io = ImGui::GetIO();
+  nlohmann::json m;
+  int wx = 0, wy = 0;
+  win.Position(&wx, &wy);
+  m["window_pos"] = {wx, wy};
+  m["frames"] = frames;
+  m["paused"] = snap.paused;
+  m["t"] = snap.t;
+  m["tick"] = snap.tick;
+  m["diverged"] = snap.diverged;
+  m["status"] = snap.status.data();
+  m["recording"] = snap.recording;
+  m["link_state"] = lab.link_state();
+  m["display"] = DisplayJson(lab, snap);
+  for (const auto& p : lab.params()) m["params"][p.name] = {p.value, p.min, p.max};
+  m["widgets"] = nlohmann::json::object();
+  // Each widget: its rectangle, then the window it is drawn in and whether that scrolls.
+  for (const auto& [name, r] : lab.widget_rects()) {
+    bool scrolls = false;
+    const ImVec4 c = lab.widget_clip(name, &scrolls);
+    m["widgets"][name] = {r.x, r.y, r.z, r.w, c.x, c.y, c.z, c.w, scrolls};
+  }
+  for (const auto& [name, r] : lab.panel_rects()) m["panels"][name] = {r.x, r.y, r.z, r.w};
+  for (const auto& [name, w] : lab.tab_need()) m["tab_need"][name] = w;
+  m["help_rows"] = lab.help_rows();
+  m["scopes"] = nlohmann::json::array();
+  for (const auto& l : lab.scope_layouts()) {
+    auto r4 = [](const ImVec4& r) { return nlohmann::json({r.x, r.y, r.z, r.w}); };
+    nlohmann::json o = {{"scope", r4(l.scope)},   {"plot", r4(l.plot)},
+                        {"title", r4(l.title)},   {"legend", r4(l.legend)},
+                        {"x_unit", r4(l.x_unit)}, {"legend_collapsed", l.legend_collapsed}};
+    for (const auto& x : l.x_labels) o["x_labels"].push_back(r4(x));
+    m["scopes"].push_back(o);
+  }
+  const ImVec4 v = lab.view_rect();
+  m["view"] = {v.x, v.y, v.z, v.w};
+  m["display_size"] = {io.DisplaySize.x, io.DisplaySize.y};
+  m["ui_scale"] = lab.ui_scale();
+  m["font_px"] = ImGui::GetFontSize();
+  m["panels_hidden"] = lab.panels_hidden();
+  m["grabbing"] = lab.grabbing();
+  for (const auto& b : lab.BodiesOnScreen())
+    m["bodies"].push_back({{"name", b.name}, {"index", b.index}, {"x", b.x}, {"y", b.y}});
+  m["link_force_N"] = snap.f_link.norm();
+  m["link_body"] = snap.link_body;
+  m["tip"] = {snap.p.x(), snap.p.y(), snap.p.z()};
+  int ww = 0, wh = 0;
+  win.Size(&ww, &wh);
+  m["window_size"] = {ww, wh};
+  return m;
+}
+
+void WriteUiMap(const std::string& path, const nlohmann::json& m) {
+  const std::string tmp = path + ".tmp";
+  {
+    std::ofstream f(tmp);
+    f << m.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace) << "\n";
+  }
+  std::error_code ec;
+  fs::rename(tmp, path, ec);
+}
+
+// The frame loop's clock: the frame times (for --stats), the fps shown, the phases of a frame
+// (build UI, draw 3D, draw UI, swap + screenshot + video) and the frame cap's pacing.
+struct FrameClock {
+  Clock::time_point start = Clock::now(), last = start, next_frame = start, last_map = start;
   std::vector<double> frame_ms;
-  frame_ms.reserve(1 << 16);
-  const Clock::time_point t_start = Clock::now();
-  Clock::time_point last = t_start, next_frame = t_start;
   int64_t frames = 0;
   double fps = 0, fps_acc = 0;
   int fps_n = 0;
-  bool quit = false, screenshot_written = false;
-  std::string output_error;  // the first output file (screenshot, stats, state dump) not written
-  std::string pending_shot;
-  Clock::time_point last_map = t_start;
-  double phase_ms[4] = {0, 0, 0, 0};  // build UI, draw 3D, draw UI, swap (+ screenshot, video)
-  Script script(opt);
-  VideoControl& video = script.video;
+  double phase_ms[4] = {0, 0, 0, 0};
 
-  while (!quit && !glfwWindowShouldClose(win)) {
-    glfwPollEvents();
-    if (lab.ui_scale() != ui_scale) {  // View > UI scale: a new font atlas, between frames
-      ui_scale = lab.ui_scale();
-      SetUiScale(scale, ui_scale, true);
-    }
-    if (loop.CopyScene(&scene_version, &scene)) {
-      lab.OnScene(scene);
-      if (scene.model) renderer.SetWorld(scene.model->gravity, -0.55f);
-    }
-    while (loop.PopSample(&sample)) lab.PushSample(sample);
-    loop.CopySnapshot(&snap);
-
-    int fbw = 0, fbh = 0;
-    glfwGetFramebufferSize(win, &fbw, &fbh);
-    ui::FrameInfo fi;
-    fi.fps = fps;
-    fi.frame_ms = fps > 0 ? 1000.0 / fps : 0.0;
-    fi.fb_width = fbw;
-    fi.fb_height = fbh;
-    fi.content_scale = scale;
-
-    const Clock::time_point t_ui0 = Clock::now();
-    ImGui_ImplOpenGL3_NewFrame();
-    ImGui_ImplGlfw_NewFrame();
-    ImGui::NewFrame();
-    lab.Draw(snap, fi);
-    if (scene_version > 0) script.StartLesson(lab, &output_error);  // after Draw: posted
-    if (io.KeyCtrl && ImGui::IsKeyPressed(GLFW_KEY_Q, false)) lab.requests().quit = true;
-    ImGui::Render();
-
-    if (lab.TakeSettingsChanged()) loop.SetSettings(lab.settings());
-    for (const auto& c : lab.commands()) loop.Post(c);
-    if (lab.vsync() != vsync) {
-      vsync = lab.vsync();
-      glfwSwapInterval(vsync ? 1 : 0);
-    }
-
-    const Clock::time_point t_ui1 = Clock::now();
-    glViewport(0, 0, fbw, fbh);
-    glClearColor(kPanelBg[0], kPanelBg[1], kPanelBg[2], 1.f);
-    glClear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT);
-    {
-      const float sx = io.DisplayFramebufferScale.x, sy = io.DisplayFramebufferScale.y;
-      const ImVec4 bg = ImGui::ColorConvertU32ToFloat4(ui::kScopeBackground);
-      glEnable(GL_SCISSOR_TEST);
-      for (const ImVec4& r : lab.plot_backgrounds()) ClearRect(fbh, sx, sy, r, bg);
-      glDisable(GL_SCISSOR_TEST);
-    }
-    int vx, vy, vw, vh;
-    lab.ViewRegion(fbw, fbh, &vx, &vy, &vw, &vh);
-    renderer.Render(lab.scene(), lab.camera(), vx, vy, vw, vh);
-    const Clock::time_point t_3d = Clock::now();
-    glViewport(0, 0, fbw, fbh);
-    ImGui_ImplOpenGL3_RenderDrawData(ImGui::GetDrawData());
-    const Clock::time_point t_im = Clock::now();
-
-    script.Follow(snap);
-    VideoFrame(&video, lab, snap, fbw, fbh);
-    const double elapsed = std::chrono::duration<double>(Clock::now() - t_start).count();
-    const bool time_up = script.Done(elapsed);
-    if (lab.requests().screenshot) pending_shot = lab.requests().screenshot_path;
-    if (!pending_shot.empty()) {
-      std::string error;
-      const bool ok = WritePng(pending_shot, fbw, fbh, &error);
-      const std::string where = ok ? fs::absolute(pending_shot, ec).string() : error;
-      if (!ok) std::fprintf(stderr, "armlab: %s\n", error.c_str());
-      lab.ScreenshotDone(ok, where);  // the window says where it went
-      pending_shot.clear();
-    }
-    if ((time_up || lab.requests().quit) && !opt.screenshot.empty()) {
-      screenshot_written = WritePng(opt.screenshot, fbw, fbh, &output_error);
-      if (!screenshot_written) std::fprintf(stderr, "armlab: %s\n", output_error.c_str());
-    }
-    glfwSwapBuffers(win);
-    const Clock::time_point t_sw = Clock::now();
-    phase_ms[0] += std::chrono::duration<double, std::milli>(t_ui1 - t_ui0).count();
-    phase_ms[1] += std::chrono::duration<double, std::milli>(t_3d - t_ui1).count();
-    phase_ms[2] += std::chrono::duration<double, std::milli>(t_im - t_3d).count();
-    phase_ms[3] += std::chrono::duration<double, std::milli>(t_sw - t_im).count();
-
-    if (!opt.ui_map.empty() && frames > 5 &&
-        Clock::now() - last_map > std::chrono::milliseconds(250)) {
-      last_map = Clock::now();
-      nlohmann::json m;
-      int wx = 0, wy = 0;
-      glfwGetWindowPos(win, &wx, &wy);
-      m["window_pos"] = {wx, wy};
-      m["frames"] = frames;
-      m["paused"] = snap.paused;
-      m["t"] = snap.t;
-      m["tick"] = snap.tick;
-      m["diverged"] = snap.diverged;
-      m["status"] = snap.status.data();
-      m["recording"] = snap.recording;
-      m["link_state"] = lab.link_state();
-      m["display"] = DisplayJson(lab, snap);
-      for (const auto& p : lab.params()) m["params"][p.name] = {p.value, p.min, p.max};
-      m["widgets"] = nlohmann::json::object();
-      // Each widget: its rectangle, then the window it is drawn in and whether that scrolls.
-      for (const auto& [name, r] : lab.widget_rects()) {
-        bool scrolls = false;
-        const ImVec4 c = lab.widget_clip(name, &scrolls);
-        m["widgets"][name] = {r.x, r.y, r.z, r.w, c.x, c.y, c.z, c.w, scrolls};
-      }
-      for (const auto& [name, r] : lab.panel_rects()) m["panels"][name] = {r.x, r.y, r.z, r.w};
-      for (const auto& [name, w] : lab.tab_need()) m["tab_need"][name] = w;
-      m["help_rows"] = lab.help_rows();
-      m["scopes"] = nlohmann::json::array();
-      for (const auto& l : lab.scope_layouts()) {
-        auto r4 = [](const ImVec4& r) { return nlohmann::json({r.x, r.y, r.z, r.w}); };
-        nlohmann::json o = {{"scope", r4(l.scope)},   {"plot", r4(l.plot)},
-                            {"title", r4(l.title)},   {"legend", r4(l.legend)},
-                            {"x_unit", r4(l.x_unit)}, {"legend_collapsed", l.legend_collapsed}};
-        for (const auto& x : l.x_labels) o["x_labels"].push_back(r4(x));
-        m["scopes"].push_back(o);
-      }
-      const ImVec4 v = lab.view_rect();
-      m["view"] = {v.x, v.y, v.z, v.w};
-      m["display_size"] = {io.DisplaySize.x, io.DisplaySize.y};
-      m["ui_scale"] = lab.ui_scale();
-      m["font_px"] = ImGui::GetFontSize();
-      m["panels_hidden"] = lab.panels_hidden();
-      m["grabbing"] = lab.grabbing();
-      for (const auto& b : lab.BodiesOnScreen())
-        m["bodies"].push_back({{"name", b.name}, {"index", b.index}, {"x", b.x}, {"y", b.y}});
-      m["link_force_N"] = snap.f_link.norm();
-      m["link_body"] = snap.link_body;
-      m["tip"] = {snap.p.x(), snap.p.y(), snap.p.z()};
-      int ww = 0, wh = 0;
-      glfwGetWindowSize(win, &ww, &wh);
-      m["window_size"] = {ww, wh};
-      const std::string tmp = opt.ui_map + ".tmp";
-      {
-        std::ofstream f(tmp);
-        f << m.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace) << "\n";
-      }
-      fs::rename(tmp, opt.ui_map, ec);
-    }
-
-    // Frame pacing: a cap leaves the loop thread its core (llvmpipe renders on the CPU).
+  FrameClock() { frame_ms.reserve(1 << 16); }
+  double Elapsed() const { return std::chrono::duration<double>(Clock::now() - start).count(); }
+  void AddPhases(const Clock::time_point (&t)[5]) {
+    for (int k = 0; k < 4; ++k)
+      phase_ms[k] += std::chrono::duration<double, std::milli>(t[k + 1] - t[k]).count();
+  }
+  // Every 250 ms after the first frames: time for a --ui-map.
+  bool MapDue() {
+    if (frames <= 5 || Clock::now() - last_map <= std::chrono::milliseconds(250)) return false;
+    last_map = Clock::now();
+    return true;
+  }
+  // End of a frame. Frame pacing: a cap leaves the loop thread its core (llvmpipe renders on
+  // the CPU).
+  void EndFrame(int fps_cap) {
     const Clock::time_point now = Clock::now();
     const double dt_ms = std::chrono::duration<double, std::milli>(now - last).count();
     last = now;
@@ -756,120 +752,266 @@ int RunGui(const GuiOptions& opt) {
       fps_acc = 0;
       fps_n = 0;
     }
-    if (lab.fps_cap() < 240) {
-      next_frame += std::chrono::duration_cast<Clock::duration>(
-          std::chrono::duration<double>(1.0 / lab.fps_cap()));
+    if (fps_cap < 240) {
+      next_frame +=
+          std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(1.0 / fps_cap));
       if (next_frame < now - std::chrono::milliseconds(50))
         next_frame = now;  // fell behind: resync
       std::this_thread::sleep_until(next_frame);
     }
+  }
+};
+
+// The framebuffer: the panels' clear colour, the plots' backgrounds, the 3D view, ImGui's draw
+// data on top. Returns when the 3D view was drawn (the phase boundary).
+Clock::time_point DrawFramebuffer(GlfwWindow& win, ui::LabUi& lab, ui::ViewportRenderer& renderer,
+                                  int fbw, int fbh) {
+  const ImGuiIO& io = ImGui::GetIO();
+  glViewport(0, 0, fbw, fbh);
+  glClearColor(kPanelBg[0], kPanelBg[1], kPanelBg[2], 1.f);
+  glClear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT);
+  {
+    const float sx = io.DisplayFramebufferScale.x, sy = io.DisplayFramebufferScale.y;
+    const ImVec4 bg = ImGui::ColorConvertU32ToFloat4(ui::kScopeBackground);
+    glEnable(GL_SCISSOR_TEST);
+    for (const ImVec4& r : lab.plot_backgrounds()) ClearRect(fbh, sx, sy, r, bg);
+    glDisable(GL_SCISSOR_TEST);
+  }
+  int vx, vy, vw, vh;
+  lab.ViewRegion(fbw, fbh, &vx, &vy, &vw, &vh);
+  renderer.Render(lab.scene(), lab.camera(), vx, vy, vw, vh);
+  const Clock::time_point t_3d = Clock::now();
+  glViewport(0, 0, fbw, fbh);
+  win.RenderImGui();
+  return t_3d;
+}
+
+// What the frame loop leaves for the exit: the last snapshot drawn, the video, the first output
+// file not written, whether --screenshot was.
+struct FrameResult {
+  ui::Snapshot snap;
+  bool screenshot_written = false;
+  std::string output_error;  // the first output file (screenshot, stats, state dump) not written
+};
+
+// F12 / the screenshot button's PNG (the window says where it went), then at the last frame
+// --screenshot's.
+void Screenshots(const GuiOptions& opt, ui::LabUi& lab, bool last_frame, int fbw, int fbh,
+                 std::string* pending_shot, FrameResult* r) {
+  if (lab.requests().screenshot) *pending_shot = lab.requests().screenshot_path;
+  if (!pending_shot->empty()) {
+    std::string error;
+    std::error_code ec;
+    const bool ok = WritePng(*pending_shot, fbw, fbh, &error);
+    const std::string where = ok ? fs::absolute(*pending_shot, ec).string() : error;
+    if (!ok) std::fprintf(stderr, "armlab: %s\n", error.c_str());
+    lab.ScreenshotDone(ok, where);
+    pending_shot->clear();
+  }
+  if (last_frame && !opt.screenshot.empty()) {
+    r->screenshot_written = WritePng(opt.screenshot, fbw, fbh, &r->output_error);
+    if (!r->screenshot_written) std::fprintf(stderr, "armlab: %s\n", r->output_error.c_str());
+  }
+}
+
+// The frame loop: the loop thread's scene, samples and snapshot into the lab, the UI built, its
+// commands posted, the frame drawn, the script followed, the video fed, the screenshots, the
+// swap, the --ui-map; until the window closes, the lab quits or the script is done.
+void RunFrames(const GuiOptions& opt, GlfwWindow& win, ui::LabUi& lab,
+               ui::ViewportRenderer& renderer, SimLoop& loop, Script& script, FrameClock& clock,
+               FrameResult* r) {
+  ui::SceneInfo scene;
+  uint64_t scene_version = 0;
+  ui::PlotSample sample;
+  std::string pending_shot;
+  bool quit = false;
+  ui::Snapshot& snap = r->snap;
+  while (!quit && !win.ShouldClose()) {
+    win.PollEvents(lab);
+    if (loop.CopyScene(&scene_version, &scene)) {
+      lab.OnScene(scene);
+      if (scene.model) renderer.SetWorld(scene.model->gravity, -0.55f);
+    }
+    while (loop.PopSample(&sample)) lab.PushSample(sample);
+    loop.CopySnapshot(&snap);
+
+    int fbw = 0, fbh = 0;
+    win.FramebufferSize(&fbw, &fbh);
+    ui::FrameInfo fi;
+    fi.fps = clock.fps;
+    fi.frame_ms = clock.fps > 0 ? 1000.0 / clock.fps : 0.0;
+    fi.fb_width = fbw;
+    fi.fb_height = fbh;
+    fi.content_scale = win.content_scale();
+
+    Clock::time_point t[5];
+    t[0] = Clock::now();
+    win.NewFrame();
+    lab.Draw(snap, fi);
+    if (scene_version > 0) script.StartLesson(lab, &r->output_error);  // after Draw: posted
+    if (ImGui::GetIO().KeyCtrl && ImGui::IsKeyPressed(GLFW_KEY_Q, false))
+      lab.requests().quit = true;
+    ImGui::Render();
+
+    if (lab.TakeSettingsChanged()) loop.SetSettings(lab.settings());
+    for (const auto& c : lab.commands()) loop.Post(c);
+    win.SetVsync(lab.vsync());
+
+    t[1] = Clock::now();
+    t[2] = DrawFramebuffer(win, lab, renderer, fbw, fbh);
+    t[3] = Clock::now();
+
+    script.Follow(snap);
+    VideoFrame(&script.video, lab, snap, fbw, fbh);
+    const bool time_up = script.Done(clock.Elapsed());
+    Screenshots(opt, lab, time_up || lab.requests().quit, fbw, fbh, &pending_shot, r);
+    win.Swap();
+    t[4] = Clock::now();
+    clock.AddPhases(t);
+
+    if (!opt.ui_map.empty() && clock.MapDue())
+      WriteUiMap(opt.ui_map, UiMapJson(win, lab, snap, clock.frames));
+    clock.EndFrame(lab.fps_cap());
     if (time_up || lab.requests().quit) quit = true;
   }
-  const double wall = std::chrono::duration<double>(Clock::now() - t_start).count();
-  script.Finish(&output_error);
+}
+
+// --stats: frames and frame times, the loop's pacing and lateness, the CPU per frame, the video.
+nlohmann::json StatsJson(const GuiOptions& opt, const GlfwWindow& win, const ui::LabUi& lab,
+                         const LoopStats& st, const FrameClock& clock, double wall,
+                         double startup_cpu_s, const VideoControl& video) {
+  const ImGuiIO& io = ImGui::GetIO();
+  const int64_t frames = clock.frames;
+  double mean = 0, p99 = 0;
+  MeanP99(clock.frame_ms, &mean, &p99);
+  nlohmann::json j;
+  j["frames"] = frames;
+  j["wall_time_s"] = wall;
+  j["fps"] = wall > 0 ? static_cast<double>(frames) / wall : 0.0;
+  j["frame_time_mean_ms"] = mean;
+  j["frame_time_p99_ms"] = p99;
+  j["rtf_desired"] = st.rtf_desired;
+  j["rtf_measured"] = st.rtf_measured;
+  j["rtf_measured_paced"] = st.rtf_measured_paced;
+  j["rtf_measured_fast"] = st.rtf_measured_fast;
+  j["ticks"] = st.ticks;
+  j["late_ticks"] = st.late_ticks;
+  j["resyncs"] = st.resyncs;
+  j["loop_reset_max_ms"] = st.loop_reset_max_ms;
+  j["tick_lateness_p50_ms"] = st.lateness_p50_ms;
+  j["tick_lateness_p99_ms"] = st.lateness_p99_ms;
+  j["tick_lateness_max_ms"] = st.lateness_max_ms;
+  j["tick_compute_mean_ms"] = st.compute_mean_ms;
+  j["tick_compute_p99_ms"] = st.compute_p99_ms;
+  j["sim_time_paced_s"] = st.sim_time_run_s;
+  j["sim_time_fast_s"] = st.sim_time_fast_s;
+  j["loop_scheduler"] = st.scheduler;
+  j["plot_samples_dropped"] = st.plot_samples_dropped;
+  j["plot_ticks_per_bucket_max"] = st.plot_ticks_per_bucket_max;
+  const double nf = std::max<double>(1.0, static_cast<double>(frames));
+  j["frame_phases_mean_ms"] = {{"build_ui", clock.phase_ms[0] / nf},
+                               {"draw_3d", clock.phase_ms[1] / nf},
+                               {"draw_ui", clock.phase_ms[2] / nf},
+                               {"swap", clock.phase_ms[3] / nf}};
+  // CPU per frame, whatever else runs on the machine: the process's CPU time (render
+  // thread, llvmpipe's threads, Xlib) less the loop thread's, over the frames drawn.
+  const double cpu_all = ProcessCpuSeconds();
+  j["cpu_process_s"] = cpu_all;
+  j["cpu_loop_thread_s"] = st.cpu_time_s;
+  j["render_cpu_ms_per_frame"] = 1000.0 * (cpu_all - st.cpu_time_s - startup_cpu_s) / nf;
+  double load[3] = {0, 0, 0};
+  if (getloadavg(load, 3) == 3) j["machine_load_1min"] = load[0];
+  j["vsync"] = win.vsync();
+  j["frame_cap_fps"] = lab.fps_cap();
+  j["gl_renderer"] = reinterpret_cast<const char*>(glGetString(GL_RENDERER));
+  j["framebuffer"] = {io.DisplaySize.x * io.DisplayFramebufferScale.x,
+                      io.DisplaySize.y * io.DisplayFramebufferScale.y};
+  j["content_scale"] = win.content_scale();
+  if (!opt.record_video.empty()) {
+    const app::VideoRecorder::Stats vs = video.rec.stats();
+    j["video"] = {{"path", opt.record_video},    {"fps", opt.video_fps},
+                  {"frames", vs.frames},         {"repeated", vs.repeated},
+                  {"read_backs", vs.read_backs}, {"recorded_sim_s", vs.recorded_s},
+                  {"ok", video.error.empty()}};
+  }
+  return j;
+}
+
+// An output file asked for (--stats, --dump-state), or the first such error kept.
+void WriteOutput(const std::string& path, const std::string& text, std::string* output_error) {
+  std::string error;
+  if (!WriteFileChecked(path, text, &error)) {
+    std::fprintf(stderr, "armlab: %s\n", error.c_str());
+    if (output_error->empty()) *output_error = error;
+  }
+}
+
+}  // namespace
+
+int RunGui(const GuiOptions& opt) {
+  // Keep freed memory in the heap: the GL driver reallocates its large streaming buffers every
+  // frame, and returning them to the kernel costs page faults at every frame.
+  mallopt(M_MMAP_THRESHOLD, 256 << 20);
+  mallopt(M_TRIM_THRESHOLD, 512 << 20);
+  GlfwWindow win;  // no display: exit 2 before anything else
+  const std::string config_dir = ConfigDir(opt.config_dir);
+  std::error_code ec;
+  fs::create_directories(config_dir, ec);
+
+  ui::LabUi lab(GlfwWindow::Keys(), config_dir, app::AssetPath("scenarios"));
+  lab.LoadConfig();
+  if (opt.speed_max || opt.speed_rtf > 0)
+    lab.SetPacing(opt.speed_rtf > 0 ? opt.speed_rtf : lab.settings().rtf, opt.speed_max);
+  const std::string scenario = ChooseScenario(opt, lab);
+  for (const std::string& n : lab.notices()) std::fprintf(stderr, "armlab gui: %s\n", n.c_str());
+
+  win.Open(opt, lab, config_dir);
+  auto renderer = std::make_unique<ui::ViewportRenderer>();
+  if (!renderer->Init())
+    throw app::RunFailure(std::string("gui: shader error: ") + renderer->error());
+  Workers workers;
+  workers.Start(lab, scenario, opt);
+  const double startup_cpu_s = ProcessCpuSeconds();  // window, fonts, shaders
+
+  FrameClock clock;
+  FrameResult r;
+  Script script(opt);
+  RunFrames(opt, win, lab, *renderer, workers.loop, script, clock, &r);
+  const double wall = clock.Elapsed();
+  script.Finish(&r.output_error);
   {
     int wx = 0, wy = 0, ww = 0, wh = 0;
-    glfwGetWindowPos(win, &wx, &wy);
-    glfwGetWindowSize(win, &ww, &wh);
+    win.Position(&wx, &wy);
+    win.Size(&ww, &wh);
     lab.SetWindow(wx, wy, ww, wh);
   }
-  lab.SetLinkChannel(nullptr);
-  lab.SetTuneChannel(nullptr);
-  tune_worker.Stop();
-  link_loop.Stop();
-  loop.Stop();
+  workers.Stop(lab);
   std::string save_error;
   const bool settings_saved = lab.SaveConfig(&save_error);
   if (!settings_saved) std::fprintf(stderr, "armlab gui: %s\n", save_error.c_str());
 
   if (!opt.stats.empty()) {
-    const LoopStats st = loop.Stats();
-    double mean = 0, p99 = 0;
-    MeanP99(frame_ms, &mean, &p99);
-    nlohmann::json j;
-    j["frames"] = frames;
-    j["wall_time_s"] = wall;
-    j["fps"] = wall > 0 ? static_cast<double>(frames) / wall : 0.0;
-    j["frame_time_mean_ms"] = mean;
-    j["frame_time_p99_ms"] = p99;
-    j["rtf_desired"] = st.rtf_desired;
-    j["rtf_measured"] = st.rtf_measured;
-    j["rtf_measured_paced"] = st.rtf_measured_paced;
-    j["rtf_measured_fast"] = st.rtf_measured_fast;
-    j["ticks"] = st.ticks;
-    j["late_ticks"] = st.late_ticks;
-    j["resyncs"] = st.resyncs;
-    j["loop_reset_max_ms"] = st.loop_reset_max_ms;
-    j["tick_lateness_p50_ms"] = st.lateness_p50_ms;
-    j["tick_lateness_p99_ms"] = st.lateness_p99_ms;
-    j["tick_lateness_max_ms"] = st.lateness_max_ms;
-    j["tick_compute_mean_ms"] = st.compute_mean_ms;
-    j["tick_compute_p99_ms"] = st.compute_p99_ms;
-    j["sim_time_paced_s"] = st.sim_time_run_s;
-    j["sim_time_fast_s"] = st.sim_time_fast_s;
-    j["loop_scheduler"] = st.scheduler;
-    j["plot_samples_dropped"] = st.plot_samples_dropped;
-    j["plot_ticks_per_bucket_max"] = st.plot_ticks_per_bucket_max;
-    const double nf = std::max<double>(1.0, static_cast<double>(frames));
-    j["frame_phases_mean_ms"] = {{"build_ui", phase_ms[0] / nf},
-                                 {"draw_3d", phase_ms[1] / nf},
-                                 {"draw_ui", phase_ms[2] / nf},
-                                 {"swap", phase_ms[3] / nf}};
-    // CPU per frame, whatever else runs on the machine: the process's CPU time (render
-    // thread, llvmpipe's threads, Xlib) less the loop thread's, over the frames drawn.
-    rusage ru{};
-    getrusage(RUSAGE_SELF, &ru);
-    const double cpu_all = static_cast<double>(ru.ru_utime.tv_sec + ru.ru_stime.tv_sec) +
-                           1e-6 * static_cast<double>(ru.ru_utime.tv_usec + ru.ru_stime.tv_usec);
-    j["cpu_process_s"] = cpu_all;
-    j["cpu_loop_thread_s"] = st.cpu_time_s;
-    j["render_cpu_ms_per_frame"] = 1000.0 * (cpu_all - st.cpu_time_s - startup_cpu_s) / nf;
-    double load[3] = {0, 0, 0};
-    if (getloadavg(load, 3) == 3) j["machine_load_1min"] = load[0];
-    j["vsync"] = vsync;
-    j["frame_cap_fps"] = lab.fps_cap();
-    j["gl_renderer"] = reinterpret_cast<const char*>(glGetString(GL_RENDERER));
-    j["framebuffer"] = {io.DisplaySize.x * io.DisplayFramebufferScale.x,
-                        io.DisplaySize.y * io.DisplayFramebufferScale.y};
-    j["content_scale"] = scale;
-    if (!opt.record_video.empty()) {
-      const app::VideoRecorder::Stats vs = video.rec.stats();
-      j["video"] = {{"path", opt.record_video},    {"fps", opt.video_fps},
-                    {"frames", vs.frames},         {"repeated", vs.repeated},
-                    {"read_backs", vs.read_backs}, {"recorded_sim_s", vs.recorded_s},
-                    {"ok", video.error.empty()}};
-    }
-    std::string error;
-    if (!WriteFileChecked(opt.stats, j.dump(2) + "\n", &error)) {
-      std::fprintf(stderr, "armlab: %s\n", error.c_str());
-      if (output_error.empty()) output_error = error;
-    }
+    const nlohmann::json j =
+        StatsJson(opt, win, lab, workers.loop.Stats(), clock, wall, startup_cpu_s, script.video);
+    WriteOutput(opt.stats, j.dump(2) + "\n", &r.output_error);
   }
   if (!opt.dump_state.empty()) {
-    nlohmann::json j = nlohmann::json::parse(loop.StateJson(), nullptr, false);
+    nlohmann::json j = nlohmann::json::parse(workers.loop.StateJson(), nullptr, false);
     if (!j.is_object()) j = nlohmann::json::object();
-    j["display"] = DisplayJson(lab, snap);
-    std::string error;
-    if (!WriteFileChecked(opt.dump_state,
-                          j.dump(2, ' ', false, nlohmann::json::error_handler_t::replace) + "\n",
-                          &error)) {
-      std::fprintf(stderr, "armlab: %s\n", error.c_str());
-      if (output_error.empty()) output_error = error;
-    }
+    j["display"] = DisplayJson(lab, r.snap);
+    WriteOutput(opt.dump_state,
+                j.dump(2, ' ', false, nlohmann::json::error_handler_t::replace) + "\n",
+                &r.output_error);
   }
 
-  g_lab = nullptr;
-  renderer_ptr.reset();  // GL objects go while the context is current
-  ImGui_ImplOpenGL3_Shutdown();
-  ImGui_ImplGlfw_Shutdown();
-  ImGui::DestroyContext();
-  glfwDestroyWindow(win);
-  if (!opt.screenshot.empty() && !screenshot_written) {
+  renderer.reset();  // GL objects go while the context is current
+  win.Close();
+  if (!opt.screenshot.empty() && !r.screenshot_written) {
     std::fprintf(stderr, "armlab: no screenshot written to %s\n", opt.screenshot.c_str());
     return 1;
   }
   // Every file asked for was written, or the exit code says it was not (the message named it).
-  if (!output_error.empty() || !settings_saved) return 1;
+  if (!r.output_error.empty() || !settings_saved) return 1;
   return 0;
 }
 
