@@ -11,6 +11,7 @@
 
 #include "app/lab/session_state.h"
 #include "engine/model/input_file.h"
+#include "with_crc.h"
 
 namespace {
 
@@ -45,12 +46,6 @@ void Check(const std::string& bytes) {
 }  // namespace
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
-  std::string bytes(reinterpret_cast<const char*>(data), size);
-  Check(bytes);
-  if (bytes.size() >= 4) {
-    const std::uint32_t crc = armlab::Crc32(bytes.data(), bytes.size() - 4);
-    std::memcpy(bytes.data() + bytes.size() - 4, &crc, 4);
-    Check(bytes);
-  }
+  armlab::fuzz::AsIsAndWithCrc(data, size, Check);
   return 0;
 }

@@ -20,23 +20,9 @@
 #include "app/lab/state_history.h"
 #include "control/controller.h"
 #include "engine/model/input_file.h"
+#include "tests/common/new_counter.h"  // counts operator new in this program
 
-namespace {
-std::atomic<long> g_allocations{0};
-std::atomic<bool> g_counting{false};
-}  // namespace
-
-// Counts operator new while g_counting is set (as tests/headless/session_test.cpp does).
-#if defined(__GNUC__) && !defined(__clang__)
-#pragma GCC diagnostic ignored "-Wmismatched-new-delete"
-#endif
-void* operator new(std::size_t size) {
-  if (g_counting.load(std::memory_order_relaxed)) g_allocations.fetch_add(1);
-  if (void* p = std::malloc(size ? size : 1)) return p;
-  throw std::bad_alloc();
-}
-void operator delete(void* p) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t) noexcept { std::free(p); }
+using armlab::test::AllocationsDuring;
 
 namespace {
 
@@ -162,23 +148,16 @@ TEST(SessionState, SaveAndRestoreWithoutHistoryAllocateNothing) {
   StepTo(s, 100);
   s.SaveState(&state, false);  // sizes it
   StepTo(s, 2100);             // into the force step's event
-  g_allocations = 0;
-  g_counting = true;
-  s.SaveState(&state, false);
-  g_counting = false;
-  EXPECT_EQ(g_allocations.load(), 0);
+  EXPECT_EQ(AllocationsDuring([&] { s.SaveState(&state, false); }), 0);
   EXPECT_EQ(state.events.events, 1u);
   EXPECT_EQ(state.events.samples, 100u);
   StepTo(s, 2200);
   SessionState with_samples = state;  // the ring joins the open event's samples back
   with_samples.event_samples.resize(3 * state.events.samples);
   s.event_tracker().CopySamples(0, state.events.samples, with_samples.event_samples.data());
-  g_allocations = 0;
-  g_counting = true;
-  const bool ok = s.RestoreState(with_samples);
-  g_counting = false;
+  bool ok = false;
+  EXPECT_EQ(AllocationsDuring([&] { ok = s.RestoreState(with_samples); }), 0);
   EXPECT_TRUE(ok);
-  EXPECT_EQ(g_allocations.load(), 0);
   EXPECT_EQ(s.tick(), 2100);
 }
 
@@ -241,25 +220,19 @@ TEST(StateHistory, PushAllocatesNothing) {
   ring.Configure(s, 0.5);
   StepTo(s, 10);
   ring.Push(s);
-  g_allocations = 0;
-  g_counting = true;
-  for (int k = 0; k < 2400; ++k) {
-    s.Step();
-    if (ring.Due(s)) ring.Push(s);
-  }
-  g_counting = false;
-  EXPECT_EQ(g_allocations.load(), 0);
+  auto step_and_push = [&](int ticks) {
+    return AllocationsDuring([&] {
+      for (int k = 0; k < ticks; ++k) {
+        s.Step();
+        if (ring.Due(s)) ring.Push(s);
+      }
+    });
+  };
+  EXPECT_EQ(step_and_push(2400), 0);
   EXPECT_EQ(ring.count(), ring.capacity());
   // Another controller (a smaller state): the ring starts again, still without allocating.
   s.SetController("smc_ndo");
-  g_allocations = 0;
-  g_counting = true;
-  for (int k = 0; k < 20; ++k) {
-    s.Step();
-    if (ring.Due(s)) ring.Push(s);
-  }
-  g_counting = false;
-  EXPECT_EQ(g_allocations.load(), 0);
+  EXPECT_EQ(step_and_push(20), 0);
   EXPECT_EQ(ring.count(), 2u);
   std::string why;
   EXPECT_TRUE(ring.Restore(0, &s, &why)) << why;
@@ -287,14 +260,11 @@ TEST(StateHistory, SixtySecondsOfSnapshotsHaveABoundedSize) {
     // A session of the same layout (the GUI's next load of this arm): the slots are kept.
     Session again(Load(file, {"duration_s=0.2"}));
     const auto t0 = std::chrono::steady_clock::now();
-    g_allocations = 0;
-    g_counting = true;
-    ring.Configure(again, 60.0);
-    g_counting = false;
+    const long allocations = AllocationsDuring([&] { ring.Configure(again, 60.0); });
     std::cout << "  configured again for the same layout in "
               << std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count()
               << " s\n";
-    EXPECT_LT(g_allocations.load(), 100) << "the slots are reused";
+    EXPECT_LT(allocations, 100) << "the slots are reused";
     EXPECT_EQ(ring.count(), 0u);
   }
 }

@@ -11,25 +11,7 @@
 #include <new>
 
 #include "engine/model/dynamics.h"
-
-namespace {
-std::atomic<long> g_allocations{0};
-std::atomic<bool> g_counting{false};
-}  // namespace
-
-// Counts every operator new while g_counting is set (replaces the global allocation functions of
-// this test program only). GCC's -Wmismatched-new-delete misreads the malloc/free pair once
-// these are inlined into gtest's factories.
-#if defined(__GNUC__) && !defined(__clang__)
-#pragma GCC diagnostic ignored "-Wmismatched-new-delete"
-#endif
-void* operator new(std::size_t size) {
-  if (g_counting.load(std::memory_order_relaxed)) g_allocations.fetch_add(1);
-  if (void* p = std::malloc(size ? size : 1)) return p;
-  throw std::bad_alloc();
-}
-void operator delete(void* p) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t) noexcept { std::free(p); }
+#include "tests/common/new_counter.h"  // counts operator new in this program
 
 namespace {
 
@@ -41,11 +23,18 @@ armlab::sim::Scenario Paper(std::vector<std::string> sets = {}) {
 }
 
 long AllocationsDuring(Session& s, int ticks) {
-  g_allocations = 0;
-  g_counting = true;
-  for (int i = 0; i < ticks; ++i) s.Step();
-  g_counting = false;
-  return g_allocations.load();
+  return armlab::test::AllocationsDuring([&] {
+    for (int i = 0; i < ticks; ++i) s.Step();
+  });
+}
+
+int* g_sink = nullptr;
+
+// The counter (tests/common/new_counter.h) sees this program's operator new: the tests that
+// expect no allocation would pass on a dead counter too.
+TEST(AllocationCounter, CountsAnAllocation) {
+  EXPECT_EQ(armlab::test::AllocationsDuring([] { g_sink = new int(7); }), 1);
+  delete g_sink;
 }
 
 TEST(Session, StepAllocatesNothing) {
@@ -55,14 +44,13 @@ TEST(Session, StepAllocatesNothing) {
   s.InjectImpulse(Eigen::Vector3d(0.0, 0.0, 0.05));
   s.InjectForceStep(Eigen::Vector3d(5.0, 0.0, 0.0), 0.1);
   using F = armlab::sim::DisturbanceField;
-  g_allocations = 0;
-  g_counting = true;
-  s.SetDisturbance(F::kSineAmplitude, 0.3);
-  s.SetDisturbance(F::kCoulomb, 1.0);  // friction reaches the plant, no allocation
-  s.SetDisturbance(F::kForceHeld, 1.0);
-  s.SetDisturbance(F::kForceHeld, 0.0);
-  g_counting = false;
-  EXPECT_EQ(g_allocations.load(), 0);
+  EXPECT_EQ(armlab::test::AllocationsDuring([&] {
+              s.SetDisturbance(F::kSineAmplitude, 0.3);
+              s.SetDisturbance(F::kCoulomb, 1.0);  // friction reaches the plant, no allocation
+              s.SetDisturbance(F::kForceHeld, 1.0);
+              s.SetDisturbance(F::kForceHeld, 0.0);
+            }),
+            0);
   EXPECT_EQ(AllocationsDuring(s, 1600), 0);  // across the scheduled 10 N step at t = 2 s
   EXPECT_EQ(s.status(), Session::Status::kRunning) << s.message();
   for (const char* name : {"smc_ndo", "pd_ndo", "fa_smc", "ctc", "smc_sign"}) {

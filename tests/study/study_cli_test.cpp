@@ -21,23 +21,13 @@
 #include <thread>
 #include <vector>
 
+#include "study_util.h"
 #include "tests/common/cli_util.h"
-
-extern char** environ;
 
 namespace {
 
 namespace fs = std::filesystem;
 using namespace armlab::test;
-
-std::string Spiral() { return Scenario("paper_spiral.json"); }
-
-std::vector<std::string> Lines(const std::string& text) {
-  std::vector<std::string> out;
-  std::stringstream ss(text);
-  for (std::string l; std::getline(ss, l);) out.push_back(l);
-  return out;
-}
 
 std::vector<std::string> Split(const std::string& line) {
   std::vector<std::string> out;
@@ -155,30 +145,12 @@ TEST(StudyCli, ResumeAfterKillKeepsFinishedPoints) {
                                 " --set duration_s=0.4 --param gains.lambda=40,60,80,100,120,140,"
                                 "160,180 --jobs 1 --out " +
                                 out;
-  std::vector<std::string> args = {ARMLAB_EXE};
-  {
-    std::stringstream ss(args_text);
-    for (std::string w; ss >> w;) args.push_back(w);
-  }
-  std::vector<char*> argv;
-  for (auto& s : args) argv.push_back(s.data());
-  argv.push_back(nullptr);
-  posix_spawnattr_t attr;
-  posix_spawnattr_init(&attr);
-  posix_spawnattr_setflags(&attr, POSIX_SPAWN_SETPGROUP);
-  posix_spawnattr_setpgroup(&attr, 0);
-  posix_spawn_file_actions_t actions;
-  posix_spawn_file_actions_init(&actions);
-  posix_spawn_file_actions_addopen(&actions, 2, "/dev/null", O_WRONLY, 0);
-  pid_t pid = 0;
-  ASSERT_EQ(posix_spawn(&pid, argv[0], &actions, &attr, argv.data(), environ), 0);
-  posix_spawn_file_actions_destroy(&actions);
-  posix_spawnattr_destroy(&attr);
+  const pid_t pid = Spawn(args_text, "/dev/null");
+  ASSERT_GT(pid, 0);
+  auto metrics = [&](int i) { return out + "/" + PointDir(i) + "/metrics.json"; };
   auto complete = [&](int i) {
-    char dir[32];
-    std::snprintf(dir, sizeof dir, "/point_%04d/metrics.json", i);
     try {
-      return ReadJson(out + dir).contains("status");
+      return ReadJson(metrics(i)).contains("status");
     } catch (const std::exception&) {
       return false;
     }
@@ -195,12 +167,10 @@ TEST(StudyCli, ResumeAfterKillKeepsFinishedPoints) {
   // Which points are complete now, and when they were written.
   std::map<int, fs::file_time_type> done;
   for (int i = 0; i < 8; ++i) {
-    char dir[32];
-    std::snprintf(dir, sizeof dir, "/point_%04d/metrics.json", i);
-    if (complete(i)) done[i] = fs::last_write_time(out + dir);
+    if (complete(i)) done[i] = fs::last_write_time(metrics(i));
   }
   // Point 1 is made half-written (as if the node died while writing it): it must be redone.
-  const std::string half = out + "/point_0001/metrics.json";
+  const std::string half = metrics(1);
   const std::string text = Read(half);
   std::ofstream(half) << text.substr(0, text.size() / 2);
   done.erase(1);
@@ -215,9 +185,7 @@ TEST(StudyCli, ResumeAfterKillKeepsFinishedPoints) {
             std::string::npos)
       << r.output;
   for (const auto& [i, t] : done) {
-    char dir[32];
-    std::snprintf(dir, sizeof dir, "/point_%04d/metrics.json", i);
-    EXPECT_EQ(fs::last_write_time(out + dir), t) << "point " << i << " was run again";
+    EXPECT_EQ(fs::last_write_time(metrics(i)), t) << "point " << i << " was run again";
   }
   EXPECT_TRUE(complete(1));
   const auto rows = ReadPoints(out + "/points.csv");

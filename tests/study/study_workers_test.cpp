@@ -23,9 +23,8 @@
 #include <thread>
 #include <vector>
 
+#include "study_util.h"
 #include "tests/common/cli_util.h"
-
-extern char** environ;
 
 namespace {
 
@@ -34,21 +33,6 @@ using namespace armlab::test;
 using Clock = std::chrono::steady_clock;
 
 constexpr int kBound = 300;  // `timeout` of every command (exit 124 on a hang)
-
-std::string Spiral() { return Scenario("paper_spiral.json"); }
-
-std::vector<std::string> Lines(const std::string& text) {
-  std::vector<std::string> out;
-  std::stringstream ss(text);
-  for (std::string l; std::getline(ss, l);) out.push_back(l);
-  return out;
-}
-
-std::string PointDir(int i) {
-  char dir[32];
-  std::snprintf(dir, sizeof dir, "point_%04d", i);
-  return dir;
-}
 
 // metrics.json without the figures that measure the machine rather than the run (wall and CPU
 // times, the real-time factors, the reference's IK time): every other line, byte for byte.
@@ -82,35 +66,6 @@ std::vector<std::string> Unquote(const std::string& line) {
     }
   }
   return words;
-}
-
-// `armlab ARGS` in its own process group, stderr to `log`; returns its pid.
-pid_t Spawn(const std::string& args, const std::string& log) {
-  std::vector<std::string> words = {ARMLAB_EXE};
-  std::stringstream ss(args);
-  for (std::string w; ss >> w;) words.push_back(w);
-  std::vector<char*> argv;
-  for (auto& s : words) argv.push_back(s.data());
-  argv.push_back(nullptr);
-  posix_spawnattr_t attr;
-  posix_spawnattr_init(&attr);
-  posix_spawnattr_setflags(&attr, POSIX_SPAWN_SETPGROUP);
-  posix_spawnattr_setpgroup(&attr, 0);
-  posix_spawn_file_actions_t actions;
-  posix_spawn_file_actions_init(&actions);
-  posix_spawn_file_actions_addopen(&actions, 1, log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-  posix_spawn_file_actions_adddup2(&actions, 1, 2);
-  pid_t pid = 0;
-  const int rc = posix_spawn(&pid, argv[0], &actions, &attr, argv.data(), environ);
-  posix_spawn_file_actions_destroy(&actions);
-  posix_spawnattr_destroy(&attr);
-  return rc == 0 ? pid : -1;
-}
-
-int WaitExit(pid_t pid) {
-  int status = 0;
-  if (waitpid(pid, &status, 0) != pid) return -1;
-  return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
 }
 
 // The processes whose parent is `parent` (the study's workers).
