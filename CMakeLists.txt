@@ -46,7 +46,8 @@ set(ARMLAB_SHARED_DIR ${CMAKE_CURRENT_SOURCE_DIR}/../shared/reference)
 
 enable_testing()
 # The layers, bottom up (ARCHITECTURE.md): engine -> control -> app/lab -> app/loops, app;
-# ui/ beside the lab, sharing only ui/exchange with the loops.
+# ui/ beside the lab, sharing only ui/exchange with the loops (and the disturbance fields,
+# ui/exchange/disturbance.h, with the lab's session).
 add_subdirectory(engine)
 add_subdirectory(control)
 add_subdirectory(ui/exchange)

@@ -36,6 +36,7 @@ add_library(armlab_lab
 )
 armlab_publish(armlab_lab app/lab)
 target_link_libraries(armlab_lab PUBLIC armlab_model armlab_control
+                                        armlab_exchange  # disturbance.h: the disturbance fields
                                  PRIVATE armlab_plant nlohmann_json::nlohmann_json
                                          PkgConfig::NLOPT)  # tune.cpp
 target_compile_definitions(armlab_lab PRIVATE ARMLAB_SOURCE_DIR="${ARMLAB_SOURCE_DIR}")

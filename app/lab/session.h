@@ -30,6 +30,7 @@
 #include "app/lab/scenario.h"
 #include "control/controller.h"
 #include "engine/model/model.h"
+#include "ui/exchange/disturbance.h"
 
 namespace armlab::sim {
 
@@ -45,25 +46,9 @@ struct SessionOptions {
 
 // The settings of the disturbance state one GUI widget edits (Session::SetDisturbance). The
 // interactive tip force (magnitude, direction, step duration, impulse, held) is the session's
-// too: the GUI's buttons only say when.
-enum class DisturbanceField : uint8_t {
-  kCoulomb,            // N m, every joint
-  kViscous,            // N m s/rad
-  kSineAmplitude,      // N m: tau_d = A sin(w t + phase)
-  kSineFrequency,      // rad/s
-  kTorqueNoise,        // N m std
-  kQNoise,             // rad std
-  kForceMagnitude,     // N
-  kForceAlongGravity,  // 0/1
-  kForceDirX,
-  kForceDirY,
-  kForceDirZ,
-  kForceDuration,  // s, of a step
-  kImpulse,        // N s
-  kForceHeld,      // 0/1: the held force is on
-  kGrabStiffness,  // N/m, of the mouse perturbation's spring (SetGrab)
-  kCount
-};
+// too: the GUI's buttons only say when. Declared once, with names, units and ranges, in
+// ui/exchange/disturbance.h (the types the session's loop and the window exchange).
+using DisturbanceField = ui::Disturbance;
 const char* ToString(DisturbanceField field);  // "coulomb_Nm", ... (the state dump's names)
 
 // What happened to one gain change (the GUI's acknowledgement).

@@ -10,14 +10,8 @@
 namespace armlab::sim {
 
 const char* ToString(DisturbanceField f) {
-  static const char* const kNames[] = {
-      "coulomb_Nm",      "viscous_Nms", "tau_amp_Nm",        "tau_freq_rad_s",
-      "torque_noise_Nm", "q_noise_rad", "force_N",           "force_along_gravity",
-      "force_dir_x",     "force_dir_y", "force_dir_z",       "force_duration_s",
-      "impulse_Ns",      "force_held",  "grab_stiffness_N_m"};
-  static_assert(sizeof kNames / sizeof kNames[0] == static_cast<size_t>(DisturbanceField::kCount));
   const size_t i = static_cast<size_t>(f);
-  return i < static_cast<size_t>(DisturbanceField::kCount) ? kNames[i] : "?";
+  return i < static_cast<size_t>(DisturbanceField::kCount) ? ui::kDisturbanceInfo[i].name : "?";
 }
 
 void Session::SetDisturbances(const Disturbances& src) {

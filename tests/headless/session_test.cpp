@@ -37,6 +37,20 @@ TEST(AllocationCounter, CountsAnAllocation) {
   delete g_sink;
 }
 
+// The disturbance fields' one declaration (ui/exchange/disturbance.h) is what the session
+// takes and reports: each field's name is the state dump's, and its slider's ends read back.
+TEST(Session, EveryDeclaredDisturbanceReadsBackAtTheEndsOfItsRange) {
+  Session s(Paper({"duration_s=0.1"}));
+  for (const armlab::ui::DisturbanceInfo& f : armlab::ui::kDisturbanceInfo) {
+    EXPECT_STREQ(armlab::sim::ToString(f.field), f.name);
+    EXPECT_LT(f.min, f.max) << f.name;
+    for (double v : {f.min, f.max}) {
+      s.SetDisturbance(f.field, v);
+      EXPECT_EQ(s.Disturbance(f.field), v) << f.name;
+    }
+  }
+}
+
 TEST(Session, StepAllocatesNothing) {
   Session s(Paper({"duration_s=3"}));
   s.Step();  // first tick outside the count

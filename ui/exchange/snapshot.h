@@ -17,6 +17,7 @@
 
 #include "control/param.h"
 #include "engine/model/model.h"
+#include "ui/exchange/disturbance.h"
 
 namespace armlab::ui {
 
@@ -40,26 +41,7 @@ struct Settings {
   bool pause_on_runaway = false;  // the divergence watch pauses the run (Snapshot::watch)
 };
 
-// The disturbance settings one widget edits (as sim::DisturbanceField, which the loop checks).
-enum class Disturbance : uint8_t {
-  kCoulomb,            // N m, every joint: F = Fc sign(qd) + Fv qd
-  kViscous,            // N m s/rad
-  kSineAmplitude,      // N m: tau_d = A sin(w t)
-  kSineFrequency,      // rad/s
-  kTorqueNoise,        // N m std
-  kQNoise,             // rad std on the measured q
-  kForceMagnitude,     // N, of the interactive tip force
-  kForceAlongGravity,  // 0/1
-  kForceDirX,
-  kForceDirY,
-  kForceDirZ,
-  kForceDuration,  // s, of a step
-  kImpulse,        // N s
-  kForceHeld,      // 0/1 while the hold button is pressed
-  kGrabStiffness,  // N/m, of the Ctrl + right-drag spring
-  kCount
-};
-constexpr int kDisturbances = static_cast<int>(Disturbance::kCount);
+// The disturbance settings one widget edits: Disturbance, kDisturbances (disturbance.h).
 
 enum class CommandType : uint8_t {
   kPause,
