@@ -39,7 +39,7 @@ void LabUi::HandleKeys(const Snapshot& snap) {
     requests_.screenshot = true;
     requests_.screenshot_path = "armlab-" + Timestamp() + ".png";
   }
-  if (pressed(keys_.f1)) show_help_ = !show_help_;
+  if (pressed(keys_.f1)) help_->Toggle();
   if (pressed(keys_.tab)) panels_hidden_ = !panels_hidden_;
   int rtf_dir = 0;
   if (pressed(keys_.kp_add)) rtf_dir = 1;
@@ -47,7 +47,7 @@ void LabUi::HandleKeys(const Snapshot& snap) {
   for (ImWchar ch : io.InputQueueCharacters) {
     if (ch == '+' || ch == '=') rtf_dir = 1;
     if (ch == '-' || ch == '_') rtf_dir = -1;
-    if (ch == '?' || ch == 'h') show_help_ = !show_help_;
+    if (ch == '?' || ch == 'h') help_->Toggle();
   }
   if (rtf_dir != 0) {
     // 0.1x .. 1x, then 2x, 5x, 10x, 20x, then as fast as possible (and back down the same way).

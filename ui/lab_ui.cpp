@@ -11,6 +11,7 @@
 #include <nlohmann/json.hpp>
 
 #include "ui/link_panel.h"
+#include "ui/panel_disturbances.h"
 #include "ui/panels.h"
 
 namespace armlab::ui {
@@ -29,15 +30,19 @@ LabUi::LabUi(const HotKeys& keys, const std::string& config_dir, const std::stri
   scene_.trace = &trace_ordered_;
   link_ = std::make_unique<LinkPanel>();
   link_->SetItemCallback([this](const char* name) { Remember(name); });
-  record_path_ = "armlab-" + Timestamp() + ".csv";
-  screenshot_path_ = "armlab-" + Timestamp() + ".png";
+  disturbances_ = std::make_unique<DisturbancesPanel>(
+      [this](CommandType t, int index, double value) { Post(t, index, value); },
+      [this](const char* name) { Remember(name); });
+  scenario_ = std::make_unique<ScenarioPanel>(
+      scenario_dir_,
+      [this](CommandType t, int index, double value, const std::string& path) {
+        Post(t, index, value, path);
+      },
+      [this](const char* name) { Remember(name); });
+  help_ = std::make_unique<HelpWindow>(
+      config_dir_, [this](const char* name) { Remember(name); },
+      [this](const char* name) { PanelRect(name); });
   gains_path_ = config_dir_.empty() ? "gains.json" : config_dir_ + "/gains.json";
-  if (!scenario_dir_.empty() && fs::is_directory(scenario_dir_)) {
-    for (const auto& e : fs::directory_iterator(scenario_dir_)) {
-      if (e.path().extension() == ".json") scenario_files_.push_back(e.path().string());
-    }
-    std::sort(scenario_files_.begin(), scenario_files_.end());
-  }
 }
 
 LabUi::~LabUi() = default;
@@ -114,7 +119,7 @@ void LabUi::OnScene(const SceneInfo& scene) {
       Changed();
     }
     last_scenario_ = scene.scenario_path;
-    scenario_input_ = scene.scenario_path;
+    scenario_->OnScenario(scene.scenario_path);
     trace_head_ = 0;
     trace_ordered_.clear();
     last_t_ = -1.0;
@@ -248,7 +253,6 @@ void LabUi::Draw(const Snapshot& snap, const FrameInfo& frame) {
   panel_rects_.clear();
   plot_bgs_.clear();
   scope_layouts_.clear();
-  help_rows_.clear();
   if (lesson_parked_ && !snap.lesson_parked && snap.lesson < 0) CloseLesson();  // Reset, a load
   lesson_parked_ = snap.lesson_parked;
   link_->Update();
@@ -294,7 +298,7 @@ void LabUi::Draw(const Snapshot& snap, const FrameInfo& frame) {
   UpdateViewRect();
   HandleMouse();
   DrawOverlay(snap, frame);
-  if (show_help_) DrawHelp();
+  help_->Draw(menu_h_);
   UpdateScene(snap);
 }
 
@@ -370,10 +374,10 @@ void LabUi::DrawControls(const Snapshot& snap) {
       DrawController(snap);
       break;
     case 1:
-      DrawDisturbances(snap);
+      disturbances_->Draw(snap);
       break;
     case 2:
-      DrawSimulation(snap);
+      scenario_->Draw(snap, scene_info_, &requests_);
       break;
     case 3:
       DrawRuns(snap);
@@ -405,13 +409,13 @@ void LabUi::DrawMenu(const Snapshot& snap, const FrameInfo& frame) {
   if (file_open) {
     if (ImGui::MenuItem("Screenshot", "F12")) {
       requests_.screenshot = true;
-      requests_.screenshot_path = screenshot_path_;
+      requests_.screenshot_path = scenario_->screenshot_path();
     }
     if (ImGui::MenuItem(snap.recording ? "Stop recording" : "Record CSV")) {
       if (snap.recording) {
         Post(CommandType::kStopRecording);
       } else {
-        Post(CommandType::kStartRecording, 0, 0, record_path_);
+        Post(CommandType::kStartRecording, 0, 0, scenario_->record_path());
       }
     }
     ImGui::Separator();
@@ -473,7 +477,7 @@ void LabUi::DrawMenu(const Snapshot& snap, const FrameInfo& frame) {
     ImGui::EndMenu();
   }
   if (ImGui::BeginMenu("Help")) {
-    ImGui::MenuItem("Keys and mouse", "F1", &show_help_);
+    ImGui::MenuItem("Keys and mouse", "F1", help_->shown());
     ImGui::EndMenu();
   }
   // Right side: pacing at a glance, as much of it as fits.

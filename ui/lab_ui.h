@@ -16,6 +16,8 @@
 #include "engine/model/model.h"
 #include "ui/exchange/snapshot.h"
 #include "ui/exchange/tune_view.h"
+#include "ui/panel_help.h"
+#include "ui/panel_scenario.h"  // VideoStatus
 #include "ui/run_history.h"
 #include "ui/scope.h"
 #include "ui/viewport.h"
@@ -23,6 +25,7 @@
 namespace armlab::ui {
 
 class LinkPanel;
+class DisturbancesPanel;
 class LinkChannel;
 struct LinkView;
 
@@ -51,13 +54,6 @@ struct AppRequests {
 };
 
 // The window's video, as the app reports it every frame.
-struct VideoStatus {
-  bool recording = false;
-  int64_t frames = 0, repeated = 0, backlog = 0;
-  double seconds = 0.0;  // simulated time recorded
-  std::string message;   // what the last recording wrote, or why it failed
-};
-
 class LabUi {
  public:
   // config_dir: where gui.json (and imgui.ini) live; scenario_dir: the chooser's folder.
@@ -129,7 +125,7 @@ class LabUi {
   // A screenshot the UI asked for (F12, File > Screenshot) was written to `where` (an absolute
   // path), or not (`where`: why): the window says so for a few seconds.
   void ScreenshotDone(bool ok, const std::string& where);
-  void SetVideoStatus(const VideoStatus& status) { video_ = status; }
+  void SetVideoStatus(const VideoStatus& status) { scenario_->SetVideoStatus(status); }
   // Runs a lesson as the Lessons menu does (`armlab gui --lesson NAME`); false when the scene
   // has no lesson of that name (the scene must have arrived: OnScene).
   bool StartLessonByName(const std::string& name);
@@ -150,7 +146,7 @@ class LabUi {
   // The width each tab's label needs (pixels), by its widget name: a tab drawn narrower is cut.
   const std::map<std::string, float>& tab_need() const { return tab_need_; }
   const std::vector<ScopeLayout>& scope_layouts() const { return scope_layouts_; }
-  const std::vector<std::string>& help_rows() const { return help_rows_; }  // F1, as drawn
+  const std::vector<std::string>& help_rows() const { return help_->rows(); }  // F1, as drawn
   // The run bar's "cannot keep up": paced, running, measured under 99 % of the asked factor.
   static bool CannotKeepUp(const Snapshot& snap);
   const RunHistory& run_history() const { return runs_; }
@@ -176,14 +172,11 @@ class LabUi {
   void Remember(const char* name);
   void DrawMenu(const Snapshot& snap, const FrameInfo& frame);
   void DrawControls(const Snapshot& snap);
-  void DrawSimulation(const Snapshot& snap);
   void DrawRunBar(const Snapshot& snap);
   void DrawController(const Snapshot& snap);
-  void DrawDisturbances(const Snapshot& snap);
   void DrawMetrics(const Snapshot& snap);
   void DrawPlots(const Snapshot& snap);
   void DrawOverlay(const Snapshot& snap, const FrameInfo& frame);
-  void DrawHelp();
   void DrawNotices();  // the first start's pointer, the settings' messages
   void HandleKeys(const Snapshot& snap);
   void HandleMouse();
@@ -219,8 +212,7 @@ class LabUi {
   double gain_ramp_s_ = 0.2;  // Load gains / Tune > Apply: the ramp's simulated time
   bool SaveGainSet(const std::string& path, std::string* error) const;
   bool LoadGainSet(const std::string& path, std::string* error);
-  void DrawTune();      // the Controller tab's Tune section
-  void DrawVideoRow();  // the Scenario tab's video row (panel_simulation.cpp)
+  void DrawTune();  // the Controller tab's Tune section
   void StartLesson(size_t index);
 
   std::shared_ptr<const ArmModel> model_;
@@ -246,12 +238,6 @@ class LabUi {
   bool have_scene_ = false;
   std::vector<ParamView> params_;
   std::string active_param_;  // the gain widget being dragged (keeps its own value)
-  // Disturbances as drawn: the snapshot's values, except the widget being dragged.
-  static constexpr int kUncertaintyWidget = 1000;
-  std::array<double, kDisturbances> dist_shown_{};
-  double uncertainty_shown_ = 0.0;
-  int dist_active_ = -1;
-  bool force_held_ = false;
   std::map<std::string, std::map<std::string, double>> saved_gains_;     // per controller
   std::map<std::string, std::map<std::string, double>> scenario_gains_;  // as first seen
   std::string restored_note_;
@@ -314,7 +300,6 @@ class LabUi {
   int active_tab_ = 0;    // Controller, Disturbances, Scenario, Runs, Robot link, Metrics
   std::map<std::string, float> tab_need_;
   std::vector<ScopeLayout> scope_layouts_;  // as the scopes were drawn this frame
-  std::vector<std::string> help_rows_;
   bool panels_hidden_ = false;
   float ui_scale_ = 1.f, scale_edit_ = 1.f;
   bool scale_editing_ = false;
@@ -341,15 +326,13 @@ class LabUi {
   // Misc state.
   bool vsync_ = true;
   int fps_cap_ = 70;  // >= 60 fps with margin, and a core left to the loop thread
-  bool show_help_ = false;
   std::string last_scenario_;
-  std::string scenario_input_, record_path_, gains_path_, screenshot_path_;
-  std::string video_path_ = "armlab-video.mp4";
-  bool video_view_only_ = false;
-  VideoStatus video_;
-  std::vector<std::string> scenario_files_;
+  std::string gains_path_;
   std::string gains_message_;
   std::unique_ptr<LinkPanel> link_;
+  std::unique_ptr<DisturbancesPanel> disturbances_;  // the Disturbances tab
+  std::unique_ptr<ScenarioPanel> scenario_;          // the Scenario tab
+  std::unique_ptr<HelpWindow> help_;                 // the keys and mouse window (F1)
 
   // Tune section: the worker's view, the gains ticked per controller, budget, run length.
   TuneChannel* tune_ = nullptr;

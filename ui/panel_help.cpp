@@ -1,34 +1,30 @@
 // The keys and mouse window (F1).
-#include <algorithm>
-#include <cmath>
-#include <cstdio>
-#include <cstring>
-#include <filesystem>
-#include <fstream>
-#include <nlohmann/json.hpp>
+#include "ui/panel_help.h"
 
-#include "ui/lab_ui.h"
-#include "ui/panels.h"
+#include <imgui.h>
+
+#include <algorithm>
+#include <cstdio>
 
 namespace armlab::ui {
 
-namespace fs = std::filesystem;
-
-void LabUi::DrawHelp() {
+void HelpWindow::Draw(float top) {
+  rows_.clear();
+  if (!shown_) return;
   // Sized by the font (any UI scale), inside the window, resizable; the right column wraps, so
   // that nothing is cut at any width.
   const ImGuiIO& io = ImGui::GetIO();
   const float fs = ImGui::GetFontSize();
-  const ImVec2 max_size(io.DisplaySize.x - 2 * fs, io.DisplaySize.y - menu_h_ - fs);
+  const ImVec2 max_size(io.DisplaySize.x - 2 * fs, io.DisplaySize.y - top - fs);
   ImGui::SetNextWindowSize(ImVec2(std::min(36.f * fs, max_size.x), std::min(30.f * fs, max_size.y)),
                            ImGuiCond_Appearing);
-  ImGui::SetNextWindowPos(ImVec2(io.DisplaySize.x * 0.5f, menu_h_ + 0.5f * max_size.y),
+  ImGui::SetNextWindowPos(ImVec2(io.DisplaySize.x * 0.5f, top + 0.5f * max_size.y),
                           ImGuiCond_Appearing, ImVec2(0.5f, 0.5f));
   ImGui::SetNextWindowSizeConstraints(
       ImVec2(std::min(16.f * fs, max_size.x), 6.f * fs),
       ImVec2(std::max(16.f * fs, max_size.x), std::max(6.f * fs, max_size.y)));
-  if (ImGui::Begin("Help", &show_help_, ImGuiWindowFlags_NoSavedSettings)) {
-    PanelRect("help");
+  if (ImGui::Begin("Help", &shown_, ImGuiWindowFlags_NoSavedSettings)) {
+    on_panel_("help");
     static const char* rows[][2] = {
         {"Space", "pause / run"},
         {"Backspace", "reset to t = 0 (the run so far goes to the Runs tab)"},
@@ -59,10 +55,10 @@ void LabUi::DrawHelp() {
         ImGui::TextWrapped("%s", r[0]);
         ImGui::TableNextColumn();
         ImGui::TextWrapped("%s", r[1]);
-        help_rows_.push_back(std::string(r[0]) + ": " + r[1]);
+        rows_.push_back(std::string(r[0]) + ": " + r[1]);
         char key[24];
         std::snprintf(key, sizeof key, "help:%02d", i++);
-        Remember(key);
+        on_item_(key);
       }
       ImGui::EndTable();
     }

@@ -1,4 +1,4 @@
-// The run bar (run, pause, step, reset, pacing) and the Scenario tab (chooser, recording).
+// The run bar (run, pause, step, reset, pacing); the Scenario tab is panel_scenario.cpp.
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -109,77 +109,6 @@ bool LabUi::CannotKeepUp(const Snapshot& snap) {
   // The loop's figure is over its last 0.5 s of running; 1 % is the promise of issue 21.
   return snap.rtf_desired > 0 && !snap.paused && snap.rtf_measured > 0 &&
          snap.rtf_measured < 0.99 * snap.rtf_desired;
-}
-
-void LabUi::DrawSimulation(const Snapshot& snap) {
-  if (snap.loading)
-    ImGui::TextColored(ImVec4(1, 0.8f, 0.3f, 1), "loading scenario (IK of the path)...");
-  // Scenario chooser.
-  const std::string current = scene_info_.scenario_path.empty()
-                                  ? "(none)"
-                                  : fs::path(scene_info_.scenario_path).filename().string();
-  if (ImGui::BeginCombo("scenario", current.c_str())) {
-    for (const auto& f : scenario_files_) {
-      const std::string name = fs::path(f).filename().string();
-      if (ImGui::Selectable(name.c_str(), f == scene_info_.scenario_path)) {
-        Post(CommandType::kLoadScenario, 0, 0, f);
-      }
-    }
-    ImGui::EndCombo();
-  }
-  InputString("##scnpath", &scenario_input_);
-  ImGui::SameLine();
-  if (ImGui::Button("Load")) Post(CommandType::kLoadScenario, 0, 0, scenario_input_);
-  if (!scene_info_.error.empty())
-    ImGui::TextColored(ImVec4(1, 0.4f, 0.35f, 1), "%s", scene_info_.error.c_str());
-  // Recording and screenshots.
-  InputString("##recpath", &record_path_);
-  ImGui::SameLine();
-  if (ImGui::Button(snap.recording ? "Stop rec" : "Record")) {
-    if (snap.recording) {
-      Post(CommandType::kStopRecording);
-    } else {
-      Post(CommandType::kStartRecording, 0, 0, record_path_);
-    }
-  }
-  Remember("record");
-  if (snap.recording) {
-    ImGui::TextColored(ImVec4(1, 0.35f, 0.3f, 1), "REC %lld rows",
-                       static_cast<long long>(snap.recorded_rows));
-  }
-  InputString("##shotpath", &screenshot_path_);
-  ImGui::SameLine();
-  if (ImGui::Button("Screenshot")) {
-    requests_.screenshot = true;
-    requests_.screenshot_path = screenshot_path_;
-  }
-  DrawVideoRow();
-}
-
-// The window's video: an MP4 at 30 frames per simulated second (a recording at fast-forward
-// plays back at real speed), of the whole window or the 3D view alone.
-void LabUi::DrawVideoRow() {
-  InputString("##videopath", &video_path_);
-  const char* label = video_.recording ? "Stop video" : "Record video";
-  SameLineIfFits(ImGui::CalcTextSize(label).x + 2 * ImGui::GetStyle().FramePadding.x);
-  if (ImGui::Button(label)) {
-    requests_.video_toggle = true;
-    requests_.video_path = video_path_;
-    requests_.video_view_only = video_view_only_;
-  }
-  Remember("record_video");
-  SameLineIfFits(LabelledWidth("3D view only", ImGui::GetFrameHeight()));
-  ImGui::Checkbox("3D view only", &video_view_only_);
-  Remember("video_view_only");
-  if (video_.recording) {
-    ImGui::TextColored(ImVec4(1, 0.35f, 0.3f, 1), "VIDEO %lld frames (%.1f s simulated)%s",
-                       static_cast<long long>(video_.frames), video_.seconds,
-                       video_.backlog > 30 ? ", encoder behind" : "");
-    if (video_.repeated > 0)
-      ImGui::TextDisabled("%lld repeated (fast-forward)", static_cast<long long>(video_.repeated));
-  } else if (!video_.message.empty()) {
-    ImGui::TextWrapped("%s", video_.message.c_str());
-  }
 }
 
 }  // namespace armlab::ui
