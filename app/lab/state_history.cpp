@@ -150,6 +150,20 @@ bool StateHistory::Restore(size_t i, Session* session, std::string* why) {
   return true;
 }
 
+size_t StateHistory::Nearest(double t) const {
+  size_t lo = 0, hi = count_;  // the first snapshot at t or later
+  while (lo < hi) {
+    const size_t mid = lo + (hi - lo) / 2;
+    if (time(mid) < t) {
+      lo = mid + 1;
+    } else {
+      hi = mid;
+    }
+  }
+  if (lo >= count_) return count_ - 1;
+  return lo > 0 && t - time(lo - 1) < time(lo) - t ? lo - 1 : lo;
+}
+
 size_t StateHistory::Bytes() const {
   size_t b = sizeof *this + scratch_.Bytes() + base_.capacity() * sizeof(double);
   for (const Entry& e : slots_) {

@@ -57,6 +57,10 @@ class StateHistory {
   double time(size_t i) const { return Slot(i).state.t; }  // s
   long tick(size_t i) const { return Slot(i).state.tick; }
   const Sample& sample(size_t i) const { return Slot(i).state.sample; }
+  // The controller the snapshots are of (Controller::Name()).
+  const std::string& controller() const { return controller_; }
+  // The snapshot nearest time t (s); count() must be > 0.
+  size_t Nearest(double t) const;
   // Snapshot i into `session` (Session::RestoreState), dropping the newer snapshots. False,
   // with the reason, and nothing changed: i out of range, another timeline, or an open
   // event that began before the oldest snapshot.

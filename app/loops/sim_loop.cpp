@@ -63,6 +63,31 @@ void CopyArm(const sim::Sample& x, ui::Snapshot* s) {
   s->R_d = x.R_d.toRotationMatrix();
 }
 
+// The moment of a record the 3D view draws: the arm, the tip force, the grab spring.
+void CopyMoment(const sim::Sample& x, ui::Snapshot* s) {
+  CopyArm(x, s);
+  s->f_ext = x.f_ext_N;
+  s->f_link = x.f_link_N;
+  s->p_link = x.p_link_m;
+  s->link_body = static_cast<int>(x.link_body);
+}
+
+// A disturbance event's response figures (app/lab/events.h) as the UI sees them.
+void CopyEvent(const sim::ResponseEvent& e, ui::EventView* ev) {
+  ev->kind.fill('\0');
+  std::strncpy(ev->kind.data(), sim::ToString(e.kind), ev->kind.size() - 1);
+  ev->t = e.t_s;
+  ev->peak_m = e.peak_deviation_m;
+  ev->time_to_peak_s = e.time_to_peak_s;
+  ev->band_m = e.band_m;
+  ev->settling_s = e.settling_time_s;
+  ev->iae_m_s = e.iae_m_s;
+  ev->itae_m_s2 = e.itae_m_s2;
+  ev->peak_torque_Nm = e.peak_torque_Nm;
+  ev->torque_rms_Nm = e.torque_rms_Nm;
+  ev->open = e.open;
+}
+
 // The recording's format from its file name, as `armlab run --log-format`: NAME.h5 (or
 // .hdf5) HDF5, NAME.mat MATLAB, anything else CSV.
 std::string RecordingFormat(const std::string& path) {
@@ -311,6 +336,7 @@ bool SimLoop::Load(const std::string& path, const sim::Scenario* given) {
 // q0 on the path, metrics empty), paused or not, and the UI starts a new run.
 void SimLoop::ShowInitialState() {
   const sim::Sample& x = session_->last();
+  shown_ = -1;
   KeepEndedRun(snap_);
   ++snap_.run_id;
   run_ticks_ = 0;
@@ -490,24 +516,64 @@ void SimLoop::ApplySettings(const ui::Settings& s) {
   pause_on_runaway_ = s.pause_on_runaway;
 }
 
+// ui::Disturbance (ui/exchange, what the panel edits) and sim::DisturbanceField (what the
+// session owns) are cast into each other (HandleDisturbanceCommand): every value must be the same.
+#define ARMLAB_SAME_FIELD(f) \
+  static_assert(static_cast<int>(ui::Disturbance::f) == static_cast<int>(sim::DisturbanceField::f))
+ARMLAB_SAME_FIELD(kCoulomb);
+ARMLAB_SAME_FIELD(kViscous);
+ARMLAB_SAME_FIELD(kSineAmplitude);
+ARMLAB_SAME_FIELD(kSineFrequency);
+ARMLAB_SAME_FIELD(kTorqueNoise);
+ARMLAB_SAME_FIELD(kQNoise);
+ARMLAB_SAME_FIELD(kForceMagnitude);
+ARMLAB_SAME_FIELD(kForceAlongGravity);
+ARMLAB_SAME_FIELD(kForceDirX);
+ARMLAB_SAME_FIELD(kForceDirY);
+ARMLAB_SAME_FIELD(kForceDirZ);
+ARMLAB_SAME_FIELD(kForceDuration);
+ARMLAB_SAME_FIELD(kImpulse);
+ARMLAB_SAME_FIELD(kForceHeld);
+ARMLAB_SAME_FIELD(kGrabStiffness);
+ARMLAB_SAME_FIELD(kCount);
+#undef ARMLAB_SAME_FIELD
+
+// One function per group of commands; each says whether the command was its own.
 void SimLoop::HandleCommand(const ui::Command& c) {
+  if (HandleLessonCommand(c) || !session_) return;
+  try {
+    if (HandleRunCommand(c) || HandleTimelineCommand(c) || HandleControllerCommand(c) ||
+        HandleDisturbanceCommand(c)) {
+      return;
+    }
+    HandleRecordingCommand(c);
+  } catch (const std::exception& e) {
+    CopyText(snap_.status, e.what());
+  }
+}
+
+// Loading a scenario and the lessons (they load sessions of their own).
+bool SimLoop::HandleLessonCommand(const ui::Command& c) {
   using T = ui::CommandType;
   if (c.type == T::kLoadScenario) {
     if (parked_ && !session_) RestoreUserSession("");
+    shown_ = -1;
     if (Load(c.path.data())) {
       lesson_ = -1;
       parked_.reset();  // a scenario the user chose: the session before the lesson is let go
       snap_.lesson_parked = false;
       Publish();
     }
-    return;
+    return true;
   }
   if (c.type == T::kCloseLesson) {
+    shown_ = -1;
     RestoreUserSession(parked_ ? "lesson closed: your session is back as it was" : "");
-    return;
+    return true;
   }
   if (c.type == T::kRunLesson) {  // its A run now, its B run when A ends (AfterTick)
     if (c.index >= 0 && c.index < static_cast<int>(sim::Lessons().size())) {
+      shown_ = -1;
       ParkUserSession();
       snap_.lesson_parked = parked_ != nullptr;
       lesson_ = c.index;
@@ -515,118 +581,239 @@ void SimLoop::HandleCommand(const ui::Command& c) {
       lesson_path_ = c.path.data();
       LoadLessonArm();
     }
+    return true;
+  }
+  return false;
+}
+
+// Pause, run, one tick, reset. Running or stepping leaves a snapshot shown for the live state.
+bool SimLoop::HandleRunCommand(const ui::Command& c) {
+  using T = ui::CommandType;
+  switch (c.type) {
+    case T::kPause:
+      paused_ = true;
+      return true;
+    case T::kRun:
+      if (session_->status() == sim::Session::Status::kRunning) paused_ = false;
+      ShowLive();
+      return true;
+    case T::kStep:
+      paused_ = true;
+      step_once_ = session_->status() == sim::Session::Status::kRunning;
+      ShowLive();
+      return true;
+    case T::kReset:
+      shown_ = -1;
+      if (parked_) {  // a lesson holds the window: Reset (Backspace) closes it
+        RestoreUserSession("lesson closed: your session is back as it was");
+        return true;
+      }
+      session_->Reset();
+      if (snap_.diverged || snap_.finished) paused_ = false;
+      snap_.diverged = snap_.finished = false;
+      snap_.status.fill('\0');
+      lesson_ = -1;  // a reset ends a running lesson: the run is the user's from here
+      ShowInitialState();
+      return true;
+    default:
+      return false;
+  }
+}
+
+bool SimLoop::HandleTimelineCommand(const ui::Command& c) {
+  using T = ui::CommandType;
+  switch (c.type) {
+    case T::kSeek:
+      Seek(c.value);
+      return true;
+    case T::kSeekStep:
+      SeekStep(c.index < 0 ? -1 : 1);
+      return true;
+    case T::kBranch:
+      Branch();
+      return true;
+    default:
+      return false;
+  }
+}
+
+// Gains, the controller, its weights and its model.
+bool SimLoop::HandleControllerCommand(const ui::Command& c) {
+  using T = ui::CommandType;
+  switch (c.type) {
+    case T::kSetParam:
+      SetParam(c);
+      return true;
+    case T::kSwitchController:
+      if (c.index >= 0 && c.index < static_cast<int>(controller_names_.size())) {
+        const std::string gain_set = c.name[0] ? c.name.data() : "default";
+        session_->SetController(controller_names_[static_cast<size_t>(c.index)], gain_set);
+        PublishScene();
+      }
+      return true;
+    case T::kSetUncertainty:  // rebuilds the nominal model: applied once the slider rests
+      if (std::isfinite(c.value) && c.value > -1.0) {
+        pending_uncertainty_ = true;
+        uncertainty_value_ = c.value;
+        uncertainty_asked_ = Clock::now();
+      }
+      return true;
+    case T::kResetWeights:
+      session_->ResetController();
+      return true;
+    default:
+      return false;
+  }
+}
+
+// The disturbance settings, the one-shot injections and the grab spring.
+bool SimLoop::HandleDisturbanceCommand(const ui::Command& c) {
+  using T = ui::CommandType;
+  switch (c.type) {
+    case T::kSetDisturbance:
+      if (c.index >= 0 && c.index < ui::kDisturbances) {
+        session_->SetDisturbance(static_cast<sim::DisturbanceField>(c.index), c.value);
+      }
+      return true;
+    case T::kGrab: {
+      const auto& v = c.vec;
+      if (c.index < 0 || !session_->SetGrab(c.index, Eigen::Vector3d(v[0], v[1], v[2]),
+                                            Eigen::Vector3d(v[3], v[4], v[5]),
+                                            Eigen::Vector3d(v[6], v[7], v[8]))) {
+        session_->ReleaseGrab();
+      }
+      return true;
+    }
+    case T::kForceStep:
+      session_->InjectForceStep();
+      ++snap_.force_steps;
+      return true;
+    case T::kImpulse:
+      session_->InjectImpulse();
+      ++snap_.impulses;
+      return true;
+    default:
+      return false;
+  }
+}
+
+bool SimLoop::HandleRecordingCommand(const ui::Command& c) {
+  using T = ui::CommandType;
+  if (c.type == T::kStopRecording) {
+    StopRecording();
+    return true;
+  }
+  if (c.type != T::kStartRecording) return false;
+  StopRecording();
+  auto r = std::make_unique<Recorder>();
+  try {
+    r->Open(c.path.data(), session_->layout());
+    recorder_ = std::move(r);
+  } catch (const std::exception& e) {
+    CopyText(snap_.status, std::string("cannot record: ") + e.what());
+  }
+  return true;
+}
+
+// --- The timeline: the state ring's snapshots shown, stepped through and branched from. ---
+
+// The snapshot nearest t (s), shown while paused; the session is not touched.
+void SimLoop::Seek(double t) {
+  if (!history_ || history_->count() == 0 || !std::isfinite(t)) return;
+  paused_ = true;
+  shown_ = static_cast<long>(history_->Nearest(t));
+  ShowMoment();
+}
+
+// One snapshot left or right of the one shown; from the live state, left is the newest
+// snapshot before it; right of the newest one is the live state again.
+void SimLoop::SeekStep(int dir) {
+  const long n = history_ ? static_cast<long>(history_->count()) : 0;
+  if (n == 0) return;
+  paused_ = true;
+  if (shown_ < 0) {
+    if (dir > 0) return;  // the live state is the newest moment
+    long i = n - 1;
+    if (history_->tick(static_cast<size_t>(i)) >= session_->tick() && i > 0) --i;
+    shown_ = i;
+  } else {
+    shown_ = std::max(0L, shown_ + dir);
+    if (shown_ >= n) shown_ = -1;
+  }
+  ShowMoment();
+}
+
+// The live state shown again (Space, a tick, a branch).
+void SimLoop::ShowLive() {
+  if (shown_ < 0) return;
+  shown_ = -1;
+  ShowMoment();
+}
+
+// Branch: the session restored at the snapshot shown, then running with the settings as they
+// are now. A controller switched since the snapshot: the snapshot restores into its own
+// controller, then the session switches to the chosen one with the gains it has now.
+void SimLoop::Branch() {
+  if (shown_ < 0 || !history_) {  // nothing shown back in time: resume
+    if (session_->status() == sim::Session::Status::kRunning) paused_ = false;
     return;
   }
-  if (!session_) return;
-    // ui::Disturbance (ui/exchange, what the panel edits) and sim::DisturbanceField (what the
-    // session owns) are cast into each other here: every value must be the same.
-#define ARMLAB_SAME_FIELD(f) \
-  static_assert(static_cast<int>(ui::Disturbance::f) == static_cast<int>(sim::DisturbanceField::f))
-  ARMLAB_SAME_FIELD(kCoulomb);
-  ARMLAB_SAME_FIELD(kViscous);
-  ARMLAB_SAME_FIELD(kSineAmplitude);
-  ARMLAB_SAME_FIELD(kSineFrequency);
-  ARMLAB_SAME_FIELD(kTorqueNoise);
-  ARMLAB_SAME_FIELD(kQNoise);
-  ARMLAB_SAME_FIELD(kForceMagnitude);
-  ARMLAB_SAME_FIELD(kForceAlongGravity);
-  ARMLAB_SAME_FIELD(kForceDirX);
-  ARMLAB_SAME_FIELD(kForceDirY);
-  ARMLAB_SAME_FIELD(kForceDirZ);
-  ARMLAB_SAME_FIELD(kForceDuration);
-  ARMLAB_SAME_FIELD(kImpulse);
-  ARMLAB_SAME_FIELD(kForceHeld);
-  ARMLAB_SAME_FIELD(kGrabStiffness);
-  ARMLAB_SAME_FIELD(kCount);
-#undef ARMLAB_SAME_FIELD
-  try {
-    switch (c.type) {
-      case T::kPause:
-        paused_ = true;
-        break;
-      case T::kRun:
-        if (session_->status() == sim::Session::Status::kRunning) paused_ = false;
-        break;
-      case T::kStep:
-        paused_ = true;
-        step_once_ = session_->status() == sim::Session::Status::kRunning;
-        break;
-      case T::kReset:
-        if (parked_) {  // a lesson holds the window: Reset (Backspace) closes it
-          RestoreUserSession("lesson closed: your session is back as it was");
-          break;
-        }
-        session_->Reset();
-        if (snap_.diverged || snap_.finished) paused_ = false;
-        snap_.diverged = snap_.finished = false;
-        snap_.status.fill('\0');
-        lesson_ = -1;  // a reset ends a running lesson: the run is the user's from here
-        ShowInitialState();
-        break;
-      case T::kSetParam:
-        SetParam(c);
-        break;
-      case T::kSwitchController:
-        if (c.index >= 0 && c.index < static_cast<int>(controller_names_.size())) {
-          const std::string gain_set = c.name[0] ? c.name.data() : "default";
-          session_->SetController(controller_names_[static_cast<size_t>(c.index)], gain_set);
-          PublishScene();
-        }
-        break;
-      case T::kSetDisturbance:
-        if (c.index >= 0 && c.index < ui::kDisturbances) {
-          session_->SetDisturbance(static_cast<sim::DisturbanceField>(c.index), c.value);
-        }
-        break;
-      case T::kSetUncertainty:  // rebuilds the nominal model: applied once the slider rests
-        if (std::isfinite(c.value) && c.value > -1.0) {
-          pending_uncertainty_ = true;
-          uncertainty_value_ = c.value;
-          uncertainty_asked_ = Clock::now();
-        }
-        break;
-      case T::kResetWeights:
-        session_->ResetController();
-        break;
-      case T::kGrab: {
-        const auto& v = c.vec;
-        if (c.index < 0 || !session_->SetGrab(c.index, Eigen::Vector3d(v[0], v[1], v[2]),
-                                              Eigen::Vector3d(v[3], v[4], v[5]),
-                                              Eigen::Vector3d(v[6], v[7], v[8]))) {
-          session_->ReleaseGrab();
-        }
-        break;
-      }
-      case T::kForceStep:
-        session_->InjectForceStep();
-        ++snap_.force_steps;
-        break;
-      case T::kImpulse:
-        session_->InjectImpulse();
-        ++snap_.impulses;
-        break;
-      case T::kStartRecording: {
-        StopRecording();
-        auto r = std::make_unique<Recorder>();
-        try {
-          r->Open(c.path.data(), session_->layout());
-          recorder_ = std::move(r);
-        } catch (const std::exception& e) {
-          CopyText(snap_.status, std::string("cannot record: ") + e.what());
-        }
-        break;
-      }
-      case T::kStopRecording:
-        StopRecording();
-        break;
-      case T::kLoadScenario:
-      case T::kRunLesson:
-      case T::kCloseLesson:
-        break;
-    }
-  } catch (const std::exception& e) {
-    CopyText(snap_.status, e.what());
+  const size_t i = static_cast<size_t>(shown_);
+  const double t = history_->time(i);
+  std::string why;
+  bool ok = false;
+  const std::string want = session_->controller_name();
+  if (want != history_->controller()) {
+    const std::string gain_set = session_->gain_set();
+    std::vector<std::pair<std::string, double>> gains;
+    for (const auto& p : session_->Params()) gains.emplace_back(p.name, *p.value);
+    session_->SetController(history_->controller(), "default");
+    ok = history_->Restore(i, session_.get(), &why);
+    session_->SetController(want, gain_set);
+    for (const auto& [name, v] : gains) session_->ApplyParam(name.c_str(), v);
+    PublishScene();
+  } else {
+    ok = history_->Restore(i, session_.get(), &why);
   }
+  ui::Timeline& tl = snap_.timeline;
+  tl.branch_error.fill('\0');
+  if (!ok) {
+    std::snprintf(tl.branch_error.data(), tl.branch_error.size(), "cannot branch: %s", why.c_str());
+    CopyText(snap_.status, tl.branch_error.data());
+    return;
+  }
+  ++tl.branches;
+  tl.branch_t = t;
+  shown_ = -1;
+  run_ticks_ = std::min(static_cast<size_t>(std::max(0L, session_->tick())),
+                        run_q_.size() / static_cast<size_t>(std::max(1, session_->dof())));
+  snap_.diverged = snap_.finished = false;
+  snap_.status.fill('\0');
+  paused_ = false;
+  CopyTick();
+  Publish();
+}
+
+// The moment shown into the snapshot: the snapshot's record, or the session's last one.
+void SimLoop::ShowMoment() {
+  const sim::Sample& x =
+      shown_ >= 0 ? history_->sample(static_cast<size_t>(shown_)) : session_->last();
+  CopyMoment(x, &snap_);
+  Publish();
+}
+
+// The timeline's span and the moment shown (no allocation).
+void SimLoop::FillTimeline() {
+  ui::Timeline& tl = snap_.timeline;
+  const size_t n = history_ && session_ ? history_->count() : 0;
+  if (shown_ >= static_cast<long>(n)) shown_ = -1;
+  tl.count = static_cast<int64_t>(n);
+  tl.t_oldest = n ? history_->time(0) : 0.0;
+  tl.t_newest = n ? history_->time(n - 1) : 0.0;
+  tl.shown = shown_;
+  tl.back = shown_ >= 0;
+  tl.t_shown =
+      tl.back ? history_->time(static_cast<size_t>(shown_)) : (session_ ? session_->time() : 0.0);
 }
 
 // A gain by name, into the table the UI drew; acknowledged in the snapshot.
@@ -739,14 +926,18 @@ void SimLoop::AfterStep(bool snapshot) {
   }
 
   snap_.max_force_N = std::max(snap_.max_force_N, x.f_ext_N.norm());
+  shown_ = -1;            // a step shows the live state
   if (!snapshot) return;  // inside a batch: the UI sees the batch's last tick
+  CopyTick();
+}
+
+// The session's tick into the snapshot: time, the arm, the metrics, the events.
+void SimLoop::CopyTick() {
+  const sim::Session& s = *session_;
+  const sim::Sample& x = s.last();
   snap_.tick = static_cast<uint64_t>(s.tick());
   snap_.t = x.t;
-  CopyArm(x, &snap_);
-  snap_.f_ext = x.f_ext_N;
-  snap_.f_link = x.f_link_N;
-  snap_.p_link = x.p_link_m;
-  snap_.link_body = static_cast<int>(x.link_body);
+  CopyMoment(x, &snap_);
   const sim::Metrics& m = s.metrics();
   for (int a = 0; a < 3; ++a) {
     const size_t u = static_cast<size_t>(a);
@@ -762,25 +953,20 @@ void SimLoop::AfterStep(bool snapshot) {
   ui::EventView& ev = snap_.last_event;
   ev.valid = !events.empty();
   ev.count = static_cast<int64_t>(events.size());
-  if (ev.valid) {
-    const sim::ResponseEvent& e = events.back();
-    ev.kind.fill('\0');
-    std::strncpy(ev.kind.data(), sim::ToString(e.kind), ev.kind.size() - 1);
-    ev.t = e.t_s;
-    ev.peak_m = e.peak_deviation_m;
-    ev.time_to_peak_s = e.time_to_peak_s;
-    ev.band_m = e.band_m;
-    ev.settling_s = e.settling_time_s;
-    ev.iae_m_s = e.iae_m_s;
-    ev.itae_m_s2 = e.itae_m_s2;
-    ev.peak_torque_Nm = e.peak_torque_Nm;
-    ev.torque_rms_Nm = e.torque_rms_Nm;
-    ev.open = e.open;
+  if (ev.valid) CopyEvent(events.back(), &ev);
+  const size_t n = std::min(events.size(), size_t{ui::kMaxEvents});
+  snap_.n_events = static_cast<int>(n);
+  for (size_t k = 0; k < n; ++k) {
+    ui::EventView& e = snap_.events[k];
+    CopyEvent(events[events.size() - n + k], &e);
+    e.valid = true;
+    e.count = ev.count;
   }
 }
 
 void SimLoop::Publish() {
   snap_.paused = paused_;
+  FillTimeline();
   snap_.rtf_desired = fast_ ? 0.0 : rtf_;
   snap_.recording = recorder_ != nullptr;
   snap_.recorded_rows = recorder_ ? recorder_->written.load(std::memory_order_relaxed) : 0;

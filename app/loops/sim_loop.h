@@ -140,6 +140,20 @@ class SimLoop {
   void Finish(LoopStats st);
   void ApplySettings(const ui::Settings& s);
   void HandleCommand(const ui::Command& c);
+  bool HandleLessonCommand(const ui::Command& c);
+  bool HandleRunCommand(const ui::Command& c);
+  bool HandleTimelineCommand(const ui::Command& c);
+  bool HandleControllerCommand(const ui::Command& c);
+  bool HandleDisturbanceCommand(const ui::Command& c);
+  bool HandleRecordingCommand(const ui::Command& c);
+  // The timeline (ui::Timeline): seek, step a snapshot, branch, and what the snapshot shows.
+  void Seek(double t);
+  void SeekStep(int dir);
+  void ShowLive();
+  void Branch();
+  void ShowMoment();
+  void FillTimeline();
+  void CopyTick();
   void SetParam(const ui::Command& c);
   void AfterStep(bool snapshot);
   void RecordRunJoints(const sim::Sample& x);
@@ -189,6 +203,7 @@ class SimLoop {
   // The last 60 s of session states, one every 10 ms of simulated time (app/lab/
   // state_history.h), sized at each Load, pushed after a step: for a timeline (issue 20).
   std::unique_ptr<sim::StateHistory> history_;
+  long shown_ = -1;  // the snapshot of history_ the timeline shows, -1: the live state
   Histogram lateness_, compute_;
   std::string scheduler_ = "SCHED_OTHER";
   double rtf_ = 1.0;

@@ -15,6 +15,7 @@
 #include <functional>
 #include <memory>
 #include <set>
+#include <sstream>
 #include <string>
 #include <thread>
 #include <vector>
@@ -410,3 +411,126 @@ TEST(SimLoop, FastForwardScopesShowEveryExtremeOfTheRecordedRows) {
 }
 
 }  // namespace
+
+// The rows of a recording: the time column's text and each whole row, in order.
+std::vector<std::pair<double, std::string>> CsvRows(const std::string& path) {
+  std::ifstream f(path);
+  std::string line;
+  std::getline(f, line);  // the header
+  std::vector<std::pair<double, std::string>> rows;
+  while (std::getline(f, line)) {
+    if (!line.empty()) rows.emplace_back(std::stod(line.substr(0, line.find(','))), line);
+  }
+  return rows;
+}
+
+// Column `name` of a row of the recording `path` (by its header).
+double CsvField(const std::string& path, const std::string& row, const std::string& name) {
+  std::ifstream f(path);
+  std::string header;
+  std::getline(f, header);
+  std::stringstream hs(header), rs(row);
+  std::string h, v;
+  while (std::getline(hs, h, ',') && std::getline(rs, v, ',')) {
+    if (h == name) return std::stod(v);
+  }
+  return std::nan("");
+}
+
+// Records the loop's ticks to `csv` from now until the (unlooped) run finishes.
+void RecordToTheEnd(SimLoop& loop, const std::string& csv, const ui::Command& start) {
+  ui::Command rec = Make(ui::CommandType::kStartRecording);
+  rec.SetPath(csv);
+  ASSERT_TRUE(loop.Post(rec));
+  ASSERT_TRUE(loop.Post(start));
+  ui::Snapshot snap;
+  ASSERT_TRUE(WaitFor(loop, &snap, [](const ui::Snapshot& s) { return !s.paused; }));
+  ASSERT_TRUE(WaitFor(loop, &snap, [](const ui::Snapshot& s) { return s.finished; }));
+  ASSERT_TRUE(loop.Post(Make(ui::CommandType::kStopRecording)));
+  ASSERT_TRUE(WaitFor(loop, &snap, [](const ui::Snapshot& s) { return !s.recording; }));
+}
+
+// Issue 20 item 1, the window's timeline: seeking shows a snapshot of the state ring without
+// touching the session, the arrow keys' kSeekStep moves one snapshot (10 ms), and Branch
+// restores it: with the gains unchanged the ticks after it are the original ones, row for row
+// and digit for digit; with another kv they differ.
+TEST(SimLoop, BranchFromASeekedSnapshotRepeatsTheTicksOrChangesThemWithTheGains) {
+  const std::string dir = TempDir("branch");
+  auto owner = std::make_unique<SimLoop>();
+  SimLoop& loop = *owner;
+  ui::SceneInfo scene;
+  ASSERT_TRUE(StartFast(loop, dir, &scene));
+  const std::string a = dir + "/a.csv", b = dir + "/b.csv", c = dir + "/c.csv";
+  RecordToTheEnd(loop, a, Make(ui::CommandType::kRun));
+  ui::Snapshot snap;
+  loop.CopySnapshot(&snap);
+  const ui::Timeline& tl = snap.timeline;
+  EXPECT_EQ(tl.count, 50);  // 0.5 s, one snapshot every 10 ms (the first after the first tick)
+  EXPECT_FALSE(tl.back);
+  EXPECT_NEAR(tl.t_newest, 0.5, 1e-9);
+  const double t_end = snap.t;
+  const auto orig = CsvRows(a);
+  ASSERT_EQ(orig.size(), 500u);
+
+  // Seek: the snapshot nearest 0.2 s is shown (its record's arm), the session stays at the end.
+  ASSERT_TRUE(loop.Post(Make(ui::CommandType::kSeek, 0, 0.2031)));
+  ASSERT_TRUE(WaitFor(loop, &snap, [](const ui::Snapshot& s) { return s.timeline.back; }));
+  EXPECT_NEAR(snap.timeline.t_shown, 0.2, 1e-9);
+  EXPECT_EQ(snap.t, t_end) << "seeking does not move the session";
+  EXPECT_TRUE(snap.paused);
+  // The state at t = 0.2 s is the one after the tick of 0.199 s, whose record the 3D view
+  // shows (row 199); the next tick is row 200's.
+  size_t row = 0;
+  while (row < orig.size() && orig[row].first < 0.2 - 1e-9) ++row;
+  ASSERT_EQ(row, 200u);
+  EXPECT_NEAR(snap.q[0], CsvField(a, orig[row - 1].second, "q_1_rad"), 1e-9);
+  EXPECT_NEAR(snap.q[6], CsvField(a, orig[row - 1].second, "q_7_rad"), 1e-9);
+  // One snapshot right, then two left: 0.21 s, 0.19 s.
+  ASSERT_TRUE(loop.Post(Make(ui::CommandType::kSeekStep, 1)));
+  ASSERT_TRUE(WaitFor(loop, &snap, [](const ui::Snapshot& s) {
+    return std::fabs(s.timeline.t_shown - 0.21) < 1e-9;
+  }));
+  ASSERT_TRUE(loop.Post(Make(ui::CommandType::kSeekStep, -1)));
+  ASSERT_TRUE(loop.Post(Make(ui::CommandType::kSeekStep, -1)));
+  ASSERT_TRUE(WaitFor(loop, &snap, [](const ui::Snapshot& s) {
+    return std::fabs(s.timeline.t_shown - 0.19) < 1e-9;
+  }));
+  ASSERT_TRUE(loop.Post(Make(ui::CommandType::kSeekStep, 1)));
+  ASSERT_TRUE(WaitFor(loop, &snap, [](const ui::Snapshot& s) {
+    return std::fabs(s.timeline.t_shown - 0.2) < 1e-9;
+  }));
+
+  // Branch with the gains as they were: every row after 0.2 s is the original one.
+  RecordToTheEnd(loop, b, Make(ui::CommandType::kBranch));
+  loop.CopySnapshot(&snap);
+  EXPECT_EQ(snap.timeline.branches, 1u);
+  EXPECT_NEAR(snap.timeline.branch_t, 0.2, 1e-9);
+  EXPECT_STREQ(snap.timeline.branch_error.data(), "");
+  const auto same = CsvRows(b);
+  ASSERT_EQ(same.size(), orig.size() - row) << "the ticks from 0.2 s on";
+  for (size_t k = 0; k < same.size(); ++k) {
+    ASSERT_EQ(same[k].second, orig[row + k].second) << "row " << k << " after the branch";
+  }
+
+  // Branch again from 0.2 s with kv doubled: the ticks after it differ from the original ones.
+  const int kv = ParamIndex(scene, "kv");
+  ASSERT_GE(kv, 0);
+  ui::Command set = Make(ui::CommandType::kSetParam, 0, 2.0 * scene.params[size_t(kv)].value);
+  set.SetName("kv");
+  set.params_version = scene.params_version;
+  ASSERT_TRUE(loop.Post(set));
+  ASSERT_TRUE(loop.Post(Make(ui::CommandType::kSeek, 0, 0.2)));
+  ASSERT_TRUE(WaitFor(loop, &snap, [](const ui::Snapshot& s) {
+    return s.timeline.back && std::fabs(s.timeline.t_shown - 0.2) < 1e-9;
+  }));
+  RecordToTheEnd(loop, c, Make(ui::CommandType::kBranch));
+  const auto changed = CsvRows(c);
+  ASSERT_EQ(changed.size(), same.size());
+  size_t differ = 0;
+  for (size_t k = 0; k < changed.size(); ++k) {
+    EXPECT_EQ(changed[k].first, same[k].first);
+    differ += changed[k].second != same[k].second;
+  }
+  EXPECT_GT(differ, changed.size() * 9 / 10) << "kv doubled changes the ticks after the branch";
+  loop.Stop();
+}

@@ -83,6 +83,14 @@ enum class CommandType : uint8_t {
   // Ctrl + right-drag: index = body (model.bodies), vec = the grabbed point (body frame), the
   // cursor ray's origin and direction (base frame); index -1 releases.
   kGrab,
+  // The timeline (the loop's state ring, app/lab/state_history.h; Snapshot::timeline): show
+  // the snapshot nearest `value` (s) while paused, without restoring it (pauses).
+  kSeek,
+  // index -1 / +1: the snapshot before / after the one shown (pauses); past the newest: live.
+  kSeekStep,
+  // The session back at the snapshot shown (StateHistory::Restore), then running with the
+  // gains, controller and disturbances as they are now; the newer snapshots are dropped.
+  kBranch,
 };
 
 struct Command {
@@ -148,6 +156,22 @@ struct EventView {
   bool open = false;
   int64_t count = 0;  // events since the reset
 };
+// The run's latest events the snapshot carries (Snapshot::events), for the Runs tab.
+constexpr int kMaxEvents = 8;
+
+// The loop's state ring as a timeline: the span of its snapshots (one every 10 ms since the
+// run's last reset) and the moment shown (kSeek, kSeekStep), which the UI draws in the 3D
+// view (the snapshot's q, p, ... in Snapshot::q etc.) and as a cursor in the scopes.
+struct Timeline {
+  int64_t count = 0;                      // snapshots kept
+  double t_oldest = 0.0, t_newest = 0.0;  // s
+  int64_t shown = -1;                     // the snapshot shown (0: the oldest), -1: the live state
+  double t_shown = 0.0;                   // its time (the live time when live)
+  bool back = false;                      // a snapshot is shown, not the live state
+  uint64_t branches = 0;                  // kBranch commands that restored a snapshot
+  double branch_t = 0.0;                  // the time the last one restored (s)
+  std::array<char, 96> branch_error{};    // why the last kBranch did not restore, or empty
+};
 
 // Latest state of the loop, copied out whole.
 struct Snapshot {
@@ -171,6 +195,10 @@ struct Snapshot {
   int controller = 0;
   Metrics metrics;
   EventView last_event;
+  // The run's events, oldest first: the last kMaxEvents of them (last_event is the newest).
+  std::array<EventView, kMaxEvents> events{};
+  int n_events = 0;
+  Timeline timeline;
   bool finished = false;  // trajectory over (not looping)
   bool loading = false;   // building a session (IK of the reference)
   // Pacing.
