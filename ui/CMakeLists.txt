@@ -13,6 +13,7 @@ add_library(armlab_ui
   panel_metrics.cpp
   panel_plots.cpp
   panel_runs.cpp
+  panel_timeline.cpp
   panel_simulation.cpp
   run_history.cpp
   scope.cpp

@@ -32,7 +32,13 @@ void LabUi::HandleKeys(const Snapshot& snap) {
       Post(paused ? CommandType::kRun : CommandType::kPause);
       paused = !paused;
     }
-    if (k == keys_.right) Post(CommandType::kStep);
+    // Right: one snapshot while the timeline shows one back in time, else one tick; Left: one
+    // snapshot back (pauses).
+    if (k == keys_.right) Post(snap.timeline.back ? CommandType::kSeekStep : CommandType::kStep, 1);
+    if (k == keys_.left) {
+      BeginSeek(snap);
+      Post(CommandType::kSeekStep, -1);
+    }
   }
   if (pressed(keys_.backspace)) Post(CommandType::kReset);
   if (pressed(keys_.f12)) {

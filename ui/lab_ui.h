@@ -7,6 +7,7 @@
 
 #include <Eigen/Geometry>
 #include <array>
+#include <limits>
 #include <map>
 #include <memory>
 #include <string>
@@ -28,7 +29,8 @@ struct LinkView;
 
 // Key codes of the window system (the app passes GLFW's), for the lab's shortcuts.
 struct HotKeys {
-  int space = -1, backspace = -1, right = -1, f12 = -1, f1 = -1, kp_add = -1, kp_sub = -1;
+  int space = -1, backspace = -1, right = -1, left = -1, f12 = -1, f1 = -1, kp_add = -1,
+      kp_sub = -1;
   int tab = -1;
 };
 
@@ -182,6 +184,17 @@ class LabUi {
   void DrawDisturbances(const Snapshot& snap);
   void DrawMetrics(const Snapshot& snap);
   void DrawPlots(const Snapshot& snap);
+  void DrawPlotTools();
+  void ScopeGrid(ImVec2 avail, int* cols, float* w, float* h) const;
+  void MarkLastEvent(const EventView& e);
+  // The timeline under the scopes (panel_timeline.cpp): the loop's state ring from its oldest
+  // to its newest snapshot; dragging it pauses and shows that moment; Branch resumes from it.
+  void DrawTimeline(const Snapshot& snap);
+  void BeginSeek(const Snapshot& snap);  // before leaving the live state: what it ran with
+  // The live run's samples after the moment shown become a kept run, pinned (its ghost), the
+  // live history is cut back to that moment, and the loop restores it (kBranch).
+  void BranchHere(const Snapshot& snap);
+  static std::vector<RunEvent> EventsOf(const Snapshot& snap, double t_from = -1e300);
   void DrawOverlay(const Snapshot& snap, const FrameInfo& frame);
   void DrawHelp();
   void DrawNotices();  // the first start's pointer, the settings' messages
@@ -297,6 +310,17 @@ class LabUi {
   std::map<int, float> runs_row_h_;  // each row's height as last drawn
   std::string run_bar_text_;
   std::vector<std::array<std::string, 4>> runs_table_;  // the A/B table as drawn
+  void DrawRunEvents(const KeptRun& r);  // a kept run's events against the pinned run's
+  void EventRows(const std::vector<RunEvent>& now, const KeptRun& ref);  // into the A/B table
+
+  // The timeline: the slider held, the time it asks for; the live run as it was when the
+  // timeline left it (its gains and events: the abandoned continuation's description); the
+  // time the live run last branched from (NaN: it did not).
+  bool timeline_drag_ = false;
+  double timeline_t_ = 0.0;
+  RunDescription abandoned_;
+  bool abandoned_valid_ = false;
+  double live_branch_t_ = std::numeric_limits<double>::quiet_NaN();
 
   // 3D view.
   OrbitCamera camera_;

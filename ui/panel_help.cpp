@@ -32,7 +32,15 @@ void LabUi::DrawHelp() {
     static const char* rows[][2] = {
         {"Space", "pause / run"},
         {"Backspace", "reset to t = 0 (the run so far goes to the Runs tab)"},
-        {"Right arrow", "one control tick (pauses; held: repeats)"},
+        {"Right arrow",
+         "one control tick (pauses; held: repeats); while the timeline shows a "
+         "moment back in time: one snapshot (10 ms) later"},
+        {"Left arrow", "one snapshot (10 ms) back on the timeline (pauses)"},
+        {"timeline (under the plots)",
+         "drag: pause and show that moment (3D view, a cursor in every scope); it reaches back "
+         "to the run's last reset (a looping trajectory resets each pass); Space runs the live "
+         "run on; Branch runs on from the moment shown with the gains as they are now, the "
+         "abandoned continuation kept in the Runs tab and pinned as the ghost"},
         {"+ / -", "real-time factor 0.1x .. 1x, 2x, 5x, 10x, 20x, then as fast as possible"},
         {"Tab", "hide / show the panels (the 3D view fills the window)"},
         {"F12", "screenshot: a PNG in the working directory; the 3D view says its path"},
@@ -44,8 +52,11 @@ void LabUi::DrawHelp() {
         {"Ctrl + right-drag on a link", "pull it with a spring (stiffness: Disturbances tab)"},
         {"Ctrl+click a slider", "type a value"},
         {"plots", "right-click: autoscale / fixed range; legend entries: show / hide"},
-        {"Lessons menu", "six guided A/B experiments: A runs, is pinned, B runs over it"},
-        {"Runs tab", "every run that ended; pin one to compare (ghost traces, ratios)"}};
+        {"Lessons menu",
+         "six guided A/B experiments: A runs, is pinned, B runs under its dashed ghost"},
+        {"Runs tab",
+         "every run that ended; pin one to compare (dashed ghost traces, ratios, each event's "
+         "figures better / worse)"}};
     if (ImGui::BeginTable(
             "keys", 2,
             ImGuiTableFlags_RowBg | ImGuiTableFlags_SizingStretchProp | ImGuiTableFlags_ScrollY,

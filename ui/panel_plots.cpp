@@ -135,9 +135,42 @@ void LabUi::DrawPlots(const Snapshot& snap) {
   plots_h_ = ImGui::GetWindowSize().y;
   if (H > 0) plots_share_ = std::clamp(plots_h_ / H, 0.15f, 0.8f);
   PanelRect("plots");
+  DrawPlotTools();
+  if (!freeze_ && history_->end() > history_->begin())
+    view_.t_end = history_->Time(history_->end() - 1);
+  view_.t_end = std::max(view_.t_end, window_s_ * 0.0);
+  view_.window = window_s_;
+  ScopeView v = view_;
+  if (v.t_end < v.window) v.t_end = v.window;  // fill from the left at the start
+  if (snap.timeline.back) v.cursor_t = snap.timeline.t_shown;
+  // The scopes' grid above the timeline's row.
+  ImVec2 avail = ImGui::GetContentRegionAvail();
+  avail.y -= ImGui::GetFrameHeightWithSpacing();
+  int cols = 1;
+  float w = 0.f, h = 0.f;
+  ScopeGrid(avail, &cols, &w, &h);
+  MarkLastEvent(snap.last_event);
+  for (size_t i = 0; i < scopes_.size(); ++i) {
+    if (i % static_cast<size_t>(cols) != 0) ImGui::SameLine();
+    char id[32];
+    std::snprintf(id, sizeof id, "scope%zu", i);
+    ImVec4 bg;
+    const KeptRun* ref = runs_.pinned();
+    ScopeLayout layout;
+    DrawScope(id, scopes_[i], *history_, v, ImVec2(w, h), &bg, ref ? ref->trace.get() : nullptr,
+              &layout);
+    scope_layouts_.push_back(std::move(layout));
+    plot_bgs_.push_back(bg);
+    Remember(id);
+  }
+  DrawTimeline(snap);
+  ImGui::End();
+}
+
+// The tool row: the window and freeze, then the rest on the same row when it fits, else in a
+// popup ("plot options"), so that the scopes keep the height.
+void LabUi::DrawPlotTools() {
   const float fh = ImGui::GetFontSize();
-  // The tool row: the window and freeze, then the rest on the same row when it fits, else in a
-  // popup ("plot options"), so that the scopes keep the height.
   // At most 9 font heights, less when the panel is narrow (its label stays inside).
   ImGui::SetNextItemWidth(std::max(
       3.f * fh, std::min(fh * 9, ImGui::GetContentRegionAvail().x - LabelledWidth("window", 0.f) -
@@ -181,25 +214,22 @@ void LabUi::DrawPlots(const Snapshot& snap) {
   if (one_row) {
     ImGui::SameLine();
     options();
-  } else {
-    SameLineIfFits(ImGui::CalcTextSize("plot options").x + 2 * st.FramePadding.x);
-    if (ImGui::Button("plot options")) ImGui::OpenPopup("plot_options");
-    Remember("plot_options");
-    if (ImGui::BeginPopup("plot_options")) {
-      options();
-      ImGui::EndPopup();
-    }
+    return;
   }
-  if (!freeze_ && history_->end() > history_->begin())
-    view_.t_end = history_->Time(history_->end() - 1);
-  view_.t_end = std::max(view_.t_end, window_s_ * 0.0);
-  view_.window = window_s_;
-  ScopeView v = view_;
-  if (v.t_end < v.window) v.t_end = v.window;  // fill from the left at the start
-  // Columns as chosen, as many as fit the scope's least width (9 font heights, 120 px at
-  // least), more when the rows would leave a plot area under 120 px; below that the plots
-  // scroll (a large UI scale: fewer columns, each plot keeps its 120 px).
-  const ImVec2 avail = ImGui::GetContentRegionAvail();
+  SameLineIfFits(ImGui::CalcTextSize("plot options").x + 2 * st.FramePadding.x);
+  if (ImGui::Button("plot options")) ImGui::OpenPopup("plot_options");
+  Remember("plot_options");
+  if (ImGui::BeginPopup("plot_options")) {
+    options();
+    ImGui::EndPopup();
+  }
+}
+
+// Columns as chosen, as many as fit the scope's least width (9 font heights, 120 px at
+// least), more when the rows would leave a plot area under 120 px; below that the plots
+// scroll (a large UI scale: fewer columns, each plot keeps its 120 px).
+void LabUi::ScopeGrid(ImVec2 avail, int* cols_out, float* w, float* h) const {
+  const float fh = ImGui::GetFontSize();
   const int n_scopes = std::max(1, static_cast<int>(scopes_.size()));
   const float sp = ImGui::GetStyle().ItemSpacing.x;
   const float min_w = std::max(kScopeMinWidth, 9.f * fh);
@@ -224,33 +254,22 @@ void LabUi::DrawPlots(const Snapshot& snap) {
   }
   const float min_h = least_h(cols);
   const int rows = (static_cast<int>(scopes_.size()) + cols - 1) / cols;
-  const float w = (avail.x - sp * (cols - 1)) / cols;
-  const float h = std::max(min_h, (avail.y - ImGui::GetStyle().ItemSpacing.y * (rows - 1)) / rows);
-  // The Cartesian error scope marks the last disturbance event's peak and settling time.
+  *cols_out = cols;
+  *w = (avail.x - sp * (cols - 1)) / cols;
+  *h = std::max(min_h, (avail.y - ImGui::GetStyle().ItemSpacing.y * (rows - 1)) / rows);
+}
+
+// The Cartesian error scope marks the last disturbance event's peak and settling time.
+void LabUi::MarkLastEvent(const EventView& e) {
   for (ScopeConfig& sc : scopes_) {
     if (sc.title != kCartesianErrorTitle) continue;
     sc.markers.clear();
-    const EventView& e = snap.last_event;
     if (!e.valid) break;
     sc.markers.push_back({e.t, IM_COL32(200, 200, 200, 140), ""});
     sc.markers.push_back({e.t + e.time_to_peak_s, IM_COL32(255, 120, 90, 220), "peak"});
     if (std::isfinite(e.settling_s))
       sc.markers.push_back({e.t + e.settling_s, IM_COL32(110, 220, 130, 220), "settled"});
   }
-  for (size_t i = 0; i < scopes_.size(); ++i) {
-    if (i % static_cast<size_t>(cols) != 0) ImGui::SameLine();
-    char id[32];
-    std::snprintf(id, sizeof id, "scope%zu", i);
-    ImVec4 bg;
-    const KeptRun* ref = runs_.pinned();
-    ScopeLayout layout;
-    DrawScope(id, scopes_[i], *history_, v, ImVec2(w, h), &bg, ref ? ref->trace.get() : nullptr,
-              &layout);
-    scope_layouts_.push_back(std::move(layout));
-    plot_bgs_.push_back(bg);
-    Remember(id);
-  }
-  ImGui::End();
 }
 
 }  // namespace armlab::ui

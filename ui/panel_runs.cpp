@@ -42,6 +42,7 @@ void LabUi::StartRun(uint64_t id, int lesson, int lesson_arm) {
   live_lesson_ = lesson;
   live_lesson_arm_ = lesson_arm;
   live_described_ = false;
+  live_branch_t_ = std::nan("");
   current_run_.label = RunLabel();
   current_run_.metrics.clear();
   current_run_.status = "ended before the window drew it: no metrics seen";
@@ -77,6 +78,8 @@ std::string LabUi::RunLabel() const {
     const LessonInfo& l = scene_info_.lessons[static_cast<size_t>(live_lesson_)];
     return "lesson " + l.name + (live_lesson_arm_ ? " B: " + l.label_b : " A: " + l.label_a);
   }
+  if (std::isfinite(live_branch_t_))
+    return current_run_.controller + ", branched at " + Num(live_branch_t_) + " s";
   return current_run_.controller;
 }
 
@@ -119,6 +122,7 @@ void LabUi::DescribeRun(const Snapshot& snap) {
   }
   d.settings.emplace_back("model_uncertainty", snap.uncertainty);
   d.metrics = MetricsNamed(snap.metrics);
+  d.events = EventsOf(snap);
   d.status = snap.diverged   ? std::string(snap.status.data())
              : snap.finished ? "finished"
                              : "ended at t = " + Num(snap.t) + " s";
@@ -133,6 +137,99 @@ void LabUi::UpdateGhosts() {
                             : -1;
     }
   }
+}
+
+namespace {
+
+// A response figure as the window shows it: lengths in mm, times in ms (metrics.json keeps SI).
+struct Shown {
+  std::string name;
+  double k = 1.0;
+};
+Shown ShownFigure(const std::string& name) {
+  if (name == "peak_deviation_m") return {"peak [mm]", 1e3};
+  if (name == "time_to_peak_s") return {"to peak [ms]", 1e3};
+  if (name == "settling_time_s") return {"settling [ms]", 1e3};
+  if (name == "iae_m_s") return {"IAE [mm s]", 1e3};
+  if (name == "itae_m_s2") return {"ITAE [mm s2]", 1e3};
+  if (name == "peak_torque_Nm") return {"peak tau [N m]", 1.0};
+  if (name == "torque_rms_Nm") return {"tau RMS [N m]", 1.0};
+  return {name, 1.0};
+}
+
+std::string Figure(double v, double k) { return std::isfinite(v) ? Num(v * k) : "not settled"; }
+
+ImVec4 MarkColour(const std::string& mark) {
+  if (mark == "better") return ImVec4(0.45f, 0.85f, 0.5f, 1);
+  if (mark == "worse") return ImVec4(0.95f, 0.45f, 0.4f, 1);
+  return ImVec4(0.6f, 0.6f, 0.6f, 1);
+}
+
+}  // namespace
+
+// The live run's events against the pinned run's matching ones, as rows of the A/B table:
+// the event's row, then one per figure ("peak [mm]", now, ref, "0.83 better"; in runs_table_
+// as "force_step_on 2 s: peak [mm]").
+void LabUi::EventRows(const std::vector<RunEvent>& now, const KeptRun& ref) {
+  for (const RunEvent& e : now) {
+    const RunEvent* r = MatchingEvent(ref.d.events, e);
+    if (!r) continue;
+    ImGui::TableNextRow();  // the event, then its figures under it with short names
+    ImGui::TableNextColumn();
+    ImGui::TextDisabled("%s at %s s", e.kind.c_str(), Num(e.t).c_str());
+    for (size_t i = 0; i < e.figures.size() && i < r->figures.size(); ++i) {
+      const auto& [name, v] = e.figures[i];
+      const double rv = r->figures[i].second;
+      const Shown f = ShownFigure(name);
+      const std::string mark = Compare(v, rv);
+      const std::string row = e.kind + " " + Num(e.t) + " s: " + f.name;
+      const std::string ratio =
+          (std::isfinite(v) && std::isfinite(rv) && rv != 0 ? Num(v / rv) + " " : "") + mark;
+      ImGui::TableNextRow();
+      ImGui::TableNextColumn();
+      ImGui::TextUnformatted(f.name.c_str());
+      ImGui::TableNextColumn();
+      ImGui::TextUnformatted(Figure(v, f.k).c_str());
+      ImGui::TableNextColumn();
+      ImGui::TextUnformatted(Figure(rv, f.k).c_str());
+      ImGui::TableNextColumn();
+      ImGui::TextColored(MarkColour(mark), "%s", ratio.c_str());
+      runs_table_.push_back({row, Figure(v, f.k), Figure(rv, f.k), ratio});
+    }
+  }
+}
+
+// A kept run's events: each figure, the pinned run's for the same event, better or worse.
+void LabUi::DrawRunEvents(const KeptRun& r) {
+  if (r.d.events.empty()) return;
+  const KeptRun* pin = runs_.pinned();
+  const bool against = pin && pin->id != r.id;
+  if (!ImGui::TreeNodeEx("events", ImGuiTreeNodeFlags_DefaultOpen, "events (%zu)%s",
+                         r.d.events.size(), against ? ", against the pinned run" : ""))
+    return;
+  for (const RunEvent& e : r.d.events) {
+    const RunEvent* ref = against ? MatchingEvent(pin->d.events, e) : nullptr;
+    ImGui::TextDisabled("%s at %.3f s", e.kind.c_str(), e.t);
+    if (!ImGui::BeginTable("figures", ref ? 4 : 2, ImGuiTableFlags_SizingStretchProp)) continue;
+    for (size_t i = 0; i < e.figures.size(); ++i) {
+      const auto& [name, v] = e.figures[i];
+      const Shown f = ShownFigure(name);
+      ImGui::TableNextRow();
+      ImGui::TableNextColumn();
+      ImGui::TextUnformatted(f.name.c_str());
+      ImGui::TableNextColumn();
+      ImGui::TextUnformatted(Figure(v, f.k).c_str());
+      if (!ref || i >= ref->figures.size()) continue;
+      const double rv = ref->figures[i].second;
+      ImGui::TableNextColumn();
+      ImGui::TextDisabled("pin %s", Figure(rv, f.k).c_str());
+      ImGui::TableNextColumn();
+      const std::string mark = Compare(v, rv);
+      ImGui::TextColored(MarkColour(mark), "%s", mark.c_str());
+    }
+    ImGui::EndTable();
+  }
+  ImGui::TreePop();
 }
 
 void LabUi::DrawRuns(const Snapshot& snap) {
@@ -171,6 +268,7 @@ void LabUi::DrawRuns(const Snapshot& snap) {
         ImGui::TextUnformatted(ratio.c_str());
         runs_table_.push_back({shown, now, ref, ratio});
       }
+      EventRows(current_run_.events, *pin);
       ImGui::EndTable();
     }
     if (ImGui::Button("Unpin")) runs_.Unpin();
@@ -220,6 +318,7 @@ void LabUi::DrawRuns(const Snapshot& snap) {
     }
     if (!r.d.status.empty()) ImGui::TextDisabled("%s", r.d.status.c_str());
     for (const auto& c : r.changes) ImGui::BulletText("%s", c.c_str());
+    DrawRunEvents(r);
     if (ImGui::SmallButton(pinned ? "pinned" : "pin")) runs_.Pin(r.id);
     Remember(("pin:" + std::to_string(r.id)).c_str());
     ImGui::SameLine();

@@ -40,6 +40,22 @@ size_t PowerOfTwoAtLeast(size_t n) {
 
 }  // namespace
 
+const RunEvent* MatchingEvent(const std::vector<RunEvent>& events, const RunEvent& e) {
+  const RunEvent* best = nullptr;
+  for (const RunEvent& x : events) {
+    if (x.kind != e.kind || std::fabs(x.t - e.t) > 0.05) continue;
+    if (!best || std::fabs(x.t - e.t) < std::fabs(best->t - e.t)) best = &x;
+  }
+  return best;
+}
+
+const char* Compare(double value, double reference) {
+  const double v = std::isnan(value) ? HUGE_VAL : value;
+  const double r = std::isnan(reference) ? HUGE_VAL : reference;
+  if (v == r) return "same";
+  return v < r ? "better" : "worse";
+}
+
 std::vector<std::string> Changes(const RunDescription& before, const RunDescription& after) {
   std::vector<std::string> out;
   if (before.scenario != after.scenario) out.push_back("scenario " + after.scenario);
@@ -145,6 +161,15 @@ bool RunHistory::Export(int id, const std::string& dir, std::string* error) cons
   for (const auto& [name, v] : r->d.metrics) m[name] = v;
   for (const auto& [name, v] : r->d.gains) m["gains"][name] = v;
   for (const auto& [name, v] : r->d.settings) m["settings"][name] = v;
+  m["events"] = nlohmann::ordered_json::array();  // as metrics.json's (NaN: null)
+  for (const RunEvent& e : r->d.events) {
+    nlohmann::ordered_json j;
+    j["kind"] = e.kind;
+    j["t_s"] = e.t;
+    for (const auto& [name, v] : e.figures)
+      j[name] = std::isfinite(v) ? nlohmann::ordered_json(v) : nlohmann::ordered_json();
+    m["events"].push_back(j);
+  }
   std::ofstream f(json);
   f << m.dump(2) << "\n";
   if (!f) {

@@ -18,14 +18,29 @@ namespace armlab::ui {
 
 using Named = std::vector<std::pair<std::string, double>>;
 
+// One disturbance event's response figures (app/lab/events.h, as metrics.json names them:
+// peak_deviation_m, time_to_peak_s, settling_time_s (NaN: not settled), iae_m_s, itae_m_s2,
+// peak_torque_Nm, torque_rms_Nm); lower is better for each.
+struct RunEvent {
+  std::string kind;  // "force_step_on", ...
+  double t = 0.0;    // s
+  Named figures;
+};
+// The event of `events` of the same kind nearest `e` in time (within 50 ms), or nullptr.
+const RunEvent* MatchingEvent(const std::vector<RunEvent>& events, const RunEvent& e);
+// "better" / "worse" / "same" of a figure against the reference's (lower is better; NaN, an
+// event that did not settle, is the worst).
+const char* Compare(double value, double reference);
+
 // What a run was run with, and what came of it.
 struct RunDescription {
   std::string label;  // e.g. "lesson ndo: A observer on"; empty: the controller's name
   std::string scenario, controller;
-  Named gains;         // every gain of the controller
-  Named settings;      // every disturbance and model setting, by name
-  Named metrics;       // the run's metrics at its end (as metrics.json names them)
-  std::string status;  // "finished", "diverged at t = ...", "reset at t = 3.2 s"
+  Named gains;                   // every gain of the controller
+  Named settings;                // every disturbance and model setting, by name
+  Named metrics;                 // the run's metrics at its end (as metrics.json names them)
+  std::vector<RunEvent> events;  // its disturbance events (the last ui::kMaxEvents)
+  std::string status;            // "finished", "diverged at t = ...", "reset at t = 3.2 s"
   double duration_s = 0.0;
   uint64_t loop_run = 0;  // the loop's id of the run (Snapshot::run_id)
 };

@@ -7,6 +7,7 @@
 #include <imgui.h>
 
 #include <cstddef>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -21,6 +22,9 @@ class SignalHistory {
 
   void Clear();
   void Push(double t, const float* values);  // values[channels()]; t must not decrease
+  // Drops the samples from index n on (begin() <= n <= end()): the next Push is sample n
+  // (a branch of the timeline continues the run from an earlier moment).
+  void Truncate(size_t n);
   int channels() const { return channels_; }
   size_t begin() const { return end_ > capacity_ ? end_ - capacity_ : 0; }
   size_t end() const { return end_; }
@@ -68,10 +72,13 @@ struct ScopeConfig {
 struct ScopeView {
   double t_end = 0.0;    // right edge (s)
   double window = 10.0;  // width (s); under kMillisecondWindow the time axis reads in ms
+  // The timeline's moment (s): a vertical cursor in every scope; NaN: none.
+  double cursor_t = std::numeric_limits<double>::quiet_NaN();
 };
+constexpr ImU32 kTimelineCursor = IM_COL32(255, 214, 90, 230);
 constexpr double kMillisecondWindow = 0.1;
 
-// A ghost trace's colour: a pale shade of the series colour (drawn under the live trace).
+// A ghost trace's colour: a pale shade of the series colour (drawn dashed, over the live trace).
 ImU32 GhostColor(ImU32 color);
 
 // The least size a scope is drawn at (pixels).
@@ -83,7 +90,7 @@ constexpr float kScopeMinWidth = 120.f, kScopeMinHeight = 60.f;
 // rectangle is returned there and the caller fills it (e.g. with a scissored glClear, which a
 // software rasterizer does far faster than blended triangles). With a `ghost` (a pinned
 // reference run, its own time from 0), every series with a ghost_channel also draws that
-// channel of the ghost, dimmed, at the same times.
+// channel of the ghost, pale and dashed over the live traces, at the same times.
 // Where a scope drew its parts (screen pixels x0 y0 x1 y1), for the layout tests: the legend
 // is outside the plot area (on the title's row, on rows of its own, or collapsed into a toggle
 // that opens it); the tick labels never overlap each other or the unit.

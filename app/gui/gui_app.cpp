@@ -66,7 +66,8 @@ void KeyCallback(GLFWwindow* w, int key, int scancode, int action, int mods) {
   }
   ImGui_ImplGlfw_KeyCallback(w, key, scancode, action, mods);
   // Repeats only for the single step (held Right arrow steps on).
-  if (g_lab && (action == GLFW_PRESS || (action == GLFW_REPEAT && key == GLFW_KEY_RIGHT))) {
+  if (g_lab && (action == GLFW_PRESS ||
+                (action == GLFW_REPEAT && (key == GLFW_KEY_RIGHT || key == GLFW_KEY_LEFT)))) {
     g_lab->QueueKey(key);
   }
   // Ctrl+Q per event too: ImGui 1.86 polls keys once a frame and misses a press and release
@@ -258,12 +259,32 @@ nlohmann::json DisplayJson(const ui::LabUi& lab, const ui::Snapshot& snap) {
   d["runs_held"] = lab.runs_held();
   d["runs_table"] = nlohmann::json::array();
   for (const auto& row : lab.runs_table()) d["runs_table"].push_back(row);
+  auto finite_or_null = [](double v) {
+    return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json();
+  };
   for (const auto& r : h.runs()) {
     nlohmann::json m = nlohmann::json::object();
-    for (const auto& [k, v] : r.d.metrics)
-      m[k] = std::isfinite(v) ? nlohmann::json(v) : nlohmann::json();
+    for (const auto& [k, v] : r.d.metrics) m[k] = finite_or_null(v);
     d["run_metrics"].push_back(m);
+    nlohmann::json events = nlohmann::json::array();  // the Runs tab's per-event figures
+    for (const auto& e : r.d.events) {
+      nlohmann::json j = {{"kind", e.kind}, {"t_s", e.t}};
+      for (const auto& [k, v] : e.figures) j[k] = finite_or_null(v);
+      events.push_back(j);
+    }
+    d["run_events"].push_back(events);
   }
+  // The timeline under the scopes: the loop's state ring and the moment shown.
+  const ui::Timeline& tl = snap.timeline;
+  d["timeline"] = {{"count", tl.count},
+                   {"t_oldest", tl.t_oldest},
+                   {"t_newest", tl.t_newest},
+                   {"shown", tl.shown},
+                   {"t_shown", tl.t_shown},
+                   {"back", tl.back},
+                   {"branches", tl.branches},
+                   {"branch_t", tl.branch_t},
+                   {"branch_error", tl.branch_error.data()}};
   d["run_bar"] = lab.run_bar_text();
   d["lateness_p99_ms"] = snap.lateness_p99_ms;
   d["tick_compute_ms"] = snap.tick_compute_ms;
@@ -487,6 +508,7 @@ int RunGui(const GuiOptions& opt) {
   keys.space = GLFW_KEY_SPACE;
   keys.backspace = GLFW_KEY_BACKSPACE;
   keys.right = GLFW_KEY_RIGHT;
+  keys.left = GLFW_KEY_LEFT;
   keys.f12 = GLFW_KEY_F12;
   keys.f1 = GLFW_KEY_F1;
   keys.kp_add = GLFW_KEY_KP_ADD;

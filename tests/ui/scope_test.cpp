@@ -58,6 +58,36 @@ TEST(SignalHistory, PartialBlockAtTheEnd) {
   EXPECT_EQ(mx, 6.f);
 }
 
+// A branch of the timeline cuts the live history back and pushes the new continuation: the
+// blocks the cut falls inside of forget the dropped samples' extremes.
+TEST(SignalHistory, TruncateThenPushKeepsTheBlocksExact) {
+  SignalHistory h(1, 1 << 10);
+  std::vector<float> all;
+  for (int k = 0; k < 600; ++k) {
+    const float v = k >= 300 ? 1000.f + static_cast<float>(k) : static_cast<float>(k % 5);
+    all.push_back(v);
+    h.Push(k, &v);
+  }
+  h.Truncate(300);  // inside a 16-block (300 = 18 x 16 + 12) and a 256-block
+  EXPECT_EQ(h.end(), 300u);
+  all.resize(300);
+  for (int k = 300; k < 700; ++k) {
+    const float v = -static_cast<float>(k % 3);
+    all.push_back(v);
+    h.Push(k, &v);
+  }
+  for (size_t i0 : {0u, 256u, 288u, 290u}) {
+    for (size_t i1 : {301u, 304u, 512u, 700u}) {
+      float mn, mx;
+      h.MinMax(0, i0, i1, mn, mx);
+      EXPECT_EQ(mx, *std::max_element(all.begin() + long(i0), all.begin() + long(i1)))
+          << i0 << ".." << i1;
+      EXPECT_EQ(mn, *std::min_element(all.begin() + long(i0), all.begin() + long(i1)))
+          << i0 << ".." << i1;
+    }
+  }
+}
+
 TEST(SignalHistory, LowerBoundAndClear) {
   SignalHistory h(1, 1 << 8);
   for (int k = 0; k < 1000; ++k) {
