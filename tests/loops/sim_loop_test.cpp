@@ -534,3 +534,34 @@ TEST(SimLoop, BranchFromASeekedSnapshotRepeatsTheTicksOrChangesThemWithTheGains)
   EXPECT_GT(differ, changed.size() * 9 / 10) << "kv doubled changes the ticks after the branch";
   loop.Stop();
 }
+
+// Branch with another controller chosen since the snapshot: the snapshot restores into its own
+// controller, then the session switches to the chosen one and runs on from the moment.
+TEST(SimLoop, BranchAfterAControllerSwitchRunsOnWithTheNewController) {
+  const std::string dir = TempDir("branch_switch");
+  auto owner = std::make_unique<SimLoop>();
+  SimLoop& loop = *owner;
+  ui::SceneInfo scene;
+  ASSERT_TRUE(StartFast(loop, dir, &scene));
+  ASSERT_TRUE(loop.Post(Make(ui::CommandType::kRun)));
+  ui::Snapshot snap;
+  ASSERT_TRUE(WaitFor(loop, &snap, [](const ui::Snapshot& s) { return s.finished; }));
+  ASSERT_TRUE(loop.Post(Make(ui::CommandType::kSeek, 0, 0.3)));
+  ASSERT_TRUE(WaitFor(loop, &snap, [](const ui::Snapshot& s) { return s.timeline.back; }));
+  const auto& names = scene.controller_names;
+  const auto it = std::find(names.begin(), names.end(), "pd_ndo");
+  ASSERT_NE(it, names.end());
+  const int pd = static_cast<int>(it - names.begin());
+  ASSERT_NE(pd, snap.controller);
+  ASSERT_TRUE(loop.Post(Make(ui::CommandType::kSwitchController, pd)));
+  ASSERT_TRUE(WaitFor(loop, &snap, [&](const ui::Snapshot& s) { return s.controller == pd; }));
+  EXPECT_TRUE(snap.timeline.back) << "a switch keeps the moment shown";
+  ASSERT_TRUE(loop.Post(Make(ui::CommandType::kBranch)));
+  ASSERT_TRUE(WaitFor(loop, &snap, [](const ui::Snapshot& s) { return s.timeline.branches == 1; }));
+  EXPECT_STREQ(snap.timeline.branch_error.data(), "");
+  EXPECT_NEAR(snap.timeline.branch_t, 0.3, 1e-9);
+  EXPECT_EQ(snap.controller, pd);
+  ASSERT_TRUE(WaitFor(loop, &snap, [](const ui::Snapshot& s) { return s.finished; }));
+  EXPECT_EQ(snap.controller, pd);
+  loop.Stop();
+}

@@ -98,18 +98,7 @@ TEST_F(GuiWindowTimeline, TimelineDragBranchWithANewKvKeepsTheAbandonedRunAsAGho
   // kv typed into its slider (Ctrl+click, the value, Enter): 200 -> 40.
   ASSERT_TRUE(m["widgets"].contains("param:kv")) << m.dump();
   const double kv0 = m["params"]["kv"][0].get<double>();
-  const json r = m["widgets"]["param:kv"];
-  x_->Sh("xdotool mousemove " +
-         std::to_string(static_cast<int>((r[0].get<double>() + r[2].get<double>()) / 2)) + " " +
-         std::to_string(static_cast<int>((r[1].get<double>() + r[3].get<double>()) / 2)));
-  Sleep(0.15);
-  x_->Sh("xdotool keydown ctrl click 1 keyup ctrl");
-  Sleep(0.3);
-  x_->Sh("xdotool key ctrl+a");
-  Sleep(0.1);
-  x_->Sh("xdotool type 40");
-  Sleep(0.1);
-  x_->Sh("xdotool key Return");
+  TypeInto(m["widgets"]["param:kv"], "40");
   m = WaitFor(5, [](const json& j) { return j["params"]["kv"][0].get<double>() == 40.0; });
   ASSERT_EQ(m["params"]["kv"][0].get<double>(), 40.0) << "kv was " << kv0 << ": " << m.dump();
   EXPECT_TRUE(m["display"]["timeline"]["back"].get<bool>()) << "a gain change keeps the moment";

@@ -317,6 +317,22 @@ class GuiWindow : public ::testing::Test {
     ASSERT_EQ(x_->Sh("xdotool click 1"), 0);
     Sleep(0.2);
   }
+  // Types `value` into the slider at `rect`: Ctrl+click (its text field), select all, the
+  // value, Return held over a frame or two (ImGui 1.86 polls key state once a frame).
+  void TypeInto(const json& rect, const std::string& value) {
+    const int x = static_cast<int>((rect[0].get<double>() + rect[2].get<double>()) / 2);
+    const int y = static_cast<int>((rect[1].get<double>() + rect[3].get<double>()) / 2);
+    x_->Sh("xdotool mousemove " + std::to_string(x) + " " + std::to_string(y));
+    Sleep(0.2);
+    x_->Sh("xdotool keydown ctrl click 1 keyup ctrl");
+    Sleep(0.3);
+    x_->Sh("xdotool key ctrl+a");
+    Sleep(0.1);
+    x_->Sh("xdotool type " + value);
+    Sleep(0.1);
+    x_->Sh("xdotool keydown Return sleep 0.15 keyup Return");
+    Sleep(0.3);
+  }
   // Polls the widget map until `ok` holds for it (or the timeout); returns the last map read.
   template <typename F>
   json WaitFor(double timeout_s, F ok) {
