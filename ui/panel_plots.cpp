@@ -143,12 +143,16 @@ void LabUi::DrawPlots(const Snapshot& snap) {
   ScopeView v = view_;
   if (v.t_end < v.window) v.t_end = v.window;  // fill from the left at the start
   if (snap.timeline.back) v.cursor_t = snap.timeline.t_shown;
-  // The scopes' grid above the timeline's row.
+  // The scopes' grid above the timeline's row; when the scopes scroll (a large UI scale), the
+  // timeline goes above them instead, so that it stays in sight.
   ImVec2 avail = ImGui::GetContentRegionAvail();
   avail.y -= ImGui::GetFrameHeightWithSpacing();
   int cols = 1;
   float w = 0.f, h = 0.f;
   ScopeGrid(avail, &cols, &w, &h);
+  const int rows = (static_cast<int>(scopes_.size()) + cols - 1) / cols;
+  const bool scrolls = rows * h + (rows - 1) * ImGui::GetStyle().ItemSpacing.y > avail.y + 0.5f;
+  if (scrolls) DrawTimeline(snap);
   MarkLastEvent(snap.last_event);
   for (size_t i = 0; i < scopes_.size(); ++i) {
     if (i % static_cast<size_t>(cols) != 0) ImGui::SameLine();
@@ -163,7 +167,7 @@ void LabUi::DrawPlots(const Snapshot& snap) {
     plot_bgs_.push_back(bg);
     Remember(id);
   }
-  DrawTimeline(snap);
+  if (!scrolls) DrawTimeline(snap);
   ImGui::End();
 }
 

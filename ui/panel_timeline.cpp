@@ -62,12 +62,15 @@ void LabUi::DrawTimeline(const Snapshot& snap) {
         "continuation is kept in the Runs tab and pinned as the ghost.");
   }
   ImGui::SameLine();
-  ImGui::SetNextItemWidth(std::max(ImGui::GetFontSize() * 4,
-                                   ImGui::GetContentRegionAvail().x - branch_w - st.ItemSpacing.x));
+  const float slider_w = std::max(ImGui::GetFontSize() * 3,
+                                  ImGui::GetContentRegionAvail().x - branch_w - st.ItemSpacing.x);
+  ImGui::SetNextItemWidth(slider_w);
   const double lo = tl.t_oldest, hi = std::max(tl.t_newest, tl.t_oldest + 1e-3);
   if (!timeline_drag_) timeline_t_ = tl.back ? tl.t_shown : tl.t_newest;
-  const std::string fmt = "%.2f s  (" + Fixed(lo, 2) + " .. " + Fixed(tl.t_newest, 2) + " s" +
-                          (tl.back ? "" : ", live") + ")";
+  // The span in the slider's text when it fits (a narrow slider: the time alone).
+  std::string fmt = "%.2f s  (" + Fixed(lo, 2) + " .. " + Fixed(tl.t_newest, 2) + " s" +
+                    (tl.back ? "" : ", live") + ")";
+  if (ImGui::CalcTextSize(fmt.c_str()).x + 2 * st.FramePadding.x > slider_w) fmt = "%.2f s";
   ImGui::BeginDisabled(tl.count == 0);
   if (SliderD("##timeline", &timeline_t_, lo, hi, fmt.c_str())) {
     BeginSeek(snap);
@@ -76,7 +79,7 @@ void LabUi::DrawTimeline(const Snapshot& snap) {
   timeline_drag_ = ImGui::IsItemActive();
   Remember("timeline");
   ImGui::EndDisabled();
-  ImGui::SameLine();
+  SameLineIfFits(branch_w);  // else below (a narrow panel at a large UI scale)
   ImGui::BeginDisabled(!tl.back);
   if (ImGui::Button(branch)) BranchHere(snap);
   Remember("branch");
