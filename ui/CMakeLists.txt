@@ -14,6 +14,7 @@ add_library(armlab_ui
   panel_plots.cpp
   panel_runs.cpp
   panel_scenario.cpp
+  panel_timeline.cpp
   panel_simulation.cpp
   run_history.cpp
   scope.cpp
