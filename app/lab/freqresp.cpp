@@ -49,8 +49,10 @@ struct Measurement {
   double peak = 0.0;
 };
 
+// `done0` / `share`: the fraction of the call's ticks before this measurement and its own share
+// of them (spec.progress).
 Measurement Measure(const Scenario& run, const FreqRespSpec& spec, const std::vector<long>& h,
-                    long N, double line_amp, int settle, int periods) {
+                    long N, double line_amp, int settle, int periods, double done0, double share) {
   Measurement out;
   SessionOptions options;
   options.stop = spec.stop;
@@ -107,6 +109,8 @@ Measurement Measure(const Scenario& run, const FreqRespSpec& spec, const std::ve
     const Sample& s = session.last();
     y[static_cast<size_t>(t % N)] =
         spec.input == FreqRespSpec::Input::kJointTorque ? s.e[j] : s.e_p.dot(axis);
+    if (spec.progress && t % N == N - 1)
+      spec.progress(done0 + share * static_cast<double>(t + 1) / static_cast<double>(total));
     if (t % N == N - 1 && t / N >= settle) {  // one more period to average
       for (size_t k = 0; k < K; ++k) {
         std::complex<double> Y = 0.0;
@@ -241,13 +245,15 @@ FreqRespResult MeasureFrequencyResponse(const Scenario& scenario, const FreqResp
       r.minv_jj = M.inverse()(spec.joint - 1, spec.joint - 1);
     }
   }
-  Measurement m = Measure(run, spec, h, N, r.line_amplitude, spec.settle_periods, r.periods);
+  const double share = spec.linearity ? 0.5 : 1.0;
+  Measurement m =
+      Measure(run, spec, h, N, r.line_amplitude, spec.settle_periods, r.periods, 0.0, share);
   r.lines = std::move(m.lines);
   r.status = m.status;
   r.peak = m.peak;
   if (spec.linearity && r.status == "finished") {
-    Measurement half =
-        Measure(run, spec, h, N, 0.5 * r.line_amplitude, spec.settle_periods, r.periods);
+    Measurement half = Measure(run, spec, h, N, 0.5 * r.line_amplitude, spec.settle_periods,
+                               r.periods, share, share);
     r.half = std::move(half.lines);
     double worst = 0.0;
     bool any = false;

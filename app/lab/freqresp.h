@@ -20,6 +20,7 @@
 
 #include <atomic>
 #include <complex>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -43,6 +44,9 @@ struct FreqRespSpec {
   // Checked at every tick and while a reference is built (a signal's flag): the measurement
   // throws Interrupted (reference.h) within one tick of it.
   const std::atomic<bool>* stop = nullptr;
+  // Called on the measuring thread after every period of the excitation with the fraction of
+  // the call's ticks done (0..1, the linearity check's included); the window's progress bar.
+  std::function<void(double)> progress;
 };
 
 struct FreqRespLine {

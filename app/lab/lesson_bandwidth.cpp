@@ -40,6 +40,15 @@ double Crossing(const std::vector<FreqRespLine>& lines, const std::vector<double
   return NAN;
 }
 
+// 20 log10(|S_on| / |S_off|) per line.
+std::vector<double> RatioDb(const std::vector<FreqRespLine>& on,
+                            const std::vector<FreqRespLine>& off) {
+  std::vector<double> db;
+  for (size_t k = 0; k < on.size() && k < off.size(); ++k)
+    db.push_back(20.0 * std::log10(on[k].gain / off[k].gain));
+  return db;
+}
+
 std::string F(const char* fmt, double v) {
   char buf[64];
   std::snprintf(buf, sizeof buf, fmt, v);
@@ -48,10 +57,7 @@ std::string F(const char* fmt, double v) {
 
 }  // namespace
 
-BandwidthLessonResult RunBandwidthLesson(const std::string& scenario_path,
-                                         const std::vector<std::string>& extra,
-                                         const std::string& dir, const std::atomic<bool>* stop) {
-  namespace fs = std::filesystem;
+FreqRespSpec BandwidthLessonSpec(const std::atomic<bool>* stop) {
   FreqRespSpec spec;
   spec.joint = 2;
   spec.f_lo_Hz = 0.5;
@@ -61,14 +67,36 @@ BandwidthLessonResult RunBandwidthLesson(const std::string& scenario_path,
   spec.lines_per_decade = 40;  // a finer read-off of the crossover
   spec.linearity = false;
   spec.stop = stop;
+  return spec;
+}
+
+Scenario BandwidthLessonScenario(const std::string& scenario_path, bool observer_on,
+                                 const std::vector<std::string>& extra) {
+  std::vector<std::string> sets = LessonSets();
+  sets.push_back(observer_on ? "gains.ndo_on=1" : "gains.ndo_on=0");
+  sets.insert(sets.end(), extra.begin(), extra.end());
+  return LoadScenario(scenario_path, sets);
+}
+
+BandwidthCrossings ReadBandwidthCrossings(const std::vector<FreqRespLine>& on,
+                                          const std::vector<FreqRespLine>& off) {
+  const std::vector<double> ratio_db = RatioDb(on, off);
+  BandwidthCrossings c;
+  c.f_minus3db_Hz = Crossing(on, ratio_db, -3.0);
+  c.f_crossover_Hz = Crossing(on, ratio_db, 0.0);
+  return c;
+}
+
+BandwidthLessonResult RunBandwidthLesson(const std::string& scenario_path,
+                                         const std::vector<std::string>& extra,
+                                         const std::string& dir, const std::atomic<bool>* stop) {
+  namespace fs = std::filesystem;
+  const FreqRespSpec spec = BandwidthLessonSpec(stop);
   FreqRespResult res[2];
   const char* arm[2] = {"on", "off"};
   BandwidthLessonResult out;
   for (int i = 0; i < 2; ++i) {
-    std::vector<std::string> sets = LessonSets();
-    sets.push_back(i == 0 ? "gains.ndo_on=1" : "gains.ndo_on=0");
-    sets.insert(sets.end(), extra.begin(), extra.end());
-    const Scenario sc = LoadScenario(scenario_path, sets);
+    const Scenario sc = BandwidthLessonScenario(scenario_path, i == 0, extra);
     if (i == 0) {
       for (const auto& [k, v] : sc.controller.gains) {
         if (k == "ndo_c") out.ndo_c = v;
@@ -81,11 +109,10 @@ BandwidthLessonResult RunBandwidthLesson(const std::string& scenario_path,
   }
   const auto& on = res[0].lines;
   const auto& off = res[1].lines;
-  std::vector<double> ratio_db;
-  for (size_t k = 0; k < on.size() && k < off.size(); ++k)
-    ratio_db.push_back(20.0 * std::log10(on[k].gain / off[k].gain));
-  out.f_minus3db_Hz = Crossing(on, ratio_db, -3.0);
-  out.f_crossover_Hz = Crossing(on, ratio_db, 0.0);
+  const std::vector<double> ratio_db = RatioDb(on, off);
+  const BandwidthCrossings crossings = ReadBandwidthCrossings(on, off);
+  out.f_minus3db_Hz = crossings.f_minus3db_Hz;
+  out.f_crossover_Hz = crossings.f_crossover_Hz;
   // The table: a few lines across the band, and the two frequencies read off.
   std::ostringstream md, csv;
   md << "| f (Hz) | abs(S) on (rad/(N m)) | abs(S) off (rad/(N m)) | on / off (dB) | coherence on "

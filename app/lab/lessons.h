@@ -10,6 +10,7 @@
 #include <string>
 #include <vector>
 
+#include "app/lab/freqresp.h"
 #include "app/lab/session.h"
 
 namespace armlab::sim {
@@ -97,6 +98,26 @@ std::vector<std::string> LessonOutputNames();
 constexpr const char* kBandwidthLesson = "bandwidth";
 constexpr const char* kBandwidthLessonTitle =
     "(g) Observer bandwidth: |S| with the observer on and off";
+// Its two lines, as the Lessons menu's caption shows them (the window's Frequency section).
+constexpr const char* kBandwidthLessonCaption =
+    "rbf_ndo on a held pose, a 1 N m RMS multisine at joint 2: |S| = |e_2 / d_2| with the "
+    "observer on and off.\nBelow the crossover the observer rejects the disturbance (on under "
+    "off); above it, it amplifies (the waterbed).";
+constexpr const char* kBandwidthLessonScenario = "scenarios/paper_spiral.json";  // below assets/
+// The lesson's measurement (one spec for `armlab lesson bandwidth` and the window): joint 2,
+// 0.5-100 Hz, 40 lines per decade, 1 N m RMS, 16 periods averaged, no linearity check.
+FreqRespSpec BandwidthLessonSpec(const std::atomic<bool>* stop = nullptr);
+// The scenario of one measurement: the lesson's overrides (rbf_ndo, tau_d and the step off),
+// the observer on or off, then `extra` (the user's --set). Throws ScenarioError.
+Scenario BandwidthLessonScenario(const std::string& scenario_path, bool observer_on,
+                                 const std::vector<std::string>& extra = {});
+// The frequencies where |S_on| / |S_off| rises through -3 dB and through 0 dB (the crossover),
+// log-interpolated between two measured lines; NaN where it does not.
+struct BandwidthCrossings {
+  double f_minus3db_Hz = NAN, f_crossover_Hz = NAN;
+};
+BandwidthCrossings ReadBandwidthCrossings(const std::vector<FreqRespLine>& on,
+                                          const std::vector<FreqRespLine>& off);
 struct BandwidthLessonResult {
   double f_minus3db_Hz = NAN, f_crossover_Hz = NAN;  // NaN: the ratio does not cross
   double ndo_c = NAN;                                // the observer's gain c (rad/s)

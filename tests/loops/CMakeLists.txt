@@ -32,3 +32,11 @@ add_executable(loops_unit_tests plot_decimator_test.cpp)
 target_link_libraries(loops_unit_tests PRIVATE armlab_loops GTest::gtest_main)
 armlab_warnings(loops_unit_tests)
 armlab_discover_tests(loops_unit_tests LABELS loops unit DISCOVERY_TIMEOUT 30)
+
+# The GUI's background frequency response (FreqWorker), and the bandwidth lesson on it.
+# tsan-target: freq_worker_tests
+add_executable(freq_worker_tests freq_worker_test.cpp)
+target_link_libraries(freq_worker_tests PRIVATE armlab_loops armlab_lab GTest::gtest_main)
+armlab_warnings(freq_worker_tests)
+armlab_discover_tests(freq_worker_tests LABELS loops tsan unit DISCOVERY_TIMEOUT 30
+                     PROPERTIES TIMEOUT 600)
