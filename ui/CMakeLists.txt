@@ -9,6 +9,7 @@ add_library(armlab_ui
   link_panel.cpp
   panel_controller.cpp
   panel_disturbances.cpp
+  panel_frequency.cpp
   panel_help.cpp
   panel_metrics.cpp
   panel_plots.cpp

@@ -252,6 +252,7 @@ void LabUi::Draw(const Snapshot& snap, const FrameInfo& frame) {
   if (lesson_parked_ && !snap.lesson_parked && snap.lesson < 0) CloseLesson();  // Reset, a load
   lesson_parked_ = snap.lesson_parked;
   link_->Update();
+  if (freq_) freq_->CopyView(&freq_view_);  // the Frequency section, its window, the menu
   if (!snap.diverged && !scene_params_restored_ && have_scene_ && !params_.empty()) {
     // First scene: restore the gains saved by the previous run for this controller.
     scene_params_restored_ = true;
@@ -294,6 +295,7 @@ void LabUi::Draw(const Snapshot& snap, const FrameInfo& frame) {
   UpdateViewRect();
   HandleMouse();
   DrawOverlay(snap, frame);
+  DrawFrequencyWindow();
   if (show_help_) DrawHelp();
   UpdateScene(snap);
 }
@@ -469,6 +471,15 @@ void LabUi::DrawMenu(const Snapshot& snap, const FrameInfo& frame) {
       if (ImGui::MenuItem(l.title.c_str())) StartLesson(i);
       Remember(("lesson:" + l.name).c_str());
       if (ImGui::IsItemHovered()) ImGui::SetTooltip("%s", l.caption.c_str());
+    }
+    // The frequency-domain lesson: not an A/B pair of time runs, so not the loop's; it runs on
+    // the Frequency section's worker and leaves the session as it is.
+    if (freq_ && !freq_view_.lesson_title.empty()) {
+      if (ImGui::MenuItem(freq_view_.lesson_title.c_str(), nullptr, false, !freq_view_.running))
+        StartBandwidthLesson();
+      Remember("lesson:bandwidth");
+      if (ImGui::IsItemHovered(ImGuiHoveredFlags_AllowWhenDisabled))
+        ImGui::SetTooltip("%s", freq_view_.lesson_caption.c_str());
     }
     ImGui::EndMenu();
   }

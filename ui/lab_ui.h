@@ -14,6 +14,7 @@
 
 #include "engine/model/dynamics.h"
 #include "engine/model/model.h"
+#include "ui/exchange/freq_view.h"
 #include "ui/exchange/snapshot.h"
 #include "ui/exchange/tune_view.h"
 #include "ui/run_history.h"
@@ -170,6 +171,11 @@ class LabUi {
   // The background gain tuning (app/loops/tune_worker.h); none: the Tune section says so.
   void SetTuneChannel(TuneChannel* channel) { tune_ = channel; }
   const TuneView& tune_view() const { return tune_view_; }  // as the Tune section last drew it
+  // The background frequency response (app/loops/freq_worker.h); none: the Frequency section
+  // says so and the Lessons menu has no bandwidth lesson.
+  void SetFreqChannel(FreqChannel* channel) { freq_ = channel; }
+  const FreqView& freq_view() const { return freq_view_; }  // as the window last drew it
+  bool freq_plot_shown() const { return freq_plot_shown_; }
 
  private:
   std::string model_note_;  // e.g. "no meshes: 8 links drawn as capsules"
@@ -219,7 +225,14 @@ class LabUi {
   double gain_ramp_s_ = 0.2;  // Load gains / Tune > Apply: the ramp's simulated time
   bool SaveGainSet(const std::string& path, std::string* error) const;
   bool LoadGainSet(const std::string& path, std::string* error);
-  void DrawTune();      // the Controller tab's Tune section
+  void DrawTune();                         // the Controller tab's Tune section
+  void DrawTuneStatus(const TuneView& v);  // its progress, best gains and Apply
+  // The Controller tab's Frequency section, the Bode overlay window over the 3D view and the
+  // Lessons menu's bandwidth lesson (panel_frequency.cpp).
+  void DrawFrequency();
+  void DrawFrequencyWindow();
+  void DrawBode(float width, float height);
+  void StartBandwidthLesson();
   void DrawVideoRow();  // the Scenario tab's video row (panel_simulation.cpp)
   void StartLesson(size_t index);
 
@@ -358,6 +371,15 @@ class LabUi {
   int tune_budget_ = 30;
   double tune_duration_s_ = 0.0;  // 0: the scenario's
   std::string tune_message_;
+  // Frequency section: the worker's view, what to measure, whether the Bode window is open.
+  FreqChannel* freq_ = nullptr;
+  FreqView freq_view_;
+  int freq_joint_ = 2;  // 1-based
+  int freq_input_ = 0;  // 0: joint torque; 1, 2, 3: tip force along x, y, z
+  double freq_lo_Hz_ = 0.5, freq_hi_Hz_ = 100.0;
+  bool freq_hold_ = true;
+  bool show_freq_plot_ = false;   // the user's (the section's checkbox, the window's close)
+  bool freq_plot_shown_ = false;  // drawn this frame
 };
 
 }  // namespace armlab::ui

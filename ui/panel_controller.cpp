@@ -182,7 +182,8 @@ void LabUi::DrawController(const Snapshot& snap) {
       "disturbances. The new controller starts fresh (RBF weights, observer state) from "
       "the measured state, with its default gains plus the scenario's overrides.");
   DrawGainSetChooser(snap);
-  // Gain files (beside the chooser, above the long list of gains), then the Tune section.
+  // Gain files (beside the chooser, above the long list of gains), then the Tune and Frequency
+  // sections.
   InputString("##gainpath", &gains_path_);
   Remember("gains_path");
   if (ImGui::Button("Save gains")) SaveGainSet(gains_path_, &gains_message_);
@@ -206,6 +207,7 @@ void LabUi::DrawController(const Snapshot& snap) {
   if (!gains_message_.empty()) ImGui::TextWrapped("%s", gains_message_.c_str());
   if (!restored_note_.empty()) ImGui::TextWrapped("%s", restored_note_.c_str());
   DrawTune();
+  DrawFrequency();
   // The gains under one collapsible header per group, in the design's order.
   static const char* const kGroups[] = {"sliding surface", "robust term", "observer",
                                         "networks",        "limits",      "other"};
@@ -340,6 +342,12 @@ void LabUi::DrawTune() {
   }
   ImGui::EndDisabled();
   Remember("tune_cancel");
+  DrawTuneStatus(v);
+  ImGui::PopID();
+}
+
+// The Tune section's state: progress, the best gains so far, Apply once a run wrote them.
+void LabUi::DrawTuneStatus(const TuneView& v) {
   if (v.run > 0) {
     char text[128];
     std::snprintf(text, sizeof text, "%d / %d evaluations", v.evaluations, v.budget);
@@ -371,7 +379,6 @@ void LabUi::DrawTune() {
       if (!tune_message_.empty()) ImGui::TextWrapped("%s", tune_message_.c_str());
     }
   }
-  ImGui::PopID();
 }
 
 bool LabUi::SaveGainSet(const std::string& path, std::string* msg) const {

@@ -26,6 +26,7 @@
 #include "app/command.h"
 #include "app/gui/video_recorder.h"
 #include "app/lab/scenario.h"
+#include "app/loops/freq_worker.h"
 #include "app/loops/link_loop.h"
 #include "app/loops/sim_loop.h"
 #include "app/loops/tune_worker.h"
@@ -222,6 +223,39 @@ void MeanP99(std::vector<double> v, double* mean, double* p99) {
   *p99 = v[std::min(v.size() - 1, static_cast<size_t>(0.99 * static_cast<double>(v.size())))];
 }
 
+// The Frequency section as drawn: the worker's view (every curve's lines), whether the Bode
+// window is on screen.
+nlohmann::json FrequencyJson(const ui::LabUi& lab) {
+  const ui::FreqView& v = lab.freq_view();
+  auto finite = [](double x) { return std::isfinite(x) ? nlohmann::json(x) : nlohmann::json(); };
+  nlohmann::json f = {{"run", v.run},
+                      {"running", v.running},
+                      {"progress", v.progress},
+                      {"elapsed_s", v.elapsed_s},
+                      {"message", v.message},
+                      {"plot_shown", lab.freq_plot_shown()},
+                      {"compared", v.compared},
+                      {"cross_minus3db_Hz", finite(v.cross_minus3db_Hz)},
+                      {"cross_0db_Hz", finite(v.cross_0db_Hz)},
+                      {"lesson_title", v.lesson_title},
+                      {"lesson_run", v.lesson_run},
+                      {"lesson_done", v.lesson_done},
+                      {"lesson_corner_Hz", finite(v.lesson_corner_Hz)}};
+  f["curves"] = nlohmann::json::array();
+  for (const auto& c : v.curves) {
+    f["curves"].push_back({{"label", c.label},
+                           {"joint_input", c.joint_input},
+                           {"cpu_s", c.cpu_s},
+                           {"amplitude", c.amplitude},
+                           {"status", c.status},
+                           {"f_Hz", c.f_Hz},
+                           {"gain", c.gain},
+                           {"phase_deg", c.phase_deg},
+                           {"coherence", c.coherence}});
+  }
+  return f;
+}
+
 // What the window shows (the last snapshot it drew and the UI's own state): for the widget
 // map and the state dump, so that tests check the display, not only the simulation.
 nlohmann::json DisplayJson(const ui::LabUi& lab, const ui::Snapshot& snap) {
@@ -299,6 +333,7 @@ nlohmann::json DisplayJson(const ui::LabUi& lab, const ui::Snapshot& snap) {
                {"elapsed_s", tv.elapsed_s},
                {"gains_file", tv.gains_file},
                {"message", tv.message}};
+  d["frequency"] = FrequencyJson(lab);
   return d;
 }
 
@@ -577,6 +612,10 @@ int RunGui(const GuiOptions& opt) {
   TuneWorker tune_worker;
   tune_worker.Start();
   lab.SetTuneChannel(&tune_worker);
+  // The Controller tab's Frequency section and the bandwidth lesson, on their own copy too.
+  FreqWorker freq_worker;
+  freq_worker.Start();
+  lab.SetFreqChannel(&freq_worker);
   double startup_cpu_s = 0;  // process CPU before the first frame (window, fonts, shaders)
   {
     rusage ru{};
@@ -776,6 +815,8 @@ int RunGui(const GuiOptions& opt) {
   lab.SetLinkChannel(nullptr);
   lab.SetTuneChannel(nullptr);
   tune_worker.Stop();
+  lab.SetFreqChannel(nullptr);
+  freq_worker.Stop();
   link_loop.Stop();
   loop.Stop();
   std::string save_error;

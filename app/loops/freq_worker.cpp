@@ -223,7 +223,7 @@ void FreqWorker::Measure(const ui::FreqCommand& c) {
 }
 
 void FreqWorker::Lesson(const ui::FreqCommand& c) {
-  const char* arm[2] = {"observer on", "observer off"};
+  const char* arm[2] = {"lesson: observer on", "lesson: observer off"};
   double cpu = 0.0;
   ui::FreqCurve on;  // held until off is measured too
   for (int i = 0; i < 2; ++i) {
@@ -232,9 +232,9 @@ void FreqWorker::Lesson(const ui::FreqCommand& c) {
     spec.progress = [this, i](double f) {
       Update([f, i](ui::FreqView& v) { v.progress = 0.5 * (i + f); });
     };
-    const std::string label = std::string("rbf_ndo ") + arm[i];
+    const std::string label = arm[i];
     Update([&](ui::FreqView& v) {
-      v.message = "lesson: measuring " + label;
+      v.message = "measuring " + label;
       if (i == 0) v.lesson_corner_Hz = GainOf(scenario, "ndo_c") / (2.0 * kPi);
     });
     const sim::FreqRespResult r = sim::MeasureFrequencyResponse(scenario, spec);

@@ -188,8 +188,8 @@ TEST(FreqWorker, TheBandwidthLessonMeasuresOnAndOffAndReadsTheCrossover) {
   ASSERT_TRUE(v.lesson_done) << v.message;
   EXPECT_EQ(v.lesson_run, v.run);
   ASSERT_EQ(v.curves.size(), 2u);
-  EXPECT_EQ(v.curves[0].label, "rbf_ndo observer off");
-  EXPECT_EQ(v.curves[1].label, "rbf_ndo observer on");
+  EXPECT_EQ(v.curves[0].label, "lesson: observer off");
+  EXPECT_EQ(v.curves[1].label, "lesson: observer on");
   ASSERT_TRUE(v.compared);
   sim::FreqRespResult r[2];
   for (int i = 0; i < 2; ++i) {

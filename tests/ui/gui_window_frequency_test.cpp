@@ -1,0 +1,162 @@
+// The Controller tab's Frequency section and the Lessons menu's bandwidth lesson (issue 20 item
+// 3) in the real window under Xvfb, driven by xdotool: a measurement started with a click runs
+// on the frequency worker while the simulation loop keeps its pace, the state dump carries the
+// view, the Bode window overlays the curves (their pixels counted in the screenshot), and the
+// lesson overlays observer on against off with the crossover, leaving the session as it was.
+#include "window_fixture.h"
+
+namespace {
+
+// A suite of this file's own: GuiWindow is defined once per test file (window_fixture.h's
+// unnamed namespace), and gtest wants one fixture class per suite name.
+class GuiWindowFrequency : public GuiWindow {};
+
+// The Bode window's background and its curves' colours, oldest first (ui/panel_frequency.cpp
+// kPlotBg, kPalette).
+const std::array<int, 3> kBodeBg = {20, 22, 27};
+const std::array<std::array<int, 3>, 4> kCurve = {
+    {{80, 140, 245}, {245, 150, 60}, {90, 200, 90}, {225, 90, 210}}};
+
+// Maps written while the frequency worker runs (polled), until it stops; the last one in *last.
+std::vector<json> WhileMeasuring(const std::string& map, json* last, double timeout_s) {
+  std::vector<json> seen;
+  const auto t0 = std::chrono::steady_clock::now();
+  for (;;) {
+    const json j = ReadJson(map);
+    if (j.is_object() && j.contains("display")) {
+      if (!j["display"]["frequency"]["running"].get<bool>()) {
+        *last = j;
+        return seen;
+      }
+      if (seen.empty() || j["frames"] != seen.back()["frames"]) seen.push_back(j);
+    }
+    if (std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() > timeout_s) {
+      *last = j;
+      return seen;
+    }
+    Sleep(0.05);
+  }
+}
+
+// Simulated seconds and wall seconds over the maps (the spiral loops: a new run restarts t).
+void LoopPace(const std::vector<json>& seen, double* sim_s, double* wall_s) {
+  *sim_s = 0;
+  for (size_t i = 1; i < seen.size(); ++i) {
+    const json& d = seen[i]["display"];
+    const json& p = seen[i - 1]["display"];
+    *sim_s += d["run_id"] == p["run_id"] ? d["t"].get<double>() - p["t"].get<double>()
+                                         : d["t"].get<double>();
+  }
+  *wall_s = seen.size() < 2 ? 0.0
+                            : seen.back()["display"]["frequency"]["elapsed_s"].get<double>() -
+                                  seen.front()["display"]["frequency"]["elapsed_s"].get<double>();
+}
+
+// A measurement from the Frequency section (joint 2, 0.5-100 Hz, held pose: the defaults), then
+// the bandwidth lesson from the Lessons menu: both run in the background, the loop keeps
+// running at its pace, the gains and controller stay the user's, and the screenshot shows the
+// three curves in the Bode window.
+TEST_F(GuiWindowFrequency, FrequencySectionAndBandwidthLessonOverlayTheirCurves) {
+  const pid_t pid = Launch({"--scenario", kSpiral, "--quit-after", "150", "--ui-map", P("map.json"),
+                            "--dump-state", P("d.json"), "--screenshot", P("s.png")});
+  ASSERT_GT(pid, 0);
+  json m = WaitMap(40);
+  ASSERT_TRUE(m.is_object()) << "no widget map";
+  x_->Sh("xdotool windowfocus " + Win() + " 2>/dev/null");
+  Click(m["widgets"]["tab:controller"]);
+  m = WaitFor(5, [](const json& j) { return j["widgets"].contains("freq_header"); });
+  ASSERT_TRUE(m["widgets"].contains("freq_header")) << m.dump();
+  Click(m["widgets"]["freq_header"]);
+  m = WaitFor(5, [](const json& j) { return j["widgets"].contains("freq_start"); });
+  ASSERT_TRUE(m["widgets"].contains("freq_start")) << m.dump();
+  EXPECT_TRUE(m["widgets"].contains("freq_joint"));
+  EXPECT_TRUE(m["widgets"].contains("freq_lo"));
+  const json gains_before = m["params"];
+  const std::string controller_before = m["display"]["controller"].dump();
+
+  // 1. Measure (the section's defaults), and the loop while it runs.
+  Click(m["widgets"]["freq_start"]);
+  json last;
+  std::vector<json> seen = WhileMeasuring(P("map.json"), &last, 120);
+  const json f1 = last["display"]["frequency"];
+  ASSERT_FALSE(f1["running"].get<bool>()) << "the measurement did not end: " << f1.dump();
+  ASSERT_EQ(f1["run"].get<int>(), 1) << f1.dump();
+  ASSERT_EQ(f1["curves"].size(), 1u) << f1["message"];
+  const json c1 = f1["curves"][0];
+  EXPECT_EQ(c1["label"], "rbf_ndo, observer on, joint 2");
+  EXPECT_EQ(c1["status"], "finished");
+  EXPECT_GT(c1["f_Hz"].size(), 30u);
+  EXPECT_NEAR(c1["f_Hz"][0].get<double>(), 0.5, 1e-9);
+  EXPECT_NEAR(c1["f_Hz"].back().get<double>(), 100.0, 1e-9);
+  for (const auto& g : c1["gain"]) EXPECT_GT(g.get<double>(), 0.0);
+  int coherent = 0;
+  for (const auto& g : c1["coherence"]) coherent += g.get<double>() >= 0.9;
+  double sim_s = 0, wall_s = 0;
+  LoopPace(seen, &sim_s, &wall_s);
+  std::cout << "window measurement 0.5-100 Hz: " << c1["f_Hz"].size() << " lines (" << coherent
+            << " with coherence >= 0.9), " << c1["cpu_s"].get<double>() << " s CPU; " << seen.size()
+            << " maps while it ran over " << wall_s << " s, " << sim_s << " s simulated\n";
+  EXPECT_LT(c1["cpu_s"].get<double>(), 60.0);
+  // The loop kept its pace: real time (1x) while the worker measured.
+  if (seen.size() >= 2 && wall_s > 0.5) {
+    EXPECT_GT(sim_s, 0.7 * wall_s) << "the simulation slowed while measuring";
+  } else {
+    EXPECT_GE(seen.size(), 1u) << "no map while it ran";
+  }
+  EXPECT_TRUE(f1["plot_shown"].get<bool>());
+
+  // 2. The bandwidth lesson from the Lessons menu.
+  m = last;
+  Click(m["widgets"]["menu:lessons"]);
+  m = WaitFor(5, [](const json& j) { return j["widgets"].contains("lesson:bandwidth"); });
+  ASSERT_TRUE(m["widgets"].contains("lesson:bandwidth")) << m.dump();
+  Click(m["widgets"]["lesson:bandwidth"]);
+  seen = WhileMeasuring(P("map.json"), &last, 120);
+  // One more frame so that the window has drawn the final view.
+  last = WaitFor(5, [](const json& j) { return j["widgets"].contains("freq_crossover"); });
+  const json& f2 = last["display"]["frequency"];
+  ASSERT_TRUE(f2["lesson_done"].get<bool>()) << f2.dump();
+  EXPECT_EQ(f2["lesson_run"], f2["run"]);
+  ASSERT_EQ(f2["curves"].size(), 3u);
+  EXPECT_EQ(f2["curves"][1]["label"], "lesson: observer off");
+  EXPECT_EQ(f2["curves"][2]["label"], "lesson: observer on");
+  ASSERT_TRUE(f2["compared"].get<bool>());
+  const double x3 = f2["cross_minus3db_Hz"].get<double>(), x0 = f2["cross_0db_Hz"].get<double>();
+  std::cout << "lesson: -3 dB at " << x3 << " Hz, 0 dB at " << x0 << " Hz, corner "
+            << f2["lesson_corner_Hz"] << " Hz; " << f2["message"] << "\n";
+  EXPECT_GT(x3, 0.5);
+  EXPECT_LT(x3, 100.0);
+  EXPECT_GE(x0, x3);
+  EXPECT_TRUE(last["widgets"].contains("freq_lesson_caption")) << last["widgets"].dump();
+  LoopPace(seen, &sim_s, &wall_s);
+  std::cout << "during the lesson: " << seen.size() << " maps over " << wall_s << " s, " << sim_s
+            << " s simulated\n";
+  ASSERT_GE(seen.size(), 2u) << "no two maps while the lesson ran";
+  EXPECT_GT(sim_s, 0.7 * wall_s) << "the simulation slowed during the lesson";
+  // The user's session as it was: the same controller and every gain.
+  EXPECT_EQ(last["display"]["controller"].dump(), controller_before);
+  EXPECT_EQ(last["params"], gains_before);
+  const json rect = last["widgets"]["freq_plot"];
+  ASSERT_TRUE(rect.is_array()) << last["widgets"].dump();
+
+  x_->Sh("xdotool mousemove 300 300");
+  Sleep(0.3);
+  x_->Sh("xdotool key ctrl+q");
+  ASSERT_EQ(Wait(pid, 40), 0);
+  const json d = ReadJson(P("d.json"));
+  ASSERT_TRUE(d.is_object());
+  EXPECT_EQ(d["display"]["frequency"]["curves"].size(), 3u);
+  EXPECT_EQ(d["display"]["frequency"]["curves"][0]["gain"], c1["gain"]);
+  // The Bode window in the screenshot: each curve's colour inside the plot.
+  Image img;
+  ASSERT_TRUE(img.Load(P("s.png")));
+  for (size_t i = 0; i < 3; ++i) {
+    const int n = img.Trace(rect, kBodeBg, kCurve[i]);
+    std::cout << "curve " << i << " (" << d["display"]["frequency"]["curves"][i]["label"]
+              << "): " << n << " pixels\n";
+    EXPECT_GT(n, 150) << "curve " << i << " not drawn";
+  }
+  if (std::getenv("ARMLAB_UI_KEEP")) std::cout << "screenshot: " << P("s.png") << "\n";
+}
+
+}  // namespace
