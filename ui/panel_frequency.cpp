@@ -7,6 +7,8 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <string>
+#include <vector>
 
 #include "ui/lab_ui.h"
 #include "ui/panels.h"
@@ -174,18 +176,35 @@ void LabUi::DrawFrequencyWindow() {
     if (v.running) {
       ImGui::TextDisabled("%.0f %%: %s", 100.0 * v.progress, v.message.c_str());
     }
-    // Below the plot: one legend line per curve, the comparison's line.
+    // Below the plot: a legend line per curve (its figures on a line of their own where they
+    // do not fit beside the label), the comparison's lines.
     const float line = ImGui::GetTextLineHeightWithSpacing();
-    const float below = line * (static_cast<float>(v.curves.size()) + (v.compared ? 2.f : 0.f));
-    const float h = ImGui::GetContentRegionAvail().y - below;
-    if (h > 4.f * fs && !v.curves.empty()) DrawBode(ImGui::GetContentRegionAvail().x, h);
+    const float avail_w = ImGui::GetContentRegionAvail().x;
+    std::vector<std::string> figures;
+    float legend_lines = v.compared ? 2.f : 0.f;
+    for (const FreqCurve& c : v.curves) {
+      char buf[160];
+      std::snprintf(buf, sizeof buf, "(%zu lines, %.3g %s RMS, %.2f s CPU%s)", c.f_Hz.size(),
+                    c.amplitude, c.joint_input ? "N m" : "N", c.cpu_s,
+                    c.status == "finished" ? "" : (", " + c.status).c_str());
+      figures.emplace_back(buf);
+      const bool beside =
+          ImGui::CalcTextSize((c.label + "  " + figures.back()).c_str()).x <= avail_w;
+      legend_lines += beside ? 1.f : 1.f + std::ceil(ImGui::CalcTextSize(buf).x / avail_w);
+    }
+    const float h = ImGui::GetContentRegionAvail().y - line * legend_lines;
+    if (h > 4.f * fs && !v.curves.empty()) DrawBode(avail_w, h);
     for (size_t i = 0; i < v.curves.size(); ++i) {
       const FreqCurve& c = v.curves[i];
       ImGui::TextColored(ImGui::ColorConvertU32ToFloat4(Rgb(kPalette[i])), "%s", c.label.c_str());
-      ImGui::SameLine();
-      ImGui::TextDisabled("(%zu lines, %.3g %s RMS, %.2f s CPU%s)", c.f_Hz.size(), c.amplitude,
-                          c.joint_input ? "N m" : "N", c.cpu_s,
-                          c.status == "finished" ? "" : (", " + c.status).c_str());
+      if (ImGui::CalcTextSize((c.label + "  " + figures[i]).c_str()).x <= avail_w) {
+        ImGui::SameLine();
+        ImGui::TextDisabled("%s", figures[i].c_str());
+      } else {
+        ImGui::PushStyleColor(ImGuiCol_Text, ImGui::GetStyleColorVec4(ImGuiCol_TextDisabled));
+        ImGui::TextWrapped("%s", figures[i].c_str());
+        ImGui::PopStyleColor();
+      }
       Remember(("freq_curve:" + std::to_string(i)).c_str());
     }
     if (v.compared) {
@@ -227,7 +246,9 @@ void LabUi::DrawBode(float width, float height) {
     }
   }
   if (!(x_hi > x_lo) || !(y_hi >= y_lo) || r1.x <= r0.x || r1.y <= r0.y) return;
-  const double step_db = y_hi - y_lo > 60 ? 20.0 : 10.0;
+  // A dB step whose labels do not touch (a label a line apart at the least).
+  double step_db = 10.0;
+  while ((y_hi - y_lo) / step_db * 1.3 * fs > r1.y - r0.y && step_db < 1e4) step_db *= 2.0;
   y_lo = std::floor(y_lo / step_db) * step_db;
   y_hi = std::max(std::ceil(y_hi / step_db) * step_db, y_lo + step_db);
   auto X = [&](double lf) {
@@ -245,19 +266,22 @@ void LabUi::DrawBode(float width, float height) {
   }
   for (int dec = static_cast<int>(std::floor(x_lo)); dec <= static_cast<int>(std::ceil(x_hi));
        ++dec) {
+    const bool narrow = X(1.0) - X(0.0) < 7.f * fs;  // a decade too narrow for 2 and 5
     for (int m : {1, 2, 5}) {
       const double lf = dec + std::log10(static_cast<double>(m));
       if (lf < x_lo - 1e-9 || lf > x_hi + 1e-9) continue;
       dl->AddLine(ImVec2(X(lf), r0.y), ImVec2(X(lf), r1.y), grid);
+      if (narrow && m != 1) continue;
       std::snprintf(label, sizeof label, "%g", std::pow(10.0, lf));
       const float w = ImGui::CalcTextSize(label).x;  // centred, kept inside the plot
       dl->AddText(ImVec2(std::min(X(lf) - 0.5f * w, p0.x + width - w - 2.f), r1.y + 0.15f * fs),
                   text, label);
     }
   }
-  dl->AddText(ImVec2(r0.x + 0.3f * fs, r0.y), text,
-              v.curves.back().joint_input ? "|S| in dB re 1 rad/(N m) over f in Hz"
-                                          : "|S| in dB re 1 m/N over f in Hz");
+  const char* title = v.curves.back().joint_input ? "|S| in dB re 1 rad/(N m) over f in Hz"
+                                                  : "|S| in dB re 1 m/N over f in Hz";
+  if (ImGui::CalcTextSize(title).x > r1.x - r0.x - 0.6f * fs) title = "|S| (dB) over f (Hz)";
+  dl->AddText(ImVec2(r0.x + 0.3f * fs, r0.y), text, title);
   dl->PushClipRect(r0, r1, true);
   for (size_t i = 0; i < v.curves.size(); ++i) {
     const FreqCurve& c = v.curves[i];

@@ -159,4 +159,73 @@ TEST_F(GuiWindowFrequency, FrequencySectionAndBandwidthLessonOverlayTheirCurves)
   if (std::getenv("ARMLAB_UI_KEEP")) std::cout << "screenshot: " << P("s.png") << "\n";
 }
 
+// At UI scale 2 in a 1024x600 window (gui.json's scale): the Frequency section opened and a
+// measurement's Bode window on screen cut no widget off (every widget inside its window and
+// panel), and the Bode window stays inside the 3D view.
+TEST_F(GuiWindowFrequency, FrequencySectionAndBodeWindowFitAtScaleTwoIn1024x600) {
+  fs::create_directories(P("config"));
+  std::ofstream(P("config") + "/gui.json") << "{\"ui_scale\": 2.0}\n";
+  const pid_t pid = Launch({"--scenario", kSpiral, "--size", "1024x600", "--quit-after", "120",
+                            "--ui-map", P("map.json"), "--screenshot", P("s.png")});
+  ASSERT_GT(pid, 0);
+  json m = WaitMap(40);
+  ASSERT_TRUE(m.is_object()) << "no widget map";
+  ASSERT_EQ(m["font_px"].get<double>(), 28.0) << "gui.json's scale not applied";
+  x_->Sh("xdotool windowfocus " + Win() + " 2>/dev/null");
+  Click(m["widgets"]["tab:controller"]);
+  m = WaitFor(5, [](const json& j) { return j["widgets"].contains("freq_header"); });
+  ASSERT_TRUE(m["widgets"].contains("freq_header")) << m.dump();
+  // At 2x the section is below the tab's visible part: the mouse wheel over the tab scrolls
+  // it up until the widget is wholly in sight. The tab's visible rectangle is the widget map's
+  // clip [4..7] before any scrolling (the map's clip moves with the scroll).
+  const double top = m["widgets"]["freq_header"][5].get<double>();
+  const double bottom = m["widgets"]["freq_header"][7].get<double>();
+  auto in_sight = [&](const json& j, const char* name) {
+    if (!j["widgets"].contains(name)) return false;
+    const json& r = j["widgets"][name];
+    return r[1].get<double>() >= top && r[3].get<double>() <= bottom;
+  };
+  auto scroll_to = [&](const char* name) {
+    for (int i = 0; i < 40 && !in_sight(m, name); ++i) {
+      const json& r = m["widgets"][name];
+      x_->Sh("xdotool mousemove 230 " + std::to_string(static_cast<int>(0.5 * (top + bottom))));
+      Sleep(0.15);  // a frame with the pointer over the tab, then the wheel
+      x_->Sh(std::string("xdotool click ") + (r[1].get<double>() > top ? "5" : "4"));
+      Sleep(0.25);
+      m = ReadJson(P("map.json"));
+    }
+    return in_sight(m, name);
+  };
+  ASSERT_TRUE(scroll_to("freq_header")) << m["widgets"]["freq_header"];
+  Click(m["widgets"]["freq_header"]);
+  m = WaitFor(5, [](const json& j) { return j["widgets"].contains("freq_start"); });
+  ASSERT_TRUE(m["widgets"].contains("freq_start")) << m.dump();
+  ASSERT_TRUE(scroll_to("freq_start")) << m["widgets"]["freq_start"];
+  Click(m["widgets"]["freq_start"]);
+  json last;
+  WhileMeasuring(P("map.json"), &last, 120);
+  m = WaitFor(5, [](const json& j) { return j["widgets"].contains("freq_plot"); });
+  ASSERT_TRUE(m["widgets"].contains("freq_plot")) << m["display"]["frequency"]["message"];
+  ASSERT_EQ(m["display"]["frequency"]["curves"].size(), 1u);
+  Sleep(0.5);
+  m = ReadJson(P("map.json"));
+  const std::vector<std::string> bad = ClippedWidgets(m);
+  std::string list;
+  for (const auto& b : bad) list += "\n  " + b;
+  EXPECT_TRUE(bad.empty()) << "cut off:" << list;
+  const json& w = m["widgets"]["freq_window"];
+  const json& v = m["view"];
+  EXPECT_GE(w[0].get<double>(), v[0].get<double>() - 0.5);
+  EXPECT_GE(w[1].get<double>(), v[1].get<double>() - 0.5);
+  EXPECT_LE(w[2].get<double>(), v[2].get<double>() + 0.5);
+  EXPECT_LE(w[3].get<double>(), v[3].get<double>() + 0.5);
+  const json& p = m["widgets"]["freq_plot"];
+  std::cout << "at 2x in 1024x600: " << m["widgets"].size() << " widgets inside their panels; "
+            << "the Bode plot " << p[2].get<double>() - p[0].get<double>() << " x "
+            << p[3].get<double>() - p[1].get<double>() << " px\n";
+  EXPECT_GT(p[3].get<double>() - p[1].get<double>(), 4 * 28.0);
+  x_->Sh("xdotool mousemove 300 300 key ctrl+q");
+  ASSERT_EQ(Wait(pid, 40), 0);
+}
+
 }  // namespace
