@@ -1,9 +1,5 @@
 #include "app/loops/freq_worker.h"
 
-#include <sys/resource.h>
-#include <sys/syscall.h>
-#include <unistd.h>
-
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -18,8 +14,6 @@
 namespace armlab::gui {
 namespace {
 
-using Clock = std::chrono::steady_clock;
-constexpr int kNice = 10;  // below the render thread and a SCHED_OTHER simulation loop
 constexpr double kPi = 3.141592653589793;
 
 std::string Fmt(const char* fmt, double v) {
@@ -86,27 +80,17 @@ FreqWorker::FreqWorker() {
 FreqWorker::~FreqWorker() { Stop(); }
 
 void FreqWorker::Start() {
-  if (thread_.joinable()) return;
-  quit_ = false;
-  thread_ = std::thread([this] { Run(); });
+  thread_.Start([this](const ui::FreqCommand& c) { Run(c); });
 }
 
-void FreqWorker::Stop() {
-  {
-    std::lock_guard<std::mutex> lock(mu_);
-    quit_ = true;
-    cancel_ = true;
-  }
-  wake_.notify_all();
-  if (thread_.joinable()) thread_.join();
-}
+void FreqWorker::Stop() { thread_.Stop(); }
 
 void FreqWorker::Post(const ui::FreqCommand& command) {
   {
-    std::lock_guard<std::mutex> lock(mu_);
+    std::lock_guard<std::mutex> lock(thread_.mutex());
     if (command.type == ui::FreqCommandType::kCancel) {
       if (view_.running) {
-        cancel_ = true;
+        thread_.cancel() = true;
         view_.message = "cancelling ...";
       }
       return;
@@ -121,8 +105,7 @@ void FreqWorker::Post(const ui::FreqCommand& command) {
       view_.message.clear();
       return;
     }
-    cancel_ = false;
-    queue_.push_back(command);
+    thread_.PushLocked(command);
     view_.running = true;
     ++view_.run;
     view_.progress = 0.0;
@@ -133,52 +116,37 @@ void FreqWorker::Post(const ui::FreqCommand& command) {
     }
     view_.message = "starting";
   }
-  wake_.notify_all();
+  thread_.Wake();
 }
 
 void FreqWorker::CopyView(ui::FreqView* out) {
-  std::lock_guard<std::mutex> lock(mu_);
+  std::lock_guard<std::mutex> lock(thread_.mutex());
   *out = view_;
-  if (view_.running) {
-    out->elapsed_s = std::chrono::duration<double>(Clock::now() - started_).count();
-  }
+  if (view_.running) out->elapsed_s = thread_.ElapsedLocked();
 }
 
-void FreqWorker::Run() {
-  // This thread only (Linux: a thread's nice value is its own).
-  setpriority(PRIO_PROCESS, static_cast<id_t>(syscall(SYS_gettid)), kNice);
-  for (;;) {
-    ui::FreqCommand c;
-    {
-      std::unique_lock<std::mutex> lock(mu_);
-      wake_.wait(lock, [this] { return quit_ || !queue_.empty(); });
-      if (quit_) return;
-      c = std::move(queue_.front());
-      queue_.pop_front();
-      started_ = Clock::now();
+void FreqWorker::Run(const ui::FreqCommand& c) {
+  std::string message;
+  try {
+    if (c.type == ui::FreqCommandType::kLesson) {
+      Lesson(c);
+    } else {
+      Measure(c);
     }
-    std::string message;
-    try {
-      if (c.type == ui::FreqCommandType::kLesson) {
-        Lesson(c);
-      } else {
-        Measure(c);
-      }
-    } catch (const sim::Interrupted&) {
-      message = quit_ ? "stopped: the window closed" : "cancelled";
-    } catch (const std::exception& e) {
-      message = std::string("frequency response: ") + e.what();
-    }
-    Update([&](ui::FreqView& v) {
-      v.running = false;
-      if (!message.empty()) v.message = message;
-      v.elapsed_s = std::chrono::duration<double>(Clock::now() - started_).count();
-    });
+  } catch (const sim::Interrupted&) {
+    message = thread_.quitting() ? "stopped: the window closed" : "cancelled";
+  } catch (const std::exception& e) {
+    message = std::string("frequency response: ") + e.what();
   }
+  Update([&](ui::FreqView& v) {
+    v.running = false;
+    if (!message.empty()) v.message = message;
+    v.elapsed_s = thread_.ElapsedLocked();
+  });
 }
 
 void FreqWorker::AddCurve(ui::FreqCurve curve) {
-  // Caller holds mu_ (through Update).
+  // Caller holds the lock (through Update).
   view_.curves.push_back(std::move(curve));
   while (view_.curves.size() > static_cast<size_t>(ui::FreqView::kMaxCurves))
     view_.curves.erase(view_.curves.begin());
@@ -201,7 +169,7 @@ void FreqWorker::Measure(const ui::FreqCommand& c) {
   live.gains = c.gains;
   const sim::Scenario scenario = sim::LoadScenario(c.scenario, sim::GainSetOverrides(live));
   sim::FreqRespSpec spec = SpecOf(c);
-  spec.stop = &cancel_;
+  spec.stop = &thread_.cancel();
   spec.progress = [this](double f) { Update([f](ui::FreqView& v) { v.progress = f; }); };
   std::string label = c.label;
   if (label.empty()) {
@@ -228,7 +196,7 @@ void FreqWorker::Lesson(const ui::FreqCommand& c) {
   ui::FreqCurve on;  // held until off is measured too
   for (int i = 0; i < 2; ++i) {
     const sim::Scenario scenario = sim::BandwidthLessonScenario(c.scenario, i == 0);
-    sim::FreqRespSpec spec = sim::BandwidthLessonSpec(&cancel_);
+    sim::FreqRespSpec spec = sim::BandwidthLessonSpec(&thread_.cancel());
     spec.progress = [this, i](double f) {
       Update([f, i](ui::FreqView& v) { v.progress = 0.5 * (i + f); });
     };

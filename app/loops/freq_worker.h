@@ -9,13 +9,7 @@
 // BandwidthLessonSpec, observer on and off) and their crossovers. Nice 10, as the tuner.
 #pragma once
 
-#include <atomic>
-#include <chrono>
-#include <condition_variable>
-#include <deque>
-#include <mutex>
-#include <thread>
-
+#include "app/loops/command_thread.h"
 #include "ui/exchange/freq_view.h"
 
 namespace armlab::gui {
@@ -35,24 +29,18 @@ class FreqWorker final : public ui::FreqChannel {
   void CopyView(ui::FreqView* out) override;
 
  private:
-  void Run();
+  void Run(const ui::FreqCommand& c);      // on the worker thread
   void Measure(const ui::FreqCommand& c);  // on the worker thread
   void Lesson(const ui::FreqCommand& c);   // on the worker thread
-  void AddCurve(ui::FreqCurve curve);      // under mu_: keeps the last kMaxCurves, compares
+  void AddCurve(ui::FreqCurve curve);      // under the lock: keeps the last kMaxCurves, compares
   template <typename F>
   void Update(F f) {
-    std::lock_guard<std::mutex> lock(mu_);
+    std::lock_guard<std::mutex> lock(thread_.mutex());
     f(view_);
   }
 
-  std::thread thread_;
-  std::atomic<bool> quit_{false};
-  std::atomic<bool> cancel_{false};
-  std::mutex mu_;  // guards queue_ and view_
-  std::condition_variable wake_;
-  std::deque<ui::FreqCommand> queue_;
-  ui::FreqView view_;
-  std::chrono::steady_clock::time_point started_;  // of the run under way
+  ui::FreqView view_;  // guarded by thread_.mutex()
+  CommandThread<ui::FreqCommand> thread_;
 };
 
 }  // namespace armlab::gui

@@ -1,10 +1,5 @@
 #include "app/loops/tune_worker.h"
 
-#include <sys/resource.h>
-#include <sys/syscall.h>
-#include <unistd.h>
-
-#include <chrono>
 #include <cstdio>
 #include <exception>
 #include <nlohmann/json.hpp>
@@ -17,9 +12,6 @@
 
 namespace armlab::gui {
 namespace {
-
-using Clock = std::chrono::steady_clock;
-constexpr int kNice = 10;  // below the render thread and a SCHED_OTHER simulation loop
 
 std::string Exact(double v) {
   char buf[40];
@@ -34,27 +26,17 @@ TuneWorker::TuneWorker() = default;
 TuneWorker::~TuneWorker() { Stop(); }
 
 void TuneWorker::Start() {
-  if (thread_.joinable()) return;
-  quit_ = false;
-  thread_ = std::thread([this] { Run(); });
+  thread_.Start([this](const ui::TuneCommand& c) { Tune(c); });
 }
 
-void TuneWorker::Stop() {
-  {
-    std::lock_guard<std::mutex> lock(mu_);
-    quit_ = true;
-    cancel_ = true;
-  }
-  wake_.notify_all();
-  if (thread_.joinable()) thread_.join();
-}
+void TuneWorker::Stop() { thread_.Stop(); }
 
 void TuneWorker::Post(const ui::TuneCommand& command) {
   {
-    std::lock_guard<std::mutex> lock(mu_);
+    std::lock_guard<std::mutex> lock(thread_.mutex());
     if (command.type == ui::TuneCommandType::kCancel) {
       if (view_.running) {
-        cancel_ = true;
+        thread_.cancel() = true;
         view_.message = "cancelling ...";
       }
       return;
@@ -63,8 +45,7 @@ void TuneWorker::Post(const ui::TuneCommand& command) {
       view_.message = "a tuning run is under way: cancel it first";
       return;
     }
-    cancel_ = false;
-    queue_.push_back(command);
+    thread_.PushLocked(command);
     const uint64_t run = view_.run + 1;
     view_ = ui::TuneView();
     view_.running = true;
@@ -74,32 +55,13 @@ void TuneWorker::Post(const ui::TuneCommand& command) {
     view_.budget = command.budget;
     view_.message = "starting";
   }
-  wake_.notify_all();
+  thread_.Wake();
 }
 
 void TuneWorker::CopyView(ui::TuneView* out) {
-  std::lock_guard<std::mutex> lock(mu_);
+  std::lock_guard<std::mutex> lock(thread_.mutex());
   *out = view_;
-  if (view_.running) {
-    out->elapsed_s = std::chrono::duration<double>(Clock::now() - started_).count();
-  }
-}
-
-void TuneWorker::Run() {
-  // This thread only (Linux: a thread's nice value is its own).
-  setpriority(PRIO_PROCESS, static_cast<id_t>(syscall(SYS_gettid)), kNice);
-  for (;;) {
-    ui::TuneCommand c;
-    {
-      std::unique_lock<std::mutex> lock(mu_);
-      wake_.wait(lock, [this] { return quit_ || !queue_.empty(); });
-      if (quit_) return;
-      c = std::move(queue_.front());
-      queue_.pop_front();
-      started_ = Clock::now();
-    }
-    Tune(c);
-  }
+  if (view_.running) out->elapsed_s = thread_.ElapsedLocked();
 }
 
 void TuneWorker::Tune(const ui::TuneCommand& c) {
@@ -121,7 +83,7 @@ void TuneWorker::Tune(const ui::TuneCommand& c) {
     const sim::TuneResult r = sim::Tune(
         spec,
         [&](const std::vector<double>& x, size_t) {
-          return sim::EvaluateGains(scenario, reference, spec.dims, x, 0.0, &cancel_);
+          return sim::EvaluateGains(scenario, reference, spec.dims, x, 0.0, &thread_.cancel());
         },
         [this](const sim::TuneProgress& p) {
           Update([&p](ui::TuneView& v) {
@@ -133,8 +95,8 @@ void TuneWorker::Tune(const ui::TuneCommand& c) {
             v.message = p.label + ": J = " + sim::Fmt(p.objective);
           });
         },
-        &cancel_);
-    if (quit_) {
+        &thread_.cancel());
+    if (thread_.quitting()) {
       message = "stopped: the window closed";
     } else if (r.history.empty()) {
       message = "cancelled before the starting gains were scored; nothing written";
@@ -166,7 +128,7 @@ void TuneWorker::Tune(const ui::TuneCommand& c) {
     v.done = !file.empty();
     v.gains_file = file;
     v.message = message;
-    v.elapsed_s = std::chrono::duration<double>(Clock::now() - started_).count();
+    v.elapsed_s = thread_.ElapsedLocked();
   });
 }
 

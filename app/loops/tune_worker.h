@@ -8,13 +8,7 @@
 // or cancelled after the starting gains) the best gains go to the command's gain-set file.
 #pragma once
 
-#include <atomic>
-#include <chrono>
-#include <condition_variable>
-#include <deque>
-#include <mutex>
-#include <thread>
-
+#include "app/loops/command_thread.h"
 #include "ui/exchange/tune_view.h"
 
 namespace armlab::gui {
@@ -34,22 +28,15 @@ class TuneWorker final : public ui::TuneChannel {
   void CopyView(ui::TuneView* out) override;
 
  private:
-  void Run();
   void Tune(const ui::TuneCommand& c);  // on the worker thread
   template <typename F>
   void Update(F f) {
-    std::lock_guard<std::mutex> lock(mu_);
+    std::lock_guard<std::mutex> lock(thread_.mutex());
     f(view_);
   }
 
-  std::thread thread_;
-  std::atomic<bool> quit_{false};
-  std::atomic<bool> cancel_{false};
-  std::mutex mu_;  // guards queue_ and view_
-  std::condition_variable wake_;
-  std::deque<ui::TuneCommand> queue_;
-  ui::TuneView view_;
-  std::chrono::steady_clock::time_point started_;  // of the run under way
+  ui::TuneView view_;  // guarded by thread_.mutex()
+  CommandThread<ui::TuneCommand> thread_;
 };
 
 }  // namespace armlab::gui
