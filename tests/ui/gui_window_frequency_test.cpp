@@ -17,13 +17,15 @@ const std::array<int, 3> kBodeBg = {20, 22, 27};
 const std::array<std::array<int, 3>, 4> kCurve = {
     {{80, 140, 245}, {245, 150, 60}, {90, 200, 90}, {225, 90, 210}}};
 
-// Maps written while the frequency worker runs (polled), until it stops; the last one in *last.
-std::vector<json> WhileMeasuring(const std::string& map, json* last, double timeout_s) {
+// Maps written while the frequency worker runs its run `run` (polled; maps of an earlier run
+// are skipped), until it stops; the last one in *last.
+std::vector<json> WhileMeasuring(const std::string& map, int run, json* last, double timeout_s) {
   std::vector<json> seen;
   const auto t0 = std::chrono::steady_clock::now();
   for (;;) {
     const json j = ReadJson(map);
-    if (j.is_object() && j.contains("display")) {
+    if (j.is_object() && j.contains("display") &&
+        j["display"]["frequency"]["run"].get<int>() >= run) {
       if (!j["display"]["frequency"]["running"].get<bool>()) {
         *last = j;
         return seen;
@@ -77,7 +79,7 @@ TEST_F(GuiWindowFrequency, FrequencySectionAndBandwidthLessonOverlayTheirCurves)
   // 1. Measure (the section's defaults), and the loop while it runs.
   Click(m["widgets"]["freq_start"]);
   json last;
-  std::vector<json> seen = WhileMeasuring(P("map.json"), &last, 120);
+  std::vector<json> seen = WhileMeasuring(P("map.json"), 1, &last, 120);
   const json f1 = last["display"]["frequency"];
   ASSERT_FALSE(f1["running"].get<bool>()) << "the measurement did not end: " << f1.dump();
   ASSERT_EQ(f1["run"].get<int>(), 1) << f1.dump();
@@ -111,7 +113,7 @@ TEST_F(GuiWindowFrequency, FrequencySectionAndBandwidthLessonOverlayTheirCurves)
   m = WaitFor(5, [](const json& j) { return j["widgets"].contains("lesson:bandwidth"); });
   ASSERT_TRUE(m["widgets"].contains("lesson:bandwidth")) << m.dump();
   Click(m["widgets"]["lesson:bandwidth"]);
-  seen = WhileMeasuring(P("map.json"), &last, 120);
+  seen = WhileMeasuring(P("map.json"), 2, &last, 120);
   // One more frame so that the window has drawn the final view.
   last = WaitFor(5, [](const json& j) { return j["widgets"].contains("freq_crossover"); });
   const json& f2 = last["display"]["frequency"];
@@ -203,7 +205,7 @@ TEST_F(GuiWindowFrequency, FrequencySectionAndBodeWindowFitAtScaleTwoIn1024x600)
   ASSERT_TRUE(scroll_to("freq_start")) << m["widgets"]["freq_start"];
   Click(m["widgets"]["freq_start"]);
   json last;
-  WhileMeasuring(P("map.json"), &last, 120);
+  WhileMeasuring(P("map.json"), 1, &last, 120);
   m = WaitFor(5, [](const json& j) { return j["widgets"].contains("freq_plot"); });
   ASSERT_TRUE(m["widgets"].contains("freq_plot")) << m["display"]["frequency"]["message"];
   ASSERT_EQ(m["display"]["frequency"]["curves"].size(), 1u);
