@@ -83,7 +83,9 @@ void LabUi::DrawFrequency() {
       "torque at the joint (or a tip force along an axis) and measures the disturbance-to-error "
       "response |S| by H1 with coherence, with the live controller and every live gain, in the "
       "background on a copy of the scenario: the live simulation goes on untouched. Held pose: "
-      "q_d(0) held still; else the scenario's reference. Lines with coherence < 0.9 are pale.");
+      "q_d(0) held still; else the scenario's reference. Lines with coherence < 0.9 are pale: "
+      "the scenario's own disturbances (tau_d, the force step, noise) do not repeat with the "
+      "window and lower it; the bandwidth lesson (Lessons menu) turns them off.");
   ImGui::BeginDisabled(v.running || scene_info_.scenario_path.empty() || controller_ < 0 ||
                        controller_ >= static_cast<int>(scene_info_.controller_names.size()));
   if (ImGui::Button("Measure")) {

@@ -207,6 +207,42 @@ TEST(FreqWorker, TheBandwidthLessonMeasuresOnAndOffAndReadsTheCrossover) {
             << " Hz, corner " << v.lesson_corner_Hz << " Hz; " << v.message << "\n";
 }
 
+// The tip-force input on the scenario's reference (not a held pose): labelled by its axis, in
+// m/N, the headless measurement's lines to the bit; Clear forgets the curves.
+TEST(FreqWorker, TipForceOnTheReferenceAndClear) {
+  FreqWorker w;
+  w.Start();
+  ui::FreqCommand c = MeasureCommand(1.0, 100.0);
+  c.input = ui::FreqInput::kEeForce;
+  c.axis = 2;
+  c.hold = false;
+  w.Post(c);
+  ui::FreqView v;
+  ASSERT_TRUE(WaitView(
+      w, &v, [](const ui::FreqView& x) { return !x.running; }, 120))
+      << v.message;
+  ASSERT_EQ(v.curves.size(), 1u) << v.message;
+  EXPECT_EQ(v.curves[0].label, "rbf_ndo, observer on, tip force z");
+  EXPECT_FALSE(v.curves[0].joint_input);
+  sim::GainSet live;
+  live.controller = c.controller;
+  live.gains = c.gains;
+  sim::FreqRespSpec spec;
+  spec.input = sim::FreqRespSpec::Input::kEeForce;
+  spec.axis = 2;
+  spec.f_lo_Hz = 1.0;
+  spec.f_hi_Hz = 100.0;
+  spec.hold = false;
+  spec.linearity = false;
+  ExpectSameLines(v.curves[0], sim::MeasureFrequencyResponse(
+                                   sim::LoadScenario(kSpiral, sim::GainSetOverrides(live)), spec));
+  ui::FreqCommand clear;
+  clear.type = ui::FreqCommandType::kClear;
+  w.Post(clear);
+  w.CopyView(&v);
+  EXPECT_TRUE(v.curves.empty());
+}
+
 // A band past Nyquist: the view says why, no curve.
 TEST(FreqWorker, ABadBandIsReported) {
   FreqWorker w;
