@@ -517,27 +517,7 @@ void SimLoop::ApplySettings(const ui::Settings& s) {
   pause_on_runaway_ = s.pause_on_runaway;
 }
 
-// ui::Disturbance (ui/exchange, what the panel edits) and sim::DisturbanceField (what the
-// session owns) are cast into each other (HandleDisturbanceCommand): every value must be the same.
-#define ARMLAB_SAME_FIELD(f) \
-  static_assert(static_cast<int>(ui::Disturbance::f) == static_cast<int>(sim::DisturbanceField::f))
-ARMLAB_SAME_FIELD(kCoulomb);
-ARMLAB_SAME_FIELD(kViscous);
-ARMLAB_SAME_FIELD(kSineAmplitude);
-ARMLAB_SAME_FIELD(kSineFrequency);
-ARMLAB_SAME_FIELD(kTorqueNoise);
-ARMLAB_SAME_FIELD(kQNoise);
-ARMLAB_SAME_FIELD(kForceMagnitude);
-ARMLAB_SAME_FIELD(kForceAlongGravity);
-ARMLAB_SAME_FIELD(kForceDirX);
-ARMLAB_SAME_FIELD(kForceDirY);
-ARMLAB_SAME_FIELD(kForceDirZ);
-ARMLAB_SAME_FIELD(kForceDuration);
-ARMLAB_SAME_FIELD(kImpulse);
-ARMLAB_SAME_FIELD(kForceHeld);
-ARMLAB_SAME_FIELD(kGrabStiffness);
-ARMLAB_SAME_FIELD(kCount);
-#undef ARMLAB_SAME_FIELD
+// ui::Disturbance and sim::DisturbanceField are one enum (ui/exchange/disturbance.h).
 
 // One function per group of commands; each says whether the command was its own.
 void SimLoop::HandleCommand(const ui::Command& c) {
