@@ -200,6 +200,7 @@ struct LinkSession::Impl {
   // command; on failure *detail names what was seen. Sets hung_up on a port hang-up.
   bool Exchange(std::size_t n, std::uint8_t cmd, double window_s, Frame* reply, double* rtt,
                 const char** detail, bool* hung_up);
+  std::string OpenPort(const LinkConfig& c);
   void Run();
   void SetUpScheduling();
   void ServoOffOnExit();
@@ -776,6 +777,34 @@ LinkSession::LinkSession(const LinkConfig& config)
     : config_(config), impl_(std::make_unique<Impl>()) {}
 LinkSession::~LinkSession() { Disconnect(); }
 
+// The device: the given path, or the in-process emulator on its pty or socket pair. Returns the
+// port's name. Throws LinkError (the emulator is gone again then).
+std::string LinkSession::Impl::OpenPort(const LinkConfig& c) {
+  std::string path = c.device;
+  if (c.device == "emu") {
+    EmulatorConfig ec;
+    ec.faults = c.emu_faults;
+    ec.tables_dir = c.tables_dir;
+    ec.realtime_priority = c.realtime_priority;
+    ec.log_capacity = c.emu_log_frames;
+    ec.socket_pair = c.emu_socket_pair;
+    emulator = std::make_unique<BoardEmulator>(ec);
+    emulator->Start();
+    path = emulator->device();
+  }
+  try {
+    if (emulator && c.emu_socket_pair) {
+      port.Adopt(emulator->TakeClientFd(), path);
+    } else {
+      port.Open(path);
+    }
+  } catch (...) {
+    emulator.reset();
+    throw;
+  }
+  return path;
+}
+
 void LinkSession::Connect(const LinkConfig& config) {
   Disconnect();
   config_ = config;
@@ -790,28 +819,7 @@ void LinkSession::Connect(const LinkConfig& config) {
   if (0.01 * m.time_10ms > m.period + 1e-9)
     m.time_10ms =
         static_cast<std::uint16_t>(std::max(1L, static_cast<long>(std::floor(m.period / 0.01))));
-  std::string path = config.device;
-  if (config.device == "emu") {
-    EmulatorConfig ec;
-    ec.faults = config.emu_faults;
-    ec.tables_dir = config.tables_dir;
-    ec.realtime_priority = config.realtime_priority;
-    ec.log_capacity = config.emu_log_frames;
-    ec.socket_pair = config.emu_socket_pair;
-    m.emulator = std::make_unique<BoardEmulator>(ec);
-    m.emulator->Start();
-    path = m.emulator->device();
-  }
-  try {
-    if (m.emulator && config.emu_socket_pair) {
-      m.port.Adopt(m.emulator->TakeClientFd(), path);
-    } else {
-      m.port.Open(path);
-    }
-  } catch (...) {
-    m.emulator.reset();
-    throw;
-  }
+  const std::string path = m.OpenPort(config);
   m.t_connect = Clock::now();
   m.stats = LinkStats{};
   m.tick = 0;

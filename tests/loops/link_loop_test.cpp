@@ -84,7 +84,8 @@ TEST(LinkLoop, PanelCommandsDriveTheEmulatedRobotAndMirrorFollowsTheSource) {
       &events))
       << view.state << " " << view.message;
   EXPECT_EQ(view.message, "connect: done");
-  EXPECT_EQ(view.device.rfind("/dev/pts/", 0), 0u) << view.device;
+  // The window's emulated robot is on a socket pair (no pty kernel worker; engine/link/README).
+  EXPECT_EQ(view.device, "emu (socket pair)");
   EXPECT_TRUE(view.measured_valid);
 
   ui::LinkCommand mirror = Cmd(ui::LinkCommandType::kSetMode);
