@@ -261,6 +261,7 @@ void LabUi::Draw(const Snapshot& snap, const FrameInfo& frame) {
     }
   }
   controller_ = snap.controller;
+  run_t_ = snap.t;
   SyncParams(snap);
   // A new run (reset, load, loop, lesson arm) without samples yet, e.g. a reset while paused:
   // the one before goes into the history now, the scopes are empty at once.
@@ -271,7 +272,7 @@ void LabUi::Draw(const Snapshot& snap, const FrameInfo& frame) {
   if (!pending_gains_.empty() && scene_info_.version != pending_scene_version_ &&
       controller_ >= 0 && controller_ < static_cast<int>(scene_info_.controller_names.size()) &&
       scene_info_.controller_names[static_cast<size_t>(controller_)] == pending_gains_) {
-    ApplySavedGains(pending_gains_);
+    ApplySavedGains(pending_gains_, pending_gains_source_, /*ask=*/true);
     pending_gains_.clear();
   }
   if (have_scene_ && controller_ >= 0 &&

@@ -170,6 +170,8 @@ class LabUi {
   // The background gain tuning (app/loops/tune_worker.h); none: the Tune section says so.
   void SetTuneChannel(TuneChannel* channel) { tune_ = channel; }
   const TuneView& tune_view() const { return tune_view_; }  // as the Tune section last drew it
+  // The Controller tab's note on the last gain set (applied, ramped, held, applied at the reset).
+  const std::string& gains_note() const { return restored_note_; }
 
  private:
   std::string model_note_;  // e.g. "no meshes: 8 links drawn as capsules"
@@ -213,10 +215,30 @@ class LabUi {
     settings_dirty_ = true;
   }
   // The gains saved for `controller` (gui.json's, a loaded file's) into the live table;
-  // `source` names where they came from in the note; ramp_s > 0 ramps them.
+  // `source` names where they came from in the note. `ask` (a loaded file, Tune > Apply, a
+  // switch to a saved set) while a run is under way: they wait in the offer below.
   void ApplySavedGains(const std::string& controller, const std::string& source = "gui.json",
-                       double ramp_s = 0.0);
-  double gain_ramp_s_ = 0.2;  // Load gains / Tune > Apply: the ramp's simulated time
+                       bool ask = false);
+  double gain_ramp_s_ = 0.2;  // "apply now": the ramp's simulated time
+  // "Apply now or at the next reset": a gain set, or a slider jump past 2x, while a run is under
+  // way (t > 0) waits here until the user picks in a small popup (DrawGainOffer): now (ramped
+  // over gain_ramp_s_) or held by the loop for its next reset (Command::at_reset); optionally
+  // with the networks' weights reset.
+  struct GainOffer {
+    bool open = false;
+    std::string what;                                   // "3 gains of rbf_ndo from F.json"
+    std::vector<std::pair<std::string, double>> gains;  // by name
+    bool reset_weights = false;
+  } gain_offer_;
+  void OfferGains(std::string what, std::vector<std::pair<std::string, double>> gains);
+  void PostGains(const std::vector<std::pair<std::string, double>>& gains, bool at_reset,
+                 double ramp_s, bool reset_weights, const std::string& what);
+  void DrawGainOffer();
+  static bool IsGainJump(double from, double to);  // multiplied or divided by more than 2
+  double run_t_ = 0.0;     // the last snapshot's t: > 0, a run is under way
+  std::string jump_held_;  // the real gain whose drag went past 2x (posted on release, asked)
+  double jump_from_ = 0.0;
+  std::string pending_gains_source_;  // where pending_gains_ came from (the note)
   bool SaveGainSet(const std::string& path, std::string* error) const;
   bool LoadGainSet(const std::string& path, std::string* error);
   void DrawTune();      // the Controller tab's Tune section

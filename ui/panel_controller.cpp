@@ -15,22 +15,95 @@ namespace armlab::ui {
 
 namespace fs = std::filesystem;
 
-void LabUi::ApplySavedGains(const std::string& controller, const std::string& source,
-                            double ramp_s) {
+void LabUi::ApplySavedGains(const std::string& controller, const std::string& source, bool ask) {
   auto it = saved_gains_.find(controller);
   if (it == saved_gains_.end()) return;
-  int n = 0;
-  for (size_t i = 0; i < params_.size(); ++i) {
-    auto g = it->second.find(params_[i].name);
-    if (g == it->second.end() || g->second == params_[i].value) continue;
-    params_[i].value = std::clamp(g->second, params_[i].min, params_[i].max);
-    PostParam(params_[i], ramp_s);
-    ++n;
+  std::vector<std::pair<std::string, double>> gains;
+  for (const auto& p : params_) {
+    auto g = it->second.find(p.name);
+    if (g == it->second.end() || g->second == p.value) continue;
+    gains.emplace_back(p.name, std::clamp(g->second, p.min, p.max));
   }
-  if (n == 0 && source == "gui.json") return;  // nothing restored at start: no note
-  char ramp[48] = "";
-  if (ramp_s > 0) std::snprintf(ramp, sizeof ramp, ", ramped over %.2g s", ramp_s);
-  restored_note_ = std::to_string(n) + " gains of " + controller + " from " + source + ramp;
+  if (gains.empty() && source == "gui.json") return;  // nothing restored at start: no note
+  const std::string what =
+      std::to_string(gains.size()) + " gains of " + controller + " from " + source;
+  if (ask && run_t_ > 0.0 && !gains.empty()) {
+    OfferGains(what, std::move(gains));
+  } else {  // before the run (t = 0): now and at the next reset are the same
+    PostGains(gains, false, 0.0, false, what);
+  }
+}
+
+// Gains by name: at once, ramped over ramp_s, or held for the next reset; the note says which.
+void LabUi::PostGains(const std::vector<std::pair<std::string, double>>& gains, bool at_reset,
+                      double ramp_s, bool reset_weights, const std::string& what) {
+  for (const auto& [name, value] : gains) {
+    for (auto& p : params_) {
+      if (p.name != name) continue;
+      p.value = value;
+      PostParam(p, at_reset ? 0.0 : ramp_s);
+      if (at_reset) commands_.back().at_reset = true;
+    }
+  }
+  if (reset_weights && !at_reset) Post(CommandType::kResetWeights);
+  char how[96] = "";
+  if (at_reset) {
+    std::snprintf(how, sizeof how, ", held for the next reset%s",
+                  reset_weights ? " (which resets the weights)" : "");
+  } else if (ramp_s > 0) {
+    std::snprintf(how, sizeof how, ", ramped over %.2g s%s", ramp_s,
+                  reset_weights ? ", weights reset" : "");
+  } else if (reset_weights) {
+    std::snprintf(how, sizeof how, ", weights reset");
+  }
+  restored_note_ = what + how;
+}
+
+void LabUi::OfferGains(std::string what, std::vector<std::pair<std::string, double>> gains) {
+  gain_offer_.open = true;
+  gain_offer_.what = std::move(what);
+  gain_offer_.gains = std::move(gains);
+}
+
+bool LabUi::IsGainJump(double from, double to) {
+  if (from == 0.0 || !std::isfinite(from) || !std::isfinite(to)) return false;
+  const double k = to / from;
+  return k > 2.0 || k < 0.5;
+}
+
+// The choice of an offered gain change: a small modal popup in the middle of the window (it
+// covers, never moves, the panel's widgets).
+void LabUi::DrawGainOffer() {
+  if (gain_offer_.open && !ImGui::IsPopupOpen("apply gains")) ImGui::OpenPopup("apply gains");
+  if (!ImGui::BeginPopupModal("apply gains", nullptr, ImGuiWindowFlags_AlwaysAutoResize)) return;
+  ImGui::TextUnformatted(gain_offer_.what.c_str());
+  Remember("gains_offer");
+  char now[48];
+  std::snprintf(now, sizeof now, "apply now (ramp %.2g s)", gain_ramp_s_);
+  int pick = 0;
+  if (ImGui::Button(now)) pick = 1;
+  Remember("gains_apply_now");
+  ImGui::SameLine();
+  if (ImGui::Button("at the next reset")) pick = 2;
+  Remember("gains_apply_at_reset");
+  if (ImGui::IsItemHovered())
+    ImGui::SetTooltip(
+        "The run keeps its gains; Reset (Backspace), the loop's next pass or Reset weights "
+        "applies them, as if set at t = 0.");
+  ImGui::Checkbox("reset the weights", &gain_offer_.reset_weights);
+  Remember("gains_reset_weights");
+  ImGui::SameLine();
+  if (ImGui::Button("cancel")) pick = 3;
+  Remember("gains_cancel");
+  if (pick != 0) {
+    if (pick != 3)
+      PostGains(gain_offer_.gains, pick == 2, gain_ramp_s_, gain_offer_.reset_weights,
+                gain_offer_.what);
+    gain_offer_.open = false;
+    gain_offer_.gains.clear();
+    ImGui::CloseCurrentPopup();
+  }
+  ImGui::EndPopup();
 }
 
 void LabUi::PostParam(const ParamView& p, double ramp_s) {
@@ -46,12 +119,20 @@ void LabUi::PostParam(const ParamView& p, double ramp_s) {
 void LabUi::SyncParams(const Snapshot& snap) {
   // The applied values, as the loop reports them, except the widget being dragged.
   if (snap.params_version != scene_info_.params_version) return;
+  int applied = 0;  // held gains the loop's reset has just applied
   for (size_t i = 0; i < params_.size() && i < static_cast<size_t>(snap.n_params); ++i) {
     ParamView& p = params_[i];
+    applied += p.pending && !snap.param_is_pending[i] && snap.param_value[i] == p.pending_value;
     p.pending = snap.param_is_pending[i];
     p.pending_value = snap.param_pending[i];
     if (p.name == active_param_) continue;
     p.value = p.pending ? p.pending_value : snap.param_value[i];
+  }
+  if (applied > 0) {
+    char note[96];
+    std::snprintf(note, sizeof note, "%d held gain%s applied at the reset (t = %.3g s)", applied,
+                  applied == 1 ? "" : "s", snap.t);
+    restored_note_ = note;
   }
 }
 
@@ -94,9 +175,29 @@ void LabUi::DrawParam(ParamView& p) {
       }
       break;
     }
-    case ParamKind::kReal:
+    case ParamKind::kReal: {
+      // A drag or a typed value past 2x (or under 1/2) of the value at its start, while a run
+      // is under way, is not sent as it goes: on release it asks (apply now or at the reset).
+      const double before = p.value;
       changed = SliderD(label.c_str(), &p.value, p.min, p.max, "%.4g", p.log_scale);
+      if (ImGui::IsItemActivated()) jump_from_ = before;
+      if (changed && run_t_ > 0.0 && (jump_held_ == p.name || IsGainJump(jump_from_, p.value))) {
+        jump_held_ = p.name;
+        changed = false;
+      }
+      if (jump_held_ == p.name && ImGui::IsItemDeactivated()) {
+        jump_held_.clear();
+        if (IsGainJump(jump_from_, p.value)) {
+          char what[128];
+          std::snprintf(what, sizeof what, "%s %.4g -> %.4g (x %.3g)", p.name.c_str(), jump_from_,
+                        p.value, p.value / jump_from_);
+          OfferGains(what, {{p.name, p.value}});
+        } else {
+          changed = true;  // back within 2x before the release: as any small move
+        }
+      }
       break;
+    }
   }
   if (changed) PostParam(p);
   if (ImGui::IsItemActive()) {
@@ -199,12 +300,13 @@ void LabUi::DrawController(const Snapshot& snap) {
   Remember("gain_ramp");
   if (ImGui::IsItemHovered())
     ImGui::SetTooltip(
-        "Load gains and Tune > Apply move each gain linearly from its value to the new one over "
-        "this much simulated time (0: at once): a step of several gains mid-run is a jolt the "
-        "observer and the networks answer with a transient; Reset weights restarts "
-        "the networks with it.");
+        "A gain set (Load gains, Tune > Apply, a gain-set file) or a slider jump past 2x while "
+        "the run is under way asks: apply now moves each gain linearly from its value to the "
+        "new one over this much simulated time (0: at once; a step of several gains mid-run is "
+        "a jolt the observer and the networks answer with a transient), or at the next reset.");
   if (!gains_message_.empty()) ImGui::TextWrapped("%s", gains_message_.c_str());
   if (!restored_note_.empty()) ImGui::TextWrapped("%s", restored_note_.c_str());
+  DrawGainOffer();
   DrawTune();
   // The gains under one collapsible header per group, in the design's order.
   static const char* const kGroups[] = {"sliding surface", "robust term", "observer",
@@ -404,10 +506,11 @@ bool LabUi::LoadGainSet(const std::string& path, std::string* msg) {
     if (static_cast<int>(it - names.begin()) != controller_) {
       Post(CommandType::kSwitchController, static_cast<int>(it - names.begin()));
       pending_gains_ = want;  // applied when the switch is published
+      pending_gains_source_ = fs::path(path).filename().string();
       pending_scene_version_ = scene_info_.version;
       *msg = "switching to " + want + ", then loading gains from " + path;
     } else {
-      ApplySavedGains(want, fs::path(path).filename().string(), gain_ramp_s_);
+      ApplySavedGains(want, fs::path(path).filename().string(), /*ask=*/true);
       *msg = "loaded gains from " + path;
     }
     return true;

@@ -244,6 +244,7 @@ nlohmann::json DisplayJson(const ui::LabUi& lab, const ui::Snapshot& snap) {
   d["notices"] = lab.notices();
   d["welcome"] = lab.welcome_shown();
   d["screenshot_message"] = lab.screenshot_message();
+  d["gains_note"] = lab.gains_note();
   const ui::RunHistory& h = lab.run_history();
   d["pinned"] = h.pinned_id();
   nlohmann::json runs = nlohmann::json::array();
@@ -702,6 +703,12 @@ int RunGui(const GuiOptions& opt) {
       m["link_state"] = lab.link_state();
       m["display"] = DisplayJson(lab, snap);
       for (const auto& p : lab.params()) m["params"][p.name] = {p.value, p.min, p.max};
+      // What the controller runs (the snapshot's values) and the gains held for the next reset.
+      m["gains_pending"] = nlohmann::json::object();
+      for (size_t i = 0; i < lab.params().size() && i < static_cast<size_t>(snap.n_params); ++i) {
+        m["gains_applied"][lab.params()[i].name] = snap.param_value[i];
+        if (snap.param_is_pending[i]) m["gains_pending"][lab.params()[i].name] = snap.param_pending[i];
+      }
       m["widgets"] = nlohmann::json::object();
       // Each widget: its rectangle, then the window it is drawn in and whether that scrolls.
       for (const auto& [name, r] : lab.widget_rects()) {

@@ -161,9 +161,11 @@ class Session {
   // The same from text: a bool takes 0/1/true/false, an int an integer, an enum a name or index.
   void SetParamText(const std::string& name, const std::string& text);
   // The GUI's path: never throws, allocates nothing. Clamps into the kind and range; a
-  // needs-reset gain is held (kDeferred) until Reset() or ResetController() applies it.
-  ParamResult ApplyParam(const char* name, double value);
-  // The value a needs-reset gain will take at the next reset; false when none is pending.
+  // needs-reset gain is held (kDeferred) until Reset() or ResetController() applies it, and so
+  // is any gain with at_reset (the window's "apply at the next reset").
+  ParamResult ApplyParam(const char* name, double value, bool at_reset = false);
+  // The value a held gain (needs-reset, or applied at_reset) will take at the next reset; false
+  // when none is pending.
   bool PendingParam(int index, double* value) const;
   // Resets the controller's own state (weights, observer) at the last measured state, after
   // applying the pending needs-reset gains.

@@ -55,7 +55,7 @@ void Session::SetParamText(const std::string& name, const std::string& text) {
   SetParam(name, v);
 }
 
-ParamResult Session::ApplyParam(const char* name, double value) {
+ParamResult Session::ApplyParam(const char* name, double value, bool at_reset) {
   ParamResult res;
   res.index = FindParam(name);
   if (res.index < 0 || !std::isfinite(value)) return res;  // kRejected
@@ -67,7 +67,7 @@ ParamResult Session::ApplyParam(const char* name, double value) {
   v = std::clamp(v, p.min, p.max);
   res.value = v;
   res.status = v == value ? ParamStatus::kApplied : ParamStatus::kClamped;
-  if (p.needs_reset) {
+  if (p.needs_reset || at_reset) {
     pending_value_[i] = v;
     pending_[i] = *p.value != v;
     if (pending_[i]) res.status = ParamStatus::kDeferred;

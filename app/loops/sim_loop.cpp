@@ -678,11 +678,11 @@ void SimLoop::SetParam(const ui::Command& c) {
   if (c.params_version != session_->params_version()) {
     status = "rejected: the controller changed";
     ack.value = 0.0;
-  } else if (StartRamp(c)) {
+  } else if (!c.at_reset && StartRamp(c)) {
     ack.value = c.value;
     status = "ramping";
   } else {
-    const sim::ParamResult r = session_->ApplyParam(ack.name.data(), c.value);
+    const sim::ParamResult r = session_->ApplyParam(ack.name.data(), c.value, c.at_reset);
     ack.value = r.value;
     status = r.status == sim::ParamStatus::kRejected
                  ? (r.index < 0 ? "rejected: no such gain" : "rejected: not a number")

@@ -13,6 +13,7 @@
 #include <filesystem>
 #include <fstream>
 #include <functional>
+#include <iterator>
 #include <memory>
 #include <set>
 #include <string>
@@ -321,6 +322,93 @@ TEST(SimLoop, RampedGainMovesOneStepATick) {
   for (long n = 6; n <= 12; ++n) step_to(n);
   EXPECT_EQ(s.param_value[li], 200.0);
   loop.Stop();
+}
+
+// Issue 21 item 3, "apply at the next reset": gains posted with at_reset are held as pending
+// (the live controller keeps its gains while the run goes on) and the loop's Reset applies them;
+// the run after that reset is bit-for-bit the run of a loop that set them at t = 0 (the same
+// recorded rows, every digit).
+TEST(SimLoop, GainsAtTheNextResetWaitForItAndEqualGainsSetAtTheStart) {
+  const std::vector<std::pair<std::string, double>> gains = {{"lambda", 37.0}, {"kv", 61.0}};
+  // Runs one loop to the end, recording; with at_reset it first steps 30 ticks with
+  // the scenario's gains, posts the gains at the next reset, steps 10 more and resets.
+  auto run = [&](const std::string& name, bool at_reset) {
+    const std::string dir = TempDir(name);
+    auto owner = std::make_unique<SimLoop>();
+    SimLoop& loop = *owner;
+    ui::SceneInfo scene;
+    EXPECT_TRUE(StartFast(loop, dir, &scene));
+    ui::Snapshot s;
+    std::vector<double> start(gains.size());
+    for (size_t g = 0; g < gains.size(); ++g) {
+      const int i = ParamIndex(scene, gains[g].first);
+      EXPECT_GE(i, 0) << gains[g].first;
+      start[g] = scene.params[static_cast<size_t>(i)].value;
+      EXPECT_NE(start[g], gains[g].second) << "the test's gain equals the scenario's";
+    }
+    auto post_gains = [&] {
+      for (const auto& [n, v] : gains) {
+        ui::Command c = Make(ui::CommandType::kSetParam, 0, v);
+        c.SetName(n);
+        c.params_version = scene.params_version;
+        c.at_reset = at_reset;
+        EXPECT_TRUE(loop.Post(c));
+      }
+    };
+    auto step_to = [&](uint64_t tick) {
+      while (s.tick < tick) {
+        EXPECT_TRUE(loop.Post(Make(ui::CommandType::kStep)));
+        const uint64_t want = s.tick + 1;
+        EXPECT_TRUE(WaitFor(loop, &s, [&](const ui::Snapshot& x) { return x.tick >= want; }));
+      }
+    };
+    auto value = [&](size_t g) {
+      return s.param_value[static_cast<size_t>(ParamIndex(scene, gains[g].first))];
+    };
+    auto pending = [&](size_t g) {
+      return s.param_is_pending[static_cast<size_t>(ParamIndex(scene, gains[g].first))];
+    };
+    if (at_reset) {
+      step_to(30);
+      post_gains();
+      EXPECT_TRUE(WaitFor(loop, &s, [&](const ui::Snapshot& x) {
+        return std::string(x.ack.status.data()) == "at the next reset";
+      })) << s.ack.status.data();
+      step_to(40);
+      for (size_t g = 0; g < gains.size(); ++g) {
+        EXPECT_EQ(value(g), start[g]) << gains[g].first << " applied before the reset";
+        EXPECT_TRUE(pending(g)) << gains[g].first;
+      }
+      EXPECT_TRUE(loop.Post(Make(ui::CommandType::kReset)));
+      EXPECT_TRUE(WaitFor(loop, &s, [&](const ui::Snapshot& x) { return x.tick == 0; }));
+    } else {
+      post_gains();
+    }
+    EXPECT_TRUE(WaitFor(loop, &s, [&](const ui::Snapshot& x) {
+      for (size_t g = 0; g < gains.size(); ++g) {
+        if (x.param_value[static_cast<size_t>(ParamIndex(scene, gains[g].first))] !=
+            gains[g].second)
+          return false;
+      }
+      return true;
+    }));
+    for (size_t g = 0; g < gains.size(); ++g) EXPECT_FALSE(pending(g)) << gains[g].first;
+    const std::string csv = dir + "/rec.csv";
+    ui::Command rec = Make(ui::CommandType::kStartRecording);
+    rec.SetPath(csv);
+    EXPECT_TRUE(loop.Post(rec));
+    EXPECT_TRUE(loop.Post(Make(ui::CommandType::kRun)));
+    EXPECT_TRUE(WaitFor(loop, &s, [](const ui::Snapshot& x) { return x.finished; }));
+    EXPECT_TRUE(loop.Post(Make(ui::CommandType::kStopRecording)));
+    EXPECT_TRUE(WaitFor(loop, &s, [](const ui::Snapshot& x) { return !x.recording; }));
+    loop.Stop();
+    std::ifstream f(csv);
+    return std::string(std::istreambuf_iterator<char>(f), std::istreambuf_iterator<char>());
+  };
+  const std::string deferred = run("at_reset", true);
+  const std::string at_start = run("at_start", false);
+  ASSERT_GT(std::count(at_start.begin(), at_start.end(), '\n'), 400) << "a 0.5 s run at 1 kHz";
+  EXPECT_TRUE(deferred == at_start) << "the run after the reset differs from gains set at t = 0";
 }
 
 // As fast as possible the loop steps in batches and sends the scopes a min/max decimation:

@@ -908,6 +908,9 @@ TEST_F(GuiWindow, TuneOutputLoadsIntoTheController) {
   x_->Sh("xdotool type --delay 20 '" + file + "'");
   Sleep(0.3);
   Click(m["widgets"]["load_gains"]);
+  // Mid-run a gain set asks: apply now (ramped) or at the next reset.
+  m = WaitFor(5, [](const json& j) { return j["widgets"].contains("gains_apply_now"); });
+  Click(m["widgets"]["gains_apply_now"]);
   ExpectControllerRuns(tuned, pid);
   std::cout << "loaded " << tuned["gains"].size() << " gains of " << file << " (lambda "
             << tuned["gains"]["lambda"] << ", kv " << tuned["gains"]["kv"] << ", ndo_c "
@@ -1044,6 +1047,8 @@ TEST_F(GuiWindow, BackgroundTuningKeepsTheLoopRunning) {
     return !j["widgets"].contains("gain_set_file:gains_tuned_rbf_ndo.json");
   });
   Click(m["widgets"]["tune_apply"]);
+  m = WaitFor(5, [](const json& j) { return j["widgets"].contains("gains_apply_now"); });
+  Click(m["widgets"]["gains_apply_now"]);
   ExpectControllerRuns(tuned, pid);
 }
 

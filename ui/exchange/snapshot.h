@@ -96,6 +96,9 @@ struct Command {
   // kSetParam: > 0 ramps a real gain linearly from its value to `value` over that much
   // simulated time (a gain set applied mid-run, not a step); 0 sets it at once.
   double ramp_s = 0.0;
+  // kSetParam: held as pending (any gain, as a needs-reset one is) and applied by the loop's
+  // next Reset, loop pass or Reset weights: "apply at the next reset".
+  bool at_reset = false;
 
   void SetPath(const std::string& p) {
     path.fill('\0');
@@ -258,7 +261,7 @@ struct ParamView {
   ParamKind kind = ParamKind::kReal;
   std::string group;                 // "sliding surface", "robust term", "observer", ...
   std::vector<std::string> choices;  // kEnum: names of 0, 1, ...
-  bool pending = false;              // needs-reset value waiting for Reset
+  bool pending = false;              // a value waiting for Reset (needs-reset, or at_reset)
   double pending_value = 0.0;
 };
 

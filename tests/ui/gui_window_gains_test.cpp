@@ -1,0 +1,183 @@
+// Safe gain changes in the real window (issue 21): a gain set loaded while the run is under way,
+// or a slider jump past 2x, asks "apply now" (ramped) or "at the next reset" (held by the loop
+// until its reset); small slider moves go at once. Checked in the widget map (the gains the
+// controller runs, `gains_applied`, and those held, `gains_pending`) and the state dump.
+#include "window_fixture.h"
+
+namespace {
+
+class GuiGains : public GuiWindow {
+ protected:
+  // The Controller tab open, its gains drawn; the map.
+  json OpenController() {
+    json m = WaitMap(40);
+    EXPECT_TRUE(m.is_object()) << "no widget map";
+    if (!m.is_object()) return m;
+    x_->Sh("xdotool windowfocus " + Win() + " 2>/dev/null");
+    Click(m["widgets"]["tab:controller"]);
+    return WaitFor(5, [](const json& j) { return j["widgets"].contains("load_gains"); });
+  }
+  // A gain file of the running controller (rbf_ndo on the spiral): lambda, kv and ndo_c times
+  // `k` of what the map shows; its JSON.
+  json WriteGains(const json& m, double k, const char* name) {
+    json set = {{"controller", "rbf_ndo"}, {"gains", json::object()}};
+    for (const char* g : {"lambda", "kv", "ndo_c"}) {
+      set["gains"][g] = k * m["gains_applied"][g].get<double>();
+    }
+    std::ofstream(P(name)) << set.dump(2);
+    return set;
+  }
+  // Types `path` into the gain-file field and clicks Load gains.
+  void LoadGains(const json& m, const std::string& path) {
+    Click(m["widgets"]["gains_path"]);
+    x_->Sh("xdotool keydown ctrl keydown a sleep 0.15 keyup a keyup ctrl");
+    Sleep(0.1);
+    x_->Sh("xdotool type --delay 20 '" + path + "'");
+    Sleep(0.3);
+    Click(m["widgets"]["load_gains"]);
+  }
+  // Ctrl+click on a slider, its text selected, `text` typed, Enter held over a frame or two.
+  void TypeInto(const json& rect, const std::string& text) {
+    const int x = static_cast<int>((rect[0].get<double>() + rect[2].get<double>()) / 2);
+    const int y = static_cast<int>((rect[1].get<double>() + rect[3].get<double>()) / 2);
+    x_->Sh("xdotool mousemove " + std::to_string(x) + " " + std::to_string(y));
+    Sleep(0.15);
+    x_->Sh("xdotool keydown ctrl click 1 keyup ctrl");
+    Sleep(0.3);
+    x_->Sh("xdotool key ctrl+a");
+    Sleep(0.1);
+    x_->Sh("xdotool type " + text);
+    Sleep(0.1);
+    x_->Sh("xdotool keydown Return sleep 0.15 keyup Return");
+  }
+  json WaitOffer() {
+    return WaitFor(5, [](const json& j) { return j["widgets"].contains("gains_apply_at_reset"); });
+  }
+  json Quit(pid_t pid) {
+    x_->Sh("xdotool mousemove 800 200");
+    Sleep(0.3);
+    x_->Sh("xdotool key ctrl+q");
+    EXPECT_EQ(Wait(pid, 40), 0);
+    return ReadJson(P("d.json"));
+  }
+};
+
+bool Runs(const json& m, const json& set) {
+  for (const auto& [name, value] : set["gains"].items()) {
+    if (m["gains_applied"][name].get<double>() != value.get<double>()) return false;
+  }
+  return true;
+}
+
+// A gains file loaded mid-run, "at the next reset": the popup asks first; the controller keeps
+// its gains while the run goes on (held, shown as pending), and Backspace's reset applies them
+// (the note says so); the state dump then has the file's gains.
+TEST_F(GuiGains, GainFileAtTheNextResetKeepsTheGainsUntilTheReset) {
+  const pid_t pid = Launch({"--scenario", kSpiral, "--quit-after", "60", "--ui-map", P("map.json"),
+                            "--dump-state", P("d.json")});
+  ASSERT_GT(pid, 0);
+  json m = OpenController();
+  ASSERT_TRUE(m["widgets"].contains("gains_path")) << m.dump();
+  const json before = m["gains_applied"];
+  const json set = WriteGains(m, 1.5, "g.json");
+  LoadGains(m, P("g.json"));
+  m = WaitOffer();
+  ASSERT_TRUE(m["widgets"].contains("gains_apply_now")) << "no choice offered: " << m.dump();
+  EXPECT_TRUE(Runs(m, json{{"gains", before}})) << "applied before the choice";
+  Click(m["widgets"]["gains_apply_at_reset"]);
+  m = WaitFor(5, [&](const json& j) { return j["gains_pending"].size() == set["gains"].size(); });
+  ASSERT_EQ(m["gains_pending"].size(), set["gains"].size()) << m.dump();
+  EXPECT_FALSE(m["widgets"].contains("gains_apply_now")) << "the popup stays open";
+  const double t0 = m["t"].get<double>();
+  for (const auto& [name, value] : set["gains"].items()) {
+    EXPECT_EQ(m["gains_pending"][name].get<double>(), value.get<double>()) << name;
+  }
+  // A second of run later: still the old gains, still held.
+  m = WaitFor(10, [&](const json& j) { return j["t"].get<double>() > t0 + 1.0; });
+  ASSERT_GT(m["t"].get<double>(), t0 + 1.0) << "the run stood still";
+  EXPECT_TRUE(Runs(m, json{{"gains", before}})) << m["gains_applied"].dump();
+  EXPECT_EQ(m["gains_pending"].size(), set["gains"].size());
+  std::cout << "held over t = " << t0 << " .. " << m["t"].get<double>()
+            << " s: " << m["display"]["gains_note"].get<std::string>() << "\n";
+  Key("BackSpace");
+  m = WaitFor(5, [&](const json& j) { return Runs(j, set) && j["gains_pending"].empty(); });
+  EXPECT_TRUE(Runs(m, set)) << m["gains_applied"].dump();
+  EXPECT_TRUE(m["gains_pending"].empty());
+  const std::string note = m["display"]["gains_note"].get<std::string>();
+  EXPECT_NE(note.find("applied at the reset"), std::string::npos) << note;
+  std::cout << "after Backspace: " << note << "\n";
+  const json d = Quit(pid);
+  ASSERT_TRUE(d.is_object());
+  for (const auto& [name, value] : set["gains"].items()) {
+    EXPECT_EQ(d["gains"][name].get<double>(), value.get<double>()) << name;
+  }
+  EXPECT_FALSE(d.contains("gains_pending_reset")) << d.dump();
+}
+
+// Tune's Apply and Load gains go through one path (LoadGainSet): "apply now" ramps them over the
+// ramp beside Load gains (0.2 s): after the ramp the controller runs the file's values, the
+// note names the ramp, and the state dump has them.
+TEST_F(GuiGains, GainFileAppliedNowEndsAtItsValuesAfterTheRamp) {
+  const pid_t pid = Launch({"--scenario", kSpiral, "--quit-after", "60", "--ui-map", P("map.json"),
+                            "--dump-state", P("d.json")});
+  ASSERT_GT(pid, 0);
+  json m = OpenController();
+  ASSERT_TRUE(m["widgets"].contains("gains_path")) << m.dump();
+  const json set = WriteGains(m, 0.7, "g.json");
+  LoadGains(m, P("g.json"));
+  m = WaitOffer();
+  ASSERT_TRUE(m["widgets"].contains("gains_apply_now")) << "no choice offered: " << m.dump();
+  Click(m["widgets"]["gains_apply_now"]);
+  const json start = WaitFor(5, [](const json& j) { return !j["widgets"].contains("gains_offer"); });
+  const double t0 = start["t"].get<double>();
+  m = WaitFor(10, [&](const json& j) { return j["t"].get<double>() > t0 + 0.4 && Runs(j, set); });
+  EXPECT_TRUE(Runs(m, set)) << m["gains_applied"].dump();
+  EXPECT_TRUE(m["gains_pending"].empty());
+  const std::string note = m["display"]["gains_note"].get<std::string>();
+  EXPECT_NE(note.find("ramped over 0.2 s"), std::string::npos) << note;
+  std::cout << note << "\n";
+  const json d = Quit(pid);
+  ASSERT_TRUE(d.is_object());
+  for (const auto& [name, value] : set["gains"].items()) {
+    EXPECT_EQ(d["gains"][name].get<double>(), value.get<double>()) << name;
+  }
+}
+
+// A typed value 1.2x the gain goes at once; one 3x asks first (the controller keeps its kv
+// while the popup is open), and "apply now" then ramps it there.
+TEST_F(GuiGains, SliderJumpPastTwiceAsksFirst) {
+  const pid_t pid = Launch({"--scenario", kSpiral, "--quit-after", "60", "--ui-map", P("map.json"),
+                            "--dump-state", P("d.json")});
+  ASSERT_GT(pid, 0);
+  json m = OpenController();
+  ASSERT_TRUE(m["widgets"].contains("param:kv")) << m.dump();
+  const double kv = m["gains_applied"]["kv"].get<double>();
+  char small[32], big[32];
+  std::snprintf(small, sizeof small, "%.6g", 1.2 * kv);
+  std::snprintf(big, sizeof big, "%.6g", 3.6 * kv);  // 3x the small one
+  TypeInto(m["widgets"]["param:kv"], small);
+  m = WaitFor(5, [&](const json& j) {
+    return std::abs(j["gains_applied"]["kv"].get<double>() - std::stod(small)) < 1e-9;
+  });
+  EXPECT_NEAR(m["gains_applied"]["kv"].get<double>(), std::stod(small), 1e-9) << "not at once";
+  EXPECT_FALSE(m["widgets"].contains("gains_offer")) << "a 1.2x move asked";
+  TypeInto(m["widgets"]["param:kv"], big);
+  m = WaitOffer();
+  ASSERT_TRUE(m["widgets"].contains("gains_offer")) << "a 3x jump did not ask: " << m.dump();
+  Sleep(0.5);
+  m = ReadJson(P("map.json"));
+  EXPECT_NEAR(m["gains_applied"]["kv"].get<double>(), std::stod(small), 1e-9)
+      << "the jump went through before the choice";
+  Click(m["widgets"]["gains_apply_now"]);
+  m = WaitFor(5, [&](const json& j) {
+    return std::abs(j["gains_applied"]["kv"].get<double>() - std::stod(big)) < 1e-9;
+  });
+  EXPECT_NEAR(m["gains_applied"]["kv"].get<double>(), std::stod(big), 1e-9);
+  std::cout << "kv " << kv << " -> " << small << " at once, -> " << big << " asked: "
+            << m["display"]["gains_note"].get<std::string>() << "\n";
+  const json d = Quit(pid);
+  ASSERT_TRUE(d.is_object());
+  EXPECT_NEAR(d["gains"]["kv"].get<double>(), std::stod(big), 1e-9);
+}
+
+}  // namespace
