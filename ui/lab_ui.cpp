@@ -216,6 +216,7 @@ void LabUi::UpdateScene(const Snapshot& snap) {
     Arrow a;
     a.origin = p;
     a.vector = (on_ray - p) / scene_.force_scale;  // drawn at its length
+    grab_stretch_m_ = (on_ray - p).norm();
     a.rgba = Eigen::Vector4f(0.95f, 0.3f, 0.85f, 1.f);
     scene_.arrows.push_back(a);
   }
@@ -528,12 +529,20 @@ void LabUi::DrawOverlay(const Snapshot& snap, const FrameInfo& frame) {
                   snap.tau.size() ? snap.tau.cwiseAbs().maxCoeff() : 0.0);
     }
     if (!compact_) ImGui::TextDisabled("%.0f fps  %.2f ms/frame", frame.fps, frame.frame_ms);
+    grab_force_shown_N_ = -1.0;
     if (grab_.active && model_ && grab_.body >= 0 &&
         static_cast<size_t>(grab_.body) < model_->bodies.size()) {
-      ImGui::TextColored(ImVec4(0.95f, 0.45f, 0.9f, 1), "pulling %s: %.1f N (%.0f N/m)",
+      // Running: the force the last tick applied. Paused (no tick applies it) or before the
+      // loop's first tick with it: the spring's force at the drawn pose, stiffness times the
+      // arrow's length, what the next tick will apply (Session's ApplyWrenches, the same pose).
+      const double k = snap.disturbance[static_cast<size_t>(Disturbance::kGrabStiffness)];
+      const bool live = !snap.paused && snap.link_body == grab_.body;
+      grab_force_shown_N_ = live ? snap.f_link.norm() : k * grab_stretch_m_;
+      ImGui::TextColored(ImVec4(0.95f, 0.45f, 0.9f, 1), "pulling %s: %.1f N (%.0f N/m)%s",
                          model_->bodies[static_cast<size_t>(grab_.body)].name.c_str(),
-                         snap.link_body == grab_.body ? snap.f_link.norm() : 0.0,
-                         snap.disturbance[static_cast<size_t>(Disturbance::kGrabStiffness)]);
+                         grab_force_shown_N_, k, live ? "" : ", applied when it runs");
+    } else if (grab_missed_) {
+      ImGui::TextColored(ImVec4(0.95f, 0.45f, 0.9f, 1), "Ctrl + right-drag: no link there");
     }
     if (panels_hidden_) ImGui::TextDisabled("Tab: show the panels");
     if (!shot_message_.empty() && ImGui::GetTime() - shot_time_ < 8.0) {

@@ -105,6 +105,11 @@ class LabUi {
   ImVec4 view_rect() const { return ImVec4(view_x0_, view_y0_, view_x1_, view_y1_); }
   const std::map<std::string, ImVec4>& panel_rects() const { return panel_rects_; }
   bool grabbing() const { return grab_.active; }
+  int grab_body() const { return grab_.active ? grab_.body : -1; }
+  // The overlay's "pulling LINK: F N" (-1 when it shows none) and its "no link there".
+  double grab_force_shown_N() const { return grab_force_shown_N_; }
+  bool grab_missed() const { return grab_missed_; }
+  float grab_pick_px() const { return grab_pick_px_; }
   // Where each drawn body shows in the window (display pixels): the centre of its largest
   // geometry, projected; for scripted tests that grab a link. Empty before the first frame.
   struct BodyOnScreen {
@@ -191,6 +196,14 @@ class LabUi {
   void HandleMouse();
   void UpdateViewRect();
   bool CursorRayBase(Eigen::Vector3d* origin, Eigen::Vector3d* dir) const;
+  bool RayAt(float x, float y, Eigen::Vector3d* origin, Eigen::Vector3d* dir) const;
+  // Ctrl + right-click's link (input.cpp); *offset_px: how far from the cursor its ray was.
+  PickHit PickAtCursor(float* offset_px) const;
+  static constexpr float kPickTolerancePx = 12.f;  // at UI scale 1
+  float grab_pick_px_ = 0.f;          // the last grab's ray, pixels from the cursor
+  double grab_stretch_m_ = 0.0;       // the spring's length at the drawn pose (the arrow)
+  double grab_force_shown_N_ = -1.0;  // as the overlay last said it
+  bool grab_missed_ = false;  // the Ctrl + right-click found no link (while the button is down)
   void PanelRect(const char* name);  // the current window's rectangle into panel_rects_
   void UpdateScene(const Snapshot& snap);
   void DrawLink(const Snapshot& snap);

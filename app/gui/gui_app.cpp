@@ -735,6 +735,13 @@ int RunGui(const GuiOptions& opt) {
       m["font_px"] = ImGui::GetFontSize();
       m["panels_hidden"] = lab.panels_hidden();
       m["grabbing"] = lab.grabbing();
+      m["grab_force_shown_N"] = lab.grab_force_shown_N();
+      m["grab_missed"] = lab.grab_missed();
+      m["grab_body"] = lab.grab_body();
+      m["grab_pick_px"] = lab.grab_pick_px();
+      const ui::OrbitCamera& cam = lab.camera();
+      m["camera"] = {cam.target.x(), cam.target.y(), cam.target.z(), cam.azimuth, cam.elevation,
+                     cam.distance};
       for (const auto& b : lab.BodiesOnScreen())
         m["bodies"].push_back({{"name", b.name}, {"index", b.index}, {"x", b.x}, {"y", b.y}});
       m["link_force_N"] = snap.f_link.norm();

@@ -66,6 +66,13 @@ enum class DisturbanceField : uint8_t {
 };
 const char* ToString(DisturbanceField field);  // "coulomb_Nm", ... (the state dump's names)
 
+// The Ctrl + right-drag spring's default stiffness (N/m). The R7F's joints give at most 10 N m
+// and the controller holds the arm up to that: a pull moves the arm only once stiffness times
+// the stretch, times its lever (about 0.13 m from the elbow to the forearm's middle, 0.4 m from
+// the shoulder), passes it. At 1000 N/m the forearm gives once the cursor is ~3 cm (shoulder)
+// to ~8 cm (elbow) off it, a drag of 20-60 px at the default view; 200 N/m needed 13-38 cm.
+inline constexpr double kDefaultGrabStiffness_N_m = 1000.0;
+
 // What happened to one gain change (the GUI's acknowledgement).
 enum class ParamStatus : uint8_t {
   kApplied,   // set as asked
@@ -273,7 +280,7 @@ class Session {
   Eigen::Vector3d force_unit_ = Eigen::Vector3d(0.0, 0.0, -1.0);
   struct GrabSpring {
     int body = -1;  // -1: released
-    double stiffness_N_m = 200.0;
+    double stiffness_N_m = kDefaultGrabStiffness_N_m;
     Eigen::Vector3d point = Eigen::Vector3d::Zero();                                   // body frame
     Eigen::Vector3d origin = Eigen::Vector3d::Zero(), dir = Eigen::Vector3d::UnitX();  // base
   } grab_;

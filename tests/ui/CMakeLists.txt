@@ -13,7 +13,7 @@ target_compile_definitions(ui_scope_tests PRIVATE ARMLAB_SOURCE_DIR="${ARMLAB_SO
 armlab_warnings(ui_scope_tests)
 armlab_discover_tests(ui_scope_tests LABELS ui unit)
 
-add_executable(ui_window_tests gui_window_test.cpp gui_window_gains_test.cpp window_fixture.cpp)
+add_executable(ui_window_tests gui_window_test.cpp gui_window_gains_test.cpp gui_window_grab_test.cpp window_fixture.cpp)
 target_include_directories(ui_window_tests SYSTEM PRIVATE /usr/include/stb)
 target_link_libraries(ui_window_tests PRIVATE GTest::gtest_main nlohmann_json::nlohmann_json)
 target_compile_definitions(ui_window_tests PRIVATE ARMLAB_EXE="$<TARGET_FILE:armlab>")
