@@ -268,10 +268,7 @@ void CompletePlan(const LinkOptions& o, const link::LinkSnapshot& snap, LinkPlan
     double at = 0.0;
     const double out = plan->trajectory->OutsideRealLimits(&j, &at);
     if (out > 0.0)
-      std::printf(
-          "link: note: q_d leaves the real joint limits by up to %.4f rad (%s at t = %.2f s); "
-          "the link clamps those targets\n",
-          out, link::kRealJointNames[j], at);
+      std::printf("link: note: %s\n", link::JointTrajectory::LimitsNote(out, j, at).c_str());
   }
 }
 

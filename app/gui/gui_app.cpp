@@ -277,6 +277,7 @@ nlohmann::json DisplayJson(const ui::LabUi& lab, const ui::Snapshot& snap) {
   link["sim_run"] = l.sim_run;
   link["real_arm"] = l.real_arm;
   link["message"] = l.message;
+  link["execute_note"] = l.execute_note;
   link["gap_ticks"] = l.gap.ticks;
   link["gap_tip_rms_mm"] = 1e3 * l.gap.tip_rms_m;
   link["gap_tip_max_mm"] = 1e3 * l.gap.tip_max_m;

@@ -4,8 +4,12 @@
 #include <cstdio>
 #include <exception>
 
+#include "engine/link/joint_trajectory.h"
+
 namespace armlab::gui {
 namespace {
+
+constexpr const char* kExecuteStarted = "execute: started";
 
 constexpr std::size_t kMaxPendingSamples = std::size_t{1} << 14;  // when nobody copies
 constexpr std::size_t kMaxPendingEvents = 256;
@@ -158,6 +162,7 @@ std::string LinkLoop::Execute(const ui::LinkCommand& c) {
     if (!session_.StartExecute(&why)) return why;
     gap_ = std::make_unique<link::RealGapAccumulator>(run->model);
     execute_source_ = "the simulated " + RunLabel(*run) + ", no D-H mapping";
+    execute_note_.clear();
     return "";
   }
   if (!c.q_d || c.q_d->empty()) return "no joint reference (load a scenario)";
@@ -172,6 +177,20 @@ std::string LinkLoop::Execute(const ui::LinkCommand& c) {
   if (!session_.StartExecute(&why)) return why;
   gap_.reset();
   execute_source_ = "the scenario's q_d(t), through the D-H mapping";
+  // What `armlab link` says of the same q_d: how far it leaves the real joint limits.
+  double worst = 0.0, at = 0.0;
+  int joint = 0;
+  for (std::size_t k = 0; k < q_d->size(); ++k) {
+    if ((*q_d)[k].size() != 6) continue;
+    int j = 0;
+    const double out = link::JointTrajectory::OutsideRealLimits((*q_d)[k], &j);
+    if (out > worst) {
+      worst = out;
+      joint = j;
+      at = static_cast<double>(k) * dt;
+    }
+  }
+  execute_note_ = worst > 0.0 ? link::JointTrajectory::LimitsNote(worst, joint, at) : "";
   return "";
 }
 
@@ -195,6 +214,10 @@ void LinkLoop::PublishView() {
   v.real_arm = gap_ != nullptr;
   v.execute_source = execute_source_;
   v.execute_phase = Name(snap.execute_phase);
+  v.execute_note = execute_note_;
+  // "execute: started" when the command is carried out; "done" once the execution is.
+  if (snap.execute_phase == link::ExecutePhase::kDone && message_ == kExecuteStarted)
+    message_ = "execute: done";
   for (int j = 0; j < link::kRealJoints; ++j) v.q_measured_real[j] = snap.q_measured_real[j];
   v.state = link::ToString(snap.state);
   v.mode = link::ToString(snap.mode);
@@ -272,7 +295,9 @@ void LinkLoop::Run() {
       } catch (const std::exception& e) {
         err = e.what();
       }
-      message_ = std::string(Name(c.type)) + (err.empty() ? ": done" : ": " + err);
+      message_ = !err.empty()                             ? std::string(Name(c.type)) + ": " + err
+                 : c.type == ui::LinkCommandType::kExecute ? std::string(kExecuteStarted)
+                                                           : std::string(Name(c.type)) + ": done";
       std::lock_guard<std::mutex> lock(mu_);
       queue_.pop_front();
     }

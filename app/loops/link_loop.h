@@ -66,6 +66,7 @@ class LinkLoop final : public ui::LinkChannel {
   std::vector<link::LinkEvent> events_;
   std::string message_;
   std::string execute_source_;  // what the last Execute streams
+  std::string execute_note_;    // LinkView::execute_note
   // The real-arm execute: its model's gap accumulator (null: the last execute was D-H).
   std::unique_ptr<link::RealGapAccumulator> gap_;
 };

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <cstdio>
 #include <cstdlib>
 #include <fstream>
 #include <sstream>
@@ -121,20 +122,40 @@ JointTrajectory JointTrajectory::FromSamples(std::vector<double> t, std::vector<
   return tr;
 }
 
-double JointTrajectory::OutsideRealLimits(int* joint, double* at_s) const {
+double JointTrajectory::OutsideRealLimits(const DhJoints& q, int* joint) {
+  const Eigen::Matrix<double, 6, 1> r = R7Mapping::Fitted().ToReal(q);
   double worst = 0.0;
-  for (std::size_t k = 0; k < t_.size(); ++k) {
-    const Eigen::Matrix<double, 6, 1> r = R7Mapping::Fitted().ToReal(q_[k]);
-    for (int j = 0; j < 6; ++j) {
-      const double out = std::max(kRealLower[j] - r[j], r[j] - kRealUpper[j]);
-      if (out > worst) {
-        worst = out;
-        if (joint) *joint = j;
-        if (at_s) *at_s = t_[k];
-      }
+  for (int j = 0; j < 6; ++j) {
+    const double out = std::max(kRealLower[j] - r[j], r[j] - kRealUpper[j]);
+    if (out > worst) {
+      worst = out;
+      *joint = j;
     }
   }
   return worst;
+}
+
+double JointTrajectory::OutsideRealLimits(int* joint, double* at_s) const {
+  double worst = 0.0;
+  for (std::size_t k = 0; k < t_.size(); ++k) {
+    int j = 0;
+    const double out = OutsideRealLimits(q_[k], &j);
+    if (out > worst) {
+      worst = out;
+      if (joint) *joint = j;
+      if (at_s) *at_s = t_[k];
+    }
+  }
+  return worst;
+}
+
+std::string JointTrajectory::LimitsNote(double out, int joint, double at_s) {
+  char text[192];
+  std::snprintf(text, sizeof text,
+                "q_d leaves the real joint limits by up to %.4f rad (%s at t = %.2f s); the link "
+                "clamps those targets",
+                out, kRealJointNames[std::clamp(joint, 0, kRealJoints - 1)], at_s);
+  return text;
 }
 
 bool JointTrajectory::Sample(double t, DhJoints* q_d) const {

@@ -35,6 +35,13 @@ class JointTrajectory {
   // the worst joint (0-based real joint index) and the time; 0 when it stays inside.
   double OutsideRealLimits(int* joint = nullptr, double* at_s = nullptr) const;
 
+  // The same for one sample of D-H joints q: its excess over the real limits (rad, 0 inside)
+  // and the worst real joint. The window's link loop folds it over the scenario's q_d.
+  static double OutsideRealLimits(const DhJoints& q, int* joint);
+  // What `armlab link` and the window's link panel say of an excess (out > 0): "q_d leaves the
+  // real joint limits by up to X rad (JOINT at t = T s); the link clamps those targets".
+  static std::string LimitsNote(double out, int joint, double at_s);
+
  private:
   std::vector<double> t_;
   std::vector<DhJoints> q_;

@@ -1,7 +1,8 @@
 // Safe gain changes in the real window (issue 21): a gain set loaded while the run is under way,
 // or a slider jump past 2x, asks "apply now" (ramped) or "at the next reset" (held by the loop
 // until its reset); small slider moves go at once. Checked in the widget map (the gains the
-// controller runs, `gains_applied`, and those held, `gains_pending`) and the state dump.
+// controller runs, `gains_applied`, and those held, `gains_pending`) and the state dump. And the
+// robot link's Execute read-outs on the paper arm (the real joint limits, "execute: done").
 #include "window_fixture.h"
 
 namespace {
@@ -178,6 +179,92 @@ TEST_F(GuiGains, SliderJumpPastTwiceAsksFirst) {
   const json d = Quit(pid);
   ASSERT_TRUE(d.is_object());
   EXPECT_NEAR(d["gains"]["kv"].get<double>(), std::stod(big), 1e-9);
+}
+
+// The robot link on the paper arm (its D-H q_d through the mapping), Execute: the panel says what
+// `armlab link --scenario` says of the same q_d (how far it leaves the real joint limits, the
+// link clamps), and "execute: done" only once the execution has finished, never while it runs.
+TEST_F(GuiGains, PaperArmExecuteSaysTheLimitsAndDoneOnlyAtTheEnd) {
+  const pid_t cli = Spawn({ARMLAB_EXE, "link", "--device", "emu", "--scenario", kSpiral, "--mode",
+                           "execute"},
+                          {}, P("link.log"));
+  ASSERT_GT(cli, 0);
+  ASSERT_EQ(Wait(cli, 120), 0) << ReadFile(P("link.log"));
+  const std::string log = ReadFile(P("link.log"));
+  const std::string tag = "link: note: ";
+  const size_t at = log.find(tag);
+  ASSERT_NE(at, std::string::npos) << log;
+  const std::string headless = log.substr(at + tag.size(), log.find('\n', at) - at - tag.size());
+
+  const pid_t pid = Launch({"--scenario", kSpiral, "--quit-after", "120", "--ui-map", P("map.json"),
+                            "--dump-state", P("d.json")});
+  ASSERT_GT(pid, 0);
+  json m = WaitMap(40);
+  ASSERT_TRUE(m.is_object()) << "no widget map";
+  x_->Sh("xdotool windowfocus " + Win() + " 2>/dev/null");
+  Click(m["widgets"]["tab:link"]);
+  m = WaitFor(5, [](const json& j) { return j["widgets"].contains("link_connect"); });
+  Click(m["widgets"]["link_connect"]);
+  // Up to three tries through a watchdog alarm on a loaded host (the link holds, safely).
+  json seen_running;
+  std::vector<std::string> phases;  // as the maps showed them, in order
+  bool done = false;
+  for (int attempt = 0; attempt < 3 && !done; ++attempt) {
+    m = WaitFor(20, [](const json& j) {
+      return (j["link_state"] == "connected" && j["widgets"].contains("link_mode:execute")) ||
+             j["link_state"] == "alarm";
+    });
+    if (m["link_state"] == "alarm") {
+      Click(m["widgets"]["link_clear_alarm"]);
+      continue;
+    }
+    Click(m["widgets"]["link_mode:execute"]);
+    Click(m["widgets"]["link_servo"]);
+    m = WaitFor(20, [](const json& j) {
+      return (j["link_state"] == "enabled" && j["widgets"].contains("link_execute")) ||
+             j["link_state"] == "alarm";
+    });
+    if (m["link_state"] != "enabled") continue;
+    Click(m["widgets"]["link_execute"]);
+    // Until the end: every map while it approaches or runs says it has not finished.
+    const auto t0 = std::chrono::steady_clock::now();
+    while (std::chrono::steady_clock::now() - t0 < std::chrono::seconds(40)) {
+      m = ReadJson(P("map.json"));
+      if (!m.is_object() || !m.contains("display")) continue;
+      const json& l = m["display"]["link"];
+      if (phases.empty() || phases.back() != l["execute_phase"].get<std::string>())
+        phases.push_back(l["execute_phase"].get<std::string>());
+      if (l["execute_phase"] == "approach" || l["execute_phase"] == "running") {
+        EXPECT_NE(l["message"], "execute: done") << "while " << l["execute_phase"];
+        if (l["execute_phase"] == "running") seen_running = m;
+      }
+      if (l["execute_phase"] == "done" || m["link_state"] == "alarm") break;
+      Sleep(0.1);
+    }
+    done = m["display"]["link"]["execute_phase"] == "done" && m["link_state"] != "alarm";
+    if (!done) std::cout << "attempt " << attempt << ": " << m["display"]["link"].dump() << "\n";
+    if (!done && m["link_state"] == "alarm" && m["widgets"].contains("link_clear_alarm")) {
+      Click(m["widgets"]["link_clear_alarm"]);
+      seen_running = json();
+    }
+  }
+  ASSERT_TRUE(done) << "phases:" << [&] {
+    std::string p;
+    for (const auto& x : phases) p += " " + x;
+    return p;
+  }() << "\n" << m["display"]["link"].dump();
+  std::string shown;
+  for (const auto& p : phases) shown += " " + p;
+  ASSERT_TRUE(seen_running.is_object()) << "no map while it ran; phases:" << shown;
+  const json& run = seen_running["display"]["link"];
+  EXPECT_EQ(run["execute_note"].get<std::string>(), headless);
+  EXPECT_TRUE(seen_running["widgets"].contains("link_limits_note")) << "not drawn in the panel";
+  m = WaitFor(5, [](const json& j) { return j["display"]["link"]["message"] == "execute: done"; });
+  EXPECT_EQ(m["display"]["link"]["message"], "execute: done") << m["display"]["link"].dump();
+  std::cout << "while running: \"" << run["message"].get<std::string>() << "\"; the panel: \""
+            << run["execute_note"].get<std::string>() << "\"; at the end: \""
+            << m["display"]["link"]["message"].get<std::string>() << "\"\n";
+  Quit(pid);
 }
 
 }  // namespace

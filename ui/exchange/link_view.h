@@ -75,6 +75,9 @@ struct LinkView {
   std::string execute_source;  // what the last Execute streams
   bool real_arm = false;       // the last Execute streams a simulated real arm (no D-H mapping)
   std::string execute_phase = "idle";  // "idle", "approach", "running", "done"
+  // Of the last Execute of a D-H q_d: how far it leaves the real joint limits, as `armlab link`
+  // says it ("q_d leaves the real joint limits by up to X rad ..."); "" when it stays inside.
+  std::string execute_note;
   LinkGap gap;                         // of that execute, so far
   // Since the last copy (moved out by LinkChannel::CopyView).
   std::vector<LinkJointSample> samples;
