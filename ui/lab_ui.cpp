@@ -160,9 +160,6 @@ void LabUi::SetWindow(int x, int y, int w, int h) {
 std::vector<LabUi::BodyOnScreen> LabUi::BodiesOnScreen() const {
   std::vector<BodyOnScreen> out;
   if (!model_ || poses_.size() != model_->bodies.size()) return out;
-  const float w = view_x1_ - view_x0_, h = view_y1_ - view_y0_;
-  if (w < 1.f || h < 1.f) return out;
-  const Eigen::Matrix4f pv = camera_.Projection(w / h) * camera_.View();
   const MeshStandIns stand_ins = MakeMeshStandIns(*model_);
   for (size_t i = 0; i < model_->bodies.size(); ++i) {
     std::vector<Geometry> all = model_->bodies[i].visuals;
@@ -174,12 +171,9 @@ std::vector<LabUi::BodyOnScreen> LabUi::BodiesOnScreen() const {
         best = &g;
     }
     if (!best) continue;
-    const Eigen::Vector3f p = W_ * (poses_[i] * best->origin.translation()).cast<float>();
-    const Eigen::Vector4f c = pv * Eigen::Vector4f(p.x(), p.y(), p.z(), 1.f);
-    if (c.w() <= 1e-6f) continue;  // behind the camera
-    out.push_back({model_->bodies[i].name, static_cast<int>(i),
-                   view_x0_ + 0.5f * (c.x() / c.w() + 1.f) * w,
-                   view_y0_ + 0.5f * (1.f - c.y() / c.w()) * h});
+    float x = 0.f, y = 0.f;
+    if (!ToScreen(poses_[i] * best->origin.translation(), &x, &y)) continue;
+    out.push_back({model_->bodies[i].name, static_cast<int>(i), x, y});
   }
   return out;
 }
@@ -298,6 +292,42 @@ void LabUi::Draw(const Snapshot& snap, const FrameInfo& frame) {
   DrawOverlay(snap, frame);
   if (show_help_) DrawHelp();
   UpdateScene(snap);
+  LabelGhost();
+}
+
+// The ghost arm of the measured joints (the robot link's) is labelled "measured" beside it, in
+// its orange, over the 3D view (under the panels).
+void LabUi::LabelGhost() {
+  ghost_label_ = {};
+  if (!scene_.ghost_poses || ghost_.empty()) return;
+  // Beside the body nearest its tip that is inside the view.
+  float x = 0.f, y = 0.f;
+  bool inside = false;
+  for (size_t i = ghost_.size(); i-- > 0 && !inside;) {
+    inside = ToScreen(ghost_[i].translation(), &x, &y) && x >= view_x0_ && x <= view_x1_ - 80.f &&
+             y >= view_y0_ + 20.f && y <= view_y1_ - 20.f;
+  }
+  if (!inside) return;
+  const char* text = "measured";
+  const float fs = ImGui::GetFontSize();
+  ImDrawList* dl = ImGui::GetBackgroundDrawList();
+  const ImVec2 at(x + 0.5f * fs, y - 0.5f * fs), size = ImGui::CalcTextSize(text);
+  dl->AddRectFilled(ImVec2(at.x - 2, at.y - 1), ImVec2(at.x + size.x + 2, at.y + size.y + 1),
+                    IM_COL32(20, 22, 26, 170), 3.f);
+  dl->AddText(at, IM_COL32(255, 170, 60, 255), text);
+  ghost_label_ = {text, at.x, at.y, at.x + size.x, at.y + size.y};
+}
+
+bool LabUi::ToScreen(const Eigen::Vector3d& p_base, float* x, float* y) const {
+  const float w = view_x1_ - view_x0_, h = view_y1_ - view_y0_;
+  if (w < 1.f || h < 1.f) return false;
+  const Eigen::Matrix4f pv = camera_.Projection(w / h) * camera_.View();
+  const Eigen::Vector3f p = W_ * p_base.cast<float>();
+  const Eigen::Vector4f c = pv * Eigen::Vector4f(p.x(), p.y(), p.z(), 1.f);
+  if (c.w() <= 1e-6f) return false;  // behind the camera
+  *x = view_x0_ + 0.5f * (c.x() / c.w() + 1.f) * w;
+  *y = view_y0_ + 0.5f * (1.f - c.y() / c.w()) * h;
+  return true;
 }
 
 void LabUi::DrawControls(const Snapshot& snap) {

@@ -118,6 +118,12 @@ class LabUi {
     float x = 0.f, y = 0.f;
   };
   std::vector<BodyOnScreen> BodiesOnScreen() const;
+  // The ghost arm's label as drawn this frame ("measured" and its rectangle; empty: none).
+  struct GhostLabel {
+    std::string text;
+    float x0 = 0.f, y0 = 0.f, x1 = 0.f, y1 = 0.f;
+  };
+  const GhostLabel& ghost_label() const { return ghost_label_; }
 
   // Persistence (gui.json beside imgui.ini): plots, view, pacing, gains per controller.
   // LoadConfig checks every field (ui/gui_settings.h): a bad one keeps its default and is named
@@ -196,11 +202,15 @@ class LabUi {
   void HandleMouse();
   void UpdateViewRect();
   bool CursorRayBase(Eigen::Vector3d* origin, Eigen::Vector3d* dir) const;
+  // A base-frame point's display pixel in the 3D view; false behind the camera.
+  bool ToScreen(const Eigen::Vector3d& p_base, float* x, float* y) const;
+  void LabelGhost();
+  GhostLabel ghost_label_;
   bool RayAt(float x, float y, Eigen::Vector3d* origin, Eigen::Vector3d* dir) const;
   // Ctrl + right-click's link (input.cpp); *offset_px: how far from the cursor its ray was.
   PickHit PickAtCursor(float* offset_px) const;
   static constexpr float kPickTolerancePx = 12.f;  // at UI scale 1
-  float grab_pick_px_ = 0.f;          // the last grab's ray, pixels from the cursor
+  float grab_pick_px_ = 0.f;                       // the last grab's ray, pixels from the cursor
   double grab_stretch_m_ = 0.0;       // the spring's length at the drawn pose (the arrow)
   double grab_force_shown_N_ = -1.0;  // as the overlay last said it
   bool grab_missed_ = false;  // the Ctrl + right-click found no link (while the button is down)
@@ -248,7 +258,7 @@ class LabUi {
                  double ramp_s, bool reset_weights, const std::string& what);
   void DrawGainOffer();
   static bool IsGainJump(double from, double to);  // multiplied or divided by more than 2
-  double run_t_ = 0.0;     // the last snapshot's t: > 0, a run is under way
+  double run_t_ = 0.0;                             // the last snapshot's t: > 0, a run is under way
   std::string jump_held_;  // the real gain whose drag went past 2x (posted on release, asked)
   double jump_from_ = 0.0;
   std::string pending_gains_source_;  // where pending_gains_ came from (the note)

@@ -175,13 +175,7 @@ void LinkPanel::Draw(const SceneInfo& scene) {
                 static_cast<unsigned long long>(view_.replies),
                 static_cast<unsigned long long>(view_.misses), view_.rtt_p99_s * 1e3);
   }
-  if (!view_.message.empty()) ImGui::TextWrapped("%s", view_.message.c_str());
-  if (!view_.execute_note.empty()) {
-    ImGui::PushStyleColor(ImGuiCol_Text, ImVec4(1.f, 0.75f, 0.3f, 1.f));
-    ImGui::TextWrapped("%s", view_.execute_note.c_str());
-    ImGui::PopStyleColor();
-    if (on_item_) on_item_("link_limits_note");
-  }
+  DrawMessages();
   if (view_.real_arm) {
     DrawReal(scene);
   } else if (history_.end() > history_.begin()) {
@@ -198,6 +192,17 @@ void LinkPanel::Draw(const SceneInfo& scene) {
     for (const auto& l : log_) ImGui::TextUnformatted(l.c_str());
     ImGui::TreePop();
   }
+}
+
+// The last command's outcome, then what the last Execute of a D-H q_d leaves of the real joint
+// limits (armlab link's words).
+void LinkPanel::DrawMessages() {
+  if (!view_.message.empty()) ImGui::TextWrapped("%s", view_.message.c_str());
+  if (view_.execute_note.empty()) return;
+  ImGui::PushStyleColor(ImGuiCol_Text, ImVec4(1.f, 0.75f, 0.3f, 1.f));
+  ImGui::TextWrapped("%s", view_.execute_note.c_str());
+  ImGui::PopStyleColor();
+  if (on_item_) on_item_("link_limits_note");
 }
 
 void LinkPanel::DrawReal(const SceneInfo& scene) {

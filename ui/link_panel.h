@@ -35,6 +35,7 @@ class LinkPanel {
 
  private:
   void Post(LinkCommandType type);
+  void DrawMessages();                    // the last command's outcome, the Execute's limits note
   void DrawReal(const SceneInfo& scene);  // the simulated real arm against the measured one
 
   std::function<void(const char*)> on_item_;

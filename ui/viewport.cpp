@@ -564,11 +564,12 @@ void ViewportRenderer::DrawMesh(const Mesh& m, const Eigen::Matrix4f& model,
   glDrawElements(GL_TRIANGLES, m.count, GL_UNSIGNED_INT, nullptr);
 }
 
-void ViewportRenderer::DrawGeometry(const Geometry& g, const Eigen::Isometry3d& body, float alpha) {
+void ViewportRenderer::DrawGeometry(const Geometry& g, const Eigen::Isometry3d& body, float alpha,
+                                    const Eigen::Vector4f* rgba) {
   const Eigen::Isometry3d T = body * g.origin;
   const Eigen::Matrix3f R = W_ * T.linear().cast<float>();
   const Eigen::Vector3f p = W_ * T.translation().cast<float>();
-  Eigen::Vector4f c = g.rgba.cast<float>();
+  Eigen::Vector4f c = rgba ? *rgba : Eigen::Vector4f(g.rgba.cast<float>());
   c[3] *= alpha;
   const float r = static_cast<float>(g.size.x()), len = static_cast<float>(g.size.y());
   switch (g.kind) {
@@ -724,7 +725,16 @@ void ViewportRenderer::Render(const Scene& scene, const OrbitCamera& cam, int x,
     DrawArrow(W_ * a.origin.cast<float>(), W_ * (a.vector * scene.force_scale).cast<float>(),
               0.005f, a.rgba);
   }
-  // Translucent last: the target triad and the ghost arm.
+  DrawTranslucent(scene);
+  glBindVertexArray(0);
+  glUseProgram(0);
+  glDisable(GL_DEPTH_TEST);
+}
+
+// Translucent last: the target triad and the ghost arm of the measured joints, in the link
+// panel's "measured" orange (not the arm's grey: it reads as another arm, not a copy of this
+// one standing in the floor), depth-tested against the floor plate and the arm.
+void ViewportRenderer::DrawTranslucent(const Scene& scene) {
   glEnable(GL_BLEND);
   glDepthMask(GL_FALSE);
   if (scene.show_target) {
@@ -737,16 +747,15 @@ void ViewportRenderer::Render(const Scene& scene, const OrbitCamera& cam, int x,
   if (scene.model && scene.ghost_poses) {
     const ArmModel& m = *scene.model;
     for (size_t i = 0; i < m.bodies.size() && i < scene.ghost_poses->size(); ++i) {
-      for (const auto& g : m.bodies[i].visuals) DrawGeometry(g, (*scene.ghost_poses)[i], 0.3f);
+      for (const auto& g : m.bodies[i].visuals)
+        DrawGeometry(g, (*scene.ghost_poses)[i], 1.f, &scene.ghost_rgba);
       if (i < stand_ins_.bodies.size()) {
-        for (const auto& g : stand_ins_.bodies[i]) DrawGeometry(g, (*scene.ghost_poses)[i], 0.3f);
+        for (const auto& g : stand_ins_.bodies[i])
+          DrawGeometry(g, (*scene.ghost_poses)[i], 1.f, &scene.ghost_rgba);
       }
     }
   }
   glDepthMask(GL_TRUE);
-  glBindVertexArray(0);
-  glUseProgram(0);
-  glDisable(GL_DEPTH_TEST);
 }
 
 }  // namespace armlab::ui

@@ -69,8 +69,10 @@ struct Scene {
   const ArmModel* model = nullptr;
   const std::vector<Eigen::Isometry3d>* body_poses = nullptr;   // oMb, one per body
   const std::vector<Eigen::Isometry3d>* ghost_poses = nullptr;  // optional second arm
-  const std::vector<Eigen::Vector3d>* path_d = nullptr;         // desired path
-  const std::vector<Eigen::Vector3d>* trace = nullptr;          // actual EE trace (oldest first)
+  // The ghost's colour: the link panel's "measured" orange, translucent (labelled "measured").
+  Eigen::Vector4f ghost_rgba{1.f, 0.67f, 0.24f, 0.35f};
+  const std::vector<Eigen::Vector3d>* path_d = nullptr;  // desired path
+  const std::vector<Eigen::Vector3d>* trace = nullptr;   // actual EE trace (oldest first)
   Eigen::Isometry3d ee = Eigen::Isometry3d::Identity();
   Eigen::Isometry3d target = Eigen::Isometry3d::Identity();
   bool show_target = true, show_ee = true, show_base = true, show_grid = true;
@@ -106,7 +108,10 @@ class ViewportRenderer {
   };
   Mesh MakeMesh(const std::vector<float>& vn, const std::vector<uint32_t>& idx);
   void DrawMesh(const Mesh& m, const Eigen::Matrix4f& model, const Eigen::Vector4f& rgba);
-  void DrawGeometry(const Geometry& g, const Eigen::Isometry3d& body, float alpha_scale);
+  // rgba: instead of the geometry's colour (the ghost arm's tint).
+  void DrawGeometry(const Geometry& g, const Eigen::Isometry3d& body, float alpha_scale,
+                    const Eigen::Vector4f* rgba = nullptr);
+  void DrawTranslucent(const Scene& scene);  // the target and the ghost arm, last
   void DrawArrow(const Eigen::Vector3f& from_w, const Eigen::Vector3f& vec_w, float radius,
                  const Eigen::Vector4f& rgba);
   void DrawTriad(const Eigen::Isometry3d& pose_base, float length, float radius, float alpha);

@@ -278,6 +278,8 @@ nlohmann::json DisplayJson(const ui::LabUi& lab, const ui::Snapshot& snap) {
   link["real_arm"] = l.real_arm;
   link["message"] = l.message;
   link["execute_note"] = l.execute_note;
+  const ui::LabUi::GhostLabel& gl = lab.ghost_label();
+  link["ghost_label"] = {{"text", gl.text}, {"rect", {gl.x0, gl.y0, gl.x1, gl.y1}}};
   link["gap_ticks"] = l.gap.ticks;
   link["gap_tip_rms_mm"] = 1e3 * l.gap.tip_rms_m;
   link["gap_tip_max_mm"] = 1e3 * l.gap.tip_max_m;
@@ -708,7 +710,8 @@ int RunGui(const GuiOptions& opt) {
       m["gains_pending"] = nlohmann::json::object();
       for (size_t i = 0; i < lab.params().size() && i < static_cast<size_t>(snap.n_params); ++i) {
         m["gains_applied"][lab.params()[i].name] = snap.param_value[i];
-        if (snap.param_is_pending[i]) m["gains_pending"][lab.params()[i].name] = snap.param_pending[i];
+        if (snap.param_is_pending[i])
+          m["gains_pending"][lab.params()[i].name] = snap.param_pending[i];
       }
       m["widgets"] = nlohmann::json::object();
       // Each widget: its rectangle, then the window it is drawn in and whether that scrolls.
@@ -741,8 +744,8 @@ int RunGui(const GuiOptions& opt) {
       m["grab_body"] = lab.grab_body();
       m["grab_pick_px"] = lab.grab_pick_px();
       const ui::OrbitCamera& cam = lab.camera();
-      m["camera"] = {cam.target.x(), cam.target.y(), cam.target.z(), cam.azimuth, cam.elevation,
-                     cam.distance};
+      m["camera"] = {cam.target.x(), cam.target.y(), cam.target.z(),
+                     cam.azimuth,    cam.elevation,  cam.distance};
       for (const auto& b : lab.BodiesOnScreen())
         m["bodies"].push_back({{"name", b.name}, {"index", b.index}, {"x", b.x}, {"y", b.y}});
       m["link_force_N"] = snap.f_link.norm();

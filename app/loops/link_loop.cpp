@@ -295,7 +295,7 @@ void LinkLoop::Run() {
       } catch (const std::exception& e) {
         err = e.what();
       }
-      message_ = !err.empty()                             ? std::string(Name(c.type)) + ": " + err
+      message_ = !err.empty()                              ? std::string(Name(c.type)) + ": " + err
                  : c.type == ui::LinkCommandType::kExecute ? std::string(kExecuteStarted)
                                                            : std::string(Name(c.type)) + ": done";
       std::lock_guard<std::mutex> lock(mu_);

@@ -129,7 +129,8 @@ TEST_F(GuiGains, GainFileAppliedNowEndsAtItsValuesAfterTheRamp) {
   m = WaitOffer();
   ASSERT_TRUE(m["widgets"].contains("gains_apply_now")) << "no choice offered: " << m.dump();
   Click(m["widgets"]["gains_apply_now"]);
-  const json start = WaitFor(5, [](const json& j) { return !j["widgets"].contains("gains_offer"); });
+  const json start =
+      WaitFor(5, [](const json& j) { return !j["widgets"].contains("gains_offer"); });
   const double t0 = start["t"].get<double>();
   m = WaitFor(10, [&](const json& j) { return j["t"].get<double>() > t0 + 0.4 && Runs(j, set); });
   EXPECT_TRUE(Runs(m, set)) << m["gains_applied"].dump();
@@ -174,8 +175,8 @@ TEST_F(GuiGains, SliderJumpPastTwiceAsksFirst) {
     return std::abs(j["gains_applied"]["kv"].get<double>() - std::stod(big)) < 1e-9;
   });
   EXPECT_NEAR(m["gains_applied"]["kv"].get<double>(), std::stod(big), 1e-9);
-  std::cout << "kv " << kv << " -> " << small << " at once, -> " << big << " asked: "
-            << m["display"]["gains_note"].get<std::string>() << "\n";
+  std::cout << "kv " << kv << " -> " << small << " at once, -> " << big
+            << " asked: " << m["display"]["gains_note"].get<std::string>() << "\n";
   const json d = Quit(pid);
   ASSERT_TRUE(d.is_object());
   EXPECT_NEAR(d["gains"]["kv"].get<double>(), std::stod(big), 1e-9);
@@ -185,9 +186,9 @@ TEST_F(GuiGains, SliderJumpPastTwiceAsksFirst) {
 // `armlab link --scenario` says of the same q_d (how far it leaves the real joint limits, the
 // link clamps), and "execute: done" only once the execution has finished, never while it runs.
 TEST_F(GuiGains, PaperArmExecuteSaysTheLimitsAndDoneOnlyAtTheEnd) {
-  const pid_t cli = Spawn({ARMLAB_EXE, "link", "--device", "emu", "--scenario", kSpiral, "--mode",
-                           "execute"},
-                          {}, P("link.log"));
+  const pid_t cli =
+      Spawn({ARMLAB_EXE, "link", "--device", "emu", "--scenario", kSpiral, "--mode", "execute"}, {},
+            P("link.log"));
   ASSERT_GT(cli, 0);
   ASSERT_EQ(Wait(cli, 120), 0) << ReadFile(P("link.log"));
   const std::string log = ReadFile(P("link.log"));
@@ -259,6 +260,14 @@ TEST_F(GuiGains, PaperArmExecuteSaysTheLimitsAndDoneOnlyAtTheEnd) {
   const json& run = seen_running["display"]["link"];
   EXPECT_EQ(run["execute_note"].get<std::string>(), headless);
   EXPECT_TRUE(seen_running["widgets"].contains("link_limits_note")) << "not drawn in the panel";
+  // The ghost arm of the measured joints is labelled, inside the 3D view.
+  const json& label = run["ghost_label"];
+  EXPECT_EQ(label["text"], "measured") << label.dump();
+  const json& view = seen_running["view"];
+  EXPECT_GE(label["rect"][0].get<double>(), view[0].get<double>()) << label.dump();
+  EXPECT_LE(label["rect"][3].get<double>(), view[3].get<double>() + 20) << label.dump();
+  // A screenshot while it runs, looked at: the orange ghost and its label against the grid.
+  x_->Sh("xdotool mousemove 800 200 sleep 0.1 key F12");
   m = WaitFor(5, [](const json& j) { return j["display"]["link"]["message"] == "execute: done"; });
   EXPECT_EQ(m["display"]["link"]["message"], "execute: done") << m["display"]["link"].dump();
   std::cout << "while running: \"" << run["message"].get<std::string>() << "\"; the panel: \""

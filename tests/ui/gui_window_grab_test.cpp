@@ -68,8 +68,8 @@ TEST_F(GuiGrab, PausedPullSaysItsForceAndTheForearmFollowsWhenRun) {
   m = WaitFor(10, [&](const json& j) { return j["t"].get<double>() > t_run + 1.5; });
   const auto [x1, y1] = Body(m, "link4");
   const double moved = std::hypot(x1 - x, y1 - y);
-  std::cout << "after 1.5 s of run pulled: forearm at (" << x1 << ", " << y1 << "), moved "
-            << moved << " px towards a cursor 60 px off; force " << m["link_force_N"] << " N\n";
+  std::cout << "after 1.5 s of run pulled: forearm at (" << x1 << ", " << y1 << "), moved " << moved
+            << " px towards a cursor 60 px off; force " << m["link_force_N"] << " N\n";
   EXPECT_EQ(m["link_body"].get<int>(), m["grab_body"].get<int>());
   EXPECT_GT(moved, 20.0) << "the pulled forearm does not visibly move";
   EXPECT_LT(x1, x) << "it moved, but not towards the cursor";
@@ -86,7 +86,8 @@ TEST_F(GuiGrab, CtrlRightClickBesideTheForearmGrabsItAndNeverPans) {
   const json cam = m["camera"];
   const json& v = m["view"];
   // Empty: near the view's right edge, a third of the way down (the arm stands in the middle).
-  const double ex = v[2].get<double>() - 40, ey = v[1].get<double>() + (v[3].get<double>() - v[1].get<double>()) / 3;
+  const double ex = v[2].get<double>() - 40,
+               ey = v[1].get<double>() + (v[3].get<double>() - v[1].get<double>()) / 3;
   Move(ex, ey);
   Sleep(0.2);
   x_->Sh("xdotool keydown ctrl mousedown 3");

@@ -78,7 +78,7 @@ struct LinkView {
   // Of the last Execute of a D-H q_d: how far it leaves the real joint limits, as `armlab link`
   // says it ("q_d leaves the real joint limits by up to X rad ..."); "" when it stays inside.
   std::string execute_note;
-  LinkGap gap;                         // of that execute, so far
+  LinkGap gap;  // of that execute, so far
   // Since the last copy (moved out by LinkChannel::CopyView).
   std::vector<LinkJointSample> samples;
   std::vector<std::string> events;  // "  1.23 s  text"
