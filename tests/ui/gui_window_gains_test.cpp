@@ -9,8 +9,11 @@ namespace {
 
 class GuiGains : public GuiWindow {
  protected:
-  // The Controller tab open, its gains drawn; the map.
-  json OpenController() {
+  // The spiral started (*pid), its Controller tab open, its gains drawn; the map.
+  json OpenController(pid_t* pid) {
+    *pid = Launch({"--scenario", kSpiral, "--quit-after", "60", "--ui-map", P("map.json"),
+                   "--dump-state", P("d.json")});
+    EXPECT_GT(*pid, 0);
     json m = WaitMap(40);
     EXPECT_TRUE(m.is_object()) << "no widget map";
     if (!m.is_object()) return m;
@@ -37,20 +40,6 @@ class GuiGains : public GuiWindow {
     Sleep(0.3);
     Click(m["widgets"]["load_gains"]);
   }
-  // Ctrl+click on a slider, its text selected, `text` typed, Enter held over a frame or two.
-  void TypeInto(const json& rect, const std::string& text) {
-    const int x = static_cast<int>((rect[0].get<double>() + rect[2].get<double>()) / 2);
-    const int y = static_cast<int>((rect[1].get<double>() + rect[3].get<double>()) / 2);
-    x_->Sh("xdotool mousemove " + std::to_string(x) + " " + std::to_string(y));
-    Sleep(0.15);
-    x_->Sh("xdotool keydown ctrl click 1 keyup ctrl");
-    Sleep(0.3);
-    x_->Sh("xdotool key ctrl+a");
-    Sleep(0.1);
-    x_->Sh("xdotool type " + text);
-    Sleep(0.1);
-    x_->Sh("xdotool keydown Return sleep 0.15 keyup Return");
-  }
   json WaitOffer() {
     return WaitFor(5, [](const json& j) { return j["widgets"].contains("gains_apply_at_reset"); });
   }
@@ -74,10 +63,8 @@ bool Runs(const json& m, const json& set) {
 // its gains while the run goes on (held, shown as pending), and Backspace's reset applies them
 // (the note says so); the state dump then has the file's gains.
 TEST_F(GuiGains, GainFileAtTheNextResetKeepsTheGainsUntilTheReset) {
-  const pid_t pid = Launch({"--scenario", kSpiral, "--quit-after", "60", "--ui-map", P("map.json"),
-                            "--dump-state", P("d.json")});
-  ASSERT_GT(pid, 0);
-  json m = OpenController();
+  pid_t pid = 0;
+  json m = OpenController(&pid);
   ASSERT_TRUE(m["widgets"].contains("gains_path")) << m.dump();
   const json before = m["gains_applied"];
   const json set = WriteGains(m, 1.5, "g.json");
@@ -119,10 +106,8 @@ TEST_F(GuiGains, GainFileAtTheNextResetKeepsTheGainsUntilTheReset) {
 // ramp beside Load gains (0.2 s): after the ramp the controller runs the file's values, the
 // note names the ramp, and the state dump has them.
 TEST_F(GuiGains, GainFileAppliedNowEndsAtItsValuesAfterTheRamp) {
-  const pid_t pid = Launch({"--scenario", kSpiral, "--quit-after", "60", "--ui-map", P("map.json"),
-                            "--dump-state", P("d.json")});
-  ASSERT_GT(pid, 0);
-  json m = OpenController();
+  pid_t pid = 0;
+  json m = OpenController(&pid);
   ASSERT_TRUE(m["widgets"].contains("gains_path")) << m.dump();
   const json set = WriteGains(m, 0.7, "g.json");
   LoadGains(m, P("g.json"));
@@ -148,10 +133,8 @@ TEST_F(GuiGains, GainFileAppliedNowEndsAtItsValuesAfterTheRamp) {
 // A typed value 1.2x the gain goes at once; one 3x asks first (the controller keeps its kv
 // while the popup is open), and "apply now" then ramps it there.
 TEST_F(GuiGains, SliderJumpPastTwiceAsksFirst) {
-  const pid_t pid = Launch({"--scenario", kSpiral, "--quit-after", "60", "--ui-map", P("map.json"),
-                            "--dump-state", P("d.json")});
-  ASSERT_GT(pid, 0);
-  json m = OpenController();
+  pid_t pid = 0;
+  json m = OpenController(&pid);
   ASSERT_TRUE(m["widgets"].contains("param:kv")) << m.dump();
   const double kv = m["gains_applied"]["kv"].get<double>();
   char small[32], big[32];

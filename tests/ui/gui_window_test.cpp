@@ -790,19 +790,7 @@ TEST_F(GuiWindow, UiScaleTwoAt1024x600ClipsNoWidget) {
   Click(m["widgets"]["menu:view"]);
   m = WaitFor(5, [](const json& j) { return j["widgets"].contains("ui_scale"); });
   ASSERT_TRUE(m["widgets"].contains("ui_scale")) << m.dump();
-  const json r = m["widgets"]["ui_scale"];
-  x_->Sh("xdotool mousemove " +
-         std::to_string(static_cast<int>((r[0].get<double>() + r[2].get<double>()) / 2)) + " " +
-         std::to_string(static_cast<int>((r[1].get<double>() + r[3].get<double>()) / 2)));
-  Sleep(0.2);
-  x_->Sh("xdotool keydown ctrl click 1 keyup ctrl");
-  Sleep(0.3);
-  x_->Sh("xdotool key ctrl+a");
-  Sleep(0.1);
-  x_->Sh("xdotool type 2");
-  Sleep(0.1);
-  // Held over a frame or two: ImGui 1.86 polls key state once a frame.
-  x_->Sh("xdotool keydown Return sleep 0.15 keyup Return");
+  TypeInto(m["widgets"]["ui_scale"], "2");
   m = WaitFor(5, [](const json& j) { return j["ui_scale"].get<double>() == 2.0; });
   ASSERT_EQ(m["ui_scale"].get<double>(), 2.0) << m.dump();
   x_->Sh("xdotool keydown Escape sleep 0.15 keyup Escape");
