@@ -92,7 +92,7 @@ void LabUi::DrawDisturbances(const Snapshot& snap) {
     ImGui::TextColored(ImVec4(1, 0.55f, 0.2f, 1), "applied %.1f N", snap.f_ext.norm());
   ImGui::Separator();
   ImGui::TextUnformatted("Mouse perturbation");
-  slider("grab stiffness", D::kGrabStiffness, 1.0, 5000.0, "%.0f N/m", true);
+  slider("grab stiffness", D::kGrabStiffness, 1.0, 20000.0, "%.0f N/m", true);
   Remember("grab_stiffness");
   HelpMarker(
       "Ctrl + right-drag a link in the 3D view: a spring of this stiffness pulls the grabbed "

@@ -66,12 +66,13 @@ enum class DisturbanceField : uint8_t {
 };
 const char* ToString(DisturbanceField field);  // "coulomb_Nm", ... (the state dump's names)
 
-// The Ctrl + right-drag spring's default stiffness (N/m). The R7F's joints give at most 10 N m
-// and the controller holds the arm up to that: a pull moves the arm only once stiffness times
-// the stretch, times its lever (about 0.13 m from the elbow to the forearm's middle, 0.4 m from
-// the shoulder), passes it. At 1000 N/m the forearm gives once the cursor is ~3 cm (shoulder)
-// to ~8 cm (elbow) off it, a drag of 20-60 px at the default view; 200 N/m needed 13-38 cm.
-inline constexpr double kDefaultGrabStiffness_N_m = 1000.0;
+// The Ctrl + right-drag spring's default stiffness (N/m). The controllers hold the arm on its
+// path against a pull until the joints' torque (10 N m on the R7F) runs out: measured in the
+// window (GuiGrab.PausedPullSaysItsForceAndTheForearmFollowsWhenRun, the forearm pulled 60 px
+// sideways for 1.5 s on the spiral), the tip left its path by 0.007 mm at 200 N/m (8 N), 0.03
+// mm at 1000 N/m (39 N) and 31 mm at 5000 N/m (87 N): only a spring that can pass the joints'
+// torque moves the arm visibly, and then the arm follows the cursor closely.
+inline constexpr double kDefaultGrabStiffness_N_m = 5000.0;
 
 // What happened to one gain change (the GUI's acknowledgement).
 enum class ParamStatus : uint8_t {
