@@ -165,9 +165,6 @@ void LabUi::SetWindow(int x, int y, int w, int h) {
 std::vector<LabUi::BodyOnScreen> LabUi::BodiesOnScreen() const {
   std::vector<BodyOnScreen> out;
   if (!model_ || poses_.size() != model_->bodies.size()) return out;
-  const float w = view_x1_ - view_x0_, h = view_y1_ - view_y0_;
-  if (w < 1.f || h < 1.f) return out;
-  const Eigen::Matrix4f pv = camera_.Projection(w / h) * camera_.View();
   const MeshStandIns stand_ins = MakeMeshStandIns(*model_);
   for (size_t i = 0; i < model_->bodies.size(); ++i) {
     std::vector<Geometry> all = model_->bodies[i].visuals;
@@ -179,12 +176,9 @@ std::vector<LabUi::BodyOnScreen> LabUi::BodiesOnScreen() const {
         best = &g;
     }
     if (!best) continue;
-    const Eigen::Vector3f p = W_ * (poses_[i] * best->origin.translation()).cast<float>();
-    const Eigen::Vector4f c = pv * Eigen::Vector4f(p.x(), p.y(), p.z(), 1.f);
-    if (c.w() <= 1e-6f) continue;  // behind the camera
-    out.push_back({model_->bodies[i].name, static_cast<int>(i),
-                   view_x0_ + 0.5f * (c.x() / c.w() + 1.f) * w,
-                   view_y0_ + 0.5f * (1.f - c.y() / c.w()) * h});
+    float x = 0.f, y = 0.f;
+    if (!ToScreen(poses_[i] * best->origin.translation(), &x, &y)) continue;
+    out.push_back({model_->bodies[i].name, static_cast<int>(i), x, y});
   }
   return out;
 }
@@ -221,6 +215,7 @@ void LabUi::UpdateScene(const Snapshot& snap) {
     Arrow a;
     a.origin = p;
     a.vector = (on_ray - p) / scene_.force_scale;  // drawn at its length
+    grab_stretch_m_ = (on_ray - p).norm();
     a.rgba = Eigen::Vector4f(0.95f, 0.3f, 0.85f, 1.f);
     scene_.arrows.push_back(a);
   }
@@ -266,6 +261,7 @@ void LabUi::Draw(const Snapshot& snap, const FrameInfo& frame) {
     }
   }
   controller_ = snap.controller;
+  run_t_ = snap.t;
   SyncParams(snap);
   // A new run (reset, load, loop, lesson arm) without samples yet, e.g. a reset while paused:
   // the one before goes into the history now, the scopes are empty at once.
@@ -276,7 +272,7 @@ void LabUi::Draw(const Snapshot& snap, const FrameInfo& frame) {
   if (!pending_gains_.empty() && scene_info_.version != pending_scene_version_ &&
       controller_ >= 0 && controller_ < static_cast<int>(scene_info_.controller_names.size()) &&
       scene_info_.controller_names[static_cast<size_t>(controller_)] == pending_gains_) {
-    ApplySavedGains(pending_gains_);
+    ApplySavedGains(pending_gains_, pending_gains_source_, /*ask=*/true);
     pending_gains_.clear();
   }
   if (have_scene_ && controller_ >= 0 &&
@@ -302,6 +298,42 @@ void LabUi::Draw(const Snapshot& snap, const FrameInfo& frame) {
   help_->Draw(menu_h_);
   DrawFrequencyWindow();
   UpdateScene(snap);
+  LabelGhost();
+}
+
+// The ghost arm of the measured joints (the robot link's) is labelled "measured" beside it, in
+// its orange, over the 3D view (under the panels).
+void LabUi::LabelGhost() {
+  ghost_label_ = {};
+  if (!scene_.ghost_poses || ghost_.empty()) return;
+  // Beside the body nearest its tip that is inside the view.
+  float x = 0.f, y = 0.f;
+  bool inside = false;
+  for (size_t i = ghost_.size(); i-- > 0 && !inside;) {
+    inside = ToScreen(ghost_[i].translation(), &x, &y) && x >= view_x0_ && x <= view_x1_ - 80.f &&
+             y >= view_y0_ + 20.f && y <= view_y1_ - 20.f;
+  }
+  if (!inside) return;
+  const char* text = "measured";
+  const float fs = ImGui::GetFontSize();
+  ImDrawList* dl = ImGui::GetBackgroundDrawList();
+  const ImVec2 at(x + 0.5f * fs, y - 0.5f * fs), size = ImGui::CalcTextSize(text);
+  dl->AddRectFilled(ImVec2(at.x - 2, at.y - 1), ImVec2(at.x + size.x + 2, at.y + size.y + 1),
+                    IM_COL32(20, 22, 26, 170), 3.f);
+  dl->AddText(at, IM_COL32(255, 170, 60, 255), text);
+  ghost_label_ = {text, at.x, at.y, at.x + size.x, at.y + size.y};
+}
+
+bool LabUi::ToScreen(const Eigen::Vector3d& p_base, float* x, float* y) const {
+  const float w = view_x1_ - view_x0_, h = view_y1_ - view_y0_;
+  if (w < 1.f || h < 1.f) return false;
+  const Eigen::Matrix4f pv = camera_.Projection(w / h) * camera_.View();
+  const Eigen::Vector3f p = W_ * p_base.cast<float>();
+  const Eigen::Vector4f c = pv * Eigen::Vector4f(p.x(), p.y(), p.z(), 1.f);
+  if (c.w() <= 1e-6f) return false;  // behind the camera
+  *x = view_x0_ + 0.5f * (c.x() / c.w() + 1.f) * w;
+  *y = view_y0_ + 0.5f * (1.f - c.y() / c.w()) * h;
+  return true;
 }
 
 void LabUi::DrawControls(const Snapshot& snap) {
@@ -542,12 +574,20 @@ void LabUi::DrawOverlay(const Snapshot& snap, const FrameInfo& frame) {
                   snap.tau.size() ? snap.tau.cwiseAbs().maxCoeff() : 0.0);
     }
     if (!compact_) ImGui::TextDisabled("%.0f fps  %.2f ms/frame", frame.fps, frame.frame_ms);
+    grab_force_shown_N_ = -1.0;
     if (grab_.active && model_ && grab_.body >= 0 &&
         static_cast<size_t>(grab_.body) < model_->bodies.size()) {
-      ImGui::TextColored(ImVec4(0.95f, 0.45f, 0.9f, 1), "pulling %s: %.1f N (%.0f N/m)",
+      // Running: the force the last tick applied. Paused (no tick applies it) or before the
+      // loop's first tick with it: the spring's force at the drawn pose, stiffness times the
+      // arrow's length, what the next tick will apply (Session's ApplyWrenches, the same pose).
+      const double k = snap.disturbance[static_cast<size_t>(Disturbance::kGrabStiffness)];
+      const bool live = !snap.paused && snap.link_body == grab_.body;
+      grab_force_shown_N_ = live ? snap.f_link.norm() : k * grab_stretch_m_;
+      ImGui::TextColored(ImVec4(0.95f, 0.45f, 0.9f, 1), "pulling %s: %.1f N (%.0f N/m)%s",
                          model_->bodies[static_cast<size_t>(grab_.body)].name.c_str(),
-                         snap.link_body == grab_.body ? snap.f_link.norm() : 0.0,
-                         snap.disturbance[static_cast<size_t>(Disturbance::kGrabStiffness)]);
+                         grab_force_shown_N_, k, live ? "" : ", applied when it runs");
+    } else if (grab_missed_) {
+      ImGui::TextColored(ImVec4(0.95f, 0.45f, 0.9f, 1), "Ctrl + right-drag: no link there");
     }
     if (panels_hidden_) ImGui::TextDisabled("Tab: show the panels");
     if (!shot_message_.empty() && ImGui::GetTime() - shot_time_ < 8.0) {

@@ -104,6 +104,11 @@ class LabUi {
   ImVec4 view_rect() const { return ImVec4(view_x0_, view_y0_, view_x1_, view_y1_); }
   const std::map<std::string, ImVec4>& panel_rects() const { return panel_rects_; }
   bool grabbing() const { return grab_.active; }
+  int grab_body() const { return grab_.active ? grab_.body : -1; }
+  // The overlay's "pulling LINK: F N" (-1 when it shows none) and its "no link there".
+  double grab_force_shown_N() const { return grab_force_shown_N_; }
+  bool grab_missed() const { return grab_missed_; }
+  float grab_pick_px() const { return grab_pick_px_; }
   // Where each drawn body shows in the window (display pixels): the centre of its largest
   // geometry, projected; for scripted tests that grab a link. Empty before the first frame.
   struct BodyOnScreen {
@@ -112,6 +117,12 @@ class LabUi {
     float x = 0.f, y = 0.f;
   };
   std::vector<BodyOnScreen> BodiesOnScreen() const;
+  // The ghost arm's label as drawn this frame ("measured" and its rectangle; empty: none).
+  struct GhostLabel {
+    std::string text;
+    float x0 = 0.f, y0 = 0.f, x1 = 0.f, y1 = 0.f;
+  };
+  const GhostLabel& ghost_label() const { return ghost_label_; }
 
   // Persistence (gui.json beside imgui.ini): plots, view, pacing, gains per controller.
   // LoadConfig checks every field (ui/gui_settings.h): a bad one keeps its default and is named
@@ -174,6 +185,8 @@ class LabUi {
   void SetFreqChannel(FreqChannel* channel) { freq_ = channel; }
   const FreqView& freq_view() const { return freq_view_; }  // as the window last drew it
   bool freq_plot_shown() const { return freq_plot_shown_; }
+  // The Controller tab's note on the last gain set (applied, ramped, held, applied at the reset).
+  const std::string& gains_note() const { return restored_note_; }
 
  private:
   std::string model_note_;  // e.g. "no meshes: 8 links drawn as capsules"
@@ -201,6 +214,18 @@ class LabUi {
   void HandleMouse();
   void UpdateViewRect();
   bool CursorRayBase(Eigen::Vector3d* origin, Eigen::Vector3d* dir) const;
+  // A base-frame point's display pixel in the 3D view; false behind the camera.
+  bool ToScreen(const Eigen::Vector3d& p_base, float* x, float* y) const;
+  void LabelGhost();
+  GhostLabel ghost_label_;
+  bool RayAt(float x, float y, Eigen::Vector3d* origin, Eigen::Vector3d* dir) const;
+  // Ctrl + right-click's link (input.cpp); *offset_px: how far from the cursor its ray was.
+  PickHit PickAtCursor(float* offset_px) const;
+  static constexpr float kPickTolerancePx = 12.f;  // at UI scale 1
+  float grab_pick_px_ = 0.f;                       // the last grab's ray, pixels from the cursor
+  double grab_stretch_m_ = 0.0;       // the spring's length at the drawn pose (the arrow)
+  double grab_force_shown_N_ = -1.0;  // as the overlay last said it
+  bool grab_missed_ = false;  // the Ctrl + right-click found no link (while the button is down)
   void PanelRect(const char* name);  // the current window's rectangle into panel_rects_
   void UpdateScene(const Snapshot& snap);
   void DrawLink(const Snapshot& snap);
@@ -225,10 +250,30 @@ class LabUi {
     settings_dirty_ = true;
   }
   // The gains saved for `controller` (gui.json's, a loaded file's) into the live table;
-  // `source` names where they came from in the note; ramp_s > 0 ramps them.
+  // `source` names where they came from in the note. `ask` (a loaded file, Tune > Apply, a
+  // switch to a saved set) while a run is under way: they wait in the offer below.
   void ApplySavedGains(const std::string& controller, const std::string& source = "gui.json",
-                       double ramp_s = 0.0);
-  double gain_ramp_s_ = 0.2;  // Load gains / Tune > Apply: the ramp's simulated time
+                       bool ask = false);
+  double gain_ramp_s_ = 0.2;  // "apply now": the ramp's simulated time
+  // "Apply now or at the next reset": a gain set, or a slider jump past 2x, while a run is under
+  // way (t > 0) waits here until the user picks in a small popup (DrawGainOffer): now (ramped
+  // over gain_ramp_s_) or held by the loop for its next reset (Command::at_reset); optionally
+  // with the networks' weights reset.
+  struct GainOffer {
+    bool open = false;
+    std::string what;                                   // "3 gains of rbf_ndo from F.json"
+    std::vector<std::pair<std::string, double>> gains;  // by name
+    bool reset_weights = false;
+  } gain_offer_;
+  void OfferGains(std::string what, std::vector<std::pair<std::string, double>> gains);
+  void PostGains(const std::vector<std::pair<std::string, double>>& gains, bool at_reset,
+                 double ramp_s, bool reset_weights, const std::string& what);
+  void DrawGainOffer();
+  static bool IsGainJump(double from, double to);  // multiplied or divided by more than 2
+  double run_t_ = 0.0;                             // the last snapshot's t: > 0, a run is under way
+  std::string jump_held_;  // the real gain whose drag went past 2x (posted on release, asked)
+  double jump_from_ = 0.0;
+  std::string pending_gains_source_;  // where pending_gains_ came from (the note)
   bool SaveGainSet(const std::string& path, std::string* error) const;
   bool LoadGainSet(const std::string& path, std::string* error);
   void DrawTune();                         // the Controller tab's Tune section

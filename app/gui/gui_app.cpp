@@ -279,6 +279,7 @@ nlohmann::json DisplayJson(const ui::LabUi& lab, const ui::Snapshot& snap) {
   d["notices"] = lab.notices();
   d["welcome"] = lab.welcome_shown();
   d["screenshot_message"] = lab.screenshot_message();
+  d["gains_note"] = lab.gains_note();
   const ui::RunHistory& h = lab.run_history();
   d["pinned"] = h.pinned_id();
   nlohmann::json runs = nlohmann::json::array();
@@ -336,6 +337,9 @@ nlohmann::json DisplayJson(const ui::LabUi& lab, const ui::Snapshot& snap) {
   link["misses"] = l.misses;
   link["alarm_reason"] = l.alarm_reason;
   link["rtt_p99_ms"] = 1e3 * l.rtt_p99_s;
+  link["execute_note"] = l.execute_note;
+  const ui::LabUi::GhostLabel& gl = lab.ghost_label();
+  link["ghost_label"] = {{"text", gl.text}, {"rect", {gl.x0, gl.y0, gl.x1, gl.y1}}};
   link["gap_ticks"] = l.gap.ticks;
   link["gap_tip_rms_mm"] = 1e3 * l.gap.tip_rms_m;
   link["gap_tip_max_mm"] = 1e3 * l.gap.tip_max_m;
@@ -736,6 +740,12 @@ nlohmann::json UiMapJson(const GlfwWindow& win, const ui::LabUi& lab, const ui::
   m["link_state"] = lab.link_state();
   m["display"] = DisplayJson(lab, snap);
   for (const auto& p : lab.params()) m["params"][p.name] = {p.value, p.min, p.max};
+  // What the controller runs (the snapshot's values) and the gains held for the next reset.
+  m["gains_pending"] = nlohmann::json::object();
+  for (size_t i = 0; i < lab.params().size() && i < static_cast<size_t>(snap.n_params); ++i) {
+    m["gains_applied"][lab.params()[i].name] = snap.param_value[i];
+    if (snap.param_is_pending[i]) m["gains_pending"][lab.params()[i].name] = snap.param_pending[i];
+  }
   m["widgets"] = nlohmann::json::object();
   // Each widget: its rectangle, then the window it is drawn in and whether that scrolls.
   for (const auto& [name, r] : lab.widget_rects()) {
@@ -762,6 +772,13 @@ nlohmann::json UiMapJson(const GlfwWindow& win, const ui::LabUi& lab, const ui::
   m["font_px"] = ImGui::GetFontSize();
   m["panels_hidden"] = lab.panels_hidden();
   m["grabbing"] = lab.grabbing();
+  m["grab_force_shown_N"] = lab.grab_force_shown_N();
+  m["grab_missed"] = lab.grab_missed();
+  m["grab_body"] = lab.grab_body();
+  m["grab_pick_px"] = lab.grab_pick_px();
+  const ui::OrbitCamera& cam = lab.camera();
+  m["camera"] = {cam.target.x(), cam.target.y(), cam.target.z(),
+                 cam.azimuth,    cam.elevation,  cam.distance};
   for (const auto& b : lab.BodiesOnScreen())
     m["bodies"].push_back({{"name", b.name}, {"index", b.index}, {"x", b.x}, {"y", b.y}});
   m["link_force_N"] = snap.f_link.norm();

@@ -51,6 +51,14 @@ struct SessionOptions {
 using DisturbanceField = ui::Disturbance;
 const char* ToString(DisturbanceField field);  // "coulomb_Nm", ... (the state dump's names)
 
+// The Ctrl + right-drag spring's default stiffness (N/m). The controllers hold the arm on its
+// path against a pull until the joints' torque (10 N m on the R7F) runs out: measured in the
+// window (GuiGrab.PausedPullSaysItsForceAndTheForearmFollowsWhenRun, the forearm pulled 60 px
+// sideways for 1.5 s on the spiral), the tip left its path by 0.007 mm at 200 N/m (8 N), 0.03
+// mm at 1000 N/m (39 N) and 31 mm at 5000 N/m (87 N): only a spring that can pass the joints'
+// torque moves the arm visibly, and then the arm follows the cursor closely.
+inline constexpr double kDefaultGrabStiffness_N_m = 5000.0;
+
 // What happened to one gain change (the GUI's acknowledgement).
 enum class ParamStatus : uint8_t {
   kApplied,   // set as asked
@@ -146,9 +154,11 @@ class Session {
   // The same from text: a bool takes 0/1/true/false, an int an integer, an enum a name or index.
   void SetParamText(const std::string& name, const std::string& text);
   // The GUI's path: never throws, allocates nothing. Clamps into the kind and range; a
-  // needs-reset gain is held (kDeferred) until Reset() or ResetController() applies it.
-  ParamResult ApplyParam(const char* name, double value);
-  // The value a needs-reset gain will take at the next reset; false when none is pending.
+  // needs-reset gain is held (kDeferred) until Reset() or ResetController() applies it, and so
+  // is any gain with at_reset (the window's "apply at the next reset").
+  ParamResult ApplyParam(const char* name, double value, bool at_reset = false);
+  // The value a held gain (needs-reset, or applied at_reset) will take at the next reset; false
+  // when none is pending.
   bool PendingParam(int index, double* value) const;
   // Resets the controller's own state (weights, observer) at the last measured state, after
   // applying the pending needs-reset gains.
@@ -256,7 +266,7 @@ class Session {
   Eigen::Vector3d force_unit_ = Eigen::Vector3d(0.0, 0.0, -1.0);
   struct GrabSpring {
     int body = -1;  // -1: released
-    double stiffness_N_m = 200.0;
+    double stiffness_N_m = kDefaultGrabStiffness_N_m;
     Eigen::Vector3d point = Eigen::Vector3d::Zero();                                   // body frame
     Eigen::Vector3d origin = Eigen::Vector3d::Zero(), dir = Eigen::Vector3d::UnitX();  // base
   } grab_;

@@ -790,19 +790,7 @@ TEST_F(GuiWindow, UiScaleTwoAt1024x600ClipsNoWidget) {
   Click(m["widgets"]["menu:view"]);
   m = WaitFor(5, [](const json& j) { return j["widgets"].contains("ui_scale"); });
   ASSERT_TRUE(m["widgets"].contains("ui_scale")) << m.dump();
-  const json r = m["widgets"]["ui_scale"];
-  x_->Sh("xdotool mousemove " +
-         std::to_string(static_cast<int>((r[0].get<double>() + r[2].get<double>()) / 2)) + " " +
-         std::to_string(static_cast<int>((r[1].get<double>() + r[3].get<double>()) / 2)));
-  Sleep(0.2);
-  x_->Sh("xdotool keydown ctrl click 1 keyup ctrl");
-  Sleep(0.3);
-  x_->Sh("xdotool key ctrl+a");
-  Sleep(0.1);
-  x_->Sh("xdotool type 2");
-  Sleep(0.1);
-  // Held over a frame or two: ImGui 1.86 polls key state once a frame.
-  x_->Sh("xdotool keydown Return sleep 0.15 keyup Return");
+  TypeInto(m["widgets"]["ui_scale"], "2");
   m = WaitFor(5, [](const json& j) { return j["ui_scale"].get<double>() == 2.0; });
   ASSERT_EQ(m["ui_scale"].get<double>(), 2.0) << m.dump();
   x_->Sh("xdotool keydown Escape sleep 0.15 keyup Escape");
@@ -908,6 +896,9 @@ TEST_F(GuiWindow, TuneOutputLoadsIntoTheController) {
   x_->Sh("xdotool type --delay 20 '" + file + "'");
   Sleep(0.3);
   Click(m["widgets"]["load_gains"]);
+  // Mid-run a gain set asks: apply now (ramped) or at the next reset.
+  m = WaitFor(5, [](const json& j) { return j["widgets"].contains("gains_apply_now"); });
+  Click(m["widgets"]["gains_apply_now"]);
   ExpectControllerRuns(tuned, pid);
   std::cout << "loaded " << tuned["gains"].size() << " gains of " << file << " (lambda "
             << tuned["gains"]["lambda"] << ", kv " << tuned["gains"]["kv"] << ", ndo_c "
@@ -1044,6 +1035,8 @@ TEST_F(GuiWindow, BackgroundTuningKeepsTheLoopRunning) {
     return !j["widgets"].contains("gain_set_file:gains_tuned_rbf_ndo.json");
   });
   Click(m["widgets"]["tune_apply"]);
+  m = WaitFor(5, [](const json& j) { return j["widgets"].contains("gains_apply_now"); });
+  Click(m["widgets"]["gains_apply_now"]);
   ExpectControllerRuns(tuned, pid);
 }
 

@@ -67,7 +67,7 @@ inline constexpr std::array<DisturbanceInfo, kDisturbances> kDisturbanceInfo = {
     {Disturbance::kImpulse, "impulse_Ns", "impulse", "N s", "%.2f", 0.0, 5.0, false, nullptr},
     {Disturbance::kForceHeld, "force_held", nullptr, "", "%.0f", 0.0, 1.0, false, nullptr},
     {Disturbance::kGrabStiffness, "grab_stiffness_N_m", "grab stiffness", "N/m", "%.0f", 1.0,
-     5000.0, true,
+     20000.0, true,
      "Ctrl + right-drag a link in the 3D view: a spring of this stiffness pulls the grabbed "
      "point towards the cursor's ray until the button is released. Logged as f_ext_link "
      "(N, base frame) at p_ext_link; it is part of the plant's rho and of rho_lumped."},
