@@ -348,20 +348,6 @@ class GuiWindow : public ::testing::Test {
     }
     return m;
   }
-  // Ctrl+click on a slider, its text selected, `text` typed, Enter held over a frame or two.
-  void TypeInto(const json& rect, const std::string& text) {
-    const int x = static_cast<int>((rect[0].get<double>() + rect[2].get<double>()) / 2);
-    const int y = static_cast<int>((rect[1].get<double>() + rect[3].get<double>()) / 2);
-    x_->Sh("xdotool mousemove " + std::to_string(x) + " " + std::to_string(y));
-    Sleep(0.15);
-    x_->Sh("xdotool keydown ctrl click 1 keyup ctrl");
-    Sleep(0.3);
-    x_->Sh("xdotool key ctrl+a");
-    Sleep(0.1);
-    x_->Sh("xdotool type " + text);
-    Sleep(0.1);
-    x_->Sh("xdotool keydown Return sleep 0.15 keyup Return");
-  }
   // A key with the pointer over the 3D view, where no widget takes it.
   void Key(const std::string& key) {
     x_->Sh("xdotool mousemove 800 200");
