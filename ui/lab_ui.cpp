@@ -261,7 +261,9 @@ void LabUi::Draw(const Snapshot& snap, const FrameInfo& frame) {
     }
   }
   controller_ = snap.controller;
-  run_t_ = snap.t;
+  // Paused (a moment of the timeline, or the live run held), a gain change is not offered: it
+  // takes effect where the run goes on (a Branch: "same moment, new gains" in one click).
+  run_t_ = snap.paused ? 0.0 : snap.t;
   SyncParams(snap);
   // A new run (reset, load, loop, lesson arm) without samples yet, e.g. a reset while paused:
   // the one before goes into the history now, the scopes are empty at once.

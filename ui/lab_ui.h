@@ -270,7 +270,7 @@ class LabUi {
                  double ramp_s, bool reset_weights, const std::string& what);
   void DrawGainOffer();
   static bool IsGainJump(double from, double to);  // multiplied or divided by more than 2
-  double run_t_ = 0.0;                             // the last snapshot's t: > 0, a run is under way
+  double run_t_ = 0.0;     // the last snapshot's t, 0 while paused: > 0, a run is moving
   std::string jump_held_;  // the real gain whose drag went past 2x (posted on release, asked)
   double jump_from_ = 0.0;
   std::string pending_gains_source_;  // where pending_gains_ came from (the note)

@@ -8,7 +8,7 @@
 #include <string>
 #include <vector>
 
-#include "control/controllers.h"
+#include "control/controller.h"
 #include "control/ik.h"
 #include "control/trajectory.h"
 #include "engine/model/r7_mapping.h"

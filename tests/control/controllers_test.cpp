@@ -1,10 +1,9 @@
-#include "control/controllers.h"
-
 #include <gtest/gtest.h>
 
 #include <cmath>
 #include <map>
 
+#include "control/controller.h"
 #include "engine/model/dynamics.h"
 #include "test_util.h"
 #include "tests/common/arm_sim.h"

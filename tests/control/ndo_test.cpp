@@ -4,7 +4,7 @@
 #include <cmath>
 #include <cstdio>
 
-#include "control/controllers.h"
+#include "control/controller.h"
 #include "control/disturbance_observer.h"
 #include "test_util.h"
 #include "tests/common/arm_sim.h"

@@ -4,7 +4,7 @@
 
 #include <vector>
 
-#include "control/controllers.h"
+#include "control/controller.h"
 #include "control/ik.h"
 #include "control/trajectory.h"
 #include "test_util.h"

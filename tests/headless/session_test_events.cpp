@@ -47,6 +47,9 @@ TEST(SessionEvents, EveryInjectionIsOneEventOfItsKind) {
   const armlab::ArmModel& model = s.true_model();
   const int body = model.tip().body;
   const Eigen::Vector3d p = s.last().p;
+  // A spring the controller rides out within the window (the window's default, 5000 N/m, is
+  // chosen to overpower the joints and move the arm visibly).
+  s.SetDisturbance(F::kGrabStiffness, 200.0);
   ASSERT_TRUE(s.SetGrab(body, Eigen::Vector3d::Zero(), p + Eigen::Vector3d(0.0, 0.0, 0.05),
                         Eigen::Vector3d::UnitX()));
   RunUntil(s, 3.8);

@@ -161,6 +161,10 @@ TEST_F(GuiWindow, InputDrivesTheSimulation) {
   }
   x_->Sh("xdotool mouseup 1");
   Sleep(0.3);
+  // A jump past 2x while running asks first (issue 21): "apply now" ramps it in.
+  m = WaitFor(5, [](const json& j) { return j["widgets"].contains("gains_apply_now"); });
+  ASSERT_TRUE(m["widgets"].contains("gains_apply_now")) << "no choice offered: " << m.dump();
+  Click(m["widgets"]["gains_apply_now"]);
 
   // 3. Space pauses (the pointer rests over the 3D view so no widget takes the key).
   x_->Sh("xdotool mousemove 800 200");
