@@ -80,6 +80,7 @@ void LabUi::Remember(const char* name) {
 
 void LabUi::OnScene(const SceneInfo& scene) {
   const bool new_scenario = !have_scene_ || scene.scenario_path != scene_info_.scenario_path;
+  if (new_scenario) gains_from_ = {};  // a scenario's own gains
   const std::vector<Eigen::Vector3d> old_path = scene_info_.path_d;
   scene_info_ = scene;
   if (!scene.model) {  // a failed load without any session

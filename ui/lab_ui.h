@@ -187,6 +187,8 @@ class LabUi {
   bool freq_plot_shown() const { return freq_plot_shown_; }
   // The Controller tab's note on the last gain set (applied, ramped, held, applied at the reset).
   const std::string& gains_note() const { return restored_note_; }
+  // The gain-set combo as drawn: "default", "paper", or the file whose gains were applied.
+  const std::string& gain_set_shown() const { return gain_set_shown_; }
 
  private:
   std::string model_note_;  // e.g. "no meshes: 8 links drawn as capsules"
@@ -264,10 +266,19 @@ class LabUi {
     std::string what;                                   // "3 gains of rbf_ndo from F.json"
     std::vector<std::pair<std::string, double>> gains;  // by name
     bool reset_weights = false;
+    std::string file, controller;  // the gain-set file it comes from (empty: none), for whom
   } gain_offer_;
-  void OfferGains(std::string what, std::vector<std::pair<std::string, double>> gains);
+  // The gain-set file whose gains the controller runs (shown in the gain-set combo), while the
+  // controller and the loop's gain set are the ones they were applied over; empty: none.
+  struct GainsFrom {
+    std::string file, controller, gain_set;
+  } gains_from_;
+  std::string gain_set_shown_ = "default";
+  void OfferGains(std::string what, std::vector<std::pair<std::string, double>> gains,
+                  const std::string& file, const std::string& controller);
   void PostGains(const std::vector<std::pair<std::string, double>>& gains, bool at_reset,
                  double ramp_s, bool reset_weights, const std::string& what);
+  void GainsFromFile(const std::string& file, const std::string& controller);
   void DrawGainOffer();
   static bool IsGainJump(double from, double to);  // multiplied or divided by more than 2
   double run_t_ = 0.0;     // the last snapshot's t, 0 while paused: > 0, a run is moving

@@ -27,11 +27,17 @@ void LabUi::ApplySavedGains(const std::string& controller, const std::string& so
   if (gains.empty() && source == "gui.json") return;  // nothing restored at start: no note
   const std::string what =
       std::to_string(gains.size()) + " gains of " + controller + " from " + source;
+  const std::string file = source == "gui.json" ? std::string() : source;
   if (ask && run_t_ > 0.0 && !gains.empty()) {
-    OfferGains(what, std::move(gains));
+    OfferGains(what, std::move(gains), file, controller);
   } else {  // before the run (t = 0): now and at the next reset are the same
     PostGains(gains, false, 0.0, false, what);
+    GainsFromFile(file, controller);
   }
+}
+
+void LabUi::GainsFromFile(const std::string& file, const std::string& controller) {
+  gains_from_ = {file, controller, scene_info_.gain_set};
 }
 
 // Gains by name: at once, ramped over ramp_s, or held for the next reset; the note says which.
@@ -59,10 +65,13 @@ void LabUi::PostGains(const std::vector<std::pair<std::string, double>>& gains, 
   restored_note_ = what + how;
 }
 
-void LabUi::OfferGains(std::string what, std::vector<std::pair<std::string, double>> gains) {
+void LabUi::OfferGains(std::string what, std::vector<std::pair<std::string, double>> gains,
+                       const std::string& file, const std::string& controller) {
   gain_offer_.open = true;
   gain_offer_.what = std::move(what);
   gain_offer_.gains = std::move(gains);
+  gain_offer_.file = file;
+  gain_offer_.controller = controller;
 }
 
 bool LabUi::IsGainJump(double from, double to) {
@@ -96,9 +105,11 @@ void LabUi::DrawGainOffer() {
   if (ImGui::Button("cancel")) pick = 3;
   Remember("gains_cancel");
   if (pick != 0) {
-    if (pick != 3)
+    if (pick != 3) {
       PostGains(gain_offer_.gains, pick == 2, gain_ramp_s_, gain_offer_.reset_weights,
                 gain_offer_.what);
+      GainsFromFile(gain_offer_.file, gain_offer_.controller);
+    }
     gain_offer_.open = false;
     gain_offer_.gains.clear();
     ImGui::CloseCurrentPopup();
@@ -191,7 +202,7 @@ void LabUi::DrawParam(ParamView& p) {
           char what[128];
           std::snprintf(what, sizeof what, "%s %.4g -> %.4g (x %.3g)", p.name.c_str(), jump_from_,
                         p.value, p.value / jump_from_);
-          OfferGains(what, {{p.name, p.value}});
+          OfferGains(what, {{p.name, p.value}}, "", "");
         } else {
           changed = true;  // back within 2x before the release: as any small move
         }
@@ -224,9 +235,19 @@ void LabUi::DrawParam(ParamView& p) {
 // gain file (gains*.json in the config folder, or the path below).
 void LabUi::DrawGainSetChooser(const Snapshot& snap) {
   const std::string cur = scene_info_.gain_set.empty() ? "default" : scene_info_.gain_set;
-  if (ImGui::BeginCombo("gain set", cur.c_str())) {
+  // A gain-set file applied over this controller and set: its name (held for the next reset:
+  // the gains still marked -> say so beside them).
+  const auto& names = scene_info_.controller_names;
+  const bool from_file = !gains_from_.file.empty() &&
+                         gains_from_.gain_set == scene_info_.gain_set && snap.controller >= 0 &&
+                         snap.controller < static_cast<int>(names.size()) &&
+                         names[static_cast<size_t>(snap.controller)] == gains_from_.controller;
+  const std::string shown = from_file ? gains_from_.file : cur;
+  gain_set_shown_ = shown;
+  if (ImGui::BeginCombo("gain set", shown.c_str())) {
     for (const char* set : {"default", "paper"}) {
       if (ImGui::Selectable(set, cur == set)) {
+        gains_from_ = {};  // the set's own gains again
         Command c;
         c.type = CommandType::kSwitchController;
         c.index = snap.controller;

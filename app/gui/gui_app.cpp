@@ -280,6 +280,7 @@ nlohmann::json DisplayJson(const ui::LabUi& lab, const ui::Snapshot& snap) {
   d["welcome"] = lab.welcome_shown();
   d["screenshot_message"] = lab.screenshot_message();
   d["gains_note"] = lab.gains_note();
+  d["gain_set_shown"] = lab.gain_set_shown();
   const ui::RunHistory& h = lab.run_history();
   d["pinned"] = h.pinned_id();
   nlohmann::json runs = nlohmann::json::array();

@@ -122,6 +122,10 @@ TEST_F(GuiGains, GainFileAppliedNowEndsAtItsValuesAfterTheRamp) {
   EXPECT_TRUE(m["gains_pending"].empty());
   const std::string note = m["display"]["gains_note"].get<std::string>();
   EXPECT_NE(note.find("ramped over 0.2 s"), std::string::npos) << note;
+  // Issue 21: the note names the file (not "restored from gui.json") and the gain-set combo
+  // shows it (not "default").
+  EXPECT_NE(note.find("from g.json"), std::string::npos) << note;
+  EXPECT_EQ(m["display"]["gain_set_shown"], "g.json") << m["display"].dump();
   std::cout << note << "\n";
   const json d = Quit(pid);
   ASSERT_TRUE(d.is_object());
