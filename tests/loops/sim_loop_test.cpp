@@ -529,11 +529,19 @@ double CsvField(const std::string& path, const std::string& row, const std::stri
 void RecordToTheEnd(SimLoop& loop, const std::string& csv, const ui::Command& start) {
   ui::Command rec = Make(ui::CommandType::kStartRecording);
   rec.SetPath(csv);
+  ui::Snapshot snap;
+  loop.CopySnapshot(&snap);
+  // Started (a Run from the start moves the tick, a Branch counts itself), then finished: both
+  // marks stay, so a run that starts and ends between two looks is not missed (a loaded host).
+  const uint64_t tick0 = snap.tick;
+  const auto branches0 = snap.timeline.branches;
   ASSERT_TRUE(loop.Post(rec));
   ASSERT_TRUE(loop.Post(start));
-  ui::Snapshot snap;
-  ASSERT_TRUE(WaitFor(loop, &snap, [](const ui::Snapshot& s) { return !s.paused; }));
-  ASSERT_TRUE(WaitFor(loop, &snap, [](const ui::Snapshot& s) { return s.finished; }));
+  ASSERT_TRUE(WaitFor(loop, &snap, [&](const ui::Snapshot& s) {
+    const bool started =
+        start.type == ui::CommandType::kBranch ? s.timeline.branches != branches0 : s.tick != tick0;
+    return started && s.finished;
+  }));
   ASSERT_TRUE(loop.Post(Make(ui::CommandType::kStopRecording)));
   ASSERT_TRUE(WaitFor(loop, &snap, [](const ui::Snapshot& s) { return !s.recording; }));
 }
