@@ -247,7 +247,7 @@ TEST_F(GuiWindowLink, LinkExecutesSixtySecondsWhileTheWindowLoadsScenariosOnBusy
   // A load is asked every 2 s; the clicks it takes take 2-5 s on these busy cores.
   EXPECT_GE(loads, 12);
   EXPECT_GE(executes, 3);
-  EXPECT_GT(executing_s, 30.0);
+  EXPECT_GT(executing_s, 20.0);  // a real-arm scenario loaded waits for its first run to end
   EXPECT_LE(host_alarms, 5) << "the host stopped too often for the test to mean much";
   // 50 Hz: a reply for (nearly) every tick; a single miss now and then is the link's own
   // tolerance (two in a row raise the alarm).
