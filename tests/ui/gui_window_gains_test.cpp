@@ -31,15 +31,6 @@ class GuiGains : public GuiWindow {
     std::ofstream(P(name)) << set.dump(2);
     return set;
   }
-  // Types `path` into the gain-file field and clicks Load gains.
-  void LoadGains(const json& m, const std::string& path) {
-    Click(m["widgets"]["gains_path"]);
-    x_->Sh("xdotool keydown ctrl keydown a sleep 0.15 keyup a keyup ctrl");
-    Sleep(0.1);
-    x_->Sh("xdotool type --delay 20 '" + path + "'");
-    Sleep(0.3);
-    Click(m["widgets"]["load_gains"]);
-  }
   json WaitOffer() {
     return WaitFor(5, [](const json& j) { return j["widgets"].contains("gains_apply_at_reset"); });
   }

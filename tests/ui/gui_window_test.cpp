@@ -284,19 +284,7 @@ TEST_F(GuiWindow, DivergencePausesAndResetRecovers) {
   m = ReadJson(P("map.json"));
   ASSERT_TRUE(m["widgets"].contains("force_magnitude")) << m.dump();
   // Ctrl+click the magnitude slider, type 200 N, Enter.
-  const json r = m["widgets"]["force_magnitude"];
-  const int mx = static_cast<int>((r[0].get<double>() + r[2].get<double>()) / 2);
-  const int my = static_cast<int>((r[1].get<double>() + r[3].get<double>()) / 2);
-  x_->Sh("xdotool mousemove " + std::to_string(mx) + " " + std::to_string(my));
-  Sleep(0.15);
-  x_->Sh("xdotool keydown ctrl click 1 keyup ctrl");
-  Sleep(0.3);
-  x_->Sh("xdotool key ctrl+a");
-  Sleep(0.1);
-  x_->Sh("xdotool type 200");
-  Sleep(0.1);
-  x_->Sh("xdotool key Return");
-  Sleep(0.3);
+  TypeInto(m["widgets"]["force_magnitude"], "200");
   // Hold the force button down until the run diverges (or 3 s).
   const json h = m["widgets"]["force_hold"];
   x_->Sh("xdotool mousemove " +
@@ -893,13 +881,7 @@ TEST_F(GuiWindow, TuneOutputLoadsIntoTheController) {
     differ += m["params"][name][0].get<double>() != value.get<double>();
   }
   ASSERT_GT(differ, 0) << "the tuned gains equal the defaults: " << tuned.dump();
-  Click(m["widgets"]["gains_path"]);
-  // Ctrl+A held over a few frames (ImGui polls the keys once a frame), then the path.
-  x_->Sh("xdotool keydown ctrl keydown a sleep 0.15 keyup a keyup ctrl");
-  Sleep(0.1);
-  x_->Sh("xdotool type --delay 20 '" + file + "'");
-  Sleep(0.3);
-  Click(m["widgets"]["load_gains"]);
+  LoadGains(m, file);
   // Mid-run a gain set asks: apply now (ramped) or at the next reset.
   m = WaitFor(5, [](const json& j) { return j["widgets"].contains("gains_apply_now"); });
   Click(m["widgets"]["gains_apply_now"]);

@@ -319,6 +319,16 @@ class GuiWindow : public ::testing::Test {
     ASSERT_EQ(x_->Sh("xdotool click 1"), 0);
     Sleep(0.2);
   }
+  // Types `path` into the Controller tab's gain-file field and clicks Load gains (Ctrl+A held
+  // over a few frames: ImGui polls the keys once a frame).
+  void LoadGains(const json& m, const std::string& path) {
+    Click(m["widgets"]["gains_path"]);
+    x_->Sh("xdotool keydown ctrl keydown a sleep 0.15 keyup a keyup ctrl");
+    Sleep(0.1);
+    x_->Sh("xdotool type --delay 20 '" + path + "'");
+    Sleep(0.3);
+    Click(m["widgets"]["load_gains"]);
+  }
   // Types `value` into the slider at `rect`: Ctrl+click (its text field), select all, the
   // value, Return held over a frame or two (ImGui 1.86 polls key state once a frame).
   void TypeInto(const json& rect, const std::string& value) {
