@@ -152,18 +152,29 @@ BoardEmulator::~BoardEmulator() { Stop(); }
 void BoardEmulator::Start() {
   if (thread_.joinable()) return;
   if (config_.socket_pair) {
-    int sv[2] = {-1, -1};
-    if (::socketpair(AF_UNIX, SOCK_STREAM | SOCK_CLOEXEC, 0, sv) != 0)
-      throw LinkError(std::string("emulator: socketpair: ") + std::strerror(errno));
-    ::fcntl(sv[0], F_SETFL, ::fcntl(sv[0], F_GETFL) | O_NONBLOCK);
-    master_fd_ = sv[0];
-    client_fd_ = sv[1];
-    slave_path_ = "emu (socket pair)";
-    stop_ = false;
-    hung_up_ = false;
-    thread_ = std::thread([this] { Run(); });
-    return;
+    OpenSocketPair();
+  } else {
+    OpenPty();
   }
+  ::fcntl(master_fd_, F_SETFL, ::fcntl(master_fd_, F_GETFL) | O_NONBLOCK);
+  stop_ = false;
+  hung_up_ = false;
+  thread_ = std::thread([this] { Run(); });
+}
+
+// The board's end is master_fd_; the link's, client_fd_ (TakeClientFd()).
+void BoardEmulator::OpenSocketPair() {
+  int sv[2] = {-1, -1};
+  if (::socketpair(AF_UNIX, SOCK_STREAM | SOCK_CLOEXEC, 0, sv) != 0)
+    throw LinkError(std::string("emulator: socketpair: ") + std::strerror(errno));
+  master_fd_ = sv[0];
+  client_fd_ = sv[1];
+  slave_path_ = "emu (socket pair)";
+}
+
+// The board's end is the pty master; the slave (device()) is kept open so that the master
+// never sees EIO while no client has it open.
+void BoardEmulator::OpenPty() {
   const int m = ::posix_openpt(O_RDWR | O_NOCTTY | O_CLOEXEC);
   if (m < 0) throw LinkError(std::string("emulator: posix_openpt: ") + std::strerror(errno));
   char name[128] = {0};
@@ -184,13 +195,9 @@ void BoardEmulator::Start() {
     ::cfmakeraw(&tio);
     ::tcsetattr(s, TCSANOW, &tio);
   }
-  ::fcntl(m, F_SETFL, ::fcntl(m, F_GETFL) | O_NONBLOCK);
   master_fd_ = m;
   slave_keep_fd_ = s;
   slave_path_ = name;
-  stop_ = false;
-  hung_up_ = false;
-  thread_ = std::thread([this] { Run(); });
 }
 
 void BoardEmulator::Stop() {

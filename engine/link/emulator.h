@@ -159,6 +159,8 @@ class BoardEmulator {
     std::size_t size;
     std::array<std::uint8_t, kMaxFrame + 64> bytes;
   };
+  void OpenSocketPair();
+  void OpenPty();
   void Run();
   void Advance(double t);
   void Handle(const Frame& f, double t);
