@@ -60,7 +60,10 @@ class CpuStallProbe {
     stop_ = true;
     for (auto& t : threads_) t.join();
   }
+  // Every probe thread pinned and at SCHED_FIFO (waits for them to have tried).
   bool ok() {
+    while (tried_.load() < static_cast<int>(threads_.size()))
+      std::this_thread::sleep_for(std::chrono::milliseconds(1));
     std::lock_guard<std::mutex> lock(mu_);
     return fifo_ == static_cast<int>(threads_.size());
   }
@@ -88,6 +91,7 @@ class CpuStallProbe {
       std::lock_guard<std::mutex> lock(mu_);
       fifo_ += pinned && fifo;
     }
+    ++tried_;
     while (!stop_) {
       const auto t0 = Clock::now();
       std::this_thread::sleep_for(std::chrono::milliseconds(1));
@@ -100,6 +104,7 @@ class CpuStallProbe {
   }
   std::vector<std::thread> threads_;
   std::atomic<bool> stop_{false};
+  std::atomic<int> tried_{0};
   std::mutex mu_;
   int fifo_ = 0;
   std::vector<Stall> stalls_;
@@ -130,6 +135,13 @@ class GuiWindowLink : public GuiWindow {
 const std::string kScenarios = std::string(ARMLAB_SOURCE_DIR) + "/assets/scenarios/";
 
 TEST_F(GuiWindowLink, LinkExecutesSixtySecondsWhileTheWindowLoadsScenariosOnBusyCores) {
+  // The link's and the emulator's threads, and the probe, need SCHED_FIFO (root, or an rtprio
+  // limit in /etc/security/limits.conf): without it the link runs at normal priority, and two
+  // busy loops starve it, as the link's own event log says ("normal priority ...").
+  CpuStallProbe probe;
+  if (!probe.ok())
+    GTEST_SKIP() << "needs SCHED_FIFO for the link's threads and the stall probe (root, or an "
+                    "rtprio limit): without it two busy cores starve any normal-priority link";
   // Execute streams the loaded scenario's q_d(t) through the D-H mapping (the paper's arm) or
   // the last completed run of the real arm; the chooser alternates between the two arms, so a
   // D-H reference to execute again is loaded every 4 s.
@@ -155,8 +167,7 @@ TEST_F(GuiWindowLink, LinkExecutesSixtySecondsWhileTheWindowLoadsScenariosOnBusy
   ASSERT_EQ(m["link_state"], "enabled") << m["display"]["link"].dump();
   const json start = m["display"]["link"];
 
-  // From here on both cores are busy, and the probe watches for host stops.
-  CpuStallProbe probe;
+  // From here on both cores are busy; the probe watches for host stops.
   BusyCores busy(2);
   ASSERT_TRUE(busy.ok()) << "could not start `yes`";
   const std::vector<std::string> files = {"real_arm_wave.json",       "pick_and_place.json",
@@ -239,7 +250,6 @@ TEST_F(GuiWindowLink, LinkExecutesSixtySecondsWhileTheWindowLoadsScenariosOnBusy
             << host_alarms << " in a host stop (" << stalls.size() << " CPU stops over "
             << 1e3 * CpuStallProbe::kStall << " ms, the longest " << 1e3 * longest << " ms); link "
             << l.dump() << "\n";
-  ASSERT_TRUE(probe.ok()) << "the stall probe needs SCHED_FIFO: every alarm counts";
   EXPECT_TRUE(window_alarms.empty()) << "watchdog alarm with no host stop after " << wall << " s, "
                                      << loads << " loads: " << window_alarms.front();
   EXPECT_GE(wall, 60.0);
