@@ -201,9 +201,18 @@ TEST(OutputContract, SignalsWriteWhatExistsForCompareLessonIkAndSim) {
       "trajectory": {"type": "joint", "waypoints": [{"time_s": 0, "q_rad": [0, 0, 0, 0, 0, 0]},
       {"time_s": 120, "q_rad": [0.5, 0, 0, 0, 0, 0]}]}})");
   {  // compare: the finished controllers, the one under way cut and marked
-    const Result r = Interrupt(
-        "compare --scenario " + sc + " --controllers ctc,smc_ndo --out " + dir + "/compare", "INT",
-        2.0);
+    // The signal must come while ctc steps: a slow build (the sanitizers) can still be building
+    // its reference after 2 s, so a signal that came before the first tick is sent again later.
+    Result r;
+    for (double after_s = 2.0; after_s <= 16.0; after_s *= 2) {
+      fs::remove_all(dir + "/compare");
+      r = Interrupt(
+          "compare --scenario " + sc + " --controllers ctc,smc_ndo --out " + dir + "/compare",
+          "INT", after_s);
+      const std::string metrics = dir + "/compare/ctc/metrics.json";
+      if (!fs::exists(metrics) || nlohmann::json::parse(Read(metrics))["ticks"].get<long>() > 0)
+        break;
+    }
     EXPECT_TRUE(Has(r, "rc=1 ")) << r.output;
     EXPECT_TRUE(Has(r, "compare: interrupted by SIGINT")) << r.output;
     const std::string table = Read(dir + "/compare/table.md");
