@@ -20,7 +20,8 @@ add_executable(ui_window_tests gui_window_test.cpp gui_window_disturbances_test.
                                gui_window_timeline_test.cpp window_fixture.cpp)
 target_include_directories(ui_window_tests SYSTEM PRIVATE /usr/include/stb)
 target_link_libraries(ui_window_tests PRIVATE GTest::gtest_main nlohmann_json::nlohmann_json
-                                              armlab_exchange)  # disturbance.h
+                                              armlab_exchange  # disturbance.h
+                                              armlab_test_common)  # cpu_stall_probe.h
 target_compile_definitions(ui_window_tests PRIVATE ARMLAB_EXE="$<TARGET_FILE:armlab>")
 add_dependencies(ui_window_tests armlab)
 armlab_warnings(ui_window_tests)
