@@ -59,12 +59,12 @@ void LoopPace(const std::vector<json>& seen, double* sim_s, double* wall_s) {
 // running at its pace, the gains and controller stay the user's, and the screenshot shows the
 // three curves in the Bode window.
 TEST_F(GuiWindowFrequency, FrequencySectionAndBandwidthLessonOverlayTheirCurves) {
-  const pid_t pid = Launch({"--scenario", kSpiral, "--quit-after", "150", "--ui-map", P("map.json"),
-                            "--dump-state", P("d.json"), "--screenshot", P("s.png")});
-  ASSERT_GT(pid, 0);
-  json m = WaitMap(40);
-  ASSERT_TRUE(m.is_object()) << "no widget map";
-  x_->Sh("xdotool windowfocus " + Win() + " 2>/dev/null");
+  json m;
+  ASSERT_NO_FATAL_FAILURE(
+      (Open({"--scenario", kSpiral, "--quit-after", "150", "--ui-map", P("map.json"),
+             "--dump-state", P("d.json"), "--screenshot", P("s.png")},
+            &m)));
+  const pid_t pid = app_;
   Click(m["widgets"]["tab:controller"]);
   m = WaitFor(5, [](const json& j) { return j["widgets"].contains("freq_header"); });
   ASSERT_TRUE(m["widgets"].contains("freq_header")) << m.dump();

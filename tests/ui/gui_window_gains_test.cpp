@@ -175,12 +175,11 @@ TEST_F(GuiGains, PaperArmExecuteSaysTheLimitsAndDoneOnlyAtTheEnd) {
   ASSERT_NE(at, std::string::npos) << log;
   const std::string headless = log.substr(at + tag.size(), log.find('\n', at) - at - tag.size());
 
-  const pid_t pid = Launch({"--scenario", kSpiral, "--quit-after", "120", "--ui-map", P("map.json"),
-                            "--dump-state", P("d.json")});
-  ASSERT_GT(pid, 0);
-  json m = WaitMap(40);
-  ASSERT_TRUE(m.is_object()) << "no widget map";
-  x_->Sh("xdotool windowfocus " + Win() + " 2>/dev/null");
+  json m;
+  ASSERT_NO_FATAL_FAILURE((Open({"--scenario", kSpiral, "--quit-after", "120", "--ui-map",
+                                 P("map.json"), "--dump-state", P("d.json")},
+                                &m)));
+  const pid_t pid = app_;
   Click(m["widgets"]["tab:link"]);
   m = WaitFor(5, [](const json& j) { return j["widgets"].contains("link_connect"); });
   Click(m["widgets"]["link_connect"]);

@@ -74,12 +74,11 @@ TEST_F(GuiWindowLink, LinkExecutesSixtySecondsWhileTheWindowLoadsScenariosOnBusy
   // Execute streams the loaded scenario's q_d(t) through the D-H mapping (the paper's arm) or
   // the last completed run of the real arm; the chooser alternates between the two arms, so a
   // D-H reference to execute again is loaded every 4 s.
-  const pid_t pid = Launch({"--scenario", kScenarios + "paper_spiral.json", "--quit-after", "400",
-                            "--ui-map", P("map.json"), "--dump-state", P("d.json")});
-  ASSERT_GT(pid, 0);
-  json m = WaitMap(40);
-  ASSERT_TRUE(m.is_object()) << "no widget map";
-  x_->Sh("xdotool windowfocus " + Win() + " 2>/dev/null");
+  json m;
+  ASSERT_NO_FATAL_FAILURE((Open({"--scenario", kScenarios + "paper_spiral.json", "--quit-after",
+                                 "400", "--ui-map", P("map.json"), "--dump-state", P("d.json")},
+                                &m)));
+  const pid_t pid = app_;
   Click(m["widgets"]["tab:link"]);
   m = WaitFor(5, [](const json& j) { return j["widgets"].contains("link_connect"); });
   ASSERT_TRUE(m["widgets"].contains("link_connect")) << m.dump();

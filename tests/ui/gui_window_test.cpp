@@ -81,12 +81,11 @@ TEST_F(GuiWindow, SpiralScreenshotAndStats) {
 // Gains by kind through real input: the observer switch is a checkbox; one click turns it off
 // and the loop applies exactly 0 (the map's params are the values the loop acknowledged).
 TEST_F(GuiWindow, NdoCheckboxAppliesTheSwitch) {
-  const pid_t pid = Launch({"--scenario", kSpiral, "--quit-after", "10", "--ui-map", P("map.json"),
-                            "--dump-state", P("d.json")});
-  ASSERT_GT(pid, 0);
-  json m = WaitMap(40);
-  ASSERT_TRUE(m.is_object()) << "no widget map";
-  x_->Sh("xdotool windowfocus " + Win() + " 2>/dev/null");
+  json m;
+  ASSERT_NO_FATAL_FAILURE((Open({"--scenario", kSpiral, "--quit-after", "10", "--ui-map",
+                                 P("map.json"), "--dump-state", P("d.json")},
+                                &m)));
+  const pid_t pid = app_;
   Click(m["widgets"]["tab:controller"]);
   Sleep(0.6);
   m = ReadJson(P("map.json"));
@@ -334,11 +333,9 @@ TEST_F(GuiWindow, DivergencePausesAndResetRecovers) {
 // Backspace while paused shows the initial state at once: t = 0, the arm on the path (tip error
 // of the spiral's start, 0), empty scopes, and the run before is kept in the history.
 TEST_F(GuiWindow, ResetWhilePausedShowsTheInitialState) {
-  const pid_t pid = Launch({"--scenario", kSpiral, "--quit-after", "30", "--ui-map", P("map.json"),
-                            "--dump-state", P("d.json")});
-  ASSERT_GT(pid, 0);
-  ASSERT_TRUE(WaitMap(40).is_object()) << "no widget map";
-  x_->Sh("xdotool windowfocus " + Win() + " 2>/dev/null");
+  ASSERT_NO_FATAL_FAILURE((Open({"--scenario", kSpiral, "--quit-after", "30", "--ui-map",
+                                 P("map.json"), "--dump-state", P("d.json")})));
+  const pid_t pid = app_;
   json m = WaitFor(20, [](const json& j) { return j["display"]["t"].get<double>() > 1.5; });
   ASSERT_GT(m["display"]["t"].get<double>(), 1.5) << m.dump();
   Key("space");
@@ -385,11 +382,10 @@ TEST_F(GuiWindow, ResetWhilePausedShowsTheInitialState) {
 // draws its traces as pale ghosts under the live ones. Two screenshots: F12 before the pin,
 // the exit screenshot after the pin and one more reset (the live run short, the ghost longer).
 TEST_F(GuiWindow, RunHistoryKeepsARunAndPinDrawsGhosts) {
-  const pid_t pid = Launch({"--scenario", kSpiral, "--quit-after", "45", "--ui-map", P("map.json"),
-                            "--screenshot", P("s.png"), "--dump-state", P("d.json")});
-  ASSERT_GT(pid, 0);
-  ASSERT_TRUE(WaitMap(40).is_object()) << "no widget map";
-  x_->Sh("xdotool windowfocus " + Win() + " 2>/dev/null");
+  ASSERT_NO_FATAL_FAILURE(
+      (Open({"--scenario", kSpiral, "--quit-after", "45", "--ui-map", P("map.json"), "--screenshot",
+             P("s.png"), "--dump-state", P("d.json")})));
+  const pid_t pid = app_;
   json m = WaitFor(20, [](const json& j) { return j["display"]["t"].get<double>() > 3.0; });
   ASSERT_GT(m["display"]["t"].get<double>(), 3.0) << m.dump();
   Key("BackSpace");  // while running: a new run, the old one kept
@@ -447,12 +443,12 @@ TEST_F(GuiWindow, RunHistoryKeepsARunAndPinDrawsGhosts) {
 // pinned when B starts, so the Cartesian error scope shows A's ghosts and B's live traces, and
 // the caption names the lesson.
 TEST_F(GuiWindow, LessonOverlaysBothArmsWithItsCaption) {
-  const pid_t pid = Launch({"--scenario", kSpiral, "--quit-after", "80", "--ui-map", P("map.json"),
-                            "--screenshot", P("s.png"), "--dump-state", P("d.json")});
-  ASSERT_GT(pid, 0);
-  json m = WaitMap(40);
-  ASSERT_TRUE(m.is_object()) << "no widget map";
-  x_->Sh("xdotool windowfocus " + Win() + " 2>/dev/null");
+  json m;
+  ASSERT_NO_FATAL_FAILURE(
+      (Open({"--scenario", kSpiral, "--quit-after", "80", "--ui-map", P("map.json"), "--screenshot",
+             P("s.png"), "--dump-state", P("d.json")},
+            &m)));
+  const pid_t pid = app_;
   Click(m["widgets"]["menu:lessons"]);
   m = WaitFor(5, [](const json& j) { return j["widgets"].contains("lesson:ndo"); });
   ASSERT_TRUE(m["widgets"].contains("lesson:ndo")) << m.dump();
@@ -595,12 +591,11 @@ TEST_F(GuiWindow, RealArmExecuteShowsTheGapSimulatedMeasured) {
 // towards the cursor ray. While held the tip leaves the path, the recorded CSV has the pull in
 // its f_ext_link columns on the forearm's body, a magenta arrow is drawn; the release ends it.
 TEST_F(GuiWindow, CtrlRightDragPullsTheForearm) {
-  const pid_t pid = Launch({"--scenario", kSpiral, "--quit-after", "40", "--ui-map", P("map.json"),
-                            "--dump-state", P("d.json")});
-  ASSERT_GT(pid, 0);
-  json m = WaitMap(40);
-  ASSERT_TRUE(m.is_object()) << "no widget map";
-  x_->Sh("xdotool windowfocus " + Win() + " 2>/dev/null");
+  json m;
+  ASSERT_NO_FATAL_FAILURE((Open({"--scenario", kSpiral, "--quit-after", "40", "--ui-map",
+                                 P("map.json"), "--dump-state", P("d.json")},
+                                &m)));
+  const pid_t pid = app_;
   Click(m["widgets"]["tab:scenario"]);
   m = WaitFor(5, [](const json& j) { return j["widgets"].contains("record"); });
   Click(m["widgets"]["record"]);
@@ -716,12 +711,11 @@ TEST_F(GuiWindow, CtrlRightDragPullsTheForearm) {
 
 // Tab hides the panels (the 3D view fills the window) and shows them again.
 TEST_F(GuiWindow, TabHidesAndShowsThePanels) {
-  const pid_t pid = Launch({"--scenario", kSpiral, "--quit-after", "30", "--ui-map", P("map.json"),
-                            "--screenshot", P("s.png")});
-  ASSERT_GT(pid, 0);
-  json m = WaitMap(40);
-  ASSERT_TRUE(m.is_object()) << "no widget map";
-  x_->Sh("xdotool windowfocus " + Win() + " 2>/dev/null");
+  json m;
+  ASSERT_NO_FATAL_FAILURE((Open({"--scenario", kSpiral, "--quit-after", "30", "--ui-map",
+                                 P("map.json"), "--screenshot", P("s.png")},
+                                &m)));
+  const pid_t pid = app_;
   EXPECT_GT(m["view"][0].get<double>(), 100.0) << "the controls are left of the view";
   Key("Tab");
   m = WaitFor(5, [](const json& j) { return j["panels_hidden"].get<bool>(); });
@@ -865,12 +859,11 @@ TEST_F(GuiWindow, TuneOutputLoadsIntoTheController) {
   const json tuned = ReadJson(file);
   ASSERT_TRUE(tuned.is_object() && tuned.contains("gains")) << ReadFile(file);
 
-  const pid_t pid = Launch({"--scenario", kSpiral, "--quit-after", "60", "--ui-map", P("map.json"),
-                            "--dump-state", P("d.json")});
-  ASSERT_GT(pid, 0);
-  json m = WaitMap(40);
-  ASSERT_TRUE(m.is_object()) << "no widget map";
-  x_->Sh("xdotool windowfocus " + Win() + " 2>/dev/null");
+  json m;
+  ASSERT_NO_FATAL_FAILURE((Open({"--scenario", kSpiral, "--quit-after", "60", "--ui-map",
+                                 P("map.json"), "--dump-state", P("d.json")},
+                                &m)));
+  const pid_t pid = app_;
   Click(m["widgets"]["tab:controller"]);
   m = WaitFor(5, [](const json& j) { return j["widgets"].contains("load_gains"); });
   ASSERT_TRUE(m["widgets"].contains("gains_path")) << m.dump();
@@ -895,12 +888,11 @@ TEST_F(GuiWindow, TuneOutputLoadsIntoTheController) {
 // (evaluations done / budget) advances while the frames and the simulation go on, the best gains
 // land in the settings folder as a gain set the chooser lists, and Apply loads them.
 TEST_F(GuiWindow, BackgroundTuningKeepsTheLoopRunning) {
-  const pid_t pid = Launch({"--scenario", kSpiral, "--quit-after", "150", "--ui-map", P("map.json"),
-                            "--dump-state", P("d.json")});
-  ASSERT_GT(pid, 0);
-  json m = WaitMap(40);
-  ASSERT_TRUE(m.is_object()) << "no widget map";
-  x_->Sh("xdotool windowfocus " + Win() + " 2>/dev/null");
+  json m;
+  ASSERT_NO_FATAL_FAILURE((Open({"--scenario", kSpiral, "--quit-after", "150", "--ui-map",
+                                 P("map.json"), "--dump-state", P("d.json")},
+                                &m)));
+  const pid_t pid = app_;
   Click(m["widgets"]["tab:controller"]);
   m = WaitFor(5, [](const json& j) { return j["widgets"].contains("tune_header"); });
   ASSERT_TRUE(m["widgets"].contains("tune_header")) << m.dump();
@@ -1506,12 +1498,11 @@ TEST_F(GuiWindow, RunsListHoldsStillAndPinPinsTheRowClicked) {
 // factor, lateness and tick compute are this lesson's (not 0), and both runs keep their metrics
 // (the reference column has numbers, no nan). Before: "t = 0.019 / 0.0 s", 0.000x, nan.
 TEST_F(GuiWindow, ShortLessonRunsShowTheirOwnFigures) {
-  const pid_t pid = Launch({"--scenario", kSpiral, "--quit-after", "60", "--ui-map", P("map.json"),
-                            "--dump-state", P("d.json")});
-  ASSERT_GT(pid, 0);
-  json m = WaitMap(40);
-  ASSERT_TRUE(m.is_object()) << "no widget map";
-  x_->Sh("xdotool windowfocus " + Win() + " 2>/dev/null");
+  json m;
+  ASSERT_NO_FATAL_FAILURE((Open({"--scenario", kSpiral, "--quit-after", "60", "--ui-map",
+                                 P("map.json"), "--dump-state", P("d.json")},
+                                &m)));
+  const pid_t pid = app_;
   Click(m["widgets"]["menu:lessons"]);
   m = WaitFor(5, [](const json& j) { return j["widgets"].contains("lesson:paper_gains"); });
   ASSERT_TRUE(m["widgets"].contains("lesson:paper_gains")) << m.dump();

@@ -52,12 +52,11 @@ TEST_F(GuiWindowTimeline, TimelineDragBranchWithANewKvKeepsTheAbandonedRunAsAGho
   // A 3 s plot window (gui.json), so that the branch and the step fill the scopes.
   fs::create_directories(P("config"));
   std::ofstream(P("config") + "/gui.json") << R"({"plot_window_s": 3, "welcome_seen": true})";
-  const pid_t pid = Launch({"--scenario", kSpiral, "--quit-after", "120", "--ui-map", P("map.json"),
-                            "--dump-state", P("d.json")});
-  ASSERT_GT(pid, 0);
-  json m = WaitMap(40);
-  ASSERT_TRUE(m.is_object()) << "no widget map";
-  x_->Sh("xdotool windowfocus " + Win() + " 2>/dev/null");
+  json m;
+  ASSERT_NO_FATAL_FAILURE((Open({"--scenario", kSpiral, "--quit-after", "120", "--ui-map",
+                                 P("map.json"), "--dump-state", P("d.json")},
+                                &m)));
+  const pid_t pid = app_;
   ASSERT_TRUE(m["widgets"].contains("timeline")) << m.dump();
   ASSERT_TRUE(m["widgets"].contains("branch"));
   // Past the force step at 2 s and its recovery.

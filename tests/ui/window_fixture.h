@@ -285,6 +285,16 @@ class GuiWindow : public ::testing::Test {
                  dir_.string());
   }
   std::string P(const char* name) const { return (dir_ / name).string(); }
+  // Launches the app (app_), waits for its first widget map (into *m when given) and focuses
+  // its window: the start of most window tests (ASSERT_NO_FATAL_FAILURE(Open(...))).
+  void Open(std::vector<std::string> extra, json* m = nullptr, double timeout_s = 40) {
+    app_ = Launch(std::move(extra));
+    ASSERT_GT(app_, 0);
+    const json map = WaitMap(timeout_s);
+    ASSERT_TRUE(map.is_object()) << "no widget map";
+    if (m) *m = map;
+    x_->Sh("xdotool windowfocus " + Win() + " 2>/dev/null");
+  }
   // Waits for the widget map the app writes (its first frames are drawn).
   json WaitMap(double timeout_s) {
     const auto t0 = std::chrono::steady_clock::now();
@@ -390,6 +400,7 @@ class GuiWindow : public ::testing::Test {
   }
   fs::path dir_;
   std::unique_ptr<Xvfb> x_;
+  pid_t app_ = -1;  // the app Open() launched
 };
 
 inline const std::string kSpiral =
