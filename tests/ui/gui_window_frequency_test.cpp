@@ -143,10 +143,8 @@ TEST_F(GuiWindowFrequency, FrequencySectionAndBandwidthLessonOverlayTheirCurves)
 
   x_->Sh("xdotool mousemove 300 300");
   Sleep(0.3);
-  x_->Sh("xdotool key ctrl+q");
-  ASSERT_EQ(Wait(pid, 40), 0);
-  const json d = ReadJson(P("d.json"));
-  ASSERT_TRUE(d.is_object());
+  json d;
+  ASSERT_NO_FATAL_FAILURE(Quit(pid, &d));
   EXPECT_EQ(d["display"]["frequency"]["curves"].size(), 3u);
   EXPECT_EQ(d["display"]["frequency"]["curves"][0]["gain"], c1["gain"]);
   // The Bode window in the screenshot: each curve's colour inside the plot.

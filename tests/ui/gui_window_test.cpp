@@ -366,10 +366,8 @@ TEST_F(GuiWindow, ResetWhilePausedShowsTheInitialState) {
   EXPECT_NEAR(d0["runs"][0]["duration_s"].get<double>(), t_paused, 0.05);
   EXPECT_GT(d0["runs"][0]["samples"].get<int>(), 1000);
 
-  x_->Sh("xdotool key ctrl+q");
-  ASSERT_EQ(Wait(pid, 40), 0);
-  const json d = ReadJson(P("d.json"));
-  ASSERT_TRUE(d.is_object());
+  json d;
+  ASSERT_NO_FATAL_FAILURE(Quit(pid, &d));
   EXPECT_EQ(d["time_s"].get<double>(), 0.0);
   EXPECT_EQ(d["tick"].get<int>(), 0);
   EXPECT_TRUE(d["paused"].get<bool>());
@@ -414,10 +412,8 @@ TEST_F(GuiWindow, RunHistoryKeepsARunAndPinDrawsGhosts) {
   });
   ASSERT_EQ(m["display"]["runs"].size(), 2u) << m.dump();
   EXPECT_EQ(m["display"]["pinned"].get<int>(), 1) << "the pin stays across a reset";
-  x_->Sh("xdotool key ctrl+q");
-  ASSERT_EQ(Wait(pid, 40), 0);
-  const json d = ReadJson(P("d.json"));
-  ASSERT_TRUE(d.is_object());
+  json d;
+  ASSERT_NO_FATAL_FAILURE(Quit(pid, &d));
   EXPECT_EQ(d["display"]["pinned"].get<int>(), 1) << d.dump();
 
   std::string before;
@@ -470,10 +466,8 @@ TEST_F(GuiWindow, LessonOverlaysBothArmsWithItsCaption) {
   EXPECT_EQ(disp["pinned"].get<int>(), a["id"].get<int>());
   x_->Sh("xdotool mousemove 800 200");
   Sleep(0.3);
-  x_->Sh("xdotool key ctrl+q");
-  ASSERT_EQ(Wait(pid, 40), 0);
-  const json d = ReadJson(P("d.json"));
-  ASSERT_TRUE(d.is_object());
+  json d;
+  ASSERT_NO_FATAL_FAILURE(Quit(pid, &d));
   EXPECT_EQ(d["gains"]["ndo_on"].get<double>(), 0.0) << "B runs without the observer";
   EXPECT_EQ(d["display"]["caption"].get<std::string>(), "(a) The disturbance observer on and off");
 
@@ -570,10 +564,8 @@ TEST_F(GuiWindow, RealArmExecuteShowsTheGapSimulatedMeasured) {
   ASSERT_TRUE(m["widgets"].contains("link_scope_tip")) << m.dump();
   const json shown = m;
   Sleep(0.5);
-  x_->Sh("xdotool key ctrl+q");
-  ASSERT_EQ(Wait(pid, 40), 0);
-  const json d = ReadJson(P("d.json"));
-  ASSERT_TRUE(d.is_object());
+  json d;
+  ASSERT_NO_FATAL_FAILURE(Quit(pid, &d));
   EXPECT_EQ(d["display"]["link"]["gap_ticks"], l["gap_ticks"]) << d.dump();
   // The screenshot: both scopes draw the simulated (blue / pale) and measured (orange) traces.
   Image img;

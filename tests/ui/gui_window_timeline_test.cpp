@@ -159,10 +159,8 @@ TEST_F(GuiWindowTimeline, TimelineDragBranchWithANewKvKeepsTheAbandonedRunAsAGho
   EXPECT_EQ(ev1[0]["kind"], "force_step_on");
   EXPECT_NE(ev1[0]["peak_deviation_m"].get<double>(), ev0[0]["peak_deviation_m"].get<double>())
       << "kv 40 against kv " << kv0 << " responds otherwise to the step";
-  x_->Sh("xdotool key ctrl+q");
-  ASSERT_EQ(Wait(pid, 40), 0);
-  const json d = ReadJson(P("d.json"));
-  ASSERT_TRUE(d.is_object());
+  json d;
+  ASSERT_NO_FATAL_FAILURE(Quit(pid, &d));
   EXPECT_EQ(d["gains"]["kv"].get<double>(), 40.0);
 
   Image a, b;

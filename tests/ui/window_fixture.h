@@ -285,6 +285,13 @@ class GuiWindow : public ::testing::Test {
                  dir_.string());
   }
   std::string P(const char* name) const { return (dir_ / name).string(); }
+  // Ctrl+Q, the app's clean exit (code 0 within 40 s), and its state dump d.json into *dump.
+  void Quit(pid_t pid, json* dump) {
+    x_->Sh("xdotool key ctrl+q");
+    ASSERT_EQ(Wait(pid, 40), 0);
+    *dump = ReadJson(P("d.json"));
+    ASSERT_TRUE(dump->is_object()) << "no state dump";
+  }
   // Launches the app (app_), waits for its first widget map (into *m when given) and focuses
   // its window: the start of most window tests (ASSERT_NO_FATAL_FAILURE(Open(...))).
   void Open(std::vector<std::string> extra, json* m = nullptr, double timeout_s = 40) {
