@@ -2,7 +2,7 @@
 // trajectories and IK: Cartesian paths (the spiral, Cartesian waypoints with minimum-jerk timing)
 // through control::SampleIk (DLS warm-started from the previous sample, qd_d and qdd_d from the
 // Jacobian, see control/trajectory.h); joint waypoints through control::JointWaypointPath.
-// With ik.respect_limits (the default, except on the paper's D-H asset, which ran without
+// With ik.respect_limits (the default, except on the paper's D-H arm, r7f_arm, which ran without
 // limits) the path IK keeps to the joint limits, redundant arms use the null-space task, and the
 // reference is checked before running: joint limits, velocity limits, reachability; the error
 // says where (time, joint). Otherwise metrics.json only reports how far it leaves the limits.

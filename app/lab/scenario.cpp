@@ -466,6 +466,8 @@ namespace {
 
 // name, description, urdf (checked to exist), base, tip; returns the arm's dof, which decides
 // the size of the per-joint fields.
+constexpr const char* kPaperArmRobot = "r7f_arm";
+
 int ReadArm(const Reader& top, const json& doc, const std::string& file,
             const std::string& base_dir, Scenario& s) {
   // Names and descriptions are checked here, before any work: metrics.json carries them.
@@ -501,7 +503,12 @@ int ReadArm(const Reader& top, const json& doc, const std::string& file,
   // The dof decides the size of the per-joint fields. URDF errors name the scenario too.
   int dof = 0;
   try {
-    dof = LoadUrdf(s.urdf, LoadOptions{s.base, s.tip}).dof();
+    const ArmModel arm = LoadUrdf(s.urdf, LoadOptions{s.base, s.tip});
+    dof = arm.dof();
+    // The paper's D-H arm (assets/r7f_arm.urdf, <robot name="r7f_arm">) ran without joint
+    // limits; every other arm keeps to them unless ik.respect_limits says otherwise. Known by
+    // the robot's name, not by where its file is: a copy of the asset elsewhere is that arm too.
+    s.ik.respect_limits = arm.robot != kPaperArmRobot;
   } catch (const ModelError& e) {
     const char* field = !s.tip.empty() && std::string(e.what()).find("tip") != std::string::npos
                             ? "tip"
@@ -649,7 +656,6 @@ Scenario ParseScenario(const std::string& json_text, const std::string& file,
   if (dof > kMaxSessionJoints) CheckWorkBound(s, dof);  // before the per-joint fields
   Reader rd(file, dof);
   if (doc.contains("max_work")) s.max_work = rd.Number(doc["max_work"], "max_work", 1.0, 1e15);
-  s.ik.respect_limits = fs::path(s.urdf) != fs::path(DefaultUrdf()).lexically_normal();
 
   if (doc.contains("gravity"))
     s.gravity = rd.String(doc["gravity"], "gravity", {"urdf", "derived", "-z0"});

@@ -65,6 +65,7 @@ struct Frame {
 
 struct ArmModel {
   std::string source;  // file the model was loaded from
+  std::string robot;   // the URDF's <robot name="...">
   std::string base_link;
   std::string tip_link;
   std::vector<Joint> joints;  // n movable joints, base to tip

@@ -442,6 +442,7 @@ ArmModel LoadUrdfString(const std::string& xml, const std::string& name, const L
   } unlink{urdf.get()};
   Loader loader{name, {}};
   loader.Build(*urdf, opt);
+  loader.model.robot = urdf->getName();
   // armlab's own <gravity xyz="..."/> under <robot> (ignored by other URDF tools).
   if (const TiXmlElement* g = doc.RootElement()->FirstChildElement("gravity")) {
     const char* xyz = g->Attribute("xyz");

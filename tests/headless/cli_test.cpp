@@ -58,6 +58,39 @@ TEST(HeadlessCli, PaperSpiralMeetsItsExpectations) {
   }
 }
 
+// The paper's arm is known by its URDF's robot name, not by where the file is: the shipped
+// assets copied to another folder (an installed copy, another checkout) give the same run, byte
+// for byte (the copy used to be taken for another arm, kept to its joint limits, and the spiral
+// was refused at t = 0 as unreachable).
+TEST(HeadlessCli, ACopyOfTheAssetsElsewhereRunsTheSameArm) {
+  const std::string dir = TempDir("assets_copy");
+  fs::copy(fs::path(ARMLAB_SOURCE_DIR) / "assets", dir + "/assets", fs::copy_options::recursive);
+  const std::string set = " --set duration_s=0.3 --out ";
+  const Result here = Armlab("run --scenario " + Scenario("paper_spiral.json") + set + dir + "/a");
+  ASSERT_EQ(here.exit_code, 0) << here.output;
+  const Result copy =
+      Armlab("run --scenario " + dir + "/assets/scenarios/paper_spiral.json" + set + dir + "/b");
+  ASSERT_EQ(copy.exit_code, 0) << copy.output;
+  EXPECT_EQ(Read(dir + "/b/log.csv"), Read(dir + "/a/log.csv"));
+  // The spiral leaves the arm's joint limits: reported, the same from either copy.
+  const double outside = ReadJson(dir + "/a/metrics.json")["reference_outside_limits_rad"];
+  EXPECT_GT(outside, 0.1);
+  EXPECT_EQ(ReadJson(dir + "/b/metrics.json")["reference_outside_limits_rad"].get<double>(),
+            outside);
+  // The same file under another robot name is another arm: kept to its limits, the spiral is
+  // refused before running.
+  std::string urdf = Read(dir + "/assets/r7f_arm.urdf");
+  const std::string name = "<robot name=\"r7f_arm\">";
+  ASSERT_NE(urdf.find(name), std::string::npos);
+  urdf.replace(urdf.find(name), name.size(), "<robot name=\"my_arm\">");
+  std::ofstream(dir + "/assets/r7f_arm.urdf") << urdf;
+  const Result other =
+      Armlab("run --scenario " + dir + "/assets/scenarios/paper_spiral.json" + set + dir + "/c");
+  EXPECT_EQ(other.exit_code, 2) << other.output;
+  EXPECT_NE(other.output.find("not reachable within the joint limits"), std::string::npos)
+      << other.output;
+}
+
 // A violated expectation makes the run exit 1 and names the figure.
 TEST(HeadlessCli, ViolatedExpectationExitsOne) {
   const std::string out = TempDir("expect");
