@@ -17,6 +17,7 @@ add_library(armlab_ui
   panel_scenario.cpp
   panel_timeline.cpp
   panel_simulation.cpp
+  panel_tune.cpp
   run_history.cpp
   scope.cpp
   viewport.cpp

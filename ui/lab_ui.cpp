@@ -42,6 +42,12 @@ LabUi::LabUi(const HotKeys& keys, const std::string& config_dir, const std::stri
   help_ = std::make_unique<HelpWindow>(
       config_dir_, [this](const char* name) { Remember(name); },
       [this](const char* name) { PanelRect(name); });
+  tune_ = std::make_unique<TunePanel>(
+      config_dir_,
+      [this](const std::string& path, std::string* message) { return LoadGainSet(path, message); },
+      [this](const char* name) { Remember(name); });
+  freq_ =
+      std::make_unique<FrequencyPanel>(scenario_dir_, [this](const char* name) { Remember(name); });
   gains_path_ = config_dir_.empty() ? "gains.json" : config_dir_ + "/gains.json";
 }
 
@@ -252,7 +258,7 @@ void LabUi::Draw(const Snapshot& snap, const FrameInfo& frame) {
   if (lesson_parked_ && !snap.lesson_parked && snap.lesson < 0) CloseLesson();  // Reset, a load
   lesson_parked_ = snap.lesson_parked;
   link_->Update();
-  if (freq_) freq_->CopyView(&freq_view_);  // the Frequency section, its window, the menu
+  freq_->Update();  // the Frequency section, its window, the menu
   if (!snap.diverged && !scene_params_restored_ && have_scene_ && !params_.empty()) {
     // First scene: restore the gains saved by the previous run for this controller.
     scene_params_restored_ = true;
@@ -299,7 +305,8 @@ void LabUi::Draw(const Snapshot& snap, const FrameInfo& frame) {
   HandleMouse();
   DrawOverlay(snap, frame);
   help_->Draw(menu_h_);
-  DrawFrequencyWindow();
+  freq_->DrawWindow(view_rect(), panels_hidden_);
+  if (freq_->plot_shown()) rects_["freq_window"] = freq_->window_rect();
   UpdateScene(snap);
   LabelGhost();
 }
@@ -511,15 +518,8 @@ void LabUi::DrawMenu(const Snapshot& snap, const FrameInfo& frame) {
       Remember(("lesson:" + l.name).c_str());
       if (ImGui::IsItemHovered()) ImGui::SetTooltip("%s", l.caption.c_str());
     }
-    // The frequency-domain lesson: not an A/B pair of time runs, so not the loop's; it runs on
-    // the Frequency section's worker and leaves the session as it is.
-    if (freq_ && !freq_view_.lesson_title.empty()) {
-      if (ImGui::MenuItem(freq_view_.lesson_title.c_str(), nullptr, false, !freq_view_.running))
-        StartBandwidthLesson();
-      Remember("lesson:bandwidth");
-      if (ImGui::IsItemHovered(ImGuiHoveredFlags_AllowWhenDisabled))
-        ImGui::SetTooltip("%s", freq_view_.lesson_caption.c_str());
-    }
+    // The bandwidth lesson, on the Frequency section's worker.
+    if (freq_->DrawLessonItem()) welcome_closed_ = true;  // the pointer has done its job
     ImGui::EndMenu();
   }
   if (ImGui::BeginMenu("Help")) {

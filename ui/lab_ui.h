@@ -18,8 +18,10 @@
 #include "ui/exchange/freq_view.h"
 #include "ui/exchange/snapshot.h"
 #include "ui/exchange/tune_view.h"
+#include "ui/panel_frequency.h"
 #include "ui/panel_help.h"
 #include "ui/panel_scenario.h"  // VideoStatus
+#include "ui/panel_tune.h"
 #include "ui/run_history.h"
 #include "ui/scope.h"
 #include "ui/viewport.h"
@@ -178,13 +180,13 @@ class LabUi {
   // The robot link's loop (app/loops/link_loop.h); none: the link tab says it is not built.
   void SetLinkChannel(LinkChannel* channel);
   // The background gain tuning (app/loops/tune_worker.h); none: the Tune section says so.
-  void SetTuneChannel(TuneChannel* channel) { tune_ = channel; }
-  const TuneView& tune_view() const { return tune_view_; }  // as the Tune section last drew it
+  void SetTuneChannel(TuneChannel* channel) { tune_->SetChannel(channel); }
+  const TuneView& tune_view() const { return tune_->view(); }  // as the Tune section last drew it
   // The background frequency response (app/loops/freq_worker.h); none: the Frequency section
   // says so and the Lessons menu has no bandwidth lesson.
-  void SetFreqChannel(FreqChannel* channel) { freq_ = channel; }
-  const FreqView& freq_view() const { return freq_view_; }  // as the window last drew it
-  bool freq_plot_shown() const { return freq_plot_shown_; }
+  void SetFreqChannel(FreqChannel* channel) { freq_->SetChannel(channel); }
+  const FreqView& freq_view() const { return freq_->view(); }  // as the window last drew it
+  bool freq_plot_shown() const { return freq_->plot_shown(); }
   // The Controller tab's note on the last gain set (applied, ramped, held, applied at the reset).
   const std::string& gains_note() const { return restored_note_; }
   // The gain-set combo as drawn: "default", "paper", or the file whose gains were applied.
@@ -287,14 +289,6 @@ class LabUi {
   std::string pending_gains_source_;  // where pending_gains_ came from (the note)
   bool SaveGainSet(const std::string& path, std::string* error) const;
   bool LoadGainSet(const std::string& path, std::string* error);
-  void DrawTune();                         // the Controller tab's Tune section
-  void DrawTuneStatus(const TuneView& v);  // its progress, best gains and Apply
-  // The Controller tab's Frequency section, the Bode overlay window over the 3D view and the
-  // Lessons menu's bandwidth lesson (panel_frequency.cpp).
-  void DrawFrequency();
-  void DrawFrequencyWindow();
-  void DrawBode(float width, float height);
-  void StartBandwidthLesson();
   void StartLesson(size_t index);
 
   std::shared_ptr<const ArmModel> model_;
@@ -426,23 +420,8 @@ class LabUi {
   std::unique_ptr<DisturbancesPanel> disturbances_;  // the Disturbances tab
   std::unique_ptr<ScenarioPanel> scenario_;          // the Scenario tab
   std::unique_ptr<HelpWindow> help_;                 // the keys and mouse window (F1)
-
-  // Tune section: the worker's view, the gains ticked per controller, budget, run length.
-  TuneChannel* tune_ = nullptr;
-  TuneView tune_view_;
-  std::map<std::string, std::map<std::string, bool>> tune_pick_;
-  int tune_budget_ = 30;
-  double tune_duration_s_ = 0.0;  // 0: the scenario's
-  std::string tune_message_;
-  // Frequency section: the worker's view, what to measure, whether the Bode window is open.
-  FreqChannel* freq_ = nullptr;
-  FreqView freq_view_;
-  int freq_joint_ = 2;  // 1-based
-  int freq_input_ = 0;  // 0: joint torque; 1, 2, 3: tip force along x, y, z
-  double freq_lo_Hz_ = 0.5, freq_hi_Hz_ = 100.0;
-  bool freq_hold_ = true;
-  bool show_freq_plot_ = false;   // the user's (the section's checkbox, the window's close)
-  bool freq_plot_shown_ = false;  // drawn this frame
+  std::unique_ptr<TunePanel> tune_;                  // the Controller tab's Tune section
+  std::unique_ptr<FrequencyPanel> freq_;  // its Frequency section, the Bode window, the lesson
 };
 
 }  // namespace armlab::ui

@@ -329,8 +329,8 @@ void LabUi::DrawController(const Snapshot& snap) {
   if (!gains_message_.empty()) ImGui::TextWrapped("%s", gains_message_.c_str());
   if (!restored_note_.empty()) ImGui::TextWrapped("%s", restored_note_.c_str());
   DrawGainOffer();
-  DrawTune();
-  DrawFrequency();
+  tune_->Draw(scene_info_, controller_, params_);
+  freq_->DrawSection(scene_info_, controller_, params_, model_ ? model_->dof() : 6);
   // The gains under one collapsible header per group, in the design's order.
   static const char* const kGroups[] = {"sliding surface", "robust term", "observer",
                                         "networks",        "limits",      "other"};
@@ -371,135 +371,6 @@ void LabUi::DrawController(const Snapshot& snap) {
           PostParam(params_[i]);
         }
       }
-    }
-  }
-}
-
-// Tune: a small NLopt run in the background (the app's worker, on a copy of the scenario with
-// the live controller and gains); progress while it runs, then Apply loads the best gains.
-void LabUi::DrawTune() {
-  const auto& names = scene_info_.controller_names;
-  if (controller_ < 0 || controller_ >= static_cast<int>(names.size())) return;
-  const std::string controller = names[static_cast<size_t>(controller_)];
-  const bool open = ImGui::CollapsingHeader("Tune");
-  Remember("tune_header");
-  if (!open) return;
-  if (!tune_) {
-    ImGui::TextDisabled("no tuning worker in this build");
-    return;
-  }
-  tune_->CopyView(&tune_view_);
-  const TuneView& v = tune_view_;
-  ImGui::PushID("tune");
-  // The real-valued gains, by name (the command line's default three ticked at first), under
-  // a node that names the ticked ones.
-  auto& pick = tune_pick_[controller];
-  std::string ticked_names;
-  int ticked = 0;
-  for (const auto& p : params_) {
-    if (p.kind != ParamKind::kReal || !(p.max > p.min)) continue;
-    auto it = pick.find(p.name);
-    if (it == pick.end())
-      it = pick.emplace(p.name, p.name == "lambda" || p.name == "kv" || p.name == "ndo_c").first;
-    if (!it->second) continue;
-    ticked_names += (ticked_names.empty() ? "" : ", ") + p.name;
-    ++ticked;
-  }
-  const std::string node = "gains to tune: " + (ticked ? ticked_names : "none") + "###tune_gains";
-  const bool pick_open = ImGui::TreeNode(node.c_str());
-  Remember("tune_gains");
-  if (pick_open) {
-    if (ImGui::BeginTable("tune_gains", 3)) {
-      for (const auto& p : params_) {
-        auto it = pick.find(p.name);
-        if (it == pick.end()) continue;  // not a real-valued gain with a range
-        ImGui::TableNextColumn();
-        ImGui::BeginDisabled(v.running);
-        ImGui::Checkbox(p.name.c_str(), &it->second);
-        ImGui::EndDisabled();
-        Remember(("tune_gain:" + p.name).c_str());
-      }
-      ImGui::EndTable();
-    }
-    ImGui::TreePop();
-  }
-  ImGui::BeginDisabled(v.running);
-  ImGui::SetNextItemWidth(120.f);
-  if (ImGui::InputInt("evaluations", &tune_budget_, 0, 0))
-    tune_budget_ = std::clamp(tune_budget_, 1, 5000);
-  Remember("tune_budget");
-  ImGui::SetNextItemWidth(120.f);
-  if (ImGui::InputDouble("run length (s)", &tune_duration_s_, 0.0, 0.0, "%.2f"))
-    tune_duration_s_ = std::clamp(tune_duration_s_, 0.0, 3600.0);
-  Remember("tune_duration");
-  ImGui::EndDisabled();
-  HelpMarker(
-      "Minimises J = mse_x + mse_y + mse_z (Eq. 54) of the scenario with NLopt (BOBYQA), from "
-      "the gains the controller runs now, in the background on a copy: the live simulation goes "
-      "on untouched. Run length 0: the scenario's duration. The best gains are saved as a gain "
-      "set (gains_tuned_<controller>.json in the settings folder); Apply loads them.");
-  ImGui::BeginDisabled(v.running || ticked == 0 || scene_info_.scenario_path.empty());
-  if (ImGui::Button("Start tuning")) {
-    TuneCommand c;
-    c.scenario = scene_info_.scenario_path;
-    c.controller = controller;
-    for (const auto& p : params_) {
-      c.gains.emplace_back(p.name, p.value);
-      auto it = pick.find(p.name);
-      if (it != pick.end() && it->second) c.tune.push_back(p.name);
-    }
-    c.budget = tune_budget_;
-    c.duration_s = tune_duration_s_;
-    c.out = config_dir_ + "/gains_tuned_" + controller + ".json";
-    tune_->Post(c);
-    tune_message_.clear();
-  }
-  ImGui::EndDisabled();
-  Remember("tune_start");
-  ImGui::SameLine();
-  ImGui::BeginDisabled(!v.running);
-  if (ImGui::Button("Cancel")) {
-    TuneCommand c;
-    c.type = TuneCommandType::kCancel;
-    tune_->Post(c);
-  }
-  ImGui::EndDisabled();
-  Remember("tune_cancel");
-  DrawTuneStatus(v);
-  ImGui::PopID();
-}
-
-// The Tune section's state: progress, the best gains so far, Apply once a run wrote them.
-void LabUi::DrawTuneStatus(const TuneView& v) {
-  if (v.run > 0) {
-    char text[128];
-    std::snprintf(text, sizeof text, "%d / %d evaluations", v.evaluations, v.budget);
-    ImGui::ProgressBar(v.budget > 0 ? static_cast<float>(v.evaluations) / v.budget : 0.f,
-                       ImVec2(-1, 0), text);
-    Remember("tune_progress");
-    if (std::isfinite(v.best_objective) && std::isfinite(v.default_objective)) {
-      ImGui::Text("best J %.4g m^2 (starting gains %.4g, x %.3g)", v.best_objective,
-                  v.default_objective,
-                  v.default_objective > 0 ? v.best_objective / v.default_objective : 0.0);
-      std::string gains;
-      for (size_t i = 0; i < v.names.size() && i < v.best_gains.size(); ++i) {
-        char g[64];
-        std::snprintf(g, sizeof g, "%s%s %.4g", gains.empty() ? "" : ", ", v.names[i].c_str(),
-                      v.best_gains[i]);
-        gains += g;
-      }
-      ImGui::TextWrapped("best: %s", gains.c_str());
-    }
-    ImGui::TextWrapped("%s %.1f s: %s", v.running ? "elapsed" : "took", v.elapsed_s,
-                       v.message.c_str());
-    Remember("tune_status");
-    if (v.done && !v.running) {
-      if (ImGui::Button("Apply")) LoadGainSet(v.gains_file, &tune_message_);
-      Remember("tune_apply");
-      ImGui::SameLine();
-      ImGui::TextDisabled("%s", fs::path(v.gains_file).filename().string().c_str());
-      HelpMarker("Apply loads the tuned gains into the live controller, by name.");
-      if (!tune_message_.empty()) ImGui::TextWrapped("%s", tune_message_.c_str());
     }
   }
 }

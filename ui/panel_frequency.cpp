@@ -3,6 +3,8 @@
 // the scenario, never the live session; the Bode overlay of the last results in a window over
 // the 3D view; and the Lessons menu's bandwidth lesson (observer on against off) on the same
 // worker.
+#include "ui/panel_frequency.h"
+
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -10,7 +12,6 @@
 #include <string>
 #include <vector>
 
-#include "ui/lab_ui.h"
 #include "ui/panels.h"
 
 namespace armlab::ui {
@@ -41,42 +42,40 @@ std::string Hz(double f) {
 
 }  // namespace
 
-void LabUi::DrawFrequency() {
+void FrequencyPanel::DrawSection(const SceneInfo& scene, int controller_index,
+                                 const std::vector<ParamView>& params, int dof) {
   const bool open = ImGui::CollapsingHeader("Frequency");
-  Remember("freq_header");
+  on_item_("freq_header");
   if (!open) return;
-  if (!freq_) {
+  if (!channel_) {
     ImGui::TextDisabled("no frequency-response worker in this build");
     return;
   }
-  const FreqView& v = freq_view_;  // copied at the start of the frame (LabUi::Draw)
+  const FreqView& v = view_;  // copied at the start of the frame (Update)
   const float fs = ImGui::GetFontSize();
-  const int dof = model_ ? model_->dof() : 6;
   ImGui::PushID("freq");
   ImGui::BeginDisabled(v.running);
   static const char* const kInputs[] = {"joint torque", "tip force x", "tip force y",
                                         "tip force z"};
   ImGui::SetNextItemWidth(8.f * fs);
-  ImGui::Combo("input", &freq_input_, kInputs, 4);
-  Remember("freq_input");
-  if (freq_input_ == 0) {
+  ImGui::Combo("input", &input_, kInputs, 4);
+  on_item_("freq_input");
+  if (input_ == 0) {
     SameLineIfFits(LabelledWidth("joint", 5.f * fs));
     ImGui::SetNextItemWidth(5.f * fs);
-    if (ImGui::InputInt("joint", &freq_joint_, 1, 1)) freq_joint_ = std::clamp(freq_joint_, 1, dof);
-    Remember("freq_joint");
+    if (ImGui::InputInt("joint", &joint_, 1, 1)) joint_ = std::clamp(joint_, 1, dof);
+    on_item_("freq_joint");
   }
   ImGui::SetNextItemWidth(4.5f * fs);
-  if (ImGui::InputDouble("to", &freq_lo_Hz_, 0.0, 0.0, "%.3g"))
-    freq_lo_Hz_ = std::clamp(freq_lo_Hz_, 0.01, 400.0);
-  Remember("freq_lo");
+  if (ImGui::InputDouble("to", &lo_Hz_, 0.0, 0.0, "%.3g")) lo_Hz_ = std::clamp(lo_Hz_, 0.01, 400.0);
+  on_item_("freq_lo");
   SameLineIfFits(LabelledWidth("Hz", 4.5f * fs));
   ImGui::SetNextItemWidth(4.5f * fs);
-  if (ImGui::InputDouble("Hz", &freq_hi_Hz_, 0.0, 0.0, "%.3g"))
-    freq_hi_Hz_ = std::clamp(freq_hi_Hz_, 0.02, 499.0);
-  Remember("freq_hi");
+  if (ImGui::InputDouble("Hz", &hi_Hz_, 0.0, 0.0, "%.3g")) hi_Hz_ = std::clamp(hi_Hz_, 0.02, 499.0);
+  on_item_("freq_hi");
   SameLineIfFits(LabelledWidth("held pose", ImGui::GetFrameHeight()));
-  ImGui::Checkbox("held pose", &freq_hold_);
-  Remember("freq_hold");
+  ImGui::Checkbox("held pose", &hold_);
+  on_item_("freq_hold");
   ImGui::EndDisabled();
   HelpMarker(
       "Injects a small multisine (Schroeder phases, one window = 1 / the low frequency) as a "
@@ -86,79 +85,91 @@ void LabUi::DrawFrequency() {
       "q_d(0) held still; else the scenario's reference. Lines with coherence < 0.9 are pale: "
       "the scenario's own disturbances (tau_d, the force step, noise) do not repeat with the "
       "window and lower it; the bandwidth lesson (Lessons menu) turns them off.");
-  ImGui::BeginDisabled(v.running || scene_info_.scenario_path.empty() || controller_ < 0 ||
-                       controller_ >= static_cast<int>(scene_info_.controller_names.size()));
+  ImGui::BeginDisabled(v.running || scene.scenario_path.empty() || controller_index < 0 ||
+                       controller_index >= static_cast<int>(scene.controller_names.size()));
   if (ImGui::Button("Measure")) {
     FreqCommand c;
-    c.scenario = scene_info_.scenario_path;
-    c.controller = scene_info_.controller_names[static_cast<size_t>(controller_)];
-    for (const auto& p : params_) c.gains.emplace_back(p.name, p.value);
-    c.input = freq_input_ == 0 ? FreqInput::kJointTorque : FreqInput::kEeForce;
-    c.joint = freq_joint_;
-    c.axis = std::max(0, freq_input_ - 1);
-    c.f_lo_Hz = freq_lo_Hz_;
-    c.f_hi_Hz = freq_hi_Hz_;
-    c.hold = freq_hold_;
-    freq_->Post(c);
-    show_freq_plot_ = true;
+    c.scenario = scene.scenario_path;
+    c.controller = scene.controller_names[static_cast<size_t>(controller_index)];
+    for (const auto& p : params) c.gains.emplace_back(p.name, p.value);
+    c.input = input_ == 0 ? FreqInput::kJointTorque : FreqInput::kEeForce;
+    c.joint = joint_;
+    c.axis = std::max(0, input_ - 1);
+    c.f_lo_Hz = lo_Hz_;
+    c.f_hi_Hz = hi_Hz_;
+    c.hold = hold_;
+    channel_->Post(c);
+    show_plot_ = true;
   }
   ImGui::EndDisabled();
-  Remember("freq_start");
+  on_item_("freq_start");
   ImGui::SameLine();
   ImGui::BeginDisabled(!v.running);
   if (ImGui::Button("Cancel")) {
     FreqCommand c;
     c.type = FreqCommandType::kCancel;
-    freq_->Post(c);
+    channel_->Post(c);
   }
   ImGui::EndDisabled();
-  Remember("freq_cancel");
+  on_item_("freq_cancel");
   SameLineIfFits(ImGui::CalcTextSize("Clear").x + 2 * ImGui::GetStyle().FramePadding.x);
   ImGui::BeginDisabled(v.running || v.curves.empty());
   if (ImGui::Button("Clear")) {
     FreqCommand c;
     c.type = FreqCommandType::kClear;
-    freq_->Post(c);
+    channel_->Post(c);
   }
   ImGui::EndDisabled();
-  Remember("freq_clear");
+  on_item_("freq_clear");
   SameLineIfFits(LabelledWidth("plot", ImGui::GetFrameHeight()));
-  ImGui::Checkbox("plot", &show_freq_plot_);
-  Remember("freq_show_plot");
+  ImGui::Checkbox("plot", &show_plot_);
+  on_item_("freq_show_plot");
   if (v.run > 0) {
     char text[96];
     std::snprintf(text, sizeof text, "%.0f %%  %.1f s", 100.0 * v.progress, v.elapsed_s);
     ImGui::ProgressBar(static_cast<float>(v.progress), ImVec2(-1, 0), text);
-    Remember("freq_progress");
+    on_item_("freq_progress");
     ImGui::TextWrapped("%s", v.message.c_str());
-    Remember("freq_status");
+    on_item_("freq_status");
   }
   ImGui::PopID();
 }
 
-void LabUi::StartBandwidthLesson() {
-  if (!freq_) return;
+// The frequency-domain lesson: not an A/B pair of time runs, so not the loop's; it runs on the
+// section's worker and leaves the session as it is.
+bool FrequencyPanel::DrawLessonItem() {
+  if (!channel_ || view_.lesson_title.empty()) return false;
+  bool started = false;
+  if (ImGui::MenuItem(view_.lesson_title.c_str(), nullptr, false, !view_.running)) {
+    StartLesson();
+    started = true;
+  }
+  on_item_("lesson:bandwidth");
+  if (ImGui::IsItemHovered(ImGuiHoveredFlags_AllowWhenDisabled))
+    ImGui::SetTooltip("%s", view_.lesson_caption.c_str());
+  return started;
+}
+
+void FrequencyPanel::StartLesson() {
   FreqCommand c;
   c.type = FreqCommandType::kLesson;
-  c.scenario = (fs::path(scenario_dir_).parent_path() / freq_view_.lesson_scenario).string();
-  freq_->Post(c);
-  show_freq_plot_ = true;
-  welcome_closed_ = true;  // the pointer to the lessons has done its job
+  c.scenario = (fs::path(scenario_dir_).parent_path() / view_.lesson_scenario).string();
+  channel_->Post(c);
+  show_plot_ = true;
 }
 
 // The Bode overlay: over the 3D view's top right, while there is something to show and the
 // user has not closed it. The bandwidth lesson's caption heads it while its curves are the last.
-void LabUi::DrawFrequencyWindow() {
-  freq_plot_shown_ = false;
-  if (!freq_) return;
-  const FreqView& v = freq_view_;
-  if (!show_freq_plot_ || panels_hidden_ || (v.curves.empty() && !v.running)) return;
+void FrequencyPanel::DrawWindow(const ImVec4& view, bool panels_hidden) {
+  plot_shown_ = false;
+  if (!channel_) return;
+  const FreqView& v = view_;
+  if (!show_plot_ || panels_hidden || (v.curves.empty() && !v.running)) return;
   const float fs = ImGui::GetFontSize(), pad = 8.f;
-  const float vw = view_x1_ - view_x0_, vh = view_y1_ - view_y0_;
+  const float vw = view.z - view.x, vh = view.w - view.y;
   if (vw < 12.f * fs || vh < 8.f * fs) return;  // no room beside the arm
   const ImVec2 size(std::min(40.f * fs, vw - 2 * pad), std::min(26.f * fs, vh - 2 * pad));
-  ImGui::SetNextWindowPos(ImVec2(view_x1_ - pad, view_y0_ + pad), ImGuiCond_Always,
-                          ImVec2(1.f, 0.f));
+  ImGui::SetNextWindowPos(ImVec2(view.z - pad, view.y + pad), ImGuiCond_Always, ImVec2(1.f, 0.f));
   ImGui::SetNextWindowSize(size, ImGuiCond_Always);
   ImGui::SetNextWindowBgAlpha(0.9f);
   const ImGuiWindowFlags flags = ImGuiWindowFlags_NoSavedSettings | ImGuiWindowFlags_NoCollapse |
@@ -166,14 +177,14 @@ void LabUi::DrawFrequencyWindow() {
                                  ImGuiWindowFlags_NoFocusOnAppearing;
   bool keep = true;
   if (ImGui::Begin("Frequency response (|S|)###freq_window", &keep, flags)) {
-    freq_plot_shown_ = true;
+    plot_shown_ = true;
     const ImVec2 a = ImGui::GetWindowPos(), sz = ImGui::GetWindowSize();
-    rects_["freq_window"] = ImVec4(a.x, a.y, a.x + sz.x, a.y + sz.y);
+    window_rect_ = ImVec4(a.x, a.y, a.x + sz.x, a.y + sz.y);
     const bool lesson = v.lesson_run > 0 && v.lesson_run == v.run;
     if (lesson) {
       ImGui::TextColored(ImVec4(1, 0.85f, 0.4f, 1), "%s", v.lesson_title.c_str());
       ImGui::TextWrapped("%s", v.lesson_caption.c_str());
-      Remember("freq_lesson_caption");
+      on_item_("freq_lesson_caption");
     }
     if (v.running) {
       ImGui::TextDisabled("%.0f %%: %s", 100.0 * v.progress, v.message.c_str());
@@ -207,7 +218,7 @@ void LabUi::DrawFrequencyWindow() {
         ImGui::TextWrapped("%s", figures[i].c_str());
         ImGui::PopStyleColor();
       }
-      Remember(("freq_curve:" + std::to_string(i)).c_str());
+      on_item_(("freq_curve:" + std::to_string(i)).c_str());
     }
     if (v.compared) {
       const size_t n = v.curves.size();
@@ -216,22 +227,22 @@ void LabUi::DrawFrequencyWindow() {
       if (lesson && std::isfinite(v.lesson_corner_Hz))
         text += " (observer corner c / 2 pi = " + Hz(v.lesson_corner_Hz) + ")";
       ImGui::TextWrapped("%s", text.c_str());
-      Remember("freq_crossover");
+      on_item_("freq_crossover");
     }
   }
   ImGui::End();
-  if (!keep) show_freq_plot_ = false;
+  if (!keep) show_plot_ = false;
 }
 
 // |S| in dB over log10 f, every curve of the view; segments between two lines with coherence
 // >= 0.9 thick and full, the others thin and pale; the comparison's -3 dB and 0 dB frequencies as
 // vertical lines.
-void LabUi::DrawBode(float width, float height) {
-  const FreqView& v = freq_view_;
+void FrequencyPanel::DrawBode(float width, float height) {
+  const FreqView& v = view_;
   ImDrawList* dl = ImGui::GetWindowDrawList();
   const ImVec2 p0 = ImGui::GetCursorScreenPos();
   ImGui::InvisibleButton("##bode", ImVec2(width, height));
-  Remember("freq_plot");
+  on_item_("freq_plot");
   const float fs = ImGui::GetFontSize();
   // The frame: room for the dB labels at the left and the frequencies below.
   const ImVec2 r0(p0.x + 3.2f * fs, p0.y + 0.4f * fs),
