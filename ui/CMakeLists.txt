@@ -2,6 +2,7 @@
 # and commands (ui/exchange); never includes Bullet, never opens a device, a window or a thread
 # (app/ does: the layer_rules test checks it).
 add_library(armlab_ui
+  gain_offer_popup.cpp
   gui_config.cpp
   gui_settings.cpp
   input.cpp

@@ -48,6 +48,16 @@ LabUi::LabUi(const HotKeys& keys, const std::string& config_dir, const std::stri
       [this](const char* name) { Remember(name); });
   freq_ =
       std::make_unique<FrequencyPanel>(scenario_dir_, [this](const char* name) { Remember(name); });
+  offer_ = std::make_unique<GainOfferPopup>(
+      [this](const std::string& name, double value, double ramp_s, bool at_reset) {
+        for (auto& p : params_) {
+          if (p.name != name) continue;
+          p.value = value;
+          PostParam(p, ramp_s);
+          if (at_reset) commands_.back().at_reset = true;
+        }
+      },
+      [this] { Post(CommandType::kResetWeights); }, [this](const char* name) { Remember(name); });
   gains_path_ = config_dir_.empty() ? "gains.json" : config_dir_ + "/gains.json";
 }
 

@@ -18,6 +18,7 @@
 #include "ui/exchange/freq_view.h"
 #include "ui/exchange/snapshot.h"
 #include "ui/exchange/tune_view.h"
+#include "ui/gain_offer_popup.h"
 #include "ui/panel_frequency.h"
 #include "ui/panel_help.h"
 #include "ui/panel_scenario.h"  // VideoStatus
@@ -258,34 +259,17 @@ class LabUi {
   // switch to a saved set) while a run is under way: they wait in the offer below.
   void ApplySavedGains(const std::string& controller, const std::string& source = "gui.json",
                        bool ask = false);
-  double gain_ramp_s_ = 0.2;  // "apply now": the ramp's simulated time
   // "Apply now or at the next reset": a gain set, or a slider jump past 2x, while a run is under
-  // way (t > 0) waits here until the user picks in a small popup (DrawGainOffer): now (ramped
-  // over gain_ramp_s_) or held by the loop for its next reset (Command::at_reset); optionally
-  // with the networks' weights reset.
-  struct GainOffer {
-    bool open = false;
-    std::string what;                                   // "3 gains of rbf_ndo from F.json"
-    std::vector<std::pair<std::string, double>> gains;  // by name
-    bool reset_weights = false;
-    std::string file, controller;  // the gain-set file it comes from (empty: none), for whom
-  } gain_offer_;
+  // way (t > 0) waits in it until the user picks (ui/gain_offer_popup.h).
+  std::unique_ptr<GainOfferPopup> offer_;
   // The gain-set file whose gains the controller runs (shown in the gain-set combo), while the
   // controller and the loop's gain set are the ones they were applied over; empty: none.
   struct GainsFrom {
     std::string file, controller, gain_set;
   } gains_from_;
   std::string gain_set_shown_ = "default";
-  void OfferGains(std::string what, std::vector<std::pair<std::string, double>> gains,
-                  const std::string& file, const std::string& controller);
-  void PostGains(const std::vector<std::pair<std::string, double>>& gains, bool at_reset,
-                 double ramp_s, bool reset_weights, const std::string& what);
   void GainsFromFile(const std::string& file, const std::string& controller);
-  void DrawGainOffer();
-  static bool IsGainJump(double from, double to);  // multiplied or divided by more than 2
-  double run_t_ = 0.0;     // the last snapshot's t, 0 while paused: > 0, a run is moving
-  std::string jump_held_;  // the real gain whose drag went past 2x (posted on release, asked)
-  double jump_from_ = 0.0;
+  double run_t_ = 0.0;                // the last snapshot's t, 0 while paused: > 0, a run is moving
   std::string pending_gains_source_;  // where pending_gains_ came from (the note)
   bool SaveGainSet(const std::string& path, std::string* error) const;
   bool LoadGainSet(const std::string& path, std::string* error);

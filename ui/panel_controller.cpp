@@ -29,92 +29,15 @@ void LabUi::ApplySavedGains(const std::string& controller, const std::string& so
       std::to_string(gains.size()) + " gains of " + controller + " from " + source;
   const std::string file = source == "gui.json" ? std::string() : source;
   if (ask && run_t_ > 0.0 && !gains.empty()) {
-    OfferGains(what, std::move(gains), file, controller);
+    offer_->Offer(what, std::move(gains), file, controller);
   } else {  // before the run (t = 0): now and at the next reset are the same
-    PostGains(gains, false, 0.0, false, what);
+    restored_note_ = offer_->Post(gains, false, 0.0, false, what);
     GainsFromFile(file, controller);
   }
 }
 
 void LabUi::GainsFromFile(const std::string& file, const std::string& controller) {
   gains_from_ = {file, controller, scene_info_.gain_set};
-}
-
-// Gains by name: at once, ramped over ramp_s, or held for the next reset; the note says which.
-void LabUi::PostGains(const std::vector<std::pair<std::string, double>>& gains, bool at_reset,
-                      double ramp_s, bool reset_weights, const std::string& what) {
-  for (const auto& [name, value] : gains) {
-    for (auto& p : params_) {
-      if (p.name != name) continue;
-      p.value = value;
-      PostParam(p, at_reset ? 0.0 : ramp_s);
-      if (at_reset) commands_.back().at_reset = true;
-    }
-  }
-  if (reset_weights && !at_reset) Post(CommandType::kResetWeights);
-  char how[96] = "";
-  if (at_reset) {
-    std::snprintf(how, sizeof how, ", held for the next reset%s",
-                  reset_weights ? " (which resets the weights)" : "");
-  } else if (ramp_s > 0) {
-    std::snprintf(how, sizeof how, ", ramped over %.2g s%s", ramp_s,
-                  reset_weights ? ", weights reset" : "");
-  } else if (reset_weights) {
-    std::snprintf(how, sizeof how, ", weights reset");
-  }
-  restored_note_ = what + how;
-}
-
-void LabUi::OfferGains(std::string what, std::vector<std::pair<std::string, double>> gains,
-                       const std::string& file, const std::string& controller) {
-  gain_offer_.open = true;
-  gain_offer_.what = std::move(what);
-  gain_offer_.gains = std::move(gains);
-  gain_offer_.file = file;
-  gain_offer_.controller = controller;
-}
-
-bool LabUi::IsGainJump(double from, double to) {
-  if (from == 0.0 || !std::isfinite(from) || !std::isfinite(to)) return false;
-  const double k = to / from;
-  return k > 2.0 || k < 0.5;
-}
-
-// The choice of an offered gain change: a small modal popup in the middle of the window (it
-// covers, never moves, the panel's widgets).
-void LabUi::DrawGainOffer() {
-  if (gain_offer_.open && !ImGui::IsPopupOpen("apply gains")) ImGui::OpenPopup("apply gains");
-  if (!ImGui::BeginPopupModal("apply gains", nullptr, ImGuiWindowFlags_AlwaysAutoResize)) return;
-  ImGui::TextUnformatted(gain_offer_.what.c_str());
-  Remember("gains_offer");
-  char now[48];
-  std::snprintf(now, sizeof now, "apply now (ramp %.2g s)", gain_ramp_s_);
-  int pick = 0;
-  if (ImGui::Button(now)) pick = 1;
-  Remember("gains_apply_now");
-  ImGui::SameLine();
-  if (ImGui::Button("at the next reset")) pick = 2;
-  Remember("gains_apply_at_reset");
-  if (ImGui::IsItemHovered())
-    ImGui::SetTooltip(
-        "The run keeps its gains; Reset (Backspace), the loop's next pass or Reset weights "
-        "applies them, as if set at t = 0.");
-  ImGui::Checkbox("reset the weights", &gain_offer_.reset_weights);
-  Remember("gains_reset_weights");
-  ImGui::SameLine();
-  if (ImGui::Button("cancel")) pick = 3;
-  Remember("gains_cancel");
-  if (pick != 0) {
-    if (pick != 3) {
-      PostGains(gain_offer_.gains, pick == 2, gain_ramp_s_, gain_offer_.reset_weights,
-                gain_offer_.what);
-      GainsFromFile(gain_offer_.file, gain_offer_.controller);
-    }
-    gain_offer_.open = false;
-    gain_offer_.gains.clear();
-    ImGui::CloseCurrentPopup();
-  }
-  ImGui::EndPopup();
 }
 
 void LabUi::PostParam(const ParamView& p, double ramp_s) {
@@ -191,22 +114,7 @@ void LabUi::DrawParam(ParamView& p) {
       // is under way, is not sent as it goes: on release it asks (apply now or at the reset).
       const double before = p.value;
       changed = SliderD(label.c_str(), &p.value, p.min, p.max, "%.4g", p.log_scale);
-      if (ImGui::IsItemActivated()) jump_from_ = before;
-      if (changed && run_t_ > 0.0 && (jump_held_ == p.name || IsGainJump(jump_from_, p.value))) {
-        jump_held_ = p.name;
-        changed = false;
-      }
-      if (jump_held_ == p.name && ImGui::IsItemDeactivated()) {
-        jump_held_.clear();
-        if (IsGainJump(jump_from_, p.value)) {
-          char what[128];
-          std::snprintf(what, sizeof what, "%s %.4g -> %.4g (x %.3g)", p.name.c_str(), jump_from_,
-                        p.value, p.value / jump_from_);
-          OfferGains(what, {{p.name, p.value}}, "", "");
-        } else {
-          changed = true;  // back within 2x before the release: as any small move
-        }
-      }
+      changed = offer_->HoldJump(p.name, before, p.value, changed, run_t_ > 0.0);
       break;
     }
   }
@@ -316,19 +224,14 @@ void LabUi::DrawController(const Snapshot& snap) {
   // A gain set applied mid-run (Load gains, Tune > Apply) is ramped, not stepped: on the same
   // row, so that the gains below do not move.
   SameLineIfFits(5.f * ImGui::GetFontSize());
-  ImGui::SetNextItemWidth(5.f * ImGui::GetFontSize());
-  if (SliderD("##gain_ramp", &gain_ramp_s_, 0.0, 2.0, "ramp %.2f s", false))
-    gain_ramp_s_ = std::max(0.0, gain_ramp_s_);
-  Remember("gain_ramp");
-  if (ImGui::IsItemHovered())
-    ImGui::SetTooltip(
-        "A gain set (Load gains, Tune > Apply, a gain-set file) or a slider jump past 2x while "
-        "the run is under way asks: apply now moves each gain linearly from its value to the "
-        "new one over this much simulated time (0: at once; a step of several gains mid-run is "
-        "a jolt the observer and the networks answer with a transient), or at the next reset.");
+  offer_->DrawRamp();
   if (!gains_message_.empty()) ImGui::TextWrapped("%s", gains_message_.c_str());
   if (!restored_note_.empty()) ImGui::TextWrapped("%s", restored_note_.c_str());
-  DrawGainOffer();
+  GainOfferPopup::Applied applied;
+  if (offer_->Draw(&applied)) {
+    restored_note_ = applied.note;
+    GainsFromFile(applied.file, applied.controller);
+  }
   tune_->Draw(scene_info_, controller_, params_);
   freq_->DrawSection(scene_info_, controller_, params_, model_ ? model_->dof() : 6);
   // The gains under one collapsible header per group, in the design's order.

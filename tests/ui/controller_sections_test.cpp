@@ -1,17 +1,20 @@
-// The Controller tab's Tune and Frequency sections as objects of their own (ui/panel_tune.h,
-// ui/panel_frequency.h), drawn in a headless ImGui context (no window, no GL) and clicked through
-// ImGui's own input: what they post to their worker, what Apply asks of the lab, when the Bode
-// window shows and where.
+// The Controller tab's Tune and Frequency sections and its gain offer as objects of their own
+// (ui/panel_tune.h, ui/panel_frequency.h, ui/gain_offer_popup.h), drawn in a headless ImGui
+// context (no window, no GL) and clicked through ImGui's own input: what they post to their
+// worker, what Apply asks of the lab, when the Bode window shows and where, how an offered gain
+// set goes out and when a slider's jump is held.
 #include <gtest/gtest.h>
 #include <imgui.h>
 
 #include <cfloat>
+#include <cmath>
 #include <functional>
 #include <map>
 #include <string>
 #include <utility>
 #include <vector>
 
+#include "ui/gain_offer_popup.h"
 #include "ui/panel_frequency.h"
 #include "ui/panel_tune.h"
 
@@ -65,12 +68,13 @@ class Headless {
     Frame(body);
     const auto it = rects.find(name);
     if (it == rects.end()) return false;
-    const ImVec2 c((it->second.x + it->second.z) / 2, (it->second.y + it->second.w) / 2);
+    const ImVec2 c = Centre(it->second);
     Frame(body, c, false);
     Frame(body, c, true);
     Frame(body, c, false);
     return true;
   }
+  static ImVec2 Centre(const ImVec4& r) { return ImVec2((r.x + r.z) / 2, (r.y + r.w) / 2); }
 
   std::map<std::string, ImVec4> rects;  // of the last frame
 };
@@ -314,6 +318,149 @@ TEST(FrequencyPanel, LessonItemStartsTheLessonOnTheScenarioBesideTheScenarios) {
     freq.DrawWindow(ImVec4(640, 20, 1280, 800), false);
   });
   EXPECT_TRUE(freq.plot_shown());
+}
+
+// The lab's side of the popup: the gains it was asked to send, the weights' resets.
+struct SentGain {
+  std::string name;
+  double value, ramp_s;
+  bool at_reset;
+  bool operator==(const SentGain& o) const {
+    return name == o.name && value == o.value && ramp_s == o.ramp_s && at_reset == o.at_reset;
+  }
+};
+
+struct Lab {
+  std::vector<SentGain> sent;
+  int weight_resets = 0;
+  GainOfferPopup::SetGainFn SetGain() {
+    return [this](const std::string& name, double value, double ramp_s, bool at_reset) {
+      sent.push_back({name, value, ramp_s, at_reset});
+    };
+  }
+  std::function<void()> ResetWeights() {
+    return [this] { ++weight_resets; };
+  }
+};
+
+TEST(GainOfferPopup, PostSendsEachGainAndSaysHow) {
+  Headless ui;
+  Lab lab;
+  GainOfferPopup offer(lab.SetGain(), lab.ResetWeights(), ui.OnItem());
+  const GainOfferPopup::Gains gains = {{"lambda", 9.0}, {"kv", 45.0}};
+  EXPECT_EQ(offer.Post(gains, false, 0.0, false, "2 gains of rbf_ndo from g.json"),
+            "2 gains of rbf_ndo from g.json");
+  EXPECT_EQ(lab.sent,
+            (std::vector<SentGain>{{"lambda", 9.0, 0.0, false}, {"kv", 45.0, 0.0, false}}));
+  lab.sent.clear();
+  EXPECT_EQ(offer.Post(gains, false, 0.2, true, "w"), "w, ramped over 0.2 s, weights reset");
+  EXPECT_EQ(lab.sent,
+            (std::vector<SentGain>{{"lambda", 9.0, 0.2, false}, {"kv", 45.0, 0.2, false}}));
+  EXPECT_EQ(lab.weight_resets, 1);
+  lab.sent.clear();
+  // Held for the reset: not ramped, and the weights wait for the reset too.
+  EXPECT_EQ(offer.Post(gains, true, 0.2, true, "w"),
+            "w, held for the next reset (which resets the weights)");
+  EXPECT_EQ(lab.sent, (std::vector<SentGain>{{"lambda", 9.0, 0.0, true}, {"kv", 45.0, 0.0, true}}));
+  EXPECT_EQ(lab.weight_resets, 1);
+  EXPECT_EQ(offer.Post(gains, false, 0.0, true, "w"), "w, weights reset");
+  EXPECT_EQ(lab.weight_resets, 2);
+}
+
+TEST(GainOfferPopup, AnOfferWaitsForThePickInThePopup) {
+  Headless ui;
+  Lab lab;
+  GainOfferPopup offer(lab.SetGain(), lab.ResetWeights(), ui.OnItem());
+  int posted = 0;
+  GainOfferPopup::Applied applied;
+  const auto draw = [&] { posted += offer.Draw(&applied); };
+  ui.Frame(draw);  // nothing offered: no popup
+  EXPECT_EQ(ui.rects.count("gains_offer"), 0u);
+  offer.Offer("1 gains of rbf_ndo from g.json", {{"kv", 45.0}}, "g.json", "rbf_ndo");
+  ui.Frame(draw);  // the popup opens (drawn from the next frame on)
+  ASSERT_TRUE(ui.Click("gains_cancel", draw));
+  EXPECT_EQ(posted, 0);
+  EXPECT_TRUE(lab.sent.empty());
+  ui.Frame(draw);
+  EXPECT_EQ(ui.rects.count("gains_offer"), 0u) << "cancel left the popup open";
+  offer.Offer("1 gains of rbf_ndo from g.json", {{"kv", 45.0}}, "g.json", "rbf_ndo");
+  ui.Frame(draw);
+  ASSERT_TRUE(ui.Click("gains_reset_weights", draw));
+  ASSERT_TRUE(ui.Click("gains_apply_at_reset", draw));
+  EXPECT_EQ(posted, 1);
+  EXPECT_EQ(lab.sent, (std::vector<SentGain>{{"kv", 45.0, 0.0, true}}));
+  EXPECT_EQ(applied.note,
+            "1 gains of rbf_ndo from g.json, held for the next reset (which resets "
+            "the weights)");
+  EXPECT_EQ(applied.file, "g.json");
+  EXPECT_EQ(applied.controller, "rbf_ndo");
+  EXPECT_EQ(lab.weight_resets, 0);
+  // Apply now ramps over the ramp's time (0.2 s unless set).
+  EXPECT_EQ(offer.ramp_s(), 0.2);
+  lab.sent.clear();
+  offer.Offer("kv 10 -> 45 (x 4.5)", {{"kv", 45.0}}, "", "");
+  ui.Frame(draw);
+  ASSERT_TRUE(ui.Click("gains_apply_now", draw));
+  EXPECT_EQ(posted, 2);
+  EXPECT_EQ(lab.sent, (std::vector<SentGain>{{"kv", 45.0, 0.2, false}}));
+  EXPECT_EQ(lab.weight_resets, 1);  // the box stays ticked for the next offer
+  EXPECT_EQ(applied.note, "kv 10 -> 45 (x 4.5), ramped over 0.2 s, weights reset");
+  EXPECT_EQ(applied.file, "");
+}
+
+TEST(GainOfferPopup, ASliderJumpPastTwiceIsHeldAndOfferedOnTheRelease) {
+  EXPECT_TRUE(GainOfferPopup::IsJump(10.0, 20.5));
+  EXPECT_TRUE(GainOfferPopup::IsJump(10.0, 4.9));
+  EXPECT_FALSE(GainOfferPopup::IsJump(10.0, 20.0));
+  EXPECT_FALSE(GainOfferPopup::IsJump(10.0, 5.0));
+  EXPECT_FALSE(GainOfferPopup::IsJump(0.0, 5.0));
+  EXPECT_FALSE(GainOfferPopup::IsJump(10.0, std::nan("")));
+  Headless ui;
+  Lab lab;
+  GainOfferPopup offer(lab.SetGain(), lab.ResetWeights(), ui.OnItem());
+  // A stand-in for the gain's slider: held while the pointer is down on it. Each frame of a drag
+  // moves its value to `to` as the slider would and asks HoldJump what to send.
+  double value = 10.0, before = 10.0;
+  bool changed = false, running = true;
+  std::vector<bool> send;  // HoldJump's answer, frame by frame
+  GainOfferPopup::Applied applied;
+  const auto draw = [&] {
+    ImGui::InvisibleButton("kv", ImVec2(200, 20));
+    ui.OnItem()("kv");
+    send.push_back(offer.HoldJump("kv", before, value, changed, running));
+    offer.Draw(&applied);
+  };
+  ui.Frame(draw);
+  const ImVec2 at = Headless::Centre(ui.rects["kv"]);
+  const auto step = [&](double to, bool down) {
+    before = value;
+    changed = to != value;
+    value = to;
+    ui.Frame(draw, at, down);
+    return send.back();
+  };
+  step(10.0, true);  // pressed: the drag starts at 10
+  EXPECT_TRUE(step(15.0, true)) << "within 2x: sent as it goes";
+  EXPECT_FALSE(step(30.0, true)) << "3x the start: held";
+  EXPECT_FALSE(step(19.0, true)) << "back within 2x: still held until the release";
+  EXPECT_TRUE(step(19.0, false)) << "released within 2x: sent";
+  ui.Frame(draw);
+  ui.Frame(draw);
+  EXPECT_EQ(ui.rects.count("gains_offer"), 0u) << "a move within 2x was offered";
+  // Again, released at 3x the drag's start: not sent, offered.
+  step(19.0, true);
+  EXPECT_FALSE(step(57.0, true));
+  EXPECT_FALSE(step(57.0, false));
+  ui.Frame(draw);
+  ui.Frame(draw);
+  EXPECT_EQ(ui.rects.count("gains_offer"), 1u) << "a 3x jump was not offered";
+  ASSERT_TRUE(ui.Click("gains_apply_now", draw));
+  EXPECT_EQ(lab.sent, (std::vector<SentGain>{{"kv", 57.0, 0.2, false}}));
+  EXPECT_EQ(applied.note, "kv 19 -> 57 (x 3), ramped over 0.2 s");
+  // Paused (no run moving): a jump is sent as any move.
+  running = false;
+  step(57.0, true);
+  EXPECT_TRUE(step(500.0, true));
 }
 
 }  // namespace
