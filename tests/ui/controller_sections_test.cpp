@@ -14,6 +14,7 @@
 #include <utility>
 #include <vector>
 
+#include "headless_imgui.h"
 #include "ui/gain_offer_popup.h"
 #include "ui/panel_frequency.h"
 #include "ui/panel_tune.h"
@@ -21,24 +22,10 @@
 namespace armlab::ui {
 namespace {
 
-// A headless ImGui context: each frame draws `body` in a window that fills the display; the
+// A headless ImGui context: each frame draws `body` in a window of the display's left half; the
 // widgets the body names (its on_item callback) are kept with their rectangles.
 class Headless {
  public:
-  Headless() {
-    ImGui::CreateContext();
-    ImGuiIO& io = ImGui::GetIO();
-    io.DisplaySize = ImVec2(1280, 800);
-    io.DeltaTime = 1.f / 60.f;
-    io.IniFilename = nullptr;
-    unsigned char* px = nullptr;
-    int w = 0, h = 0;
-    io.Fonts->GetTexDataAsRGBA32(&px, &w, &h);
-  }
-  ~Headless() { ImGui::DestroyContext(); }
-  Headless(const Headless&) = delete;
-  Headless& operator=(const Headless&) = delete;
-
   std::function<void(const char*)> OnItem() {
     return [this](const char* name) {
       const ImVec2 a = ImGui::GetItemRectMin(), b = ImGui::GetItemRectMax();
@@ -77,6 +64,9 @@ class Headless {
   static ImVec2 Centre(const ImVec4& r) { return ImVec2((r.x + r.z) / 2, (r.y + r.w) / 2); }
 
   std::map<std::string, ImVec4> rects;  // of the last frame
+
+ private:
+  HeadlessImGui context_{ImVec2(1280, 800)};
 };
 
 ParamView Gain(const std::string& name, double value, ParamKind kind = ParamKind::kReal) {

@@ -17,6 +17,7 @@
 #include <sstream>
 
 #include "broken_gui_settings.h"
+#include "headless_imgui.h"
 #include "ui/lab_ui.h"
 #include "ui/scope.h"
 
@@ -193,14 +194,7 @@ TEST(GuiSettings, AnUnwritableSettingsFolderIsReportedAtStartAndAtSave) {
 
 // One frame of one scope in a headless ImGui context: the vertices it emits.
 int ScopeVertices(float lo, float hi, bool autoscale, double window, double t_end) {
-  ImGui::CreateContext();
-  ImGuiIO& io = ImGui::GetIO();
-  io.DisplaySize = ImVec2(800, 600);
-  io.DeltaTime = 1.f / 60.f;
-  io.IniFilename = nullptr;
-  unsigned char* px = nullptr;
-  int w = 0, h = 0;
-  io.Fonts->GetTexDataAsRGBA32(&px, &w, &h);
+  const HeadlessImGui context(ImVec2(800, 600));
   SignalHistory hist(2, 1 << 12);
   for (int k = 0; k < 3000; ++k) {
     const float v[2] = {std::sin(k * 0.01f), k % 7 == 0 ? std::numeric_limits<float>::max() : 0};
@@ -222,9 +216,7 @@ int ScopeVertices(float lo, float hi, bool autoscale, double window, double t_en
   DrawScope("s", cfg, hist, view, ImVec2(560, 300));
   ImGui::End();
   ImGui::Render();
-  const int n = ImGui::GetDrawData()->TotalVtxCount;
-  ImGui::DestroyContext();
-  return n;
+  return ImGui::GetDrawData()->TotalVtxCount;
 }
 
 TEST(DrawScope, AnyRangeDrawsABoundedFrame) {
