@@ -2,6 +2,7 @@
 # and commands (ui/exchange); never includes Bullet, never opens a device, a window or a thread
 # (app/ does: the layer_rules test checks it).
 add_library(armlab_ui
+  gain_offer_popup.cpp
   gui_config.cpp
   gui_settings.cpp
   input.cpp
@@ -17,6 +18,7 @@ add_library(armlab_ui
   panel_scenario.cpp
   panel_timeline.cpp
   panel_simulation.cpp
+  panel_tune.cpp
   run_history.cpp
   scope.cpp
   viewport.cpp
