@@ -10,6 +10,7 @@
 
 #include "ui/gui_settings.h"
 #include "ui/lab_ui.h"
+#include "ui/panel_plots.h"
 #include "ui/panels.h"
 
 namespace armlab::ui {
@@ -46,23 +47,7 @@ void LabUi::LoadConfig() {
                                   : "the broken file is kept as " + bad);
     if (ec) keep_broken_config_ = true;
   }
-  if (g.plot_window_s) window_s_ = *g.plot_window_s;
-  if (g.plot_columns) plot_columns_ = *g.plot_columns;
-  if (g.scope_joint) scope_joint_ = *g.scope_joint;
-  SetNdoRbfSeries(channels_, scopes_, scope_joint_);
-  for (size_t i = 0; i < scopes_.size() && i < g.scopes.size(); ++i) {
-    const GuiScopeSettings& s = g.scopes[i];
-    if (s.min && s.max) {
-      scopes_[i].fixed_min = *s.min;
-      scopes_[i].fixed_max = *s.max;
-      scopes_[i].autoscale = s.autoscale.value_or(true);
-    } else if (s.autoscale) {
-      scopes_[i].autoscale = *s.autoscale;
-    }
-    for (size_t k = 0; k < scopes_[i].series.size() && k < s.visible.size(); ++k) {
-      if (s.visible[k]) scopes_[i].series[k].visible = *s.visible[k];
-    }
-  }
+  plots_->Load(g);
   if (g.vsync) vsync_ = *g.vsync;
   if (g.fps_cap) fps_cap_ = *g.fps_cap;
   if (g.rtf) settings_.rtf = *g.rtf;
@@ -99,17 +84,7 @@ void LabUi::AddNotice(const std::string& text) {
 bool LabUi::SaveConfig(std::string* error) const {
   if (config_dir_.empty()) return true;
   nlohmann::json j;
-  j["plot_window_s"] = window_s_;
-  j["plot_columns"] = plot_columns_;
-  j["scope_joint"] = scope_joint_;
-  for (const auto& s : scopes_) {
-    nlohmann::json o;
-    o["autoscale"] = s.autoscale;
-    o["min"] = s.fixed_min;
-    o["max"] = s.fixed_max;
-    for (const auto& se : s.series) o["visible"].push_back(se.visible);
-    j["scopes"].push_back(o);
-  }
+  plots_->Save(&j);
   j["vsync"] = vsync_;
   j["fps_cap"] = fps_cap_;
   j["rtf"] = settings_.rtf;

@@ -8,6 +8,7 @@
 #include <nlohmann/json.hpp>
 
 #include "ui/lab_ui.h"
+#include "ui/panel_timeline.h"
 #include "ui/panels.h"
 
 namespace armlab::ui {
@@ -36,7 +37,7 @@ void LabUi::HandleKeys(const Snapshot& snap) {
     // snapshot back (pauses).
     if (k == keys_.right) Post(snap.timeline.back ? CommandType::kSeekStep : CommandType::kStep, 1);
     if (k == keys_.left) {
-      BeginSeek(snap);
+      timeline_->BeginSeek(snap);
       Post(CommandType::kSeekStep, -1);
     }
   }

@@ -12,6 +12,9 @@
 
 #include "ui/link_panel.h"
 #include "ui/panel_disturbances.h"
+#include "ui/panel_plots.h"
+#include "ui/panel_runs.h"
+#include "ui/panel_timeline.h"
 #include "ui/panels.h"
 
 namespace armlab::ui {
@@ -19,15 +22,17 @@ namespace armlab::ui {
 namespace fs = std::filesystem;
 
 LabUi::LabUi(const HotKeys& keys, const std::string& config_dir, const std::string& scenario_dir)
-    : keys_(keys),
-      config_dir_(config_dir),
-      scenario_dir_(scenario_dir),
-      history_(std::make_unique<SignalHistory>(1)) {
-  BuildScopes({}, scopes_, scope_joint_);
+    : keys_(keys), config_dir_(config_dir), scenario_dir_(scenario_dir) {
   trace_.assign(3000, Eigen::Vector3d::Zero());
   scene_.body_poses = &poses_;
   scene_.path_d = &scene_info_.path_d;
   scene_.trace = &trace_ordered_;
+  plots_ = std::make_unique<Plots>([this](const char* name) { Remember(name); });
+  runs_ = std::make_unique<RunsPanel>(
+      *plots_, [this](const char* name) { Remember(name); }, [this] { RestartTrace(); });
+  timeline_ = std::make_unique<TimelinePanel>(
+      *plots_, *runs_, [this](CommandType t, int index, double value) { Post(t, index, value); },
+      [this](const char* name) { Remember(name); }, [this] { RestartTrace(); });
   link_ = std::make_unique<LinkPanel>();
   link_->SetItemCallback([this](const char* name) { Remember(name); });
   disturbances_ = std::make_unique<DisturbancesPanel>(
@@ -50,6 +55,26 @@ LabUi::~LabUi() = default;
 std::string LabUi::link_state() const { return link_->state(); }
 const LinkView& LabUi::link_view() const { return link_->view(); }
 void LabUi::SetLinkChannel(LinkChannel* channel) { link_->SetChannel(channel); }
+const std::vector<ImVec4>& LabUi::plot_backgrounds() const { return plots_->backgrounds(); }
+const std::vector<ScopeLayout>& LabUi::scope_layouts() const { return plots_->layouts(); }
+size_t LabUi::live_samples() const { return plots_->live_samples(); }
+const RunHistory& LabUi::run_history() const { return runs_->history(); }
+const std::vector<int>& LabUi::runs_shown() const { return runs_->shown(); }
+bool LabUi::runs_held() const { return runs_->held(); }
+const std::vector<std::array<std::string, 4>>& LabUi::runs_table() const { return runs_->table(); }
+
+void LabUi::PushSample(const PlotSample& s) {
+  if (s.n != plots_->history().channels()) return;  // from a session whose scene has not arrived
+  if (s.run < runs_->live_run()) return;            // the end of a run that is already kept
+  if (s.run > runs_->live_run())                    // reset, loop, load, lesson
+    runs_->StartRun(s.run, s.lesson, s.lesson_arm, scene_info_);
+  plots_->history().Push(s.t, s.v.data());
+}
+
+void LabUi::RestartTrace() {
+  trace_head_ = 0;
+  trace_ordered_.clear();
+}
 
 bool LabUi::TakeSettingsChanged() {
   const bool c = settings_dirty_;
@@ -89,21 +114,9 @@ void LabUi::OnScene(const SceneInfo& scene) {
   }
   have_scene_ = true;
   params_ = scene.params;
-  if (static_cast<int>(scene.channels.size()) != history_->channels() ||
-      channels_.size() != scene.channels.size()) {
-    EndRun();  // the run so far is kept before its channels go
-    history_ =
-        std::make_unique<SignalHistory>(std::max<int>(1, static_cast<int>(scene.channels.size())));
-  }
-  bool same_channels = channels_.size() == scene.channels.size();
-  for (size_t i = 0; same_channels && i < channels_.size(); ++i) {
-    same_channels = channels_[i].name == scene.channels[i].name;
-  }
-  if (!same_channels) {
-    channels_ = scene.channels;
-    scope_joint_ = std::clamp(scope_joint_, 0, std::max(0, scene.dof - 1));
-    BuildScopes(channels_, scopes_, scope_joint_);
-  }
+  if (plots_->NeedsNewHistory(scene.channels))
+    runs_->EndRun();  // the run so far is kept before its channels go
+  plots_->OnChannels(scene.channels, scene.dof);
   if (scene.model != model_) {
     model_ = scene.model;
     data_ = std::make_unique<ArmData>(*model_);
@@ -247,8 +260,7 @@ void LabUi::Draw(const Snapshot& snap, const FrameInfo& frame) {
   rects_.clear();
   clips_.clear();
   panel_rects_.clear();
-  plot_bgs_.clear();
-  scope_layouts_.clear();
+  plots_->BeginFrame();
   if (lesson_parked_ && !snap.lesson_parked && snap.lesson < 0) CloseLesson();  // Reset, a load
   lesson_parked_ = snap.lesson_parked;
   link_->Update();
@@ -268,10 +280,11 @@ void LabUi::Draw(const Snapshot& snap, const FrameInfo& frame) {
   SyncParams(snap);
   // A new run (reset, load, loop, lesson arm) without samples yet, e.g. a reset while paused:
   // the one before goes into the history now, the scopes are empty at once.
-  if (snap.run_id > live_run_) StartRun(snap.run_id, snap.lesson, snap.lesson_arm);
-  DescribeRun(snap);
-  ApplyEndedRun(snap);
-  UpdateGhosts();
+  if (snap.run_id > runs_->live_run())
+    runs_->StartRun(snap.run_id, snap.lesson, snap.lesson_arm, scene_info_);
+  runs_->DescribeRun(snap, scene_info_, controller_, params_);
+  runs_->ApplyEndedRun(snap);
+  plots_->UpdateGhosts(runs_->history());
   if (!pending_gains_.empty() && scene_info_.version != pending_scene_version_ &&
       controller_ >= 0 && controller_ < static_cast<int>(scene_info_.controller_names.size()) &&
       scene_info_.controller_names[static_cast<size_t>(controller_)] == pending_gains_) {
@@ -286,8 +299,7 @@ void LabUi::Draw(const Snapshot& snap, const FrameInfo& frame) {
     }
   }
   HandleKeys(snap);
-  runs_.Hold({});  // the Runs tab holds its rows again this frame if the pointer is over them
-  runs_held_ = false;
+  runs_->BeginFrame();  // the Runs tab holds its rows again this frame if the pointer is over them
   if (panels_hidden_) {
     menu_h_ = 0.f;
   } else {
@@ -417,7 +429,7 @@ void LabUi::DrawControls(const Snapshot& snap) {
       scenario_->Draw(snap, scene_info_, &requests_);
       break;
     case 3:
-      DrawRuns(snap);
+      runs_->Draw();
       break;
     case 4:
       link_->Draw(scene_info_);
@@ -434,6 +446,26 @@ void LabUi::DrawControls(const Snapshot& snap) {
     DrawMetrics(snap);
   }
   ImGui::PopItemWidth();
+  ImGui::End();
+}
+
+void LabUi::DrawPlots(const Snapshot& snap) {
+  const ImGuiIO& io = ImGui::GetIO();
+  // A share of the window below the menu bar (never a fixed height), kept when the user drags
+  // its top edge; the 3D view keeps at least a fifth.
+  const float H = io.DisplaySize.y - menu_h_, W = io.DisplaySize.x - left_w_;
+  plots_share_ = std::clamp(plots_share_, 0.15f, 0.8f);
+  ImGui::SetNextWindowPos(ImVec2(left_w_, io.DisplaySize.y - plots_share_ * H), ImGuiCond_Always);
+  ImGui::SetNextWindowSize(ImVec2(W, plots_share_ * H), ImGuiCond_Always);
+  ImGui::SetNextWindowSizeConstraints(ImVec2(W, 0.15f * H), ImVec2(W, 0.8f * H));
+  ImGui::Begin("Plots", nullptr,
+               ImGuiWindowFlags_NoCollapse | ImGuiWindowFlags_NoMove | ImGuiWindowFlags_NoTitleBar |
+                   ImGuiWindowFlags_NoSavedSettings);
+  plots_h_ = ImGui::GetWindowSize().y;
+  if (H > 0) plots_share_ = std::clamp(plots_h_ / H, 0.15f, 0.8f);
+  PanelRect("plots");
+  plots_->Draw(snap, scene_info_.dof, runs_->history(),
+               [&] { timeline_->Draw(snap, scene_info_.dt); });
   ImGui::End();
 }
 
@@ -694,8 +726,9 @@ void LabUi::DrawNotices() {
 
 void LabUi::StartLesson(size_t i) {
   const LessonInfo& l = scene_info_.lessons[i];
+  Plots::Window w = plots_->window();
   if (!before_lesson_.saved) {  // a second lesson keeps the view from before the first
-    before_lesson_ = {true, window_s_, view_.t_end, freeze_};
+    before_lesson_ = {true, w.window_s, w.t_end, w.freeze};
   }
   Post(CommandType::kRunLesson, static_cast<int>(i), 0.0,
        (fs::path(scenario_dir_).parent_path() / l.scenario).string());
@@ -703,13 +736,12 @@ void LabUi::StartLesson(size_t i) {
   welcome_closed_ =
       true;  // the pointer to the lessons has done its job (and would cover the caption)
   if (l.window_s > 0) {  // a millisecond lesson: its window, held still
-    window_s_ = l.window_s;
-    view_.t_end = l.t_end_s;
-    freeze_ = true;
+    w = {l.window_s, l.t_end_s, true};
   } else {
-    window_s_ = std::max(window_s_, 10.0);
-    freeze_ = false;
+    w.window_s = std::max(w.window_s, 10.0);
+    w.freeze = false;
   }
+  plots_->SetWindow(w);
 }
 
 // The caption's close, Space at a lesson's end: the loop brings the user's session back, the
@@ -719,11 +751,15 @@ void LabUi::CloseLesson() {
   lesson_parked_ = false;  // asked once
   lesson_shown_ = -1;
   if (before_lesson_.saved) {
-    window_s_ = before_lesson_.window_s;
-    view_.t_end = before_lesson_.t_end;
-    freeze_ = before_lesson_.freeze;
+    plots_->SetWindow({before_lesson_.window_s, before_lesson_.t_end, before_lesson_.freeze});
     before_lesson_.saved = false;
   }
+}
+
+std::string LabUi::lesson_shown() const {
+  return lesson_shown_ >= 0 && lesson_shown_ < static_cast<int>(scene_info_.lessons.size())
+             ? scene_info_.lessons[static_cast<size_t>(lesson_shown_)].title
+             : std::string();
 }
 
 bool LabUi::StartLessonByName(const std::string& name) {

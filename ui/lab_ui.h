@@ -28,6 +28,9 @@ namespace armlab::ui {
 
 class LinkPanel;
 class DisturbancesPanel;
+class Plots;
+class RunsPanel;
+class TimelinePanel;
 class LinkChannel;
 struct LinkView;
 
@@ -155,22 +158,22 @@ class LabUi {
   }
   // Rectangles (window pixels x0 y0 x1 y1) the app fills with kScopeBackground before drawing
   // the UI: the plot areas, filled by a scissored clear instead of blended triangles.
-  const std::vector<ImVec4>& plot_backgrounds() const { return plot_bgs_; }
+  const std::vector<ImVec4>& plot_backgrounds() const;
   const std::vector<ParamView>& params() const { return params_; }
   // The width each tab's label needs (pixels), by its widget name: a tab drawn narrower is cut.
   const std::map<std::string, float>& tab_need() const { return tab_need_; }
-  const std::vector<ScopeLayout>& scope_layouts() const { return scope_layouts_; }
+  const std::vector<ScopeLayout>& scope_layouts() const;
   const std::vector<std::string>& help_rows() const { return help_->rows(); }  // F1, as drawn
   // The run bar's "cannot keep up": paced, running, measured under 99 % of the asked factor.
   static bool CannotKeepUp(const Snapshot& snap);
-  const RunHistory& run_history() const { return runs_; }
+  const RunHistory& run_history() const;
   // The Runs tab as drawn: its rows' run ids (top to bottom), whether they are held under the
   // pointer, and the reference table (metric, now, ref, now/ref).
-  const std::vector<int>& runs_shown() const { return runs_shown_; }
-  bool runs_held() const { return runs_held_; }
+  const std::vector<int>& runs_shown() const;
+  bool runs_held() const;
   const std::string& run_bar_text() const { return run_bar_text_; }
-  const std::vector<std::array<std::string, 4>>& runs_table() const { return runs_table_; }
-  size_t live_samples() const { return history_->end() - history_->begin(); }  // of this run
+  const std::vector<std::array<std::string, 4>>& runs_table() const;
+  size_t live_samples() const;  // of this run
   // The lesson whose caption is on screen (its title), empty when none.
   std::string lesson_shown() const;
   std::string link_state() const;
@@ -198,18 +201,7 @@ class LabUi {
   void DrawRunBar(const Snapshot& snap);
   void DrawController(const Snapshot& snap);
   void DrawMetrics(const Snapshot& snap);
-  void DrawPlots(const Snapshot& snap);
-  void DrawPlotTools();
-  void ScopeGrid(ImVec2 avail, int* cols, float* w, float* h) const;
-  void MarkLastEvent(const EventView& e);
-  // The timeline under the scopes (panel_timeline.cpp): the loop's state ring from its oldest
-  // to its newest snapshot; dragging it pauses and shows that moment; Branch resumes from it.
-  void DrawTimeline(const Snapshot& snap);
-  void BeginSeek(const Snapshot& snap);  // before leaving the live state: what it ran with
-  // The live run's samples after the moment shown become a kept run, pinned (its ghost), the
-  // live history is cut back to that moment, and the loop restores it (kBranch).
-  void BranchHere(const Snapshot& snap);
-  static std::vector<RunEvent> EventsOf(const Snapshot& snap, double t_from = -1e300);
+  void DrawPlots(const Snapshot& snap);  // the Plots window (its contents: plots_)
   void DrawOverlay(const Snapshot& snap, const FrameInfo& frame);
   void DrawNotices();  // the first start's pointer, the settings' messages
   void HandleKeys(const Snapshot& snap);
@@ -231,16 +223,7 @@ class LabUi {
   void PanelRect(const char* name);  // the current window's rectangle into panel_rects_
   void UpdateScene(const Snapshot& snap);
   void DrawLink(const Snapshot& snap);
-  void DrawRuns(const Snapshot& snap);
-  // The run in the live history so far goes into the run history (reset, loop, load, lesson);
-  // the scopes then show run `id` (Snapshot::run_id) from its start.
-  void StartRun(uint64_t id, int lesson, int lesson_arm);
-  void EndRun();
-  void ApplyEndedRun(const Snapshot& snap);
-  static Named MetricsNamed(const Metrics& m);
-  void DescribeRun(const Snapshot& snap);  // what the live run is run with, for the history
-  std::string RunLabel() const;            // "lesson ndo A: observer on", or the controller
-  void UpdateGhosts();  // points every scope series at its channel in the pinned run
+  void RestartTrace();  // the live history was cleared or cut: the tip trace starts again
   void Post(CommandType t, int index = 0, double value = 0.0, const std::string& path = "");
   // By name, for the table the UI drew; ramp_s > 0: ramped there (Command::ramp_s).
   void PostParam(const ParamView& p, double ramp_s = 0.0);
@@ -314,7 +297,6 @@ class LabUi {
     bool scrolls = false;  // it scrolls vertically (a widget may be scrolled out of it)
   };
   std::map<std::string, Clip> clips_;
-  std::vector<ImVec4> plot_bgs_;
 
   SceneInfo scene_info_;
   bool have_scene_ = false;
@@ -329,26 +311,15 @@ class LabUi {
   uint64_t pending_scene_version_ = 0;
   int controller_ = 0;
 
-  // Plots.
-  std::vector<ChannelInfo> channels_;       // the record's scope channels (SceneInfo)
-  std::unique_ptr<SignalHistory> history_;  // one channel each
-  std::vector<ScopeConfig> scopes_;
-  ScopeView view_;
-  double window_s_ = 10.0;
-  bool freeze_ = false;
-  double last_t_ = -1.0;
-  int scope_joint_ = 1;  // 0-based joint for the NDO and RBF scopes
-  int plot_columns_ = 3;
+  // The scopes and the live history (ui/panel_plots.h), the Runs tab and the run history
+  // (ui/panel_runs.h), the timeline (ui/panel_timeline.h); the last two hold references to the
+  // first (declared before them, destroyed after them).
+  std::unique_ptr<Plots> plots_;
+  std::unique_ptr<RunsPanel> runs_;
+  std::unique_ptr<TimelinePanel> timeline_;
+  double last_t_ = -1.0;  // the snapshot time the tip trace last sampled
 
-  // Run history (reset and loop start a new run; the pinned one is drawn as ghosts).
-  RunHistory runs_{10};
-  size_t run_begin_ = 0;        // first sample of the current run in history_
-  RunDescription current_run_;  // what the current run is run with (updated every frame)
-  uint64_t live_run_ = 0;       // the run the live history holds (Snapshot::run_id)
-  int live_lesson_ = -1;        // the lesson that run belongs to (-1: none), and its arm
-  int live_lesson_arm_ = 0;
-  bool live_described_ = false;  // a snapshot of the live run was seen (its metrics are known)
-  int lesson_shown_ = -1;        // the lesson whose caption is on screen
+  int lesson_shown_ = -1;  // the lesson whose caption is on screen
   // The plot window before the lesson (it zooms to its own), put back when the lesson closes.
   struct ViewBeforeLesson {
     bool saved = false;
@@ -357,25 +328,7 @@ class LabUi {
   } before_lesson_;
   bool lesson_parked_ = false;  // Snapshot::lesson_parked of the last frame
   void CloseLesson();
-  std::string export_dir_ = "armlab-run";
-  std::string runs_message_;
-  uint64_t ended_applied_ = 0;   // Snapshot::ended_run_id whose metrics are in the history
-  std::vector<int> runs_shown_;  // the Runs tab's rows (held while the pointer is over them)
-  bool runs_held_ = false;
-  std::map<int, float> runs_row_h_;  // each row's height as last drawn
   std::string run_bar_text_;
-  std::vector<std::array<std::string, 4>> runs_table_;  // the A/B table as drawn
-  void DrawRunEvents(const KeptRun& r);  // a kept run's events against the pinned run's
-  void EventRows(const std::vector<RunEvent>& now, const KeptRun& ref);  // into the A/B table
-
-  // The timeline: the slider held, the time it asks for; the live run as it was when the
-  // timeline left it (its gains and events: the abandoned continuation's description); the
-  // time the live run last branched from (NaN: it did not).
-  bool timeline_drag_ = false;
-  double timeline_t_ = 0.0;
-  RunDescription abandoned_;
-  bool abandoned_valid_ = false;
-  double live_branch_t_ = std::numeric_limits<double>::quiet_NaN();
 
   // 3D view.
   OrbitCamera camera_;
@@ -392,7 +345,6 @@ class LabUi {
   bool compact_ = false;  // a short window: the metrics in a tab, pacing in the menu bar
   int active_tab_ = 0;    // Controller, Disturbances, Scenario, Runs, Robot link, Metrics
   std::map<std::string, float> tab_need_;
-  std::vector<ScopeLayout> scope_layouts_;  // as the scopes were drawn this frame
   bool panels_hidden_ = false;
   float ui_scale_ = 1.f, scale_edit_ = 1.f;
   bool scale_editing_ = false;

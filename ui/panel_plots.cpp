@@ -1,18 +1,16 @@
 // The scopes: channels of the tick record (SceneInfo::channels) into the history and the grid.
+#include "ui/panel_plots.h"
+
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
-#include <cstring>
-#include <filesystem>
-#include <fstream>
 #include <nlohmann/json.hpp>
 
-#include "ui/lab_ui.h"
+#include "ui/gui_settings.h"
 #include "ui/panels.h"
+#include "ui/run_history.h"
 
 namespace armlab::ui {
-
-namespace fs = std::filesystem;
 
 namespace {
 
@@ -113,29 +111,62 @@ void BuildScopes(const std::vector<ChannelInfo>& ch, std::vector<ScopeConfig>& s
   SetNdoRbfSeries(ch, scopes, joint);
 }
 
-void LabUi::PushSample(const PlotSample& s) {
-  if (s.n != history_->channels()) return;  // from a session whose scene has not arrived yet
-  if (s.run < live_run_) return;            // the end of a run that is already kept
-  if (s.run > live_run_) StartRun(s.run, s.lesson, s.lesson_arm);  // reset, loop, load, lesson
-  history_->Push(s.t, s.v.data());
+Plots::Plots(std::function<void(const char*)> on_item)
+    : on_item_(std::move(on_item)), history_(std::make_unique<SignalHistory>(1)) {
+  BuildScopes({}, scopes_, scope_joint_);
 }
 
-void LabUi::DrawPlots(const Snapshot& snap) {
-  const ImGuiIO& io = ImGui::GetIO();
-  // A share of the window below the menu bar (never a fixed height), kept when the user drags
-  // its top edge; the 3D view keeps at least a fifth.
-  const float H = io.DisplaySize.y - menu_h_, W = io.DisplaySize.x - left_w_;
-  plots_share_ = std::clamp(plots_share_, 0.15f, 0.8f);
-  ImGui::SetNextWindowPos(ImVec2(left_w_, io.DisplaySize.y - plots_share_ * H), ImGuiCond_Always);
-  ImGui::SetNextWindowSize(ImVec2(W, plots_share_ * H), ImGuiCond_Always);
-  ImGui::SetNextWindowSizeConstraints(ImVec2(W, 0.15f * H), ImVec2(W, 0.8f * H));
-  ImGui::Begin("Plots", nullptr,
-               ImGuiWindowFlags_NoCollapse | ImGuiWindowFlags_NoMove | ImGuiWindowFlags_NoTitleBar |
-                   ImGuiWindowFlags_NoSavedSettings);
-  plots_h_ = ImGui::GetWindowSize().y;
-  if (H > 0) plots_share_ = std::clamp(plots_h_ / H, 0.15f, 0.8f);
-  PanelRect("plots");
-  DrawPlotTools();
+Plots::~Plots() = default;
+
+std::vector<std::string> Plots::ChannelNames() const {
+  std::vector<std::string> names;
+  for (const auto& c : channels_) names.push_back(c.name);
+  return names;
+}
+
+bool Plots::NeedsNewHistory(const std::vector<ChannelInfo>& channels) const {
+  return static_cast<int>(channels.size()) != history_->channels() ||
+         channels_.size() != channels.size();
+}
+
+void Plots::OnChannels(const std::vector<ChannelInfo>& channels, int dof) {
+  if (NeedsNewHistory(channels))
+    history_ = std::make_unique<SignalHistory>(std::max<int>(1, static_cast<int>(channels.size())));
+  bool same_channels = channels_.size() == channels.size();
+  for (size_t i = 0; same_channels && i < channels_.size(); ++i) {
+    same_channels = channels_[i].name == channels[i].name;
+  }
+  if (!same_channels) {
+    channels_ = channels;
+    scope_joint_ = std::clamp(scope_joint_, 0, std::max(0, dof - 1));
+    BuildScopes(channels_, scopes_, scope_joint_);
+  }
+}
+
+void Plots::SetWindow(const Window& w) {
+  window_s_ = w.window_s;
+  view_.t_end = w.t_end;
+  freeze_ = w.freeze;
+}
+
+void Plots::BeginFrame() {
+  plot_bgs_.clear();
+  scope_layouts_.clear();
+}
+
+void Plots::UpdateGhosts(const RunHistory& runs) {
+  for (auto& scope : scopes_) {
+    for (auto& s : scope.series) {
+      s.ghost_channel = s.channel >= 0 && s.channel < static_cast<int>(channels_.size())
+                            ? runs.GhostChannel(channels_[static_cast<size_t>(s.channel)].name)
+                            : -1;
+    }
+  }
+}
+
+void Plots::Draw(const Snapshot& snap, int dof, const RunHistory& runs,
+                 const std::function<void()>& draw_timeline) {
+  DrawTools(dof);
   if (!freeze_ && history_->end() > history_->begin())
     view_.t_end = history_->Time(history_->end() - 1);
   view_.t_end = std::max(view_.t_end, window_s_ * 0.0);
@@ -152,28 +183,27 @@ void LabUi::DrawPlots(const Snapshot& snap) {
   ScopeGrid(avail, &cols, &w, &h);
   const int rows = (static_cast<int>(scopes_.size()) + cols - 1) / cols;
   const bool scrolls = rows * h + (rows - 1) * ImGui::GetStyle().ItemSpacing.y > avail.y + 0.5f;
-  if (scrolls) DrawTimeline(snap);
+  if (scrolls) draw_timeline();
   MarkLastEvent(snap.last_event);
   for (size_t i = 0; i < scopes_.size(); ++i) {
     if (i % static_cast<size_t>(cols) != 0) ImGui::SameLine();
     char id[32];
     std::snprintf(id, sizeof id, "scope%zu", i);
     ImVec4 bg;
-    const KeptRun* ref = runs_.pinned();
+    const KeptRun* ref = runs.pinned();
     ScopeLayout layout;
     DrawScope(id, scopes_[i], *history_, v, ImVec2(w, h), &bg, ref ? ref->trace.get() : nullptr,
               &layout);
     scope_layouts_.push_back(std::move(layout));
     plot_bgs_.push_back(bg);
-    Remember(id);
+    on_item_(id);
   }
-  if (!scrolls) DrawTimeline(snap);
-  ImGui::End();
+  if (!scrolls) draw_timeline();
 }
 
 // The tool row: the window and freeze, then the rest on the same row when it fits, else in a
 // popup ("plot options"), so that the scopes keep the height.
-void LabUi::DrawPlotTools() {
+void Plots::DrawTools(int dof) {
   const float fh = ImGui::GetFontSize();
   // At most 9 font heights, less when the panel is narrow (its label stays inside).
   ImGui::SetNextItemWidth(std::max(
@@ -183,10 +213,10 @@ void LabUi::DrawPlotTools() {
       window_s_ >= 1.0) {
     window_s_ = std::round(window_s_);
   }
-  Remember("plot_window");
+  on_item_("plot_window");
   SameLineIfFits(LabelledWidth("freeze", ImGui::GetFrameHeight()));
   ImGui::Checkbox("freeze", &freeze_);
-  Remember("freeze");
+  on_item_("freeze");
   const ImGuiStyle& st = ImGui::GetStyle();
   const char* hint = "right-click: range | legend: toggle";
   const float rest = LabelledWidth("NDO/RBF joint", fh * 7) +
@@ -198,20 +228,20 @@ void LabUi::DrawPlotTools() {
   auto options = [&] {
     ImGui::SetNextItemWidth(fh * 7);
     int joint1 = scope_joint_ + 1;  // shown 1-based like the series names
-    const int dof = std::max(1, scene_info_.dof);
-    if (ImGui::SliderInt("NDO/RBF joint", &joint1, 1, dof, "joint %d"))
-      scope_joint_ = std::clamp(joint1 - 1, 0, dof - 1);
+    const int joints = std::max(1, dof);
+    if (ImGui::SliderInt("NDO/RBF joint", &joint1, 1, joints, "joint %d"))
+      scope_joint_ = std::clamp(joint1 - 1, 0, joints - 1);
     if (ImGui::IsItemEdited()) SetNdoRbfSeries(channels_, scopes_, scope_joint_);
-    Remember("plot_joint");
+    on_item_("plot_joint");
     if (one_row) ImGui::SameLine();
     if (ImGui::Button("autoscale all")) {
       for (auto& s : scopes_) s.autoscale = true;
     }
-    Remember("autoscale_all");
+    on_item_("autoscale_all");
     if (one_row) ImGui::SameLine();
     ImGui::SetNextItemWidth(fh * 5);
     ImGui::SliderInt("columns", &plot_columns_, 1, 6);
-    Remember("plot_columns");
+    on_item_("plot_columns");
     if (one_row) ImGui::SameLine();
     ImGui::TextDisabled("%s", hint);
   };
@@ -222,7 +252,7 @@ void LabUi::DrawPlotTools() {
   }
   SameLineIfFits(ImGui::CalcTextSize("plot options").x + 2 * st.FramePadding.x);
   if (ImGui::Button("plot options")) ImGui::OpenPopup("plot_options");
-  Remember("plot_options");
+  on_item_("plot_options");
   if (ImGui::BeginPopup("plot_options")) {
     options();
     ImGui::EndPopup();
@@ -232,7 +262,7 @@ void LabUi::DrawPlotTools() {
 // Columns as chosen, as many as fit the scope's least width (9 font heights, 120 px at
 // least), more when the rows would leave a plot area under 120 px; below that the plots
 // scroll (a large UI scale: fewer columns, each plot keeps its 120 px).
-void LabUi::ScopeGrid(ImVec2 avail, int* cols_out, float* w, float* h) const {
+void Plots::ScopeGrid(ImVec2 avail, int* cols_out, float* w, float* h) const {
   const float fh = ImGui::GetFontSize();
   const int n_scopes = std::max(1, static_cast<int>(scopes_.size()));
   const float sp = ImGui::GetStyle().ItemSpacing.x;
@@ -264,7 +294,7 @@ void LabUi::ScopeGrid(ImVec2 avail, int* cols_out, float* w, float* h) const {
 }
 
 // The Cartesian error scope marks the last disturbance event's peak and settling time.
-void LabUi::MarkLastEvent(const EventView& e) {
+void Plots::MarkLastEvent(const EventView& e) {
   for (ScopeConfig& sc : scopes_) {
     if (sc.title != kCartesianErrorTitle) continue;
     sc.markers.clear();
@@ -273,6 +303,40 @@ void LabUi::MarkLastEvent(const EventView& e) {
     sc.markers.push_back({e.t + e.time_to_peak_s, IM_COL32(255, 120, 90, 220), "peak"});
     if (std::isfinite(e.settling_s))
       sc.markers.push_back({e.t + e.settling_s, IM_COL32(110, 220, 130, 220), "settled"});
+  }
+}
+
+void Plots::Load(const GuiSettings& g) {
+  if (g.plot_window_s) window_s_ = *g.plot_window_s;
+  if (g.plot_columns) plot_columns_ = *g.plot_columns;
+  if (g.scope_joint) scope_joint_ = *g.scope_joint;
+  SetNdoRbfSeries(channels_, scopes_, scope_joint_);
+  for (size_t i = 0; i < scopes_.size() && i < g.scopes.size(); ++i) {
+    const GuiScopeSettings& s = g.scopes[i];
+    if (s.min && s.max) {
+      scopes_[i].fixed_min = *s.min;
+      scopes_[i].fixed_max = *s.max;
+      scopes_[i].autoscale = s.autoscale.value_or(true);
+    } else if (s.autoscale) {
+      scopes_[i].autoscale = *s.autoscale;
+    }
+    for (size_t k = 0; k < scopes_[i].series.size() && k < s.visible.size(); ++k) {
+      if (s.visible[k]) scopes_[i].series[k].visible = *s.visible[k];
+    }
+  }
+}
+
+void Plots::Save(nlohmann::json* j) const {
+  (*j)["plot_window_s"] = window_s_;
+  (*j)["plot_columns"] = plot_columns_;
+  (*j)["scope_joint"] = scope_joint_;
+  for (const auto& s : scopes_) {
+    nlohmann::json o;
+    o["autoscale"] = s.autoscale;
+    o["min"] = s.fixed_min;
+    o["max"] = s.fixed_max;
+    for (const auto& se : s.series) o["visible"].push_back(se.visible);
+    (*j)["scopes"].push_back(o);
   }
 }
 

@@ -1,10 +1,12 @@
 // The run history: every run that ended, what changed against the one before, pin one as the
 // reference (ghost traces in the scopes, its metrics beside the live ones), export one.
+#include "ui/panel_runs.h"
+
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
 
-#include "ui/lab_ui.h"
+#include "ui/panel_plots.h"
 #include "ui/panels.h"
 
 namespace armlab::ui {
@@ -26,43 +28,8 @@ double Metric(const Named& m, const std::string& name) {
   return std::nan("");
 }
 
-}  // namespace
-
-std::string LabUi::lesson_shown() const {
-  return lesson_shown_ >= 0 && lesson_shown_ < static_cast<int>(scene_info_.lessons.size())
-             ? scene_info_.lessons[static_cast<size_t>(lesson_shown_)].title
-             : std::string();
-}
-
-// A run can end before the window drew one snapshot of it (the paper's gains diverge in 3 ms):
-// it is kept with its label and trace, and says that its metrics were not seen.
-void LabUi::StartRun(uint64_t id, int lesson, int lesson_arm) {
-  EndRun();
-  live_run_ = id;
-  live_lesson_ = lesson;
-  live_lesson_arm_ = lesson_arm;
-  live_described_ = false;
-  live_branch_t_ = std::nan("");
-  current_run_.label = RunLabel();
-  current_run_.metrics.clear();
-  current_run_.status = "ended before the window drew it: no metrics seen";
-  current_run_.duration_s = 0.0;
-  current_run_.loop_run = id;
-}
-
-// The loop's final metrics of the run that ended (Snapshot::ended_*) into its kept entry:
-// exact, and there even for a run shorter than a frame (lesson (e)'s 20 ms arms).
-void LabUi::ApplyEndedRun(const Snapshot& snap) {
-  if (snap.ended_run_id == 0 || snap.ended_run_id == ended_applied_) return;
-  KeptRun* r = runs_.FindLoopRun(snap.ended_run_id);
-  if (!r) return;  // not kept yet (its samples are on their way): the next frame
-  ended_applied_ = snap.ended_run_id;
-  r->d.metrics = MetricsNamed(snap.ended_metrics);
-  if (r->d.status.rfind("ended before the window", 0) == 0)
-    r->d.status = "ended at t = " + Num(snap.ended_t) + " s";
-}
-
-Named LabUi::MetricsNamed(const Metrics& m) {
+// The metrics the history keeps of a run (as metrics.json names them).
+Named MetricsNamed(const Metrics& m) {
   return {{"rms_x", m.rms[0]},
           {"rms_y", m.rms[1]},
           {"rms_z", m.rms[2]},
@@ -73,9 +40,60 @@ Named LabUi::MetricsNamed(const Metrics& m) {
           {"chatter", m.chattering}};
 }
 
-std::string LabUi::RunLabel() const {
-  if (live_lesson_ >= 0 && live_lesson_ < static_cast<int>(scene_info_.lessons.size())) {
-    const LessonInfo& l = scene_info_.lessons[static_cast<size_t>(live_lesson_)];
+}  // namespace
+
+std::vector<RunEvent> EventsOf(const Snapshot& snap, double t_from) {
+  std::vector<RunEvent> out;
+  for (int i = 0; i < snap.n_events && i < kMaxEvents; ++i) {
+    const EventView& e = snap.events[static_cast<size_t>(i)];
+    if (!e.valid || e.t < t_from) continue;
+    out.push_back({e.kind.data(),
+                   e.t,
+                   {{"peak_deviation_m", e.peak_m},
+                    {"time_to_peak_s", e.time_to_peak_s},
+                    {"settling_time_s", e.settling_s},
+                    {"iae_m_s", e.iae_m_s},
+                    {"itae_m_s2", e.itae_m_s2},
+                    {"peak_torque_Nm", e.peak_torque_Nm},
+                    {"torque_rms_Nm", e.torque_rms_Nm}}});
+  }
+  return out;
+}
+
+RunsPanel::RunsPanel(Plots& plots, std::function<void(const char*)> on_item,
+                     std::function<void()> on_cleared)
+    : plots_(plots), on_item_(std::move(on_item)), on_cleared_(std::move(on_cleared)) {}
+
+// A run can end before the window drew one snapshot of it (the paper's gains diverge in 3 ms):
+// it is kept with its label and trace, and says that its metrics were not seen.
+void RunsPanel::StartRun(uint64_t id, int lesson, int lesson_arm, const SceneInfo& scene) {
+  EndRun();
+  live_run_ = id;
+  live_lesson_ = lesson;
+  live_lesson_arm_ = lesson_arm;
+  live_branch_t_ = std::nan("");
+  current_run_.label = RunLabel(scene);
+  current_run_.metrics.clear();
+  current_run_.status = "ended before the window drew it: no metrics seen";
+  current_run_.duration_s = 0.0;
+  current_run_.loop_run = id;
+}
+
+// The loop's final metrics of the run that ended (Snapshot::ended_*) into its kept entry:
+// exact, and there even for a run shorter than a frame (lesson (e)'s 20 ms arms).
+void RunsPanel::ApplyEndedRun(const Snapshot& snap) {
+  if (snap.ended_run_id == 0 || snap.ended_run_id == ended_applied_) return;
+  KeptRun* r = runs_.FindLoopRun(snap.ended_run_id);
+  if (!r) return;  // not kept yet (its samples are on their way): the next frame
+  ended_applied_ = snap.ended_run_id;
+  r->d.metrics = MetricsNamed(snap.ended_metrics);
+  if (r->d.status.rfind("ended before the window", 0) == 0)
+    r->d.status = "ended at t = " + Num(snap.ended_t) + " s";
+}
+
+std::string RunsPanel::RunLabel(const SceneInfo& scene) const {
+  if (live_lesson_ >= 0 && live_lesson_ < static_cast<int>(scene.lessons.size())) {
+    const LessonInfo& l = scene.lessons[static_cast<size_t>(live_lesson_)];
     return "lesson " + l.name + (live_lesson_arm_ ? " B: " + l.label_b : " A: " + l.label_a);
   }
   if (std::isfinite(live_branch_t_))
@@ -83,42 +101,40 @@ std::string LabUi::RunLabel() const {
   return current_run_.controller;
 }
 
-void LabUi::EndRun() {
-  const size_t end = history_->end();
+void RunsPanel::EndRun() {
+  SignalHistory& history = plots_.history();
+  const size_t end = history.end();
   if (end > run_begin_) {
-    current_run_.duration_s = history_->Time(end - 1);  // its last tick, not the last frame
-    std::vector<std::string> names;
-    for (const auto& c : channels_) names.push_back(c.name);
-    const KeptRun* kept = runs_.Keep(current_run_, names, *history_, run_begin_, end);
+    current_run_.duration_s = history.Time(end - 1);  // its last tick, not the last frame
+    const KeptRun* kept = runs_.Keep(current_run_, plots_.ChannelNames(), history, run_begin_, end);
     // A lesson's A run is the reference its B run is drawn against.
     if (kept && live_lesson_ >= 0 && live_lesson_arm_ == 0) runs_.Pin(kept->id);
   }
   live_lesson_ = -1;
   live_lesson_arm_ = 0;
-  history_->Clear();
+  history.Clear();
   run_begin_ = 0;
-  trace_head_ = 0;
-  trace_ordered_.clear();
+  on_cleared_();
 }
 
-void LabUi::DescribeRun(const Snapshot& snap) {
+void RunsPanel::DescribeRun(const Snapshot& snap, const SceneInfo& scene, int controller,
+                            const std::vector<ParamView>& params) {
   if (snap.run_id != live_run_) return;  // a snapshot of a run whose samples went before
   live_lesson_ = snap.lesson;
   live_lesson_arm_ = snap.lesson_arm;
-  live_described_ = true;
   RunDescription& d = current_run_;
-  const auto& names = scene_info_.controller_names;
-  d.controller = controller_ >= 0 && controller_ < static_cast<int>(names.size())
-                     ? names[static_cast<size_t>(controller_)]
+  const auto& names = scene.controller_names;
+  d.controller = controller >= 0 && controller < static_cast<int>(names.size())
+                     ? names[static_cast<size_t>(controller)]
                      : "";
-  d.scenario = fs::path(scene_info_.scenario_path).stem().string();
-  d.label = RunLabel();
+  d.scenario = fs::path(scene.scenario_path).stem().string();
+  d.label = RunLabel(scene);
   d.gains.clear();
-  for (const auto& p : params_) d.gains.emplace_back(p.name, p.value);
+  for (const auto& p : params) d.gains.emplace_back(p.name, p.value);
   d.settings.clear();
-  for (size_t i = 0; i < scene_info_.disturbance_names.size() && i < snap.disturbance.size(); ++i) {
+  for (size_t i = 0; i < scene.disturbance_names.size() && i < snap.disturbance.size(); ++i) {
     if (i == static_cast<size_t>(Disturbance::kForceHeld)) continue;  // a button held down
-    d.settings.emplace_back(scene_info_.disturbance_names[i], snap.disturbance[i]);
+    d.settings.emplace_back(scene.disturbance_names[i], snap.disturbance[i]);
   }
   d.settings.emplace_back("model_uncertainty", snap.uncertainty);
   d.metrics = MetricsNamed(snap.metrics);
@@ -127,16 +143,6 @@ void LabUi::DescribeRun(const Snapshot& snap) {
              : snap.finished ? "finished"
                              : "ended at t = " + Num(snap.t) + " s";
   d.duration_s = snap.t;
-}
-
-void LabUi::UpdateGhosts() {
-  for (auto& scope : scopes_) {
-    for (auto& s : scope.series) {
-      s.ghost_channel = s.channel >= 0 && s.channel < static_cast<int>(channels_.size())
-                            ? runs_.GhostChannel(channels_[static_cast<size_t>(s.channel)].name)
-                            : -1;
-    }
-  }
 }
 
 namespace {
@@ -170,7 +176,7 @@ ImVec4 MarkColour(const std::string& mark) {
 // The live run's events against the pinned run's matching ones, as rows of the A/B table:
 // the event's row, then one per figure ("peak [mm]", now, ref, "0.83 better"; in runs_table_
 // as "force_step_on 2 s: peak [mm]").
-void LabUi::EventRows(const std::vector<RunEvent>& now, const KeptRun& ref) {
+void RunsPanel::EventRows(const std::vector<RunEvent>& now, const KeptRun& ref) {
   for (const RunEvent& e : now) {
     const RunEvent* r = MatchingEvent(ref.d.events, e);
     if (!r) continue;
@@ -200,7 +206,7 @@ void LabUi::EventRows(const std::vector<RunEvent>& now, const KeptRun& ref) {
 }
 
 // A kept run's events: each figure, the pinned run's for the same event, better or worse.
-void LabUi::DrawRunEvents(const KeptRun& r) {
+void RunsPanel::DrawRunEvents(const KeptRun& r) {
   if (r.d.events.empty()) return;
   const KeptRun* pin = runs_.pinned();
   const bool against = pin && pin->id != r.id;
@@ -232,8 +238,12 @@ void LabUi::DrawRunEvents(const KeptRun& r) {
   ImGui::TreePop();
 }
 
-void LabUi::DrawRuns(const Snapshot& snap) {
-  (void)snap;
+void RunsPanel::BeginFrame() {
+  runs_.Hold({});
+  runs_held_ = false;
+}
+
+void RunsPanel::Draw() {
   runs_table_.clear();
   const KeptRun* pin = runs_.pinned();
   if (pin) {
@@ -272,7 +282,7 @@ void LabUi::DrawRuns(const Snapshot& snap) {
       ImGui::EndTable();
     }
     if (ImGui::Button("Unpin")) runs_.Unpin();
-    Remember("unpin");
+    on_item_("unpin");
     ImGui::Separator();
   }
   InputString("export to", &export_dir_);
@@ -320,7 +330,7 @@ void LabUi::DrawRuns(const Snapshot& snap) {
     for (const auto& c : r.changes) ImGui::BulletText("%s", c.c_str());
     DrawRunEvents(r);
     if (ImGui::SmallButton(pinned ? "pinned" : "pin")) runs_.Pin(r.id);
-    Remember(("pin:" + std::to_string(r.id)).c_str());
+    on_item_(("pin:" + std::to_string(r.id)).c_str());
     ImGui::SameLine();
     if (ImGui::SmallButton("export")) {
       const std::string dir = export_dir_ + "-" + std::to_string(r.id);

@@ -3,10 +3,15 @@
 // Dragging it pauses and shows that moment (the 3D view, a cursor in every scope); Branch
 // resumes from it with whatever was changed since, and the abandoned continuation stays as a
 // kept run, pinned, so that the scopes draw it as the ghost.
+#include "ui/panel_timeline.h"
+
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <string>
 
-#include "ui/lab_ui.h"
+#include "ui/panel_plots.h"
+#include "ui/panel_runs.h"
 #include "ui/panels.h"
 
 namespace armlab::ui {
@@ -21,32 +26,23 @@ std::string Fixed(double v, int decimals) {
 
 }  // namespace
 
-std::vector<RunEvent> LabUi::EventsOf(const Snapshot& snap, double t_from) {
-  std::vector<RunEvent> out;
-  for (int i = 0; i < snap.n_events && i < kMaxEvents; ++i) {
-    const EventView& e = snap.events[static_cast<size_t>(i)];
-    if (!e.valid || e.t < t_from) continue;
-    out.push_back({e.kind.data(),
-                   e.t,
-                   {{"peak_deviation_m", e.peak_m},
-                    {"time_to_peak_s", e.time_to_peak_s},
-                    {"settling_time_s", e.settling_s},
-                    {"iae_m_s", e.iae_m_s},
-                    {"itae_m_s2", e.itae_m_s2},
-                    {"peak_torque_Nm", e.peak_torque_Nm},
-                    {"torque_rms_Nm", e.torque_rms_Nm}}});
-  }
-  return out;
-}
+TimelinePanel::TimelinePanel(Plots& plots, RunsPanel& runs, PostFn post,
+                             std::function<void(const char*)> on_item,
+                             std::function<void()> on_branch)
+    : plots_(plots),
+      runs_(runs),
+      post_(std::move(post)),
+      on_item_(std::move(on_item)),
+      on_branch_(std::move(on_branch)) {}
 
-void LabUi::BeginSeek(const Snapshot& snap) {
+void TimelinePanel::BeginSeek(const Snapshot& snap) {
   if (snap.timeline.back) return;  // already shown back in time: the live run was kept then
-  abandoned_ = current_run_;
+  abandoned_ = runs_.live();
   abandoned_.events = EventsOf(snap);
   abandoned_valid_ = true;
 }
 
-void LabUi::DrawTimeline(const Snapshot& snap) {
+void TimelinePanel::Draw(const Snapshot& snap, double dt) {
   const Timeline& tl = snap.timeline;
   const ImGuiStyle& st = ImGui::GetStyle();
   const char* branch = "Branch";
@@ -74,15 +70,15 @@ void LabUi::DrawTimeline(const Snapshot& snap) {
   ImGui::BeginDisabled(tl.count == 0);
   if (SliderD("##timeline", &timeline_t_, lo, hi, fmt.c_str())) {
     BeginSeek(snap);
-    Post(CommandType::kSeek, 0, timeline_t_);
+    post_(CommandType::kSeek, 0, timeline_t_);
   }
   timeline_drag_ = ImGui::IsItemActive();
-  Remember("timeline");
+  on_item_("timeline");
   ImGui::EndDisabled();
   SameLineIfFits(branch_w);  // else below (a narrow panel at a large UI scale)
   ImGui::BeginDisabled(!tl.back);
-  if (ImGui::Button(branch)) BranchHere(snap);
-  Remember("branch");
+  if (ImGui::Button(branch)) BranchHere(snap, dt);
+  on_item_("branch");
   ImGui::EndDisabled();
   if (ImGui::IsItemHovered(ImGuiHoveredFlags_AllowWhenDisabled)) {
     ImGui::SetTooltip(tl.back ? "run on from t = %.2f s with the gains as they are now"
@@ -91,14 +87,15 @@ void LabUi::DrawTimeline(const Snapshot& snap) {
   }
 }
 
-void LabUi::BranchHere(const Snapshot& snap) {
+void TimelinePanel::BranchHere(const Snapshot& snap, double dt) {
   const Timeline& tl = snap.timeline;
   if (!tl.back) return;
   const double tb = tl.t_shown;  // the state before the tick of t_b: samples from t_b on go
-  const size_t end = history_->end();
-  const size_t cut = std::max(run_begin_, history_->LowerBound(tb - 0.5 * scene_info_.dt));
+  SignalHistory& history = plots_.history();
+  const size_t end = history.end();
+  const size_t cut = std::max(runs_.live_begin(), history.LowerBound(tb - 0.5 * dt));
   if (cut < end) {
-    RunDescription d = abandoned_valid_ ? abandoned_ : current_run_;
+    RunDescription d = abandoned_valid_ ? abandoned_ : runs_.live();
     if (!abandoned_valid_) d.events = EventsOf(snap);
     std::vector<RunEvent> after;  // the continuation's own events
     for (const RunEvent& e : d.events) {
@@ -107,18 +104,17 @@ void LabUi::BranchHere(const Snapshot& snap) {
     d.events = std::move(after);
     d.label = d.label + ", abandoned after " + Fixed(tb, 2) + " s";
     d.status = "the continuation after t = " + Fixed(tb, 2) + " s, left by a branch";
-    d.duration_s = history_->Time(end - 1);
+    d.duration_s = history.Time(end - 1);
     d.loop_run = 0;  // not a run of the loop's: its final metrics are those above
-    std::vector<std::string> names;
-    for (const auto& c : channels_) names.push_back(c.name);
-    if (const KeptRun* kept = runs_.Keep(d, names, *history_, cut, end)) runs_.Pin(kept->id);
-    history_->Truncate(cut);
+    RunHistory& runs = runs_.history();
+    if (const KeptRun* kept = runs.Keep(d, plots_.ChannelNames(), history, cut, end))
+      runs.Pin(kept->id);
+    history.Truncate(cut);
   }
-  trace_head_ = 0;  // the 3D view's tip trace starts again from the branch
-  trace_ordered_.clear();
+  on_branch_();  // the 3D view's tip trace starts again from the branch
   abandoned_valid_ = false;
-  live_branch_t_ = tb;
-  Post(CommandType::kBranch);
+  runs_.BranchedAt(tb);
+  post_(CommandType::kBranch, 0, 0.0);
 }
 
 }  // namespace armlab::ui
