@@ -312,8 +312,8 @@ class LabUi {
   int controller_ = 0;
 
   // The scopes and the live history (ui/panel_plots.h), the Runs tab and the run history
-  // (ui/panel_runs.h), the timeline (ui/panel_timeline.h); the last two hold references to the
-  // first (declared before them, destroyed after them).
+  // (ui/panel_runs.h), the timeline (ui/panel_timeline.h); each holds references to the ones
+  // declared before it (destroyed after it).
   std::unique_ptr<Plots> plots_;
   std::unique_ptr<RunsPanel> runs_;
   std::unique_ptr<TimelinePanel> timeline_;
