@@ -19,6 +19,7 @@ add_library(armlab_ui
   panel_simulation.cpp
   run_history.cpp
   scope.cpp
+  view_panel.cpp
   viewport.cpp
   widgets.cpp
 )

@@ -68,10 +68,7 @@ void LabUi::LoadConfig() {
   if (g.rtf) settings_.rtf = *g.rtf;
   if (g.loop) settings_.loop_trajectory = *g.loop;
   if (g.restore_gains) restore_gains_ = *g.restore_gains;
-  if (g.show_path) show_path_ = *g.show_path;
-  if (g.show_trace) show_trace_ = *g.show_trace;
-  if (g.show_body_frames) show_frames_ = *g.show_body_frames;
-  if (g.show_grid) scene_.show_grid = *g.show_grid;
+  view3d_->Load(g);  // what the 3D view shows, its camera
   if (g.welcome_seen) welcome_seen_ = *g.welcome_seen;
   if (g.last_scenario) last_scenario_ = *g.last_scenario;
   if (g.ui_scale) ui_scale_ = static_cast<float>(*g.ui_scale);
@@ -85,9 +82,6 @@ void LabUi::LoadConfig() {
     win_pos_known_ = true;
   }
   saved_gains_ = g.gains;
-  if (g.camera_azimuth) camera_.azimuth = static_cast<float>(*g.camera_azimuth);
-  if (g.camera_elevation) camera_.elevation = static_cast<float>(*g.camera_elevation);
-  if (g.camera_distance) camera_.distance = static_cast<float>(*g.camera_distance);
   Changed();
 }
 
@@ -115,10 +109,7 @@ bool LabUi::SaveConfig(std::string* error) const {
   j["rtf"] = settings_.rtf;
   j["loop"] = settings_.loop_trajectory;
   j["restore_gains"] = restore_gains_;
-  j["show_path"] = show_path_;
-  j["show_trace"] = show_trace_;
-  j["show_body_frames"] = show_frames_;
-  j["show_grid"] = scene_.show_grid;
+  view3d_->Save(&j);  // show_*, camera
   j["last_scenario"] = last_scenario_;
   j["ui_scale"] = ui_scale_;
   j["plots_share"] = plots_share_;
@@ -132,9 +123,6 @@ bool LabUi::SaveConfig(std::string* error) const {
     for (const auto& p : params_) g[p.name] = p.value;
   }
   j["gains"] = gains;
-  j["camera"] = {{"azimuth", camera_.azimuth},
-                 {"elevation", camera_.elevation},
-                 {"distance", camera_.distance}};
   const std::string path = config_dir_ + "/gui.json";
   if (keep_broken_config_) {
     if (error) *error = path + " is broken and could not be kept aside: not overwritten";

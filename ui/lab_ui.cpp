@@ -1,5 +1,6 @@
 // LabUi: the coordinator of the panels (one file each: panel_*.cpp, input.cpp, gui_config.cpp),
-// the 3D view's scene and overlay, the main menu and the layout of the controls window.
+// the overlay over the 3D view (the view itself: view_panel.cpp), the main menu and the layout of
+// the controls window.
 #include "ui/lab_ui.h"
 
 #include <algorithm>
@@ -24,10 +25,8 @@ LabUi::LabUi(const HotKeys& keys, const std::string& config_dir, const std::stri
       scenario_dir_(scenario_dir),
       history_(std::make_unique<SignalHistory>(1)) {
   BuildScopes({}, scopes_, scope_joint_);
-  trace_.assign(3000, Eigen::Vector3d::Zero());
-  scene_.body_poses = &poses_;
-  scene_.path_d = &scene_info_.path_d;
-  scene_.trace = &trace_ordered_;
+  view3d_ = std::make_unique<ViewPanel>(&scene_info_.path_d,
+                                        [this](const Command& c) { commands_.push_back(c); });
   link_ = std::make_unique<LinkPanel>();
   link_->SetItemCallback([this](const char* name) { Remember(name); });
   disturbances_ = std::make_unique<DisturbancesPanel>(
@@ -104,16 +103,7 @@ void LabUi::OnScene(const SceneInfo& scene) {
     scope_joint_ = std::clamp(scope_joint_, 0, std::max(0, scene.dof - 1));
     BuildScopes(channels_, scopes_, scope_joint_);
   }
-  if (scene.model != model_) {
-    model_ = scene.model;
-    data_ = std::make_unique<ArmData>(*model_);
-    const int capsules = MakeMeshStandIns(*model_).links;
-    model_note_ = capsules > 0 ? "no meshes: " + std::to_string(capsules) +
-                                     " links drawn as capsules (sized from mass and inertia)"
-                               : "";
-    W_ = WorldFromBase(model_->gravity);
-    scene_.model = model_.get();
-  }
+  view3d_->OnModel(scene.model);
   if (new_scenario && !scene.scenario_path.empty()) {
     if (scene.loop_trajectory && !settings_.loop_trajectory) {
       settings_.loop_trajectory = true;
@@ -121,20 +111,8 @@ void LabUi::OnScene(const SceneInfo& scene) {
     }
     last_scenario_ = scene.scenario_path;
     scenario_->OnScenario(scene.scenario_path);
-    trace_head_ = 0;
-    trace_ordered_.clear();
-    last_t_ = -1.0;
     scenario_gains_.clear();
-    if (!scene.path_d.empty()) {  // aim the camera at the middle of the desired path
-      Eigen::Vector3d lo = scene.path_d[0], hi = lo;
-      for (const auto& p : scene.path_d) {
-        lo = lo.cwiseMin(p);
-        hi = hi.cwiseMax(p);
-      }
-      // Between the base and the path's centre, so that both the arm and the path are framed.
-      camera_.target = W_ * (0.6 * (lo + hi) / 2).cast<float>();
-      camera_.distance = 0.95f;
-    }
+    view3d_->OnScenario(scene.path_d);
   }
 }
 
@@ -163,81 +141,15 @@ void LabUi::SetWindow(int x, int y, int w, int h) {
   win_pos_known_ = true;
 }
 
-std::vector<LabUi::BodyOnScreen> LabUi::BodiesOnScreen() const {
-  std::vector<BodyOnScreen> out;
-  if (!model_ || poses_.size() != model_->bodies.size()) return out;
-  const MeshStandIns stand_ins = MakeMeshStandIns(*model_);
-  for (size_t i = 0; i < model_->bodies.size(); ++i) {
-    std::vector<Geometry> all = model_->bodies[i].visuals;
-    if (i < stand_ins.bodies.size())
-      all.insert(all.end(), stand_ins.bodies[i].begin(), stand_ins.bodies[i].end());
-    const Geometry* best = nullptr;
-    for (const Geometry& g : all) {
-      if (g.kind != Geometry::Kind::kMesh && (!best || g.size.norm() > best->size.norm()))
-        best = &g;
-    }
-    if (!best) continue;
-    float x = 0.f, y = 0.f;
-    if (!ToScreen(poses_[i] * best->origin.translation(), &x, &y)) continue;
-    out.push_back({model_->bodies[i].name, static_cast<int>(i), x, y});
-  }
-  return out;
-}
-
 void LabUi::PanelRect(const char* name) {
   const ImVec2 a = ImGui::GetWindowPos(), sz = ImGui::GetWindowSize();
   panel_rects_[name] = ImVec4(a.x, a.y, a.x + sz.x, a.y + sz.y);
 }
 
 void LabUi::UpdateScene(const Snapshot& snap) {
-  if (!model_) return;
-  if (snap.q.size() != model_->dof()) return;  // a snapshot of the previous session
-  Eigen::VectorXd q = snap.q;
-  ForwardKinematics(*model_, *data_, q);
-  poses_ = data_->oMb;
-  scene_.ee = data_->oMtip;
-  scene_.target.linear() = snap.R_d;
-  scene_.target.translation() = snap.p_d;
-  scene_.show_trace = show_trace_;
-  scene_.show_path = show_path_;
-  scene_.show_body_frames = show_frames_;
-  scene_.arrows.clear();
-  if (snap.f_ext.norm() > 1e-9) {
-    Arrow a;
-    a.vector = snap.f_ext;
-    a.origin = snap.p - snap.f_ext * scene_.force_scale;
-    scene_.arrows.push_back(a);
-  }
-  // The grab spring: from the grabbed point to the cursor ray (its extension; the force is
-  // stiffness times it), while Ctrl + right-drag holds a link.
-  if (grab_.active && grab_.body >= 0 && static_cast<size_t>(grab_.body) < poses_.size()) {
-    const Eigen::Vector3d p = poses_[static_cast<size_t>(grab_.body)] * grab_.point;
-    const Eigen::Vector3d on_ray = grab_.origin + grab_.dir * grab_.dir.dot(p - grab_.origin);
-    Arrow a;
-    a.origin = p;
-    a.vector = (on_ray - p) / scene_.force_scale;  // drawn at its length
-    grab_stretch_m_ = (on_ray - p).norm();
-    a.rgba = Eigen::Vector4f(0.95f, 0.3f, 0.85f, 1.f);
-    scene_.arrows.push_back(a);
-  }
-  // EE trace: a ring sampled once per frame while the time advances.
-  if (snap.t != last_t_ && snap.tick > 0) {
-    trace_[trace_head_ % trace_.size()] = snap.p;
-    ++trace_head_;
-    last_t_ = snap.t;
-  }
-  trace_ordered_.clear();
-  const size_t n = std::min(trace_head_, trace_.size());
-  for (size_t i = trace_head_ - n; i < trace_head_; ++i)
-    trace_ordered_.push_back(trace_[i % trace_.size()]);
-  Eigen::VectorXd qv;
-  if (link_->Ghost(model_->dof(), &qv) && qv.size() == model_->dof()) {
-    ForwardKinematics(*model_, *data_, qv);
-    ghost_ = data_->oMb;
-    scene_.ghost_poses = &ghost_;
-  } else {
-    scene_.ghost_poses = nullptr;
-  }
+  Eigen::VectorXd q;
+  const bool ghost = view3d_->model() && link_->Ghost(view3d_->model()->dof(), &q);
+  view3d_->Update(snap, ghost ? &q : nullptr);
 }
 
 void LabUi::Draw(const Snapshot& snap, const FrameInfo& frame) {
@@ -296,47 +208,12 @@ void LabUi::Draw(const Snapshot& snap, const FrameInfo& frame) {
     DrawPlots(snap);
   }
   UpdateViewRect();
-  HandleMouse();
+  view3d_->HandleMouse();
   DrawOverlay(snap, frame);
   help_->Draw(menu_h_);
   DrawFrequencyWindow();
   UpdateScene(snap);
-  LabelGhost();
-}
-
-// The ghost arm of the measured joints (the robot link's) is labelled "measured" beside it, in
-// its orange, over the 3D view (under the panels).
-void LabUi::LabelGhost() {
-  ghost_label_ = {};
-  if (!scene_.ghost_poses || ghost_.empty()) return;
-  // Beside the body nearest its tip that is inside the view.
-  float x = 0.f, y = 0.f;
-  bool inside = false;
-  for (size_t i = ghost_.size(); i-- > 0 && !inside;) {
-    inside = ToScreen(ghost_[i].translation(), &x, &y) && x >= view_x0_ && x <= view_x1_ - 80.f &&
-             y >= view_y0_ + 20.f && y <= view_y1_ - 20.f;
-  }
-  if (!inside) return;
-  const char* text = "measured";
-  const float fs = ImGui::GetFontSize();
-  ImDrawList* dl = ImGui::GetBackgroundDrawList();
-  const ImVec2 at(x + 0.5f * fs, y - 0.5f * fs), size = ImGui::CalcTextSize(text);
-  dl->AddRectFilled(ImVec2(at.x - 2, at.y - 1), ImVec2(at.x + size.x + 2, at.y + size.y + 1),
-                    IM_COL32(20, 22, 26, 170), 3.f);
-  dl->AddText(at, IM_COL32(255, 170, 60, 255), text);
-  ghost_label_ = {text, at.x, at.y, at.x + size.x, at.y + size.y};
-}
-
-bool LabUi::ToScreen(const Eigen::Vector3d& p_base, float* x, float* y) const {
-  const float w = view_x1_ - view_x0_, h = view_y1_ - view_y0_;
-  if (w < 1.f || h < 1.f) return false;
-  const Eigen::Matrix4f pv = camera_.Projection(w / h) * camera_.View();
-  const Eigen::Vector3f p = W_ * p_base.cast<float>();
-  const Eigen::Vector4f c = pv * Eigen::Vector4f(p.x(), p.y(), p.z(), 1.f);
-  if (c.w() <= 1e-6f) return false;  // behind the camera
-  *x = view_x0_ + 0.5f * (c.x() / c.w() + 1.f) * w;
-  *y = view_y0_ + 0.5f * (1.f - c.y() / c.w()) * h;
-  return true;
+  view3d_->LabelGhost();
 }
 
 void LabUi::DrawControls(const Snapshot& snap) {
@@ -471,18 +348,7 @@ void LabUi::DrawMenu(const Snapshot& snap, const FrameInfo& frame) {
   const bool view_open = ImGui::BeginMenu("View");
   Remember("menu:view");
   if (view_open) {
-    ImGui::MenuItem("Desired path", nullptr, &show_path_);
-    ImGui::MenuItem("End-effector trace", nullptr, &show_trace_);
-    ImGui::MenuItem("Target frame", nullptr, &scene_.show_target);
-    ImGui::MenuItem("End-effector frame", nullptr, &scene_.show_ee);
-    ImGui::MenuItem("Base frame", nullptr, &scene_.show_base);
-    ImGui::MenuItem("Body frames", nullptr, &show_frames_);
-    ImGui::MenuItem("Floor grid", nullptr, &scene_.show_grid);
-    if (ImGui::MenuItem("Reset camera")) {
-      const Eigen::Vector3f t = camera_.target;
-      camera_ = OrbitCamera{};
-      camera_.target = t;
-    }
+    view3d_->DrawMenuItems();
     ImGui::Separator();
     ImGui::MenuItem("Vsync", nullptr, &vsync_);
     ImGui::SetNextItemWidth(ImGui::GetFontSize() * 7);
@@ -577,27 +443,14 @@ void LabUi::DrawOverlay(const Snapshot& snap, const FrameInfo& frame) {
                   snap.tau.size() ? snap.tau.cwiseAbs().maxCoeff() : 0.0);
     }
     if (!compact_) ImGui::TextDisabled("%.0f fps  %.2f ms/frame", frame.fps, frame.frame_ms);
-    grab_force_shown_N_ = -1.0;
-    if (grab_.active && model_ && grab_.body >= 0 &&
-        static_cast<size_t>(grab_.body) < model_->bodies.size()) {
-      // Running: the force the last tick applied. Paused (no tick applies it) or before the
-      // loop's first tick with it: the spring's force at the drawn pose, stiffness times the
-      // arrow's length, what the next tick will apply (Session's ApplyWrenches, the same pose).
-      const double k = snap.disturbance[static_cast<size_t>(Disturbance::kGrabStiffness)];
-      const bool live = !snap.paused && snap.link_body == grab_.body;
-      grab_force_shown_N_ = live ? snap.f_link.norm() : k * grab_stretch_m_;
-      ImGui::TextColored(ImVec4(0.95f, 0.45f, 0.9f, 1), "pulling %s: %.1f N (%.0f N/m)%s",
-                         model_->bodies[static_cast<size_t>(grab_.body)].name.c_str(),
-                         grab_force_shown_N_, k, live ? "" : ", applied when it runs");
-    } else if (grab_missed_) {
-      ImGui::TextColored(ImVec4(0.95f, 0.45f, 0.9f, 1), "Ctrl + right-drag: no link there");
-    }
+    view3d_->DrawGrabStatus(snap);
     if (panels_hidden_) ImGui::TextDisabled("Tab: show the panels");
     if (!shot_message_.empty() && ImGui::GetTime() - shot_time_ < 8.0) {
       ImGui::TextColored(ImVec4(0.5f, 0.9f, 0.6f, 1), "%s", shot_message_.c_str());
       Remember("screenshot_message");
     }
-    if (!model_note_.empty() && !compact_) ImGui::TextDisabled("%s", model_note_.c_str());
+    const std::string& note = view3d_->model_note();
+    if (!note.empty() && !compact_) ImGui::TextDisabled("%s", note.c_str());
   }
   ImGui::End();
   if (lesson_shown_ >= 0 && lesson_shown_ < static_cast<int>(scene_info_.lessons.size())) {

@@ -22,7 +22,7 @@
 #include "ui/panel_scenario.h"  // VideoStatus
 #include "ui/run_history.h"
 #include "ui/scope.h"
-#include "ui/viewport.h"
+#include "ui/view_panel.h"
 
 namespace armlab::ui {
 
@@ -85,10 +85,10 @@ class LabUi {
 
   // 3D view: the region (framebuffer pixels, origin bottom-left) and the scene to draw.
   void ViewRegion(int fb_w, int fb_h, int* x, int* y, int* w, int* h) const;
-  const Scene& scene() const { return scene_; }
+  const Scene& scene() const { return view3d_->scene(); }
   // The model drawn (the session's true model), nullptr before the first scene.
-  const ArmModel* model() const { return model_.get(); }
-  const OrbitCamera& camera() const { return camera_; }
+  const ArmModel* model() const { return view3d_->model(); }
+  const OrbitCamera& camera() const { return view3d_->camera(); }
   bool vsync() const { return vsync_; }
   int fps_cap() const { return fps_cap_; }
   // View > UI scale (0.75 .. 2.5, gui.json): the app re-rasterises the font at this size and
@@ -103,26 +103,19 @@ class LabUi {
   // The 3D view (display pixels x0 y0 x1 y1) and the panels (for the widget map).
   ImVec4 view_rect() const { return ImVec4(view_x0_, view_y0_, view_x1_, view_y1_); }
   const std::map<std::string, ImVec4>& panel_rects() const { return panel_rects_; }
-  bool grabbing() const { return grab_.active; }
-  int grab_body() const { return grab_.active ? grab_.body : -1; }
+  bool grabbing() const { return view3d_->grabbing(); }
+  int grab_body() const { return view3d_->grab_body(); }
   // The overlay's "pulling LINK: F N" (-1 when it shows none) and its "no link there".
-  double grab_force_shown_N() const { return grab_force_shown_N_; }
-  bool grab_missed() const { return grab_missed_; }
-  float grab_pick_px() const { return grab_pick_px_; }
+  double grab_force_shown_N() const { return view3d_->grab_force_shown_N(); }
+  bool grab_missed() const { return view3d_->grab_missed(); }
+  float grab_pick_px() const { return view3d_->grab_pick_px(); }
   // Where each drawn body shows in the window (display pixels): the centre of its largest
   // geometry, projected; for scripted tests that grab a link. Empty before the first frame.
-  struct BodyOnScreen {
-    std::string name;
-    int index = -1;
-    float x = 0.f, y = 0.f;
-  };
-  std::vector<BodyOnScreen> BodiesOnScreen() const;
+  using BodyOnScreen = ViewPanel::BodyOnScreen;
+  std::vector<BodyOnScreen> BodiesOnScreen() const { return view3d_->BodiesOnScreen(); }
   // The ghost arm's label as drawn this frame ("measured" and its rectangle; empty: none).
-  struct GhostLabel {
-    std::string text;
-    float x0 = 0.f, y0 = 0.f, x1 = 0.f, y1 = 0.f;
-  };
-  const GhostLabel& ghost_label() const { return ghost_label_; }
+  using GhostLabel = ViewPanel::GhostLabel;
+  const GhostLabel& ghost_label() const { return view3d_->ghost_label(); }
 
   // Persistence (gui.json beside imgui.ini): plots, view, pacing, gains per controller.
   // LoadConfig checks every field (ui/gui_settings.h): a bad one keeps its default and is named
@@ -191,7 +184,6 @@ class LabUi {
   const std::string& gain_set_shown() const { return gain_set_shown_; }
 
  private:
-  std::string model_note_;  // e.g. "no meshes: 8 links drawn as capsules"
   void Remember(const char* name);
   void DrawMenu(const Snapshot& snap, const FrameInfo& frame);
   void DrawControls(const Snapshot& snap);
@@ -213,23 +205,9 @@ class LabUi {
   void DrawOverlay(const Snapshot& snap, const FrameInfo& frame);
   void DrawNotices();  // the first start's pointer, the settings' messages
   void HandleKeys(const Snapshot& snap);
-  void HandleMouse();
-  void UpdateViewRect();
-  bool CursorRayBase(Eigen::Vector3d* origin, Eigen::Vector3d* dir) const;
-  // A base-frame point's display pixel in the 3D view; false behind the camera.
-  bool ToScreen(const Eigen::Vector3d& p_base, float* x, float* y) const;
-  void LabelGhost();
-  GhostLabel ghost_label_;
-  bool RayAt(float x, float y, Eigen::Vector3d* origin, Eigen::Vector3d* dir) const;
-  // Ctrl + right-click's link (input.cpp); *offset_px: how far from the cursor its ray was.
-  PickHit PickAtCursor(float* offset_px) const;
-  static constexpr float kPickTolerancePx = 12.f;  // at UI scale 1
-  float grab_pick_px_ = 0.f;                       // the last grab's ray, pixels from the cursor
-  double grab_stretch_m_ = 0.0;       // the spring's length at the drawn pose (the arrow)
-  double grab_force_shown_N_ = -1.0;  // as the overlay last said it
-  bool grab_missed_ = false;  // the Ctrl + right-click found no link (while the button is down)
-  void PanelRect(const char* name);  // the current window's rectangle into panel_rects_
-  void UpdateScene(const Snapshot& snap);
+  void UpdateViewRect();                   // and hands it to the 3D view
+  void PanelRect(const char* name);        // the current window's rectangle into panel_rects_
+  void UpdateScene(const Snapshot& snap);  // the 3D view at the snapshot and the measured joints
   void DrawLink(const Snapshot& snap);
   void DrawRuns(const Snapshot& snap);
   // The run in the live history so far goes into the run history (reset, loop, load, lesson);
@@ -297,9 +275,6 @@ class LabUi {
   void StartBandwidthLesson();
   void StartLesson(size_t index);
 
-  std::shared_ptr<const ArmModel> model_;
-  std::unique_ptr<ArmData> data_;
-  Eigen::Matrix3f W_ = Eigen::Matrix3f::Identity();  // world from base
   HotKeys keys_;
   std::string config_dir_, scenario_dir_;
   Settings settings_;
@@ -336,7 +311,6 @@ class LabUi {
   ScopeView view_;
   double window_s_ = 10.0;
   bool freeze_ = false;
-  double last_t_ = -1.0;
   int scope_joint_ = 1;  // 0-based joint for the NDO and RBF scopes
   int plot_columns_ = 3;
 
@@ -377,14 +351,8 @@ class LabUi {
   bool abandoned_valid_ = false;
   double live_branch_t_ = std::numeric_limits<double>::quiet_NaN();
 
-  // 3D view.
-  OrbitCamera camera_;
-  Scene scene_;
-  std::vector<Eigen::Isometry3d> poses_, ghost_;
-  std::vector<Eigen::Vector3d> trace_;
-  size_t trace_head_ = 0;
-  std::vector<Eigen::Vector3d> trace_ordered_;
-  bool show_trace_ = true, show_path_ = true, show_frames_ = false;
+  // 3D view: what it draws, the camera, the mouse on it; the layout below places it.
+  std::unique_ptr<ViewPanel> view3d_;
   float left_w_ = 0.f, plots_h_ = 380.f, menu_h_ = 20.f;  // left_w_ 0: 26 font heights
   float plots_share_ =
       0.5f;  // of the window below the menu bar (3 x 2 scopes of 120 px plots at 1280x800)
@@ -398,13 +366,6 @@ class LabUi {
   bool scale_editing_ = false;
   int win_x_ = 0, win_y_ = 0, win_w_ = 0, win_h_ = 0;
   bool win_pos_known_ = false;
-  // Ctrl + right-drag: the body grabbed, the point (body frame), the cursor ray (base frame).
-  struct Grab {
-    bool active = false;
-    int body = -1;
-    Eigen::Vector3d point = Eigen::Vector3d::Zero();
-    Eigen::Vector3d origin = Eigen::Vector3d::Zero(), dir = Eigen::Vector3d::UnitX();
-  } grab_;
 
   // Settings file and notices.
   std::vector<std::string> config_messages_;

@@ -51,7 +51,7 @@ void LabUi::DrawFrequency() {
   }
   const FreqView& v = freq_view_;  // copied at the start of the frame (LabUi::Draw)
   const float fs = ImGui::GetFontSize();
-  const int dof = model_ ? model_->dof() : 6;
+  const int dof = model() ? model()->dof() : 6;
   ImGui::PushID("freq");
   ImGui::BeginDisabled(v.running);
   static const char* const kInputs[] = {"joint torque", "tip force x", "tip force y",

@@ -97,8 +97,7 @@ void LabUi::EndRun() {
   live_lesson_arm_ = 0;
   history_->Clear();
   run_begin_ = 0;
-  trace_head_ = 0;
-  trace_ordered_.clear();
+  view3d_->ClearTrace();
 }
 
 void LabUi::DescribeRun(const Snapshot& snap) {

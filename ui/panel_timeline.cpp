@@ -114,8 +114,7 @@ void LabUi::BranchHere(const Snapshot& snap) {
     if (const KeptRun* kept = runs_.Keep(d, names, *history_, cut, end)) runs_.Pin(kept->id);
     history_->Truncate(cut);
   }
-  trace_head_ = 0;  // the 3D view's tip trace starts again from the branch
-  trace_ordered_.clear();
+  view3d_->ClearTrace();  // the 3D view's tip trace starts again from the branch
   abandoned_valid_ = false;
   live_branch_t_ = tb;
   Post(CommandType::kBranch);
