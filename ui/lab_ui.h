@@ -89,6 +89,7 @@ class LabUi {
   // The model drawn (the session's true model), nullptr before the first scene.
   const ArmModel* model() const { return view3d_->model(); }
   const OrbitCamera& camera() const { return view3d_->camera(); }
+  const ViewPanel& view3d() const { return *view3d_; }  // the 3D view (its floor, its arms)
   bool vsync() const { return vsync_; }
   int fps_cap() const { return fps_cap_; }
   // View > UI scale (0.75 .. 2.5, gui.json): the app re-rasterises the font at this size and

@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <nlohmann/json.hpp>
 
 #include "ui/gui_settings.h"
@@ -26,6 +27,7 @@ void ViewPanel::OnModel(const std::shared_ptr<const ArmModel>& model) {
                                    " links drawn as capsules (sized from mass and inertia)"
                              : "";
   W_ = WorldFromBase(model_->gravity);
+  floor_z_ = FloorBelow(*model_, W_);
   scene_.model = model_.get();
 }
 
@@ -110,6 +112,23 @@ void ViewPanel::AddArrows(const Snapshot& snap) {
     a.rgba = Eigen::Vector4f(0.95f, 0.3f, 0.85f, 1.f);
     scene_.arrows.push_back(a);
   }
+}
+
+std::vector<double> ViewPanel::LowestZ(const std::vector<Eigen::Isometry3d>& poses) const {
+  std::vector<double> out;
+  if (!model_ || poses.size() != model_->bodies.size()) return out;
+  const MeshStandIns stand_ins = MakeMeshStandIns(*model_);
+  Eigen::Isometry3d world = Eigen::Isometry3d::Identity();
+  world.linear() = W_.cast<double>();
+  for (size_t i = 0; i < poses.size(); ++i) {
+    const Eigen::Isometry3d body = world * poses[i];
+    double z = std::numeric_limits<double>::infinity();
+    for (const Geometry& g : model_->bodies[i].visuals) z = std::min(z, LowestPoint(g, body));
+    if (i < stand_ins.bodies.size())
+      for (const Geometry& g : stand_ins.bodies[i]) z = std::min(z, LowestPoint(g, body));
+    out.push_back(z);
+  }
+  return out;
 }
 
 std::vector<ViewPanel::BodyOnScreen> ViewPanel::BodiesOnScreen() const {

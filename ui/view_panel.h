@@ -60,6 +60,15 @@ class ViewPanel {
   const ArmModel* model() const { return model_.get(); }
   const OrbitCamera& camera() const { return camera_; }
   const std::string& model_note() const { return model_note_; }  // "no meshes: 8 links ..."
+  // The floor grid's height (world z, m; z up, the base at 0): under the lowest point any pose
+  // of the model can reach (FloorBelow, viewport.h). The app gives it to the renderer.
+  float floor_z() const { return floor_z_; }
+  // The lowest point (world z, m) of each body of the live arm and of the ghost arm as drawn
+  // this frame (empty: none drawn).
+  std::vector<double> ArmLowestZ() const { return LowestZ(poses_); }
+  std::vector<double> GhostLowestZ() const {
+    return scene_.ghost_poses ? LowestZ(ghost_) : std::vector<double>{};
+  }
   bool grabbing() const { return grab_.active; }
   int grab_body() const { return grab_.active ? grab_.body : -1; }
   // The overlay's "pulling LINK: F N" (-1 when it shows none) and its "no link there".
@@ -90,6 +99,7 @@ class ViewPanel {
   void StartGrab(bool ctrl_right);  // Ctrl + right-click: the link under the cursor, if any
   void SendGrab();                  // the spring's command while it is held, its release
   void AddArrows(const Snapshot& snap);
+  std::vector<double> LowestZ(const std::vector<Eigen::Isometry3d>& poses) const;
 
   const std::vector<Eigen::Vector3d>* path_d_;
   SendFn send_;
@@ -97,6 +107,7 @@ class ViewPanel {
   std::unique_ptr<ArmData> data_;
   Eigen::Matrix3f W_ = Eigen::Matrix3f::Identity();  // world from base
   std::string model_note_;
+  float floor_z_ = -0.55f;
   OrbitCamera camera_;
   Scene scene_;
   std::vector<Eigen::Isometry3d> poses_, ghost_;

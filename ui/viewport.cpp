@@ -4,6 +4,7 @@
 #include <cmath>
 #include <limits>
 
+#include "engine/model/dynamics.h"
 #include "ui/gl.h"
 
 namespace armlab::ui {
@@ -31,8 +32,13 @@ in vec3 v_nrm;
 uniform vec4 u_color;
 uniform vec3 u_eye;
 uniform vec3 u_light;
+uniform float u_flat;  // 1: u_color unlit (the shadows on the floor)
 out vec4 o_color;
 void main() {
+  if (u_flat > 0.5) {
+    o_color = u_color;
+    return;
+  }
   vec3 n = normalize(v_nrm);
   vec3 v = normalize(u_eye - v_pos);
   if (dot(n, v) < 0.0) n = -n;
@@ -418,6 +424,7 @@ bool ViewportRenderer::Init() {
   u_color_ = glGetUniformLocation(mesh_prog_, "u_color");
   u_eye_ = glGetUniformLocation(mesh_prog_, "u_eye");
   u_light_ = glGetUniformLocation(mesh_prog_, "u_light");
+  u_flat_ = glGetUniformLocation(mesh_prog_, "u_flat");
   u_line_mvp_ = glGetUniformLocation(line_prog_, "u_mvp");
   std::vector<float> vn;
   std::vector<uint32_t> idx;
@@ -549,6 +556,69 @@ MeshStandIns MakeMeshStandIns(const ArmModel& model) {
   return out;
 }
 
+double LowestPoint(const Geometry& g, const Eigen::Isometry3d& body_world) {
+  const Eigen::Isometry3d T = body_world * g.origin;
+  const Eigen::Matrix3d& R = T.linear();
+  const double cz = T.translation().z(), r = g.size.x(), len = g.size.y();
+  const double az = std::min(1.0, std::abs(R(2, 2)));  // the local z axis against world z
+  const double across = r * std::sqrt(std::max(0.0, 1.0 - az * az));
+  switch (g.kind) {
+    case Geometry::Kind::kBox:
+      return cz - 0.5 * (std::abs(R(2, 0)) * g.size.x() + std::abs(R(2, 1)) * g.size.y() +
+                         std::abs(R(2, 2)) * g.size.z());
+    case Geometry::Kind::kCylinder:
+      return cz - 0.5 * len * az - across;
+    case Geometry::Kind::kCapsule:
+      return cz - 0.5 * len * az - r;
+    case Geometry::Kind::kSphere:
+      return cz - r;
+    case Geometry::Kind::kMesh:
+      break;
+  }
+  return std::numeric_limits<double>::infinity();
+}
+
+float FloorBelow(const ArmModel& model, const Eigen::Matrix3f& world_from_base) {
+  const MeshStandIns stand_ins = MakeMeshStandIns(model);
+  Eigen::Isometry3d world = Eigen::Isometry3d::Identity();
+  world.linear() = world_from_base.cast<double>();
+  double lowest = std::numeric_limits<double>::infinity();
+  auto below = [&lowest](const std::vector<Geometry>& list, const Eigen::Isometry3d& at) {
+    for (const Geometry& g : list) lowest = std::min(lowest, LowestPoint(g, at));
+  };
+  below(model.base.visuals, world);
+  below(stand_ins.base, world);
+  // The poses: the corners of the limits' box (up to 7 joints), then uniform samples within it
+  // (a fixed seed: the same floor every start); a joint without limits turns a full turn.
+  const int n = model.dof();
+  Eigen::VectorXd lo = model.LowerLimits(), hi = model.UpperLimits();
+  for (int j = 0; j < n; ++j) {
+    if (!std::isfinite(lo[j]) || !std::isfinite(hi[j])) {
+      lo[j] = -kPi;
+      hi[j] = kPi;
+    }
+  }
+  ArmData data(model);
+  Eigen::VectorXd q(n);
+  const int corners = n <= 7 ? 1 << n : 0;
+  uint32_t seed = 12345u;
+  for (int k = 0; k < corners + 3000; ++k) {
+    for (int j = 0; j < n; ++j) {
+      seed = seed * 1664525u + 1013904223u;  // a linear congruential generator
+      const double u = k < corners ? ((k >> j) & 1) : (seed >> 8) / 16777216.0;
+      q[j] = lo[j] + u * (hi[j] - lo[j]);
+    }
+    ForwardKinematics(model, data, q);
+    for (int i = 0; i < n; ++i) {
+      const Eigen::Isometry3d at = world * data.oMb[static_cast<size_t>(i)];
+      below(model.bodies[static_cast<size_t>(i)].visuals, at);
+      below(stand_ins.bodies[static_cast<size_t>(i)], at);
+    }
+  }
+  if (!std::isfinite(lowest)) return -0.55f;  // nothing drawn
+  return static_cast<float>(std::min(-0.55, lowest - 0.05));
+}
+
 void ViewportRenderer::SetWorld(const Eigen::Vector3d& gravity_base, float floor_z) {
   W_ = WorldFromBase(gravity_base);
   floor_z_ = floor_z;
@@ -556,7 +626,7 @@ void ViewportRenderer::SetWorld(const Eigen::Vector3d& gravity_base, float floor
 
 void ViewportRenderer::DrawMesh(const Mesh& m, const Eigen::Matrix4f& model,
                                 const Eigen::Vector4f& rgba) {
-  const Eigen::Matrix4f mvp = view_proj_ * model;
+  const Eigen::Matrix4f mvp = view_proj_ * flatten_ * model;
   glUniformMatrix4fv(u_mvp_, 1, GL_FALSE, mvp.data());
   glUniformMatrix4fv(u_model_, 1, GL_FALSE, model.data());
   glUniform4fv(u_color_, 1, rgba.data());
@@ -644,6 +714,15 @@ void ViewportRenderer::Render(const Scene& scene, const OrbitCamera& cam, int x,
   glDisable(GL_CULL_FACE);
   view_proj_ = cam.Projection(static_cast<float>(w) / static_cast<float>(h)) * cam.View();
   eye_ = cam.Eye();
+  if (scene.model) {
+    const ArmModel& m = *scene.model;
+    if (stand_in_model_ != &m || stand_in_source_ != m.source ||
+        stand_ins_.bodies.size() != m.bodies.size()) {
+      stand_ins_ = MakeMeshStandIns(m);
+      stand_in_model_ = &m;
+      stand_in_source_ = m.source;
+    }
+  }
 
   // Lines first (grid, path, trace): world coordinates.
   glUseProgram(line_prog_);
@@ -676,6 +755,7 @@ void ViewportRenderer::Render(const Scene& scene, const OrbitCamera& cam, int x,
     glDepthMask(GL_FALSE);
     DrawLines(v, GL_LINES);
     glDepthMask(GL_TRUE);
+    DrawShadows(scene);
   }
   glLineWidth(2.0f);
   if (scene.show_path && scene.path_d && scene.path_d->size() >= 2) {
@@ -701,12 +781,6 @@ void ViewportRenderer::Render(const Scene& scene, const OrbitCamera& cam, int x,
   glUniform3fv(u_light_, 1, light.data());
   if (scene.model) {
     const ArmModel& m = *scene.model;
-    if (stand_in_model_ != &m || stand_in_source_ != m.source ||
-        stand_ins_.bodies.size() != m.bodies.size()) {
-      stand_ins_ = MakeMeshStandIns(m);
-      stand_in_model_ = &m;
-      stand_in_source_ = m.source;
-    }
     for (const auto& g : m.base.visuals) DrawGeometry(g, Eigen::Isometry3d::Identity(), 1.f);
     for (const auto& g : stand_ins_.base) DrawGeometry(g, Eigen::Isometry3d::Identity(), 1.f);
     if (scene.body_poses) {
@@ -729,6 +803,34 @@ void ViewportRenderer::Render(const Scene& scene, const OrbitCamera& cam, int x,
   glBindVertexArray(0);
   glUseProgram(0);
   glDisable(GL_DEPTH_TEST);
+}
+
+// The arm's and the ghost arm's shadows on the floor, straight down (world -z), opaque and unlit:
+// where each stands over the floor, and how high (the ghost's in a dim orange, a little above the
+// arm's so that the two never fight for a pixel).
+void ViewportRenderer::DrawShadows(const Scene& scene) {
+  if (!scene.model) return;
+  const ArmModel& m = *scene.model;
+  glDisable(GL_BLEND);
+  glUseProgram(mesh_prog_);
+  glUniform1f(u_flat_, 1.f);
+  auto cast = [&](const std::vector<Eigen::Isometry3d>* poses, float lift,
+                  const Eigen::Vector4f& rgba) {
+    if (!poses) return;
+    flatten_ = Eigen::Matrix4f::Identity();
+    flatten_(2, 2) = 0.f;
+    flatten_(2, 3) = floor_z_ + lift;
+    for (size_t i = 0; i < m.bodies.size() && i < poses->size(); ++i) {
+      for (const auto& g : m.bodies[i].visuals) DrawGeometry(g, (*poses)[i], 1.f, &rgba);
+      for (const auto& g : stand_ins_.bodies[i]) DrawGeometry(g, (*poses)[i], 1.f, &rgba);
+    }
+  };
+  cast(scene.body_poses, 0.001f, scene.shadow_rgba);
+  cast(scene.ghost_poses, 0.002f, scene.ghost_shadow_rgba);
+  flatten_ = Eigen::Matrix4f::Identity();
+  glUniform1f(u_flat_, 0.f);
+  glUseProgram(line_prog_);
+  glEnable(GL_BLEND);
 }
 
 // Translucent last: the target triad and the ghost arm of the measured joints, in the link

@@ -30,6 +30,17 @@ struct MeshStandIns {
 };
 MeshStandIns MakeMeshStandIns(const ArmModel& model);
 
+// The lowest point (world z, m) of a geometry drawn on a body at `body_world` (the body's pose
+// in the drawn world, world from base times oMb); +inf for a mesh (not drawn).
+double LowestPoint(const Geometry& g, const Eigen::Isometry3d& body_world);
+
+// The floor grid's height (world z, m; the base at 0): 0.55 m below the base, or lower: 5 cm
+// under the lowest point the arm reaches within its joint limits (its drawn geometry, stand-ins
+// included, over the corners of the limits' box and 3000 poses within it). The base frame of
+// the paper's arm is its shoulder, and some of its poses within the real arm's limits hang
+// 0.57 m down: through a grid at 0.55 m (the robot link's measured ghost does, clamped there).
+float FloorBelow(const ArmModel& model, const Eigen::Matrix3f& world_from_base);
+
 struct OrbitCamera {
   Eigen::Vector3f target{0.f, 0.f, 0.f};                     // world frame (z up)
   float azimuth = 0.9f, elevation = 0.35f, distance = 1.4f;  // rad, rad, m
@@ -71,6 +82,9 @@ struct Scene {
   const std::vector<Eigen::Isometry3d>* ghost_poses = nullptr;  // optional second arm
   // The ghost's colour: the link panel's "measured" orange, translucent (labelled "measured").
   Eigen::Vector4f ghost_rgba{1.f, 0.67f, 0.24f, 0.35f};
+  // Their shadows on the floor grid (opaque, unlit): the arm's, the ghost's in a dim orange.
+  Eigen::Vector4f shadow_rgba{0.07f, 0.075f, 0.085f, 1.f};
+  Eigen::Vector4f ghost_shadow_rgba{0.26f, 0.16f, 0.06f, 1.f};
   const std::vector<Eigen::Vector3d>* path_d = nullptr;  // desired path
   const std::vector<Eigen::Vector3d>* trace = nullptr;   // actual EE trace (oldest first)
   Eigen::Isometry3d ee = Eigen::Isometry3d::Identity();
@@ -112,6 +126,7 @@ class ViewportRenderer {
   void DrawGeometry(const Geometry& g, const Eigen::Isometry3d& body, float alpha_scale,
                     const Eigen::Vector4f* rgba = nullptr);
   void DrawTranslucent(const Scene& scene);  // the target and the ghost arm, last
+  void DrawShadows(const Scene& scene);      // on the floor, after the grid
   void DrawArrow(const Eigen::Vector3f& from_w, const Eigen::Vector3f& vec_w, float radius,
                  const Eigen::Vector4f& rgba);
   void DrawTriad(const Eigen::Isometry3d& pose_base, float length, float radius, float alpha);
@@ -120,12 +135,13 @@ class ViewportRenderer {
   bool ok_ = false;
   const char* error_ = "";
   unsigned mesh_prog_ = 0, line_prog_ = 0;
-  int u_mvp_ = -1, u_model_ = -1, u_color_ = -1, u_eye_ = -1, u_light_ = -1;
+  int u_mvp_ = -1, u_model_ = -1, u_color_ = -1, u_eye_ = -1, u_light_ = -1, u_flat_ = -1;
   int u_line_mvp_ = -1;
   Mesh cylinder_, sphere_, box_, cone_, shaft_;
   unsigned line_vao_ = 0, line_vbo_ = 0;
   size_t line_capacity_ = 0;
   Eigen::Matrix4f view_proj_ = Eigen::Matrix4f::Identity();
+  Eigen::Matrix4f flatten_ = Eigen::Matrix4f::Identity();  // world onto the floor (shadows)
   Eigen::Vector3f eye_ = Eigen::Vector3f::Zero();
   Eigen::Matrix3f W_ = Eigen::Matrix3f::Identity();
   float floor_z_ = -0.5f;

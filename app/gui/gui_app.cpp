@@ -780,6 +780,10 @@ nlohmann::json UiMapJson(const GlfwWindow& win, const ui::LabUi& lab, const ui::
   const ui::OrbitCamera& cam = lab.camera();
   m["camera"] = {cam.target.x(), cam.target.y(), cam.target.z(),
                  cam.azimuth,    cam.elevation,  cam.distance};
+  // The floor grid's height and the lowest point of each body drawn (world z, m).
+  m["floor_z"] = lab.view3d().floor_z();
+  m["arm_lowest_z"] = lab.view3d().ArmLowestZ();
+  m["ghost_lowest_z"] = lab.view3d().GhostLowestZ();
   for (const auto& b : lab.BodiesOnScreen())
     m["bodies"].push_back({{"name", b.name}, {"index", b.index}, {"x", b.x}, {"y", b.y}});
   m["link_force_N"] = snap.f_link.norm();
@@ -915,7 +919,7 @@ void RunFrames(const GuiOptions& opt, GlfwWindow& win, ui::LabUi& lab,
     win.PollEvents(lab);
     if (loop.CopyScene(&scene_version, &scene)) {
       lab.OnScene(scene);
-      if (scene.model) renderer.SetWorld(scene.model->gravity, -0.55f);
+      if (scene.model) renderer.SetWorld(scene.model->gravity, lab.view3d().floor_z());
     }
     while (loop.PopSample(&sample)) lab.PushSample(sample);
     loop.CopySnapshot(&snap);

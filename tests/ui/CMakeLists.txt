@@ -6,7 +6,8 @@ add_test(NAME ui_rules
                  "-DUI_LIBS=$<JOIN:$<TARGET_PROPERTY:armlab_ui,LINK_LIBRARIES>,$<COMMA>>"
                  -P ${CMAKE_CURRENT_SOURCE_DIR}/ui_rules.cmake)
 set_tests_properties(ui_rules PROPERTIES LABELS "ui;unit")
-add_executable(ui_scope_tests scope_test.cpp run_history_test.cpp gui_settings_test.cpp)
+add_executable(ui_scope_tests scope_test.cpp run_history_test.cpp gui_settings_test.cpp
+                              floor_test.cpp)
 target_link_libraries(ui_scope_tests PRIVATE armlab_ui GTest::gtest_main Threads::Threads
                                     nlohmann_json::nlohmann_json)
 target_compile_definitions(ui_scope_tests PRIVATE ARMLAB_SOURCE_DIR="${ARMLAB_SOURCE_DIR}")
@@ -15,7 +16,7 @@ armlab_discover_tests(ui_scope_tests LABELS ui unit)
 
 # One file per topic; window_fixture.h is their shared fixture.
 add_executable(ui_window_tests gui_window_test.cpp gui_window_disturbances_test.cpp
-                               gui_window_frequency_test.cpp gui_window_gains_test.cpp
+                               gui_window_frequency_test.cpp gui_window_gains_test.cpp gui_window_ghost_test.cpp
                                gui_window_grab_test.cpp gui_window_link_test.cpp
                                gui_window_timeline_test.cpp window_fixture.cpp)
 target_include_directories(ui_window_tests SYSTEM PRIVATE /usr/include/stb)
