@@ -13,24 +13,8 @@ namespace {
 
 class GuiWindowGhost : public GuiWindow {
  protected:
-  // F12 with the pointer over the 3D view; the PNG's path (empty: none written).
-  std::string Screenshot() {
-    const std::string was = ReadJson(P("map.json"))["display"]["screenshot_message"];
-    Key("F12");
-    const json m = WaitFor(5, [&](const json& j) {
-      return j["display"]["screenshot_message"].get<std::string>() != was;
-    });
-    const std::string msg = m["display"]["screenshot_message"];
-    const std::string prefix = "screenshot: ";
-    return msg.rfind(prefix, 0) == 0 && fs::exists(msg.substr(prefix.size()))
-               ? msg.substr(prefix.size())
-               : "";
-  }
   // Connect to the emulated robot, Execute mode, servo on, Execute q_d(t): the map once it runs.
-  json Execute() {
-    json m = WaitMap(40);
-    if (!m.is_object()) return m;
-    x_->Sh("xdotool windowfocus " + Win() + " 2>/dev/null");
+  json Execute(json m) {
     Click(m["widgets"]["tab:link"]);
     m = WaitFor(5, [](const json& j) { return j["widgets"].contains("link_connect"); });
     Click(m["widgets"]["link_connect"]);
@@ -50,13 +34,15 @@ class GuiWindowGhost : public GuiWindow {
 };
 
 // Every body of both arms, the live one and the measured ghost, has its lowest point above the
-// grid's plane, while the execution runs and once it is done; the ghost does hang below the
-// 0.55 m the grid used to be drawn at (the pose is the real arm's, clamped at its limits).
+// grid's plane, while the execution runs and once it is done (the ghost hangs more than 0.2 m
+// under the base: the real arm's pose, clamped at its limits); looked at from above (a left-drag
+// orbits the camera), the ghost casts its shadow on the floor.
 TEST_F(GuiWindowGhost, MeasuredGhostAndArmStandAboveTheFloorGrid) {
-  const pid_t pid = Launch({"--scenario", kSpiral, "--quit-after", "120", "--ui-map", P("map.json"),
-                            "--dump-state", P("d.json")});
-  ASSERT_GT(pid, 0);
-  json m = Execute();
+  json m;
+  ASSERT_NO_FATAL_FAILURE(Open({"--scenario", kSpiral, "--quit-after", "120", "--ui-map",
+                                P("map.json"), "--dump-state", P("d.json")},
+                               &m));
+  m = Execute(m);
   ASSERT_TRUE(m.is_object() && m["display"]["link"]["execute_phase"] == "running")
       << (m.is_object() ? m["display"]["link"].dump() : "no widget map");
   EXPECT_EQ(m["display"]["link"]["ghost_label"]["text"], "measured");
@@ -127,8 +113,8 @@ TEST_F(GuiWindowGhost, MeasuredGhostAndArmStandAboveTheFloorGrid) {
   std::cout << "screenshots (ARMLAB_UI_KEEP=1 keeps them): " << running << " " << done << "\n";
   x_->Sh("xdotool mousemove 800 200");
   Sleep(0.3);
-  x_->Sh("xdotool key ctrl+q");
-  EXPECT_EQ(Wait(pid, 40), 0);
+  json dump;
+  Quit(app_, &dump);
 }
 
 }  // namespace

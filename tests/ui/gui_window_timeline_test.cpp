@@ -30,23 +30,7 @@ void DragSlider(const Xvfb& x, const json& r, double from, double to) {
 
 // The fixture under its own name: gtest wants one fixture class per suite name, and each test
 // file has its own copy of GuiWindow (window_fixture.h is in an unnamed namespace).
-class GuiWindowTimeline : public GuiWindow {
- protected:
-  // F12, and the PNG the window says it wrote (its overlay's message names it), or "".
-  std::string Screenshot() {
-    const std::string was = ReadJson(P("map.json"))["display"]["screenshot_message"];
-    Key("F12");
-    const json m = WaitFor(5, [&](const json& j) {
-      return j["display"]["screenshot_message"].get<std::string>() != was;
-    });
-    const std::string msg = m["display"]["screenshot_message"];
-    if (msg == was) return "";
-    const std::string prefix = "screenshot: ";
-    return msg.rfind(prefix, 0) == 0 && fs::exists(msg.substr(prefix.size()))
-               ? msg.substr(prefix.size())
-               : "";
-  }
-};
+class GuiWindowTimeline : public GuiWindow {};
 
 TEST_F(GuiWindowTimeline, TimelineDragBranchWithANewKvKeepsTheAbandonedRunAsAGhost) {
   // A 3 s plot window (gui.json), so that the branch and the step fill the scopes.

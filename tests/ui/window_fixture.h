@@ -285,6 +285,20 @@ class GuiWindow : public ::testing::Test {
                  dir_.string());
   }
   std::string P(const char* name) const { return (dir_ / name).string(); }
+  // F12, and the PNG the window says it wrote (its overlay's message names it), or "".
+  std::string Screenshot() {
+    const std::string was = ReadJson(P("map.json"))["display"]["screenshot_message"];
+    Key("F12");
+    const json m = WaitFor(5, [&](const json& j) {
+      return j["display"]["screenshot_message"].get<std::string>() != was;
+    });
+    const std::string msg = m["display"]["screenshot_message"];
+    if (msg == was) return "";
+    const std::string prefix = "screenshot: ";
+    return msg.rfind(prefix, 0) == 0 && fs::exists(msg.substr(prefix.size()))
+               ? msg.substr(prefix.size())
+               : "";
+  }
   // Ctrl+Q, the app's clean exit (code 0 within 40 s), and its state dump d.json into *dump.
   void Quit(pid_t pid, json* dump) {
     x_->Sh("xdotool key ctrl+q");
