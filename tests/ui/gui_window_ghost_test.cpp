@@ -66,6 +66,7 @@ TEST_F(GuiWindowGhost, MeasuredGhostAndArmStandAboveTheFloorGrid) {
   Sleep(1.0);
   m = ReadJson(P("map.json"));
   check(m, "running");
+  const std::string scenario_view = Screenshot();  // the scenario's camera, for the eye
   // Left-drag down over the 3D view: the camera looks down on the floor under the arms (the
   // scenario's camera, 20 degrees down, frames the arm and the floor behind it).
   const double elevation = m["camera"][4].get<double>();
@@ -110,7 +111,8 @@ TEST_F(GuiWindowGhost, MeasuredGhostAndArmStandAboveTheFloorGrid) {
             << " once done\n";
   EXPECT_GT(shadow_running, 200) << "the ghost casts no shadow on the floor";
   EXPECT_GT(shadow_done, 200) << "the ghost casts no shadow on the floor";
-  std::cout << "screenshots (ARMLAB_UI_KEEP=1 keeps them): " << running << " " << done << "\n";
+  std::cout << "screenshots (ARMLAB_UI_KEEP=1 keeps them): " << scenario_view << " " << running
+            << " " << done << "\n";
   x_->Sh("xdotool mousemove 800 200");
   Sleep(0.3);
   json dump;
