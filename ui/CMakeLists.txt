@@ -21,6 +21,7 @@ add_library(armlab_ui
   panel_tune.cpp
   run_history.cpp
   scope.cpp
+  view_panel.cpp
   viewport.cpp
   widgets.cpp
 )

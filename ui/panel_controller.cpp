@@ -233,7 +233,7 @@ void LabUi::DrawController(const Snapshot& snap) {
     GainsFromFile(applied.file, applied.controller);
   }
   tune_->Draw(scene_info_, controller_, params_);
-  freq_->DrawSection(scene_info_, controller_, params_, model_ ? model_->dof() : 6);
+  freq_->DrawSection(scene_info_, controller_, params_, model() ? model()->dof() : 6);
   // The gains under one collapsible header per group, in the design's order.
   static const char* const kGroups[] = {"sliding surface", "robust term", "observer",
                                         "networks",        "limits",      "other"};
