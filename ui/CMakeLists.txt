@@ -11,6 +11,7 @@ add_library(armlab_ui
   panel_controller.cpp
   panel_disturbances.cpp
   panel_frequency.cpp
+  panel_gains.cpp
   panel_help.cpp
   panel_metrics.cpp
   panel_plots.cpp

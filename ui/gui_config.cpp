@@ -10,6 +10,7 @@
 
 #include "ui/gui_settings.h"
 #include "ui/lab_ui.h"
+#include "ui/panel_gains.h"
 #include "ui/panel_plots.h"
 #include "ui/panels.h"
 
@@ -52,7 +53,6 @@ void LabUi::LoadConfig() {
   if (g.fps_cap) fps_cap_ = *g.fps_cap;
   if (g.rtf) settings_.rtf = *g.rtf;
   if (g.loop) settings_.loop_trajectory = *g.loop;
-  if (g.restore_gains) restore_gains_ = *g.restore_gains;
   view3d_->Load(g);  // what the 3D view shows, its camera
   if (g.welcome_seen) welcome_seen_ = *g.welcome_seen;
   if (g.last_scenario) last_scenario_ = *g.last_scenario;
@@ -66,7 +66,7 @@ void LabUi::LoadConfig() {
     win_h_ = (*g.window)[3];
     win_pos_known_ = true;
   }
-  saved_gains_ = g.gains;
+  gains_->Load(g);  // restore_gains, the gains per controller
   Changed();
 }
 
@@ -83,7 +83,6 @@ bool LabUi::SaveConfig(std::string* error) const {
   j["fps_cap"] = fps_cap_;
   j["rtf"] = settings_.rtf;
   j["loop"] = settings_.loop_trajectory;
-  j["restore_gains"] = restore_gains_;
   view3d_->Save(&j);  // show_*, camera
   j["last_scenario"] = last_scenario_;
   j["ui_scale"] = ui_scale_;
@@ -91,13 +90,7 @@ bool LabUi::SaveConfig(std::string* error) const {
   j["controls_width"] = left_w_;
   j["welcome_seen"] = true;  // the first start's pointer to Lessons and Help is shown once
   if (win_w_ > 0 && win_h_ > 0) j["window"] = {win_x_, win_y_, win_w_, win_h_};
-  auto gains = saved_gains_;
-  const auto& names = scene_info_.controller_names;
-  if (controller_ >= 0 && controller_ < static_cast<int>(names.size())) {
-    auto& g = gains[names[static_cast<size_t>(controller_)]];
-    for (const auto& p : params_) g[p.name] = p.value;
-  }
-  j["gains"] = gains;
+  gains_->Save(&j);  // restore_gains, gains
   const std::string path = config_dir_ + "/gui.json";
   if (keep_broken_config_) {
     if (error) *error = path + " is broken and could not be kept aside: not overwritten";

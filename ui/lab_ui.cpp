@@ -13,6 +13,7 @@
 
 #include "ui/link_panel.h"
 #include "ui/panel_disturbances.h"
+#include "ui/panel_gains.h"
 #include "ui/panel_plots.h"
 #include "ui/panel_runs.h"
 #include "ui/panel_timeline.h"
@@ -48,21 +49,16 @@ LabUi::LabUi(const HotKeys& keys, const std::string& config_dir, const std::stri
       [this](const char* name) { PanelRect(name); });
   tune_ = std::make_unique<TunePanel>(
       config_dir_,
-      [this](const std::string& path, std::string* message) { return LoadGainSet(path, message); },
+      [this](const std::string& path, std::string* message) {
+        return gains_->LoadGainSet(path, message);
+      },
       [this](const char* name) { Remember(name); });
   freq_ =
       std::make_unique<FrequencyPanel>(scenario_dir_, [this](const char* name) { Remember(name); });
-  offer_ = std::make_unique<GainOfferPopup>(
-      [this](const std::string& name, double value, double ramp_s, bool at_reset) {
-        for (auto& p : params_) {
-          if (p.name != name) continue;
-          p.value = value;
-          PostParam(p, ramp_s);
-          if (at_reset) commands_.back().at_reset = true;
-        }
-      },
-      [this] { Post(CommandType::kResetWeights); }, [this](const char* name) { Remember(name); });
-  gains_path_ = config_dir_.empty() ? "gains.json" : config_dir_ + "/gains.json";
+  gains_ = std::make_unique<GainsPanel>(
+      scene_info_, config_dir_, [this](const Command& c) { commands_.push_back(c); },
+      [this](const char* name) { Remember(name); },
+      [this](const std::string& name, const ImVec4& r) { rects_[name] = r; });
 }
 
 LabUi::~LabUi() = default;
@@ -77,6 +73,9 @@ const RunHistory& LabUi::run_history() const { return runs_->history(); }
 const std::vector<int>& LabUi::runs_shown() const { return runs_->shown(); }
 bool LabUi::runs_held() const { return runs_->held(); }
 const std::vector<std::array<std::string, 4>>& LabUi::runs_table() const { return runs_->table(); }
+const std::vector<ParamView>& LabUi::params() const { return gains_->params(); }
+const std::string& LabUi::gains_note() const { return gains_->note(); }
+const std::string& LabUi::gain_set_shown() const { return gains_->gain_set_shown(); }
 
 void LabUi::PushSample(const PlotSample& s) {
   if (s.n != plots_->history().channels()) return;  // from a session whose scene has not arrived
@@ -115,7 +114,7 @@ void LabUi::Remember(const char* name) {
 
 void LabUi::OnScene(const SceneInfo& scene) {
   const bool new_scenario = !have_scene_ || scene.scenario_path != scene_info_.scenario_path;
-  if (new_scenario) gains_from_ = {};  // a scenario's own gains
+  gains_->OnScene(scene, new_scenario);  // a new scenario: its own gains
   const std::vector<Eigen::Vector3d> old_path = scene_info_.path_d;
   scene_info_ = scene;
   if (!scene.model) {  // a failed load without any session
@@ -123,7 +122,6 @@ void LabUi::OnScene(const SceneInfo& scene) {
     return;
   }
   have_scene_ = true;
-  params_ = scene.params;
   if (plots_->NeedsNewHistory(scene.channels))
     runs_->EndRun();  // the run so far is kept before its channels go
   plots_->OnChannels(scene.channels, scene.dof);
@@ -135,7 +133,6 @@ void LabUi::OnScene(const SceneInfo& scene) {
     }
     last_scenario_ = scene.scenario_path;
     scenario_->OnScenario(scene.scenario_path);
-    scenario_gains_.clear();
     view3d_->OnScenario(scene.path_d);
   }
 }
@@ -187,40 +184,16 @@ void LabUi::Draw(const Snapshot& snap, const FrameInfo& frame) {
   if (lesson_parked_ && !snap.lesson_parked && snap.lesson < 0) CloseLesson();  // Reset, a load
   lesson_parked_ = snap.lesson_parked;
   link_->Update();
-  freq_->Update();  // the Frequency section, its window, the menu
-  if (!snap.diverged && !scene_params_restored_ && have_scene_ && !params_.empty()) {
-    // First scene: restore the gains saved by the previous run for this controller.
-    scene_params_restored_ = true;
-    if (restore_gains_ && snap.controller >= 0 &&
-        snap.controller < static_cast<int>(scene_info_.controller_names.size())) {
-      ApplySavedGains(scene_info_.controller_names[static_cast<size_t>(snap.controller)]);
-    }
-  }
-  controller_ = snap.controller;
-  // Paused (a moment of the timeline, or the live run held), a gain change is not offered: it
-  // takes effect where the run goes on (a Branch: "same moment, new gains" in one click).
-  run_t_ = snap.paused ? 0.0 : snap.t;
-  SyncParams(snap);
+  freq_->Update();                    // the Frequency section, its window, the menu
+  gains_->Update(snap, have_scene_);  // the live controller, its gains as the loop has them
   // A new run (reset, load, loop, lesson arm) without samples yet, e.g. a reset while paused:
   // the one before goes into the history now, the scopes are empty at once.
   if (snap.run_id > runs_->live_run())
     runs_->StartRun(snap.run_id, snap.lesson, snap.lesson_arm, scene_info_);
-  runs_->DescribeRun(snap, scene_info_, controller_, params_);
+  runs_->DescribeRun(snap, scene_info_, gains_->controller(), gains_->params());
   runs_->ApplyEndedRun(snap);
   plots_->UpdateGhosts(runs_->history());
-  if (!pending_gains_.empty() && scene_info_.version != pending_scene_version_ &&
-      controller_ >= 0 && controller_ < static_cast<int>(scene_info_.controller_names.size()) &&
-      scene_info_.controller_names[static_cast<size_t>(controller_)] == pending_gains_) {
-    ApplySavedGains(pending_gains_, pending_gains_source_, /*ask=*/true);
-    pending_gains_.clear();
-  }
-  if (have_scene_ && controller_ >= 0 &&
-      controller_ < static_cast<int>(scene_info_.controller_names.size())) {
-    auto& sg = scenario_gains_[scene_info_.controller_names[static_cast<size_t>(controller_)]];
-    if (sg.empty()) {
-      for (const auto& p : scene_info_.params) sg[p.name] = p.value;
-    }
-  }
+  gains_->ApplyPending(have_scene_);
   HandleKeys(snap);
   runs_->BeginFrame();  // the Runs tab holds its rows again this frame if the pointer is over them
   if (panels_hidden_) {
@@ -377,11 +350,7 @@ void LabUi::DrawMenu(const Snapshot& snap, const FrameInfo& frame) {
       }
     }
     ImGui::Separator();
-    if (ImGui::MenuItem("Save gains", nullptr, false, !params_.empty())) {
-      SaveGainSet(gains_path_, &gains_message_);
-    }
-    if (ImGui::MenuItem("Load gains")) LoadGainSet(gains_path_, &gains_message_);
-    ImGui::MenuItem("Restore last gains at start", nullptr, &restore_gains_);
+    gains_->DrawMenuItems();  // Save gains, Load gains, Restore last gains at start
     // The divergence watch (app/loops/sim_loop.h) pauses the run where it warns.
     if (ImGui::MenuItem("Pause on runaway", nullptr, &settings_.pause_on_runaway)) Changed();
     Remember("pause_on_runaway");

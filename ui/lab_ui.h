@@ -18,7 +18,6 @@
 #include "ui/exchange/freq_view.h"
 #include "ui/exchange/snapshot.h"
 #include "ui/exchange/tune_view.h"
-#include "ui/gain_offer_popup.h"
 #include "ui/panel_frequency.h"
 #include "ui/panel_help.h"
 #include "ui/panel_scenario.h"  // VideoStatus
@@ -34,6 +33,7 @@ class DisturbancesPanel;
 class Plots;
 class RunsPanel;
 class TimelinePanel;
+class GainsPanel;
 class LinkChannel;
 struct LinkView;
 
@@ -156,7 +156,7 @@ class LabUi {
   // Rectangles (window pixels x0 y0 x1 y1) the app fills with kScopeBackground before drawing
   // the UI: the plot areas, filled by a scissored clear instead of blended triangles.
   const std::vector<ImVec4>& plot_backgrounds() const;
-  const std::vector<ParamView>& params() const { return params_; }
+  const std::vector<ParamView>& params() const;
   // The width each tab's label needs (pixels), by its widget name: a tab drawn narrower is cut.
   const std::map<std::string, float>& tab_need() const { return tab_need_; }
   const std::vector<ScopeLayout>& scope_layouts() const;
@@ -186,9 +186,9 @@ class LabUi {
   const FreqView& freq_view() const { return freq_->view(); }  // as the window last drew it
   bool freq_plot_shown() const { return freq_->plot_shown(); }
   // The Controller tab's note on the last gain set (applied, ramped, held, applied at the reset).
-  const std::string& gains_note() const { return restored_note_; }
+  const std::string& gains_note() const;
   // The gain-set combo as drawn: "default", "paper", or the file whose gains were applied.
-  const std::string& gain_set_shown() const { return gain_set_shown_; }
+  const std::string& gain_set_shown() const;
 
  private:
   void Remember(const char* name);
@@ -206,34 +206,10 @@ class LabUi {
   void UpdateScene(const Snapshot& snap);  // the 3D view at the snapshot and the measured joints
   void DrawLink(const Snapshot& snap);
   void Post(CommandType t, int index = 0, double value = 0.0, const std::string& path = "");
-  // By name, for the table the UI drew; ramp_s > 0: ramped there (Command::ramp_s).
-  void PostParam(const ParamView& p, double ramp_s = 0.0);
-  void SyncParams(const Snapshot& snap);
-  void DrawParam(ParamView& p);
-  void DrawGainSetChooser(const Snapshot& snap);
   void Changed() {
     ++settings_.version;
     settings_dirty_ = true;
   }
-  // The gains saved for `controller` (gui.json's, a loaded file's) into the live table;
-  // `source` names where they came from in the note. `ask` (a loaded file, Tune > Apply, a
-  // switch to a saved set) while a run is under way: they wait in the offer below.
-  void ApplySavedGains(const std::string& controller, const std::string& source = "gui.json",
-                       bool ask = false);
-  // "Apply now or at the next reset": a gain set, or a slider jump past 2x, while a run is under
-  // way (t > 0) waits in it until the user picks (ui/gain_offer_popup.h).
-  std::unique_ptr<GainOfferPopup> offer_;
-  // The gain-set file whose gains the controller runs (shown in the gain-set combo), while the
-  // controller and the loop's gain set are the ones they were applied over; empty: none.
-  struct GainsFrom {
-    std::string file, controller, gain_set;
-  } gains_from_;
-  std::string gain_set_shown_ = "default";
-  void GainsFromFile(const std::string& file, const std::string& controller);
-  double run_t_ = 0.0;                // the last snapshot's t, 0 while paused: > 0, a run is moving
-  std::string pending_gains_source_;  // where pending_gains_ came from (the note)
-  bool SaveGainSet(const std::string& path, std::string* error) const;
-  bool LoadGainSet(const std::string& path, std::string* error);
   void StartLesson(size_t index);
 
   HotKeys keys_;
@@ -253,16 +229,9 @@ class LabUi {
 
   SceneInfo scene_info_;
   bool have_scene_ = false;
-  std::vector<ParamView> params_;
-  std::string active_param_;  // the gain widget being dragged (keeps its own value)
-  std::map<std::string, std::map<std::string, double>> saved_gains_;     // per controller
-  std::map<std::string, std::map<std::string, double>> scenario_gains_;  // as first seen
-  std::string restored_note_;
-  bool restore_gains_ = true;
-  bool scene_params_restored_ = false;
-  std::string pending_gains_;  // controller whose saved gains apply once it is active
-  uint64_t pending_scene_version_ = 0;
-  int controller_ = 0;
+  // The Controller tab's gain table, gain sets and the gains saved per controller
+  // (ui/panel_gains.h); it holds a reference to scene_info_.
+  std::unique_ptr<GainsPanel> gains_;
 
   // The scopes and the live history (ui/panel_plots.h), the Runs tab and the run history
   // (ui/panel_runs.h), the timeline (ui/panel_timeline.h); each holds references to the ones
@@ -311,8 +280,6 @@ class LabUi {
   bool vsync_ = true;
   int fps_cap_ = 70;  // >= 60 fps with margin, and a core left to the loop thread
   std::string last_scenario_;
-  std::string gains_path_;
-  std::string gains_message_;
   std::unique_ptr<LinkPanel> link_;
   std::unique_ptr<DisturbancesPanel> disturbances_;  // the Disturbances tab
   std::unique_ptr<ScenarioPanel> scenario_;          // the Scenario tab

@@ -7,7 +7,8 @@ add_test(NAME ui_rules
                  -P ${CMAKE_CURRENT_SOURCE_DIR}/ui_rules.cmake)
 set_tests_properties(ui_rules PROPERTIES LABELS "ui;unit")
 add_executable(ui_scope_tests scope_test.cpp run_history_test.cpp gui_settings_test.cpp
-                              controller_sections_test.cpp panels_test.cpp floor_test.cpp)
+                              controller_sections_test.cpp panels_test.cpp floor_test.cpp
+                              gains_panel_test.cpp)
 target_link_libraries(ui_scope_tests PRIVATE armlab_ui GTest::gtest_main Threads::Threads
                                     nlohmann_json::nlohmann_json)
 target_compile_definitions(ui_scope_tests PRIVATE ARMLAB_SOURCE_DIR="${ARMLAB_SOURCE_DIR}")
