@@ -165,8 +165,11 @@ struct Image {
   // Pixels of a rectangle drawn in `colour` over the background `bg`: on the segment from bg
   // to colour (an anti-aliased line blends the two) at more than 40 % of the colour, within
   // 8 levels of the segment.
-  int Trace(const json& rect, const std::array<int, 3>& bg,
-            const std::array<int, 3>& colour) const {
+  // skip_verticals: a column matched over more than 40 % of the rectangle's height is a vertical
+  // line (a scope's event or cursor marker, whose blend at a fractional x can fall on a trace's
+  // colour), not a trace: it is not counted.
+  int Trace(const json& rect, const std::array<int, 3>& bg, const std::array<int, 3>& colour,
+            bool skip_verticals = false) const {
     const int x0 = std::max(0, static_cast<int>(rect[0].get<double>()));
     const int y0 = std::max(0, static_cast<int>(rect[1].get<double>()));
     const int x1 = std::min(w, static_cast<int>(rect[2].get<double>()));
@@ -176,7 +179,7 @@ struct Image {
       d[c] = colour[static_cast<size_t>(c)] - bg[static_cast<size_t>(c)];
       dd += d[c] * d[c];
     }
-    int n = 0;
+    std::vector<int> column(static_cast<size_t>(std::max(0, x1 - x0)), 0);
     for (int y = y0; y < y1; ++y) {
       for (int x = x0; x < x1; ++x) {
         const unsigned char* p =
@@ -190,8 +193,12 @@ struct Image {
         if (a < 0.4 || a > 1.1) continue;
         double r2 = 0;
         for (int c = 0; c < 3; ++c) r2 += (v[c] - a * d[c]) * (v[c] - a * d[c]);
-        if (r2 < 8.0 * 8.0) ++n;
+        if (r2 < 8.0 * 8.0) ++column[static_cast<size_t>(x - x0)];
       }
+    }
+    int n = 0;
+    for (int c : column) {
+      if (!skip_verticals || c <= 0.4 * (y1 - y0)) n += c;
     }
     return n;
   }
@@ -205,12 +212,13 @@ inline const std::array<std::array<int, 3>, 3> kAxis = {
 inline std::array<int, 3> Ghost(const std::array<int, 3>& c) {
   return {(c[0] + 300) / 3, (c[1] + 300) / 3, (c[2] + 300) / 3};
 }
-// Pixels of the live traces and of the ghosts in the Cartesian error scope (scope1).
+// Pixels of the live traces and of the ghosts in the Cartesian error scope (scope1), without
+// its vertical markers (the event, the peak, the settling time, the timeline's cursor).
 inline void CartesianTraces(const Image& img, const json& map, int* live, int* ghost) {
   *live = *ghost = 0;
   for (const auto& c : kAxis) {
-    *live += img.Trace(map["widgets"]["scope1"], kScopeBg, c);
-    *ghost += img.Trace(map["widgets"]["scope1"], kScopeBg, Ghost(c));
+    *live += img.Trace(map["widgets"]["scope1"], kScopeBg, c, true);
+    *ghost += img.Trace(map["widgets"]["scope1"], kScopeBg, Ghost(c), true);
   }
 }
 
