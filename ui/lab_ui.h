@@ -359,7 +359,7 @@ class LabUi {
   void CloseLesson();
   std::string export_dir_ = "armlab-run";
   std::string runs_message_;
-  uint64_t ended_applied_ = 0;   // Snapshot::ended_run_id whose metrics are in the history
+  uint64_t ended_applied_ = 0;   // the newest Snapshot::ended run whose metrics are kept
   std::vector<int> runs_shown_;  // the Runs tab's rows (held while the pointer is over them)
   bool runs_held_ = false;
   std::map<int, float> runs_row_h_;  // each row's height as last drawn

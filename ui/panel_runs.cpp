@@ -52,14 +52,23 @@ void LabUi::StartRun(uint64_t id, int lesson, int lesson_arm) {
 
 // The loop's final metrics of the run that ended (Snapshot::ended_*) into its kept entry:
 // exact, and there even for a run shorter than a frame (lesson (e)'s 20 ms arms).
+// Oldest first; one not kept yet (its samples are on their way) is tried again next frame.
 void LabUi::ApplyEndedRun(const Snapshot& snap) {
-  if (snap.ended_run_id == 0 || snap.ended_run_id == ended_applied_) return;
-  KeptRun* r = runs_.FindLoopRun(snap.ended_run_id);
-  if (!r) return;  // not kept yet (its samples are on their way): the next frame
-  ended_applied_ = snap.ended_run_id;
-  r->d.metrics = MetricsNamed(snap.ended_metrics);
-  if (r->d.status.rfind("ended before the window", 0) == 0)
-    r->d.status = "ended at t = " + Num(snap.ended_t) + " s";
+  for (auto e = snap.ended.rbegin(); e != snap.ended.rend(); ++e) {
+    if (e->run_id == 0 || e->run_id <= ended_applied_) continue;
+    KeptRun* r = runs_.FindLoopRun(e->run_id);
+    if (!r) continue;
+    ended_applied_ = e->run_id;
+    r->d.metrics = MetricsNamed(e->metrics);
+    r->d.duration_s = e->t;  // its last tick (the window may not have drawn it)
+    // A looping pass (or one as fast as possible) ends between two drawn snapshots: its status
+    // is the loop's, not that of the last snapshot drawn ("ended at t = 7.56 s" for 8 s).
+    if (e->finished) {
+      r->d.status = "finished";
+    } else if (r->d.status.rfind("ended ", 0) == 0) {
+      r->d.status = "ended at t = " + Num(e->t) + " s";
+    }
+  }
 }
 
 Named LabUi::MetricsNamed(const Metrics& m) {

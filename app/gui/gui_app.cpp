@@ -288,6 +288,8 @@ nlohmann::json DisplayJson(const ui::LabUi& lab, const ui::Snapshot& snap) {
     runs.push_back({{"id", r.id},
                     {"label", r.d.label},
                     {"duration_s", r.d.duration_s},
+                    {"loop_run", r.d.loop_run},
+                    {"status", r.d.status},
                     {"samples", r.trace ? r.trace->end() - r.trace->begin() : 0}});
   }
   d["runs"] = runs;
@@ -451,7 +453,7 @@ void VideoFrame(VideoControl* v, ui::LabUi& lab, const ui::Snapshot& snap, int f
     }
   }
   if (v->rec.running())
-    v->rec.OnFrame({snap.t, snap.run_id, snap.ended_run_id, snap.ended_t}, x, y, w, h,
+    v->rec.OnFrame({snap.t, snap.run_id, snap.ended[0].run_id, snap.ended[0].t}, x, y, w, h,
                    v->max_frames);
   ui::VideoStatus status;
   status.recording = v->rec.running();

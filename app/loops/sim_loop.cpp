@@ -359,10 +359,12 @@ void SimLoop::ShowInitialState() {
 // The run that ends (a reset, a loop, a load, a lesson's arm) leaves its final metrics in the
 // snapshot: the window keeps them even when the run was too short for it to draw one snapshot.
 void SimLoop::KeepEndedRun(const ui::Snapshot& was) {
+  const bool finished = ran_out_;
+  ran_out_ = false;  // the run that follows has not
   if (was.tick == 0) return;
-  snap_.ended_run_id = was.run_id;
-  snap_.ended_metrics = was.metrics;
-  snap_.ended_t = was.t;
+  auto& ended = snap_.ended;
+  std::move_backward(ended.begin(), ended.end() - 1, ended.end());
+  ended[0] = ui::EndedRun{was.run_id, was.metrics, was.t, finished};
 }
 
 // One arm of the running lesson: the lesson's scenario with its shared and arm overrides, not
@@ -1054,6 +1056,7 @@ void SimLoop::WatchRunaway() {
 void SimLoop::AfterTick(Pacing& p) {
   WatchRunaway();
   const auto status = session_->status();
+  ran_out_ = status == sim::Session::Status::kFinished;
   if (status == sim::Session::Status::kDiverged) {
     paused_ = true;
     snap_.diverged = true;

@@ -196,6 +196,7 @@ class SimLoop {
   std::vector<int> scope_channels_;                  // layout channel of each PlotSample value
   std::vector<double> run_q_;  // q of the current run, preallocated for the whole trajectory
   size_t run_ticks_ = 0;       // rows of run_q_ filled
+  bool ran_out_ = false;       // the live run reached the end of its trajectory
   std::unique_ptr<Recorder> recorder_;
   PlotDecimator plot_decimator_;  // 1 tick per bucket but as fast as possible
   struct Parked;

@@ -17,7 +17,8 @@ armlab_discover_tests(ui_scope_tests LABELS ui unit)
 add_executable(ui_window_tests gui_window_test.cpp gui_window_disturbances_test.cpp
                                gui_window_frequency_test.cpp gui_window_gains_test.cpp
                                gui_window_grab_test.cpp gui_window_link_test.cpp
-                               gui_window_timeline_test.cpp window_fixture.cpp)
+                               gui_window_timeline_test.cpp gui_window_firsthour_test.cpp
+                               window_fixture.cpp)
 target_include_directories(ui_window_tests SYSTEM PRIVATE /usr/include/stb)
 target_link_libraries(ui_window_tests PRIVATE GTest::gtest_main nlohmann_json::nlohmann_json
                                               armlab_exchange)  # disturbance.h

@@ -129,6 +129,15 @@ struct Metrics {
   int64_t samples = 0;
 };
 
+// A run that ended (a reset, a loop's pass, a load, a lesson's arm): its final figures.
+struct EndedRun {
+  uint64_t run_id = 0;
+  Metrics metrics;
+  double t = 0.0;         // its last tick
+  bool finished = false;  // it ran to the end of its trajectory (looped or not)
+};
+constexpr int kEndedRuns = 16;
+
 // The response metrics of the latest disturbance event (app/lab/events.h), as the loop has
 // them: provisional (open) while the event is still observed.
 struct EventView {
@@ -206,10 +215,9 @@ struct Snapshot {
   bool lesson_parked = false;   // a lesson (running or finished) holds the user's session aside
   int lesson_arm = 0;           // 0: its A run, 1: its B run
   uint64_t run_id = 0;          // changes whenever a new run starts (reset, load, loop, lesson arm)
-  // The run that ended last (0: none yet), with its final metrics and time.
-  uint64_t ended_run_id = 0;
-  Metrics ended_metrics;
-  double ended_t = 0.0;
+  // The runs that ended last, newest first (run_id 0: none), with their final metrics and
+  // time: as fast as possible several short passes can end between two frames the window draws.
+  std::array<EndedRun, kEndedRuns> ended{};
   // The gains as the loop has them (SceneInfo::params order), and what a reset will apply.
   int n_params = 0;
   std::array<double, kMaxParams> param_value{};
