@@ -265,6 +265,7 @@ void LabUi::Draw(const Snapshot& snap, const FrameInfo& frame) {
   // Paused (a moment of the timeline, or the live run held), a gain change is not offered: it
   // takes effect where the run goes on (a Branch: "same moment, new gains" in one click).
   run_t_ = snap.paused ? 0.0 : snap.t;
+  runaway_ = snap.watch[0] != '\0';
   SyncParams(snap);
   // A new run (reset, load, loop, lesson arm) without samples yet, e.g. a reset while paused:
   // the one before goes into the history now, the scopes are empty at once.
@@ -663,11 +664,8 @@ void LabUi::DrawNotices() {
     if (welcome) {
       ImGui::TextColored(ImVec4(1, 0.85f, 0.4f, 1), "New here?");
       // The short form where the view is short (a large UI scale in a small window).
-      ImGui::TextUnformatted(
-          view_y1_ - view_y0_ < 14.f * fs
-              ? "Lessons menu: guided experiments. F1: keys and mouse."
-              : "Lessons (menu bar): six guided A/B experiments with captions. Help > Keys and "
-                "mouse (F1): every key, Tab hides the panels, Ctrl + right-drag pulls a link.");
+      welcome_text_ = WelcomeText(view_y1_ - view_y0_ < 14.f * fs);
+      ImGui::TextUnformatted(welcome_text_.c_str());
       if (ImGui::SmallButton("got it")) welcome_closed_ = true;
       Remember("welcome_close");
       const ImVec2 a = ImGui::GetItemRectMin();
@@ -690,6 +688,19 @@ void LabUi::DrawNotices() {
     if (notes) rects_["notices"] = ImVec4(a.x, a.y, a.x + sz.x, a.y + sz.y);
   }
   ImGui::End();
+}
+
+// The first start's pointer: the Lessons menu's entries counted as the menu lists them (the
+// A/B lessons and the Frequency section's bandwidth lesson).
+std::string LabUi::WelcomeText(bool short_form) const {
+  if (short_form) return "Lessons menu: guided experiments. F1: keys and mouse.";
+  static const char* const kWords[] = {"no",    "one",   "two",  "three", "four",   "five",  "six",
+                                       "seven", "eight", "nine", "ten",   "eleven", "twelve"};
+  const size_t n = scene_info_.lessons.size() + (freq_ && !freq_view_.lesson_title.empty());
+  const std::string count = n < sizeof kWords / sizeof kWords[0] ? kWords[n] : std::to_string(n);
+  return "Lessons (menu bar): " + count +
+         " guided experiments with captions. Help > Keys and mouse (F1): every key, Tab hides "
+         "the panels, Ctrl + right-drag pulls a link.";
 }
 
 void LabUi::StartLesson(size_t i) {

@@ -160,6 +160,11 @@ class LabUi {
   // The width each tab's label needs (pixels), by its widget name: a tab drawn narrower is cut.
   const std::map<std::string, float>& tab_need() const { return tab_need_; }
   const std::vector<ScopeLayout>& scope_layouts() const { return scope_layouts_; }
+  const std::vector<ScopeConfig>& scopes() const { return scopes_; }  // scope_layouts' order
+  const std::string& welcome_text() const { return welcome_text_; }   // as last drawn
+  std::string lesson_caption() const;  // of the lesson shown ("" for none)
+  bool gain_offer_resets_weights() const { return gain_offer_.open && gain_offer_.reset_weights; }
+  const ScopeView& scope_view() const { return view_; }
   const std::vector<std::string>& help_rows() const { return help_->rows(); }  // F1, as drawn
   // The run bar's "cannot keep up": paced, running, measured under 99 % of the asked factor.
   static bool CannotKeepUp(const Snapshot& snap);
@@ -265,9 +270,10 @@ class LabUi {
     bool open = false;
     std::string what;                                   // "3 gains of rbf_ndo from F.json"
     std::vector<std::pair<std::string, double>> gains;  // by name
-    bool reset_weights = false;
+    bool reset_weights = false;    // ticked when it opens after the divergence watch warned
     std::string file, controller;  // the gain-set file it comes from (empty: none), for whom
   } gain_offer_;
+  bool runaway_ = false;  // the divergence watch warned in the live run (Snapshot::watch)
   // The gain-set file whose gains the controller runs (shown in the gain-set combo), while the
   // controller and the loop's gain set are the ones they were applied over; empty: none.
   struct GainsFrom {
@@ -323,6 +329,8 @@ class LabUi {
   std::map<std::string, std::map<std::string, double>> saved_gains_;     // per controller
   std::map<std::string, std::map<std::string, double>> scenario_gains_;  // as first seen
   std::string restored_note_;
+  std::string welcome_text_;
+  std::string WelcomeText(bool short_form) const;
   bool restore_gains_ = true;
   bool scene_params_restored_ = false;
   std::string pending_gains_;  // controller whose saved gains apply once it is active

@@ -72,6 +72,9 @@ void LabUi::OfferGains(std::string what, std::vector<std::pair<std::string, doub
   gain_offer_.gains = std::move(gains);
   gain_offer_.file = file;
   gain_offer_.controller = controller;
+  // After a runaway the weights are what is wrong: the gains alone, even back at sane values,
+  // leave f_hat far off for the rest of the run (issue 21: a 26 mm spike and > 1 mm after).
+  gain_offer_.reset_weights = runaway_;
 }
 
 bool LabUi::IsGainJump(double from, double to) {
@@ -87,6 +90,10 @@ void LabUi::DrawGainOffer() {
   if (!ImGui::BeginPopupModal("apply gains", nullptr, ImGuiWindowFlags_AlwaysAutoResize)) return;
   ImGui::TextUnformatted(gain_offer_.what.c_str());
   Remember("gains_offer");
+  if (runaway_) {
+    ImGui::TextColored(ImVec4(1, 0.6f, 0.4f, 1),
+                       "The divergence watch warned: the networks' weights ran away.");
+  }
   char now[48];
   std::snprintf(now, sizeof now, "apply now (ramp %.2g s)", gain_ramp_s_);
   int pick = 0;
@@ -327,7 +334,10 @@ void LabUi::DrawController(const Snapshot& snap) {
         "new one over this much simulated time (0: at once; a step of several gains mid-run is "
         "a jolt the observer and the networks answer with a transient), or at the next reset.");
   if (!gains_message_.empty()) ImGui::TextWrapped("%s", gains_message_.c_str());
-  if (!restored_note_.empty()) ImGui::TextWrapped("%s", restored_note_.c_str());
+  if (!restored_note_.empty()) {
+    ImGui::TextWrapped("%s", restored_note_.c_str());
+    Remember("gains_note");
+  }
   DrawGainOffer();
   DrawTune();
   DrawFrequency();
@@ -499,7 +509,10 @@ void LabUi::DrawTuneStatus(const TuneView& v) {
       ImGui::SameLine();
       ImGui::TextDisabled("%s", fs::path(v.gains_file).filename().string().c_str());
       HelpMarker("Apply loads the tuned gains into the live controller, by name.");
-      if (!tune_message_.empty()) ImGui::TextWrapped("%s", tune_message_.c_str());
+      if (!tune_message_.empty()) {
+        ImGui::TextWrapped("%s", tune_message_.c_str());
+        Remember("tune_message");
+      }
     }
   }
 }

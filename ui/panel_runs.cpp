@@ -28,6 +28,12 @@ double Metric(const Named& m, const std::string& name) {
 
 }  // namespace
 
+std::string LabUi::lesson_caption() const {
+  return lesson_shown_ >= 0 && lesson_shown_ < static_cast<int>(scene_info_.lessons.size())
+             ? scene_info_.lessons[static_cast<size_t>(lesson_shown_)].caption
+             : std::string();
+}
+
 std::string LabUi::lesson_shown() const {
   return lesson_shown_ >= 0 && lesson_shown_ < static_cast<int>(scene_info_.lessons.size())
              ? scene_info_.lessons[static_cast<size_t>(lesson_shown_)].title

@@ -239,6 +239,7 @@ nlohmann::json FrequencyJson(const ui::LabUi& lab) {
                       {"cross_minus3db_Hz", finite(v.cross_minus3db_Hz)},
                       {"cross_0db_Hz", finite(v.cross_0db_Hz)},
                       {"lesson_title", v.lesson_title},
+                      {"lesson_caption", v.lesson_caption},
                       {"lesson_run", v.lesson_run},
                       {"lesson_done", v.lesson_done},
                       {"lesson_corner_Hz", finite(v.lesson_corner_Hz)}};
@@ -276,10 +277,13 @@ nlohmann::json DisplayJson(const ui::LabUi& lab, const ui::Snapshot& snap) {
   d["lesson_parked"] = snap.lesson_parked;
   d["runaway"] = snap.watch.data();
   d["caption"] = lab.lesson_shown();
+  d["caption_text"] = lab.lesson_caption();
   d["notices"] = lab.notices();
   d["welcome"] = lab.welcome_shown();
+  d["welcome_text"] = lab.welcome_text();
   d["screenshot_message"] = lab.screenshot_message();
   d["gains_note"] = lab.gains_note();
+  d["gain_offer_reset_weights"] = lab.gain_offer_resets_weights();
   d["gain_set_shown"] = lab.gain_set_shown();
   const ui::RunHistory& h = lab.run_history();
   d["pinned"] = h.pinned_id();
@@ -760,16 +764,25 @@ nlohmann::json UiMapJson(const GlfwWindow& win, const ui::LabUi& lab, const ui::
   for (const auto& [name, w] : lab.tab_need()) m["tab_need"][name] = w;
   m["help_rows"] = lab.help_rows();
   m["scopes"] = nlohmann::json::array();
-  for (const auto& l : lab.scope_layouts()) {
+  for (size_t i = 0; i < lab.scope_layouts().size(); ++i) {
+    const ui::ScopeLayout& l = lab.scope_layouts()[i];
     auto r4 = [](const ImVec4& r) { return nlohmann::json({r.x, r.y, r.z, r.w}); };
     nlohmann::json o = {{"scope", r4(l.scope)},   {"plot", r4(l.plot)},
                         {"title", r4(l.title)},   {"legend", r4(l.legend)},
                         {"x_unit", r4(l.x_unit)}, {"legend_collapsed", l.legend_collapsed}};
     for (const auto& x : l.x_labels) o["x_labels"].push_back(r4(x));
+    if (i < lab.scopes().size()) {  // what it draws: its title and the series shown
+      o["name"] = lab.scopes()[i].title;
+      o["series"] = nlohmann::json::array();
+      for (const auto& s : lab.scopes()[i].series) {
+        if (s.visible) o["series"].push_back(s.label);
+      }
+    }
     m["scopes"].push_back(o);
   }
   const ImVec4 v = lab.view_rect();
   m["view"] = {v.x, v.y, v.z, v.w};
+  m["scope_window"] = {lab.scope_view().t_end - lab.scope_view().window, lab.scope_view().t_end};
   m["display_size"] = {io.DisplaySize.x, io.DisplaySize.y};
   m["ui_scale"] = lab.ui_scale();
   m["font_px"] = ImGui::GetFontSize();

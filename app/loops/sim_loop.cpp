@@ -339,6 +339,7 @@ void SimLoop::ShowInitialState() {
   const sim::Sample& x = session_->last();
   shown_ = -1;
   KeepEndedRun(snap_);
+  reset_after_ramps_ = false;  // the reset or load started the controller afresh
   ++snap_.run_id;
   run_ticks_ = 0;
   snap_.tick = 0;
@@ -641,8 +642,9 @@ bool SimLoop::HandleControllerCommand(const ui::Command& c) {
         uncertainty_asked_ = Clock::now();
       }
       return true;
-    case T::kResetWeights:
-      session_->ResetController();
+    case T::kResetWeights:  // with a gain ramp under way: once the gains are there (issue 21)
+      reset_after_ramps_ = RampsRunning();
+      if (!reset_after_ramps_) session_->ResetController();
       return true;
     default:
       return false;
@@ -836,6 +838,20 @@ void SimLoop::StepRamps() {
     session_->ApplyParam(session_->Params()[static_cast<size_t>(r.index)].name.c_str(), v);
     if (r.done >= r.total) r.index = -1;
   }
+  // Weights reset with ramped gains restart learning under the new gains, not under the old
+  // ones the ramp leaves behind (after kv 2000 / lambda 500 they ran away again in its 0.2 s).
+  if (reset_after_ramps_ && !RampsRunning()) {
+    reset_after_ramps_ = false;
+    session_->ResetController();
+  }
+}
+
+bool SimLoop::RampsRunning() const {
+  if (ramps_version_ != session_->params_version()) return false;
+  for (const auto& r : ramps_) {
+    if (r.index >= 0) return true;
+  }
+  return false;
 }
 
 void SimLoop::SetParam(const ui::Command& c) {

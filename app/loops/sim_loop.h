@@ -226,6 +226,8 @@ class SimLoop {
   uint64_t ramps_version_ = 0;  // the parameter table they belong to
   bool StartRamp(const ui::Command& c);
   void StepRamps();
+  bool RampsRunning() const;
+  bool reset_after_ramps_ = false;  // kResetWeights came during a ramp: at its end
   Eigen::VectorXd runaway_bound_;
   bool pause_on_runaway_ = false;
   bool pending_uncertainty_ = false;  // any value > -1, negative ones too (a lighter model)
