@@ -29,10 +29,12 @@ class GuiWindowFirstHour : public GuiWindow {
     EXPECT_EQ(Wait(pid, 120), 0) << ReadFile(P("headless.log"));
     return ReadJson(P("headless") + "/metrics.json");
   }
-  json Quit(pid_t pid) {
-    Key("ctrl+q");
-    EXPECT_EQ(Wait(pid, 60), 0);
-    return ReadJson(P("d.json"));
+  // The fixture's Quit with the pointer over the 3D view (no widget takes Ctrl+Q there).
+  void QuitApp() {
+    json d;
+    x_->Sh("xdotool mousemove 800 200");
+    Sleep(0.2);
+    Quit(app_, &d);
   }
   // The Scenario tab's Record: every tick into armlab-<time>.csv in the working folder; the
   // loop's run (pass) it began in.
@@ -159,11 +161,8 @@ TEST_F(GuiWindowFirstHour, AsFastAsPossibleKeepsTheFullRunAndItsMetrics) {
   const std::string scenario = ShortSpiral(2.0, "short.json");
   const json ref = Headless(scenario);
   ASSERT_TRUE(ref.is_object() && ref["status"] == "finished") << ref.dump();
-  const pid_t pid = Launch({"--scenario", scenario, "--quit-after", "120", "--ui-map",
-                            P("map.json"), "--dump-state", P("d.json")});
-  ASSERT_GT(pid, 0);
-  ASSERT_TRUE(WaitMap(40).is_object()) << "no widget map";
-  x_->Sh("xdotool windowfocus " + Win() + " 2>/dev/null");
+  ASSERT_NO_FATAL_FAILURE(Open({"--scenario", scenario, "--quit-after", "120", "--ui-map",
+                                P("map.json"), "--dump-state", P("d.json")}));
   // The first pass at 1x, kept when the loop starts the second.
   json m = WaitFor(30, [](const json& j) { return !KeptAfter(j["display"], 0).empty(); });
   ASSERT_FALSE(KeptAfter(m["display"], 0).empty()) << m["display"].dump();
@@ -197,7 +196,7 @@ TEST_F(GuiWindowFirstHour, AsFastAsPossibleKeepsTheFullRunAndItsMetrics) {
         << k << ": the window " << slow_metrics[k] << ", armlab run " << ref[k];
   }
   EXPECT_EQ(Printed(slow_metrics["chatter"].get<double>()), Printed(ref["chatter"].get<double>()));
-  Quit(pid);
+  QuitApp();
 }
 
 // Issue 21's first unsafe case: Tune > Start on paper_spiral (its defaults: lambda, kv, ndo_c,
@@ -214,11 +213,8 @@ TEST_F(GuiWindowFirstHour, AsFastAsPossibleKeepsTheFullRunAndItsMetrics) {
 // not, while the same pair from t = 0 is 4x better than the defaults. Run it with
 // --gtest_also_run_disabled_tests once the controller takes that step.
 TEST_F(GuiWindowFirstHour, DISABLED_TunedGainsAppliedNowMidRunStayBoundedAndTrack) {
-  const pid_t pid = Launch({"--scenario", kSpiral, "--quit-after", "170", "--ui-map", P("map.json"),
-                            "--dump-state", P("d.json")});
-  ASSERT_GT(pid, 0);
-  ASSERT_TRUE(WaitMap(40).is_object()) << "no widget map";
-  x_->Sh("xdotool windowfocus " + Win() + " 2>/dev/null");
+  ASSERT_NO_FATAL_FAILURE(Open({"--scenario", kSpiral, "--quit-after", "170", "--ui-map",
+                                P("map.json"), "--dump-state", P("d.json")}));
   int64_t first = 0;
   StartRecording(&first);
   json m = OpenController();
@@ -255,7 +251,7 @@ TEST_F(GuiWindowFirstHour, DISABLED_TunedGainsAppliedNowMidRunStayBoundedAndTrac
     return false;
   });
   ASSERT_GT(m["display"]["run_id"].get<int64_t>(), run) << "the pass did not end";
-  Quit(pid);
+  QuitApp();
   const Csv csv = Recorded();
   ASSERT_GT(csv.rows.size(), 1000u);
   const Window ramp = Measure(csv, run - first, t_click, 8.0);
@@ -281,11 +277,8 @@ TEST_F(GuiWindowFirstHour, DISABLED_TunedGainsAppliedNowMidRunStayBoundedAndTrac
 // real time, a new pass (Backspace): the two loads (typed paths) and the seconds after them fit
 // in one pass of 8 s (32 s of wall time).
 void GuiWindowFirstHour::RunawayAndBack(bool recovery) {
-  const pid_t pid = Launch({"--scenario", kSpiral, "--quit-after", "150", "--ui-map", P("map.json"),
-                            "--dump-state", P("d.json")});
-  ASSERT_GT(pid, 0);
-  ASSERT_TRUE(WaitMap(40).is_object()) << "no widget map";
-  x_->Sh("xdotool windowfocus " + Win() + " 2>/dev/null");
+  ASSERT_NO_FATAL_FAILURE(Open({"--scenario", kSpiral, "--quit-after", "150", "--ui-map",
+                                P("map.json"), "--dump-state", P("d.json")}));
   Key("minus");
   Key("minus");
   json m =
@@ -322,7 +315,7 @@ void GuiWindowFirstHour::RunawayAndBack(bool recovery) {
   EXPECT_EQ(after["display"]["run_id"].get<int64_t>(), run) << "set back in a later pass";
   m = WaitFor(40, [&](const json& j) { return j["display"]["run_id"].get<int64_t>() > run; });
   ASSERT_GT(m["display"]["run_id"].get<int64_t>(), run) << "the pass did not end";
-  Quit(pid);
+  QuitApp();
   const Csv csv = Recorded();
   ASSERT_GT(csv.rows.size(), 1000u);
   const Window bad = Measure(csv, run - first, t_bad, t_back);
@@ -448,12 +441,10 @@ std::vector<std::string> NotOnScreen(const std::string& caption, const json& m, 
 TEST_F(GuiWindowFirstHour, LessonCaptionsNameOnlyWhatIsOnScreen) {
   fs::create_directories(dir_ / "config");
   std::ofstream(dir_ / "config" / "gui.json") << R"({"rtf": 20})";
-  const pid_t pid = Launch({"--scenario", kSpiral, "--quit-after", "170", "--ui-map", P("map.json"),
-                            "--dump-state", P("d.json")});
-  ASSERT_GT(pid, 0);
-  json m = WaitMap(40);
-  ASSERT_TRUE(m.is_object()) << "no widget map";
-  x_->Sh("xdotool windowfocus " + Win() + " 2>/dev/null");
+  json m;
+  ASSERT_NO_FATAL_FAILURE(Open({"--scenario", kSpiral, "--quit-after", "170", "--ui-map",
+                                P("map.json"), "--dump-state", P("d.json")},
+                               &m));
   const std::string welcome = m["display"]["welcome_text"].get<std::string>();
   Click(m["widgets"]["menu:lessons"]);
   m = WaitFor(5, [](const json& j) { return j["widgets"].contains("lesson:bandwidth"); });
@@ -501,10 +492,10 @@ TEST_F(GuiWindowFirstHour, LessonCaptionsNameOnlyWhatIsOnScreen) {
     }
     if (!freq) Key("space");  // back to the user's session
   }
-  Quit(pid);
+  QuitApp();
 }
 
-// Issue 21: "the result line is cut off" after Tune > Apply. A short tuning (2 evaluations of
+// Issue 21: "the result line is cut off" after Tune > Apply. A short tuning (6 evaluations of
 // 0.5 s), Apply, apply now: the gains note under Load gains and Tune's own message lie inside
 // their window's clip rectangle (ClippedWidgets: wholly inside horizontally; the panel scrolls
 // vertically) at 1280x800, 1024x600 and UI scale 2.0 in 1024x600.
@@ -513,8 +504,9 @@ class GuiWindowFirstHourSizes : public GuiWindowFirstHour {
   std::string Screen() const override { return "1920x1080x24"; }
   // Wheel over the widget's window until the widget is wholly in sight; the last map.
   json ScrollTo(const std::string& name) {
-    json m = ReadJson(P("map.json"));
-    for (int i = 0; i < 40 && m["widgets"].contains(name); ++i) {
+    auto has = [&](const json& j) { return j["widgets"].contains(name); };
+    json m = WaitFor(5, has);
+    for (int i = 0; i < 40 && has(m); ++i) {
       const json& r = m["widgets"][name];
       const bool below = r[3].get<double>() > r[7].get<double>();
       const bool above = r[1].get<double>() < r[5].get<double>();
@@ -524,13 +516,14 @@ class GuiWindowFirstHourSizes : public GuiWindowFirstHour {
       x_->Sh("xdotool mousemove " + std::to_string(x) + " " + std::to_string(y) + " click " +
              (below ? "5" : "4"));
       Sleep(0.3);
-      m = ReadJson(P("map.json"));
+      m = WaitFor(2, has);
     }
     return m;
   }
   void TypeNumber(const std::string& name, const std::string& value) {
-    const json m = ScrollTo(name);
-    const json& b = m["widgets"][name];
+    json m = ScrollTo(name);
+    ASSERT_TRUE(m["widgets"].contains(name)) << name << " not drawn";
+    const json b = m["widgets"][name];
     x_->Sh("xdotool mousemove " + std::to_string(static_cast<int>(b[0].get<double>()) + 12) + " " +
            std::to_string(static_cast<int>((b[1].get<double>() + b[3].get<double>()) / 2)));
     Sleep(0.15);
@@ -547,18 +540,15 @@ class GuiWindowFirstHourSizes : public GuiWindowFirstHour {
     std::ofstream(dir_ / "config" / "gui.json")
         << json({{"ui_scale", scale}, {"welcome_seen", true}}).dump();
     fs::remove(P("map.json"));
-    const pid_t pid = Launch(
-        {"--scenario", kSpiral, "--size", size, "--quit-after", "120", "--ui-map", P("map.json")});
-    EXPECT_GT(pid, 0);
-    json m = WaitMap(40);
-    EXPECT_TRUE(m.is_object()) << "no widget map";
+    json m;
+    Open({"--scenario", kSpiral, "--size", size, "--quit-after", "120", "--ui-map", P("map.json")},
+         &m);
     if (!m.is_object()) return m;
-    x_->Sh("xdotool windowfocus " + Win() + " 2>/dev/null");
     Click(m["widgets"]["tab:controller"]);
     WaitFor(5, [](const json& j) { return j["widgets"].contains("tune_header"); });
     Click(ScrollTo("tune_header")["widgets"]["tune_header"]);
     WaitFor(5, [](const json& j) { return j["widgets"].contains("tune_start"); });
-    TypeNumber("tune_budget", "2");
+    TypeNumber("tune_budget", "6");
     TypeNumber("tune_duration", "0.5");
     Click(ScrollTo("tune_start")["widgets"]["tune_start"]);
     m = WaitFor(60, [](const json& j) {
@@ -566,16 +556,22 @@ class GuiWindowFirstHourSizes : public GuiWindowFirstHour {
     });
     EXPECT_TRUE(m["widgets"].contains("tune_apply")) << size << " " << scale;
     Click(ScrollTo("tune_apply")["widgets"]["tune_apply"]);
-    double t = 0;
-    json after;
-    const json tuned = ReadJson(P("config") + "/gains_tuned_rbf_ndo.json");
-    ApplyNow("lambda", tuned["gains"]["lambda"].get<double>(), &t, &after);
+    // Gains that moved are offered (apply now); none moved: the note says so at once.
+    m = WaitFor(5, [](const json& j) {
+      return j["widgets"].contains("gains_apply_now") || j["widgets"].contains("gains_note");
+    });
+    if (m["widgets"].contains("gains_apply_now")) {
+      double t = 0;
+      json after;
+      const json tuned = ReadJson(P("config") + "/gains_tuned_rbf_ndo.json");
+      ApplyNow("lambda", tuned["gains"]["lambda"].get<double>(), &t, &after);
+    }
     m = WaitFor(5, [](const json& j) {
       return j["widgets"].contains("gains_note") && j["widgets"].contains("tune_message");
     });
     m = ScrollTo("gains_note");
     Key("ctrl+q");
-    EXPECT_EQ(Wait(pid, 40), 0);
+    EXPECT_EQ(Wait(app_, 40), 0);
     return m;
   }
 };
