@@ -18,8 +18,11 @@
 #include "ui/exchange/freq_view.h"
 #include "ui/exchange/snapshot.h"
 #include "ui/exchange/tune_view.h"
+#include "ui/gain_offer_popup.h"
+#include "ui/panel_frequency.h"
 #include "ui/panel_help.h"
 #include "ui/panel_scenario.h"  // VideoStatus
+#include "ui/panel_tune.h"
 #include "ui/run_history.h"
 #include "ui/scope.h"
 #include "ui/viewport.h"
@@ -28,6 +31,9 @@ namespace armlab::ui {
 
 class LinkPanel;
 class DisturbancesPanel;
+class Plots;
+class RunsPanel;
+class TimelinePanel;
 class LinkChannel;
 struct LinkView;
 
@@ -155,27 +161,28 @@ class LabUi {
   }
   // Rectangles (window pixels x0 y0 x1 y1) the app fills with kScopeBackground before drawing
   // the UI: the plot areas, filled by a scissored clear instead of blended triangles.
-  const std::vector<ImVec4>& plot_backgrounds() const { return plot_bgs_; }
+  const std::vector<ImVec4>& plot_backgrounds() const;
   const std::vector<ParamView>& params() const { return params_; }
   // The width each tab's label needs (pixels), by its widget name: a tab drawn narrower is cut.
   const std::map<std::string, float>& tab_need() const { return tab_need_; }
-  const std::vector<ScopeLayout>& scope_layouts() const { return scope_layouts_; }
-  const std::vector<ScopeConfig>& scopes() const { return scopes_; }  // scope_layouts' order
-  const std::string& welcome_text() const { return welcome_text_; }   // as last drawn
+  const std::vector<ScopeLayout>& scope_layouts() const;
+  const std::vector<ScopeConfig>& scopes() const;                    // scope_layouts' order
+  double scope_window_s() const;                                     // the scopes' time window (s)
+  double scope_t_end() const;                                        // its right edge (s)
+  const std::string& welcome_text() const { return welcome_text_; }  // as last drawn
   std::string lesson_caption() const;  // of the lesson shown ("" for none)
-  bool gain_offer_resets_weights() const { return gain_offer_.open && gain_offer_.reset_weights; }
-  const ScopeView& scope_view() const { return view_; }
+  bool gain_offer_resets_weights() const { return offer_->resets_weights(); }
   const std::vector<std::string>& help_rows() const { return help_->rows(); }  // F1, as drawn
   // The run bar's "cannot keep up": paced, running, measured under 99 % of the asked factor.
   static bool CannotKeepUp(const Snapshot& snap);
-  const RunHistory& run_history() const { return runs_; }
+  const RunHistory& run_history() const;
   // The Runs tab as drawn: its rows' run ids (top to bottom), whether they are held under the
   // pointer, and the reference table (metric, now, ref, now/ref).
-  const std::vector<int>& runs_shown() const { return runs_shown_; }
-  bool runs_held() const { return runs_held_; }
+  const std::vector<int>& runs_shown() const;
+  bool runs_held() const;
   const std::string& run_bar_text() const { return run_bar_text_; }
-  const std::vector<std::array<std::string, 4>>& runs_table() const { return runs_table_; }
-  size_t live_samples() const { return history_->end() - history_->begin(); }  // of this run
+  const std::vector<std::array<std::string, 4>>& runs_table() const;
+  size_t live_samples() const;  // of this run
   // The lesson whose caption is on screen (its title), empty when none.
   std::string lesson_shown() const;
   std::string link_state() const;
@@ -183,13 +190,13 @@ class LabUi {
   // The robot link's loop (app/loops/link_loop.h); none: the link tab says it is not built.
   void SetLinkChannel(LinkChannel* channel);
   // The background gain tuning (app/loops/tune_worker.h); none: the Tune section says so.
-  void SetTuneChannel(TuneChannel* channel) { tune_ = channel; }
-  const TuneView& tune_view() const { return tune_view_; }  // as the Tune section last drew it
+  void SetTuneChannel(TuneChannel* channel) { tune_->SetChannel(channel); }
+  const TuneView& tune_view() const { return tune_->view(); }  // as the Tune section last drew it
   // The background frequency response (app/loops/freq_worker.h); none: the Frequency section
   // says so and the Lessons menu has no bandwidth lesson.
-  void SetFreqChannel(FreqChannel* channel) { freq_ = channel; }
-  const FreqView& freq_view() const { return freq_view_; }  // as the window last drew it
-  bool freq_plot_shown() const { return freq_plot_shown_; }
+  void SetFreqChannel(FreqChannel* channel) { freq_->SetChannel(channel); }
+  const FreqView& freq_view() const { return freq_->view(); }  // as the window last drew it
+  bool freq_plot_shown() const { return freq_->plot_shown(); }
   // The Controller tab's note on the last gain set (applied, ramped, held, applied at the reset).
   const std::string& gains_note() const { return restored_note_; }
   // The gain-set combo as drawn: "default", "paper", or the file whose gains were applied.
@@ -203,18 +210,7 @@ class LabUi {
   void DrawRunBar(const Snapshot& snap);
   void DrawController(const Snapshot& snap);
   void DrawMetrics(const Snapshot& snap);
-  void DrawPlots(const Snapshot& snap);
-  void DrawPlotTools();
-  void ScopeGrid(ImVec2 avail, int* cols, float* w, float* h) const;
-  void MarkLastEvent(const EventView& e);
-  // The timeline under the scopes (panel_timeline.cpp): the loop's state ring from its oldest
-  // to its newest snapshot; dragging it pauses and shows that moment; Branch resumes from it.
-  void DrawTimeline(const Snapshot& snap);
-  void BeginSeek(const Snapshot& snap);  // before leaving the live state: what it ran with
-  // The live run's samples after the moment shown become a kept run, pinned (its ghost), the
-  // live history is cut back to that moment, and the loop restores it (kBranch).
-  void BranchHere(const Snapshot& snap);
-  static std::vector<RunEvent> EventsOf(const Snapshot& snap, double t_from = -1e300);
+  void DrawPlots(const Snapshot& snap);  // the Plots window (its contents: plots_)
   void DrawOverlay(const Snapshot& snap, const FrameInfo& frame);
   void DrawNotices();  // the first start's pointer, the settings' messages
   void HandleKeys(const Snapshot& snap);
@@ -236,16 +232,7 @@ class LabUi {
   void PanelRect(const char* name);  // the current window's rectangle into panel_rects_
   void UpdateScene(const Snapshot& snap);
   void DrawLink(const Snapshot& snap);
-  void DrawRuns(const Snapshot& snap);
-  // The run in the live history so far goes into the run history (reset, loop, load, lesson);
-  // the scopes then show run `id` (Snapshot::run_id) from its start.
-  void StartRun(uint64_t id, int lesson, int lesson_arm);
-  void EndRun();
-  void ApplyEndedRun(const Snapshot& snap);
-  static Named MetricsNamed(const Metrics& m);
-  void DescribeRun(const Snapshot& snap);  // what the live run is run with, for the history
-  std::string RunLabel() const;            // "lesson ndo A: observer on", or the controller
-  void UpdateGhosts();  // points every scope series at its channel in the pinned run
+  void RestartTrace();  // the live history was cleared or cut: the tip trace starts again
   void Post(CommandType t, int index = 0, double value = 0.0, const std::string& path = "");
   // By name, for the table the UI drew; ramp_s > 0: ramped there (Command::ramp_s).
   void PostParam(const ParamView& p, double ramp_s = 0.0);
@@ -261,46 +248,20 @@ class LabUi {
   // switch to a saved set) while a run is under way: they wait in the offer below.
   void ApplySavedGains(const std::string& controller, const std::string& source = "gui.json",
                        bool ask = false);
-  double gain_ramp_s_ = 0.2;  // "apply now": the ramp's simulated time
   // "Apply now or at the next reset": a gain set, or a slider jump past 2x, while a run is under
-  // way (t > 0) waits here until the user picks in a small popup (DrawGainOffer): now (ramped
-  // over gain_ramp_s_) or held by the loop for its next reset (Command::at_reset); optionally
-  // with the networks' weights reset.
-  struct GainOffer {
-    bool open = false;
-    std::string what;                                   // "3 gains of rbf_ndo from F.json"
-    std::vector<std::pair<std::string, double>> gains;  // by name
-    bool reset_weights = false;    // ticked when it opens after the divergence watch warned
-    std::string file, controller;  // the gain-set file it comes from (empty: none), for whom
-  } gain_offer_;
-  bool runaway_ = false;  // the divergence watch warned in the live run (Snapshot::watch)
+  // way (t > 0) waits in it until the user picks (ui/gain_offer_popup.h).
+  std::unique_ptr<GainOfferPopup> offer_;
   // The gain-set file whose gains the controller runs (shown in the gain-set combo), while the
   // controller and the loop's gain set are the ones they were applied over; empty: none.
   struct GainsFrom {
     std::string file, controller, gain_set;
   } gains_from_;
   std::string gain_set_shown_ = "default";
-  void OfferGains(std::string what, std::vector<std::pair<std::string, double>> gains,
-                  const std::string& file, const std::string& controller);
-  void PostGains(const std::vector<std::pair<std::string, double>>& gains, bool at_reset,
-                 double ramp_s, bool reset_weights, const std::string& what);
   void GainsFromFile(const std::string& file, const std::string& controller);
-  void DrawGainOffer();
-  static bool IsGainJump(double from, double to);  // multiplied or divided by more than 2
-  double run_t_ = 0.0;     // the last snapshot's t, 0 while paused: > 0, a run is moving
-  std::string jump_held_;  // the real gain whose drag went past 2x (posted on release, asked)
-  double jump_from_ = 0.0;
+  double run_t_ = 0.0;                // the last snapshot's t, 0 while paused: > 0, a run is moving
   std::string pending_gains_source_;  // where pending_gains_ came from (the note)
   bool SaveGainSet(const std::string& path, std::string* error) const;
   bool LoadGainSet(const std::string& path, std::string* error);
-  void DrawTune();                         // the Controller tab's Tune section
-  void DrawTuneStatus(const TuneView& v);  // its progress, best gains and Apply
-  // The Controller tab's Frequency section, the Bode overlay window over the 3D view and the
-  // Lessons menu's bandwidth lesson (panel_frequency.cpp).
-  void DrawFrequency();
-  void DrawFrequencyWindow();
-  void DrawBode(float width, float height);
-  void StartBandwidthLesson();
   void StartLesson(size_t index);
 
   std::shared_ptr<const ArmModel> model_;
@@ -320,7 +281,6 @@ class LabUi {
     bool scrolls = false;  // it scrolls vertically (a widget may be scrolled out of it)
   };
   std::map<std::string, Clip> clips_;
-  std::vector<ImVec4> plot_bgs_;
 
   SceneInfo scene_info_;
   bool have_scene_ = false;
@@ -337,26 +297,15 @@ class LabUi {
   uint64_t pending_scene_version_ = 0;
   int controller_ = 0;
 
-  // Plots.
-  std::vector<ChannelInfo> channels_;       // the record's scope channels (SceneInfo)
-  std::unique_ptr<SignalHistory> history_;  // one channel each
-  std::vector<ScopeConfig> scopes_;
-  ScopeView view_;
-  double window_s_ = 10.0;
-  bool freeze_ = false;
-  double last_t_ = -1.0;
-  int scope_joint_ = 1;  // 0-based joint for the NDO and RBF scopes
-  int plot_columns_ = 3;
+  // The scopes and the live history (ui/panel_plots.h), the Runs tab and the run history
+  // (ui/panel_runs.h), the timeline (ui/panel_timeline.h); each holds references to the ones
+  // declared before it (destroyed after it).
+  std::unique_ptr<Plots> plots_;
+  std::unique_ptr<RunsPanel> runs_;
+  std::unique_ptr<TimelinePanel> timeline_;
+  double last_t_ = -1.0;  // the snapshot time the tip trace last sampled
 
-  // Run history (reset and loop start a new run; the pinned one is drawn as ghosts).
-  RunHistory runs_{10};
-  size_t run_begin_ = 0;        // first sample of the current run in history_
-  RunDescription current_run_;  // what the current run is run with (updated every frame)
-  uint64_t live_run_ = 0;       // the run the live history holds (Snapshot::run_id)
-  int live_lesson_ = -1;        // the lesson that run belongs to (-1: none), and its arm
-  int live_lesson_arm_ = 0;
-  bool live_described_ = false;  // a snapshot of the live run was seen (its metrics are known)
-  int lesson_shown_ = -1;        // the lesson whose caption is on screen
+  int lesson_shown_ = -1;  // the lesson whose caption is on screen
   // The plot window before the lesson (it zooms to its own), put back when the lesson closes.
   struct ViewBeforeLesson {
     bool saved = false;
@@ -365,25 +314,7 @@ class LabUi {
   } before_lesson_;
   bool lesson_parked_ = false;  // Snapshot::lesson_parked of the last frame
   void CloseLesson();
-  std::string export_dir_ = "armlab-run";
-  std::string runs_message_;
-  uint64_t ended_applied_ = 0;   // the newest Snapshot::ended run whose metrics are kept
-  std::vector<int> runs_shown_;  // the Runs tab's rows (held while the pointer is over them)
-  bool runs_held_ = false;
-  std::map<int, float> runs_row_h_;  // each row's height as last drawn
   std::string run_bar_text_;
-  std::vector<std::array<std::string, 4>> runs_table_;  // the A/B table as drawn
-  void DrawRunEvents(const KeptRun& r);  // a kept run's events against the pinned run's
-  void EventRows(const std::vector<RunEvent>& now, const KeptRun& ref);  // into the A/B table
-
-  // The timeline: the slider held, the time it asks for; the live run as it was when the
-  // timeline left it (its gains and events: the abandoned continuation's description); the
-  // time the live run last branched from (NaN: it did not).
-  bool timeline_drag_ = false;
-  double timeline_t_ = 0.0;
-  RunDescription abandoned_;
-  bool abandoned_valid_ = false;
-  double live_branch_t_ = std::numeric_limits<double>::quiet_NaN();
 
   // 3D view.
   OrbitCamera camera_;
@@ -400,7 +331,6 @@ class LabUi {
   bool compact_ = false;  // a short window: the metrics in a tab, pacing in the menu bar
   int active_tab_ = 0;    // Controller, Disturbances, Scenario, Runs, Robot link, Metrics
   std::map<std::string, float> tab_need_;
-  std::vector<ScopeLayout> scope_layouts_;  // as the scopes were drawn this frame
   bool panels_hidden_ = false;
   float ui_scale_ = 1.f, scale_edit_ = 1.f;
   bool scale_editing_ = false;
@@ -434,23 +364,8 @@ class LabUi {
   std::unique_ptr<DisturbancesPanel> disturbances_;  // the Disturbances tab
   std::unique_ptr<ScenarioPanel> scenario_;          // the Scenario tab
   std::unique_ptr<HelpWindow> help_;                 // the keys and mouse window (F1)
-
-  // Tune section: the worker's view, the gains ticked per controller, budget, run length.
-  TuneChannel* tune_ = nullptr;
-  TuneView tune_view_;
-  std::map<std::string, std::map<std::string, bool>> tune_pick_;
-  int tune_budget_ = 30;
-  double tune_duration_s_ = 0.0;  // 0: the scenario's
-  std::string tune_message_;
-  // Frequency section: the worker's view, what to measure, whether the Bode window is open.
-  FreqChannel* freq_ = nullptr;
-  FreqView freq_view_;
-  int freq_joint_ = 2;  // 1-based
-  int freq_input_ = 0;  // 0: joint torque; 1, 2, 3: tip force along x, y, z
-  double freq_lo_Hz_ = 0.5, freq_hi_Hz_ = 100.0;
-  bool freq_hold_ = true;
-  bool show_freq_plot_ = false;   // the user's (the section's checkbox, the window's close)
-  bool freq_plot_shown_ = false;  // drawn this frame
+  std::unique_ptr<TunePanel> tune_;                  // the Controller tab's Tune section
+  std::unique_ptr<FrequencyPanel> freq_;  // its Frequency section, the Bode window, the lesson
 };
 
 }  // namespace armlab::ui

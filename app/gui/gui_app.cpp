@@ -782,7 +782,7 @@ nlohmann::json UiMapJson(const GlfwWindow& win, const ui::LabUi& lab, const ui::
   }
   const ImVec4 v = lab.view_rect();
   m["view"] = {v.x, v.y, v.z, v.w};
-  m["scope_window"] = {lab.scope_view().t_end - lab.scope_view().window, lab.scope_view().t_end};
+  m["scope_window"] = {lab.scope_t_end() - lab.scope_window_s(), lab.scope_t_end()};
   m["display_size"] = {io.DisplaySize.x, io.DisplaySize.y};
   m["ui_scale"] = lab.ui_scale();
   m["font_px"] = ImGui::GetFontSize();
