@@ -38,7 +38,8 @@ void GainOfferPopup::Offer(std::string what, Gains gains, const std::string& fil
   offer_.controller = controller;
   // After a runaway the weights are what is wrong: the gains alone, even back at sane values,
   // leave f_hat far off for the rest of the run (issue 21: a 26 mm spike and > 1 mm after).
-  offer_.reset_weights = runaway_;
+  // Otherwise the box stays as the user left it.
+  offer_.reset_weights = offer_.reset_weights || runaway_;
 }
 
 bool GainOfferPopup::IsJump(double from, double to) {

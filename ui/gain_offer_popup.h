@@ -51,7 +51,8 @@ class GainOfferPopup {
   // is offered. Returns whether to send the change now.
   bool HoldJump(const std::string& name, double before, double value, bool changed, bool running);
   static bool IsJump(double from, double to);  // multiplied or divided by more than 2
-  // The divergence watch warned in the live run: an offer opens with "reset the weights" ticked.
+  // The divergence watch warned in the live run: an offer opens with "reset the weights" ticked
+  // (else as the user left it).
   void SetRunaway(bool runaway) { runaway_ = runaway; }
   bool resets_weights() const { return offer_.open && offer_.reset_weights; }  // as shown
 

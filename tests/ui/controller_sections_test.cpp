@@ -357,6 +357,28 @@ TEST(GainOfferPopup, PostSendsEachGainAndSaysHow) {
   EXPECT_EQ(lab.weight_resets, 2);
 }
 
+// Issue 21: an offer that opens after the divergence watch warned has "reset the weights"
+// ticked (the weights that ran away keep f_hat off after the gains are back); before, unticked.
+TEST(GainOfferPopup, AnOfferAfterARunawayResetsTheWeights) {
+  Headless ui;
+  Lab lab;
+  GainOfferPopup offer(lab.SetGain(), lab.ResetWeights(), ui.OnItem());
+  GainOfferPopup::Applied applied;
+  const auto draw = [&] { offer.Draw(&applied); };
+  offer.Offer("2 gains of rbf_ndo from bad.json", {{"kv", 2000.0}}, "bad.json", "rbf_ndo");
+  EXPECT_FALSE(offer.resets_weights());
+  ui.Frame(draw);
+  ASSERT_TRUE(ui.Click("gains_apply_now", draw));
+  EXPECT_EQ(lab.weight_resets, 0);
+  offer.SetRunaway(true);
+  offer.Offer("2 gains of rbf_ndo from def.json", {{"kv", 200.0}}, "def.json", "rbf_ndo");
+  EXPECT_TRUE(offer.resets_weights());
+  ui.Frame(draw);
+  ASSERT_TRUE(ui.Click("gains_apply_now", draw));
+  EXPECT_EQ(lab.weight_resets, 1);
+  EXPECT_EQ(applied.note, "2 gains of rbf_ndo from def.json, ramped over 0.2 s, weights reset");
+}
+
 TEST(GainOfferPopup, AnOfferWaitsForThePickInThePopup) {
   Headless ui;
   Lab lab;
