@@ -160,6 +160,12 @@ class LabUi {
   // The width each tab's label needs (pixels), by its widget name: a tab drawn narrower is cut.
   const std::map<std::string, float>& tab_need() const { return tab_need_; }
   const std::vector<ScopeLayout>& scope_layouts() const;
+  const std::vector<ScopeConfig>& scopes() const;                    // scope_layouts' order
+  double scope_window_s() const;                                     // the scopes' time window (s)
+  double scope_t_end() const;                                        // its right edge (s)
+  const std::string& welcome_text() const { return welcome_text_; }  // as last drawn
+  std::string lesson_caption() const;  // of the lesson shown ("" for none)
+  bool gain_offer_resets_weights() const { return offer_->resets_weights(); }
   const std::vector<std::string>& help_rows() const { return help_->rows(); }  // F1, as drawn
   // The run bar's "cannot keep up": paced, running, measured under 99 % of the asked factor.
   static bool CannotKeepUp(const Snapshot& snap);
@@ -258,6 +264,8 @@ class LabUi {
   std::map<std::string, std::map<std::string, double>> saved_gains_;     // per controller
   std::map<std::string, std::map<std::string, double>> scenario_gains_;  // as first seen
   std::string restored_note_;
+  std::string welcome_text_;
+  std::string WelcomeText(bool short_form) const;
   bool restore_gains_ = true;
   bool scene_params_restored_ = false;
   std::string pending_gains_;  // controller whose saved gains apply once it is active

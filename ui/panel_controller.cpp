@@ -226,7 +226,10 @@ void LabUi::DrawController(const Snapshot& snap) {
   SameLineIfFits(5.f * ImGui::GetFontSize());
   offer_->DrawRamp();
   if (!gains_message_.empty()) ImGui::TextWrapped("%s", gains_message_.c_str());
-  if (!restored_note_.empty()) ImGui::TextWrapped("%s", restored_note_.c_str());
+  if (!restored_note_.empty()) {
+    ImGui::TextWrapped("%s", restored_note_.c_str());
+    Remember("gains_note");
+  }
   GainOfferPopup::Applied applied;
   if (offer_->Draw(&applied)) {
     restored_note_ = applied.note;

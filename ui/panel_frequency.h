@@ -43,6 +43,7 @@ class FrequencyPanel {
   // The Lessons menu's item (none without a worker or a lesson); true when it started the
   // lesson this frame.
   bool DrawLessonItem();
+  bool has_lesson() const { return channel_ && !view_.lesson_title.empty(); }  // in the menu
 
  private:
   void DrawBode(float width, float height);

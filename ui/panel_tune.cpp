@@ -138,7 +138,10 @@ void TunePanel::DrawStatus() {
       ImGui::SameLine();
       ImGui::TextDisabled("%s", fs::path(v.gains_file).filename().string().c_str());
       HelpMarker("Apply loads the tuned gains into the live controller, by name.");
-      if (!message_.empty()) ImGui::TextWrapped("%s", message_.c_str());
+      if (!message_.empty()) {
+        ImGui::TextWrapped("%s", message_.c_str());
+        on_item_("tune_message");
+      }
     }
   }
 }

@@ -339,6 +339,7 @@ void SimLoop::ShowInitialState() {
   const sim::Sample& x = session_->last();
   shown_ = -1;
   KeepEndedRun(snap_);
+  reset_after_ramps_ = false;  // the reset or load started the controller afresh
   ++snap_.run_id;
   run_ticks_ = 0;
   snap_.tick = 0;
@@ -359,10 +360,12 @@ void SimLoop::ShowInitialState() {
 // The run that ends (a reset, a loop, a load, a lesson's arm) leaves its final metrics in the
 // snapshot: the window keeps them even when the run was too short for it to draw one snapshot.
 void SimLoop::KeepEndedRun(const ui::Snapshot& was) {
+  const bool finished = ran_out_;
+  ran_out_ = false;  // the run that follows has not
   if (was.tick == 0) return;
-  snap_.ended_run_id = was.run_id;
-  snap_.ended_metrics = was.metrics;
-  snap_.ended_t = was.t;
+  auto& ended = snap_.ended;
+  std::move_backward(ended.begin(), ended.end() - 1, ended.end());
+  ended[0] = ui::EndedRun{was.run_id, was.metrics, was.t, finished};
 }
 
 // One arm of the running lesson: the lesson's scenario with its shared and arm overrides, not
@@ -639,8 +642,9 @@ bool SimLoop::HandleControllerCommand(const ui::Command& c) {
         uncertainty_asked_ = Clock::now();
       }
       return true;
-    case T::kResetWeights:
-      session_->ResetController();
+    case T::kResetWeights:  // with a gain ramp under way: once the gains are there (issue 21)
+      reset_after_ramps_ = RampsRunning();
+      if (!reset_after_ramps_) session_->ResetController();
       return true;
     default:
       return false;
@@ -834,6 +838,20 @@ void SimLoop::StepRamps() {
     session_->ApplyParam(session_->Params()[static_cast<size_t>(r.index)].name.c_str(), v);
     if (r.done >= r.total) r.index = -1;
   }
+  // Weights reset with ramped gains restart learning under the new gains, not under the old
+  // ones the ramp leaves behind (after kv 2000 / lambda 500 they ran away again in its 0.2 s).
+  if (reset_after_ramps_ && !RampsRunning()) {
+    reset_after_ramps_ = false;
+    session_->ResetController();
+  }
+}
+
+bool SimLoop::RampsRunning() const {
+  if (ramps_version_ != session_->params_version()) return false;
+  for (const auto& r : ramps_) {
+    if (r.index >= 0) return true;
+  }
+  return false;
 }
 
 void SimLoop::SetParam(const ui::Command& c) {
@@ -1054,6 +1072,7 @@ void SimLoop::WatchRunaway() {
 void SimLoop::AfterTick(Pacing& p) {
   WatchRunaway();
   const auto status = session_->status();
+  ran_out_ = status == sim::Session::Status::kFinished;
   if (status == sim::Session::Status::kDiverged) {
     paused_ = true;
     snap_.diverged = true;

@@ -196,6 +196,7 @@ class SimLoop {
   std::vector<int> scope_channels_;                  // layout channel of each PlotSample value
   std::vector<double> run_q_;  // q of the current run, preallocated for the whole trajectory
   size_t run_ticks_ = 0;       // rows of run_q_ filled
+  bool ran_out_ = false;       // the live run reached the end of its trajectory
   std::unique_ptr<Recorder> recorder_;
   PlotDecimator plot_decimator_;  // 1 tick per bucket but as fast as possible
   struct Parked;
@@ -225,6 +226,8 @@ class SimLoop {
   uint64_t ramps_version_ = 0;  // the parameter table they belong to
   bool StartRamp(const ui::Command& c);
   void StepRamps();
+  bool RampsRunning() const;
+  bool reset_after_ramps_ = false;  // kResetWeights came during a ramp: at its end
   Eigen::VectorXd runaway_bound_;
   bool pause_on_runaway_ = false;
   bool pending_uncertainty_ = false;  // any value > -1, negative ones too (a lighter model)
