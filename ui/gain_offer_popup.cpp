@@ -36,6 +36,10 @@ void GainOfferPopup::Offer(std::string what, Gains gains, const std::string& fil
   offer_.gains = std::move(gains);
   offer_.file = file;
   offer_.controller = controller;
+  // After a runaway the weights are what is wrong: the gains alone, even back at sane values,
+  // leave f_hat far off for the rest of the run (issue 21: a 26 mm spike and > 1 mm after).
+  // Otherwise the box stays as the user left it.
+  offer_.reset_weights = offer_.reset_weights || runaway_;
 }
 
 bool GainOfferPopup::IsJump(double from, double to) {
@@ -52,6 +56,10 @@ bool GainOfferPopup::Draw(Applied* applied) {
     return false;
   ImGui::TextUnformatted(offer_.what.c_str());
   on_item_("gains_offer");
+  if (runaway_) {
+    ImGui::TextColored(ImVec4(1, 0.6f, 0.4f, 1),
+                       "The divergence watch warned: the networks' weights ran away.");
+  }
   char now[48];
   std::snprintf(now, sizeof now, "apply now (ramp %.2g s)", ramp_s_);
   int pick = 0;

@@ -160,6 +160,12 @@ class LabUi {
   // The width each tab's label needs (pixels), by its widget name: a tab drawn narrower is cut.
   const std::map<std::string, float>& tab_need() const { return tab_need_; }
   const std::vector<ScopeLayout>& scope_layouts() const;
+  const std::vector<ScopeConfig>& scopes() const;                    // scope_layouts' order
+  double scope_window_s() const;                                     // the scopes' time window (s)
+  double scope_t_end() const;                                        // its right edge (s)
+  const std::string& welcome_text() const { return welcome_text_; }  // as last drawn
+  std::string lesson_caption() const;      // of the lesson shown ("" for none)
+  bool gain_offer_resets_weights() const;  // the gain offer shows "reset the weights" ticked
   const std::vector<std::string>& help_rows() const { return help_->rows(); }  // F1, as drawn
   // The run bar's "cannot keep up": paced, running, measured under 99 % of the asked factor.
   static bool CannotKeepUp(const Snapshot& snap);
@@ -232,6 +238,8 @@ class LabUi {
   // The Controller tab's gain table, gain sets and the gains saved per controller
   // (ui/panel_gains.h); it holds a reference to scene_info_.
   std::unique_ptr<GainsPanel> gains_;
+  std::string welcome_text_;
+  std::string WelcomeText(bool short_form) const;
 
   // The scopes and the live history (ui/panel_plots.h), the Runs tab and the run history
   // (ui/panel_runs.h), the timeline (ui/panel_timeline.h); each holds references to the ones

@@ -62,6 +62,7 @@ void GainsPanel::Update(const Snapshot& snap, bool have_scene) {
   // Paused (a moment of the timeline, or the live run held), a gain change is not offered: it
   // takes effect where the run goes on (a Branch: "same moment, new gains" in one click).
   run_t_ = snap.paused ? 0.0 : snap.t;
+  offer_->SetRunaway(snap.watch[0] != '\0');
   SyncParams(snap);
 }
 
@@ -297,7 +298,10 @@ void GainsPanel::DrawGainSets(const Snapshot& snap) {
   SameLineIfFits(5.f * ImGui::GetFontSize());
   offer_->DrawRamp();
   if (!gains_message_.empty()) ImGui::TextWrapped("%s", gains_message_.c_str());
-  if (!restored_note_.empty()) ImGui::TextWrapped("%s", restored_note_.c_str());
+  if (!restored_note_.empty()) {
+    ImGui::TextWrapped("%s", restored_note_.c_str());
+    on_item_("gains_note");
+  }
   GainOfferPopup::Applied applied;
   if (offer_->Draw(&applied)) {
     restored_note_ = applied.note;

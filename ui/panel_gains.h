@@ -66,7 +66,8 @@ class GainsPanel {
   const std::string& note() const { return restored_note_; }
   // The gain-set combo as drawn: "default", "paper", or the file whose gains were applied.
   const std::string& gain_set_shown() const { return gain_set_shown_; }
-  const std::string& message() const { return gains_message_; }  // Save / Load's outcome
+  const std::string& message() const { return gains_message_; }           // Save / Load's outcome
+  bool offer_resets_weights() const { return offer_->resets_weights(); }  // as the offer shows
   const std::map<std::string, Gains>& saved() const { return saved_gains_; }
 
  private:

@@ -54,6 +54,7 @@ class Plots {
   // Rectangles (window pixels x0 y0 x1 y1) of this frame's plot areas (LabUi::plot_backgrounds).
   const std::vector<ImVec4>& backgrounds() const { return plot_bgs_; }
   const std::vector<ScopeLayout>& layouts() const { return scope_layouts_; }
+  const std::vector<ScopeConfig>& scopes() const { return scopes_; }  // layouts' order
 
   // gui.json: plot_window_s, plot_columns, scope_joint, scopes (ranges, visible series).
   void Load(const GuiSettings& g);
