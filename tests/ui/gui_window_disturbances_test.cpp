@@ -33,7 +33,9 @@ class GuiWindowDisturbances : public GuiWindow {
 };
 
 TEST_F(GuiWindowDisturbances, SlidersReachTheDeclaredEndsOfTheirRanges) {
-  const pid_t pid = Launch({"--scenario", kSpiral, "--quit-after", "14", "--ui-map", P("map.json"),
+  // Quit by Ctrl+Q after the drags (a --quit-after of 14 s could end the app before them on a
+  // loaded host); 90 s only bounds a hang.
+  const pid_t pid = Launch({"--scenario", kSpiral, "--quit-after", "90", "--ui-map", P("map.json"),
                             "--dump-state", P("d.json"), "--screenshot", P("dist.png")});
   ASSERT_GT(pid, 0);
   json m = WaitMap(40);
@@ -57,9 +59,8 @@ TEST_F(GuiWindowDisturbances, SlidersReachTheDeclaredEndsOfTheirRanges) {
     return g.is_array() && g[3].get<double>() <= g[7].get<double>();  // inside its clip
   });
   ASSERT_NO_FATAL_FAILURE(DragFromLeft(m, "grab_stiffness", 1));
-  ASSERT_EQ(Wait(pid, 40), 0);
-  const json d = ReadJson(P("d.json"));
-  ASSERT_TRUE(d.is_object());
+  json d;
+  ASSERT_NO_FATAL_FAILURE(Quit(pid, &d));
   const auto& magnitude = Info(Disturbance::kForceMagnitude);
   const auto& stiffness = Info(Disturbance::kGrabStiffness);
   ASSERT_TRUE(d["disturbances"].contains(magnitude.name)) << d.dump();

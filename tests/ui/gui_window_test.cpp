@@ -1683,8 +1683,13 @@ TEST_F(GuiWindow, LessonsLeaveTheUsersSessionAsItWas) {
                j["display"]["lesson_running"].get<int>() == -1;
       });
       EXPECT_TRUE(m["display"]["lesson_parked"].get<bool>()) << name << ": " << m["status"];
-      Key("space");  // at the lesson's end: back to the user's session
-      m = WaitFor(10, [](const json& j) { return !j["display"]["lesson_parked"].get<bool>(); });
+      // At the lesson's end Space goes back to the user's session; sent again only while the
+      // lesson is still parked 5 s later (a key lost on a loaded host; a second Space after the
+      // return would start the user's run).
+      for (int attempt = 0; attempt < 3 && m["display"]["lesson_parked"].get<bool>(); ++attempt) {
+        Key("space");
+        m = WaitFor(5, [](const json& j) { return !j["display"]["lesson_parked"].get<bool>(); });
+      }
       EXPECT_FALSE(m["display"]["lesson_parked"].get<bool>()) << name;
       EXPECT_EQ(m["display"]["caption"].get<std::string>(), "") << name;
       EXPECT_EQ(m["tick"].get<long>(), 3) << name << ": the user's session is not back";

@@ -157,9 +157,12 @@ TEST_F(GuiWindowTimeline, TimelineDragBranchWithANewKvKeepsTheAbandonedRunAsAGho
             << ghost_a << "; after it live " << live_b << " ghost " << ghost_b << "\n"
             << "screenshot after the branch: " << after << "\n";
   EXPECT_GT(live_a, 150);
-  EXPECT_LT(ghost_a, 40) << "ghost-coloured pixels before the branch";
+  // Before the branch, the only ghost-coloured pixels are blends where the live x, y and z
+  // traces cross (measured 15-40 against 1479-1714 live ones).
+  EXPECT_LT(ghost_a, live_a / 20) << "ghost-coloured pixels before the branch";
   EXPECT_GT(live_b, 150) << "the new trace";
   EXPECT_GT(ghost_b, 60) << "the abandoned continuation's ghost";
+  EXPECT_GT(ghost_b, 2 * ghost_a) << "the abandoned continuation's ghost";
 }
 
 }  // namespace
