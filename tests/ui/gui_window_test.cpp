@@ -494,12 +494,19 @@ TEST_F(GuiWindow, LessonOverlaysBothArmsWithItsCaption) {
 // Issue 11, sim then the robot, in the window: the real arm's spiral runs to its end, the Robot
 // link tab connects to the emulated robot, Execute streams the joints that run followed (no D-H
 // mapping), and the tab overlays simulated and measured joints and tip and shows the gap.
-TEST_F(GuiWindow, RealArmExecuteShowsTheGapSimulatedMeasured) {
+// A window 1024 px tall: at 800 the tab's messages push the tip scope below its fold, and the
+// screenshot's pixel count then measured how much of it was scrolled into sight.
+class GuiWindowTall : public GuiWindow {
+ protected:
+  std::string Screen() const override { return "1280x1024x24"; }
+};
+
+TEST_F(GuiWindowTall, RealArmExecuteShowsTheGapSimulatedMeasured) {
   const std::string scenario =
       std::string(ARMLAB_SOURCE_DIR) + "/assets/scenarios/real_arm_spiral.json";
   const pid_t pid =
-      Launch({"--scenario", scenario, "--quit-after", "120", "--ui-map", P("map.json"),
-              "--screenshot", P("s.png"), "--dump-state", P("d.json")});
+      Launch({"--scenario", scenario, "--size", "1280x1024", "--quit-after", "120", "--ui-map",
+              P("map.json"), "--screenshot", P("s.png"), "--dump-state", P("d.json")});
   ASSERT_GT(pid, 0);
   json m = WaitMap(40);
   ASSERT_TRUE(m.is_object()) << "no widget map";
@@ -562,14 +569,21 @@ TEST_F(GuiWindow, RealArmExecuteShowsTheGapSimulatedMeasured) {
   ASSERT_TRUE(m["widgets"].contains("link_gap")) << m.dump();
   ASSERT_TRUE(m["widgets"].contains("link_scope_joint")) << m.dump();
   ASSERT_TRUE(m["widgets"].contains("link_scope_tip")) << m.dump();
+  // Both scopes wholly in sight (inside the tab's clip) for the screenshot's pixel counts.
+  for (const char* scope : {"link_scope_joint", "link_scope_tip"}) {
+    const json& r = m["widgets"][scope];
+    ASSERT_LE(r[3].get<double>(), r[7].get<double>()) << scope << " below the tab's fold";
+    ASSERT_GE(r[1].get<double>(), r[5].get<double>()) << scope << " above the tab's top";
+  }
   const json shown = m;
-  Sleep(0.5);
+  const std::string shot = Screenshot();
+  ASSERT_FALSE(shot.empty()) << "F12 wrote no screenshot";
   json d;
   ASSERT_NO_FATAL_FAILURE(Quit(pid, &d));
   EXPECT_EQ(d["display"]["link"]["gap_ticks"], l["gap_ticks"]) << d.dump();
   // The screenshot: both scopes draw the simulated (blue / pale) and measured (orange) traces.
   Image img;
-  ASSERT_TRUE(img.Load(P("s.png")));
+  ASSERT_TRUE(img.Load(shot));
   const std::array<int, 3> measured = {255, 170, 60}, simulated = {90, 180, 255};
   const json& joint_rect = shown["widgets"]["link_scope_joint"];
   EXPECT_GT(img.Trace(joint_rect, kScopeBg, measured), 50);
